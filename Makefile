@@ -1,0 +1,33 @@
+# Every target sets itself up: a fresh clone needs only Python 3.11 and gcc.
+PYTHON ?= python3.11
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: setup test demo bench generated clean
+
+$(STAMP): pyproject.toml
+	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "error: $(PYTHON) not found; set PYTHON=/path/to/python3.11" >&2; exit 2; }
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e ".[test]"
+	@touch $(STAMP)
+
+setup: $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+generated: $(STAMP)
+	$(VENV)/bin/vdcgen compile specs/hydraulic_2dof.yaml
+	$(VENV)/bin/vdcgen compile specs/serial_6dof.yaml
+
+demo: $(STAMP)
+	$(VENV)/bin/vdcgen validate specs/hydraulic_2dof.yaml
+	$(VENV)/bin/vdcgen compile specs/hydraulic_2dof.yaml -o build/demo/hydraulic_2dof
+
+bench: $(STAMP)
+	$(PY) -m vdcgen.bench
+
+clean:
+	rm -rf build .pytest_cache

@@ -1,0 +1,211 @@
+"""The spec as typed, frozen dataclasses. SI units throughout.
+
+Vectors are tuples, matrices tuples of row tuples, so a Spec is hashable and immutable.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+Vec3 = tuple[float, float, float]
+Mat = tuple[tuple[float, ...], ...]
+
+
+@dataclass(frozen=True)
+class Inertia:
+    """Inertia tensor about the COM, body axes, URDF convention (products enter with + sign)."""
+    ixx: float
+    iyy: float
+    izz: float
+    ixy: float = 0.0
+    ixz: float = 0.0
+    iyz: float = 0.0
+
+    def matrix(self) -> Mat:
+        return ((self.ixx, self.ixy, self.ixz),
+                (self.ixy, self.iyy, self.iyz),
+                (self.ixz, self.iyz, self.izz))
+
+
+@dataclass(frozen=True)
+class Body:
+    name: str
+    mass: float
+    com: Vec3
+    inertia: Inertia
+
+
+@dataclass(frozen=True)
+class Origin:
+    xyz: Vec3 = (0.0, 0.0, 0.0)
+    rpy: Vec3 = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str
+    type: str                  # revolute | prismatic | fixed
+    parent: str                # a body name or "base"
+    child: str
+    origin: Origin
+    axis: Vec3                 # unit vector in the joint (child) frame
+    lower: float | None = None  # rad or m
+    upper: float | None = None
+
+
+@dataclass(frozen=True)
+class CylinderGeometry:
+    """Triangle geometry of equations.md §4: x + x0 = sqrt(L1² + L11² + 2 L1 L11 cos q),
+    with q = offset + sign * joint_angle."""
+    L1: float
+    L11: float
+    x0: float
+    offset: float
+    sign: float
+
+
+@dataclass(frozen=True)
+class Valve:
+    """Four-edge valve flow coefficients [m³/(s·√Pa)] and spool dynamics."""
+    cp1: float
+    cn1: float
+    cp2: float
+    cn2: float
+    spool_frequency: float = 40.0   # Hz, second-order lag
+    spool_damping: float = 0.7
+
+
+@dataclass(frozen=True)
+class Hydraulics:
+    bore: float
+    rod: float
+    stroke: float
+    Va0: float
+    Vb0: float
+    beta: float
+    p_supply: float
+    p_return: float
+    leakage: float
+    valve: Valve
+
+    @property
+    def Aa(self) -> float:
+        import math
+        return math.pi * self.bore ** 2 / 4.0
+
+    @property
+    def Ab(self) -> float:
+        import math
+        return math.pi * (self.bore ** 2 - self.rod ** 2) / 4.0
+
+
+@dataclass(frozen=True)
+class ActuatorControl:
+    """Gains of the hydraulic actuator control (equations.md §5)."""
+    k_x: float = 0.0            # velocity feedback in the force loop
+    k_f: float = 1e-9           # force feedback [1/(N s)] scaling to flow units
+    rho_friction: float = 0.0   # adaptation gain of θ_f
+    rho_pressure: float = 0.0   # adaptation gain of θ_d
+    friction_coulomb: float = 0.0  # nominal friction θ_f = [Fc, Fv]
+    friction_viscous: float = 0.0
+
+
+@dataclass(frozen=True)
+class Actuator:
+    name: str
+    joint: str
+    type: str                              # hydraulic_cylinder | ideal
+    geometry: CylinderGeometry | None = None
+    hydraulics: Hydraulics | None = None
+    control: ActuatorControl = field(default_factory=ActuatorControl)
+    effort_limit: float | None = None     # ideal: N m or N
+
+
+@dataclass(frozen=True)
+class Frame:
+    name: str
+    body: str
+    origin: Origin
+
+
+@dataclass(frozen=True)
+class Subsystem:
+    """A group of bodies rigidly joined (by fixed joints) that VDC treats as one object."""
+    name: str
+    bodies: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Contact:
+    frame: str
+    axes: tuple[str, ...]          # task directions in base axes, e.g. ("x", "y"); N_c of (P-14)
+    force: str = "measured"        # measured | estimated (from chamber pressures, gravity removed)
+
+
+@dataclass(frozen=True)
+class Impedance:
+    """Target impedance (P-30) and the gains of (P-31)."""
+    D_d: Mat
+    K_d: Mat
+    f_d: tuple[float, ...]
+    gains: str                     # condition_1 | explicit
+    Lambda_f: Mat | None = None    # explicit only
+    Lambda_chi: Mat | None = None
+
+
+@dataclass(frozen=True)
+class ThetaBounds:
+    """Bounds of θ for the projection (P-3): explicit per subsystem, or relative to the nominal θ."""
+    relative: float = 0.5
+    absolute: float = 1.0
+
+
+@dataclass(frozen=True)
+class ObjectControl:
+    """Local control of a rigid body (P-22, P-24, P-25)."""
+    K: Mat                         # 6x6 velocity feedback K_A
+    rho: tuple[float, ...]         # 13 update gains ρ_A
+    lower: tuple[float, ...] | None = None   # explicit θ bounds (13 each)
+    upper: tuple[float, ...] | None = None
+
+
+@dataclass(frozen=True)
+class Control:
+    default: ObjectControl
+    objects: tuple[tuple[str, ObjectControl], ...] = ()
+    bounds: ThetaBounds = field(default_factory=ThetaBounds)
+    derivative: str = "analytic"       # analytic | filtered
+    filter_cutoff: float = 20.0        # Hz, filtered derivative of V_r
+    jacobian_damping: float = 1e-3     # damped inverse of J near singular poses
+    joint_velocity: str = "measured"   # measured | estimated
+
+    def for_object(self, name: str) -> ObjectControl:
+        return dict(self.objects).get(name, self.default)
+
+
+@dataclass(frozen=True)
+class Spec:
+    name: str
+    file: str | None
+    gravity: Vec3
+    sample_time: float
+    bodies: tuple[Body, ...]
+    joints: tuple[Joint, ...]
+    actuators: tuple[Actuator, ...]
+    frames: tuple[Frame, ...]
+    subsystems: tuple[Subsystem, ...]
+    contact: Contact | None
+    impedance: Impedance | None
+    control: Control
+    source_sha256: str = ""
+
+    def body(self, name: str) -> Body:
+        return next(b for b in self.bodies if b.name == name)
+
+    def joint(self, name: str) -> Joint:
+        return next(j for j in self.joints if j.name == name)
+
+    def frame(self, name: str) -> Frame:
+        return next(f for f in self.frames if f.name == name)
+
+    def actuator_of(self, joint: str) -> Actuator | None:
+        return next((a for a in self.actuators if a.joint == joint), None)
