@@ -1,0 +1,1 @@
+"""Symbolic VDC: spatial algebra, rigid bodies, recursions (CasADi SX), exact proofs (sympy)."""
