@@ -1,0 +1,13 @@
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SPECS = ROOT / "specs"
+REFERENCE_SPECS = [SPECS / "hydraulic_2dof.yaml", SPECS / "serial_6dof.yaml"]
+
+
+@pytest.fixture(scope="session")
+def models():
+    import vdcgen
+    return {p.stem: vdcgen.load(p) for p in REFERENCE_SPECS}

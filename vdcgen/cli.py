@@ -1,0 +1,79 @@
+"""One thin entry point: each subcommand calls the library and formats its result.
+
+Exit codes: 0 success, 1 a condition failed or an internal error, 2 bad input.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from . import __version__
+from .errors import SpecError, VdcgenError
+
+
+def _load(path: str):
+    from .model import Model
+    from .spec import load_spec
+    return Model(load_spec(path))
+
+
+def cmd_validate(args) -> int:
+    for path in args.spec:
+        t0 = time.perf_counter()
+        model = _load(path)
+        dt = time.perf_counter() - t0
+        print(model.summary())
+        print(f"ok: {path} is valid ({dt * 1e3:.0f} ms)")
+    return 0
+
+
+def cmd_graph(args) -> int:
+    model = _load(args.spec)
+    print(f"simple oriented graph of {model.name}:")
+    print(model.graph.to_text())
+    out = Path(args.output) if args.output else Path(args.spec).with_suffix(".dot")
+    if args.output is None:
+        out = Path("build") / f"{model.name}.dot"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(model.graph.to_dot(model.name))
+    print(f"wrote {out} (render with: dot -Tpng {out} -o {out.with_suffix('.png')})")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="vdcgen", description="Virtual Decomposition Control generator")
+    p.add_argument("--version", action="version", version=f"vdcgen {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+    v = sub.add_parser("validate", help="validate specs and print a summary")
+    v.add_argument("spec", nargs="+")
+    v.set_defaults(func=cmd_validate)
+    g = sub.add_parser("graph", help="print the simple oriented graph and write Graphviz DOT")
+    g.add_argument("spec")
+    g.add_argument("-o", "--output", help="DOT file (default build/<name>.dot)")
+    g.set_defaults(func=cmd_graph)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:       # argparse: usage errors are bad input
+        return 2 if exc.code not in (0, None) else 0
+    try:
+        return args.func(args)
+    except SpecError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except VdcgenError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return err.exit_code
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
