@@ -42,6 +42,16 @@ def cmd_graph(args) -> int:
     return 0
 
 
+def cmd_compile(args) -> int:
+    from .emit import compile_spec
+    t0 = time.perf_counter()
+    out, timings = compile_spec(args.spec, args.output)
+    print(f"wrote {out}/ in {time.perf_counter() - t0:.2f} s "
+          f"(symbolic {timings['symbolic_s']:.2f} s, codegen {timings['codegen_s']:.2f} s, "
+          f"{timings['c_lines']} C lines)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="vdcgen", description="Virtual Decomposition Control generator")
     p.add_argument("--version", action="version", version=f"vdcgen {__version__}")
@@ -53,6 +63,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("spec")
     g.add_argument("-o", "--output", help="DOT file (default build/<name>.dot)")
     g.set_defaults(func=cmd_graph)
+    c = sub.add_parser("compile", help="emit CasADi functions, C99 source, header, manifest, example")
+    c.add_argument("spec")
+    c.add_argument("-o", "--output", help="output directory (default generated/<spec name>/)")
+    c.set_defaults(func=cmd_compile)
     return p
 
 

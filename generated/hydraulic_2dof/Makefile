@@ -1,0 +1,23 @@
+# Builds libhydraulic_2dof.a and the example loop. Needs a C99 compiler and libm only.
+CC ?= cc
+CFLAGS ?= -O2 -std=c99 -Wall -Wextra -pedantic
+CPPFLAGS += -D_POSIX_C_SOURCE=199309L
+
+all: example
+
+libhydraulic_2dof.a: hydraulic_2dof.o
+	ar rcs $@ $^
+
+hydraulic_2dof.o: hydraulic_2dof.c hydraulic_2dof.h
+	$(CC) $(CFLAGS) -c hydraulic_2dof.c -o $@
+
+example: example_main.c libhydraulic_2dof.a hydraulic_2dof.h
+	$(CC) $(CFLAGS) $(CPPFLAGS) example_main.c -L. -lhydraulic_2dof -lm -o $@
+
+run: example
+	./example
+
+clean:
+	rm -f hydraulic_2dof.o libhydraulic_2dof.a example
+
+.PHONY: all run clean

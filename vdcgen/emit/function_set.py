@@ -1,0 +1,76 @@
+"""Which functions a spec emits, with names, units and the paper's equation numbers.
+
+Each entry is a small CasADi Function; whole-machine functions call per-subsystem ones, so the
+generated C grows with one subsystem at a time.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from ..model import Model
+from ..symbolic import rigid_body
+
+
+@dataclass(frozen=True)
+class EmittedFunction:
+    short: str                 # e.g. "inverse_dynamics"; the C symbol is <spec>_<short>
+    function: ca.Function      # named <spec>_<short>, dense inputs and outputs
+    doc: str
+    units_in: tuple[str, ...]
+    units_out: tuple[str, ...]
+
+
+def _renamed(f: ca.Function, name: str) -> ca.Function:
+    """Same function under the symbol `name`, with dense outputs. SX stays SX (inlined)."""
+    ins = f.sx_in() if f.is_a("SXFunction") else f.mx_in()
+    outs = [ca.densify(o) for o in f.call(ins)]
+    g = ca.Function(name, ins, outs, f.name_in(), f.name_out())
+    return g
+
+
+def joint_units(model: Model, order: int) -> str:
+    kinds = {j.type for j in model.joints}
+    base = {0: ("rad", "m"), 1: ("rad/s", "m/s"), 2: ("rad/s^2", "m/s^2"), -1: ("N m", "N")}[order]
+    if kinds == {"revolute"}:
+        return base[0]
+    if kinds == {"prismatic"}:
+        return base[1]
+    return f"{base[0]} | {base[1]} (per joint type)"
+
+
+def function_set(model: Model) -> list[EmittedFunction]:
+    p = model.name + "_"
+    out: list[EmittedFunction] = []
+    q_u, dq_u, ddq_u, tau_u = (joint_units(model, k) for k in (0, 1, 2, -1))
+    out.append(EmittedFunction(
+        "inverse_dynamics", _renamed(model.recursion.inverse_dynamics(), p + "inverse_dynamics"),
+        "Joint torques/forces by the VDC forward/backward recursion with V_r = V, θ̂ = θ "
+        "(equations.md §3; P-17, P-18, P-23)", (q_u, dq_u, ddq_u), (tau_u,)))
+    out.append(EmittedFunction(
+        "regressor", _renamed(rigid_body.regressor_function(), p + "regressor"),
+        "Rigid-body regressor Y_A(ω, V_r, dV_r, Ag), 6x13, column-major, the same for every body (P-23)",
+        ("rad/s", "m/s | rad/s", "m/s^2 | rad/s^2", "m/s^2"), ("mixed: Y_A θ_A in N | N m",)))
+    for obj in model.objects:
+        M, C, G = model.body_matrices(obj.name)
+        for f, what, ui, uo in ((M, "M", (), ("kg | kg m | kg m^2",)),
+                                (C, "C", ("rad/s",), ("kg/s | kg m/s | kg m^2/s",)),
+                                (G, "G", ("m/s^2",), ("N | N m",))):
+            out.append(EmittedFunction(
+                f"{obj.name}_{what}", _renamed(f, f"{p}{obj.name}_{what}"),
+                f"{what}_A of object {obj.name} ({', '.join(obj.bodies)}) in its frame (P-17)", ui, uo))
+    frames = [model.spec.contact.frame] if model.spec.contact else []
+    frames += [f.name for f in model.spec.frames if f.name not in frames]
+    for k, frame in enumerate(frames):
+        fk, jac = model.frame_functions(frame)
+        suffix = "" if k == 0 else f"_{frame}"
+        out.append(EmittedFunction(
+            "forward_kinematics" + suffix, _renamed(fk, f"{p}forward_kinematics{suffix}"),
+            f"Position p and rotation R (column-major) of frame {{{frame}}} in base coordinates",
+            (q_u,), ("m", "1")))
+        out.append(EmittedFunction(
+            "jacobian" + suffix, _renamed(jac, f"{p}jacobian{suffix}"),
+            f"Jacobian of frame {{{frame}}}: q̇ → [v; ω] in base axes (6 x n, column-major)",
+            (q_u,), ("m/rad | 1",)))
+    return out
