@@ -92,5 +92,5 @@ control:
     K: [2.0e4, 2.0e4, 2.0e4, 2.0e4, 2.0e4, 2.0e4]
     rho: 1.0e-4
   theta_bounds: {relative: 0.5, absolute: 1.0}
-  derivative: analytic
+  derivative: filtered        # d/dt V_r by a filtered difference of q̇_r
   jacobian_damping: 1.0e-3

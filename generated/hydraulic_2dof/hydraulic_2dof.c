@@ -32,9 +32,20 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_c0 CASADI_PREFIX(c0)
 #define casadi_c1 CASADI_PREFIX(c1)
+#define casadi_c10 CASADI_PREFIX(c10)
+#define casadi_c11 CASADI_PREFIX(c11)
+#define casadi_c12 CASADI_PREFIX(c12)
 #define casadi_c2 CASADI_PREFIX(c2)
+#define casadi_c3 CASADI_PREFIX(c3)
+#define casadi_c4 CASADI_PREFIX(c4)
+#define casadi_c5 CASADI_PREFIX(c5)
+#define casadi_c6 CASADI_PREFIX(c6)
+#define casadi_c7 CASADI_PREFIX(c7)
+#define casadi_c8 CASADI_PREFIX(c8)
+#define casadi_c9 CASADI_PREFIX(c9)
 #define casadi_clear CASADI_PREFIX(clear)
 #define casadi_copy CASADI_PREFIX(copy)
+#define casadi_dot CASADI_PREFIX(dot)
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f10 CASADI_PREFIX(f10)
@@ -42,7 +53,17 @@ extern "C" {
 #define casadi_f12 CASADI_PREFIX(f12)
 #define casadi_f13 CASADI_PREFIX(f13)
 #define casadi_f14 CASADI_PREFIX(f14)
+#define casadi_f15 CASADI_PREFIX(f15)
+#define casadi_f16 CASADI_PREFIX(f16)
+#define casadi_f17 CASADI_PREFIX(f17)
+#define casadi_f18 CASADI_PREFIX(f18)
+#define casadi_f19 CASADI_PREFIX(f19)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f20 CASADI_PREFIX(f20)
+#define casadi_f21 CASADI_PREFIX(f21)
+#define casadi_f22 CASADI_PREFIX(f22)
+#define casadi_f23 CASADI_PREFIX(f23)
+#define casadi_f24 CASADI_PREFIX(f24)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -50,14 +71,33 @@ extern "C" {
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_f8 CASADI_PREFIX(f8)
 #define casadi_f9 CASADI_PREFIX(f9)
+#define casadi_fill CASADI_PREFIX(fill)
+#define casadi_fmax CASADI_PREFIX(fmax)
+#define casadi_fmin CASADI_PREFIX(fmin)
+#define casadi_house CASADI_PREFIX(house)
+#define casadi_if_else CASADI_PREFIX(if_else)
 #define casadi_mtimes_dense CASADI_PREFIX(mtimes_dense)
+#define casadi_qr CASADI_PREFIX(qr)
+#define casadi_qr_colcomb CASADI_PREFIX(qr_colcomb)
+#define casadi_qr_mv CASADI_PREFIX(qr_mv)
+#define casadi_qr_singular CASADI_PREFIX(qr_singular)
+#define casadi_qr_solve CASADI_PREFIX(qr_solve)
+#define casadi_qr_trs CASADI_PREFIX(qr_trs)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
+#define casadi_s10 CASADI_PREFIX(s10)
+#define casadi_s11 CASADI_PREFIX(s11)
+#define casadi_s12 CASADI_PREFIX(s12)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_s6 CASADI_PREFIX(s6)
+#define casadi_s7 CASADI_PREFIX(s7)
+#define casadi_s8 CASADI_PREFIX(s8)
+#define casadi_s9 CASADI_PREFIX(s9)
+#define casadi_scal CASADI_PREFIX(scal)
+#define casadi_zeros CASADI_PREFIX(zeros)
 
 /* Symbol visibility in DLLs */
 #ifndef CASADI_SYMBOL_EXPORT
@@ -116,6 +156,216 @@ void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_int nco
   }
 }
 
+casadi_real casadi_if_else(casadi_real c, casadi_real x, casadi_real y) { return c!=0 ? x : y;}
+
+static void casadi_scal(casadi_int n, casadi_real alpha, casadi_real* x) {
+  (void)n; (void)alpha; (void)x;
+  casadi_int i;
+  if (!x) return;
+  for (i=0; i<n; ++i) *x++ *= alpha;
+}
+
+static casadi_real casadi_dot(casadi_int n, const casadi_real* x, const casadi_real* y) {
+  (void)n; (void)x; (void)y;
+  casadi_int i;
+  casadi_real r = 0;
+  for (i=0; i<n; ++i) r += *x++ * *y++;
+  return r;
+}
+
+static casadi_real casadi_house(casadi_real* v, casadi_real* beta, casadi_int nv) {
+  (void)v; (void)beta; (void)nv;
+  casadi_int i;
+  casadi_real v0, sigma, s, sigma_is_zero, v0_nonpos;
+  v0 = v[0];
+  sigma=0;
+  for (i=1; i<nv; ++i) sigma += v[i]*v[i];
+  s = sqrt(v0*v0 + sigma);
+  sigma_is_zero = sigma==0;
+  v0_nonpos = v0<=0;
+  v[0] = casadi_if_else(sigma_is_zero, 1,
+                 casadi_if_else(v0_nonpos, v0-s, -sigma/(v0+s)));
+  *beta = casadi_if_else(sigma_is_zero, 2*v0_nonpos, -1/(s*v[0]));
+  return s;
+}
+void casadi_qr(const casadi_int* sp_a, const casadi_real* nz_a, casadi_real* x,
+               const casadi_int* sp_v, casadi_real* nz_v, const casadi_int* sp_r, casadi_real* nz_r, casadi_real* beta,
+               const casadi_int* prinv, const casadi_int* pc) {
+   casadi_int ncol, nrow, r, c, k, k1;
+   casadi_real alpha;
+   const casadi_int *a_colind, *a_row, *v_colind, *v_row, *r_colind, *r_row;
+   ncol = sp_a[1];
+   a_colind=sp_a+2; a_row=sp_a+2+ncol+1;
+   nrow = sp_v[0];
+   v_colind=sp_v+2; v_row=sp_v+2+ncol+1;
+   r_colind=sp_r+2; r_row=sp_r+2+ncol+1;
+   for (r=0; r<nrow; ++r) x[r] = 0;
+   for (c=0; c<ncol; ++c) {
+     for (k=a_colind[pc[c]]; k<a_colind[pc[c]+1]; ++k) x[prinv[a_row[k]]] = nz_a[k];
+     for (k=r_colind[c]; k<r_colind[c+1] && (r=r_row[k])<c; ++k) {
+       alpha = 0;
+       for (k1=v_colind[r]; k1<v_colind[r+1]; ++k1) alpha += nz_v[k1]*x[v_row[k1]];
+       alpha *= beta[r];
+       for (k1=v_colind[r]; k1<v_colind[r+1]; ++k1) x[v_row[k1]] -= alpha*nz_v[k1];
+       *nz_r++ = x[r];
+       x[r] = 0;
+     }
+     for (k=v_colind[c]; k<v_colind[c+1]; ++k) {
+       nz_v[k] = x[v_row[k]];
+       x[v_row[k]] = 0;
+     }
+     *nz_r++ = casadi_house(nz_v + v_colind[c], beta + c, v_colind[c+1] - v_colind[c]);
+   }
+ }
+void casadi_qr_mv(const casadi_int* sp_v, const casadi_real* v, const casadi_real* beta, casadi_real* x,
+                  casadi_int tr) {
+  casadi_int ncol, c, c1, k;
+  casadi_real alpha;
+  const casadi_int *colind, *row;
+  ncol=sp_v[1];
+  colind=sp_v+2; row=sp_v+2+ncol+1;
+  for (c1=0; c1<ncol; ++c1) {
+    c = tr ? c1 : ncol-1-c1;
+    alpha=0;
+    for (k=colind[c]; k<colind[c+1]; ++k) alpha += v[k]*x[row[k]];
+    alpha *= beta[c];
+    for (k=colind[c]; k<colind[c+1]; ++k) x[row[k]] -= alpha*v[k];
+  }
+}
+static void casadi_qr_trs(const casadi_int* sp_r, const casadi_real* nz_r, casadi_real* x, casadi_int tr) {
+  (void)sp_r; (void)nz_r; (void)x; (void)tr;
+  casadi_int ncol, r, c, k;
+  const casadi_int *colind, *row;
+  ncol=sp_r[1];
+  colind=sp_r+2; row=sp_r+2+ncol+1;
+  if (tr) {
+    for (c=0; c<ncol; ++c) {
+      for (k=colind[c]; k<colind[c+1]; ++k) {
+        r = row[k];
+        if (r==c) {
+          x[c] /= nz_r[k];
+        } else {
+          x[c] -= nz_r[k]*x[r];
+        }
+      }
+    }
+  } else {
+    for (c=ncol-1; c>=0; --c) {
+      for (k=colind[c+1]-1; k>=colind[c]; --k) {
+        r=row[k];
+        if (r==c) {
+          x[r] /= nz_r[k];
+        } else {
+          x[r] -= nz_r[k]*x[c];
+        }
+      }
+    }
+  }
+}
+void casadi_qr_solve(casadi_real* x, casadi_int nrhs, casadi_int tr,
+                     const casadi_int* sp_v, const casadi_real* v, const casadi_int* sp_r, const casadi_real* r,
+                     const casadi_real* beta, const casadi_int* prinv, const casadi_int* pc, casadi_real* w) {
+  casadi_int k, c, nrow_ext, ncol;
+  nrow_ext = sp_v[0]; ncol = sp_v[1];
+  for (k=0; k<nrhs; ++k) {
+    if (tr) {
+      for (c=0; c<ncol; ++c) w[c] = x[pc[c]];
+      casadi_qr_trs(sp_r, r, w, 1);
+      casadi_qr_mv(sp_v, v, beta, w, 0);
+      for (c=0; c<ncol; ++c) x[c] = w[prinv[c]];
+    } else {
+      for (c=0; c<nrow_ext; ++c) w[c] = 0;
+      for (c=0; c<ncol; ++c) w[prinv[c]] = x[c];
+      casadi_qr_mv(sp_v, v, beta, w, 1);
+      casadi_qr_trs(sp_r, r, w, 0);
+      for (c=0; c<ncol; ++c) x[pc[c]] = w[c];
+    }
+    x += ncol;
+  }
+}
+casadi_int casadi_qr_singular(casadi_real* rmin, casadi_int* irmin, const casadi_real* nz_r,
+                             const casadi_int* sp_r, const casadi_int* pc, casadi_real eps) {
+  casadi_real rd, rd_min;
+  casadi_int ncol, c, nullity;
+  const casadi_int* r_colind;
+  nullity = 0;
+  rd_min = 0;
+  ncol = sp_r[1];
+  r_colind = sp_r + 2;
+  for (c=0; c<ncol; ++c) {
+    rd = fabs(nz_r[r_colind[c+1]-1]);
+    if (rd<eps) nullity++;
+    if (c==0 || rd < rd_min) {
+      rd_min = rd;
+      if (rmin) *rmin = rd;
+      if (irmin) *irmin = pc[c];
+    }
+  }
+  return nullity;
+}
+void casadi_qr_colcomb(casadi_real* v, const casadi_real* nz_r, const casadi_int* sp_r,
+                       const casadi_int* pc, casadi_real eps, casadi_int ind) {
+  casadi_int ncol, r, c, k;
+  const casadi_int *r_colind, *r_row;
+  ncol = sp_r[1];
+  r_colind = sp_r + 2;
+  r_row = r_colind + ncol + 1;
+  for (c=0; c<ncol; ++c) {
+    if (fabs(nz_r[r_colind[c+1]-1])<eps && 0==ind--) {
+      ind = c;
+      break;
+    }
+  }
+  casadi_clear(v, ncol);
+  v[pc[ind]] = 1.;
+  for (k=r_colind[ind]; k<r_colind[ind+1]-1; ++k) {
+    v[pc[r_row[k]]] = -nz_r[k];
+  }
+  for (c=ind-1; c>=0; --c) {
+    for (k=r_colind[c+1]-1; k>=r_colind[c]; --k) {
+      r=r_row[k];
+      if (r==c) {
+        if (fabs(nz_r[k])<eps) {
+          v[pc[r]] = 0;
+        } else {
+          v[pc[r]] /= nz_r[k];
+        }
+      } else {
+        v[pc[r]] -= nz_r[k]*v[pc[c]];
+      }
+    }
+  }
+  casadi_scal(ncol, 1./sqrt(casadi_dot(ncol, v, v)), v);
+}
+
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+  (void)x; (void)y;
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>y ? x : y;
+#else
+  return fmax(x, y);
+#endif
+}
+
+static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
+  (void)x; (void)y;
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x<y ? x : y;
+#else
+  return fmin(x, y);
+#endif
+}
+
+static void casadi_fill(casadi_real* x, casadi_int n, casadi_real alpha) {
+  (void)x; (void)n; (void)alpha;
+  casadi_int i;
+  if (x) {
+    for (i=0; i<n; ++i) *x++ = alpha;
+  }
+}
+
 /* Configuration this file was compiled with */
 CASADI_SYMBOL_EXPORT void hydraulic_2dof_casadi_version(int* major, int* minor, int* patch) {
   (void)major; (void)minor; (void)patch;
@@ -133,6 +383,14 @@ static const casadi_int casadi_s3[3] = {6, 13, 1};
 static const casadi_int casadi_s4[3] = {6, 6, 1};
 static const casadi_int casadi_s5[3] = {3, 3, 1};
 static const casadi_int casadi_s6[3] = {6, 2, 1};
+static const casadi_int casadi_s7[2] = {0, 1};
+static const casadi_int casadi_s8[9] = 
+  {2, 2, 0, 2, 4, 0, 1, 0,
+  1};
+static const casadi_int casadi_s9[8] = {2, 2, 0, 2, 3, 0, 1, 1};
+static const casadi_int casadi_s10[8] = {2, 2, 0, 1, 3, 0, 0, 1};
+static const casadi_int casadi_s11[3] = {50, 1, 1};
+static const casadi_int casadi_s12[3] = {1, 1, 1};
 
 static const casadi_real casadi_c0[3] = {0., -9.8100000000000005e+00, 0.};
 static const casadi_real casadi_c1[13] = 
@@ -141,6 +399,32 @@ static const casadi_real casadi_c1[13] =
 static const casadi_real casadi_c2[13] = 
   {510., 788., 0., 0., 1.2175372549019608e+03, 0., 0., 0.,
   0., 0., 7.3999999999999995e+00, 3.5462745098039221e+01, 3.5462745098039221e+01};
+static const casadi_real casadi_c3[4] = {9.9999999999999995e-07, 0., 0., 9.9999999999999995e-07};
+static const casadi_real casadi_c4[13] = 
+  {121., 97., 7., 1., 7.7800000000000011e+01, 1.3000000000000000e+00, 1., 5.8000000000000007e+00,
+  1., 1., 1.8999999999999999e+00, 2.6650000000000002e+01, 2.6650000000000002e+01};
+static const casadi_real casadi_c5[13] = 
+  {39., 31., 1., -1., 2.4600000000000001e+01, -9.0000000000000013e-01, -1., 6.0000000000000009e-01,
+  -1., -1., -7.0000000000000007e-01, 7.5500000000000007e+00, 7.5500000000000007e+00};
+static const casadi_real casadi_c6[4] = {10., 0., 0., 5.};
+static const casadi_real casadi_c7[4] = {1.0000000000000001e-05, 0., 0., 4.5454545454545455e-04};
+static const casadi_real casadi_c8[13] = 
+  {766., 1183., 1., 1., 1.8273058823529411e+03, 1., 1., 1.,
+  1., 1., 1.2099999999999998e+01, 5.4194117647058832e+01, 5.4194117647058832e+01};
+static const casadi_real casadi_c9[13] = 
+  {254., 393., -1., -1., 6.0776862745098038e+02, -1., -1., -1.,
+  -1., -1., 2.7000000000000002e+00, 1.6731372549019611e+01, 1.6731372549019611e+01};
+static const casadi_real casadi_c10[36] = 
+  {20000., 0., 0., 0., 0., 0., 0., 20000.,
+  0., 0., 0., 0., 0., 0., 20000., 0.,
+  0., 0., 0., 0., 0., 20000., 0., 0.,
+  0., 0., 0., 0., 20000., 0., 0., 0.,
+  0., 0., 0., 20000.};
+static const casadi_real casadi_c11[6] = {1., 0., 0., 0., 1., 0.};
+static const casadi_real casadi_c12[3] = {1.6000000000000001e+00, 0., 0.};
+
+static const casadi_real casadi_zeros[50] = 
+  {0.};
 
 /* lift_forward:(PV_r[6],PdV_r[6],Pg[3],q,dq,dq_r,ddq_r)->(BV_r[6],BdV_r[6],Bg[3]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -2257,6 +2541,1393 @@ CASADI_SYMBOL_EXPORT int hydraulic_2dof_jacobian_work_bytes(casadi_int *sz_arg, 
   return 0;
 }
 
+/* jacobian_G:(q[2])->(J[6x2,10nz]) */
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
+  a00=1.6000000000000001e+00;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=sin(a01);
+  a03=(a00*a02);
+  a04=1.;
+  a05=arg[0]? arg[0][1] : 0;
+  a06=cos(a05);
+  a06=(a04-a06);
+  a06=(a04-a06);
+  a07=(a06*a02);
+  a08=sin(a05);
+  a09=cos(a01);
+  a10=(a08*a09);
+  a07=(a07+a10);
+  a07=(a00*a07);
+  a03=(a03+a07);
+  a03=(-a03);
+  if (res[0]!=0) res[0][0]=a03;
+  a03=(a00*a09);
+  a06=(a06*a09);
+  a08=(a08*a02);
+  a06=(a06-a08);
+  a06=(a00*a06);
+  a03=(a03+a06);
+  if (res[0]!=0) res[0][1]=a03;
+  a03=0.;
+  if (res[0]!=0) res[0][2]=a03;
+  if (res[0]!=0) res[0][3]=a03;
+  if (res[0]!=0) res[0][4]=a04;
+  a06=cos(a01);
+  a06=(a04-a06);
+  a08=(a04-a06);
+  a02=sin(a05);
+  a08=(a08*a02);
+  a01=sin(a01);
+  a05=cos(a05);
+  a09=(a01*a05);
+  a08=(a08+a09);
+  a08=(a00*a08);
+  a08=(-a08);
+  if (res[0]!=0) res[0][5]=a08;
+  a06=(a04-a06);
+  a06=(a06*a05);
+  a01=(a01*a02);
+  a06=(a06-a01);
+  a00=(a00*a06);
+  if (res[0]!=0) res[0][6]=a00;
+  if (res[0]!=0) res[0][7]=a03;
+  if (res[0]!=0) res[0][8]=a03;
+  if (res[0]!=0) res[0][9]=a04;
+  return 0;
+}
+
+/* forward_kinematics_G:(q[2])->(p[3],R[3x3]) */
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
+  a00=1.6000000000000001e+00;
+  a01=1.;
+  a02=arg[0]? arg[0][0] : 0;
+  a03=cos(a02);
+  a03=(a01-a03);
+  a04=(a01-a03);
+  a05=(a00*a04);
+  a06=arg[0]? arg[0][1] : 0;
+  a07=cos(a06);
+  a07=(a01-a07);
+  a08=(a01-a07);
+  a09=(a04*a08);
+  a02=sin(a02);
+  a06=sin(a06);
+  a10=(a02*a06);
+  a09=(a09-a10);
+  a10=(a00*a09);
+  a05=(a05+a10);
+  if (res[0]!=0) res[0][0]=a05;
+  a05=(a00*a02);
+  a08=(a02*a08);
+  a03=(a01-a03);
+  a10=(a03*a06);
+  a08=(a08+a10);
+  a00=(a00*a08);
+  a05=(a05+a00);
+  if (res[0]!=0) res[0][1]=a05;
+  a05=0.;
+  if (res[0]!=0) res[0][2]=a05;
+  if (res[1]!=0) res[1][0]=a09;
+  if (res[1]!=0) res[1][1]=a08;
+  if (res[1]!=0) res[1][2]=a05;
+  a04=(a04*a06);
+  a07=(a01-a07);
+  a08=(a02*a07);
+  a04=(a04+a08);
+  a04=(-a04);
+  if (res[1]!=0) res[1][3]=a04;
+  a03=(a03*a07);
+  a02=(a02*a06);
+  a03=(a03-a02);
+  if (res[1]!=0) res[1][4]=a03;
+  if (res[1]!=0) res[1][5]=a05;
+  if (res[1]!=0) res[1][6]=a05;
+  if (res[1]!=0) res[1][7]=a05;
+  if (res[1]!=0) res[1][8]=a01;
+  return 0;
+}
+
+/* inverse_dynamics:(q[2],dq[2],ddq[2])->(tau[2]) */
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_int i;
+  casadi_real **res1=res+1, *rr, *w00=w+21, *w01=w+27, *w02=w+33, *w03=w+39, *w04=w+42, w05, *w06=w+44, w07, w08, *w09=w+46;
+  casadi_real w10, *w11=w+48, *w12=w+54, *w13=w+60, *w14=w+63, *w16=w+141;
+  const casadi_real **arg1=arg+3, *cs, *wr15;
+  casadi_clear(w00, 6);
+  casadi_clear(w01, 6);
+  casadi_clear(w02, 6);
+  casadi_copy(casadi_c0, 3, w03);
+  casadi_copy(arg[0], 2, w04);
+  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
+  casadi_copy(arg[1], 2, w06);
+  for (rr=(&w07), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
+  for (rr=(&w08), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
+  casadi_copy(arg[2], 2, w09);
+  for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w01;
+  arg1[1]=w02;
+  arg1[2]=w03;
+  arg1[3]=(&w05);
+  arg1[4]=(&w07);
+  arg1[5]=(&w08);
+  arg1[6]=(&w10);
+  res1[0]=w11;
+  res1[1]=w12;
+  res1[2]=w13;
+  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
+  for (rr=w03, cs=w11+3; cs!=w11+6; cs+=1) *rr++ = *cs;
+  arg1[0]=w03;
+  arg1[1]=w11;
+  arg1[2]=w12;
+  arg1[3]=w13;
+  res1[0]=w14;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
+  wr15 = casadi_c1;
+  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w00, 0);
+  casadi_clear(w01, 6);
+  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w07), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w08), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w11;
+  arg1[1]=w12;
+  arg1[2]=w13;
+  arg1[3]=(&w05);
+  arg1[4]=(&w07);
+  arg1[5]=(&w08);
+  arg1[6]=(&w10);
+  res1[0]=w02;
+  res1[1]=w16;
+  res1[2]=w03;
+  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
+  for (rr=w13, cs=w02+3; cs!=w02+6; cs+=1) *rr++ = *cs;
+  arg1[0]=w13;
+  arg1[1]=w02;
+  arg1[2]=w16;
+  arg1[3]=w03;
+  res1[0]=w14;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
+  wr15 = casadi_c2;
+  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w01, 0);
+  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w01;
+  arg1[1]=(&w05);
+  res1[0]=w02;
+  res1[1]=(&w07);
+  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w00, cs=w02; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w00;
+  arg1[1]=(&w05);
+  res1[0]=0;
+  res1[1]=(&w08);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][0] = w08;
+  if (res[0]) res[0][1] = w07;
+  return 0;
+}
+
+/* hydraulic_2dof_contact_force_estimate:(q[2],pa[2],pb[2])->(f[2]) */
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_int i, j;
+  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+164, *w01=w+166, *w02=w+168, *w03=w+178, w04, w05;
+  casadi_real w06, w07, w08, *w09=w+182, *w10=w+184, w11, *w12=w+186, *w13=w+188, *w14=w+190, *w15=w+194, *w16=w+198;
+  const casadi_real **arg1=arg+3, *cs, *ct, *ss;
+  casadi_clear(w00, 2);
+  casadi_copy(arg[0], 2, w01);
+  arg1[0]=w01;
+  res1[0]=w02;
+  if (casadi_f16(arg1, res1, iw, w, 0)) return 1;
+  for (rr=w03, cs=w02+0; cs!=w02+10; cs+=5) for (ct=cs+0; ct!=cs+2; ct+=1) *rr++ = *ct;
+  w04 = -3.7863199999999997e-01;
+  w05 = 2.0499999999999998e+00;
+  for (rr=(&w06), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
+  w05 -= w06;
+  w05 = sin( w05 );
+  w04 *= w05;
+  w05 = 1.1554249999999997e+00;
+  w07 = 7.5726399999999994e-01;
+  w08 = 2.0499999999999998e+00;
+  w08 -= w06;
+  w08 = cos( w08 );
+  w07 *= w08;
+  w05 += w07;
+  w05 = sqrt( w05 );
+  w04 /= w05;
+  w05 = 5.0265482457436689e-03;
+  casadi_copy(arg[1], 2, w09);
+  for (rr=(&w07), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
+  w05 *= w07;
+  w07 = 3.4361169648638367e-03;
+  casadi_copy(arg[2], 2, w10);
+  for (rr=(&w08), cs=w10+0; cs!=w10+1; cs+=1) *rr++ = *cs;
+  w07 *= w08;
+  w05 -= w07;
+  w04 *= w05;
+  w04 = (- w04 );
+  w05 = -3.4978799999999999e-01;
+  w07 = -2.0000000000000001e-01;
+  for (rr=(&w08), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
+  w07 -= w08;
+  w07 = sin( w07 );
+  w05 *= w07;
+  w07 = 1.3769049999999996e+00;
+  w06 = 6.9957599999999998e-01;
+  w11 = -2.0000000000000001e-01;
+  w11 -= w08;
+  w11 = cos( w11 );
+  w06 *= w11;
+  w07 += w06;
+  w07 = sqrt( w07 );
+  w05 /= w07;
+  w07 = 5.0265482457436689e-03;
+  for (rr=(&w06), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
+  w07 *= w06;
+  w06 = 3.4361169648638367e-03;
+  for (rr=(&w11), cs=w10+1; cs!=w10+2; cs+=1) *rr++ = *cs;
+  w06 *= w11;
+  w07 -= w06;
+  w05 *= w07;
+  w05 = (- w05 );
+  rr=w10;
+  *rr++ = w04;
+  *rr++ = w05;
+  casadi_clear(w09, 2);
+  casadi_clear(w12, 2);
+  arg1[0]=w01;
+  arg1[1]=w09;
+  arg1[2]=w12;
+  res1[0]=w13;
+  if (casadi_f19(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w10, cs=w13; i<2; ++i) (*rr++) -= (*cs++);
+  casadi_mtimes_dense(w03, 2, 2, w10, 1, w00, 0);
+  casadi_copy(casadi_c3, 4, w14);
+  casadi_clear(w15, 4);
+  for (i=0, rr=w16, cs=w03; i<2; ++i) for (j=0; j<2; ++j) rr[i+j*2] = *cs++;
+  casadi_mtimes_dense(w03, 2, 2, w16, 2, w15, 0);
+  for (i=0, rr=w14, cs=w15; i<4; ++i) (*rr++) += (*cs++);
+  rr = w00;
+  ss = w14;
+  qr_v = w;
+  qr_r = w+3;
+  qr_beta = w+6;
+  qr_w = w+8;
+  casadi_qr(casadi_s8, ss, qr_w, casadi_s9, qr_v, casadi_s10, qr_r, qr_beta, casadi_s7, casadi_s7);
+  casadi_qr_solve(rr, 1, 0, casadi_s9, qr_v, casadi_s10, qr_r, qr_beta, casadi_s7, casadi_s7, qr_w);
+  casadi_copy(w00, 2, res[0]);
+  return 0;
+}
+
+/* forward_kinematics_obj:(q[2])->(p[3],R[3x3]) */
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
+  a0=1.6000000000000001e+00;
+  a1=1.;
+  a2=arg[0]? arg[0][0] : 0;
+  a3=cos(a2);
+  a3=(a1-a3);
+  a4=(a1-a3);
+  a5=(a0*a4);
+  if (res[0]!=0) res[0][0]=a5;
+  a2=sin(a2);
+  a0=(a0*a2);
+  if (res[0]!=0) res[0][1]=a0;
+  a0=0.;
+  if (res[0]!=0) res[0][2]=a0;
+  a5=arg[0]? arg[0][1] : 0;
+  a6=cos(a5);
+  a6=(a1-a6);
+  a7=(a1-a6);
+  a8=(a4*a7);
+  a5=sin(a5);
+  a9=(a2*a5);
+  a8=(a8-a9);
+  if (res[1]!=0) res[1][0]=a8;
+  a7=(a2*a7);
+  a3=(a1-a3);
+  a8=(a3*a5);
+  a7=(a7+a8);
+  if (res[1]!=0) res[1][1]=a7;
+  if (res[1]!=0) res[1][2]=a0;
+  a4=(a4*a5);
+  a6=(a1-a6);
+  a7=(a2*a6);
+  a4=(a4+a7);
+  a4=(-a4);
+  if (res[1]!=0) res[1][3]=a4;
+  a3=(a3*a6);
+  a2=(a2*a5);
+  a3=(a3-a2);
+  if (res[1]!=0) res[1][4]=a3;
+  if (res[1]!=0) res[1][5]=a0;
+  if (res[1]!=0) res[1][6]=a0;
+  if (res[1]!=0) res[1][7]=a0;
+  if (res[1]!=0) res[1][8]=a1;
+  return 0;
+}
+
+/* hydraulic_2dof_lift_cylinder_control:(theta_f[2],theta_d[4],f_pr_prev,df_pr_prev,x,dx,dx_r,f_cr,pa,pb)->(u,theta_f_next[2],theta_d_next[4],f_pr,df_pr,f_p) */
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
+  a00=5.6808360587773432e-01;
+  a01=arg[3]? arg[3][0] : 0;
+  a00=(a00*a01);
+  a01=4.3191639412226568e-01;
+  a02=arg[7]? arg[7][0] : 0;
+  a03=arg[6]? arg[6][0] : 0;
+  a04=1.0000000000000000e-03;
+  a04=(a03/a04);
+  a04=tanh(a04);
+  a05=arg[0]? arg[0][0] : 0;
+  a04=(a04*a05);
+  a06=arg[0]? arg[0][1] : 0;
+  a07=(a03*a06);
+  a04=(a04+a07);
+  a02=(a02+a04);
+  a04=arg[2]? arg[2][0] : 0;
+  a04=(a02-a04);
+  a01=(a01*a04);
+  a04=3.0000000000000001e-03;
+  a01=(a01/a04);
+  a00=(a00+a01);
+  a01=arg[1]? arg[1][0] : 0;
+  a07=(a00*a01);
+  a08=arg[5]? arg[5][0] : 0;
+  a09=5.9683103659460757e-01;
+  a10=arg[4]? arg[4][0] : 0;
+  a09=(a09+a10);
+  a11=(a08/a09);
+  a12=arg[1]? arg[1][1] : 0;
+  a11=(a11*a12);
+  a07=(a07+a11);
+  a11=1.4630785449612542e+00;
+  a11=(a11-a10);
+  a13=(a08/a11);
+  a14=arg[1]? arg[1][2] : 0;
+  a13=(a13*a14);
+  a07=(a07+a13);
+  a13=3.5578362175947277e-05;
+  a15=arg[8]? arg[8][0] : 0;
+  a16=arg[9]? arg[9][0] : 0;
+  a17=(a15-a16);
+  a13=(a13*a17);
+  a17=5.0265482457436689e-03;
+  a18=(a17*a10);
+  a18=(a04+a18);
+  a19=3.4361169648638367e-03;
+  a20=5.8999999999999997e-01;
+  a20=(a20-a10);
+  a20=(a19*a20);
+  a04=(a04+a20);
+  a18=(a18*a04);
+  a13=(a13/a18);
+  a18=arg[1]? arg[1][3] : 0;
+  a13=(a13*a18);
+  a07=(a07+a13);
+  a13=2.0000000000000000e-03;
+  a03=(a03-a08);
+  a13=(a13*a03);
+  a07=(a07+a13);
+  a13=2.0000000000000001e-09;
+  a17=(a17*a15);
+  a19=(a19*a16);
+  a17=(a17-a19);
+  a19=(a02-a17);
+  a13=(a13*a19);
+  a07=(a07+a13);
+  a13=0.;
+  a19=(a13<=a07);
+  a03=8.8999999999999995e-07;
+  a08=19000000.;
+  a04=(a08-a15);
+  a20=10000.;
+  a04=casadi_fmax(a04,a20);
+  a04=sqrt(a04);
+  a04=(a03*a04);
+  a04=(a04/a09);
+  a10=1000000.;
+  a21=(a16-a10);
+  a21=casadi_fmax(a21,a20);
+  a21=sqrt(a21);
+  a21=(a03*a21);
+  a21=(a21/a11);
+  a04=(a04+a21);
+  a04=(a19?a04:0);
+  a19=(!a19);
+  a08=(a08-a16);
+  a08=casadi_fmax(a08,a20);
+  a08=sqrt(a08);
+  a08=(a03*a08);
+  a08=(a08/a11);
+  a15=(a15-a10);
+  a15=casadi_fmax(a15,a20);
+  a15=sqrt(a15);
+  a03=(a03*a15);
+  a03=(a03/a09);
+  a08=(a08+a03);
+  a19=(a19?a08:0);
+  a04=(a04+a19);
+  a07=(a07/a04);
+  a04=-1.;
+  a07=casadi_fmax(a07,a04);
+  a04=1.;
+  a07=casadi_fmin(a07,a04);
+  if (res[0]!=0) res[0][0]=a07;
+  a05=casadi_fmax(a05,a13);
+  a07=9.5504416669129714e+03;
+  a05=casadi_fmin(a05,a07);
+  if (res[1]!=0) res[1][0]=a05;
+  a06=casadi_fmax(a06,a13);
+  a13=9.5504416669129714e+04;
+  a06=casadi_fmin(a06,a13);
+  if (res[1]!=0) res[1][1]=a06;
+  a06=6.2500000000000001e-10;
+  a01=casadi_fmax(a01,a06);
+  a06=1.8750000000000002e-09;
+  a01=casadi_fmin(a01,a06);
+  if (res[2]!=0) res[2][0]=a01;
+  a01=2.5132741228718345e-03;
+  a12=casadi_fmax(a12,a01);
+  a01=7.5398223686155034e-03;
+  a12=casadi_fmin(a12,a01);
+  if (res[2]!=0) res[2][1]=a12;
+  a12=1.7180584824319184e-03;
+  a14=casadi_fmax(a14,a12);
+  a12=5.1541754472957547e-03;
+  a14=casadi_fmin(a14,a12);
+  if (res[2]!=0) res[2][2]=a14;
+  a14=5.0000000000000002e-14;
+  a18=casadi_fmax(a18,a14);
+  a14=1.5000000000000002e-13;
+  a18=casadi_fmin(a18,a14);
+  if (res[2]!=0) res[2][3]=a18;
+  if (res[3]!=0) res[3][0]=a02;
+  if (res[4]!=0) res[4][0]=a00;
+  if (res[5]!=0) res[5][0]=a17;
+  return 0;
+}
+
+/* hydraulic_2dof_tilt_cylinder_control:(theta_f[2],theta_d[4],f_pr_prev,df_pr_prev,x,dx,dx_r,f_cr,pa,pb)->(u,theta_f_next[2],theta_d_next[4],f_pr,df_pr,f_p) */
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
+  a00=5.6808360587773432e-01;
+  a01=arg[3]? arg[3][0] : 0;
+  a00=(a00*a01);
+  a01=4.3191639412226568e-01;
+  a02=arg[7]? arg[7][0] : 0;
+  a03=arg[6]? arg[6][0] : 0;
+  a04=1.0000000000000000e-03;
+  a04=(a03/a04);
+  a04=tanh(a04);
+  a05=arg[0]? arg[0][0] : 0;
+  a04=(a04*a05);
+  a06=arg[0]? arg[0][1] : 0;
+  a07=(a03*a06);
+  a04=(a04+a07);
+  a02=(a02+a04);
+  a04=arg[2]? arg[2][0] : 0;
+  a04=(a02-a04);
+  a01=(a01*a04);
+  a04=3.0000000000000001e-03;
+  a01=(a01/a04);
+  a00=(a00+a01);
+  a01=arg[1]? arg[1][0] : 0;
+  a04=(a00*a01);
+  a07=arg[5]? arg[5][0] : 0;
+  a08=7.9577471545947676e-01;
+  a09=arg[4]? arg[4][0] : 0;
+  a08=(a08+a09);
+  a10=(a07/a08);
+  a11=arg[1]? arg[1][1] : 0;
+  a10=(a10*a11);
+  a04=(a04+a10);
+  a10=1.7541047266150058e+00;
+  a10=(a10-a09);
+  a12=(a07/a10);
+  a13=arg[1]? arg[1][2] : 0;
+  a12=(a12*a13);
+  a04=(a04+a12);
+  a12=4.4041027386554783e-05;
+  a14=arg[8]? arg[8][0] : 0;
+  a15=arg[9]? arg[9][0] : 0;
+  a16=(a14-a15);
+  a12=(a12*a16);
+  a16=4.0000000000000001e-03;
+  a17=5.0265482457436689e-03;
+  a18=(a17*a09);
+  a18=(a16+a18);
+  a19=3.4361169648638367e-03;
+  a20=5.8999999999999997e-01;
+  a20=(a20-a09);
+  a20=(a19*a20);
+  a16=(a16+a20);
+  a18=(a18*a16);
+  a12=(a12/a18);
+  a18=arg[1]? arg[1][3] : 0;
+  a12=(a12*a18);
+  a04=(a04+a12);
+  a12=2.0000000000000000e-03;
+  a03=(a03-a07);
+  a12=(a12*a03);
+  a04=(a04+a12);
+  a12=2.0000000000000001e-09;
+  a17=(a17*a14);
+  a19=(a19*a15);
+  a17=(a17-a19);
+  a19=(a02-a17);
+  a12=(a12*a19);
+  a04=(a04+a12);
+  a12=0.;
+  a19=(a12<=a04);
+  a03=8.8999999999999995e-07;
+  a07=19000000.;
+  a16=(a07-a14);
+  a20=10000.;
+  a16=casadi_fmax(a16,a20);
+  a16=sqrt(a16);
+  a16=(a03*a16);
+  a16=(a16/a08);
+  a09=1000000.;
+  a21=(a15-a09);
+  a21=casadi_fmax(a21,a20);
+  a21=sqrt(a21);
+  a21=(a03*a21);
+  a21=(a21/a10);
+  a16=(a16+a21);
+  a16=(a19?a16:0);
+  a19=(!a19);
+  a07=(a07-a15);
+  a07=casadi_fmax(a07,a20);
+  a07=sqrt(a07);
+  a07=(a03*a07);
+  a07=(a07/a10);
+  a14=(a14-a09);
+  a14=casadi_fmax(a14,a20);
+  a14=sqrt(a14);
+  a03=(a03*a14);
+  a03=(a03/a08);
+  a07=(a07+a03);
+  a19=(a19?a07:0);
+  a16=(a16+a19);
+  a04=(a04/a16);
+  a16=-1.;
+  a04=casadi_fmax(a04,a16);
+  a16=1.;
+  a04=casadi_fmin(a04,a16);
+  if (res[0]!=0) res[0][0]=a04;
+  a05=casadi_fmax(a05,a12);
+  a04=9.5504416669129714e+03;
+  a05=casadi_fmin(a05,a04);
+  if (res[1]!=0) res[1][0]=a05;
+  a06=casadi_fmax(a06,a12);
+  a12=9.5504416669129714e+04;
+  a06=casadi_fmin(a06,a12);
+  if (res[1]!=0) res[1][1]=a06;
+  a06=6.2500000000000001e-10;
+  a01=casadi_fmax(a01,a06);
+  a06=1.8750000000000002e-09;
+  a01=casadi_fmin(a01,a06);
+  if (res[2]!=0) res[2][0]=a01;
+  a01=2.5132741228718345e-03;
+  a11=casadi_fmax(a11,a01);
+  a01=7.5398223686155034e-03;
+  a11=casadi_fmin(a11,a01);
+  if (res[2]!=0) res[2][1]=a11;
+  a11=1.7180584824319184e-03;
+  a13=casadi_fmax(a13,a11);
+  a11=5.1541754472957547e-03;
+  a13=casadi_fmin(a13,a11);
+  if (res[2]!=0) res[2][2]=a13;
+  a13=5.0000000000000002e-14;
+  a18=casadi_fmax(a18,a13);
+  a13=1.5000000000000002e-13;
+  a18=casadi_fmin(a18,a13);
+  if (res[2]!=0) res[2][3]=a18;
+  if (res[3]!=0) res[3][0]=a02;
+  if (res[4]!=0) res[4][0]=a00;
+  if (res[5]!=0) res[5][0]=a17;
+  return 0;
+}
+
+/* hydraulic_2dof_controller_step:(state[50],chi_d[2],dchi_d[2],ddchi_d[2],f_d[2],q[2],dq[2],pa[2],pb[2],f_contact[2])->(state_next[50],u[2],tau_r[2],dq_r[2],dchi_r[2],f_contact_used[2],f_cr[2],f_pr[2],p_G,vcp_velocity_error[6x2],vcp_required_force[6x2],chi[2],dchi[2]) */
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_int i, j;
+  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+13, *rr, *w00=w+208, *w01=w+221, *w04=w+234, *w05=w+247, *w06=w+260, *w07=w+266;
+  casadi_real *w08=w+272, *w09=w+275, w10, *w11=w+277, w12, w13, w14, *w15=w+279, *w16=w+285, *w17=w+291, *w18=w+294, *w19=w+297;
+  casadi_real *w20=w+299, *w21=w+309, *w22=w+313, *w23=w+317, *w24=w+319, *w25=w+321, *w26=w+325, *w27=w+327, *w28=w+330, *w29=w+332, *w30=w+334, *w31=w+336;
+  casadi_real *w32=w+338, *w33=w+340, *w34=w+344, *w35=w+348, *w36=w+354, *w37=w+360, *w38=w+438, *w39=w+516, *w40=w+529, *w41=w+535, w42, w43;
+  casadi_real w44, w45, *w46=w+613, *w48=w+619, *w49=w+628, w50, w51, w52, w53, w54, *w55=w+637, w56;
+  casadi_real w57, w58;
+  const casadi_real **arg1=arg+10, *cr, *cs, *ct, *ss, *wr00, *wr01, *wr02, *wr03, *wr04, *wr22, *wr24;
+  const casadi_real *wr25, *wr32, *wr47, *wr55;
+  wr00 = casadi_c4;
+  wr01 = casadi_c5;
+  wr02 = arg[0] ? arg[0] : casadi_zeros;
+  wr03 = wr02+0;
+  casadi_fill(w04, 13, 3.0000000000000004e-07);
+  casadi_clear(w05, 13);
+  casadi_clear(w06, 6);
+  casadi_clear(w07, 6);
+  casadi_copy(casadi_c0, 3, w08);
+  casadi_copy(arg[5], 2, w09);
+  for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
+  casadi_copy(arg[6], 2, w11);
+  for (rr=(&w12), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
+  for (rr=(&w13), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
+  w14 = 0.;
+  arg1[0]=w06;
+  arg1[1]=w07;
+  arg1[2]=w08;
+  arg1[3]=(&w10);
+  arg1[4]=(&w12);
+  arg1[5]=(&w13);
+  arg1[6]=(&w14);
+  res1[0]=w15;
+  res1[1]=w16;
+  res1[2]=w17;
+  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
+  for (rr=w08, cs=w15+3; cs!=w15+6; cs+=1) *rr++ = *cs;
+  casadi_clear(w06, 6);
+  casadi_clear(w07, 6);
+  casadi_copy(casadi_c0, 3, w18);
+  for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
+  for (rr=(&w12), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
+  casadi_clear(w19, 2);
+  arg1[0]=w09;
+  res1[0]=w20;
+  if (casadi_f16(arg1, res1, iw, w, 0)) return 1;
+  for (rr=w21, cs=w20+0; cs!=w20+10; cs+=5) for (ct=cs+0; ct!=cs+2; ct+=1) *rr++ = *ct;
+  for (i=0, rr=w22, cs=w21; i<2; ++i) for (j=0; j<2; ++j) rr[i+j*2] = *cs++;
+  casadi_copy(arg[2], 2, w23);
+  casadi_clear(w24, 2);
+  casadi_copy(casadi_c6, 4, w25);
+  casadi_copy(arg[1], 2, w26);
+  arg1[0]=w09;
+  res1[0]=w27;
+  res1[1]=0;
+  if (casadi_f17(arg1, res1, iw, w, 0)) return 1;
+  for (rr=w28, cs=w27+0; cs!=w27+2; cs+=1) *rr++ = *cs;
+  for (i=0, rr=w26, cs=w28; i<2; ++i) (*rr++) -= (*cs++);
+  casadi_mtimes_dense(w25, 2, 2, w26, 1, w24, 0);
+  for (i=0, rr=w23, cs=w24; i<2; ++i) (*rr++) += (*cs++);
+  casadi_clear(w24, 2);
+  casadi_copy(casadi_c7, 4, w25);
+  casadi_copy(arg[4], 2, w26);
+  casadi_copy(arg[7], 2, w29);
+  casadi_copy(arg[8], 2, w30);
+  arg1[0]=w09;
+  arg1[1]=w29;
+  arg1[2]=w30;
+  res1[0]=w31;
+  if (casadi_f18(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w32, cr=w26, cs=w31; i<2; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  casadi_mtimes_dense(w25, 2, 2, w32, 1, w24, 0);
+  for (i=0, rr=w23, cs=w24; i<2; ++i) (*rr++) += (*cs++);
+  casadi_copy(casadi_c3, 4, w25);
+  casadi_clear(w33, 4);
+  for (i=0, rr=w34, cs=w21; i<2; ++i) for (j=0; j<2; ++j) rr[i+j*2] = *cs++;
+  casadi_mtimes_dense(w21, 2, 2, w34, 2, w33, 0);
+  for (i=0, rr=w25, cs=w33; i<4; ++i) (*rr++) += (*cs++);
+  rr = w24;
+  ss = w25;
+  casadi_copy(w23, 2, rr);
+  qr_v = w;
+  qr_r = w+3;
+  qr_beta = w+6;
+  qr_w = w+8;
+  casadi_qr(casadi_s8, ss, qr_w, casadi_s9, qr_v, casadi_s10, qr_r, qr_beta, casadi_s7, casadi_s7);
+  casadi_qr_solve(rr, 1, 0, casadi_s9, qr_v, casadi_s10, qr_r, qr_beta, casadi_s7, casadi_s7, qr_w);
+  casadi_mtimes_dense(w22, 2, 2, w24, 1, w19, 0);
+  for (rr=(&w13), cs=w19+0; cs!=w19+1; cs+=1) *rr++ = *cs;
+  w14 = 6.8592216593416622e-01;
+  wr24 = wr02+44;
+  for (i=0, rr=w24, cs=wr24; i<2; ++i) (*rr++)  = (w14*(*cs++));
+  w14 = 3.1407783406583378e-01;
+  wr32 = wr02+42;
+  for (i=0, rr=w32, cr=w19, cs=wr32; i<2; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  for (i=0, rr=w32, cs=w32; i<2; ++i) (*rr++)  = (w14*(*cs++));
+  w14 = 3.0000000000000001e-03;
+  for (i=0, rr=w32; i<2; ++i) (*rr++) /= w14;
+  for (i=0, rr=w24, cs=w32; i<2; ++i) (*rr++) += (*cs++);
+  for (rr=(&w14), cs=w24+0; cs!=w24+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w06;
+  arg1[1]=w07;
+  arg1[2]=w18;
+  arg1[3]=(&w10);
+  arg1[4]=(&w12);
+  arg1[5]=(&w13);
+  arg1[6]=(&w14);
+  res1[0]=w35;
+  res1[1]=w36;
+  res1[2]=w27;
+  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=w08;
+  arg1[1]=w35;
+  arg1[2]=w36;
+  arg1[3]=w17;
+  res1[0]=w37;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w38, cs=w37; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
+  for (i=0, rr=w06, cr=w35, cs=w15; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  casadi_mtimes_dense(w38, 13, 6, w06, 1, w05, 0);
+  for (i=0, rr=w04, cs=w05; i<13; ++i) (*rr++) *= (*cs++);
+  for (i=0, rr=w04, cr=wr03, cs=w04; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  for (i=0, rr=w01, cr=wr01, cs=w04; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
+  for (i=0, rr=w00, cr=wr00, cs=w01; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
+  casadi_copy(w00, 13, res[0]);
+  wr00 = casadi_c8;
+  wr01 = casadi_c9;
+  wr04 = wr02+13;
+  casadi_fill(w05, 13, 3.0000000000000004e-07);
+  casadi_clear(w39, 13);
+  for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w12), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w13), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
+  w14 = 0.;
+  arg1[0]=w15;
+  arg1[1]=w16;
+  arg1[2]=w17;
+  arg1[3]=(&w10);
+  arg1[4]=(&w12);
+  arg1[5]=(&w13);
+  arg1[6]=(&w14);
+  res1[0]=w07;
+  res1[1]=0;
+  res1[2]=w08;
+  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
+  for (rr=w17, cs=w07+3; cs!=w07+6; cs+=1) *rr++ = *cs;
+  for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w12), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w13), cs=w19+1; cs!=w19+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w14), cs=w24+1; cs!=w24+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w35;
+  arg1[1]=w36;
+  arg1[2]=w27;
+  arg1[3]=(&w10);
+  arg1[4]=(&w12);
+  arg1[5]=(&w13);
+  arg1[6]=(&w14);
+  res1[0]=w16;
+  res1[1]=w40;
+  res1[2]=0;
+  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=w17;
+  arg1[1]=w16;
+  arg1[2]=w40;
+  arg1[3]=w08;
+  res1[0]=w38;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w41, cs=w38; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
+  for (i=0, rr=w40, cr=w16, cs=w07; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  casadi_mtimes_dense(w41, 13, 6, w40, 1, w39, 0);
+  for (i=0, rr=w05, cs=w39; i<13; ++i) (*rr++) *= (*cs++);
+  for (i=0, rr=w05, cr=wr04, cs=w05; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  for (i=0, rr=w01, cr=wr01, cs=w05; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
+  for (i=0, rr=w00, cr=wr00, cs=w01; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
+  if (res[0]) casadi_copy(w00, 13, res[0]+13);
+  wr32 = wr02+26;
+  wr22 = wr02+28;
+  w10 = wr02[32];
+  w12 = wr02[33];
+  w13 = 1.1554249999999997e+00;
+  w14 = 7.5726399999999994e-01;
+  w42 = 2.0499999999999998e+00;
+  for (rr=(&w43), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
+  w42 -= w43;
+  w42 = cos( w42 );
+  w14 *= w42;
+  w13 += w14;
+  w13 = sqrt( w13 );
+  w14 = 8.0000000000000004e-01;
+  w13 -= w14;
+  w14 = -3.7863199999999997e-01;
+  w42 = 2.0499999999999998e+00;
+  for (rr=(&w43), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
+  w42 -= w43;
+  w42 = sin( w42 );
+  w14 *= w42;
+  w42 = 1.1554249999999997e+00;
+  w44 = 7.5726399999999994e-01;
+  w45 = 2.0499999999999998e+00;
+  w45 -= w43;
+  w45 = cos( w45 );
+  w44 *= w45;
+  w42 += w44;
+  w42 = sqrt( w42 );
+  w14 /= w42;
+  for (rr=(&w42), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
+  w42  = (w14*w42);
+  w42 = (- w42 );
+  for (rr=(&w44), cs=w19+0; cs!=w19+1; cs+=1) *rr++ = *cs;
+  w44  = (w14*w44);
+  w44 = (- w44 );
+  casadi_clear(w36, 6);
+  casadi_mtimes_dense(w37, 6, 13, wr03, 1, w36, 0);
+  casadi_clear(w46, 6);
+  wr47 = casadi_c10;
+  casadi_mtimes_dense(wr47, 6, 6, w06, 1, w46, 0);
+  for (i=0, rr=w36, cs=w46; i<6; ++i) (*rr++) += (*cs++);
+  casadi_clear(w46, 6);
+  casadi_mtimes_dense(w38, 6, 13, wr04, 1, w46, 0);
+  casadi_clear(w06, 6);
+  wr47 = casadi_c10;
+  casadi_mtimes_dense(wr47, 6, 6, w40, 1, w06, 0);
+  for (i=0, rr=w46, cs=w06; i<6; ++i) (*rr++) += (*cs++);
+  casadi_clear(w17, 3);
+  arg1[0]=w09;
+  res1[0]=0;
+  res1[1]=w48;
+  if (casadi_f20(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w49, cs=w48; i<3; ++i) for (j=0; j<3; ++j) rr[i+j*3] = *cs++;
+  casadi_clear(w08, 3);
+  casadi_copy(casadi_c11, 6, w06);
+  casadi_mtimes_dense(w06, 3, 2, w26, 1, w08, 0);
+  casadi_mtimes_dense(w49, 3, 3, w08, 1, w17, 0);
+  casadi_copy(casadi_c12, 3, w08);
+  for (rr=(&w45), cs=w08+1; cs!=w08+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w43), cs=w17+2; cs!=w17+3; cs+=1) *rr++ = *cs;
+  w50  = (w45*w43);
+  for (rr=(&w51), cs=w08+2; cs!=w08+3; cs+=1) *rr++ = *cs;
+  for (rr=(&w52), cs=w17+1; cs!=w17+2; cs+=1) *rr++ = *cs;
+  w53  = (w51*w52);
+  w50 -= w53;
+  for (rr=(&w53), cs=w17+0; cs!=w17+1; cs+=1) *rr++ = *cs;
+  w51 *= w53;
+  for (rr=(&w54), cs=w08+0; cs!=w08+1; cs+=1) *rr++ = *cs;
+  w43  = (w54*w43);
+  w51 -= w43;
+  w54 *= w52;
+  w45 *= w53;
+  w54 -= w45;
+  rr=w06;
+  for (i=0, cs=w17; i<3; ++i) *rr++ = *cs++;
+  *rr++ = w50;
+  *rr++ = w51;
+  *rr++ = w54;
+  for (i=0, rr=w46, cs=w06; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w50), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w46;
+  arg1[1]=(&w50);
+  res1[0]=w06;
+  res1[1]=(&w51);
+  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w36, cs=w06; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w50), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w36;
+  arg1[1]=(&w50);
+  res1[0]=0;
+  res1[1]=(&w54);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  w14  = (w54/w14);
+  w14 = (- w14 );
+  for (rr=(&w50), cs=w29+0; cs!=w29+1; cs+=1) *rr++ = *cs;
+  for (rr=(&w45), cs=w30+0; cs!=w30+1; cs+=1) *rr++ = *cs;
+  arg1[0]=wr32;
+  arg1[1]=wr22;
+  arg1[2]=(&w10);
+  arg1[3]=(&w12);
+  arg1[4]=(&w13);
+  arg1[5]=(&w42);
+  arg1[6]=(&w44);
+  arg1[7]=(&w14);
+  arg1[8]=(&w50);
+  arg1[9]=(&w45);
+  res1[0]=(&w53);
+  res1[1]=w55;
+  res1[2]=w25;
+  res1[3]=(&w52);
+  res1[4]=(&w43);
+  res1[5]=0;
+  if (casadi_f21(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) casadi_copy(w55, 2, res[0]+26);
+  if (res[0]) casadi_copy(w25, 4, res[0]+28);
+  if (res[0]) res[0][32] = w52;
+  if (res[0]) res[0][33] = w43;
+  wr55 = wr02+34;
+  wr25 = wr02+36;
+  w43 = wr02[40];
+  w10 = wr02[41];
+  w12 = 1.3769049999999996e+00;
+  w13 = 6.9957599999999998e-01;
+  w42 = -2.0000000000000001e-01;
+  for (rr=(&w44), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
+  w42 -= w44;
+  w42 = cos( w42 );
+  w13 *= w42;
+  w12 += w13;
+  w12 = sqrt( w12 );
+  w13 = 8.4999999999999998e-01;
+  w12 -= w13;
+  w13 = -3.4978799999999999e-01;
+  w42 = -2.0000000000000001e-01;
+  for (rr=(&w44), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
+  w42 -= w44;
+  w42 = sin( w42 );
+  w13 *= w42;
+  w42 = 1.3769049999999996e+00;
+  w50 = 6.9957599999999998e-01;
+  w45 = -2.0000000000000001e-01;
+  w45 -= w44;
+  w45 = cos( w45 );
+  w50 *= w45;
+  w42 += w50;
+  w42 = sqrt( w42 );
+  w13 /= w42;
+  for (rr=(&w42), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
+  w42  = (w13*w42);
+  w42 = (- w42 );
+  for (rr=(&w50), cs=w19+1; cs!=w19+2; cs+=1) *rr++ = *cs;
+  w50  = (w13*w50);
+  w50 = (- w50 );
+  w13  = (w51/w13);
+  w13 = (- w13 );
+  for (rr=(&w45), cs=w29+1; cs!=w29+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w44), cs=w30+1; cs!=w30+2; cs+=1) *rr++ = *cs;
+  arg1[0]=wr55;
+  arg1[1]=wr25;
+  arg1[2]=(&w43);
+  arg1[3]=(&w10);
+  arg1[4]=(&w12);
+  arg1[5]=(&w42);
+  arg1[6]=(&w50);
+  arg1[7]=(&w13);
+  arg1[8]=(&w45);
+  arg1[9]=(&w44);
+  res1[0]=(&w56);
+  res1[1]=w30;
+  res1[2]=w22;
+  res1[3]=(&w57);
+  res1[4]=(&w58);
+  res1[5]=0;
+  if (casadi_f22(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) casadi_copy(w30, 2, res[0]+34);
+  if (res[0]) casadi_copy(w22, 4, res[0]+36);
+  if (res[0]) res[0][40] = w57;
+  if (res[0]) res[0][41] = w58;
+  if (res[0]) casadi_copy(w19, 2, res[0]+42);
+  if (res[0]) casadi_copy(w24, 2, res[0]+44);
+  if (res[0]) casadi_copy(w09, 2, res[0]+46);
+  if (res[0]) casadi_copy(w11, 2, res[0]+48);
+  if (res[1]) res[1][0] = w53;
+  if (res[1]) res[1][1] = w56;
+  if (res[2]) res[2][0] = w54;
+  if (res[2]) res[2][1] = w51;
+  casadi_copy(w19, 2, res[3]);
+  casadi_copy(w23, 2, res[4]);
+  casadi_copy(w31, 2, res[5]);
+  if (res[6]) res[6][0] = w14;
+  if (res[6]) res[6][1] = w13;
+  if (res[7]) res[7][0] = w52;
+  if (res[7]) res[7][1] = w57;
+  w57 = 0.;
+  casadi_clear(w19, 2);
+  casadi_mtimes_dense(w21, 2, 2, w11, 1, w19, 0);
+  for (i=0, rr=w23, cs=w19; i<2; ++i) (*rr++) -= (*cs++);
+  for (i=0, rr=w26, cs=w31; i<2; ++i) (*rr++) -= (*cs++);
+  casadi_mtimes_dense(w23, 1, 2, w26, 1, (&w57), 0);
+  if (res[8]) res[8][0] = w57;
+  for (i=0, rr=w35, cs=w15; i<6; ++i) (*rr++) -= (*cs++);
+  casadi_copy(w35, 6, res[9]);
+  for (i=0, rr=w16, cs=w07; i<6; ++i) (*rr++) -= (*cs++);
+  if (res[9]) casadi_copy(w16, 6, res[9]+6);
+  casadi_copy(w36, 6, res[10]);
+  if (res[10]) casadi_copy(w46, 6, res[10]+6);
+  casadi_copy(w28, 2, res[11]);
+  casadi_copy(w19, 2, res[12]);
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int hydraulic_2dof_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  return casadi_f15(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int hydraulic_2dof_controller_step_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void hydraulic_2dof_controller_step_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void hydraulic_2dof_controller_step_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void hydraulic_2dof_controller_step_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int hydraulic_2dof_controller_step_n_in(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_int hydraulic_2dof_controller_step_n_out(void) { return 13;}
+
+CASADI_SYMBOL_EXPORT casadi_real hydraulic_2dof_controller_step_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* hydraulic_2dof_controller_step_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "state";
+    case 1: return "chi_d";
+    case 2: return "dchi_d";
+    case 3: return "ddchi_d";
+    case 4: return "f_d";
+    case 5: return "q";
+    case 6: return "dq";
+    case 7: return "pa";
+    case 8: return "pb";
+    case 9: return "f_contact";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* hydraulic_2dof_controller_step_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "state_next";
+    case 1: return "u";
+    case 2: return "tau_r";
+    case 3: return "dq_r";
+    case 4: return "dchi_r";
+    case 5: return "f_contact_used";
+    case 6: return "f_cr";
+    case 7: return "f_pr";
+    case 8: return "p_G";
+    case 9: return "vcp_velocity_error";
+    case 10: return "vcp_required_force";
+    case 11: return "chi";
+    case 12: return "dchi";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_controller_step_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s11;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    case 6: return casadi_s0;
+    case 7: return casadi_s0;
+    case 8: return casadi_s0;
+    case 9: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_controller_step_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s11;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    case 6: return casadi_s0;
+    case 7: return casadi_s0;
+    case 8: return casadi_s12;
+    case 9: return casadi_s6;
+    case 10: return casadi_s6;
+    case 11: return casadi_s0;
+    case 12: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int hydraulic_2dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
+  if (sz_arg) *sz_arg = 23;
+  if (sz_res) *sz_res = 19;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 639;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int hydraulic_2dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
+  if (sz_arg) *sz_arg = 23*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 19*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 639*sizeof(casadi_real);
+  return 0;
+}
+
+/* inverse_dynamics:(q[2],dq[2],ddq[2])->(tau[2]) */
+static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_int i;
+  casadi_real **res1=res+1, *rr, *w00=w+21, *w01=w+27, *w02=w+33, *w03=w+39, *w04=w+42, w05, *w06=w+44, w07, w08, *w09=w+46;
+  casadi_real w10, *w11=w+48, *w12=w+54, *w13=w+60, *w14=w+63, *w16=w+141;
+  const casadi_real **arg1=arg+3, *cs, *wr15;
+  casadi_clear(w00, 6);
+  casadi_clear(w01, 6);
+  casadi_clear(w02, 6);
+  casadi_copy(casadi_c0, 3, w03);
+  casadi_copy(arg[0], 2, w04);
+  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
+  casadi_copy(arg[1], 2, w06);
+  for (rr=(&w07), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
+  for (rr=(&w08), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
+  casadi_copy(arg[2], 2, w09);
+  for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w01;
+  arg1[1]=w02;
+  arg1[2]=w03;
+  arg1[3]=(&w05);
+  arg1[4]=(&w07);
+  arg1[5]=(&w08);
+  arg1[6]=(&w10);
+  res1[0]=w11;
+  res1[1]=w12;
+  res1[2]=w13;
+  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
+  for (rr=w03, cs=w11+3; cs!=w11+6; cs+=1) *rr++ = *cs;
+  arg1[0]=w03;
+  arg1[1]=w11;
+  arg1[2]=w12;
+  arg1[3]=w13;
+  res1[0]=w14;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
+  wr15 = casadi_c1;
+  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w00, 0);
+  casadi_clear(w01, 6);
+  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w07), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w08), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w11;
+  arg1[1]=w12;
+  arg1[2]=w13;
+  arg1[3]=(&w05);
+  arg1[4]=(&w07);
+  arg1[5]=(&w08);
+  arg1[6]=(&w10);
+  res1[0]=w02;
+  res1[1]=w16;
+  res1[2]=w03;
+  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
+  for (rr=w13, cs=w02+3; cs!=w02+6; cs+=1) *rr++ = *cs;
+  arg1[0]=w13;
+  arg1[1]=w02;
+  arg1[2]=w16;
+  arg1[3]=w03;
+  res1[0]=w14;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
+  wr15 = casadi_c2;
+  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w01, 0);
+  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w01;
+  arg1[1]=(&w05);
+  res1[0]=w02;
+  res1[1]=(&w07);
+  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w00, cs=w02; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w00;
+  arg1[1]=(&w05);
+  res1[0]=0;
+  res1[1]=(&w08);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][0] = w08;
+  if (res[0]) res[0][1] = w07;
+  return 0;
+}
+
+/* hydraulic_2dof_contact_force_estimate:(q[2],pa[2],pb[2])->(f[2]) */
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_int i, j;
+  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+164, *w01=w+166, *w02=w+168, *w03=w+178, w04, w05;
+  casadi_real w06, w07, w08, *w09=w+182, *w10=w+184, w11, *w12=w+186, *w13=w+188, *w14=w+190, *w15=w+194, *w16=w+198;
+  const casadi_real **arg1=arg+3, *cs, *ct, *ss;
+  casadi_clear(w00, 2);
+  casadi_copy(arg[0], 2, w01);
+  arg1[0]=w01;
+  res1[0]=w02;
+  if (casadi_f16(arg1, res1, iw, w, 0)) return 1;
+  for (rr=w03, cs=w02+0; cs!=w02+10; cs+=5) for (ct=cs+0; ct!=cs+2; ct+=1) *rr++ = *ct;
+  w04 = -3.7863199999999997e-01;
+  w05 = 2.0499999999999998e+00;
+  for (rr=(&w06), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
+  w05 -= w06;
+  w05 = sin( w05 );
+  w04 *= w05;
+  w05 = 1.1554249999999997e+00;
+  w07 = 7.5726399999999994e-01;
+  w08 = 2.0499999999999998e+00;
+  w08 -= w06;
+  w08 = cos( w08 );
+  w07 *= w08;
+  w05 += w07;
+  w05 = sqrt( w05 );
+  w04 /= w05;
+  w05 = 5.0265482457436689e-03;
+  casadi_copy(arg[1], 2, w09);
+  for (rr=(&w07), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
+  w05 *= w07;
+  w07 = 3.4361169648638367e-03;
+  casadi_copy(arg[2], 2, w10);
+  for (rr=(&w08), cs=w10+0; cs!=w10+1; cs+=1) *rr++ = *cs;
+  w07 *= w08;
+  w05 -= w07;
+  w04 *= w05;
+  w04 = (- w04 );
+  w05 = -3.4978799999999999e-01;
+  w07 = -2.0000000000000001e-01;
+  for (rr=(&w08), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
+  w07 -= w08;
+  w07 = sin( w07 );
+  w05 *= w07;
+  w07 = 1.3769049999999996e+00;
+  w06 = 6.9957599999999998e-01;
+  w11 = -2.0000000000000001e-01;
+  w11 -= w08;
+  w11 = cos( w11 );
+  w06 *= w11;
+  w07 += w06;
+  w07 = sqrt( w07 );
+  w05 /= w07;
+  w07 = 5.0265482457436689e-03;
+  for (rr=(&w06), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
+  w07 *= w06;
+  w06 = 3.4361169648638367e-03;
+  for (rr=(&w11), cs=w10+1; cs!=w10+2; cs+=1) *rr++ = *cs;
+  w06 *= w11;
+  w07 -= w06;
+  w05 *= w07;
+  w05 = (- w05 );
+  rr=w10;
+  *rr++ = w04;
+  *rr++ = w05;
+  casadi_clear(w09, 2);
+  casadi_clear(w12, 2);
+  arg1[0]=w01;
+  arg1[1]=w09;
+  arg1[2]=w12;
+  res1[0]=w13;
+  if (casadi_f24(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w10, cs=w13; i<2; ++i) (*rr++) -= (*cs++);
+  casadi_mtimes_dense(w03, 2, 2, w10, 1, w00, 0);
+  casadi_copy(casadi_c3, 4, w14);
+  casadi_clear(w15, 4);
+  for (i=0, rr=w16, cs=w03; i<2; ++i) for (j=0; j<2; ++j) rr[i+j*2] = *cs++;
+  casadi_mtimes_dense(w03, 2, 2, w16, 2, w15, 0);
+  for (i=0, rr=w14, cs=w15; i<4; ++i) (*rr++) += (*cs++);
+  rr = w00;
+  ss = w14;
+  qr_v = w;
+  qr_r = w+3;
+  qr_beta = w+6;
+  qr_w = w+8;
+  casadi_qr(casadi_s8, ss, qr_w, casadi_s9, qr_v, casadi_s10, qr_r, qr_beta, casadi_s7, casadi_s7);
+  casadi_qr_solve(rr, 1, 0, casadi_s9, qr_v, casadi_s10, qr_r, qr_beta, casadi_s7, casadi_s7, qr_w);
+  casadi_copy(w00, 2, res[0]);
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int hydraulic_2dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  return casadi_f23(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int hydraulic_2dof_contact_force_estimate_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void hydraulic_2dof_contact_force_estimate_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void hydraulic_2dof_contact_force_estimate_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void hydraulic_2dof_contact_force_estimate_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int hydraulic_2dof_contact_force_estimate_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int hydraulic_2dof_contact_force_estimate_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real hydraulic_2dof_contact_force_estimate_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* hydraulic_2dof_contact_force_estimate_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "q";
+    case 1: return "pa";
+    case 2: return "pb";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* hydraulic_2dof_contact_force_estimate_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "f";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_contact_force_estimate_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_contact_force_estimate_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int hydraulic_2dof_contact_force_estimate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
+  if (sz_arg) *sz_arg = 13;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 202;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int hydraulic_2dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
+  if (sz_arg) *sz_arg = 13*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 202*sizeof(casadi_real);
+  return 0;
+}
+
 
 #ifdef __cplusplus
 } /* extern "C" */
@@ -2327,4 +3998,64 @@ int hydraulic_2dof_jacobian_eval(const hydraulic_2dof_jacobian_in* in, hydraulic
   ws->arg[0] = in->q;
   ws->res[0] = out->J;
   return hydraulic_2dof_jacobian(ws->arg, ws->res, ws->iw, ws->w, 0);
+}
+
+int hydraulic_2dof_controller_step_eval(const hydraulic_2dof_controller_step_in* in, hydraulic_2dof_controller_step_out* out, hydraulic_2dof_workspace* ws) {
+  ws->arg[0] = in->state;
+  ws->arg[1] = in->chi_d;
+  ws->arg[2] = in->dchi_d;
+  ws->arg[3] = in->ddchi_d;
+  ws->arg[4] = in->f_d;
+  ws->arg[5] = in->q;
+  ws->arg[6] = in->dq;
+  ws->arg[7] = in->pa;
+  ws->arg[8] = in->pb;
+  ws->arg[9] = in->f_contact;
+  ws->res[0] = out->state_next;
+  ws->res[1] = out->u;
+  ws->res[2] = out->tau_r;
+  ws->res[3] = out->dq_r;
+  ws->res[4] = out->dchi_r;
+  ws->res[5] = out->f_contact_used;
+  ws->res[6] = out->f_cr;
+  ws->res[7] = out->f_pr;
+  ws->res[8] = out->p_G;
+  ws->res[9] = out->vcp_velocity_error;
+  ws->res[10] = out->vcp_required_force;
+  ws->res[11] = out->chi;
+  ws->res[12] = out->dchi;
+  return hydraulic_2dof_controller_step(ws->arg, ws->res, ws->iw, ws->w, 0);
+}
+
+int hydraulic_2dof_contact_force_estimate_eval(const hydraulic_2dof_contact_force_estimate_in* in, hydraulic_2dof_contact_force_estimate_out* out, hydraulic_2dof_workspace* ws) {
+  ws->arg[0] = in->q;
+  ws->arg[1] = in->pa;
+  ws->arg[2] = in->pb;
+  ws->res[0] = out->f;
+  return hydraulic_2dof_contact_force_estimate(ws->arg, ws->res, ws->iw, ws->w, 0);
+}
+
+static const casadi_real hydraulic_2dof_initial_state[HYDRAULIC_2DOF_STATE_SIZE] = {
+  80.0, 64.0, 4.0, 0.0,
+  51.2, 0.2, 0.0, 3.2,
+  0.0, 0.0, 0.6, 17.1,
+  17.1, 510.0, 788.0, 0.0,
+  0.0, 1217.5372549019608, 0.0, 0.0,
+  0.0, 0.0, 0.0, 7.3999999999999995,
+  35.46274509803922, 35.46274509803922, 0.0, 0.0,
+  1.25e-09, 0.005026548245743669, 0.0034361169648638367, 1e-13,
+  0.0, 0.0, 0.0, 0.0,
+  1.25e-09, 0.005026548245743669, 0.0034361169648638367, 1e-13,
+  0.0, 0.0, 0.0, 0.0,
+  0.0, 0.0, 0.0, 0.0,
+  0.0, 0.0
+};
+
+void hydraulic_2dof_init(casadi_real state[HYDRAULIC_2DOF_STATE_SIZE]) {
+  int i;
+  for (i = 0; i < HYDRAULIC_2DOF_STATE_SIZE; ++i) state[i] = hydraulic_2dof_initial_state[i];
+}
+
+int hydraulic_2dof_step(const hydraulic_2dof_controller_step_in* in, hydraulic_2dof_controller_step_out* out, hydraulic_2dof_workspace* ws) {
+  return hydraulic_2dof_controller_step_eval(in, out, ws);
 }

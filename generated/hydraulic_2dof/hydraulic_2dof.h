@@ -201,6 +201,42 @@ int hydraulic_2dof_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, c
 #define hydraulic_2dof_jacobian_SZ_RES 1
 #define hydraulic_2dof_jacobian_SZ_IW 0
 #define hydraulic_2dof_jacobian_SZ_W 0
+int hydraulic_2dof_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hydraulic_2dof_controller_step_checkout(void);
+void hydraulic_2dof_controller_step_release(int mem);
+void hydraulic_2dof_controller_step_incref(void);
+void hydraulic_2dof_controller_step_decref(void);
+casadi_int hydraulic_2dof_controller_step_n_in(void);
+casadi_int hydraulic_2dof_controller_step_n_out(void);
+casadi_real hydraulic_2dof_controller_step_default_in(casadi_int i);
+const char* hydraulic_2dof_controller_step_name_in(casadi_int i);
+const char* hydraulic_2dof_controller_step_name_out(casadi_int i);
+const casadi_int* hydraulic_2dof_controller_step_sparsity_in(casadi_int i);
+const casadi_int* hydraulic_2dof_controller_step_sparsity_out(casadi_int i);
+int hydraulic_2dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hydraulic_2dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hydraulic_2dof_controller_step_SZ_ARG 23
+#define hydraulic_2dof_controller_step_SZ_RES 19
+#define hydraulic_2dof_controller_step_SZ_IW 0
+#define hydraulic_2dof_controller_step_SZ_W 639
+int hydraulic_2dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hydraulic_2dof_contact_force_estimate_checkout(void);
+void hydraulic_2dof_contact_force_estimate_release(int mem);
+void hydraulic_2dof_contact_force_estimate_incref(void);
+void hydraulic_2dof_contact_force_estimate_decref(void);
+casadi_int hydraulic_2dof_contact_force_estimate_n_in(void);
+casadi_int hydraulic_2dof_contact_force_estimate_n_out(void);
+casadi_real hydraulic_2dof_contact_force_estimate_default_in(casadi_int i);
+const char* hydraulic_2dof_contact_force_estimate_name_in(casadi_int i);
+const char* hydraulic_2dof_contact_force_estimate_name_out(casadi_int i);
+const casadi_int* hydraulic_2dof_contact_force_estimate_sparsity_in(casadi_int i);
+const casadi_int* hydraulic_2dof_contact_force_estimate_sparsity_out(casadi_int i);
+int hydraulic_2dof_contact_force_estimate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hydraulic_2dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hydraulic_2dof_contact_force_estimate_SZ_ARG 13
+#define hydraulic_2dof_contact_force_estimate_SZ_RES 5
+#define hydraulic_2dof_contact_force_estimate_SZ_IW 0
+#define hydraulic_2dof_contact_force_estimate_SZ_W 202
 void hydraulic_2dof_casadi_version(int* major, int* minor, int* patch);
 int hydraulic_2dof_casadi_int_size(void);
 int hydraulic_2dof_casadi_real_size(void);
@@ -213,10 +249,10 @@ extern "C" {
 #endif
 
 /* Workspace large enough for every function in this file. */
-#define HYDRAULIC_2DOF_WS_ARG 10
-#define HYDRAULIC_2DOF_WS_RES 4
+#define HYDRAULIC_2DOF_WS_ARG 23
+#define HYDRAULIC_2DOF_WS_RES 19
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 164
+#define HYDRAULIC_2DOF_WS_W 754
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];
@@ -313,6 +349,54 @@ typedef struct {
   casadi_real J[12];  /* 6x2, m/rad | 1 */
 } hydraulic_2dof_jacobian_out;
 int hydraulic_2dof_jacobian_eval(const hydraulic_2dof_jacobian_in* in, hydraulic_2dof_jacobian_out* out, hydraulic_2dof_workspace* ws);
+
+/* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5) */
+typedef struct {
+  casadi_real state[50];  /* 50, see manifest state_layout */
+  casadi_real chi_d[2];  /* 2, m */
+  casadi_real dchi_d[2];  /* 2, m/s */
+  casadi_real ddchi_d[2];  /* 2, m/s^2 */
+  casadi_real f_d[2];  /* 2, N */
+  casadi_real q[2];  /* 2, rad */
+  casadi_real dq[2];  /* 2, rad/s */
+  casadi_real pa[2];  /* 2, Pa */
+  casadi_real pb[2];  /* 2, Pa */
+  casadi_real f_contact[2];  /* 2, N */
+} hydraulic_2dof_controller_step_in;
+typedef struct {
+  casadi_real state_next[50];  /* 50, see manifest state_layout */
+  casadi_real u[2];  /* 2, valve command [-1, 1], valve command [-1, 1] */
+  casadi_real tau_r[2];  /* 2, N m */
+  casadi_real dq_r[2];  /* 2, rad/s */
+  casadi_real dchi_r[2];  /* 2, m/s */
+  casadi_real f_contact_used[2];  /* 2, N */
+  casadi_real f_cr[2];  /* 2, N */
+  casadi_real f_pr[2];  /* 2, N */
+  casadi_real p_G[1];  /* 1, W */
+  casadi_real vcp_velocity_error[12];  /* 6x2, m/s | rad/s (6 x n: at B_j) */
+  casadi_real vcp_required_force[12];  /* 6x2, N | N m (6 x n: at B_j) */
+  casadi_real chi[2];  /* 2, m */
+  casadi_real dchi[2];  /* 2, m/s */
+} hydraulic_2dof_controller_step_out;
+int hydraulic_2dof_controller_step_eval(const hydraulic_2dof_controller_step_in* in, hydraulic_2dof_controller_step_out* out, hydraulic_2dof_workspace* ws);
+
+/* contact_force_estimate: Contact force Gf from chamber pressures with gravity removed: tau_act - tau_g(q) = J^T Gf */
+typedef struct {
+  casadi_real q[2];  /* 2, rad */
+  casadi_real pa[2];  /* 2, Pa */
+  casadi_real pb[2];  /* 2, Pa */
+} hydraulic_2dof_contact_force_estimate_in;
+typedef struct {
+  casadi_real f[2];  /* 2, N */
+} hydraulic_2dof_contact_force_estimate_out;
+int hydraulic_2dof_contact_force_estimate_eval(const hydraulic_2dof_contact_force_estimate_in* in, hydraulic_2dof_contact_force_estimate_out* out, hydraulic_2dof_workspace* ws);
+
+/* Controller: state layout in manifest.json (state_layout). */
+#define HYDRAULIC_2DOF_STATE_SIZE 50
+/* Initial state: θ̂ at the nominal parameters, filters at rest. */
+void hydraulic_2dof_init(casadi_real state[HYDRAULIC_2DOF_STATE_SIZE]);
+/* One control step at Ts; copy out->state_next into in->state before the next call. */
+int hydraulic_2dof_step(const hydraulic_2dof_controller_step_in* in, hydraulic_2dof_controller_step_out* out, hydraulic_2dof_workspace* ws);
 
 #ifdef __cplusplus
 } /* extern "C" */

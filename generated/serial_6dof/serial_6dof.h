@@ -417,6 +417,42 @@ int serial_6dof_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casa
 #define serial_6dof_jacobian_SZ_RES 1
 #define serial_6dof_jacobian_SZ_IW 0
 #define serial_6dof_jacobian_SZ_W 0
+int serial_6dof_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int serial_6dof_controller_step_checkout(void);
+void serial_6dof_controller_step_release(int mem);
+void serial_6dof_controller_step_incref(void);
+void serial_6dof_controller_step_decref(void);
+casadi_int serial_6dof_controller_step_n_in(void);
+casadi_int serial_6dof_controller_step_n_out(void);
+casadi_real serial_6dof_controller_step_default_in(casadi_int i);
+const char* serial_6dof_controller_step_name_in(casadi_int i);
+const char* serial_6dof_controller_step_name_out(casadi_int i);
+const casadi_int* serial_6dof_controller_step_sparsity_in(casadi_int i);
+const casadi_int* serial_6dof_controller_step_sparsity_out(casadi_int i);
+int serial_6dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int serial_6dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define serial_6dof_controller_step_SZ_ARG 20
+#define serial_6dof_controller_step_SZ_RES 16
+#define serial_6dof_controller_step_SZ_IW 4
+#define serial_6dof_controller_step_SZ_W 1419
+int serial_6dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int serial_6dof_contact_force_estimate_checkout(void);
+void serial_6dof_contact_force_estimate_release(int mem);
+void serial_6dof_contact_force_estimate_incref(void);
+void serial_6dof_contact_force_estimate_decref(void);
+casadi_int serial_6dof_contact_force_estimate_n_in(void);
+casadi_int serial_6dof_contact_force_estimate_n_out(void);
+casadi_real serial_6dof_contact_force_estimate_default_in(casadi_int i);
+const char* serial_6dof_contact_force_estimate_name_in(casadi_int i);
+const char* serial_6dof_contact_force_estimate_name_out(casadi_int i);
+const casadi_int* serial_6dof_contact_force_estimate_sparsity_in(casadi_int i);
+const casadi_int* serial_6dof_contact_force_estimate_sparsity_out(casadi_int i);
+int serial_6dof_contact_force_estimate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int serial_6dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define serial_6dof_contact_force_estimate_SZ_ARG 13
+#define serial_6dof_contact_force_estimate_SZ_RES 5
+#define serial_6dof_contact_force_estimate_SZ_IW 4
+#define serial_6dof_contact_force_estimate_SZ_W 332
 void serial_6dof_casadi_version(int* major, int* minor, int* patch);
 int serial_6dof_casadi_int_size(void);
 int serial_6dof_casadi_real_size(void);
@@ -429,10 +465,10 @@ extern "C" {
 #endif
 
 /* Workspace large enough for every function in this file. */
-#define SERIAL_6DOF_WS_ARG 10
-#define SERIAL_6DOF_WS_RES 4
-#define SERIAL_6DOF_WS_IW 1
-#define SERIAL_6DOF_WS_W 227
+#define SERIAL_6DOF_WS_ARG 20
+#define SERIAL_6DOF_WS_RES 16
+#define SERIAL_6DOF_WS_IW 4
+#define SERIAL_6DOF_WS_W 1477
 typedef struct {
   const casadi_real* arg[SERIAL_6DOF_WS_ARG];
   casadi_real* res[SERIAL_6DOF_WS_RES];
@@ -625,6 +661,54 @@ typedef struct {
   casadi_real J[36];  /* 6x6, m/rad | 1 */
 } serial_6dof_jacobian_out;
 int serial_6dof_jacobian_eval(const serial_6dof_jacobian_in* in, serial_6dof_jacobian_out* out, serial_6dof_workspace* ws);
+
+/* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5) */
+typedef struct {
+  casadi_real state[102];  /* 102, see manifest state_layout */
+  casadi_real chi_d[3];  /* 3, m */
+  casadi_real dchi_d[3];  /* 3, m/s */
+  casadi_real ddchi_d[3];  /* 3, m/s^2 */
+  casadi_real f_d[3];  /* 3, N */
+  casadi_real q[6];  /* 6, rad */
+  casadi_real dq[6];  /* 6, rad/s */
+  casadi_real pa[1];  /* 1, Pa */
+  casadi_real pb[1];  /* 1, Pa */
+  casadi_real f_contact[3];  /* 3, N */
+} serial_6dof_controller_step_in;
+typedef struct {
+  casadi_real state_next[102];  /* 102, see manifest state_layout */
+  casadi_real u[6];  /* 6, N m, N m, N m, N m, N m, N m */
+  casadi_real tau_r[6];  /* 6, N m */
+  casadi_real dq_r[6];  /* 6, rad/s */
+  casadi_real dchi_r[3];  /* 3, m/s */
+  casadi_real f_contact_used[3];  /* 3, N */
+  casadi_real f_cr[1];  /* 1, N */
+  casadi_real f_pr[1];  /* 1, N */
+  casadi_real p_G[1];  /* 1, W */
+  casadi_real vcp_velocity_error[36];  /* 6x6, m/s | rad/s (6 x n: at B_j) */
+  casadi_real vcp_required_force[36];  /* 6x6, N | N m (6 x n: at B_j) */
+  casadi_real chi[3];  /* 3, m */
+  casadi_real dchi[3];  /* 3, m/s */
+} serial_6dof_controller_step_out;
+int serial_6dof_controller_step_eval(const serial_6dof_controller_step_in* in, serial_6dof_controller_step_out* out, serial_6dof_workspace* ws);
+
+/* contact_force_estimate: Contact force Gf from chamber pressures with gravity removed: tau_act - tau_g(q) = J^T Gf */
+typedef struct {
+  casadi_real q[6];  /* 6, rad */
+  casadi_real pa[1];  /* 1, Pa */
+  casadi_real pb[1];  /* 1, Pa */
+} serial_6dof_contact_force_estimate_in;
+typedef struct {
+  casadi_real f[3];  /* 3, N */
+} serial_6dof_contact_force_estimate_out;
+int serial_6dof_contact_force_estimate_eval(const serial_6dof_contact_force_estimate_in* in, serial_6dof_contact_force_estimate_out* out, serial_6dof_workspace* ws);
+
+/* Controller: state layout in manifest.json (state_layout). */
+#define SERIAL_6DOF_STATE_SIZE 102
+/* Initial state: θ̂ at the nominal parameters, filters at rest. */
+void serial_6dof_init(casadi_real state[SERIAL_6DOF_STATE_SIZE]);
+/* One control step at Ts; copy out->state_next into in->state before the next call. */
+int serial_6dof_step(const serial_6dof_controller_step_in* in, serial_6dof_controller_step_out* out, serial_6dof_workspace* ws);
 
 #ifdef __cplusplus
 } /* extern "C" */

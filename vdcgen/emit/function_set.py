@@ -73,4 +73,23 @@ def function_set(model: Model) -> list[EmittedFunction]:
             "jacobian" + suffix, _renamed(jac, f"{p}jacobian{suffix}"),
             f"Jacobian of frame {{{frame}}}: q̇ → [v; ω] in base axes (6 x n, column-major)",
             (q_u,), ("m/rad | 1",)))
+    if model.spec.contact is not None and model.spec.impedance is not None and \
+            all(j.actuator is not None for j in model.joints):
+        from ..symbolic.controller import Controller
+        ctl = Controller(model)
+        u_units = ", ".join("valve command [-1, 1]" if j.actuator.type == "hydraulic_cylinder"
+                            else ("N m" if j.type == "revolute" else "N") for j in model.joints)
+        out.append(EmittedFunction(
+            "controller_step", _renamed(ctl.step_function(), p + "controller_step"),
+            "One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward "
+            "recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), "
+            "f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5)",
+            ("see manifest state_layout", "m", "m/s", "m/s^2", "N", q_u, dq_u, "Pa", "Pa", "N"),
+            ("see manifest state_layout", u_units, tau_u, dq_u, "m/s", "N", "N", "N", "W",
+             "m/s | rad/s (6 x n: at B_j)", "N | N m (6 x n: at B_j)", "m", "m/s")))
+        out.append(EmittedFunction(
+            "contact_force_estimate", _renamed(ctl.contact_force_estimate_function(),
+                                               p + "contact_force_estimate"),
+            "Contact force Gf from chamber pressures with gravity removed: tau_act - tau_g(q) = J^T Gf",
+            (q_u, "Pa", "Pa"), ("N",)))
     return out

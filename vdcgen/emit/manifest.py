@@ -19,7 +19,23 @@ def _ports(f: ca.Function, kind: str, units) -> list[dict]:
     return out
 
 
-def manifest(spec, functions: list[EmittedFunction], files: list[str]) -> str:
+def state_layout_doc(model) -> dict:
+    from ..symbolic.controller import initial_state, state_layout
+    lay = state_layout(model)
+    entries = [{"name": f"theta_hat.{k}", "start": v.start, "size": 13} for k, v in lay.theta.items()]
+    for k, v in lay.cylinder.items():
+        entries += [{"name": f"{k}.theta_f", "start": v.start, "size": 2},
+                    {"name": f"{k}.theta_d", "start": v.start + 2, "size": 4},
+                    {"name": f"{k}.f_pr_prev", "start": v.start + 6, "size": 1},
+                    {"name": f"{k}.df_pr_filtered", "start": v.start + 7, "size": 1}]
+    for nm in ("dq_r_prev", "ddq_r_filt", "q_prev", "dq_filt"):
+        sl = getattr(lay, nm)
+        entries.append({"name": nm, "start": sl.start, "size": sl.stop - sl.start})
+    return {"size": lay.size, "entries": entries, "initial": [float(v) for v in initial_state(model)]}
+
+
+def manifest(model, functions: list[EmittedFunction], files: list[str]) -> str:
+    spec = model.spec
     doc = {
         "generator": f"vdcgen {__version__}",
         "casadi": ca.__version__,
@@ -34,6 +50,7 @@ def manifest(spec, functions: list[EmittedFunction], files: list[str]) -> str:
             "work": {"sz_arg": int(e.function.sz_arg()), "sz_res": int(e.function.sz_res()),
                      "sz_iw": int(e.function.sz_iw()), "sz_w": int(e.function.sz_w())},
         } for e in functions],
+        "state_layout": state_layout_doc(model) if any(e.short == "controller_step" for e in functions) else None,
         "files": sorted(files),
     }
     return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"

@@ -31,7 +31,11 @@ def write_directory(model: Model, out_dir: Path, progress=print) -> dict:
         timings["symbolic_s"] = time.perf_counter() - t0
         progress(f"  {len(functions)} functions: " + ", ".join(e.short for e in functions))
         t0 = time.perf_counter()
-        c_src, h_src = generate_c(model.name, functions)
+        init = None
+        if any(e.short == "controller_step" for e in functions):
+            from ..symbolic.controller import initial_state
+            init = initial_state(model)
+        c_src, h_src = generate_c(model.name, functions, init)
         files = {f"{model.name}.c": c_src, f"{model.name}.h": h_src,
                  "example_main.c": example_main(model.name, functions, model.n_dof),
                  "Makefile": makefile(model.name)}
@@ -39,7 +43,7 @@ def write_directory(model: Model, out_dir: Path, progress=print) -> dict:
             (tmp / fname).write_text(text)
         casadi_files = write_casadi(tmp, functions)
         all_files = list(files) + casadi_files + ["manifest.json"]
-        (tmp / "manifest.json").write_text(manifest(model.spec, functions, all_files))
+        (tmp / "manifest.json").write_text(manifest(model, functions, all_files))
         timings["codegen_s"] = time.perf_counter() - t0
         timings["c_lines"] = c_src.count("\n")
         _swap_into_place(tmp, out_dir)

@@ -1,0 +1,262 @@
+"""The paper's controller as one discrete-time step: a pure function (state, inputs) → (state, outputs).
+
+Per step (Ts = spec.sample_time):
+    χ̇_r = χ̇_d + Λ_χ (χ_d − χ) + Λ_f (Gf_d − Gf)                    (P-31), Λ by (P-32, P-33)
+    q̇_r = Jᵀ (J Jᵀ + λ² I)⁻¹ χ̇_r                                    damped inverse of J
+    V_r, d/dt V_r of every object by the forward recursion           (P-1), (20)
+    F*_r = Y θ̂ + K (V_r − V),  s = Yᵀ (V_r − V),  θ̂ ← P(...)        (P-22), (P-24), (P-25), (P-3)
+    F_r by the backward recursion, with GF_r = N_c Gf_d at {G}      (P-18), (P-21), (P-26)
+    f_cr = τ_r / J_x, then the hydraulic actuator control           equations.md §4, §5
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..errors import SpecError
+from .adaptation import projection_update
+from .hydraulics import actuator_control_function, friction_bounds, lever, piston_position, theta_d_nominal
+from .impedance import gains
+
+AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
+
+
+@dataclass(frozen=True)
+class StateLayout:
+    """Slices of the flat controller state vector."""
+    theta: dict          # object name → slice (13)
+    cylinder: dict       # joint name → slice (8: θ̂_f 2, θ̂_d 4, f_pr, ḟ_pr)
+    dq_r_prev: slice
+    ddq_r_filt: slice
+    q_prev: slice
+    dq_filt: slice
+    size: int
+
+
+def state_layout(model) -> StateLayout:
+    k = 0
+    theta, cyl = {}, {}
+    for o in model.objects:
+        theta[o.name] = slice(k, k + 13)
+        k += 13
+    for j in model.joints:
+        if j.actuator is not None and j.actuator.type == "hydraulic_cylinder":
+            cyl[j.name] = slice(k, k + 8)
+            k += 8
+    n = model.n_dof
+    s = []
+    for _ in range(4):
+        s.append(slice(k, k + n))
+        k += n
+    return StateLayout(theta, cyl, s[0], s[1], s[2], s[3], k)
+
+
+def theta_bounds(model, obj) -> tuple[np.ndarray, np.ndarray]:
+    c = model.spec.control.for_object(obj.name)
+    if c.lower is not None:
+        return np.array(c.lower), np.array(c.upper)
+    th = obj.theta
+    b = model.spec.control.bounds
+    margin = b.relative * np.abs(th) + b.absolute
+    return th - margin, th + margin
+
+
+def initial_state(model) -> np.ndarray:
+    lay = state_layout(model)
+    x = np.zeros(lay.size)
+    for o in model.objects:
+        x[lay.theta[o.name]] = o.theta
+    for j in model.joints:
+        if j.name in lay.cylinder:
+            a = j.actuator
+            sl = lay.cylinder[j.name]
+            x[sl.start:sl.start + 2] = [a.control.friction_coulomb, a.control.friction_viscous]
+            x[sl.start + 2:sl.start + 6] = theta_d_nominal(a.hydraulics)
+    return x
+
+
+def _require_controllable(model):
+    spec = model.spec
+    if spec.contact is None or spec.impedance is None:
+        raise SpecError(spec.file, "contact", "the controller needs 'contact' and 'impedance' sections",
+                        "a contact frame, task axes and D_d, K_d")
+    for j in model.joints:
+        if j.actuator is None:
+            raise SpecError(spec.file, "actuators", f"joint '{j.name}' has no actuator",
+                            "an actuator on every moving joint for the controller")
+
+
+class Controller:
+    """Builds the step and its pieces as CasADi Functions for one model."""
+
+    def __init__(self, model):
+        _require_controllable(model)
+        self.model = model
+        spec = model.spec
+        self.n = model.n_dof
+        self.axes = [AXIS_INDEX[a] for a in spec.contact.axes]
+        self.m = len(self.axes)
+        self.Ts = spec.sample_time
+        self.Lambda_f, self.Lambda_chi = gains(spec.impedance)
+        self.f_d_nominal = np.array(spec.impedance.f_d)
+        self.layout = state_layout(model)
+        self.fk, self.jac = model.frame_functions(spec.contact.frame)
+        self.cylinders = {j.name: actuator_control_function(f"{model.name}_{j.actuator.name}",
+                                                            j.actuator.hydraulics, j.actuator.control, self.Ts)
+                          for j in model.joints if j.name in self.layout.cylinder}
+        self.G_obj, self.G_pose = model._frame_in_object(spec.contact.frame)
+
+    # ---------------------------------------------------------- pieces
+    def task_jacobian(self, q):
+        return self.jac(q)[self.axes, :]
+
+    def task_position(self, q):
+        p, _ = self.fk(q)
+        return p[self.axes]
+
+    def damped_inverse(self, J, v):
+        lam = self.model.spec.control.jacobian_damping
+        return ca.mtimes(J.T, ca.solve(ca.mtimes(J, J.T) + lam ** 2 * ca.DM.eye(self.m), v))
+
+    def cylinder_kinematics(self, j, q):
+        a = j.actuator
+        if a.type != "hydraulic_cylinder":
+            return None, None
+        return piston_position(a.geometry, j.type, q[j.index]), lever(a.geometry, j.type, q[j.index])
+
+    def contact_force_estimate_function(self) -> ca.Function:
+        """Gf from chamber pressures with gravity removed: τ_act − τ_g(q) = Jᵀ Gf (as in the paper)."""
+        q = ca.MX.sym("q", self.n)
+        ncyl = len(self.layout.cylinder)
+        pa, pb = ca.MX.sym("pa", max(ncyl, 1)), ca.MX.sym("pb", max(ncyl, 1))
+        tau_act = []
+        k = 0
+        for j in self.model.joints:
+            if j.name in self.layout.cylinder:
+                _, Jx = self.cylinder_kinematics(j, q)
+                h = j.actuator.hydraulics
+                tau_act.append(Jx * (h.Aa * pa[k] - h.Ab * pb[k]))
+                k += 1
+            else:
+                tau_act.append(ca.MX(0))
+        tau_g = self.model.recursion.inverse_dynamics()(q, ca.MX.zeros(self.n), ca.MX.zeros(self.n))
+        J = self.task_jacobian(q)
+        lam = self.model.spec.control.jacobian_damping
+        f = ca.solve(ca.mtimes(J, J.T) + lam ** 2 * ca.DM.eye(self.m), ca.mtimes(J, ca.vertcat(*tau_act) - tau_g))
+        return ca.Function(f"{self.model.name}_contact_force_estimate", [q, pa, pb], [f],
+                           ["q", "pa", "pb"], ["f"])
+
+    # ---------------------------------------------------------- the step
+    def step_function(self) -> ca.Function:
+        model, lay, n, m, Ts = self.model, self.layout, self.n, self.m, self.Ts
+        ncyl = max(len(lay.cylinder), 1)
+        x = ca.MX.sym("state", lay.size)
+        chi_d, dchi_d, ddchi_d = ca.MX.sym("chi_d", m), ca.MX.sym("dchi_d", m), ca.MX.sym("ddchi_d", m)
+        f_d = ca.MX.sym("f_d", m)
+        q, dq_meas = ca.MX.sym("q", n), ca.MX.sym("dq", n)
+        pa, pb = ca.MX.sym("pa", ncyl), ca.MX.sym("pb", ncyl)
+        f_meas = ca.MX.sym("f_contact", m)
+        spec = model.spec
+        xs = {}
+        # joint velocity: measured, or a filtered difference of q
+        alpha = float(np.exp(-2 * np.pi * spec.control.filter_cutoff * Ts))
+        if spec.control.joint_velocity == "estimated":
+            dq = alpha * x[lay.dq_filt] + (1 - alpha) * (q - x[lay.q_prev]) / Ts
+        else:
+            dq = dq_meas
+        # contact force: measured, or estimated from the chamber pressures
+        if spec.contact.force == "estimated":
+            Gf = self.contact_force_estimate_function()(q, pa, pb)
+        else:
+            Gf = f_meas
+        J = self.task_jacobian(q)
+        chi = self.task_position(q)
+        dchi = ca.mtimes(J, dq)
+        Lf, Lx = ca.DM(self.Lambda_f), ca.DM(self.Lambda_chi)
+        dchi_r = dchi_d + ca.mtimes(Lx, chi_d - chi) + ca.mtimes(Lf, f_d - Gf)          # (P-31)
+        dq_r = self.damped_inverse(J, dchi_r)
+        if spec.control.derivative == "filtered":
+            ddq_r = alpha * x[lay.ddq_r_filt] + (1 - alpha) * (dq_r - x[lay.dq_r_prev]) / Ts
+        else:   # analytic: χ̈_r with the contact-force rate neglected, q̈_r = J⁺(χ̈_r − J̇ q̇_r)
+            ddchi_r = ddchi_d + ca.mtimes(Lx, dchi_d - dchi)
+            Jdot_dqr = ca.jtimes(ca.mtimes(self.task_jacobian(q), dq_r), q, dq)
+            ddq_r = self.damped_inverse(J, ddchi_r - Jdot_dqr)
+        # forward recursion: actual and required velocities of every object
+        rec = model.recursion
+        V, _, g = rec.forward_pass(q, dq, dq, ca.MX.zeros(n))
+        Vr, dVr, _ = rec.forward_pass(q, dq, dq_r, ddq_r)
+        # local control of every object
+        Fstar, theta_next = {}, []
+        for o in model.objects:
+            c = spec.control.for_object(o.name)
+            th = x[lay.theta[o.name]]
+            Y = rec.regressor(V[o.name][3:], Vr[o.name], dVr[o.name], g[o.name])
+            e = Vr[o.name] - V[o.name]
+            Fstar[o.name] = ca.mtimes(Y, th) + ca.mtimes(ca.DM(c.K), e)                   # (P-22)
+            s = ca.mtimes(Y.T, e)                                                            # (P-24)
+            lo, hi = theta_bounds(model, o)
+            xs[o.name] = projection_update(th, s, ca.DM(c.rho), Ts, ca.DM(lo), ca.DM(hi))   # (P-25), (P-3)
+        # required force at {G}: GF_r = N_c Gf_d (P-21), expressed in the contact object's frame
+        Nc = np.zeros((3, m))
+        for k, a in enumerate(self.axes):
+            Nc[a, k] = 1.0
+        R_obj = self._object_rotation(q)
+        f_obj = ca.mtimes(R_obj.T, ca.mtimes(ca.DM(Nc), f_d))
+        rG = ca.DM(self.G_pose.p)
+        F_G = ca.vertcat(f_obj, ca.cross(rG, f_obj))
+        F_r, tau_r = rec.backward_pass(q, Fstar, {self.G_obj: F_G})                        # (P-26)
+        # actuators
+        u, f_cr_all, f_pr_all, cyl_next = [], [], [], {}
+        k = 0
+        for j in model.joints:
+            if j.name in lay.cylinder:
+                xp, Jx = self.cylinder_kinematics(j, q)
+                f_cr = tau_r[j.index] / Jx                                                  # f_cr = τ_r / J_x
+                sl = lay.cylinder[j.name]
+                st = x[sl]
+                uj, thf, thd, fpr, dfpr, _ = self.cylinders[j.name](
+                    st[0:2], st[2:6], st[6], st[7], xp, Jx * dq[j.index], Jx * dq_r[j.index], f_cr, pa[k], pb[k])
+                cyl_next[j.name] = ca.vertcat(thf, thd, fpr, dfpr)
+                u.append(uj)
+                f_cr_all.append(f_cr)
+                f_pr_all.append(fpr)
+                k += 1
+            else:
+                lim = j.actuator.effort_limit
+                uj = tau_r[j.index] if lim is None else ca.fmin(ca.fmax(tau_r[j.index], -lim), lim)
+                u.append(uj)
+        # VPF at the contact (Definition 5 with (P-14), (P-16), (P-19), (P-21))
+        p_G = ca.mtimes((dchi_r - dchi).T, f_d - Gf)
+        vcp_err = ca.horzcat(*[Vr[j.child] - V[j.child] for j in model.joints])
+        vcp_F = ca.horzcat(*[F_r[j.child] for j in model.joints])
+        # next state
+        nxt = [None] * lay.size
+        parts = []
+        for o in model.objects:
+            parts.append((lay.theta[o.name], xs[o.name]))
+        for name, sl in lay.cylinder.items():
+            parts.append((sl, cyl_next[name]))
+        parts += [(lay.dq_r_prev, dq_r), (lay.ddq_r_filt, ddq_r), (lay.q_prev, q), (lay.dq_filt, dq)]
+        parts.sort(key=lambda p: p[0].start)
+        x_next = ca.vertcat(*[p[1] for p in parts])
+        del nxt
+        zero = ca.MX.zeros(1)
+        outs = [x_next, ca.vertcat(*u), tau_r, dq_r, dchi_r, Gf,
+                ca.vertcat(*f_cr_all) if f_cr_all else zero, ca.vertcat(*f_pr_all) if f_pr_all else zero,
+                p_G, vcp_err, vcp_F, chi, dchi]
+        names_out = ["state_next", "u", "tau_r", "dq_r", "dchi_r", "f_contact_used", "f_cr", "f_pr",
+                     "p_G", "vcp_velocity_error", "vcp_required_force", "chi", "dchi"]
+        return ca.Function(f"{model.name}_controller_step",
+                           [x, chi_d, dchi_d, ddchi_d, f_d, q, dq_meas, pa, pb, f_meas], outs,
+                           ["state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb", "f_contact"],
+                           names_out)
+
+    def _object_rotation(self, q):
+        """Rotation of the contact object's frame in base coordinates."""
+        from .kinematics import frame_kinematics_function
+        from ..model.objects import Pose
+        fk, _ = frame_kinematics_function(self.model.joints, self.n, self.G_obj, Pose.identity(), "obj")
+        _, R = fk(q)
+        return R

@@ -1,0 +1,89 @@
+"""Hydraulic cylinder: geometry (equations.md §4) and actuator control (§5), as CasADi SX.
+
+Control, Zhu–Piedboeuf style as used with VDC:
+    f_pr  = f_cr + Y_f θ̂_f                               friction compensation
+    uf_r  = Y_d θ̂_d + k_x (ẋ_r − ẋ) + k_f (f_pr − f_p)   force loop
+    u     = uf_r / (valve model with the adapted coefficients), guarded, saturated to ±1
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .adaptation import projection_update
+
+FRICTION_SMOOTHING = 1e-3   # m/s: tanh(ẋ_r / FRICTION_SMOOTHING) stands in for sign(ẋ_r)
+DP_MIN = 1e4                # Pa: ν(Δp) in the valve inversion never drops below sqrt(DP_MIN)
+DERIVATIVE_CUTOFF = 30.0    # Hz: filtered ḟ_pr
+
+
+def piston_position(geometry, joint_type: str, angle):
+    """x(θ) = sqrt(L1² + L11² + 2 L1 L11 cos q) − x0 with q = offset + sign θ; x = θ for prismatic."""
+    if joint_type == "prismatic" or geometry is None:
+        return angle
+    g = geometry
+    q = g.offset + g.sign * angle
+    return ca.sqrt(g.L1 ** 2 + g.L11 ** 2 + 2 * g.L1 * g.L11 * ca.cos(q)) - g.x0
+
+
+def lever(geometry, joint_type: str, angle):
+    """J_x = dx/dθ = sign · (−L1 L11 sin q / (x + x0)); τ = J_x f_c, ẋ = J_x θ̇."""
+    if joint_type == "prismatic" or geometry is None:
+        return 1.0 + 0 * angle
+    g = geometry
+    q = g.offset + g.sign * angle
+    return g.sign * (-g.L1 * g.L11 * ca.sin(q)) / (piston_position(g, joint_type, angle) + g.x0)
+
+
+def _nu(dp):
+    """ν(Δp) = sqrt(Δp), guarded below by DP_MIN so the inversion never divides by zero."""
+    return ca.sqrt(ca.fmax(dp, DP_MIN))
+
+
+def theta_d_nominal(h) -> np.ndarray:
+    """θ_d = [1/β, Aa, Ab, cl]."""
+    return np.array([1.0 / h.beta, h.Aa, h.Ab, h.leakage])
+
+
+def friction_bounds(h):
+    f_max = 0.1 * h.Aa * h.p_supply
+    return np.array([0.0, 0.0]), np.array([f_max, f_max / 0.1])
+
+
+def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
+    """One cylinder's control step. State: θ̂_f (2), θ̂_d (4), f_pr of the last step, filtered ḟ_pr."""
+    th_f, th_d = ca.SX.sym("theta_f", 2), ca.SX.sym("theta_d", 4)
+    fpr_prev, dfpr_prev = ca.SX.sym("f_pr_prev"), ca.SX.sym("df_pr_prev")
+    x, dx, dx_r, f_cr = ca.SX.sym("x"), ca.SX.sym("dx"), ca.SX.sym("dx_r"), ca.SX.sym("f_cr")
+    pa, pb = ca.SX.sym("pa"), ca.SX.sym("pb")
+    Aa, Ab, l, Va0, Vb0 = h.Aa, h.Ab, h.stroke, h.Va0, h.Vb0
+    v = h.valve
+    # friction compensation, adapted with s_f = Y_fᵀ (ẋ_r − ẋ)
+    Y_f = ca.horzcat(ca.tanh(dx_r / FRICTION_SMOOTHING), dx_r)
+    f_pr = f_cr + ca.mtimes(Y_f, th_f)
+    f_lo, f_hi = friction_bounds(h)
+    th_f_next = projection_update(th_f, ca.mtimes(Y_f.T, dx_r - dx), ctrl.rho_friction, Ts,
+                                  ca.DM(f_lo), ca.DM(f_hi))
+    # filtered derivative of f_pr
+    alpha = float(np.exp(-2 * np.pi * DERIVATIVE_CUTOFF * Ts))
+    dfpr = alpha * dfpr_prev + (1 - alpha) * (f_pr - fpr_prev) / Ts
+    # force loop (equations.md §5)
+    f_p = Aa * pa - Ab * pb
+    ha, hb = Va0 / Aa + x, Vb0 / Ab + l - x
+    Y_d = ca.horzcat(dfpr, dx / ha, dx / hb,
+                     (pa - pb) * (Aa * Vb0 + Ab * Va0 + Aa * Ab * l) / ((Va0 + Aa * x) * (Vb0 + Ab * (l - x))))
+    uf_r = ca.mtimes(Y_d, th_d) + ctrl.k_x * (dx_r - dx) + ctrl.k_f * (f_pr - f_p)
+    d_nom = theta_d_nominal(h)
+    th_d_next = projection_update(th_d, ca.mtimes(Y_d.T, f_pr - f_p), ctrl.rho_pressure, Ts,
+                                  ca.DM(0.5 * d_nom), ca.DM(1.5 * d_nom + 1e-30))
+    # valve-command inversion with the valve coefficients, guarded and saturated
+    den_pos = v.cp1 * _nu(h.p_supply - pa) / ha + v.cn2 * _nu(pb - h.p_return) / hb
+    den_neg = v.cp2 * _nu(h.p_supply - pb) / hb + v.cn1 * _nu(pa - h.p_return) / ha
+    den = ca.if_else(uf_r >= 0, den_pos, den_neg)
+    u = ca.fmin(ca.fmax(uf_r / den, -1.0), 1.0)
+    return ca.Function(
+        f"{name}_control",
+        [th_f, th_d, fpr_prev, dfpr_prev, x, dx, dx_r, f_cr, pa, pb],
+        [u, th_f_next, th_d_next, f_pr, dfpr, f_p],
+        ["theta_f", "theta_d", "f_pr_prev", "df_pr_prev", "x", "dx", "dx_r", "f_cr", "pa", "pb"],
+        ["u", "theta_f_next", "theta_d_next", "f_pr", "df_pr", "f_p"])
