@@ -1,6 +1,7 @@
 """Parse and validate a spec file into a frozen `Spec`. Every error names file, key path and line."""
 from __future__ import annotations
 
+import difflib
 import hashlib
 import math
 from pathlib import Path
@@ -69,9 +70,9 @@ def parse_spec(text: str, file: str | None = None, default_name: str = "robot",
 
     subsystems = _subsystems(root.get("subsystems", []), bodies, joints)
     contact = _contact(root.get("contact"), frames, bodies) if root.has("contact") else None
-    impedance = _impedance(root.get("impedance"), contact) if root.has("impedance") else None
-    if impedance is not None and contact is None:
+    if root.has("impedance") and contact is None:
         raise root.get("impedance").error("needs a 'contact' section", "a contact frame and axes")
+    impedance = _impedance(root.get("impedance"), contact) if root.has("impedance") else None
     control = _control(root.get("control", {}), subsystems)
     return S.Spec(name=name, file=file, gravity=gravity, sample_time=ts, bodies=bodies,
                   joints=joints, actuators=actuators, frames=frames, subsystems=subsystems,
@@ -86,13 +87,33 @@ def _c_name(stem: str, node: Node) -> str:
 
 
 def _unique(node: Node, names: list[str], reserved: set[str] = frozenset()) -> None:
-    seen = set()
+    seen: dict[str, Node] = {}
     for item, name in zip(node.items(), names):
         if name in reserved:
             raise item.get("name").error(f"'{name}' is a reserved name", "a name other than " + ", ".join(sorted(reserved)))
         if name in seen:
-            raise item.get("name").error(f"duplicate name '{name}'", "unique names")
-        seen.add(name)
+            first = seen[name]
+            raise item.get("name").error(f"duplicate name '{name}'", "unique names",
+                                         f"first used at {first.path}, line {first.line}")
+        seen[name] = item.get("name")
+
+
+def _unknown(node: Node, what: str, value: str, choices) -> SpecError:
+    """'unknown body 'x'; expected one of: ... (did you mean ...?)'."""
+    choices = sorted(choices)
+    close = difflib.get_close_matches(value, choices, n=1, cutoff=0.6)
+    return node.error(f"unknown {what} '{value}'",
+                      "one of: " + ", ".join(choices) if choices else f"a declared {what} (there are none)",
+                      f"did you mean '{close[0]}'?" if close else None)
+
+
+def _check_spd(node: Node, M, expected: str) -> None:
+    A = np.array(M)
+    if not np.allclose(A, A.T):
+        raise node.error("is not symmetric", expected)
+    eig = np.linalg.eigvalsh(A)
+    if eig.min() <= 0:
+        raise node.error(f"is not positive-definite (eigenvalues {', '.join(f'{e:.4g}' for e in eig)})", expected)
 
 
 # ---------------------------------------------------------------- bodies
@@ -157,10 +178,7 @@ def _check_tree(root: Node, bodies, joints) -> None:
         for key in ("parent", "child"):
             v = getattr(j, key)
             if v not in names and not (key == "parent" and v == BASE):
-                close = [c for c in sorted(names | {BASE}) if c[:3] == v[:3]]
-                raise jn.get(key).error(f"unknown body '{v}'",
-                                        "one of: " + ", ".join(sorted(names | ({BASE} if key == 'parent' else set()))),
-                                        f"did you mean '{close[0]}'?" if close else None)
+                raise _unknown(jn.get(key), "body", v, names | ({BASE} if key == "parent" else set()))
         if j.child == j.parent:
             raise jn.get("child").error(f"joint connects body '{j.child}' to itself", "a parent and a different child")
         if j.child in parent_of:
@@ -173,7 +191,8 @@ def _check_tree(root: Node, bodies, joints) -> None:
         seen, b = [j.child], j.parent
         while b != BASE:
             if b in seen:
-                raise jn.error(f"joints form a loop: {' -> '.join(seen + [b])}", "a tree rooted at 'base'")
+                raise jn.get("parent").error(f"joints form a loop: {' -> '.join(seen + [b])}",
+                                             "a tree rooted at 'base'")
             seen.append(b)
             if b not in by_child:
                 break
@@ -181,7 +200,8 @@ def _check_tree(root: Node, bodies, joints) -> None:
     bnodes = root.get("bodies").items()
     for b, bn in zip(bodies, bnodes):
         if b.name not in by_child:
-            raise bn.get("name").error(f"body '{b.name}' is connected to nothing",
+            what = "has no parent joint" if any(j.parent == b.name for j in joints) else "is connected to nothing"
+            raise bn.get("name").error(f"body '{b.name}' {what}",
                                        "every body the child of one joint, tracing back to 'base'")
     order = {j.name: i for i, j in enumerate(joints)}
     for j, jn in zip(joints, jnodes):
@@ -198,7 +218,7 @@ def _frame(n: Node, bodies) -> S.Frame:
     name = n.get("name").name()
     body = n.get("body").name()
     if body not in {b.name for b in bodies} | {BASE}:
-        raise n.get("body").error(f"unknown body '{body}'", "one of: " + ", ".join(b.name for b in bodies))
+        raise _unknown(n.get("body"), "body", body, {b.name for b in bodies} | {BASE})
     return S.Frame(name, body, _origin(n.get("origin", {})))
 
 
@@ -210,16 +230,20 @@ def _actuator(n: Node, joints) -> S.Actuator:
     jname = jn.name()
     joint = next((j for j in joints if j.name == jname), None)
     if joint is None:
-        raise jn.error(f"unknown joint '{jname}'", "one of: " + ", ".join(j.name for j in joints))
+        raise _unknown(jn, "joint", jname, {j.name for j in joints})
     if joint.type == "fixed":
         raise jn.error(f"joint '{jname}' is fixed", "a revolute or prismatic joint")
     atype = n.get("type").string(["hydraulic_cylinder", "ideal"])
     if atype == "ideal":
-        for k in ("geometry", "hydraulics"):
+        for k in ("geometry", "hydraulics", "control"):
             if n.has(k):
                 raise n.get(k).error(f"'{k}' is only for hydraulic_cylinder actuators", "no such key for type 'ideal'")
-        lim = n.get("effort_limit").number(positive=True) if n.has("effort_limit") else None
+        unit = "N m" if joint.type == "revolute" else "N"
+        lim = n.get("effort_limit").number(positive=True, unit=unit) if n.has("effort_limit") else None
         return S.Actuator(name, jname, atype, effort_limit=lim)
+    if n.has("effort_limit"):
+        raise n.get("effort_limit").error("'effort_limit' is only for ideal actuators",
+                                          "no such key for type 'hydraulic_cylinder' (its force follows from the pressures)")
     hyd = _hydraulics(n.get("hydraulics"))
     geometry = None
     if n.has("geometry"):
@@ -229,7 +253,8 @@ def _actuator(n: Node, joints) -> S.Actuator:
                                           "no 'geometry' for a prismatic joint (the cylinder drives it directly)")
         _check_cylinder_range(n, joint, geometry, hyd)
     elif joint.type == "revolute":
-        raise n.error("missing required key 'geometry'", "the triangle geometry of a cylinder driving a revolute joint")
+        raise n.get("geometry").error("missing required key",
+                                      "the triangle geometry of a cylinder driving a revolute joint")
     control = _actuator_control(n.get("control", {}))
     return S.Actuator(name, jname, atype, geometry, hyd, control)
 
@@ -266,7 +291,7 @@ def _hydraulics(n: Node) -> S.Hydraulics:
         elif c is not None:
             coeff[k] = c
         else:
-            raise vn.error(f"missing required key '{k}'", "either 'c' for all four edges or each of cp1, cn1, cp2, cn2")
+            raise vn.get(k).error("missing required key", "either 'c' for all four edges or each of cp1, cn1, cp2, cn2")
     valve = S.Valve(**coeff, spool_frequency=vn.get("spool_frequency", 40.0).number(positive=True, unit="Hz"),
                     spool_damping=vn.get("spool_damping", 0.7).number(positive=True))
     return S.Hydraulics(bore=bore, rod=rod, stroke=n.get("stroke").number(positive=True, unit="m"),
@@ -315,6 +340,7 @@ def _subsystems(n: Node, bodies, joints) -> tuple[S.Subsystem, ...]:
     """Groups of bodies joined by fixed joints become one VDC object. Unlisted bodies that hang on a
     fixed joint join their parent's group; every other body is an object of its own."""
     listed: dict[str, str] = {}
+    listed_at: dict[str, Node] = {}
     groups: list[S.Subsystem] = []
     for item in n.items():
         item.mapping(["name", "bodies"])
@@ -325,10 +351,14 @@ def _subsystems(n: Node, bodies, joints) -> tuple[S.Subsystem, ...]:
         for k, b in enumerate(members):
             bn = item.get("bodies").items()[k]
             if b not in {x.name for x in bodies}:
-                raise bn.error(f"unknown body '{b}'", "one of: " + ", ".join(x.name for x in bodies))
+                raise _unknown(bn, "body", b, {x.name for x in bodies})
             if b in listed:
                 raise bn.error(f"body '{b}' is already in subsystem '{listed[b]}'", "each body in one subsystem")
-            listed[b] = name
+            listed[b], listed_at[b] = name, bn
+        if name in {x.name for x in bodies} and name not in members:
+            raise item.get("name").error(f"'{name}' is the name of a body outside this subsystem",
+                                         "a subsystem name that is not another body's (unlisted bodies "
+                                         "become subsystems named after themselves)")
         groups.append(S.Subsystem(name, members))
     _unique(n, [g.name for g in groups], reserved={BASE, "environment"})
     by_child = {j.child: j for j in joints}
@@ -349,6 +379,11 @@ def _subsystems(n: Node, bodies, joints) -> tuple[S.Subsystem, ...]:
         if len(roots) != 1:
             raise gn.get("bodies").error(f"bodies {', '.join(roots)} are not joined to each other",
                                          "bodies connected by fixed joints, forming one rigid body")
+        root_joint = by_child[roots[0]]
+        if root_joint.type == "fixed" and root_joint.parent == BASE:
+            raise gn.get("bodies").error(
+                f"body '{roots[0]}' is welded to 'base' by fixed joint '{root_joint.name}', so nothing moves it",
+                "a subsystem driven by a revolute or prismatic joint (bodies fixed to base are part of the base)")
         for b in g.bodies:
             if b != roots[0] and by_child[b].type != "fixed":
                 raise gn.get("bodies").error(
@@ -356,8 +391,10 @@ def _subsystems(n: Node, bodies, joints) -> tuple[S.Subsystem, ...]:
                     "only bodies joined by fixed joints in one subsystem (they move as one rigid body)")
     for j in joints:
         if j.type == "fixed" and owner.get(j.parent, BASE) != owner[j.child] and j.parent in owner:
-            raise n.error(f"fixed joint '{j.name}' joins '{j.parent}' and '{j.child}', which are in different subsystems",
-                          "bodies joined by a fixed joint in the same subsystem")
+            at = listed_at.get(j.child) or listed_at[j.parent]
+            raise at.error(f"fixed joint '{j.name}' joins '{j.parent}' (in '{owner[j.parent]}') and "
+                           f"'{j.child}' (in '{owner[j.child]}'), splitting one rigid body across two subsystems",
+                           "bodies joined by a fixed joint in the same subsystem")
     out = {g.name: list(g.bodies) for g in groups}
     for b in bodies:
         o = owner[b.name]
@@ -376,7 +413,7 @@ def _contact(n: Node, frames, bodies) -> S.Contact:
     n.mapping(["frame", "axes", "force"])
     frame = n.get("frame").name()
     if frame not in {f.name for f in frames}:
-        raise n.get("frame").error(f"unknown frame '{frame}'", "a frame declared under 'frames'")
+        raise _unknown(n.get("frame"), "frame", frame, {f.name for f in frames})
     axes_node = n.get("axes", ["x", "y"])
     axes = tuple(a.string(AXES) for a in axes_node.items())
     if not axes or len(set(axes)) != len(axes):
@@ -391,9 +428,7 @@ def _impedance(n: Node, contact: S.Contact | None) -> S.Impedance:
     D = n.get("D_d").matrix(dim, unit="N s/m")
     K = n.get("K_d").matrix(dim, unit="N/m")
     for key, M in (("D_d", D), ("K_d", K)):
-        A = np.array(M)
-        if not np.allclose(A, A.T) or np.linalg.eigvalsh(0.5 * (A + A.T)).min() <= 0:
-            raise n.get(key).error("is not symmetric positive-definite", "a positive-definite matrix (diagonal in the paper)")
+        _check_spd(n.get(key), M, "a symmetric positive-definite matrix (diagonal in the paper)")
     fd = n.get("f_d", [0.0] * dim).vector(dim, unit="N")
     gains = n.get("gains", "condition_1").string(["condition_1", "explicit"])
     Lf = Lx = None
@@ -414,12 +449,10 @@ def _object_control(n: Node, default: S.ObjectControl | None) -> S.ObjectControl
         K = tuple(tuple(1e3 if i == j else 0.0 for j in range(6)) for i in range(6))
     else:
         K = n.get("K").matrix(6) if n.has("K") else default.K
-    Kn = np.array(K)
-    if not np.allclose(Kn, Kn.T) or np.linalg.eigvalsh(Kn).min() <= 0:
-        raise n.get("K").error("is not symmetric positive-definite", "a positive-definite 6x6 K_A (P-22)")
+    _check_spd(n.get("K"), K, "a symmetric positive-definite 6x6 K_A (P-22)")
     if n.has("rho"):
         r = n.get("rho")
-        rho = (r.number(positive=True),) * 13 if isinstance(r.value, (int, float)) else r.vector(13, positive=True)
+        rho = (r.number(positive=True),) * 13 if r.is_number() else r.vector(13, positive=True)
     else:
         rho = default.rho if default else (0.0,) * 13
     lower = n.get("lower").vector(13) if n.has("lower") else None
@@ -439,7 +472,7 @@ def _control(n: Node, subsystems) -> S.Control:
     on = n.get("objects", {})
     for name, sub in on.entries():
         if name not in {s.name for s in subsystems}:
-            raise sub.error(f"unknown subsystem '{name}'", "one of: " + ", ".join(s.name for s in subsystems))
+            raise _unknown(sub, "subsystem", name, {s.name for s in subsystems})
         objects.append((name, _object_control(sub, default)))
     bn = n.get("theta_bounds", {}).mapping(["relative", "absolute"])
     bounds = S.ThetaBounds(bn.get("relative", 0.5).number(nonnegative=True),

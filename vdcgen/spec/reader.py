@@ -21,12 +21,20 @@ class Node:
 
     # ---- errors --------------------------------------------------------
     def error(self, problem: str, expected: str | None = None, hint: str | None = None) -> SpecError:
+        if self.value is _MISSING:  # a required key that is absent: say so, with what was expected
+            problem = f"missing required key '{self.path.rsplit('.', 1)[-1]}'"
         return SpecError(self.file, self.path, problem, expected, self.line, hint)
+
+    def is_number(self) -> bool:
+        """A single number (including one YAML 1.1 read as a string, like 1e5), not a list."""
+        v = self.value
+        return (isinstance(v, (int, float)) and not isinstance(v, bool)) or \
+            (isinstance(v, str) and bool(_FLOAT.fullmatch(v.strip())))
 
     # ---- structure -----------------------------------------------------
     def mapping(self, allowed: Iterable[str] | None = None) -> "Node":
         if not isinstance(self.value, dict):
-            raise self.error(f"is a {_kind(self.value)}", "a mapping (key: value)")
+            raise self.error(f"is {_kind(self.value)}", "a mapping (key: value)")
         if allowed is not None:
             allowed = list(allowed)
             for key in self.value:
@@ -54,17 +62,17 @@ class Node:
         return isinstance(self.value, dict) and key in self.value
 
     def get(self, key: str, default: Any = _MISSING) -> "Node":
+        """The value at `key`. A required key that is absent gives a node that raises "missing
+        required key" (at the line of the enclosing mapping) as soon as it is read."""
         if not isinstance(self.value, dict):
-            raise self.error(f"is a {_kind(self.value)}", "a mapping")
+            raise self.error(f"is {_kind(self.value)}", "a mapping")
         if key not in self.value:
-            if default is _MISSING:
-                raise self.error(f"missing required key '{key}'")
             return Node(default, self._join(key), self.file, self.line)
         return Node(self.value[key], self._join(key), self.file, self._line_of(key))
 
     def items(self) -> list["Node"]:
         if not isinstance(self.value, list):
-            raise self.error(f"is a {_kind(self.value)}", "a list")
+            raise self.error(f"is {_kind(self.value)}", "a list")
         return [Node(v, self._join(i), self.file, self._line_of(i)) for i, v in enumerate(self.value)]
 
     def entries(self) -> list[tuple[str, "Node"]]:
@@ -75,13 +83,14 @@ class Node:
     def number(self, *, positive: bool = False, nonnegative: bool = False,
                unit: str = "", lo: float | None = None, hi: float | None = None) -> float:
         v = self.value
+        kind = "a positive" if positive else "a non-negative" if nonnegative else "a"
         if isinstance(v, str) and _FLOAT.fullmatch(v.strip()):
-            v = float(v)  # YAML 1.1 reads 1.0e6 (no sign after e) as a string
+            v = float(v)  # YAML 1.1 reads 1e6 (no dot) as a string
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise self.error(f"is a {_kind(v)} ({v!r})", f"a number{_unit(unit)}")
+            raise self.error(f"is {_kind(v)} ({v!r})", f"{kind} number{_unit(unit)}")
         v = float(v)
         if not math.isfinite(v):
-            raise self.error(f"is {v}", f"a finite number{_unit(unit)}")
+            raise self.error(f"is {v}", f"{kind} finite number{_unit(unit)}")
         if positive and v <= 0:
             raise self.error(f"must be > 0, got {v:g}", f"a positive number{_unit(unit)}")
         if nonnegative and v < 0:
@@ -95,7 +104,7 @@ class Node:
     def string(self, choices: Iterable[str] | None = None) -> str:
         v = self.value
         if not isinstance(v, str) or not v:
-            raise self.error(f"is a {_kind(v)} ({v!r})", "a non-empty string")
+            raise self.error(f"is {_kind(v)} ({v!r})", "a non-empty string")
         if choices is not None:
             choices = list(choices)
             if v not in choices:
@@ -106,19 +115,19 @@ class Node:
 
     def name(self) -> str:
         v = self.string()
-        if not (v[0].isalpha() or v[0] == "_") or not all(c.isalnum() or c == "_" for c in v):
+        if not v.isascii() or not (v[0].isalpha() or v[0] == "_") or not all(c.isalnum() or c == "_" for c in v):
             raise self.error(f"'{v}' is not a valid name",
-                             "letters, digits and '_', starting with a letter (it becomes a C identifier)")
+                             "ASCII letters, digits and '_', starting with a letter or '_' (it becomes a C identifier)")
         return v
 
     def boolean(self) -> bool:
         if not isinstance(self.value, bool):
-            raise self.error(f"is a {_kind(self.value)} ({self.value!r})", "true or false")
+            raise self.error(f"is {_kind(self.value)} ({self.value!r})", "true or false")
         return self.value
 
     def vector(self, n: int | None = None, **kw) -> tuple[float, ...]:
         if not isinstance(self.value, list):
-            raise self.error(f"is a {_kind(self.value)} ({self.value!r})",
+            raise self.error(f"is {_kind(self.value)} ({self.value!r})",
                              f"a list of {n if n else 'some'} numbers")
         if n is not None and len(self.value) != n:
             raise self.error(f"has {len(self.value)} entries", f"exactly {n} numbers")
@@ -127,7 +136,7 @@ class Node:
     def matrix(self, n: int, *, unit: str = "") -> tuple[tuple[float, ...], ...]:
         """n numbers (a diagonal) or an n x n nested list; a scalar means scalar * identity."""
         v = self.value
-        if isinstance(v, (int, float)) and not isinstance(v, bool):
+        if self.is_number():
             s = self.number(unit=unit)
             return tuple(tuple(s if i == j else 0.0 for j in range(n)) for i in range(n))
         if isinstance(v, list) and v and all(isinstance(r, list) for r in v):
@@ -138,7 +147,7 @@ class Node:
         if isinstance(v, list):
             d = self.vector(n, unit=unit)
             return tuple(tuple(d[i] if i == j else 0.0 for j in range(n)) for i in range(n))
-        raise self.error(f"is a {_kind(v)}", f"a number, a list of {n} numbers (diagonal) or a {n}x{n} matrix")
+        raise self.error(f"is {_kind(v)}", f"a number, a list of {n} numbers (diagonal) or a {n}x{n} matrix")
 
 
 def _unit(unit: str) -> str:
@@ -146,16 +155,11 @@ def _unit(unit: str) -> str:
 
 
 def _kind(v: Any) -> str:
+    """What a YAML value is, with its article: "a string", "null", ..."""
     if v is None:
-        return "null"
-    if isinstance(v, bool):
-        return "boolean"
-    if isinstance(v, (int, float)):
-        return "number"
-    if isinstance(v, str):
-        return "string"
-    if isinstance(v, list):
-        return "list"
-    if isinstance(v, dict):
-        return "mapping"
-    return type(v).__name__
+        return "null (no value)"
+    for types, kind in ((bool, "a boolean"), ((int, float), "a number"), (str, "a string"),
+                        (list, "a list"), (dict, "a mapping")):
+        if isinstance(v, types):
+            return kind
+    return f"a {type(v).__name__}"

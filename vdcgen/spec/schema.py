@@ -101,8 +101,8 @@ class Hydraulics:
 @dataclass(frozen=True)
 class ActuatorControl:
     """Gains of the hydraulic actuator control (equations.md §5)."""
-    k_x: float = 0.0            # velocity feedback in the force loop
-    k_f: float = 1e-9           # force feedback [1/(N s)] scaling to flow units
+    k_x: float = 0.0            # velocity feedback in the force loop [m] (uf_r is in m²/s)
+    k_f: float = 1e-9           # force feedback [m²/(N s)], scaling force error to uf_r
     rho_friction: float = 0.0   # adaptation gain of θ_f
     rho_pressure: float = 0.0   # adaptation gain of θ_d
     friction_coulomb: float = 0.0  # nominal friction θ_f = [Fc, Fv]
