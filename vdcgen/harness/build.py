@@ -1,0 +1,197 @@
+"""Compile C sources with the system compiler, cached by content.
+
+The cache key covers the sources, the headers they include that live next to them or in
+`include_dirs` (found by following `#include` lines), the compiler command, its `--version`
+output, and every flag. The artefact's file name contains the key, so a changed library is
+never written over, or reloaded from, a path that a process may already have dlopen'ed
+(dlopen caches by path). Builds go to a temporary name in the cache directory and are moved
+into place with `os.replace`, so a reader never sees a half-written file.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+import uuid
+from pathlib import Path
+from typing import Iterable, Sequence
+
+from ..errors import VdcgenError
+
+BASE_FLAGS = ("-O2", "-std=c99")
+SHARED_FLAGS = ("-fPIC", "-shared")
+LINK_LIBS = ("-lm",)
+SHARED_EXT = ".dylib" if sys.platform == "darwin" else ".so"
+_SCHEME = "vdcgen-harness-build-1"   # bump to invalidate every cached artefact
+_STDERR_LIMIT = 4000                 # characters of compiler output kept in a CompileError
+
+_INCLUDE_RE = re.compile(r'^[ \t]*#[ \t]*include[ \t]*([<"])([^>"]+)[>"]', re.MULTILINE)
+
+
+class CompileError(VdcgenError):
+    """The C compiler failed (or could not be run). Carries the command and trimmed stderr."""
+
+    exit_code = 1
+
+    def __init__(self, message: str, *, cmd: Sequence[str] = (), stderr: str = "",
+                 returncode: int | None = None):
+        self.cmd, self.stderr, self.returncode = list(cmd), stderr, returncode
+        super().__init__(message)
+
+
+def compiler_command() -> list[str]:
+    """`$CC` (split like a shell would, so `ccache gcc` works) or `cc`."""
+    cc = os.environ.get("CC", "").strip()
+    return shlex.split(cc) if cc else ["cc"]
+
+
+_VERSION_CACHE: dict[tuple[str, ...], str] = {}
+
+
+def compiler_version(cc: Sequence[str]) -> str:
+    """The compiler's `--version` output (memoised per process); part of the cache key."""
+    key = tuple(cc)
+    if key not in _VERSION_CACHE:
+        if shutil.which(cc[0]) is None:
+            raise CompileError(f"C compiler {cc[0]!r} not found on PATH (set $CC to a C compiler)",
+                               cmd=cc)
+        try:
+            out = subprocess.run([*cc, "--version"], capture_output=True, text=True, timeout=60)
+        except (OSError, subprocess.SubprocessError) as exc:
+            raise CompileError(f"cannot run C compiler {' '.join(cc)!r}: {exc}", cmd=cc) from exc
+        _VERSION_CACHE[key] = out.stdout + out.stderr
+    return _VERSION_CACHE[key]
+
+
+def default_cache_dir() -> Path:
+    env = os.environ.get("VDCGEN_CACHE")
+    return Path(env).expanduser() if env else Path.home() / ".cache" / "vdcgen" / "build"
+
+
+def local_headers(sources: Iterable[Path], include_dirs: Sequence[Path]) -> list[Path]:
+    """Headers reached from `sources` through #include lines that resolve next to the including
+    file (quoted form) or in `include_dirs` (both forms). System headers are not followed."""
+    seen: set[Path] = set()
+    found: list[Path] = []
+    stack = [Path(s) for s in sources]
+    while stack:
+        f = stack.pop()
+        try:
+            text = f.read_text(errors="replace")
+        except OSError:
+            continue
+        for kind, name in _INCLUDE_RE.findall(text):
+            dirs = ([f.parent] if kind == '"' else []) + list(include_dirs)
+            for d in dirs:
+                cand = (d / name).resolve()
+                if cand.is_file():
+                    if cand not in seen:
+                        seen.add(cand)
+                        found.append(cand)
+                        stack.append(cand)
+                    break
+    return sorted(found)
+
+
+def _cache_key(cc, version, flags, sources, include_dirs, kind) -> str:
+    h = hashlib.sha256()
+
+    def put(tag: str, data: bytes) -> None:
+        h.update(tag.encode() + b"\0" + str(len(data)).encode() + b"\0" + data)
+
+    put("scheme", _SCHEME.encode())
+    put("kind", kind.encode())
+    put("cc", "\0".join(cc).encode())
+    put("version", version.encode())
+    put("flags", "\0".join(flags).encode())
+    put("include_dirs", "\0".join(str(d) for d in include_dirs).encode())
+    for s in sources:                       # order matters to the linker: keep it
+        put("source", s.read_bytes())
+    for hdr in local_headers(sources, include_dirs):
+        put("header-name", hdr.name.encode())
+        put("header", hdr.read_bytes())
+    return h.hexdigest()[:24]
+
+
+def _trim(text: str, limit: int = _STDERR_LIMIT) -> str:
+    text = text.strip()
+    if len(text) <= limit:
+        return text
+    head, tail = text[: limit // 4], text[-(3 * limit) // 4:]
+    return f"{head}\n[... {len(text) - len(head) - len(tail)} characters omitted ...]\n{tail}"
+
+
+def _safe_stem(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", name) or "lib"
+
+
+def build(sources: Sequence[Path | str], *, kind: str = "shared", include_dirs=(),
+          extra_flags=(), cache_dir=None, stem: str | None = None,
+          timeout: float | None = None) -> Path:
+    """Compile `sources` into a shared library (`kind="shared"`) or an executable
+    (`kind="exe"`) in the cache; return its path. See `compile_library`."""
+    if kind not in ("shared", "exe"):
+        raise ValueError(f"kind must be 'shared' or 'exe', not {kind!r}")
+    srcs = [Path(s).resolve() for s in sources]
+    if not srcs:
+        raise CompileError("no C sources given")
+    for s in srcs:
+        if not s.is_file():
+            raise CompileError(f"C source not found: {s}")
+    incs = [Path(d).resolve() for d in include_dirs]
+    extra = [str(f) for f in extra_flags]
+    flags = [*BASE_FLAGS, *(SHARED_FLAGS if kind == "shared" else ()), *extra]
+    cc = compiler_command()
+    key = _cache_key(cc, compiler_version(cc), flags, srcs, incs, kind)
+
+    out_dir = Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    base = _safe_stem(stem or srcs[0].stem)
+    if kind == "shared":
+        out = out_dir / f"lib{base}-{key}{SHARED_EXT}"
+    else:
+        out = out_dir / f"{base}-{key}"
+    if out.is_file():
+        return out
+
+    # A unique name the compiler creates itself (so it gets the usual permissions).
+    tmp = out_dir / f".tmp-{base}-{os.getpid()}-{uuid.uuid4().hex[:12]}{out.suffix}"
+    cmd = [*cc, *flags, *(f"-I{d}" for d in incs), *map(str, srcs), "-o", str(tmp), *LINK_LIBS]
+    try:
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+        except subprocess.TimeoutExpired as exc:
+            raise CompileError(f"C compilation timed out after {timeout} s: {shlex.join(cmd)}",
+                               cmd=cmd) from exc
+        except OSError as exc:
+            raise CompileError(f"cannot run C compiler: {exc}", cmd=cmd) from exc
+        if proc.returncode != 0:
+            err = _trim(proc.stderr or proc.stdout)
+            names = ", ".join(s.name for s in srcs)
+            raise CompileError(
+                f"C compilation of {names} failed (exit {proc.returncode}).\n"
+                f"command: {shlex.join(cmd)}\n{err}",
+                cmd=cmd, stderr=err, returncode=proc.returncode)
+        os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return out
+
+
+def compile_library(c_files: Sequence[Path | str], *, include_dirs=(), extra_flags=(),
+                    cache_dir=None) -> Path:
+    """Compile C files into a shared library with `$CC` (or `cc`) using
+    `-O2 -std=c99 -fPIC -shared ... -lm`; return the cached library's path.
+
+    Cached in `cache_dir` (default `$VDCGEN_CACHE`, else `~/.cache/vdcgen/build`) under a name
+    containing a hash of the sources, locally included headers, flags and compiler version:
+    same inputs → same path, without recompiling; any change → a new path. Raises
+    `CompileError` (with the compiler's trimmed stderr) when compilation fails.
+    """
+    return build(c_files, kind="shared", include_dirs=include_dirs, extra_flags=extra_flags,
+                 cache_dir=cache_dir)
