@@ -181,8 +181,8 @@ class Controller:
             ddq_r = alpha * x[lay.ddq_r_filt] + (1 - alpha) * (dq_r - x[lay.dq_r_prev]) / Ts
         else:   # analytic: χ̈_r with the contact-force rate neglected, q̈_r = J⁺(χ̈_r − J̇ q̇_r)
             ddchi_r = ddchi_d + ca.mtimes(Lx, dchi_d - dchi)
-            Jdot_dqr = ca.jtimes(ca.mtimes(self.task_jacobian(q), dq_r), q, dq)
-            ddq_r = self.damped_inverse(J, ddchi_r - Jdot_dqr)
+            Jdot = ca.reshape(ca.jtimes(ca.vec(J), q, dq), m, n)                            # J̇ along q̇
+            ddq_r = self.damped_inverse(J, ddchi_r - ca.mtimes(Jdot, dq_r))
         # forward recursion: actual and required velocities of every object
         rec = model.recursion
         V, _, g = rec.forward_pass(q, dq, dq, ca.MX.zeros(n))

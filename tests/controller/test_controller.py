@@ -1,0 +1,105 @@
+"""The controller step against independent oracles."""
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from vdcgen.model import Model
+from vdcgen.spec import parse_spec
+from vdcgen.symbolic.controller import Controller, initial_state, state_layout, theta_bounds
+
+from ..conftest import SPECS
+
+
+def _rig(**replace):
+    text = (SPECS / "hydraulic_2dof.yaml").read_text()
+    for old, new in replace.items():
+        assert text.count(old) == 1, old
+        text = text.replace(old, new)
+    return Model(parse_spec(text, "rig.yaml"))
+
+
+@pytest.fixture(scope="module")
+def ideal_rig():
+    """θ̂ = θ, measured contact force, analytic d/dt V_r and an undamped inverse of J."""
+    return _rig(**{"force: estimated": "force: measured",
+                   "derivative: filtered        # d/dt V_r by a filtered difference of q̇_r": "derivative: analytic",
+                   "jacobian_damping: 1.0e-3": "jacobian_damping: 0.0"})
+
+
+def test_required_torques_equal_rnea_without_contact(ideal_rig):
+    """With θ̂ = θ, V_r = V (χ_d = χ, χ̇_d = J q̇, χ̈_d = J q̈ + J̇ q̇) and Gf = Gf_d = 0, τ_r = RNEA(q, q̇, q̈)."""
+    model = ideal_rig
+    ctl = Controller(model)
+    step = ctl.step_function()
+    pm = model.to_pinocchio()
+    data = pm.createData()
+    fid = pm.getFrameId("G")
+    x0 = initial_state(model)
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    for _ in range(100):
+        q = rng.uniform([0.2, -2.2], [1.0, -1.0])
+        dq, ddq = rng.normal(size=(2, 2)) * 0.5
+        pin.forwardKinematics(pm, data, q, dq, ddq)
+        pin.updateFramePlacements(pm, data)
+        chi = data.oMf[fid].translation[:2]
+        J = pin.computeFrameJacobian(pm, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:2]
+        acc = pin.getFrameClassicalAcceleration(pm, data, fid, pin.LOCAL_WORLD_ALIGNED).linear[:2]
+        out = step(x0, chi, J @ dq, acc, np.zeros(2), q, dq, np.full(2, 5e6), np.full(2, 5e6), np.zeros(2))
+        tau_r = np.array(out[2]).ravel()
+        ref = pin.rnea(pm, data, q, dq, ddq)
+        worst = max(worst, np.max(np.abs(tau_r - ref)) / max(1.0, np.max(np.abs(ref))))
+    assert worst <= 1e-9, worst
+
+
+def test_impedance_law_and_damped_inverse(ideal_rig):
+    """χ̇_r follows (P-31) with Table I gains; J q̇_r = χ̇_r for the square, undamped case."""
+    model = ideal_rig
+    step = Controller(model).step_function()
+    rng = np.random.default_rng(12)
+    q = np.array([0.6, -1.7])
+    p, _ = model.forward_kinematics("G", q)
+    J = model.jacobian("G", q)[:2]
+    chi_d, dchi_d, f = p[:2] + rng.normal(size=2) * 0.01, rng.normal(size=2) * 0.1, rng.normal(size=2) * 100
+    dq = rng.normal(size=2) * 0.1
+    out = step(initial_state(model), chi_d, dchi_d, np.zeros(2), np.zeros(2), q, dq,
+               np.full(2, 5e6), np.full(2, 5e6), f)
+    dchi_r = np.array(out[4]).ravel()
+    Lf, Lx = np.diag([1e-5, 1 / 2.2e3]), np.diag([10.0, 5.0])
+    expected = dchi_d + Lx @ (chi_d - p[:2]) + Lf @ (np.zeros(2) - f)
+    assert np.allclose(dchi_r, expected, rtol=1e-12, atol=1e-14)
+    assert np.allclose(J @ np.array(out[3]).ravel(), dchi_r, rtol=1e-10, atol=1e-14)
+    p_G = float(out[8])
+    assert np.isclose(p_G, (dchi_r - J @ dq) @ (np.zeros(2) - f), rtol=1e-10)   # Definition 5 at {G}
+
+
+def test_projection_keeps_theta_inside_bounds():
+    """Run the emitted step with adversarial inputs: θ̂ never leaves [θ_lo, θ_hi]."""
+    model = _rig(**{"rho: 1.0e-4": "rho: 10.0"})
+    step = Controller(model).step_function()
+    lay = state_layout(model)
+    x = initial_state(model)
+    rng = np.random.default_rng(13)
+    for _ in range(300):
+        q = rng.uniform([0.0, -2.5], [1.3, -0.6])
+        out = step(x, rng.normal(size=2) + [2, -0.5], rng.normal(size=2), rng.normal(size=2), rng.normal(size=2) * 1e3,
+                   q, rng.normal(size=2), rng.uniform(1e6, 19e6, 2), rng.uniform(1e6, 19e6, 2), rng.normal(size=2) * 1e4)
+        x = np.array(out[0]).ravel()
+        for o in model.objects:
+            lo, hi = theta_bounds(model, o)
+            th = x[lay.theta[o.name]]
+            assert np.all(th >= lo - 1e-12) and np.all(th <= hi + 1e-12)
+    moved = any(not np.allclose(x[lay.theta[o.name]], o.theta) for o in model.objects)
+    assert moved, "adaptation never moved θ̂; the test would prove nothing"
+
+
+def test_valve_commands_saturated_and_finite():
+    model = _rig()
+    step = Controller(model).step_function()
+    rng = np.random.default_rng(14)
+    for _ in range(200):
+        pa, pb = rng.uniform(0, 25e6, 2), rng.uniform(0, 25e6, 2)   # includes pressures beyond supply
+        out = step(initial_state(model), rng.normal(size=2), rng.normal(size=2), rng.normal(size=2), np.zeros(2),
+                   rng.uniform([0.0, -2.5], [1.3, -0.6]), rng.normal(size=2), pa, pb, np.zeros(2))
+        u = np.array(out[1]).ravel()
+        assert np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1.0)
