@@ -1,0 +1,62 @@
+"""Sensors: joint encoders (quantisation) and chamber-pressure transmitters (noise, range clamp).
+
+Encoder. The reference rig's joint encoders resolve less than 1.2e-3 mm of piston travel. A
+joint encoder has a fixed angular step, so the plant picks the step from the largest lever
+over the joint range:  Δθ = Δx / max|J_x(θ)|,  which keeps the piston-travel equivalent at or
+below Δx everywhere. Readings are  θ_meas = Δθ · round(θ / Δθ)  (error ≤ Δθ/2, no noise).
+
+Pressure transmitter. p_meas = clip(p + N(0, σ²), 0, full scale) with σ = 0.1 % of the 25 MPa
+full scale = 25 kPa. The noise comes from a numpy Generator the caller owns (`make_rng(seed)`),
+so a run is reproducible from its seed and independent of any other random stream.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .cylinder import Linkage, lever
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    piston_resolution: float = 1.2e-6      # m of piston travel per encoder count (upper bound)
+    pressure_full_scale: float = 25.0e6    # Pa, transmitter span 0 … full scale
+    pressure_noise: float = 1.0e-3         # 1σ noise as a fraction of full scale
+    seed: int = 0                          # default seed of the sensor noise stream
+
+    @property
+    def pressure_sigma(self) -> float:
+        return self.pressure_noise * self.pressure_full_scale
+
+
+def make_rng(seed: int) -> np.random.Generator:
+    """The seeded generator of the sensor noise."""
+    return np.random.default_rng(seed)
+
+
+def quantise(value, step):
+    """step · round(value/step); step ≤ 0 means no quantisation."""
+    value = np.asarray(value, dtype=float)
+    step = np.asarray(step, dtype=float)
+    safe = np.where(step > 0.0, step, 1.0)
+    return np.where(step > 0.0, safe * np.round(value / safe), value)
+
+
+def encoder_step(k: Linkage, lower: float, upper: float, piston_resolution: float,
+                 samples: int = 721) -> float:
+    """Angular step Δθ = Δx / max|J_x| over [lower, upper] (prismatic: Δx / |sign|)."""
+    thetas = np.linspace(lower, upper, samples)
+    return float(piston_resolution / np.max(np.abs(lever(k, thetas))))
+
+
+def encoder_reading(theta, step):
+    """Quantised joint angle (or position)."""
+    return quantise(theta, step)
+
+
+def pressure_reading(s: SensorParams, p, rng: np.random.Generator):
+    """Noisy, range-clamped transmitter reading of pressure(s) p [Pa]."""
+    p = np.asarray(p, dtype=float)
+    noisy = p + rng.normal(0.0, s.pressure_sigma, size=p.shape)
+    return np.clip(noisy, 0.0, s.pressure_full_scale)
