@@ -52,6 +52,11 @@ def cmd_compile(args) -> int:
     return 0
 
 
+def cmd_check(args) -> int:
+    from .check import cli_check
+    return cli_check(args.spec, json_out=args.json, report_path=args.report)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="vdcgen", description="Virtual Decomposition Control generator")
     p.add_argument("--version", action="version", version=f"vdcgen {__version__}")
@@ -67,6 +72,11 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("spec")
     c.add_argument("-o", "--output", help="output directory (default generated/<spec name>/)")
     c.set_defaults(func=cmd_compile)
+    k = sub.add_parser("check", help="symbolic checks of the stability argument (Theorem 1, Lemmas 5-6, Theorem 2)")
+    k.add_argument("spec")
+    k.add_argument("--json", action="store_true", help="print the report as JSON")
+    k.add_argument("--report", metavar="FILE.md", help="also write the report as Markdown")
+    k.set_defaults(func=cmd_check)
     return p
 
 

@@ -1,0 +1,63 @@
+"""run_checks: every item of the stability argument for one spec; cli_check: the CLI's entry."""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from .gains import gains_item, spec_gains
+from .graph import virtual_stability_item
+from .lemma5 import lemma_5_item
+from .lemma6 import lemma_6_item
+from .passivity import passivity_item
+from .projection import projection_item
+from .report import CheckItem, CheckReport
+from .theorem1 import target_impedance_item, theorem_1_item
+from .theorem2 import theorem_2_item
+
+
+def _timed(make, *args) -> CheckItem:
+    t0 = time.perf_counter()
+    item = make(*args)
+    item.time_s = time.perf_counter() - t0
+    return item
+
+
+def run_checks(spec, graph=None) -> CheckReport:
+    """Check the spec's contact/impedance layer (Theorem 1, Lemmas 5–6, Theorem 2, passivity),
+    the projection of the adaptation (P-4) and, given a graph, VPF cancellation across it."""
+    t0 = time.perf_counter()
+    items, notes = [], []
+    if spec.impedance is not None:
+        g = spec_gains(spec)
+        for make in (gains_item, theorem_1_item, target_impedance_item, lemma_5_item, lemma_6_item,
+                     theorem_2_item, passivity_item):
+            items.append(_timed(make, g))
+    else:
+        notes.append("the spec has no impedance section: (P-30)–(P-37) not checked")
+    if graph is not None:
+        items.append(_timed(virtual_stability_item, graph))
+    else:
+        notes.append("no subsystem graph given: VPF cancellation across the graph not checked")
+    items.append(_timed(projection_item, spec))
+    return CheckReport(spec.name, spec.file, items, notes, time.perf_counter() - t0)
+
+
+def model_graph(spec):
+    """The spec's simple oriented graph (vdcgen.model)."""
+    from vdcgen.model import Model
+    return Model(spec).graph
+
+
+def cli_check(spec_path: str, json_out: bool = False, report_path: str | None = None) -> int:
+    """Print the report (markdown, or JSON with json_out) and return 0 if every required
+    condition holds, 1 otherwise. A SpecError from loading propagates to the caller."""
+    from vdcgen.spec import load_spec
+    spec = load_spec(spec_path)
+    report = run_checks(spec, model_graph(spec))
+    print(json.dumps(report.to_json(), indent=2, ensure_ascii=False) if json_out else report.to_markdown())
+    if report_path:
+        path = Path(report_path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(report.to_markdown(), encoding="utf-8")
+    return 0 if report.ok else 1
