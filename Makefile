@@ -25,6 +25,8 @@ generated: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/vdcgen validate specs/hydraulic_2dof.yaml
 	$(VENV)/bin/vdcgen compile specs/hydraulic_2dof.yaml -o build/demo/hydraulic_2dof
+	$(VENV)/bin/vdcgen check specs/hydraulic_2dof.yaml --report report/check.md > /dev/null
+	$(VENV)/bin/vdcgen demo --out report
 
 bench: $(STAMP)
 	$(PY) -m vdcgen.bench

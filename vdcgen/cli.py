@@ -57,6 +57,22 @@ def cmd_check(args) -> int:
     return cli_check(args.spec, json_out=args.json, report_path=args.report)
 
 
+def cmd_simulate(args) -> int:
+    import json
+    from .sim import simulate
+    out = args.out or str(Path("build") / "sim" / Path(args.scenario).stem)
+    summary = simulate(args.spec, args.scenario, out)
+    print(json.dumps(summary, indent=2, default=float))
+    print(f"wrote {out}/")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    from .sim import run_demo
+    print(f"wrote {run_demo(args.out)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="vdcgen", description="Virtual Decomposition Control generator")
     p.add_argument("--version", action="version", version=f"vdcgen {__version__}")
@@ -77,6 +93,14 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("--json", action="store_true", help="print the report as JSON")
     k.add_argument("--report", metavar="FILE.md", help="also write the report as Markdown")
     k.set_defaults(func=cmd_check)
+    m = sub.add_parser("simulate", help="closed loop: the compiled C controller against the hydraulic plant")
+    m.add_argument("spec")
+    m.add_argument("--scenario", required=True, help="a name in specs/scenarios/ or a scenario file")
+    m.add_argument("--out", help="output directory (default build/sim/<scenario>)")
+    m.set_defaults(func=cmd_simulate)
+    d = sub.add_parser("demo", help="run every scenario and write report/README.md")
+    d.add_argument("--out", default="report")
+    d.set_defaults(func=cmd_demo)
     return p
 
 

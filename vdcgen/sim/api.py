@@ -1,0 +1,90 @@
+"""Public entry points: `simulate` (one scenario) and `run_demo` (all scenarios + report)."""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from .loop import run
+from .plots import plot_collisions, plot_run
+from .scenario import Scenario, list_scenarios, load_scenario
+from .summary import analyse, save_timeseries
+
+DEFAULT_SPEC = Path(__file__).resolve().parents[2] / "specs" / "hydraulic_2dof.yaml"
+
+PAPER = {
+    "free-space": "max Cartesian error (not given numerically)",
+    "collision-1s": "collision speed −0.52 m/s, force limited near −2.8 kN",
+    "collision-3s": "collision speed −0.26 m/s, force limited near −2.8 kN",
+    "collision-5s": "collision speed −0.18 m/s, force limited near −2.8 kN",
+    "impedance-1": "X error < 4 mm, max abs(Gf_y − (P-40)) = 136 N, collision ≈ −0.22 m/s",
+    "impedance-2": "X error < 4 mm, max abs(Gf_y − (P-40)) = 170 N, collision ≈ −0.27 m/s",
+    "impedance-3": "X error < 4 mm, max abs(Gf_y − (P-40)) = 146 N, collision ≈ −0.28 m/s",
+    "soak": "(not in the paper) no NaN, bounded pressures over 60 s",
+}
+
+
+def _simulate(spec_path, scenario, out_dir, progress, plots=True):
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    progress(f"simulating {sc.name} ({sc.duration:g} s) with {spec_path}")
+    rec, info = run(spec_path, sc, out / "generated", progress)
+    s = analyse(rec, info, sc)
+    s["controller_spec"] = info["controller_spec"]
+    (out / "summary.json").write_text(json.dumps(s, indent=2))
+    save_timeseries(rec, out / "timeseries.npz")
+    if plots:
+        plot_run(rec, s, sc, out)
+    progress(f"  done: {s['simulated_s']:.2f} s simulated in {s['wall_s']:.1f} s "
+             f"(×{s['realtime_factor']:.2f} real time) → {out}/summary.json")
+    return rec, s, sc
+
+
+def simulate(spec_path, scenario_name_or_path, out_dir, progress=print) -> dict:
+    """Simulate one scenario; writes summary.json, timeseries.npz, tracking.png, hydraulics.png
+    into out_dir and returns the summary dict."""
+    return _simulate(spec_path, scenario_name_or_path, out_dir, progress)[1]
+
+
+def _fmt(v, scale=1.0, nd=1):
+    return "—" if v is None else f"{v * scale:.{nd}f}"
+
+
+def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print) -> Path:
+    """Run every scenario (or `scenarios`), write <out_dir>/<scenario>/… and <out_dir>/README.md."""
+    spec_path = Path(spec_path) if spec_path else DEFAULT_SPEC
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    names = scenarios or list_scenarios()
+    runs, t0 = [], time.perf_counter()
+    for name in names:
+        runs.append(_simulate(spec_path, name, out / name, progress))
+    fig5 = plot_collisions(runs, out)
+    lines = ["# vdcgen closed-loop simulation report", "",
+             f"Spec: `{spec_path}`. Controller: the generated C `*_controller_step`, Ts = 3 ms, ZOH. "
+             f"Plant: Pinocchio ABA + vdcgen.plant cylinders, fixed-step RK4 (docs/simulation.md). "
+             f"Total wall time {time.perf_counter() - t0:.0f} s.", "",
+             "| scenario | force | max X err [mm] | collision speed [m/s] | peak Gf_y [N] | steady Gf_y [N] "
+             "| max dev. (P-40) [N] | max abs u | sat. frac | p range [MPa] | RT factor | paper |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for rec, s, sc in runs:
+        pr = s["pressure_range_Pa"]
+        lines.append(f"| {sc.name} | {s['controller_force']} | {_fmt(s['max_x_error_m'], 1e3)} | "
+                     f"{_fmt(s['collision_speed_mps'], 1, 2)} | {_fmt(s['peak_contact_force_N'], 1, 0)} | "
+                     f"{_fmt(s['steady_contact_force_N'], 1, 0)} | {_fmt(s['max_force_deviation_N'], 1, 0)} | "
+                     f"{s['max_valve_command']:.2f} | {s['valve_saturated_fraction']:.2f} | "
+                     f"{pr[0] / 1e6:.1f}–{pr[1] / 1e6:.1f} | {s['realtime_factor']:.2f} | "
+                     f"{PAPER.get(sc.name, '')} |")
+    lines += ["", "Force deviation window: from `force_window_delay` (0.5 s) after first contact to the last "
+              "sample in contact, contact samples only. Gf is the force the manipulator exerts on the "
+              "environment (negative = pressing down).", ""]
+    if fig5:
+        lines += [f"![collisions]({fig5.name})", ""]
+    for rec, s, sc in runs:
+        lines += [f"## {sc.name}", "", sc.description, "", f"![{sc.name}]({sc.name}/tracking.png)",
+                  f"![{sc.name} hydraulics]({sc.name}/hydraulics.png)", ""]
+    readme = out / "README.md"
+    readme.write_text("\n".join(lines) + "\n")
+    progress(f"report: {readme}")
+    return readme

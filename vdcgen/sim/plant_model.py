@@ -1,0 +1,141 @@
+"""The simulated machine: rigid-body dynamics (Pinocchio ABA) + hydraulic cylinders + contact.
+
+State vector y = [θ (n), θ̇ (n), z (ncyl × 4)] with z per cylinder = [s, ṡ, pa, pb]
+(vdcgen.plant.hydraulic_actuator.STATE_NAMES). The derivative:
+
+    x, ẋ      = piston_position(θ), J_x(θ) θ̇                             (vdcgen.plant.cylinder)
+    ż, f      = actuator_derivative(cyl, z, u, x, ẋ)      f = f_p − F_fric(ẋ)   (vdcgen.plant)
+    τ_cyl     = J_x f                                                       (virtual work, §4)
+    F_env     = contact_force(p_G, v_G)                   Hunt–Crossley + Coulomb (vdcgen.plant.contact)
+    τ_ext     = J_G,linᵀ F_env                            J_G: LOCAL_WORLD_ALIGNED frame Jacobian
+    θ̈         = ABA(θ, θ̇, τ_cyl + τ_ext)                  (pinocchio, on model.to_pinocchio())
+
+Payload override: the payload body's mass m (and, with the same ratio, its rotational inertia) is
+changed in the Pinocchio model by adding the difference body inertia to the joint that carries it.
+Joints without a cylinder are not supported by this plant (the reference rig has none).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..plant import (PlantParams, actuator_derivative, contact_force, holding_state, lever,
+                     piston_position, project_state, stack)
+from ..plant.chambers import stored_energy
+
+
+class Plant:
+    def __init__(self, model, params: PlantParams):
+        self.model, self.params = model, params
+        spec = model.spec
+        self.pin = model.to_pinocchio()
+        self._apply_payload(spec, params)
+        self.data = self.pin.createData()
+        self.n = model.n_dof
+        if self.pin.nq != self.n or self.pin.nv != self.n:
+            raise ValueError("plant supports only revolute/prismatic joints (nq = nv = n_dof)")
+        names = [j.name for j in model.joints]
+        self.q_index = np.array([self.pin.joints[self.pin.getJointId(nm)].idx_q for nm in names])
+        if not np.array_equal(self.q_index, np.arange(self.n)):
+            raise ValueError("Pinocchio joint order differs from the model's joint order")
+        cyl_by_joint = {c.joint: c for c in params.cylinders}
+        missing = [nm for nm in names if nm not in cyl_by_joint]
+        if missing:
+            raise ValueError(f"joints without a hydraulic cylinder are not simulated: {missing}")
+        self.cylinders = [cyl_by_joint[nm] for nm in names]
+        self.cyl = stack(self.cylinders)
+        self.link = self.cyl.linkage
+        self.encoder_step = np.array([c.encoder_step for c in self.cylinders])
+        self.contact = params.contact
+        frame = spec.contact.frame if spec.contact is not None else spec.frames[-1].name
+        self.fid = self.pin.getFrameId(frame)
+        self.size = 2 * self.n + 4 * self.n
+
+    # ---------------------------------------------------------------- setup
+    def _apply_payload(self, spec, params):
+        if params.payload_body is None or params.payload_mass is None:
+            return
+        m_nom, m_new = params.nominal_payload_mass, params.payload_mass
+        if m_nom is None or abs(m_new - m_nom) < 1e-12:
+            return
+        b = spec.body(params.payload_body)
+        fr = self.pin.frames[self.pin.getFrameId(b.name)]
+        dm = m_new - m_nom
+        delta = pin.Inertia(dm, np.array(b.com, float), np.array(b.inertia.matrix()) * dm / m_nom)
+        jid = fr.parentJoint
+        self.pin.inertias[jid] = self.pin.inertias[jid] + fr.placement.act(delta)
+
+    def split(self, y):
+        n = self.n
+        return y[:n], y[n:2 * n], y[2 * n:].reshape(n, 4)
+
+    def rest_state(self, q0) -> np.ndarray:
+        """At rest at joint angles q0, spool closed, pressures holding gravity (pb = return)."""
+        q0 = np.asarray(q0, float)
+        tau_g = pin.computeGeneralizedGravity(self.pin, self.data, q0)
+        jx = lever(self.link, q0)
+        z = holding_state(self.cyl, tau_g / jx)
+        return np.concatenate([q0, np.zeros(self.n), z.ravel()])
+
+    # ---------------------------------------------------------------- kinematics
+    def tool(self, q, dq):
+        """(p_G[:2], v_G[:2], J_G linear xy rows) at (q, dq)."""
+        pin.forwardKinematics(self.pin, self.data, q)
+        pin.updateFramePlacement(self.pin, self.data, self.fid)
+        J = pin.computeFrameJacobian(self.pin, self.data, q, self.fid, pin.LOCAL_WORLD_ALIGNED)[:2]
+        p = self.data.oMf[self.fid].translation[:2].copy()
+        return p, J @ dq, J
+
+    def env_force(self, q, dq):
+        """Force of the environment on the tool point (base X, Y) and the tool kinematics."""
+        p, v, J = self.tool(q, dq)
+        if self.contact.y_surface is None:
+            return np.zeros(2), p, v, J
+        return np.asarray(contact_force(self.contact, p, v), float), p, v, J
+
+    # ---------------------------------------------------------------- dynamics
+    def derivative(self, y, u):
+        q, dq, z = self.split(y)
+        x = piston_position(self.link, q)
+        jx = lever(self.link, q)
+        dz, f = actuator_derivative(self.cyl, z, u, x, jx * dq)
+        tau = jx * f
+        if self.contact.y_surface is not None:
+            F, _, _, J = self.env_force(q, dq)
+            if F[1] != 0.0:
+                tau = tau + J.T @ F
+        ddq = pin.aba(self.pin, self.data, q, dq, tau)
+        return np.concatenate([dq, ddq, dz.ravel()])
+
+    def project(self, y):
+        q, dq, z = self.split(y)
+        return np.concatenate([q, dq, project_state(self.cyl, z).ravel()])
+
+    def rk4(self, y, u, h, steps):
+        """`steps` fixed RK4 substeps of size h with the ZOH command u; projection after each."""
+        f = self.derivative
+        for _ in range(steps):
+            k1 = f(y, u)
+            k2 = f(y + 0.5 * h * k1, u)
+            k3 = f(y + 0.5 * h * k2, u)
+            k4 = f(y + h * k3, u)
+            y = self.project(y + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4))
+        return y
+
+    # ---------------------------------------------------------------- energy
+    def energy(self, y) -> dict:
+        """Kinetic, potential (gravity), hydraulic (chambers) and contact-spring energy [J]."""
+        q, dq, z = self.split(y)
+        M = pin.crba(self.pin, self.data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        kin = 0.5 * dq @ M @ dq
+        pot = pin.computePotentialEnergy(self.pin, self.data, q)
+        x = piston_position(self.link, q)
+        hyd = float(np.sum(stored_energy(self.cyl.chambers, z[:, 2], z[:, 3], x)))
+        spring = 0.0
+        if self.contact.y_surface is not None:
+            p, _, _ = self.tool(q, dq)
+            d = max(self.contact.y_surface - p[1], 0.0)
+            spring = self.contact.k * d ** (self.contact.n + 1) / (self.contact.n + 1)
+        return {"kinetic": kin, "potential": pot, "hydraulic": hyd, "contact": spring,
+                "total": kin + pot + hyd + spring}
