@@ -62,7 +62,7 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print) -
         runs.append(_simulate(spec_path, name, out / name, progress))
     fig5 = plot_collisions(runs, out)
     lines = ["# vdcgen closed-loop simulation report", "",
-             f"Spec: `{spec_path}`. Controller: the generated C `*_controller_step`, Ts = 3 ms, ZOH. "
+             f"Spec: `{spec_path.name}`. Controller: the generated C `*_controller_step`, Ts = 3 ms, ZOH. "
              f"Plant: Pinocchio ABA + vdcgen.plant cylinders, fixed-step RK4 (docs/simulation.md). "
              f"Total wall time {time.perf_counter() - t0:.0f} s.", "",
              "| scenario | force | max X err [mm] | collision speed [m/s] | peak Gf_y [N] | steady Gf_y [N] "
