@@ -232,7 +232,6 @@ class Controller:
         vcp_err = ca.horzcat(*[Vr[j.child] - V[j.child] for j in model.joints])
         vcp_F = ca.horzcat(*[F_r[j.child] for j in model.joints])
         # next state
-        nxt = [None] * lay.size
         parts = []
         for o in model.objects:
             parts.append((lay.theta[o.name], xs[o.name]))
@@ -241,7 +240,6 @@ class Controller:
         parts += [(lay.dq_r_prev, dq_r), (lay.ddq_r_filt, ddq_r), (lay.q_prev, q), (lay.dq_filt, dq)]
         parts.sort(key=lambda p: p[0].start)
         x_next = ca.vertcat(*[p[1] for p in parts])
-        del nxt
         zero = ca.MX.zeros(1)
         outs = [x_next, ca.vertcat(*u), tau_r, dq_r, dchi_r, Gf,
                 ca.vertcat(*f_cr_all) if f_cr_all else zero, ca.vertcat(*f_pr_all) if f_pr_all else zero,
