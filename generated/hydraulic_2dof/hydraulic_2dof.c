@@ -35,6 +35,7 @@ extern "C" {
 #define casadi_c10 CASADI_PREFIX(c10)
 #define casadi_c11 CASADI_PREFIX(c11)
 #define casadi_c12 CASADI_PREFIX(c12)
+#define casadi_c13 CASADI_PREFIX(c13)
 #define casadi_c2 CASADI_PREFIX(c2)
 #define casadi_c3 CASADI_PREFIX(c3)
 #define casadi_c4 CASADI_PREFIX(c4)
@@ -63,7 +64,6 @@ extern "C" {
 #define casadi_f21 CASADI_PREFIX(f21)
 #define casadi_f22 CASADI_PREFIX(f22)
 #define casadi_f23 CASADI_PREFIX(f23)
-#define casadi_f24 CASADI_PREFIX(f24)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -420,8 +420,11 @@ static const casadi_real casadi_c10[36] =
   0., 0., 0., 0., 0., 20000., 0., 0.,
   0., 0., 0., 0., 20000., 0., 0., 0.,
   0., 0., 0., 20000.};
-static const casadi_real casadi_c11[6] = {1., 0., 0., 0., 1., 0.};
-static const casadi_real casadi_c12[3] = {1.6000000000000001e+00, 0., 0.};
+static const casadi_real casadi_c11[9] = 
+  {1., 0., 0., 0., 1., 0., 0., 0.,
+  1.};
+static const casadi_real casadi_c12[6] = {1., 0., 0., 0., 1., 0.};
+static const casadi_real casadi_c13[3] = {1.6000000000000001e+00, 0., 0.};
 
 static const casadi_real casadi_zeros[50] = 
   {0.};
@@ -2824,57 +2827,8 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* forward_kinematics_obj:(q[2])->(p[3],R[3x3]) */
-static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
-  a0=1.6000000000000001e+00;
-  a1=1.;
-  a2=arg[0]? arg[0][0] : 0;
-  a3=cos(a2);
-  a3=(a1-a3);
-  a4=(a1-a3);
-  a5=(a0*a4);
-  if (res[0]!=0) res[0][0]=a5;
-  a2=sin(a2);
-  a0=(a0*a2);
-  if (res[0]!=0) res[0][1]=a0;
-  a0=0.;
-  if (res[0]!=0) res[0][2]=a0;
-  a5=arg[0]? arg[0][1] : 0;
-  a6=cos(a5);
-  a6=(a1-a6);
-  a7=(a1-a6);
-  a8=(a4*a7);
-  a5=sin(a5);
-  a9=(a2*a5);
-  a8=(a8-a9);
-  if (res[1]!=0) res[1][0]=a8;
-  a7=(a2*a7);
-  a3=(a1-a3);
-  a8=(a3*a5);
-  a7=(a7+a8);
-  if (res[1]!=0) res[1][1]=a7;
-  if (res[1]!=0) res[1][2]=a0;
-  a4=(a4*a5);
-  a6=(a1-a6);
-  a7=(a2*a6);
-  a4=(a4+a7);
-  a4=(-a4);
-  if (res[1]!=0) res[1][3]=a4;
-  a3=(a3*a6);
-  a2=(a2*a5);
-  a3=(a3-a2);
-  if (res[1]!=0) res[1][4]=a3;
-  if (res[1]!=0) res[1][5]=a0;
-  if (res[1]!=0) res[1][6]=a0;
-  if (res[1]!=0) res[1][7]=a0;
-  if (res[1]!=0) res[1][8]=a1;
-  return 0;
-}
-
 /* hydraulic_2dof_lift_cylinder_control:(theta_f[2],theta_d[4],f_pr_prev,df_pr_prev,x,dx,dx_r,f_cr,pa,pb)->(u,theta_f_next[2],theta_d_next[4],f_pr,df_pr,f_p) */
-static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
@@ -3017,7 +2971,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* hydraulic_2dof_tilt_cylinder_control:(theta_f[2],theta_d[4],f_pr_prev,df_pr_prev,x,dx,dx_r,f_cr,pa,pb)->(u,theta_f_next[2],theta_d_next[4],f_pr,df_pr,f_p) */
-static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
@@ -3166,12 +3120,12 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_int i, j;
   casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+13, *rr, *w00=w+208, *w01=w+221, *w04=w+234, *w05=w+247, *w06=w+260, *w07=w+266;
   casadi_real *w08=w+272, *w09=w+275, w10, *w11=w+277, w12, w13, w14, *w15=w+279, *w16=w+285, *w17=w+291, *w18=w+294, *w19=w+297;
-  casadi_real *w20=w+299, *w21=w+309, *w22=w+313, *w23=w+317, *w24=w+319, *w25=w+321, *w26=w+325, *w27=w+327, *w28=w+330, *w29=w+332, *w30=w+334, *w31=w+336;
-  casadi_real *w32=w+338, *w33=w+340, *w34=w+344, *w35=w+348, *w36=w+354, *w37=w+360, *w38=w+438, *w39=w+516, *w40=w+529, *w41=w+535, w42, w43;
-  casadi_real w44, w45, *w46=w+613, *w48=w+619, *w49=w+628, w50, w51, w52, w53, w54, *w55=w+637, w56;
-  casadi_real w57, w58;
+  casadi_real *w20=w+299, *w21=w+309, *w22=w+313, *w23=w+317, *w24=w+319, *w25=w+321, *w26=w+325, *w27=w+327, *w28=w+330, *w29=w+339, *w30=w+341, *w31=w+343;
+  casadi_real *w32=w+345, *w33=w+347, *w34=w+349, *w35=w+353, *w36=w+357, *w37=w+363, *w38=w+369, *w39=w+447, *w40=w+525, *w41=w+538, *w42=w+544, w43;
+  casadi_real w44, w45, w46, *w47=w+622, *w49=w+628, w51, w52, w53, w54, w55, *w56=w+637, w57;
+  casadi_real w58, w59;
   const casadi_real **arg1=arg+10, *cr, *cs, *ct, *ss, *wr00, *wr01, *wr02, *wr03, *wr04, *wr22, *wr24;
-  const casadi_real *wr25, *wr32, *wr47, *wr55;
+  const casadi_real *wr25, *wr33, *wr48, *wr50, *wr56;
   wr00 = casadi_c4;
   wr01 = casadi_c5;
   wr02 = arg[0] ? arg[0] : casadi_zeros;
@@ -3216,30 +3170,30 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_copy(arg[1], 2, w26);
   arg1[0]=w09;
   res1[0]=w27;
-  res1[1]=0;
+  res1[1]=w28;
   if (casadi_f17(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w28, cs=w27+0; cs!=w27+2; cs+=1) *rr++ = *cs;
-  for (i=0, rr=w26, cs=w28; i<2; ++i) (*rr++) -= (*cs++);
+  for (rr=w29, cs=w27+0; cs!=w27+2; cs+=1) *rr++ = *cs;
+  for (i=0, rr=w26, cs=w29; i<2; ++i) (*rr++) -= (*cs++);
   casadi_mtimes_dense(w25, 2, 2, w26, 1, w24, 0);
   for (i=0, rr=w23, cs=w24; i<2; ++i) (*rr++) += (*cs++);
   casadi_clear(w24, 2);
   casadi_copy(casadi_c7, 4, w25);
   casadi_copy(arg[4], 2, w26);
-  casadi_copy(arg[7], 2, w29);
-  casadi_copy(arg[8], 2, w30);
+  casadi_copy(arg[7], 2, w30);
+  casadi_copy(arg[8], 2, w31);
   arg1[0]=w09;
-  arg1[1]=w29;
-  arg1[2]=w30;
-  res1[0]=w31;
+  arg1[1]=w30;
+  arg1[2]=w31;
+  res1[0]=w32;
   if (casadi_f18(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w32, cr=w26, cs=w31; i<2; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w25, 2, 2, w32, 1, w24, 0);
+  for (i=0, rr=w33, cr=w26, cs=w32; i<2; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  casadi_mtimes_dense(w25, 2, 2, w33, 1, w24, 0);
   for (i=0, rr=w23, cs=w24; i<2; ++i) (*rr++) += (*cs++);
   casadi_copy(casadi_c3, 4, w25);
-  casadi_clear(w33, 4);
-  for (i=0, rr=w34, cs=w21; i<2; ++i) for (j=0; j<2; ++j) rr[i+j*2] = *cs++;
-  casadi_mtimes_dense(w21, 2, 2, w34, 2, w33, 0);
-  for (i=0, rr=w25, cs=w33; i<4; ++i) (*rr++) += (*cs++);
+  casadi_clear(w34, 4);
+  for (i=0, rr=w35, cs=w21; i<2; ++i) for (j=0; j<2; ++j) rr[i+j*2] = *cs++;
+  casadi_mtimes_dense(w21, 2, 2, w35, 2, w34, 0);
+  for (i=0, rr=w25, cs=w34; i<4; ++i) (*rr++) += (*cs++);
   rr = w24;
   ss = w25;
   casadi_copy(w23, 2, rr);
@@ -3255,12 +3209,12 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   wr24 = wr02+44;
   for (i=0, rr=w24, cs=wr24; i<2; ++i) (*rr++)  = (w14*(*cs++));
   w14 = 3.1407783406583378e-01;
-  wr32 = wr02+42;
-  for (i=0, rr=w32, cr=w19, cs=wr32; i<2; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  for (i=0, rr=w32, cs=w32; i<2; ++i) (*rr++)  = (w14*(*cs++));
+  wr33 = wr02+42;
+  for (i=0, rr=w33, cr=w19, cs=wr33; i<2; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  for (i=0, rr=w33, cs=w33; i<2; ++i) (*rr++)  = (w14*(*cs++));
   w14 = 3.0000000000000001e-03;
-  for (i=0, rr=w32; i<2; ++i) (*rr++) /= w14;
-  for (i=0, rr=w24, cs=w32; i<2; ++i) (*rr++) += (*cs++);
+  for (i=0, rr=w33; i<2; ++i) (*rr++) /= w14;
+  for (i=0, rr=w24, cs=w33; i<2; ++i) (*rr++) += (*cs++);
   for (rr=(&w14), cs=w24+0; cs!=w24+1; cs+=1) *rr++ = *cs;
   arg1[0]=w06;
   arg1[1]=w07;
@@ -3269,19 +3223,19 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   arg1[4]=(&w12);
   arg1[5]=(&w13);
   arg1[6]=(&w14);
-  res1[0]=w35;
-  res1[1]=w36;
+  res1[0]=w36;
+  res1[1]=w37;
   res1[2]=w27;
   if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=w08;
-  arg1[1]=w35;
-  arg1[2]=w36;
+  arg1[1]=w36;
+  arg1[2]=w37;
   arg1[3]=w17;
-  res1[0]=w37;
+  res1[0]=w38;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w38, cs=w37; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
-  for (i=0, rr=w06, cr=w35, cs=w15; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w38, 13, 6, w06, 1, w05, 0);
+  for (i=0, rr=w39, cs=w38; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
+  for (i=0, rr=w06, cr=w36, cs=w15; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  casadi_mtimes_dense(w39, 13, 6, w06, 1, w05, 0);
   for (i=0, rr=w04, cs=w05; i<13; ++i) (*rr++) *= (*cs++);
   for (i=0, rr=w04, cr=wr03, cs=w04; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
   for (i=0, rr=w01, cr=wr01, cs=w04; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
@@ -3291,7 +3245,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   wr01 = casadi_c9;
   wr04 = wr02+13;
   casadi_fill(w05, 13, 3.0000000000000004e-07);
-  casadi_clear(w39, 13);
+  casadi_clear(w40, 13);
   for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
   for (rr=(&w12), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
   for (rr=(&w13), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
@@ -3312,239 +3266,238 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   for (rr=(&w12), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
   for (rr=(&w13), cs=w19+1; cs!=w19+2; cs+=1) *rr++ = *cs;
   for (rr=(&w14), cs=w24+1; cs!=w24+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w35;
-  arg1[1]=w36;
+  arg1[0]=w36;
+  arg1[1]=w37;
   arg1[2]=w27;
   arg1[3]=(&w10);
   arg1[4]=(&w12);
   arg1[5]=(&w13);
   arg1[6]=(&w14);
   res1[0]=w16;
-  res1[1]=w40;
+  res1[1]=w41;
   res1[2]=0;
   if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=w17;
   arg1[1]=w16;
-  arg1[2]=w40;
+  arg1[2]=w41;
   arg1[3]=w08;
-  res1[0]=w38;
+  res1[0]=w39;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w41, cs=w38; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
-  for (i=0, rr=w40, cr=w16, cs=w07; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w41, 13, 6, w40, 1, w39, 0);
-  for (i=0, rr=w05, cs=w39; i<13; ++i) (*rr++) *= (*cs++);
+  for (i=0, rr=w42, cs=w39; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
+  for (i=0, rr=w41, cr=w16, cs=w07; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  casadi_mtimes_dense(w42, 13, 6, w41, 1, w40, 0);
+  for (i=0, rr=w05, cs=w40; i<13; ++i) (*rr++) *= (*cs++);
   for (i=0, rr=w05, cr=wr04, cs=w05; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
   for (i=0, rr=w01, cr=wr01, cs=w05; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
   for (i=0, rr=w00, cr=wr00, cs=w01; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
   if (res[0]) casadi_copy(w00, 13, res[0]+13);
-  wr32 = wr02+26;
+  wr33 = wr02+26;
   wr22 = wr02+28;
   w10 = wr02[32];
   w12 = wr02[33];
   w13 = 1.1554249999999997e+00;
   w14 = 7.5726399999999994e-01;
-  w42 = 2.0499999999999998e+00;
-  for (rr=(&w43), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  w42 -= w43;
-  w42 = cos( w42 );
-  w14 *= w42;
+  w43 = 2.0499999999999998e+00;
+  for (rr=(&w44), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
+  w43 -= w44;
+  w43 = cos( w43 );
+  w14 *= w43;
   w13 += w14;
   w13 = sqrt( w13 );
   w14 = 8.0000000000000004e-01;
   w13 -= w14;
   w14 = -3.7863199999999997e-01;
-  w42 = 2.0499999999999998e+00;
-  for (rr=(&w43), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  w42 -= w43;
-  w42 = sin( w42 );
-  w14 *= w42;
-  w42 = 1.1554249999999997e+00;
-  w44 = 7.5726399999999994e-01;
-  w45 = 2.0499999999999998e+00;
-  w45 -= w43;
-  w45 = cos( w45 );
-  w44 *= w45;
-  w42 += w44;
-  w42 = sqrt( w42 );
-  w14 /= w42;
-  for (rr=(&w42), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
-  w42  = (w14*w42);
-  w42 = (- w42 );
-  for (rr=(&w44), cs=w19+0; cs!=w19+1; cs+=1) *rr++ = *cs;
-  w44  = (w14*w44);
-  w44 = (- w44 );
-  casadi_clear(w36, 6);
-  casadi_mtimes_dense(w37, 6, 13, wr03, 1, w36, 0);
-  casadi_clear(w46, 6);
-  wr47 = casadi_c10;
-  casadi_mtimes_dense(wr47, 6, 6, w06, 1, w46, 0);
-  for (i=0, rr=w36, cs=w46; i<6; ++i) (*rr++) += (*cs++);
-  casadi_clear(w46, 6);
-  casadi_mtimes_dense(w38, 6, 13, wr04, 1, w46, 0);
+  w43 = 2.0499999999999998e+00;
+  for (rr=(&w44), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
+  w43 -= w44;
+  w43 = sin( w43 );
+  w14 *= w43;
+  w43 = 1.1554249999999997e+00;
+  w45 = 7.5726399999999994e-01;
+  w46 = 2.0499999999999998e+00;
+  w46 -= w44;
+  w46 = cos( w46 );
+  w45 *= w46;
+  w43 += w45;
+  w43 = sqrt( w43 );
+  w14 /= w43;
+  for (rr=(&w43), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
+  w43  = (w14*w43);
+  w43 = (- w43 );
+  for (rr=(&w45), cs=w19+0; cs!=w19+1; cs+=1) *rr++ = *cs;
+  w45  = (w14*w45);
+  w45 = (- w45 );
+  casadi_clear(w37, 6);
+  casadi_mtimes_dense(w38, 6, 13, wr03, 1, w37, 0);
+  casadi_clear(w47, 6);
+  wr48 = casadi_c10;
+  casadi_mtimes_dense(wr48, 6, 6, w06, 1, w47, 0);
+  for (i=0, rr=w37, cs=w47; i<6; ++i) (*rr++) += (*cs++);
+  casadi_clear(w47, 6);
+  casadi_mtimes_dense(w39, 6, 13, wr04, 1, w47, 0);
   casadi_clear(w06, 6);
-  wr47 = casadi_c10;
-  casadi_mtimes_dense(wr47, 6, 6, w40, 1, w06, 0);
-  for (i=0, rr=w46, cs=w06; i<6; ++i) (*rr++) += (*cs++);
+  wr48 = casadi_c10;
+  casadi_mtimes_dense(wr48, 6, 6, w41, 1, w06, 0);
+  for (i=0, rr=w47, cs=w06; i<6; ++i) (*rr++) += (*cs++);
   casadi_clear(w17, 3);
-  arg1[0]=w09;
-  res1[0]=0;
-  res1[1]=w48;
-  if (casadi_f20(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w49, cs=w48; i<3; ++i) for (j=0; j<3; ++j) rr[i+j*3] = *cs++;
+  casadi_clear(w49, 9);
+  wr50 = casadi_c11;
+  casadi_mtimes_dense(w28, 3, 3, wr50, 3, w49, 0);
+  for (i=0, rr=w28, cs=w49; i<3; ++i) for (j=0; j<3; ++j) rr[i+j*3] = *cs++;
   casadi_clear(w08, 3);
-  casadi_copy(casadi_c11, 6, w06);
+  casadi_copy(casadi_c12, 6, w06);
   casadi_mtimes_dense(w06, 3, 2, w26, 1, w08, 0);
-  casadi_mtimes_dense(w49, 3, 3, w08, 1, w17, 0);
-  casadi_copy(casadi_c12, 3, w08);
-  for (rr=(&w45), cs=w08+1; cs!=w08+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w43), cs=w17+2; cs!=w17+3; cs+=1) *rr++ = *cs;
-  w50  = (w45*w43);
-  for (rr=(&w51), cs=w08+2; cs!=w08+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w52), cs=w17+1; cs!=w17+2; cs+=1) *rr++ = *cs;
-  w53  = (w51*w52);
-  w50 -= w53;
-  for (rr=(&w53), cs=w17+0; cs!=w17+1; cs+=1) *rr++ = *cs;
-  w51 *= w53;
-  for (rr=(&w54), cs=w08+0; cs!=w08+1; cs+=1) *rr++ = *cs;
-  w43  = (w54*w43);
-  w51 -= w43;
-  w54 *= w52;
-  w45 *= w53;
-  w54 -= w45;
+  casadi_mtimes_dense(w28, 3, 3, w08, 1, w17, 0);
+  casadi_copy(casadi_c13, 3, w08);
+  for (rr=(&w46), cs=w08+1; cs!=w08+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w44), cs=w17+2; cs!=w17+3; cs+=1) *rr++ = *cs;
+  w51  = (w46*w44);
+  for (rr=(&w52), cs=w08+2; cs!=w08+3; cs+=1) *rr++ = *cs;
+  for (rr=(&w53), cs=w17+1; cs!=w17+2; cs+=1) *rr++ = *cs;
+  w54  = (w52*w53);
+  w51 -= w54;
+  for (rr=(&w54), cs=w17+0; cs!=w17+1; cs+=1) *rr++ = *cs;
+  w52 *= w54;
+  for (rr=(&w55), cs=w08+0; cs!=w08+1; cs+=1) *rr++ = *cs;
+  w44  = (w55*w44);
+  w52 -= w44;
+  w55 *= w53;
+  w46 *= w54;
+  w55 -= w46;
   rr=w06;
   for (i=0, cs=w17; i<3; ++i) *rr++ = *cs++;
-  *rr++ = w50;
   *rr++ = w51;
-  *rr++ = w54;
-  for (i=0, rr=w46, cs=w06; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w50), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w46;
-  arg1[1]=(&w50);
+  *rr++ = w52;
+  *rr++ = w55;
+  for (i=0, rr=w47, cs=w06; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w51), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w47;
+  arg1[1]=(&w51);
   res1[0]=w06;
-  res1[1]=(&w51);
+  res1[1]=(&w52);
   if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w36, cs=w06; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w50), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w36;
-  arg1[1]=(&w50);
+  for (i=0, rr=w37, cs=w06; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w51), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w37;
+  arg1[1]=(&w51);
   res1[0]=0;
-  res1[1]=(&w54);
+  res1[1]=(&w55);
   if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  w14  = (w54/w14);
+  w14  = (w55/w14);
   w14 = (- w14 );
-  for (rr=(&w50), cs=w29+0; cs!=w29+1; cs+=1) *rr++ = *cs;
-  for (rr=(&w45), cs=w30+0; cs!=w30+1; cs+=1) *rr++ = *cs;
-  arg1[0]=wr32;
+  for (rr=(&w51), cs=w30+0; cs!=w30+1; cs+=1) *rr++ = *cs;
+  for (rr=(&w46), cs=w31+0; cs!=w31+1; cs+=1) *rr++ = *cs;
+  arg1[0]=wr33;
   arg1[1]=wr22;
   arg1[2]=(&w10);
   arg1[3]=(&w12);
   arg1[4]=(&w13);
-  arg1[5]=(&w42);
-  arg1[6]=(&w44);
+  arg1[5]=(&w43);
+  arg1[6]=(&w45);
   arg1[7]=(&w14);
-  arg1[8]=(&w50);
-  arg1[9]=(&w45);
-  res1[0]=(&w53);
-  res1[1]=w55;
+  arg1[8]=(&w51);
+  arg1[9]=(&w46);
+  res1[0]=(&w54);
+  res1[1]=w56;
   res1[2]=w25;
-  res1[3]=(&w52);
-  res1[4]=(&w43);
+  res1[3]=(&w53);
+  res1[4]=(&w44);
   res1[5]=0;
-  if (casadi_f21(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w55, 2, res[0]+26);
+  if (casadi_f20(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) casadi_copy(w56, 2, res[0]+26);
   if (res[0]) casadi_copy(w25, 4, res[0]+28);
-  if (res[0]) res[0][32] = w52;
-  if (res[0]) res[0][33] = w43;
-  wr55 = wr02+34;
+  if (res[0]) res[0][32] = w53;
+  if (res[0]) res[0][33] = w44;
+  wr56 = wr02+34;
   wr25 = wr02+36;
-  w43 = wr02[40];
+  w44 = wr02[40];
   w10 = wr02[41];
   w12 = 1.3769049999999996e+00;
   w13 = 6.9957599999999998e-01;
-  w42 = -2.0000000000000001e-01;
-  for (rr=(&w44), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  w42 -= w44;
-  w42 = cos( w42 );
-  w13 *= w42;
+  w43 = -2.0000000000000001e-01;
+  for (rr=(&w45), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
+  w43 -= w45;
+  w43 = cos( w43 );
+  w13 *= w43;
   w12 += w13;
   w12 = sqrt( w12 );
   w13 = 8.4999999999999998e-01;
   w12 -= w13;
   w13 = -3.4978799999999999e-01;
-  w42 = -2.0000000000000001e-01;
-  for (rr=(&w44), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  w42 -= w44;
-  w42 = sin( w42 );
-  w13 *= w42;
-  w42 = 1.3769049999999996e+00;
-  w50 = 6.9957599999999998e-01;
-  w45 = -2.0000000000000001e-01;
-  w45 -= w44;
-  w45 = cos( w45 );
-  w50 *= w45;
-  w42 += w50;
-  w42 = sqrt( w42 );
-  w13 /= w42;
-  for (rr=(&w42), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
-  w42  = (w13*w42);
-  w42 = (- w42 );
-  for (rr=(&w50), cs=w19+1; cs!=w19+2; cs+=1) *rr++ = *cs;
-  w50  = (w13*w50);
-  w50 = (- w50 );
-  w13  = (w51/w13);
+  w43 = -2.0000000000000001e-01;
+  for (rr=(&w45), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
+  w43 -= w45;
+  w43 = sin( w43 );
+  w13 *= w43;
+  w43 = 1.3769049999999996e+00;
+  w51 = 6.9957599999999998e-01;
+  w46 = -2.0000000000000001e-01;
+  w46 -= w45;
+  w46 = cos( w46 );
+  w51 *= w46;
+  w43 += w51;
+  w43 = sqrt( w43 );
+  w13 /= w43;
+  for (rr=(&w43), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
+  w43  = (w13*w43);
+  w43 = (- w43 );
+  for (rr=(&w51), cs=w19+1; cs!=w19+2; cs+=1) *rr++ = *cs;
+  w51  = (w13*w51);
+  w51 = (- w51 );
+  w13  = (w52/w13);
   w13 = (- w13 );
-  for (rr=(&w45), cs=w29+1; cs!=w29+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w44), cs=w30+1; cs!=w30+2; cs+=1) *rr++ = *cs;
-  arg1[0]=wr55;
+  for (rr=(&w46), cs=w30+1; cs!=w30+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w45), cs=w31+1; cs!=w31+2; cs+=1) *rr++ = *cs;
+  arg1[0]=wr56;
   arg1[1]=wr25;
-  arg1[2]=(&w43);
+  arg1[2]=(&w44);
   arg1[3]=(&w10);
   arg1[4]=(&w12);
-  arg1[5]=(&w42);
-  arg1[6]=(&w50);
+  arg1[5]=(&w43);
+  arg1[6]=(&w51);
   arg1[7]=(&w13);
-  arg1[8]=(&w45);
-  arg1[9]=(&w44);
-  res1[0]=(&w56);
-  res1[1]=w30;
+  arg1[8]=(&w46);
+  arg1[9]=(&w45);
+  res1[0]=(&w57);
+  res1[1]=w31;
   res1[2]=w22;
-  res1[3]=(&w57);
-  res1[4]=(&w58);
+  res1[3]=(&w58);
+  res1[4]=(&w59);
   res1[5]=0;
-  if (casadi_f22(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w30, 2, res[0]+34);
+  if (casadi_f21(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) casadi_copy(w31, 2, res[0]+34);
   if (res[0]) casadi_copy(w22, 4, res[0]+36);
-  if (res[0]) res[0][40] = w57;
-  if (res[0]) res[0][41] = w58;
+  if (res[0]) res[0][40] = w58;
+  if (res[0]) res[0][41] = w59;
   if (res[0]) casadi_copy(w19, 2, res[0]+42);
   if (res[0]) casadi_copy(w24, 2, res[0]+44);
   if (res[0]) casadi_copy(w09, 2, res[0]+46);
   if (res[0]) casadi_copy(w11, 2, res[0]+48);
-  if (res[1]) res[1][0] = w53;
-  if (res[1]) res[1][1] = w56;
-  if (res[2]) res[2][0] = w54;
-  if (res[2]) res[2][1] = w51;
+  if (res[1]) res[1][0] = w54;
+  if (res[1]) res[1][1] = w57;
+  if (res[2]) res[2][0] = w55;
+  if (res[2]) res[2][1] = w52;
   casadi_copy(w19, 2, res[3]);
   casadi_copy(w23, 2, res[4]);
-  casadi_copy(w31, 2, res[5]);
+  casadi_copy(w32, 2, res[5]);
   if (res[6]) res[6][0] = w14;
   if (res[6]) res[6][1] = w13;
-  if (res[7]) res[7][0] = w52;
-  if (res[7]) res[7][1] = w57;
-  w57 = 0.;
+  if (res[7]) res[7][0] = w53;
+  if (res[7]) res[7][1] = w58;
+  w58 = 0.;
   casadi_clear(w19, 2);
   casadi_mtimes_dense(w21, 2, 2, w11, 1, w19, 0);
   for (i=0, rr=w23, cs=w19; i<2; ++i) (*rr++) -= (*cs++);
-  for (i=0, rr=w26, cs=w31; i<2; ++i) (*rr++) -= (*cs++);
-  casadi_mtimes_dense(w23, 1, 2, w26, 1, (&w57), 0);
-  if (res[8]) res[8][0] = w57;
-  for (i=0, rr=w35, cs=w15; i<6; ++i) (*rr++) -= (*cs++);
-  casadi_copy(w35, 6, res[9]);
+  for (i=0, rr=w26, cs=w32; i<2; ++i) (*rr++) -= (*cs++);
+  casadi_mtimes_dense(w23, 1, 2, w26, 1, (&w58), 0);
+  if (res[8]) res[8][0] = w58;
+  for (i=0, rr=w36, cs=w15; i<6; ++i) (*rr++) -= (*cs++);
+  casadi_copy(w36, 6, res[9]);
   for (i=0, rr=w16, cs=w07; i<6; ++i) (*rr++) -= (*cs++);
   if (res[9]) casadi_copy(w16, 6, res[9]+6);
-  casadi_copy(w36, 6, res[10]);
-  if (res[10]) casadi_copy(w46, 6, res[10]+6);
-  casadi_copy(w28, 2, res[11]);
+  casadi_copy(w37, 6, res[10]);
+  if (res[10]) casadi_copy(w47, 6, res[10]+6);
+  casadi_copy(w29, 2, res[11]);
   casadi_copy(w19, 2, res[12]);
   return 0;
 }
@@ -3672,7 +3625,7 @@ CASADI_SYMBOL_EXPORT int hydraulic_2dof_controller_step_work_bytes(casadi_int *s
 }
 
 /* inverse_dynamics:(q[2],dq[2],ddq[2])->(tau[2]) */
-static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_int i;
   casadi_real **res1=res+1, *rr, *w00=w+21, *w01=w+27, *w02=w+33, *w03=w+39, *w04=w+42, w05, *w06=w+44, w07, w08, *w09=w+46;
@@ -3753,7 +3706,7 @@ static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* hydraulic_2dof_contact_force_estimate:(q[2],pa[2],pb[2])->(f[2]) */
-static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_int i, j;
   casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+164, *w01=w+166, *w02=w+168, *w03=w+178, w04, w05;
@@ -3824,7 +3777,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   arg1[1]=w09;
   arg1[2]=w12;
   res1[0]=w13;
-  if (casadi_f24(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f23(arg1, res1, iw, w, 0)) return 1;
   for (i=0, rr=w10, cs=w13; i<2; ++i) (*rr++) -= (*cs++);
   casadi_mtimes_dense(w03, 2, 2, w10, 1, w00, 0);
   casadi_copy(casadi_c3, 4, w14);
@@ -3846,7 +3799,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f23(arg, res, iw, w, mem);
+  return casadi_f22(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_contact_force_estimate_checkout(void) {

@@ -252,7 +252,7 @@ extern "C" {
 #define HYDRAULIC_2DOF_WS_ARG 23
 #define HYDRAULIC_2DOF_WS_RES 19
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 754
+#define HYDRAULIC_2DOF_WS_W 763
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];

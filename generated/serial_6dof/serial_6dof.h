@@ -434,7 +434,7 @@ int serial_6dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_re
 #define serial_6dof_controller_step_SZ_ARG 20
 #define serial_6dof_controller_step_SZ_RES 16
 #define serial_6dof_controller_step_SZ_IW 4
-#define serial_6dof_controller_step_SZ_W 1338
+#define serial_6dof_controller_step_SZ_W 1347
 int serial_6dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int serial_6dof_contact_force_estimate_checkout(void);
 void serial_6dof_contact_force_estimate_release(int mem);
@@ -468,7 +468,7 @@ extern "C" {
 #define SERIAL_6DOF_WS_ARG 20
 #define SERIAL_6DOF_WS_RES 16
 #define SERIAL_6DOF_WS_IW 4
-#define SERIAL_6DOF_WS_W 1396
+#define SERIAL_6DOF_WS_W 1405
 typedef struct {
   const casadi_real* arg[SERIAL_6DOF_WS_ARG];
   casadi_real* res[SERIAL_6DOF_WS_RES];

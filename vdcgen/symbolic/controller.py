@@ -112,10 +112,6 @@ class Controller:
     def task_jacobian(self, q):
         return self.jac(q)[self.axes, :]
 
-    def task_position(self, q):
-        p, _ = self.fk(q)
-        return p[self.axes]
-
     def damped_inverse(self, J, v):
         lam = self.model.spec.control.jacobian_damping
         return ca.mtimes(J.T, ca.solve(ca.mtimes(J, J.T) + lam ** 2 * ca.DM.eye(self.m), v))
@@ -172,7 +168,8 @@ class Controller:
         else:
             Gf = f_meas
         J = self.task_jacobian(q)
-        chi = self.task_position(q)
+        pos_G, R_G = self.fk(q)                    # one kinematic chain serves χ and the object's rotation
+        chi = pos_G[self.axes]
         dchi = ca.mtimes(J, dq)
         Lf, Lx = ca.DM(self.Lambda_f), ca.DM(self.Lambda_chi)
         dchi_r = dchi_d + ca.mtimes(Lx, chi_d - chi) + ca.mtimes(Lf, f_d - Gf)          # (P-31)
@@ -202,7 +199,7 @@ class Controller:
         Nc = np.zeros((3, m))
         for k, a in enumerate(self.axes):
             Nc[a, k] = 1.0
-        R_obj = self._object_rotation(q)
+        R_obj = ca.mtimes(R_G, ca.DM(self.G_pose.R).T)
         f_obj = ca.mtimes(R_obj.T, ca.mtimes(ca.DM(Nc), f_d))
         rG = ca.DM(self.G_pose.p)
         F_G = ca.vertcat(f_obj, ca.cross(rG, f_obj))
@@ -250,11 +247,3 @@ class Controller:
                            [x, chi_d, dchi_d, ddchi_d, f_d, q, dq_meas, pa, pb, f_meas], outs,
                            ["state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb", "f_contact"],
                            names_out)
-
-    def _object_rotation(self, q):
-        """Rotation of the contact object's frame in base coordinates."""
-        from .kinematics import frame_kinematics_function
-        from ..model.objects import Pose
-        fk, _ = frame_kinematics_function(self.model.joints, self.n, self.G_obj, Pose.identity(), "obj")
-        _, R = fk(q)
-        return R
