@@ -26,7 +26,7 @@ class Model:
         self.objects, self.joints, self._placement = build_objects(spec)
         self.contact_object = None
         if spec.contact is not None:
-            self.contact_object, _ = self._frame_in_object(spec.contact.frame)
+            self.contact_object, _ = self.frame_in_object(spec.contact.frame)
         self.graph: Graph = build_graph(self.objects, self.joints, self.contact_object,
                                         spec.contact.frame if spec.contact else None)
         self.recursion = Recursion(self.objects, self.joints, spec.gravity)
@@ -51,7 +51,8 @@ class Model:
                 return o
         raise KeyError(f"no object or body named '{name}'")
 
-    def _frame_in_object(self, frame: str):
+    def frame_in_object(self, frame: str):
+        """(object name, pose of the frame in that object's frame {A})."""
         f = self.spec.frame(frame)
         obj, pose = self._placement[f.body]
         from .objects import Pose
@@ -68,7 +69,7 @@ class Model:
         return np.array(self.inverse_dynamics_function(q, dq, ddq)).ravel()
 
     def frame_functions(self, frame: str):
-        obj, pose = self._frame_in_object(frame)
+        obj, pose = self.frame_in_object(frame)
         return frame_kinematics_function(self.joints, self.n_dof, obj, pose, frame)
 
     def forward_kinematics(self, frame: str, q):

@@ -106,7 +106,7 @@ class Controller:
         self.cylinders = {j.name: actuator_control_function(f"{model.name}_{j.actuator.name}",
                                                             j.actuator.hydraulics, j.actuator.control, self.Ts)
                           for j in model.joints if j.name in self.layout.cylinder}
-        self.G_obj, self.G_pose = model._frame_in_object(spec.contact.frame)
+        self.G_obj, self.G_pose = model.frame_in_object(spec.contact.frame)
 
     # ---------------------------------------------------------- pieces
     def task_jacobian(self, q):
