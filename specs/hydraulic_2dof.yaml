@@ -80,6 +80,7 @@ contact:
   frame: G
   axes: [x, y]                # N_c of (P-14): linear X and Y of {G}, in base axes
   force: estimated            # from chamber pressures, gravity removed, as in the paper
+  force_filter: 10.0          # Hz: the estimate carries inertia and friction forces
 
 impedance:                    # Table I
   D_d: [1.0e5, 2.2e3]

@@ -389,7 +389,7 @@ static const casadi_int casadi_s8[9] =
   1};
 static const casadi_int casadi_s9[8] = {2, 2, 0, 2, 3, 0, 1, 1};
 static const casadi_int casadi_s10[8] = {2, 2, 0, 1, 3, 0, 0, 1};
-static const casadi_int casadi_s11[3] = {50, 1, 1};
+static const casadi_int casadi_s11[3] = {52, 1, 1};
 static const casadi_int casadi_s12[3] = {1, 1, 1};
 
 static const casadi_real casadi_c0[3] = {0., -9.8100000000000005e+00, 0.};
@@ -426,7 +426,7 @@ static const casadi_real casadi_c11[9] =
 static const casadi_real casadi_c12[6] = {1., 0., 0., 0., 1., 0.};
 static const casadi_real casadi_c13[3] = {1.6000000000000001e+00, 0., 0.};
 
-static const casadi_real casadi_zeros[50] = 
+static const casadi_real casadi_zeros[52] = 
   {0.};
 
 /* lift_forward:(PV_r[6],PdV_r[6],Pg[3],q,dq,dq_r,ddq_r)->(BV_r[6],BdV_r[6],Bg[3]) */
@@ -3114,7 +3114,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* hydraulic_2dof_controller_step:(state[50],chi_d[2],dchi_d[2],ddchi_d[2],f_d[2],q[2],dq[2],pa[2],pb[2],f_contact[2])->(state_next[50],u[2],tau_r[2],dq_r[2],dchi_r[2],f_contact_used[2],f_cr[2],f_pr[2],p_G,vcp_velocity_error[6x2],vcp_required_force[6x2],chi[2],dchi[2]) */
+/* hydraulic_2dof_controller_step:(state[52],chi_d[2],dchi_d[2],ddchi_d[2],f_d[2],q[2],dq[2],pa[2],pb[2],f_contact[2])->(state_next[52],u[2],tau_r[2],dq_r[2],dchi_r[2],f_contact_used[2],f_cr[2],f_pr[2],p_G,vcp_velocity_error[6x2],vcp_required_force[6x2],chi[2],dchi[2]) */
 static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_int i, j;
@@ -3125,7 +3125,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real w44, w45, w46, *w47=w+622, *w49=w+628, w51, w52, w53, w54, w55, *w56=w+637, w57;
   casadi_real w58, w59;
   const casadi_real **arg1=arg+10, *cr, *cs, *ct, *ss, *wr00, *wr01, *wr02, *wr03, *wr04, *wr22, *wr24;
-  const casadi_real *wr25, *wr33, *wr48, *wr50, *wr56;
+  const casadi_real *wr25, *wr30, *wr33, *wr48, *wr50, *wr56;
   wr00 = casadi_c4;
   wr01 = casadi_c5;
   wr02 = arg[0] ? arg[0] : casadi_zeros;
@@ -3179,14 +3179,20 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_clear(w24, 2);
   casadi_copy(casadi_c7, 4, w25);
   casadi_copy(arg[4], 2, w26);
-  casadi_copy(arg[7], 2, w30);
-  casadi_copy(arg[8], 2, w31);
+  w13 = 8.2820418130686002e-01;
+  wr30 = wr02+50;
+  for (i=0, rr=w30, cs=wr30; i<2; ++i) (*rr++)  = (w13*(*cs++));
+  w13 = 1.7179581869313998e-01;
+  casadi_copy(arg[7], 2, w31);
+  casadi_copy(arg[8], 2, w32);
   arg1[0]=w09;
-  arg1[1]=w30;
-  arg1[2]=w31;
-  res1[0]=w32;
+  arg1[1]=w31;
+  arg1[2]=w32;
+  res1[0]=w33;
   if (casadi_f18(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w33, cr=w26, cs=w32; i<2; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  for (i=0, rr=w33, cs=w33; i<2; ++i) (*rr++)  = (w13*(*cs++));
+  for (i=0, rr=w30, cs=w33; i<2; ++i) (*rr++) += (*cs++);
+  for (i=0, rr=w33, cr=w26, cs=w30; i<2; ++i) (*rr++)  = ((*cr++)-(*cs++));
   casadi_mtimes_dense(w25, 2, 2, w33, 1, w24, 0);
   for (i=0, rr=w23, cs=w24; i<2; ++i) (*rr++) += (*cs++);
   casadi_copy(casadi_c3, 4, w25);
@@ -3385,8 +3391,8 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
   w14  = (w55/w14);
   w14 = (- w14 );
-  for (rr=(&w51), cs=w30+0; cs!=w30+1; cs+=1) *rr++ = *cs;
-  for (rr=(&w46), cs=w31+0; cs!=w31+1; cs+=1) *rr++ = *cs;
+  for (rr=(&w51), cs=w31+0; cs!=w31+1; cs+=1) *rr++ = *cs;
+  for (rr=(&w46), cs=w32+0; cs!=w32+1; cs+=1) *rr++ = *cs;
   arg1[0]=wr33;
   arg1[1]=wr22;
   arg1[2]=(&w10);
@@ -3446,8 +3452,8 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   w51 = (- w51 );
   w13  = (w52/w13);
   w13 = (- w13 );
-  for (rr=(&w46), cs=w30+1; cs!=w30+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w45), cs=w31+1; cs!=w31+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w46), cs=w31+1; cs!=w31+2; cs+=1) *rr++ = *cs;
+  for (rr=(&w45), cs=w32+1; cs!=w32+2; cs+=1) *rr++ = *cs;
   arg1[0]=wr56;
   arg1[1]=wr25;
   arg1[2]=(&w44);
@@ -3459,13 +3465,13 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   arg1[8]=(&w46);
   arg1[9]=(&w45);
   res1[0]=(&w57);
-  res1[1]=w31;
+  res1[1]=w32;
   res1[2]=w22;
   res1[3]=(&w58);
   res1[4]=(&w59);
   res1[5]=0;
   if (casadi_f21(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w31, 2, res[0]+34);
+  if (res[0]) casadi_copy(w32, 2, res[0]+34);
   if (res[0]) casadi_copy(w22, 4, res[0]+36);
   if (res[0]) res[0][40] = w58;
   if (res[0]) res[0][41] = w59;
@@ -3473,13 +3479,14 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (res[0]) casadi_copy(w24, 2, res[0]+44);
   if (res[0]) casadi_copy(w09, 2, res[0]+46);
   if (res[0]) casadi_copy(w11, 2, res[0]+48);
+  if (res[0]) casadi_copy(w30, 2, res[0]+50);
   if (res[1]) res[1][0] = w54;
   if (res[1]) res[1][1] = w57;
   if (res[2]) res[2][0] = w55;
   if (res[2]) res[2][1] = w52;
   casadi_copy(w19, 2, res[3]);
   casadi_copy(w23, 2, res[4]);
-  casadi_copy(w32, 2, res[5]);
+  casadi_copy(w30, 2, res[5]);
   if (res[6]) res[6][0] = w14;
   if (res[6]) res[6][1] = w13;
   if (res[7]) res[7][0] = w53;
@@ -3488,7 +3495,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_clear(w19, 2);
   casadi_mtimes_dense(w21, 2, 2, w11, 1, w19, 0);
   for (i=0, rr=w23, cs=w19; i<2; ++i) (*rr++) -= (*cs++);
-  for (i=0, rr=w26, cs=w32; i<2; ++i) (*rr++) -= (*cs++);
+  for (i=0, rr=w26, cs=w30; i<2; ++i) (*rr++) -= (*cs++);
   casadi_mtimes_dense(w23, 1, 2, w26, 1, (&w58), 0);
   if (res[8]) res[8][0] = w58;
   for (i=0, rr=w36, cs=w15; i<6; ++i) (*rr++) -= (*cs++);
@@ -4001,7 +4008,7 @@ static const casadi_real hydraulic_2dof_initial_state[HYDRAULIC_2DOF_STATE_SIZE]
   1.25e-09, 0.005026548245743669, 0.0034361169648638367, 1e-13,
   0.0, 0.0, 0.0, 0.0,
   0.0, 0.0, 0.0, 0.0,
-  0.0, 0.0
+  0.0, 0.0, 0.0, 0.0
 };
 
 void hydraulic_2dof_init(casadi_real state[HYDRAULIC_2DOF_STATE_SIZE]) {

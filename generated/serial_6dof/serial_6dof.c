@@ -531,8 +531,8 @@ static const casadi_int casadi_s13[7] = {3, 1, 0, 3, 0, 1, 2};
 static const casadi_int casadi_s14[10] = 
   {6, 1, 0, 6, 0, 1, 2, 3,
   4, 5};
-static const casadi_int casadi_s15[104] = 
-  {102, 1, 0, 100, 0, 1, 2, 3,
+static const casadi_int casadi_s15[107] = 
+  {105, 1, 0, 103, 0, 1, 2, 3,
   4, 5, 6, 7, 8, 9, 10, 11,
   12, 13, 14, 15, 16, 17, 18, 19,
   20, 21, 22, 23, 24, 25, 26, 27,
@@ -544,8 +544,9 @@ static const casadi_int casadi_s15[104] =
   68, 69, 70, 71, 72, 73, 74, 75,
   76, 77, 78, 79, 80, 81, 82, 84,
   85, 86, 87, 88, 90, 91, 92, 93,
-  94, 95, 96, 97, 98, 99, 100, 101};
-static const casadi_int casadi_s16[3] = {102, 1, 1};
+  94, 95, 96, 97, 98, 99, 100, 101,
+  102, 103, 104};
+static const casadi_int casadi_s16[3] = {105, 1, 1};
 static const casadi_int casadi_s17[3] = {1, 1, 1};
 
 static const casadi_real casadi_c0[3] = {0., 0., -9.8100000000000005e+00};
@@ -623,7 +624,7 @@ static const casadi_real casadi_c23[9] =
   1.};
 static const casadi_real casadi_c24[3] = {0., 0., 5.9999999999999998e-02};
 
-static const casadi_real casadi_zeros[102] = 
+static const casadi_real casadi_zeros[105] = 
   {0.};
 
 /* j1_forward:(PV_r[6],PdV_r[6],Pg[3],q,dq,dq_r,ddq_r)->(BV_r[6],BdV_r[6],Bg[3]) */
@@ -11955,17 +11956,17 @@ static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* serial_6dof_controller_step:(state[102],chi_d[3],dchi_d[3],ddchi_d[3],f_d[3],q[6],dq[6],pa,pb,f_contact[3])->(state_next[102],u[6],tau_r[6],dq_r[6],dchi_r[3],f_contact_used[3],f_cr,f_pr,p_G,vcp_velocity_error[6x6],vcp_required_force[6x6],chi[3],dchi[3]) */
+/* serial_6dof_controller_step:(state[105],chi_d[3],dchi_d[3],ddchi_d[3],f_d[3],q[6],dq[6],pa,pb,f_contact[3])->(state_next[105],u[6],tau_r[6],dq_r[6],dchi_r[3],f_contact_used[3],f_cr,f_pr,p_G,vcp_velocity_error[6x6],vcp_required_force[6x6],chi[3],dchi[3]) */
 static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+13, *rr, *w00=w+147, *w01=w+160, *w02=w+173, *w04=w+275, *w05=w+288, *w06=w+301;
-  casadi_real *w07=w+307, *w08=w+313, *w09=w+316, w10, *w11=w+322, w12, w13, w14, *w15=w+328, *w16=w+334, *w17=w+340, *w18=w+343;
-  casadi_real *w19=w+346, *w20=w+351, *w21=w+383, *w22=w+397, *w23=w+411, *w24=w+414, *w25=w+417, *w26=w+426, *w27=w+429, *w28=w+432, *w29=w+441, *w30=w+444;
-  casadi_real *w31=w+447, *w32=w+450, *w33=w+459, *w34=w+473, *w35=w+478, *w37=w+481, *w38=w+487, *w39=w+493, *w40=w+571, *w41=w+649, *w42=w+662, *w43=w+675;
-  casadi_real *w44=w+681, *w45=w+687, *w46=w+765, *w47=w+778, *w48=w+791, *w49=w+797, *w50=w+803, *w51=w+809, *w52=w+887, *w53=w+900, *w54=w+913, *w55=w+919;
-  casadi_real *w56=w+925, *w57=w+931, *w58=w+1009, *w59=w+1022, *w60=w+1035, *w61=w+1041, *w62=w+1047, *w63=w+1053, *w64=w+1131, *w65=w+1144, *w66=w+1157, *w67=w+1163;
-  casadi_real *w68=w+1169, *w69=w+1247, w71, w72, w73, w74, w75;
+  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+13, *rr, *w00=w+147, *w01=w+160, *w02=w+173, *w04=w+278, *w05=w+291, *w06=w+304;
+  casadi_real *w07=w+310, *w08=w+316, *w09=w+319, w10, *w11=w+325, w12, w13, w14, *w15=w+331, *w16=w+337, *w17=w+343, *w18=w+346;
+  casadi_real *w19=w+349, *w20=w+354, *w21=w+386, *w22=w+400, *w23=w+414, *w24=w+417, *w25=w+420, *w26=w+429, *w27=w+432, *w28=w+435, *w29=w+444, *w30=w+447;
+  casadi_real *w31=w+450, *w32=w+453, *w33=w+462, *w34=w+476, *w35=w+481, *w37=w+484, *w38=w+490, *w39=w+496, *w40=w+574, *w41=w+652, *w42=w+665, *w43=w+678;
+  casadi_real *w44=w+684, *w45=w+690, *w46=w+768, *w47=w+781, *w48=w+794, *w49=w+800, *w50=w+806, *w51=w+812, *w52=w+890, *w53=w+903, *w54=w+916, *w55=w+922;
+  casadi_real *w56=w+928, *w57=w+934, *w58=w+1012, *w59=w+1025, *w60=w+1038, *w61=w+1044, *w62=w+1050, *w63=w+1056, *w64=w+1134, *w65=w+1147, *w66=w+1160, *w67=w+1166;
+  casadi_real *w68=w+1172, *w69=w+1250, w71, w72, w73, w74, w75;
   const casadi_int *cii;
   const casadi_real **arg1=arg+10, *cr, *cs, *ss, *wr00, *wr01, *wr02, *wr03, *wr04, *wr05, *wr25, *wr32;
   const casadi_real *wr41, *wr42, *wr46, *wr47, *wr52, *wr53, *wr58, *wr59, *wr70;
@@ -12355,8 +12356,9 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   for (i=0, cs=w34; i<5; ++i) *rr++ = *cs++;
   for (i=0, cs=w09; i<6; ++i) *rr++ = *cs++;
   for (i=0, cs=w11; i<6; ++i) *rr++ = *cs++;
+  for (i=0, cs=w30; i<3; ++i) *rr++ = *cs++;
   casadi_densify(w69, casadi_s15, w02, 0);
-  casadi_copy(w02, 102, res[0]);
+  casadi_copy(w02, 105, res[0]);
   w10 = 150.;
   w12 = -150.;
   casadi_clear(w11, 6);
@@ -12642,19 +12644,19 @@ CASADI_SYMBOL_EXPORT const casadi_int* serial_6dof_controller_step_sparsity_out(
 
 CASADI_SYMBOL_EXPORT int serial_6dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 20;
+  if (sz_arg) *sz_arg = 21;
   if (sz_res) *sz_res = 16;
   if (sz_iw) *sz_iw = 4;
-  if (sz_w) *sz_w = 1347;
+  if (sz_w) *sz_w = 1353;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int serial_6dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 20*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 21*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 16*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 4*sizeof(casadi_int);
-  if (sz_w) *sz_w = 1347*sizeof(casadi_real);
+  if (sz_w) *sz_w = 1353*sizeof(casadi_real);
   return 0;
 }
 
@@ -13196,7 +13198,8 @@ static const casadi_real serial_6dof_initial_state[SERIAL_6DOF_STATE_SIZE] = {
   0.0, 0.0, 0.0, 0.0,
   0.0, 0.0, 0.0, 0.0,
   0.0, 0.0, 0.0, 0.0,
-  0.0, 0.0
+  0.0, 0.0, 0.0, 0.0,
+  0.0
 };
 
 void serial_6dof_init(casadi_real state[SERIAL_6DOF_STATE_SIZE]) {

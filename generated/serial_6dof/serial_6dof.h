@@ -431,10 +431,10 @@ const casadi_int* serial_6dof_controller_step_sparsity_in(casadi_int i);
 const casadi_int* serial_6dof_controller_step_sparsity_out(casadi_int i);
 int serial_6dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int serial_6dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define serial_6dof_controller_step_SZ_ARG 20
+#define serial_6dof_controller_step_SZ_ARG 21
 #define serial_6dof_controller_step_SZ_RES 16
 #define serial_6dof_controller_step_SZ_IW 4
-#define serial_6dof_controller_step_SZ_W 1347
+#define serial_6dof_controller_step_SZ_W 1353
 int serial_6dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int serial_6dof_contact_force_estimate_checkout(void);
 void serial_6dof_contact_force_estimate_release(int mem);
@@ -465,10 +465,10 @@ extern "C" {
 #endif
 
 /* Workspace large enough for every function in this file. */
-#define SERIAL_6DOF_WS_ARG 20
+#define SERIAL_6DOF_WS_ARG 21
 #define SERIAL_6DOF_WS_RES 16
 #define SERIAL_6DOF_WS_IW 4
-#define SERIAL_6DOF_WS_W 1405
+#define SERIAL_6DOF_WS_W 1411
 typedef struct {
   const casadi_real* arg[SERIAL_6DOF_WS_ARG];
   casadi_real* res[SERIAL_6DOF_WS_RES];
@@ -664,7 +664,7 @@ int serial_6dof_jacobian_eval(const serial_6dof_jacobian_in* in, serial_6dof_jac
 
 /* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5) */
 typedef struct {
-  casadi_real state[102];  /* 102, see manifest state_layout */
+  casadi_real state[105];  /* 105, see manifest state_layout */
   casadi_real chi_d[3];  /* 3, m */
   casadi_real dchi_d[3];  /* 3, m/s */
   casadi_real ddchi_d[3];  /* 3, m/s^2 */
@@ -676,7 +676,7 @@ typedef struct {
   casadi_real f_contact[3];  /* 3, N */
 } serial_6dof_controller_step_in;
 typedef struct {
-  casadi_real state_next[102];  /* 102, see manifest state_layout */
+  casadi_real state_next[105];  /* 105, see manifest state_layout */
   casadi_real u[6];  /* 6, N m, N m, N m, N m, N m, N m */
   casadi_real tau_r[6];  /* 6, N m */
   casadi_real dq_r[6];  /* 6, rad/s */
@@ -704,7 +704,7 @@ typedef struct {
 int serial_6dof_contact_force_estimate_eval(const serial_6dof_contact_force_estimate_in* in, serial_6dof_contact_force_estimate_out* out, serial_6dof_workspace* ws);
 
 /* Controller: state layout in manifest.json (state_layout). */
-#define SERIAL_6DOF_STATE_SIZE 102
+#define SERIAL_6DOF_STATE_SIZE 105
 /* Initial state: θ̂ at the nominal parameters, filters at rest. */
 void serial_6dof_init(casadi_real state[SERIAL_6DOF_STATE_SIZE]);
 /* One control step at Ts; copy out->state_next into in->state before the next call. */

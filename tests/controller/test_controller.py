@@ -22,6 +22,7 @@ def _rig(**replace):
 def ideal_rig():
     """θ̂ = θ, measured contact force, analytic d/dt V_r and an undamped inverse of J."""
     return _rig(**{"force: estimated": "force: measured",
+                   "  force_filter: 10.0          # Hz: the estimate carries inertia and friction forces\n": "",
                    "derivative: filtered        # d/dt V_r by a filtered difference of q̇_r": "derivative: analytic",
                    "jacobian_damping: 1.0e-3": "jacobian_damping: 0.0"})
 
@@ -91,6 +92,24 @@ def test_projection_keeps_theta_inside_bounds():
             assert np.all(th >= lo - 1e-12) and np.all(th <= hi + 1e-12)
     moved = any(not np.allclose(x[lay.theta[o.name]], o.theta) for o in model.objects)
     assert moved, "adaptation never moved θ̂; the test would prove nothing"
+
+
+def test_force_filter_is_a_first_order_low_pass():
+    """With force_filter = f_c, the force fed into (P-31) moves (1 − e^(−2π f_c Ts)) of the way per step."""
+    model = _rig(**{"force: estimated": "force: measured"})
+    step = Controller(model).step_function()
+    lay = state_layout(model)
+    x = initial_state(model)
+    beta = np.exp(-2 * np.pi * 10.0 * model.spec.sample_time)
+    f = np.array([300.0, -2000.0])
+    used = np.zeros(2)
+    for _ in range(5):
+        out = step(x, [2.0, -0.5], np.zeros(2), np.zeros(2), np.zeros(2), [0.6, -1.7], np.zeros(2),
+                   np.full(2, 5e6), np.full(2, 5e6), f)
+        used = beta * used + (1 - beta) * f
+        assert np.allclose(np.array(out[5]).ravel(), used, rtol=1e-12)
+        x = np.array(out[0]).ravel()
+        assert np.allclose(x[lay.f_filt], used, rtol=1e-12)
 
 
 def test_valve_commands_saturated_and_finite():

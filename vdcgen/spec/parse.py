@@ -410,7 +410,7 @@ AXES = ("x", "y", "z")
 
 
 def _contact(n: Node, frames, bodies) -> S.Contact:
-    n.mapping(["frame", "axes", "force"])
+    n.mapping(["frame", "axes", "force", "force_filter"])
     frame = n.get("frame").name()
     if frame not in {f.name for f in frames}:
         raise _unknown(n.get("frame"), "frame", frame, {f.name for f in frames})
@@ -419,7 +419,8 @@ def _contact(n: Node, frames, bodies) -> S.Contact:
     if not axes or len(set(axes)) != len(axes):
         raise axes_node.error(f"{list(axes)} is not a set of distinct axes", "distinct axes among x, y, z")
     force = n.get("force", "measured").string(["measured", "estimated"])
-    return S.Contact(frame, axes, force)
+    cutoff = n.get("force_filter").number(positive=True, unit="Hz") if n.has("force_filter") else None
+    return S.Contact(frame, axes, force, cutoff)
 
 
 def _impedance(n: Node, contact: S.Contact | None) -> S.Impedance:

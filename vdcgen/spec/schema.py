@@ -139,6 +139,7 @@ class Contact:
     frame: str
     axes: tuple[str, ...]          # task directions in base axes, e.g. ("x", "y"); N_c of (P-14)
     force: str = "measured"        # measured | estimated (from chamber pressures, gravity removed)
+    force_filter: float | None = None   # Hz, first-order low-pass on the force the controller uses
 
 
 @dataclass(frozen=True)

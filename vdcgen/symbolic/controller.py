@@ -32,6 +32,7 @@ class StateLayout:
     ddq_r_filt: slice
     q_prev: slice
     dq_filt: slice
+    f_filt: slice        # filtered contact force (task dimension)
     size: int
 
 
@@ -50,7 +51,9 @@ def state_layout(model) -> StateLayout:
     for _ in range(4):
         s.append(slice(k, k + n))
         k += n
-    return StateLayout(theta, cyl, s[0], s[1], s[2], s[3], k)
+    m = len(model.spec.contact.axes) if model.spec.contact is not None else 0
+    f_filt = slice(k, k + m)
+    return StateLayout(theta, cyl, s[0], s[1], s[2], s[3], f_filt, k + m)
 
 
 def theta_bounds(model, obj) -> tuple[np.ndarray, np.ndarray]:
@@ -167,6 +170,9 @@ class Controller:
             Gf = self.contact_force_estimate_function()(q, pa, pb)
         else:
             Gf = f_meas
+        if spec.contact.force_filter is not None:   # first-order low-pass of the force fed into (P-31)
+            beta = float(np.exp(-2 * np.pi * spec.contact.force_filter * Ts))
+            Gf = beta * x[lay.f_filt] + (1 - beta) * Gf
         J = self.task_jacobian(q)
         pos_G, R_G = self.fk(q)                    # one kinematic chain serves χ and the object's rotation
         chi = pos_G[self.axes]
@@ -234,7 +240,8 @@ class Controller:
             parts.append((lay.theta[o.name], xs[o.name]))
         for name, sl in lay.cylinder.items():
             parts.append((sl, cyl_next[name]))
-        parts += [(lay.dq_r_prev, dq_r), (lay.ddq_r_filt, ddq_r), (lay.q_prev, q), (lay.dq_filt, dq)]
+        parts += [(lay.dq_r_prev, dq_r), (lay.ddq_r_filt, ddq_r), (lay.q_prev, q), (lay.dq_filt, dq),
+                  (lay.f_filt, Gf)]
         parts.sort(key=lambda p: p[0].start)
         x_next = ca.vertcat(*[p[1] for p in parts])
         zero = ca.MX.zeros(1)
