@@ -1,0 +1,196 @@
+"""The emitted controller step against a direct numpy evaluation of the same equations.
+
+The reference below is written from the paper and equations.md alone, on Pinocchio's frames
+and spatial algebra (liMi, Motion.cross, Force transforms) and the sympy regressor; it shares
+no code with vdcgen.symbolic.controller, recursion or hydraulics.
+"""
+import numpy as np
+import pinocchio as pin
+import pytest
+import sympy as sp
+
+from vdcgen.harness import Harness
+from vdcgen.model import Model
+from vdcgen.spec import parse_spec
+from vdcgen.symbolic import hydraulics as hyd_constants
+from vdcgen.symbolic import rigid_body as rb
+from vdcgen.symbolic.controller import initial_state, state_layout, theta_bounds
+
+from ..conftest import SPECS
+
+_s = rb.symbols()
+_Y = sp.lambdify(list(_s["w"]) + list(_s["Vr"]) + list(_s["dVr"]) + list(_s["g"]), rb.regressor_sympy(), "numpy")
+
+
+def regressor(w, Vr, dVr, g):
+    return np.array(_Y(*w, *Vr, *dVr, *g), dtype=float)
+
+
+def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
+    """(P-31) → q̇_r → V_r, d/dt V_r → (P-22, P-24, P-25) → (P-26) → f_cr → equations.md §5."""
+    spec, lay, n = model.spec, state_layout(model), model.n_dof
+    Ts = spec.sample_time
+    pm = model.to_pinocchio()
+    data = pm.createData()
+    fid = pm.getFrameId(spec.contact.frame)
+    axes = ["xyz".index(a) for a in spec.contact.axes]
+    m = len(axes)
+    pin.forwardKinematics(pm, data, q, dq)
+    pin.updateFramePlacements(pm, data)
+    J = pin.computeFrameJacobian(pm, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[axes]
+    chi = data.oMf[fid].translation[axes]
+    x = np.array(x, float)
+    # contact force fed into (P-31): measured or from pressures with gravity removed, then filtered
+    if spec.contact.force == "estimated":
+        tau_act = np.zeros(n)
+        for k, j in enumerate(model.joints):
+            a = j.actuator
+            tau_act[j.index] = _lever(a.geometry, q[j.index]) * (a.hydraulics.Aa * pa[k] - a.hydraulics.Ab * pb[k])
+        tau_g = pin.computeGeneralizedGravity(pm, data, q)
+        lam = spec.control.jacobian_damping
+        Gf = np.linalg.solve(J @ J.T + lam ** 2 * np.eye(m), J @ (tau_act - tau_g))
+        pin.forwardKinematics(pm, data, q, dq)
+    else:
+        Gf = np.asarray(f_meas, float)
+    if spec.contact.force_filter is not None:
+        b = np.exp(-2 * np.pi * spec.contact.force_filter * Ts)
+        Gf = b * x[lay.f_filt] + (1 - b) * Gf
+    D, K = np.array(spec.impedance.D_d), np.array(spec.impedance.K_d)
+    Lf = np.linalg.inv(D)                                    # (P-32)
+    Lx = K @ Lf                                              # (P-33)
+    dchi = J @ dq
+    dchi_r = dchi_d + Lx @ (chi_d - chi) + Lf @ (f_d - Gf)   # (P-31)
+    lam = spec.control.jacobian_damping
+    dq_r = J.T @ np.linalg.solve(J @ J.T + lam ** 2 * np.eye(m), dchi_r)
+    alpha = np.exp(-2 * np.pi * spec.control.filter_cutoff * Ts)
+    assert spec.control.derivative == "filtered"
+    ddq_r = alpha * x[lay.ddq_r_filt] + (1 - alpha) * (dq_r - x[lay.dq_r_prev]) / Ts
+    # velocities in Pinocchio's joint frames (= the VDC object frames for these specs)
+    g0 = np.array(spec.gravity)
+    V, Vr, dVr, F = {}, {}, {}, {}
+    Vr_p, dVr_p = pin.Motion.Zero(), pin.Motion.Zero()
+    theta_next = x.copy()
+    for j in model.joints:
+        i = pm.getJointId(j.name)
+        S = pin.Motion(np.concatenate([np.zeros(3), j.axis]))
+        X = data.liMi[i]
+        parent = pm.parents[i]
+        vp, ap = (Vr[parent], dVr[parent]) if parent > 0 else (Vr_p, dVr_p)
+        Vr[i] = X.actInv(vp) + S * dq_r[j.index]
+        dVr[i] = X.actInv(ap) - (S * dq[j.index]).cross(X.actInv(vp)) + S * ddq_r[j.index]
+        V[i] = data.v[i]
+        o = model.body(j.child)
+        c = spec.control.for_object(o.name)
+        g = data.oMi[i].rotation.T @ g0
+        Y = regressor(V[i].angular, Vr[i].vector, dVr[i].vector, g)
+        th = x[lay.theta[o.name]]
+        e = Vr[i].vector - V[i].vector
+        F[i] = Y @ th + np.array(c.K) @ e                                   # (P-22)
+        lo, hi = theta_bounds(model, o)
+        theta_next[lay.theta[o.name]] = np.clip(th + Ts * np.array(c.rho) * (Y.T @ e), lo, hi)   # (P-24, P-25)
+        if o.name == model.contact_object:                                  # GF_r = N_c Gf_d (P-21)
+            Nc = np.zeros((3, m))
+            Nc[axes, range(m)] = 1.0
+            f_obj = data.oMi[i].rotation.T @ (Nc @ f_d)
+            r_G = data.oMi[i].actInv(data.oMf[fid]).translation
+            F[i] = F[i] + np.concatenate([f_obj, np.cross(r_G, f_obj)])
+    tau_r = np.zeros(n)
+    for j in reversed(model.joints):                                        # (P-26)
+        i = pm.getJointId(j.name)
+        tau_r[j.index] = np.concatenate([np.zeros(3), j.axis]) @ F[i]
+        if pm.parents[i] > 0:
+            F[pm.parents[i]] = F[pm.parents[i]] + data.liMi[i].act(pin.Force(F[i])).vector
+    # actuators (equations.md §4, §5)
+    u = np.zeros(n)
+    for k, j in enumerate(model.joints):
+        a = j.actuator
+        if a.type != "hydraulic_cylinder":
+            u[j.index] = np.clip(tau_r[j.index], -a.effort_limit, a.effort_limit) if a.effort_limit else tau_r[j.index]
+            continue
+        h, ctl = a.hydraulics, a.control
+        sl = lay.cylinder[j.name]
+        th_f, th_d, fpr_prev, dfpr_prev = x[sl][0:2], x[sl][2:6], x[sl][6], x[sl][7]
+        Jx, xp = _lever(a.geometry, q[j.index]), _position(a.geometry, q[j.index])
+        f_cr = tau_r[j.index] / Jx
+        dx, dx_r = Jx * dq[j.index], Jx * dq_r[j.index]
+        Y_f = np.array([np.tanh(dx_r / hyd_constants.FRICTION_SMOOTHING), dx_r])
+        f_pr = f_cr + Y_f @ th_f
+        f_hi = 0.1 * h.Aa * h.p_supply
+        th_f_n = np.clip(th_f + Ts * ctl.rho_friction * Y_f * (dx_r - dx), [0, 0], [f_hi, f_hi / 0.1])
+        a_f = np.exp(-2 * np.pi * hyd_constants.DERIVATIVE_CUTOFF * Ts)
+        dfpr = a_f * dfpr_prev + (1 - a_f) * (f_pr - fpr_prev) / Ts
+        f_p = h.Aa * pa[k] - h.Ab * pb[k]
+        ha, hb = h.Va0 / h.Aa + xp, h.Vb0 / h.Ab + h.stroke - xp
+        Y_d = np.array([dfpr, dx / ha, dx / hb, (pa[k] - pb[k]) * (h.Aa * h.Vb0 + h.Ab * h.Va0 + h.Aa * h.Ab * h.stroke)
+                        / ((h.Va0 + h.Aa * xp) * (h.Vb0 + h.Ab * (h.stroke - xp)))])
+        uf = Y_d @ th_d + ctl.k_x * (dx_r - dx) + ctl.k_f * (f_pr - f_p)
+        d_nom = np.array([1 / h.beta, h.Aa, h.Ab, h.leakage])
+        th_d_n = np.clip(th_d + Ts * ctl.rho_pressure * Y_d * (f_pr - f_p), 0.5 * d_nom, 1.5 * d_nom + 1e-30)
+        nu = lambda dp: np.sqrt(max(dp, hyd_constants.DP_MIN))
+        v = h.valve
+        den = (v.cp1 * nu(h.p_supply - pa[k]) / ha + v.cn2 * nu(pb[k] - h.p_return) / hb if uf >= 0 else
+               v.cp2 * nu(h.p_supply - pb[k]) / hb + v.cn1 * nu(pa[k] - h.p_return) / ha)
+        u[j.index] = np.clip(uf / den, -1, 1)
+        theta_next[sl] = np.concatenate([th_f_n, th_d_n, [f_pr, dfpr]])
+    theta_next[lay.dq_r_prev], theta_next[lay.ddq_r_filt] = dq_r, ddq_r
+    theta_next[lay.q_prev], theta_next[lay.dq_filt], theta_next[lay.f_filt] = q, dq, Gf
+    return {"state_next": theta_next, "u": u, "tau_r": tau_r, "dq_r": dq_r, "dchi_r": dchi_r, "f_contact_used": Gf}
+
+
+def _position(g, theta):
+    q = g.offset + g.sign * theta                         # equations.md §4
+    return np.sqrt(g.L1 ** 2 + g.L11 ** 2 + 2 * g.L1 * g.L11 * np.cos(q)) - g.x0
+
+
+def _lever(g, theta):
+    q = g.offset + g.sign * theta
+    return g.sign * (-g.L1 * g.L11 * np.sin(q)) / (_position(g, theta) + g.x0)
+
+
+def _variant(force: str):
+    text = (SPECS / "hydraulic_2dof.yaml").read_text().replace("force: estimated", f"force: {force}")
+    text = text.replace("rho: 1.0e-4", "rho: 1.0e-2")
+    text = text.replace("rho_friction: 0.0, rho_pressure: 0.0", "rho_friction: 1.0e-3, rho_pressure: 1.0e-20")
+    return Model(parse_spec(text, f"rig_{force}.yaml"))
+
+
+@pytest.mark.parametrize("force", ["measured", "estimated"])
+def test_compiled_step_equals_numpy_reference(force, tmp_path):
+    from vdcgen.emit.writer import write_directory
+    model = _variant(force)
+    write_directory(model, tmp_path / model.name, progress=lambda *a: None)
+    step = Harness.from_sources([tmp_path / model.name / f"{model.name}.c"])[f"{model.name}_controller_step"]
+    names = step.output_names
+    rng = np.random.default_rng(21)
+    x0 = initial_state(model)
+    lay = state_layout(model)
+    worst = {}
+    saturated = []
+    for _ in range(200):
+        # near the operating point, so that the valve commands are mostly unsaturated
+        q = rng.uniform([0.2, -2.2], [1.1, -0.9])
+        p, _ = model.forward_kinematics("G", q)
+        x = x0.copy()
+        x[:26] *= 1 + 0.05 * rng.normal(size=26)
+        tau_g = model.inverse_dynamics(q, np.zeros(2), np.zeros(2))
+        pb = rng.uniform(1.5e6, 6e6, 2)
+        pa = np.empty(2)
+        for k, j in enumerate(model.joints):
+            h, sl = j.actuator.hydraulics, lay.cylinder[j.name]
+            f_hold = tau_g[j.index] / _lever(j.actuator.geometry, q[j.index])
+            pa[k] = (f_hold + h.Ab * pb[k]) / h.Aa + rng.normal() * 2e5
+            x[sl.start + 6] = f_hold * (1 + 0.02 * rng.normal())
+            x[sl.start:sl.start + 2] = rng.uniform([200.0, 500.0], [1500.0, 5000.0])   # θ̂_f: Coulomb, viscous
+        args = dict(chi_d=p[:2] + 1e-4 * rng.normal(size=2), dchi_d=1e-3 * rng.normal(size=2),
+                    f_d=10 * rng.normal(size=2), q=q, dq=1e-3 * rng.normal(size=2), pa=pa, pb=pb,
+                    f_meas=10 * rng.normal(size=2))
+        ref = reference_step(model, x, **args)
+        out = step(x, args["chi_d"], args["dchi_d"], np.zeros(2), args["f_d"], q, args["dq"], args["pa"],
+                   args["pb"], args["f_meas"])
+        saturated.append(np.abs(ref["u"]) >= 1.0)
+        for key, r in ref.items():
+            got = np.asarray(out[names.index(key)], float).ravel()
+            err = np.max(np.abs(got - r) / np.maximum(1.0, np.abs(r)))
+            worst[key] = max(worst.get(key, 0.0), err)
+    assert np.mean(saturated) < 0.5, "valve commands mostly saturated: the comparison would prove little"
+    assert max(worst.values()) <= 1e-10, worst
