@@ -21,6 +21,7 @@ test: $(STAMP)
 generated: $(STAMP)
 	$(VENV)/bin/vdcgen compile specs/hydraulic_2dof.yaml
 	$(VENV)/bin/vdcgen compile specs/serial_6dof.yaml
+	$(VENV)/bin/vdcgen compile specs/crane_3dof.yaml
 
 demo: $(STAMP)
 	$(VENV)/bin/vdcgen validate specs/hydraulic_2dof.yaml

@@ -218,7 +218,7 @@ int hydraulic_2dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz
 #define hydraulic_2dof_controller_step_SZ_ARG 23
 #define hydraulic_2dof_controller_step_SZ_RES 19
 #define hydraulic_2dof_controller_step_SZ_IW 0
-#define hydraulic_2dof_controller_step_SZ_W 639
+#define hydraulic_2dof_controller_step_SZ_W 635
 int hydraulic_2dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hydraulic_2dof_contact_force_estimate_checkout(void);
 void hydraulic_2dof_contact_force_estimate_release(int mem);
@@ -252,7 +252,7 @@ extern "C" {
 #define HYDRAULIC_2DOF_WS_ARG 23
 #define HYDRAULIC_2DOF_WS_RES 19
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 765
+#define HYDRAULIC_2DOF_WS_W 761
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];

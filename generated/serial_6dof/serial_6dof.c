@@ -48,6 +48,7 @@ extern "C" {
 #define casadi_c22 CASADI_PREFIX(c22)
 #define casadi_c23 CASADI_PREFIX(c23)
 #define casadi_c24 CASADI_PREFIX(c24)
+#define casadi_c25 CASADI_PREFIX(c25)
 #define casadi_c3 CASADI_PREFIX(c3)
 #define casadi_c4 CASADI_PREFIX(c4)
 #define casadi_c5 CASADI_PREFIX(c5)
@@ -57,7 +58,6 @@ extern "C" {
 #define casadi_c9 CASADI_PREFIX(c9)
 #define casadi_clear CASADI_PREFIX(clear)
 #define casadi_copy CASADI_PREFIX(copy)
-#define casadi_densify CASADI_PREFIX(densify)
 #define casadi_dot CASADI_PREFIX(dot)
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
@@ -107,6 +107,7 @@ extern "C" {
 #define casadi_if_else CASADI_PREFIX(if_else)
 #define casadi_mtimes CASADI_PREFIX(mtimes)
 #define casadi_mtimes_dense CASADI_PREFIX(mtimes_dense)
+#define casadi_mtimes_dense_sparse CASADI_PREFIX(mtimes_dense_sparse)
 #define casadi_qr CASADI_PREFIX(qr)
 #define casadi_qr_colcomb CASADI_PREFIX(qr_colcomb)
 #define casadi_qr_mv CASADI_PREFIX(qr_mv)
@@ -122,7 +123,6 @@ extern "C" {
 #define casadi_s14 CASADI_PREFIX(s14)
 #define casadi_s15 CASADI_PREFIX(s15)
 #define casadi_s16 CASADI_PREFIX(s16)
-#define casadi_s17 CASADI_PREFIX(s17)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
@@ -212,6 +212,24 @@ void casadi_trans(const casadi_real* x, const casadi_int* sp_x, casadi_real* y,
   for (k=0; k<ncol_y; ++k) tmp[k] = colind_y[k];
   for (k=0; k<nnz_x; ++k) {
     y[tmp[row_x[k]]++] = x[k];
+  }
+}
+
+void casadi_mtimes_dense_sparse(const casadi_real* x, casadi_int nrow_x,
+    const casadi_real* y, const casadi_int* sp_y, casadi_real* z) {
+  casadi_int j, kk, i, ncol_y;
+  const casadi_int *colind_y, *row_y;
+  ncol_y = sp_y[1];
+  colind_y = sp_y + 2;
+  row_y = sp_y + 2 + ncol_y + 1;
+  for (j = 0; j < ncol_y; ++j) {
+    casadi_real* zj = z + j * nrow_x;
+    for (kk = colind_y[j]; kk < colind_y[j + 1]; ++kk) {
+      casadi_int rr = row_y[kk];
+      casadi_real yk = y[kk];
+      const casadi_real* x_col = x + rr * nrow_x;
+      for (i = 0; i < nrow_x; ++i) zj[i] += x_col[i] * yk;
+    }
   }
 }
 
@@ -461,33 +479,6 @@ static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #endif
 }
 
-#define CASADI_CAST(x,y) ((x) y)
-
-static void casadi_densify(const casadi_real* x, const casadi_int* sp_x, casadi_real* y, casadi_int tr) {
-  (void)x; (void)sp_x; (void)y; (void)tr;
-  casadi_int nrow_x, ncol_x, i, el;
-  const casadi_int *colind_x, *row_x;
-  if (!y) return;
-  nrow_x = sp_x[0]; ncol_x = sp_x[1];
-  colind_x = sp_x+2; row_x = sp_x+ncol_x+3;
-  casadi_clear(y, nrow_x*ncol_x);
-  if (!x) return;
-  if (tr) {
-    for (i=0; i<ncol_x; ++i) {
-      for (el=colind_x[i]; el!=colind_x[i+1]; ++el) {
-        y[i + row_x[el]*ncol_x] = CASADI_CAST(casadi_real, *x++);
-      }
-    }
-  } else {
-    for (i=0; i<ncol_x; ++i) {
-      for (el=colind_x[i]; el!=colind_x[i+1]; ++el) {
-        y[row_x[el]] = CASADI_CAST(casadi_real, *x++);
-      }
-      y += nrow_x;
-    }
-  }
-}
-
 /* Configuration this file was compiled with */
 CASADI_SYMBOL_EXPORT void serial_6dof_casadi_version(int* major, int* minor, int* patch) {
   (void)major; (void)minor; (void)patch;
@@ -517,37 +508,23 @@ static const casadi_int casadi_s7[23] =
 static const casadi_int casadi_s8[15] = 
   {3, 3, 0, 3, 6, 9, 0, 1,
   2, 0, 1, 2, 0, 1, 2};
-static const casadi_int casadi_s9[3] = {0, 1, 2};
-static const casadi_int casadi_s10[12] = 
+static const casadi_int casadi_s9[24] = 
+  {6, 3, 0, 6, 12, 18, 0, 1,
+  2, 3, 4, 5, 0, 1, 2, 3,
+  4, 5, 0, 1, 2, 3, 4, 5};
+static const casadi_int casadi_s10[3] = {0, 1, 2};
+static const casadi_int casadi_s11[12] = 
   {3, 3, 0, 3, 5, 6, 0, 1,
   2, 1, 2, 2};
-static const casadi_int casadi_s11[12] = 
+static const casadi_int casadi_s12[12] = 
   {3, 3, 0, 1, 3, 6, 0, 0,
   1, 0, 1, 2};
-static const casadi_int casadi_s12[9] = 
-  {6, 1, 0, 5, 0, 1, 2, 3,
-  4};
 static const casadi_int casadi_s13[7] = {3, 1, 0, 3, 0, 1, 2};
 static const casadi_int casadi_s14[10] = 
   {6, 1, 0, 6, 0, 1, 2, 3,
   4, 5};
-static const casadi_int casadi_s15[107] = 
-  {105, 1, 0, 103, 0, 1, 2, 3,
-  4, 5, 6, 7, 8, 9, 10, 11,
-  12, 13, 14, 15, 16, 17, 18, 19,
-  20, 21, 22, 23, 24, 25, 26, 27,
-  28, 29, 30, 31, 32, 33, 34, 35,
-  36, 37, 38, 39, 40, 41, 42, 43,
-  44, 45, 46, 47, 48, 49, 50, 51,
-  52, 53, 54, 55, 56, 57, 58, 59,
-  60, 61, 62, 63, 64, 65, 66, 67,
-  68, 69, 70, 71, 72, 73, 74, 75,
-  76, 77, 78, 79, 80, 81, 82, 84,
-  85, 86, 87, 88, 90, 91, 92, 93,
-  94, 95, 96, 97, 98, 99, 100, 101,
-  102, 103, 104};
-static const casadi_int casadi_s16[3] = {105, 1, 1};
-static const casadi_int casadi_s17[3] = {1, 1, 1};
+static const casadi_int casadi_s15[3] = {105, 1, 1};
+static const casadi_int casadi_s16[3] = {1, 1, 1};
 
 static const casadi_real casadi_c0[3] = {0., 0., -9.8100000000000005e+00};
 static const casadi_real casadi_c1[13] = 
@@ -574,55 +551,61 @@ static const casadi_real casadi_c7[13] =
 static const casadi_real casadi_c8[13] = 
   {1., -1., -1.1200000000000001e+00, -7.9999999999999993e-01, -1., -9.9919999999999987e-01, -9.7999999999999998e-01, -1.0014999999999998e+00,
   -9.9899999999999989e-01, -1.0165000000000000e+00, -9.7999999999999998e-01, -9.8099999999999987e-01, -9.9399999999999999e-01};
-static const casadi_real casadi_c9[9] = 
+static const casadi_real casadi_c9[36] = 
+  {1., 0., 0., 0., 0., 0., 0., 1.,
+  0., 0., 0., 0., 0., 0., 1., 0.,
+  0., 0., 0., 0., 0., 1., 0., 0.,
+  0., 0., 0., 0., 1., 0., 0., 0.,
+  0., 0., 0., 1.};
+static const casadi_real casadi_c10[9] = 
   {10., 0., 0., 0., 10., 0., 0., 0.,
   10.};
-static const casadi_real casadi_c10[9] = 
+static const casadi_real casadi_c11[9] = 
   {2.5000000000000001e-03, 0., 0., 0., 2.5000000000000001e-03, 0., 0., 0.,
   2.5000000000000001e-03};
-static const casadi_real casadi_c11[9] = 
+static const casadi_real casadi_c12[9] = 
   {9.9999999999999995e-07, 0., 0., 0., 9.9999999999999995e-07, 0., 0., 0.,
   9.9999999999999995e-07};
-static const casadi_real casadi_c12[13] = 
+static const casadi_real casadi_c13[13] = 
   {5.8000000000000007e+00, 1.8639999999999999e+00, 1.0480000000000000e+00, 1.0960000000000001e+00, 1.1555199999999999e+00, 1.0004800000000000e+00, 1.0019199999999999e+00, 1.0146400000000000e+00,
   1.0142800000000001e+00, 9.9982000000000004e-01, 1.0149999999999999e+00, 1.0900000000000001e+00, 1.0870000000000000e+00};
-static const casadi_real casadi_c13[13] = 
+static const casadi_real casadi_c14[13] = 
   {6.0000000000000009e-01, -7.1200000000000008e-01, -9.8399999999999999e-01, -9.6799999999999997e-01, -9.4815999999999989e-01, -9.9983999999999995e-01, -9.9936000000000003e-01, -9.9512000000000000e-01,
   -9.9524000000000012e-01, -1.0005400000000000e+00, -9.9499999999999988e-01, -9.6999999999999997e-01, -9.7099999999999986e-01};
-static const casadi_real casadi_c14[13] = 
+static const casadi_real casadi_c15[13] = 
   {4.1500000000000004e+00, 1.3779999999999999e+00, 1., 9.8424999999999996e-01, 1.0453600000000001e+00, 1., 1.0007087500000000e+00, 9.9925000000000008e-01,
   9.9861000000000000e-01, 9.9975000000000014e-01, 1.0089999999999999e+00, 1.0374999999999999e+00, 1.0360000000000000e+00};
-static const casadi_real casadi_c15[13] = 
+static const casadi_real casadi_c16[13] = 
   {5.0000000000000266e-02, -8.7399999999999989e-01, -1., -1.0472500000000000e+00, -9.8487999999999998e-01, -1., -9.9976374999999995e-01, -1.0022500000000001e+00,
   -1.0041700000000000e+00, -1.0007500000000000e+00, -9.9699999999999989e-01, -9.8749999999999993e-01, -9.8799999999999999e-01};
-static const casadi_real casadi_c16[13] = 
+static const casadi_real casadi_c17[13] = 
   {2.7999999999999998e+00, 1., 1.0540000000000000e+00, 1.0900000000000001e+00, 1., 1.0016200000000000e+00, 1.0044999999999999e+00, 9.9990000000000001e-01,
   9.9985000000000013e-01, 1.0033000000000001e+00, 1.0060000000000000e+00, 1.0052500000000000e+00, 1.0026999999999999e+00};
-static const casadi_real casadi_c17[13] = 
+static const casadi_real casadi_c18[13] = 
   {-4.0000000000000013e-01, -1., -9.8199999999999998e-01, -9.6999999999999997e-01, -1., -9.9946000000000002e-01, -9.9850000000000005e-01, -1.0003000000000000e+00,
   -1.0004500000000001e+00, -9.9890000000000012e-01, -9.9800000000000000e-01, -9.9824999999999997e-01, -9.9909999999999988e-01};
-static const casadi_real casadi_c18[13] = 
+static const casadi_real casadi_c19[13] = 
   {2.3500000000000001e+00, 1.0134999999999998e+00, 1., 1.0540000000000000e+00, 1.0001350000000000e+00, 1., 1.0021600000000002e+00, 1.0001500000000001e+00,
   1.0002400000000000e+00, 9.9995000000000012e-01, 1.0031500000000000e+00, 1.0028500000000000e+00, 1.0013500000000000e+00};
-static const casadi_real casadi_c19[13] = 
+static const casadi_real casadi_c20[13] = 
   {-5.4999999999999993e-01, -9.9549999999999994e-01, -1., -9.8199999999999998e-01, -9.9995500000000004e-01, -1., -9.9928000000000006e-01, -9.9995000000000012e-01,
   -9.9992000000000003e-01, -1.0001500000000001e+00, -9.9895000000000000e-01, -9.9904999999999999e-01, -9.9955000000000005e-01};
-static const casadi_real casadi_c20[13] = 
+static const casadi_real casadi_c21[13] = 
   {1.6000000000000001e+00, 1., 1.0029999999999999e+00, 1.0120000000000000e+00, 1., 1.0000150000000001e+00, 1.0002400000000000e+00, 9.9997499999999995e-01,
   1.0000450000000001e+00, 1.0000300000000000e+00, 1.0007500000000000e+00, 1.0008999999999999e+00, 1.0005999999999999e+00};
-static const casadi_real casadi_c21[13] = 
+static const casadi_real casadi_c22[13] = 
   {-7.9999999999999993e-01, -1., -9.9899999999999989e-01, -9.9600000000000000e-01, -1., -9.9999500000000008e-01, -9.9992000000000003e-01, -1.0000750000000000e+00,
   -9.9998500000000012e-01, -9.9999000000000005e-01, -9.9975000000000014e-01, -9.9969999999999992e-01, -9.9980000000000002e-01};
-static const casadi_real casadi_c22[36] = 
+static const casadi_real casadi_c23[36] = 
   {200., 0., 0., 0., 0., 0., 0., 200.,
   0., 0., 0., 0., 0., 0., 200., 0.,
   0., 0., 0., 0., 0., 20., 0., 0.,
   0., 0., 0., 0., 20., 0., 0., 0.,
   0., 0., 0., 20.};
-static const casadi_real casadi_c23[9] = 
+static const casadi_real casadi_c24[9] = 
   {1., 0., 0., 0., 1., 0., 0., 0.,
   1.};
-static const casadi_real casadi_c24[3] = {0., 0., 5.9999999999999998e-02};
+static const casadi_real casadi_c25[3] = {0., 0., 5.9999999999999998e-02};
 
 static const casadi_real casadi_zeros[105] = 
   {0.};
@@ -11960,16 +11943,15 @@ static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+13, *rr, *w00=w+147, *w01=w+160, *w02=w+173, *w04=w+278, *w05=w+291, *w06=w+304;
-  casadi_real *w07=w+310, *w08=w+316, *w09=w+319, w10, *w11=w+325, w12, w13, w14, *w15=w+331, *w16=w+337, *w17=w+343, *w18=w+346;
-  casadi_real *w19=w+349, *w20=w+354, *w21=w+386, *w22=w+400, *w23=w+414, *w24=w+417, *w25=w+420, *w26=w+429, *w27=w+432, *w28=w+435, *w29=w+444, *w30=w+447;
-  casadi_real *w31=w+450, *w32=w+453, *w33=w+462, *w34=w+476, *w35=w+481, *w37=w+484, *w38=w+490, *w39=w+496, *w40=w+574, *w41=w+652, *w42=w+665, *w43=w+678;
-  casadi_real *w44=w+684, *w45=w+690, *w46=w+768, *w47=w+781, *w48=w+794, *w49=w+800, *w50=w+806, *w51=w+812, *w52=w+890, *w53=w+903, *w54=w+916, *w55=w+922;
-  casadi_real *w56=w+928, *w57=w+934, *w58=w+1012, *w59=w+1025, *w60=w+1038, *w61=w+1044, *w62=w+1050, *w63=w+1056, *w64=w+1134, *w65=w+1147, *w66=w+1160, *w67=w+1166;
-  casadi_real *w68=w+1172, *w69=w+1250, w71, w72, w73, w74, w75;
+  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+13, *rr, *w00=w+147, *w01=w+160, *w04=w+173, *w05=w+186, *w06=w+199, *w07=w+205;
+  casadi_real *w08=w+211, *w09=w+214, w10, *w11=w+220, w12, w13, w14, *w15=w+226, *w16=w+232, *w17=w+238, *w18=w+241, *w19=w+244;
+  casadi_real *w20=w+250, *w22=w+268, *w23=w+300, *w24=w+314, *w25=w+328, *w26=w+331, *w27=w+334, *w28=w+343, *w29=w+346, *w30=w+349, *w31=w+358, *w32=w+361;
+  casadi_real *w33=w+364, *w34=w+367, *w35=w+376, *w36=w+382, *w38=w+385, *w39=w+391, *w40=w+397, *w41=w+475, *w42=w+553, *w43=w+566, *w44=w+572, *w45=w+578;
+  casadi_real *w46=w+656, *w47=w+669, *w48=w+675, *w49=w+681, *w50=w+687, *w51=w+765, *w52=w+778, *w53=w+784, *w54=w+790, *w55=w+796, *w56=w+874, *w57=w+887;
+  casadi_real *w58=w+893, *w59=w+899, *w60=w+905, *w61=w+983, *w62=w+996, *w63=w+1002, *w64=w+1008, w65, w66, w67, w68, w69;
   const casadi_int *cii;
-  const casadi_real **arg1=arg+10, *cr, *cs, *ss, *wr00, *wr01, *wr02, *wr03, *wr04, *wr05, *wr25, *wr32;
-  const casadi_real *wr41, *wr42, *wr46, *wr47, *wr52, *wr53, *wr58, *wr59, *wr70;
+  const casadi_real **arg1=arg+10, *cr, *cs, *ss, *wr00, *wr01, *wr02, *wr03, *wr04, *wr05, *wr21, *wr27;
+  const casadi_real *wr34, *wr42, *wr46, *wr51;
   wr00 = casadi_c7;
   wr01 = casadi_c8;
   wr02 = arg[0] ? arg[0] : casadi_zeros;
@@ -12002,80 +11984,84 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_copy(casadi_c0, 3, w18);
   for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
   for (rr=(&w12), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
-  casadi_clear(w19, 5);
+  casadi_clear(w19, 6);
+  casadi_clear(w20, 18);
+  wr21 = casadi_c9;
   arg1[0]=w09;
-  res1[0]=w20;
+  res1[0]=w22;
   if (casadi_f36(arg1, res1, iw, w, 0)) return 1;
-  for (cii=casadi_s5, rr=w21, cs=w20; cii!=casadi_s5+14; ++cii) *rr++ = cs[*cii];
-  casadi_trans(w21,casadi_s7, w22, casadi_s6, iw);
-  casadi_copy(arg[2], 3, w23);
-  casadi_clear(w24, 3);
-  wr25 = casadi_c9;
-  casadi_copy(arg[1], 3, w26);
-  arg1[0]=w09;
-  res1[0]=w27;
-  res1[1]=w28;
-  if (casadi_f37(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w26, cs=w27; i<3; ++i) (*rr++) -= (*cs++);
-  casadi_mtimes_dense(wr25, 3, 3, w26, 1, w24, 0);
-  for (i=0, rr=w24, cr=w23, cs=w24; i<3; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  for (cii=casadi_s5, rr=w23, cs=w22; cii!=casadi_s5+14; ++cii) *rr++ = cs[*cii];
+  casadi_trans(w23,casadi_s7, w24, casadi_s6, iw);
+  casadi_mtimes_dense_sparse(wr21, 6, w24, casadi_s6, w20);
+  casadi_copy(arg[2], 3, w25);
   casadi_clear(w26, 3);
-  wr25 = casadi_c10;
-  casadi_copy(arg[4], 3, w29);
-  casadi_copy(arg[9], 3, w30);
-  for (i=0, rr=w31, cr=w29, cs=w30; i<3; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(wr25, 3, 3, w31, 1, w26, 0);
-  for (i=0, rr=w24, cs=w26; i<3; ++i) (*rr++) += (*cs++);
-  wr25 = casadi_c11;
-  casadi_clear(w32, 9);
-  casadi_trans(w21,casadi_s7, w33, casadi_s6, iw);
-  casadi_mtimes(w21, casadi_s7, w33, casadi_s6, w32, casadi_s8, w, 0);
-  for (i=0, rr=w25, cr=wr25, cs=w32; i<9; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  rr = w26;
-  ss = w25;
-  casadi_copy(w24, 3, rr);
+  wr27 = casadi_c10;
+  casadi_copy(arg[1], 3, w28);
+  arg1[0]=w09;
+  res1[0]=w29;
+  res1[1]=w30;
+  if (casadi_f37(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w28, cs=w29; i<3; ++i) (*rr++) -= (*cs++);
+  casadi_mtimes_dense(wr27, 3, 3, w28, 1, w26, 0);
+  for (i=0, rr=w26, cr=w25, cs=w26; i<3; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  casadi_clear(w28, 3);
+  wr27 = casadi_c11;
+  casadi_copy(arg[4], 3, w31);
+  casadi_copy(arg[9], 3, w32);
+  for (i=0, rr=w33, cr=w31, cs=w32; i<3; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  casadi_mtimes_dense(wr27, 3, 3, w33, 1, w28, 0);
+  for (i=0, rr=w26, cs=w28; i<3; ++i) (*rr++) += (*cs++);
+  wr27 = casadi_c12;
+  casadi_clear(w34, 9);
+  casadi_mtimes(w23, casadi_s7, w20, casadi_s9, w34, casadi_s8, w, 0);
+  for (i=0, rr=w27, cr=wr27, cs=w34; i<9; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  rr = w28;
+  ss = w27;
+  casadi_copy(w26, 3, rr);
   qr_v = w;
   qr_r = w+6;
   qr_beta = w+12;
   qr_w = w+15;
-  casadi_qr(casadi_s8, ss, qr_w, casadi_s10, qr_v, casadi_s11, qr_r, qr_beta, casadi_s9, casadi_s9);
-  casadi_qr_solve(rr, 1, 0, casadi_s10, qr_v, casadi_s11, qr_r, qr_beta, casadi_s9, casadi_s9, qr_w);
-  casadi_mtimes(w22, casadi_s6, w26, casadi_s13, w19, casadi_s12, w, 0);
+  casadi_qr(casadi_s8, ss, qr_w, casadi_s11, qr_v, casadi_s12, qr_r, qr_beta, casadi_s10, casadi_s10);
+  casadi_qr_solve(rr, 1, 0, casadi_s11, qr_v, casadi_s12, qr_r, qr_beta, casadi_s10, casadi_s10, qr_w);
+  casadi_mtimes_dense(w20, 6, 3, w28, 1, w19, 0);
   for (rr=(&w13), cs=w19+0; cs!=w19+1; cs+=1) *rr++ = *cs;
-  casadi_clear(w34, 5);
-  casadi_trans(w21,casadi_s7, w22, casadi_s6, iw);
-  casadi_copy(arg[3], 3, w26);
-  casadi_clear(w31, 3);
-  wr25 = casadi_c9;
-  casadi_clear(w35, 3);
-  casadi_mtimes(w21, casadi_s7, w11, casadi_s14, w35, casadi_s13, w, 0);
-  for (i=0, rr=w23, cs=w35; i<3; ++i) (*rr++) -= (*cs++);
-  casadi_mtimes_dense(wr25, 3, 3, w23, 1, w31, 0);
-  for (i=0, rr=w26, cs=w31; i<3; ++i) (*rr++) += (*cs++);
-  casadi_clear(w31, 3);
+  casadi_clear(w35, 6);
+  casadi_clear(w20, 18);
+  wr21 = casadi_c9;
+  casadi_trans(w23,casadi_s7, w24, casadi_s6, iw);
+  casadi_mtimes_dense_sparse(wr21, 6, w24, casadi_s6, w20);
+  casadi_copy(arg[3], 3, w28);
+  casadi_clear(w33, 3);
+  wr27 = casadi_c10;
+  casadi_clear(w36, 3);
+  casadi_mtimes(w23, casadi_s7, w11, casadi_s14, w36, casadi_s13, w, 0);
+  for (i=0, rr=w25, cs=w36; i<3; ++i) (*rr++) -= (*cs++);
+  casadi_mtimes_dense(wr27, 3, 3, w25, 1, w33, 0);
+  for (i=0, rr=w28, cs=w33; i<3; ++i) (*rr++) += (*cs++);
+  casadi_clear(w33, 3);
   arg1[0]=w09;
   arg1[1]=0;
   arg1[2]=w11;
-  res1[0]=w20;
+  res1[0]=w22;
   if (casadi_f38(arg1, res1, iw, w, 0)) return 1;
-  for (cii=casadi_s5, rr=w33, cs=w20; cii!=casadi_s5+14; ++cii) *rr++ = cs[*cii];
-  casadi_mtimes(w33, casadi_s7, w19, casadi_s12, w31, casadi_s13, w, 0);
-  for (i=0, rr=w26, cs=w31; i<3; ++i) (*rr++) -= (*cs++);
-  wr25 = casadi_c11;
-  casadi_clear(w32, 9);
-  casadi_trans(w21,casadi_s7, w33, casadi_s6, iw);
-  casadi_mtimes(w21, casadi_s7, w33, casadi_s6, w32, casadi_s8, w, 0);
-  for (i=0, rr=w25, cr=wr25, cs=w32; i<9; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  rr = w26;
-  ss = w25;
+  for (cii=casadi_s5, rr=w24, cs=w22; cii!=casadi_s5+14; ++cii) *rr++ = cs[*cii];
+  casadi_mtimes(w24, casadi_s7, w19, casadi_s14, w33, casadi_s13, w, 0);
+  for (i=0, rr=w28, cs=w33; i<3; ++i) (*rr++) -= (*cs++);
+  wr27 = casadi_c12;
+  casadi_clear(w34, 9);
+  casadi_mtimes(w23, casadi_s7, w20, casadi_s9, w34, casadi_s8, w, 0);
+  for (i=0, rr=w27, cr=wr27, cs=w34; i<9; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  rr = w28;
+  ss = w27;
   qr_v = w;
   qr_r = w+6;
   qr_beta = w+12;
   qr_w = w+15;
-  casadi_qr(casadi_s8, ss, qr_w, casadi_s10, qr_v, casadi_s11, qr_r, qr_beta, casadi_s9, casadi_s9);
-  casadi_qr_solve(rr, 1, 0, casadi_s10, qr_v, casadi_s11, qr_r, qr_beta, casadi_s9, casadi_s9, qr_w);
-  casadi_mtimes(w22, casadi_s6, w26, casadi_s13, w34, casadi_s12, w, 0);
-  for (rr=(&w14), cs=w34+0; cs!=w34+1; cs+=1) *rr++ = *cs;
+  casadi_qr(casadi_s8, ss, qr_w, casadi_s11, qr_v, casadi_s12, qr_r, qr_beta, casadi_s10, casadi_s10);
+  casadi_qr_solve(rr, 1, 0, casadi_s11, qr_v, casadi_s12, qr_r, qr_beta, casadi_s10, casadi_s10, qr_w);
+  casadi_mtimes_dense(w20, 6, 3, w28, 1, w35, 0);
+  for (rr=(&w14), cs=w35+0; cs!=w35+1; cs+=1) *rr++ = *cs;
   arg1[0]=w06;
   arg1[1]=w07;
   arg1[2]=w18;
@@ -12083,27 +12069,28 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   arg1[4]=(&w12);
   arg1[5]=(&w13);
   arg1[6]=(&w14);
-  res1[0]=w37;
-  res1[1]=w38;
-  res1[2]=w26;
+  res1[0]=w38;
+  res1[1]=w39;
+  res1[2]=w28;
   if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=w08;
-  arg1[1]=w37;
-  arg1[2]=w38;
+  arg1[1]=w38;
+  arg1[2]=w39;
   arg1[3]=w17;
-  res1[0]=w39;
+  res1[0]=w40;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w40, cs=w39; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
-  for (i=0, rr=w06, cr=w37, cs=w15; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w40, 13, 6, w06, 1, w05, 0);
+  for (i=0, rr=w41, cs=w40; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
+  for (i=0, rr=w06, cr=w38, cs=w15; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  casadi_mtimes_dense(w41, 13, 6, w06, 1, w05, 0);
   for (i=0, rr=w04, cs=w05; i<13; ++i) (*rr++) *= (*cs++);
   for (i=0, rr=w04, cr=wr03, cs=w04; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
   for (i=0, rr=w01, cr=wr01, cs=w04; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
   for (i=0, rr=w00, cr=wr00, cs=w01; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
-  wr01 = casadi_c12;
-  wr04 = casadi_c13;
-  wr05 = wr02+13;
-  casadi_fill(w41, 13, 9.9999999999999995e-07);
+  casadi_copy(w00, 13, res[0]);
+  wr00 = casadi_c13;
+  wr01 = casadi_c14;
+  wr04 = wr02+13;
+  casadi_fill(w05, 13, 9.9999999999999995e-07);
   casadi_clear(w42, 13);
   for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
   for (rr=(&w12), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
@@ -12124,10 +12111,10 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
   for (rr=(&w12), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
   for (rr=(&w13), cs=w19+1; cs!=w19+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w14), cs=w34+1; cs!=w34+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w37;
-  arg1[1]=w38;
-  arg1[2]=w26;
+  for (rr=(&w14), cs=w35+1; cs!=w35+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w38;
+  arg1[1]=w39;
+  arg1[2]=w28;
   arg1[3]=(&w10);
   arg1[4]=(&w12);
   arg1[5]=(&w13);
@@ -12140,20 +12127,21 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   arg1[1]=w16;
   arg1[2]=w44;
   arg1[3]=w08;
-  res1[0]=w40;
+  res1[0]=w41;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w45, cs=w40; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
-  for (i=0, rr=w38, cr=w16, cs=w07; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w45, 13, 6, w38, 1, w42, 0);
-  for (i=0, rr=w41, cs=w42; i<13; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w41, cr=wr05, cs=w41; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  for (i=0, rr=w04, cr=wr04, cs=w41; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
-  for (i=0, rr=w01, cr=wr01, cs=w04; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
-  wr04 = casadi_c14;
-  wr41 = casadi_c15;
-  wr42 = wr02+26;
-  casadi_fill(w46, 13, 9.9999999999999995e-07);
-  casadi_clear(w47, 13);
+  for (i=0, rr=w45, cs=w41; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
+  for (i=0, rr=w39, cr=w16, cs=w07; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  casadi_mtimes_dense(w45, 13, 6, w39, 1, w42, 0);
+  for (i=0, rr=w05, cs=w42; i<13; ++i) (*rr++) *= (*cs++);
+  for (i=0, rr=w05, cr=wr04, cs=w05; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  for (i=0, rr=w01, cr=wr01, cs=w05; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
+  for (i=0, rr=w00, cr=wr00, cs=w01; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
+  if (res[0]) casadi_copy(w00, 13, res[0]+13);
+  wr00 = casadi_c15;
+  wr01 = casadi_c16;
+  wr05 = wr02+26;
+  casadi_fill(w42, 13, 9.9999999999999995e-07);
+  casadi_clear(w46, 13);
   for (rr=(&w10), cs=w09+2; cs!=w09+3; cs+=1) *rr++ = *cs;
   for (rr=(&w12), cs=w11+2; cs!=w11+3; cs+=1) *rr++ = *cs;
   for (rr=(&w13), cs=w11+2; cs!=w11+3; cs+=1) *rr++ = *cs;
@@ -12165,15 +12153,15 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   arg1[4]=(&w12);
   arg1[5]=(&w13);
   arg1[6]=(&w14);
-  res1[0]=w48;
-  res1[1]=w49;
+  res1[0]=w47;
+  res1[1]=w48;
   res1[2]=w17;
   if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w08, cs=w48+3; cs!=w48+6; cs+=1) *rr++ = *cs;
+  for (rr=w08, cs=w47+3; cs!=w47+6; cs+=1) *rr++ = *cs;
   for (rr=(&w10), cs=w09+2; cs!=w09+3; cs+=1) *rr++ = *cs;
   for (rr=(&w12), cs=w11+2; cs!=w11+3; cs+=1) *rr++ = *cs;
   for (rr=(&w13), cs=w19+2; cs!=w19+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w14), cs=w34+2; cs!=w34+3; cs+=1) *rr++ = *cs;
+  for (rr=(&w14), cs=w35+2; cs!=w35+3; cs+=1) *rr++ = *cs;
   arg1[0]=w16;
   arg1[1]=w44;
   arg1[2]=w18;
@@ -12182,290 +12170,285 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   arg1[5]=(&w13);
   arg1[6]=(&w14);
   res1[0]=w43;
-  res1[1]=w50;
-  res1[2]=w26;
+  res1[1]=w49;
+  res1[2]=w28;
   if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=w08;
   arg1[1]=w43;
-  arg1[2]=w50;
+  arg1[2]=w49;
   arg1[3]=w17;
   res1[0]=w45;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w51, cs=w45; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
-  for (i=0, rr=w44, cr=w43, cs=w48; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w51, 13, 6, w44, 1, w47, 0);
-  for (i=0, rr=w46, cs=w47; i<13; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w46, cr=wr42, cs=w46; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  for (i=0, rr=w41, cr=wr41, cs=w46; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
-  for (i=0, rr=w04, cr=wr04, cs=w41; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
-  wr41 = casadi_c16;
-  wr46 = casadi_c17;
-  wr47 = wr02+39;
-  casadi_fill(w52, 13, 9.9999999999999995e-07);
-  casadi_clear(w53, 13);
+  for (i=0, rr=w50, cs=w45; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
+  for (i=0, rr=w44, cr=w43, cs=w47; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  casadi_mtimes_dense(w50, 13, 6, w44, 1, w46, 0);
+  for (i=0, rr=w42, cs=w46; i<13; ++i) (*rr++) *= (*cs++);
+  for (i=0, rr=w42, cr=wr05, cs=w42; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  for (i=0, rr=w01, cr=wr01, cs=w42; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
+  for (i=0, rr=w00, cr=wr00, cs=w01; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
+  if (res[0]) casadi_copy(w00, 13, res[0]+26);
+  wr00 = casadi_c17;
+  wr01 = casadi_c18;
+  wr42 = wr02+39;
+  casadi_fill(w46, 13, 9.9999999999999995e-07);
+  casadi_clear(w51, 13);
   for (rr=(&w10), cs=w09+3; cs!=w09+4; cs+=1) *rr++ = *cs;
   for (rr=(&w12), cs=w11+3; cs!=w11+4; cs+=1) *rr++ = *cs;
   for (rr=(&w13), cs=w11+3; cs!=w11+4; cs+=1) *rr++ = *cs;
   w14 = 0.;
-  arg1[0]=w48;
-  arg1[1]=w49;
+  arg1[0]=w47;
+  arg1[1]=w48;
   arg1[2]=w17;
   arg1[3]=(&w10);
   arg1[4]=(&w12);
   arg1[5]=(&w13);
   arg1[6]=(&w14);
-  res1[0]=w54;
-  res1[1]=w55;
+  res1[0]=w52;
+  res1[1]=w53;
   res1[2]=w08;
   if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w17, cs=w54+3; cs!=w54+6; cs+=1) *rr++ = *cs;
+  for (rr=w17, cs=w52+3; cs!=w52+6; cs+=1) *rr++ = *cs;
   for (rr=(&w10), cs=w09+3; cs!=w09+4; cs+=1) *rr++ = *cs;
   for (rr=(&w12), cs=w11+3; cs!=w11+4; cs+=1) *rr++ = *cs;
   for (rr=(&w13), cs=w19+3; cs!=w19+4; cs+=1) *rr++ = *cs;
-  for (rr=(&w14), cs=w34+3; cs!=w34+4; cs+=1) *rr++ = *cs;
+  for (rr=(&w14), cs=w35+3; cs!=w35+4; cs+=1) *rr++ = *cs;
   arg1[0]=w43;
-  arg1[1]=w50;
-  arg1[2]=w26;
+  arg1[1]=w49;
+  arg1[2]=w28;
   arg1[3]=(&w10);
   arg1[4]=(&w12);
   arg1[5]=(&w13);
   arg1[6]=(&w14);
-  res1[0]=w49;
-  res1[1]=w56;
+  res1[0]=w48;
+  res1[1]=w54;
   res1[2]=w18;
   if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=w17;
-  arg1[1]=w49;
-  arg1[2]=w56;
+  arg1[1]=w48;
+  arg1[2]=w54;
   arg1[3]=w08;
-  res1[0]=w51;
+  res1[0]=w50;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w57, cs=w51; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
-  for (i=0, rr=w50, cr=w49, cs=w54; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w57, 13, 6, w50, 1, w53, 0);
-  for (i=0, rr=w52, cs=w53; i<13; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w52, cr=wr47, cs=w52; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  for (i=0, rr=w46, cr=wr46, cs=w52; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
-  for (i=0, rr=w41, cr=wr41, cs=w46; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
-  wr46 = casadi_c18;
-  wr52 = casadi_c19;
-  wr53 = wr02+52;
-  casadi_fill(w58, 13, 9.9999999999999995e-07);
-  casadi_clear(w59, 13);
+  for (i=0, rr=w55, cs=w50; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
+  for (i=0, rr=w49, cr=w48, cs=w52; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  casadi_mtimes_dense(w55, 13, 6, w49, 1, w51, 0);
+  for (i=0, rr=w46, cs=w51; i<13; ++i) (*rr++) *= (*cs++);
+  for (i=0, rr=w46, cr=wr42, cs=w46; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  for (i=0, rr=w01, cr=wr01, cs=w46; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
+  for (i=0, rr=w00, cr=wr00, cs=w01; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
+  if (res[0]) casadi_copy(w00, 13, res[0]+39);
+  wr00 = casadi_c19;
+  wr01 = casadi_c20;
+  wr46 = wr02+52;
+  casadi_fill(w51, 13, 9.9999999999999995e-07);
+  casadi_clear(w56, 13);
   for (rr=(&w10), cs=w09+4; cs!=w09+5; cs+=1) *rr++ = *cs;
   for (rr=(&w12), cs=w11+4; cs!=w11+5; cs+=1) *rr++ = *cs;
   for (rr=(&w13), cs=w11+4; cs!=w11+5; cs+=1) *rr++ = *cs;
   w14 = 0.;
-  arg1[0]=w54;
-  arg1[1]=w55;
+  arg1[0]=w52;
+  arg1[1]=w53;
   arg1[2]=w08;
   arg1[3]=(&w10);
   arg1[4]=(&w12);
   arg1[5]=(&w13);
   arg1[6]=(&w14);
-  res1[0]=w60;
-  res1[1]=w61;
+  res1[0]=w57;
+  res1[1]=w58;
   res1[2]=w17;
   if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w08, cs=w60+3; cs!=w60+6; cs+=1) *rr++ = *cs;
+  for (rr=w08, cs=w57+3; cs!=w57+6; cs+=1) *rr++ = *cs;
   for (rr=(&w10), cs=w09+4; cs!=w09+5; cs+=1) *rr++ = *cs;
   for (rr=(&w12), cs=w11+4; cs!=w11+5; cs+=1) *rr++ = *cs;
   for (rr=(&w13), cs=w19+4; cs!=w19+5; cs+=1) *rr++ = *cs;
-  for (rr=(&w14), cs=w34+4; cs!=w34+5; cs+=1) *rr++ = *cs;
-  arg1[0]=w49;
-  arg1[1]=w56;
+  for (rr=(&w14), cs=w35+4; cs!=w35+5; cs+=1) *rr++ = *cs;
+  arg1[0]=w48;
+  arg1[1]=w54;
   arg1[2]=w18;
   arg1[3]=(&w10);
   arg1[4]=(&w12);
   arg1[5]=(&w13);
   arg1[6]=(&w14);
-  res1[0]=w55;
-  res1[1]=w62;
-  res1[2]=w26;
+  res1[0]=w53;
+  res1[1]=w59;
+  res1[2]=w28;
   if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=w08;
-  arg1[1]=w55;
-  arg1[2]=w62;
+  arg1[1]=w53;
+  arg1[2]=w59;
   arg1[3]=w17;
-  res1[0]=w57;
+  res1[0]=w55;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w63, cs=w57; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
-  for (i=0, rr=w56, cr=w55, cs=w60; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w63, 13, 6, w56, 1, w59, 0);
-  for (i=0, rr=w58, cs=w59; i<13; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w58, cr=wr53, cs=w58; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  for (i=0, rr=w52, cr=wr52, cs=w58; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
-  for (i=0, rr=w46, cr=wr46, cs=w52; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
-  wr52 = casadi_c20;
-  wr58 = casadi_c21;
-  wr59 = wr02+65;
-  casadi_fill(w64, 13, 9.9999999999999995e-07);
-  casadi_clear(w65, 13);
+  for (i=0, rr=w60, cs=w55; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
+  for (i=0, rr=w54, cr=w53, cs=w57; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  casadi_mtimes_dense(w60, 13, 6, w54, 1, w56, 0);
+  for (i=0, rr=w51, cs=w56; i<13; ++i) (*rr++) *= (*cs++);
+  for (i=0, rr=w51, cr=wr46, cs=w51; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  for (i=0, rr=w01, cr=wr01, cs=w51; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
+  for (i=0, rr=w00, cr=wr00, cs=w01; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
+  if (res[0]) casadi_copy(w00, 13, res[0]+52);
+  wr00 = casadi_c21;
+  wr01 = casadi_c22;
+  wr51 = wr02+65;
+  casadi_fill(w56, 13, 9.9999999999999995e-07);
+  casadi_clear(w61, 13);
   for (rr=(&w10), cs=w09+5; cs!=w09+6; cs+=1) *rr++ = *cs;
   for (rr=(&w12), cs=w11+5; cs!=w11+6; cs+=1) *rr++ = *cs;
   for (rr=(&w13), cs=w11+5; cs!=w11+6; cs+=1) *rr++ = *cs;
   w14 = 0.;
-  arg1[0]=w60;
-  arg1[1]=w61;
+  arg1[0]=w57;
+  arg1[1]=w58;
   arg1[2]=w17;
   arg1[3]=(&w10);
   arg1[4]=(&w12);
   arg1[5]=(&w13);
   arg1[6]=(&w14);
-  res1[0]=w66;
+  res1[0]=w62;
   res1[1]=0;
   res1[2]=w08;
   if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w17, cs=w66+3; cs!=w66+6; cs+=1) *rr++ = *cs;
+  for (rr=w17, cs=w62+3; cs!=w62+6; cs+=1) *rr++ = *cs;
   for (rr=(&w10), cs=w09+5; cs!=w09+6; cs+=1) *rr++ = *cs;
   for (rr=(&w12), cs=w11+5; cs!=w11+6; cs+=1) *rr++ = *cs;
-  w13 = 0.;
-  w14 = 0.;
-  arg1[0]=w55;
-  arg1[1]=w62;
-  arg1[2]=w26;
+  for (rr=(&w13), cs=w19+5; cs!=w19+6; cs+=1) *rr++ = *cs;
+  for (rr=(&w14), cs=w35+5; cs!=w35+6; cs+=1) *rr++ = *cs;
+  arg1[0]=w53;
+  arg1[1]=w59;
+  arg1[2]=w28;
   arg1[3]=(&w10);
   arg1[4]=(&w12);
   arg1[5]=(&w13);
   arg1[6]=(&w14);
-  res1[0]=w61;
-  res1[1]=w67;
+  res1[0]=w58;
+  res1[1]=w63;
   res1[2]=0;
   if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=w17;
-  arg1[1]=w61;
-  arg1[2]=w67;
+  arg1[1]=w58;
+  arg1[2]=w63;
   arg1[3]=w08;
-  res1[0]=w63;
+  res1[0]=w60;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w68, cs=w63; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
-  for (i=0, rr=w67, cr=w61, cs=w66; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w68, 13, 6, w67, 1, w65, 0);
-  for (i=0, rr=w64, cs=w65; i<13; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w64, cr=wr59, cs=w64; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  for (i=0, rr=w58, cr=wr58, cs=w64; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
-  for (i=0, rr=w52, cr=wr52, cs=w58; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
-  rr=w69;
-  for (i=0, cs=w00; i<13; ++i) *rr++ = *cs++;
-  for (i=0, cs=w01; i<13; ++i) *rr++ = *cs++;
-  for (i=0, cs=w04; i<13; ++i) *rr++ = *cs++;
-  for (i=0, cs=w41; i<13; ++i) *rr++ = *cs++;
-  for (i=0, cs=w46; i<13; ++i) *rr++ = *cs++;
-  for (i=0, cs=w52; i<13; ++i) *rr++ = *cs++;
-  for (i=0, cs=w19; i<5; ++i) *rr++ = *cs++;
-  for (i=0, cs=w34; i<5; ++i) *rr++ = *cs++;
-  for (i=0, cs=w09; i<6; ++i) *rr++ = *cs++;
-  for (i=0, cs=w11; i<6; ++i) *rr++ = *cs++;
-  for (i=0, cs=w30; i<3; ++i) *rr++ = *cs++;
-  casadi_densify(w69, casadi_s15, w02, 0);
-  casadi_copy(w02, 105, res[0]);
+  for (i=0, rr=w64, cs=w60; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
+  for (i=0, rr=w63, cr=w58, cs=w62; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
+  casadi_mtimes_dense(w64, 13, 6, w63, 1, w61, 0);
+  for (i=0, rr=w56, cs=w61; i<13; ++i) (*rr++) *= (*cs++);
+  for (i=0, rr=w56, cr=wr51, cs=w56; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  for (i=0, rr=w01, cr=wr01, cs=w56; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
+  for (i=0, rr=w00, cr=wr00, cs=w01; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
+  if (res[0]) casadi_copy(w00, 13, res[0]+65);
+  if (res[0]) casadi_copy(w19, 6, res[0]+78);
+  if (res[0]) casadi_copy(w35, 6, res[0]+84);
+  if (res[0]) casadi_copy(w09, 6, res[0]+90);
+  if (res[0]) casadi_copy(w11, 6, res[0]+96);
+  if (res[0]) casadi_copy(w32, 3, res[0]+102);
   w10 = 150.;
   w12 = -150.;
   casadi_clear(w11, 6);
-  casadi_mtimes_dense(w39, 6, 13, wr03, 1, w11, 0);
-  casadi_clear(w62, 6);
-  wr70 = casadi_c22;
-  casadi_mtimes_dense(wr70, 6, 6, w06, 1, w62, 0);
-  for (i=0, rr=w11, cs=w62; i<6; ++i) (*rr++) += (*cs++);
-  casadi_clear(w62, 6);
-  casadi_mtimes_dense(w40, 6, 13, wr05, 1, w62, 0);
+  casadi_mtimes_dense(w40, 6, 13, wr03, 1, w11, 0);
+  casadi_clear(w35, 6);
+  wr21 = casadi_c23;
+  casadi_mtimes_dense(wr21, 6, 6, w06, 1, w35, 0);
+  for (i=0, rr=w11, cs=w35; i<6; ++i) (*rr++) += (*cs++);
+  casadi_clear(w35, 6);
+  casadi_mtimes_dense(w41, 6, 13, wr04, 1, w35, 0);
   casadi_clear(w06, 6);
-  wr70 = casadi_c22;
-  casadi_mtimes_dense(wr70, 6, 6, w38, 1, w06, 0);
-  for (i=0, rr=w62, cs=w06; i<6; ++i) (*rr++) += (*cs++);
+  wr21 = casadi_c23;
+  casadi_mtimes_dense(wr21, 6, 6, w39, 1, w06, 0);
+  for (i=0, rr=w35, cs=w06; i<6; ++i) (*rr++) += (*cs++);
   casadi_clear(w06, 6);
-  casadi_mtimes_dense(w45, 6, 13, wr42, 1, w06, 0);
-  casadi_clear(w38, 6);
-  wr70 = casadi_c22;
-  casadi_mtimes_dense(wr70, 6, 6, w44, 1, w38, 0);
-  for (i=0, rr=w06, cs=w38; i<6; ++i) (*rr++) += (*cs++);
-  casadi_clear(w38, 6);
-  casadi_mtimes_dense(w51, 6, 13, wr47, 1, w38, 0);
+  casadi_mtimes_dense(w45, 6, 13, wr05, 1, w06, 0);
+  casadi_clear(w39, 6);
+  wr21 = casadi_c23;
+  casadi_mtimes_dense(wr21, 6, 6, w44, 1, w39, 0);
+  for (i=0, rr=w06, cs=w39; i<6; ++i) (*rr++) += (*cs++);
+  casadi_clear(w39, 6);
+  casadi_mtimes_dense(w50, 6, 13, wr42, 1, w39, 0);
   casadi_clear(w44, 6);
-  wr70 = casadi_c22;
-  casadi_mtimes_dense(wr70, 6, 6, w50, 1, w44, 0);
-  for (i=0, rr=w38, cs=w44; i<6; ++i) (*rr++) += (*cs++);
+  wr21 = casadi_c23;
+  casadi_mtimes_dense(wr21, 6, 6, w49, 1, w44, 0);
+  for (i=0, rr=w39, cs=w44; i<6; ++i) (*rr++) += (*cs++);
   casadi_clear(w44, 6);
-  casadi_mtimes_dense(w57, 6, 13, wr53, 1, w44, 0);
-  casadi_clear(w50, 6);
-  wr70 = casadi_c22;
-  casadi_mtimes_dense(wr70, 6, 6, w56, 1, w50, 0);
-  for (i=0, rr=w44, cs=w50; i<6; ++i) (*rr++) += (*cs++);
-  casadi_clear(w50, 6);
-  casadi_mtimes_dense(w63, 6, 13, wr59, 1, w50, 0);
-  casadi_clear(w56, 6);
-  wr70 = casadi_c22;
-  casadi_mtimes_dense(wr70, 6, 6, w67, 1, w56, 0);
-  for (i=0, rr=w50, cs=w56; i<6; ++i) (*rr++) += (*cs++);
+  casadi_mtimes_dense(w55, 6, 13, wr46, 1, w44, 0);
+  casadi_clear(w49, 6);
+  wr21 = casadi_c23;
+  casadi_mtimes_dense(wr21, 6, 6, w54, 1, w49, 0);
+  for (i=0, rr=w44, cs=w49; i<6; ++i) (*rr++) += (*cs++);
+  casadi_clear(w49, 6);
+  casadi_mtimes_dense(w60, 6, 13, wr51, 1, w49, 0);
+  casadi_clear(w54, 6);
+  wr21 = casadi_c23;
+  casadi_mtimes_dense(wr21, 6, 6, w63, 1, w54, 0);
+  for (i=0, rr=w49, cs=w54; i<6; ++i) (*rr++) += (*cs++);
   casadi_clear(w17, 3);
-  casadi_clear(w25, 9);
-  wr32 = casadi_c23;
-  casadi_mtimes_dense(w28, 3, 3, wr32, 3, w25, 0);
-  for (i=0, rr=w28, cs=w25; i<3; ++i) for (j=0; j<3; ++j) rr[i+j*3] = *cs++;
+  casadi_clear(w27, 9);
+  wr34 = casadi_c24;
+  casadi_mtimes_dense(w30, 3, 3, wr34, 3, w27, 0);
+  for (i=0, rr=w30, cs=w27; i<3; ++i) for (j=0; j<3; ++j) rr[i+j*3] = *cs++;
   casadi_clear(w08, 3);
-  wr25 = casadi_c23;
-  casadi_mtimes_dense(wr25, 3, 3, w29, 1, w08, 0);
-  casadi_mtimes_dense(w28, 3, 3, w08, 1, w17, 0);
-  casadi_copy(casadi_c24, 3, w08);
+  wr27 = casadi_c24;
+  casadi_mtimes_dense(wr27, 3, 3, w31, 1, w08, 0);
+  casadi_mtimes_dense(w30, 3, 3, w08, 1, w17, 0);
+  casadi_copy(casadi_c25, 3, w08);
   for (rr=(&w13), cs=w08+1; cs!=w08+2; cs+=1) *rr++ = *cs;
   for (rr=(&w14), cs=w17+2; cs!=w17+3; cs+=1) *rr++ = *cs;
-  w71  = (w13*w14);
-  for (rr=(&w72), cs=w08+2; cs!=w08+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w73), cs=w17+1; cs!=w17+2; cs+=1) *rr++ = *cs;
-  w74  = (w72*w73);
-  w71 -= w74;
-  for (rr=(&w74), cs=w17+0; cs!=w17+1; cs+=1) *rr++ = *cs;
-  w72 *= w74;
-  for (rr=(&w75), cs=w08+0; cs!=w08+1; cs+=1) *rr++ = *cs;
-  w14  = (w75*w14);
-  w72 -= w14;
-  w75 *= w73;
-  w13 *= w74;
-  w75 -= w13;
-  rr=w56;
+  w65  = (w13*w14);
+  for (rr=(&w66), cs=w08+2; cs!=w08+3; cs+=1) *rr++ = *cs;
+  for (rr=(&w67), cs=w17+1; cs!=w17+2; cs+=1) *rr++ = *cs;
+  w68  = (w66*w67);
+  w65 -= w68;
+  for (rr=(&w68), cs=w17+0; cs!=w17+1; cs+=1) *rr++ = *cs;
+  w66 *= w68;
+  for (rr=(&w69), cs=w08+0; cs!=w08+1; cs+=1) *rr++ = *cs;
+  w14  = (w69*w14);
+  w66 -= w14;
+  w69 *= w67;
+  w13 *= w68;
+  w69 -= w13;
+  rr=w54;
   for (i=0, cs=w17; i<3; ++i) *rr++ = *cs++;
-  *rr++ = w71;
-  *rr++ = w72;
-  *rr++ = w75;
-  for (i=0, rr=w50, cs=w56; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w71), cs=w09+5; cs!=w09+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w50;
-  arg1[1]=(&w71);
-  res1[0]=w56;
-  res1[1]=(&w72);
+  *rr++ = w65;
+  *rr++ = w66;
+  *rr++ = w69;
+  for (i=0, rr=w49, cs=w54; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w65), cs=w09+5; cs!=w09+6; cs+=1) *rr++ = *cs;
+  arg1[0]=w49;
+  arg1[1]=(&w65);
+  res1[0]=w54;
+  res1[1]=(&w66);
   if (casadi_f8(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w44, cs=w56; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w71), cs=w09+4; cs!=w09+5; cs+=1) *rr++ = *cs;
+  for (i=0, rr=w44, cs=w54; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w65), cs=w09+4; cs!=w09+5; cs+=1) *rr++ = *cs;
   arg1[0]=w44;
-  arg1[1]=(&w71);
-  res1[0]=w56;
-  res1[1]=(&w75);
+  arg1[1]=(&w65);
+  res1[0]=w54;
+  res1[1]=(&w69);
   if (casadi_f9(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w38, cs=w56; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w71), cs=w09+3; cs!=w09+4; cs+=1) *rr++ = *cs;
-  arg1[0]=w38;
-  arg1[1]=(&w71);
-  res1[0]=w56;
+  for (i=0, rr=w39, cs=w54; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w65), cs=w09+3; cs!=w09+4; cs+=1) *rr++ = *cs;
+  arg1[0]=w39;
+  arg1[1]=(&w65);
+  res1[0]=w54;
   res1[1]=(&w13);
   if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w06, cs=w56; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w71), cs=w09+2; cs!=w09+3; cs+=1) *rr++ = *cs;
+  for (i=0, rr=w06, cs=w54; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w65), cs=w09+2; cs!=w09+3; cs+=1) *rr++ = *cs;
   arg1[0]=w06;
-  arg1[1]=(&w71);
-  res1[0]=w56;
-  res1[1]=(&w74);
+  arg1[1]=(&w65);
+  res1[0]=w54;
+  res1[1]=(&w68);
   if (casadi_f11(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w62, cs=w56; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w71), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w62;
-  arg1[1]=(&w71);
-  res1[0]=w56;
-  res1[1]=(&w73);
+  for (i=0, rr=w35, cs=w54; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w65), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w35;
+  arg1[1]=(&w65);
+  res1[0]=w54;
+  res1[1]=(&w67);
   if (casadi_f12(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w11, cs=w56; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w71), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
+  for (i=0, rr=w11, cs=w54; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w65), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
   arg1[0]=w11;
-  arg1[1]=(&w71);
+  arg1[1]=(&w65);
   res1[0]=0;
   res1[1]=(&w14);
   if (casadi_f13(arg1, res1, iw, w, 0)) return 1;
@@ -12474,12 +12457,12 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (res[1]) res[1][0] = w10;
   w10 = 150.;
   w12 = -150.;
-  w12  = casadi_fmax(w12,w73);
+  w12  = casadi_fmax(w12,w67);
   w10  = casadi_fmin(w10,w12);
   if (res[1]) res[1][1] = w10;
   w10 = 80.;
   w12 = -80.;
-  w12  = casadi_fmax(w12,w74);
+  w12  = casadi_fmax(w12,w68);
   w10  = casadi_fmin(w10,w12);
   if (res[1]) res[1][2] = w10;
   w10 = 30.;
@@ -12489,52 +12472,51 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (res[1]) res[1][3] = w10;
   w10 = 30.;
   w12 = -30.;
-  w12  = casadi_fmax(w12,w75);
+  w12  = casadi_fmax(w12,w69);
   w10  = casadi_fmin(w10,w12);
   if (res[1]) res[1][4] = w10;
   w10 = 10.;
   w12 = -10.;
-  w12  = casadi_fmax(w12,w72);
+  w12  = casadi_fmax(w12,w66);
   w10  = casadi_fmin(w10,w12);
   if (res[1]) res[1][5] = w10;
   if (res[2]) res[2][0] = w14;
-  if (res[2]) res[2][1] = w73;
-  if (res[2]) res[2][2] = w74;
+  if (res[2]) res[2][1] = w67;
+  if (res[2]) res[2][2] = w68;
   if (res[2]) res[2][3] = w13;
-  if (res[2]) res[2][4] = w75;
-  if (res[2]) res[2][5] = w72;
-  casadi_densify(w19, casadi_s12, w09, 0);
-  casadi_copy(w09, 6, res[3]);
-  casadi_copy(w24, 3, res[4]);
-  casadi_copy(w30, 3, res[5]);
-  w72 = 0.;
-  if (res[6]) res[6][0] = w72;
-  if (res[7]) res[7][0] = w72;
-  w72 = 0.;
-  for (i=0, rr=w24, cs=w35; i<3; ++i) (*rr++) -= (*cs++);
-  for (i=0, rr=w29, cs=w30; i<3; ++i) (*rr++) -= (*cs++);
-  casadi_mtimes_dense(w24, 1, 3, w29, 1, (&w72), 0);
-  if (res[8]) res[8][0] = w72;
-  for (i=0, rr=w37, cs=w15; i<6; ++i) (*rr++) -= (*cs++);
-  casadi_copy(w37, 6, res[9]);
+  if (res[2]) res[2][4] = w69;
+  if (res[2]) res[2][5] = w66;
+  casadi_copy(w19, 6, res[3]);
+  casadi_copy(w26, 3, res[4]);
+  casadi_copy(w32, 3, res[5]);
+  w66 = 0.;
+  if (res[6]) res[6][0] = w66;
+  if (res[7]) res[7][0] = w66;
+  w66 = 0.;
+  for (i=0, rr=w26, cs=w36; i<3; ++i) (*rr++) -= (*cs++);
+  for (i=0, rr=w31, cs=w32; i<3; ++i) (*rr++) -= (*cs++);
+  casadi_mtimes_dense(w26, 1, 3, w31, 1, (&w66), 0);
+  if (res[8]) res[8][0] = w66;
+  for (i=0, rr=w38, cs=w15; i<6; ++i) (*rr++) -= (*cs++);
+  casadi_copy(w38, 6, res[9]);
   for (i=0, rr=w16, cs=w07; i<6; ++i) (*rr++) -= (*cs++);
   if (res[9]) casadi_copy(w16, 6, res[9]+6);
-  for (i=0, rr=w43, cs=w48; i<6; ++i) (*rr++) -= (*cs++);
+  for (i=0, rr=w43, cs=w47; i<6; ++i) (*rr++) -= (*cs++);
   if (res[9]) casadi_copy(w43, 6, res[9]+12);
-  for (i=0, rr=w49, cs=w54; i<6; ++i) (*rr++) -= (*cs++);
-  if (res[9]) casadi_copy(w49, 6, res[9]+18);
-  for (i=0, rr=w55, cs=w60; i<6; ++i) (*rr++) -= (*cs++);
-  if (res[9]) casadi_copy(w55, 6, res[9]+24);
-  for (i=0, rr=w61, cs=w66; i<6; ++i) (*rr++) -= (*cs++);
-  if (res[9]) casadi_copy(w61, 6, res[9]+30);
+  for (i=0, rr=w48, cs=w52; i<6; ++i) (*rr++) -= (*cs++);
+  if (res[9]) casadi_copy(w48, 6, res[9]+18);
+  for (i=0, rr=w53, cs=w57; i<6; ++i) (*rr++) -= (*cs++);
+  if (res[9]) casadi_copy(w53, 6, res[9]+24);
+  for (i=0, rr=w58, cs=w62; i<6; ++i) (*rr++) -= (*cs++);
+  if (res[9]) casadi_copy(w58, 6, res[9]+30);
   casadi_copy(w11, 6, res[10]);
-  if (res[10]) casadi_copy(w62, 6, res[10]+6);
+  if (res[10]) casadi_copy(w35, 6, res[10]+6);
   if (res[10]) casadi_copy(w06, 6, res[10]+12);
-  if (res[10]) casadi_copy(w38, 6, res[10]+18);
+  if (res[10]) casadi_copy(w39, 6, res[10]+18);
   if (res[10]) casadi_copy(w44, 6, res[10]+24);
-  if (res[10]) casadi_copy(w50, 6, res[10]+30);
-  casadi_copy(w27, 3, res[11]);
-  casadi_copy(w35, 3, res[12]);
+  if (res[10]) casadi_copy(w49, 6, res[10]+30);
+  casadi_copy(w29, 3, res[11]);
+  casadi_copy(w36, 3, res[12]);
   return 0;
 }
 
@@ -12608,15 +12590,15 @@ CASADI_SYMBOL_EXPORT const char* serial_6dof_controller_step_name_out(casadi_int
 CASADI_SYMBOL_EXPORT const casadi_int* serial_6dof_controller_step_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s16;
+    case 0: return casadi_s15;
     case 1: return casadi_s1;
     case 2: return casadi_s1;
     case 3: return casadi_s1;
     case 4: return casadi_s1;
     case 5: return casadi_s0;
     case 6: return casadi_s0;
-    case 7: return casadi_s17;
-    case 8: return casadi_s17;
+    case 7: return casadi_s16;
+    case 8: return casadi_s16;
     case 9: return casadi_s1;
     default: return 0;
   }
@@ -12625,15 +12607,15 @@ CASADI_SYMBOL_EXPORT const casadi_int* serial_6dof_controller_step_sparsity_in(c
 CASADI_SYMBOL_EXPORT const casadi_int* serial_6dof_controller_step_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s16;
+    case 0: return casadi_s15;
     case 1: return casadi_s0;
     case 2: return casadi_s0;
     case 3: return casadi_s0;
     case 4: return casadi_s1;
     case 5: return casadi_s1;
-    case 6: return casadi_s17;
-    case 7: return casadi_s17;
-    case 8: return casadi_s17;
+    case 6: return casadi_s16;
+    case 7: return casadi_s16;
+    case 8: return casadi_s16;
     case 9: return casadi_s3;
     case 10: return casadi_s3;
     case 11: return casadi_s1;
@@ -12644,19 +12626,19 @@ CASADI_SYMBOL_EXPORT const casadi_int* serial_6dof_controller_step_sparsity_out(
 
 CASADI_SYMBOL_EXPORT int serial_6dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 21;
+  if (sz_arg) *sz_arg = 17;
   if (sz_res) *sz_res = 16;
   if (sz_iw) *sz_iw = 4;
-  if (sz_w) *sz_w = 1353;
+  if (sz_w) *sz_w = 1086;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int serial_6dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 21*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 17*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 16*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 4*sizeof(casadi_int);
-  if (sz_w) *sz_w = 1353*sizeof(casadi_real);
+  if (sz_w) *sz_w = 1086*sizeof(casadi_real);
   return 0;
 }
 
@@ -12896,7 +12878,7 @@ static int casadi_f39(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (casadi_f40(arg1, res1, iw, w, 0)) return 1;
   for (i=0, rr=w6, cs=w6; i<6; ++i) *rr++ = (- *cs++ );
   casadi_mtimes(w3, casadi_s7, w6, casadi_s14, w0, casadi_s13, w, 0);
-  wr7 = casadi_c11;
+  wr7 = casadi_c12;
   casadi_clear(w8, 9);
   casadi_trans(w3,casadi_s7, w9, casadi_s6, iw);
   casadi_mtimes(w3, casadi_s7, w9, casadi_s6, w8, casadi_s8, w, 0);
@@ -12907,8 +12889,8 @@ static int casadi_f39(const casadi_real** arg, casadi_real** res, casadi_int* iw
   qr_r = w+6;
   qr_beta = w+12;
   qr_w = w+15;
-  casadi_qr(casadi_s8, ss, qr_w, casadi_s10, qr_v, casadi_s11, qr_r, qr_beta, casadi_s9, casadi_s9);
-  casadi_qr_solve(rr, 1, 0, casadi_s10, qr_v, casadi_s11, qr_r, qr_beta, casadi_s9, casadi_s9, qr_w);
+  casadi_qr(casadi_s8, ss, qr_w, casadi_s11, qr_v, casadi_s12, qr_r, qr_beta, casadi_s10, casadi_s10);
+  casadi_qr_solve(rr, 1, 0, casadi_s11, qr_v, casadi_s12, qr_r, qr_beta, casadi_s10, casadi_s10, qr_w);
   casadi_copy(w0, 3, res[0]);
   return 0;
 }
@@ -12965,8 +12947,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* serial_6dof_contact_force_estimate_sparsi
   (void)i;
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s17;
-    case 2: return casadi_s17;
+    case 1: return casadi_s16;
+    case 2: return casadi_s16;
     default: return 0;
   }
 }

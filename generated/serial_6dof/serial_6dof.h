@@ -431,10 +431,10 @@ const casadi_int* serial_6dof_controller_step_sparsity_in(casadi_int i);
 const casadi_int* serial_6dof_controller_step_sparsity_out(casadi_int i);
 int serial_6dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int serial_6dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define serial_6dof_controller_step_SZ_ARG 21
+#define serial_6dof_controller_step_SZ_ARG 17
 #define serial_6dof_controller_step_SZ_RES 16
 #define serial_6dof_controller_step_SZ_IW 4
-#define serial_6dof_controller_step_SZ_W 1353
+#define serial_6dof_controller_step_SZ_W 1086
 int serial_6dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int serial_6dof_contact_force_estimate_checkout(void);
 void serial_6dof_contact_force_estimate_release(int mem);
@@ -465,10 +465,10 @@ extern "C" {
 #endif
 
 /* Workspace large enough for every function in this file. */
-#define SERIAL_6DOF_WS_ARG 21
+#define SERIAL_6DOF_WS_ARG 17
 #define SERIAL_6DOF_WS_RES 16
 #define SERIAL_6DOF_WS_IW 4
-#define SERIAL_6DOF_WS_W 1411
+#define SERIAL_6DOF_WS_W 1249
 typedef struct {
   const casadi_real* arg[SERIAL_6DOF_WS_ARG];
   casadi_real* res[SERIAL_6DOF_WS_RES];

@@ -122,3 +122,25 @@ def test_valve_commands_saturated_and_finite():
                    rng.uniform([0.0, -2.5], [1.3, -0.6]), rng.normal(size=2), pa, pb, np.zeros(2))
         u = np.array(out[1]).ravel()
         assert np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1.0)
+
+
+def test_redundant_crane_required_joint_velocity():
+    """3 joints, 2 task axes: J q̇_r = χ̇_r exactly (λ = 0), and the rest is the projected posture term."""
+    text = (SPECS / "crane_3dof.yaml").read_text().replace("jacobian_damping: 1.0e-3", "jacobian_damping: 0.0")
+    model = Model(parse_spec(text, "crane.yaml"))
+    step = Controller(model).step_function()
+    r = model.spec.control.redundancy
+    Winv = np.diag(1.0 / np.array(r.weights))
+    rng = np.random.default_rng(15)
+    for _ in range(50):
+        q = rng.uniform([0.2, -2.2, 0.05], [1.1, -0.9, 0.9])
+        J = model.jacobian("G", q)[:2]
+        dq = 0.1 * rng.normal(size=3)
+        out = step(initial_state(model), rng.normal(size=2) * 0.01 + model.forward_kinematics("G", q)[0][:2],
+                   rng.normal(size=2) * 0.1, np.zeros(2), np.zeros(2), q, dq,
+                   np.full(3, 5e6), np.full(3, 3e6), rng.normal(size=3)[:2] * 100)
+        dchi_r, dq_r = np.array(out[4]).ravel(), np.array(out[3]).ravel()
+        assert np.allclose(J @ dq_r, dchi_r, rtol=1e-9, atol=1e-12)
+        J_pinv = Winv @ J.T @ np.linalg.inv(J @ Winv @ J.T)
+        null = (np.eye(3) - J_pinv @ J) @ (r.null_space_gain * Winv @ (np.array(r.posture) - q))
+        assert np.allclose(dq_r, J_pinv @ dchi_r + null, rtol=1e-9, atol=1e-12)

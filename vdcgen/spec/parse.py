@@ -73,7 +73,7 @@ def parse_spec(text: str, file: str | None = None, default_name: str = "robot",
     if root.has("impedance") and contact is None:
         raise root.get("impedance").error("needs a 'contact' section", "a contact frame and axes")
     impedance = _impedance(root.get("impedance"), contact) if root.has("impedance") else None
-    control = _control(root.get("control", {}), subsystems)
+    control = _control(root.get("control", {}), subsystems, sum(j.type != "fixed" for j in joints))
     return S.Spec(name=name, file=file, gravity=gravity, sample_time=ts, bodies=bodies,
                   joints=joints, actuators=actuators, frames=frames, subsystems=subsystems,
                   contact=contact, impedance=impedance, control=control, source_sha256=sha256)
@@ -255,6 +255,13 @@ def _actuator(n: Node, joints) -> S.Actuator:
     elif joint.type == "revolute":
         raise n.get("geometry").error("missing required key",
                                       "the triangle geometry of a cylinder driving a revolute joint")
+    else:   # a prismatic joint driven directly: the joint position is the piston position x
+        if joint.lower is None or joint.upper is None:
+            raise n.error(f"joint '{joint.name}' has no limits", "joint limits, so that the cylinder stroke can be checked")
+        if joint.lower < -1e-9 or joint.upper > hyd.stroke + 1e-9:
+            raise n.get("hydraulics").get("stroke").error(
+                f"the joint range [{joint.lower:.4g}, {joint.upper:.4g}] m lies outside the stroke [0, {hyd.stroke:g}] m",
+                "joint limits within [0, stroke] for a cylinder that drives a prismatic joint directly")
     control = _actuator_control(n.get("control", {}))
     return S.Actuator(name, jname, atype, geometry, hyd, control)
 
@@ -465,9 +472,16 @@ def _object_control(n: Node, default: S.ObjectControl | None) -> S.ObjectControl
     return S.ObjectControl(K, rho, lower, upper)
 
 
-def _control(n: Node, subsystems) -> S.Control:
+def _redundancy(n: Node, n_joints: int) -> S.Redundancy:
+    n.mapping(["weights", "null_space_gain", "posture"])
+    return S.Redundancy(weights=n.get("weights", [1.0] * n_joints).vector(n_joints, positive=True),
+                        null_space_gain=n.get("null_space_gain").number(nonnegative=True, unit="1/s"),
+                        posture=n.get("posture").vector(n_joints, unit="rad or m"))
+
+
+def _control(n: Node, subsystems, n_joints: int) -> S.Control:
     n.mapping(["default", "objects", "theta_bounds", "derivative", "filter_cutoff",
-               "jacobian_damping", "joint_velocity"])
+               "jacobian_damping", "joint_velocity", "redundancy"])
     default = _object_control(n.get("default", {}), None)
     objects = []
     on = n.get("objects", {})
@@ -482,4 +496,5 @@ def _control(n: Node, subsystems) -> S.Control:
                      derivative=n.get("derivative", "analytic").string(["analytic", "filtered"]),
                      filter_cutoff=n.get("filter_cutoff", 20.0).number(positive=True, unit="Hz"),
                      jacobian_damping=n.get("jacobian_damping", 1e-3).number(nonnegative=True),
-                     joint_velocity=n.get("joint_velocity", "measured").string(["measured", "estimated"]))
+                     joint_velocity=n.get("joint_velocity", "measured").string(["measured", "estimated"]),
+                     redundancy=_redundancy(n.get("redundancy"), n_joints) if n.has("redundancy") else None)

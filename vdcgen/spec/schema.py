@@ -170,6 +170,14 @@ class ObjectControl:
 
 
 @dataclass(frozen=True)
+class Redundancy:
+    """q̇_r = J_W⁺ χ̇_r + (I − J_W⁺ J) k_n W⁻¹ (q_0 − q), J_W⁺ = W⁻¹Jᵀ(J W⁻¹ Jᵀ + λ² I)⁻¹."""
+    weights: tuple[float, ...]          # W (diagonal), one per moving joint
+    null_space_gain: float              # k_n [1/s]
+    posture: tuple[float, ...]          # q_0, rad or m
+
+
+@dataclass(frozen=True)
 class Control:
     default: ObjectControl
     objects: tuple[tuple[str, ObjectControl], ...] = ()
@@ -178,6 +186,7 @@ class Control:
     filter_cutoff: float = 20.0        # Hz, filtered derivative of V_r
     jacobian_damping: float = 1e-3     # damped inverse of J near singular poses
     joint_velocity: str = "measured"   # measured | estimated
+    redundancy: Redundancy | None = None
 
     def for_object(self, name: str) -> ObjectControl:
         return dict(self.objects).get(name, self.default)

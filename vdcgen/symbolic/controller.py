@@ -116,8 +116,24 @@ class Controller:
         return self.jac(q)[self.axes, :]
 
     def damped_inverse(self, J, v):
+        """J_W⁺ v with J_W⁺ = W⁻¹Jᵀ(J W⁻¹ Jᵀ + λ² I)⁻¹ (W = I without a redundancy section)."""
         lam = self.model.spec.control.jacobian_damping
-        return ca.mtimes(J.T, ca.solve(ca.mtimes(J, J.T) + lam ** 2 * ca.DM.eye(self.m), v))
+        Winv = ca.DM(np.diag(1.0 / self._weights()))
+        JW = ca.mtimes(Winv, J.T)
+        return ca.mtimes(JW, ca.solve(ca.mtimes(J, JW) + lam ** 2 * ca.DM.eye(self.m), v))
+
+    def _weights(self) -> np.ndarray:
+        r = self.model.spec.control.redundancy
+        return np.array(r.weights) if r else np.ones(self.n)
+
+    def required_joint_velocity(self, J, dchi_r, q):
+        """q̇_r = J_W⁺ χ̇_r + (I − J_W⁺ J) k_n W⁻¹ (q_0 − q): the null-space term moves only what J does not see."""
+        dq_r = self.damped_inverse(J, dchi_r)
+        r = self.model.spec.control.redundancy
+        if r is None or r.null_space_gain == 0.0:
+            return dq_r
+        z = r.null_space_gain * ca.mtimes(ca.DM(np.diag(1.0 / self._weights())), ca.DM(r.posture) - q)
+        return dq_r + z - self.damped_inverse(J, ca.mtimes(J, z))
 
     def cylinder_kinematics(self, j, q):
         a = j.actuator
@@ -179,10 +195,10 @@ class Controller:
         dchi = ca.mtimes(J, dq)
         Lf, Lx = ca.DM(self.Lambda_f), ca.DM(self.Lambda_chi)
         dchi_r = dchi_d + ca.mtimes(Lx, chi_d - chi) + ca.mtimes(Lf, f_d - Gf)          # (P-31)
-        dq_r = self.damped_inverse(J, dchi_r)
+        dq_r = self.required_joint_velocity(J, dchi_r, q)
         if spec.control.derivative == "filtered":
             ddq_r = alpha * x[lay.ddq_r_filt] + (1 - alpha) * (dq_r - x[lay.dq_r_prev]) / Ts
-        else:   # analytic: χ̈_r with the contact-force rate neglected, q̈_r = J⁺(χ̈_r − J̇ q̇_r)
+        else:   # analytic: χ̈_r with the contact-force rate (and any null-space term) neglected
             ddchi_r = ddchi_d + ca.mtimes(Lx, dchi_d - dchi)
             Jdot = ca.reshape(ca.jtimes(ca.vec(J), q, dq), m, n)                            # J̇ along q̇
             ddq_r = self.damped_inverse(J, ddchi_r - ca.mtimes(Jdot, dq_r))

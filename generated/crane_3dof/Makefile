@@ -1,0 +1,23 @@
+# Builds libcrane_3dof.a and the example loop. Needs a C99 compiler and libm only.
+CC ?= cc
+CFLAGS ?= -O2 -std=c99 -Wall -Wextra -pedantic
+CPPFLAGS += -D_POSIX_C_SOURCE=199309L
+
+all: example
+
+libcrane_3dof.a: crane_3dof.o
+	ar rcs $@ $^
+
+crane_3dof.o: crane_3dof.c crane_3dof.h
+	$(CC) $(CFLAGS) -c crane_3dof.c -o $@
+
+example: example_main.c libcrane_3dof.a crane_3dof.h
+	$(CC) $(CFLAGS) $(CPPFLAGS) example_main.c -L. -lcrane_3dof -lm -o $@
+
+run: example
+	./example
+
+clean:
+	rm -f crane_3dof.o libcrane_3dof.a example
+
+.PHONY: all run clean
