@@ -317,3 +317,11 @@ def test_cli_validate_accepts_reference_specs(spec, capsys):
     rc, out = _validate(SPECS / spec, capsys)
     assert rc == 0, out.err
     assert "Traceback" not in out.err + out.out
+
+
+def test_estimated_force_needs_cylinders_on_every_joint():
+    text = (SPECS / "serial_6dof.yaml").read_text().replace("force: measured", "force: estimated")
+    with pytest.raises(SpecError) as info:
+        parse_spec(text, "arm.yaml")
+    msg = str(info.value)
+    assert info.value.exit_code == 2 and "contact.force" in msg and "j1" in msg and "expected force: measured" in msg

@@ -40,6 +40,9 @@ def run_checks(spec, graph=None) -> CheckReport:
     else:
         notes.append("no subsystem graph given: VPF cancellation across the graph not checked")
     items.append(_timed(projection_item, spec))
+    if spec.contact is not None and spec.contact.force_filter is not None:
+        from .force_filter import force_filter_item
+        items.append(_timed(force_filter_item, spec))
     if spec.contact is not None and sum(j.type != "fixed" for j in spec.joints) > len(spec.contact.axes):
         from vdcgen.model import Model
         from .redundancy import redundancy_item

@@ -70,6 +70,13 @@ def parse_spec(text: str, file: str | None = None, default_name: str = "robot",
 
     subsystems = _subsystems(root.get("subsystems", []), bodies, joints)
     contact = _contact(root.get("contact"), frames, bodies) if root.has("contact") else None
+    if contact is not None and contact.force == "estimated":
+        driven = {a.joint for a in actuators if a.type == "hydraulic_cylinder"}
+        bare = [j.name for j in joints if j.type != "fixed" and j.name not in driven]
+        if bare:
+            raise root.get("contact").get("force").error(
+                f"'estimated' needs chamber pressures, but joints {', '.join(bare)} have no hydraulic cylinder",
+                "force: measured, or a hydraulic_cylinder on every moving joint")
     if root.has("impedance") and contact is None:
         raise root.get("impedance").error("needs a 'contact' section", "a contact frame and axes")
     impedance = _impedance(root.get("impedance"), contact) if root.has("impedance") else None
