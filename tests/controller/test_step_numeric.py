@@ -190,7 +190,9 @@ def test_compiled_step_equals_numpy_reference(force, tmp_path):
         saturated.append(np.abs(ref["u"]) >= 1.0)
         for key, r in ref.items():
             got = np.asarray(out[names.index(key)], float).ravel()
-            err = np.max(np.abs(got - r) / np.maximum(1.0, np.abs(r)))
+            # each entry on its own scale (θ̂_d holds 1/β ≈ 1e-9 next to forces of 1e4 N)
+            scale = np.maximum(np.abs(r), np.abs(x0) if key == "state_next" else 0.0) + 1e-12 * np.max(np.abs(r))
+            err = np.max(np.abs(got - r) / scale)
             worst[key] = max(worst.get(key, 0.0), err)
     assert np.mean(saturated) < 0.5, "valve commands mostly saturated: the comparison would prove little"
     assert max(worst.values()) <= 1e-10, worst

@@ -20,8 +20,9 @@ N_RANDOM = 1000
 
 
 def _rel(a, b):
+    """Largest error relative to the largest magnitude of the reference output."""
     a, b = np.asarray(a, float), np.asarray(b, float)
-    return float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
+    return float(np.max(np.abs(a - b)) / max(1e-300, float(np.max(np.abs(b)))))
 
 
 def random_inputs(model, f: ca.Function, rng):

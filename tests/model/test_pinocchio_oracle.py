@@ -99,14 +99,40 @@ def test_frame_kinematics_and_jacobian(spec_path):
         assert _rel(model.jacobian(frame, q), Jp) <= 1e-12
 
 
-def test_vcp_transform_maps_velocity_and_force_dually():
-    """(P-1), (P-2): BV = Uᵀ AV and AF = U BF conserve power: AVᵀ AF = BVᵀ BF."""
+def test_vcp_transform_against_pinocchio_placements():
+    """(P-1), (P-2): BV = Uᵀ AV and AF = U BF equal Pinocchio's liMi.actInv(motion) and liMi.act(force)."""
     model = vdcgen.load(SPECS / "serial_6dof.yaml")
+    pm = model.to_pinocchio()
+    data = pm.createData()
     rng = np.random.default_rng(5)
-    q = rng.uniform(-1, 1, size=model.n_dof)
-    for j in model.joints:
-        Umat = model.vcp_transform(f"B_{j.name}", q)
-        AV, BF = rng.normal(size=6), rng.normal(size=6)
-        BV, AF = Umat.T @ AV, Umat @ BF
-        assert abs(AV @ AF - BV @ BF) <= 1e-12 * max(1, abs(AV @ AF))
-        assert np.allclose(Umat[:3, :3] @ Umat[:3, :3].T, np.eye(3), atol=1e-12)
+    for _ in range(20):
+        q = rng.uniform(-1, 1, size=model.n_dof)
+        pin.forwardKinematics(pm, data, q)
+        for j in model.joints:
+            Umat = model.vcp_transform(f"B_{j.name}", q)
+            X = data.liMi[pm.getJointId(j.name)]
+            AV, BF = rng.normal(size=6), rng.normal(size=6)
+            assert _rel(Umat.T @ AV, X.actInv(pin.Motion(AV)).vector) <= 1e-12
+            assert _rel(Umat @ BF, X.act(pin.Force(BF)).vector) <= 1e-12
+
+
+def _skew(a):
+    return np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+
+
+@pytest.mark.parametrize("spec_path", REFERENCE_SPECS, ids=lambda p: p.stem)
+def test_regressor_against_numpy_transcription_with_required_velocity(spec_path):
+    """V_r ≠ V: Y_A(ω, V_r, dV_r, g) θ_A = M dV_r + C(ω) V_r + G, with M, C, G typed here in numpy
+    straight from equations.md §2 (this pins the split of C_A that ω × ω = 0 hides when V_r = V)."""
+    model = vdcgen.load(spec_path)
+    rng = np.random.default_rng(6)
+    for obj in model.objects:
+        m, r, I = obj.mass, obj.com, obj.inertia
+        rx = _skew(r)
+        M = np.block([[m * np.eye(3), -m * rx], [m * rx, I - m * rx @ rx]])
+        for _ in range(100):
+            w, Vr, dVr, g = rng.normal(size=3), rng.normal(size=6), rng.normal(size=6), rng.normal(size=3) * 9.81
+            wx = _skew(w)
+            C = np.block([[m * wx, -m * wx @ rx], [m * rx @ wx, wx @ I + I @ wx - m * rx @ wx @ rx]])
+            G = -np.concatenate([m * g, m * rx @ g])
+            assert _rel(obj.regressor(w, Vr, dVr, g) @ obj.theta, M @ dVr + C @ Vr + G) <= 1e-12
