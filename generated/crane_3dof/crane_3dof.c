@@ -76,6 +76,8 @@ extern "C" {
 #define casadi_f28 CASADI_PREFIX(f28)
 #define casadi_f29 CASADI_PREFIX(f29)
 #define casadi_f3 CASADI_PREFIX(f3)
+#define casadi_f30 CASADI_PREFIX(f30)
+#define casadi_f31 CASADI_PREFIX(f31)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
@@ -3229,117 +3231,163 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* inverse_dynamics:(q[3],dq[3],ddq[3])->(tau[3]) */
+/* lift_gravity:(Pg[3],q)->(Bg[3]) */
 static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_int i;
-  casadi_real **res1=res+1, *rr, *w00=w+21, *w01=w+27, *w02=w+33, *w03=w+39, *w04=w+42, w05, *w06=w+45, w07, w08, *w09=w+48;
-  casadi_real w10, *w11=w+51, *w12=w+57, *w13=w+63, *w14=w+66, *w16=w+144, *w17=w+150;
-  const casadi_real **arg1=arg+3, *cs, *wr15;
-  casadi_clear(w00, 6);
-  casadi_clear(w01, 6);
-  casadi_clear(w02, 6);
-  casadi_copy(casadi_c0, 3, w03);
-  casadi_copy(arg[0], 3, w04);
-  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
-  casadi_copy(arg[1], 3, w06);
-  for (rr=(&w07), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
-  casadi_copy(arg[2], 3, w09);
-  for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w01;
-  arg1[1]=w02;
-  arg1[2]=w03;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w11;
-  res1[1]=w12;
-  res1[2]=w13;
-  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w03, cs=w11+3; cs!=w11+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w03;
-  arg1[1]=w11;
-  arg1[2]=w12;
-  arg1[3]=w13;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c1;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w00, 0);
-  casadi_clear(w01, 6);
-  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w07), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w11;
-  arg1[1]=w12;
-  arg1[2]=w13;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w02;
-  res1[1]=w16;
-  res1[2]=w03;
-  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w13, cs=w02+3; cs!=w02+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w13;
-  arg1[1]=w02;
-  arg1[2]=w16;
-  arg1[3]=w03;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c2;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w01, 0);
-  casadi_clear(w11, 6);
-  for (rr=(&w05), cs=w04+2; cs!=w04+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w07), cs=w06+2; cs!=w06+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+2; cs!=w06+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w10), cs=w09+2; cs!=w09+3; cs+=1) *rr++ = *cs;
-  arg1[0]=w02;
-  arg1[1]=w16;
-  arg1[2]=w03;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w12;
-  res1[1]=w17;
-  res1[2]=w09;
-  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w03, cs=w12+3; cs!=w12+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w03;
-  arg1[1]=w12;
-  arg1[2]=w17;
-  arg1[3]=w09;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c3;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w11, 0);
-  for (rr=(&w05), cs=w04+2; cs!=w04+3; cs+=1) *rr++ = *cs;
-  arg1[0]=w11;
-  arg1[1]=(&w05);
-  res1[0]=w12;
-  res1[1]=(&w07);
-  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w01, cs=w12; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w01;
-  arg1[1]=(&w05);
-  res1[0]=w12;
-  res1[1]=(&w08);
-  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w00, cs=w12; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w00;
-  arg1[1]=(&w05);
-  res1[0]=0;
-  res1[1]=(&w10);
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) res[0][0] = w10;
-  if (res[0]) res[0][1] = w08;
-  if (res[0]) res[0][2] = w07;
+  casadi_real a0, a1, a2, a3, a4, a5, a6;
+  a0=1.;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=cos(a1);
+  a2=(a0-a2);
+  a3=(a0-a2);
+  a4=arg[0]? arg[0][0] : 0;
+  a3=(a3*a4);
+  a1=sin(a1);
+  a5=arg[0]? arg[0][1] : 0;
+  a6=(a1*a5);
+  a3=(a3+a6);
+  if (res[0]!=0) res[0][0]=a3;
+  a0=(a0-a2);
+  a0=(a0*a5);
+  a1=(a1*a4);
+  a0=(a0-a1);
+  if (res[0]!=0) res[0][1]=a0;
+  a0=arg[0]? arg[0][2] : 0;
+  if (res[0]!=0) res[0][2]=a0;
+  return 0;
+}
+
+/* gravity_regressor:(g[3])->(Y[6x13]) */
+static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4;
+  a0=arg[0]? arg[0][0] : 0;
+  a1=(-a0);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[0]? arg[0][1] : 0;
+  a2=(-a1);
+  if (res[0]!=0) res[0][1]=a2;
+  a2=arg[0]? arg[0][2] : 0;
+  a3=(-a2);
+  if (res[0]!=0) res[0][2]=a3;
+  a3=0.;
+  if (res[0]!=0) res[0][3]=a3;
+  if (res[0]!=0) res[0][4]=a3;
+  if (res[0]!=0) res[0][5]=a3;
+  if (res[0]!=0) res[0][6]=a3;
+  if (res[0]!=0) res[0][7]=a3;
+  if (res[0]!=0) res[0][8]=a3;
+  if (res[0]!=0) res[0][9]=a3;
+  if (res[0]!=0) res[0][10]=a2;
+  a4=(-a1);
+  if (res[0]!=0) res[0][11]=a4;
+  if (res[0]!=0) res[0][12]=a3;
+  if (res[0]!=0) res[0][13]=a3;
+  if (res[0]!=0) res[0][14]=a3;
+  a2=(-a2);
+  if (res[0]!=0) res[0][15]=a2;
+  if (res[0]!=0) res[0][16]=a3;
+  if (res[0]!=0) res[0][17]=a0;
+  if (res[0]!=0) res[0][18]=a3;
+  if (res[0]!=0) res[0][19]=a3;
+  if (res[0]!=0) res[0][20]=a3;
+  if (res[0]!=0) res[0][21]=a1;
+  a0=(-a0);
+  if (res[0]!=0) res[0][22]=a0;
+  if (res[0]!=0) res[0][23]=a3;
+  if (res[0]!=0) res[0][24]=a3;
+  if (res[0]!=0) res[0][25]=a3;
+  if (res[0]!=0) res[0][26]=a3;
+  if (res[0]!=0) res[0][27]=a3;
+  if (res[0]!=0) res[0][28]=a3;
+  if (res[0]!=0) res[0][29]=a3;
+  if (res[0]!=0) res[0][30]=a3;
+  if (res[0]!=0) res[0][31]=a3;
+  if (res[0]!=0) res[0][32]=a3;
+  if (res[0]!=0) res[0][33]=a3;
+  if (res[0]!=0) res[0][34]=a3;
+  if (res[0]!=0) res[0][35]=a3;
+  if (res[0]!=0) res[0][36]=a3;
+  if (res[0]!=0) res[0][37]=a3;
+  if (res[0]!=0) res[0][38]=a3;
+  if (res[0]!=0) res[0][39]=a3;
+  if (res[0]!=0) res[0][40]=a3;
+  if (res[0]!=0) res[0][41]=a3;
+  if (res[0]!=0) res[0][42]=a3;
+  if (res[0]!=0) res[0][43]=a3;
+  if (res[0]!=0) res[0][44]=a3;
+  if (res[0]!=0) res[0][45]=a3;
+  if (res[0]!=0) res[0][46]=a3;
+  if (res[0]!=0) res[0][47]=a3;
+  if (res[0]!=0) res[0][48]=a3;
+  if (res[0]!=0) res[0][49]=a3;
+  if (res[0]!=0) res[0][50]=a3;
+  if (res[0]!=0) res[0][51]=a3;
+  if (res[0]!=0) res[0][52]=a3;
+  if (res[0]!=0) res[0][53]=a3;
+  if (res[0]!=0) res[0][54]=a3;
+  if (res[0]!=0) res[0][55]=a3;
+  if (res[0]!=0) res[0][56]=a3;
+  if (res[0]!=0) res[0][57]=a3;
+  if (res[0]!=0) res[0][58]=a3;
+  if (res[0]!=0) res[0][59]=a3;
+  if (res[0]!=0) res[0][60]=a3;
+  if (res[0]!=0) res[0][61]=a3;
+  if (res[0]!=0) res[0][62]=a3;
+  if (res[0]!=0) res[0][63]=a3;
+  if (res[0]!=0) res[0][64]=a3;
+  if (res[0]!=0) res[0][65]=a3;
+  if (res[0]!=0) res[0][66]=a3;
+  if (res[0]!=0) res[0][67]=a3;
+  if (res[0]!=0) res[0][68]=a3;
+  if (res[0]!=0) res[0][69]=a3;
+  if (res[0]!=0) res[0][70]=a3;
+  if (res[0]!=0) res[0][71]=a3;
+  if (res[0]!=0) res[0][72]=a3;
+  if (res[0]!=0) res[0][73]=a3;
+  if (res[0]!=0) res[0][74]=a3;
+  if (res[0]!=0) res[0][75]=a3;
+  if (res[0]!=0) res[0][76]=a3;
+  if (res[0]!=0) res[0][77]=a3;
+  return 0;
+}
+
+/* tilt_gravity:(Pg[3],q)->(Bg[3]) */
+static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5, a6;
+  a0=1.;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=cos(a1);
+  a2=(a0-a2);
+  a3=(a0-a2);
+  a4=arg[0]? arg[0][0] : 0;
+  a3=(a3*a4);
+  a1=sin(a1);
+  a5=arg[0]? arg[0][1] : 0;
+  a6=(a1*a5);
+  a3=(a3+a6);
+  if (res[0]!=0) res[0][0]=a3;
+  a0=(a0-a2);
+  a0=(a0*a5);
+  a1=(a1*a4);
+  a0=(a0-a1);
+  if (res[0]!=0) res[0][1]=a0;
+  a0=arg[0]? arg[0][2] : 0;
+  if (res[0]!=0) res[0][2]=a0;
+  return 0;
+}
+
+/* extension_gravity:(Pg[3],q)->(Bg[3]) */
+static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0;
+  a0=arg[0]? arg[0][0] : 0;
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[0]? arg[0][1] : 0;
+  if (res[0]!=0) res[0][1]=a0;
+  a0=arg[0]? arg[0][2] : 0;
+  if (res[0]!=0) res[0][2]=a0;
   return 0;
 }
 
@@ -3347,9 +3395,10 @@ static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+173, *w01=w+175, *w02=w+178, *w03=w+193, w04, w05;
-  casadi_real w06, w07, w08, *w09=w+199, *w10=w+202, w11, *w12=w+205, *w13=w+208, *w14=w+211, *w15=w+215, *w16=w+219;
-  const casadi_real **arg1=arg+3, *cs, *ct, *ss;
+  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+12, *w01=w+14, *w02=w+17, *w03=w+32, w04, w05;
+  casadi_real w06, w07, w08, *w09=w+38, *w10=w+41, w11, *w12=w+44, *w13=w+50, *w14=w+53, *w16=w+131, *w17=w+137, *w18=w+143;
+  casadi_real *w19=w+149, *w20=w+153;
+  const casadi_real **arg1=arg+3, *cs, *ct, *ss, *wr15;
   casadi_clear(w00, 2);
   casadi_copy(arg[0], 3, w01);
   arg1[0]=w01;
@@ -3417,22 +3466,73 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   *rr++ = w04;
   *rr++ = w05;
   *rr++ = w07;
-  casadi_clear(w09, 3);
-  casadi_clear(w12, 3);
-  arg1[0]=w01;
-  arg1[1]=w09;
-  arg1[2]=w12;
+  casadi_clear(w12, 6);
+  casadi_copy(casadi_c0, 3, w09);
+  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w09;
+  arg1[1]=(&w04);
   res1[0]=w13;
   if (casadi_f24(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w10, cs=w13; i<3; ++i) (*rr++) -= (*cs++);
+  arg1[0]=w13;
+  res1[0]=w14;
+  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
+  wr15 = casadi_c1;
+  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w12, 0);
+  casadi_clear(w16, 6);
+  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w13;
+  arg1[1]=(&w04);
+  res1[0]=w09;
+  if (casadi_f26(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=w09;
+  res1[0]=w14;
+  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
+  wr15 = casadi_c2;
+  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w16, 0);
+  casadi_clear(w17, 6);
+  for (rr=(&w04), cs=w01+2; cs!=w01+3; cs+=1) *rr++ = *cs;
+  arg1[0]=w09;
+  arg1[1]=(&w04);
+  res1[0]=w13;
+  if (casadi_f27(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=w13;
+  res1[0]=w14;
+  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
+  wr15 = casadi_c3;
+  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w17, 0);
+  for (rr=(&w04), cs=w01+2; cs!=w01+3; cs+=1) *rr++ = *cs;
+  arg1[0]=w17;
+  arg1[1]=(&w04);
+  res1[0]=w18;
+  res1[1]=(&w05);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w16, cs=w18; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w16;
+  arg1[1]=(&w04);
+  res1[0]=w18;
+  res1[1]=(&w07);
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w12, cs=w18; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w12;
+  arg1[1]=(&w04);
+  res1[0]=0;
+  res1[1]=(&w06);
+  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  rr=w01;
+  *rr++ = w06;
+  *rr++ = w07;
+  *rr++ = w05;
+  for (i=0, rr=w10, cs=w01; i<3; ++i) (*rr++) -= (*cs++);
   casadi_mtimes_dense(w03, 2, 3, w10, 1, w00, 0);
-  casadi_copy(casadi_c4, 4, w14);
-  casadi_clear(w15, 4);
-  for (i=0, rr=w16, cs=w03; i<3; ++i) for (j=0; j<2; ++j) rr[i+j*3] = *cs++;
-  casadi_mtimes_dense(w03, 2, 3, w16, 2, w15, 0);
-  for (i=0, rr=w14, cs=w15; i<4; ++i) (*rr++) += (*cs++);
+  casadi_copy(casadi_c4, 4, w19);
+  casadi_clear(w20, 4);
+  for (i=0, rr=w12, cs=w03; i<3; ++i) for (j=0; j<2; ++j) rr[i+j*3] = *cs++;
+  casadi_mtimes_dense(w03, 2, 3, w12, 2, w20, 0);
+  for (i=0, rr=w19, cs=w20; i<4; ++i) (*rr++) += (*cs++);
   rr = w00;
-  ss = w14;
+  ss = w19;
   qr_v = w;
   qr_r = w+3;
   qr_beta = w+6;
@@ -3444,7 +3544,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* crane_3dof_lift_cylinder_control:(theta_f[2],theta_d[4],f_pr_prev,df_pr_prev,x,dx,dx_r,f_cr,pa,pb)->(u,theta_f_next[2],theta_d_next[4],f_pr,df_pr,f_p) */
-static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
@@ -3587,7 +3687,7 @@ static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* crane_3dof_tilt_cylinder_control:(theta_f[2],theta_d[4],f_pr_prev,df_pr_prev,x,dx,dx_r,f_cr,pa,pb)->(u,theta_f_next[2],theta_d_next[4],f_pr,df_pr,f_p) */
-static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
@@ -3731,7 +3831,7 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* crane_3dof_extension_cylinder_control:(theta_f[2],theta_d[4],f_pr_prev,df_pr_prev,x,dx,dx_r,f_cr,pa,pb)->(u,theta_f_next[2],theta_d_next[4],f_pr,df_pr,f_p) */
-static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f30(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
@@ -3876,11 +3976,11 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+13, *rr, *w00=w+231, *w01=w+244, *w04=w+257, *w05=w+270, *w06=w+283, *w07=w+289;
-  casadi_real *w08=w+295, *w09=w+298, w10, *w11=w+301, w12, w13, w14, *w15=w+304, *w16=w+310, *w17=w+316, *w18=w+319, *w19=w+322;
-  casadi_real *w20=w+325, *w21=w+331, *w22=w+340, *w23=w+355, *w24=w+361, *w25=w+367, *w26=w+369, *w27=w+371, *w28=w+375, *w29=w+377, *w30=w+380, *w31=w+382;
-  casadi_real *w32=w+384, *w33=w+387, *w34=w+389, *w35=w+393, *w36=w+396, *w37=w+405, *w38=w+408, *w39=w+486, *w40=w+564, *w41=w+577, *w42=w+583, *w43=w+589;
-  casadi_real *w44=w+667, *w45=w+680, *w46=w+686, *w47=w+692, w48, w49, w50, w51, *w52=w+770, w55, w56, w57;
+  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+13, *rr, *w00=w+176, *w01=w+189, *w04=w+202, *w05=w+215, *w06=w+228, *w07=w+234;
+  casadi_real *w08=w+240, *w09=w+243, w10, *w11=w+246, w12, w13, w14, *w15=w+249, *w16=w+255, *w17=w+261, *w18=w+264, *w19=w+267;
+  casadi_real *w20=w+270, *w21=w+276, *w22=w+285, *w23=w+300, *w24=w+306, *w25=w+312, *w26=w+314, *w27=w+316, *w28=w+320, *w29=w+322, *w30=w+325, *w31=w+327;
+  casadi_real *w32=w+329, *w33=w+332, *w34=w+334, *w35=w+338, *w36=w+341, *w37=w+350, *w38=w+353, *w39=w+431, *w40=w+509, *w41=w+522, *w42=w+528, *w43=w+534;
+  casadi_real *w44=w+612, *w45=w+625, *w46=w+631, *w47=w+637, w48, w49, w50, w51, *w52=w+715, w55, w56, w57;
   casadi_real w58, w59, w60, w61, w62, w63, w64, w65;
   const casadi_real **arg1=arg+10, *cr, *cs, *ct, *ss, *wr00, *wr01, *wr02, *wr03, *wr04, *wr05, *wr21;
   const casadi_real *wr26, *wr27, *wr31, *wr33, *wr34, *wr35, *wr36, *wr37, *wr53, *wr54;
@@ -4260,7 +4360,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   res1[3]=(&w49);
   res1[4]=(&w60);
   res1[5]=0;
-  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f28(arg1, res1, iw, w, 0)) return 1;
   if (res[0]) casadi_copy(w33, 2, res[0]+39);
   if (res[0]) casadi_copy(w34, 4, res[0]+41);
   if (res[0]) res[0][45] = w49;
@@ -4321,7 +4421,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   res1[3]=(&w62);
   res1[4]=(&w63);
   res1[5]=0;
-  if (casadi_f26(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f29(arg1, res1, iw, w, 0)) return 1;
   if (res[0]) casadi_copy(w26, 2, res[0]+47);
   if (res[0]) casadi_copy(w27, 4, res[0]+49);
   if (res[0]) res[0][53] = w62;
@@ -4351,7 +4451,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   res1[3]=(&w64);
   res1[4]=(&w65);
   res1[5]=0;
-  if (casadi_f27(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f30(arg1, res1, iw, w, 0)) return 1;
   if (res[0]) casadi_copy(w33, 2, res[0]+55);
   if (res[0]) casadi_copy(w34, 4, res[0]+57);
   if (res[0]) res[0][61] = w64;
@@ -4503,143 +4603,30 @@ CASADI_SYMBOL_EXPORT const casadi_int* crane_3dof_controller_step_sparsity_out(c
 
 CASADI_SYMBOL_EXPORT int crane_3dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 23;
+  if (sz_arg) *sz_arg = 20;
   if (sz_res) *sz_res = 19;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 776;
+  if (sz_w) *sz_w = 721;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 23*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 20*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 19*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 776*sizeof(casadi_real);
-  return 0;
-}
-
-/* inverse_dynamics:(q[3],dq[3],ddq[3])->(tau[3]) */
-static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_int i;
-  casadi_real **res1=res+1, *rr, *w00=w+21, *w01=w+27, *w02=w+33, *w03=w+39, *w04=w+42, w05, *w06=w+45, w07, w08, *w09=w+48;
-  casadi_real w10, *w11=w+51, *w12=w+57, *w13=w+63, *w14=w+66, *w16=w+144, *w17=w+150;
-  const casadi_real **arg1=arg+3, *cs, *wr15;
-  casadi_clear(w00, 6);
-  casadi_clear(w01, 6);
-  casadi_clear(w02, 6);
-  casadi_copy(casadi_c0, 3, w03);
-  casadi_copy(arg[0], 3, w04);
-  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
-  casadi_copy(arg[1], 3, w06);
-  for (rr=(&w07), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
-  casadi_copy(arg[2], 3, w09);
-  for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w01;
-  arg1[1]=w02;
-  arg1[2]=w03;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w11;
-  res1[1]=w12;
-  res1[2]=w13;
-  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w03, cs=w11+3; cs!=w11+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w03;
-  arg1[1]=w11;
-  arg1[2]=w12;
-  arg1[3]=w13;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c1;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w00, 0);
-  casadi_clear(w01, 6);
-  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w07), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w11;
-  arg1[1]=w12;
-  arg1[2]=w13;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w02;
-  res1[1]=w16;
-  res1[2]=w03;
-  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w13, cs=w02+3; cs!=w02+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w13;
-  arg1[1]=w02;
-  arg1[2]=w16;
-  arg1[3]=w03;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c2;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w01, 0);
-  casadi_clear(w11, 6);
-  for (rr=(&w05), cs=w04+2; cs!=w04+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w07), cs=w06+2; cs!=w06+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+2; cs!=w06+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w10), cs=w09+2; cs!=w09+3; cs+=1) *rr++ = *cs;
-  arg1[0]=w02;
-  arg1[1]=w16;
-  arg1[2]=w03;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w12;
-  res1[1]=w17;
-  res1[2]=w09;
-  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w03, cs=w12+3; cs!=w12+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w03;
-  arg1[1]=w12;
-  arg1[2]=w17;
-  arg1[3]=w09;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c3;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w11, 0);
-  for (rr=(&w05), cs=w04+2; cs!=w04+3; cs+=1) *rr++ = *cs;
-  arg1[0]=w11;
-  arg1[1]=(&w05);
-  res1[0]=w12;
-  res1[1]=(&w07);
-  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w01, cs=w12; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w01;
-  arg1[1]=(&w05);
-  res1[0]=w12;
-  res1[1]=(&w08);
-  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w00, cs=w12; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w00;
-  arg1[1]=(&w05);
-  res1[0]=0;
-  res1[1]=(&w10);
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) res[0][0] = w10;
-  if (res[0]) res[0][1] = w08;
-  if (res[0]) res[0][2] = w07;
+  if (sz_w) *sz_w = 721*sizeof(casadi_real);
   return 0;
 }
 
 /* crane_3dof_contact_force_estimate:(q[3],pa[3],pb[3])->(f[2]) */
-static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+173, *w01=w+175, *w02=w+178, *w03=w+193, w04, w05;
-  casadi_real w06, w07, w08, *w09=w+199, *w10=w+202, w11, *w12=w+205, *w13=w+208, *w14=w+211, *w15=w+215, *w16=w+219;
-  const casadi_real **arg1=arg+3, *cs, *ct, *ss;
+  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+12, *w01=w+14, *w02=w+17, *w03=w+32, w04, w05;
+  casadi_real w06, w07, w08, *w09=w+38, *w10=w+41, w11, *w12=w+44, *w13=w+50, *w14=w+53, *w16=w+131, *w17=w+137, *w18=w+143;
+  casadi_real *w19=w+149, *w20=w+153;
+  const casadi_real **arg1=arg+3, *cs, *ct, *ss, *wr15;
   casadi_clear(w00, 2);
   casadi_copy(arg[0], 3, w01);
   arg1[0]=w01;
@@ -4707,22 +4694,73 @@ static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw
   *rr++ = w04;
   *rr++ = w05;
   *rr++ = w07;
-  casadi_clear(w09, 3);
-  casadi_clear(w12, 3);
-  arg1[0]=w01;
-  arg1[1]=w09;
-  arg1[2]=w12;
+  casadi_clear(w12, 6);
+  casadi_copy(casadi_c0, 3, w09);
+  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w09;
+  arg1[1]=(&w04);
   res1[0]=w13;
-  if (casadi_f29(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w10, cs=w13; i<3; ++i) (*rr++) -= (*cs++);
+  if (casadi_f24(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=w13;
+  res1[0]=w14;
+  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
+  wr15 = casadi_c1;
+  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w12, 0);
+  casadi_clear(w16, 6);
+  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w13;
+  arg1[1]=(&w04);
+  res1[0]=w09;
+  if (casadi_f26(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=w09;
+  res1[0]=w14;
+  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
+  wr15 = casadi_c2;
+  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w16, 0);
+  casadi_clear(w17, 6);
+  for (rr=(&w04), cs=w01+2; cs!=w01+3; cs+=1) *rr++ = *cs;
+  arg1[0]=w09;
+  arg1[1]=(&w04);
+  res1[0]=w13;
+  if (casadi_f27(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=w13;
+  res1[0]=w14;
+  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
+  wr15 = casadi_c3;
+  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w17, 0);
+  for (rr=(&w04), cs=w01+2; cs!=w01+3; cs+=1) *rr++ = *cs;
+  arg1[0]=w17;
+  arg1[1]=(&w04);
+  res1[0]=w18;
+  res1[1]=(&w05);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w16, cs=w18; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w16;
+  arg1[1]=(&w04);
+  res1[0]=w18;
+  res1[1]=(&w07);
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w12, cs=w18; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w12;
+  arg1[1]=(&w04);
+  res1[0]=0;
+  res1[1]=(&w06);
+  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  rr=w01;
+  *rr++ = w06;
+  *rr++ = w07;
+  *rr++ = w05;
+  for (i=0, rr=w10, cs=w01; i<3; ++i) (*rr++) -= (*cs++);
   casadi_mtimes_dense(w03, 2, 3, w10, 1, w00, 0);
-  casadi_copy(casadi_c4, 4, w14);
-  casadi_clear(w15, 4);
-  for (i=0, rr=w16, cs=w03; i<3; ++i) for (j=0; j<2; ++j) rr[i+j*3] = *cs++;
-  casadi_mtimes_dense(w03, 2, 3, w16, 2, w15, 0);
-  for (i=0, rr=w14, cs=w15; i<4; ++i) (*rr++) += (*cs++);
+  casadi_copy(casadi_c4, 4, w19);
+  casadi_clear(w20, 4);
+  for (i=0, rr=w12, cs=w03; i<3; ++i) for (j=0; j<2; ++j) rr[i+j*3] = *cs++;
+  casadi_mtimes_dense(w03, 2, 3, w12, 2, w20, 0);
+  for (i=0, rr=w19, cs=w20; i<4; ++i) (*rr++) += (*cs++);
   rr = w00;
-  ss = w14;
+  ss = w19;
   qr_v = w;
   qr_r = w+3;
   qr_beta = w+6;
@@ -4735,7 +4773,7 @@ static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int crane_3dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f28(arg, res, iw, w, mem);
+  return casadi_f31(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_contact_force_estimate_checkout(void) {
@@ -4801,19 +4839,19 @@ CASADI_SYMBOL_EXPORT const casadi_int* crane_3dof_contact_force_estimate_sparsit
 
 CASADI_SYMBOL_EXPORT int crane_3dof_contact_force_estimate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 13;
-  if (sz_res) *sz_res = 5;
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 225;
+  if (sz_w) *sz_w = 157;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 13*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 225*sizeof(casadi_real);
+  if (sz_w) *sz_w = 157*sizeof(casadi_real);
   return 0;
 }
 

@@ -269,10 +269,10 @@ const casadi_int* crane_3dof_controller_step_sparsity_in(casadi_int i);
 const casadi_int* crane_3dof_controller_step_sparsity_out(casadi_int i);
 int crane_3dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int crane_3dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define crane_3dof_controller_step_SZ_ARG 23
+#define crane_3dof_controller_step_SZ_ARG 20
 #define crane_3dof_controller_step_SZ_RES 19
 #define crane_3dof_controller_step_SZ_IW 0
-#define crane_3dof_controller_step_SZ_W 776
+#define crane_3dof_controller_step_SZ_W 721
 int crane_3dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int crane_3dof_contact_force_estimate_checkout(void);
 void crane_3dof_contact_force_estimate_release(int mem);
@@ -287,10 +287,10 @@ const casadi_int* crane_3dof_contact_force_estimate_sparsity_in(casadi_int i);
 const casadi_int* crane_3dof_contact_force_estimate_sparsity_out(casadi_int i);
 int crane_3dof_contact_force_estimate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int crane_3dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define crane_3dof_contact_force_estimate_SZ_ARG 13
-#define crane_3dof_contact_force_estimate_SZ_RES 5
+#define crane_3dof_contact_force_estimate_SZ_ARG 6
+#define crane_3dof_contact_force_estimate_SZ_RES 3
 #define crane_3dof_contact_force_estimate_SZ_IW 0
-#define crane_3dof_contact_force_estimate_SZ_W 225
+#define crane_3dof_contact_force_estimate_SZ_W 157
 void crane_3dof_casadi_version(int* major, int* minor, int* patch);
 int crane_3dof_casadi_int_size(void);
 int crane_3dof_casadi_real_size(void);
@@ -303,10 +303,10 @@ extern "C" {
 #endif
 
 /* Workspace large enough for every function in this file. */
-#define CRANE_3DOF_WS_ARG 23
+#define CRANE_3DOF_WS_ARG 20
 #define CRANE_3DOF_WS_RES 19
 #define CRANE_3DOF_WS_IW 1
-#define CRANE_3DOF_WS_W 930
+#define CRANE_3DOF_WS_W 875
 typedef struct {
   const casadi_real* arg[CRANE_3DOF_WS_ARG];
   casadi_real* res[CRANE_3DOF_WS_RES];

@@ -65,6 +65,7 @@ extern "C" {
 #define casadi_f21 CASADI_PREFIX(f21)
 #define casadi_f22 CASADI_PREFIX(f22)
 #define casadi_f23 CASADI_PREFIX(f23)
+#define casadi_f24 CASADI_PREFIX(f24)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -2656,84 +2657,150 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* inverse_dynamics:(q[2],dq[2],ddq[2])->(tau[2]) */
+/* lift_gravity:(Pg[3],q)->(Bg[3]) */
 static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_int i;
-  casadi_real **res1=res+1, *rr, *w00=w+21, *w01=w+27, *w02=w+33, *w03=w+39, *w04=w+42, w05, *w06=w+44, w07, w08, *w09=w+46;
-  casadi_real w10, *w11=w+48, *w12=w+54, *w13=w+60, *w14=w+63, *w16=w+141;
-  const casadi_real **arg1=arg+3, *cs, *wr15;
-  casadi_clear(w00, 6);
-  casadi_clear(w01, 6);
-  casadi_clear(w02, 6);
-  casadi_copy(casadi_c0, 3, w03);
-  casadi_copy(arg[0], 2, w04);
-  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
-  casadi_copy(arg[1], 2, w06);
-  for (rr=(&w07), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
-  casadi_copy(arg[2], 2, w09);
-  for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w01;
-  arg1[1]=w02;
-  arg1[2]=w03;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w11;
-  res1[1]=w12;
-  res1[2]=w13;
-  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w03, cs=w11+3; cs!=w11+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w03;
-  arg1[1]=w11;
-  arg1[2]=w12;
-  arg1[3]=w13;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c1;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w00, 0);
-  casadi_clear(w01, 6);
-  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w07), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w11;
-  arg1[1]=w12;
-  arg1[2]=w13;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w02;
-  res1[1]=w16;
-  res1[2]=w03;
-  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w13, cs=w02+3; cs!=w02+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w13;
-  arg1[1]=w02;
-  arg1[2]=w16;
-  arg1[3]=w03;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c2;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w01, 0);
-  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w01;
-  arg1[1]=(&w05);
-  res1[0]=w02;
-  res1[1]=(&w07);
-  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w00, cs=w02; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w00;
-  arg1[1]=(&w05);
-  res1[0]=0;
-  res1[1]=(&w08);
-  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) res[0][0] = w08;
-  if (res[0]) res[0][1] = w07;
+  casadi_real a0, a1, a2, a3, a4, a5, a6;
+  a0=1.;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=cos(a1);
+  a2=(a0-a2);
+  a3=(a0-a2);
+  a4=arg[0]? arg[0][0] : 0;
+  a3=(a3*a4);
+  a1=sin(a1);
+  a5=arg[0]? arg[0][1] : 0;
+  a6=(a1*a5);
+  a3=(a3+a6);
+  if (res[0]!=0) res[0][0]=a3;
+  a0=(a0-a2);
+  a0=(a0*a5);
+  a1=(a1*a4);
+  a0=(a0-a1);
+  if (res[0]!=0) res[0][1]=a0;
+  a0=arg[0]? arg[0][2] : 0;
+  if (res[0]!=0) res[0][2]=a0;
+  return 0;
+}
+
+/* gravity_regressor:(g[3])->(Y[6x13]) */
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4;
+  a0=arg[0]? arg[0][0] : 0;
+  a1=(-a0);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[0]? arg[0][1] : 0;
+  a2=(-a1);
+  if (res[0]!=0) res[0][1]=a2;
+  a2=arg[0]? arg[0][2] : 0;
+  a3=(-a2);
+  if (res[0]!=0) res[0][2]=a3;
+  a3=0.;
+  if (res[0]!=0) res[0][3]=a3;
+  if (res[0]!=0) res[0][4]=a3;
+  if (res[0]!=0) res[0][5]=a3;
+  if (res[0]!=0) res[0][6]=a3;
+  if (res[0]!=0) res[0][7]=a3;
+  if (res[0]!=0) res[0][8]=a3;
+  if (res[0]!=0) res[0][9]=a3;
+  if (res[0]!=0) res[0][10]=a2;
+  a4=(-a1);
+  if (res[0]!=0) res[0][11]=a4;
+  if (res[0]!=0) res[0][12]=a3;
+  if (res[0]!=0) res[0][13]=a3;
+  if (res[0]!=0) res[0][14]=a3;
+  a2=(-a2);
+  if (res[0]!=0) res[0][15]=a2;
+  if (res[0]!=0) res[0][16]=a3;
+  if (res[0]!=0) res[0][17]=a0;
+  if (res[0]!=0) res[0][18]=a3;
+  if (res[0]!=0) res[0][19]=a3;
+  if (res[0]!=0) res[0][20]=a3;
+  if (res[0]!=0) res[0][21]=a1;
+  a0=(-a0);
+  if (res[0]!=0) res[0][22]=a0;
+  if (res[0]!=0) res[0][23]=a3;
+  if (res[0]!=0) res[0][24]=a3;
+  if (res[0]!=0) res[0][25]=a3;
+  if (res[0]!=0) res[0][26]=a3;
+  if (res[0]!=0) res[0][27]=a3;
+  if (res[0]!=0) res[0][28]=a3;
+  if (res[0]!=0) res[0][29]=a3;
+  if (res[0]!=0) res[0][30]=a3;
+  if (res[0]!=0) res[0][31]=a3;
+  if (res[0]!=0) res[0][32]=a3;
+  if (res[0]!=0) res[0][33]=a3;
+  if (res[0]!=0) res[0][34]=a3;
+  if (res[0]!=0) res[0][35]=a3;
+  if (res[0]!=0) res[0][36]=a3;
+  if (res[0]!=0) res[0][37]=a3;
+  if (res[0]!=0) res[0][38]=a3;
+  if (res[0]!=0) res[0][39]=a3;
+  if (res[0]!=0) res[0][40]=a3;
+  if (res[0]!=0) res[0][41]=a3;
+  if (res[0]!=0) res[0][42]=a3;
+  if (res[0]!=0) res[0][43]=a3;
+  if (res[0]!=0) res[0][44]=a3;
+  if (res[0]!=0) res[0][45]=a3;
+  if (res[0]!=0) res[0][46]=a3;
+  if (res[0]!=0) res[0][47]=a3;
+  if (res[0]!=0) res[0][48]=a3;
+  if (res[0]!=0) res[0][49]=a3;
+  if (res[0]!=0) res[0][50]=a3;
+  if (res[0]!=0) res[0][51]=a3;
+  if (res[0]!=0) res[0][52]=a3;
+  if (res[0]!=0) res[0][53]=a3;
+  if (res[0]!=0) res[0][54]=a3;
+  if (res[0]!=0) res[0][55]=a3;
+  if (res[0]!=0) res[0][56]=a3;
+  if (res[0]!=0) res[0][57]=a3;
+  if (res[0]!=0) res[0][58]=a3;
+  if (res[0]!=0) res[0][59]=a3;
+  if (res[0]!=0) res[0][60]=a3;
+  if (res[0]!=0) res[0][61]=a3;
+  if (res[0]!=0) res[0][62]=a3;
+  if (res[0]!=0) res[0][63]=a3;
+  if (res[0]!=0) res[0][64]=a3;
+  if (res[0]!=0) res[0][65]=a3;
+  if (res[0]!=0) res[0][66]=a3;
+  if (res[0]!=0) res[0][67]=a3;
+  if (res[0]!=0) res[0][68]=a3;
+  if (res[0]!=0) res[0][69]=a3;
+  if (res[0]!=0) res[0][70]=a3;
+  if (res[0]!=0) res[0][71]=a3;
+  if (res[0]!=0) res[0][72]=a3;
+  if (res[0]!=0) res[0][73]=a3;
+  if (res[0]!=0) res[0][74]=a3;
+  if (res[0]!=0) res[0][75]=a3;
+  if (res[0]!=0) res[0][76]=a3;
+  if (res[0]!=0) res[0][77]=a3;
+  return 0;
+}
+
+/* tilt_gravity:(Pg[3],q)->(Bg[3]) */
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5, a6;
+  a0=1.;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=cos(a1);
+  a2=(a0-a2);
+  a3=(a0-a2);
+  a4=arg[0]? arg[0][0] : 0;
+  a3=(a3*a4);
+  a1=sin(a1);
+  a5=arg[0]? arg[0][1] : 0;
+  a6=(a1*a5);
+  a3=(a3+a6);
+  if (res[0]!=0) res[0][0]=a3;
+  a0=(a0-a2);
+  a0=(a0*a5);
+  a1=(a1*a4);
+  a0=(a0-a1);
+  if (res[0]!=0) res[0][1]=a0;
+  a0=arg[0]? arg[0][2] : 0;
+  if (res[0]!=0) res[0][2]=a0;
   return 0;
 }
 
@@ -2741,9 +2808,10 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+164, *w01=w+166, *w02=w+168, *w03=w+178, w04, w05;
-  casadi_real w06, w07, w08, *w09=w+182, *w10=w+184, w11, *w12=w+186, *w13=w+188, *w14=w+190, *w15=w+194, *w16=w+198;
-  const casadi_real **arg1=arg+3, *cs, *ct, *ss;
+  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+12, *w01=w+14, *w02=w+16, *w03=w+26, w04, w05;
+  casadi_real w06, w07, w08, *w09=w+30, *w10=w+32, w11, *w12=w+34, *w13=w+40, *w14=w+43, *w15=w+46, *w17=w+124, *w18=w+130;
+  casadi_real *w19=w+136, *w20=w+140, *w21=w+144;
+  const casadi_real **arg1=arg+3, *cs, *ct, *ss, *wr16;
   casadi_clear(w00, 2);
   casadi_copy(arg[0], 2, w01);
   arg1[0]=w01;
@@ -2803,22 +2871,54 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   rr=w10;
   *rr++ = w04;
   *rr++ = w05;
-  casadi_clear(w09, 2);
-  casadi_clear(w12, 2);
-  arg1[0]=w01;
-  arg1[1]=w09;
-  arg1[2]=w12;
-  res1[0]=w13;
+  casadi_clear(w12, 6);
+  casadi_copy(casadi_c0, 3, w13);
+  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w13;
+  arg1[1]=(&w04);
+  res1[0]=w14;
   if (casadi_f19(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w10, cs=w13; i<2; ++i) (*rr++) -= (*cs++);
+  arg1[0]=w14;
+  res1[0]=w15;
+  if (casadi_f20(arg1, res1, iw, w, 0)) return 1;
+  wr16 = casadi_c1;
+  casadi_mtimes_dense(w15, 6, 13, wr16, 1, w12, 0);
+  casadi_clear(w17, 6);
+  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w14;
+  arg1[1]=(&w04);
+  res1[0]=w13;
+  if (casadi_f21(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=w13;
+  res1[0]=w15;
+  if (casadi_f20(arg1, res1, iw, w, 0)) return 1;
+  wr16 = casadi_c2;
+  casadi_mtimes_dense(w15, 6, 13, wr16, 1, w17, 0);
+  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w17;
+  arg1[1]=(&w04);
+  res1[0]=w18;
+  res1[1]=(&w05);
+  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w12, cs=w18; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w12;
+  arg1[1]=(&w04);
+  res1[0]=0;
+  res1[1]=(&w07);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  rr=w01;
+  *rr++ = w07;
+  *rr++ = w05;
+  for (i=0, rr=w10, cs=w01; i<2; ++i) (*rr++) -= (*cs++);
   casadi_mtimes_dense(w03, 2, 2, w10, 1, w00, 0);
-  casadi_copy(casadi_c3, 4, w14);
-  casadi_clear(w15, 4);
-  for (i=0, rr=w16, cs=w03; i<2; ++i) for (j=0; j<2; ++j) rr[i+j*2] = *cs++;
-  casadi_mtimes_dense(w03, 2, 2, w16, 2, w15, 0);
-  for (i=0, rr=w14, cs=w15; i<4; ++i) (*rr++) += (*cs++);
+  casadi_copy(casadi_c3, 4, w19);
+  casadi_clear(w20, 4);
+  for (i=0, rr=w21, cs=w03; i<2; ++i) for (j=0; j<2; ++j) rr[i+j*2] = *cs++;
+  casadi_mtimes_dense(w03, 2, 2, w21, 2, w20, 0);
+  for (i=0, rr=w19, cs=w20; i<4; ++i) (*rr++) += (*cs++);
   rr = w00;
-  ss = w14;
+  ss = w19;
   qr_v = w;
   qr_r = w+3;
   qr_beta = w+6;
@@ -2830,7 +2930,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* hydraulic_2dof_lift_cylinder_control:(theta_f[2],theta_d[4],f_pr_prev,df_pr_prev,x,dx,dx_r,f_cr,pa,pb)->(u,theta_f_next[2],theta_d_next[4],f_pr,df_pr,f_p) */
-static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
@@ -2973,7 +3073,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* hydraulic_2dof_tilt_cylinder_control:(theta_f[2],theta_d[4],f_pr_prev,df_pr_prev,x,dx,dx_r,f_cr,pa,pb)->(u,theta_f_next[2],theta_d_next[4],f_pr,df_pr,f_p) */
-static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
@@ -3120,11 +3220,11 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+13, *rr, *w00=w+208, *w01=w+221, *w04=w+234, *w05=w+247, *w06=w+260, *w07=w+266;
-  casadi_real *w08=w+272, *w09=w+275, w10, *w11=w+277, w12, w13, w14, *w15=w+279, *w16=w+285, *w17=w+291, *w18=w+294, *w19=w+297;
-  casadi_real *w20=w+299, *w21=w+303, *w22=w+307, *w23=w+317, *w24=w+321, *w25=w+325, *w26=w+327, *w27=w+329, *w28=w+331, *w29=w+334, *w30=w+343, *w31=w+345;
-  casadi_real *w32=w+347, *w33=w+349, *w34=w+351, *w35=w+353, *w36=w+359, *w37=w+365, *w38=w+443, *w39=w+521, *w40=w+534, *w41=w+540, w42, w43;
-  casadi_real w44, w45, *w46=w+618, *w48=w+624, w50, w51, w52, w53, w54, *w55=w+633, w56, w57;
+  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+13, *rr, *w00=w+167, *w01=w+180, *w04=w+193, *w05=w+206, *w06=w+219, *w07=w+225;
+  casadi_real *w08=w+231, *w09=w+234, w10, *w11=w+236, w12, w13, w14, *w15=w+238, *w16=w+244, *w17=w+250, *w18=w+253, *w19=w+256;
+  casadi_real *w20=w+258, *w21=w+262, *w22=w+266, *w23=w+276, *w24=w+280, *w25=w+284, *w26=w+286, *w27=w+288, *w28=w+290, *w29=w+293, *w30=w+302, *w31=w+304;
+  casadi_real *w32=w+306, *w33=w+308, *w34=w+310, *w35=w+312, *w36=w+318, *w37=w+324, *w38=w+402, *w39=w+480, *w40=w+493, *w41=w+499, w42, w43;
+  casadi_real w44, w45, *w46=w+577, *w48=w+583, w50, w51, w52, w53, w54, *w55=w+592, w56, w57;
   casadi_real w58;
   const casadi_real **arg1=arg+10, *cr, *cs, *ct, *ss, *wr00, *wr01, *wr02, *wr03, *wr04, *wr20, *wr21;
   const casadi_real *wr26, *wr31, *wr34, *wr47, *wr49, *wr55;
@@ -3413,7 +3513,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   res1[3]=(&w52);
   res1[4]=(&w43);
   res1[5]=0;
-  if (casadi_f20(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f22(arg1, res1, iw, w, 0)) return 1;
   if (res[0]) casadi_copy(w55, 2, res[0]+26);
   if (res[0]) casadi_copy(w21, 4, res[0]+28);
   if (res[0]) res[0][32] = w52;
@@ -3474,7 +3574,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   res1[3]=(&w57);
   res1[4]=(&w58);
   res1[5]=0;
-  if (casadi_f21(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f23(arg1, res1, iw, w, 0)) return 1;
   if (res[0]) casadi_copy(w33, 2, res[0]+34);
   if (res[0]) casadi_copy(w20, 4, res[0]+36);
   if (res[0]) res[0][40] = w57;
@@ -3619,110 +3719,30 @@ CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_controller_step_sparsity_o
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 23;
+  if (sz_arg) *sz_arg = 20;
   if (sz_res) *sz_res = 19;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 635;
+  if (sz_w) *sz_w = 594;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 23*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 20*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 19*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 635*sizeof(casadi_real);
-  return 0;
-}
-
-/* inverse_dynamics:(q[2],dq[2],ddq[2])->(tau[2]) */
-static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_int i;
-  casadi_real **res1=res+1, *rr, *w00=w+21, *w01=w+27, *w02=w+33, *w03=w+39, *w04=w+42, w05, *w06=w+44, w07, w08, *w09=w+46;
-  casadi_real w10, *w11=w+48, *w12=w+54, *w13=w+60, *w14=w+63, *w16=w+141;
-  const casadi_real **arg1=arg+3, *cs, *wr15;
-  casadi_clear(w00, 6);
-  casadi_clear(w01, 6);
-  casadi_clear(w02, 6);
-  casadi_copy(casadi_c0, 3, w03);
-  casadi_copy(arg[0], 2, w04);
-  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
-  casadi_copy(arg[1], 2, w06);
-  for (rr=(&w07), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
-  casadi_copy(arg[2], 2, w09);
-  for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w01;
-  arg1[1]=w02;
-  arg1[2]=w03;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w11;
-  res1[1]=w12;
-  res1[2]=w13;
-  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w03, cs=w11+3; cs!=w11+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w03;
-  arg1[1]=w11;
-  arg1[2]=w12;
-  arg1[3]=w13;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c1;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w00, 0);
-  casadi_clear(w01, 6);
-  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w07), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w11;
-  arg1[1]=w12;
-  arg1[2]=w13;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w02;
-  res1[1]=w16;
-  res1[2]=w03;
-  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w13, cs=w02+3; cs!=w02+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w13;
-  arg1[1]=w02;
-  arg1[2]=w16;
-  arg1[3]=w03;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c2;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w01, 0);
-  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w01;
-  arg1[1]=(&w05);
-  res1[0]=w02;
-  res1[1]=(&w07);
-  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w00, cs=w02; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w00;
-  arg1[1]=(&w05);
-  res1[0]=0;
-  res1[1]=(&w08);
-  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) res[0][0] = w08;
-  if (res[0]) res[0][1] = w07;
+  if (sz_w) *sz_w = 594*sizeof(casadi_real);
   return 0;
 }
 
 /* hydraulic_2dof_contact_force_estimate:(q[2],pa[2],pb[2])->(f[2]) */
-static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+164, *w01=w+166, *w02=w+168, *w03=w+178, w04, w05;
-  casadi_real w06, w07, w08, *w09=w+182, *w10=w+184, w11, *w12=w+186, *w13=w+188, *w14=w+190, *w15=w+194, *w16=w+198;
-  const casadi_real **arg1=arg+3, *cs, *ct, *ss;
+  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+12, *w01=w+14, *w02=w+16, *w03=w+26, w04, w05;
+  casadi_real w06, w07, w08, *w09=w+30, *w10=w+32, w11, *w12=w+34, *w13=w+40, *w14=w+43, *w15=w+46, *w17=w+124, *w18=w+130;
+  casadi_real *w19=w+136, *w20=w+140, *w21=w+144;
+  const casadi_real **arg1=arg+3, *cs, *ct, *ss, *wr16;
   casadi_clear(w00, 2);
   casadi_copy(arg[0], 2, w01);
   arg1[0]=w01;
@@ -3782,22 +3802,54 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
   rr=w10;
   *rr++ = w04;
   *rr++ = w05;
-  casadi_clear(w09, 2);
-  casadi_clear(w12, 2);
-  arg1[0]=w01;
-  arg1[1]=w09;
-  arg1[2]=w12;
+  casadi_clear(w12, 6);
+  casadi_copy(casadi_c0, 3, w13);
+  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w13;
+  arg1[1]=(&w04);
+  res1[0]=w14;
+  if (casadi_f19(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=w14;
+  res1[0]=w15;
+  if (casadi_f20(arg1, res1, iw, w, 0)) return 1;
+  wr16 = casadi_c1;
+  casadi_mtimes_dense(w15, 6, 13, wr16, 1, w12, 0);
+  casadi_clear(w17, 6);
+  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w14;
+  arg1[1]=(&w04);
   res1[0]=w13;
-  if (casadi_f23(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w10, cs=w13; i<2; ++i) (*rr++) -= (*cs++);
+  if (casadi_f21(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=w13;
+  res1[0]=w15;
+  if (casadi_f20(arg1, res1, iw, w, 0)) return 1;
+  wr16 = casadi_c2;
+  casadi_mtimes_dense(w15, 6, 13, wr16, 1, w17, 0);
+  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
+  arg1[0]=w17;
+  arg1[1]=(&w04);
+  res1[0]=w18;
+  res1[1]=(&w05);
+  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
+  for (i=0, rr=w12, cs=w18; i<6; ++i) (*rr++) += (*cs++);
+  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
+  arg1[0]=w12;
+  arg1[1]=(&w04);
+  res1[0]=0;
+  res1[1]=(&w07);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  rr=w01;
+  *rr++ = w07;
+  *rr++ = w05;
+  for (i=0, rr=w10, cs=w01; i<2; ++i) (*rr++) -= (*cs++);
   casadi_mtimes_dense(w03, 2, 2, w10, 1, w00, 0);
-  casadi_copy(casadi_c3, 4, w14);
-  casadi_clear(w15, 4);
-  for (i=0, rr=w16, cs=w03; i<2; ++i) for (j=0; j<2; ++j) rr[i+j*2] = *cs++;
-  casadi_mtimes_dense(w03, 2, 2, w16, 2, w15, 0);
-  for (i=0, rr=w14, cs=w15; i<4; ++i) (*rr++) += (*cs++);
+  casadi_copy(casadi_c3, 4, w19);
+  casadi_clear(w20, 4);
+  for (i=0, rr=w21, cs=w03; i<2; ++i) for (j=0; j<2; ++j) rr[i+j*2] = *cs++;
+  casadi_mtimes_dense(w03, 2, 2, w21, 2, w20, 0);
+  for (i=0, rr=w19, cs=w20; i<4; ++i) (*rr++) += (*cs++);
   rr = w00;
-  ss = w14;
+  ss = w19;
   qr_v = w;
   qr_r = w+3;
   qr_beta = w+6;
@@ -3810,7 +3862,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f22(arg, res, iw, w, mem);
+  return casadi_f24(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_contact_force_estimate_checkout(void) {
@@ -3876,19 +3928,19 @@ CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_contact_force_estimate_spa
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_contact_force_estimate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 13;
-  if (sz_res) *sz_res = 5;
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 202;
+  if (sz_w) *sz_w = 148;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 13*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 202*sizeof(casadi_real);
+  if (sz_w) *sz_w = 148*sizeof(casadi_real);
   return 0;
 }
 

@@ -449,10 +449,10 @@ const casadi_int* serial_6dof_contact_force_estimate_sparsity_in(casadi_int i);
 const casadi_int* serial_6dof_contact_force_estimate_sparsity_out(casadi_int i);
 int serial_6dof_contact_force_estimate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int serial_6dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define serial_6dof_contact_force_estimate_SZ_ARG 13
-#define serial_6dof_contact_force_estimate_SZ_RES 5
+#define serial_6dof_contact_force_estimate_SZ_ARG 9
+#define serial_6dof_contact_force_estimate_SZ_RES 3
 #define serial_6dof_contact_force_estimate_SZ_IW 4
-#define serial_6dof_contact_force_estimate_SZ_W 332
+#define serial_6dof_contact_force_estimate_SZ_W 304
 void serial_6dof_casadi_version(int* major, int* minor, int* patch);
 int serial_6dof_casadi_int_size(void);
 int serial_6dof_casadi_real_size(void);

@@ -91,7 +91,8 @@ def test_table_I_numbers(reference_report):
 
 def test_reference_spec_all_hold(reference_report):
     assert reference_report.ok, [i.name for i in reference_report.failures]
-    assert not reference_report.warnings
+    # the rig filters its pressure-based force estimate: flagged as beyond the paper, nothing else
+    assert [w.name for w in reference_report.warnings] == ["force_filter"]
     names = [i.name for i in reference_report.items]
     for required in ("theorem_1", "lemma_5", "lemma_6", "theorem_2", "passivity",
                      "virtual_stability", "projection"):

@@ -87,12 +87,10 @@ def build_graph(objects, joints, contact_object: str | None, contact_frame: str 
         edge(f"B_{jt.name}", jt.child, c, jt.child)                    # the child object's frame
     if contact_object is not None:
         edge(contact_frame, contact_frame, contact_object, ENVIRONMENT)
-    order = [BASE] + [chain_name(j.name) for j in joints] + [o.name for o in objects] + [ENVIRONMENT]
-    # tree order: base, then chain/object alternating outward
+    # tree order: base, then open chain and object alternating outward, then the environment
     tree = [BASE]
     for jt in joints:
         tree += [chain_name(jt.name), jt.child]
-    if contact_object is not None:
-        tree.append(ENVIRONMENT)
-    nodes.sort(key=lambda n: tree.index(n.name) if n.name in tree else len(tree) + order.index(n.name))
+    tree.append(ENVIRONMENT)
+    nodes.sort(key=lambda n: tree.index(n.name))
     return Graph(nodes, vcps)

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import SpecError
 from .adaptation import projection_update
-from .hydraulics import actuator_control_function, friction_bounds, lever, piston_position, theta_d_nominal
+from .hydraulics import actuator_control_function, lever, piston_position, theta_d_nominal
 from .impedance import gains
 
 AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
@@ -103,7 +103,6 @@ class Controller:
         self.m = len(self.axes)
         self.Ts = spec.sample_time
         self.Lambda_f, self.Lambda_chi = gains(spec.impedance)
-        self.f_d_nominal = np.array(spec.impedance.f_d)
         self.layout = state_layout(model)
         self.fk, self.jac = model.frame_functions(spec.contact.frame)
         self.cylinders = {j.name: actuator_control_function(f"{model.name}_{j.actuator.name}",
@@ -156,7 +155,7 @@ class Controller:
                 k += 1
             else:
                 tau_act.append(ca.MX(0))
-        tau_g = self.model.recursion.inverse_dynamics()(q, ca.MX.zeros(self.n), ca.MX.zeros(self.n))
+        tau_g = self.model.recursion.gravity_torques(q)
         J = self.task_jacobian(q)
         lam = self.model.spec.control.jacobian_damping
         f = ca.solve(ca.mtimes(J, J.T) + lam ** 2 * ca.DM.eye(self.m), ca.mtimes(J, ca.vertcat(*tau_act) - tau_g))
@@ -207,7 +206,7 @@ class Controller:
         V, _, g = rec.forward_pass(q, dq, dq, ca.MX.zeros(n))
         Vr, dVr, _ = rec.forward_pass(q, dq, dq_r, ddq_r)
         # local control of every object
-        Fstar, theta_next = {}, []
+        Fstar = {}
         for o in model.objects:
             c = spec.control.for_object(o.name)
             th = x[lay.theta[o.name]]

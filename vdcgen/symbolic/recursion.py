@@ -57,22 +57,38 @@ def joint_backward_function(jt) -> ca.Function:
                        ["BF", "q"], ["PF", "tau"])
 
 
+def joint_gravity_function(jt) -> ca.Function:
+    """Bg = Rᵀ Pg: gravity in the child object's frame."""
+    Pg, q = ca.SX.sym("Pg", 3), ca.SX.sym("q")
+    R, _ = joint_motion(jt, q)
+    return ca.Function(f"{jt.name}_gravity", [Pg, q], [ca.mtimes(R.T, Pg)], ["Pg", "q"], ["Bg"])
+
+
+def gravity_regressor_function() -> ca.Function:
+    """Y_A(0, 0, 0, g): the derived regressor at rest, so Y θ = G_A (P-17 with V = 0)."""
+    g = ca.SX.sym("g", 3)
+    z3, z6 = ca.SX.zeros(3), ca.SX.zeros(6)
+    return ca.Function("gravity_regressor", [g], [rigid_body.regressor_function()(z3, z6, z6, g)], ["g"], ["Y"])
+
+
 class Recursion:
     """The per-subsystem functions of one model, and their compositions."""
 
     def __init__(self, objects, joints, gravity):
         self.objects, self.joints = objects, joints
-        self.gravity = np.asarray(gravity, dtype=float)
+        self.gravity_vector = np.asarray(gravity, dtype=float)
         self.forward = {j.name: joint_forward_function(j) for j in joints}
         self.backward = {j.name: joint_backward_function(j) for j in joints}
         self.regressor = rigid_body.regressor_function()
+        self.gravity = {j.name: joint_gravity_function(j) for j in joints}
+        self.gravity_regressor = gravity_regressor_function()
         self.n = len(joints)
 
     def forward_pass(self, q, dq, dq_r, ddq_r):
         """Required velocities, their derivatives and gravity in every object frame (MX)."""
         V = {BASE: ca.MX.zeros(6)}
         dV = {BASE: ca.MX.zeros(6)}
-        g = {BASE: ca.MX(ca.DM(self.gravity))}
+        g = {BASE: ca.MX(ca.DM(self.gravity_vector))}
         for j in self.joints:
             BV, BdV, Bg = self.forward[j.name](V[j.parent], dV[j.parent], g[j.parent],
                                                q[j.index], dq[j.index], dq_r[j.index], ddq_r[j.index])
@@ -92,6 +108,14 @@ class Recursion:
             if j.parent != BASE:
                 F[j.parent] = F[j.parent] + PF
         return F, ca.vertcat(*tau)
+
+    def gravity_torques(self, q):
+        """τ_g(q): the backward recursion (P-18) of G_A alone, with gravity carried outwards (MX)."""
+        g = {BASE: ca.MX(ca.DM(self.gravity_vector))}
+        for j in self.joints:
+            g[j.child] = self.gravity[j.name](g[j.parent], q[j.index])
+        Fstar = {o.name: ca.mtimes(self.gravity_regressor(g[o.name]), ca.DM(o.theta)) for o in self.objects}
+        return self.backward_pass(q, Fstar)[1]
 
     def inverse_dynamics(self) -> ca.Function:
         """τ(q, q̇, q̈) by the VDC recursion with V_r = V and θ̂ = θ."""
