@@ -270,7 +270,7 @@ const casadi_int* crane_3dof_controller_step_sparsity_out(casadi_int i);
 int crane_3dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int crane_3dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define crane_3dof_controller_step_SZ_ARG 20
-#define crane_3dof_controller_step_SZ_RES 19
+#define crane_3dof_controller_step_SZ_RES 20
 #define crane_3dof_controller_step_SZ_IW 0
 #define crane_3dof_controller_step_SZ_W 721
 int crane_3dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -304,9 +304,9 @@ extern "C" {
 
 /* Workspace large enough for every function in this file. */
 #define CRANE_3DOF_WS_ARG 20
-#define CRANE_3DOF_WS_RES 19
+#define CRANE_3DOF_WS_RES 20
 #define CRANE_3DOF_WS_IW 1
-#define CRANE_3DOF_WS_W 875
+#define CRANE_3DOF_WS_W 882
 typedef struct {
   const casadi_real* arg[CRANE_3DOF_WS_ARG];
   casadi_real* res[CRANE_3DOF_WS_RES];
@@ -455,6 +455,7 @@ typedef struct {
   casadi_real vcp_required_force[18];  /* 6x3, N | N m (6 x n: at B_j) */
   casadi_real chi[2];  /* 2, m */
   casadi_real dchi[2];  /* 2, m/s */
+  casadi_real actuator_vpf[3];  /* 3, W: (dx_r - dx)(f_pr - f_p) per cylinder */
 } crane_3dof_controller_step_out;
 int crane_3dof_controller_step_eval(const crane_3dof_controller_step_in* in, crane_3dof_controller_step_out* out, crane_3dof_workspace* ws);
 

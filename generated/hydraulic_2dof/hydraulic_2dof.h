@@ -216,7 +216,7 @@ const casadi_int* hydraulic_2dof_controller_step_sparsity_out(casadi_int i);
 int hydraulic_2dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hydraulic_2dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define hydraulic_2dof_controller_step_SZ_ARG 20
-#define hydraulic_2dof_controller_step_SZ_RES 19
+#define hydraulic_2dof_controller_step_SZ_RES 20
 #define hydraulic_2dof_controller_step_SZ_IW 0
 #define hydraulic_2dof_controller_step_SZ_W 594
 int hydraulic_2dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -250,9 +250,9 @@ extern "C" {
 
 /* Workspace large enough for every function in this file. */
 #define HYDRAULIC_2DOF_WS_ARG 20
-#define HYDRAULIC_2DOF_WS_RES 19
+#define HYDRAULIC_2DOF_WS_RES 20
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 720
+#define HYDRAULIC_2DOF_WS_W 726
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];
@@ -377,6 +377,7 @@ typedef struct {
   casadi_real vcp_required_force[12];  /* 6x2, N | N m (6 x n: at B_j) */
   casadi_real chi[2];  /* 2, m */
   casadi_real dchi[2];  /* 2, m/s */
+  casadi_real actuator_vpf[2];  /* 2, W: (dx_r - dx)(f_pr - f_p) per cylinder */
 } hydraulic_2dof_controller_step_out;
 int hydraulic_2dof_controller_step_eval(const hydraulic_2dof_controller_step_in* in, hydraulic_2dof_controller_step_out* out, hydraulic_2dof_workspace* ws);
 

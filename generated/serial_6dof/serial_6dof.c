@@ -11945,11 +11945,11 @@ static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* serial_6dof_controller_step:(state[105],chi_d[3],dchi_d[3],ddchi_d[3],f_d[3],q[6],dq[6],pa,pb,f_contact[3])->(state_next[105],u[6],tau_r[6],dq_r[6],dchi_r[3],f_contact_used[3],f_cr,f_pr,p_G,vcp_velocity_error[6x6],vcp_required_force[6x6],chi[3],dchi[3]) */
+/* serial_6dof_controller_step:(state[105],chi_d[3],dchi_d[3],ddchi_d[3],f_d[3],q[6],dq[6],pa,pb,f_contact[3])->(state_next[105],u[6],tau_r[6],dq_r[6],dchi_r[3],f_contact_used[3],f_cr,f_pr,p_G,vcp_velocity_error[6x6],vcp_required_force[6x6],chi[3],dchi[3],actuator_vpf) */
 static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+13, *rr, *w00=w+147, *w01=w+160, *w04=w+173, *w05=w+186, *w06=w+199, *w07=w+205;
+  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+14, *rr, *w00=w+147, *w01=w+160, *w04=w+173, *w05=w+186, *w06=w+199, *w07=w+205;
   casadi_real *w08=w+211, *w09=w+214, w10, *w11=w+220, w12, w13, w14, *w15=w+226, *w16=w+232, *w17=w+238, *w18=w+241, *w19=w+244;
   casadi_real *w20=w+250, *w22=w+268, *w23=w+300, *w24=w+314, *w25=w+328, *w26=w+331, *w27=w+334, *w28=w+343, *w29=w+346, *w30=w+349, *w31=w+358, *w32=w+361;
   casadi_real *w33=w+364, *w34=w+367, *w35=w+376, *w36=w+382, *w38=w+385, *w39=w+391, *w40=w+397, *w41=w+475, *w42=w+553, *w43=w+566, *w44=w+572, *w45=w+578;
@@ -12498,11 +12498,11 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   w66 = 0.;
   if (res[6]) res[6][0] = w66;
   if (res[7]) res[7][0] = w66;
-  w66 = 0.;
+  w69 = 0.;
   for (i=0, rr=w26, cs=w36; i<3; ++i) (*rr++) -= (*cs++);
   for (i=0, rr=w31, cs=w32; i<3; ++i) (*rr++) -= (*cs++);
-  casadi_mtimes_dense(w26, 1, 3, w31, 1, (&w66), 0);
-  if (res[8]) res[8][0] = w66;
+  casadi_mtimes_dense(w26, 1, 3, w31, 1, (&w69), 0);
+  if (res[8]) res[8][0] = w69;
   for (i=0, rr=w38, cs=w15; i<6; ++i) (*rr++) -= (*cs++);
   casadi_copy(w38, 6, res[9]);
   for (i=0, rr=w16, cs=w07; i<6; ++i) (*rr++) -= (*cs++);
@@ -12523,6 +12523,7 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (res[10]) casadi_copy(w49, 6, res[10]+30);
   casadi_copy(w29, 3, res[11]);
   casadi_copy(w36, 3, res[12]);
+  if (res[13]) res[13][0] = w66;
   return 0;
 }
 
@@ -12547,7 +12548,7 @@ CASADI_SYMBOL_EXPORT void serial_6dof_controller_step_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int serial_6dof_controller_step_n_in(void) { return 10;}
 
-CASADI_SYMBOL_EXPORT casadi_int serial_6dof_controller_step_n_out(void) { return 13;}
+CASADI_SYMBOL_EXPORT casadi_int serial_6dof_controller_step_n_out(void) { return 14;}
 
 CASADI_SYMBOL_EXPORT casadi_real serial_6dof_controller_step_default_in(casadi_int i) {
   (void)i;
@@ -12589,6 +12590,7 @@ CASADI_SYMBOL_EXPORT const char* serial_6dof_controller_step_name_out(casadi_int
     case 10: return "vcp_required_force";
     case 11: return "chi";
     case 12: return "dchi";
+    case 13: return "actuator_vpf";
     default: return 0;
   }
 }
@@ -12626,6 +12628,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* serial_6dof_controller_step_sparsity_out(
     case 10: return casadi_s3;
     case 11: return casadi_s1;
     case 12: return casadi_s1;
+    case 13: return casadi_s16;
     default: return 0;
   }
 }
@@ -12633,7 +12636,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* serial_6dof_controller_step_sparsity_out(
 CASADI_SYMBOL_EXPORT int serial_6dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
   if (sz_arg) *sz_arg = 17;
-  if (sz_res) *sz_res = 16;
+  if (sz_res) *sz_res = 17;
   if (sz_iw) *sz_iw = 4;
   if (sz_w) *sz_w = 1086;
   return 0;
@@ -12642,7 +12645,7 @@ CASADI_SYMBOL_EXPORT int serial_6dof_controller_step_work(casadi_int *sz_arg, ca
 CASADI_SYMBOL_EXPORT int serial_6dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
   if (sz_arg) *sz_arg = 17*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 16*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 17*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 4*sizeof(casadi_int);
   if (sz_w) *sz_w = 1086*sizeof(casadi_real);
   return 0;
@@ -13481,6 +13484,7 @@ int serial_6dof_controller_step_eval(const serial_6dof_controller_step_in* in, s
   ws->res[10] = out->vcp_required_force;
   ws->res[11] = out->chi;
   ws->res[12] = out->dchi;
+  ws->res[13] = out->actuator_vpf;
   return serial_6dof_controller_step(ws->arg, ws->res, ws->iw, ws->w, 0);
 }
 

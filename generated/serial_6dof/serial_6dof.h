@@ -432,7 +432,7 @@ const casadi_int* serial_6dof_controller_step_sparsity_out(casadi_int i);
 int serial_6dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int serial_6dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define serial_6dof_controller_step_SZ_ARG 17
-#define serial_6dof_controller_step_SZ_RES 16
+#define serial_6dof_controller_step_SZ_RES 17
 #define serial_6dof_controller_step_SZ_IW 4
 #define serial_6dof_controller_step_SZ_W 1086
 int serial_6dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -466,7 +466,7 @@ extern "C" {
 
 /* Workspace large enough for every function in this file. */
 #define SERIAL_6DOF_WS_ARG 17
-#define SERIAL_6DOF_WS_RES 16
+#define SERIAL_6DOF_WS_RES 17
 #define SERIAL_6DOF_WS_IW 4
 #define SERIAL_6DOF_WS_W 1249
 typedef struct {
@@ -689,6 +689,7 @@ typedef struct {
   casadi_real vcp_required_force[36];  /* 6x6, N | N m (6 x n: at B_j) */
   casadi_real chi[3];  /* 3, m */
   casadi_real dchi[3];  /* 3, m/s */
+  casadi_real actuator_vpf[1];  /* 1, W: (dx_r - dx)(f_pr - f_p) per cylinder */
 } serial_6dof_controller_step_out;
 int serial_6dof_controller_step_eval(const serial_6dof_controller_step_in* in, serial_6dof_controller_step_out* out, serial_6dof_workspace* ws);
 

@@ -102,6 +102,7 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
             F[pm.parents[i]] = F[pm.parents[i]] + data.liMi[i].act(pin.Force(F[i])).vector
     # actuators (equations.md §4, §5)
     u = np.zeros(n)
+    vpf = []
     for k, j in enumerate(model.joints):
         a = j.actuator
         if a.type != "hydraulic_cylinder":
@@ -131,10 +132,12 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
         den = (v.cp1 * nu(h.p_supply - pa[k]) / ha + v.cn2 * nu(pb[k] - h.p_return) / hb if uf >= 0 else
                v.cp2 * nu(h.p_supply - pb[k]) / hb + v.cn1 * nu(pa[k] - h.p_return) / ha)
         u[j.index] = np.clip(uf / den, -1, 1)
+        vpf.append((dx_r - dx) * (f_pr - f_p))        # actuator VPF with its link (§5)
         theta_next[sl] = np.concatenate([th_f_n, th_d_n, [f_pr, dfpr]])
     theta_next[lay.dq_r_prev], theta_next[lay.ddq_r_filt] = dq_r, ddq_r
     theta_next[lay.q_prev], theta_next[lay.dq_filt], theta_next[lay.f_filt] = q, dq, Gf
-    return {"state_next": theta_next, "u": u, "tau_r": tau_r, "dq_r": dq_r, "dchi_r": dchi_r, "f_contact_used": Gf}
+    return {"state_next": theta_next, "u": u, "tau_r": tau_r, "dq_r": dq_r, "dchi_r": dchi_r, "f_contact_used": Gf,
+            "actuator_vpf": np.array(vpf)}
 
 
 def _position(g, theta):

@@ -86,7 +86,8 @@ def function_set(model: Model) -> list[EmittedFunction]:
             "f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5)",
             ("see manifest state_layout", "m", "m/s", "m/s^2", "N", q_u, dq_u, "Pa", "Pa", "N"),
             ("see manifest state_layout", u_units, tau_u, dq_u, "m/s", "N", "N", "N", "W",
-             "m/s | rad/s (6 x n: at B_j)", "N | N m (6 x n: at B_j)", "m", "m/s")))
+             "m/s | rad/s (6 x n: at B_j)", "N | N m (6 x n: at B_j)", "m", "m/s",
+             "W: (dx_r - dx)(f_pr - f_p) per cylinder")))
         out.append(EmittedFunction(
             "contact_force_estimate", _renamed(ctl.contact_force_estimate_function(),
                                                p + "contact_force_estimate"),

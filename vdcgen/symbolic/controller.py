@@ -226,7 +226,7 @@ class Controller:
         F_G = ca.vertcat(f_obj, ca.cross(rG, f_obj))
         F_r, tau_r = rec.backward_pass(q, Fstar, {self.G_obj: F_G})                        # (P-26)
         # actuators
-        u, f_cr_all, f_pr_all, cyl_next = [], [], [], {}
+        u, f_cr_all, f_pr_all, actuator_vpf, cyl_next = [], [], [], [], {}
         k = 0
         for j in model.joints:
             if j.name in lay.cylinder:
@@ -234,8 +234,10 @@ class Controller:
                 f_cr = tau_r[j.index] / Jx                                                  # f_cr = τ_r / J_x
                 sl = lay.cylinder[j.name]
                 st = x[sl]
-                uj, thf, thd, fpr, dfpr, _ = self.cylinders[j.name](
-                    st[0:2], st[2:6], st[6], st[7], xp, Jx * dq[j.index], Jx * dq_r[j.index], f_cr, pa[k], pb[k])
+                dx, dx_r = Jx * dq[j.index], Jx * dq_r[j.index]                            # ẋ = J_x q̇
+                uj, thf, thd, fpr, dfpr, f_p = self.cylinders[j.name](
+                    st[0:2], st[2:6], st[6], st[7], xp, dx, dx_r, f_cr, pa[k], pb[k])
+                actuator_vpf.append((dx_r - dx) * (fpr - f_p))                              # equations.md §5
                 cyl_next[j.name] = ca.vertcat(thf, thd, fpr, dfpr)
                 u.append(uj)
                 f_cr_all.append(f_cr)
@@ -262,9 +264,9 @@ class Controller:
         zero = ca.MX.zeros(1)
         outs = [x_next, ca.vertcat(*u), tau_r, dq_r, dchi_r, Gf,
                 ca.vertcat(*f_cr_all) if f_cr_all else zero, ca.vertcat(*f_pr_all) if f_pr_all else zero,
-                p_G, vcp_err, vcp_F, chi, dchi]
+                p_G, vcp_err, vcp_F, chi, dchi, ca.vertcat(*actuator_vpf) if actuator_vpf else zero]
         names_out = ["state_next", "u", "tau_r", "dq_r", "dchi_r", "f_contact_used", "f_cr", "f_pr",
-                     "p_G", "vcp_velocity_error", "vcp_required_force", "chi", "dchi"]
+                     "p_G", "vcp_velocity_error", "vcp_required_force", "chi", "dchi", "actuator_vpf"]
         return ca.Function(f"{model.name}_controller_step",
                            [x, chi_d, dchi_d, ddchi_d, f_d, q, dq_meas, pa, pb, f_meas], outs,
                            ["state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb", "f_contact"],
