@@ -102,7 +102,7 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
             F[pm.parents[i]] = F[pm.parents[i]] + data.liMi[i].act(pin.Force(F[i])).vector
     # actuators (equations.md §4, §5)
     u = np.zeros(n)
-    vpf = []
+    vpf, vpf_scale = [], []
     for k, j in enumerate(model.joints):
         a = j.actuator
         if a.type != "hydraulic_cylinder":
@@ -133,11 +133,12 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
                v.cp2 * nu(h.p_supply - pb[k]) / hb + v.cn1 * nu(pa[k] - h.p_return) / ha)
         u[j.index] = np.clip(uf / den, -1, 1)
         vpf.append((dx_r - dx) * (f_pr - f_p))        # actuator VPF with its link (§5)
+        vpf_scale.append((abs(dx_r) + abs(dx)) * (abs(f_pr) + abs(f_p)))   # a product of differences
         theta_next[sl] = np.concatenate([th_f_n, th_d_n, [f_pr, dfpr]])
     theta_next[lay.dq_r_prev], theta_next[lay.ddq_r_filt] = dq_r, ddq_r
     theta_next[lay.q_prev], theta_next[lay.dq_filt], theta_next[lay.f_filt] = q, dq, Gf
     return {"state_next": theta_next, "u": u, "tau_r": tau_r, "dq_r": dq_r, "dchi_r": dchi_r, "f_contact_used": Gf,
-            "actuator_vpf": np.array(vpf)}
+            "actuator_vpf": np.array(vpf), "scale:actuator_vpf": np.array(vpf_scale)}
 
 
 def _position(g, theta):
@@ -192,9 +193,12 @@ def test_compiled_step_equals_numpy_reference(force, tmp_path):
                    args["pb"], args["f_meas"])
         saturated.append(np.abs(ref["u"]) >= 1.0)
         for key, r in ref.items():
+            if key.startswith("scale:"):
+                continue
             got = np.asarray(out[names.index(key)], float).ravel()
             # each entry on its own scale (θ̂_d holds 1/β ≈ 1e-9 next to forces of 1e4 N)
             scale = np.maximum(np.abs(r), np.abs(x0) if key == "state_next" else 0.0) + 1e-12 * np.max(np.abs(r))
+            scale = np.maximum(scale, ref.get(f"scale:{key}", 0.0))
             err = np.max(np.abs(got - r) / scale)
             worst[key] = max(worst.get(key, 0.0), err)
     assert np.mean(saturated) < 0.5, "valve commands mostly saturated: the comparison would prove little"
