@@ -144,3 +144,23 @@ def test_redundant_crane_required_joint_velocity():
         J_pinv = Winv @ J.T @ np.linalg.inv(J @ Winv @ J.T)
         null = (np.eye(3) - J_pinv @ J) @ (r.null_space_gain * Winv @ (np.array(r.posture) - q))
         assert np.allclose(dq_r, J_pinv @ dchi_r + null, rtol=1e-9, atol=1e-12)
+
+
+def test_piston_sensors_give_the_same_step_as_joint_angles():
+    """joint_sensors: pistons — feeding x(θ) and ẋ = J_x θ̇ (vdcgen.plant's geometry) reproduces the step."""
+    from vdcgen.plant.cylinder import Linkage, lever, piston_position
+    angles = _rig()
+    pistons = _rig(**{"  jacobian_damping: 1.0e-3": "  jacobian_damping: 1.0e-3\n  joint_sensors: pistons"})
+    f_a, f_p = Controller(angles).step_function(), Controller(pistons).step_function()
+    links = [Linkage.from_geometry(j.actuator.geometry) for j in angles.joints]
+    rng = np.random.default_rng(16)
+    for _ in range(50):
+        q = rng.uniform([j.lower for j in angles.joints], [j.upper for j in angles.joints])
+        dq = 0.2 * rng.normal(size=2)
+        x = np.array([float(piston_position(k, q[i])) for i, k in enumerate(links)])
+        dx = np.array([float(lever(k, q[i])) for i, k in enumerate(links)]) * dq
+        common = (initial_state(angles), [2.0, -0.6], np.zeros(2), np.zeros(2), np.zeros(2))
+        tail = (np.full(2, 8e6), np.full(2, 3e6), np.zeros(2))
+        out_a, out_p = f_a(*common, q, dq, *tail), f_p(*common, x, dx, *tail)
+        for a, b in zip(out_a, out_p):
+            assert np.allclose(np.array(a), np.array(b), rtol=1e-9, atol=1e-9)

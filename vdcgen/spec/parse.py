@@ -488,7 +488,7 @@ def _redundancy(n: Node, n_joints: int) -> S.Redundancy:
 
 def _control(n: Node, subsystems, n_joints: int) -> S.Control:
     n.mapping(["default", "objects", "theta_bounds", "derivative", "filter_cutoff",
-               "jacobian_damping", "joint_velocity", "redundancy"])
+               "jacobian_damping", "joint_velocity", "joint_sensors", "redundancy"])
     default = _object_control(n.get("default", {}), None)
     objects = []
     on = n.get("objects", {})
@@ -504,4 +504,5 @@ def _control(n: Node, subsystems, n_joints: int) -> S.Control:
                      filter_cutoff=n.get("filter_cutoff", 20.0).number(positive=True, unit="Hz"),
                      jacobian_damping=n.get("jacobian_damping", 1e-3).number(nonnegative=True),
                      joint_velocity=n.get("joint_velocity", "measured").string(["measured", "estimated"]),
+                     joint_sensors=n.get("joint_sensors", "angles").string(["angles", "pistons"]),
                      redundancy=_redundancy(n.get("redundancy"), n_joints) if n.has("redundancy") else None)

@@ -186,6 +186,7 @@ class Control:
     filter_cutoff: float = 20.0        # Hz, filtered derivative of V_r
     jacobian_damping: float = 1e-3     # damped inverse of J near singular poses
     joint_velocity: str = "measured"   # measured | estimated
+    joint_sensors: str = "angles"      # angles | pistons (q, q̇ inputs carry x, ẋ of cylinder joints)
     redundancy: Redundancy | None = None
 
     def for_object(self, name: str) -> ObjectControl:

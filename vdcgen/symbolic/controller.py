@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import SpecError
 from .adaptation import projection_update
-from .hydraulics import actuator_control_function, lever, piston_position, theta_d_nominal
+from .hydraulics import actuator_control_function, joint_angle, lever, piston_position, theta_d_nominal
 from .impedance import gains
 
 AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
@@ -140,6 +140,24 @@ class Controller:
             return None, None
         return piston_position(a.geometry, j.type, q[j.index]), lever(a.geometry, j.type, q[j.index])
 
+    def joint_measurements(self, q_in, dq_in):
+        """Joint angles and rates from the sensors: as given, or from piston x, ẋ (θ̇ = ẋ / J_x)."""
+        if self.model.spec.control.joint_sensors == "angles":
+            return q_in, dq_in
+        q, dq = [], []
+        for j in self.model.joints:
+            a = j.actuator
+            if a is None or a.type != "hydraulic_cylinder" or j.type == "prismatic":
+                q.append(q_in[j.index])
+                dq.append(dq_in[j.index])
+                continue
+            g = a.geometry
+            mid = 0.5 * (j.lower + j.upper)
+            theta = joint_angle(g, j.type, q_in[j.index], float(np.sign(np.sin(g.offset + g.sign * mid))))
+            q.append(theta)
+            dq.append(dq_in[j.index] / lever(g, j.type, theta))
+        return ca.vertcat(*q), ca.vertcat(*dq)
+
     def contact_force_estimate_function(self) -> ca.Function:
         """Gf from chamber pressures with gravity removed: τ_act − τ_g(q) = Jᵀ Gf (as in the paper)."""
         q = ca.MX.sym("q", self.n)
@@ -169,7 +187,8 @@ class Controller:
         x = ca.MX.sym("state", lay.size)
         chi_d, dchi_d, ddchi_d = ca.MX.sym("chi_d", m), ca.MX.sym("dchi_d", m), ca.MX.sym("ddchi_d", m)
         f_d = ca.MX.sym("f_d", m)
-        q, dq_meas = ca.MX.sym("q", n), ca.MX.sym("dq", n)
+        q_in, dq_in = ca.MX.sym("q", n), ca.MX.sym("dq", n)
+        q, dq_meas = self.joint_measurements(q_in, dq_in)
         pa, pb = ca.MX.sym("pa", ncyl), ca.MX.sym("pb", ncyl)
         f_meas = ca.MX.sym("f_contact", m)
         spec = model.spec
@@ -268,6 +287,6 @@ class Controller:
         names_out = ["state_next", "u", "tau_r", "dq_r", "dchi_r", "f_contact_used", "f_cr", "f_pr",
                      "p_G", "vcp_velocity_error", "vcp_required_force", "chi", "dchi", "actuator_vpf"]
         return ca.Function(f"{model.name}_controller_step",
-                           [x, chi_d, dchi_d, ddchi_d, f_d, q, dq_meas, pa, pb, f_meas], outs,
+                           [x, chi_d, dchi_d, ddchi_d, f_d, q_in, dq_in, pa, pb, f_meas], outs,
                            ["state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb", "f_contact"],
                            names_out)

@@ -35,6 +35,19 @@ def lever(geometry, joint_type: str, angle):
     return g.sign * (-g.L1 * g.L11 * ca.sin(q)) / (piston_position(g, joint_type, angle) + g.x0)
 
 
+def joint_angle(geometry, joint_type: str, x, q_sign: float = 1.0):
+    """θ(x), the inverse of piston_position: cos q = ((x + x0)² − L1² − L11²) / (2 L1 L11).
+
+    q_sign is the sign of sin q over the joint range (the validator keeps |sin q| away from 0,
+    so the branch of acos is fixed there)."""
+    if joint_type == "prismatic" or geometry is None:
+        return x
+    g = geometry
+    c = ((x + g.x0) ** 2 - g.L1 ** 2 - g.L11 ** 2) / (2 * g.L1 * g.L11)
+    q = q_sign * ca.acos(ca.fmin(ca.fmax(c, -1.0), 1.0))
+    return (q - g.offset) / g.sign
+
+
 def _nu(dp):
     """ν(Δp) = sqrt(Δp), guarded below by DP_MIN so the inversion never divides by zero."""
     return ca.sqrt(ca.fmax(dp, DP_MIN))
