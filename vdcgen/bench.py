@@ -4,6 +4,12 @@ C times come from a C loop (vdcgen.harness.time_in_c), so Python overhead does n
 Pinocchio's RNEA is timed through its Python binding; that time includes the binding's call
 overhead, so the ratio is an upper bound on how fast the C is relative to Pinocchio's C++.
 Writes bench/results.json and prints a table.
+
+After the per-spec table comes the scaling benchmark (vdcgen/scaling.py, docs/benchmarks.md):
+random non-planar chains of N = 2 ... 32 DOF, VDC against pinocchio.rnea and a Lagrangian closed
+form, stored under "scaling" in bench/results.json, plotted in bench/scaling.png.
+Options: --no-scaling, --scaling-only (the other part's stored results are kept), --ns N ...,
+--lagrangian-budget SECONDS.
 """
 from __future__ import annotations
 
@@ -63,13 +69,7 @@ def bench_spec(path: str) -> dict:
             "ratio_regressor_to_rnea": reg_ns / pin_ns}
 
 
-def main() -> int:
-    rows = []
-    for p in SPECS:
-        print(f"benchmarking {p} ...", flush=True)
-        rows.append(bench_spec(p))
-    Path("bench").mkdir(exist_ok=True)
-    Path("bench/results.json").write_text(json.dumps({"note": __doc__.strip(), "results": rows}, indent=2) + "\n")
+def _per_spec_table(rows) -> None:
     hdr = f"{'spec':<16}{'codegen s':>10}{'cc s':>8}{'ID ns':>9}{'Y ns':>8}{'step ns':>9}{'rnea ns':>9}{'ID/rnea':>9}{'Y/rnea':>8}"
     print(hdr)
     for r in rows:
@@ -78,6 +78,48 @@ def main() -> int:
               f"{r['regressor_ns']:>8.0f}{step:>9}{r['pinocchio_rnea_python_ns']:>9.0f}"
               f"{r['ratio_inverse_dynamics_to_rnea']:>9.2f}{r['ratio_regressor_to_rnea']:>8.2f}")
     print("rnea is timed through Python (binding overhead included); C through a C loop. See bench/results.json.")
+
+
+def main(argv=None) -> int:
+    import argparse
+    import os
+    from . import scaling
+    ap = argparse.ArgumentParser(prog="python -m vdcgen.bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--no-scaling", action="store_true", help="only the per-spec table")
+    ap.add_argument("--scaling-only", action="store_true", help="only the scaling benchmark")
+    ap.add_argument("--ns", type=int, nargs="+", default=list(scaling.NS), help="chain sizes (default 2 4 8 16 32)")
+    ap.add_argument("--lagrangian-budget", type=float, default=scaling.LAGRANGIAN_BUDGET_S,
+                    help="seconds for the Lagrangian closed form over all N (default 600)")
+    args = ap.parse_args(argv)
+    out = Path("bench/results.json")
+    stored = {}
+    if out.is_file():
+        try:
+            stored = json.loads(out.read_text())
+        except (OSError, ValueError):
+            stored = {}
+    result = dict(stored)
+    if not args.scaling_only:
+        rows = []
+        for p in SPECS:
+            print(f"benchmarking {p} ...", flush=True)
+            rows.append(bench_spec(p))
+        result.update(note=__doc__.strip(), results=rows)
+        _per_spec_table(rows)
+    if not args.no_scaling:
+        print(f"scaling benchmark: random non-planar chains N = {', '.join(map(str, args.ns))} "
+              f"(Lagrangian budget {args.lagrangian_budget:.0f} s) ...", flush=True)
+        load0 = os.getloadavg()[0]
+        sc = scaling.run(tuple(args.ns), lagrangian_budget_s=args.lagrangian_budget,
+                         progress=lambda m: print(m, flush=True))
+        sc["load_average_1min"] = {"start": load0, "end": os.getloadavg()[0]}
+        result["scaling"] = sc
+        scaling.plot(sc, Path("bench/scaling.png"))
+        print(scaling.table(sc))
+        print("wrote bench/scaling.png")
+    out.parent.mkdir(exist_ok=True)
+    out.write_text(json.dumps(result, indent=2) + "\n")
+    print(f"wrote {out}")
     return 0
 
 

@@ -73,6 +73,21 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_import_urdf(args) -> int:
+    from .urdf import import_urdf_file
+    t0 = time.perf_counter()
+    res = import_urdf_file(args.urdf, args.output, name=args.name, sample_time=args.sample_time,
+                           check=not args.no_check)
+    for note in res.notes:
+        print(f"note: {note}")
+    if res.check_error is not None:
+        print(f"checked: inverse dynamics equal pinocchio.rnea on the URDF model at 20 random states "
+              f"(max relative error {res.check_error:.2g})")
+    print(f"wrote {args.output}: spec '{res.name}', {res.n_dof} moving joints, ideal actuators "
+          f"({time.perf_counter() - t0:.2f} s)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="vdcgen", description="Virtual Decomposition Control generator")
     p.add_argument("--version", action="version", version=f"vdcgen {__version__}")
@@ -101,6 +116,14 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("demo", help="run every scenario and write report/README.md")
     d.add_argument("--out", default="report")
     d.set_defaults(func=cmd_demo)
+    u = sub.add_parser("import-urdf", help="write a spec skeleton from a URDF (Pinocchio's URDF parser)")
+    u.add_argument("urdf")
+    u.add_argument("-o", "--output", required=True, help="the spec YAML to write")
+    u.add_argument("--name", help="spec name (default: the URDF robot name)")
+    u.add_argument("--sample-time", type=float, default=1e-3, help="controller period Ts in s (default 0.001)")
+    u.add_argument("--no-check", action="store_true",
+                   help="skip the check of the inverse dynamics against pinocchio.rnea")
+    u.set_defaults(func=cmd_import_urdf)
     return p
 
 
