@@ -529,7 +529,7 @@ static const casadi_int casadi_s13[7] = {3, 1, 0, 3, 0, 1, 2};
 static const casadi_int casadi_s14[10] = 
   {6, 1, 0, 6, 0, 1, 2, 3,
   4, 5};
-static const casadi_int casadi_s15[3] = {105, 1, 1};
+static const casadi_int casadi_s15[3] = {106, 1, 1};
 static const casadi_int casadi_s16[3] = {1, 1, 1};
 
 static const casadi_real casadi_c0[3] = {0., 0., -9.8100000000000005e+00};
@@ -613,7 +613,7 @@ static const casadi_real casadi_c24[9] =
   1.};
 static const casadi_real casadi_c25[3] = {0., 0., 5.9999999999999998e-02};
 
-static const casadi_real casadi_zeros[105] = 
+static const casadi_real casadi_zeros[106] = 
   {0.};
 
 /* j1_forward:(PV_r[6],PdV_r[6],Pg[3],q,dq,dq_r,ddq_r)->(BV_r[6],BdV_r[6],Bg[3]) */
@@ -11945,7 +11945,7 @@ static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* serial_6dof_controller_step:(state[105],chi_d[3],dchi_d[3],ddchi_d[3],f_d[3],q[6],dq[6],pa,pb,f_contact[3])->(state_next[105],u[6],tau_r[6],dq_r[6],dchi_r[3],f_contact_used[3],f_cr,f_pr,p_G,vcp_velocity_error[6x6],vcp_required_force[6x6],chi[3],dchi[3],actuator_vpf) */
+/* serial_6dof_controller_step:(state[106],chi_d[3],dchi_d[3],ddchi_d[3],f_d[3],q[6],dq[6],pa,pb,f_contact[3])->(state_next[106],u[6],tau_r[6],dq_r[6],dchi_r[3],f_contact_used[3],f_cr,f_pr,p_G,vcp_velocity_error[6x6],vcp_required_force[6x6],chi[3],dchi[3],actuator_vpf) */
 static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_int i, j;
@@ -12348,6 +12348,8 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (res[0]) casadi_copy(w09, 6, res[0]+90);
   if (res[0]) casadi_copy(w11, 6, res[0]+96);
   if (res[0]) casadi_copy(w32, 3, res[0]+102);
+  w10 = 1.;
+  if (res[0]) res[0][105] = w10;
   w10 = 150.;
   w12 = -150.;
   casadi_clear(w11, 6);
@@ -13523,7 +13525,7 @@ static const casadi_real serial_6dof_initial_state[SERIAL_6DOF_STATE_SIZE] = {
   0.0, 0.0, 0.0, 0.0,
   0.0, 0.0, 0.0, 0.0,
   0.0, 0.0, 0.0, 0.0,
-  0.0
+  0.0, 0.0
 };
 
 void serial_6dof_init(casadi_real state[SERIAL_6DOF_STATE_SIZE]) {

@@ -468,7 +468,7 @@ extern "C" {
 #define SERIAL_6DOF_WS_ARG 17
 #define SERIAL_6DOF_WS_RES 17
 #define SERIAL_6DOF_WS_IW 4
-#define SERIAL_6DOF_WS_W 1249
+#define SERIAL_6DOF_WS_W 1250
 typedef struct {
   const casadi_real* arg[SERIAL_6DOF_WS_ARG];
   casadi_real* res[SERIAL_6DOF_WS_RES];
@@ -664,7 +664,7 @@ int serial_6dof_jacobian_eval(const serial_6dof_jacobian_in* in, serial_6dof_jac
 
 /* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5) */
 typedef struct {
-  casadi_real state[105];  /* 105, see manifest state_layout */
+  casadi_real state[106];  /* 106, see manifest state_layout */
   casadi_real chi_d[3];  /* 3, m */
   casadi_real dchi_d[3];  /* 3, m/s */
   casadi_real ddchi_d[3];  /* 3, m/s^2 */
@@ -676,7 +676,7 @@ typedef struct {
   casadi_real f_contact[3];  /* 3, N */
 } serial_6dof_controller_step_in;
 typedef struct {
-  casadi_real state_next[105];  /* 105, see manifest state_layout */
+  casadi_real state_next[106];  /* 106, see manifest state_layout */
   casadi_real u[6];  /* 6, N m, N m, N m, N m, N m, N m */
   casadi_real tau_r[6];  /* 6, N m */
   casadi_real dq_r[6];  /* 6, rad/s */
@@ -705,7 +705,7 @@ typedef struct {
 int serial_6dof_contact_force_estimate_eval(const serial_6dof_contact_force_estimate_in* in, serial_6dof_contact_force_estimate_out* out, serial_6dof_workspace* ws);
 
 /* Controller: state layout in manifest.json (state_layout). */
-#define SERIAL_6DOF_STATE_SIZE 105
+#define SERIAL_6DOF_STATE_SIZE 106
 /* Initial state: θ̂ at the nominal parameters, filters at rest. */
 void serial_6dof_init(casadi_real state[SERIAL_6DOF_STATE_SIZE]);
 /* One control step at Ts; copy out->state_next into in->state before the next call. */

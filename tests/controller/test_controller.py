@@ -102,14 +102,15 @@ def test_force_filter_is_a_first_order_low_pass():
     x = initial_state(model)
     beta = np.exp(-2 * np.pi * 10.0 * model.spec.sample_time)
     f = np.array([300.0, -2000.0])
-    used = np.zeros(2)
+    used = f.copy()                     # the first step starts the filter at the measured force
     for _ in range(5):
         out = step(x, [2.0, -0.5], np.zeros(2), np.zeros(2), np.zeros(2), [0.6, -1.7], np.zeros(2),
                    np.full(2, 5e6), np.full(2, 5e6), f)
-        used = beta * used + (1 - beta) * f
         assert np.allclose(np.array(out[5]).ravel(), used, rtol=1e-12)
         x = np.array(out[0]).ravel()
         assert np.allclose(x[lay.f_filt], used, rtol=1e-12)
+        f = f + 100.0
+        used = beta * used + (1 - beta) * f
 
 
 def test_valve_commands_saturated_and_finite():
@@ -164,3 +165,27 @@ def test_piston_sensors_give_the_same_step_as_joint_angles():
         out_a, out_p = f_a(*common, q, dq, *tail), f_p(*common, x, dx, *tail)
         for a, b in zip(out_a, out_p):
             assert np.allclose(np.array(a), np.array(b), rtol=1e-9, atol=1e-9)
+
+
+def test_first_step_is_bumpless():
+    """From initial_state, the first step starts ḟ_pr and q̈_r at rest: no valve slam at a static pose."""
+    model = _rig()
+    step = Controller(model).step_function()
+    lay = state_layout(model)
+    q = np.array([0.626, -1.742])
+    p, _ = model.forward_kinematics("G", q)
+    tau_g = model.inverse_dynamics(q, np.zeros(2), np.zeros(2))
+    pa, pb = np.empty(2), np.full(2, 2e6)
+    for k, j in enumerate(model.joints):
+        h = j.actuator.hydraulics
+        from vdcgen.symbolic.hydraulics import lever
+        pa[k] = (tau_g[j.index] / float(lever(j.actuator.geometry, j.type, q[j.index])) + h.Ab * pb[k]) / h.Aa
+    x = initial_state(model)
+    assert x[lay.started][0] == 0.0
+    out = step(x, p[:2], np.zeros(2), np.zeros(2), np.zeros(2), q, np.zeros(2), pa, pb, np.zeros(2))
+    nxt = np.array(out[0]).ravel()
+    assert nxt[lay.started][0] == 1.0
+    for sl in lay.cylinder.values():
+        assert nxt[sl.start + 7] == 0.0                       # filtered ḟ_pr starts at 0
+    assert np.all(nxt[lay.ddq_r_filt] == 0.0)
+    assert np.max(np.abs(np.array(out[1]))) < 0.05, np.array(out[1])   # the valves stay nearly closed

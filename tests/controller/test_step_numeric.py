@@ -137,6 +137,7 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
         theta_next[sl] = np.concatenate([th_f_n, th_d_n, [f_pr, dfpr]])
     theta_next[lay.dq_r_prev], theta_next[lay.ddq_r_filt] = dq_r, ddq_r
     theta_next[lay.q_prev], theta_next[lay.dq_filt], theta_next[lay.f_filt] = q, dq, Gf
+    theta_next[lay.started] = 1.0
     return {"state_next": theta_next, "u": u, "tau_r": tau_r, "dq_r": dq_r, "dchi_r": dchi_r, "f_contact_used": Gf,
             "actuator_vpf": np.array(vpf), "scale:actuator_vpf": np.array(vpf_scale)}
 
@@ -175,6 +176,7 @@ def test_compiled_step_equals_numpy_reference(force, tmp_path):
         q = rng.uniform([0.2, -2.2], [1.1, -0.9])
         p, _ = model.forward_kinematics("G", q)
         x = x0.copy()
+        x[lay.started] = 1.0                      # a running controller (the first step is tested apart)
         x[:26] *= 1 + 0.05 * rng.normal(size=26)
         tau_g = model.inverse_dynamics(q, np.zeros(2), np.zeros(2))
         pb = rng.uniform(1.5e6, 6e6, 2)

@@ -33,6 +33,7 @@ class StateLayout:
     q_prev: slice
     dq_filt: slice
     f_filt: slice        # filtered contact force (task dimension)
+    started: slice       # 0 before the first step: the first step starts every filter at rest
     size: int
 
 
@@ -53,7 +54,8 @@ def state_layout(model) -> StateLayout:
         k += n
     m = len(model.spec.contact.axes) if model.spec.contact is not None else 0
     f_filt = slice(k, k + m)
-    return StateLayout(theta, cyl, s[0], s[1], s[2], s[3], f_filt, k + m)
+    started = slice(k + m, k + m + 1)
+    return StateLayout(theta, cyl, s[0], s[1], s[2], s[3], f_filt, started, k + m + 1)
 
 
 def theta_bounds(model, obj) -> tuple[np.ndarray, np.ndarray]:
@@ -193,10 +195,11 @@ class Controller:
         f_meas = ca.MX.sym("f_contact", m)
         spec = model.spec
         xs = {}
+        first = x[lay.started] < 0.5     # bumpless start: no filter or difference starts from zeros
         # joint velocity: measured, or a filtered difference of q
         alpha = float(np.exp(-2 * np.pi * spec.control.filter_cutoff * Ts))
         if spec.control.joint_velocity == "estimated":
-            dq = alpha * x[lay.dq_filt] + (1 - alpha) * (q - x[lay.q_prev]) / Ts
+            dq = alpha * x[lay.dq_filt] + (1 - alpha) * (q - ca.if_else(first, q, x[lay.q_prev])) / Ts
         else:
             dq = dq_meas
         # contact force: measured, or estimated from the chamber pressures
@@ -206,7 +209,7 @@ class Controller:
             Gf = f_meas
         if spec.contact.force_filter is not None:   # first-order low-pass of the force fed into (P-31)
             beta = float(np.exp(-2 * np.pi * spec.contact.force_filter * Ts))
-            Gf = beta * x[lay.f_filt] + (1 - beta) * Gf
+            Gf = beta * ca.if_else(first, Gf, x[lay.f_filt]) + (1 - beta) * Gf
         J = self.task_jacobian(q)
         pos_G, R_G = self.fk(q)                    # one kinematic chain serves χ and the object's rotation
         chi = pos_G[self.axes]
@@ -215,7 +218,7 @@ class Controller:
         dchi_r = dchi_d + ca.mtimes(Lx, chi_d - chi) + ca.mtimes(Lf, f_d - Gf)          # (P-31)
         dq_r = self.required_joint_velocity(J, dchi_r, q)
         if spec.control.derivative == "filtered":
-            ddq_r = alpha * x[lay.ddq_r_filt] + (1 - alpha) * (dq_r - x[lay.dq_r_prev]) / Ts
+            ddq_r = alpha * x[lay.ddq_r_filt] + (1 - alpha) * (dq_r - ca.if_else(first, dq_r, x[lay.dq_r_prev])) / Ts
         else:   # analytic: χ̈_r with the contact-force rate (and any null-space term) neglected
             ddchi_r = ddchi_d + ca.mtimes(Lx, dchi_d - dchi)
             Jdot = ca.reshape(ca.jtimes(ca.vec(J), q, dq), m, n)                            # J̇ along q̇
@@ -255,7 +258,7 @@ class Controller:
                 st = x[sl]
                 dx, dx_r = Jx * dq[j.index], Jx * dq_r[j.index]                            # ẋ = J_x q̇
                 uj, thf, thd, fpr, dfpr, f_p = self.cylinders[j.name](
-                    st[0:2], st[2:6], st[6], st[7], xp, dx, dx_r, f_cr, pa[k], pb[k])
+                    st[0:2], st[2:6], st[6], st[7], xp, dx, dx_r, f_cr, pa[k], pb[k], first)
                 actuator_vpf.append((dx_r - dx) * (fpr - f_p))                              # equations.md §5
                 cyl_next[j.name] = ca.vertcat(thf, thd, fpr, dfpr)
                 u.append(uj)
@@ -277,7 +280,7 @@ class Controller:
         for name, sl in lay.cylinder.items():
             parts.append((sl, cyl_next[name]))
         parts += [(lay.dq_r_prev, dq_r), (lay.ddq_r_filt, ddq_r), (lay.q_prev, q), (lay.dq_filt, dq),
-                  (lay.f_filt, Gf)]
+                  (lay.f_filt, Gf), (lay.started, ca.MX.ones(1))]
         parts.sort(key=lambda p: p[0].start)
         x_next = ca.vertcat(*[p[1] for p in parts])
         zero = ca.MX.zeros(1)

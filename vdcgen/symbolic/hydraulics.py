@@ -67,6 +67,7 @@ def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
     """One cylinder's control step. State: θ̂_f (2), θ̂_d (4), f_pr of the last step, filtered ḟ_pr."""
     th_f, th_d = ca.SX.sym("theta_f", 2), ca.SX.sym("theta_d", 4)
     fpr_prev, dfpr_prev = ca.SX.sym("f_pr_prev"), ca.SX.sym("df_pr_prev")
+    first = ca.SX.sym("first")      # 1 on the controller's first step: start the derivative at rest
     x, dx, dx_r, f_cr = ca.SX.sym("x"), ca.SX.sym("dx"), ca.SX.sym("dx_r"), ca.SX.sym("f_cr")
     pa, pb = ca.SX.sym("pa"), ca.SX.sym("pb")
     Aa, Ab, l, Va0, Vb0 = h.Aa, h.Ab, h.stroke, h.Va0, h.Vb0
@@ -79,7 +80,7 @@ def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
                                   ca.DM(f_lo), ca.DM(f_hi))
     # filtered derivative of f_pr
     alpha = float(np.exp(-2 * np.pi * DERIVATIVE_CUTOFF * Ts))
-    dfpr = alpha * dfpr_prev + (1 - alpha) * (f_pr - fpr_prev) / Ts
+    dfpr = alpha * dfpr_prev + (1 - alpha) * (f_pr - ca.if_else(first > 0.5, f_pr, fpr_prev)) / Ts
     # force loop (equations.md §5)
     f_p = Aa * pa - Ab * pb
     ha, hb = Va0 / Aa + x, Vb0 / Ab + l - x
@@ -96,7 +97,7 @@ def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
     u = ca.fmin(ca.fmax(uf_r / den, -1.0), 1.0)
     return ca.Function(
         f"{name}_control",
-        [th_f, th_d, fpr_prev, dfpr_prev, x, dx, dx_r, f_cr, pa, pb],
+        [th_f, th_d, fpr_prev, dfpr_prev, x, dx, dx_r, f_cr, pa, pb, first],
         [u, th_f_next, th_d_next, f_pr, dfpr, f_p],
-        ["theta_f", "theta_d", "f_pr_prev", "df_pr_prev", "x", "dx", "dx_r", "f_cr", "pa", "pb"],
+        ["theta_f", "theta_d", "f_pr_prev", "df_pr_prev", "x", "dx", "dx_r", "f_cr", "pa", "pb", "first"],
         ["u", "theta_f_next", "theta_d_next", "f_pr", "df_pr", "f_p"])
