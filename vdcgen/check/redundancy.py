@@ -12,20 +12,20 @@ import sympy as sp
 from .report import CheckItem
 
 
-def null_space_proof(m: int, n: int) -> dict:
-    """Exact: J (I − J_W⁺ J) = 0 and J J_W⁺ = I for a generic m×n J and diagonal W > 0."""
-    J = sp.Matrix(m, n, lambda i, j: sp.Symbol(f"J_{i}{j}", real=True))
-    W = sp.diag(*[sp.Symbol(f"w_{k}", positive=True) for k in range(n)])
-    Winv = W.inv()
-    Jp = Winv * J.T * (J * Winv * J.T).inv()
-    range_ok = (J * Jp - sp.eye(m)).applyfunc(sp.simplify) == sp.zeros(m, m)
-    null_ok = (J * (sp.eye(n) - Jp * J)).applyfunc(sp.simplify) == sp.zeros(m, n)
+def null_space_proof() -> dict:
+    """Exact, for every size m×n at once (sympy matrix symbols): J J_W⁺ = I and J (I − J_W⁺ J) = 0,
+    with J_W⁺ = W⁻¹Jᵀ(J W⁻¹ Jᵀ)⁻¹ wherever J W⁻¹ Jᵀ is invertible."""
+    m, n = sp.symbols("m n", integer=True, positive=True)
+    J, W = sp.MatrixSymbol("J", m, n), sp.MatrixSymbol("W", n, n)
+    Jp = W.I * J.T * (J * W.I * J.T).I
+    range_ok = sp.simplify((J * Jp).doit()) == sp.Identity(m)
+    null_ok = sp.simplify(sp.expand(J * (sp.Identity(n) - Jp * J)).doit()) == sp.ZeroMatrix(m, n)
     return {"J_Jpinv_is_I": bool(range_ok), "J_times_projector_is_0": bool(null_ok)}
 
 
 def redundancy_item(spec, model) -> CheckItem:
     m, n = len(spec.contact.axes), model.n_dof
-    proof = null_space_proof(m, n)
+    proof = null_space_proof()
     r = spec.control.redundancy
     lam = spec.control.jacobian_damping
     q0 = np.array(r.posture) if r else np.array([(j.lower + j.upper) / 2 if j.lower is not None else 0.0
@@ -41,7 +41,7 @@ def redundancy_item(spec, model) -> CheckItem:
                    "J(I − J_W⁺J) ≡ 0, so J q̇_r = χ̇_r and (P-31), Theorems 1–2 and Lemmas 5–6 are unchanged; "
                    "every object stays virtually stable for any q̇_r (Definition 6 holds for V_r − V whatever V_r). "
                    "The paper's argument gives no convergence of the posture q → q_0 in the null space."),
-        derived="J·J_W⁺ = I and J·(I − J_W⁺J) = 0 (sympy, generic J, diagonal W > 0)",
+        derived="J·J_W⁺ = I and J·(I − J_W⁺J) = 0 (sympy matrix symbols: any m×n J, any invertible J W⁻¹ Jᵀ)",
         value_at_spec=(f"at the posture q_0: σ_min(J W^-1/2) = {s.min():.4g}; the damping λ = {lam:g} makes "
                        f"J q̇_r differ from χ̇_r by at most a factor {damping_error:.2e} of χ̇_r"),
         holds=holds, details={**proof, "sigma_min": float(s.min()), "damping_relative_error": damping_error,
