@@ -54,7 +54,7 @@ actuators:
       p_return: 1.0e6
       leakage: 1.0e-13
       valve: {c: 8.9e-7, spool_frequency: 40.0, spool_damping: 0.7}
-    control: {k_x: 2.0e-3, k_f: 2.0e-9, rho_friction: 0.0, rho_pressure: 0.0}
+    control: {k_x: 1.0e-2, k_f: 5.0e-10, rho_friction: 1.0e6, rho_pressure: 0.0}   # docs/simulation.md, Tuning
   - name: tilt_cylinder
     joint: tilt
     type: hydraulic_cylinder
@@ -63,7 +63,7 @@ actuators:
       <<: *boom_cylinder
       Va0: 4.0e-3
       Vb0: 4.0e-3
-    control: {k_x: 2.0e-3, k_f: 2.0e-9, rho_friction: 0.0, rho_pressure: 0.0}
+    control: {k_x: 1.0e-2, k_f: 5.0e-10, rho_friction: 1.0e6, rho_pressure: 0.0}   # docs/simulation.md, Tuning
 
 frames:
   - name: G                   # end-effector target frame {G} at the tool point
@@ -80,7 +80,8 @@ contact:
   frame: G
   axes: [x, y]                # N_c of (P-14): linear X and Y of {G}, in base axes
   force: estimated            # from chamber pressures, gravity removed, as in the paper
-  force_filter: 10.0          # Hz: the estimate carries inertia and friction forces
+  force_filter: 0.4           # Hz: inside the contact-force loop; the estimate carries inertia and
+                              # friction forces (docs/simulation.md, Tuning; measured-force scenarios use 0.8)
 
 impedance:                    # Table I
   D_d: [1.0e5, 2.2e3]
@@ -88,10 +89,11 @@ impedance:                    # Table I
   f_d: [0.0, 0.0]
   gains: condition_1          # Λ_f = D_d⁻¹, Λ_χ = K_d D_d⁻¹  (P-32, P-33)
 
-control:
+control:                      # tuned in closed loop against the plant, docs/simulation.md "Tuning"
   default:
     K: [2.0e4, 2.0e4, 2.0e4, 2.0e4, 2.0e4, 2.0e4]
-    rho: 1.0e-4
+    rho: 1.0e3                # adaptation gain: the payload mass estimate moves within seconds in free space
   theta_bounds: {relative: 0.5, absolute: 1.0}
   derivative: filtered        # d/dt V_r by a filtered difference of q̇_r
+  filter_cutoff: 150.0        # Hz: that difference is inside the contact-force loop; keep its lag small
   jacobian_damping: 1.0e-3

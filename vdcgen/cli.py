@@ -45,7 +45,7 @@ def cmd_graph(args) -> int:
 def cmd_compile(args) -> int:
     from .emit import compile_spec
     t0 = time.perf_counter()
-    out, timings = compile_spec(args.spec, args.output)
+    out, timings = compile_spec(args.spec, args.output, inline=args.inline)
     print(f"wrote {out}/ in {time.perf_counter() - t0:.2f} s "
           f"(symbolic {timings['symbolic_s']:.2f} s, codegen {timings['codegen_s']:.2f} s, "
           f"{timings['c_lines']} C lines)")
@@ -102,6 +102,8 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("compile", help="emit CasADi functions, C99 source, header, manifest, example")
     c.add_argument("spec")
     c.add_argument("-o", "--output", help="output directory (default generated/<spec name>/)")
+    c.add_argument("--inline", choices=["auto", "always", "never"], default="auto",
+                   help="expand whole-machine functions into straight-line code (auto: up to 8 joints)")
     c.set_defaults(func=cmd_compile)
     k = sub.add_parser("check", help="symbolic checks of the stability argument (Theorem 1, Lemmas 5-6, Theorem 2)")
     k.add_argument("spec")

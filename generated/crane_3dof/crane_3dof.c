@@ -30,28 +30,6 @@ extern "C" {
 #endif
 
 /* Add prefix to internal symbols */
-#define casadi_c0 CASADI_PREFIX(c0)
-#define casadi_c1 CASADI_PREFIX(c1)
-#define casadi_c10 CASADI_PREFIX(c10)
-#define casadi_c11 CASADI_PREFIX(c11)
-#define casadi_c12 CASADI_PREFIX(c12)
-#define casadi_c13 CASADI_PREFIX(c13)
-#define casadi_c14 CASADI_PREFIX(c14)
-#define casadi_c15 CASADI_PREFIX(c15)
-#define casadi_c16 CASADI_PREFIX(c16)
-#define casadi_c17 CASADI_PREFIX(c17)
-#define casadi_c18 CASADI_PREFIX(c18)
-#define casadi_c2 CASADI_PREFIX(c2)
-#define casadi_c3 CASADI_PREFIX(c3)
-#define casadi_c4 CASADI_PREFIX(c4)
-#define casadi_c5 CASADI_PREFIX(c5)
-#define casadi_c6 CASADI_PREFIX(c6)
-#define casadi_c7 CASADI_PREFIX(c7)
-#define casadi_c8 CASADI_PREFIX(c8)
-#define casadi_c9 CASADI_PREFIX(c9)
-#define casadi_clear CASADI_PREFIX(clear)
-#define casadi_copy CASADI_PREFIX(copy)
-#define casadi_dot CASADI_PREFIX(dot)
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f10 CASADI_PREFIX(f10)
@@ -59,48 +37,18 @@ extern "C" {
 #define casadi_f12 CASADI_PREFIX(f12)
 #define casadi_f13 CASADI_PREFIX(f13)
 #define casadi_f14 CASADI_PREFIX(f14)
-#define casadi_f15 CASADI_PREFIX(f15)
-#define casadi_f16 CASADI_PREFIX(f16)
-#define casadi_f17 CASADI_PREFIX(f17)
-#define casadi_f18 CASADI_PREFIX(f18)
-#define casadi_f19 CASADI_PREFIX(f19)
 #define casadi_f2 CASADI_PREFIX(f2)
-#define casadi_f20 CASADI_PREFIX(f20)
-#define casadi_f21 CASADI_PREFIX(f21)
-#define casadi_f22 CASADI_PREFIX(f22)
-#define casadi_f23 CASADI_PREFIX(f23)
-#define casadi_f24 CASADI_PREFIX(f24)
-#define casadi_f25 CASADI_PREFIX(f25)
-#define casadi_f26 CASADI_PREFIX(f26)
-#define casadi_f27 CASADI_PREFIX(f27)
-#define casadi_f28 CASADI_PREFIX(f28)
-#define casadi_f29 CASADI_PREFIX(f29)
 #define casadi_f3 CASADI_PREFIX(f3)
-#define casadi_f30 CASADI_PREFIX(f30)
-#define casadi_f31 CASADI_PREFIX(f31)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_f8 CASADI_PREFIX(f8)
 #define casadi_f9 CASADI_PREFIX(f9)
-#define casadi_fill CASADI_PREFIX(fill)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_fmin CASADI_PREFIX(fmin)
-#define casadi_house CASADI_PREFIX(house)
-#define casadi_if_else CASADI_PREFIX(if_else)
-#define casadi_mtimes_dense CASADI_PREFIX(mtimes_dense)
-#define casadi_qr CASADI_PREFIX(qr)
-#define casadi_qr_colcomb CASADI_PREFIX(qr_colcomb)
-#define casadi_qr_mv CASADI_PREFIX(qr_mv)
-#define casadi_qr_singular CASADI_PREFIX(qr_singular)
-#define casadi_qr_solve CASADI_PREFIX(qr_solve)
-#define casadi_qr_trs CASADI_PREFIX(qr_trs)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_s10 CASADI_PREFIX(s10)
-#define casadi_s11 CASADI_PREFIX(s11)
-#define casadi_s12 CASADI_PREFIX(s12)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
@@ -108,9 +56,7 @@ extern "C" {
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_s8 CASADI_PREFIX(s8)
-#define casadi_s9 CASADI_PREFIX(s9)
-#define casadi_scal CASADI_PREFIX(scal)
-#define casadi_zeros CASADI_PREFIX(zeros)
+#define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
 #ifndef CASADI_SYMBOL_EXPORT
@@ -127,229 +73,7 @@ extern "C" {
   #endif
 #endif
 
-static void casadi_clear(casadi_real* x, casadi_int n) {
-  (void)x; (void)n;
-  casadi_int i;
-  if (x) {
-    for (i=0; i<n; ++i) *x++ = 0;
-  }
-}
-
-static void casadi_copy(const casadi_real* x, casadi_int n, casadi_real* y) {
-  (void)x; (void)n; (void)y;
-  casadi_int i;
-  if (y) {
-    if (x) {
-      for (i=0; i<n; ++i) *y++ = *x++;
-    } else {
-      for (i=0; i<n; ++i) *y++ = 0.;
-    }
-  }
-}
-
-void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_int ncol_x,
-    const casadi_real* y, casadi_int ncol_y, casadi_real* z, casadi_int tr) {
-  casadi_int i, j, k;
-  if (tr) {
-    for (i=0; i<ncol_y; ++i) {
-      for (j=0; j<ncol_x; ++j) {
-        for (k=0; k<nrow_x; ++k) {
-          z[j + i*ncol_x] += x[k + j*nrow_x] * y[k + i*nrow_x];
-        }
-      }
-    }
-  } else {
-    for (i=0; i<ncol_y; ++i) {
-      for (j=0; j<nrow_x; ++j) {
-        for (k=0; k<ncol_x; ++k) {
-          z[j + i*nrow_x] += x[j + k*nrow_x] * y[k + i*ncol_x];
-        }
-      }
-    }
-  }
-}
-
-casadi_real casadi_if_else(casadi_real c, casadi_real x, casadi_real y) { return c!=0 ? x : y;}
-
-static void casadi_scal(casadi_int n, casadi_real alpha, casadi_real* x) {
-  (void)n; (void)alpha; (void)x;
-  casadi_int i;
-  if (!x) return;
-  for (i=0; i<n; ++i) *x++ *= alpha;
-}
-
-static casadi_real casadi_dot(casadi_int n, const casadi_real* x, const casadi_real* y) {
-  (void)n; (void)x; (void)y;
-  casadi_int i;
-  casadi_real r = 0;
-  for (i=0; i<n; ++i) r += *x++ * *y++;
-  return r;
-}
-
-static casadi_real casadi_house(casadi_real* v, casadi_real* beta, casadi_int nv) {
-  (void)v; (void)beta; (void)nv;
-  casadi_int i;
-  casadi_real v0, sigma, s, sigma_is_zero, v0_nonpos;
-  v0 = v[0];
-  sigma=0;
-  for (i=1; i<nv; ++i) sigma += v[i]*v[i];
-  s = sqrt(v0*v0 + sigma);
-  sigma_is_zero = sigma==0;
-  v0_nonpos = v0<=0;
-  v[0] = casadi_if_else(sigma_is_zero, 1,
-                 casadi_if_else(v0_nonpos, v0-s, -sigma/(v0+s)));
-  *beta = casadi_if_else(sigma_is_zero, 2*v0_nonpos, -1/(s*v[0]));
-  return s;
-}
-void casadi_qr(const casadi_int* sp_a, const casadi_real* nz_a, casadi_real* x,
-               const casadi_int* sp_v, casadi_real* nz_v, const casadi_int* sp_r, casadi_real* nz_r, casadi_real* beta,
-               const casadi_int* prinv, const casadi_int* pc) {
-   casadi_int ncol, nrow, r, c, k, k1;
-   casadi_real alpha;
-   const casadi_int *a_colind, *a_row, *v_colind, *v_row, *r_colind, *r_row;
-   ncol = sp_a[1];
-   a_colind=sp_a+2; a_row=sp_a+2+ncol+1;
-   nrow = sp_v[0];
-   v_colind=sp_v+2; v_row=sp_v+2+ncol+1;
-   r_colind=sp_r+2; r_row=sp_r+2+ncol+1;
-   for (r=0; r<nrow; ++r) x[r] = 0;
-   for (c=0; c<ncol; ++c) {
-     for (k=a_colind[pc[c]]; k<a_colind[pc[c]+1]; ++k) x[prinv[a_row[k]]] = nz_a[k];
-     for (k=r_colind[c]; k<r_colind[c+1] && (r=r_row[k])<c; ++k) {
-       alpha = 0;
-       for (k1=v_colind[r]; k1<v_colind[r+1]; ++k1) alpha += nz_v[k1]*x[v_row[k1]];
-       alpha *= beta[r];
-       for (k1=v_colind[r]; k1<v_colind[r+1]; ++k1) x[v_row[k1]] -= alpha*nz_v[k1];
-       *nz_r++ = x[r];
-       x[r] = 0;
-     }
-     for (k=v_colind[c]; k<v_colind[c+1]; ++k) {
-       nz_v[k] = x[v_row[k]];
-       x[v_row[k]] = 0;
-     }
-     *nz_r++ = casadi_house(nz_v + v_colind[c], beta + c, v_colind[c+1] - v_colind[c]);
-   }
- }
-void casadi_qr_mv(const casadi_int* sp_v, const casadi_real* v, const casadi_real* beta, casadi_real* x,
-                  casadi_int tr) {
-  casadi_int ncol, c, c1, k;
-  casadi_real alpha;
-  const casadi_int *colind, *row;
-  ncol=sp_v[1];
-  colind=sp_v+2; row=sp_v+2+ncol+1;
-  for (c1=0; c1<ncol; ++c1) {
-    c = tr ? c1 : ncol-1-c1;
-    alpha=0;
-    for (k=colind[c]; k<colind[c+1]; ++k) alpha += v[k]*x[row[k]];
-    alpha *= beta[c];
-    for (k=colind[c]; k<colind[c+1]; ++k) x[row[k]] -= alpha*v[k];
-  }
-}
-static void casadi_qr_trs(const casadi_int* sp_r, const casadi_real* nz_r, casadi_real* x, casadi_int tr) {
-  (void)sp_r; (void)nz_r; (void)x; (void)tr;
-  casadi_int ncol, r, c, k;
-  const casadi_int *colind, *row;
-  ncol=sp_r[1];
-  colind=sp_r+2; row=sp_r+2+ncol+1;
-  if (tr) {
-    for (c=0; c<ncol; ++c) {
-      for (k=colind[c]; k<colind[c+1]; ++k) {
-        r = row[k];
-        if (r==c) {
-          x[c] /= nz_r[k];
-        } else {
-          x[c] -= nz_r[k]*x[r];
-        }
-      }
-    }
-  } else {
-    for (c=ncol-1; c>=0; --c) {
-      for (k=colind[c+1]-1; k>=colind[c]; --k) {
-        r=row[k];
-        if (r==c) {
-          x[r] /= nz_r[k];
-        } else {
-          x[r] -= nz_r[k]*x[c];
-        }
-      }
-    }
-  }
-}
-void casadi_qr_solve(casadi_real* x, casadi_int nrhs, casadi_int tr,
-                     const casadi_int* sp_v, const casadi_real* v, const casadi_int* sp_r, const casadi_real* r,
-                     const casadi_real* beta, const casadi_int* prinv, const casadi_int* pc, casadi_real* w) {
-  casadi_int k, c, nrow_ext, ncol;
-  nrow_ext = sp_v[0]; ncol = sp_v[1];
-  for (k=0; k<nrhs; ++k) {
-    if (tr) {
-      for (c=0; c<ncol; ++c) w[c] = x[pc[c]];
-      casadi_qr_trs(sp_r, r, w, 1);
-      casadi_qr_mv(sp_v, v, beta, w, 0);
-      for (c=0; c<ncol; ++c) x[c] = w[prinv[c]];
-    } else {
-      for (c=0; c<nrow_ext; ++c) w[c] = 0;
-      for (c=0; c<ncol; ++c) w[prinv[c]] = x[c];
-      casadi_qr_mv(sp_v, v, beta, w, 1);
-      casadi_qr_trs(sp_r, r, w, 0);
-      for (c=0; c<ncol; ++c) x[pc[c]] = w[c];
-    }
-    x += ncol;
-  }
-}
-casadi_int casadi_qr_singular(casadi_real* rmin, casadi_int* irmin, const casadi_real* nz_r,
-                             const casadi_int* sp_r, const casadi_int* pc, casadi_real eps) {
-  casadi_real rd, rd_min;
-  casadi_int ncol, c, nullity;
-  const casadi_int* r_colind;
-  nullity = 0;
-  rd_min = 0;
-  ncol = sp_r[1];
-  r_colind = sp_r + 2;
-  for (c=0; c<ncol; ++c) {
-    rd = fabs(nz_r[r_colind[c+1]-1]);
-    if (rd<eps) nullity++;
-    if (c==0 || rd < rd_min) {
-      rd_min = rd;
-      if (rmin) *rmin = rd;
-      if (irmin) *irmin = pc[c];
-    }
-  }
-  return nullity;
-}
-void casadi_qr_colcomb(casadi_real* v, const casadi_real* nz_r, const casadi_int* sp_r,
-                       const casadi_int* pc, casadi_real eps, casadi_int ind) {
-  casadi_int ncol, r, c, k;
-  const casadi_int *r_colind, *r_row;
-  ncol = sp_r[1];
-  r_colind = sp_r + 2;
-  r_row = r_colind + ncol + 1;
-  for (c=0; c<ncol; ++c) {
-    if (fabs(nz_r[r_colind[c+1]-1])<eps && 0==ind--) {
-      ind = c;
-      break;
-    }
-  }
-  casadi_clear(v, ncol);
-  v[pc[ind]] = 1.;
-  for (k=r_colind[ind]; k<r_colind[ind+1]-1; ++k) {
-    v[pc[r_row[k]]] = -nz_r[k];
-  }
-  for (c=ind-1; c>=0; --c) {
-    for (k=r_colind[c+1]-1; k>=r_colind[c]; --k) {
-      r=r_row[k];
-      if (r==c) {
-        if (fabs(nz_r[k])<eps) {
-          v[pc[r]] = 0;
-        } else {
-          v[pc[r]] /= nz_r[k];
-        }
-      } else {
-        v[pc[r]] -= nz_r[k]*v[pc[c]];
-      }
-    }
-  }
-  casadi_scal(ncol, 1./sqrt(casadi_dot(ncol, v, v)), v);
-}
+casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
   (void)x; (void)y;
@@ -371,14 +95,6 @@ static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #endif
 }
 
-static void casadi_fill(casadi_real* x, casadi_int n, casadi_real alpha) {
-  (void)x; (void)n; (void)alpha;
-  casadi_int i;
-  if (x) {
-    for (i=0; i<n; ++i) *x++ = alpha;
-  }
-}
-
 /* Configuration this file was compiled with */
 CASADI_SYMBOL_EXPORT void crane_3dof_casadi_version(int* major, int* minor, int* patch) {
   (void)major; (void)minor; (void)patch;
@@ -395,816 +111,157 @@ static const casadi_int casadi_s2[3] = {6, 13, 1};
 static const casadi_int casadi_s3[3] = {6, 6, 1};
 static const casadi_int casadi_s4[3] = {3, 3, 1};
 static const casadi_int casadi_s5[3] = {6, 3, 1};
-static const casadi_int casadi_s6[2] = {0, 1};
-static const casadi_int casadi_s7[9] = 
-  {2, 2, 0, 2, 4, 0, 1, 0,
-  1};
-static const casadi_int casadi_s8[8] = {2, 2, 0, 2, 3, 0, 1, 1};
-static const casadi_int casadi_s9[8] = {2, 2, 0, 1, 3, 0, 0, 1};
-static const casadi_int casadi_s10[3] = {78, 1, 1};
-static const casadi_int casadi_s11[3] = {2, 1, 1};
-static const casadi_int casadi_s12[3] = {1, 1, 1};
-
-static const casadi_real casadi_c0[3] = {0., -9.8100000000000005e+00, 0.};
-static const casadi_real casadi_c1[13] = 
-  {80., 64., 4., 0., 5.1200000000000003e+01, 2.0000000000000001e-01, 0., 3.2000000000000002e+00,
-  0., 0., 5.9999999999999998e-01, 1.7100000000000001e+01, 1.7100000000000001e+01};
-static const casadi_real casadi_c2[13] = 
-  {44., 3.7450000000000003e+01, 0., 0., 3.1875056818181822e+01, 0., 0., 0.,
-  0., 0., 3.1440000000000001e-01, 8.8549431818181823e+00, 8.8549431818181823e+00};
-static const casadi_real casadi_c3[13] = 
-  {482., 4.7850000000000000e+02, 0., 0., 4.7502541493775936e+02, 0., 0., 0.,
-  0., 0., 7.1049999999999995e+00, 9.4078850622406627e+00, 9.4078850622406627e+00};
-static const casadi_real casadi_c4[4] = {9.9999999999999995e-07, 0., 0., 9.9999999999999995e-07};
-static const casadi_real casadi_c5[13] = 
-  {121., 97., 7., 1., 7.7800000000000011e+01, 1.3000000000000000e+00, 1., 5.8000000000000007e+00,
-  1., 1., 1.8999999999999999e+00, 2.6650000000000002e+01, 2.6650000000000002e+01};
-static const casadi_real casadi_c6[13] = 
-  {39., 31., 1., -1., 2.4600000000000001e+01, -9.0000000000000013e-01, -1., 6.0000000000000009e-01,
-  -1., -1., -7.0000000000000007e-01, 7.5500000000000007e+00, 7.5500000000000007e+00};
-static const casadi_real casadi_c7[9] = 
-  {1., 0., 0., 0., 1., 0., 0., 0.,
-  2.5000000000000000e-01};
-static const casadi_real casadi_c8[4] = {10., 0., 0., 5.};
-static const casadi_real casadi_c9[4] = {1.0000000000000001e-05, 0., 0., 4.5454545454545455e-04};
-static const casadi_real casadi_c10[3] = {6.2600000000000000e-01, -1.7420000000000000e+00, 2.0000000000000001e-01};
-static const casadi_real casadi_c11[13] = 
-  {67., 5.7175000000000004e+01, 1., 1., 4.8812585227272734e+01, 1., 1., 1.,
-  1., 1., 1.4716000000000000e+00, 1.4282414772727273e+01, 1.4282414772727273e+01};
-static const casadi_real casadi_c12[13] = 
-  {21., 1.7725000000000001e+01, -1., -1., 1.4937528409090913e+01, -1., -1., -1.,
-  -1., -1., -8.4279999999999999e-01, 3.4274715909090911e+00, 3.4274715909090911e+00};
-static const casadi_real casadi_c13[13] = 
-  {724., 7.1875000000000000e+02, 1., 1., 7.1353812240663910e+02, 1., 1., 1.,
-  1., 1., 1.1657499999999999e+01, 1.5111827593360994e+01, 1.5111827593360994e+01};
-static const casadi_real casadi_c14[13] = 
-  {240., 2.3825000000000000e+02, -1., -1., 2.3651270746887968e+02, -1., -1., -1.,
-  -1., -1., 2.5524999999999993e+00, 3.7039425311203313e+00, 3.7039425311203313e+00};
-static const casadi_real casadi_c15[36] = 
-  {20000., 0., 0., 0., 0., 0., 0., 20000.,
-  0., 0., 0., 0., 0., 0., 20000., 0.,
-  0., 0., 0., 0., 0., 20000., 0., 0.,
-  0., 0., 0., 0., 20000., 0., 0., 0.,
-  0., 0., 0., 20000.};
-static const casadi_real casadi_c16[9] = 
-  {1., 0., 0., 0., 1., 0., 0., 0.,
-  1.};
-static const casadi_real casadi_c17[6] = {1., 0., 0., 0., 1., 0.};
-static const casadi_real casadi_c18[3] = {1., 0., 0.};
-
-static const casadi_real casadi_zeros[78] = 
-  {0.};
-
-/* lift_forward:(PV_r[6],PdV_r[6],Pg[3],q,dq,dq_r,ddq_r)->(BV_r[6],BdV_r[6],Bg[3]) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14;
-  a00=1.;
-  a01=arg[3]? arg[3][0] : 0;
-  a02=cos(a01);
-  a02=(a00-a02);
-  a03=(a00-a02);
-  a04=arg[0]? arg[0][0] : 0;
-  a05=(a03*a04);
-  a06=sin(a01);
-  a07=arg[0]? arg[0][1] : 0;
-  a08=(a06*a07);
-  a05=(a05+a08);
-  if (res[0]!=0) res[0][0]=a05;
-  a00=(a00-a02);
-  a02=(a00*a07);
-  a05=(a06*a04);
-  a02=(a02-a05);
-  if (res[0]!=0) res[0][1]=a02;
-  a02=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][2]=a02;
-  a02=arg[0]? arg[0][3] : 0;
-  a05=(a03*a02);
-  a08=arg[0]? arg[0][4] : 0;
-  a09=(a06*a08);
-  a05=(a05+a09);
-  if (res[0]!=0) res[0][3]=a05;
-  a05=(a00*a08);
-  a09=(a06*a02);
-  a05=(a05-a09);
-  if (res[0]!=0) res[0][4]=a05;
-  a05=arg[0]? arg[0][5] : 0;
-  a09=arg[5]? arg[5][0] : 0;
-  a05=(a05+a09);
-  if (res[0]!=0) res[0][5]=a05;
-  a05=arg[1]? arg[1][0] : 0;
-  a09=(a03*a05);
-  a10=arg[1]? arg[1][1] : 0;
-  a11=(a06*a10);
-  a09=(a09+a11);
-  a11=cos(a01);
-  a12=arg[4]? arg[4][0] : 0;
-  a13=(a11*a12);
-  a13=(a13*a07);
-  a01=sin(a01);
-  a14=(a01*a12);
-  a14=(a14*a04);
-  a13=(a13-a14);
-  a09=(a09+a13);
-  if (res[1]!=0) res[1][0]=a09;
-  a10=(a00*a10);
-  a05=(a06*a05);
-  a10=(a10-a05);
-  a05=(a11*a12);
-  a05=(a05*a04);
-  a04=(a01*a12);
-  a04=(a04*a07);
-  a05=(a05+a04);
-  a10=(a10-a05);
-  if (res[1]!=0) res[1][1]=a10;
-  a10=arg[1]? arg[1][2] : 0;
-  if (res[1]!=0) res[1][2]=a10;
-  a10=arg[1]? arg[1][3] : 0;
-  a05=(a03*a10);
-  a04=arg[1]? arg[1][4] : 0;
-  a07=(a06*a04);
-  a05=(a05+a07);
-  a07=(a11*a12);
-  a07=(a07*a08);
-  a09=(a01*a12);
-  a09=(a09*a02);
-  a07=(a07-a09);
-  a05=(a05+a07);
-  if (res[1]!=0) res[1][3]=a05;
-  a04=(a00*a04);
-  a10=(a06*a10);
-  a04=(a04-a10);
-  a11=(a11*a12);
-  a11=(a11*a02);
-  a01=(a01*a12);
-  a01=(a01*a08);
-  a11=(a11+a01);
-  a04=(a04-a11);
-  if (res[1]!=0) res[1][4]=a04;
-  a04=arg[1]? arg[1][5] : 0;
-  a11=arg[6]? arg[6][0] : 0;
-  a04=(a04+a11);
-  if (res[1]!=0) res[1][5]=a04;
-  a04=arg[2]? arg[2][0] : 0;
-  a03=(a03*a04);
-  a11=arg[2]? arg[2][1] : 0;
-  a01=(a06*a11);
-  a03=(a03+a01);
-  if (res[2]!=0) res[2][0]=a03;
-  a00=(a00*a11);
-  a06=(a06*a04);
-  a00=(a00-a06);
-  if (res[2]!=0) res[2][1]=a00;
-  a00=arg[2]? arg[2][2] : 0;
-  if (res[2]!=0) res[2][2]=a00;
-  return 0;
-}
-
-/* regressor:(omega[3],V_r[6],dV_r[6],g[3])->(Y[6x13]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20;
-  a00=arg[1]? arg[1][2] : 0;
-  a01=arg[0]? arg[0][1] : 0;
-  a02=(a00*a01);
-  a03=arg[1]? arg[1][1] : 0;
-  a04=arg[0]? arg[0][2] : 0;
-  a05=(a03*a04);
-  a02=(a02-a05);
-  a05=arg[2]? arg[2][0] : 0;
-  a02=(a02+a05);
-  a06=arg[3]? arg[3][0] : 0;
-  a02=(a02-a06);
-  if (res[0]!=0) res[0][0]=a02;
-  a02=arg[1]? arg[1][0] : 0;
-  a07=(a02*a04);
-  a08=arg[0]? arg[0][0] : 0;
-  a09=(a00*a08);
-  a07=(a07-a09);
-  a09=arg[2]? arg[2][1] : 0;
-  a07=(a07+a09);
-  a10=arg[3]? arg[3][1] : 0;
-  a07=(a07-a10);
-  if (res[0]!=0) res[0][1]=a07;
-  a07=(a03*a08);
-  a11=(a02*a01);
-  a07=(a07-a11);
-  a11=arg[2]? arg[2][2] : 0;
-  a07=(a07+a11);
-  a12=arg[3]? arg[3][2] : 0;
-  a07=(a07-a12);
-  if (res[0]!=0) res[0][2]=a07;
-  a07=0.;
-  if (res[0]!=0) res[0][3]=a07;
-  if (res[0]!=0) res[0][4]=a07;
-  if (res[0]!=0) res[0][5]=a07;
-  a13=arg[1]? arg[1][4] : 0;
-  a14=(a13*a01);
-  a15=arg[1]? arg[1][5] : 0;
-  a16=(a15*a04);
-  a14=(a14+a16);
-  a14=(-a14);
-  if (res[0]!=0) res[0][6]=a14;
-  a14=(a13*a08);
-  a16=arg[2]? arg[2][5] : 0;
-  a14=(a14+a16);
-  if (res[0]!=0) res[0][7]=a14;
-  a14=(a15*a08);
-  a17=arg[2]? arg[2][4] : 0;
-  a14=(a14-a17);
-  if (res[0]!=0) res[0][8]=a14;
-  if (res[0]!=0) res[0][9]=a07;
-  a14=(a02*a01);
-  a18=(a03*a08);
-  a14=(a14-a18);
-  a14=(a14-a11);
-  a14=(a14+a12);
-  if (res[0]!=0) res[0][10]=a14;
-  a14=(a02*a04);
-  a18=(a00*a08);
-  a14=(a14-a18);
-  a14=(a14+a09);
-  a14=(a14-a10);
-  if (res[0]!=0) res[0][11]=a14;
-  a14=arg[1]? arg[1][3] : 0;
-  a18=(a14*a01);
-  a18=(a18-a16);
-  if (res[0]!=0) res[0][12]=a18;
-  a18=(a14*a08);
-  a19=(a15*a04);
-  a18=(a18+a19);
-  a18=(-a18);
-  if (res[0]!=0) res[0][13]=a18;
-  a18=(a15*a01);
-  a19=arg[2]? arg[2][3] : 0;
-  a18=(a18+a19);
-  if (res[0]!=0) res[0][14]=a18;
-  a18=(a03*a08);
-  a20=(a02*a01);
-  a18=(a18-a20);
-  a18=(a18+a11);
-  a18=(a18-a12);
-  if (res[0]!=0) res[0][15]=a18;
-  if (res[0]!=0) res[0][16]=a07;
-  a18=(a03*a04);
-  a12=(a00*a01);
-  a18=(a18-a12);
-  a18=(a18-a05);
-  a18=(a18+a06);
-  if (res[0]!=0) res[0][17]=a18;
-  a18=(a14*a04);
-  a18=(a18+a17);
-  if (res[0]!=0) res[0][18]=a18;
-  a18=(a13*a04);
-  a18=(a18-a19);
-  if (res[0]!=0) res[0][19]=a18;
-  a18=(a14*a08);
-  a12=(a13*a01);
-  a18=(a18+a12);
-  a18=(-a18);
-  if (res[0]!=0) res[0][20]=a18;
-  a18=(a00*a08);
-  a02=(a02*a04);
-  a18=(a18-a02);
-  a18=(a18-a09);
-  a18=(a18+a10);
-  if (res[0]!=0) res[0][21]=a18;
-  a00=(a00*a01);
-  a03=(a03*a04);
-  a00=(a00-a03);
-  a00=(a00+a05);
-  a00=(a00-a06);
-  if (res[0]!=0) res[0][22]=a00;
-  if (res[0]!=0) res[0][23]=a07;
-  if (res[0]!=0) res[0][24]=a07;
-  if (res[0]!=0) res[0][25]=a07;
-  if (res[0]!=0) res[0][26]=a07;
-  if (res[0]!=0) res[0][27]=a07;
-  a00=(a15*a08);
-  a00=(a17-a00);
-  if (res[0]!=0) res[0][28]=a00;
-  a00=(a13*a08);
-  a00=(a00+a16);
-  if (res[0]!=0) res[0][29]=a00;
-  if (res[0]!=0) res[0][30]=a07;
-  if (res[0]!=0) res[0][31]=a07;
-  if (res[0]!=0) res[0][32]=a07;
-  a00=(a15*a01);
-  a00=(a00+a19);
-  if (res[0]!=0) res[0][33]=a00;
-  if (res[0]!=0) res[0][34]=a07;
-  a00=(a14*a01);
-  a00=(a16-a00);
-  if (res[0]!=0) res[0][35]=a00;
-  if (res[0]!=0) res[0][36]=a07;
-  if (res[0]!=0) res[0][37]=a07;
-  if (res[0]!=0) res[0][38]=a07;
-  a00=(a13*a04);
-  a00=(a19-a00);
-  if (res[0]!=0) res[0][39]=a00;
-  a00=(a14*a04);
-  a00=(a00+a17);
-  if (res[0]!=0) res[0][40]=a00;
-  if (res[0]!=0) res[0][41]=a07;
-  if (res[0]!=0) res[0][42]=a07;
-  if (res[0]!=0) res[0][43]=a07;
-  if (res[0]!=0) res[0][44]=a07;
-  a00=(a15*a08);
-  a00=(a00-a17);
-  if (res[0]!=0) res[0][45]=a00;
-  a00=(a15*a01);
-  a00=(a00+a19);
-  a00=(-a00);
-  if (res[0]!=0) res[0][46]=a00;
-  a00=(a13*a01);
-  a06=(a14*a08);
-  a00=(a00-a06);
-  if (res[0]!=0) res[0][47]=a00;
-  if (res[0]!=0) res[0][48]=a07;
-  if (res[0]!=0) res[0][49]=a07;
-  if (res[0]!=0) res[0][50]=a07;
-  a00=(a13*a08);
-  a00=(a00+a16);
-  a00=(-a00);
-  if (res[0]!=0) res[0][51]=a00;
-  a00=(a14*a08);
-  a06=(a15*a04);
-  a00=(a00-a06);
-  if (res[0]!=0) res[0][52]=a00;
-  a00=(a13*a04);
-  a00=(a00-a19);
-  if (res[0]!=0) res[0][53]=a00;
-  if (res[0]!=0) res[0][54]=a07;
-  if (res[0]!=0) res[0][55]=a07;
-  if (res[0]!=0) res[0][56]=a07;
-  a00=(a15*a04);
-  a06=(a13*a01);
-  a00=(a00-a06);
-  if (res[0]!=0) res[0][57]=a00;
-  a00=(a14*a01);
-  a00=(a00-a16);
-  if (res[0]!=0) res[0][58]=a00;
-  a00=(a14*a04);
-  a00=(a00+a17);
-  a00=(-a00);
-  if (res[0]!=0) res[0][59]=a00;
-  if (res[0]!=0) res[0][60]=a07;
-  if (res[0]!=0) res[0][61]=a07;
-  if (res[0]!=0) res[0][62]=a07;
-  a00=(a15*a01);
-  a06=(a13*a04);
-  a00=(a00-a06);
-  a00=(a00+a19);
-  if (res[0]!=0) res[0][63]=a00;
-  a00=(a14*a04);
-  if (res[0]!=0) res[0][64]=a00;
-  a00=(a14*a01);
-  a00=(-a00);
-  if (res[0]!=0) res[0][65]=a00;
-  if (res[0]!=0) res[0][66]=a07;
-  if (res[0]!=0) res[0][67]=a07;
-  if (res[0]!=0) res[0][68]=a07;
-  a00=(a13*a04);
-  a00=(-a00);
-  if (res[0]!=0) res[0][69]=a00;
-  a04=(a14*a04);
-  a00=(a15*a08);
-  a04=(a04-a00);
-  a04=(a04+a17);
-  if (res[0]!=0) res[0][70]=a04;
-  a04=(a13*a08);
-  if (res[0]!=0) res[0][71]=a04;
-  if (res[0]!=0) res[0][72]=a07;
-  if (res[0]!=0) res[0][73]=a07;
-  if (res[0]!=0) res[0][74]=a07;
-  a07=(a15*a01);
-  if (res[0]!=0) res[0][75]=a07;
-  a15=(a15*a08);
-  a15=(-a15);
-  if (res[0]!=0) res[0][76]=a15;
-  a13=(a13*a08);
-  a14=(a14*a01);
-  a13=(a13-a14);
-  a13=(a13+a16);
-  if (res[0]!=0) res[0][77]=a13;
-  return 0;
-}
-
-/* tilt_forward:(PV_r[6],PdV_r[6],Pg[3],q,dq,dq_r,ddq_r)->(BV_r[6],BdV_r[6],Bg[3]) */
-static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18, a19;
-  a00=1.;
-  a01=arg[3]? arg[3][0] : 0;
-  a02=cos(a01);
-  a02=(a00-a02);
-  a03=(a00-a02);
-  a04=arg[0]? arg[0][0] : 0;
-  a05=(a03*a04);
-  a06=sin(a01);
-  a07=arg[0]? arg[0][1] : 0;
-  a08=(a06*a07);
-  a05=(a05+a08);
-  a08=1.6000000000000001e+00;
-  a09=(a08*a06);
-  a10=arg[0]? arg[0][5] : 0;
-  a11=(a09*a10);
-  a05=(a05+a11);
-  if (res[0]!=0) res[0][0]=a05;
-  a00=(a00-a02);
-  a02=(a00*a07);
-  a05=(a06*a04);
-  a02=(a02-a05);
-  a05=(a08*a00);
-  a11=(a05*a10);
-  a02=(a02+a11);
-  if (res[0]!=0) res[0][1]=a02;
-  a02=arg[0]? arg[0][2] : 0;
-  a11=-1.6000000000000001e+00;
-  a12=arg[0]? arg[0][4] : 0;
-  a13=(a11*a12);
-  a02=(a02+a13);
-  if (res[0]!=0) res[0][2]=a02;
-  a02=arg[0]? arg[0][3] : 0;
-  a13=(a03*a02);
-  a14=(a06*a12);
-  a13=(a13+a14);
-  if (res[0]!=0) res[0][3]=a13;
-  a13=(a00*a12);
-  a14=(a06*a02);
-  a13=(a13-a14);
-  if (res[0]!=0) res[0][4]=a13;
-  a13=arg[5]? arg[5][0] : 0;
-  a13=(a10+a13);
-  if (res[0]!=0) res[0][5]=a13;
-  a13=arg[1]? arg[1][0] : 0;
-  a14=(a03*a13);
-  a15=arg[1]? arg[1][1] : 0;
-  a16=(a06*a15);
-  a14=(a14+a16);
-  a16=arg[1]? arg[1][5] : 0;
-  a09=(a09*a16);
-  a14=(a14+a09);
-  a09=cos(a01);
-  a17=arg[4]? arg[4][0] : 0;
-  a18=(a09*a17);
-  a18=(a18*a07);
-  a01=sin(a01);
-  a19=(a01*a17);
-  a19=(a19*a04);
-  a18=(a18-a19);
-  a19=(a08*a09);
-  a19=(a19*a17);
-  a19=(a19*a10);
-  a18=(a18+a19);
-  a14=(a14+a18);
-  if (res[1]!=0) res[1][0]=a14;
-  a15=(a00*a15);
-  a13=(a06*a13);
-  a15=(a15-a13);
-  a05=(a05*a16);
-  a15=(a15+a05);
-  a05=(a09*a17);
-  a05=(a05*a04);
-  a04=(a01*a17);
-  a04=(a04*a07);
-  a05=(a05+a04);
-  a08=(a08*a01);
-  a08=(a08*a17);
-  a08=(a08*a10);
-  a05=(a05+a08);
-  a15=(a15-a05);
-  if (res[1]!=0) res[1][1]=a15;
-  a15=arg[1]? arg[1][2] : 0;
-  a05=arg[1]? arg[1][4] : 0;
-  a11=(a11*a05);
-  a15=(a15+a11);
-  if (res[1]!=0) res[1][2]=a15;
-  a15=arg[1]? arg[1][3] : 0;
-  a11=(a03*a15);
-  a08=(a06*a05);
-  a11=(a11+a08);
-  a08=(a09*a17);
-  a08=(a08*a12);
-  a10=(a01*a17);
-  a10=(a10*a02);
-  a08=(a08-a10);
-  a11=(a11+a08);
-  if (res[1]!=0) res[1][3]=a11;
-  a05=(a00*a05);
-  a15=(a06*a15);
-  a05=(a05-a15);
-  a09=(a09*a17);
-  a09=(a09*a02);
-  a01=(a01*a17);
-  a01=(a01*a12);
-  a09=(a09+a01);
-  a05=(a05-a09);
-  if (res[1]!=0) res[1][4]=a05;
-  a05=arg[6]? arg[6][0] : 0;
-  a16=(a16+a05);
-  if (res[1]!=0) res[1][5]=a16;
-  a16=arg[2]? arg[2][0] : 0;
-  a03=(a03*a16);
-  a05=arg[2]? arg[2][1] : 0;
-  a09=(a06*a05);
-  a03=(a03+a09);
-  if (res[2]!=0) res[2][0]=a03;
-  a00=(a00*a05);
-  a06=(a06*a16);
-  a00=(a00-a06);
-  if (res[2]!=0) res[2][1]=a00;
-  a00=arg[2]? arg[2][2] : 0;
-  if (res[2]!=0) res[2][2]=a00;
-  return 0;
-}
-
-/* extension_forward:(PV_r[6],PdV_r[6],Pg[3],q,dq,dq_r,ddq_r)->(BV_r[6],BdV_r[6],Bg[3]) */
-static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5;
-  a0=arg[0]? arg[0][0] : 0;
-  a1=arg[5]? arg[5][0] : 0;
-  a0=(a0+a1);
-  if (res[0]!=0) res[0][0]=a0;
-  a0=arg[0]? arg[0][1] : 0;
-  a1=5.9999999999999998e-01;
-  a2=arg[3]? arg[3][0] : 0;
-  a1=(a1+a2);
-  a2=arg[0]? arg[0][5] : 0;
-  a3=(a1*a2);
-  a0=(a0+a3);
-  if (res[0]!=0) res[0][1]=a0;
-  a0=arg[0]? arg[0][2] : 0;
-  a3=arg[0]? arg[0][4] : 0;
-  a4=(a1*a3);
-  a0=(a0-a4);
-  if (res[0]!=0) res[0][2]=a0;
-  a0=arg[0]? arg[0][3] : 0;
-  if (res[0]!=0) res[0][3]=a0;
-  if (res[0]!=0) res[0][4]=a3;
-  if (res[0]!=0) res[0][5]=a2;
-  a0=arg[1]? arg[1][0] : 0;
-  a4=arg[6]? arg[6][0] : 0;
-  a0=(a0+a4);
-  if (res[1]!=0) res[1][0]=a0;
-  a0=arg[1]? arg[1][1] : 0;
-  a4=arg[1]? arg[1][5] : 0;
-  a5=(a1*a4);
-  a0=(a0+a5);
-  a5=arg[4]? arg[4][0] : 0;
-  a2=(a5*a2);
-  a0=(a0+a2);
-  if (res[1]!=0) res[1][1]=a0;
-  a0=arg[1]? arg[1][2] : 0;
-  a2=arg[1]? arg[1][4] : 0;
-  a1=(a1*a2);
-  a0=(a0-a1);
-  a5=(a5*a3);
-  a0=(a0-a5);
-  if (res[1]!=0) res[1][2]=a0;
-  a0=arg[1]? arg[1][3] : 0;
-  if (res[1]!=0) res[1][3]=a0;
-  if (res[1]!=0) res[1][4]=a2;
-  if (res[1]!=0) res[1][5]=a4;
-  a4=arg[2]? arg[2][0] : 0;
-  if (res[2]!=0) res[2][0]=a4;
-  a4=arg[2]? arg[2][1] : 0;
-  if (res[2]!=0) res[2][1]=a4;
-  a4=arg[2]? arg[2][2] : 0;
-  if (res[2]!=0) res[2][2]=a4;
-  return 0;
-}
-
-/* extension_backward:(BF[6],q)->(PF[6],tau) */
-static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5;
-  a0=arg[0]? arg[0][0] : 0;
-  if (res[0]!=0) res[0][0]=a0;
-  a1=arg[0]? arg[0][1] : 0;
-  if (res[0]!=0) res[0][1]=a1;
-  a2=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][2]=a2;
-  a3=arg[0]? arg[0][3] : 0;
-  if (res[0]!=0) res[0][3]=a3;
-  a3=arg[0]? arg[0][4] : 0;
-  a4=5.9999999999999998e-01;
-  a5=arg[1]? arg[1][0] : 0;
-  a4=(a4+a5);
-  a2=(a4*a2);
-  a3=(a3-a2);
-  if (res[0]!=0) res[0][4]=a3;
-  a4=(a4*a1);
-  a1=arg[0]? arg[0][5] : 0;
-  a4=(a4+a1);
-  if (res[0]!=0) res[0][5]=a4;
-  if (res[1]!=0) res[1][0]=a0;
-  return 0;
-}
-
-/* tilt_backward:(BF[6],q)->(PF[6],tau) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
-  a0=1.;
-  a1=arg[1]? arg[1][0] : 0;
-  a2=cos(a1);
-  a2=(a0-a2);
-  a3=(a0-a2);
-  a4=arg[0]? arg[0][0] : 0;
-  a5=(a3*a4);
-  a1=sin(a1);
-  a6=arg[0]? arg[0][1] : 0;
-  a7=(a1*a6);
-  a5=(a5-a7);
-  if (res[0]!=0) res[0][0]=a5;
-  a5=(a1*a4);
-  a0=(a0-a2);
-  a2=(a0*a6);
-  a5=(a5+a2);
-  if (res[0]!=0) res[0][1]=a5;
-  a5=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][2]=a5;
-  a2=arg[0]? arg[0][3] : 0;
-  a3=(a3*a2);
-  a7=arg[0]? arg[0][4] : 0;
-  a8=(a1*a7);
-  a3=(a3-a8);
-  if (res[0]!=0) res[0][3]=a3;
-  a3=-1.6000000000000001e+00;
-  a3=(a3*a5);
-  a2=(a1*a2);
-  a3=(a3+a2);
-  a7=(a0*a7);
-  a3=(a3+a7);
-  if (res[0]!=0) res[0][4]=a3;
-  a3=1.6000000000000001e+00;
-  a1=(a3*a1);
-  a1=(a1*a4);
-  a3=(a3*a0);
-  a3=(a3*a6);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][5] : 0;
-  a1=(a1+a3);
-  if (res[0]!=0) res[0][5]=a1;
-  if (res[1]!=0) res[1][0]=a3;
-  return 0;
-}
-
-/* lift_backward:(BF[6],q)->(PF[6],tau) */
-static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
-  a0=1.;
-  a1=arg[1]? arg[1][0] : 0;
-  a2=cos(a1);
-  a2=(a0-a2);
-  a3=(a0-a2);
-  a4=arg[0]? arg[0][0] : 0;
-  a5=(a3*a4);
-  a1=sin(a1);
-  a6=arg[0]? arg[0][1] : 0;
-  a7=(a1*a6);
-  a5=(a5-a7);
-  if (res[0]!=0) res[0][0]=a5;
-  a4=(a1*a4);
-  a0=(a0-a2);
-  a6=(a0*a6);
-  a4=(a4+a6);
-  if (res[0]!=0) res[0][1]=a4;
-  a4=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][2]=a4;
-  a4=arg[0]? arg[0][3] : 0;
-  a3=(a3*a4);
-  a6=arg[0]? arg[0][4] : 0;
-  a2=(a1*a6);
-  a3=(a3-a2);
-  if (res[0]!=0) res[0][3]=a3;
-  a1=(a1*a4);
-  a0=(a0*a6);
-  a1=(a1+a0);
-  if (res[0]!=0) res[0][4]=a1;
-  a1=arg[0]? arg[0][5] : 0;
-  if (res[0]!=0) res[0][5]=a1;
-  if (res[1]!=0) res[1][0]=a1;
-  return 0;
-}
+static const casadi_int casadi_s6[3] = {78, 1, 1};
+static const casadi_int casadi_s7[3] = {2, 1, 1};
+static const casadi_int casadi_s8[3] = {1, 1, 1};
 
 /* crane_3dof_inverse_dynamics:(q[3],dq[3],ddq[3])->(tau[3]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_int i;
-  casadi_real **res1=res+1, *rr, *w00=w+21, *w01=w+27, *w02=w+33, *w03=w+39, *w04=w+42, w05, *w06=w+45, w07, w08, *w09=w+48;
-  casadi_real w10, *w11=w+51, *w12=w+57, *w13=w+63, *w14=w+66, *w16=w+144, *w17=w+150;
-  const casadi_real **arg1=arg+3, *cs, *wr15;
-  casadi_clear(w00, 6);
-  casadi_clear(w01, 6);
-  casadi_clear(w02, 6);
-  casadi_copy(casadi_c0, 3, w03);
-  casadi_copy(arg[0], 3, w04);
-  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
-  casadi_copy(arg[1], 3, w06);
-  for (rr=(&w07), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
-  casadi_copy(arg[2], 3, w09);
-  for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w01;
-  arg1[1]=w02;
-  arg1[2]=w03;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w11;
-  res1[1]=w12;
-  res1[2]=w13;
-  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w03, cs=w11+3; cs!=w11+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w03;
-  arg1[1]=w11;
-  arg1[2]=w12;
-  arg1[3]=w13;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c1;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w00, 0);
-  casadi_clear(w01, 6);
-  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w07), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w11;
-  arg1[1]=w12;
-  arg1[2]=w13;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w02;
-  res1[1]=w16;
-  res1[2]=w03;
-  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w13, cs=w02+3; cs!=w02+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w13;
-  arg1[1]=w02;
-  arg1[2]=w16;
-  arg1[3]=w03;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c2;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w01, 0);
-  casadi_clear(w11, 6);
-  for (rr=(&w05), cs=w04+2; cs!=w04+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w07), cs=w06+2; cs!=w06+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+2; cs!=w06+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w10), cs=w09+2; cs!=w09+3; cs+=1) *rr++ = *cs;
-  arg1[0]=w02;
-  arg1[1]=w16;
-  arg1[2]=w03;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w12;
-  res1[1]=w17;
-  res1[2]=w09;
-  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w03, cs=w12+3; cs!=w12+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w03;
-  arg1[1]=w12;
-  arg1[2]=w17;
-  arg1[3]=w09;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c3;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w11, 0);
-  for (rr=(&w05), cs=w04+2; cs!=w04+3; cs+=1) *rr++ = *cs;
-  arg1[0]=w11;
-  arg1[1]=(&w05);
-  res1[0]=w12;
-  res1[1]=(&w07);
-  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w01, cs=w12; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w01;
-  arg1[1]=(&w05);
-  res1[0]=w12;
-  res1[1]=(&w08);
-  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w00, cs=w12; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w00;
-  arg1[1]=(&w05);
-  res1[0]=0;
-  res1[1]=(&w10);
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) res[0][0] = w10;
-  if (res[0]) res[0][1] = w08;
-  if (res[0]) res[0][2] = w07;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25;
+  a00=-3.9240000000000002e+01;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=sin(a01);
+  a00=(a00*a02);
+  a03=-6.2784000000000003e+02;
+  a04=1.;
+  a01=cos(a01);
+  a01=(a04-a01);
+  a01=(a04-a01);
+  a03=(a03*a01);
+  a00=(a00-a03);
+  a03=5.1200000000000003e+01;
+  a05=arg[2]? arg[2][0] : 0;
+  a03=(a03*a05);
+  a00=(a00+a03);
+  a03=2.0000000000000001e-01;
+  a03=(a03*a05);
+  a00=(a00+a03);
+  a03=1.7100000000000001e+01;
+  a03=(a03*a05);
+  a00=(a00+a03);
+  a03=1.6000000000000001e+00;
+  a06=arg[0]? arg[0][1] : 0;
+  a07=sin(a06);
+  a07=(a03*a07);
+  a08=44.;
+  a09=sin(a06);
+  a10=(a03*a09);
+  a11=(a10*a05);
+  a12=cos(a06);
+  a12=(a03*a12);
+  a13=arg[1]? arg[1][1] : 0;
+  a12=(a12*a13);
+  a14=arg[1]? arg[1][0] : 0;
+  a12=(a12*a14);
+  a11=(a11+a12);
+  a12=cos(a06);
+  a12=(a04-a12);
+  a15=(a04-a12);
+  a16=(a03*a15);
+  a17=(a16*a14);
+  a18=(a14+a13);
+  a19=(a17*a18);
+  a19=(a11-a19);
+  a12=(a04-a12);
+  a20=-9.8100000000000005e+00;
+  a02=(a20*a02);
+  a12=(a12*a02);
+  a20=(a20*a01);
+  a01=(a09*a20);
+  a12=(a12+a01);
+  a19=(a19-a12);
+  a19=(a08*a19);
+  a01=3.7450000000000003e+01;
+  a21=casadi_sq(a18);
+  a21=(a01*a21);
+  a19=(a19-a21);
+  a21=482.;
+  a22=arg[2]? arg[2][2] : 0;
+  a11=(a11+a22);
+  a22=5.9999999999999998e-01;
+  a23=arg[0]? arg[0][2] : 0;
+  a24=(a22+a23);
+  a25=(a24*a18);
+  a17=(a17+a25);
+  a17=(a17*a18);
+  a11=(a11-a17);
+  a11=(a11-a12);
+  a11=(a21*a11);
+  a12=4.7850000000000000e+02;
+  a17=casadi_sq(a18);
+  a17=(a12*a17);
+  a11=(a11-a17);
+  a19=(a19+a11);
+  a07=(a07*a19);
+  a19=cos(a06);
+  a19=(a04-a19);
+  a04=(a04-a19);
+  a04=(a03*a04);
+  a10=(a10*a14);
+  a19=(a10*a18);
+  a16=(a16*a05);
+  a06=sin(a06);
+  a03=(a03*a06);
+  a03=(a03*a13);
+  a03=(a03*a14);
+  a16=(a16-a03);
+  a19=(a19+a16);
+  a15=(a15*a20);
+  a09=(a09*a02);
+  a15=(a15-a09);
+  a19=(a19-a15);
+  a08=(a08*a19);
+  a19=arg[2]? arg[2][1] : 0;
+  a05=(a05+a19);
+  a19=(a01*a05);
+  a08=(a08+a19);
+  a19=arg[1]? arg[1][2] : 0;
+  a09=(a10+a19);
+  a02=(a09*a18);
+  a24=(a24*a05);
+  a24=(a16+a24);
+  a19=(a19*a18);
+  a24=(a24+a19);
+  a02=(a02+a24);
+  a02=(a02-a15);
+  a21=(a21*a02);
+  a02=(a12*a05);
+  a21=(a21+a02);
+  a08=(a08+a21);
+  a04=(a04*a08);
+  a07=(a07+a04);
+  a10=(a10*a18);
+  a10=(a10+a16);
+  a10=(a10-a15);
+  a01=(a01*a10);
+  a10=3.1875056818181822e+01;
+  a10=(a10*a05);
+  a01=(a01+a10);
+  a10=8.8549431818181823e+00;
+  a10=(a10*a05);
+  a01=(a01+a10);
+  a22=(a22+a23);
+  a22=(a22*a21);
+  a09=(a09*a18);
+  a09=(a09+a24);
+  a09=(a09-a15);
+  a12=(a12*a09);
+  a09=4.7502541493775936e+02;
+  a09=(a09*a05);
+  a12=(a12+a09);
+  a09=9.4078850622406627e+00;
+  a09=(a09*a05);
+  a12=(a12+a09);
+  a22=(a22+a12);
+  a01=(a01+a22);
+  a07=(a07+a01);
+  a00=(a00+a07);
+  if (res[0]!=0) res[0][0]=a00;
+  if (res[0]!=0) res[0][1]=a01;
+  if (res[0]!=0) res[0][2]=a11;
   return 0;
 }
 
@@ -1276,24 +333,24 @@ CASADI_SYMBOL_EXPORT const casadi_int* crane_3dof_inverse_dynamics_sparsity_out(
 
 CASADI_SYMBOL_EXPORT int crane_3dof_inverse_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 10;
-  if (sz_res) *sz_res = 4;
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 156;
+  if (sz_w) *sz_w = 0;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_inverse_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 156*sizeof(casadi_real);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
 /* crane_3dof_regressor:(omega[3],V_r[6],dV_r[6],g[3])->(Y[6x13]) */
-static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20;
@@ -1525,7 +582,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 
 CASADI_SYMBOL_EXPORT int crane_3dof_regressor(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f1(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_regressor_checkout(void) {
@@ -1610,7 +667,7 @@ CASADI_SYMBOL_EXPORT int crane_3dof_regressor_work_bytes(casadi_int *sz_arg, cas
 }
 
 /* crane_3dof_object_1_M:()->(M[6x6]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4;
   a0=80.;
@@ -1664,7 +721,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_1_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f2(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_1_M_checkout(void) {
@@ -1741,7 +798,7 @@ CASADI_SYMBOL_EXPORT int crane_3dof_object_1_M_work_bytes(casadi_int *sz_arg, ca
 }
 
 /* crane_3dof_object_1_C:(omega[3])->(C[6x6]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   a00=0.;
@@ -1840,7 +897,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_1_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f10(arg, res, iw, w, mem);
+  return casadi_f3(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_1_C_checkout(void) {
@@ -1919,7 +976,7 @@ CASADI_SYMBOL_EXPORT int crane_3dof_object_1_C_work_bytes(casadi_int *sz_arg, ca
 }
 
 /* crane_3dof_object_1_G:(g[3])->(G[6]) */
-static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=-80.;
@@ -1948,7 +1005,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_1_G(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f4(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_1_G_checkout(void) {
@@ -2027,7 +1084,7 @@ CASADI_SYMBOL_EXPORT int crane_3dof_object_1_G_work_bytes(casadi_int *sz_arg, ca
 }
 
 /* crane_3dof_object_2_M:()->(M[6x6]) */
-static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=44.;
@@ -2077,7 +1134,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_2_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f12(arg, res, iw, w, mem);
+  return casadi_f5(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_2_M_checkout(void) {
@@ -2154,7 +1211,7 @@ CASADI_SYMBOL_EXPORT int crane_3dof_object_2_M_work_bytes(casadi_int *sz_arg, ca
 }
 
 /* crane_3dof_object_2_C:(omega[3])->(C[6x6]) */
-static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   a0=0.;
@@ -2230,7 +1287,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_2_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f13(arg, res, iw, w, mem);
+  return casadi_f6(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_2_C_checkout(void) {
@@ -2309,7 +1366,7 @@ CASADI_SYMBOL_EXPORT int crane_3dof_object_2_C_work_bytes(casadi_int *sz_arg, ca
 }
 
 /* crane_3dof_object_2_G:(g[3])->(G[6]) */
-static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2;
   a0=-44.;
@@ -2335,7 +1392,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_2_G(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f14(arg, res, iw, w, mem);
+  return casadi_f7(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_2_G_checkout(void) {
@@ -2414,7 +1471,7 @@ CASADI_SYMBOL_EXPORT int crane_3dof_object_2_G_work_bytes(casadi_int *sz_arg, ca
 }
 
 /* crane_3dof_object_3_M:()->(M[6x6]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=482.;
@@ -2464,7 +1521,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_3_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f15(arg, res, iw, w, mem);
+  return casadi_f8(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_3_M_checkout(void) {
@@ -2541,7 +1598,7 @@ CASADI_SYMBOL_EXPORT int crane_3dof_object_3_M_work_bytes(casadi_int *sz_arg, ca
 }
 
 /* crane_3dof_object_3_C:(omega[3])->(C[6x6]) */
-static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   a0=0.;
@@ -2617,7 +1674,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_3_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f16(arg, res, iw, w, mem);
+  return casadi_f9(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_3_C_checkout(void) {
@@ -2696,7 +1753,7 @@ CASADI_SYMBOL_EXPORT int crane_3dof_object_3_C_work_bytes(casadi_int *sz_arg, ca
 }
 
 /* crane_3dof_object_3_G:(g[3])->(G[6]) */
-static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2;
   a0=-482.;
@@ -2722,7 +1779,7 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_3_G(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f17(arg, res, iw, w, mem);
+  return casadi_f10(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_object_3_G_checkout(void) {
@@ -2801,7 +1858,7 @@ CASADI_SYMBOL_EXPORT int crane_3dof_object_3_G_work_bytes(casadi_int *sz_arg, ca
 }
 
 /* crane_3dof_forward_kinematics:(q[3])->(p[3],R[3x3]) */
-static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   a00=1.6000000000000001e+00;
@@ -2860,7 +1917,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int crane_3dof_forward_kinematics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f18(arg, res, iw, w, mem);
+  return casadi_f11(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_forward_kinematics_checkout(void) {
@@ -2941,7 +1998,7 @@ CASADI_SYMBOL_EXPORT int crane_3dof_forward_kinematics_work_bytes(casadi_int *sz
 }
 
 /* crane_3dof_jacobian:(q[3])->(J[6x3]) */
-static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   a00=1.6000000000000001e+00;
@@ -3020,7 +2077,7 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int crane_3dof_jacobian(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f19(arg, res, iw, w, mem);
+  return casadi_f12(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_jacobian_checkout(void) {
@@ -3098,1458 +2155,1519 @@ CASADI_SYMBOL_EXPORT int crane_3dof_jacobian_work_bytes(casadi_int *sz_arg, casa
   return 0;
 }
 
-/* jacobian_G:(q[3])->(J[6x3,15nz]) */
-static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  a00=1.6000000000000001e+00;
-  a01=arg[0]? arg[0][0] : 0;
-  a02=sin(a01);
-  a03=(a00*a02);
-  a04=5.9999999999999998e-01;
-  a05=arg[0]? arg[0][2] : 0;
-  a04=(a04+a05);
-  a05=1.;
-  a06=arg[0]? arg[0][1] : 0;
-  a07=cos(a06);
-  a07=(a05-a07);
-  a07=(a05-a07);
-  a08=(a07*a02);
-  a09=sin(a06);
-  a10=cos(a01);
-  a11=(a09*a10);
-  a08=(a08+a11);
-  a11=(a04*a08);
-  a03=(a03+a11);
-  a03=(a03+a08);
-  a03=(-a03);
-  if (res[0]!=0) res[0][0]=a03;
-  a00=(a00*a10);
-  a10=(a07*a10);
-  a02=(a09*a02);
-  a10=(a10-a02);
-  a02=(a04*a10);
-  a00=(a00+a02);
-  a00=(a00+a10);
-  if (res[0]!=0) res[0][1]=a00;
-  a00=0.;
-  if (res[0]!=0) res[0][2]=a00;
-  if (res[0]!=0) res[0][3]=a00;
-  if (res[0]!=0) res[0][4]=a05;
-  a10=cos(a01);
-  a10=(a05-a10);
-  a02=(a05-a10);
-  a03=sin(a06);
-  a08=(a02*a03);
-  a01=sin(a01);
-  a06=cos(a06);
-  a11=(a01*a06);
-  a08=(a08+a11);
-  a11=(a04*a08);
-  a11=(a11+a08);
-  a11=(-a11);
-  if (res[0]!=0) res[0][5]=a11;
-  a10=(a05-a10);
-  a06=(a10*a06);
-  a03=(a01*a03);
-  a06=(a06-a03);
-  a04=(a04*a06);
-  a04=(a04+a06);
-  if (res[0]!=0) res[0][6]=a04;
-  if (res[0]!=0) res[0][7]=a00;
-  if (res[0]!=0) res[0][8]=a00;
-  if (res[0]!=0) res[0][9]=a05;
-  a02=(a02*a07);
-  a05=(a01*a09);
-  a02=(a02-a05);
-  if (res[0]!=0) res[0][10]=a02;
-  a01=(a01*a07);
-  a10=(a10*a09);
-  a01=(a01+a10);
-  if (res[0]!=0) res[0][11]=a01;
-  if (res[0]!=0) res[0][12]=a00;
-  if (res[0]!=0) res[0][13]=a00;
-  if (res[0]!=0) res[0][14]=a00;
-  return 0;
-}
-
-/* forward_kinematics_G:(q[3])->(p[3],R[3x3]) */
-static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  a00=1.6000000000000001e+00;
-  a01=1.;
-  a02=arg[0]? arg[0][0] : 0;
-  a03=cos(a02);
-  a03=(a01-a03);
-  a04=(a01-a03);
-  a05=(a00*a04);
-  a06=arg[0]? arg[0][1] : 0;
-  a07=cos(a06);
-  a07=(a01-a07);
-  a08=(a01-a07);
-  a09=(a04*a08);
-  a02=sin(a02);
-  a06=sin(a06);
-  a10=(a02*a06);
-  a09=(a09-a10);
-  a10=5.9999999999999998e-01;
-  a11=arg[0]? arg[0][2] : 0;
-  a10=(a10+a11);
-  a11=(a09*a10);
-  a05=(a05+a11);
-  a05=(a05+a09);
-  if (res[0]!=0) res[0][0]=a05;
-  a00=(a00*a02);
-  a08=(a02*a08);
-  a03=(a01-a03);
-  a05=(a03*a06);
-  a08=(a08+a05);
-  a10=(a08*a10);
-  a00=(a00+a10);
-  a00=(a00+a08);
-  if (res[0]!=0) res[0][1]=a00;
-  a00=0.;
-  if (res[0]!=0) res[0][2]=a00;
-  if (res[1]!=0) res[1][0]=a09;
-  if (res[1]!=0) res[1][1]=a08;
-  if (res[1]!=0) res[1][2]=a00;
-  a04=(a04*a06);
-  a07=(a01-a07);
-  a08=(a02*a07);
-  a04=(a04+a08);
-  a04=(-a04);
-  if (res[1]!=0) res[1][3]=a04;
-  a03=(a03*a07);
-  a02=(a02*a06);
-  a03=(a03-a02);
-  if (res[1]!=0) res[1][4]=a03;
-  if (res[1]!=0) res[1][5]=a00;
-  if (res[1]!=0) res[1][6]=a00;
-  if (res[1]!=0) res[1][7]=a00;
-  if (res[1]!=0) res[1][8]=a01;
-  return 0;
-}
-
-/* lift_gravity:(Pg[3],q)->(Bg[3]) */
-static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6;
-  a0=1.;
-  a1=arg[1]? arg[1][0] : 0;
-  a2=cos(a1);
-  a2=(a0-a2);
-  a3=(a0-a2);
-  a4=arg[0]? arg[0][0] : 0;
-  a3=(a3*a4);
-  a1=sin(a1);
-  a5=arg[0]? arg[0][1] : 0;
-  a6=(a1*a5);
-  a3=(a3+a6);
-  if (res[0]!=0) res[0][0]=a3;
-  a0=(a0-a2);
-  a0=(a0*a5);
-  a1=(a1*a4);
-  a0=(a0-a1);
-  if (res[0]!=0) res[0][1]=a0;
-  a0=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][2]=a0;
-  return 0;
-}
-
-/* gravity_regressor:(g[3])->(Y[6x13]) */
-static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4;
-  a0=arg[0]? arg[0][0] : 0;
-  a1=(-a0);
-  if (res[0]!=0) res[0][0]=a1;
-  a1=arg[0]? arg[0][1] : 0;
-  a2=(-a1);
-  if (res[0]!=0) res[0][1]=a2;
-  a2=arg[0]? arg[0][2] : 0;
-  a3=(-a2);
-  if (res[0]!=0) res[0][2]=a3;
-  a3=0.;
-  if (res[0]!=0) res[0][3]=a3;
-  if (res[0]!=0) res[0][4]=a3;
-  if (res[0]!=0) res[0][5]=a3;
-  if (res[0]!=0) res[0][6]=a3;
-  if (res[0]!=0) res[0][7]=a3;
-  if (res[0]!=0) res[0][8]=a3;
-  if (res[0]!=0) res[0][9]=a3;
-  if (res[0]!=0) res[0][10]=a2;
-  a4=(-a1);
-  if (res[0]!=0) res[0][11]=a4;
-  if (res[0]!=0) res[0][12]=a3;
-  if (res[0]!=0) res[0][13]=a3;
-  if (res[0]!=0) res[0][14]=a3;
-  a2=(-a2);
-  if (res[0]!=0) res[0][15]=a2;
-  if (res[0]!=0) res[0][16]=a3;
-  if (res[0]!=0) res[0][17]=a0;
-  if (res[0]!=0) res[0][18]=a3;
-  if (res[0]!=0) res[0][19]=a3;
-  if (res[0]!=0) res[0][20]=a3;
-  if (res[0]!=0) res[0][21]=a1;
-  a0=(-a0);
-  if (res[0]!=0) res[0][22]=a0;
-  if (res[0]!=0) res[0][23]=a3;
-  if (res[0]!=0) res[0][24]=a3;
-  if (res[0]!=0) res[0][25]=a3;
-  if (res[0]!=0) res[0][26]=a3;
-  if (res[0]!=0) res[0][27]=a3;
-  if (res[0]!=0) res[0][28]=a3;
-  if (res[0]!=0) res[0][29]=a3;
-  if (res[0]!=0) res[0][30]=a3;
-  if (res[0]!=0) res[0][31]=a3;
-  if (res[0]!=0) res[0][32]=a3;
-  if (res[0]!=0) res[0][33]=a3;
-  if (res[0]!=0) res[0][34]=a3;
-  if (res[0]!=0) res[0][35]=a3;
-  if (res[0]!=0) res[0][36]=a3;
-  if (res[0]!=0) res[0][37]=a3;
-  if (res[0]!=0) res[0][38]=a3;
-  if (res[0]!=0) res[0][39]=a3;
-  if (res[0]!=0) res[0][40]=a3;
-  if (res[0]!=0) res[0][41]=a3;
-  if (res[0]!=0) res[0][42]=a3;
-  if (res[0]!=0) res[0][43]=a3;
-  if (res[0]!=0) res[0][44]=a3;
-  if (res[0]!=0) res[0][45]=a3;
-  if (res[0]!=0) res[0][46]=a3;
-  if (res[0]!=0) res[0][47]=a3;
-  if (res[0]!=0) res[0][48]=a3;
-  if (res[0]!=0) res[0][49]=a3;
-  if (res[0]!=0) res[0][50]=a3;
-  if (res[0]!=0) res[0][51]=a3;
-  if (res[0]!=0) res[0][52]=a3;
-  if (res[0]!=0) res[0][53]=a3;
-  if (res[0]!=0) res[0][54]=a3;
-  if (res[0]!=0) res[0][55]=a3;
-  if (res[0]!=0) res[0][56]=a3;
-  if (res[0]!=0) res[0][57]=a3;
-  if (res[0]!=0) res[0][58]=a3;
-  if (res[0]!=0) res[0][59]=a3;
-  if (res[0]!=0) res[0][60]=a3;
-  if (res[0]!=0) res[0][61]=a3;
-  if (res[0]!=0) res[0][62]=a3;
-  if (res[0]!=0) res[0][63]=a3;
-  if (res[0]!=0) res[0][64]=a3;
-  if (res[0]!=0) res[0][65]=a3;
-  if (res[0]!=0) res[0][66]=a3;
-  if (res[0]!=0) res[0][67]=a3;
-  if (res[0]!=0) res[0][68]=a3;
-  if (res[0]!=0) res[0][69]=a3;
-  if (res[0]!=0) res[0][70]=a3;
-  if (res[0]!=0) res[0][71]=a3;
-  if (res[0]!=0) res[0][72]=a3;
-  if (res[0]!=0) res[0][73]=a3;
-  if (res[0]!=0) res[0][74]=a3;
-  if (res[0]!=0) res[0][75]=a3;
-  if (res[0]!=0) res[0][76]=a3;
-  if (res[0]!=0) res[0][77]=a3;
-  return 0;
-}
-
-/* tilt_gravity:(Pg[3],q)->(Bg[3]) */
-static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6;
-  a0=1.;
-  a1=arg[1]? arg[1][0] : 0;
-  a2=cos(a1);
-  a2=(a0-a2);
-  a3=(a0-a2);
-  a4=arg[0]? arg[0][0] : 0;
-  a3=(a3*a4);
-  a1=sin(a1);
-  a5=arg[0]? arg[0][1] : 0;
-  a6=(a1*a5);
-  a3=(a3+a6);
-  if (res[0]!=0) res[0][0]=a3;
-  a0=(a0-a2);
-  a0=(a0*a5);
-  a1=(a1*a4);
-  a0=(a0-a1);
-  if (res[0]!=0) res[0][1]=a0;
-  a0=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][2]=a0;
-  return 0;
-}
-
-/* extension_gravity:(Pg[3],q)->(Bg[3]) */
-static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0;
-  a0=arg[0]? arg[0][0] : 0;
-  if (res[0]!=0) res[0][0]=a0;
-  a0=arg[0]? arg[0][1] : 0;
-  if (res[0]!=0) res[0][1]=a0;
-  a0=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][2]=a0;
-  return 0;
-}
-
-/* crane_3dof_contact_force_estimate:(q[3],pa[3],pb[3])->(f[2]) */
-static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+12, *w01=w+14, *w02=w+17, *w03=w+32, w04, w05;
-  casadi_real w06, w07, w08, *w09=w+38, *w10=w+41, w11, *w12=w+44, *w13=w+50, *w14=w+53, *w16=w+131, *w17=w+137, *w18=w+143;
-  casadi_real *w19=w+149, *w20=w+153;
-  const casadi_real **arg1=arg+3, *cs, *ct, *ss, *wr15;
-  casadi_clear(w00, 2);
-  casadi_copy(arg[0], 3, w01);
-  arg1[0]=w01;
-  res1[0]=w02;
-  if (casadi_f21(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w03, cs=w02+0; cs!=w02+15; cs+=5) for (ct=cs+0; ct!=cs+2; ct+=1) *rr++ = *ct;
-  w04 = -3.7863199999999997e-01;
-  w05 = 2.0499999999999998e+00;
-  for (rr=(&w06), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
-  w05 -= w06;
-  w05 = sin( w05 );
-  w04 *= w05;
-  w05 = 1.1554249999999997e+00;
-  w07 = 7.5726399999999994e-01;
-  w08 = 2.0499999999999998e+00;
-  w08 -= w06;
-  w08 = cos( w08 );
-  w07 *= w08;
-  w05 += w07;
-  w05 = sqrt( w05 );
-  w04 /= w05;
-  w05 = 5.0265482457436689e-03;
-  casadi_copy(arg[1], 3, w09);
-  for (rr=(&w07), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  w05 *= w07;
-  w07 = 3.4361169648638367e-03;
-  casadi_copy(arg[2], 3, w10);
-  for (rr=(&w08), cs=w10+0; cs!=w10+1; cs+=1) *rr++ = *cs;
-  w07 *= w08;
-  w05 -= w07;
-  w04 *= w05;
-  w04 = (- w04 );
-  w05 = -3.4978799999999999e-01;
-  w07 = -2.0000000000000001e-01;
-  for (rr=(&w08), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
-  w07 -= w08;
-  w07 = sin( w07 );
-  w05 *= w07;
-  w07 = 1.3769049999999996e+00;
-  w06 = 6.9957599999999998e-01;
-  w11 = -2.0000000000000001e-01;
-  w11 -= w08;
-  w11 = cos( w11 );
-  w06 *= w11;
-  w07 += w06;
-  w07 = sqrt( w07 );
-  w05 /= w07;
-  w07 = 5.0265482457436689e-03;
-  for (rr=(&w06), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  w07 *= w06;
-  w06 = 3.4361169648638367e-03;
-  for (rr=(&w11), cs=w10+1; cs!=w10+2; cs+=1) *rr++ = *cs;
-  w06 *= w11;
-  w07 -= w06;
-  w05 *= w07;
-  w05 = (- w05 );
-  w07 = 1.9634954084936209e-03;
-  for (rr=(&w06), cs=w09+2; cs!=w09+3; cs+=1) *rr++ = *cs;
-  w07 *= w06;
-  w06 = 1.2566370614359177e-03;
-  for (rr=(&w11), cs=w10+2; cs!=w10+3; cs+=1) *rr++ = *cs;
-  w06 *= w11;
-  w07 -= w06;
-  rr=w10;
-  *rr++ = w04;
-  *rr++ = w05;
-  *rr++ = w07;
-  casadi_clear(w12, 6);
-  casadi_copy(casadi_c0, 3, w09);
-  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w09;
-  arg1[1]=(&w04);
-  res1[0]=w13;
-  if (casadi_f24(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w13;
-  res1[0]=w14;
-  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c1;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w12, 0);
-  casadi_clear(w16, 6);
-  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w13;
-  arg1[1]=(&w04);
-  res1[0]=w09;
-  if (casadi_f26(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w09;
-  res1[0]=w14;
-  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c2;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w16, 0);
-  casadi_clear(w17, 6);
-  for (rr=(&w04), cs=w01+2; cs!=w01+3; cs+=1) *rr++ = *cs;
-  arg1[0]=w09;
-  arg1[1]=(&w04);
-  res1[0]=w13;
-  if (casadi_f27(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w13;
-  res1[0]=w14;
-  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c3;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w17, 0);
-  for (rr=(&w04), cs=w01+2; cs!=w01+3; cs+=1) *rr++ = *cs;
-  arg1[0]=w17;
-  arg1[1]=(&w04);
-  res1[0]=w18;
-  res1[1]=(&w05);
-  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w16, cs=w18; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w16;
-  arg1[1]=(&w04);
-  res1[0]=w18;
-  res1[1]=(&w07);
-  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w12, cs=w18; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w12;
-  arg1[1]=(&w04);
-  res1[0]=0;
-  res1[1]=(&w06);
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-  rr=w01;
-  *rr++ = w06;
-  *rr++ = w07;
-  *rr++ = w05;
-  for (i=0, rr=w10, cs=w01; i<3; ++i) (*rr++) -= (*cs++);
-  casadi_mtimes_dense(w03, 2, 3, w10, 1, w00, 0);
-  casadi_copy(casadi_c4, 4, w19);
-  casadi_clear(w20, 4);
-  for (i=0, rr=w12, cs=w03; i<3; ++i) for (j=0; j<2; ++j) rr[i+j*3] = *cs++;
-  casadi_mtimes_dense(w03, 2, 3, w12, 2, w20, 0);
-  for (i=0, rr=w19, cs=w20; i<4; ++i) (*rr++) += (*cs++);
-  rr = w00;
-  ss = w19;
-  qr_v = w;
-  qr_r = w+3;
-  qr_beta = w+6;
-  qr_w = w+8;
-  casadi_qr(casadi_s7, ss, qr_w, casadi_s8, qr_v, casadi_s9, qr_r, qr_beta, casadi_s6, casadi_s6);
-  casadi_qr_solve(rr, 1, 0, casadi_s8, qr_v, casadi_s9, qr_r, qr_beta, casadi_s6, casadi_s6, qr_w);
-  casadi_copy(w00, 2, res[0]);
-  return 0;
-}
-
-/* crane_3dof_lift_cylinder_control:(theta_f[2],theta_d[4],f_pr_prev,df_pr_prev,x,dx,dx_r,f_cr,pa,pb,first)->(u,theta_f_next[2],theta_d_next[4],f_pr,df_pr,f_p) */
-static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
-  a00=5.6808360587773432e-01;
-  a01=arg[3]? arg[3][0] : 0;
-  a00=(a00*a01);
-  a01=4.3191639412226568e-01;
-  a02=arg[7]? arg[7][0] : 0;
-  a03=arg[6]? arg[6][0] : 0;
-  a04=1.0000000000000000e-03;
-  a04=(a03/a04);
-  a04=tanh(a04);
-  a05=arg[0]? arg[0][0] : 0;
-  a04=(a04*a05);
-  a06=arg[0]? arg[0][1] : 0;
-  a07=(a03*a06);
-  a04=(a04+a07);
-  a02=(a02+a04);
-  a04=5.0000000000000000e-01;
-  a07=arg[10]? arg[10][0] : 0;
-  a04=(a04<a07);
-  a07=(a04?a02:0);
-  a04=(!a04);
-  a08=arg[2]? arg[2][0] : 0;
-  a04=(a04?a08:0);
-  a07=(a07+a04);
-  a07=(a02-a07);
-  a01=(a01*a07);
-  a07=3.0000000000000001e-03;
-  a01=(a01/a07);
-  a00=(a00+a01);
-  a01=arg[1]? arg[1][0] : 0;
-  a04=(a00*a01);
-  a08=arg[5]? arg[5][0] : 0;
-  a09=5.9683103659460757e-01;
-  a10=arg[4]? arg[4][0] : 0;
-  a09=(a09+a10);
-  a11=(a08/a09);
-  a12=arg[1]? arg[1][1] : 0;
-  a11=(a11*a12);
-  a04=(a04+a11);
-  a11=1.4630785449612542e+00;
-  a11=(a11-a10);
-  a13=(a08/a11);
-  a14=arg[1]? arg[1][2] : 0;
-  a13=(a13*a14);
-  a04=(a04+a13);
-  a13=3.5578362175947277e-05;
-  a15=arg[8]? arg[8][0] : 0;
-  a16=arg[9]? arg[9][0] : 0;
-  a17=(a15-a16);
-  a13=(a13*a17);
-  a17=5.0265482457436689e-03;
-  a18=(a17*a10);
-  a18=(a07+a18);
-  a19=3.4361169648638367e-03;
-  a20=5.8999999999999997e-01;
-  a20=(a20-a10);
-  a20=(a19*a20);
-  a07=(a07+a20);
-  a18=(a18*a07);
-  a13=(a13/a18);
-  a18=arg[1]? arg[1][3] : 0;
-  a13=(a13*a18);
-  a04=(a04+a13);
-  a13=2.0000000000000000e-03;
-  a03=(a03-a08);
-  a13=(a13*a03);
-  a04=(a04+a13);
-  a13=2.0000000000000001e-09;
-  a17=(a17*a15);
-  a19=(a19*a16);
-  a17=(a17-a19);
-  a19=(a02-a17);
-  a13=(a13*a19);
-  a04=(a04+a13);
-  a13=0.;
-  a19=(a13<=a04);
-  a03=8.8999999999999995e-07;
-  a08=19000000.;
-  a07=(a08-a15);
-  a20=10000.;
-  a07=casadi_fmax(a07,a20);
-  a07=sqrt(a07);
-  a07=(a03*a07);
-  a07=(a07/a09);
-  a10=1000000.;
-  a21=(a16-a10);
-  a21=casadi_fmax(a21,a20);
-  a21=sqrt(a21);
-  a21=(a03*a21);
-  a21=(a21/a11);
-  a07=(a07+a21);
-  a07=(a19?a07:0);
-  a19=(!a19);
-  a08=(a08-a16);
-  a08=casadi_fmax(a08,a20);
-  a08=sqrt(a08);
-  a08=(a03*a08);
-  a08=(a08/a11);
-  a15=(a15-a10);
-  a15=casadi_fmax(a15,a20);
-  a15=sqrt(a15);
-  a03=(a03*a15);
-  a03=(a03/a09);
-  a08=(a08+a03);
-  a19=(a19?a08:0);
-  a07=(a07+a19);
-  a04=(a04/a07);
-  a07=-1.;
-  a04=casadi_fmax(a04,a07);
-  a07=1.;
-  a04=casadi_fmin(a04,a07);
-  if (res[0]!=0) res[0][0]=a04;
-  a05=casadi_fmax(a05,a13);
-  a04=9.5504416669129714e+03;
-  a05=casadi_fmin(a05,a04);
-  if (res[1]!=0) res[1][0]=a05;
-  a06=casadi_fmax(a06,a13);
-  a13=9.5504416669129714e+04;
-  a06=casadi_fmin(a06,a13);
-  if (res[1]!=0) res[1][1]=a06;
-  a06=6.2500000000000001e-10;
-  a01=casadi_fmax(a01,a06);
-  a06=1.8750000000000002e-09;
-  a01=casadi_fmin(a01,a06);
-  if (res[2]!=0) res[2][0]=a01;
-  a01=2.5132741228718345e-03;
-  a12=casadi_fmax(a12,a01);
-  a01=7.5398223686155034e-03;
-  a12=casadi_fmin(a12,a01);
-  if (res[2]!=0) res[2][1]=a12;
-  a12=1.7180584824319184e-03;
-  a14=casadi_fmax(a14,a12);
-  a12=5.1541754472957547e-03;
-  a14=casadi_fmin(a14,a12);
-  if (res[2]!=0) res[2][2]=a14;
-  a14=5.0000000000000002e-14;
-  a18=casadi_fmax(a18,a14);
-  a14=1.5000000000000002e-13;
-  a18=casadi_fmin(a18,a14);
-  if (res[2]!=0) res[2][3]=a18;
-  if (res[3]!=0) res[3][0]=a02;
-  if (res[4]!=0) res[4][0]=a00;
-  if (res[5]!=0) res[5][0]=a17;
-  return 0;
-}
-
-/* crane_3dof_tilt_cylinder_control:(theta_f[2],theta_d[4],f_pr_prev,df_pr_prev,x,dx,dx_r,f_cr,pa,pb,first)->(u,theta_f_next[2],theta_d_next[4],f_pr,df_pr,f_p) */
-static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
-  a00=5.6808360587773432e-01;
-  a01=arg[3]? arg[3][0] : 0;
-  a00=(a00*a01);
-  a01=4.3191639412226568e-01;
-  a02=arg[7]? arg[7][0] : 0;
-  a03=arg[6]? arg[6][0] : 0;
-  a04=1.0000000000000000e-03;
-  a04=(a03/a04);
-  a04=tanh(a04);
-  a05=arg[0]? arg[0][0] : 0;
-  a04=(a04*a05);
-  a06=arg[0]? arg[0][1] : 0;
-  a07=(a03*a06);
-  a04=(a04+a07);
-  a02=(a02+a04);
-  a04=5.0000000000000000e-01;
-  a07=arg[10]? arg[10][0] : 0;
-  a04=(a04<a07);
-  a07=(a04?a02:0);
-  a04=(!a04);
-  a08=arg[2]? arg[2][0] : 0;
-  a04=(a04?a08:0);
-  a07=(a07+a04);
-  a07=(a02-a07);
-  a01=(a01*a07);
-  a07=3.0000000000000001e-03;
-  a01=(a01/a07);
-  a00=(a00+a01);
-  a01=arg[1]? arg[1][0] : 0;
-  a07=(a00*a01);
-  a04=arg[5]? arg[5][0] : 0;
-  a08=7.9577471545947676e-01;
-  a09=arg[4]? arg[4][0] : 0;
-  a08=(a08+a09);
-  a10=(a04/a08);
-  a11=arg[1]? arg[1][1] : 0;
-  a10=(a10*a11);
-  a07=(a07+a10);
-  a10=1.7541047266150058e+00;
-  a10=(a10-a09);
-  a12=(a04/a10);
-  a13=arg[1]? arg[1][2] : 0;
-  a12=(a12*a13);
-  a07=(a07+a12);
-  a12=4.4041027386554783e-05;
-  a14=arg[8]? arg[8][0] : 0;
-  a15=arg[9]? arg[9][0] : 0;
-  a16=(a14-a15);
-  a12=(a12*a16);
-  a16=4.0000000000000001e-03;
-  a17=5.0265482457436689e-03;
-  a18=(a17*a09);
-  a18=(a16+a18);
-  a19=3.4361169648638367e-03;
-  a20=5.8999999999999997e-01;
-  a20=(a20-a09);
-  a20=(a19*a20);
-  a16=(a16+a20);
-  a18=(a18*a16);
-  a12=(a12/a18);
-  a18=arg[1]? arg[1][3] : 0;
-  a12=(a12*a18);
-  a07=(a07+a12);
-  a12=2.0000000000000000e-03;
-  a03=(a03-a04);
-  a12=(a12*a03);
-  a07=(a07+a12);
-  a12=2.0000000000000001e-09;
-  a17=(a17*a14);
-  a19=(a19*a15);
-  a17=(a17-a19);
-  a19=(a02-a17);
-  a12=(a12*a19);
-  a07=(a07+a12);
-  a12=0.;
-  a19=(a12<=a07);
-  a03=8.8999999999999995e-07;
-  a04=19000000.;
-  a16=(a04-a14);
-  a20=10000.;
-  a16=casadi_fmax(a16,a20);
-  a16=sqrt(a16);
-  a16=(a03*a16);
-  a16=(a16/a08);
-  a09=1000000.;
-  a21=(a15-a09);
-  a21=casadi_fmax(a21,a20);
-  a21=sqrt(a21);
-  a21=(a03*a21);
-  a21=(a21/a10);
-  a16=(a16+a21);
-  a16=(a19?a16:0);
-  a19=(!a19);
-  a04=(a04-a15);
-  a04=casadi_fmax(a04,a20);
-  a04=sqrt(a04);
-  a04=(a03*a04);
-  a04=(a04/a10);
-  a14=(a14-a09);
-  a14=casadi_fmax(a14,a20);
-  a14=sqrt(a14);
-  a03=(a03*a14);
-  a03=(a03/a08);
-  a04=(a04+a03);
-  a19=(a19?a04:0);
-  a16=(a16+a19);
-  a07=(a07/a16);
-  a16=-1.;
-  a07=casadi_fmax(a07,a16);
-  a16=1.;
-  a07=casadi_fmin(a07,a16);
-  if (res[0]!=0) res[0][0]=a07;
-  a05=casadi_fmax(a05,a12);
-  a07=9.5504416669129714e+03;
-  a05=casadi_fmin(a05,a07);
-  if (res[1]!=0) res[1][0]=a05;
-  a06=casadi_fmax(a06,a12);
-  a12=9.5504416669129714e+04;
-  a06=casadi_fmin(a06,a12);
-  if (res[1]!=0) res[1][1]=a06;
-  a06=6.2500000000000001e-10;
-  a01=casadi_fmax(a01,a06);
-  a06=1.8750000000000002e-09;
-  a01=casadi_fmin(a01,a06);
-  if (res[2]!=0) res[2][0]=a01;
-  a01=2.5132741228718345e-03;
-  a11=casadi_fmax(a11,a01);
-  a01=7.5398223686155034e-03;
-  a11=casadi_fmin(a11,a01);
-  if (res[2]!=0) res[2][1]=a11;
-  a11=1.7180584824319184e-03;
-  a13=casadi_fmax(a13,a11);
-  a11=5.1541754472957547e-03;
-  a13=casadi_fmin(a13,a11);
-  if (res[2]!=0) res[2][2]=a13;
-  a13=5.0000000000000002e-14;
-  a18=casadi_fmax(a18,a13);
-  a13=1.5000000000000002e-13;
-  a18=casadi_fmin(a18,a13);
-  if (res[2]!=0) res[2][3]=a18;
-  if (res[3]!=0) res[3][0]=a02;
-  if (res[4]!=0) res[4][0]=a00;
-  if (res[5]!=0) res[5][0]=a17;
-  return 0;
-}
-
-/* crane_3dof_extension_cylinder_control:(theta_f[2],theta_d[4],f_pr_prev,df_pr_prev,x,dx,dx_r,f_cr,pa,pb,first)->(u,theta_f_next[2],theta_d_next[4],f_pr,df_pr,f_p) */
-static int casadi_f30(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
-  a00=5.6808360587773432e-01;
-  a01=arg[3]? arg[3][0] : 0;
-  a00=(a00*a01);
-  a01=4.3191639412226568e-01;
-  a02=arg[7]? arg[7][0] : 0;
-  a03=arg[6]? arg[6][0] : 0;
-  a04=1.0000000000000000e-03;
-  a05=(a03/a04);
-  a05=tanh(a05);
-  a06=arg[0]? arg[0][0] : 0;
-  a05=(a05*a06);
-  a07=arg[0]? arg[0][1] : 0;
-  a08=(a03*a07);
-  a05=(a05+a08);
-  a02=(a02+a05);
-  a05=5.0000000000000000e-01;
-  a08=arg[10]? arg[10][0] : 0;
-  a05=(a05<a08);
-  a08=(a05?a02:0);
-  a05=(!a05);
-  a09=arg[2]? arg[2][0] : 0;
-  a05=(a05?a09:0);
-  a08=(a08+a05);
-  a08=(a02-a08);
-  a01=(a01*a08);
-  a08=3.0000000000000001e-03;
-  a01=(a01/a08);
-  a00=(a00+a01);
-  a01=arg[1]? arg[1][0] : 0;
-  a08=(a00*a01);
-  a05=arg[5]? arg[5][0] : 0;
-  a09=5.0929581789406508e-01;
-  a10=arg[4]? arg[4][0] : 0;
-  a09=(a09+a10);
-  a11=(a05/a09);
-  a12=arg[1]? arg[1][1] : 0;
-  a11=(a11*a12);
-  a08=(a08+a11);
-  a11=1.8957747154594764e+00;
-  a11=(a11-a10);
-  a13=(a05/a11);
-  a14=arg[1]? arg[1][2] : 0;
-  a13=(a13*a14);
-  a08=(a08+a13);
-  a13=5.9342736802291134e-06;
-  a15=arg[8]? arg[8][0] : 0;
-  a16=arg[9]? arg[9][0] : 0;
-  a17=(a15-a16);
-  a13=(a13*a17);
-  a17=1.9634954084936209e-03;
-  a18=(a17*a10);
-  a18=(a04+a18);
-  a19=1.2566370614359177e-03;
-  a20=1.1000000000000001e+00;
-  a20=(a20-a10);
-  a20=(a19*a20);
-  a20=(a04+a20);
-  a18=(a18*a20);
-  a13=(a13/a18);
-  a18=arg[1]? arg[1][3] : 0;
-  a13=(a13*a18);
-  a08=(a08+a13);
-  a03=(a03-a05);
-  a04=(a04*a03);
-  a08=(a08+a04);
-  a04=2.0000000000000001e-09;
-  a17=(a17*a15);
-  a19=(a19*a16);
-  a17=(a17-a19);
-  a19=(a02-a17);
-  a04=(a04*a19);
-  a08=(a08+a04);
-  a04=0.;
-  a19=(a04<=a08);
-  a03=3.5600000000000001e-07;
-  a05=19000000.;
-  a13=(a05-a15);
-  a20=10000.;
-  a13=casadi_fmax(a13,a20);
-  a13=sqrt(a13);
-  a13=(a03*a13);
-  a13=(a13/a09);
-  a10=1000000.;
-  a21=(a16-a10);
-  a21=casadi_fmax(a21,a20);
-  a21=sqrt(a21);
-  a21=(a03*a21);
-  a21=(a21/a11);
-  a13=(a13+a21);
-  a13=(a19?a13:0);
-  a19=(!a19);
-  a05=(a05-a16);
-  a05=casadi_fmax(a05,a20);
-  a05=sqrt(a05);
-  a05=(a03*a05);
-  a05=(a05/a11);
-  a15=(a15-a10);
-  a15=casadi_fmax(a15,a20);
-  a15=sqrt(a15);
-  a03=(a03*a15);
-  a03=(a03/a09);
-  a05=(a05+a03);
-  a19=(a19?a05:0);
-  a13=(a13+a19);
-  a08=(a08/a13);
-  a13=-1.;
-  a08=casadi_fmax(a08,a13);
-  a13=1.;
-  a08=casadi_fmin(a08,a13);
-  if (res[0]!=0) res[0][0]=a08;
-  a06=casadi_fmax(a06,a04);
-  a08=3.7306412761378801e+03;
-  a06=casadi_fmin(a06,a08);
-  if (res[1]!=0) res[1][0]=a06;
-  a07=casadi_fmax(a07,a04);
-  a04=3.7306412761378800e+04;
-  a07=casadi_fmin(a07,a04);
-  if (res[1]!=0) res[1][1]=a07;
-  a07=6.2500000000000001e-10;
-  a01=casadi_fmax(a01,a07);
-  a07=1.8750000000000002e-09;
-  a01=casadi_fmin(a01,a07);
-  if (res[2]!=0) res[2][0]=a01;
-  a01=9.8174770424681044e-04;
-  a12=casadi_fmax(a12,a01);
-  a01=2.9452431127404313e-03;
-  a12=casadi_fmin(a12,a01);
-  if (res[2]!=0) res[2][1]=a12;
-  a12=6.2831853071795883e-04;
-  a14=casadi_fmax(a14,a12);
-  a12=1.8849555921538765e-03;
-  a14=casadi_fmin(a14,a12);
-  if (res[2]!=0) res[2][2]=a14;
-  a14=5.0000000000000002e-14;
-  a18=casadi_fmax(a18,a14);
-  a14=1.5000000000000002e-13;
-  a18=casadi_fmin(a18,a14);
-  if (res[2]!=0) res[2][3]=a18;
-  if (res[3]!=0) res[3][0]=a02;
-  if (res[4]!=0) res[4][0]=a00;
-  if (res[5]!=0) res[5][0]=a17;
-  return 0;
-}
-
 /* crane_3dof_controller_step:(state[78],chi_d[2],dchi_d[2],ddchi_d[2],f_d[2],q[3],dq[3],pa[3],pb[3],f_contact[2])->(state_next[78],u[3],tau_r[3],dq_r[3],dchi_r[2],f_contact_used[2],f_cr[3],f_pr[3],p_G,vcp_velocity_error[6x3],vcp_required_force[6x3],chi[2],dchi[2],actuator_vpf[3]) */
-static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+14, *rr, *w00=w+176, *w01=w+189, *w04=w+202, *w05=w+215, *w06=w+228, *w07=w+234;
-  casadi_real *w08=w+240, *w09=w+243, w10, *w11=w+246, w12, w13, w14, *w15=w+249, *w16=w+255, *w17=w+261, *w18=w+264, *w19=w+267;
-  casadi_real *w20=w+270, *w21=w+276, *w22=w+285, *w23=w+300, *w24=w+306, *w25=w+312, *w26=w+314, *w27=w+316, *w28=w+320, *w29=w+322, *w30=w+325, w31;
-  casadi_real *w32=w+327, *w33=w+330, *w34=w+332, *w35=w+334, *w36=w+336, *w37=w+340, *w38=w+343, *w39=w+352, w40, *w41=w+355, *w42=w+358, *w43=w+436;
-  casadi_real *w44=w+514, *w45=w+527, *w46=w+533, *w47=w+539, *w48=w+617, *w49=w+630, *w50=w+636, *w51=w+642, w52, w53, w54, *w55=w+720;
-  casadi_real w58, w59, w60, w61, w62, w63, w64, w65, w66, w67, w68, w69;
-  casadi_real w70, w71, w72, w73, w74, w75;
-  const casadi_real **arg1=arg+10, *cr, *cs, *ct, *ss, *wr00, *wr01, *wr02, *wr03, *wr04, *wr05, *wr21;
-  const casadi_real *wr26, *wr27, *wr33, *wr35, *wr36, *wr38, *wr39, *wr41, *wr56, *wr57;
-  wr00 = casadi_c5;
-  wr01 = casadi_c6;
-  wr02 = arg[0] ? arg[0] : casadi_zeros;
-  wr03 = wr02+0;
-  casadi_fill(w04, 13, 3.0000000000000004e-07);
-  casadi_clear(w05, 13);
-  casadi_clear(w06, 6);
-  casadi_clear(w07, 6);
-  casadi_copy(casadi_c0, 3, w08);
-  casadi_copy(arg[5], 3, w09);
-  for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  casadi_copy(arg[6], 3, w11);
-  for (rr=(&w12), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
-  for (rr=(&w13), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
-  w14 = 0.;
-  arg1[0]=w06;
-  arg1[1]=w07;
-  arg1[2]=w08;
-  arg1[3]=(&w10);
-  arg1[4]=(&w12);
-  arg1[5]=(&w13);
-  arg1[6]=(&w14);
-  res1[0]=w15;
-  res1[1]=w16;
-  res1[2]=w17;
-  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w08, cs=w15+3; cs!=w15+6; cs+=1) *rr++ = *cs;
-  casadi_clear(w06, 6);
-  casadi_clear(w07, 6);
-  casadi_copy(casadi_c0, 3, w18);
-  for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  for (rr=(&w12), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
-  casadi_clear(w19, 3);
-  casadi_clear(w20, 6);
-  wr21 = casadi_c7;
-  arg1[0]=w09;
-  res1[0]=w22;
-  if (casadi_f21(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w23, cs=w22+0; cs!=w22+15; cs+=5) for (ct=cs+0; ct!=cs+2; ct+=1) *rr++ = *ct;
-  for (i=0, rr=w24, cs=w23; i<3; ++i) for (j=0; j<2; ++j) rr[i+j*3] = *cs++;
-  casadi_mtimes_dense(wr21, 3, 3, w24, 2, w20, 0);
-  casadi_copy(arg[2], 2, w25);
-  casadi_clear(w26, 2);
-  casadi_copy(casadi_c8, 4, w27);
-  casadi_copy(arg[1], 2, w28);
-  arg1[0]=w09;
-  res1[0]=w29;
-  res1[1]=w21;
-  if (casadi_f22(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w30, cs=w29+0; cs!=w29+2; cs+=1) *rr++ = *cs;
-  for (i=0, rr=w28, cs=w30; i<2; ++i) (*rr++) -= (*cs++);
-  casadi_mtimes_dense(w27, 2, 2, w28, 1, w26, 0);
-  for (i=0, rr=w25, cs=w26; i<2; ++i) (*rr++) += (*cs++);
-  casadi_clear(w26, 2);
-  casadi_copy(casadi_c9, 4, w27);
-  casadi_copy(arg[4], 2, w28);
-  w13 = 8.2820418130686002e-01;
-  w14 = wr02[77];
-  w31 = 5.0000000000000000e-01;
-  w14  = (w14<w31);
-  casadi_copy(arg[7], 3, w29);
-  casadi_copy(arg[8], 3, w32);
-  arg1[0]=w09;
-  arg1[1]=w29;
-  arg1[2]=w32;
-  res1[0]=w33;
-  if (casadi_f23(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w34, cs=w33; i<2; ++i) (*rr++)  = (w14?cs[i]:0);
-  w31 = (! w14 );
-  wr35 = wr02+75;
-  for (i=0, rr=w35, cs=wr35; i<2; ++i) (*rr++)  = (w31?cs[i]:0);
-  for (i=0, rr=w34, cs=w35; i<2; ++i) (*rr++) += (*cs++);
-  for (i=0, rr=w34, cs=w34; i<2; ++i) (*rr++)  = (w13*(*cs++));
-  w13 = 1.7179581869313998e-01;
-  for (i=0, rr=w33, cs=w33; i<2; ++i) (*rr++)  = (w13*(*cs++));
-  for (i=0, rr=w34, cs=w33; i<2; ++i) (*rr++) += (*cs++);
-  for (i=0, rr=w33, cr=w28, cs=w34; i<2; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w27, 2, 2, w33, 1, w26, 0);
-  for (i=0, rr=w25, cs=w26; i<2; ++i) (*rr++) += (*cs++);
-  casadi_copy(casadi_c4, 4, w27);
-  casadi_clear(w36, 4);
-  casadi_mtimes_dense(w23, 2, 3, w20, 2, w36, 0);
-  for (i=0, rr=w27, cs=w36; i<4; ++i) (*rr++) += (*cs++);
-  rr = w26;
-  ss = w27;
-  casadi_copy(w25, 2, rr);
-  qr_v = w;
-  qr_r = w+3;
-  qr_beta = w+6;
-  qr_w = w+8;
-  casadi_qr(casadi_s7, ss, qr_w, casadi_s8, qr_v, casadi_s9, qr_r, qr_beta, casadi_s6, casadi_s6);
-  casadi_qr_solve(rr, 1, 0, casadi_s8, qr_v, casadi_s9, qr_r, qr_beta, casadi_s6, casadi_s6, qr_w);
-  casadi_mtimes_dense(w20, 3, 2, w26, 1, w19, 0);
-  casadi_clear(w37, 3);
-  wr38 = casadi_c7;
-  casadi_copy(casadi_c10, 3, w39);
-  for (i=0, rr=w39, cs=w09; i<3; ++i) (*rr++) -= (*cs++);
-  casadi_mtimes_dense(wr38, 3, 3, w39, 1, w37, 0);
-  for (i=0, rr=w37, cs=w37; i<3; ++i) *rr++ = (2.* *cs++ );
-  for (i=0, rr=w19, cs=w37; i<3; ++i) (*rr++) += (*cs++);
-  casadi_clear(w39, 3);
-  casadi_clear(w20, 6);
-  wr38 = casadi_c7;
-  for (i=0, rr=w24, cs=w23; i<3; ++i) for (j=0; j<2; ++j) rr[i+j*3] = *cs++;
-  casadi_mtimes_dense(wr38, 3, 3, w24, 2, w20, 0);
-  casadi_clear(w26, 2);
-  casadi_mtimes_dense(w23, 2, 3, w37, 1, w26, 0);
-  casadi_copy(casadi_c4, 4, w27);
-  casadi_clear(w36, 4);
-  casadi_mtimes_dense(w23, 2, 3, w20, 2, w36, 0);
-  for (i=0, rr=w27, cs=w36; i<4; ++i) (*rr++) += (*cs++);
-  rr = w26;
-  ss = w27;
-  qr_v = w;
-  qr_r = w+3;
-  qr_beta = w+6;
-  qr_w = w+8;
-  casadi_qr(casadi_s7, ss, qr_w, casadi_s8, qr_v, casadi_s9, qr_r, qr_beta, casadi_s6, casadi_s6);
-  casadi_qr_solve(rr, 1, 0, casadi_s8, qr_v, casadi_s9, qr_r, qr_beta, casadi_s6, casadi_s6, qr_w);
-  casadi_mtimes_dense(w20, 3, 2, w26, 1, w39, 0);
-  for (i=0, rr=w19, cs=w39; i<3; ++i) (*rr++) -= (*cs++);
-  for (rr=(&w13), cs=w19+0; cs!=w19+1; cs+=1) *rr++ = *cs;
-  w31 = 6.8592216593416622e-01;
-  wr39 = wr02+66;
-  for (i=0, rr=w39, cs=wr39; i<3; ++i) (*rr++)  = (w31*(*cs++));
-  w31 = 3.1407783406583378e-01;
-  for (i=0, rr=w37, cs=w19; i<3; ++i) (*rr++)  = (w14?cs[i]:0);
-  w40 = (! w14 );
-  wr41 = wr02+63;
-  for (i=0, rr=w41, cs=wr41; i<3; ++i) (*rr++)  = (w40?cs[i]:0);
-  for (i=0, rr=w37, cs=w41; i<3; ++i) (*rr++) += (*cs++);
-  for (i=0, rr=w37, cr=w19, cs=w37; i<3; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  for (i=0, rr=w37, cs=w37; i<3; ++i) (*rr++)  = (w31*(*cs++));
-  w31 = 3.0000000000000001e-03;
-  for (i=0, rr=w37; i<3; ++i) (*rr++) /= w31;
-  for (i=0, rr=w39, cs=w37; i<3; ++i) (*rr++) += (*cs++);
-  for (rr=(&w31), cs=w39+0; cs!=w39+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w06;
-  arg1[1]=w07;
-  arg1[2]=w18;
-  arg1[3]=(&w10);
-  arg1[4]=(&w12);
-  arg1[5]=(&w13);
-  arg1[6]=(&w31);
-  res1[0]=w20;
-  res1[1]=w24;
-  res1[2]=w37;
-  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w08;
-  arg1[1]=w20;
-  arg1[2]=w24;
-  arg1[3]=w17;
-  res1[0]=w42;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w43, cs=w42; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
-  for (i=0, rr=w06, cr=w20, cs=w15; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w43, 13, 6, w06, 1, w05, 0);
-  for (i=0, rr=w04, cs=w05; i<13; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w04, cr=wr03, cs=w04; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  for (i=0, rr=w01, cr=wr01, cs=w04; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
-  for (i=0, rr=w00, cr=wr00, cs=w01; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
-  casadi_copy(w00, 13, res[0]);
-  wr00 = casadi_c11;
-  wr01 = casadi_c12;
-  wr04 = wr02+13;
-  casadi_fill(w05, 13, 3.0000000000000004e-07);
-  casadi_clear(w44, 13);
-  for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w12), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w13), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
-  w31 = 0.;
-  arg1[0]=w15;
-  arg1[1]=w16;
-  arg1[2]=w17;
-  arg1[3]=(&w10);
-  arg1[4]=(&w12);
-  arg1[5]=(&w13);
-  arg1[6]=(&w31);
-  res1[0]=w07;
-  res1[1]=w45;
-  res1[2]=w08;
-  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w17, cs=w07+3; cs!=w07+6; cs+=1) *rr++ = *cs;
-  for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w12), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w13), cs=w19+1; cs!=w19+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w31), cs=w39+1; cs!=w39+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w20;
-  arg1[1]=w24;
-  arg1[2]=w37;
-  arg1[3]=(&w10);
-  arg1[4]=(&w12);
-  arg1[5]=(&w13);
-  arg1[6]=(&w31);
-  res1[0]=w16;
-  res1[1]=w46;
-  res1[2]=w18;
-  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w17;
-  arg1[1]=w16;
-  arg1[2]=w46;
-  arg1[3]=w08;
-  res1[0]=w43;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w47, cs=w43; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
-  for (i=0, rr=w24, cr=w16, cs=w07; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w47, 13, 6, w24, 1, w44, 0);
-  for (i=0, rr=w05, cs=w44; i<13; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w05, cr=wr04, cs=w05; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  for (i=0, rr=w01, cr=wr01, cs=w05; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
-  for (i=0, rr=w00, cr=wr00, cs=w01; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
-  if (res[0]) casadi_copy(w00, 13, res[0]+13);
-  wr00 = casadi_c13;
-  wr01 = casadi_c14;
-  wr05 = wr02+26;
-  casadi_fill(w44, 13, 3.0000000000000004e-07);
-  casadi_clear(w48, 13);
-  for (rr=(&w10), cs=w09+2; cs!=w09+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w12), cs=w11+2; cs!=w11+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w13), cs=w11+2; cs!=w11+3; cs+=1) *rr++ = *cs;
-  w31 = 0.;
-  arg1[0]=w07;
-  arg1[1]=w45;
-  arg1[2]=w08;
-  arg1[3]=(&w10);
-  arg1[4]=(&w12);
-  arg1[5]=(&w13);
-  arg1[6]=(&w31);
-  res1[0]=w49;
-  res1[1]=0;
-  res1[2]=w17;
-  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w08, cs=w49+3; cs!=w49+6; cs+=1) *rr++ = *cs;
-  for (rr=(&w10), cs=w09+2; cs!=w09+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w12), cs=w11+2; cs!=w11+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w13), cs=w19+2; cs!=w19+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w31), cs=w39+2; cs!=w39+3; cs+=1) *rr++ = *cs;
-  arg1[0]=w16;
-  arg1[1]=w46;
-  arg1[2]=w18;
-  arg1[3]=(&w10);
-  arg1[4]=(&w12);
-  arg1[5]=(&w13);
-  arg1[6]=(&w31);
-  res1[0]=w45;
-  res1[1]=w50;
-  res1[2]=0;
-  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w08;
-  arg1[1]=w45;
-  arg1[2]=w50;
-  arg1[3]=w17;
-  res1[0]=w47;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w51, cs=w47; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
-  for (i=0, rr=w50, cr=w45, cs=w49; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w51, 13, 6, w50, 1, w48, 0);
-  for (i=0, rr=w44, cs=w48; i<13; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w44, cr=wr05, cs=w44; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  for (i=0, rr=w01, cr=wr01, cs=w44; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
-  for (i=0, rr=w00, cr=wr00, cs=w01; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
-  if (res[0]) casadi_copy(w00, 13, res[0]+26);
-  wr26 = wr02+39;
-  wr27 = wr02+41;
-  w10 = wr02[45];
-  w12 = wr02[46];
-  w13 = 1.1554249999999997e+00;
-  w31 = 7.5726399999999994e-01;
-  w40 = 2.0499999999999998e+00;
-  for (rr=(&w52), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  w40 -= w52;
-  w40 = cos( w40 );
-  w31 *= w40;
-  w13 += w31;
-  w13 = sqrt( w13 );
-  w31 = 8.0000000000000004e-01;
-  w13 -= w31;
-  w31 = -3.7863199999999997e-01;
-  w40 = 2.0499999999999998e+00;
-  for (rr=(&w52), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  w40 -= w52;
-  w40 = sin( w40 );
-  w31 *= w40;
-  w40 = 1.1554249999999997e+00;
-  w53 = 7.5726399999999994e-01;
-  w54 = 2.0499999999999998e+00;
-  w54 -= w52;
-  w54 = cos( w54 );
-  w53 *= w54;
-  w40 += w53;
-  w40 = sqrt( w40 );
-  w31 /= w40;
-  for (rr=(&w40), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
-  w40  = (w31*w40);
-  w53 = (- w40 );
-  for (rr=(&w54), cs=w19+0; cs!=w19+1; cs+=1) *rr++ = *cs;
-  w54  = (w31*w54);
-  w52 = (- w54 );
-  casadi_clear(w46, 6);
-  casadi_mtimes_dense(w42, 6, 13, wr03, 1, w46, 0);
-  casadi_clear(w55, 6);
-  wr56 = casadi_c15;
-  casadi_mtimes_dense(wr56, 6, 6, w06, 1, w55, 0);
-  for (i=0, rr=w46, cs=w55; i<6; ++i) (*rr++) += (*cs++);
-  casadi_clear(w55, 6);
-  casadi_mtimes_dense(w43, 6, 13, wr04, 1, w55, 0);
-  casadi_clear(w06, 6);
-  wr56 = casadi_c15;
-  casadi_mtimes_dense(wr56, 6, 6, w24, 1, w06, 0);
-  for (i=0, rr=w55, cs=w06; i<6; ++i) (*rr++) += (*cs++);
-  casadi_clear(w06, 6);
-  casadi_mtimes_dense(w47, 6, 13, wr05, 1, w06, 0);
-  casadi_clear(w24, 6);
-  wr56 = casadi_c15;
-  casadi_mtimes_dense(wr56, 6, 6, w50, 1, w24, 0);
-  for (i=0, rr=w06, cs=w24; i<6; ++i) (*rr++) += (*cs++);
-  casadi_clear(w08, 3);
-  casadi_clear(w38, 9);
-  wr57 = casadi_c16;
-  casadi_mtimes_dense(w21, 3, 3, wr57, 3, w38, 0);
-  for (i=0, rr=w21, cs=w38; i<3; ++i) for (j=0; j<3; ++j) rr[i+j*3] = *cs++;
-  casadi_clear(w17, 3);
-  casadi_copy(casadi_c17, 6, w24);
-  casadi_mtimes_dense(w24, 3, 2, w28, 1, w17, 0);
-  casadi_mtimes_dense(w21, 3, 3, w17, 1, w08, 0);
-  casadi_copy(casadi_c18, 3, w17);
-  for (rr=(&w58), cs=w17+1; cs!=w17+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w59), cs=w08+2; cs!=w08+3; cs+=1) *rr++ = *cs;
-  w60  = (w58*w59);
-  for (rr=(&w61), cs=w17+2; cs!=w17+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w62), cs=w08+1; cs!=w08+2; cs+=1) *rr++ = *cs;
-  w63  = (w61*w62);
-  w60 -= w63;
-  for (rr=(&w63), cs=w08+0; cs!=w08+1; cs+=1) *rr++ = *cs;
-  w61 *= w63;
-  for (rr=(&w64), cs=w17+0; cs!=w17+1; cs+=1) *rr++ = *cs;
-  w59  = (w64*w59);
-  w61 -= w59;
-  w64 *= w62;
-  w58 *= w63;
-  w64 -= w58;
-  rr=w24;
-  for (i=0, cs=w08; i<3; ++i) *rr++ = *cs++;
-  *rr++ = w60;
-  *rr++ = w61;
-  *rr++ = w64;
-  for (i=0, rr=w06, cs=w24; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w60), cs=w09+2; cs!=w09+3; cs+=1) *rr++ = *cs;
-  arg1[0]=w06;
-  arg1[1]=(&w60);
-  res1[0]=w24;
-  res1[1]=(&w61);
-  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w55, cs=w24; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w60), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w55;
-  arg1[1]=(&w60);
-  res1[0]=w24;
-  res1[1]=(&w64);
-  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w46, cs=w24; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w60), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w46;
-  arg1[1]=(&w60);
-  res1[0]=0;
-  res1[1]=(&w58);
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-  w31  = (w58/w31);
-  w31 = (- w31 );
-  for (rr=(&w60), cs=w29+0; cs!=w29+1; cs+=1) *rr++ = *cs;
-  for (rr=(&w63), cs=w32+0; cs!=w32+1; cs+=1) *rr++ = *cs;
-  arg1[0]=wr26;
-  arg1[1]=wr27;
-  arg1[2]=(&w10);
-  arg1[3]=(&w12);
-  arg1[4]=(&w13);
-  arg1[5]=(&w53);
-  arg1[6]=(&w52);
-  arg1[7]=(&w31);
-  arg1[8]=(&w60);
-  arg1[9]=(&w63);
-  arg1[10]=(&w14);
-  res1[0]=(&w62);
-  res1[1]=w33;
-  res1[2]=w36;
-  res1[3]=(&w59);
-  res1[4]=(&w65);
-  res1[5]=(&w66);
-  if (casadi_f28(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w33, 2, res[0]+39);
-  if (res[0]) casadi_copy(w36, 4, res[0]+41);
-  if (res[0]) res[0][45] = w59;
-  if (res[0]) res[0][46] = w65;
-  wr33 = wr02+47;
-  wr36 = wr02+49;
-  w65 = wr02[53];
-  w10 = wr02[54];
-  w12 = 1.3769049999999996e+00;
-  w13 = 6.9957599999999998e-01;
-  w53 = -2.0000000000000001e-01;
-  for (rr=(&w52), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  w53 -= w52;
-  w53 = cos( w53 );
-  w13 *= w53;
-  w12 += w13;
-  w12 = sqrt( w12 );
-  w13 = 8.4999999999999998e-01;
-  w12 -= w13;
-  w13 = -3.4978799999999999e-01;
-  w53 = -2.0000000000000001e-01;
-  for (rr=(&w52), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  w53 -= w52;
-  w53 = sin( w53 );
-  w13 *= w53;
-  w53 = 1.3769049999999996e+00;
-  w60 = 6.9957599999999998e-01;
-  w63 = -2.0000000000000001e-01;
-  w63 -= w52;
-  w63 = cos( w63 );
-  w60 *= w63;
-  w53 += w60;
-  w53 = sqrt( w53 );
-  w13 /= w53;
-  for (rr=(&w53), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
-  w53  = (w13*w53);
-  w60 = (- w53 );
-  for (rr=(&w63), cs=w19+1; cs!=w19+2; cs+=1) *rr++ = *cs;
-  w63  = (w13*w63);
-  w52 = (- w63 );
-  w13  = (w64/w13);
-  w13 = (- w13 );
-  for (rr=(&w67), cs=w29+1; cs!=w29+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w68), cs=w32+1; cs!=w32+2; cs+=1) *rr++ = *cs;
-  arg1[0]=wr33;
-  arg1[1]=wr36;
-  arg1[2]=(&w65);
-  arg1[3]=(&w10);
-  arg1[4]=(&w12);
-  arg1[5]=(&w60);
-  arg1[6]=(&w52);
-  arg1[7]=(&w13);
-  arg1[8]=(&w67);
-  arg1[9]=(&w68);
-  arg1[10]=(&w14);
-  res1[0]=(&w69);
-  res1[1]=w26;
-  res1[2]=w27;
-  res1[3]=(&w70);
-  res1[4]=(&w71);
-  res1[5]=(&w72);
-  if (casadi_f29(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w26, 2, res[0]+47);
-  if (res[0]) casadi_copy(w27, 4, res[0]+49);
-  if (res[0]) res[0][53] = w70;
-  if (res[0]) res[0][54] = w71;
-  wr26 = wr02+55;
-  wr27 = wr02+57;
-  w71 = wr02[61];
-  w65 = wr02[62];
-  for (rr=(&w10), cs=w09+2; cs!=w09+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w12), cs=w11+2; cs!=w11+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w60), cs=w19+2; cs!=w19+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w52), cs=w29+2; cs!=w29+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w67), cs=w32+2; cs!=w32+3; cs+=1) *rr++ = *cs;
-  arg1[0]=wr26;
-  arg1[1]=wr27;
-  arg1[2]=(&w71);
-  arg1[3]=(&w65);
-  arg1[4]=(&w10);
-  arg1[5]=(&w12);
-  arg1[6]=(&w60);
-  arg1[7]=(&w61);
-  arg1[8]=(&w52);
-  arg1[9]=(&w67);
-  arg1[10]=(&w14);
-  res1[0]=(&w68);
-  res1[1]=w33;
-  res1[2]=w36;
-  res1[3]=(&w73);
-  res1[4]=(&w74);
-  res1[5]=(&w75);
-  if (casadi_f30(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w33, 2, res[0]+55);
-  if (res[0]) casadi_copy(w36, 4, res[0]+57);
-  if (res[0]) res[0][61] = w73;
-  if (res[0]) res[0][62] = w74;
-  if (res[0]) casadi_copy(w19, 3, res[0]+63);
-  if (res[0]) casadi_copy(w39, 3, res[0]+66);
-  if (res[0]) casadi_copy(w09, 3, res[0]+69);
-  if (res[0]) casadi_copy(w11, 3, res[0]+72);
-  if (res[0]) casadi_copy(w34, 2, res[0]+75);
-  w74 = 1.;
-  if (res[0]) res[0][77] = w74;
-  if (res[1]) res[1][0] = w62;
-  if (res[1]) res[1][1] = w69;
-  if (res[1]) res[1][2] = w68;
-  if (res[2]) res[2][0] = w58;
-  if (res[2]) res[2][1] = w64;
-  if (res[2]) res[2][2] = w61;
-  casadi_copy(w19, 3, res[3]);
-  casadi_copy(w25, 2, res[4]);
-  casadi_copy(w34, 2, res[5]);
-  if (res[6]) res[6][0] = w31;
-  if (res[6]) res[6][1] = w13;
-  if (res[6]) res[6][2] = w61;
-  if (res[7]) res[7][0] = w59;
-  if (res[7]) res[7][1] = w70;
-  if (res[7]) res[7][2] = w73;
-  w61 = 0.;
-  casadi_clear(w33, 2);
-  casadi_mtimes_dense(w23, 2, 3, w11, 1, w33, 0);
-  for (i=0, rr=w25, cs=w33; i<2; ++i) (*rr++) -= (*cs++);
-  for (i=0, rr=w28, cs=w34; i<2; ++i) (*rr++) -= (*cs++);
-  casadi_mtimes_dense(w25, 1, 2, w28, 1, (&w61), 0);
-  if (res[8]) res[8][0] = w61;
-  for (i=0, rr=w20, cs=w15; i<6; ++i) (*rr++) -= (*cs++);
-  casadi_copy(w20, 6, res[9]);
-  for (i=0, rr=w16, cs=w07; i<6; ++i) (*rr++) -= (*cs++);
-  if (res[9]) casadi_copy(w16, 6, res[9]+6);
-  for (i=0, rr=w45, cs=w49; i<6; ++i) (*rr++) -= (*cs++);
-  if (res[9]) casadi_copy(w45, 6, res[9]+12);
-  casadi_copy(w46, 6, res[10]);
-  if (res[10]) casadi_copy(w55, 6, res[10]+6);
-  if (res[10]) casadi_copy(w06, 6, res[10]+12);
-  casadi_copy(w30, 2, res[11]);
-  casadi_copy(w33, 2, res[12]);
-  w40 -= w54;
-  w59 -= w66;
-  w40 *= w59;
-  if (res[13]) res[13][0] = w40;
-  w53 -= w63;
-  w70 -= w72;
-  w53 *= w70;
-  if (res[13]) res[13][1] = w53;
-  w60 -= w12;
-  w73 -= w75;
-  w60 *= w73;
-  if (res[13]) res[13][2] = w60;
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110, a111, a112, a113, a114, a115, a116, a117, a118, a119;
+  casadi_real a120, a121, a122, a123, a124, a125, a126, a127, a128, a129, a130, a131;
+  casadi_real a132, a133, a134, a135, a136, a137, a138, a139, a140, a141, a142;
+  a000=121.;
+  a001=39.;
+  a002=arg[0]? arg[0][0] : 0;
+  a001=casadi_fmax(a001,a002);
+  a000=casadi_fmin(a000,a001);
+  if (res[0]!=0) res[0][0]=a000;
+  a000=97.;
+  a001=31.;
+  a003=arg[0]? arg[0][1] : 0;
+  a004=3.0000000000000004e-07;
+  a005=-9.8100000000000005e+00;
+  a006=1.;
+  a007=arg[5]? arg[5][0] : 0;
+  a008=cos(a007);
+  a008=(a006-a008);
+  a008=(a006-a008);
+  a008=(a005*a008);
+  a009=1.6000000000000001e+00;
+  a010=cos(a007);
+  a011=(a009*a010);
+  a012=5.9999999999999998e-01;
+  a013=arg[5]? arg[5][2] : 0;
+  a014=(a012+a013);
+  a015=arg[5]? arg[5][1] : 0;
+  a016=cos(a015);
+  a016=(a006-a016);
+  a016=(a006-a016);
+  a017=(a016*a010);
+  a018=sin(a015);
+  a019=sin(a007);
+  a020=(a018*a019);
+  a017=(a017-a020);
+  a020=(a014*a017);
+  a011=(a011+a020);
+  a011=(a011+a017);
+  a017=9.9999999999999995e-07;
+  a020=(a009*a019);
+  a019=(a016*a019);
+  a010=(a018*a010);
+  a019=(a019+a010);
+  a010=(a014*a019);
+  a020=(a020+a010);
+  a020=(a020+a019);
+  a019=casadi_sq(a020);
+  a010=cos(a007);
+  a010=(a006-a010);
+  a021=(a006-a010);
+  a022=sin(a015);
+  a023=(a021*a022);
+  a024=sin(a007);
+  a025=cos(a015);
+  a026=(a024*a025);
+  a023=(a023+a026);
+  a026=(a014*a023);
+  a026=(a026+a023);
+  a023=casadi_sq(a026);
+  a019=(a019+a023);
+  a021=(a021*a016);
+  a023=(a024*a018);
+  a021=(a021-a023);
+  a023=2.5000000000000000e-01;
+  a027=(a023*a021);
+  a028=(a021*a027);
+  a019=(a019+a028);
+  a019=(a017+a019);
+  a028=casadi_sq(a011);
+  a010=(a006-a010);
+  a025=(a010*a025);
+  a022=(a024*a022);
+  a025=(a025-a022);
+  a014=(a014*a025);
+  a014=(a014+a025);
+  a025=casadi_sq(a014);
+  a028=(a028+a025);
+  a024=(a024*a016);
+  a010=(a010*a018);
+  a024=(a024+a010);
+  a010=(a023*a024);
+  a018=(a024*a010);
+  a028=(a028+a018);
+  a028=(a017+a028);
+  a018=(a019*a028);
+  a016=(a021*a010);
+  a025=(a020*a011);
+  a022=(a026*a014);
+  a025=(a025+a022);
+  a016=(a016-a025);
+  a025=(a024*a027);
+  a022=(a011*a020);
+  a029=(a014*a026);
+  a022=(a022+a029);
+  a025=(a025-a022);
+  a022=(a016*a025);
+  a018=(a018-a022);
+  a019=(a019/a018);
+  a022=arg[2]? arg[2][1] : 0;
+  a029=5.;
+  a030=arg[1]? arg[1][1] : 0;
+  a031=sin(a007);
+  a032=(a009*a031);
+  a033=cos(a015);
+  a033=(a006-a033);
+  a034=(a006-a033);
+  a035=(a031*a034);
+  a036=cos(a007);
+  a036=(a006-a036);
+  a037=(a006-a036);
+  a038=sin(a015);
+  a039=(a037*a038);
+  a035=(a035+a039);
+  a039=(a012+a013);
+  a040=(a035*a039);
+  a032=(a032+a040);
+  a032=(a032+a035);
+  a030=(a030-a032);
+  a029=(a029*a030);
+  a022=(a022+a029);
+  a029=4.5454545454545455e-04;
+  a030=arg[4]? arg[4][1] : 0;
+  a040=8.2820418130686002e-01;
+  a041=arg[0]? arg[0][77] : 0;
+  a042=5.0000000000000000e-01;
+  a041=(a041<a042);
+  a043=sin(a007);
+  a044=(a009*a043);
+  a045=(a012+a013);
+  a046=cos(a015);
+  a046=(a006-a046);
+  a046=(a006-a046);
+  a047=(a046*a043);
+  a048=sin(a015);
+  a049=cos(a007);
+  a050=(a048*a049);
+  a047=(a047+a050);
+  a050=(a045*a047);
+  a044=(a044+a050);
+  a044=(a044+a047);
+  a047=casadi_sq(a044);
+  a050=cos(a007);
+  a050=(a006-a050);
+  a051=(a006-a050);
+  a052=sin(a015);
+  a053=(a051*a052);
+  a054=sin(a007);
+  a055=cos(a015);
+  a056=(a054*a055);
+  a053=(a053+a056);
+  a056=(a045*a053);
+  a056=(a056+a053);
+  a053=casadi_sq(a056);
+  a047=(a047+a053);
+  a051=(a051*a046);
+  a053=(a054*a048);
+  a051=(a051-a053);
+  a053=casadi_sq(a051);
+  a047=(a047+a053);
+  a047=(a017+a047);
+  a053=(a009*a049);
+  a049=(a046*a049);
+  a043=(a048*a043);
+  a049=(a049-a043);
+  a043=(a045*a049);
+  a053=(a053+a043);
+  a053=(a053+a049);
+  a049=casadi_sq(a053);
+  a050=(a006-a050);
+  a055=(a050*a055);
+  a052=(a054*a052);
+  a055=(a055-a052);
+  a045=(a045*a055);
+  a045=(a045+a055);
+  a055=casadi_sq(a045);
+  a049=(a049+a055);
+  a054=(a054*a046);
+  a050=(a050*a048);
+  a054=(a054+a050);
+  a050=casadi_sq(a054);
+  a049=(a049+a050);
+  a049=(a017+a049);
+  a050=(a047*a049);
+  a048=(a051*a054);
+  a046=(a044*a053);
+  a055=(a056*a045);
+  a046=(a046+a055);
+  a048=(a048-a046);
+  a046=(a054*a051);
+  a055=(a053*a044);
+  a052=(a045*a056);
+  a055=(a055+a052);
+  a046=(a046-a055);
+  a055=(a048*a046);
+  a050=(a050-a055);
+  a047=(a047/a050);
+  a055=3.7450000000000003e+01;
+  a052=cos(a015);
+  a052=(a006-a052);
+  a043=(a006-a052);
+  a057=cos(a007);
+  a057=(a006-a057);
+  a057=(a006-a057);
+  a058=(a005*a057);
+  a043=(a043*a058);
+  a059=sin(a015);
+  a060=sin(a007);
+  a061=(a005*a060);
+  a062=(a059*a061);
+  a043=(a043-a062);
+  a055=(a055*a043);
+  a062=(a012+a013);
+  a063=482.;
+  a064=(a063*a043);
+  a062=(a062*a064);
+  a065=4.7850000000000000e+02;
+  a065=(a065*a043);
+  a062=(a062+a065);
+  a055=(a055+a062);
+  a062=-3.4978799999999999e-01;
+  a065=-2.0000000000000001e-01;
+  a066=(a065-a015);
+  a066=sin(a066);
+  a066=(a062*a066);
+  a067=1.3769049999999996e+00;
+  a068=6.9957599999999998e-01;
+  a069=(a065-a015);
+  a069=cos(a069);
+  a069=(a068*a069);
+  a069=(a067+a069);
+  a069=sqrt(a069);
+  a066=(a066/a069);
+  a069=5.0265482457436689e-03;
+  a070=arg[7]? arg[7][1] : 0;
+  a071=(a069*a070);
+  a072=3.4361169648638367e-03;
+  a073=arg[8]? arg[8][1] : 0;
+  a074=(a072*a073);
+  a071=(a071-a074);
+  a066=(a066*a071);
+  a066=(a055-a066);
+  a045=(a045*a066);
+  a071=-3.7863199999999997e-01;
+  a074=2.0499999999999998e+00;
+  a075=(a074-a007);
+  a075=sin(a075);
+  a075=(a071*a075);
+  a076=1.1554249999999997e+00;
+  a077=7.5726399999999994e-01;
+  a078=(a074-a007);
+  a078=cos(a078);
+  a078=(a077*a078);
+  a078=(a076+a078);
+  a078=sqrt(a078);
+  a075=(a075/a078);
+  a078=arg[7]? arg[7][0] : 0;
+  a079=(a069*a078);
+  a080=arg[8]? arg[8][0] : 0;
+  a081=(a072*a080);
+  a079=(a079-a081);
+  a075=(a075*a079);
+  a079=-3.9240000000000002e+01;
+  a079=(a079*a060);
+  a060=-6.2784000000000003e+02;
+  a060=(a060*a057);
+  a079=(a079-a060);
+  a060=sin(a015);
+  a060=(a009*a060);
+  a057=44.;
+  a052=(a006-a052);
+  a052=(a052*a061);
+  a059=(a059*a058);
+  a052=(a052+a059);
+  a059=(a057*a052);
+  a063=(a063*a052);
+  a059=(a059+a063);
+  a060=(a060*a059);
+  a059=cos(a015);
+  a059=(a006-a059);
+  a059=(a006-a059);
+  a059=(a009*a059);
+  a057=(a057*a043);
+  a057=(a057+a064);
+  a059=(a059*a057);
+  a060=(a060+a059);
+  a060=(a060+a055);
+  a079=(a079-a060);
+  a075=(a075+a079);
+  a053=(a053*a075);
+  a045=(a045-a053);
+  a053=1.9634954084936209e-03;
+  a079=arg[7]? arg[7][2] : 0;
+  a060=(a053*a079);
+  a055=1.2566370614359177e-03;
+  a059=arg[8]? arg[8][2] : 0;
+  a057=(a055*a059);
+  a060=(a060-a057);
+  a060=(a060+a063);
+  a054=(a054*a060);
+  a045=(a045+a054);
+  a047=(a047*a045);
+  a046=(a046/a050);
+  a044=(a044*a075);
+  a056=(a056*a066);
+  a044=(a044-a056);
+  a051=(a051*a060);
+  a044=(a044+a051);
+  a046=(a046*a044);
+  a047=(a047-a046);
+  a046=(a041?a047:0);
+  a051=(!a041);
+  a060=arg[0]? arg[0][76] : 0;
+  a060=(a051?a060:0);
+  a046=(a046+a060);
+  a046=(a040*a046);
+  a060=1.7179581869313998e-01;
+  a047=(a060*a047);
+  a046=(a046+a047);
+  a047=(a030-a046);
+  a029=(a029*a047);
+  a022=(a022+a029);
+  a019=(a019*a022);
+  a025=(a025/a018);
+  a029=arg[2]? arg[2][0] : 0;
+  a047=10.;
+  a056=arg[1]? arg[1][0] : 0;
+  a036=(a006-a036);
+  a066=(a009*a036);
+  a034=(a036*a034);
+  a075=(a031*a038);
+  a034=(a034-a075);
+  a039=(a034*a039);
+  a066=(a066+a039);
+  a066=(a066+a034);
+  a056=(a056-a066);
+  a047=(a047*a056);
+  a029=(a029+a047);
+  a047=1.0000000000000001e-05;
+  a056=arg[4]? arg[4][0] : 0;
+  a049=(a049/a050);
+  a049=(a049*a044);
+  a048=(a048/a050);
+  a048=(a048*a045);
+  a049=(a049-a048);
+  a048=(a041?a049:0);
+  a045=arg[0]? arg[0][75] : 0;
+  a051=(a051?a045:0);
+  a048=(a048+a051);
+  a040=(a040*a048);
+  a060=(a060*a049);
+  a040=(a040+a060);
+  a060=(a056-a040);
+  a047=(a047*a060);
+  a029=(a029+a047);
+  a025=(a025*a029);
+  a019=(a019-a025);
+  a025=(a011*a019);
+  a028=(a028/a018);
+  a028=(a028*a029);
+  a016=(a016/a018);
+  a016=(a016*a022);
+  a028=(a028-a016);
+  a016=(a020*a028);
+  a025=(a025-a016);
+  a016=6.2600000000000000e-01;
+  a016=(a016-a007);
+  a016=(2.*a016);
+  a025=(a025+a016);
+  a018=casadi_sq(a020);
+  a047=casadi_sq(a026);
+  a018=(a018+a047);
+  a047=(a023*a021);
+  a060=(a021*a047);
+  a018=(a018+a060);
+  a018=(a017+a018);
+  a060=casadi_sq(a011);
+  a049=casadi_sq(a014);
+  a060=(a060+a049);
+  a023=(a023*a024);
+  a049=(a024*a023);
+  a060=(a060+a049);
+  a017=(a017+a060);
+  a060=(a018*a017);
+  a049=(a021*a023);
+  a048=(a020*a011);
+  a051=(a026*a014);
+  a048=(a048+a051);
+  a049=(a049-a048);
+  a048=(a024*a047);
+  a051=(a011*a020);
+  a045=(a014*a026);
+  a051=(a051+a045);
+  a048=(a048-a051);
+  a051=(a049*a048);
+  a060=(a060-a051);
+  a018=(a018/a060);
+  a051=(a011*a016);
+  a045=-1.7420000000000000e+00;
+  a045=(a045-a015);
+  a045=(2.*a045);
+  a050=(a014*a045);
+  a051=(a051+a050);
+  a050=2.0000000000000001e-01;
+  a050=(a050-a013);
+  a050=(a042*a050);
+  a044=(a024*a050);
+  a051=(a051+a044);
+  a018=(a018*a051);
+  a048=(a048/a060);
+  a044=(a021*a050);
+  a016=(a020*a016);
+  a039=(a026*a045);
+  a016=(a016+a039);
+  a044=(a044-a016);
+  a048=(a048*a044);
+  a018=(a018-a048);
+  a048=(a011*a018);
+  a017=(a017/a060);
+  a017=(a017*a044);
+  a049=(a049/a060);
+  a049=(a049*a051);
+  a017=(a017-a049);
+  a049=(a020*a017);
+  a048=(a048-a049);
+  a025=(a025-a048);
+  a048=arg[6]? arg[6][0] : 0;
+  a049=(a025-a048);
+  a051=(a008*a049);
+  a051=(a004*a051);
+  a051=(a003-a051);
+  a001=casadi_fmax(a001,a051);
+  a000=casadi_fmin(a000,a001);
+  if (res[0]!=0) res[0][1]=a000;
+  a000=7.;
+  a001=arg[0]? arg[0][2] : 0;
+  a051=sin(a007);
+  a005=(a005*a051);
+  a051=(a005*a049);
+  a051=(a004*a051);
+  a051=(a001+a051);
+  a051=casadi_fmax(a006,a051);
+  a000=casadi_fmin(a000,a051);
+  if (res[0]!=0) res[0][2]=a000;
+  a000=-1.;
+  a051=arg[0]? arg[0][3] : 0;
+  a060=casadi_fmax(a000,a051);
+  a060=casadi_fmin(a006,a060);
+  if (res[0]!=0) res[0][3]=a060;
+  a060=7.7800000000000011e+01;
+  a044=2.4600000000000001e+01;
+  a016=arg[0]? arg[0][4] : 0;
+  a039=6.8592216593416622e-01;
+  a075=arg[0]? arg[0][66] : 0;
+  a075=(a039*a075);
+  a054=3.1407783406583378e-01;
+  a063=(a041?a025:0);
+  a057=(!a041);
+  a064=arg[0]? arg[0][63] : 0;
+  a064=(a057?a064:0);
+  a063=(a063+a064);
+  a063=(a025-a063);
+  a063=(a054*a063);
+  a064=3.0000000000000001e-03;
+  a063=(a063/a064);
+  a075=(a075+a063);
+  a063=(a075*a049);
+  a063=(a004*a063);
+  a063=(a016+a063);
+  a044=casadi_fmax(a044,a063);
+  a060=casadi_fmin(a060,a044);
+  if (res[0]!=0) res[0][4]=a060;
+  a060=1.3000000000000000e+00;
+  a044=-9.0000000000000013e-01;
+  a063=arg[0]? arg[0][5] : 0;
+  a043=(a075*a049);
+  a043=(a004*a043);
+  a043=(a063+a043);
+  a044=casadi_fmax(a044,a043);
+  a060=casadi_fmin(a060,a044);
+  if (res[0]!=0) res[0][5]=a060;
+  a060=arg[0]? arg[0][6] : 0;
+  a060=casadi_fmax(a000,a060);
+  a060=casadi_fmin(a006,a060);
+  if (res[0]!=0) res[0][6]=a060;
+  a060=5.8000000000000007e+00;
+  a044=6.0000000000000009e-01;
+  a043=arg[0]? arg[0][7] : 0;
+  a044=casadi_fmax(a044,a043);
+  a060=casadi_fmin(a060,a044);
+  if (res[0]!=0) res[0][7]=a060;
+  a060=arg[0]? arg[0][8] : 0;
+  a044=casadi_fmax(a000,a060);
+  a044=casadi_fmin(a006,a044);
+  if (res[0]!=0) res[0][8]=a044;
+  a044=arg[0]? arg[0][9] : 0;
+  a043=casadi_fmax(a000,a044);
+  a043=casadi_fmin(a006,a043);
+  if (res[0]!=0) res[0][9]=a043;
+  a043=1.8999999999999999e+00;
+  a052=-7.0000000000000007e-01;
+  a058=arg[0]? arg[0][10] : 0;
+  a052=casadi_fmax(a052,a058);
+  a043=casadi_fmin(a043,a052);
+  if (res[0]!=0) res[0][10]=a043;
+  a043=2.6650000000000002e+01;
+  a052=7.5500000000000007e+00;
+  a058=arg[0]? arg[0][11] : 0;
+  a058=casadi_fmax(a052,a058);
+  a058=casadi_fmin(a043,a058);
+  if (res[0]!=0) res[0][11]=a058;
+  a058=arg[0]? arg[0][12] : 0;
+  a061=(a075*a049);
+  a061=(a004*a061);
+  a061=(a058+a061);
+  a052=casadi_fmax(a052,a061);
+  a043=casadi_fmin(a043,a052);
+  if (res[0]!=0) res[0][12]=a043;
+  a043=67.;
+  a052=21.;
+  a061=arg[0]? arg[0][13] : 0;
+  a081=sin(a015);
+  a081=(a009*a081);
+  a082=(a081*a075);
+  a083=cos(a015);
+  a083=(a009*a083);
+  a084=arg[6]? arg[6][1] : 0;
+  a083=(a083*a084);
+  a083=(a083*a025);
+  a082=(a082+a083);
+  a083=cos(a015);
+  a083=(a006-a083);
+  a083=(a006-a083);
+  a083=(a009*a083);
+  a085=(a083*a025);
+  a086=(a048+a084);
+  a087=(a085*a086);
+  a087=(a082-a087);
+  a088=cos(a015);
+  a088=(a006-a088);
+  a089=(a006-a088);
+  a089=(a089*a005);
+  a090=sin(a015);
+  a091=(a090*a008);
+  a089=(a089+a091);
+  a087=(a087-a089);
+  a081=(a081*a025);
+  a091=(a009*a090);
+  a091=(a091*a048);
+  a092=(a081-a091);
+  a093=(a087*a092);
+  a094=(a081*a086);
+  a083=(a083*a075);
+  a095=sin(a015);
+  a095=(a009*a095);
+  a095=(a095*a084);
+  a095=(a095*a025);
+  a083=(a083-a095);
+  a094=(a094+a083);
+  a088=(a006-a088);
+  a095=(a088*a008);
+  a090=(a090*a005);
+  a095=(a095-a090);
+  a094=(a094-a095);
+  a088=(a009*a088);
+  a088=(a088*a048);
+  a090=(a085-a088);
+  a096=(a094*a090);
+  a093=(a093+a096);
+  a093=(a004*a093);
+  a093=(a061+a093);
+  a052=casadi_fmax(a052,a093);
+  a043=casadi_fmin(a043,a052);
+  if (res[0]!=0) res[0][13]=a043;
+  a043=5.7175000000000004e+01;
+  a052=1.7725000000000001e+01;
+  a093=arg[0]? arg[0][14] : 0;
+  a096=arg[0]? arg[0][67] : 0;
+  a096=(a039*a096);
+  a097=(a014*a019);
+  a098=(a026*a028);
+  a097=(a097-a098);
+  a097=(a097+a045);
+  a045=(a014*a018);
+  a098=(a026*a017);
+  a045=(a045-a098);
+  a097=(a097-a045);
+  a045=(a041?a097:0);
+  a098=arg[0]? arg[0][64] : 0;
+  a098=(a057?a098:0);
+  a045=(a045+a098);
+  a045=(a097-a045);
+  a045=(a054*a045);
+  a045=(a045/a064);
+  a096=(a096+a045);
+  a045=(a075+a096);
+  a098=(a045*a090);
+  a099=(a025+a097);
+  a100=(a099*a086);
+  a101=(a100*a092);
+  a098=(a098-a101);
+  a101=(a081*a086);
+  a101=(a101+a083);
+  a101=(a101-a095);
+  a102=(a099-a086);
+  a103=(a101*a102);
+  a098=(a098+a103);
+  a098=(a004*a098);
+  a098=(a093+a098);
+  a052=casadi_fmax(a052,a098);
+  a043=casadi_fmin(a043,a052);
+  if (res[0]!=0) res[0][14]=a043;
+  a043=arg[0]? arg[0][15] : 0;
+  a052=(a085*a086);
+  a052=(a052-a082);
+  a052=(a052+a089);
+  a098=(a052*a102);
+  a103=(a045*a092);
+  a104=(a099*a086);
+  a105=(a104*a090);
+  a103=(a103+a105);
+  a098=(a098-a103);
+  a098=(a004*a098);
+  a098=(a043+a098);
+  a098=casadi_fmax(a000,a098);
+  a098=casadi_fmin(a006,a098);
+  if (res[0]!=0) res[0][15]=a098;
+  a098=arg[0]? arg[0][16] : 0;
+  a103=casadi_fmax(a000,a098);
+  a103=casadi_fmin(a006,a103);
+  if (res[0]!=0) res[0][16]=a103;
+  a103=4.8812585227272734e+01;
+  a105=1.4937528409090913e+01;
+  a106=arg[0]? arg[0][17] : 0;
+  a107=(a045*a102);
+  a107=(a004*a107);
+  a107=(a106+a107);
+  a105=casadi_fmax(a105,a107);
+  a103=casadi_fmin(a103,a105);
+  if (res[0]!=0) res[0][17]=a103;
+  a103=arg[0]? arg[0][18] : 0;
+  a105=(a045*a102);
+  a105=(a004*a105);
+  a105=(a103+a105);
+  a105=casadi_fmax(a000,a105);
+  a105=casadi_fmin(a006,a105);
+  if (res[0]!=0) res[0][18]=a105;
+  a105=arg[0]? arg[0][19] : 0;
+  a105=casadi_fmax(a000,a105);
+  a105=casadi_fmin(a006,a105);
+  if (res[0]!=0) res[0][19]=a105;
+  a105=arg[0]? arg[0][20] : 0;
+  a105=casadi_fmax(a000,a105);
+  a105=casadi_fmin(a006,a105);
+  if (res[0]!=0) res[0][20]=a105;
+  a105=arg[0]? arg[0][21] : 0;
+  a107=casadi_fmax(a000,a105);
+  a107=casadi_fmin(a006,a107);
+  if (res[0]!=0) res[0][21]=a107;
+  a107=arg[0]? arg[0][22] : 0;
+  a108=casadi_fmax(a000,a107);
+  a108=casadi_fmin(a006,a108);
+  if (res[0]!=0) res[0][22]=a108;
+  a108=1.4716000000000000e+00;
+  a109=-8.4279999999999999e-01;
+  a110=arg[0]? arg[0][23] : 0;
+  a109=casadi_fmax(a109,a110);
+  a108=casadi_fmin(a108,a109);
+  if (res[0]!=0) res[0][23]=a108;
+  a108=1.4282414772727273e+01;
+  a109=3.4274715909090911e+00;
+  a110=arg[0]? arg[0][24] : 0;
+  a110=casadi_fmax(a109,a110);
+  a110=casadi_fmin(a108,a110);
+  if (res[0]!=0) res[0][24]=a110;
+  a110=arg[0]? arg[0][25] : 0;
+  a111=(a045*a102);
+  a111=(a004*a111);
+  a111=(a110+a111);
+  a109=casadi_fmax(a109,a111);
+  a108=casadi_fmin(a108,a109);
+  if (res[0]!=0) res[0][25]=a108;
+  a108=724.;
+  a109=240.;
+  a111=arg[0]? arg[0][26] : 0;
+  a112=arg[0]? arg[0][68] : 0;
+  a039=(a039*a112);
+  a027=(a027*a028);
+  a010=(a010*a019);
+  a027=(a027+a010);
+  a027=(a027+a050);
+  a047=(a047*a017);
+  a023=(a023*a018);
+  a047=(a047+a023);
+  a027=(a027-a047);
+  a047=(a041?a027:0);
+  a023=arg[0]? arg[0][65] : 0;
+  a057=(a057?a023:0);
+  a047=(a047+a057);
+  a047=(a027-a047);
+  a054=(a054*a047);
+  a054=(a054/a064);
+  a039=(a039+a054);
+  a054=(a082+a039);
+  a047=(a012+a013);
+  a057=(a047*a099);
+  a057=(a085+a057);
+  a023=(a057*a086);
+  a023=(a054-a023);
+  a023=(a023-a089);
+  a018=(a081+a027);
+  a017=arg[6]? arg[6][2] : 0;
+  a050=(a091+a017);
+  a010=(a018-a050);
+  a019=(a023*a010);
+  a028=(a018*a086);
+  a047=(a047*a045);
+  a047=(a083+a047);
+  a112=(a017*a099);
+  a047=(a047+a112);
+  a028=(a028+a047);
+  a028=(a028-a095);
+  a112=(a012+a013);
+  a112=(a112*a086);
+  a112=(a088+a112);
+  a113=(a057-a112);
+  a114=(a028*a113);
+  a019=(a019+a114);
+  a019=(a004*a019);
+  a019=(a111+a019);
+  a109=casadi_fmax(a109,a019);
+  a108=casadi_fmin(a108,a109);
+  if (res[0]!=0) res[0][26]=a108;
+  a108=7.1875000000000000e+02;
+  a109=2.3825000000000000e+02;
+  a019=arg[0]? arg[0][27] : 0;
+  a114=(a045*a113);
+  a115=(a099*a086);
+  a116=(a115*a010);
+  a114=(a114-a116);
+  a116=(a018*a086);
+  a116=(a116+a047);
+  a116=(a116-a095);
+  a117=(a099-a086);
+  a118=(a116*a117);
+  a114=(a114+a118);
+  a114=(a004*a114);
+  a114=(a019+a114);
+  a109=casadi_fmax(a109,a114);
+  a108=casadi_fmin(a108,a109);
+  if (res[0]!=0) res[0][27]=a108;
+  a108=arg[0]? arg[0][28] : 0;
+  a109=(a057*a086);
+  a109=(a109-a054);
+  a109=(a109+a089);
+  a114=(a109*a117);
+  a118=(a045*a010);
+  a119=(a099*a086);
+  a120=(a119*a113);
+  a118=(a118+a120);
+  a114=(a114-a118);
+  a114=(a004*a114);
+  a114=(a108+a114);
+  a114=casadi_fmax(a000,a114);
+  a114=casadi_fmin(a006,a114);
+  if (res[0]!=0) res[0][28]=a114;
+  a114=arg[0]? arg[0][29] : 0;
+  a118=casadi_fmax(a000,a114);
+  a118=casadi_fmin(a006,a118);
+  if (res[0]!=0) res[0][29]=a118;
+  a118=7.1353812240663910e+02;
+  a120=2.3651270746887968e+02;
+  a121=arg[0]? arg[0][30] : 0;
+  a122=(a045*a117);
+  a122=(a004*a122);
+  a122=(a121+a122);
+  a120=casadi_fmax(a120,a122);
+  a118=casadi_fmin(a118,a120);
+  if (res[0]!=0) res[0][30]=a118;
+  a118=arg[0]? arg[0][31] : 0;
+  a120=(a045*a117);
+  a120=(a004*a120);
+  a120=(a118+a120);
+  a120=casadi_fmax(a000,a120);
+  a120=casadi_fmin(a006,a120);
+  if (res[0]!=0) res[0][31]=a120;
+  a120=arg[0]? arg[0][32] : 0;
+  a120=casadi_fmax(a000,a120);
+  a120=casadi_fmin(a006,a120);
+  if (res[0]!=0) res[0][32]=a120;
+  a120=arg[0]? arg[0][33] : 0;
+  a120=casadi_fmax(a000,a120);
+  a120=casadi_fmin(a006,a120);
+  if (res[0]!=0) res[0][33]=a120;
+  a120=arg[0]? arg[0][34] : 0;
+  a122=casadi_fmax(a000,a120);
+  a122=casadi_fmin(a006,a122);
+  if (res[0]!=0) res[0][34]=a122;
+  a122=arg[0]? arg[0][35] : 0;
+  a123=casadi_fmax(a000,a122);
+  a123=casadi_fmin(a006,a123);
+  if (res[0]!=0) res[0][35]=a123;
+  a123=1.1657499999999999e+01;
+  a124=2.5524999999999993e+00;
+  a125=arg[0]? arg[0][36] : 0;
+  a124=casadi_fmax(a124,a125);
+  a123=casadi_fmin(a123,a124);
+  if (res[0]!=0) res[0][36]=a123;
+  a123=1.5111827593360994e+01;
+  a124=3.7039425311203313e+00;
+  a125=arg[0]? arg[0][37] : 0;
+  a125=casadi_fmax(a124,a125);
+  a125=casadi_fmin(a123,a125);
+  if (res[0]!=0) res[0][37]=a125;
+  a125=arg[0]? arg[0][38] : 0;
+  a126=(a045*a117);
+  a004=(a004*a126);
+  a004=(a125+a004);
+  a124=casadi_fmax(a124,a004);
+  a123=casadi_fmin(a123,a124);
+  if (res[0]!=0) res[0][38]=a123;
+  a123=arg[0]? arg[0][39] : 0;
+  a124=0.;
+  a004=casadi_fmax(a123,a124);
+  a126=9.5504416669129714e+03;
+  a004=casadi_fmin(a004,a126);
+  if (res[0]!=0) res[0][39]=a004;
+  a004=arg[0]? arg[0][40] : 0;
+  a127=casadi_fmax(a004,a124);
+  a128=9.5504416669129714e+04;
+  a127=casadi_fmin(a127,a128);
+  if (res[0]!=0) res[0][40]=a127;
+  a127=arg[0]? arg[0][41] : 0;
+  a129=6.2500000000000001e-10;
+  a130=casadi_fmax(a127,a129);
+  a131=1.8750000000000002e-09;
+  a130=casadi_fmin(a130,a131);
+  if (res[0]!=0) res[0][41]=a130;
+  a130=arg[0]? arg[0][42] : 0;
+  a132=2.5132741228718345e-03;
+  a133=casadi_fmax(a130,a132);
+  a134=7.5398223686155034e-03;
+  a133=casadi_fmin(a133,a134);
+  if (res[0]!=0) res[0][42]=a133;
+  a133=arg[0]? arg[0][43] : 0;
+  a135=1.7180584824319184e-03;
+  a136=casadi_fmax(a133,a135);
+  a137=5.1541754472957547e-03;
+  a136=casadi_fmin(a136,a137);
+  if (res[0]!=0) res[0][43]=a136;
+  a136=arg[0]? arg[0][44] : 0;
+  a138=5.0000000000000002e-14;
+  a139=casadi_fmax(a136,a138);
+  a140=1.5000000000000002e-13;
+  a139=casadi_fmin(a139,a140);
+  if (res[0]!=0) res[0][44]=a139;
+  a139=(a074-a007);
+  a139=sin(a139);
+  a071=(a071*a139);
+  a139=(a074-a007);
+  a139=cos(a139);
+  a139=(a077*a139);
+  a139=(a076+a139);
+  a139=sqrt(a139);
+  a071=(a071/a139);
+  a139=(a071*a025);
+  a141=1.0000000000000000e-03;
+  a142=(a139/a141);
+  a142=(-a142);
+  a142=tanh(a142);
+  a142=(a142*a123);
+  a004=(a139*a004);
+  a142=(a142-a004);
+  a004=(a005*a001);
+  a123=(a008*a003);
+  a004=(a004-a123);
+  a016=(a075*a016);
+  a004=(a004+a016);
+  a063=(a075*a063);
+  a004=(a004+a063);
+  a058=(a075*a058);
+  a004=(a004+a058);
+  a058=20000.;
+  a049=(a058*a049);
+  a004=(a004+a049);
+  a049=sin(a015);
+  a063=(a009*a049);
+  a087=(a087*a061);
+  a100=(a100*a093);
+  a087=(a087-a100);
+  a100=(a045*a043);
+  a087=(a087-a100);
+  a092=(a058*a092);
+  a087=(a087+a092);
+  a023=(a023*a111);
+  a115=(a115*a019);
+  a023=(a023-a115);
+  a115=(a045*a108);
+  a023=(a023-a115);
+  a010=(a058*a010);
+  a023=(a023+a010);
+  a034=(a034*a056);
+  a035=(a035*a030);
+  a034=(a034+a035);
+  a023=(a023+a034);
+  a087=(a087+a023);
+  a063=(a063*a087);
+  a034=cos(a015);
+  a034=(a006-a034);
+  a035=(a006-a034);
+  a009=(a009*a035);
+  a094=(a094*a061);
+  a061=(a045*a093);
+  a094=(a094+a061);
+  a104=(a104*a043);
+  a094=(a094-a104);
+  a090=(a058*a090);
+  a094=(a094+a090);
+  a028=(a028*a111);
+  a111=(a045*a019);
+  a028=(a028+a111);
+  a119=(a119*a108);
+  a028=(a028-a119);
+  a113=(a058*a113);
+  a028=(a028+a113);
+  a033=(a006-a033);
+  a037=(a037*a033);
+  a113=(a031*a038);
+  a037=(a037-a113);
+  a037=(a037*a030);
+  a036=(a036*a038);
+  a031=(a031*a033);
+  a036=(a036+a031);
+  a036=(a036*a056);
+  a037=(a037-a036);
+  a028=(a028+a037);
+  a094=(a094+a028);
+  a009=(a009*a094);
+  a063=(a063+a009);
+  a101=(a101*a093);
+  a052=(a052*a043);
+  a101=(a101+a052);
+  a106=(a045*a106);
+  a101=(a101+a106);
+  a103=(a045*a103);
+  a101=(a101+a103);
+  a110=(a045*a110);
+  a101=(a101+a110);
+  a102=(a058*a102);
+  a101=(a101+a102);
+  a012=(a012+a013);
+  a012=(a012*a028);
+  a116=(a116*a019);
+  a109=(a109*a108);
+  a116=(a116+a109);
+  a121=(a045*a121);
+  a116=(a116+a121);
+  a118=(a045*a118);
+  a116=(a116+a118);
+  a125=(a045*a125);
+  a116=(a116+a125);
+  a058=(a058*a117);
+  a116=(a116+a058);
+  a116=(a116+a037);
+  a012=(a012+a116);
+  a101=(a101+a012);
+  a063=(a063+a101);
+  a004=(a004+a063);
+  a063=(a004/a071);
+  a142=(a142-a063);
+  if (res[0]!=0) res[0][45]=a142;
+  a012=5.9164511294077585e-02;
+  a037=arg[0]? arg[0][46] : 0;
+  a037=(a012*a037);
+  a058=9.4083548870592237e-01;
+  a117=(a042<a041);
+  a125=(a117?a142:0);
+  a117=(!a117);
+  a118=arg[0]? arg[0][45] : 0;
+  a117=(a117?a118:0);
+  a125=(a125+a117);
+  a125=(a142-a125);
+  a125=(a058*a125);
+  a125=(a125/a064);
+  a037=(a037+a125);
+  if (res[0]!=0) res[0][46]=a037;
+  a125=arg[0]? arg[0][47] : 0;
+  a117=casadi_fmax(a125,a124);
+  a117=casadi_fmin(a117,a126);
+  if (res[0]!=0) res[0][47]=a117;
+  a117=arg[0]? arg[0][48] : 0;
+  a126=casadi_fmax(a117,a124);
+  a126=casadi_fmin(a126,a128);
+  if (res[0]!=0) res[0][48]=a126;
+  a126=arg[0]? arg[0][49] : 0;
+  a128=casadi_fmax(a126,a129);
+  a128=casadi_fmin(a128,a131);
+  if (res[0]!=0) res[0][49]=a128;
+  a128=arg[0]? arg[0][50] : 0;
+  a132=casadi_fmax(a128,a132);
+  a132=casadi_fmin(a132,a134);
+  if (res[0]!=0) res[0][50]=a132;
+  a132=arg[0]? arg[0][51] : 0;
+  a135=casadi_fmax(a132,a135);
+  a135=casadi_fmin(a135,a137);
+  if (res[0]!=0) res[0][51]=a135;
+  a135=arg[0]? arg[0][52] : 0;
+  a137=casadi_fmax(a135,a138);
+  a137=casadi_fmin(a137,a140);
+  if (res[0]!=0) res[0][52]=a137;
+  a137=(a065-a015);
+  a137=sin(a137);
+  a062=(a062*a137);
+  a137=(a065-a015);
+  a137=cos(a137);
+  a137=(a068*a137);
+  a137=(a067+a137);
+  a137=sqrt(a137);
+  a062=(a062/a137);
+  a137=(a062*a097);
+  a134=(a137/a141);
+  a134=(-a134);
+  a134=tanh(a134);
+  a134=(a134*a125);
+  a117=(a137*a117);
+  a134=(a134-a117);
+  a117=(a101/a062);
+  a134=(a134-a117);
+  if (res[0]!=0) res[0][53]=a134;
+  a125=arg[0]? arg[0][54] : 0;
+  a125=(a012*a125);
+  a118=(a042<a041);
+  a121=(a118?a134:0);
+  a118=(!a118);
+  a109=arg[0]? arg[0][53] : 0;
+  a118=(a118?a109:0);
+  a121=(a121+a118);
+  a121=(a134-a121);
+  a121=(a058*a121);
+  a121=(a121/a064);
+  a125=(a125+a121);
+  if (res[0]!=0) res[0][54]=a125;
+  a121=arg[0]? arg[0][55] : 0;
+  a118=casadi_fmax(a121,a124);
+  a109=3.7306412761378801e+03;
+  a118=casadi_fmin(a118,a109);
+  if (res[0]!=0) res[0][55]=a118;
+  a118=arg[0]? arg[0][56] : 0;
+  a109=casadi_fmax(a118,a124);
+  a108=3.7306412761378800e+04;
+  a109=casadi_fmin(a109,a108);
+  if (res[0]!=0) res[0][56]=a109;
+  a109=arg[0]? arg[0][57] : 0;
+  a129=casadi_fmax(a109,a129);
+  a129=casadi_fmin(a129,a131);
+  if (res[0]!=0) res[0][57]=a129;
+  a129=arg[0]? arg[0][58] : 0;
+  a131=9.8174770424681044e-04;
+  a131=casadi_fmax(a129,a131);
+  a108=2.9452431127404313e-03;
+  a131=casadi_fmin(a131,a108);
+  if (res[0]!=0) res[0][58]=a131;
+  a131=arg[0]? arg[0][59] : 0;
+  a108=6.2831853071795883e-04;
+  a108=casadi_fmax(a131,a108);
+  a019=1.8849555921538765e-03;
+  a108=casadi_fmin(a108,a019);
+  if (res[0]!=0) res[0][59]=a108;
+  a108=arg[0]? arg[0][60] : 0;
+  a138=casadi_fmax(a108,a138);
+  a138=casadi_fmin(a138,a140);
+  if (res[0]!=0) res[0][60]=a138;
+  a138=(a027/a141);
+  a138=tanh(a138);
+  a138=(a138*a121);
+  a118=(a027*a118);
+  a138=(a138+a118);
+  a138=(a023+a138);
+  if (res[0]!=0) res[0][61]=a138;
+  a118=arg[0]? arg[0][62] : 0;
+  a012=(a012*a118);
+  a042=(a042<a041);
+  a041=(a042?a138:0);
+  a042=(!a042);
+  a118=arg[0]? arg[0][61] : 0;
+  a042=(a042?a118:0);
+  a041=(a041+a042);
+  a041=(a138-a041);
+  a058=(a058*a041);
+  a058=(a058/a064);
+  a012=(a012+a058);
+  if (res[0]!=0) res[0][62]=a012;
+  if (res[0]!=0) res[0][63]=a025;
+  if (res[0]!=0) res[0][64]=a097;
+  if (res[0]!=0) res[0][65]=a027;
+  if (res[0]!=0) res[0][66]=a075;
+  if (res[0]!=0) res[0][67]=a096;
+  if (res[0]!=0) res[0][68]=a039;
+  if (res[0]!=0) res[0][69]=a007;
+  if (res[0]!=0) res[0][70]=a015;
+  if (res[0]!=0) res[0][71]=a013;
+  if (res[0]!=0) res[0][72]=a048;
+  if (res[0]!=0) res[0][73]=a084;
+  if (res[0]!=0) res[0][74]=a017;
+  if (res[0]!=0) res[0][75]=a040;
+  if (res[0]!=0) res[0][76]=a046;
+  if (res[0]!=0) res[0][77]=a006;
+  a037=(a037*a127);
+  a071=(a071*a048);
+  a127=5.9683103659460757e-01;
+  a074=(a074-a007);
+  a074=cos(a074);
+  a077=(a077*a074);
+  a076=(a076+a077);
+  a076=sqrt(a076);
+  a077=8.0000000000000004e-01;
+  a076=(a076-a077);
+  a127=(a127+a076);
+  a077=(a071/a127);
+  a077=(a077*a130);
+  a037=(a037-a077);
+  a077=1.4630785449612542e+00;
+  a077=(a077-a076);
+  a130=(a071/a077);
+  a130=(a130*a133);
+  a037=(a037-a130);
+  a130=3.5578362175947277e-05;
+  a133=(a078-a080);
+  a130=(a130*a133);
+  a133=(a069*a076);
+  a133=(a064+a133);
+  a074=5.8999999999999997e-01;
+  a076=(a074-a076);
+  a076=(a072*a076);
+  a064=(a064+a076);
+  a133=(a133*a064);
+  a130=(a130/a133);
+  a130=(a130*a136);
+  a037=(a037+a130);
+  a130=2.0000000000000000e-03;
+  a136=(a071-a139);
+  a136=(a130*a136);
+  a037=(a037+a136);
+  a136=2.0000000000000001e-09;
+  a133=(a069*a078);
+  a064=(a072*a080);
+  a133=(a133-a064);
+  a064=(a142-a133);
+  a064=(a136*a064);
+  a037=(a037+a064);
+  a064=(a124<=a037);
+  a076=8.8999999999999995e-07;
+  a007=19000000.;
+  a039=(a007-a078);
+  a096=10000.;
+  a039=casadi_fmax(a039,a096);
+  a039=sqrt(a039);
+  a039=(a076*a039);
+  a039=(a039/a127);
+  a058=1000000.;
+  a041=(a080-a058);
+  a041=casadi_fmax(a041,a096);
+  a041=sqrt(a041);
+  a041=(a076*a041);
+  a041=(a041/a077);
+  a039=(a039+a041);
+  a039=(a064?a039:0);
+  a064=(!a064);
+  a080=(a007-a080);
+  a080=casadi_fmax(a080,a096);
+  a080=sqrt(a080);
+  a080=(a076*a080);
+  a080=(a080/a077);
+  a078=(a078-a058);
+  a078=casadi_fmax(a078,a096);
+  a078=sqrt(a078);
+  a078=(a076*a078);
+  a078=(a078/a127);
+  a080=(a080+a078);
+  a064=(a064?a080:0);
+  a039=(a039+a064);
+  a037=(a037/a039);
+  a037=casadi_fmax(a037,a000);
+  a037=casadi_fmin(a037,a006);
+  if (res[1]!=0) res[1][0]=a037;
+  a125=(a125*a126);
+  a062=(a062*a084);
+  a126=7.9577471545947676e-01;
+  a065=(a065-a015);
+  a065=cos(a065);
+  a068=(a068*a065);
+  a067=(a067+a068);
+  a067=sqrt(a067);
+  a068=8.4999999999999998e-01;
+  a067=(a067-a068);
+  a126=(a126+a067);
+  a068=(a062/a126);
+  a068=(a068*a128);
+  a125=(a125-a068);
+  a068=1.7541047266150058e+00;
+  a068=(a068-a067);
+  a128=(a062/a068);
+  a128=(a128*a132);
+  a125=(a125-a128);
+  a128=4.4041027386554783e-05;
+  a132=(a070-a073);
+  a128=(a128*a132);
+  a132=4.0000000000000001e-03;
+  a065=(a069*a067);
+  a065=(a132+a065);
+  a074=(a074-a067);
+  a074=(a072*a074);
+  a132=(a132+a074);
+  a065=(a065*a132);
+  a128=(a128/a065);
+  a128=(a128*a135);
+  a125=(a125+a128);
+  a128=(a062-a137);
+  a130=(a130*a128);
+  a125=(a125+a130);
+  a069=(a069*a070);
+  a072=(a072*a073);
+  a069=(a069-a072);
+  a072=(a134-a069);
+  a072=(a136*a072);
+  a125=(a125+a072);
+  a072=(a124<=a125);
+  a130=(a007-a070);
+  a130=casadi_fmax(a130,a096);
+  a130=sqrt(a130);
+  a130=(a076*a130);
+  a130=(a130/a126);
+  a128=(a073-a058);
+  a128=casadi_fmax(a128,a096);
+  a128=sqrt(a128);
+  a128=(a076*a128);
+  a128=(a128/a068);
+  a130=(a130+a128);
+  a130=(a072?a130:0);
+  a072=(!a072);
+  a073=(a007-a073);
+  a073=casadi_fmax(a073,a096);
+  a073=sqrt(a073);
+  a073=(a076*a073);
+  a073=(a073/a068);
+  a070=(a070-a058);
+  a070=casadi_fmax(a070,a096);
+  a070=sqrt(a070);
+  a076=(a076*a070);
+  a076=(a076/a126);
+  a073=(a073+a076);
+  a072=(a072?a073:0);
+  a130=(a130+a072);
+  a125=(a125/a130);
+  a125=casadi_fmax(a125,a000);
+  a125=casadi_fmin(a125,a006);
+  if (res[1]!=0) res[1][1]=a125;
+  a012=(a012*a109);
+  a109=5.0929581789406508e-01;
+  a109=(a109+a013);
+  a125=(a017/a109);
+  a125=(a125*a129);
+  a012=(a012+a125);
+  a125=1.8957747154594764e+00;
+  a125=(a125-a013);
+  a129=(a017/a125);
+  a129=(a129*a131);
+  a012=(a012+a129);
+  a129=5.9342736802291134e-06;
+  a131=(a079-a059);
+  a129=(a129*a131);
+  a131=(a053*a013);
+  a131=(a141+a131);
+  a130=1.1000000000000001e+00;
+  a130=(a130-a013);
+  a130=(a055*a130);
+  a130=(a141+a130);
+  a131=(a131*a130);
+  a129=(a129/a131);
+  a129=(a129*a108);
+  a012=(a012+a129);
+  a129=(a027-a017);
+  a141=(a141*a129);
+  a012=(a012+a141);
+  a053=(a053*a079);
+  a055=(a055*a059);
+  a053=(a053-a055);
+  a055=(a138-a053);
+  a136=(a136*a055);
+  a012=(a012+a136);
+  a136=(a124<=a012);
+  a055=3.5600000000000001e-07;
+  a141=(a007-a079);
+  a141=casadi_fmax(a141,a096);
+  a141=sqrt(a141);
+  a141=(a055*a141);
+  a141=(a141/a109);
+  a129=(a059-a058);
+  a129=casadi_fmax(a129,a096);
+  a129=sqrt(a129);
+  a129=(a055*a129);
+  a129=(a129/a125);
+  a141=(a141+a129);
+  a141=(a136?a141:0);
+  a136=(!a136);
+  a007=(a007-a059);
+  a007=casadi_fmax(a007,a096);
+  a007=sqrt(a007);
+  a007=(a055*a007);
+  a007=(a007/a125);
+  a079=(a079-a058);
+  a079=casadi_fmax(a079,a096);
+  a079=sqrt(a079);
+  a055=(a055*a079);
+  a055=(a055/a109);
+  a007=(a007+a055);
+  a136=(a136?a007:0);
+  a141=(a141+a136);
+  a012=(a012/a141);
+  a012=casadi_fmax(a012,a000);
+  a012=casadi_fmin(a012,a006);
+  if (res[1]!=0) res[1][2]=a012;
+  if (res[2]!=0) res[2][0]=a004;
+  if (res[2]!=0) res[2][1]=a101;
+  if (res[2]!=0) res[2][2]=a023;
+  if (res[3]!=0) res[3][0]=a025;
+  if (res[3]!=0) res[3][1]=a097;
+  if (res[3]!=0) res[3][2]=a027;
+  if (res[4]!=0) res[4][0]=a029;
+  if (res[4]!=0) res[4][1]=a022;
+  if (res[5]!=0) res[5][0]=a040;
+  if (res[5]!=0) res[5][1]=a046;
+  a063=(-a063);
+  if (res[6]!=0) res[6][0]=a063;
+  a117=(-a117);
+  if (res[6]!=0) res[6][1]=a117;
+  if (res[6]!=0) res[6][2]=a023;
+  if (res[7]!=0) res[7][0]=a142;
+  if (res[7]!=0) res[7][1]=a134;
+  if (res[7]!=0) res[7][2]=a138;
+  a021=(a021*a017);
+  a020=(a020*a048);
+  a026=(a026*a084);
+  a020=(a020+a026);
+  a021=(a021-a020);
+  a029=(a029-a021);
+  a056=(a056-a040);
+  a029=(a029*a056);
+  a011=(a011*a048);
+  a014=(a014*a084);
+  a011=(a011+a014);
+  a024=(a024*a017);
+  a011=(a011+a024);
+  a022=(a022-a011);
+  a030=(a030-a046);
+  a022=(a022*a030);
+  a029=(a029+a022);
+  if (res[8]!=0) res[8][0]=a029;
+  if (res[9]!=0) res[9][0]=a124;
+  if (res[9]!=0) res[9][1]=a124;
+  if (res[9]!=0) res[9][2]=a124;
+  if (res[9]!=0) res[9][3]=a124;
+  if (res[9]!=0) res[9][4]=a124;
+  a029=(a025-a048);
+  if (res[9]!=0) res[9][5]=a029;
+  a091=(a081-a091);
+  if (res[9]!=0) res[9][6]=a091;
+  a088=(a085-a088);
+  if (res[9]!=0) res[9][7]=a088;
+  if (res[9]!=0) res[9][8]=a124;
+  if (res[9]!=0) res[9][9]=a124;
+  if (res[9]!=0) res[9][10]=a124;
+  a088=(a099-a086);
+  if (res[9]!=0) res[9][11]=a088;
+  a050=(a018-a050);
+  if (res[9]!=0) res[9][12]=a050;
+  a112=(a057-a112);
+  if (res[9]!=0) res[9][13]=a112;
+  if (res[9]!=0) res[9][14]=a124;
+  if (res[9]!=0) res[9][15]=a124;
+  if (res[9]!=0) res[9][16]=a124;
+  a112=(a099-a086);
+  if (res[9]!=0) res[9][17]=a112;
+  a006=(a006-a034);
+  a034=(a006*a087);
+  a112=(a049*a094);
+  a034=(a034-a112);
+  a112=(a005*a002);
+  a050=(a025*a048);
+  a050=(a050*a003);
+  a112=(a112+a050);
+  a050=(a075*a001);
+  a112=(a112+a050);
+  a034=(a034-a112);
+  if (res[10]!=0) res[10][0]=a034;
+  a003=(a075*a003);
+  a002=(a008*a002);
+  a003=(a003-a002);
+  a002=(a025*a048);
+  a002=(a002*a001);
+  a003=(a003-a002);
+  a002=(a049*a087);
+  a001=(a035*a094);
+  a002=(a002+a001);
+  a003=(a003+a002);
+  if (res[10]!=0) res[10][1]=a003;
+  if (res[10]!=0) res[10][2]=a124;
+  a008=(a008*a051);
+  a003=(a075*a060);
+  a008=(a008-a003);
+  a003=(a025*a048);
+  a003=(a003*a044);
+  a008=(a008+a003);
+  a081=(a081*a086);
+  a081=(a081+a083);
+  a081=(a095-a081);
+  a081=(a081*a098);
+  a083=(a045*a105);
+  a081=(a081-a083);
+  a083=(a099*a086);
+  a083=(a083*a107);
+  a081=(a081+a083);
+  a018=(a018*a086);
+  a018=(a018+a047);
+  a095=(a095-a018);
+  a095=(a095*a114);
+  a018=(a045*a120);
+  a095=(a095-a018);
+  a018=(a099*a086);
+  a018=(a018*a122);
+  a095=(a095+a018);
+  a081=(a081+a095);
+  a006=(a006*a081);
+  a085=(a085*a086);
+  a082=(a082-a085);
+  a082=(a082-a089);
+  a082=(a082*a098);
+  a098=(a099*a086);
+  a098=(a098*a105);
+  a082=(a082-a098);
+  a107=(a045*a107);
+  a082=(a082-a107);
+  a057=(a057*a086);
+  a054=(a054-a057);
+  a054=(a054-a089);
+  a054=(a054*a114);
+  a099=(a099*a086);
+  a099=(a099*a120);
+  a054=(a054-a099);
+  a045=(a045*a122);
+  a054=(a054-a045);
+  a082=(a082+a054);
+  a045=(a049*a082);
+  a006=(a006-a045);
+  a008=(a008+a006);
+  if (res[10]!=0) res[10][3]=a008;
+  a049=(a049*a081);
+  a035=(a035*a082);
+  a049=(a049+a035);
+  a005=(a005*a051);
+  a025=(a025*a048);
+  a025=(a025*a060);
+  a005=(a005+a025);
+  a075=(a075*a044);
+  a005=(a005+a075);
+  a049=(a049-a005);
+  if (res[10]!=0) res[10][4]=a049;
+  if (res[10]!=0) res[10][5]=a004;
+  if (res[10]!=0) res[10][6]=a087;
+  if (res[10]!=0) res[10][7]=a094;
+  if (res[10]!=0) res[10][8]=a124;
+  if (res[10]!=0) res[10][9]=a081;
+  if (res[10]!=0) res[10][10]=a082;
+  if (res[10]!=0) res[10][11]=a101;
+  if (res[10]!=0) res[10][12]=a023;
+  if (res[10]!=0) res[10][13]=a028;
+  if (res[10]!=0) res[10][14]=a124;
+  if (res[10]!=0) res[10][15]=a095;
+  if (res[10]!=0) res[10][16]=a054;
+  if (res[10]!=0) res[10][17]=a116;
+  if (res[11]!=0) res[11][0]=a066;
+  if (res[11]!=0) res[11][1]=a032;
+  if (res[12]!=0) res[12][0]=a021;
+  if (res[12]!=0) res[12][1]=a011;
+  a071=(a071-a139);
+  a142=(a142-a133);
+  a071=(a071*a142);
+  if (res[13]!=0) res[13][0]=a071;
+  a062=(a062-a137);
+  a134=(a134-a069);
+  a062=(a062*a134);
+  if (res[13]!=0) res[13][1]=a062;
+  a027=(a027-a017);
+  a138=(a138-a053);
+  a027=(a027*a138);
+  if (res[13]!=0) res[13][2]=a027;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f20(arg, res, iw, w, mem);
+  return casadi_f13(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_controller_step_checkout(void) {
@@ -4618,16 +3736,16 @@ CASADI_SYMBOL_EXPORT const char* crane_3dof_controller_step_name_out(casadi_int 
 CASADI_SYMBOL_EXPORT const casadi_int* crane_3dof_controller_step_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s11;
-    case 2: return casadi_s11;
-    case 3: return casadi_s11;
-    case 4: return casadi_s11;
+    case 0: return casadi_s6;
+    case 1: return casadi_s7;
+    case 2: return casadi_s7;
+    case 3: return casadi_s7;
+    case 4: return casadi_s7;
     case 5: return casadi_s0;
     case 6: return casadi_s0;
     case 7: return casadi_s0;
     case 8: return casadi_s0;
-    case 9: return casadi_s11;
+    case 9: return casadi_s7;
     default: return 0;
   }
 }
@@ -4635,19 +3753,19 @@ CASADI_SYMBOL_EXPORT const casadi_int* crane_3dof_controller_step_sparsity_in(ca
 CASADI_SYMBOL_EXPORT const casadi_int* crane_3dof_controller_step_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s10;
+    case 0: return casadi_s6;
     case 1: return casadi_s0;
     case 2: return casadi_s0;
     case 3: return casadi_s0;
-    case 4: return casadi_s11;
-    case 5: return casadi_s11;
+    case 4: return casadi_s7;
+    case 5: return casadi_s7;
     case 6: return casadi_s0;
     case 7: return casadi_s0;
-    case 8: return casadi_s12;
+    case 8: return casadi_s8;
     case 9: return casadi_s5;
     case 10: return casadi_s5;
-    case 11: return casadi_s11;
-    case 12: return casadi_s11;
+    case 11: return casadi_s7;
+    case 12: return casadi_s7;
     case 13: return casadi_s0;
     default: return 0;
   }
@@ -4655,177 +3773,232 @@ CASADI_SYMBOL_EXPORT const casadi_int* crane_3dof_controller_step_sparsity_out(c
 
 CASADI_SYMBOL_EXPORT int crane_3dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 21;
-  if (sz_res) *sz_res = 20;
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 14;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 726;
+  if (sz_w) *sz_w = 0;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 21*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 20*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 14*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 726*sizeof(casadi_real);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
 /* crane_3dof_contact_force_estimate:(q[3],pa[3],pb[3])->(f[2]) */
-static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+12, *w01=w+14, *w02=w+17, *w03=w+32, w04, w05;
-  casadi_real w06, w07, w08, *w09=w+38, *w10=w+41, w11, *w12=w+44, *w13=w+50, *w14=w+53, *w16=w+131, *w17=w+137, *w18=w+143;
-  casadi_real *w19=w+149, *w20=w+153;
-  const casadi_real **arg1=arg+3, *cs, *ct, *ss, *wr15;
-  casadi_clear(w00, 2);
-  casadi_copy(arg[0], 3, w01);
-  arg1[0]=w01;
-  res1[0]=w02;
-  if (casadi_f21(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w03, cs=w02+0; cs!=w02+15; cs+=5) for (ct=cs+0; ct!=cs+2; ct+=1) *rr++ = *ct;
-  w04 = -3.7863199999999997e-01;
-  w05 = 2.0499999999999998e+00;
-  for (rr=(&w06), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
-  w05 -= w06;
-  w05 = sin( w05 );
-  w04 *= w05;
-  w05 = 1.1554249999999997e+00;
-  w07 = 7.5726399999999994e-01;
-  w08 = 2.0499999999999998e+00;
-  w08 -= w06;
-  w08 = cos( w08 );
-  w07 *= w08;
-  w05 += w07;
-  w05 = sqrt( w05 );
-  w04 /= w05;
-  w05 = 5.0265482457436689e-03;
-  casadi_copy(arg[1], 3, w09);
-  for (rr=(&w07), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  w05 *= w07;
-  w07 = 3.4361169648638367e-03;
-  casadi_copy(arg[2], 3, w10);
-  for (rr=(&w08), cs=w10+0; cs!=w10+1; cs+=1) *rr++ = *cs;
-  w07 *= w08;
-  w05 -= w07;
-  w04 *= w05;
-  w04 = (- w04 );
-  w05 = -3.4978799999999999e-01;
-  w07 = -2.0000000000000001e-01;
-  for (rr=(&w08), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
-  w07 -= w08;
-  w07 = sin( w07 );
-  w05 *= w07;
-  w07 = 1.3769049999999996e+00;
-  w06 = 6.9957599999999998e-01;
-  w11 = -2.0000000000000001e-01;
-  w11 -= w08;
-  w11 = cos( w11 );
-  w06 *= w11;
-  w07 += w06;
-  w07 = sqrt( w07 );
-  w05 /= w07;
-  w07 = 5.0265482457436689e-03;
-  for (rr=(&w06), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  w07 *= w06;
-  w06 = 3.4361169648638367e-03;
-  for (rr=(&w11), cs=w10+1; cs!=w10+2; cs+=1) *rr++ = *cs;
-  w06 *= w11;
-  w07 -= w06;
-  w05 *= w07;
-  w05 = (- w05 );
-  w07 = 1.9634954084936209e-03;
-  for (rr=(&w06), cs=w09+2; cs!=w09+3; cs+=1) *rr++ = *cs;
-  w07 *= w06;
-  w06 = 1.2566370614359177e-03;
-  for (rr=(&w11), cs=w10+2; cs!=w10+3; cs+=1) *rr++ = *cs;
-  w06 *= w11;
-  w07 -= w06;
-  rr=w10;
-  *rr++ = w04;
-  *rr++ = w05;
-  *rr++ = w07;
-  casadi_clear(w12, 6);
-  casadi_copy(casadi_c0, 3, w09);
-  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w09;
-  arg1[1]=(&w04);
-  res1[0]=w13;
-  if (casadi_f24(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w13;
-  res1[0]=w14;
-  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c1;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w12, 0);
-  casadi_clear(w16, 6);
-  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w13;
-  arg1[1]=(&w04);
-  res1[0]=w09;
-  if (casadi_f26(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w09;
-  res1[0]=w14;
-  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c2;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w16, 0);
-  casadi_clear(w17, 6);
-  for (rr=(&w04), cs=w01+2; cs!=w01+3; cs+=1) *rr++ = *cs;
-  arg1[0]=w09;
-  arg1[1]=(&w04);
-  res1[0]=w13;
-  if (casadi_f27(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w13;
-  res1[0]=w14;
-  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c3;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w17, 0);
-  for (rr=(&w04), cs=w01+2; cs!=w01+3; cs+=1) *rr++ = *cs;
-  arg1[0]=w17;
-  arg1[1]=(&w04);
-  res1[0]=w18;
-  res1[1]=(&w05);
-  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w16, cs=w18; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w16;
-  arg1[1]=(&w04);
-  res1[0]=w18;
-  res1[1]=(&w07);
-  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w12, cs=w18; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w12;
-  arg1[1]=(&w04);
-  res1[0]=0;
-  res1[1]=(&w06);
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-  rr=w01;
-  *rr++ = w06;
-  *rr++ = w07;
-  *rr++ = w05;
-  for (i=0, rr=w10, cs=w01; i<3; ++i) (*rr++) -= (*cs++);
-  casadi_mtimes_dense(w03, 2, 3, w10, 1, w00, 0);
-  casadi_copy(casadi_c4, 4, w19);
-  casadi_clear(w20, 4);
-  for (i=0, rr=w12, cs=w03; i<3; ++i) for (j=0; j<2; ++j) rr[i+j*3] = *cs++;
-  casadi_mtimes_dense(w03, 2, 3, w12, 2, w20, 0);
-  for (i=0, rr=w19, cs=w20; i<4; ++i) (*rr++) += (*cs++);
-  rr = w00;
-  ss = w19;
-  qr_v = w;
-  qr_r = w+3;
-  qr_beta = w+6;
-  qr_w = w+8;
-  casadi_qr(casadi_s7, ss, qr_w, casadi_s8, qr_v, casadi_s9, qr_r, qr_beta, casadi_s6, casadi_s6);
-  casadi_qr_solve(rr, 1, 0, casadi_s8, qr_v, casadi_s9, qr_r, qr_beta, casadi_s6, casadi_s6, qr_w);
-  casadi_copy(w00, 2, res[0]);
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28;
+  a00=9.9999999999999995e-07;
+  a01=1.6000000000000001e+00;
+  a02=arg[0]? arg[0][0] : 0;
+  a03=cos(a02);
+  a04=(a01*a03);
+  a05=5.9999999999999998e-01;
+  a06=arg[0]? arg[0][2] : 0;
+  a07=(a05+a06);
+  a08=1.;
+  a09=arg[0]? arg[0][1] : 0;
+  a10=cos(a09);
+  a10=(a08-a10);
+  a10=(a08-a10);
+  a11=(a10*a03);
+  a12=sin(a09);
+  a13=sin(a02);
+  a14=(a12*a13);
+  a11=(a11-a14);
+  a14=(a07*a11);
+  a04=(a04+a14);
+  a04=(a04+a11);
+  a11=casadi_sq(a04);
+  a14=cos(a02);
+  a14=(a08-a14);
+  a15=(a08-a14);
+  a16=cos(a09);
+  a17=(a15*a16);
+  a18=sin(a02);
+  a19=sin(a09);
+  a20=(a18*a19);
+  a17=(a17-a20);
+  a20=(a07*a17);
+  a20=(a20+a17);
+  a17=casadi_sq(a20);
+  a11=(a11+a17);
+  a17=(a18*a10);
+  a15=(a15*a12);
+  a17=(a17+a15);
+  a15=casadi_sq(a17);
+  a11=(a11+a15);
+  a11=(a00+a11);
+  a15=(a01*a13);
+  a13=(a10*a13);
+  a03=(a12*a03);
+  a13=(a13+a03);
+  a03=(a07*a13);
+  a15=(a15+a03);
+  a15=(a15+a13);
+  a13=casadi_sq(a15);
+  a14=(a08-a14);
+  a19=(a14*a19);
+  a16=(a18*a16);
+  a19=(a19+a16);
+  a07=(a07*a19);
+  a07=(a07+a19);
+  a19=casadi_sq(a07);
+  a13=(a13+a19);
+  a14=(a14*a10);
+  a18=(a18*a12);
+  a14=(a14-a18);
+  a18=casadi_sq(a14);
+  a13=(a13+a18);
+  a00=(a00+a13);
+  a13=(a00*a11);
+  a18=(a14*a17);
+  a12=(a15*a04);
+  a10=(a07*a20);
+  a12=(a12+a10);
+  a18=(a18-a12);
+  a12=(a17*a14);
+  a10=(a04*a15);
+  a19=(a20*a07);
+  a10=(a10+a19);
+  a12=(a12-a10);
+  a10=(a18*a12);
+  a13=(a13-a10);
+  a11=(a11/a13);
+  a10=-3.7863199999999997e-01;
+  a19=2.0499999999999998e+00;
+  a16=(a19-a02);
+  a16=sin(a16);
+  a10=(a10*a16);
+  a16=1.1554249999999997e+00;
+  a03=7.5726399999999994e-01;
+  a19=(a19-a02);
+  a19=cos(a19);
+  a03=(a03*a19);
+  a16=(a16+a03);
+  a16=sqrt(a16);
+  a10=(a10/a16);
+  a16=5.0265482457436689e-03;
+  a03=arg[1]? arg[1][0] : 0;
+  a03=(a16*a03);
+  a19=3.4361169648638367e-03;
+  a21=arg[2]? arg[2][0] : 0;
+  a21=(a19*a21);
+  a03=(a03-a21);
+  a10=(a10*a03);
+  a03=-3.9240000000000002e+01;
+  a21=sin(a02);
+  a03=(a03*a21);
+  a22=-6.2784000000000003e+02;
+  a02=cos(a02);
+  a02=(a08-a02);
+  a02=(a08-a02);
+  a22=(a22*a02);
+  a03=(a03-a22);
+  a22=sin(a09);
+  a22=(a01*a22);
+  a23=44.;
+  a24=cos(a09);
+  a24=(a08-a24);
+  a25=(a08-a24);
+  a26=-9.8100000000000005e+00;
+  a21=(a26*a21);
+  a25=(a25*a21);
+  a27=sin(a09);
+  a26=(a26*a02);
+  a02=(a27*a26);
+  a25=(a25+a02);
+  a02=(a23*a25);
+  a28=482.;
+  a25=(a28*a25);
+  a02=(a02+a25);
+  a22=(a22*a02);
+  a02=cos(a09);
+  a02=(a08-a02);
+  a02=(a08-a02);
+  a01=(a01*a02);
+  a08=(a08-a24);
+  a08=(a08*a26);
+  a27=(a27*a21);
+  a08=(a08-a27);
+  a23=(a23*a08);
+  a28=(a28*a08);
+  a23=(a23+a28);
+  a01=(a01*a23);
+  a22=(a22+a01);
+  a01=3.7450000000000003e+01;
+  a01=(a01*a08);
+  a05=(a05+a06);
+  a05=(a05*a28);
+  a28=4.7850000000000000e+02;
+  a28=(a28*a08);
+  a05=(a05+a28);
+  a01=(a01+a05);
+  a22=(a22+a01);
+  a03=(a03-a22);
+  a10=(a10+a03);
+  a15=(a15*a10);
+  a03=-3.4978799999999999e-01;
+  a22=-2.0000000000000001e-01;
+  a05=(a22-a09);
+  a05=sin(a05);
+  a03=(a03*a05);
+  a05=1.3769049999999996e+00;
+  a28=6.9957599999999998e-01;
+  a22=(a22-a09);
+  a22=cos(a22);
+  a28=(a28*a22);
+  a05=(a05+a28);
+  a05=sqrt(a05);
+  a03=(a03/a05);
+  a05=arg[1]? arg[1][1] : 0;
+  a16=(a16*a05);
+  a05=arg[2]? arg[2][1] : 0;
+  a19=(a19*a05);
+  a16=(a16-a19);
+  a03=(a03*a16);
+  a01=(a01-a03);
+  a07=(a07*a01);
+  a15=(a15-a07);
+  a07=1.9634954084936209e-03;
+  a03=arg[1]? arg[1][2] : 0;
+  a07=(a07*a03);
+  a03=1.2566370614359177e-03;
+  a16=arg[2]? arg[2][2] : 0;
+  a03=(a03*a16);
+  a07=(a07-a03);
+  a07=(a07+a25);
+  a14=(a14*a07);
+  a15=(a15+a14);
+  a11=(a11*a15);
+  a18=(a18/a13);
+  a20=(a20*a01);
+  a04=(a04*a10);
+  a20=(a20-a04);
+  a17=(a17*a07);
+  a20=(a20+a17);
+  a18=(a18*a20);
+  a11=(a11-a18);
+  if (res[0]!=0) res[0][0]=a11;
+  a00=(a00/a13);
+  a00=(a00*a20);
+  a12=(a12/a13);
+  a12=(a12*a15);
+  a00=(a00-a12);
+  if (res[0]!=0) res[0][1]=a00;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f31(arg, res, iw, w, mem);
+  return casadi_f14(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_contact_force_estimate_checkout(void) {
@@ -4884,26 +4057,26 @@ CASADI_SYMBOL_EXPORT const casadi_int* crane_3dof_contact_force_estimate_sparsit
 CASADI_SYMBOL_EXPORT const casadi_int* crane_3dof_contact_force_estimate_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s11;
+    case 0: return casadi_s7;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_contact_force_estimate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 6;
-  if (sz_res) *sz_res = 3;
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 157;
+  if (sz_w) *sz_w = 0;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int crane_3dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 157*sizeof(casadi_real);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 

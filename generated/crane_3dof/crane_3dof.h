@@ -35,10 +35,10 @@ const casadi_int* crane_3dof_inverse_dynamics_sparsity_in(casadi_int i);
 const casadi_int* crane_3dof_inverse_dynamics_sparsity_out(casadi_int i);
 int crane_3dof_inverse_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int crane_3dof_inverse_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define crane_3dof_inverse_dynamics_SZ_ARG 10
-#define crane_3dof_inverse_dynamics_SZ_RES 4
+#define crane_3dof_inverse_dynamics_SZ_ARG 3
+#define crane_3dof_inverse_dynamics_SZ_RES 1
 #define crane_3dof_inverse_dynamics_SZ_IW 0
-#define crane_3dof_inverse_dynamics_SZ_W 156
+#define crane_3dof_inverse_dynamics_SZ_W 0
 int crane_3dof_regressor(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int crane_3dof_regressor_checkout(void);
 void crane_3dof_regressor_release(int mem);
@@ -269,10 +269,10 @@ const casadi_int* crane_3dof_controller_step_sparsity_in(casadi_int i);
 const casadi_int* crane_3dof_controller_step_sparsity_out(casadi_int i);
 int crane_3dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int crane_3dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define crane_3dof_controller_step_SZ_ARG 21
-#define crane_3dof_controller_step_SZ_RES 20
+#define crane_3dof_controller_step_SZ_ARG 10
+#define crane_3dof_controller_step_SZ_RES 14
 #define crane_3dof_controller_step_SZ_IW 0
-#define crane_3dof_controller_step_SZ_W 726
+#define crane_3dof_controller_step_SZ_W 0
 int crane_3dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int crane_3dof_contact_force_estimate_checkout(void);
 void crane_3dof_contact_force_estimate_release(int mem);
@@ -287,10 +287,10 @@ const casadi_int* crane_3dof_contact_force_estimate_sparsity_in(casadi_int i);
 const casadi_int* crane_3dof_contact_force_estimate_sparsity_out(casadi_int i);
 int crane_3dof_contact_force_estimate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int crane_3dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define crane_3dof_contact_force_estimate_SZ_ARG 6
-#define crane_3dof_contact_force_estimate_SZ_RES 3
+#define crane_3dof_contact_force_estimate_SZ_ARG 3
+#define crane_3dof_contact_force_estimate_SZ_RES 1
 #define crane_3dof_contact_force_estimate_SZ_IW 0
-#define crane_3dof_contact_force_estimate_SZ_W 157
+#define crane_3dof_contact_force_estimate_SZ_W 0
 void crane_3dof_casadi_version(int* major, int* minor, int* patch);
 int crane_3dof_casadi_int_size(void);
 int crane_3dof_casadi_real_size(void);
@@ -303,10 +303,10 @@ extern "C" {
 #endif
 
 /* Workspace large enough for every function in this file. */
-#define CRANE_3DOF_WS_ARG 21
-#define CRANE_3DOF_WS_RES 20
+#define CRANE_3DOF_WS_ARG 10
+#define CRANE_3DOF_WS_RES 14
 #define CRANE_3DOF_WS_IW 1
-#define CRANE_3DOF_WS_W 889
+#define CRANE_3DOF_WS_W 143
 typedef struct {
   const casadi_real* arg[CRANE_3DOF_WS_ARG];
   casadi_real* res[CRANE_3DOF_WS_RES];

@@ -30,42 +30,11 @@ extern "C" {
 #endif
 
 /* Add prefix to internal symbols */
-#define casadi_c0 CASADI_PREFIX(c0)
-#define casadi_c1 CASADI_PREFIX(c1)
-#define casadi_c10 CASADI_PREFIX(c10)
-#define casadi_c11 CASADI_PREFIX(c11)
-#define casadi_c12 CASADI_PREFIX(c12)
-#define casadi_c13 CASADI_PREFIX(c13)
-#define casadi_c14 CASADI_PREFIX(c14)
-#define casadi_c2 CASADI_PREFIX(c2)
-#define casadi_c3 CASADI_PREFIX(c3)
-#define casadi_c4 CASADI_PREFIX(c4)
-#define casadi_c5 CASADI_PREFIX(c5)
-#define casadi_c6 CASADI_PREFIX(c6)
-#define casadi_c7 CASADI_PREFIX(c7)
-#define casadi_c8 CASADI_PREFIX(c8)
-#define casadi_c9 CASADI_PREFIX(c9)
-#define casadi_clear CASADI_PREFIX(clear)
-#define casadi_copy CASADI_PREFIX(copy)
-#define casadi_dot CASADI_PREFIX(dot)
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f10 CASADI_PREFIX(f10)
 #define casadi_f11 CASADI_PREFIX(f11)
-#define casadi_f12 CASADI_PREFIX(f12)
-#define casadi_f13 CASADI_PREFIX(f13)
-#define casadi_f14 CASADI_PREFIX(f14)
-#define casadi_f15 CASADI_PREFIX(f15)
-#define casadi_f16 CASADI_PREFIX(f16)
-#define casadi_f17 CASADI_PREFIX(f17)
-#define casadi_f18 CASADI_PREFIX(f18)
-#define casadi_f19 CASADI_PREFIX(f19)
 #define casadi_f2 CASADI_PREFIX(f2)
-#define casadi_f20 CASADI_PREFIX(f20)
-#define casadi_f21 CASADI_PREFIX(f21)
-#define casadi_f22 CASADI_PREFIX(f22)
-#define casadi_f23 CASADI_PREFIX(f23)
-#define casadi_f24 CASADI_PREFIX(f24)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -73,23 +42,10 @@ extern "C" {
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_f8 CASADI_PREFIX(f8)
 #define casadi_f9 CASADI_PREFIX(f9)
-#define casadi_fill CASADI_PREFIX(fill)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_fmin CASADI_PREFIX(fmin)
-#define casadi_house CASADI_PREFIX(house)
-#define casadi_if_else CASADI_PREFIX(if_else)
-#define casadi_mtimes_dense CASADI_PREFIX(mtimes_dense)
-#define casadi_qr CASADI_PREFIX(qr)
-#define casadi_qr_colcomb CASADI_PREFIX(qr_colcomb)
-#define casadi_qr_mv CASADI_PREFIX(qr_mv)
-#define casadi_qr_singular CASADI_PREFIX(qr_singular)
-#define casadi_qr_solve CASADI_PREFIX(qr_solve)
-#define casadi_qr_trs CASADI_PREFIX(qr_trs)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_s10 CASADI_PREFIX(s10)
-#define casadi_s11 CASADI_PREFIX(s11)
-#define casadi_s12 CASADI_PREFIX(s12)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
@@ -97,9 +53,7 @@ extern "C" {
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_s8 CASADI_PREFIX(s8)
-#define casadi_s9 CASADI_PREFIX(s9)
-#define casadi_scal CASADI_PREFIX(scal)
-#define casadi_zeros CASADI_PREFIX(zeros)
+#define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
 #ifndef CASADI_SYMBOL_EXPORT
@@ -116,229 +70,7 @@ extern "C" {
   #endif
 #endif
 
-static void casadi_clear(casadi_real* x, casadi_int n) {
-  (void)x; (void)n;
-  casadi_int i;
-  if (x) {
-    for (i=0; i<n; ++i) *x++ = 0;
-  }
-}
-
-static void casadi_copy(const casadi_real* x, casadi_int n, casadi_real* y) {
-  (void)x; (void)n; (void)y;
-  casadi_int i;
-  if (y) {
-    if (x) {
-      for (i=0; i<n; ++i) *y++ = *x++;
-    } else {
-      for (i=0; i<n; ++i) *y++ = 0.;
-    }
-  }
-}
-
-void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_int ncol_x,
-    const casadi_real* y, casadi_int ncol_y, casadi_real* z, casadi_int tr) {
-  casadi_int i, j, k;
-  if (tr) {
-    for (i=0; i<ncol_y; ++i) {
-      for (j=0; j<ncol_x; ++j) {
-        for (k=0; k<nrow_x; ++k) {
-          z[j + i*ncol_x] += x[k + j*nrow_x] * y[k + i*nrow_x];
-        }
-      }
-    }
-  } else {
-    for (i=0; i<ncol_y; ++i) {
-      for (j=0; j<nrow_x; ++j) {
-        for (k=0; k<ncol_x; ++k) {
-          z[j + i*nrow_x] += x[j + k*nrow_x] * y[k + i*ncol_x];
-        }
-      }
-    }
-  }
-}
-
-casadi_real casadi_if_else(casadi_real c, casadi_real x, casadi_real y) { return c!=0 ? x : y;}
-
-static void casadi_scal(casadi_int n, casadi_real alpha, casadi_real* x) {
-  (void)n; (void)alpha; (void)x;
-  casadi_int i;
-  if (!x) return;
-  for (i=0; i<n; ++i) *x++ *= alpha;
-}
-
-static casadi_real casadi_dot(casadi_int n, const casadi_real* x, const casadi_real* y) {
-  (void)n; (void)x; (void)y;
-  casadi_int i;
-  casadi_real r = 0;
-  for (i=0; i<n; ++i) r += *x++ * *y++;
-  return r;
-}
-
-static casadi_real casadi_house(casadi_real* v, casadi_real* beta, casadi_int nv) {
-  (void)v; (void)beta; (void)nv;
-  casadi_int i;
-  casadi_real v0, sigma, s, sigma_is_zero, v0_nonpos;
-  v0 = v[0];
-  sigma=0;
-  for (i=1; i<nv; ++i) sigma += v[i]*v[i];
-  s = sqrt(v0*v0 + sigma);
-  sigma_is_zero = sigma==0;
-  v0_nonpos = v0<=0;
-  v[0] = casadi_if_else(sigma_is_zero, 1,
-                 casadi_if_else(v0_nonpos, v0-s, -sigma/(v0+s)));
-  *beta = casadi_if_else(sigma_is_zero, 2*v0_nonpos, -1/(s*v[0]));
-  return s;
-}
-void casadi_qr(const casadi_int* sp_a, const casadi_real* nz_a, casadi_real* x,
-               const casadi_int* sp_v, casadi_real* nz_v, const casadi_int* sp_r, casadi_real* nz_r, casadi_real* beta,
-               const casadi_int* prinv, const casadi_int* pc) {
-   casadi_int ncol, nrow, r, c, k, k1;
-   casadi_real alpha;
-   const casadi_int *a_colind, *a_row, *v_colind, *v_row, *r_colind, *r_row;
-   ncol = sp_a[1];
-   a_colind=sp_a+2; a_row=sp_a+2+ncol+1;
-   nrow = sp_v[0];
-   v_colind=sp_v+2; v_row=sp_v+2+ncol+1;
-   r_colind=sp_r+2; r_row=sp_r+2+ncol+1;
-   for (r=0; r<nrow; ++r) x[r] = 0;
-   for (c=0; c<ncol; ++c) {
-     for (k=a_colind[pc[c]]; k<a_colind[pc[c]+1]; ++k) x[prinv[a_row[k]]] = nz_a[k];
-     for (k=r_colind[c]; k<r_colind[c+1] && (r=r_row[k])<c; ++k) {
-       alpha = 0;
-       for (k1=v_colind[r]; k1<v_colind[r+1]; ++k1) alpha += nz_v[k1]*x[v_row[k1]];
-       alpha *= beta[r];
-       for (k1=v_colind[r]; k1<v_colind[r+1]; ++k1) x[v_row[k1]] -= alpha*nz_v[k1];
-       *nz_r++ = x[r];
-       x[r] = 0;
-     }
-     for (k=v_colind[c]; k<v_colind[c+1]; ++k) {
-       nz_v[k] = x[v_row[k]];
-       x[v_row[k]] = 0;
-     }
-     *nz_r++ = casadi_house(nz_v + v_colind[c], beta + c, v_colind[c+1] - v_colind[c]);
-   }
- }
-void casadi_qr_mv(const casadi_int* sp_v, const casadi_real* v, const casadi_real* beta, casadi_real* x,
-                  casadi_int tr) {
-  casadi_int ncol, c, c1, k;
-  casadi_real alpha;
-  const casadi_int *colind, *row;
-  ncol=sp_v[1];
-  colind=sp_v+2; row=sp_v+2+ncol+1;
-  for (c1=0; c1<ncol; ++c1) {
-    c = tr ? c1 : ncol-1-c1;
-    alpha=0;
-    for (k=colind[c]; k<colind[c+1]; ++k) alpha += v[k]*x[row[k]];
-    alpha *= beta[c];
-    for (k=colind[c]; k<colind[c+1]; ++k) x[row[k]] -= alpha*v[k];
-  }
-}
-static void casadi_qr_trs(const casadi_int* sp_r, const casadi_real* nz_r, casadi_real* x, casadi_int tr) {
-  (void)sp_r; (void)nz_r; (void)x; (void)tr;
-  casadi_int ncol, r, c, k;
-  const casadi_int *colind, *row;
-  ncol=sp_r[1];
-  colind=sp_r+2; row=sp_r+2+ncol+1;
-  if (tr) {
-    for (c=0; c<ncol; ++c) {
-      for (k=colind[c]; k<colind[c+1]; ++k) {
-        r = row[k];
-        if (r==c) {
-          x[c] /= nz_r[k];
-        } else {
-          x[c] -= nz_r[k]*x[r];
-        }
-      }
-    }
-  } else {
-    for (c=ncol-1; c>=0; --c) {
-      for (k=colind[c+1]-1; k>=colind[c]; --k) {
-        r=row[k];
-        if (r==c) {
-          x[r] /= nz_r[k];
-        } else {
-          x[r] -= nz_r[k]*x[c];
-        }
-      }
-    }
-  }
-}
-void casadi_qr_solve(casadi_real* x, casadi_int nrhs, casadi_int tr,
-                     const casadi_int* sp_v, const casadi_real* v, const casadi_int* sp_r, const casadi_real* r,
-                     const casadi_real* beta, const casadi_int* prinv, const casadi_int* pc, casadi_real* w) {
-  casadi_int k, c, nrow_ext, ncol;
-  nrow_ext = sp_v[0]; ncol = sp_v[1];
-  for (k=0; k<nrhs; ++k) {
-    if (tr) {
-      for (c=0; c<ncol; ++c) w[c] = x[pc[c]];
-      casadi_qr_trs(sp_r, r, w, 1);
-      casadi_qr_mv(sp_v, v, beta, w, 0);
-      for (c=0; c<ncol; ++c) x[c] = w[prinv[c]];
-    } else {
-      for (c=0; c<nrow_ext; ++c) w[c] = 0;
-      for (c=0; c<ncol; ++c) w[prinv[c]] = x[c];
-      casadi_qr_mv(sp_v, v, beta, w, 1);
-      casadi_qr_trs(sp_r, r, w, 0);
-      for (c=0; c<ncol; ++c) x[pc[c]] = w[c];
-    }
-    x += ncol;
-  }
-}
-casadi_int casadi_qr_singular(casadi_real* rmin, casadi_int* irmin, const casadi_real* nz_r,
-                             const casadi_int* sp_r, const casadi_int* pc, casadi_real eps) {
-  casadi_real rd, rd_min;
-  casadi_int ncol, c, nullity;
-  const casadi_int* r_colind;
-  nullity = 0;
-  rd_min = 0;
-  ncol = sp_r[1];
-  r_colind = sp_r + 2;
-  for (c=0; c<ncol; ++c) {
-    rd = fabs(nz_r[r_colind[c+1]-1]);
-    if (rd<eps) nullity++;
-    if (c==0 || rd < rd_min) {
-      rd_min = rd;
-      if (rmin) *rmin = rd;
-      if (irmin) *irmin = pc[c];
-    }
-  }
-  return nullity;
-}
-void casadi_qr_colcomb(casadi_real* v, const casadi_real* nz_r, const casadi_int* sp_r,
-                       const casadi_int* pc, casadi_real eps, casadi_int ind) {
-  casadi_int ncol, r, c, k;
-  const casadi_int *r_colind, *r_row;
-  ncol = sp_r[1];
-  r_colind = sp_r + 2;
-  r_row = r_colind + ncol + 1;
-  for (c=0; c<ncol; ++c) {
-    if (fabs(nz_r[r_colind[c+1]-1])<eps && 0==ind--) {
-      ind = c;
-      break;
-    }
-  }
-  casadi_clear(v, ncol);
-  v[pc[ind]] = 1.;
-  for (k=r_colind[ind]; k<r_colind[ind+1]-1; ++k) {
-    v[pc[r_row[k]]] = -nz_r[k];
-  }
-  for (c=ind-1; c>=0; --c) {
-    for (k=r_colind[c+1]-1; k>=r_colind[c]; --k) {
-      r=r_row[k];
-      if (r==c) {
-        if (fabs(nz_r[k])<eps) {
-          v[pc[r]] = 0;
-        } else {
-          v[pc[r]] /= nz_r[k];
-        }
-      } else {
-        v[pc[r]] -= nz_r[k]*v[pc[c]];
-      }
-    }
-  }
-  casadi_scal(ncol, 1./sqrt(casadi_dot(ncol, v, v)), v);
-}
+casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
   (void)x; (void)y;
@@ -360,14 +92,6 @@ static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #endif
 }
 
-static void casadi_fill(casadi_real* x, casadi_int n, casadi_real alpha) {
-  (void)x; (void)n; (void)alpha;
-  casadi_int i;
-  if (x) {
-    for (i=0; i<n; ++i) *x++ = alpha;
-  }
-}
-
 /* Configuration this file was compiled with */
 CASADI_SYMBOL_EXPORT void hydraulic_2dof_casadi_version(int* major, int* minor, int* patch) {
   (void)major; (void)minor; (void)patch;
@@ -385,686 +109,110 @@ static const casadi_int casadi_s3[3] = {6, 13, 1};
 static const casadi_int casadi_s4[3] = {6, 6, 1};
 static const casadi_int casadi_s5[3] = {3, 3, 1};
 static const casadi_int casadi_s6[3] = {6, 2, 1};
-static const casadi_int casadi_s7[2] = {0, 1};
-static const casadi_int casadi_s8[9] = 
-  {2, 2, 0, 2, 4, 0, 1, 0,
-  1};
-static const casadi_int casadi_s9[8] = {2, 2, 0, 2, 3, 0, 1, 1};
-static const casadi_int casadi_s10[8] = {2, 2, 0, 1, 3, 0, 0, 1};
-static const casadi_int casadi_s11[3] = {53, 1, 1};
-static const casadi_int casadi_s12[3] = {1, 1, 1};
-
-static const casadi_real casadi_c0[3] = {0., -9.8100000000000005e+00, 0.};
-static const casadi_real casadi_c1[13] = 
-  {80., 64., 4., 0., 5.1200000000000003e+01, 2.0000000000000001e-01, 0., 3.2000000000000002e+00,
-  0., 0., 5.9999999999999998e-01, 1.7100000000000001e+01, 1.7100000000000001e+01};
-static const casadi_real casadi_c2[13] = 
-  {510., 788., 0., 0., 1.2175372549019608e+03, 0., 0., 0.,
-  0., 0., 7.3999999999999995e+00, 3.5462745098039221e+01, 3.5462745098039221e+01};
-static const casadi_real casadi_c3[4] = {9.9999999999999995e-07, 0., 0., 9.9999999999999995e-07};
-static const casadi_real casadi_c4[13] = 
-  {121., 97., 7., 1., 7.7800000000000011e+01, 1.3000000000000000e+00, 1., 5.8000000000000007e+00,
-  1., 1., 1.8999999999999999e+00, 2.6650000000000002e+01, 2.6650000000000002e+01};
-static const casadi_real casadi_c5[13] = 
-  {39., 31., 1., -1., 2.4600000000000001e+01, -9.0000000000000013e-01, -1., 6.0000000000000009e-01,
-  -1., -1., -7.0000000000000007e-01, 7.5500000000000007e+00, 7.5500000000000007e+00};
-static const casadi_real casadi_c6[4] = {1., 0., 0., 1.};
-static const casadi_real casadi_c7[4] = {10., 0., 0., 5.};
-static const casadi_real casadi_c8[4] = {1.0000000000000001e-05, 0., 0., 4.5454545454545455e-04};
-static const casadi_real casadi_c9[13] = 
-  {766., 1183., 1., 1., 1.8273058823529411e+03, 1., 1., 1.,
-  1., 1., 1.2099999999999998e+01, 5.4194117647058832e+01, 5.4194117647058832e+01};
-static const casadi_real casadi_c10[13] = 
-  {254., 393., -1., -1., 6.0776862745098038e+02, -1., -1., -1.,
-  -1., -1., 2.7000000000000002e+00, 1.6731372549019611e+01, 1.6731372549019611e+01};
-static const casadi_real casadi_c11[36] = 
-  {20000., 0., 0., 0., 0., 0., 0., 20000.,
-  0., 0., 0., 0., 0., 0., 20000., 0.,
-  0., 0., 0., 0., 0., 20000., 0., 0.,
-  0., 0., 0., 0., 20000., 0., 0., 0.,
-  0., 0., 0., 20000.};
-static const casadi_real casadi_c12[9] = 
-  {1., 0., 0., 0., 1., 0., 0., 0.,
-  1.};
-static const casadi_real casadi_c13[6] = {1., 0., 0., 0., 1., 0.};
-static const casadi_real casadi_c14[3] = {1.6000000000000001e+00, 0., 0.};
-
-static const casadi_real casadi_zeros[53] = 
-  {0.};
-
-/* lift_forward:(PV_r[6],PdV_r[6],Pg[3],q,dq,dq_r,ddq_r)->(BV_r[6],BdV_r[6],Bg[3]) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14;
-  a00=1.;
-  a01=arg[3]? arg[3][0] : 0;
-  a02=cos(a01);
-  a02=(a00-a02);
-  a03=(a00-a02);
-  a04=arg[0]? arg[0][0] : 0;
-  a05=(a03*a04);
-  a06=sin(a01);
-  a07=arg[0]? arg[0][1] : 0;
-  a08=(a06*a07);
-  a05=(a05+a08);
-  if (res[0]!=0) res[0][0]=a05;
-  a00=(a00-a02);
-  a02=(a00*a07);
-  a05=(a06*a04);
-  a02=(a02-a05);
-  if (res[0]!=0) res[0][1]=a02;
-  a02=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][2]=a02;
-  a02=arg[0]? arg[0][3] : 0;
-  a05=(a03*a02);
-  a08=arg[0]? arg[0][4] : 0;
-  a09=(a06*a08);
-  a05=(a05+a09);
-  if (res[0]!=0) res[0][3]=a05;
-  a05=(a00*a08);
-  a09=(a06*a02);
-  a05=(a05-a09);
-  if (res[0]!=0) res[0][4]=a05;
-  a05=arg[0]? arg[0][5] : 0;
-  a09=arg[5]? arg[5][0] : 0;
-  a05=(a05+a09);
-  if (res[0]!=0) res[0][5]=a05;
-  a05=arg[1]? arg[1][0] : 0;
-  a09=(a03*a05);
-  a10=arg[1]? arg[1][1] : 0;
-  a11=(a06*a10);
-  a09=(a09+a11);
-  a11=cos(a01);
-  a12=arg[4]? arg[4][0] : 0;
-  a13=(a11*a12);
-  a13=(a13*a07);
-  a01=sin(a01);
-  a14=(a01*a12);
-  a14=(a14*a04);
-  a13=(a13-a14);
-  a09=(a09+a13);
-  if (res[1]!=0) res[1][0]=a09;
-  a10=(a00*a10);
-  a05=(a06*a05);
-  a10=(a10-a05);
-  a05=(a11*a12);
-  a05=(a05*a04);
-  a04=(a01*a12);
-  a04=(a04*a07);
-  a05=(a05+a04);
-  a10=(a10-a05);
-  if (res[1]!=0) res[1][1]=a10;
-  a10=arg[1]? arg[1][2] : 0;
-  if (res[1]!=0) res[1][2]=a10;
-  a10=arg[1]? arg[1][3] : 0;
-  a05=(a03*a10);
-  a04=arg[1]? arg[1][4] : 0;
-  a07=(a06*a04);
-  a05=(a05+a07);
-  a07=(a11*a12);
-  a07=(a07*a08);
-  a09=(a01*a12);
-  a09=(a09*a02);
-  a07=(a07-a09);
-  a05=(a05+a07);
-  if (res[1]!=0) res[1][3]=a05;
-  a04=(a00*a04);
-  a10=(a06*a10);
-  a04=(a04-a10);
-  a11=(a11*a12);
-  a11=(a11*a02);
-  a01=(a01*a12);
-  a01=(a01*a08);
-  a11=(a11+a01);
-  a04=(a04-a11);
-  if (res[1]!=0) res[1][4]=a04;
-  a04=arg[1]? arg[1][5] : 0;
-  a11=arg[6]? arg[6][0] : 0;
-  a04=(a04+a11);
-  if (res[1]!=0) res[1][5]=a04;
-  a04=arg[2]? arg[2][0] : 0;
-  a03=(a03*a04);
-  a11=arg[2]? arg[2][1] : 0;
-  a01=(a06*a11);
-  a03=(a03+a01);
-  if (res[2]!=0) res[2][0]=a03;
-  a00=(a00*a11);
-  a06=(a06*a04);
-  a00=(a00-a06);
-  if (res[2]!=0) res[2][1]=a00;
-  a00=arg[2]? arg[2][2] : 0;
-  if (res[2]!=0) res[2][2]=a00;
-  return 0;
-}
-
-/* regressor:(omega[3],V_r[6],dV_r[6],g[3])->(Y[6x13]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20;
-  a00=arg[1]? arg[1][2] : 0;
-  a01=arg[0]? arg[0][1] : 0;
-  a02=(a00*a01);
-  a03=arg[1]? arg[1][1] : 0;
-  a04=arg[0]? arg[0][2] : 0;
-  a05=(a03*a04);
-  a02=(a02-a05);
-  a05=arg[2]? arg[2][0] : 0;
-  a02=(a02+a05);
-  a06=arg[3]? arg[3][0] : 0;
-  a02=(a02-a06);
-  if (res[0]!=0) res[0][0]=a02;
-  a02=arg[1]? arg[1][0] : 0;
-  a07=(a02*a04);
-  a08=arg[0]? arg[0][0] : 0;
-  a09=(a00*a08);
-  a07=(a07-a09);
-  a09=arg[2]? arg[2][1] : 0;
-  a07=(a07+a09);
-  a10=arg[3]? arg[3][1] : 0;
-  a07=(a07-a10);
-  if (res[0]!=0) res[0][1]=a07;
-  a07=(a03*a08);
-  a11=(a02*a01);
-  a07=(a07-a11);
-  a11=arg[2]? arg[2][2] : 0;
-  a07=(a07+a11);
-  a12=arg[3]? arg[3][2] : 0;
-  a07=(a07-a12);
-  if (res[0]!=0) res[0][2]=a07;
-  a07=0.;
-  if (res[0]!=0) res[0][3]=a07;
-  if (res[0]!=0) res[0][4]=a07;
-  if (res[0]!=0) res[0][5]=a07;
-  a13=arg[1]? arg[1][4] : 0;
-  a14=(a13*a01);
-  a15=arg[1]? arg[1][5] : 0;
-  a16=(a15*a04);
-  a14=(a14+a16);
-  a14=(-a14);
-  if (res[0]!=0) res[0][6]=a14;
-  a14=(a13*a08);
-  a16=arg[2]? arg[2][5] : 0;
-  a14=(a14+a16);
-  if (res[0]!=0) res[0][7]=a14;
-  a14=(a15*a08);
-  a17=arg[2]? arg[2][4] : 0;
-  a14=(a14-a17);
-  if (res[0]!=0) res[0][8]=a14;
-  if (res[0]!=0) res[0][9]=a07;
-  a14=(a02*a01);
-  a18=(a03*a08);
-  a14=(a14-a18);
-  a14=(a14-a11);
-  a14=(a14+a12);
-  if (res[0]!=0) res[0][10]=a14;
-  a14=(a02*a04);
-  a18=(a00*a08);
-  a14=(a14-a18);
-  a14=(a14+a09);
-  a14=(a14-a10);
-  if (res[0]!=0) res[0][11]=a14;
-  a14=arg[1]? arg[1][3] : 0;
-  a18=(a14*a01);
-  a18=(a18-a16);
-  if (res[0]!=0) res[0][12]=a18;
-  a18=(a14*a08);
-  a19=(a15*a04);
-  a18=(a18+a19);
-  a18=(-a18);
-  if (res[0]!=0) res[0][13]=a18;
-  a18=(a15*a01);
-  a19=arg[2]? arg[2][3] : 0;
-  a18=(a18+a19);
-  if (res[0]!=0) res[0][14]=a18;
-  a18=(a03*a08);
-  a20=(a02*a01);
-  a18=(a18-a20);
-  a18=(a18+a11);
-  a18=(a18-a12);
-  if (res[0]!=0) res[0][15]=a18;
-  if (res[0]!=0) res[0][16]=a07;
-  a18=(a03*a04);
-  a12=(a00*a01);
-  a18=(a18-a12);
-  a18=(a18-a05);
-  a18=(a18+a06);
-  if (res[0]!=0) res[0][17]=a18;
-  a18=(a14*a04);
-  a18=(a18+a17);
-  if (res[0]!=0) res[0][18]=a18;
-  a18=(a13*a04);
-  a18=(a18-a19);
-  if (res[0]!=0) res[0][19]=a18;
-  a18=(a14*a08);
-  a12=(a13*a01);
-  a18=(a18+a12);
-  a18=(-a18);
-  if (res[0]!=0) res[0][20]=a18;
-  a18=(a00*a08);
-  a02=(a02*a04);
-  a18=(a18-a02);
-  a18=(a18-a09);
-  a18=(a18+a10);
-  if (res[0]!=0) res[0][21]=a18;
-  a00=(a00*a01);
-  a03=(a03*a04);
-  a00=(a00-a03);
-  a00=(a00+a05);
-  a00=(a00-a06);
-  if (res[0]!=0) res[0][22]=a00;
-  if (res[0]!=0) res[0][23]=a07;
-  if (res[0]!=0) res[0][24]=a07;
-  if (res[0]!=0) res[0][25]=a07;
-  if (res[0]!=0) res[0][26]=a07;
-  if (res[0]!=0) res[0][27]=a07;
-  a00=(a15*a08);
-  a00=(a17-a00);
-  if (res[0]!=0) res[0][28]=a00;
-  a00=(a13*a08);
-  a00=(a00+a16);
-  if (res[0]!=0) res[0][29]=a00;
-  if (res[0]!=0) res[0][30]=a07;
-  if (res[0]!=0) res[0][31]=a07;
-  if (res[0]!=0) res[0][32]=a07;
-  a00=(a15*a01);
-  a00=(a00+a19);
-  if (res[0]!=0) res[0][33]=a00;
-  if (res[0]!=0) res[0][34]=a07;
-  a00=(a14*a01);
-  a00=(a16-a00);
-  if (res[0]!=0) res[0][35]=a00;
-  if (res[0]!=0) res[0][36]=a07;
-  if (res[0]!=0) res[0][37]=a07;
-  if (res[0]!=0) res[0][38]=a07;
-  a00=(a13*a04);
-  a00=(a19-a00);
-  if (res[0]!=0) res[0][39]=a00;
-  a00=(a14*a04);
-  a00=(a00+a17);
-  if (res[0]!=0) res[0][40]=a00;
-  if (res[0]!=0) res[0][41]=a07;
-  if (res[0]!=0) res[0][42]=a07;
-  if (res[0]!=0) res[0][43]=a07;
-  if (res[0]!=0) res[0][44]=a07;
-  a00=(a15*a08);
-  a00=(a00-a17);
-  if (res[0]!=0) res[0][45]=a00;
-  a00=(a15*a01);
-  a00=(a00+a19);
-  a00=(-a00);
-  if (res[0]!=0) res[0][46]=a00;
-  a00=(a13*a01);
-  a06=(a14*a08);
-  a00=(a00-a06);
-  if (res[0]!=0) res[0][47]=a00;
-  if (res[0]!=0) res[0][48]=a07;
-  if (res[0]!=0) res[0][49]=a07;
-  if (res[0]!=0) res[0][50]=a07;
-  a00=(a13*a08);
-  a00=(a00+a16);
-  a00=(-a00);
-  if (res[0]!=0) res[0][51]=a00;
-  a00=(a14*a08);
-  a06=(a15*a04);
-  a00=(a00-a06);
-  if (res[0]!=0) res[0][52]=a00;
-  a00=(a13*a04);
-  a00=(a00-a19);
-  if (res[0]!=0) res[0][53]=a00;
-  if (res[0]!=0) res[0][54]=a07;
-  if (res[0]!=0) res[0][55]=a07;
-  if (res[0]!=0) res[0][56]=a07;
-  a00=(a15*a04);
-  a06=(a13*a01);
-  a00=(a00-a06);
-  if (res[0]!=0) res[0][57]=a00;
-  a00=(a14*a01);
-  a00=(a00-a16);
-  if (res[0]!=0) res[0][58]=a00;
-  a00=(a14*a04);
-  a00=(a00+a17);
-  a00=(-a00);
-  if (res[0]!=0) res[0][59]=a00;
-  if (res[0]!=0) res[0][60]=a07;
-  if (res[0]!=0) res[0][61]=a07;
-  if (res[0]!=0) res[0][62]=a07;
-  a00=(a15*a01);
-  a06=(a13*a04);
-  a00=(a00-a06);
-  a00=(a00+a19);
-  if (res[0]!=0) res[0][63]=a00;
-  a00=(a14*a04);
-  if (res[0]!=0) res[0][64]=a00;
-  a00=(a14*a01);
-  a00=(-a00);
-  if (res[0]!=0) res[0][65]=a00;
-  if (res[0]!=0) res[0][66]=a07;
-  if (res[0]!=0) res[0][67]=a07;
-  if (res[0]!=0) res[0][68]=a07;
-  a00=(a13*a04);
-  a00=(-a00);
-  if (res[0]!=0) res[0][69]=a00;
-  a04=(a14*a04);
-  a00=(a15*a08);
-  a04=(a04-a00);
-  a04=(a04+a17);
-  if (res[0]!=0) res[0][70]=a04;
-  a04=(a13*a08);
-  if (res[0]!=0) res[0][71]=a04;
-  if (res[0]!=0) res[0][72]=a07;
-  if (res[0]!=0) res[0][73]=a07;
-  if (res[0]!=0) res[0][74]=a07;
-  a07=(a15*a01);
-  if (res[0]!=0) res[0][75]=a07;
-  a15=(a15*a08);
-  a15=(-a15);
-  if (res[0]!=0) res[0][76]=a15;
-  a13=(a13*a08);
-  a14=(a14*a01);
-  a13=(a13-a14);
-  a13=(a13+a16);
-  if (res[0]!=0) res[0][77]=a13;
-  return 0;
-}
-
-/* tilt_forward:(PV_r[6],PdV_r[6],Pg[3],q,dq,dq_r,ddq_r)->(BV_r[6],BdV_r[6],Bg[3]) */
-static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18, a19;
-  a00=1.;
-  a01=arg[3]? arg[3][0] : 0;
-  a02=cos(a01);
-  a02=(a00-a02);
-  a03=(a00-a02);
-  a04=arg[0]? arg[0][0] : 0;
-  a05=(a03*a04);
-  a06=sin(a01);
-  a07=arg[0]? arg[0][1] : 0;
-  a08=(a06*a07);
-  a05=(a05+a08);
-  a08=1.6000000000000001e+00;
-  a09=(a08*a06);
-  a10=arg[0]? arg[0][5] : 0;
-  a11=(a09*a10);
-  a05=(a05+a11);
-  if (res[0]!=0) res[0][0]=a05;
-  a00=(a00-a02);
-  a02=(a00*a07);
-  a05=(a06*a04);
-  a02=(a02-a05);
-  a05=(a08*a00);
-  a11=(a05*a10);
-  a02=(a02+a11);
-  if (res[0]!=0) res[0][1]=a02;
-  a02=arg[0]? arg[0][2] : 0;
-  a11=-1.6000000000000001e+00;
-  a12=arg[0]? arg[0][4] : 0;
-  a13=(a11*a12);
-  a02=(a02+a13);
-  if (res[0]!=0) res[0][2]=a02;
-  a02=arg[0]? arg[0][3] : 0;
-  a13=(a03*a02);
-  a14=(a06*a12);
-  a13=(a13+a14);
-  if (res[0]!=0) res[0][3]=a13;
-  a13=(a00*a12);
-  a14=(a06*a02);
-  a13=(a13-a14);
-  if (res[0]!=0) res[0][4]=a13;
-  a13=arg[5]? arg[5][0] : 0;
-  a13=(a10+a13);
-  if (res[0]!=0) res[0][5]=a13;
-  a13=arg[1]? arg[1][0] : 0;
-  a14=(a03*a13);
-  a15=arg[1]? arg[1][1] : 0;
-  a16=(a06*a15);
-  a14=(a14+a16);
-  a16=arg[1]? arg[1][5] : 0;
-  a09=(a09*a16);
-  a14=(a14+a09);
-  a09=cos(a01);
-  a17=arg[4]? arg[4][0] : 0;
-  a18=(a09*a17);
-  a18=(a18*a07);
-  a01=sin(a01);
-  a19=(a01*a17);
-  a19=(a19*a04);
-  a18=(a18-a19);
-  a19=(a08*a09);
-  a19=(a19*a17);
-  a19=(a19*a10);
-  a18=(a18+a19);
-  a14=(a14+a18);
-  if (res[1]!=0) res[1][0]=a14;
-  a15=(a00*a15);
-  a13=(a06*a13);
-  a15=(a15-a13);
-  a05=(a05*a16);
-  a15=(a15+a05);
-  a05=(a09*a17);
-  a05=(a05*a04);
-  a04=(a01*a17);
-  a04=(a04*a07);
-  a05=(a05+a04);
-  a08=(a08*a01);
-  a08=(a08*a17);
-  a08=(a08*a10);
-  a05=(a05+a08);
-  a15=(a15-a05);
-  if (res[1]!=0) res[1][1]=a15;
-  a15=arg[1]? arg[1][2] : 0;
-  a05=arg[1]? arg[1][4] : 0;
-  a11=(a11*a05);
-  a15=(a15+a11);
-  if (res[1]!=0) res[1][2]=a15;
-  a15=arg[1]? arg[1][3] : 0;
-  a11=(a03*a15);
-  a08=(a06*a05);
-  a11=(a11+a08);
-  a08=(a09*a17);
-  a08=(a08*a12);
-  a10=(a01*a17);
-  a10=(a10*a02);
-  a08=(a08-a10);
-  a11=(a11+a08);
-  if (res[1]!=0) res[1][3]=a11;
-  a05=(a00*a05);
-  a15=(a06*a15);
-  a05=(a05-a15);
-  a09=(a09*a17);
-  a09=(a09*a02);
-  a01=(a01*a17);
-  a01=(a01*a12);
-  a09=(a09+a01);
-  a05=(a05-a09);
-  if (res[1]!=0) res[1][4]=a05;
-  a05=arg[6]? arg[6][0] : 0;
-  a16=(a16+a05);
-  if (res[1]!=0) res[1][5]=a16;
-  a16=arg[2]? arg[2][0] : 0;
-  a03=(a03*a16);
-  a05=arg[2]? arg[2][1] : 0;
-  a09=(a06*a05);
-  a03=(a03+a09);
-  if (res[2]!=0) res[2][0]=a03;
-  a00=(a00*a05);
-  a06=(a06*a16);
-  a00=(a00-a06);
-  if (res[2]!=0) res[2][1]=a00;
-  a00=arg[2]? arg[2][2] : 0;
-  if (res[2]!=0) res[2][2]=a00;
-  return 0;
-}
-
-/* tilt_backward:(BF[6],q)->(PF[6],tau) */
-static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
-  a0=1.;
-  a1=arg[1]? arg[1][0] : 0;
-  a2=cos(a1);
-  a2=(a0-a2);
-  a3=(a0-a2);
-  a4=arg[0]? arg[0][0] : 0;
-  a5=(a3*a4);
-  a1=sin(a1);
-  a6=arg[0]? arg[0][1] : 0;
-  a7=(a1*a6);
-  a5=(a5-a7);
-  if (res[0]!=0) res[0][0]=a5;
-  a5=(a1*a4);
-  a0=(a0-a2);
-  a2=(a0*a6);
-  a5=(a5+a2);
-  if (res[0]!=0) res[0][1]=a5;
-  a5=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][2]=a5;
-  a2=arg[0]? arg[0][3] : 0;
-  a3=(a3*a2);
-  a7=arg[0]? arg[0][4] : 0;
-  a8=(a1*a7);
-  a3=(a3-a8);
-  if (res[0]!=0) res[0][3]=a3;
-  a3=-1.6000000000000001e+00;
-  a3=(a3*a5);
-  a2=(a1*a2);
-  a3=(a3+a2);
-  a7=(a0*a7);
-  a3=(a3+a7);
-  if (res[0]!=0) res[0][4]=a3;
-  a3=1.6000000000000001e+00;
-  a1=(a3*a1);
-  a1=(a1*a4);
-  a3=(a3*a0);
-  a3=(a3*a6);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][5] : 0;
-  a1=(a1+a3);
-  if (res[0]!=0) res[0][5]=a1;
-  if (res[1]!=0) res[1][0]=a3;
-  return 0;
-}
-
-/* lift_backward:(BF[6],q)->(PF[6],tau) */
-static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
-  a0=1.;
-  a1=arg[1]? arg[1][0] : 0;
-  a2=cos(a1);
-  a2=(a0-a2);
-  a3=(a0-a2);
-  a4=arg[0]? arg[0][0] : 0;
-  a5=(a3*a4);
-  a1=sin(a1);
-  a6=arg[0]? arg[0][1] : 0;
-  a7=(a1*a6);
-  a5=(a5-a7);
-  if (res[0]!=0) res[0][0]=a5;
-  a4=(a1*a4);
-  a0=(a0-a2);
-  a6=(a0*a6);
-  a4=(a4+a6);
-  if (res[0]!=0) res[0][1]=a4;
-  a4=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][2]=a4;
-  a4=arg[0]? arg[0][3] : 0;
-  a3=(a3*a4);
-  a6=arg[0]? arg[0][4] : 0;
-  a2=(a1*a6);
-  a3=(a3-a2);
-  if (res[0]!=0) res[0][3]=a3;
-  a1=(a1*a4);
-  a0=(a0*a6);
-  a1=(a1+a0);
-  if (res[0]!=0) res[0][4]=a1;
-  a1=arg[0]? arg[0][5] : 0;
-  if (res[0]!=0) res[0][5]=a1;
-  if (res[1]!=0) res[1][0]=a1;
-  return 0;
-}
+static const casadi_int casadi_s7[3] = {53, 1, 1};
+static const casadi_int casadi_s8[3] = {1, 1, 1};
 
 /* hydraulic_2dof_inverse_dynamics:(q[2],dq[2],ddq[2])->(tau[2]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_int i;
-  casadi_real **res1=res+1, *rr, *w00=w+21, *w01=w+27, *w02=w+33, *w03=w+39, *w04=w+42, w05, *w06=w+44, w07, w08, *w09=w+46;
-  casadi_real w10, *w11=w+48, *w12=w+54, *w13=w+60, *w14=w+63, *w16=w+141;
-  const casadi_real **arg1=arg+3, *cs, *wr15;
-  casadi_clear(w00, 6);
-  casadi_clear(w01, 6);
-  casadi_clear(w02, 6);
-  casadi_copy(casadi_c0, 3, w03);
-  casadi_copy(arg[0], 2, w04);
-  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
-  casadi_copy(arg[1], 2, w06);
-  for (rr=(&w07), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+0; cs!=w06+1; cs+=1) *rr++ = *cs;
-  casadi_copy(arg[2], 2, w09);
-  for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w01;
-  arg1[1]=w02;
-  arg1[2]=w03;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w11;
-  res1[1]=w12;
-  res1[2]=w13;
-  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w03, cs=w11+3; cs!=w11+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w03;
-  arg1[1]=w11;
-  arg1[2]=w12;
-  arg1[3]=w13;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c1;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w00, 0);
-  casadi_clear(w01, 6);
-  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w07), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w08), cs=w06+1; cs!=w06+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w11;
-  arg1[1]=w12;
-  arg1[2]=w13;
-  arg1[3]=(&w05);
-  arg1[4]=(&w07);
-  arg1[5]=(&w08);
-  arg1[6]=(&w10);
-  res1[0]=w02;
-  res1[1]=w16;
-  res1[2]=w03;
-  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w13, cs=w02+3; cs!=w02+6; cs+=1) *rr++ = *cs;
-  arg1[0]=w13;
-  arg1[1]=w02;
-  arg1[2]=w16;
-  arg1[3]=w03;
-  res1[0]=w14;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr15 = casadi_c2;
-  casadi_mtimes_dense(w14, 6, 13, wr15, 1, w01, 0);
-  for (rr=(&w05), cs=w04+1; cs!=w04+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w01;
-  arg1[1]=(&w05);
-  res1[0]=w02;
-  res1[1]=(&w07);
-  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w00, cs=w02; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w05), cs=w04+0; cs!=w04+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w00;
-  arg1[1]=(&w05);
-  res1[0]=0;
-  res1[1]=(&w08);
-  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) res[0][0] = w08;
-  if (res[0]) res[0][1] = w07;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18;
+  a00=-3.9240000000000002e+01;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=sin(a01);
+  a00=(a00*a02);
+  a03=-6.2784000000000003e+02;
+  a04=1.;
+  a01=cos(a01);
+  a01=(a04-a01);
+  a01=(a04-a01);
+  a03=(a03*a01);
+  a00=(a00-a03);
+  a03=5.1200000000000003e+01;
+  a05=arg[2]? arg[2][0] : 0;
+  a03=(a03*a05);
+  a00=(a00+a03);
+  a03=2.0000000000000001e-01;
+  a03=(a03*a05);
+  a00=(a00+a03);
+  a03=1.7100000000000001e+01;
+  a03=(a03*a05);
+  a00=(a00+a03);
+  a03=1.6000000000000001e+00;
+  a06=arg[0]? arg[0][1] : 0;
+  a07=sin(a06);
+  a07=(a03*a07);
+  a08=510.;
+  a09=sin(a06);
+  a10=(a03*a09);
+  a11=(a10*a05);
+  a12=cos(a06);
+  a12=(a03*a12);
+  a13=arg[1]? arg[1][1] : 0;
+  a12=(a12*a13);
+  a14=arg[1]? arg[1][0] : 0;
+  a12=(a12*a14);
+  a11=(a11+a12);
+  a12=cos(a06);
+  a12=(a04-a12);
+  a15=(a04-a12);
+  a16=(a03*a15);
+  a17=(a16*a14);
+  a18=(a14+a13);
+  a17=(a17*a18);
+  a11=(a11-a17);
+  a12=(a04-a12);
+  a17=-9.8100000000000005e+00;
+  a02=(a17*a02);
+  a12=(a12*a02);
+  a17=(a17*a01);
+  a01=(a09*a17);
+  a12=(a12+a01);
+  a11=(a11-a12);
+  a11=(a08*a11);
+  a12=788.;
+  a01=casadi_sq(a18);
+  a01=(a12*a01);
+  a11=(a11-a01);
+  a07=(a07*a11);
+  a11=cos(a06);
+  a11=(a04-a11);
+  a04=(a04-a11);
+  a04=(a03*a04);
+  a10=(a10*a14);
+  a11=(a10*a18);
+  a16=(a16*a05);
+  a06=sin(a06);
+  a03=(a03*a06);
+  a03=(a03*a13);
+  a03=(a03*a14);
+  a16=(a16-a03);
+  a11=(a11+a16);
+  a15=(a15*a17);
+  a09=(a09*a02);
+  a15=(a15-a09);
+  a11=(a11-a15);
+  a08=(a08*a11);
+  a11=arg[2]? arg[2][1] : 0;
+  a05=(a05+a11);
+  a11=(a12*a05);
+  a08=(a08+a11);
+  a04=(a04*a08);
+  a07=(a07+a04);
+  a10=(a10*a18);
+  a10=(a10+a16);
+  a10=(a10-a15);
+  a12=(a12*a10);
+  a10=1.2175372549019608e+03;
+  a10=(a10*a05);
+  a12=(a12+a10);
+  a10=3.5462745098039221e+01;
+  a10=(a10*a05);
+  a12=(a12+a10);
+  a07=(a07+a12);
+  a00=(a00+a07);
+  if (res[0]!=0) res[0][0]=a00;
+  if (res[0]!=0) res[0][1]=a12;
   return 0;
 }
 
@@ -1136,24 +284,24 @@ CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_inverse_dynamics_sparsity_
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_inverse_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 10;
-  if (sz_res) *sz_res = 4;
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 147;
+  if (sz_w) *sz_w = 0;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_inverse_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 147*sizeof(casadi_real);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
 /* hydraulic_2dof_regressor:(omega[3],V_r[6],dV_r[6],g[3])->(Y[6x13]) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20;
@@ -1385,7 +533,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_regressor(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f6(arg, res, iw, w, mem);
+  return casadi_f1(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_regressor_checkout(void) {
@@ -1470,7 +618,7 @@ CASADI_SYMBOL_EXPORT int hydraulic_2dof_regressor_work_bytes(casadi_int *sz_arg,
 }
 
 /* hydraulic_2dof_object_1_M:()->(M[6x6]) */
-static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4;
   a0=80.;
@@ -1524,7 +672,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_1_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f7(arg, res, iw, w, mem);
+  return casadi_f2(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_1_M_checkout(void) {
@@ -1601,7 +749,7 @@ CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_1_M_work_bytes(casadi_int *sz_arg
 }
 
 /* hydraulic_2dof_object_1_C:(omega[3])->(C[6x6]) */
-static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   a00=0.;
@@ -1700,7 +848,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_1_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f3(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_1_C_checkout(void) {
@@ -1779,7 +927,7 @@ CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_1_C_work_bytes(casadi_int *sz_arg
 }
 
 /* hydraulic_2dof_object_1_G:(g[3])->(G[6]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=-80.;
@@ -1808,7 +956,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_1_G(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f4(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_1_G_checkout(void) {
@@ -1887,7 +1035,7 @@ CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_1_G_work_bytes(casadi_int *sz_arg
 }
 
 /* hydraulic_2dof_object_2_M:()->(M[6x6]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=510.;
@@ -1937,7 +1085,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_2_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f10(arg, res, iw, w, mem);
+  return casadi_f5(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_2_M_checkout(void) {
@@ -2014,7 +1162,7 @@ CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_2_M_work_bytes(casadi_int *sz_arg
 }
 
 /* hydraulic_2dof_object_2_C:(omega[3])->(C[6x6]) */
-static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   a0=0.;
@@ -2090,7 +1238,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_2_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f6(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_2_C_checkout(void) {
@@ -2169,7 +1317,7 @@ CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_2_C_work_bytes(casadi_int *sz_arg
 }
 
 /* hydraulic_2dof_object_2_G:(g[3])->(G[6]) */
-static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2;
   a0=-510.;
@@ -2195,7 +1343,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_2_G(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f12(arg, res, iw, w, mem);
+  return casadi_f7(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_2_G_checkout(void) {
@@ -2274,7 +1422,7 @@ CASADI_SYMBOL_EXPORT int hydraulic_2dof_object_2_G_work_bytes(casadi_int *sz_arg
 }
 
 /* hydraulic_2dof_forward_kinematics:(q[2])->(p[3],R[3x3]) */
-static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
   a00=1.6000000000000001e+00;
@@ -2328,7 +1476,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_forward_kinematics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f13(arg, res, iw, w, mem);
+  return casadi_f8(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_forward_kinematics_checkout(void) {
@@ -2409,7 +1557,7 @@ CASADI_SYMBOL_EXPORT int hydraulic_2dof_forward_kinematics_work_bytes(casadi_int
 }
 
 /* hydraulic_2dof_jacobian:(q[2])->(J[6x2]) */
-static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
   a00=1.6000000000000001e+00;
@@ -2469,7 +1617,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_jacobian(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f14(arg, res, iw, w, mem);
+  return casadi_f9(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_jacobian_checkout(void) {
@@ -2547,1112 +1695,1061 @@ CASADI_SYMBOL_EXPORT int hydraulic_2dof_jacobian_work_bytes(casadi_int *sz_arg, 
   return 0;
 }
 
-/* jacobian_G:(q[2])->(J[6x2,10nz]) */
-static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
-  a00=1.6000000000000001e+00;
-  a01=arg[0]? arg[0][0] : 0;
-  a02=sin(a01);
-  a03=(a00*a02);
-  a04=1.;
-  a05=arg[0]? arg[0][1] : 0;
-  a06=cos(a05);
-  a06=(a04-a06);
-  a06=(a04-a06);
-  a07=(a06*a02);
-  a08=sin(a05);
-  a09=cos(a01);
-  a10=(a08*a09);
-  a07=(a07+a10);
-  a07=(a00*a07);
-  a03=(a03+a07);
-  a03=(-a03);
-  if (res[0]!=0) res[0][0]=a03;
-  a03=(a00*a09);
-  a06=(a06*a09);
-  a08=(a08*a02);
-  a06=(a06-a08);
-  a06=(a00*a06);
-  a03=(a03+a06);
-  if (res[0]!=0) res[0][1]=a03;
-  a03=0.;
-  if (res[0]!=0) res[0][2]=a03;
-  if (res[0]!=0) res[0][3]=a03;
-  if (res[0]!=0) res[0][4]=a04;
-  a06=cos(a01);
-  a06=(a04-a06);
-  a08=(a04-a06);
-  a02=sin(a05);
-  a08=(a08*a02);
-  a01=sin(a01);
-  a05=cos(a05);
-  a09=(a01*a05);
-  a08=(a08+a09);
-  a08=(a00*a08);
-  a08=(-a08);
-  if (res[0]!=0) res[0][5]=a08;
-  a06=(a04-a06);
-  a06=(a06*a05);
-  a01=(a01*a02);
-  a06=(a06-a01);
-  a00=(a00*a06);
-  if (res[0]!=0) res[0][6]=a00;
-  if (res[0]!=0) res[0][7]=a03;
-  if (res[0]!=0) res[0][8]=a03;
-  if (res[0]!=0) res[0][9]=a04;
-  return 0;
-}
-
-/* forward_kinematics_G:(q[2])->(p[3],R[3x3]) */
-static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
-  a00=1.6000000000000001e+00;
-  a01=1.;
-  a02=arg[0]? arg[0][0] : 0;
-  a03=cos(a02);
-  a03=(a01-a03);
-  a04=(a01-a03);
-  a05=(a00*a04);
-  a06=arg[0]? arg[0][1] : 0;
-  a07=cos(a06);
-  a07=(a01-a07);
-  a08=(a01-a07);
-  a09=(a04*a08);
-  a02=sin(a02);
-  a06=sin(a06);
-  a10=(a02*a06);
-  a09=(a09-a10);
-  a10=(a00*a09);
-  a05=(a05+a10);
-  if (res[0]!=0) res[0][0]=a05;
-  a05=(a00*a02);
-  a08=(a02*a08);
-  a03=(a01-a03);
-  a10=(a03*a06);
-  a08=(a08+a10);
-  a00=(a00*a08);
-  a05=(a05+a00);
-  if (res[0]!=0) res[0][1]=a05;
-  a05=0.;
-  if (res[0]!=0) res[0][2]=a05;
-  if (res[1]!=0) res[1][0]=a09;
-  if (res[1]!=0) res[1][1]=a08;
-  if (res[1]!=0) res[1][2]=a05;
-  a04=(a04*a06);
-  a07=(a01-a07);
-  a08=(a02*a07);
-  a04=(a04+a08);
-  a04=(-a04);
-  if (res[1]!=0) res[1][3]=a04;
-  a03=(a03*a07);
-  a02=(a02*a06);
-  a03=(a03-a02);
-  if (res[1]!=0) res[1][4]=a03;
-  if (res[1]!=0) res[1][5]=a05;
-  if (res[1]!=0) res[1][6]=a05;
-  if (res[1]!=0) res[1][7]=a05;
-  if (res[1]!=0) res[1][8]=a01;
-  return 0;
-}
-
-/* lift_gravity:(Pg[3],q)->(Bg[3]) */
-static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6;
-  a0=1.;
-  a1=arg[1]? arg[1][0] : 0;
-  a2=cos(a1);
-  a2=(a0-a2);
-  a3=(a0-a2);
-  a4=arg[0]? arg[0][0] : 0;
-  a3=(a3*a4);
-  a1=sin(a1);
-  a5=arg[0]? arg[0][1] : 0;
-  a6=(a1*a5);
-  a3=(a3+a6);
-  if (res[0]!=0) res[0][0]=a3;
-  a0=(a0-a2);
-  a0=(a0*a5);
-  a1=(a1*a4);
-  a0=(a0-a1);
-  if (res[0]!=0) res[0][1]=a0;
-  a0=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][2]=a0;
-  return 0;
-}
-
-/* gravity_regressor:(g[3])->(Y[6x13]) */
-static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4;
-  a0=arg[0]? arg[0][0] : 0;
-  a1=(-a0);
-  if (res[0]!=0) res[0][0]=a1;
-  a1=arg[0]? arg[0][1] : 0;
-  a2=(-a1);
-  if (res[0]!=0) res[0][1]=a2;
-  a2=arg[0]? arg[0][2] : 0;
-  a3=(-a2);
-  if (res[0]!=0) res[0][2]=a3;
-  a3=0.;
-  if (res[0]!=0) res[0][3]=a3;
-  if (res[0]!=0) res[0][4]=a3;
-  if (res[0]!=0) res[0][5]=a3;
-  if (res[0]!=0) res[0][6]=a3;
-  if (res[0]!=0) res[0][7]=a3;
-  if (res[0]!=0) res[0][8]=a3;
-  if (res[0]!=0) res[0][9]=a3;
-  if (res[0]!=0) res[0][10]=a2;
-  a4=(-a1);
-  if (res[0]!=0) res[0][11]=a4;
-  if (res[0]!=0) res[0][12]=a3;
-  if (res[0]!=0) res[0][13]=a3;
-  if (res[0]!=0) res[0][14]=a3;
-  a2=(-a2);
-  if (res[0]!=0) res[0][15]=a2;
-  if (res[0]!=0) res[0][16]=a3;
-  if (res[0]!=0) res[0][17]=a0;
-  if (res[0]!=0) res[0][18]=a3;
-  if (res[0]!=0) res[0][19]=a3;
-  if (res[0]!=0) res[0][20]=a3;
-  if (res[0]!=0) res[0][21]=a1;
-  a0=(-a0);
-  if (res[0]!=0) res[0][22]=a0;
-  if (res[0]!=0) res[0][23]=a3;
-  if (res[0]!=0) res[0][24]=a3;
-  if (res[0]!=0) res[0][25]=a3;
-  if (res[0]!=0) res[0][26]=a3;
-  if (res[0]!=0) res[0][27]=a3;
-  if (res[0]!=0) res[0][28]=a3;
-  if (res[0]!=0) res[0][29]=a3;
-  if (res[0]!=0) res[0][30]=a3;
-  if (res[0]!=0) res[0][31]=a3;
-  if (res[0]!=0) res[0][32]=a3;
-  if (res[0]!=0) res[0][33]=a3;
-  if (res[0]!=0) res[0][34]=a3;
-  if (res[0]!=0) res[0][35]=a3;
-  if (res[0]!=0) res[0][36]=a3;
-  if (res[0]!=0) res[0][37]=a3;
-  if (res[0]!=0) res[0][38]=a3;
-  if (res[0]!=0) res[0][39]=a3;
-  if (res[0]!=0) res[0][40]=a3;
-  if (res[0]!=0) res[0][41]=a3;
-  if (res[0]!=0) res[0][42]=a3;
-  if (res[0]!=0) res[0][43]=a3;
-  if (res[0]!=0) res[0][44]=a3;
-  if (res[0]!=0) res[0][45]=a3;
-  if (res[0]!=0) res[0][46]=a3;
-  if (res[0]!=0) res[0][47]=a3;
-  if (res[0]!=0) res[0][48]=a3;
-  if (res[0]!=0) res[0][49]=a3;
-  if (res[0]!=0) res[0][50]=a3;
-  if (res[0]!=0) res[0][51]=a3;
-  if (res[0]!=0) res[0][52]=a3;
-  if (res[0]!=0) res[0][53]=a3;
-  if (res[0]!=0) res[0][54]=a3;
-  if (res[0]!=0) res[0][55]=a3;
-  if (res[0]!=0) res[0][56]=a3;
-  if (res[0]!=0) res[0][57]=a3;
-  if (res[0]!=0) res[0][58]=a3;
-  if (res[0]!=0) res[0][59]=a3;
-  if (res[0]!=0) res[0][60]=a3;
-  if (res[0]!=0) res[0][61]=a3;
-  if (res[0]!=0) res[0][62]=a3;
-  if (res[0]!=0) res[0][63]=a3;
-  if (res[0]!=0) res[0][64]=a3;
-  if (res[0]!=0) res[0][65]=a3;
-  if (res[0]!=0) res[0][66]=a3;
-  if (res[0]!=0) res[0][67]=a3;
-  if (res[0]!=0) res[0][68]=a3;
-  if (res[0]!=0) res[0][69]=a3;
-  if (res[0]!=0) res[0][70]=a3;
-  if (res[0]!=0) res[0][71]=a3;
-  if (res[0]!=0) res[0][72]=a3;
-  if (res[0]!=0) res[0][73]=a3;
-  if (res[0]!=0) res[0][74]=a3;
-  if (res[0]!=0) res[0][75]=a3;
-  if (res[0]!=0) res[0][76]=a3;
-  if (res[0]!=0) res[0][77]=a3;
-  return 0;
-}
-
-/* tilt_gravity:(Pg[3],q)->(Bg[3]) */
-static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6;
-  a0=1.;
-  a1=arg[1]? arg[1][0] : 0;
-  a2=cos(a1);
-  a2=(a0-a2);
-  a3=(a0-a2);
-  a4=arg[0]? arg[0][0] : 0;
-  a3=(a3*a4);
-  a1=sin(a1);
-  a5=arg[0]? arg[0][1] : 0;
-  a6=(a1*a5);
-  a3=(a3+a6);
-  if (res[0]!=0) res[0][0]=a3;
-  a0=(a0-a2);
-  a0=(a0*a5);
-  a1=(a1*a4);
-  a0=(a0-a1);
-  if (res[0]!=0) res[0][1]=a0;
-  a0=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][2]=a0;
-  return 0;
-}
-
-/* hydraulic_2dof_contact_force_estimate:(q[2],pa[2],pb[2])->(f[2]) */
-static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+12, *w01=w+14, *w02=w+16, *w03=w+26, w04, w05;
-  casadi_real w06, w07, w08, *w09=w+30, *w10=w+32, w11, *w12=w+34, *w13=w+40, *w14=w+43, *w15=w+46, *w17=w+124, *w18=w+130;
-  casadi_real *w19=w+136, *w20=w+140, *w21=w+144;
-  const casadi_real **arg1=arg+3, *cs, *ct, *ss, *wr16;
-  casadi_clear(w00, 2);
-  casadi_copy(arg[0], 2, w01);
-  arg1[0]=w01;
-  res1[0]=w02;
-  if (casadi_f16(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w03, cs=w02+0; cs!=w02+10; cs+=5) for (ct=cs+0; ct!=cs+2; ct+=1) *rr++ = *ct;
-  w04 = -3.7863199999999997e-01;
-  w05 = 2.0499999999999998e+00;
-  for (rr=(&w06), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
-  w05 -= w06;
-  w05 = sin( w05 );
-  w04 *= w05;
-  w05 = 1.1554249999999997e+00;
-  w07 = 7.5726399999999994e-01;
-  w08 = 2.0499999999999998e+00;
-  w08 -= w06;
-  w08 = cos( w08 );
-  w07 *= w08;
-  w05 += w07;
-  w05 = sqrt( w05 );
-  w04 /= w05;
-  w05 = 5.0265482457436689e-03;
-  casadi_copy(arg[1], 2, w09);
-  for (rr=(&w07), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  w05 *= w07;
-  w07 = 3.4361169648638367e-03;
-  casadi_copy(arg[2], 2, w10);
-  for (rr=(&w08), cs=w10+0; cs!=w10+1; cs+=1) *rr++ = *cs;
-  w07 *= w08;
-  w05 -= w07;
-  w04 *= w05;
-  w04 = (- w04 );
-  w05 = -3.4978799999999999e-01;
-  w07 = -2.0000000000000001e-01;
-  for (rr=(&w08), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
-  w07 -= w08;
-  w07 = sin( w07 );
-  w05 *= w07;
-  w07 = 1.3769049999999996e+00;
-  w06 = 6.9957599999999998e-01;
-  w11 = -2.0000000000000001e-01;
-  w11 -= w08;
-  w11 = cos( w11 );
-  w06 *= w11;
-  w07 += w06;
-  w07 = sqrt( w07 );
-  w05 /= w07;
-  w07 = 5.0265482457436689e-03;
-  for (rr=(&w06), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  w07 *= w06;
-  w06 = 3.4361169648638367e-03;
-  for (rr=(&w11), cs=w10+1; cs!=w10+2; cs+=1) *rr++ = *cs;
-  w06 *= w11;
-  w07 -= w06;
-  w05 *= w07;
-  w05 = (- w05 );
-  rr=w10;
-  *rr++ = w04;
-  *rr++ = w05;
-  casadi_clear(w12, 6);
-  casadi_copy(casadi_c0, 3, w13);
-  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w13;
-  arg1[1]=(&w04);
-  res1[0]=w14;
-  if (casadi_f19(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w14;
-  res1[0]=w15;
-  if (casadi_f20(arg1, res1, iw, w, 0)) return 1;
-  wr16 = casadi_c1;
-  casadi_mtimes_dense(w15, 6, 13, wr16, 1, w12, 0);
-  casadi_clear(w17, 6);
-  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w14;
-  arg1[1]=(&w04);
-  res1[0]=w13;
-  if (casadi_f21(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w13;
-  res1[0]=w15;
-  if (casadi_f20(arg1, res1, iw, w, 0)) return 1;
-  wr16 = casadi_c2;
-  casadi_mtimes_dense(w15, 6, 13, wr16, 1, w17, 0);
-  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w17;
-  arg1[1]=(&w04);
-  res1[0]=w18;
-  res1[1]=(&w05);
-  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w12, cs=w18; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w12;
-  arg1[1]=(&w04);
-  res1[0]=0;
-  res1[1]=(&w07);
-  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  rr=w01;
-  *rr++ = w07;
-  *rr++ = w05;
-  for (i=0, rr=w10, cs=w01; i<2; ++i) (*rr++) -= (*cs++);
-  casadi_mtimes_dense(w03, 2, 2, w10, 1, w00, 0);
-  casadi_copy(casadi_c3, 4, w19);
-  casadi_clear(w20, 4);
-  for (i=0, rr=w21, cs=w03; i<2; ++i) for (j=0; j<2; ++j) rr[i+j*2] = *cs++;
-  casadi_mtimes_dense(w03, 2, 2, w21, 2, w20, 0);
-  for (i=0, rr=w19, cs=w20; i<4; ++i) (*rr++) += (*cs++);
-  rr = w00;
-  ss = w19;
-  qr_v = w;
-  qr_r = w+3;
-  qr_beta = w+6;
-  qr_w = w+8;
-  casadi_qr(casadi_s8, ss, qr_w, casadi_s9, qr_v, casadi_s10, qr_r, qr_beta, casadi_s7, casadi_s7);
-  casadi_qr_solve(rr, 1, 0, casadi_s9, qr_v, casadi_s10, qr_r, qr_beta, casadi_s7, casadi_s7, qr_w);
-  casadi_copy(w00, 2, res[0]);
-  return 0;
-}
-
-/* hydraulic_2dof_lift_cylinder_control:(theta_f[2],theta_d[4],f_pr_prev,df_pr_prev,x,dx,dx_r,f_cr,pa,pb,first)->(u,theta_f_next[2],theta_d_next[4],f_pr,df_pr,f_p) */
-static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
-  a00=5.6808360587773432e-01;
-  a01=arg[3]? arg[3][0] : 0;
-  a00=(a00*a01);
-  a01=4.3191639412226568e-01;
-  a02=arg[7]? arg[7][0] : 0;
-  a03=arg[6]? arg[6][0] : 0;
-  a04=1.0000000000000000e-03;
-  a04=(a03/a04);
-  a04=tanh(a04);
-  a05=arg[0]? arg[0][0] : 0;
-  a04=(a04*a05);
-  a06=arg[0]? arg[0][1] : 0;
-  a07=(a03*a06);
-  a04=(a04+a07);
-  a02=(a02+a04);
-  a04=5.0000000000000000e-01;
-  a07=arg[10]? arg[10][0] : 0;
-  a04=(a04<a07);
-  a07=(a04?a02:0);
-  a04=(!a04);
-  a08=arg[2]? arg[2][0] : 0;
-  a04=(a04?a08:0);
-  a07=(a07+a04);
-  a07=(a02-a07);
-  a01=(a01*a07);
-  a07=3.0000000000000001e-03;
-  a01=(a01/a07);
-  a00=(a00+a01);
-  a01=arg[1]? arg[1][0] : 0;
-  a04=(a00*a01);
-  a08=arg[5]? arg[5][0] : 0;
-  a09=5.9683103659460757e-01;
-  a10=arg[4]? arg[4][0] : 0;
-  a09=(a09+a10);
-  a11=(a08/a09);
-  a12=arg[1]? arg[1][1] : 0;
-  a11=(a11*a12);
-  a04=(a04+a11);
-  a11=1.4630785449612542e+00;
-  a11=(a11-a10);
-  a13=(a08/a11);
-  a14=arg[1]? arg[1][2] : 0;
-  a13=(a13*a14);
-  a04=(a04+a13);
-  a13=3.5578362175947277e-05;
-  a15=arg[8]? arg[8][0] : 0;
-  a16=arg[9]? arg[9][0] : 0;
-  a17=(a15-a16);
-  a13=(a13*a17);
-  a17=5.0265482457436689e-03;
-  a18=(a17*a10);
-  a18=(a07+a18);
-  a19=3.4361169648638367e-03;
-  a20=5.8999999999999997e-01;
-  a20=(a20-a10);
-  a20=(a19*a20);
-  a07=(a07+a20);
-  a18=(a18*a07);
-  a13=(a13/a18);
-  a18=arg[1]? arg[1][3] : 0;
-  a13=(a13*a18);
-  a04=(a04+a13);
-  a13=2.0000000000000000e-03;
-  a03=(a03-a08);
-  a13=(a13*a03);
-  a04=(a04+a13);
-  a13=2.0000000000000001e-09;
-  a17=(a17*a15);
-  a19=(a19*a16);
-  a17=(a17-a19);
-  a19=(a02-a17);
-  a13=(a13*a19);
-  a04=(a04+a13);
-  a13=0.;
-  a19=(a13<=a04);
-  a03=8.8999999999999995e-07;
-  a08=19000000.;
-  a07=(a08-a15);
-  a20=10000.;
-  a07=casadi_fmax(a07,a20);
-  a07=sqrt(a07);
-  a07=(a03*a07);
-  a07=(a07/a09);
-  a10=1000000.;
-  a21=(a16-a10);
-  a21=casadi_fmax(a21,a20);
-  a21=sqrt(a21);
-  a21=(a03*a21);
-  a21=(a21/a11);
-  a07=(a07+a21);
-  a07=(a19?a07:0);
-  a19=(!a19);
-  a08=(a08-a16);
-  a08=casadi_fmax(a08,a20);
-  a08=sqrt(a08);
-  a08=(a03*a08);
-  a08=(a08/a11);
-  a15=(a15-a10);
-  a15=casadi_fmax(a15,a20);
-  a15=sqrt(a15);
-  a03=(a03*a15);
-  a03=(a03/a09);
-  a08=(a08+a03);
-  a19=(a19?a08:0);
-  a07=(a07+a19);
-  a04=(a04/a07);
-  a07=-1.;
-  a04=casadi_fmax(a04,a07);
-  a07=1.;
-  a04=casadi_fmin(a04,a07);
-  if (res[0]!=0) res[0][0]=a04;
-  a05=casadi_fmax(a05,a13);
-  a04=9.5504416669129714e+03;
-  a05=casadi_fmin(a05,a04);
-  if (res[1]!=0) res[1][0]=a05;
-  a06=casadi_fmax(a06,a13);
-  a13=9.5504416669129714e+04;
-  a06=casadi_fmin(a06,a13);
-  if (res[1]!=0) res[1][1]=a06;
-  a06=6.2500000000000001e-10;
-  a01=casadi_fmax(a01,a06);
-  a06=1.8750000000000002e-09;
-  a01=casadi_fmin(a01,a06);
-  if (res[2]!=0) res[2][0]=a01;
-  a01=2.5132741228718345e-03;
-  a12=casadi_fmax(a12,a01);
-  a01=7.5398223686155034e-03;
-  a12=casadi_fmin(a12,a01);
-  if (res[2]!=0) res[2][1]=a12;
-  a12=1.7180584824319184e-03;
-  a14=casadi_fmax(a14,a12);
-  a12=5.1541754472957547e-03;
-  a14=casadi_fmin(a14,a12);
-  if (res[2]!=0) res[2][2]=a14;
-  a14=5.0000000000000002e-14;
-  a18=casadi_fmax(a18,a14);
-  a14=1.5000000000000002e-13;
-  a18=casadi_fmin(a18,a14);
-  if (res[2]!=0) res[2][3]=a18;
-  if (res[3]!=0) res[3][0]=a02;
-  if (res[4]!=0) res[4][0]=a00;
-  if (res[5]!=0) res[5][0]=a17;
-  return 0;
-}
-
-/* hydraulic_2dof_tilt_cylinder_control:(theta_f[2],theta_d[4],f_pr_prev,df_pr_prev,x,dx,dx_r,f_cr,pa,pb,first)->(u,theta_f_next[2],theta_d_next[4],f_pr,df_pr,f_p) */
-static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
-  a00=5.6808360587773432e-01;
-  a01=arg[3]? arg[3][0] : 0;
-  a00=(a00*a01);
-  a01=4.3191639412226568e-01;
-  a02=arg[7]? arg[7][0] : 0;
-  a03=arg[6]? arg[6][0] : 0;
-  a04=1.0000000000000000e-03;
-  a04=(a03/a04);
-  a04=tanh(a04);
-  a05=arg[0]? arg[0][0] : 0;
-  a04=(a04*a05);
-  a06=arg[0]? arg[0][1] : 0;
-  a07=(a03*a06);
-  a04=(a04+a07);
-  a02=(a02+a04);
-  a04=5.0000000000000000e-01;
-  a07=arg[10]? arg[10][0] : 0;
-  a04=(a04<a07);
-  a07=(a04?a02:0);
-  a04=(!a04);
-  a08=arg[2]? arg[2][0] : 0;
-  a04=(a04?a08:0);
-  a07=(a07+a04);
-  a07=(a02-a07);
-  a01=(a01*a07);
-  a07=3.0000000000000001e-03;
-  a01=(a01/a07);
-  a00=(a00+a01);
-  a01=arg[1]? arg[1][0] : 0;
-  a07=(a00*a01);
-  a04=arg[5]? arg[5][0] : 0;
-  a08=7.9577471545947676e-01;
-  a09=arg[4]? arg[4][0] : 0;
-  a08=(a08+a09);
-  a10=(a04/a08);
-  a11=arg[1]? arg[1][1] : 0;
-  a10=(a10*a11);
-  a07=(a07+a10);
-  a10=1.7541047266150058e+00;
-  a10=(a10-a09);
-  a12=(a04/a10);
-  a13=arg[1]? arg[1][2] : 0;
-  a12=(a12*a13);
-  a07=(a07+a12);
-  a12=4.4041027386554783e-05;
-  a14=arg[8]? arg[8][0] : 0;
-  a15=arg[9]? arg[9][0] : 0;
-  a16=(a14-a15);
-  a12=(a12*a16);
-  a16=4.0000000000000001e-03;
-  a17=5.0265482457436689e-03;
-  a18=(a17*a09);
-  a18=(a16+a18);
-  a19=3.4361169648638367e-03;
-  a20=5.8999999999999997e-01;
-  a20=(a20-a09);
-  a20=(a19*a20);
-  a16=(a16+a20);
-  a18=(a18*a16);
-  a12=(a12/a18);
-  a18=arg[1]? arg[1][3] : 0;
-  a12=(a12*a18);
-  a07=(a07+a12);
-  a12=2.0000000000000000e-03;
-  a03=(a03-a04);
-  a12=(a12*a03);
-  a07=(a07+a12);
-  a12=2.0000000000000001e-09;
-  a17=(a17*a14);
-  a19=(a19*a15);
-  a17=(a17-a19);
-  a19=(a02-a17);
-  a12=(a12*a19);
-  a07=(a07+a12);
-  a12=0.;
-  a19=(a12<=a07);
-  a03=8.8999999999999995e-07;
-  a04=19000000.;
-  a16=(a04-a14);
-  a20=10000.;
-  a16=casadi_fmax(a16,a20);
-  a16=sqrt(a16);
-  a16=(a03*a16);
-  a16=(a16/a08);
-  a09=1000000.;
-  a21=(a15-a09);
-  a21=casadi_fmax(a21,a20);
-  a21=sqrt(a21);
-  a21=(a03*a21);
-  a21=(a21/a10);
-  a16=(a16+a21);
-  a16=(a19?a16:0);
-  a19=(!a19);
-  a04=(a04-a15);
-  a04=casadi_fmax(a04,a20);
-  a04=sqrt(a04);
-  a04=(a03*a04);
-  a04=(a04/a10);
-  a14=(a14-a09);
-  a14=casadi_fmax(a14,a20);
-  a14=sqrt(a14);
-  a03=(a03*a14);
-  a03=(a03/a08);
-  a04=(a04+a03);
-  a19=(a19?a04:0);
-  a16=(a16+a19);
-  a07=(a07/a16);
-  a16=-1.;
-  a07=casadi_fmax(a07,a16);
-  a16=1.;
-  a07=casadi_fmin(a07,a16);
-  if (res[0]!=0) res[0][0]=a07;
-  a05=casadi_fmax(a05,a12);
-  a07=9.5504416669129714e+03;
-  a05=casadi_fmin(a05,a07);
-  if (res[1]!=0) res[1][0]=a05;
-  a06=casadi_fmax(a06,a12);
-  a12=9.5504416669129714e+04;
-  a06=casadi_fmin(a06,a12);
-  if (res[1]!=0) res[1][1]=a06;
-  a06=6.2500000000000001e-10;
-  a01=casadi_fmax(a01,a06);
-  a06=1.8750000000000002e-09;
-  a01=casadi_fmin(a01,a06);
-  if (res[2]!=0) res[2][0]=a01;
-  a01=2.5132741228718345e-03;
-  a11=casadi_fmax(a11,a01);
-  a01=7.5398223686155034e-03;
-  a11=casadi_fmin(a11,a01);
-  if (res[2]!=0) res[2][1]=a11;
-  a11=1.7180584824319184e-03;
-  a13=casadi_fmax(a13,a11);
-  a11=5.1541754472957547e-03;
-  a13=casadi_fmin(a13,a11);
-  if (res[2]!=0) res[2][2]=a13;
-  a13=5.0000000000000002e-14;
-  a18=casadi_fmax(a18,a13);
-  a13=1.5000000000000002e-13;
-  a18=casadi_fmin(a18,a13);
-  if (res[2]!=0) res[2][3]=a18;
-  if (res[3]!=0) res[3][0]=a02;
-  if (res[4]!=0) res[4][0]=a00;
-  if (res[5]!=0) res[5][0]=a17;
-  return 0;
-}
-
 /* hydraulic_2dof_controller_step:(state[53],chi_d[2],dchi_d[2],ddchi_d[2],f_d[2],q[2],dq[2],pa[2],pb[2],f_contact[2])->(state_next[53],u[2],tau_r[2],dq_r[2],dchi_r[2],f_contact_used[2],f_cr[2],f_pr[2],p_G,vcp_velocity_error[6x2],vcp_required_force[6x2],chi[2],dchi[2],actuator_vpf[2]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+14, *rr, *w00=w+167, *w01=w+180, *w04=w+193, *w05=w+206, *w06=w+219, *w07=w+225;
-  casadi_real *w08=w+231, *w09=w+234, w10, *w11=w+236, w12, w13, w14, *w15=w+238, *w16=w+244, *w17=w+250, *w18=w+253, *w19=w+256;
-  casadi_real *w20=w+258, *w21=w+262, *w22=w+266, *w23=w+276, *w24=w+280, *w25=w+284, *w26=w+286, *w27=w+288, *w28=w+290, *w29=w+293, *w30=w+302, w31;
-  casadi_real *w32=w+304, *w33=w+306, *w34=w+308, *w35=w+310, *w36=w+312, w37, *w38=w+314, *w39=w+320, *w40=w+326, *w41=w+404, *w42=w+482, *w43=w+495;
-  casadi_real *w44=w+501, w45, w46, w47, *w48=w+579, *w50=w+585, w52, w53, w54, w55, w56, w57;
-  casadi_real w58, w59, w60, w61, w62, w63, w64, w65;
-  const casadi_real **arg1=arg+10, *cr, *cs, *ct, *ss, *wr00, *wr01, *wr02, *wr03, *wr04, *wr20, *wr21;
-  const casadi_real *wr26, *wr34, *wr36, *wr49, *wr51;
-  wr00 = casadi_c4;
-  wr01 = casadi_c5;
-  wr02 = arg[0] ? arg[0] : casadi_zeros;
-  wr03 = wr02+0;
-  casadi_fill(w04, 13, 3.0000000000000004e-07);
-  casadi_clear(w05, 13);
-  casadi_clear(w06, 6);
-  casadi_clear(w07, 6);
-  casadi_copy(casadi_c0, 3, w08);
-  casadi_copy(arg[5], 2, w09);
-  for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  casadi_copy(arg[6], 2, w11);
-  for (rr=(&w12), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
-  for (rr=(&w13), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
-  w14 = 0.;
-  arg1[0]=w06;
-  arg1[1]=w07;
-  arg1[2]=w08;
-  arg1[3]=(&w10);
-  arg1[4]=(&w12);
-  arg1[5]=(&w13);
-  arg1[6]=(&w14);
-  res1[0]=w15;
-  res1[1]=w16;
-  res1[2]=w17;
-  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w08, cs=w15+3; cs!=w15+6; cs+=1) *rr++ = *cs;
-  casadi_clear(w06, 6);
-  casadi_clear(w07, 6);
-  casadi_copy(casadi_c0, 3, w18);
-  for (rr=(&w10), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  for (rr=(&w12), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
-  casadi_clear(w19, 2);
-  casadi_clear(w20, 4);
-  casadi_copy(casadi_c6, 4, w21);
-  arg1[0]=w09;
-  res1[0]=w22;
-  if (casadi_f16(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w23, cs=w22+0; cs!=w22+10; cs+=5) for (ct=cs+0; ct!=cs+2; ct+=1) *rr++ = *ct;
-  for (i=0, rr=w24, cs=w23; i<2; ++i) for (j=0; j<2; ++j) rr[i+j*2] = *cs++;
-  casadi_mtimes_dense(w21, 2, 2, w24, 2, w20, 0);
-  casadi_copy(arg[2], 2, w25);
-  casadi_clear(w26, 2);
-  casadi_copy(casadi_c7, 4, w21);
-  casadi_copy(arg[1], 2, w27);
-  arg1[0]=w09;
-  res1[0]=w28;
-  res1[1]=w29;
-  if (casadi_f17(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w30, cs=w28+0; cs!=w28+2; cs+=1) *rr++ = *cs;
-  for (i=0, rr=w27, cs=w30; i<2; ++i) (*rr++) -= (*cs++);
-  casadi_mtimes_dense(w21, 2, 2, w27, 1, w26, 0);
-  for (i=0, rr=w25, cs=w26; i<2; ++i) (*rr++) += (*cs++);
-  casadi_clear(w26, 2);
-  casadi_copy(casadi_c8, 4, w21);
-  casadi_copy(arg[4], 2, w27);
-  w13 = 8.2820418130686002e-01;
-  w14 = wr02[52];
-  w31 = 5.0000000000000000e-01;
-  w14  = (w14<w31);
-  casadi_copy(arg[7], 2, w32);
-  casadi_copy(arg[8], 2, w33);
-  arg1[0]=w09;
-  arg1[1]=w32;
-  arg1[2]=w33;
-  res1[0]=w34;
-  if (casadi_f18(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w35, cs=w34; i<2; ++i) (*rr++)  = (w14?cs[i]:0);
-  w31 = (! w14 );
-  wr36 = wr02+50;
-  for (i=0, rr=w36, cs=wr36; i<2; ++i) (*rr++)  = (w31?cs[i]:0);
-  for (i=0, rr=w35, cs=w36; i<2; ++i) (*rr++) += (*cs++);
-  for (i=0, rr=w35, cs=w35; i<2; ++i) (*rr++)  = (w13*(*cs++));
-  w13 = 1.7179581869313998e-01;
-  for (i=0, rr=w34, cs=w34; i<2; ++i) (*rr++)  = (w13*(*cs++));
-  for (i=0, rr=w35, cs=w34; i<2; ++i) (*rr++) += (*cs++);
-  for (i=0, rr=w34, cr=w27, cs=w35; i<2; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w21, 2, 2, w34, 1, w26, 0);
-  for (i=0, rr=w25, cs=w26; i<2; ++i) (*rr++) += (*cs++);
-  casadi_copy(casadi_c3, 4, w21);
-  casadi_clear(w24, 4);
-  casadi_mtimes_dense(w23, 2, 2, w20, 2, w24, 0);
-  for (i=0, rr=w21, cs=w24; i<4; ++i) (*rr++) += (*cs++);
-  rr = w26;
-  ss = w21;
-  casadi_copy(w25, 2, rr);
-  qr_v = w;
-  qr_r = w+3;
-  qr_beta = w+6;
-  qr_w = w+8;
-  casadi_qr(casadi_s8, ss, qr_w, casadi_s9, qr_v, casadi_s10, qr_r, qr_beta, casadi_s7, casadi_s7);
-  casadi_qr_solve(rr, 1, 0, casadi_s9, qr_v, casadi_s10, qr_r, qr_beta, casadi_s7, casadi_s7, qr_w);
-  casadi_mtimes_dense(w20, 2, 2, w26, 1, w19, 0);
-  for (rr=(&w13), cs=w19+0; cs!=w19+1; cs+=1) *rr++ = *cs;
-  w31 = 6.8592216593416622e-01;
-  wr26 = wr02+44;
-  for (i=0, rr=w26, cs=wr26; i<2; ++i) (*rr++)  = (w31*(*cs++));
-  w31 = 3.1407783406583378e-01;
-  for (i=0, rr=w34, cs=w19; i<2; ++i) (*rr++)  = (w14?cs[i]:0);
-  w37 = (! w14 );
-  wr36 = wr02+42;
-  for (i=0, rr=w36, cs=wr36; i<2; ++i) (*rr++)  = (w37?cs[i]:0);
-  for (i=0, rr=w34, cs=w36; i<2; ++i) (*rr++) += (*cs++);
-  for (i=0, rr=w34, cr=w19, cs=w34; i<2; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  for (i=0, rr=w34, cs=w34; i<2; ++i) (*rr++)  = (w31*(*cs++));
-  w31 = 3.0000000000000001e-03;
-  for (i=0, rr=w34; i<2; ++i) (*rr++) /= w31;
-  for (i=0, rr=w26, cs=w34; i<2; ++i) (*rr++) += (*cs++);
-  for (rr=(&w31), cs=w26+0; cs!=w26+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w06;
-  arg1[1]=w07;
-  arg1[2]=w18;
-  arg1[3]=(&w10);
-  arg1[4]=(&w12);
-  arg1[5]=(&w13);
-  arg1[6]=(&w31);
-  res1[0]=w38;
-  res1[1]=w39;
-  res1[2]=w28;
-  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w08;
-  arg1[1]=w38;
-  arg1[2]=w39;
-  arg1[3]=w17;
-  res1[0]=w40;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w41, cs=w40; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
-  for (i=0, rr=w06, cr=w38, cs=w15; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w41, 13, 6, w06, 1, w05, 0);
-  for (i=0, rr=w04, cs=w05; i<13; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w04, cr=wr03, cs=w04; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  for (i=0, rr=w01, cr=wr01, cs=w04; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
-  for (i=0, rr=w00, cr=wr00, cs=w01; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
-  casadi_copy(w00, 13, res[0]);
-  wr00 = casadi_c9;
-  wr01 = casadi_c10;
-  wr04 = wr02+13;
-  casadi_fill(w05, 13, 3.0000000000000004e-07);
-  casadi_clear(w42, 13);
-  for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w12), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w13), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
-  w31 = 0.;
-  arg1[0]=w15;
-  arg1[1]=w16;
-  arg1[2]=w17;
-  arg1[3]=(&w10);
-  arg1[4]=(&w12);
-  arg1[5]=(&w13);
-  arg1[6]=(&w31);
-  res1[0]=w07;
-  res1[1]=0;
-  res1[2]=w08;
-  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w17, cs=w07+3; cs!=w07+6; cs+=1) *rr++ = *cs;
-  for (rr=(&w10), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w12), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w13), cs=w19+1; cs!=w19+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w31), cs=w26+1; cs!=w26+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w38;
-  arg1[1]=w39;
-  arg1[2]=w28;
-  arg1[3]=(&w10);
-  arg1[4]=(&w12);
-  arg1[5]=(&w13);
-  arg1[6]=(&w31);
-  res1[0]=w16;
-  res1[1]=w43;
-  res1[2]=0;
-  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w17;
-  arg1[1]=w16;
-  arg1[2]=w43;
-  arg1[3]=w08;
-  res1[0]=w41;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w44, cs=w41; i<13; ++i) for (j=0; j<6; ++j) rr[i+j*13] = *cs++;
-  for (i=0, rr=w43, cr=w16, cs=w07; i<6; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_mtimes_dense(w44, 13, 6, w43, 1, w42, 0);
-  for (i=0, rr=w05, cs=w42; i<13; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w05, cr=wr04, cs=w05; i<13; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  for (i=0, rr=w01, cr=wr01, cs=w05; i<13; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
-  for (i=0, rr=w00, cr=wr00, cs=w01; i<13; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
-  if (res[0]) casadi_copy(w00, 13, res[0]+13);
-  wr34 = wr02+26;
-  wr20 = wr02+28;
-  w10 = wr02[32];
-  w12 = wr02[33];
-  w13 = 1.1554249999999997e+00;
-  w31 = 7.5726399999999994e-01;
-  w37 = 2.0499999999999998e+00;
-  for (rr=(&w45), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  w37 -= w45;
-  w37 = cos( w37 );
-  w31 *= w37;
-  w13 += w31;
-  w13 = sqrt( w13 );
-  w31 = 8.0000000000000004e-01;
-  w13 -= w31;
-  w31 = -3.7863199999999997e-01;
-  w37 = 2.0499999999999998e+00;
-  for (rr=(&w45), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  w37 -= w45;
-  w37 = sin( w37 );
-  w31 *= w37;
-  w37 = 1.1554249999999997e+00;
-  w46 = 7.5726399999999994e-01;
-  w47 = 2.0499999999999998e+00;
-  w47 -= w45;
-  w47 = cos( w47 );
-  w46 *= w47;
-  w37 += w46;
-  w37 = sqrt( w37 );
-  w31 /= w37;
-  for (rr=(&w37), cs=w11+0; cs!=w11+1; cs+=1) *rr++ = *cs;
-  w37  = (w31*w37);
-  w46 = (- w37 );
-  for (rr=(&w47), cs=w19+0; cs!=w19+1; cs+=1) *rr++ = *cs;
-  w47  = (w31*w47);
-  w45 = (- w47 );
-  casadi_clear(w39, 6);
-  casadi_mtimes_dense(w40, 6, 13, wr03, 1, w39, 0);
-  casadi_clear(w48, 6);
-  wr49 = casadi_c11;
-  casadi_mtimes_dense(wr49, 6, 6, w06, 1, w48, 0);
-  for (i=0, rr=w39, cs=w48; i<6; ++i) (*rr++) += (*cs++);
-  casadi_clear(w48, 6);
-  casadi_mtimes_dense(w41, 6, 13, wr04, 1, w48, 0);
-  casadi_clear(w06, 6);
-  wr49 = casadi_c11;
-  casadi_mtimes_dense(wr49, 6, 6, w43, 1, w06, 0);
-  for (i=0, rr=w48, cs=w06; i<6; ++i) (*rr++) += (*cs++);
-  casadi_clear(w17, 3);
-  casadi_clear(w50, 9);
-  wr51 = casadi_c12;
-  casadi_mtimes_dense(w29, 3, 3, wr51, 3, w50, 0);
-  for (i=0, rr=w29, cs=w50; i<3; ++i) for (j=0; j<3; ++j) rr[i+j*3] = *cs++;
-  casadi_clear(w08, 3);
-  casadi_copy(casadi_c13, 6, w06);
-  casadi_mtimes_dense(w06, 3, 2, w27, 1, w08, 0);
-  casadi_mtimes_dense(w29, 3, 3, w08, 1, w17, 0);
-  casadi_copy(casadi_c14, 3, w08);
-  for (rr=(&w52), cs=w08+1; cs!=w08+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w53), cs=w17+2; cs!=w17+3; cs+=1) *rr++ = *cs;
-  w54  = (w52*w53);
-  for (rr=(&w55), cs=w08+2; cs!=w08+3; cs+=1) *rr++ = *cs;
-  for (rr=(&w56), cs=w17+1; cs!=w17+2; cs+=1) *rr++ = *cs;
-  w57  = (w55*w56);
-  w54 -= w57;
-  for (rr=(&w57), cs=w17+0; cs!=w17+1; cs+=1) *rr++ = *cs;
-  w55 *= w57;
-  for (rr=(&w58), cs=w08+0; cs!=w08+1; cs+=1) *rr++ = *cs;
-  w53  = (w58*w53);
-  w55 -= w53;
-  w58 *= w56;
-  w52 *= w57;
-  w58 -= w52;
-  rr=w06;
-  for (i=0, cs=w17; i<3; ++i) *rr++ = *cs++;
-  *rr++ = w54;
-  *rr++ = w55;
-  *rr++ = w58;
-  for (i=0, rr=w48, cs=w06; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w54), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w48;
-  arg1[1]=(&w54);
-  res1[0]=w06;
-  res1[1]=(&w55);
-  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w39, cs=w06; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w54), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w39;
-  arg1[1]=(&w54);
-  res1[0]=0;
-  res1[1]=(&w58);
-  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  w31  = (w58/w31);
-  w31 = (- w31 );
-  for (rr=(&w54), cs=w32+0; cs!=w32+1; cs+=1) *rr++ = *cs;
-  for (rr=(&w52), cs=w33+0; cs!=w33+1; cs+=1) *rr++ = *cs;
-  arg1[0]=wr34;
-  arg1[1]=wr20;
-  arg1[2]=(&w10);
-  arg1[3]=(&w12);
-  arg1[4]=(&w13);
-  arg1[5]=(&w46);
-  arg1[6]=(&w45);
-  arg1[7]=(&w31);
-  arg1[8]=(&w54);
-  arg1[9]=(&w52);
-  arg1[10]=(&w14);
-  res1[0]=(&w57);
-  res1[1]=w36;
-  res1[2]=w21;
-  res1[3]=(&w56);
-  res1[4]=(&w53);
-  res1[5]=(&w59);
-  if (casadi_f22(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w36, 2, res[0]+26);
-  if (res[0]) casadi_copy(w21, 4, res[0]+28);
-  if (res[0]) res[0][32] = w56;
-  if (res[0]) res[0][33] = w53;
-  wr36 = wr02+34;
-  wr21 = wr02+36;
-  w53 = wr02[40];
-  w10 = wr02[41];
-  w12 = 1.3769049999999996e+00;
-  w13 = 6.9957599999999998e-01;
-  w46 = -2.0000000000000001e-01;
-  for (rr=(&w45), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  w46 -= w45;
-  w46 = cos( w46 );
-  w13 *= w46;
-  w12 += w13;
-  w12 = sqrt( w12 );
-  w13 = 8.4999999999999998e-01;
-  w12 -= w13;
-  w13 = -3.4978799999999999e-01;
-  w46 = -2.0000000000000001e-01;
-  for (rr=(&w45), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  w46 -= w45;
-  w46 = sin( w46 );
-  w13 *= w46;
-  w46 = 1.3769049999999996e+00;
-  w54 = 6.9957599999999998e-01;
-  w52 = -2.0000000000000001e-01;
-  w52 -= w45;
-  w52 = cos( w52 );
-  w54 *= w52;
-  w46 += w54;
-  w46 = sqrt( w46 );
-  w13 /= w46;
-  for (rr=(&w46), cs=w11+1; cs!=w11+2; cs+=1) *rr++ = *cs;
-  w46  = (w13*w46);
-  w54 = (- w46 );
-  for (rr=(&w52), cs=w19+1; cs!=w19+2; cs+=1) *rr++ = *cs;
-  w52  = (w13*w52);
-  w45 = (- w52 );
-  w13  = (w55/w13);
-  w13 = (- w13 );
-  for (rr=(&w60), cs=w32+1; cs!=w32+2; cs+=1) *rr++ = *cs;
-  for (rr=(&w61), cs=w33+1; cs!=w33+2; cs+=1) *rr++ = *cs;
-  arg1[0]=wr36;
-  arg1[1]=wr21;
-  arg1[2]=(&w53);
-  arg1[3]=(&w10);
-  arg1[4]=(&w12);
-  arg1[5]=(&w54);
-  arg1[6]=(&w45);
-  arg1[7]=(&w13);
-  arg1[8]=(&w60);
-  arg1[9]=(&w61);
-  arg1[10]=(&w14);
-  res1[0]=(&w62);
-  res1[1]=w33;
-  res1[2]=w20;
-  res1[3]=(&w63);
-  res1[4]=(&w64);
-  res1[5]=(&w65);
-  if (casadi_f23(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w33, 2, res[0]+34);
-  if (res[0]) casadi_copy(w20, 4, res[0]+36);
-  if (res[0]) res[0][40] = w63;
-  if (res[0]) res[0][41] = w64;
-  if (res[0]) casadi_copy(w19, 2, res[0]+42);
-  if (res[0]) casadi_copy(w26, 2, res[0]+44);
-  if (res[0]) casadi_copy(w09, 2, res[0]+46);
-  if (res[0]) casadi_copy(w11, 2, res[0]+48);
-  if (res[0]) casadi_copy(w35, 2, res[0]+50);
-  w64 = 1.;
-  if (res[0]) res[0][52] = w64;
-  if (res[1]) res[1][0] = w57;
-  if (res[1]) res[1][1] = w62;
-  if (res[2]) res[2][0] = w58;
-  if (res[2]) res[2][1] = w55;
-  casadi_copy(w19, 2, res[3]);
-  casadi_copy(w25, 2, res[4]);
-  casadi_copy(w35, 2, res[5]);
-  if (res[6]) res[6][0] = w31;
-  if (res[6]) res[6][1] = w13;
-  if (res[7]) res[7][0] = w56;
-  if (res[7]) res[7][1] = w63;
-  w13 = 0.;
-  casadi_clear(w19, 2);
-  casadi_mtimes_dense(w23, 2, 2, w11, 1, w19, 0);
-  for (i=0, rr=w25, cs=w19; i<2; ++i) (*rr++) -= (*cs++);
-  for (i=0, rr=w27, cs=w35; i<2; ++i) (*rr++) -= (*cs++);
-  casadi_mtimes_dense(w25, 1, 2, w27, 1, (&w13), 0);
-  if (res[8]) res[8][0] = w13;
-  for (i=0, rr=w38, cs=w15; i<6; ++i) (*rr++) -= (*cs++);
-  casadi_copy(w38, 6, res[9]);
-  for (i=0, rr=w16, cs=w07; i<6; ++i) (*rr++) -= (*cs++);
-  if (res[9]) casadi_copy(w16, 6, res[9]+6);
-  casadi_copy(w39, 6, res[10]);
-  if (res[10]) casadi_copy(w48, 6, res[10]+6);
-  casadi_copy(w30, 2, res[11]);
-  casadi_copy(w19, 2, res[12]);
-  w37 -= w47;
-  w56 -= w59;
-  w37 *= w56;
-  if (res[13]) res[13][0] = w37;
-  w46 -= w52;
-  w63 -= w65;
-  w46 *= w63;
-  if (res[13]) res[13][1] = w46;
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110, a111, a112;
+  a000=121.;
+  a001=39.;
+  a002=arg[0]? arg[0][0] : 0;
+  a001=casadi_fmax(a001,a002);
+  a000=casadi_fmin(a000,a001);
+  if (res[0]!=0) res[0][0]=a000;
+  a000=97.;
+  a001=31.;
+  a003=arg[0]? arg[0][1] : 0;
+  a004=3.;
+  a005=-9.8100000000000005e+00;
+  a006=1.;
+  a007=arg[5]? arg[5][0] : 0;
+  a008=cos(a007);
+  a008=(a006-a008);
+  a008=(a006-a008);
+  a008=(a005*a008);
+  a009=1.6000000000000001e+00;
+  a010=cos(a007);
+  a011=(a009*a010);
+  a012=arg[5]? arg[5][1] : 0;
+  a013=cos(a012);
+  a013=(a006-a013);
+  a013=(a006-a013);
+  a014=(a013*a010);
+  a015=sin(a012);
+  a016=sin(a007);
+  a017=(a015*a016);
+  a014=(a014-a017);
+  a014=(a009*a014);
+  a011=(a011+a014);
+  a014=9.9999999999999995e-07;
+  a017=(a009*a016);
+  a013=(a013*a016);
+  a015=(a015*a010);
+  a013=(a013+a015);
+  a013=(a009*a013);
+  a017=(a017+a013);
+  a013=casadi_sq(a017);
+  a015=cos(a007);
+  a015=(a006-a015);
+  a010=(a006-a015);
+  a016=sin(a012);
+  a010=(a010*a016);
+  a018=sin(a007);
+  a019=cos(a012);
+  a020=(a018*a019);
+  a010=(a010+a020);
+  a010=(a009*a010);
+  a020=casadi_sq(a010);
+  a013=(a013+a020);
+  a013=(a014+a013);
+  a020=casadi_sq(a011);
+  a015=(a006-a015);
+  a015=(a015*a019);
+  a018=(a018*a016);
+  a015=(a015-a018);
+  a015=(a009*a015);
+  a018=casadi_sq(a015);
+  a020=(a020+a018);
+  a020=(a014+a020);
+  a018=(a013*a020);
+  a016=(a017*a011);
+  a019=(a010*a015);
+  a016=(a016+a019);
+  a019=(a011*a017);
+  a021=(a015*a010);
+  a019=(a019+a021);
+  a021=(a016*a019);
+  a018=(a018-a021);
+  a013=(a013/a018);
+  a021=arg[2]? arg[2][1] : 0;
+  a022=5.;
+  a023=arg[1]? arg[1][1] : 0;
+  a024=sin(a007);
+  a025=(a009*a024);
+  a026=cos(a012);
+  a026=(a006-a026);
+  a027=(a006-a026);
+  a028=(a024*a027);
+  a029=cos(a007);
+  a029=(a006-a029);
+  a030=(a006-a029);
+  a031=sin(a012);
+  a032=(a030*a031);
+  a028=(a028+a032);
+  a032=(a009*a028);
+  a025=(a025+a032);
+  a023=(a023-a025);
+  a022=(a022*a023);
+  a021=(a021+a022);
+  a022=4.5454545454545455e-04;
+  a023=arg[4]? arg[4][1] : 0;
+  a032=9.9248853078805366e-01;
+  a033=arg[0]? arg[0][52] : 0;
+  a034=5.0000000000000000e-01;
+  a033=(a033<a034);
+  a035=sin(a007);
+  a036=(a009*a035);
+  a037=cos(a012);
+  a037=(a006-a037);
+  a037=(a006-a037);
+  a038=(a037*a035);
+  a039=sin(a012);
+  a040=cos(a007);
+  a041=(a039*a040);
+  a038=(a038+a041);
+  a038=(a009*a038);
+  a036=(a036+a038);
+  a038=casadi_sq(a036);
+  a041=cos(a007);
+  a041=(a006-a041);
+  a042=(a006-a041);
+  a043=sin(a012);
+  a042=(a042*a043);
+  a044=sin(a007);
+  a045=cos(a012);
+  a046=(a044*a045);
+  a042=(a042+a046);
+  a042=(a009*a042);
+  a046=casadi_sq(a042);
+  a038=(a038+a046);
+  a038=(a014+a038);
+  a046=(a009*a040);
+  a037=(a037*a040);
+  a039=(a039*a035);
+  a037=(a037-a039);
+  a037=(a009*a037);
+  a046=(a046+a037);
+  a037=casadi_sq(a046);
+  a041=(a006-a041);
+  a041=(a041*a045);
+  a044=(a044*a043);
+  a041=(a041-a044);
+  a041=(a009*a041);
+  a044=casadi_sq(a041);
+  a037=(a037+a044);
+  a014=(a014+a037);
+  a037=(a038*a014);
+  a044=(a036*a046);
+  a043=(a042*a041);
+  a044=(a044+a043);
+  a043=(a046*a036);
+  a045=(a041*a042);
+  a043=(a043+a045);
+  a045=(a044*a043);
+  a037=(a037-a045);
+  a038=(a038/a037);
+  a045=788.;
+  a039=cos(a012);
+  a039=(a006-a039);
+  a035=(a006-a039);
+  a040=cos(a007);
+  a040=(a006-a040);
+  a040=(a006-a040);
+  a047=(a005*a040);
+  a035=(a035*a047);
+  a048=sin(a012);
+  a049=sin(a007);
+  a050=(a005*a049);
+  a051=(a048*a050);
+  a035=(a035-a051);
+  a045=(a045*a035);
+  a051=-3.4978799999999999e-01;
+  a052=-2.0000000000000001e-01;
+  a053=(a052-a012);
+  a053=sin(a053);
+  a053=(a051*a053);
+  a054=1.3769049999999996e+00;
+  a055=6.9957599999999998e-01;
+  a056=(a052-a012);
+  a056=cos(a056);
+  a056=(a055*a056);
+  a056=(a054+a056);
+  a056=sqrt(a056);
+  a053=(a053/a056);
+  a056=5.0265482457436689e-03;
+  a057=arg[7]? arg[7][1] : 0;
+  a058=(a056*a057);
+  a059=3.4361169648638367e-03;
+  a060=arg[8]? arg[8][1] : 0;
+  a061=(a059*a060);
+  a058=(a058-a061);
+  a053=(a053*a058);
+  a053=(a045-a053);
+  a041=(a041*a053);
+  a058=-3.7863199999999997e-01;
+  a061=2.0499999999999998e+00;
+  a062=(a061-a007);
+  a062=sin(a062);
+  a062=(a058*a062);
+  a063=1.1554249999999997e+00;
+  a064=7.5726399999999994e-01;
+  a065=(a061-a007);
+  a065=cos(a065);
+  a065=(a064*a065);
+  a065=(a063+a065);
+  a065=sqrt(a065);
+  a062=(a062/a065);
+  a065=arg[7]? arg[7][0] : 0;
+  a066=(a056*a065);
+  a067=arg[8]? arg[8][0] : 0;
+  a068=(a059*a067);
+  a066=(a066-a068);
+  a062=(a062*a066);
+  a066=-3.9240000000000002e+01;
+  a066=(a066*a049);
+  a049=-6.2784000000000003e+02;
+  a049=(a049*a040);
+  a066=(a066-a049);
+  a049=sin(a012);
+  a049=(a009*a049);
+  a040=510.;
+  a039=(a006-a039);
+  a039=(a039*a050);
+  a048=(a048*a047);
+  a039=(a039+a048);
+  a039=(a040*a039);
+  a049=(a049*a039);
+  a039=cos(a012);
+  a039=(a006-a039);
+  a039=(a006-a039);
+  a039=(a009*a039);
+  a040=(a040*a035);
+  a039=(a039*a040);
+  a049=(a049+a039);
+  a049=(a049+a045);
+  a066=(a066-a049);
+  a062=(a062+a066);
+  a046=(a046*a062);
+  a041=(a041-a046);
+  a038=(a038*a041);
+  a043=(a043/a037);
+  a036=(a036*a062);
+  a042=(a042*a053);
+  a036=(a036-a042);
+  a043=(a043*a036);
+  a038=(a038+a043);
+  a043=(a033?a038:0);
+  a042=(!a033);
+  a053=arg[0]? arg[0][51] : 0;
+  a053=(a042?a053:0);
+  a043=(a043+a053);
+  a043=(a032*a043);
+  a053=7.5114692119463422e-03;
+  a038=(a053*a038);
+  a043=(a043+a038);
+  a038=(a023-a043);
+  a022=(a022*a038);
+  a021=(a021+a022);
+  a013=(a013*a021);
+  a019=(a019/a018);
+  a022=arg[2]? arg[2][0] : 0;
+  a038=10.;
+  a062=arg[1]? arg[1][0] : 0;
+  a029=(a006-a029);
+  a046=(a009*a029);
+  a027=(a029*a027);
+  a066=(a024*a031);
+  a027=(a027-a066);
+  a066=(a009*a027);
+  a046=(a046+a066);
+  a062=(a062-a046);
+  a038=(a038*a062);
+  a022=(a022+a038);
+  a038=1.0000000000000001e-05;
+  a062=arg[4]? arg[4][0] : 0;
+  a014=(a014/a037);
+  a014=(a014*a036);
+  a044=(a044/a037);
+  a044=(a044*a041);
+  a014=(a014+a044);
+  a044=(a033?a014:0);
+  a041=arg[0]? arg[0][50] : 0;
+  a042=(a042?a041:0);
+  a044=(a044+a042);
+  a032=(a032*a044);
+  a053=(a053*a014);
+  a032=(a032+a053);
+  a053=(a062-a032);
+  a038=(a038*a053);
+  a022=(a022+a038);
+  a019=(a019*a022);
+  a013=(a013+a019);
+  a019=(a011*a013);
+  a020=(a020/a018);
+  a020=(a020*a022);
+  a016=(a016/a018);
+  a016=(a016*a021);
+  a020=(a020+a016);
+  a016=(a017*a020);
+  a019=(a019-a016);
+  a016=arg[6]? arg[6][0] : 0;
+  a018=(a019-a016);
+  a038=(a008*a018);
+  a038=(a004*a038);
+  a038=(a003-a038);
+  a001=casadi_fmax(a001,a038);
+  a000=casadi_fmin(a000,a001);
+  if (res[0]!=0) res[0][1]=a000;
+  a000=7.;
+  a001=arg[0]? arg[0][2] : 0;
+  a038=sin(a007);
+  a005=(a005*a038);
+  a038=(a005*a018);
+  a038=(a004*a038);
+  a038=(a001+a038);
+  a038=casadi_fmax(a006,a038);
+  a000=casadi_fmin(a000,a038);
+  if (res[0]!=0) res[0][2]=a000;
+  a000=-1.;
+  a038=arg[0]? arg[0][3] : 0;
+  a053=casadi_fmax(a000,a038);
+  a053=casadi_fmin(a006,a053);
+  if (res[0]!=0) res[0][3]=a053;
+  a053=7.7800000000000011e+01;
+  a014=2.4600000000000001e+01;
+  a044=arg[0]? arg[0][4] : 0;
+  a042=5.9164511294077585e-02;
+  a041=arg[0]? arg[0][44] : 0;
+  a041=(a042*a041);
+  a037=9.4083548870592237e-01;
+  a036=(a033?a019:0);
+  a066=(!a033);
+  a049=arg[0]? arg[0][42] : 0;
+  a049=(a066?a049:0);
+  a036=(a036+a049);
+  a036=(a019-a036);
+  a036=(a037*a036);
+  a049=3.0000000000000001e-03;
+  a036=(a036/a049);
+  a041=(a041+a036);
+  a036=(a041*a018);
+  a036=(a004*a036);
+  a036=(a044+a036);
+  a014=casadi_fmax(a014,a036);
+  a053=casadi_fmin(a053,a014);
+  if (res[0]!=0) res[0][4]=a053;
+  a053=1.3000000000000000e+00;
+  a014=-9.0000000000000013e-01;
+  a036=arg[0]? arg[0][5] : 0;
+  a045=(a041*a018);
+  a045=(a004*a045);
+  a045=(a036+a045);
+  a014=casadi_fmax(a014,a045);
+  a053=casadi_fmin(a053,a014);
+  if (res[0]!=0) res[0][5]=a053;
+  a053=arg[0]? arg[0][6] : 0;
+  a053=casadi_fmax(a000,a053);
+  a053=casadi_fmin(a006,a053);
+  if (res[0]!=0) res[0][6]=a053;
+  a053=5.8000000000000007e+00;
+  a014=6.0000000000000009e-01;
+  a045=arg[0]? arg[0][7] : 0;
+  a014=casadi_fmax(a014,a045);
+  a053=casadi_fmin(a053,a014);
+  if (res[0]!=0) res[0][7]=a053;
+  a053=arg[0]? arg[0][8] : 0;
+  a014=casadi_fmax(a000,a053);
+  a014=casadi_fmin(a006,a014);
+  if (res[0]!=0) res[0][8]=a014;
+  a014=arg[0]? arg[0][9] : 0;
+  a045=casadi_fmax(a000,a014);
+  a045=casadi_fmin(a006,a045);
+  if (res[0]!=0) res[0][9]=a045;
+  a045=1.8999999999999999e+00;
+  a039=-7.0000000000000007e-01;
+  a040=arg[0]? arg[0][10] : 0;
+  a039=casadi_fmax(a039,a040);
+  a045=casadi_fmin(a045,a039);
+  if (res[0]!=0) res[0][10]=a045;
+  a045=2.6650000000000002e+01;
+  a039=7.5500000000000007e+00;
+  a040=arg[0]? arg[0][11] : 0;
+  a040=casadi_fmax(a039,a040);
+  a040=casadi_fmin(a045,a040);
+  if (res[0]!=0) res[0][11]=a040;
+  a040=arg[0]? arg[0][12] : 0;
+  a035=(a041*a018);
+  a035=(a004*a035);
+  a035=(a040+a035);
+  a039=casadi_fmax(a039,a035);
+  a045=casadi_fmin(a045,a039);
+  if (res[0]!=0) res[0][12]=a045;
+  a045=766.;
+  a039=254.;
+  a035=arg[0]? arg[0][13] : 0;
+  a048=sin(a012);
+  a048=(a009*a048);
+  a047=(a048*a041);
+  a050=cos(a012);
+  a050=(a009*a050);
+  a068=arg[6]? arg[6][1] : 0;
+  a050=(a050*a068);
+  a050=(a050*a019);
+  a047=(a047+a050);
+  a050=cos(a012);
+  a050=(a006-a050);
+  a050=(a006-a050);
+  a050=(a009*a050);
+  a069=(a050*a019);
+  a070=(a016+a068);
+  a071=(a069*a070);
+  a071=(a047-a071);
+  a072=cos(a012);
+  a072=(a006-a072);
+  a073=(a006-a072);
+  a073=(a073*a005);
+  a074=sin(a012);
+  a075=(a074*a008);
+  a073=(a073+a075);
+  a071=(a071-a073);
+  a048=(a048*a019);
+  a075=(a009*a074);
+  a075=(a075*a016);
+  a076=(a048-a075);
+  a077=(a071*a076);
+  a078=(a048*a070);
+  a050=(a050*a041);
+  a079=sin(a012);
+  a079=(a009*a079);
+  a079=(a079*a068);
+  a079=(a079*a019);
+  a050=(a050-a079);
+  a078=(a078+a050);
+  a072=(a006-a072);
+  a079=(a072*a008);
+  a074=(a074*a005);
+  a079=(a079-a074);
+  a078=(a078-a079);
+  a072=(a009*a072);
+  a072=(a072*a016);
+  a074=(a069-a072);
+  a080=(a078*a074);
+  a077=(a077+a080);
+  a077=(a004*a077);
+  a077=(a035+a077);
+  a039=casadi_fmax(a039,a077);
+  a045=casadi_fmin(a045,a039);
+  if (res[0]!=0) res[0][13]=a045;
+  a045=1183.;
+  a039=393.;
+  a077=arg[0]? arg[0][14] : 0;
+  a080=arg[0]? arg[0][45] : 0;
+  a080=(a042*a080);
+  a013=(a015*a013);
+  a020=(a010*a020);
+  a013=(a013-a020);
+  a020=(a033?a013:0);
+  a081=arg[0]? arg[0][43] : 0;
+  a066=(a066?a081:0);
+  a020=(a020+a066);
+  a020=(a013-a020);
+  a020=(a037*a020);
+  a020=(a020/a049);
+  a080=(a080+a020);
+  a020=(a041+a080);
+  a066=(a020*a074);
+  a081=(a019+a013);
+  a082=(a081*a070);
+  a083=(a082*a076);
+  a066=(a066-a083);
+  a083=(a048*a070);
+  a083=(a083+a050);
+  a083=(a083-a079);
+  a084=(a081-a070);
+  a085=(a083*a084);
+  a066=(a066+a085);
+  a066=(a004*a066);
+  a066=(a077+a066);
+  a039=casadi_fmax(a039,a066);
+  a045=casadi_fmin(a045,a039);
+  if (res[0]!=0) res[0][14]=a045;
+  a045=arg[0]? arg[0][15] : 0;
+  a039=(a069*a070);
+  a039=(a039-a047);
+  a039=(a039+a073);
+  a066=(a039*a084);
+  a085=(a020*a076);
+  a086=(a081*a070);
+  a087=(a086*a074);
+  a085=(a085+a087);
+  a066=(a066-a085);
+  a066=(a004*a066);
+  a066=(a045+a066);
+  a066=casadi_fmax(a000,a066);
+  a066=casadi_fmin(a006,a066);
+  if (res[0]!=0) res[0][15]=a066;
+  a066=arg[0]? arg[0][16] : 0;
+  a085=casadi_fmax(a000,a066);
+  a085=casadi_fmin(a006,a085);
+  if (res[0]!=0) res[0][16]=a085;
+  a085=1.8273058823529411e+03;
+  a087=6.0776862745098038e+02;
+  a088=arg[0]? arg[0][17] : 0;
+  a089=(a020*a084);
+  a089=(a004*a089);
+  a089=(a088+a089);
+  a087=casadi_fmax(a087,a089);
+  a085=casadi_fmin(a085,a087);
+  if (res[0]!=0) res[0][17]=a085;
+  a085=arg[0]? arg[0][18] : 0;
+  a087=(a020*a084);
+  a087=(a004*a087);
+  a087=(a085+a087);
+  a087=casadi_fmax(a000,a087);
+  a087=casadi_fmin(a006,a087);
+  if (res[0]!=0) res[0][18]=a087;
+  a087=arg[0]? arg[0][19] : 0;
+  a087=casadi_fmax(a000,a087);
+  a087=casadi_fmin(a006,a087);
+  if (res[0]!=0) res[0][19]=a087;
+  a087=arg[0]? arg[0][20] : 0;
+  a087=casadi_fmax(a000,a087);
+  a087=casadi_fmin(a006,a087);
+  if (res[0]!=0) res[0][20]=a087;
+  a087=arg[0]? arg[0][21] : 0;
+  a089=casadi_fmax(a000,a087);
+  a089=casadi_fmin(a006,a089);
+  if (res[0]!=0) res[0][21]=a089;
+  a089=arg[0]? arg[0][22] : 0;
+  a090=casadi_fmax(a000,a089);
+  a090=casadi_fmin(a006,a090);
+  if (res[0]!=0) res[0][22]=a090;
+  a090=1.2099999999999998e+01;
+  a091=2.7000000000000002e+00;
+  a092=arg[0]? arg[0][23] : 0;
+  a091=casadi_fmax(a091,a092);
+  a090=casadi_fmin(a090,a091);
+  if (res[0]!=0) res[0][23]=a090;
+  a090=5.4194117647058832e+01;
+  a091=1.6731372549019611e+01;
+  a092=arg[0]? arg[0][24] : 0;
+  a092=casadi_fmax(a091,a092);
+  a092=casadi_fmin(a090,a092);
+  if (res[0]!=0) res[0][24]=a092;
+  a092=arg[0]? arg[0][25] : 0;
+  a093=(a020*a084);
+  a004=(a004*a093);
+  a004=(a092+a004);
+  a091=casadi_fmax(a091,a004);
+  a090=casadi_fmin(a090,a091);
+  if (res[0]!=0) res[0][25]=a090;
+  a090=arg[0]? arg[0][26] : 0;
+  a091=3000.;
+  a004=(a061-a007);
+  a004=sin(a004);
+  a058=(a058*a004);
+  a004=(a061-a007);
+  a004=cos(a004);
+  a004=(a064*a004);
+  a004=(a063+a004);
+  a004=sqrt(a004);
+  a058=(a058/a004);
+  a004=(a058*a019);
+  a093=1.0000000000000000e-03;
+  a094=(a004/a093);
+  a094=(-a094);
+  a094=tanh(a094);
+  a095=(a058*a016);
+  a096=(a095-a004);
+  a097=(a094*a096);
+  a097=(a091*a097);
+  a097=(a090+a097);
+  a098=0.;
+  a097=casadi_fmax(a097,a098);
+  a099=9.5504416669129714e+03;
+  a097=casadi_fmin(a097,a099);
+  if (res[0]!=0) res[0][26]=a097;
+  a097=arg[0]? arg[0][27] : 0;
+  a096=(a004*a096);
+  a096=(a091*a096);
+  a096=(a097-a096);
+  a096=casadi_fmax(a096,a098);
+  a100=9.5504416669129714e+04;
+  a096=casadi_fmin(a096,a100);
+  if (res[0]!=0) res[0][27]=a096;
+  a096=arg[0]? arg[0][28] : 0;
+  a101=6.2500000000000001e-10;
+  a102=casadi_fmax(a096,a101);
+  a103=1.8750000000000002e-09;
+  a102=casadi_fmin(a102,a103);
+  if (res[0]!=0) res[0][28]=a102;
+  a102=arg[0]? arg[0][29] : 0;
+  a104=2.5132741228718345e-03;
+  a105=casadi_fmax(a102,a104);
+  a106=7.5398223686155034e-03;
+  a105=casadi_fmin(a105,a106);
+  if (res[0]!=0) res[0][29]=a105;
+  a105=arg[0]? arg[0][30] : 0;
+  a107=1.7180584824319184e-03;
+  a108=casadi_fmax(a105,a107);
+  a109=5.1541754472957547e-03;
+  a108=casadi_fmin(a108,a109);
+  if (res[0]!=0) res[0][30]=a108;
+  a108=arg[0]? arg[0][31] : 0;
+  a110=5.0000000000000002e-14;
+  a111=casadi_fmax(a108,a110);
+  a112=1.5000000000000002e-13;
+  a111=casadi_fmin(a111,a112);
+  if (res[0]!=0) res[0][31]=a111;
+  a094=(a094*a090);
+  a097=(a004*a097);
+  a094=(a094-a097);
+  a097=(a005*a001);
+  a090=(a008*a003);
+  a097=(a097-a090);
+  a044=(a041*a044);
+  a097=(a097+a044);
+  a036=(a041*a036);
+  a097=(a097+a036);
+  a040=(a041*a040);
+  a097=(a097+a040);
+  a040=20000.;
+  a018=(a040*a018);
+  a097=(a097+a018);
+  a018=sin(a012);
+  a036=(a009*a018);
+  a071=(a071*a035);
+  a082=(a082*a077);
+  a071=(a071-a082);
+  a082=(a020*a045);
+  a071=(a071-a082);
+  a076=(a040*a076);
+  a071=(a071+a076);
+  a027=(a027*a062);
+  a028=(a028*a023);
+  a027=(a027+a028);
+  a071=(a071+a027);
+  a036=(a036*a071);
+  a027=cos(a012);
+  a027=(a006-a027);
+  a028=(a006-a027);
+  a076=(a009*a028);
+  a078=(a078*a035);
+  a035=(a020*a077);
+  a078=(a078+a035);
+  a086=(a086*a045);
+  a078=(a078-a086);
+  a074=(a040*a074);
+  a078=(a078+a074);
+  a026=(a006-a026);
+  a030=(a030*a026);
+  a074=(a024*a031);
+  a030=(a030-a074);
+  a030=(a030*a023);
+  a029=(a029*a031);
+  a024=(a024*a026);
+  a029=(a029+a024);
+  a029=(a029*a062);
+  a030=(a030-a029);
+  a078=(a078+a030);
+  a076=(a076*a078);
+  a036=(a036+a076);
+  a083=(a083*a077);
+  a039=(a039*a045);
+  a083=(a083+a039);
+  a088=(a020*a088);
+  a083=(a083+a088);
+  a085=(a020*a085);
+  a083=(a083+a085);
+  a092=(a020*a092);
+  a083=(a083+a092);
+  a040=(a040*a084);
+  a083=(a083+a040);
+  a009=(a009*a030);
+  a083=(a083+a009);
+  a036=(a036+a083);
+  a097=(a097+a036);
+  a058=(a097/a058);
+  a094=(a094-a058);
+  if (res[0]!=0) res[0][32]=a094;
+  a036=arg[0]? arg[0][33] : 0;
+  a036=(a042*a036);
+  a009=(a034<a033);
+  a030=(a009?a094:0);
+  a009=(!a009);
+  a040=arg[0]? arg[0][32] : 0;
+  a009=(a009?a040:0);
+  a030=(a030+a009);
+  a030=(a094-a030);
+  a030=(a037*a030);
+  a030=(a030/a049);
+  a036=(a036+a030);
+  if (res[0]!=0) res[0][33]=a036;
+  a030=arg[0]? arg[0][34] : 0;
+  a009=(a052-a012);
+  a009=sin(a009);
+  a051=(a051*a009);
+  a009=(a052-a012);
+  a009=cos(a009);
+  a009=(a055*a009);
+  a009=(a054+a009);
+  a009=sqrt(a009);
+  a051=(a051/a009);
+  a009=(a051*a013);
+  a093=(a009/a093);
+  a093=(-a093);
+  a093=tanh(a093);
+  a040=(a051*a068);
+  a084=(a040-a009);
+  a092=(a093*a084);
+  a092=(a091*a092);
+  a092=(a030+a092);
+  a092=casadi_fmax(a092,a098);
+  a092=casadi_fmin(a092,a099);
+  if (res[0]!=0) res[0][34]=a092;
+  a092=arg[0]? arg[0][35] : 0;
+  a084=(a009*a084);
+  a091=(a091*a084);
+  a091=(a092-a091);
+  a091=casadi_fmax(a091,a098);
+  a091=casadi_fmin(a091,a100);
+  if (res[0]!=0) res[0][35]=a091;
+  a091=arg[0]? arg[0][36] : 0;
+  a101=casadi_fmax(a091,a101);
+  a101=casadi_fmin(a101,a103);
+  if (res[0]!=0) res[0][36]=a101;
+  a101=arg[0]? arg[0][37] : 0;
+  a104=casadi_fmax(a101,a104);
+  a104=casadi_fmin(a104,a106);
+  if (res[0]!=0) res[0][37]=a104;
+  a104=arg[0]? arg[0][38] : 0;
+  a107=casadi_fmax(a104,a107);
+  a107=casadi_fmin(a107,a109);
+  if (res[0]!=0) res[0][38]=a107;
+  a107=arg[0]? arg[0][39] : 0;
+  a110=casadi_fmax(a107,a110);
+  a110=casadi_fmin(a110,a112);
+  if (res[0]!=0) res[0][39]=a110;
+  a093=(a093*a030);
+  a092=(a009*a092);
+  a093=(a093-a092);
+  a051=(a083/a051);
+  a093=(a093-a051);
+  if (res[0]!=0) res[0][40]=a093;
+  a092=arg[0]? arg[0][41] : 0;
+  a042=(a042*a092);
+  a034=(a034<a033);
+  a033=(a034?a093:0);
+  a034=(!a034);
+  a092=arg[0]? arg[0][40] : 0;
+  a034=(a034?a092:0);
+  a033=(a033+a034);
+  a033=(a093-a033);
+  a037=(a037*a033);
+  a037=(a037/a049);
+  a042=(a042+a037);
+  if (res[0]!=0) res[0][41]=a042;
+  if (res[0]!=0) res[0][42]=a019;
+  if (res[0]!=0) res[0][43]=a013;
+  if (res[0]!=0) res[0][44]=a041;
+  if (res[0]!=0) res[0][45]=a080;
+  if (res[0]!=0) res[0][46]=a007;
+  if (res[0]!=0) res[0][47]=a012;
+  if (res[0]!=0) res[0][48]=a016;
+  if (res[0]!=0) res[0][49]=a068;
+  if (res[0]!=0) res[0][50]=a032;
+  if (res[0]!=0) res[0][51]=a043;
+  if (res[0]!=0) res[0][52]=a006;
+  a036=(a036*a096);
+  a096=5.9683103659460757e-01;
+  a061=(a061-a007);
+  a061=cos(a061);
+  a064=(a064*a061);
+  a063=(a063+a064);
+  a063=sqrt(a063);
+  a064=8.0000000000000004e-01;
+  a063=(a063-a064);
+  a096=(a096+a063);
+  a064=(a095/a096);
+  a064=(a064*a102);
+  a036=(a036-a064);
+  a064=1.4630785449612542e+00;
+  a064=(a064-a063);
+  a102=(a095/a064);
+  a102=(a102*a105);
+  a036=(a036-a102);
+  a102=3.5578362175947277e-05;
+  a105=(a065-a067);
+  a102=(a102*a105);
+  a105=(a056*a063);
+  a105=(a049+a105);
+  a061=5.8999999999999997e-01;
+  a063=(a061-a063);
+  a063=(a059*a063);
+  a049=(a049+a063);
+  a105=(a105*a049);
+  a102=(a102/a105);
+  a102=(a102*a108);
+  a036=(a036+a102);
+  a102=1.0000000000000000e-02;
+  a108=(a095-a004);
+  a108=(a102*a108);
+  a036=(a036+a108);
+  a108=5.0000000000000003e-10;
+  a105=(a056*a065);
+  a049=(a059*a067);
+  a105=(a105-a049);
+  a049=(a094-a105);
+  a049=(a108*a049);
+  a036=(a036+a049);
+  a049=(a098<=a036);
+  a063=8.8999999999999995e-07;
+  a007=19000000.;
+  a080=(a007-a065);
+  a037=10000.;
+  a080=casadi_fmax(a080,a037);
+  a080=sqrt(a080);
+  a080=(a063*a080);
+  a080=(a080/a096);
+  a033=1000000.;
+  a034=(a067-a033);
+  a034=casadi_fmax(a034,a037);
+  a034=sqrt(a034);
+  a034=(a063*a034);
+  a034=(a034/a064);
+  a080=(a080+a034);
+  a080=(a049?a080:0);
+  a049=(!a049);
+  a067=(a007-a067);
+  a067=casadi_fmax(a067,a037);
+  a067=sqrt(a067);
+  a067=(a063*a067);
+  a067=(a067/a064);
+  a065=(a065-a033);
+  a065=casadi_fmax(a065,a037);
+  a065=sqrt(a065);
+  a065=(a063*a065);
+  a065=(a065/a096);
+  a067=(a067+a065);
+  a049=(a049?a067:0);
+  a080=(a080+a049);
+  a036=(a036/a080);
+  a036=casadi_fmax(a036,a000);
+  a036=casadi_fmin(a036,a006);
+  if (res[1]!=0) res[1][0]=a036;
+  a042=(a042*a091);
+  a091=7.9577471545947676e-01;
+  a052=(a052-a012);
+  a052=cos(a052);
+  a055=(a055*a052);
+  a054=(a054+a055);
+  a054=sqrt(a054);
+  a055=8.4999999999999998e-01;
+  a054=(a054-a055);
+  a091=(a091+a054);
+  a055=(a040/a091);
+  a055=(a055*a101);
+  a042=(a042-a055);
+  a055=1.7541047266150058e+00;
+  a055=(a055-a054);
+  a101=(a040/a055);
+  a101=(a101*a104);
+  a042=(a042-a101);
+  a101=4.4041027386554783e-05;
+  a104=(a057-a060);
+  a101=(a101*a104);
+  a104=4.0000000000000001e-03;
+  a052=(a056*a054);
+  a052=(a104+a052);
+  a061=(a061-a054);
+  a061=(a059*a061);
+  a104=(a104+a061);
+  a052=(a052*a104);
+  a101=(a101/a052);
+  a101=(a101*a107);
+  a042=(a042+a101);
+  a101=(a040-a009);
+  a102=(a102*a101);
+  a042=(a042+a102);
+  a056=(a056*a057);
+  a059=(a059*a060);
+  a056=(a056-a059);
+  a059=(a093-a056);
+  a108=(a108*a059);
+  a042=(a042+a108);
+  a108=(a098<=a042);
+  a059=(a007-a057);
+  a059=casadi_fmax(a059,a037);
+  a059=sqrt(a059);
+  a059=(a063*a059);
+  a059=(a059/a091);
+  a102=(a060-a033);
+  a102=casadi_fmax(a102,a037);
+  a102=sqrt(a102);
+  a102=(a063*a102);
+  a102=(a102/a055);
+  a059=(a059+a102);
+  a059=(a108?a059:0);
+  a108=(!a108);
+  a007=(a007-a060);
+  a007=casadi_fmax(a007,a037);
+  a007=sqrt(a007);
+  a007=(a063*a007);
+  a007=(a007/a055);
+  a057=(a057-a033);
+  a057=casadi_fmax(a057,a037);
+  a057=sqrt(a057);
+  a063=(a063*a057);
+  a063=(a063/a091);
+  a007=(a007+a063);
+  a108=(a108?a007:0);
+  a059=(a059+a108);
+  a042=(a042/a059);
+  a042=casadi_fmax(a042,a000);
+  a042=casadi_fmin(a042,a006);
+  if (res[1]!=0) res[1][1]=a042;
+  if (res[2]!=0) res[2][0]=a097;
+  if (res[2]!=0) res[2][1]=a083;
+  if (res[3]!=0) res[3][0]=a019;
+  if (res[3]!=0) res[3][1]=a013;
+  if (res[4]!=0) res[4][0]=a022;
+  if (res[4]!=0) res[4][1]=a021;
+  if (res[5]!=0) res[5][0]=a032;
+  if (res[5]!=0) res[5][1]=a043;
+  a058=(-a058);
+  if (res[6]!=0) res[6][0]=a058;
+  a051=(-a051);
+  if (res[6]!=0) res[6][1]=a051;
+  if (res[7]!=0) res[7][0]=a094;
+  if (res[7]!=0) res[7][1]=a093;
+  a017=(a017*a016);
+  a010=(a010*a068);
+  a017=(a017+a010);
+  a022=(a022+a017);
+  a062=(a062-a032);
+  a022=(a022*a062);
+  a011=(a011*a016);
+  a015=(a015*a068);
+  a011=(a011+a015);
+  a021=(a021-a011);
+  a023=(a023-a043);
+  a021=(a021*a023);
+  a022=(a022+a021);
+  if (res[8]!=0) res[8][0]=a022;
+  if (res[9]!=0) res[9][0]=a098;
+  if (res[9]!=0) res[9][1]=a098;
+  if (res[9]!=0) res[9][2]=a098;
+  if (res[9]!=0) res[9][3]=a098;
+  if (res[9]!=0) res[9][4]=a098;
+  a022=(a019-a016);
+  if (res[9]!=0) res[9][5]=a022;
+  a075=(a048-a075);
+  if (res[9]!=0) res[9][6]=a075;
+  a072=(a069-a072);
+  if (res[9]!=0) res[9][7]=a072;
+  if (res[9]!=0) res[9][8]=a098;
+  if (res[9]!=0) res[9][9]=a098;
+  if (res[9]!=0) res[9][10]=a098;
+  a072=(a081-a070);
+  if (res[9]!=0) res[9][11]=a072;
+  a006=(a006-a027);
+  a027=(a006*a071);
+  a072=(a018*a078);
+  a027=(a027-a072);
+  a072=(a005*a002);
+  a075=(a019*a016);
+  a075=(a075*a003);
+  a072=(a072+a075);
+  a075=(a041*a001);
+  a072=(a072+a075);
+  a027=(a027-a072);
+  if (res[10]!=0) res[10][0]=a027;
+  a003=(a041*a003);
+  a002=(a008*a002);
+  a003=(a003-a002);
+  a002=(a019*a016);
+  a002=(a002*a001);
+  a003=(a003-a002);
+  a002=(a018*a071);
+  a001=(a028*a078);
+  a002=(a002+a001);
+  a003=(a003+a002);
+  if (res[10]!=0) res[10][1]=a003;
+  if (res[10]!=0) res[10][2]=a098;
+  a008=(a008*a038);
+  a003=(a041*a053);
+  a008=(a008-a003);
+  a003=(a019*a016);
+  a003=(a003*a014);
+  a008=(a008+a003);
+  a048=(a048*a070);
+  a048=(a048+a050);
+  a079=(a079-a048);
+  a079=(a079*a066);
+  a048=(a020*a087);
+  a079=(a079-a048);
+  a048=(a081*a070);
+  a048=(a048*a089);
+  a079=(a079+a048);
+  a006=(a006*a079);
+  a069=(a069*a070);
+  a047=(a047-a069);
+  a047=(a047-a073);
+  a047=(a047*a066);
+  a081=(a081*a070);
+  a081=(a081*a087);
+  a047=(a047-a081);
+  a020=(a020*a089);
+  a047=(a047-a020);
+  a020=(a018*a047);
+  a006=(a006-a020);
+  a008=(a008+a006);
+  if (res[10]!=0) res[10][3]=a008;
+  a018=(a018*a079);
+  a028=(a028*a047);
+  a018=(a018+a028);
+  a005=(a005*a038);
+  a019=(a019*a016);
+  a019=(a019*a053);
+  a005=(a005+a019);
+  a041=(a041*a014);
+  a005=(a005+a041);
+  a018=(a018-a005);
+  if (res[10]!=0) res[10][4]=a018;
+  if (res[10]!=0) res[10][5]=a097;
+  if (res[10]!=0) res[10][6]=a071;
+  if (res[10]!=0) res[10][7]=a078;
+  if (res[10]!=0) res[10][8]=a098;
+  if (res[10]!=0) res[10][9]=a079;
+  if (res[10]!=0) res[10][10]=a047;
+  if (res[10]!=0) res[10][11]=a083;
+  if (res[11]!=0) res[11][0]=a046;
+  if (res[11]!=0) res[11][1]=a025;
+  a017=(-a017);
+  if (res[12]!=0) res[12][0]=a017;
+  if (res[12]!=0) res[12][1]=a011;
+  a095=(a095-a004);
+  a094=(a094-a105);
+  a095=(a095*a094);
+  if (res[13]!=0) res[13][0]=a095;
+  a040=(a040-a009);
+  a093=(a093-a056);
+  a040=(a040*a093);
+  if (res[13]!=0) res[13][1]=a040;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f15(arg, res, iw, w, mem);
+  return casadi_f10(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_controller_step_checkout(void) {
@@ -3721,7 +2818,7 @@ CASADI_SYMBOL_EXPORT const char* hydraulic_2dof_controller_step_name_out(casadi_
 CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_controller_step_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s11;
+    case 0: return casadi_s7;
     case 1: return casadi_s0;
     case 2: return casadi_s0;
     case 3: return casadi_s0;
@@ -3738,7 +2835,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_controller_step_sparsity_i
 CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_controller_step_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s11;
+    case 0: return casadi_s7;
     case 1: return casadi_s0;
     case 2: return casadi_s0;
     case 3: return casadi_s0;
@@ -3746,7 +2843,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_controller_step_sparsity_o
     case 5: return casadi_s0;
     case 6: return casadi_s0;
     case 7: return casadi_s0;
-    case 8: return casadi_s12;
+    case 8: return casadi_s8;
     case 9: return casadi_s6;
     case 10: return casadi_s6;
     case 11: return casadi_s0;
@@ -3758,150 +2855,187 @@ CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_controller_step_sparsity_o
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 21;
-  if (sz_res) *sz_res = 20;
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 14;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 594;
+  if (sz_w) *sz_w = 0;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 21*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 20*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 14*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 594*sizeof(casadi_real);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
 /* hydraulic_2dof_contact_force_estimate:(q[2],pa[2],pb[2])->(f[2]) */
-static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+1, *rr, *w00=w+12, *w01=w+14, *w02=w+16, *w03=w+26, w04, w05;
-  casadi_real w06, w07, w08, *w09=w+30, *w10=w+32, w11, *w12=w+34, *w13=w+40, *w14=w+43, *w15=w+46, *w17=w+124, *w18=w+130;
-  casadi_real *w19=w+136, *w20=w+140, *w21=w+144;
-  const casadi_real **arg1=arg+3, *cs, *ct, *ss, *wr16;
-  casadi_clear(w00, 2);
-  casadi_copy(arg[0], 2, w01);
-  arg1[0]=w01;
-  res1[0]=w02;
-  if (casadi_f16(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w03, cs=w02+0; cs!=w02+10; cs+=5) for (ct=cs+0; ct!=cs+2; ct+=1) *rr++ = *ct;
-  w04 = -3.7863199999999997e-01;
-  w05 = 2.0499999999999998e+00;
-  for (rr=(&w06), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
-  w05 -= w06;
-  w05 = sin( w05 );
-  w04 *= w05;
-  w05 = 1.1554249999999997e+00;
-  w07 = 7.5726399999999994e-01;
-  w08 = 2.0499999999999998e+00;
-  w08 -= w06;
-  w08 = cos( w08 );
-  w07 *= w08;
-  w05 += w07;
-  w05 = sqrt( w05 );
-  w04 /= w05;
-  w05 = 5.0265482457436689e-03;
-  casadi_copy(arg[1], 2, w09);
-  for (rr=(&w07), cs=w09+0; cs!=w09+1; cs+=1) *rr++ = *cs;
-  w05 *= w07;
-  w07 = 3.4361169648638367e-03;
-  casadi_copy(arg[2], 2, w10);
-  for (rr=(&w08), cs=w10+0; cs!=w10+1; cs+=1) *rr++ = *cs;
-  w07 *= w08;
-  w05 -= w07;
-  w04 *= w05;
-  w04 = (- w04 );
-  w05 = -3.4978799999999999e-01;
-  w07 = -2.0000000000000001e-01;
-  for (rr=(&w08), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
-  w07 -= w08;
-  w07 = sin( w07 );
-  w05 *= w07;
-  w07 = 1.3769049999999996e+00;
-  w06 = 6.9957599999999998e-01;
-  w11 = -2.0000000000000001e-01;
-  w11 -= w08;
-  w11 = cos( w11 );
-  w06 *= w11;
-  w07 += w06;
-  w07 = sqrt( w07 );
-  w05 /= w07;
-  w07 = 5.0265482457436689e-03;
-  for (rr=(&w06), cs=w09+1; cs!=w09+2; cs+=1) *rr++ = *cs;
-  w07 *= w06;
-  w06 = 3.4361169648638367e-03;
-  for (rr=(&w11), cs=w10+1; cs!=w10+2; cs+=1) *rr++ = *cs;
-  w06 *= w11;
-  w07 -= w06;
-  w05 *= w07;
-  w05 = (- w05 );
-  rr=w10;
-  *rr++ = w04;
-  *rr++ = w05;
-  casadi_clear(w12, 6);
-  casadi_copy(casadi_c0, 3, w13);
-  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w13;
-  arg1[1]=(&w04);
-  res1[0]=w14;
-  if (casadi_f19(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w14;
-  res1[0]=w15;
-  if (casadi_f20(arg1, res1, iw, w, 0)) return 1;
-  wr16 = casadi_c1;
-  casadi_mtimes_dense(w15, 6, 13, wr16, 1, w12, 0);
-  casadi_clear(w17, 6);
-  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w14;
-  arg1[1]=(&w04);
-  res1[0]=w13;
-  if (casadi_f21(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w13;
-  res1[0]=w15;
-  if (casadi_f20(arg1, res1, iw, w, 0)) return 1;
-  wr16 = casadi_c2;
-  casadi_mtimes_dense(w15, 6, 13, wr16, 1, w17, 0);
-  for (rr=(&w04), cs=w01+1; cs!=w01+2; cs+=1) *rr++ = *cs;
-  arg1[0]=w17;
-  arg1[1]=(&w04);
-  res1[0]=w18;
-  res1[1]=(&w05);
-  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w12, cs=w18; i<6; ++i) (*rr++) += (*cs++);
-  for (rr=(&w04), cs=w01+0; cs!=w01+1; cs+=1) *rr++ = *cs;
-  arg1[0]=w12;
-  arg1[1]=(&w04);
-  res1[0]=0;
-  res1[1]=(&w07);
-  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  rr=w01;
-  *rr++ = w07;
-  *rr++ = w05;
-  for (i=0, rr=w10, cs=w01; i<2; ++i) (*rr++) -= (*cs++);
-  casadi_mtimes_dense(w03, 2, 2, w10, 1, w00, 0);
-  casadi_copy(casadi_c3, 4, w19);
-  casadi_clear(w20, 4);
-  for (i=0, rr=w21, cs=w03; i<2; ++i) for (j=0; j<2; ++j) rr[i+j*2] = *cs++;
-  casadi_mtimes_dense(w03, 2, 2, w21, 2, w20, 0);
-  for (i=0, rr=w19, cs=w20; i<4; ++i) (*rr++) += (*cs++);
-  rr = w00;
-  ss = w19;
-  qr_v = w;
-  qr_r = w+3;
-  qr_beta = w+6;
-  qr_w = w+8;
-  casadi_qr(casadi_s8, ss, qr_w, casadi_s9, qr_v, casadi_s10, qr_r, qr_beta, casadi_s7, casadi_s7);
-  casadi_qr_solve(rr, 1, 0, casadi_s9, qr_v, casadi_s10, qr_r, qr_beta, casadi_s7, casadi_s7, qr_w);
-  casadi_copy(w00, 2, res[0]);
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  a00=9.9999999999999995e-07;
+  a01=1.6000000000000001e+00;
+  a02=arg[0]? arg[0][0] : 0;
+  a03=cos(a02);
+  a04=(a01*a03);
+  a05=1.;
+  a06=arg[0]? arg[0][1] : 0;
+  a07=cos(a06);
+  a07=(a05-a07);
+  a07=(a05-a07);
+  a08=(a07*a03);
+  a09=sin(a06);
+  a10=sin(a02);
+  a11=(a09*a10);
+  a08=(a08-a11);
+  a08=(a01*a08);
+  a04=(a04+a08);
+  a08=casadi_sq(a04);
+  a11=cos(a02);
+  a11=(a05-a11);
+  a12=(a05-a11);
+  a13=cos(a06);
+  a12=(a12*a13);
+  a14=sin(a02);
+  a15=sin(a06);
+  a16=(a14*a15);
+  a12=(a12-a16);
+  a12=(a01*a12);
+  a16=casadi_sq(a12);
+  a08=(a08+a16);
+  a08=(a00+a08);
+  a16=(a01*a10);
+  a07=(a07*a10);
+  a09=(a09*a03);
+  a07=(a07+a09);
+  a07=(a01*a07);
+  a16=(a16+a07);
+  a07=casadi_sq(a16);
+  a11=(a05-a11);
+  a11=(a11*a15);
+  a14=(a14*a13);
+  a11=(a11+a14);
+  a11=(a01*a11);
+  a14=casadi_sq(a11);
+  a07=(a07+a14);
+  a00=(a00+a07);
+  a07=(a00*a08);
+  a14=(a16*a04);
+  a13=(a11*a12);
+  a14=(a14+a13);
+  a13=(a04*a16);
+  a15=(a12*a11);
+  a13=(a13+a15);
+  a15=(a14*a13);
+  a07=(a07-a15);
+  a08=(a08/a07);
+  a15=-3.7863199999999997e-01;
+  a09=2.0499999999999998e+00;
+  a03=(a09-a02);
+  a03=sin(a03);
+  a15=(a15*a03);
+  a03=1.1554249999999997e+00;
+  a10=7.5726399999999994e-01;
+  a09=(a09-a02);
+  a09=cos(a09);
+  a10=(a10*a09);
+  a03=(a03+a10);
+  a03=sqrt(a03);
+  a15=(a15/a03);
+  a03=5.0265482457436689e-03;
+  a10=arg[1]? arg[1][0] : 0;
+  a10=(a03*a10);
+  a09=3.4361169648638367e-03;
+  a17=arg[2]? arg[2][0] : 0;
+  a17=(a09*a17);
+  a10=(a10-a17);
+  a15=(a15*a10);
+  a10=-3.9240000000000002e+01;
+  a17=sin(a02);
+  a10=(a10*a17);
+  a18=-6.2784000000000003e+02;
+  a02=cos(a02);
+  a02=(a05-a02);
+  a02=(a05-a02);
+  a18=(a18*a02);
+  a10=(a10-a18);
+  a18=sin(a06);
+  a18=(a01*a18);
+  a19=510.;
+  a20=cos(a06);
+  a20=(a05-a20);
+  a21=(a05-a20);
+  a22=-9.8100000000000005e+00;
+  a17=(a22*a17);
+  a21=(a21*a17);
+  a23=sin(a06);
+  a22=(a22*a02);
+  a02=(a23*a22);
+  a21=(a21+a02);
+  a21=(a19*a21);
+  a18=(a18*a21);
+  a21=cos(a06);
+  a21=(a05-a21);
+  a21=(a05-a21);
+  a01=(a01*a21);
+  a05=(a05-a20);
+  a05=(a05*a22);
+  a23=(a23*a17);
+  a05=(a05-a23);
+  a19=(a19*a05);
+  a01=(a01*a19);
+  a18=(a18+a01);
+  a01=788.;
+  a01=(a01*a05);
+  a18=(a18+a01);
+  a10=(a10-a18);
+  a15=(a15+a10);
+  a16=(a16*a15);
+  a10=-3.4978799999999999e-01;
+  a18=-2.0000000000000001e-01;
+  a05=(a18-a06);
+  a05=sin(a05);
+  a10=(a10*a05);
+  a05=1.3769049999999996e+00;
+  a19=6.9957599999999998e-01;
+  a18=(a18-a06);
+  a18=cos(a18);
+  a19=(a19*a18);
+  a05=(a05+a19);
+  a05=sqrt(a05);
+  a10=(a10/a05);
+  a05=arg[1]? arg[1][1] : 0;
+  a03=(a03*a05);
+  a05=arg[2]? arg[2][1] : 0;
+  a09=(a09*a05);
+  a03=(a03-a09);
+  a10=(a10*a03);
+  a01=(a01-a10);
+  a11=(a11*a01);
+  a16=(a16-a11);
+  a08=(a08*a16);
+  a14=(a14/a07);
+  a12=(a12*a01);
+  a04=(a04*a15);
+  a12=(a12-a04);
+  a14=(a14*a12);
+  a08=(a08+a14);
+  if (res[0]!=0) res[0][0]=a08;
+  a00=(a00/a07);
+  a00=(a00*a12);
+  a13=(a13/a07);
+  a13=(a13*a16);
+  a00=(a00+a13);
+  if (res[0]!=0) res[0][1]=a00;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  return casadi_f24(arg, res, iw, w, mem);
+  return casadi_f11(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_contact_force_estimate_checkout(void) {
@@ -3967,19 +3101,19 @@ CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_contact_force_estimate_spa
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_contact_force_estimate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 6;
-  if (sz_res) *sz_res = 3;
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 148;
+  if (sz_w) *sz_w = 0;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 148*sizeof(casadi_real);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 

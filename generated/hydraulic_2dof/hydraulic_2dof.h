@@ -35,10 +35,10 @@ const casadi_int* hydraulic_2dof_inverse_dynamics_sparsity_in(casadi_int i);
 const casadi_int* hydraulic_2dof_inverse_dynamics_sparsity_out(casadi_int i);
 int hydraulic_2dof_inverse_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hydraulic_2dof_inverse_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hydraulic_2dof_inverse_dynamics_SZ_ARG 10
-#define hydraulic_2dof_inverse_dynamics_SZ_RES 4
+#define hydraulic_2dof_inverse_dynamics_SZ_ARG 3
+#define hydraulic_2dof_inverse_dynamics_SZ_RES 1
 #define hydraulic_2dof_inverse_dynamics_SZ_IW 0
-#define hydraulic_2dof_inverse_dynamics_SZ_W 147
+#define hydraulic_2dof_inverse_dynamics_SZ_W 0
 int hydraulic_2dof_regressor(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hydraulic_2dof_regressor_checkout(void);
 void hydraulic_2dof_regressor_release(int mem);
@@ -215,10 +215,10 @@ const casadi_int* hydraulic_2dof_controller_step_sparsity_in(casadi_int i);
 const casadi_int* hydraulic_2dof_controller_step_sparsity_out(casadi_int i);
 int hydraulic_2dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hydraulic_2dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hydraulic_2dof_controller_step_SZ_ARG 21
-#define hydraulic_2dof_controller_step_SZ_RES 20
+#define hydraulic_2dof_controller_step_SZ_ARG 10
+#define hydraulic_2dof_controller_step_SZ_RES 14
 #define hydraulic_2dof_controller_step_SZ_IW 0
-#define hydraulic_2dof_controller_step_SZ_W 594
+#define hydraulic_2dof_controller_step_SZ_W 0
 int hydraulic_2dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hydraulic_2dof_contact_force_estimate_checkout(void);
 void hydraulic_2dof_contact_force_estimate_release(int mem);
@@ -233,10 +233,10 @@ const casadi_int* hydraulic_2dof_contact_force_estimate_sparsity_in(casadi_int i
 const casadi_int* hydraulic_2dof_contact_force_estimate_sparsity_out(casadi_int i);
 int hydraulic_2dof_contact_force_estimate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hydraulic_2dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hydraulic_2dof_contact_force_estimate_SZ_ARG 6
-#define hydraulic_2dof_contact_force_estimate_SZ_RES 3
+#define hydraulic_2dof_contact_force_estimate_SZ_ARG 3
+#define hydraulic_2dof_contact_force_estimate_SZ_RES 1
 #define hydraulic_2dof_contact_force_estimate_SZ_IW 0
-#define hydraulic_2dof_contact_force_estimate_SZ_W 148
+#define hydraulic_2dof_contact_force_estimate_SZ_W 0
 void hydraulic_2dof_casadi_version(int* major, int* minor, int* patch);
 int hydraulic_2dof_casadi_int_size(void);
 int hydraulic_2dof_casadi_real_size(void);
@@ -249,10 +249,10 @@ extern "C" {
 #endif
 
 /* Workspace large enough for every function in this file. */
-#define HYDRAULIC_2DOF_WS_ARG 21
-#define HYDRAULIC_2DOF_WS_RES 20
+#define HYDRAULIC_2DOF_WS_ARG 10
+#define HYDRAULIC_2DOF_WS_RES 14
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 728
+#define HYDRAULIC_2DOF_WS_W 113
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];

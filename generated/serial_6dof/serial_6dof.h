@@ -35,10 +35,10 @@ const casadi_int* serial_6dof_inverse_dynamics_sparsity_in(casadi_int i);
 const casadi_int* serial_6dof_inverse_dynamics_sparsity_out(casadi_int i);
 int serial_6dof_inverse_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int serial_6dof_inverse_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define serial_6dof_inverse_dynamics_SZ_ARG 10
-#define serial_6dof_inverse_dynamics_SZ_RES 4
+#define serial_6dof_inverse_dynamics_SZ_ARG 3
+#define serial_6dof_inverse_dynamics_SZ_RES 1
 #define serial_6dof_inverse_dynamics_SZ_IW 0
-#define serial_6dof_inverse_dynamics_SZ_W 207
+#define serial_6dof_inverse_dynamics_SZ_W 0
 int serial_6dof_regressor(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int serial_6dof_regressor_checkout(void);
 void serial_6dof_regressor_release(int mem);
@@ -431,10 +431,10 @@ const casadi_int* serial_6dof_controller_step_sparsity_in(casadi_int i);
 const casadi_int* serial_6dof_controller_step_sparsity_out(casadi_int i);
 int serial_6dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int serial_6dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define serial_6dof_controller_step_SZ_ARG 17
-#define serial_6dof_controller_step_SZ_RES 17
-#define serial_6dof_controller_step_SZ_IW 4
-#define serial_6dof_controller_step_SZ_W 1086
+#define serial_6dof_controller_step_SZ_ARG 10
+#define serial_6dof_controller_step_SZ_RES 14
+#define serial_6dof_controller_step_SZ_IW 0
+#define serial_6dof_controller_step_SZ_W 0
 int serial_6dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int serial_6dof_contact_force_estimate_checkout(void);
 void serial_6dof_contact_force_estimate_release(int mem);
@@ -449,10 +449,10 @@ const casadi_int* serial_6dof_contact_force_estimate_sparsity_in(casadi_int i);
 const casadi_int* serial_6dof_contact_force_estimate_sparsity_out(casadi_int i);
 int serial_6dof_contact_force_estimate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int serial_6dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define serial_6dof_contact_force_estimate_SZ_ARG 9
-#define serial_6dof_contact_force_estimate_SZ_RES 3
-#define serial_6dof_contact_force_estimate_SZ_IW 4
-#define serial_6dof_contact_force_estimate_SZ_W 304
+#define serial_6dof_contact_force_estimate_SZ_ARG 3
+#define serial_6dof_contact_force_estimate_SZ_RES 1
+#define serial_6dof_contact_force_estimate_SZ_IW 0
+#define serial_6dof_contact_force_estimate_SZ_W 0
 void serial_6dof_casadi_version(int* major, int* minor, int* patch);
 int serial_6dof_casadi_int_size(void);
 int serial_6dof_casadi_real_size(void);
@@ -465,10 +465,10 @@ extern "C" {
 #endif
 
 /* Workspace large enough for every function in this file. */
-#define SERIAL_6DOF_WS_ARG 17
-#define SERIAL_6DOF_WS_RES 17
-#define SERIAL_6DOF_WS_IW 4
-#define SERIAL_6DOF_WS_W 1250
+#define SERIAL_6DOF_WS_ARG 10
+#define SERIAL_6DOF_WS_RES 14
+#define SERIAL_6DOF_WS_IW 1
+#define SERIAL_6DOF_WS_W 503
 typedef struct {
   const casadi_real* arg[SERIAL_6DOF_WS_ARG];
   casadi_real* res[SERIAL_6DOF_WS_RES];

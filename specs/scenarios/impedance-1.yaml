@@ -9,5 +9,8 @@ path:
   - {duration: 3.0, delta: [0.0, 0.5]}
 surface: -0.606
 contact: {k: 3.0e+5, n: 1.0, damping: 1.5, mu: 0.3}
-force: measured     # ideal force sensor; the estimated-force loop is unstable with the current controller (docs/simulation.md)
+force: measured     # ideal force sensor (the spec's pressure-based estimate: see impedance-2-estimated)
+spec_overrides:     # a measured force needs less smoothing than the estimate: 0.8 Hz keeps contact
+  contact: {force_filter: 0.8}   # stable for k = 1e5 ... 1e6 N/m (docs/simulation.md, Tuning)
+delay: 1            # one-sample computation delay, as on the real controller
 noise: true

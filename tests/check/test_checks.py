@@ -419,7 +419,7 @@ def test_spec_without_impedance():
     text = REFERENCE.read_text()
     text = text[:text.index("\nimpedance:")] + text[text.index("\ncontrol:"):]
     report = run_checks(parse_spec(text, "no_impedance.yaml"))
-    assert [i.name for i in report.items] == ["projection"] and report.ok
+    assert [i.name for i in report.items] == ["projection", "force_filter"] and report.ok
     assert any("impedance" in n for n in report.notes)
 
 

@@ -2,6 +2,7 @@
 import json
 
 from vdcgen.cli import main
+from vdcgen.spec import load_spec
 
 from ..conftest import SPECS
 
@@ -20,7 +21,8 @@ def test_check_json_reference_rig(capsys):
     items = {i["name"]: i for i in doc["items"]}
     assert items["theorem_2"]["holds"] and items["lemma_5"]["holds"]
     ff = items["force_filter"]                      # beyond the paper: flagged, not hidden
-    assert ff["holds"] is False and ff["required"] is False and abs(ff["details"]["cutoff_hz"] - 10.0) < 1e-12
+    cutoff = load_spec(SPECS / "hydraulic_2dof.yaml").contact.force_filter
+    assert ff["holds"] is False and ff["required"] is False and abs(ff["details"]["cutoff_hz"] - cutoff) < 1e-12
 
 
 def test_check_crane_redundancy_item(capsys, tmp_path):

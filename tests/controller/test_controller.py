@@ -7,24 +7,18 @@ from vdcgen.model import Model
 from vdcgen.spec import parse_spec
 from vdcgen.symbolic.controller import Controller, initial_state, state_layout, theta_bounds
 
-from ..conftest import SPECS
+from .variants import DELETE, variant
 
 
-def _rig(**replace):
-    text = (SPECS / "hydraulic_2dof.yaml").read_text()
-    for old, new in replace.items():
-        assert text.count(old) == 1, old
-        text = text.replace(old, new)
-    return Model(parse_spec(text, "rig.yaml"))
+def _rig(**changes):
+    return variant("hydraulic_2dof", changes)
 
 
 @pytest.fixture(scope="module")
 def ideal_rig():
     """θ̂ = θ, measured contact force, analytic d/dt V_r and an undamped inverse of J."""
-    return _rig(**{"force: estimated": "force: measured",
-                   "  force_filter: 10.0          # Hz: the estimate carries inertia and friction forces\n": "",
-                   "derivative: filtered        # d/dt V_r by a filtered difference of q̇_r": "derivative: analytic",
-                   "jacobian_damping: 1.0e-3": "jacobian_damping: 0.0"})
+    return _rig(**{"contact.force": "measured", "contact.force_filter": DELETE,
+                   "control.derivative": "analytic", "control.jacobian_damping": 0.0})
 
 
 def test_required_torques_equal_rnea_without_contact(ideal_rig):
@@ -76,7 +70,7 @@ def test_impedance_law_and_damped_inverse(ideal_rig):
 
 def test_projection_keeps_theta_inside_bounds():
     """Run the emitted step with adversarial inputs: θ̂ never leaves [θ_lo, θ_hi]."""
-    model = _rig(**{"rho: 1.0e-4": "rho: 10.0"})
+    model = _rig(**{"control.default.rho": 10.0})
     step = Controller(model).step_function()
     lay = state_layout(model)
     x = initial_state(model)
@@ -96,11 +90,11 @@ def test_projection_keeps_theta_inside_bounds():
 
 def test_force_filter_is_a_first_order_low_pass():
     """With force_filter = f_c, the force fed into (P-31) moves (1 − e^(−2π f_c Ts)) of the way per step."""
-    model = _rig(**{"force: estimated": "force: measured"})
+    model = _rig(**{"contact.force": "measured", "contact.force_filter": 10.0})
     step = Controller(model).step_function()
     lay = state_layout(model)
     x = initial_state(model)
-    beta = np.exp(-2 * np.pi * 10.0 * model.spec.sample_time)
+    beta = np.exp(-2 * np.pi * model.spec.contact.force_filter * model.spec.sample_time)
     f = np.array([300.0, -2000.0])
     used = f.copy()                     # the first step starts the filter at the measured force
     for _ in range(5):
@@ -127,8 +121,7 @@ def test_valve_commands_saturated_and_finite():
 
 def test_redundant_crane_required_joint_velocity():
     """3 joints, 2 task axes: J q̇_r = χ̇_r exactly (λ = 0), and the rest is the projected posture term."""
-    text = (SPECS / "crane_3dof.yaml").read_text().replace("jacobian_damping: 1.0e-3", "jacobian_damping: 0.0")
-    model = Model(parse_spec(text, "crane.yaml"))
+    model = variant("crane_3dof", {"control.jacobian_damping": 0.0})
     step = Controller(model).step_function()
     r = model.spec.control.redundancy
     Winv = np.diag(1.0 / np.array(r.weights))
@@ -151,7 +144,7 @@ def test_piston_sensors_give_the_same_step_as_joint_angles():
     """joint_sensors: pistons — feeding x(θ) and ẋ = J_x θ̇ (vdcgen.plant's geometry) reproduces the step."""
     from vdcgen.plant.cylinder import Linkage, lever, piston_position
     angles = _rig()
-    pistons = _rig(**{"  jacobian_damping: 1.0e-3": "  jacobian_damping: 1.0e-3\n  joint_sensors: pistons"})
+    pistons = _rig(**{"control.joint_sensors": "pistons"})
     f_a, f_p = Controller(angles).step_function(), Controller(pistons).step_function()
     links = [Linkage.from_geometry(j.actuator.geometry) for j in angles.joints]
     rng = np.random.default_rng(16)

@@ -16,7 +16,7 @@ from vdcgen.symbolic import hydraulics as hyd_constants
 from vdcgen.symbolic import rigid_body as rb
 from vdcgen.symbolic.controller import initial_state, state_layout, theta_bounds
 
-from ..conftest import SPECS
+from .variants import variant
 
 _s = rb.symbols()
 _Y = sp.lambdify(list(_s["w"]) + list(_s["Vr"]) + list(_s["dVr"]) + list(_s["g"]), rb.regressor_sympy(), "numpy")
@@ -103,6 +103,8 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
     # actuators (equations.md §4, §5)
     u = np.zeros(n)
     vpf, vpf_scale = [], []
+    u_scale = np.zeros(n)
+    state_scale = np.zeros_like(x)
     for k, j in enumerate(model.joints):
         a = j.actuator
         if a.type != "hydraulic_cylinder":
@@ -132,14 +134,18 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
         den = (v.cp1 * nu(h.p_supply - pa[k]) / ha + v.cn2 * nu(pb[k] - h.p_return) / hb if uf >= 0 else
                v.cp2 * nu(h.p_supply - pb[k]) / hb + v.cn1 * nu(pa[k] - h.p_return) / ha)
         u[j.index] = np.clip(uf / den, -1, 1)
+        u_scale[j.index] = (np.abs(Y_d) @ np.abs(th_d) + abs(ctl.k_x * (dx_r - dx)) + abs(ctl.k_f) * (abs(f_pr) + abs(f_p))) / den
         vpf.append((dx_r - dx) * (f_pr - f_p))        # actuator VPF with its link (§5)
         vpf_scale.append((abs(dx_r) + abs(dx)) * (abs(f_pr) + abs(f_p)))   # a product of differences
         theta_next[sl] = np.concatenate([th_f_n, th_d_n, [f_pr, dfpr]])
+        # ḟ_pr is a difference of two large forces over Ts: judge it on their scale
+        state_scale[sl.start + 7] = a_f * abs(dfpr_prev) + (1 - a_f) * (abs(f_pr) + abs(fpr_prev)) / Ts
     theta_next[lay.dq_r_prev], theta_next[lay.ddq_r_filt] = dq_r, ddq_r
     theta_next[lay.q_prev], theta_next[lay.dq_filt], theta_next[lay.f_filt] = q, dq, Gf
     theta_next[lay.started] = 1.0
     return {"state_next": theta_next, "u": u, "tau_r": tau_r, "dq_r": dq_r, "dchi_r": dchi_r, "f_contact_used": Gf,
-            "actuator_vpf": np.array(vpf), "scale:actuator_vpf": np.array(vpf_scale)}
+            "actuator_vpf": np.array(vpf), "scale:actuator_vpf": np.array(vpf_scale),
+            "scale:u": u_scale, "scale:state_next": state_scale}
 
 
 def _position(g, theta):
@@ -153,10 +159,10 @@ def _lever(g, theta):
 
 
 def _variant(force: str):
-    text = (SPECS / "hydraulic_2dof.yaml").read_text().replace("force: estimated", f"force: {force}")
-    text = text.replace("rho: 1.0e-4", "rho: 1.0e-2")
-    text = text.replace("rho_friction: 0.0, rho_pressure: 0.0", "rho_friction: 1.0e-3, rho_pressure: 1.0e-20")
-    return Model(parse_spec(text, f"rig_{force}.yaml"))
+    return variant("hydraulic_2dof", {"contact.force": force, "contact.force_filter": 10.0,
+                                      "control.derivative": "filtered", "control.default.rho": 1.0e-2,
+                                      "actuators.*.control.rho_friction": 1.0e-3,
+                                      "actuators.*.control.rho_pressure": 1.0e-20})
 
 
 @pytest.mark.parametrize("force", ["measured", "estimated"])
@@ -201,7 +207,8 @@ def test_compiled_step_equals_numpy_reference(force, tmp_path):
             # each entry on its own scale (θ̂_d holds 1/β ≈ 1e-9 next to forces of 1e4 N)
             scale = np.maximum(np.abs(r), np.abs(x0) if key == "state_next" else 0.0) + 1e-12 * np.max(np.abs(r))
             scale = np.maximum(scale, ref.get(f"scale:{key}", 0.0))
-            err = np.max(np.abs(got - r) / scale)
-            worst[key] = max(worst.get(key, 0.0), err)
+            err = np.abs(got - r) / scale
+            if np.max(err) > worst.get(key, (0.0,))[0]:
+                worst[key] = (float(np.max(err)), int(np.argmax(err)), float(r[np.argmax(err)]))
     assert np.mean(saturated) < 0.5, "valve commands mostly saturated: the comparison would prove little"
-    assert max(worst.values()) <= 1e-10, worst
+    assert max(w[0] for w in worst.values()) <= 1e-10, worst

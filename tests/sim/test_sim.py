@@ -39,6 +39,8 @@ def test_all_scenarios_parse():
     ("name: a\npath: [{duration: 1, to: [1]}]\n", "path[0].to"),
     ("name: a\n", "path"),
     ("name: a\npath: [{duration: 1}]\nforce: psychic\n", "force"),
+    ("name: a\npath: [{duration: 1}]\ndelay: 0.5\n", "delay"),
+    ("name: a\npath: [{duration: 1}]\ndelay: -1\n", "delay"),
 ])
 def test_bad_scenario_is_a_clear_error(text, path):
     with pytest.raises(SpecError) as e:
@@ -82,6 +84,15 @@ def test_step_halving_converges(gen):
     assert dpa < 5e4          # < 50 kPa
 
 
+def test_step_halving_converges_in_contact(gen):
+    """The stiffest phase: impact on the k = 3e5 N/m surface at 0.3 m/s and 0.6 s of pressing."""
+    base = dataclasses.replace(load_scenario("collision-3s"), duration=2.1, noise=False)
+    recs = [run(SPEC, dataclasses.replace(base, substep=h), gen, _quiet)[0] for h in (2.5e-4, 1.25e-4)]
+    assert np.max(recs[0]["F_env"][:, 1]) > 1000.0                       # really in contact
+    assert np.max(np.abs(recs[0]["p"] - recs[1]["p"])) < 1e-4            # < 0.1 mm
+    assert np.max(np.abs(recs[0]["F_env"][:, 1] - recs[1]["F_env"][:, 1])) < 20.0   # N, of ≈ 2.6 kN
+
+
 def test_plant_alone_is_passive():
     model = vdcgen.load(SPEC)
     plant = Plant(model, plant_params_from_spec(model.spec, {}))
@@ -99,10 +110,134 @@ def test_plant_alone_is_passive():
     assert es[-1] < es[0]                                   # friction and leakage dissipate
 
 
-def test_noisy_run_has_no_nan(gen):
-    sc = dataclasses.replace(load_scenario("soak"), duration=0.9, seed=3)
-    assert sc.noise
+def test_soak_has_no_nan(gen):
+    """The whole 60 s soak (7 press/release cycles, pressure noise on): finite, bounded, no chatter."""
+    sc = dataclasses.replace(load_scenario("soak"), seed=3)
+    assert sc.noise and sc.duration == 60.0
     rec, info = run(SPEC, sc, gen, _quiet)
-    assert info["finite"] and len(rec["t"]) == 301
+    assert info["finite"] and len(rec["t"]) == 20001
     for k, v in rec.items():
         assert np.all(np.isfinite(v)), k
+    s = analyse(rec, info, sc)
+    assert s["contact_episodes"] == 7
+    lo, hi = s["pressure_range_Pa"]
+    assert 0.0 <= lo and hi <= 20.0e6 + 1
+    assert s["valve_saturated_fraction"] < 0.01
+
+
+@pytest.mark.parametrize("overrides", [{}, {"contact": {"y_surface": -0.6}},
+                                       {"payload_mass": 617.5, "contact": {"y_surface": -0.55, "k": 1e6}}])
+def test_c_plant_matches_python_plant(overrides):
+    """The compiled plant (vdcgen.sim.plant_c) is the Python plant: same derivative at random states
+    (in and out of contact, spool past its stops, pressures at and beyond their limits) and the same
+    state after one controller period of RK4 substeps."""
+    from vdcgen.sim.plant_c import CompiledPlant
+    model = vdcgen.load(SPEC)
+    plant = Plant(model, plant_params_from_spec(model.spec, overrides))
+    cp = CompiledPlant(plant, 2.5e-4, 12)
+    rng = np.random.default_rng(0)
+    y0 = plant.rest_state(np.radians([35.9, -99.8]))
+    in_contact = 0
+    for i in range(120):
+        y = y0.copy()
+        y[:2] += rng.normal(0, 0.05, 2)
+        y[2:4] = rng.normal(0, 0.2, 2) * (1e-3 if i % 5 == 0 else 1.0)   # also near-zero piston speed
+        z = y[4:].reshape(2, 4)
+        z[:, 0] = rng.uniform(-1.2, 1.2, 2)
+        z[:, 1] = rng.normal(0, 50, 2)
+        z[:, 2:] = rng.uniform(-1e6, 21e6, (2, 2))
+        if i % 3 == 0:
+            z[:, 2:] = rng.choice([0.0, 1e6, 19e6, 20e6], (2, 2))
+        u = rng.uniform(-1.3, 1.3, 2)
+        d_py, d_c = plant.derivative(y, u), cp.derivative(y, u)
+        assert np.allclose(d_c, d_py, rtol=1e-9, atol=1e-9 * np.abs(d_py).max()), i
+        F, p, v, _ = plant.env_force(y[:2], y[2:4])
+        p_c, v_c, F_c, _ = cp.outputs(y)
+        assert np.allclose(p_c, p, atol=1e-12) and np.allclose(v_c, v, atol=1e-12)
+        assert np.allclose(F_c, F, rtol=1e-9, atol=1e-6)
+        in_contact += F[1] > 0
+        if i < 10:
+            y_py, y_c = plant.rk4(y, u, 2.5e-4, 12), cp.sample(y, u)
+            assert np.allclose(y_c, y_py, rtol=1e-9, atol=1e-6)
+    if overrides.get("contact"):
+        assert in_contact > 10
+
+
+def test_c_and_python_backends_agree_in_closed_loop(gen):
+    sc = dataclasses.replace(load_scenario("collision-1s"), duration=0.75, noise=False)
+    rc, _ = run(SPEC, sc, gen, _quiet, backend="c")
+    rp, _ = run(SPEC, sc, gen, _quiet, backend="python")
+    assert np.max(np.abs(rc["F_env"][:, 1])) > 0            # the run reaches the surface
+    assert np.max(np.abs(rc["p"] - rp["p"])) < 1e-9
+    assert np.max(np.abs(rc["u"] - rp["u"])) < 1e-6
+
+
+def test_computation_delay_shifts_the_command(gen):
+    base = parse_scenario("name: d\npath: [{duration: 0.3, delta: [0.0, -0.05]}]\nduration: 0.3\n"
+                          "surface: null\nnoise: false\nforce: measured\ndelay: 1\n")
+    rec, info = run(SPEC, base, gen, _quiet)
+    assert info["delay_samples"] == 1
+    assert np.allclose(rec["u_applied"][1:], rec["u"][:-1]) and np.allclose(rec["u_applied"][0], 0)
+    rec0, _ = run(SPEC, dataclasses.replace(base, delay=0), gen, _quiet)
+    assert np.allclose(rec0["u_applied"], rec0["u"])
+
+
+def test_collision_meets_the_issue_bounds(gen):
+    """collision-3s: the force settles within 10 % of K_d,y·(desired penetration) and overshoots it by
+    less than 50 % (issue 5); no valve chatter in contact."""
+    sc = load_scenario("collision-3s")
+    rec, info = run(SPEC, sc, gen, _quiet)
+    s = analyse(rec, info, sc)
+    assert s["target_contact_force_N"] == pytest.approx(-1.1e4 * 0.25)
+    assert abs(s["settle_error_frac"]) < 0.10
+    assert s["overshoot_frac"] < 0.50
+    assert s["valve_saturated_fraction"] < 0.01
+    assert s["max_x_error_m"] < 4e-3
+
+
+def test_contact_force_estimate_in_quasi_static_contact(gen):
+    """The generated pressure-based estimate J⁻ᵀ(τ(pa, pb) − g(q)) against the true contact force,
+    at the end of collision-5s (pressing still, noise off): within 2 %."""
+    from vdcgen.harness import Harness
+    sc = dataclasses.replace(load_scenario("collision-5s"), noise=False)
+    rec, _ = run(SPEC, sc, gen, _quiet)
+    est = Harness.from_sources([gen / "hydraulic_2dof" / "hydraulic_2dof.c"])["hydraulic_2dof_contact_force_estimate"]
+    t = rec["t"]
+    idx = np.flatnonzero(t > t[-1] - 1.0)
+    assert np.max(np.abs(rec["v"][idx, 1])) < 1e-3                   # quasi-static
+    for i in idx[::50]:
+        f = np.asarray(est(rec["q"][i], rec["pa"][i], rec["pb"][i])[0], float).ravel()
+        true = -rec["F_env"][i]
+        assert true[1] < -2000.0
+        assert abs(f[1] - true[1]) < 0.02 * abs(true[1])
+
+
+def test_force_window_per_contact_episode():
+    from vdcgen.sim.summary import contact_episodes, force_window
+    t = np.arange(0, 4.0, 0.01)
+    c = ((t > 0.5) & (t < 1.5)) | ((t > 1.52) & (t < 2.0)) | (t > 3.0)   # a 20 ms bounce, then a new touch
+    assert len(contact_episodes(t, c)) == 2
+    w = force_window(t, c, 0.5)
+    assert not np.any(w[(t < 1.01)]) and np.all(w[(t > 1.02) & (t < 1.5)])
+    assert not np.any(w[(t > 3.0) & (t < 3.5)]) and np.all(w[t > 3.52])
+
+
+def test_cli_simulate_bad_scenario_exits_2(tmp_path, capsys):
+    from vdcgen.cli import main
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\npath: [{duration: 1}]\nsurfce: -0.7\n")
+    assert main(["simulate", str(SPEC), "--scenario", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "surfce" in err and "bad.yaml" in err
+    assert main(["simulate", str(SPEC), "--scenario", "no-such-scenario"]) == 2
+
+
+def test_piston_sensors_give_the_same_loop(gen):
+    """control.joint_sensors: pistons — the loop feeds piston x, ẋ instead of joint angles."""
+    base = parse_scenario("name: ps\npath: [{duration: 0.6, delta: [0.05, -0.1]}]\nduration: 0.6\n"
+                          "surface: null\nnoise: false\nforce: measured\n")
+    ra, _ = run(SPEC, base, gen, _quiet)
+    rp, _ = run(SPEC, dataclasses.replace(base, spec_overrides={"control": {"joint_sensors": "pistons"}}),
+                gen, _quiet)
+    assert np.max(np.abs(ra["p"] - rp["p"])) < 1e-4
+    assert np.max(np.abs(rp["chi_d"] - rp["p"])) < 5e-3

@@ -273,7 +273,7 @@ def test_reference_specs_load():
 
 def test_numbers_without_dot_are_numbers():
     """YAML 1.1 reads 1e-4 as a string; the spec accepts it wherever a number goes."""
-    text = mutate("rho: 1.0e-4", "rho: 1e-4")
+    text = mutate("rho: 1.0e3", "rho: 1e-4")
     text = mutate("D_d: [1.0e5, 2.2e3]", "D_d: 1e5", text)
     spec = parse_spec(text, file=FILE)
     assert spec.control.default.rho == (1e-4,) * 13

@@ -22,8 +22,27 @@ class EmittedFunction:
     units_out: tuple[str, ...]
 
 
-def _renamed(f: ca.Function, name: str) -> ca.Function:
-    """Same function under the symbol `name`, with dense outputs. SX stays SX (inlined)."""
+INLINE_MAX_DOF = 8   # "auto": straight-line code up to this many joints, per-subsystem calls beyond
+
+
+def inline_for(model: Model, inline: str = "auto") -> bool:
+    """Whether whole-machine functions are expanded into straight-line SX.
+
+    The per-subsystem functions are always the building blocks. Expanded, the C still grows
+    linearly with the chain (the recursion is a DAG) but loses the call and copy overhead; kept as
+    calls, each subsystem's code appears once however long the chain, which keeps C compile times
+    flat for large machines.
+    """
+    if inline not in ("auto", "always", "never"):
+        raise ValueError(f"inline must be auto, always or never, not {inline!r}")
+    return inline == "always" or (inline == "auto" and model.n_dof <= INLINE_MAX_DOF)
+
+
+def _renamed(f: ca.Function, name: str, inline: bool = False) -> ca.Function:
+    """Same function under the symbol `name`, with dense outputs. SX stays SX (inlined);
+    an MX composition is expanded to SX when `inline`."""
+    if inline and not f.is_a("SXFunction"):
+        f = f.expand()
     ins = f.sx_in() if f.is_a("SXFunction") else f.mx_in()
     outs = [ca.densify(o) for o in f.call(ins)]
     g = ca.Function(name, ins, outs, f.name_in(), f.name_out())
@@ -40,12 +59,13 @@ def joint_units(model: Model, order: int) -> str:
     return f"{base[0]} | {base[1]} (per joint type)"
 
 
-def function_set(model: Model) -> list[EmittedFunction]:
+def function_set(model: Model, inline: str = "auto") -> list[EmittedFunction]:
     p = model.name + "_"
+    flat = inline_for(model, inline)
     out: list[EmittedFunction] = []
     q_u, dq_u, ddq_u, tau_u = (joint_units(model, k) for k in (0, 1, 2, -1))
     out.append(EmittedFunction(
-        "inverse_dynamics", _renamed(model.recursion.inverse_dynamics(), p + "inverse_dynamics"),
+        "inverse_dynamics", _renamed(model.recursion.inverse_dynamics(), p + "inverse_dynamics", flat),
         "Joint torques/forces by the VDC forward/backward recursion with V_r = V, θ̂ = θ "
         "(equations.md §3; P-17, P-18, P-23)", (q_u, dq_u, ddq_u), (tau_u,)))
     out.append(EmittedFunction(
@@ -80,7 +100,7 @@ def function_set(model: Model) -> list[EmittedFunction]:
         u_units = ", ".join("valve command [-1, 1]" if j.actuator.type == "hydraulic_cylinder"
                             else ("N m" if j.type == "revolute" else "N") for j in model.joints)
         out.append(EmittedFunction(
-            "controller_step", _renamed(ctl.step_function(), p + "controller_step"),
+            "controller_step", _renamed(ctl.step_function(), p + "controller_step", flat),
             "One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward "
             "recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), "
             "f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5)",
@@ -92,7 +112,7 @@ def function_set(model: Model) -> list[EmittedFunction]:
              "W: (dx_r - dx)(f_pr - f_p) per cylinder")))
         out.append(EmittedFunction(
             "contact_force_estimate", _renamed(ctl.contact_force_estimate_function(),
-                                               p + "contact_force_estimate"),
+                                               p + "contact_force_estimate", flat),
             "Contact force Gf from chamber pressures with gravity removed: tau_act - tau_g(q) = J^T Gf",
             (q_u, "Pa", "Pa"), ("N",)))
     return out

@@ -34,13 +34,14 @@ def state_layout_doc(model) -> dict:
     return {"size": lay.size, "entries": entries, "initial": [float(v) for v in initial_state(model)]}
 
 
-def manifest(model, functions: list[EmittedFunction], files: list[str]) -> str:
+def manifest(model, functions: list[EmittedFunction], files: list[str], composition: str) -> str:
     spec = model.spec
     doc = {
         "generator": f"vdcgen {__version__}",
         "casadi": ca.__version__,
         "spec": {"name": spec.name, "sha256": spec.source_sha256},
         "sample_time_s": spec.sample_time,
+        "composition": composition,
         "functions": [{
             "name": e.function.name(),
             "short": e.short,

@@ -11,12 +11,12 @@ from ..errors import InternalError, VdcgenError
 from ..model import Model
 from .c_backend import generate_c
 from .casadi_backend import write_casadi
-from .function_set import function_set
+from .function_set import function_set, inline_for
 from .manifest import manifest
 from .templates import example_main, makefile
 
 
-def write_directory(model: Model, out_dir: Path, progress=print) -> dict:
+def write_directory(model: Model, out_dir: Path, progress=print, inline: str = "auto") -> dict:
     """Generate everything into a temporary sibling, then swap it into place.
 
     On any failure the previous `out_dir` is left as it was.
@@ -27,9 +27,11 @@ def write_directory(model: Model, out_dir: Path, progress=print) -> dict:
     timings = {}
     try:
         t0 = time.perf_counter()
-        functions = function_set(model)
+        functions = function_set(model, inline)
         timings["symbolic_s"] = time.perf_counter() - t0
-        progress(f"  {len(functions)} functions: " + ", ".join(e.short for e in functions))
+        flat = inline_for(model, inline)
+        timings["composition"] = "inlined" if flat else "per-subsystem calls"
+        progress(f"  {len(functions)} functions ({timings['composition']}): " + ", ".join(e.short for e in functions))
         t0 = time.perf_counter()
         init = None
         if any(e.short == "controller_step" for e in functions):
@@ -43,7 +45,7 @@ def write_directory(model: Model, out_dir: Path, progress=print) -> dict:
             (tmp / fname).write_text(text)
         casadi_files = write_casadi(tmp, functions)
         all_files = list(files) + casadi_files + ["manifest.json"]
-        (tmp / "manifest.json").write_text(manifest(model, functions, all_files))
+        (tmp / "manifest.json").write_text(manifest(model, functions, all_files, timings["composition"]))
         timings["codegen_s"] = time.perf_counter() - t0
         timings["c_lines"] = c_src.count("\n")
         _swap_into_place(tmp, out_dir)
@@ -71,11 +73,11 @@ def _swap_into_place(tmp: Path, out_dir: Path) -> None:
         os.replace(tmp, out_dir)
 
 
-def compile_spec(spec_path, out_dir=None, progress=print) -> tuple[Path, dict]:
+def compile_spec(spec_path, out_dir=None, progress=print, inline: str = "auto") -> tuple[Path, dict]:
     from ..spec import load_spec
     spec = load_spec(spec_path)
     model = Model(spec)
     out = Path(out_dir) if out_dir else Path("generated") / spec.name
     progress(f"compiling {spec_path} → {out}/")
-    timings = write_directory(model, out, progress)
+    timings = write_directory(model, out, progress, inline)
     return out, timings

@@ -13,15 +13,41 @@ from .summary import analyse, save_timeseries
 DEFAULT_SPEC = Path(__file__).resolve().parents[2] / "specs" / "hydraulic_2dof.yaml"
 
 PAPER = {
-    "free-space": "max Cartesian error (not given numerically)",
+    "free-space": "max Cartesian error (not given numerically); target < 5 mm",
     "collision-1s": "collision speed −0.52 m/s, force limited near −2.8 kN",
     "collision-3s": "collision speed −0.26 m/s, force limited near −2.8 kN",
     "collision-5s": "collision speed −0.18 m/s, force limited near −2.8 kN",
     "impedance-1": "X error < 4 mm, max abs(Gf_y − (P-40)) = 136 N, collision ≈ −0.22 m/s",
     "impedance-2": "X error < 4 mm, max abs(Gf_y − (P-40)) = 170 N, collision ≈ −0.27 m/s",
     "impedance-3": "X error < 4 mm, max abs(Gf_y − (P-40)) = 146 N, collision ≈ −0.28 m/s",
+    "impedance-1-payload": "(issue) as impedance-1 with the payload 30 % off, adaptation on",
+    "impedance-2-payload": "(issue) as impedance-2 with the payload 30 % off, adaptation on",
+    "impedance-3-payload": "(issue) as impedance-3 with the payload 30 % off, adaptation on",
+    "impedance-2-estimated": "the paper's method: force estimated from pressures (Fig. 8: 170 N)",
     "soak": "(not in the paper) no NaN, bounded pressures over 60 s",
 }
+
+# issue 5 targets, checked per scenario kind in the report
+TARGETS = ("impedance: max X error < 4 mm and max abs(Gf_y − (P-40)) < 100 N in the window; "
+           "collision: steady force within 10 % of K_d,y·(desired penetration), peak < 1.5× that; "
+           "free space: max Cartesian error < 5 mm; impedance-2: real-time factor ≥ 10")
+
+
+def target_checks(name: str, s: dict) -> list[tuple[str, bool]]:
+    """(label, met) of the issue-5 targets that apply to scenario `name`."""
+    out = []
+    if name.startswith("impedance"):
+        out.append(("X < 4 mm", s["max_x_error_m"] < 4e-3))
+        dev = s.get("max_force_deviation_N")
+        out.append(("(P-40) < 100 N", dev is not None and dev < 100.0))
+    if "settle_error_frac" in s:
+        out.append(("settle ±10 %", abs(s["settle_error_frac"]) <= 0.10))
+        out.append(("overshoot < 50 %", s["overshoot_frac"] < 0.50))
+    if s.get("surface_y_m") is None:
+        out.append(("Cartesian < 5 mm", s["max_cartesian_error_m"] < 5e-3))
+    if name == "impedance-2":
+        out.append(("RT ≥ 10", (s.get("realtime_factor") or 0) >= 10))
+    return out
 
 
 def _simulate(spec_path, scenario, out_dir, progress, plots=True):
@@ -63,22 +89,34 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print) -
     fig5 = plot_collisions(runs, out)
     lines = ["# vdcgen closed-loop simulation report", "",
              f"Spec: `{spec_path.name}`. Controller: the generated C `*_controller_step`, Ts = 3 ms, ZOH. "
-             f"Plant: Pinocchio ABA + vdcgen.plant cylinders, fixed-step RK4 (docs/simulation.md). "
+             f"Plant: the Pinocchio model's rigid-body dynamics + vdcgen.plant cylinders, compiled to C "
+             f"(vdcgen.sim.plant_c, checked against the Python plant), fixed-step RK4, h = 0.25 ms "
+             f"(docs/simulation.md). "
              f"Total wall time {time.perf_counter() - t0:.0f} s.", "",
-             "| scenario | force | max X err [mm] | collision speed [m/s] | peak Gf_y [N] | steady Gf_y [N] "
-             "| max dev. (P-40) [N] | max abs u | sat. frac | p range [MPa] | RT factor | paper |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| scenario | force | max X err [mm] | max Cart. err [mm] | collision speed [m/s] | peak Gf_y [N] "
+             "| steady Gf_y [N] | overshoot / settle vs K_d·δ_d | max / rms dev. (P-40) [N] | sat. frac "
+             "| p range [MPa] | RT factor | targets | paper |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for rec, s, sc in runs:
         pr = s["pressure_range_Pa"]
+        os_ = (f"{s['overshoot_frac'] * 100:+.0f} % / {s['settle_error_frac'] * 100:+.1f} %"
+               if "settle_error_frac" in s else "—")
+        checks = ", ".join(f"{lbl} {'✓' if ok else '✗'}" for lbl, ok in target_checks(sc.name, s)) or "—"
         lines.append(f"| {sc.name} | {s['controller_force']} | {_fmt(s['max_x_error_m'], 1e3)} | "
+                     f"{_fmt(s['max_cartesian_error_m'], 1e3)} | "
                      f"{_fmt(s['collision_speed_mps'], 1, 2)} | {_fmt(s['peak_contact_force_N'], 1, 0)} | "
-                     f"{_fmt(s['steady_contact_force_N'], 1, 0)} | {_fmt(s['max_force_deviation_N'], 1, 0)} | "
-                     f"{s['max_valve_command']:.2f} | {s['valve_saturated_fraction']:.2f} | "
-                     f"{pr[0] / 1e6:.1f}–{pr[1] / 1e6:.1f} | {s['realtime_factor']:.2f} | "
+                     f"{_fmt(s['steady_contact_force_N'], 1, 0)} | {os_} | "
+                     f"{_fmt(s['max_force_deviation_N'], 1, 0)} / {_fmt(s.get('rms_force_deviation_N'), 1, 0)} | "
+                     f"{s['valve_saturated_fraction']:.2f} | "
+                     f"{pr[0] / 1e6:.1f}–{pr[1] / 1e6:.1f} | {s['realtime_factor']:.1f} | {checks} | "
                      f"{PAPER.get(sc.name, '')} |")
-    lines += ["", "Force deviation window: from `force_window_delay` (0.5 s) after first contact to the last "
-              "sample in contact, contact samples only. Gf is the force the manipulator exerts on the "
-              "environment (negative = pressing down).", ""]
+    lines += ["", f"Targets (issue 5): {TARGETS}.", "",
+              "(P-40) window: every in-contact sample at least `force_window_delay` (0.5 s) after the start "
+              "of its contact episode (bounces shorter than 50 ms do not start a new episode). Gf is the "
+              "force the manipulator exerts on the environment (negative = pressing down). Max Cart. err "
+              "includes Y, which in contact is the impedance's intended offset. The controller runs with a "
+              "one-sample computation delay; see docs/simulation.md for the tuning and for the targets "
+              "this rig cannot meet.", ""]
     if fig5:
         lines += [f"![collisions]({fig5.name})", ""]
     for rec, s, sc in runs:

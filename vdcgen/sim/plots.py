@@ -53,6 +53,8 @@ def plot_run(rec: dict, summary: dict, scenario, out: Path) -> list[Path]:
         ax[3].plot(t, rec["Gf_used"][:, 1], "m", lw=0.6, label="controller's estimate")
     if ic is not None:
         ax[3].plot(t[ic], rec["Gf"][ic, 1], "bo", mfc="none")
+    for i, (a, b) in enumerate(summary.get("force_window_s") or []):
+        ax[3].axvspan(a, b, color="g", alpha=0.07, label="(P-40) window" if i == 0 else None)
     ax[3].set_ylabel("Gf_y [N]"); ax[3].set_xlabel("t [s]"); ax[3].legend(fontsize=8)
     for a in ax[1:]:
         a.grid(alpha=0.3)

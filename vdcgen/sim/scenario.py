@@ -20,6 +20,8 @@ Format (SI units; every key but `name` and `path` optional):
     spec_overrides: {}          # nested mapping merged into the controller spec (e.g. gains)
     substep: 2.5e-4             # plant integration step [s]
     force_window_delay: 0.5     # (P-40) deviation is measured from this long after first contact
+    delay: 1                    # computation delay [samples]: u computed from the samples at t_k
+                                # acts from t_{k+delay} (the real controller's one-sample latency)
 
 Errors are vdcgen.errors.SpecError with file, key path, problem, expectation and line.
 """
@@ -36,7 +38,7 @@ from ..spec.yaml_loader import load_yaml
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "specs" / "scenarios"
 KEYS = ["name", "description", "start", "duration", "path", "repeat", "surface", "contact", "force",
-        "noise", "seed", "plant", "spec_overrides", "substep", "force_window_delay"]
+        "noise", "seed", "plant", "spec_overrides", "substep", "force_window_delay", "delay"]
 CONTACT_KEYS = ["k", "n", "damping", "mu", "slip_velocity"]
 
 
@@ -64,6 +66,7 @@ class Scenario:
     spec_overrides: dict
     substep: float
     force_window_delay: float
+    delay: int = 1
     file: str | None = None
     extra: dict = field(default_factory=dict)
 
@@ -146,9 +149,13 @@ def parse_scenario(text: str, file: str | None = None) -> Scenario:
                                                     "the scenario keys 'surface'/'contact'/'noise'/'seed'")
     spec_ov = root.get("spec_overrides", {}).mapping().value
     substep = root.get("substep", 2.5e-4).number(positive=True, unit="s", hi=1e-3)
-    delay = root.get("force_window_delay", 0.5).number(nonnegative=True, unit="s")
+    window = root.get("force_window_delay", 0.5).number(nonnegative=True, unit="s")
+    dn = root.get("delay", 1)
+    delay = dn.number(nonnegative=True, unit="samples", hi=10)
+    if delay != int(delay):
+        raise dn.error(f"is {delay:g}", "a whole number of samples (0, 1, 2, ...)")
     return Scenario(name, str(desc), tuple(start), duration, tuple(segs), surface, contact, force,
-                    noise, seed, _plain(plant), _plain(spec_ov), substep, delay, file)
+                    noise, seed, _plain(plant), _plain(spec_ov), substep, window, int(delay), file)
 
 
 def _plain(v):

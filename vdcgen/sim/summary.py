@@ -5,17 +5,48 @@ Gf = −F_env (so pressing down gives a negative Gf_y, e.g. the paper's −2.8 k
 
 (P-40): the force the target impedance (P-30) predicts, with Gf_d = 0,
     f_y,pred = D_d,y (ẏ_d − ẏ) + K_d,y (y_d − y).
-Its deviation from the true contact force Gf_y is evaluated over the CONTACT WINDOW: from
-`force_window_delay` (default 0.5 s) after the first contact to the last sample in contact,
-counting only samples in contact. (Before contact the prediction is not a contact force.)
+Its deviation from the true contact force Gf_y is evaluated over the CONTACT WINDOW. A contact
+EPISODE is a run of samples in contact; episodes separated by less than `EPISODE_GAP` (50 ms, a
+bounce) are one episode, and the samples of the gap count as out of contact. The window is every
+in-contact sample at least `force_window_delay` (default 0.5 s) after the start of its episode:
+the impact transient of each touch-down is excluded, everything after it (pressing, sliding,
+unloading up to lift-off) is included. Before contact the prediction is not a contact force.
+
+Collision targets (issue #5): with the desired path's penetration δ_d = surface − final Y_d,
+the target force is K_d,y·δ_d. `settle_error_frac` = |steady| / target − 1 (the steady force is
+the mean Gf_y over the last 0.5 s of the first episode), `overshoot_frac` = |peak| / target − 1.
 """
 from __future__ import annotations
 
 import numpy as np
 
+EPISODE_GAP = 0.05   # s: shorter losses of contact (bounces) do not start a new episode
+
 
 def _contact_mask(rec):
     return rec["F_env"][:, 1] > 0.0
+
+
+def contact_episodes(t, contact, gap: float = EPISODE_GAP) -> list[tuple[int, int]]:
+    """[(first, last)] sample indices of the contact episodes (inclusive), bounces merged."""
+    idx = np.flatnonzero(contact)
+    if idx.size == 0:
+        return []
+    eps = [[idx[0], idx[0]]]
+    for i in idx[1:]:
+        if t[i] - t[eps[-1][1]] <= gap:
+            eps[-1][1] = i
+        else:
+            eps.append([i, i])
+    return [(int(a), int(b)) for a, b in eps]
+
+
+def force_window(t, contact, delay: float) -> np.ndarray:
+    """Boolean mask of the (P-40) window (module docstring)."""
+    win = np.zeros(len(t), bool)
+    for a, b in contact_episodes(t, contact):
+        win[a:b + 1] = t[a:b + 1] >= t[a] + delay
+    return win & contact
 
 
 def analyse(rec: dict, info: dict, scenario) -> dict:
@@ -35,36 +66,46 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
              np.all(np.isfinite(v)) for v in rec.values())),
          "surface_y_m": scenario.surface, "controller_force": info["controller_force"],
          "noise": scenario.noise, "payload_mass_kg": info["payload_mass"],
-         "Ts_s": Ts, "substep_s": info["substep"], "integrator": info["integrator"]}
+         "contact_stiffness_N_per_m": scenario.contact.get("k", 3.0e5) if scenario.surface is not None else None,
+         "Ts_s": Ts, "substep_s": info["substep"], "integrator": info["integrator"],
+         "backend": info.get("backend"), "delay_samples": info.get("delay_samples")}
     s["max_x_error_m"] = float(np.max(np.abs(e[:, 0])))
+    s["max_cartesian_error_m"] = float(np.max(np.linalg.norm(e, axis=1)))
     s["max_y_error_free_m"] = float(np.max(np.abs(e[~contact, 1]))) if np.any(~contact) else None
     s["max_valve_command"] = float(np.max(np.abs(rec["u"])))
     s["valve_saturated_fraction"] = float(np.mean(np.any(np.abs(rec["u"]) >= 0.999, axis=1)))
     s["pressure_range_Pa"] = [float(min(rec["pa"].min(), rec["pb"].min())),
                               float(max(rec["pa"].max(), rec["pb"].max()))]
-    if np.any(contact):
-        i0 = int(np.argmax(contact))
-        t_c = float(t[i0])
-        s["first_contact_s"] = t_c
+    eps = contact_episodes(t, contact)
+    s["contact_episodes"] = len(eps)
+    s["contact_bounces"] = int(np.sum(np.diff(contact.astype(int)) == 1) + (1 if contact[0] else 0)) - len(eps)
+    if eps:
+        i0 = eps[0][0]
+        s["first_contact_s"] = float(t[i0])
         s["collision_speed_mps"] = float(rec["v"][i0 - 1 if i0 > 0 else 0, 1])
         s["peak_contact_force_N"] = float(np.min(Gf[:, 1]))          # most negative = hardest push
-        last = len(t) - 1 - int(np.argmax(contact[::-1]))
-        win = (t >= t_c + scenario.force_window_delay) & (t <= t[last]) & contact
-        s["force_window_s"] = [t_c + scenario.force_window_delay, float(t[last])]
+        win = force_window(t, contact, scenario.force_window_delay)
+        s["force_window_s"] = [[float(t[a] + scenario.force_window_delay), float(t[b])] for a, b in eps
+                               if t[b] >= t[a] + scenario.force_window_delay]
         if np.any(win):
             dev = Gf[win, 1] - f_pred[win, 1]
             s["max_force_deviation_N"] = float(np.max(np.abs(dev)))
             s["rms_force_deviation_N"] = float(np.sqrt(np.mean(dev ** 2)))
-            # estimate the controller used vs the true force (only meaningful when estimated)
+            s["max_force_deviation_t_s"] = float(t[win][int(np.argmax(np.abs(dev)))])
+            # the estimate the controller used vs the true force (only meaningful when estimated)
             s["max_force_estimate_error_N"] = float(np.max(np.abs(rec["Gf_used"][win, 1] - Gf[win, 1])))
         else:
             s["max_force_deviation_N"] = None
-        # steady contact force: the mean over the last 0.5 s of the first contiguous contact after
-        # the path has settled (or of the run's last 0.5 s in contact)
-        seg_end = i0 + int(np.argmax(~contact[i0:])) if np.any(~contact[i0:]) else len(t)
-        tail = (t >= t[seg_end - 1] - 0.5) & (np.arange(len(t)) < seg_end) & contact
+        a, b = eps[0]
+        tail = (t >= t[b] - 0.5) & (np.arange(len(t)) <= b) & contact
         s["steady_contact_force_N"] = float(np.mean(Gf[tail, 1]))
-        s["contact_bounces"] = int(np.sum(np.diff(contact.astype(int)) == 1) - 1 + (1 if contact[0] else 0))
+        y_end = scenario.desired(float(t[-1]))[0][1]
+        pen = scenario.surface - y_end if scenario.surface is not None else 0.0
+        if pen > 0:
+            target = float(K[1, 1] * pen)
+            s["target_contact_force_N"] = -target
+            s["settle_error_frac"] = float(abs(s["steady_contact_force_N"]) / target - 1.0)
+            s["overshoot_frac"] = float(abs(s["peak_contact_force_N"]) / target - 1.0)
     else:
         s.update(first_contact_s=None, collision_speed_mps=None, peak_contact_force_N=0.0,
                  steady_contact_force_N=0.0, max_force_deviation_N=None)

@@ -11,6 +11,7 @@ Per step (Ts = spec.sample_time):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -121,7 +122,13 @@ class Controller:
         lam = self.model.spec.control.jacobian_damping
         Winv = ca.DM(np.diag(1.0 / self._weights()))
         JW = ca.mtimes(Winv, J.T)
-        return ca.mtimes(JW, ca.solve(ca.mtimes(J, JW) + lam ** 2 * ca.DM.eye(self.m), v))
+        return ca.mtimes(JW, self.task_solve(ca.mtimes(J, JW) + lam ** 2 * ca.DM.eye(self.m), v))
+
+    @cached_property
+    def task_solve(self) -> ca.Function:
+        """y = A⁻¹ v for the m×m task-space matrices, as straight-line SX (no generic QR in the step)."""
+        A, v = ca.SX.sym("A", self.m, self.m), ca.SX.sym("v", self.m)
+        return ca.Function(f"{self.model.name}_task_solve", [A, v], [ca.solve(A, v)], ["A", "v"], ["y"])
 
     def _weights(self) -> np.ndarray:
         r = self.model.spec.control.redundancy
@@ -178,7 +185,7 @@ class Controller:
         tau_g = self.model.recursion.gravity_torques(q)
         J = self.task_jacobian(q)
         lam = self.model.spec.control.jacobian_damping
-        f = ca.solve(ca.mtimes(J, J.T) + lam ** 2 * ca.DM.eye(self.m), ca.mtimes(J, ca.vertcat(*tau_act) - tau_g))
+        f = self.task_solve(ca.mtimes(J, J.T) + lam ** 2 * ca.DM.eye(self.m), ca.mtimes(J, ca.vertcat(*tau_act) - tau_g))
         return ca.Function(f"{self.model.name}_contact_force_estimate", [q, pa, pb], [f],
                            ["q", "pa", "pb"], ["f"])
 

@@ -1,0 +1,15 @@
+# Test case 2 with the contact force estimated from the chamber pressures, gravity removed, as on the
+# paper's rig (the spec's contact.force and force_filter). Otherwise as impedance-2: contact with pallet 2 at Y = -0.75 m.
+name: impedance-2-estimated
+description: "Force estimated from pressures (the paper's method, spec force_filter): target impedance (Fig. 8): Y -0.5 m, X +0.5 m, Y +0.5 m (3 s each), surface at Y = -0.75 m"
+start: [2.0, -0.5]
+duration: 10.0
+path:
+  - {duration: 3.0, delta: [0.0, -0.5]}
+  - {duration: 3.0, delta: [0.5, 0.0]}
+  - {duration: 3.0, delta: [0.0, 0.5]}
+surface: -0.75
+contact: {k: 3.0e+5, n: 1.0, damping: 1.5, mu: 0.3}
+force: estimated    # J⁻ᵀ(τ(pa, pb) − g(q)), low-passed by the spec's contact.force_filter
+delay: 1            # one-sample computation delay, as on the real controller
+noise: true
