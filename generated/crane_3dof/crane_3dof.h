@@ -430,7 +430,7 @@ int crane_3dof_jacobian_eval(const crane_3dof_jacobian_in* in, crane_3dof_jacobi
 
 /* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5) */
 typedef struct {
-  casadi_real state[78];  /* 78, see manifest state_layout */
+  casadi_real state[90];  /* 90, see manifest state_layout */
   casadi_real chi_d[2];  /* 2, m */
   casadi_real dchi_d[2];  /* 2, m/s */
   casadi_real ddchi_d[2];  /* 2, m/s^2 */
@@ -442,7 +442,7 @@ typedef struct {
   casadi_real f_contact[2];  /* 2, N */
 } crane_3dof_controller_step_in;
 typedef struct {
-  casadi_real state_next[78];  /* 78, see manifest state_layout */
+  casadi_real state_next[90];  /* 90, see manifest state_layout */
   casadi_real u[3];  /* 3, valve command [-1, 1], valve command [-1, 1], valve command [-1, 1] */
   casadi_real tau_r[3];  /* 3, N m | N (per joint type) */
   casadi_real dq_r[3];  /* 3, rad/s | m/s (per joint type) */
@@ -471,7 +471,7 @@ typedef struct {
 int crane_3dof_contact_force_estimate_eval(const crane_3dof_contact_force_estimate_in* in, crane_3dof_contact_force_estimate_out* out, crane_3dof_workspace* ws);
 
 /* Controller: state layout in manifest.json (state_layout). */
-#define CRANE_3DOF_STATE_SIZE 78
+#define CRANE_3DOF_STATE_SIZE 90
 /* Initial state: θ̂ at the nominal parameters, filters at rest. */
 void crane_3dof_init(casadi_real state[CRANE_3DOF_STATE_SIZE]);
 /* One control step at Ts; copy out->state_next into in->state before the next call. */

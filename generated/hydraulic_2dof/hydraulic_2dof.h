@@ -352,7 +352,7 @@ int hydraulic_2dof_jacobian_eval(const hydraulic_2dof_jacobian_in* in, hydraulic
 
 /* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5) */
 typedef struct {
-  casadi_real state[53];  /* 53, see manifest state_layout */
+  casadi_real state[61];  /* 61, see manifest state_layout */
   casadi_real chi_d[2];  /* 2, m */
   casadi_real dchi_d[2];  /* 2, m/s */
   casadi_real ddchi_d[2];  /* 2, m/s^2 */
@@ -364,7 +364,7 @@ typedef struct {
   casadi_real f_contact[2];  /* 2, N */
 } hydraulic_2dof_controller_step_in;
 typedef struct {
-  casadi_real state_next[53];  /* 53, see manifest state_layout */
+  casadi_real state_next[61];  /* 61, see manifest state_layout */
   casadi_real u[2];  /* 2, valve command [-1, 1], valve command [-1, 1] */
   casadi_real tau_r[2];  /* 2, N m */
   casadi_real dq_r[2];  /* 2, rad/s */
@@ -393,7 +393,7 @@ typedef struct {
 int hydraulic_2dof_contact_force_estimate_eval(const hydraulic_2dof_contact_force_estimate_in* in, hydraulic_2dof_contact_force_estimate_out* out, hydraulic_2dof_workspace* ws);
 
 /* Controller: state layout in manifest.json (state_layout). */
-#define HYDRAULIC_2DOF_STATE_SIZE 53
+#define HYDRAULIC_2DOF_STATE_SIZE 61
 /* Initial state: θ̂ at the nominal parameters, filters at rest. */
 void hydraulic_2dof_init(casadi_real state[HYDRAULIC_2DOF_STATE_SIZE]);
 /* One control step at Ts; copy out->state_next into in->state before the next call. */

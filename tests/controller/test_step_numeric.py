@@ -61,7 +61,10 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
     dchi = J @ dq
     dchi_r = dchi_d + Lx @ (chi_d - chi) + Lf @ (f_d - Gf)   # (P-31)
     lam = spec.control.jacobian_damping
-    dq_r = J.T @ np.linalg.solve(J @ J.T + lam ** 2 * np.eye(m), dchi_r)
+    J_inv = J.T @ np.linalg.inv(J @ J.T + lam ** 2 * np.eye(m))
+    dq_r = J_inv @ dchi_r
+    # (P-31) sums terms that nearly cancel near the path: judge it on the size of its terms
+    dchi_r_scale = np.abs(dchi_d) + np.abs(Lx) @ np.abs(chi_d - chi) + np.abs(Lf) @ np.abs(f_d - Gf) + 1e-9 * np.abs(chi)
     alpha = np.exp(-2 * np.pi * spec.control.filter_cutoff * Ts)
     assert spec.control.derivative == "filtered"
     ddq_r = alpha * x[lay.ddq_r_filt] + (1 - alpha) * (dq_r - x[lay.dq_r_prev]) / Ts
@@ -130,14 +133,20 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
         d_nom = np.array([1 / h.beta, h.Aa, h.Ab, h.leakage])
         th_d_n = np.clip(th_d + Ts * ctl.rho_pressure * Y_d * (f_pr - f_p), 0.5 * d_nom, 1.5 * d_nom + 1e-30)
         nu = lambda dp: np.sqrt(max(dp, hyd_constants.DP_MIN))
-        v = h.valve
-        den = (v.cp1 * nu(h.p_supply - pa[k]) / ha + v.cn2 * nu(pb[k] - h.p_return) / hb if uf >= 0 else
-               v.cp2 * nu(h.p_supply - pb[k]) / hb + v.cn1 * nu(pa[k] - h.p_return) / ha)
+        th_v = x[sl][8:12]                          # ĉp1, ĉn1, ĉp2, ĉn2
+        if uf >= 0:
+            Y_v = np.array([nu(h.p_supply - pa[k]) / ha, 0.0, 0.0, nu(pb[k] - h.p_return) / hb])
+        else:
+            Y_v = np.array([0.0, nu(pa[k] - h.p_return) / ha, nu(h.p_supply - pb[k]) / hb, 0.0])
+        den = Y_v @ th_v
         u[j.index] = np.clip(uf / den, -1, 1)
+        v = h.valve
+        v_nom = np.array([v.cp1, v.cn1, v.cp2, v.cn2])
+        th_v_n = np.clip(th_v - Ts * ctl.rho_valve * u[j.index] * Y_v * (f_pr - f_p), 0.5 * v_nom, 1.5 * v_nom)
         u_scale[j.index] = (np.abs(Y_d) @ np.abs(th_d) + abs(ctl.k_x * (dx_r - dx)) + abs(ctl.k_f) * (abs(f_pr) + abs(f_p))) / den
         vpf.append((dx_r - dx) * (f_pr - f_p))        # actuator VPF with its link (§5)
         vpf_scale.append((abs(dx_r) + abs(dx)) * (abs(f_pr) + abs(f_p)))   # a product of differences
-        theta_next[sl] = np.concatenate([th_f_n, th_d_n, [f_pr, dfpr]])
+        theta_next[sl] = np.concatenate([th_f_n, th_d_n, [f_pr, dfpr], th_v_n])
         # ḟ_pr is a difference of two large forces over Ts: judge it on their scale
         state_scale[sl.start + 7] = a_f * abs(dfpr_prev) + (1 - a_f) * (abs(f_pr) + abs(fpr_prev)) / Ts
     theta_next[lay.dq_r_prev], theta_next[lay.ddq_r_filt] = dq_r, ddq_r
@@ -145,7 +154,8 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
     theta_next[lay.started] = 1.0
     return {"state_next": theta_next, "u": u, "tau_r": tau_r, "dq_r": dq_r, "dchi_r": dchi_r, "f_contact_used": Gf,
             "actuator_vpf": np.array(vpf), "scale:actuator_vpf": np.array(vpf_scale),
-            "scale:u": u_scale, "scale:state_next": state_scale}
+            "scale:u": u_scale, "scale:state_next": state_scale,
+            "scale:dchi_r": dchi_r_scale, "scale:dq_r": np.abs(J_inv) @ dchi_r_scale}
 
 
 def _position(g, theta):
@@ -162,7 +172,8 @@ def _variant(force: str):
     return variant("hydraulic_2dof", {"contact.force": force, "contact.force_filter": 10.0,
                                       "control.derivative": "filtered", "control.default.rho": 1.0e-2,
                                       "actuators.*.control.rho_friction": 1.0e-3,
-                                      "actuators.*.control.rho_pressure": 1.0e-20})
+                                      "actuators.*.control.rho_pressure": 1.0e-20,
+                                      "actuators.*.control.rho_valve": 1.0e-17})
 
 
 @pytest.mark.parametrize("force", ["measured", "estimated"])
@@ -193,6 +204,7 @@ def test_compiled_step_equals_numpy_reference(force, tmp_path):
             pa[k] = (f_hold + h.Ab * pb[k]) / h.Aa + rng.normal() * 2e5
             x[sl.start + 6] = f_hold * (1 + 0.02 * rng.normal())
             x[sl.start:sl.start + 2] = rng.uniform([200.0, 500.0], [1500.0, 5000.0])   # θ̂_f: Coulomb, viscous
+            x[sl.start + 8:sl.start + 12] *= rng.uniform(0.7, 1.3, 4)                 # θ̂_v off nominal
         args = dict(chi_d=p[:2] + 1e-4 * rng.normal(size=2), dchi_d=1e-3 * rng.normal(size=2),
                     f_d=10 * rng.normal(size=2), q=q, dq=1e-3 * rng.normal(size=2), pa=pa, pb=pb,
                     f_meas=10 * rng.normal(size=2))
@@ -211,4 +223,4 @@ def test_compiled_step_equals_numpy_reference(force, tmp_path):
             if np.max(err) > worst.get(key, (0.0,))[0]:
                 worst[key] = (float(np.max(err)), int(np.argmax(err)), float(r[np.argmax(err)]))
     assert np.mean(saturated) < 0.5, "valve commands mostly saturated: the comparison would prove little"
-    assert max(w[0] for w in worst.values()) <= 1e-10, worst
+    assert max(w[0] for w in worst.values()) <= 1e-10, sorted(worst.items(), key=lambda kv: -kv[1][0])[:3]

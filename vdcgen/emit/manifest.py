@@ -27,7 +27,8 @@ def state_layout_doc(model) -> dict:
         entries += [{"name": f"{k}.theta_f", "start": v.start, "size": 2},
                     {"name": f"{k}.theta_d", "start": v.start + 2, "size": 4},
                     {"name": f"{k}.f_pr_prev", "start": v.start + 6, "size": 1},
-                    {"name": f"{k}.df_pr_filtered", "start": v.start + 7, "size": 1}]
+                    {"name": f"{k}.df_pr_filtered", "start": v.start + 7, "size": 1},
+                    {"name": f"{k}.theta_v", "start": v.start + 8, "size": 4}]
     for nm in ("dq_r_prev", "ddq_r_filt", "q_prev", "dq_filt", "f_filt", "started"):
         sl = getattr(lay, nm)
         entries.append({"name": nm, "start": sl.start, "size": sl.stop - sl.start})

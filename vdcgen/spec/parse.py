@@ -318,7 +318,7 @@ def _hydraulics(n: Node) -> S.Hydraulics:
 
 
 def _actuator_control(n: Node) -> S.ActuatorControl:
-    keys = ["k_x", "k_f", "rho_friction", "rho_pressure", "friction_coulomb", "friction_viscous"]
+    keys = ["k_x", "k_f", "rho_friction", "rho_pressure", "rho_valve", "friction_coulomb", "friction_viscous"]
     n.mapping(keys)
     d = S.ActuatorControl()
     return S.ActuatorControl(**{k: n.get(k, getattr(d, k)).number(nonnegative=True) for k in keys})

@@ -105,6 +105,7 @@ class ActuatorControl:
     k_f: float = 1e-9           # force feedback [m²/(N s)], scaling force error to uf_r
     rho_friction: float = 0.0   # adaptation gain of θ_f
     rho_pressure: float = 0.0   # adaptation gain of θ_d
+    rho_valve: float = 0.0      # adaptation gain of θ_v (valve edge coefficients)
     friction_coulomb: float = 0.0  # nominal friction θ_f = [Fc, Fv]
     friction_viscous: float = 0.0
 

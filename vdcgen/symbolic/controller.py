@@ -18,7 +18,8 @@ import numpy as np
 
 from ..errors import SpecError
 from .adaptation import projection_update
-from .hydraulics import actuator_control_function, joint_angle, lever, piston_position, theta_d_nominal
+from .hydraulics import (actuator_control_function, joint_angle, lever, piston_position, theta_d_nominal,
+                         theta_v_nominal)
 from .impedance import gains
 
 AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
@@ -28,7 +29,7 @@ AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
 class StateLayout:
     """Slices of the flat controller state vector."""
     theta: dict          # object name → slice (13)
-    cylinder: dict       # joint name → slice (8: θ̂_f 2, θ̂_d 4, f_pr, ḟ_pr)
+    cylinder: dict       # joint name → slice (12: θ̂_f 2, θ̂_d 4, f_pr, ḟ_pr, θ̂_v 4)
     dq_r_prev: slice
     ddq_r_filt: slice
     q_prev: slice
@@ -46,8 +47,8 @@ def state_layout(model) -> StateLayout:
         k += 13
     for j in model.joints:
         if j.actuator is not None and j.actuator.type == "hydraulic_cylinder":
-            cyl[j.name] = slice(k, k + 8)
-            k += 8
+            cyl[j.name] = slice(k, k + 12)
+            k += 12
     n = model.n_dof
     s = []
     for _ in range(4):
@@ -80,6 +81,7 @@ def initial_state(model) -> np.ndarray:
             sl = lay.cylinder[j.name]
             x[sl.start:sl.start + 2] = [a.control.friction_coulomb, a.control.friction_viscous]
             x[sl.start + 2:sl.start + 6] = theta_d_nominal(a.hydraulics)
+            x[sl.start + 8:sl.start + 12] = theta_v_nominal(a.hydraulics)
     return x
 
 
@@ -264,10 +266,10 @@ class Controller:
                 sl = lay.cylinder[j.name]
                 st = x[sl]
                 dx, dx_r = Jx * dq[j.index], Jx * dq_r[j.index]                            # ẋ = J_x q̇
-                uj, thf, thd, fpr, dfpr, f_p = self.cylinders[j.name](
-                    st[0:2], st[2:6], st[6], st[7], xp, dx, dx_r, f_cr, pa[k], pb[k], first)
+                uj, thf, thd, fpr, dfpr, f_p, thv = self.cylinders[j.name](
+                    st[0:2], st[2:6], st[6], st[7], xp, dx, dx_r, f_cr, pa[k], pb[k], first, st[8:12])
                 actuator_vpf.append((dx_r - dx) * (fpr - f_p))                              # equations.md §5
-                cyl_next[j.name] = ca.vertcat(thf, thd, fpr, dfpr)
+                cyl_next[j.name] = ca.vertcat(thf, thd, fpr, dfpr, thv)
                 u.append(uj)
                 f_cr_all.append(f_cr)
                 f_pr_all.append(fpr)

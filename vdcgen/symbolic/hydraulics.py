@@ -68,15 +68,21 @@ def friction_bounds(h):
     return np.array([0.0, 0.0]), np.array([f_max, f_max / 0.1])
 
 
+def theta_v_nominal(h) -> np.ndarray:
+    """θ_v = [cp1, cn1, cp2, cn2], the valve's edge coefficients."""
+    v = h.valve
+    return np.array([v.cp1, v.cn1, v.cp2, v.cn2])
+
+
 def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
-    """One cylinder's control step. State: θ̂_f (2), θ̂_d (4), f_pr of the last step, filtered ḟ_pr."""
-    th_f, th_d = ca.SX.sym("theta_f", 2), ca.SX.sym("theta_d", 4)
+    """One cylinder's control step. State: θ̂_f (2), θ̂_d (4), f_pr of the last step, filtered ḟ_pr,
+    θ̂_v (4)."""
+    th_f, th_d, th_v = ca.SX.sym("theta_f", 2), ca.SX.sym("theta_d", 4), ca.SX.sym("theta_v", 4)
     fpr_prev, dfpr_prev = ca.SX.sym("f_pr_prev"), ca.SX.sym("df_pr_prev")
     first = ca.SX.sym("first")      # 1 on the controller's first step: start the derivative at rest
     x, dx, dx_r, f_cr = ca.SX.sym("x"), ca.SX.sym("dx"), ca.SX.sym("dx_r"), ca.SX.sym("f_cr")
     pa, pb = ca.SX.sym("pa"), ca.SX.sym("pb")
     Aa, Ab, l, Va0, Vb0 = h.Aa, h.Ab, h.stroke, h.Va0, h.Vb0
-    v = h.valve
     # friction compensation, adapted with s_f = Y_fᵀ (ẋ_r − ẋ)
     Y_f = ca.horzcat(ca.tanh(dx_r / FRICTION_SMOOTHING), dx_r)
     f_pr = f_cr + ca.mtimes(Y_f, th_f)
@@ -95,14 +101,20 @@ def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
     d_nom = theta_d_nominal(h)
     th_d_next = projection_update(th_d, ca.mtimes(Y_d.T, f_pr - f_p), ctrl.rho_pressure, Ts,
                                   ca.DM(0.5 * d_nom), ca.DM(1.5 * d_nom + 1e-30))
-    # valve-command inversion with the valve coefficients, guarded and saturated
-    den_pos = v.cp1 * _nu(h.p_supply - pa) / ha + v.cn2 * _nu(pb - h.p_return) / hb
-    den_neg = v.cp2 * _nu(h.p_supply - pb) / hb + v.cn1 * _nu(pa - h.p_return) / ha
-    den = ca.if_else(uf_r >= 0, den_pos, den_neg)
+    # valve-command inversion with the adapted coefficients θ̂_v, guarded and saturated:
+    # Qa/ha − Qb/hb = u Y_v θ_v, with Y_v = [S(u)ν(pS−pa)/ha, S(−u)ν(pa−pR)/ha, S(−u)ν(pS−pb)/hb, S(u)ν(pb−pR)/hb]
+    pos = uf_r >= 0
+    Y_v = ca.horzcat(ca.if_else(pos, _nu(h.p_supply - pa) / ha, 0), ca.if_else(pos, 0, _nu(pa - h.p_return) / ha),
+                     ca.if_else(pos, 0, _nu(h.p_supply - pb) / hb), ca.if_else(pos, _nu(pb - h.p_return) / hb, 0))
+    den = ca.mtimes(Y_v, th_v)                        # > 0: ν ≥ sqrt(DP_MIN) and θ̂_v ≥ θ_v,nom / 2
     u = ca.fmin(ca.fmax(uf_r / den, -1.0), 1.0)
+    # θ̂_v adapted with −u Y_vᵀ (f_pr − f_p): a weaker valve than modelled leaves f_p behind f_pr
+    v_nom = theta_v_nominal(h)
+    th_v_next = projection_update(th_v, -u * Y_v.T * (f_pr - f_p), ctrl.rho_valve, Ts,
+                                  ca.DM(0.5 * v_nom), ca.DM(1.5 * v_nom))
     return ca.Function(
         f"{name}_control",
-        [th_f, th_d, fpr_prev, dfpr_prev, x, dx, dx_r, f_cr, pa, pb, first],
-        [u, th_f_next, th_d_next, f_pr, dfpr, f_p],
-        ["theta_f", "theta_d", "f_pr_prev", "df_pr_prev", "x", "dx", "dx_r", "f_cr", "pa", "pb", "first"],
-        ["u", "theta_f_next", "theta_d_next", "f_pr", "df_pr", "f_p"])
+        [th_f, th_d, fpr_prev, dfpr_prev, x, dx, dx_r, f_cr, pa, pb, first, th_v],
+        [u, th_f_next, th_d_next, f_pr, dfpr, f_p, th_v_next],
+        ["theta_f", "theta_d", "f_pr_prev", "df_pr_prev", "x", "dx", "dx_r", "f_cr", "pa", "pb", "first", "theta_v"],
+        ["u", "theta_f_next", "theta_d_next", "f_pr", "df_pr", "f_p", "theta_v_next"])
