@@ -241,3 +241,19 @@ def test_piston_sensors_give_the_same_loop(gen):
                 gen, _quiet)
     assert np.max(np.abs(ra["p"] - rp["p"])) < 1e-4
     assert np.max(np.abs(rp["chi_d"] - rp["p"])) < 5e-3
+
+
+def test_crane_closed_loop_with_the_telescope_in_the_null_space(tmp_path):
+    """crane_3dof: three hydraulic joints, a 2-D task; collision in contact stays bounded and the
+    telescope (pulling against the payload at the start pose) moves towards its null-space posture."""
+    crane = ROOT / "specs" / "crane_3dof.yaml"
+    sc = dataclasses.replace(load_scenario("collision-3s"), duration=2.0)
+    rec, info = run(crane, sc, tmp_path, _quiet)
+    s = analyse(rec, info, sc)
+    assert s["finite"] and s["first_contact_s"] is not None
+    assert s["max_x_error_m"] < 0.01 and s["max_valve_command"] <= 1.0 + 1e-12
+    assert -30e3 < s["peak_contact_force_N"] < 0
+    q = np.asarray(rec["q"])
+    posture = vdcgen.load(crane).spec.control.redundancy.posture
+    e = np.abs(q[:, 2] - posture[2])                          # m: the null-space term pulls the
+    assert e[-1] < 0.8 * e[0] and np.all(np.diff(e[::50]) < 1e-3)   # telescope towards its posture

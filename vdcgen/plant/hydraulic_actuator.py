@@ -75,11 +75,16 @@ def project_state(c: CylinderParams, state):
 def holding_state(c: CylinderParams, force, pb=None):
     """A rest state (spool closed and still) whose piston force is `force` [N].
 
-    pb defaults to the return pressure; pa = (force + Ab pb)/Aa. Raises ValueError when the
-    needed pressure lies outside the chamber pressure limits."""
+    By default the low side sits at the return pressure: pb = p_R and pa = (force + Ab pb)/Aa for a
+    pushing force, pa = p_R and pb = (Aa pa − force)/Ab for a pulling one. Raises ValueError when
+    the needed pressure lies outside the chamber pressure limits."""
     h = c.chambers
-    pb = np.asarray(h.p_return if pb is None else pb, dtype=float)
-    pa = (np.asarray(force, dtype=float) + h.Ab * pb) / h.Aa
+    force = np.asarray(force, dtype=float)
+    if pb is None:
+        pull = force < 0
+        pb = np.where(pull, (h.Aa * h.p_return - force) / h.Ab, h.p_return)
+    pb = np.asarray(pb, dtype=float)
+    pa = (force + h.Ab * pb) / h.Aa
     if np.any(pa < h.p_min) or np.any(pa > h.p_max) or np.any(pb < h.p_min) or np.any(pb > h.p_max):
         raise ValueError(f"holding force {force} N needs pa = {pa} Pa, pb = {pb} Pa, outside the "
                          f"pressure limits [{h.p_min}, {h.p_max}] Pa")

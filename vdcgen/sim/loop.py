@@ -87,6 +87,15 @@ def build_controller(spec_path, gen_dir: Path, progress=print):
     return model, h[f"{spec.name}_controller_step"]
 
 
+def start_guess(model) -> np.ndarray:
+    """Where the start-pose search begins: the spec's null-space posture, else mid-range of each joint
+    (for the reference rig, mid-range is the elbow-up branch of reference-rig.md)."""
+    r = model.spec.control.redundancy
+    if r is not None:
+        return np.array(r.posture, float)
+    return np.array([0.5 * (j.lower + j.upper) if j.lower is not None else 0.0 for j in model.joints])
+
+
 def inverse_kinematics(plant: Plant, target, q_guess):
     """Joint angles putting the tool point at `target` (Newton from q_guess, elbow as guessed)."""
     q = np.array(q_guess, float)
@@ -131,7 +140,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
             return p, v, F, plant.cyl.chambers.Aa * z[:, 2] - plant.cyl.chambers.Ab * z[:, 3]
     else:
         raise ValueError(f"backend must be 'c' or 'python', not {backend!r}")
-    q0 = inverse_kinematics(plant, scenario.start, np.radians([35.9, -99.8]))
+    q0 = inverse_kinematics(plant, scenario.start, start_guess(model))
     y = plant.rest_state(q0)
     n = plant.n
     lay = state_layout(model)
