@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-SPECS = ["specs/hydraulic_2dof.yaml", "specs/serial_6dof.yaml"]
+SPECS = ["specs/hydraulic_2dof.yaml", "specs/crane_3dof.yaml", "specs/serial_6dof.yaml"]
 
 
 def _pin_time_ns(pm, q, dq, ddq, n=20000) -> float:
