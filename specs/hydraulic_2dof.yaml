@@ -46,7 +46,7 @@ actuators:
     hydraulics: &boom_cylinder
       bore: 0.080
       rod: 0.045
-      stroke: 0.59
+      stroke: 0.58              # the lift triangle closes only up to x = L1 + L11 - x0 = 0.583 m
       Va0: 3.0e-3
       Vb0: 3.0e-3
       beta: 8.0e8
@@ -61,6 +61,7 @@ actuators:
     geometry: {L1: 1.132, L11: 0.309, x0: 0.85, angle_offset: -0.20, angle_sign: -1}  # q2 = -θ2 - 0.20
     hydraulics:
       <<: *boom_cylinder
+      stroke: 0.59              # the tilt triangle reaches x = 0.591 m
       Va0: 4.0e-3
       Vb0: 4.0e-3
     control: {k_x: 1.0e-2, k_f: 5.0e-10, rho_friction: 1.0e6, rho_pressure: 0.0}   # docs/simulation.md, Tuning

@@ -216,7 +216,7 @@ const casadi_int* hydraulic_2dof_controller_step_sparsity_out(casadi_int i);
 int hydraulic_2dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hydraulic_2dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define hydraulic_2dof_controller_step_SZ_ARG 10
-#define hydraulic_2dof_controller_step_SZ_RES 14
+#define hydraulic_2dof_controller_step_SZ_RES 15
 #define hydraulic_2dof_controller_step_SZ_IW 0
 #define hydraulic_2dof_controller_step_SZ_W 0
 int hydraulic_2dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -250,9 +250,9 @@ extern "C" {
 
 /* Workspace large enough for every function in this file. */
 #define HYDRAULIC_2DOF_WS_ARG 10
-#define HYDRAULIC_2DOF_WS_RES 14
+#define HYDRAULIC_2DOF_WS_RES 15
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 113
+#define HYDRAULIC_2DOF_WS_W 176
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];
@@ -350,7 +350,7 @@ typedef struct {
 } hydraulic_2dof_jacobian_out;
 int hydraulic_2dof_jacobian_eval(const hydraulic_2dof_jacobian_in* in, hydraulic_2dof_jacobian_out* out, hydraulic_2dof_workspace* ws);
 
-/* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5) */
+/* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5); fails safe on bad input (fault code, zero commands, state kept) */
 typedef struct {
   casadi_real state[61];  /* 61, see manifest state_layout */
   casadi_real chi_d[2];  /* 2, m */
@@ -378,6 +378,7 @@ typedef struct {
   casadi_real chi[2];  /* 2, m */
   casadi_real dchi[2];  /* 2, m/s */
   casadi_real actuator_vpf[2];  /* 2, W: (dx_r - dx)(f_pr - f_p) per cylinder */
+  casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } hydraulic_2dof_controller_step_out;
 int hydraulic_2dof_controller_step_eval(const hydraulic_2dof_controller_step_in* in, hydraulic_2dof_controller_step_out* out, hydraulic_2dof_workspace* ws);
 
@@ -392,11 +393,27 @@ typedef struct {
 } hydraulic_2dof_contact_force_estimate_out;
 int hydraulic_2dof_contact_force_estimate_eval(const hydraulic_2dof_contact_force_estimate_in* in, hydraulic_2dof_contact_force_estimate_out* out, hydraulic_2dof_workspace* ws);
 
+/* Fault contract of hydraulic_2dof_step and hydraulic_2dof_controller_step_eval. They return 0 when every
+ * input is valid, otherwise the sum of the bits below (also in out->fault). On a fault
+ * every valve (actuator) command is exactly 0 (a centred spool holds the load), every
+ * other output is 0, and state_next is the input state, or the initial state when the
+ * input state is not finite. No output or state_next entry is ever non-finite. When the
+ * inputs are valid again, the next step returns 0 and carries on from the kept state.
+ * -1 means the CasADi-level call itself failed (it does not, for this code). */
+#define HYDRAULIC_2DOF_FAULT_SENSOR_NONFINITE 1  /* a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e300 */
+#define HYDRAULIC_2DOF_FAULT_PRESSURE_RANGE 2  /* a chamber pressure below -0.02 p_supply or above 2 p_supply */
+#define HYDRAULIC_2DOF_FAULT_PISTON_RANGE 4  /* a piston position more than 0.02 stroke outside [0, stroke], or where the cylinder triangle cannot close */
+#define HYDRAULIC_2DOF_FAULT_LEVER_SINGULAR 8  /* a cylinder lever |J_x| below its bound, where f_cr = tau_r / J_x is undefined */
+#define HYDRAULIC_2DOF_FAULT_REFERENCE_NONFINITE 16  /* chi_d, dchi_d, ddchi_d or f_d is not finite */
+#define HYDRAULIC_2DOF_FAULT_STATE_NONFINITE 32  /* an entry of the input state is not finite (state_next is the initial state) */
+#define HYDRAULIC_2DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (overflow) */
+
 /* Controller: state layout in manifest.json (state_layout). */
 #define HYDRAULIC_2DOF_STATE_SIZE 61
 /* Initial state: θ̂ at the nominal parameters, filters at rest. */
 void hydraulic_2dof_init(casadi_real state[HYDRAULIC_2DOF_STATE_SIZE]);
-/* One control step at Ts; copy out->state_next into in->state before the next call. */
+/* One control step at Ts; copy out->state_next into in->state before the next call.
+ * Returns 0, or a sum of HYDRAULIC_2DOF_FAULT_* bits (the command is then 0; see above). */
 int hydraulic_2dof_step(const hydraulic_2dof_controller_step_in* in, hydraulic_2dof_controller_step_out* out, hydraulic_2dof_workspace* ws);
 
 #ifdef __cplusplus

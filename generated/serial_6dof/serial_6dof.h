@@ -432,7 +432,7 @@ const casadi_int* serial_6dof_controller_step_sparsity_out(casadi_int i);
 int serial_6dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int serial_6dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define serial_6dof_controller_step_SZ_ARG 10
-#define serial_6dof_controller_step_SZ_RES 14
+#define serial_6dof_controller_step_SZ_RES 15
 #define serial_6dof_controller_step_SZ_IW 0
 #define serial_6dof_controller_step_SZ_W 0
 int serial_6dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -466,9 +466,9 @@ extern "C" {
 
 /* Workspace large enough for every function in this file. */
 #define SERIAL_6DOF_WS_ARG 10
-#define SERIAL_6DOF_WS_RES 14
+#define SERIAL_6DOF_WS_RES 15
 #define SERIAL_6DOF_WS_IW 1
-#define SERIAL_6DOF_WS_W 503
+#define SERIAL_6DOF_WS_W 514
 typedef struct {
   const casadi_real* arg[SERIAL_6DOF_WS_ARG];
   casadi_real* res[SERIAL_6DOF_WS_RES];
@@ -662,7 +662,7 @@ typedef struct {
 } serial_6dof_jacobian_out;
 int serial_6dof_jacobian_eval(const serial_6dof_jacobian_in* in, serial_6dof_jacobian_out* out, serial_6dof_workspace* ws);
 
-/* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5) */
+/* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5); fails safe on bad input (fault code, zero commands, state kept) */
 typedef struct {
   casadi_real state[106];  /* 106, see manifest state_layout */
   casadi_real chi_d[3];  /* 3, m */
@@ -690,6 +690,7 @@ typedef struct {
   casadi_real chi[3];  /* 3, m */
   casadi_real dchi[3];  /* 3, m/s */
   casadi_real actuator_vpf[1];  /* 1, W: (dx_r - dx)(f_pr - f_p) per cylinder */
+  casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } serial_6dof_controller_step_out;
 int serial_6dof_controller_step_eval(const serial_6dof_controller_step_in* in, serial_6dof_controller_step_out* out, serial_6dof_workspace* ws);
 
@@ -704,11 +705,27 @@ typedef struct {
 } serial_6dof_contact_force_estimate_out;
 int serial_6dof_contact_force_estimate_eval(const serial_6dof_contact_force_estimate_in* in, serial_6dof_contact_force_estimate_out* out, serial_6dof_workspace* ws);
 
+/* Fault contract of serial_6dof_step and serial_6dof_controller_step_eval. They return 0 when every
+ * input is valid, otherwise the sum of the bits below (also in out->fault). On a fault
+ * every valve (actuator) command is exactly 0 (a centred spool holds the load), every
+ * other output is 0, and state_next is the input state, or the initial state when the
+ * input state is not finite. No output or state_next entry is ever non-finite. When the
+ * inputs are valid again, the next step returns 0 and carries on from the kept state.
+ * -1 means the CasADi-level call itself failed (it does not, for this code). */
+#define SERIAL_6DOF_FAULT_SENSOR_NONFINITE 1  /* a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e300 */
+#define SERIAL_6DOF_FAULT_PRESSURE_RANGE 2  /* a chamber pressure below -0.02 p_supply or above 2 p_supply */
+#define SERIAL_6DOF_FAULT_PISTON_RANGE 4  /* a piston position more than 0.02 stroke outside [0, stroke], or where the cylinder triangle cannot close */
+#define SERIAL_6DOF_FAULT_LEVER_SINGULAR 8  /* a cylinder lever |J_x| below its bound, where f_cr = tau_r / J_x is undefined */
+#define SERIAL_6DOF_FAULT_REFERENCE_NONFINITE 16  /* chi_d, dchi_d, ddchi_d or f_d is not finite */
+#define SERIAL_6DOF_FAULT_STATE_NONFINITE 32  /* an entry of the input state is not finite (state_next is the initial state) */
+#define SERIAL_6DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (overflow) */
+
 /* Controller: state layout in manifest.json (state_layout). */
 #define SERIAL_6DOF_STATE_SIZE 106
 /* Initial state: θ̂ at the nominal parameters, filters at rest. */
 void serial_6dof_init(casadi_real state[SERIAL_6DOF_STATE_SIZE]);
-/* One control step at Ts; copy out->state_next into in->state before the next call. */
+/* One control step at Ts; copy out->state_next into in->state before the next call.
+ * Returns 0, or a sum of SERIAL_6DOF_FAULT_* bits (the command is then 0; see above). */
 int serial_6dof_step(const serial_6dof_controller_step_in* in, serial_6dof_controller_step_out* out, serial_6dof_workspace* ws);
 
 #ifdef __cplusplus

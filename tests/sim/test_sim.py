@@ -62,6 +62,7 @@ def test_short_collision_is_finite_and_sensible(gen):
     rec, info = run(SPEC, sc, gen, _quiet)
     s = analyse(rec, info, sc)
     assert s["finite"]
+    assert s["controller_faults"] == 0
     assert s["first_contact_s"] is not None and 0.3 < s["first_contact_s"] < 0.8
     assert -1.5 < s["collision_speed_mps"] < -0.05          # moving down at contact
     assert -30e3 < s["peak_contact_force_N"] < 0            # pressing, but not absurdly
@@ -70,6 +71,27 @@ def test_short_collision_is_finite_and_sensible(gen):
     assert 0.0 <= lo and hi <= 20.0e6 + 1                   # chamber limits [p_R − 1 MPa, p_S + 1 MPa]
     assert s["max_x_error_m"] < 0.05
     assert s["max_y_error_free_m"] < 0.05
+
+
+def test_bad_pressure_samples_are_counted_faults_and_centre_the_valves(gen, monkeypatch):
+    """A pressure transmitter that drops out (NaN) for 10 samples: the step reports a fault code and
+    commands 0 on each of them, the loop stays finite, and the summary counts them."""
+    import vdcgen.sim.loop as loop
+    good, calls = loop.pressure_reading, {"k": 0}
+
+    def flaky(sensors, p, rng):
+        calls["k"] += 1
+        out = good(sensors, p, rng)
+        return np.full_like(out, np.nan) if 100 <= calls["k"] < 110 else out
+
+    monkeypatch.setattr(loop, "pressure_reading", flaky)
+    sc = dataclasses.replace(load_scenario("free-space"), duration=0.6)
+    rec, info = run(SPEC, sc, gen, _quiet)
+    s = analyse(rec, info, sc)
+    assert s["finite"] and s["controller_faults"] == 10
+    bad = rec["fault"] != 0
+    assert np.all(rec["u"][bad] == 0.0) and np.all(rec["fault"][bad] == 1)
+    assert np.all(rec["fault"][~bad] == 0)
 
 
 def test_step_halving_converges(gen):
@@ -120,6 +142,7 @@ def test_soak_has_no_nan(gen):
         assert np.all(np.isfinite(v)), k
     s = analyse(rec, info, sc)
     assert s["contact_episodes"] == 7
+    assert s["controller_faults"] == 0
     lo, hi = s["pressure_range_Pa"]
     assert 0.0 <= lo and hi <= 20.0e6 + 1
     assert s["valve_saturated_fraction"] < 0.01

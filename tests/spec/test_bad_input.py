@@ -77,7 +77,7 @@ def _dup_joint_case():
 
 def _range_case():
     text = mutate("limits: {lower: -0.17, upper: 1.40}", "limits: {lower: -1.50, upper: 1.40}")
-    return case(text, "actuators[0].hydraulics.stroke", "stroke: 0.59", "the joint range [-1.5, 1.4] rad",
+    return case(text, "actuators[0].hydraulics.stroke", "stroke: 0.58", "the joint range [-1.5, 1.4] rad",
                 "needs piston travel", "expected a stroke, x0 or joint limits such that 0 <= x <= stroke")
 
 
@@ -148,9 +148,13 @@ CASES = {
     "zero-axis": lambda: case(mutate("axis: [0, 0, 1]\n    limits: {lower: -2.79", "axis: [0, 0, 0]\n    limits: {lower: -2.79"),
                               "joints[1].axis", "axis: [0, 0, 0]", "is the zero vector", "expected a non-zero joint axis"),
     # ---- actuators
-    "stroke-too-short": lambda: case(mutate("stroke: 0.59", "stroke: 0.40"), "actuators[0].hydraulics.stroke",
+    "stroke-too-short": lambda: case(mutate("stroke: 0.58", "stroke: 0.40"), "actuators[0].hydraulics.stroke",
                                      "stroke: 0.40", "needs piston travel", "outside the stroke [0, 0.4] m",
                                      "expected a stroke, x0 or joint limits"),
+    "stroke-beyond-triangle": lambda: case(mutate("stroke: 0.58", "stroke: 0.59"), "actuators[0].hydraulics.stroke",
+                                           "stroke: 0.59              # the lift", "reaches beyond the triangle",
+                                           "closes only for x in [-0.169, 0.583] m",
+                                           "every piston position in [0, stroke] closes the triangle"),
     "joint-range-beyond-stroke": lambda: _range_case(),
     "effort-limit-on-cylinder": lambda: case(mutate("    joint: lift\n", "    joint: lift\n    effort_limit: 100.0\n"),
                                              "actuators[0].effort_limit", "effort_limit", "only for ideal actuators",

@@ -103,13 +103,14 @@ def function_set(model: Model, inline: str = "auto") -> list[EmittedFunction]:
             "controller_step", _renamed(ctl.step_function(), p + "controller_step", flat),
             "One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward "
             "recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), "
-            "f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5)",
+            "f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5); fails safe on bad input "
+            "(fault code, zero commands, state kept)",
             ("see manifest state_layout", "m", "m/s", "m/s^2", "N",
              q_u if model.spec.control.joint_sensors == "angles" else "m (piston x) | rad",
              dq_u if model.spec.control.joint_sensors == "angles" else "m/s (piston x_dot) | rad/s", "Pa", "Pa", "N"),
             ("see manifest state_layout", u_units, tau_u, dq_u, "m/s", "N", "N", "N", "W",
              "m/s | rad/s (6 x n: at B_j)", "N | N m (6 x n: at B_j)", "m", "m/s",
-             "W: (dx_r - dx)(f_pr - f_p) per cylinder")))
+             "W: (dx_r - dx)(f_pr - f_p) per cylinder", "fault code: sum of FAULT_* bits, 0 = valid")))
         out.append(EmittedFunction(
             "contact_force_estimate", _renamed(ctl.contact_force_estimate_function(),
                                                p + "contact_force_estimate", flat),

@@ -35,6 +35,14 @@ def state_layout_doc(model) -> dict:
     return {"size": lay.size, "entries": entries, "initial": [float(v) for v in initial_state(model)]}
 
 
+def _faults_doc() -> dict:
+    from ..symbolic.fault import FAULTS
+    return {"rule": "the step returns the sum of these bits (also output 'fault'); on a fault every actuator "
+                    "command is 0, every other output is 0 and state_next is the input state (the initial "
+                    "state if the input state is not finite)",
+            "bits": [{"name": f.name, "bit": f.bit, "meaning": f.meaning} for f in FAULTS]}
+
+
 def manifest(model, functions: list[EmittedFunction], files: list[str], composition: str) -> str:
     spec = model.spec
     doc = {
@@ -53,6 +61,7 @@ def manifest(model, functions: list[EmittedFunction], files: list[str], composit
                      "sz_iw": int(e.function.sz_iw()), "sz_w": int(e.function.sz_w())},
         } for e in functions],
         "state_layout": state_layout_doc(model) if any(e.short == "controller_step" for e in functions) else None,
+        "faults": _faults_doc() if any(e.short == "controller_step" for e in functions) else None,
         "files": sorted(files),
     }
     return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"

@@ -158,10 +158,11 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     N = int(round(scenario.duration / Ts))
     out_names = step.output_names
     iu, igf, ifpr = out_names.index("u"), out_names.index("f_contact_used"), out_names.index("f_pr")
+    ifault = out_names.index("fault")
     rec = {k: np.zeros((N + 1,) + s) for k, s in {
         "t": (), "q": (n,), "dq": (n,), "p": (2,), "v": (2,), "chi_d": (2,), "dchi_d": (2,),
         "pa": (n,), "pb": (n,), "spool": (n,), "u": (n,), "u_applied": (n,), "F_env": (2,),
-        "Gf_used": (2,), "f_pr": (n,), "f_p": (n,), "theta_mass": (len(lay.theta),)}.items()}
+        "Gf_used": (2,), "f_pr": (n,), "f_p": (n,), "theta_mass": (len(lay.theta),), "fault": ()}.items()}
     i_mass = [sl.start for sl in lay.theta.values()]     # θ̂_1 = m of every object (adaptation)
     # computation delay: the command computed from the samples at t_k acts from t_{k+d}
     delay = scenario.delay
@@ -196,6 +197,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         rec["u"][k], rec["u_applied"][k], rec["F_env"][k] = u, u_act, F
         rec["Gf_used"][k], rec["f_pr"][k], rec["f_p"][k] = res[igf], res[ifpr], f_p
         rec["theta_mass"][k] = xs[i_mass]
+        rec["fault"][k] = res[ifault][0]      # the step's fault code (vdcgen.symbolic.fault), 0 = valid
         if not (np.all(np.isfinite(y)) and np.all(np.isfinite(u))):
             ok = False
             progress(f"  non-finite state at t = {t:.3f} s: stopping")

@@ -64,6 +64,7 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
     s = {"scenario": scenario.name, "description": scenario.description,
          "simulated_s": float(t[-1]), "finite": bool(info["finite"] and all(
              np.all(np.isfinite(v)) for v in rec.values())),
+         "controller_faults": int(np.count_nonzero(rec["fault"])),
          "surface_y_m": scenario.surface, "controller_force": info["controller_force"],
          "noise": scenario.noise, "payload_mass_kg": info["payload_mass"],
          "contact_stiffness_N_per_m": scenario.contact.get("k", 3.0e5) if scenario.surface is not None else None,

@@ -333,6 +333,12 @@ def cylinder_position(g: S.CylinderGeometry, angle: float) -> float:
 def _check_cylinder_range(n: Node, joint: S.Joint, g: S.CylinderGeometry, h: S.Hydraulics) -> None:
     if joint.lower is None or joint.upper is None:
         raise n.error(f"joint '{joint.name}' has no limits", "joint limits, so that the cylinder stroke can be checked")
+    reach_lo, reach_hi = abs(g.L1 - g.L11) - g.x0, g.L1 + g.L11 - g.x0
+    if reach_lo > 1e-9 or h.stroke > reach_hi + 1e-9:
+        raise n.get("hydraulics").get("stroke").error(
+            f"the stroke [0, {h.stroke:g}] m reaches beyond the triangle, which closes only for "
+            f"x in [{reach_lo:.4g}, {reach_hi:.4g}] m (|L1 - L11| - x0 <= x <= L1 + L11 - x0)",
+            "a stroke, x0, L1 and L11 such that every piston position in [0, stroke] closes the triangle")
     angles = np.linspace(joint.lower, joint.upper, 721)
     xs = [cylinder_position(g, a) for a in angles]
     lo, hi = min(xs), max(xs)

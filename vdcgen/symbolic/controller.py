@@ -18,8 +18,9 @@ import numpy as np
 
 from ..errors import SpecError
 from .adaptation import projection_update
-from .hydraulics import (actuator_control_function, joint_angle, lever, piston_position, theta_d_nominal,
-                         theta_v_nominal)
+from . import fault
+from .hydraulics import (actuator_control_function, joint_angle, lever, lever_bound, piston_position,
+                         theta_d_nominal, theta_v_nominal, triangle_cosine)
 from .impedance import gains
 
 AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
@@ -152,10 +153,11 @@ class Controller:
         return piston_position(a.geometry, j.type, q[j.index]), lever(a.geometry, j.type, q[j.index])
 
     def joint_measurements(self, q_in, dq_in):
-        """Joint angles and rates from the sensors: as given, or from piston x, ẋ (θ̇ = ẋ / J_x)."""
+        """Joint angles and rates from the sensors: as given, or from piston x, ẋ (θ̇ = ẋ / J_x).
+        Also the conditions "the triangle cannot close at this piston reading" (fault PISTON_RANGE)."""
         if self.model.spec.control.joint_sensors == "angles":
-            return q_in, dq_in
-        q, dq = [], []
+            return q_in, dq_in, []
+        q, dq, open_triangle = [], [], []
         for j in self.model.joints:
             a = j.actuator
             if a is None or a.type != "hydraulic_cylinder" or j.type == "prismatic":
@@ -167,7 +169,24 @@ class Controller:
             theta = joint_angle(g, j.type, q_in[j.index], float(np.sign(np.sin(g.offset + g.sign * mid))))
             q.append(theta)
             dq.append(dq_in[j.index] / lever(g, j.type, theta))
-        return ca.vertcat(*q), ca.vertcat(*dq)
+            open_triangle.append(fault.outside(triangle_cosine(g, q_in[j.index]), -1.0, 1.0))
+        return ca.vertcat(*q), ca.vertcat(*dq), open_triangle
+
+    def sensor_domain(self, kinematics, pa, pb) -> dict[str, list]:
+        """Conditions (1 = violated) of the sensors' physical domain: chamber pressures, piston
+        positions within the stroke, and a lever |J_x| that f_cr = τ_r / J_x can divide by.
+        `kinematics`: joint name → (x, J_x) of every cylinder, in joint order."""
+        out = {"PRESSURE_RANGE": [], "PISTON_RANGE": [], "LEVER_SINGULAR": []}
+        for k, j in enumerate(j for j in self.model.joints if j.name in self.layout.cylinder):
+            a, h = j.actuator, j.actuator.hydraulics
+            lo, hi = fault.PRESSURE_FLOOR * h.p_supply, fault.PRESSURE_CEILING * h.p_supply
+            out["PRESSURE_RANGE"] += [fault.outside(pa[k], lo, hi), fault.outside(pb[k], lo, hi)]
+            xp, Jx = kinematics[j.name]
+            m = fault.STROKE_MARGIN * h.stroke
+            out["PISTON_RANGE"].append(fault.outside(xp, -m, h.stroke + m))
+            if j.type == "revolute":
+                out["LEVER_SINGULAR"].append(ca.fabs(Jx) < lever_bound(a.geometry, j.type))
+        return out
 
     def contact_force_estimate_function(self) -> ca.Function:
         """Gf from chamber pressures with gravity removed: τ_act − τ_g(q) = Jᵀ Gf (as in the paper)."""
@@ -199,7 +218,7 @@ class Controller:
         chi_d, dchi_d, ddchi_d = ca.MX.sym("chi_d", m), ca.MX.sym("dchi_d", m), ca.MX.sym("ddchi_d", m)
         f_d = ca.MX.sym("f_d", m)
         q_in, dq_in = ca.MX.sym("q", n), ca.MX.sym("dq", n)
-        q, dq_meas = self.joint_measurements(q_in, dq_in)
+        q, dq_meas, open_triangle = self.joint_measurements(q_in, dq_in)
         pa, pb = ca.MX.sym("pa", ncyl), ca.MX.sym("pb", ncyl)
         f_meas = ca.MX.sym("f_contact", m)
         spec = model.spec
@@ -237,7 +256,7 @@ class Controller:
         V, _, g = rec.forward_pass(q, dq, dq, ca.MX.zeros(n))
         Vr, dVr, _ = rec.forward_pass(q, dq, dq_r, ddq_r)
         # local control of every object
-        Fstar = {}
+        Fstar, unclamped = {}, []
         for o in model.objects:
             c = spec.control.for_object(o.name)
             th = x[lay.theta[o.name]]
@@ -245,6 +264,7 @@ class Controller:
             e = Vr[o.name] - V[o.name]
             Fstar[o.name] = ca.mtimes(Y, th) + ca.mtimes(ca.DM(c.K), e)                   # (P-22)
             s = ca.mtimes(Y.T, e)                                                            # (P-24)
+            unclamped.append(s)
             lo, hi = theta_bounds(model, o)
             xs[o.name] = projection_update(th, s, ca.DM(c.rho), Ts, ca.DM(lo), ca.DM(hi))   # (P-25), (P-3)
         # required force at {G}: GF_r = N_c Gf_d (P-21), expressed in the contact object's frame
@@ -258,16 +278,18 @@ class Controller:
         F_r, tau_r = rec.backward_pass(q, Fstar, {self.G_obj: F_G})                        # (P-26)
         # actuators
         u, f_cr_all, f_pr_all, actuator_vpf, cyl_next = [], [], [], [], {}
+        kinematics = {j.name: self.cylinder_kinematics(j, q) for j in model.joints if j.name in lay.cylinder}
         k = 0
         for j in model.joints:
             if j.name in lay.cylinder:
-                xp, Jx = self.cylinder_kinematics(j, q)
+                xp, Jx = kinematics[j.name]
                 f_cr = tau_r[j.index] / Jx                                                  # f_cr = τ_r / J_x
                 sl = lay.cylinder[j.name]
                 st = x[sl]
                 dx, dx_r = Jx * dq[j.index], Jx * dq_r[j.index]                            # ẋ = J_x q̇
-                uj, thf, thd, fpr, dfpr, f_p, thv = self.cylinders[j.name](
+                uj, thf, thd, fpr, dfpr, f_p, thv, raw = self.cylinders[j.name](
                     st[0:2], st[2:6], st[6], st[7], xp, dx, dx_r, f_cr, pa[k], pb[k], first, st[8:12])
+                unclamped.append(raw)
                 actuator_vpf.append((dx_r - dx) * (fpr - f_p))                              # equations.md §5
                 cyl_next[j.name] = ca.vertcat(thf, thd, fpr, dfpr, thv)
                 u.append(uj)
@@ -277,6 +299,7 @@ class Controller:
             else:
                 lim = j.actuator.effort_limit
                 uj = tau_r[j.index] if lim is None else ca.fmin(ca.fmax(tau_r[j.index], -lim), lim)
+                unclamped.append(tau_r[j.index])
                 u.append(uj)
         # VPF at the contact (Definition 5 with (P-14), (P-16), (P-19), (P-21))
         p_G = ca.mtimes((dchi_r - dchi).T, f_d - Gf)
@@ -293,11 +316,29 @@ class Controller:
         parts.sort(key=lambda p: p[0].start)
         x_next = ca.vertcat(*[p[1] for p in parts])
         zero = ca.MX.zeros(1)
-        outs = [x_next, ca.vertcat(*u), tau_r, dq_r, dchi_r, Gf,
-                ca.vertcat(*f_cr_all) if f_cr_all else zero, ca.vertcat(*f_pr_all) if f_pr_all else zero,
-                p_G, vcp_err, vcp_F, chi, dchi, ca.vertcat(*actuator_vpf) if actuator_vpf else zero]
+        monitored = [tau_r, dq_r, dchi_r, Gf,
+                     ca.vertcat(*f_cr_all) if f_cr_all else zero, ca.vertcat(*f_pr_all) if f_pr_all else zero,
+                     p_G, vcp_err, vcp_F, chi, dchi, ca.vertcat(*actuator_vpf) if actuator_vpf else zero]
+        # the fault contract (vdcgen.symbolic.fault): inputs, their physical domain, then the result
+        violations = {"SENSOR_NONFINITE": [1 - fault.finite(q_in, dq_in, pa, pb, f_meas)],
+                      "REFERENCE_NONFINITE": [1 - fault.finite(chi_d, dchi_d, ddchi_d, f_d)],
+                      "STATE_NONFINITE": [1 - fault.finite(x)]}
+        domain = self.sensor_domain(kinematics, pa, pb)
+        domain["PISTON_RANGE"] += open_triangle
+        violations.update(domain)
+        code_in = fault.fault_code(violations)
+        # θ̂ entries of x_next are clamped (finite by construction): their unclamped s are checked
+        theta_free = [x_next[i] for i in range(lay.size)
+                      if not any(sl.start <= i < sl.stop for sl in lay.theta.values())]
+        internal = ca.if_else(code_in > 0, 0, ca.if_else(
+            fault.finite(*theta_free, *monitored, *unclamped), 0, fault.BIT["INTERNAL_NONFINITE"]))
+        code = code_in + internal
+        faulted = code > 0
+        x_kept = ca.if_else(violations["STATE_NONFINITE"][0], ca.DM(initial_state(model)), x)
+        outs = [fault.fail_safe(faulted, x_next, x_kept), fault.fail_safe(faulted, ca.vertcat(*u), 0)]
+        outs += [fault.fail_safe(faulted, v, 0) for v in monitored] + [code]
         names_out = ["state_next", "u", "tau_r", "dq_r", "dchi_r", "f_contact_used", "f_cr", "f_pr",
-                     "p_G", "vcp_velocity_error", "vcp_required_force", "chi", "dchi", "actuator_vpf"]
+                     "p_G", "vcp_velocity_error", "vcp_required_force", "chi", "dchi", "actuator_vpf", "fault"]
         return ca.Function(f"{model.name}_controller_step",
                            [x, chi_d, dchi_d, ddchi_d, f_d, q_in, dq_in, pa, pb, f_meas], outs,
                            ["state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb", "f_contact"],

@@ -11,6 +11,7 @@ import casadi as ca
 import numpy as np
 
 from .adaptation import projection_update
+from .fault import LEVER_SIN_MIN
 
 FRICTION_SMOOTHING = 1e-3   # m/s: tanh(ẋ_r / FRICTION_SMOOTHING) stands in for sign(ẋ_r)
 DP_MIN = 1e4                # Pa: ν(Δp) in the valve inversion never drops below sqrt(DP_MIN)
@@ -40,17 +41,30 @@ def lever(geometry, joint_type: str, angle):
     return g.sign * (-g.L1 * g.L11 * ca.sin(q)) / (piston_position(g, joint_type, angle) + g.x0)
 
 
+def triangle_cosine(g, x):
+    """cos q = ((x + x0)² − L1² − L11²) / (2 L1 L11): the triangle closes only for |cos q| <= 1."""
+    return ((x + g.x0) ** 2 - g.L1 ** 2 - g.L11 ** 2) / (2 * g.L1 * g.L11)
+
+
 def joint_angle(geometry, joint_type: str, x, q_sign: float = 1.0):
-    """θ(x), the inverse of piston_position: cos q = ((x + x0)² − L1² − L11²) / (2 L1 L11).
+    """θ(x), the inverse of piston_position.
 
     q_sign is the sign of sin q over the joint range (the validator keeps |sin q| away from 0,
-    so the branch of acos is fixed there)."""
+    so the branch of acos is fixed there). A reading where the triangle cannot close is a fault
+    of the step (vdcgen.symbolic.fault); the clamp only keeps acos defined."""
     if joint_type == "prismatic" or geometry is None:
         return x
     g = geometry
-    c = ((x + g.x0) ** 2 - g.L1 ** 2 - g.L11 ** 2) / (2 * g.L1 * g.L11)
-    q = q_sign * ca.acos(ca.fmin(ca.fmax(c, -1.0), 1.0))
+    q = q_sign * ca.acos(ca.fmin(ca.fmax(triangle_cosine(g, x), -1.0), 1.0))
     return (q - g.offset) / g.sign
+
+
+def lever_bound(geometry, joint_type: str) -> float:
+    """|J_x| below this is a lever fault: |sin q| = LEVER_SIN_MIN at the longest triangle side."""
+    if joint_type == "prismatic" or geometry is None:
+        return 0.0
+    g = geometry
+    return g.L1 * g.L11 * LEVER_SIN_MIN / (g.L1 + g.L11)
 
 
 def _nu(dp):
@@ -87,7 +101,8 @@ def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
     Y_f = ca.horzcat(ca.tanh(dx_r / FRICTION_SMOOTHING), dx_r)
     f_pr = f_cr + ca.mtimes(Y_f, th_f)
     f_lo, f_hi = friction_bounds(h)
-    th_f_next = projection_update(th_f, ca.mtimes(Y_f.T, dx_r - dx), ctrl.rho_friction, Ts,
+    s_f = ca.mtimes(Y_f.T, dx_r - dx)
+    th_f_next = projection_update(th_f, s_f, ctrl.rho_friction, Ts,
                                   ca.DM(f_lo), ca.DM(f_hi))
     # filtered derivative of f_pr
     alpha = float(np.exp(-2 * np.pi * DERIVATIVE_CUTOFF * Ts))
@@ -99,7 +114,8 @@ def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
                      (pa - pb) * (Aa * Vb0 + Ab * Va0 + Aa * Ab * l) / ((Va0 + Aa * x) * (Vb0 + Ab * (l - x))))
     uf_r = ca.mtimes(Y_d, th_d) + ctrl.k_x * (dx_r - dx) + ctrl.k_f * (f_pr - f_p)
     d_nom = theta_d_nominal(h)
-    th_d_next = projection_update(th_d, ca.mtimes(Y_d.T, f_pr - f_p), ctrl.rho_pressure, Ts,
+    s_d = ca.mtimes(Y_d.T, f_pr - f_p)
+    th_d_next = projection_update(th_d, s_d, ctrl.rho_pressure, Ts,
                                   ca.DM(0.5 * d_nom), ca.DM(1.5 * d_nom + 1e-30))
     # valve-command inversion with the adapted coefficients θ̂_v, guarded and saturated:
     # Qa/ha − Qb/hb = u Y_v θ_v, with Y_v = [S(u)ν(pS−pa)/ha, S(−u)ν(pa−pR)/ha, S(−u)ν(pS−pb)/hb, S(u)ν(pb−pR)/hb]
@@ -107,14 +123,17 @@ def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
     Y_v = ca.horzcat(ca.if_else(pos, _nu(h.p_supply - pa) / ha, 0), ca.if_else(pos, 0, _nu(pa - h.p_return) / ha),
                      ca.if_else(pos, 0, _nu(h.p_supply - pb) / hb), ca.if_else(pos, _nu(pb - h.p_return) / hb, 0))
     den = ca.mtimes(Y_v, th_v)                        # > 0: ν ≥ sqrt(DP_MIN) and θ̂_v ≥ θ_v,nom / 2
-    u = ca.fmin(ca.fmax(uf_r / den, -1.0), 1.0)
+    u_unsat = uf_r / den
+    u = ca.fmin(ca.fmax(u_unsat, -1.0), 1.0)
     # θ̂_v adapted with −u Y_vᵀ (f_pr − f_p): a weaker valve than modelled leaves f_p behind f_pr
     v_nom = theta_v_nominal(h)
-    th_v_next = projection_update(th_v, -u * Y_v.T * (f_pr - f_p), ctrl.rho_valve, Ts,
-                                  ca.DM(0.5 * v_nom), ca.DM(1.5 * v_nom))
+    s_v = -u * Y_v.T * (f_pr - f_p)
+    th_v_next = projection_update(th_v, s_v, ctrl.rho_valve, Ts, ca.DM(0.5 * v_nom), ca.DM(1.5 * v_nom))
+    # what the saturations and projections would hide: the step's fault monitor checks it is finite
+    unclamped = ca.vertcat(u_unsat, s_f, s_d, s_v)
     return ca.Function(
         f"{name}_control",
         [th_f, th_d, fpr_prev, dfpr_prev, x, dx, dx_r, f_cr, pa, pb, first, th_v],
-        [u, th_f_next, th_d_next, f_pr, dfpr, f_p, th_v_next],
+        [u, th_f_next, th_d_next, f_pr, dfpr, f_p, th_v_next, unclamped],
         ["theta_f", "theta_d", "f_pr_prev", "df_pr_prev", "x", "dx", "dx_r", "f_cr", "pa", "pb", "first", "theta_v"],
-        ["u", "theta_f_next", "theta_d_next", "f_pr", "df_pr", "f_p", "theta_v_next"])
+        ["u", "theta_f_next", "theta_d_next", "f_pr", "df_pr", "f_p", "theta_v_next", "unclamped"])

@@ -1,0 +1,252 @@
+"""The fault contract of the generated controller step, by fault injection into the compiled C under
+AddressSanitizer and UndefinedBehaviorSanitizer.
+
+A C driver replays a valid input sequence through `<name>_step`, once as it is and once per fault
+case with one input entry replaced at one step. Python then checks, for every case:
+- the step returns the expected fault bit (and 0 on every valid step);
+- on the faulted step every command is exactly 0 and `state_next` is the input state (the initial
+  state when the state itself was bad);
+- every output and every state is finite, at every step;
+- from the next step on the code is 0 again, and the run carries on: it ends close to the run
+  without the fault.
+"""
+import subprocess
+
+import numpy as np
+import pytest
+
+from vdcgen.emit.writer import write_directory
+from vdcgen.symbolic import fault
+from vdcgen.symbolic.controller import Controller, initial_state
+from vdcgen.symbolic.hydraulics import lever, piston_position
+
+from ..controller.variants import variant
+from .test_emitted_c import _cc
+
+STEPS = 40
+FAULT_AT = 15
+SENSOR_FIELDS = ("q", "dq", "pa", "pb", "f_contact")
+REFERENCE_FIELDS = ("chi_d", "dchi_d", "ddchi_d", "f_d")
+BAD_VALUES = (np.nan, np.inf, -np.inf)
+
+
+def _driver(name: str, ins: list[tuple[str, int]], outs: list[tuple[str, int]]) -> str:
+    """replay inputs.bin [STEPS x inputs], cases.bin [n x (field, entry, value)] -> results.bin."""
+    n_in = sum(n for f, n in ins if f != "state")
+    cases = "\n".join(f"    case {i}: return in->{f};" for i, (f, _) in enumerate(ins))
+    fill, off = [], 0
+    for f, n in ins:
+        if f != "state":
+            fill.append(f"      memcpy(in.{f}, seq + j * {n_in} + {off}, sizeof(double) * {n});")
+            off += n
+    finite = " && ".join(f"all_finite(out.{f}, {n})" for f, n in outs)
+    nu = dict(outs)["u"]
+    ns = dict(ins)["state"]
+    return f"""#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "{name}.h"
+static casadi_real* field({name}_controller_step_in* in, int id) {{
+  switch (id) {{
+{cases}
+  }}
+  return 0;
+}}
+static int all_finite(const double* v, int n) {{
+  int i;
+  for (i = 0; i < n; ++i) if (!isfinite(v[i])) return 0;
+  return 1;
+}}
+static double* slurp(const char* path, long* n) {{
+  FILE* f = fopen(path, "rb");
+  double* d;
+  if (!f) exit(3);
+  fseek(f, 0, SEEK_END); *n = ftell(f) / (long)sizeof(double); fseek(f, 0, SEEK_SET);
+  d = (double*)malloc(sizeof(double) * (size_t)(*n + 1));
+  if (fread(d, sizeof(double), (size_t)*n, f) != (size_t)*n) exit(4);
+  fclose(f);
+  return d;
+}}
+int main(int argc, char** argv) {{
+  long n_seq, n_cases, c;
+  double* seq; double* cs;
+  FILE* res;
+  {name}_workspace ws;
+  {name}_controller_step_in in;
+  {name}_controller_step_out out;
+  if (argc != 4) return 2;
+  seq = slurp(argv[1], &n_seq);
+  cs = slurp(argv[2], &n_cases);
+  res = fopen(argv[3], "wb");
+  for (c = 0; c < n_cases / 4; ++c) {{
+    int j, k = (int)cs[4 * c], fid = (int)cs[4 * c + 1], entry = (int)cs[4 * c + 2];
+    {name}_init(in.state);
+    for (j = 0; j < {STEPS}; ++j) {{
+      double rec[3 + {nu} + {ns}];
+{chr(10).join(fill)}
+      if (j == k) field(&in, fid)[entry] = cs[4 * c + 3];
+      rec[0] = (double){name}_step(&in, &out, &ws);
+      rec[1] = (double)({finite});
+      rec[2] = (double)all_finite(out.state_next, {ns});
+      memcpy(rec + 3, out.u, sizeof(double) * {nu});
+      memcpy(rec + 3 + {nu}, out.state_next, sizeof(double) * {ns});
+      fwrite(rec, sizeof(double), 3 + {nu} + {ns}, res);
+      memcpy(in.state, out.state_next, sizeof(double) * {ns});
+    }}
+  }}
+  fclose(res);
+  free(seq); free(cs);
+  return 0;
+}}
+"""
+
+
+def _sequence(model) -> dict[str, np.ndarray]:
+    """A valid replay: a small joint motion about mid-range, held pressures, the desired path
+    on the measured one (so the loop is near its operating point), no contact force."""
+    ctl = Controller(model)
+    n, m, Ts = model.n_dof, ctl.m, model.spec.sample_time
+    lo = np.array([j.lower for j in model.joints])
+    hi = np.array([j.upper for j in model.joints])
+    q0 = 0.5 * (lo + hi)
+    t = np.arange(STEPS) * Ts
+    q = q0 + 0.02 * np.sin(2 * np.pi * t)[:, None] * (hi - lo)
+    dq = 0.02 * 2 * np.pi * np.cos(2 * np.pi * t)[:, None] * (hi - lo)
+    ncyl = max(1, len(ctl.layout.cylinder))
+    seq = {"chi_d": np.zeros((STEPS, m)), "dchi_d": np.zeros((STEPS, m)), "ddchi_d": np.zeros((STEPS, m)),
+           "f_d": np.zeros((STEPS, m)), "q": q.copy(), "dq": dq.copy(),
+           "pa": np.full((STEPS, ncyl), 8e6), "pb": np.full((STEPS, ncyl), 4e6), "f_contact": np.zeros((STEPS, m))}
+    for k in range(STEPS):
+        p, _ = ctl.fk(q[k])
+        seq["chi_d"][k] = np.array(p).ravel()[ctl.axes]
+        seq["dchi_d"][k] = np.array(ctl.task_jacobian(q[k]) @ dq[k]).ravel()
+    if model.spec.control.joint_sensors == "pistons":
+        for j in model.joints:
+            g = j.actuator.geometry
+            seq["q"][:, j.index] = [float(piston_position(g, j.type, a)) for a in q[:, j.index]]
+            seq["dq"][:, j.index] = [float(lever(g, j.type, a)) * w for a, w in zip(q[:, j.index], dq[:, j.index])]
+    return seq
+
+
+def _cases(model, ins):
+    """(label, field, entry, value, expected bit) for every fault this spec can meet."""
+    sizes = dict(ins)
+    out = []
+    for f in SENSOR_FIELDS + REFERENCE_FIELDS:
+        bit = fault.BIT["SENSOR_NONFINITE" if f in SENSOR_FIELDS else "REFERENCE_NONFINITE"]
+        for e in range(sizes[f]):
+            out += [(f"{f}[{e}]={v}", f, e, v, bit) for v in BAD_VALUES]
+    out += [(f"state[{e}]=nan", "state", e, np.nan, fault.BIT["STATE_NONFINITE"]) for e in range(sizes["state"])]
+    cyl = [j for j in model.joints if j.actuator.type == "hydraulic_cylinder"]
+    for k, j in enumerate(cyl):
+        h = j.actuator.hydraulics
+        out += [(f"pa[{k}]<0", "pa", k, -0.05 * h.p_supply, fault.BIT["PRESSURE_RANGE"]),
+                (f"pb[{k}]>>pS", "pb", k, 3 * h.p_supply, fault.BIT["PRESSURE_RANGE"])]
+        g = j.actuator.geometry
+        if model.spec.control.joint_sensors == "pistons" and j.type == "revolute":
+            reach = g.L1 + g.L11 - g.x0
+            out += [(f"x[{j.index}] beyond the triangle", "q", j.index, reach + 1e-3, fault.BIT["PISTON_RANGE"]),
+                    (f"x[{j.index}] below the stroke", "q", j.index, -0.1 * h.stroke, fault.BIT["PISTON_RANGE"])]
+        elif j.type == "revolute":   # angle sensors: q = offset + sign θ = 0 or π closes the lever
+            for q_sing in (0.0, np.pi):
+                theta = (q_sing - g.offset) / g.sign
+                out.append((f"theta[{j.index}]={theta:.3f} (lever)", "q", j.index, theta,
+                            fault.BIT["LEVER_SINGULAR"]))
+        else:
+            out.append((f"x[{j.index}] beyond the stroke", "q", j.index, 1.5 * h.stroke, fault.BIT["PISTON_RANGE"]))
+    out.append(("dq[0]=1e200 (overflow)", "dq", 0, 1e200, fault.BIT["INTERNAL_NONFINITE"]))
+    return out
+
+
+@pytest.fixture(scope="module", params=["hydraulic_2dof", "hydraulic_2dof_pistons", "crane_3dof", "serial_6dof"])
+def replay(request, tmp_path_factory):
+    name = request.param
+    model = (variant("hydraulic_2dof", {"control.joint_sensors": "pistons"}) if name.endswith("_pistons")
+             else variant(name, {}))
+    d = tmp_path_factory.mktemp(name)
+    write_directory(model, d / "gen", progress=lambda *a: None)
+    step = Controller(model).step_function()
+    ins = [(step.name_in(i), step.nnz_in(i)) for i in range(step.n_in())]
+    outs = [(step.name_out(i), step.nnz_out(i)) for i in range(step.n_out())]
+    drv = d / "driver.c"
+    drv.write_text(_driver(model.name, ins, outs))
+    exe = d / "driver"
+    r = subprocess.run([_cc(), "-std=c99", "-O1", "-g", "-fsanitize=address,undefined", "-fno-omit-frame-pointer",
+                        "-fno-sanitize-recover=all", "-Wall", "-Wextra", "-Werror", "-pedantic",
+                        f"-I{d / 'gen'}", str(drv), str(d / "gen" / f"{model.name}.c"), "-lm", "-o", str(exe)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    seq = _sequence(model)
+    np.concatenate([seq[f] for f, _ in ins if f != "state"], axis=1).astype(float).tofile(d / "inputs.bin")
+    cases = _cases(model, ins)
+    fid = {f: i for i, (f, _) in enumerate(ins)}
+    table = [(-1, 0, 0, 0.0)] + [(FAULT_AT, fid[f], e, v) for _, f, e, v, _ in cases]
+    np.array(table, float).tofile(d / "cases.bin")
+    run = subprocess.run([str(exe), str(d / "inputs.bin"), str(d / "cases.bin"), str(d / "results.bin")],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0 and "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, \
+        run.stderr[-3000:]
+    nu, ns = dict(outs)["u"], dict(ins)["state"]
+    res = np.fromfile(d / "results.bin").reshape(len(table), STEPS, 3 + nu + ns)
+    return model, cases, res, nu
+
+
+def test_valid_replay_has_no_fault(replay):
+    model, _, res, nu = replay
+    base = res[0]
+    assert np.all(base[:, 0] == 0), base[:, 0]
+    assert np.all(base[:, 1] == 1) and np.all(base[:, 2] == 1)
+    assert np.max(np.abs(base[:, 3:3 + nu])) > 0, "the replay never commands anything: the test is vacuous"
+
+
+def test_every_fault_case(replay):
+    model, cases, res, nu = replay
+    base = res[0]
+    x0 = initial_state(model)
+    failures = []
+    for (label, f, _, _, bit), run in zip(cases, res[1:]):
+        code = int(run[FAULT_AT, 0])
+        u, x_next = run[:, 3:3 + nu], run[:, 3 + nu:]
+        kept = x0 if f == "state" else base[FAULT_AT - 1, 3 + nu:]
+        problems = []
+        if not code & bit:
+            problems.append(f"code {code} lacks bit {bit}")
+        if np.any(u[FAULT_AT] != 0.0):
+            problems.append(f"u = {u[FAULT_AT]} on the fault")
+        if not np.array_equal(x_next[FAULT_AT], kept):
+            problems.append("state_next is not the kept state")
+        if not (np.all(run[:, 1] == 1) and np.all(run[:, 2] == 1)):
+            problems.append("a non-finite output or state")
+        if np.any(run[:FAULT_AT, 0] != 0) or np.any(run[FAULT_AT + 1:, 0] != 0):
+            problems.append(f"codes around the fault {run[:, 0]}")
+        # carries on: the last command is near the unfaulted run's (one skipped or restarted step)
+        gap = float(np.max(np.abs(u[-1] - base[-1, 3:3 + nu])))
+        if f != "state" and gap > 0.05 * max(1.0, float(np.max(np.abs(base[-1, 3:3 + nu])))):
+            problems.append(f"does not recover: |u - u_base| = {gap:.3g} at the end")
+        if problems:
+            failures.append(f"{label}: " + "; ".join(problems))
+    assert not failures, "\n".join(failures)
+    assert len(cases) >= 3 * (model.n_dof * 2) + len(x0)
+
+
+def test_casadi_function_carries_the_same_contract(emitted):
+    """The .casadi file (the CasADi interface of the same expression graph) fails safe too."""
+    import casadi as ca
+    model, d = emitted["hydraulic_2dof"]
+    f = ca.Function.load(str(d / "hydraulic_2dof_controller_step.casadi"))
+    seq = _sequence(model)
+    x0 = initial_state(model)
+    args = {"state": x0, **{k: v[0] for k, v in seq.items()}}
+    ok = f(**args)
+    assert float(ok["fault"]) == 0 and np.all(np.isfinite(np.array(ok["state_next"])))
+    bad = f(**{**args, "q": np.array([np.nan, seq["q"][0, 1]])})
+    assert float(bad["fault"]) == fault.BIT["SENSOR_NONFINITE"]
+    assert np.all(np.array(bad["u"]) == 0) and np.array_equal(np.array(bad["state_next"]).ravel(), x0)
+    x_bad = x0.copy()
+    x_bad[3] = np.inf
+    reset = f(**{**args, "state": x_bad})
+    assert float(reset["fault"]) == fault.BIT["STATE_NONFINITE"]
+    assert np.array_equal(np.array(reset["state_next"]).ravel(), x0)
+    for k, v in bad.items():
+        assert np.all(np.isfinite(np.array(v))), k

@@ -1,0 +1,76 @@
+"""The fault contract of the emitted controller step.
+
+The step returns a fault code: 0 when every input is valid, otherwise the sum of the bits below.
+On a fault the step fails safe:
+
+- every actuator command is exactly 0 (a centred spool holds the load; an ideal actuator gets zero
+  effort);
+- every other output is 0;
+- `state_next` is the input state, or the initial state when the input state itself is not finite.
+
+The guards are part of the CasADi expression graph, so the same code is emitted as CasADi and as C,
+and nothing non-finite can reach an output or `state_next`: `fabs(x) <= FINITE_BOUND` is false for
+NaN and ±Inf, and the selection `if_else` is a branch, not a product (0·NaN never occurs).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+FINITE_BOUND = 1e300          # |x| above this is treated as non-finite (an overflow in waiting)
+PRESSURE_FLOOR = -0.02        # × p_supply: transmitter offset and noise allowed below 0
+PRESSURE_CEILING = 2.0        # × p_supply: "far above supply"
+STROKE_MARGIN = 0.02          # × stroke: piston readings allowed beyond either end
+LEVER_SIN_MIN = 0.01          # |J_x| >= L1 L11 LEVER_SIN_MIN / (L1 + L11): the lever bound
+
+
+@dataclass(frozen=True)
+class Fault:
+    name: str
+    bit: int
+    meaning: str
+
+
+FAULTS = (
+    Fault("SENSOR_NONFINITE", 1, "a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e300"),
+    Fault("PRESSURE_RANGE", 2, f"a chamber pressure below {PRESSURE_FLOOR:g} p_supply or above "
+                               f"{PRESSURE_CEILING:g} p_supply"),
+    Fault("PISTON_RANGE", 4, f"a piston position more than {STROKE_MARGIN:g} stroke outside [0, stroke], or "
+                             "where the cylinder triangle cannot close"),
+    Fault("LEVER_SINGULAR", 8, "a cylinder lever |J_x| below its bound, where f_cr = tau_r / J_x is undefined"),
+    Fault("REFERENCE_NONFINITE", 16, "chi_d, dchi_d, ddchi_d or f_d is not finite"),
+    Fault("STATE_NONFINITE", 32, "an entry of the input state is not finite (state_next is the initial state)"),
+    Fault("INTERNAL_NONFINITE", 64, "a computed quantity is not finite although the inputs are valid (overflow)"),
+)
+BIT = {f.name: f.bit for f in FAULTS}
+
+
+def finite(*xs):
+    """1 when every entry of every x is finite (and the sum within FINITE_BOUND), else 0.
+
+    A sum is NaN or ±Inf as soon as one term is (Inf − Inf is NaN), so the plain sum of the
+    entries is checked; it is summed as a balanced tree, a short dependency chain."""
+    terms = [e for x in xs for e in ca.vertsplit(ca.vec(x))]
+    while len(terms) > 1:
+        terms = [terms[i] + terms[i + 1] if i + 1 < len(terms) else terms[i] for i in range(0, len(terms), 2)]
+    return ca.fabs(terms[0]) <= FINITE_BOUND if terms else 1
+
+
+def outside(x, lo, hi):
+    """1 when x < lo or x > hi (0 for NaN, which `finite` catches)."""
+    return ca.logic_or(x < lo, x > hi)
+
+
+def fault_code(violations: dict[str, list]) -> ca.MX:
+    """Sum of the bits whose list holds a violated condition (each condition: 1 = violated)."""
+    code = 0
+    for name, conds in violations.items():
+        if conds:
+            code = code + ca.if_else(sum(conds) > 0, BIT[name], 0)
+    return code
+
+
+def fail_safe(faulted, normal, safe):
+    """`normal` unless `faulted`, else `safe` (a branch per entry: NaN in `normal` never leaks)."""
+    return ca.if_else(faulted, safe, normal)
