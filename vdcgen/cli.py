@@ -30,22 +30,21 @@ def cmd_validate(args) -> int:
 
 
 def cmd_graph(args) -> int:
+    from .output_paths import atomic_write, check_file_path
     model = _load(args.spec)
+    out = args.output or str(Path("build") / f"{model.name}.dot")
+    check_file_path(out, "the DOT graph")
     print(f"simple oriented graph of {model.name}:")
     print(model.graph.to_text())
-    out = Path(args.output) if args.output else Path(args.spec).with_suffix(".dot")
-    if args.output is None:
-        out = Path("build") / f"{model.name}.dot"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(model.graph.to_dot(model.name))
-    print(f"wrote {out} (render with: dot -Tpng {out} -o {out.with_suffix('.png')})")
+    atomic_write(out, model.graph.to_dot(model.name), "the DOT graph")
+    print(f"wrote {out} (render with: dot -Tpng {out} -o {Path(out).with_suffix('.png')})")
     return 0
 
 
 def cmd_compile(args) -> int:
     from .emit import compile_spec
     t0 = time.perf_counter()
-    out, timings = compile_spec(args.spec, args.output, inline=args.inline)
+    out, timings = compile_spec(args.spec, args.output, inline=args.inline, force=args.force)
     print(f"wrote {out}/ in {time.perf_counter() - t0:.2f} s "
           f"(symbolic {timings['symbolic_s']:.2f} s, codegen {timings['codegen_s']:.2f} s, "
           f"{timings['c_lines']} C lines)")
@@ -104,6 +103,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("-o", "--output", help="output directory (default generated/<spec name>/)")
     c.add_argument("--inline", choices=["auto", "always", "never"], default="auto",
                    help="expand whole-machine functions into straight-line code (auto: up to 8 joints)")
+    c.add_argument("--force", action="store_true",
+                   help="replace the output directory even if it holds files vdcgen did not write")
     c.set_defaults(func=cmd_compile)
     k = sub.add_parser("check", help="symbolic checks of the stability argument (Theorem 1, Lemmas 5-6, Theorem 2)")
     k.add_argument("spec")

@@ -35,7 +35,11 @@ def state_layout_doc(model) -> dict:
     return {"size": lay.size, "entries": entries, "initial": [float(v) for v in initial_state(model)]}
 
 
-def manifest(model, functions: list[EmittedFunction], files: list[str], composition: str) -> str:
+def manifest(model, functions: list[EmittedFunction], files: list[str], composition: str,
+             sha256: dict[str, str] | None = None, build_products: list[str] | None = None) -> str:
+    """The manifest text. `files`: everything vdcgen wrote (the ownership record of the directory);
+    `sha256`: each of those files' hash but the manifest's (to tell a user's edit);
+    `build_products`: what the Makefile builds there (also vdcgen's to replace)."""
     spec = model.spec
     doc = {
         "generator": f"vdcgen {__version__}",
@@ -54,5 +58,7 @@ def manifest(model, functions: list[EmittedFunction], files: list[str], composit
         } for e in functions],
         "state_layout": state_layout_doc(model) if any(e.short == "controller_step" for e in functions) else None,
         "files": sorted(files),
+        "build_products": sorted(build_products or []),
+        "sha256": {k: sha256[k] for k in sorted(sha256 or {})},
     }
     return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"

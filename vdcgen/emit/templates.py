@@ -42,6 +42,11 @@ int main(void) {{
 """
 
 
+def build_products(name: str) -> list[str]:
+    """The files `make` writes next to the sources (the manifest lists them as vdcgen's)."""
+    return [f"{name}.o", f"lib{name}.a", "example"]
+
+
 def makefile(name: str) -> str:
     return f"""# Builds lib{name}.a and the example loop. Needs a C99 compiler and libm only.
 CC ?= cc
@@ -63,7 +68,7 @@ run: example
 \t./example
 
 clean:
-\trm -f {name}.o lib{name}.a example
+\trm -f {" ".join(build_products(name))}
 
 .PHONY: all run clean
 """

@@ -1,36 +1,44 @@
-"""`vdcgen compile`: write the whole output directory atomically and deterministically."""
+"""`vdcgen compile`: write the whole output directory crash-safely and deterministically."""
 from __future__ import annotations
 
-import os
+import hashlib
+import json
 import shutil
-import tempfile
+import sys
 import time
 from pathlib import Path
 
 from ..errors import InternalError, VdcgenError
 from ..model import Model
+from ..output_paths import replace_dir
 from .c_backend import generate_c
 from .casadi_backend import write_casadi
 from .function_set import function_set, inline_for
 from .manifest import manifest
-from .templates import example_main, makefile
+from .templates import build_products, example_main, makefile
+
+MANIFEST = "manifest.json"
+EDITABLE = ("example_main.c",)      # templates the user may edit: kept, never overwritten
 
 
-def write_directory(model: Model, out_dir: Path, progress=print, inline: str = "auto") -> dict:
-    """Generate everything into a temporary sibling, then swap it into place.
+def _stderr_warning(msg: str) -> None:
+    print(f"warning: {msg}", file=sys.stderr)
 
-    On any failure the previous `out_dir` is left as it was.
-    """
+
+def write_directory(model: Model, out_dir: Path, progress=print, inline: str = "auto",
+                    force: bool = False, warn=_stderr_warning) -> dict:
+    """Generate everything into a temporary sibling, then swap it into place (output_paths.replace_dir).
+
+    `out_dir` must be absent, empty or a previous vdcgen output, unless `force`. On any failure
+    the previous `out_dir` is left as it was. An edited example_main.c is kept (with a warning)."""
     out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=out_dir.parent))
     timings = {}
-    try:
+
+    def build(tmp: Path) -> None:
         t0 = time.perf_counter()
         functions = function_set(model, inline)
         timings["symbolic_s"] = time.perf_counter() - t0
-        flat = inline_for(model, inline)
-        timings["composition"] = "inlined" if flat else "per-subsystem calls"
+        timings["composition"] = "inlined" if inline_for(model, inline) else "per-subsystem calls"
         progress(f"  {len(functions)} functions ({timings['composition']}): " + ", ".join(e.short for e in functions))
         t0 = time.perf_counter()
         init = None
@@ -43,41 +51,63 @@ def write_directory(model: Model, out_dir: Path, progress=print, inline: str = "
                  "Makefile": makefile(model.name)}
         for fname, text in files.items():
             (tmp / fname).write_text(text)
-        casadi_files = write_casadi(tmp, functions)
-        all_files = list(files) + casadi_files + ["manifest.json"]
-        (tmp / "manifest.json").write_text(manifest(model, functions, all_files, timings["composition"]))
+        written = list(files) + write_casadi(tmp, functions)
+        hashes = {f: _sha256(tmp / f) for f in sorted(written)}
+        (tmp / MANIFEST).write_text(manifest(model, functions, written + [MANIFEST], timings["composition"],
+                                             hashes, build_products(model.name)))
+        _keep_user_edits(out_dir, tmp, hashes, warn)
         timings["codegen_s"] = time.perf_counter() - t0
         timings["c_lines"] = c_src.count("\n")
-        _swap_into_place(tmp, out_dir)
-    except VdcgenError:
-        shutil.rmtree(tmp, ignore_errors=True)
+
+    try:
+        replace_dir(out_dir, build, MANIFEST, force)
+    except (VdcgenError, BrokenPipeError):
         raise
     except Exception as exc:  # an internal failure: keep the old output, report clearly
-        shutil.rmtree(tmp, ignore_errors=True)
         raise InternalError(f"code generation failed for {model.name}: {type(exc).__name__}: {exc}") from exc
     return timings
 
 
-def _swap_into_place(tmp: Path, out_dir: Path) -> None:
-    os.chmod(tmp, 0o755)
-    if out_dir.exists():
-        old = out_dir.with_name(f".{out_dir.name}.old-{os.getpid()}")
-        os.replace(out_dir, old)
-        try:
-            os.replace(tmp, out_dir)
-        except OSError:
-            os.replace(old, out_dir)
-            raise
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.replace(tmp, out_dir)
+def _sha256(p: Path) -> str:
+    return hashlib.sha256(p.read_bytes()).hexdigest()
 
 
-def compile_spec(spec_path, out_dir=None, progress=print, inline: str = "auto") -> tuple[Path, dict]:
+def _recorded_hashes(out_dir: Path) -> dict:
+    """The sha256 map of the previous output's manifest ({} if none)."""
+    try:
+        doc = json.loads((out_dir / MANIFEST).read_text(encoding="utf-8"))
+        return dict(doc.get("sha256") or {})
+    except (OSError, ValueError, TypeError, AttributeError):
+        return {}
+
+
+def _keep_user_edits(out_dir: Path, tmp: Path, hashes: dict, warn) -> None:
+    """Compare the previous output with what vdcgen wrote there (the manifest's sha256): an edited
+    example_main.c is copied into the new output; an edited generated file is replaced, with a warning."""
+    recorded = _recorded_hashes(out_dir)
+    for name, new in hashes.items():
+        old = out_dir / name
+        if not old.is_file():
+            continue
+        current = _sha256(old)
+        if current in (new, recorded.get(name)):     # unchanged, or vdcgen's own previous version
+            continue
+        if name in EDITABLE:
+            shutil.copy2(old, tmp / name)
+            why = "edited since vdcgen wrote it" if name in recorded else \
+                "differs from the new template and the old manifest has no checksum to tell an edit"
+            warn(f"{old}: {why}; kept, the new template was not written (delete the file to get it)")
+        elif name in recorded:
+            warn(f"{old}: edited since vdcgen wrote it; replaced (it is generated and says 'Do not edit': "
+                 "change the spec instead)")
+
+
+def compile_spec(spec_path, out_dir=None, progress=print, inline: str = "auto",
+                 force: bool = False) -> tuple[Path, dict]:
     from ..spec import load_spec
     spec = load_spec(spec_path)
     model = Model(spec)
     out = Path(out_dir) if out_dir else Path("generated") / spec.name
     progress(f"compiling {spec_path} → {out}/")
-    timings = write_directory(model, out, progress, inline)
+    timings = write_directory(model, out, progress, inline, force)
     return out, timings
