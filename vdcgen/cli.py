@@ -60,7 +60,7 @@ def cmd_simulate(args) -> int:
     import json
     from .sim import simulate
     out = args.out or str(Path("build") / "sim" / Path(args.scenario).stem)
-    summary = simulate(args.spec, args.scenario, out)
+    summary = simulate(args.spec, args.scenario, out, force=args.force)
     print(json.dumps(summary, indent=2, default=float))
     print(f"wrote {out}/")
     return 0
@@ -68,7 +68,7 @@ def cmd_simulate(args) -> int:
 
 def cmd_demo(args) -> int:
     from .sim import run_demo
-    print(f"wrote {run_demo(args.out)}")
+    print(f"wrote {run_demo(args.out, force=args.force)}")
     return 0
 
 
@@ -115,13 +115,17 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("spec")
     m.add_argument("--scenario", required=True, help="a name in specs/scenarios/ or a scenario file")
     m.add_argument("--out", help="output directory (default build/sim/<scenario>)")
+    m.add_argument("--force", action="store_true",
+                   help="write into --out even if it holds files vdcgen did not write")
     m.set_defaults(func=cmd_simulate)
     d = sub.add_parser("demo", help="run every scenario and write report/README.md")
     d.add_argument("--out", default="report")
+    d.add_argument("--force", action="store_true",
+                   help="overwrite README.md and the figure in --out even if vdcgen did not write them")
     d.set_defaults(func=cmd_demo)
     u = sub.add_parser("import-urdf", help="write a spec skeleton from a URDF (Pinocchio's URDF parser)")
     u.add_argument("urdf")
-    u.add_argument("-o", "--output", required=True, help="the spec YAML to write")
+    u.add_argument("-o", "--output", required=True, help="the spec YAML to write (replaced if it exists)")
     u.add_argument("--name", help="spec name (default: the URDF robot name)")
     u.add_argument("--sample-time", type=float, default=1e-3, help="controller period Ts in s (default 0.001)")
     u.add_argument("--no-check", action="store_true",

@@ -620,6 +620,11 @@ def check_against_pinocchio(result: ImportResult, pm, n: int = 20, seed: int = 0
 
 
 def import_urdf_file(path, out=None, **kw) -> ImportResult:
+    """Import the URDF at `path`; with `out`, write the spec there (atomically; an existing file
+    there is replaced: the user named it)."""
+    from .output_paths import atomic_write, check_file_path
+    if out is not None:
+        check_file_path(out, "the spec YAML")
     path = Path(path)
     file = str(path)
     try:
@@ -634,9 +639,5 @@ def import_urdf_file(path, out=None, **kw) -> ImportResult:
         raise SpecError(file, "<file>", "is not UTF-8 text", "a URDF (XML) text file") from None
     result = import_urdf(text, file, **kw)
     if out is not None:
-        out = Path(out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.with_name(f".{out.name}.tmp")
-        tmp.write_text(result.yaml)
-        tmp.replace(out)
+        atomic_write(out, result.yaml, "the spec YAML")
     return result

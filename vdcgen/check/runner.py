@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import json
 import time
-from pathlib import Path
 
 from .gains import gains_item, spec_gains
 from .graph import virtual_stability_item
@@ -59,12 +58,13 @@ def model_graph(spec):
 def cli_check(spec_path: str, json_out: bool = False, report_path: str | None = None) -> int:
     """Print the report (markdown, or JSON with json_out) and return 0 if every required
     condition holds, 1 otherwise. A SpecError from loading propagates to the caller."""
+    from vdcgen.output_paths import atomic_write, check_file_path
     from vdcgen.spec import load_spec
+    if report_path:
+        check_file_path(report_path, "the report")    # before the checks, not after them
     spec = load_spec(spec_path)
     report = run_checks(spec, model_graph(spec))
     print(json.dumps(report.to_json(), indent=2, ensure_ascii=False) if json_out else report.to_markdown())
     if report_path:
-        path = Path(report_path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(report.to_markdown(), encoding="utf-8")
+        atomic_write(report_path, report.to_markdown(), "the report")
     return 0 if report.ok else 1

@@ -5,6 +5,7 @@ import json
 import time
 from pathlib import Path
 
+from ..output_paths import atomic_write, check_owned, claim_dir
 from .loop import run
 from .plots import plot_collisions, plot_run
 from .scenario import Scenario, list_scenarios, load_scenario
@@ -50,15 +51,20 @@ def target_checks(name: str, s: dict) -> list[tuple[str, bool]]:
     return out
 
 
-def _simulate(spec_path, scenario, out_dir, progress, plots=True):
+MARKER = "outputs.json"     # lists what simulate / demo wrote in their directories (vdcgen.output_paths)
+RUN_OUTPUTS = ("generated", "summary.json", "timeseries.npz", "tracking.png", "hydraulics.png")
+DEMO_OUTPUTS = ("README.md", "fig5_collisions.png")
+
+
+def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False):
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    claim_dir(out, MARKER, RUN_OUTPUTS, force)
     progress(f"simulating {sc.name} ({sc.duration:g} s) with {spec_path}")
     rec, info = run(spec_path, sc, out / "generated", progress)
     s = analyse(rec, info, sc)
     s["controller_spec"] = info["controller_spec"]
-    (out / "summary.json").write_text(json.dumps(s, indent=2))
+    atomic_write(out / "summary.json", json.dumps(s, indent=2))
     save_timeseries(rec, out / "timeseries.npz")
     if plots:
         plot_run(rec, s, sc, out)
@@ -67,25 +73,31 @@ def _simulate(spec_path, scenario, out_dir, progress, plots=True):
     return rec, s, sc
 
 
-def simulate(spec_path, scenario_name_or_path, out_dir, progress=print) -> dict:
+def simulate(spec_path, scenario_name_or_path, out_dir, progress=print, force=False) -> dict:
     """Simulate one scenario; writes summary.json, timeseries.npz, tracking.png, hydraulics.png
-    into out_dir and returns the summary dict."""
-    return _simulate(spec_path, scenario_name_or_path, out_dir, progress)[1]
+    into out_dir and returns the summary dict. out_dir must be absent, empty or a previous
+    simulate output (its outputs.json lists every entry), unless `force`."""
+    return _simulate(spec_path, scenario_name_or_path, out_dir, progress, force=force)[1]
 
 
 def _fmt(v, scale=1.0, nd=1):
     return "—" if v is None else f"{v * scale:.{nd}f}"
 
 
-def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print) -> Path:
-    """Run every scenario (or `scenarios`), write <out_dir>/<scenario>/… and <out_dir>/README.md."""
+def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, force=False) -> Path:
+    """Run every scenario (or `scenarios`), write <out_dir>/<scenario>/… and <out_dir>/README.md.
+
+    out_dir is shared with other commands (make demo puts check.md there): only README.md and
+    the figure must be absent or vdcgen's; each <scenario>/ follows the simulate rule."""
     spec_path = Path(spec_path) if spec_path else DEFAULT_SPEC
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     names = scenarios or list_scenarios()
+    for name in names:                      # fail now, not after minutes of simulation
+        check_owned(out / name, MARKER, force)
+    claim_dir(out, MARKER, DEMO_OUTPUTS, force, exclusive=False)
     runs, t0 = [], time.perf_counter()
     for name in names:
-        runs.append(_simulate(spec_path, name, out / name, progress))
+        runs.append(_simulate(spec_path, name, out / name, progress, force=force))
     fig5 = plot_collisions(runs, out)
     lines = ["# vdcgen closed-loop simulation report", "",
              f"Spec: `{spec_path.name}`. Controller: the generated C `*_controller_step`, Ts = 3 ms, ZOH. "
@@ -123,6 +135,6 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print) -
         lines += [f"## {sc.name}", "", sc.description, "", f"![{sc.name}]({sc.name}/tracking.png)",
                   f"![{sc.name} hydraulics]({sc.name}/hydraulics.png)", ""]
     readme = out / "README.md"
-    readme.write_text("\n".join(lines) + "\n")
+    atomic_write(readme, "\n".join(lines) + "\n")
     progress(f"report: {readme}")
     return readme

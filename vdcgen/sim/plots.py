@@ -6,6 +6,7 @@
 """
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import matplotlib
@@ -13,6 +14,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from ..output_paths import atomic_write  # noqa: E402
 
 
 def _contact_idx(rec):
@@ -60,8 +63,7 @@ def plot_run(rec: dict, summary: dict, scenario, out: Path) -> list[Path]:
         a.grid(alpha=0.3)
     fig.tight_layout()
     f = out / "tracking.png"
-    fig.savefig(f, dpi=90)
-    plt.close(fig)
+    _save(fig, f)
     files.append(f)
     fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     ax[0].plot(t, rec["u"]); ax[0].set_ylabel("valve u"); ax[0].legend(["lift", "tilt"], fontsize=8)
@@ -72,10 +74,17 @@ def plot_run(rec: dict, summary: dict, scenario, out: Path) -> list[Path]:
         a.grid(alpha=0.3)
     fig.tight_layout()
     f = out / "hydraulics.png"
-    fig.savefig(f, dpi=90)
-    plt.close(fig)
+    _save(fig, f)
     files.append(f)
     return files
+
+
+def _save(fig, path: Path) -> None:
+    """The figure as PNG at `path`, written atomically; the figure is closed."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    plt.close(fig)
+    atomic_write(path, buf.getvalue())
 
 
 def plot_collisions(runs: list, out: Path) -> Path | None:
@@ -102,6 +111,5 @@ def plot_collisions(runs: list, out: Path) -> Path | None:
     a.set_xlabel("t [s]"); a.set_ylabel("Gf_y [N]"); a.legend(fontsize=8); a.grid(alpha=0.3)
     fig.tight_layout()
     f = Path(out) / "fig5_collisions.png"
-    fig.savefig(f, dpi=90)
-    plt.close(fig)
+    _save(fig, f)
     return f

@@ -188,6 +188,8 @@ def load_scenario(name_or_path) -> Scenario:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise SpecError(str(p), "<file>", "file not found", "a path to a scenario YAML file") from None
+    except OSError as err:      # a directory, no permission, ...
+        raise SpecError(str(p), "<file>", f"cannot read: {err.strerror}", "a scenario YAML file") from None
     except UnicodeDecodeError:
         raise SpecError(str(p), "<file>", "is not UTF-8 text", "a YAML text file") from None
     return parse_scenario(text, str(p))

@@ -18,7 +18,11 @@ the mean Gf_y over the last 0.5 s of the first episode), `overshoot_frac` = |pea
 """
 from __future__ import annotations
 
+import io
+
 import numpy as np
+
+from ..output_paths import atomic_write
 
 EPISODE_GAP = 0.05   # s: shorter losses of contact (bounces) do not start a new episode
 
@@ -115,4 +119,6 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
 
 
 def save_timeseries(rec: dict, path):
-    np.savez_compressed(path, **rec)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **rec)
+    atomic_write(path, buf.getvalue())
