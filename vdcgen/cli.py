@@ -1,10 +1,13 @@
 """One thin entry point: each subcommand calls the library and formats its result.
 
-Exit codes: 0 success, 1 a condition failed or an internal error, 2 bad input.
+Exit codes: 0 success, 1 a condition failed or an internal error, 2 bad input (including an
+output path that is the wrong kind, cannot be written or holds files vdcgen did not write),
+141 (128 + SIGPIPE, as `cat` would) when stdout is a pipe closed early, e.g. `vdcgen … | head`.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -141,7 +144,11 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:       # argparse: usage errors are bad input
         return 2 if exc.code not in (0, None) else 0
     try:
-        return args.func(args)
+        code = args.func(args)
+        sys.stdout.flush()          # a closed pipe shows here, not in Python's exit-time flush
+        return code
+    except BrokenPipeError:
+        return _broken_pipe()
     except SpecError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -151,6 +158,20 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except OSError as err:          # a safety net: a file-system failure is one line, never a traceback
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"error: {where}{err.strerror or err}", file=sys.stderr)
+        return 2
+
+
+def _broken_pipe() -> int:
+    """stdout was closed early (`vdcgen … | head`): stop quietly, and keep Python's exit-time
+    flush of stdout from failing again."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+    return 141
 
 
 if __name__ == "__main__":
