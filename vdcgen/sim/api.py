@@ -92,6 +92,7 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
     spec_path = Path(spec_path) if spec_path else DEFAULT_SPEC
     out = Path(out_dir)
     names = scenarios or list_scenarios()
+    check_owned(out, MARKER, force, only=DEMO_OUTPUTS)
     for name in names:                      # fail now, not after minutes of simulation
         check_owned(out / name, MARKER, force)
     claim_dir(out, MARKER, DEMO_OUTPUTS, force, exclusive=False)
