@@ -71,6 +71,8 @@ def _check_parent(shown, real: Path) -> None:
 def check_file_path(path, what: str = "the output") -> Path:
     """Fail (exit 2) unless `path` can become a file. Returns the real path."""
     shown = os.fspath(path)
+    if _is_device(shown):
+        return Path(shown)
     real = _real(shown)
     if real.is_dir():
         raise OutputPathError(shown, "is a directory", f"a file path for {what}")
@@ -78,6 +80,11 @@ def check_file_path(path, what: str = "the output") -> Path:
         raise OutputPathError(shown, "ends with '/', so it names a directory", f"a file path for {what}")
     _check_parent(shown, real)
     return real
+
+
+def _is_device(path: str) -> bool:
+    """An existing path that is neither a file nor a directory: /dev/null, /dev/stdout, a FIFO."""
+    return os.path.exists(path) and not os.path.isfile(path) and not os.path.isdir(path)
 
 
 def check_dir_path(path, what: str = "the output") -> Path:
@@ -176,8 +183,8 @@ def atomic_write(path, data: str | bytes, what: str = "the output") -> Path:
     shown = os.fspath(path)
     real = check_file_path(shown, what)
     raw = data.encode("utf-8") if isinstance(data, str) else data
-    if real.exists() and not real.is_file():
-        with open(real, "wb") as f:
+    if _is_device(shown):
+        with open(shown, "wb") as f:
             f.write(raw)
         return real
     _mkdirs(shown, real.parent)
@@ -225,7 +232,8 @@ def is_complete(d: Path, marker: str) -> bool:
     return doc is not None and all(os.path.lexists(Path(d) / f) for f in doc["files"])
 
 
-def check_owned(path, marker: str, force: bool = False, only: Iterable[str] | None = None) -> None:
+def check_owned(path, marker: str, force: bool = False, only: Iterable[str] | None = None,
+                hint: str = FORCE_HINT) -> None:
     """Fail (exit 2), naming the entry, if the directory holds something vdcgen did not write.
 
     Absent and empty directories pass, and so does one whose marker lists every entry. With
@@ -242,7 +250,7 @@ def check_owned(path, marker: str, force: bool = False, only: Iterable[str] | No
         expected = "an absent or empty directory or a previous vdcgen output"
     else:
         expected = f"no '{foreign[0]}' there, or one that vdcgen wrote"
-    raise OutputPathError(path, f"holds '{foreign[0]}', which vdcgen did not write", expected, FORCE_HINT)
+    raise OutputPathError(path, f"holds '{foreign[0]}', which vdcgen did not write", expected, hint)
 
 
 def claim_dir(path, marker: str, names: Iterable[str], force: bool = False, exclusive: bool = True) -> Path:
@@ -252,7 +260,8 @@ def claim_dir(path, marker: str, names: Iterable[str], force: bool = False, excl
     `exclusive`: every entry must be vdcgen's (simulate --out); otherwise only `names` are checked
     and other entries are left alone (demo --out, which shares report/ with other commands)."""
     names = set(names)
-    check_owned(path, marker, force, None if exclusive else names)
+    hint = "use --force to write into it anyway" if exclusive else "use --force to overwrite it"
+    check_owned(path, marker, force, None if exclusive else names, hint)
     real = _real(path)
     _mkdirs(path, real)
     kept = owned_names(read_marker(real, marker), marker) & set(os.listdir(real))

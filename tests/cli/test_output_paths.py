@@ -104,6 +104,8 @@ def test_single_files_are_replaced_atomically(paths, capsys):
     assert dot.read_text().startswith("digraph") and report.read_text().startswith("# Stability check")
     assert "name:" in spec.read_text()
     assert [p.name for p in paths.iterdir() if p.name.startswith(".")] == []
+    assert main(["graph", SPEC, "-o", os.devnull]) == 0        # a device is written, not replaced
+    assert os.path.exists(os.devnull) and not os.path.isfile(os.devnull)
 
 
 # ---------------------------------------------------------------- simulate and demo directories

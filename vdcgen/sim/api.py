@@ -92,9 +92,9 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
     spec_path = Path(spec_path) if spec_path else DEFAULT_SPEC
     out = Path(out_dir)
     names = scenarios or list_scenarios()
-    check_owned(out, MARKER, force, only=DEMO_OUTPUTS)
+    check_owned(out, MARKER, force, DEMO_OUTPUTS, "use --force to overwrite it")
     for name in names:                      # fail now, not after minutes of simulation
-        check_owned(out / name, MARKER, force)
+        check_owned(out / name, MARKER, force, hint="use --force to write into it anyway")
     claim_dir(out, MARKER, DEMO_OUTPUTS, force, exclusive=False)
     runs, t0 = [], time.perf_counter()
     for name in names:
