@@ -68,6 +68,11 @@ def _check_parent(shown, real: Path) -> None:
         raise OutputPathError(shown, f"cannot be created: {anc} is not writable", "a writable location")
 
 
+def _is_device(path: str) -> bool:
+    """An existing path that is neither a file nor a directory: /dev/null, /dev/stdout, a FIFO."""
+    return os.path.exists(path) and not os.path.isfile(path) and not os.path.isdir(path)
+
+
 def check_file_path(path, what: str = "the output") -> Path:
     """Fail (exit 2) unless `path` can become a file. Returns the real path."""
     shown = os.fspath(path)
@@ -80,11 +85,6 @@ def check_file_path(path, what: str = "the output") -> Path:
         raise OutputPathError(shown, "ends with '/', so it names a directory", f"a file path for {what}")
     _check_parent(shown, real)
     return real
-
-
-def _is_device(path: str) -> bool:
-    """An existing path that is neither a file nor a directory: /dev/null, /dev/stdout, a FIFO."""
-    return os.path.exists(path) and not os.path.isfile(path) and not os.path.isdir(path)
 
 
 def check_dir_path(path, what: str = "the output") -> Path:
