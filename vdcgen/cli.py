@@ -1,10 +1,13 @@
 """One thin entry point: each subcommand calls the library and formats its result.
 
-Exit codes: 0 success, 1 a condition failed or an internal error, 2 bad input.
+Exit codes: 0 success, 1 a condition failed or an internal error, 2 bad input (including an
+output path that is the wrong kind, cannot be written or holds files vdcgen did not write),
+141 (128 + SIGPIPE, as `cat` would) when stdout is a pipe closed early, e.g. `vdcgen … | head`.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -30,22 +33,21 @@ def cmd_validate(args) -> int:
 
 
 def cmd_graph(args) -> int:
+    from .output_paths import atomic_write, check_file_path
     model = _load(args.spec)
+    out = args.output or str(Path("build") / f"{model.name}.dot")
+    check_file_path(out, "the DOT graph")
     print(f"simple oriented graph of {model.name}:")
     print(model.graph.to_text())
-    out = Path(args.output) if args.output else Path(args.spec).with_suffix(".dot")
-    if args.output is None:
-        out = Path("build") / f"{model.name}.dot"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(model.graph.to_dot(model.name))
-    print(f"wrote {out} (render with: dot -Tpng {out} -o {out.with_suffix('.png')})")
+    atomic_write(out, model.graph.to_dot(model.name), "the DOT graph")
+    print(f"wrote {out} (render with: dot -Tpng {out} -o {Path(out).with_suffix('.png')})")
     return 0
 
 
 def cmd_compile(args) -> int:
     from .emit import compile_spec
     t0 = time.perf_counter()
-    out, timings = compile_spec(args.spec, args.output, inline=args.inline)
+    out, timings = compile_spec(args.spec, args.output, inline=args.inline, force=args.force)
     print(f"wrote {out}/ in {time.perf_counter() - t0:.2f} s "
           f"(symbolic {timings['symbolic_s']:.2f} s, codegen {timings['codegen_s']:.2f} s, "
           f"{timings['c_lines']} C lines)")
@@ -61,7 +63,7 @@ def cmd_simulate(args) -> int:
     import json
     from .sim import simulate
     out = args.out or str(Path("build") / "sim" / Path(args.scenario).stem)
-    summary = simulate(args.spec, args.scenario, out)
+    summary = simulate(args.spec, args.scenario, out, force=args.force)
     print(json.dumps(summary, indent=2, default=float))
     print(f"wrote {out}/")
     return 0
@@ -69,7 +71,7 @@ def cmd_simulate(args) -> int:
 
 def cmd_demo(args) -> int:
     from .sim import run_demo
-    print(f"wrote {run_demo(args.out)}")
+    print(f"wrote {run_demo(args.out, force=args.force)}")
     return 0
 
 
@@ -104,6 +106,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("-o", "--output", help="output directory (default generated/<spec name>/)")
     c.add_argument("--inline", choices=["auto", "always", "never"], default="auto",
                    help="expand whole-machine functions into straight-line code (auto: up to 8 joints)")
+    c.add_argument("--force", action="store_true",
+                   help="replace the output directory even if it holds files vdcgen did not write")
     c.set_defaults(func=cmd_compile)
     k = sub.add_parser("check", help="symbolic checks of the stability argument (Theorem 1, Lemmas 5-6, Theorem 2)")
     k.add_argument("spec")
@@ -114,13 +118,17 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("spec")
     m.add_argument("--scenario", required=True, help="a name in specs/scenarios/ or a scenario file")
     m.add_argument("--out", help="output directory (default build/sim/<scenario>)")
+    m.add_argument("--force", action="store_true",
+                   help="write into --out even if it holds files vdcgen did not write")
     m.set_defaults(func=cmd_simulate)
     d = sub.add_parser("demo", help="run every scenario and write report/README.md")
     d.add_argument("--out", default="report")
+    d.add_argument("--force", action="store_true",
+                   help="overwrite README.md and the figure in --out even if vdcgen did not write them")
     d.set_defaults(func=cmd_demo)
     u = sub.add_parser("import-urdf", help="write a spec skeleton from a URDF (Pinocchio's URDF parser)")
     u.add_argument("urdf")
-    u.add_argument("-o", "--output", required=True, help="the spec YAML to write")
+    u.add_argument("-o", "--output", required=True, help="the spec YAML to write (replaced if it exists)")
     u.add_argument("--name", help="spec name (default: the URDF robot name)")
     u.add_argument("--sample-time", type=float, default=1e-3, help="controller period Ts in s (default 0.001)")
     u.add_argument("--no-check", action="store_true",
@@ -136,7 +144,11 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:       # argparse: usage errors are bad input
         return 2 if exc.code not in (0, None) else 0
     try:
-        return args.func(args)
+        code = args.func(args)
+        sys.stdout.flush()          # a closed pipe shows here, not in Python's exit-time flush
+        return code
+    except BrokenPipeError:
+        return _broken_pipe()
     except SpecError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -146,6 +158,20 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except OSError as err:          # a safety net: a file-system failure is one line, never a traceback
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"error: {where}{err.strerror or err}", file=sys.stderr)
+        return 2
+
+
+def _broken_pipe() -> int:
+    """stdout was closed early (`vdcgen … | head`): stop quietly, and keep Python's exit-time
+    flush of stdout from failing again."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+    return 141
 
 
 if __name__ == "__main__":
