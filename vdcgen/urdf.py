@@ -8,7 +8,9 @@ What is read, and how (docs/urdf.md has the full rules):
   equal `pinocchio.rnea` on Pinocchio's own model of the URDF at random states. The raw link
   inertias and the fixed joints, which Pinocchio folds into frames and merged inertias, are read
   from the XML itself (`xml.parsers.expat`, which also gives the line of every element for
-  error messages).
+  error messages). That read enforces the input limits of vdcgen.guards before Pinocchio sees
+  the file: size, no DOCTYPE (so no entities: no billion laughs, no external files), element
+  depth and count, number literals and magnitudes, and at most MAX_PARTS links and joints.
 * Links become bodies (mass, COM, inertia about the COM in link axes, URDF product sign
   convention); joints become joints (`continuous` → `revolute` without limits); every moving
   joint gets an `ideal` actuator with the URDF effort limit.
@@ -31,7 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InternalError, SpecError
+from .errors import InternalError, SpecError, clip, shown
+from .guards import (LITERAL_RULE, MAX_DEPTH, MAX_FILE_BYTES, MAX_NAME_CHARS, MAX_NODES, MAX_PARTS,
+                     NAME_RULE, depth_problem, literal_problem, magnitude_problem, name_problem, read_text,
+                     size_problem)
 
 BASE = "base"
 _RESERVED = {"base", "environment"}
@@ -56,12 +61,23 @@ class _El:
 
 
 def _parse_xml(text: str, file: str) -> _El:
+    """The element tree of a URDF, within the limits of vdcgen.guards; no DTD, so no entities."""
+    if len(text) > MAX_FILE_BYTES:
+        raise SpecError(file, "<file>", f"has {len(text)} characters", f"a URDF of at most {MAX_FILE_BYTES} bytes")
     parser = xml.parsers.expat.ParserCreate()
+    parser.SetParamEntityParsing(xml.parsers.expat.XML_PARAM_ENTITY_PARSING_NEVER)
     stack: list[_El] = []
     root: list[_El] = []
+    count = [0]
 
     def start(tag, attrib):
         el = _El(tag, dict(attrib), parser.CurrentLineNumber)
+        count[0] += 1
+        path = "/".join(clip(e.tag, 40) for e in stack + [el])
+        problem = depth_problem(len(stack) + 1) or size_problem(count[0], "elements")
+        if problem:
+            raise SpecError(file, f"<{path}>", problem, f"at most {MAX_DEPTH} levels and {MAX_NODES} elements",
+                            el.line)
         if stack:
             stack[-1].children.append(el)
         else:
@@ -72,12 +88,13 @@ def _parse_xml(text: str, file: str) -> _El:
         stack.pop()
 
     def doctype(*args):
-        raise SpecError(file, "<document>", "has a DOCTYPE declaration", "a plain URDF XML file",
-                        parser.CurrentLineNumber)
+        raise SpecError(file, "<document>", "has a DOCTYPE declaration (no DTDs or entities)",
+                        "a plain URDF XML file", parser.CurrentLineNumber)
 
     parser.StartElementHandler = start
     parser.EndElementHandler = end
     parser.StartDoctypeDeclHandler = doctype
+    parser.EntityDeclHandler = doctype          # (only inside a DOCTYPE; never reached)
     try:
         parser.Parse(text, True)
     except xml.parsers.expat.ExpatError as err:
@@ -87,7 +104,7 @@ def _parse_xml(text: str, file: str) -> _El:
     if not root:
         raise SpecError(file, "<document>", "has no XML element", "a <robot> root element", 1)
     if root[0].tag != "robot":
-        raise SpecError(file, f"<{root[0].tag}>", f"the root element is <{root[0].tag}>",
+        raise SpecError(file, f"<{clip(root[0].tag, 40)}>", f"the root element is <{clip(root[0].tag, 40)}>",
                         "a URDF file whose root element is <robot>", root[0].line)
     return root[0]
 
@@ -130,15 +147,21 @@ def _floats(file, el: _El, attr: str, n: int, where: str, default=None):
             raise SpecError(file, where, f"missing attribute '{attr}'", f"{n} number(s)", el.line)
         return tuple(default)
     parts = raw.split()
+    if len(parts) > n:
+        raise SpecError(file, where, f"'{attr}' has {len(parts)} entries", f"exactly {n} number(s)", el.line)
     try:
         vals = tuple(float(p) for p in parts)
     except ValueError:
-        raise SpecError(file, where, f"'{attr}=\"{raw}\"' is not a list of numbers", f"{n} number(s)",
+        raise SpecError(file, where, f"{attr}={shown(raw)} is not a list of numbers", f"{n} number(s)",
                         el.line) from None
     if len(vals) != n:
-        raise SpecError(file, where, f"'{attr}=\"{raw}\"' has {len(vals)} number(s)", f"exactly {n}", el.line)
+        raise SpecError(file, where, f"{attr}={shown(raw)} has {len(vals)} number(s)", f"exactly {n}", el.line)
+    for p, v in zip(parts, vals):
+        problem = literal_problem(p, v) or (magnitude_problem(v) if math.isfinite(v) else None)
+        if problem:
+            raise SpecError(file, where, f"{attr}: {problem}", LITERAL_RULE, el.line)
     if not all(math.isfinite(v) for v in vals):
-        raise SpecError(file, where, f"'{attr}=\"{raw}\"' is not finite", "finite numbers", el.line)
+        raise SpecError(file, where, f"{attr}={shown(raw)} is not finite", "finite numbers", el.line)
     return vals
 
 
@@ -247,6 +270,11 @@ def _read_joint(file, el: _El, links: dict) -> _Joint:
 
 def _read_urdf(text: str, file: str):
     robot = _parse_xml(text, file)
+    for tag in ("link", "joint"):
+        els = robot.findall(tag)
+        if len(els) > MAX_PARTS:
+            raise SpecError(file, "<robot>", f"has {len(els)} <{tag}> elements", f"at most {MAX_PARTS}",
+                            els[MAX_PARTS].line)
     links: dict[str, _Link] = {}
     for el in robot.findall("link"):
         link = _read_link(file, el)
@@ -345,9 +373,11 @@ class _Names:
             s = ("link_" if kind == "link" else "j_") + s
         if s in _RESERVED:
             s = "urdf_" + s
-        base, k = s, 2
+        base, k = s[:MAX_NAME_CHARS], 2
+        s = base
         while s in self.used[kind]:
-            s, k = f"{base}_{k}", k + 1
+            suffix = f"_{k}"
+            s, k = base[:MAX_NAME_CHARS - len(suffix)] + suffix, k + 1
         self.used[kind].add(s)
         self.map[key] = s
         return s
@@ -431,10 +461,13 @@ def import_urdf(text: str, file: str = "<urdf>", name: str | None = None, sample
     for j in joints:
         children.setdefault(j.parent, []).append(j)
 
+    if name is not None and name_problem(name):
+        raise SpecError(file, "--name", name_problem(name), NAME_RULE)
     spec_name = name or robot.attrib.get("name") or Path(file).stem
     spec_name = re.sub(r"[^A-Za-z0-9_]", "_", spec_name)
     if not spec_name or not (spec_name[0].isalpha() or spec_name[0] == "_"):
         spec_name = "robot_" + spec_name
+    spec_name = spec_name[:MAX_NAME_CHARS]
 
     # anchor[link] = (emitted body name or BASE, 4x4 pose of the link frame in the anchor's frame)
     anchor: dict[str, tuple[str, np.ndarray]] = {root: (BASE, np.eye(4))}
@@ -622,16 +655,7 @@ def check_against_pinocchio(result: ImportResult, pm, n: int = 20, seed: int = 0
 def import_urdf_file(path, out=None, **kw) -> ImportResult:
     path = Path(path)
     file = str(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise SpecError(file, "<file>", "file not found", "a path to a URDF file") from None
-    except OSError as err:
-        raise SpecError(file, "<file>", f"cannot read: {err.strerror}") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        raise SpecError(file, "<file>", "is not UTF-8 text", "a URDF (XML) text file") from None
+    text, _ = read_text(path, "a URDF (XML) file")
     result = import_urdf(text, file, **kw)
     if out is not None:
         out = Path(out)

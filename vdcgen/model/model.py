@@ -6,6 +6,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from ..errors import shown
 from ..spec import BASE, Spec
 from ..symbolic import rigid_body
 from ..symbolic.kinematics import frame_kinematics_function
@@ -30,6 +31,7 @@ class Model:
         self.graph: Graph = build_graph(self.objects, self.joints, self.contact_object,
                                         spec.contact.frame if spec.contact else None)
         self.recursion = Recursion(self.objects, self.joints, spec.gravity)
+        check_finite_dynamics(self)
 
     # ---------------------------------------------------------- structure
     @property
@@ -134,3 +136,46 @@ class Model:
         lines.append("simple oriented graph:")
         lines.append(self.graph.to_text())
         return "\n".join(lines)
+
+
+# -------------------------------------------------------------- derived quantities are finite
+MAX_DERIVED = 1e100     # inputs are within ±1e15; a θ or τ beyond this is an overflow in waiting
+
+def sample_state(model: Model):
+    """(q, q̇, q̈) at which the model is checked: mid-range joints (0 without limits), rates 1."""
+    q = np.array([0.5 * (j.lower + j.upper) if j.lower is not None else 0.0 for j in model.joints])
+    return q, np.ones(model.n_dof), np.ones(model.n_dof)
+
+
+def _finite(x) -> bool:
+    """Finite with headroom: |x| <= MAX_DERIVED, so later products (M⁻¹, gains, C code) stay finite."""
+    return bool(np.all(np.abs(np.asarray(x, float)) <= MAX_DERIVED))
+
+
+def check_finite_dynamics(model: Model) -> None:
+    """θ of every object and the inverse dynamics at `sample_state` are finite, with headroom.
+    Every spec number is within ±1e15 (vdcgen.guards), so a parsed spec passes; this catches what
+    overflows anyway (a Spec built in Python, extreme values combined) before anything is emitted."""
+    for o in model.objects:
+        if not _finite(o.theta):
+            raise _overflow(model.spec, f"θ of object {o.name} is beyond ±{MAX_DERIVED:g} "
+                            f"({shown(o.theta.tolist())})", o.bodies)
+    q, dq, ddq = sample_state(model)
+    tau = model.inverse_dynamics(q, dq, ddq)
+    if not _finite(tau):
+        raise _overflow(model.spec, f"the inverse dynamics at mid-range q, q̇ = q̈ = 1 are beyond "
+                        f"±{MAX_DERIVED:g} (τ = {shown(tau.tolist())})", [b.name for b in model.spec.bodies])
+
+
+def _overflow(spec: Spec, problem: str, bodies):
+    """The error names the largest-magnitude mass, COM or inertia entry of `bodies`: the likely cause."""
+    candidates = []
+    for i, b in enumerate(spec.bodies):
+        if b.name in bodies:
+            candidates.append((abs(b.mass), f"bodies[{i}].mass"))
+            candidates += [(abs(c), f"bodies[{i}].com[{k}]") for k, c in enumerate(b.com)]
+            candidates += [(abs(getattr(b.inertia, k)), f"bodies[{i}].inertia.{k}")
+                           for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")]
+    size, path = max(candidates, key=lambda c: (c[0] if np.isfinite(c[0]) else np.inf))
+    return spec.error(path, problem, "masses, lengths and inertias whose products stay finite",
+                      f"the largest of them is {path} = {size:g}")

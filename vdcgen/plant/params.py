@@ -32,7 +32,8 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-from ..errors import SpecError
+from ..errors import SpecError, shown
+from ..guards import magnitude_problem
 from ..spec.schema import Spec
 from .chambers import ChamberParams
 from .contact import ContactParams
@@ -45,7 +46,7 @@ _SOURCE = "plant overrides"
 _GROUPS = ("friction", "hydraulics", "valve")
 _POSITIVE = {"smoothing_velocity", "stribeck_velocity", "slip_velocity", "beta", "Va0", "Vb0",
              "Aa", "Ab", "stroke", "spool_frequency", "spool_damping", "transition_pressure",
-             "pressure_full_scale", "p_supply", "k", "n", "piston_resolution"}
+             "pressure_full_scale", "p_supply", "k", "n", "piston_resolution", "payload_mass"}
 
 
 @dataclass(frozen=True)
@@ -91,13 +92,15 @@ def _error(path: str, problem: str, expected: str | None = None) -> SpecError:
 
 def _mapping(value: Any, path: str) -> dict:
     if not isinstance(value, dict):
-        raise _error(path, f"is {type(value).__name__}", "a mapping")
+        raise _error(path, f"is {shown(value)}", "a mapping")
     return value
 
 
 def _number(value: Any, path: str, key: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise _error(path, f"is {value!r}", "a finite number")
+        raise _error(path, f"is {shown(value)}", "a finite number")
+    if magnitude_problem(value):
+        raise _error(path, magnitude_problem(value), "a number within that range")
     if key in _POSITIVE and value <= 0:
         raise _error(path, f"is {value:g}", "a positive number")
     if key not in _POSITIVE and value < 0:
@@ -122,7 +125,7 @@ def _apply(obj, d: Any, path: str, aliases: dict[str, tuple[str, ...]] | None = 
             changes[key] = None if value is None else _number_signed(value, p)
         elif key == "seed":
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise _error(p, f"is {value!r}", "a non-negative integer")
+                raise _error(p, f"is {shown(value)}", "a non-negative integer")
             changes[key] = value
         else:
             changes[key] = _number(value, p, key)
@@ -131,7 +134,7 @@ def _apply(obj, d: Any, path: str, aliases: dict[str, tuple[str, ...]] | None = 
 
 def _number_signed(value: Any, path: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise _error(path, f"is {value!r}", "a finite number or null")
+        raise _error(path, f"is {shown(value)}", "a finite number or null")
     return float(value)
 
 
@@ -186,7 +189,7 @@ def plant_params_from_spec(spec: Spec, overrides: dict | None = None) -> PlantPa
     body_names = {b.name for b in spec.bodies}
     payload_body = ov.get("payload_body", "payload" if "payload" in body_names else None)
     if payload_body is not None and payload_body not in body_names:
-        raise _error("payload_body", f"unknown body {payload_body!r}", "one of: " + ", ".join(sorted(body_names)))
+        raise _error("payload_body", f"unknown body {shown(payload_body)}", "one of: " + ", ".join(sorted(body_names)))
     nominal = spec.body(payload_body).mass if payload_body is not None else None
     payload_mass = nominal
     if "payload_mass" in ov:

@@ -23,18 +23,31 @@ Format (SI units; every key but `name` and `path` optional):
     delay: 1                    # computation delay [samples]: u computed from the samples at t_k
                                 # acts from t_{k+delay} (the real controller's one-sample latency)
 
-Errors are vdcgen.errors.SpecError with file, key path, problem, expectation and line.
+Errors are vdcgen.errors.SpecError with file, key path, problem, expectation and line. Besides the
+input limits of vdcgen.guards (shared with specs and URDFs), a scenario is bounded in what it asks
+the simulator to do: `repeat` <= MAX_REPEAT, at most MAX_SEGMENTS path segments in all, a path and
+a `duration` of at most MAX_DURATION s, `substep` >= MIN_SUBSTEP s, `name` and `description` of
+bounded length; `vdcgen.sim.loop` adds the sample and plant-step budgets, which need the spec's Ts.
 """
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import SpecError
-from ..spec.reader import Node
+from ..errors import SpecError, shown
+from ..guards import MAX_NAME_CHARS, read_text
+from ..spec.reader import Node, key_lines, line_at
 from ..spec.yaml_loader import load_yaml
+
+MAX_REPEAT = 1000            # times the path is driven
+MAX_SEGMENTS = 10_000        # path segments after `repeat`
+MAX_DURATION = 600.0         # s simulated (the time series is kept in memory)
+MIN_SUBSTEP = 1e-6           # s, plant integration step
+MAX_DESCRIPTION = 1000       # characters
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "specs" / "scenarios"
 KEYS = ["name", "description", "start", "duration", "path", "repeat", "surface", "contact", "force",
@@ -69,18 +82,28 @@ class Scenario:
     delay: int = 1
     file: str | None = None
     extra: dict = field(default_factory=dict)
+    lines: dict = field(default_factory=dict, compare=False, repr=False)   # key path -> line
+
+    def error(self, path: str, problem: str, expected: str | None = None, hint: str | None = None) -> SpecError:
+        """A SpecError at `path` of this scenario file (`plant.payload_mass`, `spec_overrides.…`)."""
+        return SpecError(self.file, path, problem, expected, line_at(self.lines, path), hint)
 
     # ------------------------------------------------------------ desired path
+    @cached_property
+    def _ends(self) -> list[float]:
+        return [s.t0 + s.duration for s in self.segments]
+
     def desired(self, t: float):
         """χ_d, χ̇_d, χ̈_d at time t (quintic rest-to-rest segments, held after the last)."""
-        for s in self.segments:
-            if t < s.t0 + s.duration:
-                tau = max(t - s.t0, 0.0) / s.duration
-                p = 10 * tau ** 3 - 15 * tau ** 4 + 6 * tau ** 5
-                dp = (30 * tau ** 2 - 60 * tau ** 3 + 30 * tau ** 4) / s.duration
-                ddp = (60 * tau - 180 * tau ** 2 + 120 * tau ** 3) / s.duration ** 2
-                d = s.end - s.start
-                return s.start + p * d, dp * d, ddp * d
+        i = bisect.bisect_right(self._ends, t)       # the first segment that ends after t
+        if i < len(self.segments):
+            s = self.segments[i]
+            tau = max(t - s.t0, 0.0) / s.duration
+            p = 10 * tau ** 3 - 15 * tau ** 4 + 6 * tau ** 5
+            dp = (30 * tau ** 2 - 60 * tau ** 3 + 30 * tau ** 4) / s.duration
+            ddp = (60 * tau - 180 * tau ** 2 + 120 * tau ** 3) / s.duration ** 2
+            d = s.end - s.start
+            return s.start + p * d, dp * d, ddp * d
         end = self.segments[-1].end if self.segments else np.asarray(self.start, float)
         return end.copy(), np.zeros(2), np.zeros(2)
 
@@ -106,22 +129,41 @@ def _vec2(n: Node) -> np.ndarray:
     return np.array(n.vector(2, unit="m"))
 
 
+def _whole(n: Node, lo: int, hi: int, unit: str = "") -> int:
+    """A whole number in [lo, hi]."""
+    v = n.number(lo=lo, hi=hi, unit=unit)
+    if v != int(v):
+        raise n.error(f"is {v:g}", f"a whole number from {lo} to {hi}")
+    return int(v)
+
+
+def _text(n: Node, limit: int) -> str:
+    v = n.string()
+    if len(v) > limit:
+        raise n.error(f"{shown(v, 40)} has {len(v)} characters", f"at most {limit}")
+    return v
+
+
 def parse_scenario(text: str, file: str | None = None) -> Scenario:
     data = load_yaml(text, file)
     root = Node(data, "", file, 1).mapping(KEYS)
-    name = root.get("name").string()
-    desc = root.get("description", "").value or ""
+    name = _text(root.get("name"), MAX_NAME_CHARS)
+    desc = _text(root.get("description"), MAX_DESCRIPTION) if root.has("description") else ""
     start = _vec2(root.get("start", [2.0, -0.5]))
-    repeat = int(root.get("repeat", 1).number(positive=True))
+    repeat = _whole(root.get("repeat", 1), 1, MAX_REPEAT)
     path_node = root.get("path")
     items = path_node.items()
     if not items:
         raise path_node.error("is empty", "at least one segment")
+    if repeat * len(items) > MAX_SEGMENTS:
+        raise root.get("repeat").error(f"{repeat} × {len(items)} segments is {repeat * len(items)} segments",
+                                       f"at most {MAX_SEGMENTS} segments in all")
     segs, pos, t = [], start.copy(), 0.0
     for _ in range(repeat):
         for it in items:
             it.mapping(["duration", "to", "delta"])
-            dur = it.get("duration").number(positive=True, unit="s")
+            dn = it.get("duration")
+            dur = dn.number(positive=True, unit="s")
             if it.has("to") and it.has("delta"):
                 raise it.error("has both 'to' and 'delta'", "one of them (or neither, for a hold)")
             if it.has("to"):
@@ -132,7 +174,10 @@ def parse_scenario(text: str, file: str | None = None) -> Scenario:
                 end = pos.copy()
             segs.append(Segment(dur, pos.copy(), end, t))
             pos, t = end, t + dur
-    duration = root.get("duration", t + 1.0).number(positive=True, unit="s")
+            if t > MAX_DURATION:
+                raise dn.error(f"the path (× repeat {repeat}) lasts more than {MAX_DURATION:g} s",
+                               f"a path of at most {MAX_DURATION:g} s")
+    duration = root.get("duration", t + 1.0).number(positive=True, unit="s", hi=MAX_DURATION)
     s = root.get("surface", None)
     surface = None if s.value is None else s.number(unit="m")
     cn = root.get("contact", {}).mapping(CONTACT_KEYS)
@@ -141,21 +186,19 @@ def parse_scenario(text: str, file: str | None = None) -> Scenario:
         contact[k] = v.number(nonnegative=k in ("mu", "damping"), positive=k not in ("mu", "damping"))
     force = root.get("force", "spec").string(["spec", "measured", "estimated"])
     noise = root.get("noise", True).boolean()
-    seed = int(root.get("seed", 0).number(nonnegative=True))
+    seed = _whole(root.get("seed", 0), 0, 2 ** 32 - 1)
     plant = root.get("plant", {}).mapping().value
     for bad in ("contact", "sensors"):
         if bad in plant:
             raise root.get("plant").get(bad).error(f"'{bad}' is set by the scenario",
                                                     "the scenario keys 'surface'/'contact'/'noise'/'seed'")
     spec_ov = root.get("spec_overrides", {}).mapping().value
-    substep = root.get("substep", 2.5e-4).number(positive=True, unit="s", hi=1e-3)
+    substep = root.get("substep", 2.5e-4).number(positive=True, unit="s", lo=MIN_SUBSTEP, hi=1e-3)
     window = root.get("force_window_delay", 0.5).number(nonnegative=True, unit="s")
-    dn = root.get("delay", 1)
-    delay = dn.number(nonnegative=True, unit="samples", hi=10)
-    if delay != int(delay):
-        raise dn.error(f"is {delay:g}", "a whole number of samples (0, 1, 2, ...)")
-    return Scenario(name, str(desc), tuple(start), duration, tuple(segs), surface, contact, force,
-                    noise, seed, _plain(plant), _plain(spec_ov), substep, window, int(delay), file)
+    delay = _whole(root.get("delay", 1), 0, 10, "samples")
+    return Scenario(name, desc, tuple(start), duration, tuple(segs), surface, contact, force,
+                    noise, seed, _plain(plant), _plain(spec_ov), substep, window, delay, file,
+                    lines=key_lines(data))
 
 
 def _plain(v):
@@ -184,10 +227,5 @@ def load_scenario(name_or_path) -> Scenario:
             raise SpecError(str(cand), "<file>", f"no scenario named '{name_or_path}'",
                             "one of: " + ", ".join(list_scenarios()))
         p = cand
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SpecError(str(p), "<file>", "file not found", "a path to a scenario YAML file") from None
-    except UnicodeDecodeError:
-        raise SpecError(str(p), "<file>", "is not UTF-8 text", "a YAML text file") from None
+    text, _ = read_text(p, "a scenario YAML file")
     return parse_scenario(text, str(p))

@@ -1,16 +1,16 @@
 """Parse and validate a spec file into a frozen `Spec`. Every error names file, key path and line."""
 from __future__ import annotations
 
-import difflib
 import hashlib
 import math
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import SpecError
+from ..errors import SpecError, shown
+from ..guards import MAX_NAME_CHARS, MAX_PARTS, read_text
 from . import schema as S
-from .reader import Node
+from .reader import Node, did_you_mean, key_lines
 from .yaml_loader import load_yaml
 
 BASE = "base"
@@ -20,23 +20,17 @@ TOP_KEYS = ["name", "gravity", "sample_time", "bodies", "joints", "actuators", "
 
 def load_spec(path: str | Path) -> S.Spec:
     path = Path(path)
-    file = str(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise SpecError(file, "<file>", "file not found", "a path to a YAML spec") from None
-    except OSError as err:
-        raise SpecError(file, "<file>", f"cannot read: {err.strerror}") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        raise SpecError(file, "<file>", "is not UTF-8 text", "a YAML text file") from None
-    return parse_spec(text, file, default_name=path.stem, sha256=hashlib.sha256(raw).hexdigest())
+    text, raw = read_text(path, "a YAML spec")
+    return parse_spec(text, str(path), default_name=path.stem, sha256=hashlib.sha256(raw).hexdigest())
 
 
 def parse_spec(text: str, file: str | None = None, default_name: str = "robot",
                sha256: str = "") -> S.Spec:
-    data = load_yaml(text, file)
+    return parse_spec_data(load_yaml(text, file), file, default_name, sha256)
+
+
+def parse_spec_data(data, file: str | None = None, default_name: str = "robot", sha256: str = "") -> S.Spec:
+    """A spec from YAML data as `load_yaml` returns it (LineDict/LineList carry the lines)."""
     root = Node(data, "", file, 1)
     if data is None:
         raise root.error("the file is empty", "a YAML mapping with keys " + ", ".join(TOP_KEYS[:5]) + ", ...")
@@ -45,20 +39,20 @@ def parse_spec(text: str, file: str | None = None, default_name: str = "robot",
     gravity = root.get("gravity", [0.0, 0.0, -9.81]).vector(3, unit="m/s²")
     ts = root.get("sample_time").number(positive=True, unit="s")
 
-    bodies = tuple(_body(n) for n in root.get("bodies").items())
+    bodies = tuple(_body(n) for n in _parts(root.get("bodies")))
     if not bodies:
         raise root.get("bodies").error("is empty", "at least one body")
     _unique(root.get("bodies"), [b.name for b in bodies], reserved={BASE})
-    joints = tuple(_joint(n) for n in root.get("joints").items())
+    joints = tuple(_joint(n) for n in _parts(root.get("joints")))
     _unique(root.get("joints"), [j.name for j in joints])
     _check_tree(root, bodies, joints)
 
     frames_node = root.get("frames", [])
-    frames = tuple(_frame(n, bodies) for n in frames_node.items())
+    frames = tuple(_frame(n, bodies) for n in _parts(frames_node))
     _unique(frames_node, [f.name for f in frames], reserved={b.name for b in bodies} | {BASE})
 
     act_node = root.get("actuators", [])
-    actuators = tuple(_actuator(n, joints) for n in act_node.items())
+    actuators = tuple(_actuator(n, joints) for n in _parts(act_node))
     _unique(act_node, [a.name for a in actuators])
     seen: dict[str, int] = {}
     for i, a in enumerate(actuators):
@@ -83,14 +77,24 @@ def parse_spec(text: str, file: str | None = None, default_name: str = "robot",
     control = _control(root.get("control", {}), subsystems, sum(j.type != "fixed" for j in joints))
     return S.Spec(name=name, file=file, gravity=gravity, sample_time=ts, bodies=bodies,
                   joints=joints, actuators=actuators, frames=frames, subsystems=subsystems,
-                  contact=contact, impedance=impedance, control=control, source_sha256=sha256)
+                  contact=contact, impedance=impedance, control=control, source_sha256=sha256,
+                  lines=key_lines(data))
 
 
 def _c_name(stem: str, node: Node) -> str:
-    name = "".join(c if c.isalnum() else "_" for c in stem)
+    """The default spec name: the file name made a C identifier (guards.NAME_RULE)."""
+    name = "".join(c if c.isascii() and c.isalnum() else "_" for c in stem)
     if not name or not (name[0].isalpha() or name[0] == "_"):
         name = "robot_" + name
-    return name
+    return name[:MAX_NAME_CHARS]
+
+
+def _parts(node: Node) -> list[Node]:
+    """The entries of a list of bodies, joints, frames, actuators or subsystems (guards.MAX_PARTS)."""
+    items = node.items()
+    if len(items) > MAX_PARTS:
+        raise node.error(f"has {len(items)} entries", f"at most {MAX_PARTS}")
+    return items
 
 
 def _unique(node: Node, names: list[str], reserved: set[str] = frozenset()) -> None:
@@ -108,10 +112,9 @@ def _unique(node: Node, names: list[str], reserved: set[str] = frozenset()) -> N
 def _unknown(node: Node, what: str, value: str, choices) -> SpecError:
     """'unknown body 'x'; expected one of: ... (did you mean ...?)'."""
     choices = sorted(choices)
-    close = difflib.get_close_matches(value, choices, n=1, cutoff=0.6)
-    return node.error(f"unknown {what} '{value}'",
+    return node.error(f"unknown {what} {shown(value)}",
                       "one of: " + ", ".join(choices) if choices else f"a declared {what} (there are none)",
-                      f"did you mean '{close[0]}'?" if close else None)
+                      did_you_mean(value, choices))
 
 
 def _check_spd(node: Node, M, expected: str) -> None:
@@ -356,20 +359,21 @@ def _subsystems(n: Node, bodies, joints) -> tuple[S.Subsystem, ...]:
     listed: dict[str, str] = {}
     listed_at: dict[str, Node] = {}
     groups: list[S.Subsystem] = []
-    for item in n.items():
+    body_names = {x.name for x in bodies}
+    for item in _parts(n):
         item.mapping(["name", "bodies"])
         name = item.get("name").name()
-        members = tuple(b.name() for b in item.get("bodies").items())
+        member_nodes = item.get("bodies").items()
+        members = tuple(b.name() for b in member_nodes)
         if not members:
             raise item.get("bodies").error("is empty", "at least one body")
-        for k, b in enumerate(members):
-            bn = item.get("bodies").items()[k]
-            if b not in {x.name for x in bodies}:
-                raise _unknown(bn, "body", b, {x.name for x in bodies})
+        for b, bn in zip(members, member_nodes):
+            if b not in body_names:
+                raise _unknown(bn, "body", b, body_names)
             if b in listed:
                 raise bn.error(f"body '{b}' is already in subsystem '{listed[b]}'", "each body in one subsystem")
             listed[b], listed_at[b] = name, bn
-        if name in {x.name for x in bodies} and name not in members:
+        if name in body_names and name not in members:
             raise item.get("name").error(f"'{name}' is the name of a body outside this subsystem",
                                          "a subsystem name that is not another body's (unlisted bodies "
                                          "become subsystems named after themselves)")
@@ -431,7 +435,7 @@ def _contact(n: Node, frames, bodies) -> S.Contact:
     axes_node = n.get("axes", ["x", "y"])
     axes = tuple(a.string(AXES) for a in axes_node.items())
     if not axes or len(set(axes)) != len(axes):
-        raise axes_node.error(f"{list(axes)} is not a set of distinct axes", "distinct axes among x, y, z")
+        raise axes_node.error(f"{shown(list(axes))} is not a set of distinct axes", "distinct axes among x, y, z")
     force = n.get("force", "measured").string(["measured", "estimated"])
     cutoff = n.get("force_filter").number(positive=True, unit="Hz") if n.has("force_filter") else None
     return S.Contact(frame, axes, force, cutoff)

@@ -6,7 +6,8 @@ import math
 import re
 from typing import Any, Iterable
 
-from ..errors import SpecError
+from ..errors import SpecError, clip, shown
+from ..guards import LITERAL_RULE, NAME_RULE, literal_problem, magnitude_problem, name_problem
 from .yaml_loader import LineDict, LineList
 
 _MISSING = object()
@@ -39,16 +40,15 @@ class Node:
             allowed = list(allowed)
             for key in self.value:
                 if key not in allowed:
-                    close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
-                    hint = f"did you mean '{close[0]}'?" if close else None
-                    raise SpecError(self.file, self._join(key), f"unknown key '{key}'",
-                                    "one of: " + ", ".join(allowed), self._line_of(key), hint)
+                    raise SpecError(self.file, self._join(key), f"unknown key {shown(key)}",
+                                    "one of: " + ", ".join(allowed), self._line_of(key), did_you_mean(key, allowed))
         return self
 
     def _join(self, key) -> str:
         if isinstance(key, int):
             return f"{self.path}[{key}]"
-        return f"{self.path}.{key}" if self.path else str(key)
+        key = clip(key, 60)
+        return f"{self.path}.{key}" if self.path else key
 
     def _line_of(self, key):
         lines = getattr(self.value, "lines", None)
@@ -85,49 +85,55 @@ class Node:
         v = self.value
         kind = "a positive" if positive else "a non-negative" if nonnegative else "a"
         if isinstance(v, str) and _FLOAT.fullmatch(v.strip()):
-            v = float(v)  # YAML 1.1 reads 1e6 (no dot) as a string
+            text = v.strip()            # YAML 1.1 reads 1e6 (no dot) as a string
+            problem = literal_problem(text, float(text))
+            if problem:
+                raise self.error(problem, LITERAL_RULE)
+            v = float(text)
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise self.error(f"is {_kind(v)} ({v!r})", f"{kind} number{_unit(unit)}")
+            raise self.error(f"is {_kind(v)} ({shown(v)})", f"{kind} number{_unit(unit)}")
         v = float(v)
         if not math.isfinite(v):
             raise self.error(f"is {v}", f"{kind} finite number{_unit(unit)}")
+        if magnitude_problem(v):
+            raise self.error(magnitude_problem(v), LITERAL_RULE)
         if positive and v <= 0:
             raise self.error(f"must be > 0, got {v:g}", f"a positive number{_unit(unit)}")
         if nonnegative and v < 0:
             raise self.error(f"must be >= 0, got {v:g}", f"a non-negative number{_unit(unit)}")
         if lo is not None and v < lo:
-            raise self.error(f"must be >= {lo:g}, got {v:g}")
+            raise self.error(f"must be >= {lo:g}, got {v:g}", f"{kind} number{_unit(unit)} of at least {lo:g}")
         if hi is not None and v > hi:
-            raise self.error(f"must be <= {hi:g}, got {v:g}")
+            raise self.error(f"must be <= {hi:g}, got {v:g}", f"{kind} number{_unit(unit)} of at most {hi:g}")
         return v
 
     def string(self, choices: Iterable[str] | None = None) -> str:
         v = self.value
         if not isinstance(v, str) or not v:
-            raise self.error(f"is {_kind(v)} ({v!r})", "a non-empty string")
+            raise self.error(f"is {_kind(v)} ({shown(v)})", "a non-empty string")
         if choices is not None:
             choices = list(choices)
             if v not in choices:
-                close = difflib.get_close_matches(v, choices, n=1, cutoff=0.6)
-                raise self.error(f"'{v}' is not allowed", "one of: " + ", ".join(choices),
-                                 f"did you mean '{close[0]}'?" if close else None)
+                raise self.error(f"{shown(v)} is not allowed", "one of: " + ", ".join(choices),
+                                 did_you_mean(v, choices))
         return v
 
     def name(self) -> str:
+        """A name that becomes a C identifier (vdcgen.guards.NAME_RULE)."""
         v = self.string()
-        if not v.isascii() or not (v[0].isalpha() or v[0] == "_") or not all(c.isalnum() or c == "_" for c in v):
-            raise self.error(f"'{v}' is not a valid name",
-                             "ASCII letters, digits and '_', starting with a letter or '_' (it becomes a C identifier)")
+        problem = name_problem(v)
+        if problem:
+            raise self.error(problem, NAME_RULE)
         return v
 
     def boolean(self) -> bool:
         if not isinstance(self.value, bool):
-            raise self.error(f"is {_kind(self.value)} ({self.value!r})", "true or false")
+            raise self.error(f"is {_kind(self.value)} ({shown(self.value)})", "true or false")
         return self.value
 
     def vector(self, n: int | None = None, **kw) -> tuple[float, ...]:
         if not isinstance(self.value, list):
-            raise self.error(f"is {_kind(self.value)} ({self.value!r})",
+            raise self.error(f"is {_kind(self.value)} ({shown(self.value)})",
                              f"a list of {n if n else 'some'} numbers")
         if n is not None and len(self.value) != n:
             raise self.error(f"has {len(self.value)} entries", f"exactly {n} numbers")
@@ -148,6 +154,41 @@ class Node:
             d = self.vector(n, unit=unit)
             return tuple(tuple(d[i] if i == j else 0.0 for j in range(n)) for i in range(n))
         raise self.error(f"is {_kind(v)}", f"a number, a list of {n} numbers (diagonal) or a {n}x{n} matrix")
+
+
+def key_lines(data, path: str = "", out: dict | None = None) -> dict[str, int]:
+    """{key path: line} of every mapping key and list item in YAML data from `load_yaml`, with
+    the key paths the parser's errors use (`bodies[0].mass`)."""
+    out = {} if out is None else out
+    if isinstance(data, LineDict):
+        for k, v in data.items():
+            sub = f"{path}.{k}" if path else str(k)
+            out[sub] = data.lines.get(k)
+            key_lines(v, sub, out)
+    elif isinstance(data, LineList):
+        for i, v in enumerate(data):
+            sub = f"{path}[{i}]"
+            out[sub] = data.lines[i]
+            key_lines(v, sub, out)
+    return out
+
+
+def line_at(lines: dict, path: str) -> int | None:
+    """The line of `path`, or of its nearest enclosing key that has one."""
+    while path:
+        if lines.get(path) is not None:
+            return lines[path]
+        cut = max(path.rfind("."), path.rfind("["))
+        path = path[:cut] if cut > 0 else ""
+    return None
+
+
+def did_you_mean(value, choices) -> str | None:
+    """'did you mean 'x'?' for a near miss among `choices` (short values only: difflib is quadratic)."""
+    if not isinstance(value, str) or len(value) > 100:
+        return None
+    close = difflib.get_close_matches(value, list(choices), n=1, cutoff=0.6)
+    return f"did you mean '{close[0]}'?" if close else None
 
 
 def _unit(unit: str) -> str:

@@ -209,6 +209,17 @@ class Spec:
     impedance: Impedance | None
     control: Control
     source_sha256: str = ""
+    lines: dict = field(default_factory=dict, compare=False, repr=False)   # key path -> line
+
+    def line(self, path: str) -> int | None:
+        """The source line of a key path (`bodies[0].mass`), or of its nearest parent."""
+        from .reader import line_at
+        return line_at(self.lines, path)
+
+    def error(self, path: str, problem: str, expected: str | None = None, hint: str | None = None):
+        """A SpecError at `path` of this spec's file, with its line."""
+        from ..errors import SpecError
+        return SpecError(self.file, path, problem, expected, self.line(path), hint)
 
     def body(self, name: str) -> Body:
         return next(b for b in self.bodies if b.name == name)
