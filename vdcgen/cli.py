@@ -58,12 +58,16 @@ def cmd_check(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    import json
     from .sim import simulate
+    from .sim.summary import json_text
     out = args.out or str(Path("build") / "sim" / Path(args.scenario).stem)
     summary = simulate(args.spec, args.scenario, out)
-    print(json.dumps(summary, indent=2, default=float))
+    print(json_text(summary))
     print(f"wrote {out}/")
+    if not summary["finite"]:   # a diverged run is a failed run, whatever it wrote
+        print(f"error: {summary['scenario']}: the simulation went non-finite at t = {summary['simulated_s']:.4g} s "
+              f"and stopped; {out}/summary.json has \"finite\": false", file=sys.stderr)
+        return 1
     return 0
 
 

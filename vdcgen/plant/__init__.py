@@ -16,14 +16,14 @@ from .chambers import ChamberParams
 from .contact import ContactParams, contact_force
 from .cylinder import Linkage, joint_effort, lever, piston_position, piston_velocity
 from .friction import LuGreFriction, PlantFriction, friction_force
-from .hydraulic_actuator import (STATE_NAMES, actuator_derivative, forces, holding_state,
+from .hydraulic_actuator import (STATE_NAMES, HoldingError, actuator_derivative, forces, holding_state,
                                  project_state, stack)
 from .params import CylinderParams, PlantParams, plant_params_from_spec
 from .sensors import SensorParams, encoder_reading, make_rng, pressure_reading, quantise
 from .valve import ValveParams, flows, signed_sqrt
 
 __all__ = [
-    "ChamberParams", "ContactParams", "CylinderParams", "Linkage", "LuGreFriction", "PlantFriction",
+    "ChamberParams", "ContactParams", "CylinderParams", "HoldingError", "Linkage", "LuGreFriction", "PlantFriction",
     "PlantParams", "STATE_NAMES", "SensorParams", "ValveParams", "actuator_derivative", "contact_force",
     "encoder_reading", "flows", "forces", "friction_force", "holding_state", "joint_effort", "lever",
     "make_rng", "piston_position", "piston_velocity", "plant_params_from_spec", "pressure_reading",

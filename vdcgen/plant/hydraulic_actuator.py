@@ -72,12 +72,22 @@ def project_state(c: CylinderParams, state):
     return z
 
 
+class HoldingError(ValueError):
+    """No rest state holds the force: a chamber pressure would lie outside [p_min, p_max].
+    `index` is the first such cylinder of a stack; `pa`, `pb`, `force` are its numbers."""
+
+    def __init__(self, index: int, force: float, pa: float, pb: float, p_min: float, p_max: float):
+        self.index, self.force, self.pa, self.pb, self.p_min, self.p_max = index, force, pa, pb, p_min, p_max
+        super().__init__(f"holding {force:.4g} N needs pa = {pa / 1e6:.4g} MPa, pb = {pb / 1e6:.4g} MPa, "
+                         f"outside the chamber pressure limits [{p_min / 1e6:.4g}, {p_max / 1e6:.4g}] MPa")
+
+
 def holding_state(c: CylinderParams, force, pb=None):
     """A rest state (spool closed and still) whose piston force is `force` [N].
 
     By default the low side sits at the return pressure: pb = p_R and pa = (force + Ab pb)/Aa for a
-    pushing force, pa = p_R and pb = (Aa pa − force)/Ab for a pulling one. Raises ValueError when
-    the needed pressure lies outside the chamber pressure limits."""
+    pushing force, pa = p_R and pb = (Aa pa − force)/Ab for a pulling one. Raises HoldingError
+    (a ValueError) when a needed pressure lies outside the chamber pressure limits."""
     h = c.chambers
     force = np.asarray(force, dtype=float)
     if pb is None:
@@ -85,8 +95,11 @@ def holding_state(c: CylinderParams, force, pb=None):
         pb = np.where(pull, (h.Aa * h.p_return - force) / h.Ab, h.p_return)
     pb = np.asarray(pb, dtype=float)
     pa = (force + h.Ab * pb) / h.Aa
-    if np.any(pa < h.p_min) or np.any(pa > h.p_max) or np.any(pb < h.p_min) or np.any(pb > h.p_max):
-        raise ValueError(f"holding force {force} N needs pa = {pa} Pa, pb = {pb} Pa, outside the "
-                         f"pressure limits [{h.p_min}, {h.p_max}] Pa")
+    lo, hi = np.broadcast_to(h.p_min, pa.shape), np.broadcast_to(h.p_max, pa.shape)
+    bad = np.atleast_1d(~((pa >= lo) & (pa <= hi) & (pb >= lo) & (pb <= hi)))
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        pick = lambda v: float(np.atleast_1d(np.broadcast_to(v, bad.shape))[i])   # noqa: E731
+        raise HoldingError(i, pick(force), pick(pa), pick(pb), pick(lo), pick(hi))
     zero = np.zeros_like(pa + pb)
     return np.stack([zero, zero, pa + zero, pb + zero], axis=-1)

@@ -1,14 +1,13 @@
 """Public entry points: `simulate` (one scenario) and `run_demo` (all scenarios + report)."""
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
 from .loop import run
 from .plots import plot_collisions, plot_run
 from .scenario import Scenario, list_scenarios, load_scenario
-from .summary import analyse, save_timeseries
+from .summary import analyse, json_text, save_timeseries
 
 DEFAULT_SPEC = Path(__file__).resolve().parents[2] / "specs" / "hydraulic_2dof.yaml"
 
@@ -58,12 +57,12 @@ def _simulate(spec_path, scenario, out_dir, progress, plots=True):
     rec, info = run(spec_path, sc, out / "generated", progress)
     s = analyse(rec, info, sc)
     s["controller_spec"] = info["controller_spec"]
-    (out / "summary.json").write_text(json.dumps(s, indent=2))
+    (out / "summary.json").write_text(json_text(s), encoding="utf-8")
     save_timeseries(rec, out / "timeseries.npz")
     if plots:
         plot_run(rec, s, sc, out)
     progress(f"  done: {s['simulated_s']:.2f} s simulated in {s['wall_s']:.1f} s "
-             f"(×{s['realtime_factor']:.2f} real time) → {out}/summary.json")
+             f"(×{s['realtime_factor'] or 0:.2f} real time) → {out}/summary.json")
     return rec, s, sc
 
 

@@ -11,7 +11,9 @@ State vector y = [θ (n), θ̇ (n), z (ncyl × 4)] with z per cylinder = [s, ṡ
     θ̈         = ABA(θ, θ̇, τ_cyl + τ_ext)                  (pinocchio, on model.to_pinocchio())
 
 Payload override: the payload body's mass m (and, with the same ratio, its rotational inertia) is
-changed in the Pinocchio model by adding the difference body inertia to the joint that carries it.
+changed in the Pinocchio model: its inertia is linear in the dynamic parameters π (m, m c, I), so
+the joint carrying it gets π_joint + (m_new/m_nom − 1) π_payload. (A `pin.Inertia` of the
+difference would need a positive mass: every lighter payload used to fail.)
 Joints without a cylinder are not supported by this plant (the reference rig has none).
 """
 from __future__ import annotations
@@ -60,10 +62,10 @@ class Plant:
             return
         b = spec.body(params.payload_body)
         fr = self.pin.frames[self.pin.getFrameId(b.name)]
-        dm = m_new - m_nom
-        delta = pin.Inertia(dm, np.array(b.com, float), np.array(b.inertia.matrix()) * dm / m_nom)
+        nominal = fr.placement.act(pin.Inertia(m_nom, np.array(b.com, float), np.array(b.inertia.matrix())))
         jid = fr.parentJoint
-        self.pin.inertias[jid] = self.pin.inertias[jid] + fr.placement.act(delta)
+        pi = self.pin.inertias[jid].toDynamicParameters() + (m_new / m_nom - 1.0) * nominal.toDynamicParameters()
+        self.pin.inertias[jid] = pin.Inertia.FromDynamicParameters(pi)
 
     def split(self, y):
         n = self.n

@@ -18,6 +18,9 @@ the mean Gf_y over the last 0.5 s of the first episode), `overshoot_frac` = |pea
 """
 from __future__ import annotations
 
+import json
+import math
+
 import numpy as np
 
 EPISODE_GAP = 0.05   # s: shorter losses of contact (bounces) do not start a new episode
@@ -112,6 +115,27 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
     s["realtime_factor"] = float(t[-1] / info["wall_s"]) if info["wall_s"] > 0 else None
     s["wall_s"] = float(info["wall_s"])
     return s
+
+
+def strict(v):
+    """A summary as strict-JSON data: NaN and ±inf become None (null), numpy scalars and arrays
+    become Python numbers and lists. A run that went non-finite says so in "finite": false."""
+    if isinstance(v, dict):
+        return {str(k): strict(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return [strict(x) for x in v]
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(v) else None
+    return v
+
+
+def json_text(summary: dict) -> str:
+    """summary.json: strict JSON (RFC 8259 has no NaN), whatever the run produced."""
+    return json.dumps(strict(summary), indent=2, allow_nan=False, ensure_ascii=False)
 
 
 def save_timeseries(rec: dict, path):

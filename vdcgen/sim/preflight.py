@@ -1,0 +1,238 @@
+"""Everything a closed-loop run needs, checked before anything is compiled (`prepare`).
+
+A spec and a scenario that `vdcgen simulate` cannot run give one SpecError (exit 2) in well under
+a second, naming the file, line and key that is at fault:
+
+1. the spec loads, and is one this simulator can run (`check_simulable`): a hydraulic cylinder
+   on every moving joint (the plant models no other actuator), a contact frame with axes x, y
+   and an impedance section (the scenario's path and surface are in base X, Y);
+2. the controller's spec, with the scenario's `spec_overrides` and `force` merged in
+   (vdcgen.sim.overrides), parses; its errors point at the scenario;
+3. the plant overrides (`plant`, `contact`, `surface`, `seed`, `noise`) are valid; their errors
+   point at the scenario;
+4. the run fits the budgets: at most MAX_SAMPLES controller samples and MAX_PLANT_STEPS plant
+   substeps;
+5. the start pose: Newton's inverse kinematics reaches the scenario's `start` (residual at most
+   START_TOLERANCE), within the joint limits, and the cylinders can hold the machine at rest
+   there (chamber pressures inside their limits).
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ..errors import SpecError, shown
+from ..guards import read_text
+from ..model import Model
+from ..plant import HoldingError, plant_params_from_spec
+from ..plant.params import PlantParams
+from ..spec import Spec, load_spec
+from ..spec.parse import parse_spec_data
+from ..spec.yaml_loader import load_yaml
+from . import overrides
+from .plant_model import Plant
+from .scenario import Scenario
+
+GEN_CACHE = Path.home() / ".cache" / "vdcgen" / "sim-specs"
+MAX_SAMPLES = 200_000          # controller samples of one run (the time series is kept in memory)
+MAX_PLANT_STEPS = 10_000_000   # RK4 substeps of one run (about a minute of the compiled plant)
+START_TOLERANCE = 1e-6         # m, inverse-kinematics residual at the start pose
+
+
+@dataclass
+class Setup:
+    """A checked run: the controller's spec (and the file it was written to), the plant, its start."""
+    controller_spec: Spec
+    controller_spec_path: Path
+    plant_spec: Spec
+    plant_model: Model
+    params: PlantParams
+    plant: Plant
+    q0: np.ndarray
+    y0: np.ndarray
+    samples: int
+    substeps: int
+
+
+def prepare(spec_path, scenario: Scenario, work_dir: Path | None = None) -> Setup:
+    """Steps 1-5 of the module docstring, in that order; nothing is compiled."""
+    pspec = load_spec(spec_path)
+    check_simulable(pspec)
+    cspec, cspec_path = controller_spec(spec_path, scenario, work_dir)
+    if cspec_path != Path(spec_path):
+        _check_controller_matches(cspec, pspec, scenario)
+    params = plant_params(pspec, scenario)
+    samples, substeps = run_size(pspec, scenario)
+    pmodel = Model(pspec)
+    plant = Plant(pmodel, params)
+    q0 = start_pose(plant, pmodel, scenario)
+    y0 = rest_state(plant, q0, scenario)
+    return Setup(cspec, cspec_path, pspec, pmodel, params, plant, q0, y0, samples, substeps)
+
+
+# ------------------------------------------------------------------ 1. the spec
+def check_simulable(spec: Spec) -> None:
+    """A spec the closed loop can run (module docstring, 1)."""
+    for i, j in enumerate(spec.joints):
+        if j.type == "fixed":
+            continue
+        a = spec.actuator_of(j.name)
+        if a is None:
+            raise spec.error(f"joints[{i}]", f"joint '{j.name}' has no actuator; vdcgen simulate models "
+                             "hydraulic cylinders only", "a hydraulic_cylinder actuator on every moving joint")
+        if a.type != "hydraulic_cylinder":
+            k = spec.actuators.index(a)
+            raise spec.error(f"actuators[{k}].type", f"actuator '{a.name}' of joint '{j.name}' is "
+                             f"'{a.type}'; vdcgen simulate models hydraulic cylinders only",
+                             "a hydraulic_cylinder actuator on every moving joint")
+    if spec.contact is None:
+        raise spec.error("contact", "the spec has no contact section; vdcgen simulate drives a contact "
+                         "frame along the scenario's path", "contact: {frame: ..., axes: [x, y]}")
+    if tuple(spec.contact.axes) != ("x", "y"):
+        raise spec.error("contact.axes", f"is {list(spec.contact.axes)}; scenarios give the path and "
+                         "the surface in base X, Y", "axes: [x, y]")
+    if spec.impedance is None:
+        raise spec.error("impedance", "the spec has no impedance section; the controller needs one",
+                         "an impedance section (D_d, K_d)")
+
+
+# ------------------------------------------------------------------ 2. the controller's spec
+def controller_spec(spec_path, scenario: Scenario, work_dir: Path | None = None) -> tuple[Spec, Path]:
+    """The spec the controller is compiled from: the spec itself, or (with `spec_overrides` or a
+    `force` choice) the merged variant, written to `work_dir` (default ~/.cache/vdcgen/sim-specs)
+    as the record of what was compiled. Errors point at the scenario."""
+    spec_path = Path(spec_path)
+    ov = dict(scenario.spec_overrides)
+    if not ov and scenario.force == "spec":
+        return load_spec(spec_path), spec_path
+    text, _ = read_text(spec_path, "a YAML spec")
+    origins: dict = {}
+    merged = overrides.merge(load_yaml(text, str(spec_path)), ov, scenario, origins)
+    if scenario.force != "spec":
+        merged = overrides.merge(merged, {"contact": {"force": scenario.force}}, scenario, origins)
+        origins["contact.force"] = "force"
+    variant = yaml.safe_dump(overrides.plain(merged), sort_keys=False)
+    key = hashlib.sha256(variant.encode()).hexdigest()[:12]
+    out_dir = Path(work_dir) if work_dir else GEN_CACHE
+    out = out_dir / f"{spec_path.stem}-{key}.yaml"
+    try:
+        spec = parse_spec_data(merged, str(out), default_name=spec_path.stem,
+                               sha256=hashlib.sha256(variant.encode()).hexdigest())
+    except SpecError as err:
+        raise overrides.at_scenario(err, origins, scenario) from None
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tmp = out_dir / f".{out.name}.{os.getpid()}.tmp"     # atomic: parallel runs may write it at once
+    tmp.write_text(f"# generated by vdcgen.sim from {spec_path} and {scenario.file or scenario.name}\n" + variant)
+    os.replace(tmp, out)
+    return spec, out
+
+
+def _check_controller_matches(cspec: Spec, pspec: Spec, scenario: Scenario) -> None:
+    """The overrides may tune the controller, not change the machine's joints or contact frame."""
+    def moving(s):
+        return [j.name for j in s.joints if j.type != "fixed"]
+    if moving(cspec) != moving(pspec) or cspec.contact is None or cspec.contact.frame != pspec.contact.frame:
+        raise scenario.error(overrides.ROOT, "change the moving joints or the contact frame of the "
+                             "controller's spec, which then no longer fits the plant",
+                             "overrides of gains and options, not of the machine's structure")
+    try:
+        check_simulable(cspec)
+    except SpecError as err:
+        raise scenario.error(overrides.ROOT, f"make the spec unsuitable for simulation at {err.path}: "
+                             f"{err.problem}", err.expected) from None
+
+
+# ------------------------------------------------------------------ 3. the plant
+def plant_params(spec: Spec, scenario: Scenario) -> PlantParams:
+    try:
+        return plant_params_from_spec(spec, scenario.plant_overrides())
+    except SpecError as err:
+        raise scenario.error(_scenario_key(err.path), err.problem, err.expected, err.hint) from None
+
+
+def _scenario_key(plant_path: str) -> str:
+    """Where a plant-override key comes from in the scenario (Scenario.plant_overrides)."""
+    if plant_path == "contact.y_surface":
+        return "surface"
+    if plant_path.startswith("contact"):
+        return plant_path
+    if plant_path == "sensors.seed":
+        return "seed"
+    if plant_path == "sensors.pressure_noise":
+        return "noise"
+    return f"plant.{plant_path}" if plant_path else "plant"
+
+
+# ------------------------------------------------------------------ 4. budgets
+def run_size(spec: Spec, scenario: Scenario) -> tuple[int, int]:
+    """(controller samples, RK4 substeps per sample) of the run, within the budgets."""
+    Ts = spec.sample_time
+    samples = int(round(scenario.duration / Ts))
+    if samples > MAX_SAMPLES:
+        raise scenario.error("duration", f"{scenario.duration:g} s at Ts = {Ts:g} s is {samples} samples",
+                             f"at most {MAX_SAMPLES} samples")
+    substeps = max(1, int(round(Ts / scenario.substep)))
+    if samples * substeps > MAX_PLANT_STEPS:
+        raise scenario.error("substep", f"{samples} samples × {substeps} substeps of {scenario.substep:g} s "
+                             f"is {samples * substeps} plant steps", f"at most {MAX_PLANT_STEPS}")
+    return samples, substeps
+
+
+# ------------------------------------------------------------------ 5. the start pose
+def start_guess(model: Model) -> np.ndarray:
+    """Where the start-pose search begins: the spec's null-space posture, else mid-range of each joint
+    (for the reference rig, mid-range is the elbow-up branch of reference-rig.md)."""
+    r = model.spec.control.redundancy
+    if r is not None:
+        return np.array(r.posture, float)
+    return np.array([0.5 * (j.lower + j.upper) if j.lower is not None else 0.0 for j in model.joints])
+
+
+def inverse_kinematics(plant: Plant, target, q_guess):
+    """Joint angles putting the tool point at `target` (Newton from q_guess, elbow as guessed)."""
+    q = np.array(q_guess, float)
+    for _ in range(50):
+        p, _, J = plant.tool(q, np.zeros(plant.n))
+        e = np.asarray(target, float) - p
+        if not np.all(np.isfinite(e)) or np.linalg.norm(e) < 1e-12:
+            break
+        q = q + np.linalg.lstsq(J, e, rcond=None)[0]
+    return q
+
+
+def start_pose(plant: Plant, model: Model, scenario: Scenario) -> np.ndarray:
+    """The joint positions of the scenario's `start`: reached, and within the joint limits."""
+    start = [float(v) for v in scenario.start]
+    q0 = inverse_kinematics(plant, start, start_guess(model))
+    p = plant.tool(q0, np.zeros(plant.n))[0] if np.all(np.isfinite(q0)) else np.full(2, np.nan)
+    residual = float(np.linalg.norm(p - np.asarray(start)))
+    if not residual <= START_TOLERANCE:
+        raise scenario.error("start", f"{shown(start)} is out of reach: Newton's inverse kinematics ends "
+                             f"{residual:.4g} m away (IK residual)",
+                             f"a tool point (X, Y) in base coordinates that the arm reaches")
+    for j in model.joints:
+        q = float(q0[j.index])
+        if j.lower is not None and not j.lower - 1e-9 <= q <= j.upper + 1e-9:
+            raise scenario.error("start", f"{shown(start)} needs joint '{j.name}' at {q:.4g} "
+                                 f"(IK residual {residual:.2g} m), outside its limits [{j.lower:g}, {j.upper:g}]",
+                                 "a tool point the arm reaches within its joint limits")
+    return q0
+
+
+def rest_state(plant: Plant, q0, scenario: Scenario) -> np.ndarray:
+    """The plant at rest at q0, held by its cylinders; a load they cannot hold is a SpecError."""
+    try:
+        return plant.rest_state(q0)
+    except HoldingError as err:
+        cyl = plant.cylinders[err.index].name
+        key = ("plant.payload_mass" if "payload_mass" in scenario.plant else
+               "plant" if scenario.plant else "start")
+        mass = f" with a {plant.params.payload_mass:g} kg payload" if plant.params.payload_mass is not None else ""
+        raise scenario.error(key, f"the cylinders cannot hold the machine at rest at start "
+                             f"{shown([float(v) for v in scenario.start])}{mass}: {cyl}: {err}",
+                             "a load the cylinders hold within their chamber pressure limits") from None
