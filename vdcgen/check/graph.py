@@ -3,7 +3,8 @@
 Each VCP is a directed edge: the driving VCP of one subsystem and the driven VCP of the next.
 Summing (Σ driven p − Σ driving p) of Definition 6 over the subsystems, every VPF between two
 subsystems appears once with each sign and cancels; only the VPFs at the terminal nodes remain:
-the base and the contact with the environment (p_G).
+the base and the contact with the environment (p_G). A graph without an environment node (a spec
+without contact: free motion, e.g. an unedited import-urdf skeleton) leaves the base term only.
 
 `graph` is duck-typed: `.subsystems` with `.name`, `.driven`, `.driving` (lists of VCP names) and
 optionally `.kind`; `.vcps` with `.name`, `.driving_subsystem`, `.driven_subsystem`
@@ -99,7 +100,9 @@ def virtual_stability_item(graph) -> CheckItem:
     cancels = sp.expand(total - boundary) == 0
     left = sorted(str(s) for s in total.free_symbols)
     internal_left = [n for n in internal if vpf_symbol(n) in total.free_symbols]
-    if not outflow:
+    has_environment = any(getattr(s, "kind", s.name) == "environment" for s in subsystems) or \
+        any("environment" in (v.driving_subsystem, v.driven_subsystem) for v in vcps)
+    if has_environment and not outflow:
         problems.append("no VCP leads to a terminal node (the contact with the environment)")
     if internal_left:
         problems.append("internal VPFs left: " + ", ".join(f"p_{n}" for n in internal_left))

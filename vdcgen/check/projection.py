@@ -81,20 +81,45 @@ def projection_trial(n_updates: int, rng: np.random.Generator, Ts: float, rho, n
             "worst_relative_P4": worst, "P4_holds": p4_ok, "holds": bool(inside and p4_ok)}
 
 
+def adaptation_gains(spec) -> np.ndarray:
+    """Every update gain ρ of the spec: the 13 of each object's θ̂ (control.default and
+    control.objects) and each cylinder's rho_friction, rho_pressure and rho_valve (equations.md §2, §5)."""
+    gains = list(spec.control.default.rho)
+    for _, oc in spec.control.objects:
+        gains += list(oc.rho)
+    for a in spec.actuators:
+        if a.type == "hydraulic_cylinder":
+            gains += [a.control.rho_friction, a.control.rho_pressure, a.control.rho_valve]
+    return np.array(gains, float)
+
+
 def projection_item(spec, n_updates: int = 20000, seed: int = 0) -> CheckItem:
+    """(P-4) proven for every ρ > 0, and tried with the spec's positive gains. A parameter with
+    ρ = 0 is not adapted: θ̂ stays at its initial value, its term θ̃ᵀθ̃/(2ρ) is absent from the
+    Lyapunov function, and (P-4) is vacuous for it. No adaptation at all is a valid choice."""
     proof = projection_proof()
-    rho = spec.control.default.rho
-    trial = projection_trial(n_updates, np.random.default_rng(seed), spec.sample_time, rho)
+    gains = adaptation_gains(spec)
+    rho = gains[gains > 0]
     lines = [f"  {name}: κ = {c['kappa']}, (P_c − P)(s − Ṗ/k) = {c['expression']} ≤ 0: {c['holds']}"
              for name, c in proof["continuous"].items()]
     lines += [f"  discrete, {name}: θ̂⁺ = {c['theta_next']}, (P_c − θ̂⁺)(s − (θ̂⁺ − θ̂)/(Ts ρ)) = "
               f"{c['expression']} ≤ 0: {c['holds']}" for name, c in proof["discrete"].items()]
     derived = ("a ≤ P_c ≤ b; slack symbols u, w, σ, c ≥ 0 (b = a + c):\n" + "\n".join(lines))
-    value = (f"θ̂ ← clamp(θ̂ + Ts ρ s, lo, hi) with Ts = {fmt_num(spec.sample_time)} s over "
-             f"{trial['updates']} random updates ({trial['clamped_updates']} clamped): stays in bounds: "
-             f"{trial['inside_bounds']}, discrete (P-4) holds: {trial['P4_holds']}")
-    return CheckItem(
-        "projection",
-        "Projection function (P-3): for every a ≤ P_c ≤ b, (P_c − P)(s − Ṗ/k) ≤ 0 (P-4); its discrete "
-        "integrator θ̂⁺ = clamp(θ̂ + Ts ρ s, lo, hi) keeps θ̂ in [lo, hi] and meets the discrete (P-4)",
-        derived, value, bool(proof["holds"] and trial["holds"]), {"proof": proof, "trial": trial})
+    unadapted = f"{gains.size - rho.size} of {gains.size} update gains are ρ = 0 (not adapted: (P-4) is vacuous for them)"
+    if rho.size == 0:
+        value = (f"no adaptation: every update gain ρ is 0 ({gains.size} gains), so θ̂ stays at its initial "
+                 "value and the Lyapunov function has no adaptation term; (P-4) is vacuous and holds")
+        return CheckItem("projection", _STATEMENT, derived, value, bool(proof["holds"]),
+                         {"proof": proof, "trial": None, "adapted_gains": 0})
+    trial = projection_trial(n_updates, np.random.default_rng(seed), spec.sample_time, rho, n_params=rho.size)
+    value = (f"θ̂ ← clamp(θ̂ + Ts ρ s, lo, hi) with Ts = {fmt_num(spec.sample_time)} s and the spec's "
+             f"{rho.size} positive ρ over {trial['updates']} random updates ({trial['clamped_updates']} clamped): "
+             f"stays in bounds: {trial['inside_bounds']}, discrete (P-4) holds: {trial['P4_holds']}"
+             + (f"; {unadapted}" if rho.size < gains.size else ""))
+    return CheckItem("projection", _STATEMENT, derived, value, bool(proof["holds"] and trial["holds"]),
+                     {"proof": proof, "trial": trial, "adapted_gains": int(rho.size)})
+
+
+_STATEMENT = ("Projection function (P-3): for every a ≤ P_c ≤ b, (P_c − P)(s − Ṗ/k) ≤ 0 (P-4); its discrete "
+              "integrator θ̂⁺ = clamp(θ̂ + Ts ρ s, lo, hi) keeps θ̂ in [lo, hi] and meets the discrete (P-4); "
+              "a parameter with ρ = 0 is not adapted and (P-4) is vacuous for it")
