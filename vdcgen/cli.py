@@ -14,9 +14,10 @@ from .errors import SpecError, VdcgenError
 
 
 def _load(path: str):
-    from .model import Model
     from .spec import load_spec
-    return Model(load_spec(path))
+    spec = load_spec(path)          # a bad spec: exit 2 before CasADi and SymPy are loaded
+    from .model import Model
+    return Model(spec)
 
 
 def cmd_validate(args) -> int:
@@ -58,10 +59,12 @@ def cmd_check(args) -> int:
 
 
 def cmd_simulate(args) -> int:
+    from .sim import load_scenario
+    scenario = load_scenario(args.scenario)       # a bad scenario: exit 2 before anything is loaded
     from .sim import simulate
     from .sim.summary import json_text
     out = args.out or str(Path("build") / "sim" / Path(args.scenario).stem)
-    summary = simulate(args.spec, args.scenario, out)
+    summary = simulate(args.spec, scenario, out)
     print(json_text(summary))
     print(f"wrote {out}/")
     if not summary["finite"]:   # a diverged run is a failed run, whatever it wrote

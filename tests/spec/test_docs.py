@@ -29,3 +29,19 @@ def accepted_keys() -> set[str]:
 def test_every_accepted_key_is_documented():
     missing = sorted(k for k in accepted_keys() if f"`{k}`" not in DOC)
     assert not missing, f"keys the parser accepts but docs/spec.md does not name: {missing}"
+
+
+def test_limits_are_documented():
+    """docs/spec.md and docs/simulation.md state the limits of vdcgen/guards.py and the scenario's."""
+    from vdcgen import guards
+    from vdcgen.sim import preflight, scenario
+    sim = (ROOT / "docs" / "simulation.md").read_text(encoding="utf-8")
+    for text in (f"{guards.MAX_FILE_BYTES} bytes", f"{guards.MAX_DEPTH} levels", f"{guards.MAX_NODES} nodes",
+                 f"at most {guards.MAX_NUMBER_CHARS} characters", f"±{guards.MAX_MAGNITUDE:g}".replace("+", ""),
+                 f"at most {guards.MAX_NAME_CHARS} characters", f"at most {guards.MAX_PARTS} bodies"):
+        assert text in DOC, text
+    assert scenario.MIN_SUBSTEP == 1e-6
+    for text in (f"from 1 to {scenario.MAX_REPEAT}", f"at most {scenario.MAX_SEGMENTS} segments",
+                 f"at most {scenario.MAX_DURATION:g} s", "between 1e-6",
+                 f"at most {preflight.MAX_SAMPLES} controller samples", f"{preflight.MAX_PLANT_STEPS:.0e}".replace("+0", "")):
+        assert text in sim, text

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from ..errors import SpecError, shown
-from ..guards import magnitude_problem
+from ..guards import MAX_MAGNITUDE, magnitude_problem
 from ..spec.schema import Spec
 from .chambers import ChamberParams
 from .contact import ContactParams
@@ -100,7 +100,7 @@ def _number(value: Any, path: str, key: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise _error(path, f"is {shown(value)}", "a finite number")
     if magnitude_problem(value):
-        raise _error(path, magnitude_problem(value), "a number within that range")
+        raise _error(path, magnitude_problem(value), f"a number within ±{MAX_MAGNITUDE:g}")
     if key in _POSITIVE and value <= 0:
         raise _error(path, f"is {value:g}", "a positive number")
     if key not in _POSITIVE and value < 0:

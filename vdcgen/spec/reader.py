@@ -7,7 +7,7 @@ import re
 from typing import Any, Iterable
 
 from ..errors import SpecError, clip, shown
-from ..guards import LITERAL_RULE, NAME_RULE, literal_problem, magnitude_problem, name_problem
+from ..guards import LITERAL_RULE, MAX_MAGNITUDE, NAME_RULE, literal_problem, magnitude_problem, name_problem
 from .yaml_loader import LineDict, LineList
 
 _MISSING = object()
@@ -96,7 +96,7 @@ class Node:
         if not math.isfinite(v):
             raise self.error(f"is {v}", f"{kind} finite number{_unit(unit)}")
         if magnitude_problem(v):
-            raise self.error(magnitude_problem(v), LITERAL_RULE)
+            raise self.error(magnitude_problem(v), f"{kind} number{_unit(unit)} within ±{MAX_MAGNITUDE:g}")
         if positive and v <= 0:
             raise self.error(f"must be > 0, got {v:g}", f"a positive number{_unit(unit)}")
         if nonnegative and v < 0:
