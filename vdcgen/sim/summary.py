@@ -135,7 +135,7 @@ def strict(v):
 
 def json_text(summary: dict) -> str:
     """summary.json: strict JSON (RFC 8259 has no NaN), whatever the run produced."""
-    return json.dumps(strict(summary), indent=2, allow_nan=False, ensure_ascii=False)
+    return json.dumps(strict(summary), indent=2, allow_nan=False)
 
 
 def save_timeseries(rec: dict, path):

@@ -77,7 +77,7 @@ def _piece(parent, index) -> str:
     if isinstance(parent, yaml.MappingNode):
         if index is None:
             return ".<key>"                  # the key node itself
-        return "." + clip(index.value if isinstance(index, yaml.ScalarNode) else "?", 40)
+        return "." + clip(index.value if isinstance(index, yaml.ScalarNode) else "?", 60)
     return ""
 
 
