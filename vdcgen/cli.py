@@ -17,9 +17,10 @@ from .errors import SpecError, VdcgenError
 
 
 def _load(path: str):
-    from .model import Model
     from .spec import load_spec
-    return Model(load_spec(path))
+    spec = load_spec(path)          # a bad spec: exit 2 before CasADi and SymPy are loaded
+    from .model import Model
+    return Model(spec)
 
 
 def cmd_validate(args) -> int:
@@ -60,12 +61,18 @@ def cmd_check(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    import json
+    from .sim import load_scenario
+    scenario = load_scenario(args.scenario)       # a bad scenario: exit 2 before anything is loaded
     from .sim import simulate
+    from .sim.summary import json_text
     out = args.out or str(Path("build") / "sim" / Path(args.scenario).stem)
-    summary = simulate(args.spec, args.scenario, out, force=args.force)
-    print(json.dumps(summary, indent=2, default=float))
+    summary = simulate(args.spec, scenario, out, force=args.force)
+    print(json_text(summary))
     print(f"wrote {out}/")
+    if not summary["finite"]:   # a diverged run is a failed run, whatever it wrote
+        print(f"error: {summary['scenario']}: the simulation went non-finite at t = {summary['simulated_s']:.4g} s "
+              f"and stopped; {out}/summary.json has \"finite\": false", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -45,7 +45,7 @@ BAD_PATHS = [
     (["import-urdf", "{t}/robot.urdf", "-o", "{t}/dir/"], "dir/: is a directory"),
     (["import-urdf", "{t}/robot.urdf", "-o", "/proc/x.yaml"], "/proc/x.yaml: cannot be written"),
     (["simulate", SPEC, "--scenario", "{t}/scenario_dir.yaml", "--out", "{t}/o"],
-     "scenario_dir.yaml: <file>: cannot read: Is a directory; expected a scenario YAML file"),
+     "scenario_dir.yaml: <file>: is a directory; expected a path to a scenario YAML file"),
     (["simulate", SPEC, "--scenario", "{t}/tiny.yaml", "--out", "{t}/file"], "file: is a file; expected a directory"),
     (["simulate", SPEC, "--scenario", "{t}/tiny.yaml", "--out", "{t}/file/sub"], "cannot be created: {t}/file is a file"),
     (["demo", "--out", "{t}/file"], "file: is a file; expected a directory"),
