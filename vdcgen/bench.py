@@ -56,7 +56,7 @@ def bench_spec(path: str) -> dict:
         from .emit.function_set import function_set
         fs = {e.short: e.function for e in function_set(model)}
         if "controller_step" in fs:
-            from .symbolic.controller import initial_state
+            from .controller.step import initial_state
             f = fs["controller_step"]
             args = [initial_state(model)] + [np.full(f.size_in(i), 1e6 if f.name_in(i) in ("pa", "pb") else 0.1)
                                              for i in range(1, f.n_in())]

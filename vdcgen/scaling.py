@@ -127,7 +127,7 @@ def lagrangian_function(spec, name: str | None = None, cse: bool = True):
     import casadi as ca
 
     from .spec import BASE
-    from .symbolic.spatial import rpy_matrix
+    from .dynamics.spatial import rpy_matrix
     moving = [j for j in spec.joints if j.type != "fixed"]
     n = len(moving)
     q, dq, ddq = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n)
@@ -297,7 +297,7 @@ def measure_vdc(n: int, seed: int = 0, workdir: Path | None = None, progress=pri
     controller step, pinocchio.rnea's time; the timed C outputs are checked against rnea."""
     import pinocchio as pin
     from .emit.writer import write_directory
-    from .symbolic.controller import initial_state
+    from .controller.step import initial_state
     model = chain_model(n, seed)
     q, dq, ddq = random_state(model, seed)
     tmp_ctx = tempfile.TemporaryDirectory() if workdir is None else None

@@ -173,7 +173,7 @@ def _origin(file, el: _El | None, where: str):
 
 
 def _rpy_matrix(rpy) -> np.ndarray:
-    from .symbolic.spatial import rpy_matrix
+    from .dynamics.spatial import rpy_matrix
     return rpy_matrix(rpy)
 
 

@@ -21,8 +21,8 @@ from vdcgen.check import cli_check, run_checks
 from vdcgen.check.passivity import find_storage, storage_lmi
 from vdcgen.check.projection import projection_trial
 from vdcgen.spec import load_spec, parse_spec
-from vdcgen.symbolic import adaptation
-from vdcgen.symbolic import impedance as imp
+from vdcgen.controller import adaptation
+from vdcgen.controller import impedance as imp
 
 ROOT = Path(__file__).resolve().parents[2]
 REFERENCE = ROOT / "specs" / "hydraulic_2dof.yaml"

@@ -5,7 +5,7 @@ import pytest
 
 from vdcgen.model import Model
 from vdcgen.spec import parse_spec
-from vdcgen.symbolic.controller import Controller, initial_state, state_layout, theta_bounds
+from vdcgen.controller.step import Controller, initial_state, state_layout, theta_bounds
 
 from .variants import DELETE, variant
 
@@ -142,7 +142,7 @@ def test_redundant_crane_required_joint_velocity():
 
 def test_piston_sensors_give_the_same_step_as_joint_angles():
     """joint_sensors: pistons — feeding x(θ) and ẋ = J_x θ̇ (vdcgen.plant's geometry) reproduces the step."""
-    from vdcgen.plant.cylinder import Linkage, lever, piston_position
+    from vdcgen.dynamics.cylinder import Linkage, lever, piston_position
     angles = _rig()
     pistons = _rig(**{"control.joint_sensors": "pistons"})
     f_a, f_p = Controller(angles).step_function(), Controller(pistons).step_function()
@@ -171,8 +171,9 @@ def test_first_step_is_bumpless():
     pa, pb = np.empty(2), np.full(2, 2e6)
     for k, j in enumerate(model.joints):
         h = j.actuator.hydraulics
-        from vdcgen.symbolic.hydraulics import lever
-        pa[k] = (tau_g[j.index] / float(lever(j.actuator.geometry, j.type, q[j.index])) + h.Ab * pb[k]) / h.Aa
+        from vdcgen.dynamics.cylinder import Linkage, lever
+        pa[k] = (tau_g[j.index] / float(lever(Linkage.from_geometry(j.actuator.geometry), q[j.index]))
+                 + h.Ab * pb[k]) / h.Aa
     x = initial_state(model)
     assert x[lay.started][0] == 0.0
     out = step(x, p[:2], np.zeros(2), np.zeros(2), np.zeros(2), q, np.zeros(2), pa, pb, np.zeros(2))

@@ -2,7 +2,7 @@
 
 The reference below is written from the paper and equations.md alone, on Pinocchio's frames
 and spatial algebra (liMi, Motion.cross, Force transforms) and the sympy regressor; it shares
-no code with vdcgen.symbolic.controller, recursion or hydraulics.
+no code with vdcgen.controller.step, the recursion or the actuator control.
 """
 import numpy as np
 import pinocchio as pin
@@ -12,9 +12,9 @@ import sympy as sp
 from vdcgen.harness import Harness
 from vdcgen.model import Model
 from vdcgen.spec import parse_spec
-from vdcgen.symbolic import hydraulics as hyd_constants
-from vdcgen.symbolic import rigid_body as rb
-from vdcgen.symbolic.controller import initial_state, state_layout, theta_bounds
+from vdcgen.controller import actuator as hyd_constants
+from vdcgen.dynamics import rigid_body as rb
+from vdcgen.controller.step import initial_state, state_layout, theta_bounds
 
 from .variants import variant
 
@@ -159,13 +159,15 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
 
 
 def _position(g, theta):
-    q = g.offset + g.sign * theta                         # equations.md §4
-    return np.sqrt(g.L1 ** 2 + g.L11 ** 2 + 2 * g.L1 * g.L11 * np.cos(q)) - g.x0
-
-
-def _lever(g, theta):
+    """The distance between the two pins, at L1 and L11 on sides q apart, less x0."""
     q = g.offset + g.sign * theta
-    return g.sign * (-g.L1 * g.L11 * np.sin(q)) / (_position(g, theta) + g.x0)
+    vx, vy = g.L1 + g.L11 * np.cos(q), g.L11 * np.sin(q)
+    return np.sqrt(vx * vx + vy * vy) - g.x0
+
+
+def _lever(g, theta, h=1e-30):
+    """dx/dθ by the complex step, exact to rounding."""
+    return float(np.imag(_position(g, theta + 1j * h)) / h)
 
 
 def _variant(force: str):

@@ -19,7 +19,7 @@ from pathlib import Path
 import vdcgen.emit.writer  # noqa: F401  (imported before "ready": the kills land in the work)
 import vdcgen.output_paths as op
 import vdcgen.spec  # noqa: F401
-import vdcgen.symbolic.controller  # noqa: F401
+import vdcgen.controller.step  # noqa: F401
 from vdcgen.cli import main
 
 steps = 0

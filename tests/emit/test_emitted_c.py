@@ -11,8 +11,8 @@ import pytest
 
 from vdcgen.emit.function_set import function_set
 from vdcgen.harness import Harness
-from vdcgen.symbolic import rigid_body as rb
-from vdcgen.symbolic.controller import initial_state
+from vdcgen.dynamics import rigid_body as rb
+from vdcgen.controller.step import initial_state
 
 from ..conftest import ROOT
 

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 from vdcgen.emit.writer import write_directory
-from vdcgen.symbolic import fault
-from vdcgen.symbolic.controller import Controller, initial_state
-from vdcgen.symbolic.hydraulics import lever, piston_position
+from vdcgen.controller import fault
+from vdcgen.controller.step import Controller, initial_state
+from vdcgen.dynamics.cylinder import Linkage, lever, piston_position
 
 from ..controller.variants import variant
 from .test_emitted_c import _cc
@@ -123,9 +123,9 @@ def _sequence(model) -> dict[str, np.ndarray]:
         seq["dchi_d"][k] = np.array(ctl.task_jacobian(q[k]) @ dq[k]).ravel()
     if model.spec.control.joint_sensors == "pistons":
         for j in model.joints:
-            g = j.actuator.geometry
-            seq["q"][:, j.index] = [float(piston_position(g, j.type, a)) for a in q[:, j.index]]
-            seq["dq"][:, j.index] = [float(lever(g, j.type, a)) * w for a, w in zip(q[:, j.index], dq[:, j.index])]
+            k = Linkage.from_geometry(j.actuator.geometry)
+            seq["q"][:, j.index] = piston_position(k, q[:, j.index])
+            seq["dq"][:, j.index] = lever(k, q[:, j.index]) * dq[:, j.index]
     return seq
 
 

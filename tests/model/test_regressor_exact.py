@@ -2,7 +2,7 @@
 import pytest
 import sympy as sp
 
-from vdcgen.symbolic import rigid_body as rb
+from vdcgen.dynamics import rigid_body as rb
 
 from ..conftest import REFERENCE_SPECS
 

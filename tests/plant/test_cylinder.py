@@ -1,20 +1,29 @@
 import numpy as np
 import pytest
 
+from vdcgen.dynamics.cylinder import joint_angle, reach
 from vdcgen.plant import Linkage, joint_effort, lever, piston_position, piston_velocity, stack
-from vdcgen.spec import cylinder_position
 
 from .helpers import reference_plant, reference_spec
 
 
 @pytest.mark.parametrize("index", [0, 1])
-def test_position_matches_spec_geometry(index):
+def test_position_is_the_distance_between_the_pins(index):
+    """Oracle: the pins at L1 along one side and at L11 along the other, the sides at angle q apart;
+    x + x0 is the length of the sum of the two side vectors. And θ(x) inverts it (E-12)."""
     spec = reference_spec()
     act = spec.actuators[index]
     joint = spec.joint(act.joint)
-    link = Linkage.from_geometry(act.geometry)
+    g = act.geometry
+    link = Linkage.from_geometry(g)
     for th in np.linspace(joint.lower, joint.upper, 13):
-        assert piston_position(link, th) == pytest.approx(cylinder_position(act.geometry, th), abs=1e-12)
+        q = g.offset + g.sign * th
+        span = np.linalg.norm(g.L1 * np.array([1.0, 0.0]) + g.L11 * np.array([np.cos(q), np.sin(q)]))
+        assert piston_position(link, th) == pytest.approx(span - g.x0, abs=1e-12)
+        branch = np.sign(np.sin(q))
+        assert joint_angle(link, piston_position(link, th), branch) == pytest.approx(th, abs=1e-9)
+    lo, hi = reach(link)
+    assert (lo, hi) == pytest.approx((abs(g.L1 - g.L11) - g.x0, g.L1 + g.L11 - g.x0))
 
 
 @pytest.mark.parametrize("index", [0, 1])

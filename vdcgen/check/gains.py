@@ -6,7 +6,7 @@ from functools import cached_property
 
 import numpy as np
 
-from vdcgen.symbolic import impedance as imp
+from vdcgen.controller import impedance as imp
 
 from .report import CheckItem, fmt_matrix
 

@@ -6,7 +6,7 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
-from vdcgen.symbolic.adaptation import (discrete_projection_property, kappa, projection_property,
+from vdcgen.controller.adaptation import (discrete_projection_property, kappa, projection_property,
                                         projection_rate, projection_update)
 
 from .report import CheckItem, fmt_num

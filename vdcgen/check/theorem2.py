@@ -6,7 +6,7 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
-from vdcgen.symbolic import impedance as imp
+from vdcgen.controller import impedance as imp
 
 from .gains import SpecGains
 from .report import CheckItem, fmt_num

@@ -137,7 +137,7 @@ def generate_c(name: str, functions: list[EmittedFunction], init_state=None) -> 
 
 def _fault_doc(name: str) -> list[str]:
     """The fault codes and the safe-output rule, as comments and #defines."""
-    from ..symbolic.fault import FAULTS
+    from ..controller.fault import FAULTS
     lines = ["/* Fault contract of NAME_step and NAME_controller_step_eval. They return 0 when every",
              " * input is valid, otherwise the sum of the bits below (also in out->fault). On a fault",
              " * every valve (actuator) command is exactly 0 (a centred spool holds the load), every",

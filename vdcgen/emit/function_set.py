@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from ..model import Model
-from ..symbolic import rigid_body
+from ..dynamics import rigid_body
 
 
 @dataclass(frozen=True)
@@ -95,7 +95,7 @@ def function_set(model: Model, inline: str = "auto") -> list[EmittedFunction]:
             (q_u,), ("m/rad | 1",)))
     if model.spec.contact is not None and model.spec.impedance is not None and \
             all(j.actuator is not None for j in model.joints):
-        from ..symbolic.controller import Controller
+        from ..controller.step import Controller
         ctl = Controller(model)
         u_units = ", ".join("valve command [-1, 1]" if j.actuator.type == "hydraulic_cylinder"
                             else ("N m" if j.type == "revolute" else "N") for j in model.joints)

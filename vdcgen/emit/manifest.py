@@ -20,7 +20,7 @@ def _ports(f: ca.Function, kind: str, units) -> list[dict]:
 
 
 def state_layout_doc(model) -> dict:
-    from ..symbolic.controller import initial_state, state_layout
+    from ..controller.step import initial_state, state_layout
     lay = state_layout(model)
     entries = [{"name": f"theta_hat.{k}", "start": v.start, "size": 13} for k, v in lay.theta.items()]
     for k, v in lay.cylinder.items():
@@ -36,7 +36,7 @@ def state_layout_doc(model) -> dict:
 
 
 def _faults_doc() -> dict:
-    from ..symbolic.fault import FAULTS
+    from ..controller.fault import FAULTS
     return {"rule": "the step returns the sum of these bits (also output 'fault'); on a fault every actuator "
                     "command is 0, every other output is 0 and state_next is the input state (the initial "
                     "state if the input state is not finite)",

@@ -43,7 +43,7 @@ def write_directory(model: Model, out_dir: Path, progress=print, inline: str = "
         t0 = time.perf_counter()
         init = None
         if any(e.short == "controller_step" for e in functions):
-            from ..symbolic.controller import initial_state
+            from ..controller.step import initial_state
             init = initial_state(model)
         c_src, h_src = generate_c(model.name, functions, init)
         files = {f"{model.name}.c": c_src, f"{model.name}.h": h_src,

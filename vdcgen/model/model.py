@@ -8,9 +8,9 @@ import numpy as np
 
 from ..errors import shown
 from ..spec import BASE, Spec
-from ..symbolic import rigid_body
-from ..symbolic.kinematics import frame_kinematics_function
-from ..symbolic.recursion import Recursion, vcp_transform_function
+from ..dynamics import rigid_body
+from ..dynamics.kinematics import frame_kinematics_function
+from ..dynamics.recursion import Recursion, vcp_transform_function
 from .graph import Graph, build_graph
 from .objects import RigidObject, build_objects
 
@@ -89,7 +89,7 @@ class Model:
             if vcp == f"B_{j.name}":
                 return np.array(vcp_transform_function(j)(float(np.asarray(q)[j.index])))
             if vcp == f"T_{j.name}":
-                from ..symbolic.spatial import U
+                from ..dynamics.spatial import U
                 return U(j.origin.R, j.origin.p)
         raise KeyError(f"no VCP named '{vcp}'")
 

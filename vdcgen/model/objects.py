@@ -11,8 +11,8 @@ import numpy as np
 
 from ..spec import BASE, Spec
 from ..spec.schema import Actuator
-from ..symbolic import rigid_body
-from ..symbolic.spatial import rpy_matrix
+from ..dynamics import rigid_body
+from ..dynamics.spatial import rpy_matrix
 
 
 @dataclass(frozen=True)

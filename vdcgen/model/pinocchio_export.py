@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..spec import BASE, Spec
-from ..symbolic.spatial import rpy_matrix
+from ..dynamics.spatial import rpy_matrix
 
 
 def _se3(origin) -> pin.SE3:

@@ -14,7 +14,7 @@ One module per concept; see docs/plant.md for the equations, defaults and the in
 """
 from .chambers import ChamberParams
 from .contact import ContactParams, contact_force
-from .cylinder import Linkage, joint_effort, lever, piston_position, piston_velocity
+from ..dynamics.cylinder import Linkage, joint_effort, lever, piston_position, piston_velocity
 from .friction import LuGreFriction, PlantFriction, friction_force
 from .hydraulic_actuator import (STATE_NAMES, HoldingError, actuator_derivative, forces, holding_state,
                                  project_state, stack)

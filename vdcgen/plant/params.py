@@ -37,7 +37,7 @@ from ..guards import MAX_MAGNITUDE, magnitude_problem
 from ..spec.schema import Spec
 from .chambers import ChamberParams
 from .contact import ContactParams
-from .cylinder import Linkage
+from ..dynamics.cylinder import Linkage
 from .friction import PlantFriction
 from .sensors import SensorParams, encoder_step
 from .valve import ValveParams

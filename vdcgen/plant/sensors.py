@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cylinder import Linkage, lever
+from ..dynamics.cylinder import Linkage, lever
 
 
 @dataclass(frozen=True)

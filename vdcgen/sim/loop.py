@@ -27,7 +27,7 @@ from ..harness import Harness
 from ..model import Model
 from ..plant import encoder_reading, lever, make_rng, piston_position, pressure_reading, quantise
 from ..spec import Spec, load_spec
-from ..symbolic.controller import initial_state, state_layout
+from ..controller.step import initial_state, state_layout
 from .plant_c import CompiledPlant
 from .preflight import controller_spec, inverse_kinematics, prepare, start_guess  # noqa: F401 (API)
 from .scenario import Scenario
@@ -132,7 +132,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         rec["u"][k], rec["u_applied"][k], rec["F_env"][k] = u, u_act, F
         rec["Gf_used"][k], rec["f_pr"][k], rec["f_p"][k] = res[igf], res[ifpr], f_p
         rec["theta_mass"][k] = xs[i_mass]
-        rec["fault"][k] = res[ifault][0]      # the step's fault code (vdcgen.symbolic.fault), 0 = valid
+        rec["fault"][k] = res[ifault][0]      # the step's fault code (vdcgen.controller.fault), 0 = valid
         if not (np.all(np.isfinite(y)) and np.all(np.isfinite(u))):
             ok = False
             progress(f"  non-finite state at t = {t:.3f} s: stopping")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..dynamics.cylinder import Linkage, piston_position, reach
 from ..errors import SpecError, shown
 from ..guards import MAX_NAME_CHARS, MAX_PARTS, read_text
 from . import schema as S
@@ -327,24 +328,19 @@ def _actuator_control(n: Node) -> S.ActuatorControl:
     return S.ActuatorControl(**{k: n.get(k, getattr(d, k)).number(nonnegative=True) for k in keys})
 
 
-def cylinder_position(g: S.CylinderGeometry, angle: float) -> float:
-    """Piston position x for a joint angle (equations.md §4)."""
-    q = g.offset + g.sign * angle
-    return math.sqrt(g.L1 ** 2 + g.L11 ** 2 + 2 * g.L1 * g.L11 * math.cos(q)) - g.x0
-
-
 def _check_cylinder_range(n: Node, joint: S.Joint, g: S.CylinderGeometry, h: S.Hydraulics) -> None:
     if joint.lower is None or joint.upper is None:
         raise n.error(f"joint '{joint.name}' has no limits", "joint limits, so that the cylinder stroke can be checked")
-    reach_lo, reach_hi = abs(g.L1 - g.L11) - g.x0, g.L1 + g.L11 - g.x0
+    link = Linkage.from_geometry(g)
+    reach_lo, reach_hi = reach(link)
     if reach_lo > 1e-9 or h.stroke > reach_hi + 1e-9:
         raise n.get("hydraulics").get("stroke").error(
             f"the stroke [0, {h.stroke:g}] m reaches beyond the triangle, which closes only for "
             f"x in [{reach_lo:.4g}, {reach_hi:.4g}] m (|L1 - L11| - x0 <= x <= L1 + L11 - x0)",
             "a stroke, x0, L1 and L11 such that every piston position in [0, stroke] closes the triangle")
     angles = np.linspace(joint.lower, joint.upper, 721)
-    xs = [cylinder_position(g, a) for a in angles]
-    lo, hi = min(xs), max(xs)
+    xs = piston_position(link, angles)                                       # (E-10)
+    lo, hi = float(np.min(xs)), float(np.max(xs))
     if lo < -1e-9 or hi > h.stroke + 1e-9:
         raise n.get("hydraulics").get("stroke").error(
             f"the joint range [{joint.lower:.4g}, {joint.upper:.4g}] rad needs piston travel "

@@ -19,8 +19,8 @@ import numpy as np
 from ..errors import SpecError
 from .adaptation import projection_update
 from . import fault
-from .hydraulics import (actuator_control_function, joint_angle, lever, lever_bound, piston_position,
-                         theta_d_nominal, theta_v_nominal, triangle_cosine)
+from ..dynamics.cylinder import Linkage, joint_angle, lever, piston_position, triangle_cosine
+from .actuator import actuator_control_function, lever_bound, theta_d_nominal, theta_v_nominal
 from .impedance import gains
 
 AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
@@ -150,7 +150,8 @@ class Controller:
         a = j.actuator
         if a.type != "hydraulic_cylinder":
             return None, None
-        return piston_position(a.geometry, j.type, q[j.index]), lever(a.geometry, j.type, q[j.index])
+        k = Linkage.from_geometry(a.geometry)
+        return piston_position(k, q[j.index]), lever(k, q[j.index])
 
     def joint_measurements(self, q_in, dq_in):
         """Joint angles and rates from the sensors: as given, or from piston x, ẋ (θ̇ = ẋ / J_x).
@@ -164,12 +165,12 @@ class Controller:
                 q.append(q_in[j.index])
                 dq.append(dq_in[j.index])
                 continue
-            g = a.geometry
+            k = Linkage.from_geometry(a.geometry)
             mid = 0.5 * (j.lower + j.upper)
-            theta = joint_angle(g, j.type, q_in[j.index], float(np.sign(np.sin(g.offset + g.sign * mid))))
+            theta = joint_angle(k, q_in[j.index], float(np.sign(np.sin(k.offset + k.sign * mid))))
             q.append(theta)
-            dq.append(dq_in[j.index] / lever(g, j.type, theta))
-            open_triangle.append(fault.outside(triangle_cosine(g, q_in[j.index]), -1.0, 1.0))
+            dq.append(dq_in[j.index] / lever(k, theta))
+            open_triangle.append(fault.outside(triangle_cosine(k, q_in[j.index]), -1.0, 1.0))
         return ca.vertcat(*q), ca.vertcat(*dq), open_triangle
 
     def sensor_domain(self, kinematics, pa, pb) -> dict[str, list]:
@@ -185,7 +186,7 @@ class Controller:
             m = fault.STROKE_MARGIN * h.stroke
             out["PISTON_RANGE"].append(fault.outside(xp, -m, h.stroke + m))
             if j.type == "revolute":
-                out["LEVER_SINGULAR"].append(ca.fabs(Jx) < lever_bound(a.geometry, j.type))
+                out["LEVER_SINGULAR"].append(ca.fabs(Jx) < lever_bound(Linkage.from_geometry(a.geometry)))
         return out
 
     def contact_force_estimate_function(self) -> ca.Function:
@@ -319,7 +320,7 @@ class Controller:
         monitored = [tau_r, dq_r, dchi_r, Gf,
                      ca.vertcat(*f_cr_all) if f_cr_all else zero, ca.vertcat(*f_pr_all) if f_pr_all else zero,
                      p_G, vcp_err, vcp_F, chi, dchi, ca.vertcat(*actuator_vpf) if actuator_vpf else zero]
-        # the fault contract (vdcgen.symbolic.fault): inputs, their physical domain, then the result
+        # the fault contract (vdcgen.controller.fault): inputs, their physical domain, then the result
         violations = {"SENSOR_NONFINITE": [1 - fault.finite(q_in, dq_in, pa, pb, f_meas)],
                       "REFERENCE_NONFINITE": [1 - fault.finite(chi_d, dchi_d, ddchi_d, f_d)],
                       "STATE_NONFINITE": [1 - fault.finite(x)]}

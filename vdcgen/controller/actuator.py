@@ -1,4 +1,5 @@
-"""Hydraulic cylinder: geometry (equations.md §4) and actuator control (§5), as CasADi SX.
+"""Hydraulic cylinder actuator control (E-19)-(E-21), as CasADi SX. The linkage is
+vdcgen.dynamics.cylinder.
 
 Control, Zhu–Piedboeuf style as used with VDC:
     f_pr  = f_cr + Y_f θ̂_f                               friction compensation
@@ -10,6 +11,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..dynamics.cylinder import Linkage
 from .adaptation import projection_update
 from .fault import LEVER_SIN_MIN
 
@@ -23,48 +25,11 @@ DP_MIN = 1e4                # Pa: ν(Δp) in the valve inversion never drops bel
 DERIVATIVE_CUTOFF = 150.0
 
 
-def piston_position(geometry, joint_type: str, angle):
-    """x(θ) = sqrt(L1² + L11² + 2 L1 L11 cos q) − x0 with q = offset + sign θ; x = θ for prismatic."""
-    if joint_type == "prismatic" or geometry is None:
-        return angle
-    g = geometry
-    q = g.offset + g.sign * angle
-    return ca.sqrt(g.L1 ** 2 + g.L11 ** 2 + 2 * g.L1 * g.L11 * ca.cos(q)) - g.x0
-
-
-def lever(geometry, joint_type: str, angle):
-    """J_x = dx/dθ = sign · (−L1 L11 sin q / (x + x0)); τ = J_x f_c, ẋ = J_x θ̇."""
-    if joint_type == "prismatic" or geometry is None:
-        return 1.0 + 0 * angle
-    g = geometry
-    q = g.offset + g.sign * angle
-    return g.sign * (-g.L1 * g.L11 * ca.sin(q)) / (piston_position(g, joint_type, angle) + g.x0)
-
-
-def triangle_cosine(g, x):
-    """cos q = ((x + x0)² − L1² − L11²) / (2 L1 L11): the triangle closes only for |cos q| <= 1."""
-    return ((x + g.x0) ** 2 - g.L1 ** 2 - g.L11 ** 2) / (2 * g.L1 * g.L11)
-
-
-def joint_angle(geometry, joint_type: str, x, q_sign: float = 1.0):
-    """θ(x), the inverse of piston_position.
-
-    q_sign is the sign of sin q over the joint range (the validator keeps |sin q| away from 0,
-    so the branch of acos is fixed there). A reading where the triangle cannot close is a fault
-    of the step (vdcgen.symbolic.fault); the clamp only keeps acos defined."""
-    if joint_type == "prismatic" or geometry is None:
-        return x
-    g = geometry
-    q = q_sign * ca.acos(ca.fmin(ca.fmax(triangle_cosine(g, x), -1.0), 1.0))
-    return (q - g.offset) / g.sign
-
-
-def lever_bound(geometry, joint_type: str) -> float:
+def lever_bound(k: Linkage) -> float:
     """|J_x| below this is a lever fault: |sin q| = LEVER_SIN_MIN at the longest triangle side."""
-    if joint_type == "prismatic" or geometry is None:
+    if not k.revolute:
         return 0.0
-    g = geometry
-    return g.L1 * g.L11 * LEVER_SIN_MIN / (g.L1 + g.L11)
+    return k.L1 * k.L11 * LEVER_SIN_MIN / (k.L1 + k.L11)
 
 
 def _nu(dp):

@@ -1,0 +1,82 @@
+"""One law, three evaluators: the elementary functions a law needs, for numpy, CasADi and sympy.
+
+A physical law is written once as a function of its arguments and `ops(*args)`; called with numpy
+arrays it evaluates numerically (the Python plant, the spec checks), called with CasADi SX/MX it
+builds the expression that is emitted as C (the controller, the compiled plant), and called with
+sympy it is what `vdcgen check` proves. Only this module dispatches on the type.
+"""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+
+
+def _is_casadi(*args) -> bool:
+    import casadi
+    return any(isinstance(a, (casadi.SX, casadi.MX, casadi.DM)) for a in args)
+
+
+def _is_sympy(*args) -> bool:
+    import sympy
+    return any(isinstance(a, sympy.Basic) for a in args)
+
+
+def _select_static(cond, a, b):
+    """A Python or numpy-scalar condition chooses a branch before any evaluation."""
+    return a if bool(cond) else b
+
+
+def _casadi_ops():
+    import casadi as ca
+
+    def where(cond, a, b):
+        if isinstance(cond, (bool, np.bool_)):
+            return _select_static(cond, a, b)
+        return ca.if_else(cond, a, b)
+
+    return SimpleNamespace(
+        name="casadi", sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos, tanh=ca.tanh, exp=ca.exp, acos=ca.acos,
+        fabs=ca.fabs, sign=ca.sign, fmin=ca.fmin, fmax=ca.fmax, where=where,
+        clip=lambda x, lo, hi: ca.fmin(ca.fmax(x, lo), hi), asarray=lambda x: x)
+
+
+def _sympy_ops():
+    import sympy as sp
+
+    def where(cond, a, b):
+        if isinstance(cond, (bool, np.bool_)):
+            return _select_static(cond, a, b)
+        return sp.Piecewise((a, cond), (b, True))
+
+    return SimpleNamespace(
+        name="sympy", sqrt=sp.sqrt, sin=sp.sin, cos=sp.cos, tanh=sp.tanh, exp=sp.exp, acos=sp.acos,
+        fabs=sp.Abs, sign=sp.sign, fmin=sp.Min, fmax=sp.Max, where=where,
+        clip=lambda x, lo, hi: sp.Min(sp.Max(x, lo), hi), asarray=lambda x: x)
+
+
+def _numpy_ops():
+    def where(cond, a, b):
+        if isinstance(cond, (bool, np.bool_)):
+            return _select_static(cond, a, b)
+        return np.where(cond, a, b)
+
+    return SimpleNamespace(
+        name="numpy", sqrt=np.sqrt, sin=np.sin, cos=np.cos, tanh=np.tanh, exp=np.exp, acos=np.arccos,
+        fabs=np.abs, sign=np.sign, fmin=np.minimum, fmax=np.maximum, where=where, clip=np.clip,
+        asarray=lambda x: np.asarray(x, dtype=float))
+
+
+_NUMPY, _CASADI, _SYMPY = _numpy_ops(), None, None
+
+
+def ops(*args) -> SimpleNamespace:
+    """The namespace for these arguments: CasADi if any is CasADi, sympy if any is sympy, else numpy."""
+    global _CASADI, _SYMPY
+    if _is_casadi(*args):
+        _CASADI = _CASADI or _casadi_ops()
+        return _CASADI
+    if _is_sympy(*args):
+        _SYMPY = _SYMPY or _sympy_ops()
+        return _SYMPY
+    return _NUMPY

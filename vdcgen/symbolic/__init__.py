@@ -1,1 +1,0 @@
-"""Symbolic VDC: spatial algebra, rigid bodies, recursions (CasADi SX), exact proofs (sympy)."""
