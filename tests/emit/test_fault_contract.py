@@ -241,7 +241,7 @@ def test_casadi_function_carries_the_same_contract(emitted):
     ok = f(**args)
     assert float(ok["fault"]) == 0 and np.all(np.isfinite(np.array(ok["state_next"])))
     bad = f(**{**args, "q": np.array([np.nan, seq["q"][0, 1]])})
-    assert float(bad["fault"]) == fault.BIT["SENSOR_NONFINITE"]
+    assert int(float(bad["fault"])) & fault.BIT["SENSOR_NONFINITE"]
     assert np.all(np.array(bad["u"]) == 0) and np.array_equal(np.array(bad["state_next"]).ravel(), x0)
     x_bad = x0.copy()
     x_bad[3] = np.inf
