@@ -306,7 +306,7 @@ extern "C" {
 #define CRANE_3DOF_WS_ARG 10
 #define CRANE_3DOF_WS_RES 15
 #define CRANE_3DOF_WS_IW 1
-#define CRANE_3DOF_WS_W 246
+#define CRANE_3DOF_WS_W 217
 typedef struct {
   const casadi_real* arg[CRANE_3DOF_WS_ARG];
   casadi_real* res[CRANE_3DOF_WS_RES];
@@ -314,7 +314,7 @@ typedef struct {
   casadi_real w[CRANE_3DOF_WS_W];
 } crane_3dof_workspace;
 
-/* inverse_dynamics: Joint torques/forces by the VDC forward/backward recursion with V_r = V, θ̂ = θ (equations.md §3; P-17, P-18, P-23) */
+/* inverse_dynamics: Joint torques/forces by the VDC forward/backward recursion with V_r = V, theta_hat = theta (E-7), (E-8), (P-17), (P-18), (P-23) */
 typedef struct {
   casadi_real q[3];  /* 3, rad | m (per joint type) */
   casadi_real dq[3];  /* 3, rad/s | m/s (per joint type) */
@@ -325,7 +325,7 @@ typedef struct {
 } crane_3dof_inverse_dynamics_out;
 int crane_3dof_inverse_dynamics_eval(const crane_3dof_inverse_dynamics_in* in, crane_3dof_inverse_dynamics_out* out, crane_3dof_workspace* ws);
 
-/* regressor: Rigid-body regressor Y_A(ω, V_r, dV_r, Ag), 6x13, column-major, the same for every body (P-23) */
+/* regressor: Rigid-body regressor Y_A(omega, V_r, dV_r, Ag), 6x13, column-major, the same for every body (P-23) */
 typedef struct {
   casadi_real omega[3];  /* 3, rad/s */
   casadi_real V_r[6];  /* 6, m/s | rad/s */
@@ -333,17 +333,17 @@ typedef struct {
   casadi_real g[3];  /* 3, m/s^2 */
 } crane_3dof_regressor_in;
 typedef struct {
-  casadi_real Y[78];  /* 6x13, mixed: Y_A θ_A in N | N m */
+  casadi_real Y[78];  /* 6x13, mixed: Y_A theta_A in N | N m */
 } crane_3dof_regressor_out;
 int crane_3dof_regressor_eval(const crane_3dof_regressor_in* in, crane_3dof_regressor_out* out, crane_3dof_workspace* ws);
 
-/* object_1_M: M_A of object object_1 (lift_link) in its frame (P-17) */
+/* object_1_M: M_A of object object_1 (lift_link) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real M[36];  /* 6x6, kg | kg m | kg m^2 */
 } crane_3dof_object_1_M_out;
 int crane_3dof_object_1_M_eval(crane_3dof_object_1_M_out* out, crane_3dof_workspace* ws);
 
-/* object_1_C: C_A of object object_1 (lift_link) in its frame (P-17) */
+/* object_1_C: C_A of object object_1 (lift_link) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real omega[3];  /* 3, rad/s */
 } crane_3dof_object_1_C_in;
@@ -352,7 +352,7 @@ typedef struct {
 } crane_3dof_object_1_C_out;
 int crane_3dof_object_1_C_eval(const crane_3dof_object_1_C_in* in, crane_3dof_object_1_C_out* out, crane_3dof_workspace* ws);
 
-/* object_1_G: G_A of object object_1 (lift_link) in its frame (P-17) */
+/* object_1_G: G_A of object object_1 (lift_link) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real g[3];  /* 3, m/s^2 */
 } crane_3dof_object_1_G_in;
@@ -361,13 +361,13 @@ typedef struct {
 } crane_3dof_object_1_G_out;
 int crane_3dof_object_1_G_eval(const crane_3dof_object_1_G_in* in, crane_3dof_object_1_G_out* out, crane_3dof_workspace* ws);
 
-/* object_2_M: M_A of object object_2 (tilt_link, extension_barrel) in its frame (P-17) */
+/* object_2_M: M_A of object object_2 (tilt_link, extension_barrel) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real M[36];  /* 6x6, kg | kg m | kg m^2 */
 } crane_3dof_object_2_M_out;
 int crane_3dof_object_2_M_eval(crane_3dof_object_2_M_out* out, crane_3dof_workspace* ws);
 
-/* object_2_C: C_A of object object_2 (tilt_link, extension_barrel) in its frame (P-17) */
+/* object_2_C: C_A of object object_2 (tilt_link, extension_barrel) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real omega[3];  /* 3, rad/s */
 } crane_3dof_object_2_C_in;
@@ -376,7 +376,7 @@ typedef struct {
 } crane_3dof_object_2_C_out;
 int crane_3dof_object_2_C_eval(const crane_3dof_object_2_C_in* in, crane_3dof_object_2_C_out* out, crane_3dof_workspace* ws);
 
-/* object_2_G: G_A of object object_2 (tilt_link, extension_barrel) in its frame (P-17) */
+/* object_2_G: G_A of object object_2 (tilt_link, extension_barrel) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real g[3];  /* 3, m/s^2 */
 } crane_3dof_object_2_G_in;
@@ -385,13 +385,13 @@ typedef struct {
 } crane_3dof_object_2_G_out;
 int crane_3dof_object_2_G_eval(const crane_3dof_object_2_G_in* in, crane_3dof_object_2_G_out* out, crane_3dof_workspace* ws);
 
-/* object_3_M: M_A of object object_3 (extension_rod, payload) in its frame (P-17) */
+/* object_3_M: M_A of object object_3 (extension_rod, payload) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real M[36];  /* 6x6, kg | kg m | kg m^2 */
 } crane_3dof_object_3_M_out;
 int crane_3dof_object_3_M_eval(crane_3dof_object_3_M_out* out, crane_3dof_workspace* ws);
 
-/* object_3_C: C_A of object object_3 (extension_rod, payload) in its frame (P-17) */
+/* object_3_C: C_A of object object_3 (extension_rod, payload) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real omega[3];  /* 3, rad/s */
 } crane_3dof_object_3_C_in;
@@ -400,7 +400,7 @@ typedef struct {
 } crane_3dof_object_3_C_out;
 int crane_3dof_object_3_C_eval(const crane_3dof_object_3_C_in* in, crane_3dof_object_3_C_out* out, crane_3dof_workspace* ws);
 
-/* object_3_G: G_A of object object_3 (extension_rod, payload) in its frame (P-17) */
+/* object_3_G: G_A of object object_3 (extension_rod, payload) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real g[3];  /* 3, m/s^2 */
 } crane_3dof_object_3_G_in;
@@ -419,7 +419,7 @@ typedef struct {
 } crane_3dof_forward_kinematics_out;
 int crane_3dof_forward_kinematics_eval(const crane_3dof_forward_kinematics_in* in, crane_3dof_forward_kinematics_out* out, crane_3dof_workspace* ws);
 
-/* jacobian: Jacobian of frame {G}: q̇ → [v; ω] in base axes (6 x n, column-major) */
+/* jacobian: Jacobian of frame {G}: dq -> [v; omega] in base axes (6 x n, column-major) */
 typedef struct {
   casadi_real q[3];  /* 3, rad | m (per joint type) */
 } crane_3dof_jacobian_in;
@@ -428,7 +428,7 @@ typedef struct {
 } crane_3dof_jacobian_out;
 int crane_3dof_jacobian_eval(const crane_3dof_jacobian_in* in, crane_3dof_jacobian_out* out, crane_3dof_workspace* ws);
 
-/* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5); fails safe on bad input (fault code, zero commands, state kept) */
+/* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21); fails safe on bad input (E-29: fault code, zero commands, state kept) */
 typedef struct {
   casadi_real state[90];  /* 90, see manifest state_layout */
   casadi_real chi_d[2];  /* 2, m */
@@ -460,7 +460,7 @@ typedef struct {
 } crane_3dof_controller_step_out;
 int crane_3dof_controller_step_eval(const crane_3dof_controller_step_in* in, crane_3dof_controller_step_out* out, crane_3dof_workspace* ws);
 
-/* contact_force_estimate: Contact force Gf from chamber pressures with gravity removed: tau_act - tau_g(q) = J^T Gf */
+/* contact_force_estimate: Contact force Gf from chamber pressures with gravity removed (E-26): tau_act - tau_g(q) = J^T Gf */
 typedef struct {
   casadi_real q[3];  /* 3, rad | m (per joint type) */
   casadi_real pa[3];  /* 3, Pa */
@@ -478,17 +478,50 @@ int crane_3dof_contact_force_estimate_eval(const crane_3dof_contact_force_estima
  * input state is not finite. No output or state_next entry is ever non-finite. When the
  * inputs are valid again, the next step returns 0 and carries on from the kept state.
  * -1 means the CasADi-level call itself failed (it does not, for this code). */
-#define CRANE_3DOF_FAULT_SENSOR_NONFINITE 1  /* a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e300 */
+#define CRANE_3DOF_FAULT_SENSOR_NONFINITE 1  /* a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e150 */
 #define CRANE_3DOF_FAULT_PRESSURE_RANGE 2  /* a chamber pressure below -0.02 p_supply or above 2 p_supply */
 #define CRANE_3DOF_FAULT_PISTON_RANGE 4  /* a piston position more than 0.02 stroke outside [0, stroke], or where the cylinder triangle cannot close */
 #define CRANE_3DOF_FAULT_LEVER_SINGULAR 8  /* a cylinder lever |J_x| below its bound, where f_cr = tau_r / J_x is undefined */
-#define CRANE_3DOF_FAULT_REFERENCE_NONFINITE 16  /* chi_d, dchi_d, ddchi_d or f_d is not finite */
-#define CRANE_3DOF_FAULT_STATE_NONFINITE 32  /* an entry of the input state is not finite (state_next is the initial state) */
-#define CRANE_3DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (overflow) */
+#define CRANE_3DOF_FAULT_REFERENCE_NONFINITE 16  /* chi_d, dchi_d, ddchi_d or f_d is NaN, +-Inf or beyond 1e150 */
+#define CRANE_3DOF_FAULT_STATE_NONFINITE 32  /* an entry of the input state is NaN, +-Inf or beyond 1e150 */
+#define CRANE_3DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (an overflow from the state) */
+#define CRANE_3DOF_FAULT_SENSOR_RANGE 128  /* a joint position more than 0.05 rad (or m) beyond its limits, a joint or piston rate above 10 rad/s (or m/s), or |f_contact| above 1e+07 N */
+#define CRANE_3DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m, |dchi_d| above 10 m/s, |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N */
 
 /* Controller: state layout in manifest.json (state_layout). */
 #define CRANE_3DOF_STATE_SIZE 90
-/* Initial state: θ̂ at the nominal parameters, filters at rest. */
+/* The controller state by block, laid out exactly as the flat array of CRANE_3DOF_STATE_SIZE doubles:
+ * read it through (const crane_3dof_state*)in->state. Blocks in manifest.json (state_layout). */
+typedef struct {
+  casadi_real object_1_theta_hat[13];  /* offset 0 */
+  casadi_real object_2_theta_hat[13];  /* offset 13 */
+  casadi_real object_3_theta_hat[13];  /* offset 26 */
+  casadi_real lift_theta_f[2];  /* offset 39 */
+  casadi_real lift_theta_d[4];  /* offset 41 */
+  casadi_real lift_f_pr_prev[1];  /* offset 45 */
+  casadi_real lift_df_pr_filtered[1];  /* offset 46 */
+  casadi_real lift_theta_v[4];  /* offset 47 */
+  casadi_real tilt_theta_f[2];  /* offset 51 */
+  casadi_real tilt_theta_d[4];  /* offset 53 */
+  casadi_real tilt_f_pr_prev[1];  /* offset 57 */
+  casadi_real tilt_df_pr_filtered[1];  /* offset 58 */
+  casadi_real tilt_theta_v[4];  /* offset 59 */
+  casadi_real extension_theta_f[2];  /* offset 63 */
+  casadi_real extension_theta_d[4];  /* offset 65 */
+  casadi_real extension_f_pr_prev[1];  /* offset 69 */
+  casadi_real extension_df_pr_filtered[1];  /* offset 70 */
+  casadi_real extension_theta_v[4];  /* offset 71 */
+  casadi_real dq_r_prev[3];  /* offset 75 */
+  casadi_real ddq_r_filt[3];  /* offset 78 */
+  casadi_real q_prev[3];  /* offset 81 */
+  casadi_real dq_filt[3];  /* offset 84 */
+  casadi_real f_filt[2];  /* offset 87 */
+  casadi_real started[1];  /* offset 89 */
+} crane_3dof_state;
+/* compile-time check that the struct has no padding: */
+typedef char crane_3dof_state_size_check[(sizeof(crane_3dof_state) == CRANE_3DOF_STATE_SIZE * sizeof(casadi_real)) ? 1 : -1];
+
+/* Initial state: theta_hat at the nominal parameters, filters at rest. */
 void crane_3dof_init(casadi_real state[CRANE_3DOF_STATE_SIZE]);
 /* One control step at Ts; copy out->state_next into in->state before the next call.
  * Returns 0, or a sum of CRANE_3DOF_FAULT_* bits (the command is then 0; see above). */

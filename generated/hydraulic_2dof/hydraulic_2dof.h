@@ -252,7 +252,7 @@ extern "C" {
 #define HYDRAULIC_2DOF_WS_ARG 10
 #define HYDRAULIC_2DOF_WS_RES 15
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 176
+#define HYDRAULIC_2DOF_WS_W 155
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];
@@ -260,7 +260,7 @@ typedef struct {
   casadi_real w[HYDRAULIC_2DOF_WS_W];
 } hydraulic_2dof_workspace;
 
-/* inverse_dynamics: Joint torques/forces by the VDC forward/backward recursion with V_r = V, θ̂ = θ (equations.md §3; P-17, P-18, P-23) */
+/* inverse_dynamics: Joint torques/forces by the VDC forward/backward recursion with V_r = V, theta_hat = theta (E-7), (E-8), (P-17), (P-18), (P-23) */
 typedef struct {
   casadi_real q[2];  /* 2, rad */
   casadi_real dq[2];  /* 2, rad/s */
@@ -271,7 +271,7 @@ typedef struct {
 } hydraulic_2dof_inverse_dynamics_out;
 int hydraulic_2dof_inverse_dynamics_eval(const hydraulic_2dof_inverse_dynamics_in* in, hydraulic_2dof_inverse_dynamics_out* out, hydraulic_2dof_workspace* ws);
 
-/* regressor: Rigid-body regressor Y_A(ω, V_r, dV_r, Ag), 6x13, column-major, the same for every body (P-23) */
+/* regressor: Rigid-body regressor Y_A(omega, V_r, dV_r, Ag), 6x13, column-major, the same for every body (P-23) */
 typedef struct {
   casadi_real omega[3];  /* 3, rad/s */
   casadi_real V_r[6];  /* 6, m/s | rad/s */
@@ -279,17 +279,17 @@ typedef struct {
   casadi_real g[3];  /* 3, m/s^2 */
 } hydraulic_2dof_regressor_in;
 typedef struct {
-  casadi_real Y[78];  /* 6x13, mixed: Y_A θ_A in N | N m */
+  casadi_real Y[78];  /* 6x13, mixed: Y_A theta_A in N | N m */
 } hydraulic_2dof_regressor_out;
 int hydraulic_2dof_regressor_eval(const hydraulic_2dof_regressor_in* in, hydraulic_2dof_regressor_out* out, hydraulic_2dof_workspace* ws);
 
-/* object_1_M: M_A of object object_1 (lift_link) in its frame (P-17) */
+/* object_1_M: M_A of object object_1 (lift_link) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real M[36];  /* 6x6, kg | kg m | kg m^2 */
 } hydraulic_2dof_object_1_M_out;
 int hydraulic_2dof_object_1_M_eval(hydraulic_2dof_object_1_M_out* out, hydraulic_2dof_workspace* ws);
 
-/* object_1_C: C_A of object object_1 (lift_link) in its frame (P-17) */
+/* object_1_C: C_A of object object_1 (lift_link) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real omega[3];  /* 3, rad/s */
 } hydraulic_2dof_object_1_C_in;
@@ -298,7 +298,7 @@ typedef struct {
 } hydraulic_2dof_object_1_C_out;
 int hydraulic_2dof_object_1_C_eval(const hydraulic_2dof_object_1_C_in* in, hydraulic_2dof_object_1_C_out* out, hydraulic_2dof_workspace* ws);
 
-/* object_1_G: G_A of object object_1 (lift_link) in its frame (P-17) */
+/* object_1_G: G_A of object object_1 (lift_link) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real g[3];  /* 3, m/s^2 */
 } hydraulic_2dof_object_1_G_in;
@@ -307,13 +307,13 @@ typedef struct {
 } hydraulic_2dof_object_1_G_out;
 int hydraulic_2dof_object_1_G_eval(const hydraulic_2dof_object_1_G_in* in, hydraulic_2dof_object_1_G_out* out, hydraulic_2dof_workspace* ws);
 
-/* object_2_M: M_A of object object_2 (tilt_link, payload) in its frame (P-17) */
+/* object_2_M: M_A of object object_2 (tilt_link, payload) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real M[36];  /* 6x6, kg | kg m | kg m^2 */
 } hydraulic_2dof_object_2_M_out;
 int hydraulic_2dof_object_2_M_eval(hydraulic_2dof_object_2_M_out* out, hydraulic_2dof_workspace* ws);
 
-/* object_2_C: C_A of object object_2 (tilt_link, payload) in its frame (P-17) */
+/* object_2_C: C_A of object object_2 (tilt_link, payload) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real omega[3];  /* 3, rad/s */
 } hydraulic_2dof_object_2_C_in;
@@ -322,7 +322,7 @@ typedef struct {
 } hydraulic_2dof_object_2_C_out;
 int hydraulic_2dof_object_2_C_eval(const hydraulic_2dof_object_2_C_in* in, hydraulic_2dof_object_2_C_out* out, hydraulic_2dof_workspace* ws);
 
-/* object_2_G: G_A of object object_2 (tilt_link, payload) in its frame (P-17) */
+/* object_2_G: G_A of object object_2 (tilt_link, payload) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real g[3];  /* 3, m/s^2 */
 } hydraulic_2dof_object_2_G_in;
@@ -341,7 +341,7 @@ typedef struct {
 } hydraulic_2dof_forward_kinematics_out;
 int hydraulic_2dof_forward_kinematics_eval(const hydraulic_2dof_forward_kinematics_in* in, hydraulic_2dof_forward_kinematics_out* out, hydraulic_2dof_workspace* ws);
 
-/* jacobian: Jacobian of frame {G}: q̇ → [v; ω] in base axes (6 x n, column-major) */
+/* jacobian: Jacobian of frame {G}: dq -> [v; omega] in base axes (6 x n, column-major) */
 typedef struct {
   casadi_real q[2];  /* 2, rad */
 } hydraulic_2dof_jacobian_in;
@@ -350,7 +350,7 @@ typedef struct {
 } hydraulic_2dof_jacobian_out;
 int hydraulic_2dof_jacobian_eval(const hydraulic_2dof_jacobian_in* in, hydraulic_2dof_jacobian_out* out, hydraulic_2dof_workspace* ws);
 
-/* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5); fails safe on bad input (fault code, zero commands, state kept) */
+/* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21); fails safe on bad input (E-29: fault code, zero commands, state kept) */
 typedef struct {
   casadi_real state[61];  /* 61, see manifest state_layout */
   casadi_real chi_d[2];  /* 2, m */
@@ -382,7 +382,7 @@ typedef struct {
 } hydraulic_2dof_controller_step_out;
 int hydraulic_2dof_controller_step_eval(const hydraulic_2dof_controller_step_in* in, hydraulic_2dof_controller_step_out* out, hydraulic_2dof_workspace* ws);
 
-/* contact_force_estimate: Contact force Gf from chamber pressures with gravity removed: tau_act - tau_g(q) = J^T Gf */
+/* contact_force_estimate: Contact force Gf from chamber pressures with gravity removed (E-26): tau_act - tau_g(q) = J^T Gf */
 typedef struct {
   casadi_real q[2];  /* 2, rad */
   casadi_real pa[2];  /* 2, Pa */
@@ -400,17 +400,44 @@ int hydraulic_2dof_contact_force_estimate_eval(const hydraulic_2dof_contact_forc
  * input state is not finite. No output or state_next entry is ever non-finite. When the
  * inputs are valid again, the next step returns 0 and carries on from the kept state.
  * -1 means the CasADi-level call itself failed (it does not, for this code). */
-#define HYDRAULIC_2DOF_FAULT_SENSOR_NONFINITE 1  /* a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e300 */
+#define HYDRAULIC_2DOF_FAULT_SENSOR_NONFINITE 1  /* a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e150 */
 #define HYDRAULIC_2DOF_FAULT_PRESSURE_RANGE 2  /* a chamber pressure below -0.02 p_supply or above 2 p_supply */
 #define HYDRAULIC_2DOF_FAULT_PISTON_RANGE 4  /* a piston position more than 0.02 stroke outside [0, stroke], or where the cylinder triangle cannot close */
 #define HYDRAULIC_2DOF_FAULT_LEVER_SINGULAR 8  /* a cylinder lever |J_x| below its bound, where f_cr = tau_r / J_x is undefined */
-#define HYDRAULIC_2DOF_FAULT_REFERENCE_NONFINITE 16  /* chi_d, dchi_d, ddchi_d or f_d is not finite */
-#define HYDRAULIC_2DOF_FAULT_STATE_NONFINITE 32  /* an entry of the input state is not finite (state_next is the initial state) */
-#define HYDRAULIC_2DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (overflow) */
+#define HYDRAULIC_2DOF_FAULT_REFERENCE_NONFINITE 16  /* chi_d, dchi_d, ddchi_d or f_d is NaN, +-Inf or beyond 1e150 */
+#define HYDRAULIC_2DOF_FAULT_STATE_NONFINITE 32  /* an entry of the input state is NaN, +-Inf or beyond 1e150 */
+#define HYDRAULIC_2DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (an overflow from the state) */
+#define HYDRAULIC_2DOF_FAULT_SENSOR_RANGE 128  /* a joint position more than 0.05 rad (or m) beyond its limits, a joint or piston rate above 10 rad/s (or m/s), or |f_contact| above 1e+07 N */
+#define HYDRAULIC_2DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m, |dchi_d| above 10 m/s, |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N */
 
 /* Controller: state layout in manifest.json (state_layout). */
 #define HYDRAULIC_2DOF_STATE_SIZE 61
-/* Initial state: θ̂ at the nominal parameters, filters at rest. */
+/* The controller state by block, laid out exactly as the flat array of HYDRAULIC_2DOF_STATE_SIZE doubles:
+ * read it through (const hydraulic_2dof_state*)in->state. Blocks in manifest.json (state_layout). */
+typedef struct {
+  casadi_real object_1_theta_hat[13];  /* offset 0 */
+  casadi_real object_2_theta_hat[13];  /* offset 13 */
+  casadi_real lift_theta_f[2];  /* offset 26 */
+  casadi_real lift_theta_d[4];  /* offset 28 */
+  casadi_real lift_f_pr_prev[1];  /* offset 32 */
+  casadi_real lift_df_pr_filtered[1];  /* offset 33 */
+  casadi_real lift_theta_v[4];  /* offset 34 */
+  casadi_real tilt_theta_f[2];  /* offset 38 */
+  casadi_real tilt_theta_d[4];  /* offset 40 */
+  casadi_real tilt_f_pr_prev[1];  /* offset 44 */
+  casadi_real tilt_df_pr_filtered[1];  /* offset 45 */
+  casadi_real tilt_theta_v[4];  /* offset 46 */
+  casadi_real dq_r_prev[2];  /* offset 50 */
+  casadi_real ddq_r_filt[2];  /* offset 52 */
+  casadi_real q_prev[2];  /* offset 54 */
+  casadi_real dq_filt[2];  /* offset 56 */
+  casadi_real f_filt[2];  /* offset 58 */
+  casadi_real started[1];  /* offset 60 */
+} hydraulic_2dof_state;
+/* compile-time check that the struct has no padding: */
+typedef char hydraulic_2dof_state_size_check[(sizeof(hydraulic_2dof_state) == HYDRAULIC_2DOF_STATE_SIZE * sizeof(casadi_real)) ? 1 : -1];
+
+/* Initial state: theta_hat at the nominal parameters, filters at rest. */
 void hydraulic_2dof_init(casadi_real state[HYDRAULIC_2DOF_STATE_SIZE]);
 /* One control step at Ts; copy out->state_next into in->state before the next call.
  * Returns 0, or a sum of HYDRAULIC_2DOF_FAULT_* bits (the command is then 0; see above). */

@@ -476,7 +476,7 @@ typedef struct {
   casadi_real w[SERIAL_6DOF_WS_W];
 } serial_6dof_workspace;
 
-/* inverse_dynamics: Joint torques/forces by the VDC forward/backward recursion with V_r = V, θ̂ = θ (equations.md §3; P-17, P-18, P-23) */
+/* inverse_dynamics: Joint torques/forces by the VDC forward/backward recursion with V_r = V, theta_hat = theta (E-7), (E-8), (P-17), (P-18), (P-23) */
 typedef struct {
   casadi_real q[6];  /* 6, rad */
   casadi_real dq[6];  /* 6, rad/s */
@@ -487,7 +487,7 @@ typedef struct {
 } serial_6dof_inverse_dynamics_out;
 int serial_6dof_inverse_dynamics_eval(const serial_6dof_inverse_dynamics_in* in, serial_6dof_inverse_dynamics_out* out, serial_6dof_workspace* ws);
 
-/* regressor: Rigid-body regressor Y_A(ω, V_r, dV_r, Ag), 6x13, column-major, the same for every body (P-23) */
+/* regressor: Rigid-body regressor Y_A(omega, V_r, dV_r, Ag), 6x13, column-major, the same for every body (P-23) */
 typedef struct {
   casadi_real omega[3];  /* 3, rad/s */
   casadi_real V_r[6];  /* 6, m/s | rad/s */
@@ -495,17 +495,17 @@ typedef struct {
   casadi_real g[3];  /* 3, m/s^2 */
 } serial_6dof_regressor_in;
 typedef struct {
-  casadi_real Y[78];  /* 6x13, mixed: Y_A θ_A in N | N m */
+  casadi_real Y[78];  /* 6x13, mixed: Y_A theta_A in N | N m */
 } serial_6dof_regressor_out;
 int serial_6dof_regressor_eval(const serial_6dof_regressor_in* in, serial_6dof_regressor_out* out, serial_6dof_workspace* ws);
 
-/* link1_M: M_A of object link1 (link1) in its frame (P-17) */
+/* link1_M: M_A of object link1 (link1) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real M[36];  /* 6x6, kg | kg m | kg m^2 */
 } serial_6dof_link1_M_out;
 int serial_6dof_link1_M_eval(serial_6dof_link1_M_out* out, serial_6dof_workspace* ws);
 
-/* link1_C: C_A of object link1 (link1) in its frame (P-17) */
+/* link1_C: C_A of object link1 (link1) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real omega[3];  /* 3, rad/s */
 } serial_6dof_link1_C_in;
@@ -514,7 +514,7 @@ typedef struct {
 } serial_6dof_link1_C_out;
 int serial_6dof_link1_C_eval(const serial_6dof_link1_C_in* in, serial_6dof_link1_C_out* out, serial_6dof_workspace* ws);
 
-/* link1_G: G_A of object link1 (link1) in its frame (P-17) */
+/* link1_G: G_A of object link1 (link1) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real g[3];  /* 3, m/s^2 */
 } serial_6dof_link1_G_in;
@@ -523,13 +523,13 @@ typedef struct {
 } serial_6dof_link1_G_out;
 int serial_6dof_link1_G_eval(const serial_6dof_link1_G_in* in, serial_6dof_link1_G_out* out, serial_6dof_workspace* ws);
 
-/* link2_M: M_A of object link2 (link2) in its frame (P-17) */
+/* link2_M: M_A of object link2 (link2) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real M[36];  /* 6x6, kg | kg m | kg m^2 */
 } serial_6dof_link2_M_out;
 int serial_6dof_link2_M_eval(serial_6dof_link2_M_out* out, serial_6dof_workspace* ws);
 
-/* link2_C: C_A of object link2 (link2) in its frame (P-17) */
+/* link2_C: C_A of object link2 (link2) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real omega[3];  /* 3, rad/s */
 } serial_6dof_link2_C_in;
@@ -538,7 +538,7 @@ typedef struct {
 } serial_6dof_link2_C_out;
 int serial_6dof_link2_C_eval(const serial_6dof_link2_C_in* in, serial_6dof_link2_C_out* out, serial_6dof_workspace* ws);
 
-/* link2_G: G_A of object link2 (link2) in its frame (P-17) */
+/* link2_G: G_A of object link2 (link2) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real g[3];  /* 3, m/s^2 */
 } serial_6dof_link2_G_in;
@@ -547,13 +547,13 @@ typedef struct {
 } serial_6dof_link2_G_out;
 int serial_6dof_link2_G_eval(const serial_6dof_link2_G_in* in, serial_6dof_link2_G_out* out, serial_6dof_workspace* ws);
 
-/* link3_M: M_A of object link3 (link3) in its frame (P-17) */
+/* link3_M: M_A of object link3 (link3) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real M[36];  /* 6x6, kg | kg m | kg m^2 */
 } serial_6dof_link3_M_out;
 int serial_6dof_link3_M_eval(serial_6dof_link3_M_out* out, serial_6dof_workspace* ws);
 
-/* link3_C: C_A of object link3 (link3) in its frame (P-17) */
+/* link3_C: C_A of object link3 (link3) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real omega[3];  /* 3, rad/s */
 } serial_6dof_link3_C_in;
@@ -562,7 +562,7 @@ typedef struct {
 } serial_6dof_link3_C_out;
 int serial_6dof_link3_C_eval(const serial_6dof_link3_C_in* in, serial_6dof_link3_C_out* out, serial_6dof_workspace* ws);
 
-/* link3_G: G_A of object link3 (link3) in its frame (P-17) */
+/* link3_G: G_A of object link3 (link3) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real g[3];  /* 3, m/s^2 */
 } serial_6dof_link3_G_in;
@@ -571,13 +571,13 @@ typedef struct {
 } serial_6dof_link3_G_out;
 int serial_6dof_link3_G_eval(const serial_6dof_link3_G_in* in, serial_6dof_link3_G_out* out, serial_6dof_workspace* ws);
 
-/* link4_M: M_A of object link4 (link4) in its frame (P-17) */
+/* link4_M: M_A of object link4 (link4) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real M[36];  /* 6x6, kg | kg m | kg m^2 */
 } serial_6dof_link4_M_out;
 int serial_6dof_link4_M_eval(serial_6dof_link4_M_out* out, serial_6dof_workspace* ws);
 
-/* link4_C: C_A of object link4 (link4) in its frame (P-17) */
+/* link4_C: C_A of object link4 (link4) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real omega[3];  /* 3, rad/s */
 } serial_6dof_link4_C_in;
@@ -586,7 +586,7 @@ typedef struct {
 } serial_6dof_link4_C_out;
 int serial_6dof_link4_C_eval(const serial_6dof_link4_C_in* in, serial_6dof_link4_C_out* out, serial_6dof_workspace* ws);
 
-/* link4_G: G_A of object link4 (link4) in its frame (P-17) */
+/* link4_G: G_A of object link4 (link4) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real g[3];  /* 3, m/s^2 */
 } serial_6dof_link4_G_in;
@@ -595,13 +595,13 @@ typedef struct {
 } serial_6dof_link4_G_out;
 int serial_6dof_link4_G_eval(const serial_6dof_link4_G_in* in, serial_6dof_link4_G_out* out, serial_6dof_workspace* ws);
 
-/* link5_M: M_A of object link5 (link5) in its frame (P-17) */
+/* link5_M: M_A of object link5 (link5) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real M[36];  /* 6x6, kg | kg m | kg m^2 */
 } serial_6dof_link5_M_out;
 int serial_6dof_link5_M_eval(serial_6dof_link5_M_out* out, serial_6dof_workspace* ws);
 
-/* link5_C: C_A of object link5 (link5) in its frame (P-17) */
+/* link5_C: C_A of object link5 (link5) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real omega[3];  /* 3, rad/s */
 } serial_6dof_link5_C_in;
@@ -610,7 +610,7 @@ typedef struct {
 } serial_6dof_link5_C_out;
 int serial_6dof_link5_C_eval(const serial_6dof_link5_C_in* in, serial_6dof_link5_C_out* out, serial_6dof_workspace* ws);
 
-/* link5_G: G_A of object link5 (link5) in its frame (P-17) */
+/* link5_G: G_A of object link5 (link5) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real g[3];  /* 3, m/s^2 */
 } serial_6dof_link5_G_in;
@@ -619,13 +619,13 @@ typedef struct {
 } serial_6dof_link5_G_out;
 int serial_6dof_link5_G_eval(const serial_6dof_link5_G_in* in, serial_6dof_link5_G_out* out, serial_6dof_workspace* ws);
 
-/* link6_M: M_A of object link6 (link6) in its frame (P-17) */
+/* link6_M: M_A of object link6 (link6) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real M[36];  /* 6x6, kg | kg m | kg m^2 */
 } serial_6dof_link6_M_out;
 int serial_6dof_link6_M_eval(serial_6dof_link6_M_out* out, serial_6dof_workspace* ws);
 
-/* link6_C: C_A of object link6 (link6) in its frame (P-17) */
+/* link6_C: C_A of object link6 (link6) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real omega[3];  /* 3, rad/s */
 } serial_6dof_link6_C_in;
@@ -634,7 +634,7 @@ typedef struct {
 } serial_6dof_link6_C_out;
 int serial_6dof_link6_C_eval(const serial_6dof_link6_C_in* in, serial_6dof_link6_C_out* out, serial_6dof_workspace* ws);
 
-/* link6_G: G_A of object link6 (link6) in its frame (P-17) */
+/* link6_G: G_A of object link6 (link6) in its frame (E-2), (P-17) */
 typedef struct {
   casadi_real g[3];  /* 3, m/s^2 */
 } serial_6dof_link6_G_in;
@@ -653,7 +653,7 @@ typedef struct {
 } serial_6dof_forward_kinematics_out;
 int serial_6dof_forward_kinematics_eval(const serial_6dof_forward_kinematics_in* in, serial_6dof_forward_kinematics_out* out, serial_6dof_workspace* ws);
 
-/* jacobian: Jacobian of frame {tool}: q̇ → [v; ω] in base axes (6 x n, column-major) */
+/* jacobian: Jacobian of frame {tool}: dq -> [v; omega] in base axes (6 x n, column-major) */
 typedef struct {
   casadi_real q[6];  /* 6, rad */
 } serial_6dof_jacobian_in;
@@ -662,7 +662,7 @@ typedef struct {
 } serial_6dof_jacobian_out;
 int serial_6dof_jacobian_eval(const serial_6dof_jacobian_in* in, serial_6dof_jacobian_out* out, serial_6dof_workspace* ws);
 
-/* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5); fails safe on bad input (fault code, zero commands, state kept) */
+/* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21); fails safe on bad input (E-29: fault code, zero commands, state kept) */
 typedef struct {
   casadi_real state[106];  /* 106, see manifest state_layout */
   casadi_real chi_d[3];  /* 3, m */
@@ -694,7 +694,7 @@ typedef struct {
 } serial_6dof_controller_step_out;
 int serial_6dof_controller_step_eval(const serial_6dof_controller_step_in* in, serial_6dof_controller_step_out* out, serial_6dof_workspace* ws);
 
-/* contact_force_estimate: Contact force Gf from chamber pressures with gravity removed: tau_act - tau_g(q) = J^T Gf */
+/* contact_force_estimate: Contact force Gf from chamber pressures with gravity removed (E-26): tau_act - tau_g(q) = J^T Gf */
 typedef struct {
   casadi_real q[6];  /* 6, rad */
   casadi_real pa[1];  /* 1, Pa */
@@ -712,17 +712,38 @@ int serial_6dof_contact_force_estimate_eval(const serial_6dof_contact_force_esti
  * input state is not finite. No output or state_next entry is ever non-finite. When the
  * inputs are valid again, the next step returns 0 and carries on from the kept state.
  * -1 means the CasADi-level call itself failed (it does not, for this code). */
-#define SERIAL_6DOF_FAULT_SENSOR_NONFINITE 1  /* a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e300 */
+#define SERIAL_6DOF_FAULT_SENSOR_NONFINITE 1  /* a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e150 */
 #define SERIAL_6DOF_FAULT_PRESSURE_RANGE 2  /* a chamber pressure below -0.02 p_supply or above 2 p_supply */
 #define SERIAL_6DOF_FAULT_PISTON_RANGE 4  /* a piston position more than 0.02 stroke outside [0, stroke], or where the cylinder triangle cannot close */
 #define SERIAL_6DOF_FAULT_LEVER_SINGULAR 8  /* a cylinder lever |J_x| below its bound, where f_cr = tau_r / J_x is undefined */
-#define SERIAL_6DOF_FAULT_REFERENCE_NONFINITE 16  /* chi_d, dchi_d, ddchi_d or f_d is not finite */
-#define SERIAL_6DOF_FAULT_STATE_NONFINITE 32  /* an entry of the input state is not finite (state_next is the initial state) */
-#define SERIAL_6DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (overflow) */
+#define SERIAL_6DOF_FAULT_REFERENCE_NONFINITE 16  /* chi_d, dchi_d, ddchi_d or f_d is NaN, +-Inf or beyond 1e150 */
+#define SERIAL_6DOF_FAULT_STATE_NONFINITE 32  /* an entry of the input state is NaN, +-Inf or beyond 1e150 */
+#define SERIAL_6DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (an overflow from the state) */
+#define SERIAL_6DOF_FAULT_SENSOR_RANGE 128  /* a joint position more than 0.05 rad (or m) beyond its limits, a joint or piston rate above 10 rad/s (or m/s), or |f_contact| above 1e+07 N */
+#define SERIAL_6DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m, |dchi_d| above 10 m/s, |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N */
 
 /* Controller: state layout in manifest.json (state_layout). */
 #define SERIAL_6DOF_STATE_SIZE 106
-/* Initial state: θ̂ at the nominal parameters, filters at rest. */
+/* The controller state by block, laid out exactly as the flat array of SERIAL_6DOF_STATE_SIZE doubles:
+ * read it through (const serial_6dof_state*)in->state. Blocks in manifest.json (state_layout). */
+typedef struct {
+  casadi_real link1_theta_hat[13];  /* offset 0 */
+  casadi_real link2_theta_hat[13];  /* offset 13 */
+  casadi_real link3_theta_hat[13];  /* offset 26 */
+  casadi_real link4_theta_hat[13];  /* offset 39 */
+  casadi_real link5_theta_hat[13];  /* offset 52 */
+  casadi_real link6_theta_hat[13];  /* offset 65 */
+  casadi_real dq_r_prev[6];  /* offset 78 */
+  casadi_real ddq_r_filt[6];  /* offset 84 */
+  casadi_real q_prev[6];  /* offset 90 */
+  casadi_real dq_filt[6];  /* offset 96 */
+  casadi_real f_filt[3];  /* offset 102 */
+  casadi_real started[1];  /* offset 105 */
+} serial_6dof_state;
+/* compile-time check that the struct has no padding: */
+typedef char serial_6dof_state_size_check[(sizeof(serial_6dof_state) == SERIAL_6DOF_STATE_SIZE * sizeof(casadi_real)) ? 1 : -1];
+
+/* Initial state: theta_hat at the nominal parameters, filters at rest. */
 void serial_6dof_init(casadi_real state[SERIAL_6DOF_STATE_SIZE]);
 /* One control step at Ts; copy out->state_next into in->state before the next call.
  * Returns 0, or a sum of SERIAL_6DOF_FAULT_* bits (the command is then 0; see above). */

@@ -102,7 +102,7 @@ def test_force_filter_is_a_first_order_low_pass():
                    np.full(2, 5e6), np.full(2, 5e6), f)
         assert np.allclose(np.array(out[5]).ravel(), used, rtol=1e-12)
         x = np.array(out[0]).ravel()
-        assert np.allclose(x[lay.f_filt], used, rtol=1e-12)
+        assert np.allclose(x[lay["f_filt"]], used, rtol=1e-12)
         f = f + 100.0
         used = beta * used + (1 - beta) * f
 
@@ -175,11 +175,11 @@ def test_first_step_is_bumpless():
         pa[k] = (tau_g[j.index] / float(lever(Linkage.from_geometry(j.actuator.geometry), q[j.index]))
                  + h.Ab * pb[k]) / h.Aa
     x = initial_state(model)
-    assert x[lay.started][0] == 0.0
+    assert x[lay["started"]][0] == 0.0
     out = step(x, p[:2], np.zeros(2), np.zeros(2), np.zeros(2), q, np.zeros(2), pa, pb, np.zeros(2))
     nxt = np.array(out[0]).ravel()
-    assert nxt[lay.started][0] == 1.0
-    for sl in lay.cylinder.values():
-        assert nxt[sl.start + 7] == 0.0                       # filtered ḟ_pr starts at 0
-    assert np.all(nxt[lay.ddq_r_filt] == 0.0)
+    assert nxt[lay["started"]][0] == 1.0
+    for j in lay.cylinders:
+        assert nxt[lay[f"{j}.df_pr_filtered"]][0] == 0.0       # filtered ḟ_pr starts at 0
+    assert np.all(nxt[lay["ddq_r_filt"]] == 0.0)
     assert np.max(np.abs(np.array(out[1]))) < 0.05, np.array(out[1])   # the valves stay nearly closed

@@ -54,7 +54,7 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
         Gf = np.asarray(f_meas, float)
     if spec.contact.force_filter is not None:
         b = np.exp(-2 * np.pi * spec.contact.force_filter * Ts)
-        Gf = b * x[lay.f_filt] + (1 - b) * Gf
+        Gf = b * x[lay["f_filt"]] + (1 - b) * Gf
     D, K = np.array(spec.impedance.D_d), np.array(spec.impedance.K_d)
     Lf = np.linalg.inv(D)                                    # (P-32)
     Lx = K @ Lf                                              # (P-33)
@@ -67,7 +67,7 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
     dchi_r_scale = np.abs(dchi_d) + np.abs(Lx) @ np.abs(chi_d - chi) + np.abs(Lf) @ np.abs(f_d - Gf) + 1e-9 * np.abs(chi)
     alpha = np.exp(-2 * np.pi * spec.control.filter_cutoff * Ts)
     assert spec.control.derivative == "filtered"
-    ddq_r = alpha * x[lay.ddq_r_filt] + (1 - alpha) * (dq_r - x[lay.dq_r_prev]) / Ts
+    ddq_r = alpha * x[lay["ddq_r_filt"]] + (1 - alpha) * (dq_r - x[lay["dq_r_prev"]]) / Ts
     # velocities in Pinocchio's joint frames (= the VDC object frames for these specs)
     g0 = np.array(spec.gravity)
     V, Vr, dVr, F = {}, {}, {}, {}
@@ -114,8 +114,8 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
             u[j.index] = np.clip(tau_r[j.index], -a.effort_limit, a.effort_limit) if a.effort_limit else tau_r[j.index]
             continue
         h, ctl = a.hydraulics, a.control
-        sl = lay.cylinder[j.name]
-        th_f, th_d, fpr_prev, dfpr_prev = x[sl][0:2], x[sl][2:6], x[sl][6], x[sl][7]
+        b = {k: lay[f"{j.name}.{k}"] for k in ("theta_f", "theta_d", "f_pr_prev", "df_pr_filtered", "theta_v")}
+        th_f, th_d, fpr_prev, dfpr_prev = x[b["theta_f"]], x[b["theta_d"]], x[b["f_pr_prev"]][0], x[b["df_pr_filtered"]][0]
         Jx, xp = _lever(a.geometry, q[j.index]), _position(a.geometry, q[j.index])
         f_cr = tau_r[j.index] / Jx
         dx, dx_r = Jx * dq[j.index], Jx * dq_r[j.index]
@@ -133,7 +133,7 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
         d_nom = np.array([1 / h.beta, h.Aa, h.Ab, h.leakage])
         th_d_n = np.clip(th_d + Ts * ctl.rho_pressure * Y_d * (f_pr - f_p), 0.5 * d_nom, 1.5 * d_nom + 1e-30)
         nu = lambda dp: np.sqrt(max(dp, hyd_constants.DP_MIN))
-        th_v = x[sl][8:12]                          # ĉp1, ĉn1, ĉp2, ĉn2
+        th_v = x[b["theta_v"]]                      # ĉp1, ĉn1, ĉp2, ĉn2
         if uf >= 0:
             Y_v = np.array([nu(h.p_supply - pa[k]) / ha, 0.0, 0.0, nu(pb[k] - h.p_return) / hb])
         else:
@@ -146,12 +146,13 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
         u_scale[j.index] = (np.abs(Y_d) @ np.abs(th_d) + abs(ctl.k_x * (dx_r - dx)) + abs(ctl.k_f) * (abs(f_pr) + abs(f_p))) / den
         vpf.append((dx_r - dx) * (f_pr - f_p))        # actuator VPF with its link (§5)
         vpf_scale.append((abs(dx_r) + abs(dx)) * (abs(f_pr) + abs(f_p)))   # a product of differences
-        theta_next[sl] = np.concatenate([th_f_n, th_d_n, [f_pr, dfpr], th_v_n])
+        theta_next[b["theta_f"]], theta_next[b["theta_d"]], theta_next[b["theta_v"]] = th_f_n, th_d_n, th_v_n
+        theta_next[b["f_pr_prev"]], theta_next[b["df_pr_filtered"]] = f_pr, dfpr
         # ḟ_pr is a difference of two large forces over Ts: judge it on their scale
-        state_scale[sl.start + 7] = a_f * abs(dfpr_prev) + (1 - a_f) * (abs(f_pr) + abs(fpr_prev)) / Ts
-    theta_next[lay.dq_r_prev], theta_next[lay.ddq_r_filt] = dq_r, ddq_r
-    theta_next[lay.q_prev], theta_next[lay.dq_filt], theta_next[lay.f_filt] = q, dq, Gf
-    theta_next[lay.started] = 1.0
+        state_scale[b["df_pr_filtered"]] = a_f * abs(dfpr_prev) + (1 - a_f) * (abs(f_pr) + abs(fpr_prev)) / Ts
+    theta_next[lay["dq_r_prev"]], theta_next[lay["ddq_r_filt"]] = dq_r, ddq_r
+    theta_next[lay["q_prev"]], theta_next[lay["dq_filt"]], theta_next[lay["f_filt"]] = q, dq, Gf
+    theta_next[lay["started"]] = 1.0
     return {"state_next": theta_next, "u": u, "tau_r": tau_r, "dq_r": dq_r, "dchi_r": dchi_r, "f_contact_used": Gf,
             "actuator_vpf": np.array(vpf), "scale:actuator_vpf": np.array(vpf_scale),
             "scale:u": u_scale, "scale:state_next": state_scale,
@@ -195,18 +196,18 @@ def test_compiled_step_equals_numpy_reference(force, tmp_path):
         q = rng.uniform([0.2, -2.2], [1.1, -0.9])
         p, _ = model.forward_kinematics("G", q)
         x = x0.copy()
-        x[lay.started] = 1.0                      # a running controller (the first step is tested apart)
+        x[lay["started"]] = 1.0                      # a running controller (the first step is tested apart)
         x[:26] *= 1 + 0.05 * rng.normal(size=26)
         tau_g = model.inverse_dynamics(q, np.zeros(2), np.zeros(2))
         pb = rng.uniform(1.5e6, 6e6, 2)
         pa = np.empty(2)
         for k, j in enumerate(model.joints):
-            h, sl = j.actuator.hydraulics, lay.cylinder[j.name]
+            h = j.actuator.hydraulics
             f_hold = tau_g[j.index] / _lever(j.actuator.geometry, q[j.index])
             pa[k] = (f_hold + h.Ab * pb[k]) / h.Aa + rng.normal() * 2e5
-            x[sl.start + 6] = f_hold * (1 + 0.02 * rng.normal())
-            x[sl.start:sl.start + 2] = rng.uniform([200.0, 500.0], [1500.0, 5000.0])   # θ̂_f: Coulomb, viscous
-            x[sl.start + 8:sl.start + 12] *= rng.uniform(0.7, 1.3, 4)                 # θ̂_v off nominal
+            x[lay[f"{j.name}.f_pr_prev"]] = f_hold * (1 + 0.02 * rng.normal())
+            x[lay[f"{j.name}.theta_f"]] = rng.uniform([200.0, 500.0], [1500.0, 5000.0])   # Coulomb, viscous
+            x[lay[f"{j.name}.theta_v"]] *= rng.uniform(0.7, 1.3, 4)                       # θ̂_v off nominal
         args = dict(chi_d=p[:2] + 1e-4 * rng.normal(size=2), dchi_d=1e-3 * rng.normal(size=2),
                     f_d=10 * rng.normal(size=2), q=q, dq=1e-3 * rng.normal(size=2), pa=pa, pb=pb,
                     f_meas=10 * rng.normal(size=2))

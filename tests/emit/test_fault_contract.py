@@ -17,7 +17,7 @@ import pytest
 
 from vdcgen.emit.writer import write_directory
 from vdcgen.controller import fault
-from vdcgen.controller.step import Controller, initial_state
+from vdcgen.controller.step import Controller, initial_state, state_layout
 from vdcgen.dynamics.cylinder import Linkage, lever, piston_position
 
 from ..controller.variants import variant
@@ -113,7 +113,7 @@ def _sequence(model) -> dict[str, np.ndarray]:
     t = np.arange(STEPS) * Ts
     q = q0 + 0.02 * np.sin(2 * np.pi * t)[:, None] * (hi - lo)
     dq = 0.02 * 2 * np.pi * np.cos(2 * np.pi * t)[:, None] * (hi - lo)
-    ncyl = max(1, len(ctl.layout.cylinder))
+    ncyl = max(1, len(ctl.layout.cylinders))
     seq = {"chi_d": np.zeros((STEPS, m)), "dchi_d": np.zeros((STEPS, m)), "ddchi_d": np.zeros((STEPS, m)),
            "f_d": np.zeros((STEPS, m)), "q": q.copy(), "dq": dq.copy(),
            "pa": np.full((STEPS, ncyl), 8e6), "pb": np.full((STEPS, ncyl), 4e6), "f_contact": np.zeros((STEPS, m))}
@@ -155,7 +155,17 @@ def _cases(model, ins):
                             fault.BIT["LEVER_SINGULAR"]))
         else:
             out.append((f"x[{j.index}] beyond the stroke", "q", j.index, 1.5 * h.stroke, fault.BIT["PISTON_RANGE"]))
-    out.append(("dq[0]=1e200 (overflow)", "dq", 0, 1e200, fault.BIT["INTERNAL_NONFINITE"]))
+    j0 = model.joints[0]
+    out += [(f"q[0] beyond its limit", "q", 0, j0.upper + 2 * fault.JOINT_MARGIN if not
+             model.spec.control.joint_sensors == "pistons" else 0.0, fault.BIT["SENSOR_RANGE"]),
+            ("dq[0]=1e100", "dq", 0, 1e100, fault.BIT["SENSOR_RANGE"]),
+            ("f_contact[0]=1e8 N", "f_contact", 0, 1e8, fault.BIT["SENSOR_RANGE"]),
+            ("chi_d[0] 2 m off", "chi_d", 0, 1e3, fault.BIT["REFERENCE_RANGE"]),
+            ("dchi_d[0]=100 m/s", "dchi_d", 0, 100.0, fault.BIT["REFERENCE_RANGE"]),
+            ("ddchi_d[0]=1e4", "ddchi_d", 0, 1e4, fault.BIT["REFERENCE_RANGE"]),
+            ("f_d[0]=1e8 N", "f_d", 0, 1e8, fault.BIT["REFERENCE_RANGE"]),
+            ("the tip object's mass 1e149 (overflow inside)", "state",
+             state_layout(model)[f"{model.objects[-1].name}.theta_hat"].start, 1e149, fault.BIT["INTERNAL_NONFINITE"])]
     return out
 
 
@@ -208,7 +218,8 @@ def test_every_fault_case(replay):
     for (label, f, _, _, bit), run in zip(cases, res[1:]):
         code = int(run[FAULT_AT, 0])
         u, x_next = run[:, 3:3 + nu], run[:, 3 + nu:]
-        kept = x0 if f == "state" else base[FAULT_AT - 1, 3 + nu:]
+        reset = f == "state" or bit == fault.BIT["INTERNAL_NONFINITE"]
+        kept = x0 if reset else base[FAULT_AT - 1, 3 + nu:]
         problems = []
         if not code & bit:
             problems.append(f"code {code} lacks bit {bit}")

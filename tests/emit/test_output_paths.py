@@ -158,8 +158,12 @@ def test_edited_example_main_is_kept_with_a_warning(tmp_path, reference, capsys)
         err = capsys.readouterr().err
         assert f"warning: {out / 'example_main.c'}: edited since vdcgen wrote it; kept" in err
         assert (out / "example_main.c").read_bytes() == mine
-        assert {k: v for k, v in snapshot(out).items() if k != "example_main.c"} == \
-               {k: v for k, v in reference.items() if k != "example_main.c"}
+        ours = ("example_main.c", "manifest.json")
+        assert {k: v for k, v in snapshot(out).items() if k not in ours} == \
+               {k: v for k, v in reference.items() if k not in ours}
+        man = json.loads((out / "manifest.json").read_text())        # the manifest tells what is there
+        assert man["user_edited"] == ["example_main.c"]
+        assert man["sha256"]["example_main.c"] == hashlib.sha256(mine).hexdigest()
     (out / "example_main.c").unlink()                    # deleting it brings the template back
     assert compile_to(out) == 0
     assert snapshot(out) == reference and "warning" not in capsys.readouterr().err

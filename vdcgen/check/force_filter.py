@@ -3,13 +3,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..controller.filters import lowpass_factor
 from .report import CheckItem
 
 
 def force_filter_item(spec) -> CheckItem:
     fc = spec.contact.force_filter
     Ts = spec.sample_time
-    beta = float(np.exp(-2 * np.pi * fc * Ts))
+    beta = lowpass_factor(fc, Ts)                                                # (E-25)
     return CheckItem(
         name="force_filter",
         statement=("(P-31) is fed a first-order low-pass Gf_f of the contact force, "

@@ -74,7 +74,7 @@ def remark_5_proof(n: int) -> dict:
     """Solve χ̇_r = χ̇ in (P-31) for Gf_d − Gf (second half of (44))."""
     x = imp.task_symbols(n)
     _, _, Lf, Lx = _diagonal_gains(n)
-    solution = sp.solve(list(imp.required_velocity(Lf, Lx, x) - x.chi_dot), list(x.f), dict=True)
+    solution = sp.solve(list(imp.required_velocity_of(Lf, Lx, x) - x.chi_dot), list(x.f), dict=True)
     force_error = imp.in_errors(x.f_d - x.f.xreplace(solution[0]), x).applyfunc(sp.expand)
     claimed = (-Lf.inv() * x.e_dot - Lf.inv() * Lx * x.e).applyfunc(sp.expand)
     return {"force_error": str(list(force_error)),

@@ -11,9 +11,10 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..dynamics.cylinder import Linkage
+from ..dynamics.cylinder import Linkage, piston_force
 from .adaptation import projection_update
 from .fault import LEVER_SIN_MIN
+from .filters import lowpass, lowpass_factor
 
 FRICTION_SMOOTHING = 1e-3   # m/s: tanh(ẋ_r / FRICTION_SMOOTHING) stands in for sign(ẋ_r)
 DP_MIN = 1e4                # Pa: ν(Δp) in the valve inversion never drops below sqrt(DP_MIN)
@@ -70,10 +71,10 @@ def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
     th_f_next = projection_update(th_f, s_f, ctrl.rho_friction, Ts,
                                   ca.DM(f_lo), ca.DM(f_hi))
     # filtered derivative of f_pr
-    alpha = float(np.exp(-2 * np.pi * DERIVATIVE_CUTOFF * Ts))
-    dfpr = alpha * dfpr_prev + (1 - alpha) * (f_pr - ca.if_else(first > 0.5, f_pr, fpr_prev)) / Ts
-    # force loop (equations.md §5)
-    f_p = Aa * pa - Ab * pb
+    alpha = lowpass_factor(DERIVATIVE_CUTOFF, Ts)
+    dfpr = lowpass(dfpr_prev, (f_pr - ca.if_else(first > 0.5, f_pr, fpr_prev)) / Ts, alpha)     # (E-25)
+    # force loop (E-20)
+    f_p = piston_force(Aa, Ab, pa, pb)                                            # (E-17)
     ha, hb = Va0 / Aa + x, Vb0 / Ab + l - x
     Y_d = ca.horzcat(dfpr, dx / ha, dx / hb,
                      (pa - pb) * (Aa * Vb0 + Ab * Va0 + Aa * Ab * l) / ((Va0 + Aa * x) * (Vb0 + Ab * (l - x))))

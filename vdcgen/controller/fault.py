@@ -18,11 +18,17 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-FINITE_BOUND = 1e300          # |x| above this is treated as non-finite (an overflow in waiting)
+FINITE_BOUND = 1e300          # a sum of squares above this: some |x| beyond 1e150, or NaN / Inf
 PRESSURE_FLOOR = -0.02        # × p_supply: transmitter offset and noise allowed below 0
 PRESSURE_CEILING = 2.0        # × p_supply: "far above supply"
 STROKE_MARGIN = 0.02          # × stroke: piston readings allowed beyond either end
 LEVER_SIN_MIN = 0.01          # |J_x| >= L1 L11 LEVER_SIN_MIN / (L1 + L11): the lever bound
+JOINT_MARGIN = 0.05           # rad or m: joint positions allowed beyond the spec's limits
+JOINT_RATE_MAX = 10.0         # rad/s or m/s (piston rates too): beyond it a rate reading is garbage
+FORCE_MAX = 1.0e7             # N: |f_contact| and |f_d|
+TASK_ERROR_MAX = 1.0          # m: |χ_d − χ|; beyond it (P-31) asks for Λ_χ·1 m, a jump, not a path
+TASK_SPEED_MAX = 10.0         # m/s: |χ̇_d|
+TASK_ACCELERATION_MAX = 1.0e3  # m/s²: |χ̈_d|
 
 
 @dataclass(frozen=True)
@@ -30,31 +36,46 @@ class Fault:
     name: str
     bit: int
     meaning: str
+    resets_state: bool = False    # state_next is the initial state (else the input state is kept)
 
 
 FAULTS = (
-    Fault("SENSOR_NONFINITE", 1, "a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e300"),
+    Fault("SENSOR_NONFINITE", 1, "a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e150"),
     Fault("PRESSURE_RANGE", 2, f"a chamber pressure below {PRESSURE_FLOOR:g} p_supply or above "
                                f"{PRESSURE_CEILING:g} p_supply"),
     Fault("PISTON_RANGE", 4, f"a piston position more than {STROKE_MARGIN:g} stroke outside [0, stroke], or "
                              "where the cylinder triangle cannot close"),
     Fault("LEVER_SINGULAR", 8, "a cylinder lever |J_x| below its bound, where f_cr = tau_r / J_x is undefined"),
-    Fault("REFERENCE_NONFINITE", 16, "chi_d, dchi_d, ddchi_d or f_d is not finite"),
-    Fault("STATE_NONFINITE", 32, "an entry of the input state is not finite (state_next is the initial state)"),
-    Fault("INTERNAL_NONFINITE", 64, "a computed quantity is not finite although the inputs are valid (overflow)"),
+    Fault("REFERENCE_NONFINITE", 16, "chi_d, dchi_d, ddchi_d or f_d is NaN, +-Inf or beyond 1e150"),
+    Fault("STATE_NONFINITE", 32, "an entry of the input state is NaN, +-Inf or beyond 1e150", resets_state=True),
+    Fault("INTERNAL_NONFINITE", 64, "a computed quantity is not finite although the inputs are valid (an "
+                                    "overflow from the state)", resets_state=True),
+    Fault("SENSOR_RANGE", 128, f"a joint position more than {JOINT_MARGIN:g} rad (or m) beyond its limits, a "
+                               f"joint or piston rate above {JOINT_RATE_MAX:g} rad/s (or m/s), or "
+                               f"|f_contact| above {FORCE_MAX:g} N"),
+    Fault("REFERENCE_RANGE", 256, f"|chi_d - chi| above {TASK_ERROR_MAX:g} m, |dchi_d| above {TASK_SPEED_MAX:g} "
+                                  f"m/s, |ddchi_d| above {TASK_ACCELERATION_MAX:g} m/s^2 or |f_d| above "
+                                  f"{FORCE_MAX:g} N"),
 )
 BIT = {f.name: f.bit for f in FAULTS}
 
 
 def finite(*xs):
-    """1 when every entry of every x is finite (and the sum within FINITE_BOUND), else 0.
+    """1 when every entry of every x is finite and below about 1e150 in magnitude, else 0.
 
-    A sum is NaN or ±Inf as soon as one term is (Inf − Inf is NaN), so the plain sum of the
-    entries is checked; it is summed as a balanced tree, a short dependency chain."""
-    terms = [e for x in xs for e in ca.vertsplit(ca.vec(x))]
+    The sum of squares is NaN or +Inf as soon as one term is NaN or ±Inf, it cannot cancel, and it
+    exceeds FINITE_BOUND when an entry is beyond 1e150. It is summed as a balanced tree, a short
+    dependency chain."""
+    terms = [e * e for x in xs for e in ca.vertsplit(ca.vec(x))]
     while len(terms) > 1:
         terms = [terms[i] + terms[i + 1] if i + 1 < len(terms) else terms[i] for i in range(0, len(terms), 2)]
-    return ca.fabs(terms[0]) <= FINITE_BOUND if terms else 1
+    return terms[0] <= FINITE_BOUND if terms else 1
+
+
+def beyond(x, bound):
+    """1 when any |x_i| > bound (0 for NaN, which `finite` catches)."""
+    x = ca.vec(x)
+    return sum(ca.fabs(x[i]) > bound for i in range(x.numel())) > 0
 
 
 def outside(x, lo, hi):

@@ -1,11 +1,13 @@
-"""The contact and impedance layer of Object 2 (paper Sections IV-B and V-A) as sympy expressions.
+"""The contact and impedance layer of Object 2 (paper Sections IV-B and V-A).
 
 Notation, as in the paper, for a task of dimension n = len(spec.contact.axes):
 
     e = χ_d − χ,   ė = χ̇_d − χ̇,   Gf_d − Gf  the force error at the contact frame {G}.
 
-The matrix functions use `@`, so `lemma_5_blocks` and `A1` accept sympy matrices and numpy
-arrays alike. `condition_1` and `gains` are numeric (numpy).
+The laws `required_velocity` (P-31) and `virtual_power_flow` (P-10) are written once with `@`, so
+the same function builds the emitted controller step (CasADi) and the expressions `vdcgen check`
+proves (sympy); `lemma_5_blocks` and `A1` accept numpy arrays as well. `condition_1` and `gains`
+are numeric (numpy).
 """
 from __future__ import annotations
 
@@ -94,9 +96,20 @@ def contact_force_of_target(D_d, K_d, x: TaskSymbols) -> sp.Matrix:
     return x.f_d - target_impedance(D_d, K_d, x)
 
 
-def required_velocity(Lambda_f, Lambda_chi, x: TaskSymbols) -> sp.Matrix:
+def required_velocity(chi_dot_d, chi_d, chi, f_d, f, Lambda_chi, Lambda_f):
     """χ̇_r = χ̇_d + Λ_χ(χ_d − χ) + Λ_f(Gf_d − Gf)   (P-31)"""
-    return x.chi_dot_d + Lambda_chi * (x.chi_d - x.chi) + Lambda_f * (x.f_d - x.f)
+    return chi_dot_d + Lambda_chi @ (chi_d - chi) + Lambda_f @ (f_d - f)
+
+
+def required_velocity_of(Lambda_f, Lambda_chi, x: TaskSymbols) -> sp.Matrix:
+    """(P-31) in the task symbols."""
+    return required_velocity(x.chi_dot_d, x.chi_d, x.chi, x.f_d, x.f, Lambda_chi, Lambda_f)
+
+
+def contact_power_flow(N_c, chi_dot_r, chi_dot, f_d, f):
+    """p_G by Definition 5 at {G}: GV_r = N_c χ̇_r (P-19), GV = N_c χ̇ (P-14), GF_r = N_c Gf_d (P-21),
+    GF = N_c Gf (P-16)."""
+    return virtual_power_flow(N_c @ chi_dot_r, N_c @ chi_dot, N_c @ f_d, N_c @ f)
 
 
 def condition_1_symbolic(D_d: sp.Matrix, K_d: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
@@ -107,7 +120,8 @@ def condition_1_symbolic(D_d: sp.Matrix, K_d: sp.Matrix) -> tuple[sp.Matrix, sp.
 
 def virtual_power_flow(V_r, V, F_r, F):
     """p_A = (AV_r − AV)ᵀ(AF_r − AF)   Definition 5 (P-10)"""
-    return ((V_r - V).T * (F_r - F))[0, 0]
+    p = (V_r - V).T @ (F_r - F)
+    return p[0, 0] if getattr(p, "shape", ()) == (1, 1) else p
 
 
 def _substitute_target(expr, D_d, K_d, x: TaskSymbols):
@@ -119,7 +133,7 @@ def _substitute_target(expr, D_d, K_d, x: TaskSymbols):
 # ---------------------------------------------------------------- Theorem 1
 def theorem_1_residual(D_d, K_d, Lambda_f, Lambda_chi, x: TaskSymbols) -> sp.Matrix:
     """χ̇_r − χ̇ with (P-30) substituted into (P-31); zero for all e, ė iff Theorem 1 holds."""
-    residual = required_velocity(Lambda_f, Lambda_chi, x) - x.chi_dot
+    residual = required_velocity_of(Lambda_f, Lambda_chi, x) - x.chi_dot
     return _substitute_target(residual, D_d, K_d, x).applyfunc(sp.expand)
 
 
@@ -133,12 +147,9 @@ def realised_impedance(Lambda_f, Lambda_chi) -> tuple[np.ndarray, np.ndarray]:
 # ---------------------------------------------------------------- Lemma 5, Lemma 6
 def p_G_from_definition_5(N_c, D_d, K_d, Lambda_f, Lambda_chi, x: TaskSymbols):
     """p_G derived from Definition 5 with (P-14), (P-16), (P-19), (P-21), (P-30), (P-31), in e, ė."""
-    V = N_c * x.chi_dot                                          # (P-14)
-    F = N_c * x.f                                                # (P-16)
-    V_r = N_c * required_velocity(Lambda_f, Lambda_chi, x)       # (P-19) with (P-31)
-    F_r = N_c * x.f_d                                            # (P-21)
-    p_G = virtual_power_flow(V_r, V, F_r, F)                     # Definition 5
-    return sp.expand(_substitute_target(p_G, D_d, K_d, x))      # (P-30)
+    chi_dot_r = required_velocity_of(Lambda_f, Lambda_chi, x)                  # (P-31)
+    p_G = contact_power_flow(N_c, chi_dot_r, x.chi_dot, x.f_d, x.f)           # (P-10)
+    return sp.expand(_substitute_target(p_G, D_d, K_d, x))                    # (P-30)
 
 
 def lemma_5_blocks(D_d, K_d, Lambda_f, Lambda_chi):

@@ -1,89 +1,57 @@
 """The paper's controller as one discrete-time step: a pure function (state, inputs) → (state, outputs).
 
-Per step (Ts = spec.sample_time):
-    χ̇_r = χ̇_d + Λ_χ (χ_d − χ) + Λ_f (Gf_d − Gf)                    (P-31), Λ by (P-32, P-33)
-    q̇_r = Jᵀ (J Jᵀ + λ² I)⁻¹ χ̇_r                                    damped inverse of J
-    V_r, d/dt V_r of every object by the forward recursion           (P-1), (20)
-    F*_r = Y θ̂ + K (V_r − V),  s = Yᵀ (V_r − V),  θ̂ ← P(...)        (P-22), (P-24), (P-25), (P-3)
-    F_r by the backward recursion, with GF_r = N_c Gf_d at {G}      (P-18), (P-21), (P-26)
-    f_cr = τ_r / J_x, then the hydraulic actuator control           equations.md §4, §5
+`Controller.step_function` composes the laws in the paper's order (Ts = spec.sample_time):
+
+    1. measurements   q, q̇ (angles, or pistons by (E-12)), Gf measured or estimated (E-26), filtered (E-25)
+    2. task space     χ, χ̇ = J q̇ at the contact frame {G}
+    3. impedance      χ̇_r = χ̇_d + Λ_χ (χ_d − χ) + Λ_f (Gf_d − Gf)                   (P-31), Λ by (P-32), (P-33)
+    4. joint motion   q̇_r = J_W⁺ χ̇_r + null-space term (E-23), q̈_r (E-24)
+    5. forward        V, V_r, d/dt V_r of every object                              (P-1), (E-7)
+    6. local control  F*_r = Y θ̂ + K (V_r − V), s = Yᵀ(V_r − V), θ̂ ← P(...)      (P-22)-(P-25), (E-5)
+    7. backward       F_r with GF_r = N_c Gf_d at {G}, τ_r = zᵀF_r                 (P-21), (P-26), (E-8)
+    8. actuators      f_cr = τ_r / J_x (E-11), then the cylinder control             (E-19)-(E-21)
+    9. power flows    p_G at the contact (P-10), the actuators' (ẋ_r − ẋ)(f_pr − f_p)
+   10. fault guard    the fail-safe selection of every output                        (E-29)
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
-from ..errors import SpecError
-from .adaptation import projection_update
-from . import fault
 from ..dynamics.cylinder import Linkage, joint_angle, lever, piston_position, triangle_cosine
-from .actuator import actuator_control_function, lever_bound, theta_d_nominal, theta_v_nominal
-from .impedance import gains
+from ..errors import SpecError
+from . import fault
+from .actuator import actuator_control_function, lever_bound
+from .adaptation import projection_update
+from .estimator import contact_force_estimate_function
+from .filters import lowpass, lowpass_factor
+from .impedance import contact_power_flow, gains, required_velocity, selection_matrix
+from .layout import initial_state, state_layout, theta_bounds
+from .redundancy import damped_inverse, required_joint_velocity, task_solve_function
 
 AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
+INPUTS = ("state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb", "f_contact")
+OUTPUTS = ("state_next", "u", "tau_r", "dq_r", "dchi_r", "f_contact_used", "f_cr", "f_pr", "p_G",
+           "vcp_velocity_error", "vcp_required_force", "chi", "dchi", "actuator_vpf", "fault")
+
+__all__ = ["Controller", "initial_state", "state_layout", "theta_bounds", "INPUTS", "OUTPUTS", "port_units"]
 
 
-@dataclass(frozen=True)
-class StateLayout:
-    """Slices of the flat controller state vector."""
-    theta: dict          # object name → slice (13)
-    cylinder: dict       # joint name → slice (12: θ̂_f 2, θ̂_d 4, f_pr, ḟ_pr, θ̂_v 4)
-    dq_r_prev: slice
-    ddq_r_filt: slice
-    q_prev: slice
-    dq_filt: slice
-    f_filt: slice        # filtered contact force (task dimension)
-    started: slice       # 0 before the first step: the first step starts every filter at rest
-    size: int
-
-
-def state_layout(model) -> StateLayout:
-    k = 0
-    theta, cyl = {}, {}
-    for o in model.objects:
-        theta[o.name] = slice(k, k + 13)
-        k += 13
-    for j in model.joints:
-        if j.actuator is not None and j.actuator.type == "hydraulic_cylinder":
-            cyl[j.name] = slice(k, k + 12)
-            k += 12
-    n = model.n_dof
-    s = []
-    for _ in range(4):
-        s.append(slice(k, k + n))
-        k += n
-    m = len(model.spec.contact.axes) if model.spec.contact is not None else 0
-    f_filt = slice(k, k + m)
-    started = slice(k + m, k + m + 1)
-    return StateLayout(theta, cyl, s[0], s[1], s[2], s[3], f_filt, started, k + m + 1)
-
-
-def theta_bounds(model, obj) -> tuple[np.ndarray, np.ndarray]:
-    c = model.spec.control.for_object(obj.name)
-    if c.lower is not None:
-        return np.array(c.lower), np.array(c.upper)
-    th = obj.theta
-    b = model.spec.control.bounds
-    margin = b.relative * np.abs(th) + b.absolute
-    return th - margin, th + margin
-
-
-def initial_state(model) -> np.ndarray:
-    lay = state_layout(model)
-    x = np.zeros(lay.size)
-    for o in model.objects:
-        x[lay.theta[o.name]] = o.theta
-    for j in model.joints:
-        if j.name in lay.cylinder:
-            a = j.actuator
-            sl = lay.cylinder[j.name]
-            x[sl.start:sl.start + 2] = [a.control.friction_coulomb, a.control.friction_viscous]
-            x[sl.start + 2:sl.start + 6] = theta_d_nominal(a.hydraulics)
-            x[sl.start + 8:sl.start + 12] = theta_v_nominal(a.hydraulics)
-    return x
+def port_units(model, q_u: str, dq_u: str, tau_u: str) -> dict[str, str]:
+    """The unit of every port of the step, by name (q_u, dq_u, tau_u: the joint units)."""
+    angles = model.spec.control.joint_sensors == "angles"
+    u_units = ", ".join("valve command [-1, 1]" if j.actuator.type == "hydraulic_cylinder"
+                        else ("N m" if j.type == "revolute" else "N") for j in model.joints)
+    return {"state": "see manifest state_layout", "chi_d": "m", "dchi_d": "m/s", "ddchi_d": "m/s^2", "f_d": "N",
+            "q": q_u if angles else "m (piston x) | rad", "dq": dq_u if angles else "m/s (piston x_dot) | rad/s",
+            "pa": "Pa", "pb": "Pa", "f_contact": "N",
+            "state_next": "see manifest state_layout", "u": u_units, "tau_r": tau_u, "dq_r": dq_u, "dchi_r": "m/s",
+            "f_contact_used": "N", "f_cr": "N", "f_pr": "N", "p_G": "W",
+            "vcp_velocity_error": "m/s | rad/s (6 x n: at B_j)", "vcp_required_force": "N | N m (6 x n: at B_j)",
+            "chi": "m", "dchi": "m/s", "actuator_vpf": "W: (dx_r - dx)(f_pr - f_p) per cylinder",
+            "fault": "fault code: sum of FAULT_* bits, 0 = valid"}
 
 
 def _require_controllable(model):
@@ -95,6 +63,16 @@ def _require_controllable(model):
         if j.actuator is None:
             raise SpecError(spec.file, "actuators", f"joint '{j.name}' has no actuator",
                             "an actuator on every moving joint for the controller")
+
+
+@dataclass
+class Measured:
+    """Step 1: what the sensors say, in joint and task terms, and the domain conditions."""
+    q: ca.MX
+    dq: ca.MX
+    Gf: ca.MX
+    linkage: dict            # cylinder joint name → (x, J_x)
+    domain: dict             # fault name → conditions (1 = violated)
 
 
 class Controller:
@@ -111,236 +89,216 @@ class Controller:
         self.Lambda_f, self.Lambda_chi = gains(spec.impedance)
         self.layout = state_layout(model)
         self.fk, self.jac = model.frame_functions(spec.contact.frame)
+        self.task_solve = task_solve_function(model.name, self.m)
+        self.links = {j.name: Linkage.from_geometry(j.actuator.geometry)
+                      for j in model.joints if j.name in self.layout.cylinders}
         self.cylinders = {j.name: actuator_control_function(f"{model.name}_{j.actuator.name}",
                                                             j.actuator.hydraulics, j.actuator.control, self.Ts)
-                          for j in model.joints if j.name in self.layout.cylinder}
+                          for j in model.joints if j.name in self.layout.cylinders}
         self.G_obj, self.G_pose = model.frame_in_object(spec.contact.frame)
+        r = spec.control.redundancy
+        self.weights = np.array(r.weights) if r else np.ones(self.n)
 
     # ---------------------------------------------------------- pieces
     def task_jacobian(self, q):
         return self.jac(q)[self.axes, :]
 
     def damped_inverse(self, J, v):
-        """J_W⁺ v with J_W⁺ = W⁻¹Jᵀ(J W⁻¹ Jᵀ + λ² I)⁻¹ (W = I without a redundancy section)."""
-        lam = self.model.spec.control.jacobian_damping
-        Winv = ca.DM(np.diag(1.0 / self._weights()))
-        JW = ca.mtimes(Winv, J.T)
-        return ca.mtimes(JW, self.task_solve(ca.mtimes(J, JW) + lam ** 2 * ca.DM.eye(self.m), v))
-
-    @cached_property
-    def task_solve(self) -> ca.Function:
-        """y = A⁻¹ v for the m×m task-space matrices, as straight-line SX (no generic QR in the step)."""
-        A, v = ca.SX.sym("A", self.m, self.m), ca.SX.sym("v", self.m)
-        return ca.Function(f"{self.model.name}_task_solve", [A, v], [ca.solve(A, v)], ["A", "v"], ["y"])
-
-    def _weights(self) -> np.ndarray:
-        r = self.model.spec.control.redundancy
-        return np.array(r.weights) if r else np.ones(self.n)
-
-    def required_joint_velocity(self, J, dchi_r, q):
-        """q̇_r = J_W⁺ χ̇_r + (I − J_W⁺ J) k_n W⁻¹ (q_0 − q): the null-space term moves only what J does not see."""
-        dq_r = self.damped_inverse(J, dchi_r)
-        r = self.model.spec.control.redundancy
-        if r is None or r.null_space_gain == 0.0:
-            return dq_r
-        z = r.null_space_gain * ca.mtimes(ca.DM(np.diag(1.0 / self._weights())), ca.DM(r.posture) - q)
-        return dq_r + z - self.damped_inverse(J, ca.mtimes(J, z))
+        return damped_inverse(self.task_solve, J, v, self.weights, self.model.spec.control.jacobian_damping)
 
     def cylinder_kinematics(self, j, q):
-        a = j.actuator
-        if a.type != "hydraulic_cylinder":
-            return None, None
-        k = Linkage.from_geometry(a.geometry)
+        """(x, J_x) of the cylinder on joint j   (E-10), (E-11)"""
+        k = self.links[j.name]
         return piston_position(k, q[j.index]), lever(k, q[j.index])
 
-    def joint_measurements(self, q_in, dq_in):
-        """Joint angles and rates from the sensors: as given, or from piston x, ẋ (θ̇ = ẋ / J_x).
-        Also the conditions "the triangle cannot close at this piston reading" (fault PISTON_RANGE)."""
+    def contact_force_estimate_function(self) -> ca.Function:
+        return contact_force_estimate_function(self)
+
+    def joint_readings(self, q_in, dq_in):
+        """Joint angles and rates from the sensors: as given, or from piston x, ẋ (θ̇ = ẋ / J_x)   (E-12)"""
         if self.model.spec.control.joint_sensors == "angles":
-            return q_in, dq_in, []
-        q, dq, open_triangle = [], [], []
+            return q_in, dq_in
+        q, dq = [], []
         for j in self.model.joints:
-            a = j.actuator
-            if a is None or a.type != "hydraulic_cylinder" or j.type == "prismatic":
+            if j.name not in self.links or j.type == "prismatic":
                 q.append(q_in[j.index])
                 dq.append(dq_in[j.index])
                 continue
-            k = Linkage.from_geometry(a.geometry)
+            k = self.links[j.name]
             mid = 0.5 * (j.lower + j.upper)
             theta = joint_angle(k, q_in[j.index], float(np.sign(np.sin(k.offset + k.sign * mid))))
             q.append(theta)
             dq.append(dq_in[j.index] / lever(k, theta))
-            open_triangle.append(fault.outside(triangle_cosine(k, q_in[j.index]), -1.0, 1.0))
-        return ca.vertcat(*q), ca.vertcat(*dq), open_triangle
+        return ca.vertcat(*q), ca.vertcat(*dq)
 
-    def sensor_domain(self, kinematics, pa, pb) -> dict[str, list]:
-        """Conditions (1 = violated) of the sensors' physical domain: chamber pressures, piston
-        positions within the stroke, and a lever |J_x| that f_cr = τ_r / J_x can divide by.
-        `kinematics`: joint name → (x, J_x) of every cylinder, in joint order."""
-        out = {"PRESSURE_RANGE": [], "PISTON_RANGE": [], "LEVER_SINGULAR": []}
-        for k, j in enumerate(j for j in self.model.joints if j.name in self.layout.cylinder):
-            a, h = j.actuator, j.actuator.hydraulics
+    def sensor_domain(self, q_in, dq_in, q, linkage, pa, pb, f_meas) -> dict[str, list]:
+        """Conditions (1 = violated) of the sensors' physical domain: joint positions within their
+        limits, plausible rates and forces, chamber pressures, piston positions within the stroke and
+        the triangle's reach, and a lever |J_x| that f_cr = τ_r / J_x can divide by."""
+        out = {"PRESSURE_RANGE": [], "PISTON_RANGE": [], "LEVER_SINGULAR": [],
+               "SENSOR_RANGE": [fault.beyond(dq_in, fault.JOINT_RATE_MAX), fault.beyond(f_meas, fault.FORCE_MAX)]}
+        for j in self.model.joints:
+            if j.lower is not None:
+                out["SENSOR_RANGE"].append(fault.outside(q[j.index], j.lower - fault.JOINT_MARGIN,
+                                                         j.upper + fault.JOINT_MARGIN))
+        pistons = self.model.spec.control.joint_sensors == "pistons"
+        for k, j in enumerate(j for j in self.model.joints if j.name in self.links):
+            h, link = j.actuator.hydraulics, self.links[j.name]
             lo, hi = fault.PRESSURE_FLOOR * h.p_supply, fault.PRESSURE_CEILING * h.p_supply
             out["PRESSURE_RANGE"] += [fault.outside(pa[k], lo, hi), fault.outside(pb[k], lo, hi)]
-            xp, Jx = kinematics[j.name]
-            m = fault.STROKE_MARGIN * h.stroke
-            out["PISTON_RANGE"].append(fault.outside(xp, -m, h.stroke + m))
+            xp, Jx = linkage[j.name]
+            margin = fault.STROKE_MARGIN * h.stroke
+            out["PISTON_RANGE"].append(fault.outside(xp, -margin, h.stroke + margin))
             if j.type == "revolute":
-                out["LEVER_SINGULAR"].append(ca.fabs(Jx) < lever_bound(Linkage.from_geometry(a.geometry)))
+                if pistons:   # the reading itself must close the triangle (E-12)
+                    out["PISTON_RANGE"].append(fault.outside(triangle_cosine(link, q_in[j.index]), -1.0, 1.0))
+                out["LEVER_SINGULAR"].append(ca.fabs(Jx) < lever_bound(link))
         return out
 
-    def contact_force_estimate_function(self) -> ca.Function:
-        """Gf from chamber pressures with gravity removed: τ_act − τ_g(q) = Jᵀ Gf (as in the paper)."""
-        q = ca.MX.sym("q", self.n)
-        ncyl = len(self.layout.cylinder)
-        pa, pb = ca.MX.sym("pa", max(ncyl, 1)), ca.MX.sym("pb", max(ncyl, 1))
-        tau_act = []
+    # ---------------------------------------------------------- the step, in the paper's order
+    def measurements(self, x, p, first) -> Measured:
+        """Step 1. q̇ measured or estimated by a filtered difference; Gf measured or estimated from
+        the pressures (E-26), optionally low-passed before (P-31)   (E-25)"""
+        spec, lay = self.model.spec, self.layout
+        q, dq = self.joint_readings(p["q"], p["dq"])
+        if spec.control.joint_velocity == "estimated":
+            alpha = lowpass_factor(spec.control.filter_cutoff, self.Ts)
+            dq = lowpass(x[lay["dq_filt"]], (q - ca.if_else(first, q, x[lay["q_prev"]])) / self.Ts, alpha)
+        Gf = self.contact_force_estimate_function()(q, p["pa"], p["pb"]) if spec.contact.force == "estimated" \
+            else p["f_contact"]
+        if spec.contact.force_filter is not None:
+            Gf = lowpass(ca.if_else(first, Gf, x[lay["f_filt"]]), Gf, lowpass_factor(spec.contact.force_filter, self.Ts))
+        linkage = {j.name: self.cylinder_kinematics(j, q) for j in self.model.joints if j.name in self.links}
+        domain = self.sensor_domain(p["q"], p["dq"], q, linkage, p["pa"], p["pb"], p["f_contact"])
+        return Measured(q, dq, Gf, linkage, domain)
+
+    def required_motion(self, x, p, s: Measured, J, chi, dchi, first):
+        """Steps 3-4: (P-31), then q̇_r (E-23) and q̈_r (E-24)."""
+        spec, lay = self.model.spec, self.layout
+        Lf, Lx = ca.DM(self.Lambda_f), ca.DM(self.Lambda_chi)
+        dchi_r = required_velocity(p["dchi_d"], p["chi_d"], chi, p["f_d"], s.Gf, Lx, Lf)          # (P-31)
+        dq_r = required_joint_velocity(self.task_solve, J, dchi_r, s.q, self.weights,
+                                       spec.control.jacobian_damping, spec.control.redundancy)     # (E-23)
+        if spec.control.derivative == "filtered":
+            alpha = lowpass_factor(spec.control.filter_cutoff, self.Ts)
+            diff = (dq_r - ca.if_else(first, dq_r, x[lay["dq_r_prev"]])) / self.Ts
+            ddq_r = lowpass(x[lay["ddq_r_filt"]], diff, alpha)                                      # (E-24)
+        else:   # analytic: χ̈_r with the contact-force rate (and any null-space term) neglected
+            ddchi_r = p["ddchi_d"] + ca.mtimes(Lx, p["dchi_d"] - dchi)
+            Jdot = ca.reshape(ca.jtimes(ca.vec(J), s.q, s.dq), self.m, self.n)                     # J̇ along q̇
+            ddq_r = self.damped_inverse(J, ddchi_r - ca.mtimes(Jdot, dq_r))                        # (E-24)
+        return dchi_r, dq_r, ddq_r
+
+    def local_control(self, x, q, dq, dq_r, ddq_r):
+        """Steps 5-6: the forward recursion, then every object's (P-22), (P-24), (P-25)."""
+        rec, spec = self.model.recursion, self.model.spec
+        V, _, g = rec.forward_pass(q, dq, dq, ca.MX.zeros(self.n))
+        Vr, dVr, _ = rec.forward_pass(q, dq, dq_r, ddq_r)                                          # (E-7)
+        Fstar, theta_next, signals = {}, {}, []
+        for o in self.model.objects:
+            c = spec.control.for_object(o.name)
+            th = x[self.layout[f"{o.name}.theta_hat"]]
+            Y = rec.regressor(V[o.name][3:], Vr[o.name], dVr[o.name], g[o.name])                   # (P-23)
+            e = Vr[o.name] - V[o.name]
+            Fstar[o.name] = ca.mtimes(Y, th) + ca.mtimes(ca.DM(c.K), e)                           # (P-22)
+            s = ca.mtimes(Y.T, e)                                                                   # (P-24)
+            lo, hi = theta_bounds(self.model, o)
+            theta_next[f"{o.name}.theta_hat"] = projection_update(th, s, ca.DM(c.rho), self.Ts,
+                                                                  ca.DM(lo), ca.DM(hi))            # (P-25), (E-5)
+            signals.append(s)
+        return V, Vr, Fstar, theta_next, signals
+
+    def required_forces(self, q, Fstar, R_G, f_d):
+        """Step 7: GF_r = N_c Gf_d (P-21) in the contact object's frame, then (P-26)."""
+        N = np.asarray(selection_matrix(self.model.spec.contact.axes), float)[:3]
+        R_obj = ca.mtimes(R_G, ca.DM(self.G_pose.R).T)
+        f_obj = ca.mtimes(R_obj.T, ca.mtimes(ca.DM(N), f_d))
+        F_G = ca.vertcat(f_obj, ca.cross(ca.DM(self.G_pose.p), f_obj))
+        return self.model.recursion.backward_pass(q, Fstar, {self.G_obj: F_G})                     # (P-26)
+
+    def actuator_control(self, x, p, s: Measured, dq_r, tau_r, first):
+        """Step 8: f_cr = τ_r / J_x (E-11) and each cylinder's control (E-19)-(E-21); an ideal
+        actuator applies τ_r, saturated at its effort limit."""
+        lay = self.layout
+        out = {"u": [], "f_cr": [], "f_pr": [], "vpf": [], "next": {}, "signals": []}
         k = 0
         for j in self.model.joints:
-            if j.name in self.layout.cylinder:
-                _, Jx = self.cylinder_kinematics(j, q)
-                h = j.actuator.hydraulics
-                tau_act.append(Jx * (h.Aa * pa[k] - h.Ab * pb[k]))
-                k += 1
-            else:
-                tau_act.append(ca.MX(0))
-        tau_g = self.model.recursion.gravity_torques(q)
-        J = self.task_jacobian(q)
-        lam = self.model.spec.control.jacobian_damping
-        f = self.task_solve(ca.mtimes(J, J.T) + lam ** 2 * ca.DM.eye(self.m), ca.mtimes(J, ca.vertcat(*tau_act) - tau_g))
-        return ca.Function(f"{self.model.name}_contact_force_estimate", [q, pa, pb], [f],
-                           ["q", "pa", "pb"], ["f"])
-
-    # ---------------------------------------------------------- the step
-    def step_function(self) -> ca.Function:
-        model, lay, n, m, Ts = self.model, self.layout, self.n, self.m, self.Ts
-        ncyl = max(len(lay.cylinder), 1)
-        x = ca.MX.sym("state", lay.size)
-        chi_d, dchi_d, ddchi_d = ca.MX.sym("chi_d", m), ca.MX.sym("dchi_d", m), ca.MX.sym("ddchi_d", m)
-        f_d = ca.MX.sym("f_d", m)
-        q_in, dq_in = ca.MX.sym("q", n), ca.MX.sym("dq", n)
-        q, dq_meas, open_triangle = self.joint_measurements(q_in, dq_in)
-        pa, pb = ca.MX.sym("pa", ncyl), ca.MX.sym("pb", ncyl)
-        f_meas = ca.MX.sym("f_contact", m)
-        spec = model.spec
-        xs = {}
-        first = x[lay.started] < 0.5     # bumpless start: no filter or difference starts from zeros
-        # joint velocity: measured, or a filtered difference of q
-        alpha = float(np.exp(-2 * np.pi * spec.control.filter_cutoff * Ts))
-        if spec.control.joint_velocity == "estimated":
-            dq = alpha * x[lay.dq_filt] + (1 - alpha) * (q - ca.if_else(first, q, x[lay.q_prev])) / Ts
-        else:
-            dq = dq_meas
-        # contact force: measured, or estimated from the chamber pressures
-        if spec.contact.force == "estimated":
-            Gf = self.contact_force_estimate_function()(q, pa, pb)
-        else:
-            Gf = f_meas
-        if spec.contact.force_filter is not None:   # first-order low-pass of the force fed into (P-31)
-            beta = float(np.exp(-2 * np.pi * spec.contact.force_filter * Ts))
-            Gf = beta * ca.if_else(first, Gf, x[lay.f_filt]) + (1 - beta) * Gf
-        J = self.task_jacobian(q)
-        pos_G, R_G = self.fk(q)                    # one kinematic chain serves χ and the object's rotation
-        chi = pos_G[self.axes]
-        dchi = ca.mtimes(J, dq)
-        Lf, Lx = ca.DM(self.Lambda_f), ca.DM(self.Lambda_chi)
-        dchi_r = dchi_d + ca.mtimes(Lx, chi_d - chi) + ca.mtimes(Lf, f_d - Gf)          # (P-31)
-        dq_r = self.required_joint_velocity(J, dchi_r, q)
-        if spec.control.derivative == "filtered":
-            ddq_r = alpha * x[lay.ddq_r_filt] + (1 - alpha) * (dq_r - ca.if_else(first, dq_r, x[lay.dq_r_prev])) / Ts
-        else:   # analytic: χ̈_r with the contact-force rate (and any null-space term) neglected
-            ddchi_r = ddchi_d + ca.mtimes(Lx, dchi_d - dchi)
-            Jdot = ca.reshape(ca.jtimes(ca.vec(J), q, dq), m, n)                            # J̇ along q̇
-            ddq_r = self.damped_inverse(J, ddchi_r - ca.mtimes(Jdot, dq_r))
-        # forward recursion: actual and required velocities of every object
-        rec = model.recursion
-        V, _, g = rec.forward_pass(q, dq, dq, ca.MX.zeros(n))
-        Vr, dVr, _ = rec.forward_pass(q, dq, dq_r, ddq_r)
-        # local control of every object
-        Fstar, unclamped = {}, []
-        for o in model.objects:
-            c = spec.control.for_object(o.name)
-            th = x[lay.theta[o.name]]
-            Y = rec.regressor(V[o.name][3:], Vr[o.name], dVr[o.name], g[o.name])
-            e = Vr[o.name] - V[o.name]
-            Fstar[o.name] = ca.mtimes(Y, th) + ca.mtimes(ca.DM(c.K), e)                   # (P-22)
-            s = ca.mtimes(Y.T, e)                                                            # (P-24)
-            unclamped.append(s)
-            lo, hi = theta_bounds(model, o)
-            xs[o.name] = projection_update(th, s, ca.DM(c.rho), Ts, ca.DM(lo), ca.DM(hi))   # (P-25), (P-3)
-        # required force at {G}: GF_r = N_c Gf_d (P-21), expressed in the contact object's frame
-        Nc = np.zeros((3, m))
-        for k, a in enumerate(self.axes):
-            Nc[a, k] = 1.0
-        R_obj = ca.mtimes(R_G, ca.DM(self.G_pose.R).T)
-        f_obj = ca.mtimes(R_obj.T, ca.mtimes(ca.DM(Nc), f_d))
-        rG = ca.DM(self.G_pose.p)
-        F_G = ca.vertcat(f_obj, ca.cross(rG, f_obj))
-        F_r, tau_r = rec.backward_pass(q, Fstar, {self.G_obj: F_G})                        # (P-26)
-        # actuators
-        u, f_cr_all, f_pr_all, actuator_vpf, cyl_next = [], [], [], [], {}
-        kinematics = {j.name: self.cylinder_kinematics(j, q) for j in model.joints if j.name in lay.cylinder}
-        k = 0
-        for j in model.joints:
-            if j.name in lay.cylinder:
-                xp, Jx = kinematics[j.name]
-                f_cr = tau_r[j.index] / Jx                                                  # f_cr = τ_r / J_x
-                sl = lay.cylinder[j.name]
-                st = x[sl]
-                dx, dx_r = Jx * dq[j.index], Jx * dq_r[j.index]                            # ẋ = J_x q̇
-                uj, thf, thd, fpr, dfpr, f_p, thv, raw = self.cylinders[j.name](
-                    st[0:2], st[2:6], st[6], st[7], xp, dx, dx_r, f_cr, pa[k], pb[k], first, st[8:12])
-                unclamped.append(raw)
-                actuator_vpf.append((dx_r - dx) * (fpr - f_p))                              # equations.md §5
-                cyl_next[j.name] = ca.vertcat(thf, thd, fpr, dfpr, thv)
-                u.append(uj)
-                f_cr_all.append(f_cr)
-                f_pr_all.append(fpr)
-                k += 1
-            else:
+            if j.name not in self.links:
                 lim = j.actuator.effort_limit
-                uj = tau_r[j.index] if lim is None else ca.fmin(ca.fmax(tau_r[j.index], -lim), lim)
-                unclamped.append(tau_r[j.index])
-                u.append(uj)
-        # VPF at the contact (Definition 5 with (P-14), (P-16), (P-19), (P-21))
-        p_G = ca.mtimes((dchi_r - dchi).T, f_d - Gf)
-        vcp_err = ca.horzcat(*[Vr[j.child] - V[j.child] for j in model.joints])
-        vcp_F = ca.horzcat(*[F_r[j.child] for j in model.joints])
-        # next state
-        parts = []
-        for o in model.objects:
-            parts.append((lay.theta[o.name], xs[o.name]))
-        for name, sl in lay.cylinder.items():
-            parts.append((sl, cyl_next[name]))
-        parts += [(lay.dq_r_prev, dq_r), (lay.ddq_r_filt, ddq_r), (lay.q_prev, q), (lay.dq_filt, dq),
-                  (lay.f_filt, Gf), (lay.started, ca.MX.ones(1))]
-        parts.sort(key=lambda p: p[0].start)
-        x_next = ca.vertcat(*[p[1] for p in parts])
-        zero = ca.MX.zeros(1)
-        monitored = [tau_r, dq_r, dchi_r, Gf,
-                     ca.vertcat(*f_cr_all) if f_cr_all else zero, ca.vertcat(*f_pr_all) if f_pr_all else zero,
-                     p_G, vcp_err, vcp_F, chi, dchi, ca.vertcat(*actuator_vpf) if actuator_vpf else zero]
-        # the fault contract (vdcgen.controller.fault): inputs, their physical domain, then the result
-        violations = {"SENSOR_NONFINITE": [1 - fault.finite(q_in, dq_in, pa, pb, f_meas)],
-                      "REFERENCE_NONFINITE": [1 - fault.finite(chi_d, dchi_d, ddchi_d, f_d)],
-                      "STATE_NONFINITE": [1 - fault.finite(x)]}
-        domain = self.sensor_domain(kinematics, pa, pb)
-        domain["PISTON_RANGE"] += open_triangle
-        violations.update(domain)
+                out["u"].append(tau_r[j.index] if lim is None else ca.fmin(ca.fmax(tau_r[j.index], -lim), lim))
+                continue
+            xp, Jx = s.linkage[j.name]
+            f_cr = tau_r[j.index] / Jx                                                              # (E-11)
+            dx, dx_r = Jx * s.dq[j.index], Jx * dq_r[j.index]                                      # (E-11)
+            blk = {b: x[lay[f"{j.name}.{b}"]] for b in ("theta_f", "theta_d", "f_pr_prev", "df_pr_filtered", "theta_v")}
+            u, thf, thd, fpr, dfpr, f_p, thv, raw = self.cylinders[j.name](
+                blk["theta_f"], blk["theta_d"], blk["f_pr_prev"], blk["df_pr_filtered"], xp, dx, dx_r, f_cr,
+                p["pa"][k], p["pb"][k], first, blk["theta_v"])
+            out["next"].update({f"{j.name}.theta_f": thf, f"{j.name}.theta_d": thd, f"{j.name}.f_pr_prev": fpr,
+                                f"{j.name}.df_pr_filtered": dfpr, f"{j.name}.theta_v": thv})
+            out["u"].append(u)
+            out["f_cr"].append(f_cr)
+            out["f_pr"].append(fpr)
+            out["vpf"].append((dx_r - dx) * (fpr - f_p))                                           # actuator VPF
+            out["signals"].append(raw)
+            k += 1
+        return out
+
+    def fault_guard(self, x, p, s: Measured, chi, x_next, outputs: dict, signals):
+        """Step 10: the fault code, and every output through the fail-safe selection   (E-29)"""
+        violations = {"SENSOR_NONFINITE": [1 - fault.finite(p["q"], p["dq"], p["pa"], p["pb"], p["f_contact"])],
+                      "REFERENCE_NONFINITE": [1 - fault.finite(p["chi_d"], p["dchi_d"], p["ddchi_d"], p["f_d"])],
+                      "STATE_NONFINITE": [1 - fault.finite(x)],
+                      "REFERENCE_RANGE": [fault.beyond(p["chi_d"] - chi, fault.TASK_ERROR_MAX),
+                                          fault.beyond(p["dchi_d"], fault.TASK_SPEED_MAX),
+                                          fault.beyond(p["ddchi_d"], fault.TASK_ACCELERATION_MAX),
+                                          fault.beyond(p["f_d"], fault.FORCE_MAX)],
+                      **s.domain}
         code_in = fault.fault_code(violations)
-        # θ̂ entries of x_next are clamped (finite by construction): their unclamped s are checked
-        theta_free = [x_next[i] for i in range(lay.size)
-                      if not any(sl.start <= i < sl.stop for sl in lay.theta.values())]
+        # θ̂ entries of x_next are clamped (finite by construction): their unclamped signals are checked
+        clamped = set(self.layout.clamped())
+        free = [x_next[i] for i in range(self.layout.size) if i not in clamped]
         internal = ca.if_else(code_in > 0, 0, ca.if_else(
-            fault.finite(*theta_free, *monitored, *unclamped), 0, fault.BIT["INTERNAL_NONFINITE"]))
+            fault.finite(*free, *outputs.values(), *signals), 0, fault.BIT["INTERNAL_NONFINITE"]))
         code = code_in + internal
         faulted = code > 0
-        x_kept = ca.if_else(violations["STATE_NONFINITE"][0], ca.DM(initial_state(model)), x)
-        outs = [fault.fail_safe(faulted, x_next, x_kept), fault.fail_safe(faulted, ca.vertcat(*u), 0)]
-        outs += [fault.fail_safe(faulted, v, 0) for v in monitored] + [code]
-        names_out = ["state_next", "u", "tau_r", "dq_r", "dchi_r", "f_contact_used", "f_cr", "f_pr",
-                     "p_G", "vcp_velocity_error", "vcp_required_force", "chi", "dchi", "actuator_vpf", "fault"]
-        return ca.Function(f"{model.name}_controller_step",
-                           [x, chi_d, dchi_d, ddchi_d, f_d, q_in, dq_in, pa, pb, f_meas], outs,
-                           ["state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb", "f_contact"],
-                           names_out)
+        reset = ca.logic_or(violations["STATE_NONFINITE"][0], internal > 0)
+        x_kept = ca.if_else(reset, ca.DM(initial_state(self.model)), x)
+        guarded = {"state_next": fault.fail_safe(faulted, x_next, x_kept)}
+        guarded.update({k: fault.fail_safe(faulted, v, 0) for k, v in outputs.items()})
+        guarded["fault"] = code
+        return guarded
+
+    def step_function(self) -> ca.Function:
+        lay, n, m, model = self.layout, self.n, self.m, self.model
+        ncyl = max(len(lay.cylinders), 1)
+        sizes = {"state": lay.size, "chi_d": m, "dchi_d": m, "ddchi_d": m, "f_d": m, "q": n, "dq": n,
+                 "pa": ncyl, "pb": ncyl, "f_contact": m}
+        p = {name: ca.MX.sym(name, sizes[name]) for name in INPUTS}
+        x = p["state"]
+        first = x[lay["started"]] < 0.5     # bumpless start: no filter or difference starts from zeros
+        s = self.measurements(x, p, first)                                                         # 1
+        J = self.task_jacobian(s.q)                                                                # 2
+        pos_G, R_G = self.fk(s.q)           # one kinematic chain serves χ and the object's rotation
+        chi, dchi = pos_G[self.axes], ca.mtimes(J, s.dq)
+        dchi_r, dq_r, ddq_r = self.required_motion(x, p, s, J, chi, dchi, first)                   # 3, 4
+        V, Vr, Fstar, theta_next, signals = self.local_control(x, s.q, s.dq, dq_r, ddq_r)          # 5, 6
+        F_r, tau_r = self.required_forces(s.q, Fstar, R_G, p["f_d"])                               # 7
+        act = self.actuator_control(x, p, s, dq_r, tau_r, first)                                   # 8
+        N_c = ca.DM(np.asarray(selection_matrix(model.spec.contact.axes), float))
+        p_G = contact_power_flow(N_c, dchi_r, dchi, p["f_d"], s.Gf)                                # 9, (P-10)
+        zero = ca.MX.zeros(1)
+        outputs = {"u": ca.vertcat(*act["u"]), "tau_r": tau_r, "dq_r": dq_r, "dchi_r": dchi_r, "f_contact_used": s.Gf,
+                   "f_cr": ca.vertcat(*act["f_cr"]) if act["f_cr"] else zero,
+                   "f_pr": ca.vertcat(*act["f_pr"]) if act["f_pr"] else zero, "p_G": p_G,
+                   "vcp_velocity_error": ca.horzcat(*[Vr[j.child] - V[j.child] for j in model.joints]),
+                   "vcp_required_force": ca.horzcat(*[F_r[j.child] for j in model.joints]),
+                   "chi": chi, "dchi": dchi, "actuator_vpf": ca.vertcat(*act["vpf"]) if act["vpf"] else zero}
+        x_next = lay.assemble({**theta_next, **act["next"], "dq_r_prev": dq_r, "ddq_r_filt": ddq_r, "q_prev": s.q,
+                               "dq_filt": s.dq, "f_filt": s.Gf, "started": ca.MX.ones(1)})
+        # the command is saturated: its unsaturated value is among the signals checked, not itself
+        checked = {k: v for k, v in outputs.items() if k != "u"}
+        guarded = self.fault_guard(x, p, s, chi, x_next, checked, signals + act["signals"])
+        guarded["u"] = fault.fail_safe(guarded["fault"] > 0, outputs["u"], 0)
+        return ca.Function(f"{model.name}_controller_step", [p[k] for k in INPUTS], [guarded[k] for k in OUTPUTS],
+                           list(INPUTS), list(OUTPUTS))

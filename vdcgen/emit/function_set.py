@@ -18,8 +18,21 @@ class EmittedFunction:
     short: str                 # e.g. "inverse_dynamics"; the C symbol is <spec>_<short>
     function: ca.Function      # named <spec>_<short>, dense inputs and outputs
     doc: str
-    units_in: tuple[str, ...]
-    units_out: tuple[str, ...]
+    units: dict                # port name → unit, for every input and output
+
+    def __post_init__(self):
+        names = set(self.function.name_in()) | set(self.function.name_out())
+        if set(self.units) != names:
+            raise ValueError(f"{self.function.name()}: units declared for {sorted(self.units)}, "
+                             f"but the ports are {sorted(names)}")
+
+    @property
+    def units_in(self) -> tuple[str, ...]:
+        return tuple(self.units[n] for n in self.function.name_in())
+
+    @property
+    def units_out(self) -> tuple[str, ...]:
+        return tuple(self.units[n] for n in self.function.name_out())
 
 
 INLINE_MAX_DOF = 8   # "auto": straight-line code up to this many joints, per-subsystem calls beyond
@@ -66,20 +79,21 @@ def function_set(model: Model, inline: str = "auto") -> list[EmittedFunction]:
     q_u, dq_u, ddq_u, tau_u = (joint_units(model, k) for k in (0, 1, 2, -1))
     out.append(EmittedFunction(
         "inverse_dynamics", _renamed(model.recursion.inverse_dynamics(), p + "inverse_dynamics", flat),
-        "Joint torques/forces by the VDC forward/backward recursion with V_r = V, θ̂ = θ "
-        "(equations.md §3; P-17, P-18, P-23)", (q_u, dq_u, ddq_u), (tau_u,)))
+        "Joint torques/forces by the VDC forward/backward recursion with V_r = V, theta_hat = theta "
+        "(E-7), (E-8), (P-17), (P-18), (P-23)", {"q": q_u, "dq": dq_u, "ddq": ddq_u, "tau": tau_u}))
     out.append(EmittedFunction(
         "regressor", _renamed(rigid_body.regressor_function(), p + "regressor"),
-        "Rigid-body regressor Y_A(ω, V_r, dV_r, Ag), 6x13, column-major, the same for every body (P-23)",
-        ("rad/s", "m/s | rad/s", "m/s^2 | rad/s^2", "m/s^2"), ("mixed: Y_A θ_A in N | N m",)))
+        "Rigid-body regressor Y_A(omega, V_r, dV_r, Ag), 6x13, column-major, the same for every body (P-23)",
+        {"omega": "rad/s", "V_r": "m/s | rad/s", "dV_r": "m/s^2 | rad/s^2", "g": "m/s^2",
+         "Y": "mixed: Y_A theta_A in N | N m"}))
     for obj in model.objects:
         M, C, G = model.body_matrices(obj.name)
-        for f, what, ui, uo in ((M, "M", (), ("kg | kg m | kg m^2",)),
-                                (C, "C", ("rad/s",), ("kg/s | kg m/s | kg m^2/s",)),
-                                (G, "G", ("m/s^2",), ("N | N m",))):
+        for f, what, units in ((M, "M", {"M": "kg | kg m | kg m^2"}),
+                               (C, "C", {"omega": "rad/s", "C": "kg/s | kg m/s | kg m^2/s"}),
+                               (G, "G", {"g": "m/s^2", "G": "N | N m"})):
             out.append(EmittedFunction(
                 f"{obj.name}_{what}", _renamed(f, f"{p}{obj.name}_{what}"),
-                f"{what}_A of object {obj.name} ({', '.join(obj.bodies)}) in its frame (P-17)", ui, uo))
+                f"{what}_A of object {obj.name} ({', '.join(obj.bodies)}) in its frame (E-2), (P-17)", units))
     frames = [model.spec.contact.frame] if model.spec.contact else []
     frames += [f.name for f in model.spec.frames if f.name not in frames]
     for k, frame in enumerate(frames):
@@ -88,32 +102,24 @@ def function_set(model: Model, inline: str = "auto") -> list[EmittedFunction]:
         out.append(EmittedFunction(
             "forward_kinematics" + suffix, _renamed(fk, f"{p}forward_kinematics{suffix}"),
             f"Position p and rotation R (column-major) of frame {{{frame}}} in base coordinates",
-            (q_u,), ("m", "1")))
+            {"q": q_u, "p": "m", "R": "1"}))
         out.append(EmittedFunction(
             "jacobian" + suffix, _renamed(jac, f"{p}jacobian{suffix}"),
-            f"Jacobian of frame {{{frame}}}: q̇ → [v; ω] in base axes (6 x n, column-major)",
-            (q_u,), ("m/rad | 1",)))
+            f"Jacobian of frame {{{frame}}}: dq -> [v; omega] in base axes (6 x n, column-major)",
+            {"q": q_u, "J": "m/rad | 1"}))
     if model.spec.contact is not None and model.spec.impedance is not None and \
             all(j.actuator is not None for j in model.joints):
-        from ..controller.step import Controller
+        from ..controller.step import Controller, port_units
         ctl = Controller(model)
-        u_units = ", ".join("valve command [-1, 1]" if j.actuator.type == "hydraulic_cylinder"
-                            else ("N m" if j.type == "revolute" else "N") for j in model.joints)
         out.append(EmittedFunction(
             "controller_step", _renamed(ctl.step_function(), p + "controller_step", flat),
-            "One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J, forward "
-            "recursion of V_r, local control (P-22)-(P-25) with projection (P-3), backward recursion (P-26), "
-            "f_cr = tau_r/J_x and the hydraulic actuator control (equations.md §5); fails safe on bad input "
-            "(fault code, zero commands, state kept)",
-            ("see manifest state_layout", "m", "m/s", "m/s^2", "N",
-             q_u if model.spec.control.joint_sensors == "angles" else "m (piston x) | rad",
-             dq_u if model.spec.control.joint_sensors == "angles" else "m/s (piston x_dot) | rad/s", "Pa", "Pa", "N"),
-            ("see manifest state_layout", u_units, tau_u, dq_u, "m/s", "N", "N", "N", "W",
-             "m/s | rad/s (6 x n: at B_j)", "N | N m (6 x n: at B_j)", "m", "m/s",
-             "W: (dx_r - dx)(f_pr - f_p) per cylinder", "fault code: sum of FAULT_* bits, 0 = valid")))
+            "One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward "
+            "recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), "
+            "f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21); fails safe on bad input "
+            "(E-29: fault code, zero commands, state kept)", port_units(model, q_u, dq_u, tau_u)))
         out.append(EmittedFunction(
             "contact_force_estimate", _renamed(ctl.contact_force_estimate_function(),
                                                p + "contact_force_estimate", flat),
-            "Contact force Gf from chamber pressures with gravity removed: tau_act - tau_g(q) = J^T Gf",
-            (q_u, "Pa", "Pa"), ("N",)))
+            "Contact force Gf from chamber pressures with gravity removed (E-26): tau_act - tau_g(q) = J^T Gf",
+            {"q": q_u, "pa": "Pa", "pb": "Pa", "f": "N"}))
     return out

@@ -20,18 +20,9 @@ def _ports(f: ca.Function, kind: str, units) -> list[dict]:
 
 
 def state_layout_doc(model) -> dict:
-    from ..controller.step import initial_state, state_layout
+    from ..controller.layout import initial_state, state_layout
     lay = state_layout(model)
-    entries = [{"name": f"theta_hat.{k}", "start": v.start, "size": 13} for k, v in lay.theta.items()]
-    for k, v in lay.cylinder.items():
-        entries += [{"name": f"{k}.theta_f", "start": v.start, "size": 2},
-                    {"name": f"{k}.theta_d", "start": v.start + 2, "size": 4},
-                    {"name": f"{k}.f_pr_prev", "start": v.start + 6, "size": 1},
-                    {"name": f"{k}.df_pr_filtered", "start": v.start + 7, "size": 1},
-                    {"name": f"{k}.theta_v", "start": v.start + 8, "size": 4}]
-    for nm in ("dq_r_prev", "ddq_r_filt", "q_prev", "dq_filt", "f_filt", "started"):
-        sl = getattr(lay, nm)
-        entries.append({"name": nm, "start": sl.start, "size": sl.stop - sl.start})
+    entries = [{"name": b.name, "start": b.start, "size": b.size} for b in lay.blocks]
     return {"size": lay.size, "entries": entries, "initial": [float(v) for v in initial_state(model)]}
 
 
@@ -44,7 +35,8 @@ def _faults_doc() -> dict:
 
 
 def manifest(model, functions: list[EmittedFunction], files: list[str], composition: str,
-             sha256: dict[str, str] | None = None, build_products: list[str] | None = None) -> str:
+             sha256: dict[str, str] | None = None, build_products: list[str] | None = None,
+             user_edited: list[str] | None = None) -> str:
     """The manifest text. `files`: everything vdcgen wrote (the ownership record of the directory);
     `sha256`: each of those files' hash but the manifest's (to tell a user's edit);
     `build_products`: what the Makefile builds there (also vdcgen's to replace)."""
@@ -69,5 +61,6 @@ def manifest(model, functions: list[EmittedFunction], files: list[str], composit
         "files": sorted(files),
         "build_products": sorted(build_products or []),
         "sha256": {k: sha256[k] for k in sorted(sha256 or {})},
+        "user_edited": sorted(user_edited or []),
     }
     return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"

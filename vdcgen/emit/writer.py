@@ -41,21 +41,21 @@ def write_directory(model: Model, out_dir: Path, progress=print, inline: str = "
         timings["composition"] = "inlined" if inline_for(model, inline) else "per-subsystem calls"
         progress(f"  {len(functions)} functions ({timings['composition']}): " + ", ".join(e.short for e in functions))
         t0 = time.perf_counter()
-        init = None
+        state = None
         if any(e.short == "controller_step" for e in functions):
-            from ..controller.step import initial_state
-            init = initial_state(model)
-        c_src, h_src = generate_c(model.name, functions, init)
+            from ..controller.layout import initial_state, state_layout
+            state = (state_layout(model), initial_state(model))
+        c_src, h_src = generate_c(model.name, functions, state)
         files = {f"{model.name}.c": c_src, f"{model.name}.h": h_src,
                  "example_main.c": example_main(model.name, functions, model.n_dof),
                  "Makefile": makefile(model.name)}
         for fname, text in files.items():
             (tmp / fname).write_text(text)
         written = list(files) + write_casadi(tmp, functions)
-        hashes = {f: _sha256(tmp / f) for f in sorted(written)}
+        kept = _keep_user_edits(out_dir, tmp, {f: _sha256(tmp / f) for f in written}, warn)
+        hashes = {f: _sha256(tmp / f) for f in sorted(written)}      # what is really in the directory
         (tmp / MANIFEST).write_text(manifest(model, functions, written + [MANIFEST], timings["composition"],
-                                             hashes, build_products(model.name)))
-        _keep_user_edits(out_dir, tmp, hashes, warn)
+                                             hashes, build_products(model.name), kept))
         timings["codegen_s"] = time.perf_counter() - t0
         timings["c_lines"] = c_src.count("\n")
 
@@ -72,34 +72,38 @@ def _sha256(p: Path) -> str:
     return hashlib.sha256(p.read_bytes()).hexdigest()
 
 
-def _recorded_hashes(out_dir: Path) -> dict:
-    """The sha256 map of the previous output's manifest ({} if none)."""
+def _recorded(out_dir: Path) -> tuple[dict, set]:
+    """The sha256 map and the user-edited files of the previous output's manifest (empty if none)."""
     try:
         doc = json.loads((out_dir / MANIFEST).read_text(encoding="utf-8"))
-        return dict(doc.get("sha256") or {})
+        return dict(doc.get("sha256") or {}), set(doc.get("user_edited") or [])
     except (OSError, ValueError, TypeError, AttributeError):
-        return {}
+        return {}, set()
 
 
-def _keep_user_edits(out_dir: Path, tmp: Path, hashes: dict, warn) -> None:
+def _keep_user_edits(out_dir: Path, tmp: Path, hashes: dict, warn) -> list[str]:
     """Compare the previous output with what vdcgen wrote there (the manifest's sha256): an edited
-    example_main.c is copied into the new output; an edited generated file is replaced, with a warning."""
-    recorded = _recorded_hashes(out_dir)
+    example_main.c is copied into the new output, and stays the user's in the new manifest; an
+    edited generated file is replaced, with a warning. Returns the names kept."""
+    recorded, user_edited = _recorded(out_dir)
+    kept = []
     for name, new in hashes.items():
         old = out_dir / name
         if not old.is_file():
             continue
         current = _sha256(old)
-        if current in (new, recorded.get(name)):     # unchanged, or vdcgen's own previous version
-            continue
+        if current == new or (current == recorded.get(name) and name not in user_edited):
+            continue                                  # unchanged, or vdcgen's own previous version
         if name in EDITABLE:
             shutil.copy2(old, tmp / name)
+            kept.append(name)
             why = "edited since vdcgen wrote it" if name in recorded else \
                 "differs from the new template and the old manifest has no checksum to tell an edit"
             warn(f"{old}: {why}; kept, the new template was not written (delete the file to get it)")
         elif name in recorded:
             warn(f"{old}: edited since vdcgen wrote it; replaced (it is generated and says 'Do not edit': "
                  "change the spec instead)")
+    return sorted(kept)
 
 
 def compile_spec(spec_path, out_dir=None, progress=print, inline: str = "auto",

@@ -88,7 +88,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     # control.joint_sensors: pistons — the step reads piston x [m] and ẋ of every cylinder joint
     # (the plant has a cylinder on every joint), quantised to the encoder's piston resolution
     pistons = getattr(model.spec.control, "joint_sensors", "angles") == "pistons"
-    xs[lay.q_prev] = (quantise(piston_position(plant.link, q0), sensors.piston_resolution) if pistons
+    xs[lay["q_prev"]] = (quantise(piston_position(plant.link, q0), sensors.piston_resolution) if pistons
                       else encoder_reading(q0, enc))
     N = setup.samples
     out_names = step.output_names

@@ -1,0 +1,129 @@
+"""The controller state: one contiguous vector for the CasADi interface, made of named blocks.
+
+Every block has a name, an offset and a size, defined once here. The step reads and writes the
+state by block name, the manifest lists the blocks, and the C header declares a struct with one
+member per block, so no offset is ever typed twice.
+
+Blocks, in order:
+    <object>.theta_hat      13   θ̂ of every object (E-3)
+    <joint>.theta_f          2   friction compensation θ̂_f = [Fc, Fv] of every cylinder (E-19)
+    <joint>.theta_d          4   θ̂_d = [1/β, Aa, Ab, cl] (E-20)
+    <joint>.f_pr_prev        1   f_pr of the last step, for ḟ_pr
+    <joint>.df_pr_filtered   1   the filtered ḟ_pr (E-20)
+    <joint>.theta_v          4   valve edge coefficients θ̂_v (E-21)
+    dq_r_prev, ddq_r_filt    n   for the filtered q̈_r (E-24)
+    q_prev, dq_filt          n   for the joint-rate estimate (E-25)
+    f_filt                   m   the filtered contact force (E-25)
+    started                  1   0 before the first step, which starts every filter at rest
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .actuator import theta_d_nominal, theta_v_nominal
+
+CYLINDER_BLOCKS = (("theta_f", 2), ("theta_d", 4), ("f_pr_prev", 1), ("df_pr_filtered", 1), ("theta_v", 4))
+
+
+@dataclass(frozen=True)
+class Block:
+    name: str
+    start: int
+    size: int
+
+    @property
+    def slice(self) -> slice:
+        return slice(self.start, self.start + self.size)
+
+    @property
+    def c_name(self) -> str:
+        """The member name in the C struct: '.' becomes '_'."""
+        return self.name.replace(".", "_")
+
+
+@dataclass(frozen=True)
+class StateLayout:
+    blocks: tuple[Block, ...]
+    objects: tuple[str, ...]          # object names, in order
+    cylinders: tuple[str, ...]        # names of the cylinder-driven joints, in order
+
+    @property
+    def size(self) -> int:
+        return self.blocks[-1].start + self.blocks[-1].size
+
+    def __getitem__(self, name: str) -> slice:
+        for b in self.blocks:
+            if b.name == name:
+                return b.slice
+        raise KeyError(f"no state block '{name}'; the blocks are " + ", ".join(b.name for b in self.blocks))
+
+    @property
+    def theta(self) -> dict[str, slice]:
+        """object name → its θ̂ block."""
+        return {o: self[f"{o}.theta_hat"] for o in self.objects}
+
+    @property
+    def cylinder(self) -> dict[str, slice]:
+        """cylinder joint name → all its blocks together (contiguous)."""
+        out = {}
+        for j in self.cylinders:
+            first, last = self[f"{j}.{CYLINDER_BLOCKS[0][0]}"], self[f"{j}.{CYLINDER_BLOCKS[-1][0]}"]
+            out[j] = slice(first.start, last.stop)
+        return out
+
+    def clamped(self) -> list[int]:
+        """Indices held inside bounds by the projection (E-5): finite by construction."""
+        names = [f"{o}.theta_hat" for o in self.objects]
+        names += [f"{j}.{b}" for j in self.cylinders for b in ("theta_f", "theta_d", "theta_v")]
+        return [i for nm in names for i in range(self[nm].start, self[nm].stop)]
+
+    def assemble(self, values: dict):
+        """The state vector from a value per block name (CasADi or numpy), in block order."""
+        import casadi as ca
+        missing = [b.name for b in self.blocks if b.name not in values]
+        if missing:
+            raise KeyError("no value for the state blocks " + ", ".join(missing))
+        return ca.vertcat(*[values[b.name] for b in self.blocks])
+
+
+def state_layout(model) -> StateLayout:
+    sizes = [(f"{o.name}.theta_hat", 13) for o in model.objects]
+    cylinders = tuple(j.name for j in model.joints
+                      if j.actuator is not None and j.actuator.type == "hydraulic_cylinder")
+    sizes += [(f"{j}.{b}", k) for j in cylinders for b, k in CYLINDER_BLOCKS]
+    n = model.n_dof
+    m = len(model.spec.contact.axes) if model.spec.contact is not None else 0
+    sizes += [("dq_r_prev", n), ("ddq_r_filt", n), ("q_prev", n), ("dq_filt", n), ("f_filt", m), ("started", 1)]
+    blocks, k = [], 0
+    for name, size in sizes:
+        blocks.append(Block(name, k, size))
+        k += size
+    return StateLayout(tuple(blocks), tuple(o.name for o in model.objects), cylinders)
+
+
+def theta_bounds(model, obj) -> tuple[np.ndarray, np.ndarray]:
+    """θ_lo, θ_hi of the projection (P-25): the spec's, or a margin about the nominal θ."""
+    c = model.spec.control.for_object(obj.name)
+    if c.lower is not None:
+        return np.array(c.lower), np.array(c.upper)
+    th = obj.theta
+    b = model.spec.control.bounds
+    margin = b.relative * np.abs(th) + b.absolute
+    return th - margin, th + margin
+
+
+def initial_state(model) -> np.ndarray:
+    """θ̂ at the nominal parameters, every filter at rest, `started` = 0."""
+    lay = state_layout(model)
+    x = np.zeros(lay.size)
+    for o in model.objects:
+        x[lay[f"{o.name}.theta_hat"]] = o.theta
+    for j in model.joints:
+        if j.name in lay.cylinders:
+            a = j.actuator
+            x[lay[f"{j.name}.theta_f"]] = [a.control.friction_coulomb, a.control.friction_viscous]
+            x[lay[f"{j.name}.theta_d"]] = theta_d_nominal(a.hydraulics)
+            x[lay[f"{j.name}.theta_v"]] = theta_v_nominal(a.hydraulics)
+    return x
