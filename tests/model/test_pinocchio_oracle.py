@@ -136,3 +136,43 @@ def test_regressor_against_numpy_transcription_with_required_velocity(spec_path)
             C = np.block([[m * wx, -m * wx @ rx], [m * rx @ wx, wx @ I + I @ wx - m * rx @ wx @ rx]])
             G = -np.concatenate([m * g, m * rx @ g])
             assert _rel(obj.regressor(w, Vr, dVr, g) @ obj.theta, M @ dVr + C @ Vr + G) <= 1e-12
+
+
+@pytest.mark.parametrize("spec_path", REFERENCE_SPECS, ids=lambda p: p.stem)
+def test_required_recursion_meets_C_plus_CT_equals_M_dot(spec_path):
+    """The V_r ≠ V recursion is M(q) q̈_r + C(q, q̇) q̇_r + g(q). Its C (the exact Jacobian in q̇_r)
+    meets Pinocchio's identity C + Cᵀ = Ṁ, with Ṁ a central difference of pin.crba along q̇;
+    its M is pin.crba and its g is pin.computeGeneralizedGravity."""
+    import casadi as ca
+    model = vdcgen.load(spec_path)
+    pm = model.to_pinocchio()
+    data = pm.createData()
+    f = model.recursion.required_torques()
+    q_, dq_, dqr_, ddqr_ = (ca.MX.sym(k, model.n_dof) for k in ("q", "dq", "dq_r", "ddq_r"))
+    tau = f(q_, dq_, dqr_, ddqr_)
+    parts = ca.Function("parts", [q_, dq_, dqr_, ddqr_], [ca.jacobian(tau, dqr_), ca.jacobian(tau, ddqr_), tau])
+    rng = np.random.default_rng(7)
+    lo = np.array([j.lower if j.lower is not None else -np.pi for j in model.joints])
+    hi = np.array([j.upper if j.upper is not None else np.pi for j in model.joints])
+
+    def scale_of(A):
+        return max(1.0, float(np.max(np.abs(A))))
+
+    def crba(q):
+        M = pin.crba(pm, data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    worst = {"C + Ct - dM": 0.0, "M": 0.0, "g": 0.0}
+    for _ in range(20):
+        q, dq = rng.uniform(lo, hi), rng.normal(size=model.n_dof)
+        zero = np.zeros(model.n_dof)
+        C, M, g = (np.array(a) for a in parts(q, dq, zero, zero))
+        C2, M2, _ = (np.array(a) for a in parts(q, dq, rng.normal(size=model.n_dof), rng.normal(size=model.n_dof)))
+        assert np.allclose(C, C2, rtol=0, atol=1e-12 * scale_of(C)) and np.allclose(M, M2, rtol=0, atol=1e-12 * scale_of(M))
+        h = 1e-6
+        dM = (crba(q + h * dq) - crba(q - h * dq)) / (2 * h)
+        scale = max(1.0, np.max(np.abs(crba(q))))
+        worst["C + Ct - dM"] = max(worst["C + Ct - dM"], np.max(np.abs(C + C.T - dM)) / scale)
+        worst["M"] = max(worst["M"], _rel(M, crba(q)))
+        worst["g"] = max(worst["g"], _rel(g.ravel(), pin.computeGeneralizedGravity(pm, data, q)))
+    assert worst["C + Ct - dM"] <= 1e-6 and worst["M"] <= 1e-12 and worst["g"] <= 1e-12, worst

@@ -117,11 +117,24 @@ class Recursion:
         Fstar = {o.name: ca.mtimes(self.gravity_regressor(g[o.name]), ca.DM(o.theta)) for o in self.objects}
         return self.backward_pass(q, Fstar)[1]
 
+    def required_torques(self) -> ca.Function:
+        """τ(q, q̇, q̇_r, q̈_r): the recursion with V_r ≠ V and θ̂ = θ, i.e. Σ Y_A θ_A (P-23) carried
+        to the joints (P-18), (E-8). Linear in (q̇_r, q̈_r): M(q) q̈_r + C(q, q̇) q̇_r + g(q)."""
+        q, dq = ca.MX.sym("q", self.n), ca.MX.sym("dq", self.n)
+        dq_r, ddq_r = ca.MX.sym("dq_r", self.n), ca.MX.sym("ddq_r", self.n)
+        V, _, _ = self.forward_pass(q, dq, dq, ca.MX.zeros(self.n))
+        Vr, dVr, g = self.forward_pass(q, dq, dq_r, ddq_r)
+        _, tau = self.backward_pass(q, self._fstar(V, Vr, dVr, g))
+        return ca.Function("required_torques", [q, dq, dq_r, ddq_r], [tau], ["q", "dq", "dq_r", "ddq_r"], ["tau"])
+
+    def _fstar(self, V, Vr, dVr, g) -> dict:
+        """Y_A(ω, V_r, d/dt V_r, g) θ_A of every object (P-23), ω from the measured V."""
+        return {o.name: ca.mtimes(self.regressor(V[o.name][3:], Vr[o.name], dVr[o.name], g[o.name]),
+                                  ca.DM(o.theta)) for o in self.objects}
+
     def inverse_dynamics(self) -> ca.Function:
         """τ(q, q̇, q̈) by the VDC recursion with V_r = V and θ̂ = θ."""
         q, dq, ddq = ca.MX.sym("q", self.n), ca.MX.sym("dq", self.n), ca.MX.sym("ddq", self.n)
         V, dV, g = self.forward_pass(q, dq, dq, ddq)
-        Fstar = {o.name: ca.mtimes(self.regressor(V[o.name][3:], V[o.name], dV[o.name], g[o.name]),
-                                   ca.DM(o.theta)) for o in self.objects}
-        _, tau = self.backward_pass(q, Fstar)
+        _, tau = self.backward_pass(q, self._fstar(V, V, dV, g))
         return ca.Function("inverse_dynamics", [q, dq, ddq], [tau], ["q", "dq", "ddq"], ["tau"])
