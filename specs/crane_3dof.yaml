@@ -1,4 +1,4 @@
-# A 3-DOF crane: the reference rig of ../shared/design/reference-rig.md plus a telescopic
+# A 3-DOF crane: the reference rig of specs/hydraulic_2dof.yaml plus a telescopic
 # extension, a prismatic joint along the tilt link driven directly by its own cylinder
 # (50 mm bore, 30 mm rod, 1.1 m stroke, 40 dm³/min valve). The payload moves to its tip.
 # Three joints drive a 2-D Cartesian task: control.redundancy resolves the extra DOF.

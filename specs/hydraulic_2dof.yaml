@@ -1,4 +1,6 @@
-# Reference rig: the two-DOF hydraulic boom of ../shared/design/reference-rig.md.
+# Reference rig: a two-DOF hydraulic boom of the paper's class (lift and tilt, 475 kg payload,
+# 3.2 m reach). The paper gives the payload, the valves, the sensors and Ts; the rest is
+# representative of heavy-duty booms of this family.
 # SI units. Base frame {B}: origin at joint 1, X horizontal, Y up, Z out of the plane.
 name: hydraulic_2dof
 gravity: [0.0, -9.81, 0.0]

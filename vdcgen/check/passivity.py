@@ -1,4 +1,4 @@
-"""Passivity of the contact port beyond the paper (equations.md, end).
+"""Passivity of the contact port beyond the paper (E-22).
 
 With z = [e; ė] and p_G = zᵀQz (Q derived from Definition 5 for any gains), ∫p_G ≥ −γ holds if
 
@@ -162,6 +162,6 @@ def passivity_item(g: SpecGains) -> CheckItem:
                f"  S ⪰ 0 with Q − ½[[0,S],[S,0]] ⪰ 0 ⇒ p_G ≥ d/dt(½eᵀSe) ⇒ ∫₀ᵗp_G ≥ −½e(0)ᵀSe(0)")
     return CheckItem(
         "passivity",
-        "Passivity test of the contact port (equations.md, beyond the paper): ∫p_G ≥ −γ if some S ⪰ 0 "
+        "Passivity test of the contact port (E-22), beyond the paper: ∫p_G ≥ −γ if some S ⪰ 0 "
         "makes Q − ½[[0,S],[S,0]] ⪰ 0, p_G = zᵀQz, z = [e; ė]; for any gains, diagonal or not",
         derived, value, bool(r["found"]), {"Q": g.Q, **r})

@@ -83,7 +83,7 @@ def projection_trial(n_updates: int, rng: np.random.Generator, Ts: float, rho, n
 
 def adaptation_gains(spec) -> np.ndarray:
     """Every update gain ρ of the spec: the 13 of each object's θ̂ (control.default and
-    control.objects) and each cylinder's rho_friction, rho_pressure and rho_valve (equations.md §2, §5)."""
+    control.objects) and each cylinder's rho_friction, rho_pressure and rho_valve: (E-5), (E-19)-(E-21)."""
     gains = list(spec.control.default.rho)
     for _, oc in spec.control.objects:
         gains += list(oc.rho)

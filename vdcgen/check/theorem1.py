@@ -52,7 +52,7 @@ def theorem_1_item(g: SpecGains) -> CheckItem:
     holds = proof["zero_under_condition_1"] and proof["only_if"] and proof["linear_in_errors"]
     derived = (f"(P-30) into (P-31), diagonal D_d, K_d, Λ_f, Λ_χ (n = {g.n}):\n"
                f"  χ̇_r − χ̇ = (I − Λ_f D_d) ė + (Λ_χ − Λ_f K_d) e = {proof['residual']}\n"
-               f"  with Condition 1 (P-32, P-33): χ̇_r − χ̇ = {proof['residual_condition_1']}\n"
+               f"  with Condition 1, (P-32) and (P-33): χ̇_r − χ̇ = {proof['residual_condition_1']}\n"
                f"  χ̇_r − χ̇ ≡ 0 for all e, ė  ⇔  R_v = R_e = 0  ⇔  "
                + "; ".join(", ".join(f"{k} = {v}" for k, v in sorted(s.items())) for s in proof["solutions"])
                + f"  (unique, equal to Condition 1: {proof['only_if']})")

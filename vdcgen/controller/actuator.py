@@ -19,7 +19,7 @@ from .filters import lowpass, lowpass_factor
 FRICTION_SMOOTHING = 1e-3   # m/s: tanh(ẋ_r / FRICTION_SMOOTHING) stands in for sign(ẋ_r)
 DP_MIN = 1e4                # Pa: ν(Δp) in the valve inversion never drops below sqrt(DP_MIN)
 # Hz: first-order low-pass on the backward difference that gives ḟ_pr (the Y_d θ̂_d feedforward of
-# §5). It sits inside the contact-force loop (Gf → χ̇_r → f_pr → ḟ_pr → valve → Gf), whose limit
+# (E-20)). It sits inside the contact-force loop (Gf → χ̇_r → f_pr → ḟ_pr → valve → Gf), whose limit
 # cycle on the reference rig is at ≈ 12 Hz: a 30 Hz cutoff lags 22° there and tipped stiff contact
 # (k = 1e6 N/m) into that limit cycle; 150 Hz (α = 0.06 at Ts = 3 ms) lags 5° and keeps only a light
 # smoothing of the difference. f_pr carries no pressure noise directly (docs/simulation.md, Tuning).

@@ -5,7 +5,7 @@ Continuous time (for the proof, sympy):
     Ṗ = k s κ,  κ = 0 if P ≤ a and s ≤ 0;  0 if P ≥ b and s ≥ 0;  1 otherwise      (P-3)
     (P_c − P)(s − Ṗ/k) ≤ 0  for every constant a ≤ P_c ≤ b                         (P-4)
 
-Discrete time with constant bounds (equations.md §2), the integrator the controller runs:
+Discrete time with constant bounds (E-5), the integrator the controller runs:
 
     θ̂⁺ = clamp(θ̂ + Ts ρ s, lo, hi)
 

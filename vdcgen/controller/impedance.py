@@ -22,7 +22,7 @@ AXES = ("x", "y", "z")
 
 # ---------------------------------------------------------------- selection N_c
 def selection_matrix(axes: Sequence[str]) -> sp.Matrix:
-    """N_c (P-14, P-16, P-19, P-21): 6×n; column j picks linear component axes[j] of [v; ω]."""
+    """N_c of (P-14), (P-16), (P-19), (P-21): 6×n; column j picks linear component axes[j] of [v; ω]."""
     N_c = sp.zeros(6, len(axes))
     for j, axis in enumerate(axes):
         N_c[AXES.index(axis), j] = 1
@@ -168,7 +168,7 @@ def p_G_lemma_5(D_d, K_d, Lambda_f, Lambda_chi, x: TaskSymbols):
 
 
 def A1(D_d, K_d, Lambda_f, Lambda_chi):
-    """A1 = 2D_dΛ_fK_d − Λ_χD_d − K_d   (Lemma 6, P-46)"""
+    """A1 = 2D_dΛ_fK_d − Λ_χD_d − K_d   Lemma 6, (P-46)"""
     return 2 * D_d @ Lambda_f @ K_d - Lambda_chi @ D_d - K_d
 
 

@@ -1,7 +1,7 @@
-"""Recursions over the simple oriented graph (equations.md §3), as small CasADi Functions.
+"""Recursions over the simple oriented graph, (E-7), (E-8), as small CasADi Functions.
 
-Each moving joint contributes one forward function (velocities, P-1 plus the joint term) and one
-backward function (forces, P-2 and τ = zᵀF); each object contributes Y_A θ_A. The whole-machine
+Each moving joint contributes one forward function (velocities, (P-1) plus the joint term (E-1)) and one
+backward function (forces, (P-2) and τ = zᵀF); each object contributes Y_A θ_A. The whole-machine
 functions are MX compositions of these calls, so a generated function grows with one subsystem.
 """
 from __future__ import annotations
@@ -23,7 +23,7 @@ def joint_motion(jt, q):
 
 
 def vcp_transform_function(jt) -> ca.Function:
-    """PU_B(q) of the joint's driven VCP B (P-1, P-2)."""
+    """PU_B(q) of the joint's driven VCP B, (P-1), (P-2)."""
     q = ca.SX.sym("q")
     R, p = joint_motion(jt, q)
     return ca.Function(f"U_{jt.name}", [q], [U(R, p)], ["q"], ["U"])
@@ -49,7 +49,7 @@ def joint_forward_function(jt) -> ca.Function:
 
 
 def joint_backward_function(jt) -> ca.Function:
-    """PF = PU_B BF (P-2, P-18 summand) and τ = zᵀ BF."""
+    """PF = PU_B BF, (P-2) and the summand of (P-18); τ = zᵀ BF (E-1)."""
     BF, q = ca.SX.sym("BF", 6), ca.SX.sym("q")
     R, p = joint_motion(jt, q)
     z = ca.DM(joint_axis_twist(jt.type, jt.axis))
@@ -96,7 +96,7 @@ class Recursion:
         return V, dV, g
 
     def backward_pass(self, q, Fstar, F_external=None):
-        """AF_r = AF*_r + Σ_children AU_B BF_r (P-18, P-26); τ_r = zᵀ BF_r. Returns (F per object, τ)."""
+        """AF_r = AF*_r + Σ_children AU_B BF_r (P-18), (P-26); τ_r = zᵀ BF_r (E-8). Returns (F per object, τ)."""
         F = {o.name: Fstar[o.name] for o in self.objects}
         if F_external:
             for name, f in F_external.items():

@@ -1,4 +1,4 @@
-"""Rigid body in its own frame {A} (equations.md §2, P-17, P-23).
+"""Rigid body in its own frame {A}: (E-2), (E-3), (P-17), (P-23).
 
 The 6×13 regressor Y_A is *derived*, not typed: sympy builds M dV_r + C(ω) V_r + G from the
 primitive inertial parameters, rewrites the inertia products by θ8..θ10, and reads off the
@@ -18,7 +18,7 @@ THETA_NAMES = ("m", "m_rx", "m_ry", "m_rz", "m_rx2", "m_ry2", "m_rz2",
 
 
 def theta(mass: float, com, inertia) -> np.ndarray:
-    """θ_A in the order of equations.md §2 (inertia about the COM, URDF convention)."""
+    """θ_A in the order of (E-3) (inertia about the COM, URDF convention)."""
     m = float(mass)
     rx, ry, rz = (float(c) for c in com)
     I = np.asarray(inertia, dtype=float)

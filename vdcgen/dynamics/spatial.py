@@ -1,4 +1,4 @@
-"""Spatial algebra of VDC (equations.md §1), for CasADi SX/DM and numpy alike.
+"""Spatial algebra of VDC, (P-1), (P-2), (E-1), for CasADi SX/DM and numpy alike.
 
 Velocities are V = [v; ω] (linear first), forces F = [f; m].
 """
@@ -54,7 +54,7 @@ def axis_angle(axis, q):
 
 
 def joint_axis_twist(joint_type: str, axis) -> np.ndarray:
-    """z of equations.md §1, generalised to any unit axis: [0; a] revolute, [a; 0] prismatic."""
+    """z of (E-1), generalised to any unit axis: [0; a] revolute, [a; 0] prismatic."""
     a = np.asarray(axis, dtype=float)
     z = np.zeros(6)
     if joint_type == "revolute":

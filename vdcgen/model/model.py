@@ -66,7 +66,7 @@ class Model:
         return self.recursion.inverse_dynamics()
 
     def inverse_dynamics(self, q, dq, ddq) -> np.ndarray:
-        """τ = VDC forward/backward recursion with V_r = V, θ̂ = θ (equations.md §3)."""
+        """τ = VDC forward/backward recursion with V_r = V, θ̂ = θ, (E-7), (E-8)."""
         q, dq, ddq = (np.asarray(v, dtype=float).reshape(self.n_dof) for v in (q, dq, ddq))
         return np.array(self.inverse_dynamics_function(q, dq, ddq)).ravel()
 
@@ -84,7 +84,7 @@ class Model:
         return np.array(jac(np.asarray(q, dtype=float)))
 
     def vcp_transform(self, vcp: str, q) -> np.ndarray:
-        """The U matrix of a VCP (P-1, P-2): parent object frame → VCP frame at pose q."""
+        """The U matrix of a VCP, (P-1), (P-2): parent object frame → VCP frame at pose q."""
         for j in self.joints:
             if vcp == f"B_{j.name}":
                 return np.array(vcp_transform_function(j)(float(np.asarray(q)[j.index])))

@@ -43,7 +43,7 @@ class RigidObject:
 
     @property
     def theta(self) -> np.ndarray:
-        """θ_A (13), order of equations.md §2."""
+        """θ_A (13), in the order of (E-3)."""
         return rigid_body.theta(self.mass, self.com, self.inertia)
 
     def regressor(self, omega, V_r, dV_r, g) -> np.ndarray:

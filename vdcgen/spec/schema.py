@@ -54,7 +54,7 @@ class Joint:
 
 @dataclass(frozen=True)
 class CylinderGeometry:
-    """Triangle geometry of equations.md §4: x + x0 = sqrt(L1² + L11² + 2 L1 L11 cos q),
+    """Triangle geometry of (E-10): x + x0 = sqrt(L1² + L11² + 2 L1 L11 cos q),
     with q = offset + sign * joint_angle."""
     L1: float
     L11: float
@@ -100,7 +100,7 @@ class Hydraulics:
 
 @dataclass(frozen=True)
 class ActuatorControl:
-    """Gains of the hydraulic actuator control (equations.md §5)."""
+    """Gains of the hydraulic actuator control, (E-19)-(E-21)."""
     k_x: float = 0.0            # velocity feedback in the force loop [m] (uf_r is in m²/s)
     k_f: float = 1e-9           # force feedback [m²/(N s)], scaling force error to uf_r
     rho_friction: float = 0.0   # adaptation gain of θ_f
@@ -163,7 +163,7 @@ class ThetaBounds:
 
 @dataclass(frozen=True)
 class ObjectControl:
-    """Local control of a rigid body (P-22, P-24, P-25)."""
+    """Local control of a rigid body, (P-22), (P-24), (P-25)."""
     K: Mat                         # 6x6 velocity feedback K_A
     rho: tuple[float, ...]         # 13 update gains ρ_A
     lower: tuple[float, ...] | None = None   # explicit θ bounds (13 each)
