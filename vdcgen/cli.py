@@ -48,7 +48,8 @@ def cmd_graph(args) -> int:
 def cmd_compile(args) -> int:
     from .emit import compile_spec
     t0 = time.perf_counter()
-    out, timings = compile_spec(args.spec, args.output, inline=args.inline, force=args.force)
+    from .emit.config import EmitConfig
+    out, timings = compile_spec(args.spec, args.output, config=EmitConfig(inline=args.inline), force=args.force)
     print(f"wrote {out}/ in {time.perf_counter() - t0:.2f} s "
           f"(symbolic {timings['symbolic_s']:.2f} s, codegen {timings['codegen_s']:.2f} s, "
           f"{timings['c_lines']} C lines)")

@@ -308,13 +308,13 @@ def measure_vdc(n: int, seed: int = 0, workdir: Path | None = None, progress=pri
         progress(f"  VDC N={n}: codegen ...")
         t0 = time.perf_counter()
         # per-subsystem calls at every N, so that the growth fit measures one kind of code
-        timings = write_directory(model, out, progress=lambda *a: None, inline="never")
+        timings = write_directory(model, out, progress=lambda *a: None, config="never")
         codegen_s = time.perf_counter() - t0
         c_file = out / f"{model.name}.c"
         progress(f"  VDC N={n}: codegen {codegen_s:.2f} s, {timings['c_lines']} C lines; compiling ...")
         obj, compile_s = compile_object(c_file)
         from .emit.function_set import function_set
-        fs = {e.short: e.function for e in function_set(model, inline="never")}
+        fs = {e.short: e.function for e in function_set(model, "never")}
         f = fs["controller_step"]
         step_in = [initial_state(model)] + [np.full(f.size_in(i), 0.1) for i in range(1, f.n_in())]
         id_fn, step_fn = f"{model.name}_inverse_dynamics", f"{model.name}_controller_step"

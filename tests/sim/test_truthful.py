@@ -275,7 +275,8 @@ def test_model_rejects_overflowing_dynamics():
     heavy = dataclasses.replace(spec, bodies=(dataclasses.replace(spec.bodies[0], mass=1e307),) + spec.bodies[1:])
     with pytest.raises(SpecError) as err:
         Model(heavy)
-    assert err.value.path == "bodies[0].mass" and err.value.line == 9 and "beyond ±1e+100" in str(err.value)
+    mass_line = next(k for k, ln in enumerate(open(SPEC, encoding="utf-8"), 1) if ln.strip().startswith("mass:"))
+    assert err.value.path == "bodies[0].mass" and err.value.line == mass_line and "beyond ±1e+100" in str(err.value)
 
 
 def test_long_urdf_names_become_valid_spec_names():

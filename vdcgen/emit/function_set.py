@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from ..model import Model
+from .config import as_config
 from ..dynamics import rigid_body
 
 
@@ -35,20 +36,15 @@ class EmittedFunction:
         return tuple(self.units[n] for n in self.function.name_out())
 
 
-INLINE_MAX_DOF = 8   # "auto": straight-line code up to this many joints, per-subsystem calls beyond
-
-
-def inline_for(model: Model, inline: str = "auto") -> bool:
-    """Whether whole-machine functions are expanded into straight-line SX.
+def inline_for(model: Model, config="auto") -> bool:
+    """Whether whole-machine functions are expanded into straight-line SX (EmitConfig.inline).
 
     The per-subsystem functions are always the building blocks. Expanded, the C still grows
     linearly with the chain (the recursion is a DAG) but loses the call and copy overhead; kept as
     calls, each subsystem's code appears once however long the chain, which keeps C compile times
     flat for large machines.
     """
-    if inline not in ("auto", "always", "never"):
-        raise ValueError(f"inline must be auto, always or never, not {inline!r}")
-    return inline == "always" or (inline == "auto" and model.n_dof <= INLINE_MAX_DOF)
+    return as_config(config).inlined(model.n_dof)
 
 
 def _renamed(f: ca.Function, name: str, inline: bool = False) -> ca.Function:
@@ -72,9 +68,10 @@ def joint_units(model: Model, order: int) -> str:
     return f"{base[0]} | {base[1]} (per joint type)"
 
 
-def function_set(model: Model, inline: str = "auto") -> list[EmittedFunction]:
+def function_set(model: Model, config="auto") -> list[EmittedFunction]:
+    """The emitted functions; `config`: an EmitConfig or an inline policy name."""
     p = model.name + "_"
-    flat = inline_for(model, inline)
+    flat = inline_for(model, config)
     out: list[EmittedFunction] = []
     q_u, dq_u, ddq_u, tau_u = (joint_units(model, k) for k in (0, 1, 2, -1))
     out.append(EmittedFunction(

@@ -25,7 +25,7 @@ def _stderr_warning(msg: str) -> None:
     print(f"warning: {msg}", file=sys.stderr)
 
 
-def write_directory(model: Model, out_dir: Path, progress=print, inline: str = "auto",
+def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
                     force: bool = False, warn=_stderr_warning) -> dict:
     """Generate everything into a temporary sibling, then swap it into place (output_paths.replace_dir).
 
@@ -36,9 +36,9 @@ def write_directory(model: Model, out_dir: Path, progress=print, inline: str = "
 
     def build(tmp: Path) -> None:
         t0 = time.perf_counter()
-        functions = function_set(model, inline)
+        functions = function_set(model, config)
         timings["symbolic_s"] = time.perf_counter() - t0
-        timings["composition"] = "inlined" if inline_for(model, inline) else "per-subsystem calls"
+        timings["composition"] = "inlined" if inline_for(model, config) else "per-subsystem calls"
         progress(f"  {len(functions)} functions ({timings['composition']}): " + ", ".join(e.short for e in functions))
         t0 = time.perf_counter()
         state = None
@@ -106,12 +106,12 @@ def _keep_user_edits(out_dir: Path, tmp: Path, hashes: dict, warn) -> list[str]:
     return sorted(kept)
 
 
-def compile_spec(spec_path, out_dir=None, progress=print, inline: str = "auto",
+def compile_spec(spec_path, out_dir=None, progress=print, config="auto",
                  force: bool = False) -> tuple[Path, dict]:
     from ..spec import load_spec
     spec = load_spec(spec_path)
     model = Model(spec)
     out = Path(out_dir) if out_dir else Path("generated") / spec.name
     progress(f"compiling {spec_path} → {out}/")
-    timings = write_directory(model, out, progress, inline, force)
+    timings = write_directory(model, out, progress, config, force)
     return out, timings
