@@ -11,7 +11,7 @@ import vdcgen
 from vdcgen.errors import SpecError
 from vdcgen.plant import plant_params_from_spec
 from vdcgen.sim.loop import run
-from vdcgen.sim.plant_model import Plant
+from vdcgen.plant.machine import Plant
 from vdcgen.sim.scenario import list_scenarios, load_scenario, parse_scenario
 from vdcgen.sim.summary import analyse
 
@@ -151,10 +151,10 @@ def test_soak_has_no_nan(gen):
 @pytest.mark.parametrize("overrides", [{}, {"contact": {"y_surface": -0.6}},
                                        {"payload_mass": 617.5, "contact": {"y_surface": -0.55, "k": 1e6}}])
 def test_c_plant_matches_python_plant(overrides):
-    """The compiled plant (vdcgen.sim.plant_c) is the Python plant: same derivative at random states
+    """The compiled plant (vdcgen.plant.compiled) is the Python plant: same derivative at random states
     (in and out of contact, spool past its stops, pressures at and beyond their limits) and the same
     state after one controller period of RK4 substeps."""
-    from vdcgen.sim.plant_c import CompiledPlant
+    from vdcgen.plant.compiled import CompiledPlant
     model = vdcgen.load(SPEC)
     plant = Plant(model, plant_params_from_spec(model.spec, overrides))
     cp = CompiledPlant(plant, 2.5e-4, 12)

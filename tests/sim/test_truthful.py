@@ -24,7 +24,7 @@ from vdcgen import cli
 from vdcgen.errors import SpecError
 from vdcgen.model import Model
 from vdcgen.plant import plant_params_from_spec
-from vdcgen.sim.plant_model import Plant
+from vdcgen.plant.machine import Plant
 from vdcgen.sim.preflight import controller_spec
 from vdcgen.sim.scenario import load_scenario, parse_scenario
 from vdcgen.sim.summary import json_text, strict

@@ -11,6 +11,10 @@ One module per concept; see docs/plant.md for the equations, defaults and the in
 - params              PlantParams from a Spec plus a dict of plant overrides
 - hydraulic_actuator  one cylinder composed: [s, ṡ, pa, pb] → derivative, rod force
 - stiffness           linearised cylinder + lumped mass, eigenvalues
+- machine             the whole machine in Python: Pinocchio ABA + cylinders + contact (`Plant`)
+- compiled            the same machine emitted as C by CasADi and integrated in C (`CompiledPlant`)
+
+`Plant` and `CompiledPlant` are imported on first use (they load Pinocchio, CasADi and the compiler).
 """
 from .chambers import ChamberParams
 from .contact import ContactParams, contact_force
@@ -27,5 +31,15 @@ __all__ = [
     "PlantParams", "STATE_NAMES", "SensorParams", "ValveParams", "actuator_derivative", "contact_force",
     "encoder_reading", "flows", "forces", "friction_force", "holding_state", "joint_effort", "lever",
     "make_rng", "piston_position", "piston_velocity", "plant_params_from_spec", "pressure_reading",
-    "project_state", "quantise", "signed_sqrt", "stack",
+    "project_state", "quantise", "signed_sqrt", "stack", "Plant", "CompiledPlant",
 ]
+
+
+def __getattr__(name):
+    if name == "Plant":
+        from .machine import Plant
+        return Plant
+    if name == "CompiledPlant":
+        from .compiled import CompiledPlant
+        return CompiledPlant
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -102,7 +102,7 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
     lines = ["# vdcgen closed-loop simulation report", "",
              f"Spec: `{spec_path.name}`. Controller: the generated C `*_controller_step`, Ts = 3 ms, ZOH. "
              f"Plant: the Pinocchio model's rigid-body dynamics + vdcgen.plant cylinders, compiled to C "
-             f"(vdcgen.sim.plant_c, checked against the Python plant), fixed-step RK4, h = 0.25 ms "
+             f"(vdcgen.plant.compiled, checked against the Python plant), fixed-step RK4, h = 0.25 ms "
              f"(docs/simulation.md). "
              f"Total wall time {time.perf_counter() - t0:.0f} s.", "",
              "| scenario | force | max X err [mm] | max Cart. err [mm] | collision speed [m/s] | peak Gf_y [N] "

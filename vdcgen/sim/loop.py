@@ -10,7 +10,7 @@ Per sample k (t_k = k Ts):
     delay     the command applied over [t_k, t_k+1) is u_{k−d} (scenario `delay`, default d = 1:
               the real controller writes its output one tick after it sampled its inputs)
     plant     held for Ts; Ts / h fixed RK4 substeps, projection after each, in ONE call of the
-              compiled plant (vdcgen.sim.plant_c; backend="python" runs Plant.rk4 instead)
+              compiled plant (vdcgen.plant.compiled; backend="python" runs Plant.rk4 instead)
 
 Before anything is compiled, vdcgen.sim.preflight checks the spec, the scenario, the merged
 controller spec and the start pose (a bad combination is one SpecError, exit 2).
@@ -28,7 +28,7 @@ from ..model import Model
 from ..plant import encoder_reading, lever, make_rng, piston_position, pressure_reading, quantise
 from ..spec import Spec, load_spec
 from ..controller.step import initial_state, state_layout
-from .plant_c import CompiledPlant
+from ..plant.compiled import CompiledPlant
 from .preflight import controller_spec, inverse_kinematics, prepare, start_guess  # noqa: F401 (API)
 from .scenario import Scenario
 
@@ -50,7 +50,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         backend: str = "c"):
     """Simulate `scenario`; returns (time-series dict, info dict).
 
-    backend "c": the plant compiled to C (vdcgen.sim.plant_c, the same equations, one foreign call
+    backend "c": the plant compiled to C (vdcgen.plant.compiled, the same equations, one foreign call
     per sample); "python": `Plant.rk4` (Pinocchio ABA + vdcgen.plant numpy, ≈ 40× slower), the
     reference the compiled plant is tested against."""
     t_build = time.perf_counter()

@@ -35,7 +35,7 @@ from ..spec import Spec, load_spec
 from ..spec.parse import parse_spec_data
 from ..spec.yaml_loader import load_yaml
 from . import overrides
-from .plant_model import Plant
+from ..plant.machine import Plant
 from .scenario import Scenario
 
 GEN_CACHE = Path.home() / ".cache" / "vdcgen" / "sim-specs"

@@ -1,4 +1,4 @@
-"""The plant of vdcgen.sim.plant_model, generated as C (CasADi) and integrated inside C.
+"""The plant of vdcgen.plant.machine, generated as C (CasADi) and integrated inside C.
 
 `Plant.derivative` (Python: Pinocchio ABA + the numpy functions of vdcgen.plant) costs ≈ 0.2 ms per
 call and the loop needs 48 calls per 3 ms sample, which caps the simulation at ≈ 0.3× real time.
@@ -214,7 +214,7 @@ def _project(plant, y):                        # Plant.project (valve.limit_spoo
 
 
 def plant_functions(plant, h: float, substeps: int, name: str = "plant"):
-    """CasADi Functions (derivative, sample, outputs) of `plant` (a vdcgen.sim.plant_model.Plant)."""
+    """CasADi Functions (derivative, sample, outputs) of `plant` (a vdcgen.plant.machine.Plant)."""
     n = plant.n
     rnea = _Rnea(plant.pin)
     y, u = ca.SX.sym("y", plant.size), ca.SX.sym("u", n)

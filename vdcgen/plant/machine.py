@@ -21,9 +21,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..plant import (PlantParams, actuator_derivative, contact_force, holding_state, lever,
+from . import (PlantParams, actuator_derivative, contact_force, holding_state, lever,
                      piston_position, project_state, stack)
-from ..plant.chambers import stored_energy
+from .chambers import stored_energy
 
 
 class Plant:
