@@ -4,6 +4,9 @@ A physical law is written once as a function of its arguments and `ops(*args)`; 
 arrays it evaluates numerically (the Python plant, the spec checks), called with CasADi SX/MX it
 builds the expression that is emitted as C (the controller, the compiled plant), and called with
 sympy it is what `vdcgen check` proves. Only this module dispatches on the type.
+
+Besides the elementary functions: `where(cond, a, b)`, `clip`, `logic_and`, `logic_or`, `asarray`,
+and `stack(xs)`, which stacks along a new first axis (numpy) or into a column (CasADi, sympy).
 """
 from __future__ import annotations
 
@@ -38,7 +41,8 @@ def _casadi_ops():
     return SimpleNamespace(
         name="casadi", sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos, tanh=ca.tanh, exp=ca.exp, acos=ca.acos,
         fabs=ca.fabs, sign=ca.sign, fmin=ca.fmin, fmax=ca.fmax, where=where,
-        clip=lambda x, lo, hi: ca.fmin(ca.fmax(x, lo), hi), asarray=lambda x: x)
+        clip=lambda x, lo, hi: ca.fmin(ca.fmax(x, lo), hi), asarray=lambda x: x,
+        logic_and=ca.logic_and, logic_or=ca.logic_or, stack=lambda xs: ca.vertcat(*xs))
 
 
 def _sympy_ops():
@@ -52,7 +56,8 @@ def _sympy_ops():
     return SimpleNamespace(
         name="sympy", sqrt=sp.sqrt, sin=sp.sin, cos=sp.cos, tanh=sp.tanh, exp=sp.exp, acos=sp.acos,
         fabs=sp.Abs, sign=sp.sign, fmin=sp.Min, fmax=sp.Max, where=where,
-        clip=lambda x, lo, hi: sp.Min(sp.Max(x, lo), hi), asarray=lambda x: x)
+        clip=lambda x, lo, hi: sp.Min(sp.Max(x, lo), hi), asarray=lambda x: x,
+        logic_and=sp.And, logic_or=sp.Or, stack=lambda xs: sp.Matrix(xs))
 
 
 def _numpy_ops():
@@ -64,15 +69,21 @@ def _numpy_ops():
     return SimpleNamespace(
         name="numpy", sqrt=np.sqrt, sin=np.sin, cos=np.cos, tanh=np.tanh, exp=np.exp, acos=np.arccos,
         fabs=np.abs, sign=np.sign, fmin=np.minimum, fmax=np.maximum, where=where, clip=np.clip,
-        asarray=lambda x: np.asarray(x, dtype=float))
+        asarray=lambda x: np.asarray(x, dtype=float), logic_and=np.logical_and, logic_or=np.logical_or,
+        stack=np.stack)
 
 
 _NUMPY, _CASADI, _SYMPY = _numpy_ops(), None, None
 
 
+_PLAIN = (float, int, np.ndarray, np.generic)   # never CasADi or sympy: the numpy fast path
+
+
 def ops(*args) -> SimpleNamespace:
     """The namespace for these arguments: CasADi if any is CasADi, sympy if any is sympy, else numpy."""
     global _CASADI, _SYMPY
+    if all(isinstance(a, _PLAIN) for a in args):
+        return _NUMPY
     if _is_casadi(*args):
         _CASADI = _CASADI or _casadi_ops()
         return _CASADI

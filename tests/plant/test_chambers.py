@@ -3,8 +3,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from vdcgen.plant import actuator_derivative, friction_force, holding_state, project_state
-from vdcgen.plant.chambers import (hydraulic_stiffness, leakage_flow, limit_pressures, piston_force,
-                                   pressure_derivatives, stored_energy, volumes)
+from vdcgen.dynamics.cylinder import piston_force
+from vdcgen.plant.chambers import (hydraulic_stiffness, leakage_flow, limit_pressures, pressure_derivatives,
+                                   stored_energy, volumes)
 
 from .helpers import reference_plant, rk4
 
@@ -23,7 +24,6 @@ def test_volumes_and_force():
     # outside the stroke the volumes stay at least the dead volumes
     assert volumes(c, -0.5)[0] == pytest.approx(c.Va0)
     assert volumes(c, 2.0)[1] == pytest.approx(c.Vb0)
-    assert piston_force(c, 10e6, 4e6) == pytest.approx(c.Aa * 10e6 - c.Ab * 4e6)
     assert leakage_flow(c, 10e6, 4e6) == pytest.approx(c.leakage * 6e6)
 
 

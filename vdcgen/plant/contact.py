@@ -1,5 +1,5 @@
 """Unilateral Hunt–Crossley contact of the tool point with a horizontal surface, with Coulomb
-friction along X.
+friction along X (E-27).
 
 The surface is the plane Y = y_surface (base frame, Y up); the tool is above it when Y > y_surface.
 
@@ -7,6 +7,7 @@ The surface is the plane Y = y_surface (base frame, Y up); the tool is above it 
     δ̇   = −Ẏ
     Fn  = max(k δ^n (1 + λ δ̇), 0)       for δ > 0, else 0      (Hunt–Crossley, never pulls)
     Ft  = −μ Fn tanh(Ẋ / v_slip)        Coulomb friction opposing the slip, regularised near 0
+    U   = k δ^(n+1) / (n + 1)           the energy of the elastic part, −dU/dY = k δ^n
 
 Sign convention: `contact_force` returns the force the ENVIRONMENT exerts ON THE TOOL POINT, in
 base X, Y: (Ft, +Fn), so Fy ≥ 0 pushes the tool up. The paper's Gf is the force the manipulator
@@ -15,12 +16,14 @@ exerts on the environment, Gf = −contact_force(...). Apply the returned force 
 
 Defaults (reference rig): k = 3e5 N/m, n = 1, λ = 1.5 s/m, μ = 0.3, v_slip = 1 mm/s. With
 y_surface = None there is no surface and the force is zero.
+
+Written once over `vdcgen.mathops`: numpy for the Python plant, CasADi SX for the compiled plant.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
+from ..mathops import ops
 
 
 @dataclass(frozen=True)
@@ -35,25 +38,33 @@ class ContactParams:
 
 def penetration(c: ContactParams, y):
     """δ = y_surface − Y, clipped at 0 (no surface: 0)."""
-    y = np.asarray(y, dtype=float)
+    m = ops(y)
+    y = m.asarray(y)
     if c.y_surface is None:
-        return np.zeros_like(y)
-    return np.maximum(c.y_surface - y, 0.0)
+        return 0.0 * y
+    return m.fmax(c.y_surface - y, 0.0)
 
 
 def normal_force(c: ContactParams, y, ydot):
-    """Fn ≥ 0 [N], pushing the tool up (+Y)."""
+    """Fn ≥ 0 [N], pushing the tool up (+Y)   (E-27)"""
+    m = ops(y, ydot)
     d = penetration(c, y)
-    fn = c.k * d ** c.n * (1.0 + c.damping * (-np.asarray(ydot, dtype=float)))
-    return np.where(d > 0.0, np.maximum(fn, 0.0), 0.0)
+    fn = c.k * d ** c.n * (1.0 + c.damping * (-m.asarray(ydot)))
+    return m.where(d > 0.0, m.fmax(fn, 0.0), 0.0)
 
 
 def contact_force(c: ContactParams, position, velocity):
-    """Force of the environment on the tool point, [Fx, Fy] in base axes (sign convention above).
+    """Force of the environment on the tool point, [Fx, Fy] in base axes (E-27; signs above).
 
     `position` = (X, Y) and `velocity` = (Ẋ, Ẏ) of the tool point in the base frame."""
     Y = position[1]                # X does not matter: the surface is unbounded in X
     Xd, Yd = velocity[0], velocity[1]
+    m = ops(Y, Xd, Yd)
     fn = normal_force(c, Y, Yd)
-    ft = -c.mu * fn * np.tanh(np.asarray(Xd, dtype=float) / c.slip_velocity)
-    return np.stack([ft, fn])
+    ft = -c.mu * fn * m.tanh(m.asarray(Xd) / c.slip_velocity)
+    return m.stack([ft, fn])
+
+
+def elastic_energy(c: ContactParams, y):
+    """U = k δ^(n+1) / (n + 1) [J], the potential of the elastic part k δ^n of Fn."""
+    return c.k * penetration(c, y) ** (c.n + 1) / (c.n + 1)

@@ -1,9 +1,9 @@
-"""Piston friction: smooth Stribeck/Tustin law (default) and an optional LuGre model.
+"""Piston friction (E-18): the smooth Stribeck/Tustin law (default) and an optional LuGre model.
 
 Stribeck/Tustin, regularised at zero velocity (so an ODE integrator never meets a jump):
 
     g(v)  = Fc + (Fs − Fc) exp(−(v/vs)²)              Stribeck curve: Fs at rest → Fc at speed
-    F(v)  = g(v) tanh(v/v_eps) + Fv v                 friction force, opposing the motion
+    F(v)  = g(v) tanh(v/v_eps) + Fv v                 friction force, opposing the motion   (E-18)
 
 F is odd, F(0) = 0, its slope at 0 is Fs/v_eps + Fv, and for |v| ≫ vs it is Fc sign(v) + Fv v.
 The defaults are the reference rig's Coulomb 1.5 kN and viscous 5 kN·s/m, with a Stribeck peak
@@ -18,12 +18,14 @@ LuGre (optional, one extra state z per cylinder, the bristle deflection [m]):
 
 At constant v the steady state is z = g(v) sign(v)/σ0, so F → g(v) sign(v) + Fv v, the same
 curve as the Tustin law away from v = 0.
+
+Written once over `vdcgen.mathops`: numpy for the Python plant, CasADi SX for the compiled plant.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
+from ..mathops import ops
 
 
 @dataclass(frozen=True)
@@ -46,24 +48,27 @@ class LuGreFriction:
 
 
 def stribeck_curve(f, v):
-    """g(v) = Fc + (Fs − Fc) exp(−(v/vs)²) [N]."""
-    v = np.asarray(v, dtype=float)
-    return f.coulomb + (f.static - f.coulomb) * np.exp(-(v / f.stribeck_velocity) ** 2)
+    """g(v) = Fc + (Fs − Fc) exp(−(v/vs)²) [N]   (E-18)"""
+    m = ops(v)
+    v = m.asarray(v)
+    return f.coulomb + (f.static - f.coulomb) * m.exp(-(v / f.stribeck_velocity) ** 2)
 
 
 def friction_force(f: PlantFriction, v):
-    """Tustin friction F(v) [N] of piston velocity v [m/s], odd and smooth (module docstring)."""
-    v = np.asarray(v, dtype=float)
-    return stribeck_curve(f, v) * np.tanh(v / f.smoothing_velocity) + f.viscous * v
+    """Tustin friction F(v) = g(v) tanh(v/v_eps) + Fv v [N] of piston velocity v [m/s]   (E-18)"""
+    m = ops(v)
+    v = m.asarray(v)
+    return stribeck_curve(f, v) * m.tanh(v / f.smoothing_velocity) + f.viscous * v
 
 
 def lugre_state_derivative(f: LuGreFriction, z, v):
-    """ż of the LuGre bristle state."""
-    v = np.asarray(v, dtype=float)
-    return v - f.sigma0 * np.abs(v) * z / stribeck_curve(f, v)
+    """ż = v − σ0 |v| z / g(v), the LuGre bristle state (E-18)."""
+    m = ops(z, v)
+    v = m.asarray(v)
+    return v - f.sigma0 * m.fabs(v) * z / stribeck_curve(f, v)
 
 
 def lugre_force(f: LuGreFriction, z, v):
-    """LuGre friction force [N]."""
-    v = np.asarray(v, dtype=float)
+    """LuGre friction F = σ0 z + σ1 ż + Fv v [N]   (E-18)"""
+    v = ops(z, v).asarray(v)
     return f.sigma0 * z + f.sigma1 * lugre_state_derivative(f, z, v) + f.viscous * v

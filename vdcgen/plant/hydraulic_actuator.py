@@ -1,21 +1,20 @@
 """One hydraulic cylinder actuator: valve spool + four-edge valve + chambers + piston friction.
 
-State (last axis), per cylinder:  [s, ṡ, pa, pb]  (spool position [-], spool velocity [1/s],
-chamber pressures [Pa]). Inputs: valve command u, piston position x and velocity ẋ (from the
-joint through `cylinder.piston_position` / `piston_velocity`). Outputs: the state derivative and
-the net force the piston rod exerts on the mechanism, f_p − F_friction(ẋ).
+State per cylinder: z = [s, ṡ, pa, pb] (spool position [-], spool velocity [1/s], chamber pressures
+[Pa]). Inputs: the valve command u, the piston position x and velocity ẋ (from the joint, (E-11)).
+Output: the rate of z and the net force of the piston rod on the mechanism, f_p − F(ẋ):
 
-Composition into the machine's state derivative (done by the simulation, not here):
+    pa, pb    = clip to [p_min, p_max]                             (E-16)
+    ṡ, s̈      = spool lag, held at the stroke stops                (E-15)
+    Qa, Qb    = valve flows through ν                              (E-13), (E-14)
+    ṗa, ṗb    = chamber rates, held at the pressure limits         (E-16)
+    force     = Aa pa − Ab pb − F(ẋ)                               (E-17), (E-18)
+    after each fixed substep:  z ← Π(z), stroke and pressure limits    (E-28)
 
-    x, ẋ      = piston_position(link, θ), piston_velocity(link, θ, θ̇)        (§4)
-    dz, f     = actuator_derivative(cyl, z, u, x, ẋ)                          (this module)
-    τ         = J_x(θ) f                                                      (§4, virtual work)
-    θ̈         = ABA(θ, θ̇, τ + J_Gᵀ F_env)                                     (rigid body, Pinocchio)
-    after each fixed substep:  z ← project_state(cyl, z)                      (stroke / pressure limits)
-
-Vectorised over cylinders: `stack(cylinders)` turns a sequence of CylinderParams into one whose
-numeric fields are arrays; every function here is elementwise, so with z of shape (n, 4) and u, x,
-ẋ of shape (n,) one call serves all n cylinders.
+`actuator_rates` and `project_cylinder` take and return the four components of z as a tuple and
+are written over `vdcgen.mathops`: the compiled plant calls them with CasADi SX. `actuator_derivative`
+and `project_state` are the numpy forms on arrays whose last axis is z; with `stack(cylinders)`,
+whose numeric fields are arrays over the cylinders, one call serves all of them.
 """
 from __future__ import annotations
 
@@ -24,7 +23,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .chambers import limit_pressures, piston_force, pressure_derivatives
+from ..dynamics.cylinder import piston_force
+from .chambers import limit_pressures, pressure_derivatives
 from .friction import friction_force
 from .params import CylinderParams
 from .valve import flows, limit_spool, spool_derivative
@@ -45,31 +45,45 @@ def stack(cylinders: Sequence[CylinderParams]) -> CylinderParams:
     return merge(list(cylinders))
 
 
-def forces(c: CylinderParams, state, xdot):
-    """(f_p, F_friction): hydraulic piston force (§5) and the friction it has to overcome."""
+def actuator_rates(c: CylinderParams, z, u, x, xdot):
+    """((ṡ, s̈, ṗa, ṗb), f_p − F(ẋ)) for the components z = (s, ṡ, pa, pb), command u, piston x, ẋ."""
+    s, sv, pa, pb = z
+    h = c.chambers
+    pa, pb = limit_pressures(h, pa, pb)
+    ds, dsv = spool_derivative(c.valve, s, sv, u)                                  # (E-15)
+    qa, qb = flows(c.valve, s, pa, pb, h.p_supply, h.p_return)                    # (E-13), (E-14)
+    dpa, dpb = pressure_derivatives(h, pa, pb, qa, qb, x, xdot)                   # (E-16)
+    force = piston_force(h.Aa, h.Ab, pa, pb) - friction_force(c.friction, xdot)   # (E-17), (E-18)
+    return (ds, dsv, dpa, dpb), force
+
+
+def project_cylinder(c: CylinderParams, z):
+    """Π of (E-28) on the components z = (s, ṡ, pa, pb): the spool stroke and the pressure limits."""
+    s, sv, pa, pb = z
+    return (*limit_spool(s, sv), *limit_pressures(c.chambers, pa, pb))
+
+
+def _components(state):
     z = np.asarray(state, dtype=float)
-    pa, pb = limit_pressures(c.chambers, z[..., PA], z[..., PB])
-    return piston_force(c.chambers, pa, pb), friction_force(c.friction, xdot)
+    return tuple(z[..., i] for i in range(4))
+
+
+def forces(c: CylinderParams, state, xdot):
+    """(f_p, F(ẋ)): the hydraulic piston force (E-17) and the friction it has to overcome (E-18)."""
+    _, _, pa, pb = _components(state)
+    pa, pb = limit_pressures(c.chambers, pa, pb)
+    return piston_force(c.chambers.Aa, c.chambers.Ab, pa, pb), friction_force(c.friction, xdot)
 
 
 def actuator_derivative(c: CylinderParams, state, u, x, xdot):
-    """(dstate/dt, f_p − friction) for command u at piston position x, velocity ẋ."""
-    z = np.asarray(state, dtype=float)
-    h = c.chambers
-    pa, pb = limit_pressures(h, z[..., PA], z[..., PB])
-    ds, dsv = spool_derivative(c.valve, z[..., SPOOL], z[..., SPOOL_VELOCITY], u)     # spool lag
-    qa, qb = flows(c.valve, z[..., SPOOL], pa, pb, h.p_supply, h.p_return)           # §5 flows
-    dpa, dpb = pressure_derivatives(h, pa, pb, qa, qb, x, xdot)                      # §5 chambers
-    force = piston_force(h, pa, pb) - friction_force(c.friction, xdot)
-    return np.stack([ds, dsv, dpa, dpb], axis=-1), force
+    """(dstate/dt, f_p − F(ẋ)) of `actuator_rates` on an array whose last axis is [s, ṡ, pa, pb]."""
+    rates, force = actuator_rates(c, _components(state), u, x, xdot)
+    return np.stack(np.broadcast_arrays(*rates), axis=-1), force
 
 
 def project_state(c: CylinderParams, state):
-    """Apply the spool stroke and pressure limits (the projection after each fixed substep)."""
-    z = np.array(state, dtype=float, copy=True)
-    z[..., SPOOL], z[..., SPOOL_VELOCITY] = limit_spool(z[..., SPOOL], z[..., SPOOL_VELOCITY])
-    z[..., PA], z[..., PB] = limit_pressures(c.chambers, z[..., PA], z[..., PB])
-    return z
+    """`project_cylinder` on an array whose last axis is [s, ṡ, pa, pb]."""
+    return np.stack(np.broadcast_arrays(*project_cylinder(c, _components(state))), axis=-1)
 
 
 class HoldingError(ValueError):

@@ -1,14 +1,15 @@
-"""The simulated machine: rigid-body dynamics (Pinocchio ABA) + hydraulic cylinders + contact.
+"""The simulated machine in Python: rigid body by Pinocchio (ABA), hydraulic cylinders, contact.
 
-State vector y = [θ (n), θ̇ (n), z (ncyl × 4)] with z per cylinder = [s, ṡ, pa, pb]
+State y = [θ (n), θ̇ (n), z (n × 4)], z per cylinder = [s, ṡ, pa, pb]
 (vdcgen.plant.hydraulic_actuator.STATE_NAMES). The derivative:
 
-    x, ẋ      = piston_position(θ), J_x(θ) θ̇                             (vdcgen.plant.cylinder)
-    ż, f      = actuator_derivative(cyl, z, u, x, ẋ)      f = f_p − F_fric(ẋ)   (vdcgen.plant)
-    τ_cyl     = J_x f                                                       (virtual work, §4)
-    F_env     = contact_force(p_G, v_G)                   Hunt–Crossley + Coulomb (vdcgen.plant.contact)
-    τ_ext     = J_G,linᵀ F_env                            J_G: LOCAL_WORLD_ALIGNED frame Jacobian
-    θ̈         = ABA(θ, θ̇, τ_cyl + τ_ext)                  (pinocchio, on model.to_pinocchio())
+    x, ẋ      = piston_position(θ), J_x(θ) θ̇                              (E-10), (E-11)
+    ż, f      = actuator_rates(cyl, z, u, x, ẋ),   f = f_p − F(ẋ)          (E-13)-(E-18)
+    F_env     = contact_force(p_G, v_G)                                    (E-27)
+    τ         = J_x f + J_G,linᵀ F_env               J_G: LOCAL_WORLD_ALIGNED frame Jacobian
+    θ̈         = ABA(θ, θ̇, τ)                         pinocchio, on model.to_pinocchio()
+
+and `rk4` integrates it with the projection after each substep (E-28).
 
 Payload override: the payload body's mass m (and, with the same ratio, its rotational inertia) is
 changed in the Pinocchio model: its inertia is linear in the dynamic parameters π (m, m c, I), so
@@ -21,9 +22,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from . import (PlantParams, actuator_derivative, contact_force, holding_state, lever,
-                     piston_position, project_state, stack)
+from ..dynamics.cylinder import joint_effort, lever, piston_force, piston_position, piston_velocity
 from .chambers import stored_energy
+from .contact import contact_force, elastic_energy
+from .hydraulic_actuator import actuator_derivative, holding_state, project_state, stack
+from .integrator import rk4
+from .params import PlantParams
 
 
 class Plant:
@@ -95,13 +99,18 @@ class Plant:
             return np.zeros(2), p, v, J
         return np.asarray(contact_force(self.contact, p, v), float), p, v, J
 
+    def outputs(self, y):
+        """(p_G, v_G, F_env, f_p): tool position and velocity (base X, Y), contact force, piston forces."""
+        q, dq, z = self.split(y)
+        F, p, v, _ = self.env_force(q, dq)
+        return p, v, F, piston_force(self.cyl.chambers.Aa, self.cyl.chambers.Ab, z[:, 2], z[:, 3])
+
     # ---------------------------------------------------------------- dynamics
     def derivative(self, y, u):
         q, dq, z = self.split(y)
-        x = piston_position(self.link, q)
-        jx = lever(self.link, q)
-        dz, f = actuator_derivative(self.cyl, z, u, x, jx * dq)
-        tau = jx * f
+        dz, f = actuator_derivative(self.cyl, z, u, piston_position(self.link, q),
+                                    piston_velocity(self.link, q, dq))
+        tau = joint_effort(self.link, q, f)
         if self.contact.y_surface is not None:
             F, _, _, J = self.env_force(q, dq)
             if F[1] != 0.0:
@@ -114,15 +123,8 @@ class Plant:
         return np.concatenate([q, dq, project_state(self.cyl, z).ravel()])
 
     def rk4(self, y, u, h, steps):
-        """`steps` fixed RK4 substeps of size h with the ZOH command u; projection after each."""
-        f = self.derivative
-        for _ in range(steps):
-            k1 = f(y, u)
-            k2 = f(y + 0.5 * h * k1, u)
-            k3 = f(y + 0.5 * h * k2, u)
-            k4 = f(y + h * k3, u)
-            y = self.project(y + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4))
-        return y
+        """`steps` fixed RK4 substeps of size h with the ZOH command u, projection after each (E-28)."""
+        return rk4(lambda x: self.derivative(x, u), y, h, steps, self.project)
 
     # ---------------------------------------------------------------- energy
     def energy(self, y) -> dict:
@@ -137,7 +139,6 @@ class Plant:
         spring = 0.0
         if self.contact.y_surface is not None:
             p, _, _ = self.tool(q, dq)
-            d = max(self.contact.y_surface - p[1], 0.0)
-            spring = self.contact.k * d ** (self.contact.n + 1) / (self.contact.n + 1)
+            spring = float(elastic_energy(self.contact, p[1]))
         return {"kinetic": kin, "potential": pot, "hydraulic": hyd, "contact": spring,
                 "total": kin + pot + hyd + spring}

@@ -69,11 +69,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     elif backend == "python":
         def advance(y, u):
             return plant.rk4(y, u, h, sub)
-
-        def outputs(y):
-            q, dq, z = plant.split(y)
-            F, p, v, _ = plant.env_force(q, dq)
-            return p, v, F, plant.cyl.chambers.Aa * z[:, 2] - plant.cyl.chambers.Ab * z[:, 3]
+        outputs = plant.outputs
     else:
         raise ValueError(f"backend must be 'c' or 'python', not {backend!r}")
     q0, y = setup.q0, setup.y0.copy()
