@@ -9,7 +9,8 @@ State y = [θ (n), θ̇ (n), z (n × 4)], z per cylinder = [s, ṡ, pa, pb]
     τ         = J_x f + J_G,linᵀ F_env               J_G: LOCAL_WORLD_ALIGNED frame Jacobian
     θ̈         = ABA(θ, θ̇, τ)                         pinocchio, on model.to_pinocchio()
 
-and `rk4` integrates it with the projection after each substep (E-28).
+and `rk4` integrates it with the projection after each substep (E-28). The compiled plant
+(vdcgen.plant.compiled) builds the same machine from the same law functions in CasADi.
 
 Payload override: the payload body's mass m (and, with the same ratio, its rotational inertia) is
 changed in the Pinocchio model: its inertia is linear in the dynamic parameters π (m, m c, I), so
