@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from vdcgen.plant import plant_params_from_spec
+from vdcgen.plant.integrator import rk4_step
 from vdcgen.spec import load_spec
 
 SPEC = Path(__file__).resolve().parents[2] / "specs" / "hydraulic_2dof.yaml"
@@ -20,14 +21,8 @@ def reference_plant(overrides=None):
 
 
 def rk4(f, z, h, n, project=lambda z: z):
-    """n fixed RK4 steps of ż = f(z), projecting after each; returns the trajectory (n+1, ...)."""
+    """n substeps of the plant's RK4 with projection (E-28) of ż = f(z); the trajectory (n+1, ...)."""
     out = [np.asarray(z, dtype=float)]
-    z = out[0]
     for _ in range(n):
-        k1 = f(z)
-        k2 = f(z + 0.5 * h * k1)
-        k3 = f(z + 0.5 * h * k2)
-        k4 = f(z + h * k3)
-        z = project(z + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4))
-        out.append(z)
+        out.append(rk4_step(f, out[-1], h, project))
     return np.array(out)

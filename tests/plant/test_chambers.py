@@ -154,3 +154,50 @@ def test_pressure_limits_hold_without_projection():
                     method="LSODA", rtol=1e-8, atol=[1e-9, 1e-9, 1.0, 1.0])
     assert sol.success
     assert sol.y[2:].min() > -1e3 and sol.y[2:].max() < cyl.chambers.p_max + 1e3
+
+
+def test_pressure_ode_of_a_closed_moving_piston_is_the_mass_balance():
+    """Closed valve, no leakage, piston at constant speed: (E-16) gives dp = −β dV/V, so
+    p(t) = p(0) − β ln(V(t)/V(0)) in each chamber (the oil mass V exp(p/β) is constant)."""
+    c = reference_plant({"hydraulics": {"leakage": 0.0}}).cylinders[0].chambers
+    x0, v = 0.2, 0.05
+
+    def rhs(t, p):
+        return pressure_derivatives(c, p[0], p[1], 0.0, 0.0, x0 + v * t, v)
+    p0 = np.array([9e6, 8e6])
+    t = np.linspace(0.0, 0.1, 11)
+    sol = solve_ivp(rhs, (0.0, 0.1), p0, method="DOP853", rtol=1e-12, atol=1e-6, t_eval=t)
+    va0, vb0 = volumes(c, x0)
+    va, vb = volumes(c, x0 + v * t)
+    np.testing.assert_allclose(sol.y[0], p0[0] - c.beta * np.log(va / va0), rtol=1e-10)
+    np.testing.assert_allclose(sol.y[1], p0[1] - c.beta * np.log(vb / vb0), rtol=1e-10)
+    assert sol.y[0, -1] < 5e6 and sol.y[1, -1] > 1.1e7              # A expands, B compresses
+
+
+def test_leakage_conserves_the_volume_weighted_pressure_and_equalises_exponentially():
+    """Piston still, valve closed: Va ṗa + Vb ṗb = β (−QL + QL) = 0, and pa − pb decays at the rate
+    β cl (1/Va + 1/Vb)."""
+    c = reference_plant({"hydraulics": {"leakage": 2e-12}}).cylinders[1].chambers
+    x = 0.3
+    va, vb = volumes(c, x)
+    rate = c.beta * c.leakage * (1 / va + 1 / vb)
+    T = 2.0 / rate
+    sol = solve_ivp(lambda t, p: pressure_derivatives(c, p[0], p[1], 0.0, 0.0, x, 0.0), (0.0, T),
+                    [15e6, 3e6], method="DOP853", rtol=1e-12, atol=1e-6, t_eval=np.linspace(0, T, 9))
+    np.testing.assert_allclose(va * sol.y[0] + vb * sol.y[1], va * 15e6 + vb * 3e6, rtol=1e-12)
+    np.testing.assert_allclose(sol.y[0] - sol.y[1], 12e6 * np.exp(-rate * sol.t), rtol=1e-8, atol=1.0)
+
+
+def test_piston_force_is_the_virtual_work_of_the_closed_chambers():
+    """f_p (E-17) = −d(W_a + W_b)/dx at constant oil masses (p following p0 − β ln(V/V0)), by
+    central differences of the stored energy."""
+    c = reference_plant().cylinders[0].chambers
+    x0, p0 = 0.25, np.array([11e6, 4e6])
+    va0, vb0 = volumes(c, x0)
+
+    def energy(x):
+        va, vb = volumes(c, x)
+        return stored_energy(c, p0[0] - c.beta * np.log(va / va0), p0[1] - c.beta * np.log(vb / vb0), x)
+    h = 1e-6
+    assert -(energy(x0 + h) - energy(x0 - h)) / (2 * h) == pytest.approx(
+        piston_force(c.Aa, c.Ab, p0[0], p0[1]), rel=1e-7)

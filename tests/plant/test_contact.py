@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 from vdcgen.plant import ContactParams, contact_force
-from vdcgen.plant.contact import normal_force, penetration
+from vdcgen.plant.contact import elastic_energy, normal_force, penetration
 
 
 def surface(**kw):
@@ -63,3 +64,32 @@ def test_vectorised_over_samples():
     f = contact_force(c, pos, vel)
     assert f.shape == (2, 3)
     np.testing.assert_allclose(f[1], [0.0, c.k * 0.01, c.k * 0.02])
+
+
+def test_elastic_energy_is_the_potential_of_the_elastic_force():
+    """−dU/dY = k δⁿ, the Hunt–Crossley force at δ̇ = 0 (central differences)."""
+    for n in (1.0, 1.5):
+        c = surface(n=n)
+        for y in (-0.751, -0.76, -0.78):
+            h = 1e-7
+            dU = (elastic_energy(c, y + h) - elastic_energy(c, y - h)) / (2 * h)
+            assert -dU == pytest.approx(normal_force(c, y, 0.0), rel=1e-7)
+    assert elastic_energy(surface(), -0.7) == 0.0
+
+
+@pytest.mark.parametrize("n, v_in", [(1.0, 0.02), (1.5, 0.05), (1.0, 0.1)])
+def test_restitution_is_hunt_and_crossleys(n, v_in):
+    """A free mass hitting the surface at v_in rebounds with e ≈ 1 − (2/3) λ v_in, Hunt and Crossley's
+    relation λ = 3(1 − e)/(2 v_in) for small damping; the force starts and ends at zero."""
+    c = surface(n=n, damping=0.2)
+    m = 50.0
+
+    def rhs(t, s):
+        return [s[1], normal_force(c, s[0], s[1]) / m]
+    leave = lambda t, s: s[0] - c.y_surface  # noqa: E731
+    leave.terminal, leave.direction = True, 1.0
+    sol = solve_ivp(rhs, (0, 5.0), [c.y_surface - 1e-12, -v_in], events=leave, method="DOP853",
+                    rtol=1e-11, atol=1e-14)
+    e = sol.y_events[0][0][1] / v_in
+    assert 1 - e == pytest.approx(2.0 / 3.0 * c.damping * v_in, rel=0.02)
+    assert normal_force(c, c.y_surface - 1e-12, -1.0) < 1e-6      # no jump at touch-down

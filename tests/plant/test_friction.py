@@ -48,3 +48,12 @@ def test_lugre_steady_state_follows_the_stribeck_curve():
     # and it is reached from rest (time constant g/(σ0 |v|) = 0.75 ms at 0.2 m/s)
     z = rk4(lambda z: lugre_state_derivative(f, z, 0.2), np.array(0.0), 1e-5, 1500)[-1]
     assert lugre_force(f, z, 0.2) == pytest.approx(f.coulomb + f.viscous * 0.2, rel=1e-6)
+
+
+def test_friction_only_dissipates():
+    """v F(v) ≥ 0 for every velocity: the piston friction never feeds power into the machine."""
+    f = PlantFriction()
+    v = np.concatenate([-np.logspace(-8, 1, 400), [0.0], np.logspace(-8, 1, 400)])
+    assert np.all(v * friction_force(f, v) >= 0.0)
+    g = stribeck_curve(f, np.array([0.0, 10.0]))
+    assert g == pytest.approx([f.static, f.coulomb])            # Fs at rest, Fc at speed (E-18)

@@ -1,4 +1,4 @@
-"""Closed-loop simulation: scenarios, a short collision run, step halving, plant passivity, no NaN."""
+"""Closed-loop simulation: scenarios, a short collision run, step halving, the two plant backends, no NaN."""
 from __future__ import annotations
 
 import dataclasses
@@ -9,9 +9,7 @@ import pytest
 
 import vdcgen
 from vdcgen.errors import SpecError
-from vdcgen.plant import plant_params_from_spec
 from vdcgen.sim.loop import run
-from vdcgen.plant.machine import Plant
 from vdcgen.sim.scenario import list_scenarios, load_scenario, parse_scenario
 from vdcgen.sim.summary import analyse
 
@@ -115,23 +113,6 @@ def test_step_halving_converges_in_contact(gen):
     assert np.max(np.abs(recs[0]["F_env"][:, 1] - recs[1]["F_env"][:, 1])) < 20.0   # N, of ≈ 2.6 kN
 
 
-def test_plant_alone_is_passive():
-    model = vdcgen.load(SPEC)
-    plant = Plant(model, plant_params_from_spec(model.spec, {}))
-    y = plant.rest_state(np.radians([35.9, -99.8]))
-    y[2:4] = [0.05, -0.08]                      # a kick: joint velocities, valves closed
-    u = np.zeros(2)
-    e0 = plant.energy(y)["total"]
-    es = [e0]
-    for _ in range(100):                        # 0.3 s
-        y = plant.rk4(y, u, 2.5e-4, 12)
-        es.append(plant.energy(y)["total"])
-    es = np.array(es)
-    assert np.all(np.isfinite(es))
-    assert np.max(np.diff(es)) <= 1e-6 * abs(e0) + 1e-3   # never grows (up to integration error)
-    assert es[-1] < es[0]                                   # friction and leakage dissipate
-
-
 def test_soak_has_no_nan(gen):
     """The whole 60 s soak (7 press/release cycles, pressure noise on): finite, bounded, no chatter."""
     sc = dataclasses.replace(load_scenario("soak"), seed=3)
@@ -148,45 +129,11 @@ def test_soak_has_no_nan(gen):
     assert s["valve_saturated_fraction"] < 0.01
 
 
-@pytest.mark.parametrize("overrides", [{}, {"contact": {"y_surface": -0.6}},
-                                       {"payload_mass": 617.5, "contact": {"y_surface": -0.55, "k": 1e6}}])
-def test_c_plant_matches_python_plant(overrides):
-    """The compiled plant (vdcgen.plant.compiled) is the Python plant: same derivative at random states
-    (in and out of contact, spool past its stops, pressures at and beyond their limits) and the same
-    state after one controller period of RK4 substeps."""
-    from vdcgen.plant.compiled import CompiledPlant
-    model = vdcgen.load(SPEC)
-    plant = Plant(model, plant_params_from_spec(model.spec, overrides))
-    cp = CompiledPlant(plant, 2.5e-4, 12)
-    rng = np.random.default_rng(0)
-    y0 = plant.rest_state(np.radians([35.9, -99.8]))
-    in_contact = 0
-    for i in range(120):
-        y = y0.copy()
-        y[:2] += rng.normal(0, 0.05, 2)
-        y[2:4] = rng.normal(0, 0.2, 2) * (1e-3 if i % 5 == 0 else 1.0)   # also near-zero piston speed
-        z = y[4:].reshape(2, 4)
-        z[:, 0] = rng.uniform(-1.2, 1.2, 2)
-        z[:, 1] = rng.normal(0, 50, 2)
-        z[:, 2:] = rng.uniform(-1e6, 21e6, (2, 2))
-        if i % 3 == 0:
-            z[:, 2:] = rng.choice([0.0, 1e6, 19e6, 20e6], (2, 2))
-        u = rng.uniform(-1.3, 1.3, 2)
-        d_py, d_c = plant.derivative(y, u), cp.derivative(y, u)
-        assert np.allclose(d_c, d_py, rtol=1e-9, atol=1e-9 * np.abs(d_py).max()), i
-        F, p, v, _ = plant.env_force(y[:2], y[2:4])
-        p_c, v_c, F_c, _ = cp.outputs(y)
-        assert np.allclose(p_c, p, atol=1e-12) and np.allclose(v_c, v, atol=1e-12)
-        assert np.allclose(F_c, F, rtol=1e-9, atol=1e-6)
-        in_contact += F[1] > 0
-        if i < 10:
-            y_py, y_c = plant.rk4(y, u, 2.5e-4, 12), cp.sample(y, u)
-            assert np.allclose(y_c, y_py, rtol=1e-9, atol=1e-6)
-    if overrides.get("contact"):
-        assert in_contact > 10
-
-
 def test_c_and_python_backends_agree_in_closed_loop(gen):
+    """An integration test of the wiring, not of the laws: the compiled plant and the Python plant
+    build the machine from the same law functions (vdcgen.plant) and differ only in the rigid body
+    (Newton–Euler in CasADi against pinocchio.aba) and in who evaluates them (C or numpy). The laws
+    themselves are tested against their oracles in tests/plant."""
     sc = dataclasses.replace(load_scenario("collision-1s"), duration=0.75, noise=False)
     rc, _ = run(SPEC, sc, gen, _quiet, backend="c")
     rp, _ = run(SPEC, sc, gen, _quiet, backend="python")

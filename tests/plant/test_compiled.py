@@ -1,0 +1,170 @@
+"""The compiled plant (vdcgen.plant.compiled) against independent oracles.
+
+- its rigid body (vdcgen.plant.rnea) is `pinocchio.rnea` and `pinocchio.aba`, on all reference specs;
+- its derivative is `pinocchio.aba` of the cylinder torques J_x (f_p − F) and the contact torque
+  J_Gᵀ F_env, with the frame Jacobian and the tool kinematics from Pinocchio, and its cylinder
+  rates are the plant laws evaluated by numpy (the same definitions, so this checks the C they
+  were emitted to, at states in and out of contact, at and past the stops);
+- its power balance: d/dt(kinetic + gravity + chamber + contact energy, from Pinocchio and W of
+  (E-16)) is the friction and contact dissipation, pointwise;
+- its sample is RK4 (E-28) of its derivative: against solve_ivp at tight tolerance.
+"""
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.integrate import solve_ivp
+
+import vdcgen
+from vdcgen.dynamics.cylinder import lever, piston_position
+from vdcgen.plant import CompiledPlant, Plant, actuator_derivative, contact_force, friction_force, plant_params_from_spec
+from vdcgen.plant.rnea import Rnea
+
+from ..conftest import REFERENCE_SPECS
+from .helpers import SPEC
+
+H, SUBSTEPS = 2.5e-4, 12
+START = np.radians([35.9, -99.8])
+OVERRIDES = [{}, {"contact": {"y_surface": -0.6}}, {"payload_mass": 617.5, "contact": {"y_surface": -0.55, "k": 1e6}}]
+
+
+def build(overrides):
+    model = vdcgen.load(SPEC)
+    plant = Plant(model, plant_params_from_spec(model.spec, overrides))
+    return plant, CompiledPlant(plant, H, SUBSTEPS)
+
+
+@pytest.fixture(scope="module", params=OVERRIDES, ids=["free", "contact", "payload-stiff-contact"])
+def plants(request):
+    return build(request.param)
+
+
+def random_states(plant, count, seed=0):
+    """(y, u) near the start pose: in and out of contact, near-zero piston speed, spool past its
+    stops, pressures at and beyond their limits, commands beyond ±1."""
+    rng = np.random.default_rng(seed)
+    y0 = plant.rest_state(START)
+    for i in range(count):
+        y = y0.copy()
+        y[:2] += rng.normal(0, 0.05, 2)
+        y[2:4] = rng.normal(0, 0.2, 2) * (1e-3 if i % 5 == 0 else 1.0)
+        z = y[4:].reshape(2, 4)
+        z[:, 0] = rng.uniform(-1.2, 1.2, 2)
+        z[:, 1] = rng.normal(0, 50, 2)
+        z[:, 2:] = rng.uniform(-1e6, 21e6, (2, 2))
+        if i % 3 == 0:
+            z[:, 2:] = rng.choice([0.0, 1e6, 19e6, 20e6], (2, 2))
+        yield y, rng.uniform(-1.3, 1.3, 2)
+
+
+def tool(plant, q, dq):
+    """Pinocchio's tool point: base X, Y, its velocity and the LOCAL_WORLD_ALIGNED Jacobian rows."""
+    m, d = plant.pin, plant.pin.createData()
+    pin.forwardKinematics(m, d, q)
+    pin.updateFramePlacements(m, d)
+    J = pin.computeFrameJacobian(m, d, q, plant.fid, pin.LOCAL_WORLD_ALIGNED)[:2]
+    return d.oMf[plant.fid].translation[:2].copy(), J @ dq, J
+
+
+@pytest.mark.parametrize("spec", REFERENCE_SPECS, ids=lambda p: p.stem)
+def test_rigid_body_is_pinocchio(spec):
+    import casadi as ca
+    pm = vdcgen.load(spec).to_pinocchio()
+    data, rnea, n = pm.createData(), Rnea(pm), pm.nv
+    q, dq, ddq, tau = (ca.SX.sym(s, n) for s in ("q", "dq", "ddq", "tau"))
+    f = ca.Function("f", [q, dq, ddq, tau], [rnea(q, dq, ddq), rnea.forward_dynamics(q, dq, tau)])
+    rng = np.random.default_rng(1)
+    for _ in range(10):
+        a, b, c, d = (rng.normal(size=n) for _ in range(4))
+        t_c, acc_c = (np.asarray(x, float).ravel() for x in f(a, b, c, d))
+        t_p, acc_p = pin.rnea(pm, data, a, b, c), pin.aba(pm, data, a, b, d)
+        np.testing.assert_allclose(t_c, t_p, rtol=1e-10, atol=1e-10 * np.abs(t_p).max())
+        np.testing.assert_allclose(acc_c, acc_p, rtol=1e-9, atol=1e-9 * np.abs(acc_p).max())
+
+
+def test_derivative_is_aba_of_the_cylinder_and_contact_forces(plants):
+    plant, cp = plants
+    link, in_contact = plant.cyl.linkage, 0
+    for y, u in random_states(plant, 120):
+        q, dq, z = plant.split(y)
+        d = cp.derivative(y, u)
+        jx = lever(link, q)
+        dz, f = actuator_derivative(plant.cyl, z, u, piston_position(link, q), jx * dq)   # (E-13)-(E-18)
+        p, v, J = tool(plant, q, dq)
+        F = np.asarray(contact_force(plant.contact, p, v), float)                          # (E-27)
+        ddq = pin.aba(plant.pin, plant.pin.createData(), q, dq, jx * f + J.T @ F)
+        np.testing.assert_array_equal(d[:2], dq)
+        np.testing.assert_allclose(d[2:4], ddq, rtol=1e-9, atol=1e-9 * np.abs(ddq).max())
+        np.testing.assert_allclose(d[4:], dz.ravel(), rtol=1e-9, atol=1e-9 * np.abs(dz).max())
+        in_contact += F[1] > 0
+    assert in_contact > 10 or plant.contact.y_surface is None
+
+
+def test_outputs_are_pinocchio_kinematics_contact_and_piston_force(plants):
+    plant, cp = plants
+    c = plant.cyl.chambers
+    for y, _ in random_states(plant, 30, seed=2):
+        q, dq, z = plant.split(y)
+        p, v, _ = tool(plant, q, dq)
+        p_c, v_c, F_c, fp_c = cp.outputs(y)
+        np.testing.assert_allclose(p_c, p, atol=1e-12)
+        np.testing.assert_allclose(v_c, v, atol=1e-12)
+        np.testing.assert_allclose(F_c, contact_force(plant.contact, p, v), rtol=1e-9, atol=1e-6)
+        np.testing.assert_allclose(fp_c, c.Aa * z[:, 2] - c.Ab * z[:, 3], rtol=1e-12)     # (E-17)
+
+
+@pytest.mark.parametrize("surface", [None, 0.005], ids=["free", "contact"])
+def test_power_balance_with_closed_valves(surface):
+    """Valves closed, no leakage: dE/dt = −Σ ẋ F(ẋ) + F_env·v_G + k δⁿ δ̇ ≤ 0, where E is Pinocchio's
+    kinetic and gravity energy, the chambers' W (E-16) and the contact's k δⁿ⁺¹/(n + 1); E's gradient
+    by central differences, its rate along the compiled derivative. `surface`: this far above the
+    tool at the start pose, so that about half the states press into it."""
+    overrides = {"hydraulics": {"leakage": 0.0}}
+    if surface is not None:
+        p0, _, _ = tool(build(overrides)[0], START, np.zeros(2))
+        overrides["contact"] = {"y_surface": float(p0[1]) + surface}
+    plant, cp = build(overrides)
+    energy = lambda y: plant.energy(y)["total"]          # noqa: E731
+    scale = np.r_[1e-6 * np.ones(4), np.tile([1e-6, 1e-6, 10.0, 10.0], 2)]
+    rng = np.random.default_rng(4)
+    pressing = 0
+    for i in range(20):
+        y = plant.rest_state(START + rng.normal(0, 0.005, 2))
+        y[2:4] = rng.normal(0, 0.1, 2)
+        y[6::4], y[7::4] = rng.uniform(2e6, 18e6, 2), rng.uniform(2e6, 18e6, 2)
+        grad = np.array([(energy(y + e * s) - energy(y - e * s)) / (2 * s) for e, s in zip(np.eye(12), scale)])
+        rate = grad @ cp.derivative(y, np.zeros(2))
+        q, dq, _ = plant.split(y)
+        xdot = lever(plant.link, q) * dq
+        p_G, v_G, F, _ = cp.outputs(y)
+        expected = -np.sum(xdot * friction_force(plant.cyl.friction, xdot)) + F @ v_G
+        if surface is not None and p_G[1] < plant.contact.y_surface:
+            pressing += 1
+            delta, delta_dot = plant.contact.y_surface - p_G[1], -v_G[1]
+            expected += plant.contact.k * delta ** plant.contact.n * delta_dot          # dU/dt
+        assert rate == pytest.approx(expected, rel=1e-6, abs=1e-3), i
+        assert expected <= 1e-9
+    assert surface is None or 5 <= pressing <= 15
+
+
+def test_sample_is_rk4_of_the_derivative_against_solve_ivp():
+    plant, cp = build({"contact": {"y_surface": -0.6}})
+    y = plant.rest_state(START)
+    y[2:4], y[4::4] = [0.05, -0.08], [0.1, -0.1]
+    u, samples = np.array([0.15, -0.1]), 10
+    scale = np.r_[1.0, 1.0, 1.0, 1.0, np.tile([1.0, 100.0, 1e7, 1e7], 2)]       # rad, rad/s, -, 1/s, Pa
+    ref = solve_ivp(lambda t, x: cp.derivative(x, u), (0.0, samples * SUBSTEPS * H), y, method="DOP853",
+                    rtol=1e-12, atol=1e-13 * scale).y[:, -1]
+    for _ in range(samples):
+        y = cp.sample(y, u)
+    assert np.max(np.abs(y - ref) / scale) < 1e-8
+
+
+def test_sample_projects_onto_the_stops():
+    plant, cp = build({})
+    y = plant.rest_state(START)
+    y[4:] = [1.3, 40.0, 25e6, -2e6, -1.1, -5.0, 8e6, 21e6]            # both spools and all pressures out
+    y1 = cp.sample(y, np.array([2.0, -2.0]))
+    z, c = y1[4:].reshape(2, 4), plant.cyl.chambers
+    np.testing.assert_array_equal(z[:, 0], [1.0, -1.0])              # pushed against the stops
+    np.testing.assert_array_equal(z[:, 1], [0.0, 0.0])
+    assert np.all((z[:, 2:] >= c.p_min[:, None]) & (z[:, 2:] <= c.p_max[:, None]))
