@@ -37,7 +37,7 @@ def test_lever_is_dx_dtheta_including_angle_map(index):
     fd = (piston_position(link, th + h) - piston_position(link, th - h)) / (2 * h)
     np.testing.assert_allclose(lever(link, th), fd, rtol=1e-7, atol=1e-10)
     q = g.offset + g.sign * th
-    analytic = g.sign * (-g.L1 * g.L11 * np.sin(q) / (piston_position(link, th) + g.x0))   # §4
+    analytic = g.sign * (-g.L1 * g.L11 * np.sin(q) / (piston_position(link, th) + g.x0))   # (E-11)
     np.testing.assert_allclose(lever(link, th), analytic, rtol=1e-12)
 
 

@@ -1,20 +1,26 @@
-"""Plant components of the simulated hydraulic manipulator (numpy functions, frozen dataclasses).
+"""The simulated hydraulic manipulator: its laws, written once, and the two machines built from them.
 
 One module per concept; see docs/plant.md for the equations, defaults and the integrator advice.
+Each law is a plain function over `vdcgen.mathops` with a frozen dataclass of parameters: numpy
+evaluates it for the Python plant (elementwise over the cylinders), CasADi SX for the compiled one.
 
-- cylinder            piston position x(θ) and lever J_x(θ)                      (equations.md §4)
-- valve               four-edge valve flows, regularised ν, spool lag + stroke   (§5)
-- chambers            ṗa, ṗb, leakage, pressure limits, piston force, energy     (§5)
-- friction            Stribeck/Tustin (and optional LuGre) piston friction
-- contact             Hunt–Crossley contact with a horizontal surface, Coulomb friction in X
+- valve               orifice law ν with the laminar blend, flows, spool lag     (E-13), (E-14), (E-15)
+- chambers            volumes, leakage, ṗa, ṗb held at the limits, energy        (E-16)
+- friction            Stribeck/Tustin (and optional LuGre) piston friction       (E-18)
+- contact             Hunt–Crossley contact with a horizontal surface            (E-27)
+- stops               an end stop: the outward rate held, the projection          (E-15), (E-16)
+- integrator          fixed-step RK4 with the projection after each substep      (E-28)
+- hydraulic_actuator  one cylinder composed: [s, ṡ, pa, pb] → rates, rod force   (E-13)-(E-18)
 - sensors             encoder quantisation, pressure noise and range clamp
 - params              PlantParams from a Spec plus a dict of plant overrides
-- hydraulic_actuator  one cylinder composed: [s, ṡ, pa, pb] → derivative, rod force
 - stiffness           linearised cylinder + lumped mass, eigenvalues
-- machine             the whole machine in Python: Pinocchio ABA + cylinders + contact (`Plant`)
-- compiled            the same machine emitted as C by CasADi and integrated in C (`CompiledPlant`)
+- machine             the machine in Python: Pinocchio ABA + cylinders + contact (`Plant`)
+- rnea                the compiled plant's rigid body: Newton–Euler over the Pinocchio model, in SX
+- compiled            the same machine from the same laws, emitted as C by CasADi (`CompiledPlant`)
 
-`Plant` and `CompiledPlant` are imported on first use (they load Pinocchio, CasADi and the compiler).
+The cylinder linkage (E-10)-(E-12) and the piston force (E-17) are vdcgen.dynamics.cylinder's,
+shared with the spec check and the controller. `Plant` and `CompiledPlant` are imported on first
+use (they load Pinocchio, CasADi and the compiler).
 """
 from .chambers import ChamberParams
 from .contact import ContactParams, contact_force

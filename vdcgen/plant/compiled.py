@@ -1,4 +1,4 @@
-"""The plant of vdcgen.plant.machine, emitted as C by CasADi and integrated inside C.
+"""The machine of vdcgen.plant.machine, built from the same laws in CasADi, emitted as C, integrated in C.
 
 `Plant.derivative` (Pinocchio ABA + the numpy laws) costs ≈ 0.2 ms a call and the loop needs 48
 calls per 3 ms sample. This module builds the same machine from the same law functions, called
@@ -18,7 +18,6 @@ axis raise NotImplementedError (the loop then needs the Python plant, `backend="
 from __future__ import annotations
 
 import hashlib
-import os
 from pathlib import Path
 
 import casadi as ca
@@ -26,6 +25,7 @@ import numpy as np
 
 from ..dynamics.cylinder import joint_effort, piston_force, piston_position, piston_velocity
 from ..harness import Harness
+from ..output_paths import atomic_write
 from .contact import contact_force
 from .hydraulic_actuator import actuator_rates, project_cylinder
 from .integrator import rk4_step
@@ -109,13 +109,9 @@ class CompiledPlant:
             cg.add(f)
         text = cg.dump()
         key = hashlib.sha256(text.encode()).hexdigest()[:16]
-        d = Path(cache_dir) if cache_dir else _CACHE
-        d.mkdir(parents=True, exist_ok=True)
-        src = d / f"plant_{key}.c"
+        src = (Path(cache_dir) if cache_dir else _CACHE) / f"plant_{key}.c"
         if not src.exists():                       # atomic: concurrent runs may write it at once
-            tmp = d / f".{src.name}.{os.getpid()}.tmp"
-            tmp.write_text(text)
-            os.replace(tmp, src)
+            atomic_write(src, text, "the compiled plant's C source")
         self.source = src
         hns = Harness.from_sources([src])
         self._deriv, self._sample, self._out = hns["plant_derivative"], hns["plant_sample"], hns["plant_outputs"]
