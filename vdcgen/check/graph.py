@@ -3,7 +3,7 @@
 Each VCP is a directed edge: the driving VCP of one subsystem and the driven VCP of the next.
 Summing (Σ driven p − Σ driving p) of Definition 6 over the subsystems, every VPF between two
 subsystems appears once with each sign and cancels; only the VPFs at the terminal nodes remain:
-the base and the contact with the environment (p_G). A graph without an environment node (a spec
+the base and the contact with the environment (p_G): the telescoping sum (E-9). A graph without an environment node (a spec
 without contact: free motion, e.g. an unedited import-urdf skeleton) leaves the base term only.
 
 `graph` is duck-typed: `.subsystems` with `.name`, `.driven`, `.driving` (lists of VCP names) and

@@ -61,6 +61,6 @@ def projection_property(P_c, P, s, k, P_dot):
 
 
 def discrete_projection_property(P_c, theta_hat, theta_next, s, rho, Ts):
-    """Discrete analogue of (P-4): (P_c − θ̂⁺)(s − (θ̂⁺ − θ̂)/(Ts ρ)) ≤ 0 for lo ≤ P_c ≤ hi.
+    """Discrete analogue of (P-4): (P_c − θ̂⁺)(s − (θ̂⁺ − θ̂)/(Ts ρ)) ≤ 0 for lo ≤ P_c ≤ hi   (E-6)
     Elementwise for numpy arrays; it is the obtuse-angle property of the projection onto [lo, hi]."""
     return (P_c - theta_next) * (s - (theta_next - theta_hat) / (Ts * rho))
