@@ -5,7 +5,7 @@ import casadi as ca
 import numpy as np
 
 from vdcgen.harness import Harness, run_c_loop, time_in_c
-from vdcgen.harness.cli_loop import driver_source
+from vdcgen.harness.timing import driver_source
 
 from .conftest import generate_c
 

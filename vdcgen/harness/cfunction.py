@@ -1,4 +1,4 @@
-"""Call CasADi-generated C functions from Python through ctypes.
+"""Call CasADi-generated C functions from Python through ctypes: the callable `CFunction`.
 
 For a function NAME the generated code exports (CasADi C calling convention)::
 
@@ -13,8 +13,8 @@ For a function NAME the generated code exports (CasADi C calling convention)::
     void NAME_free_mem(int mem);
 
 (all but the first six optional). A `CFunction` reads the sizes and sparsities once and owns
-its nonzero buffers, work vectors and `arg`/`res` pointer arrays, so a call only copies the
-inputs in, makes one foreign call and copies the outputs out.
+its nonzero buffers (vdcgen.harness.buffers), work vectors and `arg`/`res` pointer arrays, so a
+call only copies the inputs in, makes one foreign call and copies the outputs out.
 
 Thread safety: a `CFunction` is NOT thread-safe (its buffers are shared by every call); the
 generated code itself is reentrant, so use one `CFunction` per thread (`CFunction(lib, name)`
@@ -24,208 +24,17 @@ from __future__ import annotations
 
 import ctypes
 import functools
-import re
-import shutil
-import subprocess
 import weakref
-from dataclasses import dataclass
-from pathlib import Path
+from types import SimpleNamespace
 from typing import Sequence
 
 import numpy as np
 
-from ..errors import VdcgenError
-from .build import compile_library
+from .buffers import InputBuffer, OutputBuffer
+from .errors import CallError, HarnessError
+from .library import REQUIRED, Library
+from .sparsity import Sparsity
 
-
-class HarnessError(VdcgenError):
-    """A library or function does not look like CasADi-generated code, or a call is wrong."""
-
-    exit_code = 1
-
-
-class CallError(HarnessError, ValueError):
-    """Bad arguments to a CFunction call (count or shape), or a nonzero return flag."""
-
-
-# --------------------------------------------------------------------------------------------
-# Sparsity
-# --------------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Sparsity:
-    """Compressed column storage: `colind[ncol+1]`, `row[nnz]` (as in CasADi)."""
-
-    nrow: int
-    ncol: int
-    colind: tuple[int, ...]
-    row: tuple[int, ...]
-
-    @property
-    def nnz(self) -> int:
-        return self.colind[-1]
-
-    @property
-    def is_dense(self) -> bool:
-        return self.nnz == self.nrow * self.ncol
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        return (self.nrow, self.ncol)
-
-    @property
-    def dense_shape(self) -> tuple[int, ...]:
-        """Shape of the dense numpy arrays the harness returns: (nrow,) for column vectors."""
-        return (self.nrow,) if self.ncol == 1 else (self.nrow, self.ncol)
-
-    def cols(self) -> np.ndarray:
-        """Column index of each nonzero."""
-        return np.repeat(np.arange(self.ncol, dtype=np.intp), np.diff(self.colind))
-
-    @classmethod
-    def from_compact(cls, sp) -> "Sparsity":
-        """Decode CasADi's compact form: `[nrow, ncol, 1]` if dense, else
-        `[nrow, ncol, colind[ncol+1], row[nnz]]` (colind[0] is always 0, so no ambiguity)."""
-        nrow, ncol = int(sp[0]), int(sp[1])
-        if nrow < 0 or ncol < 0:
-            raise HarnessError(f"corrupt sparsity pattern (nrow={nrow}, ncol={ncol})")
-        if int(sp[2]) == 1:
-            colind = tuple(range(0, nrow * ncol + 1, nrow)) if nrow else (0,) * (ncol + 1)
-            row = tuple(range(nrow)) * ncol
-        else:
-            colind = tuple(int(sp[2 + j]) for j in range(ncol + 1))
-            nnz = colind[-1]
-            row = tuple(int(sp[3 + ncol + k]) for k in range(nnz))
-        return cls(nrow, ncol, colind, row)
-
-
-# --------------------------------------------------------------------------------------------
-# Library
-# --------------------------------------------------------------------------------------------
-
-_N_IN_RE = re.compile(r"\b([A-Za-z_]\w*)_n_in\s*\(\s*(?:void)?\s*\)\s*\{")
-_INT_SIZE_RE = re.compile(r"\b([A-Za-z_]\w*_casadi_int_size)\s*\(")
-_REQUIRED = ("", "_work", "_n_in", "_n_out", "_sparsity_in", "_sparsity_out")
-
-
-class Library:
-    """A loaded shared library of CasADi-generated functions."""
-
-    def __init__(self, path: Path | str, *, sources: Sequence[Path | str] | None = None):
-        self.path = Path(path)
-        try:
-            self.cdll = ctypes.CDLL(str(self.path))
-        except OSError as exc:
-            raise HarnessError(f"cannot load shared library {self.path}: {exc}") from exc
-        self.sources = tuple(Path(s) for s in sources) if sources else ()
-        self._functions: dict[str, CFunction] = {}
-        self._names: list[str] | None = None
-        self.int_size = self._detect_int_size()
-        self.c_int_t = {8: ctypes.c_longlong, 4: ctypes.c_int}.get(self.int_size)
-        if self.c_int_t is None:
-            raise HarnessError(f"{self.path.name}: unsupported casadi_int size {self.int_size}")
-
-    # ---- symbols -------------------------------------------------------------------------
-    def has_symbol(self, sym: str) -> bool:
-        try:
-            getattr(self.cdll, sym)
-            return True
-        except AttributeError:
-            return False
-
-    def symbol(self, sym: str):
-        return getattr(self.cdll, sym)
-
-    @functools.cached_property
-    def _exported(self) -> list[str] | None:
-        """Dynamic symbols defined by the library (via `nm -D`), or None if unavailable."""
-        nm = shutil.which("nm")
-        if nm is None:
-            return None
-        args = [nm, "-g", "-U", str(self.path)] if _is_macho(self.path) else \
-               [nm, "-D", "--defined-only", str(self.path)]
-        try:
-            out = subprocess.run(args, capture_output=True, text=True, timeout=60)
-        except (OSError, subprocess.SubprocessError):
-            return None
-        if out.returncode != 0:
-            return None
-        syms = []
-        for line in out.stdout.splitlines():
-            parts = line.split()
-            if len(parts) >= 2:
-                s = parts[-1]
-                syms.append(s[1:] if _is_macho(self.path) and s.startswith("_") else s)
-        return syms
-
-    def _candidates(self) -> list[str] | None:
-        if self.sources:
-            text = "\n".join(Path(s).read_text(errors="replace") for s in self.sources)
-            return sorted(set(_N_IN_RE.findall(text))) + \
-                [m for m in set(_INT_SIZE_RE.findall(text))]
-        syms = self._exported
-        if syms is None:
-            return None
-        return [s[: -len("_n_in")] for s in syms if s.endswith("_n_in")] + \
-               [s for s in syms if s.endswith("_casadi_int_size")]
-
-    def _detect_int_size(self) -> int:
-        cands = self._candidates() or []
-        for sym in cands:
-            if sym.endswith("_casadi_int_size") and self.has_symbol(sym):
-                fn = self.symbol(sym)
-                fn.restype, fn.argtypes = ctypes.c_int, []
-                size = int(fn())
-                real_sym = sym[: -len("_int_size")] + "_real_size"
-                if self.has_symbol(real_sym):
-                    rf = self.symbol(real_sym)
-                    rf.restype, rf.argtypes = ctypes.c_int, []
-                    if int(rf()) != 8:
-                        raise HarnessError(f"{self.path.name}: casadi_real is not double "
-                                           f"(size {int(rf())}); only double is supported")
-                return size
-        return 8    # CasADi's default: long long int
-
-    def names(self) -> list[str]:
-        """Names of the CasADi functions the library exports (from the sources it was built
-        from, else from `nm`). Raises HarnessError if they cannot be discovered."""
-        if self._names is None:
-            cands = self._candidates()
-            if cands is None:
-                raise HarnessError(f"{self.path.name}: cannot list functions (no sources known "
-                                   "and `nm` unavailable); ask for functions by name")
-            self._names = sorted({c for c in cands if not c.endswith("_casadi_int_size")
-                                  and all(self.has_symbol(c + s) for s in _REQUIRED)})
-        return list(self._names)
-
-    def __contains__(self, name: str) -> bool:
-        return all(self.has_symbol(name + s) for s in _REQUIRED)
-
-    def function(self, name: str) -> "CFunction":
-        """The (cached, shared) CFunction for `name`. For an independent instance with its
-        own buffers (e.g. one per thread) construct `CFunction(library, name)`."""
-        f = self._functions.get(name)
-        if f is None or f.closed:
-            f = self._functions[name] = CFunction(self, name)
-        return f
-
-    def __repr__(self) -> str:
-        return f"Library({str(self.path)!r})"
-
-
-def _is_macho(path: Path) -> bool:
-    return path.suffix == ".dylib"
-
-
-def load_library(path: Path | str, *, sources: Sequence[Path | str] | None = None) -> Library:
-    """Load a shared library of CasADi-generated code. `sources` (optional) lets `names()`
-    work without `nm`."""
-    return Library(path, sources=sources)
-
-
-# --------------------------------------------------------------------------------------------
-# CFunction
-# --------------------------------------------------------------------------------------------
 
 def _cleanup(release, free_mem, decref, mem):
     if release is not None:
@@ -236,143 +45,46 @@ def _cleanup(release, free_mem, decref, mem):
         decref()
 
 
-_ndarray = np.ndarray
+def _symbols(lib: Library, name: str) -> SimpleNamespace:
+    """The function's exported symbols with their ctypes signatures; None where one is absent."""
+    missing = [name + s for s in REQUIRED if not lib.has_symbol(name + s)]
+    if missing:
+        raise HarnessError(f"{lib.path.name}: no CasADi function {name!r} "
+                           f"(missing symbol(s) {', '.join(missing)})")
+    I, P = lib.c_int_t, ctypes.POINTER
+
+    def sym(suffix, restype, argtypes):
+        if not lib.has_symbol(name + suffix):
+            return None
+        fn = lib.symbol(name + suffix)
+        fn.restype, fn.argtypes = restype, argtypes
+        return fn
+
+    return SimpleNamespace(
+        n_in=sym("_n_in", I, []), n_out=sym("_n_out", I, []),
+        sparsity_in=sym("_sparsity_in", P(I), [I]), sparsity_out=sym("_sparsity_out", P(I), [I]),
+        work=sym("_work", ctypes.c_int, [P(I)] * 4),
+        name_in=sym("_name_in", ctypes.c_char_p, [I]), name_out=sym("_name_out", ctypes.c_char_p, [I]),
+        default_in=sym("_default_in", ctypes.c_double, [I]),
+        incref=sym("_incref", None, []), decref=sym("_decref", None, []),
+        checkout=sym("_checkout", ctypes.c_int, []), release=sym("_release", None, [ctypes.c_int]),
+        alloc_mem=sym("_alloc_mem", ctypes.c_int, []), init_mem=sym("_init_mem", ctypes.c_int, [ctypes.c_int]),
+        free_mem=sym("_free_mem", None, [ctypes.c_int]))
 
 
-class _In:
-    """Scatter a dense input into its nonzero buffer. `load` is a closure specialised for the
-    pattern (dense vector / dense matrix / sparse) with a fast path for float64 ndarrays of the
-    canonical shape; anything else goes through `load_general` (conversion + shape check)."""
-
-    __slots__ = ("name", "sp", "buf", "nz", "accepted", "view", "rows", "cols", "default",
-                 "load")
-
-    def __init__(self, name: str, sp: Sparsity, default: float):
-        self.name, self.sp, self.default = name, sp, default
-        self.buf = np.zeros(max(sp.nnz, 1), dtype=np.float64)
-        self.nz = nz = self.buf[: sp.nnz]
-        n, m = sp.shape
-        acc = {(n, m)}
-        if m == 1:
-            acc.add((n,))
-        if n == 1:
-            acc.add((m,))
-        if n * m == 1:
-            acc.add(())
-        self.accepted = acc
-        general = self.load_general
-        if sp.is_dense:
-            # (nrow, ncol) Fortran-ordered view onto the nonzeros: assignment = scatter.
-            self.view = view = nz.reshape(m, n).T
-            self.rows = self.cols = None
-            if m == 1:
-                shp = (n,)
-
-                def load(x):
-                    if type(x) is _ndarray and x.shape == shp:
-                        nz[:] = x
-                    else:
-                        general(x)
-            else:
-                shp = (n, m)
-
-                def load(x):
-                    if type(x) is _ndarray and x.shape == shp:
-                        view[...] = x
-                    else:
-                        general(x)
-        else:
-            self.view = None
-            self.rows = rows = np.asarray(sp.row, dtype=np.intp)
-            self.cols = cols = sp.cols()
-            shp = (n,) if m == 1 else (n, m)
-            take = (lambda x: x[rows]) if m == 1 else (lambda x: x[rows, cols])
-
-            def load(x):
-                if type(x) is _ndarray and x.shape == shp:
-                    nz[:] = take(x)
-                else:
-                    general(x)
-        self.load = load
-        if default != 0.0:
-            self.buf[:] = default
-
-    def load_general(self, x) -> None:
-        if x is None:
-            self.buf[:] = self.default
-            return
-        try:
-            a = np.asarray(x, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise CallError(f"input {self.name!r}: cannot convert to a float array: {exc}") \
-                from exc
-        if a.shape not in self.accepted:
-            raise CallError(f"input {self.name!r}: shape {a.shape} does not match "
-                            f"{self.sp.nrow}x{self.sp.ncol} (accepted: "
-                            f"{', '.join(map(str, sorted(self.accepted, key=len)))})")
-        a = a.reshape(self.sp.shape)
-        if self.view is not None:
-            self.view[...] = a
-        elif self.sp.nnz:
-            self.nz[:] = a[self.rows, self.cols]
+def _sparsity(f, i: int, name: str, what: str) -> Sparsity:
+    p = f(i)
+    if not p:
+        raise HarnessError(f"{name}_sparsity_{what}({i}) returned NULL")
+    return Sparsity.from_compact(p)
 
 
-class _Out:
-    """Gather a nonzero buffer into a dense output (structural zeros are zero). `new()`
-    returns a fresh array; `write(out)` fills a preallocated one."""
-
-    __slots__ = ("name", "sp", "buf", "nz", "shape", "view", "rows", "cols", "new", "write")
-
-    def __init__(self, name: str, sp: Sparsity):
-        self.name, self.sp = name, sp
-        self.buf = np.zeros(max(sp.nnz, 1), dtype=np.float64)
-        self.nz = nz = self.buf[: sp.nnz]
-        self.shape = shape = sp.dense_shape
-        n, m = sp.shape
-        if sp.is_dense:
-            self.view = nz if m == 1 else nz.reshape(m, n).T
-            self.rows = self.cols = None
-            self.new = self.view.copy          # ndarray.copy() is C-ordered
-            view, general = self.view, self.write_general
-
-            def write(out):
-                if out.shape == shape:
-                    out[...] = view
-                else:
-                    general(out)
-            self.write = write
-        else:
-            self.view = None
-            self.rows = rows = np.asarray(sp.row, dtype=np.intp)
-            self.cols = cols = sp.cols()
-            zeros = np.zeros
-            if m == 1:
-                def new():
-                    out = zeros(shape)
-                    out[rows] = nz
-                    return out
-            else:
-                def new():
-                    out = zeros(shape)
-                    out[rows, cols] = nz
-                    return out
-            self.new = new
-            self.write = self.write_general
-
-    def write_general(self, out: np.ndarray) -> None:
-        shp = out.shape
-        if shp != self.shape and shp != self.sp.shape:
-            raise CallError(f"output {self.name!r}: array of shape {shp} given, "
-                            f"expected {self.shape}")
-        if self.view is not None:
-            out[...] = self.view if shp == self.view.shape else self.view.reshape(shp)
-        else:
-            out[...] = 0.0
-            if self.sp.nnz:
-                if out.ndim == 1:
-                    out[self.rows] = self.nz
-                else:
-                    out[self.rows, self.cols] = self.nz
+def _io_name(f, i: int, prefix: str) -> str:
+    if f is not None:
+        s = f(i)
+        if s:
+            return s.decode()
+    return f"{prefix}{i}"
 
 
 class CFunction:
@@ -392,120 +104,87 @@ class CFunction:
     def __init__(self, library: Library, name: str):
         self.library, self.name = library, name
         self.closed = True
-        lib = library
-        missing = [name + s for s in _REQUIRED if not lib.has_symbol(name + s)]
-        if missing:
-            raise HarnessError(f"{lib.path.name}: no CasADi function {name!r} "
-                               f"(missing symbol(s) {', '.join(missing)})")
-        I = lib.c_int_t
-        P = ctypes.POINTER
+        sym = _symbols(library, name)
+        self._read_signature(sym)
+        self._allocate(sym)
+        self._checkout(sym)
+        self.closed = False
 
-        def sym(suffix, restype, argtypes):
-            if not lib.has_symbol(name + suffix):
-                return None
-            fn = lib.symbol(name + suffix)
-            fn.restype, fn.argtypes = restype, argtypes
-            return fn
+        # A private function object (CDLL[...] is not cached) without argtypes, called with
+        # prebuilt ctypes arguments: the cheapest ctypes call (~0.5 us less than converting).
+        fn = library.cdll[name]
+        fn.restype, fn.argtypes = ctypes.c_int, None
+        self._raw = functools.partial(fn, self._arg, self._res,
+                                      ctypes.c_void_p(self._iw.ctypes.data),
+                                      ctypes.c_void_p(self._w.ctypes.data), ctypes.c_int(self.mem))
+        self._keep = (library,)   # the library must outlive this object
 
-        n_in_f = sym("_n_in", I, [])
-        n_out_f = sym("_n_out", I, [])
-        sp_in_f = sym("_sparsity_in", P(I), [I])
-        sp_out_f = sym("_sparsity_out", P(I), [I])
-        work_f = sym("_work", ctypes.c_int, [P(I)] * 4)
-        name_in_f = sym("_name_in", ctypes.c_char_p, [I])
-        name_out_f = sym("_name_out", ctypes.c_char_p, [I])
-        default_f = sym("_default_in", ctypes.c_double, [I])
-        incref = sym("_incref", None, [])
-        decref = sym("_decref", None, [])
-        checkout = sym("_checkout", ctypes.c_int, [])
-        release = sym("_release", None, [ctypes.c_int])
-        alloc_mem = sym("_alloc_mem", ctypes.c_int, [])
-        init_mem = sym("_init_mem", ctypes.c_int, [ctypes.c_int])
-        free_mem = sym("_free_mem", None, [ctypes.c_int])
-
-        self.n_in, self.n_out = int(n_in_f()), int(n_out_f())
-
-        def sparsity(f, i, what):
-            p = f(i)
-            if not p:
-                raise HarnessError(f"{name}_sparsity_{what}({i}) returned NULL")
-            return Sparsity.from_compact(p)
-
-        def io_name(f, i, prefix):
-            if f is not None:
-                s = f(i)
-                if s:
-                    return s.decode()
-            return f"{prefix}{i}"
-
-        self.input_sparsity = tuple(sparsity(sp_in_f, i, "in") for i in range(self.n_in))
-        self.output_sparsity = tuple(sparsity(sp_out_f, i, "out") for i in range(self.n_out))
-        self.input_names = tuple(io_name(name_in_f, i, "i") for i in range(self.n_in))
-        self.output_names = tuple(io_name(name_out_f, i, "o") for i in range(self.n_out))
-        defaults = [float(default_f(i)) if default_f is not None else 0.0
-                    for i in range(self.n_in)]
-
-        sz = [I(0) for _ in range(4)]
-        flag = work_f(*(ctypes.byref(s) for s in sz))
+    def _read_signature(self, sym: SimpleNamespace) -> None:
+        """Counts, sparsities, names and defaults of the inputs and outputs; the work sizes."""
+        name = self.name
+        self.n_in, self.n_out = int(sym.n_in()), int(sym.n_out())
+        self.input_sparsity = tuple(_sparsity(sym.sparsity_in, i, name, "in") for i in range(self.n_in))
+        self.output_sparsity = tuple(_sparsity(sym.sparsity_out, i, name, "out") for i in range(self.n_out))
+        self.input_names = tuple(_io_name(sym.name_in, i, "i") for i in range(self.n_in))
+        self.output_names = tuple(_io_name(sym.name_out, i, "o") for i in range(self.n_out))
+        self._defaults = [float(sym.default_in(i)) if sym.default_in is not None else 0.0
+                          for i in range(self.n_in)]
+        sz = [self.library.c_int_t(0) for _ in range(4)]
+        flag = sym.work(*(ctypes.byref(s) for s in sz))
         if flag:
             raise HarnessError(f"{name}_work returned {flag}")
         sz_arg, sz_res, sz_iw, sz_w = (int(s.value) for s in sz)
         self.work_sizes = {"sz_arg": sz_arg, "sz_res": sz_res, "sz_iw": sz_iw, "sz_w": sz_w}
 
-        self._ins = [_In(n, sp, d) for n, sp, d in
-                     zip(self.input_names, self.input_sparsity, defaults)]
-        self._outs = [_Out(n, sp) for n, sp in zip(self.output_names, self.output_sparsity)]
+    def _allocate(self, sym: SimpleNamespace) -> None:
+        """The nonzero buffers, work vectors and the arg/res pointer arrays, once."""
+        ws = self.work_sizes
+        self._ins = [InputBuffer(n, sp, d) for n, sp, d in
+                     zip(self.input_names, self.input_sparsity, self._defaults)]
+        self._outs = [OutputBuffer(n, sp) for n, sp in zip(self.output_names, self.output_sparsity)]
         self.nz_in = tuple(x.nz for x in self._ins)
         self.nz_out = tuple(x.nz for x in self._outs)
         self._loaders = tuple(x.load for x in self._ins)
         self._getters = tuple(x.new for x in self._outs)
         self._writers = tuple(x.write for x in self._outs)
-        self._iw = np.zeros(max(sz_iw, 1), dtype=np.int64 if lib.int_size == 8 else np.int32)
-        self._w = np.zeros(max(sz_w, 1), dtype=np.float64)
+        self._iw = np.zeros(max(ws["sz_iw"], 1), dtype=np.int64 if self.library.int_size == 8 else np.int32)
+        self._w = np.zeros(max(ws["sz_w"], 1), dtype=np.float64)
         # arg/res carry extra slots beyond n_in/n_out that the generated code uses as scratch.
-        self._arg = (ctypes.c_void_p * max(sz_arg, self.n_in, 1))()
-        self._res = (ctypes.c_void_p * max(sz_res, self.n_out, 1))()
+        self._arg = (ctypes.c_void_p * max(ws["sz_arg"], self.n_in, 1))()
+        self._res = (ctypes.c_void_p * max(ws["sz_res"], self.n_out, 1))()
         for i, x in enumerate(self._ins):
             self._arg[i] = x.buf.ctypes.data
         for i, x in enumerate(self._outs):
             self._res[i] = x.buf.ctypes.data
         self._res_ptr = [self._res[i] for i in range(self.n_out)]
 
-        # Memory: the generated `checkout` allocates/initialises memory itself (it calls
-        # alloc_mem/init_mem); only without `checkout` do we call alloc_mem/init_mem.
-        if incref is not None:
-            incref()
-        if checkout is not None:
-            mem = int(checkout())
+    def _checkout(self, sym: SimpleNamespace) -> None:
+        """Memory: the generated `checkout` allocates/initialises memory itself (it calls
+        alloc_mem/init_mem); only without `checkout` do we call alloc_mem/init_mem."""
+        name, decref = self.name, sym.decref
+        if sym.incref is not None:
+            sym.incref()
+        if sym.checkout is not None:
+            mem = int(sym.checkout())
             if mem < 0:
                 if decref is not None:
                     decref()
                 raise HarnessError(f"{name}_checkout failed ({mem})")
             free = None
-        elif alloc_mem is not None:
-            mem = int(alloc_mem())
-            if mem < 0 or (init_mem is not None and init_mem(mem)):
-                if free_mem is not None and mem >= 0:
-                    free_mem(mem)
+        elif sym.alloc_mem is not None:
+            mem = int(sym.alloc_mem())
+            if mem < 0 or (sym.init_mem is not None and sym.init_mem(mem)):
+                if sym.free_mem is not None and mem >= 0:
+                    sym.free_mem(mem)
                 if decref is not None:
                     decref()
                 raise HarnessError(f"{name}: alloc_mem/init_mem failed")
-            free = free_mem
+            free = sym.free_mem
         else:
             mem, free = 0, None
         self.mem = mem
-        self._finalizer = weakref.finalize(self, _cleanup, release if checkout else None,
+        self._finalizer = weakref.finalize(self, _cleanup, sym.release if sym.checkout else None,
                                            free, decref, mem)
-        self.closed = False
-
-        # A private function object (CDLL[...] is not cached) without argtypes, called with
-        # prebuilt ctypes arguments: the cheapest ctypes call (~0.5 us less than converting).
-        fn = lib.cdll[name]
-        fn.restype, fn.argtypes = ctypes.c_int, None
-        self._raw = functools.partial(fn, self._arg, self._res,
-                                      ctypes.c_void_p(self._iw.ctypes.data),
-                                      ctypes.c_void_p(self._w.ctypes.data), ctypes.c_int(mem))
-        self._keep = (library,)   # the library must outlive this object
 
     # ---- introspection ------------------------------------------------------------------
     @property
@@ -594,42 +273,3 @@ class CFunction:
 
     def __exit__(self, *exc):
         self.close()
-
-
-# --------------------------------------------------------------------------------------------
-# Harness
-# --------------------------------------------------------------------------------------------
-
-class Harness:
-    """Compiled-and-loaded generated code: `Harness.from_sources(files)["f"](x, ...)`."""
-
-    def __init__(self, library: Library):
-        self.library = library
-
-    @classmethod
-    def from_sources(cls, c_files: Sequence[Path | str], **compile_kwargs) -> "Harness":
-        """Compile (cached, see `compile_library`) and load; kwargs go to `compile_library`."""
-        path = compile_library(c_files, **compile_kwargs)
-        return cls(load_library(path, sources=c_files))
-
-    @classmethod
-    def from_library(cls, path: Path | str) -> "Harness":
-        return cls(load_library(path))
-
-    @property
-    def path(self) -> Path:
-        return self.library.path
-
-    def __getitem__(self, name: str) -> CFunction:
-        if name not in self.library:
-            raise KeyError(name)
-        return self.library.function(name)
-
-    def __contains__(self, name: str) -> bool:
-        return name in self.library
-
-    def names(self) -> list[str]:
-        return self.library.names()
-
-    def __repr__(self) -> str:
-        return f"Harness({str(self.library.path)!r})"

@@ -1,4 +1,4 @@
-"""Time a generated function in a plain C loop (no Python in the measurement).
+"""Time a generated function in a plain C loop (no Python in the measurement): the timing driver.
 
 `time_in_c(c_files, "f", inputs, n_calls)` builds (cached) an executable from the generated
 sources plus a small driver that declares the CasADi calling-convention prototypes itself
@@ -20,7 +20,9 @@ from typing import Sequence
 import numpy as np
 
 from .build import build, compile_library, default_cache_dir
-from .cfunction import CFunction, HarnessError, load_library
+from .cfunction import CFunction
+from .errors import HarnessError
+from .library import load_library
 
 _OPTIONAL = ("incref", "decref", "checkout", "release", "alloc_mem", "init_mem", "free_mem")
 
