@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .dynamics.inertia import combine, inertia_problem, moved
 from .errors import InternalError, SpecError, clip, shown
 from .guards import (LITERAL_RULE, MAX_DEPTH, MAX_FILE_BYTES, MAX_NAME_CHARS, MAX_NODES, MAX_PARTS,
                      NAME_RULE, depth_problem, literal_problem, magnitude_problem, name_problem, read_text,
@@ -321,27 +322,8 @@ def _read_urdf(text: str, file: str):
 
 # ------------------------------------------------------------------ inertia bookkeeping
 def _valid_inertia(mass: float, I: np.ndarray) -> bool:
-    """The checks of vdcgen's spec parser (docs/spec.md: bodies)."""
-    if not mass > 0:
-        return False
-    eig = np.linalg.eigvalsh(0.5 * (I + I.T))
-    if eig.min() <= 1e-12 * max(1.0, eig.max()) * 10:    # a margin over the parser's 1e-12
-        return False
-    a, b, c = sorted(eig)
-    return a + b >= c * (1 - 1e-10)
-
-
-def _combine(parts):
-    """[(m, com, I_about_com)] in one frame → (m, com, I about the common COM)."""
-    m = sum(p[0] for p in parts)
-    if m <= 0:
-        return 0.0, np.zeros(3), np.zeros((3, 3))
-    c = sum(p[0] * p[1] for p in parts) / m
-    I = np.zeros((3, 3))
-    for mi, ci, Ii in parts:
-        d = ci - c
-        I += Ii + mi * (d @ d * np.eye(3) - np.outer(d, d))
-    return m, c, I
+    """What vdcgen's spec parser accepts as a body (docs/spec.md: bodies)."""
+    return mass > 0 and inertia_problem(I) is None
 
 
 def _pose(xyz, rpy):
@@ -534,7 +516,7 @@ def import_urdf(text: str, file: str = "<urdf>", name: str | None = None, sample
             frames.append((names.get("link", link.name), p_anchor, T))
             if link.mass > 0:
                 R, p = T[:3, :3], T[:3, 3]
-                bodies[p_anchor].append((link.mass, p + R @ link.com, R @ link.inertia @ R.T))
+                bodies[p_anchor].append(moved((link.mass, link.com, link.inertia), R, p))
                 notes.append(f"link '{link.name}' ({link.mass:g} kg) is merged into body '{p_anchor}' "
                              "and kept as a frame")
 
@@ -544,7 +526,7 @@ def import_urdf(text: str, file: str = "<urdf>", name: str | None = None, sample
 
     body_data = {}
     for b, parts in bodies.items():
-        m, c, I = _combine(parts) if len(parts) != 1 else parts[0]
+        m, c, I = combine(parts) if len(parts) != 1 else parts[0]
         if not _valid_inertia(m, I):
             eig = np.linalg.eigvalsh(0.5 * (I + I.T)) if m > 0 else np.zeros(3)
             j = body_joint.get(b)

@@ -1,7 +1,8 @@
 """From spec bodies and joints to VDC objects (rigid bodies) and the moving joints between them.
 
 Bodies joined by fixed joints are merged into one object, expressed in the frame of the group's
-root body. A moving joint's transform is then taken from its parent *object* frame.
+root body (the parallel-axis theorem of vdcgen.dynamics.inertia). A moving joint's transform is
+then taken from its parent *object* frame.
 """
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import numpy as np
 from ..spec import BASE, Spec
 from ..spec.schema import Actuator
 from ..dynamics import rigid_body
+from ..dynamics.inertia import combine, moved
 from ..dynamics.spatial import rpy_matrix
 
 
@@ -43,7 +45,7 @@ class RigidObject:
 
     @property
     def theta(self) -> np.ndarray:
-        """θ_A (13), order of equations.md §2."""
+        """θ_A (13), in the order of (E-3)."""
         return rigid_body.theta(self.mass, self.com, self.inertia)
 
     def regressor(self, omega, V_r, dV_r, g) -> np.ndarray:
@@ -79,22 +81,12 @@ def build_objects(spec: Spec) -> tuple[tuple[RigidObject, ...], tuple[MovingJoin
             placement[j.child] = (owner[j.child], Pose.identity())
     objects = []
     for sub in spec.subsystems:
-        m = 0.0
-        first = 0.0
         members = []
         for bname in sub.bodies:
             b = spec.body(bname)
             _, pose = placement[bname]
-            c = pose.p + pose.R @ np.array(b.com)
-            Ic = pose.R @ np.array(b.inertia.matrix()) @ pose.R.T
-            members.append((b.mass, c, Ic))
-            m += b.mass
-            first = first + b.mass * c
-        com = first / m
-        I = np.zeros((3, 3))
-        for mi, c, Ic in members:   # parallel-axis theorem about the combined COM
-            d = c - com
-            I += Ic + mi * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+            members.append(moved((b.mass, np.array(b.com), np.array(b.inertia.matrix())), pose.R, pose.p))
+        m, com, I = combine(members)          # parallel-axis theorem about the combined COM
         objects.append(RigidObject(sub.name, sub.bodies, m, com, I))
     joints = []
     for j in spec.joints:

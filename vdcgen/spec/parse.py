@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..dynamics.cylinder import Linkage, piston_position, reach
+from ..dynamics.inertia import inertia_problem
 from ..errors import SpecError, shown
 from ..guards import MAX_NAME_CHARS, MAX_PARTS, read_text
 from . import schema as S
@@ -137,15 +138,9 @@ def _body(n: Node) -> S.Body:
     vals = {k: inode.get(k, 0.0).number(unit="kg m²") for k in ["ixy", "ixz", "iyz"]}
     vals.update({k: inode.get(k).number(nonnegative=True, unit="kg m²") for k in ["ixx", "iyy", "izz"]})
     inertia = S.Inertia(**vals)
-    I = np.array(inertia.matrix())
-    eig = np.linalg.eigvalsh(I)
-    if eig.min() <= 1e-12 * max(1.0, eig.max()):
-        raise inode.error(f"inertia tensor is not positive-definite (eigenvalues {', '.join(f'{e:.4g}' for e in eig)})",
-                          "a symmetric positive-definite tensor about the COM")
-    a, b, c = sorted(eig)
-    if a + b < c * (1 - 1e-9):
-        raise inode.error(f"principal moments {a:.4g}, {b:.4g}, {c:.4g} break the triangle inequality "
-                          f"({a:.4g} + {b:.4g} < {c:.4g})", "I1 + I2 >= I3 for a physical rigid body")
+    problem = inertia_problem(inertia.matrix())
+    if problem:
+        raise inode.error(*problem)
     return S.Body(name, mass, com, inertia)
 
 
