@@ -8,7 +8,7 @@ from vdcgen.spec import parse_spec
 
 ROOT = Path(__file__).resolve().parents[2]
 DOC = (ROOT / "docs" / "spec.md").read_text(encoding="utf-8")
-PARSER = (ROOT / "vdcgen" / "spec" / "parse.py").read_text(encoding="utf-8")
+PARSER = "\n".join(p.read_text(encoding="utf-8") for p in sorted((ROOT / "vdcgen" / "spec" / "parse").glob("*.py")))
 
 
 def test_example_parses():
@@ -29,6 +29,15 @@ def accepted_keys() -> set[str]:
 def test_every_accepted_key_is_documented():
     missing = sorted(k for k in accepted_keys() if f"`{k}`" not in DOC)
     assert not missing, f"keys the parser accepts but docs/spec.md does not name: {missing}"
+
+
+def test_defaults_live_only_in_the_schema():
+    """A default the parser passes for an absent key comes from vdcgen.spec.schema, or is an empty
+    section; no literal value is written twice."""
+    given = re.findall(r'\.get\((?:"\w+"|k), ([^)]*\)?)', PARSER)
+    assert len(given) > 25, given                       # the regex still finds them
+    literal = [g for g in given if not re.match(r"default\(S\.\w+, |\{\}|\[\]|\[S\.\w+\.[A-Z_]+\] \*", g)]
+    assert not literal, f"literal defaults in vdcgen/spec/parse/: {literal}"
 
 
 def test_limits_are_documented():

@@ -63,11 +63,12 @@ class Node:
 
     def get(self, key: str, default: Any = _MISSING) -> "Node":
         """The value at `key`. A required key that is absent gives a node that raises "missing
-        required key" (at the line of the enclosing mapping) as soon as it is read."""
+        required key" (at the line of the enclosing mapping) as soon as it is read. A default
+        from the schema (tuples) reads like YAML data (lists)."""
         if not isinstance(self.value, dict):
             raise self.error(f"is {_kind(self.value)}", "a mapping")
         if key not in self.value:
-            return Node(default, self._join(key), self.file, self.line)
+            return Node(_as_data(default), self._join(key), self.file, self.line)
         return Node(self.value[key], self._join(key), self.file, self._line_of(key))
 
     def items(self) -> list["Node"]:
@@ -189,6 +190,11 @@ def did_you_mean(value, choices) -> str | None:
         return None
     close = difflib.get_close_matches(value, list(choices), n=1, cutoff=0.6)
     return f"did you mean '{close[0]}'?" if close else None
+
+
+def _as_data(value):
+    """Schema values as YAML data: tuples become lists, so a default reads like a written value."""
+    return [_as_data(v) for v in value] if isinstance(value, tuple) else value
 
 
 def _unit(unit: str) -> str:

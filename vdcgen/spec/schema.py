@@ -1,10 +1,13 @@
 """The spec as typed, frozen dataclasses. SI units throughout.
 
 Vectors are tuples, matrices tuples of row tuples, so a Spec is hashable and immutable.
+The defaults of optional spec keys are the field defaults here, and only here: the parser reads
+them with `default(cls, field)`.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import MISSING, dataclass, field, fields
+from typing import ClassVar
 
 Vec3 = tuple[float, float, float]
 Mat = tuple[tuple[float, ...], ...]
@@ -30,7 +33,7 @@ class Inertia:
 class Body:
     name: str
     mass: float
-    com: Vec3
+    com: Vec3 = field(default=(0.0, 0.0, 0.0), kw_only=True)
     inertia: Inertia
 
 
@@ -47,20 +50,20 @@ class Joint:
     parent: str                # a body name or "base"
     child: str
     origin: Origin
-    axis: Vec3                 # unit vector in the joint (child) frame
+    axis: Vec3 = (0.0, 0.0, 1.0)  # unit vector in the joint (child) frame
     lower: float | None = None  # rad or m
     upper: float | None = None
 
 
 @dataclass(frozen=True)
 class CylinderGeometry:
-    """Triangle geometry of equations.md §4: x + x0 = sqrt(L1² + L11² + 2 L1 L11 cos q),
+    """Triangle geometry of (E-10): x + x0 = sqrt(L1² + L11² + 2 L1 L11 cos q),
     with q = offset + sign * joint_angle."""
     L1: float
     L11: float
     x0: float
-    offset: float
-    sign: float
+    offset: float = 0.0   # spec key angle_offset, rad
+    sign: float = 1.0     # spec key angle_sign, +1 or -1
 
 
 @dataclass(frozen=True)
@@ -84,7 +87,7 @@ class Hydraulics:
     beta: float
     p_supply: float
     p_return: float
-    leakage: float
+    leakage: float = field(default=0.0, kw_only=True)    # m³/(s Pa)
     valve: Valve
 
     @property
@@ -100,7 +103,7 @@ class Hydraulics:
 
 @dataclass(frozen=True)
 class ActuatorControl:
-    """Gains of the hydraulic actuator control (equations.md §5)."""
+    """Gains of the hydraulic actuator control (E-19)-(E-21)."""
     k_x: float = 0.0            # velocity feedback in the force loop [m] (uf_r is in m²/s)
     k_f: float = 1e-9           # force feedback [m²/(N s)], scaling force error to uf_r
     rho_friction: float = 0.0   # adaptation gain of θ_f
@@ -138,7 +141,7 @@ class Subsystem:
 @dataclass(frozen=True)
 class Contact:
     frame: str
-    axes: tuple[str, ...]          # task directions in base axes, e.g. ("x", "y"); N_c of (P-14)
+    axes: tuple[str, ...] = ("x", "y")   # task directions in base axes; N_c of (P-14)
     force: str = "measured"        # measured | estimated (from chamber pressures, gravity removed)
     force_filter: float | None = None   # Hz, first-order low-pass on the force the controller uses
 
@@ -149,9 +152,10 @@ class Impedance:
     D_d: Mat
     K_d: Mat
     f_d: tuple[float, ...]
-    gains: str                     # condition_1 | explicit
+    gains: str = "condition_1"     # condition_1 | explicit
     Lambda_f: Mat | None = None    # explicit only
     Lambda_chi: Mat | None = None
+    F_D_PER_AXIS: ClassVar[float] = 0.0     # the default f_d: this in every contact axis
 
 
 @dataclass(frozen=True)
@@ -164,8 +168,8 @@ class ThetaBounds:
 @dataclass(frozen=True)
 class ObjectControl:
     """Local control of a rigid body (P-22, P-24, P-25)."""
-    K: Mat                         # 6x6 velocity feedback K_A
-    rho: tuple[float, ...]         # 13 update gains ρ_A
+    K: Mat = tuple(tuple(1e3 if i == j else 0.0 for j in range(6)) for i in range(6))   # 6x6 K_A
+    rho: tuple[float, ...] = (0.0,) * 13    # 13 update gains ρ_A
     lower: tuple[float, ...] | None = None   # explicit θ bounds (13 each)
     upper: tuple[float, ...] | None = None
 
@@ -176,6 +180,7 @@ class Redundancy:
     weights: tuple[float, ...]          # W (diagonal), one per moving joint
     null_space_gain: float              # k_n [1/s]
     posture: tuple[float, ...]          # q_0, rad or m
+    WEIGHT_PER_JOINT: ClassVar[float] = 1.0     # the default W: this for every moving joint
 
 
 @dataclass(frozen=True)
@@ -198,7 +203,7 @@ class Control:
 class Spec:
     name: str
     file: str | None
-    gravity: Vec3
+    gravity: Vec3 = field(default=(0.0, 0.0, -9.81), kw_only=True)
     sample_time: float
     bodies: tuple[Body, ...]
     joints: tuple[Joint, ...]
@@ -232,3 +237,15 @@ class Spec:
 
     def actuator_of(self, joint: str) -> Actuator | None:
         return next((a for a in self.actuators if a.joint == joint), None)
+
+
+def default(cls, name: str):
+    """The default of field `name` of the schema dataclass `cls` (the one place it is written)."""
+    for f in fields(cls):
+        if f.name == name:
+            if f.default is not MISSING:
+                return f.default
+            if f.default_factory is not MISSING:
+                return f.default_factory()
+            raise KeyError(f"{cls.__name__}.{name} has no default")
+    raise KeyError(f"{cls.__name__} has no field {name!r}")

@@ -1,0 +1,154 @@
+"""The actuators section: ideal actuators, hydraulic cylinders (hydraulics, valve, triangle
+geometry (E-10)) with their stroke and lever checked over the joint range, and their control."""
+from __future__ import annotations
+
+import numpy as np
+
+from ...dynamics.cylinder import Linkage, piston_position, reach
+from .. import schema as S
+from ..reader import Node
+from ..schema import default
+from .common import parts, unique, unknown
+
+
+def actuators(node: Node, joints) -> tuple[S.Actuator, ...]:
+    """Every actuator, uniquely named, at most one per joint."""
+    out = tuple(actuator(n, joints) for n in parts(node))
+    unique(node, [a.name for a in out])
+    seen: dict[str, int] = {}
+    for i, a in enumerate(out):
+        if a.joint in seen:
+            raise node.items()[i].get("joint").error(
+                f"joint '{a.joint}' already has actuator '{out[seen[a.joint]].name}'",
+                "at most one actuator per joint")
+        seen[a.joint] = i
+    return out
+
+
+def actuator(n: Node, joints) -> S.Actuator:
+    n.mapping(["name", "joint", "type", "geometry", "hydraulics", "control", "effort_limit"])
+    name = n.get("name").name()
+    jn = n.get("joint")
+    jname = jn.name()
+    joint = next((j for j in joints if j.name == jname), None)
+    if joint is None:
+        raise unknown(jn, "joint", jname, {j.name for j in joints})
+    if joint.type == "fixed":
+        raise jn.error(f"joint '{jname}' is fixed", "a revolute or prismatic joint")
+    atype = n.get("type").string(["hydraulic_cylinder", "ideal"])
+    if atype == "ideal":
+        for k in ("geometry", "hydraulics", "control"):
+            if n.has(k):
+                raise n.get(k).error(f"'{k}' is only for hydraulic_cylinder actuators", "no such key for type 'ideal'")
+        unit = "N m" if joint.type == "revolute" else "N"
+        lim = n.get("effort_limit").number(positive=True, unit=unit) if n.has("effort_limit") else None
+        return S.Actuator(name, jname, atype, effort_limit=lim)
+    if n.has("effort_limit"):
+        raise n.get("effort_limit").error("'effort_limit' is only for ideal actuators",
+                                          "no such key for type 'hydraulic_cylinder' (its force follows from the pressures)")
+    hyd = hydraulics(n.get("hydraulics"))
+    g = None
+    if n.has("geometry"):
+        g = geometry(n.get("geometry"))
+        if joint.type != "revolute":
+            raise n.get("geometry").error("triangle geometry needs a revolute joint",
+                                          "no 'geometry' for a prismatic joint (the cylinder drives it directly)")
+        check_cylinder_range(n, joint, g, hyd)
+    elif joint.type == "revolute":
+        raise n.get("geometry").error("missing required key",
+                                      "the triangle geometry of a cylinder driving a revolute joint")
+    else:   # a prismatic joint driven directly: the joint position is the piston position x
+        if joint.lower is None or joint.upper is None:
+            raise n.error(f"joint '{joint.name}' has no limits", "joint limits, so that the cylinder stroke can be checked")
+        if joint.lower < -1e-9 or joint.upper > hyd.stroke + 1e-9:
+            raise n.get("hydraulics").get("stroke").error(
+                f"the joint range [{joint.lower:.4g}, {joint.upper:.4g}] m lies outside the stroke [0, {hyd.stroke:g}] m",
+                "joint limits within [0, stroke] for a cylinder that drives a prismatic joint directly")
+    return S.Actuator(name, jname, atype, g, hyd, actuator_control(n.get("control", {})))
+
+
+def geometry(n: Node) -> S.CylinderGeometry:
+    n.mapping(["L1", "L11", "x0", "angle_offset", "angle_sign"])
+    g = S.CylinderGeometry(
+        L1=n.get("L1").number(positive=True, unit="m"),
+        L11=n.get("L11").number(positive=True, unit="m"),
+        x0=n.get("x0").number(positive=True, unit="m"),
+        offset=n.get("angle_offset", default(S.CylinderGeometry, "offset")).number(unit="rad"),
+        sign=n.get("angle_sign", default(S.CylinderGeometry, "sign")).number())
+    if g.sign not in (1.0, -1.0):
+        raise n.get("angle_sign").error(f"is {g.sign:g}", "+1 or -1 (q = angle_offset + angle_sign * joint angle)")
+    return g
+
+
+def hydraulics(n: Node) -> S.Hydraulics:
+    n.mapping(["bore", "rod", "stroke", "Va0", "Vb0", "beta", "p_supply", "p_return", "leakage", "valve"])
+    bore = n.get("bore").number(positive=True, unit="m")
+    rod = n.get("rod").number(positive=True, unit="m")
+    if rod >= bore:
+        raise n.get("rod").error(f"rod {rod:g} m is not smaller than bore {bore:g} m", "rod < bore")
+    ps = n.get("p_supply").number(positive=True, unit="Pa")
+    pr = n.get("p_return").number(nonnegative=True, unit="Pa")
+    if pr >= ps:
+        raise n.get("p_return").error(f"return pressure {pr:g} Pa is not below supply {ps:g} Pa", "p_return < p_supply")
+    v = valve(n.get("valve"))
+    return S.Hydraulics(bore=bore, rod=rod, stroke=n.get("stroke").number(positive=True, unit="m"),
+                        Va0=n.get("Va0").number(positive=True, unit="m³"),
+                        Vb0=n.get("Vb0").number(positive=True, unit="m³"),
+                        beta=n.get("beta").number(positive=True, unit="Pa"),
+                        p_supply=ps, p_return=pr,
+                        leakage=n.get("leakage", default(S.Hydraulics, "leakage")).number(
+                            nonnegative=True, unit="m³/(s Pa)"),
+                        valve=v)
+
+
+def valve(vn: Node) -> S.Valve:
+    """The four edge coefficients of (E-14), one `c` for all or each, and the spool lag (E-15)."""
+    vn.mapping(["c", "cp1", "cn1", "cp2", "cn2", "spool_frequency", "spool_damping"])
+    c = vn.get("c").number(positive=True, unit="m³/(s √Pa)") if vn.has("c") else None
+    coeff = {}
+    for k in ("cp1", "cn1", "cp2", "cn2"):
+        if vn.has(k):
+            coeff[k] = vn.get(k).number(positive=True, unit="m³/(s √Pa)")
+        elif c is not None:
+            coeff[k] = c
+        else:
+            raise vn.get(k).error("missing required key", "either 'c' for all four edges or each of cp1, cn1, cp2, cn2")
+    return S.Valve(**coeff,
+                   spool_frequency=vn.get("spool_frequency", default(S.Valve, "spool_frequency")).number(
+                       positive=True, unit="Hz"),
+                   spool_damping=vn.get("spool_damping", default(S.Valve, "spool_damping")).number(positive=True))
+
+
+def actuator_control(n: Node) -> S.ActuatorControl:
+    """The gains of (E-19)-(E-21); every key optional."""
+    keys = ["k_x", "k_f", "rho_friction", "rho_pressure", "rho_valve", "friction_coulomb", "friction_viscous"]
+    n.mapping(keys)
+    return S.ActuatorControl(**{k: n.get(k, default(S.ActuatorControl, k)).number(nonnegative=True) for k in keys})
+
+
+def check_cylinder_range(n: Node, joint: S.Joint, g: S.CylinderGeometry, h: S.Hydraulics) -> None:
+    """The triangle closes, the piston stays within [0, stroke] (E-10) and the lever J_x of
+    (E-11) stays away from zero over the joint range."""
+    if joint.lower is None or joint.upper is None:
+        raise n.error(f"joint '{joint.name}' has no limits", "joint limits, so that the cylinder stroke can be checked")
+    link = Linkage.from_geometry(g)
+    reach_lo, reach_hi = reach(link)
+    if reach_lo > 1e-9 or h.stroke > reach_hi + 1e-9:
+        raise n.get("hydraulics").get("stroke").error(
+            f"the stroke [0, {h.stroke:g}] m reaches beyond the triangle, which closes only for "
+            f"x in [{reach_lo:.4g}, {reach_hi:.4g}] m (|L1 - L11| - x0 <= x <= L1 + L11 - x0)",
+            "a stroke, x0, L1 and L11 such that every piston position in [0, stroke] closes the triangle")
+    angles = np.linspace(joint.lower, joint.upper, 721)
+    xs = piston_position(link, angles)                                       # (E-10)
+    lo, hi = float(np.min(xs)), float(np.max(xs))
+    if lo < -1e-9 or hi > h.stroke + 1e-9:
+        raise n.get("hydraulics").get("stroke").error(
+            f"the joint range [{joint.lower:.4g}, {joint.upper:.4g}] rad needs piston travel "
+            f"[{lo:.4g}, {hi:.4g}] m, outside the stroke [0, {h.stroke:g}] m",
+            "a stroke, x0 or joint limits such that 0 <= x <= stroke over the whole range")
+    qs = g.offset + g.sign * angles
+    worst = float(np.min(np.abs(np.sin(qs))))
+    if worst < 0.05:
+        raise n.get("geometry").error(
+            f"the lever J_x = -L1 L11 sin(q)/(x + x0) nearly vanishes in the joint range (|sin q| = {worst:.3g})",
+            "a geometry with |sin q| >= 0.05 over the joint limits")

@@ -1,0 +1,108 @@
+"""The task sections: contact (P-14), the target impedance (P-30) with the gains of (P-31), and
+the control section (local control (P-22), (P-25), θ bounds (P-3), redundancy (E-23))."""
+from __future__ import annotations
+
+from ...errors import shown
+from .. import schema as S
+from ..reader import Node
+from ..schema import default
+from .common import check_spd, unknown
+
+AXES = ("x", "y", "z")
+
+
+def contact(n: Node, frames, actuators, joints) -> S.Contact:
+    n.mapping(["frame", "axes", "force", "force_filter"])
+    frame = n.get("frame").name()
+    if frame not in {f.name for f in frames}:
+        raise unknown(n.get("frame"), "frame", frame, {f.name for f in frames})
+    axes_node = n.get("axes", default(S.Contact, "axes"))
+    axes = tuple(a.string(AXES) for a in axes_node.items())
+    if not axes or len(set(axes)) != len(axes):
+        raise axes_node.error(f"{shown(list(axes))} is not a set of distinct axes", "distinct axes among x, y, z")
+    force = n.get("force", default(S.Contact, "force")).string(["measured", "estimated"])
+    cutoff = n.get("force_filter").number(positive=True, unit="Hz") if n.has("force_filter") else None
+    if force == "estimated":
+        driven = {a.joint for a in actuators if a.type == "hydraulic_cylinder"}
+        bare = [j.name for j in joints if j.type != "fixed" and j.name not in driven]
+        if bare:
+            raise n.get("force").error(
+                f"'estimated' needs chamber pressures, but joints {', '.join(bare)} have no hydraulic cylinder",
+                "force: measured, or a hydraulic_cylinder on every moving joint")
+    return S.Contact(frame, axes, force, cutoff)
+
+
+def impedance(n: Node, contact: S.Contact | None) -> S.Impedance:
+    n.mapping(["D_d", "K_d", "f_d", "gains", "Lambda_f", "Lambda_chi"])
+    dim = len(contact.axes) if contact else 2
+    D = n.get("D_d").matrix(dim, unit="N s/m")
+    K = n.get("K_d").matrix(dim, unit="N/m")
+    for key, M in (("D_d", D), ("K_d", K)):
+        check_spd(n.get(key), M, "a symmetric positive-definite matrix (diagonal in the paper)")
+    fd = n.get("f_d", [S.Impedance.F_D_PER_AXIS] * dim).vector(dim, unit="N")
+    gains = n.get("gains", default(S.Impedance, "gains")).string(["condition_1", "explicit"])
+    Lf = Lx = None
+    if gains == "explicit":
+        Lf = n.get("Lambda_f").matrix(dim)
+        Lx = n.get("Lambda_chi").matrix(dim)
+    else:
+        for k in ("Lambda_f", "Lambda_chi"):
+            if n.has(k):
+                raise n.get(k).error("is given, but gains are 'condition_1'",
+                                     "no explicit Λ with gains: condition_1, or gains: explicit")
+    return S.Impedance(D, K, fd, gains, Lf, Lx)
+
+
+def object_control(n: Node, base: S.ObjectControl | None) -> S.ObjectControl:
+    """One object's local control; `base` is the `default` entry (None while reading it)."""
+    n.mapping(["K", "rho", "lower", "upper"])
+    if base is None and not n.has("K"):
+        K = default(S.ObjectControl, "K")
+    else:
+        K = n.get("K").matrix(6) if n.has("K") else base.K
+    check_spd(n.get("K"), K, "a symmetric positive-definite 6x6 K_A (P-22)")
+    if n.has("rho"):
+        r = n.get("rho")
+        rho = (r.number(positive=True),) * 13 if r.is_number() else r.vector(13, positive=True)
+    else:
+        rho = base.rho if base else default(S.ObjectControl, "rho")
+    lower = n.get("lower").vector(13) if n.has("lower") else None
+    upper = n.get("upper").vector(13) if n.has("upper") else None
+    if (lower is None) != (upper is None):
+        raise n.error("gives only one of 'lower' and 'upper'", "both θ bounds or neither")
+    if lower is not None and any(lo > hi for lo, hi in zip(lower, upper)):
+        raise n.get("upper").error("has an entry below 'lower'", "lower <= upper for each of the 13 parameters")
+    return S.ObjectControl(K, rho, lower, upper)
+
+
+def redundancy(n: Node, n_joints: int) -> S.Redundancy:
+    n.mapping(["weights", "null_space_gain", "posture"])
+    return S.Redundancy(weights=n.get("weights", [S.Redundancy.WEIGHT_PER_JOINT] * n_joints).vector(
+                            n_joints, positive=True),
+                        null_space_gain=n.get("null_space_gain").number(nonnegative=True, unit="1/s"),
+                        posture=n.get("posture").vector(n_joints, unit="rad or m"))
+
+
+def control(n: Node, subsystems, n_joints: int) -> S.Control:
+    n.mapping(["default", "objects", "theta_bounds", "derivative", "filter_cutoff",
+               "jacobian_damping", "joint_velocity", "joint_sensors", "redundancy"])
+    base = object_control(n.get("default", {}), None)
+    objects = []
+    on = n.get("objects", {})
+    for name, sub in on.entries():
+        if name not in {s.name for s in subsystems}:
+            raise unknown(sub, "subsystem", name, {s.name for s in subsystems})
+        objects.append((name, object_control(sub, base)))
+    bn = n.get("theta_bounds", {}).mapping(["relative", "absolute"])
+    bounds = S.ThetaBounds(bn.get("relative", default(S.ThetaBounds, "relative")).number(nonnegative=True),
+                           bn.get("absolute", default(S.ThetaBounds, "absolute")).number(nonnegative=True))
+
+    def key(k: str) -> Node:
+        return n.get(k, default(S.Control, k))
+    return S.Control(default=base, objects=tuple(objects), bounds=bounds,
+                     derivative=key("derivative").string(["analytic", "filtered"]),
+                     filter_cutoff=key("filter_cutoff").number(positive=True, unit="Hz"),
+                     jacobian_damping=key("jacobian_damping").number(nonnegative=True),
+                     joint_velocity=key("joint_velocity").string(["measured", "estimated"]),
+                     joint_sensors=key("joint_sensors").string(["angles", "pistons"]),
+                     redundancy=redundancy(n.get("redundancy"), n_joints) if n.has("redundancy") else None)

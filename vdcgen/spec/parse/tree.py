@@ -1,0 +1,111 @@
+"""The tree sections of a spec: bodies (mass properties), joints, their tree, and frames."""
+from __future__ import annotations
+
+import math
+
+from ...dynamics.inertia import inertia_problem
+from .. import schema as S
+from ..reader import Node
+from ..schema import default
+from .common import BASE, unknown
+
+
+def body(n: Node) -> S.Body:
+    n.mapping(["name", "mass", "com", "inertia"])
+    name = n.get("name").name()
+    mass = n.get("mass").number(positive=True, unit="kg")
+    com = n.get("com", default(S.Body, "com")).vector(3, unit="m")
+    inode = n.get("inertia").mapping(["ixx", "iyy", "izz", "ixy", "ixz", "iyz"])
+    vals = {k: inode.get(k, default(S.Inertia, k)).number(unit="kg m²") for k in ["ixy", "ixz", "iyz"]}
+    vals.update({k: inode.get(k).number(nonnegative=True, unit="kg m²") for k in ["ixx", "iyy", "izz"]})
+    inertia = S.Inertia(**vals)
+    problem = inertia_problem(inertia.matrix())
+    if problem:
+        raise inode.error(*problem)
+    return S.Body(name, mass, com=com, inertia=inertia)
+
+
+def origin(n: Node) -> S.Origin:
+    n.mapping(["xyz", "rpy"])
+    return S.Origin(n.get("xyz", default(S.Origin, "xyz")).vector(3, unit="m"),
+                    n.get("rpy", default(S.Origin, "rpy")).vector(3, unit="rad"))
+
+
+def joint(n: Node) -> S.Joint:
+    n.mapping(["name", "type", "parent", "child", "origin", "axis", "limits"])
+    name = n.get("name").name()
+    jtype = n.get("type").string(["revolute", "prismatic", "fixed"])
+    parent = n.get("parent").name()
+    child = n.get("child").name()
+    where = origin(n.get("origin", {}))
+    axis_node = n.get("axis", default(S.Joint, "axis"))
+    axis = axis_node.vector(3)
+    norm = math.sqrt(sum(a * a for a in axis))
+    if jtype != "fixed" and norm < 1e-9:
+        raise axis_node.error("is the zero vector", "a non-zero joint axis (it is normalised)")
+    axis = tuple(a / norm for a in axis) if norm > 0 else default(S.Joint, "axis")
+    lower = upper = None
+    if n.has("limits"):
+        lim = n.get("limits").mapping(["lower", "upper"])
+        unit = "rad" if jtype == "revolute" else "m"
+        lower = lim.get("lower").number(unit=unit)
+        upper = lim.get("upper").number(unit=unit)
+        if lower >= upper:
+            raise lim.get("upper").error(f"upper {upper:g} is not above lower {lower:g}", "lower < upper")
+    return S.Joint(name, jtype, parent, child, where, axis, lower, upper)
+
+
+def check_tree(root: Node, bodies, joints) -> None:
+    """Every body has exactly one parent joint, the joints form a tree rooted at base, in order."""
+    jnodes = root.get("joints").items()
+    _check_ends(jnodes, {b.name for b in bodies}, joints)
+    by_child = {j.child: j for j in joints}
+    for j, jn in zip(joints, jnodes):   # loops: walk to base
+        seen, b = [j.child], j.parent
+        while b != BASE:
+            if b in seen:
+                raise jn.get("parent").error(f"joints form a loop: {' -> '.join(seen + [b])}",
+                                             "a tree rooted at 'base'")
+            seen.append(b)
+            if b not in by_child:
+                break
+            b = by_child[b].parent
+    bnodes = root.get("bodies").items()
+    for b, bn in zip(bodies, bnodes):
+        if b.name not in by_child:
+            what = "has no parent joint" if any(j.parent == b.name for j in joints) else "is connected to nothing"
+            raise bn.get("name").error(f"body '{b.name}' {what}",
+                                       "every body the child of one joint, tracing back to 'base'")
+    order = {j.name: i for i, j in enumerate(joints)}
+    for j, jn in zip(joints, jnodes):
+        if j.parent != BASE:
+            pj = by_child[j.parent]
+            if order[pj.name] > order[j.name]:
+                raise jn.get("name").error(f"joint '{j.name}' is listed before its parent joint '{pj.name}'",
+                                           "joints listed from the base outwards")
+
+
+def _check_ends(jnodes: list[Node], names: set[str], joints) -> None:
+    """Each joint joins known bodies (or base, as parent), not a body to itself; one parent each."""
+    parent_of: dict[str, str] = {}
+    for j, jn in zip(joints, jnodes):
+        for key in ("parent", "child"):
+            v = getattr(j, key)
+            if v not in names and not (key == "parent" and v == BASE):
+                raise unknown(jn.get(key), "body", v, names | ({BASE} if key == "parent" else set()))
+        if j.child == j.parent:
+            raise jn.get("child").error(f"joint connects body '{j.child}' to itself", "a parent and a different child")
+        if j.child in parent_of:
+            raise jn.get("child").error(
+                f"body '{j.child}' already has parent joint '{parent_of[j.child]}'",
+                "each body the child of exactly one joint (a tree; closed loops are not supported)")
+        parent_of[j.child] = j.name
+
+
+def frame(n: Node, bodies) -> S.Frame:
+    n.mapping(["name", "body", "origin"])
+    name = n.get("name").name()
+    on = n.get("body").name()
+    if on not in {b.name for b in bodies} | {BASE}:
+        raise unknown(n.get("body"), "body", on, {b.name for b in bodies} | {BASE})
+    return S.Frame(name, on, origin(n.get("origin", {})))
