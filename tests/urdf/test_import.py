@@ -251,3 +251,20 @@ def test_pinocchio_parser_errors_are_captured(capfd):
     assert capfd.readouterr().err == ""
     with pytest.raises(SpecError, match="missing attribute 'velocity'"):   # our own check comes first
         import_urdf(text, "x.urdf")
+
+
+def test_the_plan_says_what_was_merged(hand_written):
+    """The pure import plan: bodies, joints, frames and merges, from which the YAML is written."""
+    from vdcgen.urdf import plan_import, plan_text, read_urdf
+    from vdcgen.urdf.plan import Merge
+    text = hand_written.read_text()
+    plan = plan_import(read_urdf(text, "hw.urdf"), "hw.urdf")
+    assert plan.merges == (Merge("tool-tip", "l3", 0.2), Merge("base", "l4_wrist", 0.3))
+    assert [(f.name, f.body, f.link) for f in plan.frames] == [
+        ("pedestal", "base", "pedestal"), ("l1_sensor", "l1", "l1_sensor"), ("tool_tip", "l3", "tool-tip"),
+        ("urdf_base", "l4_wrist", "base")]
+    assert [b.name for b in plan.bodies] == ["l1", "l2", "l2_cover", "l3", "l4_wrist", "l5"]
+    assert plan.joint_names == {"j1": "j1", "j2": "j2", "j3": "j3", "j4": "j4", "j5": "j5"}
+    res = import_urdf(text, "hw.urdf", check=False)
+    assert res.plan == plan and res.yaml == plan_text(plan, "hw.urdf")
+    assert "# import notes:" in res.yaml and "#   link 'tool-tip' (0.2 kg) is merged into body 'l3'" in res.yaml
