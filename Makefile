@@ -34,7 +34,7 @@ demo: $(STAMP)
 	@echo "crane_3dof impedance runs: report/crane_3dof/"
 
 bench: $(STAMP)
-	$(PY) -m vdcgen.bench
+	$(PY) -m bench
 
 clean:
 	rm -rf build .pytest_cache

@@ -1,11 +1,12 @@
 """The scaling benchmark's paths at N = 2 and 4, for correctness only (no timing is asserted)."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from vdcgen import scaling
+from bench import chains, fits, lagrangian, plot, report, scaling, timing
 from vdcgen.spec import parse_spec
 
 NS = (2, 4)
@@ -26,20 +27,20 @@ def states(model, k=30, seed=5):
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("n", NS)
 def test_chain_is_random_non_planar_and_valid(n, seed):
-    spec = parse_spec(scaling.chain_spec_text(n, seed), "<chain>")
+    spec = parse_spec(chains.chain_spec_text(n, seed), "<chain>")
     assert len([j for j in spec.joints if j.type != "fixed"]) == n
     axes = np.array([j.axis for j in spec.joints])
     assert np.linalg.matrix_rank(axes) == min(3, n)                # not all parallel: non-planar
     assert all(max(abs(a) for a in j.axis) < 1 - 1e-6 for j in spec.joints)   # never axis-aligned
     assert any(abs(b.inertia.ixy) > 1e-6 for b in spec.bodies)     # full inertia tensors
-    assert scaling.chain_spec_text(n, seed) == scaling.chain_spec_text(n, seed)  # seeded
-    assert scaling.chain_spec_text(n, seed) != scaling.chain_spec_text(n, seed + 1)
+    assert chains.chain_spec_text(n, seed) == chains.chain_spec_text(n, seed)  # seeded
+    assert chains.chain_spec_text(n, seed) != chains.chain_spec_text(n, seed + 1)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("n", NS)
 def test_vdc_inverse_dynamics_matches_rnea(n, seed):
-    model = scaling.chain_model(n, seed)
+    model = chains.chain_model(n, seed)
     pm = model.to_pinocchio()
     data = pm.createData()
     for q, dq, ddq in states(model):
@@ -49,10 +50,10 @@ def test_vdc_inverse_dynamics_matches_rnea(n, seed):
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("n", NS)
 def test_lagrangian_form_matches_rnea(n, seed):
-    model = scaling.chain_model(n, seed)
+    model = chains.chain_model(n, seed)
     pm = model.to_pinocchio()
     data = pm.createData()
-    f = scaling.lagrangian_function(model.spec)
+    f = lagrangian.lagrangian_function(model.spec)
     for q, dq, ddq in states(model):
         tau, M, C, g = (np.array(v) for v in f(q, dq, ddq))
         tau_ref = pin.rnea(pm, data, q, dq, ddq)
@@ -74,8 +75,8 @@ def scaling_dM(f, model, q, k, h=1e-6):
 
 
 def test_lagrangian_without_cse_is_the_same_function():
-    model = scaling.chain_model(4, 0)
-    a, b = scaling.lagrangian_function(model.spec), scaling.lagrangian_function(model.spec, cse=False)
+    model = chains.chain_model(4, 0)
+    a, b = lagrangian.lagrangian_function(model.spec), lagrangian.lagrangian_function(model.spec, cse=False)
     for q, dq, ddq in states(model, 5):
         for x, y in zip(a(q, dq, ddq), b(q, dq, ddq)):
             assert rel(np.array(x), np.array(y)) <= 1e-12
@@ -86,15 +87,15 @@ def test_compiled_c_matches_rnea(n, tmp_path):
     """The emitted VDC library and the emitted Lagrangian, compiled as the benchmark compiles them."""
     from vdcgen.emit.writer import write_directory
     from vdcgen.harness import Harness
-    model = scaling.chain_model(n, 0)
+    model = chains.chain_model(n, 0)
     write_directory(model, tmp_path / model.name, progress=lambda *a: None)
-    obj, _ = scaling.compile_object(tmp_path / model.name / f"{model.name}.c")
+    obj, _ = timing.compile_object(tmp_path / model.name / f"{model.name}.c")
     h = Harness.from_sources([obj], cache_dir=tmp_path / "cache")
     f_id = h[f"{model.name}_inverse_dynamics"]
     assert f"{model.name}_controller_step" in h.library.names() or h.library.has_symbol(
         f"{model.name}_controller_step")
-    lag = scaling.lagrangian_function(model.spec, f"{model.name}_lagrangian")
-    hl = Harness.from_sources([scaling.write_lagrangian_c(lag, tmp_path / "lag")], cache_dir=tmp_path / "cache")
+    lag = lagrangian.lagrangian_function(model.spec, f"{model.name}_lagrangian")
+    hl = Harness.from_sources([lagrangian.write_lagrangian_c(lag, tmp_path / "lag")], cache_dir=tmp_path / "cache")
     f_l = hl[f"{model.name}_lagrangian"]
     pm = model.to_pinocchio()
     data = pm.createData()
@@ -106,12 +107,22 @@ def test_compiled_c_matches_rnea(n, tmp_path):
 
 def test_fit_exponent_and_crossover():
     ns = [2, 4, 8, 16]
-    fit = scaling.fit_exponent(ns, [3.0 * n ** 1.5 for n in ns])
+    fit = fits.fit_exponent(ns, [3.0 * n ** 1.5 for n in ns])
     assert fit["exponent"] == pytest.approx(1.5) and fit["coefficient"] == pytest.approx(3.0)
-    assert scaling.fit_exponent([2], [1.0]) is None
-    c = scaling.crossover(ns, [n ** 3 for n in ns], [10.0 * n for n in ns])
+    assert fits.fit_exponent([2], [1.0]) is None
+    c = fits.crossover(ns, [n ** 3 for n in ns], [10.0 * n for n in ns])
     assert c["first_measured_n_lagrangian_slower"] == 4
     assert c["fitted_crossover_n"] == pytest.approx(10 ** 0.5)
+
+
+def test_benchmarks_are_outside_the_runtime_package():
+    """bench/ is a top-level folder: the wheel (packages vdcgen*) holds no benchmark code."""
+    import bench
+    root = Path(__file__).resolve().parents[2]
+    assert Path(bench.__file__).resolve().parent == root / "bench"
+    assert not any((root / "vdcgen" / f).exists() for f in ("bench.py", "scaling.py", "bench"))
+    assert 'include = ["vdcgen*"]' in (root / "pyproject.toml").read_text()
+    assert not [p for p in (root / "vdcgen").rglob("*.py") if "import bench" in p.read_text() or "from bench" in p.read_text()]
 
 
 def test_benchmark_pipeline_small(tmp_path):
@@ -128,8 +139,8 @@ def test_benchmark_pipeline_small(tmp_path):
     for r in res["lagrangian"]:
         assert r["tau_rel_err_vs_rnea"] <= 1e-9
     assert res["fits"]["vdc_controller_step_ns"]["points"] == 2
-    json.dumps(res)                                   # stored as JSON by vdcgen.bench
-    text = scaling.table(res)
+    json.dumps(res)                                   # stored as JSON by bench/run.py
+    text = report.table(res)
     assert "growth exponents" in text and "Lagrangian form: largest N 4" in text
-    scaling.plot(res, tmp_path / "scaling.png")
+    plot.plot(res, tmp_path / "scaling.png")
     assert (tmp_path / "scaling.png").stat().st_size > 10_000

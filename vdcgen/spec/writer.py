@@ -18,7 +18,7 @@ from typing import Mapping, Sequence
 
 import yaml
 
-WIDTH = 100    # flow collections wider than this wrap
+WIDTH = 120    # flow collections wider than this wrap
 
 
 class _Dumper(yaml.SafeDumper):
