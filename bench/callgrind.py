@@ -6,8 +6,6 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
 
 def valgrind_available() -> bool:
     return shutil.which("valgrind") is not None
@@ -25,22 +23,15 @@ def instruction_count(c_files, function: str, inputs, n_calls: int = 10, cache_d
     """
     if not valgrind_available():
         return None
-    from vdcgen.harness import CFunction, compile_library, load_library, run_c_loop
+    from vdcgen.harness import run_c_loop
     res = run_c_loop(c_files, function, inputs, 1, repeats=1, warmup=0, cache_dir=cache_dir)
-    lib = load_library(compile_library(c_files, cache_dir=cache_dir), sources=c_files)
-    f = CFunction(lib, function)
-    try:
-        f.load_inputs(list(inputs))
-        payload = b"".join(np.ascontiguousarray(nz, dtype=np.float64).tobytes() for nz in f.nz_in)
-    finally:
-        f.close()
 
     def total(calls: int) -> float:
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp) / "callgrind.out"
             cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
                    f"--toggle-collect={function}", str(res.executable), str(calls), "1", "0"]
-            proc = subprocess.run(cmd, input=payload, capture_output=True, timeout=timeout)
+            proc = subprocess.run(cmd, input=res.stdin, capture_output=True, timeout=timeout)
             if proc.returncode != 0:
                 raise RuntimeError(f"callgrind failed: {proc.stderr.decode(errors='replace')[-500:]}")
             for line in out.read_text().splitlines():

@@ -28,6 +28,7 @@ def test_time_in_c(tmp_path, cache_dir):
     cf(*inputs)
     for got, want in zip(res.outputs, cf.nz_out):
         np.testing.assert_array_equal(got, want)       # the driver computed the same thing
+    assert res.stdin == b"".join(nz.tobytes() for nz in cf.nz_in)   # what the driver read
     # The executable is cached: a second run with other inputs reuses it.
     res2 = run_c_loop([src], "timed", [2 * x for x in inputs], 100, cache_dir=cache_dir)
     assert res2.executable == res.executable

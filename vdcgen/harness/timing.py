@@ -117,7 +117,8 @@ class CLoopResult:
     ns_per_call: float                   # best (minimum) over the repeats
     ns_per_call_all: tuple[float, ...]   # one per repeat
     outputs: tuple[np.ndarray, ...]      # output nonzeros after the last call
-    executable: Path
+    executable: Path                     # the driver: `executable n_calls repeats warmup < stdin`
+    stdin: bytes = b""                   # the input nonzeros it reads (float64, argument order)
 
 
 def driver_source(name: str, present: Sequence[str], int_type: str = "long long int") -> str:
@@ -216,7 +217,7 @@ def run_c_loop(c_files: Sequence[Path | str], function_name: str, inputs: Sequen
     if len(times) != repeats or len(outs) != len(nnz_out):
         raise HarnessError(f"timing driver for {function_name}: unexpected output "
                            f"{proc.stdout.decode(errors='replace')[:500]!r}")
-    return CLoopResult(min(times), tuple(times), tuple(outs[i] for i in range(len(nnz_out))), exe)
+    return CLoopResult(min(times), tuple(times), tuple(outs[i] for i in range(len(nnz_out))), exe, payload)
 
 
 def time_in_c(c_files: Sequence[Path | str], function_name: str, inputs: Sequence,
