@@ -103,7 +103,7 @@ class Hydraulics:
 
 @dataclass(frozen=True)
 class ActuatorControl:
-    """Gains of the hydraulic actuator control (E-19)-(E-21)."""
+    """Gains of the hydraulic actuator control, (E-19)-(E-21)."""
     k_x: float = 0.0            # velocity feedback in the force loop [m] (uf_r is in m²/s)
     k_f: float = 1e-9           # force feedback [m²/(N s)], scaling force error to uf_r
     rho_friction: float = 0.0   # adaptation gain of θ_f
@@ -167,7 +167,7 @@ class ThetaBounds:
 
 @dataclass(frozen=True)
 class ObjectControl:
-    """Local control of a rigid body (P-22, P-24, P-25)."""
+    """Local control of a rigid body, (P-22), (P-24), (P-25)."""
     K: Mat = tuple(tuple(1e3 if i == j else 0.0 for j in range(6)) for i in range(6))   # 6x6 K_A
     rho: tuple[float, ...] = (0.0,) * 13    # 13 update gains ρ_A
     lower: tuple[float, ...] | None = None   # explicit θ bounds (13 each)
