@@ -58,12 +58,12 @@ def measure_vdc(n: int, seed: int = 0, workdir: Path | None = None, progress=pri
         cache = root / "cache"
         progress(f"  VDC N={n}: codegen ...")
         t0 = time.perf_counter()
-        # per-subsystem calls at every N, so that the growth fit measures one kind of code
-        timings = write_directory(model, root / model.name, progress=lambda *a: None, inline="never")
+        # inline policy "never": per-subsystem calls at every N, so the growth fit measures one kind of code
+        timings = write_directory(model, root / model.name, lambda *a: None, "never")
         codegen_s = time.perf_counter() - t0
         progress(f"  VDC N={n}: codegen {codegen_s:.2f} s, {timings['c_lines']} C lines; compiling ...")
         obj, compile_s = compile_object(root / model.name / f"{model.name}.c")
-        f = {e.short: e.function for e in function_set(model, inline="never")}["controller_step"]
+        f = {e.short: e.function for e in function_set(model, "never")}["controller_step"]
         step_in = [initial_state(model)] + [np.full(f.size_in(i), 0.1) for i in range(1, f.n_in())]
         id_fn, step_fn = f"{model.name}_inverse_dynamics", f"{model.name}_controller_step"
         progress(f"  VDC N={n}: compile {compile_s:.2f} s; counting and timing ...")
