@@ -1,4 +1,4 @@
-"""Time a generated function in a plain C loop (no Python in the measurement).
+"""Time a generated function in a plain C loop (no Python in the measurement): the timing driver.
 
 `time_in_c(c_files, "f", inputs, n_calls)` builds (cached) an executable from the generated
 sources plus a small driver that declares the CasADi calling-convention prototypes itself
@@ -20,7 +20,9 @@ from typing import Sequence
 import numpy as np
 
 from .build import build, compile_library, default_cache_dir
-from .cfunction import CFunction, HarnessError, load_library
+from .cfunction import CFunction
+from .errors import HarnessError
+from .library import load_library
 
 _OPTIONAL = ("incref", "decref", "checkout", "release", "alloc_mem", "init_mem", "free_mem")
 
@@ -115,7 +117,8 @@ class CLoopResult:
     ns_per_call: float                   # best (minimum) over the repeats
     ns_per_call_all: tuple[float, ...]   # one per repeat
     outputs: tuple[np.ndarray, ...]      # output nonzeros after the last call
-    executable: Path
+    executable: Path                     # the driver: `executable n_calls repeats warmup < stdin`
+    stdin: bytes = b""                   # the input nonzeros it reads (float64, argument order)
 
 
 def driver_source(name: str, present: Sequence[str], int_type: str = "long long int") -> str:
@@ -214,7 +217,7 @@ def run_c_loop(c_files: Sequence[Path | str], function_name: str, inputs: Sequen
     if len(times) != repeats or len(outs) != len(nnz_out):
         raise HarnessError(f"timing driver for {function_name}: unexpected output "
                            f"{proc.stdout.decode(errors='replace')[:500]!r}")
-    return CLoopResult(min(times), tuple(times), tuple(outs[i] for i in range(len(nnz_out))), exe)
+    return CLoopResult(min(times), tuple(times), tuple(outs[i] for i in range(len(nnz_out))), exe, payload)
 
 
 def time_in_c(c_files: Sequence[Path | str], function_name: str, inputs: Sequence,
