@@ -4,7 +4,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..spec import BASE
+from . import BASE
 from .recursion import joint_motion
 
 

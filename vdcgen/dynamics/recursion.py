@@ -9,7 +9,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..spec import BASE
+from . import BASE
 from . import rigid_body
 from .spatial import U, axis_angle, joint_axis_twist
 

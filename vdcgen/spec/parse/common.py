@@ -8,7 +8,7 @@ from ...errors import SpecError, shown
 from ...guards import MAX_NAME_CHARS, MAX_PARTS
 from ..reader import Node, did_you_mean
 
-BASE = "base"
+from ...dynamics import BASE  # noqa: F401 (re-exported as vdcgen.spec.BASE)
 
 
 def c_name(stem: str) -> str:
