@@ -25,22 +25,22 @@ def _is_sympy(*args) -> bool:
     return any(isinstance(a, sympy.Basic) for a in args)
 
 
-def _select_static(cond, a, b):
-    """A Python or numpy-scalar condition chooses a branch before any evaluation."""
-    return a if bool(cond) else b
+def _where(select):
+    """where(cond, a, b): a Python or numpy-scalar condition chooses a branch before any evaluation;
+    otherwise `select` (np.where, ca.if_else, a Piecewise) chooses per entry."""
+    def where(cond, a, b):
+        if isinstance(cond, (bool, np.bool_)):
+            return a if bool(cond) else b
+        return select(cond, a, b)
+    return where
 
 
 def _casadi_ops():
     import casadi as ca
 
-    def where(cond, a, b):
-        if isinstance(cond, (bool, np.bool_)):
-            return _select_static(cond, a, b)
-        return ca.if_else(cond, a, b)
-
     return SimpleNamespace(
         name="casadi", sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos, tanh=ca.tanh, exp=ca.exp, acos=ca.acos,
-        fabs=ca.fabs, sign=ca.sign, fmin=ca.fmin, fmax=ca.fmax, where=where,
+        fabs=ca.fabs, sign=ca.sign, fmin=ca.fmin, fmax=ca.fmax, where=_where(ca.if_else),
         clip=lambda x, lo, hi: ca.fmin(ca.fmax(x, lo), hi), asarray=lambda x: x,
         logic_and=ca.logic_and, logic_or=ca.logic_or, stack=lambda xs: ca.vertcat(*xs))
 
@@ -48,27 +48,17 @@ def _casadi_ops():
 def _sympy_ops():
     import sympy as sp
 
-    def where(cond, a, b):
-        if isinstance(cond, (bool, np.bool_)):
-            return _select_static(cond, a, b)
-        return sp.Piecewise((a, cond), (b, True))
-
     return SimpleNamespace(
         name="sympy", sqrt=sp.sqrt, sin=sp.sin, cos=sp.cos, tanh=sp.tanh, exp=sp.exp, acos=sp.acos,
-        fabs=sp.Abs, sign=sp.sign, fmin=sp.Min, fmax=sp.Max, where=where,
+        fabs=sp.Abs, sign=sp.sign, fmin=sp.Min, fmax=sp.Max, where=_where(lambda c, a, b: sp.Piecewise((a, c), (b, True))),
         clip=lambda x, lo, hi: sp.Min(sp.Max(x, lo), hi), asarray=lambda x: x,
         logic_and=sp.And, logic_or=sp.Or, stack=lambda xs: sp.Matrix(xs))
 
 
 def _numpy_ops():
-    def where(cond, a, b):
-        if isinstance(cond, (bool, np.bool_)):
-            return _select_static(cond, a, b)
-        return np.where(cond, a, b)
-
     return SimpleNamespace(
         name="numpy", sqrt=np.sqrt, sin=np.sin, cos=np.cos, tanh=np.tanh, exp=np.exp, acos=np.arccos,
-        fabs=np.abs, sign=np.sign, fmin=np.minimum, fmax=np.maximum, where=where, clip=np.clip,
+        fabs=np.abs, sign=np.sign, fmin=np.minimum, fmax=np.maximum, where=_where(np.where), clip=np.clip,
         asarray=lambda x: np.asarray(x, dtype=float), logic_and=np.logical_and, logic_or=np.logical_or,
         stack=np.stack)
 
