@@ -9,7 +9,7 @@ path:
   - {duration: 3.0, delta: [0.5, 0.0]}
   - {duration: 3.0, delta: [0.0, 0.5]}
 surface: -0.75
-contact: {k: 3.0e+5, n: 1.0, damping: 1.5, mu: 0.3}
+contact: {k: 1.0e+5, n: 1.0, damping: 1.5, mu: 0.3}   # k from the paper's evidence: docs/simulation.md, Environment
 force: estimated    # J⁻ᵀ(τ(pa, pb) − g(q)), low-passed by the spec's contact.force_filter
 delay: 1            # one-sample computation delay, as on the real controller
 noise: true

@@ -8,9 +8,9 @@ path:
   - {duration: 3.0, delta: [0.5, 0.0]}
   - {duration: 3.0, delta: [0.0, 0.5]}
 surface: -0.75
-contact: {k: 3.0e+5, n: 1.0, damping: 1.5, mu: 0.3}
+contact: {k: 1.0e+5, n: 1.0, damping: 1.5, mu: 0.3}   # k from the paper's evidence: docs/simulation.md, Environment
 force: measured     # ideal force sensor (the spec's pressure-based estimate: see impedance-2-estimated)
-spec_overrides:     # a measured force needs less smoothing than the estimate: 0.8 Hz keeps contact
-  contact: {force_filter: 0.8}   # stable for k = 1e5 ... 1e6 N/m (docs/simulation.md, Tuning)
+spec_overrides:     # the ramp-tracking filter (E-30) on the measured force: docs/simulation.md, Tuning
+  contact: {force_filter: {cutoff: 2.0, type: ramp, damping: 0.5}}
 delay: 1            # one-sample computation delay, as on the real controller
 noise: true

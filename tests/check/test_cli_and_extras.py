@@ -21,7 +21,7 @@ def test_check_json_reference_rig(capsys):
     items = {i["name"]: i for i in doc["items"]}
     assert items["theorem_2"]["holds"] and items["lemma_5"]["holds"]
     ff = items["force_filter"]                      # beyond the paper: flagged, not hidden
-    cutoff = load_spec(SPECS / "hydraulic_2dof.yaml").contact.force_filter
+    cutoff = load_spec(SPECS / "hydraulic_2dof.yaml").contact.force_filter.cutoff
     assert ff["holds"] is False and ff["required"] is False and abs(ff["details"]["cutoff_hz"] - cutoff) < 1e-12
 
 

@@ -94,7 +94,7 @@ def test_force_filter_is_a_first_order_low_pass():
     step = Controller(model).step_function()
     lay = state_layout(model)
     x = initial_state(model)
-    beta = np.exp(-2 * np.pi * model.spec.contact.force_filter * model.spec.sample_time)
+    beta = np.exp(-2 * np.pi * model.spec.contact.force_filter.cutoff * model.spec.sample_time)
     f = np.array([300.0, -2000.0])
     used = f.copy()                     # the first step starts the filter at the measured force
     for _ in range(5):
@@ -183,3 +183,34 @@ def test_first_step_is_bumpless():
         assert nxt[lay[f"{j}.df_pr_filtered"]][0] == 0.0       # filtered ḟ_pr starts at 0
     assert np.all(nxt[lay["ddq_r_filt"]] == 0.0)
     assert np.max(np.abs(np.array(out[1]))) < 0.05, np.array(out[1])   # the valves stay nearly closed
+
+
+def test_ramp_force_filter_meets_its_definition():
+    """(E-30) as emitted: against scipy's exact ZOH discretisation of H(s) (an independent route),
+    unit gain to a constant force, and a ramp followed without a lag beyond the hold's."""
+    from scipy.signal import cont2discrete, dlsim
+    model = _rig(**{"contact.force": "measured", "contact.force_filter": {"cutoff": 2.0, "type": "ramp",
+                                                                            "damping": 0.5}})
+    step = Controller(model).step_function()
+    Ts, w, z = model.spec.sample_time, 2 * np.pi * 2.0, 0.5
+    num, den = [2 * z * w, w * w], [1.0, 2 * z * w, w * w]
+    (nd, dd, _) = cont2discrete((num, den), Ts, method="zoh")
+    n_steps = 900
+    f_y = np.concatenate([np.zeros(20), np.linspace(0, -3000, 200), np.full(680, -3000.0)])
+    q = np.array([0.626, -1.742])
+    p, _ = model.forward_kinematics("G", q)
+    x = initial_state(model)
+    used = []
+    for k in range(n_steps):
+        out = step(x, p[:2], np.zeros(2), np.zeros(2), np.zeros(2), q, np.zeros(2),
+                   np.full(2, 8e6), np.full(2, 4e6), np.array([0.0, f_y[k]]))
+        x = np.array(out[0]).ravel()
+        used.append(float(np.array(out[5]).ravel()[1]))
+    _, ref = dlsim((nd.ravel(), dd, Ts), f_y)
+    # the step updates the filter with this sample's force: its output is scipy's one sample ahead
+    assert np.max(np.abs(np.array(used)[:-1] - ref.ravel()[1:])) < 1e-6 * 3000
+    assert abs(used[-1] - (-3000.0)) < 1e-2                          # unit gain to a constant
+    ramp_rate = 3000 / (200 * Ts)
+    lag = (np.array(used[100:215]) - f_y[100:215]) / ramp_rate       # in the ramp, after the transient
+    assert np.all(np.abs(lag[-5:]) < Ts)                             # within one hold period at the end,
+    assert 1 / w > 25 * Ts                                           # where a first-order low-pass lags 1/ω

@@ -53,7 +53,7 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
     else:
         Gf = np.asarray(f_meas, float)
     if spec.contact.force_filter is not None:
-        b = np.exp(-2 * np.pi * spec.contact.force_filter * Ts)
+        b = np.exp(-2 * np.pi * spec.contact.force_filter.cutoff * Ts)
         Gf = b * x[lay["f_filt"]] + (1 - b) * Gf
     D, K = np.array(spec.impedance.D_d), np.array(spec.impedance.K_d)
     Lf = np.linalg.inv(D)                                    # (P-32)

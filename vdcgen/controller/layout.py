@@ -13,7 +13,7 @@ Blocks, in order:
     <joint>.theta_v          4   valve edge coefficients θ̂_v (E-21)
     dq_r_prev, ddq_r_filt    n   for the filtered q̈_r (E-24)
     q_prev, dq_filt          n   for the joint-rate estimate (E-25)
-    f_filt                   m   the filtered contact force (E-25)
+    f_filt, f_filt_rate      m   the filtered contact force (E-25) and, for the ramp filter, its rate (E-30)
     started                  1   0 before the first step, which starts every filter at rest
 """
 from __future__ import annotations
@@ -95,7 +95,7 @@ def state_layout(model) -> StateLayout:
     sizes += [(f"{j}.{b}", k) for j in cylinders for b, k in CYLINDER_BLOCKS]
     n = model.n_dof
     m = len(model.spec.contact.axes) if model.spec.contact is not None else 0
-    sizes += [("dq_r_prev", n), ("ddq_r_filt", n), ("q_prev", n), ("dq_filt", n), ("f_filt", m), ("started", 1)]
+    sizes += [("dq_r_prev", n), ("ddq_r_filt", n), ("q_prev", n), ("dq_filt", n), ("f_filt", m), ("f_filt_rate", m), ("started", 1)]
     blocks, k = [], 0
     for name, size in sizes:
         blocks.append(Block(name, k, size))

@@ -2,7 +2,7 @@
 
 `Controller.step_function` composes the laws in the paper's order (Ts = spec.sample_time):
 
-    1. measurements   q, q̇ (angles, or pistons by (E-12)), Gf measured or estimated (E-26), filtered (E-25)
+    1. measurements   q, q̇ (angles, or pistons by (E-12)), Gf measured or estimated (E-26), filtered (E-25), (E-30)
     2. task space     χ, χ̇ = J q̇ at the contact frame {G}
     3. impedance      χ̇_r = χ̇_d + Λ_χ (χ_d − χ) + Λ_f (Gf_d − Gf)                   (P-31), Λ by (P-32), (P-33)
     4. joint motion   q̇_r = J_W⁺ χ̇_r + null-space term (E-23), q̈_r (E-24)
@@ -26,7 +26,7 @@ from . import fault
 from .actuator import actuator_control_function, lever_bound
 from .adaptation import projection_update
 from .estimator import contact_force_estimate_function
-from .filters import lowpass, lowpass_factor
+from .filters import lowpass, lowpass_factor, ramp_filter_matrices
 from .impedance import contact_power_flow, gains, required_velocity, selection_matrix
 from .layout import initial_state, state_layout, theta_bounds
 from .redundancy import damped_inverse, required_joint_velocity, task_solve_function
@@ -73,6 +73,7 @@ class Measured:
     Gf: ca.MX
     linkage: dict            # cylinder joint name → (x, J_x)
     domain: dict             # fault name → conditions (1 = violated)
+    filtered: dict           # the force filter's next state blocks
 
 
 class Controller:
@@ -166,11 +167,26 @@ class Controller:
             dq = lowpass(x[lay["dq_filt"]], (q - ca.if_else(first, q, x[lay["q_prev"]])) / self.Ts, alpha)
         Gf = self.contact_force_estimate_function()(q, p["pa"], p["pb"]) if spec.contact.force == "estimated" \
             else p["f_contact"]
-        if spec.contact.force_filter is not None:
-            Gf = lowpass(ca.if_else(first, Gf, x[lay["f_filt"]]), Gf, lowpass_factor(spec.contact.force_filter, self.Ts))
+        Gf, filtered = self.force_filter(x, Gf, first)
         linkage = {j.name: self.cylinder_kinematics(j, q) for j in self.model.joints if j.name in self.links}
         domain = self.sensor_domain(p["q"], p["dq"], q, linkage, p["pa"], p["pb"], p["f_contact"])
-        return Measured(q, dq, Gf, linkage, domain)
+        return Measured(q, dq, Gf, linkage, domain, filtered)
+
+    def force_filter(self, x, Gf, first):
+        """The force fed into (P-31): as measured, low-passed (E-25), or ramp-tracking (E-30).
+        Returns it and the filter's next state blocks; the first step starts the filter at rest."""
+        ff, lay, zero = self.model.spec.contact.force_filter, self.layout, ca.MX.zeros(self.m)
+        if ff is None:
+            return Gf, {"f_filt": Gf, "f_filt_rate": zero}
+        y = ca.if_else(first, Gf, x[lay["f_filt"]])
+        if ff.type == "lowpass":
+            y = lowpass(y, Gf, lowpass_factor(ff.cutoff, self.Ts))                              # (E-25)
+            return y, {"f_filt": y, "f_filt_rate": zero}
+        Phi, c = ramp_filter_matrices(ff.cutoff, ff.damping, self.Ts)                           # (E-30)
+        v = ca.if_else(first, zero, x[lay["f_filt_rate"]])
+        y1 = Phi[0, 0] * y + Phi[0, 1] * v + Phi[0, 2] * Gf
+        v1 = Phi[1, 0] * y + Phi[1, 1] * v + Phi[1, 2] * Gf
+        return c[0] * y1 + c[1] * v1, {"f_filt": y1, "f_filt_rate": v1}
 
     def required_motion(self, x, p, s: Measured, J, chi, dchi, first):
         """Steps 3-4: (P-31), then q̇_r (E-23) and q̈_r (E-24)."""
@@ -295,7 +311,7 @@ class Controller:
                    "vcp_required_force": ca.horzcat(*[F_r[j.child] for j in model.joints]),
                    "chi": chi, "dchi": dchi, "actuator_vpf": ca.vertcat(*act["vpf"]) if act["vpf"] else zero}
         x_next = lay.assemble({**theta_next, **act["next"], "dq_r_prev": dq_r, "ddq_r_filt": ddq_r, "q_prev": s.q,
-                               "dq_filt": s.dq, "f_filt": s.Gf, "started": ca.MX.ones(1)})
+                               "dq_filt": s.dq, **s.filtered, "started": ca.MX.ones(1)})
         # the command is saturated: its unsaturated value is among the signals checked, not itself
         checked = {k: v for k, v in outputs.items() if k != "u"}
         guarded = self.fault_guard(x, p, s, chi, x_next, checked, signals + act["signals"])

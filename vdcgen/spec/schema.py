@@ -139,11 +139,20 @@ class Subsystem:
 
 
 @dataclass(frozen=True)
+class ForceFilter:
+    """The filter on the contact force fed into (P-31): a first-order low-pass (E-25), or the
+    second-order filter with zero steady-state error to a ramp (E-30)."""
+    cutoff: float                  # Hz
+    type: str = "lowpass"          # lowpass | ramp
+    damping: float = 0.5           # ζ of the ramp filter
+
+
+@dataclass(frozen=True)
 class Contact:
     frame: str
     axes: tuple[str, ...] = ("x", "y")   # task directions in base axes; N_c of (P-14)
     force: str = "measured"        # measured | estimated (from chamber pressures, gravity removed)
-    force_filter: float | None = None   # Hz, first-order low-pass on the force the controller uses
+    force_filter: ForceFilter | None = None   # the filter on the force the controller uses
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
     if not axes or len(set(axes)) != len(axes):
         raise axes_node.error(f"{shown(list(axes))} is not a set of distinct axes", "distinct axes among x, y, z")
     force = n.get("force", default(S.Contact, "force")).string(["measured", "estimated"])
-    cutoff = n.get("force_filter").number(positive=True, unit="Hz") if n.has("force_filter") else None
+    cutoff = force_filter(n.get("force_filter")) if n.has("force_filter") else None
     if force == "estimated":
         driven = {a.joint for a in actuators if a.type == "hydraulic_cylinder"}
         bare = [j.name for j in joints if j.type != "fixed" and j.name not in driven]
@@ -30,6 +30,16 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
                 f"'estimated' needs chamber pressures, but joints {', '.join(bare)} have no hydraulic cylinder",
                 "force: measured, or a hydraulic_cylinder on every moving joint")
     return S.Contact(frame, axes, force, cutoff)
+
+
+def force_filter(n: Node) -> S.ForceFilter:
+    """A cutoff in Hz (a first-order low-pass), or {cutoff, type: lowpass | ramp, damping}."""
+    if not isinstance(n.value, dict):
+        return S.ForceFilter(n.number(positive=True, unit="Hz"))
+    n.mapping(["cutoff", "type", "damping"])
+    return S.ForceFilter(cutoff=n.get("cutoff").number(positive=True, unit="Hz"),
+                         type=n.get("type", default(S.ForceFilter, "type")).string(["lowpass", "ramp"]),
+                         damping=n.get("damping", default(S.ForceFilter, "damping")).number(positive=True))
 
 
 def impedance(n: Node, contact: S.Contact | None) -> S.Impedance:
