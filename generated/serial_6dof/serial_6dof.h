@@ -468,7 +468,7 @@ extern "C" {
 #define SERIAL_6DOF_WS_ARG 10
 #define SERIAL_6DOF_WS_RES 15
 #define SERIAL_6DOF_WS_IW 1
-#define SERIAL_6DOF_WS_W 514
+#define SERIAL_6DOF_WS_W 535
 typedef struct {
   const casadi_real* arg[SERIAL_6DOF_WS_ARG];
   casadi_real* res[SERIAL_6DOF_WS_RES];
@@ -664,7 +664,7 @@ int serial_6dof_jacobian_eval(const serial_6dof_jacobian_in* in, serial_6dof_jac
 
 /* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21); fails safe on bad input (E-29: fault code, zero commands, state kept) */
 typedef struct {
-  casadi_real state[106];  /* 106, see manifest state_layout */
+  casadi_real state[121];  /* 121, see manifest state_layout */
   casadi_real chi_d[3];  /* 3, m */
   casadi_real dchi_d[3];  /* 3, m/s */
   casadi_real ddchi_d[3];  /* 3, m/s^2 */
@@ -676,7 +676,7 @@ typedef struct {
   casadi_real f_contact[3];  /* 3, N */
 } serial_6dof_controller_step_in;
 typedef struct {
-  casadi_real state_next[106];  /* 106, see manifest state_layout */
+  casadi_real state_next[121];  /* 121, see manifest state_layout */
   casadi_real u[6];  /* 6, N m, N m, N m, N m, N m, N m */
   casadi_real tau_r[6];  /* 6, N m */
   casadi_real dq_r[6];  /* 6, rad/s */
@@ -723,7 +723,7 @@ int serial_6dof_contact_force_estimate_eval(const serial_6dof_contact_force_esti
 #define SERIAL_6DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m, |dchi_d| above 10 m/s, |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N */
 
 /* Controller: state layout in manifest.json (state_layout). */
-#define SERIAL_6DOF_STATE_SIZE 106
+#define SERIAL_6DOF_STATE_SIZE 121
 /* The controller state by block, laid out exactly as the flat array of SERIAL_6DOF_STATE_SIZE doubles:
  * read it through (const serial_6dof_state*)in->state. Blocks in manifest.json (state_layout). */
 typedef struct {
@@ -738,7 +738,10 @@ typedef struct {
   casadi_real q_prev[6];  /* offset 90 */
   casadi_real dq_filt[6];  /* offset 96 */
   casadi_real f_filt[3];  /* offset 102 */
-  casadi_real started[1];  /* offset 105 */
+  casadi_real f_filt_rate[3];  /* offset 105 */
+  casadi_real dq_prev[6];  /* offset 108 */
+  casadi_real ddq_filt[6];  /* offset 114 */
+  casadi_real started[1];  /* offset 120 */
 } serial_6dof_state;
 /* compile-time check that the struct has no padding: */
 typedef char serial_6dof_state_size_check[(sizeof(serial_6dof_state) == SERIAL_6DOF_STATE_SIZE * sizeof(casadi_real)) ? 1 : -1];

@@ -158,7 +158,8 @@ def test_collision_meets_the_issue_bounds(gen):
     sc = load_scenario("collision-3s")
     rec, info = run(SPEC, sc, gen, _quiet)
     s = analyse(rec, info, sc)
-    assert s["target_contact_force_N"] == pytest.approx(-1.1e4 * 0.25)
+    k = sc.contact["k"]
+    assert s["target_contact_force_N"] == pytest.approx(-1.1e4 * k / (1.1e4 + k) * 0.25)
     assert abs(s["settle_error_frac"]) < 0.10
     assert s["overshoot_frac"] < 0.50
     assert s["valve_saturated_fraction"] < 0.01

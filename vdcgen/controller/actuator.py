@@ -26,6 +26,11 @@ DP_MIN = 1e4                # Pa: ν(Δp) in the valve inversion never drops bel
 DERIVATIVE_CUTOFF = 150.0
 
 
+def friction_regressor(v):
+    """Y_f(v) = [tanh(v/ε), v]: Coulomb (smoothed) and viscous friction, Y_f θ_f with θ_f = [Fc, Fv]   (E-19)"""
+    return ca.horzcat(ca.tanh(v / FRICTION_SMOOTHING), v)
+
+
 def lever_bound(k: Linkage) -> float:
     """|J_x| below this is a lever fault: |sin q| = LEVER_SIN_MIN at the longest triangle side."""
     if not k.revolute:
@@ -64,7 +69,7 @@ def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
     pa, pb = ca.SX.sym("pa"), ca.SX.sym("pb")
     Aa, Ab, l, Va0, Vb0 = h.Aa, h.Ab, h.stroke, h.Va0, h.Vb0
     # friction compensation, adapted with s_f = Y_fᵀ (ẋ_r − ẋ)
-    Y_f = ca.horzcat(ca.tanh(dx_r / FRICTION_SMOOTHING), dx_r)
+    Y_f = friction_regressor(dx_r)
     f_pr = f_cr + ca.mtimes(Y_f, th_f)
     f_lo, f_hi = friction_bounds(h)
     s_f = ca.mtimes(Y_f.T, dx_r - dx)

@@ -14,6 +14,7 @@ Blocks, in order:
     dq_r_prev, ddq_r_filt    n   for the filtered q̈_r (E-24)
     q_prev, dq_filt          n   for the joint-rate estimate (E-25)
     f_filt, f_filt_rate      m   the filtered contact force (E-25) and, for the ramp filter, its rate (E-30)
+    dq_prev, ddq_filt        n   for the filtered q̈ of the dynamic force estimate (E-31)
     started                  1   0 before the first step, which starts every filter at rest
 """
 from __future__ import annotations
@@ -95,7 +96,8 @@ def state_layout(model) -> StateLayout:
     sizes += [(f"{j}.{b}", k) for j in cylinders for b, k in CYLINDER_BLOCKS]
     n = model.n_dof
     m = len(model.spec.contact.axes) if model.spec.contact is not None else 0
-    sizes += [("dq_r_prev", n), ("ddq_r_filt", n), ("q_prev", n), ("dq_filt", n), ("f_filt", m), ("f_filt_rate", m), ("started", 1)]
+    sizes += [("dq_r_prev", n), ("ddq_r_filt", n), ("q_prev", n), ("dq_filt", n), ("f_filt", m), ("f_filt_rate", m),
+              ("dq_prev", n), ("ddq_filt", n), ("started", 1)]
     blocks, k = [], 0
     for name, size in sizes:
         blocks.append(Block(name, k, size))

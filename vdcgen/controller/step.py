@@ -2,7 +2,7 @@
 
 `Controller.step_function` composes the laws in the paper's order (Ts = spec.sample_time):
 
-    1. measurements   q, q̇ (angles, or pistons by (E-12)), Gf measured or estimated (E-26), filtered (E-25), (E-30)
+    1. measurements   q, q̇ (angles, or pistons by (E-12)), Gf measured or estimated (E-26), (E-31), filtered (E-25), (E-30)
     2. task space     χ, χ̇ = J q̇ at the contact frame {G}
     3. impedance      χ̇_r = χ̇_d + Λ_χ (χ_d − χ) + Λ_f (Gf_d − Gf)                   (P-31), Λ by (P-32), (P-33)
     4. joint motion   q̇_r = J_W⁺ χ̇_r + null-space term (E-23), q̈_r (E-24)
@@ -25,7 +25,7 @@ from ..errors import SpecError
 from . import fault
 from .actuator import actuator_control_function, lever_bound
 from .adaptation import projection_update
-from .estimator import contact_force_estimate_function
+from .estimator import contact_force_estimate_function, dynamic_force_estimate
 from .filters import lowpass, lowpass_factor, ramp_filter_matrices
 from .impedance import contact_power_flow, gains, required_velocity, selection_matrix
 from .layout import initial_state, state_layout, theta_bounds
@@ -165,9 +165,18 @@ class Controller:
         if spec.control.joint_velocity == "estimated":
             alpha = lowpass_factor(spec.control.filter_cutoff, self.Ts)
             dq = lowpass(x[lay["dq_filt"]], (q - ca.if_else(first, q, x[lay["q_prev"]])) / self.Ts, alpha)
-        Gf = self.contact_force_estimate_function()(q, p["pa"], p["pb"]) if spec.contact.force == "estimated" \
-            else p["f_contact"]
+        # q̈ for the dynamic estimate: a filtered difference of q̇ (E-25)
+        ddq = lowpass(x[lay["ddq_filt"]], (dq - ca.if_else(first, dq, x[lay["dq_prev"]])) / self.Ts,
+                      lowpass_factor(spec.control.filter_cutoff, self.Ts))
+        if spec.contact.force == "estimated":
+            Gf = self.contact_force_estimate_function()(q, p["pa"], p["pb"])                       # (E-26)
+        elif spec.contact.force == "estimated_dynamic":
+            theta_f = {j: x[lay[f"{j}.theta_f"]] for j in self.links}
+            Gf = dynamic_force_estimate(self, q, dq, ddq, p["pa"], p["pb"], theta_f)              # (E-31)
+        else:
+            Gf = p["f_contact"]
         Gf, filtered = self.force_filter(x, Gf, first)
+        filtered.update({"dq_prev": dq, "ddq_filt": ddq})
         linkage = {j.name: self.cylinder_kinematics(j, q) for j in self.model.joints if j.name in self.links}
         domain = self.sensor_domain(p["q"], p["dq"], q, linkage, p["pa"], p["pb"], p["f_contact"])
         return Measured(q, dq, Gf, linkage, domain, filtered)

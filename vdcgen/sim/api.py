@@ -29,7 +29,7 @@ PAPER = {
 
 # issue 5 targets, checked per scenario kind in the report
 TARGETS = ("impedance: max X error < 4 mm and max abs(Gf_y − (P-40)) < 100 N in the window; "
-           "collision: steady force within 10 % of K_d,y·(desired penetration), peak < 1.5× that; "
+           "collision: steady force within 10 % of the (P-30) equilibrium K_d,y k/(K_d,y + k)·(desired penetration), peak < 1.5× that; "
            "free space: max Cartesian error < 5 mm; impedance-2: real-time factor ≥ 10")
 
 

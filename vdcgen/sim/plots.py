@@ -52,7 +52,7 @@ def plot_run(rec: dict, summary: dict, scenario, out: Path) -> list[Path]:
     if scenario.surface is not None:
         ax[3].plot(t, np.where(rec["F_env"][:, 1] > 0, rec["f_pred"][:, 1], np.nan), "g",
                    label="(P-40) prediction (in contact)")
-    if summary.get("controller_force") == "estimated":
+    if str(summary.get("controller_force")).startswith("estimated"):
         ax[3].plot(t, rec["Gf_used"][:, 1], "m", lw=0.6, label="controller's estimate")
     if ic is not None:
         ax[3].plot(t[ic], rec["Gf"][ic, 1], "bo", mfc="none")

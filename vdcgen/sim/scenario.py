@@ -184,7 +184,7 @@ def parse_scenario(text: str, file: str | None = None) -> Scenario:
     contact = {}
     for k, v in cn.entries():
         contact[k] = v.number(nonnegative=k in ("mu", "damping"), positive=k not in ("mu", "damping"))
-    force = root.get("force", "spec").string(["spec", "measured", "estimated"])
+    force = root.get("force", "spec").string(["spec", "measured", "estimated", "estimated_dynamic"])
     noise = root.get("noise", True).boolean()
     seed = _whole(root.get("seed", 0), 0, 2 ** 32 - 1)
     plant = root.get("plant", {}).mapping().value

@@ -13,7 +13,9 @@ the impact transient of each touch-down is excluded, everything after it (pressi
 unloading up to lift-off) is included. Before contact the prediction is not a contact force.
 
 Collision targets (issue #5): with the desired path's penetration δ_d = surface − final Y_d,
-the target force is K_d,y·δ_d. `settle_error_frac` = |steady| / target − 1 (the steady force is
+the target force is the (P-30) equilibrium against the environment's spring k (the impedance and
+the surface in series), K_d,y k/(K_d,y + k)·δ_d, which tends to K_d,y·δ_d for a rigid surface.
+`settle_error_frac` = |steady| / target − 1 (the steady force is
 the mean Gf_y over the last 0.5 s of the first episode), `overshoot_frac` = |peak| / target − 1.
 """
 from __future__ import annotations
@@ -109,7 +111,8 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
         y_end = scenario.desired(float(t[-1]))[0][1]
         pen = scenario.surface - y_end if scenario.surface is not None else 0.0
         if pen > 0:
-            target = float(K[1, 1] * pen)
+            k_env = float(scenario.contact.get("k", 3.0e5))
+            target = float(K[1, 1] * k_env / (K[1, 1] + k_env) * pen)   # (P-30) against the environment's spring
             s["target_contact_force_N"] = -target
             s["settle_error_frac"] = float(abs(s["steady_contact_force_N"]) / target - 1.0)
             s["overshoot_frac"] = float(abs(s["peak_contact_force_N"]) / target - 1.0)

@@ -151,7 +151,7 @@ class ForceFilter:
 class Contact:
     frame: str
     axes: tuple[str, ...] = ("x", "y")   # task directions in base axes; N_c of (P-14)
-    force: str = "measured"        # measured | estimated (from chamber pressures, gravity removed)
+    force: str = "measured"        # measured | estimated (pressures, gravity removed: (E-26)) | estimated_dynamic (E-31)
     force_filter: ForceFilter | None = None   # the filter on the force the controller uses
 
 

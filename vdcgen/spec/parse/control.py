@@ -20,14 +20,14 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
     axes = tuple(a.string(AXES) for a in axes_node.items())
     if not axes or len(set(axes)) != len(axes):
         raise axes_node.error(f"{shown(list(axes))} is not a set of distinct axes", "distinct axes among x, y, z")
-    force = n.get("force", default(S.Contact, "force")).string(["measured", "estimated"])
+    force = n.get("force", default(S.Contact, "force")).string(["measured", "estimated", "estimated_dynamic"])
     cutoff = force_filter(n.get("force_filter")) if n.has("force_filter") else None
-    if force == "estimated":
+    if force.startswith("estimated"):
         driven = {a.joint for a in actuators if a.type == "hydraulic_cylinder"}
         bare = [j.name for j in joints if j.type != "fixed" and j.name not in driven]
         if bare:
             raise n.get("force").error(
-                f"'estimated' needs chamber pressures, but joints {', '.join(bare)} have no hydraulic cylinder",
+                f"'{force}' needs chamber pressures, but joints {', '.join(bare)} have no hydraulic cylinder",
                 "force: measured, or a hydraulic_cylinder on every moving joint")
     return S.Contact(frame, axes, force, cutoff)
 
