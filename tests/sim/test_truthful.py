@@ -111,6 +111,26 @@ def test_force_choice_is_merged_into_the_controller_spec(tmp_path):
     assert spec.contact.force == "measured" and load_spec(SPEC).contact.force == "estimated"
 
 
+@pytest.mark.parametrize("value", ["none", "null", "0"])
+def test_force_filter_none_reaches_the_controller_spec_and_check(value, tmp_path, capsys):
+    """spec_overrides.contact.force_filter: none turns the spec's 0.4 Hz low-pass off: in the parsed
+    controller spec, in the merged YAML written as its record, and in `vdcgen check` of that file."""
+    sc = parse_scenario(SHORT + f"spec_overrides: {{contact: {{force_filter: {value}}}}}\n", "sc.yaml")
+    spec, path = controller_spec(SPEC, sc, tmp_path)
+    assert spec.contact.force_filter is None and load_spec(SPEC).contact.force_filter == 0.4
+    assert load_spec(path).contact.force_filter is None
+    assert cli.main(["check", str(path), "--json"]) == 0
+    items = {i["name"] for i in json.loads(capsys.readouterr().out)["items"]}
+    assert "force_filter" not in items and "theorem_2" in items
+    assert cli.main(["check", str(SPEC), "--json"]) == 0
+    assert "force_filter" in {i["name"] for i in json.loads(capsys.readouterr().out)["items"]}
+
+
+def test_an_override_without_force_filter_keeps_the_spec_cutoff(tmp_path):
+    sc = parse_scenario(SHORT + "spec_overrides: {contact: {force: measured}}\n", "sc.yaml")
+    assert controller_spec(SPEC, sc, tmp_path)[0].contact.force_filter == 0.4
+
+
 def test_overrides_merge_by_name_and_leave_shared_anchors_alone(tmp_path):
     """The reference spec shares one cylinder between both actuators by a merge key; an override of
     one actuator's valve must not change the other's."""

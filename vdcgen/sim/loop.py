@@ -143,6 +143,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
             "backend": backend, "delay_samples": scenario.delay,
             "wall_s": time.perf_counter() - t0, "build_s": t_build, "simulated_s": rec["t"][-1], "finite": ok,
             "controller_spec": str(setup.controller_spec_path), "controller_force": model.spec.contact.force,
+            "force_filter_hz": model.spec.contact.force_filter,
             "D_d": np.array(model.spec.impedance.D_d, float).tolist(),
             "K_d": np.array(model.spec.impedance.K_d, float).tolist(),
             "payload_mass": params.payload_mass, "q0": setup.q0.tolist()}

@@ -72,6 +72,7 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
              np.all(np.isfinite(v)) for v in rec.values())),
          "controller_faults": int(np.count_nonzero(rec["fault"])),
          "surface_y_m": scenario.surface, "controller_force": info["controller_force"],
+         "force_filter_hz": info.get("force_filter_hz"),
          "noise": scenario.noise, "payload_mass_kg": info["payload_mass"],
          "contact_stiffness_N_per_m": scenario.contact.get("k", 3.0e5) if scenario.surface is not None else None,
          "Ts_s": Ts, "substep_s": info["substep"], "integrator": info["integrator"],

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from ...errors import shown
 from .. import schema as S
-from ..reader import Node
+from ..reader import Node, did_you_mean
 from ..schema import default
 from .common import check_spd, unknown
 
 AXES = ("x", "y", "z")
+NO_FILTER = "none"          # force_filter: none (also null or 0): no low-pass on the contact force
 
 
 def contact(n: Node, frames, actuators, joints) -> S.Contact:
@@ -21,7 +22,7 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
     if not axes or len(set(axes)) != len(axes):
         raise axes_node.error(f"{shown(list(axes))} is not a set of distinct axes", "distinct axes among x, y, z")
     force = n.get("force", default(S.Contact, "force")).string(["measured", "estimated"])
-    cutoff = n.get("force_filter").number(positive=True, unit="Hz") if n.has("force_filter") else None
+    cutoff = force_filter(n.get("force_filter", default(S.Contact, "force_filter")))
     if force == "estimated":
         driven = {a.joint for a in actuators if a.type == "hydraulic_cylinder"}
         bare = [j.name for j in joints if j.type != "fixed" and j.name not in driven]
@@ -30,6 +31,21 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
                 f"'estimated' needs chamber pressures, but joints {', '.join(bare)} have no hydraulic cylinder",
                 "force: measured, or a hydraulic_cylinder on every moving joint")
     return S.Contact(frame, axes, force, cutoff)
+
+
+def force_filter(n: Node) -> float | None:
+    """The cutoff [Hz] of the force low-pass (E-25), or None for none / null / 0 (no filter)."""
+    expected = f"a positive number of Hz, or {NO_FILTER} (also null or 0) for no filter"
+    if n.value is None or n.value == NO_FILTER:
+        return None
+    if isinstance(n.value, bool) or not n.is_number():
+        hint = (f"YAML reads off / no / false as a boolean: write {NO_FILTER}" if n.value is False else
+                did_you_mean(n.value, [NO_FILTER]) if isinstance(n.value, str) else None)
+        raise n.error(f"{shown(n.value)} is not allowed", expected, hint)
+    fc = n.number(unit="Hz")
+    if fc < 0:
+        raise n.error(f"must be > 0, got {fc:g}", expected)
+    return fc if fc > 0 else None
 
 
 def impedance(n: Node, contact: S.Contact | None) -> S.Impedance:
