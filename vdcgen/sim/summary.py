@@ -15,6 +15,13 @@ unloading up to lift-off) is included. Before contact the prediction is not a co
 Collision targets (issue #5): with the desired path's penetration δ_d = surface − final Y_d,
 the target force is K_d,y·δ_d. `settle_error_frac` = |steady| / target − 1 (the steady force is
 the mean Gf_y over the last 0.5 s of the first episode), `overshoot_frac` = |peak| / target − 1.
+
+Oscillation (issue 11, vdcgen.sim.oscillation): `oscillating` when the valve command u or the
+contact force Gf keeps a high-frequency rms (band 2 Hz to the Nyquist rate, 167 Hz at Ts = 3 ms)
+above its threshold (0.05 of full command; 50 N) for 1 s where the reference is steady-ish (not
+in or just after a path segment shorter than 1 s) and, for the force, in contact away from
+touch-down and lift-off. `valve_hf_rms` (worst valve; `valve_hf_rms_each`) and `force_hf_rms_N`
+are those sustained levels; `oscillation_hz` the dominant frequency of the one that flagged.
 """
 from __future__ import annotations
 
@@ -25,6 +32,7 @@ import math
 import numpy as np
 
 from ..output_paths import atomic_write
+from . import oscillation
 
 EPISODE_GAP = 0.05   # s: shorter losses of contact (bounces) do not start a new episode
 
@@ -53,6 +61,14 @@ def force_window(t, contact, delay: float) -> np.ndarray:
     for a, b in contact_episodes(t, contact):
         win[a:b + 1] = t[a:b + 1] >= t[a] + delay
     return win & contact
+
+
+def oscillation_keys(rec: dict, scenario, Ts: float, episodes) -> dict:
+    """`oscillating` and the high-frequency rms of u and Gf (vdcgen.sim.oscillation): the valves
+    where the reference is steady-ish, the force there too and in settled contact."""
+    steady = oscillation.steady_reference(rec["t"], scenario.segments)
+    in_contact = steady & oscillation.settled_contact(rec["t"], episodes)
+    return oscillation.detect(Ts, rec["u"], rec["Gf"][:, 1], steady, in_contact)
 
 
 def analyse(rec: dict, info: dict, scenario) -> dict:
@@ -85,6 +101,7 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
     s["pressure_range_Pa"] = [float(min(rec["pa"].min(), rec["pb"].min())),
                               float(max(rec["pa"].max(), rec["pb"].max()))]
     eps = contact_episodes(t, contact)
+    s.update(oscillation_keys(rec, scenario, Ts, eps))
     s["contact_episodes"] = len(eps)
     s["contact_bounces"] = int(np.sum(np.diff(contact.astype(int)) == 1) + (1 if contact[0] else 0)) - len(eps)
     if eps:
