@@ -61,6 +61,13 @@ def cmd_check(args) -> int:
     return cli_check(args.spec, json_out=args.json, report_path=args.report)
 
 
+def _oscillation_warning(s: dict, out: str) -> str:
+    """One line on a run that oscillates (vdcgen.sim.oscillation)."""
+    force = "—" if s["force_hf_rms_N"] is None else f"{s['force_hf_rms_N']:.0f} N"
+    return (f"warning: {s['scenario']}: sustained {s['oscillation_hz']:.1f} Hz oscillation (HF rms: valve "
+            f"{s['valve_hf_rms'] or 0:.3f}, force {force}); {out}/summary.json has \"oscillating\": true")
+
+
 def cmd_simulate(args) -> int:
     from .sim import load_scenario
     scenario = load_scenario(args.scenario)       # a bad scenario: exit 2 before anything is loaded
@@ -70,6 +77,8 @@ def cmd_simulate(args) -> int:
     summary = simulate(args.spec, scenario, out, force=args.force)
     print(json_text(summary))
     print(f"wrote {out}/")
+    if summary.get("oscillating"):   # reported, not a failure: the run itself is valid
+        print(_oscillation_warning(summary, out), file=sys.stderr)
     if not summary["finite"]:   # a diverged run is a failed run, whatever it wrote
         print(f"error: {summary['scenario']}: the simulation went non-finite at t = {summary['simulated_s']:.4g} s "
               f"and stopped; {out}/summary.json has \"finite\": false", file=sys.stderr)

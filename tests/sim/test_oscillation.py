@@ -2,12 +2,15 @@
 real pair of short runs, one stable and one with the force filter off on a stiff surface."""
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from vdcgen import cli
 from vdcgen.sim import oscillation as osc
+from vdcgen.sim.api import _oscillation_cell
 from vdcgen.sim.loop import run
 from vdcgen.sim.scenario import Segment, parse_scenario
 from vdcgen.sim.summary import analyse
@@ -170,3 +173,16 @@ def test_the_unfiltered_press_limit_cycles(press_runs):
     assert s["oscillating"] and 10.0 < s["oscillation_hz"] < 40.0
     assert s["valve_hf_rms"] > 10 * osc.VALVE_THRESHOLD and s["force_hf_rms_N"] > 2 * osc.FORCE_THRESHOLD_N
 
+
+def test_simulate_warns_and_the_demo_table_says_so(tmp_path, capsys):
+    """`vdcgen simulate` of the unfiltered press: exit 0 (a valid run), one warning line on stderr;
+    the demo report's cell."""
+    sc = tmp_path / "press.yaml"
+    sc.write_text(PRESS.format(name="unfiltered", cutoff="none"))
+    assert cli.main(["simulate", str(SPEC), "--scenario", str(sc), "--out", str(tmp_path / "out")]) == 0
+    warning = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("warning:")]
+    assert len(warning) == 1 and "Hz oscillation" in warning[0] and '"oscillating": true' in warning[0]
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["oscillating"] is True and s["force_filter_hz"] is None
+    assert _oscillation_cell(s).startswith(f"**yes, {s['oscillation_hz']:.1f} Hz** ({s['valve_hf_rms']:.3f} / ")
+    assert _oscillation_cell({"oscillating": False, "valve_hf_rms": 0.0049, "force_hf_rms_N": None}) == "no (0.005 / —)"

@@ -83,6 +83,14 @@ def _fmt(v, scale=1.0, nd=1):
     return "—" if v is None else f"{v * scale:.{nd}f}"
 
 
+def _oscillation_cell(s: dict) -> str:
+    """'no (0.005 / 7)' or '**yes, 29.1 Hz** (0.240 / 43)': vdcgen.sim.oscillation."""
+    figures = f"({_fmt(s.get('valve_hf_rms'), 1, 3)} / {_fmt(s.get('force_hf_rms_N'), 1, 0)})"
+    if s.get("oscillating"):
+        return f"**yes, {s['oscillation_hz']:.1f} Hz** {figures}"
+    return f"no {figures}"
+
+
 def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, force=False) -> Path:
     """Run every scenario (or `scenarios`), write <out_dir>/<scenario>/… and <out_dir>/README.md.
 
@@ -107,8 +115,8 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
              f"Total wall time {time.perf_counter() - t0:.0f} s.", "",
              "| scenario | force | max X err [mm] | max Cart. err [mm] | collision speed [m/s] | peak Gf_y [N] "
              "| steady Gf_y [N] | overshoot / settle vs K_d·δ_d | max / rms dev. (P-40) [N] | sat. frac "
-             "| p range [MPa] | RT factor | targets | paper |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| oscillating (HF rms valve / force [N]) | p range [MPa] | RT factor | targets | paper |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for rec, s, sc in runs:
         pr = s["pressure_range_Pa"]
         os_ = (f"{s['overshoot_frac'] * 100:+.0f} % / {s['settle_error_frac'] * 100:+.1f} %"
@@ -119,7 +127,7 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
                      f"{_fmt(s['collision_speed_mps'], 1, 2)} | {_fmt(s['peak_contact_force_N'], 1, 0)} | "
                      f"{_fmt(s['steady_contact_force_N'], 1, 0)} | {os_} | "
                      f"{_fmt(s['max_force_deviation_N'], 1, 0)} / {_fmt(s.get('rms_force_deviation_N'), 1, 0)} | "
-                     f"{s['valve_saturated_fraction']:.2f} | "
+                     f"{s['valve_saturated_fraction']:.2f} | {_oscillation_cell(s)} | "
                      f"{pr[0] / 1e6:.1f}–{pr[1] / 1e6:.1f} | {s['realtime_factor']:.1f} | {checks} | "
                      f"{PAPER.get(sc.name, '')} |")
     lines += ["", f"Targets (issue 5): {TARGETS}.", "",
@@ -128,7 +136,11 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
               "force the manipulator exerts on the environment (negative = pressing down). Max Cart. err "
               "includes Y, which in contact is the impedance's intended offset. The controller runs with a "
               "one-sample computation delay; see docs/simulation.md for the tuning and for the targets "
-              "this rig cannot meet.", ""]
+              "this rig cannot meet.", "",
+              "Oscillating: the valve command u or the normal force Gf_y keeps a high-frequency rms (2 Hz to "
+              "the 167 Hz Nyquist rate) of at least 0.05 of full command or 50 N for 1 s, where the reference "
+              "is steady-ish and (force) in contact away from touch-down and lift-off; the figures are those "
+              "sustained levels, the worst valve's first (docs/simulation.md, Oscillation).", ""]
     if fig5:
         lines += [f"![collisions]({fig5.name})", ""]
     for rec, s, sc in runs:
