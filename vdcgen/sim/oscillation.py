@@ -35,8 +35,8 @@ F_LO = 2.0                 # Hz, lower band edge (−6 dB); the upper one is Nyq
 ORDER = 4                  # Butterworth order of the high-pass, applied forward and backward
 RMS_WINDOW = 0.25          # s
 SUSTAIN = 1.0              # s of data over which the windowed rms must stay above a level
-SETTLE = 0.5               # s excluded after a touch-down, a lift-off and a fast path segment
-PRE = 0.25                 # s excluded before a touch-down or a lift-off (force only)
+SETTLE = 0.5               # s excluded after a touch-down (force) and after a fast path segment
+PRE = 0.25                 # s excluded before a lift-off (force)
 FAST_SEGMENT = 1.0         # s: shorter path segments are motion in the band, not oscillation
 VALVE_THRESHOLD = 0.05     # of full valve command (|u| <= 1)
 FORCE_THRESHOLD_N = 50.0   # N
