@@ -17,6 +17,13 @@ the target force is the (P-30) equilibrium against the environment's spring k (t
 the surface in series), K_d,y k/(K_d,y + k)·δ_d, which tends to K_d,y·δ_d for a rigid surface.
 `settle_error_frac` = |steady| / target − 1 (the steady force is
 the mean Gf_y over the last 0.5 s of the first episode), `overshoot_frac` = |peak| / target − 1.
+
+Oscillation (issue 11, vdcgen.sim.oscillation): `oscillating` when the valve command u or the
+contact force Gf keeps a high-frequency rms (band 2 Hz to the Nyquist rate, 167 Hz at Ts = 3 ms)
+above its threshold (0.05 of full command; 50 N) for 1 s where the reference is steady-ish (not
+in or just after a path segment shorter than 1 s) and, for the force, in contact away from
+touch-down and lift-off. `valve_hf_rms` (worst valve; `valve_hf_rms_each`) and `force_hf_rms_N`
+are those sustained levels; `oscillation_hz` the dominant frequency of the one that flagged.
 """
 from __future__ import annotations
 
@@ -27,6 +34,7 @@ import math
 import numpy as np
 
 from ..output_paths import atomic_write
+from . import oscillation
 
 EPISODE_GAP = 0.05   # s: shorter losses of contact (bounces) do not start a new episode
 
@@ -57,6 +65,14 @@ def force_window(t, contact, delay: float) -> np.ndarray:
     return win & contact
 
 
+def oscillation_keys(rec: dict, scenario, Ts: float, episodes) -> dict:
+    """`oscillating` and the high-frequency rms of u and Gf (vdcgen.sim.oscillation): the valves
+    where the reference is steady-ish, the force there too and in settled contact."""
+    steady = oscillation.steady_reference(rec["t"], scenario.segments)
+    in_contact = steady & oscillation.settled_contact(rec["t"], episodes)
+    return oscillation.detect(Ts, rec["u"], rec["Gf"][:, 1], steady, in_contact)
+
+
 def analyse(rec: dict, info: dict, scenario) -> dict:
     t = rec["t"]
     Ts = info["Ts"]
@@ -74,6 +90,7 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
              np.all(np.isfinite(v)) for v in rec.values())),
          "controller_faults": int(np.count_nonzero(rec["fault"])),
          "surface_y_m": scenario.surface, "controller_force": info["controller_force"],
+         "force_filter_hz": info.get("force_filter_hz"), "force_filter_type": info.get("force_filter_type"),
          "noise": scenario.noise, "payload_mass_kg": info["payload_mass"],
          "contact_stiffness_N_per_m": scenario.contact.get("k", 3.0e5) if scenario.surface is not None else None,
          "Ts_s": Ts, "substep_s": info["substep"], "integrator": info["integrator"],
@@ -86,6 +103,7 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
     s["pressure_range_Pa"] = [float(min(rec["pa"].min(), rec["pb"].min())),
                               float(max(rec["pa"].max(), rec["pb"].max()))]
     eps = contact_episodes(t, contact)
+    s.update(oscillation_keys(rec, scenario, Ts, eps))
     s["contact_episodes"] = len(eps)
     s["contact_bounces"] = int(np.sum(np.diff(contact.astype(int)) == 1) + (1 if contact[0] else 0)) - len(eps)
     if eps:
