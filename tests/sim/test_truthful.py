@@ -117,7 +117,7 @@ def test_force_filter_none_reaches_the_controller_spec_and_check(value, tmp_path
     controller spec, in the merged YAML written as its record, and in `vdcgen check` of that file."""
     sc = parse_scenario(SHORT + f"spec_overrides: {{contact: {{force_filter: {value}}}}}\n", "sc.yaml")
     spec, path = controller_spec(SPEC, sc, tmp_path)
-    assert spec.contact.force_filter is None and load_spec(SPEC).contact.force_filter == 0.4
+    assert spec.contact.force_filter is None and load_spec(SPEC).contact.force_filter.cutoff == 0.4
     assert load_spec(path).contact.force_filter is None
     assert cli.main(["check", str(path), "--json"]) == 0
     items = {i["name"] for i in json.loads(capsys.readouterr().out)["items"]}
@@ -128,7 +128,7 @@ def test_force_filter_none_reaches_the_controller_spec_and_check(value, tmp_path
 
 def test_an_override_without_force_filter_keeps_the_spec_cutoff(tmp_path):
     sc = parse_scenario(SHORT + "spec_overrides: {contact: {force: measured}}\n", "sc.yaml")
-    assert controller_spec(SPEC, sc, tmp_path)[0].contact.force_filter == 0.4
+    assert controller_spec(SPEC, sc, tmp_path)[0].contact.force_filter.cutoff == 0.4
 
 
 def test_overrides_merge_by_name_and_leave_shared_anchors_alone(tmp_path):

@@ -24,8 +24,8 @@ def test_none_null_or_zero_is_no_filter(value):
 
 
 def test_a_cutoff_and_the_default():
-    assert parse_spec(with_filter("2.5"), "x.yaml").contact.force_filter == 2.5
-    assert parse_spec(with_filter("1e3"), "x.yaml").contact.force_filter == 1000.0
+    assert parse_spec(with_filter("2.5"), "x.yaml").contact.force_filter.cutoff == 2.5
+    assert parse_spec(with_filter("1e3"), "x.yaml").contact.force_filter.cutoff == 1000.0
     absent = GOOD.replace("  " + OLD, "  # no filter")
     assert parse_spec(absent, "x.yaml").contact.force_filter is None      # schema default: none
 
