@@ -8,6 +8,10 @@ with CasADi SX arguments, and emits one C function per sample:
     plant_outputs(y)   → (p_G, v_G, F_env, f_p)
     plant_derivative(y, u) → ẏ           (for the tests)
 
+With `external_force=True`, `plant_functions` gives sample(y, u, w) and derivative(y, u, w) instead:
+w is a force [N] of the outside on the tool point (base X, Y), added to the contact force. The
+closed-loop analysis (vdcgen.analysis) loads the machine with it; the simulator does not.
+
 The laws are those of vdcgen.plant, each written once over vdcgen.mathops: the cylinder linkage
 (E-10), (E-11), the valve (E-13)-(E-15), the chambers (E-16), the piston force (E-17), friction
 (E-18), contact (E-27), and RK4 with the projection (E-28). The rigid body is vdcgen.plant.rnea,
@@ -55,12 +59,15 @@ def _tool(plant, rnea, q, dq):
     return p, ca.mtimes(J, dq), J
 
 
-def _derivative(plant, rnea, y, u):
-    """ẏ of the machine: the cylinders' rates and forces, contact, and Newton–Euler (module docstring)."""
+def _derivative(plant, rnea, y, u, w=None):
+    """ẏ of the machine: the cylinders' rates and forces, contact (plus the external force w, if
+    given), and Newton–Euler (module docstring)."""
     n = plant.n
     q, dq = y[:n], y[n:2 * n]
     p, v, J = _tool(plant, rnea, q, dq)
     F = contact_force(plant.contact, p, v)                                                # (E-27)
+    if w is not None:
+        F = F + w
     dz, tau = [], []
     for k, c in enumerate(plant.cylinders):
         x, xdot = piston_position(c.linkage, q[k]), piston_velocity(c.linkage, q[k], dq[k])   # (E-10), (E-11)
@@ -82,17 +89,20 @@ def _outputs(plant, rnea, y):
     return [p, v, contact_force(plant.contact, p, v), ca.vertcat(*fp)]
 
 
-def plant_functions(plant, h: float, substeps: int, name: str = "plant"):
-    """CasADi Functions (derivative, sample, outputs) of `plant` (a vdcgen.plant.machine.Plant)."""
+def plant_functions(plant, h: float, substeps: int, name: str = "plant", external_force: bool = False):
+    """CasADi Functions (derivative, sample, outputs) of `plant` (a vdcgen.plant.machine.Plant);
+    with `external_force`, derivative and sample take the force w on the tool point as a third input."""
     rnea = Rnea(plant.pin)
-    y, u = ca.SX.sym("y", plant.size), ca.SX.sym("u", plant.n)
+    y, u, w = ca.SX.sym("y", plant.size), ca.SX.sym("u", plant.n), ca.SX.sym("w", 2)
+    args, names = ([y, u, w], ["y", "u", "w"]) if external_force else ([y, u], ["y", "u"])
     cse = {"cse": True}          # the laws share subexpressions (the lever, the clipped spool): once each
-    deriv = ca.Function(f"{name}_derivative", [y, u], [_derivative(plant, rnea, y, u)], ["y", "u"], ["dy"], cse)
-    step = rk4_step(lambda x: deriv(x, u), y, h, lambda x: _project(plant, x))          # (E-28)
-    sub = ca.Function(f"{name}_substep", [y, u], [step], cse)
-    ym, um = ca.MX.sym("y", plant.size), ca.MX.sym("u", plant.n)
-    acc = sub.mapaccum(substeps)(ym, ca.repmat(um, 1, substeps))
-    sample = ca.Function(f"{name}_sample", [ym, um], [acc[:, -1]], ["y", "u"], ["y_next"])
+    dy = _derivative(plant, rnea, y, u, w if external_force else None)
+    deriv = ca.Function(f"{name}_derivative", args, [dy], names, ["dy"], cse)
+    step = rk4_step(lambda x: deriv(x, *args[1:]), y, h, lambda x: _project(plant, x))   # (E-28)
+    sub = ca.Function(f"{name}_substep", args, [step], cse)
+    sym = [ca.MX.sym(nm, a.shape[0]) for nm, a in zip(names, args)]
+    acc = sub.mapaccum(substeps)(sym[0], *[ca.repmat(a, 1, substeps) for a in sym[1:]])
+    sample = ca.Function(f"{name}_sample", sym, [acc[:, -1]], names, ["y_next"])
     outputs = ca.Function(f"{name}_outputs", [y], _outputs(plant, rnea, y), ["y"], ["p", "v", "F_env", "f_p"])
     return deriv, sample, outputs
 
