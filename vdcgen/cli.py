@@ -77,6 +77,42 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def _stiffness(text: str, option: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not 0 < v < float("inf"):
+        raise SpecError("command line", option, f"is {text!r}", "a stiffness in N/m greater than 0")
+    return v
+
+
+def _k_range(text: str) -> tuple[float, float]:
+    parts = text.split(":")
+    lo, hi = (_stiffness(v, "--k") for v in parts) if len(parts) == 2 else (0.0, 0.0)
+    if not 0 < lo < hi:
+        raise SpecError("command line", "--k", f"is {text!r}", "MIN:MAX, two stiffnesses in N/m with 0 < MIN < MAX")
+    return lo, hi
+
+
+def _count(text: str, option: str, lo: int, hi: int) -> int:
+    if not (text.isdigit() and lo <= int(text) <= hi):
+        raise SpecError("command line", option, f"is {text!r}", f"a whole number from {lo} to {hi}")
+    return int(text)
+
+
+def cmd_zwidth(args) -> int:
+    k_range = _k_range(args.k) if args.k is not None else None
+    points = _count(args.points, "--points", 1, 200) if args.points is not None else None
+    plane_points = _count(args.plane_points, "--plane-points", 0, 25)
+    plane_k = _stiffness(args.plane_k, "--plane-k") if args.plane_k is not None else None
+    from .analysis.api import zwidth
+    from .analysis.report import map_text
+    m = zwidth(args.spec, args.scenario, args.out, k_range, points, args.json, plane_k, plane_points, args.force)
+    print(map_text(m), end="")
+    return 0
+
+
 def cmd_demo(args) -> int:
     from .sim import run_demo
     print(f"wrote {run_demo(args.out, force=args.force)}")
@@ -129,6 +165,18 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--force", action="store_true",
                    help="write into --out even if it holds files vdcgen did not write")
     m.set_defaults(func=cmd_simulate)
+    z = sub.add_parser("zwidth", help="the sampled loop linearised: stability against contact stiffness (Z-width map)")
+    z.add_argument("spec")
+    z.add_argument("--scenario", help="a name in specs/scenarios/ or a scenario file (default: the spec's posture "
+                   "pressing a surface, docs/zwidth.md)")
+    z.add_argument("--k", metavar="MIN:MAX", help="contact stiffness range of the grid in N/m (default 1e3:1e7)")
+    z.add_argument("--points", help="points of the log grid (default 25)")
+XX
+    z.add_argument("--plane-points", default="7", help="points per axis of the plane, 0: no plane (default 7)")
+    z.add_argument("--json", metavar="FILE", help="also write the map's JSON to FILE")
+    z.add_argument("--out", help="output directory (default build/zwidth/<scenario>)")
+    z.add_argument("--force", action="store_true", help="write into --out even if it holds files vdcgen did not write")
+    z.set_defaults(func=cmd_zwidth)
     d = sub.add_parser("demo", help="run every scenario and write report/README.md")
     d.add_argument("--out", default="report")
     d.add_argument("--force", action="store_true",

@@ -63,7 +63,7 @@ def plot_run(rec: dict, summary: dict, scenario, out: Path) -> list[Path]:
         a.grid(alpha=0.3)
     fig.tight_layout()
     f = out / "tracking.png"
-    _save(fig, f)
+    save_png(fig, f)
     files.append(f)
     fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     ax[0].plot(t, rec["u"]); ax[0].set_ylabel("valve u"); ax[0].legend(["lift", "tilt"], fontsize=8)
@@ -74,12 +74,12 @@ def plot_run(rec: dict, summary: dict, scenario, out: Path) -> list[Path]:
         a.grid(alpha=0.3)
     fig.tight_layout()
     f = out / "hydraulics.png"
-    _save(fig, f)
+    save_png(fig, f)
     files.append(f)
     return files
 
 
-def _save(fig, path: Path) -> None:
+def save_png(fig, path: Path) -> None:
     """The figure as PNG at `path`, written atomically; the figure is closed."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
@@ -111,5 +111,5 @@ def plot_collisions(runs: list, out: Path) -> Path | None:
     a.set_xlabel("t [s]"); a.set_ylabel("Gf_y [N]"); a.legend(fontsize=8); a.grid(alpha=0.3)
     fig.tight_layout()
     f = Path(out) / "fig5_collisions.png"
-    _save(fig, f)
+    save_png(fig, f)
     return f

@@ -18,6 +18,7 @@ a second, naming the file, line and key that is at fault:
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -122,7 +123,7 @@ def merged_spec(spec_path, scenario: Scenario, work_dir: Path | None = None) -> 
     spec_path = Path(spec_path)
     text, _ = read_text(spec_path, "a YAML spec")
     origins: dict = {}
-    merged = overrides.merge(load_yaml(text, str(spec_path)), dict(scenario.spec_overrides), scenario, origins)
+    merged = overrides.merge(_spec_tree(text, str(spec_path)), dict(scenario.spec_overrides), scenario, origins)
     if scenario.force != "spec":
         merged = overrides.merge(merged, {"contact": {"force": scenario.force}}, scenario, origins)
         origins["contact.force"] = "force"
@@ -135,6 +136,13 @@ def merged_spec(spec_path, scenario: Scenario, work_dir: Path | None = None) -> 
     except SpecError as err:
         raise overrides.at_scenario(err, origins, scenario) from None
     return spec, variant, out
+
+
+@functools.lru_cache(maxsize=8)
+def _spec_tree(text: str, file: str):
+    """The spec's YAML tree, loaded once per text: the merge copies what it changes and the parser
+    only reads, so the tree is shared (the loop analysis merges many variants of one spec)."""
+    return load_yaml(text, file)
 
 
 def _check_controller_matches(cspec: Spec, pspec: Spec, scenario: Scenario) -> None:

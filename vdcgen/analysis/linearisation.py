@@ -1,0 +1,59 @@
+"""What the linear model leaves out, and on which side of the valve's switch it sits
+(docs/zwidth.md, Method). Each choice is made here and nowhere else.
+
+- Coulomb and Stribeck friction (E-18) off in the plant (coulomb = static = 0, viscous kept), the
+  contact's friction along X (E-27) off (μ = 0), and the controller's Coulomb compensation
+  θ̂_f,1 = 0 (E-19). Their tanh, 1 mm/s wide, has a slope at rest of ≈ 2e6 N s/m (plant) and
+  Fc/1e-3 (compensation): linearised it would stand for an enormous damping or stiffness, whose
+  describing-function gain vanishes for any oscillation larger than that band. Without them the
+  model is conservative: it keeps only the damping that acts at every amplitude.
+- The adaptation is frozen: every clamped block of the controller state (θ̂ of every object,
+  θ̂_f, θ̂_d, θ̂_v; controller/layout.py) is a constant parameter at its initial value, and
+  `started` = 1. With ρ ≠ 0 the θ̂ are integrators (eigenvalues at 1) of the slow adaptation, not
+  of the loop under test.
+- The side of the valve: (E-14) and the controller's inversion (E-21) switch with the sign of the
+  spool and of uf_r. At an equilibrium the spool sits open just enough to feed the leakage
+  QL = cl (pa − pb), so the sign of cl·(pa − pb) picks the branch. `side = −1` flips the plant's and
+  the controller's leakage, which puts every spool on its other edge at the same pressures;
+  the analysis takes the worse of the two sides. A leakage of 0 is replaced by LEAKAGE_FLOOR so
+  that the spool never sits exactly on the switch.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from ..controller.layout import initial_state
+from ..plant.params import PlantParams
+
+LEAKAGE_FLOOR = 1.0e-15     # m³/(s Pa): the leakage the model uses where the spec's is 0
+
+
+def leakage(cl: float, side: int) -> float:
+    """The leakage coefficient of the linear model on `side` (±1)."""
+    return side * max(float(cl), LEAKAGE_FLOOR)
+
+
+def linear_plant(params: PlantParams, k: float, surface: float | None, side: int = 1) -> PlantParams:
+    """The plant of the linear model: contact stiffness k against the surface at `surface` (None:
+    free space), Coulomb/Stribeck and contact friction off, the leakage on `side`."""
+    cylinders = tuple(replace(c, friction=replace(c.friction, coulomb=0.0, static=0.0),
+                              chambers=replace(c.chambers, leakage=leakage(c.chambers.leakage, side)))
+                      for c in params.cylinders)
+    contact = replace(params.contact, k=float(k), y_surface=surface, mu=0.0)
+    return replace(params, cylinders=cylinders, contact=contact)
+
+
+def frozen_controller_state(model, layout, side: int = 1) -> np.ndarray:
+    """The controller state with its parameters as the linear model holds them: θ̂ at their initial
+    values, θ̂_f,1 (Coulomb) = 0, θ̂_d,4 (leakage) on `side`, `started` = 1."""
+    x = initial_state(model)
+    for j in model.joints:
+        if j.name in layout.cylinders:
+            f, d = layout[f"{j.name}.theta_f"], layout[f"{j.name}.theta_d"]
+            x[f.start] = 0.0
+            x[d.start + 3] = leakage(j.actuator.hydraulics.leakage, side)
+    x[layout["started"]] = 1.0
+    return x
+

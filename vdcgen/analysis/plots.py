@@ -1,0 +1,68 @@
+"""The map's figures (matplotlib, Agg): the spectral radius against k with the stable band shaded,
+and the (D_d,y, K_d,y) plane at one k."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.colors import ListedColormap
+
+from ..sim.plots import plt, save_png
+from .report import least_damped
+
+
+def plot_radius(m, path: Path) -> Path:
+    """ρ(k) of the pressing equilibrium, the free-space ρ, the stable band, the scenario's k."""
+    ks = np.array([p.k for p in m.points])
+    rho = np.array([p.spectral_radius for p in m.points])
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for lo, hi in m.boundary.bands:
+        ax.axvspan(lo, hi, color="tab:green", alpha=0.15, lw=0)
+    osc = np.array([least_damped(p).magnitude if p.sides and least_damped(p) else np.nan for p in m.points])
+    ax.semilogx(ks, rho, "o-", color="k", ms=4, label="ρ, pressing equilibrium")
+    ax.semilogx(ks, osc, ".--", color="tab:orange", ms=4, label="|z| of the least-damped oscillation")
+    ax.axhline(m.free_space.spectral_radius, color="tab:blue", ls=":", label="free-space hold")
+    ax.axhline(1.0, color="tab:red", lw=1, label="|z| = 1")
+    ax.axvline(m.case.k, color="gray", ls="--", label=f"scenario k = {m.case.k:.3g} N/m")
+    if m.boundary.k_max_stable is not None and m.boundary.k_first_unstable is not None:
+        ax.axvline(m.boundary.k_max_stable, color="tab:green", lw=1.5,
+                   label=f"k_max_stable = {m.boundary.k_max_stable:.3g} N/m")
+    ax.set_xlabel("contact stiffness k [N/m]")
+    ax.set_ylabel("spectral radius ρ (quasi-static modes apart)")
+    ax.set_title(f"{m.case.controller_spec.name} / {m.case.name}: sampled loop, stable band shaded")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    save_png(fig, path)
+    return path
+
+
+def plot_plane(m, path: Path) -> Path:
+    """Stable (green), unstable (red) and no-equilibrium (grey) cells over D_d,y × K_d,y."""
+    p = m.plane
+    status = np.where(np.isnan(p.spectral_radius), 1, np.where(p.stable, 2, 0))
+    fig, ax = plt.subplots(figsize=(6.5, 5.5))
+    ax.pcolormesh(_edges(p.D_y), _edges(p.K_y), status, cmap=ListedColormap(["#e8a0a0", "#d0d0d0", "#a0d8a0"]),
+                  vmin=-0.5, vmax=2.5, shading="flat")
+    for i, K in enumerate(p.K_y):
+        for j, D in enumerate(p.D_y):
+            r = p.spectral_radius[i, j]
+            ax.text(D, K, "—" if np.isnan(r) else f"{r:.3f}", ha="center", va="center", fontsize=7)
+    ax.plot(*p.spec_point, "k*", ms=14, mfc="none", label="the case's D_d,y, K_d,y")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("D_d,y [N s/m]")
+    ax.set_ylabel("K_d,y [N/m]")
+    ax.set_title(f"Z-width plane at k = {p.k:.3g} N/m: ρ per cell; green stable, red unstable,\n"
+                 "grey: no equilibrium (the cylinders cannot hold the pressing force)", fontsize=9)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    save_png(fig, path)
+    return path
+
+
+def _edges(v) -> np.ndarray:
+    """Cell edges of log-spaced centres."""
+    lv = np.log(np.asarray(v, float))
+    step = np.diff(lv).mean() if len(lv) > 1 else 1.0
+    return np.exp(np.concatenate([lv - step / 2, [lv[-1] + step / 2]]))
