@@ -1,0 +1,119 @@
+"""The loop map Φ, its equilibrium, its modes and the rendered impedance (vdcgen.analysis)."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from vdcgen.analysis import equilibrium
+from vdcgen.analysis.case import load_case, pressing_hold
+from vdcgen.analysis.impedance import rendered_impedance
+from vdcgen.analysis.modes import QUASI_STATIC_RATE, mode, spectrum
+from vdcgen.analysis.point import LoopAnalysis
+from vdcgen.plant.compiled import plant_functions
+
+ROOT = Path(__file__).resolve().parents[2]
+RIG = ROOT / "specs" / "hydraulic_2dof.yaml"
+
+
+@pytest.fixture(scope="module")
+def rig():
+    analysis = LoopAnalysis(load_case(RIG, "impedance-2"))
+    loop, plant = analysis._loop(analysis.case.surface, 1, analysis.case.k)
+    eq = equilibrium.solve(loop, plant, analysis.case.hold, analysis.K_y, analysis.q_guess)
+    return analysis, loop, plant, eq
+
+
+def test_phi_is_the_plant_sample_after_the_delay_and_the_emitted_step(rig):
+    analysis, loop, plant, eq = rig
+    X = eq.X + 1e-3 * loop.size ** -0.5 * equilibrium.scales(loop) * np.random.default_rng(1).standard_normal(loop.size)
+    chi_d = analysis.case.hold
+    out = np.asarray(loop.phi(X, np.zeros(2), chi_d)).ravel()
+    y, pending = X[loop.parts["plant"]], X[loop.parts["delay"]]
+    Ts, sub = loop.Ts, analysis.case.substeps
+    _, sample, outputs = plant_functions(plant, Ts / sub, sub)
+    np.testing.assert_allclose(out[loop.parts["plant"]], np.asarray(sample(y, pending[:loop.n])).ravel(), rtol=1e-12)
+    q, dq, pa, pb = y[:2], y[2:4], y[[6, 10]], y[[7, 11]]
+    F = np.asarray(outputs(y)[2]).ravel()
+    res = dict(zip(analysis.step.name_out(), analysis.step(loop.controller_state(X), chi_d, np.zeros(2), np.zeros(2),
+                                                           loop.f_d, q, dq, pa, pb, -F)))
+    np.testing.assert_allclose(out[loop.parts["controller"]], np.asarray(res["state_next"]).ravel()[loop.free],
+                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(out[loop.parts["delay"]], np.asarray(res["u"]).ravel(), rtol=1e-12)
+
+
+def test_jacobian_is_the_derivative_of_phi(rig):
+    """A = ∂Φ/∂X against central differences (the test's oracle; the tool never differences)."""
+    analysis, loop, _, eq = rig
+    w, chi_d = np.zeros(2), analysis.case.hold
+    A = np.asarray(loop.linear(eq.X, w, chi_d)[1])
+    S = equilibrium.scales(loop)
+    for i in range(loop.size):
+        h = 1e-6 * S[i]          # small: u sits 4e-4 from the valve's switch
+        e = np.zeros(loop.size)
+        e[i] = h
+        fd = (np.asarray(loop.phi(eq.X + e, w, chi_d)) - np.asarray(loop.phi(eq.X - e, w, chi_d))).ravel() / (2 * h)
+        np.testing.assert_allclose(A[:, i] * S[i] / S, fd * S[i] / S, rtol=1e-5, atol=1e-5, err_msg=loop.names[i])
+
+
+def test_equilibrium_is_a_fixed_point_at_the_impedance_equilibrium(rig):
+    analysis, loop, plant, eq = rig
+    assert eq.residual < 1e-3 and eq.iterations < 10
+    K, k, y_d, y_s = analysis.K_y, plant.contact.k, analysis.case.hold[1], plant.contact.y_surface
+    assert eq.chi[1] == pytest.approx((K * y_d + k * y_s) / (K + k), abs=2e-3)
+    assert eq.F_env[1] == pytest.approx(K * k / (K + k) * (y_s - y_d), rel=0.05)
+    assert equilibrium.contact_height(K, y_d, plant.contact) == pytest.approx((K * y_d + k * y_s) / (K + k), abs=1e-9)
+
+
+def test_the_quasi_static_modes_are_the_chamber_pressure_levels(rig):
+    analysis, loop, _, eq = rig
+    spec = spectrum(np.asarray(loop.linear(eq.X, np.zeros(2), analysis.case.hold)[1]), loop.Ts, loop.names,
+                    equilibrium.scales(loop))
+    assert len(spec.quasi_static) == 2
+    assert all(m.state.split("[")[0] in ("pa", "pb") and abs(m.z - 1) < 1e-4 for m in spec.quasi_static)
+    assert spec.stable and spec.spectral_radius < 0.99
+
+
+def test_modes_frequency_damping_and_the_cluster():
+    Ts = 0.003
+    s = complex(-3.0, 2 * math.pi * 10)                # 10 Hz, ζ = 3/|s|
+    z = np.exp(s * Ts)
+    m = mode(z, Ts)
+    assert m.hz == pytest.approx(10.0) and m.damping == pytest.approx(3 / abs(s))
+    assert mode(-0.5, Ts).hz == pytest.approx(1 / (2 * Ts))
+    A = np.diag([z.real, 1 - 1e-6, 1.001, 0.0])
+    A[0, 3], A[3, 0] = 0.0, 0.0
+    sp = spectrum(A, Ts)
+    assert [q.z for q in sp.quasi_static] == [1 - 1e-6] and sp.spectral_radius == pytest.approx(1.001)
+    assert not sp.stable and (1.001 - 1) / Ts > QUASI_STATIC_RATE
+
+
+def test_rendered_impedance_of_a_sampled_spring_damper():
+    """m ẍ + D ẋ + K x = w sampled with a held w: K exactly, D to within the hold's K Ts / 2."""
+    m, D, K, Ts = 500.0, 2.0e3, 1.0e4, 1e-4
+    Ac = np.array([[0.0, 1.0], [-K / m, -D / m]])
+    E = expm(np.block([[Ac, np.array([[0.0], [1 / m]])], [np.zeros((1, 3))]]) * Ts)
+    r = rendered_impedance(E[:2, :2], E[:2, 2:], np.array([[1.0, 0.0]]), Ts)
+    assert r.stiffness[0, 0] == pytest.approx(K, rel=1e-9)
+    assert r.damping[0, 0] == pytest.approx(D, abs=K * Ts)
+
+
+def test_rig_renders_its_target_impedance_with_the_filter_lag():
+    """Along Y: K_d,y, and D_d,y + K_d,y / ω_f with impedance-2's 0.8 Hz force filter."""
+    analysis = LoopAnalysis(load_case(RIG, "impedance-2"))
+    free = analysis.free_space()
+    assert free.stable
+    r = analysis.contact(3.0e5)
+    K_d, D_d, w_f = 1.1e4, 2.2e3, 2 * math.pi * 0.8
+    assert r.impedance.stiffness[1, 1] == pytest.approx(K_d, rel=0.02)
+    assert r.impedance.damping[1, 1] == pytest.approx(D_d + K_d / w_f, rel=0.05)
+    assert not r.side_dependent and abs(r.sides[0].spectrum.spectral_radius - r.sides[1].spectrum.spectral_radius) < 1e-3
+
+
+def test_pressing_hold_is_the_end_of_the_first_segment_below_the_surface():
+    case = load_case(RIG, "impedance-3")
+    assert np.allclose(pressing_hold(case.scenario), [2.0, -1.0]) and case.surface == pytest.approx(-0.894)
+    assert pressing_hold(load_case(RIG, "free-space").scenario) is None
