@@ -58,7 +58,7 @@ def cmd_compile(args) -> int:
 
 def cmd_check(args) -> int:
     from .check import cli_check
-    return cli_check(args.spec, json_out=args.json, report_path=args.report)
+    return cli_check(args.spec, json_out=args.json, report_path=args.report, scenario=args.scenario)
 
 
 def cmd_simulate(args) -> int:
@@ -157,6 +157,8 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("spec")
     k.add_argument("--json", action="store_true", help="print the report as JSON")
     k.add_argument("--report", metavar="FILE.md", help="also write the report as Markdown")
+    k.add_argument("--scenario", help="the plant and environment of the closed-loop item: a name in specs/scenarios/ "
+                   "or a scenario file (default: the spec's posture pressing a surface, docs/zwidth.md)")
     k.set_defaults(func=cmd_check)
     m = sub.add_parser("simulate", help="closed loop: the compiled C controller against the hydraulic plant")
     m.add_argument("spec")

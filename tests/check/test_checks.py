@@ -394,7 +394,7 @@ def test_json_is_plain_and_markdown_readable(reference_report):
     assert {i["name"] for i in js["items"]} >= {"gains", "theorem_1", "lemma_5", "lemma_6"}
     for i in js["items"]:
         assert set(i) == {"name", "statement", "derived", "value_at_spec", "holds", "required",
-                          "time_s", "details"}
+                          "time_s", "details", "headline"}
     md = reference_report.to_markdown()
     assert md.startswith("# Stability check: hydraulic_2dof") and "## lemma_5: holds" in md
 

@@ -24,6 +24,7 @@ class CheckItem:
     details: dict = field(default_factory=dict)
     required: bool = True
     time_s: float = 0.0
+    headline: str | None = None     # what failed, for the report's result line (e.g. the unstable mode)
 
 
 @dataclass
@@ -60,12 +61,13 @@ class CheckReport:
             "run_time_s": round(self.run_time_s, 4),
             "items": [{"name": i.name, "statement": i.statement, "derived": i.derived,
                        "value_at_spec": i.value_at_spec, "holds": i.holds, "required": i.required,
+                       "headline": i.headline,
                        "time_s": round(i.time_s, 4), "details": i.details} for i in self.items],
         })
 
     def to_markdown(self) -> str:
         verdict = "all required conditions hold" if self.ok else \
-            "FAILED: " + ", ".join(i.name for i in self.failures)
+            "FAILED: " + ", ".join(i.name + (f" ({i.headline})" if i.headline else "") for i in self.failures)
         out = [f"# Stability check: {self.spec}", ""]
         if self.file:
             out.append(f"Spec: `{self.file}`  ")

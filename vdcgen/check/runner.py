@@ -55,15 +55,45 @@ def model_graph(spec):
     return Model(spec).graph
 
 
-def cli_check(spec_path: str, json_out: bool = False, report_path: str | None = None) -> int:
+def add_closed_loop(report: CheckReport, spec_path, spec, scenario=None) -> None:
+    """The required closed-loop item, where the spec or the scenario gives a plant and an
+    environment: always with a scenario (its errors are the caller's, exit 2); without one, for a
+    spec `vdcgen simulate` can run, at the spec's default pressing case. Otherwise a note says
+    that the sampled loop was not checked."""
+    from ..errors import SpecError
+    from ..sim.preflight import check_simulable
+    from .closed_loop import closed_loop_item
+    if scenario is None:
+        try:
+            check_simulable(spec)
+        except SpecError as err:
+            report.notes.append(f"the sampled closed loop is not checked: {err.problem}")
+            return
+    try:
+        item = _timed(closed_loop_item, spec_path, scenario)
+    except SpecError as err:
+        if scenario is not None:
+            raise
+        report.notes.append(f"the sampled closed loop is not checked at the spec's default case: {err}")
+        return
+    report.items.append(item)
+    report.run_time_s += item.time_s
+
+
+def cli_check(spec_path: str, json_out: bool = False, report_path: str | None = None, scenario=None) -> int:
     """Print the report (markdown, or JSON with json_out) and return 0 if every required
-    condition holds, 1 otherwise. A SpecError from loading propagates to the caller."""
+    condition holds, 1 otherwise. `scenario` (a name or path) gives the closed-loop item its plant
+    and environment. A SpecError from loading propagates to the caller."""
     from vdcgen.output_paths import atomic_write, check_file_path
     from vdcgen.spec import load_spec
     if report_path:
         check_file_path(report_path, "the report")    # before the checks, not after them
     spec = load_spec(spec_path)
+    if scenario is not None:
+        from vdcgen.sim.scenario import load_scenario
+        scenario = load_scenario(scenario)              # a bad scenario: exit 2 before the checks
     report = run_checks(spec, model_graph(spec))
+    add_closed_loop(report, spec_path, spec, scenario)
     print(json.dumps(report.to_json(), indent=2, ensure_ascii=False) if json_out else report.to_markdown())
     if report_path:
         atomic_write(report_path, report.to_markdown(), "the report")

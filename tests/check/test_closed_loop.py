@@ -1,0 +1,59 @@
+"""The closed-loop item of `vdcgen check`: required where a plant and an environment are given,
+and never "all hold" for a loop that oscillates (docs/check.md, docs/zwidth.md)."""
+import json
+
+from vdcgen.cli import main
+
+from ..conftest import SPECS
+
+RIG, CRANE = str(SPECS / "hydraulic_2dof.yaml"), str(SPECS / "crane_3dof.yaml")
+
+
+def _check(capsys, *args):
+    code = main(["check", *args, "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    return code, doc, {i["name"]: i for i in doc["items"]}
+
+
+def test_rig_loop_is_stable_at_the_spec_default_and_at_impedance_2(capsys):
+    for extra in ([], ["--scenario", "impedance-2"]):
+        code, doc, items = _check(capsys, RIG, *extra)
+        item = items["closed_loop"]
+        assert code == 0 and item["required"] and item["holds"]
+        assert item["details"]["free space"]["stable"] and any(k.startswith("in contact") for k in item["details"])
+
+
+def test_shipped_crane_fails_and_names_the_mode(capsys):
+    code, doc, items = _check(capsys, CRANE)
+    assert code == 1 and doc["failures"] == ["closed_loop"]
+    assert "Hz mode" in items["closed_loop"]["headline"] and "free space" in items["closed_loop"]["headline"]
+    main(["check", CRANE])
+    out = capsys.readouterr().out
+    assert "all required conditions hold" not in out and "FAILED: closed_loop (free space:" in out
+
+
+def test_an_oscillating_contact_fails_check(tmp_path, capsys):
+    """The rig with a 2 Hz force filter on a 1e6 N/m surface limit-cycles (test_agreement)."""
+    sc = tmp_path / "stiff.yaml"
+    sc.write_text("name: stiff\nstart: [2.0, -0.5]\npath: [{duration: 2.0, to: [2.0, -1.0]}]\nsurface: -0.75\n"
+                  "contact: {k: 1.0e+6}\nforce: measured\nspec_overrides: {contact: {force_filter: 2.0}}\n")
+    code, doc, items = _check(capsys, RIG, "--scenario", str(sc))
+    d = items["closed_loop"]["details"]
+    assert code == 1 and d["free space"]["stable"] and not d["in contact at k = 1e+06 N/m"]["stable"]
+    assert 10 < d["in contact at k = 1e+06 N/m"]["worst_mode_hz"] < 25
+
+
+def test_free_space_scenario_checks_free_space_only(capsys):
+    code, doc, items = _check(capsys, RIG, "--scenario", "free-space")
+    assert code == 0 and list(items["closed_loop"]["details"]) == ["scenario", "k_N_per_m", "delay_samples", "free space"]
+
+
+def test_no_plant_no_item_but_a_note(capsys):
+    code, doc, items = _check(capsys, str(SPECS / "serial_6dof.yaml"))
+    assert code == 0 and "closed_loop" not in items
+    assert any("closed loop is not checked" in n for n in doc["notes"])
+
+
+def test_a_bad_scenario_exits_2(capsys):
+    assert main(["check", RIG, "--scenario", "no-such-scenario"]) == 2
+    assert "no scenario named" in capsys.readouterr().err

@@ -1,0 +1,58 @@
+"""The sampled-data closed loop, linearised (beyond the paper, whose theorems are about the
+continuous-time law): stable at the free-space hold and at the steady pressing equilibrium.
+
+The loop is the plant over one Ts with the command held, the computation delay and the emitted
+step (vdcgen.analysis, docs/zwidth.md). It is stable when every mode outside the quasi-static
+cluster of the chamber pressure levels lies strictly inside the unit circle. A failure names the
+mode: its frequency, damping, |z| and the state it lives in most.
+"""
+from __future__ import annotations
+
+from .report import CheckItem
+
+
+def _verdict(where: str, point) -> str:
+    if not point.sides:
+        return f"{where}: no equilibrium ({point.error})"
+    m = point.worse.spectrum.worst
+    head = "stable" if point.stable else "UNSTABLE"
+    return (f"{where}: {head}, ρ = {point.spectral_radius:.4f}; worst mode {m.hz:.1f} Hz, ζ = {m.damping:.3f}, "
+            f"|z| = {m.magnitude:.4f} ({m.state})")
+
+
+def _details(point) -> dict:
+    if not point.sides:
+        return {"stable": False, "error": point.error}
+    m = point.worse.spectrum.worst
+    return {"stable": point.stable, "spectral_radius": point.spectral_radius, "worst_mode_hz": m.hz,
+            "worst_mode_damping": m.damping, "worst_mode_magnitude": m.magnitude, "worst_mode_state": m.state,
+            "side_dependent": point.side_dependent,
+            "quasi_static_modes": [{"z": q.z.real, "state": q.state} for q in point.worse.spectrum.quasi_static]}
+
+
+def closed_loop_item(spec_path, scenario=None) -> CheckItem:
+    """The item for `spec_path` with `scenario` (a name, path or Scenario; None: the spec's
+    default pressing case, vdcgen.analysis.case.default_scenario)."""
+    from ..analysis import LoopAnalysis, load_case
+    case = load_case(spec_path, scenario)
+    analysis = LoopAnalysis(case)
+    points = {"free space": analysis.free_space()}
+    if case.hold is not None:
+        points[f"in contact at k = {case.k:.3g} N/m"] = analysis.contact(case.k, impedance=False)
+    failing = [f"{w}: {p.worse.spectrum.worst.hz:.1f} Hz mode, |z| = {p.spectral_radius:.4f}" if p.sides
+               else f"{w}: no equilibrium" for w, p in points.items() if not p.stable]
+    d = case.scenario.delay
+    return CheckItem(
+        name="closed_loop",
+        statement=(f"The sampled closed loop of {case.name} (the plant over Ts = {case.controller_spec.sample_time:g} s "
+                   f"with the command held, {d} sample{'s' if d != 1 else ''} of computation delay, the emitted "
+                   "step) is linearised exactly at the free-space hold and at the steady pressing equilibrium; "
+                   "every mode outside the quasi-static cluster lies inside the unit circle. Coulomb friction "
+                   "and the adaptation are left out of the linear model (docs/zwidth.md)."),
+        derived="X_k+1 = Φ(X_k), X = [plant, controller state without θ̂, delayed commands]; A = ∂Φ/∂X at Φ(X) = X; "
+                "stable ⇔ ρ(A) < 1 over the modes with |ln z| / Ts ≥ 0.05 rad/s, on both sides of the valve",
+        value_at_spec="; ".join(_verdict(w, p) for w, p in points.items()),
+        holds=not failing,
+        details={"scenario": case.name, "k_N_per_m": case.k, "delay_samples": d,
+                 **{w: _details(p) for w, p in points.items()}},
+        headline="; ".join(failing) or None)
