@@ -1,4 +1,4 @@
-"""The impedance the linear loop renders at the contact (docs/zwidth.md).
+"""The impedance the linear loop renders at the contact (E-31) (docs/zwidth.md).
 
 For the manipulator alone (the surface removed, its force held as the external force w at the
 equilibrium), the transfer from w, a force of the outside on the tool point, to χ is

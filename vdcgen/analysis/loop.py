@@ -1,4 +1,4 @@
-"""The sampled-data closed loop as one map Φ: X_k → X_k+1, built in CasADi (docs/zwidth.md).
+"""The sampled-data closed loop as one map Φ: X_k → X_k+1 (E-30), built in CasADi (docs/zwidth.md).
 
     X = [y, x_c, u_1 … u_d]     the plant state, the controller state without its parameters
                                 (vdcgen.analysis.linearisation), the d commands still in the delay

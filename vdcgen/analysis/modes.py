@@ -1,4 +1,4 @@
-"""The modes of a linearised loop X⁺ = A X, and whether it is stable (docs/zwidth.md).
+"""The modes of a linearised loop X⁺ = A X, and whether it is stable (E-30) (docs/zwidth.md).
 
 Each eigenvalue z of A is a mode with s = ln(z) / Ts, its frequency |Im s| / 2π and its damping
 ratio ζ = −Re s / |s| (z on the negative real axis: the Nyquist frequency 1/(2 Ts)).

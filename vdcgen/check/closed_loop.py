@@ -1,5 +1,5 @@
 """The sampled-data closed loop, linearised (beyond the paper, whose theorems are about the
-continuous-time law): stable at the free-space hold and at the steady pressing equilibrium.
+continuous-time law): stable at the free-space hold and at the steady pressing equilibrium (E-30).
 
 The loop is the plant over one Ts with the command held, the computation delay and the emitted
 step (vdcgen.analysis, docs/zwidth.md). It is stable when every mode outside the quasi-static
