@@ -54,7 +54,7 @@ def plot_plane(m, path: Path) -> Path:
     ax.set_xlabel("D_d,y [N s/m]")
     ax.set_ylabel("K_d,y [N/m]")
     ax.set_title(f"Z-width plane at k = {p.k:.3g} N/m: ρ per cell; green stable, red unstable,\n"
-                 "grey: no equilibrium (the cylinders cannot hold the pressing force)", fontsize=9)
+                 "grey: no equilibrium (as where the cylinders cannot hold the pressing force)", fontsize=9)
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     save_png(fig, path)
