@@ -119,17 +119,17 @@ contact:
   frame: G
   axes: [x, y]                # N_c of (P-14): linear X and Y of {G}, in base axes
   force: estimated            # from chamber pressures, gravity removed, as in the paper
-  force_filter: 10.0          # Hz: the estimate carries inertia and friction forces
+  force_filter: 0.4           # Hz, as the rig: the estimate from pressures closes a loop (pressure → Gf → (P-31) → valve); at 10 Hz its 42 Hz mode is unstable (vdcgen zwidth)
 
 impedance:                    # Table I
   D_d: [1.0e5, 2.2e3]
   K_d: [1.0e6, 1.1e4]
   f_d: [0.0, 0.0]
-  gains: condition_1          # Λ_f = D_d⁻¹, Λ_χ = K_d D_d⁻¹  (P-32, P-33)
+  gains: condition_1          # Λ_f = D_d⁻¹, Λ_χ = K_d D_d⁻¹: (P-32), (P-33)
 
 control:
   default:
-    K: [2.0e4, 2.0e4, 2.0e4, 2.0e4, 2.0e4, 2.0e4]
+    K: [5.0e3, 5.0e3, 5.0e3, 5.0e3, 5.0e3, 5.0e3]   # 2e4 made a 41-43 Hz lift-valve mode unstable (vdcgen zwidth)
     rho: 1.0e-4
   theta_bounds: {relative: 0.5, absolute: 1.0}
   derivative: filtered        # d/dt V_r by a filtered difference of q̇_r

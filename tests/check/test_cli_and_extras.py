@@ -27,8 +27,7 @@ def test_check_json_reference_rig(capsys):
 
 def test_check_crane_redundancy_item(capsys, tmp_path):
     report = tmp_path / "crane.md"
-    # the shipped crane's sampled loop oscillates (tests/check/test_closed_loop.py): exit 1
-    assert main(["check", str(SPECS / "crane_3dof.yaml"), "--report", str(report)]) == 1
+    assert main(["check", str(SPECS / "crane_3dof.yaml"), "--report", str(report)]) == 0
     capsys.readouterr()
     text = report.read_text()
     assert "## redundancy: holds" in text and "J(I − J_W⁺J) ≡ 0" in text

@@ -48,7 +48,8 @@ def map_json(m: ZWidthMap) -> dict:
     c, spec = m.case, m.case.controller_spec
     out = {"spec": str(c.spec_path), "scenario": c.name, "scenario_file": c.scenario.file,
            "scenario_k_N_per_m": c.k, "delay_samples": c.scenario.delay, "Ts_s": spec.sample_time,
-           "controller": {"force": spec.contact.force, "force_filter_hz": spec.contact.force_filter,
+           "controller": {"force": spec.contact.force, "force_filter_hz": spec.contact.force_filter.cutoff if spec.contact.force_filter else None,
+                          "force_filter_type": spec.contact.force_filter.type if spec.contact.force_filter else None,
                           "D_d": spec.impedance.D_d, "K_d": spec.impedance.K_d},
            "model": {"coulomb_friction": "off (plant, contact and compensation; docs/zwidth.md)",
                      "adaptation": "frozen at the initial θ̂", "sensors": "ideal",

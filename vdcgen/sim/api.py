@@ -52,7 +52,7 @@ def target_checks(name: str, s: dict) -> list[tuple[str, bool]]:
 
 MARKER = "outputs.json"     # lists what simulate / demo wrote in their directories (vdcgen.output_paths)
 RUN_OUTPUTS = ("generated", "summary.json", "timeseries.npz", "tracking.png", "hydraulics.png")
-DEMO_OUTPUTS = ("README.md", "fig5_collisions.png")
+DEMO_OUTPUTS = ("README.md", "fig5_collisions.png", "study.json")
 
 
 def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False):
@@ -91,7 +91,8 @@ def _oscillation_cell(s: dict) -> str:
     return f"no {figures}"
 
 
-def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, force=False) -> Path:
+def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, force=False,
+             study: bool = True) -> Path:
     """Run every scenario (or `scenarios`), write <out_dir>/<scenario>/… and <out_dir>/README.md.
 
     out_dir is shared with other commands (make demo puts check.md there): only README.md and
@@ -143,6 +144,8 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
               "sustained levels, the worst valve's first (docs/simulation.md, Oscillation).", ""]
     if fig5:
         lines += [f"![collisions]({fig5.name})", ""]
+    if study:
+        lines += _stiffness_study(spec_path, out, progress, force)
     for rec, s, sc in runs:
         lines += [f"## {sc.name}", "", sc.description, "", f"![{sc.name}]({sc.name}/tracking.png)",
                   f"![{sc.name} hydraulics]({sc.name}/hydraulics.png)", ""]
@@ -150,3 +153,18 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
     atomic_write(readme, "\n".join(lines) + "\n")
     progress(f"report: {readme}")
     return readme
+
+
+def _stiffness_study(spec_path, out: Path, progress, force: bool) -> list[str]:
+    """The (P-40) table against k, paper's controller beside vdcgen's, and the zwidth map of impedance-2."""
+    from ..analysis.api import zwidth
+    from .study import run_study, study_markdown
+    progress("stiffness study: the three impedance cases at k = 1e4 ... 1e6, two controllers")
+    st = run_study(spec_path, out / "study-generated", progress)
+    atomic_write(out / "study.json", json_text(st))
+    zw = out / "zwidth-impedance-2"
+    zwidth(spec_path, "impedance-2", zw, plane_points=5, force=force, progress=lambda *a: None)
+    return study_markdown(st) + [
+        "The linearised sampled loop of impedance-2 (vdcgen zwidth, docs/zwidth.md): spectral radius "
+        "against k, and the stable (D_d,y, K_d,y) region at the scenario's k.", "",
+        f"![spectral radius]({zw.name}/spectral_radius.png)", f"![Z-width plane]({zw.name}/plane.png)", ""]
