@@ -124,7 +124,7 @@ def cmd_zwidth(args) -> int:
 
 def cmd_demo(args) -> int:
     from .sim import run_demo
-    print(f"wrote {run_demo(args.out, force=args.force)}")
+    print(f"wrote {run_demo(args.out, force=args.force, study=not args.no_study)}")
     return 0
 
 
@@ -193,6 +193,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", default="report")
     d.add_argument("--force", action="store_true",
                    help="overwrite README.md and the figure in --out even if vdcgen did not write them")
+    d.add_argument("--no-study", action="store_true",
+                   help="leave out the (P-40) table against the contact stiffness and the zwidth map (about 40 s)")
     d.set_defaults(func=cmd_demo)
     u = sub.add_parser("import-urdf", help="write a spec skeleton from a URDF (Pinocchio's URDF parser)")
     u.add_argument("urdf")

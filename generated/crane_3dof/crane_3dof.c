@@ -2849,7 +2849,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a157=(a157*a020);
   a023=(a023+a157);
   a157=4.5454545454545455e-04;
-  a020=8.2820418130686002e-01;
+  a020=9.9248853078805366e-01;
   a164=5.0000000000000000e-01;
   a165=(a123<a164);
   a166=sin(a002);
@@ -3027,7 +3027,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a138=(a174?a114:0);
   a169=(a169+a138);
   a169=(a020*a169);
-  a138=1.7179581869313998e-01;
+  a138=7.5114692119463422e-03;
   a170=(a138*a170);
   a169=(a169+a170);
   a170=(a028-a169);
@@ -3159,7 +3159,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a150=(a150+a149);
   a149=(a170*a039);
   a150=(a150+a149);
-  a149=20000.;
+  a149=5000.;
   a175=(a160-a007);
   a186=(a149*a175);
   a150=(a150+a186);

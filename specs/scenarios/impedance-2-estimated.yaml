@@ -10,6 +10,8 @@ path:
   - {duration: 3.0, delta: [0.0, 0.5]}
 surface: -0.75
 contact: {k: 1.0e+5, n: 1.0, damping: 1.5, mu: 0.3}   # k from the paper's evidence: docs/simulation.md, Environment
-force: estimated    # J⁻ᵀ(τ(pa, pb) − g(q)), low-passed by the spec's contact.force_filter
+force: estimated    # J⁻ᵀ(τ(pa, pb) − g(q)) (E-26), the paper's method
+spec_overrides:     # the ramp-tracking filter (E-30) at 0.5 Hz: faster ones limit-cycle on the estimate
+  contact: {force_filter: {cutoff: 0.5, type: ramp, damping: 0.5}}
 delay: 1            # one-sample computation delay, as on the real controller
 noise: true

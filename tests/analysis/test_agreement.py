@@ -14,8 +14,9 @@ some valve command has an rms above OSCILLATION_RMS. Stable runs stay near 0.01 
 contact friction and quantisation), oscillating ones bang the valves at 0.2 to 0.8.
 
 The points straddle the boundary on both machines: the force filter at 0.8 Hz, 2 Hz and none, the
-contact stiffness on both sides of k_max_stable, and on the crane the rigid-body gain K (its
-shipped 2e4 makes a 41 Hz lift mode unstable even in free space; 5e3 is stable).
+contact stiffness on both sides of k_max_stable, the shipped ramp filter (E-30), and on the crane
+the rigid-body gain K (its first 2e4 makes a 41 Hz lift mode unstable even in free space; the
+shipped 5e3 is stable).
 """
 from __future__ import annotations
 
@@ -35,7 +36,9 @@ RIG, CRANE = ROOT / "specs" / "hydraulic_2dof.yaml", ROOT / "specs" / "crane_3do
 OSCILLATION_RMS = 0.05
 HIGH_PASS_HZ = 2.0
 
-# (machine, force filter [Hz] or None, rigid-body gain K or None (the spec's), contact k or None (free space), stable)
+RAMP = {"cutoff": 2.0, "type": "ramp", "damping": 0.5}
+# (machine, force filter (a cutoff [Hz], a mapping, or None), rigid-body gain K or None (the spec's),
+#  contact k or None (free space), stable)
 POINTS = [
     ("rig", 0.8, None, 3.0e5, True),          # impedance-2's setting; k_max_stable ≈ 1.04e6
     ("rig", 0.8, None, 9.0e5, True),          # 0.86 k_max
@@ -49,9 +52,11 @@ POINTS = [
     ("crane", 0.8, 5.0e3, 3.0e6, False),
     ("crane", None, 5.0e3, 3.0e3, True),      # K = 5e3, no filter: k_max ≈ 3.0e4
     ("crane", None, 5.0e3, 2.0e5, False),
-    ("crane", 0.8, None, 3.0e5, False),       # the shipped K = 2e4
+    ("crane", 0.8, 2.0e4, 3.0e5, False),      # the crane's first K = 2e4
+    ("rig", RAMP, None, 3.0e5, True),         # the shipped ramp filter (E-30): k_max ≈ 3.8e5
+    ("rig", RAMP, None, 1.0e6, False),
     ("crane", 0.8, 5.0e3, None, True),        # free space
-    ("crane", 0.8, None, None, False),
+    ("crane", 0.8, 2.0e4, None, False),
 ]
 
 
@@ -94,7 +99,8 @@ def _high_pass_rms(x: np.ndarray, t: np.ndarray, Ts: float) -> float:
 
 
 @pytest.mark.parametrize("machine, cutoff, K, k, stable", POINTS,
-                         ids=[f"{m}-{'nofilter' if f is None else f'{f:g}Hz'}-K{K or 'spec'}-{'free' if k is None else f'{k:g}'}"
+                         ids=[f"{m}-{'nofilter' if f is None else 'ramp' if isinstance(f, dict) else f'{f:g}Hz'}"
+                              f"-K{K or 'spec'}-{'free' if k is None else f'{k:g}'}"
                               for m, f, K, k, _ in POINTS])
 def test_linear_verdict_agrees_with_simulation(tmp_path, machine, cutoff, K, k, stable):
     spec = _spec(tmp_path, machine, cutoff is not None)

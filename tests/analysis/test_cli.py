@@ -46,8 +46,8 @@ def test_small_map_writes_json_and_figures(tmp_path, capsys):
     assert [p["k_N_per_m"] for p in doc["points"]] == pytest.approx([1e5, 5.477e5, 3e6], rel=1e-3)
     for p in doc["points"] + [doc["free_space"]]:
         assert {"k_N_per_m", "stable", "spectral_radius", "worst_mode_hz", "worst_mode_damping"} <= set(p)
-    assert [p["stable"] for p in doc["points"]] == [True, True, False]
-    assert 5.4e5 < doc["k_max_stable_N_per_m"] < 3e6 and doc["free_space"]["stable"]
+    assert [p["stable"] for p in doc["points"]] == [True, False, False]      # the ramp filter: k_max ≈ 3.8e5
+    assert 1e5 < doc["k_max_stable_N_per_m"] < 5.477e5 and doc["free_space"]["stable"]
     assert len(doc["plane"]["stable"]) == 2 and len(doc["plane"]["stable"][0]) == 2
     assert (out / "spectral_radius.png").stat().st_size > 0 and (out / "plane.png").stat().st_size > 0
     assert "k_max_stable" in capsys.readouterr().out

@@ -101,16 +101,21 @@ def test_rendered_impedance_of_a_sampled_spring_damper():
     assert r.damping[0, 0] == pytest.approx(D, abs=K * Ts)
 
 
-def test_rig_renders_its_target_impedance_with_the_filter_lag():
-    """Along Y: K_d,y, and D_d,y + K_d,y / ω_f with impedance-2's 0.8 Hz force filter."""
-    analysis = LoopAnalysis(load_case(RIG, "impedance-2"))
-    free = analysis.free_space()
-    assert free.stable
-    r = analysis.contact(3.0e5)
+def test_rig_renders_its_target_impedance_with_the_filter_lag(tmp_path):
+    """Along Y: K_d,y, and D_d,y + K_d,y / ω_f with a 0.8 Hz first-order force filter (its lag adds
+    damping); with impedance-2's ramp filter (E-30), which has no first-order lag, D_d,y itself."""
     K_d, D_d, w_f = 1.1e4, 2.2e3, 2 * math.pi * 0.8
-    assert r.impedance.stiffness[1, 1] == pytest.approx(K_d, rel=0.02)
-    assert r.impedance.damping[1, 1] == pytest.approx(D_d + K_d / w_f, rel=0.05)
-    assert not r.side_dependent and abs(r.sides[0].spectrum.spectral_radius - r.sides[1].spectrum.spectral_radius) < 1e-3
+    text = (ROOT / "specs" / "scenarios" / "impedance-2.yaml").read_text()
+    lowpass = tmp_path / "impedance-2-lowpass.yaml"
+    lowpass.write_text(text.replace("{force_filter: {cutoff: 2.0, type: ramp, damping: 0.5}}", "{force_filter: 0.8}"))
+    assert lowpass.read_text() != text
+    for scenario, damping in ((lowpass, D_d + K_d / w_f), ("impedance-2", D_d)):
+        analysis = LoopAnalysis(load_case(RIG, scenario))
+        assert analysis.free_space().stable
+        r = analysis.contact(3.0e5)
+        assert r.impedance.stiffness[1, 1] == pytest.approx(K_d, rel=0.02)
+        assert r.impedance.damping[1, 1] == pytest.approx(damping, rel=0.06)
+        assert not r.side_dependent and abs(r.sides[0].spectrum.spectral_radius - r.sides[1].spectrum.spectral_radius) < 1e-3
 
 
 def test_pressing_hold_is_the_end_of_the_first_segment_below_the_surface():

@@ -23,13 +23,21 @@ def test_rig_loop_is_stable_at_the_spec_default_and_at_impedance_2(capsys):
         assert item["details"]["free space"]["stable"] and any(k.startswith("in contact") for k in item["details"])
 
 
-def test_shipped_crane_fails_and_names_the_mode(capsys):
-    code, doc, items = _check(capsys, CRANE)
+def test_crane_with_its_old_gains_fails_and_names_the_mode(capsys, tmp_path):
+    """The crane as first shipped (K = 2e4, a 10 Hz filter on the estimated force) has a 42 Hz mode
+    outside the unit circle, in free space too; check names it. The shipped crane holds."""
+    text = (SPECS / "crane_3dof.yaml").read_text()
+    old = text.replace("K: [5.0e3, 5.0e3, 5.0e3, 5.0e3, 5.0e3, 5.0e3]", "K: [2.0e4, 2.0e4, 2.0e4, 2.0e4, 2.0e4, 2.0e4]")
+    old = old.replace("force_filter: 0.4 ", "force_filter: 10.0 ")
+    assert old != text
+    (tmp_path / "crane_old.yaml").write_text(old)
+    code, doc, items = _check(capsys, str(tmp_path / "crane_old.yaml"))
     assert code == 1 and doc["failures"] == ["closed_loop"]
     assert "Hz mode" in items["closed_loop"]["headline"] and "free space" in items["closed_loop"]["headline"]
-    main(["check", CRANE])
+    main(["check", str(tmp_path / "crane_old.yaml")])
     out = capsys.readouterr().out
     assert "all required conditions hold" not in out and "FAILED: closed_loop (free space:" in out
+    assert _check(capsys, CRANE)[0] == 0
 
 
 def test_an_oscillating_contact_fails_check(tmp_path, capsys):

@@ -119,9 +119,11 @@ def test_force_filter_none_reaches_the_controller_spec_and_check(value, tmp_path
     spec, path = controller_spec(SPEC, sc, tmp_path)
     assert spec.contact.force_filter is None and load_spec(SPEC).contact.force_filter.cutoff == 0.4
     assert load_spec(path).contact.force_filter is None
-    assert cli.main(["check", str(path), "--json"]) == 0
-    items = {i["name"] for i in json.loads(capsys.readouterr().out)["items"]}
-    assert "force_filter" not in items and "theorem_2" in items
+    # unfiltered, the pressure-estimated force closes an unstable loop: check says so (closed_loop)
+    assert cli.main(["check", str(path), "--json"]) == 1
+    doc = json.loads(capsys.readouterr().out)
+    items = {i["name"] for i in doc["items"]}
+    assert "force_filter" not in items and "theorem_2" in items and doc["failures"] == ["closed_loop"]
     assert cli.main(["check", str(SPEC), "--json"]) == 0
     assert "force_filter" in {i["name"] for i in json.loads(capsys.readouterr().out)["items"]}
 

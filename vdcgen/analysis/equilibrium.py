@@ -96,13 +96,14 @@ def controller_guess(loop, y, chi_d, w) -> np.ndarray:
 
 
 SCALES = {"q": 1e-3, "dq": 1e-3, "spool": 1e-3, "spool_rate": 1e-1, "pa": 1e4, "pb": 1e4,
-          "f_pr_prev": 10.0, "df_pr_filtered": 1e3, "f_filt": 10.0, "f_filt_rate": 1e3, "dq_prev": 1e-3,
+          "f_pr_prev": 10.0, "df_pr_filtered": 1e3, "f_filt": 10.0, "f_filt_rate": 10.0, "dq_prev": 1e-3,
           "ddq_filt": 1e-2, "delayed_u": 1e-4}
 
 
 def scales(loop) -> np.ndarray:
     """What counts as small in each entry of X, by its name: 1 mrad (mm), 1 mrad/s, 1e-3 of the
-    spool stroke, 10 kPa, 10 N, 1 kN/s (a force rate), 10 mrad/s², 1e-4 of a command; 1e-3 otherwise."""
+    spool stroke, 10 kPa, 10 N (and 10 N/s of the force filter), 1 kN/s (ḟ_pr), 10 mrad/s², 1e-4 of a
+    command; 1e-3 otherwise."""
     def scale(name: str) -> float:
         head = name.split("[")[0]
         head = head.split(".")[-1] if "." in head else head

@@ -24,6 +24,7 @@ PAPER = {
     "impedance-2-payload": "(issue) as impedance-2 with the payload 30 % off, adaptation on",
     "impedance-3-payload": "(issue) as impedance-3 with the payload 30 % off, adaptation on",
     "impedance-2-estimated": "the paper's method: force estimated from pressures (Fig. 8: 170 N)",
+    "impedance-2-estimated-dynamic": "beyond the paper: the estimate with the model's dynamics and friction removed (E-31)",
     "soak": "(not in the paper) no NaN, bounded pressures over 60 s",
 }
 
