@@ -47,16 +47,24 @@ frames:
 
 contact:
   frame: tool
-  axes: [x, y, z]
+  axes: [x, y, z, rx, ry, rz]       # position and orientation of {tool}; orientation by log(R_d R^T) (E-35)
   force: measured
+  force_filter: none
 
+# Stiff along x, y and about every axis; compliant along z (the table's normal in press-table).
+# Condition 1 gives Λ_χ = K_d / D_d = 25 1/s linear in x, y, 5 1/s in z, 25 1/s about each axis.
 impedance:
-  D_d: [400.0, 400.0, 400.0]
-  K_d: [4000.0, 4000.0, 4000.0]
-  f_d: [0.0, 0.0, 0.0]
+  D_d: [400.0, 400.0, 400.0, 2.0, 2.0, 2.0]
+  K_d: [10000.0, 10000.0, 2000.0, 50.0, 50.0, 50.0]
+  f_d: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
   gains: condition_1
 
+# K_A = 150 1/s · M_A of every link, so M(q)⁻¹ Σ J_Aᵀ K_A J_A = 150 I: Ts·150 = 0.15 per sample
+# (a held command with one sample of delay needs it well below 1).
 control:
   default:
-    K: [200.0, 200.0, 200.0, 20.0, 20.0, 20.0]
+    bandwidth: 150.0
     rho: 1.0e-3
+  redundancy:                       # the start pose of the shipped scenarios: the IK's first guess
+    null_space_gain: 0.0
+    posture: [-0.16, 0.69, -1.61, -2.07, 0.91, 1.4]

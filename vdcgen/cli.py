@@ -70,7 +70,7 @@ def _oscillation_warning(s: dict, out: str) -> str:
 
 def cmd_simulate(args) -> int:
     from .sim import load_scenario
-    scenario = load_scenario(args.scenario)       # a bad scenario: exit 2 before anything is loaded
+    scenario = load_scenario(args.scenario, args.spec)   # a bad scenario: exit 2 before anything is loaded
     from .sim import simulate
     from .sim.summary import json_text
     out = args.out or str(Path("build") / "sim" / Path(args.scenario).stem)

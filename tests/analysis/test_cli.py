@@ -25,8 +25,21 @@ def test_bad_input_exits_2_in_one_line(tmp_path, capsys, args, key):
 
 
 def test_a_spec_the_plant_cannot_run_exits_2(tmp_path, capsys):
-    assert main(["zwidth", str(ROOT / "specs" / "serial_6dof.yaml"), "--out", str(tmp_path / "o")]) == 2
-    assert "hydraulic" in capsys.readouterr().err
+    text = (ROOT / "specs" / "serial_6dof.yaml").read_text()
+    spec = tmp_path / "no_impedance.yaml"
+    spec.write_text(text[:text.index("impedance:")] + text[text.index("control:"):])
+    assert main(["zwidth", str(spec), "--out", str(tmp_path / "o")]) == 2
+    assert "impedance" in capsys.readouterr().err
+
+
+def test_a_torque_arm_has_a_map(tmp_path, capsys):
+    """serial_6dof (ideal actuators, a 6-D task) at its own pressing scenario, press-table."""
+    out = tmp_path / "o"
+    assert main(["zwidth", str(ROOT / "specs" / "serial_6dof.yaml"), "--k", "1e4:1e7", "--points", "2",
+                 "--plane-points", "0", "--out", str(out)]) == 0
+    doc = json.loads((out / "zwidth.json").read_text())
+    assert doc["scenario"] == "press-table" and doc["free_space"]["stable"]
+    assert [p["stable"] for p in doc["points"]] == [True, False]
 
 
 def test_an_output_directory_with_foreign_files_exits_2(tmp_path, capsys):

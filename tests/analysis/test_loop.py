@@ -22,8 +22,8 @@ RIG = ROOT / "specs" / "hydraulic_2dof.yaml"
 @pytest.fixture(scope="module")
 def rig():
     analysis = LoopAnalysis(load_case(RIG, "impedance-2"))
-    loop, plant = analysis._loop(analysis.case.surface, 1, analysis.case.k)
-    eq = equilibrium.solve(loop, plant, analysis.case.hold, analysis.K_y, analysis.q_guess)
+    loop, plant = analysis._loop(analysis.case.plane, 1, analysis.case.k)
+    eq = equilibrium.solve(loop, plant, analysis.case.hold, analysis.K_n, analysis.case.axis, analysis.q_guess)
     return analysis, loop, plant, eq
 
 
@@ -31,15 +31,15 @@ def test_phi_is_the_plant_sample_after_the_delay_and_the_emitted_step(rig):
     analysis, loop, plant, eq = rig
     X = eq.X + 1e-3 * loop.size ** -0.5 * equilibrium.scales(loop) * np.random.default_rng(1).standard_normal(loop.size)
     chi_d = analysis.case.hold
-    out = np.asarray(loop.phi(X, np.zeros(2), chi_d)).ravel()
+    out = np.asarray(loop.phi(X, np.zeros(3), chi_d, loop.f_d)).ravel()
     y, pending = X[loop.parts["plant"]], X[loop.parts["delay"]]
     Ts, sub = loop.Ts, analysis.case.substeps
     _, sample, outputs = plant_functions(plant, Ts / sub, sub)
     np.testing.assert_allclose(out[loop.parts["plant"]], np.asarray(sample(y, pending[:loop.n])).ravel(), rtol=1e-12)
     q, dq, pa, pb = y[:2], y[2:4], y[[6, 10]], y[[7, 11]]
-    F = np.asarray(outputs(y)[2]).ravel()
+    F = np.asarray(outputs(y, np.zeros(2))[2]).ravel()
     res = dict(zip(analysis.step.name_out(), analysis.step(loop.controller_state(X), chi_d, np.zeros(2), np.zeros(2),
-                                                           loop.f_d, q, dq, pa, pb, -F)))
+                                                           loop.f_d, q, dq, pa, pb, -F[:2])))
     np.testing.assert_allclose(out[loop.parts["controller"]], np.asarray(res["state_next"]).ravel()[loop.free],
                                rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(out[loop.parts["delay"]], np.asarray(res["u"]).ravel(), rtol=1e-12)
@@ -48,29 +48,32 @@ def test_phi_is_the_plant_sample_after_the_delay_and_the_emitted_step(rig):
 def test_jacobian_is_the_derivative_of_phi(rig):
     """A = ∂Φ/∂X against central differences (the test's oracle; the tool never differences)."""
     analysis, loop, _, eq = rig
-    w, chi_d = np.zeros(2), analysis.case.hold
-    A = np.asarray(loop.linear(eq.X, w, chi_d)[1])
+    w, chi_d, f_d = np.zeros(3), analysis.case.hold, loop.f_d
+    A = np.asarray(loop.linear(eq.X, w, chi_d, f_d)[1])
     S = equilibrium.scales(loop)
     for i in range(loop.size):
         h = 1e-6 * S[i]          # small: u sits 4e-4 from the valve's switch
         e = np.zeros(loop.size)
         e[i] = h
-        fd = (np.asarray(loop.phi(eq.X + e, w, chi_d)) - np.asarray(loop.phi(eq.X - e, w, chi_d))).ravel() / (2 * h)
+        fd = (np.asarray(loop.phi(eq.X + e, w, chi_d, f_d)) - np.asarray(loop.phi(eq.X - e, w, chi_d, f_d))).ravel() / (2 * h)
         np.testing.assert_allclose(A[:, i] * S[i] / S, fd * S[i] / S, rtol=1e-5, atol=1e-5, err_msg=loop.names[i])
 
 
 def test_equilibrium_is_a_fixed_point_at_the_impedance_equilibrium(rig):
     analysis, loop, plant, eq = rig
     assert eq.residual < 1e-3 and eq.iterations < 10
-    K, k, y_d, y_s = analysis.K_y, plant.contact.k, analysis.case.hold[1], plant.contact.y_surface
+    K, k, y_d, y_s = analysis.K_n, plant.contact.k, analysis.case.hold[1], plant.contact.point[1]
     assert eq.chi[1] == pytest.approx((K * y_d + k * y_s) / (K + k), abs=2e-3)
     assert eq.F_env[1] == pytest.approx(K * k / (K + k) * (y_s - y_d), rel=0.05)
-    assert equilibrium.contact_height(K, y_d, plant.contact) == pytest.approx((K * y_d + k * y_s) / (K + k), abs=1e-9)
+    # heights above the plane: s_d = y_d − y_s; the equilibrium at K (s − s_d) = k (−s)
+    assert equilibrium.contact_height(K, y_d - y_s, plant.contact) == pytest.approx(K * (y_d - y_s) / (K + k), abs=1e-9)
+    # with a pressing Gf_d·n = f and χ_d on the plane: K s − f = −k s
+    assert equilibrium.contact_height(K, 0.0, plant.contact, -500.0) == pytest.approx(-500.0 / (K + k), abs=1e-9)
 
 
 def test_the_quasi_static_modes_are_the_chamber_pressure_levels(rig):
     analysis, loop, _, eq = rig
-    spec = spectrum(np.asarray(loop.linear(eq.X, np.zeros(2), analysis.case.hold)[1]), loop.Ts, loop.names,
+    spec = spectrum(np.asarray(loop.linear(eq.X, np.zeros(3), analysis.case.hold, loop.f_d)[1]), loop.Ts, loop.names,
                     equilibrium.scales(loop))
     assert len(spec.quasi_static) == 2
     assert all(m.state.split("[")[0] in ("pa", "pb") and abs(m.z - 1) < 1e-4 for m in spec.quasi_static)
@@ -120,5 +123,14 @@ def test_rig_renders_its_target_impedance_with_the_filter_lag(tmp_path):
 
 def test_pressing_hold_is_the_end_of_the_first_segment_below_the_surface():
     case = load_case(RIG, "impedance-3")
-    assert np.allclose(pressing_hold(case.scenario), [2.0, -1.0]) and case.surface == pytest.approx(-0.894)
+    chi, f_d = pressing_hold(case.scenario)
+    assert np.allclose(chi, [2.0, -1.0]) and f_d is None and case.plane.point[1] == pytest.approx(-0.894)
+    assert case.axis == 1 and np.allclose(case.plane.normal, [0.0, 1.0, 0.0])
     assert pressing_hold(load_case(RIG, "free-space").scenario) is None
+
+
+def test_pressing_hold_follows_the_force_path():
+    """serial_6dof's press-table: the hardest press is the end of the ramp to Gf_d = −100 N along z."""
+    case = load_case(ROOT / "specs" / "serial_6dof.yaml", "press-table")
+    assert case.axis == 2 and case.hold_force[2] == pytest.approx(-100.0)
+    assert case.hold[2] == pytest.approx(0.2298 - 0.0302 - 0.0008)

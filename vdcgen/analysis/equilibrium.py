@@ -1,12 +1,14 @@
 """The loop's equilibria: Φ(X) = X, solved by Newton's method with the exact Jacobian A − I.
 
-The start is a static guess (`static_guess`):
+The start is a static guess (`solve`):
 
-    χ       the impedance equilibrium along the compliant axis: K_d,y (Y − Y_d) = Fn(Y), i.e.
-            Y = (K_d,y Y_d + k Y_s) / (K_d,y + k) for a linear contact; X = X_d; no contact: χ = χ_d
-    q       inverse kinematics (vdcgen.sim.preflight)
+    χ       the impedance equilibrium along the compliant axis n (the plane's normal): with the
+            depth s along n, K_n (s − s_d) + Gf_d·n = Fn(s) (bisection); the other axes as χ_d;
+            no contact: χ = χ_d
+    q       inverse kinematics on the task axes (vdcgen.sim.preflight)
     p_a,b   holding gravity and the contact force, at the pressure level where the open edges pass
-            the same flow: c_in² (p_in − p) = c_out² (p − p_out) on each side of the piston
+            the same flow: c_in² (p_in − p) = c_out² (p − p_out) on each side of the piston; a lagged
+            ideal actuator delivers its joint's torque
     x_c     a few steps of the controller at that plant state: its bumpless first step starts every
             filter at rest; the delay holds the last command
 """
@@ -38,16 +40,18 @@ class Equilibrium:
     residual: float            # max |Φ(X) − X| / scale
     iterations: int
     chi: np.ndarray            # the tool point
-    F_env: np.ndarray          # the environment's force on the tool
+    F_env: np.ndarray          # the environment's force on the tool (base axes)
+    f_d: np.ndarray            # Gf_d held there
 
 
-def contact_height(K_y: float, y_d: float, contact) -> float:
-    """Y where K_d,y (Y − Y_d) = Fn(Y) at rest, by bisection between Y_d and the surface."""
-    lo, hi = y_d, contact.y_surface
+def contact_height(K_n: float, s_d: float, contact, f_n: float = 0.0) -> float:
+    """The height s above the plane (along its normal; s_d that of χ_d) where the impedance and the
+    contact agree at rest: K_n (s − s_d) − f_n = Fn(s), f_n = Gf_d·n ≤ 0 pressing (bisection)."""
+    lo, hi = min(s_d, -(abs(f_n) / contact.k) ** (1.0 / contact.n)) - 1e-9, 0.0
     for _ in range(200):
         mid = 0.5 * (lo + hi)
-        fn = contact.k * max(contact.y_surface - mid, 0.0) ** contact.n
-        lo, hi = (mid, hi) if K_y * (mid - y_d) < fn else (lo, mid)
+        fn = contact.k * max(-mid, 0.0) ** contact.n
+        lo, hi = (mid, hi) if K_n * (mid - s_d) - f_n < fn else (lo, mid)
     return 0.5 * (lo + hi)
 
 
@@ -68,34 +72,35 @@ def holding_pressures(c, force: float) -> tuple[float, float]:
 
 
 def static_plant_state(plant, chi, q_guess, w) -> np.ndarray:
-    """The plant at rest with the tool at χ, its cylinders holding gravity, contact and w."""
+    """The plant at rest with the tool at χ, its actuators holding gravity, contact and w."""
     q = inverse_kinematics(plant, chi, q_guess)
-    p, _, J = plant.tool(q, np.zeros(plant.n))
-    F = np.asarray(contact_force(plant.contact, p, np.zeros(2)), float) + w
-    tau = pin.computeGeneralizedGravity(plant.pin, plant.data, q) - J.T @ F
+    p, _, _, J = plant.tool(q, np.zeros(plant.n))
+    F = np.asarray(contact_force(plant.contact, p, np.zeros(3)), float) + w
+    tau = pin.computeGeneralizedGravity(plant.pin, plant.data, q) - J[:3].T @ F
     z = []
-    for k, c in enumerate(plant.cylinders):
+    for k, c in zip(plant.layout.cylinders, plant.cylinders):
         pa, pb = holding_pressures(c, float(tau[k] / lever(c.linkage, q[k])))
         z += [0.0, 0.0, pa, pb]
-    return np.concatenate([q, np.zeros(plant.n), z])
+    return np.concatenate([q, np.zeros(plant.n), z, tau[list(plant.layout.lagged)]])
 
 
-def controller_guess(loop, y, chi_d, w) -> np.ndarray:
+def controller_guess(loop, y, chi_d, w, f_d) -> np.ndarray:
     """X at the plant state y: the controller's bumpless first step, CONTROLLER_STEPS more with
     the plant held, and the last command in every delay slot."""
-    inputs = [np.asarray(v, float).ravel() for v in loop.readings(y, w)[:5]]
+    readings = dict(zip(["q", "dq", "pa", "pb", "f_contact"], (np.asarray(v, float).ravel() for v in loop.readings(y, w)[:5])))
     names = loop.step.name_out()
     xc = loop.frozen.copy()
     xc[loop.started] = 0.0
     zero = np.zeros(len(chi_d))
     for _ in range(CONTROLLER_STEPS + 1):
-        out = dict(zip(names, loop.step(xc, chi_d, zero, zero, loop.f_d, *inputs)))
+        inputs = {"state": xc, "chi_d": chi_d, "dchi_d": zero, "ddchi_d": zero, "f_d": f_d, **readings}
+        out = dict(zip(names, loop.step(*[inputs[k] for k in loop.step.name_in()])))
         xc = loop.frozen.copy()
         xc[loop.free] = np.asarray(out["state_next"]).ravel()[loop.free]
     return loop.pack(y, xc, np.asarray(out["u"]).ravel())
 
 
-SCALES = {"q": 1e-3, "dq": 1e-3, "spool": 1e-3, "spool_rate": 1e-1, "pa": 1e4, "pb": 1e4,
+SCALES = {"q": 1e-3, "dq": 1e-3, "spool": 1e-3, "spool_rate": 1e-1, "pa": 1e4, "pb": 1e4, "effort": 1e-2,
           "f_pr_prev": 10.0, "df_pr_filtered": 1e3, "f_filt": 10.0, "f_filt_rate": 10.0, "dq_prev": 1e-3,
           "ddq_filt": 1e-2, "delayed_u": 1e-4}
 
@@ -103,7 +108,7 @@ SCALES = {"q": 1e-3, "dq": 1e-3, "spool": 1e-3, "spool_rate": 1e-1, "pa": 1e4, "
 def scales(loop) -> np.ndarray:
     """What counts as small in each entry of X, by its name: 1 mrad (mm), 1 mrad/s, 1e-3 of the
     spool stroke, 10 kPa, 10 N (and 10 N/s of the force filter), 1 kN/s (ḟ_pr), 10 mrad/s², 1e-4 of a
-    command; 1e-3 otherwise."""
+    command, 0.01 N m of a lagged effort; 1e-3 otherwise."""
     def scale(name: str) -> float:
         head = name.split("[")[0]
         head = head.split(".")[-1] if "." in head else head
@@ -111,20 +116,20 @@ def scales(loop) -> np.ndarray:
     return np.array([scale(nm) for nm in loop.names])
 
 
-def _correction(loop, lu, Z, w, chi_d, S) -> float:
+def _correction(loop, lu, Z, w, chi_d, f_d, S) -> float:
     """The size of the simplified Newton correction at Z (inf where Φ is not finite)."""
-    G = (np.asarray(loop.phi(Z, w, chi_d)).ravel() - Z) / S
+    G = (np.asarray(loop.phi(Z, w, chi_d, f_d)).ravel() - Z) / S
     return float(np.abs(lu_solve(lu, G, check_finite=False)).max()) if np.all(np.isfinite(G)) else np.inf
 
 
-def newton(loop, X0, w, chi_d) -> Equilibrium:
+def newton(loop, X0, w, chi_d, f_d) -> Equilibrium:
     """Φ(X, w, χ_d) = X from X0 by Newton's method on the scaled system, each step damped by the natural
     monotonicity test (the next simplified Newton correction must be smaller than this one), which
     does not depend on how the entries are scaled."""
     X, S = np.array(X0, float), scales(loop)
     I = np.eye(len(X))
     for it in range(MAX_ITERATIONS):
-        Xn, A = (np.asarray(v) for v in loop.linear(X, w, chi_d)[:2])
+        Xn, A = (np.asarray(v) for v in loop.linear(X, w, chi_d, f_d)[:2])
         M = (A - I) * S[None, :] / S[:, None]
         if not (np.all(np.isfinite(M)) and np.all(np.isfinite(Xn))):
             raise EquilibriumError("the loop is not finite on the way to its equilibrium")
@@ -136,25 +141,34 @@ def newton(loop, X0, w, chi_d) -> Equilibrium:
         if size < TOLERANCE:
             break
         t = 1.0
-        while t > 1e-3 and not _correction(loop, lu, X + t * S * dX, w, chi_d, S) < size:
+        while t > 1e-3 and not _correction(loop, lu, X + t * S * dX, w, chi_d, f_d, S) < size:
             t *= 0.5
         X = X + t * S * dX
     else:
         raise EquilibriumError(f"no equilibrium of the loop after {MAX_ITERATIONS} Newton steps "
                                f"(scaled Newton step {size:.3g})")
-    r = np.abs((np.asarray(loop.phi(X, w, chi_d)).ravel() - X) / S).max()
-    p, _, F, _ = (np.asarray(v).ravel() for v in loop.outputs(X[loop.parts["plant"]]))
-    return Equilibrium(X, float(r), it, p, F)
+    r = np.abs((np.asarray(loop.phi(X, w, chi_d, f_d)).ravel() - X) / S).max()
+    p, _, F, _, _ = (np.asarray(v).ravel() for v in loop.outputs(X[loop.parts["plant"]], np.zeros(loop.n)))
+    return Equilibrium(X, float(r), it, p, F, np.asarray(f_d, float))
 
 
-def solve(loop, plant, chi_d, K_y: float, q_guess, w=None) -> Equilibrium:
-    """The equilibrium of `loop` (whose plant is `plant`) holding χ_d: the static guess of the
-    module docstring, then `newton`. K_y is the target stiffness along the compliant axis Y."""
-    w = np.zeros(2) if w is None else np.asarray(w, float)
+def solve(loop, plant, chi_d, K_n: float, axis: int, q_guess, w=None, f_d=None) -> Equilibrium:
+    """The equilibrium of `loop` (whose plant is `plant`) holding χ_d and Gf_d (default the spec's):
+    the static guess of the module docstring, then `newton`. K_n is the target stiffness along the
+    compliant task axis `axis`, the one along the plane's normal."""
+    w = np.zeros(3) if w is None else np.asarray(w, float)
+    f_d = loop.f_d if f_d is None else np.asarray(f_d, float)
     chi_d = np.asarray(chi_d, float)
     chi = chi_d.copy()
-    surface = plant.contact.y_surface
-    if surface is not None and chi_d[1] < surface:
-        chi[1] = contact_height(K_y, chi_d[1], plant.contact)
+    c = plant.contact
+    if c.active:
+        axes = plant.model.spec.contact.axes
+        n = np.asarray(c.normal)[["xyz".index(a) for a in axes if a in "xyz"]]
+        lin = [k for k, a in enumerate(axes) if a in "xyz"]
+        p0 = np.asarray(c.point)[["xyz".index(a) for a in axes if a in "xyz"]]
+        s_d = float((chi_d[lin] - p0) @ n)
+        if s_d < 0 or f_d[lin] @ n < 0:
+            s = contact_height(K_n, s_d, c, float(f_d[lin] @ n))
+            chi[lin] = chi_d[lin] + (s - s_d) * n
     y0 = static_plant_state(plant, chi, q_guess, w)
-    return newton(loop, controller_guess(loop, y0, chi_d, w), w, chi_d)
+    return newton(loop, controller_guess(loop, y0, chi_d, w, f_d), w, chi_d, f_d)

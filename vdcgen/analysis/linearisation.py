@@ -16,7 +16,10 @@
   QL = cl (pa − pb), so the sign of cl·(pa − pb) picks the branch. `side = −1` flips the plant's and
   the controller's leakage, which puts every spool on its other edge at the same pressures;
   the analysis takes the worse of the two sides. A leakage of 0 is replaced by LEAKAGE_FLOOR so
-  that the spool never sits exactly on the switch.
+  that the spool never sits exactly on the switch. A machine without cylinders has one side.
+- The actuators' saturation: ideal actuators are linearised on their unsaturated branch (an
+  equilibrium beyond an effort limit is not held); the end stops (E-37) are off at an equilibrium
+  inside the joint limits.
 """
 from __future__ import annotations
 
@@ -35,13 +38,14 @@ def leakage(cl: float, side: int) -> float:
     return side * max(float(cl), LEAKAGE_FLOOR)
 
 
-def linear_plant(params: PlantParams, k: float, surface: float | None, side: int = 1) -> PlantParams:
-    """The plant of the linear model: contact stiffness k against the surface at `surface` (None:
-    free space), Coulomb/Stribeck and contact friction off, the leakage on `side`."""
+def linear_plant(params: PlantParams, k: float, plane, side: int = 1) -> PlantParams:
+    """The plant of the linear model: contact stiffness k against `plane` (a Plane; None: free
+    space), Coulomb/Stribeck and contact friction off, the leakage on `side`."""
     cylinders = tuple(replace(c, friction=replace(c.friction, coulomb=0.0, static=0.0),
                               chambers=replace(c.chambers, leakage=leakage(c.chambers.leakage, side)))
                       for c in params.cylinders)
-    contact = replace(params.contact, k=float(k), y_surface=surface, mu=0.0)
+    contact = replace(params.contact, k=float(k), mu=0.0, point=None if plane is None else tuple(plane.point),
+                      normal=params.contact.normal if plane is None else tuple(plane.normal))
     return replace(params, cylinders=cylinders, contact=contact)
 
 

@@ -2,14 +2,15 @@
 
     X = [y, x_c, u_1 … u_d]     the plant state, the controller state without its parameters
                                 (vdcgen.analysis.linearisation), the d commands still in the delay
-    sensors   q, q̇ of the plant (or piston x, ẋ with joint_sensors: pistons), pa, pb, and
-              f_contact = −(F_env + w): ideal, no noise or quantisation
-    control   the emitted step (vdcgen.controller.step) at χ_d, χ̇_d = χ̈_d = 0 and the spec's f_d
+    sensors   q, q̇ of the plant (or piston x, ẋ with joint_sensors: pistons), pa, pb of every
+              cylinder, and f_contact = −(F_env + w) on the task axes: ideal, no noise or quantisation
+    control   the emitted step (vdcgen.controller.step) at χ_d, χ̇_d = χ̈_d = 0 and Gf_d
     delay     u_1 acts over this sample; the new command enters at the back (d = 0: it acts at once)
     plant     the simulator's sample (vdcgen.plant.compiled): RK4 substeps over Ts, command held
 
-w is a force of the outside on the tool point (base X, Y): the plant feels it and the force
-sensor reads it. A = ∂Φ/∂X, B = ∂Φ/∂w and C = ∂χ/∂X are exact CasADi derivatives.
+w is a force of the outside on the tool point (base axes, 3): the plant feels it and the force
+sensor reads it. A = ∂Φ/∂X, B = ∂Φ/∂w and C = ∂χ/∂X are exact CasADi derivatives, χ the linear
+task axes' position of the tool point (`w_task` picks the same axes of w).
 """
 from __future__ import annotations
 
@@ -24,8 +25,8 @@ from ..plant.compiled import plant_functions
 
 @dataclass
 class Loop:
-    phi: ca.Function          # (X, w, χ_d) → X⁺
-    linear: ca.Function       # (X, w, χ_d) → (X⁺, A, B, χ, C)
+    phi: ca.Function          # (X, w, χ_d, Gf_d) → X⁺
+    linear: ca.Function       # (X, w, χ_d, Gf_d) → (X⁺, A, B, χ, C)
     outputs: ca.Function      # plant outputs (p_G, v_G, F_env, f_p) of y
     readings: ca.Function     # (y, w) → the step's sensor inputs (q, dq, pa, pb, f_contact) and p_G
     step: ca.Function         # the controller step, as emitted
@@ -37,6 +38,7 @@ class Loop:
     f_d: np.ndarray           # the spec's desired contact force
     started: int              # index of `started` in the controller state
     names: tuple              # a name for every entry of X
+    w_task: list              # the components of w on the linear task axes (the rows of χ)
 
     @property
     def size(self) -> int:
@@ -54,16 +56,16 @@ class Loop:
 
 
 def sensor_readings(ctrl, plant, y):
-    """(q_m, q̇_m, pa, pb) as the ideal sensors give them: joint angles, or piston x, ẋ."""
-    n = plant.n
-    q, dq = y[:n], y[n:2 * n]
+    """(q_m, q̇_m, pa, pb) as the ideal sensors give them: joint angles, or piston x, ẋ of the
+    cylinder joints; the cylinders' pressures (empty without cylinders)."""
+    n, lay = plant.n, plant.layout
+    q, dq = [y[i] for i in range(n)], [y[n + i] for i in range(n)]
     if ctrl.model.spec.control.joint_sensors == "pistons":
-        links = [c.linkage for c in plant.cylinders]
-        q, dq = (ca.vertcat(*[piston_position(k, q[i]) for i, k in enumerate(links)]),
-                 ca.vertcat(*[lever(k, q[i]) * dq[i] for i, k in enumerate(links)]))
-    pa = ca.vertcat(*[y[2 * n + 4 * k + 2] for k in range(n)])
-    pb = ca.vertcat(*[y[2 * n + 4 * k + 3] for k in range(n)])
-    return q, dq, pa, pb
+        for i, c in zip(lay.cylinders, plant.cylinders):
+            q[i], dq[i] = piston_position(c.linkage, y[i]), lever(c.linkage, y[i]) * y[n + i]
+    pa = [y[lay.pressure_index(k, 0)] for k in range(len(lay.cylinders))]
+    pb = [y[lay.pressure_index(k, 1)] for k in range(len(lay.cylinders))]
+    return ca.vertcat(*q), ca.vertcat(*dq), ca.vertcat(*pa), ca.vertcat(*pb)
 
 
 def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loop:
@@ -75,30 +77,33 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     step = step or ctrl.step_function()
     free = np.setdiff1d(np.arange(ctrl.layout.size), _parameters(ctrl.layout))
     ny, nc = plant.size, len(free)
-    X, w, chi_d = ca.MX.sym("X", ny + nc + n * delay), ca.MX.sym("w", 2), ca.MX.sym("chi_d", ctrl.m)
+    X, w = ca.MX.sym("X", ny + nc + n * delay), ca.MX.sym("w", 3)
+    chi_d, f_d = ca.MX.sym("chi_d", ctrl.m), ca.MX.sym("f_d", ctrl.m)
     y, xc_free, pending = X[:ny], X[ny:ny + nc], X[ny + nc:]
     E = np.zeros((ctrl.layout.size, nc))
     E[free, np.arange(nc)] = 1.0
     fixed = np.array(frozen, float)
     fixed[free] = 0.0
     xc = ca.mtimes(ca.DM(E), xc_free) + ca.DM(fixed)
-    readings = _readings(ctrl, plant, outputs)
+    readings, w_task = _readings(ctrl, plant, outputs)
     q, dq, pa, pb, f_contact, p = readings(y, w)
     zero = ca.DM.zeros(ctrl.m)
-    f_d = ca.DM(np.array(ctrl.model.spec.impedance.f_d, float))
-    res = dict(zip(step.name_out(), step(xc, chi_d, zero, zero, f_d, q, dq, pa, pb, f_contact)))
+    inputs = {"state": xc, "chi_d": chi_d, "dchi_d": zero, "ddchi_d": zero, "f_d": f_d, "q": q, "dq": dq,
+              "pa": pa, "pb": pb, "f_contact": f_contact}
+    res = dict(zip(step.name_out(), step(*[inputs[k] for k in step.name_in()])))
     u_new = res["u"]
     u_act = pending[:n] if delay else u_new
     queue = ca.vertcat(pending[n:], u_new) if delay else ca.MX(0, 1)
     X_next = ca.vertcat(sample(y, u_act, w), res["state_next"][free.tolist()], queue)
     parts = {"plant": slice(0, ny), "controller": slice(ny, ny + nc), "delay": slice(ny + nc, ny + nc + n * delay)}
-    args, names = [X, w, chi_d], ["X", "w", "chi_d"]
+    args, names = [X, w, chi_d, f_d], ["X", "w", "chi_d", "f_d"]
     phi = ca.Function("Phi", args, [X_next], names, ["X_next"])
     AB = ca.jacobian(X_next, ca.vertcat(X, w))          # one pass of the graph for A and B
     linear = ca.Function("Phi_linear", args, [X_next, AB[:, :X.shape[0]], AB[:, X.shape[0]:], p, ca.jacobian(p, X)],
                          names, ["X_next", "A", "B", "chi", "C"])
+    f_spec = np.array(ctrl.model.spec.impedance.f_d, float)
     return Loop(phi, linear, outputs, readings, step, parts, free, np.array(frozen, float), n, Ts,
-                np.array(f_d).ravel(), ctrl.layout["started"].start, _names(ctrl, plant, free, delay))
+                f_spec, ctrl.layout["started"].start, _names(ctrl, plant, free, delay), w_task)
 
 
 _PLANTS: dict = {}        # (machine, params, h, substeps) → (machine, sample, outputs)
@@ -118,21 +123,26 @@ def _plant_functions(plant, h: float, substeps: int):
     return _PLANTS[key][1:]
 
 
-def _readings(ctrl, plant, outputs) -> ca.Function:
-    """(y, w) → (q, dq, pa, pb, f_contact, p_G): the step's sensor inputs and the tool point."""
-    y, w = ca.MX.sym("y", plant.size), ca.MX.sym("w", 2)
-    p, _, F_env, _ = outputs(y)
+def _readings(ctrl, plant, outputs):
+    """((y, w) → (q, dq, pa, pb, f_contact, χ): the step's sensor inputs and the tool point on the
+    linear task axes, the components of w on those axes)."""
+    y, w = ca.MX.sym("y", plant.size), ca.MX.sym("w", 3)
+    p, _, F_env, _, _ = outputs(y, ca.DM.zeros(plant.n))
     q, dq, pa, pb = sensor_readings(ctrl, plant, y)
-    return ca.Function("readings", [y, w], [q, dq, pa, pb, -(F_env + w), p], ["y", "w"],
-                       ["q", "dq", "pa", "pb", "f_contact", "p"])
+    axes = ctrl.model.spec.contact.axes
+    F = -(F_env + w)
+    f_contact = ca.vertcat(*[F["xyz".index(a)] if a in "xyz" else ca.MX(0) for a in axes])
+    lin = ["xyz".index(a) for a in axes if a in "xyz"]
+    fn = ca.Function("readings", [y, w], [q, dq, pa, pb, f_contact, p[lin]], ["y", "w"],
+                     ["q", "dq", "pa", "pb", "f_contact", "p"])
+    return fn, lin
 
 
 def _names(ctrl, plant, free, delay) -> tuple:
-    """Names of X's entries: plant (q, dq per joint; spool, spool rate, pa, pb per cylinder), the
-    controller's blocks, the delay slots."""
+    """Names of X's entries: the plant's (vdcgen.plant.layout), the controller's blocks, the delay slots."""
     joints = [j.name for j in ctrl.model.joints]
-    out = [f"q[{j}]" for j in joints] + [f"dq[{j}]" for j in joints]
-    out += [f"{v}[{c.name}]" for c in plant.cylinders for v in ("spool", "spool_rate", "pa", "pb")]
+    lagged = [plant.ideals[list(plant.ideal_index).index(i)].name for i in plant.layout.lagged]
+    out = plant.layout.names(joints, [c.name for c in plant.cylinders], lagged)
     block = {i: f"{b.name}[{i - b.start}]" if b.size > 1 else b.name
              for b in ctrl.layout.blocks for i in range(b.start, b.start + b.size)}
     out += [block[i] for i in free]

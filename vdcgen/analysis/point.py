@@ -65,9 +65,11 @@ class LoopAnalysis:
         self.model = Model(case.controller_spec)
         self.ctrl = Controller(self.model)
         self.step = self.ctrl.step_function()
-        self.K_y = float(np.array(case.controller_spec.impedance.K_d, float)[1, 1])
+        a = case.axis
+        self.K_n = float(np.array(case.controller_spec.impedance.K_d, float)[a, a])
         self.q_guess = start_guess(case.plant_model)
-        self.frozen = {s: frozen_controller_state(self.model, self.ctrl.layout, s) for s in SIDES}
+        self.sides = SIDES if case.params.cylinders else (1,)
+        self.frozen = {s: frozen_controller_state(self.model, self.ctrl.layout, s) for s in self.sides}
         self._alone = {}
 
     def alone(self, side: int):
@@ -76,25 +78,25 @@ class LoopAnalysis:
             self._alone[side] = self._loop(None, side, self.case.k)
         return self._alone[side]
 
-    def _loop(self, surface, side, k):
-        plant = Plant(self.case.plant_model, linear_plant(self.case.params, k, surface, side))
+    def _loop(self, plane, side, k):
+        plant = Plant(self.case.plant_model, linear_plant(self.case.params, k, plane, side))
         loop = build_loop(self.ctrl, plant, self.case.substeps, self.case.scenario.delay, self.frozen[side], self.step)
         return loop, plant
 
-    def _side(self, loop, plant, side, chi_d) -> SideResult:
-        eq = equilibrium.solve(loop, plant, chi_d, self.K_y, self.q_guess)
-        A = np.asarray(loop.linear(eq.X, np.zeros(2), chi_d)[1])
+    def _side(self, loop, plant, side, chi_d, f_d) -> SideResult:
+        eq = equilibrium.solve(loop, plant, chi_d, self.K_n, self.case.axis, self.q_guess, f_d=f_d)
+        A = np.asarray(loop.linear(eq.X, np.zeros(3), chi_d, eq.f_d)[1])
         return SideResult(side, spectrum(A, loop.Ts, loop.names, equilibrium.scales(loop)), eq)
 
     def _impedance(self, res: SideResult, chi_d) -> RenderedImpedance:
         """The manipulator alone at this equilibrium, the contact force held as w."""
         loop, _ = self.alone(res.side)
-        _, A, B, _, C = loop.linear(res.equilibrium.X, res.equilibrium.F_env, chi_d)
-        return rendered_impedance(A, B, C, loop.Ts)
+        _, A, B, _, C = loop.linear(res.equilibrium.X, res.equilibrium.F_env, chi_d, res.equilibrium.f_d)
+        return rendered_impedance(A, B[:, loop.w_task], C, loop.Ts)
 
-    def _point(self, k, chi_d, loops, impedance: bool) -> PointResult:
+    def _point(self, k, chi_d, loops, impedance: bool, f_d=None) -> PointResult:
         try:
-            sides = tuple(self._side(*loops(s), s, chi_d) for s in SIDES)
+            sides = tuple(self._side(*loops(s), s, chi_d, f_d) for s in self.sides)
         except equilibrium.EquilibriumError as err:
             return PointResult(k, (), None, str(err))
         res = PointResult(k, sides, None)
@@ -110,4 +112,5 @@ class LoopAnalysis:
         if chi_d is None:
             raise self.case.scenario.error("surface", "has no path segment that ends below it: no pressing "
                                            "equilibrium to linearise", "a surface and a segment that presses into it")
-        return self._point(float(k), chi_d, lambda s: self._loop(self.case.surface, s, k), impedance)
+        return self._point(float(k), chi_d, lambda s: self._loop(self.case.plane, s, k), impedance,
+                           self.case.hold_force)

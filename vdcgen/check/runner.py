@@ -32,6 +32,9 @@ def run_checks(spec, graph=None) -> CheckReport:
         for make in (gains_item, theorem_1_item, target_impedance_item, lemma_5_item, lemma_6_item,
                      theorem_2_item, passivity_item):
             items.append(_timed(make, g))
+        if any(a.startswith("r") for a in g.axes):
+            from .orientation import orientation_item
+            items.append(_timed(orientation_item, g))
     else:
         notes.append("the spec has no impedance section: (P-30)–(P-37) not checked")
     if graph is not None:
@@ -91,7 +94,7 @@ def cli_check(spec_path: str, json_out: bool = False, report_path: str | None = 
     spec = load_spec(spec_path)
     if scenario is not None:
         from vdcgen.sim.scenario import load_scenario
-        scenario = load_scenario(scenario)              # a bad scenario: exit 2 before the checks
+        scenario = load_scenario(scenario, spec_path)   # a bad scenario: exit 2 before the checks
     report = run_checks(spec, model_graph(spec))
     add_closed_loop(report, spec_path, spec, scenario)
     print(json.dumps(report.to_json(), indent=2, ensure_ascii=False) if json_out else report.to_markdown())

@@ -26,7 +26,8 @@ LEVER_SIN_MIN = 0.01          # |J_x| >= L1 L11 LEVER_SIN_MIN / (L1 + L11): the 
 JOINT_MARGIN = 0.05           # rad or m: joint positions allowed beyond the spec's limits
 JOINT_RATE_MAX = 10.0         # rad/s or m/s (piston rates too): beyond it a rate reading is garbage
 FORCE_MAX = 1.0e7             # N: |f_contact| and |f_d|
-TASK_ERROR_MAX = 1.0          # m: |χ_d − χ|; beyond it (P-31) asks for Λ_χ·1 m, a jump, not a path
+TASK_ERROR_MAX = 1.0          # m (rad): |χ_d − χ|; beyond it (P-31) asks for Λ_χ·1 m, a jump, not a path
+TASK_ROTATION_MAX = 1.0       # rad: the angle of the orientation error log(R_d Rᵀ) (E-35), all axes together
 TASK_SPEED_MAX = 10.0         # m/s: |χ̇_d|
 TASK_ACCELERATION_MAX = 1.0e3  # m/s²: |χ̈_d|
 
@@ -53,9 +54,10 @@ FAULTS = (
     Fault("SENSOR_RANGE", 128, f"a joint position more than {JOINT_MARGIN:g} rad (or m) beyond its limits, a "
                                f"joint or piston rate above {JOINT_RATE_MAX:g} rad/s (or m/s), or "
                                f"|f_contact| above {FORCE_MAX:g} N"),
-    Fault("REFERENCE_RANGE", 256, f"|chi_d - chi| above {TASK_ERROR_MAX:g} m, |dchi_d| above {TASK_SPEED_MAX:g} "
-                                  f"m/s, |ddchi_d| above {TASK_ACCELERATION_MAX:g} m/s^2 or |f_d| above "
-                                  f"{FORCE_MAX:g} N"),
+    Fault("REFERENCE_RANGE", 256, f"|chi_d - chi| above {TASK_ERROR_MAX:g} m (or rad), an orientation error "
+                                  f"above {TASK_ROTATION_MAX:g} rad, |dchi_d| above {TASK_SPEED_MAX:g} "
+                                  f"m/s (or rad/s), |ddchi_d| above {TASK_ACCELERATION_MAX:g} m/s^2 or |f_d| above "
+                                  f"{FORCE_MAX:g} N (or N m)"),
 )
 BIT = {f.name: f.bit for f in FAULTS}
 

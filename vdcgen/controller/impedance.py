@@ -17,12 +17,14 @@ from typing import Sequence
 import numpy as np
 import sympy as sp
 
-AXES = ("x", "y", "z")
+AXES = ("x", "y", "z", "rx", "ry", "rz")     # the components of [v; ω] and [f; m], in base axes
+ROTATIONAL = ("rx", "ry", "rz")
 
 
 # ---------------------------------------------------------------- selection N_c
 def selection_matrix(axes: Sequence[str]) -> sp.Matrix:
-    """N_c of (P-14), (P-16), (P-19), (P-21): 6×n; column j picks linear component axes[j] of [v; ω]."""
+    """N_c of (P-14), (P-16), (P-19), (P-21): 6×n; column j picks component axes[j] of [v; ω]
+    (x, y, z linear; rx, ry, rz angular), so that a rotational axis carries a moment in GF."""
     N_c = sp.zeros(6, len(axes))
     for j, axis in enumerate(axes):
         N_c[AXES.index(axis), j] = 1
@@ -30,7 +32,7 @@ def selection_matrix(axes: Sequence[str]) -> sp.Matrix:
 
 
 def task_dimension(spec) -> int:
-    """n = number of contact task axes (2 for the reference rig, 3 for the 6-DOF spec)."""
+    """n = number of contact task axes (2 for the reference rig, 6 for the 6-DOF spec)."""
     return len(spec.contact.axes)
 
 

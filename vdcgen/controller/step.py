@@ -3,15 +3,18 @@
 `Controller.step_function` composes the laws in the paper's order (Ts = spec.sample_time):
 
     1. measurements   q, q̇ (angles, or pistons by (E-12)), Gf measured or estimated (E-26), (E-31), filtered (E-25), (E-30)
-    2. task space     χ, χ̇ = J q̇ at the contact frame {G}
+    2. task space     χ, χ̇ = J q̇ at the contact frame {G}; a rotational axis by the SO(3) logarithm   (E-35)
     3. impedance      χ̇_r = χ̇_d + Λ_χ (χ_d − χ) + Λ_f (Gf_d − Gf)                   (P-31), Λ by (P-32), (P-33)
     4. joint motion   q̇_r = J_W⁺ χ̇_r + null-space term (E-23), q̈_r (E-24)
     5. forward        V, V_r, d/dt V_r of every object                              (P-1), (E-7)
     6. local control  F*_r = Y θ̂ + K (V_r − V), s = Yᵀ(V_r − V), θ̂ ← P(...)      (P-22)-(P-25), (E-5)
-    7. backward       F_r with GF_r = N_c Gf_d at {G}, τ_r = zᵀF_r                 (P-21), (P-26), (E-8)
-    8. actuators      f_cr = τ_r / J_x (E-11), then the cylinder control             (E-19)-(E-21)
+    7. backward       F_r with GF_r = N_c Gf_d at {G} (a moment on a rotational axis), τ_r = zᵀF_r   (P-21), (P-26), (E-8)
+    8. actuators      f_cr = τ_r / J_x (E-11), then the cylinder control (E-19)-(E-21); ideal: τ_r saturated
     9. power flows    p_G at the contact (P-10), the actuators' (ẋ_r − ẋ)(f_pr − f_p)
    10. fault guard    the fail-safe selection of every output                        (E-29)
+
+A machine without hydraulic cylinders has a step without their ports: no pa, pb inputs and no
+f_cr, f_pr, actuator_vpf outputs (`HYDRAULIC_PORTS`).
 """
 from __future__ import annotations
 
@@ -27,31 +30,54 @@ from .actuator import actuator_control_function, lever_bound
 from .adaptation import projection_update
 from .estimator import contact_force_estimate_function, dynamic_force_estimate
 from .filters import lowpass, lowpass_factor, ramp_filter_matrices
-from .impedance import contact_power_flow, gains, required_velocity, selection_matrix
+from .impedance import AXES, contact_power_flow, gains, required_velocity, selection_matrix
 from .layout import initial_state, state_layout, theta_bounds
+from .orientation import task_coordinates
 from .redundancy import damped_inverse, required_joint_velocity, task_solve_function
 
-AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
 INPUTS = ("state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb", "f_contact")
 OUTPUTS = ("state_next", "u", "tau_r", "dq_r", "dchi_r", "f_contact_used", "f_cr", "f_pr", "p_G",
            "vcp_velocity_error", "vcp_required_force", "chi", "dchi", "actuator_vpf", "fault")
+HYDRAULIC_PORTS = ("pa", "pb", "f_cr", "f_pr", "actuator_vpf")   # only with a hydraulic cylinder
 
-__all__ = ["Controller", "initial_state", "state_layout", "theta_bounds", "INPUTS", "OUTPUTS", "port_units"]
+__all__ = ["Controller", "initial_state", "state_layout", "theta_bounds", "INPUTS", "OUTPUTS", "port_units",
+           "ports"]
+
+
+def ports(model) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(inputs, outputs) of the step of this machine, in order: without HYDRAULIC_PORTS when it
+    has no hydraulic cylinder."""
+    hydraulic = any(j.actuator is not None and j.actuator.type == "hydraulic_cylinder" for j in model.joints)
+    keep = (lambda k: True) if hydraulic else (lambda k: k not in HYDRAULIC_PORTS)
+    return tuple(filter(keep, INPUTS)), tuple(filter(keep, OUTPUTS))
+
+
+def _task_units(axes, linear: str, rotational: str) -> str:
+    """One unit per task axis, or the one unit they share."""
+    units = [rotational if a.startswith("r") else linear for a in axes]
+    return units[0] if len(set(units)) == 1 else ", ".join(f"{a}: {u}" for a, u in zip(axes, units))
 
 
 def port_units(model, q_u: str, dq_u: str, tau_u: str) -> dict[str, str]:
     """The unit of every port of the step, by name (q_u, dq_u, tau_u: the joint units)."""
     angles = model.spec.control.joint_sensors == "angles"
+    axes = model.spec.contact.axes
     u_units = ", ".join("valve command [-1, 1]" if j.actuator.type == "hydraulic_cylinder"
                         else ("N m" if j.type == "revolute" else "N") for j in model.joints)
-    return {"state": "see manifest state_layout", "chi_d": "m", "dchi_d": "m/s", "ddchi_d": "m/s^2", "f_d": "N",
-            "q": q_u if angles else "m (piston x) | rad", "dq": dq_u if angles else "m/s (piston x_dot) | rad/s",
-            "pa": "Pa", "pb": "Pa", "f_contact": "N",
-            "state_next": "see manifest state_layout", "u": u_units, "tau_r": tau_u, "dq_r": dq_u, "dchi_r": "m/s",
-            "f_contact_used": "N", "f_cr": "N", "f_pr": "N", "p_G": "W",
-            "vcp_velocity_error": "m/s | rad/s (6 x n: at B_j)", "vcp_required_force": "N | N m (6 x n: at B_j)",
-            "chi": "m", "dchi": "m/s", "actuator_vpf": "W: (dx_r - dx)(f_pr - f_p) per cylinder",
-            "fault": "fault code: sum of FAULT_* bits, 0 = valid"}
+    task = {k: _task_units(axes, lin, rot) for k, lin, rot in (
+        ("pos", "m", "rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35))"),
+        ("vel", "m/s", "rad/s"), ("acc", "m/s^2", "rad/s^2"), ("force", "N", "N m"))}
+    units = {"state": "see manifest state_layout", "chi_d": task["pos"], "dchi_d": task["vel"],
+             "ddchi_d": task["acc"], "f_d": task["force"],
+             "q": q_u if angles else "m (piston x) | rad", "dq": dq_u if angles else "m/s (piston x_dot) | rad/s",
+             "pa": "Pa", "pb": "Pa", "f_contact": task["force"],
+             "state_next": "see manifest state_layout", "u": u_units, "tau_r": tau_u, "dq_r": dq_u,
+             "dchi_r": task["vel"], "f_contact_used": task["force"], "f_cr": "N", "f_pr": "N", "p_G": "W",
+             "vcp_velocity_error": "m/s | rad/s (6 x n: at B_j)", "vcp_required_force": "N | N m (6 x n: at B_j)",
+             "chi": task["pos"], "dchi": task["vel"], "actuator_vpf": "W: (dx_r - dx)(f_pr - f_p) per cylinder",
+             "fault": "fault code: sum of FAULT_* bits, 0 = valid"}
+    inputs, outputs = ports(model)
+    return {k: units[k] for k in inputs + outputs}
 
 
 def _require_controllable(model):
@@ -84,7 +110,7 @@ class Controller:
         self.model = model
         spec = model.spec
         self.n = model.n_dof
-        self.axes = [AXIS_INDEX[a] for a in spec.contact.axes]
+        self.axes = [AXES.index(a) for a in spec.contact.axes]
         self.m = len(self.axes)
         self.Ts = spec.sample_time
         self.Lambda_f, self.Lambda_chi = gains(spec.impedance)
@@ -106,6 +132,14 @@ class Controller:
 
     def damped_inverse(self, J, v):
         return damped_inverse(self.task_solve, J, v, self.weights, self.model.spec.control.jacobian_damping)
+
+    def object_gain(self, obj) -> np.ndarray:
+        """K_A of (P-22): the spec's, or bandwidth · M_A at the object's nominal inertia (E-2)."""
+        from ..dynamics.rigid_body import spatial_inertia
+        c = self.model.spec.control.for_object(obj.name)
+        if c.bandwidth is None:
+            return np.array(c.K, float)
+        return c.bandwidth * spatial_inertia(obj.mass, obj.com, obj.inertia)
 
     def cylinder_kinematics(self, j, q):
         """(x, J_x) of the cylinder on joint j   (E-10), (E-11)"""
@@ -178,7 +212,7 @@ class Controller:
         Gf, filtered = self.force_filter(x, Gf, first)
         filtered.update({"dq_prev": dq, "ddq_filt": ddq})
         linkage = {j.name: self.cylinder_kinematics(j, q) for j in self.model.joints if j.name in self.links}
-        domain = self.sensor_domain(p["q"], p["dq"], q, linkage, p["pa"], p["pb"], p["f_contact"])
+        domain = self.sensor_domain(p["q"], p["dq"], q, linkage, p.get("pa"), p.get("pb"), p["f_contact"])
         return Measured(q, dq, Gf, linkage, domain, filtered)
 
     def force_filter(self, x, Gf, first):
@@ -225,7 +259,7 @@ class Controller:
             th = x[self.layout[f"{o.name}.theta_hat"]]
             Y = rec.regressor(V[o.name][3:], Vr[o.name], dVr[o.name], g[o.name])                   # (P-23)
             e = Vr[o.name] - V[o.name]
-            Fstar[o.name] = ca.mtimes(Y, th) + ca.mtimes(ca.DM(c.K), e)                           # (P-22)
+            Fstar[o.name] = ca.mtimes(Y, th) + ca.mtimes(ca.DM(self.object_gain(o)), e)             # (P-22)
             s = ca.mtimes(Y.T, e)                                                                   # (P-24)
             lo, hi = theta_bounds(self.model, o)
             theta_next[f"{o.name}.theta_hat"] = projection_update(th, s, ca.DM(c.rho), self.Ts,
@@ -234,11 +268,15 @@ class Controller:
         return V, Vr, Fstar, theta_next, signals
 
     def required_forces(self, q, Fstar, R_G, f_d):
-        """Step 7: GF_r = N_c Gf_d (P-21) in the contact object's frame, then (P-26)."""
-        N = np.asarray(selection_matrix(self.model.spec.contact.axes), float)[:3]
+        """Step 7: GF_r = N_c Gf_d (P-21) at {G}, moved into the contact object's frame {A} (P-2),
+        then (P-26). A rotational axis carries a moment."""
+        N = np.asarray(selection_matrix(self.model.spec.contact.axes), float)
         R_obj = ca.mtimes(R_G, ca.DM(self.G_pose.R).T)
-        f_obj = ca.mtimes(R_obj.T, ca.mtimes(ca.DM(N), f_d))
-        F_G = ca.vertcat(f_obj, ca.cross(ca.DM(self.G_pose.p), f_obj))
+        f_obj = ca.mtimes(R_obj.T, ca.mtimes(ca.DM(N[:3]), f_d))                                   # f at {G}, base → {A}
+        m_G = ca.cross(ca.DM(self.G_pose.p), f_obj)                                                # (P-2)
+        if np.any(N[3:]):                                                                          # a moment too
+            m_G = m_G + ca.mtimes(R_obj.T, ca.mtimes(ca.DM(N[3:]), f_d))
+        F_G = ca.vertcat(f_obj, m_G)
         return self.model.recursion.backward_pass(q, Fstar, {self.G_obj: F_G})                     # (P-26)
 
     def actuator_control(self, x, p, s: Measured, dq_r, tau_r, first):
@@ -269,9 +307,10 @@ class Controller:
             k += 1
         return out
 
-    def fault_guard(self, x, p, s: Measured, chi, x_next, outputs: dict, signals):
+    def fault_guard(self, x, p, s: Measured, chi, rotation_cosine, x_next, outputs: dict, signals):
         """Step 10: the fault code, and every output through the fail-safe selection   (E-29)"""
-        violations = {"SENSOR_NONFINITE": [1 - fault.finite(p["q"], p["dq"], p["pa"], p["pb"], p["f_contact"])],
+        sensors = [p[k] for k in ("q", "dq", "pa", "pb", "f_contact") if k in p]
+        violations = {"SENSOR_NONFINITE": [1 - fault.finite(*sensors)],
                       "REFERENCE_NONFINITE": [1 - fault.finite(p["chi_d"], p["dchi_d"], p["ddchi_d"], p["f_d"])],
                       "STATE_NONFINITE": [1 - fault.finite(x)],
                       "REFERENCE_RANGE": [fault.beyond(p["chi_d"] - chi, fault.TASK_ERROR_MAX),
@@ -279,6 +318,8 @@ class Controller:
                                           fault.beyond(p["ddchi_d"], fault.TASK_ACCELERATION_MAX),
                                           fault.beyond(p["f_d"], fault.FORCE_MAX)],
                       **s.domain}
+        if rotation_cosine is not None:     # the orientation error's angle (E-35)
+            violations["REFERENCE_RANGE"].append(rotation_cosine < np.cos(fault.TASK_ROTATION_MAX))
         code_in = fault.fault_code(violations)
         # θ̂ entries of x_next are clamped (finite by construction): their unclamped signals are checked
         clamped = set(self.layout.clamped())
@@ -296,34 +337,35 @@ class Controller:
 
     def step_function(self) -> ca.Function:
         lay, n, m, model = self.layout, self.n, self.m, self.model
-        ncyl = max(len(lay.cylinders), 1)
+        inputs, outputs_order = ports(model)
+        ncyl = len(lay.cylinders)
         sizes = {"state": lay.size, "chi_d": m, "dchi_d": m, "ddchi_d": m, "f_d": m, "q": n, "dq": n,
                  "pa": ncyl, "pb": ncyl, "f_contact": m}
-        p = {name: ca.MX.sym(name, sizes[name]) for name in INPUTS}
+        p = {name: ca.MX.sym(name, sizes[name]) for name in inputs}
         x = p["state"]
         first = x[lay["started"]] < 0.5     # bumpless start: no filter or difference starts from zeros
         s = self.measurements(x, p, first)                                                         # 1
         J = self.task_jacobian(s.q)                                                                # 2
         pos_G, R_G = self.fk(s.q)           # one kinematic chain serves χ and the object's rotation
-        chi, dchi = pos_G[self.axes], ca.mtimes(J, s.dq)
+        chi, cos_e = task_coordinates(model.spec.contact.axes, p["chi_d"], pos_G, R_G)            # (E-35)
+        dchi = ca.mtimes(J, s.dq)
         dchi_r, dq_r, ddq_r = self.required_motion(x, p, s, J, chi, dchi, first)                   # 3, 4
         V, Vr, Fstar, theta_next, signals = self.local_control(x, s.q, s.dq, dq_r, ddq_r)          # 5, 6
         F_r, tau_r = self.required_forces(s.q, Fstar, R_G, p["f_d"])                               # 7
         act = self.actuator_control(x, p, s, dq_r, tau_r, first)                                   # 8
         N_c = ca.DM(np.asarray(selection_matrix(model.spec.contact.axes), float))
         p_G = contact_power_flow(N_c, dchi_r, dchi, p["f_d"], s.Gf)                                # 9, (P-10)
-        zero = ca.MX.zeros(1)
         outputs = {"u": ca.vertcat(*act["u"]), "tau_r": tau_r, "dq_r": dq_r, "dchi_r": dchi_r, "f_contact_used": s.Gf,
-                   "f_cr": ca.vertcat(*act["f_cr"]) if act["f_cr"] else zero,
-                   "f_pr": ca.vertcat(*act["f_pr"]) if act["f_pr"] else zero, "p_G": p_G,
+                   "f_cr": ca.vertcat(*act["f_cr"]), "f_pr": ca.vertcat(*act["f_pr"]), "p_G": p_G,
                    "vcp_velocity_error": ca.horzcat(*[Vr[j.child] - V[j.child] for j in model.joints]),
                    "vcp_required_force": ca.horzcat(*[F_r[j.child] for j in model.joints]),
-                   "chi": chi, "dchi": dchi, "actuator_vpf": ca.vertcat(*act["vpf"]) if act["vpf"] else zero}
+                   "chi": chi, "dchi": dchi, "actuator_vpf": ca.vertcat(*act["vpf"])}
+        outputs = {k: v for k, v in outputs.items() if k in outputs_order}
         x_next = lay.assemble({**theta_next, **act["next"], "dq_r_prev": dq_r, "ddq_r_filt": ddq_r, "q_prev": s.q,
                                "dq_filt": s.dq, **s.filtered, "started": ca.MX.ones(1)})
         # the command is saturated: its unsaturated value is among the signals checked, not itself
         checked = {k: v for k, v in outputs.items() if k != "u"}
-        guarded = self.fault_guard(x, p, s, chi, x_next, checked, signals + act["signals"])
+        guarded = self.fault_guard(x, p, s, chi, cos_e, x_next, checked, signals + act["signals"])
         guarded["u"] = fault.fail_safe(guarded["fault"] > 0, outputs["u"], 0)
-        return ca.Function(f"{model.name}_controller_step", [p[k] for k in INPUTS], [guarded[k] for k in OUTPUTS],
-                           list(INPUTS), list(OUTPUTS))
+        return ca.Function(f"{model.name}_controller_step", [p[k] for k in inputs],
+                           [guarded[k] for k in outputs_order], list(inputs), list(outputs_order))

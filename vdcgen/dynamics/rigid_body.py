@@ -27,6 +27,13 @@ def theta(mass: float, com, inertia) -> np.ndarray:
                      I[0, 0], I[1, 1], I[2, 2]])
 
 
+def spatial_inertia(mass: float, com, inertia) -> np.ndarray:
+    """M_A of (E-2), numeric: [[m I3, −m r×], [m r×, I − m r× r×]] about the frame origin."""
+    m, r, I = float(mass), np.asarray(com, float), np.asarray(inertia, float)
+    rx = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+    return np.block([[m * np.eye(3), -m * rx], [m * rx, I - m * rx @ rx]])
+
+
 # ---------------------------------------------------------------- sympy definitions
 def _skew(a):
     return sp.Matrix([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])

@@ -108,15 +108,19 @@ def function_set(model: Model, config="auto") -> list[EmittedFunction]:
             all(j.actuator is not None for j in model.joints):
         from ..controller.step import Controller, port_units
         ctl = Controller(model)
+        hydraulic = bool(ctl.layout.cylinders)
+        actuators = ("f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21)" if hydraulic else
+                     "tau_r saturated at each ideal actuator's effort limit")
         out.append(EmittedFunction(
             "controller_step", _renamed(ctl.step_function(), p + "controller_step", flat),
             "One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward "
             "recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), "
-            "f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21); fails safe on bad input "
+            f"{actuators}; fails safe on bad input "
             "(E-29: fault code, zero commands, state kept)", port_units(model, q_u, dq_u, tau_u)))
-        out.append(EmittedFunction(
-            "contact_force_estimate", _renamed(ctl.contact_force_estimate_function(),
-                                               p + "contact_force_estimate", flat),
-            "Contact force Gf from chamber pressures with gravity removed (E-26): tau_act - tau_g(q) = J^T Gf",
-            {"q": q_u, "pa": "Pa", "pb": "Pa", "f": "N"}))
+        if hydraulic:       # from chamber pressures: a machine without cylinders has none
+            out.append(EmittedFunction(
+                "contact_force_estimate", _renamed(ctl.contact_force_estimate_function(),
+                                                   p + "contact_force_estimate", flat),
+                "Contact force Gf from chamber pressures with gravity removed (E-26): tau_act - tau_g(q) = J^T Gf",
+                {"q": q_u, "pa": "Pa", "pb": "Pa", "f": "N"}))
     return out

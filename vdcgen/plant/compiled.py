@@ -1,23 +1,23 @@
 """The machine of vdcgen.plant.machine, built from the same laws in CasADi, emitted as C, integrated in C.
 
 `Plant.derivative` (Pinocchio ABA + the numpy laws) costs ≈ 0.2 ms a call and the loop needs 48
-calls per 3 ms sample. This module builds the same machine from the same law functions, called
-with CasADi SX arguments, and emits one C function per sample:
+calls per 3 ms sample. This module builds the same machine from the same functions, called with
+CasADi SX arguments, and emits one C function per sample:
 
     plant_sample(y, u) → y_next          `substeps` RK4 substeps of h, projection after each (E-28)
-    plant_outputs(y)   → (p_G, v_G, F_env, f_p)
+    plant_outputs(y, u) → (p_G, V_G, F_env, R_G, effort)
     plant_derivative(y, u) → ẏ           (for the tests)
 
 With `external_force=True`, `plant_functions` gives sample(y, u, w) and derivative(y, u, w) instead:
-w is a force [N] of the outside on the tool point (base X, Y), added to the contact force. The
+w is a force [N] of the outside on the tool point (base axes, 3), added to the contact force. The
 closed-loop analysis (vdcgen.analysis) loads the machine with it; the simulator does not.
 
-The laws are those of vdcgen.plant, each written once over vdcgen.mathops: the cylinder linkage
-(E-10), (E-11), the valve (E-13)-(E-15), the chambers (E-16), the piston force (E-17), friction
-(E-18), contact (E-27), and RK4 with the projection (E-28). The rigid body is vdcgen.plant.rnea,
-Newton–Euler over the Pinocchio model, tested against `pinocchio.aba`. Only Stribeck/Tustin
-friction (the plant default) is built; joint models other than revolute/prismatic about a fixed
-axis raise NotImplementedError (the loop then needs the Python plant, `backend="python"`).
+The actuators, stops and their composition are vdcgen.plant.actuation's (cylinders (E-10)-(E-18),
+ideal actuators (E-36), end stops (E-37)), the contact (E-27), and RK4 with the projection (E-28).
+The rigid body is vdcgen.plant.rnea, Newton–Euler over the Pinocchio model, tested against
+`pinocchio.aba`. Only Stribeck/Tustin friction (the plant default) is built; joint models other
+than revolute/prismatic about a fixed axis raise NotImplementedError (the loop then needs the
+Python plant, `backend="python"`).
 """
 from __future__ import annotations
 
@@ -27,89 +27,69 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..dynamics.cylinder import joint_effort, piston_force, piston_position, piston_velocity
 from ..harness import Harness
 from ..output_paths import atomic_write
+from .actuation import actuator_efforts, joint_efforts, project
 from .contact import contact_force
-from .hydraulic_actuator import actuator_rates, project_cylinder
 from .integrator import rk4_step
 from .rnea import Rnea
 
 _CACHE = Path.home() / ".cache" / "vdcgen" / "sim-plant"
 
 
-def _cylinder_state(plant, y, k):
-    """The components (s, ṡ, pa, pb) of cylinder k in the state y = [θ, θ̇, z]."""
-    i = 2 * plant.n + 4 * k
-    return tuple(y[i + j] for j in range(4))
-
-
-def _project(plant, y):
-    """Π of (E-28) on the whole state: every cylinder's stroke and pressure limits."""
-    parts = [y[:2 * plant.n]]
-    for k, c in enumerate(plant.cylinders):
-        parts += project_cylinder(c, _cylinder_state(plant, y, k))
-    return ca.vertcat(*parts)
-
-
 def _tool(plant, rnea, q, dq):
-    """(p_G, v_G, J_G): the tool point's base X, Y, its velocity and their Jacobian in q."""
-    p = rnea.frame_position(q, plant.fid)[:2]
+    """(p_G, R_G, V_G, J_lin): the tool point, its rotation, [v; ω] and the linear Jacobian in q."""
+    p, R = rnea.frame_placement(q, plant.fid)
     J = ca.jacobian(p, q)
-    return p, ca.mtimes(J, dq), J
+    dR = ca.reshape(ca.jtimes(ca.vec(R), q, dq), 3, 3)
+    W = ca.mtimes(dR, R.T)                                  # ω× = Ṙ Rᵀ
+    return p, R, ca.vertcat(ca.mtimes(J, dq), 0.5 * ca.vertcat(W[2, 1] - W[1, 2], W[0, 2] - W[2, 0],
+                                                                W[1, 0] - W[0, 1])), J
 
 
 def _derivative(plant, rnea, y, u, w=None):
-    """ẏ of the machine: the cylinders' rates and forces, contact (plus the external force w, if
-    given), and Newton–Euler (module docstring)."""
+    """ẏ of the machine: the actuators' and stops' efforts and rates, contact (plus the external
+    force w, if given), and Newton–Euler (module docstring)."""
     n = plant.n
     q, dq = y[:n], y[n:2 * n]
-    p, v, J = _tool(plant, rnea, q, dq)
-    F = contact_force(plant.contact, p, v)                                                # (E-27)
+    p, _, V, J = _tool(plant, rnea, q, dq)
+    F = contact_force(plant.contact, p, V[:3])                                            # (E-27)
     if w is not None:
         F = F + w
-    dz, tau = [], []
-    for k, c in enumerate(plant.cylinders):
-        x, xdot = piston_position(c.linkage, q[k]), piston_velocity(c.linkage, q[k], dq[k])   # (E-10), (E-11)
-        rates, f = actuator_rates(c, _cylinder_state(plant, y, k), u[k], x, xdot)           # (E-13)-(E-18)
-        dz += rates
-        tau.append(joint_effort(c.linkage, q[k], f))                                         # (E-11)
+    tau, rates = joint_efforts(plant, y, u, q, dq)                                         # (E-10)-(E-18), (E-36), (E-37)
     ddq = rnea.forward_dynamics(q, dq, ca.vertcat(*tau) + ca.mtimes(J.T, F))
-    return ca.vertcat(dq, ddq, *dz)
+    return ca.vertcat(dq, ddq, *rates)
 
 
-def _outputs(plant, rnea, y):
-    """(p_G, v_G, F_env, f_p), as `Plant.outputs`: tool point, contact force (E-27), piston forces (E-17)."""
+def _outputs(plant, rnea, y, u):
+    """(p_G, V_G, F_env, R_G, effort), as `Plant.outputs`."""
     n = plant.n
-    p, v, _ = _tool(plant, rnea, y[:n], y[n:2 * n])
-    fp = []
-    for k, c in enumerate(plant.cylinders):
-        _, _, pa, pb = _cylinder_state(plant, y, k)
-        fp.append(piston_force(c.chambers.Aa, c.chambers.Ab, pa, pb))
-    return [p, v, contact_force(plant.contact, p, v), ca.vertcat(*fp)]
+    p, R, V, _ = _tool(plant, rnea, y[:n], y[n:2 * n])
+    return [p, V, contact_force(plant.contact, p, V[:3]), ca.vec(R), ca.vertcat(*actuator_efforts(plant, y, u))]
 
 
 def plant_functions(plant, h: float, substeps: int, name: str = "plant", external_force: bool = False):
     """CasADi Functions (derivative, sample, outputs) of `plant` (a vdcgen.plant.machine.Plant);
     with `external_force`, derivative and sample take the force w on the tool point as a third input."""
     rnea = Rnea(plant.pin)
-    y, u, w = ca.SX.sym("y", plant.size), ca.SX.sym("u", plant.n), ca.SX.sym("w", 2)
+    y, u, w = ca.SX.sym("y", plant.size), ca.SX.sym("u", plant.n), ca.SX.sym("w", 3)
     args, names = ([y, u, w], ["y", "u", "w"]) if external_force else ([y, u], ["y", "u"])
     cse = {"cse": True}          # the laws share subexpressions (the lever, the clipped spool): once each
     dy = _derivative(plant, rnea, y, u, w if external_force else None)
     deriv = ca.Function(f"{name}_derivative", args, [dy], names, ["dy"], cse)
-    step = rk4_step(lambda x: deriv(x, *args[1:]), y, h, lambda x: _project(plant, x))   # (E-28)
+    step = rk4_step(lambda x: deriv(x, *args[1:]), y, h, lambda x: ca.vertcat(*project(plant, x)))   # (E-28)
     sub = ca.Function(f"{name}_substep", args, [step], cse)
     sym = [ca.MX.sym(nm, a.shape[0]) for nm, a in zip(names, args)]
     acc = sub.mapaccum(substeps)(sym[0], *[ca.repmat(a, 1, substeps) for a in sym[1:]])
     sample = ca.Function(f"{name}_sample", sym, [acc[:, -1]], names, ["y_next"])
-    outputs = ca.Function(f"{name}_outputs", [y], _outputs(plant, rnea, y), ["y"], ["p", "v", "F_env", "f_p"])
+    outputs = ca.Function(f"{name}_outputs", [y, u], _outputs(plant, rnea, y, u), ["y", "u"],
+                          ["p", "V", "F_env", "R", "effort"])
     return deriv, sample, outputs
 
 
 class CompiledPlant:
-    """The C plant: `.sample(y, u)` → y after one controller period, `.outputs(y)` → (p, v, F, f_p),
-    `.derivative(y, u)` (for tests)."""
+    """The C plant: `.sample(y, u)` → y after one controller period, `.outputs(y, u)` → (p, V, F,
+    R, effort), `.derivative(y, u)` (for tests)."""
 
     def __init__(self, plant, h: float, substeps: int, cache_dir: Path | None = None):
         self.plant, self.h, self.substeps = plant, h, substeps
@@ -131,9 +111,9 @@ class CompiledPlant:
         self._sample.call_into([y, u], [out])
         return out
 
-    def outputs(self, y):
-        outs = [np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(self.plant.n)]
-        self._out.call_into([y], outs)
+    def outputs(self, y, u):
+        outs = [np.zeros(3), np.zeros(6), np.zeros(3), np.zeros(9), np.zeros(self.plant.n)]
+        self._out.call_into([y, u], outs)
         return outs
 
     def derivative(self, y, u) -> np.ndarray:

@@ -1,34 +1,40 @@
-"""The simulated machine in Python: rigid body by Pinocchio (ABA), hydraulic cylinders, contact.
+"""The simulated machine in Python: rigid body by Pinocchio (ABA), hydraulic cylinders and ideal
+actuators, end stops, contact.
 
-State y = [θ (n), θ̇ (n), z (n × 4)], z per cylinder = [s, ṡ, pa, pb]
-(vdcgen.plant.hydraulic_actuator.STATE_NAMES). The derivative:
+State y (vdcgen.plant.layout) = [θ (n), θ̇ (n), z per cylinder (s, ṡ, pa, pb), e per lagged ideal
+actuator]. The derivative:
 
-    x, ẋ      = piston_position(θ), J_x(θ) θ̇                              (E-10), (E-11)
-    ż, f      = actuator_rates(cyl, z, u, x, ẋ),   f = f_p − F(ẋ)          (E-13)-(E-18)
-    F_env     = contact_force(p_G, v_G)                                    (E-27)
-    τ         = J_x f + J_G,linᵀ F_env               J_G: LOCAL_WORLD_ALIGNED frame Jacobian
+    τ, ż, ė   = joint_efforts(θ, θ̇, z, e, u)        cylinders (E-10)-(E-18), ideal (E-36), stops (E-37)
+    F_env     = contact_force(p_G, v_G)              (E-27), a plane of any orientation
+    τ        += J_G,linᵀ F_env                       J_G: LOCAL_WORLD_ALIGNED frame Jacobian
     θ̈         = ABA(θ, θ̇, τ)                         pinocchio, on model.to_pinocchio()
 
 and `rk4` integrates it with the projection after each substep (E-28). The compiled plant
-(vdcgen.plant.compiled) builds the same machine from the same law functions in CasADi.
+(vdcgen.plant.compiled) builds the same machine from the same functions in CasADi.
+
+The end stops are tuned per joint against M_jj at mid-range (the inertia the joint moves with
+the others held): k = M_jj (2π f)², d = 2 ζ sqrt(k M_jj) (vdcgen.plant.stops); a cylinder's
+stroke end against M_jj / J_x² at the same pose.
 
 Payload override: the payload body's mass m (and, with the same ratio, its rotational inertia) is
 changed in the Pinocchio model: its inertia is linear in the dynamic parameters π (m, m c, I), so
 the joint carrying it gets π_joint + (m_new/m_nom − 1) π_payload. (A `pin.Inertia` of the
 difference would need a positive mass: every lighter payload used to fail.)
-Joints without a cylinder are not supported by this plant (the reference rig has none).
 """
 from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
 
-from ..dynamics.cylinder import joint_effort, lever, piston_force, piston_position, piston_velocity
+from ..dynamics.cylinder import lever, piston_position
+from .actuation import actuator_efforts, joint_efforts, project
 from .chambers import stored_energy
 from .contact import contact_force, elastic_energy
-from .hydraulic_actuator import actuator_derivative, holding_state, project_state, stack
+from .hydraulic_actuator import holding_state, stack
 from .integrator import rk4
+from .layout import PlantLayout
 from .params import PlantParams
+from .stops import stop_energy, stop_gains
 
 
 class Plant:
@@ -45,20 +51,42 @@ class Plant:
         self.q_index = np.array([self.pin.joints[self.pin.getJointId(nm)].idx_q for nm in names])
         if not np.array_equal(self.q_index, np.arange(self.n)):
             raise ValueError("Pinocchio joint order differs from the model's joint order")
-        cyl_by_joint = {c.joint: c for c in params.cylinders}
-        missing = [nm for nm in names if nm not in cyl_by_joint]
-        if missing:
-            raise ValueError(f"joints without a hydraulic cylinder are not simulated: {missing}")
-        self.cylinders = [cyl_by_joint[nm] for nm in names]
-        self.cyl = stack(self.cylinders)
-        self.link = self.cyl.linkage
-        self.encoder_step = np.array([c.encoder_step for c in self.cylinders])
+        self._actuators(names, params)
         self.contact = params.contact
         frame = spec.contact.frame if spec.contact is not None else spec.frames[-1].name
         self.fid = self.pin.getFrameId(frame)
-        self.size = 2 * self.n + 4 * self.n
+        self._stops(model)
 
     # ---------------------------------------------------------------- setup
+    def _actuators(self, names, params):
+        """Every moving joint's actuator: a cylinder or an ideal source, in joint order."""
+        acts = [params.actuator(nm) for nm in names]
+        missing = [nm for nm, a in zip(names, acts) if a is None]
+        if missing:
+            raise ValueError(f"joints without an actuator are not simulated: {missing}")
+        cyl = [i for i, a in enumerate(acts) if hasattr(a, "chambers")]
+        ideal = [i for i in range(self.n) if i not in cyl]
+        self.cylinders = [acts[i] for i in cyl]
+        self.ideals = [acts[i] for i in ideal]
+        self.cyl_index, self.ideal_index = np.array(cyl, int), np.array(ideal, int)
+        self.cyl = stack(self.cylinders) if self.cylinders else None
+        self.link = self.cyl.linkage if self.cyl is not None else None
+        lagged = tuple(i for i, a in zip(ideal, self.ideals) if a.lagged)
+        self.layout = PlantLayout(self.n, tuple(cyl), lagged)
+        self.size = self.layout.size
+        self.encoder_step = np.array([a.encoder_step for a in acts])
+
+    def _stops(self, model):
+        """(lo, hi, k, d) of every limited joint and (k_x, d_x) of every stroke end (E-37)."""
+        q_mid = np.array([0.5 * (j.lower + j.upper) if j.lower is not None else 0.0 for j in model.joints])
+        M = pin.crba(self.pin, self.data, q_mid)
+        self.joint_stops = {j.index: (j.lower, j.upper, *map(float, stop_gains(self.params.stops, M[j.index, j.index])))
+                            for j in model.joints if j.lower is not None}
+        self.stroke_gains = []
+        for i, c in zip(self.cyl_index, self.cylinders):
+            jx = float(lever(c.linkage, q_mid[i]))
+            self.stroke_gains.append(tuple(map(float, stop_gains(self.params.stops, M[i, i] / jx ** 2))))
+
     def _apply_payload(self, spec, params):
         if params.payload_body is None or params.payload_mass is None:
             return
@@ -73,55 +101,61 @@ class Plant:
         self.pin.inertias[jid] = pin.Inertia.FromDynamicParameters(pi)
 
     def split(self, y):
-        n = self.n
-        return y[:n], y[n:2 * n], y[2 * n:].reshape(n, 4)
+        """(θ, θ̇, z: (cylinders, 4), e: lagged efforts)."""
+        n, lay = self.n, self.layout
+        return y[:n], y[n:2 * n], y[lay.z_start:lay.e_start].reshape(-1, 4), y[lay.e_start:]
 
-    def rest_state(self, q0) -> np.ndarray:
-        """At rest at joint angles q0, spool closed, pressures holding gravity (pb = return)."""
+    def gravity(self, q) -> np.ndarray:
+        return pin.computeGeneralizedGravity(self.pin, self.data, np.asarray(q, float))
+
+    def rest_state(self, q0, tau=None) -> np.ndarray:
+        """At rest at joint angles q0, holding τ (default gravity): spools closed, pressures
+        holding it (pb = return), the lags delivering it."""
         q0 = np.asarray(q0, float)
-        tau_g = pin.computeGeneralizedGravity(self.pin, self.data, q0)
-        jx = lever(self.link, q0)
-        z = holding_state(self.cyl, tau_g / jx)
-        return np.concatenate([q0, np.zeros(self.n), z.ravel()])
+        tau = self.gravity(q0) if tau is None else np.asarray(tau, float)
+        parts = [q0, np.zeros(self.n)]
+        if self.cylinders:
+            i = self.cyl_index
+            parts.append(holding_state(self.cyl, tau[i] / lever(self.link, q0[i])).ravel())
+        parts.append(tau[list(self.layout.lagged)])
+        return np.concatenate(parts)
 
     # ---------------------------------------------------------------- kinematics
     def tool(self, q, dq):
-        """(p_G[:2], v_G[:2], J_G linear xy rows) at (q, dq)."""
+        """(p_G, R_G, V_G, J_G) at (q, dq): position, rotation, [v; ω] and the 6×n Jacobian, base axes."""
         pin.forwardKinematics(self.pin, self.data, q)
         pin.updateFramePlacement(self.pin, self.data, self.fid)
-        J = pin.computeFrameJacobian(self.pin, self.data, q, self.fid, pin.LOCAL_WORLD_ALIGNED)[:2]
-        p = self.data.oMf[self.fid].translation[:2].copy()
-        return p, J @ dq, J
+        J = pin.computeFrameJacobian(self.pin, self.data, q, self.fid, pin.LOCAL_WORLD_ALIGNED)
+        M = self.data.oMf[self.fid]
+        return M.translation.copy(), M.rotation.copy(), J @ dq, J
 
     def env_force(self, q, dq):
-        """Force of the environment on the tool point (base X, Y) and the tool kinematics."""
-        p, v, J = self.tool(q, dq)
-        if self.contact.y_surface is None:
-            return np.zeros(2), p, v, J
-        return np.asarray(contact_force(self.contact, p, v), float), p, v, J
+        """(F_env, p, R, V, J): the environment's force on the tool point (base axes) and the tool."""
+        p, R, V, J = self.tool(q, dq)
+        return np.asarray(contact_force(self.contact, p, V[:3]), float), p, R, V, J
 
-    def outputs(self, y):
-        """(p_G, v_G, F_env, f_p): tool position and velocity (base X, Y), contact force, piston forces."""
-        q, dq, z = self.split(y)
-        F, p, v, _ = self.env_force(q, dq)
-        return p, v, F, piston_force(self.cyl.chambers.Aa, self.cyl.chambers.Ab, z[:, 2], z[:, 3])
+    def outputs(self, y, u):
+        """(p_G, V_G, F_env, R_G, effort) with the command u applied: tool position, [v; ω], contact
+        force, rotation (column-major) and the actuator efforts (the piston force f_p (E-17) of a
+        cylinder, the delivered torque or force of an ideal actuator (E-36))."""
+        q, dq, _, _ = self.split(y)
+        F, p, R, V, _ = self.env_force(q, dq)
+        return p, V, F, R.ravel(order="F"), np.asarray(actuator_efforts(self, y, u), float)
 
     # ---------------------------------------------------------------- dynamics
     def derivative(self, y, u):
-        q, dq, z = self.split(y)
-        dz, f = actuator_derivative(self.cyl, z, u, piston_position(self.link, q),
-                                    piston_velocity(self.link, q, dq))
-        tau = joint_effort(self.link, q, f)
-        if self.contact.y_surface is not None:
-            F, _, _, J = self.env_force(q, dq)
-            if F[1] != 0.0:
-                tau = tau + J.T @ F
+        q, dq = y[:self.n], y[self.n:2 * self.n]
+        tau, rates = joint_efforts(self, y, u, q, dq)
+        tau = np.asarray(tau, float)
+        if self.contact.active:
+            F, _, _, _, J = self.env_force(q, dq)
+            if np.any(F != 0.0):
+                tau = tau + J[:3].T @ F
         ddq = pin.aba(self.pin, self.data, q, dq, tau)
-        return np.concatenate([dq, ddq, dz.ravel()])
+        return np.concatenate([dq, ddq, np.asarray(rates, float)])
 
     def project(self, y):
-        q, dq, z = self.split(y)
-        return np.concatenate([q, dq, project_state(self.cyl, z).ravel()])
+        return np.asarray(project(self, y), float)
 
     def rk4(self, y, u, h, steps):
         """`steps` fixed RK4 substeps of size h with the ZOH command u, projection after each (E-28)."""
@@ -129,17 +163,20 @@ class Plant:
 
     # ---------------------------------------------------------------- energy
     def energy(self, y) -> dict:
-        """Kinetic, potential (gravity), hydraulic (chambers) and contact-spring energy [J]."""
-        q, dq, z = self.split(y)
+        """Kinetic, potential (gravity), hydraulic (chambers), contact-spring and end-stop energy [J]."""
+        q, dq, z, _ = self.split(y)
         M = pin.crba(self.pin, self.data, q)
         M = np.triu(M) + np.triu(M, 1).T
         kin = 0.5 * dq @ M @ dq
         pot = pin.computePotentialEnergy(self.pin, self.data, q)
-        x = piston_position(self.link, q)
-        hyd = float(np.sum(stored_energy(self.cyl.chambers, z[:, 2], z[:, 3], x)))
-        spring = 0.0
-        if self.contact.y_surface is not None:
-            p, _, _ = self.tool(q, dq)
-            spring = float(elastic_energy(self.contact, p[1]))
-        return {"kinetic": kin, "potential": pot, "hydraulic": hyd, "contact": spring,
-                "total": kin + pot + hyd + spring}
+        hyd, stops = 0.0, 0.0
+        if self.cylinders:
+            x = piston_position(self.link, q[self.cyl_index])
+            hyd = float(np.sum(stored_energy(self.cyl.chambers, z[:, 2], z[:, 3], x)))
+            for k, c in enumerate(self.cylinders):
+                stops += float(stop_energy(x[k], 0.0, c.chambers.stroke, self.stroke_gains[k][0]))
+        for j, (lo, hi, ks, _) in self.joint_stops.items():
+            stops += float(stop_energy(q[j], lo, hi, ks))
+        spring = float(elastic_energy(self.contact, self.tool(q, dq)[0])) if self.contact.active else 0.0
+        return {"kinetic": kin, "potential": pot, "hydraulic": hyd, "contact": spring, "stops": stops,
+                "total": kin + pot + hyd + spring + stops}

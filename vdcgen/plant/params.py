@@ -14,10 +14,11 @@ overrides. Recognised keys (all optional; SI units; unknown keys are errors):
                      "p_return": ..., "pressure_margin": ..., "Aa": ..., "Ab": ..., "stroke": ...},
       "valve":      {"c": ... (all four edges), "cp1"/"cn1"/"cp2"/"cn2": ..., "spool_frequency": ...,
                      "spool_damping": ..., "transition_pressure": ...},
-      "contact":    {"y_surface": -0.75 or None, "k": 1e6, "n": ..., "damping": ..., "mu": ...,
-                     "slip_velocity": ...},
-      "sensors":    {"piston_resolution": ..., "pressure_full_scale": ..., "pressure_noise": ...,
-                     "seed": 7},
+      "contact":    {"point": [0, -0.75, 0] or None, "normal": [0, 1, 0], "k": 1e6, "n": ...,
+                     "damping": ..., "mu": ..., "slip_velocity": ...},
+      "sensors":    {"piston_resolution": ..., "joint_resolution": ..., "pressure_full_scale": ...,
+                     "pressure_noise": ..., "seed": 7},
+      "stops":      {"frequency": 200, "damping": 0.7},   # the end stops of the joint limits and strokes
       "cylinders":  {"tilt_cylinder": {"friction": {...}, "hydraulics": {...}, "valve": {...}}}
     }
 
@@ -39,14 +40,18 @@ from .chambers import ChamberParams
 from .contact import ContactParams
 from ..dynamics.cylinder import Linkage
 from .friction import PlantFriction
+from .ideal_actuator import IdealParams
 from .sensors import SensorParams, encoder_step
+from .stops import StopParams
 from .valve import ValveParams
 
 _SOURCE = "plant overrides"
 _GROUPS = ("friction", "hydraulics", "valve")
 _POSITIVE = {"smoothing_velocity", "stribeck_velocity", "slip_velocity", "beta", "Va0", "Vb0",
              "Aa", "Ab", "stroke", "spool_frequency", "spool_damping", "transition_pressure",
-             "pressure_full_scale", "p_supply", "k", "n", "piston_resolution", "payload_mass"}
+             "pressure_full_scale", "p_supply", "k", "n", "piston_resolution", "joint_resolution", "payload_mass",
+             "frequency"}
+_VECTORS = {"point", "normal"}
 
 
 @dataclass(frozen=True)
@@ -65,13 +70,18 @@ class CylinderParams:
 class PlantParams:
     spec_name: str
     cylinders: tuple[CylinderParams, ...]
-    ideal_joints: tuple[str, ...]               # joints driven by ideal actuators
+    ideals: tuple[IdealParams, ...]             # the ideal actuators (torque or force sources)
     contact: ContactParams
     sensors: SensorParams
     payload_body: str | None                    # body whose mass the plant may change
     payload_mass: float | None                  # its plant mass [kg] (nominal unless overridden)
     nominal_payload_mass: float | None
     overrides: str = "{}"                       # the applied overrides, as canonical JSON
+    stops: StopParams = field(default_factory=StopParams)
+
+    def actuator(self, joint: str):
+        """The cylinder or ideal actuator of this joint (None: unactuated)."""
+        return next((a for a in (*self.cylinders, *self.ideals) if a.joint == joint), None)
 
     def cylinder(self, name: str) -> CylinderParams:
         """The cylinder with this actuator name or joint name."""
@@ -121,8 +131,8 @@ def _apply(obj, d: Any, path: str, aliases: dict[str, tuple[str, ...]] | None = 
                 changes[target] = _number(value, p, key)
         elif key not in names:
             raise _error(p, "unknown key", "one of: " + ", ".join(sorted([*names, *aliases])))
-        elif key == "y_surface":
-            changes[key] = None if value is None else _number_signed(value, p)
+        elif key in _VECTORS:
+            changes[key] = _vector(value, p, key)
         elif key == "seed":
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise _error(p, f"is {shown(value)}", "a non-negative integer")
@@ -132,10 +142,21 @@ def _apply(obj, d: Any, path: str, aliases: dict[str, tuple[str, ...]] | None = 
     return replace(obj, **changes)
 
 
-def _number_signed(value: Any, path: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise _error(path, f"is {shown(value)}", "a finite number or null")
-    return float(value)
+def _vector(value: Any, path: str, key: str):
+    """A 3-vector of finite numbers (`point` may be None: no surface); `normal` is made unit."""
+    if value is None and key == "point":
+        return None
+    ok = isinstance(value, (list, tuple)) and len(value) == 3 and all(
+        not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v) for v in value)
+    if not ok:
+        raise _error(path, f"is {shown(value)}", "three finite numbers" + (" or null" if key == "point" else ""))
+    v = tuple(float(x) for x in value)
+    if key == "normal":
+        norm = math.sqrt(sum(x * x for x in v))
+        if norm < 1e-9:
+            raise _error(path, f"is {shown(value)}", "a non-zero normal")
+        v = tuple(x / norm for x in v)
+    return v
 
 
 def _cylinder_overrides(c: CylinderParams, d: dict, path: str) -> CylinderParams:
@@ -155,22 +176,24 @@ def _cylinder_overrides(c: CylinderParams, d: dict, path: str) -> CylinderParams
 def plant_params_from_spec(spec: Spec, overrides: dict | None = None) -> PlantParams:
     """The plant of `spec`, with `overrides` (format in the module docstring) applied."""
     ov = dict(_mapping(overrides if overrides is not None else {}, "<overrides>"))
-    known = {"payload_mass", "payload_body", "contact", "sensors", "cylinders", *_GROUPS}
+    known = {"payload_mass", "payload_body", "contact", "sensors", "cylinders", "stops", *_GROUPS}
     for key in ov:
         if key not in known:
             raise _error(key, "unknown key", "one of: " + ", ".join(sorted(known)))
 
     sensors = _apply(SensorParams(), ov.get("sensors", {}), "sensors")
     contact = _apply(ContactParams(), ov.get("contact", {}), "contact")
+    stops = _apply(StopParams(), ov.get("stops", {}), "stops")
 
     group = {k: ov[k] for k in _GROUPS if k in ov}
     per_cyl = _mapping(ov.get("cylinders", {}), "cylinders")
     cylinders, ideal = [], []
     for a in spec.actuators:
-        if a.type != "hydraulic_cylinder":
-            ideal.append(a.joint)
-            continue
         joint = spec.joint(a.joint)
+        if a.type != "hydraulic_cylinder":
+            step = sensors.joint_resolution if joint.type == "revolute" else sensors.piston_resolution
+            ideal.append(IdealParams(a.name, a.joint, a.effort_limit, a.time_constant, step))
+            continue
         linkage = Linkage.from_geometry(a.geometry) if joint.type == "revolute" else Linkage.prismatic()
         c = CylinderParams(a.name, a.joint, linkage, ChamberParams.from_spec(a.hydraulics),
                            ValveParams.from_spec(a.hydraulics.valve))
@@ -198,4 +221,4 @@ def plant_params_from_spec(spec: Spec, overrides: dict | None = None) -> PlantPa
         payload_mass = _number(ov["payload_mass"], "payload_mass", "payload_mass")
 
     return PlantParams(spec.name, tuple(cylinders), tuple(ideal), contact, sensors, payload_body,
-                       payload_mass, nominal, json.dumps(ov, sort_keys=True, default=str))
+                       payload_mass, nominal, json.dumps(ov, sort_keys=True, default=str), stops)

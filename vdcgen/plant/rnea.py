@@ -113,9 +113,9 @@ class Rnea:
         M = ca.horzcat(*[self(q, zero, ca.DM.eye(n)[:, i], gravity=False) for i in range(n)])
         return ca.solve(M, tau - b)
 
-    def frame_position(self, q, fid):
-        """The origin of Pinocchio frame `fid` in the world."""
+    def frame_placement(self, q, fid):
+        """(p, R): the origin and the rotation of Pinocchio frame `fid` in the world."""
         fr = self.pm.frames[fid]
         _, oM = self.placements(q)
         R, p = oM[fr.parentJoint]
-        return p + ca.mtimes(R, ca.DM(fr.placement.translation))
+        return p + ca.mtimes(R, ca.DM(fr.placement.translation)), ca.mtimes(R, ca.DM(fr.placement.rotation))

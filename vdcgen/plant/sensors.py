@@ -5,6 +5,9 @@ joint encoder has a fixed angular step, so the plant picks the step from the lar
 over the joint range:  Δθ = Δx / max|J_x(θ)|,  which keeps the piston-travel equivalent at or
 below Δx everywhere. Readings are  θ_meas = Δθ · round(θ / Δθ)  (error ≤ Δθ/2, no noise).
 
+A joint driven by an ideal actuator has an encoder of `joint_resolution` (≈ 2π / 2²⁰ rad, a
+20-bit absolute encoder; a prismatic one reads `piston_resolution`).
+
 Pressure transmitter. p_meas = clip(p + N(0, σ²), 0, full scale) with σ = 0.1 % of the 25 MPa
 full scale = 25 kPa. The noise comes from a numpy Generator the caller owns (`make_rng(seed)`),
 so a run is reproducible from its seed and independent of any other random stream.
@@ -21,6 +24,7 @@ from ..dynamics.cylinder import Linkage, lever
 @dataclass(frozen=True)
 class SensorParams:
     piston_resolution: float = 1.2e-6      # m of piston travel per encoder count (upper bound)
+    joint_resolution: float = 6.0e-6       # rad per count of an ideal actuator's joint encoder (20 bits)
     pressure_full_scale: float = 25.0e6    # Pa, transmitter span 0 … full scale
     pressure_noise: float = 1.0e-3         # 1σ noise as a fraction of full scale
     seed: int = 0                          # default seed of the sensor noise stream

@@ -52,22 +52,23 @@ def target_checks(name: str, s: dict) -> list[tuple[str, bool]]:
 
 
 MARKER = "outputs.json"     # lists what simulate / demo wrote in their directories (vdcgen.output_paths)
-RUN_OUTPUTS = ("generated", "summary.json", "timeseries.npz", "tracking.png", "hydraulics.png")
+RUN_OUTPUTS = ("generated", "summary.json", "timeseries.npz", "tracking.png", "joints.png", "hydraulics.png")
 DEMO_OUTPUTS = ("README.md", "fig5_collisions.png", "study.json")
 
 
 def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False):
-    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, spec_path)
     out = Path(out_dir)
     claim_dir(out, MARKER, RUN_OUTPUTS, force)
     progress(f"simulating {sc.name} ({sc.duration:g} s) with {spec_path}")
     rec, info = run(spec_path, sc, out / "generated", progress)
+    sc = info.pop("scenario")                  # bound to the spec's task axes and gravity
     s = analyse(rec, info, sc)
     s["controller_spec"] = info["controller_spec"]
     atomic_write(out / "summary.json", json_text(s))
     save_timeseries(rec, out / "timeseries.npz")
     if plots:
-        plot_run(rec, s, sc, out)
+        plot_run(rec, s, sc, out, info)
     progress(f"  done: {s['simulated_s']:.2f} s simulated in {s['wall_s']:.1f} s "
              f"(×{s['realtime_factor'] or 0:.2f} real time) → {out}/summary.json")
     return rec, s, sc

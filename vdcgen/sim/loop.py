@@ -2,11 +2,14 @@
 in the loop with the plant, zero-order hold at Ts = spec.sample_time.
 
 Per sample k (t_k = k Ts):
-    sensors   θ_m = encoder_reading(θ), pa_m, pb_m = pressure_reading(p) (noise if on),
+    sensors   θ_m = encoder_reading(θ) (piston or 20-bit joint encoders), pa_m, pb_m = pressure_reading(p)
+              of every cylinder (noise if on),
               θ̇_m = θ̇ (ideal; the controller ignores it when the spec says joint_velocity: estimated),
-              f_m = −F_env (ideal force sensor; used only when the controller's contact.force is
+              f_m = −F_env on the task axes (ideal force sensor, no moment at the point contact;
+              used only when the controller's contact.force is
               'measured', otherwise the C code estimates Gf from pa_m, pb_m, gravity removed)
     control   state, u_k = controller_step(state, χ_d, χ̇_d, χ̈_d, f_d, θ_m, θ̇_m, pa_m, pb_m, f_m)
+              (by port name: a machine without cylinders has no pa, pb)
     delay     the command applied over [t_k, t_k+1) is u_{k−d} (scenario `delay`, default d = 1:
               the real controller writes its output one tick after it sampled its inputs)
     plant     held for Ts; Ts / h fixed RK4 substeps, projection after each, in ONE call of the
@@ -29,7 +32,7 @@ from ..plant import encoder_reading, lever, make_rng, piston_position, pressure_
 from ..spec import Spec, load_spec
 from ..controller.step import initial_state, state_layout
 from ..plant.compiled import CompiledPlant
-from .preflight import controller_spec, inverse_kinematics, prepare, start_guess  # noqa: F401 (API)
+from .preflight import controller_spec, inverse_kinematics, prepare, start_guess, task_error  # noqa: F401 (API)
 from .scenario import Scenario
 
 
@@ -57,27 +60,58 @@ def _plant_stepper(plant, h: float, substeps: int, backend: str):
 
 
 def _sensors(model, plant, sensors, rng):
-    """read(q, dq, z) → (q_m, dq_m, pa_m, pb_m): encoder angles, or piston x and ẋ of every cylinder
-    joint (control.joint_sensors: pistons) quantised to the encoder's piston resolution, and noisy
-    pressures."""
+    """read(y) → (q_m, dq_m, pa_m, pb_m): encoder angles, or piston x and ẋ of every cylinder
+    joint (control.joint_sensors: pistons) quantised to the encoder's piston resolution, and the
+    cylinders' noisy pressures (empty without cylinders)."""
     pistons = model.spec.control.joint_sensors == "pistons"
+    n, ci = plant.n, plant.cyl_index
 
     def positions(q):
-        return (quantise(piston_position(plant.link, q), sensors.piston_resolution) if pistons
-                else encoder_reading(q, plant.encoder_step))
+        q_m = encoder_reading(q, plant.encoder_step)
+        if pistons and len(ci):
+            q_m[ci] = quantise(piston_position(plant.link, q[ci]), sensors.piston_resolution)
+        return q_m
 
-    def read(q, dq, z):
-        dq_m = lever(plant.link, q) * dq if pistons else dq
+    def read(y):
+        q, dq, z, _ = plant.split(y)
+        dq_m = np.array(dq, float)
+        if pistons and len(ci):
+            dq_m[ci] = lever(plant.link, q[ci]) * dq[ci]
         pm = pressure_reading(sensors, z[:, 2:4], rng)
         return positions(q), dq_m, pm[:, 0], pm[:, 1]
     return read, positions
 
 
-def _record(N: int, n: int, n_objects: int) -> dict:
-    shapes = {"t": (), "q": (n,), "dq": (n,), "p": (2,), "v": (2,), "chi_d": (2,), "dchi_d": (2,),
-              "pa": (n,), "pb": (n,), "spool": (n,), "u": (n,), "u_applied": (n,), "F_env": (2,),
-              "Gf_used": (2,), "f_pr": (n,), "f_p": (n,), "theta_mass": (n_objects,), "fault": ()}
+def task_force(axes, F) -> np.ndarray:
+    """The ideal force sensor: Gf = −F_env on the task axes (a point contact at {G}: no moment)."""
+    return np.array([-F["xyz".index(a)] if a in "xyz" else 0.0 for a in axes])
+
+
+def _record(N: int, n: int, m: int, ncyl: int, n_objects: int) -> dict:
+    shapes = {"t": (), "q": (n,), "dq": (n,), "p": (3,), "v": (6,), "R": (9,), "chi_d": (m,), "dchi_d": (m,), "f_d": (m,),
+              "pa": (ncyl,), "pb": (ncyl,), "spool": (ncyl,), "u": (n,), "u_applied": (n,), "effort": (n,),
+              "F_env": (3,), "Gf_used": (m,), "f_pr": (ncyl,), "f_p": (ncyl,), "theta_mass": (n_objects,),
+              "fault": ()}
     return {k: np.zeros((N + 1,) + s) for k, s in shapes.items()}
+
+
+def _info(setup, model, params, scenario, Ts, sub, backend) -> dict:
+    """What the summary needs to know about the run besides its time series."""
+    spec, ff = model.spec, model.spec.contact.force_filter
+    plane = scenario.plane
+    return {"Ts": Ts, "substep": Ts / sub, "substeps": sub, "integrator": "RK4 fixed step + projection",
+            "backend": backend, "delay_samples": scenario.delay,
+            "controller_spec": str(setup.controller_spec_path), "controller_force": spec.contact.force,
+            "force_filter_hz": ff.cutoff if ff else None, "force_filter_type": ff.type if ff else None,
+            "axes": list(spec.contact.axes), "joints": [j.name for j in model.joints],
+            "actuators": [j.actuator.name for j in model.joints],
+            "cylinders": [c.name for c in setup.plant.cylinders],
+            "joint_limits": [[j.lower, j.upper] for j in model.joints],
+            "effort_limits": [j.actuator.effort_limit if j.actuator.type == "ideal" else None for j in model.joints],
+            "D_d": np.array(spec.impedance.D_d, float).tolist(), "K_d": np.array(spec.impedance.K_d, float).tolist(),
+            "f_d": list(spec.impedance.f_d),
+            "plane": None if plane is None else {"point": plane.point.tolist(), "normal": plane.normal.tolist()},
+            "payload_mass": params.payload_mass, "q0": setup.q0.tolist()}
 
 
 def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_every: float = 5.0,
@@ -89,42 +123,42 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     reference the compiled plant is tested against."""
     t_build = time.perf_counter()
     setup = prepare(spec_path, scenario, Path(gen_dir) / "specs")       # exit 2 before compiling
+    scenario = setup.scenario                                            # bound to the task axes
     model, step = build_controller(setup.controller_spec, gen_dir, progress)
     # the plant is the nominal machine of the ORIGINAL spec plus the scenario's plant overrides
     params, plant = setup.params, setup.plant
     Ts, sub = model.spec.sample_time, setup.substeps
     advance, outputs = _plant_stepper(plant, Ts / sub, sub, backend)
-    y, n, lay = setup.y0.copy(), plant.n, state_layout(model)
+    y, n, lay, axes = setup.y0.copy(), plant.n, state_layout(model), model.spec.contact.axes
     read, positions = _sensors(model, plant, params.sensors, make_rng(params.sensors.seed))
     xs = initial_state(model)      # the step's bumpless first start: f_pr's derivative, every filter at rest
     xs[lay["q_prev"]] = positions(setup.q0)
-    f_d = np.array(model.spec.impedance.f_d, float)
+    f_d_spec = np.array(model.spec.impedance.f_d, float)
     N = setup.samples
-    idx = {k: step.output_names.index(k) for k in ("u", "f_contact_used", "f_pr", "fault")}
-    rec = _record(N, n, len(lay.theta))
+    names = step.output_names
+    rec = _record(N, n, len(axes), len(plant.cylinders), len(lay.theta))
     i_mass = [sl.start for sl in lay.theta.values()]     # θ̂_1 = m of every object (adaptation)
     # computation delay: the command computed from the samples at t_k acts from t_{k+d}
     pending = [np.zeros(n) for _ in range(scenario.delay)]
+    info = _info(setup, model, params, scenario, Ts, sub, backend)
     t_build = time.perf_counter() - t_build
     t0, next_report, ok = time.perf_counter(), progress_every, True
     for k in range(N + 1):
         t = k * Ts
-        q, dq, z = y[:n], y[n:2 * n], y[2 * n:].reshape(n, 4)
-        p, v, F, f_p = outputs(y)
+        p, V, F, R, effort = outputs(y, pending[0] if pending else np.zeros(n))
         chi_d, dchi_d, ddchi_d = scenario.desired(t)
-        q_m, dq_m, pa_m, pb_m = read(q, dq, z)
-        res = step(xs, chi_d, dchi_d, ddchi_d, f_d, q_m, dq_m, pa_m, pb_m, -F)
-        xs, u = res[0], res[idx["u"]]
+        f_d = scenario.desired_force(t, f_d_spec)
+        q_m, dq_m, pa_m, pb_m = read(y)
+        inputs = {"state": xs, "chi_d": chi_d, "dchi_d": dchi_d, "ddchi_d": ddchi_d, "f_d": f_d, "q": q_m,
+                  "dq": dq_m, "pa": pa_m, "pb": pb_m, "f_contact": task_force(axes, F)}
+        res = dict(zip(names, step(*[inputs[nm] for nm in step.input_names])))
+        xs, u = res["state_next"], res["u"]
         pending.append(u)
         u_act = pending.pop(0)
-        rec["t"][k] = t
-        rec["q"][k], rec["dq"][k], rec["p"][k], rec["v"][k] = q, dq, p, v
-        rec["chi_d"][k], rec["dchi_d"][k] = chi_d, dchi_d
-        rec["pa"][k], rec["pb"][k], rec["spool"][k] = z[:, 2], z[:, 3], z[:, 0]
-        rec["u"][k], rec["u_applied"][k], rec["F_env"][k] = u, u_act, F
-        rec["Gf_used"][k], rec["f_pr"][k], rec["f_p"][k] = res[idx["f_contact_used"]], res[idx["f_pr"]], f_p
-        rec["theta_mass"][k] = xs[i_mass]
-        rec["fault"][k] = res[idx["fault"]][0]      # the step's fault code (vdcgen.controller.fault), 0 = valid
+        if scenario.delay == 0:
+            effort = outputs(y, u_act)[4]
+        rec["f_d"][k] = f_d
+        _store(rec, k, t, y, plant, p, V, R, F, chi_d, dchi_d, u, u_act, effort, res, xs[i_mass])
         if not (np.all(np.isfinite(y)) and np.all(np.isfinite(u))):
             ok = False
             progress(f"  non-finite state at t = {t:.3f} s: stopping")
@@ -135,17 +169,25 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         y = advance(y, u_act)
         if t >= next_report:
             el = time.perf_counter() - t0
-            progress(f"  t = {t:5.1f}/{scenario.duration:g} s  |Y−Y_d| = {abs(p[1]-chi_d[1])*1e3:6.1f} mm"
-                     f"  Fy = {-F[1]:8.0f} N  ({el:.1f} s wall, ×{t / el:.2f} real time)")
+            e = task_error(axes, chi_d, p, R.reshape(3, 3, order="F"))
+            progress(f"  t = {t:5.1f}/{scenario.duration:g} s  |χ_d − χ| = {np.linalg.norm(e) * 1e3:6.1f} mm (mrad)"
+                     f"  |F_env| = {np.linalg.norm(F):8.0f} N  ({el:.1f} s wall, ×{t / el:.2f} real time)")
             next_report += progress_every
     rec = {k: v[:N + 1] for k, v in rec.items()}
-    info = {"Ts": Ts, "substep": Ts / sub, "substeps": sub, "integrator": "RK4 fixed step + projection",
-            "backend": backend, "delay_samples": scenario.delay,
-            "wall_s": time.perf_counter() - t0, "build_s": t_build, "simulated_s": rec["t"][-1], "finite": ok,
-            "controller_spec": str(setup.controller_spec_path), "controller_force": model.spec.contact.force,
-            "force_filter_hz": model.spec.contact.force_filter.cutoff if model.spec.contact.force_filter else None,
-            "force_filter_type": model.spec.contact.force_filter.type if model.spec.contact.force_filter else None,
-            "D_d": np.array(model.spec.impedance.D_d, float).tolist(),
-            "K_d": np.array(model.spec.impedance.K_d, float).tolist(),
-            "payload_mass": params.payload_mass, "q0": setup.q0.tolist()}
+    info.update(wall_s=time.perf_counter() - t0, build_s=t_build, simulated_s=rec["t"][-1], finite=ok,
+                scenario=scenario)         # bound to the spec (not for summary.json)
     return rec, info
+
+
+def _store(rec, k, t, y, plant, p, V, R, F, chi_d, dchi_d, u, u_act, effort, res, theta_mass):
+    q, dq, z, _ = plant.split(y)
+    rec["t"][k] = t
+    rec["q"][k], rec["dq"][k], rec["p"][k], rec["v"][k], rec["R"][k] = q, dq, p, V, R
+    rec["chi_d"][k], rec["dchi_d"][k] = chi_d, dchi_d
+    rec["u"][k], rec["u_applied"][k], rec["effort"][k], rec["F_env"][k] = u, u_act, effort, F
+    rec["Gf_used"][k] = res["f_contact_used"]
+    if plant.cylinders:
+        rec["pa"][k], rec["pb"][k], rec["spool"][k] = z[:, 2], z[:, 3], z[:, 0]
+        rec["f_pr"][k], rec["f_p"][k] = res["f_pr"], effort[plant.cyl_index]
+    rec["theta_mass"][k] = theta_mass
+    rec["fault"][k] = res["fault"][0]      # the step's fault code (vdcgen.controller.fault), 0 = valid

@@ -1,8 +1,11 @@
-"""PNG plots in the style of the paper's figures (matplotlib, Agg backend).
+"""PNG plots in the style of the paper's figures (matplotlib, Agg backend), for any spec.
 
-- collision runs (Fig. 5):  tool path Y(t) vs desired with the surface, and the contact force Gf_y
-- other runs (Figs. 7–9):   desired vs actual path (X–Y and Y(t)) with the contact point, X error,
-                            and the contact force Gf_y vs the force predicted by (P-40)
+- tracking.png   the path (X–Y in {B} for a planar task), every task axis desired vs simulated,
+                 the task errors (mm, mrad), and the normal contact force Gf_n against (P-40)
+- joints.png     every joint's position against its limits, and every actuator's command and
+                 delivered effort, labelled by joint and actuator names
+- hydraulics.png (machines with cylinders) valve commands, pressures, f_pr vs f_p, by cylinder name
+- fig5_collisions.png (demo) the collision runs of the reference rig
 """
 from __future__ import annotations
 
@@ -18,64 +21,137 @@ import numpy as np  # noqa: E402
 from ..output_paths import atomic_write  # noqa: E402
 
 
-def _contact_idx(rec):
-    c = rec["F_env"][:, 1] > 0
+def _contact_idx(rec, normal):
+    if normal is None:
+        return None
+    c = rec["F_env"] @ np.asarray(normal) > 0
     return int(np.argmax(c)) if np.any(c) else None
 
 
-def plot_run(rec: dict, summary: dict, scenario, out: Path) -> list[Path]:
-    out = Path(out)
-    t, p, pd = rec["t"], rec["p"], rec["chi_d"]
-    ic = _contact_idx(rec)
-    files = []
-    fig, ax = plt.subplots(4, 1, figsize=(8, 11), sharex=False)
-    ax[0].plot(pd[:, 0], pd[:, 1], "k", label="desired")
-    ax[0].plot(p[:, 0], p[:, 1], "r", label="simulated")
+def _unit(axis: str) -> tuple[float, str]:
+    return (1e3, "mrad") if axis.startswith("r") else (1e3, "mm")
+
+
+def _path_panel(ax, rec, summary, scenario, ic):
+    """X–Y of a planar task (the paper's Figs. 6–9), with the surface and the touch-down."""
+    pd, p = rec["chi_d"], rec["p"]
+    ax.plot(pd[:, 0], pd[:, 1], "k", label="desired")
+    ax.plot(p[:, 0], p[:, 1], "r", label="simulated")
     if scenario.surface is not None:
-        ax[0].axhline(scenario.surface, ls="--", color="gray", label="surface")
+        ax.axhline(scenario.surface, ls="--", color="gray", label="surface")
     if ic is not None:
-        ax[0].plot(p[ic, 0], p[ic, 1], "bo", mfc="none", label="contact")
-    ax[0].set_xlabel("X [m]"); ax[0].set_ylabel("Y [m]"); ax[0].legend(fontsize=8)
-    ax[0].set_title(f"{scenario.name}: tool path in {{B}}")
-    ax[1].plot(t, pd[:, 1], "k", label="Y desired")
-    ax[1].plot(t, p[:, 1], "r", label="Y")
-    if scenario.surface is not None:
-        ax[1].axhline(scenario.surface, ls="--", color="gray")
-    if ic is not None:
-        ax[1].plot(t[ic], p[ic, 1], "bo", mfc="none")
-    ax[1].set_ylabel("Y [m]"); ax[1].legend(fontsize=8)
-    ax[2].plot(t, (pd[:, 0] - p[:, 0]) * 1e3, "r")
-    if ic is not None:
-        ax[2].plot(t[ic], (pd[ic, 0] - p[ic, 0]) * 1e3, "bo", mfc="none")
-    ax[2].set_ylabel("X error [mm]")
-    ax[3].plot(t, rec["Gf"][:, 1], "k", label="contact force Gf_y")
-    if scenario.surface is not None:
-        ax[3].plot(t, np.where(rec["F_env"][:, 1] > 0, rec["f_pred"][:, 1], np.nan), "g",
-                   label="(P-40) prediction (in contact)")
+        ax.plot(p[ic, 0], p[ic, 1], "bo", mfc="none", label="contact")
+    ax.set_xlabel("X [m]"); ax.set_ylabel("Y [m]"); ax.legend(fontsize=8)
+    ax.set_title(f"{scenario.name}: tool path in {{B}}")
+
+
+def _axes_panels(ax_chi, ax_err, rec, axes, ic):
+    t, e = rec["t"], rec["e"]
+    for k, a in enumerate(axes):
+        if a in "xyz":
+            line, = ax_chi.plot(t, rec["chi_d"][:, k], "--", lw=0.8)
+            ax_chi.plot(t, rec["p"][:, "xyz".index(a)], color=line.get_color(), label=a)
+        scale, unit = _unit(a)
+        ax_err.plot(t, e[:, k] * scale, label=f"{a} [{unit}]")
+        if ic is not None:
+            ax_err.plot(t[ic], e[ic, k] * scale, "bo", mfc="none")
+    ax_chi.set_ylabel("χ [m] (dashed: desired)"); ax_chi.legend(fontsize=8, ncol=3)
+    ax_err.set_ylabel("χ_d − χ [mm, mrad]"); ax_err.legend(fontsize=8, ncol=3)
+
+
+def _force_panel(ax, rec, summary, normal, n_task, ic):
+    t = rec["t"]
+    if normal is None:
+        ax.text(0.5, 0.5, "free space: no contact plane", ha="center", transform=ax.transAxes)
+        return
+    f_n = rec["Gf"] @ n_task
+    ax.plot(t, f_n, "k", label="contact force Gf_n (along the normal)")
+    inside = rec["F_env"] @ np.asarray(normal) > 0
+    ax.plot(t, np.where(inside, rec["f_pred"] @ n_task, np.nan), "g", label="(P-40) prediction (in contact)")
     if str(summary.get("controller_force")).startswith("estimated"):
-        ax[3].plot(t, rec["Gf_used"][:, 1], "m", lw=0.6, label="controller's estimate")
+        ax.plot(t, rec["Gf_used"] @ n_task, "m", lw=0.6, label="controller's estimate")
     if ic is not None:
-        ax[3].plot(t[ic], rec["Gf"][ic, 1], "bo", mfc="none")
+        ax.plot(t[ic], f_n[ic], "bo", mfc="none")
     for i, (a, b) in enumerate(summary.get("force_window_s") or []):
-        ax[3].axvspan(a, b, color="g", alpha=0.07, label="(P-40) window" if i == 0 else None)
-    ax[3].set_ylabel("Gf_y [N]"); ax[3].set_xlabel("t [s]"); ax[3].legend(fontsize=8)
-    for a in ax[1:]:
+        ax.axvspan(a, b, color="g", alpha=0.07, label="(P-40) window" if i == 0 else None)
+    ax.set_ylabel("Gf_n [N]"); ax.legend(fontsize=8)
+
+
+def plot_tracking(rec: dict, summary: dict, scenario, info: dict, out: Path) -> Path:
+    axes = info["axes"]
+    plane = info.get("plane")
+    normal = None if plane is None else np.asarray(plane["normal"])
+    n_task = None if normal is None else np.array([normal["xyz".index(a)] if a in "xyz" else 0.0 for a in axes])
+    ic = _contact_idx(rec, normal)
+    planar = tuple(axes) == ("x", "y")
+    fig, ax = plt.subplots(4 if planar else 3, 1, figsize=(8, 11 if planar else 9))
+    if planar:
+        _path_panel(ax[0], rec, summary, scenario, ic)
+    _axes_panels(ax[-3], ax[-2], rec, axes, ic)
+    _force_panel(ax[-1], rec, summary, normal, n_task, ic)
+    ax[-1].set_xlabel("t [s]")
+    ax[-3].set_title(f"{scenario.name}: task axes {', '.join(axes)}")
+    for a in ax[-3:]:
         a.grid(alpha=0.3)
     fig.tight_layout()
-    f = out / "tracking.png"
+    f = Path(out) / "tracking.png"
     save_png(fig, f)
-    files.append(f)
-    fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-    ax[0].plot(t, rec["u"]); ax[0].set_ylabel("valve u"); ax[0].legend(["lift", "tilt"], fontsize=8)
-    ax[1].plot(t, rec["pa"] / 1e6); ax[1].plot(t, rec["pb"] / 1e6, "--"); ax[1].set_ylabel("pa, pb [MPa]")
-    ax[2].plot(t, rec["f_pr"] / 1e3); ax[2].plot(t, rec["f_p"] / 1e3, "--")
-    ax[2].set_ylabel("f_pr, f_p [kN]"); ax[2].set_xlabel("t [s]")
+    return f
+
+
+def plot_joints(rec: dict, info: dict, out: Path) -> Path:
+    """Joint positions against their limits, commands and delivered efforts, by name."""
+    t, joints, acts = rec["t"], info["joints"], info["actuators"]
+    fig, ax = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    for k, name in enumerate(joints):
+        line, = ax[0].plot(t, rec["q"][:, k], label=name)
+        lo, hi = info["joint_limits"][k]
+        if lo is not None:
+            for v in (lo, hi):
+                ax[0].axhline(v, ls=":", lw=0.7, color=line.get_color())
+    ax[0].set_ylabel("q [rad | m] (dotted: limits)"); ax[0].legend(fontsize=7, ncol=4)
+    ideal = [k for k, a in enumerate(acts) if a not in info["cylinders"]]
+    for k in ideal:
+        line, = ax[1].plot(t, rec["u"][:, k], lw=0.6, label=f"{acts[k]} command")
+        ax[1].plot(t, rec["effort"][:, k], "--", color=line.get_color(), lw=0.9)
+    if not ideal:
+        ax[1].text(0.5, 0.5, "hydraulic actuators: hydraulics.png", ha="center", transform=ax[1].transAxes)
+    ax[1].set_ylabel("effort [N m | N] (dashed: delivered)"); ax[1].set_xlabel("t [s]")
+    if ideal:
+        ax[1].legend(fontsize=7, ncol=3)
     for a in ax:
         a.grid(alpha=0.3)
     fig.tight_layout()
-    f = out / "hydraulics.png"
+    f = Path(out) / "joints.png"
     save_png(fig, f)
-    files.append(f)
+    return f
+
+
+def plot_hydraulics(rec: dict, info: dict, out: Path) -> Path:
+    """Valve commands, chamber pressures and f_pr vs f_p, labelled by cylinder."""
+    t, names = rec["t"], info["cylinders"]
+    cols = [info["actuators"].index(c) for c in names]
+    fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    ax[0].plot(t, rec["u"][:, cols]); ax[0].set_ylabel("valve u"); ax[0].legend(names, fontsize=8)
+    for k, name in enumerate(names):
+        line, = ax[1].plot(t, rec["pa"][:, k] / 1e6, label=f"{name} pa")
+        ax[1].plot(t, rec["pb"][:, k] / 1e6, "--", color=line.get_color(), label=f"{name} pb")
+        line, = ax[2].plot(t, rec["f_pr"][:, k] / 1e3, label=f"{name} f_pr")
+        ax[2].plot(t, rec["f_p"][:, k] / 1e3, "--", color=line.get_color(), label=f"{name} f_p")
+    ax[1].set_ylabel("pa, pb [MPa]"); ax[1].legend(fontsize=7, ncol=2)
+    ax[2].set_ylabel("f_pr, f_p [kN]"); ax[2].set_xlabel("t [s]"); ax[2].legend(fontsize=7, ncol=2)
+    for a in ax:
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    f = Path(out) / "hydraulics.png"
+    save_png(fig, f)
+    return f
+
+
+def plot_run(rec: dict, summary: dict, scenario, out: Path, info: dict) -> list[Path]:
+    files = [plot_tracking(rec, summary, scenario, info, out), plot_joints(rec, info, out)]
+    if info["cylinders"]:
+        files.append(plot_hydraulics(rec, info, out))
     return files
 
 
@@ -104,7 +180,7 @@ def plot_collisions(runs: list, out: Path) -> Path | None:
     a = fig.add_subplot(2, 1, 2)
     for i, (rec, s, sc) in enumerate(runs):
         a.plot(rec["t"], rec["Gf"][:, 1], colors[i % 4], label=sc.name)
-        ic = _contact_idx(rec)
+        ic = _contact_idx(rec, sc.plane.normal if sc.plane is not None else None)
         if ic is not None:
             a.plot(rec["t"][ic], rec["Gf"][ic, 1], "bo", mfc="none")
     a.axhline(-2800, ls=":", color="k", label="paper: ≈ −2.8 kN")

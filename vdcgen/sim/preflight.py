@@ -3,18 +3,19 @@
 A spec and a scenario that `vdcgen simulate` cannot run give one SpecError (exit 2) in well under
 a second, naming the file, line and key that is at fault:
 
-1. the spec loads, and is one this simulator can run (`check_simulable`): a hydraulic cylinder
-   on every moving joint (the plant models no other actuator), a contact frame with axes x, y
-   and an impedance section (the scenario's path and surface are in base X, Y);
+1. the spec loads, and is one this simulator can run (`check_simulable`): an actuator on every
+   moving joint (a hydraulic cylinder or an ideal source, mixed as the spec has them), a contact
+   frame and an impedance section; the scenario's vectors have one entry per task axis;
 2. the controller's spec, with the scenario's `spec_overrides` and `force` merged in
    (vdcgen.sim.overrides), parses; its errors point at the scenario;
 3. the plant overrides (`plant`, `contact`, `surface`, `seed`, `noise`) are valid; their errors
    point at the scenario;
 4. the run fits the budgets: at most MAX_SAMPLES controller samples and MAX_PLANT_STEPS plant
    substeps;
-5. the start pose: Newton's inverse kinematics reaches the scenario's `start` (residual at most
-   START_TOLERANCE), within the joint limits, and the cylinders can hold the machine at rest
-   there (chamber pressures inside their limits).
+5. the start pose: Newton's inverse kinematics reaches the scenario's `start` on every task axis,
+   the orientation by its SO(3) logarithm (residual at most START_TOLERANCE m or rad), within the
+   joint limits, and the actuators can hold the machine at rest there (chamber pressures inside
+   their limits, gravity torques within the ideal actuators' effort limits).
 """
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import yaml
 
 from ..errors import SpecError, shown
@@ -58,12 +60,15 @@ class Setup:
     y0: np.ndarray
     samples: int
     substeps: int
+    scenario: Scenario
 
 
 def prepare(spec_path, scenario: Scenario, work_dir: Path | None = None) -> Setup:
-    """Steps 1-5 of the module docstring, in that order; nothing is compiled."""
+    """Steps 1-5 of the module docstring, in that order; nothing is compiled. `Setup.scenario` is
+    the scenario bound to the spec's task axes and gravity (Scenario.bind)."""
     pspec = load_spec(spec_path)
     check_simulable(pspec)
+    scenario = bind(scenario, pspec)
     cspec, cspec_path = controller_spec(spec_path, scenario, work_dir)
     if cspec_path != Path(spec_path):
         _check_controller_matches(cspec, pspec, scenario)
@@ -73,33 +78,31 @@ def prepare(spec_path, scenario: Scenario, work_dir: Path | None = None) -> Setu
     plant = Plant(pmodel, params)
     q0 = start_pose(plant, pmodel, scenario)
     y0 = rest_state(plant, q0, scenario)
-    return Setup(cspec, cspec_path, pspec, pmodel, params, plant, q0, y0, samples, substeps)
+    return Setup(cspec, cspec_path, pspec, pmodel, params, plant, q0, y0, samples, substeps, scenario)
 
 
 # ------------------------------------------------------------------ 1. the spec
 def check_simulable(spec: Spec) -> None:
     """A spec the closed loop can run (module docstring, 1)."""
     for i, j in enumerate(spec.joints):
-        if j.type == "fixed":
-            continue
-        a = spec.actuator_of(j.name)
-        if a is None:
-            raise spec.error(f"joints[{i}]", f"joint '{j.name}' has no actuator; vdcgen simulate models "
-                             "hydraulic cylinders only", "a hydraulic_cylinder actuator on every moving joint")
-        if a.type != "hydraulic_cylinder":
-            k = spec.actuators.index(a)
-            raise spec.error(f"actuators[{k}].type", f"actuator '{a.name}' of joint '{j.name}' is "
-                             f"'{a.type}'; vdcgen simulate models hydraulic cylinders only",
-                             "a hydraulic_cylinder actuator on every moving joint")
+        if j.type != "fixed" and spec.actuator_of(j.name) is None:
+            raise spec.error(f"joints[{i}]", f"joint '{j.name}' has no actuator; vdcgen simulate drives every "
+                             "moving joint", "a hydraulic_cylinder or ideal actuator on every moving joint")
     if spec.contact is None:
         raise spec.error("contact", "the spec has no contact section; vdcgen simulate drives a contact "
                          "frame along the scenario's path", "contact: {frame: ..., axes: [x, y]}")
-    if tuple(spec.contact.axes) != ("x", "y"):
-        raise spec.error("contact.axes", f"is {list(spec.contact.axes)}; scenarios give the path and "
-                         "the surface in base X, Y", "axes: [x, y]")
     if spec.impedance is None:
         raise spec.error("impedance", "the spec has no impedance section; the controller needs one",
                          "an impedance section (D_d, K_d)")
+
+
+def bind(scenario: Scenario, spec: Spec) -> Scenario:
+    """The scenario on the spec's task axes: its vectors must have one entry per axis."""
+    axes = tuple(spec.contact.axes)
+    if len(scenario.start) != len(axes):
+        raise scenario.error("start", f"has {len(scenario.start)} entries, but the spec's task has "
+                             f"{len(axes)} axes {list(axes)}", f"{len(axes)} numbers: the start on {', '.join(axes)}")
+    return scenario.bind(axes, spec.gravity, spec.impedance.f_d if spec.impedance else None)
 
 
 # ------------------------------------------------------------------ 2. the controller's spec
@@ -149,9 +152,10 @@ def _check_controller_matches(cspec: Spec, pspec: Spec, scenario: Scenario) -> N
     """The overrides may tune the controller, not change the machine's joints or contact frame."""
     def moving(s):
         return [j.name for j in s.joints if j.type != "fixed"]
-    if moving(cspec) != moving(pspec) or cspec.contact is None or cspec.contact.frame != pspec.contact.frame:
-        raise scenario.error(overrides.ROOT, "change the moving joints or the contact frame of the "
-                             "controller's spec, which then no longer fits the plant",
+    if (moving(cspec) != moving(pspec) or cspec.contact is None or cspec.contact.frame != pspec.contact.frame
+            or cspec.contact.axes != pspec.contact.axes):
+        raise scenario.error(overrides.ROOT, "change the moving joints, the contact frame or the task axes "
+                             "of the controller's spec, which then no longer fits the plant",
                              "overrides of gains and options, not of the machine's structure")
     try:
         check_simulable(cspec)
@@ -170,7 +174,7 @@ def plant_params(spec: Spec, scenario: Scenario) -> PlantParams:
 
 def _scenario_key(plant_path: str) -> str:
     """Where a plant-override key comes from in the scenario (Scenario.plant_overrides)."""
-    if plant_path == "contact.y_surface":
+    if plant_path in ("contact.point", "contact.normal"):
         return "surface"
     if plant_path.startswith("contact"):
         return plant_path
@@ -206,28 +210,49 @@ def start_guess(model: Model) -> np.ndarray:
     return np.array([0.5 * (j.lower + j.upper) if j.lower is not None else 0.0 for j in model.joints])
 
 
-def inverse_kinematics(plant: Plant, target, q_guess):
-    """Joint angles putting the tool point at `target` (Newton from q_guess, elbow as guessed)."""
+def task_error(axes, target, p, R) -> np.ndarray:
+    """χ_target − χ on the task axes: the position difference, and the SO(3) logarithm of
+    R_target Rᵀ for the rotational axes (vdcgen.sim.path)."""
+    from .path import ROTATIONAL, rotation_of, rotational_axes
+    target = np.asarray(target, float)
+    e = np.array([target[k] - p["xyz".index(a)] if a in "xyz" else 0.0 for k, a in enumerate(axes)])
+    if rotational_axes(axes):
+        w = pin.log3(rotation_of(axes, target) @ np.asarray(R).T)
+        for k in rotational_axes(axes):
+            e[k] = w[ROTATIONAL.index(axes[k])]
+    return e
+
+
+def inverse_kinematics(plant: Plant, target, q_guess, axes=None):
+    """Joint angles putting the contact frame at `target` on the task axes (Newton from q_guess,
+    the minimum-norm step: the branch and the redundancy as guessed)."""
+    from ..controller.impedance import AXES
+    axes = tuple(axes) if axes is not None else plant.model.spec.contact.axes
+    rows = [AXES.index(a) for a in axes]
     q = np.array(q_guess, float)
-    for _ in range(50):
-        p, _, J = plant.tool(q, np.zeros(plant.n))
-        e = np.asarray(target, float) - p
+    for _ in range(100):
+        p, R, _, J = plant.tool(q, np.zeros(plant.n))
+        e = task_error(axes, target, p, R)
         if not np.all(np.isfinite(e)) or np.linalg.norm(e) < 1e-12:
             break
-        q = q + np.linalg.lstsq(J, e, rcond=None)[0]
+        q = q + np.linalg.lstsq(J[rows], e, rcond=None)[0]
     return q
 
 
 def start_pose(plant: Plant, model: Model, scenario: Scenario) -> np.ndarray:
     """The joint positions of the scenario's `start`: reached, and within the joint limits."""
     start = [float(v) for v in scenario.start]
-    q0 = inverse_kinematics(plant, start, start_guess(model))
-    p = plant.tool(q0, np.zeros(plant.n))[0] if np.all(np.isfinite(q0)) else np.full(2, np.nan)
-    residual = float(np.linalg.norm(p - np.asarray(start)))
+    axes = model.spec.contact.axes
+    q0 = inverse_kinematics(plant, start, start_guess(model), axes)
+    if np.all(np.isfinite(q0)):
+        p, R, _, _ = plant.tool(q0, np.zeros(plant.n))
+        residual = float(np.linalg.norm(task_error(axes, start, p, R)))
+    else:
+        residual = float("nan")
     if not residual <= START_TOLERANCE:
         raise scenario.error("start", f"{shown(start)} is out of reach: Newton's inverse kinematics ends "
-                             f"{residual:.4g} m away (IK residual)",
-                             f"a tool point (X, Y) in base coordinates that the arm reaches")
+                             f"{residual:.4g} m (or rad) away (IK residual)",
+                             f"a pose on the task axes {list(axes)} (base coordinates) that the arm reaches")
     for j in model.joints:
         q = float(q0[j.index])
         if j.lower is not None and not j.lower - 1e-9 <= q <= j.upper + 1e-9:
@@ -238,14 +263,23 @@ def start_pose(plant: Plant, model: Model, scenario: Scenario) -> np.ndarray:
 
 
 def rest_state(plant: Plant, q0, scenario: Scenario) -> np.ndarray:
-    """The plant at rest at q0, held by its cylinders; a load they cannot hold is a SpecError."""
+    """The plant at rest at q0, held by its actuators; a load they cannot hold is a SpecError."""
+    tau = plant.gravity(q0)
+    for j, a in zip(plant.ideal_index, plant.ideals):
+        if a.effort_limit is not None and abs(tau[j]) > a.effort_limit:
+            raise scenario.error(_load_key(scenario), f"the actuators cannot hold the machine at rest at start "
+                                 f"{shown([float(v) for v in scenario.start])}: {a.name} needs {abs(tau[j]):.4g} "
+                                 f"against its effort limit {a.effort_limit:g}",
+                                 "a pose and load the actuators hold within their effort limits")
     try:
-        return plant.rest_state(q0)
+        return plant.rest_state(q0, tau)
     except HoldingError as err:
         cyl = plant.cylinders[err.index].name
-        key = ("plant.payload_mass" if "payload_mass" in scenario.plant else
-               "plant" if scenario.plant else "start")
         mass = f" with a {plant.params.payload_mass:g} kg payload" if plant.params.payload_mass is not None else ""
-        raise scenario.error(key, f"the cylinders cannot hold the machine at rest at start "
+        raise scenario.error(_load_key(scenario), f"the cylinders cannot hold the machine at rest at start "
                              f"{shown([float(v) for v in scenario.start])}{mass}: {cyl}: {err}",
                              "a load the cylinders hold within their chamber pressure limits") from None
+
+
+def _load_key(scenario: Scenario) -> str:
+    return "plant.payload_mass" if "payload_mass" in scenario.plant else "plant" if scenario.plant else "start"

@@ -1,17 +1,21 @@
-"""Simulation scenarios: YAML files in specs/scenarios/ (the paper's experiments, reference-rig.md).
+"""Simulation scenarios: YAML files in specs/scenarios/ (the paper's experiments, reference-rig.md),
+and in specs/scenarios/<spec>/ for the scenarios of one spec (found first for that spec).
 
 Format (SI units; every key but `name` and `path` optional):
 
     name: collision-1s
     description: free text
-    start: [2.0, -0.5]          # tool point (X, Y) in {B} at t = 0, elbow up; the plant starts at rest there
+    start: [2.0, -0.5]          # χ at t = 0 on the spec's task axes (x, y, z in m; rx, ry, rz: the
+                                # rotation vector of the orientation, rad); the plant starts at rest there
     duration: 3.0               # simulated time [s]; default: the path's length + 1 s
-    path:                       # quintic (rest-to-rest) segments of the desired tool point χ_d
+    path:                       # quintic (rest-to-rest) segments of the desired χ_d (vdcgen.sim.path)
       - {duration: 1.0, to: [2.0, -1.0]}      # absolute target, or
-      - {duration: 3.0, delta: [0.5, 0.0]}    # a displacement, or
+      - {duration: 3.0, delta: [0.5, 0.0]}    # a displacement (a rotation about the base axes), or
       - {duration: 1.0}                       # a hold
+      - {duration: 1.0, f_d: [0.0, -500.0]}   # any segment: Gf_d at its end (P-21), along the quintic
     repeat: 1                   # the path is driven this many times in a row (soak)
-    surface: -0.75              # Y of the horizontal surface [m]; null: free space
+    surface: -0.75              # a horizontal plane at this height along −gravity [m]; null: free space
+    plane: {point: [0, 0, 0.1], normal: [0, 0, 1]}   # or a plane of any orientation (not both)
     contact: {k: 3.0e5, n: 1.0, damping: 1.5, mu: 0.3, slip_velocity: 1.0e-3}
     force: spec                 # spec | measured | estimated: how the controller gets Gf
     noise: true                 # pressure-transmitter noise (encoder quantisation is always on)
@@ -40,8 +44,11 @@ import numpy as np
 
 from ..errors import SpecError, shown
 from ..guards import MAX_NAME_CHARS, read_text
+from ..plant.contact import horizontal
 from ..spec.reader import Node, key_lines, line_at
 from ..spec.yaml_loader import load_yaml
+from . import path as task_path
+from .path import Segment
 
 MAX_REPEAT = 1000            # times the path is driven
 MAX_SEGMENTS = 10_000        # path segments after `repeat`
@@ -50,17 +57,17 @@ MIN_SUBSTEP = 1e-6           # s, plant integration step
 MAX_DESCRIPTION = 1000       # characters
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "specs" / "scenarios"
-KEYS = ["name", "description", "start", "duration", "path", "repeat", "surface", "contact", "force",
+KEYS = ["name", "description", "start", "duration", "path", "repeat", "surface", "plane", "contact", "force",
         "noise", "seed", "plant", "spec_overrides", "substep", "force_window_delay", "delay"]
 CONTACT_KEYS = ["k", "n", "damping", "mu", "slip_velocity"]
+MAX_TASK = 6                 # components of a task vector
 
 
 @dataclass(frozen=True)
-class Segment:
-    duration: float
-    start: np.ndarray
-    end: np.ndarray
-    t0: float
+class Plane:
+    """The contact plane of a run: through `point`, with the unit `normal` out of the surface."""
+    point: np.ndarray
+    normal: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -83,6 +90,39 @@ class Scenario:
     file: str | None = None
     extra: dict = field(default_factory=dict)
     lines: dict = field(default_factory=dict, compare=False, repr=False)   # key path -> line
+    steps: tuple = ()                  # the path as written: (duration, 'to' | 'delta' | 'hold', vector)
+    plane_spec: dict | None = None     # `plane` as written
+    axes: tuple | None = None          # the task axes the path is bound to (None: every component linear)
+    gravity: tuple = (0.0, -9.81, 0.0)  # of the spec it is bound to (orients `surface`)
+
+    def bind(self, axes, gravity, f_d=None) -> "Scenario":
+        """This scenario on a spec's task axes and gravity: the path with rotations on SO(3)
+        (vdcgen.sim.path), the force path from the spec's f_d, and the plane of `surface`
+        against gravity."""
+        import dataclasses
+        return dataclasses.replace(self, axes=tuple(axes), gravity=tuple(gravity),
+                                   segments=build_segments(self.start, self.steps, tuple(axes), f_d))
+
+    def desired_force(self, t: float, default):
+        """Gf_d at time t: the force path, or `default` (the spec's f_d) without one."""
+        i = bisect.bisect_right(self._ends, t)
+        if not self.segments or self.segments[0].f0 is None:
+            return np.asarray(default, float)
+        if i < len(self.segments):
+            s = self.segments[i]
+            return task_path.force(s, max(t - s.t0, 0.0) / s.duration)
+        return self.segments[-1].f1.copy()
+
+    @property
+    def plane(self) -> Plane | None:
+        """The contact plane (None: free space)."""
+        if self.plane_spec is not None:
+            n = np.asarray(self.plane_spec["normal"], float)
+            return Plane(np.asarray(self.plane_spec["point"], float), n / np.linalg.norm(n))
+        if self.surface is None:
+            return None
+        p, n = horizontal(self.surface, self.gravity)
+        return Plane(np.array(p), np.array(n))
 
     def error(self, path: str, problem: str, expected: str | None = None, hint: str | None = None) -> SpecError:
         """A SpecError at `path` of this scenario file (`plant.payload_mass`, `spec_overrides.…`)."""
@@ -98,14 +138,9 @@ class Scenario:
         i = bisect.bisect_right(self._ends, t)       # the first segment that ends after t
         if i < len(self.segments):
             s = self.segments[i]
-            tau = max(t - s.t0, 0.0) / s.duration
-            p = 10 * tau ** 3 - 15 * tau ** 4 + 6 * tau ** 5
-            dp = (30 * tau ** 2 - 60 * tau ** 3 + 30 * tau ** 4) / s.duration
-            ddp = (60 * tau - 180 * tau ** 2 + 120 * tau ** 3) / s.duration ** 2
-            d = s.end - s.start
-            return s.start + p * d, dp * d, ddp * d
+            return task_path.sample(self.axes, s, max(t - s.t0, 0.0) / s.duration)
         end = self.segments[-1].end if self.segments else np.asarray(self.start, float)
-        return end.copy(), np.zeros(2), np.zeros(2)
+        return end.copy(), np.zeros(len(end)), np.zeros(len(end))
 
     @property
     def path_length(self) -> float:
@@ -115,7 +150,10 @@ class Scenario:
         """The vdcgen.plant.params override dict of this scenario."""
         ov = {k: v for k, v in self.plant.items()}
         contact = dict(self.contact)
-        contact["y_surface"] = self.surface
+        plane = self.plane
+        contact["point"] = None if plane is None else plane.point.tolist()
+        if plane is not None:
+            contact["normal"] = plane.normal.tolist()
         ov["contact"] = contact
         sensors = dict(ov.get("sensors", {}))
         sensors["seed"] = self.seed
@@ -125,8 +163,34 @@ class Scenario:
         return ov
 
 
-def _vec2(n: Node) -> np.ndarray:
-    return np.array(n.vector(2, unit="m"))
+def _task_vector(n: Node, size: int | None = None) -> np.ndarray:
+    """A task vector: 1 to MAX_TASK numbers, `size` of them once the start has set it."""
+    if size is None and isinstance(n.value, list) and not 1 <= len(n.value) <= MAX_TASK:
+        raise n.error(f"has {len(n.value)} entries", f"1 to {MAX_TASK} numbers, one per task axis")
+    return np.array(n.vector(size, unit="m or rad"))
+
+
+def build_segments(start, steps, axes=None, f_d=None) -> tuple:
+    """The path's segments from `start` (vdcgen.sim.path); with a force path (any step with an
+    `f_d`), Gf_d from `f_d` (the spec's, default zeros) along it."""
+    segs, pos, t = [], np.asarray(start, float), 0.0
+    forced = any(len(st) > 3 and st[3] is not None for st in steps)
+    f = np.asarray(f_d if f_d is not None else np.zeros(len(pos)), float) if forced else None
+    for st in steps:
+        dur, kind, v = st[:3]
+        end = task_path.target(axes, pos, kind, v)
+        f1 = None if f is None else (np.asarray(st[3], float) if len(st) > 3 and st[3] is not None else f)
+        segs.append(task_path.segment(axes, dur, pos.copy(), end, t, f, f1))
+        pos, t, f = end, t + dur, f1
+    return tuple(segs)
+
+
+def _plane(n: Node) -> dict:
+    n.mapping(["point", "normal"])
+    point, normal = n.get("point").vector(3, unit="m"), n.get("normal").vector(3)
+    if sum(v * v for v in normal) < 1e-18:
+        raise n.get("normal").error(f"is {shown(list(normal))}", "a non-zero normal")
+    return {"point": list(point), "normal": list(normal)}
 
 
 def _whole(n: Node, lo: int, hi: int, unit: str = "") -> int:
@@ -149,7 +213,7 @@ def parse_scenario(text: str, file: str | None = None) -> Scenario:
     root = Node(data, "", file, 1).mapping(KEYS)
     name = _text(root.get("name"), MAX_NAME_CHARS)
     desc = _text(root.get("description"), MAX_DESCRIPTION) if root.has("description") else ""
-    start = _vec2(root.get("start", [2.0, -0.5]))
+    start = _task_vector(root.get("start", [2.0, -0.5]))
     repeat = _whole(root.get("repeat", 1), 1, MAX_REPEAT)
     path_node = root.get("path")
     items = path_node.items()
@@ -158,28 +222,29 @@ def parse_scenario(text: str, file: str | None = None) -> Scenario:
     if repeat * len(items) > MAX_SEGMENTS:
         raise root.get("repeat").error(f"{repeat} × {len(items)} segments is {repeat * len(items)} segments",
                                        f"at most {MAX_SEGMENTS} segments in all")
-    segs, pos, t = [], start.copy(), 0.0
+    steps, t = [], 0.0
     for _ in range(repeat):
         for it in items:
-            it.mapping(["duration", "to", "delta"])
+            it.mapping(["duration", "to", "delta", "f_d"])
             dn = it.get("duration")
             dur = dn.number(positive=True, unit="s")
             if it.has("to") and it.has("delta"):
                 raise it.error("has both 'to' and 'delta'", "one of them (or neither, for a hold)")
-            if it.has("to"):
-                end = _vec2(it.get("to"))
-            elif it.has("delta"):
-                end = pos + _vec2(it.get("delta"))
-            else:
-                end = pos.copy()
-            segs.append(Segment(dur, pos.copy(), end, t))
-            pos, t = end, t + dur
+            kind = "to" if it.has("to") else "delta" if it.has("delta") else "hold"
+            v = None if kind == "hold" else _task_vector(it.get(kind), len(start))
+            fd = _task_vector(it.get("f_d"), len(start)) if it.has("f_d") else None
+            steps.append((dur, kind, v, fd))
+            t += dur
             if t > MAX_DURATION:
                 raise dn.error(f"the path (× repeat {repeat}) lasts more than {MAX_DURATION:g} s",
                                f"a path of at most {MAX_DURATION:g} s")
+    segs = build_segments(start, steps)
     duration = root.get("duration", t + 1.0).number(positive=True, unit="s", hi=MAX_DURATION)
     s = root.get("surface", None)
     surface = None if s.value is None else s.number(unit="m")
+    plane = _plane(root.get("plane")) if root.has("plane") and root.get("plane").value is not None else None
+    if plane is not None and surface is not None:
+        raise root.get("plane").error("is given together with 'surface'", "either surface (horizontal) or plane")
     cn = root.get("contact", {}).mapping(CONTACT_KEYS)
     contact = {}
     for k, v in cn.entries():
@@ -196,9 +261,9 @@ def parse_scenario(text: str, file: str | None = None) -> Scenario:
     substep = root.get("substep", 2.5e-4).number(positive=True, unit="s", lo=MIN_SUBSTEP, hi=1e-3)
     window = root.get("force_window_delay", 0.5).number(nonnegative=True, unit="s")
     delay = _whole(root.get("delay", 1), 0, 10, "samples")
-    return Scenario(name, desc, tuple(start), duration, tuple(segs), surface, contact, force,
+    return Scenario(name, desc, tuple(start), duration, segs, surface, contact, force,
                     noise, seed, _plain(plant), _plain(spec_ov), substep, window, delay, file,
-                    lines=key_lines(data))
+                    lines=key_lines(data), steps=tuple(steps), plane_spec=plane)
 
 
 def _plain(v):
@@ -214,18 +279,34 @@ def _plain(v):
     return v
 
 
-def list_scenarios() -> list[str]:
-    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+def scenario_dirs(spec=None) -> list[Path]:
+    """Where scenarios are looked for: specs/scenarios/<spec file stem>/ first (if `spec` is given
+    and it exists), then specs/scenarios/."""
+    dirs = []
+    if spec is not None:
+        own = SCENARIO_DIR / Path(spec).stem
+        if own.is_dir():
+            dirs.append(own)
+    return dirs + [SCENARIO_DIR]
 
 
-def load_scenario(name_or_path) -> Scenario:
-    """A scenario by name (specs/scenarios/<name>.yaml) or by path."""
+def list_scenarios(spec=None) -> list[str]:
+    """The scenario names for `spec`: its own directory's if it has one, else the shared ones."""
+    return sorted(p.stem for p in scenario_dirs(spec)[0].glob("*.yaml"))
+
+
+def load_scenario(name_or_path, spec=None) -> Scenario:
+    """A scenario by name (specs/scenarios/<spec>/<name>.yaml, then specs/scenarios/<name>.yaml)
+    or by path."""
     p = Path(name_or_path)
     if not p.suffix:
-        cand = SCENARIO_DIR / f"{name_or_path}.yaml"
-        if not cand.exists():
-            raise SpecError(str(cand), "<file>", f"no scenario named '{name_or_path}'",
-                            "one of: " + ", ".join(list_scenarios()))
-        p = cand
+        dirs = scenario_dirs(spec)
+        cands = [d / f"{name_or_path}.yaml" for d in dirs]
+        found = [c for c in cands if c.exists()]
+        if not found:
+            names = sorted({q.stem for d in dirs for q in d.glob("*.yaml")})
+            raise SpecError(str(cands[0]), "<file>", f"no scenario named '{name_or_path}'",
+                            "one of: " + ", ".join(names))
+        p = found[0]
     text, _ = read_text(p, "a scenario YAML file")
     return parse_scenario(text, str(p))

@@ -122,6 +122,7 @@ class Actuator:
     hydraulics: Hydraulics | None = None
     control: ActuatorControl = field(default_factory=ActuatorControl)
     effort_limit: float | None = None     # ideal: N m or N
+    time_constant: float = 0.0            # ideal: s, first-order lag of the delivered effort; 0: none
 
 
 @dataclass(frozen=True)
@@ -150,7 +151,7 @@ class ForceFilter:
 @dataclass(frozen=True)
 class Contact:
     frame: str
-    axes: tuple[str, ...] = ("x", "y")   # task directions in base axes; N_c of (P-14)
+    axes: tuple[str, ...] = ("x", "y")   # task directions in base axes, x y z (linear) rx ry rz (rotational); N_c of (P-14)
     force: str = "measured"        # measured | estimated (pressures, gravity removed: (E-26)) | estimated_dynamic (E-31)
     force_filter: ForceFilter | None = None   # the filter on the force the controller uses
 
@@ -181,6 +182,7 @@ class ObjectControl:
     rho: tuple[float, ...] = (0.0,) * 13    # 13 update gains ρ_A
     lower: tuple[float, ...] | None = None   # explicit θ bounds (13 each)
     upper: tuple[float, ...] | None = None
+    bandwidth: float | None = None           # 1/s: K_A = bandwidth · M_A (the object's nominal inertia), instead of K
 
 
 @dataclass(frozen=True)

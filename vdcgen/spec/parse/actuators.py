@@ -26,7 +26,7 @@ def actuators(node: Node, joints) -> tuple[S.Actuator, ...]:
 
 
 def actuator(n: Node, joints) -> S.Actuator:
-    n.mapping(["name", "joint", "type", "geometry", "hydraulics", "control", "effort_limit"])
+    n.mapping(["name", "joint", "type", "geometry", "hydraulics", "control", "effort_limit", "time_constant"])
     name = n.get("name").name()
     jn = n.get("joint")
     jname = jn.name()
@@ -42,10 +42,12 @@ def actuator(n: Node, joints) -> S.Actuator:
                 raise n.get(k).error(f"'{k}' is only for hydraulic_cylinder actuators", "no such key for type 'ideal'")
         unit = "N m" if joint.type == "revolute" else "N"
         lim = n.get("effort_limit").number(positive=True, unit=unit) if n.has("effort_limit") else None
-        return S.Actuator(name, jname, atype, effort_limit=lim)
-    if n.has("effort_limit"):
-        raise n.get("effort_limit").error("'effort_limit' is only for ideal actuators",
-                                          "no such key for type 'hydraulic_cylinder' (its force follows from the pressures)")
+        lag = n.get("time_constant", default(S.Actuator, "time_constant")).number(nonnegative=True, unit="s")
+        return S.Actuator(name, jname, atype, effort_limit=lim, time_constant=lag)
+    for k in ("effort_limit", "time_constant"):
+        if n.has(k):
+            raise n.get(k).error(f"'{k}' is only for ideal actuators",
+                                 "no such key for type 'hydraulic_cylinder' (its force follows from the pressures)")
     hyd = hydraulics(n.get("hydraulics"))
     g = None
     if n.has("geometry"):

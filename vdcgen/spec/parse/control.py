@@ -8,7 +8,7 @@ from ..reader import Node, did_you_mean
 from ..schema import default
 from .common import check_spd, unknown
 
-AXES = ("x", "y", "z")
+AXES = ("x", "y", "z", "rx", "ry", "rz")   # linear, then rotational task axes (about base x, y, z)
 NO_FILTER = "none"          # force_filter: none (also null or 0): no low-pass on the contact force
 
 
@@ -20,7 +20,8 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
     axes_node = n.get("axes", default(S.Contact, "axes"))
     axes = tuple(a.string(AXES) for a in axes_node.items())
     if not axes or len(set(axes)) != len(axes):
-        raise axes_node.error(f"{shown(list(axes))} is not a set of distinct axes", "distinct axes among x, y, z")
+        raise axes_node.error(f"{shown(list(axes))} is not a set of distinct axes",
+                              "distinct axes among x, y, z, rx, ry, rz")
     force = n.get("force", default(S.Contact, "force")).string(["measured", "estimated", "estimated_dynamic"])
     cutoff = force_filter(n.get("force_filter", default(S.Contact, "force_filter")))
     if force.startswith("estimated"):
@@ -77,12 +78,18 @@ def impedance(n: Node, contact: S.Contact | None) -> S.Impedance:
 
 def object_control(n: Node, base: S.ObjectControl | None) -> S.ObjectControl:
     """One object's local control; `base` is the `default` entry (None while reading it)."""
-    n.mapping(["K", "rho", "lower", "upper"])
+    n.mapping(["K", "rho", "lower", "upper", "bandwidth"])
+    if n.has("K") and n.has("bandwidth"):
+        raise n.get("bandwidth").error("is given together with 'K'", "either K or bandwidth (K_A = bandwidth · M_A)")
     if base is None and not n.has("K"):
         K = default(S.ObjectControl, "K")
     else:
         K = n.get("K").matrix(6) if n.has("K") else base.K
     check_spd(n.get("K"), K, "a symmetric positive-definite 6x6 K_A (P-22)")
+    if n.has("bandwidth"):
+        bandwidth = n.get("bandwidth").number(positive=True, unit="1/s")
+    else:
+        bandwidth = None if (base is None or n.has("K")) else base.bandwidth
     if n.has("rho"):
         r = n.get("rho")
         rho = (r.number(positive=True),) * 13 if r.is_number() else r.vector(13, positive=True)
@@ -94,7 +101,7 @@ def object_control(n: Node, base: S.ObjectControl | None) -> S.ObjectControl:
         raise n.error("gives only one of 'lower' and 'upper'", "both θ bounds or neither")
     if lower is not None and any(lo > hi for lo, hi in zip(lower, upper)):
         raise n.get("upper").error("has an entry below 'lower'", "lower <= upper for each of the 13 parameters")
-    return S.ObjectControl(K, rho, lower, upper)
+    return S.ObjectControl(K, rho, lower, upper, bandwidth)
 
 
 def redundancy(n: Node, n_joints: int) -> S.Redundancy:
