@@ -22,6 +22,7 @@ generated: $(STAMP)
 	$(VENV)/bin/vdcgen compile specs/hydraulic_2dof.yaml
 	$(VENV)/bin/vdcgen compile specs/serial_6dof.yaml
 	$(VENV)/bin/vdcgen compile specs/crane_3dof.yaml
+	$(VENV)/bin/vdcgen compile specs/panda.yaml
 
 demo: $(STAMP)
 	$(VENV)/bin/vdcgen validate specs/hydraulic_2dof.yaml

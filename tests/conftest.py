@@ -4,7 +4,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SPECS = ROOT / "specs"
-REFERENCE_SPECS = [SPECS / "hydraulic_2dof.yaml", SPECS / "serial_6dof.yaml", SPECS / "crane_3dof.yaml"]
+REFERENCE_SPECS = [SPECS / "hydraulic_2dof.yaml", SPECS / "serial_6dof.yaml", SPECS / "crane_3dof.yaml",
+                   SPECS / "panda.yaml"]
 
 
 @pytest.fixture(scope="session")

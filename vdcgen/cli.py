@@ -124,7 +124,8 @@ def cmd_zwidth(args) -> int:
 
 def cmd_demo(args) -> int:
     from .sim import run_demo
-    print(f"wrote {run_demo(args.out, force=args.force, study=not args.no_study)}")
+    rig = args.spec[0] if args.spec else None
+    print(f"wrote {run_demo(args.out, rig, force=args.force, study=not args.no_study, specs=args.spec)}")
     return 0
 
 
@@ -189,8 +190,10 @@ def build_parser() -> argparse.ArgumentParser:
     z.add_argument("--out", help="output directory (default build/zwidth/<scenario>)")
     z.add_argument("--force", action="store_true", help="write into --out even if it holds files vdcgen did not write")
     z.set_defaults(func=cmd_zwidth)
-    d = sub.add_parser("demo", help="run every scenario and write report/README.md")
+    d = sub.add_parser("demo", help="simulate every shipped spec's scenarios and write report/README.md")
     d.add_argument("--out", default="report")
+    d.add_argument("--spec", action="append", help="only this spec (repeatable; the first gets the rig's "
+                   "detailed table; default: the rig, then every other shipped spec)")
     d.add_argument("--force", action="store_true",
                    help="overwrite README.md and the figure in --out even if vdcgen did not write them")
     d.add_argument("--no-study", action="store_true",

@@ -408,7 +408,7 @@ int hydraulic_2dof_contact_force_estimate_eval(const hydraulic_2dof_contact_forc
 #define HYDRAULIC_2DOF_FAULT_STATE_NONFINITE 32  /* an entry of the input state is NaN, +-Inf or beyond 1e150 */
 #define HYDRAULIC_2DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (an overflow from the state) */
 #define HYDRAULIC_2DOF_FAULT_SENSOR_RANGE 128  /* a joint position more than 0.05 rad (or m) beyond its limits, a joint or piston rate above 10 rad/s (or m/s), or |f_contact| above 1e+07 N */
-#define HYDRAULIC_2DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m, |dchi_d| above 10 m/s, |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N */
+#define HYDRAULIC_2DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m (or rad), an orientation error above 1 rad, |dchi_d| above 10 m/s (or rad/s), |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N (or N m) */
 
 /* Controller: state layout in manifest.json (state_layout). */
 #define HYDRAULIC_2DOF_STATE_SIZE 67

@@ -431,28 +431,10 @@ const casadi_int* serial_6dof_controller_step_sparsity_in(casadi_int i);
 const casadi_int* serial_6dof_controller_step_sparsity_out(casadi_int i);
 int serial_6dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int serial_6dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define serial_6dof_controller_step_SZ_ARG 10
-#define serial_6dof_controller_step_SZ_RES 15
+#define serial_6dof_controller_step_SZ_ARG 8
+#define serial_6dof_controller_step_SZ_RES 12
 #define serial_6dof_controller_step_SZ_IW 0
 #define serial_6dof_controller_step_SZ_W 0
-int serial_6dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int serial_6dof_contact_force_estimate_checkout(void);
-void serial_6dof_contact_force_estimate_release(int mem);
-void serial_6dof_contact_force_estimate_incref(void);
-void serial_6dof_contact_force_estimate_decref(void);
-casadi_int serial_6dof_contact_force_estimate_n_in(void);
-casadi_int serial_6dof_contact_force_estimate_n_out(void);
-casadi_real serial_6dof_contact_force_estimate_default_in(casadi_int i);
-const char* serial_6dof_contact_force_estimate_name_in(casadi_int i);
-const char* serial_6dof_contact_force_estimate_name_out(casadi_int i);
-const casadi_int* serial_6dof_contact_force_estimate_sparsity_in(casadi_int i);
-const casadi_int* serial_6dof_contact_force_estimate_sparsity_out(casadi_int i);
-int serial_6dof_contact_force_estimate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int serial_6dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define serial_6dof_contact_force_estimate_SZ_ARG 3
-#define serial_6dof_contact_force_estimate_SZ_RES 1
-#define serial_6dof_contact_force_estimate_SZ_IW 0
-#define serial_6dof_contact_force_estimate_SZ_W 0
 void serial_6dof_casadi_version(int* major, int* minor, int* patch);
 int serial_6dof_casadi_int_size(void);
 int serial_6dof_casadi_real_size(void);
@@ -465,10 +447,10 @@ extern "C" {
 #endif
 
 /* Workspace large enough for every function in this file. */
-#define SERIAL_6DOF_WS_ARG 10
-#define SERIAL_6DOF_WS_RES 15
+#define SERIAL_6DOF_WS_ARG 8
+#define SERIAL_6DOF_WS_RES 12
 #define SERIAL_6DOF_WS_IW 1
-#define SERIAL_6DOF_WS_W 535
+#define SERIAL_6DOF_WS_W 572
 typedef struct {
   const casadi_real* arg[SERIAL_6DOF_WS_ARG];
   casadi_real* res[SERIAL_6DOF_WS_RES];
@@ -662,48 +644,32 @@ typedef struct {
 } serial_6dof_jacobian_out;
 int serial_6dof_jacobian_eval(const serial_6dof_jacobian_in* in, serial_6dof_jacobian_out* out, serial_6dof_workspace* ws);
 
-/* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21); fails safe on bad input (E-29: fault code, zero commands, state kept) */
+/* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), tau_r saturated at each ideal actuator's effort limit; fails safe on bad input (E-29: fault code, zero commands, state kept) */
 typedef struct {
-  casadi_real state[121];  /* 121, see manifest state_layout */
-  casadi_real chi_d[3];  /* 3, m */
-  casadi_real dchi_d[3];  /* 3, m/s */
-  casadi_real ddchi_d[3];  /* 3, m/s^2 */
-  casadi_real f_d[3];  /* 3, N */
+  casadi_real state[127];  /* 127, see manifest state_layout */
+  casadi_real chi_d[6];  /* 6, x: m, y: m, z: m, rx: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), ry: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), rz: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)) */
+  casadi_real dchi_d[6];  /* 6, x: m/s, y: m/s, z: m/s, rx: rad/s, ry: rad/s, rz: rad/s */
+  casadi_real ddchi_d[6];  /* 6, x: m/s^2, y: m/s^2, z: m/s^2, rx: rad/s^2, ry: rad/s^2, rz: rad/s^2 */
+  casadi_real f_d[6];  /* 6, x: N, y: N, z: N, rx: N m, ry: N m, rz: N m */
   casadi_real q[6];  /* 6, rad */
   casadi_real dq[6];  /* 6, rad/s */
-  casadi_real pa[1];  /* 1, Pa */
-  casadi_real pb[1];  /* 1, Pa */
-  casadi_real f_contact[3];  /* 3, N */
+  casadi_real f_contact[6];  /* 6, x: N, y: N, z: N, rx: N m, ry: N m, rz: N m */
 } serial_6dof_controller_step_in;
 typedef struct {
-  casadi_real state_next[121];  /* 121, see manifest state_layout */
+  casadi_real state_next[127];  /* 127, see manifest state_layout */
   casadi_real u[6];  /* 6, N m, N m, N m, N m, N m, N m */
   casadi_real tau_r[6];  /* 6, N m */
   casadi_real dq_r[6];  /* 6, rad/s */
-  casadi_real dchi_r[3];  /* 3, m/s */
-  casadi_real f_contact_used[3];  /* 3, N */
-  casadi_real f_cr[1];  /* 1, N */
-  casadi_real f_pr[1];  /* 1, N */
+  casadi_real dchi_r[6];  /* 6, x: m/s, y: m/s, z: m/s, rx: rad/s, ry: rad/s, rz: rad/s */
+  casadi_real f_contact_used[6];  /* 6, x: N, y: N, z: N, rx: N m, ry: N m, rz: N m */
   casadi_real p_G[1];  /* 1, W */
   casadi_real vcp_velocity_error[36];  /* 6x6, m/s | rad/s (6 x n: at B_j) */
   casadi_real vcp_required_force[36];  /* 6x6, N | N m (6 x n: at B_j) */
-  casadi_real chi[3];  /* 3, m */
-  casadi_real dchi[3];  /* 3, m/s */
-  casadi_real actuator_vpf[1];  /* 1, W: (dx_r - dx)(f_pr - f_p) per cylinder */
+  casadi_real chi[6];  /* 6, x: m, y: m, z: m, rx: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), ry: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), rz: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)) */
+  casadi_real dchi[6];  /* 6, x: m/s, y: m/s, z: m/s, rx: rad/s, ry: rad/s, rz: rad/s */
   casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } serial_6dof_controller_step_out;
 int serial_6dof_controller_step_eval(const serial_6dof_controller_step_in* in, serial_6dof_controller_step_out* out, serial_6dof_workspace* ws);
-
-/* contact_force_estimate: Contact force Gf from chamber pressures with gravity removed (E-26): tau_act - tau_g(q) = J^T Gf */
-typedef struct {
-  casadi_real q[6];  /* 6, rad */
-  casadi_real pa[1];  /* 1, Pa */
-  casadi_real pb[1];  /* 1, Pa */
-} serial_6dof_contact_force_estimate_in;
-typedef struct {
-  casadi_real f[3];  /* 3, N */
-} serial_6dof_contact_force_estimate_out;
-int serial_6dof_contact_force_estimate_eval(const serial_6dof_contact_force_estimate_in* in, serial_6dof_contact_force_estimate_out* out, serial_6dof_workspace* ws);
 
 /* Fault contract of serial_6dof_step and serial_6dof_controller_step_eval. They return 0 when every
  * input is valid, otherwise the sum of the bits below (also in out->fault). On a fault
@@ -720,10 +686,10 @@ int serial_6dof_contact_force_estimate_eval(const serial_6dof_contact_force_esti
 #define SERIAL_6DOF_FAULT_STATE_NONFINITE 32  /* an entry of the input state is NaN, +-Inf or beyond 1e150 */
 #define SERIAL_6DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (an overflow from the state) */
 #define SERIAL_6DOF_FAULT_SENSOR_RANGE 128  /* a joint position more than 0.05 rad (or m) beyond its limits, a joint or piston rate above 10 rad/s (or m/s), or |f_contact| above 1e+07 N */
-#define SERIAL_6DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m, |dchi_d| above 10 m/s, |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N */
+#define SERIAL_6DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m (or rad), an orientation error above 1 rad, |dchi_d| above 10 m/s (or rad/s), |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N (or N m) */
 
 /* Controller: state layout in manifest.json (state_layout). */
-#define SERIAL_6DOF_STATE_SIZE 121
+#define SERIAL_6DOF_STATE_SIZE 127
 /* The controller state by block, laid out exactly as the flat array of SERIAL_6DOF_STATE_SIZE doubles:
  * read it through (const serial_6dof_state*)in->state. Blocks in manifest.json (state_layout). */
 typedef struct {
@@ -737,11 +703,11 @@ typedef struct {
   casadi_real ddq_r_filt[6];  /* offset 84 */
   casadi_real q_prev[6];  /* offset 90 */
   casadi_real dq_filt[6];  /* offset 96 */
-  casadi_real f_filt[3];  /* offset 102 */
-  casadi_real f_filt_rate[3];  /* offset 105 */
-  casadi_real dq_prev[6];  /* offset 108 */
-  casadi_real ddq_filt[6];  /* offset 114 */
-  casadi_real started[1];  /* offset 120 */
+  casadi_real f_filt[6];  /* offset 102 */
+  casadi_real f_filt_rate[6];  /* offset 108 */
+  casadi_real dq_prev[6];  /* offset 114 */
+  casadi_real ddq_filt[6];  /* offset 120 */
+  casadi_real started[1];  /* offset 126 */
 } serial_6dof_state;
 /* compile-time check that the struct has no padding: */
 typedef char serial_6dof_state_size_check[(sizeof(serial_6dof_state) == SERIAL_6DOF_STATE_SIZE * sizeof(casadi_real)) ? 1 : -1];

@@ -407,12 +407,46 @@ def test_cli_check_json_and_report(tmp_path, capsys):
     assert (tmp_path / "out" / "check.md").read_text().startswith("# Stability check")
 
 
-def test_six_dof_spec_n_3():
+def test_six_dof_spec_n_6():
+    """The 6-D diagonal case: Theorem 1, Lemmas 5-6, Theorem 2 with the same symbolic machinery,
+    and the orientation item (E-35)."""
     spec = load_spec(SIX_DOF)
     report = run_checks(spec)
-    assert report.ok
+    assert report.ok and tuple(spec.contact.axes) == ("x", "y", "z", "rx", "ry", "rz")
     assert "N_cᵀN_c = I: True" in report.item("lemma_5").derived
-    assert np.array(report.item("lemma_5").details["Q_at_spec"]).shape == (6, 6)
+    assert np.array(report.item("lemma_5").details["Q_at_spec"]).shape == (12, 12)
+    for name in ("theorem_1", "lemma_5", "lemma_6", "theorem_2", "orientation"):
+        assert report.item(name).holds and report.item(name).required, name
+    assert report.item("theorem_1").details["only_if"] and report.item("theorem_2").details["p_G_zero"]
+    assert report.item("orientation").details["isotropic"]
+
+
+def test_orientation_item_only_with_rotational_axes_and_its_first_order_case():
+    assert "orientation" not in [i.name for i in run_checks(load_spec(REFERENCE)).items]
+    text = SIX_DOF.read_text().replace("gains: condition_1", "gains: explicit\n  Lambda_f: [0.0025, 0.0025, 0.0025, 1.0, 0.5, 0.5]\n"
+                                       "  Lambda_chi: [25.0, 25.0, 5.0, 20.0, 20.0, 20.0]")
+    item = run_checks(parse_spec(text, "explicit.yaml")).item("orientation")
+    assert item.holds and not item.details["isotropic"] and "first order" in item.value_at_spec
+
+
+def test_the_log_error_rate_is_the_inverse_left_jacobian(tmp_path):
+    """The kinematics behind (E-35), by finite differences on SO(3) (pinocchio's exp3/log3):
+    d/dt log(R_d Rᵀ) = J_l⁻¹(e)(ω_d − R_e ω) and d/dt ½‖e‖² = eᵀ(ω_d − ω)."""
+    import pinocchio as pin
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        R0, Rd0 = pin.exp3(rng.normal(size=3)), pin.exp3(rng.normal(size=3))
+        w, wd = rng.normal(size=3), rng.normal(size=3)
+        e_at = lambda t: pin.log3(pin.exp3(wd * t) @ Rd0 @ (pin.exp3(w * t) @ R0).T)   # noqa: E731
+        e, h = e_at(0.0), 1e-6
+        if np.linalg.norm(e) > 2.8:
+            continue
+        de = (e_at(h) - e_at(-h)) / (2 * h)
+        E, th = pin.skew(e), np.linalg.norm(e)
+        J_inv = np.eye(3) - E / 2 + (1 / th ** 2 - (1 + np.cos(th)) / (2 * th * np.sin(th))) * E @ E
+        Re = pin.exp3(e)
+        np.testing.assert_allclose(de, J_inv @ (wd - Re @ w), atol=1e-6)
+        assert e @ de == pytest.approx(e @ (wd - w), abs=1e-6)
 
 
 def test_spec_without_impedance():

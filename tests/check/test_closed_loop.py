@@ -56,10 +56,42 @@ def test_free_space_scenario_checks_free_space_only(capsys):
     assert code == 0 and list(items["closed_loop"]["details"]) == ["scenario", "k_N_per_m", "delay_samples", "free space"]
 
 
-def test_no_plant_no_item_but_a_note(capsys):
-    code, doc, items = _check(capsys, str(SPECS / "serial_6dof.yaml"))
+def test_no_plant_no_item_but_a_note(capsys, tmp_path):
+    text = (SPECS / "serial_6dof.yaml").read_text()
+    spec = tmp_path / "bare.yaml"
+    spec.write_text(text.replace("  - {name: m6, joint: j6, type: ideal, effort_limit: 10.0}\n", ""))
+    code, doc, items = _check(capsys, str(spec))
     assert code == 0 and "closed_loop" not in items
     assert any("closed loop is not checked" in n for n in doc["notes"])
+
+
+def test_torque_arm_loop_is_stable_at_its_own_pressing_scenario(capsys):
+    """serial_6dof (ideal actuators, a 6-D task): without --scenario, its press-table."""
+    code, doc, items = _check(capsys, str(SPECS / "serial_6dof.yaml"))
+    d = items["closed_loop"]["details"]
+    assert code == 0 and items["closed_loop"]["holds"] and d["scenario"] == "press-table"
+    assert d["free space"]["stable"] and d["in contact at k = 1e+05 N/m"]["stable"]
+
+
+OLD_SIX_DOF = """
+contact: {frame: tool, axes: [x, y, z], force: measured}
+impedance: {D_d: [400.0, 400.0, 400.0], K_d: [4000.0, 4000.0, 4000.0], gains: condition_1}
+control:
+  default: {K: [200.0, 200.0, 200.0, 20.0, 20.0, 20.0], rho: 1.0e-3}
+  redundancy: {null_space_gain: 0.0, posture: [-0.16, 0.69, -1.61, -2.07, 0.91, 1.4]}
+"""
+
+
+def test_six_dof_with_its_first_gains_fails_at_the_wrist(capsys, tmp_path):
+    """serial_6dof as first shipped (K_A = diag(200 I, 20 I) on every link, Ts·M⁻¹K up to 49 at
+    the wrist, issue 12): check passed it; its sampled loop is unstable in free space."""
+    text = (SPECS / "serial_6dof.yaml").read_text()
+    (tmp_path / "six_old.yaml").write_text(text[:text.index("contact:")] + OLD_SIX_DOF)
+    sc = tmp_path / "hold.yaml"
+    sc.write_text("name: hold\nstart: [0.5136, -0.1392, 0.2298]\npath: [{duration: 1.0}]\nsurface: null\n")
+    code, doc, items = _check(capsys, str(tmp_path / "six_old.yaml"), "--scenario", str(sc))
+    assert code == 1 and doc["failures"] == ["closed_loop"]
+    assert "free space" in items["closed_loop"]["headline"]
 
 
 def test_a_bad_scenario_exits_2(capsys):

@@ -162,10 +162,10 @@ def test_demo_claims_only_its_own_files(paths, capsys, monkeypatch):
     out = paths / "report"
     out.mkdir()
     (out / "check.md").write_text("mine")
-    monkeypatch.setattr(api, "list_scenarios", lambda: ["tiny"])
-    monkeypatch.setattr(api, "load_scenario", lambda name: parse_scenario(TINY, "tiny.yaml"))
+    monkeypatch.setattr(api, "list_scenarios", lambda spec=None: ["tiny"])
+    monkeypatch.setattr(api, "load_scenario", lambda name, spec=None: parse_scenario(TINY, "tiny.yaml"))
     for _ in range(2):
-        assert main(["demo", "--out", str(out), "--no-study"]) == 0
+        assert main(["demo", "--out", str(out), "--no-study", "--spec", SPEC]) == 0
     assert sorted(os.listdir(out)) == ["README.md", "check.md", "outputs.json", "tiny"]
     assert (out / "check.md").read_text() == "mine"
 

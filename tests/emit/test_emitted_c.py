@@ -40,7 +40,7 @@ def random_inputs(model, f: ca.Function, rng):
             hi = np.array([j.upper for j in model.joints])
             v = rng.uniform(lo, hi).reshape(shape)
         elif name == "chi_d":
-            v = rng.uniform(-0.5, 0.5, size=shape) + np.array([2.0, -0.5, 0.3][:shape[0]]).reshape(shape)
+            v = rng.uniform(-0.5, 0.5, size=shape) + np.resize(np.array([2.0, -0.5, 0.3]), shape[0]).reshape(shape)
         elif name == "f_contact" or name == "f_d":
             v = rng.normal(size=shape) * 1e3
         else:

@@ -102,6 +102,15 @@ int main(int argc, char** argv) {{
 """
 
 
+def task_pose(ctl, q) -> np.ndarray:
+    """χ of the task axes at q: positions, and for rotational axes the rotation vector log(R) (E-35)."""
+    import pinocchio as pin
+    p, R = (np.array(v) for v in ctl.fk(q))
+    phi = pin.log3(R)
+    return np.array([p.ravel()["xyz".index(a)] if a in "xyz" else phi["xyz".index(a[1])]
+                     for a in ctl.model.spec.contact.axes])
+
+
 def _sequence(model) -> dict[str, np.ndarray]:
     """A valid replay: a small joint motion about mid-range, held pressures, the desired path
     on the measured one (so the loop is near its operating point), no contact force."""
@@ -113,13 +122,12 @@ def _sequence(model) -> dict[str, np.ndarray]:
     t = np.arange(STEPS) * Ts
     q = q0 + 0.02 * np.sin(2 * np.pi * t)[:, None] * (hi - lo)
     dq = 0.02 * 2 * np.pi * np.cos(2 * np.pi * t)[:, None] * (hi - lo)
-    ncyl = max(1, len(ctl.layout.cylinders))
+    ncyl = len(ctl.layout.cylinders)
     seq = {"chi_d": np.zeros((STEPS, m)), "dchi_d": np.zeros((STEPS, m)), "ddchi_d": np.zeros((STEPS, m)),
            "f_d": np.zeros((STEPS, m)), "q": q.copy(), "dq": dq.copy(),
            "pa": np.full((STEPS, ncyl), 8e6), "pb": np.full((STEPS, ncyl), 4e6), "f_contact": np.zeros((STEPS, m))}
     for k in range(STEPS):
-        p, _ = ctl.fk(q[k])
-        seq["chi_d"][k] = np.array(p).ravel()[ctl.axes]
+        seq["chi_d"][k] = task_pose(ctl, q[k])
         seq["dchi_d"][k] = np.array(ctl.task_jacobian(q[k]) @ dq[k]).ravel()
     if model.spec.control.joint_sensors == "pistons":
         for j in model.joints:
@@ -127,6 +135,23 @@ def _sequence(model) -> dict[str, np.ndarray]:
             seq["q"][:, j.index] = piston_position(k, q[:, j.index])
             seq["dq"][:, j.index] = lever(k, q[:, j.index]) * dq[:, j.index]
     return seq
+
+
+def _orientation_cases(model) -> list:
+    """χ_d turned so far that the orientation error log(R_d Rᵀ) (E-35) exceeds 1 rad."""
+    import pinocchio as pin
+    axes = model.spec.contact.axes
+    if "rx" not in axes:
+        return []
+    k = axes.index("rx")
+    chi = _sequence(model)["chi_d"][FAULT_AT]
+    phi = np.array([chi[axes.index(a)] for a in ("rx", "ry", "rz")])
+    for turn in (1.5, -1.5, 2.5, -2.5):
+        turned = phi.copy()
+        turned[0] += turn
+        if np.linalg.norm(pin.log3(pin.exp3(turned) @ pin.exp3(phi).T)) > 1.2:
+            return [(f"chi_d[{k}] turned {turn} rad", "chi_d", k, chi[k] + turn, fault.BIT["REFERENCE_RANGE"])]
+    raise AssertionError("no turn of rx gives an orientation error beyond 1.2 rad")
 
 
 def _cases(model, ins):
@@ -164,12 +189,13 @@ def _cases(model, ins):
             ("dchi_d[0]=100 m/s", "dchi_d", 0, 100.0, fault.BIT["REFERENCE_RANGE"]),
             ("ddchi_d[0]=1e4", "ddchi_d", 0, 1e4, fault.BIT["REFERENCE_RANGE"]),
             ("f_d[0]=1e8 N", "f_d", 0, 1e8, fault.BIT["REFERENCE_RANGE"]),
+            *_orientation_cases(model),
             ("the tip object's mass 1e149 (overflow inside)", "state",
              state_layout(model)[f"{model.objects[-1].name}.theta_hat"].start, 1e149, fault.BIT["INTERNAL_NONFINITE"])]
     return out
 
 
-@pytest.fixture(scope="module", params=["hydraulic_2dof", "hydraulic_2dof_pistons", "crane_3dof", "serial_6dof"])
+@pytest.fixture(scope="module", params=["hydraulic_2dof", "hydraulic_2dof_pistons", "crane_3dof", "serial_6dof", "panda"])
 def replay(request, tmp_path_factory):
     name = request.param
     model = (variant("hydraulic_2dof", {"control.joint_sensors": "pistons"}) if name.endswith("_pistons")
@@ -239,6 +265,8 @@ def test_every_fault_case(replay):
             failures.append(f"{label}: " + "; ".join(problems))
     assert not failures, "\n".join(failures)
     assert len(cases) >= 3 * (model.n_dof * 2) + len(x0)
+    if "pa" not in [f for _, f, _, _, _ in cases]:          # an ideal-actuator step has no pressure ports
+        assert not any(j.actuator.type == "hydraulic_cylinder" for j in model.joints)
 
 
 def test_casadi_function_carries_the_same_contract(emitted):

@@ -4,7 +4,8 @@
 - its derivative is `pinocchio.aba` of the cylinder torques J_x (f_p − F) and the contact torque
   J_Gᵀ F_env, with the frame Jacobian and the tool kinematics from Pinocchio, and its cylinder
   rates are the plant laws evaluated by numpy (the same definitions, so this checks the C they
-  were emitted to, at states in and out of contact, at and past the stops);
+  were emitted to, at states in and out of contact, at and past the stops); the ideal-actuator
+  machines (tests/plant/test_ideal_plant.py) likewise;
 - its power balance: d/dt(kinetic + gravity + chamber + contact energy, from Pinocchio and W of
   (E-16)) is the friction and contact dissipation, pointwise;
 - its sample is RK4 (E-28) of its derivative: against solve_ivp at tight tolerance.
@@ -24,7 +25,8 @@ from .helpers import SPEC
 
 H, SUBSTEPS = 2.5e-4, 12
 START = np.radians([35.9, -99.8])
-OVERRIDES = [{}, {"contact": {"y_surface": -0.6}}, {"payload_mass": 617.5, "contact": {"y_surface": -0.55, "k": 1e6}}]
+OVERRIDES = [{}, {"contact": {"point": [0.0, -0.6, 0.0]}},
+             {"payload_mass": 617.5, "contact": {"point": [0.0, -0.55, 0.0], "k": 1e6}}]
 
 
 def build(overrides):
@@ -47,7 +49,7 @@ def random_states(plant, count, seed=0):
         y = y0.copy()
         y[:2] += rng.normal(0, 0.05, 2)
         y[2:4] = rng.normal(0, 0.2, 2) * (1e-3 if i % 5 == 0 else 1.0)
-        z = y[4:].reshape(2, 4)
+        z = y[4:].reshape(2, 4)          # a view: writes into y
         z[:, 0] = rng.uniform(-1.2, 1.2, 2)
         z[:, 1] = rng.normal(0, 50, 2)
         z[:, 2:] = rng.uniform(-1e6, 21e6, (2, 2))
@@ -57,12 +59,12 @@ def random_states(plant, count, seed=0):
 
 
 def tool(plant, q, dq):
-    """Pinocchio's tool point: base X, Y, its velocity and the LOCAL_WORLD_ALIGNED Jacobian rows."""
+    """Pinocchio's tool point: its position, [v; ω] and the LOCAL_WORLD_ALIGNED Jacobian (base axes)."""
     m, d = plant.pin, plant.pin.createData()
     pin.forwardKinematics(m, d, q)
     pin.updateFramePlacements(m, d)
-    J = pin.computeFrameJacobian(m, d, q, plant.fid, pin.LOCAL_WORLD_ALIGNED)[:2]
-    return d.oMf[plant.fid].translation[:2].copy(), J @ dq, J
+    J = pin.computeFrameJacobian(m, d, q, plant.fid, pin.LOCAL_WORLD_ALIGNED)
+    return d.oMf[plant.fid].translation.copy(), J @ dq, J
 
 
 @pytest.mark.parametrize("spec", REFERENCE_SPECS, ids=lambda p: p.stem)
@@ -85,30 +87,31 @@ def test_derivative_is_aba_of_the_cylinder_and_contact_forces(plants):
     plant, cp = plants
     link, in_contact = plant.cyl.linkage, 0
     for y, u in random_states(plant, 120):
-        q, dq, z = plant.split(y)
+        q, dq, z, _ = plant.split(y)
         d = cp.derivative(y, u)
         jx = lever(link, q)
         dz, f = actuator_derivative(plant.cyl, z, u, piston_position(link, q), jx * dq)   # (E-13)-(E-18)
-        p, v, J = tool(plant, q, dq)
-        F = np.asarray(contact_force(plant.contact, p, v), float)                          # (E-27)
-        ddq = pin.aba(plant.pin, plant.pin.createData(), q, dq, jx * f + J.T @ F)
+        p, V, J = tool(plant, q, dq)
+        F = np.asarray(contact_force(plant.contact, p, V[:3]), float)                      # (E-27)
+        ddq = pin.aba(plant.pin, plant.pin.createData(), q, dq, jx * f + J[:3].T @ F)
         np.testing.assert_array_equal(d[:2], dq)
         np.testing.assert_allclose(d[2:4], ddq, rtol=1e-9, atol=1e-9 * np.abs(ddq).max())
         np.testing.assert_allclose(d[4:], dz.ravel(), rtol=1e-9, atol=1e-9 * np.abs(dz).max())
         in_contact += F[1] > 0
-    assert in_contact > 10 or plant.contact.y_surface is None
+    assert in_contact > 10 or not plant.contact.active
 
 
 def test_outputs_are_pinocchio_kinematics_contact_and_piston_force(plants):
     plant, cp = plants
     c = plant.cyl.chambers
-    for y, _ in random_states(plant, 30, seed=2):
-        q, dq, z = plant.split(y)
-        p, v, _ = tool(plant, q, dq)
-        p_c, v_c, F_c, fp_c = cp.outputs(y)
+    for y, u in random_states(plant, 30, seed=2):
+        q, dq, z, _ = plant.split(y)
+        p, V, _ = tool(plant, q, dq)
+        p_c, V_c, F_c, R_c, fp_c = cp.outputs(y, u)
         np.testing.assert_allclose(p_c, p, atol=1e-12)
-        np.testing.assert_allclose(v_c, v, atol=1e-12)
-        np.testing.assert_allclose(F_c, contact_force(plant.contact, p, v), rtol=1e-9, atol=1e-6)
+        np.testing.assert_allclose(V_c, V, atol=1e-12)
+        np.testing.assert_allclose(R_c.reshape(3, 3, order="F"), plant.tool(q, dq)[1], atol=1e-12)
+        np.testing.assert_allclose(F_c, contact_force(plant.contact, p, V[:3]), rtol=1e-9, atol=1e-6)
         np.testing.assert_allclose(fp_c, c.Aa * z[:, 2] - c.Ab * z[:, 3], rtol=1e-12)     # (E-17)
 
 
@@ -121,7 +124,7 @@ def test_power_balance_with_closed_valves(surface):
     overrides = {"hydraulics": {"leakage": 0.0}}
     if surface is not None:
         p0, _, _ = tool(build(overrides)[0], START, np.zeros(2))
-        overrides["contact"] = {"y_surface": float(p0[1]) + surface}
+        overrides["contact"] = {"point": [0.0, float(p0[1]) + surface, 0.0]}
     plant, cp = build(overrides)
     energy = lambda y: plant.energy(y)["total"]          # noqa: E731
     scale = np.r_[1e-6 * np.ones(4), np.tile([1e-6, 1e-6, 10.0, 10.0], 2)]
@@ -133,13 +136,13 @@ def test_power_balance_with_closed_valves(surface):
         y[6::4], y[7::4] = rng.uniform(2e6, 18e6, 2), rng.uniform(2e6, 18e6, 2)
         grad = np.array([(energy(y + e * s) - energy(y - e * s)) / (2 * s) for e, s in zip(np.eye(12), scale)])
         rate = grad @ cp.derivative(y, np.zeros(2))
-        q, dq, _ = plant.split(y)
+        q, dq, _, _ = plant.split(y)
         xdot = lever(plant.link, q) * dq
-        p_G, v_G, F, _ = cp.outputs(y)
-        expected = -np.sum(xdot * friction_force(plant.cyl.friction, xdot)) + F @ v_G
-        if surface is not None and p_G[1] < plant.contact.y_surface:
+        p_G, V_G, F, _, _ = cp.outputs(y, np.zeros(2))
+        expected = -np.sum(xdot * friction_force(plant.cyl.friction, xdot)) + F @ V_G[:3]
+        if surface is not None and p_G[1] < plant.contact.point[1]:
             pressing += 1
-            delta, delta_dot = plant.contact.y_surface - p_G[1], -v_G[1]
+            delta, delta_dot = plant.contact.point[1] - p_G[1], -V_G[1]
             expected += plant.contact.k * delta ** plant.contact.n * delta_dot          # dU/dt
         assert rate == pytest.approx(expected, rel=1e-6, abs=1e-3), i
         assert expected <= 1e-9
@@ -147,7 +150,7 @@ def test_power_balance_with_closed_valves(surface):
 
 
 def test_sample_is_rk4_of_the_derivative_against_solve_ivp():
-    plant, cp = build({"contact": {"y_surface": -0.6}})
+    plant, cp = build({"contact": {"point": [0.0, -0.6, 0.0]}})
     y = plant.rest_state(START)
     y[2:4], y[4::4] = [0.05, -0.08], [0.1, -0.1]
     u, samples = np.array([0.15, -0.1]), 10

@@ -42,7 +42,7 @@ def test_plant_alone_is_passive():
 
 
 def test_rk4_converges_at_fourth_order_to_solve_ivp_on_the_whole_plant():
-    p = plant({"contact": {"y_surface": -0.6}})
+    p = plant({"contact": {"point": [0.0, -0.6, 0.0]}})
     y0, u, T = moving_state(p), np.array([0.15, -0.1]), 0.03
     scale = np.r_[1.0, 1.0, 1.0, 1.0, np.tile([1.0, 100.0, 1e7, 1e7], 2)]       # rad, rad/s, -, 1/s, Pa
     ref = solve_ivp(lambda t, y: p.derivative(y, u), (0.0, T), y0, method="DOP853", rtol=1e-12,

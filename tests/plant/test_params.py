@@ -22,12 +22,13 @@ def test_from_spec_collects_both_cylinders():
     assert lift.friction == PlantFriction()
     assert lift.linkage.sign == -1.0 and lift.linkage.offset == 2.05
     assert p.payload_body == "payload" and p.payload_mass == 475.0 == p.nominal_payload_mass
-    assert p.contact.y_surface is None and p.contact.k == 3e5
-    assert p.ideal_joints == ()
+    assert p.contact.point is None and p.contact.k == 3e5
+    assert p.ideals == ()
 
 
 def test_overrides_make_the_plant_differ_from_the_nominal_model():
-    ov = {"payload_mass": 617.5, "friction": {"coulomb": 2000}, "contact": {"k": 1e6, "y_surface": -0.75},
+    ov = {"payload_mass": 617.5, "friction": {"coulomb": 2000},
+          "contact": {"k": 1e6, "point": [0.0, -0.75, 0.0], "normal": [0.0, 2.0, 0.0]},
           "valve": {"c": 1e-6, "spool_frequency": 30}, "hydraulics": {"beta": 1e9},
           "sensors": {"seed": 11},
           "cylinders": {"tilt_cylinder": {"friction": {"coulomb": 2500, "viscous": 8000}}}}
@@ -36,7 +37,7 @@ def test_overrides_make_the_plant_differ_from_the_nominal_model():
     assert p.payload_mass == 617.5 and p.nominal_payload_mass == 475.0
     assert lift.friction.coulomb == 2000 and lift.friction.viscous == 5000
     assert tilt.friction.coulomb == 2500 and tilt.friction.viscous == 8000     # per cylinder wins
-    assert p.contact.k == 1e6 and p.contact.y_surface == -0.75
+    assert p.contact.k == 1e6 and p.contact.point == (0.0, -0.75, 0.0) and p.contact.normal == (0.0, 1.0, 0.0)
     assert {lift.valve.cp1, lift.valve.cn1, lift.valve.cp2, lift.valve.cn2} == {1e-6}
     assert tilt.valve.spool_frequency == 30.0
     assert lift.chambers.beta == 1e9
@@ -55,6 +56,9 @@ def test_overrides_make_the_plant_differ_from_the_nominal_model():
     ({"hydraulics": {"p_return": 30e6}}, "hydraulics"),
     ({"sensors": {"seed": 1.5}}, "sensors.seed"),
     ({"payload_body": "anvil"}, "payload_body"),
+    ({"contact": {"normal": [0, 0, 0]}}, "contact.normal"),
+    ({"contact": {"point": [0, 1]}}, "contact.point"),
+    ({"stops": {"frequency": 0}}, "stops.frequency"),
 ])
 def test_bad_overrides_name_the_key(ov, path):
     with pytest.raises(SpecError) as err:
@@ -63,5 +67,17 @@ def test_bad_overrides_name_the_key(ov, path):
 
 
 def test_contact_surface_can_be_removed():
-    p = reference_plant({"contact": {"y_surface": None}})
-    assert p.contact.y_surface is None
+    p = reference_plant({"contact": {"point": None}})
+    assert p.contact.point is None and not p.contact.active
+
+
+def test_ideal_actuators_from_the_spec():
+    """serial_6dof: six ideal actuators with their effort limits, 20-bit joint encoders."""
+    from pathlib import Path
+    from vdcgen.spec import load_spec
+    spec = load_spec(Path(__file__).resolve().parents[2] / "specs" / "serial_6dof.yaml")
+    p = plant_params_from_spec(spec, {"sensors": {"joint_resolution": 1e-5}})
+    assert p.cylinders == () and [a.name for a in p.ideals] == ["m1", "m2", "m3", "m4", "m5", "m6"]
+    assert [a.effort_limit for a in p.ideals] == [150.0, 150.0, 80.0, 30.0, 30.0, 10.0]
+    assert {a.encoder_step for a in p.ideals} == {1e-5}
+    assert p.actuator("j6").name == "m6" and p.actuator("nope") is None

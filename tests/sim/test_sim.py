@@ -68,7 +68,8 @@ def test_short_collision_is_finite_and_sensible(gen):
     lo, hi = s["pressure_range_Pa"]
     assert 0.0 <= lo and hi <= 20.0e6 + 1                   # chamber limits [p_R − 1 MPa, p_S + 1 MPa]
     assert s["max_x_error_m"] < 0.05
-    assert s["max_y_error_free_m"] < 0.05
+    assert s["max_normal_error_free_m"] < 0.05
+    assert s["limit_violations"] == {} and s["max_limit_excursion"] == 0.0
 
 
 def test_bad_pressure_samples_are_counted_faults_and_centre_the_valves(gen, monkeypatch):
@@ -211,7 +212,7 @@ def test_piston_sensors_give_the_same_loop(gen):
     rp, _ = run(SPEC, dataclasses.replace(base, spec_overrides={"control": {"joint_sensors": "pistons"}}),
                 gen, _quiet)
     assert np.max(np.abs(ra["p"] - rp["p"])) < 1e-4
-    assert np.max(np.abs(rp["chi_d"] - rp["p"])) < 5e-3
+    assert np.max(np.abs(rp["chi_d"] - rp["p"][:, :2])) < 5e-3
 
 
 def test_crane_closed_loop_with_the_telescope_in_the_null_space(tmp_path):

@@ -203,11 +203,43 @@ def test_plant_payload_lighter_or_heavier_than_nominal(mass):
 
 # ---------------------------------------------------------------- specs simulate cannot run
 def test_a_spec_simulate_cannot_run_exits_2_before_compiling(tmp_path, capsys):
-    rc, cap, sc, out = simulate(tmp_path, SHORT, capsys, spec=ROOT / "specs" / "serial_6dof.yaml")
+    """A moving joint without an actuator: exit 2 naming the joint, before anything is compiled."""
+    text = (ROOT / "specs" / "serial_6dof.yaml").read_text()
+    spec = tmp_path / "bare.yaml"
+    spec.write_text(text.replace("  - {name: m6, joint: j6, type: ideal, effort_limit: 10.0}\n", ""))
+    rc, cap, sc, out = simulate(tmp_path, SHORT, capsys, spec=spec)
     assert rc == 2
     line = one_line(cap.err)
-    assert "serial_6dof.yaml:" in line and "actuators[0].type" in line and "hydraulic cylinders only" in line
+    assert "bare.yaml:" in line and "joints[5]" in line and "no actuator" in line
     assert not (out / "generated" / "serial_6dof").exists()
+
+
+SIX = ROOT / "specs" / "serial_6dof.yaml"
+POSE = "[0.5136, -0.1392, 0.2298, 1.0466, 2.4764, -1.0453]"
+
+
+def test_a_start_with_the_wrong_number_of_task_axes_exits_2(tmp_path, capsys):
+    rc, cap, sc, out = simulate(tmp_path, SHORT + "start: [0.5, 0.0, 0.3]\n", capsys, spec=SIX)
+    line = one_line(cap.err)
+    assert rc == 2 and line.startswith(f"error: {sc}:5: start: has 3 entries") and "6 axes" in line, line
+
+
+def test_an_unreachable_pose_exits_2_naming_start_and_the_residual(tmp_path, capsys):
+    """3-D and orientation: 2 m away, or a reachable point at an orientation the wrist cannot take."""
+    for start in ("[2.0, 0.0, 0.3, 1.0466, 2.4764, -1.0453]", "[0.75, 0.0, 0.52, 0.0, 0.0, 0.0]"):
+        rc, cap, sc, out = simulate(tmp_path, SHORT + f"start: {start}\n", capsys, spec=SIX)
+        line = one_line(cap.err)
+        assert rc == 2 and line.startswith(f"error: {sc}:5: start: ") and "IK residual" in line, line
+
+
+def test_a_pose_outside_the_joint_limits_exits_2(tmp_path, capsys):
+    """The q = 0 pose of serial_6dof, reached with joint 4 beyond its ±3 rad limit from this guess."""
+    text = SIX.read_text().replace("{lower: -3.0, upper: 3.0}}\n  - {name: j5", "{lower: -0.1, upper: 0.1}}\n  - {name: j5")
+    spec = tmp_path / "tight.yaml"
+    spec.write_text(text)
+    rc, cap, sc, out = simulate(tmp_path, SHORT + f"start: {POSE}\n", capsys, spec=spec)
+    line = one_line(cap.err)
+    assert rc == 2 and line.startswith(f"error: {sc}:5: start: ") and "joint 'j4'" in line and "outside its limits" in line, line
 
 
 def test_a_spec_without_contact_cannot_be_simulated(tmp_path, capsys):

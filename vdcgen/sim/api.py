@@ -26,6 +26,9 @@ PAPER = {
     "impedance-2-estimated": "the paper's method: force estimated from pressures (Fig. 8: 170 N)",
     "impedance-2-estimated-dynamic": "beyond the paper: the estimate with the model's dynamics and friction removed (E-31)",
     "soak": "(not in the paper) no NaN, bounded pressures over 60 s",
+    "free-space-6d": "(issue 12) 6-D free-space tracking: position < 1 mm, orientation < 0.01 rad",
+    "press-table": "(issue 12) pressing a table with the force path: max (P-40) deviation < 2 % of the plateau",
+    "slide-table": "(issue 12, no target) pressing while sliding: the table's friction through the velocity loop",
 }
 
 # issue 5 targets, checked per scenario kind in the report
@@ -44,8 +47,14 @@ def target_checks(name: str, s: dict) -> list[tuple[str, bool]]:
     if "settle_error_frac" in s:
         out.append(("settle ±10 %", abs(s["settle_error_frac"]) <= 0.10))
         out.append(("overshoot < 50 %", s["overshoot_frac"] < 0.50))
-    if s.get("surface_y_m") is None:
+    if name.endswith("-6d"):                 # issue 12: the 6-D free-space tracking
+        out.append(("position < 1 mm", s["max_cartesian_error_m"] < 1e-3))
+        out.append(("orientation < 0.01 rad", (s.get("max_orientation_error_rad") or 0.0) < 0.01))
+    elif s.get("plane") is None:
         out.append(("Cartesian < 5 mm", s["max_cartesian_error_m"] < 5e-3))
+    if name == "press-table":                # issue 12: (P-40) along the table's normal
+        dev, steady = s.get("max_force_deviation_N"), abs(s.get("steady_contact_force_N") or 0.0)
+        out.append(("(P-40) < 2 % of steady", dev is not None and steady > 0 and dev < 0.02 * steady))
     if name == "impedance-2":
         out.append(("RT ≥ 10", (s.get("realtime_factor") or 0) >= 10))
     return out
@@ -54,6 +63,7 @@ def target_checks(name: str, s: dict) -> list[tuple[str, bool]]:
 MARKER = "outputs.json"     # lists what simulate / demo wrote in their directories (vdcgen.output_paths)
 RUN_OUTPUTS = ("generated", "summary.json", "timeseries.npz", "tracking.png", "joints.png", "hydraulics.png")
 DEMO_OUTPUTS = ("README.md", "fig5_collisions.png", "study.json")
+# and one directory <spec>/ per other shipped spec (vdcgen.sim.demo), each with a scenario directory per run
 
 
 def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False):
@@ -94,17 +104,21 @@ def _oscillation_cell(s: dict) -> str:
 
 
 def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, force=False,
-             study: bool = True) -> Path:
-    """Run every scenario (or `scenarios`), write <out_dir>/<scenario>/… and <out_dir>/README.md.
+             study: bool = True, specs=None) -> Path:
+    """Run every scenario (or `scenarios`) of the rig, write <out_dir>/<scenario>/… and
+    <out_dir>/README.md; then every other spec of `specs` (default: every shipped spec,
+    vdcgen.sim.demo.SHIPPED) into <out_dir>/<spec>/<scenario>/ with a section of the README each.
 
     out_dir is shared with other commands (make demo puts check.md there): only README.md and
     the figure must be absent or vdcgen's; each <scenario>/ follows the simulate rule."""
+    from . import demo
     spec_path = Path(spec_path) if spec_path else DEFAULT_SPEC
     out = Path(out_dir)
-    names = scenarios or list_scenarios()
+    names = scenarios or list_scenarios(spec_path)
+    others = demo.other_specs(specs, spec_path)
     check_owned(out, MARKER, force, DEMO_OUTPUTS, "use --force to overwrite it")
-    for name in names:                      # fail now, not after minutes of simulation
-        check_owned(out / name, MARKER, force, hint="use --force to write into it anyway")
+    for d in [out / name for name in names] + demo.run_dirs(out, others):   # fail now, not after minutes
+        check_owned(d, MARKER, force, hint="use --force to write into it anyway")
     claim_dir(out, MARKER, DEMO_OUTPUTS, force, exclusive=False)
     runs, t0 = [], time.perf_counter()
     for name in names:
@@ -151,6 +165,8 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
     for rec, s, sc in runs:
         lines += [f"## {sc.name}", "", sc.description, "", f"![{sc.name}]({sc.name}/tracking.png)",
                   f"![{sc.name} hydraulics]({sc.name}/hydraulics.png)", ""]
+    for other, other_names in others:
+        lines += demo.spec_section(other, other_names, out, progress, force)
     readme = out / "README.md"
     atomic_write(readme, "\n".join(lines) + "\n")
     progress(f"report: {readme}")

@@ -1,0 +1,23 @@
+# Builds libpanda.a and the example loop. Needs a C99 compiler and libm only.
+CC ?= cc
+CFLAGS ?= -O2 -std=c99 -Wall -Wextra -pedantic
+CPPFLAGS += -D_POSIX_C_SOURCE=199309L
+
+all: example
+
+libpanda.a: panda.o
+	ar rcs $@ $^
+
+panda.o: panda.c panda.h
+	$(CC) $(CFLAGS) -c panda.c -o $@
+
+example: example_main.c libpanda.a panda.h
+	$(CC) $(CFLAGS) $(CPPFLAGS) example_main.c -L. -lpanda -lm -o $@
+
+run: example
+	./example
+
+clean:
+	rm -f panda.o libpanda.a example
+
+.PHONY: all run clean
