@@ -160,7 +160,7 @@ def _cases(model, ins):
     out = []
     for f in SENSOR_FIELDS + REFERENCE_FIELDS:
         bit = fault.BIT["SENSOR_NONFINITE" if f in SENSOR_FIELDS else "REFERENCE_NONFINITE"]
-        for e in range(sizes[f]):
+        for e in range(sizes.get(f, 0)):   # an ideal-actuator step has no pa, pb
             out += [(f"{f}[{e}]={v}", f, e, v, bit) for v in BAD_VALUES]
     out += [(f"state[{e}]=nan", "state", e, np.nan, fault.BIT["STATE_NONFINITE"]) for e in range(sizes["state"])]
     cyl = [j for j in model.joints if j.actuator.type == "hydraulic_cylinder"]
