@@ -1,7 +1,6 @@
 # Builds libhydraulic_2dof.a and the example loop. Needs a C99 compiler and libm only.
 CC ?= cc
 CFLAGS ?= -O2 -std=c99 -Wall -Wextra -pedantic
-CPPFLAGS += -D_POSIX_C_SOURCE=199309L
 
 all: example
 

@@ -221,7 +221,28 @@ def test_example_builds_with_its_makefile_and_runs(emitted, tmp_path):
         run = subprocess.run([str(work / "example")], capture_output=True, text=True, timeout=120)
         assert run.returncode == 0, run.stderr
         taus = [float(l.split("=")[1]) for l in run.stdout.splitlines() if l.startswith("tau[")]
+        loop = [l for l in run.stdout.splitlines() if l.startswith("control loop:")]
+        assert loop and " 1000 steps, 0 faults," in loop[0], run.stdout
         q = np.array([0.1 * (k + 1) for k in range(model.n_dof)])
         dq = np.zeros(model.n_dof)
         dq[0] = 1e-6 * (100000 - 1)
         assert _rel(taus, model.inverse_dynamics(q, dq, np.zeros(model.n_dof))) <= 1e-5
+
+
+def test_example_builds_as_plain_c99(emitted, tmp_path):
+    """cc -std=c99 -Wall -Wextra -Werror -pedantic example_main.c <name>.c -lm: no Makefile, no defines."""
+    for name, (model, d) in emitted.items():
+        exe = tmp_path / f"{name}_example"
+        r = subprocess.run([_cc(), "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", str(d / "example_main.c"),
+                            str(d / f"{name}.c"), "-lm", "-o", str(exe)], capture_output=True, text=True, cwd=d)
+        assert r.returncode == 0, r.stderr
+        run = subprocess.run([str(exe)], capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0 and "0 faults" in run.stdout, run.stdout + run.stderr
+
+
+def test_generated_sources_are_ascii(emitted):
+    for name, (_, d) in emitted.items():
+        for f in (f"{name}.c", f"{name}.h", "example_main.c", "Makefile"):
+            text = (d / f).read_bytes()
+            bad = [i for i, b in enumerate(text) if b > 127]
+            assert not bad, f"{name}/{f}: non-ASCII at byte {bad[0]}"

@@ -47,7 +47,7 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
             state = (state_layout(model), initial_state(model))
         c_src, h_src = generate_c(model.name, functions, state)
         files = {f"{model.name}.c": c_src, f"{model.name}.h": h_src,
-                 "example_main.c": example_main(model.name, functions, model.n_dof),
+                 "example_main.c": example_main(model.name, functions, model.n_dof, model),
                  "Makefile": makefile(model.name)}
         for fname, text in files.items():
             (tmp / fname).write_text(text)
