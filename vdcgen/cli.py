@@ -24,12 +24,19 @@ def _load(path: str):
 
 
 def cmd_validate(args) -> int:
+    import json
+    docs = []
     for path in args.spec:
         t0 = time.perf_counter()
         model = _load(path)
         dt = time.perf_counter() - t0
+        if args.json:
+            docs.append({**model.summary_data(), "valid": True, "validate_ms": round(dt * 1e3, 1)})
+            continue
         print(model.summary())
         print(f"ok: {path} is valid ({dt * 1e3:.0f} ms)")
+    if args.json:
+        print(json.dumps(docs if len(docs) > 1 else docs[0], indent=2))
     return 0
 
 
@@ -49,7 +56,15 @@ def cmd_compile(args) -> int:
     from .emit import compile_spec
     t0 = time.perf_counter()
     from .emit.config import EmitConfig
-    out, timings = compile_spec(args.spec, args.output, config=EmitConfig(inline=args.inline), force=args.force)
+    quiet = (lambda *a: None) if args.json else print
+    out, timings = compile_spec(args.spec, args.output, progress=quiet, config=EmitConfig(inline=args.inline),
+                                force=args.force)
+    if args.json:
+        import json
+        manifest = json.loads((Path(out) / "manifest.json").read_text(encoding="utf-8"))
+        print(json.dumps({"output": str(out), "files": manifest["files"], "seconds": round(time.perf_counter() - t0, 3),
+                          **{k: timings[k] for k in ("symbolic_s", "codegen_s", "c_lines", "composition")}}, indent=2))
+        return 0
     print(f"wrote {out}/ in {time.perf_counter() - t0:.2f} s "
           f"(symbolic {timings['symbolic_s']:.2f} s, codegen {timings['codegen_s']:.2f} s, "
           f"{timings['c_lines']} C lines)")
@@ -143,40 +158,73 @@ def cmd_import_urdf(args) -> int:
     return 0
 
 
+EXAMPLES = {
+    None: "vdcgen validate specs/hydraulic_2dof.yaml\n  vdcgen compile specs/hydraulic_2dof.yaml -o fw/\n"
+          "  vdcgen check specs/hydraulic_2dof.yaml --scenario impedance-2\n"
+          "  vdcgen simulate specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/i2",
+    "validate": "vdcgen validate specs/hydraulic_2dof.yaml specs/crane_3dof.yaml\n  vdcgen validate --json specs/serial_6dof.yaml",
+    "graph": "vdcgen graph specs/hydraulic_2dof.yaml -o build/rig.dot && dot -Tpng build/rig.dot -o build/rig.png",
+    "compile": "vdcgen compile specs/hydraulic_2dof.yaml              # writes generated/hydraulic_2dof/\n"
+               "  vdcgen compile specs/hydraulic_2dof.yaml -o fw/ --json  # the files written, as JSON\n"
+               "  cmake -S fw -B fw/build && cmake --build fw/build        # the library and the example",
+    "check": "vdcgen check specs/hydraulic_2dof.yaml --report report/check.md\n"
+             "  vdcgen check specs/hydraulic_2dof.yaml --scenario impedance-2 --json",
+    "simulate": "vdcgen simulate specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/i2\n"
+                "  vdcgen simulate specs/crane_3dof.yaml --scenario my-scenario.yaml --out build/mine --force",
+    "zwidth": "vdcgen zwidth specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/zw --json zw.json\n"
+              "  vdcgen zwidth specs/hydraulic_2dof.yaml --scenario impedance-1 --k 1e4:1e6 --points 9 --plane-points 0",
+    "demo": "vdcgen demo --out report            # every scenario, the stiffness study, report/README.md",
+    "import-urdf": "vdcgen import-urdf robot.urdf -o specs/robot.yaml --name robot --sample-time 0.001",
+}
+
+
+def _examples(command=None) -> str:
+    return "examples:\n  " + EXAMPLES[command]
+
+
+def _command(sub, name: str, **kw) -> argparse.ArgumentParser:
+    """A subcommand whose --help ends with examples."""
+    return sub.add_parser(name, epilog=_examples(name), formatter_class=argparse.RawDescriptionHelpFormatter, **kw)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="vdcgen", description="Virtual Decomposition Control generator")
+    fmt = argparse.RawDescriptionHelpFormatter
+    p = argparse.ArgumentParser(prog="vdcgen", description="Virtual Decomposition Control generator",
+                                epilog=_examples(), formatter_class=fmt)
     p.add_argument("--version", action="version", version=f"vdcgen {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
-    v = sub.add_parser("validate", help="validate specs and print a summary")
+    v = _command(sub, "validate", help="validate specs and print a summary")
     v.add_argument("spec", nargs="+")
+    v.add_argument("--json", action="store_true", help="print the summary as JSON")
     v.set_defaults(func=cmd_validate)
-    g = sub.add_parser("graph", help="print the simple oriented graph and write Graphviz DOT")
+    g = _command(sub, "graph", help="print the simple oriented graph and write Graphviz DOT")
     g.add_argument("spec")
     g.add_argument("-o", "--output", help="DOT file (default build/<name>.dot)")
     g.set_defaults(func=cmd_graph)
-    c = sub.add_parser("compile", help="emit CasADi functions, C99 source, header, manifest, example")
+    c = _command(sub, "compile", help="emit CasADi functions, C99 source, header, manifest, example")
     c.add_argument("spec")
     c.add_argument("-o", "--output", help="output directory (default generated/<spec name>/)")
     c.add_argument("--inline", choices=["auto", "always", "never"], default="auto",
                    help="expand whole-machine functions into straight-line code (auto: up to 8 joints)")
     c.add_argument("--force", action="store_true",
                    help="replace the output directory even if it holds files vdcgen did not write")
+    c.add_argument("--json", action="store_true", help="print the output directory and its files as JSON")
     c.set_defaults(func=cmd_compile)
-    k = sub.add_parser("check", help="symbolic checks of the stability argument (Theorem 1, Lemmas 5-6, Theorem 2)")
+    k = _command(sub, "check", help="symbolic checks of the stability argument (Theorem 1, Lemmas 5-6, Theorem 2)")
     k.add_argument("spec")
     k.add_argument("--json", action="store_true", help="print the report as JSON")
     k.add_argument("--report", metavar="FILE.md", help="also write the report as Markdown")
     k.add_argument("--scenario", help="the plant and environment of the closed-loop item: a name in specs/scenarios/ "
                    "or a scenario file (default: the spec's posture pressing a surface, docs/zwidth.md)")
     k.set_defaults(func=cmd_check)
-    m = sub.add_parser("simulate", help="closed loop: the compiled C controller against the hydraulic plant")
+    m = _command(sub, "simulate", help="closed loop: the compiled C controller against the hydraulic plant")
     m.add_argument("spec")
     m.add_argument("--scenario", required=True, help="a name in specs/scenarios/ or a scenario file")
     m.add_argument("--out", help="output directory (default build/sim/<scenario>)")
     m.add_argument("--force", action="store_true",
                    help="write into --out even if it holds files vdcgen did not write")
     m.set_defaults(func=cmd_simulate)
-    z = sub.add_parser("zwidth", help="the sampled loop linearised: stability against contact stiffness (Z-width map)")
+    z = _command(sub, "zwidth", help="the sampled loop linearised: stability against contact stiffness (Z-width map)")
     z.add_argument("spec")
     z.add_argument("--scenario", help="a name in specs/scenarios/ or a scenario file (default: the spec's posture "
                    "pressing a surface, docs/zwidth.md)")
@@ -189,14 +237,14 @@ def build_parser() -> argparse.ArgumentParser:
     z.add_argument("--out", help="output directory (default build/zwidth/<scenario>)")
     z.add_argument("--force", action="store_true", help="write into --out even if it holds files vdcgen did not write")
     z.set_defaults(func=cmd_zwidth)
-    d = sub.add_parser("demo", help="run every scenario and write report/README.md")
+    d = _command(sub, "demo", help="run every scenario and write report/README.md")
     d.add_argument("--out", default="report")
     d.add_argument("--force", action="store_true",
                    help="overwrite README.md and the figure in --out even if vdcgen did not write them")
     d.add_argument("--no-study", action="store_true",
                    help="leave out the (P-40) table against the contact stiffness and the zwidth map (about 40 s)")
     d.set_defaults(func=cmd_demo)
-    u = sub.add_parser("import-urdf", help="write a spec skeleton from a URDF (Pinocchio's URDF parser)")
+    u = _command(sub, "import-urdf", help="write a spec skeleton from a URDF (Pinocchio's URDF parser)")
     u.add_argument("urdf")
     u.add_argument("-o", "--output", required=True, help="the spec YAML to write (replaced if it exists)")
     u.add_argument("--name", help="spec name (default: the URDF robot name)")

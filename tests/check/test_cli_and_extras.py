@@ -31,3 +31,23 @@ def test_check_crane_redundancy_item(capsys, tmp_path):
     capsys.readouterr()
     text = report.read_text()
     assert "## redundancy: holds" in text and "J(I − J_W⁺J) ≡ 0" in text
+
+
+def test_validate_and_compile_speak_json(capsys, tmp_path):
+    assert main(["validate", "--json", str(SPECS / "hydraulic_2dof.yaml")]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["name"] == "hydraulic_2dof" and doc["valid"] and doc["n_dof"] == 2
+    assert [j["name"] for j in doc["joints"]] == ["lift", "tilt"] and doc["contact"]["axes"] == ["x", "y"]
+    out = tmp_path / "fw"
+    assert main(["compile", str(SPECS / "hydraulic_2dof.yaml"), "-o", str(out), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["output"] == str(out) and sorted(doc["files"]) == sorted(p.name for p in out.iterdir())
+    assert "CMakeLists.txt" in doc["files"] and "hydraulic_2dof.pc.in" in doc["files"]
+
+
+def test_every_help_ends_with_examples(capsys):
+    from vdcgen.cli import EXAMPLES
+    for command in [c for c in EXAMPLES if c] + [None]:
+        assert main([command, "--help"] if command else ["--help"]) == 0
+        text = capsys.readouterr().out
+        assert "examples:" in text and EXAMPLES[command].split("\n")[0] in text

@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+from .. import __version__
 from ..errors import InternalError, VdcgenError
 from ..model import Model
 from ..output_paths import replace_dir
@@ -15,7 +16,7 @@ from .c_backend import generate_c
 from .casadi_backend import write_casadi
 from .function_set import function_set, inline_for
 from .manifest import manifest
-from .templates import build_products, example_main, makefile
+from .templates import build_products, cmake_lists, example_main, makefile, pkg_config
 
 MANIFEST = "manifest.json"
 EDITABLE = ("example_main.c",)      # templates the user may edit: kept, never overwritten
@@ -48,7 +49,9 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
         c_src, h_src = generate_c(model.name, functions, state)
         files = {f"{model.name}.c": c_src, f"{model.name}.h": h_src,
                  "example_main.c": example_main(model.name, functions, model.n_dof, model),
-                 "Makefile": makefile(model.name)}
+                 "Makefile": makefile(model.name),
+                 "CMakeLists.txt": cmake_lists(model.name, __version__),
+                 f"{model.name}.pc.in": pkg_config(model.name, __version__)}
         for fname, text in files.items():
             (tmp / fname).write_text(text)
         written = list(files) + write_casadi(tmp, functions)

@@ -106,6 +106,21 @@ class Model:
         return to_pinocchio(self.spec)
 
     # ---------------------------------------------------------- reporting
+    def summary_data(self) -> dict:
+        """The summary as plain data (vdcgen validate --json)."""
+        s = self.spec
+        return {"name": s.name, "file": s.file, "sha256": s.source_sha256, "sample_time_s": s.sample_time,
+                "n_dof": self.n_dof, "bodies": [b.name for b in s.bodies],
+                "joints": [{"name": j.name, "index": j.index, "type": j.type, "parent": j.parent, "child": j.child,
+                            "limits": None if j.lower is None else [j.lower, j.upper],
+                            "actuator": None if j.actuator is None else {"name": j.actuator.name,
+                                                                         "type": j.actuator.type}}
+                           for j in self.joints],
+                "objects": [{"name": o.name, "bodies": list(o.bodies), "mass_kg": float(o.mass)} for o in self.objects],
+                "vcps": len(self.graph.vcps),
+                "contact": None if s.contact is None else {"frame": s.contact.frame, "axes": list(s.contact.axes),
+                                                           "force": s.contact.force}}
+
     def summary(self) -> str:
         s = self.spec
         lines = [f"{s.name}: {len(s.bodies)} bodies, {self.n_dof} moving joints, "
