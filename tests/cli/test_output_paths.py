@@ -129,7 +129,7 @@ def test_simulate_refuses_a_compile_output_and_the_other_way_round(paths, capsys
     comp, sim = paths / "fw", paths / "run"
     assert main(["compile", SPEC, "-o", str(comp)]) == 0
     assert main(["simulate", SPEC, "--scenario", str(paths / "tiny.yaml"), "--out", str(comp)]) == 2
-    assert "holds 'Makefile'" in one_error_line(capsys.readouterr().err)
+    assert "holds 'CMakeLists.txt'" in one_error_line(capsys.readouterr().err)
     assert main(["simulate", SPEC, "--scenario", str(paths / "tiny.yaml"), "--out", str(sim)]) == 0
     assert main(["compile", SPEC, "-o", str(sim)]) == 2
     assert "holds 'generated'" in one_error_line(capsys.readouterr().err)
