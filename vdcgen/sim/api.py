@@ -5,12 +5,13 @@ import time
 from pathlib import Path
 
 from ..output_paths import atomic_write, check_owned, claim_dir
+from ..resources import SPECS_DIR
 from .loop import run
 from .plots import plot_collisions, plot_run
 from .scenario import Scenario, list_scenarios, load_scenario
 from .summary import analyse, json_text, save_timeseries
 
-DEFAULT_SPEC = Path(__file__).resolve().parents[2] / "specs" / "hydraulic_2dof.yaml"
+DEFAULT_SPEC = SPECS_DIR / "hydraulic_2dof.yaml"
 
 PAPER = {
     "free-space": "max Cartesian error (not given numerically); target < 5 mm",

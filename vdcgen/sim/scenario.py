@@ -40,6 +40,7 @@ import numpy as np
 
 from ..errors import SpecError, shown
 from ..guards import MAX_NAME_CHARS, read_text
+from ..resources import SCENARIOS_DIR
 from ..spec.reader import Node, key_lines, line_at
 from ..spec.yaml_loader import load_yaml
 
@@ -49,7 +50,7 @@ MAX_DURATION = 600.0         # s simulated (the time series is kept in memory)
 MIN_SUBSTEP = 1e-6           # s, plant integration step
 MAX_DESCRIPTION = 1000       # characters
 
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "specs" / "scenarios"
+SCENARIO_DIR = SCENARIOS_DIR          # the named scenarios (vdcgen.resources)
 KEYS = ["name", "description", "start", "duration", "path", "repeat", "surface", "contact", "force",
         "noise", "seed", "plant", "spec_overrides", "substep", "force_window_delay", "delay"]
 CONTACT_KEYS = ["k", "n", "damping", "mu", "slip_velocity"]

@@ -1,0 +1,41 @@
+"""The wheel works outside the repository: built without warnings, installed into a fresh venv
+in a temporary directory, `vdcgen simulate <spec> --scenario impedance-2` runs from elsewhere with
+the scenarios it ships as package data."""
+import json
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _run(args, cwd, timeout=900):
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV", "PYTHONHOME")}
+    r = subprocess.run([str(a) for a in args], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
+    assert r.returncode == 0, (r.stdout[-3000:], r.stderr[-3000:])
+    return r
+
+
+def test_wheel_installs_and_simulates_outside_the_checkout(tmp_path):
+    dist = tmp_path / "dist"
+    r = _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", dist, ROOT], tmp_path)
+    # the build's own warnings (pip's notes on this machine's index configuration are not the build's)
+    build = [ln for ln in (r.stdout + r.stderr).splitlines() if "Location '" not in ln]
+    assert not [ln for ln in build if "warning" in ln.lower()], "\n".join(build)
+    wheel = next(dist.glob("vdcgen-*.whl"))
+    names = zipfile.ZipFile(wheel).namelist()
+    assert "vdcgen/_specs/scenarios/impedance-2.yaml" in names and "vdcgen/_specs/hydraulic_2dof.yaml" in names
+    assert not [n for n in names if n.startswith("bench/") or n.startswith("tests/")]
+    print(f"wheel {wheel.name}: {wheel.stat().st_size / 1024:.0f} KiB")
+    venv = tmp_path / "venv"
+    _run([getattr(sys, "_base_executable", sys.executable), "-m", "venv", venv], tmp_path)
+    _run([venv / "bin" / "python", "-m", "pip", "install", "--quiet", wheel], tmp_path)
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    spec = work / "rig.yaml"
+    spec.write_text((ROOT / "specs" / "hydraulic_2dof.yaml").read_text())
+    _run([venv / "bin" / "vdcgen", "simulate", spec, "--scenario", "impedance-2", "--out", "run"], work)
+    summary = json.loads((work / "run" / "summary.json").read_text())
+    assert summary["scenario"] == "impedance-2" and summary["finite"] and summary["controller_faults"] == 0

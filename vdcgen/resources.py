@@ -1,0 +1,8 @@
+"""Where the shipped specs and named scenarios are: the package's `_specs` folder, which in the
+repository links to specs/ and in a wheel is package data."""
+from __future__ import annotations
+
+from pathlib import Path
+
+SPECS_DIR = Path(__file__).resolve().parent / "_specs"
+SCENARIOS_DIR = SPECS_DIR / "scenarios"
