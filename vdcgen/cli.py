@@ -143,6 +143,12 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_export_fmu(args) -> int:
+    from .emit.fmu import export_fmu
+    export_fmu(_load(args.spec), Path(args.output))
+    return 0
+
+
 def cmd_import_urdf(args) -> int:
     from .urdf import import_urdf_file
     t0 = time.perf_counter()
@@ -174,6 +180,7 @@ EXAMPLES = {
     "zwidth": "vdcgen zwidth specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/zw --json zw.json\n"
               "  vdcgen zwidth specs/hydraulic_2dof.yaml --scenario impedance-1 --k 1e4:1e6 --points 9 --plane-points 0",
     "demo": "vdcgen demo --out report            # every scenario, the stiffness study, report/README.md",
+    "export-fmu": "vdcgen export-fmu specs/hydraulic_2dof.yaml -o rig.fmu && python -m fmpy info rig.fmu",
     "import-urdf": "vdcgen import-urdf robot.urdf -o specs/robot.yaml --name robot --sample-time 0.001",
 }
 
@@ -244,6 +251,10 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--no-study", action="store_true",
                    help="leave out the (P-40) table against the contact stiffness and the zwidth map (about 40 s)")
     d.set_defaults(func=cmd_demo)
+    f = _command(sub, "export-fmu", help="the controller step as an FMI 2.0 co-simulation FMU")
+    f.add_argument("spec")
+    f.add_argument("-o", "--output", required=True, help="the .fmu file to write (replaced if it exists)")
+    f.set_defaults(func=cmd_export_fmu)
     u = _command(sub, "import-urdf", help="write a spec skeleton from a URDF (Pinocchio's URDF parser)")
     u.add_argument("urdf")
     u.add_argument("-o", "--output", required=True, help="the spec YAML to write (replaced if it exists)")

@@ -1,0 +1,76 @@
+"""The FMU of the controller step (vdcgen export-fmu): FMI 2.0 co-simulation, validated by fmpy,
+and driven by fmpy with the inputs a vdcgen simulation fed its compiled controller, it reproduces
+the commands that controller computed."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy", reason="fmpy is a test dependency (pip install fmpy)")
+
+from vdcgen.cli import main                      # noqa: E402
+from vdcgen.emit.fmu import export_fmu           # noqa: E402
+from vdcgen.sim.scenario import load_scenario    # noqa: E402
+
+from ..conftest import SPECS                     # noqa: E402
+
+INPUTS = ("chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb", "f_contact")
+
+
+def _record_a_run(tmp_path, monkeypatch):
+    """Run 1.5 s of impedance-2 (contact, noise on) and record what the compiled step got and gave."""
+    import vdcgen.sim.loop as loop
+    calls, built = [], {}
+    real = loop.build_controller
+
+    def recording(spec, gen_dir, progress=print):
+        model, step = real(spec, gen_dir, progress)
+        built["model"] = model
+        iu = step.output_names.index("u")
+
+        class Recorder:
+            output_names = step.output_names
+
+            def __call__(self, *args):
+                res = step(*args)
+                calls.append(([np.array(a, float).ravel().copy() for a in args[1:]], np.array(res[iu]).ravel().copy()))
+                return res
+        return model, Recorder()
+    monkeypatch.setattr(loop, "build_controller", recording)
+    sc = dataclasses.replace(load_scenario("impedance-2"), duration=1.8)
+    rec, info = loop.run(SPECS / "hydraulic_2dof.yaml", sc, tmp_path / "gen", lambda *a: None)
+    assert info["finite"] and np.max(np.abs([u for _, u in calls])) > 0.01
+    return built["model"], calls, info["Ts"]
+
+
+def test_fmu_validates_and_reproduces_the_simulated_commands(tmp_path, monkeypatch):
+    model, calls, Ts = _record_a_run(tmp_path, monkeypatch)
+    fmu = export_fmu(model, tmp_path / "ctl.fmu", progress=lambda *a: None)
+    from fmpy.validation import validate_fmu
+    assert validate_fmu(str(fmu)) == []
+    n = len(calls)
+    names = [f"{port}[{k}]" for i, port in enumerate(INPUTS) for k in range(len(calls[0][0][i]))]
+    table = np.zeros(n, dtype=[("time", np.float64)] + [(nm, np.float64) for nm in names])
+    table["time"] = np.arange(n) * Ts
+    for k, (ins, _) in enumerate(calls):
+        flat = np.concatenate(ins)
+        for j, nm in enumerate(names):
+            table[nm][k] = flat[j]
+    outs = [f"u[{k}]" for k in range(len(calls[0][1]))] + ["fault[0]"]
+    res = fmpy.simulate_fmu(str(fmu), start_time=0.0, stop_time=(n - 1) * Ts, step_size=Ts, output_interval=Ts,
+                            input=table, output=outs, fmi_type="CoSimulation")
+    u_fmu = np.stack([res[o] for o in outs[:-1]], axis=1)
+    u_sim = np.stack([u for _, u in calls])
+    # the output after the step from t_k to t_k+1 is the command computed from the inputs at t_k
+    assert len(u_fmu) == n
+    err = np.max(np.abs(u_fmu[1:] - u_sim[:-1]))
+    assert err <= 1e-12, err
+    assert np.all(res["fault[0]"] == 0)
+
+
+def test_export_fmu_cli_and_bad_path(tmp_path, capsys):
+    assert main(["export-fmu", str(SPECS / "hydraulic_2dof.yaml"), "-o", str(tmp_path / "rig.fmu")]) == 0
+    assert "FMI 2.0 co-simulation" in capsys.readouterr().out
+    (tmp_path / "adir").mkdir()
+    assert main(["export-fmu", str(SPECS / "hydraulic_2dof.yaml"), "-o", str(tmp_path / "adir")]) == 2
+    assert "Traceback" not in capsys.readouterr().err
