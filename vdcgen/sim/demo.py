@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..resources import SPECS_DIR
 from .scenario import list_scenarios
 
-SPECS = Path(__file__).resolve().parents[2] / "specs"
+SPECS = SPECS_DIR                      # the shipped specs (vdcgen.resources)
 # spec → the scenarios the demo runs (None: all of its own, specs/scenarios/<spec>/)
 SHIPPED = {
     "crane_3dof": ("free-space", "collision-3s", "impedance-1", "impedance-2", "impedance-3"),
