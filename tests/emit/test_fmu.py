@@ -30,6 +30,7 @@ def _record_a_run(tmp_path, monkeypatch):
 
         class Recorder:
             output_names = step.output_names
+            input_names = step.input_names
 
             def __call__(self, *args):
                 res = step(*args)
@@ -74,3 +75,19 @@ def test_export_fmu_cli_and_bad_path(tmp_path, capsys):
     (tmp_path / "adir").mkdir()
     assert main(["export-fmu", str(SPECS / "hydraulic_2dof.yaml"), "-o", str(tmp_path / "adir")]) == 2
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_fmu_of_a_torque_arm_has_its_ports_only(tmp_path):
+    """An ideal-actuator arm with a 6-D task: fmpy finds nothing to object to, and the FMU carries the
+    step's own ports (no chamber pressures), six task components each."""
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+    from vdcgen.model import Model
+    from vdcgen.spec import parse_spec
+    path = SPECS / "serial_6dof.yaml"
+    fmu = export_fmu(Model(parse_spec(path.read_text(), str(path))), tmp_path / "arm.fmu", progress=lambda *a: None)
+    assert validate_fmu(str(fmu)) == []
+    names = [v.name for v in read_model_description(str(fmu)).modelVariables]
+    assert not any(n.startswith(("pa[", "pb[", "f_cr[")) for n in names)
+    assert {f"chi_d[{k}]" for k in range(6)} <= set(names) and "chi_d[6]" not in names
+    assert {f"q[{k}]" for k in range(6)} <= set(names) and "fault[0]" in names
