@@ -139,7 +139,10 @@ def cmd_zwidth(args) -> int:
 
 def cmd_demo(args) -> int:
     from .sim import run_demo
-    rig = args.spec[0] if args.spec else None
+    rig = None                        # the default rig
+    if args.spec:                     # the paper's experiments need cylinders: the first hydraulic spec, or none
+        rig = next((p for p in args.spec if any(j.actuator.type == "hydraulic_cylinder"
+                                                for j in _load(p).joints)), False)
     print(f"wrote {run_demo(args.out, rig, force=args.force, study=not args.no_study, specs=args.spec)}")
     return 0
 
@@ -247,8 +250,9 @@ def build_parser() -> argparse.ArgumentParser:
     z.set_defaults(func=cmd_zwidth)
     d = _command(sub, "demo", help="simulate every shipped spec's scenarios and write report/README.md")
     d.add_argument("--out", default="report")
-    d.add_argument("--spec", action="append", help="only this spec (repeatable; the first gets the rig's "
-                   "detailed table; default: the rig, then every other shipped spec)")
+    d.add_argument("--spec", action="append", help="only this spec (repeatable; the first hydraulic one runs "
+                   "the paper's experiments, the others their own scenarios; default: the rig, then every "
+                   "other shipped spec)")
     d.add_argument("--force", action="store_true",
                    help="overwrite README.md and the figure in --out even if vdcgen did not write them")
     d.add_argument("--no-study", action="store_true",

@@ -426,7 +426,7 @@ def test_orientation_item_only_with_rotational_axes_and_its_first_order_case():
     text = SIX_DOF.read_text().replace("gains: condition_1", "gains: explicit\n  Lambda_f: [0.0025, 0.0025, 0.0025, 1.0, 0.5, 0.5]\n"
                                        "  Lambda_chi: [25.0, 25.0, 5.0, 20.0, 20.0, 20.0]")
     item = run_checks(parse_spec(text, "explicit.yaml")).item("orientation")
-    assert item.holds and not item.details["isotropic"] and "first order" in item.value_at_spec
+    assert not item.holds and item.required and not item.details["isotropic"] and "first order" in item.value_at_spec
 
 
 def test_the_log_error_rate_is_the_inverse_left_jacobian(tmp_path):
@@ -466,3 +466,12 @@ def test_whole_check_is_fast():
     elapsed = time.perf_counter() - t0
     assert proc.returncode == 0, proc.stderr
     assert elapsed < 10.0
+
+
+@pytest.mark.parametrize("name", ["hydraulic_2dof", "crane_3dof", "serial_6dof", "panda"])
+def test_check_of_every_shipped_spec_holds_from_the_cli(name, capsys):
+    """`vdcgen check` end to end on each shipped spec: exit 0, every required item holds."""
+    from vdcgen.cli import main
+    assert main(["check", str(ROOT / "specs" / f"{name}.yaml"), "--json"]) == 0
+    items = json.loads(capsys.readouterr().out)["items"]
+    assert items and all(i["holds"] for i in items if i["required"])

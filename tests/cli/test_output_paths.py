@@ -170,6 +170,18 @@ def test_demo_claims_only_its_own_files(paths, capsys, monkeypatch):
     assert (out / "check.md").read_text() == "mine"
 
 
+def test_demo_of_a_torque_arm_alone_has_its_section_and_no_rig(paths, monkeypatch):
+    """--spec with no hydraulic spec: no paper experiments (they need cylinders), the arm's own table."""
+    from vdcgen.sim import demo
+    monkeypatch.setitem(demo.SHIPPED, "serial_6dof", ("free-space-6d",))
+    out = paths / "report"
+    assert main(["demo", "--out", str(out), "--spec", str(SPECS / "serial_6dof.yaml")]) == 0
+    readme = (out / "README.md").read_text()
+    assert "## serial_6dof" in readme and "| free-space-6d |" in readme and "| impedance-2 |" not in readme
+    assert sorted(os.listdir(out / "serial_6dof")) == ["free-space-6d"]
+    assert json.loads((out / "serial_6dof" / "free-space-6d" / "summary.json").read_text())["finite"] is True
+
+
 # ---------------------------------------------------------------- broken pipe
 def run_with_closed_stdout(argv, cwd) -> tuple[int, str]:
     p = subprocess.Popen([sys.executable, "-m", "vdcgen.cli"] + argv, stdout=subprocess.PIPE,

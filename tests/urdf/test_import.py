@@ -268,3 +268,21 @@ def test_the_plan_says_what_was_merged(hand_written):
     res = import_urdf(text, "hw.urdf", check=False)
     assert res.plan == plan and res.yaml == plan_text(plan, "hw.urdf")
     assert "# import notes:" in res.yaml and "#   link 'tool-tip' (0.2 kg) is merged into body 'l3'" in res.yaml
+
+
+def test_the_shipped_panda_spec_is_the_urdf_panda_with_the_fingers_locked():
+    """specs/panda.yaml against example-robot-data's URDF as Pinocchio reads it, the two finger joints
+    locked at 0 (pinocchio.buildReducedModel): the same inverse dynamics at random states."""
+    from ..conftest import SPECS
+    urdf = pin.buildModelFromUrdf(str(shipped(SHIPPED["panda"])))
+    fingers = [urdf.getJointId(n) for n in urdf.names if "finger" in n]
+    reduced = pin.buildReducedModel(urdf, fingers, pin.neutral(urdf))
+    model = Model(load_spec(SPECS / "panda.yaml"))
+    assert [j.name for j in model.joints] == list(reduced.names)[1:]
+    pm = model.to_pinocchio()
+    rng = np.random.default_rng(11)
+    for _ in range(30):
+        q, dq, ddq = rng.uniform(-1.5, 1.5, size=(3, 7))
+        tau_spec = pin.rnea(pm, pm.createData(), q, dq, ddq)
+        tau_urdf = pin.rnea(reduced, reduced.createData(), q, dq, ddq)
+        assert rel_err(tau_spec, tau_urdf) < 1e-9

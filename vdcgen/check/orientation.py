@@ -59,7 +59,8 @@ def orientation_item(g: SpecGains) -> CheckItem:
     rot, block = _rotational_block(g)
     scale = max(float(np.abs(block).max()), 1.0)
     isotropic = bool(np.allclose(block, np.mean(np.diag(block)) * np.eye(len(rot)), atol=1e-9 * scale, rtol=0))
-    holds = bool(proof["eT_Jl_inv_is_eT"] and proof["axis_fixed"])
+    # (P-47) needs d/dt(½ eᵀA1e) = eᵀA1ė, proved only for A1_ωω = a I: otherwise not proved, so not held
+    holds = bool(proof["eT_Jl_inv_is_eT"] and proof["axis_fixed"]) and isotropic
     derived = ("e = log(R_d Rᵀ), R_e = exp(e×) = R_d Rᵀ, ω_e = ω_d − R_e ω, de/dt = J_l⁻¹(e) ω_e:\n"
                f"  eᵀJ_l⁻¹(e) − eᵀ = {proof['eT_Jl_inv_minus_eT']}  (= 0: {proof['eT_Jl_inv_is_eT']})\n"
                f"  exp(−e×) e − e = {proof['exp_minus_e_e_minus_e']}  (= 0: {proof['axis_fixed']})\n"
@@ -68,11 +69,12 @@ def orientation_item(g: SpecGains) -> CheckItem:
                "(P-47) of Lemma 6 on the rotational axes: exact for A1_ωω = a I")
     value = (f"rotational axes {[g.axes[k] for k in rot]}: A1 on them = {fmt_matrix(block)}"
              + (" = a I: (P-47) holds exactly on them" if isotropic else
-                ", not a multiple of I: (P-47) holds on them to first order in the orientation error only"))
+                ", not a multiple of I: (P-47) is proved on them only to first order in the orientation error; "
+                "give the rotational axes equal D_d and K_d (or equal Λ_f, Λ_χ)"))
     return CheckItem(
         "orientation",
         "Rotational task axes (E-35): with the orientation error e_ω = log(R_d Rᵀ) and ė_ω = ω_d − ω, "
         "d/dt(½‖e_ω‖²) = e_ωᵀ(ω_d − ω), so Theorem 1, Lemmas 5–6 and Theorem 2 hold on them as proved "
-        "(Lemma 6's (P-47) exactly when A1's rotational block is a multiple of I)",
+        "(Lemma 6's (P-47) proved when A1's rotational block is a multiple of I; otherwise this item fails)",
         derived, value, holds, {**proof, "A1_rotational": block, "isotropic": isotropic},
         required=True)

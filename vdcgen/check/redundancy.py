@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
+from ..controller.impedance import AXES
 from .report import CheckItem
 
 
@@ -30,7 +31,7 @@ def redundancy_item(spec, model) -> CheckItem:
     lam = spec.control.jacobian_damping
     q0 = np.array(r.posture) if r else np.array([(j.lower + j.upper) / 2 if j.lower is not None else 0.0
                                                  for j in model.joints])
-    J = model.jacobian(spec.contact.frame, q0)[["xyz".index(a) for a in spec.contact.axes]]
+    J = model.jacobian(spec.contact.frame, q0)[[AXES.index(a) for a in spec.contact.axes]]   # rows of [v; ω]
     w = np.array(r.weights) if r else np.ones(n)
     s = np.linalg.svd(J / np.sqrt(w), compute_uv=False)
     damping_error = float(lam ** 2 / (s.min() ** 2 + lam ** 2))

@@ -166,7 +166,8 @@ def _fault_doc(name: str) -> list[str]:
     from ..controller.fault import FAULTS
     lines = ["/* Fault contract of NAME_step and NAME_controller_step_eval. They return 0 when every",
              " * input is valid, otherwise the sum of the bits below (also in out->fault). On a fault",
-             " * every valve (actuator) command is exactly 0 (a centred spool holds the load), every",
+             " * every actuator command is exactly 0 (a centred spool holds the load; an ideal actuator",
+             " * then delivers no effort, so brake the machine on a fault), every",
              " * other output is 0, and state_next is the input state, or the initial state when the",
              " * input state is not finite. No output or state_next entry is ever non-finite. When the",
              " * inputs are valid again, the next step returns 0 and carries on from the kept state.",

@@ -109,14 +109,16 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
     """Run every scenario (or `scenarios`) of the rig, write <out_dir>/<scenario>/… and
     <out_dir>/README.md; then every other spec of `specs` (default: every shipped spec,
     vdcgen.sim.demo.SHIPPED) into <out_dir>/<spec>/<scenario>/ with a section of the README each.
+    spec_path=False leaves out the rig's section (the paper's experiments need cylinders).
 
     out_dir is shared with other commands (make demo puts check.md there): only README.md and
     the figure must be absent or vdcgen's; each <scenario>/ follows the simulate rule."""
     from . import demo
+    rig_section = spec_path is not False
     spec_path = Path(spec_path) if spec_path else DEFAULT_SPEC
     out = Path(out_dir)
-    names = scenarios or list_scenarios(spec_path)
-    others = demo.other_specs(specs, spec_path)
+    names = (scenarios or list_scenarios(spec_path)) if rig_section else []
+    others = demo.other_specs(specs, spec_path if rig_section else None)
     check_owned(out, MARKER, force, DEMO_OUTPUTS, "use --force to overwrite it")
     for d in [out / name for name in names] + demo.run_dirs(out, others):   # fail now, not after minutes
         check_owned(d, MARKER, force, hint="use --force to write into it anyway")
@@ -159,9 +161,11 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
               "the 167 Hz Nyquist rate) of at least 0.05 of full command or 50 N for 1 s, where the reference "
               "is steady-ish and (force) in contact away from touch-down and lift-off; the figures are those "
               "sustained levels, the worst valve's first (docs/simulation.md, Oscillation).", ""]
+    if not rig_section:
+        lines = ["# vdcgen closed-loop simulation report", ""]
     if fig5:
         lines += [f"![collisions]({fig5.name})", ""]
-    if study:
+    if study and rig_section:
         lines += _stiffness_study(spec_path, out, progress, force)
     for rec, s, sc in runs:
         lines += [f"## {sc.name}", "", sc.description, "", f"![{sc.name}]({sc.name}/tracking.png)",

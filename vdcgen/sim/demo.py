@@ -21,13 +21,13 @@ ABOUT = {
 }
 
 
-def other_specs(specs, rig: Path) -> list[tuple[Path, list[str]]]:
-    """(spec path, scenario names) of every spec the demo runs besides `rig`."""
+def other_specs(specs, rig: Path | None) -> list[tuple[Path, list[str]]]:
+    """(spec path, scenario names) of every spec the demo runs besides `rig` (None: no rig)."""
     chosen = SHIPPED if specs is None else {Path(p).stem: SHIPPED.get(Path(p).stem) for p in specs}
     out = []
     for stem, names in chosen.items():
         path = SPECS / f"{stem}.yaml" if specs is None else next(Path(p) for p in specs if Path(p).stem == stem)
-        if path.resolve() == Path(rig).resolve():
+        if rig is not None and path.resolve() == Path(rig).resolve():
             continue
         out.append((path, list(names) if names else list_scenarios(path)))
     return out

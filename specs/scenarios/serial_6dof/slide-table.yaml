@@ -1,7 +1,7 @@
 # serial_6dof presses on the table of press-table and slides along it (issue 12, no target): the
 # table's friction, which Gf_d does not carry, has to come from the velocity error through K; at
 # a point contact that error turns the wrist (the arm's inertia couples the tool's translation and
-# rotation), and the normal force follows. docs/simulation.md, The 6-DOF arm.
+# rotation), and the normal force follows. docs/simulation.md, Torque arms.
 name: slide-table
 description: "As press-table, with a 10 cm slide along x while pressing with Gf_d = -100 N (friction μ = 0.2)"
 start: [0.5136, -0.1392, 0.2298, 1.0466, 2.4764, -1.0453]
