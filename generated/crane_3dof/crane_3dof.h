@@ -269,10 +269,28 @@ const casadi_int* crane_3dof_controller_step_sparsity_in(casadi_int i);
 const casadi_int* crane_3dof_controller_step_sparsity_out(casadi_int i);
 int crane_3dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int crane_3dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define crane_3dof_controller_step_SZ_ARG 10
+#define crane_3dof_controller_step_SZ_ARG 11
 #define crane_3dof_controller_step_SZ_RES 15
 #define crane_3dof_controller_step_SZ_IW 0
 #define crane_3dof_controller_step_SZ_W 0
+int crane_3dof_params_conditions(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int crane_3dof_params_conditions_checkout(void);
+void crane_3dof_params_conditions_release(int mem);
+void crane_3dof_params_conditions_incref(void);
+void crane_3dof_params_conditions_decref(void);
+casadi_int crane_3dof_params_conditions_n_in(void);
+casadi_int crane_3dof_params_conditions_n_out(void);
+casadi_real crane_3dof_params_conditions_default_in(casadi_int i);
+const char* crane_3dof_params_conditions_name_in(casadi_int i);
+const char* crane_3dof_params_conditions_name_out(casadi_int i);
+const casadi_int* crane_3dof_params_conditions_sparsity_in(casadi_int i);
+const casadi_int* crane_3dof_params_conditions_sparsity_out(casadi_int i);
+int crane_3dof_params_conditions_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int crane_3dof_params_conditions_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define crane_3dof_params_conditions_SZ_ARG 1
+#define crane_3dof_params_conditions_SZ_RES 1
+#define crane_3dof_params_conditions_SZ_IW 0
+#define crane_3dof_params_conditions_SZ_W 0
 int crane_3dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int crane_3dof_contact_force_estimate_checkout(void);
 void crane_3dof_contact_force_estimate_release(int mem);
@@ -303,10 +321,10 @@ extern "C" {
 #endif
 
 /* Workspace large enough for every function in this file. */
-#define CRANE_3DOF_WS_ARG 10
+#define CRANE_3DOF_WS_ARG 11
 #define CRANE_3DOF_WS_RES 15
 #define CRANE_3DOF_WS_IW 1
-#define CRANE_3DOF_WS_W 225
+#define CRANE_3DOF_WS_W 350
 typedef struct {
   const casadi_real* arg[CRANE_3DOF_WS_ARG];
   casadi_real* res[CRANE_3DOF_WS_RES];
@@ -440,6 +458,7 @@ typedef struct {
   casadi_real pa[3];  /* 3, Pa */
   casadi_real pb[3];  /* 3, Pa */
   casadi_real f_contact[2];  /* 2, N */
+  casadi_real params[243];  /* 243, runtime parameters: see crane_3dof_params and manifest params_layout */
 } crane_3dof_controller_step_in;
 typedef struct {
   casadi_real state_next[98];  /* 98, see manifest state_layout */
@@ -459,6 +478,15 @@ typedef struct {
   casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } crane_3dof_controller_step_out;
 int crane_3dof_controller_step_eval(const crane_3dof_controller_step_in* in, crane_3dof_controller_step_out* out, crane_3dof_workspace* ws);
+
+/* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of crane_3dof_params_check (0: they hold) */
+typedef struct {
+  casadi_real params[243];  /* 243, see crane_3dof_params */
+} crane_3dof_params_conditions_in;
+typedef struct {
+  casadi_real code[1];  /* 1, sum of CRANE_3DOF_PARAMS_* bits */
+} crane_3dof_params_conditions_out;
+int crane_3dof_params_conditions_eval(const crane_3dof_params_conditions_in* in, crane_3dof_params_conditions_out* out, crane_3dof_workspace* ws);
 
 /* contact_force_estimate: Contact force Gf from chamber pressures with gravity removed (E-26): tau_act - tau_g(q) = J^T Gf */
 typedef struct {
@@ -488,6 +516,7 @@ int crane_3dof_contact_force_estimate_eval(const crane_3dof_contact_force_estima
 #define CRANE_3DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (an overflow from the state) */
 #define CRANE_3DOF_FAULT_SENSOR_RANGE 128  /* a joint position more than 0.05 rad (or m) beyond its limits, a joint or piston rate above 10 rad/s (or m/s), or |f_contact| above 1e+07 N */
 #define CRANE_3DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m (or rad), an orientation error above 1 rad, |dchi_d| above 10 m/s (or rad/s), |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N (or N m) */
+#define CRANE_3DOF_FAULT_PARAMS_NONFINITE 512  /* a runtime parameter (the params input) is NaN, +-Inf or beyond 1e150 */
 
 /* Controller: state layout in manifest.json (state_layout). */
 #define CRANE_3DOF_STATE_SIZE 98
@@ -530,6 +559,53 @@ void crane_3dof_init(casadi_real state[CRANE_3DOF_STATE_SIZE]);
 /* One control step at Ts; copy out->state_next into in->state before the next call.
  * Returns 0, or a sum of CRANE_3DOF_FAULT_* bits (the command is then 0; see above). */
 int crane_3dof_step(const crane_3dof_controller_step_in* in, crane_3dof_controller_step_out* out, crane_3dof_workspace* ws);
+
+/* Runtime parameters: every tunable gain, the step's input in->params (a flat array laid out
+ * as crane_3dof_params). Fill them with crane_3dof_params_default, change them, verify them with
+ * crane_3dof_params_check, then copy them into in->params. Ts and the model stay fixed in the code. */
+#define CRANE_3DOF_PARAMS_SIZE 243
+typedef struct {
+  casadi_real D_d[2];  /* offset 0 */
+  casadi_real K_d[2];  /* offset 2 */
+  casadi_real Lambda_f[2];  /* offset 4 */
+  casadi_real Lambda_chi[2];  /* offset 6 */
+  casadi_real condition_1[1];  /* offset 8 */
+  casadi_real object_1_K[36];  /* offset 9 */
+  casadi_real object_1_rho[13];  /* offset 45 */
+  casadi_real object_1_theta_lo[13];  /* offset 58 */
+  casadi_real object_1_theta_hi[13];  /* offset 71 */
+  casadi_real object_2_K[36];  /* offset 84 */
+  casadi_real object_2_rho[13];  /* offset 120 */
+  casadi_real object_2_theta_lo[13];  /* offset 133 */
+  casadi_real object_2_theta_hi[13];  /* offset 146 */
+  casadi_real object_3_K[36];  /* offset 159 */
+  casadi_real object_3_rho[13];  /* offset 195 */
+  casadi_real object_3_theta_lo[13];  /* offset 208 */
+  casadi_real object_3_theta_hi[13];  /* offset 221 */
+  casadi_real lift_k_x[1];  /* offset 234 */
+  casadi_real lift_k_f[1];  /* offset 235 */
+  casadi_real tilt_k_x[1];  /* offset 236 */
+  casadi_real tilt_k_f[1];  /* offset 237 */
+  casadi_real extension_k_x[1];  /* offset 238 */
+  casadi_real extension_k_f[1];  /* offset 239 */
+  casadi_real filter_cutoff[1];  /* offset 240 */
+  casadi_real force_filter_cutoff[1];  /* offset 241 */
+  casadi_real jacobian_damping[1];  /* offset 242 */
+} crane_3dof_params;
+typedef char crane_3dof_params_size_check[(sizeof(crane_3dof_params) == CRANE_3DOF_PARAMS_SIZE * sizeof(casadi_real)) ? 1 : -1];
+/* crane_3dof_params_check codes (a sum of these bits; 0: every condition holds): */
+#define CRANE_3DOF_PARAMS_NONFINITE 1  /* a parameter is NaN or +-Inf */
+#define CRANE_3DOF_PARAMS_POSITIVITY 2  /* D_d, K_d, Lambda_f, Lambda_chi not > 0, a rho, k_x or k_f or the Jacobian damping < 0, or a K_A not symmetric positive definite */
+#define CRANE_3DOF_PARAMS_LEMMA_6 4  /* neither Condition 1 (P-32), (P-33) nor Lemma 6's (P-35) Lambda_f >= D_d^-1 and (P-36) Lambda_chi <= K_d Lambda_f */
+#define CRANE_3DOF_PARAMS_ORIENTATION 8  /* A1 = 2 D_d Lf K_d - Lchi D_d - K_d differs across the rotational axes ((P-47) unproved, E-35) */
+#define CRANE_3DOF_PARAMS_FILTER 16  /* a filter cutoff not > 0 (the low-pass (E-25) needs 0 < alpha < 1) */
+#define CRANE_3DOF_PARAMS_BOUNDS 32  /* a projection bound theta_lo above theta_hi (P-3) */
+/* The spec's parameters. */
+void crane_3dof_params_default(crane_3dof_params* p);
+/* What vdcgen check proves for diagonal gains, evaluated on p: Condition 1 or Lemma 6's (P-35)
+ * and (P-36), positivity, filter cutoffs, the projection bounds. Returns 0 or a sum of
+ * CRANE_3DOF_PARAMS_* bits. Reentrant; it uses a workspace on the stack. */
+int crane_3dof_params_check(const crane_3dof_params* p);
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -60,6 +60,18 @@ int main(void) {
     if (crane_3dof_forward_kinematics_eval(&fk_in, &fk_out, &ws) != 0) return 1;
     for (k = 0; k < 2; ++k) chi0[k] = fk_out.p[axes[k]];
     crane_3dof_init(in.state);            /* theta_hat nominal, filters at rest: a bumpless first step */
+    {                                  /* the runtime parameters: the spec's, retuned, then checked */
+      crane_3dof_params par;
+      int check;
+      crane_3dof_params_default(&par);
+      par.D_d[0] *= 1.0;      /* retune here: any gain of crane_3dof_params */
+      check = crane_3dof_params_check(&par);
+      if (check != 0) {               /* outside what vdcgen check proves: do not run */
+        fprintf(stderr, "params_check code %d (see crane_3dof.h)\n", check);
+        return 1;
+      }
+      memcpy(in.params, &par, sizeof in.params);   /* in.params keeps them for every step */
+    }
     t0 = clock();
     for (step = 0; step < N_STEPS; ++step) {   /* one iteration per sample time Ts */
       int code;

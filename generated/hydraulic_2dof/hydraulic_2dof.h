@@ -215,10 +215,28 @@ const casadi_int* hydraulic_2dof_controller_step_sparsity_in(casadi_int i);
 const casadi_int* hydraulic_2dof_controller_step_sparsity_out(casadi_int i);
 int hydraulic_2dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hydraulic_2dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hydraulic_2dof_controller_step_SZ_ARG 10
+#define hydraulic_2dof_controller_step_SZ_ARG 11
 #define hydraulic_2dof_controller_step_SZ_RES 15
 #define hydraulic_2dof_controller_step_SZ_IW 0
 #define hydraulic_2dof_controller_step_SZ_W 0
+int hydraulic_2dof_params_conditions(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hydraulic_2dof_params_conditions_checkout(void);
+void hydraulic_2dof_params_conditions_release(int mem);
+void hydraulic_2dof_params_conditions_incref(void);
+void hydraulic_2dof_params_conditions_decref(void);
+casadi_int hydraulic_2dof_params_conditions_n_in(void);
+casadi_int hydraulic_2dof_params_conditions_n_out(void);
+casadi_real hydraulic_2dof_params_conditions_default_in(casadi_int i);
+const char* hydraulic_2dof_params_conditions_name_in(casadi_int i);
+const char* hydraulic_2dof_params_conditions_name_out(casadi_int i);
+const casadi_int* hydraulic_2dof_params_conditions_sparsity_in(casadi_int i);
+const casadi_int* hydraulic_2dof_params_conditions_sparsity_out(casadi_int i);
+int hydraulic_2dof_params_conditions_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hydraulic_2dof_params_conditions_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hydraulic_2dof_params_conditions_SZ_ARG 1
+#define hydraulic_2dof_params_conditions_SZ_RES 1
+#define hydraulic_2dof_params_conditions_SZ_IW 0
+#define hydraulic_2dof_params_conditions_SZ_W 0
 int hydraulic_2dof_contact_force_estimate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hydraulic_2dof_contact_force_estimate_checkout(void);
 void hydraulic_2dof_contact_force_estimate_release(int mem);
@@ -249,10 +267,10 @@ extern "C" {
 #endif
 
 /* Workspace large enough for every function in this file. */
-#define HYDRAULIC_2DOF_WS_ARG 10
+#define HYDRAULIC_2DOF_WS_ARG 11
 #define HYDRAULIC_2DOF_WS_RES 15
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 164
+#define HYDRAULIC_2DOF_WS_W 243
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];
@@ -362,6 +380,7 @@ typedef struct {
   casadi_real pa[2];  /* 2, Pa */
   casadi_real pb[2];  /* 2, Pa */
   casadi_real f_contact[2];  /* 2, N */
+  casadi_real params[166];  /* 166, runtime parameters: see hydraulic_2dof_params and manifest params_layout */
 } hydraulic_2dof_controller_step_in;
 typedef struct {
   casadi_real state_next[67];  /* 67, see manifest state_layout */
@@ -381,6 +400,15 @@ typedef struct {
   casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } hydraulic_2dof_controller_step_out;
 int hydraulic_2dof_controller_step_eval(const hydraulic_2dof_controller_step_in* in, hydraulic_2dof_controller_step_out* out, hydraulic_2dof_workspace* ws);
+
+/* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of hydraulic_2dof_params_check (0: they hold) */
+typedef struct {
+  casadi_real params[166];  /* 166, see hydraulic_2dof_params */
+} hydraulic_2dof_params_conditions_in;
+typedef struct {
+  casadi_real code[1];  /* 1, sum of HYDRAULIC_2DOF_PARAMS_* bits */
+} hydraulic_2dof_params_conditions_out;
+int hydraulic_2dof_params_conditions_eval(const hydraulic_2dof_params_conditions_in* in, hydraulic_2dof_params_conditions_out* out, hydraulic_2dof_workspace* ws);
 
 /* contact_force_estimate: Contact force Gf from chamber pressures with gravity removed (E-26): tau_act - tau_g(q) = J^T Gf */
 typedef struct {
@@ -410,6 +438,7 @@ int hydraulic_2dof_contact_force_estimate_eval(const hydraulic_2dof_contact_forc
 #define HYDRAULIC_2DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (an overflow from the state) */
 #define HYDRAULIC_2DOF_FAULT_SENSOR_RANGE 128  /* a joint position more than 0.05 rad (or m) beyond its limits, a joint or piston rate above 10 rad/s (or m/s), or |f_contact| above 1e+07 N */
 #define HYDRAULIC_2DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m (or rad), an orientation error above 1 rad, |dchi_d| above 10 m/s (or rad/s), |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N (or N m) */
+#define HYDRAULIC_2DOF_FAULT_PARAMS_NONFINITE 512  /* a runtime parameter (the params input) is NaN, +-Inf or beyond 1e150 */
 
 /* Controller: state layout in manifest.json (state_layout). */
 #define HYDRAULIC_2DOF_STATE_SIZE 67
@@ -446,6 +475,47 @@ void hydraulic_2dof_init(casadi_real state[HYDRAULIC_2DOF_STATE_SIZE]);
 /* One control step at Ts; copy out->state_next into in->state before the next call.
  * Returns 0, or a sum of HYDRAULIC_2DOF_FAULT_* bits (the command is then 0; see above). */
 int hydraulic_2dof_step(const hydraulic_2dof_controller_step_in* in, hydraulic_2dof_controller_step_out* out, hydraulic_2dof_workspace* ws);
+
+/* Runtime parameters: every tunable gain, the step's input in->params (a flat array laid out
+ * as hydraulic_2dof_params). Fill them with hydraulic_2dof_params_default, change them, verify them with
+ * hydraulic_2dof_params_check, then copy them into in->params. Ts and the model stay fixed in the code. */
+#define HYDRAULIC_2DOF_PARAMS_SIZE 166
+typedef struct {
+  casadi_real D_d[2];  /* offset 0 */
+  casadi_real K_d[2];  /* offset 2 */
+  casadi_real Lambda_f[2];  /* offset 4 */
+  casadi_real Lambda_chi[2];  /* offset 6 */
+  casadi_real condition_1[1];  /* offset 8 */
+  casadi_real object_1_K[36];  /* offset 9 */
+  casadi_real object_1_rho[13];  /* offset 45 */
+  casadi_real object_1_theta_lo[13];  /* offset 58 */
+  casadi_real object_1_theta_hi[13];  /* offset 71 */
+  casadi_real object_2_K[36];  /* offset 84 */
+  casadi_real object_2_rho[13];  /* offset 120 */
+  casadi_real object_2_theta_lo[13];  /* offset 133 */
+  casadi_real object_2_theta_hi[13];  /* offset 146 */
+  casadi_real lift_k_x[1];  /* offset 159 */
+  casadi_real lift_k_f[1];  /* offset 160 */
+  casadi_real tilt_k_x[1];  /* offset 161 */
+  casadi_real tilt_k_f[1];  /* offset 162 */
+  casadi_real filter_cutoff[1];  /* offset 163 */
+  casadi_real force_filter_cutoff[1];  /* offset 164 */
+  casadi_real jacobian_damping[1];  /* offset 165 */
+} hydraulic_2dof_params;
+typedef char hydraulic_2dof_params_size_check[(sizeof(hydraulic_2dof_params) == HYDRAULIC_2DOF_PARAMS_SIZE * sizeof(casadi_real)) ? 1 : -1];
+/* hydraulic_2dof_params_check codes (a sum of these bits; 0: every condition holds): */
+#define HYDRAULIC_2DOF_PARAMS_NONFINITE 1  /* a parameter is NaN or +-Inf */
+#define HYDRAULIC_2DOF_PARAMS_POSITIVITY 2  /* D_d, K_d, Lambda_f, Lambda_chi not > 0, a rho, k_x or k_f or the Jacobian damping < 0, or a K_A not symmetric positive definite */
+#define HYDRAULIC_2DOF_PARAMS_LEMMA_6 4  /* neither Condition 1 (P-32), (P-33) nor Lemma 6's (P-35) Lambda_f >= D_d^-1 and (P-36) Lambda_chi <= K_d Lambda_f */
+#define HYDRAULIC_2DOF_PARAMS_ORIENTATION 8  /* A1 = 2 D_d Lf K_d - Lchi D_d - K_d differs across the rotational axes ((P-47) unproved, E-35) */
+#define HYDRAULIC_2DOF_PARAMS_FILTER 16  /* a filter cutoff not > 0 (the low-pass (E-25) needs 0 < alpha < 1) */
+#define HYDRAULIC_2DOF_PARAMS_BOUNDS 32  /* a projection bound theta_lo above theta_hi (P-3) */
+/* The spec's parameters. */
+void hydraulic_2dof_params_default(hydraulic_2dof_params* p);
+/* What vdcgen check proves for diagonal gains, evaluated on p: Condition 1 or Lemma 6's (P-35)
+ * and (P-36), positivity, filter cutoffs, the projection bounds. Returns 0 or a sum of
+ * HYDRAULIC_2DOF_PARAMS_* bits. Reentrant; it uses a workspace on the stack. */
+int hydraulic_2dof_params_check(const hydraulic_2dof_params* p);
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -521,10 +521,28 @@ const casadi_int* panda_controller_step_sparsity_in(casadi_int i);
 const casadi_int* panda_controller_step_sparsity_out(casadi_int i);
 int panda_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int panda_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define panda_controller_step_SZ_ARG 8
+#define panda_controller_step_SZ_ARG 9
 #define panda_controller_step_SZ_RES 12
 #define panda_controller_step_SZ_IW 0
 #define panda_controller_step_SZ_W 0
+int panda_params_conditions(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int panda_params_conditions_checkout(void);
+void panda_params_conditions_release(int mem);
+void panda_params_conditions_incref(void);
+void panda_params_conditions_decref(void);
+casadi_int panda_params_conditions_n_in(void);
+casadi_int panda_params_conditions_n_out(void);
+casadi_real panda_params_conditions_default_in(casadi_int i);
+const char* panda_params_conditions_name_in(casadi_int i);
+const char* panda_params_conditions_name_out(casadi_int i);
+const casadi_int* panda_params_conditions_sparsity_in(casadi_int i);
+const casadi_int* panda_params_conditions_sparsity_out(casadi_int i);
+int panda_params_conditions_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int panda_params_conditions_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define panda_params_conditions_SZ_ARG 1
+#define panda_params_conditions_SZ_RES 1
+#define panda_params_conditions_SZ_IW 0
+#define panda_params_conditions_SZ_W 0
 void panda_casadi_version(int* major, int* minor, int* patch);
 int panda_casadi_int_size(void);
 int panda_casadi_real_size(void);
@@ -537,10 +555,10 @@ extern "C" {
 #endif
 
 /* Workspace large enough for every function in this file. */
-#define PANDA_WS_ARG 8
+#define PANDA_WS_ARG 9
 #define PANDA_WS_RES 12
 #define PANDA_WS_IW 1
-#define PANDA_WS_W 611
+#define PANDA_WS_W 912
 typedef struct {
   const casadi_real* arg[PANDA_WS_ARG];
   casadi_real* res[PANDA_WS_RES];
@@ -787,6 +805,7 @@ typedef struct {
   casadi_real q[7];  /* 7, rad */
   casadi_real dq[7];  /* 7, rad/s */
   casadi_real f_contact[6];  /* 6, x: N, y: N, z: N, rx: N m, ry: N m, rz: N m */
+  casadi_real params[552];  /* 552, runtime parameters: see panda_params and manifest params_layout */
 } panda_controller_step_in;
 typedef struct {
   casadi_real state_next[146];  /* 146, see manifest state_layout */
@@ -803,6 +822,15 @@ typedef struct {
   casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } panda_controller_step_out;
 int panda_controller_step_eval(const panda_controller_step_in* in, panda_controller_step_out* out, panda_workspace* ws);
+
+/* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of panda_params_check (0: they hold) */
+typedef struct {
+  casadi_real params[552];  /* 552, see panda_params */
+} panda_params_conditions_in;
+typedef struct {
+  casadi_real code[1];  /* 1, sum of PANDA_PARAMS_* bits */
+} panda_params_conditions_out;
+int panda_params_conditions_eval(const panda_params_conditions_in* in, panda_params_conditions_out* out, panda_workspace* ws);
 
 /* Fault contract of panda_step and panda_controller_step_eval. They return 0 when every
  * input is valid, otherwise the sum of the bits below (also in out->fault). On a fault
@@ -821,6 +849,7 @@ int panda_controller_step_eval(const panda_controller_step_in* in, panda_control
 #define PANDA_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (an overflow from the state) */
 #define PANDA_FAULT_SENSOR_RANGE 128  /* a joint position more than 0.05 rad (or m) beyond its limits, a joint or piston rate above 10 rad/s (or m/s), or |f_contact| above 1e+07 N */
 #define PANDA_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m (or rad), an orientation error above 1 rad, |dchi_d| above 10 m/s (or rad/s), |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N (or N m) */
+#define PANDA_FAULT_PARAMS_NONFINITE 512  /* a runtime parameter (the params input) is NaN, +-Inf or beyond 1e150 */
 
 /* Controller: state layout in manifest.json (state_layout). */
 #define PANDA_STATE_SIZE 146
@@ -852,6 +881,62 @@ void panda_init(casadi_real state[PANDA_STATE_SIZE]);
 /* One control step at Ts; copy out->state_next into in->state before the next call.
  * Returns 0, or a sum of PANDA_FAULT_* bits (the command is then 0; see above). */
 int panda_step(const panda_controller_step_in* in, panda_controller_step_out* out, panda_workspace* ws);
+
+/* Runtime parameters: every tunable gain, the step's input in->params (a flat array laid out
+ * as panda_params). Fill them with panda_params_default, change them, verify them with
+ * panda_params_check, then copy them into in->params. Ts and the model stay fixed in the code. */
+#define PANDA_PARAMS_SIZE 552
+typedef struct {
+  casadi_real D_d[6];  /* offset 0 */
+  casadi_real K_d[6];  /* offset 6 */
+  casadi_real Lambda_f[6];  /* offset 12 */
+  casadi_real Lambda_chi[6];  /* offset 18 */
+  casadi_real condition_1[1];  /* offset 24 */
+  casadi_real panda_link1_K[36];  /* offset 25 */
+  casadi_real panda_link1_rho[13];  /* offset 61 */
+  casadi_real panda_link1_theta_lo[13];  /* offset 74 */
+  casadi_real panda_link1_theta_hi[13];  /* offset 87 */
+  casadi_real panda_link2_K[36];  /* offset 100 */
+  casadi_real panda_link2_rho[13];  /* offset 136 */
+  casadi_real panda_link2_theta_lo[13];  /* offset 149 */
+  casadi_real panda_link2_theta_hi[13];  /* offset 162 */
+  casadi_real panda_link3_K[36];  /* offset 175 */
+  casadi_real panda_link3_rho[13];  /* offset 211 */
+  casadi_real panda_link3_theta_lo[13];  /* offset 224 */
+  casadi_real panda_link3_theta_hi[13];  /* offset 237 */
+  casadi_real panda_link4_K[36];  /* offset 250 */
+  casadi_real panda_link4_rho[13];  /* offset 286 */
+  casadi_real panda_link4_theta_lo[13];  /* offset 299 */
+  casadi_real panda_link4_theta_hi[13];  /* offset 312 */
+  casadi_real panda_link5_K[36];  /* offset 325 */
+  casadi_real panda_link5_rho[13];  /* offset 361 */
+  casadi_real panda_link5_theta_lo[13];  /* offset 374 */
+  casadi_real panda_link5_theta_hi[13];  /* offset 387 */
+  casadi_real panda_link6_K[36];  /* offset 400 */
+  casadi_real panda_link6_rho[13];  /* offset 436 */
+  casadi_real panda_link6_theta_lo[13];  /* offset 449 */
+  casadi_real panda_link6_theta_hi[13];  /* offset 462 */
+  casadi_real panda_link7_K[36];  /* offset 475 */
+  casadi_real panda_link7_rho[13];  /* offset 511 */
+  casadi_real panda_link7_theta_lo[13];  /* offset 524 */
+  casadi_real panda_link7_theta_hi[13];  /* offset 537 */
+  casadi_real filter_cutoff[1];  /* offset 550 */
+  casadi_real jacobian_damping[1];  /* offset 551 */
+} panda_params;
+typedef char panda_params_size_check[(sizeof(panda_params) == PANDA_PARAMS_SIZE * sizeof(casadi_real)) ? 1 : -1];
+/* panda_params_check codes (a sum of these bits; 0: every condition holds): */
+#define PANDA_PARAMS_NONFINITE 1  /* a parameter is NaN or +-Inf */
+#define PANDA_PARAMS_POSITIVITY 2  /* D_d, K_d, Lambda_f, Lambda_chi not > 0, a rho, k_x or k_f or the Jacobian damping < 0, or a K_A not symmetric positive definite */
+#define PANDA_PARAMS_LEMMA_6 4  /* neither Condition 1 (P-32), (P-33) nor Lemma 6's (P-35) Lambda_f >= D_d^-1 and (P-36) Lambda_chi <= K_d Lambda_f */
+#define PANDA_PARAMS_ORIENTATION 8  /* A1 = 2 D_d Lf K_d - Lchi D_d - K_d differs across the rotational axes ((P-47) unproved, E-35) */
+#define PANDA_PARAMS_FILTER 16  /* a filter cutoff not > 0 (the low-pass (E-25) needs 0 < alpha < 1) */
+#define PANDA_PARAMS_BOUNDS 32  /* a projection bound theta_lo above theta_hi (P-3) */
+/* The spec's parameters. */
+void panda_params_default(panda_params* p);
+/* What vdcgen check proves for diagonal gains, evaluated on p: Condition 1 or Lemma 6's (P-35)
+ * and (P-36), positivity, filter cutoffs, the projection bounds. Returns 0 or a sum of
+ * PANDA_PARAMS_* bits. Reentrant; it uses a workspace on the stack. */
+int panda_params_check(const panda_params* p);
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -83,6 +83,18 @@ int main(void) {
       for (k = 0; k < 6; ++k) chi0[k] = axes[k] < 3 ? fk_out.p[axes[k]] : phi[axes[k] - 3];
     }
     serial_6dof_init(in.state);            /* theta_hat nominal, filters at rest: a bumpless first step */
+    {                                  /* the runtime parameters: the spec's, retuned, then checked */
+      serial_6dof_params par;
+      int check;
+      serial_6dof_params_default(&par);
+      par.D_d[0] *= 1.0;      /* retune here: any gain of serial_6dof_params */
+      check = serial_6dof_params_check(&par);
+      if (check != 0) {               /* outside what vdcgen check proves: do not run */
+        fprintf(stderr, "params_check code %d (see serial_6dof.h)\n", check);
+        return 1;
+      }
+      memcpy(in.params, &par, sizeof in.params);   /* in.params keeps them for every step */
+    }
     t0 = clock();
     for (step = 0; step < N_STEPS; ++step) {   /* one iteration per sample time Ts */
       int code;

@@ -67,6 +67,7 @@ def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
     first = ca.SX.sym("first")      # 1 on the controller's first step: start the derivative at rest
     x, dx, dx_r, f_cr = ca.SX.sym("x"), ca.SX.sym("dx"), ca.SX.sym("dx_r"), ca.SX.sym("f_cr")
     pa, pb = ca.SX.sym("pa"), ca.SX.sym("pb")
+    k_x, k_f = ca.SX.sym("k_x"), ca.SX.sym("k_f")      # runtime parameters (vdcgen.controller.params)
     Aa, Ab, l, Va0, Vb0 = h.Aa, h.Ab, h.stroke, h.Va0, h.Vb0
     # friction compensation, adapted with s_f = Y_fᵀ (ẋ_r − ẋ)
     Y_f = friction_regressor(dx_r)
@@ -83,7 +84,7 @@ def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
     ha, hb = Va0 / Aa + x, Vb0 / Ab + l - x
     Y_d = ca.horzcat(dfpr, dx / ha, dx / hb,
                      (pa - pb) * (Aa * Vb0 + Ab * Va0 + Aa * Ab * l) / ((Va0 + Aa * x) * (Vb0 + Ab * (l - x))))
-    uf_r = ca.mtimes(Y_d, th_d) + ctrl.k_x * (dx_r - dx) + ctrl.k_f * (f_pr - f_p)
+    uf_r = ca.mtimes(Y_d, th_d) + k_x * (dx_r - dx) + k_f * (f_pr - f_p)
     d_nom = theta_d_nominal(h)
     s_d = ca.mtimes(Y_d.T, f_pr - f_p)
     th_d_next = projection_update(th_d, s_d, ctrl.rho_pressure, Ts,
@@ -104,7 +105,8 @@ def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
     unclamped = ca.vertcat(u_unsat, s_f, s_d, s_v)
     return ca.Function(
         f"{name}_control",
-        [th_f, th_d, fpr_prev, dfpr_prev, x, dx, dx_r, f_cr, pa, pb, first, th_v],
+        [th_f, th_d, fpr_prev, dfpr_prev, x, dx, dx_r, f_cr, pa, pb, first, th_v, k_x, k_f],
         [u, th_f_next, th_d_next, f_pr, dfpr, f_p, th_v_next, unclamped],
-        ["theta_f", "theta_d", "f_pr_prev", "df_pr_prev", "x", "dx", "dx_r", "f_cr", "pa", "pb", "first", "theta_v"],
+        ["theta_f", "theta_d", "f_pr_prev", "df_pr_prev", "x", "dx", "dx_r", "f_cr", "pa", "pb", "first", "theta_v",
+         "k_x", "k_f"],
         ["u", "theta_f_next", "theta_d_next", "f_pr", "df_pr", "f_p", "theta_v_next", "unclamped"])

@@ -58,6 +58,7 @@ FAULTS = (
                                   f"above {TASK_ROTATION_MAX:g} rad, |dchi_d| above {TASK_SPEED_MAX:g} "
                                   f"m/s (or rad/s), |ddchi_d| above {TASK_ACCELERATION_MAX:g} m/s^2 or |f_d| above "
                                   f"{FORCE_MAX:g} N (or N m)"),
+    Fault("PARAMS_NONFINITE", 512, "a runtime parameter (the params input) is NaN, +-Inf or beyond 1e150"),
 )
 BIT = {f.name: f.bit for f in FAULTS}
 

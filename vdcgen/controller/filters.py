@@ -6,10 +6,13 @@ import math
 import numpy as np
 from scipy.linalg import expm
 
+from ..mathops import ops
 
-def lowpass_factor(cutoff_hz: float, Ts: float) -> float:
-    """α = exp(−2π f_c Ts), so that y⁺ = α y + (1 − α) x   (E-25)"""
-    return math.exp(-2.0 * math.pi * cutoff_hz * Ts)
+
+def lowpass_factor(cutoff_hz, Ts: float):
+    """α = exp(−2π f_c Ts), so that y⁺ = α y + (1 − α) x   (E-25); f_c a number or a CasADi
+    expression (a runtime parameter)"""
+    return ops(cutoff_hz).exp(-2.0 * math.pi * cutoff_hz * Ts)
 
 
 def lowpass(y_prev, x, alpha: float):

@@ -28,14 +28,15 @@ from ..errors import SpecError
 from . import fault
 from .actuator import actuator_control_function, lever_bound
 from .adaptation import projection_update
-from .estimator import contact_force_estimate_function, dynamic_force_estimate
-from .filters import lowpass, lowpass_factor, ramp_filter_matrices
+from .estimator import contact_force_estimate, contact_force_estimate_function, dynamic_force_estimate
+from .filters import lowpass, ramp_filter_matrices
 from .impedance import AXES, contact_power_flow, gains, required_velocity, selection_matrix
 from .layout import initial_state, state_layout, theta_bounds
 from .orientation import task_coordinates
+from .params import default_params, filter_factor, impedance_gains, object_gain, param_layout, spec_object_gain
 from .redundancy import damped_inverse, required_joint_velocity, task_solve_function
 
-INPUTS = ("state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb", "f_contact")
+INPUTS = ("state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb", "f_contact", "params")
 OUTPUTS = ("state_next", "u", "tau_r", "dq_r", "dchi_r", "f_contact_used", "f_cr", "f_pr", "p_G",
            "vcp_velocity_error", "vcp_required_force", "chi", "dchi", "actuator_vpf", "fault")
 HYDRAULIC_PORTS = ("pa", "pb", "f_cr", "f_pr", "actuator_vpf")   # only with a hydraulic cylinder
@@ -75,7 +76,8 @@ def port_units(model, q_u: str, dq_u: str, tau_u: str) -> dict[str, str]:
              "dchi_r": task["vel"], "f_contact_used": task["force"], "f_cr": "N", "f_pr": "N", "p_G": "W",
              "vcp_velocity_error": "m/s | rad/s (6 x n: at B_j)", "vcp_required_force": "N | N m (6 x n: at B_j)",
              "chi": task["pos"], "dchi": task["vel"], "actuator_vpf": "W: (dx_r - dx)(f_pr - f_p) per cylinder",
-             "fault": "fault code: sum of FAULT_* bits, 0 = valid"}
+             "fault": "fault code: sum of FAULT_* bits, 0 = valid",
+             "params": f"runtime parameters: see {model.name}_params and manifest params_layout"}
     inputs, outputs = ports(model)
     return {k: units[k] for k in inputs + outputs}
 
@@ -115,6 +117,7 @@ class Controller:
         self.Ts = spec.sample_time
         self.Lambda_f, self.Lambda_chi = gains(spec.impedance)
         self.layout = state_layout(model)
+        self.params_layout = param_layout(model)
         self.fk, self.jac = model.frame_functions(spec.contact.frame)
         self.task_solve = task_solve_function(model.name, self.m)
         self.links = {j.name: Linkage.from_geometry(j.actuator.geometry)
@@ -130,16 +133,13 @@ class Controller:
     def task_jacobian(self, q):
         return self.jac(q)[self.axes, :]
 
-    def damped_inverse(self, J, v):
-        return damped_inverse(self.task_solve, J, v, self.weights, self.model.spec.control.jacobian_damping)
+    def default_params(self) -> np.ndarray:
+        """The runtime parameters of the spec, the step's `params` input (vdcgen.controller.params)."""
+        return default_params(self.model)
 
     def object_gain(self, obj) -> np.ndarray:
-        """K_A of (P-22): the spec's, or bandwidth · M_A at the object's nominal inertia (E-2)."""
-        from ..dynamics.rigid_body import spatial_inertia
-        c = self.model.spec.control.for_object(obj.name)
-        if c.bandwidth is None:
-            return np.array(c.K, float)
-        return c.bandwidth * spatial_inertia(obj.mass, obj.com, obj.inertia)
+        """K_A of (P-22) of the spec (vdcgen.controller.params.spec_object_gain)."""
+        return spec_object_gain(self.model, obj)
 
     def cylinder_kinematics(self, j, q):
         """(x, J_x) of the cylinder on joint j   (E-10), (E-11)"""
@@ -196,26 +196,26 @@ class Controller:
         the pressures (E-26), optionally low-passed before (P-31)   (E-25)"""
         spec, lay = self.model.spec, self.layout
         q, dq = self.joint_readings(p["q"], p["dq"])
+        alpha = filter_factor(p["params"], self.params_layout["filter_cutoff"], self.Ts)
         if spec.control.joint_velocity == "estimated":
-            alpha = lowpass_factor(spec.control.filter_cutoff, self.Ts)
             dq = lowpass(x[lay["dq_filt"]], (q - ca.if_else(first, q, x[lay["q_prev"]])) / self.Ts, alpha)
         # q̈ for the dynamic estimate: a filtered difference of q̇ (E-25)
-        ddq = lowpass(x[lay["ddq_filt"]], (dq - ca.if_else(first, dq, x[lay["dq_prev"]])) / self.Ts,
-                      lowpass_factor(spec.control.filter_cutoff, self.Ts))
+        ddq = lowpass(x[lay["ddq_filt"]], (dq - ca.if_else(first, dq, x[lay["dq_prev"]])) / self.Ts, alpha)
+        lam = p["params"][self.params_layout["jacobian_damping"]]
         if spec.contact.force == "estimated":
-            Gf = self.contact_force_estimate_function()(q, p["pa"], p["pb"])                       # (E-26)
+            Gf = contact_force_estimate(self, q, p["pa"], p["pb"], lam)                            # (E-26)
         elif spec.contact.force == "estimated_dynamic":
             theta_f = {j: x[lay[f"{j}.theta_f"]] for j in self.links}
-            Gf = dynamic_force_estimate(self, q, dq, ddq, p["pa"], p["pb"], theta_f)              # (E-31)
+            Gf = dynamic_force_estimate(self, q, dq, ddq, p["pa"], p["pb"], theta_f, lam)         # (E-31)
         else:
             Gf = p["f_contact"]
-        Gf, filtered = self.force_filter(x, Gf, first)
+        Gf, filtered = self.force_filter(x, Gf, first, p["params"])
         filtered.update({"dq_prev": dq, "ddq_filt": ddq})
         linkage = {j.name: self.cylinder_kinematics(j, q) for j in self.model.joints if j.name in self.links}
         domain = self.sensor_domain(p["q"], p["dq"], q, linkage, p.get("pa"), p.get("pb"), p["f_contact"])
         return Measured(q, dq, Gf, linkage, domain, filtered)
 
-    def force_filter(self, x, Gf, first):
+    def force_filter(self, x, Gf, first, P):
         """The force fed into (P-31): as measured, low-passed (E-25), or ramp-tracking (E-30).
         Returns it and the filter's next state blocks; the first step starts the filter at rest."""
         ff, lay, zero = self.model.spec.contact.force_filter, self.layout, ca.MX.zeros(self.m)
@@ -223,7 +223,7 @@ class Controller:
             return Gf, {"f_filt": Gf, "f_filt_rate": zero}
         y = ca.if_else(first, Gf, x[lay["f_filt"]])
         if ff.type == "lowpass":
-            y = lowpass(y, Gf, lowpass_factor(ff.cutoff, self.Ts))                              # (E-25)
+            y = lowpass(y, Gf, filter_factor(P, self.params_layout["force_filter_cutoff"], self.Ts))   # (E-25)
             return y, {"f_filt": y, "f_filt_rate": zero}
         Phi, c = ramp_filter_matrices(ff.cutoff, ff.damping, self.Ts)                           # (E-30)
         v = ca.if_else(first, zero, x[lay["f_filt_rate"]])
@@ -234,36 +234,39 @@ class Controller:
     def required_motion(self, x, p, s: Measured, J, chi, dchi, first):
         """Steps 3-4: (P-31), then q̇_r (E-23) and q̈_r (E-24)."""
         spec, lay = self.model.spec, self.layout
-        Lf, Lx = ca.DM(self.Lambda_f), ca.DM(self.Lambda_chi)
+        P, pl = p["params"], self.params_layout
+        Lf, Lx = (ca.diag(g) for g in impedance_gains(pl, P))                                     # (P-32), (P-33)
         dchi_r = required_velocity(p["dchi_d"], p["chi_d"], chi, p["f_d"], s.Gf, Lx, Lf)          # (P-31)
+        damping = P[pl["jacobian_damping"]]
         dq_r = required_joint_velocity(self.task_solve, J, dchi_r, s.q, self.weights,
-                                       spec.control.jacobian_damping, spec.control.redundancy)     # (E-23)
+                                       damping, spec.control.redundancy)                           # (E-23)
         if spec.control.derivative == "filtered":
-            alpha = lowpass_factor(spec.control.filter_cutoff, self.Ts)
+            alpha = filter_factor(P, pl["filter_cutoff"], self.Ts)
             diff = (dq_r - ca.if_else(first, dq_r, x[lay["dq_r_prev"]])) / self.Ts
             ddq_r = lowpass(x[lay["ddq_r_filt"]], diff, alpha)                                      # (E-24)
         else:   # analytic: χ̈_r with the contact-force rate (and any null-space term) neglected
             ddchi_r = p["ddchi_d"] + ca.mtimes(Lx, p["dchi_d"] - dchi)
             Jdot = ca.reshape(ca.jtimes(ca.vec(J), s.q, s.dq), self.m, self.n)                     # J̇ along q̇
-            ddq_r = self.damped_inverse(J, ddchi_r - ca.mtimes(Jdot, dq_r))                        # (E-24)
+            ddq_r = damped_inverse(self.task_solve, J, ddchi_r - ca.mtimes(Jdot, dq_r), self.weights,
+                                   damping)                                                        # (E-24)
         return dchi_r, dq_r, ddq_r
 
-    def local_control(self, x, q, dq, dq_r, ddq_r):
-        """Steps 5-6: the forward recursion, then every object's (P-22), (P-24), (P-25)."""
-        rec, spec = self.model.recursion, self.model.spec
+    def local_control(self, x, P, q, dq, dq_r, ddq_r):
+        """Steps 5-6: the forward recursion, then every object's (P-22), (P-24), (P-25), with the
+        gains K_A, ρ_A and the bounds of the runtime parameters P."""
+        rec, pl = self.model.recursion, self.params_layout
         V, _, g = rec.forward_pass(q, dq, dq, ca.MX.zeros(self.n))
         Vr, dVr, _ = rec.forward_pass(q, dq, dq_r, ddq_r)                                          # (E-7)
         Fstar, theta_next, signals = {}, {}, []
         for o in self.model.objects:
-            c = spec.control.for_object(o.name)
             th = x[self.layout[f"{o.name}.theta_hat"]]
             Y = rec.regressor(V[o.name][3:], Vr[o.name], dVr[o.name], g[o.name])                   # (P-23)
             e = Vr[o.name] - V[o.name]
-            Fstar[o.name] = ca.mtimes(Y, th) + ca.mtimes(ca.DM(self.object_gain(o)), e)             # (P-22)
+            Fstar[o.name] = ca.mtimes(Y, th) + ca.mtimes(object_gain(pl, P, o.name), e)             # (P-22)
             s = ca.mtimes(Y.T, e)                                                                   # (P-24)
-            lo, hi = theta_bounds(self.model, o)
-            theta_next[f"{o.name}.theta_hat"] = projection_update(th, s, ca.DM(c.rho), self.Ts,
-                                                                  ca.DM(lo), ca.DM(hi))            # (P-25), (E-5)
+            theta_next[f"{o.name}.theta_hat"] = projection_update(
+                th, s, P[pl[f"{o.name}.rho"]], self.Ts, P[pl[f"{o.name}.theta_lo"]],
+                P[pl[f"{o.name}.theta_hi"]])                                                        # (P-25), (E-5)
             signals.append(s)
         return V, Vr, Fstar, theta_next, signals
 
@@ -294,9 +297,11 @@ class Controller:
             f_cr = tau_r[j.index] / Jx                                                              # (E-11)
             dx, dx_r = Jx * s.dq[j.index], Jx * dq_r[j.index]                                      # (E-11)
             blk = {b: x[lay[f"{j.name}.{b}"]] for b in ("theta_f", "theta_d", "f_pr_prev", "df_pr_filtered", "theta_v")}
+            pl = self.params_layout
             u, thf, thd, fpr, dfpr, f_p, thv, raw = self.cylinders[j.name](
                 blk["theta_f"], blk["theta_d"], blk["f_pr_prev"], blk["df_pr_filtered"], xp, dx, dx_r, f_cr,
-                p["pa"][k], p["pb"][k], first, blk["theta_v"])
+                p["pa"][k], p["pb"][k], first, blk["theta_v"], p["params"][pl[f"{j.name}.k_x"]],
+                p["params"][pl[f"{j.name}.k_f"]])
             out["next"].update({f"{j.name}.theta_f": thf, f"{j.name}.theta_d": thd, f"{j.name}.f_pr_prev": fpr,
                                 f"{j.name}.df_pr_filtered": dfpr, f"{j.name}.theta_v": thv})
             out["u"].append(u)
@@ -313,6 +318,7 @@ class Controller:
         violations = {"SENSOR_NONFINITE": [1 - fault.finite(*sensors)],
                       "REFERENCE_NONFINITE": [1 - fault.finite(p["chi_d"], p["dchi_d"], p["ddchi_d"], p["f_d"])],
                       "STATE_NONFINITE": [1 - fault.finite(x)],
+                      "PARAMS_NONFINITE": [1 - fault.finite(p["params"])],
                       "REFERENCE_RANGE": [fault.beyond(p["chi_d"] - chi, fault.TASK_ERROR_MAX),
                                           fault.beyond(p["dchi_d"], fault.TASK_SPEED_MAX),
                                           fault.beyond(p["ddchi_d"], fault.TASK_ACCELERATION_MAX),
@@ -340,7 +346,7 @@ class Controller:
         inputs, outputs_order = ports(model)
         ncyl = len(lay.cylinders)
         sizes = {"state": lay.size, "chi_d": m, "dchi_d": m, "ddchi_d": m, "f_d": m, "q": n, "dq": n,
-                 "pa": ncyl, "pb": ncyl, "f_contact": m}
+                 "pa": ncyl, "pb": ncyl, "f_contact": m, "params": self.params_layout.size}
         p = {name: ca.MX.sym(name, sizes[name]) for name in inputs}
         x = p["state"]
         first = x[lay["started"]] < 0.5     # bumpless start: no filter or difference starts from zeros
@@ -350,7 +356,7 @@ class Controller:
         chi, cos_e = task_coordinates(model.spec.contact.axes, p["chi_d"], pos_G, R_G)            # (E-35)
         dchi = ca.mtimes(J, s.dq)
         dchi_r, dq_r, ddq_r = self.required_motion(x, p, s, J, chi, dchi, first)                   # 3, 4
-        V, Vr, Fstar, theta_next, signals = self.local_control(x, s.q, s.dq, dq_r, ddq_r)          # 5, 6
+        V, Vr, Fstar, theta_next, signals = self.local_control(x, p["params"], s.q, s.dq, dq_r, ddq_r)   # 5, 6
         F_r, tau_r = self.required_forces(s.q, Fstar, R_G, p["f_d"])                               # 7
         act = self.actuator_control(x, p, s, dq_r, tau_r, first)                                   # 8
         N_c = ca.DM(np.asarray(selection_matrix(model.spec.contact.axes), float))

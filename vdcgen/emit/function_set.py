@@ -117,6 +117,11 @@ def function_set(model: Model, config="auto") -> list[EmittedFunction]:
             "recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), "
             f"{actuators}; fails safe on bad input "
             "(E-29: fault code, zero commands, state kept)", port_units(model, q_u, dq_u, tau_u)))
+        from ..controller.params import check_function
+        out.append(EmittedFunction(
+            "params_conditions", _renamed(check_function(model), p + "params_conditions", flat),
+            "The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of "
+            f"{model.name}_params_check (0: they hold)", {"params": f"see {model.name}_params", "code": f"sum of {model.name.upper()}_PARAMS_* bits"}))
         if hydraulic:       # from chamber pressures: a machine without cylinders has none
             out.append(EmittedFunction(
                 "contact_force_estimate", _renamed(ctl.contact_force_estimate_function(),

@@ -27,6 +27,14 @@ def state_layout_doc(model) -> dict:
     return {"size": lay.size, "entries": entries, "initial": [float(v) for v in initial_state(model)]}
 
 
+def params_layout_doc(model) -> dict:
+    from ..controller.params import CHECK, default_params, param_layout
+    lay = param_layout(model)
+    entries = [{"name": b.name, "start": b.start, "size": b.size} for b in lay.blocks]
+    return {"size": lay.size, "entries": entries, "default": [float(v) for v in default_params(model)],
+            "check_bits": [{"name": k, "bit": b, "meaning": m} for k, (b, m) in CHECK.items()]}
+
+
 def _faults_doc() -> dict:
     from ..controller.fault import FAULTS
     return {"rule": "the step returns the sum of these bits (also output 'fault'); on a fault every actuator "
@@ -60,6 +68,7 @@ def manifest(model, functions: list[EmittedFunction], files: list[str], composit
         } for e in functions],
         "state_layout": state_layout_doc(model) if any(e.short == "controller_step" for e in functions) else None,
         "faults": _faults_doc() if any(e.short == "controller_step" for e in functions) else None,
+        "params_layout": params_layout_doc(model) if any(e.short == "controller_step" for e in functions) else None,
         "files": sorted(files),
         "build_products": sorted(build_products or []),
         "sha256": {k: sha256[k] for k in sorted(sha256 or {})},

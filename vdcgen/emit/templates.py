@@ -110,6 +110,7 @@ static void write_commands(const casadi_real* u, size_t n) {{ (void)u; (void)n; 
                  f"      for (k = 0; k < {len(axes)}; ++k) chi0[k] = axes[k] < 3 ? fk_out.p[axes[k]] : phi[axes[k] - 3];\n"
                  "    }\n" if rotational else
                  f"    for (k = 0; k < {len(axes)}; ++k) chi0[k] = fk_out.p[axes[k]];\n")
+    first_gain = "D_d"
     body = f"""
   {{                                    /* the control loop */
     {name}_forward_kinematics_in fk_in;
@@ -123,6 +124,18 @@ static void write_commands(const casadi_real* u, size_t n) {{ (void)u; (void)n; 
     memcpy(fk_in.q, q0, sizeof fk_in.q);
     if ({name}_forward_kinematics_eval(&fk_in, &fk_out, &ws) != 0) return 1;
 {chi0_fill}    {name}_init(in.state);            /* theta_hat nominal, filters at rest: a bumpless first step */
+    {{                                  /* the runtime parameters: the spec's, retuned, then checked */
+      {name}_params par;
+      int check;
+      {name}_params_default(&par);
+      par.{first_gain}[0] *= 1.0;      /* retune here: any gain of {name}_params */
+      check = {name}_params_check(&par);
+      if (check != 0) {{               /* outside what vdcgen check proves: do not run */
+        fprintf(stderr, "params_check code %d (see {name}.h)\\n", check);
+        return 1;
+      }}
+      memcpy(in.params, &par, sizeof in.params);   /* in.params keeps them for every step */
+    }}
     t0 = clock();
     for (step = 0; step < N_STEPS; ++step) {{   /* one iteration per sample time Ts */
       int code;

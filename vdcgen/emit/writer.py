@@ -45,7 +45,8 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
         state = None
         if any(e.short == "controller_step" for e in functions):
             from ..controller.layout import initial_state, state_layout
-            state = (state_layout(model), initial_state(model))
+            from ..controller.params import default_params, param_layout
+            state = (state_layout(model), initial_state(model), param_layout(model), default_params(model))
         c_src, h_src = generate_c(model.name, functions, state)
         files = {f"{model.name}.c": c_src, f"{model.name}.h": h_src,
                  "example_main.c": example_main(model.name, functions, model.n_dof, model),

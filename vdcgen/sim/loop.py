@@ -30,6 +30,7 @@ from ..harness import Harness
 from ..model import Model
 from ..plant import encoder_reading, lever, make_rng, piston_position, pressure_reading, quantise
 from ..spec import Spec, load_spec
+from ..controller.params import default_params
 from ..controller.step import initial_state, state_layout
 from ..plant.compiled import CompiledPlant
 from .preflight import controller_spec, inverse_kinematics, prepare, start_guess, task_error  # noqa: F401 (API)
@@ -131,6 +132,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     advance, outputs = _plant_stepper(plant, Ts / sub, sub, backend)
     y, n, lay, axes = setup.y0.copy(), plant.n, state_layout(model), model.spec.contact.axes
     read, positions = _sensors(model, plant, params.sensors, make_rng(params.sensors.seed))
+    runtime = default_params(model)    # the spec's runtime parameters (vdcgen.controller.params)
     xs = initial_state(model)      # the step's bumpless first start: f_pr's derivative, every filter at rest
     xs[lay["q_prev"]] = positions(setup.q0)
     f_d_spec = np.array(model.spec.impedance.f_d, float)
@@ -150,7 +152,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         f_d = scenario.desired_force(t, f_d_spec)
         q_m, dq_m, pa_m, pb_m = read(y)
         inputs = {"state": xs, "chi_d": chi_d, "dchi_d": dchi_d, "ddchi_d": ddchi_d, "f_d": f_d, "q": q_m,
-                  "dq": dq_m, "pa": pa_m, "pb": pb_m, "f_contact": task_force(axes, F)}
+                  "dq": dq_m, "pa": pa_m, "pb": pb_m, "f_contact": task_force(axes, F), "params": runtime}
         res = dict(zip(names, step(*[inputs[nm] for nm in step.input_names])))
         xs, u = res["state_next"], res["u"]
         pending.append(u)

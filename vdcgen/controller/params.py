@@ -1,0 +1,204 @@
+"""The runtime parameters of the step: every tunable in one vector of named blocks, the step's
+`params` input, so that a controller is retuned on the target without regenerating it.
+
+Blocks, in order (m task axes, per object and per cylinder):
+    D_d, K_d                 m    the target impedance (P-30), diagonal
+    Lambda_f, Lambda_chi     m    the gains of (P-31), diagonal; used when condition_1 is 0
+    condition_1              1    1: the step uses Λ_f = D_d⁻¹ (P-32), Λ_χ = K_d D_d⁻¹ (P-33)
+    <object>.K              36    K_A of (P-22), 6×6 column-major
+    <object>.rho            13    ρ_A of (P-25)
+    <object>.theta_lo/hi    13    the projection's bounds (P-3)
+    <joint>.k_x, <joint>.k_f 1    the cylinder's force-loop gains (E-20)
+    filter_cutoff            1    Hz: the joint-rate and q̈_r low-passes (E-24), (E-25)
+    force_filter_cutoff      1    Hz: the contact force's low-pass (E-25), only with `type: lowpass`
+    jacobian_damping         1    λ of the damped inverse (E-23)
+
+What stays fixed in the code: the sample time Ts, the model (θ nominal, geometry, hydraulics), the
+ramp filter (E-30) and the redundancy's posture. Gf_d is the step's `f_d` input, every sample.
+
+`conditions(model, P)` is what `vdcgen check` proves for diagonal gains, as conditions on P
+(1 = violated), written once over CasADi: `<name>_params_check` in the C is this expression.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..errors import SpecError
+from .filters import lowpass_factor
+from .impedance import ROTATIONAL, gains
+from .layout import Block, theta_bounds
+
+# the codes of <name>_params_check (bits; 0 = every condition holds)
+CHECK = {
+    "NONFINITE": (1, "a parameter is NaN or +-Inf"),
+    "POSITIVITY": (2, "D_d, K_d, Lambda_f, Lambda_chi not > 0, a rho, k_x or k_f or the Jacobian damping < 0, "
+                      "or a K_A not symmetric positive definite"),
+    "LEMMA_6": (4, "neither Condition 1 (P-32), (P-33) nor Lemma 6's (P-35) Lambda_f >= D_d^-1 and "
+                   "(P-36) Lambda_chi <= K_d Lambda_f"),
+    "ORIENTATION": (8, "A1 = 2 D_d Lf K_d - Lchi D_d - K_d differs across the rotational axes ((P-47) unproved, E-35)"),
+    "FILTER": (16, "a filter cutoff not > 0 (the low-pass (E-25) needs 0 < alpha < 1)"),
+    "BOUNDS": (32, "a projection bound theta_lo above theta_hi (P-3)"),
+}
+RTOL = 1e-9          # relative tolerance of (P-35), (P-36) and the A1 comparison, as vdcgen check's
+
+
+class ParamLayout:
+    def __init__(self, blocks: tuple[Block, ...], objects: tuple[str, ...], cylinders: tuple[str, ...],
+                 rotational: tuple[int, ...]):
+        self.blocks, self.objects, self.cylinders, self.rotational = blocks, objects, cylinders, rotational
+
+    @property
+    def size(self) -> int:
+        return self.blocks[-1].start + self.blocks[-1].size
+
+    def has(self, name: str) -> bool:
+        return any(b.name == name for b in self.blocks)
+
+    def __getitem__(self, name: str) -> slice:
+        for b in self.blocks:
+            if b.name == name:
+                return b.slice
+        raise KeyError(f"no parameter block '{name}'; the blocks are " + ", ".join(b.name for b in self.blocks))
+
+
+def param_layout(model) -> ParamLayout:
+    spec = model.spec
+    m = len(spec.contact.axes)
+    sizes = [("D_d", m), ("K_d", m), ("Lambda_f", m), ("Lambda_chi", m), ("condition_1", 1)]
+    for o in model.objects:
+        sizes += [(f"{o.name}.K", 36), (f"{o.name}.rho", 13), (f"{o.name}.theta_lo", 13), (f"{o.name}.theta_hi", 13)]
+    cylinders = tuple(j.name for j in model.joints if j.actuator.type == "hydraulic_cylinder")
+    sizes += [(f"{j}.{g}", 1) for j in cylinders for g in ("k_x", "k_f")]
+    sizes += [("filter_cutoff", 1)]
+    ff = spec.contact.force_filter
+    if ff is not None and ff.type == "lowpass":
+        sizes += [("force_filter_cutoff", 1)]
+    sizes += [("jacobian_damping", 1)]
+    blocks, k = [], 0
+    for name, size in sizes:
+        blocks.append(Block(name, k, size))
+        k += size
+    rot = tuple(i for i, a in enumerate(spec.contact.axes) if a in ROTATIONAL)
+    return ParamLayout(tuple(blocks), tuple(o.name for o in model.objects), cylinders, rot)
+
+
+def _diagonal(name: str, M, spec) -> np.ndarray:
+    M = np.asarray(M, float)
+    if np.count_nonzero(M - np.diag(np.diag(M))):
+        raise SpecError(spec.file, f"impedance.{name}", "is not diagonal",
+                        "diagonal gains: the step's runtime parameters hold their diagonals")
+    return np.diag(M).copy()
+
+
+def spec_object_gain(model, obj) -> np.ndarray:
+    """K_A of (P-22): the spec's, or bandwidth · M_A at the object's nominal inertia (E-2)."""
+    from ..dynamics.rigid_body import spatial_inertia
+    c = model.spec.control.for_object(obj.name)
+    if c.bandwidth is None:
+        return np.array(c.K, float)
+    return c.bandwidth * spatial_inertia(obj.mass, obj.com, obj.inertia)
+
+
+def default_params(model) -> np.ndarray:
+    """The parameter vector of the spec (`<name>_params_default`)."""
+    spec, lay = model.spec, param_layout(model)
+    z = spec.impedance
+    Lf, Lx = gains(z)
+    P = np.zeros(lay.size)
+    P[lay["D_d"]], P[lay["K_d"]] = _diagonal("D_d", z.D_d, spec), _diagonal("K_d", z.K_d, spec)
+    P[lay["Lambda_f"]], P[lay["Lambda_chi"]] = _diagonal("Lambda_f", Lf, spec), _diagonal("Lambda_chi", Lx, spec)
+    P[lay["condition_1"]] = 1.0 if z.gains == "condition_1" else 0.0
+    for o in model.objects:
+        c = spec.control.for_object(o.name)
+        lo, hi = theta_bounds(model, o)
+        P[lay[f"{o.name}.K"]] = np.asarray(spec_object_gain(model, o), float).flatten(order="F")
+        P[lay[f"{o.name}.rho"]] = np.broadcast_to(np.asarray(c.rho, float), 13)
+        P[lay[f"{o.name}.theta_lo"]], P[lay[f"{o.name}.theta_hi"]] = lo, hi
+    for j in model.joints:
+        if j.name in lay.cylinders:
+            P[lay[f"{j.name}.k_x"]], P[lay[f"{j.name}.k_f"]] = j.actuator.control.k_x, j.actuator.control.k_f
+    P[lay["filter_cutoff"]] = spec.control.filter_cutoff
+    if lay.has("force_filter_cutoff"):
+        P[lay["force_filter_cutoff"]] = spec.contact.force_filter.cutoff
+    P[lay["jacobian_damping"]] = spec.control.jacobian_damping
+    return P
+
+
+def impedance_gains(lay: ParamLayout, P):
+    """(Λ_f, Λ_χ) diagonals the step uses: Condition 1 from D_d, K_d (P-32), (P-33), or as given."""
+    D, K = P[lay["D_d"]], P[lay["K_d"]]
+    c1 = P[lay["condition_1"]] > 0.5
+    return ca.if_else(c1, 1.0 / D, P[lay["Lambda_f"]]), ca.if_else(c1, K / D, P[lay["Lambda_chi"]])
+
+
+def object_gain(lay: ParamLayout, P, obj: str):
+    return ca.reshape(P[lay[f"{obj}.K"]], 6, 6)
+
+
+def filter_factor(P, block: slice, Ts: float):
+    """α = exp(−2π f_c Ts) of a cutoff parameter   (E-25)"""
+    return lowpass_factor(P[block], Ts)
+
+
+def _leading_pivots(K):
+    """The pivots of the Cholesky factorisation of a symmetric 6×6 K: all > 0 iff K ≻ 0."""
+    n = K.shape[0]
+    L = [[None] * n for _ in range(n)]
+    pivots = []
+    for j in range(n):
+        d = K[j, j] - sum(L[j][k] * L[j][k] for k in range(j))
+        pivots.append(d)
+        r = ca.sqrt(ca.fmax(d, 1e-300))
+        L[j][j] = r
+        for i in range(j + 1, n):
+            L[i][j] = (K[i, j] - sum(L[i][k] * L[j][k] for k in range(j))) / r
+    return pivots
+
+
+def conditions(lay: ParamLayout, P) -> dict[str, list]:
+    """Each code of CHECK → its conditions (1 = violated) on the parameter vector P (CasADi)."""
+    D, K = P[lay["D_d"]], P[lay["K_d"]]
+    Lf, Lx = impedance_gains(lay, P)
+    out = {k: [] for k in CHECK}
+    out["NONFINITE"].append(ca.logic_not(ca.fabs(ca.dot(P, P)) < 1e300))
+    pos = [D <= 0, K <= 0, Lf <= 0, Lx <= 0, P[lay["jacobian_damping"]] < 0]
+    for o in lay.objects:
+        KA = object_gain(lay, P, o)
+        scale = ca.fmax(ca.mmax(ca.fabs(KA)), 1e-300)
+        pos += [P[lay[f"{o}.rho"]] < 0, ca.mmax(ca.fabs(KA - KA.T)) > RTOL * scale]
+        pos += [p <= 0 for p in _leading_pivots(0.5 * (KA + KA.T))]
+        out["BOUNDS"].append(P[lay[f"{o}.theta_lo"]] > P[lay[f"{o}.theta_hi"]])
+    for j in lay.cylinders:
+        pos += [P[lay[f"{j}.k_x"]] < 0, P[lay[f"{j}.k_f"]] < 0]
+    out["POSITIVITY"] += pos
+    # (P-35) Λ_f ⪰ D_d⁻¹ and (P-36) Λ_χ ⪯ K_d Λ_f, diagonal; Condition 1 meets both with equality
+    m35 = Lf - 1.0 / D
+    m36 = K * Lf - Lx
+    out["LEMMA_6"] += [m35 < -RTOL * ca.fmax(ca.fabs(Lf), ca.fabs(1.0 / D)),
+                       m36 < -RTOL * ca.fmax(ca.fabs(K * Lf), ca.fabs(Lx))]
+    if len(lay.rotational) > 1:
+        A1 = 2 * D * Lf * K - Lx * D - K                                            # (P-46), diagonal
+        a = [A1[i] for i in lay.rotational]
+        scale = ca.fmax(ca.fmax(*[ca.fabs(v) for v in a[:2]]), 1e-300) if len(a) == 2 else \
+            ca.fmax(ca.fmax(ca.fabs(a[0]), ca.fabs(a[1])), ca.fabs(a[2]))
+        out["ORIENTATION"] += [ca.fabs(v - a[0]) > RTOL * ca.fmax(scale, 1e-300) for v in a[1:]]
+    cut = [P[lay["filter_cutoff"]]] + ([P[lay["force_filter_cutoff"]]] if lay.has("force_filter_cutoff") else [])
+    out["FILTER"] += [c <= 0 for c in cut]
+    return out
+
+
+def check_code(lay: ParamLayout, P):
+    """The code of <name>_params_check: the sum of the CHECK bits whose conditions are violated."""
+    code = 0
+    for name, conds in conditions(lay, P).items():
+        if conds:
+            any_violated = ca.mmax(ca.vertcat(*[ca.vec(c) for c in conds]))
+            code = code + ca.if_else(any_violated > 0, CHECK[name][0], 0)
+    return code
+
+
+def check_function(model) -> ca.Function:
+    lay = param_layout(model)
+    P = ca.SX.sym("params", lay.size)
+    return ca.Function(f"{model.name}_params_check", [P], [check_code(lay, P)], ["params"], ["code"])
