@@ -25,7 +25,7 @@ def test_required_torques_equal_rnea_without_contact(ideal_rig):
     """With θ̂ = θ, V_r = V (χ_d = χ, χ̇_d = J q̇, χ̈_d = J q̈ + J̇ q̇) and Gf = Gf_d = 0, τ_r = RNEA(q, q̇, q̈)."""
     model = ideal_rig
     ctl = Controller(model)
-    step = ctl.step_function()
+    step = ctl.step_function_at()
     pm = model.to_pinocchio()
     data = pm.createData()
     fid = pm.getFrameId("G")
@@ -50,7 +50,7 @@ def test_required_torques_equal_rnea_without_contact(ideal_rig):
 def test_impedance_law_and_damped_inverse(ideal_rig):
     """χ̇_r follows (P-31) with Table I gains; J q̇_r = χ̇_r for the square, undamped case."""
     model = ideal_rig
-    step = Controller(model).step_function()
+    step = Controller(model).step_function_at()
     rng = np.random.default_rng(12)
     q = np.array([0.6, -1.7])
     p, _ = model.forward_kinematics("G", q)
@@ -71,7 +71,7 @@ def test_impedance_law_and_damped_inverse(ideal_rig):
 def test_projection_keeps_theta_inside_bounds():
     """Run the emitted step with adversarial inputs: θ̂ never leaves [θ_lo, θ_hi]."""
     model = _rig(**{"control.default.rho": 10.0})
-    step = Controller(model).step_function()
+    step = Controller(model).step_function_at()
     lay = state_layout(model)
     x = initial_state(model)
     rng = np.random.default_rng(13)
@@ -91,7 +91,7 @@ def test_projection_keeps_theta_inside_bounds():
 def test_force_filter_is_a_first_order_low_pass():
     """With force_filter = f_c, the force fed into (P-31) moves (1 − e^(−2π f_c Ts)) of the way per step."""
     model = _rig(**{"contact.force": "measured", "contact.force_filter": 10.0})
-    step = Controller(model).step_function()
+    step = Controller(model).step_function_at()
     lay = state_layout(model)
     x = initial_state(model)
     beta = np.exp(-2 * np.pi * model.spec.contact.force_filter.cutoff * model.spec.sample_time)
@@ -109,7 +109,7 @@ def test_force_filter_is_a_first_order_low_pass():
 
 def test_valve_commands_saturated_and_finite():
     model = _rig()
-    step = Controller(model).step_function()
+    step = Controller(model).step_function_at()
     rng = np.random.default_rng(14)
     for _ in range(200):
         pa, pb = rng.uniform(0, 25e6, 2), rng.uniform(0, 25e6, 2)   # includes pressures beyond supply
@@ -122,7 +122,7 @@ def test_valve_commands_saturated_and_finite():
 def test_redundant_crane_required_joint_velocity():
     """3 joints, 2 task axes: J q̇_r = χ̇_r exactly (λ = 0), and the rest is the projected posture term."""
     model = variant("crane_3dof", {"control.jacobian_damping": 0.0})
-    step = Controller(model).step_function()
+    step = Controller(model).step_function_at()
     r = model.spec.control.redundancy
     Winv = np.diag(1.0 / np.array(r.weights))
     rng = np.random.default_rng(15)
@@ -145,7 +145,7 @@ def test_piston_sensors_give_the_same_step_as_joint_angles():
     from vdcgen.dynamics.cylinder import Linkage, lever, piston_position
     angles = _rig()
     pistons = _rig(**{"control.joint_sensors": "pistons"})
-    f_a, f_p = Controller(angles).step_function(), Controller(pistons).step_function()
+    f_a, f_p = Controller(angles).step_function_at(), Controller(pistons).step_function()
     links = [Linkage.from_geometry(j.actuator.geometry) for j in angles.joints]
     rng = np.random.default_rng(16)
     for _ in range(50):
@@ -163,7 +163,7 @@ def test_piston_sensors_give_the_same_step_as_joint_angles():
 def test_first_step_is_bumpless():
     """From initial_state, the first step starts ḟ_pr and q̈_r at rest: no valve slam at a static pose."""
     model = _rig()
-    step = Controller(model).step_function()
+    step = Controller(model).step_function_at()
     lay = state_layout(model)
     q = np.array([0.626, -1.742])
     p, _ = model.forward_kinematics("G", q)
@@ -191,7 +191,7 @@ def test_ramp_force_filter_meets_its_definition():
     from scipy.signal import cont2discrete, dlsim
     model = _rig(**{"contact.force": "measured", "contact.force_filter": {"cutoff": 2.0, "type": "ramp",
                                                                             "damping": 0.5}})
-    step = Controller(model).step_function()
+    step = Controller(model).step_function_at()
     Ts, w, z = model.spec.sample_time, 2 * np.pi * 2.0, 0.5
     num, den = [2 * z * w, w * w], [1.0, 2 * z * w, w * w]
     (nd, dd, _) = cont2discrete((num, den), Ts, method="zoh")

@@ -53,7 +53,7 @@ def test_the_step_measures_pose_and_maps_wrenches_as_pinocchio(name):
     model = variant(name, {})
     pm = model.to_pinocchio()
     fid = pm.getFrameId(model.spec.contact.frame)
-    step = Controller(model).step_function()
+    step = Controller(model).step_function_at()
     rng = np.random.default_rng(5)
     lo = np.array([j.lower for j in model.joints])
     hi = np.array([j.upper for j in model.joints])

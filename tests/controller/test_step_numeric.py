@@ -14,6 +14,7 @@ from vdcgen.model import Model
 from vdcgen.spec import parse_spec
 from vdcgen.controller import actuator as hyd_constants
 from vdcgen.dynamics import rigid_body as rb
+from vdcgen.controller.params import default_params
 from vdcgen.controller.step import initial_state, state_layout, theta_bounds
 
 from .variants import variant
@@ -216,7 +217,7 @@ def test_compiled_step_equals_numpy_reference(force, tmp_path):
                     f_meas=10 * rng.normal(size=2))
         ref = reference_step(model, x, **args)
         out = step(x, args["chi_d"], args["dchi_d"], np.zeros(2), args["f_d"], q, args["dq"], args["pa"],
-                   args["pb"], args["f_meas"])
+                   args["pb"], args["f_meas"], default_params(model))
         saturated.append(np.abs(ref["u"]) >= 1.0)
         for key, r in ref.items():
             if key.startswith("scale:"):

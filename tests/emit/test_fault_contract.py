@@ -125,7 +125,8 @@ def _sequence(model) -> dict[str, np.ndarray]:
     ncyl = len(ctl.layout.cylinders)
     seq = {"chi_d": np.zeros((STEPS, m)), "dchi_d": np.zeros((STEPS, m)), "ddchi_d": np.zeros((STEPS, m)),
            "f_d": np.zeros((STEPS, m)), "q": q.copy(), "dq": dq.copy(),
-           "pa": np.full((STEPS, ncyl), 8e6), "pb": np.full((STEPS, ncyl), 4e6), "f_contact": np.zeros((STEPS, m))}
+           "pa": np.full((STEPS, ncyl), 8e6), "pb": np.full((STEPS, ncyl), 4e6), "f_contact": np.zeros((STEPS, m)),
+           "params": np.tile(ctl.default_params(), (STEPS, 1))}
     for k in range(STEPS):
         seq["chi_d"][k] = task_pose(ctl, q[k])
         seq["dchi_d"][k] = np.array(ctl.task_jacobian(q[k]) @ dq[k]).ravel()
@@ -158,6 +159,8 @@ def _cases(model, ins):
     """(label, field, entry, value, expected bit) for every fault this spec can meet."""
     sizes = dict(ins)
     out = []
+    out += [(f"params[{e}]={v}", "params", e, v, fault.BIT["PARAMS_NONFINITE"])
+            for e in range(0, sizes["params"], max(1, sizes["params"] // 7)) for v in BAD_VALUES]
     for f in SENSOR_FIELDS + REFERENCE_FIELDS:
         bit = fault.BIT["SENSOR_NONFINITE" if f in SENSOR_FIELDS else "REFERENCE_NONFINITE"]
         for e in range(sizes.get(f, 0)):   # an ideal-actuator step has no pa, pb

@@ -74,7 +74,7 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     controller state with its parameters."""
     n, Ts = plant.n, ctrl.Ts
     sample, outputs = _plant_functions(plant, Ts / substeps, substeps)
-    step = step or ctrl.step_function()
+    step = step or ctrl.step_function_at()
     free = np.setdiff1d(np.arange(ctrl.layout.size), _parameters(ctrl.layout))
     ny, nc = plant.size, len(free)
     X, w = ca.MX.sym("X", ny + nc + n * delay), ca.MX.sym("w", 3)
@@ -89,7 +89,7 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     q, dq, pa, pb, f_contact, p = readings(y, w)
     zero = ca.DM.zeros(ctrl.m)
     inputs = {"state": xc, "chi_d": chi_d, "dchi_d": zero, "ddchi_d": zero, "f_d": f_d, "q": q, "dq": dq,
-              "pa": pa, "pb": pb, "f_contact": f_contact, "params": ca.DM(ctrl.default_params())}
+              "pa": pa, "pb": pb, "f_contact": f_contact}
     res = dict(zip(step.name_out(), step(*[inputs[k] for k in step.name_in()])))
     u_new = res["u"]
     u_act = pending[:n] if delay else u_new

@@ -64,7 +64,7 @@ class LoopAnalysis:
         self.case = case
         self.model = Model(case.controller_spec)
         self.ctrl = Controller(self.model)
-        self.step = self.ctrl.step_function()
+        self.step = self.ctrl.step_function_at()      # the spec's runtime parameters
         a = case.axis
         self.K_n = float(np.array(case.controller_spec.impedance.K_d, float)[a, a])
         self.q_guess = start_guess(case.plant_model)

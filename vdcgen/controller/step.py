@@ -341,6 +341,16 @@ class Controller:
         guarded["fault"] = code
         return guarded
 
+    def step_function_at(self, params=None) -> ca.Function:
+        """The step with its `params` input bound (default: the spec's): the same graph, one input
+        fewer. For analysis and tests that hold the gains; the emitted step keeps the input."""
+        f = self.step_function()
+        names = [f.name_in(i) for i in range(f.n_in()) if f.name_in(i) != "params"]
+        ins = [ca.MX.sym(nm, f.sparsity_in(nm)) for nm in names]
+        P = ca.DM(self.default_params() if params is None else np.asarray(params, float))
+        out = f(**dict(zip(names, ins)), params=P)
+        return ca.Function(f.name(), ins, [out[f.name_out(i)] for i in range(f.n_out())], names, f.name_out())
+
     def step_function(self) -> ca.Function:
         lay, n, m, model = self.layout, self.n, self.m, self.model
         inputs, outputs_order = ports(model)

@@ -30,16 +30,23 @@ class Variable:
     name: str
     port: str
     index: int
-    causality: str      # input | output
+    causality: str      # input | output | parameter
     unit: str
+    start: float = 0.0
 
 
-def variables(step, units: dict) -> list[Variable]:
-    """One scalar per entry of every port but the state, inputs first, in port order."""
+def variables(step, units: dict, params_layout=None, params_default=None) -> list[Variable]:
+    """One scalar per entry of every port but the state, inputs first, in port order; the `params`
+    port as tunable parameters named by block ("D_d[0]", "link1.K[0]"), started at the spec's values."""
     out = []
     for causality, names, nnz in (("input", step.name_in(), step.nnz_in), ("output", step.name_out(), step.nnz_out)):
         for i, port in enumerate(names):
             if port in STATE_PORTS:
+                continue
+            if port == "params":
+                out += [Variable(f"{b.name}[{k}]", port, b.start + k, "parameter", f"runtime parameter {b.name}",
+                                 float(params_default[b.start + k]))
+                        for b in params_layout.blocks for k in range(b.size)]
                 continue
             out += [Variable(f"{port}[{k}]", port, k, causality, units.get(port, "")) for k in range(nnz(i))]
     return out
@@ -49,11 +56,12 @@ def model_description(name: str, guid: str, Ts: float, variables: list[Variable]
     """modelDescription.xml of an FMI 2.0 co-simulation FMU with a fixed step Ts."""
     rows = []
     for vr, v in enumerate(variables):
-        initial = ' initial="exact"' if v.causality == "output" else ""
-        variability = "continuous" if v.causality == "input" else "discrete"
+        initial = ' initial="exact"' if v.causality in ("output", "parameter") else ""
+        variability = {"input": "continuous", "output": "discrete", "parameter": "tunable"}[v.causality]
+        start = f' start="{v.start!r}"' if v.causality != "output" else ' start="0"'
         rows.append(f'    <ScalarVariable name="{escape(v.name)}" valueReference="{vr}" causality="{v.causality}" '
                     f'variability="{variability}"{initial} description="{escape(v.unit)}">\n'
-                    f'      <Real start="0"/>\n    </ScalarVariable>')
+                    f'      <Real{start}/>\n    </ScalarVariable>')
     outputs = "\n".join(f'      <Unknown index="{vr + 1}"/>' for vr, v in enumerate(variables) if v.causality == "output")
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="{name}" guid="{guid}"
@@ -77,10 +85,12 @@ def model_description(name: str, guid: str, Ts: float, variables: list[Variable]
 
 def wrapper_source(name: str, Ts: float, variables: list[Variable]) -> str:
     """fmu_wrapper.c: the FMI 2.0 co-simulation functions around <name>_step (types per FMI 2.0)."""
-    cases = "\n".join(f"    case {vr}: return &c->{'in' if v.causality == 'input' else 'out'}.{v.port}[{v.index}];"
+    cases = "\n".join(f"    case {vr}: return &c->{'out' if v.causality == 'output' else 'in'}.{v.port}[{v.index}];"
                       for vr, v in enumerate(variables))
+    params = [vr for vr, v in enumerate(variables) if v.causality == "parameter"]
     return _WRAPPER.replace("@NAME@", name).replace("@TS@", repr(float(Ts))).replace("@CASES@", cases) \
-        .replace("@N_VARS@", str(len(variables)))
+        .replace("@N_VARS@", str(len(variables))).replace("@FIRST_PARAM@", str(params[0] if params else 0)) \
+        .replace("@N_PARAMS@", str(len(params)))
 
 
 def export_fmu(model, out_path: Path, progress=print) -> Path:
@@ -93,7 +103,8 @@ def export_fmu(model, out_path: Path, progress=print) -> Path:
         raise InternalError(f"{model.name}: the spec has no controller step (contact and impedance) to export")
     e = fs["controller_step"]
     Ts = model.spec.sample_time
-    vars_ = variables(e.function, e.units)
+    from ..controller.params import default_params, param_layout
+    vars_ = variables(e.function, e.units, param_layout(model), default_params(model))
     with tempfile.TemporaryDirectory() as tmp:
         gen = Path(tmp) / "gen"
         from .writer import write_directory
@@ -119,7 +130,8 @@ def export_fmu(model, out_path: Path, progress=print) -> Path:
                 z.writestr(info, data)
         atomic_write(out_path, zpath.read_bytes(), "the FMU")
     progress(f"wrote {out_path}: FMI 2.0 co-simulation, {sum(v.causality == 'input' for v in vars_)} inputs, "
-             f"{sum(v.causality == 'output' for v in vars_)} outputs, step {Ts:g} s")
+             f"{sum(v.causality == 'output' for v in vars_)} outputs, "
+             f"{sum(v.causality == 'parameter' for v in vars_)} tunable parameters, step {Ts:g} s")
     return Path(out_path)
 
 
@@ -167,12 +179,15 @@ typedef struct {
 
 #define TS @TS@
 #define N_VARS @N_VARS@
+#define FIRST_PARAM @FIRST_PARAM@u   /* the tunable parameters: value references FIRST_PARAM ... + N_PARAMS - 1 */
+#define N_PARAMS @N_PARAMS@u
 
 typedef struct {
   @NAME@_controller_step_in in;
   @NAME@_controller_step_out out;
   @NAME@_workspace ws;
   double time;
+  int params_changed;
   const fmi2CallbackFunctions* cb;
 } instance;
 
@@ -199,6 +214,7 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2St
   memset(c, 0, sizeof(instance));
   c->cb = cb;
   @NAME@_init(c->in.state);
+  @NAME@_params_default((@NAME@_params*)c->in.params);
   return c;
 }
 
@@ -215,7 +231,10 @@ FMI2_EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefin
   return fmi2OK;
 }
 FMI2_EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
-FMI2_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
+/* Parameters outside what vdcgen check proves (NAME_params_check) are an error, not a run. */
+FMI2_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+  return @NAME@_params_check((const @NAME@_params*)((instance*)c)->in.params) == 0 ? fmi2OK : fmi2Error;
+}
 FMI2_EXPORT fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
 FMI2_EXPORT fmi2Status fmi2Reset(fmi2Component c) {
   instance* i = (instance*)c;
@@ -223,6 +242,7 @@ FMI2_EXPORT fmi2Status fmi2Reset(fmi2Component c) {
   memset(i, 0, sizeof(instance));
   i->cb = cb;
   @NAME@_init(i->in.state);
+  @NAME@_params_default((@NAME@_params*)i->in.params);
   return fmi2OK;
 }
 
@@ -242,6 +262,7 @@ FMI2_EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[
     fmi2Real* p = ref((instance*)c, vr[k]);
     if (!p) return fmi2Error;
     *p = v[k];
+    if (vr[k] >= FIRST_PARAM && vr[k] < FIRST_PARAM + N_PARAMS) ((instance*)c)->params_changed = 1;
   }
   return fmi2OK;
 }
@@ -298,6 +319,10 @@ FMI2_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2B
   long k;
   (void)noSetPrior;
   if (steps < 1.0 || fabs(h - steps * TS) > 1e-9 * TS) return fmi2Error;
+  if (i->params_changed) {             /* retuned between steps: checked once before they act */
+    if (@NAME@_params_check((const @NAME@_params*)i->in.params) != 0) return fmi2Error;
+    i->params_changed = 0;
+  }
   for (k = 0; k < (long)steps; ++k) {
     (void)@NAME@_step(&i->in, &i->out, &i->ws);      /* a fault code is an output, not an FMI error */
     memcpy(i->in.state, i->out.state_next, sizeof i->in.state);
