@@ -145,7 +145,7 @@ def test_piston_sensors_give_the_same_step_as_joint_angles():
     from vdcgen.dynamics.cylinder import Linkage, lever, piston_position
     angles = _rig()
     pistons = _rig(**{"control.joint_sensors": "pistons"})
-    f_a, f_p = Controller(angles).step_function_at(), Controller(pistons).step_function()
+    f_a, f_p = Controller(angles).step_function_at(), Controller(pistons).step_function_at()
     links = [Linkage.from_geometry(j.actuator.geometry) for j in angles.joints]
     rng = np.random.default_rng(16)
     for _ in range(50):
