@@ -3,9 +3,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from vdcgen.plant import actuator_derivative, friction_force, holding_state, project_state
-from vdcgen.dynamics.cylinder import piston_force
-from vdcgen.plant.chambers import (hydraulic_stiffness, leakage_flow, limit_pressures, pressure_derivatives,
-                                   stored_energy, volumes)
+from vdcgen.plant.chambers import (hydraulic_stiffness, leakage_flow, limit_pressures, piston_force,
+                                   pressure_derivatives, stored_energy, volumes)
 
 from .helpers import reference_plant, rk4
 
@@ -200,4 +199,4 @@ def test_piston_force_is_the_virtual_work_of_the_closed_chambers():
         return stored_energy(c, p0[0] - c.beta * np.log(va / va0), p0[1] - c.beta * np.log(vb / vb0), x)
     h = 1e-6
     assert -(energy(x0 + h) - energy(x0 - h)) / (2 * h) == pytest.approx(
-        piston_force(c.Aa, c.Ab, p0[0], p0[1]), rel=1e-7)
+        piston_force(c, p0[0], p0[1]), rel=1e-7)

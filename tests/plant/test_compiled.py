@@ -16,7 +16,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import vdcgen
-from vdcgen.dynamics.cylinder import lever, piston_position
+from vdcgen.plant.linkage import lever, piston_position
 from vdcgen.plant import CompiledPlant, Plant, actuator_derivative, contact_force, friction_force, plant_params_from_spec
 from vdcgen.plant.rnea import Rnea
 

@@ -2,8 +2,7 @@ import numpy as np
 import pytest
 
 from vdcgen.plant import actuator_derivative, forces, friction_force, holding_state, project_state, stack
-from vdcgen.dynamics.cylinder import piston_force
-from vdcgen.plant.chambers import pressure_derivatives
+from vdcgen.plant.chambers import piston_force, pressure_derivatives
 from vdcgen.plant.valve import flows, spool_derivative
 
 from .helpers import reference_plant
@@ -18,7 +17,7 @@ def test_composition_matches_the_components():
     qa, qb = flows(cyl.valve, z[0], z[2], z[3], cyl.chambers.p_supply, cyl.chambers.p_return)
     dpa, dpb = pressure_derivatives(cyl.chambers, z[2], z[3], qa, qb, x, xd)
     np.testing.assert_allclose(dz, [ds, dsv, dpa, dpb])
-    assert f == pytest.approx(piston_force(cyl.chambers.Aa, cyl.chambers.Ab, 9e6, 4e6) - friction_force(cyl.friction, xd))
+    assert f == pytest.approx(piston_force(cyl.chambers, 9e6, 4e6) - friction_force(cyl.friction, xd))
     fp, ff = forces(cyl, z, xd)
     assert fp - ff == pytest.approx(f)
 

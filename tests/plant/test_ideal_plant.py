@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from vdcgen.dynamics.cylinder import lever, piston_position
+from vdcgen.plant.linkage import lever, piston_position
 from vdcgen.plant import CompiledPlant, Plant, actuator_derivative, contact_force, plant_params_from_spec
 from vdcgen.spec import parse_spec
 

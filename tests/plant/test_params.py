@@ -1,5 +1,6 @@
 import json
 
+import numpy as np
 import pytest
 
 from vdcgen.errors import SpecError
@@ -20,7 +21,9 @@ def test_from_spec_collects_both_cylinders():
     assert p.cylinder("tilt_cylinder").chambers.Va0 == 4e-3
     assert lift.valve.cp1 == 8.9e-7 and lift.valve.spool_frequency == 40.0
     assert lift.friction == PlantFriction()
-    assert lift.linkage.sign == -1.0 and lift.linkage.offset == 2.05
+    g = spec.actuators[0].geometry                        # the pins at L1 and L11 from the joint axis
+    assert np.linalg.norm(lift.linkage.A) == pytest.approx(g.L1) and np.linalg.norm(lift.linkage.B) == pytest.approx(g.L11)
+    assert lift.linkage.x0 == g.x0 and lift.linkage.axis == (0.0, 0.0, 1.0)
     assert p.payload_body == "payload" and p.payload_mass == 475.0 == p.nominal_payload_mass
     assert p.contact.point is None and p.contact.k == 3e5
     assert p.ideals == ()

@@ -20,9 +20,9 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import lu_factor, lu_solve
 
-from ..dynamics.cylinder import lever
 from ..errors import VdcgenError
 from ..plant.contact import contact_force
+from ..plant.linkage import lever
 from ..sim.preflight import inverse_kinematics
 
 MAX_ITERATIONS = 40

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..dynamics.cylinder import lever, piston_position
 from ..plant.compiled import plant_functions
+from ..plant.linkage import lever, piston_position
 
 
 @dataclass

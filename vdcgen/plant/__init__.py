@@ -10,6 +10,7 @@ evaluates it for the Python plant (elementwise over the cylinders), CasADi SX fo
 - contact             Hunt–Crossley contact with a horizontal surface            (E-27)
 - stops               an end stop: the outward rate held, the projection          (E-15), (E-16)
 - integrator          fixed-step RK4 with the projection after each substep      (E-28)
+- linkage             the cylinder from its pins: x, J_x = a·(p_B × u), ẋ, τ, θ(x)  (E-38)
 - hydraulic_actuator  one cylinder composed: [s, ṡ, pa, pb] → rates, rod force   (E-13)-(E-18)
 - sensors             encoder quantisation, pressure noise and range clamp
 - params              PlantParams from a Spec plus a dict of plant overrides
@@ -18,26 +19,29 @@ evaluates it for the Python plant (elementwise over the cylinders), CasADi SX fo
 - rnea                the compiled plant's rigid body: Newton–Euler over the Pinocchio model, in SX
 - compiled            the same machine from the same laws, emitted as C by CasADi (`CompiledPlant`)
 
-The cylinder linkage (E-10)-(E-12) and the piston force (E-17) are vdcgen.dynamics.cylinder's,
-shared with the spec check and the controller. `Plant` and `CompiledPlant` are imported on first
-use (they load Pinocchio, CasADi and the compiler).
+The plant imports nothing of the controller's own code (vdcgen.dynamics, vdcgen.controller): its
+cylinder kinematics (E-38) and piston force (E-17) are its own, so that a mistake in the
+controller's cylinder law (E-10)-(E-12) shows in the closed loop. `Plant` and `CompiledPlant` are
+imported on first use (they load Pinocchio, CasADi and the compiler).
 """
 from .chambers import ChamberParams
 from .contact import ContactParams, contact_force
-from ..dynamics.cylinder import Linkage, joint_effort, lever, piston_position, piston_velocity
 from .friction import LuGreFriction, PlantFriction, friction_force
 from .hydraulic_actuator import (STATE_NAMES, HoldingError, actuator_derivative, forces, holding_state,
                                  project_state, stack)
+from .linkage import (CylinderMounts, joint_angle, joint_effort, lever, mounts_from_geometry, piston_position,
+                      piston_velocity, prismatic_mounts)
 from .params import CylinderParams, PlantParams, plant_params_from_spec
 from .sensors import SensorParams, encoder_reading, make_rng, pressure_reading, quantise
 from .valve import ValveParams, flows, signed_sqrt
 
 __all__ = [
-    "ChamberParams", "ContactParams", "CylinderParams", "HoldingError", "Linkage", "LuGreFriction", "PlantFriction",
-    "PlantParams", "STATE_NAMES", "SensorParams", "ValveParams", "actuator_derivative", "contact_force",
-    "encoder_reading", "flows", "forces", "friction_force", "holding_state", "joint_effort", "lever",
-    "make_rng", "piston_position", "piston_velocity", "plant_params_from_spec", "pressure_reading",
-    "project_state", "quantise", "signed_sqrt", "stack", "Plant", "CompiledPlant",
+    "ChamberParams", "ContactParams", "CylinderMounts", "CylinderParams", "HoldingError", "LuGreFriction",
+    "PlantFriction", "PlantParams", "STATE_NAMES", "SensorParams", "ValveParams", "actuator_derivative",
+    "contact_force", "encoder_reading", "flows", "forces", "friction_force", "holding_state", "joint_angle",
+    "joint_effort", "lever", "make_rng", "mounts_from_geometry", "piston_position", "piston_velocity",
+    "plant_params_from_spec", "pressure_reading", "prismatic_mounts", "project_state", "quantise", "signed_sqrt",
+    "stack", "Plant", "CompiledPlant",
 ]
 
 

@@ -2,7 +2,7 @@
 cylinder or ideal source), the end stops of the joint limits and the cylinder strokes, and the
 rates of the actuator states, for the state layout of vdcgen.plant.layout.
 
-    cylinder k on joint j:  x, ẋ = (E-10), (E-11);  ż, f = (E-13)-(E-18);  f += stroke stop (E-37);  τ_j = J_x f
+    cylinder k on joint j:  x, ẋ = (E-38);  ż, f = (E-13)-(E-18);  f += stroke stop (E-37);  τ_j = J_x f (E-38)
     ideal actuator on j:    τ_j = sat(u_j) or the lag's state e, ė = (sat(u_j) − e)/T        (E-36)
     every limited joint:    τ_j += end stop (E-37)
 
@@ -11,9 +11,10 @@ CasADi SX (the compiled plant) run the same composition; the laws are vdcgen.pla
 """
 from __future__ import annotations
 
-from ..dynamics.cylinder import joint_effort, piston_force, piston_position, piston_velocity
+from .chambers import piston_force
 from .hydraulic_actuator import actuator_rates, project_cylinder
 from .ideal_actuator import delivered_effort, effort_rate
+from .linkage import joint_effort, piston_position, piston_velocity
 from .stops import end_stop_force
 
 
@@ -24,12 +25,12 @@ def joint_efforts(plant, y, u, q, dq):
     tau = [0.0 * q[j] for j in range(plant.n)]
     rates = []
     for k, (j, c) in enumerate(zip(lay.cylinders, plant.cylinders)):
-        x, xdot = piston_position(c.linkage, q[j]), piston_velocity(c.linkage, q[j], dq[j])    # (E-10), (E-11)
+        x, xdot = piston_position(c.linkage, q[j]), piston_velocity(c.linkage, q[j], dq[j])    # (E-38)
         r, f = actuator_rates(c, lay.cylinder(y, k), u[j], x, xdot)                           # (E-13)-(E-18)
         kx, dx = plant.stroke_gains[k]
         f = f + end_stop_force(x, xdot, 0.0, c.chambers.stroke, kx, dx)                       # (E-37)
         rates += list(r)
-        tau[j] = joint_effort(c.linkage, q[j], f)                                             # (E-11)
+        tau[j] = joint_effort(c.linkage, q[j], f)                                             # (E-38)
     k = 0
     for j, c in zip(map(int, plant.ideal_index), plant.ideals):
         e = lay.effort(y, k) if c.lagged else None
@@ -58,7 +59,7 @@ def actuator_efforts(plant, y, u) -> list:
     lay, out, k = plant.layout, [None] * plant.n, 0
     for i, (j, c) in enumerate(zip(lay.cylinders, plant.cylinders)):
         _, _, pa, pb = lay.cylinder(y, i)
-        out[j] = piston_force(c.chambers.Aa, c.chambers.Ab, pa, pb)
+        out[j] = piston_force(c.chambers, pa, pb)
     for j, c in zip(map(int, plant.ideal_index), plant.ideals):
         out[j] = delivered_effort(c, lay.effort(y, k) if c.lagged else None, u[j])
         k += int(c.lagged)

@@ -4,7 +4,7 @@
     QL = cl (pa − pb)                                internal leakage A → B
     ṗa = β (Qa − Aa ẋ − QL) / Va,   ṗb = β (Qb + Ab ẋ + QL) / Vb
 
-The piston force f_p = Aa pa − Ab pb (E-17) is `vdcgen.dynamics.cylinder.piston_force`.
+    f_p = Aa pa − Ab pb                             the piston force (E-17), `piston_force`
 
 Pressure limits [p_min, p_max] = [max(pR − margin, 0), pS + margin], margin 1 MPa by default (a
 relief valve above, an anti-cavitation check below; 0…20 MPa for the reference rig, inside the
@@ -77,6 +77,11 @@ def limit_pressures(c: ChamberParams, pa, pb):
     """Projection onto [p_min, p_max] (E-16), (E-28)."""
     m = ops(pa, pb)
     return m.clip(pa, c.p_min, c.p_max), m.clip(pb, c.p_min, c.p_max)
+
+
+def piston_force(c: ChamberParams, pa, pb):
+    """f_p = Aa pa − Ab pb [N]: pa on the bore pushes the rod out, pb on the annulus pulls it in   (E-17)"""
+    return c.Aa * pa - c.Ab * pb
 
 
 def pressure_derivatives(c: ChamberParams, pa, pb, qa, qb, x, xdot):

@@ -1,7 +1,7 @@
 """One hydraulic cylinder actuator: valve spool + four-edge valve + chambers + piston friction.
 
 State per cylinder: z = [s, ṡ, pa, pb] (spool position [-], spool velocity [1/s], chamber pressures
-[Pa]). Inputs: the valve command u, the piston position x and velocity ẋ (from the joint, (E-11)).
+[Pa]). Inputs: the valve command u, the piston position x and velocity ẋ (from the joint, (E-38)).
 Output: the rate of z and the net force of the piston rod on the mechanism, f_p − F(ẋ):
 
     pa, pb    = clip to [p_min, p_max]                             (E-16)
@@ -23,8 +23,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..dynamics.cylinder import piston_force
-from .chambers import limit_pressures, pressure_derivatives
+from .chambers import limit_pressures, piston_force, pressure_derivatives
 from .friction import friction_force
 from .params import CylinderParams
 from .valve import flows, limit_spool, spool_derivative
@@ -53,7 +52,7 @@ def actuator_rates(c: CylinderParams, z, u, x, xdot):
     ds, dsv = spool_derivative(c.valve, s, sv, u)                                  # (E-15)
     qa, qb = flows(c.valve, s, pa, pb, h.p_supply, h.p_return)                    # (E-13), (E-14)
     dpa, dpb = pressure_derivatives(h, pa, pb, qa, qb, x, xdot)                   # (E-16)
-    force = piston_force(h.Aa, h.Ab, pa, pb) - friction_force(c.friction, xdot)   # (E-17), (E-18)
+    force = piston_force(h, pa, pb) - friction_force(c.friction, xdot)   # (E-17), (E-18)
     return (ds, dsv, dpa, dpb), force
 
 
@@ -72,7 +71,7 @@ def forces(c: CylinderParams, state, xdot):
     """(f_p, F(ẋ)): the hydraulic piston force (E-17) and the friction it has to overcome (E-18)."""
     _, _, pa, pb = _components(state)
     pa, pb = limit_pressures(c.chambers, pa, pb)
-    return piston_force(c.chambers.Aa, c.chambers.Ab, pa, pb), friction_force(c.friction, xdot)
+    return piston_force(c.chambers, pa, pb), friction_force(c.friction, xdot)
 
 
 def actuator_derivative(c: CylinderParams, state, u, x, xdot):

@@ -4,7 +4,7 @@ actuators, end stops, contact.
 State y (vdcgen.plant.layout) = [θ (n), θ̇ (n), z per cylinder (s, ṡ, pa, pb), e per lagged ideal
 actuator]. The derivative:
 
-    τ, ż, ė   = joint_efforts(θ, θ̇, z, e, u)        cylinders (E-10)-(E-18), ideal (E-36), stops (E-37)
+    τ, ż, ė   = joint_efforts(θ, θ̇, z, e, u)        cylinders (E-38), (E-13)-(E-18), ideal (E-36), stops (E-37)
     F_env     = contact_force(p_G, v_G)              (E-27), a plane of any orientation
     τ        += J_G,linᵀ F_env                       J_G: LOCAL_WORLD_ALIGNED frame Jacobian
     θ̈         = ABA(θ, θ̇, τ)                         pinocchio, on model.to_pinocchio()
@@ -26,13 +26,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..dynamics.cylinder import lever, piston_position
 from .actuation import actuator_efforts, joint_efforts, project
 from .chambers import stored_energy
 from .contact import contact_force, elastic_energy
 from .hydraulic_actuator import holding_state, stack
 from .integrator import rk4
 from .layout import PlantLayout
+from .linkage import lever, piston_position
 from .params import PlantParams
 from .stops import stop_energy, stop_gains
 

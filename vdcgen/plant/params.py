@@ -38,9 +38,9 @@ from ..guards import MAX_MAGNITUDE, magnitude_problem
 from ..spec.schema import Spec
 from .chambers import ChamberParams
 from .contact import ContactParams
-from ..dynamics.cylinder import Linkage
 from .friction import PlantFriction
 from .ideal_actuator import IdealParams
+from .linkage import CylinderMounts, mounts_from_geometry, prismatic_mounts
 from .sensors import SensorParams, encoder_step
 from .stops import StopParams
 from .valve import ValveParams
@@ -59,7 +59,7 @@ class CylinderParams:
     """One hydraulic cylinder of the plant."""
     name: str
     joint: str
-    linkage: Linkage
+    linkage: CylinderMounts          # the pins of the cylinder (E-38)
     chambers: ChamberParams
     valve: ValveParams
     friction: PlantFriction = field(default_factory=PlantFriction)
@@ -194,7 +194,7 @@ def plant_params_from_spec(spec: Spec, overrides: dict | None = None) -> PlantPa
             step = sensors.joint_resolution if joint.type == "revolute" else sensors.piston_resolution
             ideal.append(IdealParams(a.name, a.joint, a.effort_limit, a.time_constant, step))
             continue
-        linkage = Linkage.from_geometry(a.geometry) if joint.type == "revolute" else Linkage.prismatic()
+        linkage = mounts_from_geometry(a.geometry, joint.axis) if joint.type == "revolute" else prismatic_mounts()
         c = CylinderParams(a.name, a.joint, linkage, ChamberParams.from_spec(a.hydraulics),
                            ValveParams.from_spec(a.hydraulics.valve))
         c = _cylinder_overrides(c, group, "")  # group keys: path without a cylinder prefix

@@ -13,7 +13,6 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..dynamics.spatial import axis_angle
 
 _AXES = {"JointModelRX": ("R", [1, 0, 0]), "JointModelRY": ("R", [0, 1, 0]),
          "JointModelRZ": ("R", [0, 0, 1]), "JointModelPX": ("P", [1, 0, 0]),
@@ -31,6 +30,14 @@ def joint_axis(jm):
         raise NotImplementedError(f"compiled plant: Pinocchio joint model {name} is not supported")
     axis = np.asarray(axis, float)
     return kind, axis / np.linalg.norm(axis)
+
+
+def axis_rotation(axis, q):
+    """R(a, q) = I + sin q a× + (1 − cos q) a×² (Rodrigues), the rotation of a revolute joint, in
+    CasADi (tested against pinocchio.exp3)."""
+    a = np.asarray(axis, float)
+    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])     # a×
+    return ca.DM.eye(3) + ca.sin(q) * ca.DM(K) + (1 - ca.cos(q)) * ca.DM(K @ K)
 
 
 def _cross_motion(v, m):
@@ -65,7 +72,7 @@ class Rnea:
         for i, j in enumerate(self.joints, start=1):
             qi = q[j["iq"]]
             if j["kind"] == "R":
-                R, p = ca.mtimes(j["R0"], axis_angle(j["axis"], qi)), j["p0"]
+                R, p = ca.mtimes(j["R0"], axis_rotation(j["axis"], qi)), j["p0"]
             else:
                 R, p = j["R0"], j["p0"] + ca.mtimes(j["R0"], ca.DM(j["axis"]) * qi)
             out.append((R, p))

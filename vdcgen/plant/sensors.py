@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..dynamics.cylinder import Linkage, lever
+from .linkage import CylinderMounts, lever
 
 
 @dataclass(frozen=True)
@@ -47,7 +47,7 @@ def quantise(value, step):
     return np.where(step > 0.0, safe * np.round(value / safe), value)
 
 
-def encoder_step(k: Linkage, lower: float, upper: float, piston_resolution: float,
+def encoder_step(k: CylinderMounts, lower: float, upper: float, piston_resolution: float,
                  samples: int = 721) -> float:
     """Angular step Δθ = Δx / max|J_x| over [lower, upper] (prismatic: Δx / |sign|)."""
     thetas = np.linspace(lower, upper, samples)
