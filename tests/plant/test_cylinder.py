@@ -78,6 +78,14 @@ def test_the_compiled_form_is_the_numpy_form(c, k, joint):
     np.testing.assert_allclose(J, lever(c.linkage, th), rtol=1e-15, atol=1e-16)
 
 
+@pytest.mark.parametrize("c, k, joint", [p for p in CASES if p.values[1].revolute])
+def test_the_pins_span_the_controllers_reach(c, k, joint):
+    """The rod is shortest and longest with the pins in line (q = π and 0): (E-10)'s reach."""
+    lo, hi = law.reach(k)
+    q = np.array([np.pi, 0.0])
+    np.testing.assert_allclose(piston_position(c.linkage, (q - k.offset) / k.sign), [lo, hi], rtol=1e-12)
+
+
 # ------------------------------------------------------------------ oracles of the plant's own
 @pytest.mark.parametrize("c, k, joint", CASES)
 def test_lever_is_dx_dtheta(c, k, joint):
