@@ -44,10 +44,12 @@ def _equilibration(Q: np.ndarray) -> np.ndarray:
     return np.diag(1.0 / np.sqrt(np.where(d > floor, d, max(d.max(), floor))))
 
 
-def find_storage(Q: np.ndarray, n: int) -> dict:
-    """Search S ⪰ 0 with M(S) ⪰ 0. Returns S (or None), how it was found, and the margins."""
+def find_storage(Q: np.ndarray, n: int, scale: float | None = None) -> dict:
+    """Search S ⪰ 0 with M(S) ⪰ 0. Returns S (or None), how it was found, and the margins.
+    `scale`: the size of what Q was made of (its rounding is relative to that, and Q itself may be
+    the rounding of an exact 0, as under Condition 1); default the size of Q."""
     Q_ee, B, Q_vv = split(Q, n)
-    scale = max(norm(Q), np.finfo(float).tiny)
+    scale = max(norm(Q), scale or 0.0, np.finfo(float).tiny)
     result = {"S": None, "found": False, "method": None, "min_eig_M": None, "min_eig_S": None,
               "none_exists": False, "reason": None, "witness": None}
     for block, name in ((Q_vv, "ė-ė"), (Q_ee, "e-e")):
@@ -150,7 +152,10 @@ def direction_witness(Q: np.ndarray, n: int, u: np.ndarray) -> dict:
 
 
 def passivity_item(g: SpecGains) -> CheckItem:
-    r = find_storage(g.Q, g.n)
+    # the terms of (P-34): D_dΛ_fD_d, D_d, K_dΛ_fK_d, Λ_χK_d, D_dΛ_fK_d, Λ_χD_d
+    terms = (g.D_d @ g.Lambda_f @ g.D_d, g.D_d, g.K_d @ g.Lambda_f @ g.K_d, g.Lambda_chi @ g.K_d,
+             g.D_d @ g.Lambda_f @ g.K_d, g.Lambda_chi @ g.D_d)
+    r = find_storage(g.Q, g.n, norm(*terms))
     if r["found"]:
         value = f"S = {fmt_matrix(r['S'])} ⪰ 0 makes Q − ½[[0,S],[S,0]] ⪰ 0 (min eigenvalue {fmt_num(r['min_eig_M'])})"
     elif r["none_exists"]:

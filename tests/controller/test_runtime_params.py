@@ -1,0 +1,178 @@
+"""The runtime parameters of the step (vdcgen.controller.params):
+- the compiled step of one spec, given another spec's parameters at run time, equals the compiled
+  step of that other spec (≤ 1e-12), and equals the direct numpy evaluation of its equations;
+- `<name>_params_check`, compiled, agrees with `vdcgen check` (the sympy proofs and their values
+  at the spec) on random gain sets inside and outside the proven region;
+- non-finite parameters give the PARAMS_NONFINITE fault with zero commands."""
+import numpy as np
+import pytest
+
+from vdcgen.check import run_checks
+from vdcgen.controller import fault
+from vdcgen.controller.params import CHECK, default_params, param_layout
+from vdcgen.controller.step import initial_state, state_layout
+from vdcgen.emit.writer import write_directory
+from vdcgen.harness import Harness
+
+from .test_step_numeric import _lever, _variant, reference_step
+from .variants import variant
+
+# every tunable changed: the impedance, K_A, ρ, the θ bounds, k_x, k_f, the cutoffs, λ
+RETUNE = {"impedance.D_d": [6.0e4, 3.1e3], "impedance.K_d": [1.5e6, 2.0e4],
+          "control.default.K": [3.0e4, 1.0e4, 2.5e4, 1.5e4, 2.0e4, 4.0e4],
+          "control.default.rho": 3.0e-2, "control.theta_bounds": {"relative": 0.3, "absolute": 0.5},
+          "actuators.*.control.k_x": 2.0e-2, "actuators.*.control.k_f": 8.0e-10,
+          "control.filter_cutoff": 90.0, "contact.force_filter": 6.0, "control.jacobian_damping": 3.0e-3}
+
+
+def _compiled(model, d):
+    write_directory(model, d / model.name, progress=lambda *a: None)
+    return Harness.from_sources([d / model.name / f"{model.name}.c"], cache_dir=d / "cache")
+
+
+def _inputs(model, rng):
+    """A running controller near its operating point (as tests/controller/test_step_numeric.py)."""
+    lay = state_layout(model)
+    q = rng.uniform([0.2, -2.2], [1.1, -0.9])
+    p, _ = model.forward_kinematics("G", q)
+    x = initial_state(model)
+    x[lay["started"]] = 1.0
+    x[:26] *= 1 + 0.05 * rng.normal(size=26)
+    tau_g = model.inverse_dynamics(q, np.zeros(2), np.zeros(2))
+    pb = rng.uniform(1.5e6, 6e6, 2)
+    pa = np.empty(2)
+    for k, j in enumerate(model.joints):
+        h = j.actuator.hydraulics
+        f_hold = tau_g[j.index] / _lever(j.actuator.geometry, q[j.index])
+        pa[k] = (f_hold + h.Ab * pb[k]) / h.Aa + rng.normal() * 2e5
+        x[lay[f"{j.name}.f_pr_prev"]] = f_hold * (1 + 0.02 * rng.normal())
+    return x, dict(chi_d=p[:2] + 1e-4 * rng.normal(size=2), dchi_d=1e-3 * rng.normal(size=2),
+                   f_d=10 * rng.normal(size=2), q=q, dq=1e-3 * rng.normal(size=2), pa=pa, pb=pb,
+                   f_meas=10 * rng.normal(size=2))
+
+
+def test_retuned_at_run_time_equals_compiled_with_those_values(tmp_path):
+    base = _variant("measured")
+    retuned = variant("hydraulic_2dof", {**{"contact.force": "measured", "control.derivative": "filtered",
+                                            "actuators.*.control.rho_friction": 1.0e-3,
+                                            "actuators.*.control.rho_pressure": 1.0e-20,
+                                            "actuators.*.control.rho_valve": 1.0e-17}, **RETUNE})
+    P = default_params(retuned)
+    assert np.count_nonzero(P != default_params(base)) > 20          # the retune reaches every kind of block
+    step_base = _compiled(base, tmp_path / "a")[f"{base.name}_controller_step"]
+    step_new = _compiled(retuned, tmp_path / "b")[f"{retuned.name}_controller_step"]
+    names = step_base.output_names
+    rng = np.random.default_rng(5)
+    worst_c, worst_ref, steps = 0.0, 0.0, 0
+    for _ in range(100):
+        x, a = _inputs(retuned, rng)
+        args = (x, a["chi_d"], a["dchi_d"], np.zeros(2), a["f_d"], a["q"], a["dq"], a["pa"], a["pb"], a["f_meas"])
+        out_runtime = step_base(*args, P)
+        out_compiled = step_new(*args, P)
+        assert int(np.asarray(out_runtime[names.index("fault")]).ravel()[0]) == 0
+        ref = reference_step(retuned, x, **a)               # the equations in numpy, with the retuned spec
+        for i, key in enumerate(names):
+            got, want = np.asarray(out_runtime[i], float).ravel(), np.asarray(out_compiled[i], float).ravel()
+            scale = np.maximum(np.abs(want), 1e-300)
+            worst_c = max(worst_c, float(np.max(np.abs(got - want) / np.maximum(scale, 1e-12 * np.max(scale)))))
+            if key in ref and not key.startswith("scale:"):
+                r = np.asarray(ref[key], float).ravel()
+                s = np.maximum(np.abs(r), np.abs(initial_state(retuned)) if key == "state_next" else 0.0)
+                s = np.maximum(s + 1e-12 * np.max(np.abs(r)), ref.get(f"scale:{key}", 0.0))
+                worst_ref = max(worst_ref, float(np.max(np.abs(got - r) / s)))
+        steps += 1
+    assert steps == 100
+    assert worst_c <= 1e-12, worst_c
+    assert worst_ref <= 1e-9, worst_ref       # another evaluation order: rounding through the valve inversion
+
+
+def _gain_spec(text: str, D, K, Lf, Lx, explicit: bool) -> str:
+    """The spec text with its impedance section replaced."""
+    D, K, Lf, Lx = ([float(v) for v in a] for a in (D, K, Lf, Lx))
+    imp = (f"impedance:\n  D_d: [{D[0]!r}, {D[1]!r}]\n  K_d: [{K[0]!r}, {K[1]!r}]\n  f_d: [0.0, 0.0]\n")
+    imp += (f"  gains: explicit\n  Lambda_f: [{Lf[0]!r}, {Lf[1]!r}]\n  Lambda_chi: [{Lx[0]!r}, {Lx[1]!r}]\n"
+            if explicit else "  gains: condition_1\n")
+    start = text.index("impedance:")
+    end = text.index("\n\n", start)
+    return text[:start] + imp.rstrip("\n") + text[end:]
+
+
+def test_params_check_agrees_with_vdcgen_check_on_random_gains(tmp_path):
+    """240 gain sets of the rig: Condition 1, Lemma 6's region near its boundary, outside it, and a few
+    non-positive gains. `vdcgen check`'s verdict (its required items; the sampled closed loop is a
+    separate analysis) equals params_check's code == 0, and a violation of (P-35)/(P-36) gives LEMMA_6."""
+    from vdcgen.spec import parse_spec
+    from vdcgen.model import Model
+    from ..conftest import SPECS
+    text = (SPECS / "hydraulic_2dof.yaml").read_text()
+    base = Model(parse_spec(text, "hydraulic_2dof.yaml"))
+    check = _compiled(base, tmp_path)[f"{base.name}_params_conditions"]
+    lay = param_layout(base)
+    P0 = default_params(base)
+    rng = np.random.default_rng(17)
+    agree, inside, outside, kinds = 0, 0, 0, set()
+    for trial in range(240):
+        D = 10 ** rng.uniform([4.0, 2.5], [5.5, 4.0])
+        K = 10 ** rng.uniform([5.0, 3.5], [6.5, 5.0])
+        explicit = trial % 6 != 0
+        # Λ_f around D⁻¹ and Λ_χ around K Λ_f: each side of (P-35), (P-36) in turn
+        Lf = (1.0 / D) * rng.choice([0.8, 0.999, 1.0, 1.2, 3.0], size=2)
+        Lx = K * Lf * rng.choice([0.5, 1.0, 1.001, 1.3], size=2)
+        if trial % 40 == 7:
+            D = D * np.array([-1.0, 1.0])             # a non-positive gain
+        spec = parse_spec(_gain_spec(text, D, K, Lf, Lx, explicit), "random.yaml") if np.all(D > 0) else None
+        P = P0.copy()
+        P[lay["D_d"]], P[lay["K_d"]], P[lay["Lambda_f"]], P[lay["Lambda_chi"]] = D, K, Lf, Lx
+        P[lay["condition_1"]] = 0.0 if explicit else 1.0
+        code = int(np.asarray(check(P)[0]).ravel()[0])
+        if spec is None:                            # the parser refuses it; the target must too
+            assert code & CHECK["POSITIVITY"][0], (D, code)
+            kinds.add("non-positive")
+            agree += 1
+            continue
+        report = run_checks(spec)
+        assert (code == 0) == report.ok, (trial, code, [(i.name, i.value_at_spec[:200]) for i in report.items if i.required and not i.holds])
+        if not report.ok:
+            assert code & CHECK["LEMMA_6"][0]
+            outside += 1
+        else:
+            inside += 1
+        kinds.add("condition_1" if not explicit else ("explicit inside" if report.ok else "explicit outside"))
+        agree += 1
+    assert agree == 240 and inside >= 60 and outside >= 60, (inside, outside)
+    assert kinds == {"condition_1", "explicit inside", "explicit outside", "non-positive"}
+
+
+def test_params_check_codes_for_each_kind_of_bad_value(tmp_path):
+    model = _variant("measured")
+    check = _compiled(model, tmp_path)[f"{model.name}_params_conditions"]
+    lay, P0 = param_layout(model), default_params(model)
+    assert int(np.asarray(check(P0)[0]).ravel()[0]) == 0
+    obj = lay.objects[0]
+    cases = {"NONFINITE": ("Lambda_f", 0, np.nan), "POSITIVITY": (f"{obj}.rho", 3, -1.0),
+             "FILTER": ("filter_cutoff", 0, 0.0), "BOUNDS": (f"{obj}.theta_lo", 0, 1e9)}
+    for name, (block, k, value) in cases.items():
+        P = P0.copy()
+        P[lay[block].start + k] = value
+        code = int(np.asarray(check(P)[0]).ravel()[0])
+        assert code & CHECK[name][0], (name, code)
+    P = P0.copy()
+    K = P[lay[f"{obj}.K"]].reshape(6, 6, order="F").copy()
+    K[0, 0] = -K[0, 0]                                   # not positive definite
+    P[lay[f"{obj}.K"]] = K.flatten(order="F")
+    assert int(np.asarray(check(P)[0]).ravel()[0]) & CHECK["POSITIVITY"][0]
+
+
+def test_non_finite_params_fault_with_zero_commands(tmp_path):
+    model = _variant("measured")
+    step = _compiled(model, tmp_path)[f"{model.name}_controller_step"]
+    names = step.output_names
+    x, a = _inputs(model, np.random.default_rng(2))
+    P = default_params(model)
+    for bad in (np.nan, np.inf):
+        Pb = P.copy()
+        Pb[param_layout(model)["K_d"].start] = bad
+        out = step(x, a["chi_d"], a["dchi_d"], np.zeros(2), a["f_d"], a["q"], a["dq"], a["pa"], a["pb"], a["f_meas"], Pb)
+        assert int(np.asarray(out[names.index("fault")]).ravel()[0]) & fault.BIT["PARAMS_NONFINITE"]
+        assert np.all(np.asarray(out[names.index("u")]) == 0.0)
+        np.testing.assert_array_equal(np.asarray(out[names.index("state_next")]).ravel(), x)
