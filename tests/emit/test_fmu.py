@@ -67,6 +67,33 @@ def test_fmu_validates_and_reproduces_the_simulated_commands(tmp_path, monkeypat
     err = np.max(np.abs(u_fmu[1:] - u_sim[:-1]))
     assert err <= 1e-12, err
     assert np.all(res["fault[0]"] == 0)
+    # retuned through the FMU's tunable parameters: the commands of the compiled step with those values
+    from vdcgen.controller.params import default_params, param_layout
+    from vdcgen.controller.step import initial_state
+    from vdcgen.harness import Harness
+    lay = param_layout(model)
+    P = default_params(model)
+    P[lay["K_d"].start + 1] *= 1.5
+    P[lay["D_d"].start + 1] *= 0.8
+    res2 = fmpy.simulate_fmu(str(fmu), start_time=0.0, stop_time=(n - 1) * Ts, step_size=Ts, output_interval=Ts,
+                             input=table, output=outs, fmi_type="CoSimulation",
+                             start_values={"K_d[1]": P[lay["K_d"].start + 1], "D_d[1]": P[lay["D_d"].start + 1]})
+    src = next((tmp_path / "gen").rglob(f"{model.name}.c"))
+    step = Harness.from_sources([src], cache_dir=tmp_path / "cache")[f"{model.name}_controller_step"]
+    x, u_ref = initial_state(model), []
+    for ins, _ in calls:
+        out = dict(zip(step.output_names, step(x, *ins[:-1], P)))
+        u_ref.append(np.asarray(out["u"], float).ravel())
+        x = np.asarray(out["state_next"], float).ravel()
+    u_fmu2 = np.stack([res2[o] for o in outs[:-1]], axis=1)
+    assert np.max(np.abs(u_fmu2[1:] - u_fmu[1:])) > 1e-3          # the retune acts
+    err2 = np.max(np.abs(u_fmu2[1:] - np.stack(u_ref)[:-1]))
+    assert err2 <= 1e-12, err2
+    # a parameter outside what vdcgen check proves: the FMU refuses to leave initialisation
+    with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+        fmpy.simulate_fmu(str(fmu), start_time=0.0, stop_time=10 * Ts, step_size=Ts, input=table[:11],
+                          output=outs, fmi_type="CoSimulation",
+                          start_values={"Lambda_f[0]": 1e-9, "condition_1[0]": 0.0})
 
 
 def test_export_fmu_cli_and_bad_path(tmp_path, capsys):
