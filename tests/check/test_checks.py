@@ -475,3 +475,21 @@ def test_check_of_every_shipped_spec_holds_from_the_cli(name, capsys):
     assert main(["check", str(ROOT / "specs" / f"{name}.yaml"), "--json"]) == 0
     items = json.loads(capsys.readouterr().out)["items"]
     assert items and all(i["holds"] for i in items if i["required"])
+
+
+@pytest.mark.parametrize("offdiag", [0.0, 1e-9])
+def test_passivity_rounding_is_judged_per_entry_not_overall(offdiag):
+    """Under Condition 1 the exact Q is 0 and the computed one is rounding: passive. One axis's Λ_f a
+    part in 1e6 below D_d⁻¹ is not rounding of that axis's terms (another axis's 1e7 must not hide
+    it): not passive, with a witness of ∫p_G → −∞, also where Lemma 6 does not apply (off-diagonal)."""
+    from vdcgen.check.gains import SpecGains
+    from vdcgen.check.passivity import passivity_item
+    D, K = np.diag([1.85187721e5, 551.390954]), np.diag([6.86462505e5, 11275.087282])
+    Lf, Lx = imp.condition_1(D, K)
+    assert passivity_item(SpecGains(("x", "y"), D, K, np.zeros(2), Lf, Lx, "condition_1")).holds
+    D = np.diag([1e5, 2.2e3])
+    D[0, 1] = D[1, 0] = offdiag
+    K = np.diag([1e6, 1.1e4])
+    Lf = np.diag([1e-5, (1 / 2.2e3) * (1 - 1e-6)])
+    item = passivity_item(SpecGains(("x", "y"), D, K, np.zeros(2), Lf, K @ Lf, "explicit"))
+    assert not item.holds and item.details["none_exists"]

@@ -3,7 +3,7 @@
   step of that other spec (≤ 1e-12), and equals the direct numpy evaluation of its equations;
 - `<name>_params_check`, compiled, agrees with `vdcgen check` (the sympy proofs and their values
   at the spec) on random gain sets inside and outside the proven region;
-- non-finite parameters give the PARAMS_NONFINITE fault with zero commands."""
+- non-finite or invalid parameters give the PARAMS_INVALID fault with zero commands."""
 import numpy as np
 import pytest
 
@@ -88,13 +88,45 @@ def test_retuned_at_run_time_equals_compiled_with_those_values(tmp_path):
 
 def _gain_spec(text: str, D, K, Lf, Lx, explicit: bool) -> str:
     """The spec text with its impedance section replaced."""
-    D, K, Lf, Lx = ([float(v) for v in a] for a in (D, K, Lf, Lx))
-    imp = (f"impedance:\n  D_d: [{D[0]!r}, {D[1]!r}]\n  K_d: [{K[0]!r}, {K[1]!r}]\n  f_d: [0.0, 0.0]\n")
-    imp += (f"  gains: explicit\n  Lambda_f: [{Lf[0]!r}, {Lf[1]!r}]\n  Lambda_chi: [{Lx[0]!r}, {Lx[1]!r}]\n"
-            if explicit else "  gains: condition_1\n")
+    def row(v):
+        return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+    imp = f"impedance:\n  D_d: {row(D)}\n  K_d: {row(K)}\n  f_d: {row(np.zeros(len(D)))}\n"
+    imp += (f"  gains: explicit\n  Lambda_f: {row(Lf)}\n  Lambda_chi: {row(Lx)}\n" if explicit
+            else "  gains: condition_1\n")
     start = text.index("impedance:")
     end = text.index("\n\n", start)
     return text[:start] + imp.rstrip("\n") + text[end:]
+
+
+def test_params_check_agrees_with_vdcgen_check_on_rotational_axes():
+    """The 6-D arm: anisotropic rotational gains under Condition 1 (A1 = 0: passes) and explicit
+    (A1 differs across the rotational axes: check's orientation item fails), against vdcgen check."""
+    import casadi as ca
+    from vdcgen.controller.params import check_function
+    from vdcgen.spec import parse_spec
+    from vdcgen.model import Model
+    from ..conftest import SPECS
+    text = (SPECS / "serial_6dof.yaml").read_text()
+    base = Model(parse_spec(text, "serial_6dof.yaml"))
+    check, lay, P0 = check_function(base), param_layout(base), default_params(base)
+    rng = np.random.default_rng(23)
+    verdicts = set()
+    for trial in range(24):
+        D = np.concatenate([10 ** rng.uniform(2, 3, 3), 10 ** rng.uniform(-0.5, 0.5, 3)])
+        K = np.concatenate([10 ** rng.uniform(3, 4, 3), 10 ** rng.uniform(1, 2, 3)])
+        explicit = trial % 3 != 0
+        Lf = 1.0 / D * (1.0 + 0.5 * rng.uniform(size=6) * (trial % 2))
+        Lx = K * Lf
+        if trial % 4 == 1:                      # isotropic rotational gains: A1 = a I there
+            D[3:], K[3:], Lf[3:], Lx[3:] = D[3], K[3], Lf[3], Lx[3]
+        P = P0.copy()
+        P[lay["D_d"]], P[lay["K_d"]], P[lay["Lambda_f"]], P[lay["Lambda_chi"]] = D, K, Lf, Lx
+        P[lay["condition_1"]] = 0.0 if explicit else 1.0
+        code = int(check(ca.DM(P)))
+        ok = run_checks(parse_spec(_gain_spec(text, D, K, Lf, Lx, explicit), "random6.yaml")).ok
+        assert (code == 0) == ok, (trial, code, D, K, Lf, Lx)
+        verdicts.add((explicit, ok))
+    assert verdicts == {(False, True), (True, True), (True, False)}
 
 
 def test_params_check_agrees_with_vdcgen_check_on_random_gains(tmp_path):
@@ -163,16 +195,17 @@ def test_params_check_codes_for_each_kind_of_bad_value(tmp_path):
     assert int(np.asarray(check(P)[0]).ravel()[0]) & CHECK["POSITIVITY"][0]
 
 
-def test_non_finite_params_fault_with_zero_commands(tmp_path):
+def test_invalid_params_fault_with_zero_commands(tmp_path):
     model = _variant("measured")
     step = _compiled(model, tmp_path)[f"{model.name}_controller_step"]
     names = step.output_names
     x, a = _inputs(model, np.random.default_rng(2))
     P = default_params(model)
-    for bad in (np.nan, np.inf):
+    lay = param_layout(model)
+    for block, bad in (("K_d", np.nan), ("K_d", np.inf), ("filter_cutoff", -50.0), ("D_d", 0.0)):
         Pb = P.copy()
-        Pb[param_layout(model)["K_d"].start] = bad
+        Pb[lay[block].start] = bad
         out = step(x, a["chi_d"], a["dchi_d"], np.zeros(2), a["f_d"], a["q"], a["dq"], a["pa"], a["pb"], a["f_meas"], Pb)
-        assert int(np.asarray(out[names.index("fault")]).ravel()[0]) & fault.BIT["PARAMS_NONFINITE"]
+        assert int(np.asarray(out[names.index("fault")]).ravel()[0]) & fault.BIT["PARAMS_INVALID"]
         assert np.all(np.asarray(out[names.index("u")]) == 0.0)
         np.testing.assert_array_equal(np.asarray(out[names.index("state_next")]).ravel(), x)

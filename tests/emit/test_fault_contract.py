@@ -159,7 +159,7 @@ def _cases(model, ins):
     """(label, field, entry, value, expected bit) for every fault this spec can meet."""
     sizes = dict(ins)
     out = []
-    out += [(f"params[{e}]={v}", "params", e, v, fault.BIT["PARAMS_NONFINITE"])
+    out += [(f"params[{e}]={v}", "params", e, v, fault.BIT["PARAMS_INVALID"])
             for e in range(0, sizes["params"], max(1, sizes["params"] // 7)) for v in BAD_VALUES]
     for f in SENSOR_FIELDS + REFERENCE_FIELDS:
         bit = fault.BIT["SENSOR_NONFINITE" if f in SENSOR_FIELDS else "REFERENCE_NONFINITE"]

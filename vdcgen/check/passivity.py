@@ -44,12 +44,10 @@ def _equilibration(Q: np.ndarray) -> np.ndarray:
     return np.diag(1.0 / np.sqrt(np.where(d > floor, d, max(d.max(), floor))))
 
 
-def find_storage(Q: np.ndarray, n: int, scale: float | None = None) -> dict:
-    """Search S ⪰ 0 with M(S) ⪰ 0. Returns S (or None), how it was found, and the margins.
-    `scale`: the size of what Q was made of (its rounding is relative to that, and Q itself may be
-    the rounding of an exact 0, as under Condition 1); default the size of Q."""
+def find_storage(Q: np.ndarray, n: int) -> dict:
+    """Search S ⪰ 0 with M(S) ⪰ 0. Returns S (or None), how it was found, and the margins."""
     Q_ee, B, Q_vv = split(Q, n)
-    scale = max(norm(Q), scale or 0.0, np.finfo(float).tiny)
+    scale = max(norm(Q), np.finfo(float).tiny)
     result = {"S": None, "found": False, "method": None, "min_eig_M": None, "min_eig_S": None,
               "none_exists": False, "reason": None, "witness": None}
     for block, name in ((Q_vv, "ė-ė"), (Q_ee, "e-e")):
@@ -151,11 +149,20 @@ def direction_witness(Q: np.ndarray, n: int, u: np.ndarray) -> dict:
                            "no finite γ_G satisfies (P-37)"}
 
 
+def rounding_of_zero(Q: np.ndarray, g: SpecGains) -> np.ndarray:
+    """Q with every entry that is rounding relative to ITS OWN terms of (P-34) set to 0: under
+    Condition 1 the exact Q is 0 and the computed one is rounding; an entry beyond RTOL of its
+    terms is kept as it is (so a truly indefinite block is still found, axis by axis)."""
+    D, K, Lf, Lx = (np.abs(np.asarray(M, float)) for M in (g.D_d, g.K_d, g.Lambda_f, g.Lambda_chi))
+    T_vv = D @ Lf @ D + D
+    T_ee = K @ Lf @ K + Lx @ K
+    T_ev = D @ Lf @ K + Lx @ D + K
+    T = np.block([[T_ee, T_ev], [T_ev.T, T_vv]])
+    return np.where(np.abs(Q) <= RTOL * T, 0.0, Q)
+
+
 def passivity_item(g: SpecGains) -> CheckItem:
-    # the terms of (P-34): D_dΛ_fD_d, D_d, K_dΛ_fK_d, Λ_χK_d, D_dΛ_fK_d, Λ_χD_d
-    terms = (g.D_d @ g.Lambda_f @ g.D_d, g.D_d, g.K_d @ g.Lambda_f @ g.K_d, g.Lambda_chi @ g.K_d,
-             g.D_d @ g.Lambda_f @ g.K_d, g.Lambda_chi @ g.D_d)
-    r = find_storage(g.Q, g.n, norm(*terms))
+    r = find_storage(rounding_of_zero(g.Q, g), g.n)
     if r["found"]:
         value = f"S = {fmt_matrix(r['S'])} ⪰ 0 makes Q − ½[[0,S],[S,0]] ⪰ 0 (min eigenvalue {fmt_num(r['min_eig_M'])})"
     elif r["none_exists"]:

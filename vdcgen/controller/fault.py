@@ -58,7 +58,9 @@ FAULTS = (
                                   f"above {TASK_ROTATION_MAX:g} rad, |dchi_d| above {TASK_SPEED_MAX:g} "
                                   f"m/s (or rad/s), |ddchi_d| above {TASK_ACCELERATION_MAX:g} m/s^2 or |f_d| above "
                                   f"{FORCE_MAX:g} N (or N m)"),
-    Fault("PARAMS_NONFINITE", 512, "a runtime parameter (the params input) is NaN, +-Inf or beyond 1e150"),
+    Fault("PARAMS_INVALID", 512, "the runtime parameters (the params input) are not finite, or fail the part of "
+                                 "NAME_params_check the step evaluates itself: positive impedance gains, rho, "
+                                 "k_x, k_f, damping; Condition 1 or (P-35), (P-36); cutoffs > 0; bounds in order"),
 )
 BIT = {f.name: f.bit for f in FAULTS}
 

@@ -156,8 +156,10 @@ def _leading_pivots(K):
     return pivots
 
 
-def conditions(lay: ParamLayout, P) -> dict[str, list]:
-    """Each code of CHECK → its conditions (1 = violated) on the parameter vector P (CasADi)."""
+def conditions(lay: ParamLayout, P, cheap: bool = False) -> dict[str, list]:
+    """Each code of CHECK → its conditions (1 = violated) on the parameter vector P (CasADi).
+    cheap: without the K_A factorisations and the rotational A1, the part the step itself
+    evaluates every sample (fault PARAMS_INVALID)."""
     D, K = P[lay["D_d"]], P[lay["K_d"]]
     Lf, Lx = impedance_gains(lay, P)
     out = {k: [] for k in CHECK}
@@ -166,8 +168,10 @@ def conditions(lay: ParamLayout, P) -> dict[str, list]:
     for o in lay.objects:
         KA = object_gain(lay, P, o)
         scale = ca.fmax(ca.mmax(ca.fabs(KA)), 1e-300)
-        pos += [P[lay[f"{o}.rho"]] < 0, ca.mmax(ca.fabs(KA - KA.T)) > RTOL * scale]
-        pos += [p <= 0 for p in _leading_pivots(0.5 * (KA + KA.T))]
+        pos += [P[lay[f"{o}.rho"]] < 0]
+        if not cheap:
+            pos += [ca.mmax(ca.fabs(KA - KA.T)) > RTOL * scale]
+            pos += [p <= 0 for p in _leading_pivots(0.5 * (KA + KA.T))]
         out["BOUNDS"].append(P[lay[f"{o}.theta_lo"]] > P[lay[f"{o}.theta_hi"]])
     for j in lay.cylinders:
         pos += [P[lay[f"{j}.k_x"]] < 0, P[lay[f"{j}.k_f"]] < 0]
@@ -177,21 +181,24 @@ def conditions(lay: ParamLayout, P) -> dict[str, list]:
     m36 = K * Lf - Lx
     out["LEMMA_6"] += [m35 < -RTOL * ca.fmax(ca.fabs(Lf), ca.fabs(1.0 / D)),
                        m36 < -RTOL * ca.fmax(ca.fabs(K * Lf), ca.fabs(Lx))]
-    if len(lay.rotational) > 1:
+    if len(lay.rotational) > 1 and not cheap:
+        # (P-47) on the rotational axes needs A1 there a multiple of I, as vdcgen check's orientation
+        # item decides it (|a_i − mean| ≤ 1e-9 max(|a|, 1)); under Condition 1 A1 is exactly 0
         A1 = 2 * D * Lf * K - Lx * D - K                                            # (P-46), diagonal
         a = [A1[i] for i in lay.rotational]
-        scale = ca.fmax(ca.fmax(*[ca.fabs(v) for v in a[:2]]), 1e-300) if len(a) == 2 else \
-            ca.fmax(ca.fmax(ca.fabs(a[0]), ca.fabs(a[1])), ca.fabs(a[2]))
-        out["ORIENTATION"] += [ca.fabs(v - a[0]) > RTOL * ca.fmax(scale, 1e-300) for v in a[1:]]
+        mean = sum(a) / len(a)
+        tol = 1e-9 * ca.fmax(ca.mmax(ca.fabs(ca.vertcat(*a))), 1.0)
+        c1 = P[lay["condition_1"]] > 0.5
+        out["ORIENTATION"] += [ca.logic_and(ca.logic_not(c1), ca.fabs(v - mean) > tol) for v in a]
     cut = [P[lay["filter_cutoff"]]] + ([P[lay["force_filter_cutoff"]]] if lay.has("force_filter_cutoff") else [])
     out["FILTER"] += [c <= 0 for c in cut]
     return out
 
 
-def check_code(lay: ParamLayout, P):
+def check_code(lay: ParamLayout, P, cheap: bool = False):
     """The code of <name>_params_check: the sum of the CHECK bits whose conditions are violated."""
     code = 0
-    for name, conds in conditions(lay, P).items():
+    for name, conds in conditions(lay, P, cheap).items():
         if conds:
             any_violated = ca.mmax(ca.vertcat(*[ca.vec(c) for c in conds]))
             code = code + ca.if_else(any_violated > 0, CHECK[name][0], 0)

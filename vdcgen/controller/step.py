@@ -33,7 +33,7 @@ from .filters import lowpass, ramp_filter_matrices
 from .impedance import AXES, contact_power_flow, gains, required_velocity, selection_matrix
 from .layout import initial_state, state_layout, theta_bounds
 from .orientation import task_coordinates
-from .params import default_params, filter_factor, impedance_gains, object_gain, param_layout, spec_object_gain
+from .params import check_code, default_params, filter_factor, impedance_gains, object_gain, param_layout, spec_object_gain
 from .redundancy import damped_inverse, required_joint_velocity, task_solve_function
 
 INPUTS = ("state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb", "f_contact", "params")
@@ -318,7 +318,8 @@ class Controller:
         violations = {"SENSOR_NONFINITE": [1 - fault.finite(*sensors)],
                       "REFERENCE_NONFINITE": [1 - fault.finite(p["chi_d"], p["dchi_d"], p["ddchi_d"], p["f_d"])],
                       "STATE_NONFINITE": [1 - fault.finite(x)],
-                      "PARAMS_NONFINITE": [1 - fault.finite(p["params"])],
+                      "PARAMS_INVALID": [1 - fault.finite(p["params"]),
+                                         check_code(self.params_layout, p["params"], cheap=True) > 0],
                       "REFERENCE_RANGE": [fault.beyond(p["chi_d"] - chi, fault.TASK_ERROR_MAX),
                                           fault.beyond(p["dchi_d"], fault.TASK_SPEED_MAX),
                                           fault.beyond(p["ddchi_d"], fault.TASK_ACCELERATION_MAX),
