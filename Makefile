@@ -3,6 +3,7 @@ PYTHON ?= python3.11
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+BENCH_STAMP := $(VENV)/.bench-installed
 
 .PHONY: setup test demo bench generated clean
 
@@ -33,7 +34,12 @@ demo: $(STAMP)
 	done
 	@echo "crane_3dof impedance runs: report/crane_3dof/"
 
-bench: $(STAMP)
+# the bench extra: cmeel-eigen, Eigen's headers for the C++ side-by-side benchmark (bench/cpp.py)
+$(BENCH_STAMP): $(STAMP)
+	$(PY) -m pip install --quiet -e ".[test,bench]"
+	@touch $(BENCH_STAMP)
+
+bench: $(BENCH_STAMP)
 	$(PY) -m bench
 
 clean:

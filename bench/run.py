@@ -1,11 +1,20 @@
-"""`make bench`: the per-spec benchmark, then the scaling study; writes bench/results.json.
+"""`make bench`: side by side with Pinocchio's C++, the end-to-end times, the per-spec table and the
+scaling study; writes bench/results.json and prints each part's table.
 
-The per-spec table (bench/specs.py): the reference specs' emitted C against Pinocchio on the same
-machine and model. Then the scaling study (bench/scaling.py, docs/benchmarks.md): random
-non-planar chains of N = 2 ... 32 DOF, VDC against pinocchio.rnea and a Lagrangian closed form,
-stored under "scaling" in bench/results.json, plotted in bench/scaling.png.
-Options: --no-scaling, --scaling-only (the other part's stored results are kept), --ns N ...,
---lagrangian-budget SECONDS. Run from the repository: `python -m bench` or `python bench/run.py`.
+1. Side by side (bench/side_by_side.py): Pinocchio's C++ rnea, crba, aba and bodyRegressor and
+   the generated inverse dynamics, regressor and controller step in one process, same flags,
+   interleaved rounds; the three specs and the chains N = 2 ... 32. `side_by_side` in results.json.
+2. End to end (bench/endtoend.py): `vdcgen compile` + `cc -O2` for the rig and N = 32, and
+   `vdcgen simulate ... --scenario impedance-2`, in fresh processes. `end_to_end`.
+3. Per spec (bench/specs.py): the reference specs' emitted C in the harness's C loop against
+   pinocchio.rnea through Python. `results`.
+4. Scaling (bench/scaling.py, docs/benchmarks.md): random non-planar chains of N = 2 ... 32 DOF,
+   VDC against pinocchio.rnea and a Lagrangian closed form. `scaling`, plotted in bench/scaling.png.
+
+Options: --only PART ... and --skip PART ... (parts: side-by-side, end-to-end, specs, scaling; the
+stored results of the parts not run are kept), --no-scaling, --scaling-only, --ns N ...,
+--lagrangian-budget SECONDS, --rounds R. Run from the repository: `python -m bench` or
+`python bench/run.py`.
 """
 from __future__ import annotations
 
@@ -18,22 +27,34 @@ from pathlib import Path
 if __package__ in (None, ""):                       # `python bench/run.py`: the repository on the path
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench import scaling, specs                     # noqa: E402
+from bench import endtoend, scaling, side_by_side, specs   # noqa: E402
+from bench.cpp import MissingDependency             # noqa: E402
 from bench.plot import plot                          # noqa: E402
 from bench.report import table                       # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results.json"
 PLOT = RESULTS.with_name("scaling.png")
+PARTS = ("side-by-side", "end-to-end", "specs", "scaling")
 
 
 def _arguments(argv):
     ap = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
-    ap.add_argument("--no-scaling", action="store_true", help="only the per-spec table")
-    ap.add_argument("--scaling-only", action="store_true", help="only the scaling benchmark")
+    ap.add_argument("--only", nargs="+", choices=PARTS, help="run only these parts")
+    ap.add_argument("--skip", nargs="+", choices=PARTS, default=[], help="leave these parts out")
+    ap.add_argument("--no-scaling", action="store_true", help="leave the scaling study out")
+    ap.add_argument("--scaling-only", action="store_true", help="only the scaling study")
     ap.add_argument("--ns", type=int, nargs="+", default=list(scaling.NS), help="chain sizes (default 2 4 8 16 32)")
     ap.add_argument("--lagrangian-budget", type=float, default=scaling.LAGRANGIAN_BUDGET_S,
                     help="seconds for the Lagrangian closed form over all N (default 600)")
-    return ap.parse_args(argv)
+    ap.add_argument("--rounds", type=int, default=21, help="interleaved rounds of the side-by-side part (default 21)")
+    a = ap.parse_args(argv)
+    parts = set(a.only or PARTS) - set(a.skip)
+    if a.scaling_only:
+        parts = {"scaling"}
+    if a.no_scaling:
+        parts.discard("scaling")
+    a.parts = [p for p in PARTS if p in parts]
+    return a
 
 
 def _stored() -> dict:
@@ -43,29 +64,56 @@ def _stored() -> dict:
         return {}
 
 
+def _save(result: dict) -> None:
+    RESULTS.parent.mkdir(exist_ok=True)
+    RESULTS.write_text(json.dumps(result, indent=2) + "\n")
+
+
 def main(argv=None) -> int:
     args = _arguments(argv)
     result = _stored()
-    if not args.scaling_only:
+    say = lambda m: print(m, flush=True)
+    tables = []
+    if "side-by-side" in args.parts:
+        say("side by side with Pinocchio's C++: " + ", ".join(side_by_side.MODELS) + " ...")
+        try:
+            sbs = side_by_side.run(side_by_side.MODELS, rounds=args.rounds, progress=say)
+        except MissingDependency as exc:
+            say(f"side by side: skipped: {exc}")
+        else:
+            result["side_by_side"] = sbs.pop("side_by_side")
+            result["side_by_side_run"] = sbs
+            tables.append(side_by_side.table(sbs))
+            say(tables[-1])
+            _save(result)
+    if "end-to-end" in args.parts:
+        e2e = endtoend.run(progress=say)
+        result["end_to_end"] = e2e
+        tables.append(endtoend.table(e2e))
+        say(tables[-1])
+        _save(result)
+    if "specs" in args.parts:
         rows = []
         for p in specs.SPECS:
-            print(f"benchmarking {p} ...", flush=True)
+            say(f"benchmarking {p} ...")
             rows.append(specs.bench_spec(p))
         result.update(note=specs.__doc__.strip(), results=rows)
-        print(specs.table(rows))
-    if not args.no_scaling:
-        print(f"scaling benchmark: random non-planar chains N = {', '.join(map(str, args.ns))} "
-              f"(Lagrangian budget {args.lagrangian_budget:.0f} s) ...", flush=True)
+        say(specs.table(rows))
+        _save(result)
+    if "scaling" in args.parts:
+        say(f"scaling benchmark: random non-planar chains N = {', '.join(map(str, args.ns))} "
+            f"(Lagrangian budget {args.lagrangian_budget:.0f} s) ...")
         load0 = os.getloadavg()[0]
-        sc = scaling.run(tuple(args.ns), lagrangian_budget_s=args.lagrangian_budget,
-                         progress=lambda m: print(m, flush=True))
+        sc = scaling.run(tuple(args.ns), lagrangian_budget_s=args.lagrangian_budget, progress=say)
         sc["load_average_1min"] = {"start": load0, "end": os.getloadavg()[0]}
         result["scaling"] = sc
         plot(sc, PLOT)
-        print(table(sc))
-        print("wrote bench/scaling.png")
-    RESULTS.parent.mkdir(exist_ok=True)
-    RESULTS.write_text(json.dumps(result, indent=2) + "\n")
+        say(table(sc))
+        say("wrote bench/scaling.png")
+        _save(result)
+    if len(args.parts) > 1 and tables:
+        say("\n" + "\n\n".join(tables))             # the side-by-side table again, at the end
+    _save(result)
     print("wrote bench/results.json")
     return 0
 

@@ -39,21 +39,25 @@ class EmittedFunction:
 def inline_for(model: Model, config="auto") -> bool:
     """Whether whole-machine functions are expanded into straight-line SX (EmitConfig.inline).
 
-    The per-subsystem functions are always the building blocks. Expanded, the C still grows
-    linearly with the chain (the recursion is a DAG) but loses the call and copy overhead; kept as
-    calls, each subsystem's code appears once however long the chain, which keeps C compile times
-    flat for large machines.
+    The per-subsystem functions are always the building blocks. Expanded, with common
+    subexpressions shared (`casadi.cse`: the sin q and cos q of a joint are computed once for the
+    forward and backward passes), the C grows linearly with the chain (the recursion is a DAG) and
+    loses the call and copy overhead; kept as calls, each subsystem's code appears once however
+    long the chain.
     """
     return as_config(config).inlined(model.n_dof)
 
 
 def _renamed(f: ca.Function, name: str, inline: bool = False) -> ca.Function:
-    """Same function under the symbol `name`, with dense outputs. SX stays SX (inlined);
-    an MX composition is expanded to SX when `inline`."""
+    """Same function under the symbol `name`, with dense outputs. SX stays SX (inlined), with its
+    common subexpressions computed once (`casadi.cse`); an MX composition is expanded to SX when
+    `inline`."""
     if inline and not f.is_a("SXFunction"):
         f = f.expand()
     ins = f.sx_in() if f.is_a("SXFunction") else f.mx_in()
     outs = [ca.densify(o) for o in f.call(ins)]
+    if f.is_a("SXFunction"):
+        outs = ca.cse(outs)
     g = ca.Function(name, ins, outs, f.name_in(), f.name_out())
     return g
 
