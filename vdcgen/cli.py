@@ -85,7 +85,7 @@ def _oscillation_warning(s: dict, out: str) -> str:
 
 def cmd_simulate(args) -> int:
     from .sim import load_scenario
-    scenario = load_scenario(args.scenario)       # a bad scenario: exit 2 before anything is loaded
+    scenario = load_scenario(args.scenario, args.spec)   # a bad scenario: exit 2 before anything is loaded
     from .sim import simulate
     from .sim.summary import json_text
     out = args.out or str(Path("build") / "sim" / Path(args.scenario).stem)
@@ -139,7 +139,17 @@ def cmd_zwidth(args) -> int:
 
 def cmd_demo(args) -> int:
     from .sim import run_demo
-    print(f"wrote {run_demo(args.out, force=args.force, study=not args.no_study)}")
+    rig = None                        # the default rig
+    if args.spec:                     # the paper's experiments need cylinders: the first hydraulic spec, or none
+        rig = next((p for p in args.spec if any(j.actuator.type == "hydraulic_cylinder"
+                                                for j in _load(p).joints)), False)
+    print(f"wrote {run_demo(args.out, rig, force=args.force, study=not args.no_study, specs=args.spec)}")
+    return 0
+
+
+def cmd_export_fmu(args) -> int:
+    from .emit.fmu import export_fmu
+    export_fmu(_load(args.spec), Path(args.output))
     return 0
 
 
@@ -174,6 +184,7 @@ EXAMPLES = {
     "zwidth": "vdcgen zwidth specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/zw --json zw.json\n"
               "  vdcgen zwidth specs/hydraulic_2dof.yaml --scenario impedance-1 --k 1e4:1e6 --points 9 --plane-points 0",
     "demo": "vdcgen demo --out report            # every scenario, the stiffness study, report/README.md",
+    "export-fmu": "vdcgen export-fmu specs/hydraulic_2dof.yaml -o rig.fmu && python -m fmpy info rig.fmu",
     "import-urdf": "vdcgen import-urdf robot.urdf -o specs/robot.yaml --name robot --sample-time 0.001",
 }
 
@@ -237,13 +248,20 @@ def build_parser() -> argparse.ArgumentParser:
     z.add_argument("--out", help="output directory (default build/zwidth/<scenario>)")
     z.add_argument("--force", action="store_true", help="write into --out even if it holds files vdcgen did not write")
     z.set_defaults(func=cmd_zwidth)
-    d = _command(sub, "demo", help="run every scenario and write report/README.md")
+    d = _command(sub, "demo", help="simulate every shipped spec's scenarios and write report/README.md")
     d.add_argument("--out", default="report")
+    d.add_argument("--spec", action="append", help="only this spec (repeatable; the first hydraulic one runs "
+                   "the paper's experiments, the others their own scenarios; default: the rig, then every "
+                   "other shipped spec)")
     d.add_argument("--force", action="store_true",
                    help="overwrite README.md and the figure in --out even if vdcgen did not write them")
     d.add_argument("--no-study", action="store_true",
                    help="leave out the (P-40) table against the contact stiffness and the zwidth map (about 40 s)")
     d.set_defaults(func=cmd_demo)
+    f = _command(sub, "export-fmu", help="the controller step as an FMI 2.0 co-simulation FMU")
+    f.add_argument("spec")
+    f.add_argument("-o", "--output", required=True, help="the .fmu file to write (replaced if it exists)")
+    f.set_defaults(func=cmd_export_fmu)
     u = _command(sub, "import-urdf", help="write a spec skeleton from a URDF (Pinocchio's URDF parser)")
     u.add_argument("urdf")
     u.add_argument("-o", "--output", required=True, help="the spec YAML to write (replaced if it exists)")

@@ -3,6 +3,7 @@
  *   cc -std=c99 -Wall -Wextra -Werror -pedantic example_main.c hydraulic_2dof.c -lm -o example
  * or `make && ./example`. The C interface is described in docs/c-api.md.
  */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 #include <time.h>

@@ -3,6 +3,7 @@
  *   cc -std=c99 -Wall -Wextra -Werror -pedantic example_main.c serial_6dof.c -lm -o example
  * or `make && ./example`. The C interface is described in docs/c-api.md.
  */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
@@ -12,14 +13,33 @@
 
 /* Replace read_sensors, desired and write_commands with your I/O. The stubs hold the machine at
  * rest at q0 with the chambers at half supply pressure and no contact force. */
-static const casadi_real q0[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-static const casadi_real p_hold[1] = {0.0};
+static const casadi_real q0[6] = {-0.16, 0.69, -1.61, -2.07, 0.91, 1.4};
 
 static void read_sensors(serial_6dof_controller_step_in* in) {
   size_t i;
   for (i = 0; i < sizeof in->q / sizeof in->q[0]; ++i) { in->q[i] = q0[i]; in->dq[i] = 0.0; }
-  for (i = 0; i < sizeof in->pa / sizeof in->pa[0]; ++i) { in->pa[i] = p_hold[i]; in->pb[i] = p_hold[i]; }
   for (i = 0; i < sizeof in->f_contact / sizeof in->f_contact[0]; ++i) in->f_contact[i] = 0.0;
+}
+
+/* The rotation vector phi = theta n of R (column-major), log R = [phi]x (E-35): a rotational task
+ * axis holds a component of it. Near theta = pi the axis comes from the symmetric part of R. */
+static void rotation_vector(const casadi_real R[9], casadi_real phi[3]) {
+  double c = 0.5 * (R[0] + R[4] + R[8] - 1.0), th, f, s[3], v[3], norm, dot;
+  int i, k = 0;
+  if (c > 1.0) c = 1.0;
+  if (c < -1.0) c = -1.0;
+  th = acos(c);
+  s[0] = R[5] - R[7]; s[1] = R[6] - R[2]; s[2] = R[1] - R[3];        /* 2 sin(theta) n */
+  if (c > 0.0) {
+    f = th < 1e-6 ? 0.5 : 0.5 * th / sin(th);
+    for (i = 0; i < 3; ++i) phi[i] = f * s[i];
+    return;
+  }
+  for (i = 1; i < 3; ++i) if (R[4 * i] > R[4 * k]) k = i;            /* the largest n_k^2 */
+  for (i = 0; i < 3; ++i) v[i] = i == k ? R[4 * k] - c : 0.5 * (R[i + 3 * k] + R[k + 3 * i]);
+  norm = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);               /* v = (1 - c) n_k n */
+  dot = v[0] * s[0] + v[1] * s[1] + v[2] * s[2];
+  for (i = 0; i < 3; ++i) phi[i] = (dot < 0.0 ? -th : th) * v[i] / norm;
 }
 
 /* The desired Cartesian path: here the tool point at q0, held; f_d = 0 (free space). */
@@ -51,13 +71,17 @@ int main(void) {
     serial_6dof_forward_kinematics_out fk_out;
     serial_6dof_controller_step_in in;
     serial_6dof_controller_step_out out;
-    static const int axes[3] = {0, 1, 2};
-    casadi_real chi0[3];
+    static const int axes[6] = {0, 1, 2, 3, 4, 5};
+    casadi_real chi0[6];
     long step, faults = 0;
     clock_t t0;
     memcpy(fk_in.q, q0, sizeof fk_in.q);
     if (serial_6dof_forward_kinematics_eval(&fk_in, &fk_out, &ws) != 0) return 1;
-    for (k = 0; k < 3; ++k) chi0[k] = fk_out.p[axes[k]];
+    {
+      casadi_real phi[3];
+      rotation_vector(fk_out.R, phi);
+      for (k = 0; k < 6; ++k) chi0[k] = axes[k] < 3 ? fk_out.p[axes[k]] : phi[axes[k] - 3];
+    }
     serial_6dof_init(in.state);            /* theta_hat nominal, filters at rest: a bumpless first step */
     t0 = clock();
     for (step = 0; step < N_STEPS; ++step) {   /* one iteration per sample time Ts */

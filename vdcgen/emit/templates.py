@@ -14,6 +14,7 @@ def example_main(name: str, functions: list[EmittedFunction], n_dof: int, model=
  *   cc -std=c99 -Wall -Wextra -Werror -pedantic example_main.c {name}.c -lm -o example
  * or `make && ./example`. The C interface is described in docs/c-api.md.
  */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
@@ -44,7 +45,7 @@ def _c_array(values) -> str:
 def _control_loop(name: str, model) -> tuple[str, str]:
     """(helpers at file scope, the loop in main) for a controller spec."""
     import numpy as np
-    from ..controller.step import AXIS_INDEX
+    from ..controller.impedance import AXES
     spec = model.spec
     lo = [j.lower if j.lower is not None else 0.0 for j in model.joints]
     hi = [j.upper if j.upper is not None else 0.0 for j in model.joints]
@@ -52,24 +53,48 @@ def _control_loop(name: str, model) -> tuple[str, str]:
     if spec.control.redundancy is not None:
         q0 = list(spec.control.redundancy.posture)
     cyl = [j for j in model.joints if j.actuator.type == "hydraulic_cylinder"]
-    p_hold = [0.5 * j.actuator.hydraulics.p_supply for j in cyl] or [0.0]
-    axes = [AXIS_INDEX[a] for a in spec.contact.axes]
+    p_hold = [0.5 * j.actuator.hydraulics.p_supply for j in cyl]
+    axes = [AXES.index(a) for a in spec.contact.axes]     # 0-2 position, 3-5 rotation vector (E-35)
+    rotational = any(a >= 3 for a in axes)
     Ts = spec.sample_time
+    pressures_decl = (f"static const casadi_real p_hold[{len(p_hold)}] = {_c_array(p_hold)};\n" if cyl else "")
+    pressures_read = ("  for (i = 0; i < sizeof in->pa / sizeof in->pa[0]; ++i) "
+                      "{ in->pa[i] = p_hold[i]; in->pb[i] = p_hold[i]; }\n" if cyl else "")
+    rotation_helper = ("""
+/* The rotation vector phi = theta n of R (column-major), log R = [phi]x (E-35): a rotational task
+ * axis holds a component of it. Near theta = pi the axis comes from the symmetric part of R. */
+static void rotation_vector(const casadi_real R[9], casadi_real phi[3]) {
+  double c = 0.5 * (R[0] + R[4] + R[8] - 1.0), th, f, s[3], v[3], norm, dot;
+  int i, k = 0;
+  if (c > 1.0) c = 1.0;
+  if (c < -1.0) c = -1.0;
+  th = acos(c);
+  s[0] = R[5] - R[7]; s[1] = R[6] - R[2]; s[2] = R[1] - R[3];        /* 2 sin(theta) n */
+  if (c > 0.0) {
+    f = th < 1e-6 ? 0.5 : 0.5 * th / sin(th);
+    for (i = 0; i < 3; ++i) phi[i] = f * s[i];
+    return;
+  }
+  for (i = 1; i < 3; ++i) if (R[4 * i] > R[4 * k]) k = i;            /* the largest n_k^2 */
+  for (i = 0; i < 3; ++i) v[i] = i == k ? R[4 * k] - c : 0.5 * (R[i + 3 * k] + R[k + 3 * i]);
+  norm = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);               /* v = (1 - c) n_k n */
+  dot = v[0] * s[0] + v[1] * s[1] + v[2] * s[2];
+  for (i = 0; i < 3; ++i) phi[i] = (dot < 0.0 ? -th : th) * v[i] / norm;
+}
+""" if rotational else "")
     helpers = f"""
 #define N_STEPS 1000                   /* {1000 * Ts:g} s at the fixed Ts = {Ts:g} s */
 
 /* Replace read_sensors, desired and write_commands with your I/O. The stubs hold the machine at
  * rest at q0 with the chambers at half supply pressure and no contact force. */
 static const casadi_real q0[{len(q0)}] = {_c_array(q0)};
-static const casadi_real p_hold[{len(p_hold)}] = {_c_array(p_hold)};
-
+{pressures_decl}
 static void read_sensors({name}_controller_step_in* in) {{
   size_t i;
   for (i = 0; i < sizeof in->q / sizeof in->q[0]; ++i) {{ in->q[i] = q0[i]; in->dq[i] = 0.0; }}
-  for (i = 0; i < sizeof in->pa / sizeof in->pa[0]; ++i) {{ in->pa[i] = p_hold[i]; in->pb[i] = p_hold[i]; }}
-  for (i = 0; i < sizeof in->f_contact / sizeof in->f_contact[0]; ++i) in->f_contact[i] = 0.0;
+{pressures_read}  for (i = 0; i < sizeof in->f_contact / sizeof in->f_contact[0]; ++i) in->f_contact[i] = 0.0;
 }}
-
+{rotation_helper}
 /* The desired Cartesian path: here the tool point at q0, held; f_d = 0 (free space). */
 static void desired({name}_controller_step_in* in, const casadi_real chi0[]) {{
   size_t i;
@@ -81,6 +106,10 @@ static void desired({name}_controller_step_in* in, const casadi_real chi0[]) {{
 static void write_commands(const casadi_real* u, size_t n) {{ (void)u; (void)n; /* to the valves */ }}
 """
     axes_c = ", ".join(str(a) for a in axes)
+    chi0_fill = ("    {\n      casadi_real phi[3];\n      rotation_vector(fk_out.R, phi);\n"
+                 f"      for (k = 0; k < {len(axes)}; ++k) chi0[k] = axes[k] < 3 ? fk_out.p[axes[k]] : phi[axes[k] - 3];\n"
+                 "    }\n" if rotational else
+                 f"    for (k = 0; k < {len(axes)}; ++k) chi0[k] = fk_out.p[axes[k]];\n")
     body = f"""
   {{                                    /* the control loop */
     {name}_forward_kinematics_in fk_in;
@@ -93,8 +122,7 @@ static void write_commands(const casadi_real* u, size_t n) {{ (void)u; (void)n; 
     clock_t t0;
     memcpy(fk_in.q, q0, sizeof fk_in.q);
     if ({name}_forward_kinematics_eval(&fk_in, &fk_out, &ws) != 0) return 1;
-    for (k = 0; k < {len(axes)}; ++k) chi0[k] = fk_out.p[axes[k]];
-    {name}_init(in.state);            /* theta_hat nominal, filters at rest: a bumpless first step */
+{chi0_fill}    {name}_init(in.state);            /* theta_hat nominal, filters at rest: a bumpless first step */
     t0 = clock();
     for (step = 0; step < N_STEPS; ++step) {{   /* one iteration per sample time Ts */
       int code;
