@@ -39,7 +39,7 @@ import numpy as np
 from . import cpp
 
 ROOT = Path(__file__).resolve().parents[1]
-SPEC_MODELS = ("hydraulic_2dof", "crane_3dof", "serial_6dof")
+SPEC_MODELS = ("hydraulic_2dof", "crane_3dof", "serial_6dof", "panda")
 CHAIN_NS = (2, 4, 8, 16, 32)
 MODELS = SPEC_MODELS + tuple(f"chain{n}" for n in CHAIN_NS)
 K = 64                                   # input sets (bench/side_by_side.cpp: K)
@@ -132,10 +132,14 @@ def input_sets(model, fs: dict, seed: int = 0) -> dict:
         f = fs["controller_step"]
         x0 = np.asarray(initial_state(model), dtype=float)
         per_input: dict[str, list] = {f.name_in(i): [] for i in range(f.n_in())}
-        axes = [AXIS[a] for a in model.spec.contact.axes]
+        axes = list(model.spec.contact.axes)
 
         def chi_of(q):
-            return np.array(fs["forward_kinematics"](q)[0]).ravel()[axes]
+            """χ at q: the frame's position components, and for a rotational axis (E-35) the
+            component of the rotation vector log(R) (χ_d = that: no orientation error)."""
+            p, R = (np.array(x) for x in fs["forward_kinematics"](q))
+            phi = np.asarray(pin.log3(R.reshape(3, 3, order="F")))
+            return np.array([phi[AXIS[a[1]]] if a.startswith("r") else p.ravel()[AXIS[a]] for a in axes])
         for k in range(K):
             names, vals = _step_inputs(model, f, rng, sets["q"][k])
             # chi_d a few mm from the contact frame's position; the timed step starts from the state
@@ -464,6 +468,10 @@ def run(models=MODELS, rounds: int = 21, target_us: float = 3000.0, count_instru
 
 
 # ------------------------------------------------------------------ the table
+def _form(composition: str) -> str:
+    return {"inlined": "inlined", "per-subsystem calls": "composed"}.get(composition, "ID inlined, step composed")
+
+
 def table(res: dict) -> str:
     cols = [("ID", "vdcgen_inverse_dynamics"), ("step", "vdcgen_controller_step"), ("Y", "vdcgen_regressor"),
             ("rnea", "pinocchio_rnea"), ("crba", "pinocchio_crba"), ("aba", "pinocchio_aba"),
@@ -484,7 +492,7 @@ def table(res: dict) -> str:
             return f"{ra[key]:>{width - 1}.2f}{mark}"
         lines.append(f"{r['model']:<16}{r['dof']:>4} {cells}{rc('inverse_dynamics_to_rnea', 9)}"
                      f"{rc('controller_step_to_rnea', 10)}{rc('regressor_to_body_regressor', 9)}  "
-                     f"{'inlined' if r['composition'] == 'inlined' else 'composed'}")
+                     f"{_form(r['composition'])}")
     t = res["targets"]
     lines.append("targets: ID/rnea <= 0.5 " + ("met everywhere" if t["inverse_dynamics_to_rnea"]["met_everywhere"]
                                                 else "missed at " + ", ".join(t["inverse_dynamics_to_rnea"]["missed"]))

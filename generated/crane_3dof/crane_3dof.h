@@ -306,7 +306,7 @@ extern "C" {
 #define CRANE_3DOF_WS_ARG 10
 #define CRANE_3DOF_WS_RES 15
 #define CRANE_3DOF_WS_IW 1
-#define CRANE_3DOF_WS_W 225
+#define CRANE_3DOF_WS_W 218
 typedef struct {
   const casadi_real* arg[CRANE_3DOF_WS_ARG];
   casadi_real* res[CRANE_3DOF_WS_RES];

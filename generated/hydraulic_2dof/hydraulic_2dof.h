@@ -252,7 +252,7 @@ extern "C" {
 #define HYDRAULIC_2DOF_WS_ARG 10
 #define HYDRAULIC_2DOF_WS_RES 15
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 164
+#define HYDRAULIC_2DOF_WS_W 160
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];

@@ -540,7 +540,7 @@ extern "C" {
 #define PANDA_WS_ARG 8
 #define PANDA_WS_RES 12
 #define PANDA_WS_IW 1
-#define PANDA_WS_W 611
+#define PANDA_WS_W 544
 typedef struct {
   const casadi_real* arg[PANDA_WS_ARG];
   casadi_real* res[PANDA_WS_RES];

@@ -76,10 +76,11 @@ def function_set(model: Model, config="auto") -> list[EmittedFunction]:
     """The emitted functions; `config`: an EmitConfig or an inline policy name."""
     p = model.name + "_"
     flat = inline_for(model, config)
+    flat_dynamics = as_config(config).dynamics_inlined(model.n_dof)
     out: list[EmittedFunction] = []
     q_u, dq_u, ddq_u, tau_u = (joint_units(model, k) for k in (0, 1, 2, -1))
     out.append(EmittedFunction(
-        "inverse_dynamics", _renamed(model.recursion.inverse_dynamics(), p + "inverse_dynamics", flat),
+        "inverse_dynamics", _renamed(model.recursion.inverse_dynamics(), p + "inverse_dynamics", flat_dynamics),
         "Joint torques/forces by the VDC forward/backward recursion with V_r = V, theta_hat = theta "
         "(E-7), (E-8), (P-17), (P-18), (P-23)", {"q": q_u, "dq": dq_u, "ddq": ddq_u, "tau": tau_u}))
     out.append(EmittedFunction(

@@ -14,7 +14,8 @@ from ..model import Model
 from ..output_paths import replace_dir
 from .c_backend import generate_c
 from .casadi_backend import write_casadi
-from .function_set import function_set, inline_for
+from .config import as_config
+from .function_set import function_set
 from .manifest import manifest
 from .templates import build_products, cmake_lists, example_main, makefile, pkg_config
 
@@ -39,7 +40,7 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
         t0 = time.perf_counter()
         functions = function_set(model, config)
         timings["symbolic_s"] = time.perf_counter() - t0
-        timings["composition"] = "inlined" if inline_for(model, config) else "per-subsystem calls"
+        timings["composition"] = as_config(config).composition(model.n_dof)
         progress(f"  {len(functions)} functions ({timings['composition']}): " + ", ".join(e.short for e in functions))
         t0 = time.perf_counter()
         state = None
