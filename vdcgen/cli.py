@@ -216,7 +216,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("spec")
     c.add_argument("-o", "--output", help="output directory (default generated/<spec name>/)")
     c.add_argument("--inline", choices=["auto", "always", "never"], default="auto",
-                   help="expand whole-machine functions into straight-line code (auto: up to 8 joints)")
+                   help="expand whole-machine functions into straight-line code (auto: up to 32 joints, the inverse dynamics up to 64)")
     c.add_argument("--force", action="store_true",
                    help="replace the output directory even if it holds files vdcgen did not write")
     c.add_argument("--json", action="store_true", help="print the output directory and its files as JSON")
