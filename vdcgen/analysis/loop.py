@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..dynamics.cylinder import lever, piston_position
 from ..plant.compiled import plant_functions
+from ..plant.linkage import lever, piston_position
 
 
 @dataclass
@@ -74,7 +74,7 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     controller state with its parameters."""
     n, Ts = plant.n, ctrl.Ts
     sample, outputs = _plant_functions(plant, Ts / substeps, substeps)
-    step = step or ctrl.step_function()
+    step = step or ctrl.step_function_at()
     free = np.setdiff1d(np.arange(ctrl.layout.size), _parameters(ctrl.layout))
     ny, nc = plant.size, len(free)
     X, w = ca.MX.sym("X", ny + nc + n * delay), ca.MX.sym("w", 3)
