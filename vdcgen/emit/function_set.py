@@ -39,21 +39,25 @@ class EmittedFunction:
 def inline_for(model: Model, config="auto") -> bool:
     """Whether whole-machine functions are expanded into straight-line SX (EmitConfig.inline).
 
-    The per-subsystem functions are always the building blocks. Expanded, the C still grows
-    linearly with the chain (the recursion is a DAG) but loses the call and copy overhead; kept as
-    calls, each subsystem's code appears once however long the chain, which keeps C compile times
-    flat for large machines.
+    The per-subsystem functions are always the building blocks. Expanded, with common
+    subexpressions shared (`casadi.cse`: the sin q and cos q of a joint are computed once for the
+    forward and backward passes), the C grows linearly with the chain (the recursion is a DAG) and
+    loses the call and copy overhead; kept as calls, each subsystem's code appears once however
+    long the chain.
     """
     return as_config(config).inlined(model.n_dof)
 
 
 def _renamed(f: ca.Function, name: str, inline: bool = False) -> ca.Function:
-    """Same function under the symbol `name`, with dense outputs. SX stays SX (inlined);
-    an MX composition is expanded to SX when `inline`."""
+    """Same function under the symbol `name`, with dense outputs. SX stays SX (inlined), with its
+    common subexpressions computed once (`casadi.cse`); an MX composition is expanded to SX when
+    `inline`."""
     if inline and not f.is_a("SXFunction"):
         f = f.expand()
     ins = f.sx_in() if f.is_a("SXFunction") else f.mx_in()
     outs = [ca.densify(o) for o in f.call(ins)]
+    if f.is_a("SXFunction"):
+        outs = ca.cse(outs)
     g = ca.Function(name, ins, outs, f.name_in(), f.name_out())
     return g
 
@@ -72,10 +76,11 @@ def function_set(model: Model, config="auto") -> list[EmittedFunction]:
     """The emitted functions; `config`: an EmitConfig or an inline policy name."""
     p = model.name + "_"
     flat = inline_for(model, config)
+    flat_dynamics = as_config(config).dynamics_inlined(model.n_dof)
     out: list[EmittedFunction] = []
     q_u, dq_u, ddq_u, tau_u = (joint_units(model, k) for k in (0, 1, 2, -1))
     out.append(EmittedFunction(
-        "inverse_dynamics", _renamed(model.recursion.inverse_dynamics(), p + "inverse_dynamics", flat),
+        "inverse_dynamics", _renamed(model.recursion.inverse_dynamics(), p + "inverse_dynamics", flat_dynamics),
         "Joint torques/forces by the VDC forward/backward recursion with V_r = V, theta_hat = theta "
         "(E-7), (E-8), (P-17), (P-18), (P-23)", {"q": q_u, "dq": dq_u, "ddq": ddq_u, "tau": tau_u}))
     out.append(EmittedFunction(
