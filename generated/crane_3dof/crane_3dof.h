@@ -324,7 +324,7 @@ extern "C" {
 #define CRANE_3DOF_WS_ARG 11
 #define CRANE_3DOF_WS_RES 15
 #define CRANE_3DOF_WS_IW 1
-#define CRANE_3DOF_WS_W 556
+#define CRANE_3DOF_WS_W 344
 typedef struct {
   const casadi_real* arg[CRANE_3DOF_WS_ARG];
   casadi_real* res[CRANE_3DOF_WS_RES];

@@ -158,20 +158,24 @@ def _leading_pivots(K):
 
 def conditions(lay: ParamLayout, P, cheap: bool = False) -> dict[str, list]:
     """Each code of CHECK → its conditions (1 = violated) on the parameter vector P (CasADi).
-    cheap: without the K_A factorisations and the rotational A1, the part the step itself
-    evaluates every sample (fault PARAMS_INVALID)."""
+    cheap: only positive impedance gains and damping and positive cutoffs, the part the step itself
+    evaluates every sample (fault PARAMS_INVALID): without it, 1/D_d or a growing filter."""
     D, K = P[lay["D_d"]], P[lay["K_d"]]
     Lf, Lx = impedance_gains(lay, P)
     out = {k: [] for k in CHECK}
-    out["NONFINITE"].append(ca.logic_not(ca.fabs(ca.dot(P, P)) < 1e300))
+    if not cheap:   # the step checks finiteness itself (fault.finite)
+        out["NONFINITE"].append(ca.logic_not(ca.fabs(ca.dot(P, P)) < 1e300))
     pos = [D <= 0, K <= 0, Lf <= 0, Lx <= 0, P[lay["jacobian_damping"]] < 0]
+    cut = [P[lay["filter_cutoff"]]] + ([P[lay["force_filter_cutoff"]]] if lay.has("force_filter_cutoff") else [])
+    out["FILTER"] += [c <= 0 for c in cut]
+    if cheap:       # what the step needs to stay meaningful: positive impedance gains, stable filters
+        out["POSITIVITY"] += pos
+        return out
     for o in lay.objects:
         KA = object_gain(lay, P, o)
         scale = ca.fmax(ca.mmax(ca.fabs(KA)), 1e-300)
-        pos += [P[lay[f"{o}.rho"]] < 0]
-        if not cheap:
-            pos += [ca.mmax(ca.fabs(KA - KA.T)) > RTOL * scale]
-            pos += [p <= 0 for p in _leading_pivots(0.5 * (KA + KA.T))]
+        pos += [P[lay[f"{o}.rho"]] < 0, ca.mmax(ca.fabs(KA - KA.T)) > RTOL * scale]
+        pos += [p <= 0 for p in _leading_pivots(0.5 * (KA + KA.T))]
         out["BOUNDS"].append(P[lay[f"{o}.theta_lo"]] > P[lay[f"{o}.theta_hi"]])
     for j in lay.cylinders:
         pos += [P[lay[f"{j}.k_x"]] < 0, P[lay[f"{j}.k_f"]] < 0]
@@ -181,7 +185,7 @@ def conditions(lay: ParamLayout, P, cheap: bool = False) -> dict[str, list]:
     m36 = K * Lf - Lx
     out["LEMMA_6"] += [m35 < -RTOL * ca.fmax(ca.fabs(Lf), ca.fabs(1.0 / D)),
                        m36 < -RTOL * ca.fmax(ca.fabs(K * Lf), ca.fabs(Lx))]
-    if len(lay.rotational) > 1 and not cheap:
+    if len(lay.rotational) > 1:
         # (P-47) on the rotational axes needs A1 there a multiple of I, as vdcgen check's orientation
         # item decides it (|a_i − mean| ≤ 1e-9 max(|a|, 1)); under Condition 1 A1 is exactly 0
         A1 = 2 * D * Lf * K - Lx * D - K                                            # (P-46), diagonal
@@ -190,8 +194,6 @@ def conditions(lay: ParamLayout, P, cheap: bool = False) -> dict[str, list]:
         tol = 1e-9 * ca.fmax(ca.mmax(ca.fabs(ca.vertcat(*a))), 1.0)
         c1 = P[lay["condition_1"]] > 0.5
         out["ORIENTATION"] += [ca.logic_and(ca.logic_not(c1), ca.fabs(v - mean) > tol) for v in a]
-    cut = [P[lay["filter_cutoff"]]] + ([P[lay["force_filter_cutoff"]]] if lay.has("force_filter_cutoff") else [])
-    out["FILTER"] += [c <= 0 for c in cut]
     return out
 
 
