@@ -55,11 +55,29 @@ def test_overrides_make_the_plant_differ_from_the_nominal_model():
     ({"hydraulics": {"p_return": 30e6}}, "hydraulics"),
     ({"sensors": {"seed": 1.5}}, "sensors.seed"),
     ({"payload_body": "anvil"}, "payload_body"),
+    ({"scale": {"valve": 0}}, "scale.valve"),
+    ({"scale": {"beta": -1}}, "scale.beta"),
+    ({"scale": {"stiffness": 2}}, "scale.stiffness"),
 ])
 def test_bad_overrides_name_the_key(ov, path):
     with pytest.raises(SpecError) as err:
         reference_plant(ov)
     assert err.value.path == path
+
+
+def test_scale_multiplies_the_nominal_values_after_the_overrides():
+    nominal = reference_plant({})
+    p = reference_plant({"friction": {"coulomb": 1000}, "payload_mass": 500,
+                         "scale": {"payload_mass": 1.3, "friction": 2.0, "valve": 0.8, "beta": 0.7}})
+    for c, c0 in zip(p.cylinders, nominal.cylinders):
+        assert c.friction.coulomb == 2000 and c.friction.static == 2 * c0.friction.static
+        assert c.friction.viscous == 2 * c0.friction.viscous
+        assert c.friction.stribeck_velocity == c0.friction.stribeck_velocity
+        assert (c.valve.cp1, c.valve.cn2) == (0.8 * c0.valve.cp1, 0.8 * c0.valve.cn2)
+        assert c.valve.spool_frequency == c0.valve.spool_frequency
+        assert c.chambers.beta == 0.7 * c0.chambers.beta
+    assert p.payload_mass == pytest.approx(650.0) and p.nominal_payload_mass == 475.0
+    assert reference_plant({"scale": {}}).cylinders == nominal.cylinders
 
 
 def test_contact_surface_can_be_removed():

@@ -18,11 +18,14 @@ overrides. Recognised keys (all optional; SI units; unknown keys are errors):
                      "slip_velocity": ...},
       "sensors":    {"piston_resolution": ..., "pressure_full_scale": ..., "pressure_noise": ...,
                      "seed": 7},
-      "cylinders":  {"tilt_cylinder": {"friction": {...}, "hydraulics": {...}, "valve": {...}}}
+      "cylinders":  {"tilt_cylinder": {"friction": {...}, "hydraulics": {...}, "valve": {...}}},
+      "scale":      {"payload_mass": 1.3, "friction": 2.0, "valve": 0.8, "beta": 0.7}
     }
 
 Group keys apply to every cylinder; "cylinders" then applies per cylinder (by actuator name) on
-top. The payload mass is only carried here: the rigid-body builder sets the payload body's mass
+top. "scale" (PlantScale) multiplies what results, so a study varies the machine relative to its
+nominal values without writing them again: the payload mass; the Coulomb, static and viscous
+friction of every cylinder; the four edge coefficients of every valve; every bulk modulus. The payload mass is only carried here: the rigid-body builder sets the payload body's mass
 to `payload_mass` (scaling its inertia by the same ratio keeps the radius of gyration).
 """
 from __future__ import annotations
@@ -46,7 +49,7 @@ _SOURCE = "plant overrides"
 _GROUPS = ("friction", "hydraulics", "valve")
 _POSITIVE = {"smoothing_velocity", "stribeck_velocity", "slip_velocity", "beta", "Va0", "Vb0",
              "Aa", "Ab", "stroke", "spool_frequency", "spool_damping", "transition_pressure",
-             "pressure_full_scale", "p_supply", "k", "n", "piston_resolution", "payload_mass"}
+             "pressure_full_scale", "p_supply", "k", "n", "piston_resolution", "payload_mass", "valve"}
 
 
 @dataclass(frozen=True)
@@ -59,6 +62,23 @@ class CylinderParams:
     valve: ValveParams
     friction: PlantFriction = field(default_factory=PlantFriction)
     encoder_step: float = 0.0        # joint-angle quantum [rad] (or m, prismatic); 0: ideal
+
+
+@dataclass(frozen=True)
+class PlantScale:
+    """Factors on the plant's values after the other overrides (module docstring); 1: as they are."""
+    payload_mass: float = 1.0        # the payload body's mass
+    friction: float = 1.0            # Coulomb, static and viscous friction of every cylinder
+    valve: float = 1.0               # cp1, cn1, cp2, cn2 of every valve
+    beta: float = 1.0                # the bulk modulus of every cylinder
+
+    def cylinder(self, c: CylinderParams) -> CylinderParams:
+        f, v = c.friction, c.valve
+        friction = replace(f, coulomb=f.coulomb * self.friction, static=f.static * self.friction,
+                           viscous=f.viscous * self.friction)
+        valve = replace(v, cp1=v.cp1 * self.valve, cn1=v.cn1 * self.valve, cp2=v.cp2 * self.valve,
+                        cn2=v.cn2 * self.valve)
+        return replace(c, friction=friction, valve=valve, chambers=replace(c.chambers, beta=c.chambers.beta * self.beta))
 
 
 @dataclass(frozen=True)
@@ -155,13 +175,14 @@ def _cylinder_overrides(c: CylinderParams, d: dict, path: str) -> CylinderParams
 def plant_params_from_spec(spec: Spec, overrides: dict | None = None) -> PlantParams:
     """The plant of `spec`, with `overrides` (format in the module docstring) applied."""
     ov = dict(_mapping(overrides if overrides is not None else {}, "<overrides>"))
-    known = {"payload_mass", "payload_body", "contact", "sensors", "cylinders", *_GROUPS}
+    known = {"payload_mass", "payload_body", "contact", "sensors", "cylinders", "scale", *_GROUPS}
     for key in ov:
         if key not in known:
             raise _error(key, "unknown key", "one of: " + ", ".join(sorted(known)))
 
     sensors = _apply(SensorParams(), ov.get("sensors", {}), "sensors")
     contact = _apply(ContactParams(), ov.get("contact", {}), "contact")
+    scale = _apply(PlantScale(), ov.get("scale", {}), "scale")
 
     group = {k: ov[k] for k in _GROUPS if k in ov}
     per_cyl = _mapping(ov.get("cylinders", {}), "cylinders")
@@ -180,7 +201,7 @@ def plant_params_from_spec(spec: Spec, overrides: dict | None = None) -> PlantPa
         step = 0.0
         if joint.lower is not None and joint.upper is not None:
             step = encoder_step(linkage, joint.lower, joint.upper, sensors.piston_resolution)
-        cylinders.append(replace(c, encoder_step=step))
+        cylinders.append(replace(scale.cylinder(c), encoder_step=step))
     names = {a.name for a in spec.actuators if a.type == "hydraulic_cylinder"}
     for name in per_cyl:
         if name not in names:
@@ -196,6 +217,10 @@ def plant_params_from_spec(spec: Spec, overrides: dict | None = None) -> PlantPa
         if payload_body is None:
             raise _error("payload_mass", "the spec has no body named 'payload'", "also give payload_body")
         payload_mass = _number(ov["payload_mass"], "payload_mass", "payload_mass")
+    if scale.payload_mass != 1.0:
+        if payload_body is None:
+            raise _error("scale.payload_mass", "the spec has no body named 'payload'", "also give payload_body")
+        payload_mass *= scale.payload_mass
 
     return PlantParams(spec.name, tuple(cylinders), tuple(ideal), contact, sensors, payload_body,
                        payload_mass, nominal, json.dumps(ov, sort_keys=True, default=str))

@@ -243,7 +243,9 @@ def rest_state(plant: Plant, q0, scenario: Scenario) -> np.ndarray:
         return plant.rest_state(q0)
     except HoldingError as err:
         cyl = plant.cylinders[err.index].name
+        scale = scenario.plant.get("scale")
         key = ("plant.payload_mass" if "payload_mass" in scenario.plant else
+               "plant.scale.payload_mass" if isinstance(scale, dict) and "payload_mass" in scale else
                "plant" if scenario.plant else "start")
         mass = f" with a {plant.params.payload_mass:g} kg payload" if plant.params.payload_mass is not None else ""
         raise scenario.error(key, f"the cylinders cannot hold the machine at rest at start "
