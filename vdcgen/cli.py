@@ -122,6 +122,31 @@ def cmd_zwidth(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    workers = _count(args.workers, "--workers", 1, 4096) if args.workers is not None else None
+    from .sweep.spec import load_sweep
+    load_sweep(args.sweep)                        # a bad sweep file: exit 2 before dask is loaded
+    from .sweep import sweep
+    from .sweep.report import fmt
+    res = sweep(args.spec, args.sweep, args.out, args.scheduler, workers, args.force)
+    head = res.headline
+    print(f"wrote {res.out}/ ({head['points']} points: {res.skipped} from an earlier run, {res.ran} run)")
+    print("status: " + ", ".join(f"{n} {s}" for s, n in head["status"].items()))
+    for key in ("oscillating_fraction", "loop_stable_fraction"):
+        if head[key] is not None:
+            print(f"{key.replace('_', ' ')}: {head[key]:.3f}")
+    for m, st in head["metrics"].items():
+        if st:
+            print(f"{m}: median {fmt(m, st['median'])}, p90 {fmt(m, st['p90'])}, max {fmt(m, st['max'])}"
+                  f"{' (mm)' if m.endswith('_m') else ''} over {st['n']} points")
+    bad = head["status"]["failed"] + head["status"]["lost"]
+    if bad:
+        print(f"error: {bad} of {head['points']} points failed; {res.out}/results.csv has their errors",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
 def cmd_demo(args) -> int:
     from .sim import run_demo
     print(f"wrote {run_demo(args.out, force=args.force, study=not args.no_study)}")
@@ -189,6 +214,16 @@ def build_parser() -> argparse.ArgumentParser:
     z.add_argument("--out", help="output directory (default build/zwidth/<scenario>)")
     z.add_argument("--force", action="store_true", help="write into --out even if it holds files vdcgen did not write")
     z.set_defaults(func=cmd_zwidth)
+    w = sub.add_parser("sweep", help="a design study: a grid or random sample of scenario variants on dask (docs/sweep.md)")
+    w.add_argument("spec")
+    w.add_argument("sweep", help="the sweep file (SWEEP.yaml)")
+    w.add_argument("--out", required=True, help="output directory; a rerun with the same one resumes")
+    w.add_argument("--scheduler", metavar="ADDRESS", help="tcp://HOST:PORT of a running dask scheduler "
+                   "(default: a local cluster started and stopped by the command)")
+    w.add_argument("--workers", help="local worker processes (default: one per core); with --scheduler, "
+                   "the workers to wait for (default 1)")
+    w.add_argument("--force", action="store_true", help="write into --out even if it holds files vdcgen did not write")
+    w.set_defaults(func=cmd_sweep)
     d = sub.add_parser("demo", help="run every scenario and write report/README.md")
     d.add_argument("--out", default="report")
     d.add_argument("--force", action="store_true",

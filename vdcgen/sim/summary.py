@@ -38,6 +38,16 @@ from . import oscillation
 
 EPISODE_GAP = 0.05   # s: shorter losses of contact (bounces) do not start a new episode
 
+# the numbers and flags of summary.json, one value each: what a study (vdcgen sweep) may plot
+METRICS = ("simulated_s", "finite", "controller_faults", "surface_y_m", "force_filter_hz", "noise",
+           "payload_mass_kg", "contact_stiffness_N_per_m", "Ts_s", "substep_s", "delay_samples",
+           "max_x_error_m", "max_cartesian_error_m", "max_y_error_free_m", "max_valve_command",
+           "valve_saturated_fraction", "oscillating", "oscillation_hz", "valve_hf_rms", "force_hf_rms_N",
+           "contact_episodes", "contact_bounces", "first_contact_s", "collision_speed_mps",
+           "peak_contact_force_N", "max_force_deviation_N", "rms_force_deviation_N", "max_force_deviation_t_s",
+           "max_force_estimate_error_N", "steady_contact_force_N", "target_contact_force_N",
+           "settle_error_frac", "overshoot_frac", "realtime_factor", "wall_s")
+
 
 def _contact_mask(rec):
     return rec["F_env"][:, 1] > 0.0
