@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup test demo bench generated clean
+.PHONY: setup test demo sweep bench bench-sweep generated clean
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "error: $(PYTHON) not found; set PYTHON=/path/to/python3.11" >&2; exit 2; }
@@ -33,8 +33,17 @@ demo: $(STAMP)
 	done
 	@echo "crane_3dof impedance runs: report/crane_3dof/"
 
+# the design studies of docs/sweep.md (vdcgen sweep on a local dask cluster, one worker per core)
+sweep: $(STAMP)
+	$(VENV)/bin/vdcgen sweep specs/hydraulic_2dof.yaml specs/sweeps/stiffness-filter.yaml --out report/sweeps/stiffness-filter
+	$(VENV)/bin/vdcgen sweep specs/hydraulic_2dof.yaml specs/sweeps/robustness.yaml --out report/sweeps/robustness
+	@echo "studies: report/sweeps/stiffness-filter/report.md, report/sweeps/robustness/report.md"
+
 bench: $(STAMP)
 	$(PY) -m bench
+
+bench-sweep: $(STAMP)
+	$(PY) -m bench.sweep
 
 clean:
 	rm -rf build .pytest_cache

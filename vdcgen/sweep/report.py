@@ -79,7 +79,7 @@ def _cell(r: dict | None, metrics) -> str:
     if r.get("oscillating"):
         text += " *osc.*"
     if r.get("loop_stable") is False:
-        text += f" ρ {r['loop_spectral_radius']:.3f}" if r.get("loop_spectral_radius") is not None else " ρ ≥ 1"
+        text += f" ρ {r['loop_spectral_radius']:.3f}" if r.get("loop_spectral_radius") is not None else " no eq."
     return text + (" diverged" if r["status"] == "diverged" else "")
 
 
@@ -88,7 +88,8 @@ def grid_table(rows: list[dict], sweep) -> list[str]:
     down.remove(across.key)
     m = sweep.metrics
     lines = [f"Cells: {' / '.join(x + unit(x) for x in m[:2])}; *osc.*: a sustained oscillation; "
-             "ρ: the spectral radius of a linearised loop that is not stable.", "",
+             "ρ: the spectral radius of a linearised loop that is not stable; *no eq.*: Newton found no "
+             "equilibrium to linearise.", "",
              "| " + " | ".join(down + [f"{across.key} = {label(v)}" for v in across.values]) + " |",
              "|" + "---|" * (len(down) + len(across.values))]
     by = {tuple(label(r.get(k)) for k in down + [across.key]): r for r in rows}

@@ -25,7 +25,7 @@ from ..analysis.case import load_case
 from ..analysis.point import LoopAnalysis
 from ..analysis.report import least_damped
 from ..errors import clip
-from ..output_paths import atomic_write
+from ..output_paths import _alive, atomic_write
 from ..sim import loop
 from ..sim.scenario import parse_scenario
 from ..sim.summary import analyse, strict
@@ -56,10 +56,20 @@ _PROCESS = _Process()
 _LOCK = threading.Lock()
 
 
+SCRATCH = Path(tempfile.gettempdir()) / f"vdcgen-sweep-{os.getuid() if hasattr(os, 'getuid') else 0}"  # <pid>-<hex>/
+
+
 def _scratch() -> Path:
+    """This process's directory for the spec, the merged specs and the emitted C; removed at exit,
+    and by the next worker on this machine if the process was killed."""
     with _LOCK:
         if _PROCESS.scratch is None:
-            _PROCESS.scratch = Path(tempfile.mkdtemp(prefix="vdcgen-sweep-"))
+            SCRATCH.mkdir(parents=True, exist_ok=True)
+            for d in SCRATCH.iterdir():
+                pid = d.name.split("-", 1)[0]
+                if pid.isdigit() and not _alive(int(pid)):
+                    shutil.rmtree(d, ignore_errors=True)
+            _PROCESS.scratch = Path(tempfile.mkdtemp(prefix=f"{os.getpid()}-", dir=SCRATCH))
             atexit.register(shutil.rmtree, _PROCESS.scratch, True)
         return _PROCESS.scratch
 

@@ -1,0 +1,147 @@
+"""`vdcgen sweep` on real processes: a `dask scheduler` with two `dask worker`s on 127.0.0.1, and the
+default local cluster. The rows equal plain `vdcgen simulate` runs of the points' scenario files;
+a worker killed mid-run has its points retried; a killed sweep resumes; other code on a worker
+exits 2."""
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+
+import pytest
+
+from vdcgen.sim.api import simulate
+from vdcgen.sweep.results import NONDETERMINISTIC, read_csv
+
+from .helpers import RIG, journal_lines, run_sweep, start_cluster, sweep_cmd, env, wait_for_lines
+
+TIMINGS = set(NONDETERMINISTIC) | {"controller_spec"}      # controller_spec: a path in simulate's --out
+
+
+def _scalars(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if not isinstance(v, (list, dict)) and k not in TIMINGS}
+
+
+@pytest.fixture(scope="module")
+def grid_run(cluster, study, tmp_path_factory):
+    out = tmp_path_factory.mktemp("grid") / "out"
+    res = run_sweep(study, out, "--scheduler", cluster.address, "--workers", "2")
+    assert res.returncode == 0, res.stderr
+    return out, res
+
+
+def test_rows_equal_plain_simulate_runs(grid_run, tmp_path):
+    out, res = grid_run
+    rows = read_csv(out / "results.csv")
+    assert len(rows) == 6 and [r["index"] for r in rows] == list(range(6))
+    assert {r["status"] for r in rows} == {"ok"}
+    for r in rows:
+        serial = _scalars(simulate(RIG, str(out / "scenarios" / f"{r['id']}.yaml"), tmp_path / r["id"],
+                                   progress=lambda *a: None))
+        mine = {k: v for k, v in r.items() if k in serial}
+        assert mine == serial, r["id"]
+        assert {k for k, v in r.items() if v is not None} >= {k for k, v in serial.items() if v is not None}
+    assert [r["contact.k"] for r in rows[::2]] == [3.0e4, 1.0e5, 3.0e5]
+    assert all(r["loop_at"] == "contact" and r["loop_spectral_radius"] > 0 for r in rows)
+
+
+def test_each_worker_builds_each_controller_once(grid_run):
+    rows = read_csv(grid_run[0] / "results.csv")
+    built = [(r["worker"], r["spec_overrides.contact.force_filter"] == 0.8) for r in rows if r["built_controller"]]
+    assert len(built) == len(set(built)) <= 4 < len(rows) + 1         # 2 controllers × 2 workers at most
+
+
+def test_sweep_json_records_study_and_provenance(grid_run, cluster, study):
+    out, res = grid_run
+    doc = json.loads((out / "sweep.json").read_text())
+    p = doc["provenance"]
+    assert doc["complete"] and doc["run"] == {"points": 6, "rows": 6, "skipped": 0}
+    assert p["scheduler"] == cluster.address and p["workers"] == 2 and p["version"] and len(p["sources_sha256"]) == 64
+    import hashlib
+    assert p["spec_sha256"] == hashlib.sha256(RIG.read_bytes()).hexdigest()
+    assert doc["study"]["grid"]["contact.k"] == [3.0e4, 1.0e5, 3.0e5] and doc["study"]["points"] == 6
+    assert doc["headline"]["status"]["ok"] == 6
+    assert {f.name for f in (out / "plots").iterdir()} == {"max_force_deviation_N.png", "loop_spectral_radius.png"}
+    assert "| spec_overrides.contact.force_filter | contact.k = 3e+04 |" in (out / "report.md").read_text()
+    assert "6/6 points" in res.stderr and "status: 6 ok" in res.stdout
+
+
+def test_a_worker_killed_mid_run_has_its_points_retried(cluster, study, tmp_path):
+    out = tmp_path / "out"
+    proc = subprocess.Popen(sweep_cmd(study, out, "--scheduler", cluster.address), env=env(),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for_lines(out, 1, proc)
+        victim = cluster.workers[0]
+        cluster.kill(victim)
+        stdout, stderr = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        cluster.start_worker()
+        cluster.wait_for(2)
+    assert proc.returncode == 0, stderr
+    rows = read_csv(out / "results.csv")
+    assert len(rows) == 6 and {r["status"] for r in rows} == {"ok"}
+    assert sum(not r["worker"].endswith(f":{victim.pid}") for r in rows) >= 5 - 1     # the survivor ran the rest
+
+
+def test_a_killed_sweep_resumes_and_skips_finished_points(cluster, study, tmp_path, grid_run):
+    out = tmp_path / "out"
+    proc = subprocess.Popen(sweep_cmd(study, out, "--scheduler", cluster.address), env=env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        wait_for_lines(out, 2, proc)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    before = journal_lines(out)
+    assert 2 <= before < 6
+    res = run_sweep(study, out, "--scheduler", cluster.address)
+    assert res.returncode == 0, res.stderr
+    skipped = int(res.stdout.split("points: ")[1].split(" from")[0])
+    assert skipped >= 2 and f"{skipped} already in" in res.stderr
+    rows = read_csv(out / "results.csv")
+    assert [r["id"] for r in rows] == [r["id"] for r in read_csv(grid_run[0] / "results.csv")]
+    assert journal_lines(out) == 6                           # compacted: one line per point
+    again = run_sweep(study, out, "--scheduler", "tcp://127.0.0.1:9")    # nothing to run: no cluster needed
+    assert again.returncode == 0 and "6 from an earlier run, 0 run" in again.stdout
+
+
+def test_the_default_local_cluster_gives_the_same_rows(study, grid_run, tmp_path):
+    out = tmp_path / "out"
+    res = run_sweep(study, out, "--workers", "2")
+    assert res.returncode == 0, res.stderr
+    assert json.loads((out / "sweep.json").read_text())["provenance"]["scheduler"] == "local"
+    local, remote = read_csv(out / "results.csv"), read_csv(grid_run[0] / "results.csv")
+    drop = set(NONDETERMINISTIC)
+    assert [{k: v for k, v in r.items() if k not in drop} for r in local] == \
+        [{k: v for k, v in r.items() if k not in drop} for r in remote]
+
+
+def _fake_vdcgen(root, version: str, with_sweep: bool):
+    """A vdcgen package that is not this one: another version, or one without the sweep modules."""
+    pkg = root / "vdcgen"
+    (pkg / "sweep").mkdir(parents=True)
+    (pkg / "__init__.py").write_text(f"__version__ = {version!r}\n")
+    if with_sweep:
+        from vdcgen.sweep import identity
+        (pkg / "sweep" / "__init__.py").write_text("")
+        (pkg / "sweep" / "identity.py").write_text(open(identity.__file__).read().replace(
+            'importlib.import_module("vdcgen.sweep.run")', "pass"))
+    return str(root)
+
+
+@pytest.mark.parametrize("with_sweep, words", [(True, ["runs vdcgen 9.9.9", "expected the same vdcgen"]),
+                                               (False, ["cannot run vdcgen's points", "ModuleNotFoundError"])])
+def test_a_worker_with_other_code_exits_2(tmp_path, study, with_sweep, words):
+    c = start_cluster(tmp_path, 0)
+    try:
+        c.start_worker(pythonpath=_fake_vdcgen(tmp_path / "fake", "9.9.9", with_sweep))
+        c.wait_for(1)
+        res = run_sweep(study, tmp_path / "out", "--scheduler", c.address)
+    finally:
+        c.stop()
+    assert res.returncode == 2, res.stderr
+    err = res.stderr.strip().splitlines()[-1]
+    assert err.startswith("error: worker tcp://127.0.0.1:") and all(w in err for w in words)

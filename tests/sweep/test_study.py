@@ -1,0 +1,137 @@
+"""The sweep file and its points, without a cluster: a bad file exits 2 in one line with file, line
+and key path; points and draws are deterministic; results.csv reads back what it was given; the
+journal keeps only this provenance's finished points."""
+from __future__ import annotations
+
+import pytest
+
+from vdcgen.cli import main
+from vdcgen.errors import SpecError
+from vdcgen.sweep import results
+from vdcgen.sweep.points import check, expand
+from vdcgen.sweep.spec import parse_sweep
+
+from .helpers import PRESS, RIG
+
+SHIPPED = RIG.parents[0] / "sweeps"
+
+
+def _file(tmp_path, text: str):
+    (tmp_path / "press.yaml").write_text(PRESS)
+    f = tmp_path / "sweep.yaml"
+    f.write_text(text)
+    return f
+
+
+@pytest.mark.parametrize("text, where", [
+    ("scenario: press.yaml\ngrdi: {delay: [0]}\n", ":2: grdi: unknown key"),
+    ("scenario: impedance-22\n", ":1: scenario: no scenario named 'impedance-22'"),
+    ("scenario: press.yaml\ngrid:\n  contact.k: [1.0e+5,\n    -1.0]\n", ":4: grid.contact.k[1]: must be > 0"),
+    ("scenario: press.yaml\ngrid:\n  contact.stiffness: [1]\n", ":3: grid.contact.stiffness: 'contact.stiffness' is not"),
+    ("scenario: press.yaml\ngrid:\n  spec_overrides.contact.force_filter:\n    - {cutoff: -2.0}\n",
+     ":4: grid.spec_overrides.contact.force_filter[0].cutoff: must be > 0"),
+    ("scenario: press.yaml\ngrid:\n  spec_overrides.actuators.lift: [{control: {k_x: 1}}]\n",
+     ":3: grid.spec_overrides.actuators.lift[0]: no entry of the spec's actuators is named 'lift'"),
+    ("scenario: press.yaml\ngrid:\n  plant.scale.frction: [1.0]\n", ":3: grid.plant.scale.frction[0]: unknown key"),
+    ("scenario: press.yaml\ngrid:\n  delay: [0, 1.5]\n", ":3: grid.delay[1]: is 1.5"),
+    ("scenario: press.yaml\nsamples: 4\nrandom:\n  plant.scale.friction: {normal: [0.1, 1.0]}\n",
+     ":4: random.plant.scale.friction: sample 1 = "),
+    ("scenario: press.yaml\nsamples: 4\nrandom:\n  plant.scale.valve: {uniform: [1.2, 0.8]}\n",
+     ":4: random.plant.scale.valve.uniform: is [1.2, 0.8]"),
+    ("scenario: press.yaml\nsamples: 4\n", ":2: samples: is given without 'random'"),
+    ("scenario: press.yaml\nmetrics: [max_force_deviation]\n", ":2: metrics[0]: 'max_force_deviation' is not"),
+    ("scenario: press.yaml\ngrid:\n  contact.k: [1.0e+5, 100000]\n", ":3: grid.contact.k[1]: repeats"),
+    ("scenario: press.yaml\ngrid:\n  plant.scale: [1.0]\n", ":3: grid.plant.scale[0]: is 1.0"),
+    ("scenario: press.yaml\ngrid: {plant.scale: [{friction: 2}], plant.scale.valve: [1.0]}\n",
+     ":2: grid.plant.scale.valve: overlaps grid.plant.scale"),
+    ("scenario: [press.yaml, press.yaml]\n", ":1: scenario[1]: 'press.yaml' is listed twice"),
+    ("scenario: press.yaml\ngrid: !!python/object:os.system [echo]\n", ":2: grid:"),
+])
+def test_a_bad_sweep_file_exits_2_with_file_line_and_key(tmp_path, capsys, text, where):
+    f = _file(tmp_path, text)
+    assert main(["sweep", str(RIG), str(f), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"error: {f}{where}"), err
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_options_exit_2(tmp_path, capsys):
+    f = _file(tmp_path, "scenario: press.yaml\n")
+    assert main(["sweep", str(RIG), str(f), "--out", str(tmp_path / "o"), "--scheduler", "localhost"]) == 2
+    assert "expected tcp://HOST:PORT" in capsys.readouterr().err
+    assert main(["sweep", str(RIG), str(f), "--out", str(tmp_path / "o"), "--workers", "0"]) == 2
+    assert main(["sweep", str(RIG / "nope.yaml"), str(f), "--out", str(tmp_path / "o")]) == 2
+
+
+def test_points_are_the_product_with_stable_ids_and_scenario_files(tmp_path):
+    f = _file(tmp_path, "scenario: press.yaml\nseed: 3\nsamples: 2\nrandom:\n  plant.scale.friction: "
+              "{log-uniform: [0.5, 2.0]}\ngrid:\n  delay: [0, 1]\n  contact.k: [1.0e+5, 3.0e+5]\n")
+    sweep = parse_sweep(f.read_text(), str(f))
+    points = expand(sweep)
+    check(points, RIG, sweep)
+    assert len(points) == 8 and [p.index for p in points] == list(range(8))
+    assert [p.values["delay"] for p in points[:4]] == [0, 0, 1, 1]
+    assert len({p.values["plant.scale.friction"] for p in points}) == 2
+    assert all(0.5 <= p.values["plant.scale.friction"] <= 2.0 for p in points)
+    assert [p.id for p in expand(parse_sweep(f.read_text(), str(f)))] == [p.id for p in points]
+    assert len({p.id for p in points}) == 8
+    other = f.read_text().replace("grid:", "  plant.scale.beta: {uniform: [0.7, 1.3]}\ngrid:")
+    more = expand(parse_sweep(other, str(f)))           # another key leaves the first key's draws alone
+    assert [p.values["plant.scale.friction"] for p in more] == [p.values["plant.scale.friction"] for p in points]
+    from vdcgen.sim.scenario import parse_scenario
+    sc = parse_scenario(points[7].scenario_text)
+    assert sc.name == f"press-{points[7].id}" and sc.delay == 1 and sc.contact["k"] == 3.0e5
+    assert sc.plant == {"scale": {"friction": points[7].values["plant.scale.friction"]}}
+
+
+def test_a_value_the_simulator_rejects_only_at_run_time_is_a_failed_point_not_a_bad_file(tmp_path):
+    """A payload the cylinders cannot hold is a result of the study (status failed), not exit 2."""
+    f = _file(tmp_path, "scenario: press.yaml\ngrid:\n  plant.scale.payload_mass: [10.0]\n")
+    sweep = parse_sweep(f.read_text(), str(f))
+    check(expand(sweep), RIG, sweep)
+    from vdcgen.sweep.run import PointTask, run_point
+    p = expand(sweep)[0]
+    res = run_point(PointTask(p.id, RIG.name, RIG.read_text(), p.scenario_file, p.scenario_text, False))
+    assert res["status"] == "failed" and "plant.scale.payload_mass" in res["error"] and "cannot hold" in res["error"]
+
+
+def test_csv_cells_read_back_as_written(tmp_path):
+    rows = [{"index": 0, "id": "a", "status": "ok", "error": None, "base": "press", "x": 0.1 + 0.2,
+             "f": {"cutoff": 2.0, "type": "ramp"}, "g": "none", "b": False, "n": 3, "big": 1.0e300}]
+    (tmp_path / "r.csv").write_text(results.csv_text(rows))
+    back = results.read_csv(tmp_path / "r.csv")[0]
+    assert {k: back[k] for k in rows[0]} == rows[0]
+    assert [c for c in back][-3:] == list(results.TAIL)
+
+
+def test_the_journal_keeps_this_provenance_and_finished_points(tmp_path):
+    j = results.Journal(tmp_path / "points.jsonl", "mine")
+    j.append({"id": "a", "status": "ok"})
+    j.append({"id": "b", "status": "lost", "error": "KilledWorker"})
+    j.append({"id": "c", "status": "failed", "error": "x"})
+    results.Journal(j.path, "theirs").append({"id": "d", "status": "ok"})
+    with open(j.path, "a") as f:
+        f.write('{"id": "e", "provenance": "mine", "res')         # a line cut by a kill
+    assert sorted(j.load()) == ["a", "c"]
+
+
+@pytest.mark.parametrize("name", ["stiffness-filter", "robustness"])
+def test_the_shipped_studies_are_valid(name):
+    f = SHIPPED / f"{name}.yaml"
+    sweep = parse_sweep(f.read_text(), str(f))
+    points = expand(sweep)
+    check(points, RIG, sweep)
+    if name == "stiffness-filter":
+        assert len(points) == 3 * 5 * 3 * 2
+        assert [a.key for a in sweep.grid] == ["contact.k", "spec_overrides.contact.force_filter", "delay"]
+    else:
+        assert sweep.samples >= 200 and len(points) >= 200
+        assert {a.key for a in sweep.random} == {f"plant.scale.{k}" for k in ("payload_mass", "valve", "friction", "beta")}
+
+
+def test_scenario_errors_name_the_base_file(tmp_path, capsys):
+    (tmp_path / "broken.yaml").write_text("name: broken\npath: []\n")
+    f = tmp_path / "s.yaml"
+    f.write_text("scenario: broken.yaml\n")
+    assert main(["sweep", str(RIG), str(f), "--out", str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err.startswith(f"error: {tmp_path / 'broken.yaml'}:2: path: is empty")
