@@ -6,7 +6,6 @@ from __future__ import annotations
 import pytest
 
 from vdcgen.cli import main
-from vdcgen.errors import SpecError
 from vdcgen.sweep import results
 from vdcgen.sweep.points import check, expand
 from vdcgen.sweep.spec import parse_sweep

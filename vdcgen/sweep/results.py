@@ -21,6 +21,7 @@ import io
 import json
 import math
 import os
+import re
 from pathlib import Path
 
 from ..output_paths import atomic_write
@@ -33,6 +34,7 @@ HEAD = ("index", "id", "status", "error", "base")
 TAIL = ("built_controller", "point_s", "worker")
 NONDETERMINISTIC = ("wall_s", "realtime_factor") + TAIL
 FINISHED = ("ok", "diverged", "failed")       # what a rerun skips; "lost" points run again
+POINT_FILE = re.compile(r"[0-9a-f]{10}\.yaml")   # vdcgen.sweep.points.ID_CHARS hex digits
 
 
 class Journal:
@@ -137,9 +139,14 @@ def read_csv(path) -> list[dict]:
 
 
 def write_scenarios(out: Path, points) -> None:
-    """DIR/scenarios/<id>.yaml, each written once (its name is its content's id)."""
+    """DIR/scenarios/<id>.yaml, each written once (its name is its content's id); the point files
+    of an earlier study that this one does not have go (other files stay)."""
     d = out / SCENARIOS
     d.mkdir(exist_ok=True)
+    wanted = {Path(p.scenario_file).name for p in points}
+    for f in d.iterdir():
+        if POINT_FILE.fullmatch(f.name) and f.name not in wanted and f.is_file():
+            f.unlink()
     for p in points:
         f = out / p.scenario_file
         if not f.is_file() or f.read_text(encoding="utf-8") != p.scenario_text:
