@@ -473,7 +473,8 @@ int crane_3dof_contact_force_estimate_eval(const crane_3dof_contact_force_estima
 
 /* Fault contract of crane_3dof_step and crane_3dof_controller_step_eval. They return 0 when every
  * input is valid, otherwise the sum of the bits below (also in out->fault). On a fault
- * every valve (actuator) command is exactly 0 (a centred spool holds the load), every
+ * every actuator command is exactly 0 (a centred spool holds the load; an ideal actuator
+ * then delivers no effort, so brake the machine on a fault), every
  * other output is 0, and state_next is the input state, or the initial state when the
  * input state is not finite. No output or state_next entry is ever non-finite. When the
  * inputs are valid again, the next step returns 0 and carries on from the kept state.
@@ -486,7 +487,7 @@ int crane_3dof_contact_force_estimate_eval(const crane_3dof_contact_force_estima
 #define CRANE_3DOF_FAULT_STATE_NONFINITE 32  /* an entry of the input state is NaN, +-Inf or beyond 1e150 */
 #define CRANE_3DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (an overflow from the state) */
 #define CRANE_3DOF_FAULT_SENSOR_RANGE 128  /* a joint position more than 0.05 rad (or m) beyond its limits, a joint or piston rate above 10 rad/s (or m/s), or |f_contact| above 1e+07 N */
-#define CRANE_3DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m, |dchi_d| above 10 m/s, |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N */
+#define CRANE_3DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m (or rad), an orientation error above 1 rad, |dchi_d| above 10 m/s (or rad/s), |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N (or N m) */
 
 /* Controller: state layout in manifest.json (state_layout). */
 #define CRANE_3DOF_STATE_SIZE 98

@@ -129,7 +129,7 @@ def test_simulate_refuses_a_compile_output_and_the_other_way_round(paths, capsys
     comp, sim = paths / "fw", paths / "run"
     assert main(["compile", SPEC, "-o", str(comp)]) == 0
     assert main(["simulate", SPEC, "--scenario", str(paths / "tiny.yaml"), "--out", str(comp)]) == 2
-    assert "holds 'Makefile'" in one_error_line(capsys.readouterr().err)
+    assert "holds 'CMakeLists.txt'" in one_error_line(capsys.readouterr().err)
     assert main(["simulate", SPEC, "--scenario", str(paths / "tiny.yaml"), "--out", str(sim)]) == 0
     assert main(["compile", SPEC, "-o", str(sim)]) == 2
     assert "holds 'generated'" in one_error_line(capsys.readouterr().err)
@@ -162,12 +162,24 @@ def test_demo_claims_only_its_own_files(paths, capsys, monkeypatch):
     out = paths / "report"
     out.mkdir()
     (out / "check.md").write_text("mine")
-    monkeypatch.setattr(api, "list_scenarios", lambda: ["tiny"])
-    monkeypatch.setattr(api, "load_scenario", lambda name: parse_scenario(TINY, "tiny.yaml"))
+    monkeypatch.setattr(api, "list_scenarios", lambda spec=None: ["tiny"])
+    monkeypatch.setattr(api, "load_scenario", lambda name, spec=None: parse_scenario(TINY, "tiny.yaml"))
     for _ in range(2):
-        assert main(["demo", "--out", str(out), "--no-study"]) == 0
+        assert main(["demo", "--out", str(out), "--no-study", "--spec", SPEC]) == 0
     assert sorted(os.listdir(out)) == ["README.md", "check.md", "outputs.json", "tiny"]
     assert (out / "check.md").read_text() == "mine"
+
+
+def test_demo_of_a_torque_arm_alone_has_its_section_and_no_rig(paths, monkeypatch):
+    """--spec with no hydraulic spec: no paper experiments (they need cylinders), the arm's own table."""
+    from vdcgen.sim import demo
+    monkeypatch.setitem(demo.SHIPPED, "serial_6dof", ("free-space-6d",))
+    out = paths / "report"
+    assert main(["demo", "--out", str(out), "--spec", str(SPECS / "serial_6dof.yaml")]) == 0
+    readme = (out / "README.md").read_text()
+    assert "## serial_6dof" in readme and "| free-space-6d |" in readme and "| impedance-2 |" not in readme
+    assert sorted(os.listdir(out / "serial_6dof")) == ["free-space-6d"]
+    assert json.loads((out / "serial_6dof" / "free-space-6d" / "summary.json").read_text())["finite"] is True
 
 
 # ---------------------------------------------------------------- broken pipe

@@ -101,7 +101,7 @@ def _builder(built: list):
 def simulate(spec_path, scenario, built: list) -> dict:
     """The summary.json of `vdcgen simulate` (its scalars and lists), without the files."""
     rec, info = loop.run(spec_path, scenario, _scratch() / "generated", lambda *a: None, builder=_builder(built))
-    return strict(analyse(rec, info, scenario))
+    return strict(analyse(rec, info, info.pop("scenario")))     # bound to the spec's task axes, as simulate
 
 
 def closed_loop(spec_path, scenario) -> dict:
