@@ -140,7 +140,7 @@ def cmd_zwidth(args) -> int:
 def cmd_sweep(args) -> int:
     workers = _count(args.workers, "--workers", 1, 4096) if args.workers is not None else None
     from .sweep.spec import load_sweep
-    load_sweep(args.sweep)                        # a bad sweep file: exit 2 before dask is loaded
+    load_sweep(args.sweep, args.spec)             # a bad sweep file: exit 2 before dask is loaded
     from .sweep import sweep
     from .sweep.report import fmt
     res = sweep(args.spec, args.sweep, args.out, args.scheduler, workers, args.force)
@@ -209,7 +209,7 @@ EXAMPLES = {
     "zwidth": "vdcgen zwidth specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/zw --json zw.json\n"
               "  vdcgen zwidth specs/hydraulic_2dof.yaml --scenario impedance-1 --k 1e4:1e6 --points 9 --plane-points 0",
     "sweep": "vdcgen sweep specs/hydraulic_2dof.yaml specs/sweeps/stiffness-filter.yaml --out build/sf\n"
-             "  vdcgen sweep specs/hydraulic_2dof.yaml specs/sweeps/robustness.yaml --out build/rb "
+             "  vdcgen sweep specs/hydraulic_2dof.yaml robustness --out build/rb "
              "--scheduler tcp://HOST:8786 --workers 8",
     "demo": "vdcgen demo --out report            # every scenario, the stiffness study, report/README.md",
     "export-fmu": "vdcgen export-fmu specs/hydraulic_2dof.yaml -o rig.fmu && python -m fmpy info rig.fmu",
@@ -278,7 +278,7 @@ def build_parser() -> argparse.ArgumentParser:
     z.set_defaults(func=cmd_zwidth)
     w = _command(sub, "sweep", help="a design study: a grid or random sample of scenario variants on dask (docs/sweep.md)")
     w.add_argument("spec")
-    w.add_argument("sweep", help="the sweep file (SWEEP.yaml)")
+    w.add_argument("sweep", help="the sweep file (SWEEP.yaml), or the name of a shipped study (stiffness-filter, robustness)")
     w.add_argument("--out", required=True, help="output directory; a rerun with the same one resumes")
     w.add_argument("--scheduler", metavar="ADDRESS", help="tcp://HOST:PORT of a running dask scheduler "
                    "(default: a local cluster started and stopped by the command)")

@@ -1,6 +1,6 @@
 """The wheel works outside the repository: built without warnings, installed into a fresh venv
 in a temporary directory, `vdcgen simulate <spec> --scenario impedance-2` runs from elsewhere with
-the scenarios it ships as package data."""
+the scenarios it ships as package data, and `vdcgen sweep`'s shipped studies are found by name."""
 import json
 import os
 import subprocess
@@ -27,6 +27,7 @@ def test_wheel_installs_and_simulates_outside_the_checkout(tmp_path):
     wheel = next(dist.glob("vdcgen-*.whl"))
     names = zipfile.ZipFile(wheel).namelist()
     assert "vdcgen/_specs/scenarios/impedance-2.yaml" in names and "vdcgen/_specs/hydraulic_2dof.yaml" in names
+    assert {"vdcgen/_specs/sweeps/stiffness-filter.yaml", "vdcgen/_specs/sweeps/robustness.yaml"} <= set(names)
     assert not [n for n in names if n.startswith("bench/") or n.startswith("tests/")]
     print(f"wheel {wheel.name}: {wheel.stat().st_size / 1024:.0f} KiB")
     venv = tmp_path / "venv"
@@ -39,3 +40,8 @@ def test_wheel_installs_and_simulates_outside_the_checkout(tmp_path):
     _run([venv / "bin" / "vdcgen", "simulate", spec, "--scenario", "impedance-2", "--out", "run"], work)
     summary = json.loads((work / "run" / "summary.json").read_text())
     assert summary["scenario"] == "impedance-2" and summary["finite"] and summary["controller_faults"] == 0
+    # vdcgen sweep's shipped study by name, its scenarios by name: both from the installed package
+    r = _run([venv / "bin" / "python", "-c", "from vdcgen.sweep.api import load_study; "
+              "s = load_study('rig.yaml', 'stiffness-filter'); print(len(s.points), s.sweep.file)"], work)
+    count, where = r.stdout.split()
+    assert count == "90" and "site-packages" in where and where.endswith("_specs/sweeps/stiffness-filter.yaml")

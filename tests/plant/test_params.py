@@ -100,3 +100,14 @@ def test_ideal_actuators_from_the_spec():
     assert {a.encoder_step for a in p.ideals} == {1e-5}
     assert p.actuator("j6").name == "m6" and p.actuator("nope") is None
 
+
+def test_scale_on_ideal_actuators_is_the_payload_alone():
+    """serial_6dof has no cylinders: a friction, valve or oil factor names its key; 1 is allowed."""
+    from pathlib import Path
+    from vdcgen.spec import load_spec
+    spec = load_spec(Path(__file__).resolve().parents[2] / "specs" / "serial_6dof.yaml")
+    for key in ("friction", "valve", "beta"):
+        with pytest.raises(SpecError) as err:
+            plant_params_from_spec(spec, {"scale": {key: 1.2}})
+        assert err.value.path == f"scale.{key}" and "no hydraulic cylinder" in err.value.problem
+    assert plant_params_from_spec(spec, {"scale": {"friction": 1.0}}).ideals == plant_params_from_spec(spec).ideals

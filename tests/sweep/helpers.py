@@ -120,12 +120,12 @@ def start_cluster(logs: Path, workers: int) -> Cluster:
     return c
 
 
-def sweep_cmd(sweep_file, out, *extra) -> list[str]:
-    return [sys.executable, "-m", "vdcgen.cli", "sweep", str(RIG), str(sweep_file), "--out", str(out), *extra]
+def sweep_cmd(sweep_file, out, *extra, spec=RIG) -> list[str]:
+    return [sys.executable, "-m", "vdcgen.cli", "sweep", str(spec), str(sweep_file), "--out", str(out), *extra]
 
 
-def run_sweep(sweep_file, out, *extra, timeout: float = 300) -> subprocess.CompletedProcess:
-    return subprocess.run(sweep_cmd(sweep_file, out, *extra), capture_output=True, text=True, env=env(),
+def run_sweep(sweep_file, out, *extra, spec=RIG, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run(sweep_cmd(sweep_file, out, *extra, spec=spec), capture_output=True, text=True, env=env(),
                           timeout=timeout)
 
 

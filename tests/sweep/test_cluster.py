@@ -11,15 +11,44 @@ import subprocess
 import pytest
 
 from vdcgen.sim.api import simulate
+from vdcgen.sim.summary import METRICS, NESTED, TEXT
 from vdcgen.sweep.results import NONDETERMINISTIC, read_csv
 
 from .helpers import RIG, journal_lines, run_sweep, start_cluster, sweep_cmd, env, wait_for_lines
 
 TIMINGS = set(NONDETERMINISTIC) | {"controller_spec"}      # controller_spec: a path in simulate's --out
+ARM = RIG.parent / "serial_6dof.yaml"
+TILTED = [0.0, 0.0872, 0.9962]                             # 5° about x
+ARM_GRID = f"""description: serial_6dof's press-table on its own table and on one tilted by 5 degrees
+scenario: press-table
+grid:
+  surface: [null]
+  plane: [{{point: [0, 0, 0.1998], normal: [0, 0, 1]}}, {{point: [0, 0, 0.1998], normal: {TILTED}}}]
+metrics: [max_force_deviation_N, max_orientation_error_rad]
+"""
 
 
 def _scalars(summary: dict) -> dict:
-    return {k: v for k, v in summary.items() if not isinstance(v, (list, dict)) and k not in TIMINGS}
+    """What results.csv holds of a summary.json: its numbers, flags and text, the mappings of
+    scalars by dotted keys (limit_violations.<joint>.excursion), no lists, no null list or mapping."""
+    out = {}
+    for k, v in summary.items():
+        if k in TIMINGS or isinstance(v, list) or (v is None and k in NESTED):
+            continue
+        if isinstance(v, dict):
+            out.update({f"{k}.{j}.{f}": x for j, d in v.items() if isinstance(d, dict)
+                        for f, x in d.items() if not isinstance(x, list)})
+        else:
+            out[k] = v
+    return out
+
+
+def _keys_are_known(summary: dict) -> None:
+    """Every key of summary.json is a metric (a number or flag), text, or a list or mapping."""
+    assert set(summary) <= set(METRICS) | set(TEXT) | set(NESTED) | {"controller_spec"}, \
+        set(summary) - set(METRICS) - set(TEXT) - set(NESTED)
+    assert all(v is None or isinstance(v, (bool, int, float)) for k, v in summary.items() if k in METRICS)
+    assert all(v is None or isinstance(v, (list, dict)) for k, v in summary.items() if k in NESTED)
 
 
 @pytest.fixture(scope="module")
@@ -36,8 +65,10 @@ def test_rows_equal_plain_simulate_runs(grid_run, tmp_path):
     assert len(rows) == 6 and [r["index"] for r in rows] == list(range(6))
     assert {r["status"] for r in rows} == {"ok"}
     for r in rows:
-        serial = _scalars(simulate(RIG, str(out / "scenarios" / f"{r['id']}.yaml"), tmp_path / r["id"],
-                                   progress=lambda *a: None))
+        summary = simulate(RIG, str(out / "scenarios" / f"{r['id']}.yaml"), tmp_path / r["id"],
+                           progress=lambda *a: None)
+        _keys_are_known(summary)
+        serial = _scalars(summary)
         mine = {k: v for k, v in r.items() if k in serial}
         assert mine == serial, r["id"]
         assert {k for k, v in r.items() if v is not None} >= {k for k, v in serial.items() if v is not None}
@@ -64,6 +95,34 @@ def test_sweep_json_records_study_and_provenance(grid_run, cluster, study):
     assert {f.name for f in (out / "plots").iterdir()} == {"max_force_deviation_N.png", "loop_spectral_radius.png"}
     assert "| spec_overrides.contact.force_filter | contact.k = 3e+04 |" in (out / "report.md").read_text()
     assert "6/6 points" in res.stderr and "status: 6 ok" in res.stdout
+
+
+def test_a_six_axis_arm_on_a_plane_of_the_sweep(cluster, tmp_path):
+    """serial_6dof's own scenario press-table by name, its table given as `plane` instead of
+    `surface`, flat and tilted: the flat point equals a plain simulate of press-table itself (the
+    same table), the tilted one a plain simulate of its scenario file; orientation and limit keys
+    come through."""
+    f = tmp_path / "arm.yaml"
+    f.write_text(ARM_GRID)
+    out = tmp_path / "out"
+    res = run_sweep(f, out, "--scheduler", cluster.address, "--workers", "2", spec=ARM)
+    assert res.returncode == 0, res.stderr
+    flat, tilted = read_csv(out / "results.csv")
+    assert (flat["status"], tilted["status"]) == ("ok", "ok") and tilted["plane"]["normal"] == TILTED
+    same_table = _scalars(simulate(ARM, "press-table", tmp_path / "press-table", progress=lambda *a: None))
+    assert same_table.pop("surface_y_m") == 0.1998 and flat["surface_y_m"] is None
+    assert same_table.pop("scenario") == "press-table" and flat["scenario"] == f"press-table-{flat['id']}"
+    assert {k: v for k, v in flat.items() if k in same_table} == same_table
+    summary = simulate(ARM, str(out / "scenarios" / f"{tilted['id']}.yaml"), tmp_path / "tilted",
+                       progress=lambda *a: None)
+    _keys_are_known(summary)
+    assert {k: v for k, v in tilted.items() if k in _scalars(summary)} == _scalars(summary)
+    assert summary["plane"]["normal"] == pytest.approx([x / sum(y * y for y in TILTED) ** 0.5 for x in TILTED])
+    for r in (flat, tilted):
+        assert r["max_orientation_error_rad"] > 0 and r["max_limit_excursion"] == 0.0
+        assert r["max_valve_command"] is None and r["max_effort_fraction"] > 0
+        assert r["loop_at"] == "contact" and r["loop_stable"] is True
+    assert tilted["max_force_deviation_N"] != flat["max_force_deviation_N"]
 
 
 def test_a_worker_killed_mid_run_has_its_points_retried(cluster, study, tmp_path):

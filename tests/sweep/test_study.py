@@ -44,6 +44,12 @@ def _file(tmp_path, text: str):
     ("scenario: press.yaml\ngrid: {plant.scale: [{friction: 2}], plant.scale.valve: [1.0]}\n",
      ":2: grid.plant.scale.valve: overlaps grid.plant.scale"),
     ("scenario: [press.yaml, press.yaml]\n", ":1: scenario[1]: 'press.yaml' is listed twice"),
+    ("scenario: press.yaml\ngrid:\n  plane.tilt: [1]\n", ":3: grid.plane.tilt: 'plane.tilt' is not a plane field"),
+    ("scenario: press.yaml\ngrid:\n  plane: [{point: [0, -0.75, 0], normal: [0, 1, 0]}]\n",
+     ":3: grid.plane[0]: is given together with 'surface'"),
+    ("scenario: press.yaml\ngrid:\n  surface: [null]\n  plane.normal: [[0, 1, 0]]\n",
+     ":4: grid.plane.normal[0]: the point's plane.point: missing required key 'point'"),
+    ("scenario: press-table\n", ":1: scenario: no scenario named 'press-table' for hydraulic_2dof.yaml"),
     ("scenario: press.yaml\ngrid: !!python/object:os.system [echo]\n", ":2: grid:"),
 ])
 def test_a_bad_sweep_file_exits_2_with_file_line_and_key(tmp_path, capsys, text, where):
@@ -92,6 +98,45 @@ def test_a_value_the_simulator_rejects_only_at_run_time_is_a_failed_point_not_a_
     p = expand(sweep)[0]
     res = run_point(PointTask(p.id, RIG.name, RIG.read_text(), p.scenario_file, p.scenario_text, False))
     assert res["status"] == "failed" and "plant.scale.payload_mass" in res["error"] and "cannot hold" in res["error"]
+
+
+def test_a_shipped_study_and_the_specs_own_scenarios_are_found_by_name(tmp_path):
+    """`stiffness-filter` is the package's specs/sweeps/stiffness-filter.yaml (vdcgen.resources, as
+    in a wheel); `press-table` is serial_6dof's own scenario, bound to its six task axes."""
+    from vdcgen.resources import SWEEPS_DIR
+    from vdcgen.sweep.spec import load_sweep
+    named = load_sweep("stiffness-filter", RIG)
+    assert named.file == str(SWEEPS_DIR / "stiffness-filter.yaml") and named.size == 90
+    assert named.sha256 == load_sweep(SHIPPED / "stiffness-filter.yaml", RIG).sha256
+    six = RIG.parent / "serial_6dof.yaml"
+    f = tmp_path / "s6.yaml"
+    f.write_text("scenario: press-table\ngrid:\n  contact.mu: [0.2, 0.6]\n")
+    sweep = load_sweep(f, six)
+    assert sweep.scenarios[0].path.resolve() == RIG.parent / "scenarios" / "serial_6dof" / "press-table.yaml"
+    points = expand(sweep)
+    check(points, six, sweep)
+    assert [p.values for p in points] == [{"contact.mu": 0.2}, {"contact.mu": 0.6}]
+
+
+def test_a_row_holds_the_swept_values_and_the_summarys_scalars_flattened():
+    from vdcgen.sweep.points import Point
+    point = Point(3, "abc", "press", {"noise": False, "plane": {"point": [0, 0, 0.2], "normal": [0, 0, 1]}}, "")
+    summary = {"noise": True, "plane": {"point": [0.0, 0.0, 0.2], "normal": [0.0, 0.0, 1.0]},
+               "max_valve_command": None, "pressure_range_Pa": [1.0e5, 2.0e7], "axes": ["x", "z"],
+               "max_force_deviation_N": 12.5, "backend": "c",
+               "limit_violations": {"j2": {"excursion": 0.01, "t_s": 1.5, "limit": "upper", "at": 1.2}}}
+    r = results.row(point, {"status": "ok", "error": None, "summary": summary, "loop": {"loop_stable": True},
+                            "built_controller": False, "point_s": 1.0, "worker": "w"})
+    assert r == {"index": 3, "id": "abc", "status": "ok", "error": None, "base": "press", "noise": False,
+                 "plane": {"point": [0, 0, 0.2], "normal": [0, 0, 1]}, "max_valve_command": None,
+                 "max_force_deviation_N": 12.5, "backend": "c", "limit_violations.j2.excursion": 0.01,
+                 "limit_violations.j2.t_s": 1.5, "limit_violations.j2.limit": "upper",
+                 "limit_violations.j2.at": 1.2, "loop_stable": True, "built_controller": False, "point_s": 1.0,
+                 "worker": "w"}
+    free = results.row(point, {"status": "ok", "summary": {"plane": None, "limit_violations": {}}})
+    assert "limit_violations" not in free and free["plane"] == point.values["plane"]
+    text = results.csv_text([r, free])
+    assert text.splitlines()[0].count("limit_violations.j2.") == 4 and "pressure_range_Pa" not in text
 
 
 def test_csv_cells_read_back_as_written(tmp_path):

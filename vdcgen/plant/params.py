@@ -26,9 +26,9 @@ overrides. Recognised keys (all optional; SI units; unknown keys are errors):
 Group keys apply to every cylinder; "cylinders" then applies per cylinder (by actuator name) on
 top. "scale" (PlantScale) multiplies what results, so a study varies the machine relative to its
 nominal values without writing them again: the payload mass; the Coulomb, static and viscous
-friction of every cylinder; the four edge coefficients of every valve; every bulk modulus. The
-payload mass is only carried here: the rigid-body builder sets the payload body's mass to
-`payload_mass` (scaling its inertia by the same ratio keeps the radius of gyration).
+friction of every cylinder; the four edge coefficients of every valve; every bulk modulus (ideal
+actuators have none of these: on them only payload_mass acts). The payload mass is only carried
+here: the rigid-body builder sets the payload body's mass to `payload_mass` (scaling its inertia by the same ratio keeps the radius of gyration).
 """
 from __future__ import annotations
 
@@ -227,6 +227,10 @@ def plant_params_from_spec(spec: Spec, overrides: dict | None = None) -> PlantPa
             step = encoder_step(linkage, joint.lower, joint.upper, sensors.piston_resolution)
         cylinders.append(replace(scale.cylinder(c), encoder_step=step))
     names = {a.name for a in spec.actuators if a.type == "hydraulic_cylinder"}
+    for name in ("friction", "valve", "beta"):
+        if getattr(scale, name) != 1.0 and not names:
+            raise _error(f"scale.{name}", "the spec has no hydraulic cylinder for it to scale",
+                         "scale.payload_mass only, for a machine of ideal actuators")
     for name in per_cyl:
         if name not in names:
             raise _error(f"cylinders.{name}", "unknown cylinder", "one of: " + ", ".join(sorted(names)))

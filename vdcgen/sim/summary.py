@@ -69,6 +69,10 @@ METRICS = ("simulated_s", "finite", "controller_faults", "surface_y_m", "force_f
            "peak_contact_force_N", "max_force_deviation_N", "rms_force_deviation_N", "max_force_deviation_t_s",
            "max_force_estimate_error_N", "steady_contact_force_N", "target_contact_force_N",
            "settle_error_frac", "overshoot_frac", "realtime_factor", "wall_s")
+# the text of summary.json, and its lists and mappings (null where they do not apply)
+TEXT = ("scenario", "description", "controller_force", "force_filter_type", "integrator", "backend")
+NESTED = ("axes", "plane", "pressure_range_Pa", "limit_violations", "valve_hf_rms_each", "oscillation_band_hz",
+          "force_window_s")
 
 
 def contact_episodes(t, contact, gap: float = EPISODE_GAP) -> list[tuple[int, int]]:

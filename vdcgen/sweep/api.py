@@ -57,7 +57,7 @@ def _stderr(msg: str) -> None:
 
 def load_study(spec_path, sweep_file) -> Study:
     """The sweep file, its points and the spec, every one checked (SpecError: exit 2)."""
-    sweep = load_sweep(sweep_file)
+    sweep = load_sweep(sweep_file, spec_path)
     points = expand(sweep)
     check(points, spec_path, sweep)
     text, raw = read_text(spec_path, "a YAML spec")

@@ -3,8 +3,8 @@
 A point is a scenario file: the base scenario's YAML tree with the point's values set at their key
 paths, named `<base>-<id>`. Its id is a hash of the base scenario's text and the values, so the
 same configuration has the same id in any study (resume finds it again). `check` runs what
-`vdcgen simulate` checks before it compiles (the scenario, the merged controller spec, the plant
-overrides, the budgets) and reports a mistake at the sweep file's key and line.
+`vdcgen simulate` checks before it compiles (the scenario on the spec's task axes, the merged
+controller spec, the plant overrides, the budgets) and reports a mistake at the sweep file's key and line.
 """
 from __future__ import annotations
 
@@ -120,7 +120,7 @@ def check(points: list[Point], spec_path, sweep: Sweep) -> None:
     merged = {}
     for p in points:
         try:
-            sc = parse_scenario(p.scenario_text, f"{sweep.file} point {p.id}")
+            sc = preflight.bind(parse_scenario(p.scenario_text, f"{sweep.file} point {p.id}"), pspec)
             key = json.dumps([sc.spec_overrides, sc.force], sort_keys=True)
             if key not in merged:
                 merged[key] = preflight.merged_spec(spec_path, sc)
@@ -138,7 +138,21 @@ def at_sweep(err: SpecError, p: Point, sweep: Sweep) -> SpecError:
         key = max(hits, key=len)
         where, line, note = p.origins[key]
         return SpecError(sweep.file, where + path[len(key):], note + err.problem, err.expected, line, err.hint)
+    near = [k for k in p.values if _shared(k, path)]      # plane.normal swept, the point's plane.point missing
+    if near:
+        where, line, note = p.origins[max(near, key=lambda k: _shared(k, path))]
+        return SpecError(sweep.file, where, f"{note}the point's {path}: {err.problem}", err.expected, line, err.hint)
     base = next(b for b in sweep.scenarios if b.label == p.base)
     values = ", ".join(f"{k} = {shown(v, 40)}" for k, v in p.values.items())
     return SpecError(sweep.file, "scenario", f"{p.base} with {values or 'no change'} (point {p.id}): "
                      f"{path or '<document>'}: {err.problem}", err.expected, base.line, err.hint)
+
+
+def _shared(key: str, path: str) -> int:
+    """How many leading dotted parts `key` and the error's `path` share (plane.normal, plane.point: 1)."""
+    n = 0
+    for a, b in zip(key.split("."), path.replace("[", ".[").split(".")):
+        if a != b:
+            break
+        n += 1
+    return n

@@ -3,8 +3,9 @@
     points.jsonl   the journal: one JSON line per finished point, appended as it finishes, so that a
                    sweep that is killed loses no finished point and a rerun skips them (resume)
     results.csv    one row per point, in the study's order: index, id, status, error, base scenario,
-                   the swept values, every scalar of summary.json, the closed-loop analysis, and
-                   how the point ran (built_controller, point_s, worker)
+                   the swept values, every scalar of summary.json (its mappings flattened to
+                   dotted keys, its lists left out: `scalars`), the closed-loop analysis, and how
+                   the point ran (built_controller, point_s, worker)
     sweep.json     the study and its provenance (vdcgen version and source hash, spec hash,
                    scheduler, workers), the run's counts and the headline figures
     scenarios/     every point as a scenario file: `vdcgen simulate SPEC --scenario
@@ -25,7 +26,7 @@ import re
 from pathlib import Path
 
 from ..output_paths import atomic_write
-from ..sim.summary import strict
+from ..sim.summary import NESTED, strict
 
 JOURNAL, CSV, STUDY, SCENARIOS, PLOTS, REPORT = ("points.jsonl", "results.csv", "sweep.json", "scenarios",
                                                  "plots", "report.md")
@@ -73,13 +74,30 @@ class Journal:
 
 
 def row(point, result: dict) -> dict:
-    """The CSV row of a point and its result: HEAD, swept values, summary scalars, loop, TAIL."""
+    """The CSV row of a point and its result: HEAD, swept values, summary scalars, loop, TAIL.
+    A swept key keeps its column when summary.json has a key of the same name (`noise`, `plane`)."""
     out = {"index": point.index, "id": point.id, "status": result.get("status"), "error": result.get("error"),
            "base": point.base}
     out.update(point.values)
-    out.update({k: v for k, v in (result.get("summary") or {}).items() if not isinstance(v, (list, dict))})
-    out.update(result.get("loop") or {})
+    for k, v in {**scalars(result.get("summary") or {}), **(result.get("loop") or {})}.items():
+        out.setdefault(k, v)
     out.update({k: result.get(k) for k in TAIL})
+    return out
+
+
+def scalars(summary: dict) -> dict:
+    """summary.json as one value per column: its numbers, flags and text as they are; a mapping
+    flattened to dotted keys (limit_violations.j2.excursion, ...); lists (time windows, vectors,
+    per-actuator values) and a null list or mapping (summary.NESTED) left out."""
+    out = {}
+
+    def walk(prefix: str, d: dict) -> None:
+        for k, v in d.items():
+            if isinstance(v, dict):
+                walk(f"{prefix}{k}.", v)
+            elif not isinstance(v, list) and not (v is None and not prefix and k in NESTED):
+                out[prefix + k] = v
+    walk("", summary)
     return out
 
 

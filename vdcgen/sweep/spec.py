@@ -1,7 +1,8 @@
 """The sweep file (SWEEP.yaml): a study over scenario variants (docs/sweep.md).
 
     description: free text
-    scenario: impedance-2            # a name in specs/scenarios/, a path (relative to this file), or a list
+    scenario: impedance-2            # a scenario name (the spec's own, then the shared ones), a path
+                                     # (relative to this file), or a list
     grid:                            # the cartesian product of the lists
       contact.k: [2.0e+4, 1.0e+5, 3.0e+5]
       spec_overrides.contact.force_filter: [2.0, 5.0]
@@ -14,10 +15,13 @@
     metrics: [max_force_deviation_N, max_x_error_m, loop_spectral_radius]   # plotted against the keys
     analysis: true                   # the closed-loop analysis of every point that has one
 
-A key addresses a scenario field: a top-level one (`delay`, `noise`, `seed`, `surface`, `force`,
-`duration`, ...), `contact.<k|n|damping|mu|slip_velocity>`, or a path into `plant.…` or
-`spec_overrides.…`. The file is read by the spec's YAML loader, within the same input limits;
-mistakes are SpecErrors at the file's line and key path (exit 2).
+A key addresses a scenario field: a top-level one (`delay`, `noise`, `seed`, `surface`, `plane`,
+`force`, `duration`, ...), `contact.<k|n|damping|mu|slip_velocity>`, `plane.<point|normal>`, or a
+path into `plant.…` or `spec_overrides.…`. The file is read by the spec's YAML loader, within the
+same input limits; mistakes are SpecErrors at the file's line and key path (exit 2).
+
+A sweep file is named by its path, or by its name for a shipped study: `stiffness-filter` is
+specs/sweeps/stiffness-filter.yaml of the installed package (vdcgen.resources, SWEEPS_DIR).
 """
 from __future__ import annotations
 
@@ -29,6 +33,7 @@ from pathlib import Path
 
 from ..errors import SpecError, shown
 from ..guards import read_text
+from ..resources import SWEEPS_DIR
 from ..sim import scenario as scenario_format
 from ..sim.overrides import plain
 from ..sim.summary import METRICS as SUMMARY_METRICS
@@ -44,6 +49,7 @@ METRICS = SUMMARY_METRICS + LOOP_METRICS
 DEFAULT_METRICS = ("max_force_deviation_N", "max_x_error_m", "loop_spectral_radius")
 SETTABLE = [k for k in scenario_format.KEYS if k not in ("name", "description")]
 NESTED = ("plant", "spec_overrides")          # keys that take a path below them
+FIELDS = {"contact": scenario_format.CONTACT_KEYS, "plane": ["point", "normal"]}   # keys with fixed fields
 _KEY = re.compile(r"[A-Za-z_][\w-]*(\.[A-Za-z_][\w-]*)*")
 
 
@@ -92,18 +98,38 @@ class Sweep:
         return SpecError(self.file, path, problem, expected, line_at(self.lines, path), hint)
 
 
-def load_sweep(path) -> Sweep:
+def list_sweeps() -> list[str]:
+    """The shipped studies' names (specs/sweeps/*.yaml of the package)."""
+    return sorted(p.stem for p in SWEEPS_DIR.glob("*.yaml"))
+
+
+def sweep_path(name_or_path) -> Path:
+    """A path as it is; a name without a suffix that is no file: the shipped study of that name."""
+    p = Path(name_or_path)
+    if p.suffix or p.exists():
+        return p
+    names = list_sweeps()
+    if str(name_or_path) not in names:
+        raise SpecError(str(p), "<file>", f"no file and no shipped study named {shown(str(name_or_path))}",
+                        "a sweep YAML file, or one of: " + ", ".join(names), hint=did_you_mean(str(name_or_path), names))
+    return SWEEPS_DIR / f"{name_or_path}.yaml"
+
+
+def load_sweep(path, spec=None) -> Sweep:
+    """The sweep file at `path` (or the shipped study of that name); scenario names are looked up
+    for `spec` (the spec's path: its own scenarios first, as `vdcgen simulate` does)."""
+    path = sweep_path(path)
     text, raw = read_text(path, "a sweep YAML file")
-    return parse_sweep(text, str(path), hashlib.sha256(raw).hexdigest())
+    return parse_sweep(text, str(path), hashlib.sha256(raw).hexdigest(), spec)
 
 
-def parse_sweep(text: str, file: str, sha256: str = "") -> Sweep:
+def parse_sweep(text: str, file: str, sha256: str = "", spec=None) -> Sweep:
     data = load_yaml(text, file)
     root = Node(data, "", file, 1).mapping(KEYS)
     desc = root.get("description", "").value if root.has("description") else ""
     if not isinstance(desc, str):
         raise root.get("description").error(f"is {shown(desc)}", "free text")
-    scenarios = _scenarios(root.get("scenario"), Path(file).parent)
+    scenarios = _scenarios(root.get("scenario"), Path(file).parent, spec)
     grid = tuple(_grid_axis(k, n) for k, n in root.get("grid", {}).entries())
     random = tuple(_random_axis(k, n) for k, n in root.get("random", {}).entries())
     samples, seed = _samples(root, bool(random))
@@ -116,14 +142,14 @@ def parse_sweep(text: str, file: str, sha256: str = "") -> Sweep:
     return sweep
 
 
-def _scenarios(node: Node, here: Path) -> tuple[BaseScenario, ...]:
+def _scenarios(node: Node, here: Path, spec=None) -> tuple[BaseScenario, ...]:
     items = node.items() if isinstance(node.value, list) else [node]
     if not items:
         raise node.error("is empty", "a scenario name or path, or a list of them")
     out, seen = [], set()
     for n in items:
         label = n.string()
-        path = _scenario_path(n, label, here)
+        path = _scenario_path(n, label, here, spec)
         if path.resolve() in seen:
             raise n.error(f"{shown(label)} is listed twice", "each base scenario once")
         seen.add(path.resolve())
@@ -131,14 +157,19 @@ def _scenarios(node: Node, here: Path) -> tuple[BaseScenario, ...]:
     return tuple(out)
 
 
-def _scenario_path(n: Node, label: str, here: Path) -> Path:
-    """A name without a suffix: specs/scenarios/<name>.yaml; else a path relative to the sweep file."""
+def _scenario_path(n: Node, label: str, here: Path, spec=None) -> Path:
+    """A name without a suffix: the spec's own specs/scenarios/<spec>/<name>.yaml, then the shared
+    specs/scenarios/<name>.yaml (as `vdcgen simulate --scenario`); else a path relative to the
+    sweep file."""
     if not Path(label).suffix:
-        names = scenario_format.list_scenarios()
-        if label not in names:
-            raise n.error(f"no scenario named {shown(label)}", "a name in specs/scenarios/ or a path to a scenario "
-                          "file", did_you_mean(label, names))
-        return scenario_format.SCENARIO_DIR / f"{label}.yaml"
+        dirs = scenario_format.scenario_dirs(spec)
+        found = [d / f"{label}.yaml" for d in dirs if (d / f"{label}.yaml").is_file()]
+        if not found:
+            names = sorted({q.stem for d in dirs for q in d.glob("*.yaml")})
+            where = " or ".join(str(d.relative_to(scenario_format.SCENARIO_DIR.parent)) + "/" for d in dirs)
+            raise n.error(f"no scenario named {shown(label)}" + (f" for {Path(spec).name}" if spec else ""),
+                          f"a name in {where} or a path to a scenario file", did_you_mean(label, names))
+        return found[0]
     path = Path(label) if Path(label).is_absolute() else here / label
     if not path.is_file():
         raise n.error(f"{path} is not a file", "a scenario YAML file (a path relative to the sweep file)")
@@ -216,13 +247,13 @@ def _key_problem(key) -> tuple | None:
     if parts[0] not in SETTABLE:
         return (f"{shown(parts[0])} is not a scenario field a sweep can set", "one of: " + ", ".join(SETTABLE),
                 did_you_mean(parts[0], SETTABLE))
-    if parts[0] == "contact" and (len(parts) != 2 or parts[1] not in scenario_format.CONTACT_KEYS):
-        return (f"{shown(key)} is not a contact parameter",
-                "contact.<" + "|".join(scenario_format.CONTACT_KEYS) + ">",
-                did_you_mean(".".join(parts[1:]), scenario_format.CONTACT_KEYS))
+    fields = FIELDS.get(parts[0])
+    if fields is not None and len(parts) > 1 and (len(parts) != 2 or parts[1] not in fields):
+        return (f"{shown(key)} is not a {parts[0]} field", f"{parts[0]}.<" + "|".join(fields) + ">",
+                did_you_mean(".".join(parts[1:]), fields))
     if parts[0] in NESTED and len(parts) < 2:
         return f"sets the whole '{parts[0]}' mapping", f"a key below it, e.g. {parts[0]}.…"
-    if parts[0] not in NESTED and parts[0] != "contact" and len(parts) > 1:
+    if parts[0] not in NESTED and fields is None and len(parts) > 1:
         return f"'{parts[0]}' takes one value, not keys below it", f"{parts[0]}: [values]"
     return None
 
