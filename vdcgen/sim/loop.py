@@ -115,17 +115,18 @@ def _info(setup, model, params, scenario, Ts, sub, backend) -> dict:
 
 
 def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_every: float = 5.0,
-        backend: str = "c", builder=build_controller):
+        backend: str = "c", builder=None):
     """Simulate `scenario`; returns (time-series dict, info dict).
 
     backend "c": the plant compiled to C (vdcgen.plant.compiled, the same equations, one foreign call
     per sample); "python": `Plant.rk4` (Pinocchio ABA + vdcgen.plant numpy, ≈ 40× slower), the
     reference the compiled plant is tested against. `builder(spec, gen_dir, progress)` → (model,
-    step) builds the controller (`build_controller`; vdcgen.sweep keeps the ones it built)."""
+    step) builds the controller (default: this module's `build_controller`, looked up at the call;
+    vdcgen.sweep keeps the ones it built)."""
     t_build = time.perf_counter()
     setup = prepare(spec_path, scenario, Path(gen_dir) / "specs")       # exit 2 before compiling
     scenario = setup.scenario                                            # bound to the task axes
-    model, step = builder(setup.controller_spec, gen_dir, progress)
+    model, step = (builder or build_controller)(setup.controller_spec, gen_dir, progress)
     # the plant is the nominal machine of the ORIGINAL spec plus the scenario's plant overrides
     params, plant = setup.params, setup.plant
     Ts, sub = model.spec.sample_time, setup.substeps
