@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BENCH_STAMP := $(VENV)/.bench-installed
 
-.PHONY: setup test demo bench generated clean
+.PHONY: setup test demo sweep bench bench-sweep generated clean
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "error: $(PYTHON) not found; set PYTHON=/path/to/python3.11" >&2; exit 2; }
@@ -35,6 +35,12 @@ demo: $(STAMP)
 	done
 	@echo "crane_3dof impedance runs: report/crane_3dof/"
 
+# the design studies of docs/sweep.md (vdcgen sweep on a local dask cluster, one worker per core)
+sweep: $(STAMP)
+	$(VENV)/bin/vdcgen sweep specs/hydraulic_2dof.yaml specs/sweeps/stiffness-filter.yaml --out report/sweeps/stiffness-filter
+	$(VENV)/bin/vdcgen sweep specs/hydraulic_2dof.yaml specs/sweeps/robustness.yaml --out report/sweeps/robustness
+	@echo "studies: report/sweeps/stiffness-filter/report.md, report/sweeps/robustness/report.md"
+
 # the bench extra: cmeel-eigen, Eigen's headers for the C++ side-by-side benchmark (bench/cpp.py)
 $(BENCH_STAMP): $(STAMP)
 	$(PY) -m pip install --quiet -e ".[test,bench]"
@@ -42,6 +48,9 @@ $(BENCH_STAMP): $(STAMP)
 
 bench: $(BENCH_STAMP)
 	$(PY) -m bench
+
+bench-sweep: $(STAMP)
+	$(PY) -m bench.sweep
 
 clean:
 	rm -rf build .pytest_cache

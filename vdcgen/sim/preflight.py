@@ -282,4 +282,7 @@ def rest_state(plant: Plant, q0, scenario: Scenario) -> np.ndarray:
 
 
 def _load_key(scenario: Scenario) -> str:
-    return "plant.payload_mass" if "payload_mass" in scenario.plant else "plant" if scenario.plant else "start"
+    scale = scenario.plant.get("scale")
+    return ("plant.payload_mass" if "payload_mass" in scenario.plant else
+            "plant.scale.payload_mass" if isinstance(scale, dict) and "payload_mass" in scale else
+            "plant" if scenario.plant else "start")

@@ -57,6 +57,23 @@ from .preflight import task_error
 EPISODE_GAP = 0.05   # s: shorter losses of contact (bounces) do not start a new episode
 REST = 1e-12         # |χ̇_d| below this: the path is at rest
 
+# the numbers and flags of summary.json, one value each (null where they do not apply): what a
+# study (vdcgen sweep) may plot. The lists and mappings (axes, plane, pressure_range_Pa,
+# limit_violations, ...) are not among them.
+METRICS = ("simulated_s", "finite", "controller_faults", "surface_y_m", "force_filter_hz", "noise",
+           "payload_mass_kg", "contact_stiffness_N_per_m", "Ts_s", "substep_s", "delay_samples",
+           "max_x_error_m", "max_cartesian_error_m", "max_orientation_error_rad", "max_tangential_error_m",
+           "max_normal_error_free_m", "max_valve_command", "valve_saturated_fraction", "max_effort_fraction",
+           "effort_saturated_fraction", "max_limit_excursion", "oscillating", "oscillation_hz", "valve_hf_rms",
+           "force_hf_rms_N", "contact_episodes", "contact_bounces", "first_contact_s", "collision_speed_mps",
+           "peak_contact_force_N", "max_force_deviation_N", "rms_force_deviation_N", "max_force_deviation_t_s",
+           "max_force_estimate_error_N", "steady_contact_force_N", "target_contact_force_N",
+           "settle_error_frac", "overshoot_frac", "realtime_factor", "wall_s")
+# the text of summary.json, and its lists and mappings (null where they do not apply)
+TEXT = ("scenario", "description", "controller_force", "force_filter_type", "integrator", "backend")
+NESTED = ("axes", "plane", "pressure_range_Pa", "limit_violations", "valve_hf_rms_each", "oscillation_band_hz",
+          "force_window_s")
+
 
 def contact_episodes(t, contact, gap: float = EPISODE_GAP) -> list[tuple[int, int]]:
     """[(first, last)] sample indices of the contact episodes (inclusive), bounces merged."""
