@@ -96,6 +96,9 @@ def _step_inputs(model, f, rng, q):
             vals[n] = 20.0 * rng.normal(size=size)
         elif n == "state":
             vals[n] = None
+        elif n == "params":                      # the spec's runtime parameters (vdcgen.controller.params)
+            from vdcgen.controller.params import default_params
+            vals[n] = default_params(model)
         else:                                    # chi_d, dchi_d, ddchi_d: set below
             vals[n] = 0.01 * rng.normal(size=size)
     return names, vals

@@ -20,9 +20,12 @@ SPECS = ["specs/hydraulic_2dof.yaml", "specs/crane_3dof.yaml", "specs/serial_6do
 
 
 def _step_inputs(model, f):
-    """The controller step's inputs: its initial state, chamber pressures of 1 MPa, 0.1 elsewhere."""
+    """The controller step's inputs: its initial state, chamber pressures of 1 MPa, the spec's runtime
+    parameters, 0.1 elsewhere."""
+    from vdcgen.controller.params import default_params
     from vdcgen.controller.step import initial_state
-    return [initial_state(model)] + [np.full(f.size_in(i), 1e6 if f.name_in(i) in ("pa", "pb") else 0.1)
+    return [initial_state(model)] + [default_params(model).reshape(f.size_in(i)) if f.name_in(i) == "params" else
+                                     np.full(f.size_in(i), 1e6 if f.name_in(i) in ("pa", "pb") else 0.1)
                                      for i in range(1, f.n_in())]
 
 
