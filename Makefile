@@ -30,10 +30,7 @@ demo: $(STAMP)
 	$(VENV)/bin/vdcgen compile specs/hydraulic_2dof.yaml -o build/demo/hydraulic_2dof
 	$(VENV)/bin/vdcgen check specs/hydraulic_2dof.yaml --report report/check.md > /dev/null
 	$(VENV)/bin/vdcgen demo --out report
-	for s in impedance-1 impedance-2 impedance-3; do \
-	  $(VENV)/bin/vdcgen simulate specs/crane_3dof.yaml --scenario $$s --out report/crane_3dof/$$s > /dev/null || exit 1; \
-	done
-	@echo "crane_3dof impedance runs: report/crane_3dof/"
+	@echo "report: report/README.md (every shipped spec: the rig, the crane, the 6-DOF arm, the Panda)"
 
 # the design studies of docs/sweep.md (vdcgen sweep on a local dask cluster, one worker per core)
 sweep: $(STAMP)

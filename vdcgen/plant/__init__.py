@@ -7,7 +7,7 @@ evaluates it for the Python plant (elementwise over the cylinders), CasADi SX fo
 - valve               orifice law ν with the laminar blend, flows, spool lag     (E-13), (E-14), (E-15)
 - chambers            volumes, leakage, ṗa, ṗb held at the limits, energy        (E-16)
 - friction            Stribeck/Tustin (and optional LuGre) piston friction       (E-18)
-- contact             Hunt–Crossley contact with a horizontal surface            (E-27)
+- contact             Hunt–Crossley contact with a plane of any orientation      (E-27)
 - stops               an end stop: the outward rate held, the projection          (E-15), (E-16)
 - integrator          fixed-step RK4 with the projection after each substep      (E-28)
 - linkage             the cylinder from its pins: x, J_x = a·(p_B × u), ẋ, τ, θ(x)  (E-38)
