@@ -10,11 +10,11 @@ import pytest
 from vdcgen.check import run_checks
 from vdcgen.controller import fault
 from vdcgen.controller.params import CHECK, default_params, param_layout
-from vdcgen.controller.step import initial_state, state_layout
+from vdcgen.controller.step import initial_state
 from vdcgen.emit.writer import write_directory
 from vdcgen.harness import Harness
 
-from .test_step_numeric import _lever, _variant, reference_step
+from .test_step_numeric import _variant, operating_point, reference_step
 from .variants import variant
 
 # every tunable changed: the impedance, K_A, ρ, the θ bounds, k_x, k_f, the cutoffs, λ
@@ -28,27 +28,6 @@ RETUNE = {"impedance.D_d": [6.0e4, 3.1e3], "impedance.K_d": [1.5e6, 2.0e4],
 def _compiled(model, d):
     write_directory(model, d / model.name, progress=lambda *a: None)
     return Harness.from_sources([d / model.name / f"{model.name}.c"], cache_dir=d / "cache")
-
-
-def _inputs(model, rng):
-    """A running controller near its operating point (as tests/controller/test_step_numeric.py)."""
-    lay = state_layout(model)
-    q = rng.uniform([0.2, -2.2], [1.1, -0.9])
-    p, _ = model.forward_kinematics("G", q)
-    x = initial_state(model)
-    x[lay["started"]] = 1.0
-    x[:26] *= 1 + 0.05 * rng.normal(size=26)
-    tau_g = model.inverse_dynamics(q, np.zeros(2), np.zeros(2))
-    pb = rng.uniform(1.5e6, 6e6, 2)
-    pa = np.empty(2)
-    for k, j in enumerate(model.joints):
-        h = j.actuator.hydraulics
-        f_hold = tau_g[j.index] / _lever(j.actuator.geometry, q[j.index])
-        pa[k] = (f_hold + h.Ab * pb[k]) / h.Aa + rng.normal() * 2e5
-        x[lay[f"{j.name}.f_pr_prev"]] = f_hold * (1 + 0.02 * rng.normal())
-    return x, dict(chi_d=p[:2] + 1e-4 * rng.normal(size=2), dchi_d=1e-3 * rng.normal(size=2),
-                   f_d=10 * rng.normal(size=2), q=q, dq=1e-3 * rng.normal(size=2), pa=pa, pb=pb,
-                   f_meas=10 * rng.normal(size=2))
 
 
 def test_retuned_at_run_time_equals_compiled_with_those_values(tmp_path):
@@ -65,7 +44,7 @@ def test_retuned_at_run_time_equals_compiled_with_those_values(tmp_path):
     rng = np.random.default_rng(5)
     worst_c, worst_ref, steps = 0.0, 0.0, 0
     for _ in range(100):
-        x, a = _inputs(retuned, rng)
+        x, a = operating_point(retuned, rng)
         args = (x, a["chi_d"], a["dchi_d"], np.zeros(2), a["f_d"], a["q"], a["dq"], a["pa"], a["pb"], a["f_meas"])
         out_runtime = step_base(*args, P)
         out_compiled = step_new(*args, P)
@@ -199,10 +178,12 @@ def test_invalid_params_fault_with_zero_commands(tmp_path):
     model = _variant("measured")
     step = _compiled(model, tmp_path)[f"{model.name}_controller_step"]
     names = step.output_names
-    x, a = _inputs(model, np.random.default_rng(2))
+    x, a = operating_point(model, np.random.default_rng(2))
     P = default_params(model)
     lay = param_layout(model)
-    for block, bad in (("K_d", np.nan), ("K_d", np.inf), ("filter_cutoff", -50.0), ("D_d", 0.0)):
+    obj, cyl = lay.objects[0], lay.cylinders[0]
+    for block, bad in (("K_d", np.nan), ("K_d", np.inf), ("filter_cutoff", -50.0), ("D_d", 0.0),
+                       (f"{obj}.rho", -1.0), (f"{obj}.theta_lo", 1e9), (f"{cyl}.k_f", -1e-9)):
         Pb = P.copy()
         Pb[lay[block].start] = bad
         out = step(x, a["chi_d"], a["dchi_d"], np.zeros(2), a["f_d"], a["q"], a["dq"], a["pa"], a["pb"], a["f_meas"], Pb)

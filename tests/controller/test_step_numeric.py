@@ -183,6 +183,30 @@ def _variant(force: str):
                                       "actuators.*.control.rho_valve": 1.0e-17})
 
 
+def operating_point(model, rng):
+    """A running controller of the rig near its operating point, so that the valve commands are
+    mostly unsaturated: (state, the inputs of reference_step)."""
+    lay = state_layout(model)
+    q = rng.uniform([0.2, -2.2], [1.1, -0.9])
+    p, _ = model.forward_kinematics("G", q)
+    x = initial_state(model)
+    x[lay["started"]] = 1.0                      # a running controller (the first step is tested apart)
+    x[:26] *= 1 + 0.05 * rng.normal(size=26)
+    tau_g = model.inverse_dynamics(q, np.zeros(2), np.zeros(2))
+    pb = rng.uniform(1.5e6, 6e6, 2)
+    pa = np.empty(2)
+    for k, j in enumerate(model.joints):
+        h = j.actuator.hydraulics
+        f_hold = tau_g[j.index] / _lever(j.actuator.geometry, q[j.index])
+        pa[k] = (f_hold + h.Ab * pb[k]) / h.Aa + rng.normal() * 2e5
+        x[lay[f"{j.name}.f_pr_prev"]] = f_hold * (1 + 0.02 * rng.normal())
+        x[lay[f"{j.name}.theta_f"]] = rng.uniform([200.0, 500.0], [1500.0, 5000.0])   # Coulomb, viscous
+        x[lay[f"{j.name}.theta_v"]] *= rng.uniform(0.7, 1.3, 4)                       # θ̂_v off nominal
+    return x, dict(chi_d=p[:2] + 1e-4 * rng.normal(size=2), dchi_d=1e-3 * rng.normal(size=2),
+                   f_d=10 * rng.normal(size=2), q=q, dq=1e-3 * rng.normal(size=2), pa=pa, pb=pb,
+                   f_meas=10 * rng.normal(size=2))
+
+
 @pytest.mark.parametrize("force", ["measured", "estimated"])
 def test_compiled_step_equals_numpy_reference(force, tmp_path):
     from vdcgen.emit.writer import write_directory
@@ -192,29 +216,11 @@ def test_compiled_step_equals_numpy_reference(force, tmp_path):
     names = step.output_names
     rng = np.random.default_rng(21)
     x0 = initial_state(model)
-    lay = state_layout(model)
     worst = {}
     saturated = []
     for _ in range(200):
-        # near the operating point, so that the valve commands are mostly unsaturated
-        q = rng.uniform([0.2, -2.2], [1.1, -0.9])
-        p, _ = model.forward_kinematics("G", q)
-        x = x0.copy()
-        x[lay["started"]] = 1.0                      # a running controller (the first step is tested apart)
-        x[:26] *= 1 + 0.05 * rng.normal(size=26)
-        tau_g = model.inverse_dynamics(q, np.zeros(2), np.zeros(2))
-        pb = rng.uniform(1.5e6, 6e6, 2)
-        pa = np.empty(2)
-        for k, j in enumerate(model.joints):
-            h = j.actuator.hydraulics
-            f_hold = tau_g[j.index] / _lever(j.actuator.geometry, q[j.index])
-            pa[k] = (f_hold + h.Ab * pb[k]) / h.Aa + rng.normal() * 2e5
-            x[lay[f"{j.name}.f_pr_prev"]] = f_hold * (1 + 0.02 * rng.normal())
-            x[lay[f"{j.name}.theta_f"]] = rng.uniform([200.0, 500.0], [1500.0, 5000.0])   # Coulomb, viscous
-            x[lay[f"{j.name}.theta_v"]] *= rng.uniform(0.7, 1.3, 4)                       # θ̂_v off nominal
-        args = dict(chi_d=p[:2] + 1e-4 * rng.normal(size=2), dchi_d=1e-3 * rng.normal(size=2),
-                    f_d=10 * rng.normal(size=2), q=q, dq=1e-3 * rng.normal(size=2), pa=pa, pb=pb,
-                    f_meas=10 * rng.normal(size=2))
+        x, args = operating_point(model, rng)
+        q = args["q"]
         ref = reference_step(model, x, **args)
         out = step(x, args["chi_d"], args["dchi_d"], np.zeros(2), args["f_d"], q, args["dq"], args["pa"],
                    args["pb"], args["f_meas"], default_params(model))

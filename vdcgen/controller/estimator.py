@@ -18,21 +18,31 @@ def contact_force_estimate_function(ctl) -> ca.Function:
     return ca.Function(f"{ctl.model.name}_contact_force_estimate", [q, pa, pb], [f], ["q", "pa", "pb"], ["f"])
 
 
-def contact_force_estimate(ctl, q, pa, pb, lam):
-    """Gf = (J Jᵀ + λ² I)⁻¹ J (τ_act − τ_g(q)),  τ_act = J_x f_p per cylinder   (E-26)"""
-    model = ctl.model
-    tau_act, k = [], 0
-    for j in model.joints:
+def _cylinder_torques(ctl, q, pa, pb, friction=None):
+    """τ_act = J_x (f_p − f̂_friction) per joint (0 without a cylinder)   (E-11), (E-17)
+    friction: joint name → the friction force to remove (None: none)."""
+    tau, k = [], 0
+    for j in ctl.model.joints:
         if j.name in ctl.links:
             _, Jx = ctl.cylinder_kinematics(j, q)
             h = j.actuator.hydraulics
-            tau_act.append(Jx * piston_force(h.Aa, h.Ab, pa[k], pb[k]))                 # (E-11), (E-17)
+            f = piston_force(h.Aa, h.Ab, pa[k], pb[k])
+            tau.append(Jx * (f - friction[j.name](Jx) if friction else f))
             k += 1
         else:
-            tau_act.append(ca.MX(0))
-    tau_g = model.recursion.gravity_torques(q)
+            tau.append(ca.MX(0))
+    return ca.vertcat(*tau)
+
+
+def _damped_task_force(ctl, q, tau, lam):
+    """Gf from Jᵀ Gf = τ, solved damped: (J Jᵀ + λ² I)⁻¹ J τ"""
     J = ctl.task_jacobian(q)
-    return ctl.task_solve(ca.mtimes(J, J.T) + lam ** 2 * ca.DM.eye(ctl.m), ca.mtimes(J, ca.vertcat(*tau_act) - tau_g))
+    return ctl.task_solve(ca.mtimes(J, J.T) + lam ** 2 * ca.DM.eye(ctl.m), ca.mtimes(J, tau))
+
+
+def contact_force_estimate(ctl, q, pa, pb, lam):
+    """Gf = (J Jᵀ + λ² I)⁻¹ J (τ_act − τ_g(q)),  τ_act = J_x f_p per cylinder   (E-26)"""
+    return _damped_task_force(ctl, q, _cylinder_torques(ctl, q, pa, pb) - ctl.model.recursion.gravity_torques(q), lam)
 
 
 def dynamic_force_estimate(ctl, q, dq, ddq, pa, pb, theta_f: dict, lam):
@@ -41,17 +51,7 @@ def dynamic_force_estimate(ctl, q, dq, ddq, pa, pb, theta_f: dict, lam):
     τ_act = J_x f_p and τ̂_friction = J_x Y_f(ẋ) θ̂_f per cylinder, with the measured ẋ = J_x q̇ and
     the controller's adapted friction coefficients; M q̈ + C q̇ + g is the VDC inverse dynamics at the
     nominal parameters, with q̈ a filtered difference of q̇."""
-    model = ctl.model
-    tau, k = [], 0
-    for j in model.joints:
-        if j.name in ctl.links:
-            _, Jx = ctl.cylinder_kinematics(j, q)
-            h = j.actuator.hydraulics
-            friction = ca.mtimes(friction_regressor(Jx * dq[j.index]), theta_f[j.name])             # (E-19)
-            tau.append(Jx * (piston_force(h.Aa, h.Ab, pa[k], pb[k]) - friction))                   # (E-11), (E-17)
-            k += 1
-        else:
-            tau.append(ca.MX(0))
-    tau_dyn = model.recursion.inverse_dynamics()(q, dq, ddq)
-    J = ctl.task_jacobian(q)
-    return ctl.task_solve(ca.mtimes(J, J.T) + lam ** 2 * ca.DM.eye(ctl.m), ca.mtimes(J, ca.vertcat(*tau) - tau_dyn))
+    friction = {j.name: (lambda Jx, j=j: ca.mtimes(friction_regressor(Jx * dq[j.index]), theta_f[j.name]))  # (E-19)
+                for j in ctl.model.joints if j.name in ctl.links}
+    tau_dyn = ctl.model.recursion.inverse_dynamics()(q, dq, ddq)
+    return _damped_task_force(ctl, q, _cylinder_torques(ctl, q, pa, pb, friction) - tau_dyn, lam)

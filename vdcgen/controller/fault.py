@@ -59,8 +59,8 @@ FAULTS = (
                                   f"m/s (or rad/s), |ddchi_d| above {TASK_ACCELERATION_MAX:g} m/s^2 or |f_d| above "
                                   f"{FORCE_MAX:g} N (or N m)"),
     Fault("PARAMS_INVALID", 512, "the runtime parameters (the params input) are not finite, or fail the part of "
-                                 "NAME_params_check the step evaluates itself: positive impedance gains, rho, "
-                                 "k_x, k_f, damping; Condition 1 or (P-35), (P-36); cutoffs > 0; bounds in order"),
+                                 "NAME_params_check the step evaluates itself: impedance gains > 0; rho, k_x, k_f, "
+                                 "damping >= 0; cutoffs > 0; theta bounds in order"),
 )
 BIT = {f.name: f.bit for f in FAULTS}
 

@@ -199,13 +199,18 @@ def p_G_matrix(axes: Sequence[str], D_d, K_d, Lambda_f, Lambda_chi) -> np.ndarra
 
 
 # ---------------------------------------------------------------- numeric gains
+def condition_1_diagonal(d, k):
+    """The diagonals of Λ_f = D_d⁻¹ (P-32) and Λ_χ = K_d D_d⁻¹ (P-33) from those of D_d, K_d:
+    numpy or CasADi (the step's runtime parameters)."""
+    return 1.0 / d, k / d
+
+
 def condition_1(D_d, K_d) -> tuple[np.ndarray, np.ndarray]:
     """Λ_f = D_d⁻¹ (P-32), Λ_χ = K_d D_d⁻¹ (P-33), numeric."""
     D, K = np.asarray(D_d, float), np.asarray(K_d, float)
-    if np.count_nonzero(D - np.diag(np.diag(D))) == 0:
-        Lambda_f = np.diag(1.0 / np.diag(D))
-    else:
-        Lambda_f = np.linalg.inv(D)
+    if np.count_nonzero(D - np.diag(np.diag(D))) == 0 and np.count_nonzero(K - np.diag(np.diag(K))) == 0:
+        return tuple(np.diag(v) for v in condition_1_diagonal(np.diag(D), np.diag(K)))
+    Lambda_f = np.linalg.inv(D)
     return Lambda_f, K @ Lambda_f
 
 

@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import SpecError
 from .filters import lowpass_factor
-from .impedance import ROTATIONAL, gains
+from .impedance import A1 as A1_of, ROTATIONAL, condition_1_diagonal, gains
 from .layout import Block, theta_bounds
 
 # the codes of <name>_params_check (bits; 0 = every condition holds)
@@ -127,9 +127,9 @@ def default_params(model) -> np.ndarray:
 
 def impedance_gains(lay: ParamLayout, P):
     """(Λ_f, Λ_χ) diagonals the step uses: Condition 1 from D_d, K_d (P-32), (P-33), or as given."""
-    D, K = P[lay["D_d"]], P[lay["K_d"]]
+    Lf1, Lx1 = condition_1_diagonal(P[lay["D_d"]], P[lay["K_d"]])
     c1 = P[lay["condition_1"]] > 0.5
-    return ca.if_else(c1, 1.0 / D, P[lay["Lambda_f"]]), ca.if_else(c1, K / D, P[lay["Lambda_chi"]])
+    return ca.if_else(c1, Lf1, P[lay["Lambda_f"]]), ca.if_else(c1, Lx1, P[lay["Lambda_chi"]])
 
 
 def object_gain(lay: ParamLayout, P, obj: str):
@@ -156,30 +156,30 @@ def _leading_pivots(K):
     return pivots
 
 
-def conditions(lay: ParamLayout, P, cheap: bool = False) -> dict[str, list]:
+def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str, list]:
     """Each code of CHECK → its conditions (1 = violated) on the parameter vector P (CasADi).
-    cheap: only positive impedance gains and damping and positive cutoffs, the part the step itself
-    evaluates every sample (fault PARAMS_INVALID): without it, 1/D_d or a growing filter."""
+
+    cheap: only the elementwise domain conditions (positive impedance gains; ρ, k_x, k_f and the
+    damping not negative; positive cutoffs; bounds in order), the part the step itself evaluates
+    every sample (fault PARAMS_INVALID); the full check adds finiteness (the step has its own),
+    K_A ≻ 0, Lemma 6 and the rotational A1. gains: (Λ_f, Λ_χ) if the caller has them already."""
     D, K = P[lay["D_d"]], P[lay["K_d"]]
-    Lf, Lx = impedance_gains(lay, P)
+    Lf, Lx = gains if gains is not None else impedance_gains(lay, P)
     out = {k: [] for k in CHECK}
-    if not cheap:   # the step checks finiteness itself (fault.finite)
-        out["NONFINITE"].append(ca.logic_not(ca.fabs(ca.dot(P, P)) < 1e300))
-    pos = [D <= 0, K <= 0, Lf <= 0, Lx <= 0, P[lay["jacobian_damping"]] < 0]
+    out["POSITIVITY"] += [D <= 0, K <= 0, Lf <= 0, Lx <= 0, P[lay["jacobian_damping"]] < 0]
+    out["POSITIVITY"] += [P[lay[f"{o}.rho"]] < 0 for o in lay.objects]
+    out["POSITIVITY"] += [P[lay[f"{j}.{g}"]] < 0 for j in lay.cylinders for g in ("k_x", "k_f")]
+    out["BOUNDS"] += [P[lay[f"{o}.theta_lo"]] > P[lay[f"{o}.theta_hi"]] for o in lay.objects]
     cut = [P[lay["filter_cutoff"]]] + ([P[lay["force_filter_cutoff"]]] if lay.has("force_filter_cutoff") else [])
     out["FILTER"] += [c <= 0 for c in cut]
-    if cheap:       # what the step needs to stay meaningful: positive impedance gains, stable filters
-        out["POSITIVITY"] += pos
+    if cheap:
         return out
+    out["NONFINITE"].append(ca.logic_not(ca.fabs(ca.dot(P, P)) < 1e300))
     for o in lay.objects:
         KA = object_gain(lay, P, o)
         scale = ca.fmax(ca.mmax(ca.fabs(KA)), 1e-300)
-        pos += [P[lay[f"{o}.rho"]] < 0, ca.mmax(ca.fabs(KA - KA.T)) > RTOL * scale]
-        pos += [p <= 0 for p in _leading_pivots(0.5 * (KA + KA.T))]
-        out["BOUNDS"].append(P[lay[f"{o}.theta_lo"]] > P[lay[f"{o}.theta_hi"]])
-    for j in lay.cylinders:
-        pos += [P[lay[f"{j}.k_x"]] < 0, P[lay[f"{j}.k_f"]] < 0]
-    out["POSITIVITY"] += pos
+        out["POSITIVITY"] += [ca.mmax(ca.fabs(KA - KA.T)) > RTOL * scale]
+        out["POSITIVITY"] += [p <= 0 for p in _leading_pivots(0.5 * (KA + KA.T))]
     # (P-35) Λ_f ⪰ D_d⁻¹ and (P-36) Λ_χ ⪯ K_d Λ_f, diagonal; Condition 1 meets both with equality
     m35 = Lf - 1.0 / D
     m36 = K * Lf - Lx
@@ -188,7 +188,7 @@ def conditions(lay: ParamLayout, P, cheap: bool = False) -> dict[str, list]:
     if len(lay.rotational) > 1:
         # (P-47) on the rotational axes needs A1 there a multiple of I, as vdcgen check's orientation
         # item decides it (|a_i − mean| ≤ 1e-9 max(|a|, 1)); under Condition 1 A1 is exactly 0
-        A1 = 2 * D * Lf * K - Lx * D - K                                            # (P-46), diagonal
+        A1 = ca.diag(A1_of(ca.diag(D), ca.diag(K), ca.diag(Lf), ca.diag(Lx)))        # (P-46)
         a = [A1[i] for i in lay.rotational]
         mean = sum(a) / len(a)
         tol = 1e-9 * ca.fmax(ca.mmax(ca.fabs(ca.vertcat(*a))), 1.0)
@@ -197,10 +197,10 @@ def conditions(lay: ParamLayout, P, cheap: bool = False) -> dict[str, list]:
     return out
 
 
-def check_code(lay: ParamLayout, P, cheap: bool = False):
+def check_code(lay: ParamLayout, P, cheap: bool = False, gains=None):
     """The code of <name>_params_check: the sum of the CHECK bits whose conditions are violated."""
     code = 0
-    for name, conds in conditions(lay, P, cheap).items():
+    for name, conds in conditions(lay, P, cheap, gains).items():
         if conds:
             any_violated = ca.mmax(ca.vertcat(*[ca.vec(c) for c in conds]))
             code = code + ca.if_else(any_violated > 0, CHECK[name][0], 0)

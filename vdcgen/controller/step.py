@@ -231,11 +231,11 @@ class Controller:
         v1 = Phi[1, 0] * y + Phi[1, 1] * v + Phi[1, 2] * Gf
         return c[0] * y1 + c[1] * v1, {"f_filt": y1, "f_filt_rate": v1}
 
-    def required_motion(self, x, p, s: Measured, J, chi, dchi, first):
+    def required_motion(self, x, p, s: Measured, J, chi, dchi, first, gains):
         """Steps 3-4: (P-31), then q̇_r (E-23) and q̈_r (E-24)."""
         spec, lay = self.model.spec, self.layout
         P, pl = p["params"], self.params_layout
-        Lf, Lx = (ca.diag(g) for g in impedance_gains(pl, P))                                     # (P-32), (P-33)
+        Lf, Lx = (ca.diag(g) for g in gains)                                                      # (P-32), (P-33)
         dchi_r = required_velocity(p["dchi_d"], p["chi_d"], chi, p["f_d"], s.Gf, Lx, Lf)          # (P-31)
         damping = P[pl["jacobian_damping"]]
         dq_r = required_joint_velocity(self.task_solve, J, dchi_r, s.q, self.weights,
@@ -312,14 +312,15 @@ class Controller:
             k += 1
         return out
 
-    def fault_guard(self, x, p, s: Measured, chi, rotation_cosine, x_next, outputs: dict, signals):
+    def fault_guard(self, x, p, s: Measured, chi, rotation_cosine, x_next, outputs: dict, signals, gains):
         """Step 10: the fault code, and every output through the fail-safe selection   (E-29)"""
         sensors = [p[k] for k in ("q", "dq", "pa", "pb", "f_contact") if k in p]
         violations = {"SENSOR_NONFINITE": [1 - fault.finite(*sensors)],
                       "REFERENCE_NONFINITE": [1 - fault.finite(p["chi_d"], p["dchi_d"], p["ddchi_d"], p["f_d"])],
                       "STATE_NONFINITE": [1 - fault.finite(x)],
                       "PARAMS_INVALID": [1 - fault.finite(p["params"]),
-                                         check_code(self.params_layout, p["params"], cheap=True) > 0],
+                                         check_code(self.params_layout, p["params"], cheap=True,
+                                                    gains=gains) > 0],
                       "REFERENCE_RANGE": [fault.beyond(p["chi_d"] - chi, fault.TASK_ERROR_MAX),
                                           fault.beyond(p["dchi_d"], fault.TASK_SPEED_MAX),
                                           fault.beyond(p["ddchi_d"], fault.TASK_ACCELERATION_MAX),
@@ -366,7 +367,8 @@ class Controller:
         pos_G, R_G = self.fk(s.q)           # one kinematic chain serves χ and the object's rotation
         chi, cos_e = task_coordinates(model.spec.contact.axes, p["chi_d"], pos_G, R_G)            # (E-35)
         dchi = ca.mtimes(J, s.dq)
-        dchi_r, dq_r, ddq_r = self.required_motion(x, p, s, J, chi, dchi, first)                   # 3, 4
+        gains = impedance_gains(self.params_layout, p["params"])        # (Λ_f, Λ_χ) diagonals, once
+        dchi_r, dq_r, ddq_r = self.required_motion(x, p, s, J, chi, dchi, first, gains)            # 3, 4
         V, Vr, Fstar, theta_next, signals = self.local_control(x, p["params"], s.q, s.dq, dq_r, ddq_r)   # 5, 6
         F_r, tau_r = self.required_forces(s.q, Fstar, R_G, p["f_d"])                               # 7
         act = self.actuator_control(x, p, s, dq_r, tau_r, first)                                   # 8
@@ -382,7 +384,7 @@ class Controller:
                                "dq_filt": s.dq, **s.filtered, "started": ca.MX.ones(1)})
         # the command is saturated: its unsaturated value is among the signals checked, not itself
         checked = {k: v for k, v in outputs.items() if k != "u"}
-        guarded = self.fault_guard(x, p, s, chi, cos_e, x_next, checked, signals + act["signals"])
+        guarded = self.fault_guard(x, p, s, chi, cos_e, x_next, checked, signals + act["signals"], gains)
         guarded["u"] = fault.fail_safe(guarded["fault"] > 0, outputs["u"], 0)
         return ca.Function(f"{model.name}_controller_step", [p[k] for k in inputs],
                            [guarded[k] for k in outputs_order], list(inputs), list(outputs_order))

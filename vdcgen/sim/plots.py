@@ -91,12 +91,7 @@ def plot_tracking(rec: dict, summary: dict, scenario, info: dict, out: Path) -> 
     _force_panel(ax[-1], rec, summary, normal, n_task, ic)
     ax[-1].set_xlabel("t [s]")
     ax[-3].set_title(f"{scenario.name}: task axes {', '.join(axes)}")
-    for a in ax[-3:]:
-        a.grid(alpha=0.3)
-    fig.tight_layout()
-    f = Path(out) / "tracking.png"
-    save_png(fig, f)
-    return f
+    return _finish(fig, ax[-3:], Path(out) / "tracking.png")
 
 
 def plot_joints(rec: dict, info: dict, out: Path) -> Path:
@@ -119,12 +114,7 @@ def plot_joints(rec: dict, info: dict, out: Path) -> Path:
     ax[1].set_ylabel("effort [N m | N] (dashed: delivered)"); ax[1].set_xlabel("t [s]")
     if ideal:
         ax[1].legend(fontsize=7, ncol=3)
-    for a in ax:
-        a.grid(alpha=0.3)
-    fig.tight_layout()
-    f = Path(out) / "joints.png"
-    save_png(fig, f)
-    return f
+    return _finish(fig, ax, Path(out) / "joints.png")
 
 
 def plot_hydraulics(rec: dict, info: dict, out: Path) -> Path:
@@ -140,12 +130,7 @@ def plot_hydraulics(rec: dict, info: dict, out: Path) -> Path:
         ax[2].plot(t, rec["f_p"][:, k] / 1e3, "--", color=line.get_color(), label=f"{name} f_p")
     ax[1].set_ylabel("pa, pb [MPa]"); ax[1].legend(fontsize=7, ncol=2)
     ax[2].set_ylabel("f_pr, f_p [kN]"); ax[2].set_xlabel("t [s]"); ax[2].legend(fontsize=7, ncol=2)
-    for a in ax:
-        a.grid(alpha=0.3)
-    fig.tight_layout()
-    f = Path(out) / "hydraulics.png"
-    save_png(fig, f)
-    return f
+    return _finish(fig, ax, Path(out) / "hydraulics.png")
 
 
 def plot_run(rec: dict, summary: dict, scenario, out: Path, info: dict) -> list[Path]:
@@ -153,6 +138,15 @@ def plot_run(rec: dict, summary: dict, scenario, out: Path, info: dict) -> list[
     if info["cylinders"]:
         files.append(plot_hydraulics(rec, info, out))
     return files
+
+
+def _finish(fig, axes, path: Path) -> Path:
+    """Grid on the panels, tight layout, the PNG at `path`."""
+    for a in axes:
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    save_png(fig, path)
+    return path
 
 
 def save_png(fig, path: Path) -> None:
