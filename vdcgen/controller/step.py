@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..dynamics.kinematics import frame_velocity_rate
 from ..dynamics.cylinder import Linkage, joint_angle, lever, piston_position, triangle_cosine
 from ..errors import SpecError
 from . import fault
@@ -133,6 +134,14 @@ class Controller:
     def task_jacobian(self, q):
         return self.jac(q)[self.axes, :]
 
+    def jacobian_rate_times(self, q, dq, w, R_G):
+        """J̇ w on the task axes, J̇ along the measured q̇: the forward recursion (E-7) with q̇_r = w
+        and q̈_r = 0 carried to {G} (frame_velocity_rate)."""
+        rec, zero = self.model.recursion, ca.MX.zeros(self.n)
+        V, _, _ = rec.forward_pass(q, dq, dq, zero)
+        Vw, dVw, _ = rec.forward_pass(q, dq, w, zero)
+        return frame_velocity_rate(self.G_pose, R_G, V[self.G_obj], Vw[self.G_obj], dVw[self.G_obj])[self.axes]
+
     def default_params(self) -> np.ndarray:
         """The runtime parameters of the spec, the step's `params` input (vdcgen.controller.params)."""
         return default_params(self.model)
@@ -231,7 +240,7 @@ class Controller:
         v1 = Phi[1, 0] * y + Phi[1, 1] * v + Phi[1, 2] * Gf
         return c[0] * y1 + c[1] * v1, {"f_filt": y1, "f_filt_rate": v1}
 
-    def required_motion(self, x, p, s: Measured, J, chi, dchi, first, gains):
+    def required_motion(self, x, p, s: Measured, J, R_G, chi, dchi, first, gains):
         """Steps 3-4: (P-31), then q̇_r (E-23) and q̈_r (E-24)."""
         spec, lay = self.model.spec, self.layout
         P, pl = p["params"], self.params_layout
@@ -246,8 +255,8 @@ class Controller:
             ddq_r = lowpass(x[lay["ddq_r_filt"]], diff, alpha)                                      # (E-24)
         else:   # analytic: χ̈_r with the contact-force rate (and any null-space term) neglected
             ddchi_r = p["ddchi_d"] + ca.mtimes(Lx, p["dchi_d"] - dchi)
-            Jdot = ca.reshape(ca.jtimes(ca.vec(J), s.q, s.dq), self.m, self.n)                     # J̇ along q̇
-            ddq_r = damped_inverse(self.task_solve, J, ddchi_r - ca.mtimes(Jdot, dq_r), self.weights,
+            Jdot_dq_r = self.jacobian_rate_times(s.q, s.dq, dq_r, R_G)                              # J̇ q̇_r
+            ddq_r = damped_inverse(self.task_solve, J, ddchi_r - Jdot_dq_r, self.weights,
                                    damping)                                                        # (E-24)
         return dchi_r, dq_r, ddq_r
 
@@ -368,7 +377,7 @@ class Controller:
         chi, cos_e = task_coordinates(model.spec.contact.axes, p["chi_d"], pos_G, R_G)            # (E-35)
         dchi = ca.mtimes(J, s.dq)
         gains = impedance_gains(self.params_layout, p["params"])        # (Λ_f, Λ_χ) diagonals, once
-        dchi_r, dq_r, ddq_r = self.required_motion(x, p, s, J, chi, dchi, first, gains)            # 3, 4
+        dchi_r, dq_r, ddq_r = self.required_motion(x, p, s, J, R_G, chi, dchi, first, gains)            # 3, 4
         V, Vr, Fstar, theta_next, signals = self.local_control(x, p["params"], s.q, s.dq, dq_r, ddq_r)   # 5, 6
         F_r, tau_r = self.required_forces(s.q, Fstar, R_G, p["f_d"])                               # 7
         act = self.actuator_control(x, p, s, dq_r, tau_r, first)                                   # 8
