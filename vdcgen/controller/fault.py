@@ -72,9 +72,25 @@ def finite(*xs):
     exceeds FINITE_BOUND when an entry is beyond 1e150. It is summed as a balanced tree, a short
     dependency chain."""
     terms = [e * e for x in xs for e in ca.vertsplit(ca.vec(x))]
+    return _tree_sum(terms) <= FINITE_BOUND if terms else 1
+
+
+def _tree_sum(terms):
     while len(terms) > 1:
         terms = [terms[i] + terms[i + 1] if i + 1 < len(terms) else terms[i] for i in range(0, len(terms), 2)]
-    return terms[0] <= FINITE_BOUND if terms else 1
+    return terms[0]
+
+
+def no_nan_or_inf(*xs):
+    """1 when no entry of any x is NaN or ±Inf, else 0: one addition per entry, where `finite`
+    takes two.
+
+    The plain sum is NaN or ±Inf as soon as one entry is, and a sum of finite numbers is finite
+    unless it overflows (then it reports a fault too). For the parameters, whose size the step's
+    domain check and params_check bound; `finite` also bounds each entry's magnitude (the inputs,
+    and the computed quantities, where an entry beyond 1e150 is an overflow from the state)."""
+    terms = [e for x in xs for e in ca.vertsplit(ca.vec(x))]
+    return ca.fabs(_tree_sum(terms)) <= FINITE_BOUND if terms else 1
 
 
 def beyond(x, bound):
@@ -100,3 +116,13 @@ def fault_code(violations: dict[str, list]) -> ca.MX:
 def fail_safe(faulted, normal, safe):
     """`normal` unless `faulted`, else `safe` (a branch per entry: NaN in `normal` never leaks)."""
     return ca.if_else(faulted, safe, normal)
+
+
+def fail_safe_state(faulted, reset, x_next, x, x0):
+    """state_next: x_next unless faulted; then x, or x0 when `reset` (reset implies faulted).
+
+    One selection per case, summed: exactly one of the three flags is 1, and a selection that is
+    not taken gives an exact 0 (a branch, never 0·NaN), so a non-finite x never leaks."""
+    ok, hold = ca.logic_not(faulted), ca.logic_and(faulted, ca.logic_not(reset))
+    return ca.if_else(ok, x_next, 0) + ca.if_else(hold, x, 0) + ca.if_else(reset, x0, 0)
+

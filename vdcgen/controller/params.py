@@ -167,8 +167,10 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
     Lf, Lx = gains if gains is not None else impedance_gains(lay, P)
     out = {k: [] for k in CHECK}
     out["POSITIVITY"] += [D <= 0, K <= 0, Lf <= 0, Lx <= 0, P[lay["jacobian_damping"]] < 0]
-    out["POSITIVITY"] += [P[lay[f"{o}.rho"]] < 0 for o in lay.objects]
-    out["POSITIVITY"] += [P[lay[f"{j}.{g}"]] < 0 for j in lay.cylinders for g in ("k_x", "k_f")]
+    # one comparison of the smallest: ρ of every object, k_x, k_f of every cylinder ≥ 0
+    nonneg = [P[lay[f"{o}.rho"]] for o in lay.objects] + [P[lay[f"{j}.{g}"]] for j in lay.cylinders
+                                                            for g in ("k_x", "k_f")]
+    out["POSITIVITY"] += [ca.mmin(ca.vertcat(*nonneg)) < 0]
     out["BOUNDS"] += [P[lay[f"{o}.theta_lo"]] > P[lay[f"{o}.theta_hi"]] for o in lay.objects]
     cut = [P[lay["filter_cutoff"]]] + ([P[lay["force_filter_cutoff"]]] if lay.has("force_filter_cutoff") else [])
     out["FILTER"] += [c <= 0 for c in cut]

@@ -327,7 +327,7 @@ class Controller:
         violations = {"SENSOR_NONFINITE": [1 - fault.finite(*sensors)],
                       "REFERENCE_NONFINITE": [1 - fault.finite(p["chi_d"], p["dchi_d"], p["ddchi_d"], p["f_d"])],
                       "STATE_NONFINITE": [1 - fault.finite(x)],
-                      "PARAMS_INVALID": [1 - fault.finite(p["params"]),
+                      "PARAMS_INVALID": [1 - fault.no_nan_or_inf(p["params"]),
                                          check_code(self.params_layout, p["params"], cheap=True,
                                                     gains=gains) > 0],
                       "REFERENCE_RANGE": [fault.beyond(p["chi_d"] - chi, fault.TASK_ERROR_MAX),
@@ -346,8 +346,7 @@ class Controller:
         code = code_in + internal
         faulted = code > 0
         reset = ca.logic_or(violations["STATE_NONFINITE"][0], internal > 0)
-        x_kept = ca.if_else(reset, ca.DM(initial_state(self.model)), x)
-        guarded = {"state_next": fault.fail_safe(faulted, x_next, x_kept)}
+        guarded = {"state_next": fault.fail_safe_state(faulted, reset, x_next, x, ca.DM(initial_state(self.model)))}
         guarded.update({k: fault.fail_safe(faulted, v, 0) for k, v in outputs.items()})
         guarded["fault"] = code
         return guarded
