@@ -168,9 +168,8 @@ def test_params_check_codes_for_each_kind_of_bad_value(tmp_path):
         code = int(np.asarray(check(P)[0]).ravel()[0])
         assert code & CHECK[name][0], (name, code)
     P = P0.copy()
-    K = P[lay[f"{obj}.K"]].reshape(6, 6, order="F").copy()
-    K[0, 0] = -K[0, 0]                                   # not positive definite
-    P[lay[f"{obj}.K"]] = K.flatten(order="F")
+    assert lay.size_of(f"{obj}.K") == 6                  # the spec's K_A is diagonal: its diagonal is the block
+    P[lay[f"{obj}.K"].start] *= -1.0                     # not positive definite
     assert int(np.asarray(check(P)[0]).ravel()[0]) & CHECK["POSITIVITY"][0]
 
 

@@ -5,7 +5,8 @@ Blocks, in order (m task axes, per object and per cylinder):
     D_d, K_d                 m    the target impedance (P-30), diagonal
     Lambda_f, Lambda_chi     m    the gains of (P-31), diagonal; used when condition_1 is 0
     condition_1              1    1: the step uses Λ_f = D_d⁻¹ (P-32), Λ_χ = K_d D_d⁻¹ (P-33)
-    <object>.K              36    K_A of (P-22), 6×6 column-major
+    <object>.K            6|36    K_A of (P-22): its diagonal when the spec's K_A is diagonal, else
+                                  6×6 column-major (a full K, or bandwidth · M_A)
     <object>.rho            13    ρ_A of (P-25)
     <object>.theta_lo/hi    13    the projection's bounds (P-3)
     <joint>.k_x, <joint>.k_f 1    the cylinder's force-loop gains (E-20)
@@ -52,6 +53,10 @@ class ParamLayout:
     def size(self) -> int:
         return self.blocks[-1].start + self.blocks[-1].size
 
+    def size_of(self, name: str) -> int:
+        s = self[name]
+        return s.stop - s.start
+
     def has(self, name: str) -> bool:
         return any(b.name == name for b in self.blocks)
 
@@ -67,7 +72,7 @@ def param_layout(model) -> ParamLayout:
     m = len(spec.contact.axes)
     sizes = [("D_d", m), ("K_d", m), ("Lambda_f", m), ("Lambda_chi", m), ("condition_1", 1)]
     for o in model.objects:
-        sizes += [(f"{o.name}.K", 36), (f"{o.name}.rho", 13), (f"{o.name}.theta_lo", 13), (f"{o.name}.theta_hi", 13)]
+        sizes += [(f"{o.name}.K", 6 if _is_diagonal(spec_object_gain(model, o)) else 36), (f"{o.name}.rho", 13), (f"{o.name}.theta_lo", 13), (f"{o.name}.theta_hi", 13)]
     cylinders = tuple(j.name for j in model.joints if j.actuator.type == "hydraulic_cylinder")
     sizes += [(f"{j}.{g}", 1) for j in cylinders for g in ("k_x", "k_f")]
     sizes += [("filter_cutoff", 1)]
@@ -81,6 +86,11 @@ def param_layout(model) -> ParamLayout:
         k += size
     rot = tuple(i for i, a in enumerate(spec.contact.axes) if a in ROTATIONAL)
     return ParamLayout(tuple(blocks), tuple(o.name for o in model.objects), cylinders, rot)
+
+
+def _is_diagonal(M) -> bool:
+    M = np.asarray(M, float)
+    return not np.count_nonzero(M - np.diag(np.diag(M)))
 
 
 def _diagonal(name: str, M, spec) -> np.ndarray:
@@ -112,7 +122,8 @@ def default_params(model) -> np.ndarray:
     for o in model.objects:
         c = spec.control.for_object(o.name)
         lo, hi = theta_bounds(model, o)
-        P[lay[f"{o.name}.K"]] = np.asarray(spec_object_gain(model, o), float).flatten(order="F")
+        K = np.asarray(spec_object_gain(model, o), float)
+        P[lay[f"{o.name}.K"]] = np.diag(K) if lay.size_of(f"{o.name}.K") == 6 else K.flatten(order="F")
         P[lay[f"{o.name}.rho"]] = np.broadcast_to(np.asarray(c.rho, float), 13)
         P[lay[f"{o.name}.theta_lo"]], P[lay[f"{o.name}.theta_hi"]] = lo, hi
     for j in model.joints:
@@ -133,7 +144,9 @@ def impedance_gains(lay: ParamLayout, P):
 
 
 def object_gain(lay: ParamLayout, P, obj: str):
-    return ca.reshape(P[lay[f"{obj}.K"]], 6, 6)
+    """K_A of (P-22) from its block: diagonal (6 entries) or full (36, column-major)."""
+    k = P[lay[f"{obj}.K"]]
+    return ca.diag(k) if lay.size_of(f"{obj}.K") == 6 else ca.reshape(k, 6, 6)
 
 
 def filter_factor(P, block: slice, Ts: float):
@@ -178,6 +191,9 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
         return out
     out["NONFINITE"].append(ca.logic_not(ca.fabs(ca.dot(P, P)) < 1e300))
     for o in lay.objects:
+        if lay.size_of(f"{o}.K") == 6:          # diagonal: positive definite iff every entry > 0
+            out["POSITIVITY"] += [P[lay[f"{o}.K"]] <= 0]
+            continue
         KA = object_gain(lay, P, o)
         scale = ca.fmax(ca.mmax(ca.fabs(KA)), 1e-300)
         out["POSITIVITY"] += [ca.mmax(ca.fabs(KA - KA.T)) > RTOL * scale]
