@@ -324,7 +324,7 @@ extern "C" {
 #define CRANE_3DOF_WS_ARG 11
 #define CRANE_3DOF_WS_RES 15
 #define CRANE_3DOF_WS_IW 1
-#define CRANE_3DOF_WS_W 344
+#define CRANE_3DOF_WS_W 317
 typedef struct {
   const casadi_real* arg[CRANE_3DOF_WS_ARG];
   casadi_real* res[CRANE_3DOF_WS_RES];
@@ -458,7 +458,7 @@ typedef struct {
   casadi_real pa[3];  /* 3, Pa */
   casadi_real pb[3];  /* 3, Pa */
   casadi_real f_contact[2];  /* 2, N */
-  casadi_real params[243];  /* 243, runtime parameters: see crane_3dof_params and manifest params_layout */
+  casadi_real params[153];  /* 153, runtime parameters: see crane_3dof_params and manifest params_layout */
 } crane_3dof_controller_step_in;
 typedef struct {
   casadi_real state_next[98];  /* 98, see manifest state_layout */
@@ -481,7 +481,7 @@ int crane_3dof_controller_step_eval(const crane_3dof_controller_step_in* in, cra
 
 /* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of crane_3dof_params_check (0: they hold) */
 typedef struct {
-  casadi_real params[243];  /* 243, see crane_3dof_params */
+  casadi_real params[153];  /* 153, see crane_3dof_params */
 } crane_3dof_params_conditions_in;
 typedef struct {
   casadi_real code[1];  /* 1, sum of CRANE_3DOF_PARAMS_* bits */
@@ -563,34 +563,34 @@ int crane_3dof_step(const crane_3dof_controller_step_in* in, crane_3dof_controll
 /* Runtime parameters: every tunable gain, the step's input in->params (a flat array laid out
  * as crane_3dof_params). Fill them with crane_3dof_params_default, change them, verify them with
  * crane_3dof_params_check, then copy them into in->params. Ts and the model stay fixed in the code. */
-#define CRANE_3DOF_PARAMS_SIZE 243
+#define CRANE_3DOF_PARAMS_SIZE 153
 typedef struct {
   casadi_real D_d[2];  /* offset 0 */
   casadi_real K_d[2];  /* offset 2 */
   casadi_real Lambda_f[2];  /* offset 4 */
   casadi_real Lambda_chi[2];  /* offset 6 */
   casadi_real condition_1[1];  /* offset 8 */
-  casadi_real object_1_K[36];  /* offset 9 */
-  casadi_real object_1_rho[13];  /* offset 45 */
-  casadi_real object_1_theta_lo[13];  /* offset 58 */
-  casadi_real object_1_theta_hi[13];  /* offset 71 */
-  casadi_real object_2_K[36];  /* offset 84 */
-  casadi_real object_2_rho[13];  /* offset 120 */
-  casadi_real object_2_theta_lo[13];  /* offset 133 */
-  casadi_real object_2_theta_hi[13];  /* offset 146 */
-  casadi_real object_3_K[36];  /* offset 159 */
-  casadi_real object_3_rho[13];  /* offset 195 */
-  casadi_real object_3_theta_lo[13];  /* offset 208 */
-  casadi_real object_3_theta_hi[13];  /* offset 221 */
-  casadi_real lift_k_x[1];  /* offset 234 */
-  casadi_real lift_k_f[1];  /* offset 235 */
-  casadi_real tilt_k_x[1];  /* offset 236 */
-  casadi_real tilt_k_f[1];  /* offset 237 */
-  casadi_real extension_k_x[1];  /* offset 238 */
-  casadi_real extension_k_f[1];  /* offset 239 */
-  casadi_real filter_cutoff[1];  /* offset 240 */
-  casadi_real force_filter_cutoff[1];  /* offset 241 */
-  casadi_real jacobian_damping[1];  /* offset 242 */
+  casadi_real object_1_K[6];  /* offset 9 */
+  casadi_real object_1_rho[13];  /* offset 15 */
+  casadi_real object_1_theta_lo[13];  /* offset 28 */
+  casadi_real object_1_theta_hi[13];  /* offset 41 */
+  casadi_real object_2_K[6];  /* offset 54 */
+  casadi_real object_2_rho[13];  /* offset 60 */
+  casadi_real object_2_theta_lo[13];  /* offset 73 */
+  casadi_real object_2_theta_hi[13];  /* offset 86 */
+  casadi_real object_3_K[6];  /* offset 99 */
+  casadi_real object_3_rho[13];  /* offset 105 */
+  casadi_real object_3_theta_lo[13];  /* offset 118 */
+  casadi_real object_3_theta_hi[13];  /* offset 131 */
+  casadi_real lift_k_x[1];  /* offset 144 */
+  casadi_real lift_k_f[1];  /* offset 145 */
+  casadi_real tilt_k_x[1];  /* offset 146 */
+  casadi_real tilt_k_f[1];  /* offset 147 */
+  casadi_real extension_k_x[1];  /* offset 148 */
+  casadi_real extension_k_f[1];  /* offset 149 */
+  casadi_real filter_cutoff[1];  /* offset 150 */
+  casadi_real force_filter_cutoff[1];  /* offset 151 */
+  casadi_real jacobian_damping[1];  /* offset 152 */
 } crane_3dof_params;
 typedef char crane_3dof_params_size_check[(sizeof(crane_3dof_params) == CRANE_3DOF_PARAMS_SIZE * sizeof(casadi_real)) ? 1 : -1];
 /* crane_3dof_params_check codes (a sum of these bits; 0: every condition holds): */

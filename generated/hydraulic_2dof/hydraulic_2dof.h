@@ -270,7 +270,7 @@ extern "C" {
 #define HYDRAULIC_2DOF_WS_ARG 11
 #define HYDRAULIC_2DOF_WS_RES 15
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 237
+#define HYDRAULIC_2DOF_WS_W 224
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];
@@ -380,7 +380,7 @@ typedef struct {
   casadi_real pa[2];  /* 2, Pa */
   casadi_real pb[2];  /* 2, Pa */
   casadi_real f_contact[2];  /* 2, N */
-  casadi_real params[166];  /* 166, runtime parameters: see hydraulic_2dof_params and manifest params_layout */
+  casadi_real params[106];  /* 106, runtime parameters: see hydraulic_2dof_params and manifest params_layout */
 } hydraulic_2dof_controller_step_in;
 typedef struct {
   casadi_real state_next[67];  /* 67, see manifest state_layout */
@@ -403,7 +403,7 @@ int hydraulic_2dof_controller_step_eval(const hydraulic_2dof_controller_step_in*
 
 /* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of hydraulic_2dof_params_check (0: they hold) */
 typedef struct {
-  casadi_real params[166];  /* 166, see hydraulic_2dof_params */
+  casadi_real params[106];  /* 106, see hydraulic_2dof_params */
 } hydraulic_2dof_params_conditions_in;
 typedef struct {
   casadi_real code[1];  /* 1, sum of HYDRAULIC_2DOF_PARAMS_* bits */
@@ -479,28 +479,28 @@ int hydraulic_2dof_step(const hydraulic_2dof_controller_step_in* in, hydraulic_2
 /* Runtime parameters: every tunable gain, the step's input in->params (a flat array laid out
  * as hydraulic_2dof_params). Fill them with hydraulic_2dof_params_default, change them, verify them with
  * hydraulic_2dof_params_check, then copy them into in->params. Ts and the model stay fixed in the code. */
-#define HYDRAULIC_2DOF_PARAMS_SIZE 166
+#define HYDRAULIC_2DOF_PARAMS_SIZE 106
 typedef struct {
   casadi_real D_d[2];  /* offset 0 */
   casadi_real K_d[2];  /* offset 2 */
   casadi_real Lambda_f[2];  /* offset 4 */
   casadi_real Lambda_chi[2];  /* offset 6 */
   casadi_real condition_1[1];  /* offset 8 */
-  casadi_real object_1_K[36];  /* offset 9 */
-  casadi_real object_1_rho[13];  /* offset 45 */
-  casadi_real object_1_theta_lo[13];  /* offset 58 */
-  casadi_real object_1_theta_hi[13];  /* offset 71 */
-  casadi_real object_2_K[36];  /* offset 84 */
-  casadi_real object_2_rho[13];  /* offset 120 */
-  casadi_real object_2_theta_lo[13];  /* offset 133 */
-  casadi_real object_2_theta_hi[13];  /* offset 146 */
-  casadi_real lift_k_x[1];  /* offset 159 */
-  casadi_real lift_k_f[1];  /* offset 160 */
-  casadi_real tilt_k_x[1];  /* offset 161 */
-  casadi_real tilt_k_f[1];  /* offset 162 */
-  casadi_real filter_cutoff[1];  /* offset 163 */
-  casadi_real force_filter_cutoff[1];  /* offset 164 */
-  casadi_real jacobian_damping[1];  /* offset 165 */
+  casadi_real object_1_K[6];  /* offset 9 */
+  casadi_real object_1_rho[13];  /* offset 15 */
+  casadi_real object_1_theta_lo[13];  /* offset 28 */
+  casadi_real object_1_theta_hi[13];  /* offset 41 */
+  casadi_real object_2_K[6];  /* offset 54 */
+  casadi_real object_2_rho[13];  /* offset 60 */
+  casadi_real object_2_theta_lo[13];  /* offset 73 */
+  casadi_real object_2_theta_hi[13];  /* offset 86 */
+  casadi_real lift_k_x[1];  /* offset 99 */
+  casadi_real lift_k_f[1];  /* offset 100 */
+  casadi_real tilt_k_x[1];  /* offset 101 */
+  casadi_real tilt_k_f[1];  /* offset 102 */
+  casadi_real filter_cutoff[1];  /* offset 103 */
+  casadi_real force_filter_cutoff[1];  /* offset 104 */
+  casadi_real jacobian_damping[1];  /* offset 105 */
 } hydraulic_2dof_params;
 typedef char hydraulic_2dof_params_size_check[(sizeof(hydraulic_2dof_params) == HYDRAULIC_2DOF_PARAMS_SIZE * sizeof(casadi_real)) ? 1 : -1];
 /* hydraulic_2dof_params_check codes (a sum of these bits; 0: every condition holds): */

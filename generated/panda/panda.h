@@ -558,7 +558,7 @@ extern "C" {
 #define PANDA_WS_ARG 9
 #define PANDA_WS_RES 12
 #define PANDA_WS_IW 1
-#define PANDA_WS_W 907
+#define PANDA_WS_W 912
 typedef struct {
   const casadi_real* arg[PANDA_WS_ARG];
   casadi_real* res[PANDA_WS_RES];
