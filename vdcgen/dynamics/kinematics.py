@@ -29,7 +29,7 @@ def frame_kinematics_function(joints, n: int, obj: str, pose, name: str) -> ca.F
         axes.append((j, ca.mtimes(R, ca.DM(j.axis)), p))
     p_f = p + ca.mtimes(R, ca.DM(pose.p))
     R_f = ca.mtimes(R, ca.DM(pose.R))
-    # the geometric Jacobian: a revolute column [z × (p_f − p_j); z], a prismatic one [z; 0]
+    # the geometric Jacobian: a revolute column [z × (p_f − p_j); z], a prismatic one [z; 0]   (E-39)
     J = ca.SX.zeros(6, n)
     for j, z, p_j in axes:
         if j.type == "revolute":
@@ -48,7 +48,7 @@ def frame_velocity_rate(pose, R_f, V, Vr, dVr):
         ᴳX = Uᵀ ᴬX (constant U, (P-1));   d/dt [R_f ᴳV_r] = blockdiag(R_f) (ᴳω ×̄ ᴳV_r + d/dt ᴳV_r)
 
     where ᴳω ×̄ applies ω × to both halves (the frame's axes turn with ᴳω). With the recursion's
-    q̈_r = 0 this is J̇ w, the term of (E-24); no derivative of J is formed."""
+    q̈_r = 0 this is J̇ w, the term of (E-24); no derivative of J is formed   (E-39)"""
     R, p = ca.DM(pose.R), ca.DM(pose.p)
     w = transform_motion(R, p, V)[3:]
     GVr, GdVr = transform_motion(R, p, Vr), transform_motion(R, p, dVr)
