@@ -43,6 +43,19 @@ def _harden(src: str) -> str:
     return "\n".join(out) + "\n"
 
 
+# C99's fmax/fmin as a comparison: the same result (a NaN argument gives the other one), but no
+# call into libm, which gcc keeps at -O2 and which makes every live floating-point value of a
+# straight-line function a spill (every xmm register is caller-saved)
+_MIN_MAX = {"  return fmax(x, y);\n": "  return (x >= y || y != y) ? x : y;\n",
+            "  return fmin(x, y);\n": "  return (x <= y || y != y) ? x : y;\n"}
+
+
+def _inline_min_max(src: str) -> str:
+    for call, comparison in _MIN_MAX.items():
+        src = src.replace(call, comparison)
+    return src
+
+
 def _c_array(n: int) -> int:
     return max(1, int(n))
 
@@ -56,7 +69,7 @@ def generate_c(name: str, functions: list[EmittedFunction], state=None) -> tuple
         cg.generate(str(Path(tmp)) + "/")
         csrc = (Path(tmp) / f"{name}.c").read_text()
         hsrc = (Path(tmp) / f"{name}.h").read_text()
-    csrc = _harden(csrc)
+    csrc = _inline_min_max(_harden(csrc))
     fs = [e.function for e in functions]
     sz = {k: _c_array(max(getattr(f, f"sz_{k}")() for f in fs)) for k in ("arg", "res", "iw", "w")}
     guard = f"{name.upper()}_H"
