@@ -4,7 +4,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import expm
 
 from ..mathops import ops
 
@@ -25,5 +24,6 @@ def ramp_filter_matrices(cutoff_hz: float, damping: float, Ts: float) -> tuple[n
     [y; v]⁺ = Φ [y; v; x], output y + (2ζ/ω) v. Unit DC gain and zero steady-state error to a
     ramp, where a first-order low-pass lags by 1/ω   (E-30)"""
     w, z = 2.0 * math.pi * cutoff_hz, damping
+    from scipy.linalg import expm          # here: scipy.linalg costs 0.3 s to import, the loop never needs it
     A = np.array([[0.0, 1.0, 0.0], [-w * w, -2.0 * z * w, w * w], [0.0, 0.0, 0.0]])
     return expm(A * Ts)[:2, :], np.array([1.0, 2.0 * z / w])

@@ -29,7 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
-from scipy import signal
+
+from .butterworth import highpass_sos, zero_phase
 
 F_LO = 2.0                 # Hz, lower band edge (−6 dB); the upper one is Nyquist
 ORDER = 4                  # Butterworth order of the high-pass, applied forward and backward
@@ -48,9 +49,8 @@ def band_hz(Ts: float) -> tuple[float, float]:
 
 def high_pass(x, Ts: float) -> np.ndarray:
     """x (samples along axis 0) without its content below F_LO (zero phase)."""
-    sos = signal.butter(ORDER, F_LO, "highpass", fs=1.0 / Ts, output="sos")
     x = np.asarray(x, float)
-    return signal.sosfiltfilt(sos, x, axis=0, padlen=min(len(x) - 1, int(round(0.5 / (F_LO * Ts)))))
+    return zero_phase(highpass_sos(ORDER, F_LO, 1.0 / Ts), x, padlen=min(len(x) - 1, int(round(0.5 / (F_LO * Ts)))))
 
 
 def _window_sum(x, n: int) -> np.ndarray:
