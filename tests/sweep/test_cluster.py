@@ -184,7 +184,9 @@ def _fake_vdcgen(root, version: str, with_sweep: bool):
     (pkg / "sweep").mkdir(parents=True)
     (pkg / "__init__.py").write_text(f"__version__ = {version!r}\n")
     if with_sweep:
+        from vdcgen import source_hash
         from vdcgen.sweep import identity
+        (pkg / "source_hash.py").write_text(open(source_hash.__file__).read())
         (pkg / "sweep" / "__init__.py").write_text("")
         (pkg / "sweep" / "identity.py").write_text(open(identity.__file__).read().replace(
             'importlib.import_module("vdcgen.sweep.run")', "pass"))

@@ -12,6 +12,7 @@ from .. import __version__
 from ..errors import InternalError, VdcgenError
 from ..model import Model
 from ..output_paths import replace_dir
+from . import cache
 from .c_backend import generate_c
 from .casadi_backend import write_casadi
 from .config import as_config
@@ -28,15 +29,25 @@ def _stderr_warning(msg: str) -> None:
 
 
 def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
-                    force: bool = False, warn=_stderr_warning) -> dict:
+                    force: bool = False, warn=_stderr_warning, cache_dir: Path | None = None) -> dict:
     """Generate everything into a temporary sibling, then swap it into place (output_paths.replace_dir).
 
     `out_dir` must be absent, empty or a previous vdcgen output, unless `force`. On any failure
-    the previous `out_dir` is left as it was. An edited example_main.c is kept (with a warning)."""
+    the previous `out_dir` is left as it was. An edited example_main.c is kept (with a warning).
+    With `cache_dir` (vdcgen.emit.cache), an output derived before from the same spec, config and
+    code is copied from there, and a derived one is kept there; `timings` then says `cached`."""
     out_dir = Path(out_dir)
     timings = {}
+    entry_name = cache.key(model.spec, as_config(config)) if cache_dir is not None else None
+    entry = cache.lookup(cache_dir, entry_name) if cache_dir is not None else None
 
     def build(tmp: Path) -> None:
+        if entry is not None and _copy_cached(entry, out_dir, tmp, warn):
+            timings.update(cached=True, composition=as_config(config).composition(model.n_dof))
+            return
+        derive(tmp)
+
+    def derive(tmp: Path) -> None:
         t0 = time.perf_counter()
         functions = function_set(model, config)
         timings["symbolic_s"] = time.perf_counter() - t0
@@ -58,6 +69,8 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
             (tmp / fname).write_text(text)
         written = list(files) + write_casadi(tmp, functions)
         kept = _keep_user_edits(out_dir, tmp, {f: _sha256(tmp / f) for f in written}, warn)
+        if kept:
+            timings["kept"] = kept                  # not the spec's pure output: not cached
         hashes = {f: _sha256(tmp / f) for f in sorted(written)}      # what is really in the directory
         (tmp / MANIFEST).write_text(manifest(model, functions, written + [MANIFEST], timings["composition"],
                                              hashes, build_products(model.name), kept))
@@ -70,7 +83,21 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
         raise
     except Exception as exc:  # an internal failure: keep the old output, report clearly
         raise InternalError(f"code generation failed for {model.name}: {type(exc).__name__}: {exc}") from exc
+    if cache_dir is not None and entry is None and "kept" not in timings:
+        cache.store(cache_dir, entry_name, out_dir)
     return timings
+
+
+def _copy_cached(entry: Path, out_dir: Path, tmp: Path, warn) -> bool:
+    """The cached output into `tmp`, as deriving it would have written it; False (nothing
+    copied) when the previous output holds an edited example_main.c, whose keeping changes the
+    manifest: then the output is derived."""
+    hashes = json.loads((entry / MANIFEST).read_text(encoding="utf-8"))["sha256"]
+    if any(keep for _, keep in _user_edits(out_dir, hashes)):
+        return False
+    cache.copy_into(entry, tmp)
+    _keep_user_edits(out_dir, tmp, hashes, warn)          # the warnings of replaced edited files
+    return True
 
 
 def _sha256(p: Path) -> str:
@@ -86,12 +113,12 @@ def _recorded(out_dir: Path) -> tuple[dict, set]:
         return {}, set()
 
 
-def _keep_user_edits(out_dir: Path, tmp: Path, hashes: dict, warn) -> list[str]:
-    """Compare the previous output with what vdcgen wrote there (the manifest's sha256): an edited
-    example_main.c is copied into the new output, and stays the user's in the new manifest; an
-    edited generated file is replaced, with a warning. Returns the names kept."""
+def _user_edits(out_dir: Path, hashes: dict) -> list[tuple[str, bool]]:
+    """(name, kept) of the previous output's files that differ from the new ones (`hashes`) and
+    from what vdcgen wrote there (the manifest's sha256): an editable file is kept, a generated
+    one that vdcgen wrote is replaced."""
     recorded, user_edited = _recorded(out_dir)
-    kept = []
+    edits = []
     for name, new in hashes.items():
         old = out_dir / name
         if not old.is_file():
@@ -99,13 +126,26 @@ def _keep_user_edits(out_dir: Path, tmp: Path, hashes: dict, warn) -> list[str]:
         current = _sha256(old)
         if current == new or (current == recorded.get(name) and name not in user_edited):
             continue                                  # unchanged, or vdcgen's own previous version
-        if name in EDITABLE:
+        if name in EDITABLE or name in recorded:
+            edits.append((name, name in EDITABLE))
+    return edits
+
+
+def _keep_user_edits(out_dir: Path, tmp: Path, hashes: dict, warn) -> list[str]:
+    """Compare the previous output with what vdcgen wrote there (`_user_edits`): an edited
+    example_main.c is copied into the new output, and stays the user's in the new manifest; an
+    edited generated file is replaced, with a warning. Returns the names kept."""
+    recorded, _ = _recorded(out_dir)
+    kept = []
+    for name, keep in _user_edits(out_dir, hashes):
+        old = out_dir / name
+        if keep:
             shutil.copy2(old, tmp / name)
             kept.append(name)
             why = "edited since vdcgen wrote it" if name in recorded else \
                 "differs from the new template and the old manifest has no checksum to tell an edit"
             warn(f"{old}: {why}; kept, the new template was not written (delete the file to get it)")
-        elif name in recorded:
+        else:
             warn(f"{old}: edited since vdcgen wrote it; replaced (it is generated and says 'Do not edit': "
                  "change the spec instead)")
     return sorted(kept)

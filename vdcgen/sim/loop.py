@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..emit import cache as generated_cache
 from ..emit.writer import write_directory
 from ..harness import Harness
 from ..model import Model
@@ -38,12 +39,12 @@ from .scenario import Scenario
 
 
 def build_controller(spec, gen_dir: Path, progress=print):
-    """Emit the spec's C (vdcgen compile), compile and load it. → (model, CFunction).
-    `spec` is a Spec or the path of a spec file."""
+    """Emit the spec's C (vdcgen compile; copied from vdcgen.emit.cache when derived before),
+    compile and load it. → (model, CFunction). `spec` is a Spec or the path of a spec file."""
     spec = spec if isinstance(spec, Spec) else load_spec(spec)
     model = Model(spec)
     out = Path(gen_dir) / spec.name
-    write_directory(model, out, progress=lambda *_: None)
+    write_directory(model, out, progress=lambda *_: None, cache_dir=generated_cache.default_dir())
     c_file = out / f"{spec.name}.c"
     h = Harness.from_sources([c_file])
     progress(f"  controller: {c_file} → {h.path.name}")

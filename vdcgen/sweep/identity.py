@@ -8,24 +8,10 @@ that a worker without vdcgen's dependencies still answers with the import that f
 """
 from __future__ import annotations
 
-import functools
-import hashlib
 import importlib
 import sys
-from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parents[1]
-
-
-@functools.cache
-def sources_sha256() -> str:
-    """sha256 over the package's .py files: their paths (relative) and their bytes."""
-    h = hashlib.sha256()
-    for p in sorted(PACKAGE.rglob("*.py")):
-        rel = p.relative_to(PACKAGE).as_posix().encode()
-        data = p.read_bytes()
-        h.update(b"%d:%s%d:" % (len(rel), rel, len(data)) + data)
-    return h.hexdigest()
+from ..source_hash import PACKAGE, sources_sha256
 
 
 def identity(check_imports: bool = False) -> dict:
