@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.colors import ListedColormap
 
-from ..sim.plots import plt, save_png
+from ..sim.plots import figure, save_png
 from .report import least_damped
 
 
@@ -15,7 +15,8 @@ def plot_radius(m, path: Path) -> Path:
     """ρ(k) of the pressing equilibrium, the free-space ρ, the stable band, the scenario's k."""
     ks = np.array([p.k for p in m.points])
     rho = np.array([p.spectral_radius for p in m.points])
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig = figure(figsize=(8, 4.5))
+    ax = fig.subplots()
     for lo, hi in m.boundary.bands:
         ax.axvspan(lo, hi, color="tab:green", alpha=0.15, lw=0)
     osc = np.array([least_damped(p).magnitude if p.sides and least_damped(p) else np.nan for p in m.points])
@@ -41,7 +42,8 @@ def plot_plane(m, path: Path) -> Path:
     """Stable (green), unstable (red) and no-equilibrium (grey) cells over D_d,y × K_d,y."""
     p = m.plane
     status = np.where(np.isnan(p.spectral_radius), 1, np.where(p.stable, 2, 0))
-    fig, ax = plt.subplots(figsize=(6.5, 5.5))
+    fig = figure(figsize=(6.5, 5.5))
+    ax = fig.subplots()
     ax.pcolormesh(_edges(p.D_y), _edges(p.K_y), status, cmap=ListedColormap(["#e8a0a0", "#d0d0d0", "#a0d8a0"]),
                   vmin=-0.5, vmax=2.5, shading="flat")
     for i, K in enumerate(p.K_y):

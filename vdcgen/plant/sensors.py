@@ -43,6 +43,8 @@ def quantise(value, step):
     """step · round(value/step); step ≤ 0 means no quantisation."""
     value = np.asarray(value, dtype=float)
     step = np.asarray(step, dtype=float)
+    if step.size and step.min() > 0.0:                      # the same numbers, without the selection
+        return np.asarray(step * np.round(value / step))
     safe = np.where(step > 0.0, step, 1.0)
     return np.where(step > 0.0, safe * np.round(value / safe), value)
 
@@ -62,5 +64,15 @@ def encoder_reading(theta, step):
 def pressure_reading(s: SensorParams, p, rng: np.random.Generator):
     """Noisy, range-clamped transmitter reading of pressure(s) p [Pa]."""
     p = np.asarray(p, dtype=float)
-    noisy = p + rng.normal(0.0, s.pressure_sigma, size=p.shape)
-    return np.clip(noisy, 0.0, s.pressure_full_scale)
+    return noisy_pressure_reading(s, p, pressure_noise(s, p.shape, rng))
+
+
+def pressure_noise(s: SensorParams, shape, rng: np.random.Generator) -> np.ndarray:
+    """The transmitters' noise N(0, σ²) of readings of this shape; drawn for many samples at once
+    (shape (samples, ...)) it is the same numbers, in the same order, as one draw per sample."""
+    return rng.normal(0.0, s.pressure_sigma, size=shape)
+
+
+def noisy_pressure_reading(s: SensorParams, p, noise):
+    """The transmitter reading of pressure(s) p [Pa] with the given noise, clamped to its range."""
+    return (p + noise).clip(0.0, s.pressure_full_scale)

@@ -29,7 +29,8 @@ from ..emit import cache as generated_cache
 from ..emit.writer import write_directory
 from ..harness import Harness
 from ..model import Model
-from ..plant import encoder_reading, lever, make_rng, piston_position, pressure_reading, quantise
+from ..plant import encoder_reading, lever, make_rng, piston_position, quantise
+from ..plant.sensors import noisy_pressure_reading, pressure_noise
 from ..spec import Spec, load_spec
 from ..controller.params import default_params
 from ..controller.step import initial_state, state_layout
@@ -61,12 +62,16 @@ def _plant_stepper(plant, h: float, substeps: int, backend: str):
     raise ValueError(f"backend must be 'c' or 'python', not {backend!r}")
 
 
-def _sensors(model, plant, sensors, rng):
-    """read(y) → (q_m, dq_m, pa_m, pb_m): encoder angles, or piston x and ẋ of every cylinder
-    joint (control.joint_sensors: pistons) quantised to the encoder's piston resolution, and the
-    cylinders' noisy pressures (empty without cylinders)."""
+def _sensors(model, plant, sensors, rng, samples: int):
+    """read(k, y) → (q_m, dq_m, pa_m, pb_m) at sample k: encoder angles, or piston x and ẋ of
+    every cylinder joint (control.joint_sensors: pistons) quantised to the encoder's piston
+    resolution, and the cylinders' noisy pressures (empty without cylinders). The noise of all
+    `samples` + 1 samples is drawn at once: the same numbers, in the same order, as one
+    `pressure_reading` per sample."""
     pistons = model.spec.control.joint_sensors == "pistons"
     n, ci = plant.n, plant.cyl_index
+    lay = plant.layout
+    noise = pressure_noise(sensors, (samples + 1, len(plant.cylinders), 2), rng)
 
     def positions(q):
         q_m = encoder_reading(q, plant.encoder_step)
@@ -74,12 +79,13 @@ def _sensors(model, plant, sensors, rng):
             q_m[ci] = quantise(piston_position(plant.link, q[ci]), sensors.piston_resolution)
         return q_m
 
-    def read(y):
-        q, dq, z, _ = plant.split(y)
+    def read(k, y):
+        q, dq = y[:n], y[n:2 * n]
         dq_m = np.array(dq, float)
         if pistons and len(ci):
             dq_m[ci] = lever(plant.link, q[ci]) * dq[ci]
-        pm = pressure_reading(sensors, z[:, 2:4], rng)
+        p = y[lay.z_start:lay.e_start].reshape(-1, 4)[:, 2:4]
+        pm = noisy_pressure_reading(sensors, p, noise[k])
         return positions(q), dq_m, pm[:, 0], pm[:, 1]
     return read, positions
 
@@ -134,37 +140,46 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     Ts, sub = model.spec.sample_time, setup.substeps
     advance, outputs = _plant_stepper(plant, Ts / sub, sub, backend)
     y, n, lay, axes = setup.y0.copy(), plant.n, state_layout(model), model.spec.contact.axes
-    read, positions = _sensors(model, plant, params.sensors, make_rng(params.sensors.seed))
-    runtime = default_params(model)    # the spec's runtime parameters (vdcgen.controller.params)
-    xs = initial_state(model)      # the step's bumpless first start: f_pr's derivative, every filter at rest
-    xs[lay["q_prev"]] = positions(setup.q0)
-    f_d_spec = np.array(model.spec.impedance.f_d, float)
     N = setup.samples
-    names = step.output_names
+    f_d_spec = np.array(model.spec.impedance.f_d, float)
     rec = _record(N, n, len(axes), len(plant.cylinders), len(lay.theta))
     i_mass = [sl.start for sl in lay.theta.values()]     # θ̂_1 = m of every object (adaptation)
-    # computation delay: the command computed from the samples at t_k acts from t_{k+d}
-    pending = [np.zeros(n) for _ in range(scenario.delay)]
+    # the step's own buffers, by port name (a machine without cylinders has no pa, pb)
+    arg, res = dict(zip(step.input_names, step.nz_in)), dict(zip(step.output_names, step.nz_out))
+    arg["params"][:] = np.asarray(default_params(model), float).ravel()   # the spec's runtime parameters (vdcgen.controller.params)
+    xs = arg["state"]
     info = _info(setup, model, params, scenario, Ts, sub, backend)
     t_build = time.perf_counter() - t_build
     t0, next_report, ok = time.perf_counter(), progress_every, True
+    read, positions = _sensors(model, plant, params.sensors, make_rng(params.sensors.seed), N)
+    xs[:] = initial_state(model)   # the step's bumpless first start: f_pr's derivative, every filter at rest
+    xs[lay["q_prev"]] = positions(setup.q0)
+    force_rows = [(k, "xyz".index(a)) for k, a in enumerate(axes) if a in "xyz"]   # task_force
+    f_contact = arg["f_contact"]
+    # computation delay: the command computed from the samples at t_k acts from t_{k+d}
+    pending = [np.zeros(n) for _ in range(scenario.delay)]
     for k in range(N + 1):
         t = k * Ts
         p, V, F, R, effort = outputs(y, pending[0] if pending else np.zeros(n))
         chi_d, dchi_d, ddchi_d = scenario.desired(t)
         f_d = scenario.desired_force(t, f_d_spec)
-        q_m, dq_m, pa_m, pb_m = read(y)
-        inputs = {"state": xs, "chi_d": chi_d, "dchi_d": dchi_d, "ddchi_d": ddchi_d, "f_d": f_d, "q": q_m,
-                  "dq": dq_m, "pa": pa_m, "pb": pb_m, "f_contact": task_force(axes, F), "params": runtime}
-        res = dict(zip(names, step(*[inputs[nm] for nm in step.input_names])))
-        xs, u = res["state_next"], res["u"]
+        q_m, dq_m, pa_m, pb_m = read(k, y)
+        arg["chi_d"][:], arg["dchi_d"][:], arg["ddchi_d"][:], arg["f_d"][:] = chi_d, dchi_d, ddchi_d, f_d
+        arg["q"][:], arg["dq"][:] = q_m, dq_m
+        if "pa" in arg:
+            arg["pa"][:], arg["pb"][:] = pa_m, pb_m
+        for i, j in force_rows:
+            f_contact[i] = -F[j]
+        step.call_raw()
+        u = res["u"].copy()
         pending.append(u)
         u_act = pending.pop(0)
         if scenario.delay == 0:
             effort = outputs(y, u_act)[4]
         rec["f_d"][k] = f_d
-        _store(rec, k, t, y, plant, p, V, R, F, chi_d, dchi_d, u, u_act, effort, res, xs[i_mass])
-        if not (np.all(np.isfinite(y)) and np.all(np.isfinite(u))):
+        _store(rec, k, t, y, plant, p, V, R, F, chi_d, dchi_d, u, u_act, effort, res, res["state_next"][i_mass])
+        xs[:] = res["state_next"]
+        if not (np.isfinite(y).all() and np.isfinite(u).all()):
             ok = False
             progress(f"  non-finite state at t = {t:.3f} s: stopping")
             N = k

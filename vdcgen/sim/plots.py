@@ -12,13 +12,15 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure      # not pyplot: no GUI backend and 0.2 s less to import
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from ..output_paths import atomic_write
 
-from ..output_paths import atomic_write  # noqa: E402
+
+def figure(**kwargs) -> Figure:
+    """A figure of its own (no pyplot state); `save_png` renders it with Agg."""
+    return Figure(**kwargs)
 
 
 def _contact_idx(rec, normal):
@@ -84,7 +86,8 @@ def plot_tracking(rec: dict, summary: dict, scenario, info: dict, out: Path) -> 
     n_task = None if normal is None else np.array([normal["xyz".index(a)] if a in "xyz" else 0.0 for a in axes])
     ic = _contact_idx(rec, normal)
     planar = tuple(axes) == ("x", "y")
-    fig, ax = plt.subplots(4 if planar else 3, 1, figsize=(8, 11 if planar else 9))
+    fig = figure(figsize=(8, 11 if planar else 9))
+    ax = fig.subplots(4 if planar else 3, 1)
     if planar:
         _path_panel(ax[0], rec, summary, scenario, ic)
     _axes_panels(ax[-3], ax[-2], rec, axes, ic)
@@ -97,7 +100,8 @@ def plot_tracking(rec: dict, summary: dict, scenario, info: dict, out: Path) -> 
 def plot_joints(rec: dict, info: dict, out: Path) -> Path:
     """Joint positions against their limits, commands and delivered efforts, by name."""
     t, joints, acts = rec["t"], info["joints"], info["actuators"]
-    fig, ax = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    fig = figure(figsize=(8, 7))
+    ax = fig.subplots(2, 1, sharex=True)
     for k, name in enumerate(joints):
         line, = ax[0].plot(t, rec["q"][:, k], label=name)
         lo, hi = info["joint_limits"][k]
@@ -121,7 +125,8 @@ def plot_hydraulics(rec: dict, info: dict, out: Path) -> Path:
     """Valve commands, chamber pressures and f_pr vs f_p, labelled by cylinder."""
     t, names = rec["t"], info["cylinders"]
     cols = [info["actuators"].index(c) for c in names]
-    fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    fig = figure(figsize=(8, 8))
+    ax = fig.subplots(3, 1, sharex=True)
     ax[0].plot(t, rec["u"][:, cols]); ax[0].set_ylabel("valve u"); ax[0].legend(names, fontsize=8)
     for k, name in enumerate(names):
         line, = ax[1].plot(t, rec["pa"][:, k] / 1e6, label=f"{name} pa")
@@ -150,10 +155,9 @@ def _finish(fig, axes, path: Path) -> Path:
 
 
 def save_png(fig, path: Path) -> None:
-    """The figure as PNG at `path`, written atomically; the figure is closed."""
+    """The figure as PNG at `path` (Agg), written atomically."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
-    plt.close(fig)
     atomic_write(path, buf.getvalue())
 
 
@@ -162,7 +166,7 @@ def plot_collisions(runs: list, out: Path) -> Path | None:
     runs = [r for r in runs if r[2].name.startswith("collision")]
     if not runs:
         return None
-    fig = plt.figure(figsize=(11, 7))
+    fig = figure(figsize=(11, 7))
     colors = ["b", "r", "g", "m"]
     for i, (rec, s, sc) in enumerate(runs):
         a = fig.add_subplot(2, len(runs), i + 1)

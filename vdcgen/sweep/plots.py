@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..sim.plots import plt, save_png
+from ..sim.plots import figure, save_png
 
 MAX_LEGEND = 8
 
@@ -61,7 +61,8 @@ def against(ax, rows: list[dict], metric: str, key: str, keys: list[str]) -> Non
 
 
 def plot_metric(rows: list[dict], metric: str, keys: list[str], path: Path) -> Path:
-    fig, axes = plt.subplots(1, max(len(keys), 1), figsize=(4.5 * max(len(keys), 1), 3.6), squeeze=False)
+    fig = figure(figsize=(4.5 * max(len(keys), 1), 3.6))
+    axes = fig.subplots(1, max(len(keys), 1), squeeze=False)
     for ax, key in zip(axes[0], keys):
         against(ax, rows, metric, key, keys)
     missing = sum(1 for r in rows if r.get(metric) is None)
@@ -78,7 +79,8 @@ def plot_distribution(rows: list[dict], metric: str, group_keys: list[str], path
     for r in rows:
         if r.get(metric) is not None:
             groups.setdefault(", ".join(f"{k} = {label(r[k])}" for k in group_keys), []).append(_value(r[metric]))
-    fig, ax = plt.subplots(figsize=(6, 3.6))
+    fig = figure(figsize=(6, 3.6))
+    ax = fig.subplots()
     for name, ys in groups.items():
         ax.hist(ys, bins=30, alpha=0.6, label=f"{name or 'all'} ({len(ys)})")
     ax.set_xlabel(metric, fontsize=8)
