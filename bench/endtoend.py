@@ -58,6 +58,27 @@ def chain_compile_time(n: int = 32) -> dict:
         return compile_time(spec, f"chain{n}")
 
 
+def import_time(env=None) -> float:
+    """`import vdcgen.sim.api` (what `vdcgen simulate` imports) in a fresh process, less an empty one."""
+    return (_timed([sys.executable, "-c", "import vdcgen.sim.api"], env)
+            - _timed([sys.executable, "-c", "pass"], env))
+
+
+def plot_time(env=None) -> float:
+    """The three figures of impedance-2 (`plot_run`) from a finished run, in a fresh process."""
+    code = ("import sys, time; from pathlib import Path; from vdcgen.sim import loop, plots, summary, scenario;"
+            f"sc = scenario.load_scenario({SCENARIO!r}, {str(RIG)!r}); out = Path(sys.argv[1]);"
+            "rec, info = loop.run(%r, sc, out / 'generated', progress=lambda *a: None); sc = info.pop('scenario');"
+            "s = summary.analyse(rec, info, sc); t = time.perf_counter(); plots.plot_run(rec, s, sc, out, info);"
+            "print(time.perf_counter() - t)") % str(RIG)
+    with tempfile.TemporaryDirectory() as tmp:
+        proc = subprocess.run([sys.executable, "-c", code, tmp], capture_output=True, text=True, env=env or _env(),
+                              cwd=ROOT, timeout=600)
+    if proc.returncode != 0:
+        raise RuntimeError(f"plot timing failed: {proc.stderr[-2000:]}")
+    return float(proc.stdout.split()[-1])
+
+
 def simulate_once(env=None) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "sim"
@@ -76,11 +97,35 @@ def simulate_time(repeats: int = 3, cold_cache: bool = True) -> dict:
         with tempfile.TemporaryDirectory() as cache:
             cold = simulate_once(_env({"VDCGEN_CACHE": cache}))
     runs = [simulate_once() for _ in range(repeats)]
-    med = {k: statistics.median(r[k] for r in runs) for k in ("end_to_end_s", "loop_s", "realtime_factor")}
+    for r in runs:
+        r.update(imports_s=import_time(), plots_s=plot_time())
+    med = {k: statistics.median(r[k] for r in runs)
+           for k in ("end_to_end_s", "loop_s", "realtime_factor", "imports_s", "plots_s")}
     return {"command": f"vdcgen simulate specs/hydraulic_2dof.yaml --scenario {SCENARIO}",
             "cold_cache": cold, "runs": runs, "median": med,
             "best": {"end_to_end_s": min(r["end_to_end_s"] for r in runs),
                      "realtime_factor": max(r["realtime_factor"] for r in runs)}}
+
+
+def run_simulate(progress=print) -> dict:
+    """Only the simulate part (`python -m bench --only simulate`): stored as end_to_end.simulate."""
+    load0 = os.getloadavg()[0]
+    progress(f"end to end: vdcgen simulate {SCENARIO} ...")
+    sim = simulate_time()
+    return {"simulate": sim, "load_average_1min": {"start": load0, "end": os.getloadavg()[0]},
+            "met": {"simulate_s": sim["median"]["end_to_end_s"] <= TARGETS["simulate_s"],
+                    "simulate_realtime_factor": sim["median"]["realtime_factor"] >= TARGETS["simulate_realtime_factor"]}}
+
+
+def simulate_table(res: dict) -> str:
+    s, met = res["simulate"], res["met"]
+    ok = lambda k: "met" if met[k] else "MISSED"
+    m = s["median"]
+    return (f"{s['command']}, fresh process: median {m['end_to_end_s']:.2f} s end to end over {len(s['runs'])} runs "
+            f"(target <= 1.5 s: {ok('simulate_s')}), loop x{m['realtime_factor']:.0f} real time (target >= x50: "
+            f"{ok('simulate_realtime_factor')}); imports {m['imports_s']:.2f} s, plots {m['plots_s']:.2f} s"
+            + (f"; empty build cache: {s['cold_cache']['end_to_end_s']:.2f} s" if s.get("cold_cache") else "")
+            + f"\nload average {res['load_average_1min']['start']:.1f} -> {res['load_average_1min']['end']:.1f}")
 
 
 def run(progress=print) -> dict:
@@ -108,7 +153,8 @@ def table(res: dict) -> str:
              f"{ok('chain32_compile_s')})",
              f"{s['command']}, fresh process: median {s['median']['end_to_end_s']:.2f} s end to end over "
              f"{len(s['runs'])} runs (target <= 1.5 s: {ok('simulate_s')}), loop x{s['median']['realtime_factor']:.0f} "
-             f"real time (target >= x50: {ok('simulate_realtime_factor')})"
+             f"real time (target >= x50: {ok('simulate_realtime_factor')}); imports {s['median']['imports_s']:.2f} s, "
+             f"plots {s['median']['plots_s']:.2f} s"
              + (f"; empty build cache: {s['cold_cache']['end_to_end_s']:.2f} s" if s.get("cold_cache") else ""),
              f"load average {res['load_average_1min']['start']:.1f} -> {res['load_average_1min']['end']:.1f}"]
     return "\n".join(lines)

@@ -5,13 +5,14 @@ scaling study; writes bench/results.json and prints each part's table.
    the generated inverse dynamics, regressor and controller step in one process, same flags,
    interleaved rounds; the three specs and the chains N = 2 ... 32. `side_by_side` in results.json.
 2. End to end (bench/endtoend.py): `vdcgen compile` + `cc -O2` for the rig and N = 32, and
-   `vdcgen simulate ... --scenario impedance-2`, in fresh processes. `end_to_end`.
+   `vdcgen simulate ... --scenario impedance-2`, in fresh processes. `end_to_end`. The part
+   `simulate` runs only the latter (with its import and plot times) into `end_to_end.simulate`.
 3. Per spec (bench/specs.py): the reference specs' emitted C in the harness's C loop against
    pinocchio.rnea through Python. `results`.
 4. Scaling (bench/scaling.py, docs/benchmarks.md): random non-planar chains of N = 2 ... 32 DOF,
    VDC against pinocchio.rnea and a Lagrangian closed form. `scaling`, plotted in bench/scaling.png.
 
-Options: --only PART ... and --skip PART ... (parts: side-by-side, end-to-end, specs, scaling; the
+Options: --only PART ... and --skip PART ... (parts: side-by-side, end-to-end, simulate, specs, scaling; the
 stored results of the parts not run are kept), --no-scaling, --scaling-only, --ns N ...,
 --lagrangian-budget SECONDS, --rounds R. Run from the repository: `python -m bench` or
 `python bench/run.py`.
@@ -34,7 +35,7 @@ from bench.report import table                       # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results.json"
 PLOT = RESULTS.with_name("scaling.png")
-PARTS = ("side-by-side", "end-to-end", "specs", "scaling")
+PARTS = ("side-by-side", "end-to-end", "simulate", "specs", "scaling")
 
 
 def _arguments(argv):
@@ -48,7 +49,7 @@ def _arguments(argv):
                     help="seconds for the Lagrangian closed form over all N (default 600)")
     ap.add_argument("--rounds", type=int, default=21, help="interleaved rounds of the side-by-side part (default 21)")
     a = ap.parse_args(argv)
-    parts = set(a.only or PARTS) - set(a.skip)
+    parts = set(a.only or [p for p in PARTS if p != "simulate"]) - set(a.skip)   # end-to-end holds simulate
     if a.scaling_only:
         parts = {"scaling"}
     if a.no_scaling:
@@ -90,6 +91,13 @@ def main(argv=None) -> int:
         e2e = endtoend.run(progress=say)
         result["end_to_end"] = e2e
         tables.append(endtoend.table(e2e))
+        say(tables[-1])
+        _save(result)
+    if "simulate" in args.parts:
+        sim = endtoend.run_simulate(progress=say)
+        result.setdefault("end_to_end", {}).update(simulate=sim["simulate"], simulate_load_average_1min=sim["load_average_1min"])
+        result["end_to_end"].setdefault("met", {}).update(sim["met"])
+        tables.append(endtoend.simulate_table(sim))
         say(tables[-1])
         _save(result)
     if "specs" in args.parts:
