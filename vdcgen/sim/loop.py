@@ -90,6 +90,22 @@ def _sensors(model, plant, sensors, rng, samples: int):
     return read, positions
 
 
+def _step_buffers(step, n_state: int, m: int, n: int, ncyl: int, n_params: int):
+    """(inputs, outputs, call): the step's input and output arrays by port name (a machine without
+    cylinders has no pa, pb) and the call that reads and writes them. A compiled step's own
+    buffers (vdcgen.harness: nz_in, nz_out, call_raw); any other callable `step(*inputs)` (a
+    sweep's or a test's wrapper) gets arrays of its own."""
+    if hasattr(step, "nz_in"):
+        return dict(zip(step.input_names, step.nz_in)), dict(zip(step.output_names, step.nz_out)), step.call_raw
+    sizes = {"state": n_state, "q": n, "dq": n, "pa": ncyl, "pb": ncyl, "params": n_params}
+    arg = {nm: np.zeros(sizes.get(nm, m)) for nm in step.input_names}
+    res = {}
+
+    def call():
+        res.update(zip(step.output_names, step(*[arg[nm] for nm in step.input_names])))
+    return arg, res, call
+
+
 def task_force(axes, F) -> np.ndarray:
     """The ideal force sensor: Gf = −F_env on the task axes (a point contact at {G}: no moment)."""
     return np.array([-F["xyz".index(a)] if a in "xyz" else 0.0 for a in axes])
@@ -144,9 +160,9 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     f_d_spec = np.array(model.spec.impedance.f_d, float)
     rec = _record(N, n, len(axes), len(plant.cylinders), len(lay.theta))
     i_mass = [sl.start for sl in lay.theta.values()]     # θ̂_1 = m of every object (adaptation)
-    # the step's own buffers, by port name (a machine without cylinders has no pa, pb)
-    arg, res = dict(zip(step.input_names, step.nz_in)), dict(zip(step.output_names, step.nz_out))
-    arg["params"][:] = np.asarray(default_params(model), float).ravel()   # the spec's runtime parameters (vdcgen.controller.params)
+    runtime = np.asarray(default_params(model), float).ravel()   # the spec's runtime parameters (vdcgen.controller.params)
+    arg, res, call_step = _step_buffers(step, len(initial_state(model)), len(axes), n, len(plant.cylinders), len(runtime))
+    arg["params"][:] = runtime
     xs = arg["state"]
     info = _info(setup, model, params, scenario, Ts, sub, backend)
     t_build = time.perf_counter() - t_build
@@ -170,7 +186,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
             arg["pa"][:], arg["pb"][:] = pa_m, pb_m
         for i, j in force_rows:
             f_contact[i] = -F[j]
-        step.call_raw()
+        call_step()
         u = res["u"].copy()
         pending.append(u)
         u_act = pending.pop(0)
