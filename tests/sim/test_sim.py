@@ -76,14 +76,14 @@ def test_bad_pressure_samples_are_counted_faults_and_centre_the_valves(gen, monk
     """A pressure transmitter that drops out (NaN) for 10 samples: the step reports a fault code and
     commands 0 on each of them, the loop stays finite, and the summary counts them."""
     import vdcgen.sim.loop as loop
-    good, calls = loop.noisy_pressure_reading, {"k": 0}
+    good = loop.pressure_noise          # the noise of the whole run, drawn once
 
-    def flaky(sensors, p, noise):
-        calls["k"] += 1
-        out = good(sensors, p, noise)
-        return np.full_like(out, np.nan) if 100 <= calls["k"] < 110 else out
+    def flaky(sensors, shape, rng):
+        noise = good(sensors, shape, rng)
+        noise[99:109] = np.nan          # the 100th to the 109th reading
+        return noise
 
-    monkeypatch.setattr(loop, "noisy_pressure_reading", flaky)
+    monkeypatch.setattr(loop, "pressure_noise", flaky)
     sc = dataclasses.replace(load_scenario("free-space"), duration=0.6)
     rec, info = run(SPEC, sc, gen, _quiet)
     s = analyse(rec, info, sc)

@@ -106,6 +106,16 @@ class CompiledPlant:
         hns = Harness.from_sources([src])
         self._deriv, self._sample, self._out = hns["plant_derivative"], hns["plant_sample"], hns["plant_outputs"]
 
+    @property
+    def sample_function(self):
+        """The loaded `plant_sample` (vdcgen.harness CFunction: its buffers nz_in, nz_out, call_raw)."""
+        return self._sample
+
+    @property
+    def outputs_function(self):
+        """The loaded `plant_outputs` (vdcgen.harness CFunction)."""
+        return self._out
+
     def sample(self, y, u) -> np.ndarray:
         out = np.empty(self.plant.size)
         self._sample.call_into([y, u], [out])

@@ -20,6 +20,7 @@ controller spec and the start pose (a bad combination is one SpecError, exit 2).
 """
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 
@@ -30,13 +31,18 @@ from ..emit.writer import write_directory
 from ..harness import Harness
 from ..model import Model
 from ..plant import encoder_reading, lever, make_rng, piston_position, quantise
-from ..plant.sensors import noisy_pressure_reading, pressure_noise
+from ..plant.sensors import pressure_noise
 from ..spec import Spec, load_spec
 from ..controller.params import default_params
 from ..controller.step import initial_state, state_layout
 from ..plant.compiled import CompiledPlant
 from .preflight import controller_spec, inverse_kinematics, prepare, start_guess, task_error  # noqa: F401 (API)
 from .scenario import Scenario
+
+try:                                     # the clip ufunc itself (ndarray.clip without its checks)
+    from numpy._core.umath import clip as _clip
+except ImportError:                      # numpy < 2
+    from numpy.core.umath import clip as _clip
 
 
 def build_controller(spec, gen_dir: Path, progress=print):
@@ -52,26 +58,65 @@ def build_controller(spec, gen_dir: Path, progress=print):
     return model, h[f"{spec.name}_controller_step"]
 
 
-def _plant_stepper(plant, h: float, substeps: int, backend: str):
-    """(advance(y, u) over one sample, outputs(y)) of the compiled or the Python plant."""
-    if backend == "c":
-        cplant = CompiledPlant(plant, h, substeps)
-        return cplant.sample, cplant.outputs
-    if backend == "python":
-        return (lambda y, u: plant.rk4(y, u, h, substeps)), plant.outputs
-    raise ValueError(f"backend must be 'c' or 'python', not {backend!r}")
+class _PlantPort:
+    """The plant as buffers the loop reads and writes in place: `y` (the state, one array for the
+    whole run), `u_out` / `u_sample` (the command of the outputs and of the sample), `outputs()`
+    → its results in `out` (p, V's nonzeros at rows `v_rows`, F_env, R, effort), `advance()` → y
+    after one sample. The compiled plant (vdcgen.plant.compiled) is called on its own buffers; the
+    Python plant (`Plant.rk4`, `Plant.outputs`) copies into the same kind of arrays."""
+
+    def __init__(self, plant, h: float, substeps: int, backend: str):
+        if backend == "c":
+            cplant = CompiledPlant(plant, h, substeps)
+            sample, out = cplant.sample_function, cplant.outputs_function
+            self.y, self.u_sample = sample.nz_in
+            y_next, = sample.nz_out
+            o_y, self.u_out = out.nz_in
+            self.out = out.nz_out
+            self.v_rows = np.asarray(out.output_sparsity[1].row, np.intp)
+            y, call_sample, call_out = self.y, sample.call_raw, out.call_raw
+
+            def advance():
+                call_sample()
+                y[:] = y_next
+
+            def outputs():
+                o_y[:] = y
+                call_out()
+        elif backend == "python":
+            self.y, self.u_sample, self.u_out = np.zeros(plant.size), np.zeros(plant.n), np.zeros(plant.n)
+            self.out = (np.zeros(3), np.zeros(6), np.zeros(3), np.zeros(9), np.zeros(plant.n))
+            self.v_rows = np.arange(6)
+            y, u_s, u_o, res = self.y, self.u_sample, self.u_out, self.out
+
+            def advance():
+                y[:] = plant.rk4(y, u_s, h, substeps)
+
+            def outputs():
+                for a, v in zip(res, plant.outputs(y, u_o)):
+                    a[:] = np.asarray(v, float).ravel(order="F")
+        else:
+            raise ValueError(f"backend must be 'c' or 'python', not {backend!r}")
+        self.advance, self.outputs = advance, outputs
 
 
 def _sensors(model, plant, sensors, rng, samples: int):
-    """read(k, y) → (q_m, dq_m, pa_m, pb_m) at sample k: encoder angles, or piston x and ẋ of
-    every cylinder joint (control.joint_sensors: pistons) quantised to the encoder's piston
-    resolution, and the cylinders' noisy pressures (empty without cylinders). The noise of all
+    """positions(q) → the encoder angles, or piston x of every cylinder joint
+    (control.joint_sensors: pistons) quantised to the encoder's piston resolution; and
+    read(k, y, q_m, dq_m, pa_m, pb_m), which writes the readings at sample k into those arrays:
+    the angles, θ̇ (pistons: ẋ), and the cylinders' noisy pressures (no pa_m, pb_m without
+    cylinders). `y` is one array for the whole run (its views are made once). The noise of all
     `samples` + 1 samples is drawn at once: the same numbers, in the same order, as one
-    `pressure_reading` per sample."""
+    `pressure_reading` per sample; the readings are the same numbers as `encoder_reading` and
+    `noisy_pressure_reading` give."""
     pistons = model.spec.control.joint_sensors == "pistons"
     n, ci = plant.n, plant.cyl_index
     lay = plant.layout
     noise = pressure_noise(sensors, (samples + 1, len(plant.cylinders), 2), rng)
+    step = np.asarray(plant.encoder_step, float)
+    fast = not (pistons and len(ci)) and step.size and step.min() > 0.0
+    divide, rint, multiply, add, clip = np.divide, np.rint, np.multiply, np.add, _clip
+    full_scale = sensors.pressure_full_scale
 
     def positions(q):
         q_m = encoder_reading(q, plant.encoder_step)
@@ -79,22 +124,34 @@ def _sensors(model, plant, sensors, rng, samples: int):
             q_m[ci] = quantise(piston_position(plant.link, q[ci]), sensors.piston_resolution)
         return q_m
 
-    def read(k, y):
+    def reader(y, q_m, dq_m, pa_m, pb_m):
         q, dq = y[:n], y[n:2 * n]
-        dq_m = np.array(dq, float)
-        if pistons and len(ci):
-            dq_m[ci] = lever(plant.link, q[ci]) * dq[ci]
-        p = y[lay.z_start:lay.e_start].reshape(-1, 4)[:, 2:4]
-        pm = noisy_pressure_reading(sensors, p, noise[k])
-        return positions(q), dq_m, pm[:, 0], pm[:, 1]
-    return read, positions
+        pa, pb = y[lay.z_start + 2:lay.e_start:4], y[lay.z_start + 3:lay.e_start:4]
+        noise_a, noise_b = noise[:, :, 0], noise[:, :, 1]
+
+        def read(k):
+            if fast:                          # quantise: step · round(θ / step), every step > 0
+                divide(q, step, out=q_m)
+                rint(q_m, out=q_m)
+                multiply(step, q_m, out=q_m)
+                dq_m[:] = dq
+            else:
+                q_m[:] = positions(q)
+                dq_m[:] = dq
+                if pistons and len(ci):
+                    dq_m[ci] = lever(plant.link, q[ci]) * dq[ci]
+            if pa_m is not None:
+                clip(add(pa, noise_a[k], out=pa_m), 0.0, full_scale, out=pa_m)
+                clip(add(pb, noise_b[k], out=pb_m), 0.0, full_scale, out=pb_m)
+        return read
+    return reader, positions
 
 
 def _step_buffers(step, n_state: int, m: int, n: int, ncyl: int, n_params: int):
     """(inputs, outputs, call): the step's input and output arrays by port name (a machine without
     cylinders has no pa, pb) and the call that reads and writes them. A compiled step's own
     buffers (vdcgen.harness: nz_in, nz_out, call_raw); any other callable `step(*inputs)` (a
-    sweep's or a test's wrapper) gets arrays of its own."""
+    sweep's or a test's wrapper) gets arrays of its own (the outputs: new arrays every call)."""
     if hasattr(step, "nz_in"):
         return dict(zip(step.input_names, step.nz_in)), dict(zip(step.output_names, step.nz_out)), step.call_raw
     sizes = {"state": n_state, "q": n, "dq": n, "pa": ncyl, "pb": ncyl, "params": n_params}
@@ -154,76 +211,93 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     # the plant is the nominal machine of the ORIGINAL spec plus the scenario's plant overrides
     params, plant = setup.params, setup.plant
     Ts, sub = model.spec.sample_time, setup.substeps
-    advance, outputs = _plant_stepper(plant, Ts / sub, sub, backend)
-    y, n, lay, axes = setup.y0.copy(), plant.n, state_layout(model), model.spec.contact.axes
+    port = _PlantPort(plant, Ts / sub, sub, backend)
+    y, n, lay, axes = port.y, plant.n, state_layout(model), model.spec.contact.axes
+    y[:] = setup.y0
     N = setup.samples
     f_d_spec = np.array(model.spec.impedance.f_d, float)
-    rec = _record(N, n, len(axes), len(plant.cylinders), len(lay.theta))
-    i_mass = [sl.start for sl in lay.theta.values()]     # θ̂_1 = m of every object (adaptation)
+    ncyl = len(plant.cylinders)
+    rec = _record(N, n, len(axes), ncyl, len(lay.theta))
+    i_mass = np.array([sl.start for sl in lay.theta.values()], np.intp)   # θ̂_1 = m of every object (adaptation)
     runtime = np.asarray(default_params(model), float).ravel()   # the spec's runtime parameters (vdcgen.controller.params)
-    arg, res, call_step = _step_buffers(step, len(initial_state(model)), len(axes), n, len(plant.cylinders), len(runtime))
+    arg, res, call_step = _step_buffers(step, len(initial_state(model)), len(axes), n, ncyl, len(runtime))
     arg["params"][:] = runtime
     xs = arg["state"]
     info = _info(setup, model, params, scenario, Ts, sub, backend)
     t_build = time.perf_counter() - t_build
     t0, next_report, ok = time.perf_counter(), progress_every, True
-    read, positions = _sensors(model, plant, params.sensors, make_rng(params.sensors.seed), N)
+    reader, positions = _sensors(model, plant, params.sensors, make_rng(params.sensors.seed), N)
+    read = reader(y, arg["q"], arg["dq"], arg.get("pa"), arg.get("pb"))
     xs[:] = initial_state(model)   # the step's bumpless first start: f_pr's derivative, every filter at rest
     xs[lay["q_prev"]] = positions(setup.q0)
     force_rows = [(k, "xyz".index(a)) for k, a in enumerate(axes) if a in "xyz"]   # task_force
-    f_contact = arg["f_contact"]
+    a_chi, a_dchi, a_ddchi, a_fd, f_contact = (arg[nm] for nm in ("chi_d", "dchi_d", "ddchi_d", "f_d", "f_contact"))
+    o_p, o_v, o_F, o_R, o_effort = port.out
+    u_out, u_sample, outputs, advance = port.u_out, port.u_sample, port.outputs, port.advance
+    desired, desired_force, delay = scenario.desired, scenario.desired_force, scenario.delay
+    # the record: the plant state y and V's nonzeros per sample, split into their series after the loop
+    r_y, r_v = np.zeros((N + 1, plant.size)), np.zeros((N + 1, len(port.v_rows)))
+    r_p, r_R, r_F, r_effort, r_u, r_ua = (rec[nm] for nm in ("p", "R", "F_env", "effort", "u", "u_applied"))
+    r_chi, r_dchi, r_fd, r_gf, r_fpr, r_mass, r_fault = (
+        rec[nm] for nm in ("chi_d", "dchi_d", "f_d", "Gf_used", "f_pr", "theta_mass", "fault"))
+    isfinite, finite, total = np.isfinite, math.isfinite, sum
     # computation delay: the command computed from the samples at t_k acts from t_{k+d}
-    pending = [np.zeros(n) for _ in range(scenario.delay)]
+    pending = [np.zeros(n) for _ in range(delay)]
     for k in range(N + 1):
         t = k * Ts
-        p, V, F, R, effort = outputs(y, pending[0] if pending else np.zeros(n))
-        chi_d, dchi_d, ddchi_d = scenario.desired(t)
-        f_d = scenario.desired_force(t, f_d_spec)
-        q_m, dq_m, pa_m, pb_m = read(k, y)
-        arg["chi_d"][:], arg["dchi_d"][:], arg["ddchi_d"][:], arg["f_d"][:] = chi_d, dchi_d, ddchi_d, f_d
-        arg["q"][:], arg["dq"][:] = q_m, dq_m
-        if "pa" in arg:
-            arg["pa"][:], arg["pb"][:] = pa_m, pb_m
+        u_out[:] = pending[0] if pending else 0.0
+        outputs()
+        chi_d, dchi_d, ddchi_d = desired(t)
+        f_d = desired_force(t, f_d_spec)
+        read(k)
+        a_chi[:], a_dchi[:], a_ddchi[:], a_fd[:] = chi_d, dchi_d, ddchi_d, f_d
         for i, j in force_rows:
-            f_contact[i] = -F[j]
+            f_contact[i] = -o_F[j]
         call_step()
         u = res["u"].copy()
         pending.append(u)
         u_act = pending.pop(0)
-        if scenario.delay == 0:
-            effort = outputs(y, u_act)[4]
-        rec["f_d"][k] = f_d
-        _store(rec, k, t, y, plant, p, V, R, F, chi_d, dchi_d, u, u_act, effort, res, res["state_next"][i_mass])
-        xs[:] = res["state_next"]
-        if not (np.isfinite(y).all() and np.isfinite(u).all()):
+        if delay == 0:
+            u_out[:] = u_act
+            outputs()
+        state_next = res["state_next"]
+        r_y[k], r_p[k], r_v[k], r_F[k], r_R[k], r_effort[k] = y, o_p, o_v, o_F, o_R, o_effort
+        r_chi[k], r_dchi[k], r_fd[k], r_u[k], r_ua[k] = chi_d, dchi_d, f_d, u, u_act
+        r_gf[k], r_mass[k], r_fault[k] = res["f_contact_used"], state_next[i_mass], res["fault"][0]
+        if ncyl:
+            r_fpr[k] = res["f_pr"]
+        xs[:] = state_next
+        # a sum is finite only if every term is (inf, nan propagate); if not, the exact test
+        if not finite(total(y.tolist()) + total(u.tolist())) and not (isfinite(y).all() and isfinite(u).all()):
             ok = False
             progress(f"  non-finite state at t = {t:.3f} s: stopping")
             N = k
             break
         if k == N:
             break
-        y = advance(y, u_act)
+        u_sample[:] = u_act
+        advance()
         if t >= next_report:
             el = time.perf_counter() - t0
-            e = task_error(axes, chi_d, p, R.reshape(3, 3, order="F"))
+            e = task_error(axes, chi_d, o_p, o_R.reshape(3, 3, order="F"))
             progress(f"  t = {t:5.1f}/{scenario.duration:g} s  |χ_d − χ| = {np.linalg.norm(e) * 1e3:6.1f} mm (mrad)"
-                     f"  |F_env| = {np.linalg.norm(F):8.0f} N  ({el:.1f} s wall, ×{t / el:.2f} real time)")
+                     f"  |F_env| = {np.linalg.norm(o_F):8.0f} N  ({el:.1f} s wall, ×{t / el:.2f} real time)")
             next_report += progress_every
+    _split_record(rec, r_y, r_v, port.v_rows, plant, Ts)
     rec = {k: v[:N + 1] for k, v in rec.items()}
     info.update(wall_s=time.perf_counter() - t0, build_s=t_build, simulated_s=rec["t"][-1], finite=ok,
                 scenario=scenario)         # bound to the spec (not for summary.json)
     return rec, info
 
 
-def _store(rec, k, t, y, plant, p, V, R, F, chi_d, dchi_d, u, u_act, effort, res, theta_mass):
-    q, dq, z, _ = plant.split(y)
-    rec["t"][k] = t
-    rec["q"][k], rec["dq"][k], rec["p"][k], rec["v"][k], rec["R"][k] = q, dq, p, V, R
-    rec["chi_d"][k], rec["dchi_d"][k] = chi_d, dchi_d
-    rec["u"][k], rec["u_applied"][k], rec["effort"][k], rec["F_env"][k] = u, u_act, effort, F
-    rec["Gf_used"][k] = res["f_contact_used"]
+def _split_record(rec, r_y, r_v, v_rows, plant, Ts):
+    """The series the loop recorded whole: t, q, dq, the cylinders' spool, pa, pb (from y), V
+    (its nonzeros), f_p (the cylinders' efforts)."""
+    n, lay = plant.n, plant.layout
+    rec["t"][:] = np.arange(len(r_y)) * Ts
+    rec["q"][:], rec["dq"][:] = r_y[:, :n], r_y[:, n:2 * n]
+    rec["v"][:, v_rows] = r_v
     if plant.cylinders:
-        rec["pa"][k], rec["pb"][k], rec["spool"][k] = z[:, 2], z[:, 3], z[:, 0]
-        rec["f_pr"][k], rec["f_p"][k] = res["f_pr"], effort[plant.cyl_index]
-    rec["theta_mass"][k] = theta_mass
-    rec["fault"][k] = res["fault"][0]      # the step's fault code (vdcgen.controller.fault), 0 = valid
+        z = r_y[:, lay.z_start:lay.e_start].reshape(len(r_y), -1, 4)
+        rec["pa"][:], rec["pb"][:], rec["spool"][:] = z[:, :, 2], z[:, :, 3], z[:, :, 0]
+        rec["f_p"][:] = rec["effort"][:, plant.cyl_index]
