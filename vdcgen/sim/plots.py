@@ -139,10 +139,43 @@ def plot_hydraulics(rec: dict, info: dict, out: Path) -> Path:
 
 
 def plot_run(rec: dict, summary: dict, scenario, out: Path, info: dict) -> list[Path]:
-    files = [plot_tracking(rec, summary, scenario, info, out), plot_joints(rec, info, out)]
+    """tracking.png, joints.png and (with cylinders) hydraulics.png; the last two drawn in a
+    forked process while this one draws the first (`concurrently`)."""
+    jobs = [lambda: plot_tracking(rec, summary, scenario, info, out), lambda: plot_joints(rec, info, out)]
+    files = [Path(out) / "tracking.png", Path(out) / "joints.png"]
     if info["cylinders"]:
-        files.append(plot_hydraulics(rec, info, out))
+        jobs.append(lambda: plot_hydraulics(rec, info, out))
+        files.append(Path(out) / "hydraulics.png")
+    concurrently(jobs)
     return files
+
+
+def concurrently(jobs: list) -> None:
+    """Run the zero-argument `jobs` (each writes its own file): jobs[1:] in one forked process
+    while this one runs jobs[0]. Serially where fork is not available (not Linux), and if the
+    forked process failed its jobs run again here (so their errors are raised here). The same
+    files either way: each figure is drawn on its own."""
+    import multiprocessing as mp
+    import sys
+    child = None
+    if len(jobs) > 1 and sys.platform.startswith("linux"):
+        try:
+            child = mp.get_context("fork").Process(target=_run_all, args=(jobs[1:],), daemon=True)
+            child.start()
+        except (OSError, ValueError, AssertionError):    # AssertionError: in a daemonic process
+            child = None
+    try:
+        jobs[0]()
+    finally:
+        if child is not None:
+            child.join()
+    if child is None or child.exitcode != 0:
+        _run_all(jobs[1:])
+
+
+def _run_all(jobs) -> None:
+    for job in jobs:
+        job()
 
 
 def _finish(fig, axes, path: Path) -> Path:
