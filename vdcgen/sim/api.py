@@ -7,7 +7,7 @@ from pathlib import Path
 from ..output_paths import atomic_write, check_owned, claim_dir
 from ..resources import SPECS_DIR
 from .loop import run
-from .plots import plot_collisions, plot_run
+from .plot_process import Plotter        # vdcgen.sim.plots (matplotlib) is imported where it draws
 from .scenario import Scenario, list_scenarios, load_scenario
 from .summary import analyse, json_text, save_timeseries
 
@@ -72,14 +72,19 @@ def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False):
     out = Path(out_dir)
     claim_dir(out, MARKER, RUN_OUTPUTS, force)
     progress(f"simulating {sc.name} ({sc.duration:g} s) with {spec_path}")
-    rec, info = run(spec_path, sc, out / "generated", progress)
-    sc = info.pop("scenario")                  # bound to the spec's task axes and gravity
-    s = analyse(rec, info, sc)
-    s["controller_spec"] = info["controller_spec"]
-    atomic_write(out / "summary.json", json_text(s))
-    save_timeseries(rec, out / "timeseries.npz")
-    if plots:
-        plot_run(rec, s, sc, out, info)
+    plotter = Plotter() if plots else None     # forked now: it imports matplotlib during the build
+    try:
+        rec, info = run(spec_path, sc, out / "generated", progress, before_loop=plotter and plotter.ready)
+        sc = info.pop("scenario")                  # bound to the spec's task axes and gravity
+        s = analyse(rec, info, sc)
+        s["controller_spec"] = info["controller_spec"]
+        atomic_write(out / "summary.json", json_text(s))
+        save_timeseries(rec, out / "timeseries.npz")
+        if plots:
+            plotter.plot_run(rec, s, sc, out, info)
+    finally:
+        if plotter is not None:
+            plotter.close()
     progress(f"  done: {s['simulated_s']:.2f} s simulated in {s['wall_s']:.1f} s "
              f"(×{s['realtime_factor'] or 0:.2f} real time) → {out}/summary.json")
     return rec, s, sc
@@ -126,6 +131,7 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
     runs, t0 = [], time.perf_counter()
     for name in names:
         runs.append(_simulate(spec_path, name, out / name, progress, force=force))
+    from .plots import plot_collisions
     fig5 = plot_collisions(runs, out)
     lines = ["# vdcgen closed-loop simulation report", "",
              f"Spec: `{spec_path.name}`. Controller: the generated C `*_controller_step`, Ts = 3 ms, ZOH. "

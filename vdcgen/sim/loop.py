@@ -196,14 +196,15 @@ def _info(setup, model, params, scenario, Ts, sub, backend) -> dict:
 
 
 def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_every: float = 5.0,
-        backend: str = "c", builder=None):
+        backend: str = "c", builder=None, before_loop=None):
     """Simulate `scenario`; returns (time-series dict, info dict).
 
     backend "c": the plant compiled to C (vdcgen.plant.compiled, the same equations, one foreign call
     per sample); "python": `Plant.rk4` (Pinocchio ABA + vdcgen.plant numpy, ≈ 40× slower), the
     reference the compiled plant is tested against. `builder(spec, gen_dir, progress)` → (model,
     step) builds the controller (default: this module's `build_controller`, looked up at the call;
-    vdcgen.sweep keeps the ones it built)."""
+    vdcgen.sweep keeps the ones it built). `before_loop()`, if given, is called after the build,
+    before the loop's clock starts (vdcgen.sim.api: the plotting process's imports done)."""
     t_build = time.perf_counter()
     setup = prepare(spec_path, scenario, Path(gen_dir) / "specs")       # exit 2 before compiling
     scenario = setup.scenario                                            # bound to the task axes
@@ -225,6 +226,8 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     xs = arg["state"]
     info = _info(setup, model, params, scenario, Ts, sub, backend)
     t_build = time.perf_counter() - t_build
+    if before_loop is not None:
+        before_loop()
     t0, next_report, ok = time.perf_counter(), progress_every, True
     reader, positions = _sensors(model, plant, params.sensors, make_rng(params.sensors.seed), N)
     read = reader(y, arg["q"], arg["dq"], arg.get("pa"), arg.get("pb"))
