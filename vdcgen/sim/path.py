@@ -19,6 +19,7 @@ impedance f_d at the start); a segment without one holds it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -36,6 +37,11 @@ class Segment:
     psi: np.ndarray | None = None    # log(R_0ᵀ R_1), body axes of R_0
     f0: np.ndarray | None = None     # Gf_d at the start and the end (None: the spec's throughout)
     f1: np.ndarray | None = None
+
+    @cached_property
+    def delta(self) -> np.ndarray:
+        """end − start, once per segment (`sample` runs every controller period)."""
+        return self.end - self.start
 
 
 def rotational_axes(axes) -> list[int]:
@@ -97,7 +103,7 @@ def quintic(tau: float, duration: float) -> tuple[float, float, float]:
 def sample(axes, seg: Segment, tau: float):
     """χ_d, χ̇_d, χ̈_d on `seg` at τ ∈ [0, 1] (module docstring)."""
     s, ds, dds = quintic(tau, seg.duration)
-    d = seg.end - seg.start
+    d = seg.delta
     chi, dchi, ddchi = seg.start + s * d, ds * d, dds * d
     rot = rotational_axes(axes)
     if rot:
