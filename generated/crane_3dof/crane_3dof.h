@@ -324,7 +324,7 @@ extern "C" {
 #define CRANE_3DOF_WS_ARG 11
 #define CRANE_3DOF_WS_RES 15
 #define CRANE_3DOF_WS_IW 1
-#define CRANE_3DOF_WS_W 317
+#define CRANE_3DOF_WS_W 298
 typedef struct {
   const casadi_real* arg[CRANE_3DOF_WS_ARG];
   casadi_real* res[CRANE_3DOF_WS_RES];
@@ -448,7 +448,7 @@ int crane_3dof_jacobian_eval(const crane_3dof_jacobian_in* in, crane_3dof_jacobi
 
 /* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21); fails safe on bad input (E-29: fault code, zero commands, state kept) */
 typedef struct {
-  casadi_real state[98];  /* 98, see manifest state_layout */
+  casadi_real state[84];  /* 84, see manifest state_layout */
   casadi_real chi_d[2];  /* 2, m */
   casadi_real dchi_d[2];  /* 2, m/s */
   casadi_real ddchi_d[2];  /* 2, m/s^2 */
@@ -461,7 +461,7 @@ typedef struct {
   casadi_real params[153];  /* 153, runtime parameters: see crane_3dof_params and manifest params_layout */
 } crane_3dof_controller_step_in;
 typedef struct {
-  casadi_real state_next[98];  /* 98, see manifest state_layout */
+  casadi_real state_next[84];  /* 84, see manifest state_layout */
   casadi_real u[3];  /* 3, valve command [-1, 1], valve command [-1, 1], valve command [-1, 1] */
   casadi_real tau_r[3];  /* 3, N m | N (per joint type) */
   casadi_real dq_r[3];  /* 3, rad/s | m/s (per joint type) */
@@ -519,7 +519,7 @@ int crane_3dof_contact_force_estimate_eval(const crane_3dof_contact_force_estima
 #define CRANE_3DOF_FAULT_PARAMS_INVALID 512  /* the runtime parameters (the params input) are not finite, or fail the part of NAME_params_check the step evaluates itself: impedance gains > 0; rho, k_x, k_f, damping >= 0; cutoffs > 0; theta bounds in order */
 
 /* Controller: state layout in manifest.json (state_layout). */
-#define CRANE_3DOF_STATE_SIZE 98
+#define CRANE_3DOF_STATE_SIZE 84
 /* The controller state by block, laid out exactly as the flat array of CRANE_3DOF_STATE_SIZE doubles:
  * read it through (const crane_3dof_state*)in->state. Blocks in manifest.json (state_layout). */
 typedef struct {
@@ -543,13 +543,8 @@ typedef struct {
   casadi_real extension_theta_v[4];  /* offset 71 */
   casadi_real dq_r_prev[3];  /* offset 75 */
   casadi_real ddq_r_filt[3];  /* offset 78 */
-  casadi_real q_prev[3];  /* offset 81 */
-  casadi_real dq_filt[3];  /* offset 84 */
-  casadi_real f_filt[2];  /* offset 87 */
-  casadi_real f_filt_rate[2];  /* offset 89 */
-  casadi_real dq_prev[3];  /* offset 91 */
-  casadi_real ddq_filt[3];  /* offset 94 */
-  casadi_real started[1];  /* offset 97 */
+  casadi_real f_filt[2];  /* offset 81 */
+  casadi_real started[1];  /* offset 83 */
 } crane_3dof_state;
 /* compile-time check that the struct has no padding: */
 typedef char crane_3dof_state_size_check[(sizeof(crane_3dof_state) == CRANE_3DOF_STATE_SIZE * sizeof(casadi_real)) ? 1 : -1];

@@ -152,10 +152,10 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
         # ḟ_pr is a difference of two large forces over Ts: judge it on their scale
         state_scale[b["df_pr_filtered"]] = a_f * abs(dfpr_prev) + (1 - a_f) * (abs(f_pr) + abs(fpr_prev)) / Ts
     theta_next[lay["dq_r_prev"]], theta_next[lay["ddq_r_filt"]] = dq_r, ddq_r
-    theta_next[lay["q_prev"]], theta_next[lay["dq_filt"]], theta_next[lay["f_filt"]] = q, dq, Gf
-    theta_next[lay["f_filt_rate"]] = 0.0                  # a first-order filter has no rate state
-    theta_next[lay["dq_prev"]] = dq                        # q̈ of the dynamic estimate (unused here)
-    theta_next[lay["ddq_filt"]] = alpha * x[lay["ddq_filt"]] + (1 - alpha) * (dq - x[lay["dq_prev"]]) / Ts
+    if spec.contact.force_filter is not None:
+        theta_next[lay["f_filt"]] = Gf
+    # the spec's measured q̇, first-order force filter and static force estimate need no other state
+    assert not any(lay.has(b) for b in ("q_prev", "dq_filt", "f_filt_rate", "dq_prev", "ddq_filt"))
     theta_next[lay["started"]] = 1.0
     return {"state_next": theta_next, "u": u, "tau_r": tau_r, "dq_r": dq_r, "dchi_r": dchi_r, "f_contact_used": Gf,
             "actuator_vpf": np.array(vpf), "scale:actuator_vpf": np.array(vpf_scale),

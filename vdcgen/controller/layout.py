@@ -11,11 +11,14 @@ Blocks, in order:
     <joint>.f_pr_prev        1   f_pr of the last step, for ḟ_pr
     <joint>.df_pr_filtered   1   the filtered ḟ_pr (E-20)
     <joint>.theta_v          4   valve edge coefficients θ̂_v (E-21)
-    dq_r_prev, ddq_r_filt    n   for the filtered q̈_r (E-24)
-    q_prev, dq_filt          n   for the joint-rate estimate (E-25)
-    f_filt, f_filt_rate      m   the filtered contact force (E-25) and, for the ramp filter, its rate (E-30)
-    dq_prev, ddq_filt        n   for the filtered q̈ of the dynamic force estimate (E-31)
+    dq_r_prev, ddq_r_filt    n   for the filtered q̈_r (E-24)                  with `derivative: filtered`
+    q_prev, dq_filt          n   for the joint-rate estimate (E-25)             with `joint_velocity: estimated`
+    f_filt                   m   the filtered contact force (E-25), (E-30)      with a `force_filter`
+    f_filt_rate              m   its rate                                       with the ramp filter (E-30)
+    dq_prev, ddq_filt        n   for the filtered q̈ of the dynamic force estimate (E-31)   with `estimated_dynamic`
     started                  1   0 before the first step, which starts every filter at rest
+
+A block whose law the spec does not use is left out: the step neither stores nor checks it.
 """
 from __future__ import annotations
 
@@ -53,6 +56,9 @@ class StateLayout:
     @property
     def size(self) -> int:
         return self.blocks[-1].start + self.blocks[-1].size
+
+    def has(self, name: str) -> bool:
+        return any(b.name == name for b in self.blocks)
 
     def __getitem__(self, name: str) -> slice:
         for b in self.blocks:
@@ -96,8 +102,15 @@ def state_layout(model) -> StateLayout:
     sizes += [(f"{j}.{b}", k) for j in cylinders for b, k in CYLINDER_BLOCKS]
     n = model.n_dof
     m = len(model.spec.contact.axes) if model.spec.contact is not None else 0
-    sizes += [("dq_r_prev", n), ("ddq_r_filt", n), ("q_prev", n), ("dq_filt", n), ("f_filt", m), ("f_filt_rate", m),
-              ("dq_prev", n), ("ddq_filt", n), ("started", 1)]
+    control, contact = model.spec.control, model.spec.contact
+    ff = contact.force_filter if contact is not None else None
+    used = {"dq_r_prev": control.derivative == "filtered", "q_prev": control.joint_velocity == "estimated",
+            "f_filt": ff is not None, "f_filt_rate": ff is not None and ff.type != "lowpass",
+            "dq_prev": contact is not None and contact.force == "estimated_dynamic"}
+    used.update(ddq_r_filt=used["dq_r_prev"], dq_filt=used["q_prev"], ddq_filt=used["dq_prev"])
+    sizes += [(b, k) for b, k in (("dq_r_prev", n), ("ddq_r_filt", n), ("q_prev", n), ("dq_filt", n), ("f_filt", m),
+                                  ("f_filt_rate", m), ("dq_prev", n), ("ddq_filt", n)) if used[b]]
+    sizes += [("started", 1)]
     blocks, k = [], 0
     for name, size in sizes:
         blocks.append(Block(name, k, size))

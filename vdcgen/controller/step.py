@@ -208,18 +208,19 @@ class Controller:
         alpha = filter_factor(p["params"], self.params_layout["filter_cutoff"], self.Ts)
         if spec.control.joint_velocity == "estimated":
             dq = lowpass(x[lay["dq_filt"]], (q - ca.if_else(first, q, x[lay["q_prev"]])) / self.Ts, alpha)
-        # q̈ for the dynamic estimate: a filtered difference of q̇ (E-25)
-        ddq = lowpass(x[lay["ddq_filt"]], (dq - ca.if_else(first, dq, x[lay["dq_prev"]])) / self.Ts, alpha)
         lam = p["params"][self.params_layout["jacobian_damping"]]
         if spec.contact.force == "estimated":
             Gf = contact_force_estimate(self, q, p["pa"], p["pb"], lam)                            # (E-26)
         elif spec.contact.force == "estimated_dynamic":
             theta_f = {j: x[lay[f"{j}.theta_f"]] for j in self.links}
+            # q̈ for the dynamic estimate: a filtered difference of q̇ (E-25)
+            ddq = lowpass(x[lay["ddq_filt"]], (dq - ca.if_else(first, dq, x[lay["dq_prev"]])) / self.Ts, alpha)
             Gf = dynamic_force_estimate(self, q, dq, ddq, p["pa"], p["pb"], theta_f, lam)         # (E-31)
         else:
             Gf = p["f_contact"]
         Gf, filtered = self.force_filter(x, Gf, first, p["params"])
-        filtered.update({"dq_prev": dq, "ddq_filt": ddq})
+        if spec.contact.force == "estimated_dynamic":
+            filtered.update({"dq_prev": dq, "ddq_filt": ddq})
         linkage = {j.name: self.cylinder_kinematics(j, q) for j in self.model.joints if j.name in self.links}
         domain = self.sensor_domain(p["q"], p["dq"], q, linkage, p.get("pa"), p.get("pb"), p["f_contact"])
         return Measured(q, dq, Gf, linkage, domain, filtered)

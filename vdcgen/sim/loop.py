@@ -232,7 +232,8 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     reader, positions = _sensors(model, plant, params.sensors, make_rng(params.sensors.seed), N)
     read = reader(y, arg["q"], arg["dq"], arg.get("pa"), arg.get("pb"))
     xs[:] = initial_state(model)   # the step's bumpless first start: f_pr's derivative, every filter at rest
-    xs[lay["q_prev"]] = positions(setup.q0)
+    if lay.has("q_prev"):          # the joint-rate estimate's last reading (E-25)
+        xs[lay["q_prev"]] = positions(setup.q0)
     force_rows = [(k, "xyz".index(a)) for k, a in enumerate(axes) if a in "xyz"]   # task_force
     a_chi, a_dchi, a_ddchi, a_fd, f_contact = (arg[nm] for nm in ("chi_d", "dchi_d", "ddchi_d", "f_d", "f_contact"))
     o_p, o_v, o_F, o_R, o_effort = port.out
