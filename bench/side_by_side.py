@@ -227,8 +227,11 @@ def code_bytes(obj: Path, c_src: str, symbol: str) -> int:
     sizes = {}
     for line in subprocess.run(["nm", "-S", str(obj)], capture_output=True, text=True).stdout.splitlines():
         parts = line.split()
-        if len(parts) == 4 and parts[2] in "tT":
-            sizes[parts[3]] = int(parts[1], 16)
+        if len(parts) == 4 and parts[2] in "tT":       # gcc's clones (f0.constprop.0.isra.0) count too
+            base = parts[3].split(".")[0]
+            sizes[base] = sizes.get(base, 0) + int(parts[1], 16)
+    m = re.search(r"#define CASADI_PREFIX\(ID\) (\w+?)_ ## ID", c_src)
+    prefix = m.group(1) if m else symbol.split("_")[0]
     bodies = _function_bodies(c_src)
     seen, stack = set(), [symbol]
     while stack:
@@ -237,7 +240,8 @@ def code_bytes(obj: Path, c_src: str, symbol: str) -> int:
             continue
         seen.add(s)
         stack += re.findall(r"\b(casadi_f\d+)\(", bodies.get(s, ""))
-    return sum(sizes.get(s, 0) for s in seen)
+    # a static casadi_fK is the object's <prefix>_fK (CASADI_PREFIX)
+    return sum(sizes.get(f"{prefix}_{s[len('casadi_'):]}" if s.startswith("casadi_f") else s, 0) for s in seen)
 
 
 def pinocchio_code_bytes(obj: Path) -> dict:

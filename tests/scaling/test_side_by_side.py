@@ -47,3 +47,19 @@ def test_glue_is_strict_c99(tmp_path):
     glue.write_text(side_by_side.glue_source(name, [(k, v) for k, v in side_by_side.GENERATED.items()]))
     subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{ROOT / 'generated' / name}",
                     f"-I{cpp.HERE}", "-c", str(glue), "-o", str(tmp_path / "glue.o")], check=True)
+
+
+@pytest.mark.skipif(shutil.which("cc") is None or shutil.which("nm") is None, reason="no C compiler or nm")
+def test_code_bytes_count_the_generated_body_not_its_wrapper(tmp_path):
+    """The exported <name>_inverse_dynamics is a few bytes that call the static <name>_f0 (and gcc's
+    clones of it): code_bytes must count those, and a step of 2 joints is larger than its ID."""
+    name = "hydraulic_2dof"
+    src = ROOT / "generated" / name / f"{name}.c"
+    obj = tmp_path / "g.o"
+    subprocess.run(["cc", "-std=c99", "-O2", "-c", str(src), "-o", str(obj)], check=True)
+    nm = subprocess.run(["nm", "-S", str(obj)], capture_output=True, text=True).stdout
+    wrapper = next(int(p.split()[1], 16) for p in nm.splitlines() if p.split()[-1] == f"{name}_inverse_dynamics")
+    c_src = src.read_text()
+    id_bytes = side_by_side.code_bytes(obj, c_src, f"{name}_inverse_dynamics")
+    step_bytes = side_by_side.code_bytes(obj, c_src, f"{name}_controller_step")
+    assert id_bytes > 20 * wrapper and step_bytes > id_bytes, (wrapper, id_bytes, step_bytes)
