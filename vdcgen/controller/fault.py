@@ -81,18 +81,6 @@ def _tree_sum(terms):
     return terms[0]
 
 
-def no_nan_or_inf(*xs):
-    """1 when no entry of any x is NaN or ±Inf, else 0: one addition per entry, where `finite`
-    takes two.
-
-    The plain sum is NaN or ±Inf as soon as one entry is, and a sum of finite numbers is finite
-    unless it overflows (then it reports a fault too). For the parameters, whose size the step's
-    domain check and params_check bound; `finite` also bounds each entry's magnitude (the inputs,
-    and the computed quantities, where an entry beyond 1e150 is an overflow from the state)."""
-    terms = [e for x in xs for e in ca.vertsplit(ca.vec(x))]
-    return ca.fabs(_tree_sum(terms)) <= FINITE_BOUND if terms else 1
-
-
 def beyond(x, bound):
     """1 when any |x_i| > bound (0 for NaN, which `finite` catches)."""
     x = ca.vec(x)
@@ -119,10 +107,10 @@ def fail_safe(faulted, normal, safe):
 
 
 def fail_safe_state(faulted, reset, x_next, x, x0):
-    """state_next: x_next unless faulted; then x, or x0 when `reset` (reset implies faulted).
+    """state_next: x_next unless faulted; then x, or x0 when also `reset`.
 
     One selection per case, summed: exactly one of the three flags is 1, and a selection that is
     not taken gives an exact 0 (a branch, never 0·NaN), so a non-finite x never leaks."""
-    ok, hold = ca.logic_not(faulted), ca.logic_and(faulted, ca.logic_not(reset))
+    ok, hold, reset = ca.logic_not(faulted), ca.logic_and(faulted, ca.logic_not(reset)), ca.logic_and(faulted, reset)
     return ca.if_else(ok, x_next, 0) + ca.if_else(hold, x, 0) + ca.if_else(reset, x0, 0)
 

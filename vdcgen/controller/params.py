@@ -5,8 +5,10 @@ Blocks, in order (m task axes, per object and per cylinder):
     D_d, K_d                 m    the target impedance (P-30), diagonal
     Lambda_f, Lambda_chi     m    the gains of (P-31), diagonal; used when condition_1 is 0
     condition_1              1    1: the step uses Λ_f = D_d⁻¹ (P-32), Λ_χ = K_d D_d⁻¹ (P-33)
-    <object>.K            6|36    K_A of (P-22): its diagonal when the spec's K_A is diagonal, else
-                                  6×6 column-major (a full K, or bandwidth · M_A)
+    <object>.K            6|36    K_A of (P-22): its diagonal when the spec's K_A is diagonal, however
+                                  given (a 6-vector, a diagonal matrix, or bandwidth · M_A of a body
+                                  whose COM is at its frame's origin with principal axes along it);
+                                  else 6×6 column-major
     <object>.rho            13    ρ_A of (P-25)
     <object>.theta_lo/hi    13    the projection's bounds (P-3)
     <joint>.k_x, <joint>.k_f 1    the cylinder's force-loop gains (E-20)
@@ -141,6 +143,14 @@ def impedance_gains(lay: ParamLayout, P):
     Lf1, Lx1 = condition_1_diagonal(P[lay["D_d"]], P[lay["K_d"]])
     c1 = P[lay["condition_1"]] > 0.5
     return ca.if_else(c1, Lf1, P[lay["Lambda_f"]]), ca.if_else(c1, Lx1, P[lay["Lambda_chi"]])
+
+
+def block_form(lay: ParamLayout, name: str) -> str | None:
+    """How a block holds a matrix (the manifest and the FMU say it): K_A is "diagonal" (6 entries)
+    or "6x6 column-major" (36); None for the other blocks."""
+    if name.endswith(".K"):
+        return "diagonal" if lay.size_of(name) == 6 else "6x6 column-major"
+    return None
 
 
 def object_gain(lay: ParamLayout, P, obj: str):

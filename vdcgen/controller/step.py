@@ -328,7 +328,7 @@ class Controller:
         violations = {"SENSOR_NONFINITE": [1 - fault.finite(*sensors)],
                       "REFERENCE_NONFINITE": [1 - fault.finite(p["chi_d"], p["dchi_d"], p["ddchi_d"], p["f_d"])],
                       "STATE_NONFINITE": [1 - fault.finite(x)],
-                      "PARAMS_INVALID": [1 - fault.no_nan_or_inf(p["params"]),
+                      "PARAMS_INVALID": [1 - fault.finite(p["params"]),
                                          check_code(self.params_layout, p["params"], cheap=True,
                                                     gains=gains) > 0],
                       "REFERENCE_RANGE": [fault.beyond(p["chi_d"] - chi, fault.TASK_ERROR_MAX),

@@ -35,6 +35,12 @@ class Variable:
     start: float = 0.0
 
 
+def _param_description(params_layout, name: str) -> str:
+    from ..controller.params import block_form
+    form = block_form(params_layout, name)
+    return f"runtime parameter {name}" + (f" ({form})" if form else "")
+
+
 def variables(step, units: dict, params_layout=None, params_default=None) -> list[Variable]:
     """One scalar per entry of every port but the state, inputs first, in port order; the `params`
     port as tunable parameters named by block ("D_d[0]", "link1.K[0]"), started at the spec's values."""
@@ -44,7 +50,7 @@ def variables(step, units: dict, params_layout=None, params_default=None) -> lis
             if port in STATE_PORTS:
                 continue
             if port == "params":
-                out += [Variable(f"{b.name}[{k}]", port, b.start + k, "parameter", f"runtime parameter {b.name}",
+                out += [Variable(f"{b.name}[{k}]", port, b.start + k, "parameter", _param_description(params_layout, b.name),
                                  float(params_default[b.start + k]))
                         for b in params_layout.blocks for k in range(b.size)]
                 continue
