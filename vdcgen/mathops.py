@@ -7,9 +7,14 @@ sympy it is what `vdcgen check` proves. Only this module dispatches on the type.
 
 Besides the elementary functions: `where(cond, a, b)`, `clip`, `logic_and`, `logic_or`, `asarray`,
 and `stack(xs)`, which stacks along a new first axis (numpy) or into a column (CasADi, sympy).
+
+`sp` is sympy imported on its first use (`from ..mathops import sp`): the modules that build sympy
+expressions for `vdcgen check` import it so, and `vdcgen simulate`, which never builds one, does
+not import sympy (≈ 0.45 s). `sympy_version()` is its version without importing it.
 """
 from __future__ import annotations
 
+import sys
 from types import SimpleNamespace
 
 import numpy as np
@@ -20,9 +25,32 @@ def _is_casadi(*args) -> bool:
     return any(isinstance(a, (casadi.SX, casadi.MX, casadi.DM)) for a in args)
 
 
-def _is_sympy(*args) -> bool:
-    import sympy
-    return any(isinstance(a, sympy.Basic) for a in args)
+class _LazySympy:
+    """The sympy module, imported when an attribute is first read (and that attribute kept)."""
+
+    def __getattr__(self, name):
+        import sympy
+        value = getattr(sympy, name)
+        setattr(self, name, value)
+        return value
+
+
+sp = _LazySympy()
+
+
+def sympy_version() -> str:
+    """sympy.__version__, read from the installed distribution while sympy is not imported."""
+    module = sys.modules.get("sympy")
+    if module is not None:
+        return module.__version__
+    from importlib.metadata import version
+    return version("sympy")
+
+
+def is_sympy(*args) -> bool:
+    """Whether any argument is a sympy object (none can be while sympy is not imported)."""
+    sympy = sys.modules.get("sympy")
+    return sympy is not None and any(isinstance(a, sympy.Basic) for a in args)
 
 
 def _where(select):
@@ -77,7 +105,7 @@ def ops(*args) -> SimpleNamespace:
     if _is_casadi(*args):
         _CASADI = _CASADI or _casadi_ops()
         return _CASADI
-    if _is_sympy(*args):
+    if is_sympy(*args):
         _SYMPY = _SYMPY or _sympy_ops()
         return _SYMPY
     return _NUMPY

@@ -15,16 +15,13 @@ sympy scalars; only the clamp dispatches on the type.
 from __future__ import annotations
 
 import numpy as np
-import sympy as sp
+
+from ..mathops import is_sympy as _is_sympy, sp
 
 
 def _is_casadi(*args) -> bool:
     import casadi
     return any(isinstance(a, (casadi.SX, casadi.MX, casadi.DM)) for a in args)
-
-
-def _is_sympy(*args) -> bool:
-    return any(isinstance(a, sp.Basic) for a in args)
 
 
 def clamp(x, lo, hi):

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-import sympy as sp
+
+from ..mathops import sp
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")     # the components of [v; ω] and [f; m], in base axes
 ROTATIONAL = ("rx", "ry", "rz")

@@ -4,14 +4,25 @@ The 6×13 regressor Y_A is *derived*, not typed: sympy builds M dV_r + C(ω) V_r
 primitive inertial parameters, rewrites the inertia products by θ8..θ10, and reads off the
 coefficient of every θ_i. The derivation fails loudly if the result were not linear in θ.
 The exact expression is then carried into CasADi SX for code generation.
+
+The CasADi function is kept, serialized by CasADi, in `$VDCGEN_CACHE/regressor` (else
+~/.cache/vdcgen/regressor) under a key of this file's source and the CasADi and sympy versions:
+a process that finds it there (`vdcgen simulate`) reads it instead of deriving it (≈ 0.16 s) and
+never imports sympy; a new key derives it from sympy again. tests/model/test_regressor_cache.py
+checks that the kept function is the derived one.
 """
 from __future__ import annotations
 
+import hashlib
+import os
+import uuid
 from functools import lru_cache
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
-import sympy as sp
+
+from ..mathops import sp, sympy_version
 
 THETA_NAMES = ("m", "m_rx", "m_ry", "m_rz", "m_rx2", "m_ry2", "m_rz2",
                "m_rxry-Ixy", "m_rxrz-Ixz", "m_ryrz-Iyz", "Ixx", "Iyy", "Izz")
@@ -121,9 +132,46 @@ def _to_casadi(exprs, args_sym, args_sx):
     return f(*args_sx)
 
 
+CACHE_SCHEME = "vdcgen-regressor-1"     # bump to invalidate every kept regressor
+
+
+def regressor_cache_path() -> Path:
+    """Where the derived regressor is kept for this source and these CasADi and sympy versions."""
+    env = os.environ.get("VDCGEN_CACHE")
+    root = Path(env).expanduser() if env else Path.home() / ".cache" / "vdcgen"
+    parts = [CACHE_SCHEME.encode(), Path(__file__).read_bytes(), ca.__version__.encode(),
+             sympy_version().encode()]
+    name = hashlib.sha256(b"\0".join(parts)).hexdigest()[:32]
+    return root / "regressor" / f"{name}.casadi"
+
+
 @lru_cache(maxsize=None)
 def regressor_function() -> ca.Function:
-    """regressor(omega[3], V_r[6], dV_r[6], g[3]) → Y[6×13], generic for every body."""
+    """regressor(omega[3], V_r[6], dV_r[6], g[3]) → Y[6×13], generic for every body: the kept one
+    (regressor_cache_path) if it is there, else derived (derive_regressor_function) and kept."""
+    path = regressor_cache_path()
+    try:
+        return ca.Function.deserialize(path.read_text())
+    except (OSError, RuntimeError, UnicodeDecodeError):
+        pass                            # not there (or unreadable): derive it
+    f = derive_regressor_function()
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_text(f.serialize())
+        os.replace(tmp, path)
+    except OSError:
+        pass                            # a cache that cannot be written only costs the next run time
+    finally:
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:
+            pass
+    return f
+
+
+def derive_regressor_function() -> ca.Function:
+    """The regressor function from Y_A of sympy (regressor_sympy), carried into CasADi SX."""
     s = symbols()
     Y = regressor_sympy()
     w, Vr, dVr, g = ca.SX.sym("omega", 3), ca.SX.sym("V_r", 6), ca.SX.sym("dV_r", 6), ca.SX.sym("g", 3)

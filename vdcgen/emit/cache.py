@@ -34,12 +34,12 @@ def key(spec, config) -> str | None:
         return None
     import casadi
     import numpy
-    import sympy
 
     from .. import __version__
+    from ..mathops import sympy_version
     from ..source_hash import sources_sha256
     parts = [SCHEME, __version__, sources_sha256(), sys.version, numpy.__version__, casadi.__version__,
-             sympy.__version__, repr(config), repr(dataclasses.replace(spec, file=None))]
+             sympy_version(), repr(config), repr(dataclasses.replace(spec, file=None))]
     return hashlib.sha256("\0".join(parts).encode()).hexdigest()[:32]
 
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 import json
 
 import casadi as ca
-import sympy as sp
 
 from .. import __version__
+from ..mathops import sympy_version
 from .function_set import EmittedFunction
 
 
@@ -53,7 +53,7 @@ def manifest(model, functions: list[EmittedFunction], files: list[str], composit
     doc = {
         "generator": f"vdcgen {__version__}",
         "casadi": ca.__version__,
-        "sympy": sp.__version__,
+        "sympy": sympy_version(),
         "spec": {"name": spec.name, "sha256": spec.source_sha256},
         "sample_time_s": spec.sample_time,
         "composition": composition,
