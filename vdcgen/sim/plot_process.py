@@ -77,11 +77,12 @@ class Plotter:
 
 
 def _serve(conn, other) -> None:
-    """The forked process: import the plots, draw one run's figures, reply their paths (None:
-    failed)."""
+    """The forked process: import the plots and draw a throwaway figure (the font and the PNG
+    encoder loaded during the build), draw one run's figures, reply their paths (None: failed)."""
     other.close()
     try:
-        from .plots import plot_run
+        from .plots import plot_run, warm_up
+        warm_up()
         conn.send("ready")
         args = conn.recv()
     except (EOFError, OSError):

@@ -23,6 +23,16 @@ def figure(**kwargs) -> Figure:
     return Figure(**kwargs)
 
 
+def warm_up() -> None:
+    """Draw a small throwaway figure to PNG in memory: the first figure's one-time costs (the
+    font file, the text and PNG machinery, ≈ 0.1 s) paid before a run's figures are asked for."""
+    fig = figure(figsize=(2, 1))
+    ax = fig.subplots()
+    ax.plot([0.0, 1.0], label="warm-up")
+    ax.legend(fontsize=8); ax.set_title("warm-up"); ax.set_xlabel("t [s]")
+    fig.savefig(io.BytesIO(), format="png", dpi=90)
+
+
 def _contact_idx(rec, normal):
     if normal is None:
         return None
@@ -94,7 +104,7 @@ def plot_tracking(rec: dict, summary: dict, scenario, info: dict, out: Path) -> 
     _force_panel(ax[-1], rec, summary, normal, n_task, ic)
     ax[-1].set_xlabel("t [s]")
     ax[-3].set_title(f"{scenario.name}: task axes {', '.join(axes)}")
-    return _finish(fig, ax[-3:], Path(out) / "tracking.png")
+    return _finish(fig, ax[-3:], Path(out) / "tracking.png", top=0.4, gap=0.8)
 
 
 def plot_joints(rec: dict, info: dict, out: Path) -> Path:
@@ -178,13 +188,26 @@ def _run_all(jobs) -> None:
         job()
 
 
-def _finish(fig, axes, path: Path) -> Path:
-    """Grid on the panels, tight layout, the PNG at `path`."""
+def _finish(fig, axes, path: Path, top: float = 0.15, gap: float = 0.15) -> Path:
+    """Grid on the panels, the fixed layout (`fixed_layout`), the PNG at `path`."""
     for a in axes:
         a.grid(alpha=0.3)
-    fig.tight_layout()
+    fixed_layout(fig, top=top, gap=gap)
     save_png(fig, path)
     return path
+
+
+def fixed_layout(fig, top: float, gap: float, left: float = 0.95, right: float = 0.2,
+                 bottom: float = 0.55) -> None:
+    """Margins and the gap between stacked panels in inches, set once: room for the tick labels,
+    the y label, a title (`top`) and, between panels with their own x axis, an x label and the
+    next title (`gap`). Not tight_layout, which lays the text out once more before savefig draws
+    it (≈ 0.2 s a figure)."""
+    w, h = fig.get_size_inches()
+    n = len(fig.axes)
+    axes_h = (h - top - bottom - (n - 1) * gap) / n
+    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h,
+                        hspace=gap / axes_h)
 
 
 def save_png(fig, path: Path) -> None:
