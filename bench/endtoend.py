@@ -6,6 +6,11 @@ Every command runs as `python -m vdcgen.cli ...` with this repository first on P
 the imports, the symbolic model and the build cache are what a user's command meets (the
 compiled controller and plant are cached by content in ~/.cache/vdcgen after the first run;
 `cold_cache` runs one simulate with an empty cache too).
+
+The simulate measurements (end to end, imports, plots) run the command as a user's machine does:
+with Python's bytecode cache, i.e. PYTHONDONTWRITEBYTECODE removed from the child's environment
+(`_user_env`), so vdcgen's .py files are compiled once, not in every process; one further run
+with PYTHONDONTWRITEBYTECODE=1 (every .py compiled again) is reported as `no_bytecode_cache`.
 """
 from __future__ import annotations
 
@@ -27,6 +32,13 @@ TARGETS = {"rig_compile_s": 5.0, "chain32_compile_s": 60.0, "simulate_s": 1.5, "
 def _env(extra: dict | None = None) -> dict:
     path = [str(ROOT)] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else [])
     return dict(os.environ, PYTHONPATH=os.pathsep.join(path), **(extra or {}))
+
+
+def _user_env(extra: dict | None = None) -> dict:
+    """`_env` as a user's shell has it: bytecode cached (no PYTHONDONTWRITEBYTECODE)."""
+    env = _env(extra)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
 
 
 def _timed(cmd, env=None, timeout: float = 1800) -> float:
@@ -60,12 +72,14 @@ def chain_compile_time(n: int = 32) -> dict:
 
 def import_time(env=None) -> float:
     """`import vdcgen.sim.api` (what `vdcgen simulate` imports) in a fresh process, less an empty one."""
+    env = env or _user_env()
     return (_timed([sys.executable, "-c", "import vdcgen.sim.api"], env)
             - _timed([sys.executable, "-c", "pass"], env))
 
 
 def plot_time(env=None) -> float:
     """The three figures of impedance-2 (`plot_run`) from a finished run, in a fresh process."""
+    env = env or _user_env()
     code = ("import sys, time; from pathlib import Path; from vdcgen.sim import loop, plots, summary, scenario;"
             f"sc = scenario.load_scenario({SCENARIO!r}, {str(RIG)!r}); out = Path(sys.argv[1]);"
             "rec, info = loop.run(%r, sc, out / 'generated', progress=lambda *a: None); sc = info.pop('scenario');"
@@ -80,6 +94,7 @@ def plot_time(env=None) -> float:
 
 
 def simulate_once(env=None) -> dict:
+    env = env or _user_env()
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "sim"
         wall = _timed([sys.executable, "-m", "vdcgen.cli", "simulate", str(RIG), "--scenario", SCENARIO,
@@ -95,14 +110,16 @@ def simulate_time(repeats: int = 3, cold_cache: bool = True) -> dict:
     cold = None
     if cold_cache:
         with tempfile.TemporaryDirectory() as cache:
-            cold = simulate_once(_env({"VDCGEN_CACHE": cache}))
+            cold = simulate_once(_user_env({"VDCGEN_CACHE": cache}))
     runs = [simulate_once() for _ in range(repeats)]
+    no_bytecode = simulate_once(_env({"PYTHONDONTWRITEBYTECODE": "1"}))
     for r in runs:
         r.update(imports_s=import_time(), plots_s=plot_time())
     med = {k: statistics.median(r[k] for r in runs)
            for k in ("end_to_end_s", "loop_s", "realtime_factor", "imports_s", "plots_s")}
     return {"command": f"vdcgen simulate specs/hydraulic_2dof.yaml --scenario {SCENARIO}",
-            "cold_cache": cold, "runs": runs, "median": med,
+            "bytecode": "cached (PYTHONDONTWRITEBYTECODE unset for the child, as on a user's machine)",
+            "cold_cache": cold, "no_bytecode_cache": no_bytecode, "runs": runs, "median": med,
             "best": {"end_to_end_s": min(r["end_to_end_s"] for r in runs),
                      "realtime_factor": max(r["realtime_factor"] for r in runs)}}
 
@@ -124,6 +141,8 @@ def simulate_table(res: dict) -> str:
     return (f"{s['command']}, fresh process: median {m['end_to_end_s']:.2f} s end to end over {len(s['runs'])} runs "
             f"(target <= 1.5 s: {ok('simulate_s')}), loop x{m['realtime_factor']:.0f} real time (target >= x50: "
             f"{ok('simulate_realtime_factor')}); imports {m['imports_s']:.2f} s, plots {m['plots_s']:.2f} s"
+            + (f"; without bytecode cache {s['no_bytecode_cache']['end_to_end_s']:.2f} s"
+               if s.get("no_bytecode_cache") else "")
             + (f"; empty build cache: {s['cold_cache']['end_to_end_s']:.2f} s" if s.get("cold_cache") else "")
             + f"\nload average {res['load_average_1min']['start']:.1f} -> {res['load_average_1min']['end']:.1f}")
 
