@@ -22,13 +22,14 @@ def finished(tmp_path_factory):
     sc = dataclasses.replace(load_scenario("collision-1s"), duration=0.3)
     rec, info = run(SPEC, sc, tmp_path_factory.mktemp("gen"), lambda *_: None)
     sc = info.pop("scenario")
-    return rec, analyse(rec, info, sc), sc, info
+    before = dict(rec)                  # what the loop returned: analyse adds e, Gf, f_pred to rec
+    return rec, analyse(rec, info, sc), sc, info, before
 
 
 def _draw(tmp_path, name, finished, plotter=None):
     out = tmp_path / name
     out.mkdir()
-    rec, s, sc, info = finished
+    rec, s, sc, info, _ = finished
     files = (plotter.plot_run if plotter else plots.plot_run)(rec, s, sc, out, info)
     assert [f.name for f in files] == list(NAMES)
     return {n: (out / n).read_bytes() for n in NAMES}
@@ -54,3 +55,23 @@ def test_a_dead_plotting_process_means_drawing_here(tmp_path, finished):
         assert _draw(tmp_path, "fallback", finished, plotter) == here
     finally:
         plotter.close()
+
+
+def test_started_before_the_summary_the_same_bytes(tmp_path, finished, monkeypatch):
+    """As vdcgen simulate runs it: the run handed over before the analysis (joints.png and
+    hydraulics.png drawn meanwhile), the summary after; drawn by the child, not here."""
+    here = _draw(tmp_path, "here", finished)
+    rec, s, sc, info, before = finished
+    plotter = Plotter()
+    try:
+        plotter.ready()
+        assert plotter._proc is not None
+        out = tmp_path / "started"
+        out.mkdir()
+        plotter.start(before, out, info)
+        monkeypatch.setattr(plots, "plot_run", lambda *a: pytest.fail("drawn here, not by the child"))
+        files = plotter.plot_run(rec, s, sc, out, info)
+    finally:
+        plotter.close()
+    assert [f.name for f in files] == list(NAMES)
+    assert {n: (out / n).read_bytes() for n in NAMES} == here

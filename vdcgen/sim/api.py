@@ -76,6 +76,8 @@ def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False):
     try:
         rec, info = run(spec_path, sc, out / "generated", progress, before_loop=plotter and plotter.ready)
         sc = info.pop("scenario")                  # bound to the spec's task axes and gravity
+        if plots:
+            plotter.start(rec, out, info)          # joints.png, hydraulics.png drawn during the analysis
         s = analyse(rec, info, sc)
         s["controller_spec"] = info["controller_spec"]
         atomic_write(out / "summary.json", json_text(s))

@@ -5,7 +5,9 @@
     ...                           # the build
     plotter.ready()               # the child has imported (the loop then has the CPU to itself)
     ...                           # the loop
-    plotter.plot_run(rec, summary, scenario, out, info)   # the child draws (vdcgen.sim.plots.plot_run)
+    plotter.start(rec, out, info)  # the child draws joints.png, hydraulics.png (plots.start_others)
+    ...                           # the summary
+    plotter.plot_run(rec, summary, scenario, out, info)   # then tracking.png (plots.finish_run)
     plotter.close()               # always (a finally): a child still waiting exits
 
 The child draws the same figures `vdcgen.sim.plots.plot_run` draws here, so the PNGs are the same
@@ -48,14 +50,24 @@ class Plotter:
             if not self._imported:
                 self.close()
 
+    def start(self, rec: dict, out: Path, info: dict) -> None:
+        """Hand the run to the forked process, which starts the figures that need no summary
+        (vdcgen.sim.plots.start_others) while the caller analyses the run; `plot_run` follows."""
+        self.ready()
+        if self._conn is not None and not self._sent:
+            try:
+                self._sent = True
+                self._conn.send((rec, out, info))
+            except (OSError, pickle.PicklingError, TypeError, AttributeError):
+                self.close()
+
     def plot_run(self, rec: dict, summary: dict, scenario, out: Path, info: dict) -> list[Path]:
         """vdcgen.sim.plots.plot_run, drawn by the forked process when there is one."""
         files = None
-        self.ready()
+        self.start(rec, out, info)
         if self._conn is not None:
             try:
-                self._sent = True
-                self._conn.send((rec, summary, scenario, out, info))
+                self._conn.send((rec, summary, scenario))    # rec again: the summary added to it
                 files = self._conn.recv()
             except (OSError, EOFError, pickle.PicklingError, TypeError, AttributeError):
                 files = None
@@ -81,14 +93,19 @@ def _serve(conn, other) -> None:
     encoder loaded during the build), draw one run's figures, reply their paths (None: failed)."""
     other.close()
     try:
-        from .plots import plot_run, warm_up
+        from .plots import finish_run, start_others, warm_up
         warm_up()
         conn.send("ready")
-        args = conn.recv()
+        rec, out, info = conn.recv()
     except (EOFError, OSError):
         return
+    files = None
     try:
-        files = plot_run(*args)
+        started = start_others(rec, info, out)
+        rec, summary, scenario = conn.recv()
+        files = finish_run(started, rec, summary, scenario, out, info)
+    except (EOFError, OSError):
+        return
     except Exception:          # noqa: BLE001 — the caller draws them again and raises the error
         files = None
     try:

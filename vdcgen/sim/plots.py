@@ -150,37 +150,43 @@ def plot_hydraulics(rec: dict, info: dict, out: Path) -> Path:
 
 def plot_run(rec: dict, summary: dict, scenario, out: Path, info: dict) -> list[Path]:
     """tracking.png, joints.png and (with cylinders) hydraulics.png; the last two drawn in a
-    forked process while this one draws the first (`concurrently`)."""
-    jobs = [lambda: plot_tracking(rec, summary, scenario, info, out), lambda: plot_joints(rec, info, out)]
-    files = [Path(out) / "tracking.png", Path(out) / "joints.png"]
-    if info["cylinders"]:
-        jobs.append(lambda: plot_hydraulics(rec, info, out))
-        files.append(Path(out) / "hydraulics.png")
-    concurrently(jobs)
-    return files
+    forked process while this one draws the first (`start_others`, `finish_run`)."""
+    return finish_run(start_others(rec, info, out), rec, summary, scenario, out, info)
 
 
-def concurrently(jobs: list) -> None:
-    """Run the zero-argument `jobs` (each writes its own file): jobs[1:] in one forked process
-    while this one runs jobs[0]. Serially where fork is not available (not Linux), and if the
-    forked process failed its jobs run again here (so their errors are raised here). The same
-    files either way: each figure is drawn on its own."""
+def start_others(rec: dict, info: dict, out: Path):
+    """joints.png and (with cylinders) hydraulics.png, which need no summary, started in one forked
+    process (Linux; None elsewhere, in a daemonic process, or if the fork failed): so they can be
+    drawn while the caller still analyses the run. Hand the result to `finish_run`."""
     import multiprocessing as mp
     import sys
+    jobs = [lambda: plot_joints(rec, info, out)]
+    if info["cylinders"]:
+        jobs.append(lambda: plot_hydraulics(rec, info, out))
     child = None
-    if len(jobs) > 1 and sys.platform.startswith("linux"):
+    if sys.platform.startswith("linux"):
         try:
-            child = mp.get_context("fork").Process(target=_run_all, args=(jobs[1:],), daemon=True)
+            child = mp.get_context("fork").Process(target=_run_all, args=(jobs,), daemon=True)
             child.start()
         except (OSError, ValueError, AssertionError):    # AssertionError: in a daemonic process
             child = None
+    return jobs, child
+
+
+def finish_run(started, rec: dict, summary: dict, scenario, out: Path, info: dict) -> list[Path]:
+    """tracking.png drawn here, then the figures of `start_others` waited for; if their process
+    failed (or there was none) they are drawn here (so their errors are raised here). The same
+    files either way: each figure is drawn on its own."""
+    jobs, child = started
     try:
-        jobs[0]()
+        plot_tracking(rec, summary, scenario, info, out)
     finally:
         if child is not None:
             child.join()
     if child is None or child.exitcode != 0:
-        _run_all(jobs[1:])
+        _run_all(jobs)
+    files = [Path(out) / "tracking.png", Path(out) / "joints.png"]
+    return files + ([Path(out) / "hydraulics.png"] if info["cylinders"] else [])
 
 
 def _run_all(jobs) -> None:
