@@ -23,6 +23,16 @@ def figure(**kwargs) -> Figure:
     return Figure(**kwargs)
 
 
+def warm_up() -> None:
+    """Draw a small throwaway figure to PNG in memory: the first figure's one-time costs (the
+    font file, the text and PNG machinery, ≈ 0.1 s) paid before a run's figures are asked for."""
+    fig = figure(figsize=(2, 1))
+    ax = fig.subplots()
+    ax.plot([0.0, 1.0], label="warm-up")
+    ax.legend(fontsize=8); ax.set_title("warm-up"); ax.set_xlabel("t [s]")
+    fig.savefig(io.BytesIO(), format="png", dpi=90)
+
+
 def _contact_idx(rec, normal):
     if normal is None:
         return None
@@ -94,7 +104,7 @@ def plot_tracking(rec: dict, summary: dict, scenario, info: dict, out: Path) -> 
     _force_panel(ax[-1], rec, summary, normal, n_task, ic)
     ax[-1].set_xlabel("t [s]")
     ax[-3].set_title(f"{scenario.name}: task axes {', '.join(axes)}")
-    return _finish(fig, ax[-3:], Path(out) / "tracking.png")
+    return _finish(fig, ax[-3:], Path(out) / "tracking.png", top=0.4, gap=0.8)
 
 
 def plot_joints(rec: dict, info: dict, out: Path) -> Path:
@@ -140,37 +150,43 @@ def plot_hydraulics(rec: dict, info: dict, out: Path) -> Path:
 
 def plot_run(rec: dict, summary: dict, scenario, out: Path, info: dict) -> list[Path]:
     """tracking.png, joints.png and (with cylinders) hydraulics.png; the last two drawn in a
-    forked process while this one draws the first (`concurrently`)."""
-    jobs = [lambda: plot_tracking(rec, summary, scenario, info, out), lambda: plot_joints(rec, info, out)]
-    files = [Path(out) / "tracking.png", Path(out) / "joints.png"]
-    if info["cylinders"]:
-        jobs.append(lambda: plot_hydraulics(rec, info, out))
-        files.append(Path(out) / "hydraulics.png")
-    concurrently(jobs)
-    return files
+    forked process while this one draws the first (`start_others`, `finish_run`)."""
+    return finish_run(start_others(rec, info, out), rec, summary, scenario, out, info)
 
 
-def concurrently(jobs: list) -> None:
-    """Run the zero-argument `jobs` (each writes its own file): jobs[1:] in one forked process
-    while this one runs jobs[0]. Serially where fork is not available (not Linux), and if the
-    forked process failed its jobs run again here (so their errors are raised here). The same
-    files either way: each figure is drawn on its own."""
+def start_others(rec: dict, info: dict, out: Path):
+    """joints.png and (with cylinders) hydraulics.png, which need no summary, started in one forked
+    process (Linux; None elsewhere, in a daemonic process, or if the fork failed): so they can be
+    drawn while the caller still analyses the run. Hand the result to `finish_run`."""
     import multiprocessing as mp
     import sys
+    jobs = [lambda: plot_joints(rec, info, out)]
+    if info["cylinders"]:
+        jobs.append(lambda: plot_hydraulics(rec, info, out))
     child = None
-    if len(jobs) > 1 and sys.platform.startswith("linux"):
+    if sys.platform.startswith("linux"):
         try:
-            child = mp.get_context("fork").Process(target=_run_all, args=(jobs[1:],), daemon=True)
+            child = mp.get_context("fork").Process(target=_run_all, args=(jobs,), daemon=True)
             child.start()
         except (OSError, ValueError, AssertionError):    # AssertionError: in a daemonic process
             child = None
+    return jobs, child
+
+
+def finish_run(started, rec: dict, summary: dict, scenario, out: Path, info: dict) -> list[Path]:
+    """tracking.png drawn here, then the figures of `start_others` waited for; if their process
+    failed (or there was none) they are drawn here (so their errors are raised here). The same
+    files either way: each figure is drawn on its own."""
+    jobs, child = started
     try:
-        jobs[0]()
+        plot_tracking(rec, summary, scenario, info, out)
     finally:
         if child is not None:
             child.join()
     if child is None or child.exitcode != 0:
-        _run_all(jobs[1:])
+        _run_all(jobs)
+    files = [Path(out) / "tracking.png", Path(out) / "joints.png"]
+    return files + ([Path(out) / "hydraulics.png"] if info["cylinders"] else [])
 
 
 def _run_all(jobs) -> None:
@@ -178,13 +194,26 @@ def _run_all(jobs) -> None:
         job()
 
 
-def _finish(fig, axes, path: Path) -> Path:
-    """Grid on the panels, tight layout, the PNG at `path`."""
+def _finish(fig, axes, path: Path, top: float = 0.15, gap: float = 0.15) -> Path:
+    """Grid on the panels, the fixed layout (`fixed_layout`), the PNG at `path`."""
     for a in axes:
         a.grid(alpha=0.3)
-    fig.tight_layout()
+    fixed_layout(fig, top=top, gap=gap)
     save_png(fig, path)
     return path
+
+
+def fixed_layout(fig, top: float, gap: float, left: float = 0.95, right: float = 0.2,
+                 bottom: float = 0.55) -> None:
+    """Margins and the gap between stacked panels in inches, set once: room for the tick labels,
+    the y label, a title (`top`) and, between panels with their own x axis, an x label and the
+    next title (`gap`). Not tight_layout, which lays the text out once more before savefig draws
+    it (≈ 0.2 s a figure)."""
+    w, h = fig.get_size_inches()
+    n = len(fig.axes)
+    axes_h = (h - top - bottom - (n - 1) * gap) / n
+    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h,
+                        hspace=gap / axes_h)
 
 
 def save_png(fig, path: Path) -> None:
