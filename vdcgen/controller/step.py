@@ -256,7 +256,7 @@ class Controller:
             ddq_r = lowpass(x[lay["ddq_r_filt"]], diff, alpha)                                      # (E-24)
         else:   # analytic: χ̈_r with the contact-force rate (and any null-space term) neglected
             ddchi_r = p["ddchi_d"] + ca.mtimes(Lx, p["dchi_d"] - dchi)
-            Jdot_dq_r = self.jacobian_rate_times(s.q, s.dq, dq_r, R_G)                              # J̇ q̇_r
+            Jdot_dq_r = self.jacobian_rate_times(s.q, s.dq, dq_r, R_G)                              # J̇ q̇_r (E-39)
             ddq_r = damped_inverse(self.task_solve, J, ddchi_r - Jdot_dq_r, self.weights,
                                    damping)                                                        # (E-24)
         return dchi_r, dq_r, ddq_r
