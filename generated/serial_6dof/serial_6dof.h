@@ -716,7 +716,7 @@ int serial_6dof_params_conditions_eval(const serial_6dof_params_conditions_in* i
 #define SERIAL_6DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (an overflow from the state) */
 #define SERIAL_6DOF_FAULT_SENSOR_RANGE 128  /* a joint position more than 0.05 rad (or m) beyond its limits, a joint or piston rate above 10 rad/s (or m/s), or |f_contact| above 1e+07 N */
 #define SERIAL_6DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m (or rad), an orientation error above 1 rad, |dchi_d| above 10 m/s (or rad/s), |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N (or N m) */
-#define SERIAL_6DOF_FAULT_PARAMS_INVALID 512  /* the runtime parameters (the params input) are not finite, or fail the part of NAME_params_check the step evaluates itself: impedance gains > 0; rho, k_x, k_f, damping >= 0; cutoffs > 0; theta bounds in order */
+#define SERIAL_6DOF_FAULT_PARAMS_INVALID 512  /* the runtime parameters (the params input) are not finite, or fail the part of NAME_params_check the step evaluates itself: impedance gains and the diagonal of every K_A > 0; rho, k_x, k_f, damping >= 0; cutoffs > 0; theta bounds in order */
 
 /* Controller: state layout in manifest.json (state_layout). */
 #define SERIAL_6DOF_STATE_SIZE 79

@@ -48,7 +48,8 @@ def test_jacobian_and_its_rate_equal_pinocchio(name, model):
     n = model.n_dof
     q, dq, w = (ca.MX.sym(k, n) for k in ("q", "dq", "w"))
     _, R_G = ctl.fk(q)
-    f = ca.Function("Jdot_w", [q, dq, w], [ctl.jacobian_rate_times(q, dq, w, R_G)])
+    V, _ = ctl.measured_motion(q, dq)
+    f = ca.Function("Jdot_w", [q, dq, w], [ctl.jacobian_rate_times(q, dq, w, R_G, V)])
     pm = model.to_pinocchio()
     data = pm.createData()
     fid = pm.getFrameId(model.spec.contact.frame)

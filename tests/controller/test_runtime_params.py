@@ -181,11 +181,37 @@ def test_invalid_params_fault_with_zero_commands(tmp_path):
     P = default_params(model)
     lay = param_layout(model)
     obj, cyl = lay.objects[0], lay.cylinders[0]
-    for block, bad in (("K_d", np.nan), ("K_d", np.inf), ("filter_cutoff", -50.0), ("D_d", 0.0),
-                       (f"{obj}.rho", -1.0), (f"{obj}.theta_lo", 1e9), (f"{cyl}.k_f", -1e-9)):
+    assert lay.size_of(f"{obj}.K") == 6                  # a diagonal K_A: its block is the diagonal
+    for block, k, bad in (("K_d", 0, np.nan), ("K_d", 0, np.inf), ("filter_cutoff", 0, -50.0), ("D_d", 0, 0.0),
+                          (f"{obj}.rho", 0, -1.0), (f"{obj}.theta_lo", 0, 1e9), (f"{cyl}.k_f", 0, -1e-9),
+                          (f"{obj}.K", 0, 0.0), (f"{obj}.K", 4, -2.0e4)):
         Pb = P.copy()
-        Pb[lay[block].start] = bad
+        Pb[lay[block].start + k] = bad
         out = step(x, a["chi_d"], a["dchi_d"], np.zeros(2), a["f_d"], a["q"], a["dq"], a["pa"], a["pb"], a["f_meas"], Pb)
         assert int(np.asarray(out[names.index("fault")]).ravel()[0]) & fault.BIT["PARAMS_INVALID"]
         assert np.all(np.asarray(out[names.index("u")]) == 0.0)
         np.testing.assert_array_equal(np.asarray(out[names.index("state_next")]).ravel(), x)
+
+
+def test_the_steps_own_check_sees_every_diagonal_entry_of_a_full_K_A():
+    """A full (6 × 6) K_A block: the step's per-sample domain check (the cheap conditions) faults on
+    any diagonal entry not > 0, and on no off-diagonal entry (those are params_check's)."""
+    import casadi as ca
+
+    from vdcgen.controller.params import check_code
+    from vdcgen.model import Model
+    from vdcgen.resources import SPECS_DIR
+    from vdcgen.spec import load_spec
+    model = Model(load_spec(SPECS_DIR / "serial_6dof.yaml"))         # bandwidth · M_A: a full K_A
+    lay, P0 = param_layout(model), default_params(model)
+    obj = lay.objects[-1]
+    assert lay.size_of(f"{obj}.K") == 36
+    Ps = ca.SX.sym("P", lay.size)
+    cheap = ca.Function("cheap", [Ps], [check_code(lay, Ps, cheap=True)])
+    assert int(cheap(P0)) == 0
+    start = lay[f"{obj}.K"].start
+    for i in range(6):
+        for j in range(6):
+            P = P0.copy()
+            P[start + 6 * j + i] = 0.0 if i == j else -1.0e9
+            assert (int(cheap(P)) & CHECK["POSITIVITY"][0] != 0) == (i == j), (i, j)

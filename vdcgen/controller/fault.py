@@ -59,8 +59,9 @@ FAULTS = (
                                   f"m/s (or rad/s), |ddchi_d| above {TASK_ACCELERATION_MAX:g} m/s^2 or |f_d| above "
                                   f"{FORCE_MAX:g} N (or N m)"),
     Fault("PARAMS_INVALID", 512, "the runtime parameters (the params input) are not finite, or fail the part of "
-                                 "NAME_params_check the step evaluates itself: impedance gains > 0; rho, k_x, k_f, "
-                                 "damping >= 0; cutoffs > 0; theta bounds in order"),
+                                 "NAME_params_check the step evaluates itself: impedance gains and the diagonal of "
+                                 "every K_A > 0; rho, k_x, k_f, damping >= 0; cutoffs > 0; theta bounds in "
+                                 "order"),
 )
 BIT = {f.name: f.bit for f in FAULTS}
 
@@ -72,13 +73,9 @@ def finite(*xs):
     exceeds FINITE_BOUND when an entry is beyond 1e150. It is summed as a balanced tree, a short
     dependency chain."""
     terms = [e * e for x in xs for e in ca.vertsplit(ca.vec(x))]
-    return _tree_sum(terms) <= FINITE_BOUND if terms else 1
-
-
-def _tree_sum(terms):
     while len(terms) > 1:
         terms = [terms[i] + terms[i + 1] if i + 1 < len(terms) else terms[i] for i in range(0, len(terms), 2)]
-    return terms[0]
+    return terms[0] <= FINITE_BOUND if terms else 1
 
 
 def beyond(x, bound):
@@ -113,4 +110,3 @@ def fail_safe_state(faulted, reset, x_next, x, x0):
     not taken gives an exact 0 (a branch, never 0·NaN), so a non-finite x never leaks."""
     ok, hold, reset = ca.logic_not(faulted), ca.logic_and(faulted, ca.logic_not(reset)), ca.logic_and(faulted, reset)
     return ca.if_else(ok, x_next, 0) + ca.if_else(hold, x, 0) + ca.if_else(reset, x0, 0)
-

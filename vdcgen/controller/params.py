@@ -74,7 +74,9 @@ def param_layout(model) -> ParamLayout:
     m = len(spec.contact.axes)
     sizes = [("D_d", m), ("K_d", m), ("Lambda_f", m), ("Lambda_chi", m), ("condition_1", 1)]
     for o in model.objects:
-        sizes += [(f"{o.name}.K", 6 if _is_diagonal(spec_object_gain(model, o)) else 36), (f"{o.name}.rho", 13), (f"{o.name}.theta_lo", 13), (f"{o.name}.theta_hi", 13)]
+        k_size = 6 if _is_diagonal(spec_object_gain(model, o)) else 36
+        sizes += [(f"{o.name}.K", k_size), (f"{o.name}.rho", 13), (f"{o.name}.theta_lo", 13),
+                  (f"{o.name}.theta_hi", 13)]
     cylinders = tuple(j.name for j in model.joints if j.actuator.type == "hydraulic_cylinder")
     sizes += [(f"{j}.{g}", 1) for j in cylinders for g in ("k_x", "k_f")]
     sizes += [("filter_cutoff", 1)]
@@ -97,7 +99,7 @@ def _is_diagonal(M) -> bool:
 
 def _diagonal(name: str, M, spec) -> np.ndarray:
     M = np.asarray(M, float)
-    if np.count_nonzero(M - np.diag(np.diag(M))):
+    if not _is_diagonal(M):
         raise SpecError(spec.file, f"impedance.{name}", "is not diagonal",
                         "diagonal gains: the step's runtime parameters hold their diagonals")
     return np.diag(M).copy()
@@ -182,10 +184,10 @@ def _leading_pivots(K):
 def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str, list]:
     """Each code of CHECK → its conditions (1 = violated) on the parameter vector P (CasADi).
 
-    cheap: only the elementwise domain conditions (positive impedance gains; ρ, k_x, k_f and the
-    damping not negative; positive cutoffs; bounds in order), the part the step itself evaluates
-    every sample (fault PARAMS_INVALID); the full check adds finiteness (the step has its own),
-    K_A ≻ 0, Lemma 6 and the rotational A1. gains: (Λ_f, Λ_χ) if the caller has them already."""
+    cheap: only the elementwise domain conditions (positive impedance gains and K_A diagonals; ρ,
+    k_x, k_f and the damping not negative; positive cutoffs; bounds in order), the part the step
+    itself evaluates every sample (fault PARAMS_INVALID); the full check adds finiteness (the step
+    has its own), a full K_A ≻ 0 (a diagonal one is its diagonal > 0), Lemma 6 and the rotational A1. gains: (Λ_f, Λ_χ) if the caller has them already."""
     D, K = P[lay["D_d"]], P[lay["K_d"]]
     Lf, Lx = gains if gains is not None else impedance_gains(lay, P)
     out = {k: [] for k in CHECK}
@@ -194,6 +196,9 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
     nonneg = [P[lay[f"{o}.rho"]] for o in lay.objects] + [P[lay[f"{j}.{g}"]] for j in lay.cylinders
                                                             for g in ("k_x", "k_f")]
     out["POSITIVITY"] += [ca.mmin(ca.vertcat(*nonneg)) < 0]
+    # the diagonal of every K_A > 0: all of K_A ≻ 0 for a diagonal block, necessary for a full one
+    diagonals = [P[lay[f"{o}.K"]] if lay.size_of(f"{o}.K") == 6 else P[lay[f"{o}.K"]][::7] for o in lay.objects]
+    out["POSITIVITY"] += [ca.mmin(ca.vertcat(*diagonals)) <= 0]
     out["BOUNDS"] += [P[lay[f"{o}.theta_lo"]] > P[lay[f"{o}.theta_hi"]] for o in lay.objects]
     cut = [P[lay["filter_cutoff"]]] + ([P[lay["force_filter_cutoff"]]] if lay.has("force_filter_cutoff") else [])
     out["FILTER"] += [c <= 0 for c in cut]
@@ -201,8 +206,7 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
         return out
     out["NONFINITE"].append(ca.logic_not(ca.fabs(ca.dot(P, P)) < 1e300))
     for o in lay.objects:
-        if lay.size_of(f"{o}.K") == 6:          # diagonal: positive definite iff every entry > 0
-            out["POSITIVITY"] += [P[lay[f"{o}.K"]] <= 0]
+        if lay.size_of(f"{o}.K") == 6:          # diagonal: its entries > 0 (above) is K_A ≻ 0
             continue
         KA = object_gain(lay, P, o)
         scale = ca.fmax(ca.mmax(ca.fabs(KA)), 1e-300)

@@ -134,12 +134,16 @@ class Controller:
     def task_jacobian(self, q):
         return self.jac(q)[self.axes, :]
 
-    def jacobian_rate_times(self, q, dq, w, R_G):
-        """J̇ w on the task axes, J̇ along the measured q̇: the forward recursion (E-7) with q̇_r = w
-        and q̈_r = 0 carried to {G} (frame_velocity_rate)."""
-        rec, zero = self.model.recursion, ca.MX.zeros(self.n)
-        V, _, _ = rec.forward_pass(q, dq, dq, zero)
-        Vw, dVw, _ = rec.forward_pass(q, dq, w, zero)
+    def measured_motion(self, q, dq):
+        """(V, g) of every object: the forward recursion (E-7) with the measured q̇, computed once
+        per step for J̇ q̇_r and the local control."""
+        V, _, g = self.model.recursion.forward_pass(q, dq, dq, ca.MX.zeros(self.n))
+        return V, g
+
+    def jacobian_rate_times(self, q, dq, w, R_G, V):
+        """J̇ w on the task axes, J̇ along the measured q̇ (V: measured_motion): the forward
+        recursion (E-7) with q̇_r = w and q̈_r = 0 carried to {G} (frame_velocity_rate)."""
+        Vw, dVw, _ = self.model.recursion.forward_pass(q, dq, w, ca.MX.zeros(self.n))
         return frame_velocity_rate(self.G_pose, R_G, V[self.G_obj], Vw[self.G_obj], dVw[self.G_obj])[self.axes]
 
     def default_params(self) -> np.ndarray:
@@ -241,7 +245,7 @@ class Controller:
         v1 = Phi[1, 0] * y + Phi[1, 1] * v + Phi[1, 2] * Gf
         return c[0] * y1 + c[1] * v1, {"f_filt": y1, "f_filt_rate": v1}
 
-    def required_motion(self, x, p, s: Measured, J, R_G, chi, dchi, first, gains):
+    def required_motion(self, x, p, s: Measured, J, R_G, V, chi, dchi, first, gains):
         """Steps 3-4: (P-31), then q̇_r (E-23) and q̈_r (E-24)."""
         spec, lay = self.model.spec, self.layout
         P, pl = p["params"], self.params_layout
@@ -256,16 +260,15 @@ class Controller:
             ddq_r = lowpass(x[lay["ddq_r_filt"]], diff, alpha)                                      # (E-24)
         else:   # analytic: χ̈_r with the contact-force rate (and any null-space term) neglected
             ddchi_r = p["ddchi_d"] + ca.mtimes(Lx, p["dchi_d"] - dchi)
-            Jdot_dq_r = self.jacobian_rate_times(s.q, s.dq, dq_r, R_G)                              # J̇ q̇_r (E-39)
+            Jdot_dq_r = self.jacobian_rate_times(s.q, s.dq, dq_r, R_G, V)                              # J̇ q̇_r (E-39)
             ddq_r = damped_inverse(self.task_solve, J, ddchi_r - Jdot_dq_r, self.weights,
                                    damping)                                                        # (E-24)
         return dchi_r, dq_r, ddq_r
 
-    def local_control(self, x, P, q, dq, dq_r, ddq_r):
-        """Steps 5-6: the forward recursion, then every object's (P-22), (P-24), (P-25), with the
-        gains K_A, ρ_A and the bounds of the runtime parameters P."""
+    def local_control(self, x, P, q, dq, V, g, dq_r, ddq_r):
+        """Steps 5-6: the forward recursion of V_r, then every object's (P-22), (P-24), (P-25), with
+        the gains K_A, ρ_A and the bounds of the runtime parameters P (V, g: measured_motion)."""
         rec, pl = self.model.recursion, self.params_layout
-        V, _, g = rec.forward_pass(q, dq, dq, ca.MX.zeros(self.n))
         Vr, dVr, _ = rec.forward_pass(q, dq, dq_r, ddq_r)                                          # (E-7)
         Fstar, theta_next, signals = {}, {}, []
         for o in self.model.objects:
@@ -278,7 +281,7 @@ class Controller:
                 th, s, P[pl[f"{o.name}.rho"]], self.Ts, P[pl[f"{o.name}.theta_lo"]],
                 P[pl[f"{o.name}.theta_hi"]])                                                        # (P-25), (E-5)
             signals.append(s)
-        return V, Vr, Fstar, theta_next, signals
+        return Vr, Fstar, theta_next, signals
 
     def required_forces(self, q, Fstar, R_G, f_d):
         """Step 7: GF_r = N_c Gf_d (P-21) at {G}, moved into the contact object's frame {A} (P-2),
@@ -377,8 +380,9 @@ class Controller:
         chi, cos_e = task_coordinates(model.spec.contact.axes, p["chi_d"], pos_G, R_G)            # (E-35)
         dchi = ca.mtimes(J, s.dq)
         gains = impedance_gains(self.params_layout, p["params"])        # (Λ_f, Λ_χ) diagonals, once
-        dchi_r, dq_r, ddq_r = self.required_motion(x, p, s, J, R_G, chi, dchi, first, gains)            # 3, 4
-        V, Vr, Fstar, theta_next, signals = self.local_control(x, p["params"], s.q, s.dq, dq_r, ddq_r)   # 5, 6
+        V, g = self.measured_motion(s.q, s.dq)                                                     # (E-7)
+        dchi_r, dq_r, ddq_r = self.required_motion(x, p, s, J, R_G, V, chi, dchi, first, gains)    # 3, 4
+        Vr, Fstar, theta_next, signals = self.local_control(x, p["params"], s.q, s.dq, V, g, dq_r, ddq_r)   # 5, 6
         F_r, tau_r = self.required_forces(s.q, Fstar, R_G, p["f_d"])                               # 7
         act = self.actuator_control(x, p, s, dq_r, tau_r, first)                                   # 8
         N_c = ca.DM(np.asarray(selection_matrix(model.spec.contact.axes), float))

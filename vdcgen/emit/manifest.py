@@ -30,8 +30,10 @@ def state_layout_doc(model) -> dict:
 def params_layout_doc(model) -> dict:
     from ..controller.params import CHECK, block_form, default_params, param_layout
     lay = param_layout(model)
-    entries = [{"name": b.name, "start": b.start, "size": b.size,
-                **({"form": block_form(lay, b.name)} if block_form(lay, b.name) else {})} for b in lay.blocks]
+    entries = []
+    for b in lay.blocks:
+        form = block_form(lay, b.name)
+        entries.append({"name": b.name, "start": b.start, "size": b.size, **({"form": form} if form else {})})
     return {"size": lay.size, "entries": entries, "default": [float(v) for v in default_params(model)],
             "check_bits": [{"name": k, "bit": b, "meaning": m} for k, (b, m) in CHECK.items()]}
 

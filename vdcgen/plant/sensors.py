@@ -39,14 +39,22 @@ def make_rng(seed: int) -> np.random.Generator:
     return np.random.default_rng(seed)
 
 
-def quantise(value, step):
-    """step · round(value/step); step ≤ 0 means no quantisation."""
+def quantise(value, step, out=None):
+    """step · round(value/step); step ≤ 0 means no quantisation. With `out`, written there (the
+    simulation loop's buffers: no array allocated when every step is > 0)."""
     value = np.asarray(value, dtype=float)
     step = np.asarray(step, dtype=float)
     if step.size and step.min() > 0.0:                      # the same numbers, without the selection
-        return np.asarray(step * np.round(value / step))
+        if out is None:
+            return np.asarray(step * np.round(value / step))
+        np.divide(value, step, out=out)
+        return np.multiply(step, np.rint(out, out=out), out=out)
     safe = np.where(step > 0.0, step, 1.0)
-    return np.where(step > 0.0, safe * np.round(value / safe), value)
+    result = np.where(step > 0.0, safe * np.round(value / safe), value)
+    if out is None:
+        return result
+    out[...] = result
+    return out
 
 
 def encoder_step(k: CylinderMounts, lower: float, upper: float, piston_resolution: float,
@@ -56,9 +64,9 @@ def encoder_step(k: CylinderMounts, lower: float, upper: float, piston_resolutio
     return float(piston_resolution / np.max(np.abs(lever(k, thetas))))
 
 
-def encoder_reading(theta, step):
+def encoder_reading(theta, step, out=None):
     """Quantised joint angle (or position)."""
-    return quantise(theta, step)
+    return quantise(theta, step, out)
 
 
 def pressure_reading(s: SensorParams, p, rng: np.random.Generator):
@@ -73,6 +81,8 @@ def pressure_noise(s: SensorParams, shape, rng: np.random.Generator) -> np.ndarr
     return rng.normal(0.0, s.pressure_sigma, size=shape)
 
 
-def noisy_pressure_reading(s: SensorParams, p, noise):
-    """The transmitter reading of pressure(s) p [Pa] with the given noise, clamped to its range."""
-    return (p + noise).clip(0.0, s.pressure_full_scale)
+def noisy_pressure_reading(s: SensorParams, p, noise, out=None):
+    """The transmitter reading of pressure(s) p [Pa] with the given noise, clamped to its range
+    (with `out`, written there)."""
+    out = np.add(p, noise, out=out)
+    return np.minimum(np.maximum(out, 0.0, out=out), s.pressure_full_scale, out=out)

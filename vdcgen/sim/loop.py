@@ -31,18 +31,13 @@ from ..emit.writer import write_directory
 from ..harness import Harness
 from ..model import Model
 from ..plant import encoder_reading, lever, make_rng, piston_position, quantise
-from ..plant.sensors import pressure_noise
+from ..plant.sensors import noisy_pressure_reading, pressure_noise
 from ..spec import Spec, load_spec
 from ..controller.params import default_params
 from ..controller.step import initial_state, state_layout
 from ..plant.compiled import CompiledPlant
 from .preflight import controller_spec, inverse_kinematics, prepare, start_guess, task_error  # noqa: F401 (API)
 from .scenario import Scenario
-
-try:                                     # the clip ufunc itself (ndarray.clip without its checks)
-    from numpy._core.umath import clip as _clip
-except ImportError:                      # numpy < 2
-    from numpy.core.umath import clip as _clip
 
 
 def build_controller(spec, gen_dir: Path, progress=print):
@@ -107,20 +102,17 @@ def _sensors(model, plant, sensors, rng, samples: int):
     the angles, θ̇ (pistons: ẋ), and the cylinders' noisy pressures (no pa_m, pb_m without
     cylinders). `y` is one array for the whole run (its views are made once). The noise of all
     `samples` + 1 samples is drawn at once: the same numbers, in the same order, as one
-    `pressure_reading` per sample; the readings are the same numbers as `encoder_reading` and
-    `noisy_pressure_reading` give."""
-    pistons = model.spec.control.joint_sensors == "pistons"
+    `pressure_reading` per sample; the readings are `encoder_reading`'s and
+    `noisy_pressure_reading`'s, written into the step's input arrays."""
+    pistons = model.spec.control.joint_sensors == "pistons" and len(plant.cyl_index) > 0
     n, ci = plant.n, plant.cyl_index
     lay = plant.layout
     noise = pressure_noise(sensors, (samples + 1, len(plant.cylinders), 2), rng)
     step = np.asarray(plant.encoder_step, float)
-    fast = not (pistons and len(ci)) and step.size and step.min() > 0.0
-    divide, rint, multiply, add, clip = np.divide, np.rint, np.multiply, np.add, _clip
-    full_scale = sensors.pressure_full_scale
 
-    def positions(q):
-        q_m = encoder_reading(q, plant.encoder_step)
-        if pistons and len(ci):
+    def positions(q, out=None):
+        q_m = encoder_reading(q, step, out)
+        if pistons:
             q_m[ci] = quantise(piston_position(plant.link, q[ci]), sensors.piston_resolution)
         return q_m
 
@@ -130,19 +122,13 @@ def _sensors(model, plant, sensors, rng, samples: int):
         noise_a, noise_b = noise[:, :, 0], noise[:, :, 1]
 
         def read(k):
-            if fast:                          # quantise: step · round(θ / step), every step > 0
-                divide(q, step, out=q_m)
-                rint(q_m, out=q_m)
-                multiply(step, q_m, out=q_m)
-                dq_m[:] = dq
-            else:
-                q_m[:] = positions(q)
-                dq_m[:] = dq
-                if pistons and len(ci):
-                    dq_m[ci] = lever(plant.link, q[ci]) * dq[ci]
+            positions(q, q_m)
+            dq_m[:] = dq
+            if pistons:
+                dq_m[ci] = lever(plant.link, q[ci]) * dq[ci]
             if pa_m is not None:
-                clip(add(pa, noise_a[k], out=pa_m), 0.0, full_scale, out=pa_m)
-                clip(add(pb, noise_b[k], out=pb_m), 0.0, full_scale, out=pb_m)
+                noisy_pressure_reading(sensors, pa, noise_a[k], pa_m)
+                noisy_pressure_reading(sensors, pb, noise_b[k], pb_m)
         return read
     return reader, positions
 
@@ -163,9 +149,13 @@ def _step_buffers(step, n_state: int, m: int, n: int, ncyl: int, n_params: int):
     return arg, res, call
 
 
-def task_force(axes, F) -> np.ndarray:
-    """The ideal force sensor: Gf = −F_env on the task axes (a point contact at {G}: no moment)."""
-    return np.array([-F["xyz".index(a)] if a in "xyz" else 0.0 for a in axes])
+def task_force(axes, F, out=None) -> np.ndarray:
+    """The ideal force sensor: Gf = −F_env on the task axes (a point contact at {G}: no moment);
+    with `out`, written there (the step's input array)."""
+    out = np.empty(len(axes)) if out is None else out
+    for i, a in enumerate(axes):
+        out[i] = -F["xyz".index(a)] if a in "xyz" else 0.0
+    return out
 
 
 def _record(N: int, n: int, m: int, ncyl: int, n_objects: int) -> dict:
@@ -234,7 +224,6 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     xs[:] = initial_state(model)   # the step's bumpless first start: f_pr's derivative, every filter at rest
     if lay.has("q_prev"):          # the joint-rate estimate's last reading (E-25)
         xs[lay["q_prev"]] = positions(setup.q0)
-    force_rows = [(k, "xyz".index(a)) for k, a in enumerate(axes) if a in "xyz"]   # task_force
     a_chi, a_dchi, a_ddchi, a_fd, f_contact = (arg[nm] for nm in ("chi_d", "dchi_d", "ddchi_d", "f_d", "f_contact"))
     o_p, o_v, o_F, o_R, o_effort = port.out
     u_out, u_sample, outputs, advance = port.u_out, port.u_sample, port.outputs, port.advance
@@ -255,8 +244,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         f_d = desired_force(t, f_d_spec)
         read(k)
         a_chi[:], a_dchi[:], a_ddchi[:], a_fd[:] = chi_d, dchi_d, ddchi_d, f_d
-        for i, j in force_rows:
-            f_contact[i] = -o_F[j]
+        task_force(axes, o_F, f_contact)
         call_step()
         u = res["u"].copy()
         pending.append(u)

@@ -66,7 +66,7 @@ class Setup:
 def prepare(spec_path, scenario: Scenario, work_dir: Path | None = None) -> Setup:
     """Steps 1-5 of the module docstring, in that order; nothing is compiled. `Setup.scenario` is
     the scenario bound to the spec's task axes and gravity (Scenario.bind)."""
-    pspec = _load_spec(spec_path)
+    pspec = load_spec(spec_path, load=_spec_tree)      # the tree merged_spec reads again (≈ 0.08 s)
     check_simulable(pspec)
     scenario = bind(scenario, pspec)
     cspec, cspec_path = controller_spec(spec_path, scenario, work_dir)
@@ -139,15 +139,6 @@ def merged_spec(spec_path, scenario: Scenario, work_dir: Path | None = None) -> 
     except SpecError as err:
         raise overrides.at_scenario(err, origins, scenario) from None
     return spec, variant, out
-
-
-def _load_spec(spec_path) -> Spec:
-    """vdcgen.spec.load_spec, its YAML tree loaded by `_spec_tree`, which `merged_spec` then reads
-    again instead of loading the same text a second time (≈ 0.08 s)."""
-    path = Path(spec_path)
-    text, raw = read_text(path, "a YAML spec")
-    return parse_spec_data(_spec_tree(text, str(path)), str(path), default_name=path.stem,
-                           sha256=hashlib.sha256(raw).hexdigest())
 
 
 @functools.lru_cache(maxsize=8)

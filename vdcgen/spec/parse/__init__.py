@@ -26,10 +26,13 @@ TOP_KEYS = ["name", "gravity", "sample_time", "bodies", "joints", "actuators", "
             "subsystems", "contact", "impedance", "control"]
 
 
-def load_spec(path: str | Path) -> S.Spec:
+def load_spec(path: str | Path, load=None) -> S.Spec:
+    """The spec in the file at `path`; `load(text, file)` → its YAML tree (default `load_yaml`; a
+    caller that reads the tree again passes its cached loader)."""
     path = Path(path)
     text, raw = read_text(path, "a YAML spec")
-    return parse_spec(text, str(path), default_name=path.stem, sha256=hashlib.sha256(raw).hexdigest())
+    return parse_spec_data((load or load_yaml)(text, str(path)), str(path), default_name=path.stem,
+                           sha256=hashlib.sha256(raw).hexdigest())
 
 
 def parse_spec(text: str, file: str | None = None, default_name: str = "robot",
