@@ -32,7 +32,7 @@ from .hydraulic_actuator import (STATE_NAMES, HoldingError, actuator_derivative,
 from .linkage import (CylinderMounts, joint_angle, joint_effort, lever, mounts_from_geometry, piston_position,
                       piston_velocity, prismatic_mounts)
 from .params import CylinderParams, PlantParams, plant_params_from_spec
-from .sensors import SensorParams, encoder_reading, make_rng, pressure_reading, quantise
+from .sensors import SensorParams, encoder_reading, make_rng, pressure_reading, quantise, quantiser
 from .valve import ValveParams, flows, signed_sqrt
 
 __all__ = [

@@ -39,22 +39,33 @@ def make_rng(seed: int) -> np.random.Generator:
     return np.random.default_rng(seed)
 
 
-def quantise(value, step, out=None):
-    """step · round(value/step); step ≤ 0 means no quantisation. With `out`, written there (the
-    simulation loop's buffers: no array allocated when every step is > 0)."""
-    value = np.asarray(value, dtype=float)
+def quantiser(step):
+    """q(value, out=None) → step · round(value/step), where step ≤ 0 means no quantisation; the
+    path chosen once for these steps (the simulation loop calls it every sample). With `out`, the
+    result is written there."""
     step = np.asarray(step, dtype=float)
     if step.size and step.min() > 0.0:                      # the same numbers, without the selection
+        def q(value, out=None):
+            if out is None:
+                return np.asarray(step * np.round(np.asarray(value, dtype=float) / step))
+            np.divide(value, step, out=out)
+            return np.multiply(step, np.rint(out, out=out), out=out)
+        return q
+    positive, safe = step > 0.0, np.where(step > 0.0, step, 1.0)
+
+    def q(value, out=None):
+        value = np.asarray(value, dtype=float)
+        result = np.where(positive, safe * np.round(value / safe), value)
         if out is None:
-            return np.asarray(step * np.round(value / step))
-        np.divide(value, step, out=out)
-        return np.multiply(step, np.rint(out, out=out), out=out)
-    safe = np.where(step > 0.0, step, 1.0)
-    result = np.where(step > 0.0, safe * np.round(value / safe), value)
-    if out is None:
-        return result
-    out[...] = result
-    return out
+            return result
+        out[...] = result
+        return out
+    return q
+
+
+def quantise(value, step):
+    """step · round(value/step); step ≤ 0 means no quantisation (quantiser)."""
+    return quantiser(step)(value)
 
 
 def encoder_step(k: CylinderMounts, lower: float, upper: float, piston_resolution: float,
@@ -64,9 +75,9 @@ def encoder_step(k: CylinderMounts, lower: float, upper: float, piston_resolutio
     return float(piston_resolution / np.max(np.abs(lever(k, thetas))))
 
 
-def encoder_reading(theta, step, out=None):
+def encoder_reading(theta, step):
     """Quantised joint angle (or position)."""
-    return quantise(theta, step, out)
+    return quantise(theta, step)
 
 
 def pressure_reading(s: SensorParams, p, rng: np.random.Generator):
@@ -84,5 +95,4 @@ def pressure_noise(s: SensorParams, shape, rng: np.random.Generator) -> np.ndarr
 def noisy_pressure_reading(s: SensorParams, p, noise, out=None):
     """The transmitter reading of pressure(s) p [Pa] with the given noise, clamped to its range
     (with `out`, written there)."""
-    out = np.add(p, noise, out=out)
-    return np.minimum(np.maximum(out, 0.0, out=out), s.pressure_full_scale, out=out)
+    return np.add(p, noise, out=out).clip(0.0, s.pressure_full_scale, out=out)

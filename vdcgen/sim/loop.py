@@ -30,7 +30,7 @@ from ..emit import cache as generated_cache
 from ..emit.writer import write_directory
 from ..harness import Harness
 from ..model import Model
-from ..plant import encoder_reading, lever, make_rng, piston_position, quantise
+from ..plant import lever, make_rng, piston_position, quantise, quantiser
 from ..plant.sensors import noisy_pressure_reading, pressure_noise
 from ..spec import Spec, load_spec
 from ..controller.params import default_params
@@ -108,10 +108,10 @@ def _sensors(model, plant, sensors, rng, samples: int):
     n, ci = plant.n, plant.cyl_index
     lay = plant.layout
     noise = pressure_noise(sensors, (samples + 1, len(plant.cylinders), 2), rng)
-    step = np.asarray(plant.encoder_step, float)
+    encoder = quantiser(plant.encoder_step)            # encoder_reading, its path chosen once
 
     def positions(q, out=None):
-        q_m = encoder_reading(q, step, out)
+        q_m = encoder(q, out)
         if pistons:
             q_m[ci] = quantise(piston_position(plant.link, q[ci]), sensors.piston_resolution)
         return q_m
@@ -149,13 +149,23 @@ def _step_buffers(step, n_state: int, m: int, n: int, ncyl: int, n_params: int):
     return arg, res, call
 
 
-def task_force(axes, F, out=None) -> np.ndarray:
-    """The ideal force sensor: Gf = −F_env on the task axes (a point contact at {G}: no moment);
-    with `out`, written there (the step's input array)."""
-    out = np.empty(len(axes)) if out is None else out
-    for i, a in enumerate(axes):
-        out[i] = -F["xyz".index(a)] if a in "xyz" else 0.0
+def task_force(axes, F) -> np.ndarray:
+    """The ideal force sensor: Gf = −F_env on the task axes (a point contact at {G}: no moment)."""
+    out = np.zeros(len(axes))
+    task_force_into(axes, out)(F)
     return out
+
+
+def task_force_into(axes, out):
+    """write(F): task_force(axes, F) written into `out` (its rotational entries stay 0), the
+    axes' rows found once (the loop writes the step's input every sample)."""
+    rows = [(i, "xyz".index(a)) for i, a in enumerate(axes) if a in "xyz"]
+    out[:] = 0.0
+
+    def write(F):
+        for i, j in rows:
+            out[i] = -F[j]
+    return write
 
 
 def _record(N: int, n: int, m: int, ncyl: int, n_objects: int) -> dict:
@@ -225,6 +235,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     if lay.has("q_prev"):          # the joint-rate estimate's last reading (E-25)
         xs[lay["q_prev"]] = positions(setup.q0)
     a_chi, a_dchi, a_ddchi, a_fd, f_contact = (arg[nm] for nm in ("chi_d", "dchi_d", "ddchi_d", "f_d", "f_contact"))
+    write_force = task_force_into(axes, f_contact)
     o_p, o_v, o_F, o_R, o_effort = port.out
     u_out, u_sample, outputs, advance = port.u_out, port.u_sample, port.outputs, port.advance
     desired, desired_force, delay = scenario.desired, scenario.desired_force, scenario.delay
@@ -244,7 +255,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         f_d = desired_force(t, f_d_spec)
         read(k)
         a_chi[:], a_dchi[:], a_ddchi[:], a_fd[:] = chi_d, dchi_d, ddchi_d, f_d
-        task_force(axes, o_F, f_contact)
+        write_force(o_F)
         call_step()
         u = res["u"].copy()
         pending.append(u)
