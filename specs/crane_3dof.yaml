@@ -120,6 +120,7 @@ contact:
   axes: [x, y]                # N_c of (P-14): linear X and Y of {G}, in base axes
   force: estimated            # from chamber pressures, gravity removed, as in the paper
   force_filter: 0.4           # Hz, as the rig: the estimate from pressures closes a loop (pressure → Gf → (P-31) → valve); at 10 Hz its 42 Hz mode is unstable (vdcgen zwidth)
+  stiffness_range: [1.0e4, 1.0e5]     # N/m: the contact stiffnesses the design is for (plausibility, retune)
 
 impedance:                    # Table I
   D_d: [1.0e5, 2.2e3]

@@ -85,6 +85,7 @@ contact:
   force: estimated            # from chamber pressures, gravity removed, as in the paper
   force_filter: 0.4           # Hz: inside the contact-force loop; the estimate carries inertia and
                               # friction forces (docs/simulation.md, Tuning; measured-force scenarios use 0.8)
+  stiffness_range: [1.0e4, 3.0e5]     # N/m: the contact stiffnesses the design is for (plausibility, retune)
 
 impedance:                    # Table I
   D_d: [1.0e5, 2.2e3]

@@ -144,6 +144,7 @@ contact:
   frame: panda_hand_tcp
   axes: [x, y, z, rx, ry, rz]       # position and orientation of the TCP; orientation by log(R_d R^T) (E-35)
   force: measured
+  stiffness_range: [1.0e4, 1.0e5]     # N/m: the contact stiffnesses the design is for (plausibility, retune)
 
 # Stiff along x, y and about every axis, compliant along z: Condition 1 gives Λ_χ = K_d / D_d =
 # 25 1/s in x, y and about each axis, 5 1/s in z.

@@ -50,6 +50,7 @@ contact:
   axes: [x, y, z, rx, ry, rz]       # position and orientation of {tool}; orientation by log(R_d R^T) (E-35)
   force: measured
   force_filter: none
+  stiffness_range: [1.0e4, 1.0e5]     # N/m: the contact stiffnesses the design is for (plausibility, retune)
 
 # Stiff along x, y and about every axis; compliant along z (the table's normal in press-table).
 # Condition 1 gives Λ_χ = K_d / D_d = 25 1/s linear in x, y, 5 1/s in z, 25 1/s about each axis.

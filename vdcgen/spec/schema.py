@@ -154,6 +154,7 @@ class Contact:
     axes: tuple[str, ...] = ("x", "y")   # task directions in base axes, x y z (linear) rx ry rz (rotational); N_c of (P-14)
     force: str = "measured"        # measured | estimated (pressures, gravity removed: (E-26)) | estimated_dynamic (E-31)
     force_filter: ForceFilter | None = None   # the filter on the force the controller uses
+    stiffness_range: tuple[float, float] = (1.0e4, 1.0e6)   # N/m: the contact stiffnesses the design is for
 
 
 @dataclass(frozen=True)

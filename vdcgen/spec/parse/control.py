@@ -13,7 +13,7 @@ NO_FILTER = "none"          # force_filter: none (also null or 0): no low-pass o
 
 
 def contact(n: Node, frames, actuators, joints) -> S.Contact:
-    n.mapping(["frame", "axes", "force", "force_filter"])
+    n.mapping(["frame", "axes", "force", "force_filter", "stiffness_range"])
     frame = n.get("frame").name()
     if frame not in {f.name for f in frames}:
         raise unknown(n.get("frame"), "frame", frame, {f.name for f in frames})
@@ -31,7 +31,17 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
             raise n.get("force").error(
                 f"'{force}' needs chamber pressures, but joints {', '.join(bare)} have no hydraulic cylinder",
                 "force: measured, or a hydraulic_cylinder on every moving joint")
-    return S.Contact(frame, axes, force, cutoff)
+    return S.Contact(frame, axes, force, cutoff, stiffness_range(
+        n.get("stiffness_range", list(default(S.Contact, "stiffness_range")))))
+
+
+def stiffness_range(n: Node) -> tuple[float, float]:
+    """[k_min, k_max], N/m: the contact stiffnesses the design is for (plausibility of the force
+    rate, the verified retune box)."""
+    k = n.vector(2, positive=True, unit="N/m")
+    if k[0] > k[1]:
+        raise n.error(f"{shown(list(k))} is not in order", "[k_min, k_max] with 0 < k_min <= k_max")
+    return k
 
 
 def force_filter(n: Node) -> S.ForceFilter | None:
