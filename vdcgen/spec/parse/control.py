@@ -32,7 +32,7 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
                 f"'{force}' needs chamber pressures, but joints {', '.join(bare)} have no hydraulic cylinder",
                 "force: measured, or a hydraulic_cylinder on every moving joint")
     return S.Contact(frame, axes, force, cutoff, stiffness_range(
-        n.get("stiffness_range", list(default(S.Contact, "stiffness_range")))))
+        n.get("stiffness_range", default(S.Contact, "stiffness_range"))))
 
 
 def stiffness_range(n: Node) -> tuple[float, float]:
