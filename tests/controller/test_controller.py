@@ -3,6 +3,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from .fault_state import without_rate_bounds
 from vdcgen.model import Model
 from vdcgen.spec import parse_spec
 from vdcgen.controller.step import Controller, initial_state, state_layout, theta_bounds
@@ -69,9 +70,11 @@ def test_impedance_law_and_damped_inverse(ideal_rig):
 
 
 def test_projection_keeps_theta_inside_bounds():
-    """Run the emitted step with adversarial inputs: θ̂ never leaves [θ_lo, θ_hi]."""
-    model = _rig(**{"control.default.rho": 10.0})
-    step = Controller(model).step_function_at()
+    """Run the emitted step with adversarial inputs: θ̂ never leaves [θ_lo, θ_hi]. (The samples are
+    unrelated from one step to the next: the screening's rate bounds are lifted, or it would hold them;
+    many are faults, after which the adaptation waits one sample with no recovery ramp.)"""
+    model = _rig(**{"control.default.rho": 10.0, "control.supervision": {"recovery_time": 0.0}})
+    step = Controller(model).step_function_at(without_rate_bounds(model))
     lay = state_layout(model)
     x = initial_state(model)
     rng = np.random.default_rng(13)
@@ -156,7 +159,14 @@ def test_piston_sensors_give_the_same_step_as_joint_angles():
         common = (initial_state(angles), [2.0, -0.6], np.zeros(2), np.zeros(2), np.zeros(2))
         tail = (np.full(2, 8e6), np.full(2, 3e6), np.zeros(2))
         out_a, out_p = f_a(*common, q, dq, *tail), f_p(*common, x, dx, *tail)
-        for a, b in zip(out_a, out_p):
+        # the held q, q̇ are the readings as given (angles, piston positions and rates): the rest is the same
+        lay = state_layout(angles)
+        na, np_ = np.array(out_a[0]).ravel(), np.array(out_p[0]).ravel()
+        for block, a_in, p_in in (("held.q", q, x), ("held.dq", dq, dx)):
+            assert np.allclose(na[lay[block]], a_in) and np.allclose(np_[lay[block]], p_in)
+            na[lay[block]] = np_[lay[block]] = 0.0
+        assert np.allclose(na, np_, rtol=1e-9, atol=1e-9)
+        for a, b in zip(out_a[1:], out_p[1:]):
             assert np.allclose(np.array(a), np.array(b), rtol=1e-9, atol=1e-9)
 
 

@@ -7,6 +7,7 @@
 import numpy as np
 import pytest
 
+from .fault_state import kept_state
 from vdcgen.check import run_checks
 from vdcgen.controller import fault
 from vdcgen.controller.params import CHECK, default_params, param_layout
@@ -190,7 +191,8 @@ def test_invalid_params_fault_with_zero_commands(tmp_path):
         out = step(x, a["chi_d"], a["dchi_d"], np.zeros(2), a["f_d"], a["q"], a["dq"], a["pa"], a["pb"], a["f_meas"], Pb)
         assert int(np.asarray(out[names.index("fault")]).ravel()[0]) & fault.BIT["PARAMS_INVALID"]
         assert np.all(np.asarray(out[names.index("u")]) == 0.0)
-        np.testing.assert_array_equal(np.asarray(out[names.index("state_next")]).ravel(), x)
+        kept = kept_state(model, x, {"q": a["q"], "dq": a["dq"], "pa": a["pa"], "pb": a["pb"], "f_contact": a["f_meas"]})
+        np.testing.assert_array_equal(np.asarray(out[names.index("state_next")]).ravel(), kept)
 
 
 def test_the_steps_own_check_sees_every_diagonal_entry_of_a_full_K_A():

@@ -156,6 +156,22 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
         theta_next[lay["f_filt"]] = Gf
     # the spec's measured q̇, first-order force filter and static force estimate need no other state
     assert not any(lay.has(b) for b in ("q_prev", "dq_filt", "f_filt_rate", "dq_prev", "ddq_filt"))
+    # supervision (equations.md (E-44)-(E-46)) at plausible samples: each is used and becomes the hold;
+    # the command ramps by λ and is slew-limited at 2π f_spool; θ̂ waits while λ < 1
+    level = x[lay["recovery"]][0]
+    if level < 1:
+        for blk in lay.blocks:
+            if blk.name.endswith(("theta_hat", "theta_f", "theta_d", "theta_v")):
+                theta_next[blk.slice] = x[blk.slice]
+    for j in model.joints:
+        d = 2 * np.pi * j.actuator.hydraulics.valve.spool_frequency * Ts
+        u_prev = x[lay["u_prev"]][j.index]
+        u[j.index] = u_prev + np.clip(level * u[j.index] - u_prev, -d, d)
+        u_scale[j.index] = max(u_scale[j.index], abs(u_prev))
+    for name, value in (("q", q), ("dq", dq), ("pa", pa), ("pb", pb), ("f_contact", f_meas)):
+        theta_next[lay[f"held.{name}"]], theta_next[lay[f"age.{name}"]] = value, 0.0
+    theta_next[lay["u_prev"]] = u
+    theta_next[lay["recovery"]] = min(1.0, level + Ts / spec.control.supervision.recovery_time)
     theta_next[lay["started"]] = 1.0
     return {"state_next": theta_next, "u": u, "tau_r": tau_r, "dq_r": dq_r, "dchi_r": dchi_r, "f_contact_used": Gf,
             "actuator_vpf": np.array(vpf), "scale:actuator_vpf": np.array(vpf_scale),
@@ -202,6 +218,8 @@ def operating_point(model, rng):
         x[lay[f"{j.name}.f_pr_prev"]] = f_hold * (1 + 0.02 * rng.normal())
         x[lay[f"{j.name}.theta_f"]] = rng.uniform([200.0, 500.0], [1500.0, 5000.0])   # Coulomb, viscous
         x[lay[f"{j.name}.theta_v"]] *= rng.uniform(0.7, 1.3, 4)                       # θ̂_v off nominal
+    x[lay["u_prev"]] = rng.uniform(-1, 1, 2)          # the slew limit binds on some samples, not on others
+    x[lay["recovery"]] = rng.choice([1.0, 1.0, 0.6])  # and some samples are in a recovery ramp (E-45)
     return x, dict(chi_d=p[:2] + 1e-4 * rng.normal(size=2), dchi_d=1e-3 * rng.normal(size=2),
                    f_d=10 * rng.normal(size=2), q=q, dq=1e-3 * rng.normal(size=2), pa=pa, pb=pb,
                    f_meas=10 * rng.normal(size=2))

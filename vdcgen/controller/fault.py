@@ -19,13 +19,8 @@ from dataclasses import dataclass
 import casadi as ca
 
 FINITE_BOUND = 1e300          # a sum of squares above this: some |x| beyond 1e150, or NaN / Inf
-PRESSURE_FLOOR = -0.02        # × p_supply: transmitter offset and noise allowed below 0
-PRESSURE_CEILING = 2.0        # × p_supply: "far above supply"
 STROKE_MARGIN = 0.02          # × stroke: piston readings allowed beyond either end
 LEVER_SIN_MIN = 0.01          # |J_x| >= L1 L11 LEVER_SIN_MIN / (L1 + L11): the lever bound
-JOINT_MARGIN = 0.05           # rad or m: joint positions allowed beyond the spec's limits
-JOINT_RATE_MAX = 10.0         # rad/s or m/s (piston rates too): beyond it a rate reading is garbage
-FORCE_MAX = 1.0e7             # N: |f_contact| and |f_d|
 TASK_ERROR_MAX = 1.0          # m (rad): |χ_d − χ|; beyond it (P-31) asks for Λ_χ·1 m, a jump, not a path
 TASK_ROTATION_MAX = 1.0       # rad: the angle of the orientation error log(R_d Rᵀ) (E-35), all axes together
 TASK_SPEED_MAX = 10.0         # m/s: |χ̇_d|
@@ -40,10 +35,12 @@ class Fault:
     resets_state: bool = False    # state_next is the initial state (else the input state is kept)
 
 
+PERSISTENT = "for more than hold_samples samples in a row (a shorter run is held at the last good value)"
 FAULTS = (
-    Fault("SENSOR_NONFINITE", 1, "a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e150"),
-    Fault("PRESSURE_RANGE", 2, f"a chamber pressure below {PRESSURE_FLOOR:g} p_supply or above "
-                               f"{PRESSURE_CEILING:g} p_supply"),
+    Fault("SENSOR_NONFINITE", 1, "a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e150 "
+                                 + PERSISTENT),
+    Fault("PRESSURE_RANGE", 2, "a chamber pressure outside [plausible.p_lo, plausible.p_hi] (the relief's "
+                               "pressure and a transmitter offset) " + PERSISTENT),
     Fault("PISTON_RANGE", 4, f"a piston position more than {STROKE_MARGIN:g} stroke outside [0, stroke], or "
                              "where the cylinder triangle cannot close"),
     Fault("LEVER_SINGULAR", 8, "a cylinder lever |J_x| below its bound, where f_cr = tau_r / J_x is undefined"),
@@ -51,17 +48,21 @@ FAULTS = (
     Fault("STATE_NONFINITE", 32, "an entry of the input state is NaN, +-Inf or beyond 1e150", resets_state=True),
     Fault("INTERNAL_NONFINITE", 64, "a computed quantity is not finite although the inputs are valid (an "
                                     "overflow from the state)", resets_state=True),
-    Fault("SENSOR_RANGE", 128, f"a joint position more than {JOINT_MARGIN:g} rad (or m) beyond its limits, a "
-                               f"joint or piston rate above {JOINT_RATE_MAX:g} rad/s (or m/s), or "
-                               f"|f_contact| above {FORCE_MAX:g} N"),
+    Fault("SENSOR_RANGE", 128, "a joint position outside [plausible.q_lo, plausible.q_hi], a joint or piston rate "
+                               "above its bound (the valve's flow capacity, or limits.velocity), or |f_contact| "
+                               "above plausible.f_max " + PERSISTENT),
     Fault("REFERENCE_RANGE", 256, f"|chi_d - chi| above {TASK_ERROR_MAX:g} m (or rad), an orientation error "
                                   f"above {TASK_ROTATION_MAX:g} rad, |dchi_d| above {TASK_SPEED_MAX:g} "
                                   f"m/s (or rad/s), |ddchi_d| above {TASK_ACCELERATION_MAX:g} m/s^2 or |f_d| above "
-                                  f"{FORCE_MAX:g} N (or N m)"),
+                                  "plausible.f_max"),
     Fault("PARAMS_INVALID", 512, "the runtime parameters (the params input) are not finite, or fail the part of "
                                  "NAME_params_check the step evaluates itself: impedance gains and the diagonal of "
                                  "every K_A > 0; rho, k_x, k_f, damping >= 0; cutoffs > 0; theta bounds in "
-                                 "order"),
+                                 "order; the plausibility ranges in order, their rates, force bounds and slew "
+                                 "limits > 0, hold_samples and the times >= 0"),
+    Fault("SENSOR_RATE", 1024, "a sensor sample in range that moved from the last good one faster than its "
+                               "rate bound allows (plausible.rate, p_rate, f_stiffness: (E-40)-(E-44)) "
+                               + PERSISTENT),
 )
 BIT = {f.name: f.bit for f in FAULTS}
 
@@ -79,9 +80,10 @@ def finite(*xs):
 
 
 def beyond(x, bound):
-    """1 when any |x_i| > bound (0 for NaN, which `finite` catches)."""
+    """1 when any |x_i| > bound_i (a number, or one per entry; 0 for NaN, which `finite` catches)."""
     x = ca.vec(x)
-    return sum(ca.fabs(x[i]) > bound for i in range(x.numel())) > 0
+    b = ca.vec(bound) if isinstance(bound, (ca.MX, ca.SX, ca.DM)) else None
+    return sum(ca.fabs(x[i]) > (bound if b is None or b.numel() == 1 else b[i]) for i in range(x.numel())) > 0
 
 
 def outside(x, lo, hi):
@@ -104,7 +106,7 @@ def fail_safe(faulted, normal, safe):
 
 
 def fail_safe_state(faulted, reset, x_next, x, x0):
-    """state_next: x_next unless faulted; then x, or x0 when also `reset`.
+    """state_next: x_next unless faulted; then x (the kept state), or x0 when also `reset`.
 
     One selection per case, summed: exactly one of the three flags is 1, and a selection that is
     not taken gives an exact 0 (a branch, never 0·NaN), so a non-finite x never leaks."""

@@ -16,7 +16,17 @@ Blocks, in order:
     f_filt                   m   the filtered contact force (E-25), (E-30)      with a `force_filter`
     f_filt_rate              m   its rate                                       with the ramp filter (E-30)
     dq_prev, ddq_filt        n   for the filtered q̈ of the dynamic force estimate (E-31)   with `estimated_dynamic`
-    started                  1   0 before the first step, which starts every filter at rest
+    held.<s>, age.<s>            every sensor s (q, dq, pa, pb, f_contact): its last good value and the
+                                 samples since (−1: none yet) (E-44)
+    u_prev                   n   the last command, for the slew limit (E-45)
+    recovery                 1   λ of the command's ramp after a fault, 1 when not recovering (E-45)
+    params_used              g   the gains in use, blended towards the params input (E-46)
+    started                  1   0 before the first step (and after a fault), which starts every
+                                 filter at rest
+
+On a fault the state keeps θ̂ (every adaptation estimate), the holds and the gains in use; what
+bridges time from one sample to the next (BRIDGING) is re-initialised, `started` and `recovery`
+are 0, so the first good sample starts bumplessly and the command ramps in (E-45).
 
 A block whose law the spec does not use is left out: the step neither stores nor checks it.
 """
@@ -29,6 +39,10 @@ import numpy as np
 from .actuator import theta_d_nominal, theta_v_nominal
 
 CYLINDER_BLOCKS = (("theta_f", 2), ("theta_d", 4), ("f_pr_prev", 1), ("df_pr_filtered", 1), ("theta_v", 4))
+SENSORS = ("q", "dq", "pa", "pb", "f_contact")
+# what bridges time (a difference, a filter's memory): re-initialised on a fault
+BRIDGING = ("f_pr_prev", "df_pr_filtered", "dq_r_prev", "ddq_r_filt", "q_prev", "dq_filt", "f_filt", "f_filt_rate",
+            "dq_prev", "ddq_filt")
 
 
 @dataclass(frozen=True)
@@ -86,6 +100,10 @@ class StateLayout:
         names += [f"{j}.{b}" for j in self.cylinders for b in ("theta_f", "theta_d", "theta_v")]
         return [i for nm in names for i in range(self[nm].start, self[nm].stop)]
 
+    def bridging(self) -> list[int]:
+        """Indices of the BRIDGING blocks (of every cylinder too)."""
+        return [i for b in self.blocks if b.name.split(".")[-1] in BRIDGING for i in range(b.start, b.start + b.size)]
+
     def assemble(self, values: dict):
         """The state vector from a value per block name (CasADi or numpy), in block order."""
         import casadi as ca
@@ -110,6 +128,13 @@ def state_layout(model) -> StateLayout:
     used.update(ddq_r_filt=used["dq_r_prev"], dq_filt=used["q_prev"], ddq_filt=used["dq_prev"])
     sizes += [(b, k) for b, k in (("dq_r_prev", n), ("ddq_r_filt", n), ("q_prev", n), ("dq_filt", n), ("f_filt", m),
                                   ("f_filt_rate", m), ("dq_prev", n), ("ddq_filt", n)) if used[b]]
+    ncyl = len(cylinders)
+    sensor_size = {"q": n, "dq": n, "pa": ncyl, "pb": ncyl, "f_contact": m}
+    sizes += [(f"{kind}.{s}", sensor_size[s]) for s in SENSORS if sensor_size[s] for kind in ("held", "age")]
+    sizes += [("u_prev", n), ("recovery", 1)]
+    if model.spec.contact is not None:
+        from .params import gain_indices, param_layout
+        sizes += [("params_used", len(gain_indices(param_layout(model))))]
     sizes += [("started", 1)]
     blocks, k = [], 0
     for name, size in sizes:
@@ -141,4 +166,11 @@ def initial_state(model) -> np.ndarray:
             x[lay[f"{j.name}.theta_f"]] = [a.control.friction_coulomb, a.control.friction_viscous]
             x[lay[f"{j.name}.theta_d"]] = theta_d_nominal(a.hydraulics)
             x[lay[f"{j.name}.theta_v"]] = theta_v_nominal(a.hydraulics)
+    for s in SENSORS:
+        if lay.has(f"age.{s}"):
+            x[lay[f"age.{s}"]] = -1.0        # no good sample yet (E-44)
+    x[lay["recovery"]] = 1.0
+    if lay.has("params_used"):
+        from .params import default_params, gain_indices, param_layout
+        x[lay["params_used"]] = default_params(model)[gain_indices(param_layout(model))]
     return x

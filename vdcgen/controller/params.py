@@ -15,6 +15,14 @@ Blocks, in order (m task axes, per object and per cylinder):
     filter_cutoff            1    Hz: the joint-rate and q̈_r low-passes (E-24), (E-25)
     force_filter_cutoff      1    Hz: the contact force's low-pass (E-25), only with `type: lowpass`
     jacobian_damping         1    λ of the damped inverse (E-23)
+    plausible.q_lo, q_hi, rate   n    the sensors' plausible range and rate (E-40)-(E-44), in the q
+                                  input's units; a cylinder joint's rate is its piston's [m/s]
+    plausible.p_lo, p_hi, p_rate  per cylinder: chamber pressures [Pa], their rate [Pa/s]
+    plausible.f_max, f_stiffness  m: |f_contact| [N, N m] and the stiffness of its rate bound
+    hold_samples             1    bad samples in a row held at the last good value before a fault (E-44)
+    <joint>.slew             1    the command's slew limit [u/s] (E-45), per actuator that has one
+    recovery_time            1    s: the command's ramp from 0 after a fault (E-45)
+    blend_time               1    s: a retuned gain's move to its new value (E-46)
 
 What stays fixed in the code: the sample time Ts, the model (θ nominal, geometry, hydraulics), the
 ramp filter (E-30) and the redundancy's posture. Gf_d is the step's `f_d` input, every sample.
@@ -31,6 +39,7 @@ from ..errors import SpecError
 from .filters import lowpass_factor
 from .impedance import A1 as A1_of, ROTATIONAL, condition_1_diagonal, gains
 from .layout import Block, theta_bounds
+from .plausibility import sensor_bounds, slew_bounds
 
 # the codes of <name>_params_check (bits; 0 = every condition holds)
 CHECK = {
@@ -42,7 +51,16 @@ CHECK = {
     "ORIENTATION": (8, "A1 = 2 D_d Lf K_d - Lchi D_d - K_d differs across the rotational axes ((P-47) unproved, E-35)"),
     "FILTER": (16, "a filter cutoff not > 0 (the low-pass (E-25) needs 0 < alpha < 1)"),
     "BOUNDS": (32, "a projection bound theta_lo above theta_hi (P-3)"),
+    "SUPERVISION": (128, "a plausibility range not in order or a rate, force bound or slew limit not > 0; "
+                         "hold_samples, recovery_time or blend_time < 0 (E-40)-(E-46)"),
 }
+# the gains: what a retune changes, blended into the step over blend_time (E-46)
+GAIN_BLOCKS = ("D_d", "K_d", "Lambda_f", "Lambda_chi", ".K", ".rho", ".k_x", ".k_f", "filter_cutoff",
+               "force_filter_cutoff", "jacobian_damping")
+
+
+def is_gain(block: str) -> bool:
+    return any(block == g or (g.startswith(".") and block.endswith(g)) for g in GAIN_BLOCKS)
 RTOL = 1e-9          # relative tolerance of (P-35), (P-36) and the A1 comparison, as vdcgen check's
 
 
@@ -84,6 +102,13 @@ def param_layout(model) -> ParamLayout:
     if ff is not None and ff.type == "lowpass":
         sizes += [("force_filter_cutoff", 1)]
     sizes += [("jacobian_damping", 1)]
+    n, ncyl = model.n_dof, len(cylinders)
+    sizes += [("plausible.q_lo", n), ("plausible.q_hi", n), ("plausible.rate", n)]
+    if ncyl:
+        sizes += [("plausible.p_lo", ncyl), ("plausible.p_hi", ncyl), ("plausible.p_rate", ncyl)]
+    sizes += [("plausible.f_max", m), ("plausible.f_stiffness", m), ("hold_samples", 1)]
+    sizes += [(f"{j}.slew", 1) for j in slew_bounds(model)]
+    sizes += [("recovery_time", 1), ("blend_time", 1)]
     blocks, k = [], 0
     for name, size in sizes:
         blocks.append(Block(name, k, size))
@@ -137,7 +162,21 @@ def default_params(model) -> np.ndarray:
     if lay.has("force_filter_cutoff"):
         P[lay["force_filter_cutoff"]] = spec.contact.force_filter.cutoff
     P[lay["jacobian_damping"]] = spec.control.jacobian_damping
+    b = sensor_bounds(model)
+    for name in ("q_lo", "q_hi", "rate", "p_lo", "p_hi", "p_rate", "f_max", "f_stiffness"):
+        if lay.has(f"plausible.{name}"):
+            P[lay[f"plausible.{name}"]] = getattr(b, name)
+    for j, s in slew_bounds(model).items():
+        P[lay[f"{j}.slew"]] = s
+    sup = spec.control.supervision
+    P[lay["hold_samples"]], P[lay["recovery_time"]], P[lay["blend_time"]] = (
+        sup.hold_samples, sup.recovery_time, sup.blend_time)
     return P
+
+
+def gain_indices(lay: ParamLayout) -> list[int]:
+    """The entries of the gain blocks (GAIN_BLOCKS), in layout order: what the step blends."""
+    return [i for blk in lay.blocks if is_gain(blk.name) for i in range(blk.start, blk.start + blk.size)]
 
 
 def impedance_gains(lay: ParamLayout, P):
@@ -202,6 +241,7 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
     out["BOUNDS"] += [P[lay[f"{o}.theta_lo"]] > P[lay[f"{o}.theta_hi"]] for o in lay.objects]
     cut = [P[lay["filter_cutoff"]]] + ([P[lay["force_filter_cutoff"]]] if lay.has("force_filter_cutoff") else [])
     out["FILTER"] += [c <= 0 for c in cut]
+    out["SUPERVISION"] += supervision_conditions(lay, P)
     if cheap:
         return out
     out["NONFINITE"].append(ca.logic_not(ca.fabs(ca.dot(P, P)) < 1e300))
@@ -226,6 +266,20 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
         tol = 1e-9 * ca.fmax(ca.mmax(ca.fabs(ca.vertcat(*a))), 1.0)
         c1 = P[lay["condition_1"]] > 0.5
         out["ORIENTATION"] += [ca.logic_and(ca.logic_not(c1), ca.fabs(v - mean) > tol) for v in a]
+    return out
+
+
+def supervision_conditions(lay: ParamLayout, P) -> list:
+    """(E-40)-(E-46): ranges in order; rates, force bounds and slew limits > 0; counts and times >= 0."""
+    out = [P[lay["plausible.q_lo"]] >= P[lay["plausible.q_hi"]]]
+    positive = [P[lay["plausible.rate"]], P[lay["plausible.f_max"]], P[lay["plausible.f_stiffness"]]]
+    if lay.has("plausible.p_lo"):
+        out.append(P[lay["plausible.p_lo"]] >= P[lay["plausible.p_hi"]])
+        positive.append(P[lay["plausible.p_rate"]])
+    positive += [P[b.slice] for b in lay.blocks if b.name.endswith(".slew")]
+    out.append(ca.mmin(ca.vertcat(*positive)) <= 0)
+    times = ca.vertcat(P[lay["hold_samples"]], P[lay["recovery_time"]], P[lay["blend_time"]])
+    out.append(ca.mmin(times) < 0)
     return out
 
 

@@ -2,6 +2,8 @@
 
 `Controller.step_function` composes the laws in the paper's order (Ts = spec.sample_time):
 
+    0. supervision    every sensor screened, a glitch held at its last good value (E-40)-(E-44);
+                      the retuned gains blended in (E-46)
     1. measurements   q, q̇ (angles, or pistons by (E-12)), Gf measured or estimated (E-26), (E-31), filtered (E-25), (E-30)
     2. task space     χ, χ̇ = J q̇ at the contact frame {G}; a rotational axis by the SO(3) logarithm   (E-35)
     3. impedance      χ̇_r = χ̇_d + Λ_χ (χ_d − χ) + Λ_f (Gf_d − Gf)                   (P-31), Λ by (P-32), (P-33)
@@ -9,7 +11,8 @@
     5. forward        V, V_r, d/dt V_r of every object                              (P-1), (E-7)
     6. local control  F*_r = Y θ̂ + K (V_r − V), s = Yᵀ(V_r − V), θ̂ ← P(...)      (P-22)-(P-25), (E-5)
     7. backward       F_r with GF_r = N_c Gf_d at {G} (a moment on a rotational axis), τ_r = zᵀF_r   (P-21), (P-26), (E-8)
-    8. actuators      f_cr = τ_r / J_x (E-11), then the cylinder control (E-19)-(E-21); ideal: τ_r saturated
+    8. actuators      f_cr = τ_r / J_x (E-11), then the cylinder control (E-19)-(E-21); ideal: τ_r saturated;
+                      the recovery ramp and the slew limit (E-45)
     9. power flows    p_G at the contact (P-10), the actuators' (ẋ_r − ẋ)(f_pr − f_p)
    10. fault guard    the fail-safe selection of every output                        (E-29)
 
@@ -27,19 +30,24 @@ from ..dynamics.kinematics import frame_velocity_rate
 from ..dynamics.cylinder import Linkage, joint_angle, lever, piston_position, triangle_cosine
 from ..errors import SpecError
 from . import fault
+from . import supervision as sup
 from .actuator import actuator_control_function, lever_bound
 from .adaptation import projection_update
 from .estimator import contact_force_estimate, contact_force_estimate_function, dynamic_force_estimate
 from .filters import lowpass, ramp_filter_matrices
 from .impedance import AXES, contact_power_flow, gains, required_velocity, selection_matrix
-from .layout import initial_state, state_layout, theta_bounds
+from .layout import SENSORS, initial_state, state_layout, theta_bounds
 from .orientation import task_coordinates
-from .params import check_code, default_params, filter_factor, impedance_gains, object_gain, param_layout, spec_object_gain
+from .params import (check_code, default_params, filter_factor, gain_indices, impedance_gains, object_gain,
+                     param_layout, spec_object_gain)
 from .redundancy import damped_inverse, required_joint_velocity, task_solve_function
 
 INPUTS = ("state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb", "f_contact", "params")
 OUTPUTS = ("state_next", "u", "tau_r", "dq_r", "dchi_r", "f_contact_used", "f_cr", "f_pr", "p_G",
-           "vcp_velocity_error", "vcp_required_force", "chi", "dchi", "actuator_vpf", "fault")
+           "vcp_velocity_error", "vcp_required_force", "chi", "dchi", "actuator_vpf", "status", "fault")
+# the bits of the `status` output: what the supervision did this sample (0 on a fault, like every output)
+STATUS = {"q_held": 1, "dq_held": 2, "pa_held": 4, "pb_held": 8, "f_contact_held": 16, "recovering": 32,
+          "slew_limited": 64, "blending": 128}
 HYDRAULIC_PORTS = ("pa", "pb", "f_cr", "f_pr", "actuator_vpf")   # only with a hydraulic cylinder
 
 __all__ = ["Controller", "initial_state", "state_layout", "theta_bounds", "INPUTS", "OUTPUTS", "port_units",
@@ -78,6 +86,7 @@ def port_units(model, q_u: str, dq_u: str, tau_u: str) -> dict[str, str]:
              "vcp_velocity_error": "m/s | rad/s (6 x n: at B_j)", "vcp_required_force": "N | N m (6 x n: at B_j)",
              "chi": task["pos"], "dchi": task["vel"], "actuator_vpf": "W: (dx_r - dx)(f_pr - f_p) per cylinder",
              "fault": "fault code: sum of FAULT_* bits, 0 = valid",
+             "status": "status code: sum of STATUS_* bits (held sensors, recovering, slew-limited, blending)",
              "params": f"runtime parameters: see {model.name}_params and manifest params_layout"}
     inputs, outputs = ports(model)
     return {k: units[k] for k in inputs + outputs}
@@ -103,6 +112,9 @@ class Measured:
     linkage: dict            # cylinder joint name → (x, J_x)
     domain: dict             # fault name → conditions (1 = violated)
     filtered: dict           # the force filter's next state blocks
+    J: ca.MX                 # the task Jacobian at q
+    screened: dict           # sensor → sup.Screened (E-44)
+    inputs: dict             # the step's inputs with the sensors as screened
 
 
 class Controller:
@@ -179,21 +191,20 @@ class Controller:
             dq.append(dq_in[j.index] / lever(k, theta))
         return ca.vertcat(*q), ca.vertcat(*dq)
 
-    def sensor_domain(self, q_in, dq_in, q, linkage, pa, pb, f_meas) -> dict[str, list]:
-        """Conditions (1 = violated) of the sensors' physical domain: joint positions within their
-        limits, plausible rates and forces, chamber pressures, piston positions within the stroke and
-        the triangle's reach, and a lever |J_x| that f_cr = τ_r / J_x can divide by."""
-        out = {"PRESSURE_RANGE": [], "PISTON_RANGE": [], "LEVER_SINGULAR": [],
-               "SENSOR_RANGE": [fault.beyond(dq_in, fault.JOINT_RATE_MAX), fault.beyond(f_meas, fault.FORCE_MAX)]}
-        for j in self.model.joints:
-            if j.lower is not None:
-                out["SENSOR_RANGE"].append(fault.outside(q[j.index], j.lower - fault.JOINT_MARGIN,
-                                                         j.upper + fault.JOINT_MARGIN))
+    def sensor_domain(self, q_in, linkage, screened) -> dict[str, list]:
+        """Conditions (1 = violated) of the sensors' physical domain: the screening's persistent
+        faults (E-44), piston positions within the stroke and the triangle's reach, and a lever
+        |J_x| that f_cr = τ_r / J_x can divide by."""
+        range_bit = {"pa": "PRESSURE_RANGE", "pb": "PRESSURE_RANGE"}
+        out = {"SENSOR_NONFINITE": [], "PRESSURE_RANGE": [], "PISTON_RANGE": [], "LEVER_SINGULAR": [],
+               "SENSOR_RANGE": [], "SENSOR_RATE": []}
+        for name, sc in screened.items():
+            out["SENSOR_NONFINITE"].append(sup.any_of(sc.nonfinite))
+            out[range_bit.get(name, "SENSOR_RANGE")].append(sup.any_of(sc.out_of_range))
+            out["SENSOR_RATE"].append(sup.any_of(sc.too_fast))
         pistons = self.model.spec.control.joint_sensors == "pistons"
-        for k, j in enumerate(j for j in self.model.joints if j.name in self.links):
+        for j in (j for j in self.model.joints if j.name in self.links):
             h, link = j.actuator.hydraulics, self.links[j.name]
-            lo, hi = fault.PRESSURE_FLOOR * h.p_supply, fault.PRESSURE_CEILING * h.p_supply
-            out["PRESSURE_RANGE"] += [fault.outside(pa[k], lo, hi), fault.outside(pb[k], lo, hi)]
             xp, Jx = linkage[j.name]
             margin = fault.STROKE_MARGIN * h.stroke
             out["PISTON_RANGE"].append(fault.outside(xp, -margin, h.stroke + margin))
@@ -204,11 +215,52 @@ class Controller:
         return out
 
     # ---------------------------------------------------------- the step, in the paper's order
+    def joint_rate_bound(self, q, P, inputs: bool = False):
+        """q̇_max per joint at the joint positions q (E-41): a revolute cylinder's piston bound
+        through its lever, ẋ_max / |J_x(q)|; plausible.rate as it is for every other joint, and for
+        every joint's input coordinate with joint_sensors: pistons (`inputs`)."""
+        rate, pistons = P[self.params_layout["plausible.rate"]], self.model.spec.control.joint_sensors == "pistons"
+        out = []
+        for j in self.model.joints:
+            if j.name in self.links and j.type == "revolute" and not (inputs and pistons):
+                out.append(rate[j.index] / ca.fmax(ca.fabs(lever(self.links[j.name], q[j.index])), 1e-12))
+            else:
+                out.append(rate[j.index])
+        return ca.vertcat(*out)
+
+    def screen(self, x, name, s, lo, hi, rate, P):
+        """(E-44) for the sensor input `name` against its hold and age in the state x."""
+        lay = self.layout
+        n_hold = P[self.params_layout["hold_samples"]]
+        return sup.screen(s, x[lay[f"held.{name}"]], x[lay[f"age.{name}"]], lo, hi, rate, self.Ts, n_hold)
+
+    def screened_sensors(self, x, p):
+        """Step 0 (E-44): q and q̇ first, then at their pose the pressures and the contact force.
+        Returns the screened inputs, the joint q, q̇, the task Jacobian and the screenings."""
+        P, pl = p["params"], self.params_layout
+        sc = {"q": self.screen(x, "q", p["q"], P[pl["plausible.q_lo"]], P[pl["plausible.q_hi"]],
+                               self.joint_rate_bound(x[self.layout["held.q"]], P, inputs=True), P)}
+        r = self.joint_rate_bound(sc["q"].used, P, inputs=True)
+        sc["dq"] = self.screen(x, "dq", p["dq"], -r, r, 1e300, P)
+        q, dq = self.joint_readings(sc["q"].used, sc["dq"].used)
+        J = self.task_jacobian(q)
+        speed = ca.mtimes(ca.fabs(J), self.joint_rate_bound(q, P))              # the tool's top speed (E-43)
+        for k in ("pa", "pb"):
+            if k in p:
+                sc[k] = self.screen(x, k, p[k], P[pl["plausible.p_lo"]], P[pl["plausible.p_hi"]],
+                                    P[pl["plausible.p_rate"]], P)
+        f_max = P[pl["plausible.f_max"]]
+        sc["f_contact"] = self.screen(x, "f_contact", p["f_contact"], -f_max, f_max,
+                                      P[pl["plausible.f_stiffness"]] * speed, P)
+        used = {**p, **{k: v.used for k, v in sc.items()}}
+        return used, q, dq, J, sc
+
     def measurements(self, x, p, first) -> Measured:
-        """Step 1. q̇ measured or estimated by a filtered difference; Gf measured or estimated from
-        the pressures (E-26), optionally low-passed before (P-31)   (E-25)"""
+        """Steps 0, 1. The sensors screened (E-44); q̇ measured or estimated by a filtered
+        difference; Gf measured or estimated from the pressures (E-26), optionally low-passed
+        before (P-31)   (E-25)"""
         spec, lay = self.model.spec, self.layout
-        q, dq = self.joint_readings(p["q"], p["dq"])
+        p, q, dq, J, screened = self.screened_sensors(x, p)
         alpha = filter_factor(p["params"], self.params_layout["filter_cutoff"], self.Ts)
         if spec.control.joint_velocity == "estimated":
             dq = lowpass(x[lay["dq_filt"]], (q - ca.if_else(first, q, x[lay["q_prev"]])) / self.Ts, alpha)
@@ -226,8 +278,8 @@ class Controller:
         if spec.contact.force == "estimated_dynamic":
             filtered.update({"dq_prev": dq, "ddq_filt": ddq})
         linkage = {j.name: self.cylinder_kinematics(j, q) for j in self.model.joints if j.name in self.links}
-        domain = self.sensor_domain(p["q"], p["dq"], q, linkage, p.get("pa"), p.get("pb"), p["f_contact"])
-        return Measured(q, dq, Gf, linkage, domain, filtered)
+        domain = self.sensor_domain(p["q"], linkage, screened)
+        return Measured(q, dq, Gf, linkage, domain, filtered, J, screened, p)
 
     def force_filter(self, x, Gf, first, P):
         """The force fed into (P-31): as measured, low-passed (E-25), or ramp-tracking (E-30).
@@ -313,7 +365,7 @@ class Controller:
             pl = self.params_layout
             u, thf, thd, fpr, dfpr, f_p, thv, raw = self.cylinders[j.name](
                 blk["theta_f"], blk["theta_d"], blk["f_pr_prev"], blk["df_pr_filtered"], xp, dx, dx_r, f_cr,
-                p["pa"][k], p["pb"][k], first, blk["theta_v"], p["params"][pl[f"{j.name}.k_x"]],
+                s.inputs["pa"][k], s.inputs["pb"][k], first, blk["theta_v"], p["params"][pl[f"{j.name}.k_x"]],
                 p["params"][pl[f"{j.name}.k_f"]])
             out["next"].update({f"{j.name}.theta_f": thf, f"{j.name}.theta_d": thd, f"{j.name}.f_pr_prev": fpr,
                                 f"{j.name}.df_pr_filtered": dfpr, f"{j.name}.theta_v": thv})
@@ -325,19 +377,20 @@ class Controller:
             k += 1
         return out
 
-    def fault_guard(self, x, p, s: Measured, chi, rotation_cosine, x_next, outputs: dict, signals, gains):
-        """Step 10: the fault code, and every output through the fail-safe selection   (E-29)"""
-        sensors = [p[k] for k in ("q", "dq", "pa", "pb", "f_contact") if k in p]
-        violations = {"SENSOR_NONFINITE": [1 - fault.finite(*sensors)],
-                      "REFERENCE_NONFINITE": [1 - fault.finite(p["chi_d"], p["dchi_d"], p["ddchi_d"], p["f_d"])],
+    def fault_guard(self, x, p, s: Measured, chi, rotation_cosine, x_next, x_kept, outputs: dict, signals):
+        """Step 10: the fault code, and every output through the fail-safe selection   (E-29)
+
+        x_kept is the state a fault keeps (θ̂, holds, gains in use; what bridges time
+        re-initialised: `kept_state`); a non-finite state, or an overflow inside the step, resets
+        to the initial state instead, ramping in like any recovery (E-45)."""
+        P, P_in = p["params"], p["params_in"]         # the blended gains; the params input as given
+        violations = {"REFERENCE_NONFINITE": [1 - fault.finite(p["chi_d"], p["dchi_d"], p["ddchi_d"], p["f_d"])],
                       "STATE_NONFINITE": [1 - fault.finite(x)],
-                      "PARAMS_INVALID": [1 - fault.finite(p["params"]),
-                                         check_code(self.params_layout, p["params"], cheap=True,
-                                                    gains=gains) > 0],
+                      "PARAMS_INVALID": [1 - fault.finite(P_in), check_code(self.params_layout, P_in, cheap=True) > 0],
                       "REFERENCE_RANGE": [fault.beyond(p["chi_d"] - chi, fault.TASK_ERROR_MAX),
                                           fault.beyond(p["dchi_d"], fault.TASK_SPEED_MAX),
                                           fault.beyond(p["ddchi_d"], fault.TASK_ACCELERATION_MAX),
-                                          fault.beyond(p["f_d"], fault.FORCE_MAX)],
+                                          fault.beyond(p["f_d"], P[self.params_layout["plausible.f_max"]])],
                       **s.domain}
         if rotation_cosine is not None:     # the orientation error's angle (E-35)
             violations["REFERENCE_RANGE"].append(rotation_cosine < np.cos(fault.TASK_ROTATION_MAX))
@@ -350,10 +403,55 @@ class Controller:
         code = code_in + internal
         faulted = code > 0
         reset = ca.logic_or(violations["STATE_NONFINITE"][0], internal > 0)
-        guarded = {"state_next": fault.fail_safe_state(faulted, reset, x_next, x, ca.DM(initial_state(self.model)))}
+        x0 = initial_state(self.model)
+        x0[self.layout["recovery"]] = 0.0
+        guarded = {"state_next": fault.fail_safe_state(faulted, reset, x_next, x_kept, ca.DM(x0))}
         guarded.update({k: fault.fail_safe(faulted, v, 0) for k, v in outputs.items()})
         guarded["fault"] = code
         return guarded
+
+    def kept_state(self, x, screened_next: dict):
+        """The state a fault keeps (E-45): x, with BRIDGING re-initialised, `started`, `recovery`
+        and `u_prev` 0, and the holds and ages as screened this sample (a persistent fault keeps
+        counting)."""
+        lay, x0 = self.layout, initial_state(self.model)
+        reinit = set(lay.bridging())
+        values = {}
+        for b in lay.blocks:
+            if b.name in screened_next:
+                values[b.name] = screened_next[b.name]
+            elif b.name in ("started", "recovery", "u_prev"):
+                values[b.name] = ca.MX.zeros(b.size)
+            elif b.start in reinit:
+                values[b.name] = ca.DM(x0[b.slice])
+            else:
+                values[b.name] = x[b.slice]
+        return lay.assemble(values)
+
+    def blended_params(self, x, P_in, first):
+        """The params the step uses (E-46): the gains blended from the state's params_used towards
+        the input, every other block as given; and the next params_used."""
+        pl, idx = self.params_layout, gain_indices(self.params_layout)
+        prev, new = x[self.layout["params_used"]], P_in[idx]
+        used = ca.if_else(first, new, sup.blend(prev, new, self.Ts, P_in[pl["blend_time"]]))
+        entries = [P_in[i] for i in range(pl.size)]
+        for k, i in enumerate(idx):
+            entries[i] = used[k]
+        return ca.vertcat(*entries), used
+
+    def shaped_command(self, x, u_law, P):
+        """Step 8's end (E-45): λ u_law, then each actuator's slew limit; and whether either acted."""
+        lay, pl = self.layout, self.params_layout
+        level, u_prev = x[lay["recovery"]], x[lay["u_prev"]]
+        target = level * u_law
+        u = []
+        for j in self.model.joints:
+            if pl.has(f"{j.name}.slew"):
+                u.append(sup.slew_limit(target[j.index], u_prev[j.index], P[pl[f"{j.name}.slew"]], self.Ts))
+            else:
+                u.append(target[j.index])
+        u = ca.vertcat(*u)
+        return u, level < 1, sup.any_of(ca.fabs(u - target) > 0)
 
     def step_function_at(self, params=None) -> ca.Function:
         """The step with its `params` input bound (default: the spec's): the same graph, one input
@@ -371,33 +469,51 @@ class Controller:
         ncyl = len(lay.cylinders)
         sizes = {"state": lay.size, "chi_d": m, "dchi_d": m, "ddchi_d": m, "f_d": m, "q": n, "dq": n,
                  "pa": ncyl, "pb": ncyl, "f_contact": m, "params": self.params_layout.size}
-        p = {name: ca.MX.sym(name, sizes[name]) for name in inputs}
-        x = p["state"]
+        p_in = {name: ca.MX.sym(name, sizes[name]) for name in inputs}
+        x = p_in["state"]
         first = x[lay["started"]] < 0.5     # bumpless start: no filter or difference starts from zeros
-        s = self.measurements(x, p, first)                                                         # 1
-        J = self.task_jacobian(s.q)                                                                # 2
+        P, params_used = self.blended_params(x, p_in["params"], first)                             # 0, (E-46)
+        p = {**p_in, "params": P}
+        s = self.measurements(x, p, first)                                                         # 0, 1
+        J = s.J                                                                                    # 2
         pos_G, R_G = self.fk(s.q)           # one kinematic chain serves χ and the object's rotation
         chi, cos_e = task_coordinates(model.spec.contact.axes, p["chi_d"], pos_G, R_G)            # (E-35)
         dchi = ca.mtimes(J, s.dq)
-        gains = impedance_gains(self.params_layout, p["params"])        # (Λ_f, Λ_χ) diagonals, once
+        gains = impedance_gains(self.params_layout, P)                  # (Λ_f, Λ_χ) diagonals, once
         V, g = self.measured_motion(s.q, s.dq)                                                     # (E-7)
         dchi_r, dq_r, ddq_r = self.required_motion(x, p, s, J, R_G, V, chi, dchi, first, gains)    # 3, 4
-        Vr, Fstar, theta_next, signals = self.local_control(x, p["params"], s.q, s.dq, V, g, dq_r, ddq_r)   # 5, 6
+        Vr, Fstar, theta_next, signals = self.local_control(x, P, s.q, s.dq, V, g, dq_r, ddq_r)   # 5, 6
         F_r, tau_r = self.required_forces(s.q, Fstar, R_G, p["f_d"])                               # 7
         act = self.actuator_control(x, p, s, dq_r, tau_r, first)                                   # 8
+        u, recovering, slewed = self.shaped_command(x, ca.vertcat(*act["u"]), P)                   # (E-45)
         N_c = ca.DM(np.asarray(selection_matrix(model.spec.contact.axes), float))
         p_G = contact_power_flow(N_c, dchi_r, dchi, p["f_d"], s.Gf)                                # 9, (P-10)
-        outputs = {"u": ca.vertcat(*act["u"]), "tau_r": tau_r, "dq_r": dq_r, "dchi_r": dchi_r, "f_contact_used": s.Gf,
+        held = {k: sup.any_of(v.held) for k, v in s.screened.items()}
+        blending = sup.any_of(ca.fabs(params_used - p_in["params"][gain_indices(self.params_layout)]) > 0)
+        flags = {**{f"{k}_held": v for k, v in held.items()}, "recovering": recovering, "slew_limited": slewed,
+                 "blending": blending}
+        status = sum(ca.if_else(flags[k], bit, 0) for k, bit in STATUS.items() if k in flags)
+        outputs = {"u": u, "tau_r": tau_r, "dq_r": dq_r, "dchi_r": dchi_r, "f_contact_used": s.Gf,
                    "f_cr": ca.vertcat(*act["f_cr"]), "f_pr": ca.vertcat(*act["f_pr"]), "p_G": p_G,
                    "vcp_velocity_error": ca.horzcat(*[Vr[j.child] - V[j.child] for j in model.joints]),
                    "vcp_required_force": ca.horzcat(*[F_r[j.child] for j in model.joints]),
-                   "chi": chi, "dchi": dchi, "actuator_vpf": ca.vertcat(*act["vpf"])}
+                   "chi": chi, "dchi": dchi, "actuator_vpf": ca.vertcat(*act["vpf"]), "status": status}
         outputs = {k: v for k, v in outputs.items() if k in outputs_order}
-        x_next = lay.assemble({**theta_next, **act["next"], "dq_r_prev": dq_r, "ddq_r_filt": ddq_r, "q_prev": s.q,
-                               "dq_filt": s.dq, **s.filtered, "started": ca.MX.ones(1)})
+        # the adaptation waits while the command ramps in after a fault (E-45)
+        adapt = ca.logic_not(recovering)
+        estimates = {**theta_next, **{k: v for k, v in act["next"].items() if k.split(".")[-1].startswith("theta")}}
+        estimates = {k: ca.if_else(adapt, v, x[lay[k]]) for k, v in estimates.items()}
+        screened_next = {f"{kind}.{k}": getattr(v, f"{kind}_next") for k, v in s.screened.items()
+                         for kind in ("held", "age")}
+        x_next = lay.assemble({**act["next"], **estimates, "dq_r_prev": dq_r, "ddq_r_filt": ddq_r, "q_prev": s.q,
+                               "dq_filt": s.dq, **s.filtered, **screened_next, "u_prev": u,
+                               "recovery": sup.recovery_level(x[lay["recovery"]], self.Ts, P[self.params_layout["recovery_time"]]),
+                               "params_used": params_used, "started": ca.MX.ones(1)})
+        x_kept = self.kept_state(x, screened_next)
         # the command is saturated: its unsaturated value is among the signals checked, not itself
         checked = {k: v for k, v in outputs.items() if k != "u"}
-        guarded = self.fault_guard(x, p, s, chi, cos_e, x_next, checked, signals + act["signals"], gains)
+        guarded = self.fault_guard(x, {**p, "params_in": p_in["params"]}, s, chi, cos_e, x_next, x_kept, checked,
+                                   signals + act["signals"])
         guarded["u"] = fault.fail_safe(guarded["fault"] > 0, outputs["u"], 0)
-        return ca.Function(f"{model.name}_controller_step", [p[k] for k in inputs],
+        return ca.Function(f"{model.name}_controller_step", [p_in[k] for k in inputs],
                            [guarded[k] for k in outputs_order], list(inputs), list(outputs_order))

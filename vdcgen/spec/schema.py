@@ -53,6 +53,7 @@ class Joint:
     axis: Vec3 = (0.0, 0.0, 1.0)  # unit vector in the joint (child) frame
     lower: float | None = None  # rad or m
     upper: float | None = None
+    velocity: float | None = None   # rad/s or m/s: the joint's rate limit (limits.velocity), if declared
 
 
 @dataclass(frozen=True)
@@ -89,6 +90,13 @@ class Hydraulics:
     p_return: float
     leakage: float = field(default=0.0, kw_only=True)    # m³/(s Pa)
     valve: Valve
+    p_relief: float | None = field(default=None, kw_only=True)   # Pa: the port relief setting; None: RELIEF × p_supply
+    RELIEF: ClassVar[float] = 1.1    # the default relief setting, × p_supply
+
+    @property
+    def p_max(self) -> float:
+        """The highest chamber pressure the machine allows: its relief setting [Pa]."""
+        return self.p_relief if self.p_relief is not None else self.RELIEF * self.p_supply
 
     @property
     def Aa(self) -> float:
@@ -196,6 +204,14 @@ class Redundancy:
 
 
 @dataclass(frozen=True)
+class Supervision:
+    """The step's defaults for glitches, recovery and retuning (runtime parameters; docs/c-api.md)."""
+    hold_samples: int = 2          # bad samples in a row held at the last good value before a fault
+    recovery_time: float = 0.1     # s: the command's ramp from 0 after a fault (E-45)
+    blend_time: float = 0.5        # s: a retuned gain's move to its new value (E-46)
+
+
+@dataclass(frozen=True)
 class Control:
     default: ObjectControl
     objects: tuple[tuple[str, ObjectControl], ...] = ()
@@ -206,6 +222,7 @@ class Control:
     joint_velocity: str = "measured"   # measured | estimated
     joint_sensors: str = "angles"      # angles | pistons (q, q̇ inputs carry x, ẋ of cylinder joints)
     redundancy: Redundancy | None = None
+    supervision: Supervision = field(default_factory=Supervision)
 
     def for_object(self, name: str) -> ObjectControl:
         return dict(self.objects).get(name, self.default)

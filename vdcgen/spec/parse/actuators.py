@@ -83,7 +83,7 @@ def geometry(n: Node) -> S.CylinderGeometry:
 
 
 def hydraulics(n: Node) -> S.Hydraulics:
-    n.mapping(["bore", "rod", "stroke", "Va0", "Vb0", "beta", "p_supply", "p_return", "leakage", "valve"])
+    n.mapping(["bore", "rod", "stroke", "Va0", "Vb0", "beta", "p_supply", "p_return", "leakage", "valve", "p_relief"])
     bore = n.get("bore").number(positive=True, unit="m")
     rod = n.get("rod").number(positive=True, unit="m")
     if rod >= bore:
@@ -93,6 +93,9 @@ def hydraulics(n: Node) -> S.Hydraulics:
     if pr >= ps:
         raise n.get("p_return").error(f"return pressure {pr:g} Pa is not below supply {ps:g} Pa", "p_return < p_supply")
     v = valve(n.get("valve"))
+    relief = n.get("p_relief").number(positive=True, unit="Pa") if n.has("p_relief") else None
+    if relief is not None and relief < ps:
+        raise n.get("p_relief").error(f"relief {relief:g} Pa is below supply {ps:g} Pa", "p_relief >= p_supply")
     return S.Hydraulics(bore=bore, rod=rod, stroke=n.get("stroke").number(positive=True, unit="m"),
                         Va0=n.get("Va0").number(positive=True, unit="m³"),
                         Vb0=n.get("Vb0").number(positive=True, unit="m³"),
@@ -100,7 +103,7 @@ def hydraulics(n: Node) -> S.Hydraulics:
                         p_supply=ps, p_return=pr,
                         leakage=n.get("leakage", default(S.Hydraulics, "leakage")).number(
                             nonnegative=True, unit="m³/(s Pa)"),
-                        valve=v)
+                        valve=v, p_relief=relief)
 
 
 def valve(vn: Node) -> S.Valve:

@@ -124,7 +124,7 @@ def redundancy(n: Node, n_joints: int) -> S.Redundancy:
 
 def control(n: Node, subsystems, n_joints: int) -> S.Control:
     n.mapping(["default", "objects", "theta_bounds", "derivative", "filter_cutoff",
-               "jacobian_damping", "joint_velocity", "joint_sensors", "redundancy"])
+               "jacobian_damping", "joint_velocity", "joint_sensors", "redundancy", "supervision"])
     base = object_control(n.get("default", {}), None)
     objects = []
     on = n.get("objects", {})
@@ -144,4 +144,20 @@ def control(n: Node, subsystems, n_joints: int) -> S.Control:
                      jacobian_damping=key("jacobian_damping").number(nonnegative=True),
                      joint_velocity=key("joint_velocity").string(["measured", "estimated"]),
                      joint_sensors=key("joint_sensors").string(["angles", "pistons"]),
-                     redundancy=redundancy(n.get("redundancy"), n_joints) if n.has("redundancy") else None)
+                     redundancy=redundancy(n.get("redundancy"), n_joints) if n.has("redundancy") else None,
+                     supervision=supervision(n.get("supervision", {})))
+
+
+def supervision(n: Node) -> S.Supervision:
+    """Glitch holding, recovery ramp and gain blending (E-44)-(E-46)."""
+    n.mapping(["hold_samples", "recovery_time", "blend_time"])
+
+    def key(k: str) -> Node:
+        return n.get(k, default(S.Supervision, k))
+    hold = key("hold_samples").number(nonnegative=True, unit="samples")
+    if hold != int(hold) or hold > 1e6:
+        raise key("hold_samples").error(f"{hold:g} is not a whole number of samples up to 1e6",
+                                        "a whole number >= 0 (0: every bad sample faults)")
+    return S.Supervision(hold_samples=int(hold),
+                         recovery_time=key("recovery_time").number(nonnegative=True, unit="s"),
+                         blend_time=key("blend_time").number(nonnegative=True, unit="s"))

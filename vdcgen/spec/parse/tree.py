@@ -44,15 +44,18 @@ def joint(n: Node) -> S.Joint:
     if jtype != "fixed" and norm < 1e-9:
         raise axis_node.error("is the zero vector", "a non-zero joint axis (it is normalised)")
     axis = tuple(a / norm for a in axis) if norm > 0 else default(S.Joint, "axis")
-    lower = upper = None
+    lower = upper = velocity = None
     if n.has("limits"):
-        lim = n.get("limits").mapping(["lower", "upper"])
+        lim = n.get("limits").mapping(["lower", "upper", "velocity"])
         unit = "rad" if jtype == "revolute" else "m"
-        lower = lim.get("lower").number(unit=unit)
-        upper = lim.get("upper").number(unit=unit)
-        if lower >= upper:
-            raise lim.get("upper").error(f"upper {upper:g} is not above lower {lower:g}", "lower < upper")
-    return S.Joint(name, jtype, parent, child, where, axis, lower, upper)
+        if lim.has("lower") or lim.has("upper") or not lim.has("velocity"):
+            lower = lim.get("lower").number(unit=unit)
+            upper = lim.get("upper").number(unit=unit)
+            if lower >= upper:
+                raise lim.get("upper").error(f"upper {upper:g} is not above lower {lower:g}", "lower < upper")
+        if lim.has("velocity"):
+            velocity = lim.get("velocity").number(positive=True, unit=unit + "/s")
+    return S.Joint(name, jtype, parent, child, where, axis, lower, upper, velocity)
 
 
 def check_tree(root: Node, bodies, joints) -> None:

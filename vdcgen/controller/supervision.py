@@ -1,0 +1,80 @@
+"""What stands between the sensors, the runtime parameters and the valves: glitch screening with
+hold, bumpless recovery, the command slew limit and the blending of retuned gains (docs/c-api.md).
+CasADi, elementwise; the bounds are runtime parameters (vdcgen.controller.plausibility).
+
+    screen     a sample is good when finite, inside [lo, hi] and, against the last good one k
+               samples before, |s − s_held| ≤ rate · k Ts; a bad one is replaced by s_held, and
+               only more than N bad samples in a row (or one with no good sample before it) is a
+               fault                                                                         (E-44)
+    recovery   after a fault the command is λ u_law, λ rising from 0 to 1 over the recovery time;
+               the adaptation waits for λ = 1                                                  (E-45)
+    slew       u = u_prev + clip(λ u_law − u_prev, ±s Ts)                                       (E-45)
+    blend      a retuned gain moves to its new value by at most max(|P|, |P_new|) Ts / T_b per
+               sample: about T_b for a rise, T_b ln r for a fall by a factor r                  (E-46)
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+AGE_CAP = 1.0e6        # samples: a held value's age stops counting here (the rate tolerance with it)
+SQUARE_BOUND = 1e300   # s² above this: |s| beyond 1e150, NaN or Inf (fault.finite's bound, per entry)
+
+
+@dataclass
+class Screened:
+    """One sensor's screening: the values the step uses, the next hold and age, and (1 = true)
+    per entry whether it was held and why a persistent bad sample faults."""
+    used: ca.MX
+    held_next: ca.MX
+    age_next: ca.MX
+    held: ca.MX            # 1: this entry was replaced by its last good value
+    nonfinite: ca.MX       # 1: a persistent non-finite entry
+    out_of_range: ca.MX    # 1: a persistent finite entry outside [lo, hi]
+    too_fast: ca.MX        # 1: a persistent entry in range whose change exceeds the rate bound
+
+
+def screen(s, held, age, lo, hi, rate, Ts: float, n_hold) -> Screened:
+    """(E-44) for one sensor vector s. age < 0: no good sample yet (after the initial state or a
+    reset): nothing to compare the rate with, nor to hold."""
+    finite = s * s <= SQUARE_BOUND
+    in_range = ca.logic_and(s >= lo, s <= hi)
+    valid = age >= 0
+    slow = ca.fabs(s - held) <= rate * Ts * (age + 1)
+    rate_ok = ca.logic_or(ca.logic_not(valid), slow)
+    good = ca.logic_and(finite, ca.logic_and(in_range, rate_ok))
+    bad = ca.logic_not(good)
+    used = ca.if_else(good, s, held)                  # a branch per entry: a NaN sample never leaks
+    age_next = ca.if_else(good, 0, ca.if_else(valid, ca.fmin(age + 1, AGE_CAP), -1))
+    persistent = ca.logic_and(bad, ca.logic_or(ca.logic_not(valid), age + 1 > n_hold))
+    nonfinite = ca.logic_and(persistent, ca.logic_not(finite))
+    out_of_range = ca.logic_and(persistent, ca.logic_and(finite, ca.logic_not(in_range)))
+    too_fast = ca.logic_and(persistent, ca.logic_and(finite, ca.logic_and(in_range, ca.logic_not(rate_ok))))
+    return Screened(used, used, age_next, bad, nonfinite, out_of_range, too_fast)
+
+
+def any_of(flags) -> ca.MX:
+    """1 when any entry of the flags is 1."""
+    flags = ca.vec(flags)
+    return ca.mmax(flags) > 0 if flags.numel() else ca.MX(0)
+
+
+def recovery_level(level, Ts: float, T):
+    """λ⁺ = min(1, λ + Ts / T)   (E-45); T ≤ Ts recovers at once."""
+    return ca.fmin(1.0, level + Ts / ca.fmax(T, Ts))
+
+
+def slew_limit(u_target, u_prev, slew, Ts: float):
+    """u_prev + clip(u_target − u_prev, ±slew Ts)   (E-45)"""
+    d = slew * Ts
+    return u_prev + ca.fmin(ca.fmax(u_target - u_prev, -d), d)
+
+
+def blend(P_prev, P_new, Ts: float, T):
+    """(E-46): P_prev moved towards P_new by at most max(|P_prev|, |P_new|) Ts / T; P_new at once
+    when T ≤ Ts. At P_prev = P_new it is P_new exactly, and its derivative in P_prev is 0 there
+    (the bound is > 0), so the blend adds no dynamics to a linearised loop."""
+    step = ca.fmax(ca.fabs(P_prev), ca.fabs(P_new)) * (Ts / ca.fmax(T, Ts)) + 1e-300
+    moved = P_prev + ca.fmin(ca.fmax(P_new - P_prev, -step), step)
+    return ca.if_else(T <= Ts, P_new, moved)
