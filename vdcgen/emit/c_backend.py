@@ -224,13 +224,19 @@ def _fault_doc(name: str) -> list[str]:
              " * input is valid, otherwise the sum of the bits below (also in out->fault). On a fault",
              " * every actuator command is exactly 0 (a centred spool holds the load; an ideal actuator",
              " * then delivers no effort, so brake the machine on a fault), every",
-             " * other output is 0, and state_next is the input state, or the initial state when the",
-             " * input state is not finite. No output or state_next entry is ever non-finite. When the",
-             " * inputs are valid again, the next step returns 0 and carries on from the kept state.",
+             " * other output is 0, and state_next is the kept state: the input state with every filter",
+             " * and difference re-initialised and the command's recovery ramp at 0 (the initial state",
+             " * when the input state is not finite). No output or state_next entry is ever non-finite.",
+             " * When the inputs are valid again, the next step returns 0 and ramps the command in.",
+             " * A bad sensor sample is held at its last good value for up to hold_samples samples",
+             " * before it is a fault (out->status says so).",
              " * -1 means the CasADi-level call itself failed (it does not, for this code). */"]
     lines = [ln.replace("NAME", name) for ln in lines]
     for f in FAULTS:
         lines.append(f"#define {name.upper()}_FAULT_{f.name} {f.bit}  /* {f.meaning} */")
+    from ..controller.step import STATUS
+    lines.append("/* the bits of out->status: what the supervision did this sample (0 on a fault) */")
+    lines += [f"#define {name.upper()}_STATUS_{k.upper()} {b}" for k, b in STATUS.items()]
     return lines + [""]
 
 

@@ -40,10 +40,15 @@ def params_layout_doc(model) -> dict:
 
 def _faults_doc() -> dict:
     from ..controller.fault import FAULTS
+    from ..controller.layout import BRIDGING
+    from ..controller.step import STATUS
     return {"rule": "the step returns the sum of these bits (also output 'fault'); on a fault every actuator "
-                    "command is 0, every other output is 0 and state_next is the input state (the initial "
-                    "state if the input state is not finite)",
-            "bits": [{"name": f.name, "bit": f.bit, "meaning": f.meaning} for f in FAULTS]}
+                    "command is 0, every other output is 0 and state_next is the kept state: the input state "
+                    "with the bridging blocks re-initialised and started, recovery, u_prev 0 (the initial "
+                    "state, recovery 0, if the input state is not finite)",
+            "bits": [{"name": f.name, "bit": f.bit, "meaning": f.meaning} for f in FAULTS],
+            "bridging": list(BRIDGING),
+            "status_bits": [{"name": k, "bit": b} for k, b in STATUS.items()]}
 
 
 def manifest(model, functions: list[EmittedFunction], files: list[str], composition: str,
