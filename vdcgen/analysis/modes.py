@@ -59,12 +59,19 @@ class Spectrum:
         return self.modes[0] if self.modes else None
 
 
+SUPERVISION_COPIES = ("held.", "age.", "u_prev", "recovery", "params_used")
+
+
 def spectrum(A, Ts: float, names=None, scales=None) -> Spectrum:
     """The modes of A, split into the quasi-static cluster and the rest. `names` labels X's entries,
     and a mode is labelled by the entry with the largest |v_i| / scale_i of its eigenvector v."""
     z, V = np.linalg.eig(np.asarray(A, float))
     names = list(names) if names is not None else [str(i) for i in range(len(z))]
     share = np.abs(V) / (np.ones(len(z)) if scales is None else np.asarray(scales, float))[:, None]
+    # the supervision's holds copy the samples they screen (E-44): a mode is named after what they copy
+    copies = np.array([nm.startswith(SUPERVISION_COPIES) for nm in names], bool)
+    if copies.any() and not copies.all():
+        share = np.where(copies[:, None] & (share[~copies].max(axis=0) > 0)[None, :], 0.0, share)
     modes = [mode(zi, Ts, names[int(np.argmax(share[:, i]))]) for i, zi in enumerate(z)]
     modes.sort(key=lambda m: -m.magnitude)
     slow = tuple(m for m in modes if m.rate < QUASI_STATIC_RATE)
