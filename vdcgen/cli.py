@@ -98,6 +98,11 @@ def cmd_simulate(args) -> int:
         print(f"error: {summary['scenario']}: the simulation went non-finite at t = {summary['simulated_s']:.4g} s "
               f"and stopped; {out}/summary.json has \"finite\": false", file=sys.stderr)
         return 1
+    from .sim.response import unexplained_message
+    faulted = unexplained_message(summary, out)
+    if faulted:                 # the controller stopped the machine for no injected reason: a failed run
+        print(faulted, file=sys.stderr)
+        return 1
     return 0
 
 

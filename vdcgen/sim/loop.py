@@ -8,6 +8,9 @@ Per sample k (t_k = k Ts):
               f_m = −F_env on the task axes (ideal force sensor, no moment at the point contact;
               used only when the controller's contact.force is
               'measured', otherwise the C code estimates Gf from pa_m, pb_m, gravity removed)
+    inject    the scenario's sensor faults and retunes of sample k, written into the step's inputs
+              (vdcgen.sim.injection); rec["sensed_*"] is what the step read, rec["retune_params"]
+              the params input before and after each retune
     control   state, u_k = controller_step(state, χ_d, χ̇_d, χ̈_d, f_d, θ_m, θ̇_m, pa_m, pb_m, f_m)
               (by port name: a machine without cylinders has no pa, pb)
     delay     the command applied over [t_k, t_k+1) is u_{k−d} (scenario `delay`, default d = 1:
@@ -37,7 +40,17 @@ from ..controller.params import default_params
 from ..controller.step import initial_state, state_layout
 from ..plant.compiled import CompiledPlant
 from .preflight import controller_spec, inverse_kinematics, prepare, start_guess, task_error  # noqa: F401 (API)
+from . import injection
 from .scenario import Scenario
+
+
+class SENSED:
+    """The step's sensor inputs as it read them (rec["sensed_<port>"]), after any injected fault."""
+    PORTS = ("q", "dq", "pa", "pb", "f_contact")
+
+    @staticmethod
+    def items(n: int, m: int, ncyl: int):
+        return {"q": (n,), "dq": (n,), "pa": (ncyl,), "pb": (ncyl,), "f_contact": (m,)}.items()
 
 
 def build_controller(spec, gen_dir: Path, progress=print):
@@ -172,7 +185,7 @@ def _record(N: int, n: int, m: int, ncyl: int, n_objects: int) -> dict:
     shapes = {"t": (), "q": (n,), "dq": (n,), "p": (3,), "v": (6,), "R": (9,), "chi_d": (m,), "dchi_d": (m,), "f_d": (m,),
               "pa": (ncyl,), "pb": (ncyl,), "spool": (ncyl,), "u": (n,), "u_applied": (n,), "effort": (n,),
               "F_env": (3,), "Gf_used": (m,), "f_pr": (ncyl,), "f_p": (ncyl,), "theta_mass": (n_objects,),
-              "fault": ()}
+              "fault": (), **{f"sensed_{k}": s for k, s in SENSED.items(n, m, ncyl)}}
     return {k: np.zeros((N + 1,) + s) for k, s in shapes.items()}
 
 
@@ -223,8 +236,10 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     runtime = np.asarray(default_params(model), float).ravel()   # the spec's runtime parameters (vdcgen.controller.params)
     arg, res, call_step = _step_buffers(step, len(initial_state(model)), len(axes), n, ncyl, len(runtime))
     arg["params"][:] = runtime
+    inject = injection.actions(setup.injections, arg, runtime)     # sample → its faults and retunes
     xs = arg["state"]
     info = _info(setup, model, params, scenario, Ts, sub, backend)
+    info["injections"] = list(setup.injections)
     t_build = time.perf_counter() - t_build
     if before_loop is not None:
         before_loop()
@@ -245,6 +260,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     r_chi, r_dchi, r_fd, r_gf, r_fpr, r_mass, r_fault = (
         rec[nm] for nm in ("chi_d", "dchi_d", "f_d", "Gf_used", "f_pr", "theta_mass", "fault"))
     isfinite, finite, total = np.isfinite, math.isfinite, sum
+    sensed = [(rec[f"sensed_{nm}"], arg[nm]) for nm in SENSED.PORTS if nm in arg]
     # computation delay: the command computed from the samples at t_k acts from t_{k+d}
     pending = [np.zeros(n) for _ in range(delay)]
     for k in range(N + 1):
@@ -256,6 +272,9 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         read(k)
         a_chi[:], a_dchi[:], a_ddchi[:], a_fd[:] = chi_d, dchi_d, ddchi_d, f_d
         write_force(o_F)
+        act = inject.get(k)
+        if act is not None:
+            act()
         call_step()
         u = res["u"].copy()
         pending.append(u)
@@ -267,6 +286,8 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         r_y[k], r_p[k], r_v[k], r_F[k], r_R[k], r_effort[k] = y, o_p, o_v, o_F, o_R, o_effort
         r_chi[k], r_dchi[k], r_fd[k], r_u[k], r_ua[k] = chi_d, dchi_d, f_d, u, u_act
         r_gf[k], r_mass[k], r_fault[k] = res["f_contact_used"], state_next[i_mass], res["fault"][0]
+        for r_in, a_in in sensed:
+            r_in[k] = a_in
         if ncyl:
             r_fpr[k] = res["f_pr"]
         xs[:] = state_next
@@ -288,6 +309,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
             next_report += progress_every
     _split_record(rec, r_y, r_v, port.v_rows, plant, Ts)
     rec = {k: v[:N + 1] for k, v in rec.items()}
+    rec["retune_params"] = np.array([runtime] + injection.retuned(setup.injections, runtime))
     info.update(wall_s=time.perf_counter() - t0, build_s=t_build, simulated_s=rec["t"][-1], finite=ok,
                 scenario=scenario)         # bound to the spec (not for summary.json)
     return rec, info

@@ -10,8 +10,11 @@ a second, naming the file, line and key that is at fault:
    (vdcgen.sim.overrides), parses; its errors point at the scenario;
 3. the plant overrides (`plant`, `contact`, `surface`, `seed`, `noise`) are valid; their errors
    point at the scenario;
-4. the run fits the budgets: at most MAX_SAMPLES controller samples and MAX_PLANT_STEPS plant
-   substeps;
+4. the run fits the budgets: at least one sample (duration >= Ts) and at most MAX_SAMPLES
+   controller samples, a substep of at most Ts and at most MAX_PLANT_STEPS plant substeps, and
+   a sample rate whose Nyquist frequency lies above the oscillation detector's band edge; the
+   injected sensor faults and retunes (vdcgen.sim.injection) address inputs and parameter blocks
+   the controller's step has, within the run;
 5. the start pose: Newton's inverse kinematics reaches the scenario's `start` on every task axis,
    the orientation by its SO(3) logarithm (residual at most START_TOLERANCE m or rad), within the
    joint limits, and the actuators can hold the machine at rest there (chamber pressures inside
@@ -37,7 +40,7 @@ from ..plant.params import PlantParams
 from ..spec import Spec, load_spec
 from ..spec.parse import parse_spec_data
 from ..spec.yaml_loader import load_yaml
-from . import overrides
+from . import injection, oscillation, overrides
 from ..plant.machine import Plant
 from .scenario import Scenario
 
@@ -61,6 +64,7 @@ class Setup:
     samples: int
     substeps: int
     scenario: Scenario
+    injections: tuple = ()        # vdcgen.sim.injection.Event, by first sample
 
 
 def prepare(spec_path, scenario: Scenario, work_dir: Path | None = None) -> Setup:
@@ -74,11 +78,12 @@ def prepare(spec_path, scenario: Scenario, work_dir: Path | None = None) -> Setu
         _check_controller_matches(cspec, pspec, scenario)
     params = plant_params(pspec, scenario)
     samples, substeps = run_size(pspec, scenario)
+    events = injections(scenario, cspec, samples)
     pmodel = Model(pspec)
     plant = Plant(pmodel, params)
     q0 = start_pose(plant, pmodel, scenario)
     y0 = rest_state(plant, q0, scenario)
-    return Setup(cspec, cspec_path, pspec, pmodel, params, plant, q0, y0, samples, substeps, scenario)
+    return Setup(cspec, cspec_path, pspec, pmodel, params, plant, q0, y0, samples, substeps, scenario, events)
 
 
 # ------------------------------------------------------------------ 1. the spec
@@ -189,15 +194,33 @@ def _scenario_key(plant_path: str) -> str:
 def run_size(spec: Spec, scenario: Scenario) -> tuple[int, int]:
     """(controller samples, RK4 substeps per sample) of the run, within the budgets."""
     Ts = spec.sample_time
+    if oscillation.F_LO >= 0.5 / Ts:      # the high-pass of the detector needs its band below Nyquist
+        raise spec.error("sample_time", f"{Ts:g} s puts the Nyquist frequency {0.5 / Ts:g} Hz below the "
+                         f"oscillation detector's band edge {oscillation.F_LO:g} Hz",
+                         f"a sample time below {0.5 / oscillation.F_LO:g} s")
     samples = int(round(scenario.duration / Ts))
+    if samples < 1:
+        raise scenario.error("duration", f"{scenario.duration:g} s is shorter than one sample (Ts = {Ts:g} s)",
+                             f"a duration of at least {Ts:g} s")
     if samples > MAX_SAMPLES:
         raise scenario.error("duration", f"{scenario.duration:g} s at Ts = {Ts:g} s is {samples} samples",
                              f"at most {MAX_SAMPLES} samples")
+    if scenario.substep > Ts * (1 + 1e-9):
+        raise scenario.error("substep", f"{scenario.substep:g} s is longer than the sample time {Ts:g} s",
+                             f"a plant step of at most Ts = {Ts:g} s")
     substeps = max(1, int(round(Ts / scenario.substep)))
     if samples * substeps > MAX_PLANT_STEPS:
         raise scenario.error("substep", f"{samples} samples × {substeps} substeps of {scenario.substep:g} s "
                              f"is {samples * substeps} plant steps", f"at most {MAX_PLANT_STEPS}")
     return samples, substeps
+
+
+def injections(scenario: Scenario, cspec: Spec, samples: int) -> tuple:
+    """The scenario's sensor faults and retunes bound to the controller of `cspec` (module
+    docstring, 4); errors at the scenario's keys."""
+    if not scenario.sensor_faults and not scenario.retunes:
+        return ()
+    return injection.bind(scenario, cspec, Model(cspec) if scenario.retunes else None, cspec.sample_time, samples)
 
 
 # ------------------------------------------------------------------ 5. the start pose

@@ -26,6 +26,13 @@ Format (SI units; every key but `name` and `path` optional):
     force_window_delay: 0.5     # (P-40) deviation is measured from this long after first contact
     delay: 1                    # computation delay [samples]: u computed from the samples at t_k
                                 # acts from t_{k+delay} (the real controller's one-sample latency)
+    sensor_faults: [{at: 4.5, samples: 5, signal: pa, index: 0, value: .nan}]   # vdcgen.sim.injection
+    retune: [{at: 4.5, params: {K_d: {scale: [1, 10]}}}]                         # vdcgen.sim.injection
+
+A named scenario is `<name>` (specs/scenarios/<spec>/<name>.yaml, then specs/scenarios/<name>.yaml)
+or `<set>/<name>` (the same, one folder down: specs/scenarios/faults/glitch-force.yaml); names are
+letters, digits, `-` and `_`. The folders of a set are not a spec's own folder, and `vdcgen demo`
+runs only the top-level scenarios.
 
 Errors are vdcgen.errors.SpecError with file, key path, problem, expectation and line. Besides the
 input limits of vdcgen.guards (shared with specs and URDFs), a scenario is bounded in what it asks
@@ -36,6 +43,7 @@ bounded length; `vdcgen.sim.loop` adds the sample and plant-step budgets, which 
 from __future__ import annotations
 
 import bisect
+import re
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -48,7 +56,7 @@ from ..plant.contact import horizontal
 from ..resources import SCENARIOS_DIR
 from ..spec.reader import Node, key_lines, line_at
 from ..spec.yaml_loader import load_yaml
-from . import path as task_path
+from . import injection, path as task_path
 from .path import Segment
 
 MAX_REPEAT = 1000            # times the path is driven
@@ -59,7 +67,8 @@ MAX_DESCRIPTION = 1000       # characters
 
 SCENARIO_DIR = SCENARIOS_DIR          # the named scenarios (vdcgen.resources)
 KEYS = ["name", "description", "start", "duration", "path", "repeat", "surface", "plane", "contact", "force",
-        "noise", "seed", "plant", "spec_overrides", "substep", "force_window_delay", "delay"]
+        "noise", "seed", "plant", "spec_overrides", "substep", "force_window_delay", "delay", "sensor_faults",
+        "retune"]
 CONTACT_KEYS = ["k", "n", "damping", "mu", "slip_velocity"]
 MAX_TASK = 6                 # components of a task vector
 
@@ -95,6 +104,8 @@ class Scenario:
     plane_spec: dict | None = None     # `plane` as written
     axes: tuple | None = None          # the task axes the path is bound to (None: every component linear)
     gravity: tuple = (0.0, -9.81, 0.0)  # of the spec it is bound to (orients `surface`)
+    sensor_faults: tuple = ()          # vdcgen.sim.injection.SensorFault, as written
+    retunes: tuple = ()                # vdcgen.sim.injection.Retune, as written
 
     def bind(self, axes, gravity, f_d=None) -> "Scenario":
         """This scenario on a spec's task axes and gravity: the path with rotations on SO(3)
@@ -262,9 +273,12 @@ def parse_scenario(text: str, file: str | None = None) -> Scenario:
     substep = root.get("substep", 2.5e-4).number(positive=True, unit="s", lo=MIN_SUBSTEP, hi=1e-3)
     window = root.get("force_window_delay", 0.5).number(nonnegative=True, unit="s")
     delay = _whole(root.get("delay", 1), 0, 10, "samples")
+    faults = injection.parse_sensor_faults(root.get("sensor_faults"), duration) if root.has("sensor_faults") else ()
+    retunes = injection.parse_retunes(root.get("retune"), duration) if root.has("retune") else ()
     return Scenario(name, desc, tuple(start), duration, segs, surface, contact, force,
                     noise, seed, _plain(plant), _plain(spec_ov), substep, window, delay, file,
-                    lines=key_lines(data), steps=tuple(steps), plane_spec=plane)
+                    lines=key_lines(data), steps=tuple(steps), plane_spec=plane,
+                    sensor_faults=faults, retunes=retunes)
 
 
 def _plain(v):
@@ -292,22 +306,44 @@ def scenario_dirs(spec=None) -> list[Path]:
 
 
 def list_scenarios(spec=None) -> list[str]:
-    """The scenario names for `spec`: its own directory's if it has one, else the shared ones."""
+    """The scenario names for `spec`: its own directory's if it has one, else the shared ones
+    (the top level only: not the sets one folder down, such as faults/)."""
     return sorted(p.stem for p in scenario_dirs(spec)[0].glob("*.yaml"))
 
 
+def scenario_names(dirs) -> list[str]:
+    """Every name a scenario is found by in `dirs`: `<name>` and `<set>/<name>`."""
+    return sorted({q.stem for d in dirs for q in d.glob("*.yaml")} |
+                  {f"{q.parent.name}/{q.stem}" for d in dirs for q in d.glob("*/*.yaml")
+                   if not _is_spec_folder(q.parent)})
+
+
+def _is_spec_folder(d: Path) -> bool:
+    return (SCENARIO_DIR.parent / f"{d.name}.yaml").is_file() and d.parent == SCENARIO_DIR
+
+
+_NAME = re.compile(r"[A-Za-z0-9_-]+(/[A-Za-z0-9_-]+)?")
+
+
+def named_file(name: str, spec=None) -> Path | None:
+    """The file of the scenario named `name` (`<name>` or `<set>/<name>`) for `spec`, or None;
+    a name with anything but letters, digits, '-', '_' and one '/' (such as '..') is none."""
+    if not _NAME.fullmatch(name):
+        return None
+    found = [d / f"{name}.yaml" for d in scenario_dirs(spec) if (d / f"{name}.yaml").is_file()]
+    return found[0] if found else None
+
+
 def load_scenario(name_or_path, spec=None) -> Scenario:
-    """A scenario by name (specs/scenarios/<spec>/<name>.yaml, then specs/scenarios/<name>.yaml)
-    or by path."""
+    """A scenario by name (specs/scenarios/<spec>/<name>.yaml, then specs/scenarios/<name>.yaml;
+    `<set>/<name>` one folder down) or by path."""
     p = Path(name_or_path)
     if not p.suffix:
-        dirs = scenario_dirs(spec)
-        cands = [d / f"{name_or_path}.yaml" for d in dirs]
-        found = [c for c in cands if c.exists()]
-        if not found:
-            names = sorted({q.stem for d in dirs for q in d.glob("*.yaml")})
-            raise SpecError(str(cands[0]), "<file>", f"no scenario named '{name_or_path}'",
-                            "one of: " + ", ".join(names))
-        p = found[0]
+        found = named_file(str(name_or_path), spec)
+        if found is None:
+            dirs = scenario_dirs(spec)
+            raise SpecError(str(dirs[0] / f"{name_or_path}.yaml"), "<file>", f"no scenario named "
+                            f"{shown(str(name_or_path))}", "one of: " + ", ".join(scenario_names(dirs)))
+        p = found
     text, _ = read_text(p, "a scenario YAML file")
     return parse_scenario(text, str(p))

@@ -50,7 +50,7 @@ import math
 import numpy as np
 
 from ..output_paths import atomic_write
-from . import oscillation
+from . import oscillation, response
 from .loop import task_force
 from .preflight import task_error
 
@@ -68,11 +68,12 @@ METRICS = ("simulated_s", "finite", "controller_faults", "surface_y_m", "force_f
            "force_hf_rms_N", "contact_episodes", "contact_bounces", "first_contact_s", "collision_speed_mps",
            "peak_contact_force_N", "max_force_deviation_N", "rms_force_deviation_N", "max_force_deviation_t_s",
            "max_force_estimate_error_N", "steady_contact_force_N", "target_contact_force_N",
-           "settle_error_frac", "overshoot_frac", "realtime_factor", "wall_s")
+           "settle_error_frac", "overshoot_frac", "realtime_factor", "wall_s", "unexplained_fault_samples",
+           "max_injection_du")
 # the text of summary.json, and its lists and mappings (null where they do not apply)
 TEXT = ("scenario", "description", "controller_force", "force_filter_type", "integrator", "backend")
 NESTED = ("axes", "plane", "pressure_range_Pa", "limit_violations", "valve_hf_rms_each", "oscillation_band_hz",
-          "force_window_s")
+          "force_window_s", "injections", "unexplained_faults")
 
 
 def contact_episodes(t, contact, gap: float = EPISODE_GAP) -> list[tuple[int, int]]:
@@ -241,7 +242,7 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
     plane = info.get("plane")
     s = {"scenario": scenario.name, "description": scenario.description,
          "simulated_s": float(t[-1]), "finite": bool(info["finite"] and all(
-             np.all(np.isfinite(v)) for v in rec.values())),
+             np.all(np.isfinite(v)) for k, v in rec.items() if not k.startswith("sensed_"))),
          "controller_faults": int(np.count_nonzero(rec["fault"])), "axes": info["axes"],
          "surface_y_m": scenario.surface, "plane": plane, "controller_force": info["controller_force"],
          "force_filter_hz": info.get("force_filter_hz"), "force_filter_type": info.get("force_filter_type"),
@@ -259,6 +260,9 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
     s["contact_episodes"] = len(eps)
     s["contact_bounces"] = int(np.sum(np.diff(contact.astype(int)) == 1) + (1 if contact[0] else 0)) - len(eps)
     s.update(contact_keys(rec, sig, scenario, eps, contact))
+    lin = [k for k, a in enumerate(sig["axes"]) if a in "xyz"]
+    cartesian = np.linalg.norm(rec["e"][:, lin], axis=1) if lin else None
+    s.update(response.injection_keys(rec, info, commands_as_fractions(rec, info), cartesian))
     s["realtime_factor"] = float(t[-1] / info["wall_s"]) if info["wall_s"] > 0 else None
     s["wall_s"] = float(info["wall_s"])
     return s

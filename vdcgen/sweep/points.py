@@ -125,7 +125,8 @@ def check(points: list[Point], spec_path, sweep: Sweep) -> None:
             if key not in merged:
                 merged[key] = preflight.merged_spec(spec_path, sc)
             preflight.plant_params(pspec, sc)
-            preflight.run_size(pspec, sc)
+            samples, _ = preflight.run_size(pspec, sc)
+            preflight.injections(sc, merged[key][0], samples)
         except SpecError as err:
             raise at_sweep(err, p, sweep) from None
 

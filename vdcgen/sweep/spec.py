@@ -159,17 +159,17 @@ def _scenarios(node: Node, here: Path, spec=None) -> tuple[BaseScenario, ...]:
 
 def _scenario_path(n: Node, label: str, here: Path, spec=None) -> Path:
     """A name without a suffix: the spec's own specs/scenarios/<spec>/<name>.yaml, then the shared
-    specs/scenarios/<name>.yaml (as `vdcgen simulate --scenario`); else a path relative to the
-    sweep file."""
+    specs/scenarios/<name>.yaml, `<set>/<name>` one folder down (as `vdcgen simulate --scenario`,
+    vdcgen.sim.scenario.named_file); else a path relative to the sweep file."""
     if not Path(label).suffix:
-        dirs = scenario_format.scenario_dirs(spec)
-        found = [d / f"{label}.yaml" for d in dirs if (d / f"{label}.yaml").is_file()]
-        if not found:
-            names = sorted({q.stem for d in dirs for q in d.glob("*.yaml")})
+        found = scenario_format.named_file(label, spec)
+        if found is None:
+            dirs = scenario_format.scenario_dirs(spec)
+            names = scenario_format.scenario_names(dirs)
             where = " or ".join(str(d.relative_to(scenario_format.SCENARIO_DIR.parent)) + "/" for d in dirs)
             raise n.error(f"no scenario named {shown(label)}" + (f" for {Path(spec).name}" if spec else ""),
                           f"a name in {where} or a path to a scenario file", did_you_mean(label, names))
-        return found[0]
+        return found
     path = Path(label) if Path(label).is_absolute() else here / label
     if not path.is_file():
         raise n.error(f"{path} is not a file", "a scenario YAML file (a path relative to the sweep file)")

@@ -22,6 +22,10 @@ from .subsystems import subsystems as _subsystems
 
 __all__ = ["BASE", "TOP_KEYS", "load_spec", "parse_spec", "parse_spec_data"]
 
+# the controller's sample time: at most 0.1 s (10 Hz, far below what a manipulator's valves and the
+# step's derivative filters need, and a Nyquist frequency above the simulator's 2 Hz oscillation
+# band, vdcgen.sim.oscillation); at least 1 µs (the simulator's smallest plant step)
+MIN_SAMPLE_TIME, MAX_SAMPLE_TIME = 1e-6, 0.1
 TOP_KEYS = ["name", "gravity", "sample_time", "bodies", "joints", "actuators", "frames",
             "subsystems", "contact", "impedance", "control"]
 
@@ -48,7 +52,7 @@ def parse_spec_data(data, file: str | None = None, default_name: str = "robot", 
     root.mapping(TOP_KEYS)
     name = root.get("name").name() if root.has("name") else c_name(default_name)
     gravity = root.get("gravity", default(S.Spec, "gravity")).vector(3, unit="m/s²")
-    ts = root.get("sample_time").number(positive=True, unit="s")
+    ts = root.get("sample_time").number(positive=True, unit="s", lo=MIN_SAMPLE_TIME, hi=MAX_SAMPLE_TIME)
 
     bodies = tuple(_tree.body(n) for n in parts(root.get("bodies")))
     if not bodies:
