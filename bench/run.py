@@ -12,7 +12,10 @@ scaling study; writes bench/results.json and prints each part's table.
 4. Scaling (bench/scaling.py, docs/benchmarks.md): random non-planar chains of N = 2 ... 32 DOF,
    VDC against pinocchio.rnea and a Lagrangian closed form. `scaling`, plotted in bench/scaling.png.
 
-Options: --only PART ... and --skip PART ... (parts: side-by-side, end-to-end, simulate, specs, scaling; the
+5. Faults (bench/faults.py): issue 20's fault scenarios (specs/scenarios/faults/) against their
+   fault-free twins; bench/faults.json and bench/faults.md. `faults` in results.json.
+
+Options: --only PART ... and --skip PART ... (parts: side-by-side, end-to-end, simulate, specs, scaling, faults; the
 stored results of the parts not run are kept), --no-scaling, --scaling-only, --ns N ...,
 --lagrangian-budget SECONDS, --rounds R. Run from the repository: `python -m bench` or
 `python bench/run.py`.
@@ -28,14 +31,14 @@ from pathlib import Path
 if __package__ in (None, ""):                       # `python bench/run.py`: the repository on the path
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench import endtoend, scaling, side_by_side, specs   # noqa: E402
+from bench import endtoend, faults, scaling, side_by_side, specs   # noqa: E402
 from bench.cpp import MissingDependency             # noqa: E402
 from bench.plot import plot                          # noqa: E402
 from bench.report import table                       # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results.json"
 PLOT = RESULTS.with_name("scaling.png")
-PARTS = ("side-by-side", "end-to-end", "simulate", "specs", "scaling")
+PARTS = ("side-by-side", "end-to-end", "simulate", "specs", "scaling", "faults")
 
 
 def _arguments(argv):
@@ -118,6 +121,14 @@ def main(argv=None) -> int:
         plot(sc, PLOT)
         say(table(sc))
         say("wrote bench/scaling.png")
+        _save(result)
+    if "faults" in args.parts:
+        say("fault cases on the rig (specs/scenarios/faults/) against their fault-free twins ...")
+        fr = faults.run(progress=say)
+        faults.save(fr)
+        result["faults"] = {k: v for k, v in fr.items() if k != "cases"} | {"table": "bench/faults.md"}
+        tables.append(faults.table(fr))
+        say(tables[-1])
         _save(result)
     if len(args.parts) > 1 and tables:
         say("\n" + "\n\n".join(tables))             # the side-by-side table again, at the end

@@ -1,6 +1,7 @@
 """The wheel works outside the repository: built without warnings, installed into a fresh venv
 in a temporary directory, `vdcgen simulate <spec> --scenario impedance-2` runs from elsewhere with
-the scenarios it ships as package data, and `vdcgen sweep`'s shipped studies are found by name."""
+the scenarios it ships as package data (the fault set faults/ too), and `vdcgen sweep`'s shipped
+studies are found by name."""
 import json
 import os
 import subprocess
@@ -28,6 +29,8 @@ def test_wheel_installs_and_simulates_outside_the_checkout(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     assert "vdcgen/_specs/scenarios/impedance-2.yaml" in names and "vdcgen/_specs/hydraulic_2dof.yaml" in names
     assert {"vdcgen/_specs/sweeps/stiffness-filter.yaml", "vdcgen/_specs/sweeps/robustness.yaml"} <= set(names)
+    faults = {f"vdcgen/_specs/scenarios/faults/{p.name}" for p in (ROOT / "specs" / "scenarios" / "faults").glob("*.yaml")}
+    assert len(faults) >= 16 and faults <= set(names), sorted(faults - set(names))   # issue 20's fault set
     assert not [n for n in names if n.startswith("bench/") or n.startswith("tests/")]
     print(f"wheel {wheel.name}: {wheel.stat().st_size / 1024:.0f} KiB")
     venv = tmp_path / "venv"
@@ -45,3 +48,8 @@ def test_wheel_installs_and_simulates_outside_the_checkout(tmp_path):
               "s = load_study('rig.yaml', 'stiffness-filter'); print(len(s.points), s.sweep.file)"], work)
     count, where = r.stdout.split()
     assert count == "90" and "site-packages" in where and where.endswith("_specs/sweeps/stiffness-filter.yaml")
+    # a fault scenario by its set's name, from the installed package (simulate --scenario faults/...)
+    r = _run([venv / "bin" / "python", "-c", "from vdcgen.sim.scenario import load_scenario; "
+              "s = load_scenario('faults/dropout-pa-50', 'rig.yaml'); print(len(s.sensor_faults), s.file)"], work)
+    count, where = r.stdout.split()
+    assert count == "1" and "site-packages" in where and where.endswith("_specs/scenarios/faults/dropout-pa-50.yaml")
