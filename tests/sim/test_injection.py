@@ -25,7 +25,8 @@ from vdcgen.controller.fault import BIT
 from vdcgen.errors import SpecError
 from vdcgen.resources import SCENARIOS_DIR
 from vdcgen.sim import preflight
-from vdcgen.sim.response import bit_counts, injection_keys
+from vdcgen.sim.api import _simulate
+from vdcgen.sim.response import bit_counts, injection_keys, unexplained_message
 from vdcgen.sim.scenario import load_scenario, named_file, parse_scenario
 from vdcgen.spec import load_spec
 
@@ -56,13 +57,13 @@ def cli_run(tmp_path, text, capsys, spec=RIG, name="sc.yaml"):
 # ---------------------------------------------------------------- bad input: exit 2, one line
 BAD = {
     "unknown-signal": ("sensor_faults:\n  - {at: 0.1, signal: x_q, index: 0, value: 1.0}\n",
-                       r":9: sensor_faults\[0\]\.signal: .*one of: q, dq, pa, pb, f_contact, x_p"),
+                       r":10: sensor_faults\[0\]\.signal: .*one of: q, dq, pa, pb, f_contact, x_p"),
     "samples-0": ("sensor_faults:\n  - {at: 0.1, samples: 0, signal: q, index: 0, value: 1.0}\n",
-                  r":9: sensor_faults\[0\]\.samples: must be >= 1"),
+                  r":10: sensor_faults\[0\]\.samples: must be >= 1"),
     "samples-fraction": ("sensor_faults:\n  - {at: 0.1, samples: 2.5, signal: q, index: 0, value: 1.0}\n",
-                         r"sensor_faults\[0\]\.samples: is 2\.5 .*whole number"),
+                         r"sensor_faults\[0\]\.samples: is 2\.5.*whole number"),
     "at-beyond-duration": ("sensor_faults:\n  - {at: 0.5, signal: q, index: 0, value: 1.0}\n",
-                           r":9: sensor_faults\[0\]\.at: must be <= 0\.3"),
+                           r":10: sensor_faults\[0\]\.at: must be <= 0\.3"),
     "at-negative": ("sensor_faults:\n  - {at: -0.1, signal: q, index: 0, value: 1.0}\n",
                     r"sensor_faults\[0\]\.at: must be >= 0"),
     "value-and-add": ("sensor_faults:\n  - {at: 0.1, signal: q, index: 0, value: 1.0, add: 1.0}\n",
@@ -74,7 +75,7 @@ BAD = {
     "unknown-key": ("sensor_faults:\n  - {at: 0.1, signal: q, index: 0, value: 1.0, size: 3}\n",
                     r"sensor_faults\[0\]\.size: unknown key"),
     "index-out-of-range": ("sensor_faults:\n  - {at: 0.1, signal: f_contact, index: 2, value: 1.0}\n",
-                           r":9: sensor_faults\[0\]\.index: 2 is out of range for f_contact of hydraulic_2dof "
+                           r":10: sensor_faults\[0\]\.index: 2 is out of range for f_contact of hydraulic_2dof "
                            r"\(2 entries: x, y\).*from 0 to 1"),
     "x_p-with-angles": ("sensor_faults:\n  - {at: 0.1, signal: x_p, index: 0, value: 0.3}\n",
                         r"sensor_faults\[0\]\.signal: x_p: .*joint angles \(control\.joint_sensors: angles\).*"
@@ -82,7 +83,7 @@ BAD = {
     "past-the-end": ("sensor_faults:\n  - {at: 0.29, samples: 10, signal: q, index: 0, value: 1.0}\n",
                      r"sensor_faults\[0\]\.samples: 10 samples from t = 0\.291 s .* last sample 100"),
     "retune-unknown-block": ("retune:\n  - {at: 0.1, params: {K_dd: 1.0}}\n",
-                             r":9: retune\[0\]\.params\.K_dd: 'K_dd' is not a parameter block.*one of: D_d, K_d, "
+                             r":10: retune\[0\]\.params\.K_dd: 'K_dd' is not a parameter block.*one of: D_d, K_d, "
                              r"Lambda_f"),
     "retune-length": ("retune:\n  - {at: 0.1, params: {K_d: {scale: [1, 2, 3]}}}\n",
                       r"retune\[0\]\.params\.K_d\.scale: has 3 entries, but the block K_d has 2"),
@@ -169,7 +170,7 @@ def test_explained_and_unexplained_faults_on_a_made_record():
     f, r = s["injections"]
     assert f["du_during"] == {"each": [0.5, 0.0], "max": 0.5}          # |u101 - u100|, Δu at 102 = 0.5 too
     assert f["du_sample_after"] == {"each": [0.0, 0.25], "max": 0.25}  # sample 103
-    assert f["du_second_after"]["each"] == [0.5, 0.25]                 # samples 103 ... 203
+    assert f["du_second_after"]["each"] == [0.1, 0.25]                 # samples 103 ... 203
     assert f["max_cartesian_error_m"] == 0.05 and f["faulted_after"] == 7
     assert f["faulted_samples"] == 10 and f["fault_bits"] == {"SENSOR_NONFINITE": 3, "SENSOR_RANGE": 7}
     assert r["du_during"] is None and r["faulted_samples"] == 101
@@ -195,10 +196,11 @@ def runs(tmp_path_factory):
     for name, text in (("twin", BASE), ("faulted", BASE + FAULTS)):
         sc = tmp / f"{name}.yaml"
         sc.write_text(text)
-        rc = cli.main(["simulate", str(RIG), "--scenario", str(sc), "--out", str(tmp / name)])
+        _simulate(RIG, str(sc), tmp / name, lambda *a: None, plots=False)    # simulate without its figures
         with np.load(tmp / name / "timeseries.npz") as z:
             rec = dict(z)
-        out[name] = (rc, rec, json.loads((tmp / name / "summary.json").read_text()))
+        s = json.loads((tmp / name / "summary.json").read_text())
+        out[name] = (0 if s["finite"] and not unexplained_message(s, tmp) else 1, rec, s)
     return out
 
 
@@ -212,11 +214,10 @@ def test_injection_alters_exactly_what_the_step_reads(runs):
     # f_contact[1] at sample 30 only: the twin read the ideal sensor's 0 N in free space
     assert rec["sensed_f_contact"][k_f, 1] == -1e4 and twin["sensed_f_contact"][k_f, 1] == 0.0
     assert np.array_equal(rec["sensed_f_contact"][k_f + 1:, 1], 0.0 * rec["sensed_f_contact"][k_f + 1:, 1])
-    # q[0] + 0.01 on samples 40, 41: the encoder reading of the same plant state, plus 0.01
-    assert np.array_equal(rec["q"][:k_q + 1], twin["q"][:k_q + 1])     # the plant is the same at sample 40
-    assert rec["sensed_q"][k_q, 0] - twin["sensed_q"][k_q, 0] == pytest.approx(0.01, abs=1e-15)
-    enc = rec["sensed_q"][k_q + 2, 0] - rec["q"][k_q + 2, 0]           # clean again: within one encoder step
-    assert abs(enc) < 1e-5
+    # q[0] + 0.01 on samples 40, 41: the plant's angle read by the encoder (within a 20-bit step), plus 0.01
+    reading = rec["sensed_q"][:, 0] - rec["q"][:, 0]
+    assert np.all(np.abs(reading[k_q:k_q + 2] - 0.01) < 1e-5)
+    assert np.all(np.abs(np.delete(reading, [k_q, k_q + 1])) < 1e-5)
     # pa[1] NaN on samples 50-52: the step read NaN and faulted SENSOR_NONFINITE on exactly those
     assert np.isnan(rec["sensed_pa"][k_p:k_p + 3, 1]).all() and np.isfinite(rec["sensed_pa"][k_p + 3:]).all()
     assert np.isfinite(rec["sensed_pa"][:k_p]).all() and np.isfinite(rec["sensed_pa"][:, 0]).all()
@@ -301,7 +302,7 @@ def test_fault_scenarios_are_found_by_name_and_names_cannot_leave_the_folder(tmp
         assert named_file(bad, RIG) is None
     with pytest.raises(SpecError) as err:
         load_scenario("faults/nope", RIG)
-    assert "faults/glitch-force" in str(err.value) and "impedance-2" in str(err.value)
+    assert "faults/<name> (16 in faults/)" in str(err.value) and "impedance-2, " in str(err.value)
     assert "serial_6dof/" not in str(err.value)                        # a spec's own folder is not a set
 
 

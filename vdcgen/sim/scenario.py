@@ -54,7 +54,7 @@ from ..errors import SpecError, shown
 from ..guards import MAX_NAME_CHARS, read_text
 from ..plant.contact import horizontal
 from ..resources import SCENARIOS_DIR
-from ..spec.reader import Node, key_lines, line_at
+from ..spec.reader import Node, did_you_mean, key_lines, line_at
 from ..spec.yaml_loader import load_yaml
 from . import injection, path as task_path
 from .path import Segment
@@ -318,6 +318,17 @@ def scenario_names(dirs) -> list[str]:
                    if not _is_spec_folder(q.parent)})
 
 
+def scenario_menu(dirs) -> str:
+    """The names of `dirs` for an error: every top-level name, and each set as `<set>/<name>`
+    with how many it holds."""
+    names = sorted({q.stem for d in dirs for q in d.glob("*.yaml")})
+    sets: dict[str, int] = {}
+    for n in scenario_names(dirs):
+        if "/" in n:
+            sets[n.split("/")[0]] = sets.get(n.split("/")[0], 0) + 1
+    return ", ".join(names + [f"{s}/<name> ({k} in {s}/)" for s, k in sorted(sets.items())])
+
+
 def _is_spec_folder(d: Path) -> bool:
     return (SCENARIO_DIR.parent / f"{d.name}.yaml").is_file() and d.parent == SCENARIO_DIR
 
@@ -343,7 +354,8 @@ def load_scenario(name_or_path, spec=None) -> Scenario:
         if found is None:
             dirs = scenario_dirs(spec)
             raise SpecError(str(dirs[0] / f"{name_or_path}.yaml"), "<file>", f"no scenario named "
-                            f"{shown(str(name_or_path))}", "one of: " + ", ".join(scenario_names(dirs)))
+                            f"{shown(str(name_or_path))}", "one of: " + scenario_menu(dirs),
+                            hint=did_you_mean(str(name_or_path), scenario_names(dirs)))
         p = found
     text, _ = read_text(p, "a scenario YAML file")
     return parse_scenario(text, str(p))
