@@ -88,14 +88,17 @@ def _json_number(v):
 
 
 # ---------------------------------------------------------------------- parsing
-def parse_sensor_faults(node, duration: float) -> tuple[SensorFault, ...]:
+def _entries(node, keys, duration: float):
+    """(entry, its `at`) of a list of events, each a mapping of `keys`, at most MAX_EVENTS."""
     items = node.items()
     if len(items) > MAX_EVENTS:
         raise node.error(f"has {len(items)} entries", f"at most {MAX_EVENTS}")
+    return [(it.mapping(keys), it.get("at").number(nonnegative=True, hi=duration, unit="s")) for it in items]
+
+
+def parse_sensor_faults(node, duration: float) -> tuple[SensorFault, ...]:
     out = []
-    for it in items:
-        it.mapping(FAULT_KEYS)
-        at = _at(it, duration)
+    for it, at in _entries(node, FAULT_KEYS, duration):
         samples = it.get("samples", 1).number(lo=1, hi=MAX_FAULT_SAMPLES, unit="samples")
         if samples != int(samples):
             raise it.get("samples").error(f"is {samples:g}", f"a whole number from 1 to {MAX_FAULT_SAMPLES}")
@@ -113,13 +116,8 @@ def parse_sensor_faults(node, duration: float) -> tuple[SensorFault, ...]:
 
 
 def parse_retunes(node, duration: float) -> tuple[Retune, ...]:
-    items = node.items()
-    if len(items) > MAX_EVENTS:
-        raise node.error(f"has {len(items)} entries", f"at most {MAX_EVENTS}")
     out = []
-    for it in items:
-        it.mapping(RETUNE_KEYS)
-        at = _at(it, duration)
+    for it, at in _entries(node, RETUNE_KEYS, duration):
         pn = it.get("params").mapping()
         if not pn.value:
             raise pn.error("is empty", "at least one parameter block: {K_d: {scale: [1, 10]}}")
@@ -135,10 +133,6 @@ def parse_retunes(node, duration: float) -> tuple[Retune, ...]:
                 blocks.append((name, "set", b.number()))
         out.append(Retune(at, tuple(blocks), it.path))
     return tuple(out)
-
-
-def _at(it, duration: float) -> float:
-    return it.get("at").number(nonnegative=True, hi=duration, unit="s")
 
 
 def _any_number(n) -> float:
