@@ -313,3 +313,29 @@ def test_the_fault_set_is_package_data():
     for f in FAULT_SET.glob("*.yaml"):
         rel = f.relative_to(ROOT / "specs" / "scenarios").as_posix()
         assert any(fnmatch.fnmatch(rel, p) and rel.count("/") == p.count("/") for p in patterns), rel
+
+
+# ---------------------------------------------------------------- vdcgen sweep
+def test_a_sweep_finds_a_fault_scenario_by_name_and_checks_its_injections(tmp_path, capsys):
+    f = tmp_path / "sweep.yaml"
+    f.write_text("scenario: faults/dropout-pa-5\ngrid:\n  duration: [10.0, 4.0]\n")
+    assert cli.main(["sweep", str(RIG), str(f), "--out", str(tmp_path / "out")]) == 2
+    line = one_line(capsys.readouterr().err)
+    assert line.startswith(f"error: {f}:3: grid.duration") and "sensor_faults[0].at: must be <= 4" in line, line
+
+
+def test_a_sweep_point_applies_the_injections(tmp_path):
+    from vdcgen.sweep.points import check, expand
+    from vdcgen.sweep.run import PointTask, run_point
+    from vdcgen.sweep.spec import parse_sweep
+    (tmp_path / "f.yaml").write_text(BASE + FAULTS)
+    f = tmp_path / "sweep.yaml"
+    f.write_text("scenario: f.yaml\ngrid:\n  seed: [3]\n")
+    sweep = parse_sweep(f.read_text(), str(f))
+    points = expand(sweep)
+    check(points, RIG, sweep)
+    p = points[0]
+    res = run_point(PointTask(p.id, RIG.name, RIG.read_text(), p.scenario_file, p.scenario_text, False))
+    s = res["summary"]
+    assert res["status"] == "ok" and [e["first_sample"] for e in s["injections"]] == [30, 40, 50, 70]
+    assert s["injections"][2]["fault_bits"] == {"SENSOR_NONFINITE": 3} and s["unexplained_fault_samples"] == 0

@@ -52,5 +52,9 @@ def test_limits_are_documented():
     assert scenario.MIN_SUBSTEP == 1e-6
     for text in (f"from 1 to {scenario.MAX_REPEAT}", f"at most {scenario.MAX_SEGMENTS} segments",
                  f"at most {scenario.MAX_DURATION:g} s", "between 1e-6",
-                 f"at most {preflight.MAX_SAMPLES} controller samples", f"{preflight.MAX_PLANT_STEPS:.0e}".replace("+0", "")):
+                 f"at most {preflight.MAX_SAMPLES} controller samples", f"{preflight.MAX_PLANT_STEPS:.0e}".replace("+0", ""),
+                 "`duration` ≥ Ts", "a `substep` of at most Ts"):
         assert text in sim, text
+    from vdcgen.spec import parse
+    assert f"{parse.MIN_SAMPLE_TIME:g} and {parse.MAX_SAMPLE_TIME:g} s" in sim         # sample_time's bounds
+    assert f"{parse.MIN_SAMPLE_TIME:g} to {parse.MAX_SAMPLE_TIME:g} s" in DOC
