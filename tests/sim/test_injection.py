@@ -258,7 +258,10 @@ def test_summary_fields_match_the_time_series(runs):
         max(ev["du_during"]["max"] if ev["du_during"] else 0, ev["du_sample_after"]["max"]) for ev in s["injections"]))
 
 
-def test_faults_nothing_injected_explains_exit_1_with_one_line(tmp_path, capsys):
+def test_faults_nothing_injected_explains_exit_1_with_one_line(tmp_path, capsys, monkeypatch):
+    import vdcgen.sim                  # `vdcgen simulate` as it is, without drawing its figures (seconds)
+    monkeypatch.setattr(vdcgen.sim, "simulate", lambda spec, sc, out, force=False: _simulate(
+        spec, sc, out, print, plots=False, force=force)[1])
     # a 0.5 m step of the path in 50 ms: |dchi_d| peaks at 18.75 m/s, beyond the step's 10 m/s bound
     text = BASE.replace("{duration: 0.3, delta: [0.0, -0.02]}", "{duration: 0.05, delta: [0.0, -0.5]}")
     text += "sensor_faults:\n  - {at: 0.2, samples: 2, signal: pa, index: 0, value: .nan}\n"
@@ -321,7 +324,8 @@ def test_a_sweep_finds_a_fault_scenario_by_name_and_checks_its_injections(tmp_pa
     f.write_text("scenario: faults/dropout-pa-5\ngrid:\n  duration: [10.0, 4.0]\n")
     assert cli.main(["sweep", str(RIG), str(f), "--out", str(tmp_path / "out")]) == 2
     line = one_line(capsys.readouterr().err)
-    assert line.startswith(f"error: {f}:3: grid.duration") and "sensor_faults[0].at: must be <= 4" in line, line
+    assert line.startswith(f"error: {f}:1: scenario: faults/dropout-pa-5 with duration = 4.0 (point "), line
+    assert "sensor_faults[0].at: must be <= 4, got 4.5" in line
 
 
 def test_a_sweep_point_applies_the_injections(tmp_path):
