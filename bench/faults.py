@@ -33,19 +33,19 @@ if __package__ in (None, ""):
 
 import numpy as np                                     # noqa: E402
 
-from vdcgen.resources import SCENARIOS_DIR, SPECS_DIR  # noqa: E402
+from vdcgen.resources import FAULT_SCENARIOS_DIR, SPECS_DIR  # noqa: E402
 from vdcgen.sim.api import _simulate                   # noqa: E402
 from vdcgen.sim.scenario import load_scenario         # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 RESULTS, TABLE = HERE / "faults.json", HERE / "faults.md"
 SPEC = SPECS_DIR / "hydraulic_2dof.yaml"
-SET = "faults"
+SET = FAULT_SCENARIOS_DIR.name
 DU_MAX, CARTESIAN_MAX, FORCE_CHANGE_MAX, HELD = 0.1, 5e-3, 0.10, 0.01
 
 
 def cases() -> list[str]:
-    return sorted(p.stem for p in (SCENARIOS_DIR / SET).glob("*.yaml"))
+    return sorted(p.stem for p in FAULT_SCENARIOS_DIR.glob("*.yaml"))
 
 
 def twin_of(sc):

@@ -23,7 +23,7 @@ import pytest
 from vdcgen import cli
 from vdcgen.controller.fault import BIT
 from vdcgen.errors import SpecError
-from vdcgen.resources import SCENARIOS_DIR
+from vdcgen.resources import FAULT_SCENARIOS_DIR, SCENARIOS_DIR
 from vdcgen.sim import preflight
 from vdcgen.sim.api import _simulate
 from vdcgen.sim.response import bit_counts, injection_keys, unexplained_message
@@ -34,6 +34,7 @@ ROOT = Path(__file__).resolve().parents[2]
 RIG = ROOT / "specs" / "hydraulic_2dof.yaml"
 ARM = ROOT / "specs" / "serial_6dof.yaml"
 FAULT_SET = ROOT / "specs" / "scenarios" / "faults"
+assert FAULT_SCENARIOS_DIR.resolve() == FAULT_SET.resolve()
 BASE = ("name: f\nstart: [2.0, -0.5]\nduration: 0.3\npath:\n  - {duration: 0.3, delta: [0.0, -0.02]}\n"
         "surface: null\nforce: measured\nnoise: true\n")
 
@@ -343,3 +344,17 @@ def test_a_sweep_point_applies_the_injections(tmp_path):
     s = res["summary"]
     assert res["status"] == "ok" and [e["first_sample"] for e in s["injections"]] == [30, 40, 50, 70]
     assert s["injections"][2]["fault_bits"] == {"SENSOR_NONFINITE": 3} and s["unexplained_fault_samples"] == 0
+
+
+def test_x_p_is_the_q_entry_of_the_cylinder_joint_when_the_step_reads_pistons():
+    """With control.joint_sensors: pistons the step's q input carries x_p of the cylinder joints
+    (controller/step.py: joint_readings), so x_p[i] addresses q at cylinder i's joint."""
+    pspec = load_spec(RIG)
+    text = BASE + ("spec_overrides: {control: {joint_sensors: pistons}}\n"
+                   "sensor_faults:\n  - {at: 0.1, signal: x_p, index: 1, add: 0.001}\n")
+    sc = preflight.bind(parse_scenario(text, "sc.yaml"), pspec)
+    cspec = preflight.merged_spec(RIG, sc)[0]
+    assert cspec.control.joint_sensors == "pistons"
+    ev, = preflight.injections(sc, cspec, 100)
+    tilt = [j.name for j in cspec.joints if j.type != "fixed"].index("tilt")
+    assert (ev.port, ev.entry, ev.add) == ("q", tilt, 0.001) and cspec.actuator_of("tilt").name == "tilt_cylinder"
