@@ -44,13 +44,7 @@ from . import injection
 from .scenario import Scenario
 
 
-class SENSED:
-    """The step's sensor inputs as it read them (rec["sensed_<port>"]), after any injected fault."""
-    PORTS = ("q", "dq", "pa", "pb", "f_contact")
-
-    @staticmethod
-    def items(n: int, m: int, ncyl: int):
-        return {"q": (n,), "dq": (n,), "pa": (ncyl,), "pb": (ncyl,), "f_contact": (m,)}.items()
+SENSED = ("q", "dq", "pa", "pb", "f_contact")   # the step's sensor inputs: rec["sensed_<port>"], as it read them
 
 
 def build_controller(spec, gen_dir: Path, progress=print):
@@ -185,7 +179,7 @@ def _record(N: int, n: int, m: int, ncyl: int, n_objects: int) -> dict:
     shapes = {"t": (), "q": (n,), "dq": (n,), "p": (3,), "v": (6,), "R": (9,), "chi_d": (m,), "dchi_d": (m,), "f_d": (m,),
               "pa": (ncyl,), "pb": (ncyl,), "spool": (ncyl,), "u": (n,), "u_applied": (n,), "effort": (n,),
               "F_env": (3,), "Gf_used": (m,), "f_pr": (ncyl,), "f_p": (ncyl,), "theta_mass": (n_objects,),
-              "fault": (), **{f"sensed_{k}": s for k, s in SENSED.items(n, m, ncyl)}}
+              "fault": (), **{f"sensed_{k}": s for k, s in zip(SENSED, [(n,), (n,), (ncyl,), (ncyl,), (m,)])}}
     return {k: np.zeros((N + 1,) + s) for k, s in shapes.items()}
 
 
@@ -260,7 +254,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     r_chi, r_dchi, r_fd, r_gf, r_fpr, r_mass, r_fault = (
         rec[nm] for nm in ("chi_d", "dchi_d", "f_d", "Gf_used", "f_pr", "theta_mass", "fault"))
     isfinite, finite, total = np.isfinite, math.isfinite, sum
-    sensed = [(rec[f"sensed_{nm}"], arg[nm]) for nm in SENSED.PORTS if nm in arg]
+    sensed = [(rec[f"sensed_{nm}"], arg[nm]) for nm in SENSED if nm in arg]
     # computation delay: the command computed from the samples at t_k acts from t_{k+d}
     pending = [np.zeros(n) for _ in range(delay)]
     for k in range(N + 1):
