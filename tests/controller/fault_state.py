@@ -9,9 +9,10 @@ BRIDGING = {"f_pr_prev", "df_pr_filtered", "dq_r_prev", "ddq_r_filt", "q_prev", 
             "f_filt_rate", "dq_prev", "ddq_filt"}
 
 
-def kept_state(model, x, samples: dict | None = None) -> np.ndarray:
+def kept_state(model, x, samples: dict | None = None, bad: tuple | None = None) -> np.ndarray:
     """x after a fault on a sample whose sensors are `samples` (name → values), every one of them
-    plausible (held := sample, age := 0); None: the holds and ages as they were in x."""
+    plausible (held := sample, age := 0) but `bad` = (name, entry), whose hold stays and whose age
+    counts on; None: the holds and ages as they were in x."""
     lay, x0 = state_layout(model), initial_state(model)
     out = np.array(x, float).copy()
     for b in lay.blocks:
@@ -22,7 +23,13 @@ def kept_state(model, x, samples: dict | None = None) -> np.ndarray:
             out[b.slice] = 0.0
     for name, value in (samples or {}).items():
         if lay.has(f"held.{name}"):
-            out[lay[f"held.{name}"]], out[lay[f"age.{name}"]] = value, 0.0
+            held, age = lay[f"held.{name}"], lay[f"age.{name}"]
+            keep = out[held.start + bad[1]] if bad and bad[0] == name else None
+            out[held], out[age] = value, 0.0
+            if keep is not None:
+                out[held.start + bad[1]] = keep
+                a = x[age.start + bad[1]]
+                out[age.start + bad[1]] = a + 1 if a >= 0 else -1.0
     return out
 
 

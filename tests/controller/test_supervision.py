@@ -191,8 +191,8 @@ def test_slew_limit_bounds_every_change(measured):
 
 
 def test_a_retune_is_blended(measured):
-    """K_d ×2 at run time: the gains in use move over about blend_time, never in one sample; at the
-    end they are the new ones exactly, and the blending bit clears."""
+    """K_d ×2 at run time: the gains in use follow a first-order lag of time constant blend_time
+    (E-46), never a step; the blending bit is set while they differ by more than 1e-9."""
     rig = measured
     Ts, T_b = rig.model.spec.sample_time, float(rig.P[rig.pl["blend_time"]][0])
     x, _ = rig.running()
@@ -202,13 +202,16 @@ def test_a_retune_is_blended(measured):
     from vdcgen.controller.params import gain_indices
     k_d = [gain_indices(rig.pl).index(i) for i in range(rig.pl["K_d"].start, rig.pl["K_d"].stop)]
     old = x[used][k_d]
-    prev = old
-    for k in range(int(T_b / Ts) + 5):
+    beta = Ts / T_b
+    u_before = rig.step(x, chi_d=rig.sample["chi_d"] + [0.0, 0.01])["u"]
+    for k in range(1, int(12 * T_b / Ts)):
         out = rig.step(x, P, chi_d=rig.sample["chi_d"] + [0.0, 0.01])
         now = out["state_next"][used][k_d]
-        assert np.all(np.abs(now - prev) <= 2 * old * Ts / T_b * (1 + 1e-12))    # max(|P|, |P_new|) Ts / T_b
-        prev, x = now, out["state_next"]
-    np.testing.assert_array_equal(prev, 2 * old)
+        np.testing.assert_allclose(now, 2 * old - old * (1 - beta) ** k, rtol=1e-9)   # the lag's solution
+        if k == 1:
+            assert int(out["status"][0]) & STATUS["blending"]
+            assert np.max(np.abs(out["u"] - u_before)) < 0.05
+        x = out["state_next"]
     assert not int(out["status"][0]) & STATUS["blending"]
 
 

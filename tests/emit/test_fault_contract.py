@@ -2,10 +2,12 @@
 AddressSanitizer and UndefinedBehaviorSanitizer.
 
 A C driver replays a valid input sequence through `<name>_step`, once as it is and once per fault
-case with one input entry replaced at one step. Python then checks, for every case:
+case with one input entry replaced at one step. The replay's `hold_samples` is 0, so that one bad
+sensor sample is a fault (tests/controller/test_supervision.py tests the holding), and its recovery
+ramp is 10 samples. Python then checks, for every case:
 - the step returns the expected fault bit (and 0 on every valid step);
-- on the faulted step every command is exactly 0 and `state_next` is the input state (the initial
-  state when the state itself was bad);
+- on the faulted step every command is exactly 0 and `state_next` is the kept state of docs/c-api.md
+  (the initial state with its ramp at 0 when the state itself was bad);
 - every output and every state is finite, at every step;
 - from the next step on the code is 0 again, and the run carries on: it ends close to the run
   without the fault.
@@ -20,6 +22,9 @@ from vdcgen.controller import fault
 from vdcgen.controller.step import Controller, initial_state, state_layout
 from vdcgen.dynamics.cylinder import Linkage, lever, piston_position
 
+from vdcgen.controller.params import param_layout
+
+from ..controller.fault_state import kept_state, reset_state
 from ..controller.variants import variant
 from .test_emitted_c import _cc
 
@@ -111,6 +116,13 @@ def task_pose(ctl, q) -> np.ndarray:
                      for a in ctl.model.spec.contact.axes])
 
 
+def _replay_params(model) -> np.ndarray:
+    """The spec's parameters with no holding (one bad sample faults) and a 10-sample recovery."""
+    lay, P = param_layout(model), Controller(model).default_params()
+    P[lay["hold_samples"]], P[lay["recovery_time"]] = 0.0, 10 * model.spec.sample_time
+    return P
+
+
 def _sequence(model) -> dict[str, np.ndarray]:
     """A valid replay: a small joint motion about mid-range, held pressures, the desired path
     on the measured one (so the loop is near its operating point), no contact force."""
@@ -126,7 +138,7 @@ def _sequence(model) -> dict[str, np.ndarray]:
     seq = {"chi_d": np.zeros((STEPS, m)), "dchi_d": np.zeros((STEPS, m)), "ddchi_d": np.zeros((STEPS, m)),
            "f_d": np.zeros((STEPS, m)), "q": q.copy(), "dq": dq.copy(),
            "pa": np.full((STEPS, ncyl), 8e6), "pb": np.full((STEPS, ncyl), 4e6), "f_contact": np.zeros((STEPS, m)),
-           "params": np.tile(ctl.default_params(), (STEPS, 1))}
+           "params": np.tile(_replay_params(model), (STEPS, 1))}
     for k in range(STEPS):
         seq["chi_d"][k] = task_pose(ctl, q[k])
         seq["dchi_d"][k] = np.array(ctl.task_jacobian(q[k]) @ dq[k]).ravel()
@@ -183,9 +195,12 @@ def _cases(model, ins):
                             fault.BIT["LEVER_SINGULAR"]))
         else:
             out.append((f"x[{j.index}] beyond the stroke", "q", j.index, 1.5 * h.stroke, fault.BIT["PISTON_RANGE"]))
-    j0 = model.joints[0]
-    out += [(f"q[0] beyond its limit", "q", 0, j0.upper + 2 * fault.JOINT_MARGIN if not
-             model.spec.control.joint_sensors == "pistons" else 0.0, fault.BIT["SENSOR_RANGE"]),
+    lay, P = param_layout(model), _replay_params(model)
+    q_lo, q_hi, f_max = P[lay["plausible.q_lo"]], P[lay["plausible.q_hi"]], P[lay["plausible.f_max"]]
+    out += [("q[0] beyond its plausible range", "q", 0, q_hi[0] + 1e-3, fault.BIT["SENSOR_RANGE"]),
+            ("q[0] a jump of 40 % of its range", "q", 0, 0.5 * (q_lo[0] + q_hi[0]) + 0.4 * (q_hi[0] - q_lo[0]),
+             fault.BIT["SENSOR_RATE"]),
+            ("f_contact[0] a jump to 0.9 f_max", "f_contact", 0, 0.9 * f_max[0], fault.BIT["SENSOR_RATE"]),
             ("dq[0]=1e100", "dq", 0, 1e100, fault.BIT["SENSOR_RANGE"]),
             ("f_contact[0]=1e8 N", "f_contact", 0, 1e8, fault.BIT["SENSOR_RANGE"]),
             ("chi_d[0] 2 m off", "chi_d", 0, 1e3, fault.BIT["REFERENCE_RANGE"]),
@@ -244,11 +259,14 @@ def test_every_fault_case(replay):
     base = res[0]
     x0 = initial_state(model)
     failures = []
-    for (label, f, _, _, bit), run in zip(cases, res[1:]):
+    seq = _sequence(model)
+    for (label, f, e, _, bit), run in zip(cases, res[1:]):
         code = int(run[FAULT_AT, 0])
         u, x_next = run[:, 3:3 + nu], run[:, 3 + nu:]
         reset = f == "state" or bit == fault.BIT["INTERNAL_NONFINITE"]
-        kept = x0 if reset else base[FAULT_AT - 1, 3 + nu:]
+        sample = {s: seq[s][FAULT_AT] for s in SENSOR_FIELDS if s in seq}
+        kept = reset_state(model) if reset else kept_state(model, base[FAULT_AT - 1, 3 + nu:], sample,
+                                                          (f, e) if f in SENSOR_FIELDS else None)
         problems = []
         if not code & bit:
             problems.append(f"code {code} lacks bit {bit}")
@@ -282,13 +300,15 @@ def test_casadi_function_carries_the_same_contract(emitted):
     args = {"state": x0, **{k: v[0] for k, v in seq.items()}}
     ok = f(**args)
     assert float(ok["fault"]) == 0 and np.all(np.isfinite(np.array(ok["state_next"])))
-    bad = f(**{**args, "q": np.array([np.nan, seq["q"][0, 1]])})
+    bad = f(**{**args, "q": np.array([np.nan, seq["q"][0, 1]])})      # before any good sample: a fault
     assert int(float(bad["fault"])) & fault.BIT["SENSOR_NONFINITE"]
-    assert np.all(np.array(bad["u"]) == 0) and np.array_equal(np.array(bad["state_next"]).ravel(), x0)
+    sample = {s: seq[s][0] for s in SENSOR_FIELDS}
+    assert np.all(np.array(bad["u"]) == 0)
+    np.testing.assert_array_equal(np.array(bad["state_next"]).ravel(), kept_state(model, x0, sample, ("q", 0)))
     x_bad = x0.copy()
     x_bad[3] = np.inf
     reset = f(**{**args, "state": x_bad})
     assert float(reset["fault"]) == fault.BIT["STATE_NONFINITE"]
-    assert np.array_equal(np.array(reset["state_next"]).ravel(), x0)
+    assert np.array_equal(np.array(reset["state_next"]).ravel(), reset_state(model))
     for k, v in bad.items():
         assert np.all(np.isfinite(np.array(v))), k

@@ -11,6 +11,10 @@
   θ̂_f, θ̂_d, θ̂_v; controller/layout.py) is a constant parameter at its initial value, and
   `started` = 1. With ρ ≠ 0 the θ̂ are integrators (eigenvalues at 1) of the slow adaptation, not
   of the loop under test.
+- The supervision (E-44)-(E-46) is at rest: every sample plausible (the holds copy the samples and
+  add eigenvalues at 0), the recovery ramp at 1, the slew limit inactive, the gains in use equal
+  to the evaluated parameters (held constant, like θ̂). Its nonlinear actions (a held glitch, the
+  ramp, the slew limit, a blend in progress) are not in the linear model.
 - The side of the valve: (E-14) and the controller's inversion (E-21) switch with the sign of the
   spool and of uf_r. At an equilibrium the spool sits open just enough to feed the leakage
   QL = cl (pa − pb), so the sign of cl·(pa − pb) picks the branch. `side = −1` flips the plant's and
@@ -49,10 +53,14 @@ def linear_plant(params: PlantParams, k: float, plane, side: int = 1) -> PlantPa
     return replace(params, cylinders=cylinders, contact=contact)
 
 
-def frozen_controller_state(model, layout, side: int = 1) -> np.ndarray:
+def frozen_controller_state(model, layout, side: int = 1, params=None) -> np.ndarray:
     """The controller state with its parameters as the linear model holds them: θ̂ at their initial
-    values, θ̂_f,1 (Coulomb) = 0, θ̂_d,4 (leakage) on `side`, `started` = 1."""
+    values, θ̂_f,1 (Coulomb) = 0, θ̂_d,4 (leakage) on `side`, `started` = 1, and the gains in use
+    those of `params` (default the spec's): a blend at rest (E-46)."""
     x = initial_state(model)
+    if params is not None and layout.has("params_used"):
+        from ..controller.params import gain_indices, param_layout
+        x[layout["params_used"]] = np.asarray(params, float)[gain_indices(param_layout(model))]
     for j in model.joints:
         if j.name in layout.cylinders:
             f, d = layout[f"{j.name}.theta_f"], layout[f"{j.name}.theta_d"]

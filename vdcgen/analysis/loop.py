@@ -151,5 +151,9 @@ def _names(ctrl, plant, free, delay) -> tuple:
 
 
 def _parameters(layout) -> np.ndarray:
-    """The controller state entries held constant: the clamped θ̂ blocks and `started`."""
-    return np.array(sorted(set(layout.clamped()) | set(range(layout.size)[layout["started"]])), int)
+    """The controller state entries held constant: the clamped θ̂ blocks, `started` and the gains in
+    use (a blend at rest, (E-46))."""
+    held = set(layout.clamped()) | set(range(layout.size)[layout["started"]])
+    if layout.has("params_used"):
+        held |= set(range(layout.size)[layout["params_used"]])
+    return np.array(sorted(held), int)

@@ -100,6 +100,11 @@ class StateLayout:
         names += [f"{j}.{b}" for j in self.cylinders for b in ("theta_f", "theta_d", "theta_v")]
         return [i for nm in names for i in range(self[nm].start, self[nm].stop)]
 
+    def supervision(self) -> list[int]:
+        """Indices of the supervision's blocks (holds, ages, u_prev, recovery, params_used)."""
+        return [i for b in self.blocks if b.name.startswith(("held.", "age.")) or b.name in
+                ("u_prev", "recovery", "params_used") for i in range(b.start, b.start + b.size)]
+
     def bridging(self) -> list[int]:
         """Indices of the BRIDGING blocks (of every cylinder too)."""
         return [i for b in self.blocks if b.name.split(".")[-1] in BRIDGING for i in range(b.start, b.start + b.size)]

@@ -54,8 +54,9 @@ CHECK = {
     "SUPERVISION": (128, "a plausibility range not in order or a rate, force bound or slew limit not > 0; "
                          "hold_samples, recovery_time or blend_time < 0 (E-40)-(E-46)"),
 }
-# the gains: what a retune changes, blended into the step over blend_time (E-46)
-GAIN_BLOCKS = ("D_d", "K_d", "Lambda_f", "Lambda_chi", ".K", ".rho", ".k_x", ".k_f", "filter_cutoff",
+# the gains that a retune blends into the step over blend_time (E-46): those that act on u at
+# once (ρ acts through θ̂, which moves continuously anyway)
+GAIN_BLOCKS = ("D_d", "K_d", "Lambda_f", "Lambda_chi", ".K", ".k_x", ".k_f", "filter_cutoff",
                "force_filter_cutoff", "jacobian_damping")
 
 

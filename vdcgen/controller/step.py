@@ -244,7 +244,8 @@ class Controller:
         sc["dq"] = self.screen(x, "dq", p["dq"], -r, r, 1e300, P)
         q, dq = self.joint_readings(sc["q"].used, sc["dq"].used)
         J = self.task_jacobian(q)
-        speed = ca.mtimes(ca.fabs(J), self.joint_rate_bound(q, P))              # the tool's top speed (E-43)
+        angles = self.model.spec.control.joint_sensors == "angles"       # then r is in joint terms already
+        speed = ca.mtimes(ca.fabs(J), r if angles else self.joint_rate_bound(q, P))   # the tool's top speed (E-43)
         for k in ("pa", "pb"):
             if k in p:
                 sc[k] = self.screen(x, k, p[k], P[pl["plausible.p_lo"]], P[pl["plausible.p_hi"]],
@@ -395,8 +396,9 @@ class Controller:
         if rotation_cosine is not None:     # the orientation error's angle (E-35)
             violations["REFERENCE_RANGE"].append(rotation_cosine < np.cos(fault.TASK_ROTATION_MAX))
         code_in = fault.fault_code(violations)
-        # θ̂ entries of x_next are clamped (finite by construction): their unclamped signals are checked
-        clamped = set(self.layout.clamped())
+        # θ̂ entries of x_next are clamped, the supervision's are selections and convex combinations of
+        # finite values (finite by construction): their unclamped signals are checked
+        clamped = set(self.layout.clamped()) | set(self.layout.supervision())
         free = [x_next[i] for i in range(self.layout.size) if i not in clamped]
         internal = ca.if_else(code_in > 0, 0, ca.if_else(
             fault.finite(*free, *outputs.values(), *signals), 0, fault.BIT["INTERNAL_NONFINITE"]))
@@ -433,7 +435,8 @@ class Controller:
         the input, every other block as given; and the next params_used."""
         pl, idx = self.params_layout, gain_indices(self.params_layout)
         prev, new = x[self.layout["params_used"]], P_in[idx]
-        used = ca.if_else(first, new, sup.blend(prev, new, self.Ts, P_in[pl["blend_time"]]))
+        beta = ca.if_else(first, 1.0, sup.blend_factor(self.Ts, P_in[pl["blend_time"]]))
+        used = sup.blend(prev, new, beta)
         entries = [P_in[i] for i in range(pl.size)]
         for k, i in enumerate(idx):
             entries[i] = used[k]
@@ -489,7 +492,8 @@ class Controller:
         N_c = ca.DM(np.asarray(selection_matrix(model.spec.contact.axes), float))
         p_G = contact_power_flow(N_c, dchi_r, dchi, p["f_d"], s.Gf)                                # 9, (P-10)
         held = {k: sup.any_of(v.held) for k, v in s.screened.items()}
-        blending = sup.any_of(ca.fabs(params_used - p_in["params"][gain_indices(self.params_layout)]) > 0)
+        gains_in = p_in["params"][gain_indices(self.params_layout)]
+        blending = ca.mmax(ca.fabs(params_used - gains_in) - 1e-9 * ca.fabs(gains_in)) > 0
         flags = {**{f"{k}_held": v for k, v in held.items()}, "recovering": recovering, "slew_limited": slewed,
                  "blending": blending}
         status = sum(ca.if_else(flags[k], bit, 0) for k, bit in STATUS.items() if k in flags)

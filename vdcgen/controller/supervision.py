@@ -9,8 +9,8 @@ CasADi, elementwise; the bounds are runtime parameters (vdcgen.controller.plausi
     recovery   after a fault the command is λ u_law, λ rising from 0 to 1 over the recovery time;
                the adaptation waits for λ = 1                                                  (E-45)
     slew       u = u_prev + clip(λ u_law − u_prev, ±s Ts)                                       (E-45)
-    blend      a retuned gain moves to its new value by at most max(|P|, |P_new|) Ts / T_b per
-               sample: about T_b for a rise, T_b ln r for a fall by a factor r                  (E-46)
+    blend      a retuned gain approaches its new value as a first-order lag of time constant T_b
+               (P⁺ = P + β (P_new − P), β = min(1, Ts / T_b))                                   (E-46)
 """
 from __future__ import annotations
 
@@ -71,10 +71,12 @@ def slew_limit(u_target, u_prev, slew, Ts: float):
     return u_prev + ca.fmin(ca.fmax(u_target - u_prev, -d), d)
 
 
-def blend(P_prev, P_new, Ts: float, T):
-    """(E-46): P_prev moved towards P_new by at most max(|P_prev|, |P_new|) Ts / T; P_new at once
-    when T ≤ Ts. At P_prev = P_new it is P_new exactly, and its derivative in P_prev is 0 there
-    (the bound is > 0), so the blend adds no dynamics to a linearised loop."""
-    step = ca.fmax(ca.fabs(P_prev), ca.fabs(P_new)) * (Ts / ca.fmax(T, Ts)) + 1e-300
-    moved = P_prev + ca.fmin(ca.fmax(P_new - P_prev, -step), step)
-    return ca.if_else(T <= Ts, P_new, moved)
+def blend(P_prev, P_new, beta):
+    """(E-46): P_prev + β (P_new − P_prev), three operations an entry; at P_prev = P_new it is
+    P_new exactly. β = blend_factor(...), 1 on the first sample."""
+    return P_prev + beta * (P_new - P_prev)
+
+
+def blend_factor(Ts: float, T):
+    """β = min(1, Ts / T_b): T_b ≤ Ts takes the new gains at once."""
+    return ca.fmin(1.0, Ts / ca.fmax(T, 1e-300))
