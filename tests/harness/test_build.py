@@ -120,7 +120,7 @@ def test_compiler_from_env_and_missing(tmp_path, cache_dir, monkeypatch):
 
 def test_default_cache_dir(monkeypatch, tmp_path):
     monkeypatch.setenv("VDCGEN_CACHE", str(tmp_path / "c"))
-    assert default_cache_dir() == tmp_path / "c"
+    assert default_cache_dir() == tmp_path / "c" / "build"
     monkeypatch.delenv("VDCGEN_CACHE")
     assert default_cache_dir() == Path.home() / ".cache" / "vdcgen" / "build"
 
@@ -128,3 +128,42 @@ def test_default_cache_dir(monkeypatch, tmp_path):
 def test_load_errors(tmp_path):
     with pytest.raises(HarnessError, match="cannot load"):
         load_library(tmp_path / "nothing.so")
+
+
+# ---------------------------------------------------------------- verified before dlopen (issue 20)
+def _load_and_call(path, x):
+    lib = load_library(path)
+    return np.asarray(lib.function("hand")(np.asarray(x, float))[0]).ravel()
+
+
+def test_the_library_carries_its_content_hash(tmp_path):
+    import hashlib
+    p = compile_library([_write_hand(tmp_path / "src", 6.0)], cache_dir=tmp_path / "c")
+    assert (p.parent / (p.name + ".sha256")).read_text().strip() == hashlib.sha256(p.read_bytes()).hexdigest()
+
+
+@pytest.mark.parametrize("damage", ["truncated", "replaced", "record missing"])
+def test_a_damaged_library_is_rebuilt_before_it_is_loaded(tmp_path, capsys, damage):
+    """The issue's finding: a truncated cached .so gave SIGBUS on every run. A child process loads
+    it, so a crash would show as its exit status instead of killing the test run."""
+    import subprocess
+    import sys
+    cache = tmp_path / "c"
+    p = compile_library([_write_hand(tmp_path / "src", 7.0)], cache_dir=cache)
+    other = compile_library([_write_hand(tmp_path / "other", -1.0)], cache_dir=cache)
+    good = p.read_bytes()
+    if damage == "truncated":
+        p.write_bytes(good[: len(good) // 3])
+    elif damage == "replaced":
+        p.write_bytes(other.read_bytes())                 # loads fine, computes -x
+    else:
+        (p.parent / (p.name + ".sha256")).unlink()
+    code = ("import sys, numpy as np; from vdcgen.harness import compile_library, load_library; "
+            f"p = compile_library([{str(tmp_path / 'src' / 'hand.c')!r}], cache_dir={str(cache)!r}); "
+            "print(np.asarray(load_library(p).function('hand')(np.array([1.0, 2.0]))[0]).ravel().tolist())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[7.0, 14.0]"
+    err = out.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"warning: cached compiled library {p} "), out.stderr
+    assert _load_and_call(p, [1.0, 1.0]).tolist() == [7.0, 7.0]             # rebuilt in place

@@ -84,3 +84,44 @@ def test_kept_regressor_does_not_import_sympy(cache):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          env={**__import__("os").environ, "VDCGEN_CACHE": str(cache)})
     assert out.stdout.strip() == "False"
+
+
+# ---------------------------------------------------------------- verified before use (issue 20)
+def test_the_kept_regressor_carries_its_content_hash(cache):
+    import hashlib
+    _kept(cache)
+    path = rb.regressor_cache_path()
+    record = path.with_name(path.name + ".sha256").read_text().strip()
+    assert record == hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_a_replaced_regressor_is_discarded_derived_again_and_reported(cache, capsys):
+    """The issue's finding: a valid but different regressor in the cache went into the C."""
+    _kept(cache)
+    path = rb.regressor_cache_path()
+    x = ca.SX.sym("x", 3)
+    other = ca.Function("regressor", [x, ca.SX.sym("V", 6), ca.SX.sym("dV", 6), ca.SX.sym("g", 3)],
+                        [ca.SX.zeros(6, 13) + 2 * x[0]], ["omega", "V_r", "dV_r", "g"], ["Y"])
+    path.write_text(other.serialize())                       # a function that loads, but is not Y_A
+    rb.regressor_function.cache_clear()
+    capsys.readouterr()
+    got = rb.regressor_function()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"warning: cached regressor {path} does not match")
+    _assert_same(got, rb.derive_regressor_function())
+    rb.regressor_function.cache_clear()
+    _assert_same(rb.regressor_function(), rb.derive_regressor_function())   # kept again, sound
+    assert capsys.readouterr().err == ""
+
+
+def test_a_symlinked_regressor_is_not_followed(cache, tmp_path, capsys):
+    _kept(cache)
+    path = rb.regressor_cache_path()
+    mine = tmp_path / "mine.txt"
+    mine.write_text("my file\n")
+    path.unlink()
+    path.symlink_to(mine)
+    rb.regressor_function.cache_clear()
+    _assert_same(rb.regressor_function(), rb.derive_regressor_function())
+    assert "is a symlink" in capsys.readouterr().err
+    assert mine.read_text() == "my file\n" and not path.is_symlink()

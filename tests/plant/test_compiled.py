@@ -171,3 +171,22 @@ def test_sample_projects_onto_the_stops():
     np.testing.assert_array_equal(z[:, 0], [1.0, -1.0])              # pushed against the stops
     np.testing.assert_array_equal(z[:, 1], [0.0, 0.0])
     assert np.all((z[:, 2:] >= c.p_min[:, None]) & (z[:, 2:] <= c.p_max[:, None]))
+
+
+def test_an_edited_cached_plant_source_is_written_again(tmp_path, capsys):
+    """Issue 20: an edited cached plant C silently changed the plant. The kept source is compared
+    with the plant's text before it is compiled; an edited one is reported and written again."""
+    model = vdcgen.load(SPEC)
+    plant = Plant(model, plant_params_from_spec(model.spec, {}))
+    first = CompiledPlant(plant, H, SUBSTEPS, cache_dir=tmp_path)
+    text = first.source.read_text()
+    y, u = next(random_states(plant, 1, seed=3))
+    want = first.sample(y, u)
+    assert "9.81" in text or "9.8100000000000005e+00" in text
+    first.source.write_text(text.replace("9.81", "19.62").replace("9.8100000000000005e+00", "1.9620000000000001e+01"))
+    capsys.readouterr()
+    again = CompiledPlant(plant, H, SUBSTEPS, cache_dir=tmp_path)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"warning: cached compiled plant C {first.source} ")
+    assert again.source == first.source and again.source.read_text() == text
+    assert np.array_equal(again.sample(y, u), want)

@@ -9,7 +9,9 @@ The CasADi function is kept, serialized by CasADi, in `$VDCGEN_CACHE/regressor` 
 ~/.cache/vdcgen/regressor) under a key of this file's source and the CasADi and sympy versions:
 a process that finds it there (`vdcgen simulate`) reads it instead of deriving it (≈ 0.16 s) and
 never imports sympy; a new key derives it from sympy again. tests/model/test_regressor_cache.py
-checks that the kept function is the derived one.
+checks that the kept function is the derived one. Its content hash is recorded beside it and
+checked before it is read (vdcgen.caches): an edited or truncated one is derived again, with a
+one-line warning.
 """
 from __future__ import annotations
 
@@ -22,6 +24,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .. import caches
+from ..errors import VdcgenError
 from ..mathops import sp, sympy_version
 
 THETA_NAMES = ("m", "m_rx", "m_ry", "m_rz", "m_rx2", "m_ry2", "m_rz2",
@@ -137,12 +141,10 @@ CACHE_SCHEME = "vdcgen-regressor-1"     # bump to invalidate every kept regresso
 
 def regressor_cache_path() -> Path:
     """Where the derived regressor is kept for this source and these CasADi and sympy versions."""
-    env = os.environ.get("VDCGEN_CACHE")
-    root = Path(env).expanduser() if env else Path.home() / ".cache" / "vdcgen"
     parts = [CACHE_SCHEME.encode(), Path(__file__).read_bytes(), ca.__version__.encode(),
              sympy_version().encode()]
     name = hashlib.sha256(b"\0".join(parts)).hexdigest()[:32]
-    return root / "regressor" / f"{name}.casadi"
+    return caches.directory("regressor") / f"{name}.casadi"
 
 
 @lru_cache(maxsize=None)
@@ -150,17 +152,21 @@ def regressor_function() -> ca.Function:
     """regressor(omega[3], V_r[6], dV_r[6], g[3]) → Y[6×13], generic for every body: the kept one
     (regressor_cache_path) if it is there, else derived (derive_regressor_function) and kept."""
     path = regressor_cache_path()
-    try:
-        return ca.Function.deserialize(path.read_text())
-    except (OSError, RuntimeError, UnicodeDecodeError):
-        pass                            # not there (or unreadable): derive it
+    if caches.verified(path, "regressor"):          # its content hash checked before it is read
+        try:
+            return ca.Function.deserialize(caches.read_bytes(path).decode())
+        except (OSError, RuntimeError, UnicodeDecodeError):
+            pass                        # unreadable: derive it
     f = derive_regressor_function()
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_text(f.serialize())
+        text = f.serialize().encode()
+        with open(tmp, "xb") as out:
+            out.write(text)
+        caches.seal(path, hashlib.sha256(text).hexdigest())     # the record first, then the entry
         os.replace(tmp, path)
-    except OSError:
+    except (OSError, VdcgenError):
         pass                            # a cache that cannot be written only costs the next run time
     finally:
         try:

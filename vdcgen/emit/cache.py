@@ -6,7 +6,9 @@ sha256 and its name; not the path it was read from, which the output does not co
 configuration, vdcgen's version and the hash of its sources (vdcgen.source_hash), and the
 versions of Python, numpy, CasADi and sympy. An entry is a directory `<key>/` holding the output
 exactly as `write_directory` derived it (manifest.json included); it is written to a temporary
-sibling and renamed into place, so a reader never sees half of one.
+sibling, its content hash recorded (vdcgen.caches), and renamed into place, so a reader never sees
+half of one. `lookup` uses an entry only when it matches its recorded hash: an edited, truncated or
+incomplete one is discarded with a one-line warning and derived again.
 """
 from __future__ import annotations
 
@@ -18,13 +20,15 @@ import sys
 import uuid
 from pathlib import Path
 
+from .. import caches
+from ..errors import VdcgenError
+
 SCHEME = "vdcgen-generated-1"      # bump to invalidate every entry
 
 
 def default_dir() -> Path:
     """`$VDCGEN_CACHE/generated`, else ~/.cache/vdcgen/generated."""
-    env = os.environ.get("VDCGEN_CACHE")
-    return (Path(env).expanduser() if env else Path.home() / ".cache" / "vdcgen") / "generated"
+    return caches.directory("generated")
 
 
 def key(spec, config) -> str | None:
@@ -44,11 +48,11 @@ def key(spec, config) -> str | None:
 
 
 def lookup(root: Path, name: str | None) -> Path | None:
-    """The entry's directory, if it is there."""
+    """The entry's directory, if it is there and matches its recorded content hash."""
     if name is None:
         return None
     d = Path(root) / name
-    return d if (d / "manifest.json").is_file() else None
+    return d if caches.verified(d, "generated output") and (d / "manifest.json").is_file() else None
 
 
 def store(root: Path, name: str | None, out: Path) -> None:
@@ -59,9 +63,12 @@ def store(root: Path, name: str | None, out: Path) -> None:
     tmp = root / f".{name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
     try:
         root.mkdir(parents=True, exist_ok=True)
-        shutil.copytree(out, tmp)
-        os.rename(tmp, root / name)
-    except OSError:
+        shutil.copytree(out, tmp, symlinks=True)
+        sha = caches.digest(tmp)
+        if sha is not None:
+            caches.seal(root / name, sha)           # the record first: a reader seeing the entry sees it
+            os.rename(tmp, root / name)
+    except (OSError, VdcgenError):
         pass                            # a cache that cannot be written only costs the next run time
     finally:
         if tmp.exists():

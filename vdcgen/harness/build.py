@@ -5,7 +5,10 @@ The cache key covers the sources, the headers they include that live next to the
 output, and every flag. The artefact's file name contains the key, so a changed library is
 never written over, or reloaded from, a path that a process may already have dlopen'ed
 (dlopen caches by path). Builds go to a temporary name in the cache directory and are moved
-into place with `os.replace`, so a reader never sees a half-written file.
+into place with `os.replace`, so a reader never sees a half-written file. The artefact's content
+hash is recorded beside it first (vdcgen.caches) and checked before its path is returned, so a
+library is dlopen'ed only when it is the one that was built: a truncated or replaced one is
+removed and built again, with a one-line warning.
 """
 from __future__ import annotations
 
@@ -20,6 +23,7 @@ import uuid
 from pathlib import Path
 from typing import Iterable, Sequence
 
+from .. import caches
 from ..errors import VdcgenError
 
 BASE_FLAGS = ("-O2", "-std=c99")
@@ -68,8 +72,8 @@ def compiler_version(cc: Sequence[str]) -> str:
 
 
 def default_cache_dir() -> Path:
-    env = os.environ.get("VDCGEN_CACHE")
-    return Path(env).expanduser() if env else Path.home() / ".cache" / "vdcgen" / "build"
+    """`$VDCGEN_CACHE/build`, else ~/.cache/vdcgen/build."""
+    return caches.directory("build")
 
 
 def local_headers(sources: Iterable[Path], include_dirs: Sequence[Path]) -> list[Path]:
@@ -155,7 +159,7 @@ def build(sources: Sequence[Path | str], *, kind: str = "shared", include_dirs=(
         out = out_dir / f"lib{base}-{key}{SHARED_EXT}"
     else:
         out = out_dir / f"{base}-{key}"
-    if out.is_file():
+    if caches.verified(out, "compiled library" if kind == "shared" else "compiled executable"):
         return out
 
     # A unique name the compiler creates itself (so it gets the usual permissions).
@@ -176,6 +180,7 @@ def build(sources: Sequence[Path | str], *, kind: str = "shared", include_dirs=(
                 f"C compilation of {names} failed (exit {proc.returncode}).\n"
                 f"command: {shlex.join(cmd)}\n{err}",
                 cmd=cmd, stderr=err, returncode=proc.returncode)
+        caches.seal(out, caches.digest(tmp))   # the record first: a reader that sees `out` sees it
         os.replace(tmp, out)
     finally:
         if tmp.exists():
@@ -188,7 +193,7 @@ def compile_library(c_files: Sequence[Path | str], *, include_dirs=(), extra_fla
     """Compile C files into a shared library with `$CC` (or `cc`) using
     `-O2 -std=c99 -fPIC -shared ... -lm`; return the cached library's path.
 
-    Cached in `cache_dir` (default `$VDCGEN_CACHE`, else `~/.cache/vdcgen/build`) under a name
+    Cached in `cache_dir` (default `$VDCGEN_CACHE/build`, else `~/.cache/vdcgen/build`) under a name
     containing a hash of the sources, locally included headers, flags and compiler version:
     same inputs → same path, without recompiling; any change → a new path. Raises
     `CompileError` (with the compiler's trimmed stderr) when compilation fails.

@@ -18,15 +18,20 @@ The rigid body is vdcgen.plant.rnea, Newton–Euler over the Pinocchio model, te
 `pinocchio.aba`. Only Stribeck/Tustin friction (the plant default) is built; joint models other
 than revolute/prismatic about a fixed axis raise NotImplementedError (the loop then needs the
 Python plant, `backend="python"`).
+
+The C source is kept in `$VDCGEN_CACHE/sim-plant` (else ~/.cache/vdcgen/sim-plant), named by its
+text's hash and compared with the text before use; its library is the harness's, verified by hash.
 """
 from __future__ import annotations
 
 import hashlib
+import os
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from .. import caches
 from ..harness import Harness
 from ..output_paths import atomic_write
 from .actuation import actuator_efforts, joint_efforts, project
@@ -34,7 +39,22 @@ from .contact import contact_force
 from .integrator import rk4_step
 from .rnea import Rnea
 
-_CACHE = Path.home() / ".cache" / "vdcgen" / "sim-plant"
+
+
+def _is_kept(src: Path, text: str) -> bool:
+    """The kept C source is this plant's text (its name carries the text's hash; an edited or
+    truncated file, or a symlink, is reported in one line and written again)."""
+    if not os.path.lexists(src):
+        return False
+    try:
+        if caches.read_bytes(src) == text.encode():
+            return True
+    except OSError:
+        pass
+    caches.warning(f"cached compiled plant C {src} is not the plant's source (edited, truncated or a "
+                   "symlink); discarded, writing it again")
+    src.unlink(missing_ok=True)
+    return False
 
 
 def _tool(plant, rnea, q, dq):
@@ -99,8 +119,8 @@ class CompiledPlant:
             cg.add(f)
         text = cg.dump()
         key = hashlib.sha256(text.encode()).hexdigest()[:16]
-        src = (Path(cache_dir) if cache_dir else _CACHE) / f"plant_{key}.c"
-        if not src.exists():                       # atomic: concurrent runs may write it at once
+        src = (Path(cache_dir) if cache_dir else caches.directory("sim-plant")) / f"plant_{key}.c"
+        if not _is_kept(src, text):                 # atomic: concurrent runs may write it at once
             atomic_write(src, text, "the compiled plant's C source")
         self.source = src
         hns = Harness.from_sources([src])

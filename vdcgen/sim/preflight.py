@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from .. import caches
 from ..errors import SpecError, shown
 from ..guards import read_text
 from ..model import Model
@@ -41,7 +42,6 @@ from . import overrides
 from ..plant.machine import Plant
 from .scenario import Scenario
 
-GEN_CACHE = Path.home() / ".cache" / "vdcgen" / "sim-specs"
 MAX_SAMPLES = 200_000          # controller samples of one run (the time series is kept in memory)
 MAX_PLANT_STEPS = 10_000_000   # RK4 substeps of one run (about a minute of the compiled plant)
 START_TOLERANCE = 1e-6         # m, inverse-kinematics residual at the start pose
@@ -108,7 +108,7 @@ def bind(scenario: Scenario, spec: Spec) -> Scenario:
 # ------------------------------------------------------------------ 2. the controller's spec
 def controller_spec(spec_path, scenario: Scenario, work_dir: Path | None = None) -> tuple[Spec, Path]:
     """The spec the controller is compiled from: the spec itself, or (with `spec_overrides` or a
-    `force` choice) the merged variant, written to `work_dir` (default ~/.cache/vdcgen/sim-specs)
+    `force` choice) the merged variant, written to `work_dir` (default $VDCGEN_CACHE/sim-specs, else ~/.cache/vdcgen/sim-specs)
     as the record of what was compiled. Errors point at the scenario."""
     spec_path = Path(spec_path)
     if not scenario.spec_overrides and scenario.force == "spec":
@@ -132,7 +132,7 @@ def merged_spec(spec_path, scenario: Scenario, work_dir: Path | None = None) -> 
         origins["contact.force"] = "force"
     variant = yaml.safe_dump(overrides.plain(merged), sort_keys=False)
     key = hashlib.sha256(variant.encode()).hexdigest()[:12]
-    out = (Path(work_dir) if work_dir else GEN_CACHE) / f"{spec_path.stem}-{key}.yaml"
+    out = (Path(work_dir) if work_dir else caches.directory("sim-specs")) / f"{spec_path.stem}-{key}.yaml"
     try:
         spec = parse_spec_data(merged, str(out), default_name=spec_path.stem,
                                sha256=hashlib.sha256(variant.encode()).hexdigest())
