@@ -3,7 +3,9 @@
 The root is `$VDCGEN_CACHE`, else ~/.cache/vdcgen; each cache is a directory under it:
 `generated/` (vdcgen.emit.cache), `regressor/` (vdcgen.dynamics.rigid_body), `build/`
 (vdcgen.harness.build: compiled libraries and executables), `sim-plant/` (vdcgen.plant.compiled)
-and `sim-specs/` (vdcgen.sim.preflight). Nothing else is written under HOME.
+and `sim-specs/` (vdcgen.sim.preflight); the CLI points matplotlib's MPLCONFIGDIR at
+`matplotlib/` when $VDCGEN_CACHE is set (follow_matplotlib). So with $VDCGEN_CACHE set, nothing
+is written under HOME.
 
 An entry (a file, or a flat directory of files) has a record beside it, `<entry>.sha256`, that
 holds the sha256 of its content (`digest`). A writer writes the record first (`seal`, atomically)
@@ -35,6 +37,13 @@ def root() -> Path:
 def directory(name: str) -> Path:
     """The directory of one cache under the root ('generated', 'regressor', 'build', ...)."""
     return root() / name
+
+
+def follow_matplotlib() -> None:
+    """With $VDCGEN_CACHE set, matplotlib keeps its font cache and config there too (MPLCONFIGDIR,
+    unless the user set it), so a command writes nothing under HOME. Called by the CLI."""
+    if os.environ.get("VDCGEN_CACHE") and not os.environ.get("MPLCONFIGDIR"):
+        os.environ["MPLCONFIGDIR"] = str(directory("matplotlib"))
 
 
 def record_path(entry: Path) -> Path:

@@ -317,6 +317,8 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:       # argparse: usage errors are bad input
         return 2 if exc.code not in (0, None) else 0
+    from .caches import follow_matplotlib
+    follow_matplotlib()
     try:
         code = args.func(args)
         sys.stdout.flush()          # a closed pipe shows here, not in Python's exit-time flush

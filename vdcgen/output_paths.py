@@ -53,8 +53,16 @@ class OutputPathError(VdcgenError):
 
 # ---------------------------------------------------------------- path checks
 def _real(path) -> Path:
-    """The path operations act on: absolute, symlinks resolved (a symlinked output is written through)."""
+    """The directory path operations act on: absolute, symlinks resolved (an output directory the
+    user names through a symlink is written through; the entries in it never are)."""
     return Path(os.path.realpath(path))
+
+
+def _real_file(path) -> Path:
+    """The file path operations act on: its directory resolved, its own name kept, so that a
+    symlink there is replaced by the new file and its target is never written."""
+    p = Path(os.path.abspath(path))
+    return Path(os.path.realpath(p.parent)) / p.name
 
 
 def _check_parent(shown, real: Path) -> None:
@@ -69,7 +77,10 @@ def _check_parent(shown, real: Path) -> None:
 
 
 def _is_device(path: str) -> bool:
-    """An existing path that is neither a file nor a directory: /dev/null, /dev/stdout, a FIFO."""
+    """An existing path that is neither a file nor a directory: /dev/null, /dev/stdout, a FIFO.
+    Through a symlink only under /dev (/dev/stdout, /dev/fd/1): a link elsewhere is replaced."""
+    if os.path.islink(path) and not os.path.abspath(path).startswith("/dev/"):
+        return False
     return os.path.exists(path) and not os.path.isfile(path) and not os.path.isdir(path)
 
 
@@ -78,8 +89,8 @@ def check_file_path(path, what: str = "the output") -> Path:
     shown = os.fspath(path)
     if _is_device(shown):
         return Path(shown)
-    real = _real(shown)
-    if real.is_dir():
+    real = _real_file(shown)
+    if real.is_dir() and not real.is_symlink():
         raise OutputPathError(shown, "is a directory", f"a file path for {what}")
     if shown.endswith("/"):
         raise OutputPathError(shown, "ends with '/', so it names a directory", f"a file path for {what}")
@@ -111,7 +122,7 @@ def _mkdirs(shown, d: Path) -> None:
 
 
 # ---------------------------------------------------------------- temporary siblings
-_TEMP = re.compile(r"\.(.+)\.(tmp|old)-(\d+)(?:-[0-9a-f]{8})?")
+_TEMP = re.compile(r"\.(.+)\.(tmp|old)-(\d+)-[0-9a-f]{8}")      # exactly what _sibling makes
 
 
 def _sibling(real: Path, kind: str) -> Path:
@@ -165,7 +176,7 @@ def _remove(p: Path) -> None:
 def recover(path, marker: str | None = None) -> None:
     """Tidy up after killed runs: if `path` is missing but a complete old output of a dead run
     survives, move it back; then remove every dead run's temporaries next to `path`."""
-    real = _real(path)
+    real = _real_file(path)
     stale = _stale_siblings(real)
     if marker and not os.path.lexists(real):
         olds = [p for p, kind in stale if kind == "old" and is_complete(p, marker)]
@@ -179,7 +190,8 @@ def recover(path, marker: str | None = None) -> None:
 # ---------------------------------------------------------------- single files
 def atomic_write(path, data: str | bytes, what: str = "the output") -> Path:
     """Write `data` to `path` through a temporary sibling and os.replace. A file the user named is
-    replaced (keeping its permissions); a device such as /dev/stdout is written directly."""
+    replaced (keeping its permissions); a symlink is replaced by the file, its target left alone;
+    a device such as /dev/stdout is written directly."""
     shown = os.fspath(path)
     real = check_file_path(shown, what)
     raw = data.encode("utf-8") if isinstance(data, str) else data
@@ -193,7 +205,7 @@ def atomic_write(path, data: str | bytes, what: str = "the output") -> Path:
     try:
         with open(tmp, "xb") as f:
             f.write(raw)
-        if real.is_file():
+        if real.is_file() and not real.is_symlink():
             os.chmod(tmp, stat.S_IMODE(real.stat().st_mode))
         os.replace(tmp, real)
     except BaseException as exc:
@@ -243,14 +255,15 @@ def check_owned(path, marker: str, force: bool = False, only: Iterable[str] | No
         return
     owned = owned_names(read_marker(real, marker), marker)
     names = sorted(os.listdir(real)) if only is None else sorted(n for n in only if os.path.lexists(real / n))
-    foreign = [n for n in names if n not in owned and _temp_base(n) not in owned]
+    foreign = [n for n in names if (n not in owned and _temp_base(n) not in owned) or os.path.islink(real / n)]
     if not foreign:
         return
     if only is None:
         expected = "an absent or empty directory or a previous vdcgen output"
     else:
         expected = f"no '{foreign[0]}' there, or one that vdcgen wrote"
-    raise OutputPathError(path, f"holds '{foreign[0]}', which vdcgen did not write", expected, hint)
+    what = "a symlink vdcgen did not create" if os.path.islink(real / foreign[0]) else "which vdcgen did not write"
+    raise OutputPathError(path, f"holds '{foreign[0]}', {what}", expected, hint)
 
 
 def claim_dir(path, marker: str, names: Iterable[str], force: bool = False, exclusive: bool = True) -> Path:
@@ -264,6 +277,9 @@ def claim_dir(path, marker: str, names: Iterable[str], force: bool = False, excl
     check_owned(path, marker, force, None if exclusive else names, hint)
     real = _real(path)
     _mkdirs(path, real)
+    for n in names:                     # --force: a symlink where an output goes is replaced, not followed
+        if os.path.islink(real / n):
+            _fs(path, os.unlink, real / n)
     kept = owned_names(read_marker(real, marker), marker) & set(os.listdir(real))
     write_marker(real, marker, names | kept)
     return real
@@ -300,6 +316,33 @@ def replace_dir(path, build: Callable[[Path], None], marker: str, force: bool = 
         if os.path.lexists(tmp):             # a failed build, or (after an exchange) the old output
             _remove(tmp)
     return real
+
+
+def carry_foreign(path, tmp: Path, marker: str) -> list[str]:
+    """Into the new directory `tmp`, the entries of the old output `path` that vdcgen did not write
+    (only with --force do they get past check_owned): hard links where the file system allows,
+    else copies; symlinks as symlinks. So `replace_dir` keeps them, as writing into `path` would."""
+    real = _real(path)
+    if not real.is_dir():
+        return []
+    owned = owned_names(read_marker(real, marker), marker)
+    names = [n for n in sorted(os.listdir(real)) if n not in owned and _temp_base(n) is None]
+    for n in names:
+        src, dst = real / n, tmp / n
+        if os.path.islink(src):
+            os.symlink(os.readlink(src), dst)
+        elif src.is_dir():
+            shutil.copytree(src, dst, symlinks=True, copy_function=_link_or_copy)
+        else:
+            _link_or_copy(src, dst)
+    return names
+
+
+def _link_or_copy(src, dst) -> None:
+    try:
+        os.link(src, dst)
+    except OSError:
+        shutil.copy2(src, dst)
 
 
 def _fs(shown, fn, *args):

@@ -198,3 +198,88 @@ def run_with_closed_stdout(argv, cwd) -> tuple[int, str]:
 def test_broken_pipe_ends_quietly(paths, argv):
     code, err = run_with_closed_stdout(argv, paths)
     assert code == 141 and err == "", err
+
+
+# ---------------------------------------------------------------- symlinks and failures (issue 20)
+def _snapshot(d):
+    return {p.relative_to(d).as_posix(): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+
+
+def test_simulate_never_writes_through_a_symlink_in_its_output(paths, capsys):
+    """The issue's finding: `simulate --out D` wrote through D/summary.json into the file it points to."""
+    out, victim = paths / "run", paths / "victim.txt"
+    argv = ["simulate", SPEC, "--scenario", str(paths / "tiny.yaml"), "--out", str(out)]
+    assert main(argv) == 0
+    victim.write_text("precious")
+    (out / "summary.json").unlink()
+    (out / "summary.json").symlink_to(victim)
+    assert main(argv) == 2
+    line = one_error_line(capsys.readouterr().err)
+    assert f"{out}: holds 'summary.json', a symlink vdcgen did not create" in line
+    assert victim.read_text() == "precious" and (out / "summary.json").is_symlink()
+    assert main(argv + ["--force"]) == 0                      # the link is replaced, never followed
+    assert victim.read_text() == "precious"
+    assert not (out / "summary.json").is_symlink() and json.loads((out / "summary.json").read_text())["finite"]
+
+
+def test_a_failure_mid_simulate_leaves_the_previous_output_whole(paths, capsys, monkeypatch):
+    """A full disk while the run's files are written: the previous output stays, every file of it."""
+    import errno
+    from vdcgen.sim import api
+    out = paths / "run"
+    argv = ["simulate", SPEC, "--scenario", str(paths / "tiny.yaml"), "--out", str(out)]
+    assert main(argv) == 0
+    before = _snapshot(out)
+    assert {"summary.json", "timeseries.npz", "tracking.png", "outputs.json"} <= set(before)
+
+    def full_disk(rec, path):                 # after summary.json is written, before the time series
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+    monkeypatch.setattr(api, "save_timeseries", full_disk)
+    capsys.readouterr()
+    assert main(argv) == 2
+    assert "No space left on device" in one_error_line(capsys.readouterr().err)
+    assert _snapshot(out) == before
+    assert [p.name for p in paths.iterdir() if p.name.startswith(".")] == []
+
+
+def test_simulate_force_keeps_what_vdcgen_did_not_write(paths, capsys):
+    out = paths / "run"
+    argv = ["simulate", SPEC, "--scenario", str(paths / "tiny.yaml"), "--out", str(out)]
+    assert main(argv) == 0
+    (out / "notes").mkdir()
+    (out / "notes" / "a.txt").write_text("mine")
+    assert main(argv + ["--force"]) == 0
+    assert (out / "notes" / "a.txt").read_text() == "mine" and (out / "summary.json").is_file()
+
+
+@pytest.mark.parametrize("argv", [["graph", SPEC, "-o", "{link}"], ["check", SPEC, "--report", "{link}"],
+                                  ["import-urdf", "{t}/robot.urdf", "-o", "{link}", "--no-check"]],
+                         ids=["graph", "check", "import-urdf"])
+def test_a_named_file_that_is_a_symlink_is_replaced_not_followed(paths, capsys, argv):
+    victim, link = paths / "victim.txt", paths / "out.file"
+    victim.write_text("precious")
+    link.symlink_to(victim)
+    assert main([a.format(t=paths, link=link) for a in argv]) == 0
+    assert victim.read_text() == "precious"
+    assert not link.is_symlink() and link.stat().st_size > 0
+    assert [p.name for p in paths.iterdir() if p.name.startswith(".")] == []
+
+
+def test_claimed_directories_refuse_or_replace_symlinks(tmp_path):
+    """zwidth, sweep and demo write through claim_dir: a symlink where an output goes is refused
+    (exit 2, named), or with --force unlinked and written as a file; its target is left alone."""
+    from vdcgen import output_paths as op
+    d, victim = tmp_path / "d", tmp_path / "victim.txt"
+    victim.write_text("precious")
+    op.claim_dir(d, "outputs.json", ["zwidth.json", "points.jsonl"])
+    (d / "zwidth.json").symlink_to(victim)
+    with pytest.raises(op.OutputPathError, match="holds 'zwidth.json', a symlink vdcgen did not create"):
+        op.claim_dir(d, "outputs.json", ["zwidth.json", "points.jsonl"])
+    op.claim_dir(d, "outputs.json", ["zwidth.json", "points.jsonl"], force=True)
+    assert not os.path.lexists(d / "zwidth.json") and victim.read_text() == "precious"
+    from vdcgen.sweep.results import Journal
+    (d / "points.jsonl").symlink_to(victim)                     # appeared after the claim
+    with pytest.raises(op.OutputPathError, match="points.jsonl: cannot be appended to"):
+        Journal(d / "points.jsonl", "p").append({"id": "a", "status": "ok"})
+    op.atomic_write(d / "points.jsonl", "x\n")
+    assert victim.read_text() == "precious" and (d / "points.jsonl").read_text() == "x\n"

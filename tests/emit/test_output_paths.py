@@ -242,17 +242,34 @@ def test_an_incomplete_old_output_is_not_restored(tmp_path, capsys):
 def test_cleanup_touches_only_dead_vdcgen_temporaries(tmp_path, capsys):
     out = tmp_path / "rig"
     dead, live = dead_pid(), os.getpid()
-    stale = [tmp_path / f".rig.tmp-{dead}-12345678", tmp_path / f".rig.old-{dead}", tmp_path / f".rig.tmp-{dead}-abcdef01"]
+    stale = [tmp_path / f".rig.tmp-{dead}-12345678", tmp_path / f".rig.old-{dead}-0badcafe", tmp_path / f".rig.tmp-{dead}-abcdef01"]
     stale[0].mkdir()
     stale[1].mkdir()
     stale[2].write_text("half a file")
     kept = [tmp_path / f".rig.tmp-{live}-12345678", tmp_path / ".rig.tmp-notapid", tmp_path / "rig.tmp-1",
-            tmp_path / f".other.tmp-{dead}-12345678", tmp_path / ".rig.backup"]
+            tmp_path / f".other.tmp-{dead}-12345678", tmp_path / ".rig.backup",
+            tmp_path / f".rig.old-{dead}", tmp_path / f".rig.tmp-{dead}-ABCDEF01", tmp_path / f".rig.tmp-{dead}-1234567"]
     for k in kept:
         k.write_text("keep")
     assert compile_to(out) == 0
     assert not any(s.exists() for s in stale)
     assert all(k.read_text() == "keep" for k in kept)
+
+
+def test_a_users_directory_with_a_temporary_like_name_survives(tmp_path, capsys):
+    """Issue 20: the cleanup of `compile -o X` deleted a user's `.X.tmp-999999/`. Only names that
+    vdcgen makes (`.X.tmp-<pid>-<8 hex>`) are removed; a dead run's real temporary still is."""
+    out = tmp_path / "X"
+    mine = tmp_path / ".X.tmp-999999"
+    mine.mkdir()
+    (mine / "thesis.tex").write_text("mine")
+    dead = dead_pid()
+    real_tmp = tmp_path / f".X.tmp-{dead}-{os.urandom(4).hex()}"
+    real_tmp.mkdir()
+    (real_tmp / "hydraulic_2dof.c").write_text("half")
+    assert compile_to(out) == 0
+    assert (mine / "thesis.tex").read_text() == "mine" and not real_tmp.exists()
+    assert hidden(tmp_path) == [".X.tmp-999999"]
 
 
 def test_failed_generation_leaves_no_temporary(tmp_path, capsys, monkeypatch):

@@ -4,7 +4,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from ..output_paths import atomic_write, check_owned, claim_dir
+from ..output_paths import atomic_write, carry_foreign, check_owned, claim_dir, replace_dir, write_marker
 from ..resources import SPECS_DIR
 from .loop import run
 from .plot_process import Plotter        # vdcgen.sim.plots (matplotlib) is imported where it draws
@@ -68,28 +68,41 @@ DEMO_OUTPUTS = ("README.md", "fig5_collisions.png", "study.json")
 
 
 def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False):
+    """One run into a temporary sibling of `out_dir`, swapped in when it is complete (as compile
+    does: output_paths.replace_dir), so a failure (a full disk, a kill) leaves the previous output
+    whole. With `force`, entries vdcgen did not write are carried into the new directory."""
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, spec_path)
     out = Path(out_dir)
-    claim_dir(out, MARKER, RUN_OUTPUTS, force)
+    check_owned(out, MARKER, force, hint="use --force to write into it anyway")    # before the run
     progress(f"simulating {sc.name} ({sc.duration:g} s) with {spec_path}")
     plotter = Plotter() if plots else None     # forked now: it imports matplotlib during the build
-    try:
-        rec, info = run(spec_path, sc, out / "generated", progress, before_loop=plotter and plotter.ready)
-        sc = info.pop("scenario")                  # bound to the spec's task axes and gravity
+    done = {}
+
+    def build(tmp: Path) -> None:
+        write_marker(tmp, MARKER, RUN_OUTPUTS)
+        if force:
+            carry_foreign(out, tmp, MARKER)
+        rec, info = run(spec_path, sc, tmp / "generated", progress, before_loop=plotter and plotter.ready)
+        run_sc = info.pop("scenario")              # bound to the spec's task axes and gravity
         if plots:
-            plotter.start(rec, out, info)          # joints.png, hydraulics.png drawn during the analysis
-        s = analyse(rec, info, sc)
+            plotter.start(rec, tmp, info)          # joints.png, hydraulics.png drawn during the analysis
+        s = analyse(rec, info, run_sc)
         s["controller_spec"] = info["controller_spec"]
-        atomic_write(out / "summary.json", json_text(s))
-        save_timeseries(rec, out / "timeseries.npz")
+        atomic_write(tmp / "summary.json", json_text(s))
+        save_timeseries(rec, tmp / "timeseries.npz")
         if plots:
-            plotter.plot_run(rec, s, sc, out, info)
+            plotter.plot_run(rec, s, run_sc, tmp, info)
+        done.update(rec=rec, s=s, sc=run_sc)
+
+    try:
+        replace_dir(out, build, MARKER, force)
     finally:
         if plotter is not None:
             plotter.close()
+    s = done["s"]
     progress(f"  done: {s['simulated_s']:.2f} s simulated in {s['wall_s']:.1f} s "
              f"(×{s['realtime_factor'] or 0:.2f} real time) → {out}/summary.json")
-    return rec, s, sc
+    return done["rec"], s, done["sc"]
 
 
 def simulate(spec_path, scenario_name_or_path, out_dir, progress=print, force=False) -> dict:

@@ -25,7 +25,7 @@ import os
 import re
 from pathlib import Path
 
-from ..output_paths import atomic_write
+from ..output_paths import OutputPathError, atomic_write
 from ..sim.summary import NESTED, strict
 
 JOURNAL, CSV, STUDY, SCENARIOS, PLOTS, REPORT = ("points.jsonl", "results.csv", "sweep.json", "scenarios",
@@ -63,7 +63,12 @@ class Journal:
     def append(self, result: dict) -> None:
         line = json.dumps({"id": result["id"], "provenance": self.provenance, "result": strict(result)},
                           allow_nan=False)
-        with open(self.path, "a", encoding="utf-8") as f:
+        try:                            # appended, never through a symlink (claim_dir replaced any)
+            fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o666)
+        except OSError as err:
+            raise OutputPathError(self.path, f"cannot be appended to ({err.strerror or err})",
+                                  "a regular file that vdcgen wrote") from None
+        with os.fdopen(fd, "a", encoding="utf-8") as f:
             f.write(line + "\n")
             f.flush()
 
