@@ -13,8 +13,10 @@ import atexit
 import hashlib
 import math
 import os
+import re
 import shutil
 import socket
+import stat
 import tempfile
 import threading
 import time
@@ -56,22 +58,42 @@ _PROCESS = _Process()
 _LOCK = threading.Lock()
 
 
-SCRATCH = Path(tempfile.gettempdir()) / f"vdcgen-sweep-{os.getuid() if hasattr(os, 'getuid') else 0}"  # <pid>-<hex>/
+def _scratch_prefix() -> str:
+    return f"vdcgen-sweep-{os.getuid() if hasattr(os, 'getuid') else 0}-"
 
 
 def _scratch() -> Path:
-    """This process's directory for the spec, the merged specs and the emitted C; removed at exit,
-    and by the next worker on this machine if the process was killed."""
+    """This process's directory for the spec, the merged specs and the emitted C: its own
+    `$TMPDIR/vdcgen-sweep-<uid>-<pid>-<random>`, made by tempfile.mkdtemp (mode 0700, a name no
+    one can take first); removed at exit, and by the next worker of this user if the process was
+    killed. No shared directory: one made by another user is never entered."""
     with _LOCK:
         if _PROCESS.scratch is None:
-            SCRATCH.mkdir(parents=True, exist_ok=True)
-            for d in SCRATCH.iterdir():
-                pid = d.name.split("-", 1)[0]
-                if pid.isdigit() and not _alive(int(pid)):
-                    shutil.rmtree(d, ignore_errors=True)
-            _PROCESS.scratch = Path(tempfile.mkdtemp(prefix=f"{os.getpid()}-", dir=SCRATCH))
+            base = Path(tempfile.gettempdir())
+            _remove_dead_scratch(base)
+            _PROCESS.scratch = Path(tempfile.mkdtemp(prefix=f"{_scratch_prefix()}{os.getpid()}-", dir=base))
             atexit.register(shutil.rmtree, _PROCESS.scratch, True)
         return _PROCESS.scratch
+
+
+def _remove_dead_scratch(base: Path) -> None:
+    """The scratch directories of this user's killed workers: a name `_scratch` makes, a dead
+    pid, a directory (not a symlink) owned by this user."""
+    name = re.compile(re.escape(_scratch_prefix()) + r"(\d+)-[a-z0-9_]{8}")
+    try:
+        names = os.listdir(base)
+    except OSError:
+        return
+    for n in names:
+        m = name.fullmatch(n)
+        if not m or _alive(int(m[1])):
+            continue
+        try:
+            st = os.lstat(base / n)
+        except OSError:
+            continue
+        if stat.S_ISDIR(st.st_mode) and st.st_uid == (os.getuid() if hasattr(os, "getuid") else st.st_uid):
+            shutil.rmtree(base / n, ignore_errors=True)
 
 
 def _spec_file(task: PointTask) -> Path:
