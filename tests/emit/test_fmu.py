@@ -96,9 +96,19 @@ def test_fmu_validates_and_reproduces_the_simulated_commands(tmp_path, monkeypat
                           start_values={"Lambda_f[0]": 1e-9, "condition_1[0]": 0.0})
 
 
-def test_export_fmu_cli_and_bad_path(tmp_path, capsys):
-    assert main(["export-fmu", str(SPECS / "hydraulic_2dof.yaml"), "-o", str(tmp_path / "rig.fmu")]) == 0
-    assert "FMI 2.0 co-simulation" in capsys.readouterr().out
+@pytest.fixture(scope="module")
+def rig_fmu(tmp_path_factory, models):
+    """The rig's FMU, exported once by the CLI: (path, model, what the command printed)."""
+    import contextlib
+    import io
+    out, printed = tmp_path_factory.mktemp("fmu") / "rig.fmu", io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert main(["export-fmu", str(SPECS / "hydraulic_2dof.yaml"), "-o", str(out)]) == 0
+    return out, models["hydraulic_2dof"], printed.getvalue()
+
+
+def test_export_fmu_cli_and_bad_path(tmp_path, capsys, rig_fmu):
+    assert rig_fmu[0].is_file() and "FMI 2.0 co-simulation" in rig_fmu[2]
     (tmp_path / "adir").mkdir()
     assert main(["export-fmu", str(SPECS / "hydraulic_2dof.yaml"), "-o", str(tmp_path / "adir")]) == 2
     assert "Traceback" not in capsys.readouterr().err
@@ -118,3 +128,79 @@ def test_fmu_of_a_torque_arm_has_its_ports_only(tmp_path):
     assert not any(n.startswith(("pa[", "pb[", "f_cr[")) for n in names)
     assert {f"chi_d[{k}]" for k in range(6)} <= set(names) and "chi_d[6]" not in names
     assert {f"q[{k}]" for k in range(6)} <= set(names) and "fault[0]" in names
+
+
+# ---------------------------------------------------------------- refusals (issue 20)
+def _instance(fmu):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    md = read_model_description(str(fmu))
+    unzipped = extract(str(fmu))
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="rig")
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    return s, {v.name: v.valueReference for v in md.modelVariables}, float(md.defaultExperiment.stepSize)
+
+
+def test_do_step_refuses_a_non_finite_non_positive_or_huge_step(rig_fmu):
+    """The issue's finding: a double-to-long cast took h = NaN, Inf, 1e300 as fmi2OK."""
+    from fmpy.fmi1 import FMICallException
+    from vdcgen.emit.fmu import MAX_STEPS
+    fmu, model, _ = rig_fmu
+    s, vr, Ts = _instance(fmu)
+    try:
+        for h in (float("nan"), float("inf"), -float("inf"), 1e300, (MAX_STEPS + 1) * Ts, 0.0, -Ts, 0.5 * Ts):
+            with pytest.raises(FMICallException, match="fmi2DoStep failed with status 3"):
+                s.doStep(0.0, h)
+        s.doStep(0.0, Ts)                                # a whole number of Ts still runs
+        s.doStep(Ts, 3 * Ts)
+    finally:
+        s.terminate()
+        s.freeInstance()
+
+
+def test_set_real_refuses_outputs_and_lets_the_step_fault_on_a_bad_sensor(rig_fmu):
+    from fmpy.fmi1 import FMICallException
+    from vdcgen.controller.fault import BIT
+    fmu, model, _ = rig_fmu
+    s, vr, Ts = _instance(fmu)
+    try:
+        state = s.getReal([vr["u[0]"], vr["fault[0]"]])
+        for name in ("u[0]", "fault[0]", "p_G[0]"):
+            with pytest.raises(FMICallException, match="fmi2SetReal failed with status 3"):
+                s.setReal([vr["q[0]"], vr[name]], [0.1, 0.5])
+        assert s.getReal([vr["u[0]"], vr["fault[0]"]]) == state
+        assert s.getReal([vr["q[0]"]]) == [0.0]          # a refused call sets nothing
+        # NaN in a sensor is the step's to handle (docs/c-api.md): set, and the step faults, u = 0
+        s.setReal([vr["q[0]"]], [float("nan")])
+        s.doStep(0.0, Ts)
+        fault, u0, u1 = s.getReal([vr["fault[0]"], vr["u[0]"], vr["u[1]"]])
+        assert int(fault) & BIT["SENSOR_NONFINITE"] and u0 == 0.0 and u1 == 0.0
+    finally:
+        s.terminate()
+        s.freeInstance()
+
+
+def test_every_input_either_guarded_by_the_step_or_refused_non_finite(models):
+    """Each reference spec's FMU inputs: guarded by the step's fault contract (names from
+    docs/c-api.md's SENSOR_NONFINITE and REFERENCE_NONFINITE rows), else set only when finite."""
+    from vdcgen.controller.fault import FAULTS
+    from vdcgen.controller.params import default_params, param_layout
+    from vdcgen.emit.fmu import Variable, set_rule, variables, wrapper_source
+    from vdcgen.emit.function_set import function_set
+    import re
+    meanings = set(re.findall(r"[a-z_]+", " ".join(f.meaning for f in FAULTS
+                                                    if f.name in ("SENSOR_NONFINITE", "REFERENCE_NONFINITE"))))
+    for name in ("hydraulic_2dof", "serial_6dof"):          # cylinders and pressures; torque actuators
+        model = models[name]
+        e = {x.short: x for x in function_set(model)}["controller_step"]
+        vs = variables(e.function, e.units, param_layout(model), default_params(model))
+        for v in vs:
+            rule = set_rule(v)
+            assert rule == {"output": "o", "parameter": "a"}.get(v.causality, "a" if v.port in meanings else "f")
+        src = wrapper_source(model.name, model.spec.sample_time, vs)
+        assert "static const char SET_RULE[N_VARS] = { " + ", ".join(f"'{set_rule(v)}'" for v in vs) + " };" in src
+    assert set_rule(Variable("x[0]", "x_new_sensor", 0, "input", "m")) == "f"

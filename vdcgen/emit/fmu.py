@@ -5,8 +5,9 @@ that implements the FMI 2.0 co-simulation functions around `<name>_step`) and a 
 Its variables are the step's ports by name, one scalar per entry ("q[0]", ...): the inputs
 (sensors and the desired trajectory) and the outputs (the commands and the monitored signals,
 `fault` among them). The controller state lives inside the instance. The step size is the spec's
-Ts; fmi2DoStep accepts any whole number of Ts and runs the step once per Ts, with the inputs set
-before the call. An output read after fmi2DoStep(t, h) is the step computed from the inputs at
+Ts; fmi2DoStep accepts any whole number of Ts up to MAX_STEPS (a NaN, infinite, non-positive or
+larger h is fmi2Error) and runs the step once per Ts, with the inputs set before the call.
+fmi2SetReal refuses outputs, and non-finite values for an input the step does not guard itself. An output read after fmi2DoStep(t, h) is the step computed from the inputs at
 t: the one-sample computation delay of the real controller.
 """
 from __future__ import annotations
@@ -23,6 +24,11 @@ from .. import __version__
 from ..errors import InternalError
 
 STATE_PORTS = ("state", "state_next")
+# The inputs whose every value the step's fault contract handles (controller/step.py: fault_guard,
+# SENSOR_NONFINITE and REFERENCE_NONFINITE): NaN or ±Inf there is a fault output, not an FMI error.
+# Any other input must be finite to be set (fmi2SetReal), and outputs are never set.
+STEP_GUARDED_INPUTS = ("q", "dq", "pa", "pb", "f_contact", "chi_d", "dchi_d", "ddchi_d", "f_d")
+MAX_STEPS = 1000000     # controller periods one fmi2DoStep may run (a larger h is refused)
 
 
 @dataclass(frozen=True)
@@ -94,9 +100,21 @@ def wrapper_source(name: str, Ts: float, variables: list[Variable]) -> str:
     cases = "\n".join(f"    case {vr}: return &c->{'out' if v.causality == 'output' else 'in'}.{v.port}[{v.index}];"
                       for vr, v in enumerate(variables))
     params = [vr for vr, v in enumerate(variables) if v.causality == "parameter"]
+    kinds = ", ".join(f"'{set_rule(v)}'" for v in variables)
     return _WRAPPER.replace("@NAME@", name).replace("@TS@", repr(float(Ts))).replace("@CASES@", cases) \
         .replace("@N_VARS@", str(len(variables))).replace("@FIRST_PARAM@", str(params[0] if params else 0)) \
-        .replace("@N_PARAMS@", str(len(params)))
+        .replace("@N_PARAMS@", str(len(params))).replace("@SET_RULES@", kinds).replace("@MAX_STEPS@", str(MAX_STEPS))
+
+
+def set_rule(v: Variable) -> str:
+    """What fmi2SetReal accepts for `v`: 'a' any value (an input the step's fault contract guards,
+    and a parameter, which NAME_params_check sees before the next step), 'f' a finite value (an
+    input the step does not guard), 'o' nothing (an output)."""
+    if v.causality == "output":
+        return "o"
+    if v.causality == "input" and v.port not in STEP_GUARDED_INPUTS:
+        return "f"
+    return "a"
 
 
 def export_fmu(model, out_path: Path, progress=print) -> Path:
@@ -187,6 +205,12 @@ typedef struct {
 #define N_VARS @N_VARS@
 #define FIRST_PARAM @FIRST_PARAM@u   /* the tunable parameters: value references FIRST_PARAM ... + N_PARAMS - 1 */
 #define N_PARAMS @N_PARAMS@u
+#define MAX_STEPS @MAX_STEPS@.0  /* controller periods one fmi2DoStep may run */
+
+/* What fmi2SetReal accepts, per value reference: 'a' any value (an input the step's fault
+   contract guards, or a parameter, checked before the next step), 'f' a finite value, 'o' none
+   (an output). */
+static const char SET_RULE[N_VARS] = { @SET_RULES@ };
 
 typedef struct {
   @NAME@_controller_step_in in;
@@ -264,6 +288,10 @@ FMI2_EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[
 
 FMI2_EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
   size_t k;
+  for (k = 0; k < n; ++k) {            /* all checked first: a refused call sets nothing */
+    if (vr[k] >= N_VARS || SET_RULE[vr[k]] == 'o') return fmi2Error;
+    if (SET_RULE[vr[k]] == 'f' && !isfinite(v[k])) return fmi2Error;
+  }
   for (k = 0; k < n; ++k) {
     fmi2Real* p = ref((instance*)c, vr[k]);
     if (!p) return fmi2Error;
@@ -321,9 +349,11 @@ FMI2_EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2V
 /* One step of the controller per Ts; h must be a whole number of Ts (the controller's fixed period). */
 FMI2_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
   instance* i = (instance*)c;
-  double steps = floor(h / TS + 0.5);
+  double steps;
   long k;
   (void)noSetPrior;
+  if (!(h > 0.0 && h <= (MAX_STEPS + 0.5) * TS)) return fmi2Error;   /* NaN, +-Inf, h <= 0 or huge */
+  steps = floor(h / TS + 0.5);
   if (steps < 1.0 || fabs(h - steps * TS) > 1e-9 * TS) return fmi2Error;
   if (i->params_changed) {             /* retuned between steps: checked once before they act */
     if (@NAME@_params_check((const @NAME@_params*)i->in.params) != 0) return fmi2Error;
