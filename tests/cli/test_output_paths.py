@@ -283,3 +283,28 @@ def test_claimed_directories_refuse_or_replace_symlinks(tmp_path):
         Journal(d / "points.jsonl", "p").append({"id": "a", "status": "ok"})
     op.atomic_write(d / "points.jsonl", "x\n")
     assert victim.read_text() == "precious" and (d / "points.jsonl").read_text() == "x\n"
+
+
+def test_vdcgen_cache_covers_every_cache_with_a_read_only_home(paths, capsys, monkeypatch):
+    """Issue 20: with $VDCGEN_CACHE set, nothing is written under HOME (the plant cache ignored it).
+    The suite's own cache is reused when it has one, so the compiled plant and controller are warm."""
+    from pathlib import Path
+    home = paths / "home"
+    home.mkdir()
+    home.chmod(0o500)
+    cache = Path(os.environ.get("VDCGEN_CACHE") or paths / "cache")
+    monkeypatch.setenv("HOME", str(home))
+    monkeypatch.setenv("VDCGEN_CACHE", str(cache))
+    monkeypatch.setenv("MPLCONFIGDIR", "")
+    monkeypatch.delenv("MPLCONFIGDIR")                 # restored (absent) after the test
+    (paths / "measured.yaml").write_text(TINY.replace("name: tiny", "name: measured") + "force: measured\n")
+    try:
+        assert main(["simulate", SPEC, "--scenario", str(paths / "measured.yaml"), "--out", str(paths / "run")]) == 0
+    finally:
+        home.chmod(0o700)
+    assert os.listdir(home) == []
+    summary = json.loads((paths / "run" / "summary.json").read_text())
+    assert Path(summary["controller_spec"]).parent == paths / "run" / "generated" / "specs"   # named as it is now
+    assert Path(summary["controller_spec"]).is_file()
+    assert list((cache / "sim-plant").glob("plant_*.c")) and list((cache / "build").glob("lib*.so.sha256"))
+    assert list((cache / "generated").glob("*.sha256")) and os.environ["MPLCONFIGDIR"] == str(cache / "matplotlib")

@@ -82,12 +82,15 @@ def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False):
         write_marker(tmp, MARKER, RUN_OUTPUTS)
         if force:
             carry_foreign(out, tmp, MARKER)
-        rec, info = run(spec_path, sc, tmp / "generated", progress, before_loop=plotter and plotter.ready)
+        def final(path: str) -> str:               # a path in `tmp` as it is named after the swap
+            return path.replace(str(tmp), str(out))
+        rec, info = run(spec_path, sc, tmp / "generated", lambda msg: progress(final(msg)),
+                        before_loop=plotter and plotter.ready)
         run_sc = info.pop("scenario")              # bound to the spec's task axes and gravity
         if plots:
             plotter.start(rec, tmp, info)          # joints.png, hydraulics.png drawn during the analysis
         s = analyse(rec, info, run_sc)
-        s["controller_spec"] = info["controller_spec"]
+        s["controller_spec"] = final(str(info["controller_spec"]))
         atomic_write(tmp / "summary.json", json_text(s))
         save_timeseries(rec, tmp / "timeseries.npz")
         if plots:
