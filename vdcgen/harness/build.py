@@ -30,7 +30,7 @@ BASE_FLAGS = ("-O2", "-std=c99")
 SHARED_FLAGS = ("-fPIC", "-shared")
 LINK_LIBS = ("-lm",)
 SHARED_EXT = ".dylib" if sys.platform == "darwin" else ".so"
-_SCHEME = "vdcgen-harness-build-1"   # bump to invalidate every cached artefact
+_SCHEME = "vdcgen-harness-build-2"   # bump to invalidate every cached artefact (2: with content records)
 _STDERR_LIMIT = 4000                 # characters of compiler output kept in a CompileError
 
 _INCLUDE_RE = re.compile(r'^[ \t]*#[ \t]*include[ \t]*([<"])([^>"]+)[>"]', re.MULTILINE)
