@@ -318,15 +318,16 @@ def replace_dir(path, build: Callable[[Path], None], marker: str, force: bool = 
     return real
 
 
-def carry_foreign(path, tmp: Path, marker: str) -> list[str]:
+def carry_foreign(path, tmp: Path, marker: str, written: Iterable[str]) -> list[str]:
     """Into the new directory `tmp`, the entries of the old output `path` that vdcgen did not write
-    (only with --force do they get past check_owned): hard links where the file system allows,
-    else copies; symlinks as symlinks. So `replace_dir` keeps them, as writing into `path` would."""
+    (only with --force do they get past check_owned) and that the run does not write (`written`):
+    hard links where the file system allows, else copies; symlinks as symlinks. So `replace_dir`
+    keeps them, as writing into `path` would."""
     real = _real(path)
     if not real.is_dir():
         return []
-    owned = owned_names(read_marker(real, marker), marker)
-    names = [n for n in sorted(os.listdir(real)) if n not in owned and _temp_base(n) is None]
+    skip = owned_names(read_marker(real, marker), marker) | set(written) | {marker}
+    names = [n for n in sorted(os.listdir(real)) if n not in skip and _temp_base(n) is None]
     for n in names:
         src, dst = real / n, tmp / n
         if os.path.islink(src):

@@ -245,11 +245,13 @@ def test_a_failure_mid_simulate_leaves_the_previous_output_whole(paths, capsys, 
 def test_simulate_force_keeps_what_vdcgen_did_not_write(paths, capsys):
     out = paths / "run"
     argv = ["simulate", SPEC, "--scenario", str(paths / "tiny.yaml"), "--out", str(out)]
-    assert main(argv) == 0
+    out.mkdir()                                              # the user's directory, no marker
     (out / "notes").mkdir()
     (out / "notes" / "a.txt").write_text("mine")
+    (out / "outputs.json").write_text("{}")                  # not a vdcgen marker: replaced, not kept
     assert main(argv + ["--force"]) == 0
     assert (out / "notes" / "a.txt").read_text() == "mine" and (out / "summary.json").is_file()
+    assert json.loads((out / "outputs.json").read_text())["generator"].startswith("vdcgen")
 
 
 @pytest.mark.parametrize("argv", [["graph", SPEC, "-o", "{link}"], ["check", SPEC, "--report", "{link}"],

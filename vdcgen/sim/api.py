@@ -81,7 +81,7 @@ def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False):
     def build(tmp: Path) -> None:
         write_marker(tmp, MARKER, RUN_OUTPUTS)
         if force:
-            carry_foreign(out, tmp, MARKER)
+            carry_foreign(out, tmp, MARKER, RUN_OUTPUTS)
         def final(path: str) -> str:               # a path in `tmp` as it is named after the swap
             return path.replace(str(tmp), str(out))
         rec, info = run(spec_path, sc, tmp / "generated", lambda msg: progress(final(msg)),
