@@ -194,17 +194,18 @@ def test_a_retune_is_blended(measured):
     """K_d ×2 at run time: the gains in use follow a first-order lag of time constant blend_time
     (E-46), never a step; the blending bit is set while they differ by more than 1e-9."""
     rig = measured
-    Ts, T_b = rig.model.spec.sample_time, float(rig.P[rig.pl["blend_time"]][0])
+    Ts, T_b = rig.model.spec.sample_time, 0.05
     x, _ = rig.running()
     P = rig.P.copy()
     P[rig.pl["K_d"]] *= 2.0
+    P[rig.pl["blend_time"]] = T_b
     used = rig.lay["params_used"]
     from vdcgen.controller.params import gain_indices
     k_d = [gain_indices(rig.pl).index(i) for i in range(rig.pl["K_d"].start, rig.pl["K_d"].stop)]
     old = x[used][k_d]
     beta = Ts / T_b
     u_before = rig.step(x, chi_d=rig.sample["chi_d"] + [0.0, 0.01])["u"]
-    for k in range(1, int(12 * T_b / Ts)):
+    for k in range(1, int(25 * T_b / Ts)):
         out = rig.step(x, P, chi_d=rig.sample["chi_d"] + [0.0, 0.01])
         now = out["state_next"][used][k_d]
         np.testing.assert_allclose(now, 2 * old - old * (1 - beta) ** k, rtol=1e-9)   # the lag's solution
