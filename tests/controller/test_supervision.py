@@ -191,8 +191,8 @@ def test_slew_limit_bounds_every_change(measured):
 
 
 def test_a_retune_is_blended(measured):
-    """K_d ×2 at run time: the gains in use follow a first-order lag of time constant blend_time
-    (E-46), never a step; the blending bit is set while they differ by more than 1e-9."""
+    """K_d ×2 at run time: the gains in use follow two first-order lags of time constant
+    blend_time / 2 (E-46), never a step; the blending bit is set while they differ by more than 1e-9."""
     rig = measured
     Ts, T_b = rig.model.spec.sample_time, 0.05
     x, _ = rig.running()
@@ -203,12 +203,15 @@ def test_a_retune_is_blended(measured):
     from vdcgen.controller.params import gain_indices
     k_d = [gain_indices(rig.pl).index(i) for i in range(rig.pl["K_d"].start, rig.pl["K_d"].stop)]
     old = x[used][k_d]
-    beta = Ts / T_b
+    beta = 2 * Ts / T_b
     u_before = rig.step(x, chi_d=rig.sample["chi_d"] + [0.0, 0.01])["u"]
+    lag1 = lag2 = 0.0
     for k in range(1, int(25 * T_b / Ts)):
         out = rig.step(x, P, chi_d=rig.sample["chi_d"] + [0.0, 0.01])
         now = out["state_next"][used][k_d]
-        np.testing.assert_allclose(now, 2 * old - old * (1 - beta) ** k, rtol=1e-9)   # the lag's solution
+        lag1 += beta * (1.0 - lag1)           # the two lags in series, of a unit change from rest
+        lag2 += beta * (lag1 - lag2)
+        np.testing.assert_allclose(now, old * (1 + lag2), rtol=1e-9)
         if k == 1:
             assert int(out["status"][0]) & STATUS["blending"]
             assert np.max(np.abs(out["u"] - u_before)) < 0.05

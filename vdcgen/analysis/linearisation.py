@@ -60,7 +60,7 @@ def frozen_controller_state(model, layout, side: int = 1, params=None) -> np.nda
     x = initial_state(model)
     if params is not None and layout.has("params_used"):
         from ..controller.params import gain_indices, param_layout
-        x[layout["params_used"]] = np.asarray(params, float)[gain_indices(param_layout(model))]
+        x[layout["params_lag"]] = x[layout["params_used"]] = np.asarray(params, float)[gain_indices(param_layout(model))]
     for j in model.joints:
         if j.name in layout.cylinders:
             f, d = layout[f"{j.name}.theta_f"], layout[f"{j.name}.theta_d"]

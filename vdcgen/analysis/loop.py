@@ -154,6 +154,7 @@ def _parameters(layout) -> np.ndarray:
     """The controller state entries held constant: the clamped θ̂ blocks, `started` and the gains in
     use (a blend at rest, (E-46))."""
     held = set(layout.clamped()) | set(range(layout.size)[layout["started"]])
-    if layout.has("params_used"):
-        held |= set(range(layout.size)[layout["params_used"]])
+    for b in ("params_lag", "params_used"):
+        if layout.has(b):
+            held |= set(range(layout.size)[layout[b]])
     return np.array(sorted(held), int)

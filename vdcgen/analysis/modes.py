@@ -59,7 +59,7 @@ class Spectrum:
         return self.modes[0] if self.modes else None
 
 
-SUPERVISION_COPIES = ("held.", "age.", "u_prev", "recovery", "params_used")
+SUPERVISION_COPIES = ("held.", "age.", "u_prev", "recovery", "params_lag", "params_used")
 
 
 def spectrum(A, Ts: float, names=None, scales=None) -> Spectrum:

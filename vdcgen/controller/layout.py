@@ -20,7 +20,7 @@ Blocks, in order:
                                  samples since (−1: none yet) (E-44)
     u_prev                   n   the last command, for the slew limit (E-45)
     recovery                 1   λ of the command's ramp after a fault, 1 when not recovering (E-45)
-    params_used              g   the gains in use, blended towards the params input (E-46)
+    params_lag, params_used  g   the gains' blend (E-46): its first lag, and the gains in use
     started                  1   0 before the first step (and after a fault), which starts every
                                  filter at rest
 
@@ -103,7 +103,7 @@ class StateLayout:
     def supervision(self) -> list[int]:
         """Indices of the supervision's blocks (holds, ages, u_prev, recovery, params_used)."""
         return [i for b in self.blocks if b.name.startswith(("held.", "age.")) or b.name in
-                ("u_prev", "recovery", "params_used") for i in range(b.start, b.start + b.size)]
+                ("u_prev", "recovery", "params_lag", "params_used") for i in range(b.start, b.start + b.size)]
 
     def bridging(self) -> list[int]:
         """Indices of the BRIDGING blocks (of every cylinder too)."""
@@ -139,7 +139,8 @@ def state_layout(model) -> StateLayout:
     sizes += [("u_prev", n), ("recovery", 1)]
     if model.spec.contact is not None:
         from .params import gain_indices, param_layout
-        sizes += [("params_used", len(gain_indices(param_layout(model))))]
+        g = len(gain_indices(param_layout(model)))
+        sizes += [("params_lag", g), ("params_used", g)]
     sizes += [("started", 1)]
     blocks, k = [], 0
     for name, size in sizes:
@@ -177,5 +178,5 @@ def initial_state(model) -> np.ndarray:
     x[lay["recovery"]] = 1.0
     if lay.has("params_used"):
         from .params import default_params, gain_indices, param_layout
-        x[lay["params_used"]] = default_params(model)[gain_indices(param_layout(model))]
+        x[lay["params_lag"]] = x[lay["params_used"]] = default_params(model)[gain_indices(param_layout(model))]
     return x

@@ -431,16 +431,18 @@ class Controller:
         return lay.assemble(values)
 
     def blended_params(self, x, P_in, first):
-        """The params the step uses (E-46): the gains blended from the state's params_used towards
-        the input, every other block as given; and the next params_used."""
+        """The params the step uses (E-46): the gains through two first-order lags from the state's
+        params_lag, params_used towards the input, every other block as given; and the next
+        (params_lag, params_used)."""
         pl, idx = self.params_layout, gain_indices(self.params_layout)
-        prev, new = x[self.layout["params_used"]], P_in[idx]
+        lag, prev, new = x[self.layout["params_lag"]], x[self.layout["params_used"]], P_in[idx]
         beta = ca.if_else(first, 1.0, sup.blend_factor(self.Ts, P_in[pl["blend_time"]]))
-        used = sup.blend(prev, new, beta)
+        lag = sup.blend(lag, new, beta)
+        used = sup.blend(prev, lag, beta)
         entries = [P_in[i] for i in range(pl.size)]
         for k, i in enumerate(idx):
             entries[i] = used[k]
-        return ca.vertcat(*entries), used
+        return ca.vertcat(*entries), (lag, used)
 
     def shaped_command(self, x, u_law, P):
         """Step 8's end (E-45): λ u_law, then each actuator's slew limit; and whether either acted."""
@@ -475,7 +477,7 @@ class Controller:
         p_in = {name: ca.MX.sym(name, sizes[name]) for name in inputs}
         x = p_in["state"]
         first = x[lay["started"]] < 0.5     # bumpless start: no filter or difference starts from zeros
-        P, params_used = self.blended_params(x, p_in["params"], first)                             # 0, (E-46)
+        P, (params_lag, params_used) = self.blended_params(x, p_in["params"], first)               # 0, (E-46)
         p = {**p_in, "params": P}
         s = self.measurements(x, p, first)                                                         # 0, 1
         J = s.J                                                                                    # 2
@@ -512,7 +514,7 @@ class Controller:
         x_next = lay.assemble({**act["next"], **estimates, "dq_r_prev": dq_r, "ddq_r_filt": ddq_r, "q_prev": s.q,
                                "dq_filt": s.dq, **s.filtered, **screened_next, "u_prev": u,
                                "recovery": sup.recovery_level(x[lay["recovery"]], self.Ts, P[self.params_layout["recovery_time"]]),
-                               "params_used": params_used, "started": ca.MX.ones(1)})
+                               "params_lag": params_lag, "params_used": params_used, "started": ca.MX.ones(1)})
         x_kept = self.kept_state(x, screened_next)
         # the command is saturated: its unsaturated value is among the signals checked, not itself
         checked = {k: v for k, v in outputs.items() if k != "u"}

@@ -9,8 +9,9 @@ CasADi, elementwise; the bounds are runtime parameters (vdcgen.controller.plausi
     recovery   after a fault the command is λ u_law, λ rising from 0 to 1 over the recovery time;
                the adaptation waits for λ = 1                                                  (E-45)
     slew       u = u_prev + clip(λ u_law − u_prev, ±s Ts)                                       (E-45)
-    blend      a retuned gain approaches its new value as a first-order lag of time constant T_b
-               (P⁺ = P + β (P_new − P), β = min(1, Ts / T_b))                                   (E-46)
+    blend      a retuned gain approaches its new value through two first-order lags of time
+               constant T_b / 2 each (P⁺ = P + β (P_new − P), β = min(1, 2 Ts / T_b)): its rate
+               starts from 0, so no derivative of the law (q̈_r) steps                          (E-46)
 """
 from __future__ import annotations
 
@@ -78,5 +79,6 @@ def blend(P_prev, P_new, beta):
 
 
 def blend_factor(Ts: float, T):
-    """β = min(1, Ts / T_b): T_b ≤ Ts takes the new gains at once."""
-    return ca.fmin(1.0, Ts / ca.fmax(T, 1e-300))
+    """β = min(1, 2 Ts / T_b), each of the two lags' (T_b / 2 apiece): T_b ≤ 2 Ts takes the new
+    gains at once."""
+    return ca.fmin(1.0, 2.0 * Ts / ca.fmax(T, 1e-300))

@@ -1,11 +1,13 @@
-# Issue 20, fault injection (docs/simulation.md, Fault injection): impedance-2 with one injected event.
-# bench/faults.py runs it against the same scenario without the event.
+# Issue 20, fault injection (docs/simulation.md, Fault injection): impedance-2 with a 1 s hold while
+# pressing after the press-in, and one injected event in that hold. bench/faults.py runs it against
+# the same scenario without the event.
 name: dropout-pb-5
-description: "A dropout (NaN) of pb[0] for 5 samples (15 ms) from 4.5 s while pressing and sliding (impedance-2)"
+description: "A dropout (NaN) of pb[0] for 5 samples (15 ms) from 3.4 s while pressing at rest (impedance-2 with a 1 s hold after the press-in)"
 start: [2.0, -0.5]
-duration: 10.0
+duration: 11.0
 path:
   - {duration: 3.0, delta: [0.0, -0.5]}
+  - {duration: 1.0}
   - {duration: 3.0, delta: [0.5, 0.0]}
   - {duration: 3.0, delta: [0.0, 0.5]}
 surface: -0.75
@@ -16,4 +18,4 @@ spec_overrides:     # the ramp-tracking filter (E-30) on the measured force, as 
 delay: 1
 noise: true
 sensor_faults:
-  - {at: 4.5, samples: 5, signal: pb, index: 0, value: .nan}
+  - {at: 3.4, samples: 5, signal: pb, index: 0, value: .nan}
