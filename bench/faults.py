@@ -72,9 +72,10 @@ def compare(name: str, rec, s, trec, ts) -> dict:
     if ev["kind"] == "retune" and "PARAMS_INVALID" in bits:
         response = "refused"
     elif bits:
-        response = "fault bit: " + ", ".join(bits)
-    elif u_gap <= HELD:
-        response = "held"
+        response = "fault bit: " + ", ".join(bits) + (f" (held {ev['held_samples']} samples first)"
+                                                      if ev.get("held_samples") else "")
+    elif ev.get("held_samples") or u_gap <= HELD:
+        response = f"held ({ev.get('held_samples', 0)} samples)"
     else:
         response = "none"
     peak, tpeak = s["peak_contact_force_N"], ts["peak_contact_force_N"]

@@ -22,6 +22,7 @@ import pytest
 
 from vdcgen import cli
 from vdcgen.controller.fault import BIT
+from vdcgen.controller.step import STATUS
 from vdcgen.errors import SpecError
 from vdcgen.resources import FAULT_SCENARIOS_DIR, SCENARIOS_DIR
 from vdcgen.sim import preflight
@@ -219,12 +220,20 @@ def test_injection_alters_exactly_what_the_step_reads(runs):
     reading = rec["sensed_q"][:, 0] - rec["q"][:, 0]
     assert np.all(np.abs(reading[k_q:k_q + 2] - 0.01) < 1e-5)
     assert np.all(np.abs(np.delete(reading, [k_q, k_q + 1])) < 1e-5)
-    # pa[1] NaN on samples 50-52: the step read NaN and faulted SENSOR_NONFINITE on exactly those
+    # pa[1] NaN on samples 50-52: the step read NaN, held it on the first hold_samples = 2 of them
+    # (status pa_held) and faulted SENSOR_NONFINITE on the third, commanding exactly 0
     assert np.isnan(rec["sensed_pa"][k_p:k_p + 3, 1]).all() and np.isfinite(rec["sensed_pa"][k_p + 3:]).all()
     assert np.isfinite(rec["sensed_pa"][:k_p]).all() and np.isfinite(rec["sensed_pa"][:, 0]).all()
-    assert np.flatnonzero(rec["fault"]).tolist() == [k_p, k_p + 1, k_p + 2]
-    assert all(int(c) & BIT["SENSOR_NONFINITE"] for c in rec["fault"][k_p:k_p + 3])
-    assert np.all(rec["u"][k_p:k_p + 3] == 0.0)                        # the fail-safe command
+    assert np.flatnonzero(rec["fault"]).tolist() == [k_p + 2]
+    assert int(rec["fault"][k_p + 2]) & BIT["SENSOR_NONFINITE"]
+    assert all(int(s) & STATUS["pa_held"] for s in rec["status"][k_p:k_p + 2])
+    assert np.all(rec["u"][k_p + 2] == 0.0)                            # the fail-safe command
+    # nothing is held where nothing was injected (the plausibility bounds pass the real sensors);
+    # -1e4 N and +0.01 rad are within this rig's rate bounds at that pose, so they pass too
+    held = sum(b for k, b in STATUS.items() if k.endswith("_held"))
+    holds = np.flatnonzero(rec["status"].astype(np.int64) & held).tolist()
+    assert holds == [k_p, k_p + 1], holds
+    assert np.all(twin["status"].astype(np.int64) & held == 0)
 
 
 def test_a_retune_changes_the_params_input_from_its_sample(runs):
@@ -254,7 +263,10 @@ def test_summary_fields_match_the_time_series(runs):
             assert ev["du_during"]["max"] == pytest.approx(du[k0 - 1:k1 - 1].max(), abs=1e-15)
         assert ev["max_cartesian_error_m"] == pytest.approx(e[k0:end + 1].max(), rel=1e-12)
         assert ev["faulted_samples"] == np.count_nonzero(rec["fault"][k0:end + 1])
-    assert s["injections"][2]["fault_bits"] == {"SENSOR_NONFINITE": 3}
+    assert s["injections"][2]["fault_bits"] == {"SENSOR_NONFINITE": 1}
+    held = sum(b for k, b in STATUS.items() if k.endswith("_held"))
+    window = rec["status"][50:50 + 3 + int(round(1 / Ts)) + 1].astype(np.int64)
+    assert s["injections"][2]["held_samples"] == np.count_nonzero(window & held) >= 2
     assert s["max_injection_du"] == pytest.approx(max(
         max(ev["du_during"]["max"] if ev["du_during"] else 0, ev["du_sample_after"]["max"]) for ev in s["injections"]))
 
@@ -306,7 +318,8 @@ def test_fault_scenarios_are_found_by_name_and_names_cannot_leave_the_folder(tmp
         assert named_file(bad, RIG) is None
     with pytest.raises(SpecError) as err:
         load_scenario("faults/nope", RIG)
-    assert "faults/<name> (16 in faults/)" in str(err.value) and "impedance-2, " in str(err.value)
+    n = len(list((SCENARIOS_DIR / "faults").glob("*.yaml")))
+    assert f"faults/<name> ({n} in faults/)" in str(err.value) and "impedance-2, " in str(err.value)
     assert "serial_6dof/" not in str(err.value)                        # a spec's own folder is not a set
 
 
@@ -322,11 +335,11 @@ def test_the_fault_set_is_package_data():
 # ---------------------------------------------------------------- vdcgen sweep
 def test_a_sweep_finds_a_fault_scenario_by_name_and_checks_its_injections(tmp_path, capsys):
     f = tmp_path / "sweep.yaml"
-    f.write_text("scenario: faults/dropout-pa-5\ngrid:\n  duration: [10.0, 4.0]\n")
+    f.write_text("scenario: faults/dropout-pa-5\ngrid:\n  duration: [10.0, 3.0]\n")
     assert cli.main(["sweep", str(RIG), str(f), "--out", str(tmp_path / "out")]) == 2
     line = one_line(capsys.readouterr().err)
-    assert line.startswith(f"error: {f}:1: scenario: faults/dropout-pa-5 with duration = 4.0 (point "), line
-    assert "sensor_faults[0].at: must be <= 4, got 4.5" in line
+    assert line.startswith(f"error: {f}:1: scenario: faults/dropout-pa-5 with duration = 3.0 (point "), line
+    assert "sensor_faults[0].at: must be <= 3, got 3.4" in line
 
 
 def test_a_sweep_point_applies_the_injections(tmp_path):
@@ -343,7 +356,7 @@ def test_a_sweep_point_applies_the_injections(tmp_path):
     res = run_point(PointTask(p.id, RIG.name, RIG.read_text(), p.scenario_file, p.scenario_text, False))
     s = res["summary"]
     assert res["status"] == "ok" and [e["first_sample"] for e in s["injections"]] == [30, 40, 50, 70]
-    assert s["injections"][2]["fault_bits"] == {"SENSOR_NONFINITE": 3} and s["unexplained_fault_samples"] == 0
+    assert s["injections"][2]["fault_bits"] == {"SENSOR_NONFINITE": 1} and s["unexplained_fault_samples"] == 0
 
 
 def test_x_p_is_the_q_entry_of_the_cylinder_joint_when_the_step_reads_pistons():

@@ -179,7 +179,7 @@ def _record(N: int, n: int, m: int, ncyl: int, n_objects: int) -> dict:
     shapes = {"t": (), "q": (n,), "dq": (n,), "p": (3,), "v": (6,), "R": (9,), "chi_d": (m,), "dchi_d": (m,), "f_d": (m,),
               "pa": (ncyl,), "pb": (ncyl,), "spool": (ncyl,), "u": (n,), "u_applied": (n,), "effort": (n,),
               "F_env": (3,), "Gf_used": (m,), "f_pr": (ncyl,), "f_p": (ncyl,), "theta_mass": (n_objects,),
-              "fault": (), **{f"sensed_{k}": s for k, s in zip(SENSED, [(n,), (n,), (ncyl,), (ncyl,), (m,)])}}
+              "fault": (), "status": (), **{f"sensed_{k}": s for k, s in zip(SENSED, [(n,), (n,), (ncyl,), (ncyl,), (m,)])}}
     return {k: np.zeros((N + 1,) + s) for k, s in shapes.items()}
 
 
@@ -251,8 +251,8 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     # the record: the plant state y and V's nonzeros per sample, split into their series after the loop
     r_y, r_v = np.zeros((N + 1, plant.size)), np.zeros((N + 1, len(port.v_rows)))
     r_p, r_R, r_F, r_effort, r_u, r_ua = (rec[nm] for nm in ("p", "R", "F_env", "effort", "u", "u_applied"))
-    r_chi, r_dchi, r_fd, r_gf, r_fpr, r_mass, r_fault = (
-        rec[nm] for nm in ("chi_d", "dchi_d", "f_d", "Gf_used", "f_pr", "theta_mass", "fault"))
+    r_chi, r_dchi, r_fd, r_gf, r_fpr, r_mass, r_fault, r_status = (
+        rec[nm] for nm in ("chi_d", "dchi_d", "f_d", "Gf_used", "f_pr", "theta_mass", "fault", "status"))
     isfinite, finite, total = np.isfinite, math.isfinite, sum
     sensed = [(rec[f"sensed_{nm}"], arg[nm]) for nm in SENSED if nm in arg]
     # computation delay: the command computed from the samples at t_k acts from t_{k+d}
@@ -279,7 +279,8 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         state_next = res["state_next"]
         r_y[k], r_p[k], r_v[k], r_F[k], r_R[k], r_effort[k] = y, o_p, o_v, o_F, o_R, o_effort
         r_chi[k], r_dchi[k], r_fd[k], r_u[k], r_ua[k] = chi_d, dchi_d, f_d, u, u_act
-        r_gf[k], r_mass[k], r_fault[k] = res["f_contact_used"], state_next[i_mass], res["fault"][0]
+        r_gf[k], r_mass[k], r_fault[k], r_status[k] = (res["f_contact_used"], state_next[i_mass], res["fault"][0],
+                                                      res["status"][0])
         for r_in, a_in in sensed:
             r_in[k] = a_in
         if ncyl:

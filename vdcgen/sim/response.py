@@ -26,9 +26,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..controller.fault import BIT, FAULTS
+from ..controller.step import STATUS
 
 SECOND = 1.0          # s: the window after an event
 
+
+HELD_BITS = sum(b for k, b in STATUS.items() if k.endswith("_held"))   # a sensor held (docs/c-api.md, `status`)
 
 def bit_counts(codes) -> dict[str, int]:
     """bit name → how many of `codes` carry it (a bit FAULTS does not name: 'bit <value>')."""
@@ -70,6 +73,9 @@ def injection_keys(rec: dict, info: dict, commands, cartesian) -> dict:
     codes = np.asarray(rec["fault"]).astype(np.int64)
     K = len(codes) - 1
     faulted = codes != 0
+    # the step's status bits of a sensor held at its last good value (vdcgen.controller.step.STATUS)
+    status = np.asarray(rec.get("status", np.zeros(len(codes)))).astype(np.int64)
+    held = (status & HELD_BITS) != 0
     du = np.abs(np.diff(commands, axis=0, prepend=commands[:1]))
     second = int(round(SECOND / Ts))
     explained = np.zeros(len(codes), bool)
@@ -81,7 +87,8 @@ def injection_keys(rec: dict, info: dict, commands, cartesian) -> dict:
         r.update(t_s=float(k0 * Ts), du_during=_du(du, slice(k0, k1)) if e.samples else None,
                  du_sample_after=_du(du, slice(k1, k1 + 1)), du_second_after=_du(du, slice(k1, window.stop)),
                  max_cartesian_error_m=float(np.max(cartesian[window])) if cartesian is not None else None,
-                 faulted_samples=int(np.count_nonzero(faulted[window])), fault_bits=bit_counts(codes[window][faulted[window]]))
+                 faulted_samples=int(np.count_nonzero(faulted[window])), fault_bits=bit_counts(codes[window][faulted[window]]),
+                 held_samples=int(np.count_nonzero(held[window])))
         if e.kind == "fault":
             after = _run_after(faulted, k1)
             r["faulted_after"] = after
