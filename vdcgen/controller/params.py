@@ -21,13 +21,20 @@ ramp filter (E-30) and the redundancy's posture. Gf_d is the step's `f_d` input,
 
 `conditions(model, P)` is what `vdcgen check` proves for diagonal gains, as conditions on P
 (1 = violated), written once over CasADi: `<name>_params_check` in the C is this expression.
+It adds the arithmetic the step needs (the gains of (P-31) and the filter factors (E-25) stay in
+double's range) and the retune box: `retune_box(model)`, the range of every runtime gain that
+`vdcgen compile` verified (the spec's `retune:`; without it the spec's own value).
 """
 from __future__ import annotations
 
 import casadi as ca
 import numpy as np
 
+import math
+import sys
+
 from ..errors import SpecError
+from . import fault
 from .filters import lowpass_factor
 from .impedance import A1 as A1_of, ROTATIONAL, condition_1_diagonal, gains
 from .layout import Block, theta_bounds
@@ -42,14 +49,31 @@ CHECK = {
     "ORIENTATION": (8, "A1 = 2 D_d Lf K_d - Lchi D_d - K_d differs across the rotational axes ((P-47) unproved, E-35)"),
     "FILTER": (16, "a filter cutoff not > 0 (the low-pass (E-25) needs 0 < alpha < 1)"),
     "BOUNDS": (32, "a projection bound theta_lo above theta_hi (P-3)"),
+    "RETUNE_BOX": (64, "a gain outside the box vdcgen compile verified (the spec's retune:, default its own "
+                       "values; condition_1 as the spec's)"),
+    "OVERFLOW": (128, "Lambda_f (P-32) or Lambda_chi (P-33) so large that (P-31) at the largest errors the step "
+                      "accepts leaves the step's finite range (e.g. a D_d near 0)"),
 }
 RTOL = 1e-9          # relative tolerance of (P-35), (P-36) and the A1 comparison, as vdcgen check's
+
+# The arithmetic the step needs, from double's range and epsilon (docs/equations.md, the step's arithmetic):
+FINITE_MAX = math.sqrt(fault.FINITE_BOUND)   # |x| the step's finiteness test (a sum of squares) accepts
+ALPHA_ONE = sys.float_info.epsilon / 4       # x = 2π f_c Ts at or below this: α = exp(−x) rounds to 1 (1 − x,
+                                             # half an ulp below 1 or less)
+ALPHA_ZERO = 1075 * math.log(2.0)            # x at or above this: α = exp(−x) <= 2^−1075, half the smallest
+                                             # subnormal: it rounds to 0
+
+# The gains whose ranges `retune:` declares (vdcgen.spec.parse.retune.gain_names): every block but
+# condition_1 (a switch, held at the spec's) and the projection bounds (BOUNDS checks their order)
+UNBOXED = ("theta_lo", "theta_hi")
 
 
 class ParamLayout:
     def __init__(self, blocks: tuple[Block, ...], objects: tuple[str, ...], cylinders: tuple[str, ...],
-                 rotational: tuple[int, ...]):
+                 rotational: tuple[int, ...], Ts: float, box=None):
         self.blocks, self.objects, self.cylinders, self.rotational = blocks, objects, cylinders, rotational
+        self.Ts = Ts
+        self.box: RetuneBox | None = box      # set by param_layout
 
     @property
     def size(self) -> int:
@@ -70,6 +94,13 @@ class ParamLayout:
 
 
 def param_layout(model) -> ParamLayout:
+    """The blocks of the params vector, with the retune box of the spec (`retune_box`)."""
+    lay = _blocks(model)
+    lay.box = _box(model, lay)
+    return lay
+
+
+def _blocks(model) -> ParamLayout:
     spec = model.spec
     m = len(spec.contact.axes)
     sizes = [("D_d", m), ("K_d", m), ("Lambda_f", m), ("Lambda_chi", m), ("condition_1", 1)]
@@ -89,7 +120,7 @@ def param_layout(model) -> ParamLayout:
         blocks.append(Block(name, k, size))
         k += size
     rot = tuple(i for i, a in enumerate(spec.contact.axes) if a in ROTATIONAL)
-    return ParamLayout(tuple(blocks), tuple(o.name for o in model.objects), cylinders, rot)
+    return ParamLayout(tuple(blocks), tuple(o.name for o in model.objects), cylinders, rot, spec.sample_time)
 
 
 def _is_diagonal(M) -> bool:
@@ -116,7 +147,11 @@ def spec_object_gain(model, obj) -> np.ndarray:
 
 def default_params(model) -> np.ndarray:
     """The parameter vector of the spec (`<name>_params_default`)."""
-    spec, lay = model.spec, param_layout(model)
+    return _default_params(model, _blocks(model))
+
+
+def _default_params(model, lay: ParamLayout) -> np.ndarray:
+    spec = model.spec
     z = spec.impedance
     Lf, Lx = gains(z)
     P = np.zeros(lay.size)
@@ -138,6 +173,74 @@ def default_params(model) -> np.ndarray:
         P[lay["force_filter_cutoff"]] = spec.contact.force_filter.cutoff
     P[lay["jacobian_damping"]] = spec.control.jacobian_damping
     return P
+
+
+class RetuneBox:
+    """The verified range [lo, hi] of the boxed entries `index` of the params vector (vdcgen compile
+    verified the sampled loop there: vdcgen.analysis.retune); `blocks` the boxed blocks' names."""
+
+    def __init__(self, index: np.ndarray, lo: np.ndarray, hi: np.ndarray, blocks: tuple[str, ...], spec_values):
+        self.index, self.lo, self.hi, self.blocks = index, lo, hi, blocks
+        self.spec_values = np.asarray(spec_values, float)     # the spec's params vector
+
+    @property
+    def varied(self) -> np.ndarray:
+        """The positions (into index) of the entries that may change: lo < hi."""
+        return np.flatnonzero(self.lo < self.hi)
+
+    @property
+    def degenerate(self) -> bool:
+        """Only the spec's own values: nothing to verify beyond vdcgen check's."""
+        return not len(self.varied)
+
+    def of(self, block: slice) -> tuple[list, list] | None:
+        """(lo, hi) of one block's entries, None for an unboxed block."""
+        pos = [int(np.searchsorted(self.index, i)) for i in range(block.start, block.stop)]
+        if not pos or pos[0] >= len(self.index) or self.index[pos[0]] != block.start:
+            return None
+        return [float(self.lo[k]) for k in pos], [float(self.hi[k]) for k in pos]
+
+    def contains(self, P) -> bool:
+        x = np.asarray(P, float)[self.index]
+        return bool(np.all(x >= self.lo) and np.all(x <= self.hi))
+
+
+def retune_box(model) -> RetuneBox:
+    """The box of the spec's `retune:` (vdcgen.spec.schema.Retune) over the params vector."""
+    return param_layout(model).box
+
+
+def _box(model, lay: ParamLayout) -> RetuneBox:
+    spec = model.spec
+    P = _default_params(model, lay)
+    explicit = P[lay["condition_1"]] < 0.5
+    index, lo, hi, names = [], [], [], []
+    for b in lay.blocks:
+        if b.name.rsplit(".", 1)[-1] in UNBOXED or (b.name.startswith("Lambda_") and not explicit):
+            continue        # the projection's bounds, and Λ the step does not read under Condition 1
+        v, g, path = P[b.slice], spec.retune.range_of(b.name), f"retune.{b.name}"
+        a, c = (_per_entry(t, b, spec, path) for t in (g.lo, g.hi))
+        if g.kind == "scale":
+            a, c = np.minimum(a * v, c * v), np.maximum(a * v, c * v)
+        elif np.any(v < a) or np.any(v > c):
+            raise spec.error(path, f"[{_shown(a)}, {_shown(c)}] does not contain the spec's value {_shown(v)}",
+                             "a range around the spec's own value (it is verified too)")
+        index += range(b.start, b.start + b.size)
+        lo += list(a)
+        hi += list(c)
+        names.append(b.name)
+    return RetuneBox(np.array(index, int), np.array(lo, float), np.array(hi, float), tuple(names), P)
+
+
+def _per_entry(t, b: Block, spec, path: str) -> np.ndarray:
+    if len(t) not in (1, b.size):
+        raise spec.error(path, f"has {len(t)} entries", f"one number for the block or {b.size} (one per entry)")
+    return np.broadcast_to(np.asarray(t, float), b.size).copy()
+
+
+def _shown(v) -> str:
+    v = np.atleast_1d(v)
+    return f"{v[0]:g}" if len(v) == 1 else "[" + ", ".join(f"{x:g}" for x in v) + "]"
 
 
 def impedance_gains(lay: ParamLayout, P):
@@ -185,7 +288,8 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
     """Each code of CHECK → its conditions (1 = violated) on the parameter vector P (CasADi).
 
     cheap: only the elementwise domain conditions (positive impedance gains and K_A diagonals; ρ,
-    k_x, k_f and the damping not negative; positive cutoffs; bounds in order), the part the step
+    k_x, k_f and the damping not negative; cutoffs with 0 < α < 1; bounds in order; Λ within double's
+    range; every gain inside the retune box), the part the step
     itself evaluates every sample (fault PARAMS_INVALID); the full check adds finiteness (the step
     has its own), a full K_A ≻ 0 (a diagonal one is its diagonal > 0), Lemma 6 and the rotational A1. gains: (Λ_f, Λ_χ) if the caller has them already."""
     D, K = P[lay["D_d"]], P[lay["K_d"]]
@@ -201,7 +305,17 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
     out["POSITIVITY"] += [ca.mmin(ca.vertcat(*diagonals)) <= 0]
     out["BOUNDS"] += [P[lay[f"{o}.theta_lo"]] > P[lay[f"{o}.theta_hi"]] for o in lay.objects]
     cut = [P[lay["filter_cutoff"]]] + ([P[lay["force_filter_cutoff"]]] if lay.has("force_filter_cutoff") else [])
-    out["FILTER"] += [c <= 0 for c in cut]
+    # 0 < α < 1 of (E-25) as double computes it: x = 2π f_c Ts above ε/4 and below 1075 ln 2
+    x = [2.0 * math.pi * c * lay.Ts for c in cut]               # the product of lowpass_factor
+    out["FILTER"] += [v <= ALPHA_ONE for v in x] + [v >= ALPHA_ZERO for v in x]
+    # (P-31) at the largest force and task errors the step accepts, and their difference over Ts (E-24),
+    # inside the finiteness bound: Λ_f · 2 F_max / Ts and Λ_χ · e_max / Ts at most FINITE_MAX
+    out["OVERFLOW"] += [Lf * (2.0 * fault.FORCE_MAX / lay.Ts) > FINITE_MAX,
+                        Lx * (fault.TASK_ERROR_MAX / lay.Ts) > FINITE_MAX]
+    box = lay.box
+    if box is not None and len(box.index):
+        v = P[box.index.tolist()]
+        out["RETUNE_BOX"] += [v < ca.DM(box.lo), v > ca.DM(box.hi)]
     if cheap:
         return out
     out["NONFINITE"].append(ca.logic_not(ca.fabs(ca.dot(P, P)) < 1e300))

@@ -212,6 +212,31 @@ class Control:
 
 
 @dataclass(frozen=True)
+class GainRange:
+    """The verified range of one runtime gain (a params block of vdcgen.controller.params): absolute
+    `[lo, hi]`, or `{scale: [a, b]}` times the spec's value; lo and hi (a and b) one number for the
+    whole block (a 1-tuple) or one per entry."""
+    kind: str = "scale"                       # absolute | scale
+    lo: tuple[float, ...] = (1.0,)
+    hi: tuple[float, ...] = (1.0,)
+
+
+@dataclass(frozen=True)
+class Retune:
+    """The box of runtime gains `vdcgen compile` verifies (the sampled loop at the design contact
+    stiffnesses) and `<name>_params_check` and the step enforce. A gain not named keeps the
+    default range: its spec value only (±0)."""
+    gains: tuple[tuple[str, GainRange], ...] = ()
+    DEFAULT: ClassVar[GainRange] = GainRange()
+    STIFFNESS_POINTS: ClassVar[int] = 3       # k_min, k_max and their geometric mean
+    VERTICES_MAX: ClassVar[int] = 16          # every vertex of a box of up to 4 varied entries; else the
+                                              # design of vdcgen.analysis.retune (each entry's ends, corners)
+
+    def range_of(self, gain: str) -> GainRange:
+        return dict(self.gains).get(gain, self.DEFAULT)
+
+
+@dataclass(frozen=True)
 class Spec:
     name: str
     file: str | None
@@ -225,6 +250,7 @@ class Spec:
     contact: Contact | None
     impedance: Impedance | None
     control: Control
+    retune: Retune = field(default_factory=Retune, kw_only=True)
     source_sha256: str = ""
     lines: dict = field(default_factory=dict, compare=False, repr=False)   # key path -> line
 

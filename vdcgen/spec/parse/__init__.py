@@ -16,6 +16,7 @@ from ..schema import default
 from ..yaml_loader import load_yaml
 from . import actuators as _actuators
 from . import control as _control
+from . import retune as _retune
 from . import tree as _tree
 from .common import BASE, c_name, parts, unique
 from .subsystems import subsystems as _subsystems
@@ -23,7 +24,7 @@ from .subsystems import subsystems as _subsystems
 __all__ = ["BASE", "TOP_KEYS", "load_spec", "parse_spec", "parse_spec_data"]
 
 TOP_KEYS = ["name", "gravity", "sample_time", "bodies", "joints", "actuators", "frames",
-            "subsystems", "contact", "impedance", "control"]
+            "subsystems", "contact", "impedance", "control", "retune"]
 
 
 def load_spec(path: str | Path, load=None) -> S.Spec:
@@ -70,7 +71,10 @@ def parse_spec_data(data, file: str | None = None, default_name: str = "robot", 
         raise root.get("impedance").error("needs a 'contact' section", "a contact frame and axes")
     impedance = _control.impedance(root.get("impedance"), contact) if root.has("impedance") else None
     control = _control.control(root.get("control", {}), subsystems, sum(j.type != "fixed" for j in joints))
+    retune = (_retune.retune(root.get("retune"), {"contact": contact, "impedance": impedance, "subsystems": subsystems,
+                                                  "actuators": actuators})
+              if root.has("retune") else default(S.Spec, "retune"))
     return S.Spec(name=name, file=file, gravity=gravity, sample_time=ts, bodies=bodies,
                   joints=joints, actuators=actuators, frames=frames, subsystems=subsystems,
-                  contact=contact, impedance=impedance, control=control, source_sha256=sha256,
+                  contact=contact, impedance=impedance, control=control, retune=retune, source_sha256=sha256,
                   lines=key_lines(data))
