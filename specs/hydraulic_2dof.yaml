@@ -101,3 +101,12 @@ control:                      # tuned in closed loop against the plant, docs/sim
   derivative: filtered        # d/dt V_r by a filtered difference of q̇_r
   filter_cutoff: 150.0        # Hz: that difference is inside the contact-force loop; keep its lag small
   jacobian_damping: 1.0e-3
+
+retune:                       # the runtime gains compile verifies (the sampled loop over contact.stiffness_range
+                              # and in free space, docs/zwidth.md) and the step accepts; the others stay as above
+  D_d: {scale: [[1.0, 0.8], [1.0, 2.0]]}     # the compliant Y axis: 0.8 to 2 times Table I's (0.5 is unstable)
+  K_d: {scale: [[1.0, 0.5], [1.0, 2.0]]}     # Y: half to twice (10 times cannot hold the stand-in's press)
+  lift.k_x: {scale: [0.8, 1.25]}
+  lift.k_f: {scale: [0.8, 1.25]}
+  tilt.k_x: {scale: [0.8, 1.25]}
+  tilt.k_f: {scale: [0.8, 1.25]}

@@ -10,6 +10,7 @@ import argparse
 import os
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 from . import __version__
@@ -52,10 +53,26 @@ def cmd_graph(args) -> int:
     return 0
 
 
+def _retune_verified(spec_path) -> bool:
+    """The spec's retune box verified (vdcgen.analysis.retune), or its failing point on stderr.
+    A spec without a `retune:` section imports nothing of the analysis."""
+    from .spec import load_spec
+    if not load_spec(spec_path).retune.gains:
+        return True
+    from .analysis.retune import box_failure
+    err = partial(print, file=sys.stderr)
+    failure = box_failure(spec_path, progress=err, warn=err)
+    if failure:
+        err(failure)
+    return failure is None
+
+
 def cmd_compile(args) -> int:
     from .emit import compile_spec
     t0 = time.perf_counter()
     from .emit.config import EmitConfig
+    if not _retune_verified(args.spec):
+        return 1
     quiet = (lambda *a: None) if args.json else print
     out, timings = compile_spec(args.spec, args.output, progress=quiet, config=EmitConfig(inline=args.inline),
                                 force=args.force)
@@ -174,6 +191,8 @@ def cmd_demo(args) -> int:
 
 def cmd_export_fmu(args) -> int:
     from .emit.fmu import export_fmu
+    if not _retune_verified(args.spec):
+        return 1
     export_fmu(_load(args.spec), Path(args.output))
     return 0
 

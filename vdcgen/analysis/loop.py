@@ -14,7 +14,7 @@ task axes' position of the tool point (`w_task` picks the same axes of w).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -90,6 +90,9 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     zero = ca.DM.zeros(ctrl.m)
     inputs = {"state": xc, "chi_d": chi_d, "dchi_d": zero, "ddchi_d": zero, "f_d": f_d, "q": q, "dq": dq,
               "pa": pa, "pb": pb, "f_contact": f_contact}
+    runtime = "params" in step.name_in()     # the step with its params input: Φ takes them too (bind_params)
+    if runtime:
+        inputs["params"] = ca.MX.sym("params", ctrl.params_layout.size)
     res = dict(zip(step.name_out(), step(*[inputs[k] for k in step.name_in()])))
     u_new = res["u"]
     u_act = pending[:n] if delay else u_new
@@ -97,6 +100,8 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     X_next = ca.vertcat(sample(y, u_act, w), res["state_next"][free.tolist()], queue)
     parts = {"plant": slice(0, ny), "controller": slice(ny, ny + nc), "delay": slice(ny + nc, ny + nc + n * delay)}
     args, names = [X, w, chi_d, f_d], ["X", "w", "chi_d", "f_d"]
+    if runtime:
+        args, names = args + [inputs["params"]], names + ["params"]
     phi = ca.Function("Phi", args, [X_next], names, ["X_next"])
     AB = ca.jacobian(X_next, ca.vertcat(X, w))          # one pass of the graph for A and B
     linear = ca.Function("Phi_linear", args, [X_next, AB[:, :X.shape[0]], AB[:, X.shape[0]:], p, ca.jacobian(p, X)],
@@ -104,6 +109,20 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     f_spec = np.array(ctrl.model.spec.impedance.f_d, float)
     return Loop(phi, linear, outputs, readings, step, parts, free, np.array(frozen, float), n, Ts,
                 f_spec, ctrl.layout["started"].start, _names(ctrl, plant, free, delay), w_task)
+
+
+def bind_params(loop: Loop, params) -> Loop:
+    """The loop of `build_loop` with a params input, at one parameter vector: Φ, its linearisation
+    and the step call the one build with `params` a constant (no graph is built again)."""
+    return replace(loop, phi=_bound(loop.phi, params), linear=_bound(loop.linear, params),
+                   step=_bound(loop.step, params))
+
+
+def _bound(f: ca.Function, params) -> ca.Function:
+    names = [f.name_in(i) for i in range(f.n_in()) if f.name_in(i) != "params"]
+    ins = [ca.MX.sym(n, f.size_in(n)) for n in names]
+    out = f.call({**dict(zip(names, ins)), "params": ca.DM(np.asarray(params, float))})
+    return ca.Function(f.name(), ins, [out[n] for n in f.name_out()], names, list(f.name_out()))
 
 
 _PLANTS: dict = {}        # (machine, params, h, substeps) → (machine, sample, outputs)
