@@ -7,6 +7,8 @@ allocated, and the code is reentrant (no static mutable state).
 """
 from __future__ import annotations
 
+import math
+
 import re
 import tempfile
 from pathlib import Path
@@ -183,9 +185,16 @@ def _params_api(name: str, layout, default, sizes: dict) -> tuple[list[str], lis
             f"/* What vdcgen check proves for diagonal gains, evaluated on p: Condition 1 or Lemma 6's (P-35)",
             f" * and (P-36), positivity, filter cutoffs, the projection bounds. Returns 0 or a sum of",
             f" * {U}_PARAMS_* bits. Reentrant; it uses a workspace on the stack. */",
-            f"int {name}_params_check(const {name}_params* p);", ""]
-    vals = ",\n  ".join(", ".join(repr(float(v)) for v in default[i:i + 4]) for i in range(0, len(default), 4))
-    impl = [f"static const casadi_real {name}_params_defaults[{N}] = {{\n  {vals}\n}};", "",
+            f"int {name}_params_check(const {name}_params* p);",
+            f"/* The retune box vdcgen compile verified (the spec's retune:; without it the spec's values):",
+            f" * {name}_params_check returns {U}_PARAMS_RETUNE_BOX, and the step faults PARAMS_INVALID, for",
+            f" * an entry i outside [{name}_params_lo[i], {name}_params_hi[i]]; -+INFINITY: not boxed (the",
+            f" * projection bounds theta_lo/hi, and Lambda_f/Lambda_chi under Condition 1). */",
+            f"extern const casadi_real {name}_params_lo[{N}];",
+            f"extern const casadi_real {name}_params_hi[{N}];", ""]
+    impl = [_array(f"static const casadi_real {name}_params_defaults[{N}]", default),
+            _array(f"const casadi_real {name}_params_lo[{N}]", _box_ends(layout, 0)),
+            _array(f"const casadi_real {name}_params_hi[{N}]", _box_ends(layout, 1)), "",
             f"void {name}_params_default({name}_params* p) {{",
             f"  int i;",
             f"  for (i = 0; i < {N}; ++i) ((casadi_real*)p)[i] = {name}_params_defaults[i];", "}", "",
@@ -200,6 +209,23 @@ def _params_api(name: str, layout, default, sizes: dict) -> tuple[list[str], lis
             f"  if ({name}_params_conditions(arg, res, iw, w, 0) != 0) return -1;",
             f"  return (int)code;", "}", ""]
     return hdr, impl
+
+
+def _array(declaration: str, values) -> str:
+    """A C array initialiser, four values a line: repr of a double (exact), or -+INFINITY."""
+    def c(v: float) -> str:
+        return repr(float(v)) if math.isfinite(v) else ("INFINITY" if v > 0 else "-INFINITY")
+    vals = ",\n  ".join(", ".join(c(v) for v in values[i:i + 4]) for i in range(0, len(values), 4))
+    return f"{declaration} = {{\n  {vals}\n}};"
+
+
+def _box_ends(layout, end: int) -> list[float]:
+    """lo (end 0) or hi (1) of every params entry: the retune box, -+inf where it is not boxed."""
+    out = [(-math.inf, math.inf)[end]] * layout.size
+    box = layout.box
+    for i, v in zip(box.index, (box.lo, box.hi)[end]):
+        out[int(i)] = float(v)
+    return out
 
 
 def _state_struct(name: str, layout) -> list[str]:

@@ -33,8 +33,12 @@ def params_layout_doc(model) -> dict:
     entries = []
     for b in lay.blocks:
         form = block_form(lay, b.name)
-        entries.append({"name": b.name, "start": b.start, "size": b.size, **({"form": form} if form else {})})
+        ends = lay.box.of(b.slice)
+        entries.append({"name": b.name, "start": b.start, "size": b.size, **({"form": form} if form else {}),
+                        "lo": ends[0] if ends else None, "hi": ends[1] if ends else None})
     return {"size": lay.size, "entries": entries, "default": [float(v) for v in default_params(model)],
+            "retune_box": "lo <= params <= hi entry by entry, verified by vdcgen compile (the sampled loop over "
+                          "contact.stiffness_range and in free space); lo, hi null: not boxed",
             "check_bits": [{"name": k, "bit": b, "meaning": m} for k, (b, m) in CHECK.items()]}
 
 
