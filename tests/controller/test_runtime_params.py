@@ -14,8 +14,8 @@ from vdcgen.controller.step import initial_state
 from vdcgen.emit.writer import write_directory
 from vdcgen.harness import Harness
 
-from .test_step_numeric import _variant, operating_point, reference_step
-from .variants import variant
+from .test_step_numeric import _variant, operating_point, reference_step, variant_changes
+from .variants import covering, variant
 
 # every tunable changed: the impedance, K_A, ρ, the θ bounds, k_x, k_f, the cutoffs, λ
 RETUNE = {"impedance.D_d": [6.0e4, 3.1e3], "impedance.K_d": [1.5e6, 2.0e4],
@@ -25,18 +25,21 @@ RETUNE = {"impedance.D_d": [6.0e4, 3.1e3], "impedance.K_d": [1.5e6, 2.0e4],
           "control.filter_cutoff": 90.0, "contact.force_filter": 6.0, "control.jacobian_damping": 3.0e-3}
 
 
+BOX = CHECK["RETUNE_BOX"][0]      # a gain outside the spec's retune box: tests/controller/test_retune_box.py
+
+
 def _compiled(model, d):
     write_directory(model, d / model.name, progress=lambda *a: None)
     return Harness.from_sources([d / model.name / f"{model.name}.c"], cache_dir=d / "cache")
 
 
 def test_retuned_at_run_time_equals_compiled_with_those_values(tmp_path):
-    base = _variant("measured")
     retuned = variant("hydraulic_2dof", {**{"contact.force": "measured", "control.derivative": "filtered",
                                             "actuators.*.control.rho_friction": 1.0e-3,
                                             "actuators.*.control.rho_pressure": 1.0e-20,
                                             "actuators.*.control.rho_valve": 1.0e-17}, **RETUNE})
     P = default_params(retuned)
+    base = covering("hydraulic_2dof", variant_changes("measured"), P)           # its retune box holds P
     assert np.count_nonzero(P != default_params(base)) > 20          # the retune reaches every kind of block
     step_base = _compiled(base, tmp_path / "a")[f"{base.name}_controller_step"]
     step_new = _compiled(retuned, tmp_path / "b")[f"{retuned.name}_controller_step"]
@@ -101,7 +104,7 @@ def test_params_check_agrees_with_vdcgen_check_on_rotational_axes():
         P = P0.copy()
         P[lay["D_d"]], P[lay["K_d"]], P[lay["Lambda_f"]], P[lay["Lambda_chi"]] = D, K, Lf, Lx
         P[lay["condition_1"]] = 0.0 if explicit else 1.0
-        code = int(check(ca.DM(P)))
+        code = int(check(ca.DM(P))) & ~BOX           # the proofs' part (the box: test_retune_box.py)
         ok = run_checks(parse_spec(_gain_spec(text, D, K, Lf, Lx, explicit), "random6.yaml")).ok
         assert (code == 0) == ok, (trial, code, D, K, Lf, Lx)
         verdicts.add((explicit, ok))
@@ -135,7 +138,7 @@ def test_params_check_agrees_with_vdcgen_check_on_random_gains(tmp_path):
         P = P0.copy()
         P[lay["D_d"]], P[lay["K_d"]], P[lay["Lambda_f"]], P[lay["Lambda_chi"]] = D, K, Lf, Lx
         P[lay["condition_1"]] = 0.0 if explicit else 1.0
-        code = int(np.asarray(check(P)[0]).ravel()[0])
+        code = int(np.asarray(check(P)[0]).ravel()[0]) & ~BOX     # the proofs' part, without the box
         if spec is None:                            # the parser refuses it; the target must too
             assert code & CHECK["POSITIVITY"][0], (D, code)
             kinds.add("non-positive")

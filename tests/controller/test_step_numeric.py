@@ -175,12 +175,16 @@ def _lever(g, theta, h=1e-30):
     return float(np.imag(_position(g, theta + 1j * h)) / h)
 
 
+def variant_changes(force: str) -> dict:
+    return {"contact.force": force, "contact.force_filter": 10.0,
+            "control.derivative": "filtered", "control.default.rho": 1.0e-2,
+            "actuators.*.control.rho_friction": 1.0e-3,
+            "actuators.*.control.rho_pressure": 1.0e-20,
+            "actuators.*.control.rho_valve": 1.0e-17}
+
+
 def _variant(force: str):
-    return variant("hydraulic_2dof", {"contact.force": force, "contact.force_filter": 10.0,
-                                      "control.derivative": "filtered", "control.default.rho": 1.0e-2,
-                                      "actuators.*.control.rho_friction": 1.0e-3,
-                                      "actuators.*.control.rho_pressure": 1.0e-20,
-                                      "actuators.*.control.rho_valve": 1.0e-17})
+    return variant("hydraulic_2dof", variant_changes(force))
 
 
 def operating_point(model, rng):

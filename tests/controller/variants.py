@@ -33,3 +33,18 @@ def _set(node, keys, value):
             node[k] = value
         return
     _set(node[k], rest, value)
+
+
+def covering(spec_name: str, changes: dict, *params) -> Model:
+    """variant() with a `retune:` box (absolute, per entry) that holds its own parameters and every
+    vector of `params`: a step given those at run time must not refuse them as unverified (the box
+    is declared, not verified: write_directory does not run compile's verification)."""
+    import numpy as np
+
+    from vdcgen.controller.params import default_params, param_layout
+    model = variant(spec_name, changes)
+    lay = param_layout(model)
+    P = np.vstack([default_params(model), *params])
+    box = {b: [P[:, lay[b]].min(axis=0).tolist(), P[:, lay[b]].max(axis=0).tolist()]
+           for b in lay.box.blocks if b != "condition_1"}
+    return variant(spec_name, {**changes, "retune": box})
