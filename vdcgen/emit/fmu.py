@@ -35,10 +35,13 @@ class Variable:
     start: float = 0.0
 
 
-def _param_description(params_layout, name: str) -> str:
+def _param_description(params_layout, name: str, k: int) -> str:
+    """The block, its form, and the entry's verified retune range (NAME_params_check refuses others)."""
     from ..controller.params import block_form
     form = block_form(params_layout, name)
-    return f"runtime parameter {name}" + (f" ({form})" if form else "")
+    ends = params_layout.box.of(params_layout[name])
+    box = f"; verified range [{ends[0][k]:.17g}, {ends[1][k]:.17g}]" if ends else ""
+    return f"runtime parameter {name}" + (f" ({form})" if form else "") + box
 
 
 def variables(step, units: dict, params_layout=None, params_default=None) -> list[Variable]:
@@ -50,7 +53,7 @@ def variables(step, units: dict, params_layout=None, params_default=None) -> lis
             if port in STATE_PORTS:
                 continue
             if port == "params":
-                out += [Variable(f"{b.name}[{k}]", port, b.start + k, "parameter", _param_description(params_layout, b.name),
+                out += [Variable(f"{b.name}[{k}]", port, b.start + k, "parameter", _param_description(params_layout, b.name, k),
                                  float(params_default[b.start + k]))
                         for b in params_layout.blocks for k in range(b.size)]
                 continue
@@ -237,7 +240,8 @@ FMI2_EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefin
   return fmi2OK;
 }
 FMI2_EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
-/* Parameters outside what vdcgen check proves (NAME_params_check) are an error, not a run. */
+/* Parameters NAME_params_check refuses (outside what vdcgen check proves, outside the retune box vdcgen
+   compile verified, or values the step's arithmetic cannot carry) are an error, not a run. */
 FMI2_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
   return @NAME@_params_check((const @NAME@_params*)((instance*)c)->in.params) == 0 ? fmi2OK : fmi2Error;
 }
