@@ -46,6 +46,8 @@ def _inputs(ctl) -> list[np.ndarray]:
 
 
 def _driver(n_in: list[int], with_params: int) -> str:
+    """Both functions timed in interleaved rounds; each call nudges the state (input 0), never the
+    params (a params entry nudged off the spec's value leaves the retune box: the step would fault)."""
     decl = "\n".join(f"static double in{i}[{max(n, 1)}];" for i, n in enumerate(n_in))
     return f"""#include <stdio.h>
 #include <stdlib.h>
@@ -62,7 +64,7 @@ static double run(int (*f)(const double**, double**, long long*, double*, int), 
   for (i = 0; i < n_args; ++i) arg[i] = ins[i];
   for (i = 0; i < 64; ++i) res[i] = out_[i];
   t0 = now();
-  for (k = 0; k < calls; ++k) {{ in{n_in.index(max(n_in))}[0] += 1e-12; f(arg, res, iw, w, 0); }}
+  for (k = 0; k < calls; ++k) {{ in0[0] += 1e-12; f(arg, res, iw, w, 0); }}
   return (now() - t0) / calls;
 }}
 int main(int argc, char** argv) {{

@@ -94,6 +94,11 @@ def test_fmu_validates_and_reproduces_the_simulated_commands(tmp_path, monkeypat
         fmpy.simulate_fmu(str(fmu), start_time=0.0, stop_time=10 * Ts, step_size=Ts, input=table[:11],
                           output=outs, fmi_type="CoSimulation",
                           start_values={"Lambda_f[0]": 1e-9, "condition_1[0]": 0.0})
+    # K_d,y x 10 (issue 20): inside Lemma 6, outside the verified retune box: refused as params_check refuses it
+    with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+        fmpy.simulate_fmu(str(fmu), start_time=0.0, stop_time=10 * Ts, step_size=Ts, input=table[:11],
+                          output=outs, fmi_type="CoSimulation",
+                          start_values={"K_d[1]": 10 * default_params(model)[lay["K_d"].start + 1]})
 
 
 def test_export_fmu_cli_and_bad_path(tmp_path, capsys):

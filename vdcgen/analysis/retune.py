@@ -1,7 +1,7 @@
 """Verified retuning: the sampled loop (E-32) over the spec's retune box, before `vdcgen compile`
 emits it (docs/zwidth.md, Verified retuning).
 
-The box (vdcgen.controller.params.retune_box) is checked at a finite set of gain points:
+The box (vdcgen.controller.params.retune_box) is checked at a finite set of gain points (E-51):
 
     spec       the spec's own values
     vertices   every vertex of the box, when it has at most Retune.VERTICES_MAX (2^d, d varied entries)

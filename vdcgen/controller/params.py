@@ -305,11 +305,11 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
     out["POSITIVITY"] += [ca.mmin(ca.vertcat(*diagonals)) <= 0]
     out["BOUNDS"] += [P[lay[f"{o}.theta_lo"]] > P[lay[f"{o}.theta_hi"]] for o in lay.objects]
     cut = [P[lay["filter_cutoff"]]] + ([P[lay["force_filter_cutoff"]]] if lay.has("force_filter_cutoff") else [])
-    # 0 < α < 1 of (E-25) as double computes it: x = 2π f_c Ts above ε/4 and below 1075 ln 2
+    # 0 < α < 1 of (E-25) as double computes it: x = 2π f_c Ts above ε/4 and below 1075 ln 2   (E-50)
     x = [2.0 * math.pi * c * lay.Ts for c in cut]               # the product of lowpass_factor
     out["FILTER"] += [v <= ALPHA_ONE for v in x] + [v >= ALPHA_ZERO for v in x]
     # (P-31) at the largest force and task errors the step accepts, and their difference over Ts (E-24),
-    # inside the finiteness bound: Λ_f · 2 F_max / Ts and Λ_χ · e_max / Ts at most FINITE_MAX
+    # inside the finiteness bound: Λ_f · 2 F_max / Ts and Λ_χ · e_max / Ts at most FINITE_MAX   (E-50)
     out["OVERFLOW"] += [Lf * (2.0 * fault.FORCE_MAX / lay.Ts) > FINITE_MAX,
                         Lx * (fault.TASK_ERROR_MAX / lay.Ts) > FINITE_MAX]
     box = lay.box
