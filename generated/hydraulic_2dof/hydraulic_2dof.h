@@ -270,7 +270,7 @@ extern "C" {
 #define HYDRAULIC_2DOF_WS_ARG 11
 #define HYDRAULIC_2DOF_WS_RES 15
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 206
+#define HYDRAULIC_2DOF_WS_W 208
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];
@@ -505,12 +505,20 @@ typedef char hydraulic_2dof_params_size_check[(sizeof(hydraulic_2dof_params) == 
 #define HYDRAULIC_2DOF_PARAMS_ORIENTATION 8  /* A1 = 2 D_d Lf K_d - Lchi D_d - K_d differs across the rotational axes ((P-47) unproved, E-35) */
 #define HYDRAULIC_2DOF_PARAMS_FILTER 16  /* a filter cutoff not > 0 (the low-pass (E-25) needs 0 < alpha < 1) */
 #define HYDRAULIC_2DOF_PARAMS_BOUNDS 32  /* a projection bound theta_lo above theta_hi (P-3) */
+#define HYDRAULIC_2DOF_PARAMS_RETUNE_BOX 64  /* a gain outside the box vdcgen compile verified (the spec's retune:, default its own values; condition_1 as the spec's) */
+#define HYDRAULIC_2DOF_PARAMS_OVERFLOW 128  /* Lambda_f (P-32) or Lambda_chi (P-33) so large that (P-31) at the largest errors the step accepts leaves the step's finite range (e.g. a D_d near 0) */
 /* The spec's parameters. */
 void hydraulic_2dof_params_default(hydraulic_2dof_params* p);
 /* What vdcgen check proves for diagonal gains, evaluated on p: Condition 1 or Lemma 6's (P-35)
  * and (P-36), positivity, filter cutoffs, the projection bounds. Returns 0 or a sum of
  * HYDRAULIC_2DOF_PARAMS_* bits. Reentrant; it uses a workspace on the stack. */
 int hydraulic_2dof_params_check(const hydraulic_2dof_params* p);
+/* The retune box vdcgen compile verified (the spec's retune:; without it the spec's values):
+ * hydraulic_2dof_params_check returns HYDRAULIC_2DOF_PARAMS_RETUNE_BOX, and the step faults PARAMS_INVALID, for
+ * an entry i outside [hydraulic_2dof_params_lo[i], hydraulic_2dof_params_hi[i]]; -+INFINITY: not boxed (the
+ * projection bounds theta_lo/hi, and Lambda_f/Lambda_chi under Condition 1). */
+extern const casadi_real hydraulic_2dof_params_lo[HYDRAULIC_2DOF_PARAMS_SIZE];
+extern const casadi_real hydraulic_2dof_params_hi[HYDRAULIC_2DOF_PARAMS_SIZE];
 
 #ifdef __cplusplus
 } /* extern "C" */

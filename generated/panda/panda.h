@@ -558,7 +558,7 @@ extern "C" {
 #define PANDA_WS_ARG 9
 #define PANDA_WS_RES 12
 #define PANDA_WS_IW 1
-#define PANDA_WS_W 839
+#define PANDA_WS_W 841
 typedef struct {
   const casadi_real* arg[PANDA_WS_ARG];
   casadi_real* res[PANDA_WS_RES];
@@ -923,12 +923,20 @@ typedef char panda_params_size_check[(sizeof(panda_params) == PANDA_PARAMS_SIZE 
 #define PANDA_PARAMS_ORIENTATION 8  /* A1 = 2 D_d Lf K_d - Lchi D_d - K_d differs across the rotational axes ((P-47) unproved, E-35) */
 #define PANDA_PARAMS_FILTER 16  /* a filter cutoff not > 0 (the low-pass (E-25) needs 0 < alpha < 1) */
 #define PANDA_PARAMS_BOUNDS 32  /* a projection bound theta_lo above theta_hi (P-3) */
+#define PANDA_PARAMS_RETUNE_BOX 64  /* a gain outside the box vdcgen compile verified (the spec's retune:, default its own values; condition_1 as the spec's) */
+#define PANDA_PARAMS_OVERFLOW 128  /* Lambda_f (P-32) or Lambda_chi (P-33) so large that (P-31) at the largest errors the step accepts leaves the step's finite range (e.g. a D_d near 0) */
 /* The spec's parameters. */
 void panda_params_default(panda_params* p);
 /* What vdcgen check proves for diagonal gains, evaluated on p: Condition 1 or Lemma 6's (P-35)
  * and (P-36), positivity, filter cutoffs, the projection bounds. Returns 0 or a sum of
  * PANDA_PARAMS_* bits. Reentrant; it uses a workspace on the stack. */
 int panda_params_check(const panda_params* p);
+/* The retune box vdcgen compile verified (the spec's retune:; without it the spec's values):
+ * panda_params_check returns PANDA_PARAMS_RETUNE_BOX, and the step faults PARAMS_INVALID, for
+ * an entry i outside [panda_params_lo[i], panda_params_hi[i]]; -+INFINITY: not boxed (the
+ * projection bounds theta_lo/hi, and Lambda_f/Lambda_chi under Condition 1). */
+extern const casadi_real panda_params_lo[PANDA_PARAMS_SIZE];
+extern const casadi_real panda_params_hi[PANDA_PARAMS_SIZE];
 
 #ifdef __cplusplus
 } /* extern "C" */
