@@ -83,6 +83,25 @@ int main(int argc, char** argv) {{
 """
 
 
+def time_pair(first: ca.Function, second: ca.Function, vals, with_params: int) -> np.ndarray:
+    """ns per call of `first` (named step_runtime) and `second` (step_folded, `with_params` inputs
+    fewer), ROUNDS interleaved rounds of CALLS calls in one C file at -O2: one row per round."""
+    with tempfile.TemporaryDirectory() as tmp:
+        d = Path(tmp)
+        cg = ca.CodeGenerator("both", {"with_header": True, "casadi_int": "long long"})
+        cg.add(first)
+        cg.add(second)
+        cg.generate(str(d) + "/")
+        n_in = [v.size for v in vals]
+        (d / "main.c").write_text(_driver(n_in, with_params))
+        np.concatenate(vals).astype(float).tofile(d / "inputs.bin")
+        subprocess.run(["cc", "-O2", "-std=c99", "-D_POSIX_C_SOURCE=199309L", "-I", str(d), str(d / "both.c"),
+                        str(d / "main.c"), "-lm", "-o", str(d / "bench")], check=True, capture_output=True)
+        out = subprocess.run([str(d / "bench"), str(ROUNDS), str(CALLS), str(d / "inputs.bin")],
+                             check=True, capture_output=True, text=True).stdout
+    return np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+
+
 def measure(name: str, progress=print) -> dict:
     model = Model(load_spec(ROOT / "specs" / f"{name}.yaml"))
     ctl = Controller(model)
@@ -96,20 +115,7 @@ def measure(name: str, progress=print) -> dict:
     keep = [sx[i] for i in range(f.n_in()) if f.name_in(i) != "params"]
     folded = ca.Function("step_folded", keep, fx.call(args), [n for n in f.name_in() if n != "params"], f.name_out())
     vals = _inputs(ctl)
-    with tempfile.TemporaryDirectory() as tmp:
-        d = Path(tmp)
-        cg = ca.CodeGenerator("both", {"with_header": True, "casadi_int": "long long"})
-        cg.add(runtime)
-        cg.add(folded)
-        cg.generate(str(d) + "/")
-        n_in = [v.size for v in vals]
-        (d / "main.c").write_text(_driver(n_in, 1))
-        np.concatenate(vals).astype(float).tofile(d / "inputs.bin")
-        subprocess.run(["cc", "-O2", "-std=c99", "-D_POSIX_C_SOURCE=199309L", "-I", str(d), str(d / "both.c"),
-                        str(d / "main.c"), "-lm", "-o", str(d / "bench")], check=True, capture_output=True)
-        out = subprocess.run([str(d / "bench"), str(ROUNDS), str(CALLS), str(d / "inputs.bin")],
-                             check=True, capture_output=True, text=True).stdout
-    t = np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+    t = time_pair(runtime, folded, vals, 1)
     a, b = float(np.median(t[:, 0])), float(np.median(t[:, 1]))
     progress(f"{name}: runtime parameters {a:.0f} ns, folded {b:.0f} ns per step: +{a - b:.0f} ns ({a / b:.2f}x)")
     return {"spec": name, "params": int(vals[-1].size), "runtime_ns": a, "folded_ns": b, "extra_ns": a - b,

@@ -8,9 +8,7 @@ Writes bench/retune_cost.json: per spec the median ns per step of both and their
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 import casadi as ca
@@ -19,7 +17,7 @@ import numpy as np
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.params_cost import CALLS, ROUNDS, ROOT, SPECS, _driver, _inputs  # noqa: E402
+from bench.params_cost import CALLS, ROUNDS, ROOT, SPECS, _inputs, time_pair  # noqa: E402
 from vdcgen.controller.step import Controller                              # noqa: E402
 from vdcgen.model import Model                                             # noqa: E402
 from vdcgen.spec import load_spec                                          # noqa: E402
@@ -38,20 +36,7 @@ def measure(name: str, progress=print) -> dict:
     bare = Controller(model)
     bare.params_layout.box = None                    # the same step without the box's comparisons
     vals = _inputs(boxed)
-    with tempfile.TemporaryDirectory() as tmp:
-        d = Path(tmp)
-        cg = ca.CodeGenerator("both", {"with_header": True, "casadi_int": "long long"})
-        cg.add(_expanded(boxed, "step_runtime"))
-        cg.add(_expanded(bare, "step_folded"))
-        cg.generate(str(d) + "/")
-        n_in = [v.size for v in vals]
-        (d / "main.c").write_text(_driver(n_in, 0))
-        np.concatenate(vals).astype(float).tofile(d / "inputs.bin")
-        subprocess.run(["cc", "-O2", "-std=c99", "-D_POSIX_C_SOURCE=199309L", "-I", str(d), str(d / "both.c"),
-                        str(d / "main.c"), "-lm", "-o", str(d / "bench")], check=True, capture_output=True)
-        out = subprocess.run([str(d / "bench"), str(ROUNDS), str(CALLS), str(d / "inputs.bin")],
-                             check=True, capture_output=True, text=True).stdout
-    t = np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+    t = time_pair(_expanded(boxed, "step_runtime"), _expanded(bare, "step_folded"), vals, 0)
     a, b = float(np.median(t[:, 0])), float(np.median(t[:, 1]))
     fastest = float(t[:, 0].min()), float(t[:, 1].min())   # the least disturbed round of each, under load
     n_box = len(boxed.params_layout.box.index)

@@ -88,6 +88,7 @@ def test_a_mixed_machine_is_a_cylinder_and_a_torque_source():
     start = text.index("  - name: tilt_cylinder")
     end = text.index("\n\n", start)
     text = text[:start] + "  - {name: tilt_motor, joint: tilt, type: ideal, effort_limit: 2.0e+4}" + text[end:]
+    text = text[:text.index("\nretune:")]          # its box names the tilt cylinder's gains
     spec = parse_spec(text.replace("force: estimated ", "force: measured "), "mixed.yaml")
     from vdcgen.model import Model
     model = Model(spec)

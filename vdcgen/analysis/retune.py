@@ -159,6 +159,8 @@ def _verdict(la, loops, pt: GainPoint, k, chi_d, case) -> Verdict:
         except equilibrium.EquilibriumError as err:
             return Verdict(pt, k, False, float("nan"), None, None, f"no equilibrium ({err})")
         A = np.asarray(bound.linear(eq.X, np.zeros(3), chi_d, eq.f_d)[1])
+        if not np.all(np.isfinite(A)):           # never "not evaluated" as a pass
+            return Verdict(pt, k, False, float("nan"), None, None, "the linearisation is not finite")
         sp = spectrum(A, bound.Ts, bound.names, equilibrium.scales(bound))
         if worst is None or sp.spectral_radius > worst.spectral_radius:
             worst = sp
