@@ -181,3 +181,54 @@ def test_compile_refuses_an_unstable_box_naming_the_point(tmp_path, capsys):
     last = err[-1]
     assert "D_d[1]=lo" in last and "unstable" in last and " Hz" in last and "|z| = 1.0" in last, last
     assert not (tmp_path / "out").exists()
+
+
+def _rig_model(retune: str | None = None):
+    from vdcgen.model import Model
+    from vdcgen.spec import parse_spec
+    text = RIG.read_text()
+    if retune is not None:
+        text = text[:text.index("\nretune:")] + "\n" + retune
+    return Model(parse_spec(text, str(RIG)))
+
+
+def test_gain_points_are_the_stated_design():
+    from vdcgen.analysis.retune import gain_points
+    lay = param_layout(_rig_model())                        # 6 varied entries: 2^6 > 16, the design
+    box = lay.box
+    design, pts = gain_points(lay, box)
+    d = len(box.varied)
+    assert design == "design" and d == 6 and len(pts) == 1 + 2 * d + 2
+    lo, hi, spec = box.lo, box.hi, box.spec_values[box.index]
+    singles = 0
+    for p in pts:
+        x = p.params[box.index]
+        assert np.all((x == lo) | (x == hi) | (x == spec)), p.name
+        np.testing.assert_array_equal(np.delete(p.params, box.index), np.delete(box.spec_values, box.index))
+        off = np.flatnonzero(x != spec)
+        singles += len(off) == 1
+        if p.name == "all lo":
+            np.testing.assert_array_equal(x[box.varied], lo[box.varied])
+        if p.name == "all hi":
+            np.testing.assert_array_equal(x[box.varied], hi[box.varied])
+    assert singles == 2 * d - sum(1 for k in box.varied if lo[k] == spec[k] or hi[k] == spec[k])
+    lay2 = param_layout(_rig_model("retune:\n  D_d: {scale: [[1, 0.8], [1, 2]]}\n  K_d: {scale: [[1, 0.5], [1, 2]]}\n"))
+    design, pts = gain_points(lay2, lay2.box)               # 2 varied entries: the 4 vertices and the spec
+    corners = {tuple(p.params[lay2.box.index][lay2.box.varied]) for p in pts[1:]}
+    assert design == "vertices" and len(pts) == 5 and corners == {(1760.0, 5500.0), (1760.0, 22000.0),
+                                                                  (4400.0, 5500.0), (4400.0, 22000.0)}
+
+
+def test_a_cached_verdict_is_believed_only_with_its_hash(tmp_path):
+    from vdcgen.analysis.retune import _keep, _verified
+    entry = tmp_path / "retune" / "k.json"
+    _keep(entry, {"spec": "x", "points": 15})
+    warned = []
+    assert _verified(entry, warned.append) and not warned
+    doc = json.loads(entry.read_text())
+    doc["body"]["points"] = 16                              # edited: not believed, one warning line
+    entry.write_text(json.dumps(doc))
+    assert not _verified(entry, warned.append) and len(warned) == 1 and "does not match" in warned[0]
+    entry.write_text(entry.read_text()[:20])               # truncated
+    assert not _verified(entry, warned.append) and len(warned) == 2
+    assert not _verified(tmp_path / "absent.json", warned.append) and len(warned) == 2
