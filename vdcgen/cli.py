@@ -30,6 +30,9 @@ def cmd_validate(args) -> int:
     for path in args.spec:
         t0 = time.perf_counter()
         model = _load(path)
+        if model.spec.retune.gains:         # the box's entry counts and the spec's values inside it
+            from .controller.params import retune_box
+            retune_box(model)
         dt = time.perf_counter() - t0
         if args.json:
             docs.append({**model.summary_data(), "valid": True, "validate_ms": round(dt * 1e3, 1)})
