@@ -451,8 +451,8 @@ def test_the_log_error_rate_is_the_inverse_left_jacobian(tmp_path):
 
 def test_spec_without_impedance():
     text = REFERENCE.read_text()
-    text = text[:text.index("\nimpedance:")] + text[text.index("\ncontrol:"):]
-    report = run_checks(parse_spec(text, "no_impedance.yaml"))
+    text = text[:text.index("\nimpedance:")] + text[text.index("\ncontrol:"):text.index("\nretune:")]
+    report = run_checks(parse_spec(text, "no_impedance.yaml"))      # (its retune box retunes the impedance)
     assert [i.name for i in report.items] == ["projection", "force_filter"] and report.ok
     assert any("impedance" in n for n in report.notes)
 

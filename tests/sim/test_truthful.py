@@ -244,7 +244,7 @@ def test_a_pose_outside_the_joint_limits_exits_2(tmp_path, capsys):
 
 def test_a_spec_without_contact_cannot_be_simulated(tmp_path, capsys):
     text = SPEC.read_text()
-    text = text[:text.index("\ncontact:")] + text[text.index("\ncontrol:"):]
+    text = text[:text.index("\ncontact:")] + text[text.index("\ncontrol:"):text.index("\nretune:")]  # (its box retunes the impedance)
     spec = tmp_path / "nocontact.yaml"
     spec.write_text(text)
     rc, cap, sc, out = simulate(tmp_path, SHORT, capsys, spec=spec)
