@@ -20,6 +20,7 @@ from vdcgen.spec import load_spec, parse_spec
 
 SPECS = Path(__file__).resolve().parents[2] / "specs"
 GOOD = (SPECS / "hydraulic_2dof.yaml").read_text()
+GOOD = GOOD[:GOOD.index("\nretune:")] + "\n"    # its keys repeat the gains' (retune errors: tests/emit/test_retune_box.py)
 FILE = "x.yaml"
 
 
