@@ -56,12 +56,22 @@ def cmd_graph(args) -> int:
     return 0
 
 
-def _retune_verified(spec_path) -> bool:
-    """The spec's retune box verified (vdcgen.analysis.retune), or its failing point on stderr.
+def _check_compile_output(spec, args) -> None:
+    """compile's output directory, checked (exit 2) before the retune box is verified."""
+    from .emit.writer import MANIFEST
+    from .output_paths import check_owned
+    check_owned(Path(args.output) if args.output else Path("generated") / spec.name, MANIFEST, args.force)
+
+
+def _retune_verified(spec_path, check_output=lambda spec: None) -> bool:
+    """The spec's retune box verified (vdcgen.analysis.retune), or its failing point on stderr;
+    `check_output(spec)` first, so that a bad output path is one line before minutes of work.
     A spec without a `retune:` section imports nothing of the analysis."""
     from .spec import load_spec
-    if not load_spec(spec_path).retune.gains:
+    spec = load_spec(spec_path)
+    if not spec.retune.gains:
         return True
+    check_output(spec)
     from .analysis.retune import box_failure
     err = partial(print, file=sys.stderr)
     failure = box_failure(spec_path, progress=err, warn=err)
@@ -74,7 +84,7 @@ def cmd_compile(args) -> int:
     from .emit import compile_spec
     t0 = time.perf_counter()
     from .emit.config import EmitConfig
-    if not _retune_verified(args.spec):
+    if not _retune_verified(args.spec, lambda spec: _check_compile_output(spec, args)):
         return 1
     quiet = (lambda *a: None) if args.json else print
     out, timings = compile_spec(args.spec, args.output, progress=quiet, config=EmitConfig(inline=args.inline),
@@ -194,7 +204,8 @@ def cmd_demo(args) -> int:
 
 def cmd_export_fmu(args) -> int:
     from .emit.fmu import export_fmu
-    if not _retune_verified(args.spec):
+    from .output_paths import check_file_path
+    if not _retune_verified(args.spec, lambda spec: check_file_path(args.output, "the FMU")):
         return 1
     export_fmu(_load(args.spec), Path(args.output))
     return 0

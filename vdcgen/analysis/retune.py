@@ -186,8 +186,7 @@ def box_failure(spec_path, progress=lambda msg: None, warn=lambda msg: None) -> 
         return None
     entry = _cache_entry(spec)
     if entry is not None and _verified(entry, warn):
-        progress(f"retune box of {spec.name}: verified before ({entry.name})")
-        return None
+        return None                   # verified before: nothing to say
     v = verify(spec, spec_path, progress)
     progress(f"retune box of {spec.name}: {len(v.points)} gain points x {len(v.stiffnesses) + 1} conditions, "
              f"{len(v.failures)} unstable, {v.seconds:.1f} s")
