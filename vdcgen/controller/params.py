@@ -27,11 +27,11 @@ double's range) and the retune box: `retune_box(model)`, the range of every runt
 """
 from __future__ import annotations
 
-import casadi as ca
-import numpy as np
-
 import math
 import sys
+
+import casadi as ca
+import numpy as np
 
 from ..errors import SpecError
 from . import fault
@@ -47,7 +47,8 @@ CHECK = {
     "LEMMA_6": (4, "neither Condition 1 (P-32), (P-33) nor Lemma 6's (P-35) Lambda_f >= D_d^-1 and "
                    "(P-36) Lambda_chi <= K_d Lambda_f"),
     "ORIENTATION": (8, "A1 = 2 D_d Lf K_d - Lchi D_d - K_d differs across the rotational axes ((P-47) unproved, E-35)"),
-    "FILTER": (16, "a filter cutoff not > 0 (the low-pass (E-25) needs 0 < alpha < 1)"),
+    "FILTER": (16, "a filter cutoff whose alpha = exp(-2 pi f_c Ts) of the low-pass (E-25) is not strictly "
+                   "between 0 and 1 as double computes it (f_c <= 0, or so small or large that it rounds to 1 or 0)"),
     "BOUNDS": (32, "a projection bound theta_lo above theta_hi (P-3)"),
     "RETUNE_BOX": (64, "a gain outside the box vdcgen compile verified (the spec's retune:, default its own "
                        "values; condition_1 as the spec's)"),
@@ -199,10 +200,6 @@ class RetuneBox:
         if not pos or pos[0] >= len(self.index) or self.index[pos[0]] != block.start:
             return None
         return [float(self.lo[k]) for k in pos], [float(self.hi[k]) for k in pos]
-
-    def contains(self, P) -> bool:
-        x = np.asarray(P, float)[self.index]
-        return bool(np.all(x >= self.lo) and np.all(x <= self.hi))
 
 
 def retune_box(model) -> RetuneBox:
