@@ -311,8 +311,12 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
                         Lx * (fault.TASK_ERROR_MAX / lay.Ts) > FINITE_MAX]
     box = lay.box
     if box is not None and len(box.index):
-        v = P[box.index.tolist()]
-        out["RETUNE_BOX"] += [v < ca.DM(box.lo), v > ca.DM(box.hi)]
+        fixed = box.lo == box.hi               # the spec's value only: one comparison
+        same, free = box.index[fixed].tolist(), box.index[~fixed].tolist()
+        if same:
+            out["RETUNE_BOX"].append(P[same] != ca.DM(box.lo[fixed]))
+        if free:
+            out["RETUNE_BOX"] += [P[free] < ca.DM(box.lo[~fixed]), P[free] > ca.DM(box.hi[~fixed])]
     if cheap:
         return out
     out["NONFINITE"].append(ca.logic_not(ca.fabs(ca.dot(P, P)) < 1e300))
@@ -345,9 +349,17 @@ def check_code(lay: ParamLayout, P, cheap: bool = False, gains=None):
     code = 0
     for name, conds in conditions(lay, P, cheap, gains).items():
         if conds:
-            any_violated = ca.mmax(ca.vertcat(*[ca.vec(c) for c in conds]))
-            code = code + ca.if_else(any_violated > 0, CHECK[name][0], 0)
+            code = code + ca.if_else(_count(conds) > 0, CHECK[name][0], 0)
     return code
+
+
+def _count(conds):
+    """How many of the 0/1 conditions hold, summed as a balanced tree: a short dependency chain where
+    an fmax chain over the hundreds of boxed entries of a 7-joint arm costs microseconds."""
+    terms = [e for c in conds for e in ca.vertsplit(ca.vec(c))]
+    while len(terms) > 1:
+        terms = [terms[i] + terms[i + 1] if i + 1 < len(terms) else terms[i] for i in range(0, len(terms), 2)]
+    return terms[0]
 
 
 def check_function(model) -> ca.Function:
