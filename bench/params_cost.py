@@ -122,12 +122,17 @@ def measure(name: str, progress=print) -> dict:
             "ratio": a / b}
 
 
-def main() -> int:
-    rows = [measure(s) for s in SPECS]
-    OUT.write_text(json.dumps({"rounds": ROUNDS, "calls": CALLS, "flags": "-O2 -std=c99", "results": rows},
+def write_results(measure_one, out: Path) -> int:
+    """`measure_one(spec)` for every spec, written to `out` as JSON."""
+    rows = [measure_one(s) for s in SPECS]
+    out.write_text(json.dumps({"rounds": ROUNDS, "calls": CALLS, "flags": "-O2 -std=c99", "results": rows},
                               indent=2) + "\n")
-    print(f"wrote {OUT}")
+    print(f"wrote {out}")
     return 0
+
+
+def main() -> int:
+    return write_results(measure, OUT)
 
 
 if __name__ == "__main__":

@@ -7,7 +7,6 @@ Writes bench/retune_cost.json: per spec the median ns per step of both and their
 """
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -17,7 +16,7 @@ import numpy as np
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.params_cost import CALLS, ROUNDS, ROOT, SPECS, _inputs, time_pair  # noqa: E402
+from bench.params_cost import ROOT, _inputs, time_pair, write_results  # noqa: E402
 from vdcgen.controller.step import Controller                              # noqa: E402
 from vdcgen.model import Model                                             # noqa: E402
 from vdcgen.spec import load_spec                                          # noqa: E402
@@ -50,11 +49,7 @@ def measure(name: str, progress=print) -> dict:
 
 
 def main() -> int:
-    rows = [measure(s) for s in SPECS]
-    OUT.write_text(json.dumps({"rounds": ROUNDS, "calls": CALLS, "flags": "-O2 -std=c99", "results": rows},
-                              indent=2) + "\n")
-    print(f"wrote {OUT}")
-    return 0
+    return write_results(measure, OUT)
 
 
 if __name__ == "__main__":
