@@ -46,6 +46,8 @@ def _inputs(ctl) -> list[np.ndarray]:
 
 
 def _driver(n_in: list[int], with_params: int) -> str:
+    """Both functions timed in interleaved rounds; each call nudges the state (input 0), never the
+    params (a params entry nudged off the spec's value leaves the retune box: the step would fault)."""
     decl = "\n".join(f"static double in{i}[{max(n, 1)}];" for i, n in enumerate(n_in))
     return f"""#include <stdio.h>
 #include <stdlib.h>
@@ -62,7 +64,7 @@ static double run(int (*f)(const double**, double**, long long*, double*, int), 
   for (i = 0; i < n_args; ++i) arg[i] = ins[i];
   for (i = 0; i < 64; ++i) res[i] = out_[i];
   t0 = now();
-  for (k = 0; k < calls; ++k) {{ in{n_in.index(max(n_in))}[0] += 1e-12; f(arg, res, iw, w, 0); }}
+  for (k = 0; k < calls; ++k) {{ in0[0] += 1e-12; f(arg, res, iw, w, 0); }}
   return (now() - t0) / calls;
 }}
 int main(int argc, char** argv) {{
@@ -81,6 +83,25 @@ int main(int argc, char** argv) {{
 """
 
 
+def time_pair(first: ca.Function, second: ca.Function, vals, with_params: int) -> np.ndarray:
+    """ns per call of `first` (named step_runtime) and `second` (step_folded, `with_params` inputs
+    fewer), ROUNDS interleaved rounds of CALLS calls in one C file at -O2: one row per round."""
+    with tempfile.TemporaryDirectory() as tmp:
+        d = Path(tmp)
+        cg = ca.CodeGenerator("both", {"with_header": True, "casadi_int": "long long"})
+        cg.add(first)
+        cg.add(second)
+        cg.generate(str(d) + "/")
+        n_in = [v.size for v in vals]
+        (d / "main.c").write_text(_driver(n_in, with_params))
+        np.concatenate(vals).astype(float).tofile(d / "inputs.bin")
+        subprocess.run(["cc", "-O2", "-std=c99", "-D_POSIX_C_SOURCE=199309L", "-I", str(d), str(d / "both.c"),
+                        str(d / "main.c"), "-lm", "-o", str(d / "bench")], check=True, capture_output=True)
+        out = subprocess.run([str(d / "bench"), str(ROUNDS), str(CALLS), str(d / "inputs.bin")],
+                             check=True, capture_output=True, text=True).stdout
+    return np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+
+
 def measure(name: str, progress=print) -> dict:
     model = Model(load_spec(ROOT / "specs" / f"{name}.yaml"))
     ctl = Controller(model)
@@ -94,32 +115,24 @@ def measure(name: str, progress=print) -> dict:
     keep = [sx[i] for i in range(f.n_in()) if f.name_in(i) != "params"]
     folded = ca.Function("step_folded", keep, fx.call(args), [n for n in f.name_in() if n != "params"], f.name_out())
     vals = _inputs(ctl)
-    with tempfile.TemporaryDirectory() as tmp:
-        d = Path(tmp)
-        cg = ca.CodeGenerator("both", {"with_header": True, "casadi_int": "long long"})
-        cg.add(runtime)
-        cg.add(folded)
-        cg.generate(str(d) + "/")
-        n_in = [v.size for v in vals]
-        (d / "main.c").write_text(_driver(n_in, 1))
-        np.concatenate(vals).astype(float).tofile(d / "inputs.bin")
-        subprocess.run(["cc", "-O2", "-std=c99", "-D_POSIX_C_SOURCE=199309L", "-I", str(d), str(d / "both.c"),
-                        str(d / "main.c"), "-lm", "-o", str(d / "bench")], check=True, capture_output=True)
-        out = subprocess.run([str(d / "bench"), str(ROUNDS), str(CALLS), str(d / "inputs.bin")],
-                             check=True, capture_output=True, text=True).stdout
-    t = np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+    t = time_pair(runtime, folded, vals, 1)
     a, b = float(np.median(t[:, 0])), float(np.median(t[:, 1]))
     progress(f"{name}: runtime parameters {a:.0f} ns, folded {b:.0f} ns per step: +{a - b:.0f} ns ({a / b:.2f}x)")
     return {"spec": name, "params": int(vals[-1].size), "runtime_ns": a, "folded_ns": b, "extra_ns": a - b,
             "ratio": a / b}
 
 
-def main() -> int:
-    rows = [measure(s) for s in SPECS]
-    OUT.write_text(json.dumps({"rounds": ROUNDS, "calls": CALLS, "flags": "-O2 -std=c99", "results": rows},
+def write_results(measure_one, out: Path) -> int:
+    """`measure_one(spec)` for every spec, written to `out` as JSON."""
+    rows = [measure_one(s) for s in SPECS]
+    out.write_text(json.dumps({"rounds": ROUNDS, "calls": CALLS, "flags": "-O2 -std=c99", "results": rows},
                               indent=2) + "\n")
-    print(f"wrote {OUT}")
+    print(f"wrote {out}")
     return 0
+
+
+def main() -> int:
+    return write_results(measure, OUT)
 
 
 if __name__ == "__main__":
