@@ -522,7 +522,7 @@ const casadi_int* panda_controller_step_sparsity_out(casadi_int i);
 int panda_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int panda_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define panda_controller_step_SZ_ARG 9
-#define panda_controller_step_SZ_RES 12
+#define panda_controller_step_SZ_RES 13
 #define panda_controller_step_SZ_IW 0
 #define panda_controller_step_SZ_W 0
 int panda_params_conditions(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -556,9 +556,9 @@ extern "C" {
 
 /* Workspace large enough for every function in this file. */
 #define PANDA_WS_ARG 9
-#define PANDA_WS_RES 12
+#define PANDA_WS_RES 13
 #define PANDA_WS_IW 1
-#define PANDA_WS_W 841
+#define PANDA_WS_W 2161
 typedef struct {
   const casadi_real* arg[PANDA_WS_ARG];
   casadi_real* res[PANDA_WS_RES];
@@ -797,7 +797,7 @@ int panda_jacobian_panda_link8_eval(const panda_jacobian_panda_link8_in* in, pan
 
 /* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), tau_r saturated at each ideal actuator's effort limit; fails safe on bad input (E-29: fault code, zero commands, state kept) */
 typedef struct {
-  casadi_real state[92];  /* 92, see manifest state_layout */
+  casadi_real state[696];  /* 696, see manifest state_layout */
   casadi_real chi_d[6];  /* 6, x: m, y: m, z: m, rx: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), ry: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), rz: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)) */
   casadi_real dchi_d[6];  /* 6, x: m/s, y: m/s, z: m/s, rx: rad/s, ry: rad/s, rz: rad/s */
   casadi_real ddchi_d[6];  /* 6, x: m/s^2, y: m/s^2, z: m/s^2, rx: rad/s^2, ry: rad/s^2, rz: rad/s^2 */
@@ -805,10 +805,10 @@ typedef struct {
   casadi_real q[7];  /* 7, rad */
   casadi_real dq[7];  /* 7, rad/s */
   casadi_real f_contact[6];  /* 6, x: N, y: N, z: N, rx: N m, ry: N m, rz: N m */
-  casadi_real params[552];  /* 552, runtime parameters: see panda_params and manifest params_layout */
+  casadi_real params[595];  /* 595, runtime parameters: see panda_params and manifest params_layout */
 } panda_controller_step_in;
 typedef struct {
-  casadi_real state_next[92];  /* 92, see manifest state_layout */
+  casadi_real state_next[696];  /* 696, see manifest state_layout */
   casadi_real u[7];  /* 7, N m, N m, N m, N m, N m, N m, N m */
   casadi_real tau_r[7];  /* 7, N m */
   casadi_real dq_r[7];  /* 7, rad/s */
@@ -819,13 +819,14 @@ typedef struct {
   casadi_real vcp_required_force[42];  /* 6x7, N | N m (6 x n: at B_j) */
   casadi_real chi[6];  /* 6, x: m, y: m, z: m, rx: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), ry: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), rz: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)) */
   casadi_real dchi[6];  /* 6, x: m/s, y: m/s, z: m/s, rx: rad/s, ry: rad/s, rz: rad/s */
+  casadi_real status[1];  /* 1, status code: sum of STATUS_* bits (held sensors, recovering, slew-limited, blending) */
   casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } panda_controller_step_out;
 int panda_controller_step_eval(const panda_controller_step_in* in, panda_controller_step_out* out, panda_workspace* ws);
 
 /* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of panda_params_check (0: they hold) */
 typedef struct {
-  casadi_real params[552];  /* 552, see panda_params */
+  casadi_real params[595];  /* 595, see panda_params */
 } panda_params_conditions_in;
 typedef struct {
   casadi_real code[1];  /* 1, sum of PANDA_PARAMS_* bits */
@@ -836,23 +837,36 @@ int panda_params_conditions_eval(const panda_params_conditions_in* in, panda_par
  * input is valid, otherwise the sum of the bits below (also in out->fault). On a fault
  * every actuator command is exactly 0 (a centred spool holds the load; an ideal actuator
  * then delivers no effort, so brake the machine on a fault), every
- * other output is 0, and state_next is the input state, or the initial state when the
- * input state is not finite. No output or state_next entry is ever non-finite. When the
- * inputs are valid again, the next step returns 0 and carries on from the kept state.
+ * other output is 0, and state_next is the kept state: the input state with every filter
+ * and difference re-initialised and the command's recovery ramp at 0 (the initial state
+ * when the input state is not finite). No output or state_next entry is ever non-finite.
+ * When the inputs are valid again, the next step returns 0 and ramps the command in.
+ * A bad sensor sample is held at its last good value for up to hold_samples samples
+ * before it is a fault (out->status says so).
  * -1 means the CasADi-level call itself failed (it does not, for this code). */
-#define PANDA_FAULT_SENSOR_NONFINITE 1  /* a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e150 */
-#define PANDA_FAULT_PRESSURE_RANGE 2  /* a chamber pressure below -0.02 p_supply or above 2 p_supply */
+#define PANDA_FAULT_SENSOR_NONFINITE 1  /* a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e150 for more than hold_samples samples in a row (a shorter run is held at the last good value) */
+#define PANDA_FAULT_PRESSURE_RANGE 2  /* a chamber pressure outside [plausible.p_lo, plausible.p_hi] (the relief's pressure and a transmitter offset) for more than hold_samples samples in a row (a shorter run is held at the last good value) */
 #define PANDA_FAULT_PISTON_RANGE 4  /* a piston position more than 0.02 stroke outside [0, stroke], or where the cylinder triangle cannot close */
 #define PANDA_FAULT_LEVER_SINGULAR 8  /* a cylinder lever |J_x| below its bound, where f_cr = tau_r / J_x is undefined */
 #define PANDA_FAULT_REFERENCE_NONFINITE 16  /* chi_d, dchi_d, ddchi_d or f_d is NaN, +-Inf or beyond 1e150 */
 #define PANDA_FAULT_STATE_NONFINITE 32  /* an entry of the input state is NaN, +-Inf or beyond 1e150 */
 #define PANDA_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (an overflow from the state) */
-#define PANDA_FAULT_SENSOR_RANGE 128  /* a joint position more than 0.05 rad (or m) beyond its limits, a joint or piston rate above 10 rad/s (or m/s), or |f_contact| above 1e+07 N */
-#define PANDA_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m (or rad), an orientation error above 1 rad, |dchi_d| above 10 m/s (or rad/s), |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N (or N m) */
-#define PANDA_FAULT_PARAMS_INVALID 512  /* the runtime parameters (the params input) are not finite, or fail the part of NAME_params_check the step evaluates itself: impedance gains and the diagonal of every K_A > 0; rho, k_x, k_f, damping >= 0; cutoffs > 0; theta bounds in order */
+#define PANDA_FAULT_SENSOR_RANGE 128  /* a joint position outside [plausible.q_lo, plausible.q_hi], a joint or piston rate above its bound (the valve's flow capacity, or limits.velocity), or |f_contact| above plausible.f_max for more than hold_samples samples in a row (a shorter run is held at the last good value) */
+#define PANDA_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m (or rad), an orientation error above 1 rad, |dchi_d| above 10 m/s (or rad/s), |ddchi_d| above 1000 m/s^2 or |f_d| above plausible.f_max */
+#define PANDA_FAULT_PARAMS_INVALID 512  /* the runtime parameters (the params input) are not finite, or fail the part of NAME_params_check the step evaluates itself: impedance gains and the diagonal of every K_A > 0; rho, k_x, k_f, damping >= 0; cutoffs > 0; theta bounds in order; the plausibility ranges in order, their rates, force bounds and slew limits > 0, hold_samples and the times >= 0 */
+#define PANDA_FAULT_SENSOR_RATE 1024  /* a sensor sample in range that moved from the last good one faster than its rate bound allows (plausible.rate, p_rate, f_stiffness: (E-40)-(E-44)) for more than hold_samples samples in a row (a shorter run is held at the last good value) */
+/* the bits of out->status: what the supervision did this sample (0 on a fault) */
+#define PANDA_STATUS_Q_HELD 1
+#define PANDA_STATUS_DQ_HELD 2
+#define PANDA_STATUS_PA_HELD 4
+#define PANDA_STATUS_PB_HELD 8
+#define PANDA_STATUS_F_CONTACT_HELD 16
+#define PANDA_STATUS_RECOVERING 32
+#define PANDA_STATUS_SLEW_LIMITED 64
+#define PANDA_STATUS_BLENDING 128
 
 /* Controller: state layout in manifest.json (state_layout). */
-#define PANDA_STATE_SIZE 92
+#define PANDA_STATE_SIZE 696
 /* The controller state by block, laid out exactly as the flat array of PANDA_STATE_SIZE doubles:
  * read it through (const panda_state*)in->state. Blocks in manifest.json (state_layout). */
 typedef struct {
@@ -863,7 +877,17 @@ typedef struct {
   casadi_real panda_link5_theta_hat[13];  /* offset 52 */
   casadi_real panda_link6_theta_hat[13];  /* offset 65 */
   casadi_real panda_link7_theta_hat[13];  /* offset 78 */
-  casadi_real started[1];  /* offset 91 */
+  casadi_real held_q[7];  /* offset 91 */
+  casadi_real age_q[7];  /* offset 98 */
+  casadi_real held_dq[7];  /* offset 105 */
+  casadi_real age_dq[7];  /* offset 112 */
+  casadi_real held_f_contact[6];  /* offset 119 */
+  casadi_real age_f_contact[6];  /* offset 125 */
+  casadi_real u_prev[7];  /* offset 131 */
+  casadi_real recovery[1];  /* offset 138 */
+  casadi_real params_lag[278];  /* offset 139 */
+  casadi_real params_used[278];  /* offset 417 */
+  casadi_real started[1];  /* offset 695 */
 } panda_state;
 /* compile-time check that the struct has no padding: */
 typedef char panda_state_size_check[(sizeof(panda_state) == PANDA_STATE_SIZE * sizeof(casadi_real)) ? 1 : -1];
@@ -877,7 +901,7 @@ int panda_step(const panda_controller_step_in* in, panda_controller_step_out* ou
 /* Runtime parameters: every tunable gain, the step's input in->params (a flat array laid out
  * as panda_params). Fill them with panda_params_default, change them, verify them with
  * panda_params_check, then copy them into in->params. Ts and the model stay fixed in the code. */
-#define PANDA_PARAMS_SIZE 552
+#define PANDA_PARAMS_SIZE 595
 typedef struct {
   casadi_real D_d[6];  /* offset 0 */
   casadi_real K_d[6];  /* offset 6 */
@@ -914,6 +938,21 @@ typedef struct {
   casadi_real panda_link7_theta_hi[13];  /* offset 537 */
   casadi_real filter_cutoff[1];  /* offset 550 */
   casadi_real jacobian_damping[1];  /* offset 551 */
+  casadi_real plausible_q_lo[7];  /* offset 552 */
+  casadi_real plausible_q_hi[7];  /* offset 559 */
+  casadi_real plausible_rate[7];  /* offset 566 */
+  casadi_real plausible_f_max[6];  /* offset 573 */
+  casadi_real plausible_f_stiffness[6];  /* offset 579 */
+  casadi_real hold_samples[1];  /* offset 585 */
+  casadi_real panda_joint1_slew[1];  /* offset 586 */
+  casadi_real panda_joint2_slew[1];  /* offset 587 */
+  casadi_real panda_joint3_slew[1];  /* offset 588 */
+  casadi_real panda_joint4_slew[1];  /* offset 589 */
+  casadi_real panda_joint5_slew[1];  /* offset 590 */
+  casadi_real panda_joint6_slew[1];  /* offset 591 */
+  casadi_real panda_joint7_slew[1];  /* offset 592 */
+  casadi_real recovery_time[1];  /* offset 593 */
+  casadi_real blend_time[1];  /* offset 594 */
 } panda_params;
 typedef char panda_params_size_check[(sizeof(panda_params) == PANDA_PARAMS_SIZE * sizeof(casadi_real)) ? 1 : -1];
 /* panda_params_check codes (a sum of these bits; 0: every condition holds): */
@@ -925,6 +964,7 @@ typedef char panda_params_size_check[(sizeof(panda_params) == PANDA_PARAMS_SIZE 
 #define PANDA_PARAMS_BOUNDS 32  /* a projection bound theta_lo above theta_hi (P-3) */
 #define PANDA_PARAMS_RETUNE_BOX 64  /* a gain outside the box vdcgen compile verified (the spec's retune:, default its own values; condition_1 as the spec's) */
 #define PANDA_PARAMS_OVERFLOW 128  /* Lambda_f (P-32) or Lambda_chi (P-33) so large that (P-31) at the largest errors the step accepts leaves the step's finite range (e.g. a D_d near 0) */
+#define PANDA_PARAMS_SUPERVISION 256  /* a plausibility range not in order or a rate, force bound or slew limit not > 0; hold_samples, recovery_time or blend_time < 0 (E-40)-(E-46) */
 /* The spec's parameters. */
 void panda_params_default(panda_params* p);
 /* What vdcgen check proves for diagonal gains, evaluated on p: Condition 1 or Lemma 6's (P-35)

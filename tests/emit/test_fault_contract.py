@@ -189,10 +189,14 @@ def _cases(model, ins):
             out += [(f"x[{j.index}] beyond the triangle", "q", j.index, reach + 1e-3, fault.BIT["PISTON_RANGE"]),
                     (f"x[{j.index}] below the stroke", "q", j.index, -0.1 * h.stroke, fault.BIT["PISTON_RANGE"])]
         elif j.type == "revolute":   # angle sensors: q = offset + sign θ = 0 or π closes the lever
+            lay, P = param_layout(model), _replay_params(model)
+            lo, hi = P[lay["plausible.q_lo"]][j.index], P[lay["plausible.q_hi"]][j.index]
             for q_sing in (0.0, np.pi):
                 theta = (q_sing - g.offset) / g.sign
-                out.append((f"theta[{j.index}]={theta:.3f} (lever)", "q", j.index, theta,
-                            fault.BIT["LEVER_SINGULAR"]))
+                # outside the joint's plausible range the reading is refused before the lever is
+                # evaluated (SENSOR_RANGE); inside it the lever's own fault
+                bit = fault.BIT["LEVER_SINGULAR"] if lo <= theta <= hi else fault.BIT["SENSOR_RANGE"]
+                out.append((f"theta[{j.index}]={theta:.3f} (lever)", "q", j.index, theta, bit))
         else:
             out.append((f"x[{j.index}] beyond the stroke", "q", j.index, 1.5 * h.stroke, fault.BIT["PISTON_RANGE"]))
     lay, P = param_layout(model), _replay_params(model)
@@ -272,6 +276,11 @@ def test_every_fault_case(replay):
             problems.append(f"code {code} lacks bit {bit}")
         if np.any(u[FAULT_AT] != 0.0):
             problems.append(f"u = {u[FAULT_AT]} on the fault")
+        if f == "params":      # the screening's holds and ages follow the very bounds that are bad
+            lay = state_layout(model)
+            for b in lay.blocks:
+                if b.name.startswith(("held.", "age.")):
+                    kept[b.slice] = x_next[FAULT_AT][b.slice]
         if not np.array_equal(x_next[FAULT_AT], kept):
             problems.append("state_next is not the kept state")
         if not (np.all(run[:, 1] == 1) and np.all(run[:, 2] == 1)):
