@@ -216,7 +216,7 @@ const casadi_int* hydraulic_2dof_controller_step_sparsity_out(casadi_int i);
 int hydraulic_2dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hydraulic_2dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define hydraulic_2dof_controller_step_SZ_ARG 11
-#define hydraulic_2dof_controller_step_SZ_RES 15
+#define hydraulic_2dof_controller_step_SZ_RES 16
 #define hydraulic_2dof_controller_step_SZ_IW 0
 #define hydraulic_2dof_controller_step_SZ_W 0
 int hydraulic_2dof_params_conditions(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -268,9 +268,9 @@ extern "C" {
 
 /* Workspace large enough for every function in this file. */
 #define HYDRAULIC_2DOF_WS_ARG 11
-#define HYDRAULIC_2DOF_WS_RES 15
+#define HYDRAULIC_2DOF_WS_RES 16
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 208
+#define HYDRAULIC_2DOF_WS_W 393
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];
@@ -370,7 +370,7 @@ int hydraulic_2dof_jacobian_eval(const hydraulic_2dof_jacobian_in* in, hydraulic
 
 /* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21); fails safe on bad input (E-29: fault code, zero commands, state kept) */
 typedef struct {
-  casadi_real state[57];  /* 57, see manifest state_layout */
+  casadi_real state[134];  /* 134, see manifest state_layout */
   casadi_real chi_d[2];  /* 2, m */
   casadi_real dchi_d[2];  /* 2, m/s */
   casadi_real ddchi_d[2];  /* 2, m/s^2 */
@@ -380,10 +380,10 @@ typedef struct {
   casadi_real pa[2];  /* 2, Pa */
   casadi_real pb[2];  /* 2, Pa */
   casadi_real f_contact[2];  /* 2, N */
-  casadi_real params[106];  /* 106, runtime parameters: see hydraulic_2dof_params and manifest params_layout */
+  casadi_real params[127];  /* 127, runtime parameters: see hydraulic_2dof_params and manifest params_layout */
 } hydraulic_2dof_controller_step_in;
 typedef struct {
-  casadi_real state_next[57];  /* 57, see manifest state_layout */
+  casadi_real state_next[134];  /* 134, see manifest state_layout */
   casadi_real u[2];  /* 2, valve command [-1, 1], valve command [-1, 1] */
   casadi_real tau_r[2];  /* 2, N m */
   casadi_real dq_r[2];  /* 2, rad/s */
@@ -397,13 +397,14 @@ typedef struct {
   casadi_real chi[2];  /* 2, m */
   casadi_real dchi[2];  /* 2, m/s */
   casadi_real actuator_vpf[2];  /* 2, W: (dx_r - dx)(f_pr - f_p) per cylinder */
+  casadi_real status[1];  /* 1, status code: sum of STATUS_* bits (held sensors, recovering, slew-limited, blending) */
   casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } hydraulic_2dof_controller_step_out;
 int hydraulic_2dof_controller_step_eval(const hydraulic_2dof_controller_step_in* in, hydraulic_2dof_controller_step_out* out, hydraulic_2dof_workspace* ws);
 
 /* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of hydraulic_2dof_params_check (0: they hold) */
 typedef struct {
-  casadi_real params[106];  /* 106, see hydraulic_2dof_params */
+  casadi_real params[127];  /* 127, see hydraulic_2dof_params */
 } hydraulic_2dof_params_conditions_in;
 typedef struct {
   casadi_real code[1];  /* 1, sum of HYDRAULIC_2DOF_PARAMS_* bits */
@@ -425,23 +426,36 @@ int hydraulic_2dof_contact_force_estimate_eval(const hydraulic_2dof_contact_forc
  * input is valid, otherwise the sum of the bits below (also in out->fault). On a fault
  * every actuator command is exactly 0 (a centred spool holds the load; an ideal actuator
  * then delivers no effort, so brake the machine on a fault), every
- * other output is 0, and state_next is the input state, or the initial state when the
- * input state is not finite. No output or state_next entry is ever non-finite. When the
- * inputs are valid again, the next step returns 0 and carries on from the kept state.
+ * other output is 0, and state_next is the kept state: the input state with every filter
+ * and difference re-initialised and the command's recovery ramp at 0 (the initial state
+ * when the input state is not finite). No output or state_next entry is ever non-finite.
+ * When the inputs are valid again, the next step returns 0 and ramps the command in.
+ * A bad sensor sample is held at its last good value for up to hold_samples samples
+ * before it is a fault (out->status says so).
  * -1 means the CasADi-level call itself failed (it does not, for this code). */
-#define HYDRAULIC_2DOF_FAULT_SENSOR_NONFINITE 1  /* a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e150 */
-#define HYDRAULIC_2DOF_FAULT_PRESSURE_RANGE 2  /* a chamber pressure below -0.02 p_supply or above 2 p_supply */
+#define HYDRAULIC_2DOF_FAULT_SENSOR_NONFINITE 1  /* a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e150 for more than hold_samples samples in a row (a shorter run is held at the last good value) */
+#define HYDRAULIC_2DOF_FAULT_PRESSURE_RANGE 2  /* a chamber pressure outside [plausible.p_lo, plausible.p_hi] (the relief's pressure and a transmitter offset) for more than hold_samples samples in a row (a shorter run is held at the last good value) */
 #define HYDRAULIC_2DOF_FAULT_PISTON_RANGE 4  /* a piston position more than 0.02 stroke outside [0, stroke], or where the cylinder triangle cannot close */
 #define HYDRAULIC_2DOF_FAULT_LEVER_SINGULAR 8  /* a cylinder lever |J_x| below its bound, where f_cr = tau_r / J_x is undefined */
 #define HYDRAULIC_2DOF_FAULT_REFERENCE_NONFINITE 16  /* chi_d, dchi_d, ddchi_d or f_d is NaN, +-Inf or beyond 1e150 */
 #define HYDRAULIC_2DOF_FAULT_STATE_NONFINITE 32  /* an entry of the input state is NaN, +-Inf or beyond 1e150 */
 #define HYDRAULIC_2DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (an overflow from the state) */
-#define HYDRAULIC_2DOF_FAULT_SENSOR_RANGE 128  /* a joint position more than 0.05 rad (or m) beyond its limits, a joint or piston rate above 10 rad/s (or m/s), or |f_contact| above 1e+07 N */
-#define HYDRAULIC_2DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m (or rad), an orientation error above 1 rad, |dchi_d| above 10 m/s (or rad/s), |ddchi_d| above 1000 m/s^2 or |f_d| above 1e+07 N (or N m) */
-#define HYDRAULIC_2DOF_FAULT_PARAMS_INVALID 512  /* the runtime parameters (the params input) are not finite, or fail the part of NAME_params_check the step evaluates itself: impedance gains and the diagonal of every K_A > 0; rho, k_x, k_f, damping >= 0; cutoffs > 0; theta bounds in order */
+#define HYDRAULIC_2DOF_FAULT_SENSOR_RANGE 128  /* a joint position outside [plausible.q_lo, plausible.q_hi], a joint or piston rate above its bound (the valve's flow capacity, or limits.velocity), or |f_contact| above plausible.f_max for more than hold_samples samples in a row (a shorter run is held at the last good value) */
+#define HYDRAULIC_2DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m (or rad), an orientation error above 1 rad, |dchi_d| above 10 m/s (or rad/s), |ddchi_d| above 1000 m/s^2 or |f_d| above plausible.f_max */
+#define HYDRAULIC_2DOF_FAULT_PARAMS_INVALID 512  /* the runtime parameters (the params input) are not finite, or fail the part of NAME_params_check the step evaluates itself: impedance gains and the diagonal of every K_A > 0; rho, k_x, k_f, damping >= 0; cutoffs > 0; theta bounds in order; the plausibility ranges in order, their rates, force bounds and slew limits > 0, hold_samples and the times >= 0 */
+#define HYDRAULIC_2DOF_FAULT_SENSOR_RATE 1024  /* a sensor sample in range that moved from the last good one faster than its rate bound allows (plausible.rate, p_rate, f_stiffness: (E-40)-(E-44)) for more than hold_samples samples in a row (a shorter run is held at the last good value) */
+/* the bits of out->status: what the supervision did this sample (0 on a fault) */
+#define HYDRAULIC_2DOF_STATUS_Q_HELD 1
+#define HYDRAULIC_2DOF_STATUS_DQ_HELD 2
+#define HYDRAULIC_2DOF_STATUS_PA_HELD 4
+#define HYDRAULIC_2DOF_STATUS_PB_HELD 8
+#define HYDRAULIC_2DOF_STATUS_F_CONTACT_HELD 16
+#define HYDRAULIC_2DOF_STATUS_RECOVERING 32
+#define HYDRAULIC_2DOF_STATUS_SLEW_LIMITED 64
+#define HYDRAULIC_2DOF_STATUS_BLENDING 128
 
 /* Controller: state layout in manifest.json (state_layout). */
-#define HYDRAULIC_2DOF_STATE_SIZE 57
+#define HYDRAULIC_2DOF_STATE_SIZE 134
 /* The controller state by block, laid out exactly as the flat array of HYDRAULIC_2DOF_STATE_SIZE doubles:
  * read it through (const hydraulic_2dof_state*)in->state. Blocks in manifest.json (state_layout). */
 typedef struct {
@@ -460,7 +474,21 @@ typedef struct {
   casadi_real dq_r_prev[2];  /* offset 50 */
   casadi_real ddq_r_filt[2];  /* offset 52 */
   casadi_real f_filt[2];  /* offset 54 */
-  casadi_real started[1];  /* offset 56 */
+  casadi_real held_q[2];  /* offset 56 */
+  casadi_real age_q[2];  /* offset 58 */
+  casadi_real held_dq[2];  /* offset 60 */
+  casadi_real age_dq[2];  /* offset 62 */
+  casadi_real held_pa[2];  /* offset 64 */
+  casadi_real age_pa[2];  /* offset 66 */
+  casadi_real held_pb[2];  /* offset 68 */
+  casadi_real age_pb[2];  /* offset 70 */
+  casadi_real held_f_contact[2];  /* offset 72 */
+  casadi_real age_f_contact[2];  /* offset 74 */
+  casadi_real u_prev[2];  /* offset 76 */
+  casadi_real recovery[1];  /* offset 78 */
+  casadi_real params_lag[27];  /* offset 79 */
+  casadi_real params_used[27];  /* offset 106 */
+  casadi_real started[1];  /* offset 133 */
 } hydraulic_2dof_state;
 /* compile-time check that the struct has no padding: */
 typedef char hydraulic_2dof_state_size_check[(sizeof(hydraulic_2dof_state) == HYDRAULIC_2DOF_STATE_SIZE * sizeof(casadi_real)) ? 1 : -1];
@@ -474,7 +502,7 @@ int hydraulic_2dof_step(const hydraulic_2dof_controller_step_in* in, hydraulic_2
 /* Runtime parameters: every tunable gain, the step's input in->params (a flat array laid out
  * as hydraulic_2dof_params). Fill them with hydraulic_2dof_params_default, change them, verify them with
  * hydraulic_2dof_params_check, then copy them into in->params. Ts and the model stay fixed in the code. */
-#define HYDRAULIC_2DOF_PARAMS_SIZE 106
+#define HYDRAULIC_2DOF_PARAMS_SIZE 127
 typedef struct {
   casadi_real D_d[2];  /* offset 0 */
   casadi_real K_d[2];  /* offset 2 */
@@ -496,6 +524,19 @@ typedef struct {
   casadi_real filter_cutoff[1];  /* offset 103 */
   casadi_real force_filter_cutoff[1];  /* offset 104 */
   casadi_real jacobian_damping[1];  /* offset 105 */
+  casadi_real plausible_q_lo[2];  /* offset 106 */
+  casadi_real plausible_q_hi[2];  /* offset 108 */
+  casadi_real plausible_rate[2];  /* offset 110 */
+  casadi_real plausible_p_lo[2];  /* offset 112 */
+  casadi_real plausible_p_hi[2];  /* offset 114 */
+  casadi_real plausible_p_rate[2];  /* offset 116 */
+  casadi_real plausible_f_max[2];  /* offset 118 */
+  casadi_real plausible_f_stiffness[2];  /* offset 120 */
+  casadi_real hold_samples[1];  /* offset 122 */
+  casadi_real lift_slew[1];  /* offset 123 */
+  casadi_real tilt_slew[1];  /* offset 124 */
+  casadi_real recovery_time[1];  /* offset 125 */
+  casadi_real blend_time[1];  /* offset 126 */
 } hydraulic_2dof_params;
 typedef char hydraulic_2dof_params_size_check[(sizeof(hydraulic_2dof_params) == HYDRAULIC_2DOF_PARAMS_SIZE * sizeof(casadi_real)) ? 1 : -1];
 /* hydraulic_2dof_params_check codes (a sum of these bits; 0: every condition holds): */
@@ -507,6 +548,7 @@ typedef char hydraulic_2dof_params_size_check[(sizeof(hydraulic_2dof_params) == 
 #define HYDRAULIC_2DOF_PARAMS_BOUNDS 32  /* a projection bound theta_lo above theta_hi (P-3) */
 #define HYDRAULIC_2DOF_PARAMS_RETUNE_BOX 64  /* a gain outside the box vdcgen compile verified (the spec's retune:, default its own values; condition_1 as the spec's) */
 #define HYDRAULIC_2DOF_PARAMS_OVERFLOW 128  /* Lambda_f (P-32) or Lambda_chi (P-33) so large that (P-31) at the largest errors the step accepts leaves the step's finite range (e.g. a D_d near 0) */
+#define HYDRAULIC_2DOF_PARAMS_SUPERVISION 256  /* a plausibility range not in order or a rate, force bound or slew limit not > 0; hold_samples, recovery_time or blend_time < 0 (E-40)-(E-46) */
 /* The spec's parameters. */
 void hydraulic_2dof_params_default(hydraulic_2dof_params* p);
 /* What vdcgen check proves for diagonal gains, evaluated on p: Condition 1 or Lemma 6's (P-35)

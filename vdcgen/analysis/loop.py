@@ -39,6 +39,7 @@ class Loop:
     started: int              # index of `started` in the controller state
     names: tuple              # a name for every entry of X
     w_task: list              # the components of w on the linear task axes (the rows of χ)
+    gains_in_use: tuple | None = None   # (the params' gain entries, the state's slices that hold them) (E-46)
 
     @property
     def size(self) -> int:
@@ -84,15 +85,18 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     E[free, np.arange(nc)] = 1.0
     fixed = np.array(frozen, float)
     fixed[free] = 0.0
+    runtime = "params" in step.name_in()     # the step with its params input: Φ takes them too (bind_params)
+    params = ca.MX.sym("params", ctrl.params_layout.size) if runtime else None
     xc = ca.mtimes(ca.DM(E), xc_free) + ca.DM(fixed)
+    if runtime:                  # the gains in use are the params input's: a blend at rest (E-46)
+        xc = _gains_in_use(ctrl, xc, params)
     readings, w_task = _readings(ctrl, plant, outputs)
     q, dq, pa, pb, f_contact, p = readings(y, w)
     zero = ca.DM.zeros(ctrl.m)
     inputs = {"state": xc, "chi_d": chi_d, "dchi_d": zero, "ddchi_d": zero, "f_d": f_d, "q": q, "dq": dq,
               "pa": pa, "pb": pb, "f_contact": f_contact}
-    runtime = "params" in step.name_in()     # the step with its params input: Φ takes them too (bind_params)
     if runtime:
-        inputs["params"] = ca.MX.sym("params", ctrl.params_layout.size)
+        inputs["params"] = params
     res = dict(zip(step.name_out(), step(*[inputs[k] for k in step.name_in()])))
     u_new = res["u"]
     u_act = pending[:n] if delay else u_new
@@ -107,15 +111,45 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     linear = ca.Function("Phi_linear", args, [X_next, AB[:, :X.shape[0]], AB[:, X.shape[0]:], p, ca.jacobian(p, X)],
                          names, ["X_next", "A", "B", "chi", "C"])
     f_spec = np.array(ctrl.model.spec.impedance.f_d, float)
+    gains = None
+    if ctrl.layout.has("params_used"):
+        from ..controller.params import gain_indices
+        gains = (gain_indices(ctrl.params_layout), [ctrl.layout[b] for b in ("params_lag", "params_used")])
     return Loop(phi, linear, outputs, readings, step, parts, free, np.array(frozen, float), n, Ts,
-                f_spec, ctrl.layout["started"].start, _names(ctrl, plant, free, delay), w_task)
+                f_spec, ctrl.layout["started"].start, _names(ctrl, plant, free, delay), w_task, gains)
+
+
+def _gains_in_use(ctrl, xc, params):
+    """xc with its params_lag and params_used blocks (held constant, `_parameters`) taken from the
+    params input's gains instead of the frozen state's."""
+    from ..controller.params import gain_indices
+    lay = ctrl.layout
+    if not lay.has("params_used"):
+        return xc
+    gains = params[gain_indices(ctrl.params_layout)]
+    entries = [xc[i] for i in range(lay.size)]
+    for b in ("params_lag", "params_used"):
+        for k, i in enumerate(range(lay[b].start, lay[b].stop)):
+            entries[i] = gains[k]
+    return ca.vertcat(*entries)
+
+
+def _frozen_gains(loop: Loop, frozen, params):
+    """frozen with the gains in use of `params` (what Φ reads, _gains_in_use), for the guess."""
+    if loop.gains_in_use is None:
+        return frozen
+    idx, slots = loop.gains_in_use
+    for s in slots:
+        frozen[s] = np.asarray(params, float)[idx]
+    return frozen
 
 
 def bind_params(loop: Loop, params) -> Loop:
     """The loop of `build_loop` with a params input, at one parameter vector: Φ, its linearisation
     and the step call the one build with `params` a constant (no graph is built again)."""
+    frozen = loop.frozen.copy()
     return replace(loop, phi=_bound(loop.phi, params), linear=_bound(loop.linear, params),
-                   step=_bound(loop.step, params))
+                   step=_bound(loop.step, params), frozen=_frozen_gains(loop, frozen, params))
 
 
 def _bound(f: ca.Function, params) -> ca.Function:
