@@ -324,7 +324,7 @@ extern "C" {
 #define CRANE_3DOF_WS_ARG 11
 #define CRANE_3DOF_WS_RES 16
 #define CRANE_3DOF_WS_IW 1
-#define CRANE_3DOF_WS_W 541
+#define CRANE_3DOF_WS_W 544
 typedef struct {
   const casadi_real* arg[CRANE_3DOF_WS_ARG];
   casadi_real* res[CRANE_3DOF_WS_RES];

@@ -558,7 +558,7 @@ extern "C" {
 #define PANDA_WS_ARG 9
 #define PANDA_WS_RES 13
 #define PANDA_WS_IW 1
-#define PANDA_WS_W 2161
+#define PANDA_WS_W 2168
 typedef struct {
   const casadi_real* arg[PANDA_WS_ARG];
   casadi_real* res[PANDA_WS_RES];

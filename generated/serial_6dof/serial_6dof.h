@@ -468,7 +468,7 @@ extern "C" {
 #define SERIAL_6DOF_WS_ARG 9
 #define SERIAL_6DOF_WS_RES 13
 #define SERIAL_6DOF_WS_IW 1
-#define SERIAL_6DOF_WS_W 1907
+#define SERIAL_6DOF_WS_W 1916
 typedef struct {
   const casadi_real* arg[SERIAL_6DOF_WS_ARG];
   casadi_real* res[SERIAL_6DOF_WS_RES];

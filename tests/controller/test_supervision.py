@@ -191,17 +191,18 @@ def test_slew_limit_bounds_every_change(measured):
 
 
 def test_a_retune_is_blended(measured):
-    """K_d ×2 at run time: the gains in use follow two first-order lags of time constant
-    blend_time / 2 (E-46), never a step; the blending bit is set while they differ by more than 1e-9."""
+    """K_d,y ×2 at run time (inside the rig's retune box): the gains in use follow two first-order
+    lags of time constant blend_time / 2 (E-46), never a step; the blending bit is set while they
+    differ by more than 1e-9."""
     rig = measured
     Ts, T_b = rig.model.spec.sample_time, 0.05
     x, _ = rig.running()
     P = rig.P.copy()
-    P[rig.pl["K_d"]] *= 2.0
+    P[rig.pl["K_d"].start + 1] *= 2.0
     P[rig.pl["blend_time"]] = T_b
     used = rig.lay["params_used"]
     from vdcgen.controller.params import gain_indices
-    k_d = [gain_indices(rig.pl).index(i) for i in range(rig.pl["K_d"].start, rig.pl["K_d"].stop)]
+    k_d = [gain_indices(rig.pl).index(rig.pl["K_d"].start + 1)]
     old = x[used][k_d]
     beta = 2 * Ts / T_b
     u_before = rig.step(x, chi_d=rig.sample["chi_d"] + [0.0, 0.01])["u"]
@@ -268,3 +269,31 @@ def test_piston_rate_bound_is_the_orifice_at_the_relief():
     qa, _ = flows(v, -1.0, h.p_max, 0.0, h.p_supply, h.p_return)      # retracting: A drains
     fastest = max(abs(float(qb)) / h.Ab, abs(float(qa)) / h.Aa)
     assert plausibility.piston_rate_bound(h) == pytest.approx(plausibility.SAFETY * fastest, rel=1e-12)
+
+
+def test_a_corrupted_but_finite_state_cannot_drive_the_command(measured):
+    """u_prev, the recovery level and the gains in use are state: a finite but absurd value of each
+    is clamped (|u| ≤ 1 for a valve, λ in [0, 1], the gains inside the verified retune box), so the
+    command stays in range and the law keeps its verified gains."""
+    rig = measured
+    x, out = rig.running()
+    cases = {"u_prev": 1e100, "recovery": -1e20}
+    used = rig.lay["params_used"]
+    from vdcgen.controller.params import gain_indices
+    k = gain_indices(rig.pl).index(rig.pl["lift.k_x"].start)
+    for block, value in cases.items():
+        xb = x.copy()
+        xb[rig.lay[block]] = value
+        for _ in range(5):
+            o = rig.step(xb)
+            assert o["fault"][0] == 0 and np.all(np.abs(o["u"]) <= 1.0), (block, o["u"])
+            xb = o["state_next"]
+        assert np.all(np.isfinite(xb)) and 0.0 <= xb[rig.lay["recovery"]][0] <= 1.0
+    xb = x.copy()
+    xb[used.start + k] = xb[rig.lay["params_lag"].start + k] = -1.0        # a negative k_x in use
+    good = rig.step(x)
+    bad = rig.step(xb)
+    box = rig.pl.box
+    lo = box.lo[list(box.index).index(rig.pl["lift.k_x"].start)]
+    assert bad["state_next"][used.start + k] >= lo > 0
+    np.testing.assert_allclose(bad["u"], good["u"], atol=0.05)

@@ -46,7 +46,7 @@ from . import fault
 from .filters import lowpass_factor
 from .impedance import A1 as A1_of, ROTATIONAL, condition_1_diagonal, gains
 from .layout import Block, theta_bounds
-from .plausibility import sensor_bounds, slew_bounds
+from .plausibility import sensor_bounds, slew_bounds, slew_floors
 
 # the codes of <name>_params_check (bits; 0 = every condition holds)
 CHECK = {
@@ -94,6 +94,7 @@ class ParamLayout:
         self.blocks, self.objects, self.cylinders, self.rotational = blocks, objects, cylinders, rotational
         self.Ts = Ts
         self.box: RetuneBox | None = box      # set by param_layout
+        self.slew_floor: dict = {}            # joint → the least slew limit (set by param_layout)
 
     @property
     def size(self) -> int:
@@ -117,6 +118,7 @@ def param_layout(model) -> ParamLayout:
     """The blocks of the params vector, with the retune box of the spec (`retune_box`)."""
     lay = _blocks(model)
     lay.box = _box(model, lay)
+    lay.slew_floor = slew_floors(model)
     return lay
 
 
@@ -386,17 +388,22 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
     return out
 
 
+HOLD_MAX = 1.0      # s: a held value is never older than this (hold_samples · Ts at most)
+
+
 def supervision_conditions(lay: ParamLayout, P) -> list:
-    """(E-40)-(E-46): ranges in order; rates, force bounds and slew limits > 0; counts and times >= 0."""
+    """(E-40)-(E-46): ranges in order; rates and force bounds > 0; each slew limit at least its
+    floor (full scale, or the effort limit, per second: a slower one would freeze the valve);
+    hold_samples · Ts in [0, HOLD_MAX]; the times >= 0."""
     out = [P[lay["plausible.q_lo"]] >= P[lay["plausible.q_hi"]]]
     positive = [P[lay["plausible.rate"]], P[lay["plausible.f_max"]], P[lay["plausible.f_stiffness"]]]
     if lay.has("plausible.p_lo"):
         out.append(P[lay["plausible.p_lo"]] >= P[lay["plausible.p_hi"]])
         positive.append(P[lay["plausible.p_rate"]])
-    positive += [P[b.slice] for b in lay.blocks if b.name.endswith(".slew")]
     out.append(ca.mmin(ca.vertcat(*positive)) <= 0)
+    out += [P[lay[f"{j}.slew"]] < floor for j, floor in lay.slew_floor.items()]
     times = ca.vertcat(P[lay["hold_samples"]], P[lay["recovery_time"]], P[lay["blend_time"]])
-    out.append(ca.mmin(times) < 0)
+    out += [ca.mmin(times) < 0, P[lay["hold_samples"]] * lay.Ts > HOLD_MAX]
     return out
 
 

@@ -179,3 +179,12 @@ def slew_bounds(model) -> dict[str, float]:
         elif a is not None and a.effort_limit is not None:
             out[j.name] = a.effort_limit / max(a.time_constant, model.spec.sample_time)
     return out
+
+
+def slew_floors(model) -> dict[str, float]:
+    """The least slew limit a runtime parameter may set, per actuator that has one: full scale (1)
+    per second for a valve, the effort limit per second for an ideal actuator; a slower limit
+    would hold a valve where it is while the law asks for the opposite."""
+    return {j: (1.0 if _is_cylinder(next(jt for jt in model.joints if jt.name == j))
+                else next(jt for jt in model.joints if jt.name == j).actuator.effort_limit)
+            for j in slew_bounds(model)}

@@ -62,6 +62,12 @@ def ports(model) -> tuple[tuple[str, ...], tuple[str, ...]]:
     return tuple(filter(keep, INPUTS)), tuple(filter(keep, OUTPUTS))
 
 
+def command_limit(j) -> float | None:
+    """|u| at most: 1 for a valve, the effort limit of an ideal actuator (None: none)."""
+    a = j.actuator
+    return 1.0 if a.type == "hydraulic_cylinder" else a.effort_limit
+
+
 def _task_units(axes, linear: str, rotational: str) -> str:
     """One unit per task axis, or the one unit they share."""
     units = [rotational if a.startswith("r") else linear for a in axes]
@@ -228,20 +234,20 @@ class Controller:
                 out.append(rate[j.index])
         return ca.vertcat(*out)
 
-    def screen(self, x, name, s, lo, hi, rate, P):
+    def screen(self, x, name, s, lo, hi, rate, P, drift=None):
         """(E-44) for the sensor input `name` against its hold and age in the state x."""
         lay = self.layout
         n_hold = P[self.params_layout["hold_samples"]]
-        return sup.screen(s, x[lay[f"held.{name}"]], x[lay[f"age.{name}"]], lo, hi, rate, self.Ts, n_hold)
+        return sup.screen(s, x[lay[f"held.{name}"]], x[lay[f"age.{name}"]], lo, hi, rate, self.Ts, n_hold, drift)
 
     def screened_sensors(self, x, p):
         """Step 0 (E-44): q and q̇ first, then at their pose the pressures and the contact force.
         Returns the screened inputs, the joint q, q̇, the task Jacobian and the screenings."""
         P, pl = p["params"], self.params_layout
-        sc = {"q": self.screen(x, "q", p["q"], P[pl["plausible.q_lo"]], P[pl["plausible.q_hi"]],
-                               self.joint_rate_bound(x[self.layout["held.q"]], P, inputs=True), P)}
-        r = self.joint_rate_bound(sc["q"].used, P, inputs=True)
-        sc["dq"] = self.screen(x, "dq", p["dq"], -r, r, 1e300, P)
+        r = self.joint_rate_bound(x[self.layout["held.q"]], P, inputs=True)   # at the last good pose
+        sc = {"dq": self.screen(x, "dq", p["dq"], -r, r, 1e300, P)}
+        sc["q"] = self.screen(x, "q", p["q"], P[pl["plausible.q_lo"]], P[pl["plausible.q_hi"]], r, P,
+                              drift=sc["dq"].used)          # a held angle moves on with the measured rate
         q, dq = self.joint_readings(sc["q"].used, sc["dq"].used)
         J = self.task_jacobian(q)
         angles = self.model.spec.control.joint_sensors == "angles"       # then r is in joint terms already
@@ -436,6 +442,16 @@ class Controller:
         (params_lag, params_used)."""
         pl, idx = self.params_layout, gain_indices(self.params_layout)
         lag, prev, new = x[self.layout["params_lag"]], x[self.layout["params_used"]], P_in[idx]
+        box = pl.box
+        where = {int(i): k for k, i in enumerate(box.index)} if box is not None else {}
+        boxed = [k for k, i in enumerate(idx) if i in where]
+        if boxed:                                      # the gains in use never leave the verified box
+            lo = ca.DM([box.lo[where[idx[k]]] for k in boxed])
+            hi = ca.DM([box.hi[where[idx[k]]] for k in boxed])
+            lag, prev = ([e for e in ca.vertsplit(v)] for v in (lag, prev))
+            for k, a, b in zip(boxed, ca.vertsplit(lo), ca.vertsplit(hi)):
+                lag[k], prev[k] = sup.clamp(lag[k], a, b), sup.clamp(prev[k], a, b)
+            lag, prev = ca.vertcat(*lag), ca.vertcat(*prev)
         beta = ca.if_else(first, 1.0, sup.blend_factor(self.Ts, P_in[pl["blend_time"]]))
         lag = sup.blend(lag, new, beta)
         used = sup.blend(prev, lag, beta)
@@ -447,16 +463,21 @@ class Controller:
     def shaped_command(self, x, u_law, P):
         """Step 8's end (E-45): λ u_law, then each actuator's slew limit; and whether either acted."""
         lay, pl = self.layout, self.params_layout
-        level, u_prev = x[lay["recovery"]], x[lay["u_prev"]]
+        level = sup.clamp(x[lay["recovery"]], 0.0, 1.0)        # a state entry: clamped, however corrupted
         target = level * u_law
         u = []
         for j in self.model.joints:
+            lim = command_limit(j)
+            u_prev = x[lay["u_prev"]][j.index]
+            if lim is not None:
+                u_prev = sup.clamp(u_prev, -lim, lim)
             if pl.has(f"{j.name}.slew"):
-                u.append(sup.slew_limit(target[j.index], u_prev[j.index], P[pl[f"{j.name}.slew"]], self.Ts))
+                uj = sup.slew_limit(target[j.index], u_prev, P[pl[f"{j.name}.slew"]], self.Ts)
+                u.append(uj if lim is None else sup.clamp(uj, -lim, lim))
             else:
                 u.append(target[j.index])
         u = ca.vertcat(*u)
-        return u, level < 1, sup.any_of(ca.fabs(u - target) > 0)
+        return u, level, level < 1, sup.any_of(ca.fabs(u - target) > 0)
 
     def step_function_at(self, params=None) -> ca.Function:
         """The step with its `params` input bound (default: the spec's): the same graph, one input
@@ -490,7 +511,7 @@ class Controller:
         Vr, Fstar, theta_next, signals = self.local_control(x, P, s.q, s.dq, V, g, dq_r, ddq_r)   # 5, 6
         F_r, tau_r = self.required_forces(s.q, Fstar, R_G, p["f_d"])                               # 7
         act = self.actuator_control(x, p, s, dq_r, tau_r, first)                                   # 8
-        u, recovering, slewed = self.shaped_command(x, ca.vertcat(*act["u"]), P)                   # (E-45)
+        u, level, recovering, slewed = self.shaped_command(x, ca.vertcat(*act["u"]), P)            # (E-45)
         N_c = ca.DM(np.asarray(selection_matrix(model.spec.contact.axes), float))
         p_G = contact_power_flow(N_c, dchi_r, dchi, p["f_d"], s.Gf)                                # 9, (P-10)
         held = {k: sup.any_of(v.held) for k, v in s.screened.items()}
@@ -513,7 +534,7 @@ class Controller:
                          for kind in ("held", "age")}
         x_next = lay.assemble({**act["next"], **estimates, "dq_r_prev": dq_r, "ddq_r_filt": ddq_r, "q_prev": s.q,
                                "dq_filt": s.dq, **s.filtered, **screened_next, "u_prev": u,
-                               "recovery": sup.recovery_level(x[lay["recovery"]], self.Ts, P[self.params_layout["recovery_time"]]),
+                               "recovery": sup.recovery_level(level, self.Ts, P[self.params_layout["recovery_time"]]),
                                "params_lag": params_lag, "params_used": params_used, "started": ca.MX.ones(1)})
         x_kept = self.kept_state(x, screened_next)
         # the command is saturated: its unsaturated value is among the signals checked, not itself

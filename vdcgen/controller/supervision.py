@@ -3,7 +3,8 @@ hold, bumpless recovery, the command slew limit and the blending of retuned gain
 CasADi, elementwise; the bounds are runtime parameters (vdcgen.controller.plausibility).
 
     screen     a sample is good when finite, inside [lo, hi] and, against the last good one k
-               samples before, |s − s_held| ≤ rate · k Ts; a bad one is replaced by s_held, and
+               samples before, |s − s_held| ≤ rate · k Ts; a bad one is replaced by s_held (a
+               joint angle carried forward with its measured rate, s_held + q̇ k Ts), and
                only more than N bad samples in a row (or one with no good sample before it) is a
                fault                                                                         (E-44)
     recovery   after a fault the command is λ u_law, λ rising from 0 to 1 over the recovery time;
@@ -36,9 +37,11 @@ class Screened:
     too_fast: ca.MX        # 1: a persistent entry in range whose change exceeds the rate bound
 
 
-def screen(s, held, age, lo, hi, rate, Ts: float, n_hold) -> Screened:
+def screen(s, held, age, lo, hi, rate, Ts: float, n_hold, drift=None) -> Screened:
     """(E-44) for one sensor vector s. age < 0: no good sample yet (after the initial state or a
-    reset): nothing to compare the rate with, nor to hold."""
+    reset): nothing to compare the rate with, nor to hold. `drift`: the entries' measured rate, with
+    which a held value is carried forward (a joint that moves on while its angle is held), else a
+    zero-order hold."""
     finite = s * s <= SQUARE_BOUND
     in_range = ca.logic_and(s >= lo, s <= hi)
     valid = age >= 0
@@ -46,19 +49,25 @@ def screen(s, held, age, lo, hi, rate, Ts: float, n_hold) -> Screened:
     rate_ok = ca.logic_or(ca.logic_not(valid), slow)
     good = ca.logic_and(finite, ca.logic_and(in_range, rate_ok))
     bad = ca.logic_not(good)
-    used = ca.if_else(good, s, held)                  # a branch per entry: a NaN sample never leaks
+    fallback = held if drift is None else held + drift * Ts * (age + 1)
+    used = ca.if_else(good, s, fallback)              # a branch per entry: a NaN sample never leaks
+    held_next = ca.if_else(good, s, held)             # the last good value
     age_next = ca.if_else(good, 0, ca.if_else(valid, ca.fmin(age + 1, AGE_CAP), -1))
     persistent = ca.logic_and(bad, ca.logic_or(ca.logic_not(valid), age + 1 > n_hold))
     nonfinite = ca.logic_and(persistent, ca.logic_not(finite))
     out_of_range = ca.logic_and(persistent, ca.logic_and(finite, ca.logic_not(in_range)))
     too_fast = ca.logic_and(persistent, ca.logic_and(finite, ca.logic_and(in_range, ca.logic_not(rate_ok))))
-    return Screened(used, used, age_next, bad, nonfinite, out_of_range, too_fast)
+    return Screened(used, held_next, age_next, bad, nonfinite, out_of_range, too_fast)
 
 
 def any_of(flags) -> ca.MX:
     """1 when any entry of the flags is 1."""
     flags = ca.vec(flags)
     return ca.mmax(flags) > 0 if flags.numel() else ca.MX(0)
+
+
+def clamp(x, lo, hi):
+    return ca.fmin(ca.fmax(x, lo), hi)
 
 
 def recovery_level(level, Ts: float, T):

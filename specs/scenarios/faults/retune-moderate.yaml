@@ -1,7 +1,7 @@
 # Issue 20, fault injection (docs/simulation.md, Fault injection): impedance-2 with one injected event.
 # bench/faults.py runs it against the same scenario without the event.
 name: retune-moderate
-description: "A moderate retune at 4.5 s while pressing: K_d x1.5 on both axes (the params block K_d; impedance-2)"
+description: "A moderate retune at 4.5 s while pressing: K_d,y x1.5 (the params block K_d; inside the rig's retune box; impedance-2)"
 start: [2.0, -0.5]
 duration: 10.0
 path:
@@ -16,4 +16,4 @@ spec_overrides:     # the ramp-tracking filter (E-30) on the measured force, as 
 delay: 1
 noise: true
 retune:
-  - {at: 4.5, params: {K_d: {scale: 1.5}}}
+  - {at: 4.5, params: {K_d: {scale: [1.0, 1.5]}}}
