@@ -74,6 +74,8 @@ def compare(name: str, rec, s, trec, ts) -> dict:
     elif bits:
         response = "fault bit: " + ", ".join(bits) + (f" (held {ev['held_samples']} samples first)"
                                                       if ev.get("held_samples") else "")
+    elif ev["kind"] == "retune":
+        response = "blended"
     elif ev.get("held_samples") or u_gap <= HELD:
         response = f"held ({ev.get('held_samples', 0)} samples)"
     else:
