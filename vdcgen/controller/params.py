@@ -115,10 +115,15 @@ class ParamLayout:
 
 
 def param_layout(model) -> ParamLayout:
-    """The blocks of the params vector, with the retune box of the spec (`retune_box`)."""
+    """The blocks of the params vector, with the retune box of the spec (`retune_box`); built once
+    per model."""
+    kept = model.__dict__.get("_param_layout")
+    if kept is not None:
+        return kept
     lay = _blocks(model)
     lay.box = _box(model, lay)
     lay.slew_floor = slew_floors(model)
+    model.__dict__["_param_layout"] = lay
     return lay
 
 

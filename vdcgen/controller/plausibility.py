@@ -140,7 +140,15 @@ def contact_stiffness_bound(model) -> np.ndarray:
 
 
 def sensor_bounds(model) -> SensorBounds:
-    """Every plausibility bound of the machine (the module docstring)."""
+    """Every plausibility bound of the machine (the module docstring); computed once per model
+    (the workspace maxima sample 256 poses)."""
+    kept = model.__dict__.get("_sensor_bounds")
+    if kept is None:
+        kept = model.__dict__["_sensor_bounds"] = _sensor_bounds(model)
+    return kept
+
+
+def _sensor_bounds(model) -> SensorBounds:
     spec = model.spec
     pistons = spec.control.joint_sensors == "pistons"
     q_lo, q_hi, rate = [], [], []
