@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
+from vdcgen.controller.params import is_gain
 from vdcgen.cli import main
 from vdcgen.controller import fault
 from vdcgen.controller.params import CHECK, param_layout
@@ -61,10 +62,11 @@ def test_box_in_manifest_and_header_is_the_specs(rig):
         np.testing.assert_array_equal(entries[gain]["lo"], lo)
         np.testing.assert_array_equal(entries[gain]["hi"], hi)
     default = man["params_layout"]["default"]
-    for name, e in entries.items():           # every other gain: its spec value only; θ bounds unboxed
-        if name in expected:
+    for name, e in entries.items():           # every other gain: its spec value only; θ bounds and the
+        if name in expected:                   # supervision's parameters unboxed
             continue
-        if name.endswith(("theta_lo", "theta_hi")) or name.startswith("Lambda_"):
+        gain = is_gain(name) or name.endswith(".rho") or name == "condition_1"
+        if not gain or name.startswith("Lambda_"):
             assert e["lo"] is None and e["hi"] is None, name
         else:
             assert e["lo"] == e["hi"] == default[e["start"]:e["start"] + e["size"]], name
