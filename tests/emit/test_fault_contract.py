@@ -184,10 +184,13 @@ def _cases(model, ins):
         out += [(f"pa[{k}]<0", "pa", k, -0.05 * h.p_supply, fault.BIT["PRESSURE_RANGE"]),
                 (f"pb[{k}]>>pS", "pb", k, 3 * h.p_supply, fault.BIT["PRESSURE_RANGE"])]
         g = j.actuator.geometry
+        # a piston reading out of reach is refused by the screening first when it also jumps from the
+        # last good one (SENSOR_RATE) or leaves the plausible range (SENSOR_RANGE); else PISTON_RANGE
+        piston = fault.BIT["PISTON_RANGE"] | fault.BIT["SENSOR_RATE"] | fault.BIT["SENSOR_RANGE"]
         if model.spec.control.joint_sensors == "pistons" and j.type == "revolute":
             reach = g.L1 + g.L11 - g.x0
-            out += [(f"x[{j.index}] beyond the triangle", "q", j.index, reach + 1e-3, fault.BIT["PISTON_RANGE"]),
-                    (f"x[{j.index}] below the stroke", "q", j.index, -0.1 * h.stroke, fault.BIT["PISTON_RANGE"])]
+            out += [(f"x[{j.index}] beyond the triangle", "q", j.index, reach + 1e-3, piston),
+                    (f"x[{j.index}] below the stroke", "q", j.index, -0.1 * h.stroke, piston)]
         elif j.type == "revolute":   # angle sensors: q = offset + sign θ = 0 or π closes the lever
             lay, P = param_layout(model), _replay_params(model)
             lo, hi = P[lay["plausible.q_lo"]][j.index], P[lay["plausible.q_hi"]][j.index]
@@ -198,7 +201,7 @@ def _cases(model, ins):
                 bit = fault.BIT["LEVER_SINGULAR"] if lo <= theta <= hi else fault.BIT["SENSOR_RANGE"]
                 out.append((f"theta[{j.index}]={theta:.3f} (lever)", "q", j.index, theta, bit))
         else:
-            out.append((f"x[{j.index}] beyond the stroke", "q", j.index, 1.5 * h.stroke, fault.BIT["PISTON_RANGE"]))
+            out.append((f"x[{j.index}] beyond the stroke", "q", j.index, 1.5 * h.stroke, piston))
     lay, P = param_layout(model), _replay_params(model)
     q_lo, q_hi, f_max = P[lay["plausible.q_lo"]], P[lay["plausible.q_hi"]], P[lay["plausible.f_max"]]
     out += [("q[0] beyond its plausible range", "q", 0, q_hi[0] + 1e-3, fault.BIT["SENSOR_RANGE"]),

@@ -187,7 +187,7 @@ FAULTS = ("sensor_faults:\n"
           "  - {at: 0.09, samples: 1, signal: f_contact, index: 1, value: -1.0e+4}\n"
           "  - {at: 0.12, samples: 2, signal: q, index: 0, add: 0.01}\n"
           "  - {at: 0.15, samples: 3, signal: pa, index: 1, value: .nan}\n"
-          "retune:\n  - {at: 0.21, params: {K_d: {scale: [1, 10]}, filter_cutoff: 100.0}}\n")
+          "retune:\n  - {at: 0.21, params: {K_d: {scale: [1, 1.5]}}}\n")      # inside the rig's retune box
 
 
 @pytest.fixture(scope="module")
@@ -241,9 +241,9 @@ def test_a_retune_changes_the_params_input_from_its_sample(runs):
     before, after = rec["retune_params"]
     assert np.array_equal(before, twin["retune_params"][0])
     changed = np.flatnonzero(before != after)
-    # K_d = [1e6, 1.1e4] is block 2 (entries 2, 3) after D_d; only its y entry and filter_cutoff change
-    assert after[3] == pytest.approx(10 * before[3]) and before[3] == 1.1e4 and after[2] == before[2]
-    assert len(changed) == 2 and 100.0 in after[changed]
+    # K_d = [1e6, 1.1e4] is block 2 (entries 2, 3) after D_d; only its y entry changes
+    assert after[3] == pytest.approx(1.5 * before[3]) and before[3] == 1.1e4 and after[2] == before[2]
+    assert changed.tolist() == [3]
     ev = s["injections"][-1]
     assert ev["kind"] == "retune" and ev["first_sample"] == 70 and ev["samples"] == 0
 
