@@ -207,7 +207,8 @@ def _cases(model, ins):
     out += [("q[0] beyond its plausible range", "q", 0, q_hi[0] + 1e-3, fault.BIT["SENSOR_RANGE"]),
             ("q[0] a jump of 40 % of its range", "q", 0, 0.5 * (q_lo[0] + q_hi[0]) + 0.4 * (q_hi[0] - q_lo[0]),
              fault.BIT["SENSOR_RATE"]),
-            ("f_contact[0] a jump to 0.9 f_max", "f_contact", 0, 0.9 * f_max[0], fault.BIT["SENSOR_RATE"]),
+            *([("f_contact[0] a jump to 0.9 f_max", "f_contact", 0, 0.9 * f_max[0], fault.BIT["SENSOR_RATE"])]
+              if cyl else []),   # a torque arm's force bound is within one sample's rate bound (E-43)
             ("dq[0]=1e100", "dq", 0, 1e100, fault.BIT["SENSOR_RANGE"]),
             ("f_contact[0]=1e8 N", "f_contact", 0, 1e8, fault.BIT["SENSOR_RANGE"]),
             ("chi_d[0] 2 m off", "chi_d", 0, 1e3, fault.BIT["REFERENCE_RANGE"]),

@@ -73,8 +73,9 @@ def test_short_collision_is_finite_and_sensible(gen):
 
 
 def test_bad_pressure_samples_are_counted_faults_and_centre_the_valves(gen, monkeypatch):
-    """A pressure transmitter that drops out (NaN) for 10 samples: the step reports a fault code and
-    commands 0 on each of them, the loop stays finite, and the summary counts them."""
+    """A pressure transmitter that drops out (NaN) for 10 samples: the step holds the first
+    hold_samples of them (its status), then reports a fault code and commands 0 on each of the rest,
+    the loop stays finite, and the summary counts them."""
     import vdcgen.sim.loop as loop
     good = loop.pressure_noise          # the noise of the whole run, drawn once
 
@@ -87,9 +88,16 @@ def test_bad_pressure_samples_are_counted_faults_and_centre_the_valves(gen, monk
     sc = dataclasses.replace(load_scenario("free-space"), duration=0.6)
     rec, info = run(SPEC, sc, gen, _quiet)
     s = analyse(rec, info, sc)
-    assert s["finite"] and s["controller_faults"] == 10
+    from vdcgen.controller.params import default_params, param_layout
+    from vdcgen.controller.step import STATUS
+    model = vdcgen.load(SPEC)
+    N = int(default_params(model)[param_layout(model)["hold_samples"]][0])
+    assert s["finite"] and s["controller_faults"] == 10 - N
     bad = rec["fault"] != 0
+    assert np.flatnonzero(bad).tolist() == list(range(99 + N, 109))
     assert np.all(rec["u"][bad] == 0.0) and np.all(rec["fault"][bad] == 1)
+    held = rec["status"][99:99 + N].astype(np.int64)
+    assert np.all(held & (STATUS["pa_held"] | STATUS["pb_held"]))
     assert np.all(rec["fault"][~bad] == 0)
 
 
