@@ -324,7 +324,7 @@ extern "C" {
 #define CRANE_3DOF_WS_ARG 11
 #define CRANE_3DOF_WS_RES 16
 #define CRANE_3DOF_WS_IW 1
-#define CRANE_3DOF_WS_W 544
+#define CRANE_3DOF_WS_W 404
 typedef struct {
   const casadi_real* arg[CRANE_3DOF_WS_ARG];
   casadi_real* res[CRANE_3DOF_WS_RES];
@@ -448,7 +448,7 @@ int crane_3dof_jacobian_eval(const crane_3dof_jacobian_in* in, crane_3dof_jacobi
 
 /* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21); fails safe on bad input (E-29: fault code, zero commands, state kept) */
 typedef struct {
-  casadi_real state[186];  /* 186, see manifest state_layout */
+  casadi_real state[116];  /* 116, see manifest state_layout */
   casadi_real chi_d[2];  /* 2, m */
   casadi_real dchi_d[2];  /* 2, m/s */
   casadi_real ddchi_d[2];  /* 2, m/s^2 */
@@ -461,7 +461,7 @@ typedef struct {
   casadi_real params[181];  /* 181, runtime parameters: see crane_3dof_params and manifest params_layout */
 } crane_3dof_controller_step_in;
 typedef struct {
-  casadi_real state_next[186];  /* 186, see manifest state_layout */
+  casadi_real state_next[116];  /* 116, see manifest state_layout */
   casadi_real u[3];  /* 3, valve command [-1, 1], valve command [-1, 1], valve command [-1, 1] */
   casadi_real tau_r[3];  /* 3, N m | N (per joint type) */
   casadi_real dq_r[3];  /* 3, rad/s | m/s (per joint type) */
@@ -533,7 +533,7 @@ int crane_3dof_contact_force_estimate_eval(const crane_3dof_contact_force_estima
 #define CRANE_3DOF_STATUS_BLENDING 128
 
 /* Controller: state layout in manifest.json (state_layout). */
-#define CRANE_3DOF_STATE_SIZE 186
+#define CRANE_3DOF_STATE_SIZE 116
 /* The controller state by block, laid out exactly as the flat array of CRANE_3DOF_STATE_SIZE doubles:
  * read it through (const crane_3dof_state*)in->state. Blocks in manifest.json (state_layout). */
 typedef struct {
@@ -570,9 +570,7 @@ typedef struct {
   casadi_real age_f_contact[2];  /* offset 109 */
   casadi_real u_prev[3];  /* offset 111 */
   casadi_real recovery[1];  /* offset 114 */
-  casadi_real params_lag[35];  /* offset 115 */
-  casadi_real params_used[35];  /* offset 150 */
-  casadi_real started[1];  /* offset 185 */
+  casadi_real started[1];  /* offset 115 */
 } crane_3dof_state;
 /* compile-time check that the struct has no padding: */
 typedef char crane_3dof_state_size_check[(sizeof(crane_3dof_state) == CRANE_3DOF_STATE_SIZE * sizeof(casadi_real)) ? 1 : -1];

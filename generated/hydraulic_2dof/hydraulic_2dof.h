@@ -270,7 +270,7 @@ extern "C" {
 #define HYDRAULIC_2DOF_WS_ARG 11
 #define HYDRAULIC_2DOF_WS_RES 16
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 395
+#define HYDRAULIC_2DOF_WS_W 317
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];
@@ -370,7 +370,7 @@ int hydraulic_2dof_jacobian_eval(const hydraulic_2dof_jacobian_in* in, hydraulic
 
 /* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21); fails safe on bad input (E-29: fault code, zero commands, state kept) */
 typedef struct {
-  casadi_real state[134];  /* 134, see manifest state_layout */
+  casadi_real state[92];  /* 92, see manifest state_layout */
   casadi_real chi_d[2];  /* 2, m */
   casadi_real dchi_d[2];  /* 2, m/s */
   casadi_real ddchi_d[2];  /* 2, m/s^2 */
@@ -383,7 +383,7 @@ typedef struct {
   casadi_real params[127];  /* 127, runtime parameters: see hydraulic_2dof_params and manifest params_layout */
 } hydraulic_2dof_controller_step_in;
 typedef struct {
-  casadi_real state_next[134];  /* 134, see manifest state_layout */
+  casadi_real state_next[92];  /* 92, see manifest state_layout */
   casadi_real u[2];  /* 2, valve command [-1, 1], valve command [-1, 1] */
   casadi_real tau_r[2];  /* 2, N m */
   casadi_real dq_r[2];  /* 2, rad/s */
@@ -455,7 +455,7 @@ int hydraulic_2dof_contact_force_estimate_eval(const hydraulic_2dof_contact_forc
 #define HYDRAULIC_2DOF_STATUS_BLENDING 128
 
 /* Controller: state layout in manifest.json (state_layout). */
-#define HYDRAULIC_2DOF_STATE_SIZE 134
+#define HYDRAULIC_2DOF_STATE_SIZE 92
 /* The controller state by block, laid out exactly as the flat array of HYDRAULIC_2DOF_STATE_SIZE doubles:
  * read it through (const hydraulic_2dof_state*)in->state. Blocks in manifest.json (state_layout). */
 typedef struct {
@@ -486,9 +486,9 @@ typedef struct {
   casadi_real age_f_contact[2];  /* offset 74 */
   casadi_real u_prev[2];  /* offset 76 */
   casadi_real recovery[1];  /* offset 78 */
-  casadi_real params_lag[27];  /* offset 79 */
-  casadi_real params_used[27];  /* offset 106 */
-  casadi_real started[1];  /* offset 133 */
+  casadi_real params_lag[6];  /* offset 79 */
+  casadi_real params_used[6];  /* offset 85 */
+  casadi_real started[1];  /* offset 91 */
 } hydraulic_2dof_state;
 /* compile-time check that the struct has no padding: */
 typedef char hydraulic_2dof_state_size_check[(sizeof(hydraulic_2dof_state) == HYDRAULIC_2DOF_STATE_SIZE * sizeof(casadi_real)) ? 1 : -1];

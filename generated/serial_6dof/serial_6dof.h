@@ -468,7 +468,7 @@ extern "C" {
 #define SERIAL_6DOF_WS_ARG 9
 #define SERIAL_6DOF_WS_RES 13
 #define SERIAL_6DOF_WS_IW 1
-#define SERIAL_6DOF_WS_W 1916
+#define SERIAL_6DOF_WS_W 898
 typedef struct {
   const casadi_real* arg[SERIAL_6DOF_WS_ARG];
   casadi_real* res[SERIAL_6DOF_WS_RES];
@@ -664,7 +664,7 @@ int serial_6dof_jacobian_eval(const serial_6dof_jacobian_in* in, serial_6dof_jac
 
 /* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), tau_r saturated at each ideal actuator's effort limit; fails safe on bad input (E-29: fault code, zero commands, state kept) */
 typedef struct {
-  casadi_real state[606];  /* 606, see manifest state_layout */
+  casadi_real state[122];  /* 122, see manifest state_layout */
   casadi_real chi_d[6];  /* 6, x: m, y: m, z: m, rx: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), ry: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), rz: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)) */
   casadi_real dchi_d[6];  /* 6, x: m/s, y: m/s, z: m/s, rx: rad/s, ry: rad/s, rz: rad/s */
   casadi_real ddchi_d[6];  /* 6, x: m/s^2, y: m/s^2, z: m/s^2, rx: rad/s^2, ry: rad/s^2, rz: rad/s^2 */
@@ -675,7 +675,7 @@ typedef struct {
   casadi_real params[516];  /* 516, runtime parameters: see serial_6dof_params and manifest params_layout */
 } serial_6dof_controller_step_in;
 typedef struct {
-  casadi_real state_next[606];  /* 606, see manifest state_layout */
+  casadi_real state_next[122];  /* 122, see manifest state_layout */
   casadi_real u[6];  /* 6, N m, N m, N m, N m, N m, N m */
   casadi_real tau_r[6];  /* 6, N m */
   casadi_real dq_r[6];  /* 6, rad/s */
@@ -733,7 +733,7 @@ int serial_6dof_params_conditions_eval(const serial_6dof_params_conditions_in* i
 #define SERIAL_6DOF_STATUS_BLENDING 128
 
 /* Controller: state layout in manifest.json (state_layout). */
-#define SERIAL_6DOF_STATE_SIZE 606
+#define SERIAL_6DOF_STATE_SIZE 122
 /* The controller state by block, laid out exactly as the flat array of SERIAL_6DOF_STATE_SIZE doubles:
  * read it through (const serial_6dof_state*)in->state. Blocks in manifest.json (state_layout). */
 typedef struct {
@@ -751,9 +751,7 @@ typedef struct {
   casadi_real age_f_contact[6];  /* offset 108 */
   casadi_real u_prev[6];  /* offset 114 */
   casadi_real recovery[1];  /* offset 120 */
-  casadi_real params_lag[242];  /* offset 121 */
-  casadi_real params_used[242];  /* offset 363 */
-  casadi_real started[1];  /* offset 605 */
+  casadi_real started[1];  /* offset 121 */
 } serial_6dof_state;
 /* compile-time check that the struct has no padding: */
 typedef char serial_6dof_state_size_check[(sizeof(serial_6dof_state) == SERIAL_6DOF_STATE_SIZE * sizeof(casadi_real)) ? 1 : -1];

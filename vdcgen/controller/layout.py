@@ -20,7 +20,8 @@ Blocks, in order:
                                  samples since (−1: none yet) (E-44)
     u_prev                   n   the last command, for the slew limit (E-45)
     recovery                 1   λ of the command's ramp after a fault, 1 when not recovering (E-45)
-    params_lag, params_used  g   the gains' blend (E-46): its first lag, and the gains in use
+    params_lag, params_used  g   the gains' blend (E-46): its first lag, and the gains in use, of
+                                 the g gains the retune box lets change (none without a box)
     started                  1   0 before the first step (and after a fault), which starts every
                                  filter at rest
 
@@ -140,7 +141,8 @@ def state_layout(model) -> StateLayout:
     if model.spec.contact is not None:
         from .params import gain_indices, param_layout
         g = len(gain_indices(param_layout(model)))
-        sizes += [("params_lag", g), ("params_used", g)]
+        if g:
+            sizes += [("params_lag", g), ("params_used", g)]
     sizes += [("started", 1)]
     blocks, k = [], 0
     for name, size in sizes:

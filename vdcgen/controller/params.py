@@ -219,8 +219,15 @@ def _default_params(model, lay: ParamLayout) -> np.ndarray:
 
 
 def gain_indices(lay: ParamLayout) -> list[int]:
-    """The entries of the gain blocks (GAIN_BLOCKS), in layout order: what the step blends."""
-    return [i for blk in lay.blocks if is_gain(blk.name) for i in range(blk.start, blk.start + blk.size)]
+    """The entries of the gain blocks (GAIN_BLOCKS) that the retune box lets change (lo < hi), in
+    layout order: what the step blends (E-46). Any other gain can only be its spec value (the step
+    refuses anything else), so it has nothing to blend."""
+    box = lay.box
+    if box is None:
+        return []
+    varied = {int(i) for i, a, b in zip(box.index, box.lo, box.hi) if a < b}
+    return [i for blk in lay.blocks if is_gain(blk.name) for i in range(blk.start, blk.start + blk.size)
+            if i in varied]
 
 
 class RetuneBox:

@@ -441,6 +441,8 @@ class Controller:
         params_lag, params_used towards the input, every other block as given; and the next
         (params_lag, params_used)."""
         pl, idx = self.params_layout, gain_indices(self.params_layout)
+        if not idx:                                    # no gain may change: nothing to blend
+            return P_in, (None, None)
         lag, prev, new = x[self.layout["params_lag"]], x[self.layout["params_used"]], P_in[idx]
         box = pl.box
         where = {int(i): k for k, i in enumerate(box.index)} if box is not None else {}
@@ -515,8 +517,11 @@ class Controller:
         N_c = ca.DM(np.asarray(selection_matrix(model.spec.contact.axes), float))
         p_G = contact_power_flow(N_c, dchi_r, dchi, p["f_d"], s.Gf)                                # 9, (P-10)
         held = {k: sup.any_of(v.held) for k, v in s.screened.items()}
-        gains_in = p_in["params"][gain_indices(self.params_layout)]
-        blending = ca.mmax(ca.fabs(params_used - gains_in) - 1e-9 * ca.fabs(gains_in)) > 0
+        if params_used is not None:
+            gains_in = p_in["params"][gain_indices(self.params_layout)]
+            blending = ca.mmax(ca.fabs(params_used - gains_in) - 1e-9 * ca.fabs(gains_in)) > 0
+        else:
+            blending = ca.MX(0)
         flags = {**{f"{k}_held": v for k, v in held.items()}, "recovering": recovering, "slew_limited": slewed,
                  "blending": blending}
         status = sum(ca.if_else(flags[k], bit, 0) for k, bit in STATUS.items() if k in flags)
@@ -535,7 +540,8 @@ class Controller:
         x_next = lay.assemble({**act["next"], **estimates, "dq_r_prev": dq_r, "ddq_r_filt": ddq_r, "q_prev": s.q,
                                "dq_filt": s.dq, **s.filtered, **screened_next, "u_prev": u,
                                "recovery": sup.recovery_level(level, self.Ts, P[self.params_layout["recovery_time"]]),
-                               "params_lag": params_lag, "params_used": params_used, "started": ca.MX.ones(1)})
+                               **({"params_lag": params_lag, "params_used": params_used} if params_used is not None
+                                  else {}), "started": ca.MX.ones(1)})
         x_kept = self.kept_state(x, screened_next)
         # the command is saturated: its unsaturated value is among the signals checked, not itself
         checked = {k: v for k, v in outputs.items() if k != "u"}
