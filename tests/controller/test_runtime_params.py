@@ -47,11 +47,30 @@ def test_retuned_at_run_time_equals_compiled_with_those_values(tmp_path):
     names = step_base.output_names
     rng = np.random.default_rng(5)
     worst_c, worst_ref, steps = 0.0, 0.0, 0
+    from vdcgen.controller.params import gain_indices, param_layout
+    from vdcgen.controller.step import state_layout
+    lay_b, lay_n = state_layout(base), state_layout(retuned)
+    # the two boxes let different gains change, so the two states blend different gains (E-46): the
+    # same state in each layout has its blend at rest at P
+    blend = {"b": gain_indices(param_layout(base)), "n": gain_indices(param_layout(retuned))}
+    resting = ("params_lag", "params_used")
+
+    def to_base(x):
+        xb = np.zeros(lay_b.size)
+        for b in lay_b.blocks:
+            xb[b.slice] = P[blend["b"]] if b.name in resting else x[lay_n[b.name]]
+        return xb
+
+    def to_new(xb):
+        xb = np.asarray(xb).ravel()
+        return np.concatenate([P[blend["n"]] if b.name in resting else xb[lay_b[b.name]] for b in lay_n.blocks])
+
     for _ in range(100):
         x, a = operating_point(retuned, rng)
-        args = (x, a["chi_d"], a["dchi_d"], np.zeros(2), a["f_d"], a["q"], a["dq"], a["pa"], a["pb"], a["f_meas"])
-        out_runtime = step_base(*args, P)
-        out_compiled = step_new(*args, P)
+        rest = (a["chi_d"], a["dchi_d"], np.zeros(2), a["f_d"], a["q"], a["dq"], a["pa"], a["pb"], a["f_meas"])
+        out_runtime = list(step_base(to_base(x), *rest, P))
+        out_runtime[names.index("state_next")] = to_new(out_runtime[names.index("state_next")])
+        out_compiled = step_new(x, *rest, P)
         assert int(np.asarray(out_runtime[names.index("fault")]).ravel()[0]) == 0
         ref = reference_step(retuned, x, **a)               # the equations in numpy, with the retuned spec
         for i, key in enumerate(names):
