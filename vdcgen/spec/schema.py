@@ -122,15 +122,71 @@ class ActuatorControl:
 
 
 @dataclass(frozen=True)
-class Actuator:
+class MotorHydraulics:
+    """A rotary hydraulic actuator (a vane motor, or a motor through a gear or a rack and pinion)
+    and its supply: the motor shaft turns `ratio` radians per radian of the joint, and each
+    radian of the shaft displaces `displacement` m³ through either port. The chambers (with
+    their lines) keep the volumes Va0, Vb0 whatever the angle, so the joint may turn without end."""
+    displacement: float        # m³/rad of the motor shaft
+    ratio: float               # motor rad per joint rad (1: direct drive)
+    Va0: float
+    Vb0: float
+    beta: float
+    p_supply: float
+    p_return: float
+    leakage: float = field(default=0.0, kw_only=True)    # m³/(s Pa), across the motor
+    valve: Valve
+    p_relief: float | None = field(default=None, kw_only=True)
+    RELIEF: ClassVar[float] = Hydraulics.RELIEF
+    stroke: ClassVar[None] = None      # no stroke: the chambers do not change with the angle
+
+    p_max = Hydraulics.p_max
+
+    @property
+    def Aa(self) -> float:
+        return self.displacement
+
+    @property
+    def Ab(self) -> float:
+        return self.displacement
+
+
+@dataclass(frozen=True)
+class HydraulicCylinder:
+    """A valve-controlled cylinder: on a revolute joint through its triangle (E-10), on a
+    prismatic joint directly (x = the joint position)."""
     name: str
     joint: str
-    type: str                              # hydraulic_cylinder | ideal
-    geometry: CylinderGeometry | None = None
-    hydraulics: Hydraulics | None = None
+    geometry: CylinderGeometry | None
+    hydraulics: Hydraulics
     control: ActuatorControl = field(default_factory=ActuatorControl)
-    effort_limit: float | None = None     # ideal: N m or N
-    time_constant: float = 0.0            # ideal: s, first-order lag of the delivered effort; 0: none
+    type: ClassVar[str] = "hydraulic_cylinder"
+
+
+@dataclass(frozen=True)
+class HydraulicMotor:
+    """A valve-controlled rotary motor on a revolute joint (MotorHydraulics)."""
+    name: str
+    joint: str
+    hydraulics: MotorHydraulics
+    control: ActuatorControl = field(default_factory=ActuatorControl)
+    type: ClassVar[str] = "hydraulic_motor"
+
+
+@dataclass(frozen=True)
+class IdealActuator:
+    """A torque (revolute) or force (prismatic) source, optionally lagged and limited (E-36)."""
+    name: str
+    joint: str
+    effort_limit: float | None = None     # N m or N
+    time_constant: float = 0.0            # s, first-order lag of the delivered effort; 0: none
+    type: ClassVar[str] = "ideal"
+
+
+# a spec's actuator: one dataclass per kind, told apart by its `type` (vdcgen.spec.parse.actuators
+# parses each through its registry; vdcgen.controller.actuators and vdcgen.plant.actuators
+# hold each kind's laws)
+Actuator = HydraulicCylinder | HydraulicMotor | IdealActuator
 
 
 @dataclass(frozen=True)

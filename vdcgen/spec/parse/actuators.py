@@ -1,5 +1,6 @@
-"""The actuators section: ideal actuators, hydraulic cylinders (hydraulics, valve, triangle
-geometry (E-10)) with their stroke and lever checked over the joint range, and their control."""
+"""The actuators section: one parser per kind (PARSERS): ideal actuators, hydraulic cylinders
+(hydraulics, valve, triangle geometry (E-10)) with their stroke and lever checked over the joint
+range, hydraulic motors (displacement, ratio), and the hydraulic actuators' control."""
 from __future__ import annotations
 
 import numpy as np
@@ -25,8 +26,18 @@ def actuators(node: Node, joints) -> tuple[S.Actuator, ...]:
     return out
 
 
+COMMON = ("name", "joint", "type")
+
+
 def actuator(n: Node, joints) -> S.Actuator:
-    n.mapping(["name", "joint", "type", "geometry", "hydraulics", "control", "effort_limit", "time_constant"])
+    """One actuator: its name, joint and type, then the rest by the parser of its type (PARSERS)."""
+    atype = n.get("type").string(sorted(PARSERS))
+    keys, parse = PARSERS[atype]
+    for k in n.value:
+        owners = sorted(t for t, (ks, _) in PARSERS.items() if k in ks and k not in keys)
+        if owners:
+            raise n.get(k).error(f"'{k}' is only for {' and '.join(owners)} actuators", f"no such key for type '{atype}'")
+    n.mapping([*COMMON, *keys])
     name = n.get("name").name()
     jn = n.get("joint")
     jname = jn.name()
@@ -35,19 +46,19 @@ def actuator(n: Node, joints) -> S.Actuator:
         raise unknown(jn, "joint", jname, {j.name for j in joints})
     if joint.type == "fixed":
         raise jn.error(f"joint '{jname}' is fixed", "a revolute or prismatic joint")
-    atype = n.get("type").string(["hydraulic_cylinder", "ideal"])
-    if atype == "ideal":
-        for k in ("geometry", "hydraulics", "control"):
-            if n.has(k):
-                raise n.get(k).error(f"'{k}' is only for hydraulic_cylinder actuators", "no such key for type 'ideal'")
-        unit = "N m" if joint.type == "revolute" else "N"
-        lim = n.get("effort_limit").number(positive=True, unit=unit) if n.has("effort_limit") else None
-        lag = n.get("time_constant", default(S.Actuator, "time_constant")).number(nonnegative=True, unit="s")
-        return S.Actuator(name, jname, atype, effort_limit=lim, time_constant=lag)
-    for k in ("effort_limit", "time_constant"):
-        if n.has(k):
-            raise n.get(k).error(f"'{k}' is only for ideal actuators",
-                                 "no such key for type 'hydraulic_cylinder' (its force follows from the pressures)")
+    return parse(n, name, joint)
+
+
+def ideal(n: Node, name: str, joint: S.Joint) -> S.IdealActuator:
+    """A torque or force source (E-36): an optional effort limit and lag."""
+    unit = "N m" if joint.type == "revolute" else "N"
+    lim = n.get("effort_limit").number(positive=True, unit=unit) if n.has("effort_limit") else None
+    lag = n.get("time_constant", default(S.IdealActuator, "time_constant")).number(nonnegative=True, unit="s")
+    return S.IdealActuator(name, joint.name, effort_limit=lim, time_constant=lag)
+
+
+def hydraulic_cylinder(n: Node, name: str, joint: S.Joint) -> S.HydraulicCylinder:
+    """A cylinder: its triangle on a revolute joint (E-10), or a prismatic joint driven directly."""
     hyd = hydraulics(n.get("hydraulics"))
     g = None
     if n.has("geometry"):
@@ -66,7 +77,32 @@ def actuator(n: Node, joints) -> S.Actuator:
             raise n.get("hydraulics").get("stroke").error(
                 f"the joint range [{joint.lower:.4g}, {joint.upper:.4g}] m lies outside the stroke [0, {hyd.stroke:g}] m",
                 "joint limits within [0, stroke] for a cylinder that drives a prismatic joint directly")
-    return S.Actuator(name, jname, atype, g, hyd, actuator_control(n.get("control", {})))
+    return S.HydraulicCylinder(name, joint.name, g, hyd, actuator_control(n.get("control", {})))
+
+
+def hydraulic_motor(n: Node, name: str, joint: S.Joint) -> S.HydraulicMotor:
+    """A rotary motor on a revolute joint: its displacement, gear ratio and supply."""
+    if joint.type != "revolute":
+        raise n.get("joint").error(f"joint '{joint.name}' is {joint.type}", "a revolute joint for a hydraulic_motor")
+    h = n.get("hydraulics")
+    h.mapping(["displacement", "ratio", "Va0", "Vb0", "beta", "p_supply", "p_return", "leakage", "valve", "p_relief"])
+    ps, pr, relief = supply(h)
+    hyd = S.MotorHydraulics(
+        displacement=h.get("displacement").number(positive=True, unit="m³/rad"),
+        ratio=h.get("ratio", 1.0).number(positive=True),
+        Va0=h.get("Va0").number(positive=True, unit="m³"), Vb0=h.get("Vb0").number(positive=True, unit="m³"),
+        beta=h.get("beta").number(positive=True, unit="Pa"), p_supply=ps, p_return=pr,
+        leakage=h.get("leakage", default(S.MotorHydraulics, "leakage")).number(nonnegative=True, unit="m³/(s Pa)"),
+        valve=valve(h.get("valve")), p_relief=relief)
+    return S.HydraulicMotor(name, joint.name, hyd, actuator_control(n.get("control", {})))
+
+
+# type → (its keys besides name, joint, type; its parser). A new kind adds one entry and one function.
+PARSERS = {
+    "hydraulic_cylinder": (("geometry", "hydraulics", "control"), hydraulic_cylinder),
+    "hydraulic_motor": (("hydraulics", "control"), hydraulic_motor),
+    "ideal": (("effort_limit", "time_constant"), ideal),
+}
 
 
 def geometry(n: Node) -> S.CylinderGeometry:
@@ -88,14 +124,8 @@ def hydraulics(n: Node) -> S.Hydraulics:
     rod = n.get("rod").number(positive=True, unit="m")
     if rod >= bore:
         raise n.get("rod").error(f"rod {rod:g} m is not smaller than bore {bore:g} m", "rod < bore")
-    ps = n.get("p_supply").number(positive=True, unit="Pa")
-    pr = n.get("p_return").number(nonnegative=True, unit="Pa")
-    if pr >= ps:
-        raise n.get("p_return").error(f"return pressure {pr:g} Pa is not below supply {ps:g} Pa", "p_return < p_supply")
+    ps, pr, relief = supply(n)
     v = valve(n.get("valve"))
-    relief = n.get("p_relief").number(positive=True, unit="Pa") if n.has("p_relief") else None
-    if relief is not None and relief < ps:
-        raise n.get("p_relief").error(f"relief {relief:g} Pa is below supply {ps:g} Pa", "p_relief >= p_supply")
     return S.Hydraulics(bore=bore, rod=rod, stroke=n.get("stroke").number(positive=True, unit="m"),
                         Va0=n.get("Va0").number(positive=True, unit="m³"),
                         Vb0=n.get("Vb0").number(positive=True, unit="m³"),
@@ -104,6 +134,18 @@ def hydraulics(n: Node) -> S.Hydraulics:
                         leakage=n.get("leakage", default(S.Hydraulics, "leakage")).number(
                             nonnegative=True, unit="m³/(s Pa)"),
                         valve=v, p_relief=relief)
+
+
+def supply(n: Node) -> tuple[float, float, float | None]:
+    """(p_supply, p_return, p_relief or None) of a hydraulics mapping."""
+    ps = n.get("p_supply").number(positive=True, unit="Pa")
+    pr = n.get("p_return").number(nonnegative=True, unit="Pa")
+    if pr >= ps:
+        raise n.get("p_return").error(f"return pressure {pr:g} Pa is not below supply {ps:g} Pa", "p_return < p_supply")
+    relief = n.get("p_relief").number(positive=True, unit="Pa") if n.has("p_relief") else None
+    if relief is not None and relief < ps:
+        raise n.get("p_relief").error(f"relief {relief:g} Pa is below supply {ps:g} Pa", "p_relief >= p_supply")
+    return ps, pr, relief
 
 
 def valve(vn: Node) -> S.Valve:
