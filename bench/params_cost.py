@@ -36,7 +36,7 @@ def _inputs(ctl) -> list[np.ndarray]:
     pos, R = ctl.fk(q)
     import pinocchio as pin
     full = np.concatenate([np.array(pos).ravel(), pin.log3(np.array(R))])
-    ncyl = len(ctl.layout.cylinders)
+    ncyl = len(ctl.pressured)
     vals = {"state": initial_state(model), "chi_d": full[ctl.axes], "dchi_d": np.zeros(ctl.m),
             "ddchi_d": np.zeros(ctl.m), "f_d": np.zeros(ctl.m), "q": q, "dq": np.zeros(ctl.n),
             "pa": np.full(ncyl, 8e6), "pb": np.full(ncyl, 6e6), "f_contact": np.zeros(ctl.m),

@@ -189,7 +189,7 @@ def test_first_step_is_bumpless():
     out = step(x, p[:2], np.zeros(2), np.zeros(2), np.zeros(2), q, np.zeros(2), pa, pb, np.zeros(2))
     nxt = np.array(out[0]).ravel()
     assert nxt[lay["started"]][0] == 1.0
-    for j in lay.cylinders:
+    for j, _ in lay.actuated:
         assert nxt[lay[f"{j}.df_pr_filtered"]][0] == 0.0       # filtered ḟ_pr starts at 0
     assert np.all(nxt[lay["ddq_r_filt"]] == 0.0)
     assert np.max(np.abs(np.array(out[1]))) < 0.05, np.array(out[1])   # the valves stay nearly closed

@@ -203,7 +203,7 @@ def test_invalid_params_fault_with_zero_commands(tmp_path):
     x, a = operating_point(model, np.random.default_rng(2))
     P = default_params(model)
     lay = param_layout(model)
-    obj, cyl = lay.objects[0], lay.cylinders[0]
+    obj, cyl = lay.objects[0], lay.actuator_gains[0].split(".")[0]
     assert lay.size_of(f"{obj}.K") == 6                  # a diagonal K_A: its block is the diagonal
     for block, k, bad in (("K_d", 0, np.nan), ("K_d", 0, np.inf), ("filter_cutoff", 0, -50.0), ("D_d", 0, 0.0),
                           (f"{obj}.rho", 0, -1.0), (f"{obj}.theta_lo", 0, 1e9), (f"{cyl}.k_f", 0, -1e-9),

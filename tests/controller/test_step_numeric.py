@@ -12,7 +12,7 @@ import sympy as sp
 from vdcgen.harness import Harness
 from vdcgen.model import Model
 from vdcgen.spec import parse_spec
-from vdcgen.controller import actuator as hyd_constants
+from vdcgen.controller.actuators import hydraulic as hyd_constants
 from vdcgen.dynamics import rigid_body as rb
 from vdcgen.controller.params import default_params
 from vdcgen.controller.step import initial_state, state_layout, theta_bounds

@@ -134,7 +134,7 @@ def _sequence(model) -> dict[str, np.ndarray]:
     t = np.arange(STEPS) * Ts
     q = q0 + 0.02 * np.sin(2 * np.pi * t)[:, None] * (hi - lo)
     dq = 0.02 * 2 * np.pi * np.cos(2 * np.pi * t)[:, None] * (hi - lo)
-    ncyl = len(ctl.layout.cylinders)
+    ncyl = len(ctl.pressured)
     seq = {"chi_d": np.zeros((STEPS, m)), "dchi_d": np.zeros((STEPS, m)), "ddchi_d": np.zeros((STEPS, m)),
            "f_d": np.zeros((STEPS, m)), "q": q.copy(), "dq": dq.copy(),
            "pa": np.full((STEPS, ncyl), 8e6), "pb": np.full((STEPS, ncyl), 4e6), "f_contact": np.zeros((STEPS, m)),

@@ -62,7 +62,7 @@ def frozen_controller_state(model, layout, side: int = 1, params=None) -> np.nda
         from ..controller.params import gain_indices, param_layout
         x[layout["params_lag"]] = x[layout["params_used"]] = np.asarray(params, float)[gain_indices(param_layout(model))]
     for j in model.joints:
-        if j.name in layout.cylinders:
+        if j.actuator.pressures:
             f, d = layout[f"{j.name}.theta_f"], layout[f"{j.name}.theta_d"]
             x[f.start] = 0.0
             x[d.start + 3] = leakage(j.actuator.hydraulics.leakage, side)

@@ -6,6 +6,7 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
+from vdcgen.controller.actuators import kind
 from vdcgen.controller.adaptation import (discrete_projection_property, kappa, projection_property,
                                         projection_rate, projection_update)
 
@@ -83,13 +84,13 @@ def projection_trial(n_updates: int, rng: np.random.Generator, Ts: float, rho, n
 
 def adaptation_gains(spec) -> np.ndarray:
     """Every update gain ρ of the spec: the 13 of each object's θ̂ (control.default and
-    control.objects) and each cylinder's rho_friction, rho_pressure and rho_valve: (E-5), (E-19)-(E-21)."""
+    control.objects) and each actuator's own (a hydraulic one's rho_friction, rho_pressure and
+    rho_valve): (E-5), (E-19)-(E-21)."""
     gains = list(spec.control.default.rho)
     for _, oc in spec.control.objects:
         gains += list(oc.rho)
     for a in spec.actuators:
-        if a.type == "hydraulic_cylinder":
-            gains += [a.control.rho_friction, a.control.rho_pressure, a.control.rho_valve]
+        gains += list(kind(a).adaptation_gains(a).values())
     return np.array(gains, float)
 
 

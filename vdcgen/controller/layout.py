@@ -6,11 +6,9 @@ member per block, so no offset is ever typed twice.
 
 Blocks, in order:
     <object>.theta_hat      13   θ̂ of every object (E-3)
-    <joint>.theta_f          2   friction compensation θ̂_f = [Fc, Fv] of every cylinder (E-19)
-    <joint>.theta_d          4   θ̂_d = [1/β, Aa, Ab, cl] (E-20)
-    <joint>.f_pr_prev        1   f_pr of the last step, for ḟ_pr
-    <joint>.df_pr_filtered   1   the filtered ḟ_pr (E-20)
-    <joint>.theta_v          4   valve edge coefficients θ̂_v (E-21)
+    <joint>.<block>              every actuator's own blocks (vdcgen.controller.actuators: STATE_BLOCKS);
+                                 a hydraulic one's: θ̂_f = [Fc, Fv] (2, E-19), θ̂_d = [1/β, Aa, Ab, cl]
+                                 (4, E-20), f_pr_prev (1), df_pr_filtered (1, E-20), θ̂_v (4, E-21)
     dq_r_prev, ddq_r_filt    n   for the filtered q̈_r (E-24)                  with `derivative: filtered`
     q_prev, dq_filt          n   for the joint-rate estimate (E-25)             with `joint_velocity: estimated`
     f_filt                   m   the filtered contact force (E-25), (E-30)      with a `force_filter`
@@ -37,12 +35,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .actuator import theta_d_nominal, theta_v_nominal
+from . import actuators as kinds
 
-CYLINDER_BLOCKS = (("theta_f", 2), ("theta_d", 4), ("f_pr_prev", 1), ("df_pr_filtered", 1), ("theta_v", 4))
 SENSORS = ("q", "dq", "pa", "pb", "f_contact")
 # what bridges time (a difference, a filter's memory): re-initialised on a fault
-BRIDGING = ("f_pr_prev", "df_pr_filtered", "dq_r_prev", "ddq_r_filt", "q_prev", "dq_filt", "f_filt", "f_filt_rate",
+BRIDGING = ("dq_r_prev", "ddq_r_filt", "q_prev", "dq_filt", "f_filt", "f_filt_rate",
             "dq_prev", "ddq_filt")
 
 
@@ -66,7 +63,7 @@ class Block:
 class StateLayout:
     blocks: tuple[Block, ...]
     objects: tuple[str, ...]          # object names, in order
-    cylinders: tuple[str, ...]        # names of the cylinder-driven joints, in order
+    actuated: tuple[tuple[str, str], ...]   # (joint name, its actuator's type) of every joint with state blocks
 
     @property
     def size(self) -> int:
@@ -86,19 +83,10 @@ class StateLayout:
         """object name → its θ̂ block."""
         return {o: self[f"{o}.theta_hat"] for o in self.objects}
 
-    @property
-    def cylinder(self) -> dict[str, slice]:
-        """cylinder joint name → all its blocks together (contiguous)."""
-        out = {}
-        for j in self.cylinders:
-            first, last = self[f"{j}.{CYLINDER_BLOCKS[0][0]}"], self[f"{j}.{CYLINDER_BLOCKS[-1][0]}"]
-            out[j] = slice(first.start, last.stop)
-        return out
-
     def clamped(self) -> list[int]:
         """Indices held inside bounds by the projection (E-5): finite by construction."""
         names = [f"{o}.theta_hat" for o in self.objects]
-        names += [f"{j}.{b}" for j in self.cylinders for b in ("theta_f", "theta_d", "theta_v")]
+        names += [f"{j}.{b}" for j, t in self.actuated for b in kinds.KINDS[t].CLAMPED]
         return [i for nm in names for i in range(self[nm].start, self[nm].stop)]
 
     def supervision(self) -> list[int]:
@@ -107,8 +95,9 @@ class StateLayout:
                 ("u_prev", "recovery", "params_lag", "params_used") for i in range(b.start, b.start + b.size)]
 
     def bridging(self) -> list[int]:
-        """Indices of the BRIDGING blocks (of every cylinder too)."""
-        return [i for b in self.blocks if b.name.split(".")[-1] in BRIDGING for i in range(b.start, b.start + b.size)]
+        """Indices of the BRIDGING blocks, and of every actuator's own."""
+        names = {b for b in BRIDGING} | {f"{j}.{b}" for j, t in self.actuated for b in kinds.KINDS[t].BRIDGING}
+        return [i for b in self.blocks if b.name in names for i in range(b.start, b.start + b.size)]
 
     def assemble(self, values: dict):
         """The state vector from a value per block name (CasADi or numpy), in block order."""
@@ -121,9 +110,9 @@ class StateLayout:
 
 def state_layout(model) -> StateLayout:
     sizes = [(f"{o.name}.theta_hat", 13) for o in model.objects]
-    cylinders = tuple(j.name for j in model.joints
-                      if j.actuator is not None and j.actuator.type == "hydraulic_cylinder")
-    sizes += [(f"{j}.{b}", k) for j in cylinders for b, k in CYLINDER_BLOCKS]
+    actuated = tuple((j.name, j.actuator.type) for j in model.joints
+                     if j.actuator is not None and kinds.of(j).STATE_BLOCKS)
+    sizes += [(f"{j}.{b}", k) for j, t in actuated for b, k in kinds.KINDS[t].STATE_BLOCKS]
     n = model.n_dof
     m = len(model.spec.contact.axes) if model.spec.contact is not None else 0
     control, contact = model.spec.control, model.spec.contact
@@ -134,8 +123,8 @@ def state_layout(model) -> StateLayout:
     used.update(ddq_r_filt=used["dq_r_prev"], dq_filt=used["q_prev"], ddq_filt=used["dq_prev"])
     sizes += [(b, k) for b, k in (("dq_r_prev", n), ("ddq_r_filt", n), ("q_prev", n), ("dq_filt", n), ("f_filt", m),
                                   ("f_filt_rate", m), ("dq_prev", n), ("ddq_filt", n)) if used[b]]
-    ncyl = len(cylinders)
-    sensor_size = {"q": n, "dq": n, "pa": ncyl, "pb": ncyl, "f_contact": m}
+    npr = len(kinds.reads_pressures(model))
+    sensor_size = {"q": n, "dq": n, "pa": npr, "pb": npr, "f_contact": m}
     sizes += [(f"{kind}.{s}", sensor_size[s]) for s in SENSORS if sensor_size[s] for kind in ("held", "age")]
     sizes += [("u_prev", n), ("recovery", 1)]
     if model.spec.contact is not None:
@@ -148,7 +137,7 @@ def state_layout(model) -> StateLayout:
     for name, size in sizes:
         blocks.append(Block(name, k, size))
         k += size
-    return StateLayout(tuple(blocks), tuple(o.name for o in model.objects), cylinders)
+    return StateLayout(tuple(blocks), tuple(o.name for o in model.objects), actuated)
 
 
 def theta_bounds(model, obj) -> tuple[np.ndarray, np.ndarray]:
@@ -169,11 +158,9 @@ def initial_state(model) -> np.ndarray:
     for o in model.objects:
         x[lay[f"{o.name}.theta_hat"]] = o.theta
     for j in model.joints:
-        if j.name in lay.cylinders:
-            a = j.actuator
-            x[lay[f"{j.name}.theta_f"]] = [a.control.friction_coulomb, a.control.friction_viscous]
-            x[lay[f"{j.name}.theta_d"]] = theta_d_nominal(a.hydraulics)
-            x[lay[f"{j.name}.theta_v"]] = theta_v_nominal(a.hydraulics)
+        if j.actuator is not None:
+            for b, v in kinds.of(j).initial_state(j.actuator).items():
+                x[lay[f"{j.name}.{b}"]] = v
     for s in SENSORS:
         if lay.has(f"age.{s}"):
             x[lay[f"age.{s}"]] = -1.0        # no good sample yet (E-44)

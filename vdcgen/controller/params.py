@@ -11,13 +11,14 @@ Blocks, in order (m task axes, per object and per cylinder):
                                   else 6×6 column-major
     <object>.rho            13    ρ_A of (P-25)
     <object>.theta_lo/hi    13    the projection's bounds (P-3)
-    <joint>.k_x, <joint>.k_f 1    the cylinder's force-loop gains (E-20)
+    <joint>.<gain>           1    every actuator's own gains (vdcgen.controller.actuators: GAINS); a
+                                  hydraulic one's force-loop gains k_x, k_f (E-20)
     filter_cutoff            1    Hz: the joint-rate and q̈_r low-passes (E-24), (E-25)
     force_filter_cutoff      1    Hz: the contact force's low-pass (E-25), only with `type: lowpass`
     jacobian_damping         1    λ of the damped inverse (E-23)
     plausible.q_lo, q_hi, rate   n    the sensors' plausible range and rate (E-40)-(E-44), in the q
                                   input's units; a cylinder joint's rate is its piston's [m/s]
-    plausible.p_lo, p_hi, p_rate  per cylinder: chamber pressures [Pa], their rate [Pa/s]
+    plausible.p_lo, p_hi, p_rate  per hydraulic actuator: chamber pressures [Pa], their rate [Pa/s]
     plausible.f_max, f_stiffness  m: |f_contact| [N, N m] and the stiffness of its rate bound
     hold_samples             1    bad samples in a row held at the last good value before a fault (E-44)
     <joint>.slew             1    the command's slew limit [u/s] (E-45), per actuator that has one
@@ -42,6 +43,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SpecError
+from . import actuators as kinds
 from . import fault
 from .filters import lowpass_factor
 from .impedance import A1 as A1_of, ROTATIONAL, condition_1_diagonal, gains
@@ -68,8 +70,8 @@ CHECK = {
 }
 # the gains that a retune blends into the step over blend_time (E-46): those that act on u at
 # once (ρ acts through θ̂, which moves continuously anyway)
-GAIN_BLOCKS = ("D_d", "K_d", "Lambda_f", "Lambda_chi", ".K", ".k_x", ".k_f", "filter_cutoff",
-               "force_filter_cutoff", "jacobian_damping")
+GAIN_BLOCKS = ("D_d", "K_d", "Lambda_f", "Lambda_chi", ".K", "filter_cutoff", "force_filter_cutoff",
+               "jacobian_damping", *sorted({f".{g}" for k in kinds.KINDS.values() for g in k.GAINS}))
 
 
 def is_gain(block: str) -> bool:
@@ -89,9 +91,10 @@ ALPHA_ZERO = 1075 * math.log(2.0)            # x at or above this: α = exp(−x
 
 
 class ParamLayout:
-    def __init__(self, blocks: tuple[Block, ...], objects: tuple[str, ...], cylinders: tuple[str, ...],
+    def __init__(self, blocks: tuple[Block, ...], objects: tuple[str, ...], actuator_gains: tuple[str, ...],
                  rotational: tuple[int, ...], Ts: float, box=None):
-        self.blocks, self.objects, self.cylinders, self.rotational = blocks, objects, cylinders, rotational
+        self.blocks, self.objects, self.rotational = blocks, objects, rotational
+        self.actuator_gains = actuator_gains      # every `<joint>.<gain>` block of the actuators
         self.Ts = Ts
         self.box: RetuneBox | None = box      # set by param_layout
         self.slew_floor: dict = {}            # joint → the least slew limit (set by param_layout)
@@ -135,17 +138,17 @@ def _blocks(model) -> ParamLayout:
         k_size = 6 if _is_diagonal(spec_object_gain(model, o)) else 36
         sizes += [(f"{o.name}.K", k_size), (f"{o.name}.rho", 13), (f"{o.name}.theta_lo", 13),
                   (f"{o.name}.theta_hi", 13)]
-    cylinders = tuple(j.name for j in model.joints if j.actuator.type == "hydraulic_cylinder")
-    sizes += [(f"{j}.{g}", 1) for j in cylinders for g in ("k_x", "k_f")]
+    actuator_gains = tuple(f"{j.name}.{g}" for j in model.joints for g in kinds.of(j).GAINS)
+    sizes += [(g, 1) for g in actuator_gains]
     sizes += [("filter_cutoff", 1)]
     ff = spec.contact.force_filter
     if ff is not None and ff.type == "lowpass":
         sizes += [("force_filter_cutoff", 1)]
     sizes += [("jacobian_damping", 1)]
-    n, ncyl = model.n_dof, len(cylinders)
+    n, npr = model.n_dof, len(kinds.reads_pressures(model))
     sizes += [("plausible.q_lo", n), ("plausible.q_hi", n), ("plausible.rate", n)]
-    if ncyl:
-        sizes += [("plausible.p_lo", ncyl), ("plausible.p_hi", ncyl), ("plausible.p_rate", ncyl)]
+    if npr:
+        sizes += [("plausible.p_lo", npr), ("plausible.p_hi", npr), ("plausible.p_rate", npr)]
     sizes += [("plausible.f_max", m), ("plausible.f_stiffness", m), ("hold_samples", 1)]
     sizes += [(f"{j}.slew", 1) for j in slew_bounds(model)]
     sizes += [("recovery_time", 1), ("blend_time", 1)]
@@ -154,7 +157,7 @@ def _blocks(model) -> ParamLayout:
         blocks.append(Block(name, k, size))
         k += size
     rot = tuple(i for i, a in enumerate(spec.contact.axes) if a in ROTATIONAL)
-    return ParamLayout(tuple(blocks), tuple(o.name for o in model.objects), cylinders, rot, spec.sample_time)
+    return ParamLayout(tuple(blocks), tuple(o.name for o in model.objects), actuator_gains, rot, spec.sample_time)
 
 
 def _is_diagonal(M) -> bool:
@@ -200,8 +203,8 @@ def _default_params(model, lay: ParamLayout) -> np.ndarray:
         P[lay[f"{o.name}.rho"]] = np.broadcast_to(np.asarray(c.rho, float), 13)
         P[lay[f"{o.name}.theta_lo"]], P[lay[f"{o.name}.theta_hi"]] = lo, hi
     for j in model.joints:
-        if j.name in lay.cylinders:
-            P[lay[f"{j.name}.k_x"]], P[lay[f"{j.name}.k_f"]] = j.actuator.control.k_x, j.actuator.control.k_f
+        for g, v in kinds.of(j).gain_defaults(j.actuator).items():
+            P[lay[f"{j.name}.{g}"]] = v
     P[lay["filter_cutoff"]] = spec.control.filter_cutoff
     if lay.has("force_filter_cutoff"):
         P[lay["force_filter_cutoff"]] = spec.contact.force_filter.cutoff
@@ -348,9 +351,8 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
     Lf, Lx = gains if gains is not None else impedance_gains(lay, P)
     out = {k: [] for k in CHECK}
     out["POSITIVITY"] += [D <= 0, K <= 0, Lf <= 0, Lx <= 0, P[lay["jacobian_damping"]] < 0]
-    # one comparison of the smallest: ρ of every object, k_x, k_f of every cylinder ≥ 0
-    nonneg = [P[lay[f"{o}.rho"]] for o in lay.objects] + [P[lay[f"{j}.{g}"]] for j in lay.cylinders
-                                                            for g in ("k_x", "k_f")]
+    # one comparison of the smallest: ρ of every object, every actuator's gains ≥ 0
+    nonneg = [P[lay[f"{o}.rho"]] for o in lay.objects] + [P[lay[g]] for g in lay.actuator_gains]
     out["POSITIVITY"] += [ca.mmin(ca.vertcat(*nonneg)) < 0]
     # the diagonal of every K_A > 0: all of K_A ≻ 0 for a diagonal block, necessary for a full one
     diagonals = [P[lay[f"{o}.K"]] if lay.size_of(f"{o}.K") == 6 else P[lay[f"{o}.K"]][::7] for o in lay.objects]

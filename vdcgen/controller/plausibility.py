@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..dynamics.cylinder import Linkage, lever
 
 SAFETY = 1.25              # over the physics: the valve's real flow and the sensors' noise
 PRESSURE_OFFSET = 0.02     # × p_max: a transmitter's offset and noise, below 0 and above the relief
@@ -61,8 +60,9 @@ def pressure_rate_bound(h) -> float:
     return SAFETY * h.beta * (Q_max + h.Aa * piston_rate_bound(h)) / min(h.Va0, h.Vb0)
 
 
-def _is_cylinder(j) -> bool:
-    return j.actuator is not None and j.actuator.type == "hydraulic_cylinder"
+def _kind(j):
+    from .actuators import of     # the kinds import this module's bounds
+    return of(j)
 
 
 def _poses(model) -> np.ndarray:
@@ -73,39 +73,24 @@ def _poses(model) -> np.ndarray:
 
 
 def joint_rate_bounds(model, Q) -> np.ndarray:
-    """q̇_max,j at the poses Q (poses × n): ẋ_max / |J_x(q)| on a revolute cylinder joint, ẋ_max on
-    a prismatic one, else limits.velocity (SAFETY on it) or UNDECLARED_RATE. The step evaluates
-    the same at its own pose (vdcgen.controller.supervision)."""
+    """q̇_max,j at the poses Q (poses × n): the joint's actuator's bound from its rate default
+    (a revolute cylinder's ẋ_max / |J_x(q)|, a motor's, limits.velocity with SAFETY on it or
+    UNDECLARED_RATE for an ideal actuator). The step evaluates the same at its own pose."""
     Q = np.atleast_2d(Q)
     out = np.empty_like(Q, dtype=float)
     for j in model.joints:
-        if _is_cylinder(j):
-            xdot = piston_rate_bound(j.actuator.hydraulics)
-            if j.type == "revolute":
-                k = Linkage.from_geometry(j.actuator.geometry)
-                out[:, j.index] = xdot / np.maximum(np.abs(lever(k, Q[:, j.index])), 1e-12)
-            else:
-                out[:, j.index] = xdot
-        else:
-            v = model.spec.joint(j.name).velocity
-            out[:, j.index] = SAFETY * v if v is not None else UNDECLARED_RATE
+        k = _kind(j)
+        out[:, j.index] = k.joint_rate(j.actuator, j, Q[:, j.index], k.rate_default(j.actuator, j, model.spec))
     return out
 
 
 def effort_bounds(model, Q) -> np.ndarray:
-    """τ_max,j at the poses Q: the relief's piston force through J_x on a cylinder, the effort
-    limit of an ideal actuator (inf without one)."""
+    """τ_max,j at the poses Q: each actuator's largest joint effort (a cylinder's relief force
+    through J_x, an ideal actuator's effort limit or inf)."""
     Q = np.atleast_2d(Q)
     out = np.empty_like(Q, dtype=float)
     for j in model.joints:
-        a = j.actuator
-        if _is_cylinder(j):
-            h = a.hydraulics
-            f = h.p_max * h.Aa
-            k = Linkage.from_geometry(a.geometry)
-            out[:, j.index] = f * np.abs(lever(k, Q[:, j.index])) if j.type == "revolute" else f
-        else:
-            out[:, j.index] = a.effort_limit if a is not None and a.effort_limit is not None else math.inf
+        out[:, j.index] = _kind(j).effort_bound(j.actuator, j, Q[:, j.index])
     return out
 
 
@@ -151,41 +136,35 @@ def sensor_bounds(model) -> SensorBounds:
 def _sensor_bounds(model) -> SensorBounds:
     spec = model.spec
     pistons = spec.control.joint_sensors == "pistons"
-    q_lo, q_hi, rate = [], [], []
+    q_lo, q_hi, rate, pressures = [], [], [], []
     for j in model.joints:
-        if pistons and _is_cylinder(j) and j.type == "revolute":
-            lo, hi = 0.0, j.actuator.hydraulics.stroke
+        k, a = _kind(j), j.actuator
+        reading = k.reading_range(a, j) if pistons else None
+        if reading is not None:
+            lo, hi = reading
         else:
             lo = j.lower if j.lower is not None else -1e6
             hi = j.upper if j.upper is not None else 1e6
         m = POSITION_MARGIN * (hi - lo)
         q_lo.append(lo - m)
         q_hi.append(hi + m)
-        if _is_cylinder(j):
-            rate.append(piston_rate_bound(j.actuator.hydraulics))
-        else:
-            v = spec.joint(j.name).velocity
-            rate.append(SAFETY * v if v is not None else UNDECLARED_RATE)
-    cyl = [j.actuator.hydraulics for j in model.joints if _is_cylinder(j)]
-    return SensorBounds(np.array(q_lo), np.array(q_hi), np.array(rate),
-                        np.array([-PRESSURE_OFFSET * h.p_max for h in cyl]),
-                        np.array([(1 + PRESSURE_OFFSET) * h.p_max for h in cyl]),
-                        np.array([pressure_rate_bound(h) for h in cyl]), force_bound(model),
+        rate.append(k.rate_default(a, j, spec))
+        if a.pressures:
+            pressures.append(k.pressure_bounds(a))
+    p = np.array(pressures, float).reshape(-1, 3).T
+    return SensorBounds(np.array(q_lo), np.array(q_hi), np.array(rate), p[0], p[1], p[2], force_bound(model),
                         contact_stiffness_bound(model))
 
 
 def slew_bounds(model) -> dict[str, float]:
-    """The command slew limit per actuator (joint name → units of u per second): a valve's
-    2π f_spool (a command faster than the spool's bandwidth only excites it); an ideal actuator
-    with an effort limit and a lag τ: limit / max(τ, Ts). Ideal actuators without an effort limit
-    have none."""
+    """The command slew limit per actuator that has one (joint name → units of u per second):
+    a valve's 2π f_spool (a command faster than the spool's bandwidth only excites it); an ideal
+    actuator with an effort limit and a lag τ: limit / max(τ, Ts); none without an effort limit."""
     out = {}
     for j in model.joints:
-        a = j.actuator
-        if _is_cylinder(j):
-            out[j.name] = 2.0 * math.pi * a.hydraulics.valve.spool_frequency
-        elif a is not None and a.effort_limit is not None:
-            out[j.name] = a.effort_limit / max(a.time_constant, model.spec.sample_time)
+        s = _kind(j).slew(j.actuator, model.spec.sample_time)
+        if s is not None:
+            out[j.name] = s
     return out
 
 
@@ -193,6 +172,4 @@ def slew_floors(model) -> dict[str, float]:
     """The least slew limit a runtime parameter may set, per actuator that has one: full scale (1)
     per second for a valve, the effort limit per second for an ideal actuator; a slower limit
     would hold a valve where it is while the law asks for the opposite."""
-    return {j: (1.0 if _is_cylinder(next(jt for jt in model.joints if jt.name == j))
-                else next(jt for jt in model.joints if jt.name == j).actuator.effort_limit)
-            for j in slew_bounds(model)}
+    return {j.name: _kind(j).slew_floor(j.actuator) for j in model.joints if j.name in slew_bounds(model)}

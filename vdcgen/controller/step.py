@@ -11,13 +11,14 @@
     5. forward        V, V_r, d/dt V_r of every object                              (P-1), (E-7)
     6. local control  F*_r = Y θ̂ + K (V_r − V), s = Yᵀ(V_r − V), θ̂ ← P(...)      (P-22)-(P-25), (E-5)
     7. backward       F_r with GF_r = N_c Gf_d at {G} (a moment on a rotational axis), τ_r = zᵀF_r   (P-21), (P-26), (E-8)
-    8. actuators      f_cr = τ_r / J_x (E-11), then the cylinder control (E-19)-(E-21); ideal: τ_r saturated;
-                      the recovery ramp and the slew limit (E-45)
-    9. power flows    p_G at the contact (P-10), the actuators' (ẋ_r − ẋ)(f_pr − f_p)
+    8. actuators      each joint's kind (vdcgen.controller.actuators): a hydraulic one's f_cr = τ_r / J_x
+                      (E-11), then (E-19)-(E-21); ideal: τ_r saturated; the recovery ramp and the slew limit (E-45)
+    9. power flows    p_G at the contact (P-10), the hydraulic actuators' (ẋ_r − ẋ)(f_pr − f_p)
    10. fault guard    the fail-safe selection of every output                        (E-29)
 
-A machine without hydraulic cylinders has a step without their ports: no pa, pb inputs and no
-f_cr, f_pr, actuator_vpf outputs (`HYDRAULIC_PORTS`).
+A machine without hydraulic actuators (cylinders, motors) has a step without their ports: no pa,
+pb inputs and no f_cr, f_pr, actuator_vpf outputs (`HYDRAULIC_PORTS`); those are over the joints
+whose kind reads pressures, in joint order.
 """
 from __future__ import annotations
 
@@ -27,11 +28,10 @@ import casadi as ca
 import numpy as np
 
 from ..dynamics.kinematics import frame_velocity_rate
-from ..dynamics.cylinder import Linkage, joint_angle, lever, piston_position, triangle_cosine
 from ..errors import SpecError
+from . import actuators as kinds
 from . import fault
 from . import supervision as sup
-from .actuator import actuator_control_function, lever_bound
 from .adaptation import projection_update
 from .estimator import contact_force_estimate, contact_force_estimate_function, dynamic_force_estimate
 from .filters import lowpass, ramp_filter_matrices
@@ -48,24 +48,23 @@ OUTPUTS = ("state_next", "u", "tau_r", "dq_r", "dchi_r", "f_contact_used", "f_cr
 # the bits of the `status` output: what the supervision did this sample (0 on a fault, like every output)
 STATUS = {"q_held": 1, "dq_held": 2, "pa_held": 4, "pb_held": 8, "f_contact_held": 16, "recovering": 32,
           "slew_limited": 64, "blending": 128}
-HYDRAULIC_PORTS = ("pa", "pb", "f_cr", "f_pr", "actuator_vpf")   # only with a hydraulic cylinder
+HYDRAULIC_PORTS = ("pa", "pb", "f_cr", "f_pr", "actuator_vpf")   # only with a hydraulic actuator
 
 __all__ = ["Controller", "initial_state", "state_layout", "theta_bounds", "INPUTS", "OUTPUTS", "port_units",
            "ports"]
 
 
 def ports(model) -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """(inputs, outputs) of the step of this machine, in order: without HYDRAULIC_PORTS when it
-    has no hydraulic cylinder."""
-    hydraulic = any(j.actuator is not None and j.actuator.type == "hydraulic_cylinder" for j in model.joints)
+    """(inputs, outputs) of the step of this machine, in order: without HYDRAULIC_PORTS when no
+    actuator reads chamber pressures."""
+    hydraulic = bool(kinds.reads_pressures(model))
     keep = (lambda k: True) if hydraulic else (lambda k: k not in HYDRAULIC_PORTS)
     return tuple(filter(keep, INPUTS)), tuple(filter(keep, OUTPUTS))
 
 
 def command_limit(j) -> float | None:
     """|u| at most: 1 for a valve, the effort limit of an ideal actuator (None: none)."""
-    a = j.actuator
-    return 1.0 if a.type == "hydraulic_cylinder" else a.effort_limit
+    return kinds.of(j).command_limit(j.actuator)
 
 
 def _task_units(axes, linear: str, rotational: str) -> str:
@@ -78,8 +77,7 @@ def port_units(model, q_u: str, dq_u: str, tau_u: str) -> dict[str, str]:
     """The unit of every port of the step, by name (q_u, dq_u, tau_u: the joint units)."""
     angles = model.spec.control.joint_sensors == "angles"
     axes = model.spec.contact.axes
-    u_units = ", ".join("valve command [-1, 1]" if j.actuator.type == "hydraulic_cylinder"
-                        else ("N m" if j.type == "revolute" else "N") for j in model.joints)
+    u_units = ", ".join(kinds.of(j).command_unit(j.actuator, j) for j in model.joints)
     task = {k: _task_units(axes, lin, rot) for k, lin, rot in (
         ("pos", "m", "rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35))"),
         ("vel", "m/s", "rad/s"), ("acc", "m/s^2", "rad/s^2"), ("force", "N", "N m"))}
@@ -90,7 +88,7 @@ def port_units(model, q_u: str, dq_u: str, tau_u: str) -> dict[str, str]:
              "state_next": "see manifest state_layout", "u": u_units, "tau_r": tau_u, "dq_r": dq_u,
              "dchi_r": task["vel"], "f_contact_used": task["force"], "f_cr": "N", "f_pr": "N", "p_G": "W",
              "vcp_velocity_error": "m/s | rad/s (6 x n: at B_j)", "vcp_required_force": "N | N m (6 x n: at B_j)",
-             "chi": task["pos"], "dchi": task["vel"], "actuator_vpf": "W: (dx_r - dx)(f_pr - f_p) per cylinder",
+             "chi": task["pos"], "dchi": task["vel"], "actuator_vpf": "W: (dx_r - dx)(f_pr - f_p) per hydraulic actuator",
              "fault": "fault code: sum of FAULT_* bits, 0 = valid",
              "status": "status code: sum of STATUS_* bits (held sensors, recovering, slew-limited, blending)",
              "params": f"runtime parameters: see {model.name}_params and manifest params_layout"}
@@ -115,7 +113,7 @@ class Measured:
     q: ca.MX
     dq: ca.MX
     Gf: ca.MX
-    linkage: dict            # cylinder joint name → (x, J_x)
+    linkage: dict            # joint name → (x, J_x) of its actuator (kinds' kinematics)
     domain: dict             # fault name → conditions (1 = violated)
     filtered: dict           # the force filter's next state blocks
     J: ca.MX                 # the task Jacobian at q
@@ -139,11 +137,7 @@ class Controller:
         self.params_layout = param_layout(model)
         self.fk, self.jac = model.frame_functions(spec.contact.frame)
         self.task_solve = task_solve_function(model.name, self.m)
-        self.links = {j.name: Linkage.from_geometry(j.actuator.geometry)
-                      for j in model.joints if j.name in self.layout.cylinders}
-        self.cylinders = {j.name: actuator_control_function(f"{model.name}_{j.actuator.name}",
-                                                            j.actuator.hydraulics, j.actuator.control, self.Ts)
-                          for j in model.joints if j.name in self.layout.cylinders}
+        self.pressured = [j.name for j in kinds.reads_pressures(model)]   # the pa, pb entries, in order
         self.G_obj, self.G_pose = model.frame_in_object(spec.contact.frame)
         r = spec.control.redundancy
         self.weights = np.array(r.weights) if r else np.ones(self.n)
@@ -172,35 +166,29 @@ class Controller:
         """K_A of (P-22) of the spec (vdcgen.controller.params.spec_object_gain)."""
         return spec_object_gain(self.model, obj)
 
-    def cylinder_kinematics(self, j, q):
-        """(x, J_x) of the cylinder on joint j   (E-10), (E-11)"""
-        k = self.links[j.name]
-        return piston_position(k, q[j.index]), lever(k, q[j.index])
+    def actuator_kinematics(self, j, q):
+        """(x, J_x) of joint j's actuator at the joint positions q (a cylinder's (E-10), (E-11))"""
+        return kinds.of(j).kinematics(j.actuator, j, q[j.index])
 
     def contact_force_estimate_function(self) -> ca.Function:
         return contact_force_estimate_function(self)
 
     def joint_readings(self, q_in, dq_in):
-        """Joint angles and rates from the sensors: as given, or from piston x, ẋ (θ̇ = ẋ / J_x)   (E-12)"""
+        """Joint angles and rates from the sensors: as given, or each actuator's reading with
+        joint_sensors: pistons (a cylinder's x, ẋ: θ by (E-12), θ̇ = ẋ / J_x)"""
         if self.model.spec.control.joint_sensors == "angles":
             return q_in, dq_in
         q, dq = [], []
         for j in self.model.joints:
-            if j.name not in self.links or j.type == "prismatic":
-                q.append(q_in[j.index])
-                dq.append(dq_in[j.index])
-                continue
-            k = self.links[j.name]
-            mid = 0.5 * (j.lower + j.upper)
-            theta = joint_angle(k, q_in[j.index], float(np.sign(np.sin(k.offset + k.sign * mid))))
-            q.append(theta)
-            dq.append(dq_in[j.index] / lever(k, theta))
+            qj, dqj = kinds.of(j).reading(j.actuator, j, q_in[j.index], dq_in[j.index])
+            q.append(qj)
+            dq.append(dqj)
         return ca.vertcat(*q), ca.vertcat(*dq)
 
     def sensor_domain(self, q_in, linkage, screened) -> dict[str, list]:
         """Conditions (1 = violated) of the sensors' physical domain: the screening's persistent
-        faults (E-44), piston positions within the stroke and the triangle's reach, and a lever
-        |J_x| that f_cr = τ_r / J_x can divide by."""
+        faults (E-44), and each actuator's own (a cylinder's piston within the stroke and the
+        triangle's reach, and a lever |J_x| that f_cr = τ_r / J_x can divide by)."""
         range_bit = {"pa": "PRESSURE_RANGE", "pb": "PRESSURE_RANGE"}
         out = {"SENSOR_NONFINITE": [], "PRESSURE_RANGE": [], "PISTON_RANGE": [], "LEVER_SINGULAR": [],
                "SENSOR_RANGE": [], "SENSOR_RATE": []}
@@ -209,30 +197,22 @@ class Controller:
             out[range_bit.get(name, "SENSOR_RANGE")].append(sup.any_of(sc.out_of_range))
             out["SENSOR_RATE"].append(sup.any_of(sc.too_fast))
         pistons = self.model.spec.control.joint_sensors == "pistons"
-        for j in (j for j in self.model.joints if j.name in self.links):
-            h, link = j.actuator.hydraulics, self.links[j.name]
+        for j in self.model.joints:
             xp, Jx = linkage[j.name]
-            margin = fault.STROKE_MARGIN * h.stroke
-            out["PISTON_RANGE"].append(fault.outside(xp, -margin, h.stroke + margin))
-            if j.type == "revolute":
-                if pistons:   # the reading itself must close the triangle (E-12)
-                    out["PISTON_RANGE"].append(fault.outside(triangle_cosine(link, q_in[j.index]), -1.0, 1.0))
-                out["LEVER_SINGULAR"].append(ca.fabs(Jx) < lever_bound(link))
+            for bit, conds in kinds.of(j).domain(j.actuator, j, q_in[j.index], xp, Jx, pistons).items():
+                out[bit] += conds
         return out
 
     # ---------------------------------------------------------- the step, in the paper's order
     def joint_rate_bound(self, q, P, inputs: bool = False):
-        """q̇_max per joint at the joint positions q (E-41): a revolute cylinder's piston bound
-        through its lever, ẋ_max / |J_x(q)|; plausible.rate as it is for every other joint, and for
-        every joint's input coordinate with joint_sensors: pistons (`inputs`)."""
+        """q̇_max per joint at the joint positions q (E-41): each actuator's bound from plausible.rate
+        (a revolute cylinder's piston bound through its lever, ẋ_max / |J_x(q)|); plausible.rate as it
+        is for every joint's input coordinate with joint_sensors: pistons (`inputs`)."""
         rate, pistons = P[self.params_layout["plausible.rate"]], self.model.spec.control.joint_sensors == "pistons"
-        out = []
-        for j in self.model.joints:
-            if j.name in self.links and j.type == "revolute" and not (inputs and pistons):
-                out.append(rate[j.index] / ca.fmax(ca.fabs(lever(self.links[j.name], q[j.index])), 1e-12))
-            else:
-                out.append(rate[j.index])
-        return ca.vertcat(*out)
+        if inputs and pistons:
+            return rate
+        return ca.vertcat(*[kinds.of(j).joint_rate(j.actuator, j, q[j.index], rate[j.index])
+                            for j in self.model.joints])
 
     def screen(self, x, name, s, lo, hi, rate, P, drift=None):
         """(E-44) for the sensor input `name` against its hold and age in the state x."""
@@ -275,7 +255,7 @@ class Controller:
         if spec.contact.force == "estimated":
             Gf = contact_force_estimate(self, q, p["pa"], p["pb"], lam)                            # (E-26)
         elif spec.contact.force == "estimated_dynamic":
-            theta_f = {j: x[lay[f"{j}.theta_f"]] for j in self.links}
+            theta_f = {j: x[lay[f"{j}.theta_f"]] for j in self.pressured}
             # q̈ for the dynamic estimate: a filtered difference of q̇ (E-25)
             ddq = lowpass(x[lay["ddq_filt"]], (dq - ca.if_else(first, dq, x[lay["dq_prev"]])) / self.Ts, alpha)
             Gf = dynamic_force_estimate(self, q, dq, ddq, p["pa"], p["pb"], theta_f, lam)         # (E-31)
@@ -284,7 +264,7 @@ class Controller:
         Gf, filtered = self.force_filter(x, Gf, first, p["params"])
         if spec.contact.force == "estimated_dynamic":
             filtered.update({"dq_prev": dq, "ddq_filt": ddq})
-        linkage = {j.name: self.cylinder_kinematics(j, q) for j in self.model.joints if j.name in self.links}
+        linkage = {j.name: self.actuator_kinematics(j, q) for j in self.model.joints}
         domain = self.sensor_domain(p["q"], linkage, screened)
         return Measured(q, dq, Gf, linkage, domain, filtered, J, screened, p)
 
@@ -355,33 +335,27 @@ class Controller:
         return self.model.recursion.backward_pass(q, Fstar, {self.G_obj: F_G})                     # (P-26)
 
     def actuator_control(self, x, p, s: Measured, dq_r, tau_r, first):
-        """Step 8: f_cr = τ_r / J_x (E-11) and each cylinder's control (E-19)-(E-21); an ideal
-        actuator applies τ_r, saturated at its effort limit."""
-        lay = self.layout
+        """Step 8: each joint's actuator law (vdcgen.controller.actuators): a hydraulic one's
+        f_cr = τ_r / J_x (E-11) and (E-19)-(E-21); an ideal one's τ_r, saturated at its effort limit."""
+        lay, pl, P = self.layout, self.params_layout, p["params"]
         out = {"u": [], "f_cr": [], "f_pr": [], "vpf": [], "next": {}, "signals": []}
-        k = 0
         for j in self.model.joints:
-            if j.name not in self.links:
-                lim = j.actuator.effort_limit
-                out["u"].append(tau_r[j.index] if lim is None else ca.fmin(ca.fmax(tau_r[j.index], -lim), lim))
-                continue
-            xp, Jx = s.linkage[j.name]
-            f_cr = tau_r[j.index] / Jx                                                              # (E-11)
-            dx, dx_r = Jx * s.dq[j.index], Jx * dq_r[j.index]                                      # (E-11)
-            blk = {b: x[lay[f"{j.name}.{b}"]] for b in ("theta_f", "theta_d", "f_pr_prev", "df_pr_filtered", "theta_v")}
-            pl = self.params_layout
-            u, thf, thd, fpr, dfpr, f_p, thv, raw = self.cylinders[j.name](
-                blk["theta_f"], blk["theta_d"], blk["f_pr_prev"], blk["df_pr_filtered"], xp, dx, dx_r, f_cr,
-                s.inputs["pa"][k], s.inputs["pb"][k], first, blk["theta_v"], p["params"][pl[f"{j.name}.k_x"]],
-                p["params"][pl[f"{j.name}.k_f"]])
-            out["next"].update({f"{j.name}.theta_f": thf, f"{j.name}.theta_d": thd, f"{j.name}.f_pr_prev": fpr,
-                                f"{j.name}.df_pr_filtered": dfpr, f"{j.name}.theta_v": thv})
-            out["u"].append(u)
-            out["f_cr"].append(f_cr)
-            out["f_pr"].append(fpr)
-            out["vpf"].append((dx_r - dx) * (fpr - f_p))                                           # actuator VPF
-            out["signals"].append(raw)
-            k += 1
+            kind = kinds.of(j)
+            c = kinds.LawInput(j, {b: x[lay[f"{j.name}.{b}"]] for b, _ in kind.STATE_BLOCKS}, s.linkage[j.name],
+                               s.dq[j.index], dq_r[j.index], tau_r[j.index], first=first,
+                               gains={g: P[pl[f"{j.name}.{g}"]] for g in kind.GAINS}, Ts=self.Ts,
+                               name=self.model.name)
+            if j.actuator.pressures:
+                k = self.pressured.index(j.name)
+                c.pa, c.pb = s.inputs["pa"][k], s.inputs["pb"][k]
+            r = kind.law(c)
+            out["u"].append(r.u)
+            out["next"].update({f"{j.name}.{b}": v for b, v in r.next.items()})
+            out["signals"] += r.signals
+            if j.actuator.pressures:
+                out["f_cr"].append(r.f_cr)
+                out["f_pr"].append(r.f_pr)
+                out["vpf"].append(r.vpf)                                                       # actuator VPF
         return out
 
     def fault_guard(self, x, p, s: Measured, chi, rotation_cosine, x_next, x_kept, outputs: dict, signals):
@@ -494,9 +468,9 @@ class Controller:
     def step_function(self) -> ca.Function:
         lay, n, m, model = self.layout, self.n, self.m, self.model
         inputs, outputs_order = ports(model)
-        ncyl = len(lay.cylinders)
+        npr = len(self.pressured)
         sizes = {"state": lay.size, "chi_d": m, "dchi_d": m, "ddchi_d": m, "f_d": m, "q": n, "dq": n,
-                 "pa": ncyl, "pb": ncyl, "f_contact": m, "params": self.params_layout.size}
+                 "pa": npr, "pb": npr, "f_contact": m, "params": self.params_layout.size}
         p_in = {name: ca.MX.sym(name, sizes[name]) for name in inputs}
         x = p_in["state"]
         first = x[lay["started"]] < 0.5     # bumpless start: no filter or difference starts from zeros

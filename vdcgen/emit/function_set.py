@@ -113,7 +113,7 @@ def function_set(model: Model, config="auto") -> list[EmittedFunction]:
             all(j.actuator is not None for j in model.joints):
         from ..controller.step import Controller, port_units
         ctl = Controller(model)
-        hydraulic = bool(ctl.layout.cylinders)
+        hydraulic = bool(ctl.pressured)
         actuators = ("f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21)" if hydraulic else
                      "tau_r saturated at each ideal actuator's effort limit")
         out.append(EmittedFunction(

@@ -52,7 +52,7 @@ def _control_loop(name: str, model) -> tuple[str, str]:
     q0 = list(0.5 * (np.array(lo) + np.array(hi)))
     if spec.control.redundancy is not None:
         q0 = list(spec.control.redundancy.posture)
-    cyl = [j for j in model.joints if j.actuator.type == "hydraulic_cylinder"]
+    cyl = [j for j in model.joints if j.actuator.pressures]
     p_hold = [0.5 * j.actuator.hydraulics.p_supply for j in cyl]
     axes = [AXES.index(a) for a in spec.contact.axes]     # 0-2 position, 3-5 rotation vector (E-35)
     rotational = any(a >= 3 for a in axes)

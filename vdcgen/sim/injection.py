@@ -165,7 +165,7 @@ def bind(scenario, spec, model, Ts: float, samples: int) -> tuple[Event, ...]:
 def step_signals(spec) -> dict[str, tuple[str, list[str]]]:
     """signal → (the step's input port, the name of every entry): what a fault can address."""
     joints = [j for j in spec.joints if j.type != "fixed"]
-    cylinders = [j for j in joints if spec.actuator_of(j.name).type == "hydraulic_cylinder"]
+    cylinders = [j for j in joints if spec.actuator_of(j.name).pressures]
     out = {"q": ("q", [j.name for j in joints]), "dq": ("dq", [j.name for j in joints]),
            "f_contact": ("f_contact", list(spec.contact.axes))}
     if cylinders:
@@ -180,8 +180,8 @@ def _bind_fault(scenario, f: SensorFault, spec, Ts: float, samples: int) -> Even
     signals = step_signals(spec)
     has = ", ".join(f"{s}[0..{len(n) - 1}]" for s, (_, n) in signals.items())
     if f.signal not in signals:
-        why = ("it has no hydraulic cylinders" if f.signal in ("pa", "pb") or not any(
-            spec.actuator_of(j.name).type == "hydraulic_cylinder" for j in spec.joints if j.type != "fixed")
+        why = ("it has no hydraulic actuators" if f.signal in ("pa", "pb") or not any(
+            spec.actuator_of(j.name).pressures for j in spec.joints if j.type != "fixed")
                else "it reads joint angles (control.joint_sensors: angles), not piston positions")
         raise scenario.error(f"{f.key}.signal", f"{f.signal}: the controller of {spec.name} has no such input, "
                              f"as {why}", f"a signal the step reads: {has}")
@@ -192,7 +192,7 @@ def _bind_fault(scenario, f: SensorFault, spec, Ts: float, samples: int) -> Even
     entry = f.index
     if f.signal == "x_p":              # the q entry of the cylinder's joint (joint_sensors: pistons)
         joints = [j for j in spec.joints if j.type != "fixed"]
-        cyl = [i for i, j in enumerate(joints) if spec.actuator_of(j.name).type == "hydraulic_cylinder"]
+        cyl = [i for i, j in enumerate(joints) if spec.actuator_of(j.name).pressures]
         entry = cyl[f.index]
     k0 = first_sample(f.at, Ts)
     if k0 + f.samples - 1 > samples:

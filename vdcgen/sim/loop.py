@@ -195,7 +195,7 @@ def _info(setup, model, params, scenario, Ts, sub, backend) -> dict:
             "actuators": [j.actuator.name for j in model.joints],
             "cylinders": [c.name for c in setup.plant.cylinders],
             "joint_limits": [[j.lower, j.upper] for j in model.joints],
-            "effort_limits": [j.actuator.effort_limit if j.actuator.type == "ideal" else None for j in model.joints],
+            "effort_limits": [None if j.actuator.pressures else j.actuator.effort_limit for j in model.joints],
             "D_d": np.array(spec.impedance.D_d, float).tolist(), "K_d": np.array(spec.impedance.K_d, float).tolist(),
             "f_d": list(spec.impedance.f_d),
             "plane": None if plane is None else {"point": plane.point.tolist(), "normal": plane.normal.tolist()},

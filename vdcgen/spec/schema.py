@@ -119,6 +119,7 @@ class ActuatorControl:
     rho_valve: float = 0.0      # adaptation gain of θ_v (valve edge coefficients)
     friction_coulomb: float = 0.0  # nominal friction θ_f = [Fc, Fv]
     friction_viscous: float = 0.0
+    RUNTIME_GAINS: ClassVar[tuple[str, ...]] = ("k_x", "k_f")   # params blocks <joint>.k_x, <joint>.k_f
 
 
 @dataclass(frozen=True)
@@ -161,6 +162,7 @@ class HydraulicCylinder:
     hydraulics: Hydraulics
     control: ActuatorControl = field(default_factory=ActuatorControl)
     type: ClassVar[str] = "hydraulic_cylinder"
+    pressures: ClassVar[bool] = True      # it has two chamber pressure transmitters, and a valve
 
 
 @dataclass(frozen=True)
@@ -171,6 +173,7 @@ class HydraulicMotor:
     hydraulics: MotorHydraulics
     control: ActuatorControl = field(default_factory=ActuatorControl)
     type: ClassVar[str] = "hydraulic_motor"
+    pressures: ClassVar[bool] = True
 
 
 @dataclass(frozen=True)
@@ -181,6 +184,7 @@ class IdealActuator:
     effort_limit: float | None = None     # N m or N
     time_constant: float = 0.0            # s, first-order lag of the delivered effort; 0: none
     type: ClassVar[str] = "ideal"
+    pressures: ClassVar[bool] = False
 
 
 # a spec's actuator: one dataclass per kind, told apart by its `type` (vdcgen.spec.parse.actuators

@@ -25,12 +25,12 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
     force = n.get("force", default(S.Contact, "force")).string(["measured", "estimated", "estimated_dynamic"])
     cutoff = force_filter(n.get("force_filter", default(S.Contact, "force_filter")))
     if force.startswith("estimated"):
-        driven = {a.joint for a in actuators if a.type == "hydraulic_cylinder"}
+        driven = {a.joint for a in actuators if a.pressures}
         bare = [j.name for j in joints if j.type != "fixed" and j.name not in driven]
         if bare:
             raise n.get("force").error(
-                f"'{force}' needs chamber pressures, but joints {', '.join(bare)} have no hydraulic cylinder",
-                "force: measured, or a hydraulic_cylinder on every moving joint")
+                f"'{force}' needs chamber pressures, but joints {', '.join(bare)} have no hydraulic actuator",
+                "force: measured, or a hydraulic actuator (cylinder or motor) on every moving joint")
     return S.Contact(frame, axes, force, cutoff, stiffness_range(
         n.get("stiffness_range", default(S.Contact, "stiffness_range"))))
 

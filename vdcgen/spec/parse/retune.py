@@ -18,9 +18,8 @@ def gain_names(spec_parts: dict) -> list[str]:
     names = ["D_d", "K_d"] + (["Lambda_f", "Lambda_chi"] if imp.gains == "explicit" else [])
     for s in spec_parts["subsystems"]:
         names += [f"{s.name}.K", f"{s.name}.rho"]
-    for a in spec_parts["actuators"]:
-        if a.type == "hydraulic_cylinder":
-            names += [f"{a.joint}.k_x", f"{a.joint}.k_f"]
+    for a in spec_parts["actuators"]:        # a hydraulic actuator's control has runtime gains
+        names += [f"{a.joint}.{g}" for g in getattr(getattr(a, "control", None), "RUNTIME_GAINS", ())]
     names.append("filter_cutoff")
     if contact.force_filter is not None and contact.force_filter.type == "lowpass":
         names.append("force_filter_cutoff")

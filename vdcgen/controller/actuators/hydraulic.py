@@ -1,5 +1,7 @@
-"""Hydraulic cylinder actuator control (E-19)-(E-21), as CasADi SX. The linkage is
-vdcgen.dynamics.cylinder.
+"""The valve-controlled hydraulic actuator's control (E-19)-(E-21), as CasADi SX, shared by the
+kinds that have one (vdcgen.controller.actuators.hydraulic_cylinder, .hydraulic_motor). It works in
+the actuator's own coordinate x (a piston's stroke [m], a motor shaft's angle [rad]) and effort
+f (N, N m), with the chamber volumes V_a(x), V_b(x) of the kind:
 
 Control, Zhu–Piedboeuf style as used with VDC:
     f_pr  = f_cr + Y_f θ̂_f                               friction compensation
@@ -11,10 +13,10 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..dynamics.cylinder import Linkage, piston_force
-from .adaptation import projection_update
-from .fault import LEVER_SIN_MIN
-from .filters import lowpass, lowpass_factor
+from ...dynamics.cylinder import piston_force
+from ...spec.schema import ActuatorControl
+from ..adaptation import projection_update
+from ..filters import lowpass, lowpass_factor
 
 FRICTION_SMOOTHING = 1e-3   # m/s: tanh(ẋ_r / FRICTION_SMOOTHING) stands in for sign(ẋ_r)
 DP_MIN = 1e4                # Pa: ν(Δp) in the valve inversion never drops below sqrt(DP_MIN)
@@ -29,13 +31,6 @@ DERIVATIVE_CUTOFF = 150.0
 def friction_regressor(v):
     """Y_f(v) = [tanh(v/ε), v]: Coulomb (smoothed) and viscous friction, Y_f θ_f with θ_f = [Fc, Fv]   (E-19)"""
     return ca.horzcat(ca.tanh(v / FRICTION_SMOOTHING), v)
-
-
-def lever_bound(k: Linkage) -> float:
-    """|J_x| below this is a lever fault: |sin q| = LEVER_SIN_MIN at the longest triangle side."""
-    if not k.revolute:
-        return 0.0
-    return k.L1 * k.L11 * LEVER_SIN_MIN / (k.L1 + k.L11)
 
 
 def _nu(dp):
@@ -59,16 +54,38 @@ def theta_v_nominal(h) -> np.ndarray:
     return np.array([v.cp1, v.cn1, v.cp2, v.cn2])
 
 
-def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
-    """One cylinder's control step. State: θ̂_f (2), θ̂_d (4), f_pr of the last step, filtered ḟ_pr,
-    θ̂_v (4)."""
+STATE_BLOCKS = (("theta_f", 2), ("theta_d", 4), ("f_pr_prev", 1), ("df_pr_filtered", 1), ("theta_v", 4))
+CLAMPED = ("theta_f", "theta_d", "theta_v")       # held in bounds by the projection (E-5)
+BRIDGING = ("f_pr_prev", "df_pr_filtered")        # a difference and its filter: re-initialised on a fault
+GAINS = ActuatorControl.RUNTIME_GAINS             # runtime parameters (vdcgen.controller.params), ≥ 0
+
+
+def initial_state(a) -> dict:
+    """θ̂_f at the spec's nominal friction, θ̂_d, θ̂_v at the nominal hydraulics."""
+    return {"theta_f": [a.control.friction_coulomb, a.control.friction_viscous],
+            "theta_d": theta_d_nominal(a.hydraulics), "theta_v": theta_v_nominal(a.hydraulics)}
+
+
+def gain_defaults(a) -> dict:
+    return {"k_x": a.control.k_x, "k_f": a.control.k_f}
+
+
+def adaptation_gains(a) -> dict:
+    """The update gains of (E-19)-(E-21), for the projection's check (P-4)."""
+    c = a.control
+    return {"rho_friction": c.rho_friction, "rho_pressure": c.rho_pressure, "rho_valve": c.rho_valve}
+
+
+def actuator_control_function(name: str, h, ctrl, Ts: float, volumes) -> ca.Function:
+    """One hydraulic actuator's control step, its chambers' volumes (V_a, V_b) = volumes(x).
+    State: θ̂_f (2), θ̂_d (4), f_pr of the last step, filtered ḟ_pr, θ̂_v (4)."""
     th_f, th_d, th_v = ca.SX.sym("theta_f", 2), ca.SX.sym("theta_d", 4), ca.SX.sym("theta_v", 4)
     fpr_prev, dfpr_prev = ca.SX.sym("f_pr_prev"), ca.SX.sym("df_pr_prev")
     first = ca.SX.sym("first")      # 1 on the controller's first step: start the derivative at rest
     x, dx, dx_r, f_cr = ca.SX.sym("x"), ca.SX.sym("dx"), ca.SX.sym("dx_r"), ca.SX.sym("f_cr")
     pa, pb = ca.SX.sym("pa"), ca.SX.sym("pb")
     k_x, k_f = ca.SX.sym("k_x"), ca.SX.sym("k_f")      # runtime parameters (vdcgen.controller.params)
-    Aa, Ab, l, Va0, Vb0 = h.Aa, h.Ab, h.stroke, h.Va0, h.Vb0
+    Aa, Ab = h.Aa, h.Ab
     # friction compensation, adapted with s_f = Y_fᵀ (ẋ_r − ẋ)
     Y_f = friction_regressor(dx_r)
     f_pr = f_cr + ca.mtimes(Y_f, th_f)
@@ -81,9 +98,9 @@ def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
     dfpr = lowpass(dfpr_prev, (f_pr - ca.if_else(first > 0.5, f_pr, fpr_prev)) / Ts, alpha)     # (E-25)
     # force loop (E-20)
     f_p = piston_force(Aa, Ab, pa, pb)                                            # (E-17)
-    ha, hb = Va0 / Aa + x, Vb0 / Ab + l - x
-    Y_d = ca.horzcat(dfpr, dx / ha, dx / hb,
-                     (pa - pb) * (Aa * Vb0 + Ab * Va0 + Aa * Ab * l) / ((Va0 + Aa * x) * (Vb0 + Ab * (l - x))))
+    Va, Vb = volumes(x)
+    ha, hb = Va / Aa, Vb / Ab                       # the chambers' heights: ḟ_p/β = Q_a/h_a + Q_b/h_b − ...
+    Y_d = ca.horzcat(dfpr, dx / ha, dx / hb, (pa - pb) * (1.0 / ha + 1.0 / hb))
     uf_r = ca.mtimes(Y_d, th_d) + k_x * (dx_r - dx) + k_f * (f_pr - f_p)
     d_nom = theta_d_nominal(h)
     s_d = ca.mtimes(Y_d.T, f_pr - f_p)
@@ -110,3 +127,57 @@ def actuator_control_function(name: str, h, ctrl, Ts: float) -> ca.Function:
         ["theta_f", "theta_d", "f_pr_prev", "df_pr_prev", "x", "dx", "dx_r", "f_cr", "pa", "pb", "first", "theta_v",
          "k_x", "k_f"],
         ["u", "theta_f_next", "theta_d_next", "f_pr", "df_pr", "f_p", "theta_v_next", "unclamped"])
+
+
+# ------------------------------------------------------------------ the kinds' shared protocol entries
+def command_limit(a) -> float:
+    return 1.0
+
+
+def command_unit(a, j) -> str:
+    return "valve command [-1, 1]"
+
+
+def slew(a, Ts) -> float:
+    """2π f_spool: a command faster than the spool's bandwidth only excites it (E-45)."""
+    return 2.0 * np.pi * a.hydraulics.valve.spool_frequency
+
+
+def slew_floor(a) -> float:
+    """Full scale per second: a slower limit would hold a valve where it is while the law asks for
+    the opposite."""
+    return 1.0
+
+
+def pressure_bounds(a):
+    """(p_lo, p_hi, p_rate) of its chambers   (E-40), (E-42)"""
+    from ..plausibility import PRESSURE_OFFSET, pressure_rate_bound
+    h = a.hydraulics
+    return -PRESSURE_OFFSET * h.p_max, (1 + PRESSURE_OFFSET) * h.p_max, pressure_rate_bound(h)
+
+
+def control(c, volumes):
+    """f_cr = τ_r / J_x (E-11), then (E-19)-(E-21) at x, ẋ = J_x q̇, ẋ_r = J_x q̇_r; the VPF
+    (ẋ_r − ẋ)(f_pr − f_p) of the actuator."""
+    from .protocol import LawOutput
+    a = c.j.actuator
+    xp, Jx = c.x
+    f_cr = c.tau_r / Jx                                                                         # (E-11)
+    dx, dx_r = Jx * c.dq, Jx * c.dq_r                                                           # (E-11)
+    fn = actuator_control_function(f"{c.name}_{a.name}", a.hydraulics, a.control, c.Ts, volumes)
+    st = c.state
+    u, thf, thd, fpr, dfpr, f_p, thv, raw = fn(
+        st["theta_f"], st["theta_d"], st["f_pr_prev"], st["df_pr_filtered"], xp, dx, dx_r, f_cr, c.pa, c.pb,
+        c.first, st["theta_v"], c.gains["k_x"], c.gains["k_f"])
+    nxt = {"theta_f": thf, "theta_d": thd, "f_pr_prev": fpr, "df_pr_filtered": dfpr, "theta_v": thv}
+    return LawOutput(u, nxt, f_cr, fpr, (dx_r - dx) * (fpr - f_p), [raw])
+
+
+def effort(a, J_x, dq, pa, pb, theta_f=None):
+    """τ = J_x (f_p − Y_f(ẋ) θ̂_f), ẋ = J_x q̇: the joint effort from the chamber pressures, the
+    adapted friction removed when θ̂_f is given   (E-11), (E-17), (E-19)"""
+    h = a.hydraulics
+    f = piston_force(h.Aa, h.Ab, pa, pb)                                                        # (E-17)
+    if theta_f is not None:
+        f = f - ca.mtimes(friction_regressor(J_x * dq), theta_f)                                 # (E-19)
+    return J_x * f
