@@ -396,7 +396,7 @@ typedef struct {
   casadi_real vcp_required_force[12];  /* 6x2, N | N m (6 x n: at B_j) */
   casadi_real chi[2];  /* 2, m */
   casadi_real dchi[2];  /* 2, m/s */
-  casadi_real actuator_vpf[2];  /* 2, W: (dx_r - dx)(f_pr - f_p) per cylinder */
+  casadi_real actuator_vpf[2];  /* 2, W: (dx_r - dx)(f_pr - f_p) per hydraulic actuator */
   casadi_real status[1];  /* 1, status code: sum of STATUS_* bits (held sensors, recovering, slew-limited, blending) */
   casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } hydraulic_2dof_controller_step_out;

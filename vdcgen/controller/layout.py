@@ -94,10 +94,14 @@ class StateLayout:
         return [i for b in self.blocks if b.name.startswith(("held.", "age.")) or b.name in
                 ("u_prev", "recovery", "params_lag", "params_used") for i in range(b.start, b.start + b.size)]
 
+    def bridging_blocks(self) -> list[str]:
+        """The names of the blocks that bridge time: BRIDGING, and every actuator's own."""
+        names = set(BRIDGING) | {f"{j}.{b}" for j, t in self.actuated for b in kinds.KINDS[t].BRIDGING}
+        return [b.name for b in self.blocks if b.name in names]
+
     def bridging(self) -> list[int]:
-        """Indices of the BRIDGING blocks, and of every actuator's own."""
-        names = {b for b in BRIDGING} | {f"{j}.{b}" for j, t in self.actuated for b in kinds.KINDS[t].BRIDGING}
-        return [i for b in self.blocks if b.name in names for i in range(b.start, b.start + b.size)]
+        """Indices of the bridging blocks."""
+        return [i for nm in self.bridging_blocks() for i in range(self[nm].start, self[nm].stop)]
 
     def assemble(self, values: dict):
         """The state vector from a value per block name (CasADi or numpy), in block order."""

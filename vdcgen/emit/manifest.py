@@ -42,16 +42,16 @@ def params_layout_doc(model) -> dict:
             "check_bits": [{"name": k, "bit": b, "meaning": m} for k, (b, m) in CHECK.items()]}
 
 
-def _faults_doc() -> dict:
+def _faults_doc(model) -> dict:
     from ..controller.fault import FAULTS
-    from ..controller.layout import BRIDGING
+    from ..controller.layout import state_layout
     from ..controller.step import STATUS
     return {"rule": "the step returns the sum of these bits (also output 'fault'); on a fault every actuator "
                     "command is 0, every other output is 0 and state_next is the kept state: the input state "
                     "with the bridging blocks re-initialised and started, recovery, u_prev 0 (the initial "
                     "state, recovery 0, if the input state is not finite)",
             "bits": [{"name": f.name, "bit": f.bit, "meaning": f.meaning} for f in FAULTS],
-            "bridging": list(BRIDGING),
+            "bridging": state_layout(model).bridging_blocks(),
             "status_bits": [{"name": k, "bit": b} for k, b in STATUS.items()]}
 
 
@@ -79,7 +79,7 @@ def manifest(model, functions: list[EmittedFunction], files: list[str], composit
                      "sz_iw": int(e.function.sz_iw()), "sz_w": int(e.function.sz_w())},
         } for e in functions],
         "state_layout": state_layout_doc(model) if any(e.short == "controller_step" for e in functions) else None,
-        "faults": _faults_doc() if any(e.short == "controller_step" for e in functions) else None,
+        "faults": _faults_doc(model) if any(e.short == "controller_step" for e in functions) else None,
         "params_layout": params_layout_doc(model) if any(e.short == "controller_step" for e in functions) else None,
         "files": sorted(files),
         "build_products": sorted(build_products or []),

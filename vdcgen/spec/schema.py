@@ -129,13 +129,13 @@ class MotorHydraulics:
     radian of the shaft displaces `displacement` m³ through either port. The chambers (with
     their lines) keep the volumes Va0, Vb0 whatever the angle, so the joint may turn without end."""
     displacement: float        # m³/rad of the motor shaft
-    ratio: float               # motor rad per joint rad (1: direct drive)
     Va0: float
     Vb0: float
     beta: float
     p_supply: float
     p_return: float
     leakage: float = field(default=0.0, kw_only=True)    # m³/(s Pa), across the motor
+    ratio: float = field(default=1.0, kw_only=True)      # motor rad per joint rad (1: direct drive)
     valve: Valve
     p_relief: float | None = field(default=None, kw_only=True)
     RELIEF: ClassVar[float] = Hydraulics.RELIEF

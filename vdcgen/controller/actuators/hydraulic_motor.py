@@ -1,7 +1,7 @@
 """A valve-controlled rotary motor on a revolute joint (a vane motor, or a motor through a gear or a
 rack and pinion): the shaft angle x = r θ, J_x = r (the ratio), the motor torque f_p =
 D (p_a − p_b); its chambers keep their volumes, so the joint may turn without end. Its control is
-vdcgen.controller.actuators.hydraulic's, in the shaft's coordinate   (E-51)"""
+vdcgen.controller.actuators.hydraulic's, in the shaft's coordinate   (E-52)"""
 from __future__ import annotations
 
 import numpy as np
@@ -15,13 +15,13 @@ TYPE = "hydraulic_motor"
 
 
 def kinematics(a, j, q):
-    """(x, J_x) = (r q, r)   (E-51)"""
+    """(x, J_x) = (r q, r)   (E-52)"""
     r = a.hydraulics.ratio
     return r * q, r
 
 
 def volumes(a):
-    """x → (V_a0, V_b0): the chambers and lines do not change with the angle   (E-51)"""
+    """x → (V_a0, V_b0): the chambers and lines do not change with the angle   (E-52)"""
     h = a.hydraulics
     return lambda x: (h.Va0, h.Vb0)
 

@@ -89,7 +89,7 @@ def hydraulic_motor(n: Node, name: str, joint: S.Joint) -> S.HydraulicMotor:
     ps, pr, relief = supply(h)
     hyd = S.MotorHydraulics(
         displacement=h.get("displacement").number(positive=True, unit="m³/rad"),
-        ratio=h.get("ratio", 1.0).number(positive=True),
+        ratio=h.get("ratio", default(S.MotorHydraulics, "ratio")).number(positive=True),
         Va0=h.get("Va0").number(positive=True, unit="m³"), Vb0=h.get("Vb0").number(positive=True, unit="m³"),
         beta=h.get("beta").number(positive=True, unit="Pa"), p_supply=ps, p_return=pr,
         leakage=h.get("leakage", default(S.MotorHydraulics, "leakage")).number(nonnegative=True, unit="m³/(s Pa)"),
