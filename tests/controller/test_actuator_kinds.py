@@ -1,0 +1,153 @@
+"""The actuator-kind protocol on the controller's side (vdcgen.controller.actuators): the hydraulic
+motor against Pinocchio, and a kind that only this test defines, added without touching vdcgen."""
+import sys
+import types
+from dataclasses import dataclass
+from typing import ClassVar
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from vdcgen.controller import actuators as kinds
+from vdcgen.controller.estimator import contact_force_estimate_function
+from vdcgen.controller.layout import initial_state
+from vdcgen.controller.step import Controller, ports
+from vdcgen.spec.parse import actuators as parse_actuators
+
+from .variants import variant
+
+# a slew drive on the rig's lift joint: 100 cm³/rev through a 1:100 pinion, 30 kN m at the relief
+MOTOR = {"name": "lift_motor", "joint": "lift", "type": "hydraulic_motor",
+         "hydraulics": {"displacement": 1.6e-5, "ratio": 100.0, "Va0": 1.0e-3, "Vb0": 1.0e-3, "beta": 8.0e8,
+                        "p_supply": 19.0e6, "p_return": 1.0e6, "leakage": 1.0e-13,
+                        "valve": {"c": 8.9e-7, "spool_frequency": 40.0, "spool_damping": 0.7}},
+         "control": {"k_x": 4.6e-7, "k_f": 2.2e-9}}
+
+
+@pytest.fixture(scope="module")
+def motor_rig():
+    return variant("hydraulic_2dof", {"actuators.0": MOTOR})
+
+
+def test_motor_has_the_hydraulic_blocks_and_ports(motor_rig):
+    ctl = Controller(motor_rig)
+    assert ctl.pressured == ["lift", "tilt"]                       # the motor reads pressures too
+    inputs, outputs = ports(motor_rig)
+    assert "pa" in inputs and "actuator_vpf" in outputs
+    for b, size in kinds.KINDS["hydraulic_motor"].STATE_BLOCKS:
+        assert ctl.layout[f"lift.{b}"].stop - ctl.layout[f"lift.{b}"].start == size
+    x0 = initial_state(motor_rig)
+    h = motor_rig.spec.actuator_of("lift").hydraulics
+    assert np.allclose(x0[ctl.layout["lift.theta_d"]], [1 / h.beta, h.displacement, h.displacement, h.leakage])
+
+
+def test_motor_torque_estimate_against_pinocchio(motor_rig):
+    """(E-26) with the motor's τ = r D (pa − pb) (E-52): pressures that balance Pinocchio's
+    gravity torques plus Jᵀ f give back f."""
+    rng = np.random.default_rng(3)
+    pm = motor_rig.to_pinocchio()
+    data = pm.createData()
+    est = contact_force_estimate_function(Controller(motor_rig))
+    frame = pm.getFrameId("G")
+    for _ in range(5):
+        q = np.array([rng.uniform(0.0, 1.2), rng.uniform(-2.5, -0.8)])
+        f = rng.uniform(-3e3, 3e3, 2)
+        g = pin.rnea(pm, data, q, np.zeros(2), np.zeros(2))
+        pin.computeJointJacobians(pm, data, q)
+        pin.updateFramePlacements(pm, data)
+        J = pin.getFrameJacobian(pm, data, frame, pin.LOCAL_WORLD_ALIGNED)[:2]
+        tau = g + J.T @ f
+        m = motor_rig.spec.actuator_of("lift").hydraulics
+        pb = np.array([5e6, 5e6])
+        pa = np.empty(2)
+        pa[0] = pb[0] + tau[0] / (m.ratio * m.displacement)                          # (E-52)
+        c = motor_rig.spec.actuator_of("tilt")
+        jt = next(j for j in motor_rig.joints if j.name == "tilt")
+        _, Jx = kinds.of(jt).kinematics(c, jt, q[1])
+        pa[1] = (tau[1] / float(Jx) + c.hydraulics.Ab * pb[1]) / c.hydraulics.Aa     # (E-11), (E-17)
+        got = np.array(est(q, pa, pb)).ravel()
+        assert np.allclose(got, f, rtol=1e-6, atol=1e-3), (got, f)
+
+
+def test_motor_law_maps_through_the_ratio(motor_rig):
+    """The step's f_cr of the motor is τ_r / r (E-11), (E-52), and its command is a finite valve opening."""
+    ctl = Controller(motor_rig)
+    step = ctl.step_function_at()
+    x = initial_state(motor_rig)
+    q = np.array([0.5, -1.5])
+    args = {"state": x, "chi_d": np.zeros(2), "dchi_d": np.zeros(2), "ddchi_d": np.zeros(2), "f_d": np.zeros(2),
+            "q": q, "dq": np.zeros(2), "pa": np.array([9e6, 9e6]), "pb": np.array([5e6, 5e6]),
+            "f_contact": np.zeros(2)}
+    fk, _ = motor_rig.frame_functions("G")
+    args["chi_d"] = np.array(fk(q)[0]).ravel()[:2]
+    out = step(**args)
+    assert float(out["fault"]) == 0
+    r = motor_rig.spec.actuator_of("lift").hydraulics.ratio
+    assert float(out["f_cr"][0]) == pytest.approx(float(out["tau_r"][0]) / r, rel=1e-12)
+    u = np.array(out["u"]).ravel()
+    assert np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1.0)
+
+
+# ---------------------------------------------------------------- a kind only this test knows
+@dataclass(frozen=True)
+class ServoSpec:
+    name: str
+    joint: str
+    gear: float
+    current_limit: float
+    type: ClassVar[str] = "test_servo"
+    pressures: ClassVar[bool] = False
+
+
+def _servo_module():
+    """An electric servo: u is a motor current, τ = gear · k_t · i with k_t = 1 N m/A."""
+    m = types.ModuleType("test_servo")
+    m.TYPE, m.STATE_BLOCKS, m.CLAMPED, m.BRIDGING, m.GAINS = "test_servo", (), (), (), ()
+    m.initial_state = m.gain_defaults = m.adaptation_gains = lambda a: {}
+    m.command_limit = lambda a: a.current_limit
+    m.command_unit = lambda a, j: "A"
+    m.slew = lambda a, Ts: None
+    m.slew_floor = lambda a: None
+    m.kinematics = lambda a, j, q: (q, 1.0)
+    m.reading = lambda a, j, q, dq: (q, dq)
+    m.reading_range = lambda a, j: None
+    m.rate_default = lambda a, j, spec: 5.0
+    m.joint_rate = lambda a, j, q, rate: rate
+    m.effort_bound = lambda a, j, Q: np.full(np.shape(Q), a.gear * a.current_limit)
+    m.domain = lambda a, j, q_in, x, J, pistons: {}
+    m.law = lambda c: kinds.LawOutput(ca.fmin(ca.fmax(c.tau_r / c.j.actuator.gear, -c.j.actuator.current_limit),
+                                              c.j.actuator.current_limit))
+    return m
+
+
+def test_a_new_kind_is_its_module_and_its_parser(monkeypatch):
+    """A kind added by registering its parser and its controller module only: the step builds, and
+    its command is the servo's current τ_r / gear."""
+    def parse(n, name, joint):
+        return ServoSpec(name, joint.name, n.get("gear").number(positive=True),
+                         n.get("current_limit").number(positive=True))
+    monkeypatch.setitem(parse_actuators.PARSERS, "test_servo", (("gear", "current_limit"), parse))
+    monkeypatch.setitem(kinds.KINDS, "test_servo", _servo_module())
+    model = variant("serial_6dof", {"actuators.0": {"name": "a0", "joint": "j1", "type": "test_servo",
+                                                    "gear": 100.0, "current_limit": 20.0}})
+    assert model.spec.actuator_of("j1").type == "test_servo"
+    ctl = Controller(model)
+    step = ctl.step_function_at()
+    q = np.zeros(model.n_dof)
+    fk, _ = model.frame_functions(model.spec.contact.frame)
+    out = step(state=initial_state(model), chi_d=ctl_task(model, q), dchi_d=np.zeros(ctl.m), ddchi_d=np.zeros(ctl.m),
+               f_d=np.zeros(ctl.m), q=q, dq=np.zeros(model.n_dof), f_contact=np.zeros(ctl.m))
+    assert float(out["fault"]) == 0
+    u, tau = np.array(out["u"]).ravel(), np.array(out["tau_r"]).ravel()
+    assert u[0] == pytest.approx(np.clip(tau[0] / 100.0, -20, 20), rel=1e-9, abs=1e-12)
+    assert "A" in __import__("vdcgen.controller.step", fromlist=["port_units"]).port_units(model, "rad", "rad/s", "N m")["u"]
+
+
+def ctl_task(model, q):
+    """χ_d at the pose q: the frame's position and rotation vector (R_d = R, no error) on the task axes."""
+    fk, _ = model.frame_functions(model.spec.contact.frame)
+    p, R = (np.array(v) for v in fk(q))
+    full = np.concatenate([p.ravel(), pin.log3(R)])
+    return np.array([full["x y z rx ry rz".split().index(a)] for a in model.spec.contact.axes])
