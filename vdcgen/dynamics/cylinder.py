@@ -3,9 +3,13 @@
 Revolute joint, triangle geometry:
 
     q      = offset + sign·θ                                 the angle map
-    x + x0 = sqrt(L1² + L11² + 2 L1 L11 cos q)               (E-10)
+    x + x0 = sqrt(L1² + L11² + dz² + 2 L1 L11 cos q)         (E-10)
     J_x    = dx/dθ = sign · (−L1 L11 sin q / (x + x0))       (E-11)
-    cos q  = ((x + x0)² − L1² − L11²) / (2 L1 L11)           (E-12), the inverse
+    cos q  = ((x + x0)² − L1² − L11² − dz²) / (2 L1 L11)     (E-12), the inverse
+
+dz is the pins' offset along the joint axis: 0 for the spec's triangle; a cylinder given by its
+two pins (PinGeometry) is the triangle of their distances from the axis, L1 and L11, with the
+angle between them (E-10).
 
 Prismatic joint driven directly: x = offset + sign·θ and J_x = sign (defaults 0 and +1).
 
@@ -29,11 +33,37 @@ class Linkage:
     x0: float = 0.0
     offset: float = 0.0      # rad (revolute) or m (prismatic)
     sign: float = 1.0        # +1 or −1
+    dz: float = 0.0          # the pins' offset along the joint axis [m]
 
     @classmethod
-    def from_geometry(cls, g) -> "Linkage":
-        """From a spec's `CylinderGeometry` (revolute), or None for a directly driven prismatic joint."""
-        return cls.prismatic() if g is None else cls(True, g.L1, g.L11, g.x0, g.offset, g.sign)
+    def from_geometry(cls, g, axis=(0.0, 0.0, 1.0)) -> "Linkage":
+        """From a spec's `CylinderGeometry` or `PinGeometry` (revolute, about the joint axis), or
+        None for a directly driven prismatic joint."""
+        if g is None:
+            return cls.prismatic()
+        if hasattr(g, "parent"):
+            return cls.from_pins(g.parent, g.child, g.x0, axis)
+        return cls(True, g.L1, g.L11, g.x0, g.offset, g.sign)
+
+    @classmethod
+    def from_pins(cls, parent, child, x0: float, axis) -> "Linkage":
+        """The triangle of two pins about the axis a: L1, L11 their distances from it, dz their
+        axial offset; |R b − p|² = L1² + L11² + dz² − 2 L1 L11 cos(φ0 + θ), φ0 the angle from p⊥
+        to b⊥ about a, so q = π − φ0 − θ: offset π − φ0, sign −1   (E-10)"""
+        import math
+        a = [float(v) for v in axis]
+        n = math.sqrt(sum(v * v for v in a))
+        a = [v / n for v in a]
+
+        def split(p):
+            k = sum(ai * pi for ai, pi in zip(a, p))
+            return k, [pi - k * ai for ai, pi in zip(a, p)]
+        kp, pp = split(parent)
+        kc, pc = split(child)
+        L1, L11 = math.sqrt(sum(v * v for v in pp)), math.sqrt(sum(v * v for v in pc))
+        cross = [pp[1] * pc[2] - pp[2] * pc[1], pp[2] * pc[0] - pp[0] * pc[2], pp[0] * pc[1] - pp[1] * pc[0]]
+        phi0 = math.atan2(sum(ai * ci for ai, ci in zip(a, cross)), sum(x * y for x, y in zip(pp, pc)))
+        return cls(True, L1, L11, float(x0), math.pi - phi0, -1.0, kc - kp)
 
     @classmethod
     def prismatic(cls, offset: float = 0.0, sign: float = 1.0) -> "Linkage":
@@ -48,7 +78,7 @@ def cylinder_angle(k: Linkage, theta):
 def triangle_length(k: Linkage, q):
     """x + x0 of (E-10); guarded so that a prismatic entry (L1 = L11 = 0) never gives 0/0."""
     m = ops(q)
-    s = k.L1 ** 2 + k.L11 ** 2 + 2.0 * k.L1 * k.L11 * m.cos(q)
+    s = k.L1 ** 2 + k.L11 ** 2 + k.dz ** 2 + 2.0 * k.L1 * k.L11 * m.cos(q)
     return m.sqrt(m.where(k.revolute, m.fmax(s, 1e-300), 1.0))
 
 
@@ -67,7 +97,7 @@ def lever(k: Linkage, theta):
 
 def triangle_cosine(k: Linkage, x):
     """cos q at piston position x (E-12); the triangle closes only where |cos q| ≤ 1."""
-    return ((x + k.x0) ** 2 - k.L1 ** 2 - k.L11 ** 2) / (2.0 * k.L1 * k.L11)
+    return ((x + k.x0) ** 2 - k.L1 ** 2 - k.L11 ** 2 - k.dz ** 2) / (2.0 * k.L1 * k.L11)
 
 
 def joint_angle(k: Linkage, x, branch: float = 1.0):
@@ -82,8 +112,9 @@ def joint_angle(k: Linkage, x, branch: float = 1.0):
 
 
 def reach(k: Linkage) -> tuple[float, float]:
-    """The piston positions at which the triangle closes: [|L1 − L11| − x0, L1 + L11 − x0]."""
-    return abs(k.L1 - k.L11) - k.x0, k.L1 + k.L11 - k.x0
+    """The piston positions at which the triangle closes: [√((L1 − L11)² + dz²) − x0, √((L1 + L11)² + dz²) − x0]."""
+    import math
+    return math.hypot(k.L1 - k.L11, k.dz) - k.x0, math.hypot(k.L1 + k.L11, k.dz) - k.x0
 
 
 def piston_velocity(k: Linkage, theta, theta_dot):

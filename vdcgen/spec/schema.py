@@ -68,6 +68,29 @@ class CylinderGeometry:
 
 
 @dataclass(frozen=True)
+class PinGeometry:
+    """A cylinder between a pin on the joint's parent and a pin on its child, both in the joint
+    frame (the child's at θ = 0): x = |R(a, θ) child − parent| − x0."""
+    parent: Vec3
+    child: Vec3
+    x0: float
+
+
+@dataclass(frozen=True)
+class FourBarGeometry:
+    """A cylinder that drives a revolute joint through a four-bar link mechanism (E-53): its rod
+    pinned where a rocker (pivot on the parent) and a coupler (pin on the child) meet. Points in the
+    joint frame (the child's at θ = 0)."""
+    cylinder_pin: Vec3         # A, the cylinder's pin on the parent
+    rocker_pivot: Vec3         # C, on the parent
+    link_pin: Vec3             # D, the coupler's pin on the child
+    rocker: float              # |C E| [m]
+    coupler: float             # |D E| [m]
+    x0: float                  # |E − A| at x = 0
+    branch: float = 1.0        # E on the side of a × (D − C) (+1) or the other (−1)
+
+
+@dataclass(frozen=True)
 class Valve:
     """Four-edge valve flow coefficients [m³/(s·√Pa)] and spool dynamics."""
     cp1: float
@@ -154,11 +177,12 @@ class MotorHydraulics:
 
 @dataclass(frozen=True)
 class HydraulicCylinder:
-    """A valve-controlled cylinder: on a revolute joint through its triangle (E-10), on a
-    prismatic joint directly (x = the joint position)."""
+    """A valve-controlled cylinder: on a revolute joint through its triangle (E-10), two pins
+    (PinGeometry) or a four-bar (FourBarGeometry, E-53); on a prismatic joint directly (x = the
+    joint position)."""
     name: str
     joint: str
-    geometry: CylinderGeometry | None
+    geometry: CylinderGeometry | PinGeometry | FourBarGeometry | None
     hydraulics: Hydraulics
     control: ActuatorControl = field(default_factory=ActuatorControl)
     type: ClassVar[str] = "hydraulic_cylinder"

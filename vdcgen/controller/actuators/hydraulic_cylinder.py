@@ -1,11 +1,15 @@
-"""A valve-controlled cylinder: on a revolute joint through its triangle (E-10)-(E-12), on a
-prismatic joint directly (x = the joint position); its control is vdcgen.controller.actuators.hydraulic's."""
+"""A valve-controlled cylinder: on a revolute joint through its triangle or two pins (E-10)-(E-12)
+or a four-bar link mechanism (E-53); on a prismatic joint directly (x = the joint position). Its
+control is vdcgen.controller.actuators.hydraulic's. The mechanisms are vdcgen.dynamics.cylinder's
+`Linkage` and vdcgen.dynamics.four_bar's `FourBar`, each with piston_position and lever."""
 from __future__ import annotations
 
 import casadi as ca
 import numpy as np
 
-from ...dynamics.cylinder import Linkage, joint_angle, lever, piston_position, triangle_cosine
+from ...dynamics import cylinder, four_bar
+from ...dynamics.cylinder import Linkage, joint_angle, triangle_cosine
+from ...spec.schema import FourBarGeometry
 from .. import fault
 from ..plausibility import piston_rate_bound
 from .hydraulic import (BRIDGING, CLAMPED, GAINS, STATE_BLOCKS, adaptation_gains,  # noqa: F401
@@ -15,14 +19,27 @@ from .hydraulic import (BRIDGING, CLAMPED, GAINS, STATE_BLOCKS, adaptation_gains
 TYPE = "hydraulic_cylinder"
 
 
-def linkage(a) -> Linkage:
-    return Linkage.from_geometry(a.geometry)
+def linkage(a, j):
+    """The mechanism between the piston and the joint: a `Linkage` (triangle, pins, or a direct
+    prismatic drive) or a `FourBar`."""
+    if isinstance(a.geometry, FourBarGeometry):
+        return four_bar.FourBar.from_geometry(a.geometry, j.axis)
+    return Linkage.from_geometry(a.geometry, j.axis)
+
+
+def _laws(k):
+    return four_bar if isinstance(k, four_bar.FourBar) else cylinder
+
+
+def lever(a, j, q):
+    k = linkage(a, j)
+    return _laws(k).lever(k, q)
 
 
 def kinematics(a, j, q):
-    """(x, J_x) of the piston at the joint position q   (E-10), (E-11)"""
-    k = linkage(a)
-    return piston_position(k, q), lever(k, q)
+    """(x, J_x) of the piston at the joint position q   (E-10), (E-11), (E-53)"""
+    k = linkage(a, j)
+    return _laws(k).piston_position(k, q), _laws(k).lever(k, q)
 
 
 def volumes(a):
@@ -40,10 +57,10 @@ def reading(a, j, q_in, dq_in):
     joint range's middle, θ̇ = ẋ / J_x   (E-12); a prismatic joint's reading is its position."""
     if j.type == "prismatic":
         return q_in, dq_in
-    k = linkage(a)
+    k = linkage(a, j)          # a triangle: the parser refuses piston readings of a four-bar
     mid = 0.5 * (j.lower + j.upper)
     theta = joint_angle(k, q_in, float(np.sign(np.sin(k.offset + k.sign * mid))))
-    return theta, dq_in / lever(k, theta)
+    return theta, dq_in / cylinder.lever(k, theta)
 
 
 def reading_range(a, j):
@@ -60,7 +77,7 @@ def joint_rate(a, j, q, rate):
     """|q̇| ≤ ẋ_max / |J_x(q)| on a revolute joint, ẋ_max on a prismatic one   (E-41)"""
     if j.type != "revolute":
         return rate
-    J = lever(linkage(a), q)
+    J = lever(a, j, q)
     if isinstance(q, np.ndarray):
         return rate / np.maximum(np.abs(J), 1e-12)
     return rate / ca.fmax(ca.fabs(J), 1e-12)
@@ -69,11 +86,15 @@ def joint_rate(a, j, q, rate):
 def effort_bound(a, j, Q):
     """The relief's piston force through the lever: p_max A_a |J_x(q)|   (E-43)"""
     h = a.hydraulics
-    return h.p_max * h.Aa * (np.abs(lever(linkage(a), Q)) if j.type == "revolute" else np.ones_like(Q))
+    return h.p_max * h.Aa * (np.abs(lever(a, j, Q)) if j.type == "revolute" else np.ones_like(Q))
 
 
-def lever_bound(k: Linkage) -> float:
-    """|J_x| below this is a lever fault: |sin q| = LEVER_SIN_MIN at the longest triangle side."""
+def lever_bound(a, j) -> float:
+    """|J_x| below this is a lever fault: a triangle's at |sin q| = LEVER_SIN_MIN at its longest
+    side; a four-bar's LEVER_SIN_MIN of its smallest over the joint range."""
+    k = linkage(a, j)
+    if isinstance(k, four_bar.FourBar):
+        return fault.LEVER_SIN_MIN * float(np.min(np.abs(four_bar.lever(k, np.linspace(j.lower, j.upper, 721)))))
     if not k.revolute:
         return 0.0
     return k.L1 * k.L11 * fault.LEVER_SIN_MIN / (k.L1 + k.L11)
@@ -86,10 +107,12 @@ def domain(a, j, q_in, x, J_x, pistons) -> dict:
     margin = fault.STROKE_MARGIN * h.stroke
     out = {"PISTON_RANGE": [fault.outside(x, -margin, h.stroke + margin)]}
     if j.type == "revolute":
-        k = linkage(a)
-        if pistons:
+        k = linkage(a, j)
+        if isinstance(k, four_bar.FourBar):          # the links must meet (E-53)
+            out["PISTON_RANGE"].append(ca.logic_not(four_bar.closes(k, q_in)))
+        elif pistons:
             out["PISTON_RANGE"].append(fault.outside(triangle_cosine(k, q_in), -1.0, 1.0))
-        out["LEVER_SINGULAR"] = [ca.fabs(J_x) < lever_bound(k)]
+        out["LEVER_SINGULAR"] = [ca.fabs(J_x) < lever_bound(a, j)]
     return out
 
 

@@ -75,6 +75,8 @@ def parse_spec_data(data, file: str | None = None, default_name: str = "robot", 
         raise root.get("impedance").error("needs a 'contact' section", "a contact frame and axes")
     impedance = _control.impedance(root.get("impedance"), contact) if root.has("impedance") else None
     control = _control.control(root.get("control", {}), subsystems, sum(j.type != "fixed" for j in joints))
+    if control.joint_sensors == "pistons":
+        _actuators.check_piston_readings(root.get("control").get("joint_sensors"), actuators)
     retune = (_retune.retune(root.get("retune"), {"contact": contact, "impedance": impedance, "subsystems": subsystems,
                                                   "actuators": actuators})
               if root.has("retune") else default(S.Spec, "retune"))

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...dynamics import four_bar
 from ...dynamics.cylinder import Linkage, piston_position, reach
 from .. import schema as S
 from ..reader import Node
@@ -27,6 +28,8 @@ def actuators(node: Node, joints) -> tuple[S.Actuator, ...]:
 
 
 COMMON = ("name", "joint", "type")
+CLOSURE_MARGIN = 0.02        # × the shorter link: a four-bar within this of folding is refused
+FOUR_BAR_LEVER_SHARE = 0.05  # a four-bar's |J_x| at least this share of its largest over the range
 
 
 def actuator(n: Node, joints) -> S.Actuator:
@@ -64,12 +67,12 @@ def hydraulic_cylinder(n: Node, name: str, joint: S.Joint) -> S.HydraulicCylinde
     if n.has("geometry"):
         g = geometry(n.get("geometry"))
         if joint.type != "revolute":
-            raise n.get("geometry").error("triangle geometry needs a revolute joint",
+            raise n.get("geometry").error("a cylinder's geometry needs a revolute joint",
                                           "no 'geometry' for a prismatic joint (the cylinder drives it directly)")
         check_cylinder_range(n, joint, g, hyd)
     elif joint.type == "revolute":
         raise n.get("geometry").error("missing required key",
-                                      "the triangle geometry of a cylinder driving a revolute joint")
+                                      "the geometry (triangle, pins or four_bar) of a cylinder driving a revolute joint")
     else:   # a prismatic joint driven directly: the joint position is the piston position x
         if joint.lower is None or joint.upper is None:
             raise n.error(f"joint '{joint.name}' has no limits", "joint limits, so that the cylinder stroke can be checked")
@@ -105,7 +108,26 @@ PARSERS = {
 }
 
 
-def geometry(n: Node) -> S.CylinderGeometry:
+def geometry(n: Node):
+    """The cylinder's mount on a revolute joint: the triangle (L1, L11, x0, angle_offset,
+    angle_sign) of (E-10), two pins (`pins`), or a four-bar link mechanism (`four_bar`, E-53)."""
+    if isinstance(n.value, dict) and ("pins" in n.value or "four_bar" in n.value):
+        form = "pins" if "pins" in n.value else "four_bar"
+        n.mapping([form, "x0"])
+        x0 = n.get("x0").number(positive=True, unit="m")
+        f = n.get(form)
+        if form == "pins":
+            f.mapping(["parent", "child"])
+            return S.PinGeometry(point(f.get("parent")), point(f.get("child")), x0)
+        f.mapping(["cylinder_pin", "rocker_pivot", "link_pin", "rocker", "coupler", "branch"])
+        g = S.FourBarGeometry(point(f.get("cylinder_pin")), point(f.get("rocker_pivot")), point(f.get("link_pin")),
+                              f.get("rocker").number(positive=True, unit="m"),
+                              f.get("coupler").number(positive=True, unit="m"), x0,
+                              f.get("branch", default(S.FourBarGeometry, "branch")).number())
+        if g.branch not in (1.0, -1.0):
+            raise f.get("branch").error(f"is {g.branch:g}", "+1 or -1 (the side of the line from the rocker's "
+                                        "pivot to the coupler's pin where they meet)")
+        return g
     n.mapping(["L1", "L11", "x0", "angle_offset", "angle_sign"])
     g = S.CylinderGeometry(
         L1=n.get("L1").number(positive=True, unit="m"),
@@ -116,6 +138,14 @@ def geometry(n: Node) -> S.CylinderGeometry:
     if g.sign not in (1.0, -1.0):
         raise n.get("angle_sign").error(f"is {g.sign:g}", "+1 or -1 (q = angle_offset + angle_sign * joint angle)")
     return g
+
+
+def point(n: Node) -> tuple[float, float, float]:
+    """A point [x, y, z] in m."""
+    items = n.items()
+    if len(items) != 3:
+        raise n.error(f"has {len(items)} entries", "a point [x, y, z] in m")
+    return tuple(i.number(unit="m") for i in items)
 
 
 def hydraulics(n: Node) -> S.Hydraulics:
@@ -173,27 +203,53 @@ def actuator_control(n: Node) -> S.ActuatorControl:
     return S.ActuatorControl(**{k: n.get(k, default(S.ActuatorControl, k)).number(nonnegative=True) for k in keys})
 
 
-def check_cylinder_range(n: Node, joint: S.Joint, g: S.CylinderGeometry, h: S.Hydraulics) -> None:
-    """The triangle closes, the piston stays within [0, stroke] (E-10) and the lever J_x of
+def check_piston_readings(n: Node, actuators) -> None:
+    """A piston reading gives the joint angle back by (E-12) for a triangle or pins; a four-bar's
+    has no closed-form inverse, so `joint_sensors: pistons` needs none."""
+    bars = [a.name for a in actuators if isinstance(getattr(a, "geometry", None), S.FourBarGeometry)]
+    if bars:
+        raise n.error(f"pistons, but {', '.join(bars)} drive their joints through a four-bar, whose piston "
+                      "position the controller cannot invert", "joint_sensors: angles (encoders on the joints)")
+
+
+def check_cylinder_range(n: Node, joint: S.Joint, g, h: S.Hydraulics) -> None:
+    """The mount closes, the piston stays within [0, stroke] (E-10), (E-53) and the lever J_x of
     (E-11) stays away from zero over the joint range."""
     if joint.lower is None or joint.upper is None:
         raise n.error(f"joint '{joint.name}' has no limits", "joint limits, so that the cylinder stroke can be checked")
-    link = Linkage.from_geometry(g)
-    reach_lo, reach_hi = reach(link)
-    if reach_lo > 1e-9 or h.stroke > reach_hi + 1e-9:
-        raise n.get("hydraulics").get("stroke").error(
-            f"the stroke [0, {h.stroke:g}] m reaches beyond the triangle, which closes only for "
-            f"x in [{reach_lo:.4g}, {reach_hi:.4g}] m (|L1 - L11| - x0 <= x <= L1 + L11 - x0)",
-            "a stroke, x0, L1 and L11 such that every piston position in [0, stroke] closes the triangle")
     angles = np.linspace(joint.lower, joint.upper, 721)
-    xs = piston_position(link, angles)                                       # (E-10)
+    if isinstance(g, S.FourBarGeometry):
+        fb = four_bar.FourBar.from_geometry(g, joint.axis)
+        bad = ~four_bar.closes(fb, angles, CLOSURE_MARGIN * min(fb.rocker, fb.coupler))
+        if np.any(bad):
+            theta = float(angles[np.argmax(bad)])
+            raise n.get("geometry").get("four_bar").error(
+                f"the rocker ({fb.rocker:g} m) and the coupler ({fb.coupler:g} m) do not meet (or nearly fold) "
+                f"at joint angle {theta:.4g} rad", "a four-bar that closes over the whole joint range")
+        xs, levers = four_bar.piston_position(fb, angles), four_bar.lever(fb, angles)
+    else:
+        link = Linkage.from_geometry(g, joint.axis)
+        reach_lo, reach_hi = reach(link)
+        if reach_lo > 1e-9 or h.stroke > reach_hi + 1e-9:
+            raise n.get("hydraulics").get("stroke").error(
+                f"the stroke [0, {h.stroke:g}] m reaches beyond the triangle, which closes only for "
+                f"x in [{reach_lo:.4g}, {reach_hi:.4g}] m (|L1 - L11| - x0 <= x <= L1 + L11 - x0)",
+                "a stroke, x0, L1 and L11 such that every piston position in [0, stroke] closes the triangle")
+        xs, levers = piston_position(link, angles), None                     # (E-10)
     lo, hi = float(np.min(xs)), float(np.max(xs))
     if lo < -1e-9 or hi > h.stroke + 1e-9:
         raise n.get("hydraulics").get("stroke").error(
             f"the joint range [{joint.lower:.4g}, {joint.upper:.4g}] rad needs piston travel "
             f"[{lo:.4g}, {hi:.4g}] m, outside the stroke [0, {h.stroke:g}] m",
             "a stroke, x0 or joint limits such that 0 <= x <= stroke over the whole range")
-    qs = g.offset + g.sign * angles
+    if levers is not None:
+        worst, best = float(np.min(np.abs(levers))), float(np.max(np.abs(levers)))
+        if worst < FOUR_BAR_LEVER_SHARE * best or np.any(np.sign(levers) != np.sign(levers[0])):
+            raise n.get("geometry").error(
+                f"the four-bar's lever J_x falls to {worst:.3g} m/rad (its largest {best:.3g}) in the joint range",
+                f"a mechanism whose |J_x| stays above {FOUR_BAR_LEVER_SHARE:g} of its largest, with one sign")
+        return
+    qs = link.offset + link.sign * angles
     worst = float(np.min(np.abs(np.sin(qs))))
     if worst < 0.05:
         raise n.get("geometry").error(
