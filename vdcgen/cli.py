@@ -15,6 +15,7 @@ from pathlib import Path
 
 from . import __version__
 from .errors import SpecError, VdcgenError
+from .resources import spec_file
 
 
 def _load(path: str):
@@ -22,6 +23,48 @@ def _load(path: str):
     spec = load_spec(path)          # a bad spec: exit 2 before CasADi and SymPy are loaded
     from .model import Model
     return Model(spec)
+
+
+def _spec(arg: str) -> str:
+    """A SPEC argument: a path, or a shipped spec's name (vdcgen.resources.spec_file; exit 2 if neither)."""
+    return str(spec_file(arg))
+
+
+SPEC = {"type": _spec, "metavar": "SPEC", "help": "a spec YAML file, or a shipped spec's name (vdcgen list)"}
+
+
+def _one_line(text: str, width: int) -> str:
+    """`text` cut at a word to at most `width` characters, with '…' when cut."""
+    if len(text) <= width:
+        return text
+    return text[:width - 1].rsplit(" ", 1)[0].rstrip(",;:") + "…"
+
+
+def cmd_list(args) -> int:
+    from .catalog import catalog
+    c = catalog()
+    if args.json:
+        import json
+        print(json.dumps(c, indent=2, ensure_ascii=False))
+        return 0
+    w = {kind: max((len(e["name"]) for e in c[kind]), default=0) + 2 for kind in ("specs", "scenarios", "studies")}
+    print(f"specs in {c['folder']} (a SPEC argument takes the name):")
+    for e in c["specs"]:
+        print(f"  {e['name']:<{w['specs']}}{_one_line(e['description'], 100)} ({e['facts']})")
+    print("\nscenarios (--scenario NAME: the spec's own folder first, then the shared one; for: the shipped specs "
+          "that find it by that name and whose task has as many axes as its start):")
+    group = None
+    for e in c["scenarios"]:
+        if e["group"] != group:
+            group = e["group"]
+            print("  " + ("shared, in scenarios/" if group == "shared" else f"the set {group} in scenarios/{group}"
+                          if group.endswith("/") else f"{group}'s own, in scenarios/{group}/"))
+        print(f"    {e['name']:<{w['scenarios']}}for {', '.join(e['for']) or 'no shipped spec'}: "
+              f"{_one_line(e['description'], 100)}")
+    print("\nstudies in sweeps/ (vdcgen sweep SPEC NAME):")
+    for e in c["studies"]:
+        print(f"  {e['name']:<{w['studies']}}{_one_line(e['description'], 100)}")
+    return 0
 
 
 def cmd_validate(args) -> int:
@@ -232,16 +275,20 @@ def cmd_import_urdf(args) -> int:
 
 
 EXAMPLES = {
-    None: "vdcgen validate specs/hydraulic_2dof.yaml\n  vdcgen compile specs/hydraulic_2dof.yaml -o fw/\n"
+    None: "vdcgen list                                  # the shipped specs, scenarios and studies by name\n"
+          "  vdcgen validate hydraulic_2dof                # a shipped spec by name, or a file:\n"
+          "  vdcgen validate specs/hydraulic_2dof.yaml\n  vdcgen compile specs/hydraulic_2dof.yaml -o fw/\n"
           "  vdcgen check specs/hydraulic_2dof.yaml --scenario impedance-2\n"
           "  vdcgen simulate specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/i2",
-    "validate": "vdcgen validate specs/hydraulic_2dof.yaml specs/crane_3dof.yaml\n  vdcgen validate --json specs/serial_6dof.yaml",
+    "list": "vdcgen list                    # every shipped spec, scenario and study, by name\n"
+            "  vdcgen list --json | python -m json.tool",
+    "validate": "vdcgen validate hydraulic_2dof specs/crane_3dof.yaml  # a shipped spec's name, or a file\n  vdcgen validate --json specs/serial_6dof.yaml",
     "graph": "vdcgen graph specs/hydraulic_2dof.yaml -o build/rig.dot && dot -Tpng build/rig.dot -o build/rig.png",
     "compile": "vdcgen compile specs/hydraulic_2dof.yaml              # writes generated/hydraulic_2dof/\n"
                "  vdcgen compile specs/hydraulic_2dof.yaml -o fw/ --json  # the files written, as JSON\n"
                "  cmake -S fw -B fw/build && cmake --build fw/build        # the library and the example",
     "check": "vdcgen check specs/hydraulic_2dof.yaml --report report/check.md\n"
-             "  vdcgen check specs/hydraulic_2dof.yaml --scenario impedance-2 --json",
+             "  vdcgen check hydraulic_2dof --scenario impedance-2 --json",
     "simulate": "vdcgen simulate specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/i2\n"
                 "  vdcgen simulate specs/crane_3dof.yaml --scenario my-scenario.yaml --out build/mine --force",
     "zwidth": "vdcgen zwidth specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/zw --json zw.json\n"
@@ -270,16 +317,19 @@ def build_parser() -> argparse.ArgumentParser:
                                 epilog=_examples(), formatter_class=fmt)
     p.add_argument("--version", action="version", version=f"vdcgen {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
+    n = _command(sub, "list", help="the shipped specs, scenarios and design studies, by name")
+    n.add_argument("--json", action="store_true", help="print them as JSON (with each file and full description)")
+    n.set_defaults(func=cmd_list)
     v = _command(sub, "validate", help="validate specs and print a summary")
-    v.add_argument("spec", nargs="+")
+    v.add_argument("spec", nargs="+", **SPEC)
     v.add_argument("--json", action="store_true", help="print the summary as JSON")
     v.set_defaults(func=cmd_validate)
     g = _command(sub, "graph", help="print the simple oriented graph and write Graphviz DOT")
-    g.add_argument("spec")
+    g.add_argument("spec", **SPEC)
     g.add_argument("-o", "--output", help="DOT file (default build/<name>.dot)")
     g.set_defaults(func=cmd_graph)
     c = _command(sub, "compile", help="emit CasADi functions, C99 source, header, manifest, example")
-    c.add_argument("spec")
+    c.add_argument("spec", **SPEC)
     c.add_argument("-o", "--output", help="output directory (default generated/<spec name>/)")
     c.add_argument("--inline", choices=["auto", "always", "never"], default="auto",
                    help="expand whole-machine functions into straight-line code (auto: up to 32 joints, the inverse dynamics up to 64)")
@@ -288,21 +338,21 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--json", action="store_true", help="print the output directory and its files as JSON")
     c.set_defaults(func=cmd_compile)
     k = _command(sub, "check", help="symbolic checks of the stability argument (Theorem 1, Lemmas 5-6, Theorem 2)")
-    k.add_argument("spec")
+    k.add_argument("spec", **SPEC)
     k.add_argument("--json", action="store_true", help="print the report as JSON")
     k.add_argument("--report", metavar="FILE.md", help="also write the report as Markdown")
     k.add_argument("--scenario", help="the plant and environment of the closed-loop item: a name in specs/scenarios/ "
                    "or a scenario file (default: the spec's posture pressing a surface, docs/zwidth.md)")
     k.set_defaults(func=cmd_check)
     m = _command(sub, "simulate", help="closed loop: the compiled C controller against the hydraulic plant")
-    m.add_argument("spec")
+    m.add_argument("spec", **SPEC)
     m.add_argument("--scenario", required=True, help="a name in specs/scenarios/ or a scenario file")
     m.add_argument("--out", help="output directory (default build/sim/<scenario>)")
     m.add_argument("--force", action="store_true",
                    help="write into --out even if it holds files vdcgen did not write")
     m.set_defaults(func=cmd_simulate)
     z = _command(sub, "zwidth", help="the sampled loop linearised: stability against contact stiffness (Z-width map)")
-    z.add_argument("spec")
+    z.add_argument("spec", **SPEC)
     z.add_argument("--scenario", help="a name in specs/scenarios/ or a scenario file (default: the spec's posture "
                    "pressing a surface, docs/zwidth.md)")
     z.add_argument("--k", metavar="MIN:MAX", help="contact stiffness range of the grid in N/m (default 1e3:1e7)")
@@ -315,7 +365,7 @@ def build_parser() -> argparse.ArgumentParser:
     z.add_argument("--force", action="store_true", help="write into --out even if it holds files vdcgen did not write")
     z.set_defaults(func=cmd_zwidth)
     w = _command(sub, "sweep", help="a design study: a grid or random sample of scenario variants on dask (docs/sweep.md)")
-    w.add_argument("spec")
+    w.add_argument("spec", **SPEC)
     w.add_argument("sweep", help="the sweep file (SWEEP.yaml), or the name of a shipped study (stiffness-filter, robustness)")
     w.add_argument("--out", required=True, help="output directory; a rerun with the same one resumes")
     w.add_argument("--scheduler", metavar="ADDRESS", help="tcp://HOST:PORT of a running dask scheduler "
@@ -326,7 +376,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.set_defaults(func=cmd_sweep)
     d = _command(sub, "demo", help="simulate every shipped spec's scenarios and write report/README.md")
     d.add_argument("--out", default="report")
-    d.add_argument("--spec", action="append", help="only this spec (repeatable; the first hydraulic one runs "
+    d.add_argument("--spec", action="append", type=_spec, metavar="SPEC", help="only this spec, a file or a shipped "
+                   "spec's name (repeatable; the first hydraulic one runs "
                    "the paper's experiments, the others their own scenarios; default: the rig, then every "
                    "other shipped spec)")
     d.add_argument("--force", action="store_true",
@@ -335,7 +386,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="leave out the (P-40) table against the contact stiffness and the zwidth map (about 40 s)")
     d.set_defaults(func=cmd_demo)
     f = _command(sub, "export-fmu", help="the controller step as an FMI 2.0 co-simulation FMU")
-    f.add_argument("spec")
+    f.add_argument("spec", **SPEC)
     f.add_argument("-o", "--output", required=True, help="the .fmu file to write (replaced if it exists)")
     f.set_defaults(func=cmd_export_fmu)
     u = _command(sub, "import-urdf", help="write a spec skeleton from a URDF (Pinocchio's URDF parser)")
@@ -352,12 +403,12 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:       # argparse: usage errors are bad input
-        return 2 if exc.code not in (0, None) else 0
-    from .caches import follow_matplotlib
-    follow_matplotlib()
-    try:
+        try:
+            args = parser.parse_args(argv)      # a SPEC that is no file and no shipped name: SpecError
+        except SystemExit as exc:       # argparse: usage errors are bad input
+            return 2 if exc.code not in (0, None) else 0
+        from .caches import follow_matplotlib
+        follow_matplotlib()
         code = args.func(args)
         sys.stdout.flush()          # a closed pipe shows here, not in Python's exit-time flush
         return code

@@ -21,7 +21,8 @@ path into `plant.…` or `spec_overrides.…`. The file is read by the spec's YA
 same input limits; mistakes are SpecErrors at the file's line and key path (exit 2).
 
 A sweep file is named by its path, or by its name for a shipped study: `stiffness-filter` is
-specs/sweeps/stiffness-filter.yaml of the installed package (vdcgen.resources, SWEEPS_DIR).
+specs/sweeps/stiffness-filter.yaml of the installed package, unless a file of that name is there
+(vdcgen.resources.shipped_file, the rule of a SPEC argument too).
 """
 from __future__ import annotations
 
@@ -33,7 +34,7 @@ from pathlib import Path
 
 from ..errors import SpecError, shown
 from ..guards import read_text
-from ..resources import SWEEPS_DIR
+from ..resources import SWEEPS_DIR, shipped_file
 from ..sim import scenario as scenario_format
 from ..sim.overrides import plain
 from ..sim.summary import METRICS as SUMMARY_METRICS
@@ -98,27 +99,10 @@ class Sweep:
         return SpecError(self.file, path, problem, expected, line_at(self.lines, path), hint)
 
 
-def list_sweeps() -> list[str]:
-    """The shipped studies' names (specs/sweeps/*.yaml of the package)."""
-    return sorted(p.stem for p in SWEEPS_DIR.glob("*.yaml"))
-
-
-def sweep_path(name_or_path) -> Path:
-    """A path as it is; a name without a suffix that is no file: the shipped study of that name."""
-    p = Path(name_or_path)
-    if p.suffix or p.exists():
-        return p
-    names = list_sweeps()
-    if str(name_or_path) not in names:
-        raise SpecError(str(p), "<file>", f"no file and no shipped study named {shown(str(name_or_path))}",
-                        "a sweep YAML file, or one of: " + ", ".join(names), hint=did_you_mean(str(name_or_path), names))
-    return SWEEPS_DIR / f"{name_or_path}.yaml"
-
-
 def load_sweep(path, spec=None) -> Sweep:
     """The sweep file at `path` (or the shipped study of that name); scenario names are looked up
     for `spec` (the spec's path: its own scenarios first, as `vdcgen simulate` does)."""
-    path = sweep_path(path)
+    path = shipped_file(path, SWEEPS_DIR, "study")
     text, raw = read_text(path, "a sweep YAML file")
     return parse_sweep(text, str(path), hashlib.sha256(raw).hexdigest(), spec)
 
