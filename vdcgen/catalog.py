@@ -56,7 +56,7 @@ def first_sentence(text: str) -> str:
 def _spec_entry(path: Path):
     spec = load_spec(path)
     moving = [j for j in spec.joints if j.type != "fixed"]
-    kinds = sorted({a.type.replace("hydraulic_cylinder", "hydraulic") for a in spec.actuators})
+    kinds = sorted({a.type.replace("_", " ") for a in spec.actuators})
     axes = tuple(spec.contact.axes) if spec.contact else ()
     task = f"{len(axes)}-D task {', '.join(axes)}" if axes else "no task"
     facts = f"{len(moving)} joints, {' + '.join(kinds) or 'no'} actuators, {task}"
@@ -73,12 +73,16 @@ def scenario_files() -> list[tuple[str, str, Path]]:
     """(group, name, file) of every named scenario: the shared ones, then each folder one down
     (a spec's own, named `<name>`; a set, named `<set>/<name>`)."""
     spec_names = set(shipped_names(SPECS_DIR))
-    out = [("shared", p.stem, p) for p in sorted(SCENARIOS_DIR.glob(f"*{SUFFIX}"))]
+    out = [("shared", p.stem, p) for p in _by_name(SCENARIOS_DIR)]
     for d in sorted(p for p in SCENARIOS_DIR.iterdir() if p.is_dir()):
         own = d.name in spec_names
         out += [(d.name if own else f"{d.name}/", p.stem if own else f"{d.name}/{p.stem}", p)
-                for p in sorted(d.glob(f"*{SUFFIX}"))]
+                for p in _by_name(d)]
     return out
+
+
+def _by_name(folder: Path) -> list[Path]:
+    return sorted(folder.glob(f"*{SUFFIX}"), key=lambda p: p.stem)
 
 
 def shipped_scenarios(task_axes: dict[str, tuple]) -> list[Entry]:
