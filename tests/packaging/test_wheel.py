@@ -1,7 +1,8 @@
 """The wheel works outside the repository: built without warnings, installed into a fresh venv
 in a temporary directory, `vdcgen simulate <spec> --scenario impedance-2` runs from elsewhere with
-the scenarios it ships as package data (the fault set faults/ too), and `vdcgen sweep`'s shipped
-studies are found by name."""
+the scenarios it ships as package data (the fault set faults/ too), `vdcgen sweep`'s shipped
+studies are found by name, `vdcgen list` shows every file of specs/ and a shipped spec's name is
+a SPEC (`vdcgen validate hydraulic_2dof`)."""
 import json
 import os
 import subprocess
@@ -40,6 +41,13 @@ def test_wheel_installs_and_simulates_outside_the_checkout(tmp_path):
     work.mkdir()
     spec = work / "rig.yaml"
     spec.write_text((ROOT / "specs" / "hydraulic_2dof.yaml").read_text())
+    # `vdcgen list` and a spec by its name, from the installed package's folder
+    shipped = json.loads(_run([venv / "bin" / "vdcgen", "list", "--json"], work).stdout)
+    on_disk = sorted(str(p.relative_to(ROOT / "specs")) for p in (ROOT / "specs").rglob("*") if p.is_file())
+    assert sorted(e["file"] for k in ("specs", "scenarios", "studies") for e in shipped[k]) == on_disk
+    assert "site-packages" in shipped["folder"] and shipped["folder"].endswith("vdcgen/_specs")
+    r = _run([venv / "bin" / "vdcgen", "validate", "hydraulic_2dof"], work)
+    assert f"ok: {shipped['folder']}/hydraulic_2dof.yaml is valid" in r.stdout
     _run([venv / "bin" / "vdcgen", "simulate", spec, "--scenario", "impedance-2", "--out", "run"], work)
     summary = json.loads((work / "run" / "summary.json").read_text())
     assert summary["scenario"] == "impedance-2" and summary["finite"] and summary["controller_faults"] == 0
