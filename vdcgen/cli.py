@@ -282,7 +282,8 @@ EXAMPLES = {
           "  vdcgen simulate specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/i2",
     "list": "vdcgen list                    # every shipped spec, scenario and study, by name\n"
             "  vdcgen list --json | python -m json.tool",
-    "validate": "vdcgen validate hydraulic_2dof specs/crane_3dof.yaml  # a shipped spec's name, or a file\n  vdcgen validate --json specs/serial_6dof.yaml",
+    "validate": "vdcgen validate hydraulic_2dof specs/crane_3dof.yaml  # a shipped spec's name, or a file\n"
+                "  vdcgen validate --json specs/serial_6dof.yaml",
     "graph": "vdcgen graph specs/hydraulic_2dof.yaml -o build/rig.dot && dot -Tpng build/rig.dot -o build/rig.png",
     "compile": "vdcgen compile specs/hydraulic_2dof.yaml              # writes generated/hydraulic_2dof/\n"
                "  vdcgen compile specs/hydraulic_2dof.yaml -o fw/ --json  # the files written, as JSON\n"

@@ -41,7 +41,8 @@ def shipped_file(arg, folder: Path = SPECS_DIR, kind: str = "spec") -> Path:
     from .errors import SpecError
     from .spec.reader import did_you_mean
     raise SpecError(text, "<file>", f"no such file and no shipped {kind} of that name",
-                    f"a path to a YAML file, or a shipped {kind}'s name: " + ", ".join(names), hint=did_you_mean(name, names))
+                    f"a path to a YAML file, or a shipped {kind}'s name: " + ", ".join(names),
+                    hint=did_you_mean(name, names))
 
 
 def spec_file(arg) -> Path:

@@ -71,9 +71,9 @@ def test_list_describes_each_file_as_written(capsys):
         comment = " ".join(" ".join(ln.lstrip("#").strip() for ln in text.split("\nname:")[0].splitlines()).split())
         assert e["description"] and comment.startswith(e["description"]) and e["description"][-1] in ".!?"
         data = yaml.safe_load(text)
-        moving = sum(j.get("type", "revolute") != "fixed" for j in data["joints"])
-        axes = data["contact"]["axes"]
-        assert e["facts"].startswith(f"{moving} joints,") and e["facts"].endswith(f"{len(axes)}-D task {', '.join(axes)}")
+        moving, axes = sum(j["type"] != "fixed" for j in data["joints"]), data["contact"]["axes"]
+        assert e["facts"].startswith(f"{moving} joints,")
+        assert e["facts"].endswith(f"{len(axes)}-D task {', '.join(axes)}")
     for e in doc["scenarios"] + doc["studies"]:
         assert e["description"] == " ".join(yaml.safe_load((SPECS / e["file"]).read_text())["description"].split())
 
@@ -108,7 +108,8 @@ def spec_commands():
 
 def test_every_spec_argument_takes_a_name():
     commands = dict(spec_commands())
-    assert {"validate", "graph", "compile", "check", "simulate", "zwidth", "sweep", "export-fmu", "demo"} <= set(commands)
+    assert {"validate", "graph", "compile", "check", "simulate", "zwidth", "sweep", "export-fmu", "demo"} \
+        <= set(commands)
     assert "import-urdf" not in commands and all(a.type is _spec for a in commands.values())
 
 
