@@ -151,3 +151,38 @@ def ctl_task(model, q):
     p, R = (np.array(v) for v in fk(q))
     full = np.concatenate([p.ravel(), pin.log3(R)])
     return np.array([full["x y z rx ry rz".split().index(a)] for a in model.spec.contact.axes])
+
+
+def test_four_bar_cylinder_torque_estimate_against_pinocchio():
+    """(E-26) through a four-bar tilt cylinder (E-53): pressures that give Pinocchio's gravity
+    torque plus Jᵀ f through the PLANT's lever (its own derivation) give back f."""
+    import copy
+
+    from vdcgen.plant import four_bar as plant_four_bar
+
+    from ..plant.test_four_bar import TILT_FOUR_BAR
+    model = variant("hydraulic_2dof", {"actuators.1.geometry": copy.deepcopy(TILT_FOUR_BAR)})
+    pm = model.to_pinocchio()
+    data = pm.createData()
+    est = contact_force_estimate_function(Controller(model))
+    rng = np.random.default_rng(5)
+    jt = next(j for j in model.joints if j.name == "tilt")
+    mounts = plant_four_bar.mounts_from_four_bar(model.spec.actuator_of("tilt").geometry, jt.axis)
+    for _ in range(5):
+        q = np.array([rng.uniform(0.0, 1.2), rng.uniform(-2.6, -0.7)])
+        f = rng.uniform(-3e3, 3e3, 2)
+        g = pin.rnea(pm, data, q, np.zeros(2), np.zeros(2))
+        pin.computeJointJacobians(pm, data, q)
+        pin.updateFramePlacements(pm, data)
+        J = pin.getFrameJacobian(pm, data, pm.getFrameId("G"), pin.LOCAL_WORLD_ALIGNED)[:2]
+        tau = g + J.T @ f
+        pb = np.array([5e6, 5e6])
+        pa = np.empty(2)
+        for k, (name, lever) in enumerate((("lift", None), ("tilt", float(plant_four_bar.lever(mounts, q[1]))))):
+            c = model.spec.actuator_of(name)
+            if lever is None:
+                j = next(j for j in model.joints if j.name == name)
+                lever = float(kinds.of(j).kinematics(c, j, q[0])[1])
+            pa[k] = (tau[k] / lever + c.hydraulics.Ab * pb[k]) / c.hydraulics.Aa
+        got = np.array(est(q, pa, pb)).ravel()
+        assert np.allclose(got, f, rtol=1e-8, atol=1e-4), (got, f)
