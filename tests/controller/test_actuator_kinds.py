@@ -68,7 +68,9 @@ def test_motor_torque_estimate_against_pinocchio(motor_rig):
         _, Jx = kinds.of(jt).kinematics(c, jt, q[1])
         pa[1] = (tau[1] / float(Jx) + c.hydraulics.Ab * pb[1]) / c.hydraulics.Aa     # (E-11), (E-17)
         got = np.array(est(q, pa, pb)).ravel()
-        assert np.allclose(got, f, rtol=1e-6, atol=1e-3), (got, f)
+        lam = motor_rig.spec.control.jacobian_damping          # the estimate's damped inverse (E-26)
+        want = np.linalg.solve(J @ J.T + lam ** 2 * np.eye(2), J @ J.T @ f)
+        assert np.allclose(got, want, rtol=1e-9, atol=1e-9), (got, want)
 
 
 def test_motor_law_maps_through_the_ratio(motor_rig):
@@ -185,4 +187,6 @@ def test_four_bar_cylinder_torque_estimate_against_pinocchio():
                 lever = float(kinds.of(j).kinematics(c, j, q[0])[1])
             pa[k] = (tau[k] / lever + c.hydraulics.Ab * pb[k]) / c.hydraulics.Aa
         got = np.array(est(q, pa, pb)).ravel()
-        assert np.allclose(got, f, rtol=1e-8, atol=1e-4), (got, f)
+        lam = model.spec.control.jacobian_damping              # the estimate's damped inverse (E-26)
+        want = np.linalg.solve(J @ J.T + lam ** 2 * np.eye(2), J @ J.T @ f)
+        assert np.allclose(got, want, rtol=1e-9, atol=1e-9), (got, want)
