@@ -102,8 +102,10 @@ def cmd_graph(args) -> int:
 def _check_compile_output(spec, args) -> None:
     """compile's output directory, checked (exit 2) before the retune box is verified."""
     from .emit.writer import MANIFEST
-    from .output_paths import check_owned
-    check_owned(Path(args.output) if args.output else Path("generated") / spec.name, MANIFEST, args.force)
+    from .output_paths import check_owned, probe_writable
+    out = Path(args.output) if args.output else Path("generated") / spec.name
+    check_owned(out, MANIFEST, args.force)
+    probe_writable(out)
 
 
 def _retune_verified(spec_path, check_output=lambda spec: None) -> bool:

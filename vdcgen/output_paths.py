@@ -110,6 +110,21 @@ def check_dir_path(path, what: str = "the output") -> Path:
     return real
 
 
+def probe_writable(path) -> None:
+    """Fail (exit 2) unless a directory can be made where `path` would go: a probe directory made
+    and removed in its nearest existing ancestor (for a check before minutes of work)."""
+    import tempfile
+    shown = os.fspath(path)
+    d = _real(shown)
+    while not os.path.lexists(d) and d.parent != d:
+        d = d.parent
+    if d.is_dir():
+        try:
+            os.rmdir(tempfile.mkdtemp(prefix=".vdcgen-probe-", dir=d))
+        except OSError as err:
+            raise _path_error(shown, err) from None
+
+
 def _path_error(shown, err: OSError) -> OutputPathError:
     return OutputPathError(shown, f"cannot be written ({err.strerror or err})", "a writable location")
 
