@@ -40,6 +40,9 @@ def shipped_file(arg, folder: Path = SPECS_DIR, kind: str = "spec") -> Path:
         return folder / f"{name}{SUFFIX}"
     from .errors import SpecError
     from .spec.reader import did_you_mean
+    if "/" in text:                  # a path, not a name: it names no file
+        raise SpecError(text, "<file>", "file not found", f"a path to a YAML file, or a shipped {kind}'s name: "
+                        + ", ".join(names))
     raise SpecError(text, "<file>", f"no such file and no shipped {kind} of that name",
                     f"a path to a YAML file, or a shipped {kind}'s name: " + ", ".join(names),
                     hint=did_you_mean(name, names))

@@ -121,9 +121,9 @@ def test_an_unknown_name_exits_2_with_one_line(tmp_path, monkeypatch, capsys, co
     line = one_error_line(capsys.readouterr().err)
     names = ", ".join(NAMES)
     assert line.startswith(f"error: {arg[:300]}") and len(line) < 800
-    assert f": <file>: no such file and no shipped spec of that name; expected a path to a YAML file, or a " \
-           f"shipped spec's name: {names}" in line
-    assert ("(did you mean 'hydraulic_2dof'?)" in line) == ("hydr" in arg)
+    problem = "file not found" if "/" in arg else "no such file and no shipped spec of that name"
+    assert f": <file>: {problem}; expected a path to a YAML file, or a shipped spec's name: {names}" in line
+    assert ("(did you mean 'hydraulic_2dof'?)" in line) == ("hydr" in arg and "/" not in arg)
     assert list(tmp_path.iterdir()) == []
 
 

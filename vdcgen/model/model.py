@@ -22,7 +22,13 @@ class Model:
     forces (N) for prismatic joints.
     """
 
-    def __init__(self, spec: Spec):
+    def __init__(self, spec: Spec, whole: bool = False):
+        """The controller's model of the machine: its passive subtrees lumped at their pivots
+        (vdcgen.model.passive); `whole`: every joint, as the plant simulates it."""
+        self.machine_spec = spec
+        if not whole:
+            from .passive import controlled_spec
+            spec = controlled_spec(spec)
         self.spec = spec
         self.objects, self.joints, self._placement = build_objects(spec)
         self.contact_object = None

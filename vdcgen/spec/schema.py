@@ -54,6 +54,7 @@ class Joint:
     lower: float | None = None  # rad or m
     upper: float | None = None
     velocity: float | None = None   # rad/s or m/s: the joint's rate limit (limits.velocity), if declared
+    damping: float = 0.0            # N m s/rad or N s/m: a passive joint's viscous damping (the plant's)
 
 
 @dataclass(frozen=True)

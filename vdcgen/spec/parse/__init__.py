@@ -74,7 +74,10 @@ def parse_spec_data(data, file: str | None = None, default_name: str = "robot", 
     if root.has("impedance") and contact is None:
         raise root.get("impedance").error("needs a 'contact' section", "a contact frame and axes")
     impedance = _control.impedance(root.get("impedance"), contact) if root.has("impedance") else None
-    control = _control.control(root.get("control", {}), subsystems, sum(j.type != "fixed" for j in joints))
+    _tree.check_passive(root, joints, actuators, frames, contact)
+    moving = [j.name for j in joints if j.type != "fixed"]
+    controlled = [j for j in moving if j in {a.joint for a in actuators}] or moving   # passive joints aside
+    control = _control.control(root.get("control", {}), subsystems, len(controlled))
     if control.joint_sensors == "pistons":
         _actuators.check_piston_readings(root.get("control").get("joint_sensors"), actuators)
     retune = (_retune.retune(root.get("retune"), {"contact": contact, "impedance": impedance, "subsystems": subsystems,

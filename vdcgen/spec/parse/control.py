@@ -25,8 +25,7 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
     force = n.get("force", default(S.Contact, "force")).string(["measured", "estimated", "estimated_dynamic"])
     cutoff = force_filter(n.get("force_filter", default(S.Contact, "force_filter")))
     if force.startswith("estimated"):
-        driven = {a.joint for a in actuators if a.pressures}
-        bare = [j.name for j in joints if j.type != "fixed" and j.name not in driven]
+        bare = [a.joint for a in actuators if not a.pressures]      # passive joints carry no actuator
         if bare:
             raise n.get("force").error(
                 f"'{force}' needs chamber pressures, but joints {', '.join(bare)} have no hydraulic actuator",

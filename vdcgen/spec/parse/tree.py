@@ -32,7 +32,7 @@ def origin(n: Node) -> S.Origin:
 
 
 def joint(n: Node) -> S.Joint:
-    n.mapping(["name", "type", "parent", "child", "origin", "axis", "limits"])
+    n.mapping(["name", "type", "parent", "child", "origin", "axis", "limits", "damping"])
     name = n.get("name").name()
     jtype = n.get("type").string(["revolute", "prismatic", "fixed"])
     parent = n.get("parent").name()
@@ -55,7 +55,11 @@ def joint(n: Node) -> S.Joint:
                 raise lim.get("upper").error(f"upper {upper:g} is not above lower {lower:g}", "lower < upper")
         if lim.has("velocity"):
             velocity = lim.get("velocity").number(positive=True, unit=unit + "/s")
-    return S.Joint(name, jtype, parent, child, where, axis, lower, upper, velocity)
+    damping = n.get("damping", default(S.Joint, "damping")).number(
+        nonnegative=True, unit="N m s/rad" if jtype == "revolute" else "N s/m")
+    if damping and jtype == "fixed":
+        raise n.get("damping").error("is set on a fixed joint", "damping on a passive (unactuated) moving joint")
+    return S.Joint(name, jtype, parent, child, where, axis, lower, upper, velocity, damping)
 
 
 def check_tree(root: Node, bodies, joints) -> None:
@@ -112,3 +116,37 @@ def frame(n: Node, bodies) -> S.Frame:
     if on not in {b.name for b in bodies} | {BASE}:
         raise unknown(n.get("body"), "body", on, {b.name for b in bodies} | {BASE})
     return S.Frame(name, on, origin(n.get("origin", {})))
+
+
+def check_passive(root: Node, joints, actuators, frames, contact) -> None:
+    """An unactuated moving joint is passive: allowed only distal to the contact frame {G} (below
+    the body that carries it), with nothing actuated below it; `damping` only on passive joints.
+    The controller sees a passive subtree as the load it puts on {G}'s body (vdcgen.model.passive).
+    Without a contact section there is no controller, and nothing to check but the damping."""
+    driven = {a.joint for a in actuators}
+    jnodes = dict(zip((j.name for j in joints), root.get("joints").items()))
+    by_child = {j.child: j for j in joints}
+    carrier = next((f.body for f in frames if contact is not None and f.name == contact.frame), None)
+
+    def above(body):                 # the joints from `body` up to the base
+        while body in by_child:
+            yield by_child[body]
+            body = by_child[body].parent
+    for j in joints:
+        if j.type == "fixed":
+            continue
+        up = list(above(j.parent))
+        passive_above = [u.name for u in up if u.type != "fixed" and u.name not in driven]
+        if j.name in driven:
+            if j.damping:
+                raise jnodes[j.name].get("damping").error(
+                    f"joint '{j.name}' has an actuator", "damping only on a passive (unactuated) joint; "
+                    "an actuator's friction is in its own section")
+            if passive_above:
+                raise jnodes[j.name].error(f"joint '{j.name}' is actuated but hangs below the passive joint "
+                                           f"'{passive_above[0]}'", "passive joints only at the end of the chain")
+        elif carrier is not None and carrier not in {j.parent, *(u.parent for u in up)}:
+            raise jnodes[j.name].error(
+                f"joint '{j.name}' has no actuator and is not below the contact frame {{{contact.frame}}}",
+                "an actuator on every joint between the base and {G}; unactuated (passive) joints only below "
+                "{G}'s body")
