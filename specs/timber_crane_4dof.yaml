@@ -169,6 +169,7 @@ subsystems:
 
 contact:
   frame: G
+  touch_frame: grapple_tip    # the plant's contact point, below the passive grapple
   axes: [x, y, z]
   force: estimated            # from the chamber pressures, gravity removed, as in the paper
   force_filter: 0.4

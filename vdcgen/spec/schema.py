@@ -248,6 +248,8 @@ class Contact:
     force: str = "measured"        # measured | estimated (pressures, gravity removed: (E-26)) | estimated_dynamic (E-31)
     force_filter: ForceFilter | None = None   # the filter on the force the controller uses
     stiffness_range: tuple[float, float] = (1.0e4, 1.0e6)   # N/m: the contact stiffnesses the design is for
+    touch_frame: str | None = None   # where the simulated machine touches its environment: {G} unless given
+                                     # (a frame below passive joints, a grapple's tip); the plant's only
 
 
 @dataclass(frozen=True)

@@ -13,10 +13,13 @@ NO_FILTER = "none"          # force_filter: none (also null or 0): no low-pass o
 
 
 def contact(n: Node, frames, actuators, joints) -> S.Contact:
-    n.mapping(["frame", "axes", "force", "force_filter", "stiffness_range"])
+    n.mapping(["frame", "axes", "force", "force_filter", "stiffness_range", "touch_frame"])
     frame = n.get("frame").name()
     if frame not in {f.name for f in frames}:
         raise unknown(n.get("frame"), "frame", frame, {f.name for f in frames})
+    touch = n.get("touch_frame").name() if n.has("touch_frame") else None
+    if touch is not None and touch not in {f.name for f in frames}:
+        raise unknown(n.get("touch_frame"), "frame", touch, {f.name for f in frames})
     axes_node = n.get("axes", default(S.Contact, "axes"))
     axes = tuple(a.string(AXES) for a in axes_node.items())
     if not axes or len(set(axes)) != len(axes):
@@ -31,7 +34,7 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
                 f"'{force}' needs chamber pressures, but joints {', '.join(bare)} have no hydraulic actuator",
                 "force: measured, or a hydraulic actuator (cylinder or motor) on every moving joint")
     return S.Contact(frame, axes, force, cutoff, stiffness_range(
-        n.get("stiffness_range", default(S.Contact, "stiffness_range"))))
+        n.get("stiffness_range", default(S.Contact, "stiffness_range"))), touch)
 
 
 def stiffness_range(n: Node) -> tuple[float, float]:

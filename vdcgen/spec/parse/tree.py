@@ -150,3 +150,10 @@ def check_passive(root: Node, joints, actuators, frames, contact) -> None:
                 f"joint '{j.name}' has no actuator and is not below the contact frame {{{contact.frame}}}",
                 "an actuator on every joint between the base and {G}; unactuated (passive) joints only below "
                 "{G}'s body")
+    touch = contact.touch_frame if contact is not None else None
+    if touch is not None:
+        body = next(f.body for f in frames if f.name == touch)
+        if carrier not in {body, *(u.parent for u in above(body))}:
+            raise root.get("contact").get("touch_frame").error(
+                f"frame '{touch}' is on '{body}', not on {{{contact.frame}}}'s body '{carrier}' or below it",
+                "a frame on the contact frame's body or on a passive subtree below it")
