@@ -20,6 +20,25 @@ def reference_plant(overrides=None):
     return plant_params_from_spec(reference_spec(), overrides)
 
 
+def of_type(p, type_: str) -> tuple:
+    """The actuators of one kind of a PlantParams (its `actuators`) or a Plant (its drives), in
+    spec (joint) order."""
+    acts = p.actuators if hasattr(p, "actuators") else [d.params for d in p.drives]
+    return tuple(a for a in acts if a.type == type_)
+
+
+def cylinders(p) -> tuple:
+    return of_type(p, "hydraulic_cylinder")
+
+
+def ideals(p) -> tuple:
+    return of_type(p, "ideal")
+
+
+def reference_cylinders(overrides=None) -> tuple:
+    return cylinders(reference_plant(overrides))
+
+
 def rk4(f, z, h, n, project=lambda z: z):
     """n substeps of the plant's RK4 with projection (E-28) of ż = f(z); the trajectory (n+1, ...)."""
     out = [np.asarray(z, dtype=float)]

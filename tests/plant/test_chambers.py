@@ -6,13 +6,13 @@ from vdcgen.plant import actuator_derivative, friction_force, holding_state, pro
 from vdcgen.plant.chambers import (hydraulic_stiffness, leakage_flow, limit_pressures, piston_force,
                                    pressure_derivatives, stored_energy, volumes)
 
-from .helpers import reference_plant, rk4
+from .helpers import reference_cylinders, rk4
 
 NO_FRICTION = {"friction": {"coulomb": 0, "static": 0, "viscous": 0}, "hydraulics": {"leakage": 0}}
 
 
 def chambers():
-    return reference_plant().cylinders[0].chambers
+    return reference_cylinders()[0].chambers
 
 
 def test_volumes_and_force():
@@ -53,7 +53,7 @@ def _mass_on_cylinder(cyl, m, f_load, u=0.0):
 
 def test_hydraulic_spring_frequency_against_analytic():
     # a mass on the closed cylinder oscillates at sqrt(k_h/m), k_h = β(Aa²/Va + Ab²/Vb)
-    cyl = reference_plant(NO_FRICTION).cylinders[1]
+    cyl = reference_cylinders(NO_FRICTION)[1]
     m, x0, f_load = 500.0, 0.3, 2.0e4
     z0 = np.concatenate([holding_state(cyl, f_load), [x0, 0.02]])
     rhs = _mass_on_cylinder(cyl, m, f_load)
@@ -80,7 +80,7 @@ def test_stored_energy_is_about_v_p_squared_over_two_beta():
 
 
 def test_free_oscillation_conserves_energy_without_friction():
-    cyl = reference_plant(NO_FRICTION).cylinders[0]
+    cyl = reference_cylinders(NO_FRICTION)[0]
     m, f_load = 2000.0, 3.0e4
     z0 = np.concatenate([holding_state(cyl, f_load), [0.3, 0.05]])
     rhs = _mass_on_cylinder(cyl, m, f_load)
@@ -93,7 +93,7 @@ def test_free_oscillation_conserves_energy_without_friction():
 
 
 def test_energy_is_non_increasing_with_friction_and_leakage():
-    cyl = reference_plant({"hydraulics": {"leakage": 1e-11}}).cylinders[0]
+    cyl = reference_cylinders({"hydraulics": {"leakage": 1e-11}})[0]
     m, f_load = 2000.0, 3.0e4
     z0 = np.concatenate([holding_state(cyl, f_load), [0.3, 0.2]])
     rhs = _mass_on_cylinder(cyl, m, f_load)
@@ -106,7 +106,7 @@ def test_energy_is_non_increasing_with_friction_and_leakage():
 
 def test_power_balance_is_dissipative_pointwise():
     # dE/dt = −ẋ F(ẋ) − β (exp(pa/β) − exp(pb/β)) QL ≤ 0 for a closed valve (exact identity)
-    cyl = reference_plant({"hydraulics": {"leakage": 1e-11}}).cylinders[1]
+    cyl = reference_cylinders({"hydraulics": {"leakage": 1e-11}})[1]
     c = cyl.chambers
     m, f_load = 1500.0, 1.0e4
     rhs = _mass_on_cylinder(cyl, m, f_load)
@@ -127,7 +127,7 @@ def test_power_balance_is_dissipative_pointwise():
 
 
 def test_pressures_stay_within_limits_and_never_negative():
-    cyl = reference_plant().cylinders[0]
+    cyl = reference_cylinders()[0]
     c = cyl.chambers
     assert c.p_min == 0.0 and c.p_max == pytest.approx(20e6)
     z = holding_state(cyl, 2e4)
@@ -147,7 +147,7 @@ def test_pressures_stay_within_limits_and_never_negative():
 
 
 def test_pressure_limits_hold_without_projection():
-    cyl = reference_plant().cylinders[0]
+    cyl = reference_cylinders()[0]
     z = holding_state(cyl, 2e4)
     sol = solve_ivp(lambda t, z: actuator_derivative(cyl, z, 0.0, 0.3, 0.3)[0], (0, 0.05), z,
                     method="LSODA", rtol=1e-8, atol=[1e-9, 1e-9, 1.0, 1.0])
@@ -158,7 +158,7 @@ def test_pressure_limits_hold_without_projection():
 def test_pressure_ode_of_a_closed_moving_piston_is_the_mass_balance():
     """Closed valve, no leakage, piston at constant speed: (E-16) gives dp = −β dV/V, so
     p(t) = p(0) − β ln(V(t)/V(0)) in each chamber (the oil mass V exp(p/β) is constant)."""
-    c = reference_plant({"hydraulics": {"leakage": 0.0}}).cylinders[0].chambers
+    c = reference_cylinders({"hydraulics": {"leakage": 0.0}})[0].chambers
     x0, v = 0.2, 0.05
 
     def rhs(t, p):
@@ -176,7 +176,7 @@ def test_pressure_ode_of_a_closed_moving_piston_is_the_mass_balance():
 def test_leakage_conserves_the_volume_weighted_pressure_and_equalises_exponentially():
     """Piston still, valve closed: Va ṗa + Vb ṗb = β (−QL + QL) = 0, and pa − pb decays at the rate
     β cl (1/Va + 1/Vb)."""
-    c = reference_plant({"hydraulics": {"leakage": 2e-12}}).cylinders[1].chambers
+    c = reference_cylinders({"hydraulics": {"leakage": 2e-12}})[1].chambers
     x = 0.3
     va, vb = volumes(c, x)
     rate = c.beta * c.leakage * (1 / va + 1 / vb)
@@ -190,7 +190,7 @@ def test_leakage_conserves_the_volume_weighted_pressure_and_equalises_exponentia
 def test_piston_force_is_the_virtual_work_of_the_closed_chambers():
     """f_p (E-17) = −d(W_a + W_b)/dx at constant oil masses (p following p0 − β ln(V/V0)), by
     central differences of the stored energy."""
-    c = reference_plant().cylinders[0].chambers
+    c = reference_cylinders()[0].chambers
     x0, p0 = 0.25, np.array([11e6, 4e6])
     va0, vb0 = volumes(c, x0)
 

@@ -17,11 +17,12 @@ from scipy.integrate import solve_ivp
 
 import vdcgen
 from vdcgen.plant.linkage import lever, piston_position
-from vdcgen.plant import CompiledPlant, Plant, actuator_derivative, contact_force, friction_force, plant_params_from_spec
+from vdcgen.plant import (CompiledPlant, Plant, actuator_derivative, contact_force, friction_force, plant_params_from_spec,
+                          stack)
 from vdcgen.plant.rnea import Rnea
 
 from ..conftest import REFERENCE_SPECS
-from .helpers import SPEC
+from .helpers import SPEC, cylinders
 
 H, SUBSTEPS = 2.5e-4, 12
 START = np.radians([35.9, -99.8])
@@ -58,6 +59,11 @@ def random_states(plant, count, seed=0):
         yield y, rng.uniform(-1.3, 1.3, 2)
 
 
+def split(y):
+    """(θ, θ̇, z (2, 4)): the rig's state, its two cylinders' [s, ṡ, pa, pb] in joint order (vdcgen.plant.layout)."""
+    return y[:2], y[2:4], y[4:].reshape(2, 4)
+
+
 def tool(plant, q, dq):
     """Pinocchio's tool point: its position, [v; ω] and the LOCAL_WORLD_ALIGNED Jacobian (base axes)."""
     m, d = plant.pin, plant.pin.createData()
@@ -85,12 +91,13 @@ def test_rigid_body_is_pinocchio(spec):
 
 def test_derivative_is_aba_of_the_cylinder_and_contact_forces(plants):
     plant, cp = plants
-    link, in_contact = plant.cyl.linkage, 0
+    cyl = stack(cylinders(plant))
+    link, in_contact = cyl.linkage, 0
     for y, u in random_states(plant, 120):
-        q, dq, z, _ = plant.split(y)
+        q, dq, z = split(y)
         d = cp.derivative(y, u)
         jx = lever(link, q)
-        dz, f = actuator_derivative(plant.cyl, z, u, piston_position(link, q), jx * dq)   # (E-13)-(E-18)
+        dz, f = actuator_derivative(cyl, z, u, piston_position(link, q), jx * dq)   # (E-13)-(E-18)
         p, V, J = tool(plant, q, dq)
         F = np.asarray(contact_force(plant.contact, p, V[:3]), float)                      # (E-27)
         ddq = pin.aba(plant.pin, plant.pin.createData(), q, dq, jx * f + J[:3].T @ F)
@@ -103,9 +110,9 @@ def test_derivative_is_aba_of_the_cylinder_and_contact_forces(plants):
 
 def test_outputs_are_pinocchio_kinematics_contact_and_piston_force(plants):
     plant, cp = plants
-    c = plant.cyl.chambers
+    c = stack(cylinders(plant)).chambers
     for y, u in random_states(plant, 30, seed=2):
-        q, dq, z, _ = plant.split(y)
+        q, dq, z = split(y)
         p, V, _ = tool(plant, q, dq)
         p_c, V_c, F_c, R_c, fp_c = cp.outputs(y, u)
         np.testing.assert_allclose(p_c, p, atol=1e-12)
@@ -136,10 +143,11 @@ def test_power_balance_with_closed_valves(surface):
         y[6::4], y[7::4] = rng.uniform(2e6, 18e6, 2), rng.uniform(2e6, 18e6, 2)
         grad = np.array([(energy(y + e * s) - energy(y - e * s)) / (2 * s) for e, s in zip(np.eye(12), scale)])
         rate = grad @ cp.derivative(y, np.zeros(2))
-        q, dq, _, _ = plant.split(y)
-        xdot = lever(plant.link, q) * dq
+        q, dq, _ = split(y)
+        cyl = stack(cylinders(plant))
+        xdot = lever(cyl.linkage, q) * dq
         p_G, V_G, F, _, _ = cp.outputs(y, np.zeros(2))
-        expected = -np.sum(xdot * friction_force(plant.cyl.friction, xdot)) + F @ V_G[:3]
+        expected = -np.sum(xdot * friction_force(cyl.friction, xdot)) + F @ V_G[:3]
         if surface is not None and p_G[1] < plant.contact.point[1]:
             pressing += 1
             delta, delta_dot = plant.contact.point[1] - p_G[1], -V_G[1]
@@ -167,7 +175,7 @@ def test_sample_projects_onto_the_stops():
     y = plant.rest_state(START)
     y[4:] = [1.3, 40.0, 25e6, -2e6, -1.1, -5.0, 8e6, 21e6]            # both spools and all pressures out
     y1 = cp.sample(y, np.array([2.0, -2.0]))
-    z, c = y1[4:].reshape(2, 4), plant.cyl.chambers
+    z, c = y1[4:].reshape(2, 4), stack(cylinders(plant)).chambers
     np.testing.assert_array_equal(z[:, 0], [1.0, -1.0])              # pushed against the stops
     np.testing.assert_array_equal(z[:, 1], [0.0, 0.0])
     assert np.all((z[:, 2:] >= c.p_min[:, None]) & (z[:, 2:] <= c.p_max[:, None]))

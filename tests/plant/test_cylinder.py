@@ -20,7 +20,7 @@ from vdcgen.plant.rnea import axis_rotation
 from vdcgen.spec import load_spec
 
 from ..conftest import SPECS
-from .helpers import reference_plant
+from .helpers import cylinders, reference_cylinders, reference_plant
 
 HYDRAULIC_SPECS = ["hydraulic_2dof", "crane_3dof"]
 SAMPLES = 2000
@@ -30,7 +30,7 @@ def _cylinders(name):
     """(plant cylinder, the controller's Linkage, joint) of every cylinder of a shipped spec."""
     spec = load_spec(SPECS / f"{name}.yaml")
     out = []
-    for c in plant_params_from_spec(spec).cylinders:
+    for c in cylinders(plant_params_from_spec(spec)):
         joint = spec.joint(c.joint)
         g = next(a for a in spec.actuators if a.name == c.name).geometry
         out.append((c, law.Linkage.from_geometry(g) if joint.type == "revolute" else law.Linkage.prismatic(), joint))
@@ -106,7 +106,7 @@ def test_torque_by_virtual_work(c, k, joint):
 
 def test_the_torque_is_the_moment_of_the_rod_force_about_the_axis():
     """τ = a·(p_B × f u), with the pins rotated by pinocchio.exp3."""
-    c = reference_plant().cylinders[1]
+    c = reference_cylinders()[1]
     m = c.linkage
     a, pA, b = (np.asarray(v) for v in (m.axis, m.A, m.B))
     for th in np.linspace(-2.5, -0.3, 7):
@@ -120,7 +120,7 @@ def test_reference_cylinders_extend_when_lifting():
     # both angle maps have sign −1 and dx/dq < 0, so dx/dθ > 0 at the start pose
     p = reference_plant()
     th = np.radians([35.9, -99.8])
-    for c, t in zip(p.cylinders, th):
+    for c, t in zip(cylinders(p), th):
         assert 0.0 < piston_position(c.linkage, t) < c.chambers.stroke
         assert lever(c.linkage, t) > 0.2
 
@@ -136,7 +136,7 @@ def test_prismatic_is_identity():
 
 def test_stacked_linkages_are_elementwise():
     p = reference_plant()
-    links = [c.linkage for c in p.cylinders] + [prismatic_mounts()]
+    links = [c.linkage for c in cylinders(p)] + [prismatic_mounts()]
     s = stack(links)
     th = np.array([0.6, -1.7, 0.2])
     np.testing.assert_allclose(piston_position(s, th), [float(piston_position(k, t)) for k, t in zip(links, th)])

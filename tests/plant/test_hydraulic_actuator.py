@@ -5,11 +5,11 @@ from vdcgen.plant import actuator_derivative, forces, friction_force, holding_st
 from vdcgen.plant.chambers import piston_force, pressure_derivatives
 from vdcgen.plant.valve import flows, spool_derivative
 
-from .helpers import reference_plant
+from .helpers import cylinders, reference_cylinders, reference_plant
 
 
 def test_composition_matches_the_components():
-    cyl = reference_plant().cylinders[0]
+    cyl = reference_cylinders()[0]
     z = np.array([0.3, 2.0, 9e6, 4e6])
     u, x, xd = 0.8, 0.31, 0.05
     dz, f = actuator_derivative(cyl, z, u, x, xd)
@@ -24,20 +24,20 @@ def test_composition_matches_the_components():
 
 def test_stacked_cylinders_match_one_by_one():
     p = reference_plant({"cylinders": {"tilt_cylinder": {"friction": {"coulomb": 2500}}}})
-    s = stack(p.cylinders)
+    s = stack(cylinders(p))
     assert s.name == ("lift_cylinder", "tilt_cylinder")
     z = np.array([[0.3, 2.0, 9e6, 4e6], [-0.6, -1.0, 5e6, 12e6]])
     u, x, xd = np.array([0.8, -0.4]), np.array([0.31, 0.2]), np.array([0.05, -0.1])
     dz, f = actuator_derivative(s, z, u, x, xd)
     assert dz.shape == (2, 4) and f.shape == (2,)
-    for i, c in enumerate(p.cylinders):
+    for i, c in enumerate(cylinders(p)):
         dzi, fi = actuator_derivative(c, z[i], u[i], x[i], xd[i])
         np.testing.assert_allclose(dz[i], dzi)
         assert f[i] == pytest.approx(fi)
 
 
 def test_holding_state_is_a_rest_point():
-    cyl = reference_plant({"hydraulics": {"leakage": 0.0}}).cylinders[1]
+    cyl = reference_cylinders({"hydraulics": {"leakage": 0.0}})[1]
     z = holding_state(cyl, 1.2e4)
     dz, f = actuator_derivative(cyl, z, 0.0, 0.3, 0.0)
     np.testing.assert_array_equal(dz, np.zeros(4))
@@ -47,7 +47,7 @@ def test_holding_state_is_a_rest_point():
 
 
 def test_project_state_applies_both_limits():
-    cyl = reference_plant().cylinders[0]
+    cyl = reference_cylinders()[0]
     z = project_state(cyl, np.array([1.2, 3.0, -5e5, 30e6]))
     np.testing.assert_array_equal(z, [1.0, 0.0, 0.0, cyl.chambers.p_max])
     z = project_state(cyl, np.array([1.0, -3.0, 5e6, 5e6]))    # inward velocity is kept
@@ -55,7 +55,7 @@ def test_project_state_applies_both_limits():
 
 
 def test_valve_open_extends_a_held_cylinder():
-    cyl = reference_plant().cylinders[0]
+    cyl = reference_cylinders()[0]
     z = holding_state(cyl, 3e4, pb=5e6)
     z[0] = 0.5                                              # spool open, piston held still
     dz, _ = actuator_derivative(cyl, z, 0.5, 0.3, 0.0)

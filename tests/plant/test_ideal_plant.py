@@ -12,6 +12,8 @@ from vdcgen.plant.linkage import lever, piston_position
 from vdcgen.plant import CompiledPlant, Plant, actuator_derivative, contact_force, plant_params_from_spec
 from vdcgen.spec import parse_spec
 
+from .helpers import cylinders, ideals
+
 ROOT = Path(__file__).resolve().parents[2]
 TILTED = {"contact": {"point": [0.55, -0.1, 0.25], "normal": [0.3, -0.2, 1.0], "mu": 0.4}}
 
@@ -42,7 +44,7 @@ def test_derivative_is_aba_of_the_saturated_torques_and_the_contact(name, lag):
     model = Model(spec)
     plant = Plant(model, plant_params_from_spec(spec, TILTED))
     cp = CompiledPlant(plant, 2.5e-4, 2)
-    limits = np.array([a.effort_limit for a in plant.ideals])
+    limits = np.array([a.effort_limit for a in ideals(plant)])
     rng, n, touching = np.random.default_rng(5), plant.n, 0
     assert plant.size == 2 * n + (n if lag else 0)
     for _ in range(40):
@@ -73,7 +75,7 @@ def test_lag_is_the_exact_first_order_response():
     plant = Plant(model, plant_params_from_spec(spec, {}))
     q0 = np.array(spec.control.redundancy.posture)
     y = plant.rest_state(q0)
-    limits = np.array([a.effort_limit for a in plant.ideals])
+    limits = np.array([a.effort_limit for a in ideals(plant)])
     u = np.array([10.0, -500.0, 5.0, 100.0, -1.0, 0.0])
     s = np.clip(u, -limits, limits)
     t = 0.02
@@ -94,11 +96,11 @@ def test_a_mixed_machine_is_a_cylinder_and_a_torque_source():
     model = Model(spec)
     plant = Plant(model, plant_params_from_spec(spec, {"contact": {"point": [0.0, -0.6, 0.0]}}))
     cp = CompiledPlant(plant, 2.5e-4, 2)
-    assert [c.name for c in plant.cylinders] == ["lift_cylinder"] and [a.name for a in plant.ideals] == ["tilt_motor"]
+    assert [c.name for c in cylinders(plant)] == ["lift_cylinder"] and [a.name for a in ideals(plant)] == ["tilt_motor"]
     assert plant.size == 4 + 4
     rng = np.random.default_rng(2)
     y0 = plant.rest_state(np.radians([35.9, -99.8]))
-    c = plant.cylinders[0]
+    c = cylinders(plant)[0]
     for _ in range(30):
         y = y0.copy()
         y[:2] += rng.normal(0, 0.03, 2)

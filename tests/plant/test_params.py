@@ -6,19 +6,19 @@ import pytest
 from vdcgen.errors import SpecError
 from vdcgen.plant import PlantFriction, plant_params_from_spec
 
-from .helpers import reference_plant, reference_spec
+from .helpers import cylinders, ideals, reference_cylinders, reference_plant, reference_spec
 
 
 def test_from_spec_collects_both_cylinders():
     spec = reference_spec()
     p = plant_params_from_spec(spec)
-    assert [c.name for c in p.cylinders] == ["lift_cylinder", "tilt_cylinder"]
-    lift = p.cylinder("lift")
+    assert [c.name for c in cylinders(p)] == ["lift_cylinder", "tilt_cylinder"]
+    lift = p.actuator("lift")
     h = spec.actuators[0].hydraulics
     assert lift.chambers.Aa == pytest.approx(5.027e-3, rel=1e-3)
     assert lift.chambers.Ab == pytest.approx(3.436e-3, rel=1e-3)
     assert (lift.chambers.Va0, lift.chambers.beta, lift.chambers.p_supply) == (h.Va0, h.beta, h.p_supply)
-    assert p.cylinder("tilt_cylinder").chambers.Va0 == 4e-3
+    assert p.actuator("tilt_cylinder").chambers.Va0 == 4e-3
     assert lift.valve.cp1 == 8.9e-7 and lift.valve.spool_frequency == 40.0
     assert lift.friction == PlantFriction()
     g = spec.actuators[0].geometry                        # the pins at L1 and L11 from the joint axis
@@ -26,7 +26,7 @@ def test_from_spec_collects_both_cylinders():
     assert lift.linkage.x0 == g.x0 and lift.linkage.axis == (0.0, 0.0, 1.0)
     assert p.payload_body == "payload" and p.payload_mass == 475.0 == p.nominal_payload_mass
     assert p.contact.point is None and p.contact.k == 3e5
-    assert p.ideals == ()
+    assert ideals(p) == ()
 
 
 def test_overrides_make_the_plant_differ_from_the_nominal_model():
@@ -36,7 +36,7 @@ def test_overrides_make_the_plant_differ_from_the_nominal_model():
           "sensors": {"seed": 11},
           "cylinders": {"tilt_cylinder": {"friction": {"coulomb": 2500, "viscous": 8000}}}}
     p = reference_plant(ov)
-    lift, tilt = p.cylinders
+    lift, tilt = cylinders(p)
     assert p.payload_mass == 617.5 and p.nominal_payload_mass == 475.0
     assert lift.friction.coulomb == 2000 and lift.friction.viscous == 5000
     assert tilt.friction.coulomb == 2500 and tilt.friction.viscous == 8000     # per cylinder wins
@@ -76,7 +76,7 @@ def test_scale_multiplies_the_nominal_values_after_the_overrides():
     nominal = reference_plant({})
     p = reference_plant({"friction": {"coulomb": 1000}, "payload_mass": 500,
                          "scale": {"payload_mass": 1.3, "friction": 2.0, "valve": 0.8, "beta": 0.7}})
-    for c, c0 in zip(p.cylinders, nominal.cylinders):
+    for c, c0 in zip(cylinders(p), cylinders(nominal)):
         assert c.friction.coulomb == 2000 and c.friction.static == 2 * c0.friction.static
         assert c.friction.viscous == 2 * c0.friction.viscous
         assert c.friction.stribeck_velocity == c0.friction.stribeck_velocity
@@ -84,7 +84,7 @@ def test_scale_multiplies_the_nominal_values_after_the_overrides():
         assert c.valve.spool_frequency == c0.valve.spool_frequency
         assert c.chambers.beta == 0.7 * c0.chambers.beta
     assert p.payload_mass == pytest.approx(650.0) and p.nominal_payload_mass == 475.0
-    assert reference_plant({"scale": {}}).cylinders == nominal.cylinders
+    assert reference_cylinders({"scale": {}}) == cylinders(nominal)
 
 
 def test_contact_surface_can_be_removed():
@@ -98,9 +98,9 @@ def test_ideal_actuators_from_the_spec():
     from vdcgen.spec import load_spec
     spec = load_spec(Path(__file__).resolve().parents[2] / "specs" / "serial_6dof.yaml")
     p = plant_params_from_spec(spec, {"sensors": {"joint_resolution": 1e-5}})
-    assert p.cylinders == () and [a.name for a in p.ideals] == ["m1", "m2", "m3", "m4", "m5", "m6"]
-    assert [a.effort_limit for a in p.ideals] == [150.0, 150.0, 80.0, 30.0, 30.0, 10.0]
-    assert {a.encoder_step for a in p.ideals} == {1e-5}
+    assert cylinders(p) == () and [a.name for a in ideals(p)] == ["m1", "m2", "m3", "m4", "m5", "m6"]
+    assert [a.effort_limit for a in ideals(p)] == [150.0, 150.0, 80.0, 30.0, 30.0, 10.0]
+    assert {a.encoder_step for a in ideals(p)} == {1e-5}
     assert p.actuator("j6").name == "m6" and p.actuator("nope") is None
 
 
@@ -113,4 +113,4 @@ def test_scale_on_ideal_actuators_is_the_payload_alone():
         with pytest.raises(SpecError) as err:
             plant_params_from_spec(spec, {"scale": {key: 1.2}})
         assert err.value.path == f"scale.{key}" and "no hydraulic cylinder" in err.value.problem
-    assert plant_params_from_spec(spec, {"scale": {"friction": 1.0}}).ideals == plant_params_from_spec(spec).ideals
+    assert ideals(plant_params_from_spec(spec, {"scale": {"friction": 1.0}})) == ideals(plant_params_from_spec(spec))

@@ -3,7 +3,7 @@ import pytest
 
 from vdcgen.plant import SensorParams, encoder_reading, lever, make_rng, pressure_reading, quantise
 
-from .helpers import reference_plant, reference_spec
+from .helpers import cylinders, reference_plant, reference_spec
 
 
 def test_quantise_step_and_error():
@@ -20,7 +20,7 @@ def test_quantise_step_and_error():
 def test_encoder_step_resolves_piston_travel_over_the_joint_range():
     spec = reference_spec()
     p = reference_plant()
-    for c in p.cylinders:
+    for c in cylinders(p):
         j = spec.joint(c.joint)
         th = np.linspace(j.lower, j.upper, 2001)
         travel = np.abs(lever(c.linkage, th)) * c.encoder_step

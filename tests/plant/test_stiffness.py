@@ -6,7 +6,7 @@ from vdcgen.plant import project_state
 from vdcgen.plant.chambers import hydraulic_stiffness
 from vdcgen.plant.stiffness import LumpedLoad, cylinder_mass_derivative, eigenvalues, steady_state
 
-from .helpers import reference_plant, rk4
+from .helpers import reference_cylinders, rk4
 
 # Equivalent piston masses and loads of the reference boom at the start pose (θ ≈ 35.9°, −99.8°):
 # joint inertia M_ii / J_x² and gravity torque / J_x (see docs/plant.md).
@@ -14,8 +14,8 @@ TILT = LumpedLoad(mass=14320.0, force=11497.0)
 
 
 def test_closed_valve_pair_is_the_hydraulic_spring():
-    cyl = reference_plant({"friction": {"coulomb": 0, "static": 0, "viscous": 0},
-                           "hydraulics": {"leakage": 0}}).cylinders[1]
+    cyl = reference_cylinders({"friction": {"coulomb": 0, "static": 0, "viscous": 0},
+                               "hydraulics": {"leakage": 0}})[1]
     load = LumpedLoad(mass=800.0, force=1e4)
     ev, z = eigenvalues(cyl, load, 0.3)
     w = np.sqrt(hydraulic_stiffness(cyl.chambers, 0.3) / load.mass)
@@ -29,7 +29,7 @@ def test_closed_valve_pair_is_the_hydraulic_spring():
 
 
 def test_reference_stiffness_is_moderate():
-    cyl = reference_plant().cylinders[1]
+    cyl = reference_cylinders()[1]
     worst = 0.0
     for u in (0.0, 0.3, 1.0, -1.0):
         ev, z = eigenvalues(cyl, TILT, 0.33, u)
@@ -39,7 +39,7 @@ def test_reference_stiffness_is_moderate():
 
 
 def test_open_valve_steady_state_moves_at_constant_speed():
-    cyl = reference_plant().cylinders[1]
+    cyl = reference_cylinders()[1]
     z = steady_state(cyl, TILT, 0.33, 0.5)
     assert z[5] > 0.1
     np.testing.assert_allclose(cylinder_mass_derivative(cyl, TILT, z, 0.5)[1:], [0, 0, 0, z[5], 0], atol=1e-3)
@@ -48,7 +48,7 @@ def test_open_valve_steady_state_moves_at_constant_speed():
 def test_rk4_at_0p2_ms_matches_a_tight_implicit_solution():
     # the recommended integrator (fixed-step RK4, 0.2 ms, projection after each step) against a
     # tight Radau solution, over a valve step 0 → 0.6 → −0.3 of the tilt cylinder on its load
-    cyl = reference_plant().cylinders[1]
+    cyl = reference_cylinders()[1]
     z0 = steady_state(cyl, TILT, 0.33, 0.0)
     h, per = 2e-4, 750                                    # two segments of 0.15 s
     z, rk, ref = z0.copy(), [z0], [z0]

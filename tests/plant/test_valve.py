@@ -5,13 +5,13 @@ from scipy.integrate import solve_ivp
 from vdcgen.plant import ValveParams, flows, signed_sqrt
 from vdcgen.plant.valve import limit_spool, saturate_command, spool_derivative
 
-from .helpers import reference_plant, rk4
+from .helpers import reference_cylinders, rk4
 
 PS, PR = 19e6, 1e6
 
 
 def valve():
-    return reference_plant().cylinders[0].valve
+    return reference_cylinders()[0].valve
 
 
 def test_positive_command_fills_a_from_supply_and_drains_b():

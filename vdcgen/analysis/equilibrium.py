@@ -7,8 +7,8 @@ The start is a static guess (`solve`):
             no contact: χ = χ_d
     q       inverse kinematics on the task axes (vdcgen.sim.preflight)
     p_a,b   holding gravity and the contact force, at the pressure level where the open edges pass
-            the same flow: c_in² (p_in − p) = c_out² (p − p_out) on each side of the piston; a lagged
-            ideal actuator delivers its joint's torque
+            the same flow: c_in² (p_in − p) = c_out² (p − p_out) on each side of the piston (or a
+            motor's vanes); a lagged ideal actuator delivers its joint's torque (each by its kind's `rest`)
     x_c     a few steps of the controller at that plant state: its bumpless first step starts every
             filter at rest; the delay holds the last command
 """
@@ -22,7 +22,6 @@ from scipy.linalg import lu_factor, lu_solve
 
 from ..errors import VdcgenError
 from ..plant.contact import contact_force
-from ..plant.linkage import lever
 from ..sim.preflight import inverse_kinematics
 
 MAX_ITERATIONS = 40
@@ -56,7 +55,7 @@ def contact_height(K_n: float, s_d: float, contact, f_n: float = 0.0) -> float:
 
 
 def holding_pressures(c, force: float) -> tuple[float, float]:
-    """(pa, pb) giving the piston force `force` at the level where the spool, open on the edge that
+    """(pa, pb) giving the piston force `force` (a motor's torque) of hydraulic actuator `c` at the level where the spool, open on the edge that
     feeds the leakage cl (pa − pb), passes equal flows in and out (module docstring)."""
     h, v = c.chambers, c.valve
     pS, pR = h.p_supply, h.p_return
@@ -77,11 +76,8 @@ def static_plant_state(plant, chi, q_guess, w) -> np.ndarray:
     p, _, _, J = plant.tool(q, np.zeros(plant.n))
     F = np.asarray(contact_force(plant.contact, p, np.zeros(3)), float) + w
     tau = pin.computeGeneralizedGravity(plant.pin, plant.data, q) - J[:3].T @ F
-    z = []
-    for k, c in zip(plant.layout.cylinders, plant.cylinders):
-        pa, pb = holding_pressures(c, float(tau[k] / lever(c.linkage, q[k])))
-        z += [0.0, 0.0, pa, pb]
-    return np.concatenate([q, np.zeros(plant.n), z, tau[list(plant.layout.lagged)]])
+    z = [v for d in plant.drives for v in d.kind.rest(d.params, tau[d.joint], q[d.joint], holding_pressures)]
+    return np.concatenate([q, np.zeros(plant.n), z])
 
 
 def controller_guess(loop, y, chi_d, w, f_d) -> np.ndarray:
@@ -100,7 +96,7 @@ def controller_guess(loop, y, chi_d, w, f_d) -> np.ndarray:
     return loop.pack(y, xc, np.asarray(out["u"]).ravel())
 
 
-SCALES = {"q": 1e-3, "dq": 1e-3, "spool": 1e-3, "spool_rate": 1e-1, "pa": 1e4, "pb": 1e4, "effort": 1e-2,
+SCALES = {"q": 1e-3, "dq": 1e-3, "spool": 1e-3, "spool_velocity": 1e-1, "pa": 1e4, "pb": 1e4, "effort": 1e-2,
           "f_pr_prev": 10.0, "df_pr_filtered": 1e3, "f_filt": 10.0, "f_filt_rate": 10.0, "dq_prev": 1e-3,
           "ddq_filt": 1e-2, "delayed_u": 1e-4}
 

@@ -20,7 +20,7 @@
   QL = cl (pa − pb), so the sign of cl·(pa − pb) picks the branch. `side = −1` flips the plant's and
   the controller's leakage, which puts every spool on its other edge at the same pressures;
   the analysis takes the worse of the two sides. A leakage of 0 is replaced by LEAKAGE_FLOOR so
-  that the spool never sits exactly on the switch. A machine without cylinders has one side.
+  that the spool never sits exactly on the switch. A machine without hydraulic actuators has one side.
 - The actuators' saturation: ideal actuators are linearised on their unsaturated branch (an
   equilibrium beyond an effort limit is not held); the end stops (E-37) are off at an equilibrium
   inside the joint limits.
@@ -32,6 +32,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..controller.layout import initial_state
+from ..plant.actuators import kind
 from ..plant.params import PlantParams
 
 LEAKAGE_FLOOR = 1.0e-15     # m³/(s Pa): the leakage the model uses where the spec's is 0
@@ -44,13 +45,12 @@ def leakage(cl: float, side: int) -> float:
 
 def linear_plant(params: PlantParams, k: float, plane, side: int = 1) -> PlantParams:
     """The plant of the linear model: contact stiffness k against `plane` (a Plane; None: free
-    space), Coulomb/Stribeck and contact friction off, the leakage on `side`."""
-    cylinders = tuple(replace(c, friction=replace(c.friction, coulomb=0.0, static=0.0),
-                              chambers=replace(c.chambers, leakage=leakage(c.chambers.leakage, side)))
-                      for c in params.cylinders)
+    space), Coulomb/Stribeck and contact friction off, the leakage on `side` (each actuator by its
+    kind's `linear`)."""
+    actuators = tuple(kind(a).linear(a, lambda cl: leakage(cl, side)) for a in params.actuators)
     contact = replace(params.contact, k=float(k), mu=0.0, point=None if plane is None else tuple(plane.point),
                       normal=params.contact.normal if plane is None else tuple(plane.normal))
-    return replace(params, cylinders=cylinders, contact=contact)
+    return replace(params, actuators=actuators, contact=contact)
 
 
 def frozen_controller_state(model, layout, side: int = 1, params=None) -> np.ndarray:

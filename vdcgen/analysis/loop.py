@@ -3,7 +3,7 @@
     X = [y, x_c, u_1 … u_d]     the plant state, the controller state without its parameters
                                 (vdcgen.analysis.linearisation), the d commands still in the delay
     sensors   q, q̇ of the plant (or piston x, ẋ with joint_sensors: pistons), pa, pb of every
-              cylinder, and f_contact = −(F_env + w) on the task axes: ideal, no noise or quantisation
+              hydraulic actuator, and f_contact = −(F_env + w) on the task axes: ideal, no noise or quantisation
     control   the emitted step (vdcgen.controller.step) at χ_d, χ̇_d = χ̈_d = 0 and Gf_d
     delay     u_1 acts over this sample; the new command enters at the back (d = 0: it acts at once)
     plant     the simulator's sample (vdcgen.plant.compiled): RK4 substeps over Ts, command held
@@ -20,7 +20,6 @@ import casadi as ca
 import numpy as np
 
 from ..plant.compiled import plant_functions
-from ..plant.linkage import lever, piston_position
 
 
 @dataclass
@@ -57,15 +56,18 @@ class Loop:
 
 
 def sensor_readings(ctrl, plant, y):
-    """(q_m, q̇_m, pa, pb) as the ideal sensors give them: joint angles, or piston x, ẋ of the
-    cylinder joints; the cylinders' pressures (empty without cylinders)."""
+    """(q_m, q̇_m, pa, pb) as the ideal sensors give them: joint angles, or what each actuator's
+    joint reads by its kind (a cylinder's piston x, ẋ with joint_sensors: pistons); the hydraulic
+    actuators' pressures in joint order (empty without them)."""
     n, lay = plant.n, plant.layout
     q, dq = [y[i] for i in range(n)], [y[n + i] for i in range(n)]
-    if ctrl.model.spec.control.joint_sensors == "pistons":
-        for i, c in zip(lay.cylinders, plant.cylinders):
-            q[i], dq[i] = piston_position(c.linkage, y[i]), lever(c.linkage, y[i]) * y[n + i]
-    pa = [y[lay.pressure_index(k, 0)] for k in range(len(lay.cylinders))]
-    pb = [y[lay.pressure_index(k, 1)] for k in range(len(lay.cylinders))]
+    pistons = ctrl.model.spec.control.joint_sensors == "pistons"
+    for d in plant.drives:
+        reading = d.kind.sensed(d.params, pistons)
+        if reading is not None:
+            j = d.joint
+            q[j], dq[j] = reading[0](y[j]), reading[1](y[j], y[n + j])
+    pa, pb = ([y[i] for i in lay.pressure_indices(side)] for side in (0, 1))
     return ca.vertcat(*q), ca.vertcat(*dq), ca.vertcat(*pa), ca.vertcat(*pb)
 
 
@@ -194,8 +196,7 @@ def _readings(ctrl, plant, outputs):
 def _names(ctrl, plant, free, delay) -> tuple:
     """Names of X's entries: the plant's (vdcgen.plant.layout), the controller's blocks, the delay slots."""
     joints = [j.name for j in ctrl.model.joints]
-    lagged = [plant.ideals[list(plant.ideal_index).index(i)].name for i in plant.layout.lagged]
-    out = plant.layout.names(joints, [c.name for c in plant.cylinders], lagged)
+    out = plant.layout.names(joints)
     block = {i: f"{b.name}[{i - b.start}]" if b.size > 1 else b.name
              for b in ctrl.layout.blocks for i in range(b.start, b.start + b.size)}
     out += [block[i] for i in free]

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..controller.step import Controller
 from ..model import Model
+from ..plant.actuators import hydraulic
 from ..plant.machine import Plant
 from ..sim.preflight import start_guess
 from . import equilibrium
@@ -68,7 +69,7 @@ class LoopAnalysis:
         a = case.axis
         self.K_n = float(np.array(case.controller_spec.impedance.K_d, float)[a, a])
         self.q_guess = start_guess(case.plant_model)
-        self.sides = SIDES if case.params.cylinders else (1,)
+        self.sides = SIDES if any(map(hydraulic, case.params.actuators)) else (1,)
         self.frozen = {s: frozen_controller_state(self.model, self.ctrl.layout, s) for s in self.sides}
         self._alone = {}
 

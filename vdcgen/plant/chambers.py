@@ -1,10 +1,15 @@
-"""Cylinder chambers (E-16): volumes, leakage, pressure rates held at the limits, stored energy.
+"""Chambers (E-16): volumes, leakage, pressure rates held at the limits, stored energy; of a
+cylinder, and of a motor, whose chambers keep their volumes (E-52).
 
     Va = Va0 + Aa x,    Vb = Vb0 + Ab (l − x)       x clipped to the stroke [0, l]
     QL = cl (pa − pb)                                internal leakage A → B
     ṗa = β (Qa − Aa ẋ − QL) / Va,   ṗb = β (Qb + Ab ẋ + QL) / Vb
 
     f_p = Aa pa − Ab pb                             the piston force (E-17), `piston_force`
+
+A motor's chambers (Aa = Ab = D, its displacement per radian of its shaft, x the shaft angle)
+have the constant volumes Va0, Vb0 (`pressure_rates` at those volumes) and f_p = D (pa − pb) its
+hydraulic torque (E-52). Qa flows into A and Qb into B (vdcgen.plant.valve), for both.
 
 Pressure limits [p_min, p_max] = [max(pR − margin, 0), pS + margin], margin 1 MPa by default (a
 relief valve above, an anti-cavitation check below; 0…20 MPa for the reference rig, inside the
@@ -16,7 +21,8 @@ flow c_r max(p − p_max, 0) would add an eigenvalue β c_r / V, stiffer than th
 
 Stored energy: W = V β (exp(p/β) − 1 − p/β) ≈ V p²/(2β), with dW/dt = −p dV/dt along (E-16) for a
 closed valve and no leakage, so W_a + W_b + the mechanical energy is conserved in a frictionless
-free oscillation.
+free oscillation. In chambers of constant volume (E-52) the compressed oil stores exactly
+W = V0 p²/(2β): along ṗ = −β D ẋ / V0 its rate is −p D ẋ, the work the shaft takes out.
 
 The laws are written once over `vdcgen.mathops` (numpy and CasADi SX); `stored_energy` is numpy.
 """
@@ -27,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mathops import ops
-from ..spec.schema import Hydraulics
+from ..spec.schema import Hydraulics, MotorHydraulics
 from . import stops
 
 DEFAULT_PRESSURE_MARGIN = 1.0e6   # Pa beyond [p_return, p_supply]
@@ -35,9 +41,9 @@ DEFAULT_PRESSURE_MARGIN = 1.0e6   # Pa beyond [p_return, p_supply]
 
 @dataclass(frozen=True)
 class ChamberParams:
-    Aa: float                 # piston-side area [m²]
-    Ab: float                 # rod-side (annulus) area [m²]
-    stroke: float             # l [m]
+    Aa: float                 # piston-side area [m²] (a motor: its displacement D [m³/rad])
+    Ab: float                 # rod-side (annulus) area [m²] (a motor: D)
+    stroke: float | None      # l [m]; None: a motor's, no stroke
     Va0: float                # dead volumes [m³]
     Vb0: float
     beta: float               # effective bulk modulus [Pa]
@@ -47,7 +53,7 @@ class ChamberParams:
     pressure_margin: float = DEFAULT_PRESSURE_MARGIN
 
     @classmethod
-    def from_spec(cls, h: Hydraulics, pressure_margin: float = DEFAULT_PRESSURE_MARGIN) -> "ChamberParams":
+    def from_spec(cls, h: Hydraulics | MotorHydraulics, pressure_margin: float = DEFAULT_PRESSURE_MARGIN) -> "ChamberParams":
         return cls(h.Aa, h.Ab, h.stroke, h.Va0, h.Vb0, h.beta, h.leakage, h.p_supply, h.p_return,
                    pressure_margin)
 
@@ -85,8 +91,19 @@ def piston_force(c: ChamberParams, pa, pb):
 
 
 def pressure_derivatives(c: ChamberParams, pa, pb, qa, qb, x, xdot):
-    """ṗa, ṗb [Pa/s] (E-16), held at the pressure limits. Give pressures already clipped."""
-    va, vb = volumes(c, x)
+    """ṗa, ṗb [Pa/s] of a cylinder at piston position x (E-16), held at the pressure limits. Give
+    pressures already clipped."""
+    return pressure_rates(c, pa, pb, qa, qb, *volumes(c, x), xdot)
+
+
+def constant_volumes(c: ChamberParams):
+    """Va0, Vb0 [m³]: the volumes of a motor's chambers, at every angle (E-52)."""
+    return c.Va0, c.Vb0
+
+
+def pressure_rates(c: ChamberParams, pa, pb, qa, qb, va, vb, xdot):
+    """ṗa = β (Qa − Aa ẋ − QL)/Va, ṗb = β (Qb + Ab ẋ + QL)/Vb [Pa/s] at the chamber volumes va, vb,
+    held at the pressure limits (E-16), (E-52). Give pressures already clipped."""
     ql = leakage_flow(c, pa, pb)
     dpa = c.beta * (qa - c.Aa * xdot - ql) / va
     dpb = c.beta * (qb + c.Ab * xdot + ql) / vb
@@ -104,3 +121,9 @@ def stored_energy(c: ChamberParams, pa, pb, x):
     va, vb = volumes(c, x)
     w = lambda v, p: v * c.beta * (np.expm1(p / c.beta) - p / c.beta)  # noqa: E731
     return w(va, np.asarray(pa, dtype=float)) + w(vb, np.asarray(pb, dtype=float))
+
+
+def constant_volume_energy(c: ChamberParams, pa, pb):
+    """W_a + W_b = (Va0 pa² + Vb0 pb²)/(2β) [J] of chambers of constant volume (E-52)."""
+    pa, pb = np.asarray(pa, dtype=float), np.asarray(pb, dtype=float)
+    return (c.Va0 * pa ** 2 + c.Vb0 * pb ** 2) / (2.0 * c.beta)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 from ..mathops import ops
 
@@ -23,6 +24,7 @@ class IdealParams:
     effort_limit: float | None = None     # N m or N; None: unlimited
     time_constant: float = 0.0            # s; 0: no lag
     encoder_step: float = 0.0             # joint encoder quantum [rad or m]; 0: ideal
+    type: ClassVar[str] = "ideal"         # its kind (vdcgen.plant.actuators)
 
     @property
     def lagged(self) -> bool:

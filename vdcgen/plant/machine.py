@@ -1,10 +1,10 @@
-"""The simulated machine in Python: rigid body by Pinocchio (ABA), hydraulic cylinders and ideal
-actuators, end stops, contact.
+"""The simulated machine in Python: rigid body by Pinocchio (ABA), its actuators (every kind of
+vdcgen.plant.actuators: hydraulic cylinders, hydraulic motors, ideal sources), end stops, contact.
 
-State y (vdcgen.plant.layout) = [θ (n), θ̇ (n), z per cylinder (s, ṡ, pa, pb), e per lagged ideal
-actuator]. The derivative:
+State y (vdcgen.plant.layout) = [θ (n), θ̇ (n), each actuator's state in joint order]. The derivative:
 
-    τ, ż, ė   = joint_efforts(θ, θ̇, z, e, u)        cylinders (E-38), (E-13)-(E-18), ideal (E-36), stops (E-37)
+    τ, ż      = joint_efforts(θ, θ̇, z, u)           each actuator by its kind: cylinder (E-38),
+                                                    (E-13)-(E-18), motor (E-52), ideal (E-36); stops (E-37)
     F_env     = contact_force(p_G, v_G)              (E-27), a plane of any orientation
     τ        += J_G,linᵀ F_env                       J_G: LOCAL_WORLD_ALIGNED frame Jacobian
     θ̈         = ABA(θ, θ̇, τ)                         pinocchio, on model.to_pinocchio()
@@ -13,8 +13,8 @@ and `rk4` integrates it with the projection after each substep (E-28). The compi
 (vdcgen.plant.compiled) builds the same machine from the same functions in CasADi.
 
 The end stops are tuned per joint against M_jj at mid-range (the inertia the joint moves with
-the others held): k = M_jj (2π f)², d = 2 ζ sqrt(k M_jj) (vdcgen.plant.stops); a cylinder's
-stroke end against M_jj / J_x² at the same pose.
+the others held): k = M_jj (2π f)², d = 2 ζ sqrt(k M_jj) (vdcgen.plant.stops); an actuator's own
+stops (a cylinder's stroke end, against M_jj / J_x²) by its kind, at the same pose.
 
 Payload override: the payload body's mass m (and, with the same ratio, its rotational inertia) is
 changed in the Pinocchio model: its inertia is linear in the dynamic parameters π (m, m c, I), so
@@ -26,13 +26,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .actuation import actuator_efforts, joint_efforts, project
-from .chambers import stored_energy
+from .actuation import actuator_efforts, joint_efforts, mount, project
 from .contact import contact_force, elastic_energy
-from .hydraulic_actuator import holding_state, stack
 from .integrator import rk4
-from .layout import PlantLayout
-from .linkage import lever, piston_position
 from .params import PlantParams
 from .stops import stop_energy, stop_gains
 
@@ -51,41 +47,25 @@ class Plant:
         self.q_index = np.array([self.pin.joints[self.pin.getJointId(nm)].idx_q for nm in names])
         if not np.array_equal(self.q_index, np.arange(self.n)):
             raise ValueError("Pinocchio joint order differs from the model's joint order")
-        self._actuators(names, params)
         self.contact = params.contact
         frame = spec.contact.frame if spec.contact is not None else spec.frames[-1].name
         self.fid = self.pin.getFrameId(frame)
-        self._stops(model)
+        self._mount(model, names, params)
 
     # ---------------------------------------------------------------- setup
-    def _actuators(self, names, params):
-        """Every moving joint's actuator: a cylinder or an ideal source, in joint order."""
+    def _mount(self, model, names, params):
+        """Every moving joint's actuator in joint order (`drives`, `layout`), and the end stops:
+        (lo, hi, k, d) of every limited joint, each actuator's own by its kind (E-37)."""
         acts = [params.actuator(nm) for nm in names]
         missing = [nm for nm, a in zip(names, acts) if a is None]
         if missing:
             raise ValueError(f"joints without an actuator are not simulated: {missing}")
-        cyl = [i for i, a in enumerate(acts) if hasattr(a, "chambers")]
-        ideal = [i for i in range(self.n) if i not in cyl]
-        self.cylinders = [acts[i] for i in cyl]
-        self.ideals = [acts[i] for i in ideal]
-        self.cyl_index, self.ideal_index = np.array(cyl, int), np.array(ideal, int)
-        self.cyl = stack(self.cylinders) if self.cylinders else None
-        self.link = self.cyl.linkage if self.cyl is not None else None
-        lagged = tuple(i for i, a in zip(ideal, self.ideals) if a.lagged)
-        self.layout = PlantLayout(self.n, tuple(cyl), lagged)
-        self.size = self.layout.size
-        self.encoder_step = np.array([a.encoder_step for a in acts])
-
-    def _stops(self, model):
-        """(lo, hi, k, d) of every limited joint and (k_x, d_x) of every stroke end (E-37)."""
         q_mid = np.array([0.5 * (j.lower + j.upper) if j.lower is not None else 0.0 for j in model.joints])
         M = pin.crba(self.pin, self.data, q_mid)
         self.joint_stops = {j.index: (j.lower, j.upper, *map(float, stop_gains(self.params.stops, M[j.index, j.index])))
                             for j in model.joints if j.lower is not None}
-        self.stroke_gains = []
-        for i, c in zip(self.cyl_index, self.cylinders):
-            jx = float(lever(c.linkage, q_mid[i]))
-            self.stroke_gains.append(tuple(map(float, stop_gains(self.params.stops, M[i, i] / jx ** 2))))
+        self.layout, self.drives = mount(acts, self.params.stops, np.diag(M), q_mid)
+        self.size = self.layout.size
 
     def _apply_payload(self, spec, params):
         if params.payload_body is None or params.payload_mass is None:
@@ -101,23 +81,21 @@ class Plant:
         self.pin.inertias[jid] = pin.Inertia.FromDynamicParameters(pi)
 
     def split(self, y):
-        """(θ, θ̇, z: (cylinders, 4), e: lagged efforts)."""
-        n, lay = self.n, self.layout
-        return y[:n], y[n:2 * n], y[lay.z_start:lay.e_start].reshape(-1, 4), y[lay.e_start:]
+        """(θ, θ̇, [each actuator's state, in joint order])."""
+        n = self.n
+        return y[:n], y[n:2 * n], [np.asarray(y[d.part.start:d.part.stop]) for d in self.drives]
 
     def gravity(self, q) -> np.ndarray:
         return pin.computeGeneralizedGravity(self.pin, self.data, np.asarray(q, float))
 
     def rest_state(self, q0, tau=None) -> np.ndarray:
-        """At rest at joint angles q0, holding τ (default gravity): spools closed, pressures
-        holding it (pb = return), the lags delivering it."""
+        """At rest at joint angles q0, holding τ (default gravity), each actuator by its kind
+        (`rest`): spools closed, pressures holding it (the low side at return), the lags
+        delivering it. HoldingError (naming the actuator) if one cannot."""
         q0 = np.asarray(q0, float)
         tau = self.gravity(q0) if tau is None else np.asarray(tau, float)
         parts = [q0, np.zeros(self.n)]
-        if self.cylinders:
-            i = self.cyl_index
-            parts.append(holding_state(self.cyl, tau[i] / lever(self.link, q0[i])).ravel())
-        parts.append(tau[list(self.layout.lagged)])
+        parts += [np.asarray(d.kind.rest(d.params, tau[d.joint], q0[d.joint]), float) for d in self.drives]
         return np.concatenate(parts)
 
     # ---------------------------------------------------------------- kinematics
@@ -136,9 +114,10 @@ class Plant:
 
     def outputs(self, y, u):
         """(p_G, V_G, F_env, R_G, effort) with the command u applied: tool position, [v; ω], contact
-        force, rotation (column-major) and the actuator efforts (the piston force f_p (E-17) of a
-        cylinder, the delivered torque or force of an ideal actuator (E-36))."""
-        q, dq, _, _ = self.split(y)
+        force, rotation (column-major) and the actuator efforts (each in its own coordinate: the
+        piston force f_p (E-17) of a cylinder, the motor torque τ_m (E-52), the delivered torque or
+        force of an ideal actuator (E-36))."""
+        q, dq = y[:self.n], y[self.n:2 * self.n]
         F, p, R, V, _ = self.env_force(q, dq)
         return p, V, F, R.ravel(order="F"), np.asarray(actuator_efforts(self, y, u), float)
 
@@ -164,17 +143,15 @@ class Plant:
     # ---------------------------------------------------------------- energy
     def energy(self, y) -> dict:
         """Kinetic, potential (gravity), hydraulic (chambers), contact-spring and end-stop energy [J]."""
-        q, dq, z, _ = self.split(y)
+        q, dq = y[:self.n], y[self.n:2 * self.n]
         M = pin.crba(self.pin, self.data, q)
         M = np.triu(M) + np.triu(M, 1).T
         kin = 0.5 * dq @ M @ dq
         pot = pin.computePotentialEnergy(self.pin, self.data, q)
         hyd, stops = 0.0, 0.0
-        if self.cylinders:
-            x = piston_position(self.link, q[self.cyl_index])
-            hyd = float(np.sum(stored_energy(self.cyl.chambers, z[:, 2], z[:, 3], x)))
-            for k, c in enumerate(self.cylinders):
-                stops += float(stop_energy(x[k], 0.0, c.chambers.stroke, self.stroke_gains[k][0]))
+        for d in self.drives:
+            stored, stop = d.kind.energy(d.params, d.gains, d.part.of(y), q[d.joint])
+            hyd, stops = hyd + stored, stops + stop
         for j, (lo, hi, ks, _) in self.joint_stops.items():
             stops += float(stop_energy(q[j], lo, hi, ks))
         spring = float(elastic_energy(self.contact, self.tool(q, dq)[0])) if self.contact.active else 0.0

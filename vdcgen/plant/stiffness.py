@@ -20,7 +20,7 @@ import numpy as np
 from scipy.optimize import fsolve
 
 from .hydraulic_actuator import actuator_derivative, holding_state
-from .params import CylinderParams
+from .actuators.hydraulic_cylinder import CylinderParams
 
 _SCALES = np.array([1.0, 1.0, 1e6, 1e6, 0.1, 0.01])   # s, ṡ, pa, pb, x, ẋ
 

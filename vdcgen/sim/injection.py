@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import shown
+from ..plant.actuators import hydraulic, kind
 
 SIGNALS = ("q", "dq", "pa", "pb", "f_contact", "x_p")
 FAULT_KEYS = ["at", "samples", "signal", "index", "value", "add"]
@@ -165,14 +166,14 @@ def bind(scenario, spec, model, Ts: float, samples: int) -> tuple[Event, ...]:
 def step_signals(spec) -> dict[str, tuple[str, list[str]]]:
     """signal → (the step's input port, the name of every entry): what a fault can address."""
     joints = [j for j in spec.joints if j.type != "fixed"]
-    cylinders = [j for j in joints if spec.actuator_of(j.name).pressures]
+    acts = [spec.actuator_of(j.name) for j in joints]
     out = {"q": ("q", [j.name for j in joints]), "dq": ("dq", [j.name for j in joints]),
            "f_contact": ("f_contact", list(spec.contact.axes))}
-    if cylinders:
-        names = [spec.actuator_of(j.name).name for j in cylinders]
+    if any(hydraulic(a) for a in acts):               # the pressures of every cylinder and motor
+        names = [a.name for a in acts if hydraulic(a)]
         out["pa"], out["pb"] = ("pa", names), ("pb", names)
-        if spec.control.joint_sensors == "pistons":
-            out["x_p"] = ("q", names)
+    if spec.control.joint_sensors == "pistons" and any(kind(a).PISTON for a in acts):
+        out["x_p"] = ("q", [a.name for a in acts if kind(a).PISTON])
     return out
 
 
@@ -180,8 +181,9 @@ def _bind_fault(scenario, f: SensorFault, spec, Ts: float, samples: int) -> Even
     signals = step_signals(spec)
     has = ", ".join(f"{s}[0..{len(n) - 1}]" for s, (_, n) in signals.items())
     if f.signal not in signals:
-        why = ("it has no hydraulic actuators" if f.signal in ("pa", "pb") or not any(
-            spec.actuator_of(j.name).pressures for j in spec.joints if j.type != "fixed")
+        why = ("it has no hydraulic cylinders or motors" if f.signal in ("pa", "pb") else
+               "it has no hydraulic cylinders" if not any(kind(spec.actuator_of(j.name)).PISTON
+                                                          for j in spec.joints if j.type != "fixed")
                else "it reads joint angles (control.joint_sensors: angles), not piston positions")
         raise scenario.error(f"{f.key}.signal", f"{f.signal}: the controller of {spec.name} has no such input, "
                              f"as {why}", f"a signal the step reads: {has}")
@@ -192,8 +194,7 @@ def _bind_fault(scenario, f: SensorFault, spec, Ts: float, samples: int) -> Even
     entry = f.index
     if f.signal == "x_p":              # the q entry of the cylinder's joint (joint_sensors: pistons)
         joints = [j for j in spec.joints if j.type != "fixed"]
-        cyl = [i for i, j in enumerate(joints) if spec.actuator_of(j.name).pressures]
-        entry = cyl[f.index]
+        entry = [i for i, j in enumerate(joints) if kind(spec.actuator_of(j.name)).PISTON][f.index]
     k0 = first_sample(f.at, Ts)
     if k0 + f.samples - 1 > samples:
         raise scenario.error(f"{f.key}.samples", f"{f.samples} samples from t = {k0 * Ts:g} s (sample {k0}) "

@@ -3,7 +3,7 @@ in the loop with the plant, zero-order hold at Ts = spec.sample_time.
 
 Per sample k (t_k = k Ts):
     sensors   θ_m = encoder_reading(θ) (piston or 20-bit joint encoders), pa_m, pb_m = pressure_reading(p)
-              of every cylinder (noise if on),
+              of every hydraulic actuator (cylinders and motors, joint order; noise if on),
               θ̇_m = θ̇ (ideal; the controller ignores it when the spec says joint_velocity: estimated),
               f_m = −F_env on the task axes (ideal force sensor, no moment at the point contact;
               used only when the controller's contact.force is
@@ -12,7 +12,7 @@ Per sample k (t_k = k Ts):
               (vdcgen.sim.injection); rec["sensed_*"] is what the step read, rec["retune_params"]
               the params input before and after each retune
     control   state, u_k = controller_step(state, χ_d, χ̇_d, χ̈_d, f_d, θ_m, θ̇_m, pa_m, pb_m, f_m)
-              (by port name: a machine without cylinders has no pa, pb)
+              (by port name: a machine without hydraulic actuators has no pa, pb)
     delay     the command applied over [t_k, t_k+1) is u_{k−d} (scenario `delay`, default d = 1:
               the real controller writes its output one tick after it sampled its inputs)
     plant     held for Ts; Ts / h fixed RK4 substeps, projection after each, in ONE call of the
@@ -33,7 +33,7 @@ from ..emit import cache as generated_cache
 from ..emit.writer import write_directory
 from ..harness import Harness
 from ..model import Model
-from ..plant import lever, make_rng, piston_position, quantise, quantiser
+from ..plant import make_rng, quantiser
 from ..plant.sensors import noisy_pressure_reading, pressure_noise
 from ..spec import Spec, load_spec
 from ..controller.params import default_params
@@ -103,51 +103,53 @@ class _PlantPort:
 
 
 def _sensors(model, plant, sensors, rng, samples: int):
-    """positions(q) → the encoder angles, or piston x of every cylinder joint
-    (control.joint_sensors: pistons) quantised to the encoder's piston resolution; and
-    read(k, y, q_m, dq_m, pa_m, pb_m), which writes the readings at sample k into those arrays:
-    the angles, θ̇ (pistons: ẋ), and the cylinders' noisy pressures (no pa_m, pb_m without
-    cylinders). `y` is one array for the whole run (its views are made once). The noise of all
-    `samples` + 1 samples is drawn at once: the same numbers, in the same order, as one
-    `pressure_reading` per sample; the readings are `encoder_reading`'s and
-    `noisy_pressure_reading`'s, written into the step's input arrays."""
-    pistons = model.spec.control.joint_sensors == "pistons" and len(plant.cyl_index) > 0
-    n, ci = plant.n, plant.cyl_index
-    lay = plant.layout
-    noise = pressure_noise(sensors, (samples + 1, len(plant.cylinders), 2), rng)
-    encoder = quantiser(plant.encoder_step)            # encoder_reading, its path chosen once
+    """positions(q) → what the joints' q inputs read: each actuator's reading by its kind
+    (`sensed`: the encoder angle, or a cylinder's piston x with control.joint_sensors: pistons),
+    quantised to its step (`sensed_step`); and read(k, y, q_m, dq_m, pa_m, pb_m), which writes the
+    readings at sample k into those arrays: the angles, θ̇ (pistons: ẋ), and the hydraulic
+    actuators' (cylinders' and motors') noisy pressures in joint order (no pa_m, pb_m without
+    them). `y` is one array for the whole run. The noise of all `samples` + 1 samples is drawn at
+    once: the same numbers, in the same order, as one `pressure_reading` per sample; the readings
+    are `encoder_reading`'s and `noisy_pressure_reading`'s, written into the step's input arrays."""
+    pistons = model.spec.control.joint_sensors == "pistons"
+    n, lay = plant.n, plant.layout
+    readers = [(d.joint, f) for d in plant.drives if (f := d.kind.sensed(d.params, pistons)) is not None]
+    i_a, i_b = (np.array(lay.pressure_indices(side), np.intp) for side in (0, 1))
+    noise = pressure_noise(sensors, (samples + 1, len(i_a), 2), rng)
+    encoder = quantiser([d.kind.sensed_step(d.params, sensors, pistons) for d in plant.drives])   # encoder_reading
 
     def positions(q, out=None):
-        q_m = encoder(q, out)
-        if pistons:
-            q_m[ci] = quantise(piston_position(plant.link, q[ci]), sensors.piston_resolution)
-        return q_m
+        if readers:
+            raw = np.array(q, float)
+            for j, (position, _) in readers:
+                raw[j] = position(q[j])
+            q = raw
+        return encoder(q, out)
 
     def reader(y, q_m, dq_m, pa_m, pb_m):
         q, dq = y[:n], y[n:2 * n]
-        pa, pb = y[lay.z_start + 2:lay.e_start:4], y[lay.z_start + 3:lay.e_start:4]
         noise_a, noise_b = noise[:, :, 0], noise[:, :, 1]
 
         def read(k):
             positions(q, q_m)
             dq_m[:] = dq
-            if pistons:
-                dq_m[ci] = lever(plant.link, q[ci]) * dq[ci]
+            for j, (_, rate) in readers:
+                dq_m[j] = rate(q[j], dq[j])
             if pa_m is not None:
-                noisy_pressure_reading(sensors, pa, noise_a[k], pa_m)
-                noisy_pressure_reading(sensors, pb, noise_b[k], pb_m)
+                noisy_pressure_reading(sensors, y[i_a], noise_a[k], pa_m)
+                noisy_pressure_reading(sensors, y[i_b], noise_b[k], pb_m)
         return read
     return reader, positions
 
 
-def _step_buffers(step, n_state: int, m: int, n: int, ncyl: int, n_params: int):
+def _step_buffers(step, n_state: int, m: int, n: int, nh: int, n_params: int):
     """(inputs, outputs, call): the step's input and output arrays by port name (a machine without
-    cylinders has no pa, pb) and the call that reads and writes them. A compiled step's own
+    hydraulic actuators has no pa, pb) and the call that reads and writes them. A compiled step's own
     buffers (vdcgen.harness: nz_in, nz_out, call_raw); any other callable `step(*inputs)` (a
     sweep's or a test's wrapper) gets arrays of its own (the outputs: new arrays every call)."""
     if hasattr(step, "nz_in"):
         return dict(zip(step.input_names, step.nz_in)), dict(zip(step.output_names, step.nz_out)), step.call_raw
-    sizes = {"state": n_state, "q": n, "dq": n, "pa": ncyl, "pb": ncyl, "params": n_params}
+    sizes = {"state": n_state, "q": n, "dq": n, "pa": nh, "pb": nh, "params": n_params}
     arg = {nm: np.zeros(sizes.get(nm, m)) for nm in step.input_names}
     res = {}
 
@@ -175,11 +177,12 @@ def task_force_into(axes, out):
     return write
 
 
-def _record(N: int, n: int, m: int, ncyl: int, n_objects: int) -> dict:
+def _record(N: int, n: int, m: int, nh: int, n_objects: int) -> dict:
+    """The series of a run; pa, pb, spool, f_pr and f_p over the hydraulic actuators (nh)."""
     shapes = {"t": (), "q": (n,), "dq": (n,), "p": (3,), "v": (6,), "R": (9,), "chi_d": (m,), "dchi_d": (m,), "f_d": (m,),
-              "pa": (ncyl,), "pb": (ncyl,), "spool": (ncyl,), "u": (n,), "u_applied": (n,), "effort": (n,),
-              "F_env": (3,), "Gf_used": (m,), "f_pr": (ncyl,), "f_p": (ncyl,), "theta_mass": (n_objects,),
-              "fault": (), "status": (), **{f"sensed_{k}": s for k, s in zip(SENSED, [(n,), (n,), (ncyl,), (ncyl,), (m,)])}}
+              "pa": (nh,), "pb": (nh,), "spool": (nh,), "u": (n,), "u_applied": (n,), "effort": (n,),
+              "F_env": (3,), "Gf_used": (m,), "f_pr": (nh,), "f_p": (nh,), "theta_mass": (n_objects,),
+              "fault": (), "status": (), **{f"sensed_{k}": s for k, s in zip(SENSED, [(n,), (n,), (nh,), (nh,), (m,)])}}
     return {k: np.zeros((N + 1,) + s) for k, s in shapes.items()}
 
 
@@ -193,9 +196,10 @@ def _info(setup, model, params, scenario, Ts, sub, backend) -> dict:
             "force_filter_hz": ff.cutoff if ff else None, "force_filter_type": ff.type if ff else None,
             "axes": list(spec.contact.axes), "joints": [j.name for j in model.joints],
             "actuators": [j.actuator.name for j in model.joints],
-            "cylinders": [c.name for c in setup.plant.cylinders],
+            "hydraulic": [p.actuator for p in setup.plant.layout.hydraulic],
+            "efforts": [list(d.kind.EFFORT) for d in setup.plant.drives],
             "joint_limits": [[j.lower, j.upper] for j in model.joints],
-            "effort_limits": [None if j.actuator.pressures else j.actuator.effort_limit for j in model.joints],
+            "effort_limits": [d.kind.effort_limit(d.params) for d in setup.plant.drives],
             "D_d": np.array(spec.impedance.D_d, float).tolist(), "K_d": np.array(spec.impedance.K_d, float).tolist(),
             "f_d": list(spec.impedance.f_d),
             "plane": None if plane is None else {"point": plane.point.tolist(), "normal": plane.normal.tolist()},
@@ -224,11 +228,11 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     y[:] = setup.y0
     N = setup.samples
     f_d_spec = np.array(model.spec.impedance.f_d, float)
-    ncyl = len(plant.cylinders)
-    rec = _record(N, n, len(axes), ncyl, len(lay.theta))
+    nh = len(plant.layout.hydraulic)
+    rec = _record(N, n, len(axes), nh, len(lay.theta))
     i_mass = np.array([sl.start for sl in lay.theta.values()], np.intp)   # θ̂_1 = m of every object (adaptation)
     runtime = np.asarray(default_params(model), float).ravel()   # the spec's runtime parameters (vdcgen.controller.params)
-    arg, res, call_step = _step_buffers(step, len(initial_state(model)), len(axes), n, ncyl, len(runtime))
+    arg, res, call_step = _step_buffers(step, len(initial_state(model)), len(axes), n, nh, len(runtime))
     arg["params"][:] = runtime
     inject = injection.actions(setup.injections, arg, runtime)     # sample → its faults and retunes
     xs = arg["state"]
@@ -283,7 +287,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
                                                       res["status"][0])
         for r_in, a_in in sensed:
             r_in[k] = a_in
-        if ncyl:
+        if nh:
             r_fpr[k] = res["f_pr"]
         xs[:] = state_next
         # a sum is finite only if every term is (inf, nan propagate); if not, the exact test
@@ -311,13 +315,13 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
 
 
 def _split_record(rec, r_y, r_v, v_rows, plant, Ts):
-    """The series the loop recorded whole: t, q, dq, the cylinders' spool, pa, pb (from y), V
-    (its nonzeros), f_p (the cylinders' efforts)."""
-    n, lay = plant.n, plant.layout
+    """The series the loop recorded whole: t, q, dq, the hydraulic actuators' spool, pa, pb (from
+    y), V (its nonzeros), f_p (the hydraulic actuators' efforts)."""
+    n, hydraulic = plant.n, plant.layout.hydraulic
     rec["t"][:] = np.arange(len(r_y)) * Ts
     rec["q"][:], rec["dq"][:] = r_y[:, :n], r_y[:, n:2 * n]
     rec["v"][:, v_rows] = r_v
-    if plant.cylinders:
-        z = r_y[:, lay.z_start:lay.e_start].reshape(len(r_y), -1, 4)
-        rec["pa"][:], rec["pb"][:], rec["spool"][:] = z[:, :, 2], z[:, :, 3], z[:, :, 0]
-        rec["f_p"][:] = rec["effort"][:, plant.cyl_index]
+    if hydraulic:
+        rec["pa"][:], rec["pb"][:] = (r_y[:, plant.layout.pressure_indices(side)] for side in (0, 1))
+        rec["spool"][:] = r_y[:, [p.index("spool") for p in hydraulic]]
+        rec["f_p"][:] = rec["effort"][:, [p.joint for p in hydraulic]]

@@ -4,7 +4,8 @@
                  the task errors (mm, mrad), and the normal contact force Gf_n against (P-40)
 - joints.png     every joint's position against its limits, and every actuator's command and
                  delivered effort, labelled by joint and actuator names
-- hydraulics.png (machines with cylinders) valve commands, pressures, f_pr vs f_p, by cylinder name
+- hydraulics.png (machines with hydraulic actuators: cylinders, motors) valve commands, pressures,
+  f_pr vs the delivered f_p (a motor's τ_m), by actuator name
 - fig5_collisions.png (demo) the collision runs of the reference rig
 """
 from __future__ import annotations
@@ -119,7 +120,7 @@ def plot_joints(rec: dict, info: dict, out: Path) -> Path:
             for v in (lo, hi):
                 ax[0].axhline(v, ls=":", lw=0.7, color=line.get_color())
     ax[0].set_ylabel("q [rad | m] (dotted: limits)"); ax[0].legend(fontsize=7, ncol=4)
-    ideal = [k for k, a in enumerate(acts) if a not in info["cylinders"]]
+    ideal = [k for k, a in enumerate(acts) if a not in info["hydraulic"]]
     for k in ideal:
         line, = ax[1].plot(t, rec["u"][:, k], lw=0.6, label=f"{acts[k]} command")
         ax[1].plot(t, rec["effort"][:, k], "--", color=line.get_color(), lw=0.9)
@@ -132,9 +133,11 @@ def plot_joints(rec: dict, info: dict, out: Path) -> Path:
 
 
 def plot_hydraulics(rec: dict, info: dict, out: Path) -> Path:
-    """Valve commands, chamber pressures and f_pr vs f_p, labelled by cylinder."""
-    t, names = rec["t"], info["cylinders"]
+    """Valve commands, chamber pressures and f_pr vs the delivered effort (f_p, τ_m), labelled by
+    hydraulic actuator."""
+    t, names = rec["t"], info["hydraulic"]
     cols = [info["actuators"].index(c) for c in names]
+    efforts = [info["efforts"][k] for k in cols]          # (name, unit) of each one's effort
     fig = figure(figsize=(8, 8))
     ax = fig.subplots(3, 1, sharex=True)
     ax[0].plot(t, rec["u"][:, cols]); ax[0].set_ylabel("valve u"); ax[0].legend(names, fontsize=8)
@@ -142,26 +145,28 @@ def plot_hydraulics(rec: dict, info: dict, out: Path) -> Path:
         line, = ax[1].plot(t, rec["pa"][:, k] / 1e6, label=f"{name} pa")
         ax[1].plot(t, rec["pb"][:, k] / 1e6, "--", color=line.get_color(), label=f"{name} pb")
         line, = ax[2].plot(t, rec["f_pr"][:, k] / 1e3, label=f"{name} f_pr")
-        ax[2].plot(t, rec["f_p"][:, k] / 1e3, "--", color=line.get_color(), label=f"{name} f_p")
+        ax[2].plot(t, rec["f_p"][:, k] / 1e3, "--", color=line.get_color(), label=f"{name} {efforts[k][0]}")
+    units = " | ".join(dict.fromkeys(f"k{unit}" for _, unit in efforts))
     ax[1].set_ylabel("pa, pb [MPa]"); ax[1].legend(fontsize=7, ncol=2)
-    ax[2].set_ylabel("f_pr, f_p [kN]"); ax[2].set_xlabel("t [s]"); ax[2].legend(fontsize=7, ncol=2)
+    ax[2].set_ylabel(f"f_pr, {', '.join(dict.fromkeys(e for e, _ in efforts))} [{units}]"); ax[2].set_xlabel("t [s]")
+    ax[2].legend(fontsize=7, ncol=2)
     return _finish(fig, ax, Path(out) / "hydraulics.png")
 
 
 def plot_run(rec: dict, summary: dict, scenario, out: Path, info: dict) -> list[Path]:
-    """tracking.png, joints.png and (with cylinders) hydraulics.png; the last two drawn in a
+    """tracking.png, joints.png and (with hydraulic actuators) hydraulics.png; the last two drawn in a
     forked process while this one draws the first (`start_others`, `finish_run`)."""
     return finish_run(start_others(rec, info, out), rec, summary, scenario, out, info)
 
 
 def start_others(rec: dict, info: dict, out: Path):
-    """joints.png and (with cylinders) hydraulics.png, which need no summary, started in one forked
+    """joints.png and (with hydraulic actuators) hydraulics.png, which need no summary, started in one forked
     process (Linux; None elsewhere, in a daemonic process, or if the fork failed): so they can be
     drawn while the caller still analyses the run. Hand the result to `finish_run`."""
     import multiprocessing as mp
     import sys
     jobs = [lambda: plot_joints(rec, info, out)]
-    if info["cylinders"]:
+    if info["hydraulic"]:
         jobs.append(lambda: plot_hydraulics(rec, info, out))
     child = None
     if sys.platform.startswith("linux"):
@@ -186,7 +191,7 @@ def finish_run(started, rec: dict, summary: dict, scenario, out: Path, info: dic
     if child is None or child.exitcode != 0:
         _run_all(jobs)
     files = [Path(out) / "tracking.png", Path(out) / "joints.png"]
-    return files + ([Path(out) / "hydraulics.png"] if info["cylinders"] else [])
+    return files + ([Path(out) / "hydraulics.png"] if info["hydraulic"] else [])
 
 
 def _run_all(jobs) -> None:

@@ -36,7 +36,7 @@ from ..errors import SpecError, shown
 from ..guards import read_text
 from ..model import Model
 from ..output_paths import atomic_write
-from ..plant import HoldingError, plant_params_from_spec
+from ..plant import KINDS, HoldingError, plant_params_from_spec
 from ..plant.params import PlantParams
 from ..spec import Spec, load_spec
 from ..spec.parse import parse_spec_data
@@ -92,7 +92,7 @@ def check_simulable(spec: Spec) -> None:
     for i, j in enumerate(spec.joints):
         if j.type != "fixed" and spec.actuator_of(j.name) is None:
             raise spec.error(f"joints[{i}]", f"joint '{j.name}' has no actuator; vdcgen simulate drives every "
-                             "moving joint", "a hydraulic_cylinder or ideal actuator on every moving joint")
+                             "moving joint", "an actuator (" + ", ".join(KINDS) + ") on every moving joint")
     if spec.contact is None:
         raise spec.error("contact", "the spec has no contact section; vdcgen simulate drives a contact "
                          "frame along the scenario's path", "contact: {frame: ..., axes: [x, y]}")
@@ -288,20 +288,21 @@ def start_pose(plant: Plant, model: Model, scenario: Scenario) -> np.ndarray:
 def rest_state(plant: Plant, q0, scenario: Scenario) -> np.ndarray:
     """The plant at rest at q0, held by its actuators; a load they cannot hold is a SpecError."""
     tau = plant.gravity(q0)
-    for j, a in zip(plant.ideal_index, plant.ideals):
-        if a.effort_limit is not None and abs(tau[j]) > a.effort_limit:
+    for d in plant.drives:
+        limit = d.kind.effort_limit(d.params)
+        if limit is not None and abs(tau[d.joint]) > limit:
             raise scenario.error(_load_key(scenario), f"the actuators cannot hold the machine at rest at start "
-                                 f"{shown([float(v) for v in scenario.start])}: {a.name} needs {abs(tau[j]):.4g} "
-                                 f"against its effort limit {a.effort_limit:g}",
+                                 f"{shown([float(v) for v in scenario.start])}: {d.params.name} needs "
+                                 f"{abs(tau[d.joint]):.4g} against its effort limit {limit:g}",
                                  "a pose and load the actuators hold within their effort limits")
     try:
         return plant.rest_state(q0, tau)
     except HoldingError as err:
-        cyl = plant.cylinders[err.index].name
+        noun = next(d.kind.NOUN for d in plant.drives if d.params.name == err.actuator)
         mass = f" with a {plant.params.payload_mass:g} kg payload" if plant.params.payload_mass is not None else ""
-        raise scenario.error(_load_key(scenario), f"the cylinders cannot hold the machine at rest at start "
-                             f"{shown([float(v) for v in scenario.start])}{mass}: {cyl}: {err}",
-                             "a load the cylinders hold within their chamber pressure limits") from None
+        raise scenario.error(_load_key(scenario), f"the {noun}s cannot hold the machine at rest at start "
+                             f"{shown([float(v) for v in scenario.start])}{mass}: {err.actuator}: {err}",
+                             f"a load the {noun}s hold within their chamber pressure limits") from None
 
 
 def _load_key(scenario: Scenario) -> str:

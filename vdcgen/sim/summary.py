@@ -137,8 +137,8 @@ def error_keys(rec, sig, contact) -> dict:
 
 
 def actuator_keys(rec, info) -> dict:
-    """Valve commands and pressures of the cylinders, commanded effort of the ideal actuators."""
-    cyl = [k for k, lim in enumerate(info["effort_limits"]) if info["actuators"][k] in info["cylinders"]]
+    """Valve commands and pressures of the hydraulic actuators, commanded effort of the ideal actuators."""
+    cyl = [k for k in range(len(info["actuators"])) if info["actuators"][k] in info["hydraulic"]]
     ideal = [k for k in range(len(info["actuators"])) if k not in cyl]
     u = rec["u"]
     out = {"max_valve_command": None, "valve_saturated_fraction": None, "pressure_range_Pa": None,
