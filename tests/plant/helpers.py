@@ -45,3 +45,53 @@ def rk4(f, z, h, n, project=lambda z: z):
     for _ in range(n):
         out.append(rk4_step(f, out[-1], h, project))
     return np.array(out)
+
+
+MOTOR_ACTUATORS = """actuators:
+  - name: lift_motor            # a slew drive: 10 cm³/rad (63 cm³/rev) through a 100:1 gear
+    joint: lift
+    type: hydraulic_motor
+    hydraulics:
+      displacement: 1.0e-5
+      ratio: 100.0
+      Va0: 1.0e-3
+      Vb0: 1.0e-3
+      beta: 8.0e8
+      p_supply: 19.0e6
+      p_return: 1.0e6
+      leakage: 1.0e-13
+      valve: {c: 8.9e-7, spool_frequency: 40.0, spool_damping: 0.7}
+    control: {k_x: 1.0e-2, k_f: 5.0e-10, rho_friction: 1.0e6, rho_pressure: 0.0}
+  - name: tilt_cylinder
+    joint: tilt
+    type: hydraulic_cylinder
+    geometry: {L1: 1.132, L11: 0.309, x0: 0.85, angle_offset: -0.20, angle_sign: -1}
+    hydraulics:
+      bore: 0.080
+      rod: 0.045
+      stroke: 0.59
+      Va0: 4.0e-3
+      Vb0: 4.0e-3
+      beta: 8.0e8
+      p_supply: 19.0e6
+      p_return: 1.0e6
+      leakage: 1.0e-13
+      valve: {c: 8.9e-7, spool_frequency: 40.0, spool_damping: 0.7}
+    control: {k_x: 1.0e-2, k_f: 5.0e-10, rho_friction: 1.0e6, rho_pressure: 0.0}
+"""
+
+
+def motor_spec_text() -> str:
+    """hydraulic_2dof with its lift cylinder replaced by a hydraulic motor (a slew drive), its tilt
+    cylinder as it is; the contact force measured (the spec's parser asks a cylinder of every
+    joint for the estimate, so far); without the retune box (it names the lift cylinder's gains)."""
+    text = SPEC.read_text()
+    start, end = text.index("actuators:\n"), text.index("\nframes:")
+    text = text[:start] + MOTOR_ACTUATORS + text[end:]
+    text = text.replace("force: estimated ", "force: measured ")
+    return text[:text.index("\nretune:")] + "\n"
+
+
+def motor_spec():
+    from vdcgen.spec import parse_spec
+    return parse_spec(motor_spec_text(), "hydraulic_motor_2dof.yaml")
