@@ -83,13 +83,10 @@ MOTOR_ACTUATORS = """actuators:
 
 def motor_spec_text() -> str:
     """hydraulic_2dof with its lift cylinder replaced by a hydraulic motor (a slew drive), its tilt
-    cylinder as it is; the contact force measured (the spec's parser asks a cylinder of every
-    joint for the estimate, so far); without the retune box (it names the lift cylinder's gains)."""
+    cylinder as it is, the rest (the retune box of the lift's gains too) as they are."""
     text = SPEC.read_text()
     start, end = text.index("actuators:\n"), text.index("\nframes:")
-    text = text[:start] + MOTOR_ACTUATORS + text[end:]
-    text = text.replace("force: estimated ", "force: measured ")
-    return text[:text.index("\nretune:")] + "\n"
+    return text[:start] + MOTOR_ACTUATORS + text[end:]
 
 
 def motor_spec():

@@ -1,4 +1,4 @@
-"""The hydraulic motor of the plant (vdcgen.plant.actuators.hydraulic_motor, (E-52)) against oracles
+"""The hydraulic motor of the plant (vdcgen.plant.actuators.hydraulic_motor, (E-54)) against oracles
 that are not its code:
 
 - its chambers: the flow work into the oil, pa Qa + pb Qb, is the shaft's hydraulic power
@@ -140,7 +140,7 @@ def random_states(plant, count, seed=0):
 
 
 def motor_law(m, z, u, q, dq):
-    """(E-52) written out: the spool (E-15) and flows (E-14) of the valve, constant volumes."""
+    """(E-54) written out: the spool (E-15) and flows (E-14) of the valve, constant volumes."""
     from vdcgen.plant.valve import spool_derivative
     c = m.chambers
     s, sv, pa, pb = z
@@ -189,7 +189,7 @@ def test_derivative_is_aba_of_the_motor_cylinder_and_contact(machine):
         np.testing.assert_allclose(cc, py, rtol=1e-10, atol=1e-10 * scale)
         eff = cp.outputs(y, u)[4]
         np.testing.assert_allclose(eff, [1e-5 * (y[6] - y[7]), c.chambers.Aa * y[10] - c.chambers.Ab * y[11]],
-                                   rtol=1e-12)                      # τ_m (E-52), f_p (E-17)
+                                   rtol=1e-12)                      # τ_m (E-54), f_p (E-17)
     assert touching > 5
 
 

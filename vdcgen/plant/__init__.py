@@ -16,7 +16,7 @@ the compiled one. The actuators are composed from the laws by kind, one module p
 - hydraulic_actuator  valve + chambers + friction in the actuator's own x: [s, ṡ, pa, pb] → rates,
                       force                                                       (E-13)-(E-18)
 - actuators           the kinds (protocol, KINDS): hydraulic_cylinder (E-38), hydraulic_motor
-                      (E-52), ideal (E-36), each composing the laws above
+                      (E-54), ideal (E-36), each composing the laws above
 - layout, actuation   the state y by parts in joint order; every actuator and stop at the joints
 - sensors             encoder quantisation, pressure noise and range clamp
 - overrides, params   PlantParams from a Spec plus a dict of plant overrides (checked)

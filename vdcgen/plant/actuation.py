@@ -3,7 +3,7 @@ its kind (vdcgen.plant.actuators), then the end stops of the joint limits, and t
 actuator states, for the state layout of vdcgen.plant.layout.
 
     actuator on joint j:   (ż, τ_j) = its kind's rates(z, u_j, θ_j, θ̇_j)       cylinder (E-38), (E-13)-(E-18),
-                                                                              (E-37); motor (E-52); ideal (E-36)
+                                                                              (E-37); motor (E-54); ideal (E-36)
     every limited joint:   τ_j += end stop (E-37)
 
 `joint_efforts` and `project` index y and u entry by entry, so that numpy (the Python plant) and
@@ -67,7 +67,7 @@ def project(plant, y) -> list:
 
 def actuator_efforts(plant, y, u) -> list:
     """What each actuator delivers, per joint, in its own coordinate (its kind's `effort`): a
-    cylinder's piston force f_p (E-17), a motor's torque τ_m (E-52), an ideal actuator's τ (E-36)."""
+    cylinder's piston force f_p (E-17), a motor's torque τ_m (E-54), an ideal actuator's τ (E-36)."""
     out = [None] * plant.n
     for d in plant.drives:
         out[d.joint] = d.kind.effort(d.params, d.part.of(y), u[d.joint])

@@ -1,5 +1,5 @@
 """Chambers (E-16): volumes, leakage, pressure rates held at the limits, stored energy; of a
-cylinder, and of a motor, whose chambers keep their volumes (E-52).
+cylinder, and of a motor, whose chambers keep their volumes (E-54).
 
     Va = Va0 + Aa x,    Vb = Vb0 + Ab (l − x)       x clipped to the stroke [0, l]
     QL = cl (pa − pb)                                internal leakage A → B
@@ -9,7 +9,7 @@ cylinder, and of a motor, whose chambers keep their volumes (E-52).
 
 A motor's chambers (Aa = Ab = D, its displacement per radian of its shaft, x the shaft angle)
 have the constant volumes Va0, Vb0 (`pressure_rates` at those volumes) and f_p = D (pa − pb) its
-hydraulic torque (E-52). Qa flows into A and Qb into B (vdcgen.plant.valve), for both.
+hydraulic torque (E-54). Qa flows into A and Qb into B (vdcgen.plant.valve), for both.
 
 Pressure limits [p_min, p_max] = [max(pR − margin, 0), pS + margin], margin 1 MPa by default (a
 relief valve above, an anti-cavitation check below; 0…20 MPa for the reference rig, inside the
@@ -21,7 +21,7 @@ flow c_r max(p − p_max, 0) would add an eigenvalue β c_r / V, stiffer than th
 
 Stored energy: W = V β (exp(p/β) − 1 − p/β) ≈ V p²/(2β), with dW/dt = −p dV/dt along (E-16) for a
 closed valve and no leakage, so W_a + W_b + the mechanical energy is conserved in a frictionless
-free oscillation. In chambers of constant volume (E-52) the compressed oil stores exactly
+free oscillation. In chambers of constant volume (E-54) the compressed oil stores exactly
 W = V0 p²/(2β): along ṗ = −β D ẋ / V0 its rate is −p D ẋ, the work the shaft takes out.
 
 The laws are written once over `vdcgen.mathops` (numpy and CasADi SX); `stored_energy` is numpy.
@@ -97,13 +97,13 @@ def pressure_derivatives(c: ChamberParams, pa, pb, qa, qb, x, xdot):
 
 
 def constant_volumes(c: ChamberParams):
-    """Va0, Vb0 [m³]: the volumes of a motor's chambers, at every angle (E-52)."""
+    """Va0, Vb0 [m³]: the volumes of a motor's chambers, at every angle (E-54)."""
     return c.Va0, c.Vb0
 
 
 def pressure_rates(c: ChamberParams, pa, pb, qa, qb, va, vb, xdot):
     """ṗa = β (Qa − Aa ẋ − QL)/Va, ṗb = β (Qb + Ab ẋ + QL)/Vb [Pa/s] at the chamber volumes va, vb,
-    held at the pressure limits (E-16), (E-52). Give pressures already clipped."""
+    held at the pressure limits (E-16), (E-54). Give pressures already clipped."""
     ql = leakage_flow(c, pa, pb)
     dpa = c.beta * (qa - c.Aa * xdot - ql) / va
     dpb = c.beta * (qb + c.Ab * xdot + ql) / vb
@@ -124,6 +124,6 @@ def stored_energy(c: ChamberParams, pa, pb, x):
 
 
 def constant_volume_energy(c: ChamberParams, pa, pb):
-    """W_a + W_b = (Va0 pa² + Vb0 pb²)/(2β) [J] of chambers of constant volume (E-52)."""
+    """W_a + W_b = (Va0 pa² + Vb0 pb²)/(2β) [J] of chambers of constant volume (E-54)."""
     pa, pb = np.asarray(pa, dtype=float), np.asarray(pb, dtype=float)
     return (c.Va0 * pa ** 2 + c.Vb0 * pb ** 2) / (2.0 * c.beta)

@@ -13,7 +13,7 @@ w is a force [N] of the outside on the tool point (base axes, 3), added to the c
 closed-loop analysis (vdcgen.analysis) loads the machine with it; the simulator does not.
 
 The actuators, stops and their composition are vdcgen.plant.actuation's, each actuator by its kind
-(vdcgen.plant.actuators: cylinders (E-38), (E-13)-(E-18), motors (E-52), ideal actuators (E-36), end
+(vdcgen.plant.actuators: cylinders (E-38), (E-13)-(E-18), motors (E-54), ideal actuators (E-36), end
 stops (E-37)), the contact (E-27), and RK4 with the projection (E-28).
 The rigid body is vdcgen.plant.rnea, Newton–Euler over the Pinocchio model, tested against
 `pinocchio.aba`. Only Stribeck/Tustin friction (the plant default) is built; joint models other
@@ -77,7 +77,7 @@ def _derivative(plant, rnea, y, u, w=None):
     F = contact_force(plant.contact, p, V[:3])                                            # (E-27)
     if w is not None:
         F = F + w
-    tau, rates = joint_efforts(plant, y, u, q, dq)                 # (E-38), (E-13)-(E-18), (E-52), (E-36), (E-37)
+    tau, rates = joint_efforts(plant, y, u, q, dq)                 # (E-38), (E-13)-(E-18), (E-54), (E-36), (E-37)
     ddq = rnea.forward_dynamics(q, dq, ca.vertcat(*tau) + ca.mtimes(J.T, F))
     return ca.vertcat(dq, ddq, *rates)
 

@@ -10,7 +10,7 @@ Output: the rate of z and the net force (torque) of the actuator on the mechanis
     pa, pb    = clip to [p_min, p_max]                             (E-16)
     ṡ, s̈      = spool lag, held at the stroke stops                (E-15)
     Qa, Qb    = valve flows through ν                              (E-13), (E-14)
-    ṗa, ṗb    = chamber rates, held at the pressure limits         (E-16), (E-52)
+    ṗa, ṗb    = chamber rates, held at the pressure limits         (E-16), (E-54)
     force     = Aa pa − Ab pb − F(ẋ)                               (E-17), (E-18)
     after each fixed substep:  z ← Π(z), stroke and pressure limits    (E-28)
 
@@ -60,7 +60,7 @@ def valve_chamber_rates(c, z, u, xdot, va, vb):
     pa, pb = limit_pressures(h, pa, pb)
     ds, dsv = spool_derivative(c.valve, s, sv, u)                                  # (E-15)
     qa, qb = flows(c.valve, s, pa, pb, h.p_supply, h.p_return)                    # (E-13), (E-14)
-    dpa, dpb = pressure_rates(h, pa, pb, qa, qb, va, vb, xdot)                    # (E-16), (E-52)
+    dpa, dpb = pressure_rates(h, pa, pb, qa, qb, va, vb, xdot)                    # (E-16), (E-54)
     force = piston_force(h, pa, pb) - friction_force(c.friction, xdot)           # (E-17), (E-18)
     return (ds, dsv, dpa, dpb), force
 

@@ -4,7 +4,7 @@ vdcgen.plant.actuators: hydraulic cylinders, hydraulic motors, ideal sources), e
 State y (vdcgen.plant.layout) = [θ (n), θ̇ (n), each actuator's state in joint order]. The derivative:
 
     τ, ż      = joint_efforts(θ, θ̇, z, u)           each actuator by its kind: cylinder (E-38),
-                                                    (E-13)-(E-18), motor (E-52), ideal (E-36); stops (E-37)
+                                                    (E-13)-(E-18), motor (E-54), ideal (E-36); stops (E-37)
     F_env     = contact_force(p_G, v_G)              (E-27), a plane of any orientation
     τ        += J_G,linᵀ F_env                       J_G: LOCAL_WORLD_ALIGNED frame Jacobian
     θ̈         = ABA(θ, θ̇, τ)                         pinocchio, on model.to_pinocchio()
@@ -115,7 +115,7 @@ class Plant:
     def outputs(self, y, u):
         """(p_G, V_G, F_env, R_G, effort) with the command u applied: tool position, [v; ω], contact
         force, rotation (column-major) and the actuator efforts (each in its own coordinate: the
-        piston force f_p (E-17) of a cylinder, the motor torque τ_m (E-52), the delivered torque or
+        piston force f_p (E-17) of a cylinder, the motor torque τ_m (E-54), the delivered torque or
         force of an ideal actuator (E-36))."""
         q, dq = y[:self.n], y[self.n:2 * self.n]
         F, p, R, V, _ = self.env_force(q, dq)

@@ -1,11 +1,11 @@
 """The hydraulic motor (the spec's `hydraulic_motor`): a valve-controlled rotary motor on a
 revolute joint, its shaft turning `ratio` radians per radian of the joint (a slew drive, a gear),
-its chambers (with their lines) of constant volume (E-52):
+its chambers (with their lines) of constant volume (E-54):
 
     x = r θ,   ẋ = r θ̇                                  the shaft angle
     (ṡ, s̈) = (E-15);   Qa, Qb = (E-13), (E-14)           the valve, as a cylinder's
     ṗa = β (Qa − D ẋ − QL) / Va0,   ṗb = β (Qb + D ẋ + QL) / Vb0      (Qa into A, Qb into B)
-    τ_m = D (pa − pb),   τ = r (τ_m − F(ẋ))              F (E-18) at the shaft          (E-52)
+    τ_m = D (pa − pb),   τ = r (τ_m − F(ẋ))              F (E-18) at the shaft          (E-54)
 
 State [s, ṡ, pa, pb]; effort τ_m, the hydraulic torque at the shaft [N m]; no stroke: only the
 joint's own limits stop it (E-37). Its joint reads its encoder (20 bits, `joint_resolution`), with
@@ -79,10 +79,10 @@ def stop_gains(p: MotorParams, stops, inertia: float, q: float) -> tuple:
 
 
 def rates(p: MotorParams, gains, z, u, q, dq):
-    """((ṡ, s̈, ṗa, ṗb), τ) at the joint's q, q̇   (E-52)"""
-    xdot = p.ratio * dq                                                                 # (E-52)
-    r, torque = valve_chamber_rates(p, z, u, xdot, *constant_volumes(p.chambers))      # (E-13)-(E-18), (E-52)
-    return r, p.ratio * torque                                                          # (E-52)
+    """((ṡ, s̈, ṗa, ṗb), τ) at the joint's q, q̇   (E-54)"""
+    xdot = p.ratio * dq                                                                 # (E-54)
+    r, torque = valve_chamber_rates(p, z, u, xdot, *constant_volumes(p.chambers))      # (E-13)-(E-18), (E-54)
+    return r, p.ratio * torque                                                          # (E-54)
 
 
 def project(p: MotorParams, z):
@@ -90,7 +90,7 @@ def project(p: MotorParams, z):
 
 
 def effort(p: MotorParams, z, u):
-    """The hydraulic torque at the shaft τ_m = D (pa − pb) (E-52)."""
+    """The hydraulic torque at the shaft τ_m = D (pa − pb) (E-54)."""
     return piston_force(p.chambers, z[2], z[3])
 
 
@@ -108,7 +108,7 @@ def sensed_step(p: MotorParams, sensors, pistons: bool) -> float:
 
 
 def energy(p: MotorParams, gains, z, q) -> tuple[float, float]:
-    """(the chambers' (Va0 pa² + Vb0 pb²)/(2β) (E-52), no stops of its own)."""
+    """(the chambers' (Va0 pa² + Vb0 pb²)/(2β) (E-54), no stops of its own)."""
     return float(constant_volume_energy(p.chambers, z[2], z[3])), 0.0
 
 
