@@ -22,10 +22,10 @@ from vdcgen.plant import (CompiledPlant, Plant, actuator_derivative, contact_for
 from vdcgen.plant.rnea import Rnea
 
 from ..conftest import REFERENCE_SPECS
-from .helpers import SPEC, cylinders
+from .helpers import RIG_START, SPEC, cylinders, random_states
 
 H, SUBSTEPS = 2.5e-4, 12
-START = np.radians([35.9, -99.8])
+START = RIG_START
 OVERRIDES = [{}, {"contact": {"point": [0.0, -0.6, 0.0]}},
              {"payload_mass": 617.5, "contact": {"point": [0.0, -0.55, 0.0], "k": 1e6}}]
 
@@ -39,24 +39,6 @@ def build(overrides):
 @pytest.fixture(scope="module", params=OVERRIDES, ids=["free", "contact", "payload-stiff-contact"])
 def plants(request):
     return build(request.param)
-
-
-def random_states(plant, count, seed=0):
-    """(y, u) near the start pose: in and out of contact, near-zero piston speed, spool past its
-    stops, pressures at and beyond their limits, commands beyond ±1."""
-    rng = np.random.default_rng(seed)
-    y0 = plant.rest_state(START)
-    for i in range(count):
-        y = y0.copy()
-        y[:2] += rng.normal(0, 0.05, 2)
-        y[2:4] = rng.normal(0, 0.2, 2) * (1e-3 if i % 5 == 0 else 1.0)
-        z = y[4:].reshape(2, 4)          # a view: writes into y
-        z[:, 0] = rng.uniform(-1.2, 1.2, 2)
-        z[:, 1] = rng.normal(0, 50, 2)
-        z[:, 2:] = rng.uniform(-1e6, 21e6, (2, 2))
-        if i % 3 == 0:
-            z[:, 2:] = rng.choice([0.0, 1e6, 19e6, 20e6], (2, 2))
-        yield y, rng.uniform(-1.3, 1.3, 2)
 
 
 def split(y):

@@ -28,9 +28,9 @@ from vdcgen.plant.hydraulic_actuator import HoldingError, actuator_derivative
 from vdcgen.plant.linkage import lever, piston_position
 from vdcgen.plant.valve import flows
 
-from .helpers import motor_spec
+from .helpers import RIG_START, motor_spec, random_states
 
-START = np.radians([35.9, -99.8])
+START = RIG_START
 H, SUBSTEPS = 2.5e-4, 4
 
 
@@ -119,24 +119,6 @@ def machine():
     spec = motor_spec()
     plant = Plant(Model(spec), plant_params_from_spec(spec, {"contact": {"point": [0.0, -0.6, 0.0]}}))
     return plant, CompiledPlant(plant, H, SUBSTEPS)
-
-
-def random_states(plant, count, seed=0):
-    """(y, u) near the start pose: spools past their stops, pressures at and beyond their limits,
-    commands beyond ±1, joint speeds near zero and not."""
-    rng = np.random.default_rng(seed)
-    y0 = plant.rest_state(START)
-    for i in range(count):
-        y = y0.copy()
-        y[:2] += rng.normal(0, 0.05, 2)
-        y[2:4] = rng.normal(0, 0.2, 2) * (1e-3 if i % 5 == 0 else 1.0)
-        z = y[4:].reshape(2, 4)
-        z[:, 0] = rng.uniform(-1.2, 1.2, 2)
-        z[:, 1] = rng.normal(0, 50, 2)
-        z[:, 2:] = rng.uniform(-1e6, 21e6, (2, 2))
-        if i % 3 == 0:
-            z[:, 2:] = rng.choice([0.0, 1e6, 19e6, 20e6], (2, 2))
-        yield y, rng.uniform(-1.3, 1.3, 2)
 
 
 def motor_law(m, z, u, q, dq):
