@@ -15,11 +15,10 @@ from typing import ClassVar
 
 from ..chambers import ChamberParams, piston_force, stored_energy
 from ..friction import PlantFriction
-from ..hydraulic_actuator import (PRESSURES, SCALES, STATE_NAMES, actuator_rates, project_hydraulic, rest as hold,
-                                  scaled, with_overrides, without_coulomb)
-from ..hydraulic_actuator import GROUPS
-from ..linkage import CylinderMounts, joint_effort, lever, mounts_from_geometry, piston_position, piston_velocity, \
-    prismatic_mounts
+from ..hydraulic_actuator import (GROUPS, PRESSURES, SCALES, STATE_NAMES, actuator_rates, project_hydraulic,
+                                  rest as hold, scaled, with_overrides, without_coulomb)
+from ..linkage import (CylinderMounts, joint_effort, lever, mounts_from_geometry, piston_position, piston_velocity,
+                       prismatic_mounts)
 from ..sensors import encoder_step
 from ..stops import end_stop_force, stop_energy, stop_gains as tuned
 from ..valve import ValveParams

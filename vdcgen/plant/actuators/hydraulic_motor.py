@@ -19,7 +19,7 @@ sets them). Overrides: `motors: {name: {friction, hydraulics, valve}}`, hydrauli
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import ClassVar
 
 from ..chambers import ChamberParams, constant_volume_energy, constant_volumes, piston_force
