@@ -58,9 +58,10 @@ def _is_kept(src: Path, text: str) -> bool:
     return False
 
 
-def _tool(plant, rnea, q, dq):
-    """(p_G, R_G, V_G, J_lin): the tool point, its rotation, [v; ω] and the linear Jacobian in q."""
-    p, R = rnea.frame_placement(q, plant.fid)
+def _tool(plant, rnea, q, dq, fid=None):
+    """(p_G, R_G, V_G, J_lin): the tool point (or the frame fid), its rotation, [v; ω] and the
+    linear Jacobian in q."""
+    p, R = rnea.frame_placement(q, plant.fid if fid is None else fid)
     J = ca.jacobian(p, q)
     dR = ca.reshape(ca.jtimes(ca.vec(R), q, dq), 3, 3)
     W = ca.mtimes(dR, R.T)                                  # ω× = Ṙ Rᵀ
@@ -73,7 +74,7 @@ def _derivative(plant, rnea, y, u, w=None):
     force w, if given), and Newton–Euler (module docstring)."""
     n = plant.n
     q, dq = y[:n], y[n:2 * n]
-    p, _, V, J = _tool(plant, rnea, q, dq)
+    p, _, V, J = _tool(plant, rnea, q, dq, plant.tid)              # the touch point ({G} unless given)
     F = contact_force(plant.contact, p, V[:3])                                            # (E-27)
     if w is not None:
         F = F + w
@@ -86,7 +87,8 @@ def _outputs(plant, rnea, y, u):
     """(p_G, V_G, F_env, R_G, effort), as `Plant.outputs`."""
     n = plant.n
     p, R, V, _ = _tool(plant, rnea, y[:n], y[n:2 * n])
-    return [p, V, contact_force(plant.contact, p, V[:3]), ca.vec(R), ca.vertcat(*actuator_efforts(plant, y, u))]
+    pt, _, Vt, _ = (p, R, V, None) if plant.tid == plant.fid else _tool(plant, rnea, y[:n], y[n:2 * n], plant.tid)
+    return [p, V, contact_force(plant.contact, pt, Vt[:3]), ca.vec(R), ca.vertcat(*actuator_efforts(plant, y, u))]
 
 
 def plant_functions(plant, h: float, substeps: int, name: str = "plant", external_force: bool = False):

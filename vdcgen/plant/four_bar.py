@@ -102,3 +102,13 @@ def lever(k: FourBarMounts, theta):
     """J_x = u·dE/dθ   (E-53)"""
     v, length, dE = _rod(k, ops(theta).asarray(theta))
     return (v[0] * dE[0] + v[1] * dE[1] + v[2] * dE[2]) / length
+
+
+def piston_velocity(k: FourBarMounts, theta, theta_dot):
+    """ẋ = J_x θ̇   (E-53)"""
+    return lever(k, theta) * theta_dot
+
+
+def joint_effort(k: FourBarMounts, theta, force):
+    """τ = J_x f, by virtual work   (E-53)"""
+    return lever(k, theta) * force

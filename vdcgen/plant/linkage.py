@@ -60,6 +60,30 @@ def mounts_from_geometry(g, axis) -> CylinderMounts:
                           float(g.x0))
 
 
+def mounts_from_spec(g, joint):
+    """The plant's mount of a spec cylinder's `geometry` on its joint: the triangle's pins
+    (mounts_from_geometry), the spec's own pins as they are, a four-bar (vdcgen.plant.four_bar), or
+    a direct prismatic drive (g None)."""
+    if joint.type != "revolute":
+        return prismatic_mounts()
+    if hasattr(g, "rocker"):
+        from .four_bar import mounts_from_four_bar
+        return mounts_from_four_bar(g, joint.axis)
+    if hasattr(g, "parent"):
+        a = np.asarray(joint.axis, float)
+        return CylinderMounts(True, tuple(map(float, a / np.linalg.norm(a))), tuple(map(float, g.parent)),
+                              tuple(map(float, g.child)), float(g.x0))
+    return mounts_from_geometry(g, joint.axis)
+
+
+def mechanism(k):
+    """The module whose piston_position, lever, piston_velocity and joint_effort take the mount k:
+    vdcgen.plant.four_bar for a four-bar, this one for pins."""
+    from . import four_bar
+    import sys
+    return four_bar if isinstance(k, four_bar.FourBarMounts) else sys.modules[__name__]
+
+
 def prismatic_mounts(offset: float = 0.0, sign: float = 1.0) -> CylinderMounts:
     """A cylinder driving a prismatic joint directly: x = offset + sign·θ."""
     return CylinderMounts(revolute=False, offset=offset, sign=sign)

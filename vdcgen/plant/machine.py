@@ -49,17 +49,24 @@ class Plant:
             raise ValueError("Pinocchio joint order differs from the model's joint order")
         self.contact = params.contact
         frame = spec.contact.frame if spec.contact is not None else spec.frames[-1].name
-        self.fid = self.pin.getFrameId(frame)
+        self.fid = self.pin.getFrameId(frame)           # {G}: the tool's outputs
+        touch = spec.contact.touch_frame if spec.contact is not None else None
+        self.tid = self.pin.getFrameId(touch or frame)  # where the environment's force acts
         self._mount(model, names, params)
+        # the joints the controller sees (every joint with an actuator), in the controller's order;
+        # the others are passive (below {G}, vdcgen.model.passive)
+        self.controlled = np.array([j.index for j in model.joints if j.actuator is not None], np.intp)
+        self.passive = np.array([j.index for j in model.joints if j.actuator is None], np.intp)
 
     # ---------------------------------------------------------------- setup
     def _mount(self, model, names, params):
         """Every moving joint's actuator in joint order (`drives`, `layout`), and the end stops:
         (lo, hi, k, d) of every limited joint, each actuator's own by its kind (E-37)."""
-        acts = [params.actuator(nm) for nm in names]
+        acts = [params.actuator(nm) for nm in names]      # a passive joint's is its damping
         missing = [nm for nm, a in zip(names, acts) if a is None]
         if missing:
-            raise ValueError(f"joints without an actuator are not simulated: {missing}")
+            raise ValueError(f"the plant's parameters have no actuator for the joints {missing}: the plant "
+                             "needs the whole machine, Model(spec, whole=True)")
         q_mid = np.array([0.5 * (j.lower + j.upper) if j.lower is not None else 0.0 for j in model.joints])
         M = pin.crba(self.pin, self.data, q_mid)
         self.joint_stops = {j.index: (j.lower, j.upper, *map(float, stop_gains(self.params.stops, M[j.index, j.index])))
@@ -99,17 +106,20 @@ class Plant:
         return np.concatenate(parts)
 
     # ---------------------------------------------------------------- kinematics
-    def tool(self, q, dq):
-        """(p_G, R_G, V_G, J_G) at (q, dq): position, rotation, [v; ω] and the 6×n Jacobian, base axes."""
+    def tool(self, q, dq, fid=None):
+        """(p_G, R_G, V_G, J_G) at (q, dq): position, rotation, [v; ω] and the 6×n Jacobian, base
+        axes, of {G} (or of the frame fid)."""
+        fid = self.fid if fid is None else fid
         pin.forwardKinematics(self.pin, self.data, q)
-        pin.updateFramePlacement(self.pin, self.data, self.fid)
-        J = pin.computeFrameJacobian(self.pin, self.data, q, self.fid, pin.LOCAL_WORLD_ALIGNED)
-        M = self.data.oMf[self.fid]
+        pin.updateFramePlacement(self.pin, self.data, fid)
+        J = pin.computeFrameJacobian(self.pin, self.data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+        M = self.data.oMf[fid]
         return M.translation.copy(), M.rotation.copy(), J @ dq, J
 
     def env_force(self, q, dq):
-        """(F_env, p, R, V, J): the environment's force on the tool point (base axes) and the tool."""
-        p, R, V, J = self.tool(q, dq)
+        """(F_env, p, R, V, J): the environment's force at the touch point (base axes; {G} unless the
+        spec's contact.touch_frame), and that point's position, rotation, velocity and Jacobian."""
+        p, R, V, J = self.tool(q, dq, self.tid)
         return np.asarray(contact_force(self.contact, p, V[:3]), float), p, R, V, J
 
     def outputs(self, y, u):
@@ -118,7 +128,8 @@ class Plant:
         piston force f_p (E-17) of a cylinder, the motor torque τ_m (E-54), the delivered torque or
         force of an ideal actuator (E-36))."""
         q, dq = y[:self.n], y[self.n:2 * self.n]
-        F, p, R, V, _ = self.env_force(q, dq)
+        F = self.env_force(q, dq)[0]
+        p, R, V, _ = self.tool(q, dq)
         return p, V, F, R.ravel(order="F"), np.asarray(actuator_efforts(self, y, u), float)
 
     # ---------------------------------------------------------------- dynamics
@@ -154,6 +165,6 @@ class Plant:
             hyd, stops = hyd + stored, stops + stop
         for j, (lo, hi, ks, _) in self.joint_stops.items():
             stops += float(stop_energy(q[j], lo, hi, ks))
-        spring = float(elastic_energy(self.contact, self.tool(q, dq)[0])) if self.contact.active else 0.0
+        spring = float(elastic_energy(self.contact, self.tool(q, dq, self.tid)[0])) if self.contact.active else 0.0
         return {"kinetic": kin, "potential": pot, "hydraulic": hyd, "contact": spring, "stops": stops,
                 "total": kin + pot + hyd + spring + stops}

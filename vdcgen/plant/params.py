@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 
 from ..errors import shown
 from ..spec.schema import Spec
-from .actuators import KINDS, kind
+from .actuators import KINDS, kind, passive
 from .contact import ContactParams
 from .overrides import apply, error, mapping, number
 from .sensors import SensorParams
@@ -116,13 +116,17 @@ def _actuators(spec: Spec, ov: dict, sections: dict, sensors: SensorParams, scal
     """Every actuator by its kind's `params`: the kind's group keys, then its own section's entry."""
     own = {name: mapping(ov.get(name, {}), name) for name in sections}
     out = []
-    for a in spec.actuators:
+    for j in (j for j in spec.joints if j.type != "fixed"):     # joint order
+        a = spec.actuator_of(j.name)
+        if a is None:                        # a moving joint without an actuator is passive
+            out.append(passive.params_of_joint(j))
+            continue
         k = kind(a)
         layers = [({g: ov[g] for g in k.GROUPS if g in ov}, "")]
         if k.SECTION and a.name in own[k.SECTION]:
             path = f"{k.SECTION}.{a.name}"
             layers.append((mapping(own[k.SECTION][a.name], path), path))
-        out.append(k.params(a, spec.joint(a.joint), sensors, layers, scale))
+        out.append(k.params(a, j, sensors, layers, scale))
     for name, k in sections.items():
         names = {a.name for a in spec.actuators if kind(a) is k}
         for n in own[name]:

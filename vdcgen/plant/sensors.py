@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .linkage import CylinderMounts, lever
+from .linkage import CylinderMounts, mechanism
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,7 @@ def encoder_step(k: CylinderMounts, lower: float, upper: float, piston_resolutio
                  samples: int = 721) -> float:
     """Angular step Δθ = Δx / max|J_x| over [lower, upper] (prismatic: Δx / |sign|)."""
     thetas = np.linspace(lower, upper, samples)
-    return float(piston_resolution / np.max(np.abs(lever(k, thetas))))
+    return float(piston_resolution / np.max(np.abs(mechanism(k).lever(k, thetas))))
 
 
 def encoder_reading(theta, step):

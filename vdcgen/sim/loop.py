@@ -112,19 +112,18 @@ def _sensors(model, plant, sensors, rng, samples: int):
     once: the same numbers, in the same order, as one `pressure_reading` per sample; the readings
     are `encoder_reading`'s and `noisy_pressure_reading`'s, written into the step's input arrays."""
     pistons = model.spec.control.joint_sensors == "pistons"
-    n, lay = plant.n, plant.layout
-    readers = [(d.joint, f) for d in plant.drives if (f := d.kind.sensed(d.params, pistons)) is not None]
+    n, lay, ctrl = plant.n, plant.layout, plant.controlled      # the controller reads its joints only
+    drives = [plant.drives[j] for j in ctrl]
+    readers = [(k, d.joint, f) for k, d in enumerate(drives) if (f := d.kind.sensed(d.params, pistons)) is not None]
     i_a, i_b = (np.array(lay.pressure_indices(side), np.intp) for side in (0, 1))
     noise = pressure_noise(sensors, (samples + 1, len(i_a), 2), rng)
-    encoder = quantiser([d.kind.sensed_step(d.params, sensors, pistons) for d in plant.drives])   # encoder_reading
+    encoder = quantiser([d.kind.sensed_step(d.params, sensors, pistons) for d in drives])   # encoder_reading
 
     def positions(q, out=None):
-        if readers:
-            raw = np.array(q, float)
-            for j, (position, _) in readers:
-                raw[j] = position(q[j])
-            q = raw
-        return encoder(q, out)
+        raw = np.array(q, float)[ctrl]
+        for k, j, (position, _) in readers:
+            raw[k] = position(q[j])
+        return encoder(raw, out)
 
     def reader(y, q_m, dq_m, pa_m, pb_m):
         q, dq = y[:n], y[n:2 * n]
@@ -132,9 +131,9 @@ def _sensors(model, plant, sensors, rng, samples: int):
 
         def read(k):
             positions(q, q_m)
-            dq_m[:] = dq
-            for j, (_, rate) in readers:
-                dq_m[j] = rate(q[j], dq[j])
+            dq_m[:] = dq[ctrl]
+            for i, j, (_, rate) in readers:
+                dq_m[i] = rate(q[j], dq[j])
             if pa_m is not None:
                 noisy_pressure_reading(sensors, y[i_a], noise_a[k], pa_m)
                 noisy_pressure_reading(sensors, y[i_b], noise_b[k], pb_m)
@@ -177,12 +176,14 @@ def task_force_into(axes, out):
     return write
 
 
-def _record(N: int, n: int, m: int, nh: int, n_objects: int) -> dict:
-    """The series of a run; pa, pb, spool, f_pr and f_p over the hydraulic actuators (nh)."""
+def _record(N: int, n: int, m: int, nh: int, n_objects: int, nc: int) -> dict:
+    """The series of a run; pa, pb, spool, f_pr and f_p over the hydraulic actuators (nh); q, dq, u
+    and effort over the plant's joints (n: a passive joint's u and effort 0), what the step read
+    over the controller's (nc)."""
     shapes = {"t": (), "q": (n,), "dq": (n,), "p": (3,), "v": (6,), "R": (9,), "chi_d": (m,), "dchi_d": (m,), "f_d": (m,),
               "pa": (nh,), "pb": (nh,), "spool": (nh,), "u": (n,), "u_applied": (n,), "effort": (n,),
               "F_env": (3,), "Gf_used": (m,), "f_pr": (nh,), "f_p": (nh,), "theta_mass": (n_objects,),
-              "fault": (), "status": (), **{f"sensed_{k}": s for k, s in zip(SENSED, [(n,), (n,), (nh,), (nh,), (m,)])}}
+              "fault": (), "status": (), **{f"sensed_{k}": s for k, s in zip(SENSED, [(nc,), (nc,), (nh,), (nh,), (m,)])}}
     return {k: np.zeros((N + 1,) + s) for k, s in shapes.items()}
 
 
@@ -194,11 +195,12 @@ def _info(setup, model, params, scenario, Ts, sub, backend) -> dict:
             "backend": backend, "delay_samples": scenario.delay,
             "controller_spec": str(setup.controller_spec_path), "controller_force": spec.contact.force,
             "force_filter_hz": ff.cutoff if ff else None, "force_filter_type": ff.type if ff else None,
-            "axes": list(spec.contact.axes), "joints": [j.name for j in model.joints],
-            "actuators": [j.actuator.name for j in model.joints],
+            "axes": list(spec.contact.axes), "joints": [j.name for j in setup.plant_model.joints],
+            "actuators": [d.params.name for d in setup.plant.drives],       # a passive joint: its own name
+            "controlled": setup.plant.controlled.tolist(),
             "hydraulic": [p.actuator for p in setup.plant.layout.hydraulic],
             "efforts": [list(d.kind.EFFORT) for d in setup.plant.drives],
-            "joint_limits": [[j.lower, j.upper] for j in model.joints],
+            "joint_limits": [[j.lower, j.upper] for j in setup.plant_model.joints],
             "effort_limits": [d.kind.effort_limit(d.params) for d in setup.plant.drives],
             "D_d": np.array(spec.impedance.D_d, float).tolist(), "K_d": np.array(spec.impedance.K_d, float).tolist(),
             "f_d": list(spec.impedance.f_d),
@@ -229,10 +231,11 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     N = setup.samples
     f_d_spec = np.array(model.spec.impedance.f_d, float)
     nh = len(plant.layout.hydraulic)
-    rec = _record(N, n, len(axes), nh, len(lay.theta))
+    ctrl, nc = plant.controlled, model.n_dof
+    rec = _record(N, n, len(axes), nh, len(lay.theta), nc)
     i_mass = np.array([sl.start for sl in lay.theta.values()], np.intp)   # θ̂_1 = m of every object (adaptation)
     runtime = np.asarray(default_params(model), float).ravel()   # the spec's runtime parameters (vdcgen.controller.params)
-    arg, res, call_step = _step_buffers(step, len(initial_state(model)), len(axes), n, nh, len(runtime))
+    arg, res, call_step = _step_buffers(step, len(initial_state(model)), len(axes), nc, nh, len(runtime))
     arg["params"][:] = runtime
     inject = injection.actions(setup.injections, arg, runtime)     # sample → its faults and retunes
     xs = arg["state"]
@@ -260,7 +263,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     isfinite, finite, total = np.isfinite, math.isfinite, sum
     sensed = [(rec[f"sensed_{nm}"], arg[nm]) for nm in SENSED if nm in arg]
     # computation delay: the command computed from the samples at t_k acts from t_{k+d}
-    pending = [np.zeros(n) for _ in range(delay)]
+    pending = [np.zeros(n) for _ in range(delay)]          # plant-sized: a passive joint's entry stays 0
     for k in range(N + 1):
         t = k * Ts
         u_out[:] = pending[0] if pending else 0.0
@@ -274,7 +277,8 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         if act is not None:
             act()
         call_step()
-        u = res["u"].copy()
+        u = np.zeros(n)
+        u[ctrl] = res["u"]
         pending.append(u)
         u_act = pending.pop(0)
         if delay == 0:

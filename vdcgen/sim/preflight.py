@@ -79,7 +79,7 @@ def prepare(spec_path, scenario: Scenario, work_dir: Path | None = None) -> Setu
     params = plant_params(pspec, scenario)
     samples, substeps = run_size(pspec, scenario)
     events = injections(scenario, cspec, samples)
-    pmodel = Model(pspec)
+    pmodel = Model(pspec, whole=True)                  # every joint: the passive ones too
     plant = Plant(pmodel, params)
     q0 = start_pose(plant, pmodel, scenario)
     y0 = rest_state(plant, q0, scenario)
@@ -89,10 +89,7 @@ def prepare(spec_path, scenario: Scenario, work_dir: Path | None = None) -> Setu
 # ------------------------------------------------------------------ 1. the spec
 def check_simulable(spec: Spec) -> None:
     """A spec the closed loop can run (module docstring, 1)."""
-    for i, j in enumerate(spec.joints):
-        if j.type != "fixed" and spec.actuator_of(j.name) is None:
-            raise spec.error(f"joints[{i}]", f"joint '{j.name}' has no actuator; vdcgen simulate drives every "
-                             "moving joint", "an actuator (" + ", ".join(KINDS) + ") on every moving joint")
+    # a moving joint without an actuator is passive, below {G} (the spec's check): the plant swings it
     if spec.contact is None:
         raise spec.error("contact", "the spec has no contact section; vdcgen simulate drives a contact "
                          "frame along the scenario's path", "contact: {frame: ..., axes: [x, y]}")
@@ -230,7 +227,8 @@ def start_guess(model: Model) -> np.ndarray:
     r = model.spec.control.redundancy
     if r is not None:
         return np.array(r.posture, float)
-    return np.array([0.5 * (j.lower + j.upper) if j.lower is not None else 0.0 for j in model.joints])
+    return np.array([0.5 * (j.lower + j.upper) if j.lower is not None else 0.0 for j in model.joints
+                     if j.actuator is not None])
 
 
 def task_error(axes, target, p, R) -> np.ndarray:
@@ -262,11 +260,33 @@ def inverse_kinematics(plant: Plant, target, q_guess, axes=None):
     return q
 
 
+def hanging(plant: Plant, q) -> np.ndarray:
+    """q with every passive joint where the subtree below it hangs at rest: the least potential
+    energy over the passive joints (scipy's BFGS from q), the controlled joints as given."""
+    q = np.array(q, float)
+    if not len(plant.passive):
+        return q
+    import pinocchio
+    import scipy.optimize
+
+    def potential(qp):
+        x = q.copy()
+        x[plant.passive] = qp
+        return pinocchio.computePotentialEnergy(plant.pin, plant.data, x)
+    best = min((scipy.optimize.minimize(potential, q[plant.passive] + shift, method="BFGS", options={"gtol": 1e-10})
+                for shift in (0.0, np.pi)), key=lambda r: r.fun)
+    q[plant.passive] = best.x
+    return q
+
+
 def start_pose(plant: Plant, model: Model, scenario: Scenario) -> np.ndarray:
-    """The joint positions of the scenario's `start`: reached, and within the joint limits."""
+    """The joint positions of the scenario's `start`: reached, within the joint limits, every
+    passive joint hanging at rest (`hanging`)."""
     start = [float(v) for v in scenario.start]
     axes = model.spec.contact.axes
-    q0 = inverse_kinematics(plant, start, start_guess(model), axes)
+    guess = np.zeros(plant.n)
+    guess[plant.controlled] = start_guess(model)
+    q0 = hanging(plant, inverse_kinematics(plant, start, guess, axes))
     if np.all(np.isfinite(q0)):
         p, R, _, _ = plant.tool(q0, np.zeros(plant.n))
         residual = float(np.linalg.norm(task_error(axes, start, p, R)))

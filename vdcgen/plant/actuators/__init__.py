@@ -47,9 +47,10 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from . import hydraulic_cylinder, hydraulic_motor, ideal
+from . import hydraulic_cylinder, hydraulic_motor, ideal, passive
 
-KINDS: dict[str, ModuleType] = {m.TYPE: m for m in (hydraulic_cylinder, hydraulic_motor, ideal)}
+# the spec's actuator types, and `passive`: what the plant puts on a moving joint without an actuator
+KINDS: dict[str, ModuleType] = {m.TYPE: m for m in (hydraulic_cylinder, hydraulic_motor, ideal, passive)}
 
 
 def kind(p) -> ModuleType:

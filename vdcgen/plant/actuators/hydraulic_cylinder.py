@@ -17,8 +17,7 @@ from ..chambers import ChamberParams, piston_force, stored_energy
 from ..friction import PlantFriction
 from ..hydraulic_actuator import (GROUPS, PRESSURES, SCALES, STATE_NAMES, actuator_rates, project_hydraulic,
                                   rest as hold, scaled, with_overrides, without_coulomb)
-from ..linkage import (CylinderMounts, joint_effort, lever, mounts_from_geometry, piston_position, piston_velocity,
-                       prismatic_mounts)
+from ..linkage import CylinderMounts, mechanism, mounts_from_spec
 from ..sensors import encoder_step
 from ..stops import end_stop_force, stop_energy, stop_gains as tuned
 from ..valve import ValveParams
@@ -36,7 +35,7 @@ class CylinderParams:
     """One hydraulic cylinder of the plant."""
     name: str
     joint: str
-    linkage: CylinderMounts          # the pins of the cylinder (E-38)
+    linkage: CylinderMounts          # the pins of the cylinder (E-38), or a FourBarMounts (E-53)
     chambers: ChamberParams
     valve: ValveParams
     friction: PlantFriction = field(default_factory=PlantFriction)
@@ -46,7 +45,7 @@ class CylinderParams:
 
 def params(a, joint, sensors, layers, scale) -> CylinderParams:
     """The cylinder of the spec's actuator `a` on `joint`, with the override layers and the scale."""
-    linkage = mounts_from_geometry(a.geometry, joint.axis) if joint.type == "revolute" else prismatic_mounts()
+    linkage = mounts_from_spec(a.geometry, joint)
     c = CylinderParams(a.name, a.joint, linkage, ChamberParams.from_spec(a.hydraulics),
                        ValveParams.from_spec(a.hydraulics.valve))
     c = with_overrides(c, layers)
@@ -62,17 +61,18 @@ def state(p: CylinderParams) -> tuple[str, ...]:
 
 def stop_gains(p: CylinderParams, stops, inertia: float, q: float) -> tuple:
     """(k_x, d_x) of the stroke ends against the piston mass M_jj / J_x² at q (E-37)."""
-    jx = float(lever(p.linkage, q))
+    jx = float(mechanism(p.linkage).lever(p.linkage, q))
     return tuple(map(float, tuned(stops, inertia / jx ** 2)))
 
 
 def rates(p: CylinderParams, gains, z, u, q, dq):
     """((ṡ, s̈, ṗa, ṗb), τ) at the joint's q, q̇ (module docstring)."""
-    x, xdot = piston_position(p.linkage, q), piston_velocity(p.linkage, q, dq)           # (E-38)
+    m = mechanism(p.linkage)
+    x, xdot = m.piston_position(p.linkage, q), m.piston_velocity(p.linkage, q, dq)       # (E-38), (E-53)
     r, f = actuator_rates(p, z, u, x, xdot)                                             # (E-13)-(E-18)
     kx, dx = gains
     f = f + end_stop_force(x, xdot, 0.0, p.chambers.stroke, kx, dx)                     # (E-37)
-    return r, joint_effort(p.linkage, q, f)                                             # (E-38)
+    return r, m.joint_effort(p.linkage, q, f)                                           # (E-38), (E-53)
 
 
 def project(p: CylinderParams, z):
@@ -86,14 +86,15 @@ def effort(p: CylinderParams, z, u):
 
 def rest(p: CylinderParams, tau, q, pressures=None) -> tuple:
     """Spool closed, the pressures holding f = τ / J_x(q)."""
-    return hold(p, float(tau / lever(p.linkage, q)), pressures)
+    return hold(p, float(tau / mechanism(p.linkage).lever(p.linkage, q)), pressures)
 
 
 def sensed(p: CylinderParams, pistons: bool):
     """With piston sensors its joint reads x(θ) and ẋ = J_x θ̇ (E-38)."""
     if not pistons:
         return None
-    return (lambda q: piston_position(p.linkage, q)), (lambda q, dq: lever(p.linkage, q) * dq)
+    m = mechanism(p.linkage)
+    return (lambda q: m.piston_position(p.linkage, q)), (lambda q, dq: m.lever(p.linkage, q) * dq)
 
 
 def sensed_step(p: CylinderParams, sensors, pistons: bool) -> float:
@@ -102,7 +103,7 @@ def sensed_step(p: CylinderParams, sensors, pistons: bool) -> float:
 
 def energy(p: CylinderParams, gains, z, q) -> tuple[float, float]:
     """(the chambers' W_a + W_b (E-16), the stroke stops' spring)."""
-    x = piston_position(p.linkage, q)
+    x = mechanism(p.linkage).piston_position(p.linkage, q)
     return (float(stored_energy(p.chambers, z[2], z[3], x)),
             float(stop_energy(x, 0.0, p.chambers.stroke, gains[0])))
 
