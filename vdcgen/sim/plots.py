@@ -120,12 +120,15 @@ def plot_joints(rec: dict, info: dict, out: Path) -> Path:
             for v in (lo, hi):
                 ax[0].axhline(v, ls=":", lw=0.7, color=line.get_color())
     ax[0].set_ylabel("q [rad | m] (dotted: limits)"); ax[0].legend(fontsize=7, ncol=4)
-    ideal = [k for k, a in enumerate(acts) if a not in info["hydraulic"]]
+    controlled = info.get("controlled", range(len(acts)))      # a passive joint takes no command
+    ideal = [k for k, a in enumerate(acts) if a not in info["hydraulic"] and k in controlled]
     for k in ideal:
         line, = ax[1].plot(t, rec["u"][:, k], lw=0.6, label=f"{acts[k]} command")
         ax[1].plot(t, rec["effort"][:, k], "--", color=line.get_color(), lw=0.9)
     if not ideal:
-        ax[1].text(0.5, 0.5, "hydraulic actuators: hydraulics.png", ha="center", transform=ax[1].transAxes)
+        passive = [joints[k] for k in range(len(acts)) if k not in controlled]
+        note = "hydraulic actuators: hydraulics.png" + (f"; passive: {', '.join(passive)}" if passive else "")
+        ax[1].text(0.5, 0.5, note, ha="center", transform=ax[1].transAxes)
     ax[1].set_ylabel("effort [N m | N] (dashed: delivered)"); ax[1].set_xlabel("t [s]")
     if ideal:
         ax[1].legend(fontsize=7, ncol=3)
