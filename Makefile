@@ -24,6 +24,7 @@ generated: $(STAMP)
 	$(VENV)/bin/vdcgen compile specs/serial_6dof.yaml
 	$(VENV)/bin/vdcgen compile specs/crane_3dof.yaml
 	$(VENV)/bin/vdcgen compile specs/panda.yaml
+	$(VENV)/bin/vdcgen compile specs/timber_crane_4dof.yaml
 
 demo: $(STAMP)
 	$(VENV)/bin/vdcgen validate specs/hydraulic_2dof.yaml

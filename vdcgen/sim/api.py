@@ -51,11 +51,20 @@ def target_checks(name: str, s: dict) -> list[tuple[str, bool]]:
     if name.endswith("-6d"):                 # issue 12: the 6-D free-space tracking
         out.append(("position < 1 mm", s["max_cartesian_error_m"] < 1e-3))
         out.append(("orientation < 0.01 rad", (s.get("max_orientation_error_rad") or 0.0) < 0.01))
+    elif name in ("free-move", "slew-stop"):   # issue 21: the timber crane's 3-D slews
+        if name == "free-move":
+            out.append(("Cartesian < 10 mm", s["max_cartesian_error_m"] < 10e-3))
+        out.append(("not oscillating", not s["oscillating"]))
+        out.append(("fault-free", s["controller_faults"] == 0))
     elif s.get("plane") is None:
         out.append(("Cartesian < 5 mm", s["max_cartesian_error_m"] < 5e-3))
     if name == "press-table":                # issue 12: (P-40) along the table's normal
         dev, steady = s.get("max_force_deviation_N"), abs(s.get("steady_contact_force_N") or 0.0)
         out.append(("(P-40) < 2 % of steady", dev is not None and steady > 0 and dev < 0.02 * steady))
+    if name == "log-press":                  # issue 21: the grapple presses a log with Gf_d
+        want, steady = s.get("plateau_prediction_N"), s.get("steady_contact_force_N")
+        out.append(("(P-30) force within 5 %", want is not None and steady is not None
+                    and abs(steady - want) < 0.05 * abs(want)))
     if name == "impedance-2":
         out.append(("RT ≥ 10", (s.get("realtime_factor") or 0) >= 10))
     return out

@@ -13,11 +13,14 @@ SHIPPED = {
     "crane_3dof": ("free-space", "collision-3s", "impedance-1", "impedance-2", "impedance-3"),
     "serial_6dof": None,
     "panda": None,
+    "timber_crane_4dof": None,
 }
 ABOUT = {
     "crane_3dof": "the rig plus a hydraulic telescope: three cylinders for a 2-D task, the telescope in the null space",
     "serial_6dof": "a 6-DOF arm with ideal torque actuators, a 6-D task (position and orientation, E-35)",
     "panda": "the Franka Panda of example-robot-data through import-urdf: seven joints, a 6-D task, redundant",
+    "timber_crane_4dof": "a forwarder crane: a slew motor, a lift cylinder on pins, a jib cylinder through a four-bar, "
+                         "a telescope, a passive two-axis grapple below {G}; a 3-D task",
 }
 
 

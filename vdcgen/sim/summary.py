@@ -67,7 +67,7 @@ METRICS = ("simulated_s", "finite", "controller_faults", "surface_y_m", "force_f
            "effort_saturated_fraction", "max_limit_excursion", "oscillating", "oscillation_hz", "valve_hf_rms",
            "force_hf_rms_N", "contact_episodes", "contact_bounces", "first_contact_s", "collision_speed_mps",
            "peak_contact_force_N", "max_force_deviation_N", "rms_force_deviation_N", "max_force_deviation_t_s",
-           "max_force_estimate_error_N", "steady_contact_force_N", "target_contact_force_N",
+           "max_force_estimate_error_N", "steady_contact_force_N", "plateau_prediction_N", "target_contact_force_N",
            "settle_error_frac", "overshoot_frac", "realtime_factor", "wall_s", "unexplained_fault_samples",
            "max_injection_du")
 # the text of summary.json, and its lists and mappings (null where they do not apply)
@@ -214,6 +214,8 @@ def contact_keys(rec, sig, scenario, eps, contact) -> dict:
         s["max_force_estimate_error_N"] = float(np.max(np.abs((rec["Gf_used"][win] - rec["Gf"][win]) @ sig["n_task"])))
     rest = np.linalg.norm(rec["dchi_d"], axis=1) <= REST
     s["steady_contact_force_N"] = plateau(t, f_n, rest, eps[0], win)
+    # the (P-30) force of the same hold: the (P-40) prediction's plateau
+    s["plateau_prediction_N"] = plateau(t, rec["f_pred"] @ sig["n_task"], rest, eps[0], win)
     s.update(collision_target(scenario, sig, s))
     return s
 
