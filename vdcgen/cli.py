@@ -246,7 +246,7 @@ def cmd_demo(args) -> int:
     from .sim import run_demo
     rig = None                        # the default rig
     if args.spec:                     # the paper's experiments need cylinders: the first hydraulic spec, or none
-        rig = next((p for p in args.spec if any(j.actuator.type == "hydraulic_cylinder"
+        rig = next((p for p in args.spec if any(j.actuator is not None and j.actuator.pressures
                                                 for j in _load(p).joints)), False)
     print(f"wrote {run_demo(args.out, rig, force=args.force, study=not args.no_study, specs=args.spec)}")
     return 0
