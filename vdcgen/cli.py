@@ -361,7 +361,8 @@ def build_parser() -> argparse.ArgumentParser:
     z.add_argument("--k", metavar="MIN:MAX", help="contact stiffness range of the grid in N/m (default 1e3:1e7)")
     z.add_argument("--points", help="points of the log grid (default 25)")
     z.add_argument("--plane-k", metavar="K",
-                   help="contact stiffness of the (D_d,y, K_d,y) plane (default: the scenario's)")
+                   help="contact stiffness of the (D_d, K_d) plane on the task axis along the "
+                   "contact normal (default: the scenario's)")
     z.add_argument("--plane-points", default="7", help="points per axis of the plane, 0: no plane (default 7)")
     z.add_argument("--json", metavar="FILE", help="also write the map's JSON to FILE")
     z.add_argument("--out", help="output directory (default build/zwidth/<scenario>)")

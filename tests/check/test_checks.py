@@ -394,7 +394,7 @@ def test_json_is_plain_and_markdown_readable(reference_report):
     assert {i["name"] for i in js["items"]} >= {"gains", "theorem_1", "lemma_5", "lemma_6"}
     for i in js["items"]:
         assert set(i) == {"name", "statement", "derived", "value_at_spec", "holds", "required",
-                          "time_s", "details", "headline"}
+                          "evaluated", "time_s", "details", "headline"} and i["evaluated"]
     md = reference_report.to_markdown()
     assert md.startswith("# Stability check: hydraulic_2dof") and "## lemma_5: holds" in md
 
@@ -453,8 +453,9 @@ def test_spec_without_impedance():
     text = REFERENCE.read_text()
     text = text[:text.index("\nimpedance:")] + text[text.index("\ncontrol:"):text.index("\nretune:")]
     report = run_checks(parse_spec(text, "no_impedance.yaml"))      # (its retune box retunes the impedance)
-    assert [i.name for i in report.items] == ["projection", "force_filter"] and report.ok
-    assert any("impedance" in n for n in report.notes)
+    assert [i.name for i in report.items] == ["impedance_layer", "projection", "force_filter"]
+    assert not report.ok and [i.name for i in report.not_checked] == ["impedance_layer"]
+    assert report.item("impedance_layer").details["not_checked"] == "the spec has no impedance section"
 
 
 def test_whole_check_is_fast():

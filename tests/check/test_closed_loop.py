@@ -56,13 +56,16 @@ def test_free_space_scenario_checks_free_space_only(capsys):
     assert code == 0 and list(items["closed_loop"]["details"]) == ["scenario", "k_N_per_m", "delay_samples", "free space"]
 
 
-def test_no_plant_no_item_but_a_note(capsys, tmp_path):
+def test_no_plant_is_not_checked_and_fails(capsys, tmp_path):
+    """A spec without contact and impedance sections (its dynamics only): the closed loop and the
+    impedance layer cannot be evaluated, so check fails (exit 1) and says "not checked"."""
     text = (SPECS / "serial_6dof.yaml").read_text()
     spec = tmp_path / "bare.yaml"
-    spec.write_text(text.replace("  - {name: m6, joint: j6, type: ideal, effort_limit: 10.0}\n", ""))
+    spec.write_text(text[:text.index("contact:")])
     code, doc, items = _check(capsys, str(spec))
-    assert code == 0 and "closed_loop" not in items
-    assert any("closed loop is not checked" in n for n in doc["notes"])
+    assert code == 1 and doc["not_checked"] == doc["failures"] == ["impedance_layer", "closed_loop"]
+    assert "no contact section" in items["closed_loop"]["details"]["not_checked"]
+    assert all(i["holds"] for i in doc["items"] if i["evaluated"])
 
 
 def test_torque_arm_loop_is_stable_at_its_own_pressing_scenario(capsys):

@@ -309,16 +309,20 @@ URDF = """<robot name="two">
 """
 
 
-def test_check_holds_for_an_unedited_urdf_skeleton(tmp_path, capsys):
+def test_check_of_an_unedited_urdf_skeleton_holds_what_it_evaluates_and_fails_the_rest(tmp_path, capsys):
+    """The skeleton has no contact or impedance: its graph and projection hold, the impedance layer
+    and the closed loop are "not checked", and check fails (a required item not evaluated)."""
     urdf = tmp_path / "two.urdf"
     urdf.write_text(URDF)
     spec = tmp_path / "two.yaml"
     assert cli.main(["import-urdf", str(urdf), "-o", str(spec)]) == 0
     capsys.readouterr()
-    assert cli.main(["check", str(spec), "--json"]) == 0
+    assert cli.main(["check", str(spec), "--json"]) == 1
     js = json.loads(capsys.readouterr().out)
-    assert js["ok"] and {i["name"]: i["holds"] for i in js["items"]} == {"virtual_stability": True,
-                                                                          "projection": True}
+    assert not js["ok"] and js["not_checked"] == ["impedance_layer", "closed_loop"]
+    assert {i["name"]: (i["holds"], i["evaluated"]) for i in js["items"]} == {
+        "impedance_layer": (False, False), "virtual_stability": (True, True), "projection": (True, True),
+        "closed_loop": (False, False)}
 
 
 # ---------------------------------------------------------------- derived quantities

@@ -8,7 +8,7 @@ and the impedance it renders (the Z-width map). See docs/zwidth.md.
     modes           eigenvalues → frequency, damping, the quasi-static cluster, stable or not
     impedance       the stiffness and damping rendered at the contact
     point           one operating point on both sides of the valve
-    zwidth          the grid over k, k_max_stable, the (D_d,y, K_d,y) plane
+    zwidth          the grid over k, k_max_stable, the (D_d, K_d) plane on the compliant axis
     report, plots   JSON, text, figures;  api: `zwidth`, the command's entry
 """
 from .case import Case, load_case

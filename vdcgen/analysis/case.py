@@ -5,14 +5,17 @@ the plant, and the two set points (docs/zwidth.md, Method).
     hold    the steady pressing: χ_d = the end of the first path segment that ends inside the
             contact plane (the scenario's hold pose), with the Gf_d of its force path there
 
-The compliant axis `axis` is the linear task axis along the plane's normal (Y on the rig, z for
-a horizontal table under a z-up arm); the plane of the map varies D_d and K_d on it.
+The compliant axis (`CompliantAxis`) is the linear task axis most nearly along the contact
+plane's normal (E-27) (Y on the rig, z for a horizontal table under a z-up arm; without a plane,
+along −gravity); the plane of the Z-width map varies D_d and K_d on it. A normal that is not
+along a task axis is named with the cosine it makes with the chosen one.
 
 Without a scenario, a spec's own pressing scenario (the first, by name, of specs/scenarios/<spec>/
 whose path presses into its plane) stands in; without one, `default_scenario`: the tool at the
 spec's posture (the null-space posture, else mid-range joints), a horizontal surface through it,
-χ_d DEFAULT_DEPTH below it, the plant's default contact (vdcgen.plant.contact) and the spec's
-controller as it is.
+χ_d DEFAULT_DEPTH below it along the task axis most nearly along −gravity (within
+MIN_ALIGNMENT of it), the plant's default contact (vdcgen.plant.contact) and the spec's
+controller as it is. `NoStandIn` says why there is none (a task with no linear axis near −gravity).
 """
 from __future__ import annotations
 
@@ -21,15 +24,45 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import SpecError
 from ..model import Model
 from ..plant import plant_params_from_spec
 from ..plant.machine import Plant
 from ..plant.params import PlantParams
+from ..sim.path import task_coordinates
 from ..sim.preflight import bind, check_simulable, merged_spec, prepare, start_guess
 from ..sim.scenario import Scenario, list_scenarios, load_scenario, parse_scenario, scenario_dirs
 from ..spec import Spec, load_spec
 
 DEFAULT_DEPTH = 0.25      # m below the surface: the depth of the paper's test case 2 (impedance-2)
+MIN_ALIGNMENT = 0.5       # the stand-in presses along a task axis within 60° of −gravity
+
+
+class NoStandIn(SpecError):
+    """The spec has no pressing scenario of its own and no stand-in can be built for it."""
+
+
+@dataclass(frozen=True)
+class CompliantAxis:
+    """The task axis along which the tool presses: `index` among the task axes, its `name`
+    (x, y or z), the contact `normal` it stands for and `alignment` = |normal · e_axis|."""
+    index: int
+    name: str
+    normal: tuple
+    alignment: float
+
+    @property
+    def exact(self) -> bool:
+        return self.alignment > 1.0 - 1e-9
+
+    def describe(self) -> str:
+        n = vector_text(self.normal)
+        return (f"{self.name} (along the normal {n})" if self.exact else
+                f"{self.name}, the task axis most nearly along the normal {n}: cos = {self.alignment:.3f}")
+
+    def to_json(self) -> dict:
+        return {"axis": self.name, "axis_index": self.index, "normal": list(self.normal),
+                "alignment": self.alignment}
 
 
 @dataclass(frozen=True)
@@ -59,16 +92,43 @@ class Case:
         return self.scenario.plane
 
     @property
+    def compliant(self) -> CompliantAxis | None:
+        """The compliant task axis (module docstring); None: the task has no linear axis."""
+        return compliant_axis(self.controller_spec.contact.axes, contact_normal(self.plane, self.controller_spec.gravity))
+
+    @property
     def axis(self) -> int:
-        """The compliant task axis: the linear one most nearly along the plane's normal (else 1)."""
-        return compliant_axis(self.controller_spec.contact.axes, self.plane)
+        """The index of the compliant task axis (a task without linear axes: its last axis, which
+        no plane can press)."""
+        c = self.compliant
+        return len(self.controller_spec.contact.axes) - 1 if c is None else c.index
+
+    def why_no_hold(self) -> str:
+        """Why a case with a plane has no pressing equilibrium (hold is None)."""
+        c = self.compliant
+        if c is None or c.alignment < 1e-9:
+            lin = [a for a in self.controller_spec.contact.axes if a in "xyz"]
+            return (f"the plane's normal {vector_text(self.plane.normal)} has no component along the task's "
+                    f"linear axes {lin}: the path cannot press into it")
+        return "no segment of the path ends inside the contact plane: there is no pressing equilibrium"
 
 
-def compliant_axis(axes, plane) -> int:
+def contact_normal(plane, gravity) -> np.ndarray:
+    """The plane's unit normal (E-27), or −gravity without a plane."""
+    if plane is not None:
+        return np.asarray(plane.normal, float)
+    g = np.asarray(gravity, float)
+    return -g / np.linalg.norm(g)
+
+
+def compliant_axis(axes, normal) -> CompliantAxis | None:
+    """The linear task axis most nearly along `normal` (the first of equals); None: no linear axis."""
+    n = np.asarray(normal, float)
     lin = [k for k, a in enumerate(axes) if a in "xyz"]
-    if plane is None or not lin:
-        return min(1, len(axes) - 1)
-    return max(lin, key=lambda k: abs(plane.normal["xyz".index(axes[k])]))
+    if not lin:
+        return None
+    k = max(lin, key=lambda k: abs(n["xyz".index(axes[k])]))
+    return CompliantAxis(k, axes[k], tuple(float(v) + 0.0 for v in n), float(abs(n["xyz".index(axes[k])])))
 
 
 def pressing_hold(scenario: Scenario, K_n: float = 1.0):
@@ -102,26 +162,40 @@ def own_pressing_scenario(spec_path) -> Scenario | None:
 
 
 def default_scenario(spec_path) -> Scenario:
-    """The stand-in without a scenario (module docstring)."""
+    """The stand-in without a scenario (module docstring); NoStandIn where there is none."""
     own = own_pressing_scenario(spec_path)
     if own is not None:
         return own
     spec = load_spec(spec_path)
     check_simulable(spec)
+    axes = tuple(spec.contact.axes)
+    up = contact_normal(None, spec.gravity)
+    axis = compliant_axis(axes, up)
+    if axis is None or axis.alignment < MIN_ALIGNMENT:
+        near = "no linear axis" if axis is None else f"its nearest, {axis.name}, at cos = {axis.alignment:.3f}"
+        raise NoStandIn(spec.file, "contact.axes", f"has no pressing scenario of its own (specs/scenarios/<spec>/), "
+                        f"and no stand-in: the tool presses a horizontal surface along a task axis within "
+                        f"{np.degrees(np.arccos(MIN_ALIGNMENT)):.0f}° of −gravity {vector_text(up)}, and the task axes "
+                        f"{list(axes)} have {near}", "a scenario with a surface or plane the task presses: "
+                        "--scenario NAME", spec.line("contact.axes"))
     model = Model(spec)
     plant = Plant(model, plant_params_from_spec(spec, {}))
-    p = plant.tool(start_guess(model), np.zeros(model.n_dof))[0]
-    up = -np.asarray(spec.gravity, float) / np.linalg.norm(spec.gravity)
-    height = float(p @ up)
-    if tuple(spec.contact.axes) != ("x", "y") or abs(up[1]) < 0.99:
-        raise spec.error("contact.axes", "has no pressing scenario of its own (specs/scenarios/<spec>/), and the "
-                         "stand-in (a surface through the posture's tool point) is for planar x, y tasks",
-                         "a scenario with a surface or plane: vdcgen check --scenario NAME")
-    x, y = (float(v) for v in p[:2])
+    p, R = plant.tool(start_guess(model), np.zeros(model.n_dof))[:2]
+    delta = np.zeros(len(axes))
+    delta[axis.index] = -DEFAULT_DEPTH * np.sign(up["xyz".index(axis.name)])
     text = (f"name: spec-default\ndescription: \"the spec's posture, a surface through its tool point\"\n"
-            f"start: [{x!r}, {y!r}]\npath:\n  - {{duration: 3.0, delta: [0.0, {-DEFAULT_DEPTH!r}]}}\n"
-            f"surface: {height!r}\nforce: spec\nnoise: false\n")
+            f"start: {_yaml_list(task_coordinates(axes, p, R))}\npath:\n  - {{duration: 3.0, delta: {_yaml_list(delta)}}}\n"
+            f"surface: {float(p @ up)!r}\nforce: spec\nnoise: false\n")
     return parse_scenario(text, None)
+
+
+def _yaml_list(v) -> str:
+    return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+
+
+def vector_text(v) -> str:
+    """(a, b, c) to three digits, without negative zeros."""
+    return "(" + ", ".join(f"{float(x) + 0.0:.3g}" for x in v) + ")"
 
 
 def load_case(spec_path, scenario: Scenario | str | Path | None = None) -> Case:
@@ -132,22 +206,19 @@ def load_case(spec_path, scenario: Scenario | str | Path | None = None) -> Case:
         scenario = load_scenario(scenario, spec_path)
     setup = prepare(spec_path, scenario)
     sc = setup.scenario
-    a = compliant_axis(setup.controller_spec.contact.axes, sc.plane)
-    hold = pressing_hold(sc, float(np.array(setup.controller_spec.impedance.K_d, float)[a, a]))
-    f_hold = None
-    if hold is not None:
-        hold, f_hold = hold
-    return Case(Path(spec_path), sc, setup.controller_spec, setup.plant_model, setup.params,
-                setup.substeps, np.array(sc.start, float), hold, f_hold)
+    case = Case(Path(spec_path), sc, setup.controller_spec, setup.plant_model, setup.params,
+                setup.substeps, np.array(sc.start, float), None)
+    hold = pressing_hold(sc, float(np.array(setup.controller_spec.impedance.K_d, float)[case.axis, case.axis]))
+    return case if hold is None else replace(case, hold=hold[0], hold_force=hold[1])
 
 
-def with_impedance(case: Case, D_y: float, K_y: float) -> Case:
+def with_impedance(case: Case, D_n: float, K_n: float) -> Case:
     """The case with D_d and K_d on the compliant axis replaced and the gains by Condition 1
     (P-32), (P-33): the scenario's spec_overrides with `impedance` merged in."""
     imp = case.controller_spec.impedance
     D, K = np.array(imp.D_d, float), np.array(imp.K_d, float)
     a = case.axis
-    D[a, a], K[a, a] = D_y, K_y
+    D[a, a], K[a, a] = D_n, K_n
     ov = _deep_merge(case.scenario.spec_overrides,
                      {"impedance": {"D_d": D.tolist(), "K_d": K.tolist(), "gains": "condition_1"}})
     spec, _, _ = merged_spec(case.spec_path, replace(case.scenario, spec_overrides=ov))

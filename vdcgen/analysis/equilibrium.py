@@ -8,7 +8,9 @@ The start is a static guess (`solve`):
     q       inverse kinematics on the task axes (vdcgen.sim.preflight)
     p_a,b   holding gravity and the contact force, at the pressure level where the open edges pass
             the same flow: c_in² (p_in − p) = c_out² (p − p_out) on each side of the piston (or a
-            motor's vanes); a lagged ideal actuator delivers its joint's torque (each by its kind's `rest`)
+            motor's vanes); a lagged ideal actuator delivers its joint's torque (each by its kind's `rest`);
+            an effort beyond an ideal actuator's limit, or a force beyond the supply pressure, is no
+            equilibrium (EquilibriumError)
     x_c     a few steps of the controller at that plant state: its bumpless first step starts every
             filter at rest; the delay holds the last command
 """
@@ -76,6 +78,11 @@ def static_plant_state(plant, chi, q_guess, w) -> np.ndarray:
     p, _, _, J = plant.tool(q, np.zeros(plant.n))
     F = np.asarray(contact_force(plant.contact, p, np.zeros(3)), float) + w
     tau = pin.computeGeneralizedGravity(plant.pin, plant.data, q) - J[:3].T @ F
+    for d in plant.drives:
+        limit = getattr(d.params, "effort_limit", None)        # an ideal actuator's (E-36)
+        if limit is not None and abs(tau[d.joint]) > limit:
+            raise EquilibriumError(f"{d.params.name} cannot hold {tau[d.joint]:.4g} (its effort limit is {limit:g}): "
+                                   "the saturated actuator holds no isolated equilibrium")
     z = [v for d in plant.drives for v in d.kind.rest(d.params, tau[d.joint], q[d.joint], holding_pressures)]
     return np.concatenate([q, np.zeros(plant.n), z])
 

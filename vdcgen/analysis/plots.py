@@ -1,5 +1,5 @@
 """The map's figures (matplotlib, Agg): the spectral radius against k with the stable band shaded,
-and the (D_d,y, K_d,y) plane at one k."""
+and the (D_d,n, K_d,n) plane at one k, n the compliant task axis."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -39,24 +39,26 @@ def plot_radius(m, path: Path) -> Path:
 
 
 def plot_plane(m, path: Path) -> Path:
-    """Stable (green), unstable (red) and no-equilibrium (grey) cells over D_d,y × K_d,y."""
+    """Stable (green), unstable (red) and no-equilibrium (grey) cells over D_d,n × K_d,n."""
     p = m.plane
+    n = p.axis.name
     status = np.where(np.isnan(p.spectral_radius), 1, np.where(p.stable, 2, 0))
     fig = figure(figsize=(6.5, 5.5))
     ax = fig.subplots()
-    ax.pcolormesh(_edges(p.D_y), _edges(p.K_y), status, cmap=ListedColormap(["#e8a0a0", "#d0d0d0", "#a0d8a0"]),
+    ax.pcolormesh(_edges(p.D), _edges(p.K), status, cmap=ListedColormap(["#e8a0a0", "#d0d0d0", "#a0d8a0"]),
                   vmin=-0.5, vmax=2.5, shading="flat")
-    for i, K in enumerate(p.K_y):
-        for j, D in enumerate(p.D_y):
+    for i, K in enumerate(p.K):
+        for j, D in enumerate(p.D):
             r = p.spectral_radius[i, j]
             ax.text(D, K, "—" if np.isnan(r) else f"{r:.3f}", ha="center", va="center", fontsize=7)
-    ax.plot(*p.spec_point, "k*", ms=14, mfc="none", label="the case's D_d,y, K_d,y")
+    ax.plot(*p.spec_point, "k*", ms=14, mfc="none", label=f"the case's D_d,{n}, K_d,{n}")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("D_d,y [N s/m]")
-    ax.set_ylabel("K_d,y [N/m]")
-    ax.set_title(f"Z-width plane at k = {p.k:.3g} N/m: ρ per cell; green stable, red unstable,\n"
-                 "grey: no equilibrium (as where the cylinders cannot hold the pressing force)", fontsize=9)
+    ax.set_xlabel(f"D_d,{n} [N s/m]")
+    ax.set_ylabel(f"K_d,{n} [N/m]")
+    along = "" if p.axis.exact else f", cos = {p.axis.alignment:.3f} to the normal"
+    ax.set_title(f"Z-width plane on task axis {n}{along}, at k = {p.k:.3g} N/m: ρ per cell; green stable, red\n"
+                 "unstable, grey: no equilibrium (as where the actuators cannot hold the pressing force)", fontsize=9)
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     save_png(fig, path)

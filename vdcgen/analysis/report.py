@@ -48,6 +48,7 @@ def map_json(m: ZWidthMap) -> dict:
     c, spec = m.case, m.case.controller_spec
     out = {"spec": str(c.spec_path), "scenario": c.name, "scenario_file": c.scenario.file,
            "scenario_k_N_per_m": c.k, "delay_samples": c.scenario.delay, "Ts_s": spec.sample_time,
+           "compliant_axis": c.compliant.to_json(),
            "controller": {"force": spec.contact.force, "force_filter_hz": spec.contact.force_filter.cutoff if spec.contact.force_filter else None,
                           "force_filter_type": spec.contact.force_filter.type if spec.contact.force_filter else None,
                           "D_d": spec.impedance.D_d, "K_d": spec.impedance.K_d},
@@ -61,10 +62,10 @@ def map_json(m: ZWidthMap) -> dict:
            "stable_bands_N_per_m": m.boundary.bands}
     if m.plane is not None:
         p = m.plane
-        out["plane"] = {"k_N_per_m": p.k, "D_d_y_N_s_per_m": p.D_y, "K_d_y_N_per_m": p.K_y,
+        out["plane"] = {"k_N_per_m": p.k, **p.axis.to_json(), "D_d_N_s_per_m": p.D, "K_d_N_per_m": p.K,
                         "spectral_radius": p.spectral_radius, "stable": p.stable,
-                        "spec_point": {"D_d_y_N_s_per_m": p.spec_point[0], "K_d_y_N_per_m": p.spec_point[1]},
-                        "rows": "K_d_y", "columns": "D_d_y", "null": "no equilibrium"}
+                        "spec_point": {"D_d_N_s_per_m": p.spec_point[0], "K_d_N_per_m": p.spec_point[1]},
+                        "rows": f"K_d,{p.axis.name}", "columns": f"D_d,{p.axis.name}", "null": "no equilibrium"}
     out["elapsed_s"] = m.elapsed_s
     return out
 
@@ -78,7 +79,8 @@ def map_text(m: ZWidthMap) -> str:
         return (f"| {label} | {'stable' if p.stable else '**unstable**'} | {p.spectral_radius:.5f} | "
                 f"{w.hz:.1f} Hz, ζ = {w.damping:.3f} ({w.state}) | {osc} |")
     b = m.boundary
-    lines = [f"Z-width map of {m.case.spec_path} with {m.case.name} ({m.elapsed_s:.1f} s)", "",
+    lines = [f"Z-width map of {m.case.spec_path} with {m.case.name} ({m.elapsed_s:.1f} s), pressing along "
+             f"{m.case.compliant.describe()}", "",
              "| k [N/m] | loop | ρ | worst mode | least-damped oscillation |", "|---|---|---|---|---|",
              row("free space", m.free_space)] + [row(f"{p.k:.3g}", p) for p in m.points]
     kmax = "none (unstable at the lowest k)" if b.k_max_stable is None else f"{b.k_max_stable:.4g} N/m" + (
@@ -86,7 +88,9 @@ def map_text(m: ZWidthMap) -> str:
     lines += ["", f"k_max_stable: {kmax}"]
     if m.plane is not None:
         n = int(np.sum(m.plane.stable))
-        lines.append(f"plane at k = {m.plane.k:.3g} N/m: {n}/{m.plane.stable.size} (D_d,y, K_d,y) stable")
+        a = m.plane.axis
+        lines.append(f"plane at k = {m.plane.k:.3g} N/m: {n}/{m.plane.stable.size} (D_d,{a.name}, K_d,{a.name}) stable "
+                     f"(the compliant axis: {a.describe()})")
     return "\n".join(lines) + "\n"
 
 

@@ -4,7 +4,10 @@ stably (docs/zwidth.md; the paper's Remark 5 names the Z-width but does not comp
     sweep      every k of a log grid: the pressing equilibrium's PointResult (vdcgen.analysis.point)
     boundary   the stable band that starts at the grid's lowest k, its upper edge refined by
                BISECTIONS bisections in log k: k_max_stable is the stable end of the bracket
-    plane      at one k, a grid over (D_d,y, K_d,y) with Condition 1 for the gains (P-32), (P-33)
+    plane      at one k, a grid over (D_d,n, K_d,n), the target impedance on the compliant task axis n
+               (the one along the contact plane's normal, vdcgen.analysis.case.CompliantAxis: y on
+               the rig, z for a horizontal table under a z-up arm), with Condition 1 for the gains
+               (P-32), (P-33)
 """
 from __future__ import annotations
 
@@ -14,13 +17,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .case import Case, with_impedance
+from .case import Case, CompliantAxis, with_impedance
 from .point import LoopAnalysis, PointResult
 
 K_RANGE = (1.0e3, 1.0e7)     # N/m, the default grid
 K_POINTS = 25
 BISECTIONS = 8               # of the first unstable grid interval: 2⁻⁸ of its log width
-PLANE_POINTS = 7             # per axis, D_d,y and K_d,y each from 1/10 to 10 times the spec's
+PLANE_POINTS = 7             # per axis, D_d,n and K_d,n each from 1/10 to 10 times the spec's
 PLANE_SPAN = 10.0
 
 
@@ -71,29 +74,33 @@ def boundary(analysis: LoopAnalysis, points: list[PointResult]) -> Boundary:
 @dataclass
 class Plane:
     k: float
-    D_y: np.ndarray                   # N s/m, the columns
-    K_y: np.ndarray                   # N/m, the rows
-    spectral_radius: np.ndarray       # rows K_y × columns D_y
+    axis: CompliantAxis               # the task axis whose D_d, K_d vary (vdcgen.analysis.case)
+    D: np.ndarray                     # D_d,n [N s/m], the columns
+    K: np.ndarray                     # K_d,n [N/m], the rows
+    spectral_radius: np.ndarray       # rows K × columns D
     stable: np.ndarray
-    spec_point: tuple                 # (D_d,y, K_d,y) of the case
+    spec_point: tuple                 # (D_d,n, K_d,n) of the case
 
 
 def plane_axes(case: Case, points: int = PLANE_POINTS, span: float = PLANE_SPAN):
-    D0 = float(np.array(case.controller_spec.impedance.D_d, float)[1, 1])
-    K0 = float(np.array(case.controller_spec.impedance.K_d, float)[1, 1])
+    """The grid of D_d,n and K_d,n on the compliant axis n = case.axis, and the case's (D_d,n, K_d,n)."""
+    a = case.axis
+    D0 = float(np.array(case.controller_spec.impedance.D_d, float)[a, a])
+    K0 = float(np.array(case.controller_spec.impedance.K_d, float)[a, a])
     f = np.logspace(-math.log10(span), math.log10(span), points)
     return D0 * f, K0 * f, (D0, K0)
 
 
-def plane(case: Case, k: float, D_y, K_y, spec_point, progress=print) -> Plane:
-    rho = np.empty((len(K_y), len(D_y)))
+def plane(case: Case, k: float, D, K, spec_point, progress=print) -> Plane:
+    rho = np.empty((len(K), len(D)))
     t0 = time.perf_counter()
-    for i, Kv in enumerate(K_y):
-        for j, Dv in enumerate(D_y):
+    n = case.compliant.name
+    for i, Kv in enumerate(K):
+        for j, Dv in enumerate(D):
             rho[i, j] = LoopAnalysis(with_impedance(case, Dv, Kv)).contact(k, impedance=False).spectral_radius
-        progress(f"  plane at k = {k:.3g} N/m: K_d,y = {Kv:9.3g} N/m, {int(np.sum(rho[i] < 1))}/{len(D_y)} "
-                 f"D_d,y stable  ({time.perf_counter() - t0:.1f} s)")
-    return Plane(float(k), np.asarray(D_y, float), np.asarray(K_y, float), rho, rho < 1.0, spec_point)
+        progress(f"  plane at k = {k:.3g} N/m: K_d,{n} = {Kv:9.3g} N/m, {int(np.sum(rho[i] < 1))}/{len(D)} "
+                 f"D_d,{n} stable  ({time.perf_counter() - t0:.1f} s)")
+    return Plane(float(k), case.compliant, np.asarray(D, float), np.asarray(K, float), rho, rho < 1.0, spec_point)
 
 
 @dataclass
@@ -118,6 +125,7 @@ def zwidth_map(case: Case, ks=None, plane_k: float | None = None, plane_points: 
     bound = boundary(analysis, points)
     pl = None
     if plane_points > 0:
-        D_y, K_y, spec_point = plane_axes(case, plane_points)
-        pl = plane(case, case.k if plane_k is None else plane_k, D_y, K_y, spec_point, progress)
+        progress(f"  the plane varies D_d and K_d on {case.compliant.describe()}")
+        D, K, spec_point = plane_axes(case, plane_points)
+        pl = plane(case, case.k if plane_k is None else plane_k, D, K, spec_point, progress)
     return ZWidthMap(case, free, points, bound, pl, time.perf_counter() - t0)

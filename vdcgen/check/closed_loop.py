@@ -5,10 +5,21 @@ The loop is the plant over one Ts with the command held, the computation delay a
 step (vdcgen.analysis, docs/zwidth.md). It is stable when every mode outside the quasi-static
 cluster of the chamber pressure levels lies strictly inside the unit circle. A failure names the
 mode: its frequency, damping, |z| and the state it lives in most.
+
+The pressing equilibrium is along the contact plane's normal, whatever the task axes and the
+plane's orientation (E-27) (vdcgen.analysis.case). What cannot be evaluated is "not checked",
+which fails the item: no stand-in case for the spec, or a scenario with a plane its path never
+presses into. A scenario without a plane (free space) has no pressing equilibrium to check; the
+item then says it covers the free-space hold only.
 """
 from __future__ import annotations
 
-from .report import CheckItem
+from .report import CheckItem, not_checked
+
+NAME = "closed_loop"
+STATEMENT = ("The sampled closed loop (the plant over Ts with the command held, the scenario's computation delay, "
+             "the emitted step) is linearised exactly at the free-space hold and at the steady pressing "
+             "equilibrium; every mode outside the quasi-static cluster lies inside the unit circle (docs/zwidth.md).")
 
 
 def _verdict(where: str, point) -> str:
@@ -37,22 +48,34 @@ def closed_loop_item(spec_path, scenario=None) -> CheckItem:
     case = load_case(spec_path, scenario)
     analysis = LoopAnalysis(case)
     points = {"free space": analysis.free_space()}
+    where = f"in contact at k = {case.k:.3g} N/m"
     if case.hold is not None:
-        points[f"in contact at k = {case.k:.3g} N/m"] = analysis.contact(case.k, impedance=False)
+        points[where] = analysis.contact(case.k, impedance=False)
     failing = [f"{w}: {p.worse.spectrum.worst.hz:.1f} Hz mode, |z| = {p.spectral_radius:.4f}" if p.sides
-               else f"{w}: no equilibrium" for w, p in points.items() if not p.stable]
+               else f"{w}: no equilibrium ({p.error})" for w, p in points.items() if not p.stable]
     d = case.scenario.delay
+    c = case.compliant
+    details = {"scenario": case.name, "k_N_per_m": case.k, "delay_samples": d,
+               **({"compliant_axis": c.to_json()} if c is not None and case.plane is not None else {}),
+               **{w: _details(p) for w, p in points.items()}}
+    statement = (f"The sampled closed loop of {case.name} (the plant over Ts = {case.controller_spec.sample_time:g} s "
+                 f"with the command held, {d} sample{'s' if d != 1 else ''} of computation delay, the emitted "
+                 "step) is linearised exactly at the free-space hold and at the steady pressing equilibrium"
+                 + (f", pressing along {c.describe()}" if c is not None and case.plane is not None else "")
+                 + "; every mode outside the quasi-static cluster lies inside the unit circle. Coulomb friction "
+                 "and the adaptation are left out of the linear model (docs/zwidth.md).")
+    value = "; ".join(_verdict(w, p) for w, p in points.items())
+    if case.plane is None:
+        statement += " The scenario has no contact plane: the free-space hold only."
+    elif case.hold is None:
+        why = f"{where}: {case.why_no_hold()}"
+        item = not_checked(NAME, statement, why, details)
+        item.value_at_spec = f"{value}; not checked: {why}"
+        if failing:
+            item.headline = "; ".join(failing) + f"; not checked: {why}"
+        return item
     return CheckItem(
-        name="closed_loop",
-        statement=(f"The sampled closed loop of {case.name} (the plant over Ts = {case.controller_spec.sample_time:g} s "
-                   f"with the command held, {d} sample{'s' if d != 1 else ''} of computation delay, the emitted "
-                   "step) is linearised exactly at the free-space hold and at the steady pressing equilibrium; "
-                   "every mode outside the quasi-static cluster lies inside the unit circle. Coulomb friction "
-                   "and the adaptation are left out of the linear model (docs/zwidth.md)."),
+        name=NAME, statement=statement,
         derived="X_k+1 = Φ(X_k), X = [plant, controller state without θ̂, delayed commands]; A = ∂Φ/∂X at Φ(X) = X; "
                 "stable ⇔ ρ(A) < 1 over the modes with |ln z| / Ts ≥ 0.05 rad/s, on both sides of the valve",
-        value_at_spec="; ".join(_verdict(w, p) for w, p in points.items()),
-        holds=not failing,
-        details={"scenario": case.name, "k_N_per_m": case.k, "delay_samples": d,
-                 **{w: _details(p) for w, p in points.items()}},
-        headline="; ".join(failing) or None)
+        value_at_spec=value, holds=not failing, details=details, headline="; ".join(failing) or None)

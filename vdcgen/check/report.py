@@ -15,6 +15,8 @@ class CheckItem:
 
     `required` items decide `CheckReport.ok`; an item that is not required and does not hold is a
     warning (e.g. gains that are stable but realise a different impedance than the spec's D_d, K_d).
+    An item that could not be evaluated (`evaluated` false, `not_checked`) does not hold: a required
+    one is a failure, reported as "not checked" with why.
     """
     name: str
     statement: str
@@ -25,6 +27,14 @@ class CheckItem:
     required: bool = True
     time_s: float = 0.0
     headline: str | None = None     # what failed, for the report's result line (e.g. the unstable mode)
+    evaluated: bool = True
+
+
+def not_checked(name: str, statement: str, why: str, details: dict | None = None) -> CheckItem:
+    """A required item that could not be evaluated: it does not hold, and says why."""
+    return CheckItem(name=name, statement=statement, derived="not evaluated", value_at_spec=f"not checked: {why}",
+                     holds=False, details={"not_checked": why, **(details or {})}, headline=f"not checked: {why}",
+                     evaluated=False)
 
 
 @dataclass
@@ -44,6 +54,10 @@ class CheckReport:
         return [i for i in self.items if i.required and not i.holds]
 
     @property
+    def not_checked(self) -> list[CheckItem]:
+        return [i for i in self.items if i.required and not i.evaluated]
+
+    @property
     def warnings(self) -> list[CheckItem]:
         return [i for i in self.items if not i.required and not i.holds]
 
@@ -56,11 +70,13 @@ class CheckReport:
             "file": self.file,
             "ok": self.ok,
             "failures": [i.name for i in self.failures],
+            "not_checked": [i.name for i in self.not_checked],
             "warnings": [i.name for i in self.warnings],
             "notes": self.notes,
             "run_time_s": round(self.run_time_s, 4),
             "items": [{"name": i.name, "statement": i.statement, "derived": i.derived,
                        "value_at_spec": i.value_at_spec, "holds": i.holds, "required": i.required,
+                       "evaluated": i.evaluated,
                        "headline": i.headline,
                        "time_s": round(i.time_s, 4), "details": i.details} for i in self.items],
         })
@@ -78,10 +94,11 @@ class CheckReport:
             out.append("")
         out += ["| check | holds | required | statement |", "|---|---|---|---|"]
         for i in self.items:
-            mark = "yes" if i.holds else "**NO**"
+            mark = "yes" if i.holds else "**NO**" if i.evaluated else "**not checked**"
             out.append(f"| {i.name} | {mark} | {'yes' if i.required else 'no'} | {_one_line(i.statement)} |")
         for i in self.items:
-            out += ["", f"## {i.name}: {'holds' if i.holds else 'DOES NOT HOLD'}", "", i.statement, "",
+            head = "holds" if i.holds else "DOES NOT HOLD" if i.evaluated else "NOT CHECKED"
+            out += ["", f"## {i.name}: {head}", "", i.statement, "",
                     "Derived:", "", "```", i.derived.strip(), "```", "",
                     f"At the spec: {format_value(i.value_at_spec)}"]
             if i.details:

@@ -10,7 +10,7 @@ from .lemma5 import lemma_5_item
 from .lemma6 import lemma_6_item
 from .passivity import passivity_item
 from .projection import projection_item
-from .report import CheckItem, CheckReport
+from .report import CheckItem, CheckReport, not_checked
 from .theorem1 import target_impedance_item, theorem_1_item
 from .theorem2 import theorem_2_item
 
@@ -23,8 +23,9 @@ def _timed(make, *args) -> CheckItem:
 
 
 def run_checks(spec, graph=None) -> CheckReport:
-    """Check the spec's contact/impedance layer (Theorem 1, Lemmas 5–6, Theorem 2, passivity),
-    the projection of the adaptation (P-4) and, given a graph, VPF cancellation across it."""
+    """Check the spec's contact/impedance layer (Theorem 1, Lemmas 5–6, Theorem 2, passivity; a
+    spec without one: "not checked", a failure), the projection of the adaptation (P-4) and,
+    given a graph, VPF cancellation across it (without one: a note)."""
     t0 = time.perf_counter()
     items, notes = [], []
     if spec.impedance is not None:
@@ -36,7 +37,8 @@ def run_checks(spec, graph=None) -> CheckReport:
             from .orientation import orientation_item
             items.append(_timed(orientation_item, g))
     else:
-        notes.append("the spec has no impedance section: (P-30)–(P-37) not checked")
+        items.append(not_checked("impedance_layer", "Theorem 1, Lemmas 5–6, Theorem 2 and passivity of the "
+                                 "contact and impedance layer, (P-30)–(P-37)", "the spec has no impedance section"))
     if graph is not None:
         items.append(_timed(virtual_stability_item, graph))
     else:
@@ -59,25 +61,25 @@ def model_graph(spec):
 
 
 def add_closed_loop(report: CheckReport, spec_path, spec, scenario=None) -> None:
-    """The required closed-loop item, where the spec or the scenario gives a plant and an
-    environment: always with a scenario (its errors are the caller's, exit 2); without one, for a
-    spec `vdcgen simulate` can run, at the spec's default pressing case. Otherwise a note says
-    that the sampled loop was not checked."""
+    """The required closed-loop item: always evaluated with a scenario (its errors are the caller's,
+    exit 2); without one, at the spec's default pressing case. Where it cannot be evaluated (a
+    spec the closed loop cannot run, no default case), the item is "not checked", with why, and
+    fails."""
     from ..errors import SpecError
     from ..sim.preflight import check_simulable
-    from .closed_loop import closed_loop_item
+    from .closed_loop import NAME, STATEMENT, closed_loop_item
     if scenario is None:
         try:
             check_simulable(spec)
         except SpecError as err:
-            report.notes.append(f"the sampled closed loop is not checked: {err.problem}")
+            report.items.append(not_checked(NAME, STATEMENT, err.problem))
             return
     try:
         item = _timed(closed_loop_item, spec_path, scenario)
     except SpecError as err:
         if scenario is not None:
             raise
-        report.notes.append(f"the sampled closed loop is not checked at the spec's default case: {err}")
+        report.items.append(not_checked(NAME, STATEMENT, f"no default case: {err}"))
         return
     report.items.append(item)
     report.run_time_s += item.time_s
@@ -85,7 +87,7 @@ def add_closed_loop(report: CheckReport, spec_path, spec, scenario=None) -> None
 
 def cli_check(spec_path: str, json_out: bool = False, report_path: str | None = None, scenario=None) -> int:
     """Print the report (markdown, or JSON with json_out) and return 0 if every required
-    condition holds, 1 otherwise. `scenario` (a name or path) gives the closed-loop item its plant
+    condition holds, 1 otherwise (a required item not checked is not a pass). `scenario` (a name or path) gives the closed-loop item its plant
     and environment. A SpecError from loading propagates to the caller."""
     from vdcgen.output_paths import atomic_write, check_file_path
     from vdcgen.spec import load_spec

@@ -125,10 +125,9 @@ def export_fmu(model, out_path: Path, progress=print) -> Path:
     from ..output_paths import atomic_write, check_file_path
     from .function_set import function_set
     check_file_path(out_path, "the FMU")
-    fs = {e.short: e for e in function_set(model)}
-    if "controller_step" not in fs:
-        raise InternalError(f"{model.name}: the spec has no controller step (contact and impedance) to export")
-    e = fs["controller_step"]
+    from ..spec.parse.controllable import require_controller
+    require_controller(model.spec, "vdcgen export-fmu")
+    e = {e.short: e for e in function_set(model)}["controller_step"]
     Ts = model.spec.sample_time
     from ..controller.params import default_params, param_layout
     vars_ = variables(e.function, e.units, param_layout(model), default_params(model))

@@ -109,8 +109,7 @@ def function_set(model: Model, config="auto") -> list[EmittedFunction]:
             "jacobian" + suffix, _renamed(jac, f"{p}jacobian{suffix}"),
             f"Jacobian of frame {{{frame}}}: dq -> [v; omega] in base axes (6 x n, column-major)",
             {"q": q_u, "J": "m/rad | 1"}))
-    if model.spec.contact is not None and model.spec.impedance is not None and \
-            all(j.actuator is not None for j in model.joints):
+    if model.spec.contact is not None and model.spec.impedance is not None:   # else the dynamics only (compile refuses)
         from ..controller.step import Controller, port_units
         ctl = Controller(model)
         hydraulic = bool(ctl.pressured)

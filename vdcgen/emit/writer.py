@@ -154,7 +154,9 @@ def _keep_user_edits(out_dir: Path, tmp: Path, hashes: dict, warn) -> list[str]:
 def compile_spec(spec_path, out_dir=None, progress=print, config="auto",
                  force: bool = False) -> tuple[Path, dict]:
     from ..spec import load_spec
+    from ..spec.parse.controllable import require_controller
     spec = load_spec(spec_path)
+    require_controller(spec)         # a spec that gives no controller step: exit 2, nothing written
     model = Model(spec)
     out = Path(out_dir) if out_dir else Path("generated") / spec.name
     progress(f"compiling {spec_path} → {out}/")

@@ -62,6 +62,16 @@ def _rotation_components(axes, R) -> np.ndarray:
     return np.array([phi[ROTATIONAL.index(axes[k])] for k in rotational_axes(axes)])
 
 
+def task_coordinates(axes, p, R) -> np.ndarray:
+    """χ of the pose (p, R) on the task axes: p's components, and the rotation vector log(R)'s (E-35)."""
+    lin = [k for k, a in enumerate(axes) if a in "xyz"]
+    chi = np.zeros(len(axes))
+    chi[lin] = [float(p["xyz".index(axes[k])]) for k in lin]
+    if rotational_axes(axes):
+        chi[rotational_axes(axes)] = _rotation_components(axes, np.asarray(R, float))
+    return chi
+
+
 def target(axes, pos, kind: str, v) -> np.ndarray:
     """χ at the end of a segment from χ = pos: `to` v, `delta` v, or a hold."""
     v = np.asarray(v, float) if v is not None else None
