@@ -15,12 +15,13 @@ from __future__ import annotations
 
 def refuse_unactuated_joints(spec) -> None:
     """A SpecError at `actuators` for the first moving joint without an actuator."""
+    from .actuators import PARSERS
     for i, j in enumerate(spec.joints):
         if j.type != "fixed" and spec.actuator_of(j.name) is None:
             raise spec.error("actuators", f"joint '{j.name}' (joints[{i}], {j.type}) has no actuator; the "
                              "controller commands every moving joint and the simulated plant drives each",
-                             f"an actuator on '{j.name}': {{name: ..., joint: {j.name}, type: ideal}} or a "
-                             "hydraulic_cylinder")
+                             f"an actuator on '{j.name}': {{name: ..., joint: {j.name}, type: "
+                             f"{' | '.join(sorted(PARSERS))}}}")
 
 
 def require_controller(spec, command: str = "vdcgen compile") -> None:
