@@ -102,3 +102,16 @@ def test_a_required_item_that_cannot_be_evaluated_fails_as_not_checked(tmp_path,
     item = items["closed_loop"]
     assert code == 1 and doc["not_checked"] == ["closed_loop"] and item["details"]["free space"]["stable"]
     assert "has no component along the task's linear axes ['x', 'y']" in item["headline"]
+
+
+def test_the_shipped_timber_crane_is_never_approved_unevaluated(capsys):
+    """The 4-DOF timber crane (a 3-D task, gravity −z): whatever the simulator can run of it today
+    (its passive grapple), check exits 0 only with the closed loop evaluated and holding; an item
+    it cannot evaluate is "not checked" with why, and exit 1, with or without a scenario."""
+    from ..conftest import SPECS
+    for extra in ([], ["--scenario", "log-press"]):
+        code, doc, items = _check(capsys, str(SPECS / "timber_crane_4dof.yaml"), *extra)
+        item = items["closed_loop"]
+        assert (code == 0) == (doc["ok"] and item["evaluated"] and item["holds"])
+        if not item["evaluated"]:
+            assert code == 1 and doc["not_checked"] == ["closed_loop"] and item["details"]["not_checked"]

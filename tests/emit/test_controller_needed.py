@@ -1,6 +1,7 @@
 """A spec that gives no controller is refused in one line, exit 2, with nothing written (issue 21):
-a moving joint without an actuator by every command (the parser: vdcgen.spec.parse.controllable),
-no contact or impedance section by `compile` and `export-fmu`, which would emit no step."""
+a moving joint without an actuator above {G} by every command (the parser: spec/parse/tree.py,
+check_passive), no contact or impedance section by `compile` and `export-fmu`, which would emit
+no step (spec/parse/controllable.py)."""
 from __future__ import annotations
 
 import pytest
@@ -27,7 +28,7 @@ def test_an_unactuated_moving_joint_is_refused(tmp_path, capsys, command):
     extra = {"compile": ["-o", str(out)], "graph": ["-o", str(tmp_path / "g.dot")], "zwidth": ["--out", str(out)]}
     assert main([command, str(spec), *extra.get(command, [])]) == 2
     line = _one_line(capsys)
-    assert line.startswith(f"error: {spec}:") and ": actuators: joint 'j6' (joints[5], revolute) has no actuator" in line
+    assert line.startswith(f"error: {spec}:") and ": joints[5]: joint 'j6' has no actuator" in line
     assert not out.exists() and not (tmp_path / "g.dot").exists()
 
 

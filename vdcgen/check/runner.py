@@ -61,19 +61,17 @@ def model_graph(spec):
 
 
 def add_closed_loop(report: CheckReport, spec_path, spec, scenario=None) -> None:
-    """The required closed-loop item: always evaluated with a scenario (its errors are the caller's,
-    exit 2); without one, at the spec's default pressing case. Where it cannot be evaluated (a
-    spec the closed loop cannot run, no default case), the item is "not checked", with why, and
-    fails."""
+    """The required closed-loop item, with a scenario or at the spec's default pressing case.
+    Where it cannot be evaluated (a spec the closed loop cannot run, no default case), the item is
+    "not checked", with why, and fails; a scenario's own errors are the caller's (exit 2)."""
     from ..errors import SpecError
     from ..sim.preflight import check_simulable
     from .closed_loop import NAME, STATEMENT, closed_loop_item
-    if scenario is None:
-        try:
-            check_simulable(spec)
-        except SpecError as err:
-            report.items.append(not_checked(NAME, STATEMENT, err.problem))
-            return
+    try:
+        check_simulable(spec)
+    except SpecError as err:
+        report.items.append(not_checked(NAME, STATEMENT, err.problem))
+        return
     try:
         item = _timed(closed_loop_item, spec_path, scenario)
     except SpecError as err:

@@ -2,7 +2,7 @@
 
 One module per section: tree (bodies, joints, frames), actuators (ideal and hydraulic, with the
 cylinder's geometry and hydraulics), subsystems, control (contact, impedance, control); common
-holds what they share; controllable what a controller needs (every moving joint actuated). The defaults of optional keys live in vdcgen.spec.schema.
+holds what they share. The defaults of optional keys live in vdcgen.spec.schema.
 """
 from __future__ import annotations
 
@@ -19,7 +19,6 @@ from . import control as _control
 from . import retune as _retune
 from . import tree as _tree
 from .common import BASE, c_name, parts, unique
-from .controllable import refuse_unactuated_joints
 from .subsystems import subsystems as _subsystems
 
 __all__ = ["BASE", "TOP_KEYS", "load_spec", "parse_spec", "parse_spec_data"]
@@ -84,9 +83,7 @@ def parse_spec_data(data, file: str | None = None, default_name: str = "robot", 
     retune = (_retune.retune(root.get("retune"), {"contact": contact, "impedance": impedance, "subsystems": subsystems,
                                                   "actuators": actuators})
               if root.has("retune") else default(S.Spec, "retune"))
-    spec = S.Spec(name=name, file=file, gravity=gravity, sample_time=ts, bodies=bodies,
+    return S.Spec(name=name, file=file, gravity=gravity, sample_time=ts, bodies=bodies,
                   joints=joints, actuators=actuators, frames=frames, subsystems=subsystems,
                   contact=contact, impedance=impedance, control=control, retune=retune, source_sha256=sha256,
                   lines=key_lines(data))
-    refuse_unactuated_joints(spec)
-    return spec

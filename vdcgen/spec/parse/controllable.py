@@ -1,27 +1,11 @@
-"""What a spec needs before a controller can be made of it (one place for each rule).
+"""What a spec needs before `vdcgen compile` or `vdcgen export-fmu` can emit a controller of it.
 
-- `refuse_unactuated_joints`: every moving joint needs an actuator. The step commands every
-  joint of the tree (the local control of every object and the backward recursion end in one
-  command per joint, and `vdcgen simulate`'s plant drives each). Called by the parser, so that
-  `validate` and every command refuse such a spec in one line. This is the one place the rule is
-  written: a joint the controller may leave passive (e.g. distal to the contact frame {G}) is
-  allowed by relaxing it here.
-- `require_controller`: a contact and an impedance section, without which `vdcgen compile` and
-  `vdcgen export-fmu` would emit no controller step. A spec without them is still a valid
-  description of a machine (its dynamics and graph), so the parser accepts it.
+A contact and an impedance section: without them there is no controller step to emit (the spec
+is still a valid description of a machine, its dynamics and graph, so the parser accepts it). The
+actuators a controller needs are the parser's rule, `tree.check_passive`: an actuator on every
+moving joint between the base and {G}, unactuated (passive) joints only below {G}.
 """
 from __future__ import annotations
-
-
-def refuse_unactuated_joints(spec) -> None:
-    """A SpecError at `actuators` for the first moving joint without an actuator."""
-    from .actuators import PARSERS
-    for i, j in enumerate(spec.joints):
-        if j.type != "fixed" and spec.actuator_of(j.name) is None:
-            raise spec.error("actuators", f"joint '{j.name}' (joints[{i}], {j.type}) has no actuator; the "
-                             "controller commands every moving joint and the simulated plant drives each",
-                             f"an actuator on '{j.name}': {{name: ..., joint: {j.name}, type: "
-                             f"{' | '.join(sorted(PARSERS))}}}")
 
 
 def require_controller(spec, command: str = "vdcgen compile") -> None:
