@@ -38,7 +38,11 @@ DEFAULT_DEPTH = 0.25      # m below the surface: the depth of the paper's test c
 MIN_ALIGNMENT = 0.5       # the stand-in presses along a task axis within 60° of −gravity
 
 
-class NoStandIn(SpecError):
+class NotAnalysable(SpecError):
+    """The loop analysis cannot evaluate this spec and scenario (what it does not model yet)."""
+
+
+class NoStandIn(NotAnalysable):
     """The spec has no pressing scenario of its own and no stand-in can be built for it."""
 
 
@@ -163,6 +167,7 @@ def own_pressing_scenario(spec_path) -> Scenario | None:
 
 def default_scenario(spec_path) -> Scenario:
     """The stand-in without a scenario (module docstring); NoStandIn where there is none."""
+    require_modelled(load_spec(spec_path))
     own = own_pressing_scenario(spec_path)
     if own is not None:
         return own
@@ -206,10 +211,27 @@ def load_case(spec_path, scenario: Scenario | str | Path | None = None) -> Case:
         scenario = load_scenario(scenario, spec_path)
     setup = prepare(spec_path, scenario)
     sc = setup.scenario
+    require_modelled(setup.plant_spec)
     case = Case(Path(spec_path), sc, setup.controller_spec, setup.plant_model, setup.params,
                 setup.substeps, np.array(sc.start, float), None)
     hold = pressing_hold(sc, float(np.array(setup.controller_spec.impedance.K_d, float)[case.axis, case.axis]))
     return case if hold is None else replace(case, hold=hold[0], hold_force=hold[1])
+
+
+def require_modelled(spec) -> None:
+    """NotAnalysable for what the linear loop does not model yet (vdcgen simulate runs both): a
+    passive joint (the loop reads and commands every plant joint) and a contact point other than
+    {G} (the pressing hold and the static guess are taken at {G})."""
+    passive = [j.name for j in spec.joints if j.type != "fixed" and spec.actuator_of(j.name) is None]
+    if passive:
+        raise NotAnalysable(spec.file, "joints", f"the spec has passive joints {passive}, which the loop analysis "
+                            "does not model yet (vdcgen simulate does)", "a spec without passive joints",
+                            spec.line("joints"))
+    touch = spec.contact.touch_frame
+    if touch is not None and touch != spec.contact.frame:
+        raise NotAnalysable(spec.file, "contact.touch_frame", f"is '{touch}', but the loop analysis presses at "
+                            f"the contact frame {{{spec.contact.frame}}} only", "no touch_frame",
+                            spec.line("contact.touch_frame"))
 
 
 def with_impedance(case: Case, D_n: float, K_n: float) -> Case:

@@ -62,8 +62,9 @@ def model_graph(spec):
 
 def add_closed_loop(report: CheckReport, spec_path, spec, scenario=None) -> None:
     """The required closed-loop item, with a scenario or at the spec's default pressing case.
-    Where it cannot be evaluated (a spec the closed loop cannot run, no default case), the item is
-    "not checked", with why, and fails; a scenario's own errors are the caller's (exit 2)."""
+    Where it cannot be evaluated (a spec the closed loop cannot run or the analysis does not model,
+    no default case), the item is "not checked", with why, and fails; a scenario's own errors are
+    the caller's (exit 2)."""
     from ..errors import SpecError
     from ..sim.preflight import check_simulable
     from .closed_loop import NAME, STATEMENT, closed_loop_item
@@ -72,8 +73,13 @@ def add_closed_loop(report: CheckReport, spec_path, spec, scenario=None) -> None
     except SpecError as err:
         report.items.append(not_checked(NAME, STATEMENT, err.problem))
         return
+    from ..analysis.case import NoStandIn, NotAnalysable
     try:
         item = _timed(closed_loop_item, spec_path, scenario)
+    except NotAnalysable as err:
+        why = f"no default case: {err}" if isinstance(err, NoStandIn) else err.problem
+        report.items.append(not_checked(NAME, STATEMENT, why))
+        return
     except SpecError as err:
         if scenario is not None:
             raise
