@@ -30,9 +30,10 @@ from ..plant import plant_params_from_spec
 from ..plant.machine import Plant
 from ..plant.params import PlantParams
 from ..sim.path import task_coordinates
-from ..sim.preflight import bind, check_simulable, merged_spec, prepare, start_guess
+from ..sim.preflight import bind, check_simulable, joint_guess, merged_spec, prepare
 from ..sim.scenario import Scenario, list_scenarios, load_scenario, parse_scenario, scenario_dirs
 from ..spec import Spec, load_spec
+from .equilibrium import touch_offset
 
 DEFAULT_DEPTH = 0.25      # m below the surface: the depth of the paper's test case 2 (impedance-2)
 MIN_ALIGNMENT = 0.5       # the stand-in presses along a task axis within 60° of −gravity
@@ -135,18 +136,20 @@ def compliant_axis(axes, normal) -> CompliantAxis | None:
     return CompliantAxis(k, axes[k], tuple(float(v) + 0.0 for v in n), float(abs(n["xyz".index(axes[k])])))
 
 
-def pressing_hold(scenario: Scenario, K_n: float = 1.0):
+def pressing_hold(scenario: Scenario, K_n: float = 1.0, offset=(0.0, 0.0, 0.0)):
     """(χ_d, Gf_d) at the end of the path segment that presses hardest into the plane by (P-30),
-    K_n·depth − Gf_d·n (the first of equals; None: no segment ends inside the plane)."""
+    K_n·depth − Gf_d·n (the first of equals; None: no segment ends inside the plane). The depth is
+    the touch point's: `offset` = p_touch − p_G (a grapple's tip below {G}, contact.touch_frame)."""
     plane = scenario.plane
     if plane is None:
         return None
+    lift = float(np.asarray(offset, float) @ np.asarray(plane.normal, float))
     axes = scenario.axes or ("x", "y")
     lin = [k for k, a in enumerate(axes) if a in "xyz"]
     n = np.array([plane.normal["xyz".index(axes[k])] if k in lin else 0.0 for k in range(len(axes))])
     best, out = 0.0, None
     for seg in scenario.segments:
-        depth = sum(n[k] * (plane.point["xyz".index(axes[k])] - seg.end[k]) for k in lin)
+        depth = sum(n[k] * (plane.point["xyz".index(axes[k])] - seg.end[k]) for k in lin) - lift
         press = K_n * depth - (0.0 if seg.f1 is None else float(n @ seg.f1))
         if depth > 0 and press > best:
             best, out = press, (np.array(seg.end, float), None if seg.f1 is None else np.array(seg.f1, float))
@@ -158,16 +161,24 @@ def own_pressing_scenario(spec_path) -> Scenario | None:
     if scenario_dirs(spec_path)[0].name != Path(spec_path).stem:
         return None
     spec = load_spec(spec_path)
+    touches = spec.contact.touch_frame not in (None, spec.contact.frame)
+    plant = _plant_of(spec) if touches else None
     for name in list_scenarios(spec_path):
-        sc = load_scenario(name, spec_path)
-        if pressing_hold(bind(sc, spec)) is not None:
-            return sc
+        sc = bind(load_scenario(name, spec_path), spec)
+        offset = touch_offset(plant, sc.start, joint_guess(plant, plant.model)) if touches else np.zeros(3)
+        if pressing_hold(sc, 1.0, offset) is not None:
+            return load_scenario(name, spec_path)
     return None
+
+
+def _plant_of(spec) -> Plant:
+    """The spec's nominal plant: its whole machine (passive joints too)."""
+    model = Model(spec, whole=True)
+    return Plant(model, plant_params_from_spec(spec, {}))
 
 
 def default_scenario(spec_path) -> Scenario:
     """The stand-in without a scenario (module docstring); NoStandIn where there is none."""
-    require_modelled(load_spec(spec_path))
     own = own_pressing_scenario(spec_path)
     if own is not None:
         return own
@@ -183,14 +194,15 @@ def default_scenario(spec_path) -> Scenario:
                         f"{np.degrees(np.arccos(MIN_ALIGNMENT)):.0f}° of −gravity {vector_text(up)}, and the task axes "
                         f"{list(axes)} have {near}", "a scenario with a surface or plane the task presses: "
                         "--scenario NAME", spec.line("contact.axes"))
-    model = Model(spec)
-    plant = Plant(model, plant_params_from_spec(spec, {}))
-    p, R = plant.tool(start_guess(model), np.zeros(model.n_dof))[:2]
+    plant = _plant_of(spec)
+    q = joint_guess(plant, plant.model)
+    p, R = plant.tool(q, np.zeros(plant.n))[:2]
+    touch = plant.tool(q, np.zeros(plant.n), plant.tid)[0]          # {G}, or a grapple's tip below it
     delta = np.zeros(len(axes))
     delta[axis.index] = -DEFAULT_DEPTH * np.sign(up["xyz".index(axis.name)])
     text = (f"name: spec-default\ndescription: \"the spec's posture, a surface through its tool point\"\n"
             f"start: {_yaml_list(task_coordinates(axes, p, R))}\npath:\n  - {{duration: 3.0, delta: {_yaml_list(delta)}}}\n"
-            f"surface: {float(p @ up)!r}\nforce: spec\nnoise: false\n")
+            f"surface: {float(touch @ up)!r}\nforce: spec\nnoise: false\n")
     return parse_scenario(text, None)
 
 
@@ -211,27 +223,12 @@ def load_case(spec_path, scenario: Scenario | str | Path | None = None) -> Case:
         scenario = load_scenario(scenario, spec_path)
     setup = prepare(spec_path, scenario)
     sc = setup.scenario
-    require_modelled(setup.plant_spec)
     case = Case(Path(spec_path), sc, setup.controller_spec, setup.plant_model, setup.params,
                 setup.substeps, np.array(sc.start, float), None)
-    hold = pressing_hold(sc, float(np.array(setup.controller_spec.impedance.K_d, float)[case.axis, case.axis]))
+    offset = touch_offset(setup.plant, sc.start, setup.q0)          # the touch point below {G}, if any
+    hold = pressing_hold(sc, float(np.array(setup.controller_spec.impedance.K_d, float)[case.axis, case.axis]),
+                         offset)
     return case if hold is None else replace(case, hold=hold[0], hold_force=hold[1])
-
-
-def require_modelled(spec) -> None:
-    """NotAnalysable for what the linear loop does not model yet (vdcgen simulate runs both): a
-    passive joint (the loop reads and commands every plant joint) and a contact point other than
-    {G} (the pressing hold and the static guess are taken at {G})."""
-    passive = [j.name for j in spec.joints if j.type != "fixed" and spec.actuator_of(j.name) is None]
-    if passive:
-        raise NotAnalysable(spec.file, "joints", f"the spec has passive joints {passive}, which the loop analysis "
-                            "does not model yet (vdcgen simulate does)", "a spec without passive joints",
-                            spec.line("joints"))
-    touch = spec.contact.touch_frame
-    if touch is not None and touch != spec.contact.frame:
-        raise NotAnalysable(spec.file, "contact.touch_frame", f"is '{touch}', but the loop analysis presses at "
-                            f"the contact frame {{{spec.contact.frame}}} only", "no touch_frame",
-                            spec.line("contact.touch_frame"))
 
 
 def with_impedance(case: Case, D_n: float, K_n: float) -> Case:

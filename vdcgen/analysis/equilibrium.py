@@ -1,5 +1,12 @@
 """The loop's equilibria: Φ(X) = X, solved by Newton's method with the exact Jacobian A − I.
 
+An equilibrium need not be isolated: a hydraulic motor that holds no torque (a slew drive on a
+vertical axis) has both chambers at one pressure, its valve closed, and their common level is
+held by nothing but the closed valve (A − I singular along it). Where LU's step does not descend,
+the step is the least-squares, minimum-norm solution (scipy's SVD, directions below RANK_CUTOFF of
+the largest singular value left out), and a residual |Φ(X) − X| below RESIDUAL of what counts as
+small is an equilibrium.
+
 The start is a static guess (`solve`):
 
     χ       the impedance equilibrium along the compliant axis n (the plane's normal): with the
@@ -20,14 +27,15 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import lu_factor, lu_solve
+from scipy.linalg import lu_factor, lu_solve, svd
 
 from ..errors import VdcgenError
 from ..plant.contact import contact_force
-from ..sim.preflight import inverse_kinematics
+from ..sim.preflight import hanging, inverse_kinematics
 
 MAX_ITERATIONS = 40
 TOLERANCE = 1e-8          # on the scaled Newton step (`scales`)
+RESIDUAL = 1e-7           # on the scaled residual |Φ(X) − X|: 1e-7 of what counts as small (`scales`)
 CONTROLLER_STEPS = 5      # controller steps at the static plant state, for the guess
 
 
@@ -73,9 +81,10 @@ def holding_pressures(c, force: float) -> tuple[float, float]:
 
 
 def static_plant_state(plant, chi, q_guess, w) -> np.ndarray:
-    """The plant at rest with the tool at χ, its actuators holding gravity, contact and w."""
-    q = inverse_kinematics(plant, chi, q_guess)
-    p, _, _, J = plant.tool(q, np.zeros(plant.n))
+    """The plant at rest with the tool at χ, the passive joints hanging (vdcgen.sim.preflight), its
+    actuators holding gravity, contact (at the touch point) and w."""
+    q = hanging(plant, inverse_kinematics(plant, chi, q_guess))
+    p, _, _, J = plant.tool(q, np.zeros(plant.n), plant.tid)
     F = np.asarray(contact_force(plant.contact, p, np.zeros(3)), float) + w
     tau = pin.computeGeneralizedGravity(plant.pin, plant.data, q) - J[:3].T @ F
     for d in plant.drives:
@@ -85,6 +94,16 @@ def static_plant_state(plant, chi, q_guess, w) -> np.ndarray:
                                    "the saturated actuator holds no isolated equilibrium")
     z = [v for d in plant.drives for v in d.kind.rest(d.params, tau[d.joint], q[d.joint], holding_pressures)]
     return np.concatenate([q, np.zeros(plant.n), z])
+
+
+def touch_offset(plant, chi, q_guess) -> np.ndarray:
+    """p_touch − p_G at the pose of χ with the passive joints hanging: 0 when the plant touches
+    at {G}; a grapple's tip hangs below it (contact.touch_frame)."""
+    if plant.tid == plant.fid:
+        return np.zeros(3)
+    q = hanging(plant, inverse_kinematics(plant, chi, q_guess))
+    zero = np.zeros(plant.n)
+    return plant.tool(q, zero, plant.tid)[0] - plant.tool(q, zero)[0]
 
 
 def controller_guess(loop, y, chi_d, w, f_d) -> np.ndarray:
@@ -119,10 +138,26 @@ def scales(loop) -> np.ndarray:
     return np.array([scale(nm) for nm in loop.names])
 
 
-def _correction(loop, lu, Z, w, chi_d, f_d, S) -> float:
+RANK_CUTOFF = 1e-11        # singular values of the scaled A − I below this share of the largest: a
+                           # marginal direction (module docstring), left out of the Newton step
+
+
+def _solvers(M):
+    """x ↦ M⁻¹ b by LU, then x ↦ the least-squares, minimum-norm solution of M x = b (scipy's SVD,
+    made only if asked for): on an equilibrium that is not isolated along a marginal direction (a
+    motor holding no torque, whose chambers' common pressure level only the closed valve's flows
+    hold) Newton moves along the other directions."""
+    lu = lu_factor(M, check_finite=False)
+    yield lambda b: lu_solve(lu, b, check_finite=False)
+    U, sv, Vt = svd(M, check_finite=False)
+    keep = sv > RANK_CUTOFF * sv[0]
+    yield lambda b: Vt[keep].T @ ((U[:, keep].T @ b) / sv[keep])
+
+
+def _correction(loop, solve, Z, w, chi_d, f_d, S) -> float:
     """The size of the simplified Newton correction at Z (inf where Φ is not finite)."""
     G = (np.asarray(loop.phi(Z, w, chi_d, f_d)).ravel() - Z) / S
-    return float(np.abs(lu_solve(lu, G, check_finite=False)).max()) if np.all(np.isfinite(G)) else np.inf
+    return float(np.abs(solve(G)).max()) if np.all(np.isfinite(G)) else np.inf
 
 
 def newton(loop, X0, w, chi_d, f_d) -> Equilibrium:
@@ -136,22 +171,33 @@ def newton(loop, X0, w, chi_d, f_d) -> Equilibrium:
         M = (A - I) * S[None, :] / S[:, None]
         if not (np.all(np.isfinite(M)) and np.all(np.isfinite(Xn))):
             raise EquilibriumError("the loop is not finite on the way to its equilibrium")
-        lu = lu_factor(M, check_finite=False)
-        dX = lu_solve(lu, -(Xn.ravel() - X) / S)
-        size = np.abs(dX).max()
+        G = (Xn.ravel() - X) / S
+        if np.abs(G).max() < RESIDUAL:        # Φ(X) = X: along a marginal direction the
+            size = 0.0                        # step may stay above TOLERANCE without moving Φ
+            break
+        for solve in _solvers(M):            # LU's exact step; where it does not descend, the SVD's
+            dX = solve(-G)
+            size = np.abs(dX).max()
+            if not np.isfinite(size):
+                continue
+            if size < TOLERANCE:
+                break
+            t = 1.0
+            while t > 1e-3 and not _correction(loop, solve, X + t * S * dX, w, chi_d, f_d, S) < size:
+                t *= 0.5
+            if t > 1e-3:
+                break
         if not np.isfinite(size):
             raise EquilibriumError("the loop's Jacobian is singular: no isolated equilibrium")
         if size < TOLERANCE:
             break
-        t = 1.0
-        while t > 1e-3 and not _correction(loop, lu, X + t * S * dX, w, chi_d, f_d, S) < size:
-            t *= 0.5
         X = X + t * S * dX
     else:
         raise EquilibriumError(f"no equilibrium of the loop after {MAX_ITERATIONS} Newton steps "
                                f"(scaled Newton step {size:.3g})")
     r = np.abs((np.asarray(loop.phi(X, w, chi_d, f_d)).ravel() - X) / S).max()
-    p, _, F, _, _ = (np.asarray(v).ravel() for v in loop.outputs(X[loop.parts["plant"]], np.zeros(loop.n)))
+    y = X[loop.parts["plant"]]
+    p, _, F, _, _ = (np.asarray(v).ravel() for v in loop.outputs(y, np.zeros(loop.outputs.size1_in(1))))
     return Equilibrium(X, float(r), it, p, F, np.asarray(f_d, float))
 
 
@@ -169,7 +215,7 @@ def solve(loop, plant, chi_d, K_n: float, axis: int, q_guess, w=None, f_d=None) 
         n = np.asarray(c.normal)[["xyz".index(a) for a in axes if a in "xyz"]]
         lin = [k for k, a in enumerate(axes) if a in "xyz"]
         p0 = np.asarray(c.point)[["xyz".index(a) for a in axes if a in "xyz"]]
-        s_d = float((chi_d[lin] - p0) @ n)
+        s_d = float((chi_d[lin] - p0) @ n) + touch_offset(plant, chi_d, q_guess) @ np.asarray(c.normal)
         if s_d < 0 or f_d[lin] @ n < 0:
             s = contact_height(K_n, s_d, c, float(f_d[lin] @ n))
             chi[lin] = chi_d[lin] + (s - s_d) * n

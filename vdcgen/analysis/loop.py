@@ -32,7 +32,7 @@ class Loop:
     parts: dict               # "plant", "controller", "delay" → slice of X
     free: np.ndarray          # controller state entries carried in X
     frozen: np.ndarray        # the whole controller state, parameters included
-    n: int                    # commands (one per joint)
+    n: int                    # commands (one per controlled joint)
     Ts: float
     f_d: np.ndarray           # the spec's desired contact force
     started: int              # index of `started` in the controller state
@@ -56,17 +56,18 @@ class Loop:
 
 
 def sensor_readings(ctrl, plant, y):
-    """(q_m, q̇_m, pa, pb) as the ideal sensors give them: joint angles, or what each actuator's
-    joint reads by its kind (a cylinder's piston x, ẋ with joint_sensors: pistons); the hydraulic
+    """(q_m, q̇_m, pa, pb) as the ideal sensors give them, of the joints the controller sees
+    (plant.controlled; a passive joint reads nothing): joint angles, or what each actuator's joint
+    reads by its kind (a cylinder's piston x, ẋ with joint_sensors: pistons); the hydraulic
     actuators' pressures in joint order (empty without them)."""
     n, lay = plant.n, plant.layout
-    q, dq = [y[i] for i in range(n)], [y[n + i] for i in range(n)]
+    q, dq = [y[j] for j in plant.controlled], [y[n + j] for j in plant.controlled]
     pistons = ctrl.model.spec.control.joint_sensors == "pistons"
-    for d in plant.drives:
+    for k, j in enumerate(plant.controlled):
+        d = plant.drives[j]
         reading = d.kind.sensed(d.params, pistons)
         if reading is not None:
-            j = d.joint
-            q[j], dq[j] = reading[0](y[j]), reading[1](y[j], y[n + j])
+            q[k], dq[k] = reading[0](y[j]), reading[1](y[j], y[n + j])
     pa, pb = ([y[i] for i in lay.pressure_indices(side)] for side in (0, 1))
     return ca.vertcat(*q), ca.vertcat(*dq), ca.vertcat(*pa), ca.vertcat(*pb)
 
@@ -75,7 +76,7 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     """Φ of controller `ctrl` (vdcgen.controller.step.Controller; `step` its step function, if
     built already) and `plant` (a Plant with the linear model's parameters); `frozen` is the
     controller state with its parameters."""
-    n, Ts = plant.n, ctrl.Ts
+    n, Ts = ctrl.n, ctrl.Ts            # commands: one per controlled joint
     sample, outputs = _plant_functions(plant, Ts / substeps, substeps)
     step = step or ctrl.step_function_at()
     free = np.setdiff1d(np.arange(ctrl.layout.size), _parameters(ctrl.layout))
@@ -103,7 +104,7 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     u_new = res["u"]
     u_act = pending[:n] if delay else u_new
     queue = ca.vertcat(pending[n:], u_new) if delay else ca.MX(0, 1)
-    X_next = ca.vertcat(sample(y, u_act, w), res["state_next"][free.tolist()], queue)
+    X_next = ca.vertcat(sample(y, _plant_command(plant, u_act), w), res["state_next"][free.tolist()], queue)
     parts = {"plant": slice(0, ny), "controller": slice(ny, ny + nc), "delay": slice(ny + nc, ny + nc + n * delay)}
     args, names = [X, w, chi_d, f_d], ["X", "w", "chi_d", "f_d"]
     if runtime:
@@ -119,6 +120,14 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
         gains = (gain_indices(ctrl.params_layout), [ctrl.layout[b] for b in ("params_lag", "params_used")])
     return Loop(phi, linear, outputs, readings, step, parts, free, np.array(frozen, float), n, Ts,
                 f_spec, ctrl.layout["started"].start, _names(ctrl, plant, free, delay), w_task, gains)
+
+
+def _plant_command(plant, u):
+    """The plant's command: u on the controlled joints, 0 on the passive ones."""
+    if len(plant.controlled) == plant.n:
+        return u
+    at = {int(j): k for k, j in enumerate(plant.controlled)}
+    return ca.vertcat(*[u[at[j]] if j in at else ca.MX(0) for j in range(plant.n)])
 
 
 def _gains_in_use(ctrl, xc, params):
@@ -196,7 +205,7 @@ def _readings(ctrl, plant, outputs):
 def _names(ctrl, plant, free, delay) -> tuple:
     """Names of X's entries: the plant's (vdcgen.plant.layout), the controller's blocks, the delay slots."""
     joints = [j.name for j in ctrl.model.joints]
-    out = plant.layout.names(joints)
+    out = plant.layout.names([j.name for j in plant.model.joints])
     block = {i: f"{b.name}[{i - b.start}]" if b.size > 1 else b.name
              for b in ctrl.layout.blocks for i in range(b.start, b.start + b.size)}
     out += [block[i] for i in free]

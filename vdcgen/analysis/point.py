@@ -15,7 +15,7 @@ from ..controller.step import Controller
 from ..model import Model
 from ..plant.actuators import hydraulic
 from ..plant.machine import Plant
-from ..sim.preflight import start_guess
+from ..sim.preflight import joint_guess
 from . import equilibrium
 from .impedance import RenderedImpedance, rendered_impedance
 from .linearisation import frozen_controller_state, linear_plant
@@ -68,7 +68,7 @@ class LoopAnalysis:
         self.step = self.ctrl.step_function_at()      # the spec's runtime parameters
         a = case.axis
         self.K_n = float(np.array(case.controller_spec.impedance.K_d, float)[a, a])
-        self.q_guess = start_guess(case.plant_model)
+        self.q_guess = joint_guess(Plant(case.plant_model, case.params), case.plant_model)
         self.sides = SIDES if any(map(hydraulic, case.params.actuators)) else (1,)
         self.frozen = {s: frozen_controller_state(self.model, self.ctrl.layout, s) for s in self.sides}
         self._alone = {}

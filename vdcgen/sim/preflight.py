@@ -231,6 +231,13 @@ def start_guess(model: Model) -> np.ndarray:
                      if j.actuator is not None])
 
 
+def joint_guess(plant: Plant, model: Model) -> np.ndarray:
+    """start_guess on the plant's controlled joints, its passive joints hanging (`hanging`)."""
+    q = np.zeros(plant.n)
+    q[plant.controlled] = start_guess(model)
+    return hanging(plant, q)
+
+
 def task_error(axes, target, p, R) -> np.ndarray:
     """χ_target − χ on the task axes: the position difference, and the SO(3) logarithm of
     R_target Rᵀ for the rotational axes (vdcgen.sim.path)."""
@@ -284,9 +291,7 @@ def start_pose(plant: Plant, model: Model, scenario: Scenario) -> np.ndarray:
     passive joint hanging at rest (`hanging`)."""
     start = [float(v) for v in scenario.start]
     axes = model.spec.contact.axes
-    guess = np.zeros(plant.n)
-    guess[plant.controlled] = start_guess(model)
-    q0 = hanging(plant, inverse_kinematics(plant, start, guess, axes))
+    q0 = hanging(plant, inverse_kinematics(plant, start, joint_guess(plant, model), axes))
     if np.all(np.isfinite(q0)):
         p, R, _, _ = plant.tool(q0, np.zeros(plant.n))
         residual = float(np.linalg.norm(task_error(axes, start, p, R)))
