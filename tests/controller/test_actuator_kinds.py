@@ -190,3 +190,66 @@ def test_four_bar_cylinder_torque_estimate_against_pinocchio():
         lam = model.spec.control.jacobian_damping              # the estimate's damped inverse (E-26)
         want = np.linalg.solve(J @ J.T + lam ** 2 * np.eye(2), J @ J.T @ f)
         assert np.allclose(got, want, rtol=1e-9, atol=1e-9), (got, want)
+
+
+def _servo_plant_module():
+    """The servo on the plant's side: τ = gear · i, i the command saturated at its limit; no state."""
+    from vdcgen.mathops import ops
+
+    @dataclass(frozen=True)
+    class ServoParams:
+        name: str
+        joint: str
+        gear: float
+        current_limit: float
+        type: ClassVar[str] = "test_servo"
+
+    m = types.ModuleType("test_servo_plant")
+    m.TYPE, m.NOUN, m.SECTION, m.GROUPS, m.SCALES = "test_servo", "servo", None, (), ()
+    m.PRESSURES, m.PISTON, m.EFFORT = None, False, ("τ", "N m")
+    m.params = lambda a, joint, sensors, layers, scale: ServoParams(a.name, a.joint, a.gear, a.current_limit)
+    m.state = lambda p: ()
+    m.stop_gains = lambda p, stops, inertia, q: ()
+
+    def torque(p, u):
+        return p.gear * ops(u).clip(u, -p.current_limit, p.current_limit)
+    m.rates = lambda p, gains, z, u, q, dq: ((), torque(p, u))
+    m.project = lambda p, z: tuple(z)
+    m.effort = lambda p, z, u: torque(p, u)
+    m.rest = lambda p, tau, q, pressures=None: ()
+    m.sensed = lambda p, pistons: None
+    m.sensed_step = lambda p, sensors, pistons: sensors.joint_resolution
+    m.energy = lambda p, gains, z, q: (0.0, 0.0)
+    m.effort_limit = lambda p: p.gear * p.current_limit
+    m.linear = lambda p, leakage: p
+    return m
+
+
+def test_a_new_kind_runs_in_the_closed_loop(monkeypatch, tmp_path):
+    """The same kind, with its plant module registered too, in the closed loop (the emitted C step,
+    the compiled plant): the arm tracks its 6-D free-space path with a servo on its first joint."""
+    import yaml
+
+    from vdcgen.plant import actuators as plant_kinds
+    from vdcgen.sim.loop import run
+    from vdcgen.sim.scenario import load_scenario
+
+    from ..conftest import SPECS
+
+    def parse(n, name, joint):
+        return ServoSpec(name, joint.name, n.get("gear").number(positive=True),
+                         n.get("current_limit").number(positive=True))
+    monkeypatch.setitem(parse_actuators.PARSERS, "test_servo", (("gear", "current_limit"), parse))
+    monkeypatch.setitem(kinds.KINDS, "test_servo", _servo_module())
+    monkeypatch.setitem(plant_kinds.KINDS, "test_servo", _servo_plant_module())
+    data = yaml.safe_load((SPECS / "serial_6dof.yaml").read_text())
+    data["name"] = "servo_6dof"
+    data["actuators"][0] = {"name": "a0", "joint": "j1", "type": "test_servo", "gear": 100.0, "current_limit": 20.0}
+    spec = tmp_path / "servo_6dof.yaml"
+    spec.write_text(yaml.safe_dump(data, sort_keys=False))
+    sc = load_scenario("free-space-6d", SPECS / "serial_6dof.yaml")
+    rec, info = run(spec, sc, tmp_path / "gen", lambda *_: None)
+    assert info["finite"] and not np.any(rec["fault"])
+    assert info["actuators"][0] == "a0" and info["effort_limits"][0] == 2000.0
+    err = np.linalg.norm(rec["p"] - rec["chi_d"][:, :3], axis=1)
+    assert np.max(err) < 5e-3, np.max(err)
