@@ -13,6 +13,7 @@ from ..dynamics.kinematics import frame_kinematics_function
 from ..dynamics.recursion import Recursion, vcp_transform_function
 from .graph import Graph, build_graph
 from .objects import RigidObject, build_objects
+from .passive import controlled_spec, passive_joints
 
 
 class Model:
@@ -27,7 +28,6 @@ class Model:
         (vdcgen.model.passive); `whole`: every joint, as the plant simulates it."""
         self.machine_spec = spec
         if not whole:
-            from .passive import controlled_spec
             spec = controlled_spec(spec)
         self.spec = spec
         self.objects, self.joints, self._placement = build_objects(spec)
@@ -123,6 +123,7 @@ class Model:
                                                                          "type": j.actuator.type}}
                            for j in self.joints],
                 "objects": [{"name": o.name, "bodies": list(o.bodies), "mass_kg": float(o.mass)} for o in self.objects],
+                "passive_joints": [j.name for j in passive_joints(self.machine_spec)],
                 "vcps": len(self.graph.vcps),
                 "contact": None if s.contact is None else {"frame": s.contact.frame, "axes": list(s.contact.axes),
                                                            "force": s.contact.force}}
@@ -144,6 +145,9 @@ class Model:
         fixed = [j for j in s.joints if j.type == "fixed"]
         for j in fixed:
             lines.append(f"  fixed  {j.name:<10} {j.parent} → {j.child} (merged)")
+        for j in passive_joints(self.machine_spec):
+            lines.append(f"  passive {j.name:<9} {j.type:<9} {j.parent} → {j.child}, damping {j.damping:g}: the plant "
+                         "swings it; the controller sees its subtree's mass at the first passive pivot")
         lines.append("subsystems:")
         for o in self.objects:
             lines.append(f"  {o.name:<14} object of {', '.join(o.bodies)}: m = {o.mass:g} kg, "
