@@ -183,7 +183,7 @@ impedance:
 
 control:
   default:
-    bandwidth: 5.0
+    bandwidth: 8.0                # 1/s: K_A = 8 M_A (5: 9.3 mm in free-move, 12: 8.0 mm)
     rho: 1.0e-4
   derivative: filtered
   jacobian_damping: 1.0e-3

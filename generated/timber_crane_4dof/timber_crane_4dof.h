@@ -378,7 +378,7 @@ extern "C" {
 #define TIMBER_CRANE_4DOF_WS_ARG 11
 #define TIMBER_CRANE_4DOF_WS_RES 16
 #define TIMBER_CRANE_4DOF_WS_IW 1
-#define TIMBER_CRANE_4DOF_WS_W 656
+#define TIMBER_CRANE_4DOF_WS_W 655
 typedef struct {
   const casadi_real* arg[TIMBER_CRANE_4DOF_WS_ARG];
   casadi_real* res[TIMBER_CRANE_4DOF_WS_RES];
