@@ -70,7 +70,7 @@ def test_motor_torque_estimate_against_pinocchio(motor_rig):
         got = np.array(est(q, pa, pb)).ravel()
         lam = motor_rig.spec.control.jacobian_damping          # the estimate's damped inverse (E-26)
         want = np.linalg.solve(J @ J.T + lam ** 2 * np.eye(2), J @ J.T @ f)
-        assert np.allclose(got, want, rtol=1e-9, atol=1e-9), (got, want)
+        assert np.allclose(got, want, rtol=1e-10, atol=1e-10), (got, want)
 
 
 def test_motor_law_maps_through_the_ratio(motor_rig):
@@ -189,7 +189,7 @@ def test_four_bar_cylinder_torque_estimate_against_pinocchio():
         got = np.array(est(q, pa, pb)).ravel()
         lam = model.spec.control.jacobian_damping              # the estimate's damped inverse (E-26)
         want = np.linalg.solve(J @ J.T + lam ** 2 * np.eye(2), J @ J.T @ f)
-        assert np.allclose(got, want, rtol=1e-9, atol=1e-9), (got, want)
+        assert np.allclose(got, want, rtol=1e-10, atol=1e-10), (got, want)
 
 
 def _servo_plant_module():

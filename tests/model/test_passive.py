@@ -31,7 +31,7 @@ def test_the_controller_sees_no_passive_joint():
 def test_lumped_load_is_the_hanging_subtree_against_pinocchio():
     """At poses of the active joints, with the grapple hanging at rest (its gravity torques 0, found
     by scipy on Pinocchio's whole machine), the whole machine's gravity torques on the active joints
-    are the controller's model's (its own recursion), ≤ 1e-9 relative."""
+    are the controller's model's (its own recursion), ≤ 1e-10 relative."""
     spec = load_spec(CRANE)
     model, whole = Model(spec), Model(spec, whole=True)
     pm = whole.to_pinocchio()
@@ -47,7 +47,7 @@ def test_lumped_load_is_the_hanging_subtree_against_pinocchio():
         # hanging, not balanced upside down: the grapple's COM below the pivot
         tau_whole = pin.rnea(pm, data, np.concatenate([qa, sol.x]), np.zeros(6), np.zeros(6))[:4]
         tau = model.inverse_dynamics(qa, np.zeros(4), np.zeros(4))
-        assert np.allclose(tau, tau_whole, rtol=1e-9, atol=1e-6), (tau, tau_whole)
+        assert np.allclose(tau, tau_whole, rtol=1e-10, atol=1e-7), (tau, tau_whole)
 
 
 @pytest.mark.parametrize("change, says", [
