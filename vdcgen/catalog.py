@@ -59,7 +59,9 @@ def _spec_entry(path: Path):
     kinds = sorted({a.type.replace("_", " ") for a in spec.actuators})
     axes = tuple(spec.contact.axes) if spec.contact else ()
     task = f"{len(axes)}-D task {', '.join(axes)}" if axes else "no task"
-    facts = f"{len(moving)} joints, {' + '.join(kinds) or 'no'} actuators, {task}"
+    passive = sum(spec.actuator_of(j.name) is None for j in moving)
+    joints = f"{len(moving) - passive} joints" + (f" + {passive} passive" if passive else "")
+    facts = f"{joints}, {' + '.join(kinds) or 'no'} actuators, {task}"
     return Entry(path.stem, path.name, first_sentence(read_text(path, "a YAML spec")[0]), facts=facts), axes
 
 

@@ -71,8 +71,10 @@ def test_list_describes_each_file_as_written(capsys):
         comment = " ".join(" ".join(ln.lstrip("#").strip() for ln in text.split("\nname:")[0].splitlines()).split())
         assert e["description"] and comment.startswith(e["description"]) and e["description"][-1] in ".!?"
         data = yaml.safe_load(text)
-        moving, axes = sum(j["type"] != "fixed" for j in data["joints"]), data["contact"]["axes"]
-        assert e["facts"].startswith(f"{moving} joints,")
+        moving, axes = [j["name"] for j in data["joints"] if j["type"] != "fixed"], data["contact"]["axes"]
+        passive = len(set(moving) - {a["joint"] for a in data["actuators"]})
+        joints = f"{len(moving) - passive} joints" + (f" + {passive} passive" if passive else "")
+        assert e["facts"].startswith(f"{joints},")
         assert e["facts"].endswith(f"{len(axes)}-D task {', '.join(axes)}")
     for e in doc["scenarios"] + doc["studies"]:
         assert e["description"] == " ".join(yaml.safe_load((SPECS / e["file"]).read_text())["description"].split())
