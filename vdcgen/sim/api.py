@@ -6,6 +6,7 @@ from pathlib import Path
 
 from ..output_paths import atomic_write, carry_foreign, check_owned, claim_dir, replace_dir, write_marker
 from ..resources import SPECS_DIR
+from ..spec import load_spec
 from .loop import run
 from .plot_process import Plotter        # vdcgen.sim.plots (matplotlib) is imported where it draws
 from .scenario import Scenario, list_scenarios, load_scenario
@@ -161,8 +162,9 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
     from .plots import plot_collisions
     fig5 = plot_collisions(runs, out)
     lines = ["# vdcgen closed-loop simulation report", "",
-             f"Spec: `{spec_path.name}`. Controller: the generated C `*_controller_step`, Ts = 3 ms, ZOH. "
-             f"Plant: the Pinocchio model's rigid-body dynamics + vdcgen.plant cylinders, compiled to C "
+             f"Spec: `{spec_path.name}`. Controller: the generated C `*_controller_step`, "
+             f"Ts = {load_spec(spec_path).sample_time * 1e3:g} ms, ZOH. "
+             f"Plant: the Pinocchio model's rigid-body dynamics + vdcgen.plant's actuators, compiled to C "
              f"(vdcgen.plant.compiled, checked against the Python plant), fixed-step RK4, h = 0.25 ms "
              f"(docs/simulation.md). "
              f"Total wall time {time.perf_counter() - t0:.0f} s.", "",
