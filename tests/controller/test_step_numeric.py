@@ -124,7 +124,7 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
         f_pr = f_cr + Y_f @ th_f
         f_hi = 0.1 * h.Aa * h.p_supply
         th_f_n = np.clip(th_f + Ts * ctl.rho_friction * Y_f * (dx_r - dx), [0, 0], [f_hi, f_hi / 0.1])
-        a_f = np.exp(-2 * np.pi * hyd_constants.DERIVATIVE_CUTOFF * Ts)
+        a_f = np.exp(-2 * np.pi * ctl.force_rate_cutoff * Ts)
         dfpr = a_f * dfpr_prev + (1 - a_f) * (f_pr - fpr_prev) / Ts
         f_p = h.Aa * pa[k] - h.Ab * pb[k]
         ha, hb = h.Va0 / h.Aa + xp, h.Vb0 / h.Ab + h.stroke - xp

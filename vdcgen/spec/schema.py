@@ -143,6 +143,12 @@ class ActuatorControl:
     rho_valve: float = 0.0      # adaptation gain of θ_v (valve edge coefficients)
     friction_coulomb: float = 0.0  # nominal friction θ_f = [Fc, Fv]
     friction_viscous: float = 0.0
+    # Hz: the first-order low-pass on the backward difference that gives ḟ_pr (the Y_d θ̂_d feedforward
+    # of (E-20)). It sits inside the contact-force loop (Gf → χ̇_r → f_pr → ḟ_pr → valve → Gf), whose
+    # limit cycle on the reference rig is at ≈ 12 Hz: 30 Hz lags 22° there and tipped stiff contact
+    # (k = 1e6 N/m) into that limit cycle; 150 Hz (α = 0.06 at Ts = 3 ms) lags 5° and keeps only a
+    # light smoothing of the difference (docs/simulation.md, Tuning)
+    force_rate_cutoff: float = 150.0
     RUNTIME_GAINS: ClassVar[tuple[str, ...]] = ("k_x", "k_f")   # params blocks <joint>.k_x, <joint>.k_f
 
 

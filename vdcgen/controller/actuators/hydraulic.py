@@ -20,12 +20,8 @@ from ..filters import lowpass, lowpass_factor
 
 FRICTION_SMOOTHING = 1e-3   # m/s: tanh(ẋ_r / FRICTION_SMOOTHING) stands in for sign(ẋ_r)
 DP_MIN = 1e4                # Pa: ν(Δp) in the valve inversion never drops below sqrt(DP_MIN)
-# Hz: first-order low-pass on the backward difference that gives ḟ_pr (the Y_d θ̂_d feedforward of
-# (E-20)). It sits inside the contact-force loop (Gf → χ̇_r → f_pr → ḟ_pr → valve → Gf), whose limit
-# cycle on the reference rig is at ≈ 12 Hz: a 30 Hz cutoff lags 22° there and tipped stiff contact
-# (k = 1e6 N/m) into that limit cycle; 150 Hz (α = 0.06 at Ts = 3 ms) lags 5° and keeps only a light
-# smoothing of the difference. f_pr carries no pressure noise directly (docs/simulation.md, Tuning).
-DERIVATIVE_CUTOFF = 150.0
+# the ḟ_pr filter's cutoff is the spec's actuator key control.force_rate_cutoff (its default, and why:
+# vdcgen.spec.schema.ActuatorControl)
 
 
 def friction_regressor(v):
@@ -94,7 +90,7 @@ def actuator_control_function(name: str, h, ctrl, Ts: float, volumes) -> ca.Func
     th_f_next = projection_update(th_f, s_f, ctrl.rho_friction, Ts,
                                   ca.DM(f_lo), ca.DM(f_hi))
     # filtered derivative of f_pr
-    alpha = lowpass_factor(DERIVATIVE_CUTOFF, Ts)
+    alpha = lowpass_factor(ctrl.force_rate_cutoff, Ts)
     dfpr = lowpass(dfpr_prev, (f_pr - ca.if_else(first > 0.5, f_pr, fpr_prev)) / Ts, alpha)     # (E-25)
     # force loop (E-20)
     f_p = piston_force(Aa, Ab, pa, pb)                                            # (E-17)

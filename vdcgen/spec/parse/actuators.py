@@ -199,8 +199,10 @@ def valve(vn: Node) -> S.Valve:
 def actuator_control(n: Node) -> S.ActuatorControl:
     """The gains of (E-19)-(E-21); every key optional."""
     keys = ["k_x", "k_f", "rho_friction", "rho_pressure", "rho_valve", "friction_coulomb", "friction_viscous"]
-    n.mapping(keys)
-    return S.ActuatorControl(**{k: n.get(k, default(S.ActuatorControl, k)).number(nonnegative=True) for k in keys})
+    n.mapping([*keys, "force_rate_cutoff"])
+    cutoff = n.get("force_rate_cutoff", default(S.ActuatorControl, "force_rate_cutoff")).number(positive=True, unit="Hz")
+    return S.ActuatorControl(**{k: n.get(k, default(S.ActuatorControl, k)).number(nonnegative=True) for k in keys},
+                             force_rate_cutoff=cutoff)
 
 
 def check_piston_readings(n: Node, actuators) -> None:
