@@ -67,3 +67,69 @@ def test_unactuated_joints_only_below_G(change, says):
         with pytest.raises(SpecError) as e:
             variant("timber_crane_4dof", changes)
     assert says in str(e.value) and "\n" not in str(e.value)
+
+
+def _crane_plant(joint, body):
+    """The crane's whole machine (the plant's) with a joint and a body added."""
+    import yaml
+
+    from vdcgen.plant import Plant, plant_params_from_spec
+    from vdcgen.spec import parse_spec
+    data = yaml.safe_load(CRANE.read_text())
+    data["joints"].append(joint)
+    data["bodies"].append(body)
+    spec = parse_spec(yaml.safe_dump(data, sort_keys=False), "crane.yaml")
+    return Plant(Model(spec, whole=True), plant_params_from_spec(spec, {}))
+
+
+def _passive_gravity(plant, q):
+    """The passive joints' gravity torques at q (Pinocchio): 0 where they hang at rest."""
+    return pin.computeGeneralizedGravity(plant.pin, plant.pin.createData(), q)[plant.passive]
+
+
+POSE = np.array([0.165, 0.544, -1.598, 0.533, 0.0, 0.0])     # about log-press's start
+
+
+def test_hanging_keeps_the_passive_joints_within_their_limits(tmp_path):
+    """With limits on the swing joints, log-press starts with the grapple hanging inside them, its
+    passive gravity torques 0 (Pinocchio). Before, hanging took the π-turned pose of the same potential
+    and the start was refused ("needs joint 'swing_x' at 3.142, outside its limits [-1.5, 1.5]")."""
+    import yaml
+
+    from vdcgen.sim.preflight import prepare
+    from vdcgen.sim.scenario import load_scenario
+    data = yaml.safe_load(CRANE.read_text())
+    data["joints"][4]["limits"] = {"lower": -1.5, "upper": 1.5}
+    data["joints"][5]["limits"] = {"lower": -2.0, "upper": 2.0}
+    spec = tmp_path / "timber_crane_4dof.yaml"
+    spec.write_text(yaml.safe_dump(data, sort_keys=False))
+    setup = prepare(spec, load_scenario("log-press", CRANE))
+    q = setup.q0
+    assert -1.5 <= q[4] <= 1.5 and -2.0 <= q[5] <= 2.0
+    assert np.max(np.abs(_passive_gravity(setup.plant, q))) < 1e-3     # N m, against 500 kg on 0.9 m
+
+
+def test_hanging_prefers_the_pose_it_started_from_among_equals():
+    """Without limits the pose from q and the π-turned one hang equally low; the one from q is kept
+    (at log-press's start it was the other, by rounding: swing_x = π)."""
+    from vdcgen.sim.preflight import prepare
+    from vdcgen.sim.scenario import load_scenario
+    setup = prepare(CRANE, load_scenario("log-press", CRANE))
+    q = setup.q0
+    assert abs(q[4]) < 1e-6 and abs(q[5]) < np.pi / 2
+    assert np.max(np.abs(_passive_gravity(setup.plant, q))) < 1e-3
+
+
+def test_a_passive_slide_that_falls_without_end_is_one_clear_error():
+    """A passive prismatic joint along gravity without limits has no hanging pose: a SpecError naming
+    it, not a start "out of reach" after BFGS overflows."""
+    from vdcgen.sim.preflight import hanging
+    slide = {"name": "slide", "type": "prismatic", "parent": "grapple", "child": "block", "axis": [0, 0, 1]}
+    block = {"name": "block", "mass": 5.0, "inertia": {"ixx": 0.1, "iyy": 0.1, "izz": 0.1}}
+    plant = _crane_plant(joint=slide, body=block)
+    with pytest.raises(SpecError) as e:
+        hanging(plant, np.concatenate([POSE, [0.0]]))
+    assert "'slide'" in str(e.value) and "joints[6]" in e.value.path and "\n" not in str(e.value)
+    limited = _crane_plant(joint={**slide, "limits": {"lower": -0.2, "upper": 0.5}}, body=block)
+    q = hanging(limited, np.concatenate([POSE, [0.0]]))
+    assert q[6] == pytest.approx(-0.2)           # on its lower stop: the grapple hangs z up, gravity pulls down

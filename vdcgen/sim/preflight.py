@@ -267,21 +267,53 @@ def inverse_kinematics(plant: Plant, target, q_guess, axes=None):
     return q
 
 
+HANG_TIE = 1e-9               # × |V|: two hanging poses this close in potential are equals (the first wins)
+
+
 def hanging(plant: Plant, q) -> np.ndarray:
     """q with every passive joint where the subtree below it hangs at rest: the least potential
-    energy over the passive joints (scipy's BFGS from q), the controlled joints as given."""
+    energy over the passive joints (scipy's BFGS from q, and from q with the revolute ones turned
+    by π; L-BFGS-B within the joint limits where a passive joint has them), the controlled joints as
+    given. Of two poses equal in potential (a subtree hanging from two axes, turned about the
+    vertical) the one from q is kept. A potential without a lower bound (gravity along a passive
+    prismatic joint without limits) is a SpecError naming the joint."""
     q = np.array(q, float)
     if not len(plant.passive):
         return q
+    import warnings
+
     import pinocchio
     import scipy.optimize
+    joints = [plant.model.joints[i] for i in plant.passive]
+    lo = np.array([-np.inf if j.lower is None else j.lower for j in joints])
+    hi = np.array([np.inf if j.upper is None else j.upper for j in joints])
+    turn = np.array([np.pi if j.type == "revolute" else 0.0 for j in joints])
+    bounds = [(None if not np.isfinite(a) else a, None if not np.isfinite(b) else b) for a, b in zip(lo, hi)]
+    limited = bool(np.any(np.isfinite(lo) | np.isfinite(hi)))
 
     def potential(qp):
         x = q.copy()
         x[plant.passive] = qp
         return pinocchio.computePotentialEnergy(plant.pin, plant.data, x)
-    best = min((scipy.optimize.minimize(potential, q[plant.passive] + shift, method="BFGS", options={"gtol": 1e-10})
-                for shift in (0.0, np.pi)), key=lambda r: r.fun)
+
+    def settle(x0):
+        if limited:
+            return scipy.optimize.minimize(potential, np.clip(x0, lo, hi), method="L-BFGS-B", bounds=bounds,
+                                           options={"ftol": 1e-15, "gtol": 1e-10})
+        return scipy.optimize.minimize(potential, x0, method="BFGS", options={"gtol": 1e-10})
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        first, other = (settle(q[plant.passive] + k * turn) for k in (0.0, 1.0))
+    best = other if other.fun < first.fun - HANG_TIE * max(1.0, abs(first.fun)) else first
+    if not (np.isfinite(best.fun) and np.all(np.isfinite(best.x))):
+        spec = plant.model.spec
+        free = [j for j, a, b in zip(joints, lo, hi)          # a revolute joint's potential is periodic
+                if j.type == "prismatic" and not (np.isfinite(a) and np.isfinite(b))]
+        name = (free or joints)[0].name
+        i = next(k for k, j in enumerate(spec.joints) if j.name == name)
+        raise spec.error(f"joints[{i}]", f"the passive joints do not come to rest: the potential energy has no "
+                         f"least value along them (gravity drives '{name}' without end)",
+                         "limits on a passive joint along which gravity acts, or its axis across gravity")
     q[plant.passive] = best.x
     return q
 
