@@ -134,3 +134,30 @@ def test_pressing_hold_follows_the_force_path():
     case = load_case(ROOT / "specs" / "serial_6dof.yaml", "press-table")
     assert case.axis == 2 and case.hold_force[2] == pytest.approx(-100.0)
     assert case.hold[2] == pytest.approx(0.2298 - 0.0302 - 0.0008)
+
+
+def _drifting_loop(drift: float):
+    """Φ(X) = X + [x0 − 1, drift]: the pressure entry moves by `drift` Pa every sample whatever X,
+    so there is no fixed point; A − I = [[1, 0], [0, 0]] is singular (LU fails, the SVD drops the
+    second direction and its residual)."""
+    from types import SimpleNamespace
+
+    import casadi as ca
+    X = ca.SX.sym("X", 2)
+    phi = ca.Function("phi", [X, ca.SX.sym("w", 3), ca.SX.sym("chi", 1), ca.SX.sym("f", 1)],
+                      [X + ca.vertcat(X[0] - 1.0, drift)])
+    out = ca.Function("out", [ca.SX.sym("y", 2), ca.SX.sym("u", 1)], [ca.DM.zeros(3), 0, ca.DM.zeros(3), 0, 0])
+    return SimpleNamespace(phi=phi, outputs=out, names=["q[a]", "pa[b]"], parts={"plant": slice(0, 2)},
+                           linear=lambda Xv, w, c, f: (np.asarray(phi(Xv, w, c, f)).ravel(), np.diag([2.0, 1.0])))
+
+
+@pytest.mark.filterwarnings("ignore::scipy.linalg.LinAlgWarning", "ignore::RuntimeWarning")
+def test_newton_refuses_a_drift_its_minimum_norm_step_leaves_out():
+    """A pressure drifting 100 kPa per sample is no equilibrium: Newton's SVD step is 0 along it and
+    stopped there, returning it (residual 10 of what counts as small); now an EquilibriumError. The
+    same map without the drift converges."""
+    args = (np.array([0.0, 5e6]), np.zeros(3), np.zeros(1), np.zeros(1))
+    with pytest.raises(equilibrium.EquilibriumError, match="pa\\[b\\]"):
+        equilibrium.newton(_drifting_loop(1e5), *args)
+    eq = equilibrium.newton(_drifting_loop(0.0), *args)
+    assert eq.X[0] == pytest.approx(1.0) and eq.residual < equilibrium.RESIDUAL

@@ -36,6 +36,9 @@ from ..sim.preflight import hanging, inverse_kinematics
 MAX_ITERATIONS = 40
 TOLERANCE = 1e-8          # on the scaled Newton step (`scales`)
 RESIDUAL = 1e-7           # on the scaled residual |Φ(X) − X|: 1e-7 of what counts as small (`scales`)
+NOT_AT_REST = 1.0         # a scaled residual this large where the step has stopped: Φ moves an entry by
+                          # what counts as small in one sample, no equilibrium (the SVD's step leaves
+                          # out the residual along the directions it drops)
 CONTROLLER_STEPS = 5      # controller steps at the static plant state, for the guess
 
 
@@ -195,7 +198,11 @@ def newton(loop, X0, w, chi_d, f_d) -> Equilibrium:
     else:
         raise EquilibriumError(f"no equilibrium of the loop after {MAX_ITERATIONS} Newton steps "
                                f"(scaled Newton step {size:.3g})")
-    r = np.abs((np.asarray(loop.phi(X, w, chi_d, f_d)).ravel() - X) / S).max()
+    G = np.abs((np.asarray(loop.phi(X, w, chi_d, f_d)).ravel() - X) / S)
+    r = G.max()
+    if not r < NOT_AT_REST:
+        raise EquilibriumError(f"Newton's step vanished with Φ(X) − X = {r:.3g} of what counts as small in "
+                               f"{loop.names[int(np.argmax(G))]}: no equilibrium")
     y = X[loop.parts["plant"]]
     p, _, F, _, _ = (np.asarray(v).ravel() for v in loop.outputs(y, np.zeros(loop.outputs.size1_in(1))))
     return Equilibrium(X, float(r), it, p, F, np.asarray(f_d, float))
