@@ -133,3 +133,19 @@ def test_a_passive_slide_that_falls_without_end_is_one_clear_error():
     limited = _crane_plant(joint={**slide, "limits": {"lower": -0.2, "upper": 0.5}}, body=block)
     q = hanging(limited, np.concatenate([POSE, [0.0]]))
     assert q[6] == pytest.approx(-0.2)           # on its lower stop: the grapple hangs z up, gravity pulls down
+
+
+def test_a_single_swing_axis_is_refused():
+    """With one passive axis (swing_y welded), the grapple cannot hang below its pivot when the
+    boom pitches: the controller's lump would miss a moment (6.9 % of the lift's gravity torque),
+    so validate refuses it in one line."""
+    import yaml
+
+    from vdcgen.spec import parse_spec
+    data = yaml.safe_load(CRANE.read_text())
+    swing_y = next(j for j in data["joints"] if j["name"] == "swing_y")
+    swing_y["type"] = "fixed"
+    swing_y.pop("damping")
+    with pytest.raises(SpecError) as e:
+        parse_spec(yaml.safe_dump(data, sort_keys=False), "crane.yaml")
+    assert "does not hang from two crossing axes" in str(e.value) and e.value.path.startswith("joints[")

@@ -36,8 +36,8 @@ from ..sim.preflight import hanging, inverse_kinematics
 MAX_ITERATIONS = 40
 TOLERANCE = 1e-8          # on the scaled Newton step (`scales`)
 RESIDUAL = 1e-7           # on the scaled residual |Φ(X) − X|: 1e-7 of what counts as small (`scales`)
-NOT_AT_REST = 1.0         # a scaled residual this large where the step has stopped: Φ moves an entry by
-                          # what counts as small in one sample, no equilibrium (the SVD's step leaves
+NOT_AT_REST = 1e-2        # a scaled residual this large where the step has stopped: Φ moves an entry by 1 %
+                          # of what counts as small in one sample: no equilibrium (the SVD's step leaves
                           # out the residual along the directions it drops)
 CONTROLLER_STEPS = 5      # controller steps at the static plant state, for the guess
 

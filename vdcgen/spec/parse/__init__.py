@@ -74,7 +74,7 @@ def parse_spec_data(data, file: str | None = None, default_name: str = "robot", 
     if root.has("impedance") and contact is None:
         raise root.get("impedance").error("needs a 'contact' section", "a contact frame and axes")
     impedance = _control.impedance(root.get("impedance"), contact) if root.has("impedance") else None
-    _tree.check_passive(root, joints, actuators, frames, contact)
+    _tree.check_passive(root, joints, actuators, frames, contact, bodies)
     moving = [j.name for j in joints if j.type != "fixed"]
     controlled = [j for j in moving if j in {a.joint for a in actuators}] or moving   # passive joints aside
     control = _control.control(root.get("control", {}), subsystems, len(controlled))

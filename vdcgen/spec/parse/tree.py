@@ -118,7 +118,36 @@ def frame(n: Node, bodies) -> S.Frame:
     return S.Frame(name, on, origin(n.get("origin", {})))
 
 
-def check_passive(root: Node, joints, actuators, frames, contact) -> None:
+def check_two_axis_hang(root: Node, joints, bodies, jnodes, driven) -> None:
+    """Each passive subtree hangs from its pivot by two passive revolute joints whose axes cross
+    there (a cardan: the second at the first's child's origin, not parallel), the link between them
+    with its COM on the pivot. Then at rest its COM hangs below the pivot at every pose, and its
+    load on the machine is its weight there, with no moment: what the controller's model lumps
+    (vdcgen.model.passive). A single swing axis that tilts with the boom cannot hang its COM below
+    the pivot, and would put a moment the controller does not see."""
+    import numpy as np
+
+    from ...dynamics.spatial import rpy_matrix
+    passive = [j for j in joints if j.type != "fixed" and j.name not in driven]
+    below = {j.child for j in passive}
+    for r in (j for j in passive if j.parent not in below):
+        nxt = [j for j in passive if j.parent == r.child]
+        second = nxt[0] if len(nxt) == 1 else None
+        body = next(b for b in bodies if b.name == r.child)
+        ok = (r.type == "revolute" and second is not None and second.type == "revolute"
+              and max(map(abs, second.origin.xyz)) < 1e-9 and max(map(abs, body.com)) < 1e-9)
+        if ok:
+            a2 = np.asarray(rpy_matrix(second.origin.rpy)) @ np.asarray(second.axis, float)
+            ok = np.linalg.norm(np.cross(np.asarray(r.axis, float), a2)) > 0.1
+        if not ok:
+            raise jnodes[r.name].error(
+                f"joint '{r.name}' is passive, but the subtree below it does not hang from two crossing axes",
+                "two passive revolute joints at the pivot, the second at the first's child's origin and not "
+                "parallel to it, with that child's COM at the pivot: the controller sees a passive subtree as its "
+                "weight at the pivot, which holds only when it can hang below it at every pose")
+
+
+def check_passive(root: Node, joints, actuators, frames, contact, bodies=()) -> None:
     """An unactuated moving joint is passive: allowed only distal to the contact frame {G} (below
     the body that carries it), with nothing actuated below it; `damping` only on passive joints.
     The controller sees a passive subtree as the load it puts on {G}'s body (vdcgen.model.passive).
@@ -150,6 +179,8 @@ def check_passive(root: Node, joints, actuators, frames, contact) -> None:
                 f"joint '{j.name}' has no actuator and is not below the contact frame {{{contact.frame}}}",
                 "an actuator on every joint between the base and {G}; unactuated (passive) joints only below "
                 "{G}'s body")
+    if carrier is not None:
+        check_two_axis_hang(root, joints, bodies, jnodes, driven)
     touch = contact.touch_frame if contact is not None else None
     if touch is not None:
         body = next(f.body for f in frames if f.name == touch)
