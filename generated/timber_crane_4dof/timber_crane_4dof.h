@@ -545,8 +545,8 @@ typedef struct {
   casadi_real dq_r[4];  /* 4, rad/s | m/s (per joint type) */
   casadi_real dchi_r[3];  /* 3, m/s */
   casadi_real f_contact_used[3];  /* 3, N */
-  casadi_real f_cr[4];  /* 4, N */
-  casadi_real f_pr[4];  /* 4, N */
+  casadi_real f_cr[4];  /* 4, N m, N, N, N */
+  casadi_real f_pr[4];  /* 4, N m, N, N, N */
   casadi_real p_G[1];  /* 1, W */
   casadi_real vcp_velocity_error[24];  /* 6x4, m/s | rad/s (6 x n: at B_j) */
   casadi_real vcp_required_force[24];  /* 6x4, N | N m (6 x n: at B_j) */

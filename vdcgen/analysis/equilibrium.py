@@ -91,7 +91,7 @@ def static_plant_state(plant, chi, q_guess, w) -> np.ndarray:
     F = np.asarray(contact_force(plant.contact, p, np.zeros(3)), float) + w
     tau = pin.computeGeneralizedGravity(plant.pin, plant.data, q) - J[:3].T @ F
     for d in plant.drives:
-        limit = getattr(d.params, "effort_limit", None)        # an ideal actuator's (E-36)
+        limit = d.kind.effort_limit(d.params)                  # an ideal actuator's (E-36)
         if limit is not None and abs(tau[d.joint]) > limit:
             raise EquilibriumError(f"{d.params.name} cannot hold {tau[d.joint]:.4g} (its effort limit is {limit:g}): "
                                    "the saturated actuator holds no isolated equilibrium")

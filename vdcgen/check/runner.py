@@ -47,7 +47,8 @@ def run_checks(spec, graph=None) -> CheckReport:
     if spec.contact is not None and spec.contact.force_filter is not None:
         from .force_filter import force_filter_item
         items.append(_timed(force_filter_item, spec))
-    if spec.contact is not None and sum(j.type != "fixed" for j in spec.joints) > len(spec.contact.axes):
+    controlled = [j for j in spec.joints if j.type != "fixed" and spec.actuator_of(j.name) is not None]
+    if spec.contact is not None and len(controlled) > len(spec.contact.axes):     # passive joints aside
         from vdcgen.model import Model
         from .redundancy import redundancy_item
         items.append(_timed(redundancy_item, spec, Model(spec)))

@@ -78,6 +78,8 @@ def port_units(model, q_u: str, dq_u: str, tau_u: str) -> dict[str, str]:
     angles = model.spec.control.joint_sensors == "angles"
     axes = model.spec.contact.axes
     u_units = ", ".join(kinds.of(j).command_unit(j.actuator, j) for j in model.joints)
+    efforts = [kinds.of(j).EFFORT_UNIT for j in kinds.reads_pressures(model)]
+    f_unit = efforts[0] if len(set(efforts)) == 1 else ", ".join(efforts)     # a cylinder's N, a motor's N m
     task = {k: _task_units(axes, lin, rot) for k, lin, rot in (
         ("pos", "m", "rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35))"),
         ("vel", "m/s", "rad/s"), ("acc", "m/s^2", "rad/s^2"), ("force", "N", "N m"))}
@@ -86,7 +88,7 @@ def port_units(model, q_u: str, dq_u: str, tau_u: str) -> dict[str, str]:
              "q": q_u if angles else "m (piston x) | rad", "dq": dq_u if angles else "m/s (piston x_dot) | rad/s",
              "pa": "Pa", "pb": "Pa", "f_contact": task["force"],
              "state_next": "see manifest state_layout", "u": u_units, "tau_r": tau_u, "dq_r": dq_u,
-             "dchi_r": task["vel"], "f_contact_used": task["force"], "f_cr": "N", "f_pr": "N", "p_G": "W",
+             "dchi_r": task["vel"], "f_contact_used": task["force"], "f_cr": f_unit, "f_pr": f_unit, "p_G": "W",
              "vcp_velocity_error": "m/s | rad/s (6 x n: at B_j)", "vcp_required_force": "N | N m (6 x n: at B_j)",
              "chi": task["pos"], "dchi": task["vel"], "actuator_vpf": "W: (dx_r - dx)(f_pr - f_p) per hydraulic actuator",
              "fault": "fault code: sum of FAULT_* bits, 0 = valid",

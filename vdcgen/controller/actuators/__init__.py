@@ -11,6 +11,7 @@ A kind module provides (a: the spec's actuator, j: the model's joint, q: its pos
     CLAMPED, BRIDGING           of those, the ones a projection (E-5) holds in bounds; the ones that
                                 bridge time (re-initialised on a fault)
     GAINS                       its runtime gains, params blocks `<joint>.<gain>` (≥ 0)
+    EFFORT_UNIT                 the unit of its own effort f_cr, f_pr, f_p (kinds with pressures)
     initial_state(a)            block name → its initial value
     gain_defaults(a)            gain → the spec's value
     adaptation_gains(a)         name → ρ, for the check of the projection (P-4)

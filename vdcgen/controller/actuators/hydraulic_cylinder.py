@@ -17,6 +17,7 @@ from .hydraulic import (BRIDGING, CLAMPED, GAINS, STATE_BLOCKS, adaptation_gains
                         pressure_bounds, slew, slew_floor)
 
 TYPE = "hydraulic_cylinder"
+EFFORT_UNIT = "N"                  # of x's effort: the piston force (f_cr, f_pr, f_p)
 
 
 def linkage(a, j):

@@ -12,6 +12,7 @@ from .hydraulic import (BRIDGING, CLAMPED, GAINS, STATE_BLOCKS, adaptation_gains
                         pressure_bounds, slew, slew_floor)
 
 TYPE = "hydraulic_motor"
+EFFORT_UNIT = "N m"                # of x's effort: the shaft torque (f_cr, f_pr, f_p)
 
 
 def kinematics(a, j, q):

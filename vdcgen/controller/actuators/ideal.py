@@ -8,6 +8,7 @@ from ..plausibility import SAFETY, UNDECLARED_RATE
 from .protocol import LawOutput
 
 TYPE = "ideal"
+EFFORT_UNIT = None                 # no f_cr, f_pr: its effort is τ_r itself
 STATE_BLOCKS = ()
 CLAMPED = BRIDGING = GAINS = ()
 

@@ -210,7 +210,8 @@ def check_piston_readings(n: Node, actuators) -> None:
     has no closed-form inverse, so `joint_sensors: pistons` needs none."""
     bars = [a.name for a in actuators if isinstance(getattr(a, "geometry", None), S.FourBarGeometry)]
     if bars:
-        raise n.error(f"pistons, but {', '.join(bars)} drive their joints through a four-bar, whose piston "
+        raise n.error(f"pistons, but {', '.join(bars)} {'drives its joint' if len(bars) == 1 else 'drive their joints'} "
+                      "through a four-bar, whose piston "
                       "position the controller cannot invert", "joint_sensors: angles (encoders on the joints)")
 
 
