@@ -31,7 +31,7 @@ BOX = CHECK["RETUNE_BOX"][0]      # a gain outside the spec's retune box: tests/
 
 def _compiled(model, d):
     write_directory(model, d / model.name, progress=lambda *a: None)
-    return Harness.from_sources([d / model.name / f"{model.name}.c"], cache_dir=d / "cache")
+    return Harness.from_sources([d / model.name / f"{model.name}.c"])      # the default build cache: shared
 
 
 def test_retuned_at_run_time_equals_compiled_with_those_values(tmp_path):

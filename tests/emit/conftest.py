@@ -1,11 +1,18 @@
+import hashlib
 import shutil
+import subprocess
 from pathlib import Path
 
 import pytest
 
 from vdcgen.emit.writer import write_directory
 
-from ..conftest import REFERENCE_SPECS
+from ..conftest import REFERENCE_SPECS, made_once, session_dir
+
+# the generated C under AddressSanitizer and UndefinedBehaviorSanitizer, warnings as errors
+SANITIZE = ("-std=c99", "-O1", "-g", "-fsanitize=address,undefined", "-fno-omit-frame-pointer",
+            "-fno-sanitize-recover=all")
+PEDANTIC = ("-Wall", "-Wextra", "-Werror", "-pedantic")
 
 
 @pytest.fixture(scope="session")
@@ -21,6 +28,30 @@ def emitted(tmp_path_factory, models):
     return out
 
 
+def cc() -> str:
+    return shutil.which("cc") or shutil.which("gcc")
+
+
 def need_cc():
     if shutil.which("cc") is None and shutil.which("gcc") is None:
         pytest.skip("no C compiler")
+
+
+@pytest.fixture(scope="session")
+def sanitized_object(tmp_path_factory):
+    """sanitized_object(directory, name) → `<name>.c` of `directory` compiled with SANITIZE and
+    PEDANTIC into an object for a test's driver to link (with SANITIZE). Compiled once per session
+    for the same bytes of `<name>.c` and `<name>.h`: the sanitizer test and the fault contract of
+    a spec (or of an unchanged variant of it) link the same object."""
+    root = session_dir(tmp_path_factory, "sanitized")
+
+    def get(d: Path, name: str) -> Path:
+        src = d / f"{name}.c"
+        key = hashlib.sha256(src.read_bytes() + b"\0" + (d / f"{name}.h").read_bytes()).hexdigest()[:24]
+
+        def make(tmp: Path) -> None:
+            r = subprocess.run([cc(), *SANITIZE, *PEDANTIC, "-c", str(src), "-o", str(tmp)],
+                               capture_output=True, text=True)
+            assert r.returncode == 0, r.stderr
+        return made_once(root / f"{name}-{key}.o", make)
+    return get

@@ -15,6 +15,7 @@ from vdcgen.dynamics import rigid_body as rb
 from vdcgen.controller.step import initial_state
 
 from ..conftest import ROOT
+from .conftest import SANITIZE, cc as _cc
 
 N_RANDOM = 1000
 
@@ -147,10 +148,6 @@ def test_casadi_external_loads_every_function(emitted, libraries):
             assert f.n_in() == e.function.n_in() and f.n_out() == e.function.n_out()
 
 
-def _cc():
-    return shutil.which("cc") or shutil.which("gcc")
-
-
 def test_c_compiles_pedantic_and_header_as_cpp(emitted, tmp_path):
     for name, (_, d) in emitted.items():
         r = subprocess.run([_cc(), "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c",
@@ -197,14 +194,13 @@ def _sanitizer_driver(model, functions, calls: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def test_sanitizers_10000_calls(emitted, tmp_path):
+def test_sanitizers_10000_calls(emitted, sanitized_object, tmp_path):
     for name, (model, d) in emitted.items():
         fs = function_set(model)
         drv = tmp_path / f"{name}_asan.c"
         drv.write_text(_sanitizer_driver(model, fs, 10_000))
         exe = tmp_path / f"{name}_asan"
-        r = subprocess.run([_cc(), "-std=c99", "-O1", "-g", "-fsanitize=address,undefined", "-fno-omit-frame-pointer",
-                            "-fno-sanitize-recover=all", f"-I{d}", str(drv), str(d / f"{name}.c"), "-lm", "-o", str(exe)],
+        r = subprocess.run([_cc(), *SANITIZE, f"-I{d}", str(drv), str(sanitized_object(d, name)), "-lm", "-o", str(exe)],
                            capture_output=True, text=True)
         assert r.returncode == 0, r.stderr
         run = subprocess.run([str(exe)], capture_output=True, text=True, timeout=600)

@@ -26,7 +26,7 @@ from vdcgen.controller.params import param_layout
 
 from ..controller.fault_state import kept_state, reset_state
 from ..controller.variants import variant
-from .test_emitted_c import _cc
+from .conftest import PEDANTIC, SANITIZE, cc as _cc
 
 STEPS = 40
 FAULT_AT = 15
@@ -222,7 +222,7 @@ def _cases(model, ins):
 
 
 @pytest.fixture(scope="module", params=["hydraulic_2dof", "hydraulic_2dof_pistons", "crane_3dof", "serial_6dof", "panda"])
-def replay(request, tmp_path_factory):
+def replay(request, tmp_path_factory, sanitized_object):
     name = request.param
     model = (variant("hydraulic_2dof", {"control.joint_sensors": "pistons"}) if name.endswith("_pistons")
              else variant(name, {}))
@@ -234,10 +234,8 @@ def replay(request, tmp_path_factory):
     drv = d / "driver.c"
     drv.write_text(_driver(model.name, ins, outs))
     exe = d / "driver"
-    r = subprocess.run([_cc(), "-std=c99", "-O1", "-g", "-fsanitize=address,undefined", "-fno-omit-frame-pointer",
-                        "-fno-sanitize-recover=all", "-Wall", "-Wextra", "-Werror", "-pedantic",
-                        f"-I{d / 'gen'}", str(drv), str(d / "gen" / f"{model.name}.c"), "-lm", "-o", str(exe)],
-                       capture_output=True, text=True)
+    r = subprocess.run([_cc(), *SANITIZE, *PEDANTIC, f"-I{d / 'gen'}", str(drv),
+                        str(sanitized_object(d / "gen", model.name)), "-lm", "-o", str(exe)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     seq = _sequence(model)
     np.concatenate([seq[f] for f, _ in ins if f != "state"], axis=1).astype(float).tofile(d / "inputs.bin")

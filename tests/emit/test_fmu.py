@@ -79,7 +79,7 @@ def test_fmu_validates_and_reproduces_the_simulated_commands(tmp_path, monkeypat
                              input=table, output=outs, fmi_type="CoSimulation",
                              start_values={"K_d[1]": P[lay["K_d"].start + 1], "D_d[1]": P[lay["D_d"].start + 1]})
     src = next((tmp_path / "gen").rglob(f"{model.name}.c"))
-    step = Harness.from_sources([src], cache_dir=tmp_path / "cache")[f"{model.name}_controller_step"]
+    step = Harness.from_sources([src])[f"{model.name}_controller_step"]
     x, u_ref = initial_state(model), []
     for ins, _ in calls:
         out = dict(zip(step.output_names, step(x, *ins[:-1], P)))

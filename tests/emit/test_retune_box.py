@@ -26,10 +26,10 @@ BOX = CHECK["RETUNE_BOX"][0]
 
 
 @pytest.fixture(scope="module")
-def rig(emitted, tmp_path_factory):
+def rig(emitted):
     need_cc()
     model, d = emitted["hydraulic_2dof"]
-    lib = Harness.from_sources([d / "hydraulic_2dof.c"], cache_dir=tmp_path_factory.mktemp("cache"))
+    lib = Harness.from_sources([d / "hydraulic_2dof.c"])
     return model, d, lib["hydraulic_2dof_params_conditions"], lib["hydraulic_2dof_controller_step"]
 
 

@@ -96,15 +96,18 @@ class Cluster:
         self.workers.remove(w)
 
     def stop(self) -> None:
-        for p in [*self.workers, self.scheduler]:
-            if p.poll() is None:
-                p.terminate()
-        for p in [*self.workers, self.scheduler]:
-            try:
-                p.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait(timeout=15)
+        """The workers first, then the scheduler: a worker that loses its scheduler while closing
+        waits for distributed's connect timeout (30 s) before it exits."""
+        for group in (self.workers, [self.scheduler]):
+            for p in group:
+                if p.poll() is None:
+                    p.terminate()
+            for p in group:
+                try:
+                    p.wait(timeout=15)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait(timeout=15)
 
 
 def start_cluster(logs: Path, workers: int) -> Cluster:
