@@ -128,9 +128,11 @@ def test_simulate_out_follows_the_directory_rule(paths, capsys):
 def test_simulate_refuses_a_compile_output_and_the_other_way_round(paths, capsys):
     comp, sim = paths / "fw", paths / "run"
     assert main(["compile", SPEC, "-o", str(comp)]) == 0
+    capsys.readouterr()             # compile's progress (the retune box's verification on a cold cache)
     assert main(["simulate", SPEC, "--scenario", str(paths / "tiny.yaml"), "--out", str(comp)]) == 2
     assert "holds 'CMakeLists.txt'" in one_error_line(capsys.readouterr().err)
     assert main(["simulate", SPEC, "--scenario", str(paths / "tiny.yaml"), "--out", str(sim)]) == 0
+    capsys.readouterr()
     assert main(["compile", SPEC, "-o", str(sim)]) == 2
     assert "holds 'generated'" in one_error_line(capsys.readouterr().err)
 
