@@ -16,8 +16,13 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
+# two pytest-xdist workers, each test file on one of them (its module fixtures built once); the
+# compiled objects, libraries and generated code the files share are built once per session
+# (tests/conftest.py: made_once; $VDCGEN_CACHE/build): TEST_WORKERS=0 runs the suite in one process
+TEST_WORKERS ?= 2
+
 test: $(STAMP)
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 generated: $(STAMP)
 	$(VENV)/bin/vdcgen compile specs/hydraulic_2dof.yaml
