@@ -26,6 +26,16 @@ MOTOR = {"name": "lift_motor", "joint": "lift", "type": "hydraulic_motor",
          "control": {"k_x": 4.6e-7, "k_f": 2.2e-9}}
 
 
+def _pinocchio_load(pm, data, q, f):
+    """(τ, J): Pinocchio's joint efforts holding the rig at rest at q against gravity and the force
+    f at {G} on the task axes x, y (τ = g(q) + Jᵀ f), and that J."""
+    g = pin.rnea(pm, data, q, np.zeros(2), np.zeros(2))
+    pin.computeJointJacobians(pm, data, q)
+    pin.updateFramePlacements(pm, data)
+    J = pin.getFrameJacobian(pm, data, pm.getFrameId("G"), pin.LOCAL_WORLD_ALIGNED)[:2]
+    return g + J.T @ f, J
+
+
 @pytest.fixture(scope="module")
 def motor_rig():
     return variant("hydraulic_2dof", {"actuators.0": MOTOR})
@@ -50,15 +60,10 @@ def test_motor_torque_estimate_against_pinocchio(motor_rig):
     pm = motor_rig.to_pinocchio()
     data = pm.createData()
     est = contact_force_estimate_function(Controller(motor_rig))
-    frame = pm.getFrameId("G")
     for _ in range(5):
         q = np.array([rng.uniform(0.0, 1.2), rng.uniform(-2.5, -0.8)])
         f = rng.uniform(-3e3, 3e3, 2)
-        g = pin.rnea(pm, data, q, np.zeros(2), np.zeros(2))
-        pin.computeJointJacobians(pm, data, q)
-        pin.updateFramePlacements(pm, data)
-        J = pin.getFrameJacobian(pm, data, frame, pin.LOCAL_WORLD_ALIGNED)[:2]
-        tau = g + J.T @ f
+        tau, J = _pinocchio_load(pm, data, q, f)
         m = motor_rig.spec.actuator_of("lift").hydraulics
         pb = np.array([5e6, 5e6])
         pa = np.empty(2)
@@ -173,11 +178,7 @@ def test_four_bar_cylinder_torque_estimate_against_pinocchio():
     for _ in range(5):
         q = np.array([rng.uniform(0.0, 1.2), rng.uniform(-2.6, -0.7)])
         f = rng.uniform(-3e3, 3e3, 2)
-        g = pin.rnea(pm, data, q, np.zeros(2), np.zeros(2))
-        pin.computeJointJacobians(pm, data, q)
-        pin.updateFramePlacements(pm, data)
-        J = pin.getFrameJacobian(pm, data, pm.getFrameId("G"), pin.LOCAL_WORLD_ALIGNED)[:2]
-        tau = g + J.T @ f
+        tau, J = _pinocchio_load(pm, data, q, f)
         pb = np.array([5e6, 5e6])
         pa = np.empty(2)
         for k, (name, lever) in enumerate((("lift", None), ("tilt", float(plant_four_bar.lever(mounts, q[1]))))):

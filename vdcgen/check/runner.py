@@ -47,8 +47,9 @@ def run_checks(spec, graph=None) -> CheckReport:
     if spec.contact is not None and spec.contact.force_filter is not None:
         from .force_filter import force_filter_item
         items.append(_timed(force_filter_item, spec))
-    controlled = [j for j in spec.joints if j.type != "fixed" and spec.actuator_of(j.name) is not None]
-    if spec.contact is not None and len(controlled) > len(spec.contact.axes):     # passive joints aside
+    from vdcgen.model.passive import passive_joints
+    controlled = sum(j.type != "fixed" for j in spec.joints) - len(passive_joints(spec))
+    if spec.contact is not None and controlled > len(spec.contact.axes):         # passive joints aside
         from vdcgen.model import Model
         from .redundancy import redundancy_item
         items.append(_timed(redundancy_item, spec, Model(spec)))

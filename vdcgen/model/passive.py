@@ -32,17 +32,6 @@ def subtree(spec: Spec, body: str) -> list[str]:
     return out
 
 
-def ancestors(spec: Spec, body: str) -> list[str]:
-    """The bodies from `body`'s parent up to the base (excluded)."""
-    by_child = {j.child: j for j in spec.joints}
-    out = []
-    while body in by_child:
-        body = by_child[body].parent
-        if body in by_child:
-            out.append(body)
-    return out
-
-
 def passive_roots(spec: Spec) -> list[Joint]:
     """The passive joints no other passive joint is above: each one's subtree is lumped."""
     passive = passive_joints(spec)

@@ -128,8 +128,9 @@ class Plant:
         piston force f_p (E-17) of a cylinder, the motor torque τ_m (E-54), the delivered torque or
         force of an ideal actuator (E-36))."""
         q, dq = y[:self.n], y[self.n:2 * self.n]
-        F = self.env_force(q, dq)[0]
-        p, R, V, _ = self.tool(q, dq)
+        F, p, R, V, _ = self.env_force(q, dq)
+        if self.tid != self.fid:                     # the outputs are {G}'s, the force the touch point's
+            p, R, V, _ = self.tool(q, dq)
         return p, V, F, R.ravel(order="F"), np.asarray(actuator_efforts(self, y, u), float)
 
     # ---------------------------------------------------------------- dynamics
