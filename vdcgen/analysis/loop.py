@@ -39,6 +39,8 @@ class Loop:
     names: tuple              # a name for every entry of X
     w_task: list              # the components of w on the linear task axes (the rows of χ)
     gains_in_use: tuple | None = None   # (the params' gain entries, the state's slices that hold them) (E-46)
+    command: ca.Function | None = None  # (X, w, χ_d, Gf_d) → u, the step's new command
+    reference: ca.Function | None = None  # (X, w, χ_d, Gf_d) → ∂Φ/∂[χ_d, χ̇_d, χ̈_d] at χ̇_d = χ̈_d = 0
 
     @property
     def size(self) -> int:
@@ -95,8 +97,10 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
         xc = _gains_in_use(ctrl, xc, params)
     readings, w_task = _readings(ctrl, plant, outputs)
     q, dq, pa, pb, f_contact, p = readings(y, w)
-    zero = ca.DM.zeros(ctrl.m)
-    inputs = {"state": xc, "chi_d": chi_d, "dchi_d": zero, "ddchi_d": zero, "f_d": f_d, "q": q, "dq": dq,
+    zero = ca.MX.zeros(ctrl.m)
+    # χ̇_d, χ̈_d are symbols only for `reference` (how the loop follows a moving target); Φ holds them at 0
+    dchi_d, ddchi_d = ca.MX.sym("dchi_d", ctrl.m), ca.MX.sym("ddchi_d", ctrl.m)
+    inputs = {"state": xc, "chi_d": chi_d, "dchi_d": dchi_d, "ddchi_d": ddchi_d, "f_d": f_d, "q": q, "dq": dq,
               "pa": pa, "pb": pb, "f_contact": f_contact}
     if runtime:
         inputs["params"] = params
@@ -104,12 +108,16 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     u_new = res["u"]
     u_act = pending[:n] if delay else u_new
     queue = ca.vertcat(pending[n:], u_new) if delay else ca.MX(0, 1)
-    X_next = ca.vertcat(sample(y, _plant_command(plant, u_act), w), res["state_next"][free.tolist()], queue)
+    X_moving = ca.vertcat(sample(y, _plant_command(plant, u_act), w), res["state_next"][free.tolist()], queue)
+    X_next, u_new = ca.substitute([X_moving, u_new], [dchi_d, ddchi_d], [zero, zero])
     parts = {"plant": slice(0, ny), "controller": slice(ny, ny + nc), "delay": slice(ny + nc, ny + nc + n * delay)}
     args, names = [X, w, chi_d, f_d], ["X", "w", "chi_d", "f_d"]
     if runtime:
         args, names = args + [inputs["params"]], names + ["params"]
     phi = ca.Function("Phi", args, [X_next], names, ["X_next"])
+    command = ca.Function("command", args, [u_new], names, ["u"])
+    B_ref = ca.substitute([ca.jacobian(X_moving, ca.vertcat(chi_d, dchi_d, ddchi_d))], [dchi_d, ddchi_d], [zero, zero])
+    reference = ca.Function("reference", args, B_ref, names, ["B_ref"])
     AB = ca.jacobian(X_next, ca.vertcat(X, w))          # one pass of the graph for A and B
     linear = ca.Function("Phi_linear", args, [X_next, AB[:, :X.shape[0]], AB[:, X.shape[0]:], p, ca.jacobian(p, X)],
                          names, ["X_next", "A", "B", "chi", "C"])
@@ -119,7 +127,7 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
         from ..controller.params import gain_indices
         gains = (gain_indices(ctrl.params_layout), [ctrl.layout[b] for b in ("params_lag", "params_used")])
     return Loop(phi, linear, outputs, readings, step, parts, free, np.array(frozen, float), n, Ts,
-                f_spec, ctrl.layout["started"].start, _names(ctrl, plant, free, delay), w_task, gains)
+                f_spec, ctrl.layout["started"].start, _names(ctrl, plant, free, delay), w_task, gains, command, reference)
 
 
 def _plant_command(plant, u):
@@ -160,7 +168,9 @@ def bind_params(loop: Loop, params) -> Loop:
     and the step call the one build with `params` a constant (no graph is built again)."""
     frozen = loop.frozen.copy()
     return replace(loop, phi=_bound(loop.phi, params), linear=_bound(loop.linear, params),
-                   step=_bound(loop.step, params), frozen=_frozen_gains(loop, frozen, params))
+                   step=_bound(loop.step, params), frozen=_frozen_gains(loop, frozen, params),
+                   command=_bound(loop.command, params) if loop.command is not None else None,
+                   reference=_bound(loop.reference, params) if loop.reference is not None else None)
 
 
 def _bound(f: ca.Function, params) -> ca.Function:

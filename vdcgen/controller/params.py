@@ -12,7 +12,8 @@ Blocks, in order (m task axes, per object and per cylinder):
     <object>.rho            13    ρ_A of (P-25)
     <object>.theta_lo/hi    13    the projection's bounds (P-3)
     <joint>.<gain>           1    every actuator's own gains (vdcgen.controller.actuators: GAINS); a
-                                  hydraulic one's force-loop gains k_x, k_f (E-20)
+                                  hydraulic one's force-loop gains k_x, k_f (E-20) and its ḟ_pr
+                                  filter's force_rate_cutoff [Hz] (E-25)
     filter_cutoff            1    Hz: the joint-rate and q̈_r low-passes (E-24), (E-25)
     force_filter_cutoff      1    Hz: the contact force's low-pass (E-25), only with `type: lowpass`
     jacobian_damping         1    λ of the damped inverse (E-23)
@@ -359,6 +360,7 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
     out["POSITIVITY"] += [ca.mmin(ca.vertcat(*diagonals)) <= 0]
     out["BOUNDS"] += [P[lay[f"{o}.theta_lo"]] > P[lay[f"{o}.theta_hi"]] for o in lay.objects]
     cut = [P[lay["filter_cutoff"]]] + ([P[lay["force_filter_cutoff"]]] if lay.has("force_filter_cutoff") else [])
+    cut += [P[lay[g]] for g in lay.actuator_gains if g.endswith(".force_rate_cutoff")]
     # 0 < α < 1 of (E-25) as double computes it: x = 2π f_c Ts above ε/4 and below 1075 ln 2   (E-50)
     x = [2.0 * math.pi * c * lay.Ts for c in cut]               # the product of lowpass_factor
     out["FILTER"] += [v <= ALPHA_ONE for v in x] + [v >= ALPHA_ZERO for v in x]

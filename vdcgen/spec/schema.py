@@ -149,7 +149,8 @@ class ActuatorControl:
     # (k = 1e6 N/m) into that limit cycle; 150 Hz (α = 0.06 at Ts = 3 ms) lags 5° and keeps only a
     # light smoothing of the difference (docs/simulation.md, Tuning)
     force_rate_cutoff: float = 150.0
-    RUNTIME_GAINS: ClassVar[tuple[str, ...]] = ("k_x", "k_f")   # params blocks <joint>.k_x, <joint>.k_f
+    # params blocks <joint>.k_x, <joint>.k_f, <joint>.force_rate_cutoff (vdcgen.controller.params)
+    RUNTIME_GAINS: ClassVar[tuple[str, ...]] = ("k_x", "k_f", "force_rate_cutoff")
 
 
 @dataclass(frozen=True)

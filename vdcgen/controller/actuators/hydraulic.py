@@ -21,7 +21,7 @@ from ..filters import lowpass, lowpass_factor
 FRICTION_SMOOTHING = 1e-3   # m/s: tanh(ẋ_r / FRICTION_SMOOTHING) stands in for sign(ẋ_r)
 DP_MIN = 1e4                # Pa: ν(Δp) in the valve inversion never drops below sqrt(DP_MIN)
 # the ḟ_pr filter's cutoff is the spec's actuator key control.force_rate_cutoff (its default, and why:
-# vdcgen.spec.schema.ActuatorControl)
+# vdcgen.spec.schema.ActuatorControl), a runtime parameter like k_x and k_f
 
 
 def friction_regressor(v):
@@ -63,7 +63,7 @@ def initial_state(a) -> dict:
 
 
 def gain_defaults(a) -> dict:
-    return {"k_x": a.control.k_x, "k_f": a.control.k_f}
+    return {"k_x": a.control.k_x, "k_f": a.control.k_f, "force_rate_cutoff": a.control.force_rate_cutoff}
 
 
 def adaptation_gains(a) -> dict:
@@ -81,6 +81,7 @@ def actuator_control_function(name: str, h, ctrl, Ts: float, volumes) -> ca.Func
     x, dx, dx_r, f_cr = ca.SX.sym("x"), ca.SX.sym("dx"), ca.SX.sym("dx_r"), ca.SX.sym("f_cr")
     pa, pb = ca.SX.sym("pa"), ca.SX.sym("pb")
     k_x, k_f = ca.SX.sym("k_x"), ca.SX.sym("k_f")      # runtime parameters (vdcgen.controller.params)
+    f_rate = ca.SX.sym("force_rate_cutoff")             # Hz, a runtime parameter too
     Aa, Ab = h.Aa, h.Ab
     # friction compensation, adapted with s_f = Y_fᵀ (ẋ_r − ẋ)
     Y_f = friction_regressor(dx_r)
@@ -90,7 +91,7 @@ def actuator_control_function(name: str, h, ctrl, Ts: float, volumes) -> ca.Func
     th_f_next = projection_update(th_f, s_f, ctrl.rho_friction, Ts,
                                   ca.DM(f_lo), ca.DM(f_hi))
     # filtered derivative of f_pr
-    alpha = lowpass_factor(ctrl.force_rate_cutoff, Ts)
+    alpha = lowpass_factor(f_rate, Ts)
     dfpr = lowpass(dfpr_prev, (f_pr - ca.if_else(first > 0.5, f_pr, fpr_prev)) / Ts, alpha)     # (E-25)
     # force loop (E-20)
     f_p = piston_force(Aa, Ab, pa, pb)                                            # (E-17)
@@ -118,10 +119,10 @@ def actuator_control_function(name: str, h, ctrl, Ts: float, volumes) -> ca.Func
     unclamped = ca.vertcat(u_unsat, s_f, s_d, s_v)
     return ca.Function(
         f"{name}_control",
-        [th_f, th_d, fpr_prev, dfpr_prev, x, dx, dx_r, f_cr, pa, pb, first, th_v, k_x, k_f],
+        [th_f, th_d, fpr_prev, dfpr_prev, x, dx, dx_r, f_cr, pa, pb, first, th_v, k_x, k_f, f_rate],
         [u, th_f_next, th_d_next, f_pr, dfpr, f_p, th_v_next, unclamped],
         ["theta_f", "theta_d", "f_pr_prev", "df_pr_prev", "x", "dx", "dx_r", "f_cr", "pa", "pb", "first", "theta_v",
-         "k_x", "k_f"],
+         "k_x", "k_f", "force_rate_cutoff"],
         ["u", "theta_f_next", "theta_d_next", "f_pr", "df_pr", "f_p", "theta_v_next", "unclamped"])
 
 
@@ -164,7 +165,7 @@ def control(c, volumes):
     st = c.state
     u, thf, thd, fpr, dfpr, f_p, thv, raw = fn(
         st["theta_f"], st["theta_d"], st["f_pr_prev"], st["df_pr_filtered"], xp, dx, dx_r, f_cr, c.pa, c.pb,
-        c.first, st["theta_v"], c.gains["k_x"], c.gains["k_f"])
+        c.first, st["theta_v"], c.gains["k_x"], c.gains["k_f"], c.gains["force_rate_cutoff"])
     nxt = {"theta_f": thf, "theta_d": thd, "f_pr_prev": fpr, "df_pr_filtered": dfpr, "theta_v": thv}
     return LawOutput(u, nxt, f_cr, fpr, (dx_r - dx) * (fpr - f_p), [raw])
 

@@ -8,7 +8,8 @@ from ...errors import shown
 from .. import schema as S
 from ..reader import Node
 
-POSITIVE = ("D_d", "K_d", "Lambda_f", "Lambda_chi", "K", "filter_cutoff", "force_filter_cutoff")   # > 0
+POSITIVE = ("D_d", "K_d", "Lambda_f", "Lambda_chi", "K", "filter_cutoff", "force_filter_cutoff",
+            "force_rate_cutoff")   # > 0
 # the others (rho, k_x, k_f, jacobian_damping) are >= 0
 
 
