@@ -217,6 +217,39 @@ def cmd_zwidth(args) -> int:
     return 0
 
 
+def _positive(text: str, option: str, lo: float = 0.0, hi: float = float("inf")) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not lo < v < hi:
+        raise SpecError("command line", option, f"is {text!r}", f"a number greater than {lo:g}"
+                        + (f" and less than {hi:g}" if hi < float("inf") else ""))
+    return v
+
+
+def cmd_tune(args) -> int:
+    k_range = _k_range(args.k) if args.k is not None else None
+    points = _count(args.points, "--points", 1, 25)
+    span = _positive(args.span, "--span", 1.0, 1e3)
+    target = _positive(args.target, "--target", 0.0, 1.0)
+    bandwidth = _positive(args.bandwidth, "--bandwidth") if args.bandwidth is not None else None
+    evals = _count(args.max_evals, "--max-evals", 1, 10000)
+    names = [n.strip() for n in args.tunables.split(",") if n.strip()] if args.tunables else None
+    from .tune.api import tune
+    res = tune(args.spec, args.output, args.scenario or (), k_range, points, names, span, bandwidth, target,
+               evals, args.report, args.force)
+    for k, a, b in res.changes:
+        print(f"{k}: {a} -> {b}")
+    if not res.changes:
+        print("no key changed")
+    from .analysis.margin import worst
+    print(f"least margin: {worst(res.before).margin:.3f} -> {worst(res.after).margin:.3f}; "
+          + "; ".join(f"check {s}: {'holds' if h else 'FAILS'}" for s, (h, _) in res.checks.items()))
+    print(f"wrote {res.output}")
+    return 0 if res.ok else 1
+
+
 def cmd_sweep(args) -> int:
     workers = _count(args.workers, "--workers", 1, 4096) if args.workers is not None else None
     from .sweep.spec import load_sweep
@@ -294,6 +327,8 @@ EXAMPLES = {
              "  vdcgen check hydraulic_2dof --scenario impedance-2 --json",
     "simulate": "vdcgen simulate specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/i2\n"
                 "  vdcgen simulate specs/crane_3dof.yaml --scenario my-scenario.yaml --out build/mine --force",
+    "tune": "vdcgen tune specs/hydraulic_2dof.yaml --scenario impedance-2-estimated -o tuned.yaml\n"
+            "  vdcgen tune serial_6dof --scenario press-table --k 1e3:1e7 --points 5 -o arm.yaml",
     "zwidth": "vdcgen zwidth specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/zw --json zw.json\n"
               "  vdcgen zwidth specs/hydraulic_2dof.yaml --scenario impedance-1 --k 1e4:1e6 --points 9 --plane-points 0",
     "sweep": "vdcgen sweep specs/hydraulic_2dof.yaml specs/sweeps/stiffness-filter.yaml --out build/sf\n"
@@ -368,6 +403,24 @@ def build_parser() -> argparse.ArgumentParser:
     z.add_argument("--out", help="output directory (default build/zwidth/<scenario>)")
     z.add_argument("--force", action="store_true", help="write into --out even if it holds files vdcgen did not write")
     z.set_defaults(func=cmd_zwidth)
+    t = _command(sub, "tune", help="choose the controller's tunables for the sampled loop's stability margin (docs/tune.md)")
+    t.add_argument("spec", **SPEC)
+    t.add_argument("--scenario", action="append", help="a scenario to tune for (repeatable; default: the spec's "
+                   "pressing case, as check uses)")
+    t.add_argument("-o", "--output", required=True, help="the tuned spec to write (replaced if it exists; never the spec)")
+    t.add_argument("--k", metavar="MIN:MAX", help="contact stiffness range in N/m (default: the spec's "
+                   "contact.stiffness_range)")
+    t.add_argument("--points", default="3", help="stiffnesses in that range, log-spaced (default 3)")
+    t.add_argument("--tunables", metavar="A,B", help="the tunables to choose (default: the 4 the weakest mode is "
+                   "most sensitive to)")
+    t.add_argument("--span", default="10", help="each tunable within 1/SPAN to SPAN times its spec value (default 10)")
+    t.add_argument("--target", default="0.2", help="the least damping margin to reach (E-55) (default 0.2)")
+    t.add_argument("--bandwidth", metavar="HZ", help="the free-space tracking bandwidth to keep on every linear "
+                   "task axis (default: 0.9 of the spec's)")
+    t.add_argument("--max-evals", default="120", help="loop evaluations the optimiser may use (default 120)")
+    t.add_argument("--report", metavar="DIR", help="report directory (default build/tune/<output name>)")
+    t.add_argument("--force", action="store_true", help="write into --report even if it holds files vdcgen did not write")
+    t.set_defaults(func=cmd_tune)
     w = _command(sub, "sweep", help="a design study: a grid or random sample of scenario variants on dask (docs/sweep.md)")
     w.add_argument("spec", **SPEC)
     w.add_argument("sweep", help="the sweep file (SWEEP.yaml), or the name of a shipped study (stiffness-filter, robustness)")

@@ -9,12 +9,13 @@ equilibrium of the same condition) and one eigen-decomposition per condition and
 The margin of a spectrum is its least relative damping   (E-55)
 
     m = min over the modes outside the quasi-static cluster of  σ / max(ω, ω_min),
-    σ = −ln|z| / Ts (the decay rate), ω = |arg z| / Ts (the frequency), ω_min = 2π · MARGIN_FLOOR_HZ
+    σ = −ln|z| / Ts (the decay rate), ω = |arg z| / Ts (the frequency), ω_min = 2π · MARGIN_FLOOR_HZ,
 
-so m < 0 exactly when the loop is unstable, and for an oscillatory mode m = ζ / √(1 − ζ²), its
-decay per radian. A slow real mode (the task-space error's decay, Λ_χ = K_d D_d⁻¹ under Condition 1
-(P-33)) is measured against ω_min rather than its own rate, so the designed slow modes do not
-dominate the margin the way they dominate the spectral radius ρ = max |z|.
+over the oscillatory modes (ω ≥ ω_min) and the unstable ones (σ < 0), so m < 0 exactly when the
+loop is unstable, and for an oscillatory mode m = ζ / √(1 − ζ²), its decay per radian of its
+oscillation. A stable mode slower than ω_min does not ring: the task-space error's designed decay
+(Λ_χ = K_d D_d⁻¹ under Condition 1 (P-33)) and the chamber pressures' slow levels would otherwise
+set the margin, as they set the spectral radius ρ = max |z|, whatever the local loops do.
 """
 from __future__ import annotations
 
@@ -50,6 +51,8 @@ def damping_margin(sp: Spectrum, Ts: float) -> tuple[float, Mode | None]:
             continue
         sigma = -math.log(abs(z)) / Ts
         omega = abs(math.atan2(z.imag, z.real)) / Ts
+        if omega < w_min and sigma > 0:
+            continue                      # slow and stable: it does not ring
         m = sigma / max(omega, w_min)
         if m < best:
             best, arg = m, md
@@ -184,9 +187,14 @@ class MarginProblem:
             r = Evaluated(cond, m, sp.spectral_radius, md, u, spectrum=sp)
             if cond.k is None:
                 r.bandwidth = _bandwidth(bound, eq, chi_d, A, la.model.spec.contact.axes)
-            if worst is None or (r.margin, -r.spectral_radius) < (worst.margin, -worst.spectral_radius):
-                worst = r
-            worst.command = max(worst.command, u)
+            if worst is not None:             # the worse side, with the larger command and the lower bandwidth
+                r.command = max(r.command, worst.command)
+                if worst.bandwidth is not None:
+                    r.bandwidth = np.minimum(r.bandwidth, worst.bandwidth) if r.bandwidth is not None else worst.bandwidth
+                if (worst.margin, -worst.spectral_radius) <= (r.margin, -r.spectral_radius):
+                    worst.command, worst.bandwidth = r.command, r.bandwidth
+                    r = worst
+            worst = r
         return worst
 
     def _solve(self, c: _CaseLoops, key, bound, plant, chi_d, K_n, f_d):

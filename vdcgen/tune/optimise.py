@@ -1,0 +1,101 @@
+"""The choice of the tunables: the least damping margin (E-55) of the sampled loop over the
+conditions, maximised up to a target, subject to the tracking bandwidth (E-56), the command's range
+at every equilibrium and the params check (Lemma 6 or Condition 1 (P-32)-(P-36), the filters (E-50))
+(docs/tune.md, The optimiser).
+
+The variables are the log-factors x_t = ln s_t of the chosen tunables, bounded by ±ln span. The
+objective, minimised by scipy.optimize.minimize's bounded Powell method (derivative-free: the
+margin is a minimum over modes, not smooth where the weakest mode changes), is
+
+    J(x) = −min(m(x), target) + PENALTY · (Σ_i max(0, 1 − b_i(x)/b_i,min) + Σ_c max(0, u_c(x) − u_max))
+
+m the least margin over the conditions (UNSOLVED where an equilibrium is missing or params_check
+refuses the gains), b_i the free-space tracking bandwidth on linear task axis i and b_i,min its
+floor (the spec's times BANDWIDTH_KEPT, or the user's), u_c the largest command share at condition
+c's equilibrium and u_max = COMMAND_LIMIT. It stops once J reaches −target with no penalty.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ..analysis.margin import COMMAND_LIMIT, Evaluated, MarginProblem, worst
+
+PENALTY = 1.0
+BANDWIDTH_KEPT = 0.9          # the tracking bandwidth floor: this share of the spec's on each axis
+MAX_EVALUATIONS = 120
+XTOL = 0.02                   # in ln s: 2 %
+FTOL = 1e-3
+
+
+@dataclass
+class Outcome:
+    names: tuple[str, ...]
+    factors: tuple[float, ...]
+    objective: float
+    evaluations: int
+    seconds: float
+    reached_target: bool
+    message: str
+
+
+class _Reached(Exception):
+    pass
+
+
+def bandwidths(results: list[Evaluated]) -> np.ndarray | None:
+    """The least tracking bandwidth per linear axis over the free-space conditions (E-56)."""
+    bs = [r.bandwidth for r in results if r.bandwidth is not None]
+    return np.min(np.array(bs), axis=0) if bs else None
+
+
+def objective(results: list[Evaluated], target: float, floor) -> tuple[float, float]:
+    """(J, the penalty) of the module docstring."""
+    m = worst(results).margin
+    pen = sum(max(0.0, r.command - COMMAND_LIMIT) for r in results)
+    b = bandwidths(results)
+    if floor is not None and b is not None:
+        pen += float(np.sum(np.maximum(0.0, 1.0 - b / floor)))
+    return -min(m, target) + PENALTY * pen, pen
+
+
+def optimise(problem: MarginProblem, names: list[str], target: float, floor, max_evaluations: int = MAX_EVALUATIONS,
+             progress=print) -> Outcome:
+    """The factors of `names` that minimise J (module docstring)."""
+    t0, count = time.perf_counter(), [0]
+    best = {"J": math.inf, "x": np.zeros(len(names))}
+    lim = math.log(problem.span)
+
+    def J(x):
+        count[0] += 1
+        res = problem.evaluate(dict(zip(names, np.exp(x))))
+        val, pen = objective(res, target, floor)
+        if val < best["J"]:
+            best.update(J=val, x=np.array(x, float))
+            w = worst(res)
+            progress(f"  [{count[0]:3d}] margin {w.margin:7.3f} ({w.condition.describe()})"
+                     + (f", penalty {pen:.3f}" if pen else "") + "  "
+                     + ", ".join(f"{n} ×{math.exp(v):.3g}" for n, v in zip(names, x) if abs(v) > 1e-9)
+                     + f"  ({time.perf_counter() - t0:.0f} s)")
+        if val <= -target + 1e-12 and pen == 0.0:
+            raise _Reached
+        if count[0] >= max_evaluations:
+            raise StopIteration
+        return val
+
+    msg, reached = "", False
+    try:
+        r = minimize(J, np.zeros(len(names)), method="Powell", bounds=[(-lim, lim)] * len(names),
+                     options={"xtol": XTOL, "ftol": FTOL, "maxfev": max_evaluations})
+        msg = str(r.message)
+    except _Reached:
+        msg, reached = f"the target margin {target:g} is reached", True
+    except StopIteration:
+        msg = f"stopped after {max_evaluations} evaluations"
+    x = best["x"]
+    return Outcome(tuple(names), tuple(float(v) for v in np.exp(x)), best["J"], count[0],
+                   time.perf_counter() - t0, reached, msg)
