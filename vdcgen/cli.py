@@ -414,7 +414,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--tunables", metavar="A,B", help="the tunables to choose (default: the 4 the weakest mode is "
                    "most sensitive to)")
     t.add_argument("--span", default="10", help="each tunable within 1/SPAN to SPAN times its spec value (default 10)")
-    t.add_argument("--target", default="0.2", help="the least damping margin to reach (E-55) (default 0.2)")
+    t.add_argument("--target", default="0.2", help="the least damping margin to reach (E-60) (default 0.2)")
     t.add_argument("--bandwidth", metavar="HZ", help="the free-space tracking bandwidth to keep on every linear "
                    "task axis (default: 0.9 of the spec's)")
     t.add_argument("--max-evals", default="120", help="loop evaluations the optimiser may use (default 120)")

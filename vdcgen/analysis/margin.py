@@ -6,7 +6,7 @@ The loops are built once per condition and side of the valve, with the params as
 (vdcgen.analysis.loop.bind_params); a value of the tunables costs one Newton solve (from the last
 equilibrium of the same condition) and one eigen-decomposition per condition and side.
 
-The margin of a spectrum is its least relative damping   (E-55)
+The margin of a spectrum is its least relative damping   (E-60)
 
     m = min over the modes outside the quasi-static cluster of  σ / max(ω, ω_min),
     σ = −ln|z| / Ts (the decay rate), ω = |arg z| / Ts (the frequency), ω_min = 2π · MARGIN_FLOOR_HZ,
@@ -33,16 +33,16 @@ from .modes import Mode, Spectrum, spectrum
 from .point import LoopAnalysis
 from .tunables import Tunable, params_at, tunables
 
-MARGIN_FLOOR_HZ = 1.0          # ω_min of (E-55)
+MARGIN_FLOOR_HZ = 1.0          # ω_min of (E-60)
 UNSOLVED = -1.0                # the margin of a condition without an equilibrium (below every stable one)
-BANDWIDTH_LO_HZ = 0.01         # the frequency grid of (E-56)
+BANDWIDTH_LO_HZ = 0.01         # the frequency grid of (E-61)
 BANDWIDTH_POINTS = 80
 SPAN = 10.0                    # each tunable from 1/SPAN to SPAN times the spec's value
 COMMAND_LIMIT = 0.95           # |u| at an equilibrium above this share of the command's range: saturating
 
 
 def damping_margin(sp: Spectrum, Ts: float) -> tuple[float, Mode | None]:
-    """(m, the mode that sets it) of (E-55)."""
+    """(m, the mode that sets it) of (E-60)."""
     w_min = 2.0 * math.pi * MARGIN_FLOOR_HZ
     best, arg = math.inf, None
     for md in sp.modes:
@@ -71,13 +71,13 @@ class Condition:
 @dataclass
 class Evaluated:
     condition: Condition
-    margin: float                # (E-55); UNSOLVED without an equilibrium
+    margin: float                # (E-60); UNSOLVED without an equilibrium
     spectral_radius: float       # nan without an equilibrium
     mode: Mode | None            # the mode that sets the margin
     command: float               # max |u| / its range at the equilibrium (the valve's, or the effort's)
     error: str | None = None
     spectrum: Spectrum | None = None
-    bandwidth: np.ndarray | None = None   # Hz, per linear task axis: the free-space hold's tracking (E-56)
+    bandwidth: np.ndarray | None = None   # Hz, per linear task axis: the free-space hold's tracking (E-61)
 
     @property
     def stable(self) -> bool:
@@ -217,7 +217,7 @@ def tracking_bandwidth(A, B_ref, C, Ts: float) -> np.ndarray:
     target χ_d,i = e^{jωt} (with its rates χ̇_d = jω χ_d, χ̈_d = −ω² χ_d, as a path gives them):
     |1 − T_ii| > 1 − 1/√2 with T(ω) = C (e^{jωTs} I − A)⁻¹ (B_χ + jω B_χ̇ − ω² B_χ̈), on a log grid
     from BANDWIDTH_LO_HZ to half the Nyquist frequency, refined in log f; that end where it never does
-    (E-56). B_ref = [B_χ, B_χ̇, B_χ̈], each with one column per axis of C."""
+    (E-61). B_ref = [B_χ, B_χ̇, B_χ̈], each with one column per axis of C."""
     A, B_ref, C = (np.asarray(M, float) for M in (A, B_ref, C))
     m = B_ref.shape[1] // 3
     Bx, Bv, Ba = B_ref[:, :m], B_ref[:, m:2 * m], B_ref[:, 2 * m:]
@@ -245,7 +245,7 @@ def tracking_bandwidth(A, B_ref, C, Ts: float) -> np.ndarray:
 
 
 def _bandwidth(loop, eq, chi_d, A, axes) -> np.ndarray:
-    """The free-space hold's tracking bandwidth on the linear task axes (E-56)."""
+    """The free-space hold's tracking bandwidth on the linear task axes (E-61)."""
     C = np.asarray(loop.linear(eq.X, np.zeros(3), chi_d, eq.f_d)[4])
     B = np.asarray(loop.reference(eq.X, np.zeros(3), chi_d, eq.f_d))
     m, lin = len(axes), [i for i, a in enumerate(axes) if a in "xyz"]

@@ -2,10 +2,10 @@
 passes (docs/tune.md, Sensitivities).
 
 At the spec's values, the weakest condition c* (vdcgen.analysis.margin: the least damping margin
-(E-55) over the conditions) is evaluated again with each tunable t (vdcgen.analysis.tunables) at
+(E-60) over the conditions) is evaluated again with each tunable t (vdcgen.analysis.tunables) at
 s = e^{±h}, the loop linearised exactly at each re-solved equilibrium:
 
-    ∂m*/∂ln s_t ≈ (m*(e^{h}) − m*(e^{−h})) / 2h                        (E-57)
+    ∂m*/∂ln s_t ≈ (m*(e^{h}) − m*(e^{−h})) / 2h                        (E-62)
 
 m* the margin of the condition c* (its weakest mode, which may change from one side to the other).
 The suggestion is for the tunable whose move helps most: its factor stepped by e^{h} in the helping
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from .margin import Evaluated, MarginProblem, worst
 
-STEP = math.log(1.25)          # h of (E-57)
+STEP = math.log(1.25)          # h of (E-62)
 BISECTIONS = 4
 
 
@@ -29,7 +29,7 @@ class Sensitivity:
     key: str                    # its spec key
     value: float                # the spec's value (K_A: its first entry)
     unit: str
-    slope: float                # ∂m*/∂ln s (E-57)
+    slope: float                # ∂m*/∂ln s (E-62)
 
     @property
     def direction(self) -> str:
@@ -51,7 +51,7 @@ def _margin_at(problem: MarginProblem, condition, factors: dict) -> float:
 
 
 def sensitivities(problem: MarginProblem, at_spec: list[Evaluated] | None = None) -> tuple[Evaluated, list[Sensitivity]]:
-    """(c* at the spec's values, every tunable's ∂m*/∂ln s, largest |slope| first) (E-57)."""
+    """(c* at the spec's values, every tunable's ∂m*/∂ln s, largest |slope| first) (E-62)."""
     results = problem.evaluate({}) if at_spec is None else at_spec
     weak = worst(results)
     out = []

@@ -24,7 +24,7 @@ from ..errors import SpecError
 from ..output_paths import atomic_write, check_file_path, claim_dir
 from .optimise import BANDWIDTH_KEPT, MAX_EVALUATIONS, Outcome, bandwidths, optimise
 
-TARGET_MARGIN = 0.2      # (E-55): ζ ≈ 0.2 on the weakest ringing mode
+TARGET_MARGIN = 0.2      # (E-60): ζ ≈ 0.2 on the weakest ringing mode
 CHOSEN = 4               # tunables optimised by default: the most sensitive ones
 MAP_POINTS = 13          # the zwidth map before and after: k from 1e3 to 1e7 N/m
 MARKER = "outputs.json"
@@ -98,7 +98,8 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
                    if not math.isclose(tun[n].factor_of(f), 1.0, rel_tol=1e-9)}
     elif chosen:
         progress("  the spec already meets the target margin: nothing to change")
-    changes, text = _tuned_text(problem, spec_path, factors, before, ks, [c.name for c in cases])
+    changes, text = _tuned_text(problem, spec_path, factors, worst(before).margin, ks,
+                                 [c.name for c in cases])
     atomic_write(output, text, "the tuned spec")
     progress(f"wrote {output}")
     after_cases = [load_case(output, s) for s in (scenarios or [None])]
@@ -154,9 +155,8 @@ def _chosen(problem, sens, names, excluded) -> list[str]:
     return [s.name for s in sens if s.slope != 0.0][:CHOSEN]
 
 
-def _tuned_text(problem, spec_path: Path, factors: dict, before, ks, scenarios) -> tuple[list, str]:
+def _tuned_text(problem, spec_path: Path, factors: dict, margin: float | None, ks, scenarios) -> tuple[list, str]:
     """(changes, the tuned spec's text): the spec's YAML tree with the overlay merged in."""
-    from ..analysis.margin import worst
     from ..analysis.tunables import overlay
     from ..sim import overrides
     from ..sim.preflight import _spec_tree
@@ -167,11 +167,25 @@ def _tuned_text(problem, spec_path: Path, factors: dict, before, ks, scenarios) 
     changes = [(t.path, _shown(t.spec_value(1.0)), _shown(t.spec_value(factors[t.name]))) for t in tun]
     text, _ = read_text(spec_path, "a YAML spec")
     tree = overrides.plain(overrides.merge(_spec_tree(text, str(spec_path)), ov, _NoScenario(), {}))
+    dropped = _absolute_ranges(tree, tun)
+    changes += [(f"retune.{n}", "an absolute range", "removed: it did not hold the tuned value") for n in dropped]
     header = [f"Tuned by vdcgen tune from {spec_path.name} for {', '.join(scenarios)}"
               + (f" at k = {', '.join(f'{k:.3g}' for k in ks)} N/m" if ks else "") + ".",
-              f"The least damping margin (E-55) at the spec's values: {worst(before).margin:.3f}.",
+              *([f"The least damping margin (E-60) at the spec's values: {margin:.3f}."] if margin is not None else []),
               *([f"{k}: {a} -> {b}" for k, a, b in changes] or ["No key changed."])]
     return changes, spec_text(tree, header=header)
+
+
+def _absolute_ranges(tree: dict, tun) -> list[str]:
+    """Remove from `tree` the retune entries of changed tunables given as absolute [lo, hi] (the
+    parser refuses a range that does not hold the spec's value; a {scale: …} range moves with it)."""
+    box = tree.get("retune") or {}
+    out = [t.name for t in tun if t.name in box and not isinstance(box[t.name], dict)]
+    for n in out:
+        del box[n]
+    if "retune" in tree and not box:
+        del tree["retune"]
+    return out
 
 
 class _NoScenario:

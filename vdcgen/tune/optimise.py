@@ -1,5 +1,5 @@
-"""The choice of the tunables: the least damping margin (E-55) of the sampled loop over the
-conditions, maximised up to a target, subject to the tracking bandwidth (E-56), the command's range
+"""The choice of the tunables: the least damping margin (E-60) of the sampled loop over the
+conditions, maximised up to a target, subject to the tracking bandwidth (E-61), the command's range
 at every equilibrium and the params check (Lemma 6 or Condition 1 (P-32)-(P-36), the filters (E-50))
 (docs/tune.md, The optimiser).
 
@@ -48,7 +48,7 @@ class _Reached(Exception):
 
 
 def bandwidths(results: list[Evaluated]) -> np.ndarray | None:
-    """The least tracking bandwidth per linear axis over the free-space conditions (E-56)."""
+    """The least tracking bandwidth per linear axis over the free-space conditions (E-61)."""
     bs = [r.bandwidth for r in results if r.bandwidth is not None]
     return np.min(np.array(bs), axis=0) if bs else None
 

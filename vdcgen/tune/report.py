@@ -29,18 +29,18 @@ def markdown(res: TuneResult, floor, target: float) -> str:
     L = [f"# vdcgen tune: {res.spec_path.name} → {res.output.name}", "",
          f"Scenarios: {', '.join(res.scenarios)}; contact stiffnesses "
          + (", ".join(f"{k:.3g}" for k in res.stiffnesses) + " N/m" if res.stiffnesses else "none (free space)")
-         + f". Target margin (E-55): {target:g}. Result: **{'passes' if res.ok else 'FALLS SHORT'}** "
+         + f". Target margin (E-60): {target:g}. Result: **{'passes' if res.ok else 'FALLS SHORT'}** "
          f"({res.seconds:.0f} s).", ""]
     for title, rs in (("Before (the spec's values)", res.before), ("After (the tuned spec, read back)", res.after)):
         L += [f"## {title}", "", "| condition | margin | ρ | the weakest mode |", "|---|---|---|---|"]
         L += [_row(r) for r in rs] + [""]
         b = [r.bandwidth for r in rs if r.bandwidth is not None]
         if b:
-            L += ["Tracking bandwidth (E-56), per linear task axis: "
+            L += ["Tracking bandwidth (E-61), per linear task axis: "
                   + ", ".join(f"{x:.2f} Hz" for x in np.min(np.array(b), axis=0))
                   + ("" if floor is None or title.startswith("Before") else
                      " (floor " + ", ".join(f"{x:.2f}" for x in floor) + " Hz)"), ""]
-    L += ["## Sensitivities at the spec's values (E-57)", "", "| tunable | spec key | value | ∂m/∂ln s | move |",
+    L += ["## Sensitivities at the spec's values (E-62)", "", "| tunable | spec key | value | ∂m/∂ln s | move |",
           "|---|---|---|---|---|"]
     L += [f"| {s.name} | `{s.key}` | {s.value:g} {s.unit} | {s.slope:+.4f} | {s.direction} |" for s in res.sensitivities]
     if res.excluded:
@@ -72,7 +72,7 @@ def plot_margins(res: TuneResult, path: Path) -> Path:
         a1.bar(x + off, [r.margin if r.error is None else np.nan for r in rs], 0.4, label=lab)
     a1.axhline(0.0, color="tab:red", lw=1)
     a1.set_xticks(x, names, rotation=20, ha="right", fontsize=7)
-    a1.set_ylabel("least damping margin (E-55)")
+    a1.set_ylabel("least damping margin (E-60)")
     a1.legend(fontsize=8)
     for w, m in res.maps.items():
         if m:
