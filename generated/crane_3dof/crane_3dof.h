@@ -324,7 +324,7 @@ extern "C" {
 #define CRANE_3DOF_WS_ARG 11
 #define CRANE_3DOF_WS_RES 16
 #define CRANE_3DOF_WS_IW 1
-#define CRANE_3DOF_WS_W 404
+#define CRANE_3DOF_WS_W 407
 typedef struct {
   const casadi_real* arg[CRANE_3DOF_WS_ARG];
   casadi_real* res[CRANE_3DOF_WS_RES];
@@ -458,7 +458,7 @@ typedef struct {
   casadi_real pa[3];  /* 3, Pa */
   casadi_real pb[3];  /* 3, Pa */
   casadi_real f_contact[2];  /* 2, N */
-  casadi_real params[181];  /* 181, runtime parameters: see crane_3dof_params and manifest params_layout */
+  casadi_real params[184];  /* 184, runtime parameters: see crane_3dof_params and manifest params_layout */
 } crane_3dof_controller_step_in;
 typedef struct {
   casadi_real state_next[116];  /* 116, see manifest state_layout */
@@ -482,7 +482,7 @@ int crane_3dof_controller_step_eval(const crane_3dof_controller_step_in* in, cra
 
 /* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of crane_3dof_params_check (0: they hold) */
 typedef struct {
-  casadi_real params[181];  /* 181, see crane_3dof_params */
+  casadi_real params[184];  /* 184, see crane_3dof_params */
 } crane_3dof_params_conditions_in;
 typedef struct {
   casadi_real code[1];  /* 1, sum of CRANE_3DOF_PARAMS_* bits */
@@ -584,7 +584,7 @@ int crane_3dof_step(const crane_3dof_controller_step_in* in, crane_3dof_controll
 /* Runtime parameters: every tunable gain, the step's input in->params (a flat array laid out
  * as crane_3dof_params). Fill them with crane_3dof_params_default, change them, verify them with
  * crane_3dof_params_check, then copy them into in->params. Ts and the model stay fixed in the code. */
-#define CRANE_3DOF_PARAMS_SIZE 181
+#define CRANE_3DOF_PARAMS_SIZE 184
 typedef struct {
   casadi_real D_d[2];  /* offset 0 */
   casadi_real K_d[2];  /* offset 2 */
@@ -605,27 +605,30 @@ typedef struct {
   casadi_real object_3_theta_hi[13];  /* offset 131 */
   casadi_real lift_k_x[1];  /* offset 144 */
   casadi_real lift_k_f[1];  /* offset 145 */
-  casadi_real tilt_k_x[1];  /* offset 146 */
-  casadi_real tilt_k_f[1];  /* offset 147 */
-  casadi_real extension_k_x[1];  /* offset 148 */
-  casadi_real extension_k_f[1];  /* offset 149 */
-  casadi_real filter_cutoff[1];  /* offset 150 */
-  casadi_real force_filter_cutoff[1];  /* offset 151 */
-  casadi_real jacobian_damping[1];  /* offset 152 */
-  casadi_real plausible_q_lo[3];  /* offset 153 */
-  casadi_real plausible_q_hi[3];  /* offset 156 */
-  casadi_real plausible_rate[3];  /* offset 159 */
-  casadi_real plausible_p_lo[3];  /* offset 162 */
-  casadi_real plausible_p_hi[3];  /* offset 165 */
-  casadi_real plausible_p_rate[3];  /* offset 168 */
-  casadi_real plausible_f_max[2];  /* offset 171 */
-  casadi_real plausible_f_stiffness[2];  /* offset 173 */
-  casadi_real hold_samples[1];  /* offset 175 */
-  casadi_real lift_slew[1];  /* offset 176 */
-  casadi_real tilt_slew[1];  /* offset 177 */
-  casadi_real extension_slew[1];  /* offset 178 */
-  casadi_real recovery_time[1];  /* offset 179 */
-  casadi_real blend_time[1];  /* offset 180 */
+  casadi_real lift_force_rate_cutoff[1];  /* offset 146 */
+  casadi_real tilt_k_x[1];  /* offset 147 */
+  casadi_real tilt_k_f[1];  /* offset 148 */
+  casadi_real tilt_force_rate_cutoff[1];  /* offset 149 */
+  casadi_real extension_k_x[1];  /* offset 150 */
+  casadi_real extension_k_f[1];  /* offset 151 */
+  casadi_real extension_force_rate_cutoff[1];  /* offset 152 */
+  casadi_real filter_cutoff[1];  /* offset 153 */
+  casadi_real force_filter_cutoff[1];  /* offset 154 */
+  casadi_real jacobian_damping[1];  /* offset 155 */
+  casadi_real plausible_q_lo[3];  /* offset 156 */
+  casadi_real plausible_q_hi[3];  /* offset 159 */
+  casadi_real plausible_rate[3];  /* offset 162 */
+  casadi_real plausible_p_lo[3];  /* offset 165 */
+  casadi_real plausible_p_hi[3];  /* offset 168 */
+  casadi_real plausible_p_rate[3];  /* offset 171 */
+  casadi_real plausible_f_max[2];  /* offset 174 */
+  casadi_real plausible_f_stiffness[2];  /* offset 176 */
+  casadi_real hold_samples[1];  /* offset 178 */
+  casadi_real lift_slew[1];  /* offset 179 */
+  casadi_real tilt_slew[1];  /* offset 180 */
+  casadi_real extension_slew[1];  /* offset 181 */
+  casadi_real recovery_time[1];  /* offset 182 */
+  casadi_real blend_time[1];  /* offset 183 */
 } crane_3dof_params;
 typedef char crane_3dof_params_size_check[(sizeof(crane_3dof_params) == CRANE_3DOF_PARAMS_SIZE * sizeof(casadi_real)) ? 1 : -1];
 /* crane_3dof_params_check codes (a sum of these bits; 0: every condition holds): */

@@ -270,7 +270,7 @@ extern "C" {
 #define HYDRAULIC_2DOF_WS_ARG 11
 #define HYDRAULIC_2DOF_WS_RES 16
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 317
+#define HYDRAULIC_2DOF_WS_W 319
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];
@@ -380,7 +380,7 @@ typedef struct {
   casadi_real pa[2];  /* 2, Pa */
   casadi_real pb[2];  /* 2, Pa */
   casadi_real f_contact[2];  /* 2, N */
-  casadi_real params[127];  /* 127, runtime parameters: see hydraulic_2dof_params and manifest params_layout */
+  casadi_real params[129];  /* 129, runtime parameters: see hydraulic_2dof_params and manifest params_layout */
 } hydraulic_2dof_controller_step_in;
 typedef struct {
   casadi_real state_next[92];  /* 92, see manifest state_layout */
@@ -404,7 +404,7 @@ int hydraulic_2dof_controller_step_eval(const hydraulic_2dof_controller_step_in*
 
 /* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of hydraulic_2dof_params_check (0: they hold) */
 typedef struct {
-  casadi_real params[127];  /* 127, see hydraulic_2dof_params */
+  casadi_real params[129];  /* 129, see hydraulic_2dof_params */
 } hydraulic_2dof_params_conditions_in;
 typedef struct {
   casadi_real code[1];  /* 1, sum of HYDRAULIC_2DOF_PARAMS_* bits */
@@ -502,7 +502,7 @@ int hydraulic_2dof_step(const hydraulic_2dof_controller_step_in* in, hydraulic_2
 /* Runtime parameters: every tunable gain, the step's input in->params (a flat array laid out
  * as hydraulic_2dof_params). Fill them with hydraulic_2dof_params_default, change them, verify them with
  * hydraulic_2dof_params_check, then copy them into in->params. Ts and the model stay fixed in the code. */
-#define HYDRAULIC_2DOF_PARAMS_SIZE 127
+#define HYDRAULIC_2DOF_PARAMS_SIZE 129
 typedef struct {
   casadi_real D_d[2];  /* offset 0 */
   casadi_real K_d[2];  /* offset 2 */
@@ -519,24 +519,26 @@ typedef struct {
   casadi_real object_2_theta_hi[13];  /* offset 86 */
   casadi_real lift_k_x[1];  /* offset 99 */
   casadi_real lift_k_f[1];  /* offset 100 */
-  casadi_real tilt_k_x[1];  /* offset 101 */
-  casadi_real tilt_k_f[1];  /* offset 102 */
-  casadi_real filter_cutoff[1];  /* offset 103 */
-  casadi_real force_filter_cutoff[1];  /* offset 104 */
-  casadi_real jacobian_damping[1];  /* offset 105 */
-  casadi_real plausible_q_lo[2];  /* offset 106 */
-  casadi_real plausible_q_hi[2];  /* offset 108 */
-  casadi_real plausible_rate[2];  /* offset 110 */
-  casadi_real plausible_p_lo[2];  /* offset 112 */
-  casadi_real plausible_p_hi[2];  /* offset 114 */
-  casadi_real plausible_p_rate[2];  /* offset 116 */
-  casadi_real plausible_f_max[2];  /* offset 118 */
-  casadi_real plausible_f_stiffness[2];  /* offset 120 */
-  casadi_real hold_samples[1];  /* offset 122 */
-  casadi_real lift_slew[1];  /* offset 123 */
-  casadi_real tilt_slew[1];  /* offset 124 */
-  casadi_real recovery_time[1];  /* offset 125 */
-  casadi_real blend_time[1];  /* offset 126 */
+  casadi_real lift_force_rate_cutoff[1];  /* offset 101 */
+  casadi_real tilt_k_x[1];  /* offset 102 */
+  casadi_real tilt_k_f[1];  /* offset 103 */
+  casadi_real tilt_force_rate_cutoff[1];  /* offset 104 */
+  casadi_real filter_cutoff[1];  /* offset 105 */
+  casadi_real force_filter_cutoff[1];  /* offset 106 */
+  casadi_real jacobian_damping[1];  /* offset 107 */
+  casadi_real plausible_q_lo[2];  /* offset 108 */
+  casadi_real plausible_q_hi[2];  /* offset 110 */
+  casadi_real plausible_rate[2];  /* offset 112 */
+  casadi_real plausible_p_lo[2];  /* offset 114 */
+  casadi_real plausible_p_hi[2];  /* offset 116 */
+  casadi_real plausible_p_rate[2];  /* offset 118 */
+  casadi_real plausible_f_max[2];  /* offset 120 */
+  casadi_real plausible_f_stiffness[2];  /* offset 122 */
+  casadi_real hold_samples[1];  /* offset 124 */
+  casadi_real lift_slew[1];  /* offset 125 */
+  casadi_real tilt_slew[1];  /* offset 126 */
+  casadi_real recovery_time[1];  /* offset 127 */
+  casadi_real blend_time[1];  /* offset 128 */
 } hydraulic_2dof_params;
 typedef char hydraulic_2dof_params_size_check[(sizeof(hydraulic_2dof_params) == HYDRAULIC_2DOF_PARAMS_SIZE * sizeof(casadi_real)) ? 1 : -1];
 /* hydraulic_2dof_params_check codes (a sum of these bits; 0: every condition holds): */

@@ -378,7 +378,7 @@ extern "C" {
 #define TIMBER_CRANE_4DOF_WS_ARG 11
 #define TIMBER_CRANE_4DOF_WS_RES 16
 #define TIMBER_CRANE_4DOF_WS_IW 1
-#define TIMBER_CRANE_4DOF_WS_W 655
+#define TIMBER_CRANE_4DOF_WS_W 659
 typedef struct {
   const casadi_real* arg[TIMBER_CRANE_4DOF_WS_ARG];
   casadi_real* res[TIMBER_CRANE_4DOF_WS_RES];
@@ -536,7 +536,7 @@ typedef struct {
   casadi_real pa[4];  /* 4, Pa */
   casadi_real pb[4];  /* 4, Pa */
   casadi_real f_contact[3];  /* 3, N */
-  casadi_real params[361];  /* 361, runtime parameters: see timber_crane_4dof_params and manifest params_layout */
+  casadi_real params[365];  /* 365, runtime parameters: see timber_crane_4dof_params and manifest params_layout */
 } timber_crane_4dof_controller_step_in;
 typedef struct {
   casadi_real state_next[155];  /* 155, see manifest state_layout */
@@ -560,7 +560,7 @@ int timber_crane_4dof_controller_step_eval(const timber_crane_4dof_controller_st
 
 /* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of timber_crane_4dof_params_check (0: they hold) */
 typedef struct {
-  casadi_real params[361];  /* 361, see timber_crane_4dof_params */
+  casadi_real params[365];  /* 365, see timber_crane_4dof_params */
 } timber_crane_4dof_params_conditions_in;
 typedef struct {
   casadi_real code[1];  /* 1, sum of TIMBER_CRANE_4DOF_PARAMS_* bits */
@@ -668,7 +668,7 @@ int timber_crane_4dof_step(const timber_crane_4dof_controller_step_in* in, timbe
 /* Runtime parameters: every tunable gain, the step's input in->params (a flat array laid out
  * as timber_crane_4dof_params). Fill them with timber_crane_4dof_params_default, change them, verify them with
  * timber_crane_4dof_params_check, then copy them into in->params. Ts and the model stay fixed in the code. */
-#define TIMBER_CRANE_4DOF_PARAMS_SIZE 361
+#define TIMBER_CRANE_4DOF_PARAMS_SIZE 365
 typedef struct {
   casadi_real D_d[3];  /* offset 0 */
   casadi_real K_d[3];  /* offset 3 */
@@ -693,30 +693,34 @@ typedef struct {
   casadi_real extension_theta_hi[13];  /* offset 300 */
   casadi_real slew_k_x[1];  /* offset 313 */
   casadi_real slew_k_f[1];  /* offset 314 */
-  casadi_real lift_k_x[1];  /* offset 315 */
-  casadi_real lift_k_f[1];  /* offset 316 */
-  casadi_real jib_k_x[1];  /* offset 317 */
-  casadi_real jib_k_f[1];  /* offset 318 */
-  casadi_real telescope_k_x[1];  /* offset 319 */
-  casadi_real telescope_k_f[1];  /* offset 320 */
-  casadi_real filter_cutoff[1];  /* offset 321 */
-  casadi_real force_filter_cutoff[1];  /* offset 322 */
-  casadi_real jacobian_damping[1];  /* offset 323 */
-  casadi_real plausible_q_lo[4];  /* offset 324 */
-  casadi_real plausible_q_hi[4];  /* offset 328 */
-  casadi_real plausible_rate[4];  /* offset 332 */
-  casadi_real plausible_p_lo[4];  /* offset 336 */
-  casadi_real plausible_p_hi[4];  /* offset 340 */
-  casadi_real plausible_p_rate[4];  /* offset 344 */
-  casadi_real plausible_f_max[3];  /* offset 348 */
-  casadi_real plausible_f_stiffness[3];  /* offset 351 */
-  casadi_real hold_samples[1];  /* offset 354 */
-  casadi_real slew_slew[1];  /* offset 355 */
-  casadi_real lift_slew[1];  /* offset 356 */
-  casadi_real jib_slew[1];  /* offset 357 */
-  casadi_real telescope_slew[1];  /* offset 358 */
-  casadi_real recovery_time[1];  /* offset 359 */
-  casadi_real blend_time[1];  /* offset 360 */
+  casadi_real slew_force_rate_cutoff[1];  /* offset 315 */
+  casadi_real lift_k_x[1];  /* offset 316 */
+  casadi_real lift_k_f[1];  /* offset 317 */
+  casadi_real lift_force_rate_cutoff[1];  /* offset 318 */
+  casadi_real jib_k_x[1];  /* offset 319 */
+  casadi_real jib_k_f[1];  /* offset 320 */
+  casadi_real jib_force_rate_cutoff[1];  /* offset 321 */
+  casadi_real telescope_k_x[1];  /* offset 322 */
+  casadi_real telescope_k_f[1];  /* offset 323 */
+  casadi_real telescope_force_rate_cutoff[1];  /* offset 324 */
+  casadi_real filter_cutoff[1];  /* offset 325 */
+  casadi_real force_filter_cutoff[1];  /* offset 326 */
+  casadi_real jacobian_damping[1];  /* offset 327 */
+  casadi_real plausible_q_lo[4];  /* offset 328 */
+  casadi_real plausible_q_hi[4];  /* offset 332 */
+  casadi_real plausible_rate[4];  /* offset 336 */
+  casadi_real plausible_p_lo[4];  /* offset 340 */
+  casadi_real plausible_p_hi[4];  /* offset 344 */
+  casadi_real plausible_p_rate[4];  /* offset 348 */
+  casadi_real plausible_f_max[3];  /* offset 352 */
+  casadi_real plausible_f_stiffness[3];  /* offset 355 */
+  casadi_real hold_samples[1];  /* offset 358 */
+  casadi_real slew_slew[1];  /* offset 359 */
+  casadi_real lift_slew[1];  /* offset 360 */
+  casadi_real jib_slew[1];  /* offset 361 */
+  casadi_real telescope_slew[1];  /* offset 362 */
+  casadi_real recovery_time[1];  /* offset 363 */
+  casadi_real blend_time[1];  /* offset 364 */
 } timber_crane_4dof_params;
 typedef char timber_crane_4dof_params_size_check[(sizeof(timber_crane_4dof_params) == TIMBER_CRANE_4DOF_PARAMS_SIZE * sizeof(casadi_real)) ? 1 : -1];
 /* timber_crane_4dof_params_check codes (a sum of these bits; 0: every condition holds): */
