@@ -19,7 +19,9 @@ from .report import CheckItem, not_checked
 NAME = "closed_loop"
 STATEMENT = ("The sampled closed loop (the plant over Ts with the command held, the scenario's computation delay, "
              "the emitted step) is linearised exactly at the free-space hold and at the steady pressing "
-             "equilibrium; every mode outside the quasi-static cluster lies inside the unit circle (docs/zwidth.md).")
+             "equilibrium; every mode outside the quasi-static cluster lies inside the unit circle (docs/zwidth.md); "
+             "the scenario's run and the describing function of the friction and its compensation (E-55) show no "
+             "sustained oscillation (docs/check.md).")
 
 
 def _verdict(where: str, point) -> str:
@@ -41,6 +43,22 @@ def _details(point) -> dict:
             "quasi_static_modes": [{"z": q.z.real, "state": q.state} for q in point.worse.spectrum.quasi_static]}
 
 
+def _nonlinear_evidence(spec_path, case, analysis, points) -> dict:
+    """The run and the describing function (vdcgen.analysis.evidence): their verdicts, the failures'
+    headlines and the details."""
+    from ..analysis.evidence import predictions, run_headline, run_scenario
+    run = run_scenario(spec_path, case.scenario)
+    df = predictions(analysis, points)
+    failing = [h for h in [run_headline(run)] if h] + [p.headline() for p in df if p.oscillates]
+    verdicts = [run_headline(run) or (f"closed-loop run ({run['simulated_s']:.1f} s): no sustained oscillation, "
+                                      f"valve HF rms {run['valve_hf_rms'] or 0:.3f}")]
+    verdicts += [p.headline() if p.oscillates else f"describing function (E-55), {p.where}: "
+                 + ("self-excited below the detector's threshold" if p.self_excited else
+                    f"no self-excited cycle (|z| = {p.small_radius:.4f} at small amplitude)") for p in df]
+    return {"failing": failing, "verdicts": verdicts,
+            "details": {"run": run, "describing_function": [p.to_json() for p in df]}}
+
+
 def closed_loop_item(spec_path, scenario=None) -> CheckItem:
     """The item for `spec_path` with `scenario` (a name, path or Scenario; None: the spec's
     default pressing case, vdcgen.analysis.case.default_scenario)."""
@@ -53,18 +71,22 @@ def closed_loop_item(spec_path, scenario=None) -> CheckItem:
         points[where] = analysis.contact(case.k, impedance=False)
     failing = [f"{w}: {p.worse.spectrum.worst.hz:.1f} Hz mode, |z| = {p.spectral_radius:.4f}" if p.sides
                else f"{w}: no equilibrium ({p.error})" for w, p in points.items() if not p.stable]
+    evidence = _nonlinear_evidence(spec_path, case, analysis, points)
+    failing += evidence["failing"]
     d = case.scenario.delay
     c = case.compliant
     details = {"scenario": case.name, "k_N_per_m": case.k, "delay_samples": d,
                **({"compliant_axis": c.to_json()} if c is not None and case.plane is not None else {}),
-               **{w: _details(p) for w, p in points.items()}}
+               **{w: _details(p) for w, p in points.items()}, "nonlinear_evidence": evidence["details"]}
     statement = (f"The sampled closed loop of {case.name} (the plant over Ts = {case.controller_spec.sample_time:g} s "
                  f"with the command held, {d} sample{'s' if d != 1 else ''} of computation delay, the emitted "
                  "step) is linearised exactly at the free-space hold and at the steady pressing equilibrium"
                  + (f", pressing along {c.describe()}" if c is not None and case.plane is not None else "")
                  + "; every mode outside the quasi-static cluster lies inside the unit circle. Coulomb friction "
-                 "and the adaptation are left out of the linear model (docs/zwidth.md).")
-    value = "; ".join(_verdict(w, p) for w, p in points.items())
+                 "and the adaptation are left out of the linear model (docs/zwidth.md); nonlinear evidence: the "
+                 "scenario run as simulate runs it, through its oscillation detector, and a describing-function "
+                 "harmonic balance of the friction and its compensation (E-55) find no sustained oscillation.")
+    value = "; ".join([_verdict(w, p) for w, p in points.items()] + evidence["verdicts"])
     if case.plane is None:
         statement += " The scenario has no contact plane: the free-space hold only."
     elif case.hold is None:
