@@ -15,12 +15,19 @@ def _check(capsys, *args):
     return code, doc, {i["name"]: i for i in doc["items"]}
 
 
-def test_rig_loop_is_stable_at_the_spec_default_and_at_impedance_2(capsys):
-    for extra in ([], ["--scenario", "impedance-2"]):
-        code, doc, items = _check(capsys, RIG, *extra)
-        item = items["closed_loop"]
-        assert code == 0 and item["required"] and item["holds"]
-        assert item["details"]["free space"]["stable"] and any(k.startswith("in contact") for k in item["details"])
+def test_rig_loop_is_stable_at_impedance_2_and_its_default_case_is_linearly_stable(capsys):
+    """impedance-2 holds. The default case (the spec's own estimated force, 4 s) is stable linearly
+    and in its short run, but the describing function (E-55) predicts a self-excited cycle near
+    28 Hz in the lift cylinder once the compensation has adapted: test_evidence confirms it by a
+    longer simulation."""
+    code, doc, items = _check(capsys, RIG, "--scenario", "impedance-2")
+    item = items["closed_loop"]
+    assert code == 0 and item["required"] and item["holds"]
+    assert item["details"]["free space"]["stable"] and any(k.startswith("in contact") for k in item["details"])
+    code, doc, items = _check(capsys, RIG)
+    d = items["closed_loop"]["details"]
+    assert d["free space"]["stable"] and all(v["stable"] for k, v in d.items() if k.startswith("in contact"))
+    assert code == 1 and "lift_cylinder" in items["closed_loop"]["headline"]
 
 
 def test_crane_with_its_old_gains_fails_and_names_the_mode(capsys, tmp_path):
@@ -53,7 +60,8 @@ def test_an_oscillating_contact_fails_check(tmp_path, capsys):
 
 def test_free_space_scenario_checks_free_space_only(capsys):
     code, doc, items = _check(capsys, RIG, "--scenario", "free-space")
-    assert code == 0 and list(items["closed_loop"]["details"]) == ["scenario", "k_N_per_m", "delay_samples", "free space"]
+    assert code == 0 and list(items["closed_loop"]["details"]) == ["scenario", "k_N_per_m", "delay_samples", "free space",
+                                                                       "nonlinear_evidence"]
 
 
 def test_no_plant_is_not_checked_and_fails(capsys, tmp_path):

@@ -46,10 +46,11 @@ from ..sim.summary import analyse
 from .linearisation import linear_plant
 from .loop import build_loop
 
-QUADRATURE = 256         # points of the periodic trapezoid rule of (E-55): exact to rounding for these laws
+QUADRATURE = 4096        # points of the periodic trapezoid rule of (E-55): within 1e-6 of quad while a < 100 ε
 SMALL = 1e-6             # m/s: the amplitude scale of the small-amplitude (self-excitation) test
 LARGE = 10.0             # m/s: beyond it the cycle is taken to grow to saturation
 RATIO_ITERATIONS = 3     # fixed-point passes of the eigenvector's amplitude ratios per amplitude
+LOCK_RETRIES = 5         # the plant friction's gain divided by 10 while the loop's RK4 is not finite with it
 BISECTIONS = 14          # on log amplitude: the crossing to 2^-14 of the decade span
 
 
@@ -129,6 +130,7 @@ class Prediction:
     compensation_N: dict = field(default_factory=dict)   # F̂_c used, per actuator
     G_at_cycle: complex | None = None    # G of the actuator's compensation channel at the cycle (E-55)
     saturates: bool = False              # no crossing below LARGE: the cycle grows to the valve's limit
+    error: str | None = None             # why it could not be evaluated (then it fails: not approved)
 
     @property
     def valve_rms(self) -> float | None:
@@ -137,10 +139,13 @@ class Prediction:
 
     @property
     def oscillates(self) -> bool:
-        """Self-excited, and its valve rms reaches the detector's threshold (unknown: it does)."""
-        return self.self_excited and (self.valve_rms is None or self.valve_rms >= VALVE_THRESHOLD)
+        """Self-excited, and its valve rms reaches the detector's threshold (unknown: it does); or
+        not evaluated."""
+        return self.error is not None or self.self_excited and (self.valve_rms is None or self.valve_rms >= VALVE_THRESHOLD)
 
     def headline(self) -> str:
+        if self.error is not None:
+            return f"describing function (E-55), {self.where}: not evaluated ({self.error})"
         a = self.amplitudes.get(self.actuator, {})
         valve = "saturating" if self.saturates else (f"valve amplitude ≈ {a['valve']:.2f}" if a.get("valve") is not None
                                                     else "valve amplitude not modelled (no delay slot)")
@@ -154,7 +159,7 @@ class Prediction:
                 "small_amplitude_radius": self.small_radius, "hz": self.hz, "actuator": self.actuator,
                 "valve_rms": self.valve_rms, "saturates": self.saturates, "amplitudes": self.amplitudes,
                 "compensation_coulomb_N": self.compensation_N,
-                "G_at_cycle": None if G is None else [G.real, G.imag]}
+                "G_at_cycle": None if G is None else [G.real, G.imag], "error": self.error}
 
 
 class HarmonicBalance:
@@ -211,7 +216,14 @@ class HarmonicBalance:
         n = len(self.hyd)
         g = [describing_function(compensation(self.F_c[nm]), scale * r) for nm, r in zip(self.names, ratio[:n])]
         c = [describing_function(coulomb_part(f), scale * r) for f, r in zip(self.plant_friction, ratio[n:])]
-        A = self._A(np.array(g), np.array(c))[1]
+        c = np.array(c)
+        for _ in range(LOCK_RETRIES):        # a locked piston: the largest damping the plant's RK4 carries
+            A = self._A(np.array(g), c)[1]
+            if np.isfinite(A).all():
+                break
+            c = c / 10.0
+        else:
+            raise np.linalg.LinAlgError(f"the loop with the gains at amplitude {scale:.3g} m/s is not finite")
         z, V = np.linalg.eig(A)
         hz = np.abs(np.angle(z)) / (2 * np.pi * self.Ts)
         k = int(np.argmax(np.where(hz >= F_LO, np.abs(z), -1.0)))
@@ -284,5 +296,8 @@ def predictions(analysis, points: dict) -> list[Prediction]:
         contact = p.k is not None
         hb = HarmonicBalance(analysis, res.equilibrium, res.side, case.plane if contact else None,
                              case.k, case.hold if contact else case.start)
-        out.append(hb.predict(where))
+        try:
+            out.append(hb.predict(where))
+        except np.linalg.LinAlgError as err:
+            out.append(Prediction(where, False, float("nan"), error=str(err)))
     return out

@@ -11,6 +11,11 @@ plane's orientation (E-27) (vdcgen.analysis.case). What cannot be evaluated is "
 which fails the item: no stand-in case for the spec, or a scenario with a plane its path never
 presses into. A scenario without a plane (free space) has no pressing equilibrium to check; the
 item then says it covers the free-space hold only.
+
+Nonlinear evidence (vdcgen.analysis.evidence, docs/check.md): the scenario's run through simulate's
+oscillation detector, and the describing function of the friction and its compensation (E-55) at
+the evaluated points; either showing a sustained oscillation fails the item, and the headline
+names its frequency and actuators.
 """
 from __future__ import annotations
 
