@@ -85,16 +85,13 @@ def test_a_tuned_spec_reads_back_the_factors(tmp_path, spec):
     from vdcgen.controller.params import default_params
     from vdcgen.model import Model
     from vdcgen.spec import load_spec
-    from vdcgen.tune.api import _tuned_text
+    from vdcgen.analysis.tunables import tuned_spec_text
     model = Model(load_spec(spec))
     tun = tunables(model)
     assert tun, "every reference spec has tunables"
     rng = np.random.default_rng(len(tun))
     f = {t.name: t.factor_of(float(np.exp(rng.uniform(-1, 1)))) for t in tun}
-
-    class Problem:
-        tunables = tun
-    changes, text = _tuned_text(Problem, spec, f, None, [], ["test"])
+    changes, text = tuned_spec_text(tun, spec, f)
     assert len([c for c in changes if not c[0].startswith("retune.")]) == len(tun)
     out = tmp_path / "tuned.yaml"
     out.write_text(text)
@@ -112,12 +109,12 @@ def test_sensitivities_agree_with_loops_built_from_written_specs(tmp_path, rig_p
     from vdcgen.analysis.margin import damping_margin, worst
     from vdcgen.analysis.point import LoopAnalysis
     from vdcgen.analysis.sensitivity import STEP, sensitivities
-    from vdcgen.tune.api import _tuned_text
+    from vdcgen.analysis.tunables import tuned_spec_text
     weak, sens = sensitivities(rig_problem)
     s = next(x for x in sens if x.name == "object_2.K")
     ms = []
     for f in (math.exp(STEP), math.exp(-STEP)):
-        _, text = _tuned_text(rig_problem, RIG, {"object_2.K": f}, None, [], ["test"])
+        _, text = tuned_spec_text(rig_problem.tunables, RIG, {"object_2.K": f})
         p = tmp_path / f"k{f:.3f}.yaml"
         p.write_text(text)
         la = LoopAnalysis(load_case(p, "impedance-2"))

@@ -130,6 +130,21 @@ class MarginProblem:
                     out.append(t)
         return tuple(out)
 
+    def overridden(self, spec_path) -> list[tuple[str, str]]:
+        """(tunable, why) of the tunables a scenario sets itself (its spec_overrides): the spec's value
+        would not reach that scenario, so neither a tuned one would."""
+        from ..model import Model
+        from ..spec import load_spec
+        own = {t.name: t.base for t in tunables(Model(load_spec(spec_path)))}
+        out = {}
+        for c in self.cases:
+            for t in c.tunables:
+                if t.name not in own:
+                    out.setdefault(t.name, f"only {c.la.case.name}'s overrides give it")
+                elif t.base != own[t.name]:
+                    out.setdefault(t.name, f"{c.la.case.name} overrides {t.path}")
+        return list(out.items())
+
     def params(self, ci: int, factors: dict) -> np.ndarray:
         c = self.cases[ci]
         return params_at(c.P0, c.tunables, [factors.get(t.name, 1.0) for t in c.tunables])

@@ -95,3 +95,16 @@ def suggest(problem: MarginProblem, sens: list[Sensitivity], target: float, trie
         f = t.factor_of(math.exp(sign * hi))
         return Suggestion(s.name, s.key, f, t.spec_value(f), worst(found).margin, True)
     return None
+
+
+def best_move(problem: MarginProblem, s: Sensitivity) -> Suggestion:
+    """The factor of tunable `s`, in its helping direction within the span, where the least margin over
+    the conditions is largest (scipy.optimize.minimize_scalar, bounded, in ln s)."""
+    from scipy.optimize import minimize_scalar
+    t = next(t for t in problem.tunables if t.name == s.name)
+    sign = 1.0 if s.slope > 0 else -1.0
+    r = minimize_scalar(lambda x: -worst(problem.evaluate({s.name: math.exp(sign * x)})).margin,
+                        bounds=(0.0, math.log(problem.span)), method="bounded", options={"xatol": 0.02})
+    f = t.factor_of(math.exp(sign * r.x))
+    m = worst(problem.evaluate({s.name: f})).margin
+    return Suggestion(s.name, s.key, f, t.spec_value(f), m, False)

@@ -112,3 +112,73 @@ def overlay(chosen: tuple[Tunable, ...], factors) -> dict:
         node[t.key[-1]] = t.spec_value(s)
     return out
 
+
+def tuned_spec_text(all_tunables, spec_path, factors: dict, margin: float | None = None, ks=(), scenarios=(),
+                    extra: dict | None = None) -> tuple[list, str]:
+    """(changes [(key, old, new)], the tuned spec's text): the spec's YAML tree with the overlay of
+    `factors` {tunable name: factor} merged in as a scenario's spec_overrides would be, written by
+    the spec writer with a header naming the changes (the original's comments are not kept); `extra`
+    a spec_overrides mapping merged in first (vdcgen tune's force filter)."""
+    from pathlib import Path
+    from ..sim import overrides
+    from ..sim.preflight import _spec_tree
+    from ..spec.writer import spec_text
+    from ..guards import read_text
+    spec_path = Path(spec_path)
+    tun = [t for t in all_tunables if t.name in factors]
+    ov = overlay(tuple(tun), [factors[t.name] for t in tun])
+    changes = [(t.path, _shown(t.spec_value(1.0)), _shown(t.spec_value(factors[t.name]))) for t in tun]
+    text, _ = read_text(spec_path, "a YAML spec")
+    tree = _spec_tree(text, str(spec_path))
+    if extra:
+        tree = overrides.merge(tree, extra, _NoScenario(), {})
+        changes += [(".".join(_leaf_path(extra)), "as the spec's", _shown_any(_leaf(extra)))]
+    tree = overrides.plain(overrides.merge(tree, ov, _NoScenario(), {}))
+    dropped = _absolute_ranges(tree, tun)
+    changes += [(f"retune.{n}", "an absolute range", "removed: it did not hold the tuned value") for n in dropped]
+    header = [f"Tuned by vdcgen tune from {spec_path.name} for {', '.join(scenarios)}"
+              + (f" at k = {', '.join(f'{k:.3g}' for k in ks)} N/m" if ks else "") + ".",
+              *([f"The least damping margin (E-60) at the spec's values: {margin:.3f}."] if margin is not None else []),
+              *([f"{k}: {a} -> {b}" for k, a, b in changes] or ["No key changed."])]
+    return changes, spec_text(tree, header=header)
+
+
+def _absolute_ranges(tree: dict, tun) -> list[str]:
+    """Remove from `tree` the retune entries of changed tunables given as absolute [lo, hi] (the
+    parser refuses a range that does not hold the spec's value; a {scale: …} range moves with it)."""
+    box = tree.get("retune") or {}
+    out = [t.name for t in tun if t.name in box and not isinstance(box[t.name], dict)]
+    for n in out:
+        del box[n]
+    if "retune" in tree and not box:
+        del tree["retune"]
+    return out
+
+
+class _NoScenario:
+    """The merge's error sink: the overlay's keys come from the spec's own tunables, so a key it
+    cannot place is a bug of this module, not bad input."""
+
+    def error(self, path, problem, *rest, **kw):
+        raise RuntimeError(f"the tuned spec's overlay: {path} {problem}")
+
+
+def _shown(v) -> str:
+    return f"{v:g}" if isinstance(v, float) else "[" + ", ".join(f"{x:g}" for x in v) + "]"
+
+
+def _leaf_path(d: dict) -> list[str]:
+    """The key path of a one-branch mapping down to its first non-mapping-of-mappings value."""
+    k, v = next(iter(d.items()))
+    return [k] + (_leaf_path(v) if isinstance(v, dict) and all(isinstance(x, dict) for x in v.values()) else [])
+
+
+def _leaf(d: dict):
+    v = next(iter(d.values()))
+    return _leaf(v) if isinstance(v, dict) and all(isinstance(x, dict) for x in v.values()) else v
+
+
+def _shown_any(v) -> str:
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k}: {x}" for k, x in v.items()) + "}"
+    return str(v)

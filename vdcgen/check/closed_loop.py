@@ -64,9 +64,10 @@ def _nonlinear_evidence(spec_path, case, analysis, points) -> dict:
             "details": {"run": run, "describing_function": [p.to_json() for p in df]}}
 
 
-def closed_loop_item(spec_path, scenario=None) -> CheckItem:
+def closed_loop_item(spec_path, scenario=None, remedies: bool = True) -> CheckItem:
     """The item for `spec_path` with `scenario` (a name, path or Scenario; None: the spec's
-    default pressing case, vdcgen.analysis.case.default_scenario)."""
+    default pressing case, vdcgen.analysis.case.default_scenario). A failing item says which spec
+    keys move its weakest mode and suggests a value (vdcgen.check.remedy), unless `remedies` is False."""
     from ..analysis import LoopAnalysis, load_case
     case = load_case(spec_path, scenario)
     analysis = LoopAnalysis(case)
@@ -101,6 +102,10 @@ def closed_loop_item(spec_path, scenario=None) -> CheckItem:
         if failing:
             item.headline = "; ".join(failing) + f"; not checked: {why}"
         return item
+    if failing and remedies:
+        from .remedy import remedy
+        details["remedy"] = remedy(spec_path, case)
+        failing.append(details["remedy"]["headline"])
     return CheckItem(
         name=NAME, statement=statement,
         derived="X_k+1 = Φ(X_k), X = [plant, controller state without θ̂, delayed commands]; A = ∂Φ/∂X at Φ(X) = X; "

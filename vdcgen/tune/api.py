@@ -45,6 +45,7 @@ class TuneResult:
     checks: dict = field(default_factory=dict)     # scenario → (holds, headline)
     maps: dict = field(default_factory=dict)       # "before" / "after" → [(k, ρ, stable | None)]
     excluded: list = field(default_factory=list)   # (tunable, why)
+    structure: str | None = None                   # the force filter put in, if any
     seconds: float = 0.0
 
     @property
@@ -62,6 +63,7 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
     from ..analysis.case import load_case
     from ..analysis.margin import MarginProblem, worst
     from ..analysis.sensitivity import sensitivities
+    from ..analysis.tunables import tuned_spec_text
     t0 = time.perf_counter()
     spec_path, output = Path(spec_path), Path(output)
     check_file_path(output, "the tuned spec")
@@ -69,17 +71,19 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
         raise SpecError("command line", "-o", f"is the spec itself ({spec_path})",
                         "a new file: tune never writes over the spec it reads")
     cases = [load_case(spec_path, s) for s in (scenarios or [None])]
+    found = [c.scenario for c in cases]          # bound once: the tuned spec's name need not find them
     report = Path(report_dir) if report_dir is not None else Path("build") / "tune" / output.stem
     claim_dir(report, MARKER, OUTPUTS, force)
     ks = _stiffnesses(cases, k_range, points)
     progress(f"tune: {spec_path} with {', '.join(c.name for c in cases)}; k = "
-             + ", ".join(f"{k:.3g}" for k in ks) + " N/m")
+             + (", ".join(f"{k:.3g}" for k in ks) + " N/m" if ks else "none (free space)"))
     problem = MarginProblem(cases, ks, span, progress)
-    excluded = _overridden(problem, spec_path)
     before = problem.evaluate({})
     for r in before:
         progress("  before: " + r.line())
-    weak, sens = sensitivities(problem, before)
+    structure, problem, at_start, base = _structure(problem, before, spec_path, found, ks, span, target, progress)
+    excluded = problem.overridden(base)
+    weak, sens = sensitivities(problem, at_start)
     sens = [s for s in sens if s.name not in dict(excluded)]
     progress(f"  the weakest: {weak.line()}")
     for s in sens:
@@ -87,9 +91,8 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
     chosen = _chosen(problem, sens, names, excluded)
     b0 = bandwidths(before)
     floor = None if b0 is None else (np.full_like(b0, bandwidth) if bandwidth is not None else BANDWIDTH_KEPT * b0)
-    outcome = None
-    factors = {}
-    if chosen and not (worst(before).margin >= target and all(r.stable for r in before)):
+    outcome, factors = None, {}
+    if chosen and not (worst(at_start).margin >= target and all(r.stable for r in at_start)):
         progress(f"  optimising {', '.join(chosen)} (Powell, bounded to ×1/{span:g}…×{span:g}, target margin {target:g})")
         outcome = optimise(problem, chosen, target, floor, max_evaluations, progress)
         progress(f"  {outcome.message} after {outcome.evaluations} evaluations, {outcome.seconds:.0f} s")
@@ -98,17 +101,17 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
                    if not math.isclose(tun[n].factor_of(f), 1.0, rel_tol=1e-9)}
     elif chosen:
         progress("  the spec already meets the target margin: nothing to change")
-    changes, text = _tuned_text(problem, spec_path, factors, worst(before).margin, ks,
-                                 [c.name for c in cases])
+    changes, text = tuned_spec_text(problem.tunables, spec_path, factors, worst(before).margin, ks,
+                                    [c.name for c in cases], extra=structure[1] if structure else None)
     atomic_write(output, text, "the tuned spec")
     progress(f"wrote {output}")
-    after_cases = [load_case(output, s) for s in (scenarios or [None])]
+    after_cases = [load_case(output, s) for s in found]
     after = MarginProblem(after_cases, ks, span).evaluate({})
     for r in after:
         progress("  after: " + r.line())
     res = TuneResult(spec_path, output, [c.name for c in cases], ks, before, after, sens, outcome, changes,
-                     excluded=excluded)
-    res.checks = _checks(output, scenarios, progress)
+                     excluded=excluded, structure=structure[0] if structure else None)
+    res.checks = _checks(output, found, progress)
     res.maps = {"before": _map(cases, progress, "before"), "after": _map(after_cases, progress, "after")}
     res.seconds = time.perf_counter() - t0
     from .report import write_report
@@ -117,27 +120,57 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
     return res
 
 
+# the contact-force filters tune may put in, when the spec's is not one of them and no scenario sets its own
+# (the ramp-tracking filter (E-30) of the rig's scenarios; first-order low-passes (E-25))
+FORCE_FILTERS = (("ramp 2 Hz", {"cutoff": 2.0, "type": "ramp", "damping": 0.5}),
+                 ("ramp 8 Hz", {"cutoff": 8.0, "type": "ramp", "damping": 0.5}),
+                 ("low-pass 8 Hz", {"cutoff": 8.0, "type": "lowpass"}),
+                 ("low-pass 30 Hz", {"cutoff": 30.0, "type": "lowpass"}))
+STRUCTURE_GAIN = 0.02        # a filter is put in only when it raises the least margin by more than this
+
+
+def _structure(problem, before, spec_path: Path, scenarios, ks, span, target, progress):
+    """(None or (label, overlay), the problem to optimise, its evaluation at the start, the spec path
+    its tunables are read from): the spec as it is, or with the contact-force filter of FORCE_FILTERS
+    that gives the largest least margin (E-60) at the spec's other values, when the spec falls short of
+    the target and that gain exceeds STRUCTURE_GAIN."""
+    import tempfile
+
+    from ..analysis.case import load_case
+    from ..analysis.margin import MarginProblem, worst
+    from ..analysis.tunables import tuned_spec_text
+    m0 = worst(before).margin
+    own = problem.cases[0].la.model.spec.contact.force_filter
+    set_by_scenario = any(c.la.case.controller_spec.contact.force_filter != own for c in problem.cases)
+    if (m0 >= target and all(r.stable for r in before)) or set_by_scenario:
+        return None, problem, before, spec_path
+    best = (m0 + STRUCTURE_GAIN, None, problem, before, spec_path)
+    keep = Path(tempfile.mkdtemp(prefix="vdcgen-tune-"))
+    for label, ff in FORCE_FILTERS:
+        if own is not None and (own.type, own.cutoff) == (ff["type"], ff["cutoff"]):
+            continue
+        overlay = {"contact": {"force_filter": ff}}
+        _, text = tuned_spec_text((), spec_path, {}, extra=overlay)
+        path = keep / f"{label.replace(' ', '-')}-{spec_path.name}"
+        path.write_text(text, encoding="utf-8")
+        try:
+            p = MarginProblem([load_case(path, s) for s in scenarios], ks, span)
+        except SpecError as err:
+            progress(f"  force filter {label}: not possible ({err})")
+            continue
+        res = p.evaluate({})
+        m = worst(res).margin
+        progress(f"  force filter {label}: least margin {m:.3f} (the spec's filter: {m0:.3f})")
+        if m > best[0]:
+            best = (m, (f"contact.force_filter: {label}", overlay), p, res, path)
+    return best[1:]
+
+
 def _stiffnesses(cases, k_range, points: int) -> list[float]:
     if not any(c.hold is not None for c in cases):
         return []
     lo, hi = k_range if k_range is not None else cases[0].controller_spec.contact.stiffness_range
     return [float(k) for k in (np.geomspace(lo, hi, points) if hi > lo else [lo])]
-
-
-def _overridden(problem, spec_path) -> list:
-    """The tunables a scenario sets itself (its spec_overrides): a spec value would not reach them."""
-    from ..analysis.tunables import tunables
-    from ..model import Model
-    from ..spec import load_spec
-    own = {t.name: t.base for t in tunables(Model(load_spec(spec_path)))}
-    out = []
-    for c in problem.cases:
-        for t in c.tunables:
-            if t.name not in own:
-                out.append((t.name, f"only {c.la.case.name}'s overrides give it"))
-            elif t.base != own[t.name]:
-                out.append((t.name, f"{c.la.case.name} overrides {t.path}"))
-    return list(dict(out).items())
 
 
 def _chosen(problem, sens, names, excluded) -> list[str]:
@@ -155,58 +188,18 @@ def _chosen(problem, sens, names, excluded) -> list[str]:
     return [s.name for s in sens if s.slope != 0.0][:CHOSEN]
 
 
-def _tuned_text(problem, spec_path: Path, factors: dict, margin: float | None, ks, scenarios) -> tuple[list, str]:
-    """(changes, the tuned spec's text): the spec's YAML tree with the overlay merged in."""
-    from ..analysis.tunables import overlay
-    from ..sim import overrides
-    from ..sim.preflight import _spec_tree
-    from ..spec.writer import spec_text
-    from ..guards import read_text
-    tun = [t for t in problem.tunables if t.name in factors]
-    ov = overlay(tuple(tun), [factors[t.name] for t in tun])
-    changes = [(t.path, _shown(t.spec_value(1.0)), _shown(t.spec_value(factors[t.name]))) for t in tun]
-    text, _ = read_text(spec_path, "a YAML spec")
-    tree = overrides.plain(overrides.merge(_spec_tree(text, str(spec_path)), ov, _NoScenario(), {}))
-    dropped = _absolute_ranges(tree, tun)
-    changes += [(f"retune.{n}", "an absolute range", "removed: it did not hold the tuned value") for n in dropped]
-    header = [f"Tuned by vdcgen tune from {spec_path.name} for {', '.join(scenarios)}"
-              + (f" at k = {', '.join(f'{k:.3g}' for k in ks)} N/m" if ks else "") + ".",
-              *([f"The least damping margin (E-60) at the spec's values: {margin:.3f}."] if margin is not None else []),
-              *([f"{k}: {a} -> {b}" for k, a, b in changes] or ["No key changed."])]
-    return changes, spec_text(tree, header=header)
-
-
-def _absolute_ranges(tree: dict, tun) -> list[str]:
-    """Remove from `tree` the retune entries of changed tunables given as absolute [lo, hi] (the
-    parser refuses a range that does not hold the spec's value; a {scale: …} range moves with it)."""
-    box = tree.get("retune") or {}
-    out = [t.name for t in tun if t.name in box and not isinstance(box[t.name], dict)]
-    for n in out:
-        del box[n]
-    if "retune" in tree and not box:
-        del tree["retune"]
-    return out
-
-
-class _NoScenario:
-    """The merge's error sink: the overlay's keys come from the spec itself, so none can be wrong."""
-
-    def error(self, *a, **k):
-        raise AssertionError(a)
-
-
 def _shown(v) -> str:
     return f"{v:g}" if isinstance(v, float) else "[" + ", ".join(f"{x:g}" for x in v) + "]"
 
 
 def _checks(output: Path, scenarios, progress) -> dict:
-    """`vdcgen check`'s closed_loop item of the tuned spec, per scenario."""
+    """`vdcgen check`'s closed_loop item of the tuned spec, per scenario (bound Scenario objects)."""
     from ..check.closed_loop import closed_loop_item
     out = {}
-    for s in (scenarios or [None]):
-        item = closed_loop_item(output, s)
-        out[str(s) if s is not None else "default"] = (bool(item.holds), item.headline or item.value_at_spec)
-        progress(f"  check closed_loop ({s or 'default'}): {'holds' if item.holds else 'FAILS'}")
+    for s in scenarios:
+        item = closed_loop_item(output, s, remedies=False)
+        out[s.name] = (bool(item.holds), item.headline or item.value_at_spec)
+        progress(f"  check closed_loop ({s.name}): {'holds' if item.holds else 'FAILS'}")
     return out
 
 
@@ -241,6 +234,7 @@ def result_json(res: TuneResult) -> str:
            "optimiser": None if o is None else {"tunables": list(o.names), "factors": list(o.factors),
                                                 "evaluations": o.evaluations, "seconds": o.seconds,
                                                 "reached_target": o.reached_target, "message": o.message},
+           "structure": res.structure,
            "changes": [{"key": k, "from": a, "to": b} for k, a, b in res.changes],
            "check": {s: {"holds": h, "headline": t} for s, (h, t) in res.checks.items()},
            "zwidth": {w: [{"k_N_per_m": k, "spectral_radius": _finite(r), "stable": s} for k, r, s in m]

@@ -46,6 +46,8 @@ def markdown(res: TuneResult, floor, target: float) -> str:
     if res.excluded:
         L += ["", "Not tuned: " + "; ".join(f"{n} ({w})" for n, w in res.excluded)]
     L += ["", "## Changes", ""]
+    if res.structure:
+        L += [f"- {res.structure} (the largest margin of the filters tried; docs/tune.md)"]
     L += [f"- `{k}`: {a} → {b}" for k, a, b in res.changes] or ["- none"]
     o = res.outcome
     if o is not None:
