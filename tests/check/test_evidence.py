@@ -37,12 +37,23 @@ def test_estimated_force_limit_cycle_fails_closed_loop_and_is_named(capsys):
     assert "describing function (E-55)" in item["headline"]
     # the linear model alone holds: the evidence is what fails it
     assert all(item["details"][w]["stable"] for w in ("free space", "in contact at k = 1e+05 N/m"))
+    # the remedy (docs/check.md, Remedies): the keys that move the weakest mode, largest first, with
+    # their direction, and a suggestion only where the check, evaluated again on a copy, holds
+    rem = item["details"]["remedy"]
+    slopes = [abs(s["d_margin_d_ln"]) for s in rem["sensitivities"]]
+    assert slopes == sorted(slopes, reverse=True) and slopes[0] > 0.01
+    top = rem["sensitivities"][0]
+    assert f"{top['move']} {top['key']}" in item["headline"]
+    assert rem["suggestions_tried"], "a key moves the mode, so a value along it is tried"
+    assert all(t["margin"] >= 0.15 for t in rem["suggestions_tried"])
+    assert (rem["suggestion"] is None) == (not any(t["check_passes"] for t in rem["suggestions_tried"]))
 
 
 def test_measured_force_holds_with_its_evidence(capsys):
     code, doc, item = _closed_loop(capsys, RIG, "--scenario", "impedance-2")
     ev = item["details"]["nonlinear_evidence"]
     assert item["holds"] and not ev["run"]["oscillating"] and ev["run"]["finite"]
+    assert "remedy" not in item["details"], "a holding item has nothing to remedy"
     assert len(ev["describing_function"]) == 2 and not any(p["self_excited"] for p in ev["describing_function"])
     assert all(p["small_amplitude_radius"] < 1.0 for p in ev["describing_function"])
 
