@@ -214,6 +214,9 @@ def cmd_zwidth(args) -> int:
     from .analysis.report import map_text
     m = zwidth(args.spec, args.scenario, args.out, k_range, points, args.json, plane_k, plane_points, args.force)
     print(map_text(m), end="")
+    if m.boundary.mostly_unsolved:                 # not a stability verdict (docs/zwidth.md, The map)
+        print(f"error: {m.boundary.headline()}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -7,7 +7,8 @@ the step is the least-squares, minimum-norm solution (scipy's SVD, directions be
 the largest singular value left out), and a residual |Φ(X) − X| below RESIDUAL of what counts as
 small is an equilibrium.
 
-The start is a static guess (`solve`):
+The start is a given X (a solved neighbour's equilibrium, vdcgen.analysis.continuation), else a
+static guess (`solve`):
 
     χ       the impedance equilibrium along the compliant axis n (the plane's normal): with the
             depth s along n, K_n (s − s_d) + Gf_d·n = Fn(s) (bisection); the other axes as χ_d;
@@ -208,13 +209,16 @@ def newton(loop, X0, w, chi_d, f_d) -> Equilibrium:
     return Equilibrium(X, float(r), it, p, F, np.asarray(f_d, float))
 
 
-def solve(loop, plant, chi_d, K_n: float, axis: int, q_guess, w=None, f_d=None) -> Equilibrium:
+def solve(loop, plant, chi_d, K_n: float, axis: int, q_guess, w=None, f_d=None, guess=None) -> Equilibrium:
     """The equilibrium of `loop` (whose plant is `plant`) holding χ_d and Gf_d (default the spec's):
-    the static guess of the module docstring, then `newton`. K_n is the target stiffness along the
-    compliant task axis `axis`, the one along the plane's normal."""
+    `newton` from `guess` (an X, such as a neighbouring stiffness's equilibrium: continuation,
+    vdcgen.analysis.continuation), else from the static guess of the module docstring. K_n is the
+    target stiffness along the compliant task axis `axis`, the one along the plane's normal."""
     w = np.zeros(3) if w is None else np.asarray(w, float)
     f_d = loop.f_d if f_d is None else np.asarray(f_d, float)
     chi_d = np.asarray(chi_d, float)
+    if guess is not None:
+        return newton(loop, guess, w, chi_d, f_d)
     chi = chi_d.copy()
     c = plant.contact
     if c.active:

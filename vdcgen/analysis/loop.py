@@ -19,7 +19,9 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
+from ..plant.actuation import project
 from ..plant.compiled import plant_functions
+from ..plant.integrator import rk4_step
 
 
 @dataclass
@@ -72,12 +74,20 @@ def sensor_readings(ctrl, plant, y):
     return ca.vertcat(*q), ca.vertcat(*dq), ca.vertcat(*pa), ca.vertcat(*pb)
 
 
-def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loop:
+def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None, unit=None) -> Loop:
     """Φ of controller `ctrl` (vdcgen.controller.step.Controller; `step` its step function, if
     built already) and `plant` (a Plant with the linear model's parameters); `frozen` is the
-    controller state with its parameters."""
+    controller state with its parameters. With `unit`, the same machine pressing its plane at unit
+    stiffness, `plant` is the machine without the plane and Φ takes the contact stiffness k as an
+    input (`bind_stiffness`): one build for every k (`_stiffness_functions`)."""
     n, Ts = ctrl.n, ctrl.Ts            # commands: one per controlled joint
-    sample, outputs = _plant_functions(plant, Ts / substeps, substeps)
+    k = ca.MX.sym("k") if unit is not None else None
+    if unit is None:
+        sample, outputs = _plant_functions(plant, Ts / substeps, substeps)
+    else:
+        with_k, outputs_k = _stiffness_functions(plant, unit, Ts / substeps, substeps)
+        sample = lambda y, u, w: with_k(y, u, w, k)                # noqa: E731
+        outputs = lambda y, u: outputs_k(y, u, k)                  # noqa: E731
     step = step or ctrl.step_function_at()
     free = np.setdiff1d(np.arange(ctrl.layout.size), _parameters(ctrl.layout))
     ny, nc = plant.size, len(free)
@@ -93,8 +103,8 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     xc = ca.mtimes(ca.DM(E), xc_free) + ca.DM(fixed)
     if runtime:                  # the gains in use are the params input's: a blend at rest (E-46)
         xc = _gains_in_use(ctrl, xc, params)
-    readings, w_task = _readings(ctrl, plant, outputs)
-    q, dq, pa, pb, f_contact, p = readings(y, w)
+    readings, w_task = _readings(ctrl, plant, outputs, k)
+    q, dq, pa, pb, f_contact, p = readings(y, w, *([] if k is None else [k]))
     zero = ca.DM.zeros(ctrl.m)
     inputs = {"state": xc, "chi_d": chi_d, "dchi_d": zero, "ddchi_d": zero, "f_d": f_d, "q": q, "dq": dq,
               "pa": pa, "pb": pb, "f_contact": f_contact}
@@ -109,6 +119,8 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     args, names = [X, w, chi_d, f_d], ["X", "w", "chi_d", "f_d"]
     if runtime:
         args, names = args + [inputs["params"]], names + ["params"]
+    if k is not None:
+        args, names = args + [k], names + ["k"]
     phi = ca.Function("Phi", args, [X_next], names, ["X_next"])
     AB = ca.jacobian(X_next, ca.vertcat(X, w))          # one pass of the graph for A and B
     linear = ca.Function("Phi_linear", args, [X_next, AB[:, :X.shape[0]], AB[:, X.shape[0]:], p, ca.jacobian(p, X)],
@@ -118,6 +130,10 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None) -> Loo
     if ctrl.layout.has("params_used"):
         from ..controller.params import gain_indices
         gains = (gain_indices(ctrl.params_layout), [ctrl.layout[b] for b in ("params_lag", "params_used")])
+    if k is not None:
+        yy, uu = ca.MX.sym("y", plant.size), ca.MX.sym("u", plant.n)
+        outputs = ca.Function("outputs", [yy, uu, k], outputs_k(yy, uu, k), ["y", "u", "k"],
+                              list(outputs_k.name_out()))
     return Loop(phi, linear, outputs, readings, step, parts, free, np.array(frozen, float), n, Ts,
                 f_spec, ctrl.layout["started"].start, _names(ctrl, plant, free, delay), w_task, gains)
 
@@ -159,35 +175,71 @@ def bind_params(loop: Loop, params) -> Loop:
     """The loop of `build_loop` with a params input, at one parameter vector: Φ, its linearisation
     and the step call the one build with `params` a constant (no graph is built again)."""
     frozen = loop.frozen.copy()
-    return replace(loop, phi=_bound(loop.phi, params), linear=_bound(loop.linear, params),
-                   step=_bound(loop.step, params), frozen=_frozen_gains(loop, frozen, params))
+    return replace(loop, phi=_bound(loop.phi, "params", params), linear=_bound(loop.linear, "params", params),
+                   step=_bound(loop.step, "params", params), frozen=_frozen_gains(loop, frozen, params))
 
 
-def _bound(f: ca.Function, params) -> ca.Function:
-    names = [f.name_in(i) for i in range(f.n_in()) if f.name_in(i) != "params"]
-    ins = [ca.MX.sym(n, f.size_in(n)) for n in names]
-    out = f.call({**dict(zip(names, ins)), "params": ca.DM(np.asarray(params, float))})
+def bind_stiffness(loop: Loop, k: float) -> Loop:
+    """The loop of `build_loop` with a stiffness input (`unit`), at the contact stiffness k."""
+    return replace(loop, phi=_bound(loop.phi, "k", k), linear=_bound(loop.linear, "k", k),
+                   outputs=_bound(loop.outputs, "k", k), readings=_bound(loop.readings, "k", k))
+
+
+def _bound(f: ca.Function, name: str, value) -> ca.Function:
+    """f with its input `name` the constant `value`."""
+    names = [f.name_in(i) for i in range(f.n_in()) if f.name_in(i) != name]
+    ins = [ca.MX.sym(n, f.sparsity_in(n)) for n in names]
+    out = f.call({**dict(zip(names, ins)), name: ca.DM(np.asarray(value, float))})
     return ca.Function(f.name(), ins, [out[n] for n in f.name_out()], names, list(f.name_out()))
 
 
-_PLANTS: dict = {}        # (machine, params, h, substeps) → (machine, sample, outputs)
+_PLANTS: dict = {}        # key → (the machines, the functions)
 _PLANTS_KEPT = 16
 
 
-def _plant_functions(plant, h: float, substeps: int):
-    """The plant's sample (with the external force) and outputs, cached: a loop built again on the
-    same plant (the plane changes only the controller) reuses them and their CasADi derivatives.
-    The cache keeps the machine object alive, so its id stays its own."""
-    key = (id(plant.model), plant.params, h, substeps)
+def _kept(key, machines, make):
+    """The cache of the plant functions: a loop built again on the same plant (the plane changes
+    only the controller) reuses them and their CasADi derivatives. An entry keeps its machine
+    objects alive, so their ids stay their own."""
     if key not in _PLANTS:
         if len(_PLANTS) >= _PLANTS_KEPT:
             _PLANTS.pop(next(iter(_PLANTS)))
-        _, sample, outputs = plant_functions(plant, h, substeps, external_force=True)
-        _PLANTS[key] = (plant.model, sample, outputs)
-    return _PLANTS[key][1:]
+        _PLANTS[key] = (machines, make())
+    return _PLANTS[key][1]
 
 
-def _readings(ctrl, plant, outputs):
+def _plant_functions(plant, h: float, substeps: int, derivative: bool = False):
+    """The plant's sample (with the external force) and outputs (and first its derivative)."""
+    fns = _kept((id(plant.model), plant.params, h, substeps), plant.model,
+                lambda: plant_functions(plant, h, substeps, external_force=True))
+    return fns if derivative else fns[1:]
+
+
+def _stiffness_functions(free, unit, h: float, substeps: int):
+    """(sample(y, u, w, k), outputs(y, u, k)) of the machine pressing its plane at stiffness k:
+    `free` without the plane, `unit` with it at k = 1. The contact force (E-27) is linear in k for
+    k > 0 (Fn = max(k δⁿ (1 + λ δ̇), 0), Ft ∝ Fn), so k F₁(y), F₁ the unit plant's F_env at the touch
+    point, is the force of the plant at k; added to w, it is applied where the contact acts, in
+    every RK4 substep (E-28), as `plant_functions` applies the contact force."""
+    def make():
+        deriv, _, _ = _plant_functions(free, h, substeps, derivative=True)
+        _, outputs1 = _plant_functions(unit, h, substeps)
+        y, u, w, k = ca.SX.sym("y", free.size), ca.SX.sym("u", free.n), ca.SX.sym("w", 3), ca.SX.sym("k")
+        zero = ca.SX.zeros(free.n)
+        sub = ca.Function("plant_substep", [y, u, w, k], [rk4_step(
+            lambda x: deriv(x, u, w + k * outputs1(x, zero)[2]), y, h, lambda x: ca.vertcat(*project(free, x)))],
+            {"cse": True})
+        sym = [ca.MX.sym(nm, a.shape[0]) for nm, a in zip("yuwk", (y, u, w, k))]
+        acc = sub.mapaccum(substeps)(sym[0], *[ca.repmat(a, 1, substeps) for a in sym[1:]])
+        sample = ca.Function("plant_sample", sym, [acc[:, -1]], ["y", "u", "w", "k"], ["y_next"])
+        out = list(outputs1(y, u))
+        out[2] = k * out[2]
+        outputs = ca.Function("plant_outputs", [y, u, k], out, ["y", "u", "k"], list(outputs1.name_out()))
+        return sample, outputs
+    return _kept(("k", id(free.model), free.params, unit.params, h, substeps), (free.model, unit.model), make)
+
+
+def _readings(ctrl, plant, outputs, k=None):
     """((y, w) → (q, dq, pa, pb, f_contact, χ): the step's sensor inputs and the tool point on the
     linear task axes, the components of w on those axes)."""
     y, w = ca.MX.sym("y", plant.size), ca.MX.sym("w", 3)
@@ -197,7 +249,8 @@ def _readings(ctrl, plant, outputs):
     F = -(F_env + w)
     f_contact = ca.vertcat(*[F["xyz".index(a)] if a in "xyz" else ca.MX(0) for a in axes])
     lin = ["xyz".index(a) for a in axes if a in "xyz"]
-    fn = ca.Function("readings", [y, w], [q, dq, pa, pb, f_contact, p[lin]], ["y", "w"],
+    args, names = ([y, w], ["y", "w"]) if k is None else ([y, w, k], ["y", "w", "k"])
+    fn = ca.Function("readings", args, [q, dq, pa, pb, f_contact, p[lin]], names,
                      ["q", "dq", "pa", "pb", "f_contact", "p"])
     return fn, lin
 

@@ -1,4 +1,4 @@
-"""The map's figures (matplotlib, Agg): the spectral radius against k with the stable band shaded,
+"""The map's figures (matplotlib, Agg): the spectral radius against k with the stable bands shaded,
 and the (D_d,n, K_d,n) plane at one k, n the compliant task axis."""
 from __future__ import annotations
 
@@ -8,11 +8,13 @@ import numpy as np
 from matplotlib.colors import ListedColormap
 
 from ..sim.plots import figure, save_png
+from .point import STABLE, UNSOLVED
 from .report import least_damped
 
 
 def plot_radius(m, path: Path) -> Path:
-    """ρ(k) of the pressing equilibrium, the free-space ρ, the stable band, the scenario's k."""
+    """ρ(k) of the pressing equilibrium, the free-space ρ, the stable bands, the points without an
+    equilibrium (grey crosses on |z| = 1) and those solved by continuation (ringed), the scenario's k."""
     ks = np.array([p.k for p in m.points])
     rho = np.array([p.spectral_radius for p in m.points])
     fig = figure(figsize=(8, 4.5))
@@ -22,7 +24,16 @@ def plot_radius(m, path: Path) -> Path:
     osc = np.array([least_damped(p).magnitude if p.sides and least_damped(p) else np.nan for p in m.points])
     ax.semilogx(ks, rho, "o-", color="k", ms=4, label="ρ, pressing equilibrium")
     ax.semilogx(ks, osc, ".--", color="tab:orange", ms=4, label="|z| of the least-damped oscillation")
-    ax.axhline(m.free_space.spectral_radius, color="tab:blue", ls=":", label="free-space hold")
+    unsolved = [p.k for p in m.points if not p.solved]
+    if unsolved:                       # neither stable nor unstable: marked on the |z| = 1 line
+        ax.semilogx(unsolved, np.ones(len(unsolved)), "X", color="tab:gray", ms=9, ls="none",
+                    label=f"no equilibrium ({len(unsolved)} of {len(m.points)})")
+    continued = [(p.k, p.spectral_radius) for p in m.points if p.continued_from is not None]
+    if continued:
+        ax.semilogx(*zip(*continued), "o", mfc="none", mec="tab:purple", ms=9, ls="none",
+                    label="solved by continuation in k")
+    if m.free_space.solved:
+        ax.axhline(m.free_space.spectral_radius, color="tab:blue", ls=":", label="free-space hold")
     ax.axhline(1.0, color="tab:red", lw=1, label="|z| = 1")
     ax.axvline(m.case.k, color="gray", ls="--", label=f"scenario k = {m.case.k:.3g} N/m")
     if m.boundary.k_max_stable is not None and m.boundary.k_first_unstable is not None:
@@ -30,7 +41,10 @@ def plot_radius(m, path: Path) -> Path:
                    label=f"k_max_stable = {m.boundary.k_max_stable:.3g} N/m")
     ax.set_xlabel("contact stiffness k [N/m]")
     ax.set_ylabel("spectral radius ρ (quasi-static modes apart)")
-    ax.set_title(f"{m.case.controller_spec.name} / {m.case.name}: sampled loop, stable band shaded")
+    title = f"{m.case.controller_spec.name} / {m.case.name}: sampled loop, stable bands shaded"
+    if m.boundary.mostly_unsolved:
+        title += "\nno stability verdict: most points have no equilibrium"
+    ax.set_title(title)
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
@@ -42,7 +56,7 @@ def plot_plane(m, path: Path) -> Path:
     """Stable (green), unstable (red) and no-equilibrium (grey) cells over D_d,n × K_d,n."""
     p = m.plane
     n = p.axis.name
-    status = np.where(np.isnan(p.spectral_radius), 1, np.where(p.stable, 2, 0))
+    status = np.where(p.verdict == UNSOLVED, 1, np.where(p.verdict == STABLE, 2, 0)).astype(float)
     fig = figure(figsize=(6.5, 5.5))
     ax = fig.subplots()
     ax.pcolormesh(_edges(p.D), _edges(p.K), status, cmap=ListedColormap(["#e8a0a0", "#d0d0d0", "#a0d8a0"]),

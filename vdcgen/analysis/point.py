@@ -19,10 +19,11 @@ from ..sim.preflight import joint_guess
 from . import equilibrium
 from .impedance import RenderedImpedance, rendered_impedance
 from .linearisation import frozen_controller_state, linear_plant
-from .loop import build_loop
+from .loop import bind_params, bind_stiffness, build_loop
 from .modes import Spectrum, spectrum
 
 SIDES = (1, -1)
+STABLE, UNSTABLE, UNSOLVED = "stable", "unstable", "no equilibrium"     # a point's verdict
 
 
 @dataclass
@@ -38,6 +39,21 @@ class PointResult:
     sides: tuple[SideResult, ...]
     impedance: RenderedImpedance | None
     error: str | None = None           # why there is no equilibrium (then `sides` is empty)
+    continued_from: float | None = None   # the solved k whose equilibrium Newton started from, if the
+                                          # static guess failed (vdcgen.analysis.continuation)
+
+    @property
+    def solved(self) -> bool:
+        return bool(self.sides)
+
+    @property
+    def verdict(self) -> str:
+        """STABLE, UNSTABLE or UNSOLVED: a point without an equilibrium is neither stable nor unstable."""
+        return UNSOLVED if not self.sides else STABLE if self.stable else UNSTABLE
+
+    def guesses(self) -> dict:
+        """side → the equilibrium's X: Newton's start for a neighbouring point (continuation)."""
+        return {r.side: r.equilibrium.X for r in self.sides}
 
     @property
     def worse(self) -> SideResult | None:
@@ -45,7 +61,8 @@ class PointResult:
 
     @property
     def stable(self) -> bool:
-        """Every side stable; a point without an equilibrium is not."""
+        """Every side stable; a point without an equilibrium is not (it is not approved: `verdict`
+        tells it apart from an unstable one)."""
         return bool(self.sides) and all(r.spectrum.stable for r in self.sides)
 
     @property
@@ -61,17 +78,21 @@ class PointResult:
 class LoopAnalysis:
     """The loop of one case (vdcgen.analysis.case.Case)."""
 
-    def __init__(self, case):
+    def __init__(self, case, runtime: bool = False):
+        """runtime: the step keeps its params input, bound per point (`contact_with`), so that one
+        build per stiffness and side serves many gains (the plane, vdcgen.analysis.zwidth)."""
         self.case = case
         self.model = Model(case.controller_spec)
         self.ctrl = Controller(self.model)
-        self.step = self.ctrl.step_function_at()      # the spec's runtime parameters
+        # the spec's runtime parameters bound into the step, or its params input kept
+        self.step = self.ctrl.step_function() if runtime else self.ctrl.step_function_at()
         a = case.axis
         self.K_n = float(np.array(case.controller_spec.impedance.K_d, float)[a, a])
         self.q_guess = joint_guess(Plant(case.plant_model, case.params), case.plant_model)
         self.sides = SIDES if any(map(hydraulic, case.params.actuators)) else (1,)
         self.frozen = {s: frozen_controller_state(self.model, self.ctrl.layout, s) for s in self.sides}
         self._alone = {}
+        self._pressing = {}
 
     def alone(self, side: int):
         """(loop, plant) of the manipulator alone, no surface, on `side`: built on first use."""
@@ -80,12 +101,30 @@ class LoopAnalysis:
         return self._alone[side]
 
     def _loop(self, plane, side, k):
+        """(loop, plant) at stiffness k against `plane` (None: no surface). Pressing, the loop is the
+        one build per side with k an input (`pressing`), bound to k."""
         plant = Plant(self.case.plant_model, linear_plant(self.case.params, k, plane, side))
-        loop = build_loop(self.ctrl, plant, self.case.substeps, self.case.scenario.delay, self.frozen[side], self.step)
-        return loop, plant
+        if plane is not None:
+            return bind_stiffness(self.pressing(side), k), plant
+        return self._build(plant, side), plant
 
-    def _side(self, loop, plant, side, chi_d, f_d) -> SideResult:
-        eq = equilibrium.solve(loop, plant, chi_d, self.K_n, self.case.axis, self.q_guess, f_d=f_d)
+    def _build(self, plant, side, unit=None):
+        return build_loop(self.ctrl, plant, self.case.substeps, self.case.scenario.delay, self.frozen[side],
+                          self.step, unit)
+
+    def pressing(self, side: int):
+        """The loop pressing the case's plane on `side`, the contact stiffness its input k
+        (vdcgen.analysis.loop.build_loop with `unit`): built on first use."""
+        if side not in self._pressing:
+            c, p = self.case, self.case.params
+            free = Plant(c.plant_model, linear_plant(p, c.k, None, side))     # the plant of `alone`
+            unit = Plant(c.plant_model, linear_plant(p, 1.0, c.plane, side))
+            self._pressing[side] = self._build(free, side, unit)
+        return self._pressing[side]
+
+    def _side(self, loop, plant, side, chi_d, f_d, guess=None, K_n=None) -> SideResult:
+        eq = equilibrium.solve(loop, plant, chi_d, self.K_n if K_n is None else K_n, self.case.axis, self.q_guess,
+                               f_d=f_d, guess=guess)
         A = np.asarray(loop.linear(eq.X, np.zeros(3), chi_d, eq.f_d)[1])
         return SideResult(side, spectrum(A, loop.Ts, loop.names, equilibrium.scales(loop)), eq)
 
@@ -95,9 +134,10 @@ class LoopAnalysis:
         _, A, B, _, C = loop.linear(res.equilibrium.X, res.equilibrium.F_env, chi_d, res.equilibrium.f_d)
         return rendered_impedance(A, B[:, loop.w_task], C, loop.Ts)
 
-    def _point(self, k, chi_d, loops, impedance: bool, f_d=None) -> PointResult:
+    def _point(self, k, chi_d, loops, impedance: bool, f_d=None, guesses=None, K_n=None) -> PointResult:
+        guesses = guesses or {}
         try:
-            sides = tuple(self._side(*loops(s), s, chi_d, f_d) for s in self.sides)
+            sides = tuple(self._side(*loops(s), s, chi_d, f_d, guesses.get(s), K_n) for s in self.sides)
         except equilibrium.EquilibriumError as err:
             return PointResult(k, (), None, str(err))
         res = PointResult(k, sides, None)
@@ -108,10 +148,25 @@ class LoopAnalysis:
     def free_space(self) -> PointResult:
         return self._point(None, self.case.start, self.alone, True)
 
-    def contact(self, k: float, impedance: bool = True) -> PointResult:
-        chi_d = self.case.hold
-        if chi_d is None:
+    def _hold(self):
+        if self.case.hold is None:
             raise self.case.scenario.error("surface", "has no path segment that ends below it: no pressing "
                                            "equilibrium to linearise", "a surface and a segment that presses into it")
-        return self._point(float(k), chi_d, lambda s: self._loop(self.case.plane, s, k), impedance,
-                           self.case.hold_force)
+        return self.case.hold
+
+    def contact(self, k: float, impedance: bool = True, guesses: dict | None = None) -> PointResult:
+        """The pressing equilibrium at stiffness k, Newton from `guesses` (side → X) where given,
+        else from the static guess."""
+        return self._point(float(k), self._hold(), lambda s: self._loop(self.case.plane, s, k), impedance,
+                           self.case.hold_force, guesses)
+
+    def contact_loops(self, k: float) -> dict:
+        """side → (loop, plant) pressing at stiffness k: built once, for `contact_with`."""
+        return {s: self._loop(self.case.plane, s, k) for s in self.sides}
+
+    def contact_with(self, k: float, built: dict, params, K_n: float, guesses: dict | None = None) -> PointResult:
+        """The pressing equilibrium at k of the loops `built` (`contact_loops`, runtime=True) with the
+        step's parameters `params` bound (vdcgen.analysis.loop.bind_params: no graph built again);
+        K_n, the target stiffness along the compliant axis, places the static guess."""
+        return self._point(float(k), self._hold(), lambda s: (bind_params(built[s][0], params), built[s][1]),
+                           False, self.case.hold_force, guesses, K_n)

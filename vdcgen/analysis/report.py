@@ -5,7 +5,9 @@ import numpy as np
 
 from ..sim.summary import json_text
 from .modes import QUASI_STATIC_RATE, Mode
-from .point import PointResult
+from .point import STABLE, UNSOLVED, UNSTABLE, PointResult
+
+VERDICTS = (STABLE, UNSTABLE, UNSOLVED)
 from .zwidth import ZWidthMap
 
 
@@ -23,7 +25,8 @@ def least_damped(point: PointResult) -> Mode | None:
 
 
 def point_json(point: PointResult) -> dict:
-    out = {"k_N_per_m": point.k, "stable": point.stable, "spectral_radius": point.spectral_radius}
+    out = {"k_N_per_m": point.k, "verdict": point.verdict, "stable": point.stable if point.solved else None,
+           "spectral_radius": point.spectral_radius, "continued_from_k_N_per_m": point.continued_from}
     w = point.worse
     out.update(_mode("worst_mode", w.spectrum.worst if w else None))
     out.update(_mode("least_damped_mode", least_damped(point)))
@@ -57,13 +60,19 @@ def map_json(m: ZWidthMap) -> dict:
                      "quasi_static_rate_rad_per_s": QUASI_STATIC_RATE},
            "free_space": point_json(m.free_space),
            "points": [point_json(p) for p in m.points],
+           "headline": m.boundary.headline(), "stability_verdict": not m.boundary.mostly_unsolved,
            "k_max_stable_N_per_m": m.boundary.k_max_stable,
            "k_first_unstable_N_per_m": m.boundary.k_first_unstable,
-           "stable_bands_N_per_m": m.boundary.bands}
+           "stable_bands_N_per_m": m.boundary.bands, "unsolved_k_N_per_m": m.boundary.unsolved,
+           "verdict_counts": {v: sum(p.verdict == v for p in m.points) for v in VERDICTS},
+           "bisection_note": m.boundary.note}
     if m.plane is not None:
         p = m.plane
         out["plane"] = {"k_N_per_m": p.k, **p.axis.to_json(), "D_d_N_s_per_m": p.D, "K_d_N_per_m": p.K,
-                        "spectral_radius": p.spectral_radius, "stable": p.stable,
+                        "spectral_radius": p.spectral_radius, "verdict": p.verdict.tolist(),
+                        "stable": np.where(p.verdict == UNSOLVED, None, p.stable).tolist(),
+                        "errors": [{"K_d_N_per_m": p.K[i], "D_d_N_s_per_m": p.D[j], "error": e}
+                                   for (i, j), e in sorted(p.errors.items())],
                         "spec_point": {"D_d_N_s_per_m": p.spec_point[0], "K_d_N_per_m": p.spec_point[1]},
                         "rows": f"K_d,{p.axis.name}", "columns": f"D_d,{p.axis.name}", "null": "no equilibrium"}
     out["elapsed_s"] = m.elapsed_s
@@ -74,22 +83,20 @@ def map_text(m: ZWidthMap) -> str:
     def row(label, p):
         if not p.sides:
             return f"| {label} | no equilibrium | — | — | {p.error} |"
+        label += f" (continued from {p.continued_from:.3g})" if p.continued_from is not None else ""
         w, ld = p.worse.spectrum.worst, least_damped(p)
         osc = f"{ld.hz:.1f} Hz, ζ = {ld.damping:.3f}" if ld else "—"
         return (f"| {label} | {'stable' if p.stable else '**unstable**'} | {p.spectral_radius:.5f} | "
                 f"{w.hz:.1f} Hz, ζ = {w.damping:.3f} ({w.state}) | {osc} |")
-    b = m.boundary
     lines = [f"Z-width map of {m.case.spec_path} with {m.case.name} ({m.elapsed_s:.1f} s), pressing along "
              f"{m.case.compliant.describe()}", "",
              "| k [N/m] | loop | ρ | worst mode | least-damped oscillation |", "|---|---|---|---|---|",
              row("free space", m.free_space)] + [row(f"{p.k:.3g}", p) for p in m.points]
-    kmax = "none (unstable at the lowest k)" if b.k_max_stable is None else f"{b.k_max_stable:.4g} N/m" + (
-        " (stable over the whole grid)" if b.k_first_unstable is None else f" (unstable from {b.k_first_unstable:.4g})")
-    lines += ["", f"k_max_stable: {kmax}"]
+    lines += ["", f"k_max_stable: {m.boundary.headline()}"]
     if m.plane is not None:
-        n = int(np.sum(m.plane.stable))
-        a = m.plane.axis
-        lines.append(f"plane at k = {m.plane.k:.3g} N/m: {n}/{m.plane.stable.size} (D_d,{a.name}, K_d,{a.name}) stable "
+        v, a = m.plane.verdict, m.plane.axis
+        lines.append(f"plane at k = {m.plane.k:.3g} N/m: {int(np.sum(v == STABLE))}/{v.size} (D_d,{a.name}, K_d,{a.name}) "
+                     f"stable, {int(np.sum(v == UNSTABLE))} unstable, {int(np.sum(v == UNSOLVED))} no equilibrium "
                      f"(the compliant axis: {a.describe()})")
     return "\n".join(lines) + "\n"
 
