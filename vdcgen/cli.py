@@ -416,6 +416,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2 if exc.code not in (0, None) else 0
         from .caches import follow_matplotlib
         follow_matplotlib()
+        _one_blas_thread(args.command)
         code = args.func(args)
         sys.stdout.flush()          # a closed pipe shows here, not in Python's exit-time flush
         return code
@@ -434,6 +435,18 @@ def main(argv: list[str] | None = None) -> int:
         where = f"{err.filename}: " if err.filename else ""
         print(f"error: {where}{err.strerror or err}", file=sys.stderr)
         return 2
+
+
+LINEARISING = ("zwidth", "check", "compile", "export-fmu")     # the commands that run vdcgen.analysis
+
+
+def _one_blas_thread(command: str) -> None:
+    """OPENBLAS_NUM_THREADS=1 (unless the user set it) for the commands that linearise the loop:
+    its matrices are about 100 × 100, where OpenBLAS's threads only cost, and on a busy machine a
+    threaded SVD or eigensolve of one takes up to 200 times as long (docs/zwidth.md, Cost). Only
+    before numpy is loaded, which reads it once."""
+    if command in LINEARISING and "numpy" not in sys.modules:
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def _broken_pipe() -> int:

@@ -9,6 +9,8 @@ equilibria before it is given up (docs/zwidth.md, The map).
     then     the same from the nearest solved k on the other side of k, if there is one
 
 A point that none of them solves keeps its verdict "no equilibrium" and the static guess's reason.
+Nor is a point tried whose static balance has no solution (an actuator cannot hold the effort at
+the impedance equilibrium, vdcgen.analysis.equilibrium.Unholdable): no start changes that.
 """
 from __future__ import annotations
 
@@ -35,8 +37,8 @@ def from_neighbour(analysis, k: float, start: PointResult, impedance: bool = Tru
     for _ in range(MAX_SOLVES):
         t_next = min(1.0, t + dt)
         last = t_next >= 1.0
-        r = analysis.contact(k if last else start.k * math.exp(t_next * span), impedance=impedance and last,
-                             guesses=at.guesses())
+        k_next = k if last else start.k * math.exp(t_next * span)
+        r = analysis.contact(k_next, impedance=impedance and last, guesses=at.guesses())
         if r.solved:
             if last:
                 r.continued_from = start.k
@@ -52,6 +54,8 @@ def from_neighbour(analysis, k: float, start: PointResult, impedance: bool = Tru
 def recover(analysis, failed: PointResult, points, impedance: bool = True) -> PointResult:
     """`failed` (no equilibrium from the static guess) solved from its neighbours among `points`,
     else `failed` with the continuation's attempt added to its reason."""
+    if failed.unholdable:
+        return failed
     tried = []
     for start in neighbours(failed.k, points):
         r = from_neighbour(analysis, failed.k, start, impedance)

@@ -24,11 +24,12 @@ static guess (`solve`):
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import lu_factor, lu_solve, svd
+from scipy.linalg import LinAlgWarning, lu_factor, lu_solve, svd
 
 from ..errors import VdcgenError
 from ..plant.contact import contact_force
@@ -45,6 +46,12 @@ CONTROLLER_STEPS = 5      # controller steps at the static plant state, for the 
 
 class EquilibriumError(VdcgenError):
     """Newton's method found no equilibrium of the loop."""
+
+
+class Unholdable(EquilibriumError):
+    """The static balance has no solution: an actuator cannot hold the effort at the impedance
+    equilibrium (beyond the supply pressure, or an ideal actuator's limit). No start of Newton's
+    method changes that, so continuation does not try (vdcgen.analysis.continuation)."""
 
 
 @dataclass
@@ -79,7 +86,7 @@ def holding_pressures(c, force: float) -> tuple[float, float]:
     if h.leakage * (pa - pb) < 0:
         pa, pb = np.linalg.solve(M(v.cn1, v.cp2), [force, v.cn1 ** 2 * pR + v.cp2 ** 2 * pS])
     if not (pR <= pa <= pS and pR <= pb <= pS):
-        raise EquilibriumError(f"{c.name} cannot hold {force:.4g} N between the return and supply pressures "
+        raise Unholdable(f"{c.name} cannot hold {force:.4g} N between the return and supply pressures "
                                f"(it would need pa = {pa / 1e6:.3g} MPa, pb = {pb / 1e6:.3g} MPa)")
     return float(pa), float(pb)
 
@@ -94,7 +101,7 @@ def static_plant_state(plant, chi, q_guess, w) -> np.ndarray:
     for d in plant.drives:
         limit = d.kind.effort_limit(d.params)                  # an ideal actuator's (E-36)
         if limit is not None and abs(tau[d.joint]) > limit:
-            raise EquilibriumError(f"{d.params.name} cannot hold {tau[d.joint]:.4g} (its effort limit is {limit:g}): "
+            raise Unholdable(f"{d.params.name} cannot hold {tau[d.joint]:.4g} (its effort limit is {limit:g}): "
                                    "the saturated actuator holds no isolated equilibrium")
     z = [v for d in plant.drives for v in d.kind.rest(d.params, tau[d.joint], q[d.joint], holding_pressures)]
     return np.concatenate([q, np.zeros(plant.n), z])
@@ -151,7 +158,9 @@ def _solvers(M):
     made only if asked for): on an equilibrium that is not isolated along a marginal direction (a
     motor holding no torque, whose chambers' common pressure level only the closed valve's flows
     hold) Newton moves along the other directions."""
-    lu = lu_factor(M, check_finite=False)
+    with warnings.catch_warnings():            # a singular M: LU's step is not finite, the SVD's is taken
+        warnings.simplefilter("ignore", LinAlgWarning)
+        lu = lu_factor(M, check_finite=False)
     yield lambda b: lu_solve(lu, b, check_finite=False)
     U, sv, Vt = svd(M, check_finite=False)
     keep = sv > RANK_CUTOFF * sv[0]

@@ -41,6 +41,7 @@ class PointResult:
     error: str | None = None           # why there is no equilibrium (then `sides` is empty)
     continued_from: float | None = None   # the solved k whose equilibrium Newton started from, if the
                                           # static guess failed (vdcgen.analysis.continuation)
+    unholdable: bool = False           # no equilibrium by the static balance (equilibrium.Unholdable)
 
     @property
     def solved(self) -> bool:
@@ -139,7 +140,7 @@ class LoopAnalysis:
         try:
             sides = tuple(self._side(*loops(s), s, chi_d, f_d, guesses.get(s), K_n) for s in self.sides)
         except equilibrium.EquilibriumError as err:
-            return PointResult(k, (), None, str(err))
+            return PointResult(k, (), None, str(err), unholdable=isinstance(err, equilibrium.Unholdable))
         res = PointResult(k, sides, None)
         if impedance:
             res.impedance = self._impedance(res.worse, chi_d)

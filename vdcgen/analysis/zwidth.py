@@ -87,7 +87,8 @@ class Boundary:
         if self.k_max_stable is None:
             head = "none (unstable at the lowest k)" if self.k_first_unstable is not None else "none"
         else:
-            head = f"{self.k_max_stable:.4g} N/m" + (" (stable over the whole grid)" if self.k_first_unstable is None
+            top = " (stable over the whole grid)" if not n else " (no unstable point on the grid)"
+            head = f"{self.k_max_stable:.4g} N/m" + (top if self.k_first_unstable is None
                                                     else f" (unstable from {self.k_first_unstable:.4g})")
         if n:
             head += (f"; {n} of {self.points} points have no equilibrium (k = "
@@ -198,7 +199,7 @@ def plane(case: Case, k: float, D, K, spec_point, progress=print) -> Plane:
             P[lay["D_d"].start + a], P[lay["K_d"].start + a] = Dv, Kv
             r = analysis.contact_with(k, built, P, Kv)
             for nb in [(i, j - 1), (i - 1, j)]:
-                if not r.solved and nb in solved:
+                if not r.solved and not r.unholdable and nb in solved:
                     r = analysis.contact_with(k, built, P, Kv, solved[nb].guesses())
             if r.solved:
                 solved[i, j], rho[i, j] = r, r.spectral_radius
