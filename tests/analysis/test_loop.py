@@ -35,7 +35,9 @@ def test_phi_is_the_plant_sample_after_the_delay_and_the_emitted_step(rig):
     y, pending = X[loop.parts["plant"]], X[loop.parts["delay"]]
     Ts, sub = loop.Ts, analysis.case.substeps
     _, sample, outputs = plant_functions(plant, Ts / sub, sub)
-    np.testing.assert_allclose(out[loop.parts["plant"]], np.asarray(sample(y, pending[:loop.n])).ravel(), rtol=1e-12)
+    # the loop's contact force is k F₁ (k an input, vdcgen.analysis.loop): rounding apart, the plant's at k
+    np.testing.assert_allclose(out[loop.parts["plant"]], np.asarray(sample(y, pending[:loop.n])).ravel(), rtol=1e-12,
+                               atol=1e-15)
     q, dq, pa, pb = y[:2], y[2:4], y[[6, 10]], y[[7, 11]]
     F = np.asarray(outputs(y, np.zeros(2))[2]).ravel()
     res = dict(zip(analysis.step.name_out(), analysis.step(loop.controller_state(X), chi_d, np.zeros(2), np.zeros(2),
