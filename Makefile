@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BENCH_STAMP := $(VENV)/.bench-installed
 
-.PHONY: setup test demo sweep bench bench-sweep generated clean
+.PHONY: setup test demo sweep bench bench-sweep bench-agreement generated clean
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "error: $(PYTHON) not found; set PYTHON=/path/to/python3.11" >&2; exit 2; }
@@ -54,6 +54,10 @@ bench: $(BENCH_STAMP)
 
 bench-sweep: $(STAMP)
 	$(PY) -m bench.sweep
+
+# issue 22: check --scenario against simulate over every shipped spec, scenario and variant (long)
+bench-agreement: $(STAMP)
+	$(PY) -m bench.agreement
 
 clean:
 	rm -rf build .pytest_cache

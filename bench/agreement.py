@@ -330,9 +330,10 @@ def table(res: dict) -> str:
     return "\n".join(lines)
 
 
-def save(res: dict) -> None:
-    RESULTS.write_text(json.dumps(res, indent=2, allow_nan=False, ensure_ascii=False) + "\n")
-    TABLE.write_text("# bench/agreement.py: `check --scenario` against `simulate` (issue 22)\n\n" + table(res) + "\n")
+def save(res: dict, folder: Path = HERE) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / RESULTS.name).write_text(json.dumps(res, indent=2, allow_nan=False, ensure_ascii=False) + "\n")
+    (folder / TABLE.name).write_text("# bench/agreement.py: `check --scenario` against `simulate` (issue 22)\n\n" + table(res) + "\n")
 
 
 def main(argv=None) -> int:
@@ -343,6 +344,7 @@ def main(argv=None) -> int:
     ap.add_argument("--with-bench-machines", action="store_true", help="add bench/machines/ (the excavator)")
     ap.add_argument("--jobs", type=int, choices=(1, 2), default=2, help="cases at once (default 2)")
     ap.add_argument("--list", action="store_true", help="print the cases and run nothing")
+    ap.add_argument("--out", type=Path, default=HERE, help=f"where {RESULTS.name} and {TABLE.name} go (default bench/)")
     a = ap.parse_args(argv)
     todo = cases(a.specs, a.scenarios, a.variants, a.with_bench_machines)
     full = full_count(a.with_bench_machines)
@@ -358,9 +360,9 @@ def main(argv=None) -> int:
         res["subset"] = " ".join(f"{k} {' '.join(v)}" for k, v in
                                  (("--specs", a.specs or []), ("--scenarios", a.scenarios or []),
                                   ("--variants", a.variants)) if v) + (" --with-bench-machines" if a.with_bench_machines else "")
-    save(res)
+    save(res, a.out)
     print(table(res))
-    print(f"wrote {RESULTS.relative_to(ROOT)}, {TABLE.relative_to(ROOT)}")
+    print(f"wrote {_shown(a.out / RESULTS.name)}, {_shown(a.out / TABLE.name)}")
     return 0
 
 

@@ -14,9 +14,13 @@ scaling study; writes bench/results.json and prints each part's table.
 
 5. Faults (bench/faults.py): issue 20's fault scenarios (specs/scenarios/faults/) against their
    fault-free twins; bench/faults.json and bench/faults.md. `faults` in results.json.
+6. Agreement (bench/agreement.py, only with --only agreement: every case takes two fresh
+   processes): `check --scenario`'s closed-loop verdict against `simulate`'s oscillation over the
+   shipped specs' scenarios in five variants each; bench/agreement.json and bench/agreement.md.
+   `agreement` in results.json.
 
-Options: --only PART ... and --skip PART ... (parts: side-by-side, end-to-end, simulate, specs, scaling, faults; the
-stored results of the parts not run are kept), --no-scaling, --scaling-only, --ns N ...,
+Options: --only PART ... and --skip PART ... (parts: side-by-side, end-to-end, simulate, specs, scaling, faults,
+agreement; the stored results of the parts not run are kept), --no-scaling, --scaling-only, --ns N ...,
 --lagrangian-budget SECONDS, --rounds R. Run from the repository: `python -m bench` or
 `python bench/run.py`.
 """
@@ -31,14 +35,15 @@ from pathlib import Path
 if __package__ in (None, ""):                       # `python bench/run.py`: the repository on the path
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench import endtoend, faults, scaling, side_by_side, specs   # noqa: E402
+from bench import agreement, endtoend, faults, scaling, side_by_side, specs   # noqa: E402
 from bench.cpp import MissingDependency             # noqa: E402
 from bench.plot import plot                          # noqa: E402
 from bench.report import table                       # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results.json"
 PLOT = RESULTS.with_name("scaling.png")
-PARTS = ("side-by-side", "end-to-end", "simulate", "specs", "scaling", "faults")
+PARTS = ("side-by-side", "end-to-end", "simulate", "specs", "scaling", "faults", "agreement")
+ON_REQUEST = ("simulate", "agreement")               # run only when named (end-to-end holds simulate)
 
 
 def _arguments(argv):
@@ -52,7 +57,7 @@ def _arguments(argv):
                     help="seconds for the Lagrangian closed form over all N (default 600)")
     ap.add_argument("--rounds", type=int, default=21, help="interleaved rounds of the side-by-side part (default 21)")
     a = ap.parse_args(argv)
-    parts = set(a.only or [p for p in PARTS if p != "simulate"]) - set(a.skip)   # end-to-end holds simulate
+    parts = set(a.only or [p for p in PARTS if p not in ON_REQUEST]) - set(a.skip)
     if a.scaling_only:
         parts = {"scaling"}
     if a.no_scaling:
@@ -128,6 +133,16 @@ def main(argv=None) -> int:
         faults.save(fr)
         result["faults"] = {k: v for k, v in fr.items() if k != "cases"} | {"table": "bench/faults.md"}
         tables.append(faults.table(fr))
+        say(tables[-1])
+        _save(result)
+    if "agreement" in args.parts:
+        todo = agreement.cases()
+        say(f"check --scenario against simulate: {len(todo)} cases on 2 processes ...")
+        ar = agreement.run(todo, jobs=2, progress=say)
+        ar["full_cases"] = agreement.full_count()
+        agreement.save(ar)
+        result["agreement"] = {k: v for k, v in ar.items() if k != "cases"} | {"table": "bench/agreement.md"}
+        tables.append(agreement.table(ar))
         say(tables[-1])
         _save(result)
     if len(args.parts) > 1 and tables:
