@@ -346,13 +346,19 @@ def main(argv=None) -> int:
     ap.add_argument("--list", action="store_true", help="print the cases and run nothing")
     ap.add_argument("--out", type=Path, default=HERE, help=f"where {RESULTS.name} and {TABLE.name} go (default bench/)")
     a = ap.parse_args(argv)
+    known = targets(a.with_bench_machines)
+    for flag, given, names in (("--specs", a.specs, {t[0] for t in known}), ("--scenarios", a.scenarios, {t[2] for t in known})):
+        if unknown := sorted(set(given or ()) - names):
+            print(f"python -m bench.agreement: {flag}: no case has {', '.join(unknown)}; expected any of: "
+                  f"{', '.join(sorted(names))}", file=sys.stderr)
+            return 2
     todo = cases(a.specs, a.scenarios, a.variants, a.with_bench_machines)
     full = full_count(a.with_bench_machines)
     if a.list or not todo:
         for c in todo:
             print(c.key)
         print(f"{len(todo)} cases (the full run: {sum(full.values())}: {full})")
-        return 0 if todo or a.list else 2
+        return 0
     print(f"agreement: {len(todo)} cases on {a.jobs} process{'es' if a.jobs > 1 else ''} ...", flush=True)
     res = run(todo, a.jobs, progress=lambda m: print(m, flush=True))
     res["full_cases"] = full
