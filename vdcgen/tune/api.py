@@ -26,6 +26,8 @@ from .optimise import BANDWIDTH_KEPT, MAX_EVALUATIONS, Outcome, bandwidths, opti
 
 TARGET_MARGIN = 0.2      # (E-60): ζ ≈ 0.2 on the weakest ringing mode
 CHOSEN = 4               # tunables optimised by default: the most sensitive ones
+EXTRA_ROUNDS = 2         # rounds with a higher target when the check fails at the tuned values
+ROUND_STEP = 0.05
 MAP_POINTS = 13          # the zwidth map before and after: k from 1e3 to 1e7 N/m
 MARKER = "outputs.json"
 OUTPUTS = ("tune.json", "tune.md", "margins.png")
@@ -46,6 +48,7 @@ class TuneResult:
     maps: dict = field(default_factory=dict)       # "before" / "after" → [(k, ρ, stable | None)]
     excluded: list = field(default_factory=list)   # (tunable, why)
     structure: str | None = None                   # the force filter put in, if any
+    rounds: list = field(default_factory=list)     # the target margins of the optimiser's rounds
     seconds: float = 0.0
 
     @property
@@ -91,27 +94,37 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
     chosen = _chosen(problem, sens, names, excluded)
     b0 = bandwidths(before)
     floor = None if b0 is None else (np.full_like(b0, bandwidth) if bandwidth is not None else BANDWIDTH_KEPT * b0)
-    outcome, factors = None, {}
-    if chosen and not (worst(at_start).margin >= target and all(r.stable for r in at_start)):
-        progress(f"  optimising {', '.join(chosen)} (Powell, bounded to ×1/{span:g}…×{span:g}, target margin {target:g})")
-        outcome = optimise(problem, chosen, target, floor, max_evaluations, progress)
-        progress(f"  {outcome.message} after {outcome.evaluations} evaluations, {outcome.seconds:.0f} s")
-        tun = {t.name: t for t in problem.tunables}
-        factors = {n: tun[n].factor_of(f) for n, f in zip(outcome.names, outcome.factors)
-                   if not math.isclose(tun[n].factor_of(f), 1.0, rel_tol=1e-9)}
-    elif chosen:
-        progress("  the spec already meets the target margin: nothing to change")
-    changes, text = tuned_spec_text(problem.tunables, spec_path, factors, worst(before).margin, ks,
-                                    [c.name for c in cases], extra=structure[1] if structure else None)
-    atomic_write(output, text, "the tuned spec")
-    progress(f"wrote {output}")
-    after_cases = [load_case(output, s) for s in found]
-    after = MarginProblem(after_cases, ks, span).evaluate({})
-    for r in after:
-        progress("  after: " + r.line())
+    outcome, factors, rounds = None, {}, []
+    goal = target
+    while True:
+        if chosen and not (worst(at_start).margin >= goal and all(r.stable for r in at_start)):
+            progress(f"  optimising {', '.join(chosen)} (Powell, bounded to ×1/{span:g}…×{span:g}, target margin {goal:g})")
+            outcome = optimise(problem, chosen, goal, floor, max_evaluations, progress, start=factors)
+            progress(f"  {outcome.message} after {outcome.evaluations} evaluations, {outcome.seconds:.0f} s")
+            tun = {t.name: t for t in problem.tunables}
+            factors = {n: tun[n].factor_of(f) for n, f in zip(outcome.names, outcome.factors)
+                       if not math.isclose(tun[n].factor_of(f), 1.0, rel_tol=1e-9)}
+        elif chosen and not rounds:
+            progress("  the spec already meets the target margin: nothing to change")
+        changes, text = tuned_spec_text(problem.tunables, spec_path, factors, worst(before).margin, ks,
+                                        [c.name for c in cases], extra=structure[1] if structure else None)
+        atomic_write(output, text, "the tuned spec")
+        progress(f"wrote {output}")
+        after_cases = [load_case(output, s) for s in found]
+        after = MarginProblem(after_cases, ks, span).evaluate({})
+        for r in after:
+            progress("  after: " + r.line())
+        checks = _checks(output, found, progress)
+        rounds.append(goal)
+        held = all(r.stable for r in after) and all(h for h, _ in checks.values())
+        # the check's nonlinear evidence (E-55) may fail where the margin is met: aim higher, from here
+        if held or outcome is None or len(rounds) > EXTRA_ROUNDS or worst(after).margin < goal - 0.02:
+            break
+        goal += ROUND_STEP
+        at_start = after
     res = TuneResult(spec_path, output, [c.name for c in cases], ks, before, after, sens, outcome, changes,
                      excluded=excluded, structure=structure[0] if structure else None)
-    res.checks = _checks(output, found, progress)
+    res.checks, res.rounds = checks, rounds
     res.maps = {"before": _map(cases, progress, "before"), "after": _map(after_cases, progress, "after")}
     res.seconds = time.perf_counter() - t0
     from .report import write_report
@@ -234,7 +247,7 @@ def result_json(res: TuneResult) -> str:
            "optimiser": None if o is None else {"tunables": list(o.names), "factors": list(o.factors),
                                                 "evaluations": o.evaluations, "seconds": o.seconds,
                                                 "reached_target": o.reached_target, "message": o.message},
-           "structure": res.structure,
+           "structure": res.structure, "rounds_target_margin": res.rounds,
            "changes": [{"key": k, "from": a, "to": b} for k, a, b in res.changes],
            "check": {s: {"holds": h, "headline": t} for s, (h, t) in res.checks.items()},
            "zwidth": {w: [{"k_N_per_m": k, "spectral_radius": _finite(r), "stable": s} for k, r, s in m]

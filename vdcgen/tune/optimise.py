@@ -64,10 +64,11 @@ def objective(results: list[Evaluated], target: float, floor) -> tuple[float, fl
 
 
 def optimise(problem: MarginProblem, names: list[str], target: float, floor, max_evaluations: int = MAX_EVALUATIONS,
-             progress=print) -> Outcome:
-    """The factors of `names` that minimise J (module docstring)."""
+             progress=print, start: dict | None = None) -> Outcome:
+    """The factors of `names` that minimise J (module docstring), from the factors `start` (default 1)."""
     t0, count = time.perf_counter(), [0]
-    best = {"J": math.inf, "x": np.zeros(len(names))}
+    x0 = np.log([float((start or {}).get(n, 1.0)) for n in names])
+    best = {"J": math.inf, "x": x0.copy()}
     lim = math.log(problem.span)
 
     def J(x):
@@ -89,7 +90,7 @@ def optimise(problem: MarginProblem, names: list[str], target: float, floor, max
 
     msg, reached = "", False
     try:
-        r = minimize(J, np.zeros(len(names)), method="Powell", bounds=[(-lim, lim)] * len(names),
+        r = minimize(J, x0, method="Powell", bounds=[(-lim, lim)] * len(names),
                      options={"xtol": XTOL, "ftol": FTOL, "maxfev": max_evaluations})
         msg = str(r.message)
     except _Reached:
