@@ -25,10 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..controller.params import CHECK, check_function, default_params
-from ..plant.machine import Plant
 from . import equilibrium
-from .linearisation import linear_plant
-from .loop import bind_params, build_loop
+from .loop import bind_params
 from .modes import Mode, Spectrum, spectrum
 from .point import LoopAnalysis
 from .tunables import Tunable, params_at, tunables
@@ -109,14 +107,13 @@ class MarginProblem:
     def __init__(self, cases, ks=None, span: float = SPAN, progress=lambda msg: None):
         self.cases, self.span = [], span
         for case in cases:
-            la = LoopAnalysis(open_box(case, span))
+            la = LoopAnalysis(open_box(case, span), runtime=True)
             conds = [(Condition(case.name, None), case.start, None, None)]
             if case.hold is not None:
                 for k in (ks if ks is not None else (case.k,)):
                     conds.append((Condition(case.name, float(k)), case.hold, case.plane, case.hold_force))
             self.cases.append(_CaseLoops(la, default_params(la.model), tunables(la.model), conds))
             progress(f"  {case.name}: {len(conds)} conditions, {len(la.sides)} side(s) of the valve")
-        self._step = {}
         self._check = {}
 
     @property
@@ -173,14 +170,11 @@ class MarginProblem:
         return "params_check refuses it (" + ", ".join(n for n, (b, _) in CHECK.items() if code & b) + ")"
 
     def _loop(self, c: _CaseLoops, k, plane, side):
+        """(loop, plant) of a condition: the case's loops with the params an input (LoopAnalysis with
+        runtime=True), the pressing one built once per side with k an input."""
         key = (k, side)
         if key not in c.loops:
-            la = c.la
-            if id(la) not in self._step:
-                self._step[id(la)] = la.ctrl.step_function()      # params an input: one build per case
-            plant = Plant(la.case.plant_model, linear_plant(la.case.params, la.case.k if k is None else k, plane, side))
-            c.loops[key] = (build_loop(la.ctrl, plant, la.case.substeps, la.case.scenario.delay, la.frozen[side],
-                                       self._step[id(la)]), plant)
+            c.loops[key] = c.la.alone(side) if k is None else c.la.contact_loops(k)[side]
         return c.loops[key]
 
     def _condition(self, c: _CaseLoops, cond: Condition, chi_d, plane, f_d, P) -> Evaluated:
