@@ -241,7 +241,7 @@ def cmd_tune(args) -> int:
     names = [n.strip() for n in args.tunables.split(",") if n.strip()] if args.tunables else None
     from .tune.api import tune
     res = tune(args.spec, args.output, args.scenario or (), k_range, points, names, span, bandwidth, target,
-               evals, args.report, args.force)
+               evals, args.report, args.force, track=not args.no_tracking)
     for k, a, b in res.changes:
         print(f"{k}: {a} -> {b}")
     if not res.changes:
@@ -421,6 +421,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--bandwidth", metavar="HZ", help="the free-space tracking bandwidth to keep on every linear "
                    "task axis (default: 0.9 of the spec's)")
     t.add_argument("--max-evals", default="120", help="loop evaluations the optimiser may use (default 120)")
+    t.add_argument("--no-tracking", action="store_true", help="leave out the tracking stage (the scenarios' "
+                   "tracking targets in simulation, docs/tune.md)")
     t.add_argument("--report", metavar="DIR", help="report directory (default build/tune/<output name>)")
     t.add_argument("--force", action="store_true", help="write into --report even if it holds files vdcgen did not write")
     t.set_defaults(func=cmd_tune)

@@ -132,7 +132,8 @@ def tuned_spec_text(all_tunables, spec_path, factors: dict, margin: float | None
     tree = _spec_tree(text, str(spec_path))
     if extra:
         tree = overrides.merge(tree, extra, _NoScenario(), {})
-        changes += [(".".join(_leaf_path(extra)), "as the spec's", _shown_any(_leaf(extra)))]
+        changes += [(".".join(_leaf_path(extra)), _shown_any(_get(_spec_tree(text, str(spec_path)), _leaf_path(extra))),
+                     _shown_any(_leaf(extra)))]
     tree = overrides.plain(overrides.merge(tree, ov, _NoScenario(), {}))
     dropped = _absolute_ranges(tree, tun)
     changes += [(f"retune.{n}", "an absolute range", "removed: it did not hold the tuned value") for n in dropped]
@@ -171,6 +172,12 @@ def _leaf_path(d: dict) -> list[str]:
     """The key path of a one-branch mapping down to its first non-mapping-of-mappings value."""
     k, v = next(iter(d.items()))
     return [k] + (_leaf_path(v) if isinstance(v, dict) and all(isinstance(x, dict) for x in v.values()) else [])
+
+
+def _get(tree, path):
+    for k in path:
+        tree = tree.get(k) if isinstance(tree, dict) else None
+    return tree
 
 
 def _leaf(d: dict):

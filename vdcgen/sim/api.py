@@ -39,36 +39,42 @@ TARGETS = ("impedance: max X error < 4 mm and max abs(Gf_y − (P-40)) < 100 N i
            "free space: max Cartesian error < 5 mm; impedance-2: real-time factor ≥ 10")
 
 
-def target_checks(name: str, s: dict) -> list[tuple[str, bool]]:
-    """(label, met) of the issue-5 targets that apply to scenario `name`."""
+def targets(name: str, s: dict) -> list[tuple[str, float, float]]:
+    """(label, value, limit) of the issue-5 (and later issues') targets that apply to scenario `name`:
+    met when value < limit. A yes/no target is 0 (met) or 1 against 0.5; a missing value is inf."""
+    def v(x):
+        return float(x) if x is not None else float("inf")
     out = []
     if name.startswith("impedance"):
-        out.append(("X < 4 mm", s["max_x_error_m"] < 4e-3))
-        dev = s.get("max_force_deviation_N")
-        out.append(("(P-40) < 100 N", dev is not None and dev < 100.0))
+        out.append(("X < 4 mm", v(s["max_x_error_m"]), 4e-3))
+        out.append(("(P-40) < 100 N", v(s.get("max_force_deviation_N")), 100.0))
     if "settle_error_frac" in s:
-        out.append(("settle ±10 %", abs(s["settle_error_frac"]) <= 0.10))
-        out.append(("overshoot < 50 %", s["overshoot_frac"] < 0.50))
+        out.append(("settle ±10 %", abs(v(s["settle_error_frac"])), 0.10 + 1e-15))
+        out.append(("overshoot < 50 %", v(s["overshoot_frac"]), 0.50))
     if name.endswith("-6d"):                 # issue 12: the 6-D free-space tracking
-        out.append(("position < 1 mm", s["max_cartesian_error_m"] < 1e-3))
-        out.append(("orientation < 0.01 rad", (s.get("max_orientation_error_rad") or 0.0) < 0.01))
+        out.append(("position < 1 mm", v(s["max_cartesian_error_m"]), 1e-3))
+        out.append(("orientation < 0.01 rad", v(s.get("max_orientation_error_rad") or 0.0), 0.01))
     elif name in ("free-move", "slew-stop"):   # issue 21: the timber crane's 3-D slews
         if name == "free-move":
-            out.append(("Cartesian < 10 mm", s["max_cartesian_error_m"] < 10e-3))
-        out.append(("not oscillating", not s["oscillating"]))
-        out.append(("fault-free", s["controller_faults"] == 0))
+            out.append(("Cartesian < 10 mm", v(s["max_cartesian_error_m"]), 10e-3))
+        out.append(("not oscillating", float(bool(s["oscillating"])), 0.5))
+        out.append(("fault-free", float(s["controller_faults"] != 0), 0.5))
     elif s.get("plane") is None:
-        out.append(("Cartesian < 5 mm", s["max_cartesian_error_m"] < 5e-3))
+        out.append(("Cartesian < 5 mm", v(s["max_cartesian_error_m"]), 5e-3))
     if name == "press-table":                # issue 12: (P-40) along the table's normal
         dev, steady = s.get("max_force_deviation_N"), abs(s.get("steady_contact_force_N") or 0.0)
-        out.append(("(P-40) < 2 % of steady", dev is not None and steady > 0 and dev < 0.02 * steady))
+        out.append(("(P-40) < 2 % of steady", v(dev) / steady if steady > 0 else float("inf"), 0.02))
     if name == "log-press":                  # issue 21: the grapple presses a log with Gf_d
         want, steady = s.get("plateau_prediction_N"), s.get("steady_contact_force_N")
-        out.append(("(P-30) force within 5 %", want is not None and steady is not None
-                    and abs(steady - want) < 0.05 * abs(want)))
+        out.append(("(P-30) force within 5 %", abs(v(steady) - v(want)) / abs(v(want)) if want else float("inf"), 0.05))
     if name == "impedance-2":
-        out.append(("RT ≥ 10", (s.get("realtime_factor") or 0) >= 10))
+        out.append(("RT ≥ 10", 10.0 / max(s.get("realtime_factor") or 0.0, 1e-300), 1.0 + 1e-15))
     return out
+
+
+def target_checks(name: str, s: dict) -> list[tuple[str, bool]]:
+    """(label, met) of the targets that apply to scenario `name` (`targets`)."""
+    return [(label, value < limit) for label, value, limit in targets(name, s)]
 
 
 MARKER = "outputs.json"     # lists what simulate / demo wrote in their directories (vdcgen.output_paths)

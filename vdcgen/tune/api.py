@@ -26,6 +26,7 @@ from .optimise import BANDWIDTH_KEPT, MAX_EVALUATIONS, Outcome, bandwidths, opti
 
 TARGET_MARGIN = 0.2      # (E-60): ζ ≈ 0.2 on the weakest ringing mode
 CHOSEN = 4               # tunables optimised by default: the most sensitive ones
+TRACKING_SLACK = 0.02    # the tracking stage keeps the margin stage's least margin to within this
 EXTRA_ROUNDS = 2         # rounds with a higher target when the check fails at the tuned values
 ROUND_STEP = 0.05
 MAP_POINTS = 13          # the zwidth map before and after: k from 1e3 to 1e7 N/m
@@ -49,11 +50,13 @@ class TuneResult:
     excluded: list = field(default_factory=list)   # (tunable, why)
     structure: str | None = None                   # the force filter put in, if any
     rounds: list = field(default_factory=list)     # the target margins of the optimiser's rounds
+    tracking: dict = field(default_factory=dict)   # the tracking stage: excess, rows, trials
     seconds: float = 0.0
 
     @property
     def ok(self) -> bool:
-        return all(r.stable for r in self.after) and all(h for h, _ in self.checks.values())
+        met = self.tracking.get("excess", 0.0) < 1.0
+        return all(r.stable for r in self.after) and all(h for h, _ in self.checks.values()) and met
 
 
 def _progress(msg):
@@ -62,7 +65,7 @@ def _progress(msg):
 
 def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=None, span: float = 10.0,
          bandwidth: float | None = None, target: float = TARGET_MARGIN, max_evaluations: int = MAX_EVALUATIONS,
-         report_dir=None, force: bool = False, progress=_progress) -> TuneResult:
+         report_dir=None, force: bool = False, track: bool = True, progress=_progress) -> TuneResult:
     from ..analysis.case import load_case
     from ..analysis.margin import MarginProblem, worst
     from ..analysis.sensitivity import sensitivities
@@ -94,18 +97,25 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
     chosen = _chosen(problem, sens, names, excluded)
     b0 = bandwidths(before)
     floor = None if b0 is None else (np.full_like(b0, bandwidth) if bandwidth is not None else BANDWIDTH_KEPT * b0)
-    outcome, factors, rounds = None, {}, []
+    outcome, factors, rounds, res_track = None, {}, [], {}
     goal = target
     while True:
         if chosen and not (worst(at_start).margin >= goal and all(r.stable for r in at_start)):
             progress(f"  optimising {', '.join(chosen)} (Powell, bounded to ×1/{span:g}…×{span:g}, target margin {goal:g})")
-            outcome = optimise(problem, chosen, goal, floor, max_evaluations, progress, start=factors)
+            outcome = optimise(problem, chosen, goal, floor, max_evaluations, progress, start=factors,
+                               keep=min(worst(at_start).margin, goal))
             progress(f"  {outcome.message} after {outcome.evaluations} evaluations, {outcome.seconds:.0f} s")
             tun = {t.name: t for t in problem.tunables}
             factors = {n: tun[n].factor_of(f) for n, f in zip(outcome.names, outcome.factors)
                        if not math.isclose(tun[n].factor_of(f), 1.0, rel_tol=1e-9)}
+            factors = _pruned(problem, factors, goal, floor, progress, keep=min(worst(at_start).margin, goal))
         elif chosen and not rounds:
             progress("  the spec already meets the target margin: nothing to change")
+        if track and not rounds:
+            from .tracking import track as tracking_stage
+            floor_m = min(worst(problem.evaluate(factors)).margin, goal) - TRACKING_SLACK
+            factors, res_track["excess"], res_track["rows"], res_track["trials"] = tracking_stage(
+                problem, spec_path, factors, found, floor_m, span, structure[1] if structure else None, progress)
         changes, text = tuned_spec_text(problem.tunables, spec_path, factors, worst(before).margin, ks,
                                         [c.name for c in cases], extra=structure[1] if structure else None)
         atomic_write(output, text, "the tuned spec")
@@ -124,7 +134,7 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
         at_start = after
     res = TuneResult(spec_path, output, [c.name for c in cases], ks, before, after, sens, outcome, changes,
                      excluded=excluded, structure=structure[0] if structure else None)
-    res.checks, res.rounds = checks, rounds
+    res.checks, res.rounds, res.tracking = checks, rounds, res_track
     res.maps = {"before": _map(cases, progress, "before"), "after": _map(after_cases, progress, "after")}
     res.seconds = time.perf_counter() - t0
     from .report import write_report
@@ -177,6 +187,25 @@ def _structure(problem, before, spec_path: Path, scenarios, ks, span, target, pr
         if m > best[0]:
             best = (m, (f"contact.force_filter: {label}", overlay), p, res, path)
     return best[1:]
+
+
+PRUNE_BELOW = math.log(1.25)     # a change smaller than ×1.25 is kept only if it is needed
+PRUNE_COST = 2e-3                # … that is, if undoing it costs more than this of the objective
+
+
+def _pruned(problem, factors: dict, target: float, floor, progress, keep=None) -> dict:
+    """The optimiser's factors without the small moves that do not matter (Powell's line searches leave
+    tunables at ×1.001 …): each factor within ×1.25 of 1, smallest first, is set back to 1 when the
+    objective (vdcgen.tune.optimise.objective) gets no worse than PRUNE_COST."""
+    from .optimise import objective
+    best = objective(problem.evaluate(factors), target, floor, keep)[0]
+    for n in sorted((n for n, f in factors.items() if abs(math.log(f)) < PRUNE_BELOW), key=lambda n: abs(math.log(factors[n]))):
+        trial = {k: v for k, v in factors.items() if k != n}
+        J = objective(problem.evaluate(trial), target, floor, keep)[0]
+        if J <= best + PRUNE_COST:
+            progress(f"  {n} ×{factors[n]:.4g} set back to the spec's value (it moves the objective by {J - best:+.4f})")
+            factors, best = trial, min(best, J)
+    return factors
 
 
 def _stiffnesses(cases, k_range, points: int) -> list[float]:
@@ -248,6 +277,11 @@ def result_json(res: TuneResult) -> str:
                                                 "evaluations": o.evaluations, "seconds": o.seconds,
                                                 "reached_target": o.reached_target, "message": o.message},
            "structure": res.structure, "rounds_target_margin": res.rounds,
+           "tracking": None if not res.tracking else {
+               "excess": _finite(res.tracking["excess"]),
+               "targets": [{"scenario": sc, "target": lbl, "value": _finite(v), "limit": lim}
+                           for sc, lbl, v, lim in res.tracking["rows"]],
+               "trials": [{"move": w, "excess": _finite(e)} for w, e in res.tracking["trials"]]},
            "changes": [{"key": k, "from": a, "to": b} for k, a, b in res.changes],
            "check": {s: {"holds": h, "headline": t} for s, (h, t) in res.checks.items()},
            "zwidth": {w: [{"k_N_per_m": k, "spectral_radius": _finite(r), "stable": s} for k, r, s in m]

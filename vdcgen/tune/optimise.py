@@ -8,11 +8,14 @@ objective, minimised by scipy.optimize.minimize's bounded Powell method (derivat
 margin is a minimum over modes, not smooth where the weakest mode changes), is
 
     J(x) = −min(m(x), target) + PENALTY · (Σ_i max(0, 1 − b_i(x)/b_i,min) + Σ_c max(0, u_c(x) − u_max))
+           + KEEP_PENALTY · max(0, min(m₀, target) − m(x))
 
 m the least margin over the conditions (UNSOLVED where an equilibrium is missing or params_check
 refuses the gains), b_i the free-space tracking bandwidth on linear task axis i and b_i,min its
 floor (the spec's times BANDWIDTH_KEPT, or the user's), u_c the largest command share at condition
-c's equilibrium and u_max = COMMAND_LIMIT. It stops once J reaches −target with no penalty.
+c's equilibrium and u_max = COMMAND_LIMIT, m₀ the least margin at the spec's values: a bandwidth
+floor the spec misses is never met by giving up margin. It stops once J reaches −target with no
+penalty.
 """
 from __future__ import annotations
 
@@ -26,6 +29,7 @@ from scipy.optimize import minimize
 from ..analysis.margin import COMMAND_LIMIT, Evaluated, MarginProblem, worst
 
 PENALTY = 1.0
+KEEP_PENALTY = 10.0          # per unit of margin lost below the spec's: the bandwidth is never bought with it
 BANDWIDTH_KEPT = 0.9          # the tracking bandwidth floor: this share of the spec's on each axis
 MAX_EVALUATIONS = 120
 XTOL = 0.02                   # in ln s: 2 %
@@ -53,10 +57,13 @@ def bandwidths(results: list[Evaluated]) -> np.ndarray | None:
     return np.min(np.array(bs), axis=0) if bs else None
 
 
-def objective(results: list[Evaluated], target: float, floor) -> tuple[float, float]:
-    """(J, the penalty) of the module docstring."""
+def objective(results: list[Evaluated], target: float, floor, keep: float | None = None) -> tuple[float, float]:
+    """(J, the penalty) of the module docstring; `keep` the least margin the tuning may not go below
+    (the spec's, up to the target)."""
     m = worst(results).margin
     pen = sum(max(0.0, r.command - COMMAND_LIMIT) for r in results)
+    if keep is not None and m < keep:
+        pen += KEEP_PENALTY * (keep - m)
     b = bandwidths(results)
     if floor is not None and b is not None:
         pen += float(np.sum(np.maximum(0.0, 1.0 - b / floor)))
@@ -64,7 +71,7 @@ def objective(results: list[Evaluated], target: float, floor) -> tuple[float, fl
 
 
 def optimise(problem: MarginProblem, names: list[str], target: float, floor, max_evaluations: int = MAX_EVALUATIONS,
-             progress=print, start: dict | None = None) -> Outcome:
+             progress=print, start: dict | None = None, keep: float | None = None) -> Outcome:
     """The factors of `names` that minimise J (module docstring), from the factors `start` (default 1)."""
     t0, count = time.perf_counter(), [0]
     x0 = np.log([float((start or {}).get(n, 1.0)) for n in names])
@@ -74,7 +81,7 @@ def optimise(problem: MarginProblem, names: list[str], target: float, floor, max
     def J(x):
         count[0] += 1
         res = problem.evaluate(dict(zip(names, np.exp(x))))
-        val, pen = objective(res, target, floor)
+        val, pen = objective(res, target, floor, keep)
         if val < best["J"]:
             best.update(J=val, x=np.array(x, float))
             w = worst(res)

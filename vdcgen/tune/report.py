@@ -53,6 +53,12 @@ def markdown(res: TuneResult, floor, target: float) -> str:
     if o is not None:
         L += ["", f"Optimiser: scipy.optimize.minimize (Powell, bounded) over {', '.join(o.names)}: {o.message}, "
               f"{o.evaluations} evaluations, {o.seconds:.0f} s."]
+    tr = res.tracking
+    if tr:
+        L += ["", f"## Tracking stage (the scenarios' tracking targets in simulation): excess {tr['excess']:.3f} "
+              f"({'met' if tr['excess'] < 1 else 'NOT met'})", "", "| scenario | target | value | limit |", "|---|---|---|---|"]
+        L += [f"| {sc} | {lbl} | {v:.4g} | {lim:g} |" for sc, lbl, v, lim in tr["rows"]]
+        L += ["", "Trials: " + "; ".join(f"{w}: {e:.3f}" for w, e in tr["trials"])]
     L += ["", "## vdcgen check, closed_loop item of the tuned spec", ""]
     L += [f"- {s}: {'holds' if h else 'FAILS'} — {t}" for s, (h, t) in res.checks.items()]
     for w, m in res.maps.items():
