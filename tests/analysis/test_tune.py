@@ -161,3 +161,26 @@ def test_tune_makes_the_estimated_force_scenario_stop_ringing(tmp_path, capsys):
     sim = tmp_path / "sim"
     assert main(["simulate", str(out), "--scenario", "impedance-2-estimated", "--out", str(sim)]) in (0, 1)
     assert json.loads((sim / "summary.json").read_text())["oscillating"] is False
+
+
+def test_the_tracking_stage_searches_a_group_and_keeps_the_margin(monkeypatch, rig_problem):
+    """tune/tracking.track with the simulation replaced by a known excess, lowest where every k_f is
+    ×0.3; the margin floor refuses the moves that drop the margin (K_A ×2, k_x ×2 on the rig)."""
+    from vdcgen.analysis.margin import worst
+    from vdcgen.tune import tracking
+
+    def fake_excess(path, scenarios):
+        from vdcgen.analysis.tunables import tunables
+        from vdcgen.model import Model
+        from vdcgen.spec import load_spec
+        t = {x.name: x for x in tunables(Model(load_spec(path)))}
+        s = t["lift.k_f"].base[0] / 5.0e-10                # the rig's k_f is 5e-10
+        e = 0.5 + abs(math.log(s / 0.3))                   # met (< 1) within ×1.65 of ×0.3
+        return e, [("free-space", "Cartesian < 5 mm", e * 5e-3, 5e-3)]
+    monkeypatch.setattr(tracking, "excess", fake_excess)
+    m0 = worst(rig_problem.evaluate({})).margin
+    f, e, rows, trials = tracking.track(rig_problem, RIG, {}, [], m0 - 0.01, 10.0, None, lambda *a: None)
+    assert e < 1.0 and 0.3 / 1.65 < f["lift.k_f"] < 0.3 * 1.65 and f["lift.k_f"] == f["tilt.k_f"]
+    assert worst(rig_problem.evaluate(f)).margin >= m0 - 0.01
+    # K_A ×2 and k_x ×2 lower the rig's margin from 0.148 to −0.07 and 0.06: never run
+    assert not any(w.startswith(("local gains K_A ×2", "force-loop k_x ×2")) for w, _ in trials)

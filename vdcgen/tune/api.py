@@ -26,7 +26,8 @@ from .optimise import BANDWIDTH_KEPT, MAX_EVALUATIONS, Outcome, bandwidths, opti
 
 TARGET_MARGIN = 0.2      # (E-60): ζ ≈ 0.2 on the weakest ringing mode
 CHOSEN = 4               # tunables optimised by default: the most sensitive ones
-TRACKING_SLACK = 0.02    # the tracking stage keeps the margin stage's least margin to within this
+MIN_MARGIN = 0.05        # the tracking stage may give margin back down to this (or to the larger of the spec's
+                         # and the margin stage's, if that is lower)
 EXTRA_ROUNDS = 2         # rounds with a higher target when the check fails at the tuned values
 ROUND_STEP = 0.05
 MAP_POINTS = 13          # the zwidth map before and after: k from 1e3 to 1e7 N/m
@@ -113,7 +114,7 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
             progress("  the spec already meets the target margin: nothing to change")
         if track and not rounds:
             from .tracking import track as tracking_stage
-            floor_m = min(worst(problem.evaluate(factors)).margin, goal) - TRACKING_SLACK
+            floor_m = min(MIN_MARGIN, max(worst(before).margin, worst(problem.evaluate(factors)).margin))
             factors, res_track["excess"], res_track["rows"], res_track["trials"] = tracking_stage(
                 problem, spec_path, factors, found, floor_m, span, structure[1] if structure else None, progress)
         changes, text = tuned_spec_text(problem.tunables, spec_path, factors, worst(before).margin, ks,

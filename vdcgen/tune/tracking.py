@@ -10,10 +10,11 @@ runs it: the excess of a spec is
 
 When the margin stage leaves e ≥ 1, each group of tunables of one kind (the local gains K_A, the
 force loops' k_x, their k_f, their ḟ_pr cutoffs, the filter cutoffs) is moved together by ×2 and ×½;
-a move whose least margin (E-60) falls below the floor (the margin stage's, or the target, whichever
-is lower) is not run. The group and direction with the least e is then searched along in ln s
-(scipy.optimize.minimize_scalar, bounded, at most SEARCH_RUNS runs) up to the span, and kept only if
-it lowers e.
+a move whose least margin (E-60) falls below the floor (vdcgen.tune.api: MIN_MARGIN, or the spec's
+own margin if lower: the tracking may take back margin the margin stage gained, never more) is not
+run. The group and direction with the least e is then searched along in ln s
+(scipy.optimize.minimize_scalar, bounded, at most SEARCH_RUNS runs) up to the span, and the best run
+kept; then once more from there (PASSES).
 """
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ from pathlib import Path
 GROUPS = (("local gains K_A", ".K"), ("force-loop k_x", ".k_x"), ("force-loop k_f", ".k_f"),
           ("ḟ_pr cutoffs", ".force_rate_cutoff"), ("filter cutoff", "filter_cutoff"))
 SEARCH_RUNS = 6
+PASSES = 2                   # screen the groups, search along the best; again from there
 
 
 def tracking_targets(name: str, summary: dict) -> list[tuple[str, float, float]]:
@@ -65,11 +67,11 @@ def track(problem, spec_path: Path, factors: dict, scenarios, floor_margin: floa
         p.write_text(text, encoding="utf-8")
         return excess(p, scenarios)
 
-    def moved(group: str, s: float) -> dict | None:
+    def moved(base: dict, group: str, s: float) -> dict | None:
         members = [n for n in names if n.endswith(group) or n == group]
         if not members:
             return None
-        f = dict(factors)
+        f = dict(base)
         for n in members:
             f[n] = min(max(f.get(n, 1.0) * s, 1.0 / span), span)
         return f
@@ -82,34 +84,38 @@ def track(problem, spec_path: Path, factors: dict, scenarios, floor_margin: floa
     progress(f"  tracking: excess {e0:.3f} of the scenarios' tracking targets (met below 1)")
     if e0 < 1.0 or not any(math.isfinite(v) for _, _, v, _ in rows0):
         return factors, e0, rows0, trials
-    best = (e0, factors, rows0, None)
-    for label, group in GROUPS:
-        for s in (2.0, 0.5):
-            f = moved(group, s)
-            if f is None or not margin_ok(f):
-                continue
-            e, rows = run(f)
-            trials.append((f"{label} ×{s:g}", e))
-            progress(f"    {label} ×{s:g}: excess {e:.3f}")
-            if e < best[0]:
-                best = (e, f, rows, (group, s))
-    if best[3] is None:
-        progress("  tracking: no group of tunables lowers the excess within the margin")
-        return factors, e0, rows0, trials
-    group, s = best[3]
-    kept = {"best": best}
+    best = {"e": e0, "f": factors, "rows": rows0}
+    for sweep in range(PASSES):
+        start = best["e"]
+        moves = []
+        for label, group in GROUPS:
+            for s in (2.0, 0.5):
+                f = moved(best["f"], group, s)
+                if f is None or not margin_ok(f):
+                    continue
+                e, rows = run(f)
+                trials.append((f"{label} ×{s:g}", e))
+                progress(f"    {label} ×{s:g}: excess {e:.3f}")
+                moves.append((e, group, s, f, rows))
+        if not moves or min(moves, key=lambda m: m[0])[0] >= best["e"]:
+            break
+        e, group, s, f, rows = min(moves, key=lambda m: m[0])
+        base = dict(best["f"])
+        best.update(e=e, f=f, rows=rows)
 
-    def objective(x: float) -> float:
-        f = moved(group, s ** x)
-        if f is None or not margin_ok(f):
-            return math.inf
-        e, rows = run(f)
-        trials.append((f"{group} ×{s ** x:.3g}", e))
-        if e < kept["best"][0]:
-            kept["best"] = (e, f, rows, (group, s))
-        return e
-    hi = math.log(span) / abs(math.log(s))
-    minimize_scalar(objective, bounds=(1.0, hi), method="bounded", options={"maxiter": SEARCH_RUNS, "xatol": 0.1})
-    e, f, rows, _ = kept["best"]
-    progress(f"  tracking: excess {e0:.3f} -> {e:.3f} ({runs[0]} runs)")
-    return f, e, rows, trials
+        def objective(x: float, group=group, s=s, base=base) -> float:
+            f = moved(base, group, s ** x)
+            if f is None or not margin_ok(f):
+                return math.inf
+            e, rows = run(f)
+            trials.append((f"{group} ×{s ** x:.3g}", e))
+            if e < best["e"]:
+                best.update(e=e, f=f, rows=rows)
+            return e
+        minimize_scalar(objective, bounds=(1.0, math.log(span) / abs(math.log(s))), method="bounded",
+                        options={"maxiter": SEARCH_RUNS, "xatol": 0.1})
+        progress(f"  tracking, pass {sweep + 1}: {group} moved, excess {start:.3f} -> {best['e']:.3f}")
+        if best["e"] < 1.0:
+            break
+    progress(f"  tracking: excess {e0:.3f} -> {best['e']:.3f} ({runs[0]} runs)")
+    return best["f"], best["e"], best["rows"], trials
