@@ -133,7 +133,7 @@ def test_bad_input_exits_2_in_one_line(tmp_path, capsys, args, key):
     assert main(["tune", str(RIG), "-o", str(tmp_path / "t.yaml"), "--report", str(tmp_path / "r"), *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("error: ") and key in err[-1]
-    assert not (tmp_path / "t.yaml").exists()
+    assert not (tmp_path / "t.yaml").exists() and not (tmp_path / "r").exists(), "nothing written"
 
 
 def test_tune_never_writes_over_its_spec(tmp_path, capsys):

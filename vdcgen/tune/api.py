@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SpecError
-from ..output_paths import atomic_write, check_file_path, claim_dir
+from ..output_paths import atomic_write, check_file_path, check_owned, claim_dir
 from .optimise import BANDWIDTH_KEPT, MAX_EVALUATIONS, Outcome, bandwidths, optimise
 
 TARGET_MARGIN = 0.2      # (E-60): ζ ≈ 0.2 on the weakest ringing mode
@@ -80,7 +80,8 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
     cases = [load_case(spec_path, s) for s in (scenarios or [None])]
     found = [c.scenario for c in cases]          # bound once: the tuned spec's name need not find them
     report = Path(report_dir) if report_dir is not None else Path("build") / "tune" / output.stem
-    claim_dir(report, MARKER, OUTPUTS, force)
+    check_owned(report, MARKER, force, None, "use --force to write into it anyway")   # claimed when written
+    _known(cases, names)
     ks = _stiffnesses(cases, k_range, points)
     progress(f"tune: {spec_path} with {', '.join(c.name for c in cases)}; k = "
              + (", ".join(f"{k:.3g}" for k in ks) + " N/m" if ks else "none (free space)"))
@@ -107,8 +108,10 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
                                keep=min(worst(at_start).margin, goal))
             progress(f"  {outcome.message} after {outcome.evaluations} evaluations, {outcome.seconds:.0f} s")
             tun = {t.name: t for t in problem.tunables}
-            factors = {n: tun[n].factor_of(f) for n, f in zip(outcome.names, outcome.factors)
-                       if not math.isclose(tun[n].factor_of(f), 1.0, rel_tol=1e-9)}
+            # the chosen tunables as the optimiser left them; the others (a tracking stage's moves) kept
+            factors = {n: f for n, f in factors.items() if n not in outcome.names}
+            factors.update({n: tun[n].factor_of(f) for n, f in zip(outcome.names, outcome.factors)
+                            if not math.isclose(tun[n].factor_of(f), 1.0, rel_tol=1e-9)})
             factors = _pruned(problem, factors, goal, floor, progress, keep=min(worst(at_start).margin, goal))
         elif chosen and not rounds:
             progress("  the spec already meets the target margin: nothing to change")
@@ -116,9 +119,12 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
             from .tracking import track as tracking_stage
             floor_m = min(MIN_MARGIN, max(worst(before).margin, worst(problem.evaluate(factors)).margin))
             factors, res_track["excess"], res_track["rows"], res_track["trials"] = tracking_stage(
-                problem, spec_path, factors, found, floor_m, span, structure[1] if structure else None, progress)
+                problem, spec_path, factors, found, floor_m, span, structure[1] if structure else None, progress,
+                excluded=dict(excluded))
         changes, text = tuned_spec_text(problem.tunables, spec_path, factors, worst(before).margin, ks,
                                         [c.name for c in cases], extra=structure[1] if structure else None)
+        if not rounds:
+            claim_dir(report, MARKER, OUTPUTS, force)
         atomic_write(output, text, "the tuned spec")
         progress(f"wrote {output}")
         after_cases = [load_case(output, s) for s in found]
@@ -133,6 +139,12 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
             break
         goal += ROUND_STEP
         at_start = after
+    if res_track and len(rounds) > 1:
+        # the tracking stage measured the first round's values: measure the spec as it is written
+        from .tracking import excess
+        res_track["excess"], res_track["rows"] = excess(output, found)
+        res_track["trials"].append(("the tuned spec as written", res_track["excess"]))
+        progress(f"  tracking: excess {res_track['excess']:.3f} of the tuned spec as written")
     res = TuneResult(spec_path, output, [c.name for c in cases], ks, before, after, sens, outcome, changes,
                      excluded=excluded, structure=structure[0] if structure else None)
     res.checks, res.rounds, res.tracking = checks, rounds, res_track
@@ -163,8 +175,9 @@ def _structure(problem, before, spec_path: Path, scenarios, ks, span, target, pr
     from ..analysis.case import load_case
     from ..analysis.margin import MarginProblem, worst
     from ..analysis.tunables import tuned_spec_text
+    from ..spec import load_spec
     m0 = worst(before).margin
-    own = problem.cases[0].la.model.spec.contact.force_filter
+    own = load_spec(spec_path).contact.force_filter          # the spec's own, not a scenario's
     set_by_scenario = any(c.la.case.controller_spec.contact.force_filter != own for c in problem.cases)
     if (m0 >= target and all(r.stable for r in before)) or set_by_scenario:
         return None, problem, before, spec_path
@@ -216,14 +229,30 @@ def _stiffnesses(cases, k_range, points: int) -> list[float]:
     return [float(k) for k in (np.geomspace(lo, hi, points) if hi > lo else [lo])]
 
 
+def _unknown(n: str, known) -> SpecError:
+    from ..spec.reader import did_you_mean
+    return SpecError("command line", "--tunables", f"names {n!r}, not a tunable of this controller",
+                     "some of: " + ", ".join(known), hint=did_you_mean(n, known))
+
+
+def _known(cases, names) -> None:
+    """--tunables checked before any work: each a tunable of some case's controller, or the cutoff of
+    a low-pass force filter _structure may put in (checked again once the problem is known)."""
+    from ..analysis.tunables import tunables
+    from ..model import Model
+    known = list(dict.fromkeys(t.name for c in cases for t in tunables(Model(c.controller_spec))))
+    extra = ["force_filter_cutoff"] if any(ff["type"] == "lowpass" for _, ff in FORCE_FILTERS) else []
+    for n in names or ():
+        if n not in known + extra:
+            raise _unknown(n, known)
+
+
 def _chosen(problem, sens, names, excluded) -> list[str]:
     known = [t.name for t in problem.tunables]
     if names:
         for n in names:
             if n not in known:
-                from ..spec.reader import did_you_mean
-                raise SpecError("command line", "--tunables", f"names {n!r}, not a tunable of this controller",
-                                "some of: " + ", ".join(known), did_you_mean(n, known))
+                raise _unknown(n, known)
             if n in dict(excluded):
                 raise SpecError("command line", "--tunables", f"names {n!r}: {dict(excluded)[n]}",
                                 "a tunable the spec sets for every scenario")

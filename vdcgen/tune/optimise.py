@@ -72,15 +72,17 @@ def objective(results: list[Evaluated], target: float, floor, keep: float | None
 
 def optimise(problem: MarginProblem, names: list[str], target: float, floor, max_evaluations: int = MAX_EVALUATIONS,
              progress=print, start: dict | None = None, keep: float | None = None) -> Outcome:
-    """The factors of `names` that minimise J (module docstring), from the factors `start` (default 1)."""
+    """The factors of `names` that minimise J (module docstring), from the factors `start` (default 1);
+    the other tunables of `start` are held at their factors (they are part of what is evaluated)."""
     t0, count = time.perf_counter(), [0]
-    x0 = np.log([float((start or {}).get(n, 1.0)) for n in names])
+    held = dict(start or {})
+    x0 = np.log([float(held.get(n, 1.0)) for n in names])
     best = {"J": math.inf, "x": x0.copy()}
     lim = math.log(problem.span)
 
     def J(x):
         count[0] += 1
-        res = problem.evaluate(dict(zip(names, np.exp(x))))
+        res = problem.evaluate({**held, **dict(zip(names, np.exp(x)))})
         val, pen = objective(res, target, floor, keep)
         if val < best["J"]:
             best.update(J=val, x=np.array(x, float))

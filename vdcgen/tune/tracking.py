@@ -49,14 +49,15 @@ def excess(spec_path, scenarios) -> tuple[float, list]:
 
 
 def track(problem, spec_path: Path, factors: dict, scenarios, floor_margin: float, span: float, extra,
-          progress) -> tuple[dict, float, list, list]:
+          progress, excluded=()) -> tuple[dict, float, list, list]:
     """(factors, e, rows, the trials [(what, e)]) after the tracking stage, from the margin stage's
-    `factors`; unchanged when the scenarios have no tracking targets or they are met."""
+    `factors`; unchanged when the scenarios have no tracking targets or they are met. The tunables
+    `excluded` (a scenario sets them itself: the spec's value would not reach its simulation) never move."""
     from scipy.optimize import minimize_scalar
 
     from ..analysis.margin import worst
     from ..analysis.tunables import tuned_spec_text
-    names = [t.name for t in problem.tunables]
+    names = [t.name for t in problem.tunables if t.name not in excluded]
     work = Path(tempfile.mkdtemp(prefix="vdcgen-tune-track-"))
     runs = [0]
 
