@@ -52,12 +52,14 @@ class TuneResult:
     structure: str | None = None                   # the force filter put in, if any
     rounds: list = field(default_factory=list)     # the target margins of the optimiser's rounds
     tracking: dict = field(default_factory=dict)   # the tracking stage: excess, rows, trials
+    box_failure: str | None = None                 # compile's retune-box verification of the tuned spec
     seconds: float = 0.0
 
     @property
     def ok(self) -> bool:
         met = self.tracking.get("excess", 0.0) < 1.0
-        return all(r.stable for r in self.after) and all(h for h, _ in self.checks.values()) and met
+        return (all(r.stable for r in self.after) and all(h for h, _ in self.checks.values()) and met
+                and self.box_failure is None)
 
 
 def _progress(msg):
@@ -149,6 +151,10 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
                      excluded=excluded, structure=structure[0] if structure else None)
     res.checks, res.rounds, res.tracking = checks, rounds, res_track
     res.maps = {"before": _map(cases, progress, "before"), "after": _map(after_cases, progress, "after")}
+    from ..analysis.retune import box_failure     # what `vdcgen compile` verifies (and refuses) of the tuned spec
+    res.box_failure = box_failure(output, progress)
+    if res.box_failure:
+        progress(f"  the tuned spec's retune box fails compile's verification: {res.box_failure}")
     res.seconds = time.perf_counter() - t0
     from .report import write_report
     write_report(res, report, floor, target)
@@ -314,6 +320,7 @@ def result_json(res: TuneResult) -> str:
                "trials": [{"move": w, "excess": _finite(e)} for w, e in res.tracking["trials"]]},
            "changes": [{"key": k, "from": a, "to": b} for k, a, b in res.changes],
            "check": {s: {"holds": h, "headline": t} for s, (h, t) in res.checks.items()},
+           "retune_box_failure": res.box_failure,
            "zwidth": {w: [{"k_N_per_m": k, "spectral_radius": _finite(r), "stable": s} for k, r, s in m]
                       for w, m in res.maps.items()},
            "seconds": res.seconds}

@@ -105,7 +105,7 @@ def optimise(problem: MarginProblem, names: list[str], target: float, floor, max
     except _Reached:
         msg, reached = f"the target margin {target:g} is reached", True
     except StopIteration:
-        msg = f"stopped after {max_evaluations} evaluations"
+        msg = "stopped: the evaluation budget (--max-evals) is spent"
     x = best["x"]
     return Outcome(tuple(names), tuple(float(v) for v in np.exp(x)), best["J"], count[0],
                    time.perf_counter() - t0, reached, msg)

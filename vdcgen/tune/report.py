@@ -61,6 +61,7 @@ def markdown(res: TuneResult, floor, target: float) -> str:
         L += ["", "Trials: " + "; ".join(f"{w}: {e:.3f}" for w, e in tr["trials"])]
     L += ["", "## vdcgen check, closed_loop item of the tuned spec", ""]
     L += [f"- {s}: {'holds' if h else 'FAILS'} — {t}" for s, (h, t) in res.checks.items()]
+    L += [f"- the retune box (what `vdcgen compile` verifies): {'FAILS — ' + res.box_failure if res.box_failure else 'holds'}"]
     for w, m in res.maps.items():
         if m:
             st = [k for k, _, s in m if s]
