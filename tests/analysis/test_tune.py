@@ -136,6 +136,18 @@ def test_bad_input_exits_2_in_one_line(tmp_path, capsys, args, key):
     assert not (tmp_path / "t.yaml").exists() and not (tmp_path / "r").exists(), "nothing written"
 
 
+@pytest.mark.parametrize("output, report, key", [
+    ("/dev/null", "r", "not a regular file"), ("d/", "r", "ends with '/'"), ("r/t.yaml", "r", "--report"),
+    ("t.yaml", "t.yaml", "--report")])
+def test_bad_paths_exit_2_before_any_work(tmp_path, capsys, monkeypatch, output, report, key):
+    """-o a device (tune reads the tuned spec back), a directory, or where the report goes: exit 2, nothing made."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["tune", str(RIG), "-o", output, "--report", report]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and key in err[0]
+    assert not list(tmp_path.iterdir()), "nothing written"
+
+
 def test_tune_never_writes_over_its_spec(tmp_path, capsys):
     spec = tmp_path / "rig.yaml"
     spec.write_text(RIG.read_text())

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -21,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SpecError
-from ..output_paths import atomic_write, check_file_path, check_owned, claim_dir
+from ..output_paths import _is_device, _real_file, atomic_write, check_file_path, check_owned, claim_dir
 from .optimise import BANDWIDTH_KEPT, MAX_EVALUATIONS, Outcome, bandwidths, optimise
 
 TARGET_MARGIN = 0.2      # (E-60): ζ ≈ 0.2 on the weakest ringing mode
@@ -74,14 +75,21 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
     from ..analysis.sensitivity import sensitivities
     from ..analysis.tunables import tuned_spec_text
     t0 = time.perf_counter()
+    check_file_path(output, "the tuned spec")          # before Path(): it keeps a trailing '/'
+    if _is_device(os.fspath(output)):
+        raise SpecError("command line", "-o", f"is {output}, not a regular file",
+                        "a file path: tune reads the tuned spec back")
     spec_path, output = Path(spec_path), Path(output)
-    check_file_path(output, "the tuned spec")
     if output.exists() and output.resolve() == spec_path.resolve():
         raise SpecError("command line", "-o", f"is the spec itself ({spec_path})",
                         "a new file: tune never writes over the spec it reads")
     cases = [load_case(spec_path, s) for s in (scenarios or [None])]
     found = [c.scenario for c in cases]          # bound once: the tuned spec's name need not find them
     report = Path(report_dir) if report_dir is not None else Path("build") / "tune" / output.stem
+    real_out, real_report = _real_file(output), Path(os.path.realpath(report))
+    if real_out == real_report or real_report in real_out.parents:
+        raise SpecError("command line", "--report", f"is {report}, which is or holds the tuned spec ({output})",
+                        "a report directory apart from -o")
     check_owned(report, MARKER, force, None, "use --force to write into it anyway")   # claimed when written
     _known(cases, names)
     ks = _stiffnesses(cases, k_range, points)
