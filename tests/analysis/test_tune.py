@@ -196,3 +196,18 @@ def test_the_tracking_stage_searches_a_group_and_keeps_the_margin(monkeypatch, r
     assert worst(rig_problem.evaluate(f)).margin >= m0 - 0.01
     # K_A ×2 and k_x ×2 lower the rig's margin from 0.148 to −0.07 and 0.06: never run
     assert not any(w.startswith(("local gains K_A ×2", "force-loop k_x ×2")) for w, _ in trials)
+
+
+def test_the_span_ends_are_the_laws_loop_and_beyond_them_refused(rig_problem):
+    """At e^{±ln span} (the optimiser's bounds, in floating point a hair outside ×span) the loop is the
+    law's, as at ×span exactly; a gain beyond the opened box would make the step fault (PARAMS_INVALID)
+    and run its fail-safe, so it is refused (margin UNSOLVED), never the fail-safe's loop counted."""
+    from vdcgen.analysis.margin import UNSOLVED
+    lim = math.log(rig_problem.span)
+    for end in (1.0 / rig_problem.span, rig_problem.span):
+        exact = rig_problem.evaluate({"object_2.K": end})
+        bound = rig_problem.evaluate({"object_2.K": math.exp(math.copysign(lim, math.log(end)))})
+        assert [r.margin for r in bound] == pytest.approx([r.margin for r in exact], abs=1e-9)
+        assert all(r.error is None for r in bound)
+        beyond = rig_problem.evaluate({"object_2.K": end * (1.001 if end > 1 else 0.999)})
+        assert all(r.margin == UNSOLVED and "RETUNE_BOX" in r.error for r in beyond)

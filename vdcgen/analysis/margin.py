@@ -36,6 +36,7 @@ UNSOLVED = -1.0                # the margin of a condition without an equilibriu
 BANDWIDTH_LO_HZ = 0.01         # the frequency grid of (E-61)
 BANDWIDTH_POINTS = 80
 SPAN = 10.0                    # each tunable from 1/SPAN to SPAN times the spec's value
+BOX_SLACK = 1.0 + 1e-9         # the opened box's ends beyond the span (open_box)
 COMMAND_LIMIT = 0.95           # |u| at an equilibrium above this share of the command's range: saturating
 
 
@@ -160,11 +161,12 @@ class MarginProblem:
         return out
 
     def _refused(self, ci: int, P) -> str | None:
-        """Why params_check refuses P (its retune-box bit aside: tuning leaves the spec's box), else None."""
+        """Why params_check refuses P, else None. Its retune-box bit is the opened box's (open_box): a
+        P outside it would make the step fault (PARAMS_INVALID) and the loop be the fail-safe's."""
         c = self.cases[ci]
         if ci not in self._check:
             self._check[ci] = check_function(c.la.model)
-        code = int(self._check[ci](P)) & ~CHECK["RETUNE_BOX"][0]
+        code = int(self._check[ci](P))
         if not code:
             return None
         return "params_check refuses it (" + ", ".join(n for n, (b, _) in CHECK.items() if code & b) + ")"
@@ -263,7 +265,8 @@ def _bandwidth(loop, eq, chi_d, A, axes) -> np.ndarray:
 
 def open_box(case, span: float):
     """The case with its controller's retune box opened to [1/span, span] times the spec's value of
-    every tunable: the step refuses (and fails safe on) a gain outside its box, so the loop of a
+    every tunable (and BOX_SLACK beyond, so that e^{±ln span} of the optimiser's bounds is inside in
+    floating point): the step refuses (and fails safe on) a gain outside its box, so the loop of a
     value outside the spec's own box would be the fail-safe's, not the law's."""
     from dataclasses import replace
 
@@ -272,7 +275,7 @@ def open_box(case, span: float):
     spec = case.controller_spec
     names = [t.name for t in tunables(Model(spec))]
     kept = tuple((n, g) for n, g in spec.retune.gains if n not in names)
-    wide = tuple((n, GainRange("scale", (1.0 / span,), (span,))) for n in names)
+    wide = tuple((n, GainRange("scale", (1.0 / (span * BOX_SLACK),), (span * BOX_SLACK,))) for n in names)
     return replace(case, controller_spec=replace(spec, retune=Retune(kept + wide)))
 
 
