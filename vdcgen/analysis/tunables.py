@@ -127,7 +127,7 @@ def tuned_spec_text(all_tunables, spec_path, factors: dict, margin: float | None
     spec_path = Path(spec_path)
     tun = [t for t in all_tunables if t.name in factors]
     ov = overlay(tuple(tun), [factors[t.name] for t in tun])
-    changes = [(t.path, _shown(t.spec_value(1.0)), _shown(t.spec_value(factors[t.name]))) for t in tun]
+    changes = [(t.path, value_text(t.spec_value(1.0)), value_text(t.spec_value(factors[t.name]))) for t in tun]
     text, _ = read_text(spec_path, "a YAML spec")
     tree = _spec_tree(text, str(spec_path))
     if extra:
@@ -164,7 +164,8 @@ class _NoScenario:
         raise RuntimeError(f"the tuned spec's overlay: {path} {problem}")
 
 
-def _shown(v) -> str:
+def value_text(v) -> str:
+    """A tunable's spec value (a number, or K_A's list) as the changes and the remedy show it."""
     return f"{v:g}" if isinstance(v, float) else "[" + ", ".join(f"{x:g}" for x in v) + "]"
 
 

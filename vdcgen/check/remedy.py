@@ -23,6 +23,7 @@ def remedy(spec_path, case) -> dict:
     """{"sensitivities": [...], "suggestion": {...} | None, "headline": str}."""
     from ..analysis.margin import MarginProblem
     from ..analysis.sensitivity import best_move, sensitivities, suggest
+    from ..analysis.tunables import value_text
     problem = MarginProblem([case])
     weak, sens = sensitivities(problem)
     set_by_scenario = dict(problem.overridden(spec_path))
@@ -49,12 +50,12 @@ def remedy(spec_path, case) -> dict:
     out["suggestions_tried"] = tried
     out["suggestion"] = tried[-1] if tried and tried[-1]["check_passes"] else None
     if out["suggestion"] is None:
-        last = (f"; {tried[-1]['key']} = {_shown(tried[-1]['value'])} reaches margin {tried[-1]['margin']:.3f} "
+        last = (f"; {tried[-1]['key']} = {value_text(tried[-1]['value'])} reaches margin {tried[-1]['margin']:.3f} "
                 "but the check still fails there") if tried else ""
         out["headline"] = head + last + "; no single key within ×10 passes: try vdcgen tune"
         return out
     sug = out["suggestion"]
-    out["headline"] = (head + f"; suggested {sug['key']} = {_shown(sug['value'])} (×{sug['factor']:.3g}): "
+    out["headline"] = (head + f"; suggested {sug['key']} = {value_text(sug['value'])} (×{sug['factor']:.3g}): "
                        f"margin {sug['margin']:.3f}, and the check holds there")
     return out
 
@@ -69,7 +70,3 @@ def _passes_check(spec_path, case, sug) -> bool:
         p = Path(d) / Path(spec_path).name
         p.write_text(text, encoding="utf-8")
         return bool(closed_loop_item(p, case.scenario, remedies=False).holds)
-
-
-def _shown(v) -> str:
-    return f"{v:g}" if isinstance(v, float) else "[" + ", ".join(f"{x:g}" for x in v) + "]"

@@ -274,10 +274,6 @@ def _chosen(problem, sens, names, excluded) -> list[str]:
     return [s.name for s in sens if s.slope != 0.0][:CHOSEN]
 
 
-def _shown(v) -> str:
-    return f"{v:g}" if isinstance(v, float) else "[" + ", ".join(f"{x:g}" for x in v) + "]"
-
-
 def _checks(output: Path, scenarios, progress) -> dict:
     """`vdcgen check`'s closed_loop item of the tuned spec, per scenario (bound Scenario objects)."""
     from ..check.closed_loop import closed_loop_item
