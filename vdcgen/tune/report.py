@@ -10,6 +10,9 @@ from ..output_paths import atomic_write, write_marker
 from .api import OUTPUTS, MARKER, TuneResult, result_json
 
 
+BAR_CAP = 1.0          # a margin above this (inf: nothing rings) is drawn at it
+
+
 def write_report(res: TuneResult, out: Path, floor, target: float) -> None:
     atomic_write(out / "tune.json", result_json(res))
     atomic_write(out / "tune.md", markdown(res, floor, target))
@@ -77,10 +80,10 @@ def plot_margins(res: TuneResult, path: Path) -> Path:
     names = [r.condition.describe() for r in res.before]
     x = np.arange(len(names))
     for off, rs, lab in ((-0.2, res.before, "before"), (0.2, res.after, "after")):
-        a1.bar(x + off, [r.margin if r.error is None else np.nan for r in rs], 0.4, label=lab)
+        a1.bar(x + off, [min(r.margin, BAR_CAP) if r.error is None else np.nan for r in rs], 0.4, label=lab)
     a1.axhline(0.0, color="tab:red", lw=1)
     a1.set_xticks(x, names, rotation=20, ha="right", fontsize=7)
-    a1.set_ylabel("least damping margin (E-60)")
+    a1.set_ylabel(f"least damping margin (E-60), shown up to {BAR_CAP:g}")
     a1.legend(fontsize=8)
     for w, m in res.maps.items():
         if m:

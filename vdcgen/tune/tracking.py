@@ -25,6 +25,7 @@ from pathlib import Path
 GROUPS = (("local gains K_A", ".K"), ("force-loop k_x", ".k_x"), ("force-loop k_f", ".k_f"),
           ("ḟ_pr cutoffs", ".force_rate_cutoff"), ("filter cutoff", "filter_cutoff"))
 SEARCH_RUNS = 6
+REFUSED = 1e3                # the excess the search sees where the margin floor refuses a move (finite for Brent)
 PASSES = 2                   # screen the groups, search along the best; again from there
 
 
@@ -106,7 +107,7 @@ def track(problem, spec_path: Path, factors: dict, scenarios, floor_margin: floa
         def objective(x: float, group=group, s=s, base=base) -> float:
             f = moved(base, group, s ** x)
             if f is None or not margin_ok(f):
-                return math.inf
+                return REFUSED
             e, rows = run(f)
             trials.append((f"{group} ×{s ** x:.3g}", e))
             if e < best["e"]:
