@@ -75,7 +75,7 @@ actuators:
       p_return: 1.0e6
       leakage: 1.0e-13
       valve: {c: 8.9e-7, spool_frequency: 40.0, spool_damping: 0.7}
-    control: {k_x: 2.0e-3, k_f: 2.0e-9, rho_friction: 0.0, rho_pressure: 0.0}
+    control: {k_x: 7.397e-3, k_f: 2.0e-9, rho_friction: 0.0, rho_pressure: 0.0}   # k_x by vdcgen tune (docs/tune.md)
   - name: tilt_cylinder
     joint: tilt
     type: hydraulic_cylinder
@@ -85,7 +85,7 @@ actuators:
       stroke: 0.59              # the tilt triangle reaches x = 0.591 m
       Va0: 4.0e-3
       Vb0: 4.0e-3
-    control: {k_x: 2.0e-3, k_f: 2.0e-9, rho_friction: 0.0, rho_pressure: 0.0}
+    control: {k_x: 7.397e-3, k_f: 2.0e-9, rho_friction: 0.0, rho_pressure: 0.0}   # k_x by vdcgen tune (docs/tune.md)
   - name: extension_cylinder  # drives the prismatic joint directly: x = q3, J_x = 1
     joint: extension
     type: hydraulic_cylinder
@@ -100,7 +100,7 @@ actuators:
       p_return: 1.0e6
       leakage: 1.0e-13
       valve: {c: 3.56e-7, spool_frequency: 40.0, spool_damping: 0.7}   # 40 dm³/min at 3.5 MPa per notch
-    control: {k_x: 1.0e-3, k_f: 2.0e-9, rho_friction: 0.0, rho_pressure: 0.0}
+    control: {k_x: 3.698e-3, k_f: 2.0e-9, rho_friction: 0.0, rho_pressure: 0.0}   # k_x by vdcgen tune
 
 frames:
   - name: G                   # end-effector target frame {G} at the tip of the extension
@@ -132,6 +132,8 @@ control:
   default:
     K: [5.0e3, 5.0e3, 5.0e3, 5.0e3, 5.0e3, 5.0e3]   # 2e4 made a 41-43 Hz lift-valve mode unstable (vdcgen zwidth)
     rho: 1.0e-4
+  objects:
+    object_2: {K: [2903.0, 2903.0, 2903.0, 2903.0, 2903.0, 2903.0]}   # by vdcgen tune: the margin of the 38 Hz lift-valve mode
   theta_bounds: {relative: 0.5, absolute: 1.0}
   derivative: filtered        # d/dt V_r by a filtered difference of q̇_r
   jacobian_damping: 1.0e-3

@@ -3274,29 +3274,30 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a160=(a160+a159);
   a154=(a154+a160);
   a144=(a144+a154);
-  a154=(a134!=a189);
-  a160=(a134!=a191);
-  a154=(a154+a160);
-  a187=(a134!=a187);
-  a192=(a134!=a192);
+  a154=2903.;
+  a160=(a154!=a189);
+  a159=(a154!=a191);
+  a160=(a160+a159);
+  a187=(a154!=a187);
+  a192=(a154!=a192);
   a187=(a187+a192);
+  a160=(a160+a187);
+  a193=(a154!=a193);
+  a154=(a154!=a195);
+  a193=(a193+a154);
+  a154=(a137!=a194);
+  a187=(a137!=a197);
   a154=(a154+a187);
-  a193=(a134!=a193);
-  a187=(a134!=a195);
-  a193=(a193+a187);
-  a187=(a137!=a194);
-  a192=(a137!=a197);
-  a187=(a187+a192);
-  a193=(a193+a187);
-  a154=(a154+a193);
-  a144=(a144+a154);
+  a193=(a193+a154);
+  a160=(a160+a193);
+  a144=(a144+a160);
   a323=(a323+a144);
   a144=(a137!=a198);
   a200=(a137!=a200);
   a144=(a144+a200);
   a200=(a137!=a157);
-  a154=(a137!=a190);
-  a200=(a200+a154);
+  a160=(a137!=a190);
+  a200=(a200+a160);
   a144=(a144+a200);
   a196=(a137!=a196);
   a201=(a137!=a201);
@@ -3347,7 +3348,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a250=(a137!=a250);
   a137=(a137!=a253);
   a250=(a250+a137);
-  a137=2.0000000000000000e-03;
+  a137=7.3969999999999999e-03;
   a249=(a137!=a269);
   a251=2.0000000000000001e-09;
   a247=(a251!=a278);
@@ -3365,87 +3366,88 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a238=(a144!=a284);
   a137=(a137+a238);
   a134=(a134+a137);
-  a137=1.0000000000000000e-03;
-  a238=(a137!=a285);
+  a137=3.6979999999999999e-03;
+  a137=(a137!=a285);
   a251=(a251!=a287);
-  a238=(a238+a251);
+  a137=(a137+a251);
   a144=(a144!=a283);
   a251=20.;
   a251=(a251!=a288);
   a144=(a144+a251);
-  a238=(a238+a144);
-  a134=(a134+a238);
-  a238=4.0000000000000002e-01;
-  a238=(a238!=a289);
-  a291=(a137!=a291);
-  a238=(a238+a291);
-  a134=(a134+a238);
+  a137=(a137+a144);
+  a134=(a134+a137);
+  a137=4.0000000000000002e-01;
+  a137=(a137!=a289);
+  a144=1.0000000000000000e-03;
+  a291=(a144!=a291);
+  a137=(a137+a291);
+  a134=(a134+a137);
   a323=(a323+a134);
   a323=(a000<a323);
   a134=64.;
   a323=(a323?a134:0);
   a222=(a222+a323);
   a323=9.9999999999999998e+149;
-  a238=(2.*a311);
+  a137=(2.*a311);
   a291=3.0000000000000001e-03;
-  a238=(a238/a291);
-  a238=(a317*a238);
-  a238=(a323<a238);
-  a144=(2.*a313);
-  a144=(a144/a291);
-  a144=(a322*a144);
-  a144=(a323<a144);
-  a238=(a238+a144);
-  a144=3.3333333333333331e+02;
-  a251=(a144*a138);
+  a137=(a137/a291);
+  a137=(a317*a137);
+  a137=(a323<a137);
+  a251=(2.*a313);
+  a251=(a251/a291);
+  a251=(a322*a251);
   a251=(a323<a251);
-  a144=(a144*a309);
-  a323=(a323<a144);
-  a251=(a251+a323);
-  a238=(a238+a251);
-  a238=(a000<a238);
-  a251=128.;
-  a238=(a238?a251:0);
-  a222=(a222+a238);
-  a238=(a297<=a290);
+  a137=(a137+a251);
+  a251=3.3333333333333331e+02;
+  a238=(a251*a138);
+  a238=(a323<a238);
+  a251=(a251*a309);
+  a323=(a323<a251);
+  a238=(a238+a323);
+  a137=(a137+a238);
+  a137=(a000<a137);
+  a238=128.;
+  a137=(a137?a238:0);
+  a222=(a222+a137);
+  a137=(a297<=a290);
   a323=(a275<=a294);
-  a238=(a238+a323);
+  a137=(a137+a323);
   a323=(a293<=a295);
-  a144=(a300<=a301);
-  a323=(a323+a144);
-  a238=(a238+a323);
+  a251=(a300<=a301);
+  a323=(a323+a251);
+  a137=(a137+a323);
   a323=(a305<=a302);
-  a144=(a306<=a304);
-  a323=(a323+a144);
-  a144=casadi_fmin(a296,a299);
-  a144=casadi_fmin(a144,a298);
-  a144=casadi_fmin(a144,a311);
-  a144=casadi_fmin(a144,a313);
-  a144=casadi_fmin(a144,a303);
-  a144=casadi_fmin(a144,a312);
-  a144=casadi_fmin(a144,a308);
-  a144=casadi_fmin(a144,a307);
-  a144=casadi_fmin(a144,a310);
-  a144=(a144<=a000);
+  a251=(a306<=a304);
+  a323=(a323+a251);
+  a251=casadi_fmin(a296,a299);
+  a251=casadi_fmin(a251,a298);
+  a251=casadi_fmin(a251,a311);
+  a251=casadi_fmin(a251,a313);
+  a251=casadi_fmin(a251,a303);
+  a251=casadi_fmin(a251,a312);
+  a251=casadi_fmin(a251,a308);
+  a251=casadi_fmin(a251,a307);
+  a251=casadi_fmin(a251,a310);
+  a251=(a251<=a000);
   a250=(a316<a001);
-  a144=(a144+a250);
-  a323=(a323+a144);
-  a238=(a238+a323);
+  a251=(a251+a250);
+  a323=(a323+a251);
+  a137=(a137+a323);
   a323=(a315<a001);
-  a144=(a318<a001);
-  a323=(a323+a144);
-  a144=casadi_fmin(a314,a319);
-  a144=casadi_fmin(a144,a321);
-  a144=(a144<a000);
+  a251=(a318<a001);
+  a323=(a323+a251);
+  a251=casadi_fmin(a314,a319);
+  a251=casadi_fmin(a251,a321);
+  a251=(a251<a000);
   a321=(a291*a314);
   a321=(a001<a321);
-  a144=(a144+a321);
-  a323=(a323+a144);
-  a238=(a238+a323);
-  a238=(a000<a238);
+  a251=(a251+a321);
+  a323=(a323+a251);
+  a137=(a137+a323);
+  a137=(a000<a137);
   a323=256.;
-  a238=(a238?a323:0);
-  a222=(a222+a238);
+  a137=(a137?a323:0);
+  a222=(a222+a137);
   a222=(a000<a222);
   a126=(a126+a222);
   a126=(a000<a126);
@@ -3454,13 +3456,13 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a003=(a003+a126);
   a126=1.6000000000000001e+00;
   a222=arg[5]? arg[5][0] : 0;
-  a238=casadi_sq(a222);
-  a238=(a238<=a008);
+  a137=casadi_sq(a222);
+  a137=(a137<=a008);
   a290=(a290<=a222);
   a297=(a222<=a297);
   a290=(a290&&a297);
   a297=(a000<=a103);
-  a144=(!a297);
+  a251=(!a297);
   a321=(a222-a100);
   a321=casadi_fabs(a321);
   a250=9.9999999999999998e-13;
@@ -3485,9 +3487,9 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a103=(a001+a103);
   a204=(a204*a103);
   a321=(a321<=a204);
-  a321=(a144||a321);
+  a321=(a251||a321);
   a204=(a290&&a321);
-  a204=(a238&&a204);
+  a204=(a137&&a204);
   a222=(a204?a222:0);
   a204=(!a204);
   a242=arg[6]? arg[6][0] : 0;
@@ -3517,17 +3519,17 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a106=(a100+a106);
   a106=(a204?a106:0);
   a106=(a222+a106);
-  a154=cos(a106);
-  a193=(a126*a154);
-  a187=arg[5]? arg[5][1] : 0;
-  a192=casadi_sq(a187);
-  a192=(a192<=a008);
-  a294=(a294<=a187);
-  a275=(a187<=a275);
+  a160=cos(a106);
+  a193=(a126*a160);
+  a154=arg[5]? arg[5][1] : 0;
+  a187=casadi_sq(a154);
+  a187=(a187<=a008);
+  a294=(a294<=a154);
+  a275=(a154<=a275);
   a294=(a294&&a275);
   a275=(a000<=a105);
-  a160=(!a275);
-  a159=(a187-a099);
+  a192=(!a275);
+  a159=(a154-a099);
   a159=casadi_fabs(a159);
   a156=-3.4978799999999999e-01;
   a158=-2.0000000000000001e-01;
@@ -3549,10 +3551,10 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a105=(a001+a105);
   a250=(a250*a105);
   a159=(a159<=a250);
-  a159=(a160||a159);
+  a159=(a192||a159);
   a250=(a294&&a159);
-  a250=(a192&&a250);
-  a187=(a250?a187:0);
+  a250=(a187&&a250);
+  a154=(a250?a154:0);
   a250=(!a250);
   a147=arg[6]? arg[6][1] : 0;
   a155=casadi_sq(a147);
@@ -3579,9 +3581,9 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a107=(a107*a105);
   a107=(a099+a107);
   a107=(a250?a107:0);
-  a107=(a187+a107);
+  a107=(a154+a107);
   a327=cos(a107);
-  a326=(a154*a327);
+  a326=(a160*a327);
   a139=sin(a106);
   a141=sin(a107);
   a324=(a139*a141);
@@ -3641,7 +3643,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a339=(a001<a339);
   a340=(a126*a139);
   a341=(a139*a327);
-  a342=(a154*a141);
+  a342=(a160*a141);
   a343=(a341+a342);
   a344=(a343*a337);
   a344=(a340+a344);
@@ -3696,14 +3698,14 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a323=casadi_fmax(a323,a009);
   a323=(a000<a323);
   a009=(a314<a103);
-  a009=(a144||a009);
+  a009=(a251||a009);
   a009=(a204&&a009);
-  a345=(!a238);
+  a345=(!a137);
   a345=(a009&&a345);
   a347=(a314<a105);
-  a347=(a160||a347);
+  a347=(a192||a347);
   a347=(a250&&a347);
-  a348=(!a192);
+  a348=(!a187);
   a348=(a347&&a348);
   a345=casadi_fmax(a345,a348);
   a348=(a314<a101);
@@ -4026,10 +4028,10 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a206=casadi_fmax(a206,a158);
   a206=(a000<a206);
   a158=(!a290);
-  a158=(a238&&a158);
+  a158=(a137&&a158);
   a158=(a009&&a158);
   a247=(!a294);
-  a247=(a192&&a247);
+  a247=(a187&&a247);
   a247=(a347&&a247);
   a158=casadi_fmax(a158,a247);
   a247=(!a295);
@@ -4048,7 +4050,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a158=(a000<a158);
   a206=(a206+a158);
   a206=(a000<a206);
-  a206=(a206?a251:0);
+  a206=(a206?a238:0);
   a003=(a003+a206);
   a203=(!a203);
   a236=(a236&&a203);
@@ -4067,12 +4069,12 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a339=(a000<a339);
   a321=(!a321);
   a290=(a290&&a321);
-  a238=(a238&&a290);
-  a009=(a009&&a238);
+  a137=(a137&&a290);
+  a009=(a009&&a137);
   a159=(!a159);
   a294=(a294&&a159);
-  a192=(a192&&a294);
-  a347=(a347&&a192);
+  a187=(a187&&a294);
+  a347=(a347&&a187);
   a009=casadi_fmax(a009,a347);
   a329=(!a329);
   a295=(a295&&a329);
@@ -4183,7 +4185,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a387=-9.8100000000000005e+00;
   a383=(a387*a139);
   a302=(a327*a383);
-  a387=(a387*a154);
+  a387=(a387*a160);
   a385=(a141*a387);
   a302=(a302+a385);
   a385=(a391*a302);
@@ -4211,7 +4213,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a369=3.9240000000000002e+01;
   a369=(a369*a139);
   a139=-6.2784000000000003e+02;
-  a139=(a139*a154);
+  a139=(a139*a160);
   a369=(a369+a139);
   a301=(a301+a369);
   a369=5.0265482457436689e-03;
@@ -4334,7 +4336,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a304=(a304-a393);
   a317=(a317-a304);
   a304=(a249*a317);
-  a393=(a304/a137);
+  a393=(a304/a144);
   a393=(-a393);
   a393=tanh(a393);
   a106=(a393*a056);
@@ -4400,8 +4402,8 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a385=(a141*a385);
   a091=(a126*a242);
   a139=(a141*a091);
-  a154=(a385-a139);
-  a189=(a189*a154);
+  a160=(a385-a139);
+  a189=(a189*a160);
   a388=(a388+a189);
   a288=(a288*a087);
   a395=(a403*a395);
@@ -4534,7 +4536,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a280=casadi_sq(a063);
   a280=(a337+a280);
   a133=(a156*a382);
-  a062=(a133/a137);
+  a062=(a133/a144);
   a062=(-a062);
   a062=tanh(a062);
   a235=(a062*a068);
@@ -4557,7 +4559,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a284=casadi_sq(a075);
   a284=(a380+a284);
   a280=(a280+a284);
-  a284=(a395/a137);
+  a284=(a395/a144);
   a284=tanh(a284);
   a002=(a284*a082);
   a074=(a395*a039);
@@ -4635,7 +4637,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a341=(a341+a283);
   a280=(a280+a341);
   a341=casadi_sq(a292);
-  a283=casadi_sq(a154);
+  a283=casadi_sq(a160);
   a337=casadi_sq(a138);
   a283=(a283+a337);
   a341=(a341+a283);
@@ -4933,7 +4935,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a129=casadi_fmin(a001,a129);
   a316=(a086*a072);
   a350=(a119*a109);
-  a350=(a137+a350);
+  a350=(a144+a350);
   a350=(a350/a119);
   a315=(a331/a350);
   a353=(a315*a078);
@@ -4941,14 +4943,14 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a353=1.1000000000000001e+00;
   a353=(a353-a109);
   a353=(a367*a353);
-  a137=(a137+a353);
-  a137=(a137/a367);
-  a353=(a331/a137);
+  a144=(a144+a353);
+  a144=(a144/a367);
+  a353=(a331/a144);
   a109=(a353*a083);
   a316=(a316+a109);
   a109=(a373-a310);
   a009=(1./a350);
-  a348=(1./a137);
+  a348=(1./a144);
   a009=(a009+a348);
   a109=(a109*a009);
   a009=(a109*a081);
@@ -4975,22 +4977,22 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a269=(a269-a310);
   a269=casadi_fmax(a269,a085);
   a269=sqrt(a269);
-  a269=(a269/a137);
+  a269=(a269/a144);
   a350=(a269*a089);
   a350=(a348?a350:0);
   a009=(a009+a350);
   a350=(a310-a061);
   a350=casadi_fmax(a350,a085);
   a350=sqrt(a350);
-  a350=(a350/a137);
-  a137=(a350*a090);
-  a137=(a287?a137:0);
-  a009=(a009+a137);
+  a350=(a350/a144);
+  a144=(a350*a090);
+  a144=(a287?a144:0);
+  a009=(a009+a144);
   a316=(a316/a009);
   a009=casadi_fmax(a316,a104);
   a009=casadi_fmin(a009,a001);
-  a137=(a131*a009);
-  a085=(a137-a129);
+  a144=(a131*a009);
+  a085=(a144-a129);
   a318=(a291*a318);
   a295=(-a318);
   a085=casadi_fmax(a085,a295);
@@ -4998,10 +5000,10 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a129=(a129+a085);
   a129=casadi_fmax(a104,a129);
   a129=casadi_fmin(a001,a129);
-  a137=(a129-a137);
-  a137=casadi_fabs(a137);
-  a137=(a000<a137);
-  a309=casadi_fmax(a309,a137);
+  a144=(a129-a144);
+  a144=casadi_fabs(a144);
+  a144=(a000<a144);
+  a309=casadi_fmax(a309,a144);
   a309=(a000<a309);
   a309=(a309?a134:0);
   a343=(a343+a309);
@@ -5018,19 +5020,19 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a283=(a095*a292);
   a010=casadi_sq(a283);
   a309=(2.*a010);
-  a121=(a121*a154);
-  a137=(a385*a138);
-  a121=(a121+a137);
-  a137=casadi_sq(a121);
-  a010=(a010+a137);
-  a137=(a357*a138);
-  a085=(a358*a154);
-  a137=(a137-a085);
+  a121=(a121*a160);
+  a144=(a385*a138);
+  a121=(a121+a144);
+  a144=casadi_sq(a121);
+  a010=(a010+a144);
+  a144=(a357*a138);
+  a085=(a358*a160);
+  a144=(a144-a085);
   a385=(a385*a004);
-  a137=(a137+a385);
-  a385=casadi_sq(a137);
+  a144=(a144+a385);
+  a385=casadi_sq(a144);
   a356=(a356*a004);
-  a085=(a357*a154);
+  a085=(a357*a160);
   a318=(a358*a138);
   a085=(a085+a318);
   a356=(a356-a085);
@@ -5379,7 +5381,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a194=(a194+a376);
   if (res[0]!=0) res[0][13]=a194;
   a197=(a291*a197);
-  a197=(a197*a137);
+  a197=(a197*a144);
   a197=(a030+a197);
   a197=casadi_fmax(a197,a208);
   a197=casadi_fmin(a197,a223);
@@ -6023,10 +6025,10 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a100=(a100+a222);
   if (res[0]!=0) res[0][83]=a100;
   a099=(a250?a099:0);
-  a187=(a187+a099);
-  a099=(a008?a187:0);
-  a187=(a339?a187:0);
-  a099=(a099+a187);
+  a154=(a154+a099);
+  a099=(a008?a154:0);
+  a154=(a339?a154:0);
+  a099=(a099+a154);
   if (res[0]!=0) res[0][84]=a099;
   a102=(a330?a102:0);
   a325=(a325+a102);
@@ -6036,8 +6038,8 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (res[0]!=0) res[0][85]=a102;
   a103=casadi_fmin(a061,a103);
   a297=(a297?a103:0);
-  a144=(a144?a104:0);
-  a297=(a297+a144);
+  a251=(a251?a104:0);
+  a297=(a297+a251);
   a204=(a204?a297:0);
   a297=(a008?a204:0);
   a204=(a339?a204:0);
@@ -6047,8 +6049,8 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (res[0]!=0) res[0][86]=a297;
   a105=casadi_fmin(a061,a105);
   a275=(a275?a105:0);
-  a160=(a160?a104:0);
-  a275=(a275+a160);
+  a192=(a192?a104:0);
+  a275=(a275+a192);
   a250=(a250?a275:0);
   a275=(a008?a250:0);
   a250=(a339?a250:0);
@@ -6276,8 +6278,8 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (res[9]!=0) res[9][4]=a000;
   a292=(a008?a292:0);
   if (res[9]!=0) res[9][5]=a292;
-  a154=(a008?a154:0);
-  if (res[9]!=0) res[9][6]=a154;
+  a160=(a008?a160:0);
+  if (res[9]!=0) res[9][6]=a160;
   a138=(a008?a138:0);
   if (res[9]!=0) res[9][7]=a138;
   if (res[9]!=0) res[9][8]=a000;
@@ -7358,15 +7360,16 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a028=(a028+a029);
   a026=(a026+a028);
   a022=(a022+a026);
-  a056=(a056!=a004);
-  a057=(a057!=a004);
+  a026=2903.;
+  a056=(a056!=a026);
+  a057=(a057!=a026);
   a056=(a056+a057);
-  a058=(a058!=a004);
-  a059=(a059!=a004);
+  a058=(a058!=a026);
+  a059=(a059!=a026);
   a058=(a058+a059);
   a056=(a056+a058);
-  a060=(a060!=a004);
-  a061=(a061!=a004);
+  a060=(a060!=a026);
+  a061=(a061!=a026);
   a060=(a060+a061);
   a062=(a062!=a015);
   a063=(a063!=a015);
@@ -7431,7 +7434,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a118=(a118!=a015);
   a119=(a119!=a015);
   a118=(a118+a119);
-  a119=2.0000000000000000e-03;
+  a119=7.3969999999999999e-03;
   a146=(a146!=a119);
   a015=2.0000000000000001e-09;
   a147=(a147!=a015);
@@ -7449,7 +7452,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a151=(a151!=a064);
   a150=(a150+a151);
   a148=(a148+a150);
-  a150=1.0000000000000000e-03;
+  a150=3.6979999999999999e-03;
   a152=(a152!=a150);
   a153=(a153!=a015);
   a152=(a152+a153);
@@ -7461,7 +7464,8 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a148=(a148+a152);
   a152=4.0000000000000002e-01;
   a156=(a156!=a152);
-  a157=(a157!=a150);
+  a152=1.0000000000000000e-03;
+  a157=(a157!=a152);
   a156=(a156+a157);
   a148=(a148+a156);
   a001=(a001+a148);
@@ -8057,8 +8061,8 @@ static const casadi_real crane_3dof_params_defaults[CRANE_3DOF_PARAMS_SIZE] = {
   7.550000000000001, 121.0, 97.0, 7.0,
   1.0, 77.80000000000001, 1.3, 1.0,
   5.800000000000001, 1.0, 1.0, 1.9,
-  26.650000000000002, 26.650000000000002, 5000.0, 5000.0,
-  5000.0, 5000.0, 5000.0, 5000.0,
+  26.650000000000002, 26.650000000000002, 2903.0, 2903.0,
+  2903.0, 2903.0, 2903.0, 2903.0,
   0.0001, 0.0001, 0.0001, 0.0001,
   0.0001, 0.0001, 0.0001, 0.0001,
   0.0001, 0.0001, 0.0001, 0.0001,
@@ -8080,8 +8084,8 @@ static const casadi_real crane_3dof_params_defaults[CRANE_3DOF_PARAMS_SIZE] = {
   718.75, 1.0, 1.0, 713.5381224066391,
   1.0, 1.0, 1.0, 1.0,
   1.0, 11.657499999999999, 15.111827593360994, 15.111827593360994,
-  0.002, 2e-09, 150.0, 0.002,
-  2e-09, 150.0, 0.001, 2e-09,
+  0.007397, 2e-09, 150.0, 0.007397,
+  2e-09, 150.0, 0.003698, 2e-09,
   150.0, 20.0, 0.4, 0.001,
   -0.20140000000000002, -2.8354, -0.02, 1.4314,
   -0.4746, 1.02, 1.4443040169785522, 1.4443040169785522,
@@ -8105,8 +8109,8 @@ const casadi_real crane_3dof_params_lo[CRANE_3DOF_PARAMS_SIZE] = {
   -INFINITY, -INFINITY, -INFINITY, -INFINITY,
   -INFINITY, -INFINITY, -INFINITY, -INFINITY,
   -INFINITY, -INFINITY, -INFINITY, -INFINITY,
-  -INFINITY, -INFINITY, 5000.0, 5000.0,
-  5000.0, 5000.0, 5000.0, 5000.0,
+  -INFINITY, -INFINITY, 2903.0, 2903.0,
+  2903.0, 2903.0, 2903.0, 2903.0,
   0.0001, 0.0001, 0.0001, 0.0001,
   0.0001, 0.0001, 0.0001, 0.0001,
   0.0001, 0.0001, 0.0001, 0.0001,
@@ -8128,8 +8132,8 @@ const casadi_real crane_3dof_params_lo[CRANE_3DOF_PARAMS_SIZE] = {
   -INFINITY, -INFINITY, -INFINITY, -INFINITY,
   -INFINITY, -INFINITY, -INFINITY, -INFINITY,
   -INFINITY, -INFINITY, -INFINITY, -INFINITY,
-  0.002, 2e-09, 150.0, 0.002,
-  2e-09, 150.0, 0.001, 2e-09,
+  0.007397, 2e-09, 150.0, 0.007397,
+  2e-09, 150.0, 0.003698, 2e-09,
   150.0, 20.0, 0.4, 0.001,
   -INFINITY, -INFINITY, -INFINITY, -INFINITY,
   -INFINITY, -INFINITY, -INFINITY, -INFINITY,
@@ -8153,8 +8157,8 @@ const casadi_real crane_3dof_params_hi[CRANE_3DOF_PARAMS_SIZE] = {
   INFINITY, INFINITY, INFINITY, INFINITY,
   INFINITY, INFINITY, INFINITY, INFINITY,
   INFINITY, INFINITY, INFINITY, INFINITY,
-  INFINITY, INFINITY, 5000.0, 5000.0,
-  5000.0, 5000.0, 5000.0, 5000.0,
+  INFINITY, INFINITY, 2903.0, 2903.0,
+  2903.0, 2903.0, 2903.0, 2903.0,
   0.0001, 0.0001, 0.0001, 0.0001,
   0.0001, 0.0001, 0.0001, 0.0001,
   0.0001, 0.0001, 0.0001, 0.0001,
@@ -8176,8 +8180,8 @@ const casadi_real crane_3dof_params_hi[CRANE_3DOF_PARAMS_SIZE] = {
   INFINITY, INFINITY, INFINITY, INFINITY,
   INFINITY, INFINITY, INFINITY, INFINITY,
   INFINITY, INFINITY, INFINITY, INFINITY,
-  0.002, 2e-09, 150.0, 0.002,
-  2e-09, 150.0, 0.001, 2e-09,
+  0.007397, 2e-09, 150.0, 0.007397,
+  2e-09, 150.0, 0.003698, 2e-09,
   150.0, 20.0, 0.4, 0.001,
   INFINITY, INFINITY, INFINITY, INFINITY,
   INFINITY, INFINITY, INFINITY, INFINITY,

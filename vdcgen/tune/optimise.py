@@ -7,12 +7,13 @@ The variables are the log-factors x_t = ln s_t of the chosen tunables, bounded b
 objective, minimised by scipy.optimize.minimize's bounded Powell method (derivative-free: the
 margin is a minimum over modes, not smooth where the weakest mode changes), is
 
-    J(x) = −min(m(x), target) + PENALTY · (Σ_i max(0, 1 − b_i(x)/b_i,min) + Σ_c max(0, u_c(x) − u_max))
+    J(x) = −(m̃ + MEAN_WEIGHT · (mean_c min(m_c(x), target) − m̃))
+           + PENALTY · (Σ_i max(0, 1 − b_i(x)/b_i,min) + Σ_c max(0, u_c(x) − u_max))
            + KEEP_PENALTY · max(0, min(m₀, target) − m(x))
 
-m the least margin over the conditions (UNSOLVED where an equilibrium is missing or params_check
-refuses the gains), b_i the free-space tracking bandwidth on linear task axis i and b_i,min its
-floor (the spec's times BANDWIDTH_KEPT, or the user's), u_c the largest command share at condition
+m̃ = min(m(x), target), m the least margin over the conditions and m_c each condition's (UNSOLVED
+where an equilibrium is missing or params_check refuses the gains), b_i the free-space tracking
+bandwidth on linear task axis i and b_i,min its floor (the spec's times BANDWIDTH_KEPT, or the user's), u_c the largest command share at condition
 c's equilibrium and u_max = COMMAND_LIMIT, m₀ the least margin at the spec's values: a bandwidth
 floor the spec misses is never met by giving up margin. It stops once J reaches −target with no
 penalty.
@@ -29,6 +30,9 @@ from scipy.optimize import minimize
 from ..analysis.margin import COMMAND_LIMIT, Evaluated, MarginProblem, worst
 
 PENALTY = 1.0
+MEAN_WEIGHT = 0.5           # the conditions' mean margin (each capped at the target) beside the least: the
+                            # other conditions still gain where the least is held by one (a contact mode
+                            # near Nyquist on the stiffest table)
 KEEP_PENALTY = 10.0          # per unit of margin lost below the spec's: the bandwidth is never bought with it
 BANDWIDTH_KEPT = 0.9          # the tracking bandwidth floor: this share of the spec's on each axis
 MAX_EVALUATIONS = 120
@@ -61,13 +65,14 @@ def objective(results: list[Evaluated], target: float, floor, keep: float | None
     """(J, the penalty) of the module docstring; `keep` the least margin the tuning may not go below
     (the spec's, up to the target)."""
     m = worst(results).margin
+    capped = [min(r.margin, target) for r in results]
     pen = sum(max(0.0, r.command - COMMAND_LIMIT) for r in results)
     if keep is not None and m < keep:
         pen += KEEP_PENALTY * (keep - m)
     b = bandwidths(results)
     if floor is not None and b is not None:
         pen += float(np.sum(np.maximum(0.0, 1.0 - b / floor)))
-    return -min(m, target) + PENALTY * pen, pen
+    return -(min(m, target) + MEAN_WEIGHT * (sum(capped) / len(capped) - min(m, target))) + PENALTY * pen, pen
 
 
 def optimise(problem: MarginProblem, names: list[str], target: float, floor, max_evaluations: int = MAX_EVALUATIONS,
