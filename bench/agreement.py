@@ -228,7 +228,7 @@ def simulate_outcome(p, out: Path) -> dict:
 def run_case(case: Case, work: Path, env) -> dict:
     folder = Path(tempfile.mkdtemp(prefix="case-", dir=work))
     scenario = variant_scenario(case, folder)
-    pc, tc = _cli(["check", case.spec_file, "--scenario", scenario, "--json"], env)
+    pc, tc = _cli(["check", case.spec_file, "--scenario", scenario, "--json", "--no-remedy"], env)
     out = folder / "sim"
     ps, ts = _cli(["simulate", case.spec_file, "--scenario", scenario, "--out", out], env)
     chk, sim = check_verdict(pc), simulate_outcome(ps, out)

@@ -148,7 +148,8 @@ def cmd_compile(args) -> int:
 
 def cmd_check(args) -> int:
     from .check import cli_check
-    return cli_check(args.spec, json_out=args.json, report_path=args.report, scenario=args.scenario)
+    return cli_check(args.spec, json_out=args.json, report_path=args.report, scenario=args.scenario,
+                     remedies=not args.no_remedy)
 
 
 def _oscillation_warning(s: dict, out: str) -> str:
@@ -384,6 +385,8 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("--report", metavar="FILE.md", help="also write the report as Markdown")
     k.add_argument("--scenario", help="the plant and environment of the closed-loop item: a name in specs/scenarios/ "
                    "or a scenario file (default: the spec's posture pressing a surface, docs/zwidth.md)")
+    k.add_argument("--no-remedy", action="store_true", help="a failing closed_loop item without its sensitivities "
+                   "and suggestion (they take up to a minute, docs/check.md)")
     k.set_defaults(func=cmd_check)
     m = _command(sub, "simulate", help="closed loop: the compiled C controller against the hydraulic plant")
     m.add_argument("spec", **SPEC)

@@ -7,7 +7,8 @@ s = e^{±h}, the loop linearised exactly at each re-solved equilibrium:
 
     ∂m*/∂ln s_t ≈ (m*(e^{h}) − m*(e^{−h})) / 2h                        (E-62)
 
-m* the margin of the condition c* (its weakest mode, which may change from one side to the other).
+m* the margin of the condition c* (its weakest mode, which may change from one side to the other);
+where one of the two has no equilibrium, the one-sided difference of the other.
 The suggestion is for the tunable whose move helps most: its factor stepped by e^{h} in the helping
 direction, up to the problem's span, until every condition is stable with a margin of at least
 `target`, then bisected in ln s (BISECTIONS) to the smallest such move.
@@ -17,7 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .margin import Evaluated, MarginProblem, worst
+from .margin import UNSOLVED, Evaluated, MarginProblem, worst
 
 STEP = math.log(1.25)          # h of (E-62)
 BISECTIONS = 4
@@ -58,7 +59,12 @@ def sensitivities(problem: MarginProblem, at_spec: list[Evaluated] | None = None
     for t in problem.tunables:
         up = _margin_at(problem, weak.condition, {t.name: math.exp(STEP)})
         down = _margin_at(problem, weak.condition, {t.name: math.exp(-STEP)})
-        out.append(Sensitivity(t.name, t.path, t.base[0], t.unit, (up - down) / (2.0 * STEP)))
+        if (up == UNSOLVED) != (down == UNSOLVED) and weak.margin != UNSOLVED:
+            # one side has no equilibrium: the one-sided difference on the other, not a slope through −1
+            slope = (up - weak.margin) / STEP if down == UNSOLVED else (weak.margin - down) / STEP
+        else:
+            slope = (up - down) / (2.0 * STEP)
+        out.append(Sensitivity(t.name, t.path, t.base[0], t.unit, slope))
     out.sort(key=lambda s: -abs(s.slope))
     return weak, out
 

@@ -62,7 +62,7 @@ def model_graph(spec):
     return Model(spec).graph
 
 
-def add_closed_loop(report: CheckReport, spec_path, spec, scenario=None) -> None:
+def add_closed_loop(report: CheckReport, spec_path, spec, scenario=None, remedies: bool = True) -> None:
     """The required closed-loop item, with a scenario or at the spec's default pressing case.
     Where it cannot be evaluated (a spec the closed loop cannot run or the analysis does not model,
     no default case), the item is "not checked", with why, and fails; a scenario's own errors are
@@ -77,7 +77,7 @@ def add_closed_loop(report: CheckReport, spec_path, spec, scenario=None) -> None
         return
     from ..analysis.case import NoStandIn, NotAnalysable
     try:
-        item = _timed(closed_loop_item, spec_path, scenario)
+        item = _timed(closed_loop_item, spec_path, scenario, remedies)
     except NotAnalysable as err:
         why = f"no default case: {err}" if isinstance(err, NoStandIn) else err.problem
         report.items.append(not_checked(NAME, STATEMENT, why))
@@ -91,10 +91,12 @@ def add_closed_loop(report: CheckReport, spec_path, spec, scenario=None) -> None
     report.run_time_s += item.time_s
 
 
-def cli_check(spec_path: str, json_out: bool = False, report_path: str | None = None, scenario=None) -> int:
+def cli_check(spec_path: str, json_out: bool = False, report_path: str | None = None, scenario=None,
+              remedies: bool = True) -> int:
     """Print the report (markdown, or JSON with json_out) and return 0 if every required
     condition holds, 1 otherwise (a required item not checked is not a pass). `scenario` (a name or path) gives the closed-loop item its plant
-    and environment. A SpecError from loading propagates to the caller."""
+    and environment; remedies: a failing closed_loop item's sensitivities and suggestion (up to a
+    minute, vdcgen.check.remedy). A SpecError from loading propagates to the caller."""
     from vdcgen.output_paths import atomic_write, check_file_path
     from vdcgen.spec import load_spec
     if report_path:
@@ -104,7 +106,7 @@ def cli_check(spec_path: str, json_out: bool = False, report_path: str | None = 
         from vdcgen.sim.scenario import load_scenario
         scenario = load_scenario(scenario, spec_path)   # a bad scenario: exit 2 before the checks
     report = run_checks(spec, model_graph(spec))
-    add_closed_loop(report, spec_path, spec, scenario)
+    add_closed_loop(report, spec_path, spec, scenario, remedies)
     print(json.dumps(report.to_json(), indent=2, ensure_ascii=False) if json_out else report.to_markdown())
     if report_path:
         atomic_write(report_path, report.to_markdown(), "the report")
