@@ -37,6 +37,7 @@ from ..sim.preflight import hanging, inverse_kinematics
 
 MAX_ITERATIONS = 40
 TOLERANCE = 1e-8          # on the scaled Newton step (`scales`)
+STAGNATED = 1e-6          # a step still this small after MAX_ITERATIONS: the rounding floor, judged by the residual
 RESIDUAL = 1e-7           # on the scaled residual |Φ(X) − X|: 1e-7 of what counts as small (`scales`)
 NOT_AT_REST = 1e-2        # a scaled residual this large where the step has stopped: Φ moves an entry by 1 %
                           # of what counts as small in one sample: no equilibrium (the SVD's step leaves
@@ -206,8 +207,11 @@ def newton(loop, X0, w, chi_d, f_d) -> Equilibrium:
             break
         X = X + t * S * dX
     else:
-        raise EquilibriumError(f"no equilibrium of the loop after {MAX_ITERATIONS} Newton steps "
-                               f"(scaled Newton step {size:.3g})")
+        if not size < STAGNATED:
+            raise EquilibriumError(f"no equilibrium of the loop after {MAX_ITERATIONS} Newton steps "
+                                   f"(scaled Newton step {size:.3g})")
+        # Newton stalls above TOLERANCE at the rounding floor of a stiff loop (k = 1e7 N/m on a torque
+        # arm: steps of 4e-8 that no longer shrink); the residual test below still decides
     G = np.abs((np.asarray(loop.phi(X, w, chi_d, f_d)).ravel() - X) / S)
     r = G.max()
     if not r < NOT_AT_REST:

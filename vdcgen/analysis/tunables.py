@@ -186,6 +186,8 @@ def _leaf(d: dict):
 
 
 def _shown_any(v) -> str:
+    if v is None:
+        return "none"
     if isinstance(v, dict):
         return "{" + ", ".join(f"{k}: {x}" for k, x in v.items()) + "}"
     return str(v)
