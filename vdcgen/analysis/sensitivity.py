@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .margin import UNSOLVED, Evaluated, MarginProblem, worst
+from .margin import COMMAND_LIMIT, UNSOLVED, Evaluated, MarginProblem, worst
 
 STEP = math.log(1.25)          # h of (E-62)
 BISECTIONS = 4
@@ -70,7 +70,9 @@ def sensitivities(problem: MarginProblem, at_spec: list[Evaluated] | None = None
 
 
 def passes(results: list[Evaluated], target: float) -> bool:
-    return all(r.stable and r.margin >= target for r in results)
+    """Every condition stable, with margin >= target, its command inside COMMAND_LIMIT of its range
+    (a saturating valve's linearisation has no gain to show)."""
+    return all(r.stable and r.margin >= target and r.command <= COMMAND_LIMIT for r in results)
 
 
 def suggest(problem: MarginProblem, sens: list[Sensitivity], target: float, tries: int = 2) -> Suggestion | None:

@@ -70,6 +70,19 @@ def _progress(msg):
 def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=None, span: float = 10.0,
          bandwidth: float | None = None, target: float = TARGET_MARGIN, max_evaluations: int = MAX_EVALUATIONS,
          report_dir=None, force: bool = False, track: bool = True, progress=_progress) -> TuneResult:
+    """The module docstring's steps; the candidates' specs in a temporary directory removed at the end."""
+    import shutil
+    import tempfile
+    work = Path(tempfile.mkdtemp(prefix="vdcgen-tune-"))
+    try:
+        return _tune(work, spec_path, output, scenarios, k_range, points, names, span, bandwidth, target,
+                     max_evaluations, report_dir, force, track, progress)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _tune(work: Path, spec_path, output, scenarios, k_range, points, names, span, bandwidth, target,
+          max_evaluations, report_dir, force, track, progress) -> TuneResult:
     from ..analysis.case import load_case
     from ..analysis.margin import MarginProblem, worst
     from ..analysis.sensitivity import sensitivities
@@ -99,7 +112,8 @@ def tune(spec_path, output, scenarios=(), k_range=None, points: int = 3, names=N
     before = problem.evaluate({})
     for r in before:
         progress("  before: " + r.line())
-    structure, problem, at_start, base = _structure(problem, before, spec_path, found, ks, span, target, progress)
+    structure, problem, at_start, base = _structure(problem, before, spec_path, found, ks, span, target, progress,
+                                                    work)
     excluded = problem.overridden(base)
     weak, sens = sensitivities(problem, at_start)
     sens = [s for s in sens if s.name not in dict(excluded)]
@@ -179,13 +193,11 @@ FORCE_FILTERS = (("ramp 2 Hz", {"cutoff": 2.0, "type": "ramp", "damping": 0.5}),
 STRUCTURE_GAIN = 0.02        # a filter is put in only when it raises the least margin by more than this
 
 
-def _structure(problem, before, spec_path: Path, scenarios, ks, span, target, progress):
+def _structure(problem, before, spec_path: Path, scenarios, ks, span, target, progress, work: Path):
     """(None or (label, overlay), the problem to optimise, its evaluation at the start, the spec path
     its tunables are read from): the spec as it is, or with the contact-force filter of FORCE_FILTERS
     that gives the largest least margin (E-60) at the spec's other values, when the spec falls short of
     the target and that gain exceeds STRUCTURE_GAIN."""
-    import tempfile
-
     from ..analysis.case import load_case
     from ..analysis.margin import MarginProblem, worst
     from ..analysis.tunables import tuned_spec_text
@@ -196,13 +208,12 @@ def _structure(problem, before, spec_path: Path, scenarios, ks, span, target, pr
     if (m0 >= target and all(r.stable for r in before)) or set_by_scenario:
         return None, problem, before, spec_path
     best = (m0 + STRUCTURE_GAIN, None, problem, before, spec_path)
-    keep = Path(tempfile.mkdtemp(prefix="vdcgen-tune-"))
     for label, ff in FORCE_FILTERS:
         if own is not None and (own.type, own.cutoff) == (ff["type"], ff["cutoff"]):
             continue
         overlay = {"contact": {"force_filter": ff}}
         _, text = tuned_spec_text((), spec_path, {}, extra=overlay)
-        path = keep / f"{label.replace(' ', '-')}-{spec_path.name}"
+        path = work / f"{label.replace(' ', '-')}-{spec_path.name}"
         path.write_text(text, encoding="utf-8")
         try:
             p = MarginProblem([load_case(path, s) for s in scenarios], ks, span)

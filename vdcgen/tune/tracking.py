@@ -9,7 +9,7 @@ runs it: the excess of a spec is
     e = max over scenarios and their tracking targets of value / limit        (met: e < 1)
 
 When the margin stage leaves e ≥ 1, each group of tunables of one kind (the local gains K_A, the
-force loops' k_x, their k_f, their ḟ_pr cutoffs, the filter cutoffs) is moved together by ×2 and ×½;
+force loops' k_x, their k_f, their ḟ_pr cutoffs, the filter cutoff, the force filter's cutoff) is moved together by ×2 and ×½;
 a move whose least margin (E-60) falls below the floor (vdcgen.tune.api: MIN_MARGIN, or the spec's
 own margin if lower: the tracking may take back margin the margin stage gained, never more) is not
 run. The group and direction with the least e is then searched along in ln s
@@ -23,7 +23,8 @@ import tempfile
 from pathlib import Path
 
 GROUPS = (("local gains K_A", ".K"), ("force-loop k_x", ".k_x"), ("force-loop k_f", ".k_f"),
-          ("ḟ_pr cutoffs", ".force_rate_cutoff"), ("filter cutoff", "filter_cutoff"))
+          ("ḟ_pr cutoffs", ".force_rate_cutoff"), ("filter cutoff", "filter_cutoff"),
+          ("force filter cutoff", "force_filter_cutoff"))
 SEARCH_RUNS = 6
 REFUSED = 1e3                # the excess the search sees where the margin floor refuses a move (finite for Brent)
 PASSES = 2                   # screen the groups, search along the best; again from there
@@ -59,18 +60,18 @@ def track(problem, spec_path: Path, factors: dict, scenarios, floor_margin: floa
     from ..analysis.margin import worst
     from ..analysis.tunables import tuned_spec_text
     names = [t.name for t in problem.tunables if t.name not in excluded]
-    work = Path(tempfile.mkdtemp(prefix="vdcgen-tune-track-"))
     runs = [0]
 
     def run(f: dict) -> tuple[float, list]:
         runs[0] += 1
         _, text = tuned_spec_text(problem.tunables, spec_path, f, extra=extra)
-        p = work / f"candidate-{runs[0]}-{spec_path.name}"
-        p.write_text(text, encoding="utf-8")
-        return excess(p, scenarios)
+        with tempfile.TemporaryDirectory(prefix="vdcgen-tune-track-") as d:
+            p = Path(d) / spec_path.name
+            p.write_text(text, encoding="utf-8")
+            return excess(p, scenarios)
 
     def moved(base: dict, group: str, s: float) -> dict | None:
-        members = [n for n in names if n.endswith(group) or n == group]
+        members = [n for n in names if (n.endswith(group) if group.startswith(".") else n == group)]
         if not members:
             return None
         f = dict(base)
