@@ -49,7 +49,7 @@ contact:
   frame: tool
   axes: [x, y, z, rx, ry, rz]       # position and orientation of {tool}; orientation by log(R_d R^T) (E-35)
   force: measured
-  force_filter: none
+  force_filter: {cutoff: 30.0, type: lowpass}   # by vdcgen tune: without it the loop is unstable pressing k >= 1e6 N/m
   stiffness_range: [1.0e4, 1.0e5]     # N/m: the contact stiffnesses the design is for (plausibility, retune)
 
 # Stiff along x, y and about every axis; compliant along z (the table's normal in press-table).
@@ -66,6 +66,8 @@ control:
   default:
     bandwidth: 150.0
     rho: 1.0e-3
+  objects:
+    link6: {bandwidth: 15.11}     # by vdcgen tune (--k 1e3:1e7): the wrist's last link, the 140 Hz contact mode at 1e6 N/m
   redundancy:                       # the start pose of the shipped scenarios: the IK's first guess
     null_space_gain: 0.0
     posture: [-0.16, 0.69, -1.61, -2.07, 0.91, 1.4]

@@ -468,7 +468,7 @@ extern "C" {
 #define SERIAL_6DOF_WS_ARG 9
 #define SERIAL_6DOF_WS_RES 13
 #define SERIAL_6DOF_WS_IW 1
-#define SERIAL_6DOF_WS_W 898
+#define SERIAL_6DOF_WS_W 911
 typedef struct {
   const casadi_real* arg[SERIAL_6DOF_WS_ARG];
   casadi_real* res[SERIAL_6DOF_WS_RES];
@@ -664,7 +664,7 @@ int serial_6dof_jacobian_eval(const serial_6dof_jacobian_in* in, serial_6dof_jac
 
 /* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), tau_r saturated at each ideal actuator's effort limit; fails safe on bad input (E-29: fault code, zero commands, state kept) */
 typedef struct {
-  casadi_real state[122];  /* 122, see manifest state_layout */
+  casadi_real state[128];  /* 128, see manifest state_layout */
   casadi_real chi_d[6];  /* 6, x: m, y: m, z: m, rx: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), ry: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), rz: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)) */
   casadi_real dchi_d[6];  /* 6, x: m/s, y: m/s, z: m/s, rx: rad/s, ry: rad/s, rz: rad/s */
   casadi_real ddchi_d[6];  /* 6, x: m/s^2, y: m/s^2, z: m/s^2, rx: rad/s^2, ry: rad/s^2, rz: rad/s^2 */
@@ -672,10 +672,10 @@ typedef struct {
   casadi_real q[6];  /* 6, rad */
   casadi_real dq[6];  /* 6, rad/s */
   casadi_real f_contact[6];  /* 6, x: N, y: N, z: N, rx: N m, ry: N m, rz: N m */
-  casadi_real params[516];  /* 516, runtime parameters: see serial_6dof_params and manifest params_layout */
+  casadi_real params[517];  /* 517, runtime parameters: see serial_6dof_params and manifest params_layout */
 } serial_6dof_controller_step_in;
 typedef struct {
-  casadi_real state_next[122];  /* 122, see manifest state_layout */
+  casadi_real state_next[128];  /* 128, see manifest state_layout */
   casadi_real u[6];  /* 6, N m, N m, N m, N m, N m, N m */
   casadi_real tau_r[6];  /* 6, N m */
   casadi_real dq_r[6];  /* 6, rad/s */
@@ -693,7 +693,7 @@ int serial_6dof_controller_step_eval(const serial_6dof_controller_step_in* in, s
 
 /* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of serial_6dof_params_check (0: they hold) */
 typedef struct {
-  casadi_real params[516];  /* 516, see serial_6dof_params */
+  casadi_real params[517];  /* 517, see serial_6dof_params */
 } serial_6dof_params_conditions_in;
 typedef struct {
   casadi_real code[1];  /* 1, sum of SERIAL_6DOF_PARAMS_* bits */
@@ -733,7 +733,7 @@ int serial_6dof_params_conditions_eval(const serial_6dof_params_conditions_in* i
 #define SERIAL_6DOF_STATUS_BLENDING 128
 
 /* Controller: state layout in manifest.json (state_layout). */
-#define SERIAL_6DOF_STATE_SIZE 122
+#define SERIAL_6DOF_STATE_SIZE 128
 /* The controller state by block, laid out exactly as the flat array of SERIAL_6DOF_STATE_SIZE doubles:
  * read it through (const serial_6dof_state*)in->state. Blocks in manifest.json (state_layout). */
 typedef struct {
@@ -743,15 +743,16 @@ typedef struct {
   casadi_real link4_theta_hat[13];  /* offset 39 */
   casadi_real link5_theta_hat[13];  /* offset 52 */
   casadi_real link6_theta_hat[13];  /* offset 65 */
-  casadi_real held_q[6];  /* offset 78 */
-  casadi_real age_q[6];  /* offset 84 */
-  casadi_real held_dq[6];  /* offset 90 */
-  casadi_real age_dq[6];  /* offset 96 */
-  casadi_real held_f_contact[6];  /* offset 102 */
-  casadi_real age_f_contact[6];  /* offset 108 */
-  casadi_real u_prev[6];  /* offset 114 */
-  casadi_real recovery[1];  /* offset 120 */
-  casadi_real started[1];  /* offset 121 */
+  casadi_real f_filt[6];  /* offset 78 */
+  casadi_real held_q[6];  /* offset 84 */
+  casadi_real age_q[6];  /* offset 90 */
+  casadi_real held_dq[6];  /* offset 96 */
+  casadi_real age_dq[6];  /* offset 102 */
+  casadi_real held_f_contact[6];  /* offset 108 */
+  casadi_real age_f_contact[6];  /* offset 114 */
+  casadi_real u_prev[6];  /* offset 120 */
+  casadi_real recovery[1];  /* offset 126 */
+  casadi_real started[1];  /* offset 127 */
 } serial_6dof_state;
 /* compile-time check that the struct has no padding: */
 typedef char serial_6dof_state_size_check[(sizeof(serial_6dof_state) == SERIAL_6DOF_STATE_SIZE * sizeof(casadi_real)) ? 1 : -1];
@@ -765,7 +766,7 @@ int serial_6dof_step(const serial_6dof_controller_step_in* in, serial_6dof_contr
 /* Runtime parameters: every tunable gain, the step's input in->params (a flat array laid out
  * as serial_6dof_params). Fill them with serial_6dof_params_default, change them, verify them with
  * serial_6dof_params_check, then copy them into in->params. Ts and the model stay fixed in the code. */
-#define SERIAL_6DOF_PARAMS_SIZE 516
+#define SERIAL_6DOF_PARAMS_SIZE 517
 typedef struct {
   casadi_real D_d[6];  /* offset 0 */
   casadi_real K_d[6];  /* offset 6 */
@@ -797,21 +798,22 @@ typedef struct {
   casadi_real link6_theta_lo[13];  /* offset 449 */
   casadi_real link6_theta_hi[13];  /* offset 462 */
   casadi_real filter_cutoff[1];  /* offset 475 */
-  casadi_real jacobian_damping[1];  /* offset 476 */
-  casadi_real plausible_q_lo[6];  /* offset 477 */
-  casadi_real plausible_q_hi[6];  /* offset 483 */
-  casadi_real plausible_rate[6];  /* offset 489 */
-  casadi_real plausible_f_max[6];  /* offset 495 */
-  casadi_real plausible_f_stiffness[6];  /* offset 501 */
-  casadi_real hold_samples[1];  /* offset 507 */
-  casadi_real j1_slew[1];  /* offset 508 */
-  casadi_real j2_slew[1];  /* offset 509 */
-  casadi_real j3_slew[1];  /* offset 510 */
-  casadi_real j4_slew[1];  /* offset 511 */
-  casadi_real j5_slew[1];  /* offset 512 */
-  casadi_real j6_slew[1];  /* offset 513 */
-  casadi_real recovery_time[1];  /* offset 514 */
-  casadi_real blend_time[1];  /* offset 515 */
+  casadi_real force_filter_cutoff[1];  /* offset 476 */
+  casadi_real jacobian_damping[1];  /* offset 477 */
+  casadi_real plausible_q_lo[6];  /* offset 478 */
+  casadi_real plausible_q_hi[6];  /* offset 484 */
+  casadi_real plausible_rate[6];  /* offset 490 */
+  casadi_real plausible_f_max[6];  /* offset 496 */
+  casadi_real plausible_f_stiffness[6];  /* offset 502 */
+  casadi_real hold_samples[1];  /* offset 508 */
+  casadi_real j1_slew[1];  /* offset 509 */
+  casadi_real j2_slew[1];  /* offset 510 */
+  casadi_real j3_slew[1];  /* offset 511 */
+  casadi_real j4_slew[1];  /* offset 512 */
+  casadi_real j5_slew[1];  /* offset 513 */
+  casadi_real j6_slew[1];  /* offset 514 */
+  casadi_real recovery_time[1];  /* offset 515 */
+  casadi_real blend_time[1];  /* offset 516 */
 } serial_6dof_params;
 typedef char serial_6dof_params_size_check[(sizeof(serial_6dof_params) == SERIAL_6DOF_PARAMS_SIZE * sizeof(casadi_real)) ? 1 : -1];
 /* serial_6dof_params_check codes (a sum of these bits; 0: every condition holds): */
