@@ -56,7 +56,8 @@ actuators:
       p_return: 1.0e6
       leakage: 1.0e-13
       valve: {c: 8.9e-7, spool_frequency: 40.0, spool_damping: 0.7}
-    control: {k_x: 1.0e-2, k_f: 5.0e-10, rho_friction: 1.0e6, rho_pressure: 0.0}   # docs/simulation.md, Tuning
+    control: {k_x: 1.0e-2, k_f: 5.0e-10, rho_friction: 1.0e6, rho_pressure: 0.0,   # docs/simulation.md, Tuning
+              friction_smoothing: 1.0e-2}   # m/s: 1e-3 limit-cycles at 28 Hz, 5e-3 with the force estimate (vdcgen check, (E-55))
   - name: tilt_cylinder
     joint: tilt
     type: hydraulic_cylinder
@@ -66,7 +67,8 @@ actuators:
       stroke: 0.59              # the tilt triangle reaches x = 0.591 m
       Va0: 4.0e-3
       Vb0: 4.0e-3
-    control: {k_x: 1.0e-2, k_f: 5.0e-10, rho_friction: 1.0e6, rho_pressure: 0.0}   # docs/simulation.md, Tuning
+    control: {k_x: 1.0e-2, k_f: 5.0e-10, rho_friction: 1.0e6, rho_pressure: 0.0,   # docs/simulation.md, Tuning
+              friction_smoothing: 1.0e-2}   # m/s: 1e-3 limit-cycles at 28 Hz, 5e-3 with the force estimate (vdcgen check, (E-55))
 
 frames:
   - name: G                   # end-effector target frame {G} at the tool point

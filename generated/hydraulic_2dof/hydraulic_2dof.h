@@ -270,7 +270,7 @@ extern "C" {
 #define HYDRAULIC_2DOF_WS_ARG 11
 #define HYDRAULIC_2DOF_WS_RES 16
 #define HYDRAULIC_2DOF_WS_IW 1
-#define HYDRAULIC_2DOF_WS_W 319
+#define HYDRAULIC_2DOF_WS_W 318
 typedef struct {
   const casadi_real* arg[HYDRAULIC_2DOF_WS_ARG];
   casadi_real* res[HYDRAULIC_2DOF_WS_RES];

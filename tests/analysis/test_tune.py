@@ -158,10 +158,14 @@ def test_tune_never_writes_over_its_spec(tmp_path, capsys):
 
 
 def test_tune_makes_the_estimated_force_scenario_stop_ringing(tmp_path, capsys):
-    """The rig with the paper's force from pressures (impedance-2-estimated) rings at ≈ 26 Hz in the
-    simulation as shipped; tune raises its margin, and the tuned spec's simulation does not ring."""
+    """The rig as it shipped before issue 22 (the compensation's tanh 1 mm/s wide) with the paper's
+    force from pressures (impedance-2-estimated) rings at ≈ 26 Hz in the simulation; tune raises its
+    margin, and the tuned spec's simulation does not ring."""
+    text = RIG.read_text()
+    old = tmp_path / "hydraulic_2dof.yaml"
+    old.write_text(text.replace("friction_smoothing: 1.0e-2", "friction_smoothing: 1.0e-3"))
     out, rep = tmp_path / "tuned.yaml", tmp_path / "rep"
-    code = main(["tune", str(RIG), "--scenario", "impedance-2-estimated", "--points", "1", "--max-evals", "40",
+    code = main(["tune", str(old), "--scenario", "impedance-2-estimated", "--points", "1", "--max-evals", "40",
                  "-o", str(out), "--report", str(rep)])
     doc = json.loads((rep / "tune.json").read_text())
     assert code == (0 if doc["ok"] else 1)

@@ -15,19 +15,14 @@ def _check(capsys, *args):
     return code, doc, {i["name"]: i for i in doc["items"]}
 
 
-def test_rig_loop_is_stable_at_impedance_2_and_its_default_case_is_linearly_stable(capsys):
-    """impedance-2 holds. The default case (the spec's own estimated force, 4 s) is stable linearly
-    and in its short run, but the describing function (E-55) predicts a self-excited cycle near
-    28 Hz in the lift cylinder once the compensation has adapted: test_evidence confirms it by a
-    longer simulation."""
-    code, doc, items = _check(capsys, RIG, "--scenario", "impedance-2")
-    item = items["closed_loop"]
-    assert code == 0 and item["required"] and item["holds"]
-    assert item["details"]["free space"]["stable"] and any(k.startswith("in contact") for k in item["details"])
-    code, doc, items = _check(capsys, RIG)
-    d = items["closed_loop"]["details"]
-    assert d["free space"]["stable"] and all(v["stable"] for k, v in d.items() if k.startswith("in contact"))
-    assert code == 1 and "lift_cylinder" in items["closed_loop"]["headline"]
+def test_rig_loop_is_stable_at_the_spec_default_and_at_impedance_2(capsys):
+    """Both hold, the nonlinear evidence included (the rig's friction_smoothing 1e-2; with 1e-3 the
+    default case limit-cycles: tests/check/test_evidence.py)."""
+    for extra in ([], ["--scenario", "impedance-2"]):
+        code, doc, items = _check(capsys, RIG, *extra)
+        item = items["closed_loop"]
+        assert code == 0 and item["required"] and item["holds"]
+        assert item["details"]["free space"]["stable"] and any(k.startswith("in contact") for k in item["details"])
 
 
 def test_crane_with_its_old_gains_fails_and_names_the_mode(capsys, tmp_path):

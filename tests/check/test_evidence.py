@@ -18,14 +18,25 @@ from ..conftest import SPECS
 RIG = str(SPECS / "hydraulic_2dof.yaml")
 
 
+@pytest.fixture(scope="module")
+def rig_before(tmp_path_factory):
+    """The rig as it shipped before issue 22: the compensation's tanh 1 mm/s wide (friction_smoothing
+    1e-3), which limit-cycles at 26-28 Hz with the adapted F̂_c (the shipped rig uses 1e-2)."""
+    text = (SPECS / "hydraulic_2dof.yaml").read_text()
+    assert text.count("friction_smoothing: 1.0e-2") == 2
+    p = tmp_path_factory.mktemp("rig_before") / "hydraulic_2dof.yaml"
+    p.write_text(text.replace("friction_smoothing: 1.0e-2", "friction_smoothing: 1.0e-3"))
+    return str(p)
+
+
 def _closed_loop(capsys, *args):
     code = main(["check", *args, "--json"])
     doc = json.loads(capsys.readouterr().out)
     return code, doc, next(i for i in doc["items"] if i["name"] == "closed_loop")
 
 
-def test_estimated_force_limit_cycle_fails_closed_loop_and_is_named(capsys):
-    code, doc, item = _closed_loop(capsys, RIG, "--scenario", "impedance-2-estimated")
+def test_estimated_force_limit_cycle_fails_closed_loop_and_is_named(capsys, rig_before):
+    code, doc, item = _closed_loop(capsys, rig_before, "--scenario", "impedance-2-estimated")
     ev = item["details"]["nonlinear_evidence"]
     assert code == 1 and "closed_loop" in doc["failures"] and not item["holds"]
     run = ev["run"]
@@ -49,6 +60,16 @@ def test_estimated_force_limit_cycle_fails_closed_loop_and_is_named(capsys):
     assert (rem["suggestion"] is None) == (not any(t["check_passes"] for t in rem["suggestions_tried"]))
 
 
+def test_the_shipped_rig_holds_with_the_force_estimate(capsys):
+    """friction_smoothing 1e-2 (the shipped rig): the describing function finds no self-excited cycle,
+    and the run does not oscillate, with the paper's force from pressures and without a scenario."""
+    for args in (("--scenario", "impedance-2-estimated"), ()):
+        code, doc, item = _closed_loop(capsys, RIG, *args, "--no-remedy")
+        ev = item["details"]["nonlinear_evidence"]
+        assert item["holds"] and not ev["run"]["oscillating"], item["headline"]
+        assert not any(p["self_excited"] for p in ev["describing_function"])
+
+
 def test_measured_force_holds_with_its_evidence(capsys):
     code, doc, item = _closed_loop(capsys, RIG, "--scenario", "impedance-2")
     ev = item["details"]["nonlinear_evidence"]
@@ -64,14 +85,14 @@ def test_coulomb_describing_function_against_its_closed_form_and_quadrature():
     F_c = 1500.0
     for a in (1e-3, 0.02, 0.5):
         assert describing_function(lambda v: F_c * np.sign(v), a) == pytest.approx(4 * F_c / (np.pi * a), rel=1e-4)
-    laws = {"plant (E-18)": coulomb_part(PlantFriction()), "compensation (E-19)": compensation(F_c)}
+    laws = {"plant (E-18)": coulomb_part(PlantFriction()), "compensation (E-19)": compensation(F_c, 1e-3)}
     for name, F in laws.items():
         for a in (2e-4, 3e-3, 0.05, 0.1):
             ref = integrate.quad(lambda p: float(F(a * np.sin(p))) * np.sin(p), 0, 2 * np.pi, limit=400,
                                  points=[np.pi])[0] / (np.pi * a)
             assert describing_function(F, a) == pytest.approx(ref, rel=1e-6), (name, a)
     # the small-amplitude limit is the law's slope at zero: F_c/ε for the compensation
-    assert describing_function(compensation(F_c), 1e-9) == pytest.approx(F_c / 1e-3, rel=1e-6)
+    assert describing_function(compensation(F_c, 1e-3), 1e-9) == pytest.approx(F_c / 1e-3, rel=1e-6)
 
 
 @pytest.mark.filterwarnings("ignore::scipy.signal.BadCoefficients")
@@ -107,11 +128,13 @@ def test_compensation_channel_is_rank_one_and_its_eigenvalues_solve_the_siso_bal
                 assert abs(1 - N * G) < 1e-6
 
 
-def test_default_case_prediction_is_confirmed_by_a_longer_run(capsys, tmp_path):
-    """Without --scenario the rig's closed_loop fails on the describing function alone (its 4 s run
-    is too short for the compensation to adapt); simulating the same press held for 12 s more
-    (independent: the compiled plant with its friction) oscillates at the predicted frequency."""
-    code, doc, item = _closed_loop(capsys, RIG)
+def test_default_case_prediction_is_confirmed_by_a_longer_run(capsys, tmp_path, rig_before):
+    """Without --scenario the rig's closed_loop (as it shipped before, friction_smoothing 1e-3) fails on
+    the describing function alone (its 4 s run is too short for the compensation to adapt); simulating
+    the same press held for 12 s more (independent: the compiled plant with its friction) oscillates
+    at the predicted frequency."""
+    RIG = rig_before
+    code, doc, item = _closed_loop(capsys, RIG, "--no-remedy")
     ev = item["details"]["nonlinear_evidence"]
     assert code == 1 and not ev["run"]["oscillating"]
     hz = [p["hz"] for p in ev["describing_function"] if p["oscillates"]]

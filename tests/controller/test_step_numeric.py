@@ -120,7 +120,7 @@ def reference_step(model, x, chi_d, dchi_d, f_d, q, dq, pa, pb, f_meas):
         Jx, xp = _lever(a.geometry, q[j.index]), _position(a.geometry, q[j.index])
         f_cr = tau_r[j.index] / Jx
         dx, dx_r = Jx * dq[j.index], Jx * dq_r[j.index]
-        Y_f = np.array([np.tanh(dx_r / hyd_constants.FRICTION_SMOOTHING), dx_r])
+        Y_f = np.array([np.tanh(dx_r / ctl.friction_smoothing), dx_r])
         f_pr = f_cr + Y_f @ th_f
         f_hi = 0.1 * h.Aa * h.p_supply
         th_f_n = np.clip(th_f + Ts * ctl.rho_friction * Y_f * (dx_r - dx), [0, 0], [f_hi, f_hi / 0.1])

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..controller.actuators.hydraulic import FRICTION_SMOOTHING, friction_bounds
+from ..controller.actuators.hydraulic import friction_bounds
 from ..plant.actuators import hydraulic
 from ..plant.friction import friction_force
 from ..plant.machine import Plant
@@ -99,9 +99,9 @@ def coulomb_part(f):
     return lambda v: friction_force(g, v)
 
 
-def compensation(F_c: float):
-    """The compensation's Coulomb term F̂_c tanh(v/ε) of (E-19)."""
-    return lambda v: F_c * np.tanh(np.asarray(v) / FRICTION_SMOOTHING)
+def compensation(F_c: float, smoothing: float):
+    """The compensation's Coulomb term F̂_c tanh(v/ε) of (E-19), ε the actuator's friction_smoothing."""
+    return lambda v: F_c * np.tanh(np.asarray(v) / smoothing)
 
 
 def compensation_bound(actuator) -> float:
@@ -174,6 +174,7 @@ class HarmonicBalance:
         self.names = [self.params.actuators[i].name for i in self.hyd]
         self.joints = [joints[self.params.actuators[i].joint] for i in self.hyd]
         self.F_c = {n: compensation_bound(j.actuator) for n, j in zip(self.names, self.joints)}
+        self.smoothing = {n: j.actuator.control.friction_smoothing for n, j in zip(self.names, self.joints)}
         self.plant_friction = [case.params.actuators[i].friction for i in self.hyd]   # as simulated (E-18)
         lay = analysis.ctrl.layout
         self.theta_v = [lay[f"{j.name}.theta_f"].start + 1 for j in self.joints]      # θ̂_f,2
@@ -214,7 +215,7 @@ class HarmonicBalance:
     def _band_mode(self, scale, ratio):
         """(z, eigenvector, amplitudes of ẋ_r and ẋ) of the band's largest mode at amplitudes scale·ratio."""
         n = len(self.hyd)
-        g = [describing_function(compensation(self.F_c[nm]), scale * r) for nm, r in zip(self.names, ratio[:n])]
+        g = [describing_function(compensation(self.F_c[nm], self.smoothing[nm]), scale * r) for nm, r in zip(self.names, ratio[:n])]
         c = [describing_function(coulomb_part(f), scale * r) for f, r in zip(self.plant_friction, ratio[n:])]
         c = np.array(c)
         for _ in range(LOCK_RETRIES):        # a locked piston: the largest damping the plant's RK4 carries

@@ -149,6 +149,11 @@ class ActuatorControl:
     # (k = 1e6 N/m) into that limit cycle; 150 Hz (α = 0.06 at Ts = 3 ms) lags 5° and keeps only a
     # light smoothing of the difference (docs/simulation.md, Tuning)
     force_rate_cutoff: float = 150.0
+    # m/s (rad/s for a motor's shaft): tanh(ẋ_r / ε) stands in for sign(ẋ_r) in the Coulomb
+    # compensation of (E-19). Its gain at rest, F̂_c/ε, sits in the loop; with the adapted F̂_c at its
+    # bound, ε = 1 mm/s gave the rig a 28-30 Hz friction limit cycle (vdcgen check's describing
+    # function (E-55), confirmed by a long simulation)
+    friction_smoothing: float = 1e-3
     # params blocks <joint>.k_x, <joint>.k_f, <joint>.force_rate_cutoff (vdcgen.controller.params)
     RUNTIME_GAINS: ClassVar[tuple[str, ...]] = ("k_x", "k_f", "force_rate_cutoff")
 

@@ -18,15 +18,15 @@ from ...spec.schema import ActuatorControl
 from ..adaptation import projection_update
 from ..filters import lowpass, lowpass_factor
 
-FRICTION_SMOOTHING = 1e-3   # m/s: tanh(ẋ_r / FRICTION_SMOOTHING) stands in for sign(ẋ_r)
 DP_MIN = 1e4                # Pa: ν(Δp) in the valve inversion never drops below sqrt(DP_MIN)
 # the ḟ_pr filter's cutoff is the spec's actuator key control.force_rate_cutoff (its default, and why:
 # vdcgen.spec.schema.ActuatorControl), a runtime parameter like k_x and k_f
 
 
-def friction_regressor(v):
-    """Y_f(v) = [tanh(v/ε), v]: Coulomb (smoothed) and viscous friction, Y_f θ_f with θ_f = [Fc, Fv]   (E-19)"""
-    return ca.horzcat(ca.tanh(v / FRICTION_SMOOTHING), v)
+def friction_regressor(v, smoothing: float):
+    """Y_f(v) = [tanh(v/ε), v]: Coulomb (smoothed, ε = the spec's control.friction_smoothing) and
+    viscous friction, Y_f θ_f with θ_f = [Fc, Fv]   (E-19)"""
+    return ca.horzcat(ca.tanh(v / smoothing), v)
 
 
 def _nu(dp):
@@ -84,7 +84,7 @@ def actuator_control_function(name: str, h, ctrl, Ts: float, volumes) -> ca.Func
     f_rate = ca.SX.sym("force_rate_cutoff")             # Hz, a runtime parameter too
     Aa, Ab = h.Aa, h.Ab
     # friction compensation, adapted with s_f = Y_fᵀ (ẋ_r − ẋ)
-    Y_f = friction_regressor(dx_r)
+    Y_f = friction_regressor(dx_r, ctrl.friction_smoothing)
     f_pr = f_cr + ca.mtimes(Y_f, th_f)
     f_lo, f_hi = friction_bounds(h)
     s_f = ca.mtimes(Y_f.T, dx_r - dx)
@@ -176,5 +176,5 @@ def effort(a, J_x, dq, pa, pb, theta_f=None):
     h = a.hydraulics
     f = piston_force(h.Aa, h.Ab, pa, pb)                                                        # (E-17)
     if theta_f is not None:
-        f = f - ca.mtimes(friction_regressor(J_x * dq), theta_f)                                 # (E-19)
+        f = f - ca.mtimes(friction_regressor(J_x * dq, a.control.friction_smoothing), theta_f)                                 # (E-19)
     return J_x * f

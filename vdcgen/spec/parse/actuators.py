@@ -199,10 +199,12 @@ def valve(vn: Node) -> S.Valve:
 def actuator_control(n: Node) -> S.ActuatorControl:
     """The gains of (E-19)-(E-21); every key optional."""
     keys = ["k_x", "k_f", "rho_friction", "rho_pressure", "rho_valve", "friction_coulomb", "friction_viscous"]
-    n.mapping([*keys, "force_rate_cutoff"])
+    n.mapping([*keys, "force_rate_cutoff", "friction_smoothing"])
     cutoff = n.get("force_rate_cutoff", default(S.ActuatorControl, "force_rate_cutoff")).number(positive=True, unit="Hz")
+    smoothing = n.get("friction_smoothing", default(S.ActuatorControl, "friction_smoothing")).number(
+        positive=True, unit="m/s or rad/s")
     return S.ActuatorControl(**{k: n.get(k, default(S.ActuatorControl, k)).number(nonnegative=True) for k in keys},
-                             force_rate_cutoff=cutoff)
+                             force_rate_cutoff=cutoff, friction_smoothing=smoothing)
 
 
 def check_piston_readings(n: Node, actuators) -> None:
