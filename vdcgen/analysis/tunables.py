@@ -132,8 +132,8 @@ def tuned_spec_text(all_tunables, spec_path, factors: dict, margin: float | None
     tree = _spec_tree(text, str(spec_path))
     if extra:
         tree = overrides.merge(tree, extra, _NoScenario(), {})
-        changes += [(".".join(_leaf_path(extra)), _shown_any(_get(_spec_tree(text, str(spec_path)), _leaf_path(extra))),
-                     _shown_any(_leaf(extra)))]
+        spec_tree = _spec_tree(text, str(spec_path))
+        changes += [(".".join(path), _shown_any(_get(spec_tree, path)), _shown_any(v)) for path, v in _leaves(extra)]
     tree = overrides.plain(overrides.merge(tree, ov, _NoScenario(), {}))
     dropped = _absolute_ranges(tree, tun)
     changes += [(f"retune.{n}", "an absolute range", "removed: it did not hold the tuned value") for n in dropped]
@@ -169,21 +169,22 @@ def value_text(v) -> str:
     return f"{v:g}" if isinstance(v, float) else "[" + ", ".join(f"{x:g}" for x in v) + "]"
 
 
-def _leaf_path(d: dict) -> list[str]:
-    """The key path of a one-branch mapping down to its first non-mapping-of-mappings value."""
-    k, v = next(iter(d.items()))
-    return [k] + (_leaf_path(v) if isinstance(v, dict) and all(isinstance(x, dict) for x in v.values()) else [])
+def _leaves(d: dict, path=()) -> list:
+    """(key path, value) of every non-mapping value of a nested mapping."""
+    out = []
+    for k, v in d.items():
+        out += _leaves(v, path + (k,)) if isinstance(v, dict) else [(path + (k,), v)]
+    return out
 
 
 def _get(tree, path):
+    """The value at a key path of the spec's tree, entries of a named list by their name."""
     for k in path:
-        tree = tree.get(k) if isinstance(tree, dict) else None
+        if isinstance(tree, list):
+            tree = next((e for e in tree if isinstance(e, dict) and e.get("name") == k), None)
+        else:
+            tree = tree.get(k) if isinstance(tree, dict) else None
     return tree
-
-
-def _leaf(d: dict):
-    v = next(iter(d.values()))
-    return _leaf(v) if isinstance(v, dict) and all(isinstance(x, dict) for x in v.values()) else v
 
 
 def _shown_any(v) -> str:

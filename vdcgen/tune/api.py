@@ -158,6 +158,13 @@ def _tune(work: Path, spec_path, output, scenarios, k_range, points, names, span
         checks = _checks(output, found, progress)
         rounds.append(goal)
         held = all(r.stable for r in after) and all(h for h, _ in checks.values())
+        if not held and all(r.stable for r in after) and _friction_cycle(checks):
+            # a friction limit cycle (E-55) the linear margin does not see: widen the compensation's tanh
+            widened = _widen_smoothing(problem, spec_path, factors, found, structure, before, ks, cases, output,
+                                       progress)
+            if widened is not None:
+                structure, changes, after, checks = widened
+                held = True
         # the check's nonlinear evidence (E-55) may fail where the margin is met: aim higher, from here
         if held or outcome is None or len(rounds) > EXTRA_ROUNDS or worst(after).margin < goal - 0.02:
             break
@@ -226,6 +233,53 @@ def _structure(problem, before, spec_path: Path, scenarios, ks, span, target, pr
         if m > best[0]:
             best = (m, (f"contact.force_filter: {label}", overlay), p, res, path)
     return best[1:]
+
+
+SMOOTHING_FACTORS = (5.0, 10.0, 20.0)   # friction_smoothing of the compensated actuators, tried in turn
+
+
+def _friction_cycle(checks: dict) -> bool:
+    """A check failed on the friction's describing function (E-55) alone, not on the linear loop."""
+    return any(not h and "describing function" in (t or "") and "Hz mode, |z|" not in (t or "")
+               for h, t in checks.values())
+
+
+def _widen_smoothing(problem, spec_path, factors, found, structure, before, ks, cases, output, progress):
+    """(structure, changes, after, checks) with every compensating hydraulic actuator's friction_smoothing
+    ε (E-19) times the first of SMOOTHING_FACTORS at which every scenario's closed_loop item holds
+    (the compensation's gain at rest F̂_c/ε is what the describing function finds too high); None when
+    none does. ε is no runtime parameter: each try is a spec written and checked."""
+    from ..analysis.case import load_case
+    from ..analysis.margin import MarginProblem, worst
+    from ..analysis.tunables import tuned_spec_text
+    from ..spec import load_spec
+    spec = load_spec(spec_path)
+    comp = [a for a in spec.actuators if getattr(getattr(a, "control", None), "friction_smoothing", None)
+            and (a.control.rho_friction > 0 or a.control.friction_coulomb > 0)]
+    if not comp:
+        return None
+    for f in SMOOTHING_FACTORS:
+        ov = {"actuators": {a.name: {"control": {"friction_smoothing": float(f"{a.control.friction_smoothing * f:.4g}")}}
+                            for a in comp}}
+        extra = _merged(structure[1] if structure else {}, ov)
+        changes, text = tuned_spec_text(problem.tunables, spec_path, factors, worst(before).margin, ks,
+                                        [c.name for c in cases], extra=extra)
+        atomic_write(output, text, "the tuned spec")
+        checks = _checks(output, found, progress)
+        progress(f"  friction_smoothing ×{f:g} (the compensation's tanh, E-19): "
+                 + ("the check holds" if all(h for h, _ in checks.values()) else "the check still fails"))
+        if all(h for h, _ in checks.values()):
+            after = MarginProblem([load_case(output, s) for s in found], ks).evaluate({})
+            label = (structure[0] + "; " if structure else "") + f"friction_smoothing ×{f:g}"
+            return (label, extra), changes, after, checks
+    return None
+
+
+def _merged(a: dict, b: dict) -> dict:
+    out = dict(a)
+    for k, v in b.items():
+        out[k] = _merged(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
 
 
 PRUNE_BELOW = math.log(1.25)     # a change smaller than ×1.25 is kept only if it is needed
