@@ -60,10 +60,20 @@ POINTS = [
 ]
 
 
-def _overrides(cutoff, K) -> dict:
+# the crane as these points were measured, before vdcgen tune set its k_x and object_2's K_A (issue 22)
+CRANE_BEFORE_TUNE = {"actuators": {"lift_cylinder": {"control": {"k_x": 2.0e-3}},
+                                   "tilt_cylinder": {"control": {"k_x": 2.0e-3}},
+                                   "extension_cylinder": {"control": {"k_x": 1.0e-3}}}}
+
+
+def _overrides(cutoff, K, machine: str = "rig") -> dict:
     out = {"contact": {"force_filter": cutoff}} if cutoff is not None else {}
     if K is not None:
         out["control"] = {"default": {"K": [K] * 6}}
+        if machine == "crane":
+            out["control"]["objects"] = {"object_2": {"K": [K] * 6}}
+    if machine == "crane":
+        out.update(CRANE_BEFORE_TUNE)
     return out
 
 
@@ -104,7 +114,7 @@ def _high_pass_rms(x: np.ndarray, t: np.ndarray, Ts: float) -> float:
                               for m, f, K, k, _ in POINTS])
 def test_linear_verdict_agrees_with_simulation(tmp_path, machine, cutoff, K, k, stable):
     spec = _spec(tmp_path, machine, cutoff is not None)
-    scenario = _scenario(tmp_path, "agreement", k, _overrides(cutoff, K))
+    scenario = _scenario(tmp_path, "agreement", k, _overrides(cutoff, K, machine))
     analysis = LoopAnalysis(load_case(spec, scenario))
     point = analysis.contact(k, impedance=False) if k is not None else analysis.free_space()
     assert point.stable == stable, f"linear: ρ = {point.spectral_radius:.4f}"

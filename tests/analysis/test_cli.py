@@ -33,13 +33,15 @@ def test_a_spec_the_plant_cannot_run_exits_2(tmp_path, capsys):
 
 
 def test_a_torque_arm_has_a_map(tmp_path, capsys):
-    """serial_6dof (ideal actuators, a 6-D task) at its own pressing scenario, press-table."""
+    """serial_6dof (ideal actuators, a 6-D task) at its own pressing scenario, press-table: stable
+    from 1e4 to 1e7 N/m as tuned (issue 22: its 30 Hz force filter; without it 1e7 is unstable)."""
     out = tmp_path / "o"
     assert main(["zwidth", str(ROOT / "specs" / "serial_6dof.yaml"), "--k", "1e4:1e7", "--points", "2",
                  "--plane-points", "0", "--out", str(out)]) == 0
     doc = json.loads((out / "zwidth.json").read_text())
     assert doc["scenario"] == "press-table" and doc["free_space"]["stable"]
-    assert [p["stable"] for p in doc["points"]] == [True, False]
+    assert [p["stable"] for p in doc["points"]] == [True, True]
+    assert doc["k_max_stable_N_per_m"] == pytest.approx(1e7)
 
 
 def test_an_output_directory_with_foreign_files_exits_2(tmp_path, capsys):

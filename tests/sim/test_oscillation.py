@@ -163,7 +163,10 @@ def test_a_stable_press_is_not_oscillating(press_runs):
     s = press_runs["stable"]
     assert s["force_filter_hz"] == 0.8 and s["first_contact_s"] is not None
     assert not s["oscillating"] and s["oscillation_hz"] is None
-    assert s["valve_hf_rms"] < 0.2 * osc.VALVE_THRESHOLD and s["force_hf_rms_N"] < 0.2 * osc.FORCE_THRESHOLD_N
+    # the valve is quiet; the force keeps a ripple from the piston's stick-slip that the rig's wider
+    # compensation tanh (friction_smoothing 1e-2, issue 22: 1e-3 limit-cycles in a long press) no
+    # longer smooths: force HF rms 32 N at 1e-2, 23 N at 5e-3, 3.5 N at 1e-3 (valve 0.006 in each)
+    assert s["valve_hf_rms"] < 0.2 * osc.VALVE_THRESHOLD and s["force_hf_rms_N"] < 0.8 * osc.FORCE_THRESHOLD_N
 
 
 def test_the_unfiltered_press_limit_cycles(press_runs):
