@@ -144,7 +144,6 @@ contact:
   frame: panda_hand_tcp
   axes: [x, y, z, rx, ry, rz]       # position and orientation of the TCP; orientation by log(R_d R^T) (E-35)
   force: measured
-  force_filter: {cutoff: 2.0, type: ramp, damping: 0.5}   # by vdcgen tune: without a filter k >= 1e6 N/m is unstable
   stiffness_range: [1.0e4, 1.0e5]     # N/m: the contact stiffnesses the design is for (plausibility, retune)
 
 # Stiff along x, y and about every axis, compliant along z: Condition 1 gives Λ_χ = K_d / D_d =
@@ -160,11 +159,6 @@ control:
   default:
     bandwidth: 150.0
     rho: 1.0e-3
-  objects:                          # by vdcgen tune (--k 1e3:1e7, press-table and free-space-6d): the wrist
-    panda_link4: {bandwidth: 15.11}
-    panda_link5: {bandwidth: 15.22}
-    panda_link6: {bandwidth: 43.05}
-    panda_link7: {bandwidth: 42.81}
   redundancy:                       # the "ready" pose: the posture the null space holds, and the IK's guess
     null_space_gain: 5.0
     posture: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]

@@ -558,7 +558,7 @@ extern "C" {
 #define PANDA_WS_ARG 9
 #define PANDA_WS_RES 13
 #define PANDA_WS_IW 1
-#define PANDA_WS_W 970
+#define PANDA_WS_W 950
 typedef struct {
   const casadi_real* arg[PANDA_WS_ARG];
   casadi_real* res[PANDA_WS_RES];
@@ -797,7 +797,7 @@ int panda_jacobian_panda_link8_eval(const panda_jacobian_panda_link8_in* in, pan
 
 /* controller_step: One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), tau_r saturated at each ideal actuator's effort limit; fails safe on bad input (E-29: fault code, zero commands, state kept) */
 typedef struct {
-  casadi_real state[152];  /* 152, see manifest state_layout */
+  casadi_real state[140];  /* 140, see manifest state_layout */
   casadi_real chi_d[6];  /* 6, x: m, y: m, z: m, rx: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), ry: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), rz: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)) */
   casadi_real dchi_d[6];  /* 6, x: m/s, y: m/s, z: m/s, rx: rad/s, ry: rad/s, rz: rad/s */
   casadi_real ddchi_d[6];  /* 6, x: m/s^2, y: m/s^2, z: m/s^2, rx: rad/s^2, ry: rad/s^2, rz: rad/s^2 */
@@ -808,7 +808,7 @@ typedef struct {
   casadi_real params[595];  /* 595, runtime parameters: see panda_params and manifest params_layout */
 } panda_controller_step_in;
 typedef struct {
-  casadi_real state_next[152];  /* 152, see manifest state_layout */
+  casadi_real state_next[140];  /* 140, see manifest state_layout */
   casadi_real u[7];  /* 7, N m, N m, N m, N m, N m, N m, N m */
   casadi_real tau_r[7];  /* 7, N m */
   casadi_real dq_r[7];  /* 7, rad/s */
@@ -866,7 +866,7 @@ int panda_params_conditions_eval(const panda_params_conditions_in* in, panda_par
 #define PANDA_STATUS_BLENDING 128
 
 /* Controller: state layout in manifest.json (state_layout). */
-#define PANDA_STATE_SIZE 152
+#define PANDA_STATE_SIZE 140
 /* The controller state by block, laid out exactly as the flat array of PANDA_STATE_SIZE doubles:
  * read it through (const panda_state*)in->state. Blocks in manifest.json (state_layout). */
 typedef struct {
@@ -877,17 +877,15 @@ typedef struct {
   casadi_real panda_link5_theta_hat[13];  /* offset 52 */
   casadi_real panda_link6_theta_hat[13];  /* offset 65 */
   casadi_real panda_link7_theta_hat[13];  /* offset 78 */
-  casadi_real f_filt[6];  /* offset 91 */
-  casadi_real f_filt_rate[6];  /* offset 97 */
-  casadi_real held_q[7];  /* offset 103 */
-  casadi_real age_q[7];  /* offset 110 */
-  casadi_real held_dq[7];  /* offset 117 */
-  casadi_real age_dq[7];  /* offset 124 */
-  casadi_real held_f_contact[6];  /* offset 131 */
-  casadi_real age_f_contact[6];  /* offset 137 */
-  casadi_real u_prev[7];  /* offset 143 */
-  casadi_real recovery[1];  /* offset 150 */
-  casadi_real started[1];  /* offset 151 */
+  casadi_real held_q[7];  /* offset 91 */
+  casadi_real age_q[7];  /* offset 98 */
+  casadi_real held_dq[7];  /* offset 105 */
+  casadi_real age_dq[7];  /* offset 112 */
+  casadi_real held_f_contact[6];  /* offset 119 */
+  casadi_real age_f_contact[6];  /* offset 125 */
+  casadi_real u_prev[7];  /* offset 131 */
+  casadi_real recovery[1];  /* offset 138 */
+  casadi_real started[1];  /* offset 139 */
 } panda_state;
 /* compile-time check that the struct has no padding: */
 typedef char panda_state_size_check[(sizeof(panda_state) == PANDA_STATE_SIZE * sizeof(casadi_real)) ? 1 : -1];
