@@ -189,3 +189,14 @@ def test_simulate_warns_and_the_demo_table_says_so(tmp_path, capsys):
     assert s["oscillating"] is True and s["force_filter_hz"] is None
     assert _oscillation_cell(s).startswith(f"**yes, {s['oscillation_hz']:.1f} Hz** ({s['valve_hf_rms']:.3f} / ")
     assert _oscillation_cell({"oscillating": False, "valve_hf_rms": 0.0049, "force_hf_rms_N": None}) == "no (0.005 / —)"
+
+
+def test_the_sensed_deviation_and_the_true_one(press_runs):
+    """The paper's metric (the force fed into (P-31), after its 0.8 Hz filter, against (P-40)) and the
+    true force's: their gap is bounded by the largest difference of the two forces in the window
+    (max_force_estimate_error_N: here the filter's lag), and the filtered force deviates less."""
+    s = press_runs["stable"]
+    true, sensed = s["max_force_deviation_N"], s["max_force_deviation_sensed_N"]
+    assert true is not None and sensed is not None and s["rms_force_deviation_sensed_N"] <= sensed
+    assert abs(sensed - true) <= s["max_force_estimate_error_N"] + 1e-9
+    assert sensed < true

@@ -175,9 +175,9 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
              f"(docs/simulation.md). "
              f"Total wall time {time.perf_counter() - t0:.0f} s.", "",
              "| scenario | force | max X err [mm] | max Cart. err [mm] | collision speed [m/s] | peak Gf_y [N] "
-             "| steady Gf_y [N] | overshoot / settle vs K_d·δ_d | max / rms dev. (P-40) [N] | sat. frac "
+             "| steady Gf_y [N] | overshoot / settle vs K_d·δ_d | max / rms dev. (P-40) [N] | the controller's force: max / rms dev. [N] | sat. frac "
              "| oscillating (HF rms valve / force [N]) | p range [MPa] | RT factor | targets | paper |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for rec, s, sc in runs:
         pr = s["pressure_range_Pa"]
         os_ = (f"{s['overshoot_frac'] * 100:+.0f} % / {s['settle_error_frac'] * 100:+.1f} %"
@@ -188,6 +188,8 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
                      f"{_fmt(s['collision_speed_mps'], 1, 2)} | {_fmt(s['peak_contact_force_N'], 1, 0)} | "
                      f"{_fmt(s['steady_contact_force_N'], 1, 0)} | {os_} | "
                      f"{_fmt(s['max_force_deviation_N'], 1, 0)} / {_fmt(s.get('rms_force_deviation_N'), 1, 0)} | "
+                     f"{_fmt(s.get('max_force_deviation_sensed_N'), 1, 0)} / "
+                     f"{_fmt(s.get('rms_force_deviation_sensed_N'), 1, 0)} | "
                      f"{s['valve_saturated_fraction']:.2f} | {_oscillation_cell(s)} | "
                      f"{pr[0] / 1e6:.1f}–{pr[1] / 1e6:.1f} | {s['realtime_factor']:.1f} | {checks} | "
                      f"{PAPER.get(sc.name, '')} |")

@@ -51,7 +51,9 @@ def _row(s: dict, checks: str) -> str:
                        (s.get("limit_violations") or {}).items()) or "none"
     return (f"| {s['scenario']} | {_fmt(s['max_cartesian_error_m'], 1e3, 3)} | "
             f"{_fmt(s.get('max_orientation_error_rad'), 1e3, 2)} | {_fmt(s.get('max_tangential_error_m'), 1e3, 2)} | "
-            f"{_fmt(steady, 1, 1)} | {_fmt(dev, 1, 2)} / {_fmt(s.get('rms_force_deviation_N'), 1, 2)} | {pct} | "
+            f"{_fmt(steady, 1, 1)} | {_fmt(dev, 1, 2)} / {_fmt(s.get('rms_force_deviation_N'), 1, 2)} | "
+            f"{_fmt(s.get('max_force_deviation_sensed_N'), 1, 2)} / {_fmt(s.get('rms_force_deviation_sensed_N'), 1, 2)} | "
+            f"{pct} | "
             f"{_fmt(sat, 1, 2)} | {limits} | {_oscillation_cell(s)} | {_fmt(s['realtime_factor'], 1, 1)} | {checks} |")
 
 
@@ -61,9 +63,10 @@ def spec_section(spec_path: Path, names, out: Path, progress, force: bool) -> li
     stem = spec_path.stem
     lines = [f"## {stem}", "", f"`specs/{spec_path.name}`: {ABOUT.get(stem, '')}.", "",
              "| scenario | max pos. err [mm] | max orient. err [mrad] | max tangential err [mm] | steady Gf_n [N] "
-             "| max / rms dev. (P-40) [N] | dev. / steady | sat. frac | limit violations | oscillating "
+             "| max / rms dev. (P-40) [N] | the controller's force: max / rms dev. [N] | dev. / steady | sat. frac "
+             "| limit violations | oscillating "
              "(HF rms command / force [N]) | RT factor | targets |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     runs = []
     for name in names:
         rec, s, sc = _simulate(spec_path, name, out / stem / name, progress, force=force)

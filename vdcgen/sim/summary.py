@@ -67,6 +67,7 @@ METRICS = ("simulated_s", "finite", "controller_faults", "surface_y_m", "force_f
            "effort_saturated_fraction", "max_limit_excursion", "oscillating", "oscillation_hz", "valve_hf_rms",
            "force_hf_rms_N", "contact_episodes", "contact_bounces", "first_contact_s", "collision_speed_mps",
            "peak_contact_force_N", "max_force_deviation_N", "rms_force_deviation_N", "max_force_deviation_t_s",
+           "max_force_deviation_sensed_N", "rms_force_deviation_sensed_N",
            "max_force_estimate_error_N", "steady_contact_force_N", "plateau_prediction_N", "target_contact_force_N",
            "settle_error_frac", "overshoot_frac", "realtime_factor", "wall_s", "unexplained_fault_samples",
            "max_injection_du")
@@ -196,7 +197,7 @@ def contact_keys(rec, sig, scenario, eps, contact) -> dict:
     t, f_n = rec["t"], _normal_force(rec, sig)
     if not eps:
         return dict(first_contact_s=None, collision_speed_mps=None, peak_contact_force_N=0.0,
-                    steady_contact_force_N=0.0, max_force_deviation_N=None)
+                    steady_contact_force_N=0.0, max_force_deviation_N=None, max_force_deviation_sensed_N=None)
     i0 = eps[0][0]
     s = {"first_contact_s": float(t[i0]),
          "collision_speed_mps": float(rec["v"][max(i0 - 1, 0), :3] @ sig["normal"]),
@@ -204,12 +205,16 @@ def contact_keys(rec, sig, scenario, eps, contact) -> dict:
     win = force_window(t, contact, scenario.force_window_delay)
     s["force_window_s"] = [[float(t[a] + scenario.force_window_delay), float(t[b])] for a, b in eps
                            if t[b] >= t[a] + scenario.force_window_delay]
-    s["max_force_deviation_N"] = None
+    s["max_force_deviation_N"] = s["max_force_deviation_sensed_N"] = None
     if np.any(win):
         dev = f_n[win] - rec["f_pred"][win] @ sig["n_task"]
         s["max_force_deviation_N"] = float(np.max(np.abs(dev)))
         s["rms_force_deviation_N"] = float(np.sqrt(np.mean(dev ** 2)))
         s["max_force_deviation_t_s"] = float(t[win][int(np.argmax(np.abs(dev)))])
+        # the paper's metric: the force the controller used (sensed or estimated) against (P-40)   (P-40)
+        sensed = (rec["Gf_used"][win] - rec["f_pred"][win]) @ sig["n_task"]
+        s["max_force_deviation_sensed_N"] = float(np.max(np.abs(sensed)))
+        s["rms_force_deviation_sensed_N"] = float(np.sqrt(np.mean(sensed ** 2)))
         # the estimate the controller used vs the true force (only meaningful when estimated)
         s["max_force_estimate_error_N"] = float(np.max(np.abs((rec["Gf_used"][win] - rec["Gf"][win]) @ sig["n_task"])))
     rest = np.linalg.norm(rec["dchi_d"], axis=1) <= REST
