@@ -319,14 +319,14 @@ def scenario_names(dirs) -> list[str]:
 
 
 def scenario_menu(dirs) -> str:
-    """The names of `dirs` for an error: every top-level name, and each set as `<set>/<name>`
-    with how many it holds."""
+    """The names of `dirs` for an error: each set as `<set>/<name>` with how many it holds, then every
+    top-level name (the sets first: a long menu is cut at the error's length, the sets must show)."""
     names = sorted({q.stem for d in dirs for q in d.glob("*.yaml")})
     sets: dict[str, int] = {}
     for n in scenario_names(dirs):
         if "/" in n:
             sets[n.split("/")[0]] = sets.get(n.split("/")[0], 0) + 1
-    return ", ".join(names + [f"{s}/<name> ({k} in {s}/)" for s, k in sorted(sets.items())])
+    return ", ".join([f"{s}/<name> ({k} in {s}/)" for s, k in sorted(sets.items())] + names)
 
 
 def _is_spec_folder(d: Path) -> bool:
