@@ -207,7 +207,10 @@ def test_invalid_params_fault_with_zero_commands(tmp_path):
     assert lay.size_of(f"{obj}.K") == 6                  # a diagonal K_A: its block is the diagonal
     for block, k, bad in (("K_d", 0, np.nan), ("K_d", 0, np.inf), ("filter_cutoff", 0, -50.0), ("D_d", 0, 0.0),
                           (f"{obj}.rho", 0, -1.0), (f"{obj}.theta_lo", 0, 1e9), (f"{cyl}.k_f", 0, -1e-9),
-                          (f"{obj}.K", 0, 0.0), (f"{obj}.K", 4, -2.0e4)):
+                          (f"{obj}.K", 0, 0.0), (f"{obj}.K", 4, -2.0e4),
+                          # the ḟ_pr filter's cutoff, a runtime parameter since issue 22 (E-25), (E-50)
+                          (f"{cyl}.force_rate_cutoff", 0, np.nan), (f"{cyl}.force_rate_cutoff", 0, 0.0),
+                          (f"{cyl}.force_rate_cutoff", 0, -150.0), (f"{cyl}.force_rate_cutoff", 0, 1e300)):
         Pb = P.copy()
         Pb[lay[block].start + k] = bad
         out = step(x, a["chi_d"], a["dchi_d"], np.zeros(2), a["f_d"], a["q"], a["dq"], a["pa"], a["pb"], a["f_meas"], Pb)

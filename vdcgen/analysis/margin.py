@@ -147,13 +147,17 @@ class MarginProblem:
         c = self.cases[ci]
         return params_at(c.P0, c.tunables, [factors.get(t.name, 1.0) for t in c.tunables])
 
-    def evaluate(self, factors: dict) -> list[Evaluated]:
-        """Every condition at the tunables' factors {name: s} (1 where absent)."""
+    def evaluate(self, factors: dict, only: Condition | None = None) -> list[Evaluated]:
+        """Every condition (or `only` that one) at the tunables' factors {name: s} (1 where absent)."""
         out = []
         for ci, c in enumerate(self.cases):
+            if only is not None and all(cond != only for cond, *_ in c.conditions):
+                continue
             P = self.params(ci, factors)
             refused = self._refused(ci, P)
             for cond, chi_d, plane, f_d in c.conditions:
+                if only is not None and cond != only:
+                    continue
                 if refused:
                     out.append(Evaluated(cond, UNSOLVED, math.nan, None, 0.0, refused))
                     continue

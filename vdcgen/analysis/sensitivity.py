@@ -48,7 +48,7 @@ class Suggestion:
 
 
 def _margin_at(problem: MarginProblem, condition, factors: dict) -> float:
-    return next(r.margin for r in problem.evaluate(factors) if r.condition == condition)
+    return problem.evaluate(factors, only=condition)[0].margin
 
 
 def sensitivities(problem: MarginProblem, at_spec: list[Evaluated] | None = None) -> tuple[Evaluated, list[Sensitivity]]:

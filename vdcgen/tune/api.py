@@ -249,7 +249,7 @@ def _widen_smoothing(problem, spec_path, factors, found, structure, before, ks, 
     ε (E-19) times the first of SMOOTHING_FACTORS at which every scenario's closed_loop item holds
     (the compensation's gain at rest F̂_c/ε is what the describing function finds too high); None when
     none does. ε is no runtime parameter: each try is a spec written and checked."""
-    from ..analysis.case import load_case
+    from ..analysis.case import _deep_merge, load_case
     from ..analysis.margin import MarginProblem, worst
     from ..analysis.tunables import tuned_spec_text
     from ..spec import load_spec
@@ -261,7 +261,7 @@ def _widen_smoothing(problem, spec_path, factors, found, structure, before, ks, 
     for f in SMOOTHING_FACTORS:
         ov = {"actuators": {a.name: {"control": {"friction_smoothing": float(f"{a.control.friction_smoothing * f:.4g}")}}
                             for a in comp}}
-        extra = _merged(structure[1] if structure else {}, ov)
+        extra = _deep_merge(structure[1] if structure else {}, ov)
         changes, text = tuned_spec_text(problem.tunables, spec_path, factors, worst(before).margin, ks,
                                         [c.name for c in cases], extra=extra)
         atomic_write(output, text, "the tuned spec")
@@ -273,13 +273,6 @@ def _widen_smoothing(problem, spec_path, factors, found, structure, before, ks, 
             label = (structure[0] + "; " if structure else "") + f"friction_smoothing ×{f:g}"
             return (label, extra), changes, after, checks
     return None
-
-
-def _merged(a: dict, b: dict) -> dict:
-    out = dict(a)
-    for k, v in b.items():
-        out[k] = _merged(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
 
 
 PRUNE_BELOW = math.log(1.25)     # a change smaller than ×1.25 is kept only if it is needed
