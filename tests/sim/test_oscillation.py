@@ -10,7 +10,7 @@ import pytest
 
 from vdcgen import cli
 from vdcgen.sim import oscillation as osc
-from vdcgen.sim.api import _oscillation_cell
+from vdcgen.sim.tables import oscillation_cell as _oscillation_cell
 from vdcgen.sim.loop import run
 from vdcgen.sim.scenario import Segment, parse_scenario
 from vdcgen.sim.summary import analyse

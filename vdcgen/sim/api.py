@@ -10,6 +10,7 @@ from ..spec import load_spec
 from .loop import run
 from .plot_process import Plotter        # vdcgen.sim.plots (matplotlib) is imported where it draws
 from .scenario import Scenario, list_scenarios, load_scenario
+from . import tables
 from .summary import analyse, json_text, save_timeseries
 
 DEFAULT_SPEC = SPECS_DIR / "hydraulic_2dof.yaml"
@@ -136,18 +137,6 @@ def simulate(spec_path, scenario_name_or_path, out_dir, progress=print, force=Fa
     return _simulate(spec_path, scenario_name_or_path, out_dir, progress, force=force)[1]
 
 
-def _fmt(v, scale=1.0, nd=1):
-    return "—" if v is None else f"{v * scale:.{nd}f}"
-
-
-def _oscillation_cell(s: dict) -> str:
-    """'no (0.005 / 7)' or '**yes, 29.1 Hz** (0.240 / 43)': vdcgen.sim.oscillation."""
-    figures = f"({_fmt(s.get('valve_hf_rms'), 1, 3)} / {_fmt(s.get('force_hf_rms_N'), 1, 0)})"
-    if s.get("oscillating"):
-        return f"**yes, {s['oscillation_hz']:.1f} Hz** {figures}"
-    return f"no {figures}"
-
-
 def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, force=False,
              study: bool = True, specs=None) -> Path:
     """Run every scenario (or `scenarios`) of the rig, write <out_dir>/<scenario>/… and
@@ -178,26 +167,12 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
              f"Plant: the Pinocchio model's rigid-body dynamics + vdcgen.plant's actuators, compiled to C "
              f"(vdcgen.plant.compiled, checked against the Python plant), fixed-step RK4, h = 0.25 ms "
              f"(docs/simulation.md). "
-             f"Total wall time {time.perf_counter() - t0:.0f} s.", "",
-             "| scenario | force | max X err [mm] | max Cart. err [mm] | collision speed [m/s] | peak Gf_y [N] "
-             "| steady Gf_y [N] | overshoot / settle vs K_d·δ_d | max / rms dev. (P-40) [N] | the controller's force: max / rms dev. [N] | sat. frac "
-             "| oscillating (HF rms valve / force [N]) | p range [MPa] | RT factor | targets | paper |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for rec, s, sc in runs:
-        pr = s["pressure_range_Pa"]
-        os_ = (f"{s['overshoot_frac'] * 100:+.0f} % / {s['settle_error_frac'] * 100:+.1f} %"
-               if "settle_error_frac" in s else "—")
-        checks = ", ".join(f"{lbl} {'✓' if ok else '✗'}" for lbl, ok in target_checks(sc.name, s)) or "—"
-        lines.append(f"| {sc.name} | {s['controller_force']} | {_fmt(s['max_x_error_m'], 1e3)} | "
-                     f"{_fmt(s['max_cartesian_error_m'], 1e3)} | "
-                     f"{_fmt(s['collision_speed_mps'], 1, 2)} | {_fmt(s['peak_contact_force_N'], 1, 0)} | "
-                     f"{_fmt(s['steady_contact_force_N'], 1, 0)} | {os_} | "
-                     f"{_fmt(s['max_force_deviation_N'], 1, 0)} / {_fmt(s.get('rms_force_deviation_N'), 1, 0)} | "
-                     f"{_fmt(s.get('max_force_deviation_sensed_N'), 1, 0)} / "
-                     f"{_fmt(s.get('rms_force_deviation_sensed_N'), 1, 0)} | "
-                     f"{s['valve_saturated_fraction']:.2f} | {_oscillation_cell(s)} | "
-                     f"{pr[0] / 1e6:.1f}–{pr[1] / 1e6:.1f} | {s['realtime_factor']:.1f} | {checks} | "
-                     f"{PAPER.get(sc.name, '')} |")
+             f"Total wall time {time.perf_counter() - t0:.0f} s.", ""]
+    lines += tables.results_table([(sc.name, s) for rec, s, sc in runs])
+    by_name = {sc.name: s for rec, s, sc in runs}
+    if any(e in by_name for e in tables.EXPERIMENTS):
+        lines += ["", "### The paper's experiments, side by side", "", *tables.paper_table(by_name), "",
+                  tables.PAPER_TABLE_NOTE]
     lines += ["", f"Targets (issue 5): {TARGETS}.", "",
               "(P-40) window: every in-contact sample at least `force_window_delay` (0.5 s) after the start "
               "of its contact episode (bounces shorter than 50 ms do not start a new episode). Gf is the "

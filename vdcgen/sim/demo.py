@@ -40,39 +40,17 @@ def run_dirs(out: Path, others) -> list[Path]:
     return [out / p.stem / name for p, names in others for name in names]
 
 
-def _row(s: dict, checks: str) -> str:
-    from .api import _fmt, _oscillation_cell
-    steady = s.get("steady_contact_force_N")
-    dev = s.get("max_force_deviation_N")
-    pct = "—" if dev is None or not steady else f"{100 * dev / abs(steady):.2f} %"
-    sat = s.get("effort_saturated_fraction") if s.get("effort_saturated_fraction") is not None \
-        else s.get("valve_saturated_fraction")
-    limits = ", ".join(f"{j} +{v['excursion'] * 1e3:.1f} mrad" for j, v in
-                       (s.get("limit_violations") or {}).items()) or "none"
-    return (f"| {s['scenario']} | {_fmt(s['max_cartesian_error_m'], 1e3, 3)} | "
-            f"{_fmt(s.get('max_orientation_error_rad'), 1e3, 2)} | {_fmt(s.get('max_tangential_error_m'), 1e3, 2)} | "
-            f"{_fmt(steady, 1, 1)} | {_fmt(dev, 1, 2)} / {_fmt(s.get('rms_force_deviation_N'), 1, 2)} | "
-            f"{_fmt(s.get('max_force_deviation_sensed_N'), 1, 2)} / {_fmt(s.get('rms_force_deviation_sensed_N'), 1, 2)} | "
-            f"{pct} | "
-            f"{_fmt(sat, 1, 2)} | {limits} | {_oscillation_cell(s)} | {_fmt(s['realtime_factor'], 1, 1)} | {checks} |")
-
-
 def spec_section(spec_path: Path, names, out: Path, progress, force: bool) -> list[str]:
     """Simulate `names` with `spec_path` into <out>/<spec>/<name>/; the report's lines for them."""
-    from .api import PAPER, _simulate, target_checks
+    from .api import PAPER, _simulate
+    from .tables import spec_table
     stem = spec_path.stem
-    lines = [f"## {stem}", "", f"`specs/{spec_path.name}`: {ABOUT.get(stem, '')}.", "",
-             "| scenario | max pos. err [mm] | max orient. err [mrad] | max tangential err [mm] | steady Gf_n [N] "
-             "| max / rms dev. (P-40) [N] | the controller's force: max / rms dev. [N] | dev. / steady | sat. frac "
-             "| limit violations | oscillating "
-             "(HF rms command / force [N]) | RT factor | targets |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [f"## {stem}", "", f"`specs/{spec_path.name}`: {ABOUT.get(stem, '')}.", ""]
     runs = []
     for name in names:
         rec, s, sc = _simulate(spec_path, name, out / stem / name, progress, force=force)
         runs.append((s, sc))
-        checks = ", ".join(f"{lbl} {'✓' if ok else '✗'}" for lbl, ok in target_checks(sc.name, s)) or "—"
-        lines.append(_row(s, checks))
+    lines += spec_table([(sc.name, s) for s, sc in runs])
     lines.append("")
     for s, sc in runs:
         note = PAPER.get(sc.name, "")
