@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BENCH_STAMP := $(VENV)/.bench-installed
 
-.PHONY: setup test demo sweep bench bench-sweep bench-agreement generated clean
+.PHONY: setup test demo docs-tables sweep bench bench-sweep bench-agreement generated clean
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "error: $(PYTHON) not found; set PYTHON=/path/to/python3.11" >&2; exit 2; }
@@ -37,6 +37,10 @@ demo: $(STAMP)
 	$(VENV)/bin/vdcgen check specs/hydraulic_2dof.yaml --report report/check.md > /dev/null
 	$(VENV)/bin/vdcgen demo --out report
 	@echo "report: report/README.md (every shipped spec: the rig, the crane, the 6-DOF arm, the Panda)"
+
+# docs/simulation.md's quoted tables rewritten from the demo's output (tests/docs/test_quoted_numbers.py compares them)
+docs-tables: demo
+	$(VENV)/bin/python -m vdcgen.sim.tables docs/simulation.md report
 
 # the design studies of docs/sweep.md (vdcgen sweep on a local dask cluster, one worker per core)
 sweep: $(STAMP)
