@@ -148,6 +148,32 @@ def _oscillation_cell(s: dict) -> str:
     return f"no {figures}"
 
 
+def rendered_impedance_lines(summaries) -> list[str]:
+    """The report's table of the impedance each run rendered in contact (summary.json
+    `rendered_impedance`, (E-64)): one row per task axis of every run with a contact window."""
+    def cell(v, ref=None):
+        if v is None:
+            return "—"
+        return f"{v:.3g}" + (f" ({100 * (v / ref - 1):+.0f} %)" if ref else "")
+    rows = []
+    for s in summaries:
+        for axis, r in (s.get("rendered_impedance") or {}).items():
+            if r.get("reason") == "no contact window":
+                continue
+            why = r.get("reason") or r.get("note") or ""
+            rows.append(f"| {s['scenario']} | {axis} | {cell(r['K'], r['K_d'])} | {r['K_d']:.3g} | "
+                        f"{cell(r['D'], r['D_expected'])} | {r['D_expected']:.3g} | {cell(r['M'])} | "
+                        f"{r['M_expected']:.3g} | {cell(r['fit_rms_N'])} | {r['samples']} | {why} |")
+    if not rows:
+        return []
+    return ["Rendered impedance in contact (summary.json `rendered_impedance`, (E-64)): K, D, M fitted by least "
+            "squares to Gf − Gf_d = K e + D ė + M ë over the (P-40) window, against the design (D and M as the "
+            "force filter renders them at low frequency); a fit more than 20 % off says why "
+            "(docs/simulation.md, Rendered impedance).", "",
+            "| scenario | axis | K fitted | K_d | D fitted | D expected | M fitted | M expected | fit rms | samples "
+            "| why not |", "|---|---|---|---|---|---|---|---|---|---|---|", *rows, ""]
+
+
 def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, force=False,
              study: bool = True, specs=None) -> Path:
     """Run every scenario (or `scenarios`) of the rig, write <out_dir>/<scenario>/… and
@@ -208,7 +234,8 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
               "Oscillating: the valve command u or the normal force Gf_y keeps a high-frequency rms (2 Hz to "
               "the 167 Hz Nyquist rate) of at least 0.05 of full command or 50 N for 1 s, where the reference "
               "is steady-ish and (force) in contact away from touch-down and lift-off; the figures are those "
-              "sustained levels, the worst valve's first (docs/simulation.md, Oscillation).", ""]
+              "sustained levels, the worst valve's first (docs/simulation.md, Oscillation).", "",
+              *rendered_impedance_lines(s for _, s, _ in runs)]
     if not rig_section:
         lines = ["# vdcgen closed-loop simulation report", ""]
     if fig5:

@@ -59,7 +59,7 @@ def _row(s: dict, checks: str) -> str:
 
 def spec_section(spec_path: Path, names, out: Path, progress, force: bool) -> list[str]:
     """Simulate `names` with `spec_path` into <out>/<spec>/<name>/; the report's lines for them."""
-    from .api import PAPER, _simulate, target_checks
+    from .api import PAPER, _simulate, rendered_impedance_lines, target_checks
     stem = spec_path.stem
     lines = [f"## {stem}", "", f"`specs/{spec_path.name}`: {ABOUT.get(stem, '')}.", "",
              "| scenario | max pos. err [mm] | max orient. err [mrad] | max tangential err [mm] | steady Gf_n [N] "
@@ -74,6 +74,7 @@ def spec_section(spec_path: Path, names, out: Path, progress, force: bool) -> li
         checks = ", ".join(f"{lbl} {'✓' if ok else '✗'}" for lbl, ok in target_checks(sc.name, s)) or "—"
         lines.append(_row(s, checks))
     lines.append("")
+    lines += rendered_impedance_lines(s for s, _ in runs)
     for s, sc in runs:
         note = PAPER.get(sc.name, "")
         lines += [f"### {stem}: {sc.name}", "", sc.description + (f" — {note}" if note else ""), "",

@@ -51,6 +51,7 @@ import numpy as np
 
 from ..output_paths import atomic_write
 from . import oscillation, response
+from .impedance_fit import rendered_impedance
 from .loop import task_force
 from .preflight import task_error
 
@@ -74,7 +75,7 @@ METRICS = ("simulated_s", "finite", "controller_faults", "surface_y_m", "force_f
 # the text of summary.json, and its lists and mappings (null where they do not apply)
 TEXT = ("scenario", "description", "controller_force", "force_filter_type", "integrator", "backend")
 NESTED = ("axes", "plane", "pressure_range_Pa", "limit_violations", "valve_hf_rms_each", "oscillation_band_hz",
-          "force_window_s", "injections", "unexplained_faults")
+          "force_window_s", "injections", "unexplained_faults", "rendered_impedance")
 
 
 def contact_episodes(t, contact, gap: float = EPISODE_GAP) -> list[tuple[int, int]]:
@@ -112,7 +113,7 @@ def task_signals(rec: dict, info: dict) -> dict:
     rec["f_pred"] = de @ D.T + e @ K.T + rec["f_d"]                                # (P-40), every axis
     normal = np.array(info["plane"]["normal"]) if info.get("plane") else None
     n_task = np.array([normal["xyz".index(a)] if a in "xyz" else 0.0 for a in axes]) if normal is not None else None
-    return {"axes": axes, "normal": normal, "n_task": n_task, "K": K}
+    return {"axes": axes, "normal": normal, "n_task": n_task, "K": K, "de": de}
 
 
 def _normal_force(rec, sig) -> np.ndarray:
@@ -267,6 +268,7 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
     s["contact_episodes"] = len(eps)
     s["contact_bounces"] = int(np.sum(np.diff(contact.astype(int)) == 1) + (1 if contact[0] else 0)) - len(eps)
     s.update(contact_keys(rec, sig, scenario, eps, contact))
+    s["rendered_impedance"] = rendered_impedance(rec, sig, info, force_window(t, contact, scenario.force_window_delay))
     lin = [k for k, a in enumerate(sig["axes"]) if a in "xyz"]
     cartesian = np.linalg.norm(rec["e"][:, lin], axis=1) if lin else None
     s.update(response.injection_keys(rec, info, commands_as_fractions(rec, info), cartesian))
