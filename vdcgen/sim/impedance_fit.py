@@ -129,22 +129,22 @@ def fit_axis(f, e, de, dde, K_d: float, D_d: float, D_expected: float, M_expecte
     return out
 
 
-def _note(entry: dict, axis: str, designed: float, parts: dict) -> str | None:
+def _note(entry: dict, axis: str, force: float, parts: dict) -> str | None:
     """Why K or D misses its designed value by more than MISS (None when neither does)."""
-    miss = [f"{n} = {entry[n]:.3g} is {100 * (entry[n] / ref - 1):+.0f} % from {n}_d = {ref:.3g}"
+    miss = [f"{n} = {entry[n]:.3g} is {100 * (entry[n] / ref - 1):+.0f} % from {ref:.3g}"
             for n, ref in (("K", entry["K_d"]), ("D", entry["D_expected"]))
             if entry.get(n) is not None and abs(entry[n] / ref - 1) > MISS]
     if not miss:
         return None
     rate = "mrad/s" if axis.startswith("r") else "mm/s"
     loop, used = parts["velocity_loop_N"], parts["force_used_N"]
-    return (f"{'; '.join(miss)}. (P-30) is rendered only as far as the velocity loops track χ̇_r "
-            f"(Theorem 1): the force the controller used deviates from (P-40) by {loop:.3g} rms over the window "
-            f"(under Condition 1 that is D_d (χ̇_r − χ̇): a velocity error of {1e3 * loop / entry['D_d']:.2g} {rate} rms "
-            f"times D_d = {entry['D_d']:.3g}), against {designed:.3g} rms of the motion's own designed force "
-            f"K_d e + D_d ė; the force filter or estimate (Gf − Gf_used) adds {used:.3g} rms. "
-            f"From this run K is determined only to ±{entry.get('K_uncertainty', math.inf):.2g} "
-            f"and D to ±{entry.get('D_uncertainty', math.inf):.2g}.")
+    return (f"{'; '.join(miss)}. (P-30) holds only as far as the velocity loops track χ̇_r (Theorem 1): their "
+            f"error D_d (χ̇_r − χ̇) (Gf_used − f_pred under Condition 1) is {loop:.3g} rms over the window, a velocity "
+            f"error of {1e3 * loop / entry['D_d']:.2g} {rate} rms times D_d = {entry['D_d']:.3g}, against {force:.3g} rms "
+            f"of force on this axis: {'most of' if loop > force else 'part of'} the motion the fit regresses on is "
+            f"tracking error, not a response to the force; the force filter or estimate (Gf − Gf_used) adds "
+            f"{used:.3g} rms. The run determines K only to ±{entry.get('K_uncertainty', math.inf):.2g}, "
+            f"D to ±{entry.get('D_uncertainty', math.inf):.2g}.")
 
 
 def rendered_impedance(rec: dict, sig: dict, info: dict, window) -> dict:
@@ -162,10 +162,10 @@ def rendered_impedance(rec: dict, sig: dict, info: dict, window) -> dict:
         if entry["K"] is not None:
             parts = {"velocity_loop_N": float(np.sqrt(np.mean((rec["Gf_used"][w, i] - rec["f_pred"][w, i]) ** 2))),
                      "force_used_N": float(np.sqrt(np.mean((rec["Gf"][w, i] - rec["Gf_used"][w, i]) ** 2)))}
-            designed = float(np.sqrt(np.mean((K_d[i] * rec["e"][w, i] + D_d[i] * sig["de"][w, i]) ** 2)))
+            force = float(np.sqrt(np.mean(f[w, i] ** 2)))
             entry["deviation_parts"] = parts
-            entry["designed_force_rms"] = designed
-            note = _note(entry, axis, designed, parts)
+            entry["force_rms"] = force
+            note = _note(entry, axis, force, parts)
             if note:
                 entry["note"] = note
         out[axis] = entry
