@@ -183,7 +183,8 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
               "Oscillating: the valve command u or the normal force Gf_y keeps a high-frequency rms (2 Hz to "
               "the 167 Hz Nyquist rate) of at least 0.05 of full command or 50 N for 1 s, where the reference "
               "is steady-ish and (force) in contact away from touch-down and lift-off; the figures are those "
-              "sustained levels, the worst valve's first (docs/simulation.md, Oscillation).", ""]
+              "sustained levels, the worst valve's first (docs/simulation.md, Oscillation).", "",
+              *tables.rendered_impedance_table(s for _, s, _ in runs)]
     if not rig_section:
         lines = ["# vdcgen closed-loop simulation report", ""]
     if fig5:

@@ -43,7 +43,7 @@ def run_dirs(out: Path, others) -> list[Path]:
 def spec_section(spec_path: Path, names, out: Path, progress, force: bool) -> list[str]:
     """Simulate `names` with `spec_path` into <out>/<spec>/<name>/; the report's lines for them."""
     from .api import PAPER, _simulate
-    from .tables import spec_table
+    from .tables import rendered_impedance_table, spec_table
     stem = spec_path.stem
     lines = [f"## {stem}", "", f"`specs/{spec_path.name}`: {ABOUT.get(stem, '')}.", ""]
     runs = []
@@ -52,6 +52,7 @@ def spec_section(spec_path: Path, names, out: Path, progress, force: bool) -> li
         runs.append((s, sc))
     lines += spec_table([(sc.name, s) for s, sc in runs])
     lines.append("")
+    lines += rendered_impedance_table(s for s, _ in runs)
     for s, sc in runs:
         note = PAPER.get(sc.name, "")
         lines += [f"### {stem}: {sc.name}", "", sc.description + (f" — {note}" if note else ""), "",

@@ -32,7 +32,7 @@ VARIANTS = (
     ("measured force", ""),
     ("estimated (E-26), the paper's", "-estimated"),
     ("estimated (E-31)", "-estimated-dynamic"),
-    ("estimated_friction (E-63)", "-estimated-friction"),
+    ("estimated_friction (pressures, stiction seen)", "-estimated-friction"),
     ("the paper's law on the paper-rig plant", "-paper-rig"),
 )
 TIMING = ("RT factor",)          # columns that are wall-clock figures: not compared
@@ -144,6 +144,32 @@ def spec_table(runs: list[tuple[str, dict]]) -> list[str]:
             f"{pct} | {fmt(sat, 1, 2)} | {limits} | {oscillation_cell(s)} | {fmt(s['realtime_factor'], 1, 1)} | "
             f"{checks_cell(name, s)} |")
     return lines
+
+
+def rendered_impedance_table(summaries) -> list[str]:
+    """The report's table of the impedance each run rendered in contact (summary.json
+    `rendered_impedance`, (E-64)): one row per task axis of every run with a contact window."""
+    def cell(v, ref=None):
+        if v is None:
+            return "—"
+        return f"{v:.3g}" + (f" ({100 * (v / ref - 1):+.0f} %)" if ref else "")
+    rows = []
+    for s in summaries:
+        for axis, r in (s.get("rendered_impedance") or {}).items():
+            if r.get("reason") == "no contact window":
+                continue
+            why = r.get("reason") or r.get("note") or ""
+            rows.append(f"| {s['scenario']} | {axis} | {cell(r['K'], r['K_d'])} | {r['K_d']:.3g} | "
+                        f"{cell(r['D'], r['D_expected'])} | {r['D_expected']:.3g} | {cell(r['M'])} | "
+                        f"{r['M_expected']:.3g} | {cell(r['fit_rms_N'])} | {r['samples']} | {why} |")
+    if not rows:
+        return []
+    return ["Rendered impedance in contact (summary.json `rendered_impedance`, (E-64)): K, D, M fitted by least "
+            "squares to Gf − Gf_d = K e + D ė + M ë over the (P-40) window, against the design (D and M as the "
+            "force filter renders them at low frequency); a fit more than 20 % off says why "
+            "(docs/simulation.md, Rendered impedance).", "",
+            "| scenario | axis | K fitted | K_d | D fitted | D expected | M fitted | M expected | fit rms | samples "
+            "| why not |", "|---|---|---|---|---|---|---|---|---|---|---|", *rows, ""]
 
 
 # ---- the docs' quoted blocks ----------------------------------------------------------------
