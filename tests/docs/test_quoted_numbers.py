@@ -43,7 +43,7 @@ def summaries(tmp_path_factory):
 def test_quoted_numbers_are_the_codes(block, summaries):
     by_name = {n: s for (spec, n), s in summaries.items() if spec == block["spec"]}
     rendered = tables.render(block, by_name)
-    diffs = tables.differences(block["table"], rendered)
+    diffs = tables.differences(block["table"], rendered, key=2 if block["kind"] == "impedance" else 1)
     assert not diffs, (f"docs/simulation.md:{block['line']} ({block['spec']} {block['kind']}) drifted from the "
                        f"code; rerun make demo and python -m vdcgen.sim.tables docs/simulation.md report:\n  "
                        + "\n  ".join(diffs))

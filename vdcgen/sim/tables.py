@@ -9,7 +9,7 @@ so that the docs' figures are the code's (`tests/docs/test_quoted_numbers.py` si
 row again and compares every number; `python -m vdcgen.sim.tables docs/simulation.md report`
 rewrites the blocks from a demo's output). Kinds: `results` (the rig's scenarios), `paper` (each of
 the paper's experiments with every sensing variant beside the paper's figure), `spec` (another
-spec's scenarios).
+spec's scenarios), `impedance` (the impedance its scenarios rendered, (E-64)).
 """
 from __future__ import annotations
 
@@ -174,7 +174,7 @@ def rendered_impedance_table(summaries) -> list[str]:
 
 # ---- the docs' quoted blocks ----------------------------------------------------------------
 
-BLOCK = re.compile(r"^<!-- demo-table: (\S+) (results|paper|spec) -->$")
+BLOCK = re.compile(r"^<!-- demo-table: (\S+) (results|paper|spec|impedance) -->$")
 END = "<!-- /demo-table -->"
 NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 
@@ -205,7 +205,7 @@ def block_scenarios(block: dict) -> list[str]:
     names = [_cells(r)[0] for r in block["table"][2:]]
     if block["kind"] == "paper":
         return [e + suffix for e in names for _, suffix in VARIANTS]
-    return names
+    return list(dict.fromkeys(names))
 
 
 def render(block: dict, by_name: dict[str, dict], names=None) -> list[str]:
@@ -214,6 +214,8 @@ def render(block: dict, by_name: dict[str, dict], names=None) -> list[str]:
     names = [n for n in (names or block_scenarios(block)) if n in by_name]
     if block["kind"] == "paper":
         return paper_table(by_name)
+    if block["kind"] == "impedance":
+        return [ln for ln in rendered_impedance_table(by_name[n] for n in names) if ln.startswith("|")]
     rows = [(n, by_name[n]) for n in names]
     return results_table(rows) if block["kind"] == "results" else spec_table(rows)
 
@@ -226,21 +228,22 @@ def _numbers(cell: str) -> tuple[list[float], list[int], str]:
     return [float(n) for n in nums], decimals, NUMBER.sub("#", cell)
 
 
-def differences(quoted: list[str], rendered: list[str], rel: float = 0.05) -> list[str]:
+def differences(quoted: list[str], rendered: list[str], rel: float = 0.05, key: int = 1) -> list[str]:
     """What differs between a quoted table and the code's: a number by more than `rel` (or one unit
-    of its last shown digit, whichever is larger), any text, a missing row or column. Timing columns
-    (`TIMING`) are not compared."""
+    of its last shown digit, whichever is larger), any text, a missing row or column. Rows are matched
+    by their first `key` cells; timing columns (`TIMING`) are not compared."""
     out = []
     head_q, head_r = _cells(quoted[0]), _cells(rendered[0])
     if head_q != head_r:
         return [f"the heading is not the code's: '{quoted[0]}' (the code: '{rendered[0]}')"]
     skip = {k for k, h in enumerate(head_q) if any(t in h for t in TIMING)}
-    rows_r = {_cells(r)[0]: _cells(r) for r in rendered[2:]}
+    rows_r = {" ".join(_cells(r)[:key]): _cells(r) for r in rendered[2:]}
     for row in quoted[2:]:
         q = _cells(row)
-        r = rows_r.get(q[0])
+        name = " ".join(q[:key])
+        r = rows_r.get(name)
         if r is None:
-            out.append(f"{q[0]}: the code renders no such row")
+            out.append(f"{name}: the code renders no such row")
             continue
         for k, (a, b) in enumerate(zip(q, r)):
             if k in skip:
@@ -248,12 +251,12 @@ def differences(quoted: list[str], rendered: list[str], rel: float = 0.05) -> li
             na, da, ta = _numbers(a)
             nb, _, tb = _numbers(b)
             if ta != tb or len(na) != len(nb):
-                out.append(f"{q[0]}, '{head_q[k]}': quotes '{a}', the code gives '{b}'")
+                out.append(f"{name}, '{head_q[k]}': quotes '{a}', the code gives '{b}'")
                 continue
             for x, d, y in zip(na, da, nb):
                 if abs(x - y) > max(rel * abs(y), 10.0 ** -d) + 1e-12:
-                    out.append(f"{q[0]}, '{head_q[k]}': quotes {x:g}, the code gives {y:g} ('{b}')")
-    missing = set(rows_r) - {_cells(r)[0] for r in quoted[2:]}
+                    out.append(f"{name}, '{head_q[k]}': quotes {x:g}, the code gives {y:g} ('{b}')")
+    missing = set(rows_r) - {" ".join(_cells(r)[:key]) for r in quoted[2:]}
     out += [f"{n}: the code renders this row, the docs do not quote it" for n in sorted(missing)]
     return out
 
