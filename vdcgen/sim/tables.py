@@ -220,22 +220,39 @@ def render(block: dict, by_name: dict[str, dict], names=None) -> list[str]:
     return results_table(rows) if block["kind"] == "results" else spec_table(rows)
 
 
-def _numbers(cell: str) -> tuple[list[float], list[int], str]:
-    """A cell's numbers, the decimals each is shown with, and its text with the numbers taken out."""
+def _numbers(cell: str) -> tuple[list[float], list[float], str]:
+    """A cell's numbers, one unit of the last digit each is shown with ('3.5e-05': 1e-06), and its
+    text with the numbers taken out."""
     cell = cell.replace("−", "-").replace("×", "")
     nums = NUMBER.findall(cell)
-    decimals = [len(n.split(".")[1].split("e")[0]) if "." in n else 0 for n in nums]
-    return [float(n) for n in nums], decimals, NUMBER.sub("#", cell)
+    units = []
+    for n in nums:
+        mantissa, _, exponent = n.lower().partition("e")
+        decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
+        units.append(10.0 ** (int(exponent or 0) - decimals))
+    return [float(n) for n in nums], units, NUMBER.sub("#", cell)
+
+
+def row_key(kind: str) -> int:
+    """How many leading cells name a row of a block of `kind` (the impedance table: scenario, axis)."""
+    return 2 if kind == "impedance" else 1
 
 
 def differences(quoted: list[str], rendered: list[str], rel: float = 0.05, key: int = 1) -> list[str]:
     """What differs between a quoted table and the code's: a number by more than `rel` (or one unit
-    of its last shown digit, whichever is larger), any text, a missing row or column. Rows are matched
-    by their first `key` cells; timing columns (`TIMING`) are not compared."""
-    out = []
+    of its last shown digit, whichever is larger), any text, a missing row, cell or column, a table
+    without rows. Rows are matched by their first `key` cells; timing columns (`TIMING`) are not
+    compared."""
+    if not quoted:
+        return ["the docs quote no table"]
+    if not rendered:
+        return ["the code renders no table"]
     head_q, head_r = _cells(quoted[0]), _cells(rendered[0])
     if head_q != head_r:
         return [f"the heading is not the code's: '{quoted[0]}' (the code: '{rendered[0]}')"]
+    if len(quoted) <= 2:
+        return ["the docs quote the heading and no row"]
+    out = []
     skip = {k for k, h in enumerate(head_q) if any(t in h for t in TIMING)}
     rows_r = {" ".join(_cells(r)[:key]): _cells(r) for r in rendered[2:]}
     for row in quoted[2:]:
@@ -245,16 +262,19 @@ def differences(quoted: list[str], rendered: list[str], rel: float = 0.05, key: 
         if r is None:
             out.append(f"{name}: the code renders no such row")
             continue
+        if len(q) != len(head_q) or len(r) != len(head_q):
+            out.append(f"{name}: the docs' row has {len(q)} cells, the code's {len(r)}, the heading {len(head_q)}")
+            continue
         for k, (a, b) in enumerate(zip(q, r)):
             if k in skip:
                 continue
-            na, da, ta = _numbers(a)
+            na, ua, ta = _numbers(a)
             nb, _, tb = _numbers(b)
             if ta != tb or len(na) != len(nb):
                 out.append(f"{name}, '{head_q[k]}': quotes '{a}', the code gives '{b}'")
                 continue
-            for x, d, y in zip(na, da, nb):
-                if abs(x - y) > max(rel * abs(y), 10.0 ** -d) + 1e-12:
+            for x, u, y in zip(na, ua, nb):
+                if abs(x - y) > max(rel * abs(y), u) * (1 + 1e-9):
                     out.append(f"{name}, '{head_q[k]}': quotes {x:g}, the code gives {y:g} ('{b}')")
     missing = set(rows_r) - {" ".join(_cells(r)[:key]) for r in quoted[2:]}
     out += [f"{n}: the code renders this row, the docs do not quote it" for n in sorted(missing)]
@@ -277,15 +297,39 @@ def _report_scenarios(report: Path, spec: str, rig: str) -> list[str]:
     return sorted(p.parent.name for p in base.glob("*/summary.json"))
 
 
+class MissingSummaries(ValueError):
+    """A block's quoted rows (or, for `paper`, sensing variants) have no summary in the report."""
+
+
+def _lost(block: dict, table: list[str]) -> list[str]:
+    """What `table` would drop of what the block quotes: its rows, and a paper block's variant columns."""
+    key = row_key(block["kind"])
+    have = {" ".join(_cells(r)[:key]) for r in table[2:]}
+    lost = [n for n in dict.fromkeys(" ".join(_cells(r)[:key]) for r in block["table"][2:]) if n not in have]
+    if block["kind"] == "paper" and block["table"]:
+        head = set(_cells(table[0])) if table else set()
+        lost += [f"the column '{h}'" for h in _cells(block["table"][0]) if h not in head]
+    return lost
+
+
 def update(doc: Path, report: Path, rig: str = "hydraulic_2dof") -> int:
-    """Rewrite every quoted block of `doc` from the demo output in `report`; returns how many."""
+    """Rewrite every quoted block of `doc` from the demo output in `report`; returns how many.
+    Raises MissingSummaries, writing nothing, when `report` is not a directory or lacks the summary
+    of a quoted row: a missing summary never deletes the docs' rows (a row the demo no longer makes
+    is removed from the page by hand)."""
     from ..output_paths import atomic_write
+    if not report.is_dir():
+        raise MissingSummaries(f"{report}: no such directory (make demo writes it); {doc} left as it was")
     lines = doc.read_text().splitlines()
     found = blocks("\n".join(lines))
     for b in reversed(found):
         names = block_scenarios(b) or _report_scenarios(report, b["spec"], rig)   # an empty block: all
         by_name = summaries(report, "" if b["spec"] == rig else b["spec"], names)
         table = render(b, by_name, names)
+        lost = _lost(b, table) if table else ["every row"]
+        if lost:
+            raise MissingSummaries(f"{doc}:{b['line']} ({b['spec']} {b['kind']}): {report} has no summary.json for "
+                                   f"{', '.join(lost)}; {doc} left as it was")
         lines[b["line"] - 1:b["end"]] = table
     atomic_write(doc, "\n".join(lines) + "\n")
     return len(found)
@@ -294,4 +338,9 @@ def update(doc: Path, report: Path, rig: str = "hydraulic_2dof") -> int:
 if __name__ == "__main__":                   # python -m vdcgen.sim.tables DOC REPORT
     if len(sys.argv) != 3:
         sys.exit("usage: python -m vdcgen.sim.tables docs/simulation.md report")
-    print(f"rewrote {update(Path(sys.argv[1]), Path(sys.argv[2]))} blocks of {sys.argv[1]}")
+    try:
+        n = update(Path(sys.argv[1]), Path(sys.argv[2]))
+    except (MissingSummaries, ValueError, OSError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)
+    print(f"rewrote {n} blocks of {sys.argv[1]}")
