@@ -140,3 +140,21 @@ def test_the_rigs_compliant_axis_renders_its_design(impedance_2):
     assert abs(x["K"] / 1e6 - 1) <= fit.MISS or "velocity loops" in x["note"]
     lines = rendered_impedance_lines([impedance_2])
     assert sum(ln.startswith("| impedance-2 |") for ln in lines) == 2
+
+
+@pytest.mark.parametrize("column", [0, 1, 2, 3])
+@pytest.mark.parametrize("bad", [math.nan, math.inf])
+def test_a_non_finite_sample_in_the_window_is_null_with_its_reason(column, bad):
+    """A diverged run's record: a NaN or inf in f, e, ė or ë gives no fit and says so (it raised
+    LinAlgError from the SVD, or returned K = NaN that summary.json turned into a bare null)."""
+    t = np.arange(0.0, 2.0, TS)
+    cols = [K * 1e-3 * np.sin(3 * t), 1e-3 * np.sin(3 * t), 3e-3 * np.cos(3 * t), -9e-3 * np.sin(3 * t)]
+    cols[column] = np.where(t > 1.5, bad, cols[column])
+    r = fit.fit_axis(*cols, K, D, D, M)
+    assert r["K"] is None and r["D"] is None and r["M"] is None and "non-finite" in r["reason"]
+    assert json.loads(json.dumps(r, allow_nan=False))["samples"] == len(t)
+
+
+def test_the_derivative_of_a_record_shorter_than_its_window_is_nan_not_an_exception():
+    d = fit.savgol_derivative(np.arange(7.0), 11, 3, TS)
+    assert d.shape == (7,) and np.all(np.isnan(d))

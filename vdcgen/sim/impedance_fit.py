@@ -13,6 +13,7 @@ tests/sim/test_impedance_fit.py checks it against scipy). `fit_rms_N` is the rms
 
 Conditioning (a fit the run cannot determine is null, with its `reason`):
 - fewer than MIN_SAMPLES samples in the window (or none: no contact);
+- a NaN or inf among the window's samples (a diverged run);
 - unexcited: the force rms(Gf − Gf_d), or the motion's designed force rms(K_d e + D_d ė), below
   EXCITATION_FLOOR (1 mN, or 1 mN m on a rotational axis): no force for the motion to answer (a
   frictionless surface's tangent: the motion there is tracking error), or no motion;
@@ -49,8 +50,11 @@ def savgol_derivative(y, window: int, order: int, dt: float) -> np.ndarray:
     """dy/dt by a Savitzky–Golay filter along axis 0: scipy.signal.savgol_filter(y, window, order,
     deriv=1, delta=dt, mode="interp", axis=0). Interior samples: the derivative at the centre of
     the least-squares polynomial through the `window` samples around each; the first and last
-    window//2 samples: that of the polynomial through the first (last) `window` samples."""
+    window//2 samples: that of the polynomial through the first (last) `window` samples. A record
+    shorter than `window` has no such polynomial: its derivative is NaN (scipy raises)."""
     y = np.asarray(y, float)
+    if len(y) < window:
+        return np.full_like(y, math.nan)
     m = window // 2
     x = np.arange(-m, m + 1, dtype=float)
     P = np.linalg.pinv(np.vander(x, order + 1, increasing=True))      # polynomial coefficients = P y
@@ -101,6 +105,9 @@ def fit_axis(f, e, de, dde, K_d: float, D_d: float, D_expected: float, M_expecte
     if len(f) < MIN_SAMPLES:
         return {**out, "reason": f"{len(f)} samples in the (P-40) window, fewer than {MIN_SAMPLES}"
                                  if len(f) else "no contact window"}
+    bad = int(np.sum(~np.isfinite(np.column_stack([f, e, de, dde])).all(axis=1)))
+    if bad:
+        return {**out, "reason": f"non-finite: {bad} of the window's samples of Gf − Gf_d, e, ė or ë are NaN or inf"}
     designed = float(np.sqrt(np.mean((K_d * e + D_d * de) ** 2)))
     force = float(np.sqrt(np.mean(f ** 2)))
     if force < EXCITATION_FLOOR:
