@@ -158,3 +158,24 @@ def test_a_non_finite_sample_in_the_window_is_null_with_its_reason(column, bad):
 def test_the_derivative_of_a_record_shorter_than_its_window_is_nan_not_an_exception():
     d = fit.savgol_derivative(np.arange(7.0), 11, 3, TS)
     assert d.shape == (7,) and np.all(np.isnan(d))
+
+
+def test_a_coupled_axis_is_null_not_fitted_against_its_diagonal():
+    """K_d or D_d with off-diagonal terms (the spec allows an n x n matrix): (E-64) fits one axis
+    alone, so a coupled axis gets no fit and says why (its K was compared with K_d[i, i] while the
+    coupling's force went into the residual); an uncoupled axis of the same run is still fitted."""
+    t, e, de = _mass_spring_damper(_multisine)
+    f = np.array([_multisine(s) for s in t])
+    n = len(t)
+    rec = {"Gf": np.column_stack([f, f, f]), "f_d": np.zeros((n, 3)), "e": np.column_stack([e, e, e]),
+           "Gf_used": np.column_stack([f, f, f]), "f_pred": np.column_stack([f, f, f])}
+    sig = {"axes": ["x", "y", "z"], "de": np.column_stack([de, de, de])}
+    info = {"K_d": [[K, 0.1 * K, 0], [0.1 * K, K, 0], [0, 0, K]], "D_d": [[D, 0, 0], [0, D, 0], [0, 0, D]], "Ts": TS,
+            "force_filter_hz": None, "force_filter_type": None}
+    out = fit.rendered_impedance(rec, sig, info, t > 1.0)
+    for axis in "xy":
+        assert out[axis]["K"] is None and "coupled" in out[axis]["reason"]
+    assert abs(out["z"]["K"] / K - 1) < 0.005
+    info["K_d"], info["D_d"] = info["D_d"], [[D, 0, 0], [0, D, 0.5 * D], [0, 0, D]]
+    out = fit.rendered_impedance(rec, sig, info, t > 1.0)
+    assert out["x"]["K"] is not None and out["y"]["K"] is None and "coupled" in out["y"]["reason"]

@@ -14,6 +14,8 @@ tests/sim/test_impedance_fit.py checks it against scipy). `fit_rms_N` is the rms
 Conditioning (a fit the run cannot determine is null, with its `reason`):
 - fewer than MIN_SAMPLES samples in the window (or none: no contact);
 - a NaN or inf among the window's samples (a diverged run);
+- coupled gains: K_d or D_d with an off-diagonal term on the axis's row (the spec allows a full
+  matrix; a per-axis fit has no scalar to compare it with);
 - unexcited: the force rms(Gf − Gf_d), or the motion's designed force rms(K_d e + D_d ė), below
   EXCITATION_FLOOR (1 mN, or 1 mN m on a rotational axis): no force for the motion to answer (a
   frictionless surface's tangent: the motion there is tracking error), or no motion;
@@ -157,7 +159,8 @@ def _note(entry: dict, axis: str, force: float, parts: dict) -> str | None:
 def rendered_impedance(rec: dict, sig: dict, info: dict, window) -> dict:
     """summary.json's `rendered_impedance`: (E-64) fitted on every task axis over the (P-40)
     window, with its designed values and the parts of the (P-40) deviation (module docstring)."""
-    K_d, D_d = (np.diag(np.array(info[k], float)) for k in ("K_d", "D_d"))   # the shipped gains are diagonal
+    K_full, D_full = (np.array(info[k], float) for k in ("K_d", "D_d"))
+    K_d, D_d = np.diag(K_full), np.diag(D_full)
     f = rec["Gf"] - rec["f_d"]
     dde = savgol_derivative(sig["de"], savgol_window(info["Ts"]), SAVGOL_ORDER, info["Ts"])
     out = {}
@@ -166,6 +169,12 @@ def rendered_impedance(rec: dict, sig: dict, info: dict, window) -> dict:
         w = window
         entry = fit_axis(f[w, i], rec["e"][w, i], sig["de"][w, i], dde[w, i], float(K_d[i]), float(D_d[i]),
                          float(D_exp), float(M_exp))
+        coupled = [k for k, G in (("K_d", K_full), ("D_d", D_full)) if np.any(np.delete(G[i], i) != 0.0)]
+        if coupled and entry["K"] is not None:       # (E-64) is one axis alone: no scalar K, D to compare
+            entry = {**entry, "K": None, "D": None, "M": None, "fit_rms_N": None,
+                     "reason": f"coupled: {' and '.join(coupled)} have off-diagonal terms on this axis's row; "
+                               f"(E-64) fits each axis alone"}
+            entry = {k: v for k, v in entry.items() if not k.endswith("_uncertainty") and k != "reason_M"}
         if entry["K"] is not None:
             parts = {"velocity_loop_N": float(np.sqrt(np.mean((rec["Gf_used"][w, i] - rec["f_pred"][w, i]) ** 2))),
                      "force_used_N": float(np.sqrt(np.mean((rec["Gf"][w, i] - rec["Gf_used"][w, i]) ** 2)))}
