@@ -22,6 +22,7 @@ def test_the_page_quotes_the_demo_tables():
     assert kinds.get(("hydraulic_2dof", "results"), 0) >= 11
     assert kinds.get(("hydraulic_2dof", "paper"), 0) == 6
     assert kinds.get(("serial_6dof", "spec"), 0) >= 2 and kinds.get(("panda", "spec"), 0) >= 2
+    assert kinds.get(("hydraulic_2dof", "impedance"), 0) >= 6          # impedance-1/2/3, x and y
 
 
 @pytest.fixture(scope="module")

@@ -179,3 +179,16 @@ def test_a_coupled_axis_is_null_not_fitted_against_its_diagonal():
     info["K_d"], info["D_d"] = info["D_d"], [[D, 0, 0], [0, D, 0.5 * D], [0, 0, D]]
     out = fit.rendered_impedance(rec, sig, info, t > 1.0)
     assert out["x"]["K"] is not None and out["y"]["K"] is None and "coupled" in out["y"]["reason"]
+
+
+def test_the_reports_row_says_why_m_is_missing():
+    """A fit without M (ë collinear) shows '—' for M and its reason_M in 'why not' (the column was
+    empty: the row did not say why M was missing)."""
+    t = np.arange(0.0, 2.0, TS)
+    de = 0.01 * (1 + 0.5 * np.sin(3 * t))
+    ramp = 0.002 + np.cumsum(de) * TS
+    r = fit.fit_axis(K * ramp + D * de + np.random.default_rng(2).normal(0, 1.0, len(t)), ramp, de,
+                     np.zeros_like(t), K, D, D, 0.0)
+    row = rendered_impedance_lines([{"scenario": "s", "rendered_impedance": {"y": r}}])[4]
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[:2] == ["s", "y"] and cells[6] == "—" and cells[-1] == r["reason_M"]

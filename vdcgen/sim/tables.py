@@ -158,7 +158,7 @@ def rendered_impedance_table(summaries) -> list[str]:
         for axis, r in (s.get("rendered_impedance") or {}).items():
             if r.get("reason") == "no contact window":
                 continue
-            why = r.get("reason") or r.get("note") or ""
+            why = r.get("reason") or " ".join(w for w in (r.get("note"), r.get("reason_M")) if w)
             rows.append(f"| {s['scenario']} | {axis} | {cell(r['K'], r['K_d'])} | {r['K_d']:.3g} | "
                         f"{cell(r['D'], r['D_expected'])} | {r['D_expected']:.3g} | {cell(r['M'])} | "
                         f"{r['M_expected']:.3g} | {cell(r['fit_rms_N'])} | {r['samples']} | {why} |")
