@@ -17,7 +17,7 @@ overrides. Recognised keys (all optional; SI units; unknown keys are errors):
       "contact":    {"point": [0, -0.75, 0] or None, "normal": [0, 1, 0], "k": 1e6, "n": ...,
                      "damping": ..., "mu": ..., "slip_velocity": ...},
       "sensors":    {"piston_resolution": ..., "joint_resolution": ..., "pressure_full_scale": ...,
-                     "pressure_noise": ..., "seed": 7},
+                     "pressure_noise": ..., "pressure_bandwidth": 50.0 (Hz, 0: no lag), "seed": 7},
       "stops":      {"frequency": 200, "damping": 0.7},   # the end stops of the joint limits and strokes
       "cylinders":  {"tilt_cylinder": {"friction": {...}, "hydraulics": {...}, "valve": {...}}},
       "motors":     {"slew_motor": {"friction": {...}, "hydraulics": {"displacement": ..., ...}, "valve": {...}}},

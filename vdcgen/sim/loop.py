@@ -3,7 +3,8 @@ in the loop with the plant, zero-order hold at Ts = spec.sample_time.
 
 Per sample k (t_k = k Ts):
     sensors   θ_m = encoder_reading(θ) (piston or 20-bit joint encoders), pa_m, pb_m = pressure_reading(p)
-              of every hydraulic actuator (cylinders and motors, joint order; noise if on),
+              of every hydraulic actuator (cylinders and motors, joint order; noise if on; through
+              the transmitters' first-order lag with plant.sensors.pressure_bandwidth > 0),
               θ̇_m = θ̇ (ideal; the controller ignores it when the spec says joint_velocity: estimated),
               f_m = −F_env on the task axes (ideal force sensor, no moment at the point contact;
               used only when the controller's contact.force is
@@ -34,7 +35,7 @@ from ..emit.writer import write_directory
 from ..harness import Harness
 from ..model import Model
 from ..plant import make_rng, quantiser
-from ..plant.sensors import noisy_pressure_reading, pressure_noise
+from ..plant.sensors import noisy_pressure_reading, pressure_lag, pressure_noise
 from ..spec import Spec, load_spec
 from ..controller.params import default_params
 from ..controller.step import initial_state, state_layout
@@ -118,6 +119,8 @@ def _sensors(model, plant, sensors, rng, samples: int):
     i_a, i_b = (np.array(lay.pressure_indices(side), np.intp) for side in (0, 1))
     noise = pressure_noise(sensors, (samples + 1, len(i_a), 2), rng)
     encoder = quantiser([d.kind.sensed_step(d.params, sensors, pistons) for d in drives])   # encoder_reading
+    lag = pressure_lag(sensors, model.spec.sample_time)      # the transmitters' bandwidth (None: ideal)
+    lagged = np.zeros((2, len(i_a)))
 
     def positions(q, out=None):
         raw = np.array(q, float)[ctrl]
@@ -134,9 +137,13 @@ def _sensors(model, plant, sensors, rng, samples: int):
             dq_m[:] = dq[ctrl]
             for i, j, (_, rate) in readers:
                 dq_m[i] = rate(q[j], dq[j])
-            if pa_m is not None:
+            if pa_m is not None and lag is None:
                 noisy_pressure_reading(sensors, y[i_a], noise_a[k], pa_m)
                 noisy_pressure_reading(sensors, y[i_b], noise_b[k], pb_m)
+            elif pa_m is not None:
+                lag(np.stack((y[i_a], y[i_b])), lagged)
+                noisy_pressure_reading(sensors, lagged[0], noise_a[k], pa_m)
+                noisy_pressure_reading(sensors, lagged[1], noise_b[k], pb_m)
         return read
     return reader, positions
 

@@ -20,7 +20,8 @@ Format (SI units; every key but `name` and `path` optional):
     force: spec                 # spec | measured | estimated: how the controller gets Gf
     noise: true                 # pressure-transmitter noise (encoder quantisation is always on)
     seed: 0                     # noise seed
-    plant: {payload_mass: 475}  # plant overrides, vdcgen.plant.params format (not contact/sensors)
+    plant: {payload_mass: 475}  # plant overrides, vdcgen.plant.params format (not contact, nor
+                                # sensors.seed/pressure_noise: the keys seed and noise set them)
     spec_overrides: {}          # nested mapping merged into the controller spec (e.g. gains)
     substep: 2.5e-4             # plant integration step [s]
     force_window_delay: 0.5     # (P-40) deviation is measured from this long after first contact
@@ -265,10 +266,14 @@ def parse_scenario(text: str, file: str | None = None) -> Scenario:
     noise = root.get("noise", True).boolean()
     seed = _whole(root.get("seed", 0), 0, 2 ** 32 - 1)
     plant = root.get("plant", {}).mapping().value
-    for bad in ("contact", "sensors"):
-        if bad in plant:
-            raise root.get("plant").get(bad).error(f"'{bad}' is set by the scenario",
-                                                    "the scenario keys 'surface'/'contact'/'noise'/'seed'")
+    if "contact" in plant:
+        raise root.get("plant").get("contact").error("'contact' is set by the scenario",
+                                                     "the scenario keys 'surface'/'contact'")
+    sensors = plant.get("sensors")
+    for bad in ("seed", "pressure_noise"):
+        if isinstance(sensors, dict) and bad in sensors:
+            raise root.get("plant").get("sensors").get(bad).error(
+                f"'{bad}' is set by the scenario", "the scenario key " + ("'seed'" if bad == "seed" else "'noise'"))
     spec_ov = root.get("spec_overrides", {}).mapping().value
     substep = root.get("substep", 2.5e-4).number(positive=True, unit="s", lo=MIN_SUBSTEP, hi=1e-3)
     window = root.get("force_window_delay", 0.5).number(nonnegative=True, unit="s")
