@@ -8,6 +8,7 @@ import pytest
 from vdcgen.cli import main
 from vdcgen.sweep import results
 from vdcgen.sweep.points import check, expand
+from vdcgen.sim.scenario import parse_scenario
 from vdcgen.sweep.spec import parse_sweep
 
 from .helpers import PRESS, RIG
@@ -159,7 +160,7 @@ def test_the_journal_keeps_this_provenance_and_finished_points(tmp_path):
     assert sorted(j.load()) == ["a", "c"]
 
 
-@pytest.mark.parametrize("name", ["stiffness-filter", "robustness"])
+@pytest.mark.parametrize("name", ["stiffness-filter", "robustness", "paper-law"])
 def test_the_shipped_studies_are_valid(name):
     f = SHIPPED / f"{name}.yaml"
     sweep = parse_sweep(f.read_text(), str(f))
@@ -168,6 +169,16 @@ def test_the_shipped_studies_are_valid(name):
     if name == "stiffness-filter":
         assert len(points) == 3 * 5 * 3 * 2
         assert [a.key for a in sweep.grid] == ["contact.k", "spec_overrides.contact.force_filter", "delay"]
+    elif name == "paper-law":                  # the paper's law unfiltered, one plant factor at a time
+        assert len(points) == 2 * 7 * 3 * 3 * 2 * 2 * 2 and not sweep.analysis
+        assert {p.values["spec_overrides.contact.force_filter"] for p in points} == {"none"}
+        assert [a.key for a in sweep.grid][1:] == ["plant.scale", "plant.valve.spool_frequency",
+                                                   "plant.sensors.pressure_bandwidth", "delay", "contact.damping",
+                                                   "spec_overrides.actuators"]
+        assert all(len(v) <= 1 for v in sweep.grid[1].values)       # one factor at a time
+        sc = parse_scenario(points[-1].scenario_text)
+        assert sc.force == "estimated" and sc.spec_overrides["contact"]["force_filter"] == "none"
+        assert sc.plant["sensors"]["pressure_bandwidth"] == 5.0
     else:
         assert sweep.samples >= 200 and len(points) >= 200
         assert {a.key for a in sweep.random} == {f"plant.scale.{k}" for k in ("payload_mass", "valve", "friction", "beta")}
