@@ -43,7 +43,8 @@ sweep: $(STAMP)
 	$(VENV)/bin/vdcgen sweep specs/hydraulic_2dof.yaml specs/sweeps/stiffness-filter.yaml --out report/sweeps/stiffness-filter
 	$(VENV)/bin/vdcgen sweep specs/hydraulic_2dof.yaml specs/sweeps/robustness.yaml --out report/sweeps/robustness
 	$(VENV)/bin/vdcgen sweep specs/hydraulic_2dof.yaml specs/sweeps/paper-law.yaml --out report/sweeps/paper-law
-	@echo "studies: report/sweeps/stiffness-filter/report.md, report/sweeps/robustness/report.md, report/sweeps/paper-law/report.md"
+	$(VENV)/bin/vdcgen sweep specs/hydraulic_2dof.yaml specs/sweeps/paper-flow.yaml --out report/sweeps/paper-flow
+	@echo "studies: report/sweeps/{stiffness-filter,robustness,paper-law,paper-flow}/report.md"
 
 # the bench extra: cmeel-eigen, Eigen's headers for the C++ side-by-side benchmark (bench/cpp.py)
 $(BENCH_STAMP): $(STAMP)

@@ -172,7 +172,7 @@ def test_a_study_is_named_by_the_same_rule(tmp_path, monkeypatch):
     (tmp_path / "robustness.yaml").write_text("mine")
     assert shipped_file("robustness.yaml", SWEEPS_DIR, "study") == Path("robustness.yaml")
     with pytest.raises(SpecError, match="no such file and no shipped study of that name; expected a path to a "
-                       "YAML file, or a shipped study's name: paper-law, robustness, stiffness-filter"):
+                       "YAML file, or a shipped study's name: paper-flow, paper-law, robustness, stiffness-filter"):
         shipped_file("robust", SWEEPS_DIR, "study")
 
 

@@ -160,7 +160,7 @@ def test_the_journal_keeps_this_provenance_and_finished_points(tmp_path):
     assert sorted(j.load()) == ["a", "c"]
 
 
-@pytest.mark.parametrize("name", ["stiffness-filter", "robustness", "paper-law"])
+@pytest.mark.parametrize("name", ["stiffness-filter", "robustness", "paper-law", "paper-flow"])
 def test_the_shipped_studies_are_valid(name):
     f = SHIPPED / f"{name}.yaml"
     sweep = parse_sweep(f.read_text(), str(f))
@@ -179,6 +179,9 @@ def test_the_shipped_studies_are_valid(name):
         sc = parse_scenario(points[-1].scenario_text)
         assert sc.force == "estimated" and sc.spec_overrides["contact"]["force_filter"] == "none"
         assert sc.plant["sensors"]["pressure_bandwidth"] == 5.0
+    elif name == "paper-flow":                 # the paper's experiments, its sensing, the plant's flow
+        assert len(points) == 6 * 5 and [a.key for a in sweep.grid] == ["plant.scale.valve"]
+        assert {parse_scenario(p.scenario_text).force for p in points} == {"estimated"}
     else:
         assert sweep.samples >= 200 and len(points) >= 200
         assert {a.key for a in sweep.random} == {f"plant.scale.{k}" for k in ("payload_mass", "valve", "friction", "beta")}
