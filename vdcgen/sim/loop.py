@@ -109,7 +109,8 @@ def _sensors(model, plant, sensors, rng, samples: int):
     quantised to its step (`sensed_step`); and read(k, y, q_m, dq_m, pa_m, pb_m), which writes the
     readings at sample k into those arrays: the angles, θ̇ (pistons: ẋ), and the hydraulic
     actuators' (cylinders' and motors') noisy pressures in joint order (no pa_m, pb_m without
-    them). `y` is one array for the whole run. The noise of all `samples` + 1 samples is drawn at
+    them), through the transmitters' lag when `sensors.pressure_bandwidth` > 0 (`pressure_lag`,
+    advanced once per sample). `y` is one array for the whole run. The noise of all `samples` + 1 samples is drawn at
     once: the same numbers, in the same order, as one `pressure_reading` per sample; the readings
     are `encoder_reading`'s and `noisy_pressure_reading`'s, written into the step's input arrays."""
     pistons = model.spec.control.joint_sensors == "pistons"
