@@ -170,18 +170,19 @@ def test_the_shipped_studies_are_valid(name):
         assert len(points) == 3 * 5 * 3 * 2
         assert [a.key for a in sweep.grid] == ["contact.k", "spec_overrides.contact.force_filter", "delay"]
     elif name == "paper-law":                  # the paper's law unfiltered, one plant factor at a time
-        assert len(points) == 2 * 7 * 3 * 3 * 2 * 2 * 2 and not sweep.analysis
+        assert len(points) == 2 * 2 * 7 * 3 * 3 * 2 * 2 * 2 and not sweep.analysis
         assert {p.values["spec_overrides.contact.force_filter"] for p in points} == {"none"}
-        assert [a.key for a in sweep.grid][1:] == ["plant.scale", "plant.valve.spool_frequency",
+        assert [a.key for a in sweep.grid][1:] == ["force", "plant.scale", "plant.valve.spool_frequency",
                                                    "plant.sensors.pressure_bandwidth", "delay", "contact.damping",
                                                    "spec_overrides.actuators"]
-        assert all(len(v) <= 1 for v in sweep.grid[1].values)       # one factor at a time
+        assert all(len(v) <= 1 for v in sweep.grid[2].values)       # one factor at a time
         sc = parse_scenario(points[-1].scenario_text)
-        assert sc.force == "estimated" and sc.spec_overrides["contact"]["force_filter"] == "none"
+        assert sc.force == "measured" and sc.spec_overrides["contact"]["force_filter"] == "none"
         assert sc.plant["sensors"]["pressure_bandwidth"] == 5.0
     elif name == "paper-flow":                 # the paper's experiments, its sensing, the plant's flow
-        assert len(points) == 6 * 5 and [a.key for a in sweep.grid] == ["plant.scale.valve"]
-        assert {parse_scenario(p.scenario_text).force for p in points} == {"estimated"}
+        assert len(points) == 6 * 6 * 2 * 2
+        assert [a.key for a in sweep.grid] == ["plant.scale.valve", "force", "spec_overrides.contact.force_filter"]
+        assert {parse_scenario(p.scenario_text).force for p in points} == {"measured", "estimated"}
     else:
         assert sweep.samples >= 200 and len(points) >= 200
         assert {a.key for a in sweep.random} == {f"plant.scale.{k}" for k in ("payload_mass", "valve", "friction", "beta")}
