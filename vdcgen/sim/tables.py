@@ -33,7 +33,6 @@ VARIANTS = (
     ("estimated (E-26), the paper's", "-estimated"),
     ("estimated (E-31)", "-estimated-dynamic"),
     ("estimated_friction (pressures, stiction seen)", "-estimated-friction"),
-    ("the paper's law on the paper-rig plant", "-paper-rig"),
 )
 TIMING = ("RT factor",)          # columns that are wall-clock figures: not compared
 
