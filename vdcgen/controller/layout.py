@@ -14,6 +14,10 @@ Blocks, in order:
     f_filt                   m   the filtered contact force (E-25), (E-30)      with a `force_filter`
     f_filt_rate              m   its rate                                       with the ramp filter (E-30)
     dq_prev, ddq_filt        n   for the filtered q̈ of the dynamic force estimate (E-31)   with `estimated_dynamic`
+                                 or `estimated_friction`
+    f_window          (N − 1) m  the last N − 1 estimates (E-31) without friction, newest first (E-63)
+    rate_window       (N − 1) n  the last N − 1 joint rates q̇, newest first (E-63)   with `estimated_friction`
+    dither_phase             1   the dither's sample count k mod N (E-63)          with `estimated_friction`
     held.<s>, age.<s>            every sensor s (q, dq, pa, pb, f_contact): its last good value and the
                                  samples since (−1: none yet) (E-44)
     u_prev                   n   the last command, for the slew limit (E-45)
@@ -40,7 +44,7 @@ from . import actuators as kinds
 SENSORS = ("q", "dq", "pa", "pb", "f_contact")
 # what bridges time (a difference, a filter's memory): re-initialised on a fault
 BRIDGING = ("dq_r_prev", "ddq_r_filt", "q_prev", "dq_filt", "f_filt", "f_filt_rate",
-            "dq_prev", "ddq_filt")
+            "dq_prev", "ddq_filt", "f_window", "rate_window", "dither_phase")
 
 
 @dataclass(frozen=True)
@@ -123,10 +127,14 @@ def state_layout(model) -> StateLayout:
     ff = contact.force_filter if contact is not None else None
     used = {"dq_r_prev": control.derivative == "filtered", "q_prev": control.joint_velocity == "estimated",
             "f_filt": ff is not None, "f_filt_rate": ff is not None and ff.type != "lowpass",
-            "dq_prev": contact is not None and contact.force == "estimated_dynamic"}
-    used.update(ddq_r_filt=used["dq_r_prev"], dq_filt=used["q_prev"], ddq_filt=used["dq_prev"])
+            "dq_prev": contact is not None and contact.force in ("estimated_dynamic", "estimated_friction"),
+            "f_window": contact is not None and contact.force == "estimated_friction"}
+    used.update(ddq_r_filt=used["dq_r_prev"], dq_filt=used["q_prev"], ddq_filt=used["dq_prev"],
+                rate_window=used["f_window"], dither_phase=used["f_window"])
+    N = contact.dither.period_samples if contact is not None else 0
     sizes += [(b, k) for b, k in (("dq_r_prev", n), ("ddq_r_filt", n), ("q_prev", n), ("dq_filt", n), ("f_filt", m),
-                                  ("f_filt_rate", m), ("dq_prev", n), ("ddq_filt", n)) if used[b]]
+                                  ("f_filt_rate", m), ("dq_prev", n), ("ddq_filt", n), ("f_window", (N - 1) * m),
+                                  ("rate_window", (N - 1) * n), ("dither_phase", 1)) if used[b]]
     npr = len(kinds.reads_pressures(model))
     sensor_size = {"q": n, "dq": n, "pa": npr, "pb": npr, "f_contact": m}
     sizes += [(f"{kind}.{s}", sensor_size[s]) for s in SENSORS if sensor_size[s] for kind in ("held", "age")]

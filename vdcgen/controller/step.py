@@ -33,7 +33,9 @@ from . import actuators as kinds
 from . import fault
 from . import supervision as sup
 from .adaptation import projection_update
-from .estimator import contact_force_estimate, contact_force_estimate_function, dynamic_force_estimate
+from .dither import dither_axis, dither_command, dither_direction, next_phase, phase_index, window_samples
+from .estimator import (contact_force_estimate, contact_force_estimate_function, dynamic_force_estimate,
+                        friction_force_estimate)
 from .filters import lowpass, ramp_filter_matrices
 from .impedance import AXES, contact_power_flow, gains, required_velocity, selection_matrix
 from .layout import SENSORS, initial_state, state_layout, theta_bounds
@@ -256,19 +258,34 @@ class Controller:
         lam = p["params"][self.params_layout["jacobian_damping"]]
         if spec.contact.force == "estimated":
             Gf = contact_force_estimate(self, q, p["pa"], p["pb"], lam)                            # (E-26)
-        elif spec.contact.force == "estimated_dynamic":
+        elif spec.contact.force in ("estimated_dynamic", "estimated_friction"):
             theta_f = {j: x[lay[f"{j}.theta_f"]] for j in self.pressured}
             # q̈ for the dynamic estimate: a filtered difference of q̇ (E-25)
             ddq = lowpass(x[lay["ddq_filt"]], (dq - ca.if_else(first, dq, x[lay["dq_prev"]])) / self.Ts, alpha)
-            Gf = dynamic_force_estimate(self, q, dq, ddq, p["pa"], p["pb"], theta_f, lam)         # (E-31)
+            Gf = dynamic_force_estimate(self, q, dq, ddq, p["pa"], p["pb"],
+                                        theta_f if spec.contact.force == "estimated_dynamic" else None, lam)  # (E-31)
         else:
             Gf = p["f_contact"]
+        window = {}
+        if spec.contact.force == "estimated_friction":     # under the dither: its period's mean, the friction read (E-63)
+            Gf, window = self.friction_estimate(x, q, dq, J, Gf, first, lam)
         Gf, filtered = self.force_filter(x, Gf, first, p["params"])
-        if spec.contact.force == "estimated_dynamic":
+        filtered.update(window)
+        if spec.contact.force in ("estimated_dynamic", "estimated_friction"):
             filtered.update({"dq_prev": dq, "ddq_filt": ddq})
         linkage = {j.name: self.actuator_kinematics(j, q) for j in self.model.joints}
         domain = self.sensor_domain(p["q"], linkage, screened)
         return Measured(q, dq, Gf, linkage, domain, filtered, J, screened, p)
+
+    def friction_estimate(self, x, q, dq, J, bare, first, lam):
+        """(E-63): the period's estimates of (E-31) without friction (bare) and rates q̇, then
+        the creep or the sliding friction removed (estimator); the next windows."""
+        lay, N = self.layout, self.model.spec.contact.dither.period_samples
+        forces, f_next = window_samples(x[lay["f_window"]], bare, first, N)
+        rates, r_next = window_samples(x[lay["rate_window"]], dq, first, N)
+        theta_f = {j: x[lay[f"{j}.theta_f"]] for j in self.pressured}
+        Gf = friction_force_estimate(self, q, J, forces, rates, theta_f, dither_axis(self.model.spec), lam)
+        return Gf, {"f_window": f_next, "rate_window": r_next}
 
     def force_filter(self, x, Gf, first, P):
         """The force fed into (P-31): as measured, low-passed (E-25), or ramp-tracking (E-30).
@@ -438,6 +455,22 @@ class Controller:
             entries[i] = used[k]
         return ca.vertcat(*entries), (lag, used)
 
+    def dithered(self, x, u_law, s: Measured):
+        """With force: estimated_friction, the valves' commands plus the dither a d sin(2π k / N),
+        d moving the tool along the dither's axis n (dither_direction), before the recovery ramp,
+        the slew limit and the command limit (shaped_command); and the next phase k + 1 mod N   (E-63)"""
+        contact, lay = self.model.spec.contact, self.layout
+        if contact.force != "estimated_friction":
+            return u_law, {}
+        N, n = contact.dither.period_samples, dither_axis(self.model.spec)
+        k = phase_index(x[lay["dither_phase"]], N)
+        e = ca.DM([1.0 if i == n else 0.0 for i in range(self.m)])
+        w = ca.mtimes(s.J.T, self.task_solve(ca.mtimes(s.J, s.J.T) + 1e-6 * ca.DM.eye(self.m), e))   # J⁺ e_n
+        rates = ca.vertcat(*[s.linkage[j.name][1] * w[j.index] if j.name in self.pressured else 0
+                             for j in self.model.joints])
+        d = dither_direction(rates) * dither_command(k, contact.dither.amplitude, N)
+        return u_law + d, {"dither_phase": next_phase(k, N)}
+
     def shaped_command(self, x, u_law, P):
         """Step 8's end (E-45): λ u_law, then each actuator's slew limit; and whether either acted."""
         lay, pl = self.layout, self.params_layout
@@ -489,7 +522,8 @@ class Controller:
         Vr, Fstar, theta_next, signals = self.local_control(x, P, s.q, s.dq, V, g, dq_r, ddq_r)   # 5, 6
         F_r, tau_r = self.required_forces(s.q, Fstar, R_G, p["f_d"])                               # 7
         act = self.actuator_control(x, p, s, dq_r, tau_r, first)                                   # 8
-        u, level, recovering, slewed = self.shaped_command(x, ca.vertcat(*act["u"]), P)            # (E-45)
+        u_law, dithered = self.dithered(x, ca.vertcat(*act["u"]), s)                              # (E-63)
+        u, level, recovering, slewed = self.shaped_command(x, u_law, P)                            # (E-45)
         N_c = ca.DM(np.asarray(selection_matrix(model.spec.contact.axes), float))
         p_G = contact_power_flow(N_c, dchi_r, dchi, p["f_d"], s.Gf)                                # 9, (P-10)
         held = {k: sup.any_of(v.held) for k, v in s.screened.items()}
@@ -517,7 +551,7 @@ class Controller:
                                "dq_filt": s.dq, **s.filtered, **screened_next, "u_prev": u,
                                "recovery": sup.recovery_level(level, self.Ts, P[self.params_layout["recovery_time"]]),
                                **({"params_lag": params_lag, "params_used": params_used} if params_used is not None
-                                  else {}), "started": ca.MX.ones(1)})
+                                  else {}), **dithered, "started": ca.MX.ones(1)})
         x_kept = self.kept_state(x, screened_next)
         # the command is saturated: its unsaturated value is among the signals checked, not itself
         checked = {k: v for k, v in outputs.items() if k != "u"}

@@ -17,7 +17,7 @@ Format (SI units; every key but `name` and `path` optional):
     surface: -0.75              # a horizontal plane at this height along −gravity [m]; null: free space
     plane: {point: [0, 0, 0.1], normal: [0, 0, 1]}   # or a plane of any orientation (not both)
     contact: {k: 3.0e5, n: 1.0, damping: 1.5, mu: 0.3, slip_velocity: 1.0e-3}
-    force: spec                 # spec | measured | estimated: how the controller gets Gf
+    force: spec                 # spec | measured | estimated | estimated_dynamic | estimated_friction: how the controller gets Gf
     noise: true                 # pressure-transmitter noise (encoder quantisation is always on)
     seed: 0                     # noise seed
     plant: {payload_mass: 475}  # plant overrides, vdcgen.plant.params format (not contact/sensors)
@@ -55,6 +55,7 @@ from ..guards import MAX_NAME_CHARS, read_text
 from ..plant.contact import horizontal
 from ..resources import SCENARIOS_DIR
 from ..spec.reader import Node, did_you_mean, key_lines, line_at
+from ..spec.schema import Contact
 from ..spec.yaml_loader import load_yaml
 from . import injection, path as task_path
 from .path import Segment
@@ -261,7 +262,7 @@ def parse_scenario(text: str, file: str | None = None) -> Scenario:
     contact = {}
     for k, v in cn.entries():
         contact[k] = v.number(nonnegative=k in ("mu", "damping"), positive=k not in ("mu", "damping"))
-    force = root.get("force", "spec").string(["spec", "measured", "estimated", "estimated_dynamic"])
+    force = root.get("force", "spec").string(("spec",) + Contact.FORCES)
     noise = root.get("noise", True).boolean()
     seed = _whole(root.get("seed", 0), 0, 2 ** 32 - 1)
     plant = root.get("plant", {}).mapping().value

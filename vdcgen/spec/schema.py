@@ -254,14 +254,28 @@ class ForceFilter:
 
 
 @dataclass(frozen=True)
+class Dither:
+    """The valve dither of `force: estimated_friction` (E-63): u += a sin(2π k / N) on every
+    hydraulic valve, k the sample count mod N, so its frequency is 1 / (N Ts); the estimate is
+    averaged over exactly one period of N samples."""
+    amplitude: float = 0.1         # a, of full valve command
+    period_samples: int = 16       # N ≥ 4 (20.8 Hz at Ts = 3 ms)
+    axis: str | None = None        # the task axis the tool is dithered along; None: the most compliant (smallest K_d)
+    AMPLITUDE_MAX: ClassVar[float] = 0.2    # a small dither: the law keeps 80 % of the valve
+
+
+@dataclass(frozen=True)
 class Contact:
     frame: str
     axes: tuple[str, ...] = ("x", "y")   # task directions in base axes, x y z (linear) rx ry rz (rotational); N_c of (P-14)
     force: str = "measured"        # measured | estimated (pressures, gravity removed: (E-26)) | estimated_dynamic (E-31)
+                                   # | estimated_friction ((E-31) under a valve dither, averaged over its period (E-63))
     force_filter: ForceFilter | None = None   # the filter on the force the controller uses
     stiffness_range: tuple[float, float] = (1.0e4, 1.0e6)   # N/m: the contact stiffnesses the design is for
     touch_frame: str | None = None   # where the simulated machine touches its environment: {G} unless given
                                      # (a frame below passive joints, a grapple's tip); the plant's only
+    dither: Dither = Dither()       # the excitation of force: estimated_friction (E-63); unused otherwise
+    FORCES: ClassVar[tuple[str, ...]] = ("measured", "estimated", "estimated_dynamic", "estimated_friction")
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ NO_FILTER = "none"          # force_filter: none (also null or 0): no low-pass o
 
 
 def contact(n: Node, frames, actuators, joints) -> S.Contact:
-    n.mapping(["frame", "axes", "force", "force_filter", "stiffness_range", "touch_frame"])
+    n.mapping(["frame", "axes", "force", "force_filter", "stiffness_range", "touch_frame", "dither"])
     frame = n.get("frame").name()
     if frame not in {f.name for f in frames}:
         raise unknown(n.get("frame"), "frame", frame, {f.name for f in frames})
@@ -25,7 +25,7 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
     if not axes or len(set(axes)) != len(axes):
         raise axes_node.error(f"{shown(list(axes))} is not a set of distinct axes",
                               "distinct axes among x, y, z, rx, ry, rz")
-    force = n.get("force", default(S.Contact, "force")).string(["measured", "estimated", "estimated_dynamic"])
+    force = n.get("force", default(S.Contact, "force")).string(S.Contact.FORCES)
     cutoff = force_filter(n.get("force_filter", default(S.Contact, "force_filter")))
     if force.startswith("estimated"):
         bare = [a.joint for a in actuators if not a.pressures]      # passive joints carry no actuator
@@ -34,7 +34,21 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
                 f"'{force}' needs chamber pressures, but joints {', '.join(bare)} have no hydraulic actuator",
                 "force: measured, or a hydraulic actuator (cylinder or motor) on every moving joint")
     return S.Contact(frame, axes, force, cutoff, stiffness_range(
-        n.get("stiffness_range", default(S.Contact, "stiffness_range"))), touch)
+        n.get("stiffness_range", default(S.Contact, "stiffness_range"))), touch,
+        dither(n.get("dither"), axes) if n.has("dither") else S.Dither())
+
+
+def dither(n: Node, axes) -> S.Dither:
+    """{amplitude, period_samples, axis}: the valve dither of force: estimated_friction (E-63)."""
+    n.mapping(["amplitude", "period_samples", "axis"])
+    linear = [a for a in axes if not a.startswith("r")]
+    axis = n.get("axis").string(linear) if n.has("axis") else None
+    a = n.get("amplitude", default(S.Dither, "amplitude")).number(positive=True, hi=S.Dither.AMPLITUDE_MAX)
+    p = n.get("period_samples", default(S.Dither, "period_samples"))
+    N = p.number(lo=4, hi=1000, unit="samples")
+    if N != int(N):
+        raise p.error(f"is {N:g}", "a whole number of samples from 4 to 1000 (the dither's period N Ts)")
+    return S.Dither(a, int(N), axis)
 
 
 def stiffness_range(n: Node) -> tuple[float, float]:
