@@ -39,7 +39,13 @@ def dither_axis(spec) -> int:
     return min(linear, key=lambda i: K[i])
 
 
-def dither_command(k, amplitude: float, N: int):
+def dither_gate(tool_rate, speed: float):
+    """g = exp(−(|mean χ̇|∞ / v_g)²): the dither's share, 1 while the tool stands, fading out as its
+    speed over the last period exceeds v_g (the spec's dither.speed), where the pistons slide anyway   (E-63)"""
+    return ca.exp(-(ca.mmax(ca.fabs(tool_rate)) / speed) ** 2)
+
+
+def dither_command(k, amplitude, N: int):
     """a sin(2π k / N) at the sample count k   (E-63)"""
     return amplitude * ca.sin(2.0 * math.pi * k / N)
 

@@ -59,27 +59,18 @@ def dynamic_force_estimate(ctl, q, dq, ddq, pa, pb, theta_f: dict, lam):
 CREEP_SHARE = 0.75     # the middle of the describing-function bracket [1/2, 1] of (E-63)
 
 
-def friction_force_estimate(ctl, q, J, bare, rates, theta_f: dict, axis: int, lam):
+def friction_force_estimate(ctl, J, bare, rates, sliding, axis: int):
     """Gf of (E-63) from one period (N samples, newest first) of the estimates of (E-31) without
-    friction (`bare`, m each) and of the joint rates q̇ (n each):
+    friction (`bare`, m each) and of the joint rates q̇ (n each), and (E-31) itself (`sliding`):
 
-    creep    (the dither swings the tool through rest: |mean χ̇| < A_n on every axis, D_n > 0)
+    creep    (the dither swings the tool through rest: |mean χ̇| < A_n on every axis, and D_n > 0)
              Gf = mean(bare) − ¾ D_n mean(χ̇_n) e_n       D_n, A_n the dither's slope and speed along n
-    sliding  Gf = mean(bare) − (J Jᵀ + λ² I)⁻¹ J J_x Y_f(J_x mean(q̇)) θ̂_f, the adapted friction as in (E-31)
+    else     Gf = (E-31), the adapted friction removed
 
     χ̇ = J q̇ per sample with J at the newest q."""
-    mean_bare, rate = period_mean(bare), period_mean(rates)
     v = [ca.mtimes(J, r) for r in rates]
     D, A = in_phase_slope([b[axis] for b in bare], [w[axis] for w in v])
-    v_mean = ca.mtimes(J, rate)
+    v_mean = period_mean(v)
     creeping = ca.logic_and(ca.mmax(ca.fabs(v_mean)) < A, D > 0)
     e = ca.DM([1.0 if i == axis else 0.0 for i in range(ctl.m)])
-    creep = CREEP_SHARE * D * v_mean[axis] * e
-    kinetic = _damped_task_force(ctl, q, _friction_torques(ctl, q, rate, theta_f), lam)       # (E-19)
-    return mean_bare - ca.if_else(creeping, creep, kinetic)
-
-
-def _friction_torques(ctl, q, dq, theta_f):
-    """J_x Y_f(J_x q̇) θ̂_f per joint, the adapted friction of (E-19) (0 without pressures)."""
-    zero = ca.MX.zeros(max(len(ctl.pressured), 1))
-    return _actuator_torques(ctl, q, zero, zero) - _actuator_torques(ctl, q, zero, zero, dq, theta_f)
+    return ca.if_else(creeping, period_mean(bare) - CREEP_SHARE * D * v_mean[axis] * e, sliding)

@@ -33,7 +33,8 @@ from . import actuators as kinds
 from . import fault
 from . import supervision as sup
 from .adaptation import projection_update
-from .dither import dither_axis, dither_command, dither_direction, next_phase, phase_index, window_samples
+from .dither import (dither_axis, dither_command, dither_direction, dither_gate, next_phase, period_mean,
+                     phase_index, window_samples)
 from .estimator import (contact_force_estimate, contact_force_estimate_function, dynamic_force_estimate,
                         friction_force_estimate)
 from .filters import lowpass, ramp_filter_matrices
@@ -123,6 +124,7 @@ class Measured:
     J: ca.MX                 # the task Jacobian at q
     screened: dict           # sensor → sup.Screened (E-44)
     inputs: dict             # the step's inputs with the sensors as screened
+    dither_gate: ca.MX | None = None   # with estimated_friction: the dither's share g (E-63)
 
 
 class Controller:
@@ -262,30 +264,30 @@ class Controller:
             theta_f = {j: x[lay[f"{j}.theta_f"]] for j in self.pressured}
             # q̈ for the dynamic estimate: a filtered difference of q̇ (E-25)
             ddq = lowpass(x[lay["ddq_filt"]], (dq - ca.if_else(first, dq, x[lay["dq_prev"]])) / self.Ts, alpha)
-            Gf = dynamic_force_estimate(self, q, dq, ddq, p["pa"], p["pb"],
-                                        theta_f if spec.contact.force == "estimated_dynamic" else None, lam)  # (E-31)
+            Gf = dynamic_force_estimate(self, q, dq, ddq, p["pa"], p["pb"], theta_f, lam)         # (E-31)
         else:
             Gf = p["f_contact"]
-        window = {}
+        window, gate = {}, None
         if spec.contact.force == "estimated_friction":     # under the dither: its period's mean, the friction read (E-63)
-            Gf, window = self.friction_estimate(x, q, dq, J, Gf, first, lam)
+            bare = dynamic_force_estimate(self, q, dq, ddq, p["pa"], p["pb"], None, lam)       # (E-31) without friction
+            Gf, window, gate = self.friction_estimate(x, dq, J, bare, Gf, first)
         Gf, filtered = self.force_filter(x, Gf, first, p["params"])
         filtered.update(window)
         if spec.contact.force in ("estimated_dynamic", "estimated_friction"):
             filtered.update({"dq_prev": dq, "ddq_filt": ddq})
         linkage = {j.name: self.actuator_kinematics(j, q) for j in self.model.joints}
         domain = self.sensor_domain(p["q"], linkage, screened)
-        return Measured(q, dq, Gf, linkage, domain, filtered, J, screened, p)
+        return Measured(q, dq, Gf, linkage, domain, filtered, J, screened, p, gate)
 
-    def friction_estimate(self, x, q, dq, J, bare, first, lam):
-        """(E-63): the period's estimates of (E-31) without friction (bare) and rates q̇, then
-        the creep or the sliding friction removed (estimator); the next windows."""
+    def friction_estimate(self, x, dq, J, bare, sliding, first):
+        """(E-63): the period's estimates of (E-31) without friction (bare) and rates q̇; in creep
+        the friction read from the dither removed, else (E-31) (`sliding`); the next windows."""
         lay, N = self.layout, self.model.spec.contact.dither.period_samples
         forces, f_next = window_samples(x[lay["f_window"]], bare, first, N)
         rates, r_next = window_samples(x[lay["rate_window"]], dq, first, N)
-        theta_f = {j: x[lay[f"{j}.theta_f"]] for j in self.pressured}
-        Gf = friction_force_estimate(self, q, J, forces, rates, theta_f, dither_axis(self.model.spec), lam)
-        return Gf, {"f_window": f_next, "rate_window": r_next}
+        gate = dither_gate(ca.mtimes(J, period_mean(rates)), self.model.spec.contact.dither.speed)
+        Gf = friction_force_estimate(self, J, forces, rates, sliding, dither_axis(self.model.spec))
+        return Gf, {"f_window": f_next, "rate_window": r_next}, gate
 
     def force_filter(self, x, Gf, first, P):
         """The force fed into (P-31): as measured, low-passed (E-25), or ramp-tracking (E-30).
@@ -455,21 +457,22 @@ class Controller:
             entries[i] = used[k]
         return ca.vertcat(*entries), (lag, used)
 
-    def dithered(self, x, u_law, s: Measured):
+    def dithered(self, x, p, u_law, s: Measured):
         """With force: estimated_friction, the valves' commands plus the dither a d sin(2π k / N),
         d moving the tool along the dither's axis n (dither_direction), before the recovery ramp,
         the slew limit and the command limit (shaped_command); and the next phase k + 1 mod N   (E-63)"""
         contact, lay = self.model.spec.contact, self.layout
         if contact.force != "estimated_friction":
-            return u_law, {}
+            return u_law, {}, None
         N, n = contact.dither.period_samples, dither_axis(self.model.spec)
         k = phase_index(x[lay["dither_phase"]], N)
         e = ca.DM([1.0 if i == n else 0.0 for i in range(self.m)])
         w = ca.mtimes(s.J.T, self.task_solve(ca.mtimes(s.J, s.J.T) + 1e-6 * ca.DM.eye(self.m), e))   # J⁺ e_n
         rates = ca.vertcat(*[s.linkage[j.name][1] * w[j.index] if j.name in self.pressured else 0
                              for j in self.model.joints])
-        d = dither_direction(rates) * dither_command(k, contact.dither.amplitude, N)
-        return u_law + d, {"dither_phase": next_phase(k, N)}
+        g = s.dither_gate
+        d = dither_direction(rates) * dither_command(k, g * contact.dither.amplitude, N)
+        return u_law + d, {"dither_phase": next_phase(k, N)}, g
 
     def shaped_command(self, x, u_law, P):
         """Step 8's end (E-45): λ u_law, then each actuator's slew limit; and whether either acted."""
@@ -522,7 +525,7 @@ class Controller:
         Vr, Fstar, theta_next, signals = self.local_control(x, P, s.q, s.dq, V, g, dq_r, ddq_r)   # 5, 6
         F_r, tau_r = self.required_forces(s.q, Fstar, R_G, p["f_d"])                               # 7
         act = self.actuator_control(x, p, s, dq_r, tau_r, first)                                   # 8
-        u_law, dithered = self.dithered(x, ca.vertcat(*act["u"]), s)                              # (E-63)
+        u_law, dithered, gate = self.dithered(x, p, ca.vertcat(*act["u"]), s)                     # (E-63)
         u, level, recovering, slewed = self.shaped_command(x, u_law, P)                            # (E-45)
         N_c = ca.DM(np.asarray(selection_matrix(model.spec.contact.axes), float))
         p_G = contact_power_flow(N_c, dchi_r, dchi, p["f_d"], s.Gf)                                # 9, (P-10)

@@ -40,7 +40,7 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
 
 def dither(n: Node, axes) -> S.Dither:
     """{amplitude, period_samples, axis}: the valve dither of force: estimated_friction (E-63)."""
-    n.mapping(["amplitude", "period_samples", "axis"])
+    n.mapping(["amplitude", "period_samples", "axis", "speed"])
     linear = [a for a in axes if not a.startswith("r")]
     axis = n.get("axis").string(linear) if n.has("axis") else None
     a = n.get("amplitude", default(S.Dither, "amplitude")).number(positive=True, hi=S.Dither.AMPLITUDE_MAX)
@@ -48,7 +48,8 @@ def dither(n: Node, axes) -> S.Dither:
     N = p.number(lo=4, hi=1000, unit="samples")
     if N != int(N):
         raise p.error(f"is {N:g}", "a whole number of samples from 4 to 1000 (the dither's period N Ts)")
-    return S.Dither(a, int(N), axis)
+    speed = n.get("speed", default(S.Dither, "speed")).number(positive=True, unit="m/s")
+    return S.Dither(a, int(N), axis, speed)
 
 
 def stiffness_range(n: Node) -> tuple[float, float]:
