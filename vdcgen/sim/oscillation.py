@@ -41,6 +41,7 @@ PRE = 0.25                 # s excluded before a lift-off (force)
 FAST_SEGMENT = 1.0         # s: shorter path segments are motion in the band, not oscillation
 VALVE_THRESHOLD = 0.05     # of full valve command (|u| <= 1)
 FORCE_THRESHOLD_N = 50.0   # N
+TONE_PERIODS = 16          # a known tone (the dither of force: estimated_friction) is fitted over this many periods
 
 
 def band_hz(Ts: float) -> tuple[float, float]:
@@ -51,6 +52,32 @@ def high_pass(x, Ts: float) -> np.ndarray:
     """x (samples along axis 0) without its content below F_LO (zero phase)."""
     x = np.asarray(x, float)
     return zero_phase(highpass_sos(ORDER, F_LO, 1.0 / Ts), x, padlen=min(len(x) - 1, int(round(0.5 / (F_LO * Ts)))))
+
+
+def without_tone(h, period: int) -> np.ndarray:
+    """h (samples along axis 0) without its component at the frequency f_0 = 1 / (period Ts): at
+    each sample, the sinusoid of that frequency fitted with a Hann weight over the TONE_PERIODS
+    periods centred on it (a full window moved inwards at the ends), subtracted. A steady tone at
+    f_0 is removed exactly; another frequency f loses the Hann window's response at f − f_0, 0
+    beyond its main lobe |f − f_0| < 2 / (TONE_PERIODS period Ts) (±2.6 Hz about the 20.8 Hz dither
+    at Ts = 3 ms; its sidelobes below 3 %)."""
+    h = np.asarray(h, float)
+    n, W = len(h), min(TONE_PERIODS * period, len(h))
+    shape = (-1,) + (1,) * (h.ndim - 1)
+    k = np.arange(n)
+    z = np.exp(-2j * np.pi * k / period).reshape(shape)
+    e = np.exp(2j * np.pi * k / W).reshape(shape)
+
+    def sums(y):
+        c = np.concatenate([np.zeros((1,) + h.shape[1:], complex), np.cumsum(y, axis=0)])
+        return c[lo + W] - c[lo]
+
+    lo = np.clip(k - W // 2, 0, n - W)
+    rot = np.exp(-2j * np.pi * lo / W).reshape(shape)
+    hz = h * z
+    weighted = 0.5 * sums(hz) - 0.25 * (sums(hz * e) * rot + sums(hz / e) / rot)    # Σ w_j h_j z_j, Hann w
+    coef = 2.0 * weighted / (0.5 * W)                                                # the tone's complex amplitude
+    return h - np.real(coef * np.conj(z))
 
 
 def _window_sum(x, n: int) -> np.ndarray:
@@ -119,9 +146,11 @@ def _frequency(h, at: int, Ts: float) -> float:
     return dominant_hz(span[:, int(np.argmax(np.sum(span ** 2, axis=0)))], Ts)
 
 
-def detect(Ts: float, u, force, valve_ok, force_ok) -> dict:
+def detect(Ts: float, u, force, valve_ok, force_ok, tone: int | None = None) -> dict:
     """The summary keys of oscillation (module docstring) of the valve commands u (samples ×
-    valves) and the contact force (samples × axes), measured where valve_ok / force_ok."""
+    valves) and the contact force (samples × axes), measured where valve_ok / force_ok; `tone`:
+    the period in samples of a dither the controller puts on the valves (E-63), removed from both
+    (without_tone) before the levels are measured."""
     n = _finite_prefix(u, force)
     u, force = np.asarray(u, float)[:n].reshape(n, -1), np.asarray(force, float)[:n].reshape(n, -1)
     out = {"oscillating": False, "oscillation_hz": None, "valve_hf_rms": None,
@@ -130,6 +159,8 @@ def detect(Ts: float, u, force, valve_ok, force_ok) -> dict:
     if n < int(round(SUSTAIN / Ts)):
         return out                                     # too short to sustain anything
     hu, hf = high_pass(u, Ts), high_pass(force, Ts)
+    if tone is not None:
+        hu, hf = without_tone(hu, tone), without_tone(hf, tone)
     valves = _levels(hu, np.asarray(valve_ok, bool)[:n], Ts)
     f_level, f_at = sustained_level(np.linalg.norm(hf, axis=1), np.asarray(force_ok, bool)[:n], Ts)
     found = [(lv, k) for lv, k in valves if lv is not None]

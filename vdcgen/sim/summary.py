@@ -61,7 +61,7 @@ REST = 1e-12         # |χ̇_d| below this: the path is at rest
 # the numbers and flags of summary.json, one value each (null where they do not apply): what a
 # study (vdcgen sweep) may plot. The lists and mappings (axes, plane, pressure_range_Pa,
 # limit_violations, ...) are not among them.
-METRICS = ("simulated_s", "finite", "controller_faults", "surface_y_m", "force_filter_hz", "noise",
+METRICS = ("simulated_s", "finite", "controller_faults", "surface_y_m", "force_filter_hz", "dither_hz", "noise",
            "payload_mass_kg", "contact_stiffness_N_per_m", "Ts_s", "substep_s", "delay_samples",
            "max_x_error_m", "max_cartesian_error_m", "max_orientation_error_rad", "max_tangential_error_m",
            "max_normal_error_free_m", "max_valve_command", "valve_saturated_fraction", "max_effort_fraction",
@@ -254,6 +254,7 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
          "controller_faults": int(np.count_nonzero(rec["fault"])), "axes": info["axes"],
          "surface_y_m": scenario.surface, "plane": plane, "controller_force": info["controller_force"],
          "force_filter_hz": info.get("force_filter_hz"), "force_filter_type": info.get("force_filter_type"),
+         "dither_hz": 1.0 / (info["dither_period_samples"] * Ts) if info.get("dither_period_samples") else None,
          "noise": scenario.noise, "payload_mass_kg": info["payload_mass"],
          "contact_stiffness_N_per_m": scenario.contact.get("k", 3.0e5) if plane is not None else None,
          "Ts_s": Ts, "substep_s": info["substep"], "integrator": info["integrator"],
@@ -264,7 +265,8 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
     eps = contact_episodes(t, contact)
     steady = oscillation.steady_reference(t, scenario.segments)
     in_contact = steady & oscillation.settled_contact(t, eps)
-    s.update(oscillation.detect(Ts, commands_as_fractions(rec, info), f_n, steady, in_contact))
+    s.update(oscillation.detect(Ts, commands_as_fractions(rec, info), f_n, steady, in_contact,
+                                info.get("dither_period_samples")))
     s["contact_episodes"] = len(eps)
     s["contact_bounces"] = int(np.sum(np.diff(contact.astype(int)) == 1) + (1 if contact[0] else 0)) - len(eps)
     s.update(contact_keys(rec, sig, scenario, eps, contact))
