@@ -4,7 +4,8 @@
 
     0. supervision    every sensor screened, a glitch held at its last good value (E-40)-(E-44);
                       the retuned gains blended in (E-46)
-    1. measurements   q, q̇ (angles, or pistons by (E-12)), Gf measured or estimated (E-26), (E-31), filtered (E-25), (E-30)
+    1. measurements   q, q̇ (angles, or pistons by (E-12)), Gf measured or estimated (E-26), (E-31), (E-63),
+                      filtered (E-25), (E-30)
     2. task space     χ, χ̇ = J q̇ at the contact frame {G}; a rotational axis by the SO(3) logarithm   (E-35)
     3. impedance      χ̇_r = χ̇_d + Λ_χ (χ_d − χ) + Λ_f (Gf_d − Gf)                   (P-31), Λ by (P-32), (P-33)
     4. joint motion   q̇_r = J_W⁺ χ̇_r + null-space term (E-23), q̈_r (E-24)
@@ -12,7 +13,8 @@
     6. local control  F*_r = Y θ̂ + K (V_r − V), s = Yᵀ(V_r − V), θ̂ ← P(...)      (P-22)-(P-25), (E-5)
     7. backward       F_r with GF_r = N_c Gf_d at {G} (a moment on a rotational axis), τ_r = zᵀF_r   (P-21), (P-26), (E-8)
     8. actuators      each joint's kind (vdcgen.controller.actuators): a hydraulic one's f_cr = τ_r / J_x
-                      (E-11), then (E-19)-(E-21); ideal: τ_r saturated; the recovery ramp and the slew limit (E-45)
+                      (E-11), then (E-19)-(E-21); ideal: τ_r saturated; with estimated_friction the valve
+                      dither (E-63); the recovery ramp and the slew limit (E-45)
     9. power flows    p_G at the contact (P-10), the hydraulic actuators' (ẋ_r − ẋ)(f_pr − f_p)
    10. fault guard    the fail-safe selection of every output                        (E-29)
 
@@ -457,22 +459,23 @@ class Controller:
             entries[i] = used[k]
         return ca.vertcat(*entries), (lag, used)
 
-    def dithered(self, x, p, u_law, s: Measured):
-        """With force: estimated_friction, the valves' commands plus the dither a d sin(2π k / N),
+    def dithered(self, x, u_law, s: Measured):
+        """With force: estimated_friction, the valves' commands plus the dither g a d sin(2π k / N) (g the gate),
         d moving the tool along the dither's axis n (dither_direction), before the recovery ramp,
         the slew limit and the command limit (shaped_command); and the next phase k + 1 mod N   (E-63)"""
         contact, lay = self.model.spec.contact, self.layout
         if contact.force != "estimated_friction":
-            return u_law, {}, None
+            return u_law, {}
         N, n = contact.dither.period_samples, dither_axis(self.model.spec)
         k = phase_index(x[lay["dither_phase"]], N)
         e = ca.DM([1.0 if i == n else 0.0 for i in range(self.m)])
-        w = ca.mtimes(s.J.T, self.task_solve(ca.mtimes(s.J, s.J.T) + 1e-6 * ca.DM.eye(self.m), e))   # J⁺ e_n
+        lam2 = self.model.spec.control.jacobian_damping ** 2
+        w = ca.mtimes(s.J.T, self.task_solve(ca.mtimes(s.J, s.J.T) + lam2 * ca.DM.eye(self.m), e))   # J⁺ e_n, damped
         rates = ca.vertcat(*[s.linkage[j.name][1] * w[j.index] if j.name in self.pressured else 0
                              for j in self.model.joints])
         g = s.dither_gate
         d = dither_direction(rates) * dither_command(k, g * contact.dither.amplitude, N)
-        return u_law + d, {"dither_phase": next_phase(k, N)}, g
+        return u_law + d, {"dither_phase": next_phase(k, N)}
 
     def shaped_command(self, x, u_law, P):
         """Step 8's end (E-45): λ u_law, then each actuator's slew limit; and whether either acted."""
@@ -525,7 +528,7 @@ class Controller:
         Vr, Fstar, theta_next, signals = self.local_control(x, P, s.q, s.dq, V, g, dq_r, ddq_r)   # 5, 6
         F_r, tau_r = self.required_forces(s.q, Fstar, R_G, p["f_d"])                               # 7
         act = self.actuator_control(x, p, s, dq_r, tau_r, first)                                   # 8
-        u_law, dithered, gate = self.dithered(x, p, ca.vertcat(*act["u"]), s)                     # (E-63)
+        u_law, dithered = self.dithered(x, ca.vertcat(*act["u"]), s)                              # (E-63)
         u, level, recovering, slewed = self.shaped_command(x, u_law, P)                            # (E-45)
         N_c = ca.DM(np.asarray(selection_matrix(model.spec.contact.axes), float))
         p_G = contact_power_flow(N_c, dchi_r, dchi, p["f_d"], s.Gf)                                # 9, (P-10)
