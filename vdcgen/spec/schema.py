@@ -261,7 +261,7 @@ class Dither:
     amplitude: float = 0.1         # a, of full valve command
     period_samples: int = 16       # N ≥ 4 (20.8 Hz at Ts = 3 ms)
     axis: str | None = None        # the task axis the tool is dithered along; None: the most compliant (smallest K_d)
-    speed: float = 0.02            # m/s: the dither fades out as the reference speed exceeds this (E-63)
+    speed: float = 0.08            # m/s: the dither fades out as the tool's speed exceeds this (E-63)
     AMPLITUDE_MAX: ClassVar[float] = 0.2    # a small dither: the law keeps 80 % of the valve
 
 
