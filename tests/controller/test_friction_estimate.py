@@ -259,3 +259,15 @@ def test_the_spec_and_scenario_accept_estimated_friction(tmp_path):
                         "--scenario", str(bad), "--out", str(tmp_path / "out")], capture_output=True, text=True)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "force" in r.stderr and "estimated_friction" in r.stderr and "bad.yaml" in r.stderr
+
+
+def test_the_linear_model_holds_the_dither_off(rig):
+    """analysis/loop.py keeps the dither's phase out of X, at its initial 0: sin 0 = 0 and the
+    linearised loop has an equilibrium (docs/zwidth.md); its windows stay in X."""
+    from vdcgen.analysis.loop import _parameters
+    model = rig[0]
+    lay = state_layout(model)
+    held = set(_parameters(lay).tolist())
+    assert set(range(lay.size)[lay["dither_phase"]]) <= held
+    assert not set(range(lay.size)[lay["f_window"]]) & held
+    assert initial_state(model)[lay["dither_phase"]][0] == 0.0

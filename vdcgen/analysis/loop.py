@@ -279,10 +279,11 @@ def _names(ctrl, plant, free, delay) -> tuple:
 
 
 def _parameters(layout) -> np.ndarray:
-    """The controller state entries held constant: the clamped θ̂ blocks, `started` and the gains in
-    use (a blend at rest, (E-46))."""
+    """The controller state entries held constant: the clamped θ̂ blocks, `started`, the gains in
+    use (a blend at rest, (E-46)) and the phase of estimated_friction's dither, held at its initial
+    0, so that sin(2π·0/N) = 0: a periodic excitation has no equilibrium (E-63)."""
     held = set(layout.clamped()) | set(range(layout.size)[layout["started"]])
-    for b in ("params_lag", "params_used"):
+    for b in ("params_lag", "params_used", "dither_phase"):
         if layout.has(b):
             held |= set(range(layout.size)[layout[b]])
     return np.array(sorted(held), int)
