@@ -1,12 +1,14 @@
 """The contact force from the chamber pressures: with gravity removed (E-26), as in the paper, where
 inertia and friction are ignored; or with the model's inertia, Coriolis and gravity and the
-adapted friction removed as well (E-31), beyond the paper. Each actuator's measured effort is its
-kind's (vdcgen.controller.actuators: joint_effort)."""
+adapted friction removed as well (E-31), beyond the paper; or, under a valve dither, with the
+friction read from the dither's response (E-63, vdcgen.controller.dither). Each actuator's
+measured effort is its kind's (vdcgen.controller.actuators: joint_effort)."""
 from __future__ import annotations
 
 import casadi as ca
 
 from . import actuators as kinds
+from .dither import in_phase_slope, period_mean
 
 
 def contact_force_estimate_function(ctl) -> ca.Function:
@@ -52,3 +54,23 @@ def dynamic_force_estimate(ctl, q, dq, ddq, pa, pb, theta_f: dict, lam):
     inverse dynamics at the nominal parameters, with q̈ a filtered difference of q̇."""
     tau_dyn = ctl.model.recursion.inverse_dynamics()(q, dq, ddq)
     return _damped_task_force(ctl, q, _actuator_torques(ctl, q, pa, pb, dq, theta_f) - tau_dyn, lam)
+
+
+CREEP_SHARE = 0.75     # the middle of the describing-function bracket [1/2, 1] of (E-63)
+
+
+def friction_force_estimate(ctl, J, bare, rates, sliding, axis: int):
+    """Gf of (E-63) from one period (N samples, newest first) of the estimates of (E-31) without
+    friction (`bare`, m each) and of the joint rates q̇ (n each), and (E-31) itself (`sliding`):
+
+    creep    (the dither swings the tool through rest: |mean χ̇| < A_n on every axis, and D_n > 0)
+             Gf = mean(bare) − ¾ D_n mean(χ̇_n) e_n       D_n, A_n the dither's slope and speed along n
+    else     Gf = (E-31), the adapted friction removed
+
+    χ̇ = J q̇ per sample with J at the newest q."""
+    v = [ca.mtimes(J, r) for r in rates]
+    D, A = in_phase_slope([b[axis] for b in bare], [w[axis] for w in v])
+    v_mean = period_mean(v)
+    creeping = ca.logic_and(ca.mmax(ca.fabs(v_mean)) < A, D > 0)
+    e = ca.DM([1.0 if i == axis else 0.0 for i in range(ctl.m)])
+    return ca.if_else(creeping, period_mean(bare) - CREEP_SHARE * D * v_mean[axis] * e, sliding)

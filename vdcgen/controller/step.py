@@ -4,7 +4,8 @@
 
     0. supervision    every sensor screened, a glitch held at its last good value (E-40)-(E-44);
                       the retuned gains blended in (E-46)
-    1. measurements   q, q̇ (angles, or pistons by (E-12)), Gf measured or estimated (E-26), (E-31), filtered (E-25), (E-30)
+    1. measurements   q, q̇ (angles, or pistons by (E-12)), Gf measured or estimated (E-26), (E-31), (E-63),
+                      filtered (E-25), (E-30)
     2. task space     χ, χ̇ = J q̇ at the contact frame {G}; a rotational axis by the SO(3) logarithm   (E-35)
     3. impedance      χ̇_r = χ̇_d + Λ_χ (χ_d − χ) + Λ_f (Gf_d − Gf)                   (P-31), Λ by (P-32), (P-33)
     4. joint motion   q̇_r = J_W⁺ χ̇_r + null-space term (E-23), q̈_r (E-24)
@@ -12,7 +13,8 @@
     6. local control  F*_r = Y θ̂ + K (V_r − V), s = Yᵀ(V_r − V), θ̂ ← P(...)      (P-22)-(P-25), (E-5)
     7. backward       F_r with GF_r = N_c Gf_d at {G} (a moment on a rotational axis), τ_r = zᵀF_r   (P-21), (P-26), (E-8)
     8. actuators      each joint's kind (vdcgen.controller.actuators): a hydraulic one's f_cr = τ_r / J_x
-                      (E-11), then (E-19)-(E-21); ideal: τ_r saturated; the recovery ramp and the slew limit (E-45)
+                      (E-11), then (E-19)-(E-21); ideal: τ_r saturated; with estimated_friction the valve
+                      dither (E-63); the recovery ramp and the slew limit (E-45)
     9. power flows    p_G at the contact (P-10), the hydraulic actuators' (ẋ_r − ẋ)(f_pr − f_p)
    10. fault guard    the fail-safe selection of every output                        (E-29)
 
@@ -33,7 +35,10 @@ from . import actuators as kinds
 from . import fault
 from . import supervision as sup
 from .adaptation import projection_update
-from .estimator import contact_force_estimate, contact_force_estimate_function, dynamic_force_estimate
+from .dither import (dither_axis, dither_command, dither_direction, dither_gate, next_phase, period_mean,
+                     phase_index, window_samples)
+from .estimator import (contact_force_estimate, contact_force_estimate_function, dynamic_force_estimate,
+                        friction_force_estimate)
 from .filters import lowpass, ramp_filter_matrices
 from .impedance import AXES, contact_power_flow, gains, required_velocity, selection_matrix
 from .layout import SENSORS, initial_state, state_layout, theta_bounds
@@ -121,6 +126,7 @@ class Measured:
     J: ca.MX                 # the task Jacobian at q
     screened: dict           # sensor → sup.Screened (E-44)
     inputs: dict             # the step's inputs with the sensors as screened
+    dither_gate: ca.MX | None = None   # with estimated_friction: the dither's share g (E-63)
 
 
 class Controller:
@@ -256,19 +262,34 @@ class Controller:
         lam = p["params"][self.params_layout["jacobian_damping"]]
         if spec.contact.force == "estimated":
             Gf = contact_force_estimate(self, q, p["pa"], p["pb"], lam)                            # (E-26)
-        elif spec.contact.force == "estimated_dynamic":
+        elif spec.contact.force in ("estimated_dynamic", "estimated_friction"):
             theta_f = {j: x[lay[f"{j}.theta_f"]] for j in self.pressured}
             # q̈ for the dynamic estimate: a filtered difference of q̇ (E-25)
             ddq = lowpass(x[lay["ddq_filt"]], (dq - ca.if_else(first, dq, x[lay["dq_prev"]])) / self.Ts, alpha)
             Gf = dynamic_force_estimate(self, q, dq, ddq, p["pa"], p["pb"], theta_f, lam)         # (E-31)
         else:
             Gf = p["f_contact"]
+        window, gate = {}, None
+        if spec.contact.force == "estimated_friction":     # under the dither: its period's mean, the friction read (E-63)
+            bare = dynamic_force_estimate(self, q, dq, ddq, p["pa"], p["pb"], None, lam)       # (E-31) without friction
+            Gf, window, gate = self.friction_estimate(x, dq, J, bare, Gf, first)
         Gf, filtered = self.force_filter(x, Gf, first, p["params"])
-        if spec.contact.force == "estimated_dynamic":
+        filtered.update(window)
+        if spec.contact.force in ("estimated_dynamic", "estimated_friction"):
             filtered.update({"dq_prev": dq, "ddq_filt": ddq})
         linkage = {j.name: self.actuator_kinematics(j, q) for j in self.model.joints}
         domain = self.sensor_domain(p["q"], linkage, screened)
-        return Measured(q, dq, Gf, linkage, domain, filtered, J, screened, p)
+        return Measured(q, dq, Gf, linkage, domain, filtered, J, screened, p, gate)
+
+    def friction_estimate(self, x, dq, J, bare, sliding, first):
+        """(E-63): the period's estimates of (E-31) without friction (bare) and rates q̇; in creep
+        the friction read from the dither removed, else (E-31) (`sliding`); the next windows."""
+        lay, N = self.layout, self.model.spec.contact.dither.period_samples
+        forces, f_next = window_samples(x[lay["f_window"]], bare, first, N)
+        rates, r_next = window_samples(x[lay["rate_window"]], dq, first, N)
+        gate = dither_gate(ca.mtimes(J, period_mean(rates)), self.model.spec.contact.dither.speed)
+        Gf = friction_force_estimate(self, J, forces, rates, sliding, dither_axis(self.model.spec))
+        return Gf, {"f_window": f_next, "rate_window": r_next}, gate
 
     def force_filter(self, x, Gf, first, P):
         """The force fed into (P-31): as measured, low-passed (E-25), or ramp-tracking (E-30).
@@ -438,6 +459,24 @@ class Controller:
             entries[i] = used[k]
         return ca.vertcat(*entries), (lag, used)
 
+    def dithered(self, x, u_law, s: Measured):
+        """With force: estimated_friction, the valves' commands plus the dither g a d sin(2π k / N) (g the gate),
+        d moving the tool along the dither's axis n (dither_direction), before the recovery ramp,
+        the slew limit and the command limit (shaped_command); and the next phase k + 1 mod N   (E-63)"""
+        contact, lay = self.model.spec.contact, self.layout
+        if contact.force != "estimated_friction":
+            return u_law, {}
+        N, n = contact.dither.period_samples, dither_axis(self.model.spec)
+        k = phase_index(x[lay["dither_phase"]], N)
+        e = ca.DM([1.0 if i == n else 0.0 for i in range(self.m)])
+        lam2 = self.model.spec.control.jacobian_damping ** 2
+        w = ca.mtimes(s.J.T, self.task_solve(ca.mtimes(s.J, s.J.T) + lam2 * ca.DM.eye(self.m), e))   # J⁺ e_n, damped
+        rates = ca.vertcat(*[s.linkage[j.name][1] * w[j.index] if j.name in self.pressured else 0
+                             for j in self.model.joints])
+        g = s.dither_gate
+        d = dither_direction(rates) * dither_command(k, g * contact.dither.amplitude, N)
+        return u_law + d, {"dither_phase": next_phase(k, N)}
+
     def shaped_command(self, x, u_law, P):
         """Step 8's end (E-45): λ u_law, then each actuator's slew limit; and whether either acted."""
         lay, pl = self.layout, self.params_layout
@@ -489,7 +528,8 @@ class Controller:
         Vr, Fstar, theta_next, signals = self.local_control(x, P, s.q, s.dq, V, g, dq_r, ddq_r)   # 5, 6
         F_r, tau_r = self.required_forces(s.q, Fstar, R_G, p["f_d"])                               # 7
         act = self.actuator_control(x, p, s, dq_r, tau_r, first)                                   # 8
-        u, level, recovering, slewed = self.shaped_command(x, ca.vertcat(*act["u"]), P)            # (E-45)
+        u_law, dithered = self.dithered(x, ca.vertcat(*act["u"]), s)                              # (E-63)
+        u, level, recovering, slewed = self.shaped_command(x, u_law, P)                            # (E-45)
         N_c = ca.DM(np.asarray(selection_matrix(model.spec.contact.axes), float))
         p_G = contact_power_flow(N_c, dchi_r, dchi, p["f_d"], s.Gf)                                # 9, (P-10)
         held = {k: sup.any_of(v.held) for k, v in s.screened.items()}
@@ -517,7 +557,7 @@ class Controller:
                                "dq_filt": s.dq, **s.filtered, **screened_next, "u_prev": u,
                                "recovery": sup.recovery_level(level, self.Ts, P[self.params_layout["recovery_time"]]),
                                **({"params_lag": params_lag, "params_used": params_used} if params_used is not None
-                                  else {}), "started": ca.MX.ones(1)})
+                                  else {}), **dithered, "started": ca.MX.ones(1)})
         x_kept = self.kept_state(x, screened_next)
         # the command is saturated: its unsaturated value is among the signals checked, not itself
         checked = {k: v for k, v in outputs.items() if k != "u"}

@@ -32,7 +32,7 @@ VARIANTS = (
     ("measured force", ""),
     ("estimated (E-26), the paper's", "-estimated"),
     ("estimated (E-31)", "-estimated-dynamic"),
-    ("estimated_friction (pressures, stiction seen)", "-estimated-friction"),
+    ("estimated_friction (E-63)", "-estimated-friction"),
 )
 TIMING = ("RT factor",)          # columns that are wall-clock figures: not compared
 
