@@ -113,20 +113,38 @@ def test_mean_friction_lies_in_the_describing_function_bracket(law, ratio):
 
 # ------------------------------------------------------------------ the oscillation detector's notch
 def test_without_tone_removes_exactly_the_dither():
-    t = np.arange(4000) * TS
+    t = np.arange(6000) * TS
     f0 = 1 / (16 * TS)
     rms = {}
-    for f in (f0, 2 * f0, 27.5, 10.0, f0 + 1.0):
+    for f in (f0, 2 * f0, 27.5, 10.0, f0 + 0.5):
         x = np.sin(2 * np.pi * f * t + 0.4)
-        y = without_tone(x, 16)[500:-500]
-        rms[f] = np.sqrt(np.mean(y ** 2)) / np.sqrt(np.mean(x[500:-500] ** 2))
+        y = without_tone(x, 16)[1000:-1000]
+        rms[f] = np.sqrt(np.mean(y ** 2)) / np.sqrt(np.mean(x[1000:-1000] ** 2))
     assert rms[f0] < 1e-9
     assert rms[2 * f0] == pytest.approx(1, abs=1e-6)                 # its harmonic is not touched
     assert rms[27.5] == pytest.approx(1, abs=0.03) and rms[10.0] == pytest.approx(1, abs=0.03)
-    assert rms[f0 + 1.0] < 0.9                                        # inside the ±2.6 Hz main lobe
+    assert rms[f0 + 0.5] < 0.9                                        # inside the ±0.87 Hz main lobe
     two = np.stack([np.sin(2 * np.pi * f0 * t) * (1 + 0.1 * t), np.sin(2 * np.pi * 27.5 * t)], axis=1)
-    out = without_tone(two, 16)[500:-500]
+    out = without_tone(two, 16)[1000:-1000]
     assert np.abs(out[:, 0]).max() < 1e-3 and np.sqrt(np.mean(out[:, 1] ** 2)) == pytest.approx(0.5 ** 0.5, rel=0.03)
+
+
+@pytest.mark.parametrize("f_cycle,size", [(1 / (16 * TS), 1.5), (20.0, 1.0), (21.0, 1.0), (22.0, 1.0)])
+def test_a_limit_cycle_near_the_dither_is_not_removed_with_it(f_cycle, size):
+    """A limit cycle of the dither's own amplitude near its 20.8 Hz (beating with it), or 1.5
+    times it locked onto it, on top of the dither is found; the dither alone is not an
+    oscillation. The removal takes at most the dither's amplitude from a valve (a locked cycle
+    below it can hide: the detector does not know the dither's phase)."""
+    from vdcgen.sim.oscillation import detect
+    n, a = 4000, 0.1
+    t, k = np.arange(n) * TS, np.arange(n)
+    rng = np.random.default_rng(1)
+    dith = a * np.sin(2 * np.pi * k / 16)[:, None] * np.array([[1.0, -0.6]]) + 0.003 * rng.standard_normal((n, 2))
+    cycle = size * a * np.sin(2 * np.pi * f_cycle * t + 1.1)[:, None] * np.array([[1.0, 0.8]])
+    ok, force = np.ones(n, bool), np.zeros((n, 1))
+    assert not detect(TS, dith, force, ok, ok, 16, a)["oscillating"]
+    found = detect(TS, dith + cycle, force, ok, ok, 16, a)
+    assert found["oscillating"] and abs(found["oscillation_hz"] - f_cycle) < 1.0
 
 
 # ------------------------------------------------------------------ the step

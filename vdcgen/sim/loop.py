@@ -205,6 +205,8 @@ def _info(setup, model, params, scenario, Ts, sub, backend) -> dict:
             "force_filter_hz": ff.cutoff if ff else None, "force_filter_type": ff.type if ff else None,
             "dither_period_samples": (spec.contact.dither.period_samples
                                       if spec.contact.force == "estimated_friction" else None),   # (E-63)
+            "dither_amplitude": (spec.contact.dither.amplitude
+                                 if spec.contact.force == "estimated_friction" else None),        # (E-63)
             "axes": list(spec.contact.axes), "joints": [j.name for j in setup.plant_model.joints],
             "actuators": [d.params.name for d in setup.plant.drives],       # a passive joint: its own name
             "controlled": setup.plant.controlled.tolist(),

@@ -41,7 +41,7 @@ PRE = 0.25                 # s excluded before a lift-off (force)
 FAST_SEGMENT = 1.0         # s: shorter path segments are motion in the band, not oscillation
 VALVE_THRESHOLD = 0.05     # of full valve command (|u| <= 1)
 FORCE_THRESHOLD_N = 50.0   # N
-TONE_PERIODS = 16          # a known tone (the dither of force: estimated_friction) is fitted over this many periods
+TONE_PERIODS = 48          # a known tone (the dither of force: estimated_friction) is fitted over this many periods (±0.87 Hz at 20.8 Hz)
 
 
 def band_hz(Ts: float) -> tuple[float, float]:
@@ -54,13 +54,15 @@ def high_pass(x, Ts: float) -> np.ndarray:
     return zero_phase(highpass_sos(ORDER, F_LO, 1.0 / Ts), x, padlen=min(len(x) - 1, int(round(0.5 / (F_LO * Ts)))))
 
 
-def without_tone(h, period: int) -> np.ndarray:
+def without_tone(h, period: int, limit: float | None = None) -> np.ndarray:
     """h (samples along axis 0) without its component at the frequency f_0 = 1 / (period Ts): at
     each sample, the sinusoid of that frequency fitted with a Hann weight over the TONE_PERIODS
     periods centred on it (a full window moved inwards at the ends), subtracted. A steady tone at
     f_0 is removed exactly; another frequency f loses the Hann window's response at f − f_0, 0
-    beyond its main lobe |f − f_0| < 2 / (TONE_PERIODS period Ts) (±2.6 Hz about the 20.8 Hz dither
-    at Ts = 3 ms; its sidelobes below 3 %)."""
+    beyond its main lobe |f − f_0| < 2 / (TONE_PERIODS period Ts) (±0.87 Hz about the 20.8 Hz dither
+    at Ts = 3 ms; its sidelobes below 3 %). `limit`: the largest amplitude removed (the dither's
+    own, on a valve): a larger fitted tone keeps its excess, which is not the dither's (a limit
+    cycle near f_0, locked onto it or beating with it, stays visible)."""
     h = np.asarray(h, float)
     n, W = len(h), min(TONE_PERIODS * period, len(h))
     shape = (-1,) + (1,) * (h.ndim - 1)
@@ -77,6 +79,8 @@ def without_tone(h, period: int) -> np.ndarray:
     hz = h * z
     weighted = 0.5 * sums(hz) - 0.25 * (sums(hz * e) * rot + sums(hz / e) / rot)    # Σ w_j h_j z_j, Hann w
     coef = 2.0 * weighted / (0.5 * W)                                                # the tone's complex amplitude
+    if limit is not None:
+        coef = coef * np.minimum(1.0, limit / np.maximum(np.abs(coef), 1e-300))
     return h - np.real(coef * np.conj(z))
 
 
@@ -146,11 +150,12 @@ def _frequency(h, at: int, Ts: float) -> float:
     return dominant_hz(span[:, int(np.argmax(np.sum(span ** 2, axis=0)))], Ts)
 
 
-def detect(Ts: float, u, force, valve_ok, force_ok, tone: int | None = None) -> dict:
+def detect(Ts: float, u, force, valve_ok, force_ok, tone: int | None = None, tone_amplitude: float = 0.0) -> dict:
     """The summary keys of oscillation (module docstring) of the valve commands u (samples ×
     valves) and the contact force (samples × axes), measured where valve_ok / force_ok; `tone`:
-    the period in samples of a dither the controller puts on the valves (E-63), removed from both
-    (without_tone) before the levels are measured."""
+    the period in samples of a dither the controller puts on the valves (E-63), of amplitude at
+    most `tone_amplitude` there: removed (without_tone) before the levels are measured, from the
+    valves up to that amplitude, from the force as fitted."""
     n = _finite_prefix(u, force)
     u, force = np.asarray(u, float)[:n].reshape(n, -1), np.asarray(force, float)[:n].reshape(n, -1)
     out = {"oscillating": False, "oscillation_hz": None, "valve_hf_rms": None,
@@ -160,7 +165,7 @@ def detect(Ts: float, u, force, valve_ok, force_ok, tone: int | None = None) -> 
         return out                                     # too short to sustain anything
     hu, hf = high_pass(u, Ts), high_pass(force, Ts)
     if tone is not None:
-        hu, hf = without_tone(hu, tone), without_tone(hf, tone)
+        hu, hf = without_tone(hu, tone, tone_amplitude), without_tone(hf, tone)
     valves = _levels(hu, np.asarray(valve_ok, bool)[:n], Ts)
     f_level, f_at = sustained_level(np.linalg.norm(hf, axis=1), np.asarray(force_ok, bool)[:n], Ts)
     found = [(lv, k) for lv, k in valves if lv is not None]

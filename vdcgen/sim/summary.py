@@ -266,7 +266,7 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
     steady = oscillation.steady_reference(t, scenario.segments)
     in_contact = steady & oscillation.settled_contact(t, eps)
     s.update(oscillation.detect(Ts, commands_as_fractions(rec, info), f_n, steady, in_contact,
-                                info.get("dither_period_samples")))
+                                info.get("dither_period_samples"), info.get("dither_amplitude") or 0.0))
     s["contact_episodes"] = len(eps)
     s["contact_bounces"] = int(np.sum(np.diff(contact.astype(int)) == 1) + (1 if contact[0] else 0)) - len(eps)
     s.update(contact_keys(rec, sig, scenario, eps, contact))
