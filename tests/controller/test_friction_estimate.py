@@ -264,6 +264,19 @@ def test_bad_dither_values_name_the_key(lines, key, expected):
     assert info.value.exit_code == 2 and key in msg and expected in msg and "rig.yaml" in msg
 
 
+def test_estimated_friction_needs_a_linear_axis():
+    """The dither moves the tool along a linear task axis: with only rotational ones the spec is
+    refused at contact.force (it was a ValueError in code generation, exit 1)."""
+    text = _spec_with("  force: estimated_friction\n")
+    text = text.replace("  axes: [x, y]  ", "  axes: [rz]  ")
+    text = text.replace("  D_d: [1.0e5, 2.2e3]", "  D_d: [2.2e3]").replace("  K_d: [1.0e6, 1.1e4]", "  K_d: [1.1e4]")
+    text = text.replace("  f_d: [0.0, 0.0]", "  f_d: [0.0]")
+    with pytest.raises(SpecError) as info:
+        parse_spec(text, "rig.yaml")
+    msg = str(info.value)
+    assert info.value.exit_code == 2 and "contact.force" in msg and "linear task axis" in msg and "rig.yaml" in msg
+
+
 def test_the_spec_and_scenario_accept_estimated_friction(tmp_path):
     spec = parse_spec(_spec_with("  force: estimated_friction\n"), "rig.yaml")
     assert spec.contact.force == "estimated_friction" and spec.contact.dither.period_samples == 16

@@ -33,6 +33,9 @@ def contact(n: Node, frames, actuators, joints) -> S.Contact:
             raise n.get("force").error(
                 f"'{force}' needs chamber pressures, but joints {', '.join(bare)} have no hydraulic actuator",
                 "force: measured, or a hydraulic actuator (cylinder or motor) on every moving joint")
+    if force == "estimated_friction" and all(a.startswith("r") for a in axes):
+        raise n.get("force").error(f"'{force}' dithers the tool along a linear task axis, but axes {shown(list(axes))} "
+                                   "has none", "an axis x, y or z among contact.axes, or another force (E-63)")
     return S.Contact(frame, axes, force, cutoff, stiffness_range(
         n.get("stiffness_range", default(S.Contact, "stiffness_range"))), touch,
         dither(n.get("dither"), axes) if n.has("dither") else S.Dither())
