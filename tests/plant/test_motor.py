@@ -253,7 +253,8 @@ def test_sensors_read_both_hydraulic_actuators_and_the_motors_encoder():
     y[2:4] = [0.03, -0.05]
     sensors = SensorParams(pressure_noise=0.0)
     for mode in ("angles", "pistons"):
-        model = SimpleNamespace(spec=SimpleNamespace(control=SimpleNamespace(joint_sensors=mode)))
+        model = SimpleNamespace(spec=SimpleNamespace(control=SimpleNamespace(joint_sensors=mode),
+                                                     sample_time=spec.sample_time))
         reader, positions = _sensors(model, plant, sensors, np.random.default_rng(0), 3)
         q_m, dq_m, pa_m, pb_m = np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2)
         reader(y, q_m, dq_m, pa_m, pb_m)(1)

@@ -30,14 +30,20 @@ metrics: [max_force_deviation_N, max_orientation_error_rad]
 
 def _scalars(summary: dict) -> dict:
     """What results.csv holds of a summary.json: its numbers, flags and text, the mappings of
-    scalars by dotted keys (limit_violations.<joint>.excursion), no lists, no null list or mapping."""
+    scalars by dotted keys at any depth (limit_violations.<joint>.excursion), no lists, no null list or mapping."""
     out = {}
     for k, v in summary.items():
         if k in TIMINGS or isinstance(v, list) or (v is None and k in NESTED):
             continue
-        if isinstance(v, dict):
-            out.update({f"{k}.{j}.{f}": x for j, d in v.items() if isinstance(d, dict)
-                        for f, x in d.items() if not isinstance(x, list)})
+        if isinstance(v, dict):        # mappings of mappings too (rendered_impedance.<axis>.deviation_parts.*)
+            stack = [(f"{k}.", v)]
+            while stack:
+                prefix, d = stack.pop()
+                for f, x in d.items():
+                    if isinstance(x, dict):
+                        stack.append((f"{prefix}{f}.", x))
+                    elif not isinstance(x, list):
+                        out[prefix + f] = x
         else:
             out[k] = v
     return out
