@@ -94,7 +94,9 @@ def closed_loop_item(spec_path, scenario=None, remedies: bool = True) -> CheckIt
                  "harmonic balance of the friction and its compensation (E-55) find no sustained oscillation.")
     if case.controller_spec.contact.force == "estimated_friction":
         statement += (" The valve dither of estimated_friction (E-63) is off in the linear model (its phase held "
-                      "at 0: a periodic excitation has no equilibrium); the run has it.")
+                      "at 0: a periodic excitation has no equilibrium), so the linear model runs the estimate's (E-31) branch "
+                      "and not the creep branch's period mean, about N/2 samples of delay more; the nonlinear run has "
+                      "both.")
     value = "; ".join([_verdict(w, p) for w, p in points.items()] + evidence["verdicts"])
     if case.plane is None:
         statement += " The scenario has no contact plane: the free-space hold only."
