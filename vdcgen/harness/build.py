@@ -26,8 +26,11 @@ from typing import Iterable, Sequence
 from .. import caches
 from ..errors import VdcgenError
 
-BASE_FLAGS = ("-O2", "-std=c99")
+BASE_FLAGS = ("-O2", "-std=c99")          # -O2: the generated Makefile's CFLAGS (emit/templates.py)
 SHARED_FLAGS = ("-fPIC", "-shared")
+# Without it, -fPIC code may not inline or specialise calls between the library's own global
+# functions (ELF lets another library interpose them): the Panda step 6.7 us against 3.2 us.
+NO_INTERPOSITION = "-fno-semantic-interposition"
 LINK_LIBS = ("-lm",)
 SHARED_EXT = ".dylib" if sys.platform == "darwin" else ".so"
 _SCHEME = "vdcgen-harness-build-2"   # bump to invalidate every cached artefact (2: with content records)
@@ -69,6 +72,30 @@ def compiler_version(cc: Sequence[str]) -> str:
             raise CompileError(f"cannot run C compiler {' '.join(cc)!r}: {exc}", cmd=cc) from exc
         _VERSION_CACHE[key] = out.stdout + out.stderr
     return _VERSION_CACHE[key]
+
+
+_ACCEPTS_CACHE: dict[tuple[tuple[str, ...], str, str], bool] = {}
+
+
+def accepts_flag(cc: Sequence[str], flag: str) -> bool:
+    """Whether `cc` compiles a trivial C file with `flag` without an error or a warning
+    (`-Werror`: clang warns on some flags it ignores). Probed once per compiler and version in
+    a process."""
+    key = (tuple(cc), compiler_version(cc), flag)
+    if key not in _ACCEPTS_CACHE:
+        try:
+            proc = subprocess.run([*cc, flag, "-Werror", "-fPIC", "-x", "c", "-c", "-", "-o", os.devnull],
+                                  input="int vdcgen_probe(void) { return 0; }\n",
+                                  capture_output=True, text=True, timeout=60)
+            _ACCEPTS_CACHE[key] = proc.returncode == 0
+        except (OSError, subprocess.SubprocessError):
+            _ACCEPTS_CACHE[key] = False
+    return _ACCEPTS_CACHE[key]
+
+
+def shared_flags(cc: Sequence[str]) -> tuple[str, ...]:
+    """`-fPIC -shared`, with `-fno-semantic-interposition` when `cc` accepts it (gcc >= 5, clang >= 9)."""
+    return (*SHARED_FLAGS, *((NO_INTERPOSITION,) if accepts_flag(cc, NO_INTERPOSITION) else ()))
 
 
 def default_cache_dir() -> Path:
@@ -148,8 +175,8 @@ def build(sources: Sequence[Path | str], *, kind: str = "shared", include_dirs=(
             raise CompileError(f"C source not found: {s}")
     incs = [Path(d).resolve() for d in include_dirs]
     extra = [str(f) for f in extra_flags]
-    flags = [*BASE_FLAGS, *(SHARED_FLAGS if kind == "shared" else ()), *extra]
     cc = compiler_command()
+    flags = [*BASE_FLAGS, *(shared_flags(cc) if kind == "shared" else ()), *extra]   # all in the key
     key = _cache_key(cc, compiler_version(cc), flags, srcs, incs, kind)
 
     out_dir = Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
@@ -191,7 +218,8 @@ def build(sources: Sequence[Path | str], *, kind: str = "shared", include_dirs=(
 def compile_library(c_files: Sequence[Path | str], *, include_dirs=(), extra_flags=(),
                     cache_dir=None) -> Path:
     """Compile C files into a shared library with `$CC` (or `cc`) using
-    `-O2 -std=c99 -fPIC -shared ... -lm`; return the cached library's path.
+    `-O2 -std=c99 -fPIC -shared [-fno-semantic-interposition] ... -lm` (the last flag when the
+    compiler accepts it, see `shared_flags`); return the cached library's path.
 
     Cached in `cache_dir` (default `$VDCGEN_CACHE/build`, else `~/.cache/vdcgen/build`) under a name
     containing a hash of the sources, locally included headers, flags and compiler version:

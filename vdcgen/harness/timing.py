@@ -168,8 +168,11 @@ def _write_atomic(path: Path, text: str) -> None:
 def run_c_loop(c_files: Sequence[Path | str], function_name: str, inputs: Sequence,
                n_calls: int, *, repeats: int = 3, warmup: int | None = None,
                include_dirs=(), extra_flags=(), cache_dir=None,
-               timeout: float | None = 600) -> CLoopResult:
-    """Like `time_in_c`, returning every repeat's timing and the outputs' nonzeros."""
+               timeout: float | None = 600, via_library: bool = False) -> CLoopResult:
+    """Like `time_in_c`, returning every repeat's timing and the outputs' nonzeros.
+    `via_library`: the driver calls the function in the harness's shared library (as
+    `compile_library` built it, the code a simulation calls through ctypes) instead of an
+    executable compiled from the sources, so the shared library's build flags are measured."""
     if n_calls < 1 or repeats < 1:
         raise ValueError("n_calls and repeats must be >= 1")
     warmup = max(1, n_calls // 10) if warmup is None else int(warmup)
@@ -177,7 +180,8 @@ def run_c_loop(c_files: Sequence[Path | str], function_name: str, inputs: Sequen
     kw = dict(include_dirs=include_dirs, extra_flags=extra_flags, cache_dir=cache_dir)
     # Load the library in Python once: sparsity (to scatter the dense inputs), the optional
     # symbols present and casadi_int's size decide the driver.
-    lib = load_library(compile_library(c_files, **kw), sources=c_files)
+    lib_path = compile_library(c_files, **kw)
+    lib = load_library(lib_path, sources=c_files)
     f = CFunction(lib, function_name)
     try:
         f.load_inputs(list(inputs))
@@ -195,7 +199,8 @@ def run_c_loop(c_files: Sequence[Path | str], function_name: str, inputs: Sequen
     # Content-named, so concurrent runs for different libraries never share a driver file.
     driver = drivers / f"vdc_time_{function_name}_{hashlib.sha256(src.encode()).hexdigest()[:12]}.c"
     _write_atomic(driver, src)
-    exe = build([*c_files, driver], kind="exe", stem=f"time_{function_name}", **kw)
+    linked = [driver, lib_path] if via_library else [*c_files, driver]   # an absolute .so path: no rpath
+    exe = build(linked, kind="exe", stem=f"time_{function_name}{'_so' if via_library else ''}", **kw)
 
     try:
         proc = subprocess.run([str(exe), str(int(n_calls)), str(int(repeats)), str(warmup)],
