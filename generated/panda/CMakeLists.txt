@@ -4,6 +4,10 @@
 cmake_minimum_required(VERSION 3.16...4.5)
 project(panda VERSION 0.1.0 LANGUAGES C)
 include(GNUInstallDirs)
+include(CheckCCompilerFlag)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)   # no build type given: optimised
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type (vdcgen's default: Release)" FORCE)
+endif()
 
 add_library(panda STATIC panda.c)
 add_library(panda::panda ALIAS panda)
@@ -13,6 +17,13 @@ target_include_directories(panda PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE
                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 if(UNIX)
   target_link_libraries(panda PUBLIC m)
+endif()
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")   # the Makefile's CFLAGS; -O2 after Release's -O3
+  target_compile_options(panda PRIVATE -Wall -Wextra -pedantic $<$<CONFIG:Release>:-O2>)
+  check_c_compiler_flag(-fno-semantic-interposition panda_NO_INTERPOSITION)
+  if(panda_NO_INTERPOSITION)   # PIC code: calls between the library's functions stay direct
+    target_compile_options(panda PRIVATE -fno-semantic-interposition)
+  endif()
 endif()
 
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)

@@ -4,6 +4,10 @@
 cmake_minimum_required(VERSION 3.16...4.5)
 project(serial_6dof VERSION 0.1.0 LANGUAGES C)
 include(GNUInstallDirs)
+include(CheckCCompilerFlag)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)   # no build type given: optimised
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type (vdcgen's default: Release)" FORCE)
+endif()
 
 add_library(serial_6dof STATIC serial_6dof.c)
 add_library(serial_6dof::serial_6dof ALIAS serial_6dof)
@@ -13,6 +17,13 @@ target_include_directories(serial_6dof PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_
                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 if(UNIX)
   target_link_libraries(serial_6dof PUBLIC m)
+endif()
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")   # the Makefile's CFLAGS; -O2 after Release's -O3
+  target_compile_options(serial_6dof PRIVATE -Wall -Wextra -pedantic $<$<CONFIG:Release>:-O2>)
+  check_c_compiler_flag(-fno-semantic-interposition serial_6dof_NO_INTERPOSITION)
+  if(serial_6dof_NO_INTERPOSITION)   # PIC code: calls between the library's functions stay direct
+    target_compile_options(serial_6dof PRIVATE -fno-semantic-interposition)
+  endif()
 endif()
 
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)

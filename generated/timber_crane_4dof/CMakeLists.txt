@@ -4,6 +4,10 @@
 cmake_minimum_required(VERSION 3.16...4.5)
 project(timber_crane_4dof VERSION 0.1.0 LANGUAGES C)
 include(GNUInstallDirs)
+include(CheckCCompilerFlag)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)   # no build type given: optimised
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type (vdcgen's default: Release)" FORCE)
+endif()
 
 add_library(timber_crane_4dof STATIC timber_crane_4dof.c)
 add_library(timber_crane_4dof::timber_crane_4dof ALIAS timber_crane_4dof)
@@ -13,6 +17,13 @@ target_include_directories(timber_crane_4dof PUBLIC $<BUILD_INTERFACE:${CMAKE_CU
                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 if(UNIX)
   target_link_libraries(timber_crane_4dof PUBLIC m)
+endif()
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")   # the Makefile's CFLAGS; -O2 after Release's -O3
+  target_compile_options(timber_crane_4dof PRIVATE -Wall -Wextra -pedantic $<$<CONFIG:Release>:-O2>)
+  check_c_compiler_flag(-fno-semantic-interposition timber_crane_4dof_NO_INTERPOSITION)
+  if(timber_crane_4dof_NO_INTERPOSITION)   # PIC code: calls between the library's functions stay direct
+    target_compile_options(timber_crane_4dof PRIVATE -fno-semantic-interposition)
+  endif()
 endif()
 
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)

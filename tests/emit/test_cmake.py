@@ -83,3 +83,38 @@ def test_cmake_builds_alone_as_a_subdirectory_and_installed(emitted, tmp_path):
     _run(cc, "-std=c99", found / "main.c", *expand(flags["Cflags"]).split(), *expand(flags["Libs"]).split(),
          *flags["Libs.private"].split(), "-o", exe)
     assert _run(exe) == tau_sub
+
+
+def test_without_a_build_type_it_builds_release_with_the_makefiles_flags(emitted, tmp_path):
+    """The README's recipe (`cmake -S DIR -B build`, no CMAKE_BUILD_TYPE): an optimised
+    library, compiled as the Makefile compiles it, read from compile_commands.json."""
+    import json
+    import re
+    from vdcgen.emit.templates import makefile
+    cmake = _cmake()
+    name, (model, gen) = "hydraulic_2dof", emitted["hydraulic_2dof"]
+    build = tmp_path / "build"
+    _run(cmake, "-S", gen, "-B", build, "-DCMAKE_EXPORT_COMPILE_COMMANDS=ON")
+    cache = (build / "CMakeCache.txt").read_text()
+    assert re.search(r"^CMAKE_BUILD_TYPE:STRING=Release$", cache, re.MULTILINE)
+    _run(cmake, "--build", build)
+    assert "0 faults" in _run(build / f"{name}_example")
+    commands = json.loads((build / "compile_commands.json").read_text())
+    lib = next(c["command"].split() for c in commands if c["file"].endswith(f"{name}.c"))
+    makefile_flags = next(ln for ln in makefile(name).splitlines() if ln.startswith("CFLAGS")).split()[2:]
+    opt = [f for f in lib if f.startswith("-O")]
+    assert opt[-1] == next(f for f in makefile_flags if f.startswith("-O"))   # the last -O wins
+    assert {f for f in makefile_flags if f.startswith("-W") or f == "-pedantic"} <= set(lib)
+    assert "-fno-semantic-interposition" in lib and "-fPIC" in lib
+    # an explicit build type is kept
+    debug = tmp_path / "debug"
+    _run(cmake, "-S", gen, "-B", debug, "-DCMAKE_BUILD_TYPE=Debug")
+    assert re.search(r"^CMAKE_BUILD_TYPE:STRING=Debug$", (debug / "CMakeCache.txt").read_text(), re.MULTILINE)
+
+
+def test_the_cmake_lists_default_to_release():
+    from vdcgen.emit.templates import cmake_lists
+    text = cmake_lists("m", "1.0.0")
+    assert "if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)" in text
+    assert 'set(CMAKE_BUILD_TYPE Release CACHE STRING' in text and "FORCE)" in text
+    assert text.index("CMAKE_BUILD_TYPE Release") < text.index("add_library(m STATIC")
