@@ -13,15 +13,18 @@ import numpy as np
 
 
 def compile_object(c_file: Path, timeout: float | None = None) -> tuple[Path, float]:
-    """`cc -O2 -std=c99 -fPIC -c` (the harness's flags, without linking): (object file, seconds).
+    """`cc -O2 -std=c99 -fPIC [-fno-semantic-interposition] -c` (the harness's flags, without
+    linking): (object file, seconds).
 
     The one real compilation per library: the shared library and the timing driver are then
     linked from this object (vdcgen.harness accepts it among its `c_files`), so a large
     generated file is not compiled twice.
     """
-    from vdcgen.harness.build import BASE_FLAGS, CompileError, compiler_command
+    from vdcgen.harness.build import BASE_FLAGS, CompileError, compiler_command, shared_flags
     obj = c_file.with_suffix(".o")
-    cmd = [*compiler_command(), *BASE_FLAGS, "-fPIC", "-c", str(c_file), "-o", str(obj)]
+    cc = compiler_command()
+    pic = [f for f in shared_flags(cc) if f != "-shared"]
+    cmd = [*cc, *BASE_FLAGS, *pic, "-c", str(c_file), "-o", str(obj)]
     t0 = time.perf_counter()
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
