@@ -49,31 +49,57 @@ def _steady_state(sos: np.ndarray) -> np.ndarray:
     return zi
 
 
-def _cascade(sos, x: list, zi) -> list:
-    """The sections in direct form II transposed over the samples x, from states zi."""
-    z = [list(r) for r in zi]
-    out = []
-    for v in x:
-        for (b0, b1, b2, _, a1, a2), s in zip(sos, z):
-            y = b0 * v + s[0]
-            s[0] = b1 * v - a1 * y + s[1]
-            s[1] = b2 * v - a2 * y
-            v = y
-        out.append(v)
-    return out
+BLOCK = 64   # samples per block of the block recurrence (module docstring)
+
+
+def _section_blocks(section, L: int):
+    """One section's direct form II transposed as a state-space system s' = A s + B v,
+    y = C s + D v (C = [1, 0], D = b0), stacked over L samples: (O, T, R, A^L) with
+    y_k = O_k s + Σ_{m≤k} T_km v_m for a block's outputs from its initial state s and inputs v,
+    and the state after it A^L s + R v."""
+    b0, b1, b2, _, a1, a2 = section
+    A = np.array([[-a1, 1.0], [-a2, 0.0]])
+    B = np.array([b1 - a1 * b0, b2 - a2 * b0])
+    P = np.empty((L + 1, 2, 2))                            # A^k, k = 0 … L
+    P[0] = np.eye(2)
+    for k in range(L):
+        P[k + 1] = A @ P[k]
+    h = np.concatenate([[b0], P[:L - 1, 0, :] @ B])        # impulse response h_k = C A^(k−1) B
+    lag = np.arange(L)[:, None] - np.arange(L)[None, :]
+    T = np.where(lag >= 0, h[np.clip(lag, 0, None)], 0.0)  # lower-triangular Toeplitz of h
+    R = (P[L - 1::-1] @ B).T                               # A^(L−1−m) B
+    return P[:L, 0, :], T, R, P[L]
+
+
+def _section(blocks, v: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """One section over v (samples × channels, a multiple of L samples) from states s (2 × channels):
+    every block's forced response at once, the states from block to block in a loop over blocks."""
+    O, T, R, AL = blocks
+    V = v.reshape(-1, len(T), v.shape[1])
+    forced, entering = T @ V, R @ V
+    S = np.empty((len(V), 2, v.shape[1]))
+    for j in range(len(V)):
+        S[j] = s
+        s = AL @ s + entering[j]
+    return (forced + O @ S).reshape(v.shape)
+
+
+def _cascade(sections, v: np.ndarray, zi: np.ndarray) -> np.ndarray:
+    """The sections one after another over v (samples × channels) from states zi (sections × 2 × channels)."""
+    n = len(v)
+    v = np.concatenate([v, np.zeros((-n % sections[0][1].shape[0], v.shape[1]))])   # later zeros change nothing before them
+    for blocks, s in zip(sections, zi):
+        v = _section(blocks, v, s)
+    return v[:n]
 
 
 def zero_phase(sos: np.ndarray, x, padlen: int) -> np.ndarray:
-    """x (samples along axis 0) filtered forward and backward (module docstring)."""
+    """x (samples along axis 0) filtered forward and backward, all channels at once (module docstring)."""
     x = np.asarray(x, float)
-    cols = x.reshape(len(x), -1)
-    rows = [tuple(map(float, r)) for r in sos]
-    zi = _steady_state(sos)
-    out = np.empty_like(cols)
-    for c in range(cols.shape[1]):
-        v = cols[:, c]
-        ext = np.concatenate([2 * v[0] - v[padlen:0:-1], v, 2 * v[-1] - v[-2:-(padlen + 2):-1]]).tolist()
-        fwd = _cascade(rows, ext, zi * ext[0])
-        back = _cascade(rows, fwd[::-1], zi * fwd[-1])
-        out[:, c] = back[::-1][padlen:len(back) - padlen]
-    return out.reshape(x.shape)
+    v = x.reshape(len(x), -1)
+    sections = [_section_blocks(r, BLOCK) for r in np.asarray(sos, float)]
+    zi = _steady_state(sos)[:, :, None]
+    ext = np.concatenate([2 * v[0] - v[padlen:0:-1], v, 2 * v[-1] - v[-2:-(padlen + 2):-1]])
+    fwd = _cascade(sections, ext, zi * ext[0])
+    back = _cascade(sections, fwd[::-1], zi * fwd[-1])
+    return back[::-1][padlen:len(back) - padlen].reshape(x.shape)
