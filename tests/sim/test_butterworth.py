@@ -31,3 +31,46 @@ def test_zero_phase_is_sosfiltfilt(shape):
 def test_odd_order_is_refused():
     with pytest.raises(ValueError, match="even order"):
         highpass_sos(3, F_LO, 333.0)
+
+
+def _sample_by_sample(sos, x, padlen):
+    """The filter as vdcgen computed it before its block form (and as scipy's sosfiltfilt does):
+    direct form II transposed, one sample after another, each pass from the steady state of its
+    first sample."""
+    sos = [tuple(map(float, r)) for r in sos]
+    zi = signal.sosfilt_zi(np.array(sos))
+
+    def cascade(v, z):
+        z, out = [list(r) for r in z], []
+        for w in v:
+            for (b0, b1, b2, _, a1, a2), s in zip(sos, z):
+                y = b0 * w + s[0]
+                s[0] = b1 * w - a1 * y + s[1]
+                s[1] = b2 * w - a2 * y
+                w = y
+            out.append(w)
+        return out
+
+    cols = []
+    for v in np.reshape(x, (len(x), -1)).T:
+        ext = np.concatenate([2 * v[0] - v[padlen:0:-1], v, 2 * v[-1] - v[-2:-(padlen + 2):-1]])
+        fwd = cascade(ext, zi * ext[0])
+        cols.append(cascade(fwd[::-1], zi * fwd[-1])[::-1][padlen:len(ext) - padlen])
+    return np.reshape(np.array(cols).T, np.shape(x))
+
+
+@pytest.mark.parametrize("Ts", [0.001, 0.003, 0.01])
+@pytest.mark.parametrize("n", [2000, 129, 64, 3])
+def test_blocks_equal_the_sample_by_sample_filter(Ts, n):
+    """Random walks on an offset, a tone and white noise, any length against BLOCK, several
+    channels at once: the block form is the recurrence to rounding. Rounding scales with the
+    input (both forms are 1e-11 of these outputs, 5e-14 of the inputs, off a long-double run at
+    Ts = 1 ms), so the tolerance is 1e-12 of the input's largest value."""
+    rng = np.random.default_rng(n)
+    x = (300.0 + np.cumsum(rng.normal(size=(n, 3)), axis=0) + rng.normal(size=(n, 3))
+         + np.sin(2 * np.pi * 25.0 * Ts * np.arange(n))[:, None])
+    sos = highpass_sos(ORDER, F_LO, 1.0 / Ts)
+    pad = min(n - 1, int(round(0.5 / (F_LO * Ts))))
+    ref = _sample_by_sample(sos, x, pad)
+    np.testing.assert_allclose(zero_phase(sos, x, pad), ref, rtol=0, atol=1e-12 * np.max(np.abs(x)))
+    np.testing.assert_allclose(zero_phase(sos, x[:, 1], pad), ref[:, 1], rtol=0, atol=1e-12 * np.max(np.abs(x)))

@@ -1,4 +1,4 @@
-"""The zero-phase Butterworth high-pass of vdcgen.sim.oscillation, in numpy and plain Python.
+"""The zero-phase Butterworth high-pass of vdcgen.sim.oscillation, in numpy.
 
 What `scipy.signal.butter(order, f, "highpass", fs=fs, output="sos")` and
 `scipy.signal.sosfiltfilt(sos, x, axis=0, padlen=m)` compute, written out so that a simulation
@@ -11,7 +11,17 @@ section per conjugate pole pair, the pair nearest the unit circle last, the gain
 
 Filter: each section in direct form II transposed (scipy's sosfilt); forward and backward over
 the signal extended by `padlen` samples of its odd reflection, each pass started in the steady
-state of its first sample (sosfilt_zi).
+state of its first sample v_0 (sosfilt_zi). That start is the pass over v − v_0 from rest plus
+v_0 H(1) (superposition: from its steady state a constant stays at the DC gain H(1), 0 for a
+high-pass), which is what is computed; its rounding follows the signal's excursion from v_0,
+not its offset (tests/sim/test_butterworth.py: closer to a long-double run than sosfilt's).
+
+Blocks. A section is the state-space system s' = A s + B v, y = C s + D v of its recurrence;
+over a block of BLOCK samples its outputs are y = O s + T v (O_k = C A^k, T the lower-triangular
+Toeplitz matrix of the impulse response) and the state after it A^L s + R v. The responses of
+all blocks and all channels to their own inputs are then matrix products at once, and only the
+2-vector s is carried in a loop, one step per block (a Python loop over samples costs 20 µs per
+1000 samples and channel per section; this about 0.1 µs).
 """
 from __future__ import annotations
 
@@ -38,18 +48,7 @@ def highpass_sos(order: int, f: float, fs: float) -> np.ndarray:
     return sos
 
 
-def _steady_state(sos: np.ndarray) -> np.ndarray:
-    """The sections' initial states for a unit step held since −∞ (scipy's sosfilt_zi)."""
-    zi, scale = np.zeros((len(sos), 2)), 1.0
-    for i, (b0, b1, b2, _, a1, a2) in enumerate(sos):
-        # lfilter_zi: (I − Aᵀ) zi = b[1:] − a[1:] b0 with the companion matrix of a
-        M = np.array([[1.0 + a1, -1.0], [a2, 1.0]])
-        zi[i] = scale * np.linalg.solve(M, [b1 - a1 * b0, b2 - a2 * b0])
-        scale *= (b0 + b1 + b2) / (1.0 + a1 + a2)
-    return zi
-
-
-BLOCK = 64   # samples per block of the block recurrence (module docstring)
+BLOCK = 64   # samples per block (module docstring, Blocks)
 
 
 def _section_blocks(section, L: int):
@@ -71,25 +70,24 @@ def _section_blocks(section, L: int):
     return P[:L, 0, :], T, R, P[L]
 
 
-def _section(blocks, v: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """One section over v (samples × channels, a multiple of L samples) from states s (2 × channels):
-    every block's forced response at once, the states from block to block in a loop over blocks."""
+def _section(blocks, v: np.ndarray) -> np.ndarray:
+    """One section over v (samples × channels, whole blocks) from rest: every block's response
+    to its own inputs at once, then the state carried from block to block."""
     O, T, R, AL = blocks
     V = v.reshape(-1, len(T), v.shape[1])
     forced, entering = T @ V, R @ V
-    S = np.empty((len(V), 2, v.shape[1]))
-    for j in range(len(V)):
-        S[j] = s
-        s = AL @ s + entering[j]
+    S = np.zeros((len(V), 2, v.shape[1]))                  # the state entering each block
+    for j in range(1, len(V)):
+        S[j] = AL @ S[j - 1] + entering[j - 1]
     return (forced + O @ S).reshape(v.shape)
 
 
-def _cascade(sections, v: np.ndarray, zi: np.ndarray) -> np.ndarray:
-    """The sections one after another over v (samples × channels) from states zi (sections × 2 × channels)."""
+def _cascade(sections, v: np.ndarray) -> np.ndarray:
+    """The sections one after another over v (samples × channels), from rest."""
     n = len(v)
-    v = np.concatenate([v, np.zeros((-n % sections[0][1].shape[0], v.shape[1]))])   # later zeros change nothing before them
-    for blocks, s in zip(sections, zi):
-        v = _section(blocks, v, s)
+    v = np.concatenate([v, np.zeros((-n % BLOCK, v.shape[1]))])   # zeros after the end change nothing before it
+    for blocks in sections:
+        v = _section(blocks, v)
     return v[:n]
 
 
@@ -97,9 +95,10 @@ def zero_phase(sos: np.ndarray, x, padlen: int) -> np.ndarray:
     """x (samples along axis 0) filtered forward and backward, all channels at once (module docstring)."""
     x = np.asarray(x, float)
     v = x.reshape(len(x), -1)
-    sections = [_section_blocks(r, BLOCK) for r in np.asarray(sos, float)]
-    zi = _steady_state(sos)[:, :, None]
+    sos = np.asarray(sos, float)
+    sections = [_section_blocks(r, BLOCK) for r in sos]
+    dc = np.prod(np.sum(sos[:, :3], axis=1) / np.sum(sos[:, 3:], axis=1))    # H(1), 0 for a high-pass
     ext = np.concatenate([2 * v[0] - v[padlen:0:-1], v, 2 * v[-1] - v[-2:-(padlen + 2):-1]])
-    fwd = _cascade(sections, ext, zi * ext[0])
-    back = _cascade(sections, fwd[::-1], zi * fwd[-1])
+    fwd = _cascade(sections, ext - ext[0]) + dc * ext[0]
+    back = _cascade(sections, fwd[::-1] - fwd[-1]) + dc * fwd[-1]
     return back[::-1][padlen:len(back) - padlen].reshape(x.shape)
