@@ -33,12 +33,12 @@ def test_odd_order_is_refused():
         highpass_sos(3, F_LO, 333.0)
 
 
-def _sample_by_sample(sos, x, padlen):
+def _sample_by_sample(sos, x, padlen, dtype=float):
     """The filter as vdcgen computed it before its block form (and as scipy's sosfiltfilt does):
     direct form II transposed, one sample after another, each pass from the steady state of its
-    first sample."""
-    sos = [tuple(map(float, r)) for r in sos]
-    zi = signal.sosfilt_zi(np.array(sos))
+    first sample; in `dtype`'s arithmetic."""
+    zi = signal.sosfilt_zi(sos).astype(dtype)
+    sos = [tuple(r) for r in np.asarray(sos, dtype)]
 
     def cascade(v, z):
         z, out = [list(r) for r in z], []
@@ -52,11 +52,11 @@ def _sample_by_sample(sos, x, padlen):
         return out
 
     cols = []
-    for v in np.reshape(x, (len(x), -1)).T:
+    for v in np.reshape(x, (len(x), -1)).T.astype(dtype):
         ext = np.concatenate([2 * v[0] - v[padlen:0:-1], v, 2 * v[-1] - v[-2:-(padlen + 2):-1]])
         fwd = cascade(ext, zi * ext[0])
         cols.append(cascade(fwd[::-1], zi * fwd[-1])[::-1][padlen:len(ext) - padlen])
-    return np.reshape(np.array(cols).T, np.shape(x))
+    return np.reshape(np.array(cols, float).T, np.shape(x))
 
 
 @pytest.mark.parametrize("Ts", [0.001, 0.003, 0.01])
@@ -74,3 +74,19 @@ def test_blocks_equal_the_sample_by_sample_filter(Ts, n):
     ref = _sample_by_sample(sos, x, pad)
     np.testing.assert_allclose(zero_phase(sos, x, pad), ref, rtol=0, atol=1e-12 * np.max(np.abs(x)))
     np.testing.assert_allclose(zero_phase(sos, x[:, 1], pad), ref[:, 1], rtol=0, atol=1e-12 * np.max(np.abs(x)))
+
+
+@pytest.mark.skipif(np.finfo(np.longdouble).eps >= np.finfo(float).eps, reason="long double is double here")
+@pytest.mark.parametrize("Ts", [0.001, 0.003])
+def test_blocks_round_less_than_sosfiltfilt(Ts):
+    """Off the recurrence in long double (64-bit mantissa), the block form's error is within that
+    of scipy's sosfiltfilt in double: a signal far from zero (a force on a surface) costs it nothing."""
+    rng = np.random.default_rng(3)
+    n = 2000
+    x = -2700.0 + np.cumsum(rng.normal(size=(n, 2)), axis=0) + 5.0 * np.sin(2 * np.pi * 17.0 * Ts * np.arange(n))[:, None]
+    sos = highpass_sos(ORDER, F_LO, 1.0 / Ts)
+    pad = int(round(0.5 / (F_LO * Ts)))
+    exact = _sample_by_sample(sos, x, pad, np.longdouble)
+    ours = np.max(np.abs(zero_phase(sos, x, pad) - exact))
+    scipys = np.max(np.abs(signal.sosfiltfilt(sos, x, axis=0, padlen=pad) - exact))
+    assert ours <= scipys and ours < 1e-13 * np.max(np.abs(x))
