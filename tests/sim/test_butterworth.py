@@ -1,4 +1,7 @@
 """vdcgen.sim.butterworth against scipy.signal: the same sections and the same zero-phase output."""
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from scipy import signal
@@ -90,3 +93,10 @@ def test_blocks_round_less_than_sosfiltfilt(Ts):
     ours = np.max(np.abs(zero_phase(sos, x, pad) - exact))
     scipys = np.max(np.abs(signal.sosfiltfilt(sos, x, axis=0, padlen=pad) - exact))
     assert ours <= scipys and ours < 1e-13 * np.max(np.abs(x))
+
+
+def test_the_simulation_does_not_import_scipy_signal():
+    """The point of this module: `vdcgen simulate`'s modules leave scipy.signal (≈ 1 s) unimported."""
+    code = "import sys, vdcgen.sim.api, vdcgen.sim.summary; print('scipy.signal' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
