@@ -17,11 +17,11 @@ high-pass), which is what is computed; its rounding follows the signal's excursi
 not its offset (tests/sim/test_butterworth.py: closer to a long-double run than sosfilt's).
 
 Blocks. A section is the state-space system s' = A s + B v, y = C s + D v of its recurrence;
-over a block of BLOCK samples its outputs are y = O s + T v (O_k = C A^k, T the lower-triangular
+over a block of L = BLOCK samples its outputs are y = O s + T v (O_k = C A^k, T the lower-triangular
 Toeplitz matrix of the impulse response) and the state after it A^L s + R v. The responses of
 all blocks and all channels to their own inputs are then matrix products at once, and only the
 2-vector s is carried in a loop, one step per block for all channels (docs/simulation.md,
-Oscillation: 3 ms for the detector on a 3334-sample rig run, 31 ms sample by sample in Python).
+Oscillation: 3–8 ms for the detector on a 3334-sample rig run, 23–33 ms sample by sample in Python).
 """
 from __future__ import annotations
 
