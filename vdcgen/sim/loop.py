@@ -266,12 +266,17 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     write_force = task_force_into(axes, f_contact)
     o_p, o_v, o_F, o_R, o_effort = port.out
     u_out, u_sample, outputs, advance = port.u_out, port.u_sample, port.outputs, port.advance
-    desired, desired_force, delay = scenario.desired, scenario.desired_force, scenario.delay
+    delay = scenario.delay
+    # the reference of every sample, once (scenario.desired_series: equal to desired(t) to the last bit)
+    times = np.arange(N + 1) * Ts
+    s_chi, s_dchi, s_ddchi = scenario.desired_series(times)
+    s_fd = scenario.desired_force_series(times, f_d_spec)
     # the record: the plant state y and V's nonzeros per sample, split into their series after the loop
     r_y, r_v = np.zeros((N + 1, plant.size)), np.zeros((N + 1, len(port.v_rows)))
     r_p, r_R, r_F, r_effort, r_u, r_ua = (rec[nm] for nm in ("p", "R", "F_env", "effort", "u", "u_applied"))
-    r_chi, r_dchi, r_fd, r_gf, r_fpr, r_mass, r_fault, r_status = (
-        rec[nm] for nm in ("chi_d", "dchi_d", "f_d", "Gf_used", "f_pr", "theta_mass", "fault", "status"))
+    rec["chi_d"][:], rec["dchi_d"][:], rec["f_d"][:] = s_chi, s_dchi, s_fd
+    r_gf, r_fpr, r_mass, r_fault, r_status = (
+        rec[nm] for nm in ("Gf_used", "f_pr", "theta_mass", "fault", "status"))
     isfinite, finite, total = np.isfinite, math.isfinite, sum
     sensed = [(rec[f"sensed_{nm}"], arg[nm]) for nm in SENSED if nm in arg]
     # computation delay: the command computed from the samples at t_k acts from t_{k+d}
@@ -280,10 +285,8 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         t = k * Ts
         u_out[:] = pending[0] if pending else 0.0
         outputs()
-        chi_d, dchi_d, ddchi_d = desired(t)
-        f_d = desired_force(t, f_d_spec)
         read(k)
-        a_chi[:], a_dchi[:], a_ddchi[:], a_fd[:] = chi_d, dchi_d, ddchi_d, f_d
+        a_chi[:], a_dchi[:], a_ddchi[:], a_fd[:] = s_chi[k], s_dchi[k], s_ddchi[k], s_fd[k]
         write_force(o_F)
         act = inject.get(k)
         if act is not None:
@@ -298,7 +301,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
             outputs()
         state_next = res["state_next"]
         r_y[k], r_p[k], r_v[k], r_F[k], r_R[k], r_effort[k] = y, o_p, o_v, o_F, o_R, o_effort
-        r_chi[k], r_dchi[k], r_fd[k], r_u[k], r_ua[k] = chi_d, dchi_d, f_d, u, u_act
+        r_u[k], r_ua[k] = u, u_act
         r_gf[k], r_mass[k], r_fault[k], r_status[k] = (res["f_contact_used"], state_next[i_mass], res["fault"][0],
                                                       res["status"][0])
         for r_in, a_in in sensed:
@@ -318,7 +321,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         advance()
         if t >= next_report:
             el = time.perf_counter() - t0
-            e = task_error(axes, chi_d, o_p, o_R.reshape(3, 3, order="F"))
+            e = task_error(axes, s_chi[k], o_p, o_R.reshape(3, 3, order="F"))
             progress(f"  t = {t:5.1f}/{scenario.duration:g} s  |χ_d − χ| = {np.linalg.norm(e) * 1e3:6.1f} mm (mrad)"
                      f"  |F_env| = {np.linalg.norm(o_F):8.0f} N  ({el:.1f} s wall, ×{t / el:.2f} real time)")
             next_report += progress_every

@@ -123,3 +123,33 @@ def sample(axes, seg: Segment, tau: float):
         idx = [ROTATIONAL.index(axes[k]) for k in rot]
         dchi[rot], ddchi[rot] = ds * w[idx], dds * w[idx]
     return chi, dchi, ddchi
+
+
+def quintic_series(tau: np.ndarray, duration: float) -> np.ndarray:
+    """`quintic` at every τ of `tau` → (len(tau), 3). Evaluated per τ with `quintic`'s own float
+    operations: numpy's vectorised power differs from libm's pow in the last bit, and the record
+    must not change."""
+    return np.array([quintic(x, duration) for x in tau.tolist()], float).reshape(len(tau), 3)
+
+
+def sample_series(axes, seg: Segment, tau: np.ndarray):
+    """`sample` at every τ of `tau` → χ_d, χ̇_d, χ̈_d of shape (len(tau), m), equal to it to the last
+    bit: the same operations, elementwise (the SO(3) exp and log of a rotational task per τ)."""
+    q = quintic_series(tau, seg.duration)
+    s, ds, dds = q[:, :1], q[:, 1:2], q[:, 2:]
+    d = seg.delta
+    chi, dchi, ddchi = seg.start + s * d, ds * d, dds * d
+    rot = rotational_axes(axes)
+    if rot:
+        idx = [ROTATIONAL.index(axes[k]) for k in rot]
+        w = (seg.R0 @ seg.psi)[idx]
+        chi[:, rot] = [pin.log3(seg.R0 @ pin.exp3(sk * seg.psi))[idx] for sk in s[:, 0].tolist()]
+        dchi[:, rot], ddchi[:, rot] = ds * w, dds * w
+    return chi, dchi, ddchi
+
+
+def force_series(seg: Segment, tau: np.ndarray):
+    """`force` at every τ of `tau` → (len(tau), m) (None: the spec's)."""
+    if seg.f0 is None:
+        return None
+    return seg.f0 + quintic_series(tau, seg.duration)[:, :1] * (seg.f1 - seg.f0)

@@ -156,6 +156,39 @@ class Scenario:
         end = self.segments[-1].end if self.segments else np.asarray(self.start, float)
         return end.copy(), np.zeros(len(end)), np.zeros(len(end))
 
+    def _segment_taus(self, t: np.ndarray):
+        """Per segment, the indices of the times `t` on it and their τ (as `desired` picks them)."""
+        t = np.asarray(t, float)
+        seg_of = np.searchsorted(np.asarray(self._ends, float), t, side="right")   # = bisect_right per t
+        for i, s in enumerate(self.segments):
+            on = np.flatnonzero(seg_of == i)
+            if len(on):
+                yield s, on, np.maximum(t[on] - s.t0, 0.0) / s.duration
+        yield None, np.flatnonzero(seg_of >= len(self.segments)), None
+
+    def desired_series(self, t: np.ndarray):
+        """`desired` at every time of `t` → χ_d, χ̇_d, χ̈_d of shape (len(t), m), equal to it to
+        the last bit (vdcgen.sim.path.sample_series); the loop samples the run's path once."""
+        m = len(self.segments[-1].end if self.segments else self.start)
+        out = tuple(np.zeros((len(t), m)) for _ in range(3))
+        for s, on, tau in self._segment_taus(t):
+            if s is None:
+                out[0][on] = self.segments[-1].end if self.segments else np.asarray(self.start, float)
+                continue
+            for o, v in zip(out, task_path.sample_series(self.axes, s, tau)):
+                o[on] = v
+        return out
+
+    def desired_force_series(self, t: np.ndarray, default) -> np.ndarray:
+        """`desired_force` at every time of `t` → (len(t), m)."""
+        default = np.asarray(default, float)
+        if not self.segments or self.segments[0].f0 is None:
+            return np.tile(default, (len(t), 1))
+        out = np.zeros((len(t), len(default)))
+        for s, on, tau in self._segment_taus(t):
+            out[on] = self.segments[-1].f1 if s is None else task_path.force_series(s, tau)
+        return out
+
     @property
     def path_length(self) -> float:
         return sum(s.duration for s in self.segments)
