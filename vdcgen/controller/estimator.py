@@ -46,31 +46,31 @@ def contact_force_estimate(ctl, q, pa, pb, lam):
     return _damped_task_force(ctl, q, _actuator_torques(ctl, q, pa, pb) - ctl.model.recursion.gravity_torques(q), lam)
 
 
-def dynamic_force_estimate(ctl, q, dq, ddq, pa, pb, theta_f: dict, lam):
+def dynamic_force_estimates(ctl, q, dq, ddq, pa, pb, theta_f: dict, lam):
     """Jᵀ Gf = τ_act − τ̂_friction − (M q̈ + C q̇ + g), solved damped like (E-26)   (E-31)
+    and the same without τ̂_friction (the `bare` estimate of (E-63)), from one evaluation of the
+    inverse dynamics (an output the step does not use is not in its graph).
 
     τ_act = J_x f_p and τ̂_friction = J_x Y_f(ẋ) θ̂_f per hydraulic actuator, with the measured
     ẋ = J_x q̇ and the controller's adapted friction coefficients; M q̈ + C q̇ + g is the VDC
     inverse dynamics at the nominal parameters, with q̈ a filtered difference of q̇."""
     tau_dyn = ctl.model.recursion.inverse_dynamics()(q, dq, ddq)
-    return _damped_task_force(ctl, q, _actuator_torques(ctl, q, pa, pb, dq, theta_f) - tau_dyn, lam)
+    return tuple(_damped_task_force(ctl, q, _actuator_torques(ctl, q, pa, pb, dq, th) - tau_dyn, lam)
+                 for th in (theta_f, None))
 
 
 CREEP_SHARE = 0.75     # the middle of the describing-function bracket [1/2, 1] of (E-63)
 
 
-def friction_force_estimate(ctl, J, bare, rates, sliding, axis: int):
+def friction_force_estimate(ctl, bare, v, v_mean, sliding, axis: int):
     """Gf of (E-63) from one period (N samples, newest first) of the estimates of (E-31) without
-    friction (`bare`, m each) and of the joint rates q̇ (n each), and (E-31) itself (`sliding`):
+    friction (`bare`, m each) and of the tool's rates (`v` = J q̇ per sample, m each, J at the newest q;
+    `v_mean` their period mean), and (E-31) itself (`sliding`):
 
     creep    (the dither swings the tool through rest: |mean χ̇| < A_n on every axis, and D_n > 0)
              Gf = mean(bare) − ¾ D_n mean(χ̇_n) e_n       D_n, A_n the dither's slope and speed along n
-    else     Gf = (E-31), the adapted friction removed
-
-    χ̇ = J q̇ per sample with J at the newest q."""
-    v = [ca.mtimes(J, r) for r in rates]
+    else     Gf = (E-31), the adapted friction removed"""
     D, A = in_phase_slope([b[axis] for b in bare], [w[axis] for w in v])
-    v_mean = period_mean(v)
     creeping = ca.logic_and(ca.mmax(ca.fabs(v_mean)) < A, D > 0)
     e = ca.DM([1.0 if i == axis else 0.0 for i in range(ctl.m)])
     return ca.if_else(creeping, period_mean(bare) - CREEP_SHARE * D * v_mean[axis] * e, sliding)

@@ -37,7 +37,7 @@ from . import supervision as sup
 from .adaptation import projection_update
 from .dither import (dither_axis, dither_command, dither_direction, dither_gate, next_phase, period_mean,
                      phase_index, window_samples)
-from .estimator import (contact_force_estimate, contact_force_estimate_function, dynamic_force_estimate,
+from .estimator import (contact_force_estimate, contact_force_estimate_function, dynamic_force_estimates,
                         friction_force_estimate)
 from .filters import lowpass, ramp_filter_matrices
 from .impedance import AXES, contact_power_flow, gains, required_velocity, selection_matrix
@@ -266,12 +266,12 @@ class Controller:
             theta_f = {j: x[lay[f"{j}.theta_f"]] for j in self.pressured}
             # q̈ for the dynamic estimate: a filtered difference of q̇ (E-25)
             ddq = lowpass(x[lay["ddq_filt"]], (dq - ca.if_else(first, dq, x[lay["dq_prev"]])) / self.Ts, alpha)
-            Gf = dynamic_force_estimate(self, q, dq, ddq, p["pa"], p["pb"], theta_f, lam)         # (E-31)
+            # (E-31), and (E-31) without its friction term for (E-63)
+            Gf, bare = dynamic_force_estimates(self, q, dq, ddq, p["pa"], p["pb"], theta_f, lam)   # (E-31)
         else:
             Gf = p["f_contact"]
         window, gate = {}, None
         if spec.contact.force == "estimated_friction":     # under the dither: its period's mean, the friction read (E-63)
-            bare = dynamic_force_estimate(self, q, dq, ddq, p["pa"], p["pb"], None, lam)       # (E-31) without friction
             Gf, window, gate = self.friction_estimate(x, dq, J, bare, Gf, first)
         Gf, filtered = self.force_filter(x, Gf, first, p["params"])
         filtered.update(window)
@@ -287,8 +287,10 @@ class Controller:
         lay, N = self.layout, self.model.spec.contact.dither.period_samples
         forces, f_next = window_samples(x[lay["f_window"]], bare, first, N)
         rates, r_next = window_samples(x[lay["rate_window"]], dq, first, N)
-        gate = dither_gate(ca.mtimes(J, period_mean(rates)), self.model.spec.contact.dither.speed)
-        Gf = friction_force_estimate(self, J, forces, rates, sliding, dither_axis(self.model.spec))
+        v = [ca.mtimes(J, r) for r in rates]                     # χ̇ per sample, J at the newest q
+        v_mean = period_mean(v)
+        gate = dither_gate(v_mean, self.model.spec.contact.dither.speed)
+        Gf = friction_force_estimate(self, forces, v, v_mean, sliding, dither_axis(self.model.spec))
         return Gf, {"f_window": f_next, "rate_window": r_next}, gate
 
     def force_filter(self, x, Gf, first, P):
@@ -469,8 +471,8 @@ class Controller:
         N, n = contact.dither.period_samples, dither_axis(self.model.spec)
         k = phase_index(x[lay["dither_phase"]], N)
         e = ca.DM([1.0 if i == n else 0.0 for i in range(self.m)])
-        lam2 = self.model.spec.control.jacobian_damping ** 2
-        w = ca.mtimes(s.J.T, self.task_solve(ca.mtimes(s.J, s.J.T) + lam2 * ca.DM.eye(self.m), e))   # J⁺ e_n, damped
+        lam = s.inputs["params"][self.params_layout["jacobian_damping"]]          # the runtime λ, as the estimate's
+        w = ca.mtimes(s.J.T, self.task_solve(ca.mtimes(s.J, s.J.T) + lam ** 2 * ca.DM.eye(self.m), e))   # J⁺ e_n, damped
         rates = ca.vertcat(*[s.linkage[j.name][1] * w[j.index] if j.name in self.pressured else 0
                              for j in self.model.joints])
         g = s.dither_gate
