@@ -255,7 +255,7 @@ def test_sensors_read_both_hydraulic_actuators_and_the_motors_encoder():
     for mode in ("angles", "pistons"):
         model = SimpleNamespace(spec=SimpleNamespace(control=SimpleNamespace(joint_sensors=mode),
                                                      sample_time=spec.sample_time))
-        reader, positions = _sensors(model, plant, sensors, np.random.default_rng(0), 3)
+        reader, positions, _ = _sensors(model, plant, sensors, np.random.default_rng(0), 3)
         q_m, dq_m, pa_m, pb_m = np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2)
         reader(y, q_m, dq_m, pa_m, pb_m)(1)
         np.testing.assert_array_equal(pa_m, y[[6, 10]])

@@ -215,6 +215,16 @@ class CFunction:
         for load, v in zip(self._loaders, inputs):
             load(v)
 
+    @property
+    def c_call(self) -> tuple[int, int, int, int, int, int]:
+        """(the function's address, arg, res, iw, w, mem): what C code needs to call it on these
+        buffers itself, `f(arg, res, iw, w, mem)` (vdcgen.sim.compiled_loop); valid while this
+        object is open."""
+        self._check_open()
+        fn = self.library.cdll[self.name]
+        return (ctypes.cast(fn, ctypes.c_void_p).value, ctypes.addressof(self._arg), ctypes.addressof(self._res),
+                int(self._iw.ctypes.data), int(self._w.ctypes.data), int(self.mem))
+
     def call_raw(self) -> None:
         """Evaluate on the current `nz_in` buffers into `nz_out` (no marshalling)."""
         flag = self._raw()

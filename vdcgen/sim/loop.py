@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -35,13 +36,13 @@ from ..emit.writer import write_directory
 from ..harness import Harness
 from ..model import Model
 from ..plant import make_rng, quantiser
-from ..plant.sensors import noisy_pressure_reading, pressure_lag, pressure_noise
+from ..plant.sensors import lag_coefficients, noisy_pressure_reading, pressure_lag, pressure_noise
 from ..spec import Spec, load_spec
 from ..controller.params import default_params
 from ..controller.step import initial_state, state_layout
 from ..plant.compiled import CompiledPlant
 from .preflight import controller_spec, inverse_kinematics, prepare, start_guess, task_error  # noqa: F401 (API)
-from . import injection
+from . import compiled_loop, injection
 from .scenario import Scenario
 
 
@@ -69,9 +70,11 @@ class _PlantPort:
     Python plant (`Plant.rk4`, `Plant.outputs`) copies into the same kind of arrays."""
 
     def __init__(self, plant, h: float, substeps: int, backend: str):
+        self.plant = plant
         if backend == "c":
             cplant = CompiledPlant(plant, h, substeps)
             sample, out = cplant.sample_function, cplant.outputs_function
+            self.sample_function, self.outputs_function = sample, out     # for vdcgen.sim.compiled_loop
             self.y, self.u_sample = sample.nz_in
             y_next, = sample.nz_out
             o_y, self.u_out = out.nz_in
@@ -112,15 +115,22 @@ def _sensors(model, plant, sensors, rng, samples: int):
     them), through the transmitters' lag when `sensors.pressure_bandwidth` > 0 (`pressure_lag`,
     advanced once per sample). `y` is one array for the whole run. The noise of all `samples` + 1 samples is drawn at
     once: the same numbers, in the same order, as one `pressure_reading` per sample; the readings
-    are `encoder_reading`'s and `noisy_pressure_reading`'s, written into the step's input arrays."""
+    are `encoder_reading`'s and `noisy_pressure_reading`'s, written into the step's input arrays.
+    Third: the same sensors as data (the noise, the encoder steps, the pressures' indices in y, the
+    lag's coefficients, the readers) for vdcgen.sim.compiled_loop."""
     pistons = model.spec.control.joint_sensors == "pistons"
     n, lay, ctrl = plant.n, plant.layout, plant.controlled      # the controller reads its joints only
     drives = [plant.drives[j] for j in ctrl]
     readers = [(k, d.joint, f) for k, d in enumerate(drives) if (f := d.kind.sensed(d.params, pistons)) is not None]
     i_a, i_b = (np.array(lay.pressure_indices(side), np.intp) for side in (0, 1))
     noise = pressure_noise(sensors, (samples + 1, len(i_a), 2), rng)
-    encoder = quantiser([d.kind.sensed_step(d.params, sensors, pistons) for d in drives])   # encoder_reading
+    steps = np.array([d.kind.sensed_step(d.params, sensors, pistons) for d in drives], float)
+    encoder = quantiser(steps)                                                           # encoder_reading
     lag = pressure_lag(sensors, model.spec.sample_time)      # the transmitters' bandwidth (None: ideal)
+    parts = SimpleNamespace(noise=noise, steps=steps, i_a=i_a, i_b=i_b, readers=readers,
+                            full_scale=sensors.pressure_full_scale,
+                            lag_coefficients=(None if lag is None else
+                                              lag_coefficients(sensors.pressure_bandwidth, model.spec.sample_time)))
     lagged = np.zeros((2, len(i_a)))
 
     def positions(q, out=None):
@@ -146,7 +156,7 @@ def _sensors(model, plant, sensors, rng, samples: int):
                 noisy_pressure_reading(sensors, lagged[0], noise_a[k], pa_m)
                 noisy_pressure_reading(sensors, lagged[1], noise_b[k], pb_m)
         return read
-    return reader, positions
+    return reader, positions, parts
 
 
 def _step_buffers(step, n_state: int, m: int, n: int, nh: int, n_params: int):
@@ -221,7 +231,7 @@ def _info(setup, model, params, scenario, Ts, sub, backend) -> dict:
 
 
 def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_every: float = 5.0,
-        backend: str = "c", builder=None, before_loop=None):
+        backend: str = "c", builder=None, before_loop=None, loop: str = "c"):
     """Simulate `scenario`; returns (time-series dict, info dict).
 
     backend "c": the plant compiled to C (vdcgen.plant.compiled, the same equations, one foreign call
@@ -229,7 +239,10 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     reference the compiled plant is tested against. `builder(spec, gen_dir, progress)` → (model,
     step) builds the controller (default: this module's `build_controller`, looked up at the call;
     vdcgen.sweep keeps the ones it built). `before_loop()`, if given, is called after the build,
-    before the loop's clock starts (vdcgen.sim.api: the plotting process's imports done)."""
+    before the loop's clock starts (vdcgen.sim.api: the plotting process's imports done).
+    `loop` "c": the samples run in vdcgen.sim.compiled_loop (one C call per chunk) wherever it
+    applies, else (and with "python") in the Python loop below, the reference it equals to the
+    last bit; info["loop"] says which ran."""
     t_build = time.perf_counter()
     setup = prepare(spec_path, scenario, Path(gen_dir) / "specs")       # exit 2 before compiling
     scenario = setup.scenario                                            # bound to the task axes
@@ -257,7 +270,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     if before_loop is not None:
         before_loop()
     t0, next_report, ok = time.perf_counter(), progress_every, True
-    reader, positions = _sensors(model, plant, params.sensors, make_rng(params.sensors.seed), N)
+    reader, positions, parts = _sensors(model, plant, params.sensors, make_rng(params.sensors.seed), N)
     read = reader(y, arg["q"], arg["dq"], arg.get("pa"), arg.get("pb"))
     xs[:] = initial_state(model)   # the step's bumpless first start: f_pr's derivative, every filter at rest
     if lay.has("q_prev"):          # the joint-rate estimate's last reading (E-25)
@@ -279,58 +292,91 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         rec[nm] for nm in ("Gf_used", "f_pr", "theta_mass", "fault", "status"))
     isfinite, finite, total = np.isfinite, math.isfinite, sum
     sensed = [(rec[f"sensed_{nm}"], arg[nm]) for nm in SENSED if nm in arg]
-    # computation delay: the command computed from the samples at t_k acts from t_{k+d}
-    pending = [np.zeros(n) for _ in range(delay)]          # plant-sized: a passive joint's entry stays 0
-    for k in range(N + 1):
-        t = k * Ts
-        u_out[:] = pending[0] if pending else 0.0
-        outputs()
-        read(k)
-        a_chi[:], a_dchi[:], a_ddchi[:], a_fd[:] = s_chi[k], s_dchi[k], s_ddchi[k], s_fd[k]
-        write_force(o_F)
-        act = inject.get(k)
-        if act is not None:
-            act()
-        call_step()
-        u = np.zeros(n)
-        u[ctrl] = res["u"]
-        pending.append(u)
-        u_act = pending.pop(0)
-        if delay == 0:
-            u_out[:] = u_act
+    parts.force_rows = [(i, "xyz".index(a)) for i, a in enumerate(axes) if a in "xyz"]   # task_force_into's
+    compiled = loop == "c" and compiled_loop.applies(port, step, parts)
+    info["loop"] = "compiled (vdcgen.sim.compiled_loop)" if compiled else "python"
+    if compiled:
+        series = {"chi_d": s_chi, "dchi_d": s_dchi, "ddchi_d": s_ddchi, "f_d": s_fd}
+        cl = compiled_loop.ClosedLoop(port, step, arg, res, parts, series, rec, r_y, r_v, i_mass, scenario.delay,
+                                      N, len(xs))
+        k = 0
+        events = sorted(k for k in inject if k <= N)
+        while k <= N:
+            act = inject.get(k)
+            if act is not None:        # the injection acts between the sensors and the step
+                cl.sense(k)
+                act()
+            later = [e for e in events if e > k]
+            k_report = compiled_loop.report_sample(k, next_report, Ts)
+            stop = min(N + 1, later[0] if later else N + 1, k_report + 1)
+            stopped = cl.run(k, stop, sensed=act is not None)
+            if stopped is not None:
+                ok, N = False, stopped
+                progress(f"  non-finite state at t = {stopped * Ts:.3f} s: stopping")
+                break
+            k = stop
+            if stop - 1 == k_report and k_report < N:
+                progress(_progress_line(axes, k_report * Ts, scenario.duration, s_chi[k_report], port.out, t0))
+                next_report += progress_every
+    else:
+        # computation delay: the command computed from the samples at t_k acts from t_{k+d}
+        pending = [np.zeros(n) for _ in range(delay)]          # plant-sized: a passive joint's entry stays 0
+        for k in range(N + 1):
+            t = k * Ts
+            u_out[:] = pending[0] if pending else 0.0
             outputs()
-        state_next = res["state_next"]
-        r_y[k], r_p[k], r_v[k], r_F[k], r_R[k], r_effort[k] = y, o_p, o_v, o_F, o_R, o_effort
-        r_u[k], r_ua[k] = u, u_act
-        r_gf[k], r_mass[k], r_fault[k], r_status[k] = (res["f_contact_used"], state_next[i_mass], res["fault"][0],
-                                                      res["status"][0])
-        for r_in, a_in in sensed:
-            r_in[k] = a_in
-        if nh:
-            r_fpr[k] = res["f_pr"]
-        xs[:] = state_next
-        # a sum is finite only if every term is (inf, nan propagate); if not, the exact test
-        if not finite(total(y.tolist()) + total(u.tolist())) and not (isfinite(y).all() and isfinite(u).all()):
-            ok = False
-            progress(f"  non-finite state at t = {t:.3f} s: stopping")
-            N = k
-            break
-        if k == N:
-            break
-        u_sample[:] = u_act
-        advance()
-        if t >= next_report:
-            el = time.perf_counter() - t0
-            e = task_error(axes, s_chi[k], o_p, o_R.reshape(3, 3, order="F"))
-            progress(f"  t = {t:5.1f}/{scenario.duration:g} s  |χ_d − χ| = {np.linalg.norm(e) * 1e3:6.1f} mm (mrad)"
-                     f"  |F_env| = {np.linalg.norm(o_F):8.0f} N  ({el:.1f} s wall, ×{t / el:.2f} real time)")
-            next_report += progress_every
+            read(k)
+            a_chi[:], a_dchi[:], a_ddchi[:], a_fd[:] = s_chi[k], s_dchi[k], s_ddchi[k], s_fd[k]
+            write_force(o_F)
+            act = inject.get(k)
+            if act is not None:
+                act()
+            call_step()
+            u = np.zeros(n)
+            u[ctrl] = res["u"]
+            pending.append(u)
+            u_act = pending.pop(0)
+            if delay == 0:
+                u_out[:] = u_act
+                outputs()
+            state_next = res["state_next"]
+            r_y[k], r_p[k], r_v[k], r_F[k], r_R[k], r_effort[k] = y, o_p, o_v, o_F, o_R, o_effort
+            r_u[k], r_ua[k] = u, u_act
+            r_gf[k], r_mass[k], r_fault[k], r_status[k] = (res["f_contact_used"], state_next[i_mass], res["fault"][0],
+                                                          res["status"][0])
+            for r_in, a_in in sensed:
+                r_in[k] = a_in
+            if nh:
+                r_fpr[k] = res["f_pr"]
+            xs[:] = state_next
+            # a sum is finite only if every term is (inf, nan propagate); if not, the exact test
+            if not finite(total(y.tolist()) + total(u.tolist())) and not (isfinite(y).all() and isfinite(u).all()):
+                ok = False
+                progress(f"  non-finite state at t = {t:.3f} s: stopping")
+                N = k
+                break
+            if k == N:
+                break
+            u_sample[:] = u_act
+            advance()
+            if t >= next_report:
+                progress(_progress_line(axes, t, scenario.duration, s_chi[k], port.out, t0))
+                next_report += progress_every
     _split_record(rec, r_y, r_v, port.v_rows, plant, Ts)
     rec = {k: v[:N + 1] for k, v in rec.items()}
     rec["retune_params"] = np.array([runtime] + injection.retuned(setup.injections, runtime))
     info.update(wall_s=time.perf_counter() - t0, build_s=t_build, simulated_s=rec["t"][-1], finite=ok,
                 scenario=scenario)         # bound to the spec (not for summary.json)
     return rec, info
+
+
+def _progress_line(axes, t: float, duration: float, chi_d, out, t0: float) -> str:
+    """The loop's progress line at time t: the task error and the contact force of that sample."""
+    o_p, _, o_F, o_R, _ = out
+    el = time.perf_counter() - t0
+    e = task_error(axes, chi_d, o_p, o_R.reshape(3, 3, order="F"))
+    return (f"  t = {t:5.1f}/{duration:g} s  |χ_d − χ| = {np.linalg.norm(e) * 1e3:6.1f} mm (mrad)"
+            f"  |F_env| = {np.linalg.norm(o_F):8.0f} N  ({el:.1f} s wall, ×{t / el:.2f} real time)")
 
 
 def _split_record(rec, r_y, r_v, v_rows, plant, Ts):

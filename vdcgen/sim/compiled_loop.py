@@ -1,0 +1,164 @@
+"""The closed loop in compiled code: vdcgen/sim/closed_loop.c, one call from Python per chunk.
+
+The chunk runs, sample by sample, what vdcgen.sim.loop's Python loop runs (the encoders, the
+transmitters with their lag and the noise drawn before the run, the reference sampled before the
+run, the ideal force sensor, the generated controller step, the delay queue, the record, the plant
+sample), through the harness's own buffers of the step and the plant: the same libraries, the same
+operations, so the record is the same to the last bit (tests/sim/test_compiled_loop.py).
+
+A chunk ends where Python has something to do: a sample with a fault injection or a retune
+(vdcgen.sim.injection acts between the sensors and the step: `sense`, the injection, then the run
+from the step on), a progress line, the run's end. Piston sensors (control.joint_sensors:
+pistons: each reading is its mechanism's x(θ), a Python function) and a plant or a step that is not
+a harness CFunction (backend="python", a sweep's or a test's wrapper) keep the Python loop.
+"""
+from __future__ import annotations
+
+import ctypes
+import functools
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..harness import Harness
+from ..harness.errors import CallError
+
+SOURCE = Path(__file__).with_name("closed_loop.c")
+I64, F64 = ctypes.c_longlong, ctypes.c_double
+P = ctypes.c_void_p
+
+
+class _Call(ctypes.Structure):
+    _fields_ = [("f", P), ("arg", P), ("res", P), ("iw", P), ("w", P), ("mem", I64)]
+
+
+def _fields(names: str, t) -> list:
+    return [(nm, t) for nm in names.split()]
+
+
+class _Loop(ctypes.Structure):
+    """closed_loop.c's `vdc_loop`, field for field."""
+    _fields_ = (_fields("n nc m nh ny nv n_mass n_force n_state delay N", I64)
+                + [("outputs", _Call), ("step", _Call), ("sample", _Call)]
+                + _fields("y y_next o_y u_out u_sample o_p o_v o_F o_R o_effort", P)
+                + _fields("a_state a_chi a_dchi a_ddchi a_fd a_q a_dq a_pa a_pb a_f", P)
+                + _fields("r_u r_state_next r_gf r_fault r_status r_fpr", P)
+                + _fields("ctrl i_a i_b enc_step", P) + [("enc_all_positive", I64)]
+                + [("noise", P), ("p_full_scale", F64)] + _fields("lag_on lag_started", I64)
+                + _fields("lag_a lag_c", F64) + _fields("lag_y lag_p lag_in", P)
+                + _fields("force_i force_j s_chi s_dchi s_ddchi s_fd queue", P) + [("head", I64), ("u", P)]
+                + _fields("rec_y rec_p rec_v rec_F rec_R rec_effort rec_u rec_ua rec_gf rec_mass rec_fault "
+                          "rec_status rec_fpr rec_q rec_dq rec_pa rec_pb rec_f i_mass", P)
+                + [("stopped_at", I64)])
+
+
+@functools.lru_cache(maxsize=None)
+def _library():
+    """(vdc_loop_sense, vdc_loop_run) of the compiled closed_loop.c (the harness's build cache)."""
+    lib = Harness.from_sources([SOURCE]).library
+    size = lib.symbol("vdc_loop_size")
+    size.restype, size.argtypes = I64, []
+    if size() != ctypes.sizeof(_Loop):
+        raise RuntimeError(f"closed_loop.c's vdc_loop is {size()} bytes, its ctypes mirror {ctypes.sizeof(_Loop)}")
+    sense, run = lib.symbol("vdc_loop_sense"), lib.symbol("vdc_loop_run")
+    sense.restype, sense.argtypes = ctypes.c_int, [ctypes.POINTER(_Loop), I64]
+    run.restype, run.argtypes = ctypes.c_int, [ctypes.POINTER(_Loop), I64, I64, I64]
+    return lib, sense, run
+
+
+def applies(port, step, sensors) -> bool:
+    """The compiled loop runs this run: the compiled plant, a harness step, no piston readers."""
+    if not (hasattr(port, "sample_function") and hasattr(step, "c_call")) or sensors.readers:
+        return False
+    return all(f.library.int_size == 8 for f in (step, port.sample_function, port.outputs_function))
+
+
+def _ptr(a) -> int | None:
+    """The address of a C-contiguous array that stays alive in the caller (None: NULL)."""
+    if a is None:
+        return None
+    assert a.flags.c_contiguous and a.dtype in (np.float64, np.int64), a.dtype
+    return a.ctypes.data
+
+
+def _call(fn) -> _Call:
+    f, arg, res, iw, w, mem = fn.c_call
+    return _Call(f, arg, res, iw, w, mem)
+
+
+class ClosedLoop:
+    """The `vdc_loop` of one run, bound to its buffers (kept alive here as long as the loop)."""
+
+    def __init__(self, port, step, arg, res, sensors, series, rec, r_y, r_v, i_mass, delay, N, n_state):
+        lib, self._sense, self._run = _library()
+        plant = port.plant
+        n, nc, nh = plant.n, len(plant.controlled), len(plant.layout.hydraulic)
+        m = len(arg["chi_d"])
+        lag = sensors.lag_coefficients
+        keep = {
+            "ctrl": np.ascontiguousarray(plant.controlled, np.int64),
+            "i_a": np.ascontiguousarray(sensors.i_a, np.int64), "i_b": np.ascontiguousarray(sensors.i_b, np.int64),
+            "enc_step": np.ascontiguousarray(sensors.steps, np.float64),
+            "noise": np.ascontiguousarray(sensors.noise, np.float64),
+            "lag_y": np.zeros(2 * nh), "lag_p": np.zeros(2 * nh), "lag_in": np.zeros(2 * nh),
+            "force_i": np.array([i for i, _ in sensors.force_rows], np.int64),
+            "force_j": np.array([j for _, j in sensors.force_rows], np.int64),
+            "queue": np.zeros(max(delay, 1) * n), "u": np.zeros(n),
+            "i_mass": np.ascontiguousarray(i_mass, np.int64),
+            **{f"s_{k}": np.ascontiguousarray(v, np.float64) for k, v in series.items()},
+        }
+        self._keep = (keep, port, step, arg, res, rec, r_y, r_v)
+        if nh and ("pa" not in arg or len(arg["pa"]) != nh):
+            raise ValueError("the step's pressure inputs do not match the plant's hydraulic actuators")
+        L = _Loop(n=n, nc=nc, m=m, nh=nh, ny=plant.size, nv=len(port.v_rows), n_mass=len(i_mass),
+                  n_force=len(keep["force_i"]), n_state=n_state, delay=delay, N=N,
+                  outputs=_call(port.outputs_function), step=_call(step), sample=_call(port.sample_function),
+                  enc_all_positive=int(bool(sensors.steps.size) and float(np.min(sensors.steps)) > 0.0),
+                  p_full_scale=sensors.full_scale, lag_on=int(lag is not None), lag_started=0,
+                  lag_a=lag[0] if lag else 0.0, lag_c=lag[1] if lag else 0.0, head=0, stopped_at=-1)
+        y_next, = port.sample_function.nz_out
+        o_y = port.outputs_function.nz_in[0]
+        o_p, o_v, o_F, o_R, o_effort = port.out
+        bound = {"y": port.y, "y_next": y_next, "o_y": o_y, "u_out": port.u_out, "u_sample": port.u_sample, "o_p": o_p,
+                 "o_v": o_v, "o_F": o_F, "o_R": o_R, "o_effort": o_effort,
+                 **{f"a_{k}": arg.get(k) for k in ("state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb")},
+                 "a_f": arg["f_contact"],
+                 "r_u": res["u"], "r_state_next": res["state_next"], "r_gf": res["f_contact_used"],
+                 "r_fault": res["fault"], "r_status": res["status"], "r_fpr": res.get("f_pr") if nh else None,
+                 "rec_y": r_y, "rec_v": r_v,
+                 **{f"rec_{k}": rec[k] for k in ("p", "R", "effort", "u")},
+                 "rec_F": rec["F_env"], "rec_ua": rec["u_applied"], "rec_gf": rec["Gf_used"],
+                 "rec_mass": rec["theta_mass"], "rec_fault": rec["fault"], "rec_status": rec["status"],
+                 "rec_fpr": rec["f_pr"] if nh else None,
+                 **{f"rec_{k}": rec[f"sensed_{k}"] for k in ("q", "dq")},
+                 "rec_pa": rec["sensed_pa"] if nh else None, "rec_pb": rec["sensed_pb"] if nh else None,
+                 "rec_f": rec["sensed_f_contact"], **keep}
+        renamed = {"a_chi_d": "a_chi", "a_dchi_d": "a_dchi", "a_ddchi_d": "a_ddchi", "a_f_d": "a_fd",
+                   "s_chi_d": "s_chi", "s_dchi_d": "s_dchi", "s_ddchi_d": "s_ddchi", "s_f_d": "s_fd"}
+        for k, a in bound.items():
+            setattr(L, renamed.get(k, k), _ptr(a))
+        self.loop = L
+        self._ref = ctypes.byref(L)
+
+    def sense(self, k: int) -> None:
+        """Sample k's plant outputs, sensors and reference into the step's inputs (before an injection)."""
+        flag = self._sense(self._ref, k)
+        if flag:
+            raise CallError(f"closed loop: a generated function returned error flag {flag} at sample {k}")
+
+    def run(self, k0: int, k1: int, sensed: bool = False) -> int | None:
+        """Samples k0 … k1 − 1; the sample at which a non-finite y or u stopped the run, else None."""
+        flag = self._run(self._ref, k0, k1, int(sensed))
+        if flag:
+            raise CallError(f"closed loop: a generated function returned error flag {flag} in samples {k0}…{k1 - 1}")
+        s = self.loop.stopped_at
+        return None if s < 0 else int(s)
+
+
+def report_sample(k: int, next_report: float, Ts: float) -> int:
+    """The first sample k' >= k whose time k' Ts reaches next_report (the Python loop's `t >= next_report`)."""
+    kr = max(k, int(math.floor(next_report / Ts)) - 1)
+    while kr * Ts < next_report:
+        kr += 1
+    return kr
