@@ -134,10 +134,5 @@ def tables(res: dict) -> str:
     return "\n".join(lines)
 
 
-if __name__ == "__main__":
-    import json
-    import sys
-    sys.path.insert(0, str(ROOT))
-    res = run()
-    (Path(__file__).with_name("loop.json")).write_text(json.dumps(res, indent=2) + "\n")
-    print(tables(res))
+if __name__ == "__main__":          # the tables only; `python -m bench --only loop` keeps them in results.json
+    print(tables(run()))

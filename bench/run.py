@@ -14,12 +14,15 @@ scaling study; writes bench/results.json and prints each part's table.
 
 5. Faults (bench/faults.py): issue 20's fault scenarios (specs/scenarios/faults/) against their
    fault-free twins; bench/faults.json and bench/faults.md. `faults` in results.json.
-6. Agreement (bench/agreement.py, only with --only agreement: every case takes two fresh
+6. Loop (bench/loop.py): the compiled closed loop against the Python loop and against its physical
+   limit (one step + one plant sample per period), and the plant integrator's accuracy over its
+   substep against the finest. `loop`.
+7. Agreement (bench/agreement.py, only with --only agreement: every case takes two fresh
    processes): `check --scenario`'s closed-loop verdict against `simulate`'s oscillation over the
    shipped specs' scenarios in five variants each; bench/agreement.json and bench/agreement.md.
    `agreement` in results.json.
 
-Options: --only PART ... and --skip PART ... (parts: side-by-side, end-to-end, simulate, specs, scaling, faults,
+Options: --only PART ... and --skip PART ... (parts: side-by-side, end-to-end, simulate, loop, specs, scaling, faults,
 agreement; the stored results of the parts not run are kept), --no-scaling, --scaling-only, --ns N ...,
 --lagrangian-budget SECONDS, --rounds R. Run from the repository: `python -m bench` or
 `python bench/run.py`.
@@ -35,14 +38,14 @@ from pathlib import Path
 if __package__ in (None, ""):                       # `python bench/run.py`: the repository on the path
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench import agreement, endtoend, faults, scaling, side_by_side, specs   # noqa: E402
+from bench import agreement, endtoend, faults, loop, scaling, side_by_side, specs   # noqa: E402
 from bench.cpp import MissingDependency             # noqa: E402
 from bench.plot import plot                          # noqa: E402
 from bench.report import table                       # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results.json"
 PLOT = RESULTS.with_name("scaling.png")
-PARTS = ("side-by-side", "end-to-end", "simulate", "specs", "scaling", "faults", "agreement")
+PARTS = ("side-by-side", "end-to-end", "simulate", "loop", "specs", "scaling", "faults", "agreement")
 ON_REQUEST = ("simulate", "agreement")               # run only when named (end-to-end holds simulate)
 
 
@@ -106,6 +109,14 @@ def main(argv=None) -> int:
         result.setdefault("end_to_end", {}).update(simulate=sim["simulate"], simulate_load_average_1min=sim["load_average_1min"])
         result["end_to_end"].setdefault("met", {}).update(sim["met"])
         tables.append(endtoend.simulate_table(sim))
+        say(tables[-1])
+        _save(result)
+    if "loop" in args.parts:
+        say("the closed loop, compiled and in Python, against its physical limit; the integrator's accuracy ...")
+        lr = loop.run(progress=say)
+        lr["load_average_1min"] = os.getloadavg()[0]
+        result["loop"] = lr
+        tables.append(loop.tables(lr))
         say(tables[-1])
         _save(result)
     if "specs" in args.parts:

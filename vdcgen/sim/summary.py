@@ -73,7 +73,7 @@ METRICS = ("simulated_s", "finite", "controller_faults", "surface_y_m", "force_f
            "settle_error_frac", "overshoot_frac", "realtime_factor", "wall_s", "unexplained_fault_samples",
            "max_injection_du")
 # the text of summary.json, and its lists and mappings (null where they do not apply)
-TEXT = ("scenario", "description", "controller_force", "force_filter_type", "integrator", "backend")
+TEXT = ("scenario", "description", "controller_force", "force_filter_type", "integrator", "backend", "loop")
 NESTED = ("axes", "plane", "pressure_range_Pa", "limit_violations", "valve_hf_rms_each", "oscillation_band_hz",
           "force_window_s", "injections", "unexplained_faults", "rendered_impedance")
 
@@ -258,7 +258,7 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
          "noise": scenario.noise, "payload_mass_kg": info["payload_mass"],
          "contact_stiffness_N_per_m": scenario.contact.get("k", 3.0e5) if plane is not None else None,
          "Ts_s": Ts, "substep_s": info["substep"], "integrator": info["integrator"],
-         "backend": info.get("backend"), "delay_samples": info.get("delay_samples")}
+         "backend": info.get("backend"), "loop": info.get("loop"), "delay_samples": info.get("delay_samples")}
     s.update(error_keys(rec, sig, contact))
     s.update(actuator_keys(rec, info))
     s.update(limit_keys(rec, info))

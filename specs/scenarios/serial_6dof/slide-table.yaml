@@ -21,4 +21,4 @@ contact: {k: 1.0e+5, n: 1.0, damping: 1.5, mu: 0.2}
 force: measured
 delay: 1
 noise: true
-substep: 1.0e-4
+substep: 5.0e-5     # converged (bench/loop.py), as press-table
