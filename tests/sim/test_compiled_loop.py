@@ -4,6 +4,7 @@ pressure noise, the transmitters' lag, no delay and a longer one, fault injectio
 between the sensors and the step, progress chunks, a run stopped by a non-finite state."""
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 
 import numpy as np
@@ -27,7 +28,7 @@ def _both(spec, scenario, gen, progress_every=5.0):
 def _same(rec_py, rec_c):
     assert rec_py.keys() == rec_c.keys()
     differ = [k for k in rec_py if rec_py[k].shape != rec_c[k].shape
-              or not np.array_equal(rec_py[k], rec_c[k], equal_nan=True)]
+              or rec_py[k].tobytes() != rec_c[k].tobytes()]            # bit for bit: −0.0 and NaNs too
     assert not differ, f"series that differ: {differ}"
 
 
@@ -91,5 +92,26 @@ def test_a_blown_up_plant_stops_both_loops_at_the_same_sample(tmp_path):
 def test_report_sample_is_the_python_loops_test():
     for Ts in (0.003, 0.001, 0.002):
         for next_report in (5.0, 10.0, 0.4, 1.0):
-            k = compiled_loop.report_sample(0, next_report, Ts)
+            k = compiled_loop.report_sample(0, next_report, Ts, 10**6)
             assert k * Ts >= next_report and (k - 1) * Ts < next_report
+
+
+def test_a_failed_call_names_the_function_and_the_sample(tmp_path, monkeypatch):
+    """A nonzero flag of a generated function stops the compiled loop with an error naming the
+    function and the sample (here plant_sample's pointer is libc's getpid: its result, the process
+    id, is a nonzero flag; the extra arguments are ignored under the C calling convention)."""
+    from vdcgen.harness.errors import CallError
+    getpid = ctypes.cast(ctypes.CDLL(None).getpid, ctypes.c_void_p).value
+    init = compiled_loop.ClosedLoop.__init__
+
+    def failing(self, *a, **k):
+        init(self, *a, **k)
+        self.loop.sample.f = getpid
+    monkeypatch.setattr(compiled_loop.ClosedLoop, "__init__", failing)
+    with pytest.raises(CallError, match=r"^plant_sample returned error flag \d+ at sample 0 "):
+        run(RIG, dataclasses.replace(parse_scenario(LAG), duration=0.1), tmp_path, lambda *_: None)
+
+
+def test_a_report_time_that_is_not_finite_means_no_report():
+    assert compiled_loop.report_sample(3, float("inf"), 0.003, 100) == 100
+    assert compiled_loop.report_sample(3, float("nan"), 0.003, 100) == 100

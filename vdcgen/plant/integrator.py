@@ -23,3 +23,24 @@ def rk4(f, y, h, steps, project=lambda y: y):
     for _ in range(steps):
         y = rk4_step(f, y, h, project)
     return y
+
+
+ROS2_GAMMA = 1.0 + 2.0 ** -0.5
+
+
+def ros2_step(f, y, h, project=lambda y: y, jacobian=None, solve=None):
+    """One step of ROS2 (a linearly implicit, L-stable Rosenbrock method of order 2), then Π:
+
+        W = I − γ h J,  J = ∂f/∂y (y),  γ = 1 + 1/√2
+        W k1 = f(y)
+        W k2 = f(y + h k1) − 2 k1
+        y⁺ = Π(y + h (3/2 k1 + 1/2 k2))
+
+    Stiff modes (|hλ| ≫ 1) are damped instead of amplified; an inexact J keeps order 2 (a W-method).
+    `jacobian(y)` → J and `solve(W, b)` are the caller's (CasADi: ca.jacobian, ca.solve)."""
+    W = jacobian(y) * (-ROS2_GAMMA * h)
+    for i in range(W.shape[0]):
+        W[i, i] += 1.0
+    k1 = solve(W, f(y))
+    k2 = solve(W, f(y + h * k1) - 2.0 * k1)
+    return project(y + h * (1.5 * k1 + 0.5 * k2))

@@ -16,10 +16,13 @@
  * The CasADi functions are called through pointers to the harness's own buffers (arg, res, iw, w,
  * mem of vdcgen.harness.CFunction), so the controller and the plant are the very libraries the
  * Python loop calls. Nothing here allocates; the caller owns every array.
+ * Compiled with -ffp-contract=off (vdcgen.sim.compiled_loop): a fused multiply-add would round the
+ * lag's update differently from numpy's two operations.
  * The fault injection of a scenario (vdcgen.sim.injection, Python) acts between the sensors and
  * the step: the caller runs such a sample as `vdc_loop_sense` then `vdc_loop_run(.., sensed=1)`.
  */
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 typedef long long vdc_int;
@@ -51,7 +54,6 @@ typedef struct {
        input, and a (2, nh) scratch for this sample's pressures) */
     const vdc_int *ctrl, *i_a, *i_b;
     const double *enc_step;
-    vdc_int enc_all_positive;
     const double *noise;
     double p_full_scale;
     vdc_int lag_on, lag_started;
@@ -70,26 +72,62 @@ typedef struct {
     double *rec_y, *rec_p, *rec_v, *rec_F, *rec_R, *rec_effort, *rec_u, *rec_ua, *rec_gf, *rec_mass,
         *rec_fault, *rec_status, *rec_fpr, *rec_q, *rec_dq, *rec_pa, *rec_pb, *rec_f;
     const vdc_int *i_mass;
-    /* out: the sample at which the run stopped on a non-finite value, else −1 */
-    vdc_int stopped_at;
+    /* out: the sample at which the run stopped on a non-finite value, else −1; the call that
+       returned a nonzero flag (1 plant_outputs, 2 the step, 3 plant_sample) and its sample */
+    vdc_int stopped_at, failed_call, failed_at;
 } vdc_loop;
+
+/* every field's name and offset, for the ctypes mirror's check (vdcgen.sim.compiled_loop) */
+#define VDC_FIELD(name) {#name, offsetof(vdc_loop, name)}
+static const struct { const char *name; size_t offset; } vdc_fields[] = {
+    VDC_FIELD(n), VDC_FIELD(nc), VDC_FIELD(m), VDC_FIELD(nh), VDC_FIELD(ny), VDC_FIELD(nv), VDC_FIELD(n_mass),
+    VDC_FIELD(n_force), VDC_FIELD(n_state), VDC_FIELD(delay), VDC_FIELD(N), VDC_FIELD(outputs), VDC_FIELD(step),
+    VDC_FIELD(sample), VDC_FIELD(y), VDC_FIELD(y_next), VDC_FIELD(o_y), VDC_FIELD(u_out), VDC_FIELD(u_sample),
+    VDC_FIELD(o_p), VDC_FIELD(o_v), VDC_FIELD(o_F), VDC_FIELD(o_R), VDC_FIELD(o_effort), VDC_FIELD(a_state),
+    VDC_FIELD(a_chi), VDC_FIELD(a_dchi), VDC_FIELD(a_ddchi), VDC_FIELD(a_fd), VDC_FIELD(a_q), VDC_FIELD(a_dq),
+    VDC_FIELD(a_pa), VDC_FIELD(a_pb), VDC_FIELD(a_f), VDC_FIELD(r_u), VDC_FIELD(r_state_next), VDC_FIELD(r_gf),
+    VDC_FIELD(r_fault), VDC_FIELD(r_status), VDC_FIELD(r_fpr), VDC_FIELD(ctrl), VDC_FIELD(i_a), VDC_FIELD(i_b),
+    VDC_FIELD(enc_step), VDC_FIELD(noise), VDC_FIELD(p_full_scale), VDC_FIELD(lag_on), VDC_FIELD(lag_started),
+    VDC_FIELD(lag_a), VDC_FIELD(lag_c), VDC_FIELD(lag_y), VDC_FIELD(lag_p), VDC_FIELD(lag_in), VDC_FIELD(force_i),
+    VDC_FIELD(force_j), VDC_FIELD(s_chi), VDC_FIELD(s_dchi), VDC_FIELD(s_ddchi), VDC_FIELD(s_fd), VDC_FIELD(queue),
+    VDC_FIELD(head), VDC_FIELD(u), VDC_FIELD(rec_y), VDC_FIELD(rec_p), VDC_FIELD(rec_v), VDC_FIELD(rec_F),
+    VDC_FIELD(rec_R), VDC_FIELD(rec_effort), VDC_FIELD(rec_u), VDC_FIELD(rec_ua), VDC_FIELD(rec_gf),
+    VDC_FIELD(rec_mass), VDC_FIELD(rec_fault), VDC_FIELD(rec_status), VDC_FIELD(rec_fpr), VDC_FIELD(rec_q),
+    VDC_FIELD(rec_dq), VDC_FIELD(rec_pa), VDC_FIELD(rec_pb), VDC_FIELD(rec_f), VDC_FIELD(i_mass),
+    VDC_FIELD(stopped_at), VDC_FIELD(failed_call), VDC_FIELD(failed_at)};
 
 vdc_int vdc_loop_size(void) { return (vdc_int) sizeof(vdc_loop); }
 
-static int call(const vdc_call *c) { return c->f(c->arg, c->res, c->iw, c->w, (int) c->mem); }
+vdc_int vdc_loop_fields(void) { return (vdc_int) (sizeof vdc_fields / sizeof vdc_fields[0]); }
 
-static void copy(double *dst, const double *src, vdc_int count);
-
-/* plant_outputs(y, u_out), on the plant's state of this sample */
-static int outputs(vdc_loop *L)
+/* the name of field i, its offset in *offset */
+const char *vdc_loop_field(vdc_int i, vdc_int *offset)
 {
-    copy(L->o_y, L->y, L->ny);
-    return call(&L->outputs);
+    *offset = (vdc_int) vdc_fields[i].offset;
+    return vdc_fields[i].name;
 }
 
 static void copy(double *dst, const double *src, vdc_int count)
 {
     if (count > 0) memcpy(dst, src, (size_t) count * sizeof(double));
+}
+
+/* one generated function on its buffers; a nonzero flag is kept with the call and the sample */
+static int call(vdc_loop *L, const vdc_call *c, vdc_int which, vdc_int k)
+{
+    int flag = c->f(c->arg, c->res, c->iw, c->w, (int) c->mem);
+    if (flag != 0) {
+        L->failed_call = which;
+        L->failed_at = k;
+    }
+    return flag;
+}
+
+/* plant_outputs(y, u_out), on the plant's state of sample k */
+static int outputs(vdc_loop *L, vdc_int k)
+{
+    copy(L->o_y, L->y, L->ny);
+    return call(L, &L->outputs, 1, k);
 }
 
 /* plant/sensors.py: noisy_pressure_reading, np.add(p, noise).clip(0, full scale) */
@@ -127,10 +165,10 @@ int vdc_loop_sense(vdc_loop *L, vdc_int k)
         copy(L->u_out, L->queue + L->head * n, n);
     else
         for (i = 0; i < n; ++i) L->u_out[i] = 0.0;
-    if ((flag = outputs(L)) != 0) return flag;
+    if ((flag = outputs(L, k)) != 0) return flag;
     for (i = 0; i < nc; ++i) {                                         /* the encoders */
         double s = L->enc_step[i], v = q[L->ctrl[i]];
-        L->a_q[i] = (L->enc_all_positive || s > 0.0) ? s * rint(v / s) : v;
+        L->a_q[i] = s > 0.0 ? s * rint(v / s) : v;
         L->a_dq[i] = dq[L->ctrl[i]];
     }
     if (nh > 0) {                                                      /* the transmitters */
@@ -168,24 +206,23 @@ int vdc_loop_run(vdc_loop *L, vdc_int k0, vdc_int k1, vdc_int sensed)
 {
     vdc_int k, i, n = L->n, nc = L->nc, nh = L->nh, m = L->m;
     int flag;
-    L->stopped_at = -1;
+    L->stopped_at = L->failed_call = L->failed_at = -1;
     for (k = k0; k < k1; ++k) {
         double *ua;
         int finite = 1;
         if (!(sensed && k == k0) && (flag = vdc_loop_sense(L, k)) != 0) return flag;
-        if ((flag = call(&L->step)) != 0) return flag;
+        if ((flag = call(L, &L->step, 2, k)) != 0) return flag;
         for (i = 0; i < n; ++i) L->u[i] = 0.0;
         for (i = 0; i < nc; ++i) L->u[L->ctrl[i]] = L->r_u[i];
+        ua = L->u_sample;                          /* u_act, the command applied over this period */
         if (L->delay > 0) {                        /* u_act = the queue's head; u takes its place */
-            ua = L->u_sample;
             copy(ua, L->queue + L->head * n, n);
             copy(L->queue + L->head * n, L->u, n);
             L->head = (L->head + 1) % L->delay;
         } else {
-            ua = L->u_sample;
             copy(ua, L->u, n);
             copy(L->u_out, ua, n);
-            if ((flag = outputs(L)) != 0) return flag;
+            if ((flag = outputs(L, k)) != 0) return flag;
         }
         copy(L->rec_y + k * L->ny, L->y, L->ny);
         copy(L->rec_p + k * 3, L->o_p, 3);
@@ -215,7 +252,7 @@ int vdc_loop_run(vdc_loop *L, vdc_int k0, vdc_int k1, vdc_int sensed)
             return 0;
         }
         if (k == L->N) return 0;
-        if ((flag = call(&L->sample)) != 0) return flag;
+        if ((flag = call(L, &L->sample, 3, k)) != 0) return flag;
         copy(L->y, L->y_next, L->ny);
     }
     return 0;

@@ -44,23 +44,37 @@ class _Loop(ctypes.Structure):
                 + _fields("y y_next o_y u_out u_sample o_p o_v o_F o_R o_effort", P)
                 + _fields("a_state a_chi a_dchi a_ddchi a_fd a_q a_dq a_pa a_pb a_f", P)
                 + _fields("r_u r_state_next r_gf r_fault r_status r_fpr", P)
-                + _fields("ctrl i_a i_b enc_step", P) + [("enc_all_positive", I64)]
+                + _fields("ctrl i_a i_b enc_step", P)
                 + [("noise", P), ("p_full_scale", F64)] + _fields("lag_on lag_started", I64)
                 + _fields("lag_a lag_c", F64) + _fields("lag_y lag_p lag_in", P)
                 + _fields("force_i force_j s_chi s_dchi s_ddchi s_fd queue", P) + [("head", I64), ("u", P)]
                 + _fields("rec_y rec_p rec_v rec_F rec_R rec_effort rec_u rec_ua rec_gf rec_mass rec_fault "
                           "rec_status rec_fpr rec_q rec_dq rec_pa rec_pb rec_f i_mass", P)
-                + [("stopped_at", I64)])
+                + _fields("stopped_at failed_call failed_at", I64))
+
+
+CALLS = {1: "plant_outputs", 2: "the controller step", 3: "plant_sample"}     # vdc_loop.failed_call
+
+
+def _check_layout(lib) -> None:
+    """The ctypes mirror is closed_loop.c's struct: its size, and every field's name and offset."""
+    size, count, field = lib.symbol("vdc_loop_size"), lib.symbol("vdc_loop_fields"), lib.symbol("vdc_loop_field")
+    size.restype, size.argtypes, count.restype, count.argtypes = I64, [], I64, []
+    field.restype, field.argtypes = ctypes.c_char_p, [I64, ctypes.POINTER(I64)]
+    offset = I64()
+    c_side = {field(i, ctypes.byref(offset)).decode(): offset.value for i in range(count())}
+    mirror = {name: getattr(_Loop, name).offset for name, _ in _Loop._fields_}
+    if size() != ctypes.sizeof(_Loop) or c_side != mirror:
+        raise RuntimeError(f"closed_loop.c's vdc_loop ({size()} bytes) is not its ctypes mirror "
+                           f"({ctypes.sizeof(_Loop)} bytes): fields {sorted(set(c_side.items()) ^ set(mirror.items()))}")
 
 
 @functools.lru_cache(maxsize=None)
 def _library():
-    """(vdc_loop_sense, vdc_loop_run) of the compiled closed_loop.c (the harness's build cache)."""
-    lib = Harness.from_sources([SOURCE]).library
-    size = lib.symbol("vdc_loop_size")
-    size.restype, size.argtypes = I64, []
-    if size() != ctypes.sizeof(_Loop):
-        raise RuntimeError(f"closed_loop.c's vdc_loop is {size()} bytes, its ctypes mirror {ctypes.sizeof(_Loop)}")
+    """(vdc_loop_sense, vdc_loop_run) of the compiled closed_loop.c (the harness's build cache;
+    -ffp-contract=off: the C's arithmetic is numpy's, operation by operation)."""
+    lib = Harness.from_sources([SOURCE], extra_flags=["-ffp-contract=off"]).library
+    _check_layout(lib)
     sense, run = lib.symbol("vdc_loop_sense"), lib.symbol("vdc_loop_run")
     sense.restype, sense.argtypes = ctypes.c_int, [ctypes.POINTER(_Loop), I64]
     run.restype, run.argtypes = ctypes.c_int, [ctypes.POINTER(_Loop), I64, I64, I64]
@@ -74,11 +88,20 @@ def applies(port, step, sensors) -> bool:
     return all(f.library.int_size == 8 for f in (step, port.sample_function, port.outputs_function))
 
 
-def _ptr(a) -> int | None:
-    """The address of a C-contiguous array that stays alive in the caller (None: NULL)."""
+INDICES = {"ctrl", "i_a", "i_b", "force_i", "force_j", "i_mass"}          # vdc_int arrays; the rest double
+
+
+def _ptr(name: str, a, size: int | None) -> int | None:
+    """The address of the C-contiguous array bound to field `name` (None: NULL), checked to hold
+    the `size` entries the C reads or writes there and to be of the field's type."""
     if a is None:
+        if size:
+            raise ValueError(f"closed loop: {name} is missing ({size} entries expected)")
         return None
-    assert a.flags.c_contiguous and a.dtype in (np.float64, np.int64), a.dtype
+    dtype = np.int64 if name in INDICES else np.float64
+    if not a.flags.c_contiguous or a.dtype != dtype or (size is not None and a.size != size):
+        raise ValueError(f"closed loop: {name} is {a.dtype} {a.shape} (contiguous {a.flags.c_contiguous}), "
+                         f"expected {size} contiguous {np.dtype(dtype).name}")
     return a.ctypes.data
 
 
@@ -111,10 +134,10 @@ class ClosedLoop:
         self._keep = (keep, port, step, arg, res, rec, r_y, r_v)
         if nh and ("pa" not in arg or len(arg["pa"]) != nh):
             raise ValueError("the step's pressure inputs do not match the plant's hydraulic actuators")
-        L = _Loop(n=n, nc=nc, m=m, nh=nh, ny=plant.size, nv=len(port.v_rows), n_mass=len(i_mass),
-                  n_force=len(keep["force_i"]), n_state=n_state, delay=delay, N=N,
+        ny, nv, n_mass, n_force = plant.size, len(port.v_rows), len(i_mass), len(keep["force_i"])
+        L = _Loop(n=n, nc=nc, m=m, nh=nh, ny=ny, nv=nv, n_mass=n_mass, n_force=n_force, n_state=n_state,
+                  delay=delay, N=N,
                   outputs=_call(port.outputs_function), step=_call(step), sample=_call(port.sample_function),
-                  enc_all_positive=int(bool(sensors.steps.size) and float(np.min(sensors.steps)) > 0.0),
                   p_full_scale=sensors.full_scale, lag_on=int(lag is not None), lag_started=0,
                   lag_a=lag[0] if lag else 0.0, lag_c=lag[1] if lag else 0.0, head=0, stopped_at=-1)
         y_next, = port.sample_function.nz_out
@@ -136,28 +159,51 @@ class ClosedLoop:
                  "rec_f": rec["sensed_f_contact"], **keep}
         renamed = {"a_chi_d": "a_chi", "a_dchi_d": "a_dchi", "a_ddchi_d": "a_ddchi", "a_f_d": "a_fd",
                    "s_chi_d": "s_chi", "s_dchi_d": "s_dchi", "s_ddchi_d": "s_ddchi", "s_f_d": "s_fd"}
+        rows, h = N + 1, nh if nh else None
+        sizes = {"y": ny, "y_next": ny, "o_y": ny, "u_out": n, "u_sample": n, "o_p": 3, "o_v": nv, "o_F": 3,
+                 "o_R": 9, "o_effort": n, "a_state": n_state, "a_q": nc, "a_dq": nc, "a_pa": h, "a_pb": h,
+                 "a_f": m, "r_u": nc, "r_state_next": n_state, "r_gf": m, "r_fault": 1, "r_status": 1, "r_fpr": h,
+                 "ctrl": nc, "i_a": nh, "i_b": nh, "enc_step": nc, "noise": rows * nh * 2, "lag_y": 2 * nh,
+                 "lag_p": 2 * nh, "lag_in": 2 * nh, "force_i": n_force, "force_j": n_force,
+                 "queue": max(delay, 1) * n, "u": n, "i_mass": n_mass,
+                 "rec_y": rows * ny, "rec_p": rows * 3, "rec_v": rows * nv, "rec_F": rows * 3, "rec_R": rows * 9,
+                 "rec_effort": rows * n, "rec_u": rows * n, "rec_ua": rows * n, "rec_gf": rows * m,
+                 "rec_mass": rows * n_mass, "rec_fault": rows, "rec_status": rows,
+                 "rec_fpr": rows * nh if nh else None, "rec_q": rows * nc, "rec_dq": rows * nc,
+                 "rec_pa": rows * nh if nh else None, "rec_pb": rows * nh if nh else None, "rec_f": rows * m,
+                 **{f: rows * m for f in ("s_chi", "s_dchi", "s_ddchi", "s_fd")},
+                 **{f: m for f in ("a_chi", "a_dchi", "a_ddchi", "a_fd")}}
         for k, a in bound.items():
-            setattr(L, renamed.get(k, k), _ptr(a))
+            field = renamed.get(k, k)
+            setattr(L, field, _ptr(field, a, sizes[field]))
         self.loop = L
         self._ref = ctypes.byref(L)
+
+    def _failed(self, flag: int):
+        L = self.loop
+        return CallError(f"{CALLS.get(L.failed_call, 'a generated function')} returned error flag {flag} "
+                         f"at sample {L.failed_at} (the compiled closed loop)")
 
     def sense(self, k: int) -> None:
         """Sample k's plant outputs, sensors and reference into the step's inputs (before an injection)."""
         flag = self._sense(self._ref, k)
         if flag:
-            raise CallError(f"closed loop: a generated function returned error flag {flag} at sample {k}")
+            raise self._failed(flag)
 
     def run(self, k0: int, k1: int, sensed: bool = False) -> int | None:
         """Samples k0 … k1 − 1; the sample at which a non-finite y or u stopped the run, else None."""
         flag = self._run(self._ref, k0, k1, int(sensed))
         if flag:
-            raise CallError(f"closed loop: a generated function returned error flag {flag} in samples {k0}…{k1 - 1}")
+            raise self._failed(flag)
         s = self.loop.stopped_at
         return None if s < 0 else int(s)
 
 
-def report_sample(k: int, next_report: float, Ts: float) -> int:
-    """The first sample k' >= k whose time k' Ts reaches next_report (the Python loop's `t >= next_report`)."""
+def report_sample(k: int, next_report: float, Ts: float, N: int) -> int:
+    """The first sample k' >= k whose time k' Ts reaches next_report (the Python loop's `t >= next_report`),
+    at most N (no report is due before the end: N; so is a report time that is not finite)."""
+    if not next_report <= N * Ts:
+        return N
     kr = max(k, int(math.floor(next_report / Ts)) - 1)
     while kr * Ts < next_report:
         kr += 1

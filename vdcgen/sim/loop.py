@@ -24,6 +24,7 @@ controller spec and the start pose (a bad combination is one SpecError, exit 2).
 """
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from pathlib import Path
@@ -299,16 +300,15 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         series = {"chi_d": s_chi, "dchi_d": s_dchi, "ddchi_d": s_ddchi, "f_d": s_fd}
         cl = compiled_loop.ClosedLoop(port, step, arg, res, parts, series, rec, r_y, r_v, i_mass, scenario.delay,
                                       N, len(xs))
-        k = 0
-        events = sorted(k for k in inject if k <= N)
+        k, events = 0, sorted(k for k in inject if k <= N)
         while k <= N:
             act = inject.get(k)
             if act is not None:        # the injection acts between the sensors and the step
                 cl.sense(k)
                 act()
-            later = [e for e in events if e > k]
-            k_report = compiled_loop.report_sample(k, next_report, Ts)
-            stop = min(N + 1, later[0] if later else N + 1, k_report + 1)
+            i = bisect.bisect_right(events, k)                   # the next injection after k
+            k_report = compiled_loop.report_sample(k, next_report, Ts, N)
+            stop = min(events[i] if i < len(events) else N + 1, k_report + 1)
             stopped = cl.run(k, stop, sensed=act is not None)
             if stopped is not None:
                 ok, N = False, stopped
