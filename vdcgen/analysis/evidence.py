@@ -209,7 +209,8 @@ class HarmonicBalance:
             f = acts[i].friction
             acts[i] = replace(acts[i], friction=replace(f, viscous=f.viscous + float(ci)))
         plant = Plant(la.case.plant_model, replace(self.params, actuators=tuple(acts)))
-        loop = build_loop(la.ctrl, plant, la.case.substeps, la.case.scenario.delay, frozen, la.step)
+        loop = build_loop(la.ctrl, plant, la.case.substeps, la.case.scenario.delay, frozen, la.step,
+                          integrator=la.case.scenario.integrator)
         return loop, np.asarray(loop.linear(self.eq.X, np.zeros(3), self.chi_d, self.eq.f_d)[1])
 
     def _band_mode(self, scale, ratio):

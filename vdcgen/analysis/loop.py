@@ -21,7 +21,7 @@ import numpy as np
 
 from ..plant.actuation import project
 from ..plant.compiled import plant_functions
-from ..plant.integrator import rk4_step
+from ..plant.integrator import casadi_step
 
 
 @dataclass
@@ -76,18 +76,19 @@ def sensor_readings(ctrl, plant, y):
     return ca.vertcat(*q), ca.vertcat(*dq), ca.vertcat(*pa), ca.vertcat(*pb)
 
 
-def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None, unit=None) -> Loop:
+def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None, unit=None, integrator: str = "rk4") -> Loop:
     """Φ of controller `ctrl` (vdcgen.controller.step.Controller; `step` its step function, if
     built already) and `plant` (a Plant with the linear model's parameters); `frozen` is the
     controller state with its parameters. With `unit`, the same machine pressing its plane at unit
     stiffness, `plant` is the machine without the plane and Φ takes the contact stiffness k as an
-    input (`bind_stiffness`): one build for every k (`_stiffness_functions`)."""
+    input (`bind_stiffness`): one build for every k (`_stiffness_functions`). `integrator`: the
+    plant's substep scheme, the scenario's (vdcgen.plant.integrator), as simulated."""
     n, Ts = ctrl.n, ctrl.Ts            # commands: one per controlled joint
     k = ca.MX.sym("k") if unit is not None else None
     if unit is None:
-        sample, outputs = _plant_functions(plant, Ts / substeps, substeps)
+        sample, outputs = _plant_functions(plant, Ts / substeps, substeps, integrator=integrator)
     else:
-        with_k, outputs_k = _stiffness_functions(plant, unit, Ts / substeps, substeps)
+        with_k, outputs_k = _stiffness_functions(plant, unit, Ts / substeps, substeps, integrator)
         sample = lambda y, u, w: with_k(y, u, w, k)                # noqa: E731
         outputs = lambda y, u: outputs_k(y, u, k)                  # noqa: E731
     step = step or ctrl.step_function_at()
@@ -220,27 +221,27 @@ def _kept(key, machines, make):
     return _PLANTS[key][1]
 
 
-def _plant_functions(plant, h: float, substeps: int, derivative: bool = False):
+def _plant_functions(plant, h: float, substeps: int, derivative: bool = False, integrator: str = "rk4"):
     """The plant's sample (with the external force) and outputs (and first its derivative)."""
-    fns = _kept((id(plant.model), plant.params, h, substeps), plant.model,
-                lambda: plant_functions(plant, h, substeps, external_force=True))
+    fns = _kept((id(plant.model), plant.params, h, substeps, integrator), plant.model,
+                lambda: plant_functions(plant, h, substeps, external_force=True, integrator=integrator))
     return fns if derivative else fns[1:]
 
 
-def _stiffness_functions(free, unit, h: float, substeps: int):
+def _stiffness_functions(free, unit, h: float, substeps: int, integrator: str = "rk4"):
     """(sample(y, u, w, k), outputs(y, u, k)) of the machine pressing its plane at stiffness k:
     `free` without the plane, `unit` with it at k = 1. The contact force (E-27) is linear in k for
     k > 0 (Fn = max(k δⁿ (1 + λ δ̇), 0), Ft ∝ Fn), so k F₁(y), F₁ the unit plant's F_env at the touch
     point, is the force of the plant at k; added to w, it is applied where the contact acts, in
-    every RK4 substep (E-28), as `plant_functions` applies the contact force."""
+    every substep (E-28) of the integrator, as `plant_functions` applies the contact force."""
     def make():
         deriv, _, _ = _plant_functions(free, h, substeps, derivative=True)
         _, outputs1 = _plant_functions(unit, h, substeps)
         y, u, w, k = ca.SX.sym("y", free.size), ca.SX.sym("u", free.n), ca.SX.sym("w", 3), ca.SX.sym("k")
         zero = ca.SX.zeros(free.n)
-        sub = ca.Function("plant_substep", [y, u, w, k], [rk4_step(
-            lambda x: deriv(x, u, w + k * outputs1(x, zero)[2]), y, h, lambda x: ca.vertcat(*project(free, x)))],
-            {"cse": True})
+        sub = ca.Function("plant_substep", [y, u, w, k], [casadi_step(
+            integrator, lambda x: deriv(x, u, w + k * outputs1(x, zero)[2]), y, h,
+            lambda x: ca.vertcat(*project(free, x)))], {"cse": True})
         sym = [ca.MX.sym(nm, a.shape[0]) for nm, a in zip("yuwk", (y, u, w, k))]
         acc = sub.mapaccum(substeps)(sym[0], *[ca.repmat(a, 1, substeps) for a in sym[1:]])
         sample = ca.Function("plant_sample", sym, [acc[:, -1]], ["y", "u", "w", "k"], ["y_next"])

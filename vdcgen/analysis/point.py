@@ -111,7 +111,7 @@ class LoopAnalysis:
 
     def _build(self, plant, side, unit=None):
         return build_loop(self.ctrl, plant, self.case.substeps, self.case.scenario.delay, self.frozen[side],
-                          self.step, unit)
+                          self.step, unit, integrator=self.case.scenario.integrator)
 
     def pressing(self, side: int):
         """The loop pressing the case's plane on `side`, the contact stiffness its input k

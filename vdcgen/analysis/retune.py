@@ -133,7 +133,8 @@ def verify(spec: Spec, spec_path, progress=lambda msg: None) -> Verification | N
         loops = {}
         for s in la.sides:
             plant = Plant(case.plant_model, linear_plant(case.params, case.k if k is None else k, plane, s))
-            loops[s] = (build_loop(la.ctrl, plant, case.substeps, case.scenario.delay, la.frozen[s], step), plant)
+            loops[s] = (build_loop(la.ctrl, plant, case.substeps, case.scenario.delay, la.frozen[s], step,
+                                   integrator=case.scenario.integrator), plant)
         for pt in points:
             code = int(check(pt.params)) & ~box_bit
             if code:

@@ -4,7 +4,8 @@
 calls per 3 ms sample. This module builds the same machine from the same functions, called with
 CasADi SX arguments, and emits one C function per sample:
 
-    plant_sample(y, u) → y_next          `substeps` RK4 substeps of h, projection after each (E-28)
+    plant_sample(y, u) → y_next          `substeps` substeps of h (RK4, or ROS2: vdcgen.plant.integrator),
+                                         projection after each (E-28)
     plant_outputs(y, u) → (p_G, V_G, F_env, R_G, effort)
     plant_derivative(y, u) → ẏ           (for the tests)
 
@@ -37,7 +38,7 @@ from ..harness import Harness
 from ..output_paths import atomic_write
 from .actuation import actuator_efforts, joint_efforts, project
 from .contact import contact_force
-from .integrator import rk4_step
+from .integrator import casadi_step
 from .rnea import Rnea
 
 
@@ -91,16 +92,19 @@ def _outputs(plant, rnea, y, u):
     return [p, V, contact_force(plant.contact, pt, Vt[:3]), ca.vec(R), ca.vertcat(*actuator_efforts(plant, y, u))]
 
 
-def plant_functions(plant, h: float, substeps: int, name: str = "plant", external_force: bool = False):
+def plant_functions(plant, h: float, substeps: int, name: str = "plant", external_force: bool = False,
+                    integrator: str = "rk4"):
     """CasADi Functions (derivative, sample, outputs) of `plant` (a vdcgen.plant.machine.Plant);
-    with `external_force`, derivative and sample take the force w on the tool point as a third input."""
+    with `external_force`, derivative and sample take the force w on the tool point as a third input.
+    `integrator`: the substep's scheme (vdcgen.plant.integrator: "rk4" or "ros2")."""
     rnea = Rnea(plant.pin)
     y, u, w = ca.SX.sym("y", plant.size), ca.SX.sym("u", plant.n), ca.SX.sym("w", 3)
     args, names = ([y, u, w], ["y", "u", "w"]) if external_force else ([y, u], ["y", "u"])
     cse = {"cse": True}          # the laws share subexpressions (the lever, the clipped spool): once each
     dy = _derivative(plant, rnea, y, u, w if external_force else None)
     deriv = ca.Function(f"{name}_derivative", args, [dy], names, ["dy"], cse)
-    step = rk4_step(lambda x: deriv(x, *args[1:]), y, h, lambda x: ca.vertcat(*project(plant, x)))   # (E-28)
+    step = casadi_step(integrator, lambda x: deriv(x, *args[1:]), y, h,
+                       lambda x: ca.vertcat(*project(plant, x)))                                   # (E-28)
     sub = ca.Function(f"{name}_substep", args, [step], cse)
     sym = [ca.MX.sym(nm, a.shape[0]) for nm, a in zip(names, args)]
     acc = sub.mapaccum(substeps)(sym[0], *[ca.repmat(a, 1, substeps) for a in sym[1:]])
@@ -114,9 +118,9 @@ class CompiledPlant:
     """The C plant: `.sample(y, u)` → y after one controller period, `.outputs(y, u)` → (p, V, F,
     R, effort), `.derivative(y, u)` (for tests)."""
 
-    def __init__(self, plant, h: float, substeps: int, cache_dir: Path | None = None):
-        self.plant, self.h, self.substeps = plant, h, substeps
-        fns = plant_functions(plant, h, substeps)
+    def __init__(self, plant, h: float, substeps: int, cache_dir: Path | None = None, integrator: str = "rk4"):
+        self.plant, self.h, self.substeps, self.integrator = plant, h, substeps, integrator
+        fns = plant_functions(plant, h, substeps, integrator=integrator)
         cg = ca.CodeGenerator("vdcgen_sim_plant.c", {"with_header": False, "casadi_int": "long long int"})
         for f in fns:
             cg.add(f)
@@ -126,6 +130,7 @@ class CompiledPlant:
         if not _is_kept(src, text):                 # atomic: concurrent runs may write it at once
             atomic_write(src, text, "the compiled plant's C source")
         self.source = src
+        self._deriv_casadi = fns[0]
         hns = Harness.from_sources([src])
         self._deriv, self._sample, self._out = hns["plant_derivative"], hns["plant_sample"], hns["plant_outputs"]
 
@@ -148,6 +153,17 @@ class CompiledPlant:
         outs = [np.zeros(3), np.zeros(6), np.zeros(3), np.zeros(9), np.zeros(self.plant.n)]
         self._out.call_into([y, u], outs)
         return outs
+
+    def stiffest_mode(self, y, u) -> tuple[float, int]:
+        """(|λ|, the state entry it lives in): the largest eigenvalue magnitude of ∂ẏ/∂y at (y, u),
+        the plant linearised there (CasADi's Jacobian of the derivative, numpy's eigenvalues), and
+        the entry of y its eigenvector is largest in. An explicit integrator's h·|λ| must stay
+        inside its stability region (RK4: about 2.8)."""
+        ys, us = ca.SX.sym("y", self.plant.size), ca.SX.sym("u", self.plant.n)
+        J = ca.Function("plant_jacobian", [ys, us], [ca.jacobian(self._deriv_casadi(ys, us), ys)])
+        values, vectors = np.linalg.eig(np.array(J(y, u), float))
+        i = int(np.argmax(np.abs(values)))
+        return float(abs(values[i])), int(np.argmax(np.abs(vectors[:, i])))
 
     def derivative(self, y, u) -> np.ndarray:
         return np.asarray(self._deriv(y, u)[0], float).ravel()

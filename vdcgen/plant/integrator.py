@@ -1,4 +1,8 @@
-"""Fixed-step RK4 with a projection after every substep (E-28), for numpy arrays and CasADi alike.
+"""The plant's fixed-step integrators, each with a projection after every substep (E-28), for numpy
+arrays and CasADi alike: RK4 (explicit, order 4, the default) and ROS2 (linearly implicit, order 2,
+L-stable), chosen per plant by a scenario's `integrator` (docs/simulation.md, Integrator).
+
+RK4:
 
     y⁺ = Π(y + h/6 (k1 + 2 k2 + 2 k3 + k4)),   k1 = f(y), k2 = f(y + h/2 k1), k3 = f(y + h/2 k2),
                                                 k4 = f(y + h k3)
@@ -44,3 +48,20 @@ def ros2_step(f, y, h, project=lambda y: y, jacobian=None, solve=None):
     k1 = solve(W, f(y))
     k2 = solve(W, f(y + h * k1) - 2.0 * k1)
     return project(y + h * (1.5 * k1 + 0.5 * k2))
+
+
+INTEGRATORS = ("rk4", "ros2")
+# the largest h·|λ| on the negative real axis inside each scheme's stability region (RK4's
+# |1 + z + z²/2 + z³/6 + z⁴/24| = 1 at z = −2.785; ROS2 is L-stable: every h·λ with Re λ < 0)
+STABLE_H_LAMBDA = {"rk4": 2.785, "ros2": float("inf")}
+
+
+def casadi_step(name: str, f, y, h, project):
+    """One substep of the integrator `name` on CasADi expressions (ROS2's J = ∂f/∂y by CasADi's
+    AD, its two solves with the same W by ca.solve; CSE in the caller's Function shares W)."""
+    import casadi as ca
+    if name == "rk4":
+        return rk4_step(f, y, h, project)
+    if name == "ros2":
+        return ros2_step(f, y, h, project, jacobian=lambda x: ca.jacobian(f(x), x), solve=ca.solve)
+    raise ValueError(f"integrator must be one of {', '.join(INTEGRATORS)}, not {name!r}")

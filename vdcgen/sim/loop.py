@@ -16,7 +16,8 @@ Per sample k (t_k = k Ts):
               (by port name: a machine without hydraulic actuators has no pa, pb)
     delay     the command applied over [t_k, t_k+1) is u_{k−d} (scenario `delay`, default d = 1:
               the real controller writes its output one tick after it sampled its inputs)
-    plant     held for Ts; Ts / h fixed RK4 substeps, projection after each, in ONE call of the
+    plant     held for Ts; Ts / h fixed substeps (RK4, or ROS2 with the scenario's `integrator: ros2`),
+              projection after each, in ONE call of the
               compiled plant (vdcgen.plant.compiled; backend="python" runs Plant.rk4 instead)
 
 Before anything is compiled, vdcgen.sim.preflight checks the spec, the scenario, the merged
@@ -42,12 +43,15 @@ from ..spec import Spec, load_spec
 from ..controller.params import default_params
 from ..controller.step import initial_state, state_layout
 from ..plant.compiled import CompiledPlant
+from ..plant.integrator import STABLE_H_LAMBDA
 from .preflight import controller_spec, inverse_kinematics, prepare, start_guess, task_error  # noqa: F401 (API)
 from . import compiled_loop, injection
 from .scenario import Scenario
 
 
-SENSED = ("q", "dq", "pa", "pb", "f_contact")   # the step's sensor inputs: rec["sensed_<port>"], as it read them
+SENSED = ("q", "dq", "pa", "pb", "f_contact")
+INTEGRATOR_TEXT = {"rk4": "RK4 fixed step + projection",
+                   "ros2": "ROS2 (linearly implicit, L-stable) fixed step + projection"}   # the step's sensor inputs: rec["sensed_<port>"], as it read them
 
 
 def build_controller(spec, gen_dir: Path, progress=print):
@@ -70,10 +74,11 @@ class _PlantPort:
     after one sample. The compiled plant (vdcgen.plant.compiled) is called on its own buffers; the
     Python plant (`Plant.rk4`, `Plant.outputs`) copies into the same kind of arrays."""
 
-    def __init__(self, plant, h: float, substeps: int, backend: str):
+    def __init__(self, plant, h: float, substeps: int, backend: str, integrator: str = "rk4"):
         self.plant = plant
         if backend == "c":
-            cplant = CompiledPlant(plant, h, substeps)
+            cplant = CompiledPlant(plant, h, substeps, integrator=integrator)
+            self.cplant = cplant
             sample, out = cplant.sample_function, cplant.outputs_function
             self.sample_function, self.outputs_function = sample, out     # for vdcgen.sim.compiled_loop
             self.y, self.u_sample = sample.nz_in
@@ -91,6 +96,8 @@ class _PlantPort:
                 o_y[:] = y
                 call_out()
         elif backend == "python":
+            if integrator != "rk4":
+                raise ValueError(f"the Python plant integrates with RK4 only, not {integrator!r} (backend='c' does)")
             self.y, self.u_sample, self.u_out = np.zeros(plant.size), np.zeros(plant.n), np.zeros(plant.n)
             self.out = (np.zeros(3), np.zeros(6), np.zeros(3), np.zeros(9), np.zeros(plant.n))
             self.v_rows = np.arange(6)
@@ -160,6 +167,23 @@ def _sensors(model, plant, sensors, rng, samples: int):
     return reader, positions, parts
 
 
+def _stiffness(port, setup, integrator: str, h: float, progress) -> dict:
+    """The plant's stiffest mode at its start (vdcgen.plant.compiled: CompiledPlant.stiffest_mode)
+    against the integrator's stability region: {stiffest_rate_per_s, stiffest_state,
+    stiff_h_lambda}; a progress line when h·|λ| is outside the region (the run's trajectories near
+    rest then depend on the substep: docs/simulation.md, Integrator). Empty for the Python plant."""
+    if not hasattr(port, "cplant"):
+        return {}
+    lam, i = port.cplant.stiffest_mode(setup.y0, np.zeros(setup.plant.n))
+    state = setup.plant.layout.names([j.name for j in setup.plant_model.joints])[i]
+    limit = STABLE_H_LAMBDA[integrator]
+    if lam * h > limit:
+        progress(f"  plant: its stiffest mode at the start ({state}, |λ| = {lam:.3g} 1/s) has h·|λ| = {lam * h:.2g} "
+                 f"at h = {h:g} s, outside {integrator.upper()}'s stability region ({limit:g}): trajectories near "
+                 f"rest are not converged (a substep of at most {limit / lam:.2g} s would be inside it)")
+    return {"stiffest_rate_per_s": lam, "stiffest_state": state, "stiff_h_lambda": lam * h}
+
+
 def _step_buffers(step, n_state: int, m: int, n: int, nh: int, n_params: int):
     """(inputs, outputs, call): the step's input and output arrays by port name (a machine without
     hydraulic actuators has no pa, pb) and the call that reads and writes them. A compiled step's own
@@ -210,7 +234,7 @@ def _info(setup, model, params, scenario, Ts, sub, backend) -> dict:
     """What the summary needs to know about the run besides its time series."""
     spec, ff = model.spec, model.spec.contact.force_filter
     plane = scenario.plane
-    return {"Ts": Ts, "substep": Ts / sub, "substeps": sub, "integrator": "RK4 fixed step + projection",
+    return {"Ts": Ts, "substep": Ts / sub, "substeps": sub, "integrator": INTEGRATOR_TEXT[scenario.integrator],
             "backend": backend, "delay_samples": scenario.delay,
             "controller_spec": str(setup.controller_spec_path), "controller_force": spec.contact.force,
             "force_filter_hz": ff.cutoff if ff else None, "force_filter_type": ff.type if ff else None,
@@ -251,7 +275,8 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     # the plant is the nominal machine of the ORIGINAL spec plus the scenario's plant overrides
     params, plant = setup.params, setup.plant
     Ts, sub = model.spec.sample_time, setup.substeps
-    port = _PlantPort(plant, Ts / sub, sub, backend)
+    port = _PlantPort(plant, Ts / sub, sub, backend, scenario.integrator)
+    stiffness = _stiffness(port, setup, scenario.integrator, Ts / sub, progress)
     y, n, lay, axes = port.y, plant.n, state_layout(model), model.spec.contact.axes
     y[:] = setup.y0
     N = setup.samples
@@ -267,6 +292,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     xs = arg["state"]
     info = _info(setup, model, params, scenario, Ts, sub, backend)
     info["injections"] = list(setup.injections)
+    info.update(stiffness)
     t_build = time.perf_counter() - t_build
     if before_loop is not None:
         before_loop()

@@ -24,6 +24,8 @@ Format (SI units; every key but `name` and `path` optional):
                                 # sensors.seed/pressure_noise: the keys seed and noise set them)
     spec_overrides: {}          # nested mapping merged into the controller spec (e.g. gains)
     substep: 2.5e-4             # plant integration step [s]
+    integrator: rk4             # the plant's scheme: rk4 (explicit, order 4) | ros2 (linearly implicit,
+                                # L-stable, order 2: stiff friction and passive joints; docs/simulation.md)
     force_window_delay: 0.5     # (P-40) deviation is measured from this long after first contact
     delay: 1                    # computation delay [samples]: u computed from the samples at t_k
                                 # acts from t_{k+delay} (the real controller's one-sample latency)
@@ -54,6 +56,7 @@ import numpy as np
 from ..errors import SpecError, shown
 from ..guards import MAX_NAME_CHARS, read_text
 from ..plant.contact import horizontal
+from ..plant.integrator import INTEGRATORS
 from ..resources import SCENARIOS_DIR
 from ..spec.reader import Node, did_you_mean, key_lines, line_at
 from ..spec.schema import Contact
@@ -70,7 +73,7 @@ MAX_DESCRIPTION = 1000       # characters
 SCENARIO_DIR = SCENARIOS_DIR          # the named scenarios (vdcgen.resources)
 KEYS = ["name", "description", "start", "duration", "path", "repeat", "surface", "plane", "contact", "force",
         "noise", "seed", "plant", "spec_overrides", "substep", "force_window_delay", "delay", "sensor_faults",
-        "retune"]
+        "retune", "integrator"]
 CONTACT_KEYS = ["k", "n", "damping", "mu", "slip_velocity"]
 MAX_TASK = 6                 # components of a task vector
 
@@ -108,6 +111,7 @@ class Scenario:
     gravity: tuple = (0.0, -9.81, 0.0)  # of the spec it is bound to (orients `surface`)
     sensor_faults: tuple = ()          # vdcgen.sim.injection.SensorFault, as written
     retunes: tuple = ()                # vdcgen.sim.injection.Retune, as written
+    integrator: str = "rk4"            # the plant's substep scheme (vdcgen.plant.integrator)
 
     def bind(self, axes, gravity, f_d=None) -> "Scenario":
         """This scenario on a spec's task axes and gravity: the path with rotations on SO(3)
@@ -310,6 +314,7 @@ def parse_scenario(text: str, file: str | None = None) -> Scenario:
                 f"'{bad}' is set by the scenario", "the scenario key " + ("'seed'" if bad == "seed" else "'noise'"))
     spec_ov = root.get("spec_overrides", {}).mapping().value
     substep = root.get("substep", 2.5e-4).number(positive=True, unit="s", lo=MIN_SUBSTEP, hi=1e-3)
+    integrator = root.get("integrator", "rk4").string(INTEGRATORS)
     window = root.get("force_window_delay", 0.5).number(nonnegative=True, unit="s")
     delay = _whole(root.get("delay", 1), 0, 10, "samples")
     faults = injection.parse_sensor_faults(root.get("sensor_faults"), duration) if root.has("sensor_faults") else ()
@@ -317,7 +322,7 @@ def parse_scenario(text: str, file: str | None = None) -> Scenario:
     return Scenario(name, desc, tuple(start), duration, segs, surface, contact, force,
                     noise, seed, _plain(plant), _plain(spec_ov), substep, window, delay, file,
                     lines=key_lines(data), steps=tuple(steps), plane_spec=plane,
-                    sensor_faults=faults, retunes=retunes)
+                    sensor_faults=faults, retunes=retunes, integrator=integrator)
 
 
 def _plain(v):

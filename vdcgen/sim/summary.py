@@ -71,9 +71,10 @@ METRICS = ("simulated_s", "finite", "controller_faults", "surface_y_m", "force_f
            "max_force_deviation_sensed_N", "rms_force_deviation_sensed_N",
            "max_force_estimate_error_N", "steady_contact_force_N", "plateau_prediction_N", "target_contact_force_N",
            "settle_error_frac", "overshoot_frac", "realtime_factor", "wall_s", "unexplained_fault_samples",
-           "max_injection_du")
+           "max_injection_du", "stiffest_rate_per_s", "stiff_h_lambda")
 # the text of summary.json, and its lists and mappings (null where they do not apply)
-TEXT = ("scenario", "description", "controller_force", "force_filter_type", "integrator", "backend", "loop")
+TEXT = ("scenario", "description", "controller_force", "force_filter_type", "integrator", "backend", "loop",
+        "stiffest_state")
 NESTED = ("axes", "plane", "pressure_range_Pa", "limit_violations", "valve_hf_rms_each", "oscillation_band_hz",
           "force_window_s", "injections", "unexplained_faults", "rendered_impedance")
 
@@ -258,7 +259,8 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
          "noise": scenario.noise, "payload_mass_kg": info["payload_mass"],
          "contact_stiffness_N_per_m": scenario.contact.get("k", 3.0e5) if plane is not None else None,
          "Ts_s": Ts, "substep_s": info["substep"], "integrator": info["integrator"],
-         "backend": info.get("backend"), "loop": info.get("loop"), "delay_samples": info.get("delay_samples")}
+         "backend": info.get("backend"), "loop": info.get("loop"), "delay_samples": info.get("delay_samples"),
+         **{k: info.get(k) for k in ("stiffest_rate_per_s", "stiffest_state", "stiff_h_lambda")}}
     s.update(error_keys(rec, sig, contact))
     s.update(actuator_keys(rec, info))
     s.update(limit_keys(rec, info))

@@ -12,3 +12,4 @@ surface: null
 force: measured
 delay: 1            # one-sample computation delay
 noise: true         # (no pressure transmitters on this arm: the encoders quantise)
+substep: 1.0e-3     # no stiff part in free space: RK4 at 1 ms equals the converged run to 1e-10 rad (docs/benchmarks.md)
