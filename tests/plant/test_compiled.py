@@ -180,3 +180,29 @@ def test_an_edited_cached_plant_source_is_written_again(tmp_path, capsys):
     assert len(err) == 1 and err[0].startswith(f"warning: cached compiled plant C {first.source} ")
     assert again.source == first.source and again.source.read_text() == text
     assert np.array_equal(again.sample(y, u), want)
+
+
+def test_a_plant_built_before_is_neither_derived_nor_generated_again(tmp_path, monkeypatch):
+    """Issue 24: the compiled plant's C is kept under a key of what it is made from
+    (vdcgen.plant.compiled.inputs_key); a plant built before loads it without building its CasADi
+    functions, and a plant that differs in one parameter gets a key of its own."""
+    import dataclasses
+    import vdcgen.plant.compiled as compiled
+    model = vdcgen.load(SPEC)
+    params = plant_params_from_spec(model.spec, {})
+    plant = Plant(model, params)
+    first = CompiledPlant(plant, H, SUBSTEPS, cache_dir=tmp_path)
+    y, u = next(random_states(plant, 1, seed=5))
+    want = first.sample(y, u)
+
+    def refuse(*_a, **_k):
+        raise AssertionError("the plant was derived again")
+    monkeypatch.setattr(compiled, "plant_functions", refuse)
+    again = CompiledPlant(Plant(model, params), H, SUBSTEPS, cache_dir=tmp_path)
+    assert again.source == first.source and np.array_equal(again.sample(y, u), want)
+    monkeypatch.undo()
+    heavier = Plant(model, dataclasses.replace(params, payload_mass=params.payload_mass * 1.3))
+    other = CompiledPlant(heavier, H, SUBSTEPS, cache_dir=tmp_path)
+    assert other.source != first.source and not np.array_equal(other.sample(y, u), want)
+    assert compiled.inputs_key(plant, H, SUBSTEPS, "ros2") != compiled.inputs_key(plant, H, SUBSTEPS, "rk4")
+    assert compiled.inputs_key(plant, H / 2, SUBSTEPS, "rk4") != compiled.inputs_key(plant, H, SUBSTEPS, "rk4")

@@ -9,7 +9,7 @@ from ..conftest import ROOT
 
 PLANT = ROOT / "vdcgen" / "plant"
 SHARED = ("vdcgen.plant", "vdcgen.spec", "vdcgen.errors", "vdcgen.guards", "vdcgen.mathops", "vdcgen.harness",
-          "vdcgen.output_paths", "vdcgen.caches")
+          "vdcgen.output_paths", "vdcgen.caches", "vdcgen.source_hash")
 
 
 def _imported(path):

@@ -21,19 +21,25 @@ The rigid body is vdcgen.plant.rnea, Newton–Euler over the Pinocchio model, te
 than revolute/prismatic about a fixed axis raise NotImplementedError (the loop then needs the
 Python plant, `backend="python"`).
 
-The C source is kept in `$VDCGEN_CACHE/sim-plant` (else ~/.cache/vdcgen/sim-plant), named by its
-text's hash and compared with the text before use; its library is the harness's, verified by hash.
+The C source is kept in `$VDCGEN_CACHE/sim-plant` (else ~/.cache/vdcgen/sim-plant) under a key of
+what it is made from (`inputs_key`), its content hash recorded and checked before use, so a plant
+built before is neither derived nor generated again (else named by its text's hash and compared
+with the text); its library is the harness's, verified by hash.
 """
 from __future__ import annotations
 
 import hashlib
 import os
+import pickle
+from importlib import metadata
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
+from scipy.optimize import approx_fprime
 
 from .. import caches
+from ..source_hash import sources_sha256
 from ..harness import Harness
 from ..output_paths import atomic_write
 from .actuation import actuator_efforts, joint_efforts, project
@@ -114,23 +120,55 @@ def plant_functions(plant, h: float, substeps: int, name: str = "plant", externa
     return deriv, sample, outputs
 
 
+def _source(plant, h: float, substeps: int, integrator: str) -> str:
+    """The plant's C: its derivative, sample and outputs."""
+    cg = ca.CodeGenerator("vdcgen_sim_plant.c", {"with_header": False, "casadi_int": "long long int"})
+    for f in plant_functions(plant, h, substeps, integrator=integrator):
+        cg.add(f)
+    return cg.dump()
+
+
+def inputs_key(plant, h: float, substeps: int, integrator: str) -> str | None:
+    """A key of everything the plant's C is made from: vdcgen's sources, the CasADi and Pinocchio
+    versions, the plant's parameters and its rigid body (pickled: equal bytes, equal content), its
+    frames and joints, h, the substeps and the integrator. None when they cannot be pickled."""
+    try:
+        parts = [pickle.dumps(plant.params, protocol=4), pickle.dumps(plant.pin, protocol=4)]
+    except Exception:                               # noqa: BLE001 (anything unpicklable: not keyed)
+        return None
+    h_ = hashlib.sha256(b"vdcgen-sim-plant-2\0" + sources_sha256().encode() + ca.__version__.encode()
+                        + metadata.version("pin").encode())
+    for part in parts + [repr((plant.fid, plant.tid, plant.controlled.tolist(), plant.passive.tolist(), plant.n,
+                               plant.size, float(h).hex(), int(substeps), integrator)).encode()]:
+        h_.update(b"%d:" % len(part) + part)
+    return h_.hexdigest()[:24]
+
+
 class CompiledPlant:
     """The C plant: `.sample(y, u)` → y after one controller period, `.outputs(y, u)` → (p, V, F,
-    R, effort), `.derivative(y, u)` (for tests)."""
+    R, effort), `.derivative(y, u)` (for tests), `.stiffest_mode(y, u)`.
+
+    Its C source is kept under a key of everything it is made from (`inputs_key`: vdcgen's
+    sources, the CasADi and Pinocchio versions, the plant's parameters and rigid body, h, the
+    substeps, the integrator), its content hash recorded beside it and checked before use
+    (vdcgen.caches): a run of a plant built before neither derives nor generates it again. A plant
+    whose inputs cannot be keyed is kept under its text's hash, compared with the text."""
 
     def __init__(self, plant, h: float, substeps: int, cache_dir: Path | None = None, integrator: str = "rk4"):
         self.plant, self.h, self.substeps, self.integrator = plant, h, substeps, integrator
-        fns = plant_functions(plant, h, substeps, integrator=integrator)
-        cg = ca.CodeGenerator("vdcgen_sim_plant.c", {"with_header": False, "casadi_int": "long long int"})
-        for f in fns:
-            cg.add(f)
-        text = cg.dump()
-        key = hashlib.sha256(text.encode()).hexdigest()[:16]
-        src = (Path(cache_dir) if cache_dir else caches.directory("sim-plant")) / f"plant_{key}.c"
-        if not _is_kept(src, text):                 # atomic: concurrent runs may write it at once
-            atomic_write(src, text, "the compiled plant's C source")
+        folder = Path(cache_dir) if cache_dir else caches.directory("sim-plant")
+        key = inputs_key(plant, h, substeps, integrator)
+        src = folder / f"plant_{key}.c" if key else None
+        if src is None or not caches.verified(src, "compiled plant C"):
+            text = _source(plant, h, substeps, integrator)
+            if src is None:
+                src = folder / f"plant_{hashlib.sha256(text.encode()).hexdigest()[:16]}.c"
+                if not _is_kept(src, text):         # atomic: concurrent runs may write it at once
+                    atomic_write(src, text, "the compiled plant's C source")
+            else:
+                caches.seal(src, hashlib.sha256(text.encode()).hexdigest())
+                atomic_write(src, text, "the compiled plant's C source")
         self.source = src
-        self._deriv_casadi = fns[0]
         hns = Harness.from_sources([src])
         self._deriv, self._sample, self._out = hns["plant_derivative"], hns["plant_sample"], hns["plant_outputs"]
 
@@ -156,12 +194,14 @@ class CompiledPlant:
 
     def stiffest_mode(self, y, u) -> tuple[float, int]:
         """(|λ|, the state entry it lives in): the largest eigenvalue magnitude of ∂ẏ/∂y at (y, u),
-        the plant linearised there (CasADi's Jacobian of the derivative, numpy's eigenvalues), and
+        the plant linearised there (scipy's forward differences of the compiled derivative, each
+        entry's step √ε·max(|y_i|, 1); numpy's eigenvalues), and
         the entry of y its eigenvector is largest in. An explicit integrator's h·|λ| must stay
         inside its stability region (RK4: about 2.8)."""
-        ys, us = ca.SX.sym("y", self.plant.size), ca.SX.sym("u", self.plant.n)
-        J = ca.Function("plant_jacobian", [ys, us], [ca.jacobian(self._deriv_casadi(ys, us), ys)])
-        values, vectors = np.linalg.eig(np.array(J(y, u), float))
+        y = np.asarray(y, float)
+        step = np.sqrt(np.finfo(float).eps) * np.maximum(np.abs(y), 1.0)
+        J = approx_fprime(y, lambda x: self.derivative(x, u), step)
+        values, vectors = np.linalg.eig(J)
         i = int(np.argmax(np.abs(values)))
         return float(abs(values[i])), int(np.argmax(np.abs(vectors[:, i])))
 
