@@ -19,5 +19,3 @@ contact: {k: 1.0e+5, n: 1.0, damping: 1.5, mu: 0.5}
 force: estimated
 delay: 1
 noise: true
-substep: 1.0e-3     # the telescope's small chamber (|λ| = 1.3e4 1/s at rest) is stiff for RK4 at 0.25 ms (h·|λ| = 3.1);
-integrator: ros2    # L-stable ROS2 at 1 ms is as close to the converged run (docs/benchmarks.md)
