@@ -86,7 +86,7 @@ def seal(entry: Path, sha256: str) -> None:
 
 def discard(entry: Path) -> None:
     """Remove a cache entry and its record; a symlink is unlinked, its target left alone."""
-    for p in (Path(entry), record_path(entry)):
+    for p in (record_path(entry), Path(entry)):      # the record first: an entry is never left recorded but gone
         try:
             if stat.S_ISDIR(os.lstat(p).st_mode):
                 shutil.rmtree(p, ignore_errors=True)

@@ -97,3 +97,35 @@ def test_a_scenario_names_its_integrator():
     with pytest.raises(SpecError) as e:
         parse_scenario("name: s\npath: [{duration: 0.1}]\nintegrator: euler\n", "s.yaml")
     assert e.value.path == "integrator" and "rk4, ros2" in e.value.expected
+
+
+def test_the_compiled_ros2_step_is_the_formula_with_a_pivoted_solve():
+    """The rig's ROS2 substep, compiled (its solve equilibrated by the states' scales, CasADi's
+    symbolic solve does not pivot), against the same formula in numpy with LAPACK's pivoted LU on
+    CasADi's exact Jacobian, at random states in and out of contact (cond(W) up to ~1e11 unscaled):
+    the increments agree to 1e-6 of their own size."""
+    import vdcgen
+    from vdcgen.plant import Plant, plant_params_from_spec
+    from vdcgen.plant.actuation import project
+    from vdcgen.plant.compiled import plant_functions
+    from vdcgen.plant.integrator import ROS2_GAMMA
+    from .helpers import SPEC as RIG_SPEC, random_states
+    model = vdcgen.load(RIG_SPEC)
+    plant = Plant(model, plant_params_from_spec(model.spec, {"contact": {"point": [0.0, -0.75, 0.0], "k": 1.0e6}}))
+    h = 2.5e-4
+    cp = CompiledPlant(plant, h, 1, integrator="ros2")
+    deriv, _, _ = plant_functions(plant, h, 1)
+    ys, us = ca.SX.sym("y", plant.size), ca.SX.sym("u", plant.n)
+    jac = ca.Function("J", [ys, us], [ca.jacobian(deriv(ys, us), ys)])
+    worst = 0.0
+    for y, u in random_states(plant, 10, seed=11):
+        y = np.array(project(plant, y), float)                 # start inside the stops
+        f = lambda x: np.asarray(deriv(x, u), float).ravel()   # noqa: E731
+        W = np.eye(plant.size) - ROS2_GAMMA * h * np.array(jac(y, u), float)
+        k1 = np.linalg.solve(W, f(y))
+        k2 = np.linalg.solve(W, f(y + h * k1) - 2.0 * k1)
+        want = np.array(project(plant, y + h * (1.5 * k1 + 0.5 * k2)), float)
+        got = cp.sample(y, u)
+        moved = np.abs(want - y) > 1e-12 * np.maximum(np.abs(y), 1.0)       # entries the step moves
+        worst = max(worst, float(np.max(np.abs(got - want)[moved] / np.abs(want - y)[moved])))
+    assert worst < 1e-6, worst

@@ -6,7 +6,8 @@
               hydraulic actuator, and f_contact = −(F_env + w) on the task axes: ideal, no noise or quantisation
     control   the emitted step (vdcgen.controller.step) at χ_d, χ̇_d = χ̈_d = 0 and Gf_d
     delay     u_1 acts over this sample; the new command enters at the back (d = 0: it acts at once)
-    plant     the simulator's sample (vdcgen.plant.compiled): RK4 substeps over Ts, command held
+    plant     the simulator's sample (vdcgen.plant.compiled): its substeps over Ts (the scenario's
+              integrator, RK4 or ROS2), command held
 
 w is a force of the outside on the tool point (base axes, 3): the plant feels it and the force
 sensor reads it. A = ∂Φ/∂X, B = ∂Φ/∂w and C = ∂χ/∂X are exact CasADi derivatives, χ the linear
@@ -20,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from ..plant.actuation import project
-from ..plant.compiled import plant_functions
+from ..plant.compiled import plant_functions, state_scale
 from ..plant.integrator import casadi_step
 
 
@@ -235,13 +236,13 @@ def _stiffness_functions(free, unit, h: float, substeps: int, integrator: str = 
     point, is the force of the plant at k; added to w, it is applied where the contact acts, in
     every substep (E-28) of the integrator, as `plant_functions` applies the contact force."""
     def make():
-        deriv, _, _ = _plant_functions(free, h, substeps, derivative=True)
+        deriv, _, _ = _plant_functions(free, h, substeps, derivative=True, integrator=integrator)
         _, outputs1 = _plant_functions(unit, h, substeps)
         y, u, w, k = ca.SX.sym("y", free.size), ca.SX.sym("u", free.n), ca.SX.sym("w", 3), ca.SX.sym("k")
         zero = ca.SX.zeros(free.n)
         sub = ca.Function("plant_substep", [y, u, w, k], [casadi_step(
             integrator, lambda x: deriv(x, u, w + k * outputs1(x, zero)[2]), y, h,
-            lambda x: ca.vertcat(*project(free, x)))], {"cse": True})
+            lambda x: ca.vertcat(*project(free, x)), state_scale(free))], {"cse": True})
         sym = [ca.MX.sym(nm, a.shape[0]) for nm, a in zip("yuwk", (y, u, w, k))]
         acc = sub.mapaccum(substeps)(sym[0], *[ca.repmat(a, 1, substeps) for a in sym[1:]])
         sample = ca.Function("plant_sample", sym, [acc[:, -1]], ["y", "u", "w", "k"], ["y_next"])
@@ -249,7 +250,8 @@ def _stiffness_functions(free, unit, h: float, substeps: int, integrator: str = 
         out[2] = k * out[2]
         outputs = ca.Function("plant_outputs", [y, u, k], out, ["y", "u", "k"], list(outputs1.name_out()))
         return sample, outputs
-    return _kept(("k", id(free.model), free.params, unit.params, h, substeps), (free.model, unit.model), make)
+    return _kept(("k", id(free.model), free.params, unit.params, h, substeps, integrator), (free.model, unit.model),
+                 make)
 
 
 def _readings(ctrl, plant, outputs, k=None):

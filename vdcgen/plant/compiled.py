@@ -28,6 +28,7 @@ with the text); its library is the harness's, verified by hash.
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import os
 import pickle
@@ -98,6 +99,18 @@ def _outputs(plant, rnea, y, u):
     return [p, V, contact_force(plant.contact, pt, Vt[:3]), ca.vec(R), ca.vertcat(*actuator_efforts(plant, y, u))]
 
 
+PRESSURE_SCALE = 1.0e7          # Pa: a chamber pressure's typical magnitude (the other states: 1)
+
+
+def state_scale(plant) -> np.ndarray:
+    """The states' typical magnitudes: 1 for angles, rates and spools, PRESSURE_SCALE for the
+    chamber pressures (ROS2's equilibrated solve; the stiffest mode's state)."""
+    scale = np.ones(plant.size)
+    for side in (0, 1):
+        scale[plant.layout.pressure_indices(side)] = PRESSURE_SCALE
+    return scale
+
+
 def plant_functions(plant, h: float, substeps: int, name: str = "plant", external_force: bool = False,
                     integrator: str = "rk4"):
     """CasADi Functions (derivative, sample, outputs) of `plant` (a vdcgen.plant.machine.Plant);
@@ -110,7 +123,7 @@ def plant_functions(plant, h: float, substeps: int, name: str = "plant", externa
     dy = _derivative(plant, rnea, y, u, w if external_force else None)
     deriv = ca.Function(f"{name}_derivative", args, [dy], names, ["dy"], cse)
     step = casadi_step(integrator, lambda x: deriv(x, *args[1:]), y, h,
-                       lambda x: ca.vertcat(*project(plant, x)))                                   # (E-28)
+                       lambda x: ca.vertcat(*project(plant, x)), state_scale(plant))               # (E-28)
     sub = ca.Function(f"{name}_substep", args, [step], cse)
     sym = [ca.MX.sym(nm, a.shape[0]) for nm, a in zip(names, args)]
     acc = sub.mapaccum(substeps)(sym[0], *[ca.repmat(a, 1, substeps) for a in sym[1:]])
@@ -128,12 +141,16 @@ def _source(plant, h: float, substeps: int, integrator: str) -> str:
     return cg.dump()
 
 
+NOT_IN_THE_C = ("sensors", "overrides", "spec_name")    # PlantParams fields the compiled plant never reads
+
+
 def inputs_key(plant, h: float, substeps: int, integrator: str) -> str | None:
     """A key of everything the plant's C is made from: vdcgen's sources, the CasADi and Pinocchio
     versions, the plant's parameters and its rigid body (pickled: equal bytes, equal content), its
     frames and joints, h, the substeps and the integrator. None when they cannot be pickled."""
     try:
-        parts = [pickle.dumps(plant.params, protocol=4), pickle.dumps(plant.pin, protocol=4)]
+        machine = dataclasses.replace(plant.params, **{f: None for f in NOT_IN_THE_C})   # not in the plant's C
+        parts = [pickle.dumps(machine, protocol=4), pickle.dumps(plant.pin, protocol=4)]
     except Exception:                               # noqa: BLE001 (anything unpicklable: not keyed)
         return None
     h_ = hashlib.sha256(b"vdcgen-sim-plant-2\0" + sources_sha256().encode() + ca.__version__.encode()
@@ -193,17 +210,23 @@ class CompiledPlant:
         return outs
 
     def stiffest_mode(self, y, u) -> tuple[float, int]:
-        """(|λ|, the state entry it lives in): the largest eigenvalue magnitude of ∂ẏ/∂y at (y, u),
+        """(|λ|, the state entry it lives in): the largest magnitude of a decaying eigenvalue (Re λ < 0)
+        of ∂ẏ/∂y at (y, u) ((nan, −1) where the derivative is not finite, (0, −1) without one),
         the plant linearised there (scipy's forward differences of the compiled derivative, each
         entry's step √ε·max(|y_i|, 1); numpy's eigenvalues), and
-        the entry of y its eigenvector is largest in. An explicit integrator's h·|λ| must stay
+        the entry of y its eigenvector is largest in, in units of `state_scale`. An explicit integrator's h·|λ| must stay
         inside its stability region (RK4: about 2.8)."""
         y = np.asarray(y, float)
         step = np.sqrt(np.finfo(float).eps) * np.maximum(np.abs(y), 1.0)
         J = approx_fprime(y, lambda x: self.derivative(x, u), step)
+        if not np.isfinite(J).all():
+            return float("nan"), -1
         values, vectors = np.linalg.eig(J)
-        i = int(np.argmax(np.abs(values)))
-        return float(abs(values[i])), int(np.argmax(np.abs(vectors[:, i])))
+        decaying = np.nonzero(values.real < 0.0)[0]       # a growing mode is the machine's, not the scheme's
+        if not len(decaying):
+            return 0.0, -1
+        i = decaying[int(np.argmax(np.abs(values[decaying])))]
+        return float(abs(values[i])), int(np.argmax(np.abs(vectors[:, i]) / state_scale(self.plant)))
 
     def derivative(self, y, u) -> np.ndarray:
         return np.asarray(self._deriv(y, u)[0], float).ravel()

@@ -56,12 +56,22 @@ INTEGRATORS = ("rk4", "ros2")
 STABLE_H_LAMBDA = {"rk4": 2.785, "ros2": float("inf")}
 
 
-def casadi_step(name: str, f, y, h, project):
+def casadi_step(name: str, f, y, h, project, scale=None):
     """One substep of the integrator `name` on CasADi expressions (ROS2's J = ∂f/∂y by CasADi's
-    AD, its two solves with the same W by ca.solve; CSE in the caller's Function shares W)."""
+    AD, its two solves with the same W by ca.solve; CSE in the caller's Function shares W).
+    `scale`: the states' typical magnitudes D (a plant's radians and pascals): ROS2 solves the
+    equilibrated (D⁻¹ W D) z = D⁻¹ b, k = D z, since CasADi's symbolic solve does not pivot."""
     import casadi as ca
     if name == "rk4":
         return rk4_step(f, y, h, project)
     if name == "ros2":
-        return ros2_step(f, y, h, project, jacobian=lambda x: ca.jacobian(f(x), x), solve=ca.solve)
+        if scale is None:
+            solve = ca.solve
+        else:
+            D = ca.DM(scale)
+            left, right = ca.diag(1.0 / D), ca.diag(D)
+
+            def solve(W, b):                                          # rows ÷ D_i, columns × D_j
+                return D * ca.solve(ca.mtimes(ca.mtimes(left, W), right), b / D)
+        return ros2_step(f, y, h, project, jacobian=lambda x: ca.jacobian(f(x), x), solve=solve)
     raise ValueError(f"integrator must be one of {', '.join(INTEGRATORS)}, not {name!r}")

@@ -168,8 +168,8 @@ def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, f
              f"Spec: `{spec_path.name}`. Controller: the generated C `*_controller_step`, "
              f"Ts = {load_spec(spec_path).sample_time * 1e3:g} ms, ZOH. "
              f"Plant: the Pinocchio model's rigid-body dynamics + vdcgen.plant's actuators, compiled to C "
-             f"(vdcgen.plant.compiled, checked against the Python plant), fixed-step RK4, h = 0.25 ms "
-             f"(docs/simulation.md). "
+             f"(vdcgen.plant.compiled, checked against the Python plant), each scenario's integrator and "
+             f"substep (summary.json `integrator`, `substep_s`; docs/simulation.md, Integrator). "
              f"Total wall time {time.perf_counter() - t0:.0f} s.", ""]
     lines += tables.results_table([(sc.name, s) for rec, s, sc in runs])
     by_name = {sc.name: s for rec, s, sc in runs}

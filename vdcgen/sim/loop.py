@@ -175,6 +175,9 @@ def _stiffness(port, setup, integrator: str, h: float, progress) -> dict:
     if not hasattr(port, "cplant"):
         return {}
     lam, i = port.cplant.stiffest_mode(setup.y0, np.zeros(setup.plant.n))
+    if i < 0:                                  # a derivative that is not finite, or no decaying mode
+        return {"stiffest_rate_per_s": None if math.isnan(lam) else lam, "stiffest_state": None,
+                "stiff_h_lambda": None if math.isnan(lam) else lam * h}
     state = setup.plant.layout.names([j.name for j in setup.plant_model.joints])[i]
     limit = STABLE_H_LAMBDA[integrator]
     if lam * h > limit:
