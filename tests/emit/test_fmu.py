@@ -209,3 +209,27 @@ def test_every_input_either_guarded_by_the_step_or_refused_non_finite(models):
         src = wrapper_source(model.name, model.spec.sample_time, vs)
         assert "static const char SET_RULE[N_VARS] = { " + ", ".join(f"'{set_rule(v)}'" for v in vs) + " };" in src
     assert set_rule(Variable("x[0]", "x_new_sensor", 0, "input", "m")) == "f"
+
+
+def test_the_fmu_binary_keeps_calls_between_its_functions_direct(tmp_path, monkeypatch):
+    """Issue 24: the FMU's binary is built as the harness builds its libraries, with
+    -fno-semantic-interposition; a compiler that refuses the flag builds without it."""
+    import subprocess as sp
+    import vdcgen
+    from vdcgen.emit import fmu
+    calls = []
+    real = sp.run
+
+    def refusing(cmd, *a, **k):                     # a compiler that does not know the flag
+        calls.append(list(cmd))
+        if fmu.NO_INTERPOSITION in cmd:
+            return sp.CompletedProcess(cmd, 1, "", f"cc: error: unrecognized option '{fmu.NO_INTERPOSITION}'")
+        return real(cmd, *a, **k)
+    monkeypatch.setattr(fmu.subprocess, "run", refusing)
+    out = fmu.export_fmu(vdcgen.load(SPECS / "hydraulic_2dof.yaml"), tmp_path / "rig.fmu", progress=lambda *_: None)
+    assert out.is_file() and len(calls) == 2
+    assert fmu.NO_INTERPOSITION in calls[0] and fmu.NO_INTERPOSITION not in calls[1]
+    calls.clear()
+    monkeypatch.setattr(fmu.subprocess, "run", lambda cmd, *a, **k: calls.append(list(cmd)) or real(cmd, *a, **k))
+    fmu.export_fmu(vdcgen.load(SPECS / "hydraulic_2dof.yaml"), tmp_path / "rig2.fmu", progress=lambda *_: None)
+    assert len(calls) == 1 and fmu.NO_INTERPOSITION in calls[0]          # this machine's cc takes it

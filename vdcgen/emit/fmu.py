@@ -29,6 +29,7 @@ STATE_PORTS = ("state", "state_next")
 # Any other input must be finite to be set (fmi2SetReal), and outputs are never set.
 STEP_GUARDED_INPUTS = ("q", "dq", "pa", "pb", "f_contact", "chi_d", "dchi_d", "ddchi_d", "f_d")
 MAX_STEPS = 1000000     # controller periods one fmi2DoStep may run (a larger h is refused)
+NO_INTERPOSITION = "-fno-semantic-interposition"   # the binary's calls between its own functions stay direct
 
 
 @dataclass(frozen=True)
@@ -143,7 +144,12 @@ def export_fmu(model, out_path: Path, progress=print) -> Path:
         (Path(tmp) / "fmu_wrapper.c").write_text(wrapper)
         cmd = ["cc", "-O2", "-std=c99", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror", f"-I{gen}",
                str(gen / f"{model.name}.c"), str(Path(tmp) / "fmu_wrapper.c"), "-lm", "-o", str(so)]
-        r = subprocess.run(cmd, capture_output=True, text=True)
+        # as the harness builds its libraries: without -fno-semantic-interposition a -fPIC library keeps
+        # calls between its own functions indirect (the step ≈ 2× slower); a compiler that refuses
+        # the flag (gcc < 5, clang < 9) builds without it
+        r = subprocess.run(cmd[:1] + [NO_INTERPOSITION] + cmd[1:], capture_output=True, text=True)
+        if r.returncode != 0 and NO_INTERPOSITION in r.stderr:
+            r = subprocess.run(cmd, capture_output=True, text=True)
         if r.returncode != 0:
             raise InternalError(f"the FMU's binary did not compile: {r.stderr[-2000:]}")
         zpath = Path(tmp) / "out.fmu"
