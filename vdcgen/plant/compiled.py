@@ -178,12 +178,13 @@ class CompiledPlant:
         src = folder / f"plant_{key}.c" if key else None
         if src is None or not caches.verified(src, "compiled plant C"):
             text = _source(plant, h, substeps, integrator)
+            digest = hashlib.sha256(text.encode()).hexdigest()
             if src is None:
-                src = folder / f"plant_{hashlib.sha256(text.encode()).hexdigest()[:16]}.c"
+                src = folder / f"plant_{digest[:16]}.c"
                 if not _is_kept(src, text):         # atomic: concurrent runs may write it at once
                     atomic_write(src, text, "the compiled plant's C source")
             else:
-                caches.seal(src, hashlib.sha256(text.encode()).hexdigest())
+                caches.seal(src, digest)
                 atomic_write(src, text, "the compiled plant's C source")
         self.source = src
         hns = Harness.from_sources([src])
@@ -211,11 +212,11 @@ class CompiledPlant:
 
     def stiffest_mode(self, y, u) -> tuple[float, int]:
         """(|λ|, the state entry it lives in): the largest magnitude of a decaying eigenvalue (Re λ < 0)
-        of ∂ẏ/∂y at (y, u) ((nan, −1) where the derivative is not finite, (0, −1) without one),
-        the plant linearised there (scipy's forward differences of the compiled derivative, each
-        entry's step √ε·max(|y_i|, 1); numpy's eigenvalues), and
-        the entry of y its eigenvector is largest in, in units of `state_scale`. An explicit integrator's h·|λ| must stay
-        inside its stability region (RK4: about 2.8)."""
+        of ∂ẏ/∂y at (y, u), the plant linearised there (scipy's forward differences of the compiled
+        derivative, each entry's step √ε·max(|y_i|, 1); numpy's eigenvalues), and the entry of y its
+        eigenvector is largest in, in units of `state_scale`; (nan, −1) where the derivative is not
+        finite, (0, −1) without a decaying mode. An explicit integrator's h·|λ| must stay inside its
+        stability region (RK4: about 2.8)."""
         y = np.asarray(y, float)
         step = np.sqrt(np.finfo(float).eps) * np.maximum(np.abs(y), 1.0)
         J = approx_fprime(y, lambda x: self.derivative(x, u), step)

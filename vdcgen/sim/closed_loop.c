@@ -46,12 +46,12 @@ typedef struct {
        commands, plant_outputs' results */
     double *y, *y_next, *o_y, *u_out, *u_sample, *o_p, *o_v, *o_F, *o_R, *o_effort;
     /* the step's input buffers (a_pa, a_pb NULL without hydraulic actuators) */
-    double *a_state, *a_chi, *a_dchi, *a_ddchi, *a_fd, *a_q, *a_dq, *a_pa, *a_pb, *a_f;
+    double *a_state, *a_chi_d, *a_dchi_d, *a_ddchi_d, *a_f_d, *a_q, *a_dq, *a_pa, *a_pb, *a_f;
     /* its output buffers (r_fpr NULL without hydraulic actuators) */
     const double *r_u, *r_state_next, *r_gf, *r_fault, *r_status, *r_fpr;
     /* sensors: controlled joints (nc), encoder steps (nc), pressure indices into y (nh each),
        noise (N + 1, nh, 2), full scale, the transmitters' lag (a, c, its (2, nh) state and last
-       input, and a (2, nh) scratch for this sample's pressures) */
+       input, and this sample's (2, nh) pressures) */
     const vdc_int *ctrl, *i_a, *i_b;
     const double *enc_step;
     const double *noise;
@@ -62,7 +62,7 @@ typedef struct {
     /* the ideal force sensor: f_m[force_i] = −F_env[force_j] */
     const vdc_int *force_i, *force_j;
     /* the reference series, (N + 1, m) each */
-    const double *s_chi, *s_dchi, *s_ddchi, *s_fd;
+    const double *s_chi_d, *s_dchi_d, *s_ddchi_d, *s_f_d;
     /* the delay queue: `delay` commands of n, its head */
     double *queue;
     vdc_int head;
@@ -84,12 +84,12 @@ static const struct { const char *name; size_t offset; } vdc_fields[] = {
     VDC_FIELD(n_force), VDC_FIELD(n_state), VDC_FIELD(delay), VDC_FIELD(N), VDC_FIELD(outputs), VDC_FIELD(step),
     VDC_FIELD(sample), VDC_FIELD(y), VDC_FIELD(y_next), VDC_FIELD(o_y), VDC_FIELD(u_out), VDC_FIELD(u_sample),
     VDC_FIELD(o_p), VDC_FIELD(o_v), VDC_FIELD(o_F), VDC_FIELD(o_R), VDC_FIELD(o_effort), VDC_FIELD(a_state),
-    VDC_FIELD(a_chi), VDC_FIELD(a_dchi), VDC_FIELD(a_ddchi), VDC_FIELD(a_fd), VDC_FIELD(a_q), VDC_FIELD(a_dq),
+    VDC_FIELD(a_chi_d), VDC_FIELD(a_dchi_d), VDC_FIELD(a_ddchi_d), VDC_FIELD(a_f_d), VDC_FIELD(a_q), VDC_FIELD(a_dq),
     VDC_FIELD(a_pa), VDC_FIELD(a_pb), VDC_FIELD(a_f), VDC_FIELD(r_u), VDC_FIELD(r_state_next), VDC_FIELD(r_gf),
     VDC_FIELD(r_fault), VDC_FIELD(r_status), VDC_FIELD(r_fpr), VDC_FIELD(ctrl), VDC_FIELD(i_a), VDC_FIELD(i_b),
     VDC_FIELD(enc_step), VDC_FIELD(noise), VDC_FIELD(p_full_scale), VDC_FIELD(lag_on), VDC_FIELD(lag_started),
     VDC_FIELD(lag_a), VDC_FIELD(lag_c), VDC_FIELD(lag_y), VDC_FIELD(lag_p), VDC_FIELD(lag_in), VDC_FIELD(force_i),
-    VDC_FIELD(force_j), VDC_FIELD(s_chi), VDC_FIELD(s_dchi), VDC_FIELD(s_ddchi), VDC_FIELD(s_fd), VDC_FIELD(queue),
+    VDC_FIELD(force_j), VDC_FIELD(s_chi_d), VDC_FIELD(s_dchi_d), VDC_FIELD(s_ddchi_d), VDC_FIELD(s_f_d), VDC_FIELD(queue),
     VDC_FIELD(head), VDC_FIELD(u), VDC_FIELD(rec_y), VDC_FIELD(rec_p), VDC_FIELD(rec_v), VDC_FIELD(rec_F),
     VDC_FIELD(rec_R), VDC_FIELD(rec_effort), VDC_FIELD(rec_u), VDC_FIELD(rec_ua), VDC_FIELD(rec_gf),
     VDC_FIELD(rec_mass), VDC_FIELD(rec_fault), VDC_FIELD(rec_status), VDC_FIELD(rec_fpr), VDC_FIELD(rec_q),
@@ -173,27 +173,22 @@ int vdc_loop_sense(vdc_loop *L, vdc_int k)
     }
     if (nh > 0) {                                                      /* the transmitters */
         const double *noise = L->noise + k * nh * 2;
-        if (L->lag_on) {                   /* the (2, nh) pressures of this sample through the lag */
-            for (i = 0; i < nh; ++i) {
-                L->lag_in[i] = L->y[L->i_a[i]];
-                L->lag_in[nh + i] = L->y[L->i_b[i]];
-            }
-            lag(L, L->lag_in);
-            for (i = 0; i < nh; ++i) {
-                L->a_pa[i] = pressure(L->lag_y[i], noise[2 * i], L->p_full_scale);
-                L->a_pb[i] = pressure(L->lag_y[nh + i], noise[2 * i + 1], L->p_full_scale);
-            }
-        } else {
-            for (i = 0; i < nh; ++i) {
-                L->a_pa[i] = pressure(L->y[L->i_a[i]], noise[2 * i], L->p_full_scale);
-                L->a_pb[i] = pressure(L->y[L->i_b[i]], noise[2 * i + 1], L->p_full_scale);
-            }
+        const double *read;                /* the (2, nh) pressures of this sample, through the lag */
+        for (i = 0; i < nh; ++i) {
+            L->lag_in[i] = L->y[L->i_a[i]];
+            L->lag_in[nh + i] = L->y[L->i_b[i]];
+        }
+        if (L->lag_on) lag(L, L->lag_in);
+        read = L->lag_on ? L->lag_y : L->lag_in;
+        for (i = 0; i < nh; ++i) {
+            L->a_pa[i] = pressure(read[i], noise[2 * i], L->p_full_scale);
+            L->a_pb[i] = pressure(read[nh + i], noise[2 * i + 1], L->p_full_scale);
         }
     }
-    copy(L->a_chi, L->s_chi + k * m, m);
-    copy(L->a_dchi, L->s_dchi + k * m, m);
-    copy(L->a_ddchi, L->s_ddchi + k * m, m);
-    copy(L->a_fd, L->s_fd + k * m, m);
+    copy(L->a_chi_d, L->s_chi_d + k * m, m);
+    copy(L->a_dchi_d, L->s_dchi_d + k * m, m);
+    copy(L->a_ddchi_d, L->s_ddchi_d + k * m, m);
+    copy(L->a_f_d, L->s_f_d + k * m, m);
     for (i = 0; i < L->n_force; ++i)
         L->a_f[L->force_i[i]] = -L->o_F[L->force_j[i]];
     return 0;

@@ -14,6 +14,7 @@ a harness CFunction (backend="python", a sweep's or a test's wrapper) keep the P
 """
 from __future__ import annotations
 
+import bisect
 import ctypes
 import functools
 import math
@@ -42,17 +43,18 @@ class _Loop(ctypes.Structure):
     _fields_ = (_fields("n nc m nh ny nv n_mass n_force n_state delay N", I64)
                 + [("outputs", _Call), ("step", _Call), ("sample", _Call)]
                 + _fields("y y_next o_y u_out u_sample o_p o_v o_F o_R o_effort", P)
-                + _fields("a_state a_chi a_dchi a_ddchi a_fd a_q a_dq a_pa a_pb a_f", P)
+                + _fields("a_state a_chi_d a_dchi_d a_ddchi_d a_f_d a_q a_dq a_pa a_pb a_f", P)
                 + _fields("r_u r_state_next r_gf r_fault r_status r_fpr", P)
                 + _fields("ctrl i_a i_b enc_step", P)
                 + [("noise", P), ("p_full_scale", F64)] + _fields("lag_on lag_started", I64)
                 + _fields("lag_a lag_c", F64) + _fields("lag_y lag_p lag_in", P)
-                + _fields("force_i force_j s_chi s_dchi s_ddchi s_fd queue", P) + [("head", I64), ("u", P)]
+                + _fields("force_i force_j s_chi_d s_dchi_d s_ddchi_d s_f_d queue", P) + [("head", I64), ("u", P)]
                 + _fields("rec_y rec_p rec_v rec_F rec_R rec_effort rec_u rec_ua rec_gf rec_mass rec_fault "
                           "rec_status rec_fpr rec_q rec_dq rec_pa rec_pb rec_f i_mass", P)
                 + _fields("stopped_at failed_call failed_at", I64))
 
 
+REFERENCE = ("chi_d", "dchi_d", "ddchi_d", "f_d")    # the step's reference inputs, sampled before the run
 CALLS = {1: "plant_outputs", 2: "the controller step", 3: "plant_sample"}     # vdc_loop.failed_call
 
 
@@ -145,7 +147,7 @@ class ClosedLoop:
         o_p, o_v, o_F, o_R, o_effort = port.out
         bound = {"y": port.y, "y_next": y_next, "o_y": o_y, "u_out": port.u_out, "u_sample": port.u_sample, "o_p": o_p,
                  "o_v": o_v, "o_F": o_F, "o_R": o_R, "o_effort": o_effort,
-                 **{f"a_{k}": arg.get(k) for k in ("state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb")},
+                 **{f"a_{k}": arg.get(k) for k in ("state", *REFERENCE, "q", "dq", "pa", "pb")},
                  "a_f": arg["f_contact"],
                  "r_u": res["u"], "r_state_next": res["state_next"], "r_gf": res["f_contact_used"],
                  "r_fault": res["fault"], "r_status": res["status"], "r_fpr": res.get("f_pr") if nh else None,
@@ -157,8 +159,6 @@ class ClosedLoop:
                  **{f"rec_{k}": rec[f"sensed_{k}"] for k in ("q", "dq")},
                  "rec_pa": rec["sensed_pa"] if nh else None, "rec_pb": rec["sensed_pb"] if nh else None,
                  "rec_f": rec["sensed_f_contact"], **keep}
-        renamed = {"a_chi_d": "a_chi", "a_dchi_d": "a_dchi", "a_ddchi_d": "a_ddchi", "a_f_d": "a_fd",
-                   "s_chi_d": "s_chi", "s_dchi_d": "s_dchi", "s_ddchi_d": "s_ddchi", "s_f_d": "s_fd"}
         rows, h = N + 1, nh if nh else None
         sizes = {"y": ny, "y_next": ny, "o_y": ny, "u_out": n, "u_sample": n, "o_p": 3, "o_v": nv, "o_F": 3,
                  "o_R": 9, "o_effort": n, "a_state": n_state, "a_q": nc, "a_dq": nc, "a_pa": h, "a_pb": h,
@@ -171,10 +171,8 @@ class ClosedLoop:
                  "rec_mass": rows * n_mass, "rec_fault": rows, "rec_status": rows,
                  "rec_fpr": rows * nh if nh else None, "rec_q": rows * nc, "rec_dq": rows * nc,
                  "rec_pa": rows * nh if nh else None, "rec_pb": rows * nh if nh else None, "rec_f": rows * m,
-                 **{f: rows * m for f in ("s_chi", "s_dchi", "s_ddchi", "s_fd")},
-                 **{f: m for f in ("a_chi", "a_dchi", "a_ddchi", "a_fd")}}
-        for k, a in bound.items():
-            field = renamed.get(k, k)
+                 **{f"s_{k}": rows * m for k in REFERENCE}, **{f"a_{k}": m for k in REFERENCE}}
+        for field, a in bound.items():
             setattr(L, field, _ptr(field, a, sizes[field]))
         self.loop = L
         self._ref = ctypes.byref(L)
@@ -197,6 +195,31 @@ class ClosedLoop:
             raise self._failed(flag)
         s = self.loop.stopped_at
         return None if s < 0 else int(s)
+
+
+def run_chunks(cl: ClosedLoop, inject: dict, N: int, Ts: float, next_report: float, progress_every: float,
+               report) -> int | None:
+    """Samples 0 … N in chunks: each ends before a sample with an injection (`inject[k]()` acts
+    between that sample's sensors and its step), after a sample whose time reaches the next
+    progress report (`report(k)`, as the Python loop's `t >= next_report`), or at the end. The
+    sample at which a non-finite state stopped the run, else None."""
+    k, events = 0, sorted(e for e in inject if e <= N)
+    while k <= N:
+        act = inject.get(k)
+        if act is not None:
+            cl.sense(k)
+            act()
+        i = bisect.bisect_right(events, k)                   # the next injection after k
+        k_report = report_sample(k, next_report, Ts, N)
+        stop = min(events[i] if i < len(events) else N + 1, k_report + 1)
+        stopped = cl.run(k, stop, sensed=act is not None)
+        if stopped is not None:
+            return stopped
+        k = stop
+        if stop - 1 == k_report and k_report < N:
+            report(k_report)
+            next_report += progress_every
+    return None
 
 
 def report_sample(k: int, next_report: float, Ts: float, N: int) -> int:

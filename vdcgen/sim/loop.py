@@ -25,7 +25,6 @@ controller spec and the start pose (a bad combination is one SpecError, exit 2).
 """
 from __future__ import annotations
 
-import bisect
 import math
 import time
 from pathlib import Path
@@ -49,9 +48,9 @@ from . import compiled_loop, injection
 from .scenario import Scenario
 
 
-SENSED = ("q", "dq", "pa", "pb", "f_contact")
+SENSED = ("q", "dq", "pa", "pb", "f_contact")   # the step's sensor inputs: rec["sensed_<port>"], as it read them
 INTEGRATOR_TEXT = {"rk4": "RK4 fixed step + projection",
-                   "ros2": "ROS2 (linearly implicit, L-stable) fixed step + projection"}   # the step's sensor inputs: rec["sensed_<port>"], as it read them
+                   "ros2": "ROS2 (linearly implicit, L-stable) fixed step + projection"}
 
 
 def build_controller(spec, gen_dir: Path, progress=print):
@@ -210,10 +209,15 @@ def task_force(axes, F) -> np.ndarray:
     return out
 
 
+def task_force_rows(axes) -> list[tuple[int, int]]:
+    """(task row, base axis) of the ideal force sensor: Gf[row] = −F_env[axis] on the linear axes."""
+    return [(i, "xyz".index(a)) for i, a in enumerate(axes) if a in "xyz"]
+
+
 def task_force_into(axes, out):
     """write(F): task_force(axes, F) written into `out` (its rotational entries stay 0), the
     axes' rows found once (the loop writes the step's input every sample)."""
-    rows = [(i, "xyz".index(a)) for i, a in enumerate(axes) if a in "xyz"]
+    rows = task_force_rows(axes)
     out[:] = 0.0
 
     def write(F):
@@ -322,31 +326,19 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
         rec[nm] for nm in ("Gf_used", "f_pr", "theta_mass", "fault", "status"))
     isfinite, finite, total = np.isfinite, math.isfinite, sum
     sensed = [(rec[f"sensed_{nm}"], arg[nm]) for nm in SENSED if nm in arg]
-    parts.force_rows = [(i, "xyz".index(a)) for i, a in enumerate(axes) if a in "xyz"]   # task_force_into's
+    parts.force_rows = task_force_rows(axes)
     compiled = loop == "c" and compiled_loop.applies(port, step, parts)
     info["loop"] = "compiled (vdcgen.sim.compiled_loop)" if compiled else "python"
     if compiled:
         series = {"chi_d": s_chi, "dchi_d": s_dchi, "ddchi_d": s_ddchi, "f_d": s_fd}
         cl = compiled_loop.ClosedLoop(port, step, arg, res, parts, series, rec, r_y, r_v, i_mass, scenario.delay,
                                       N, len(xs))
-        k, events = 0, sorted(k for k in inject if k <= N)
-        while k <= N:
-            act = inject.get(k)
-            if act is not None:        # the injection acts between the sensors and the step
-                cl.sense(k)
-                act()
-            i = bisect.bisect_right(events, k)                   # the next injection after k
-            k_report = compiled_loop.report_sample(k, next_report, Ts, N)
-            stop = min(events[i] if i < len(events) else N + 1, k_report + 1)
-            stopped = cl.run(k, stop, sensed=act is not None)
-            if stopped is not None:
-                ok, N = False, stopped
-                progress(f"  non-finite state at t = {stopped * Ts:.3f} s: stopping")
-                break
-            k = stop
-            if stop - 1 == k_report and k_report < N:
-                progress(_progress_line(axes, k_report * Ts, scenario.duration, s_chi[k_report], port.out, t0))
-                next_report += progress_every
+        stopped = compiled_loop.run_chunks(
+            cl, inject, N, Ts, next_report, progress_every,
+            lambda k: progress(_progress_line(axes, k * Ts, scenario.duration, s_chi[k], port.out, t0)))
+        if stopped is not None:
+            ok, N = False, stopped
+            progress(f"  non-finite state at t = {stopped * Ts:.3f} s: stopping")
     else:
         # computation delay: the command computed from the samples at t_k acts from t_{k+d}
         pending = [np.zeros(n) for _ in range(delay)]          # plant-sized: a passive joint's entry stays 0
