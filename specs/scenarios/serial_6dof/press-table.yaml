@@ -17,5 +17,5 @@ contact: {k: 1.0e+5, n: 1.0, damping: 1.5, mu: 0.2}
 force: measured
 delay: 1
 noise: true
-substep: 2.5e-4     # the table's friction (slope μ Fn / v_slip on the tool's light tangential mode) is stiff:
-integrator: ros2    # L-stable ROS2 at 0.25 ms is within 0.3 % of the converged run (RK4 needs 5e-5 s; docs/benchmarks.md)
+substep: 5.0e-5     # the table's friction (slope μ Fn / v_slip on the tool's light tangential mode) is stiff:
+                    # RK4 converges here (docs/benchmarks.md; ROS2 at 2.5e-4 s matches it too, `integrator: ros2`)
