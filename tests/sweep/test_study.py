@@ -194,3 +194,18 @@ def test_scenario_errors_name_the_base_file(tmp_path, capsys):
     f.write_text("scenario: broken.yaml\n")
     assert main(["sweep", str(RIG), str(f), "--out", str(tmp_path / "o")]) == 2
     assert capsys.readouterr().err.startswith(f"error: {tmp_path / 'broken.yaml'}:2: path: is empty")
+
+
+@pytest.mark.parametrize("values", [[0.981326985972043, 0.9813269859720434, 0.9813269859720427],  # a robustness run's
+                                    [0.0, 0.0], [1e-3, 2e-3, 5e-3]])                               # loop_spectral_radius
+def test_a_distribution_of_values_equal_to_rounding_is_one_bin_and_a_figure(tmp_path, values):
+    """A metric the plant draws do not move (a controller pole) once stopped the robustness study
+    with numpy's "too many bins for data range"; every value falls in the figure's bins."""
+    import numpy as np
+    from vdcgen.sweep.plots import bin_edges, plot_distribution
+    edges = bin_edges(values)
+    counts, _ = np.histogram(values, bins=edges)
+    assert counts.sum() == len(values) and (len(edges) == 2) == (np.ptp(values) <= 1e-9 * max(map(abs, values)))
+    rows = [{"m": v, "delay": d} for v in values for d in (0, 1)]
+    out = plot_distribution(rows, "m", ["delay"], tmp_path / "m.png")
+    assert out.stat().st_size > 0

@@ -14,6 +14,8 @@ from pathlib import Path
 from ..sim.plots import figure, save_png
 
 MAX_LEGEND = 8
+BINS = 30                # of a distribution's histogram
+SAME = 1e-9              # values this close, relative to their size, are one value: one bin
 
 
 def label(v) -> str:
@@ -73,6 +75,17 @@ def plot_metric(rows: list[dict], metric: str, keys: list[str], path: Path) -> P
     return path
 
 
+def bin_edges(values, bins: int = BINS):
+    """`bins` equal bins over the values' range, shared by the groups; values that agree to within
+    rounding (a controller pole the plant draws do not move) get one bin around them, where
+    equal bins would have no width (numpy refuses them)."""
+    lo, hi = (min(values), max(values)) if values else (0.0, 1.0)
+    if hi - lo <= SAME * max(abs(lo), abs(hi)):
+        pad = SAME * abs(lo) * 1e3 or 0.5
+        return [lo - pad, hi + pad]
+    return [lo + (hi - lo) * i / bins for i in range(bins + 1)]
+
+
 def plot_distribution(rows: list[dict], metric: str, group_keys: list[str], path: Path) -> Path:
     """Histograms of `metric`, one per combination of `group_keys` (the grid's keys)."""
     groups: dict = {}
@@ -81,8 +94,9 @@ def plot_distribution(rows: list[dict], metric: str, group_keys: list[str], path
             groups.setdefault(", ".join(f"{k} = {label(r[k])}" for k in group_keys), []).append(_value(r[metric]))
     fig = figure(figsize=(6, 3.6))
     ax = fig.subplots()
+    edges = bin_edges([y for ys in groups.values() for y in ys])
     for name, ys in groups.items():
-        ax.hist(ys, bins=30, alpha=0.6, label=f"{name or 'all'} ({len(ys)})")
+        ax.hist(ys, bins=edges, alpha=0.6, label=f"{name or 'all'} ({len(ys)})")
     ax.set_xlabel(metric, fontsize=8)
     ax.set_ylabel("points", fontsize=8)
     ax.legend(fontsize=7)
