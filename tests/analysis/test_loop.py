@@ -73,6 +73,14 @@ def test_equilibrium_is_a_fixed_point_at_the_impedance_equilibrium(rig):
     assert equilibrium.contact_height(K, 0.0, plant.contact, -500.0) == pytest.approx(-500.0 / (K + k), abs=1e-9)
 
 
+def test_the_equilibriums_jacobian_is_the_one_at_its_x(rig):
+    """The spectrum's A is Newton's last Jacobian only where X did not move after it: it is then
+    bit for bit the Jacobian evaluated again at the equilibrium (no linearisation is saved twice)."""
+    analysis, loop, _, eq = rig
+    assert eq.A is not None
+    assert np.array_equal(eq.A, np.asarray(loop.linear(eq.X, np.zeros(3), analysis.case.hold, eq.f_d)[1]))
+
+
 def test_the_quasi_static_modes_are_the_chamber_pressure_levels(rig):
     analysis, loop, _, eq = rig
     spec = spectrum(np.asarray(loop.linear(eq.X, np.zeros(3), analysis.case.hold, loop.f_d)[1]), loop.Ts, loop.names,

@@ -185,7 +185,8 @@ def test_an_edited_cached_plant_source_is_written_again(tmp_path, capsys):
 def test_a_plant_built_before_is_neither_derived_nor_generated_again(tmp_path, monkeypatch):
     """Issue 24: the compiled plant's C is kept under a key of what it is made from
     (vdcgen.plant.compiled.inputs_key); a plant built before loads it without building its CasADi
-    functions, and a plant that differs in one parameter gets a key of its own."""
+    functions, a plant that differs only in its runtime parameters too, and a plant that differs in
+    a constant of the C (the supply pressure) gets a key of its own."""
     import dataclasses
     import vdcgen.plant.compiled as compiled
     model = vdcgen.load(SPEC)
@@ -200,9 +201,18 @@ def test_a_plant_built_before_is_neither_derived_nor_generated_again(tmp_path, m
     monkeypatch.setattr(compiled, "plant_functions", refuse)
     again = CompiledPlant(Plant(model, params), H, SUBSTEPS, cache_dir=tmp_path)
     assert again.source == first.source and np.array_equal(again.sample(y, u), want)
-    monkeypatch.undo()
-    heavier = Plant(model, dataclasses.replace(params, payload_mass=params.payload_mass * 1.3))
+    # θ_p (vdcgen.plant.runtime) is an input of the one build: a heavier payload, slower valves,
+    # more friction and a softer oil load the same C, and it is their machine (Pinocchio's ABA in RK4)
+    scaled = plant_params_from_spec(model.spec, {"scale": {"payload_mass": 1.3, "valve": 0.8, "friction": 2.0,
+                                                           "beta": 0.7}})
+    heavier = Plant(model, scaled)
     other = CompiledPlant(heavier, H, SUBSTEPS, cache_dir=tmp_path)
-    assert other.source != first.source and not np.array_equal(other.sample(y, u), want)
+    assert other.source == first.source and not np.array_equal(other.sample(y, u), want)
+    np.testing.assert_allclose(other.sample(y, u), heavier.rk4(y, u, H, SUBSTEPS), rtol=1e-9, atol=1e-9)
+    monkeypatch.undo()
+    cyl = params.actuators[0]
+    higher = dataclasses.replace(cyl, chambers=dataclasses.replace(cyl.chambers, p_supply=cyl.chambers.p_supply * 1.1))
+    supply = Plant(model, dataclasses.replace(params, actuators=(higher, *params.actuators[1:])))
+    assert compiled.inputs_key(supply, H, SUBSTEPS, "rk4") != compiled.inputs_key(plant, H, SUBSTEPS, "rk4")
     assert compiled.inputs_key(plant, H, SUBSTEPS, "ros2") != compiled.inputs_key(plant, H, SUBSTEPS, "rk4")
     assert compiled.inputs_key(plant, H / 2, SUBSTEPS, "rk4") != compiled.inputs_key(plant, H, SUBSTEPS, "rk4")

@@ -63,6 +63,7 @@ class Equilibrium:
     chi: np.ndarray            # the tool point
     F_env: np.ndarray          # the environment's force on the tool (base axes)
     f_d: np.ndarray            # Gf_d held there
+    A: np.ndarray | None = None   # ∂Φ/∂X at X (and the solve's w), Newton's last: None where X moved after it
 
 
 def contact_height(K_n: float, s_d: float, contact, f_n: float = 0.0) -> float:
@@ -180,8 +181,10 @@ def newton(loop, X0, w, chi_d, f_d) -> Equilibrium:
     does not depend on how the entries are scaled."""
     X, S = np.array(X0, float), scales(loop)
     I = np.eye(len(X))
+    A_at_X = None
     for it in range(MAX_ITERATIONS):
         Xn, A = (np.asarray(v) for v in loop.linear(X, w, chi_d, f_d)[:2])
+        A_at_X = A
         M = (A - I) * S[None, :] / S[:, None]
         if not (np.all(np.isfinite(M)) and np.all(np.isfinite(Xn))):
             raise EquilibriumError("the loop is not finite on the way to its equilibrium")
@@ -205,7 +208,7 @@ def newton(loop, X0, w, chi_d, f_d) -> Equilibrium:
             raise EquilibriumError("the loop's Jacobian is singular: no isolated equilibrium")
         if size < TOLERANCE:
             break
-        X = X + t * S * dX
+        X, A_at_X = X + t * S * dX, None
     else:
         if not size < STAGNATED:
             raise EquilibriumError(f"no equilibrium of the loop after {MAX_ITERATIONS} Newton steps "
@@ -219,7 +222,7 @@ def newton(loop, X0, w, chi_d, f_d) -> Equilibrium:
                                f"{loop.names[int(np.argmax(G))]}: no equilibrium")
     y = X[loop.parts["plant"]]
     p, _, F, _, _ = (np.asarray(v).ravel() for v in loop.outputs(y, np.zeros(loop.outputs.size1_in(1))))
-    return Equilibrium(X, float(r), it, p, F, np.asarray(f_d, float))
+    return Equilibrium(X, float(r), it, p, F, np.asarray(f_d, float), A_at_X)
 
 
 def solve(loop, plant, chi_d, K_n: float, axis: int, q_guess, w=None, f_d=None, guess=None) -> Equilibrium:

@@ -76,6 +76,28 @@ class PointResult:
         return len({r.spectrum.stable for r in self.sides}) > 1
 
 
+_CONTROLLERS: dict = {}      # (spec name, its text's sha256, runtime) → (model, controller, step)
+_CONTROLLERS_KEPT = 8
+
+
+def controller(spec, runtime: bool):
+    """(Model, Controller, step) of the controller spec: the step with the spec's runtime
+    parameters bound in, or (runtime) with its params input kept. Built once per spec text in a
+    process (a study's points that vary only the plant share it); a spec not read from text is
+    built every time."""
+    key = (spec.name, spec.source_sha256, runtime) if spec.source_sha256 else None
+    if key is None or key not in _CONTROLLERS:
+        model = Model(spec)
+        ctrl = Controller(model)
+        built = (model, ctrl, ctrl.step_function() if runtime else ctrl.step_function_at())
+        if key is None:
+            return built
+        if len(_CONTROLLERS) >= _CONTROLLERS_KEPT:
+            _CONTROLLERS.pop(next(iter(_CONTROLLERS)))
+        _CONTROLLERS[key] = built
+    return _CONTROLLERS[key]
+
+
 class LoopAnalysis:
     """The loop of one case (vdcgen.analysis.case.Case)."""
 
@@ -83,10 +105,7 @@ class LoopAnalysis:
         """runtime: the step keeps its params input, bound per point (`contact_with`), so that one
         build per stiffness and side serves many gains (the plane, vdcgen.analysis.zwidth)."""
         self.case = case
-        self.model = Model(case.controller_spec)
-        self.ctrl = Controller(self.model)
-        # the spec's runtime parameters bound into the step, or its params input kept
-        self.step = self.ctrl.step_function() if runtime else self.ctrl.step_function_at()
+        self.model, self.ctrl, self.step = controller(case.controller_spec, runtime)
         a = case.axis
         self.K_n = float(np.array(case.controller_spec.impedance.K_d, float)[a, a])
         self.q_guess = joint_guess(Plant(case.plant_model, case.params), case.plant_model)
@@ -126,7 +145,7 @@ class LoopAnalysis:
     def _side(self, loop, plant, side, chi_d, f_d, guess=None, K_n=None) -> SideResult:
         eq = equilibrium.solve(loop, plant, chi_d, self.K_n if K_n is None else K_n, self.case.axis, self.q_guess,
                                f_d=f_d, guess=guess)
-        A = np.asarray(loop.linear(eq.X, np.zeros(3), chi_d, eq.f_d)[1])
+        A = eq.A if eq.A is not None else np.asarray(loop.linear(eq.X, np.zeros(3), chi_d, eq.f_d)[1])  # w = 0, as solved
         return SideResult(side, spectrum(A, loop.Ts, loop.names, equilibrium.scales(loop)), eq)
 
     def _impedance(self, res: SideResult, chi_d) -> RenderedImpedance:

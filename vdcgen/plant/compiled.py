@@ -47,6 +47,7 @@ from .actuation import actuator_efforts, joint_efforts, project
 from .contact import contact_force
 from .integrator import casadi_step
 from .rnea import Rnea
+from .runtime import keyed, symbolic, values
 
 
 
@@ -112,13 +113,20 @@ def state_scale(plant) -> np.ndarray:
 
 
 def plant_functions(plant, h: float, substeps: int, name: str = "plant", external_force: bool = False,
-                    integrator: str = "rk4"):
+                    integrator: str = "rk4", runtime: bool = False):
     """CasADi Functions (derivative, sample, outputs) of `plant` (a vdcgen.plant.machine.Plant);
     with `external_force`, derivative and sample take the force w on the tool point as a third input.
-    `integrator`: the substep's scheme (vdcgen.plant.integrator: "rk4" or "ros2")."""
-    rnea = Rnea(plant.pin)
+    `integrator`: the substep's scheme (vdcgen.plant.integrator: "rk4" or "ros2"). With `runtime`,
+    every function takes the plant's runtime parameters θ_p (vdcgen.plant.runtime) as its last
+    input, `theta`, in place of those constants."""
+    rnea, theta = Rnea(plant.pin), None
+    if runtime:
+        plant, theta, bodies = symbolic(plant)
+        rnea = Rnea(plant.pin, bodies)
     y, u, w = ca.SX.sym("y", plant.size), ca.SX.sym("u", plant.n), ca.SX.sym("w", 3)
     args, names = ([y, u, w], ["y", "u", "w"]) if external_force else ([y, u], ["y", "u"])
+    if runtime:
+        args, names = args + [theta], names + ["theta"]
     cse = {"cse": True}          # the laws share subexpressions (the lever, the clipped spool): once each
     dy = _derivative(plant, rnea, y, u, w if external_force else None)
     deriv = ca.Function(f"{name}_derivative", args, [dy], names, ["dy"], cse)
@@ -128,7 +136,8 @@ def plant_functions(plant, h: float, substeps: int, name: str = "plant", externa
     sym = [ca.MX.sym(nm, a.shape[0]) for nm, a in zip(names, args)]
     acc = sub.mapaccum(substeps)(sym[0], *[ca.repmat(a, 1, substeps) for a in sym[1:]])
     sample = ca.Function(f"{name}_sample", sym, [acc[:, -1]], names, ["y_next"])
-    outputs = ca.Function(f"{name}_outputs", [y, u], _outputs(plant, rnea, y, u), ["y", "u"],
+    outs = ([y, u], ["y", "u"]) if theta is None else ([y, u, theta], ["y", "u", "theta"])
+    outputs = ca.Function(f"{name}_outputs", outs[0], _outputs(plant, rnea, y, u), outs[1],
                           ["p", "V", "F_env", "R", "effort"])
     return deriv, sample, outputs
 
@@ -136,7 +145,7 @@ def plant_functions(plant, h: float, substeps: int, name: str = "plant", externa
 def _source(plant, h: float, substeps: int, integrator: str) -> str:
     """The plant's C: its derivative, sample and outputs."""
     cg = ca.CodeGenerator("vdcgen_sim_plant.c", {"with_header": False, "casadi_int": "long long int"})
-    for f in plant_functions(plant, h, substeps, integrator=integrator):
+    for f in plant_functions(plant, h, substeps, integrator=integrator, runtime=True):
         cg.add(f)
     return cg.dump()
 
@@ -146,14 +155,16 @@ NOT_IN_THE_C = ("sensors", "overrides", "spec_name")    # PlantParams fields the
 
 def inputs_key(plant, h: float, substeps: int, integrator: str) -> str | None:
     """A key of everything the plant's C is made from: vdcgen's sources, the CasADi and Pinocchio
-    versions, the plant's parameters and its rigid body (pickled: equal bytes, equal content), its
-    frames and joints, h, the substeps and the integrator. None when they cannot be pickled."""
+    versions, the plant's parameters and its rigid body without their runtime numbers θ_p
+    (vdcgen.plant.runtime.keyed; pickled: equal bytes, equal content), its frames and joints, h,
+    the substeps and the integrator. None when they cannot be pickled."""
     try:
-        machine = dataclasses.replace(plant.params, **{f: None for f in NOT_IN_THE_C})   # not in the plant's C
-        parts = [pickle.dumps(machine, protocol=4), pickle.dumps(plant.pin, protocol=4)]
+        params, pm = keyed(plant)
+        machine = dataclasses.replace(params, **{f: None for f in NOT_IN_THE_C})   # not in the plant's C
+        parts = [pickle.dumps(machine, protocol=4), pickle.dumps(pm, protocol=4)]
     except Exception:                               # noqa: BLE001 (anything unpicklable: not keyed)
         return None
-    h_ = hashlib.sha256(b"vdcgen-sim-plant-2\0" + sources_sha256().encode() + ca.__version__.encode()
+    h_ = hashlib.sha256(b"vdcgen-sim-plant-3\0" + sources_sha256().encode() + ca.__version__.encode()
                         + metadata.version("pin").encode())
     for part in parts + [repr((plant.fid, plant.tid, plant.controlled.tolist(), plant.passive.tolist(), plant.n,
                                plant.size, float(h).hex(), int(substeps), integrator)).encode()]:
@@ -189,6 +200,9 @@ class CompiledPlant:
         self.source = src
         hns = Harness.from_sources([src])
         self._deriv, self._sample, self._out = hns["plant_derivative"], hns["plant_sample"], hns["plant_outputs"]
+        self.theta = values(plant)                 # θ_p: written once into every function's input
+        for f in (self._deriv, self._sample, self._out):
+            f.nz_in[-1][:] = self.theta
 
     @property
     def sample_function(self):
@@ -202,12 +216,12 @@ class CompiledPlant:
 
     def sample(self, y, u) -> np.ndarray:
         out = np.empty(self.plant.size)
-        self._sample.call_into([y, u], [out])
+        self._sample.call_into([y, u, self.theta], [out])
         return out
 
     def outputs(self, y, u):
         outs = [np.zeros(3), np.zeros(6), np.zeros(3), np.zeros(9), np.zeros(self.plant.n)]
-        self._out.call_into([y, u], outs)
+        self._out.call_into([y, u, self.theta], outs)
         return outs
 
     def stiffest_mode(self, y, u) -> tuple[float, int]:
@@ -230,4 +244,4 @@ class CompiledPlant:
         return float(abs(values[i])), int(np.argmax(np.abs(vectors[:, i]) / state_scale(self.plant)))
 
     def derivative(self, y, u) -> np.ndarray:
-        return np.asarray(self._deriv(y, u)[0], float).ravel()
+        return np.asarray(self._deriv(y, u, self.theta)[0], float).ravel()

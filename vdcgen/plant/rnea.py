@@ -53,17 +53,20 @@ def _cross_force(v, f):
 class Rnea:
     """RNEA over a Pinocchio model (serial or tree, 1-DOF joints), as CasADi SX expressions."""
 
-    def __init__(self, pm):
+    def __init__(self, pm, bodies=None):
+        """`bodies`: (m, c, I_c) per joint in place of the model's inertias (SX symbols: the
+        compiled plant's runtime parameters, vdcgen.plant.runtime)."""
         self.pm = pm
         self.joints = []
         for i in range(1, pm.njoints):
             kind, axis = joint_axis(pm.joints[i])
             M, I = pm.jointPlacements[i], pm.inertias[i]
+            m, c, Ic = bodies[i - 1] if bodies is not None else (float(I.mass), ca.DM(I.lever), ca.DM(I.inertia))
             a = ca.DM(axis)
             S = ca.vertcat(ca.DM.zeros(3), a) if kind == "R" else ca.vertcat(a, ca.DM.zeros(3))
             self.joints.append(dict(parent=pm.parents[i], kind=kind, axis=axis, S=S,
-                                    R0=ca.DM(M.rotation), p0=ca.DM(M.translation), m=float(I.mass),
-                                    c=ca.DM(I.lever), Ic=ca.DM(I.inertia), iq=pm.joints[i].idx_q))
+                                    R0=ca.DM(M.rotation), p0=ca.DM(M.translation), m=m,
+                                    c=c, Ic=Ic, iq=pm.joints[i].idx_q))
         self.g = ca.DM(np.asarray(pm.gravity.linear, float))
 
     def placements(self, q):

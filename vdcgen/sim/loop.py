@@ -80,9 +80,9 @@ class _PlantPort:
             self.cplant = cplant
             sample, out = cplant.sample_function, cplant.outputs_function
             self.sample_function, self.outputs_function = sample, out     # for vdcgen.sim.compiled_loop
-            self.y, self.u_sample = sample.nz_in
+            self.y, self.u_sample, _ = sample.nz_in           # and θ_p, the compiled plant's
             y_next, = sample.nz_out
-            o_y, self.u_out = out.nz_in
+            o_y, self.u_out, _ = out.nz_in
             self.out = out.nz_out
             self.v_rows = np.asarray(out.output_sparsity[1].row, np.intp)
             y, call_sample, call_out = self.y, sample.call_raw, out.call_raw

@@ -1,0 +1,112 @@
+"""The compiled plant's runtime parameters θ_p: the numbers of the machine a study varies, inputs
+of one build instead of constants of a build per draw.
+
+    drives    each actuator's friction (Fc, Fv, Fs; LuGre's σ0, σ1) (E-18), its valve's four edge
+              coefficients (E-14), its bulk modulus β (E-15), a passive joint's damping, and the
+              (k, d) of its own end stops (E-37)
+    stops     the (k, d) of every limited joint's end stops (E-37)
+    contact   the plane's k, λ, μ (E-27)
+    bodies    every joint's body: its mass m, centre of mass c and rotational inertia I_c about c
+              (vdcgen.plant.rnea), the payload override included
+
+`symbolic(plant)` is a view of the plant with those numbers CasADi SX symbols, the symbols' vector
+θ_p and the bodies for vdcgen.plant.rnea.Rnea; `values(plant)` is θ_p's numbers, in the same order,
+and `keyed(plant)` the plant's parameters and rigid body with them zeroed, what the build is made
+of besides θ_p. Everything else (the geometry, pressures, the spool, the contact's plane and
+exponent, the integrator) stays a constant of the C: a change of it is a new build.
+"""
+from __future__ import annotations
+
+import copy
+from dataclasses import fields, is_dataclass, replace
+
+import casadi as ca
+import numpy as np
+
+FIELDS = frozenset({"coulomb", "viscous", "static", "sigma0", "sigma1", "cp1", "cn1", "cp2", "cn2", "beta",
+                    "damping", "k", "mu"})
+INERTIA = ("xx", "xy", "xz", "yy", "yz", "zz")      # the upper triangle of I_c
+
+
+def _dataclass(obj, path: str, leaf):
+    """obj with every float field named in FIELDS (in nested dataclasses too) replaced by leaf(path, value)."""
+    changes = {}
+    for f in fields(obj):
+        v = getattr(obj, f.name)
+        if is_dataclass(v) and not isinstance(v, type):
+            changes[f.name] = _dataclass(v, f"{path}.{f.name}", leaf)
+        elif f.name in FIELDS and isinstance(v, float):
+            changes[f.name] = leaf(f"{path}.{f.name}", v)
+    return replace(obj, **changes) if changes else obj
+
+
+def _walk(plant, leaf):
+    """(drives, joint stops, contact, bodies) of `plant`, each runtime number replaced by leaf(name, value),
+    in θ_p's order."""
+    names = [j.name for j in plant.model.joints]
+    drives = tuple(replace(d, params=_dataclass(d.params, f"drives[{names[d.joint]}]", leaf),
+                           gains=tuple(leaf(f"drives[{names[d.joint]}].stop[{i}]", float(g))
+                                       for i, g in enumerate(d.gains)))
+                   for d in plant.drives)
+    stops = {j: (lo, hi, leaf(f"stops[{names[j]}].k", ks), leaf(f"stops[{names[j]}].d", ds))
+             for j, (lo, hi, ks, ds) in plant.joint_stops.items()}
+    contact = _dataclass(plant.contact, "contact", leaf) if plant.contact.active else plant.contact
+    pm, bodies = plant.pin, []
+    for i in range(1, pm.njoints):
+        I, body = pm.inertias[i], f"bodies[{pm.names[i]}]"
+        c, Ic = np.asarray(I.lever, float), np.asarray(I.inertia, float)
+        m = leaf(f"{body}.m", float(I.mass))
+        lever = [leaf(f"{body}.c[{a}]", float(c[k])) for k, a in enumerate("xyz")]
+        upper = {e: leaf(f"{body}.I[{e}]", float(Ic["xyz".index(e[0]), "xyz".index(e[1])])) for e in INERTIA}
+        bodies.append((m, lever, [[upper["".join(sorted(a + b, key="xyz".index))] for b in "xyz"] for a in "xyz"]))
+    return drives, stops, contact, bodies
+
+
+def symbolic(plant):
+    """(view, θ_p, bodies): a shallow copy of `plant` whose drives, joint stops and contact hold SX
+    symbols for their runtime numbers, the vector of those symbols (with the bodies' last) and the
+    bodies as (m, c, I_c) of SX symbols, for Rnea."""
+    symbols = []
+
+    def leaf(name, value):
+        symbols.append(ca.SX.sym(name))
+        return symbols[-1]
+    drives, stops, contact, bodies = _walk(plant, leaf)
+    view = copy.copy(plant)
+    view.drives, view.joint_stops, view.contact = drives, stops, contact
+    rigid = [(m, ca.vertcat(*c), ca.vertcat(*[ca.horzcat(*row) for row in I])) for m, c, I in bodies]
+    return view, ca.vertcat(*symbols), rigid
+
+
+def values(plant) -> np.ndarray:
+    """θ_p of `plant`: the numbers `symbolic` makes symbols, in its order."""
+    out = []
+
+    def leaf(name, value):
+        out.append(float(value))
+        return value
+    _walk(plant, leaf)
+    return np.array(out, float)
+
+
+def names(plant) -> tuple[str, ...]:
+    """A name for every entry of θ_p: drives[lift].friction.coulomb, bodies[tilt].m, ..."""
+    out = []
+
+    def leaf(name, value):
+        out.append(name)
+        return value
+    _walk(plant, leaf)
+    return tuple(out)
+
+
+def keyed(plant):
+    """(the plant's parameters, its Pinocchio model) with every runtime number zeroed: what its
+    build is made of besides θ_p (vdcgen.plant.compiled.inputs_key)."""
+    params = replace(plant.params, actuators=tuple(_dataclass(a, "", lambda n, v: 0.0) for a in plant.params.actuators),
+                     contact=_dataclass(plant.params.contact, "", lambda n, v: 0.0),
+                     payload_mass=None, nominal_payload_mass=None)
+    pm = plant.pin.copy()
+    for i in range(1, pm.njoints):
+        pm.inertias[i] = pm.inertias[i].Zero()
+    return params, pm
