@@ -21,8 +21,9 @@ import casadi as ca
 import numpy as np
 
 from ..plant.actuation import project
-from ..plant.compiled import plant_functions, state_scale
+from ..plant.compiled import inputs_key, plant_functions, state_scale
 from ..plant.integrator import casadi_step
+from ..plant.runtime import values
 
 
 @dataclass
@@ -77,22 +78,52 @@ def sensor_readings(ctrl, plant, y):
     return ca.vertcat(*q), ca.vertcat(*dq), ca.vertcat(*pa), ca.vertcat(*pb)
 
 
+_LOOPS: dict = {}         # the loop's structure → (what keeps the ids in the key alive, its graph)
+_LOOPS_KEPT = 16
+
+
 def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None, unit=None, integrator: str = "rk4") -> Loop:
     """Φ of controller `ctrl` (vdcgen.controller.step.Controller; `step` its step function, if
     built already) and `plant` (a Plant with the linear model's parameters); `frozen` is the
     controller state with its parameters. With `unit`, the same machine pressing its plane at unit
     stiffness, `plant` is the machine without the plane and Φ takes the contact stiffness k as an
     input (`bind_stiffness`): one build for every k (`_stiffness_functions`). `integrator`: the
-    plant's substep scheme, the scenario's (vdcgen.plant.integrator), as simulated."""
+    plant's substep scheme, the scenario's (vdcgen.plant.integrator), as simulated.
+
+    The graph and its derivatives are built once per structure in a process: the controller and
+    its step, the plant's build (vdcgen.plant.compiled.inputs_key: everything but its runtime
+    numbers θ_p, vdcgen.plant.runtime), the substeps, the delay, the frozen state; every plant of
+    that structure (a study's draws of payload, friction, valves, oil, contact) binds its own θ_p
+    into it (`bind_plant`)."""
+    step = step or ctrl.step_function_at()
+    h = ctrl.Ts / substeps
+    machines = [p for p in (plant, unit) if p is not None]
+    keys = [inputs_key(p, h, substeps, integrator) for p in machines]
+    theta = np.concatenate([values(p) for p in machines])
+    make = lambda: _graph(ctrl, plant, substeps, delay, frozen, step, unit, integrator)   # noqa: E731
+    if None in keys:                        # a plant that cannot be keyed: built for this call
+        return bind_plant(make(), theta)
+    key = (id(ctrl), id(step), *keys, substeps, delay, np.asarray(frozen, float).tobytes(), integrator)
+    if key not in _LOOPS:
+        if len(_LOOPS) >= _LOOPS_KEPT:
+            _LOOPS.pop(next(iter(_LOOPS)))
+        _LOOPS[key] = ((ctrl, step), make())
+    return bind_plant(_LOOPS[key][1], theta)
+
+
+def _graph(ctrl, plant, substeps: int, delay: int, frozen, step, unit, integrator: str) -> Loop:
+    """The loop of `build_loop` with θ_p (of `plant`, then of `unit`) an input of its functions."""
     n, Ts = ctrl.n, ctrl.Ts            # commands: one per controlled joint
     k = ca.MX.sym("k") if unit is not None else None
+    theta = ca.MX.sym("theta", sum(len(values(p)) for p in (plant, unit) if p is not None))
     if unit is None:
-        sample, outputs = _plant_functions(plant, Ts / substeps, substeps, integrator=integrator)
+        plant_sample, plant_outputs = _plant_functions(plant, Ts / substeps, substeps, integrator=integrator)
+        sample = lambda y, u, w: plant_sample(y, u, w, theta)     # noqa: E731
+        outputs = lambda y, u: plant_outputs(y, u, theta)         # noqa: E731
     else:
         with_k, outputs_k = _stiffness_functions(plant, unit, Ts / substeps, substeps, integrator)
-        sample = lambda y, u, w: with_k(y, u, w, k)                # noqa: E731
-        outputs = lambda y, u: outputs_k(y, u, k)                  # noqa: E731
-    step = step or ctrl.step_function_at()
+        sample = lambda y, u, w: with_k(y, u, w, k, theta)         # noqa: E731
+        outputs = lambda y, u: outputs_k(y, u, k, theta)           # noqa: E731
     free = np.setdiff1d(np.arange(ctrl.layout.size), _parameters(ctrl.layout))
     ny, nc = plant.size, len(free)
     X, w = ca.MX.sym("X", ny + nc + n * delay), ca.MX.sym("w", 3)
@@ -107,8 +138,9 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None, unit=N
     xc = ca.mtimes(ca.DM(E), xc_free) + ca.DM(fixed)
     if runtime:                  # the gains in use are the params input's: a blend at rest (E-46)
         xc = _gains_in_use(ctrl, xc, params)
-    readings, w_task = _readings(ctrl, plant, outputs, k)
-    q, dq, pa, pb, f_contact, p = readings(y, w, *([] if k is None else [k]))
+    extra = ([] if k is None else [(k, "k")]) + [(theta, "theta")]
+    readings, w_task = _readings(ctrl, plant, outputs, extra)
+    q, dq, pa, pb, f_contact, p = readings(y, w, *[a for a, _ in extra])
     zero = ca.MX.zeros(ctrl.m)
     # χ̇_d, χ̈_d are symbols only for `reference` (how the loop follows a moving target); Φ holds them at 0
     dchi_d, ddchi_d = ca.MX.sym("dchi_d", ctrl.m), ca.MX.sym("ddchi_d", ctrl.m)
@@ -126,8 +158,7 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None, unit=N
     args, names = [X, w, chi_d, f_d], ["X", "w", "chi_d", "f_d"]
     if runtime:
         args, names = args + [inputs["params"]], names + ["params"]
-    if k is not None:
-        args, names = args + [k], names + ["k"]
+    args, names = args + [a for a, _ in extra], names + [nm for _, nm in extra]
     phi = ca.Function("Phi", args, [X_next], names, ["X_next"])
     command = ca.Function("command", args, [u_new], names, ["u"])
     B_ref = ca.substitute([ca.jacobian(X_moving, ca.vertcat(chi_d, dchi_d, ddchi_d))], [dchi_d, ddchi_d], [zero, zero])
@@ -140,10 +171,9 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None, unit=N
     if ctrl.layout.has("params_used"):
         from ..controller.params import gain_indices
         gains = (gain_indices(ctrl.params_layout), [ctrl.layout[b] for b in ("params_lag", "params_used")])
-    if k is not None:
-        yy, uu = ca.MX.sym("y", plant.size), ca.MX.sym("u", plant.n)
-        outputs = ca.Function("outputs", [yy, uu, k], outputs_k(yy, uu, k), ["y", "u", "k"],
-                              list(outputs_k.name_out()))
+    yy, uu = ca.MX.sym("y", plant.size), ca.MX.sym("u", plant.n)
+    outputs = ca.Function("outputs", [yy, uu, *[a for a, _ in extra]], outputs(yy, uu), ["y", "u", *[nm for _, nm in extra]],
+                          ["p", "V", "F_env", "R", "effort"])
     return Loop(phi, linear, outputs, readings, step, parts, free, np.array(frozen, float), n, Ts,
                 f_spec, ctrl.layout["started"].start, _names(ctrl, plant, free, delay), w_task, gains, command, reference)
 
@@ -181,22 +211,29 @@ def _frozen_gains(loop: Loop, frozen, params):
     return frozen
 
 
+FUNCTIONS = ("phi", "linear", "outputs", "readings", "step", "command", "reference")    # the Loop's
+
+
+def _bind(loop: Loop, name: str, value) -> Loop:
+    """The loop with the input `name` of each of its functions that has one the constant `value`."""
+    return replace(loop, **{f: _bound(getattr(loop, f), name, value) for f in FUNCTIONS
+                            if getattr(loop, f) is not None and name in getattr(loop, f).name_in()})
+
+
 def bind_params(loop: Loop, params) -> Loop:
     """The loop of `build_loop` with a params input, at one parameter vector: Φ, its linearisation
     and the step call the one build with `params` a constant (no graph is built again)."""
-    frozen = loop.frozen.copy()
-    return replace(loop, phi=_bound(loop.phi, "params", params), linear=_bound(loop.linear, "params", params),
-                   step=_bound(loop.step, "params", params), frozen=_frozen_gains(loop, frozen, params),
-                   command=_bound(loop.command, "params", params) if loop.command is not None else None,
-                   reference=_bound(loop.reference, "params", params) if loop.reference is not None else None)
+    return replace(_bind(loop, "params", params), frozen=_frozen_gains(loop, loop.frozen.copy(), params))
 
 
 def bind_stiffness(loop: Loop, k: float) -> Loop:
     """The loop of `build_loop` with a stiffness input (`unit`), at the contact stiffness k."""
-    return replace(loop, phi=_bound(loop.phi, "k", k), linear=_bound(loop.linear, "k", k),
-                   outputs=_bound(loop.outputs, "k", k), readings=_bound(loop.readings, "k", k),
-                   command=_bound(loop.command, "k", k) if loop.command is not None else None,
-                   reference=_bound(loop.reference, "k", k) if loop.reference is not None else None)
+    return _bind(loop, "k", k)
+
+
+def bind_plant(loop: Loop, theta) -> Loop:
+    """The loop's graph at the plant's runtime parameters θ_p (vdcgen.plant.runtime)."""
+    return _bind(loop, "theta", theta)
 
 
 def _bound(f: ca.Function, name: str, value) -> ca.Function:
@@ -207,56 +244,64 @@ def _bound(f: ca.Function, name: str, value) -> ca.Function:
     return ca.Function(f.name(), ins, [out[n] for n in f.name_out()], names, list(f.name_out()))
 
 
-_PLANTS: dict = {}        # key → (the machines, the functions)
+_PLANTS: dict = {}        # key → the functions
 _PLANTS_KEPT = 16
 
 
-def _kept(key, machines, make):
-    """The cache of the plant functions: a loop built again on the same plant (the plane changes
-    only the controller) reuses them and their CasADi derivatives. An entry keeps its machine
-    objects alive, so their ids stay their own."""
+def _kept(key, make):
+    """The cache of the plant functions, by the plant's build (vdcgen.plant.compiled.inputs_key,
+    θ_p an input): a loop built again on a plant of the same structure reuses them and their
+    CasADi derivatives. A plant that cannot be keyed is built each time."""
+    if None in key:
+        return make()
     if key not in _PLANTS:
         if len(_PLANTS) >= _PLANTS_KEPT:
             _PLANTS.pop(next(iter(_PLANTS)))
-        _PLANTS[key] = (machines, make())
-    return _PLANTS[key][1]
+        _PLANTS[key] = make()
+    return _PLANTS[key]
 
 
 def _plant_functions(plant, h: float, substeps: int, derivative: bool = False, integrator: str = "rk4"):
-    """The plant's sample (with the external force) and outputs (and first its derivative)."""
-    fns = _kept((id(plant.model), plant.params, h, substeps, integrator), plant.model,
-                lambda: plant_functions(plant, h, substeps, external_force=True, integrator=integrator))
+    """The plant's sample (with the external force) and outputs (and first its derivative), θ_p
+    their last input."""
+    fns = _kept((inputs_key(plant, h, substeps, integrator),),
+                lambda: plant_functions(plant, h, substeps, external_force=True, integrator=integrator, runtime=True))
     return fns if derivative else fns[1:]
 
 
 def _stiffness_functions(free, unit, h: float, substeps: int, integrator: str = "rk4"):
-    """(sample(y, u, w, k), outputs(y, u, k)) of the machine pressing its plane at stiffness k:
-    `free` without the plane, `unit` with it at k = 1. The contact force (E-27) is linear in k for
-    k > 0 (Fn = max(k δⁿ (1 + λ δ̇), 0), Ft ∝ Fn), so k F₁(y), F₁ the unit plant's F_env at the touch
-    point, is the force of the plant at k; added to w, it is applied where the contact acts, in
-    every substep (E-28) of the integrator, as `plant_functions` applies the contact force."""
+    """(sample(y, u, w, k, θ), outputs(y, u, k, θ)) of the machine pressing its plane at stiffness
+    k: `free` without the plane, `unit` with it at k = 1, θ their runtime parameters (free's, then
+    unit's). The contact force (E-27) is linear in k for k > 0 (Fn = max(k δⁿ (1 + λ δ̇), 0),
+    Ft ∝ Fn), so k F₁(y), F₁ the unit plant's F_env at the touch point, is the force of the plant
+    at k; added to w, it is applied where the contact acts, in every substep (E-28) of the
+    integrator, as `plant_functions` applies the contact force."""
     def make():
         deriv, _, _ = _plant_functions(free, h, substeps, derivative=True, integrator=integrator)
         _, outputs1 = _plant_functions(unit, h, substeps)
+        nf, nu = len(values(free)), len(values(unit))
         y, u, w, k = ca.SX.sym("y", free.size), ca.SX.sym("u", free.n), ca.SX.sym("w", 3), ca.SX.sym("k")
+        theta = ca.SX.sym("theta", nf + nu)
+        t_free, t_unit = theta[:nf], theta[nf:]
         zero = ca.SX.zeros(free.n)
-        sub = ca.Function("plant_substep", [y, u, w, k], [casadi_step(
-            integrator, lambda x: deriv(x, u, w + k * outputs1(x, zero)[2]), y, h,
+        sub = ca.Function("plant_substep", [y, u, w, k, theta], [casadi_step(
+            integrator, lambda x: deriv(x, u, w + k * outputs1(x, zero, t_unit)[2], t_free), y, h,
             lambda x: ca.vertcat(*project(free, x)), state_scale(free))], {"cse": True})
-        sym = [ca.MX.sym(nm, a.shape[0]) for nm, a in zip("yuwk", (y, u, w, k))]
+        sym = [ca.MX.sym(nm, a.shape[0]) for nm, a in zip(("y", "u", "w", "k", "theta"), (y, u, w, k, theta))]
         acc = sub.mapaccum(substeps)(sym[0], *[ca.repmat(a, 1, substeps) for a in sym[1:]])
-        sample = ca.Function("plant_sample", sym, [acc[:, -1]], ["y", "u", "w", "k"], ["y_next"])
-        out = list(outputs1(y, u))
+        sample = ca.Function("plant_sample", sym, [acc[:, -1]], ["y", "u", "w", "k", "theta"], ["y_next"])
+        out = list(outputs1(y, u, t_unit))
         out[2] = k * out[2]
-        outputs = ca.Function("plant_outputs", [y, u, k], out, ["y", "u", "k"], list(outputs1.name_out()))
+        outputs = ca.Function("plant_outputs", [y, u, k, theta], out, ["y", "u", "k", "theta"],
+                              list(outputs1.name_out()))
         return sample, outputs
-    return _kept(("k", id(free.model), free.params, unit.params, h, substeps, integrator), (free.model, unit.model),
-                 make)
+    return _kept(("k", inputs_key(free, h, substeps, integrator), inputs_key(unit, h, substeps, integrator)), make)
 
 
-def _readings(ctrl, plant, outputs, k=None):
-    """((y, w) → (q, dq, pa, pb, f_contact, χ): the step's sensor inputs and the tool point on the
-    linear task axes, the components of w on those axes)."""
+def _readings(ctrl, plant, outputs, extra):
+    """((y, w, *extra) → (q, dq, pa, pb, f_contact, χ): the step's sensor inputs and the tool point
+    on the linear task axes, the components of w on those axes); `extra`: (symbol, name) of the
+    further inputs `outputs` reads (k, θ_p)."""
     y, w = ca.MX.sym("y", plant.size), ca.MX.sym("w", 3)
     p, _, F_env, _, _ = outputs(y, ca.DM.zeros(plant.n))
     q, dq, pa, pb = sensor_readings(ctrl, plant, y)
@@ -264,7 +309,7 @@ def _readings(ctrl, plant, outputs, k=None):
     F = -(F_env + w)
     f_contact = ca.vertcat(*[F["xyz".index(a)] if a in "xyz" else ca.MX(0) for a in axes])
     lin = ["xyz".index(a) for a in axes if a in "xyz"]
-    args, names = ([y, w], ["y", "w"]) if k is None else ([y, w, k], ["y", "w", "k"])
+    args, names = [y, w, *[a for a, _ in extra]], ["y", "w", *[nm for _, nm in extra]]
     fn = ca.Function("readings", args, [q, dq, pa, pb, f_contact, p[lin]], names,
                      ["q", "dq", "pa", "pb", "f_contact", "p"])
     return fn, lin
