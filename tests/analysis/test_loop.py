@@ -171,3 +171,20 @@ def test_newton_refuses_a_drift_its_minimum_norm_step_leaves_out():
         equilibrium.newton(_drifting_loop(1e5), *args)
     eq = equilibrium.newton(_drifting_loop(0.0), *args)
     assert eq.X[0] == pytest.approx(1.0) and eq.residual < equilibrium.RESIDUAL
+
+
+def test_the_worse_side_of_two_sharing_their_spectral_radius_is_the_less_damped_on_every_run():
+    """Both sides of the valve's switch often share the dominant pole (a controller filter's): which
+    side's modes a study reports was decided by rounding in the last digit of ρ. Radii within
+    TIE are one, and the side with the less damped oscillatory mode is the worse, in either order."""
+    from vdcgen.analysis.modes import Mode, Spectrum
+    from vdcgen.analysis.point import TIE, PointResult, SideResult
+    pole = Mode(0.9813, 0.0, 1.0, 6.3, "f_filt")
+
+    def side(s, rho, zeta):
+        return SideResult(s, Spectrum((Mode(rho, 0.0, 1.0, 6.3, "f_filt"), Mode(0.9j, 4.3, zeta, 27.0, "q")), ()), None)
+    calm, ringing = side(1, pole.z.real * (1 + 1e-13), 0.36), side(-1, pole.z.real, 0.26)
+    for order in [(calm, ringing), (ringing, calm)]:
+        assert PointResult(1e5, order, None).worse is ringing
+    louder = side(1, pole.z.real * (1 + 10 * TIE), 0.36)         # a real difference of ρ still decides
+    assert PointResult(1e5, (ringing, louder), None).worse is louder

@@ -69,6 +69,9 @@ def test_the_build_with_theta_as_inputs_is_the_build_with_them_as_constants(spec
     rounding at random states in and out of contact."""
     plant = _plant(spec, overrides)
     theta = runtime.values(plant)
+    names, point = runtime.names(plant), plant.contact.point
+    assert {f"contact.point[{a}]" for a, x in zip("xyz", point) if x != 0.0} | {"contact.k", "contact.mu"} <= set(names)
+    assert not {f"contact.point[{a}]" for a, x in zip("xyz", point) if x == 0.0} & set(names)   # a 0 stays a constant
     folded = plant_functions(plant, 2.5e-4, 2)
     inputs = plant_functions(plant, 2.5e-4, 2, runtime=True)
     rng = np.random.default_rng(4)
@@ -81,3 +84,16 @@ def test_the_build_with_theta_as_inputs_is_the_build_with_them_as_constants(spec
             for x, z in zip(a, b):
                 scale = np.maximum(np.abs(x), 1.0)
                 assert np.all(np.abs(x - z) <= 1e-9 * scale), f.name()
+
+
+def test_a_zero_is_a_constant_of_the_build_and_part_of_its_key():
+    """A runtime number that is 0 is folded into the build (not an entry of θ_p), so a plant where
+    it is not 0 is another build; scaling what is not 0 is the same build."""
+    from vdcgen.plant.compiled import inputs_key
+    nominal = _plant("hydraulic_2dof.yaml", {})
+    no_static = _plant("hydraulic_2dof.yaml", {"friction": {"static": 0.0}})
+    scaled = _plant("hydraulic_2dof.yaml", {"scale": SCALE})
+    key = lambda p: inputs_key(p, 2.5e-4, 12, "rk4")          # noqa: E731
+    assert key(scaled) == key(nominal) != key(no_static)
+    assert len(runtime.values(no_static)) == len(runtime.values(nominal)) - 2     # one per cylinder
+    assert not any(n.endswith("friction.static") for n in runtime.names(no_static))

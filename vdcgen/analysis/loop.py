@@ -79,7 +79,7 @@ def sensor_readings(ctrl, plant, y):
 
 
 _LOOPS: dict = {}         # the loop's structure → (what keeps the ids in the key alive, its graph)
-_LOOPS_KEPT = 16
+_LOOPS_KEPT = 32
 
 
 def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None, unit=None, integrator: str = "rk4") -> Loop:
@@ -269,6 +269,9 @@ def _plant_functions(plant, h: float, substeps: int, derivative: bool = False, i
     return fns if derivative else fns[1:]
 
 
+NOT_IN_K_THETA = [True, True, True, False, False]     # (y, u, w, k, θ): no derivative is taken in k or θ_p
+
+
 def _stiffness_functions(free, unit, h: float, substeps: int, integrator: str = "rk4"):
     """(sample(y, u, w, k, θ), outputs(y, u, k, θ)) of the machine pressing its plane at stiffness
     k: `free` without the plane, `unit` with it at k = 1, θ their runtime parameters (free's, then
@@ -286,14 +289,15 @@ def _stiffness_functions(free, unit, h: float, substeps: int, integrator: str = 
         zero = ca.SX.zeros(free.n)
         sub = ca.Function("plant_substep", [y, u, w, k, theta], [casadi_step(
             integrator, lambda x: deriv(x, u, w + k * outputs1(x, zero, t_unit)[2], t_free), y, h,
-            lambda x: ca.vertcat(*project(free, x)), state_scale(free))], {"cse": True})
+            lambda x: ca.vertcat(*project(free, x)), state_scale(free))], {"cse": True, "is_diff_in": NOT_IN_K_THETA})
         sym = [ca.MX.sym(nm, a.shape[0]) for nm, a in zip(("y", "u", "w", "k", "theta"), (y, u, w, k, theta))]
         acc = sub.mapaccum(substeps)(sym[0], *[ca.repmat(a, 1, substeps) for a in sym[1:]])
-        sample = ca.Function("plant_sample", sym, [acc[:, -1]], ["y", "u", "w", "k", "theta"], ["y_next"])
+        sample = ca.Function("plant_sample", sym, [acc[:, -1]], ["y", "u", "w", "k", "theta"], ["y_next"],
+                             {"is_diff_in": NOT_IN_K_THETA})
         out = list(outputs1(y, u, t_unit))
         out[2] = k * out[2]
         outputs = ca.Function("plant_outputs", [y, u, k, theta], out, ["y", "u", "k", "theta"],
-                              list(outputs1.name_out()))
+                              list(outputs1.name_out()), {"is_diff_in": NOT_IN_K_THETA[:2] + NOT_IN_K_THETA[3:]})
         return sample, outputs
     return _kept(("k", inputs_key(free, h, substeps, integrator), inputs_key(unit, h, substeps, integrator)), make)
 

@@ -7,6 +7,7 @@ the impedance rendered at every contact equilibrium.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,7 @@ from .loop import bind_params, bind_stiffness, build_loop
 from .modes import Spectrum, spectrum
 
 SIDES = (1, -1)
+TIE = 1e-9                # spectral radii this close, relative, are one: `PointResult.worse`
 STABLE, UNSTABLE, UNSOLVED = "stable", "unstable", "no equilibrium"     # a point's verdict
 
 
@@ -58,7 +60,14 @@ class PointResult:
 
     @property
     def worse(self) -> SideResult | None:
-        return max(self.sides, key=lambda r: r.spectrum.spectral_radius) if self.sides else None
+        """The side with the larger spectral radius. Sides whose radii agree to TIE (a pole both
+        share, such as a controller filter's, where rounding alone would choose) are told apart by
+        their least damped oscillatory mode, then by their order: the same side on every run."""
+        if not self.sides:
+            return None
+        top = max(r.spectrum.spectral_radius for r in self.sides)
+        tied = [r for r in self.sides if r.spectrum.spectral_radius >= top - TIE * abs(top)]
+        return min(tied, key=lambda r: min((m.damping for m in r.spectrum.modes if m.hz > 0), default=math.inf))
 
     @property
     def stable(self) -> bool:

@@ -29,6 +29,7 @@ with the text); its library is the harness's, verified by hash.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import os
 import pickle
@@ -128,6 +129,8 @@ def plant_functions(plant, h: float, substeps: int, name: str = "plant", externa
     if runtime:
         args, names = args + [theta], names + ["theta"]
     cse = {"cse": True}          # the laws share subexpressions (the lever, the clipped spool): once each
+    if runtime:                  # no derivative is ever taken in θ_p: CasADi's Jacobians leave it out
+        cse["is_diff_in"] = [True] * (len(args) - 1) + [False]
     dy = _derivative(plant, rnea, y, u, w if external_force else None)
     deriv = ca.Function(f"{name}_derivative", args, [dy], names, ["dy"], cse)
     step = casadi_step(integrator, lambda x: deriv(x, *args[1:]), y, h,
@@ -135,10 +138,12 @@ def plant_functions(plant, h: float, substeps: int, name: str = "plant", externa
     sub = ca.Function(f"{name}_substep", args, [step], cse)
     sym = [ca.MX.sym(nm, a.shape[0]) for nm, a in zip(names, args)]
     acc = sub.mapaccum(substeps)(sym[0], *[ca.repmat(a, 1, substeps) for a in sym[1:]])
-    sample = ca.Function(f"{name}_sample", sym, [acc[:, -1]], names, ["y_next"])
+    sample = ca.Function(f"{name}_sample", sym, [acc[:, -1]], names, ["y_next"],
+                         {k: v for k, v in cse.items() if k == "is_diff_in"})
     outs = ([y, u], ["y", "u"]) if theta is None else ([y, u, theta], ["y", "u", "theta"])
     outputs = ca.Function(f"{name}_outputs", outs[0], _outputs(plant, rnea, y, u), outs[1],
-                          ["p", "V", "F_env", "R", "effort"])
+                          ["p", "V", "F_env", "R", "effort"], {"is_diff_in": [True] * len(outs[0])}
+                          if theta is None else {"is_diff_in": [True, True, False]})
     return deriv, sample, outputs
 
 
@@ -148,6 +153,12 @@ def _source(plant, h: float, substeps: int, integrator: str) -> str:
     for f in plant_functions(plant, h, substeps, integrator=integrator, runtime=True):
         cg.add(f)
     return cg.dump()
+
+
+@functools.lru_cache(maxsize=1)
+def _pin_version() -> str:
+    """The installed Pinocchio's version (importlib.metadata reads it from disk: 1.5 ms a call)."""
+    return metadata.version("pin")
 
 
 NOT_IN_THE_C = ("sensors", "overrides", "spec_name")    # PlantParams fields the compiled plant never reads
@@ -165,7 +176,7 @@ def inputs_key(plant, h: float, substeps: int, integrator: str) -> str | None:
     except Exception:                               # noqa: BLE001 (anything unpicklable: not keyed)
         return None
     h_ = hashlib.sha256(b"vdcgen-sim-plant-3\0" + sources_sha256().encode() + ca.__version__.encode()
-                        + metadata.version("pin").encode())
+                        + _pin_version().encode())
     for part in parts + [repr((plant.fid, plant.tid, plant.controlled.tolist(), plant.passive.tolist(), plant.n,
                                plant.size, float(h).hex(), int(substeps), integrator)).encode()]:
         h_.update(b"%d:" % len(part) + part)

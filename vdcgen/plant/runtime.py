@@ -2,17 +2,17 @@
 of one build instead of constants of a build per draw.
 
     drives    each actuator's friction (Fc, Fv, Fs; LuGre's σ0, σ1) (E-18), its valve's four edge
-              coefficients (E-14), its bulk modulus β (E-15), a passive joint's damping, and the
+              coefficients (E-14), its bulk modulus β (E-16), a passive joint's damping, and the
               (k, d) of its own end stops (E-37)
     stops     the (k, d) of every limited joint's end stops (E-37)
-    contact   the plane's k, λ, μ (E-27)
+    contact   the plane's k, λ, μ and the point it passes through (E-27)
     bodies    every joint's body: its mass m, centre of mass c and rotational inertia I_c about c
               (vdcgen.plant.rnea), the payload override included
 
 `symbolic(plant)` is a view of the plant with those numbers CasADi SX symbols, the symbols' vector
 θ_p and the bodies for vdcgen.plant.rnea.Rnea; `values(plant)` is θ_p's numbers, in the same order,
 and `keyed(plant)` the plant's parameters and rigid body with them zeroed, what the build is made
-of besides θ_p. Everything else (the geometry, pressures, the spool, the contact's plane and
+of besides θ_p. Everything else (the geometry, pressures, the spool, the contact's normal and
 exponent, the integrator) stays a constant of the C: a change of it is a new build.
 """
 from __future__ import annotations
@@ -25,6 +25,7 @@ import numpy as np
 
 FIELDS = frozenset({"coulomb", "viscous", "static", "sigma0", "sigma1", "cp1", "cn1", "cp2", "cn2", "beta",
                     "damping", "k", "mu"})
+POINTS = frozenset({"point"})     # a point of the contact's plane: its three coordinates
 INERTIA = ("xx", "xy", "xz", "yy", "yz", "zz")      # the upper triangle of I_c
 
 
@@ -37,12 +38,21 @@ def _dataclass(obj, path: str, leaf):
             changes[f.name] = _dataclass(v, f"{path}.{f.name}", leaf)
         elif f.name in FIELDS and isinstance(v, float):
             changes[f.name] = leaf(f"{path}.{f.name}", v)
+        elif f.name in POINTS and v is not None:
+            changes[f.name] = tuple(leaf(f"{path}.{f.name}[{a}]", float(x)) for a, x in zip("xyz", v))
     return replace(obj, **changes) if changes else obj
 
 
+def _nonzero(leaf):
+    """leaf for the numbers that are not 0; a 0 stays a constant 0 of the build (the zero products
+    of inertia, the lever's zero components, a law's absent term), which CasADi folds away."""
+    return lambda name, value: leaf(name, value) if value != 0.0 else 0.0
+
+
 def _walk(plant, leaf):
-    """(drives, joint stops, contact, bodies) of `plant`, each runtime number replaced by leaf(name, value),
-    in θ_p's order."""
+    """(drives, joint stops, contact, bodies) of `plant`, each runtime number that is not 0 replaced
+    by leaf(name, value), in θ_p's order."""
+    leaf = _nonzero(leaf)
     names = [j.name for j in plant.model.joints]
     drives = tuple(replace(d, params=_dataclass(d.params, f"drives[{names[d.joint]}]", leaf),
                            gains=tuple(leaf(f"drives[{names[d.joint]}].stop[{i}]", float(g))
@@ -101,12 +111,15 @@ def names(plant) -> tuple[str, ...]:
 
 
 def keyed(plant):
-    """(the plant's parameters, its Pinocchio model) with every runtime number zeroed: what its
-    build is made of besides θ_p (vdcgen.plant.compiled.inputs_key)."""
-    params = replace(plant.params, actuators=tuple(_dataclass(a, "", lambda n, v: 0.0) for a in plant.params.actuators),
-                     contact=_dataclass(plant.params.contact, "", lambda n, v: 0.0),
-                     payload_mass=None, nominal_payload_mass=None)
+    """(the plant's parameters, its Pinocchio model) with every runtime number 1 where it is not 0:
+    what its build is made of besides θ_p (vdcgen.plant.compiled.inputs_key), the pattern of its
+    zeros (constants of the build) included."""
+    mark = lambda n, v: float(v != 0.0)                            # noqa: E731
+    params = replace(plant.params, actuators=tuple(_dataclass(a, "", mark) for a in plant.params.actuators),
+                     contact=_dataclass(plant.params.contact, "", mark), payload_mass=None, nominal_payload_mass=None)
     pm = plant.pin.copy()
     for i in range(1, pm.njoints):
-        pm.inertias[i] = pm.inertias[i].Zero()
+        I = pm.inertias[i]
+        pm.inertias[i] = I.__class__(float(I.mass != 0.0), (np.asarray(I.lever) != 0.0).astype(float),
+                                     (np.asarray(I.inertia) != 0.0).astype(float))
     return params, pm
