@@ -56,7 +56,9 @@ def compile_time(spec_path: Path, name: str) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / name
         gen_s = _timed([sys.executable, "-m", "vdcgen.cli", "compile", str(spec_path), "-o", str(out)])
-        cc_s = _timed([*compiler_command(), *BASE_FLAGS, "-c", str(out / f"{name}.c"), "-o", str(Path(tmp) / "x.o")])
+        from bench.timing import compile_objects       # its translation units at once, as the harness builds them
+        from vdcgen.emit.manifest import c_sources
+        _, cc_s = compile_objects(c_sources(out))
         manifest = json.loads((out / "manifest.json").read_text())
     return {"vdcgen_compile_s": gen_s, "cc_s": cc_s, "total_s": gen_s + cc_s,
             "composition": manifest.get("composition"), "cc": " ".join([*compiler_command(), *BASE_FLAGS])}

@@ -35,7 +35,7 @@ from .chains import chain_model, random_state
 from .deadline import run_with_deadline
 from .fits import crossovers, fits, linear_fit
 from .lagrangian import lagrangian_function, write_lagrangian_c
-from .timing import compile_object, machine, pinocchio_rnea_ns, python_call_overhead_ns, rel_err, time_c
+from .timing import compile_object, compile_objects, machine, pinocchio_rnea_ns, python_call_overhead_ns, rel_err, time_c
 
 NS = (2, 4, 8, 16, 32)
 LAGRANGIAN_BUDGET_S = 600.0
@@ -50,6 +50,7 @@ def measure_vdc(n: int, seed: int = 0, workdir: Path | None = None, progress=pri
     import pinocchio as pin
     from vdcgen.controller.step import initial_state
     from vdcgen.emit.function_set import function_set
+    from vdcgen.emit.manifest import c_sources
     from vdcgen.emit.writer import write_directory
     model = chain_model(n, seed)
     q, dq, ddq = random_state(model, seed)
@@ -62,15 +63,15 @@ def measure_vdc(n: int, seed: int = 0, workdir: Path | None = None, progress=pri
         timings = write_directory(model, root / model.name, lambda *a: None, "never")
         codegen_s = time.perf_counter() - t0
         progress(f"  VDC N={n}: codegen {codegen_s:.2f} s, {timings['c_lines']} C lines; compiling ...")
-        obj, compile_s = compile_object(root / model.name / f"{model.name}.c")
+        objs, compile_s = compile_objects(c_sources(root / model.name))
         f = {e.short: e.function for e in function_set(model, "never")}["controller_step"]
         step_in = [initial_state(model)] + [np.full(f.size_in(i), 0.1) for i in range(1, f.n_in())]
         id_fn, step_fn = f"{model.name}_inverse_dynamics", f"{model.name}_controller_step"
         progress(f"  VDC N={n}: compile {compile_s:.2f} s; counting and timing ...")
-        id_ir = instruction_count([obj], id_fn, [q, dq, ddq], cache_dir=cache) if count_instructions else None
-        step_ir = instruction_count([obj], step_fn, step_in, cache_dir=cache) if count_instructions else None
-        id_run = time_c([obj], id_fn, [q, dq, ddq], cache, id_ir, target_s)
-        step_run = time_c([obj], step_fn, step_in, cache, step_ir, target_s)
+        id_ir = instruction_count(objs, id_fn, [q, dq, ddq], cache_dir=cache) if count_instructions else None
+        step_ir = instruction_count(objs, step_fn, step_in, cache_dir=cache) if count_instructions else None
+        id_run = time_c(objs, id_fn, [q, dq, ddq], cache, id_ir, target_s)
+        step_run = time_c(objs, step_fn, step_in, cache, step_ir, target_s)
     pm = model.to_pinocchio()
     rnea_ns = pinocchio_rnea_ns(pm, q, dq, ddq, target_s)
     id_err = rel_err(id_run.outputs[0], pin.rnea(pm, pm.createData(), q, dq, ddq))

@@ -32,6 +32,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -267,6 +268,7 @@ def pinocchio_code_bytes(obj: Path) -> dict:
 def build_model(name: str, workdir: Path, tc, pin_obj: Path, config="auto", progress=print) -> dict:
     """Generate, compile and link one model's benchmark; returns what the later steps need."""
     from vdcgen.emit.function_set import function_set
+    from vdcgen.emit.manifest import c_sources
     from vdcgen.emit.writer import write_directory
     model = load_model(name)
     gen_dir = workdir / model.name
@@ -275,22 +277,29 @@ def build_model(name: str, workdir: Path, tc, pin_obj: Path, config="auto", prog
     codegen_s = time.perf_counter() - t0
     fs = {e.short: e.function for e in function_set(model, config)}
     shorts = [(label, short) for label, short in GENERATED.items() if short in fs]
-    c_file = gen_dir / f"{model.name}.c"
-    c_obj = workdir / f"{model.name}.o"
+    units = c_sources(gen_dir)                    # the controller step is a translation unit of its own
+    objs = {u: workdir / f"{u.stem}.o" for u in units}
     progress(f"  {name}: codegen {codegen_s:.2f} s ({timings['composition']}, {timings['c_lines']} C lines); cc -O2 ...")
-    cc_s = cpp.compile_c(tc, c_file, c_obj)
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(max_workers=len(units)) as pool:       # at once, as the harness builds them
+        list(pool.map(lambda u: cpp.compile_c(tc, u, objs[u]), units))
+    cc_s = time.perf_counter() - t0
     glue = workdir / f"{model.name}_glue.c"
     glue.write_text(glue_source(model.name, shorts))
     glue_obj = workdir / f"{model.name}_glue.o"
     cpp.compile_c(tc, glue, glue_obj, include_dirs=(gen_dir, cpp.HERE))
     exe = workdir / f"side_by_side_{model.name}"
-    cpp.link(tc, [pin_obj, c_obj, glue_obj], exe)
+    cpp.link(tc, [pin_obj, *objs.values(), glue_obj], exe)
     pm = model.to_pinocchio()
     sets = input_sets(model, fs)
     data = workdir / f"{model.name}.data"
     data.write_text(data_text(pm, sets))
-    c_src = c_file.read_text()
-    code = {label: code_bytes(c_obj, c_src, f"{model.name}_{short}") for label, short in shorts}
+    srcs = {u: u.read_text() for u in units}
+    code = {}
+    for label, short in shorts:
+        symbol = f"{model.name}_{short}"
+        unit = next(u for u, text in srcs.items() if f"CASADI_SYMBOL_EXPORT int {symbol}(" in text)
+        code[label] = code_bytes(objs[unit], srcs[unit], symbol)
     return {"name": name, "model": model, "pm": pm, "fs": fs, "shorts": shorts, "exe": exe, "data": data,
             "sets": sets, "codegen_s": codegen_s, "c_compile_s": cc_s, "c_lines": timings["c_lines"],
             "composition": timings["composition"], "code_bytes": code}

@@ -32,6 +32,7 @@ def _step_inputs(model, f):
 def bench_spec(path: str) -> dict:
     import vdcgen
     from vdcgen.emit.function_set import function_set
+    from vdcgen.emit.manifest import c_sources
     from vdcgen.emit.writer import write_directory
     from vdcgen.harness import compile_library, time_in_c
     model = vdcgen.load(path)
@@ -40,21 +41,21 @@ def bench_spec(path: str) -> dict:
         t0 = time.perf_counter()
         timings = write_directory(model, out, progress=lambda *a: None)
         codegen_s = time.perf_counter() - t0
-        c_file = out / f"{model.name}.c"
+        c_files = c_sources(out)
         cache = Path(tmp) / "cache"
         t0 = time.perf_counter()
-        compile_library([c_file], cache_dir=cache)
+        compile_library(c_files, cache_dir=cache)
         compile_s = time.perf_counter() - t0
         rng = np.random.default_rng(0)
         q = rng.uniform([j.lower for j in model.joints], [j.upper for j in model.joints])
         dq, ddq = rng.normal(size=(2, model.n_dof))
-        id_ns = time_in_c([c_file], f"{model.name}_inverse_dynamics", [q, dq, ddq], 200_000, cache_dir=cache)
+        id_ns = time_in_c(c_files, f"{model.name}_inverse_dynamics", [q, dq, ddq], 200_000, cache_dir=cache)
         w, V, dV, g = rng.normal(size=3), rng.normal(size=6), rng.normal(size=6), rng.normal(size=3)
-        reg_ns = time_in_c([c_file], f"{model.name}_regressor", [w, V, dV, g], 200_000, cache_dir=cache)
+        reg_ns = time_in_c(c_files, f"{model.name}_regressor", [w, V, dV, g], 200_000, cache_dir=cache)
         fs = {e.short: e.function for e in function_set(model)}
         step_ns = None
         if "controller_step" in fs:
-            step_ns = time_in_c([c_file], f"{model.name}_controller_step", _step_inputs(model, fs["controller_step"]),
+            step_ns = time_in_c(c_files, f"{model.name}_controller_step", _step_inputs(model, fs["controller_step"]),
                                 100_000, cache_dir=cache)
     pin_ns = pinocchio_rnea_ns(model.to_pinocchio(), q, dq, ddq, number=20_000)
     return {"spec": model.name, "n_dof": model.n_dof, "codegen_s": codegen_s, "symbolic_s": timings["symbolic_s"],

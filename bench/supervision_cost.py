@@ -76,17 +76,20 @@ def main(argv=None) -> int:
                 d = Path(tmp) / label / spec
                 d.mkdir(parents=True)
                 rel = f"generated/{spec}"
-                for f in (f"{spec}.c", f"{spec}.h", "manifest.json"):
-                    text = _git_show(rev, f"{rel}/{f}") if rev else (ROOT / rel / f).read_text()
-                    (d / f).write_text(text)
+                def copy(f):
+                    (d / f).write_text(_git_show(rev, f"{rel}/{f}") if rev else (ROOT / rel / f).read_text())
+                copy("manifest.json")
                 man = json.loads((d / "manifest.json").read_text())
-                versions[label] = (d / f"{spec}.c", _inputs(man, sample))
+                units = man.get("c_sources", [f"{spec}.c"])     # one file before issue 24 split off the step
+                for f in (*units, f"{spec}.h"):
+                    copy(f)
+                versions[label] = ([d / u for u in units], _inputs(man, sample))
             times = {k: [] for k in versions}
             for r in range(a.rounds):
                 for label in (("before", "after") if r % 2 == 0 else ("after", "before")):
                     c, ins = versions[label]
-                    times[label].append(time_in_c([c], f"{spec}_controller_step", ins, CALLS,
-                                                  include_dirs=[c.parent]))
+                    times[label].append(time_in_c(c, f"{spec}_controller_step", ins, CALLS,
+                                                  include_dirs=[c[0].parent]))
             med = {k: float(np.median(v)) for k, v in times.items()}
             results[spec] = {"ns_before": med["before"], "ns_after": med["after"],
                              "extra_ns": med["after"] - med["before"], "ratio": med["after"] / med["before"],

@@ -36,6 +36,16 @@ def compile_object(c_file: Path, timeout: float | None = None) -> tuple[Path, fl
     return obj, time.perf_counter() - t0
 
 
+def compile_objects(c_files, timeout: float | None = None) -> tuple[list[Path], float]:
+    """`compile_object` of every file at once, one compiler each (an emitted machine's controller
+    step is a translation unit of its own): (objects, wall seconds)."""
+    from concurrent.futures import ThreadPoolExecutor
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(max_workers=max(1, min(len(c_files), os.cpu_count() or 1))) as pool:
+        objs = [o for o, _ in pool.map(lambda f: compile_object(Path(f), timeout), c_files)]
+    return objs, time.perf_counter() - t0
+
+
 def calls_for(ns_estimate: float, target_s: float = 0.15) -> int:
     """Calls of a function of about `ns_estimate` ns that fill a timed loop of `target_s`."""
     return int(min(1_000_000, max(50, target_s * 1e9 / max(ns_estimate, 1.0))))

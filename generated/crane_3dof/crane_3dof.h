@@ -255,24 +255,6 @@ int crane_3dof_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casad
 #define crane_3dof_jacobian_SZ_RES 1
 #define crane_3dof_jacobian_SZ_IW 0
 #define crane_3dof_jacobian_SZ_W 0
-int crane_3dof_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int crane_3dof_controller_step_checkout(void);
-void crane_3dof_controller_step_release(int mem);
-void crane_3dof_controller_step_incref(void);
-void crane_3dof_controller_step_decref(void);
-casadi_int crane_3dof_controller_step_n_in(void);
-casadi_int crane_3dof_controller_step_n_out(void);
-casadi_real crane_3dof_controller_step_default_in(casadi_int i);
-const char* crane_3dof_controller_step_name_in(casadi_int i);
-const char* crane_3dof_controller_step_name_out(casadi_int i);
-const casadi_int* crane_3dof_controller_step_sparsity_in(casadi_int i);
-const casadi_int* crane_3dof_controller_step_sparsity_out(casadi_int i);
-int crane_3dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int crane_3dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define crane_3dof_controller_step_SZ_ARG 11
-#define crane_3dof_controller_step_SZ_RES 16
-#define crane_3dof_controller_step_SZ_IW 0
-#define crane_3dof_controller_step_SZ_W 0
 int crane_3dof_params_conditions(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int crane_3dof_params_conditions_checkout(void);
 void crane_3dof_params_conditions_release(int mem);
@@ -312,6 +294,42 @@ int crane_3dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_int*
 void crane_3dof_casadi_version(int* major, int* minor, int* patch);
 int crane_3dof_casadi_int_size(void);
 int crane_3dof_casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+
+int crane_3dof_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int crane_3dof_controller_step_checkout(void);
+void crane_3dof_controller_step_release(int mem);
+void crane_3dof_controller_step_incref(void);
+void crane_3dof_controller_step_decref(void);
+casadi_int crane_3dof_controller_step_n_in(void);
+casadi_int crane_3dof_controller_step_n_out(void);
+casadi_real crane_3dof_controller_step_default_in(casadi_int i);
+const char* crane_3dof_controller_step_name_in(casadi_int i);
+const char* crane_3dof_controller_step_name_out(casadi_int i);
+const casadi_int* crane_3dof_controller_step_sparsity_in(casadi_int i);
+const casadi_int* crane_3dof_controller_step_sparsity_out(casadi_int i);
+int crane_3dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int crane_3dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define crane_3dof_controller_step_SZ_ARG 11
+#define crane_3dof_controller_step_SZ_RES 16
+#define crane_3dof_controller_step_SZ_IW 0
+#define crane_3dof_controller_step_SZ_W 0
+void crane_3dof_controller_step_casadi_version(int* major, int* minor, int* patch);
+int crane_3dof_controller_step_casadi_int_size(void);
+int crane_3dof_controller_step_casadi_real_size(void);
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

@@ -1,14 +1,18 @@
 # Builds libhydraulic_2dof.a and the example loop. Needs a C99 compiler and libm only.
+# `make -j2` compiles its 2 translation units at once.
 CC ?= cc
 CFLAGS ?= -O2 -std=c99 -Wall -Wextra -pedantic
 
 all: example
 
-libhydraulic_2dof.a: hydraulic_2dof.o
+libhydraulic_2dof.a: hydraulic_2dof.o hydraulic_2dof_controller_step.o
 	ar rcs $@ $^
 
 hydraulic_2dof.o: hydraulic_2dof.c hydraulic_2dof.h
 	$(CC) $(CFLAGS) -c hydraulic_2dof.c -o $@
+
+hydraulic_2dof_controller_step.o: hydraulic_2dof_controller_step.c hydraulic_2dof.h
+	$(CC) $(CFLAGS) -c hydraulic_2dof_controller_step.c -o $@
 
 example: example_main.c libhydraulic_2dof.a hydraulic_2dof.h
 	$(CC) $(CFLAGS) $(CPPFLAGS) example_main.c -L. -lhydraulic_2dof -lm -o $@
@@ -17,6 +21,6 @@ run: example
 	./example
 
 clean:
-	rm -f hydraulic_2dof.o libhydraulic_2dof.a example
+	rm -f hydraulic_2dof.o hydraulic_2dof_controller_step.o libhydraulic_2dof.a example
 
 .PHONY: all run clean

@@ -201,24 +201,6 @@ int hydraulic_2dof_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, c
 #define hydraulic_2dof_jacobian_SZ_RES 1
 #define hydraulic_2dof_jacobian_SZ_IW 0
 #define hydraulic_2dof_jacobian_SZ_W 0
-int hydraulic_2dof_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int hydraulic_2dof_controller_step_checkout(void);
-void hydraulic_2dof_controller_step_release(int mem);
-void hydraulic_2dof_controller_step_incref(void);
-void hydraulic_2dof_controller_step_decref(void);
-casadi_int hydraulic_2dof_controller_step_n_in(void);
-casadi_int hydraulic_2dof_controller_step_n_out(void);
-casadi_real hydraulic_2dof_controller_step_default_in(casadi_int i);
-const char* hydraulic_2dof_controller_step_name_in(casadi_int i);
-const char* hydraulic_2dof_controller_step_name_out(casadi_int i);
-const casadi_int* hydraulic_2dof_controller_step_sparsity_in(casadi_int i);
-const casadi_int* hydraulic_2dof_controller_step_sparsity_out(casadi_int i);
-int hydraulic_2dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int hydraulic_2dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hydraulic_2dof_controller_step_SZ_ARG 11
-#define hydraulic_2dof_controller_step_SZ_RES 16
-#define hydraulic_2dof_controller_step_SZ_IW 0
-#define hydraulic_2dof_controller_step_SZ_W 0
 int hydraulic_2dof_params_conditions(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hydraulic_2dof_params_conditions_checkout(void);
 void hydraulic_2dof_params_conditions_release(int mem);
@@ -258,6 +240,42 @@ int hydraulic_2dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casadi_
 void hydraulic_2dof_casadi_version(int* major, int* minor, int* patch);
 int hydraulic_2dof_casadi_int_size(void);
 int hydraulic_2dof_casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+
+int hydraulic_2dof_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hydraulic_2dof_controller_step_checkout(void);
+void hydraulic_2dof_controller_step_release(int mem);
+void hydraulic_2dof_controller_step_incref(void);
+void hydraulic_2dof_controller_step_decref(void);
+casadi_int hydraulic_2dof_controller_step_n_in(void);
+casadi_int hydraulic_2dof_controller_step_n_out(void);
+casadi_real hydraulic_2dof_controller_step_default_in(casadi_int i);
+const char* hydraulic_2dof_controller_step_name_in(casadi_int i);
+const char* hydraulic_2dof_controller_step_name_out(casadi_int i);
+const casadi_int* hydraulic_2dof_controller_step_sparsity_in(casadi_int i);
+const casadi_int* hydraulic_2dof_controller_step_sparsity_out(casadi_int i);
+int hydraulic_2dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hydraulic_2dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hydraulic_2dof_controller_step_SZ_ARG 11
+#define hydraulic_2dof_controller_step_SZ_RES 16
+#define hydraulic_2dof_controller_step_SZ_IW 0
+#define hydraulic_2dof_controller_step_SZ_W 0
+void hydraulic_2dof_controller_step_casadi_version(int* major, int* minor, int* patch);
+int hydraulic_2dof_controller_step_casadi_int_size(void);
+int hydraulic_2dof_controller_step_casadi_real_size(void);
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

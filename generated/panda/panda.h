@@ -507,24 +507,6 @@ int panda_jacobian_panda_link8_work_bytes(casadi_int *sz_arg, casadi_int* sz_res
 #define panda_jacobian_panda_link8_SZ_RES 1
 #define panda_jacobian_panda_link8_SZ_IW 0
 #define panda_jacobian_panda_link8_SZ_W 0
-int panda_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int panda_controller_step_checkout(void);
-void panda_controller_step_release(int mem);
-void panda_controller_step_incref(void);
-void panda_controller_step_decref(void);
-casadi_int panda_controller_step_n_in(void);
-casadi_int panda_controller_step_n_out(void);
-casadi_real panda_controller_step_default_in(casadi_int i);
-const char* panda_controller_step_name_in(casadi_int i);
-const char* panda_controller_step_name_out(casadi_int i);
-const casadi_int* panda_controller_step_sparsity_in(casadi_int i);
-const casadi_int* panda_controller_step_sparsity_out(casadi_int i);
-int panda_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int panda_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define panda_controller_step_SZ_ARG 9
-#define panda_controller_step_SZ_RES 13
-#define panda_controller_step_SZ_IW 0
-#define panda_controller_step_SZ_W 0
 int panda_params_conditions(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int panda_params_conditions_checkout(void);
 void panda_params_conditions_release(int mem);
@@ -546,6 +528,42 @@ int panda_params_conditions_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, c
 void panda_casadi_version(int* major, int* minor, int* patch);
 int panda_casadi_int_size(void);
 int panda_casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+
+int panda_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int panda_controller_step_checkout(void);
+void panda_controller_step_release(int mem);
+void panda_controller_step_incref(void);
+void panda_controller_step_decref(void);
+casadi_int panda_controller_step_n_in(void);
+casadi_int panda_controller_step_n_out(void);
+casadi_real panda_controller_step_default_in(casadi_int i);
+const char* panda_controller_step_name_in(casadi_int i);
+const char* panda_controller_step_name_out(casadi_int i);
+const casadi_int* panda_controller_step_sparsity_in(casadi_int i);
+const casadi_int* panda_controller_step_sparsity_out(casadi_int i);
+int panda_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int panda_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define panda_controller_step_SZ_ARG 9
+#define panda_controller_step_SZ_RES 13
+#define panda_controller_step_SZ_IW 0
+#define panda_controller_step_SZ_W 0
+void panda_controller_step_casadi_version(int* major, int* minor, int* patch);
+int panda_controller_step_casadi_int_size(void);
+int panda_controller_step_casadi_real_size(void);
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

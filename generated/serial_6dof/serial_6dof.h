@@ -417,24 +417,6 @@ int serial_6dof_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casa
 #define serial_6dof_jacobian_SZ_RES 1
 #define serial_6dof_jacobian_SZ_IW 0
 #define serial_6dof_jacobian_SZ_W 0
-int serial_6dof_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int serial_6dof_controller_step_checkout(void);
-void serial_6dof_controller_step_release(int mem);
-void serial_6dof_controller_step_incref(void);
-void serial_6dof_controller_step_decref(void);
-casadi_int serial_6dof_controller_step_n_in(void);
-casadi_int serial_6dof_controller_step_n_out(void);
-casadi_real serial_6dof_controller_step_default_in(casadi_int i);
-const char* serial_6dof_controller_step_name_in(casadi_int i);
-const char* serial_6dof_controller_step_name_out(casadi_int i);
-const casadi_int* serial_6dof_controller_step_sparsity_in(casadi_int i);
-const casadi_int* serial_6dof_controller_step_sparsity_out(casadi_int i);
-int serial_6dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int serial_6dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define serial_6dof_controller_step_SZ_ARG 9
-#define serial_6dof_controller_step_SZ_RES 13
-#define serial_6dof_controller_step_SZ_IW 0
-#define serial_6dof_controller_step_SZ_W 0
 int serial_6dof_params_conditions(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int serial_6dof_params_conditions_checkout(void);
 void serial_6dof_params_conditions_release(int mem);
@@ -456,6 +438,42 @@ int serial_6dof_params_conditions_work_bytes(casadi_int *sz_arg, casadi_int* sz_
 void serial_6dof_casadi_version(int* major, int* minor, int* patch);
 int serial_6dof_casadi_int_size(void);
 int serial_6dof_casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+
+int serial_6dof_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int serial_6dof_controller_step_checkout(void);
+void serial_6dof_controller_step_release(int mem);
+void serial_6dof_controller_step_incref(void);
+void serial_6dof_controller_step_decref(void);
+casadi_int serial_6dof_controller_step_n_in(void);
+casadi_int serial_6dof_controller_step_n_out(void);
+casadi_real serial_6dof_controller_step_default_in(casadi_int i);
+const char* serial_6dof_controller_step_name_in(casadi_int i);
+const char* serial_6dof_controller_step_name_out(casadi_int i);
+const casadi_int* serial_6dof_controller_step_sparsity_in(casadi_int i);
+const casadi_int* serial_6dof_controller_step_sparsity_out(casadi_int i);
+int serial_6dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int serial_6dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define serial_6dof_controller_step_SZ_ARG 9
+#define serial_6dof_controller_step_SZ_RES 13
+#define serial_6dof_controller_step_SZ_IW 0
+#define serial_6dof_controller_step_SZ_W 0
+void serial_6dof_controller_step_casadi_version(int* major, int* minor, int* patch);
+int serial_6dof_controller_step_casadi_int_size(void);
+int serial_6dof_controller_step_casadi_real_size(void);
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

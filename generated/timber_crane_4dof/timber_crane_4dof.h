@@ -309,24 +309,6 @@ int timber_crane_4dof_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res
 #define timber_crane_4dof_jacobian_SZ_RES 1
 #define timber_crane_4dof_jacobian_SZ_IW 0
 #define timber_crane_4dof_jacobian_SZ_W 0
-int timber_crane_4dof_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int timber_crane_4dof_controller_step_checkout(void);
-void timber_crane_4dof_controller_step_release(int mem);
-void timber_crane_4dof_controller_step_incref(void);
-void timber_crane_4dof_controller_step_decref(void);
-casadi_int timber_crane_4dof_controller_step_n_in(void);
-casadi_int timber_crane_4dof_controller_step_n_out(void);
-casadi_real timber_crane_4dof_controller_step_default_in(casadi_int i);
-const char* timber_crane_4dof_controller_step_name_in(casadi_int i);
-const char* timber_crane_4dof_controller_step_name_out(casadi_int i);
-const casadi_int* timber_crane_4dof_controller_step_sparsity_in(casadi_int i);
-const casadi_int* timber_crane_4dof_controller_step_sparsity_out(casadi_int i);
-int timber_crane_4dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int timber_crane_4dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define timber_crane_4dof_controller_step_SZ_ARG 11
-#define timber_crane_4dof_controller_step_SZ_RES 16
-#define timber_crane_4dof_controller_step_SZ_IW 0
-#define timber_crane_4dof_controller_step_SZ_W 0
 int timber_crane_4dof_params_conditions(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int timber_crane_4dof_params_conditions_checkout(void);
 void timber_crane_4dof_params_conditions_release(int mem);
@@ -366,6 +348,42 @@ int timber_crane_4dof_contact_force_estimate_work_bytes(casadi_int *sz_arg, casa
 void timber_crane_4dof_casadi_version(int* major, int* minor, int* patch);
 int timber_crane_4dof_casadi_int_size(void);
 int timber_crane_4dof_casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+
+int timber_crane_4dof_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int timber_crane_4dof_controller_step_checkout(void);
+void timber_crane_4dof_controller_step_release(int mem);
+void timber_crane_4dof_controller_step_incref(void);
+void timber_crane_4dof_controller_step_decref(void);
+casadi_int timber_crane_4dof_controller_step_n_in(void);
+casadi_int timber_crane_4dof_controller_step_n_out(void);
+casadi_real timber_crane_4dof_controller_step_default_in(casadi_int i);
+const char* timber_crane_4dof_controller_step_name_in(casadi_int i);
+const char* timber_crane_4dof_controller_step_name_out(casadi_int i);
+const casadi_int* timber_crane_4dof_controller_step_sparsity_in(casadi_int i);
+const casadi_int* timber_crane_4dof_controller_step_sparsity_out(casadi_int i);
+int timber_crane_4dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int timber_crane_4dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define timber_crane_4dof_controller_step_SZ_ARG 11
+#define timber_crane_4dof_controller_step_SZ_RES 16
+#define timber_crane_4dof_controller_step_SZ_IW 0
+#define timber_crane_4dof_controller_step_SZ_W 0
+void timber_crane_4dof_controller_step_casadi_version(int* major, int* minor, int* patch);
+int timber_crane_4dof_controller_step_casadi_int_size(void);
+int timber_crane_4dof_controller_step_casadi_real_size(void);
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

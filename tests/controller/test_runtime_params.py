@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from .fault_state import kept_state
+from vdcgen.emit.manifest import c_sources
 from vdcgen.check import run_checks
 from vdcgen.controller import fault
 from vdcgen.controller.params import CHECK, default_params, param_layout
@@ -31,7 +32,7 @@ BOX = CHECK["RETUNE_BOX"][0]      # a gain outside the spec's retune box: tests/
 
 def _compiled(model, d):
     write_directory(model, d / model.name, progress=lambda *a: None)
-    return Harness.from_sources([d / model.name / f"{model.name}.c"])      # the default build cache: shared
+    return Harness.from_sources(c_sources(d / model.name))      # the default build cache: shared
 
 
 def test_retuned_at_run_time_equals_compiled_with_those_values(tmp_path):

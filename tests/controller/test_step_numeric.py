@@ -9,6 +9,7 @@ import pinocchio as pin
 import pytest
 import sympy as sp
 
+from vdcgen.emit.manifest import c_sources
 from vdcgen.harness import Harness
 from vdcgen.model import Model
 from vdcgen.spec import parse_spec
@@ -234,7 +235,7 @@ def test_compiled_step_equals_numpy_reference(force, tmp_path):
     from vdcgen.emit.writer import write_directory
     model = _variant(force)
     write_directory(model, tmp_path / model.name, progress=lambda *a: None)
-    step = Harness.from_sources([tmp_path / model.name / f"{model.name}.c"])[f"{model.name}_controller_step"]
+    step = Harness.from_sources(c_sources(tmp_path / model.name))[f"{model.name}_controller_step"]
     names = step.output_names
     rng = np.random.default_rng(21)
     x0 = initial_state(model)

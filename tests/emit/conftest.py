@@ -8,6 +8,7 @@ import pytest
 from vdcgen.emit.writer import write_directory
 
 from ..conftest import REFERENCE_SPECS, made_once, session_dir
+from vdcgen.emit.manifest import c_sources
 
 # the generated C under AddressSanitizer and UndefinedBehaviorSanitizer, warnings as errors
 SANITIZE = ("-std=c99", "-O1", "-g", "-fsanitize=address,undefined", "-fno-omit-frame-pointer",
@@ -39,19 +40,22 @@ def need_cc():
 
 @pytest.fixture(scope="session")
 def sanitized_object(tmp_path_factory):
-    """sanitized_object(directory, name) → `<name>.c` of `directory` compiled with SANITIZE and
-    PEDANTIC into an object for a test's driver to link (with SANITIZE). Compiled once per session
-    for the same bytes of `<name>.c` and `<name>.h`: the sanitizer test and the fault contract of
-    a spec (or of an unchanged variant of it) link the same object."""
+    """sanitized_object(directory, name) → the C files of `directory` (its manifest's
+    c_sources) compiled with SANITIZE and PEDANTIC into objects for a test's driver to link (with
+    SANITIZE). Compiled once per session for the same bytes of each file and `<name>.h`: the
+    sanitizer test and the fault contract of a spec (or of an unchanged variant of it) link the
+    same objects."""
     root = session_dir(tmp_path_factory, "sanitized")
 
-    def get(d: Path, name: str) -> Path:
-        src = d / f"{name}.c"
-        key = hashlib.sha256(src.read_bytes() + b"\0" + (d / f"{name}.h").read_bytes()).hexdigest()[:24]
+    def one(src: Path, header: Path) -> Path:
+        key = hashlib.sha256(src.read_bytes() + b"\0" + header.read_bytes()).hexdigest()[:24]
 
         def make(tmp: Path) -> None:
             r = subprocess.run([cc(), *SANITIZE, *PEDANTIC, "-c", str(src), "-o", str(tmp)],
                                capture_output=True, text=True)
             assert r.returncode == 0, r.stderr
-        return made_once(root / f"{name}-{key}.o", make)
+        return made_once(root / f"{src.stem}-{key}.o", make)
+
+    def get(d: Path, name: str) -> list[Path]:
+        return [one(src, d / f"{name}.h") for src in c_sources(d)]
     return get

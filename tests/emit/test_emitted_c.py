@@ -9,6 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from vdcgen.emit.manifest import c_sources
 from vdcgen.emit.function_set import function_set
 from vdcgen.harness import Harness
 from vdcgen.dynamics import rigid_body as rb
@@ -52,7 +53,7 @@ def random_inputs(model, f: ca.Function, rng):
 
 @pytest.fixture(scope="module")
 def libraries(emitted):
-    return {name: Harness.from_sources([d / f"{name}.c"]) for name, (model, d) in emitted.items()}
+    return {name: Harness.from_sources(c_sources(d)) for name, (model, d) in emitted.items()}
 
 
 def test_committed_generated_is_up_to_date(emitted):
@@ -149,10 +150,15 @@ def test_casadi_external_loads_every_function(emitted, libraries):
 
 
 def test_c_compiles_pedantic_and_header_as_cpp(emitted, tmp_path):
+    """Every translation unit (the controller step's its own) compiles as C99 without a warning, the
+    header as C++, and the objects call nothing but libm."""
     for name, (_, d) in emitted.items():
-        r = subprocess.run([_cc(), "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c",
-                            str(d / f"{name}.c"), "-o", str(tmp_path / f"{name}.o")], capture_output=True, text=True)
-        assert r.returncode == 0, r.stderr
+        units = c_sources(d)
+        assert units[0].name == f"{name}.c" and (len(units) == 2) == (d / f"{name}_controller_step.c").exists()
+        for src in units:
+            r = subprocess.run([_cc(), "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c",
+                                str(src), "-o", str(tmp_path / f"{src.stem}.o")], capture_output=True, text=True)
+            assert r.returncode == 0, r.stderr
         cpp = tmp_path / f"{name}.cpp"
         cpp.write_text(f'#include "{name}.h"\nint main() {{ {name}_workspace ws; (void)ws; return 0; }}\n')
         cxx = shutil.which("g++") or shutil.which("c++")
@@ -160,8 +166,10 @@ def test_c_compiles_pedantic_and_header_as_cpp(emitted, tmp_path):
             r = subprocess.run([cxx, "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{d}", "-c", str(cpp),
                                 "-o", str(tmp_path / f"{name}_cpp.o")], capture_output=True, text=True)
             assert r.returncode == 0, r.stderr
-        nm = subprocess.run(["nm", str(tmp_path / f"{name}.o")], capture_output=True, text=True).stdout
-        undefined = {l.split()[-1] for l in nm.splitlines() if " U " in l}
+        nm = subprocess.run(["nm", *(str(tmp_path / f"{u.stem}.o") for u in units)], capture_output=True,
+                            text=True).stdout
+        defined = {l.split()[-1] for l in nm.splitlines() if len(l.split()) == 3}
+        undefined = {l.split()[-1] for l in nm.splitlines() if " U " in l} - defined   # between the units: theirs
         assert undefined <= {"sin", "cos", "sqrt", "tanh", "fmin", "fmax", "exp", "fabs", "memcpy", "memset",
                              "pow", "atan2", "log"}, undefined   # libm only
 
@@ -200,7 +208,7 @@ def test_sanitizers_10000_calls(emitted, sanitized_object, tmp_path):
         drv = tmp_path / f"{name}_asan.c"
         drv.write_text(_sanitizer_driver(model, fs, 10_000))
         exe = tmp_path / f"{name}_asan"
-        r = subprocess.run([_cc(), *SANITIZE, f"-I{d}", str(drv), str(sanitized_object(d, name)), "-lm", "-o", str(exe)],
+        r = subprocess.run([_cc(), *SANITIZE, f"-I{d}", str(drv), *map(str, sanitized_object(d, name)), "-lm", "-o", str(exe)],
                            capture_output=True, text=True)
         assert r.returncode == 0, r.stderr
         run = subprocess.run([str(exe)], capture_output=True, text=True, timeout=600)
@@ -226,11 +234,14 @@ def test_example_builds_with_its_makefile_and_runs(emitted, tmp_path):
 
 
 def test_example_builds_as_plain_c99(emitted, tmp_path):
-    """cc -std=c99 -Wall -Wextra -Werror -pedantic example_main.c <name>.c -lm: no Makefile, no defines."""
+    """cc -std=c99 -Wall -Wextra -Werror -pedantic example_main.c <its C files> -lm, as its comment
+    says: no Makefile, no defines."""
     for name, (model, d) in emitted.items():
         exe = tmp_path / f"{name}_example"
+        units = [u.name for u in c_sources(d)]
+        assert " ".join(["example_main.c", *units, "-lm"]) in (d / "example_main.c").read_text()
         r = subprocess.run([_cc(), "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", str(d / "example_main.c"),
-                            str(d / f"{name}.c"), "-lm", "-o", str(exe)], capture_output=True, text=True, cwd=d)
+                            *units, "-lm", "-o", str(exe)], capture_output=True, text=True, cwd=d)
         assert r.returncode == 0, r.stderr
         run = subprocess.run([str(exe)], capture_output=True, text=True, timeout=120)
         assert run.returncode == 0 and "0 faults" in run.stdout, run.stdout + run.stderr
@@ -238,7 +249,7 @@ def test_example_builds_as_plain_c99(emitted, tmp_path):
 
 def test_generated_sources_are_ascii(emitted):
     for name, (_, d) in emitted.items():
-        for f in (f"{name}.c", f"{name}.h", "example_main.c", "Makefile"):
+        for f in (*(u.name for u in c_sources(d)), f"{name}.h", "example_main.c", "Makefile"):
             text = (d / f).read_bytes()
             bad = [i for i, b in enumerate(text) if b > 127]
             assert not bad, f"{name}/{f}: non-ASCII at byte {bad[0]}"

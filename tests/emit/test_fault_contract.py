@@ -235,7 +235,7 @@ def replay(request, tmp_path_factory, sanitized_object):
     drv.write_text(_driver(model.name, ins, outs))
     exe = d / "driver"
     r = subprocess.run([_cc(), *SANITIZE, *PEDANTIC, f"-I{d / 'gen'}", str(drv),
-                        str(sanitized_object(d / "gen", model.name)), "-lm", "-o", str(exe)], capture_output=True, text=True)
+                        *map(str, sanitized_object(d / "gen", model.name)), "-lm", "-o", str(exe)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     seq = _sequence(model)
     np.concatenate([seq[f] for f, _ in ins if f != "state"], axis=1).astype(float).tofile(d / "inputs.bin")

@@ -78,8 +78,9 @@ def test_fmu_validates_and_reproduces_the_simulated_commands(tmp_path, monkeypat
     res2 = fmpy.simulate_fmu(str(fmu), start_time=0.0, stop_time=(n - 1) * Ts, step_size=Ts, output_interval=Ts,
                              input=table, output=outs, fmi_type="CoSimulation",
                              start_values={"K_d[1]": P[lay["K_d"].start + 1], "D_d[1]": P[lay["D_d"].start + 1]})
+    from vdcgen.emit.manifest import c_sources
     src = next((tmp_path / "gen").rglob(f"{model.name}.c"))
-    step = Harness.from_sources([src])[f"{model.name}_controller_step"]
+    step = Harness.from_sources(c_sources(src.parent))[f"{model.name}_controller_step"]
     x, u_ref = initial_state(model), []
     for ins, _ in calls:
         out = dict(zip(step.output_names, step(x, *ins[:-1], P)))

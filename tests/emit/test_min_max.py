@@ -14,7 +14,9 @@ from vdcgen.harness import Harness
 def test_min_max_without_libm_calls_and_with_c99_results(tmp_path):
     x, y = ca.SX.sym("x"), ca.SX.sym("y")
     f = ca.Function("t_minmax", [x, y], [ca.fmax(x, y), ca.fmin(x, y)], ["x", "y"], ["hi", "lo"])
-    csrc, hsrc = generate_c("t", [EmittedFunction("minmax", f, "test", {"x": "1", "y": "1", "hi": "1", "lo": "1"})])
+    sources, hsrc = generate_c("t", [EmittedFunction("minmax", f, "test", {"x": "1", "y": "1", "hi": "1", "lo": "1"})])
+    assert list(sources) == ["t.c"]                # no controller step: one translation unit
+    csrc = sources["t.c"]
     assert "return fmax(" not in csrc and "return fmin(" not in csrc
     (tmp_path / "t.c").write_text(csrc)
     (tmp_path / "t.h").write_text(hsrc)

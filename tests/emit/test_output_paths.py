@@ -144,7 +144,10 @@ def test_manifest_records_every_file_and_its_sha256(tmp_path, capsys):
     assert sorted(man["sha256"]) == [f for f in man["files"] if f != "manifest.json"]
     for f, h in man["sha256"].items():
         assert hashlib.sha256((out / f).read_bytes()).hexdigest() == h
-    assert man["build_products"] == ["example", "hydraulic_2dof.o", "libhydraulic_2dof.a"]
+    assert man["build_products"] == ["example", "hydraulic_2dof.o", "hydraulic_2dof_controller_step.o",
+                                     "libhydraulic_2dof.a"]
+    clean = next(ln for ln in (out / "Makefile").read_text().splitlines() if ln.startswith("\trm -f "))
+    assert sorted(clean.split()[2:]) == man["build_products"]          # what `make clean` removes
     assert op.is_complete(out, "manifest.json")
 
 

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
+from vdcgen.emit.manifest import c_sources
 from vdcgen.controller.params import is_gain
 from vdcgen.cli import main
 from vdcgen.controller import fault
@@ -29,7 +30,7 @@ BOX = CHECK["RETUNE_BOX"][0]
 def rig(emitted):
     need_cc()
     model, d = emitted["hydraulic_2dof"]
-    lib = Harness.from_sources([d / "hydraulic_2dof.c"])
+    lib = Harness.from_sources(c_sources(d))
     return model, d, lib["hydraulic_2dof_params_conditions"], lib["hydraulic_2dof_controller_step"]
 
 

@@ -109,6 +109,28 @@ def test_compile_error_carries_compiler_message(tmp_path, cache_dir):
     assert not [f for f in os.listdir(cache_dir) if f.startswith(".tmp-")]
 
 
+def test_several_translation_units_and_an_object_link_into_one_library(tmp_path, cache_dir):
+    """An emitted machine's controller step is a translation unit of its own: compile_library
+    compiles the C files at once and links them with an object given among them; a unit that does
+    not compile is named, and no object is left behind."""
+    import ctypes
+    import subprocess
+    from vdcgen.harness.build import compiler_command
+    (tmp_path / "a.c").write_text("double twice(double x);\ndouble four(double x) { return twice(twice(x)); }\n")
+    (tmp_path / "b.c").write_text("double twice(double x) { return 2.0 * x; }\n")
+    (tmp_path / "c.c").write_text("double three(double x) { return 3.0 * x; }\n")
+    subprocess.run([*compiler_command(), "-fPIC", "-c", str(tmp_path / "c.c"), "-o", str(tmp_path / "c.o")], check=True)
+    lib = ctypes.CDLL(str(compile_library([tmp_path / "a.c", tmp_path / "b.c", tmp_path / "c.o"], cache_dir=cache_dir)))
+    for f in (lib.four, lib.three):
+        f.restype, f.argtypes = ctypes.c_double, [ctypes.c_double]
+    assert lib.four(1.5) == 6.0 and lib.three(2.0) == 6.0
+    (tmp_path / "b.c").write_text("double twice(double x) { return 2.0 * x }\n")
+    with pytest.raises(CompileError) as ei:
+        compile_library([tmp_path / "a.c", tmp_path / "b.c"], cache_dir=cache_dir)
+    assert "C compilation of b.c failed" in str(ei.value)
+    assert not [f for f in os.listdir(cache_dir) if f.startswith(".tmp-")]
+
+
 def test_compiler_from_env_and_missing(tmp_path, cache_dir, monkeypatch):
     src = _write_hand(tmp_path, 1.0)
     monkeypatch.setenv("CC", "no-such-compiler-vdcgen")

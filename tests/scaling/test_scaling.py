@@ -89,8 +89,9 @@ def test_compiled_c_matches_rnea(n, tmp_path):
     from vdcgen.harness import Harness
     model = chains.chain_model(n, 0)
     write_directory(model, tmp_path / model.name, progress=lambda *a: None)
-    obj, _ = timing.compile_object(tmp_path / model.name / f"{model.name}.c")
-    h = Harness.from_sources([obj], cache_dir=tmp_path / "cache")
+    from vdcgen.emit.manifest import c_sources
+    objs, _ = timing.compile_objects(c_sources(tmp_path / model.name))
+    h = Harness.from_sources(objs, cache_dir=tmp_path / "cache")
     f_id = h[f"{model.name}_inverse_dynamics"]
     assert f"{model.name}_controller_step" in h.library.names() or h.library.has_symbol(
         f"{model.name}_controller_step")

@@ -54,12 +54,15 @@ def test_code_bytes_count_the_generated_body_not_its_wrapper(tmp_path):
     """The exported <name>_inverse_dynamics is a few bytes that call the static <name>_f0 (and gcc's
     clones of it): code_bytes must count those, and a step of 2 joints is larger than its ID."""
     name = "hydraulic_2dof"
-    src = ROOT / "generated" / name / f"{name}.c"
-    obj = tmp_path / "g.o"
-    subprocess.run(["cc", "-std=c99", "-O2", "-c", str(src), "-o", str(obj)], check=True)
-    nm = subprocess.run(["nm", "-S", str(obj)], capture_output=True, text=True).stdout
+    objs = {}
+    for unit in (name, f"{name}_controller_step"):              # the step is a translation unit of its own
+        src, objs[unit] = ROOT / "generated" / name / f"{unit}.c", tmp_path / f"{unit}.o"
+        subprocess.run(["cc", "-std=c99", "-O2", "-c", str(src), "-o", str(objs[unit])], check=True)
+    nm = subprocess.run(["nm", "-S", str(objs[name])], capture_output=True, text=True).stdout
     wrapper = next(int(p.split()[1], 16) for p in nm.splitlines() if p.split()[-1] == f"{name}_inverse_dynamics")
-    c_src = src.read_text()
-    id_bytes = side_by_side.code_bytes(obj, c_src, f"{name}_inverse_dynamics")
-    step_bytes = side_by_side.code_bytes(obj, c_src, f"{name}_controller_step")
+    id_bytes = side_by_side.code_bytes(objs[name], (ROOT / "generated" / name / f"{name}.c").read_text(),
+                                       f"{name}_inverse_dynamics")
+    step_unit = f"{name}_controller_step"
+    step_bytes = side_by_side.code_bytes(objs[step_unit], (ROOT / "generated" / name / f"{step_unit}.c").read_text(),
+                                         f"{name}_controller_step")
     assert id_bytes > 20 * wrapper and step_bytes > id_bytes, (wrapper, id_bytes, step_bytes)

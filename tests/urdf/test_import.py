@@ -72,13 +72,14 @@ def test_seven_dof_arm_is_seven_revolute_plus_fingers():
 
 
 def test_shipped_urdf_compiles_to_c_that_matches_rnea(tmp_path):
+    from vdcgen.emit.manifest import c_sources
     from vdcgen.emit.writer import write_directory
     from vdcgen.harness import Harness
     urdf = shipped(SHIPPED["ur5"])
     res = import_urdf_file(urdf, tmp_path / "ur5.yaml")
     model = Model(load_spec(tmp_path / "ur5.yaml"))
     write_directory(model, tmp_path / "gen", progress=lambda *a: None)
-    h = Harness.from_sources([tmp_path / "gen" / f"{model.name}.c"], cache_dir=tmp_path / "cache")
+    h = Harness.from_sources(c_sources(tmp_path / "gen"), cache_dir=tmp_path / "cache")
     f = h[f"{model.name}_inverse_dynamics"]
     pm = pin.buildModelFromUrdf(str(urdf))
     data = pm.createData()

@@ -134,16 +134,18 @@ def export_fmu(model, out_path: Path, progress=print) -> Path:
     vars_ = variables(e.function, e.units, param_layout(model), default_params(model))
     with tempfile.TemporaryDirectory() as tmp:
         gen = Path(tmp) / "gen"
+        from .manifest import c_sources
         from .writer import write_directory
         write_directory(model, gen, progress=lambda *a: None)
-        c_src, h_src = (gen / f"{model.name}.c").read_text(), (gen / f"{model.name}.h").read_text()
+        units = c_sources(gen)
+        c_srcs, h_src = {u.name: u.read_text() for u in units}, (gen / f"{model.name}.h").read_text()
         wrapper = wrapper_source(model.name, Ts, vars_)
-        guid = "{" + _uuid_like(hashlib.sha256((c_src + wrapper).encode()).hexdigest()) + "}"
+        guid = "{" + _uuid_like(hashlib.sha256(("".join(c_srcs.values()) + wrapper).encode()).hexdigest()) + "}"
         md = model_description(model.name, guid, Ts, vars_)
         so = Path(tmp) / f"{model.name}.so"
         (Path(tmp) / "fmu_wrapper.c").write_text(wrapper)
         cmd = ["cc", "-O2", "-std=c99", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror", f"-I{gen}",
-               str(gen / f"{model.name}.c"), str(Path(tmp) / "fmu_wrapper.c"), "-lm", "-o", str(so)]
+               *map(str, units), str(Path(tmp) / "fmu_wrapper.c"), "-lm", "-o", str(so)]
         # as the harness builds its libraries: without -fno-semantic-interposition a -fPIC library keeps
         # calls between its own functions indirect (the step ≈ 2× slower); a compiler that refuses
         # the flag (gcc < 5, clang < 9) builds without it
@@ -154,7 +156,8 @@ def export_fmu(model, out_path: Path, progress=print) -> Path:
             raise InternalError(f"the FMU's binary did not compile: {r.stderr[-2000:]}")
         zpath = Path(tmp) / "out.fmu"
         with zipfile.ZipFile(zpath, "w", zipfile.ZIP_DEFLATED) as z:
-            for arc, data in (("modelDescription.xml", md.encode()), (f"sources/{model.name}.c", c_src.encode()),
+            for arc, data in (("modelDescription.xml", md.encode()),
+                              *((f"sources/{u}", c.encode()) for u, c in c_srcs.items()),
                               (f"sources/{model.name}.h", h_src.encode()), ("sources/fmu_wrapper.c", wrapper.encode()),
                               (f"binaries/linux64/{model.name}.so", so.read_bytes())):
                 info = zipfile.ZipInfo(arc, date_time=(2020, 1, 1, 0, 0, 0))   # deterministic

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import casadi as ca
 
@@ -57,10 +58,11 @@ def _faults_doc(model) -> dict:
 
 def manifest(model, functions: list[EmittedFunction], files: list[str], composition: str,
              sha256: dict[str, str] | None = None, build_products: list[str] | None = None,
-             user_edited: list[str] | None = None) -> str:
+             user_edited: list[str] | None = None, c_sources: list[str] | None = None) -> str:
     """The manifest text. `files`: everything vdcgen wrote (the ownership record of the directory);
     `sha256`: each of those files' hash but the manifest's (to tell a user's edit);
-    `build_products`: what the Makefile builds there (also vdcgen's to replace)."""
+    `build_products`: what the Makefile builds there (also vdcgen's to replace); `c_sources`: the
+    C files to compile, in link order (vdcgen.emit.c_backend.c_units)."""
     spec = model.spec
     doc = {
         "generator": f"vdcgen {__version__}",
@@ -81,9 +83,16 @@ def manifest(model, functions: list[EmittedFunction], files: list[str], composit
         "state_layout": state_layout_doc(model) if any(e.short == "controller_step" for e in functions) else None,
         "faults": _faults_doc(model) if any(e.short == "controller_step" for e in functions) else None,
         "params_layout": params_layout_doc(model) if any(e.short == "controller_step" for e in functions) else None,
+        "c_sources": list(c_sources or [f"{model.name}.c"]),
         "files": sorted(files),
         "build_products": sorted(build_products or []),
         "sha256": {k: sha256[k] for k in sorted(sha256 or {})},
         "user_edited": sorted(user_edited or []),
     }
     return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
+
+
+def c_sources(out_dir) -> list:
+    """The C files of an emitted directory, in link order, as its manifest lists them."""
+    out = Path(out_dir)
+    return [out / f for f in json.loads((out / "manifest.json").read_text(encoding="utf-8"))["c_sources"]]

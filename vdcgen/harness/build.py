@@ -20,6 +20,7 @@ import shutil
 import subprocess
 import sys
 import uuid
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Iterable, Sequence
 
@@ -191,28 +192,42 @@ def build(sources: Sequence[Path | str], *, kind: str = "shared", include_dirs=(
 
     # A unique name the compiler creates itself (so it gets the usual permissions).
     tmp = out_dir / f".tmp-{base}-{os.getpid()}-{uuid.uuid4().hex[:12]}{out.suffix}"
-    cmd = [*cc, *flags, *(f"-I{d}" for d in incs), *map(str, srcs), "-o", str(tmp), *LINK_LIBS]
+    incl = [f"-I{d}" for d in incs]
+    units = [s for s in srcs if s.suffix == ".c"]              # objects among the inputs are linked as they are
+    objects = {s: tmp.with_name(f"{tmp.name}.{i}.o") for i, s in enumerate(units)} if len(units) > 1 else {}
     try:
-        try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
-        except subprocess.TimeoutExpired as exc:
-            raise CompileError(f"C compilation timed out after {timeout} s: {shlex.join(cmd)}",
-                               cmd=cmd) from exc
-        except OSError as exc:
-            raise CompileError(f"cannot run C compiler: {exc}", cmd=cmd) from exc
-        if proc.returncode != 0:
-            err = _trim(proc.stderr or proc.stdout)
-            names = ", ".join(s.name for s in srcs)
-            raise CompileError(
-                f"C compilation of {names} failed (exit {proc.returncode}).\n"
-                f"command: {shlex.join(cmd)}\n{err}",
-                cmd=cmd, stderr=err, returncode=proc.returncode)
+        if objects:             # translation units compiled at once (a machine's step is one of them)
+            with ThreadPoolExecutor(max_workers=min(len(units), os.cpu_count() or 1)) as pool:
+                list(pool.map(lambda s: _run([*cc, *flags, *incl, "-c", str(s), "-o", str(objects[s])], [s], timeout),
+                              units))
+            _run([*cc, *flags, *(str(objects.get(s, s)) for s in srcs), "-o", str(tmp), *LINK_LIBS], srcs, timeout)
+        else:
+            _run([*cc, *flags, *incl, *map(str, srcs), "-o", str(tmp), *LINK_LIBS], srcs, timeout)
         caches.seal(out, caches.digest(tmp))   # the record first: a reader that sees `out` sees it
         os.replace(tmp, out)
     finally:
-        if tmp.exists():
-            tmp.unlink()
+        for f in [tmp, *objects.values()]:
+            if f.exists():
+                f.unlink()
     return out
+
+
+def _run(cmd: list[str], srcs: Sequence[Path], timeout: float | None) -> None:
+    """Run one compiler command; CompileError (the trimmed stderr) on a failure or a timeout."""
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired as exc:
+        raise CompileError(f"C compilation timed out after {timeout} s: {shlex.join(cmd)}",
+                           cmd=cmd) from exc
+    except OSError as exc:
+        raise CompileError(f"cannot run C compiler: {exc}", cmd=cmd) from exc
+    if proc.returncode != 0:
+        err = _trim(proc.stderr or proc.stdout)
+        names = ", ".join(s.name for s in srcs)
+        raise CompileError(
+            f"C compilation of {names} failed (exit {proc.returncode}).\n"
+            f"command: {shlex.join(cmd)}\n{err}",
+            cmd=cmd, stderr=err, returncode=proc.returncode)
 
 
 def compile_library(c_files: Sequence[Path | str], *, include_dirs=(), extra_flags=(),
@@ -221,6 +236,8 @@ def compile_library(c_files: Sequence[Path | str], *, include_dirs=(), extra_fla
     `-O2 -std=c99 -fPIC -shared [-fno-semantic-interposition] ... -lm` (the last flag when the
     compiler accepts it, see `shared_flags`); return the cached library's path.
 
+    Several files are compiled to objects at once (one compiler per core), then linked: an
+    emitted machine's controller step is a translation unit of its own.
     Cached in `cache_dir` (default `$VDCGEN_CACHE/build`, else `~/.cache/vdcgen/build`) under a name
     containing a hash of the sources, locally included headers, flags and compiler version:
     same inputs → same path, without recompiling; any change → a new path. Raises

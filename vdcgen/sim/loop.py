@@ -33,6 +33,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..emit import cache as generated_cache
+from ..emit.manifest import c_sources
 from ..emit.writer import write_directory
 from ..harness import Harness
 from ..model import Model
@@ -60,9 +61,9 @@ def build_controller(spec, gen_dir: Path, progress=print):
     model = Model(spec)
     out = Path(gen_dir) / spec.name
     write_directory(model, out, progress=lambda *_: None, cache_dir=generated_cache.default_dir())
-    c_file = out / f"{spec.name}.c"
-    h = Harness.from_sources([c_file])
-    progress(f"  controller: {c_file} → {h.path.name}")
+    units = c_sources(out)
+    h = Harness.from_sources(units)                 # its translation units compiled at once
+    progress(f"  controller: {', '.join(map(str, units))} → {h.path.name}")
     return model, h[f"{spec.name}_controller_step"]
 
 
