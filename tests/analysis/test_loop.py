@@ -188,3 +188,36 @@ def test_the_worse_side_of_two_sharing_their_spectral_radius_is_the_less_damped_
         assert PointResult(1e5, order, None).worse is ringing
     louder = side(1, pole.z.real * (1 + 10 * TIE), 0.36)         # a real difference of ρ still decides
     assert PointResult(1e5, (ringing, louder), None).worse is louder
+
+
+def test_the_worse_of_two_tied_sides_is_the_unstable_one():
+    """Radii within TIE on both sides of |z| = 1: the unstable side is the worse, however damped the
+    stable one's modes are, so a point's verdict and the ρ it reports agree."""
+    from vdcgen.analysis.modes import Mode, Spectrum
+    from vdcgen.analysis.point import PointResult, SideResult
+
+    def side(s, rho, zeta):
+        return SideResult(s, Spectrum((Mode(rho, 0.0, 1.0, 6.3, "f_filt"), Mode(0.9j, 4.3, zeta, 27.0, "q")), ()), None)
+    growing, ringing = side(1, 1.0 + 4e-10, 0.5), side(-1, 1.0 - 4e-10, 0.01)
+    for order in [(growing, ringing), (ringing, growing)]:
+        p = PointResult(1e5, order, None)
+        assert p.verdict == "unstable" and p.worse is growing and p.spectral_radius > 1.0
+
+
+def test_a_spec_with_another_retune_box_gets_a_controller_with_that_box():
+    """The analysis's controller cache (analysis.point.controller) keys on the parsed spec, not its
+    text's hash: margin.open_box and zwidth.plane_case change only the spec's retune box in memory,
+    and a box of ×10 built after one of ×1.5 is its own (a reviewer's case: the plane of a second
+    box reported cells stable that the fresh build calls unstable)."""
+    from vdcgen.analysis import point
+    from vdcgen.analysis.margin import open_box
+    from vdcgen.controller.step import Controller
+    from vdcgen.model import Model
+    case = load_case(RIG, "impedance-2")
+    narrow, wide = open_box(case, 1.5), open_box(case, 10.0)
+    assert narrow.controller_spec.source_sha256 == wide.controller_spec.source_sha256
+    _, first, _ = point.controller(narrow.controller_spec, True)
+    _, ctrl, _ = point.controller(wide.controller_spec, True)
+    expected = Controller(Model(wide.controller_spec)).params_layout.box
+    assert ctrl is not first and np.array_equal(ctrl.params_layout.box.hi, expected.hi)
+    assert point.controller(wide.controller_spec, True)[1] is ctrl           # and it is kept

@@ -315,3 +315,10 @@ def test_atomic_write_removes_a_dead_runs_temporary_and_writes_devices_directly(
     assert f.read_text() == "digraph {}" and not stale.exists()
     op.atomic_write(os.devnull, "discarded")          # a device is written, not replaced
     assert os.path.exists(os.devnull) and not os.path.isfile(os.devnull)
+
+
+def test_the_c_sources_of_a_directory_written_before_the_steps_own_unit(tmp_path):
+    """A manifest without c_sources (written before issue 24 split off the step) names one file."""
+    from vdcgen.emit.manifest import c_sources
+    (tmp_path / "manifest.json").write_text(json.dumps({"spec": {"name": "rig", "sha256": ""}, "files": []}))
+    assert c_sources(tmp_path) == [tmp_path / "rig.c"]

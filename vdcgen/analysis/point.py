@@ -7,6 +7,8 @@ the impedance rendered at every contact equilibrium.
 """
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import math
 from dataclasses import dataclass
 
@@ -62,12 +64,14 @@ class PointResult:
     def worse(self) -> SideResult | None:
         """The side with the larger spectral radius. Sides whose radii agree to TIE (a pole both
         share, such as a controller filter's, where rounding alone would choose) are told apart by
-        their least damped oscillatory mode, then by their order: the same side on every run."""
+        their verdict (an unstable side is the worse), then by their least damped oscillatory mode,
+        then by their order: the same side on every run."""
         if not self.sides:
             return None
         top = max(r.spectrum.spectral_radius for r in self.sides)
         tied = [r for r in self.sides if r.spectrum.spectral_radius >= top - TIE * abs(top)]
-        return min(tied, key=lambda r: min((m.damping for m in r.spectrum.modes if m.hz > 0), default=math.inf))
+        return min(tied, key=lambda r: (r.spectrum.stable,
+                                        min((m.damping for m in r.spectrum.modes if m.hz > 0), default=math.inf)))
 
     @property
     def stable(self) -> bool:
@@ -85,25 +89,23 @@ class PointResult:
         return len({r.spectrum.stable for r in self.sides}) > 1
 
 
-_CONTROLLERS: dict = {}      # (spec name, its text's sha256, runtime) → (model, controller, step)
+_CONTROLLERS: dict = {}      # (the spec's content, runtime) → (model, controller, step)
 _CONTROLLERS_KEPT = 8
 
 
 def controller(spec, runtime: bool):
     """(Model, Controller, step) of the controller spec: the step with the spec's runtime
-    parameters bound in, or (runtime) with its params input kept. Built once per spec text in a
-    process (a study's points that vary only the plant share it); a spec not read from text is
-    built every time."""
-    key = (spec.name, spec.source_sha256, runtime) if spec.source_sha256 else None
-    if key is None or key not in _CONTROLLERS:
+    parameters bound in, or (runtime) with its params input kept. Built once per spec content in
+    a process (a study's points that vary only the plant share it). The key is the whole parsed
+    spec, as vdcgen.emit.cache keys it, not its text's hash: a spec replaced in memory (a retune
+    box opened by vdcgen.analysis.margin.open_box or zwidth.plane_case) keeps its text's hash."""
+    key = (hashlib.sha256(repr(dataclasses.replace(spec, file=None)).encode()).hexdigest(), runtime)
+    if key not in _CONTROLLERS:
         model = Model(spec)
         ctrl = Controller(model)
-        built = (model, ctrl, ctrl.step_function() if runtime else ctrl.step_function_at())
-        if key is None:
-            return built
         if len(_CONTROLLERS) >= _CONTROLLERS_KEPT:
             _CONTROLLERS.pop(next(iter(_CONTROLLERS)))
-        _CONTROLLERS[key] = built
+        _CONTROLLERS[key] = (model, ctrl, ctrl.step_function() if runtime else ctrl.step_function_at())
     return _CONTROLLERS[key]
 
 

@@ -93,6 +93,8 @@ def manifest(model, functions: list[EmittedFunction], files: list[str], composit
 
 
 def c_sources(out_dir) -> list:
-    """The C files of an emitted directory, in link order, as its manifest lists them."""
+    """The C files of an emitted directory, in link order, as its manifest lists them (a
+    directory written before the step had a translation unit of its own: its one <name>.c)."""
     out = Path(out_dir)
-    return [out / f for f in json.loads((out / "manifest.json").read_text(encoding="utf-8"))["c_sources"]]
+    doc = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
+    return [out / f for f in doc.get("c_sources") or [f"{doc['spec']['name']}.c"]]

@@ -1,7 +1,7 @@
 """The compiled plant's runtime parameters θ_p: the numbers of the machine a study varies, inputs
 of one build instead of constants of a build per draw.
 
-    drives    each actuator's friction (Fc, Fv, Fs; LuGre's σ0, σ1) (E-18), its valve's four edge
+    drives    each actuator's friction (Fc, Fv, Fs) (E-18), its valve's four edge
               coefficients (E-14), its bulk modulus β (E-16), a passive joint's damping, and the
               (k, d) of its own end stops (E-37)
     stops     the (k, d) of every limited joint's end stops (E-37)
@@ -23,8 +23,7 @@ from dataclasses import fields, is_dataclass, replace
 import casadi as ca
 import numpy as np
 
-FIELDS = frozenset({"coulomb", "viscous", "static", "sigma0", "sigma1", "cp1", "cn1", "cp2", "cn2", "beta",
-                    "damping", "k", "mu"})
+FIELDS = frozenset({"coulomb", "viscous", "static", "cp1", "cn1", "cp2", "cn2", "beta", "damping", "k", "mu"})
 POINTS = frozenset({"point"})     # a point of the contact's plane: its three coordinates
 INERTIA = ("xx", "xy", "xz", "yy", "yz", "zz")      # the upper triangle of I_c
 
