@@ -109,12 +109,13 @@ def test_compile_error_carries_compiler_message(tmp_path, cache_dir):
     assert not [f for f in os.listdir(cache_dir) if f.startswith(".tmp-")]
 
 
-def test_several_translation_units_and_an_object_link_into_one_library(tmp_path, cache_dir):
+def test_several_translation_units_and_an_object_link_into_one_library(tmp_path, cache_dir, monkeypatch):
     """An emitted machine's controller step is a translation unit of its own: compile_library
     compiles the C files at once and links them with an object given among them; a unit that does
     not compile is named, and no object is left behind."""
     import ctypes
     import subprocess
+    import vdcgen.harness.build as build_module
     from vdcgen.harness.build import compiler_command
     (tmp_path / "a.c").write_text("double twice(double x);\ndouble four(double x) { return twice(twice(x)); }\n")
     (tmp_path / "b.c").write_text("double twice(double x) { return 2.0 * x; }\n")
@@ -124,6 +125,11 @@ def test_several_translation_units_and_an_object_link_into_one_library(tmp_path,
     for f in (lib.four, lib.three):
         f.restype, f.argtypes = ctypes.c_double, [ctypes.c_double]
     assert lib.four(1.5) == 6.0 and lib.three(2.0) == 6.0
+    monkeypatch.setattr(build_module, "PARALLEL_BYTES", 0)               # large sources: one compiler each
+    lib = ctypes.CDLL(str(compile_library([tmp_path / "a.c", tmp_path / "b.c", tmp_path / "c.o"],
+                                          cache_dir=tmp_path / "other")))
+    lib.four.restype, lib.four.argtypes = ctypes.c_double, [ctypes.c_double]
+    assert lib.four(1.5) == 6.0
     (tmp_path / "b.c").write_text("double twice(double x) { return 2.0 * x }\n")
     with pytest.raises(CompileError) as ei:
         compile_library([tmp_path / "a.c", tmp_path / "b.c"], cache_dir=cache_dir)

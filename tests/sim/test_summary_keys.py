@@ -2,6 +2,7 @@
 the pressing plateau (the median over the hold, not pulled down by the unloading), the joint-limit
 violations, and the orientation error on the rotational axes."""
 import numpy as np
+import pytest
 
 from vdcgen.sim.summary import error_keys, limit_keys, plateau
 
@@ -41,3 +42,21 @@ def test_orientation_error_is_the_norm_over_the_rotational_axes_only():
     assert abs(keys["max_cartesian_error_m"] - 0.5) < 1e-15
     assert error_keys({"e": e[:, :2]}, {"axes": ["x", "y"], "n_task": None},
                       np.zeros(3, bool))["max_orientation_error_rad"] is None
+
+
+@pytest.mark.parametrize("axes", [("x", "y"), ("x", "y", "z"), ("x", "z", "rx", "ry", "rz")])
+def test_the_task_signals_of_a_run_are_every_samples_task_error_and_force(axes):
+    """summary.task_signals takes e and Gf of every sample at once on linear axes; they are, bit for
+    bit, preflight.task_error and loop.task_force (the loop's ideal sensor) sample by sample."""
+    from scipy.spatial.transform import Rotation
+    from vdcgen.sim.loop import task_force
+    from vdcgen.sim.preflight import task_error
+    from vdcgen.sim.summary import task_signals
+    rng, N, m = np.random.default_rng(2), 50, len(axes)
+    R = Rotation.random(N, random_state=3).as_matrix()
+    rec = {"t": np.arange(N) * 3e-3, "chi_d": rng.normal(size=(N, m)), "dchi_d": rng.normal(size=(N, m)),
+           "f_d": rng.normal(size=(N, m)), "p": rng.normal(size=(N, 3)), "v": rng.normal(size=(N, 6)),
+           "F_env": rng.normal(size=(N, 3)), "R": np.transpose(R, (0, 2, 1)).reshape(N, 9)}   # column-major
+    task_signals(rec, {"axes": axes, "D_d": np.eye(m), "K_d": np.eye(m)})
+    assert np.array_equal(rec["e"], np.array([task_error(axes, c, p, r) for c, p, r in zip(rec["chi_d"], rec["p"], R)]))
+    assert np.array_equal(rec["Gf"], np.array([task_force(axes, F) for F in rec["F_env"]]))

@@ -194,7 +194,8 @@ def build(sources: Sequence[Path | str], *, kind: str = "shared", include_dirs=(
     tmp = out_dir / f".tmp-{base}-{os.getpid()}-{uuid.uuid4().hex[:12]}{out.suffix}"
     incl = [f"-I{d}" for d in incs]
     units = [s for s in srcs if s.suffix == ".c"]              # objects among the inputs are linked as they are
-    objects = {s: tmp.with_name(f"{tmp.name}.{i}.o") for i, s in enumerate(units)} if len(units) > 1 else {}
+    parallel = len(units) > 1 and sum(s.stat().st_size for s in units) >= PARALLEL_BYTES
+    objects = {s: tmp.with_name(f"{tmp.name}.{i}.o") for i, s in enumerate(units)} if parallel else {}
     try:
         if objects:             # translation units compiled at once (a machine's step is one of them)
             with ThreadPoolExecutor(max_workers=min(len(units), os.cpu_count() or 1)) as pool:
@@ -210,6 +211,10 @@ def build(sources: Sequence[Path | str], *, kind: str = "shared", include_dirs=(
             if f.exists():
                 f.unlink()
     return out
+
+
+PARALLEL_BYTES = 2_000_000   # C sources this large compile one compiler per file at once (a 32-joint
+                             # chain: 5 MB); below it one compiler for all (its start-up is the cost)
 
 
 def _run(cmd: list[str], srcs: Sequence[Path], timeout: float | None) -> None:
@@ -236,8 +241,8 @@ def compile_library(c_files: Sequence[Path | str], *, include_dirs=(), extra_fla
     `-O2 -std=c99 -fPIC -shared [-fno-semantic-interposition] ... -lm` (the last flag when the
     compiler accepts it, see `shared_flags`); return the cached library's path.
 
-    Several files are compiled to objects at once (one compiler per core), then linked: an
-    emitted machine's controller step is a translation unit of its own.
+    Several files of PARALLEL_BYTES or more in all are compiled to objects at once (one compiler
+    per core), then linked: an emitted machine's controller step is a translation unit of its own.
     Cached in `cache_dir` (default `$VDCGEN_CACHE/build`, else `~/.cache/vdcgen/build`) under a name
     containing a hash of the sources, locally included headers, flags and compiler version:
     same inputs → same path, without recompiling; any change → a new path. Raises

@@ -52,7 +52,8 @@ import numpy as np
 from ..output_paths import atomic_write
 from . import oscillation, response
 from .impedance_fit import rendered_impedance
-from .loop import task_force
+from .loop import task_force_rows
+from .path import rotational_axes
 from .preflight import task_error
 
 EPISODE_GAP = 0.05   # s: shorter losses of contact (bounces) do not start a new episode
@@ -103,14 +104,20 @@ def force_window(t, contact, delay: float) -> np.ndarray:
 
 def task_signals(rec: dict, info: dict) -> dict:
     """e, ė, Gf, f_pred on the task axes, and the normal n on them (module docstring); stored in rec."""
-    axes = info["axes"]
-    R = np.transpose(rec["R"].reshape(-1, 3, 3), (0, 2, 1))       # stored column-major
-    e = np.array([task_error(axes, c, p, r) for c, p, r in zip(rec["chi_d"], rec["p"], R)]).reshape(len(rec["t"]), -1)
+    axes, N = info["axes"], len(rec["t"])
+    if rotational_axes(axes):          # the SO(3) logarithm, sample by sample
+        R = np.transpose(rec["R"].reshape(-1, 3, 3), (0, 2, 1))       # stored column-major
+        e = np.array([task_error(axes, c, p, r) for c, p, r in zip(rec["chi_d"], rec["p"], R)]).reshape(N, -1)
+    else:                              # task_error of every sample at once: the same subtractions
+        e = rec["chi_d"] - rec["p"][:, ["xyz".index(a) for a in axes]]
     rows = ["x", "y", "z", "rx", "ry", "rz"]
     v = rec["v"][:, [rows.index(a) for a in axes]]
     de = rec["dchi_d"] - v
     D, K = (np.array(info[k], float) for k in ("D_d", "K_d"))
-    rec["e"], rec["Gf"] = e, np.array([task_force(axes, F) for F in rec["F_env"]]).reshape(len(rec["t"]), -1)
+    Gf = np.zeros((N, len(axes)))      # task_force of every sample: −F_env on the linear axes
+    for i, j in task_force_rows(axes):
+        Gf[:, i] = -rec["F_env"][:, j]
+    rec["e"], rec["Gf"] = e, Gf
     rec["f_pred"] = de @ D.T + e @ K.T + rec["f_d"]                                # (P-40), every axis
     normal = np.array(info["plane"]["normal"]) if info.get("plane") else None
     n_task = np.array([normal["xyz".index(a)] if a in "xyz" else 0.0 for a in axes]) if normal is not None else None
