@@ -100,7 +100,7 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None, unit=N
     machines = [p for p in (plant, unit) if p is not None]
     keys = [inputs_key(p, h, substeps, integrator) for p in machines]
     theta = np.concatenate([values(p) for p in machines])
-    make = lambda: _graph(ctrl, plant, substeps, delay, frozen, step, unit, integrator)   # noqa: E731
+    make = lambda: _graph(ctrl, plant, substeps, delay, frozen, step, unit, integrator, len(theta))   # noqa: E731
     if None in keys:                        # a plant that cannot be keyed: built for this call
         return bind_plant(make(), theta)
     key = (id(ctrl), id(step), *keys, substeps, delay, np.asarray(frozen, float).tobytes(), integrator)
@@ -111,11 +111,12 @@ def build_loop(ctrl, plant, substeps: int, delay: int, frozen, step=None, unit=N
     return bind_plant(_LOOPS[key][1], theta)
 
 
-def _graph(ctrl, plant, substeps: int, delay: int, frozen, step, unit, integrator: str) -> Loop:
-    """The loop of `build_loop` with θ_p (of `plant`, then of `unit`) an input of its functions."""
+def _graph(ctrl, plant, substeps: int, delay: int, frozen, step, unit, integrator: str, n_theta: int) -> Loop:
+    """The loop of `build_loop` with θ_p (n_theta numbers: `plant`'s, then `unit`'s) an input of
+    its functions."""
     n, Ts = ctrl.n, ctrl.Ts            # commands: one per controlled joint
     k = ca.MX.sym("k") if unit is not None else None
-    theta = ca.MX.sym("theta", sum(len(values(p)) for p in (plant, unit) if p is not None))
+    theta = ca.MX.sym("theta", n_theta)
     if unit is None:
         plant_sample, plant_outputs = _plant_functions(plant, Ts / substeps, substeps, integrator=integrator)
         sample = lambda y, u, w: plant_sample(y, u, w, theta)     # noqa: E731
@@ -270,6 +271,7 @@ def _plant_functions(plant, h: float, substeps: int, derivative: bool = False, i
 
 
 NOT_IN_K_THETA = [True, True, True, False, False]     # (y, u, w, k, θ): no derivative is taken in k or θ_p
+OUTPUTS_NOT_IN_K_THETA = [True, True, False, False]   # (y, u, k, θ)
 
 
 def _stiffness_functions(free, unit, h: float, substeps: int, integrator: str = "rk4"):
@@ -297,7 +299,7 @@ def _stiffness_functions(free, unit, h: float, substeps: int, integrator: str = 
         out = list(outputs1(y, u, t_unit))
         out[2] = k * out[2]
         outputs = ca.Function("plant_outputs", [y, u, k, theta], out, ["y", "u", "k", "theta"],
-                              list(outputs1.name_out()), {"is_diff_in": NOT_IN_K_THETA[:2] + NOT_IN_K_THETA[3:]})
+                              list(outputs1.name_out()), {"is_diff_in": OUTPUTS_NOT_IN_K_THETA})
         return sample, outputs
     return _kept(("k", inputs_key(free, h, substeps, integrator), inputs_key(unit, h, substeps, integrator)), make)
 

@@ -120,17 +120,17 @@ def plant_functions(plant, h: float, substeps: int, name: str = "plant", externa
     `integrator`: the substep's scheme (vdcgen.plant.integrator: "rk4" or "ros2"). With `runtime`,
     every function takes the plant's runtime parameters θ_p (vdcgen.plant.runtime) as its last
     input, `theta`, in place of those constants."""
-    rnea, theta = Rnea(plant.pin), None
+    y, u, w = ca.SX.sym("y", plant.size), ca.SX.sym("u", plant.n), ca.SX.sym("w", 3)
+    args, names = ([y, u, w], ["y", "u", "w"]) if external_force else ([y, u], ["y", "u"])
+    outs, out_names = [y, u], ["y", "u"]
+    diff = {}                    # no derivative is ever taken in θ_p: CasADi's Jacobians leave it out
+    rnea = Rnea(plant.pin)
     if runtime:
         plant, theta, bodies = symbolic(plant)
         rnea = Rnea(plant.pin, bodies)
-    y, u, w = ca.SX.sym("y", plant.size), ca.SX.sym("u", plant.n), ca.SX.sym("w", 3)
-    args, names = ([y, u, w], ["y", "u", "w"]) if external_force else ([y, u], ["y", "u"])
-    if runtime:
-        args, names = args + [theta], names + ["theta"]
-    cse = {"cse": True}          # the laws share subexpressions (the lever, the clipped spool): once each
-    if runtime:                  # no derivative is ever taken in θ_p: CasADi's Jacobians leave it out
-        cse["is_diff_in"] = [True] * (len(args) - 1) + [False]
+        args, names, outs, out_names = args + [theta], names + ["theta"], outs + [theta], out_names + ["theta"]
+        diff = {"is_diff_in": [True] * (len(args) - 1) + [False]}
+    cse = {"cse": True, **diff}  # the laws share subexpressions (the lever, the clipped spool): once each
     dy = _derivative(plant, rnea, y, u, w if external_force else None)
     deriv = ca.Function(f"{name}_derivative", args, [dy], names, ["dy"], cse)
     step = casadi_step(integrator, lambda x: deriv(x, *args[1:]), y, h,
@@ -138,12 +138,9 @@ def plant_functions(plant, h: float, substeps: int, name: str = "plant", externa
     sub = ca.Function(f"{name}_substep", args, [step], cse)
     sym = [ca.MX.sym(nm, a.shape[0]) for nm, a in zip(names, args)]
     acc = sub.mapaccum(substeps)(sym[0], *[ca.repmat(a, 1, substeps) for a in sym[1:]])
-    sample = ca.Function(f"{name}_sample", sym, [acc[:, -1]], names, ["y_next"],
-                         {k: v for k, v in cse.items() if k == "is_diff_in"})
-    outs = ([y, u], ["y", "u"]) if theta is None else ([y, u, theta], ["y", "u", "theta"])
-    outputs = ca.Function(f"{name}_outputs", outs[0], _outputs(plant, rnea, y, u), outs[1],
-                          ["p", "V", "F_env", "R", "effort"], {"is_diff_in": [True] * len(outs[0])}
-                          if theta is None else {"is_diff_in": [True, True, False]})
+    sample = ca.Function(f"{name}_sample", sym, [acc[:, -1]], names, ["y_next"], diff)
+    outputs = ca.Function(f"{name}_outputs", outs, _outputs(plant, rnea, y, u), out_names,
+                          ["p", "V", "F_env", "R", "effort"], {"is_diff_in": [True, True, False]} if runtime else {})
     return deriv, sample, outputs
 
 
