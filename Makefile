@@ -50,7 +50,8 @@ sweep: $(STAMP)
 	$(VENV)/bin/vdcgen sweep specs/hydraulic_2dof.yaml specs/sweeps/paper-flow.yaml --out report/sweeps/paper-flow
 	@echo "studies: report/sweeps/{stiffness-filter,robustness,paper-law,paper-flow}/report.md"
 
-# the bench extra: cmeel-eigen, Eigen's headers for the C++ side-by-side benchmark (bench/cpp.py)
+# the bench extra: cmeel-eigen, Eigen's headers for the C++ side-by-side benchmark (bench/cpp.py), and
+# mujoco for the MuJoCo baseline (bench/mujoco_baseline.py); installed again when pyproject.toml changes (through $(STAMP))
 $(BENCH_STAMP): $(STAMP)
 	$(PY) -m pip install --quiet -e ".[test,bench]"
 	@touch $(BENCH_STAMP)

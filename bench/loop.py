@@ -36,7 +36,7 @@ def _run(spec, scenario, gen, loop="c", keep=None):
     def builder(s, g, progress):
         built = sim_loop.build_controller(s, g, progress)
         if keep is not None:
-            keep["step"] = built[1]
+            keep["model"], keep["step"] = built
         return built
     return sim_loop.run(spec, scenario, gen, lambda *_: None, builder=builder, loop=loop)
 

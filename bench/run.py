@@ -17,13 +17,17 @@ scaling study; writes bench/results.json and prints each part's table.
 6. Loop (bench/loop.py): the compiled closed loop against the Python loop and against its physical
    limit (one step + one plant sample per period), and the plant integrator's accuracy over its
    substep against the finest. `loop`.
-7. Agreement (bench/agreement.py, only with --only agreement: every case takes two fresh
+7. MuJoCo (bench/mujoco_baseline.py): the arms with ideal actuators (serial_6dof, panda) as MJCF,
+   checked against pinocchio.rnea and crba, in MuJoCo's Python loop (a PD; vdcgen's controller
+   step; Euler and RK4) next to vdcgen's compiled loop of the same scenario. `mujoco`; skipped with
+   its reason when mujoco cannot be imported.
+8. Agreement (bench/agreement.py, only with --only agreement: every case takes two fresh
    processes): `check --scenario`'s closed-loop verdict against `simulate`'s oscillation over the
    shipped specs' scenarios in five variants each; bench/agreement.json and bench/agreement.md.
    `agreement` in results.json.
 
-Options: --only PART ... and --skip PART ... (parts: side-by-side, end-to-end, simulate, loop, specs, scaling, faults,
-agreement; the stored results of the parts not run are kept), --no-scaling, --scaling-only, --ns N ...,
+Options: --only PART ... and --skip PART ... (parts: side-by-side, end-to-end, simulate, loop, mujoco, specs, scaling,
+faults, agreement; the stored results of the parts not run are kept), --no-scaling, --scaling-only, --ns N ...,
 --lagrangian-budget SECONDS, --rounds R. Run from the repository: `python -m bench` or
 `python bench/run.py`.
 """
@@ -38,14 +42,14 @@ from pathlib import Path
 if __package__ in (None, ""):                       # `python bench/run.py`: the repository on the path
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench import agreement, endtoend, faults, loop, scaling, side_by_side, specs   # noqa: E402
+from bench import agreement, endtoend, faults, loop, mujoco_baseline, scaling, side_by_side, specs   # noqa: E402
 from bench.cpp import MissingDependency             # noqa: E402
 from bench.plot import plot                          # noqa: E402
 from bench.report import table                       # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results.json"
 PLOT = RESULTS.with_name("scaling.png")
-PARTS = ("side-by-side", "end-to-end", "simulate", "loop", "specs", "scaling", "faults", "agreement")
+PARTS = ("side-by-side", "end-to-end", "simulate", "loop", "mujoco", "specs", "scaling", "faults", "agreement")
 ON_REQUEST = ("simulate", "agreement")               # run only when named (end-to-end holds simulate)
 
 
@@ -119,6 +123,18 @@ def main(argv=None) -> int:
         tables.append(loop.tables(lr))
         say(tables[-1])
         _save(result)
+    if "mujoco" in args.parts:
+        why = mujoco_baseline.missing()
+        if why:
+            say(f"MuJoCo baseline: skipped: {why}")
+        else:
+            say("MuJoCo baseline: " + ", ".join(f"{s} {c}" for s, c in mujoco_baseline.CASES) + " (not modelled: "
+                + ", ".join(mujoco_baseline.NOT_MODELLED) + ": hydraulic, closed chains) ...")
+            mr = mujoco_baseline.run(progress=say)
+            result["mujoco"] = mr
+            tables.append(mujoco_baseline.table(mr))
+            say(tables[-1])
+            _save(result)
     if "specs" in args.parts:
         rows = []
         for p in specs.SPECS:
