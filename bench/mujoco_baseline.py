@@ -23,6 +23,9 @@
        with MuJoCo as the plant. Its q is compared with vdcgen's own run of the scenario;
    (c) `rk4`, `rk4x4`: (a) with MuJoCo's RK4 at one step of Ts, and at four of Ts/4 per sample
        (mj_step's nstep = 4, the torque held);
+   and `vdc_rk4`: (b) with RK4 at Ts, the integrator and substep of vdcgen's plant in these
+   scenarios, so its q against vdcgen's own run checks the whole loop (the plant, the
+   encoders, the delay) against an independent simulator;
    and vdcgen's compiled and Python loops of the same spec and scenario (bench/loop.py: speed).
    Also µs per mj_step alone of each integrator (bench/loop.py's `_alone`: its Python call included).
 
@@ -259,7 +262,7 @@ class _Arm:
         return bench_loop._alone(functools.partial(mujoco.mj_step, m, d, sub))
 
 
-def case(spec_name: str, scen: str, gen: Path, rounds: int = 5, progress=print) -> dict:
+def case(spec_name: str, scen: str, gen: Path, rounds: int = 7, progress=print) -> dict:
     """One spec and scenario: the check, then `rounds` interleaved rounds of vdcgen's loops and (a)-(c)."""
     import mujoco
     import vdcgen
@@ -313,7 +316,7 @@ def case(spec_name: str, scen: str, gen: Path, rounds: int = 5, progress=print) 
     return out
 
 
-def run(progress=print, rounds: int = 5, gen: Path | None = None) -> dict:
+def run(progress=print, rounds: int = 7, gen: Path | None = None) -> dict:
     import tempfile
     with tempfile.TemporaryDirectory() as tmp:
         gen = Path(gen or tmp)
@@ -324,30 +327,35 @@ def run(progress=print, rounds: int = 5, gen: Path | None = None) -> dict:
     return {"note": __doc__.strip(), "cases": cases, "not_modelled": NOT_MODELLED}
 
 
+COLUMNS = {"pd": "(a) PD, Euler Ts", "vdc": "(b) vdcgen step, Euler Ts", "rk4": "(c) PD, RK4 Ts",
+           "rk4x4": "(c) PD, 4 × RK4 Ts/4", "vdc_rk4": "(b) vdcgen step, RK4 Ts"}
+
+
 def table(res: dict) -> str:
-    lines = ["| spec | scenario | vdcgen compiled loop | vdcgen Python loop | MuJoCo (a) PD, Euler "
-             "| (b) vdcgen step, Euler | (c) PD, RK4 Ts | (c) PD, RK4 Ts/4 | compiled / (a) |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| spec | scenario | vdcgen compiled loop | vdcgen Python loop | "
+             + " | ".join(f"MuJoCo {COLUMNS[k]}" for k in LOOPS) + " | compiled / (a) |",
+             "|---|---|---|---|" + "---|" * len(LOOPS) + "---|"]
     for c in res["cases"]:
         lo, v = c["loops"], c["vdcgen"]
         lines.append(f"| {c['spec']} | {c['scenario']} | ×{v['compiled_realtime']:.0f} | ×{v['python_realtime']:.0f} | "
                      + " | ".join(f"×{lo[k]['realtime']:.0f}" for k in LOOPS) + f" | {c['compiled_over_pd']:.2f} |")
-    lines += ["", "| spec | µs per sample: vdcgen compiled | (a) | (b) | (c) Ts | (c) Ts/4 | vdcgen step µs "
-              "| vdcgen plant sample µs | mj_step µs: Euler | RK4 Ts | 4 × RK4 Ts/4 |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines += ["", "| spec | µs per sample: vdcgen compiled | " + " | ".join(COLUMNS[k] for k in LOOPS)
+              + " | vdcgen step µs | vdcgen plant sample µs (RK4 Ts) | mj_step µs: Euler Ts | RK4 Ts | 4 × RK4 Ts/4 |",
+              "|---|---|" + "---|" * len(LOOPS) + "---|---|---|---|---|"]
     for c in res["cases"]:
         lo, v = c["loops"], c["vdcgen"]
         lines.append(f"| {c['spec']} | {v['compiled_us_per_sample']:.1f} | "
                      + " | ".join(f"{lo[k]['us_per_sample']:.1f}" for k in LOOPS)
                      + f" | {v['step_us']:.2f} | {v['plant_sample_us']:.2f} | {lo['pd']['mj_step_us']:.2f} "
                      f"| {lo['rk4']['mj_step_us']:.2f} | {lo['rk4x4']['mj_step_us']:.2f} |")
-    lines += ["", "| spec | mj_inverse vs rnea | mj_fullM vs crba | (b) max \\|q − q_vdcgen\\| rad "
-              "| PD max \\|q − q_RK4 Ts/4\\|: Euler | RK4 Ts | load average |", "|---|---|---|---|---|---|---|"]
+    lines += ["", "| spec | mj_inverse vs rnea | mj_fullM vs crba | (b) max \\|q − q_vdcgen\\| rad: Euler | RK4 "
+              "| (a), (c) max \\|q − q_RK4 Ts/4\\| rad: Euler | RK4 Ts | load average |", "|---|---|---|---|---|---|---|---|"]
     for c in res["cases"]:
         lo, la = c["loops"], c["load_average_1min"]
         lines.append(f"| {c['spec']} | {c['same_arm']['inverse_vs_rnea']:.1e} | {c['same_arm']['fullM_vs_crba']:.1e} "
-                     f"| {lo['vdc']['max_q_diff_vs_vdcgen']:.1e} | {lo['pd']['max_q_diff_vs_rk4x4']:.1e} "
-                     f"| {lo['rk4']['max_q_diff_vs_rk4x4']:.1e} | {la['start']:.2f} → {la['end']:.2f} |")
+                     f"| {lo['vdc']['max_q_diff_vs_vdcgen']:.1e} | {lo['vdc_rk4']['max_q_diff_vs_vdcgen']:.1e} "
+                     f"| {lo['pd']['max_q_diff_vs_rk4x4']:.1e} | {lo['rk4']['max_q_diff_vs_rk4x4']:.1e} "
+                     f"| {la['start']:.2f} → {la['end']:.2f} |")
     lines.append("not modelled in MuJoCo: " + "; ".join(f"{k}: {v}" for k, v in res["not_modelled"].items()))
     return "\n".join(lines)
 
