@@ -276,23 +276,22 @@ def case(spec_name: str, scen: str, gen: Path, rounds: int = 7, progress=print) 
         raise RuntimeError(f"{spec_name}: the plant's joints are not the Pinocchio model's, one each")
     Ts = setup.plant_spec.sample_time
     keep: dict = {}
-    rec_vdc, info = bench_loop._run(spec, sc, gen, "c", keep)       # builds the step; its record for (b)
+    rec_vdc, _ = bench_loop._run(spec, sc, gen, "c", keep)          # builds the step; its record for (b)
     arm = _Arm(pm, Ts, setup, keep)
     errs = same_arm(pm, arm.models["pd"][0])
     progress(f"  {spec_name}: the MJCF is the same arm (mj_inverse vs rnea {errs['inverse_vs_rnea']:.1e}, "
              f"mj_fullM vs crba {errs['fullM_vs_crba']:.1e}); {rounds} rounds ...")
     load0 = os.getloadavg()[0]
     walls: dict[str, list[float]] = {k: [] for k in LOOPS}
-    vdcgen_best: dict = {}
-    recs = {}
+    speeds, recs = [], {}
     for _ in range(rounds):
-        s = bench_loop.speed(spec_name, scen, gen, rounds=1)
-        if not vdcgen_best or s["compiled_realtime"] > vdcgen_best["compiled_realtime"]:
-            vdcgen_best.update({k: v for k, v in s.items() if k != "python_realtime"})
-        vdcgen_best["python_realtime"] = max(vdcgen_best.get("python_realtime", 0.0), s["python_realtime"])
+        speeds.append(bench_loop.speed(spec_name, scen, gen, rounds=1))
         for name in LOOPS:
             wall, recs[name] = arm.run(name)
             walls[name].append(wall)
+    # vdcgen: the round of the fastest compiled loop (its parts timed alone in that round), the fastest Python loop
+    vdcgen_best = max(speeds, key=lambda r: r["compiled_realtime"]) | {
+        "python_realtime": max(r["python_realtime"] for r in speeds)}
     simulated = arm.N * Ts
     n = min(len(rec_vdc["q"]), arm.N + 1)
     ref = recs["rk4x4"]
