@@ -9,7 +9,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)   # no build type giv
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type (vdcgen's default: Release)" FORCE)
 endif()
 
-add_library(crane_3dof STATIC crane_3dof.c crane_3dof_controller_step.c)
+add_library(crane_3dof STATIC crane_3dof.c crane_3dof_controller_step.c crane_3dof_diagnostics.c)
 add_library(crane_3dof::crane_3dof ALIAS crane_3dof)
 set_target_properties(crane_3dof PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
                       POSITION_INDEPENDENT_CODE ON PUBLIC_HEADER crane_3dof.h)

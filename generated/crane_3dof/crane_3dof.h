@@ -324,7 +324,7 @@ const casadi_int* crane_3dof_controller_step_sparsity_out(casadi_int i);
 int crane_3dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int crane_3dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define crane_3dof_controller_step_SZ_ARG 11
-#define crane_3dof_controller_step_SZ_RES 16
+#define crane_3dof_controller_step_SZ_RES 12
 #define crane_3dof_controller_step_SZ_IW 0
 #define crane_3dof_controller_step_SZ_W 0
 void crane_3dof_controller_step_casadi_version(int* major, int* minor, int* patch);
@@ -337,10 +337,46 @@ int crane_3dof_controller_step_casadi_real_size(void);
 #ifdef __cplusplus
 extern "C" {
 #endif
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+
+int crane_3dof_diagnostics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int crane_3dof_diagnostics_checkout(void);
+void crane_3dof_diagnostics_release(int mem);
+void crane_3dof_diagnostics_incref(void);
+void crane_3dof_diagnostics_decref(void);
+casadi_int crane_3dof_diagnostics_n_in(void);
+casadi_int crane_3dof_diagnostics_n_out(void);
+casadi_real crane_3dof_diagnostics_default_in(casadi_int i);
+const char* crane_3dof_diagnostics_name_in(casadi_int i);
+const char* crane_3dof_diagnostics_name_out(casadi_int i);
+const casadi_int* crane_3dof_diagnostics_sparsity_in(casadi_int i);
+const casadi_int* crane_3dof_diagnostics_sparsity_out(casadi_int i);
+int crane_3dof_diagnostics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int crane_3dof_diagnostics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define crane_3dof_diagnostics_SZ_ARG 11
+#define crane_3dof_diagnostics_SZ_RES 4
+#define crane_3dof_diagnostics_SZ_IW 0
+#define crane_3dof_diagnostics_SZ_W 0
+void crane_3dof_diagnostics_casadi_version(int* major, int* minor, int* patch);
+int crane_3dof_diagnostics_casadi_int_size(void);
+int crane_3dof_diagnostics_casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 /* Workspace large enough for every function in this file. */
 #define CRANE_3DOF_WS_ARG 11
-#define CRANE_3DOF_WS_RES 16
+#define CRANE_3DOF_WS_RES 12
 #define CRANE_3DOF_WS_IW 1
 #define CRANE_3DOF_WS_W 407
 typedef struct {
@@ -487,16 +523,22 @@ typedef struct {
   casadi_real f_contact_used[2];  /* 2, N */
   casadi_real f_cr[3];  /* 3, N */
   casadi_real f_pr[3];  /* 3, N */
-  casadi_real p_G[1];  /* 1, W */
-  casadi_real vcp_velocity_error[18];  /* 6x3, m/s | rad/s (6 x n: at B_j) */
-  casadi_real vcp_required_force[18];  /* 6x3, N | N m (6 x n: at B_j) */
   casadi_real chi[2];  /* 2, m */
   casadi_real dchi[2];  /* 2, m/s */
-  casadi_real actuator_vpf[3];  /* 3, W: (dx_r - dx)(f_pr - f_p) per hydraulic actuator */
   casadi_real status[1];  /* 1, status code: sum of STATUS_* bits (held sensors, recovering, slew-limited, blending) */
   casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } crane_3dof_controller_step_out;
 int crane_3dof_controller_step_eval(const crane_3dof_controller_step_in* in, crane_3dof_controller_step_out* out, crane_3dof_workspace* ws);
+
+/* diagnostics: The step's virtual power flows and VCP signals at the same inputs, for a loop that records them: p_G (P-10), V_r - V and F_r at every driven cutting point B_j (P-18), (P-26), each hydraulic actuator's (dx_r - dx)(f_pr - f_p); all 0 where the step faults (E-29) */
+typedef crane_3dof_controller_step_in crane_3dof_diagnostics_in;
+typedef struct {
+  casadi_real p_G[1];  /* 1, W */
+  casadi_real vcp_velocity_error[18];  /* 6x3, m/s | rad/s (6 x n: at B_j) */
+  casadi_real vcp_required_force[18];  /* 6x3, N | N m (6 x n: at B_j) */
+  casadi_real actuator_vpf[3];  /* 3, W: (dx_r - dx)(f_pr - f_p) per hydraulic actuator */
+} crane_3dof_diagnostics_out;
+int crane_3dof_diagnostics_eval(const crane_3dof_diagnostics_in* in, crane_3dof_diagnostics_out* out, crane_3dof_workspace* ws);
 
 /* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of crane_3dof_params_check (0: they hold) */
 typedef struct {

@@ -9,7 +9,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)   # no build type giv
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type (vdcgen's default: Release)" FORCE)
 endif()
 
-add_library(hydraulic_2dof STATIC hydraulic_2dof.c hydraulic_2dof_controller_step.c)
+add_library(hydraulic_2dof STATIC hydraulic_2dof.c hydraulic_2dof_controller_step.c hydraulic_2dof_diagnostics.c)
 add_library(hydraulic_2dof::hydraulic_2dof ALIAS hydraulic_2dof)
 set_target_properties(hydraulic_2dof PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
                       POSITION_INDEPENDENT_CODE ON PUBLIC_HEADER hydraulic_2dof.h)

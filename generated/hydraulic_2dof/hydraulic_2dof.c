@@ -2769,14 +2769,10 @@ int hydraulic_2dof_controller_step_eval(const hydraulic_2dof_controller_step_in*
   ws->res[5] = out->f_contact_used;
   ws->res[6] = out->f_cr;
   ws->res[7] = out->f_pr;
-  ws->res[8] = out->p_G;
-  ws->res[9] = out->vcp_velocity_error;
-  ws->res[10] = out->vcp_required_force;
-  ws->res[11] = out->chi;
-  ws->res[12] = out->dchi;
-  ws->res[13] = out->actuator_vpf;
-  ws->res[14] = out->status;
-  ws->res[15] = out->fault;
+  ws->res[8] = out->chi;
+  ws->res[9] = out->dchi;
+  ws->res[10] = out->status;
+  ws->res[11] = out->fault;
   if (hydraulic_2dof_controller_step(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
   return (int)out->fault[0];
 }

@@ -270,7 +270,7 @@ const casadi_int* hydraulic_2dof_controller_step_sparsity_out(casadi_int i);
 int hydraulic_2dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hydraulic_2dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define hydraulic_2dof_controller_step_SZ_ARG 11
-#define hydraulic_2dof_controller_step_SZ_RES 16
+#define hydraulic_2dof_controller_step_SZ_RES 12
 #define hydraulic_2dof_controller_step_SZ_IW 0
 #define hydraulic_2dof_controller_step_SZ_W 0
 void hydraulic_2dof_controller_step_casadi_version(int* major, int* minor, int* patch);
@@ -283,10 +283,46 @@ int hydraulic_2dof_controller_step_casadi_real_size(void);
 #ifdef __cplusplus
 extern "C" {
 #endif
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+
+int hydraulic_2dof_diagnostics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hydraulic_2dof_diagnostics_checkout(void);
+void hydraulic_2dof_diagnostics_release(int mem);
+void hydraulic_2dof_diagnostics_incref(void);
+void hydraulic_2dof_diagnostics_decref(void);
+casadi_int hydraulic_2dof_diagnostics_n_in(void);
+casadi_int hydraulic_2dof_diagnostics_n_out(void);
+casadi_real hydraulic_2dof_diagnostics_default_in(casadi_int i);
+const char* hydraulic_2dof_diagnostics_name_in(casadi_int i);
+const char* hydraulic_2dof_diagnostics_name_out(casadi_int i);
+const casadi_int* hydraulic_2dof_diagnostics_sparsity_in(casadi_int i);
+const casadi_int* hydraulic_2dof_diagnostics_sparsity_out(casadi_int i);
+int hydraulic_2dof_diagnostics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hydraulic_2dof_diagnostics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hydraulic_2dof_diagnostics_SZ_ARG 11
+#define hydraulic_2dof_diagnostics_SZ_RES 4
+#define hydraulic_2dof_diagnostics_SZ_IW 0
+#define hydraulic_2dof_diagnostics_SZ_W 0
+void hydraulic_2dof_diagnostics_casadi_version(int* major, int* minor, int* patch);
+int hydraulic_2dof_diagnostics_casadi_int_size(void);
+int hydraulic_2dof_diagnostics_casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 /* Workspace large enough for every function in this file. */
 #define HYDRAULIC_2DOF_WS_ARG 11
-#define HYDRAULIC_2DOF_WS_RES 16
+#define HYDRAULIC_2DOF_WS_RES 12
 #define HYDRAULIC_2DOF_WS_IW 1
 #define HYDRAULIC_2DOF_WS_W 318
 typedef struct {
@@ -409,16 +445,22 @@ typedef struct {
   casadi_real f_contact_used[2];  /* 2, N */
   casadi_real f_cr[2];  /* 2, N */
   casadi_real f_pr[2];  /* 2, N */
-  casadi_real p_G[1];  /* 1, W */
-  casadi_real vcp_velocity_error[12];  /* 6x2, m/s | rad/s (6 x n: at B_j) */
-  casadi_real vcp_required_force[12];  /* 6x2, N | N m (6 x n: at B_j) */
   casadi_real chi[2];  /* 2, m */
   casadi_real dchi[2];  /* 2, m/s */
-  casadi_real actuator_vpf[2];  /* 2, W: (dx_r - dx)(f_pr - f_p) per hydraulic actuator */
   casadi_real status[1];  /* 1, status code: sum of STATUS_* bits (held sensors, recovering, slew-limited, blending) */
   casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } hydraulic_2dof_controller_step_out;
 int hydraulic_2dof_controller_step_eval(const hydraulic_2dof_controller_step_in* in, hydraulic_2dof_controller_step_out* out, hydraulic_2dof_workspace* ws);
+
+/* diagnostics: The step's virtual power flows and VCP signals at the same inputs, for a loop that records them: p_G (P-10), V_r - V and F_r at every driven cutting point B_j (P-18), (P-26), each hydraulic actuator's (dx_r - dx)(f_pr - f_p); all 0 where the step faults (E-29) */
+typedef hydraulic_2dof_controller_step_in hydraulic_2dof_diagnostics_in;
+typedef struct {
+  casadi_real p_G[1];  /* 1, W */
+  casadi_real vcp_velocity_error[12];  /* 6x2, m/s | rad/s (6 x n: at B_j) */
+  casadi_real vcp_required_force[12];  /* 6x2, N | N m (6 x n: at B_j) */
+  casadi_real actuator_vpf[2];  /* 2, W: (dx_r - dx)(f_pr - f_p) per hydraulic actuator */
+} hydraulic_2dof_diagnostics_out;
+int hydraulic_2dof_diagnostics_eval(const hydraulic_2dof_diagnostics_in* in, hydraulic_2dof_diagnostics_out* out, hydraulic_2dof_workspace* ws);
 
 /* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of hydraulic_2dof_params_check (0: they hold) */
 typedef struct {

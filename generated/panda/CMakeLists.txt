@@ -9,7 +9,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)   # no build type giv
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type (vdcgen's default: Release)" FORCE)
 endif()
 
-add_library(panda STATIC panda.c panda_controller_step.c)
+add_library(panda STATIC panda.c panda_controller_step.c panda_diagnostics.c)
 add_library(panda::panda ALIAS panda)
 set_target_properties(panda PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
                       POSITION_INDEPENDENT_CODE ON PUBLIC_HEADER panda.h)

@@ -558,7 +558,7 @@ const casadi_int* panda_controller_step_sparsity_out(casadi_int i);
 int panda_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int panda_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define panda_controller_step_SZ_ARG 9
-#define panda_controller_step_SZ_RES 13
+#define panda_controller_step_SZ_RES 10
 #define panda_controller_step_SZ_IW 0
 #define panda_controller_step_SZ_W 0
 void panda_controller_step_casadi_version(int* major, int* minor, int* patch);
@@ -571,10 +571,46 @@ int panda_controller_step_casadi_real_size(void);
 #ifdef __cplusplus
 extern "C" {
 #endif
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+
+int panda_diagnostics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int panda_diagnostics_checkout(void);
+void panda_diagnostics_release(int mem);
+void panda_diagnostics_incref(void);
+void panda_diagnostics_decref(void);
+casadi_int panda_diagnostics_n_in(void);
+casadi_int panda_diagnostics_n_out(void);
+casadi_real panda_diagnostics_default_in(casadi_int i);
+const char* panda_diagnostics_name_in(casadi_int i);
+const char* panda_diagnostics_name_out(casadi_int i);
+const casadi_int* panda_diagnostics_sparsity_in(casadi_int i);
+const casadi_int* panda_diagnostics_sparsity_out(casadi_int i);
+int panda_diagnostics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int panda_diagnostics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define panda_diagnostics_SZ_ARG 9
+#define panda_diagnostics_SZ_RES 3
+#define panda_diagnostics_SZ_IW 0
+#define panda_diagnostics_SZ_W 0
+void panda_diagnostics_casadi_version(int* major, int* minor, int* patch);
+int panda_diagnostics_casadi_int_size(void);
+int panda_diagnostics_casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 /* Workspace large enough for every function in this file. */
 #define PANDA_WS_ARG 9
-#define PANDA_WS_RES 13
+#define PANDA_WS_RES 10
 #define PANDA_WS_IW 1
 #define PANDA_WS_W 950
 typedef struct {
@@ -832,15 +868,21 @@ typedef struct {
   casadi_real dq_r[7];  /* 7, rad/s */
   casadi_real dchi_r[6];  /* 6, x: m/s, y: m/s, z: m/s, rx: rad/s, ry: rad/s, rz: rad/s */
   casadi_real f_contact_used[6];  /* 6, x: N, y: N, z: N, rx: N m, ry: N m, rz: N m */
-  casadi_real p_G[1];  /* 1, W */
-  casadi_real vcp_velocity_error[42];  /* 6x7, m/s | rad/s (6 x n: at B_j) */
-  casadi_real vcp_required_force[42];  /* 6x7, N | N m (6 x n: at B_j) */
   casadi_real chi[6];  /* 6, x: m, y: m, z: m, rx: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), ry: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), rz: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)) */
   casadi_real dchi[6];  /* 6, x: m/s, y: m/s, z: m/s, rx: rad/s, ry: rad/s, rz: rad/s */
   casadi_real status[1];  /* 1, status code: sum of STATUS_* bits (held sensors, recovering, slew-limited, blending) */
   casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } panda_controller_step_out;
 int panda_controller_step_eval(const panda_controller_step_in* in, panda_controller_step_out* out, panda_workspace* ws);
+
+/* diagnostics: The step's virtual power flows and VCP signals at the same inputs, for a loop that records them: p_G (P-10), V_r - V and F_r at every driven cutting point B_j (P-18), (P-26); all 0 where the step faults (E-29) */
+typedef panda_controller_step_in panda_diagnostics_in;
+typedef struct {
+  casadi_real p_G[1];  /* 1, W */
+  casadi_real vcp_velocity_error[42];  /* 6x7, m/s | rad/s (6 x n: at B_j) */
+  casadi_real vcp_required_force[42];  /* 6x7, N | N m (6 x n: at B_j) */
+} panda_diagnostics_out;
+int panda_diagnostics_eval(const panda_diagnostics_in* in, panda_diagnostics_out* out, panda_workspace* ws);
 
 /* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of panda_params_check (0: they hold) */
 typedef struct {

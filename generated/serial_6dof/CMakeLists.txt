@@ -9,7 +9,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)   # no build type giv
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type (vdcgen's default: Release)" FORCE)
 endif()
 
-add_library(serial_6dof STATIC serial_6dof.c serial_6dof_controller_step.c)
+add_library(serial_6dof STATIC serial_6dof.c serial_6dof_controller_step.c serial_6dof_diagnostics.c)
 add_library(serial_6dof::serial_6dof ALIAS serial_6dof)
 set_target_properties(serial_6dof PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
                       POSITION_INDEPENDENT_CODE ON PUBLIC_HEADER serial_6dof.h)

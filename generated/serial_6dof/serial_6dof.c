@@ -10487,13 +10487,10 @@ int serial_6dof_controller_step_eval(const serial_6dof_controller_step_in* in, s
   ws->res[3] = out->dq_r;
   ws->res[4] = out->dchi_r;
   ws->res[5] = out->f_contact_used;
-  ws->res[6] = out->p_G;
-  ws->res[7] = out->vcp_velocity_error;
-  ws->res[8] = out->vcp_required_force;
-  ws->res[9] = out->chi;
-  ws->res[10] = out->dchi;
-  ws->res[11] = out->status;
-  ws->res[12] = out->fault;
+  ws->res[6] = out->chi;
+  ws->res[7] = out->dchi;
+  ws->res[8] = out->status;
+  ws->res[9] = out->fault;
   if (serial_6dof_controller_step(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
   return (int)out->fault[0];
 }

@@ -468,7 +468,7 @@ const casadi_int* serial_6dof_controller_step_sparsity_out(casadi_int i);
 int serial_6dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int serial_6dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define serial_6dof_controller_step_SZ_ARG 9
-#define serial_6dof_controller_step_SZ_RES 13
+#define serial_6dof_controller_step_SZ_RES 10
 #define serial_6dof_controller_step_SZ_IW 0
 #define serial_6dof_controller_step_SZ_W 0
 void serial_6dof_controller_step_casadi_version(int* major, int* minor, int* patch);
@@ -481,10 +481,46 @@ int serial_6dof_controller_step_casadi_real_size(void);
 #ifdef __cplusplus
 extern "C" {
 #endif
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+
+int serial_6dof_diagnostics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int serial_6dof_diagnostics_checkout(void);
+void serial_6dof_diagnostics_release(int mem);
+void serial_6dof_diagnostics_incref(void);
+void serial_6dof_diagnostics_decref(void);
+casadi_int serial_6dof_diagnostics_n_in(void);
+casadi_int serial_6dof_diagnostics_n_out(void);
+casadi_real serial_6dof_diagnostics_default_in(casadi_int i);
+const char* serial_6dof_diagnostics_name_in(casadi_int i);
+const char* serial_6dof_diagnostics_name_out(casadi_int i);
+const casadi_int* serial_6dof_diagnostics_sparsity_in(casadi_int i);
+const casadi_int* serial_6dof_diagnostics_sparsity_out(casadi_int i);
+int serial_6dof_diagnostics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int serial_6dof_diagnostics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define serial_6dof_diagnostics_SZ_ARG 9
+#define serial_6dof_diagnostics_SZ_RES 3
+#define serial_6dof_diagnostics_SZ_IW 0
+#define serial_6dof_diagnostics_SZ_W 0
+void serial_6dof_diagnostics_casadi_version(int* major, int* minor, int* patch);
+int serial_6dof_diagnostics_casadi_int_size(void);
+int serial_6dof_diagnostics_casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 /* Workspace large enough for every function in this file. */
 #define SERIAL_6DOF_WS_ARG 9
-#define SERIAL_6DOF_WS_RES 13
+#define SERIAL_6DOF_WS_RES 10
 #define SERIAL_6DOF_WS_IW 1
 #define SERIAL_6DOF_WS_W 911
 typedef struct {
@@ -699,15 +735,21 @@ typedef struct {
   casadi_real dq_r[6];  /* 6, rad/s */
   casadi_real dchi_r[6];  /* 6, x: m/s, y: m/s, z: m/s, rx: rad/s, ry: rad/s, rz: rad/s */
   casadi_real f_contact_used[6];  /* 6, x: N, y: N, z: N, rx: N m, ry: N m, rz: N m */
-  casadi_real p_G[1];  /* 1, W */
-  casadi_real vcp_velocity_error[36];  /* 6x6, m/s | rad/s (6 x n: at B_j) */
-  casadi_real vcp_required_force[36];  /* 6x6, N | N m (6 x n: at B_j) */
   casadi_real chi[6];  /* 6, x: m, y: m, z: m, rx: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), ry: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)), rz: rad (rotation vector; chi: chi_d - log(R_d R^T), (E-35)) */
   casadi_real dchi[6];  /* 6, x: m/s, y: m/s, z: m/s, rx: rad/s, ry: rad/s, rz: rad/s */
   casadi_real status[1];  /* 1, status code: sum of STATUS_* bits (held sensors, recovering, slew-limited, blending) */
   casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } serial_6dof_controller_step_out;
 int serial_6dof_controller_step_eval(const serial_6dof_controller_step_in* in, serial_6dof_controller_step_out* out, serial_6dof_workspace* ws);
+
+/* diagnostics: The step's virtual power flows and VCP signals at the same inputs, for a loop that records them: p_G (P-10), V_r - V and F_r at every driven cutting point B_j (P-18), (P-26); all 0 where the step faults (E-29) */
+typedef serial_6dof_controller_step_in serial_6dof_diagnostics_in;
+typedef struct {
+  casadi_real p_G[1];  /* 1, W */
+  casadi_real vcp_velocity_error[36];  /* 6x6, m/s | rad/s (6 x n: at B_j) */
+  casadi_real vcp_required_force[36];  /* 6x6, N | N m (6 x n: at B_j) */
+} serial_6dof_diagnostics_out;
+int serial_6dof_diagnostics_eval(const serial_6dof_diagnostics_in* in, serial_6dof_diagnostics_out* out, serial_6dof_workspace* ws);
 
 /* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of serial_6dof_params_check (0: they hold) */
 typedef struct {

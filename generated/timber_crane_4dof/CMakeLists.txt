@@ -9,7 +9,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)   # no build type giv
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type (vdcgen's default: Release)" FORCE)
 endif()
 
-add_library(timber_crane_4dof STATIC timber_crane_4dof.c timber_crane_4dof_controller_step.c)
+add_library(timber_crane_4dof STATIC timber_crane_4dof.c timber_crane_4dof_controller_step.c timber_crane_4dof_diagnostics.c)
 add_library(timber_crane_4dof::timber_crane_4dof ALIAS timber_crane_4dof)
 set_target_properties(timber_crane_4dof PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
                       POSITION_INDEPENDENT_CODE ON PUBLIC_HEADER timber_crane_4dof.h)

@@ -378,7 +378,7 @@ const casadi_int* timber_crane_4dof_controller_step_sparsity_out(casadi_int i);
 int timber_crane_4dof_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int timber_crane_4dof_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define timber_crane_4dof_controller_step_SZ_ARG 11
-#define timber_crane_4dof_controller_step_SZ_RES 16
+#define timber_crane_4dof_controller_step_SZ_RES 12
 #define timber_crane_4dof_controller_step_SZ_IW 0
 #define timber_crane_4dof_controller_step_SZ_W 0
 void timber_crane_4dof_controller_step_casadi_version(int* major, int* minor, int* patch);
@@ -391,10 +391,46 @@ int timber_crane_4dof_controller_step_casadi_real_size(void);
 #ifdef __cplusplus
 extern "C" {
 #endif
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+
+int timber_crane_4dof_diagnostics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int timber_crane_4dof_diagnostics_checkout(void);
+void timber_crane_4dof_diagnostics_release(int mem);
+void timber_crane_4dof_diagnostics_incref(void);
+void timber_crane_4dof_diagnostics_decref(void);
+casadi_int timber_crane_4dof_diagnostics_n_in(void);
+casadi_int timber_crane_4dof_diagnostics_n_out(void);
+casadi_real timber_crane_4dof_diagnostics_default_in(casadi_int i);
+const char* timber_crane_4dof_diagnostics_name_in(casadi_int i);
+const char* timber_crane_4dof_diagnostics_name_out(casadi_int i);
+const casadi_int* timber_crane_4dof_diagnostics_sparsity_in(casadi_int i);
+const casadi_int* timber_crane_4dof_diagnostics_sparsity_out(casadi_int i);
+int timber_crane_4dof_diagnostics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int timber_crane_4dof_diagnostics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define timber_crane_4dof_diagnostics_SZ_ARG 11
+#define timber_crane_4dof_diagnostics_SZ_RES 4
+#define timber_crane_4dof_diagnostics_SZ_IW 0
+#define timber_crane_4dof_diagnostics_SZ_W 0
+void timber_crane_4dof_diagnostics_casadi_version(int* major, int* minor, int* patch);
+int timber_crane_4dof_diagnostics_casadi_int_size(void);
+int timber_crane_4dof_diagnostics_casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 /* Workspace large enough for every function in this file. */
 #define TIMBER_CRANE_4DOF_WS_ARG 11
-#define TIMBER_CRANE_4DOF_WS_RES 16
+#define TIMBER_CRANE_4DOF_WS_RES 12
 #define TIMBER_CRANE_4DOF_WS_IW 1
 #define TIMBER_CRANE_4DOF_WS_W 659
 typedef struct {
@@ -565,16 +601,22 @@ typedef struct {
   casadi_real f_contact_used[3];  /* 3, N */
   casadi_real f_cr[4];  /* 4, N m, N, N, N */
   casadi_real f_pr[4];  /* 4, N m, N, N, N */
-  casadi_real p_G[1];  /* 1, W */
-  casadi_real vcp_velocity_error[24];  /* 6x4, m/s | rad/s (6 x n: at B_j) */
-  casadi_real vcp_required_force[24];  /* 6x4, N | N m (6 x n: at B_j) */
   casadi_real chi[3];  /* 3, m */
   casadi_real dchi[3];  /* 3, m/s */
-  casadi_real actuator_vpf[4];  /* 4, W: (dx_r - dx)(f_pr - f_p) per hydraulic actuator */
   casadi_real status[1];  /* 1, status code: sum of STATUS_* bits (held sensors, recovering, slew-limited, blending) */
   casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } timber_crane_4dof_controller_step_out;
 int timber_crane_4dof_controller_step_eval(const timber_crane_4dof_controller_step_in* in, timber_crane_4dof_controller_step_out* out, timber_crane_4dof_workspace* ws);
+
+/* diagnostics: The step's virtual power flows and VCP signals at the same inputs, for a loop that records them: p_G (P-10), V_r - V and F_r at every driven cutting point B_j (P-18), (P-26), each hydraulic actuator's (dx_r - dx)(f_pr - f_p); all 0 where the step faults (E-29) */
+typedef timber_crane_4dof_controller_step_in timber_crane_4dof_diagnostics_in;
+typedef struct {
+  casadi_real p_G[1];  /* 1, W */
+  casadi_real vcp_velocity_error[24];  /* 6x4, m/s | rad/s (6 x n: at B_j) */
+  casadi_real vcp_required_force[24];  /* 6x4, N | N m (6 x n: at B_j) */
+  casadi_real actuator_vpf[4];  /* 4, W: (dx_r - dx)(f_pr - f_p) per hydraulic actuator */
+} timber_crane_4dof_diagnostics_out;
+int timber_crane_4dof_diagnostics_eval(const timber_crane_4dof_diagnostics_in* in, timber_crane_4dof_diagnostics_out* out, timber_crane_4dof_workspace* ws);
 
 /* params_conditions: The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of timber_crane_4dof_params_check (0: they hold) */
 typedef struct {

@@ -13,7 +13,7 @@ import pytest
 from vdcgen.controller import actuators as kinds
 from vdcgen.controller.estimator import contact_force_estimate_function
 from vdcgen.controller.layout import initial_state
-from vdcgen.controller.step import Controller, ports
+from vdcgen.controller.step import Controller, diagnostics_ports, ports
 from vdcgen.spec.parse import actuators as parse_actuators
 
 from .variants import variant
@@ -45,7 +45,7 @@ def test_motor_has_the_hydraulic_blocks_and_ports(motor_rig):
     ctl = Controller(motor_rig)
     assert ctl.pressured == ["lift", "tilt"]                       # the motor reads pressures too
     inputs, outputs = ports(motor_rig)
-    assert "pa" in inputs and "actuator_vpf" in outputs
+    assert "pa" in inputs and "f_pr" in outputs and "actuator_vpf" in diagnostics_ports(motor_rig)
     for b, size in kinds.KINDS["hydraulic_motor"].STATE_BLOCKS:
         assert ctl.layout[f"lift.{b}"].stop - ctl.layout[f"lift.{b}"].start == size
     x0 = initial_state(motor_rig)

@@ -235,8 +235,8 @@ def test_compiled_step_equals_numpy_reference(force, tmp_path):
     from vdcgen.emit.writer import write_directory
     model = _variant(force)
     write_directory(model, tmp_path / model.name, progress=lambda *a: None)
-    step = Harness.from_sources(c_sources(tmp_path / model.name))[f"{model.name}_controller_step"]
-    names = step.output_names
+    lib = Harness.from_sources(c_sources(tmp_path / model.name))
+    step, diagnostics = lib[f"{model.name}_controller_step"], lib[f"{model.name}_diagnostics"]
     rng = np.random.default_rng(21)
     x0 = initial_state(model)
     worst = {}
@@ -245,13 +245,15 @@ def test_compiled_step_equals_numpy_reference(force, tmp_path):
         x, args = operating_point(model, rng)
         q = args["q"]
         ref = reference_step(model, x, **args)
-        out = step(x, args["chi_d"], args["dchi_d"], np.zeros(2), args["f_d"], q, args["dq"], args["pa"],
-                   args["pb"], args["f_meas"], default_params(model))
+        inputs = (x, args["chi_d"], args["dchi_d"], np.zeros(2), args["f_d"], q, args["dq"], args["pa"],
+                  args["pb"], args["f_meas"], default_params(model))
+        out = {**dict(zip(step.output_names, step(*inputs))),          # the VPFs from <name>_diagnostics
+               **dict(zip(diagnostics.output_names, diagnostics(*inputs)))}
         saturated.append(np.abs(ref["u"]) >= 1.0)
         for key, r in ref.items():
             if key.startswith("scale:"):
                 continue
-            got = np.asarray(out[names.index(key)], float).ravel()
+            got = np.asarray(out[key], float).ravel()
             # each entry on its own scale (θ̂_d holds 1/β ≈ 1e-9 next to forces of 1e4 N)
             scale = np.maximum(np.abs(r), np.abs(x0) if key == "state_next" else 0.0) + 1e-12 * np.max(np.abs(r))
             scale = np.maximum(scale, ref.get(f"scale:{key}", 0.0))

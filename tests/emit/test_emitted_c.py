@@ -29,7 +29,7 @@ def _rel(a, b):
 
 def random_inputs(model, f: ca.Function, rng):
     """Physically sensible random inputs for every emitted function, by input name."""
-    x0 = initial_state(model) if f.name().endswith("controller_step") else None
+    x0 = initial_state(model) if f.name().endswith(("controller_step", "diagnostics")) else None
     args = []
     for i in range(f.n_in()):
         name, shape = f.name_in(i), f.size_in(i)
@@ -154,7 +154,9 @@ def test_c_compiles_pedantic_and_header_as_cpp(emitted, tmp_path):
     header as C++, and the objects call nothing but libm."""
     for name, (_, d) in emitted.items():
         units = c_sources(d)
-        assert units[0].name == f"{name}.c" and (len(units) == 2) == (d / f"{name}_controller_step.c").exists()
+        controller = (d / f"{name}_controller_step.c").exists()
+        assert [u.name for u in units] == [f"{name}.c"] + controller * [f"{name}_controller_step.c",
+                                                                         f"{name}_diagnostics.c"]
         for src in units:
             r = subprocess.run([_cc(), "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c",
                                 str(src), "-o", str(tmp_path / f"{src.stem}.o")], capture_output=True, text=True)

@@ -35,8 +35,11 @@ REFERENCE_FIELDS = ("chi_d", "dchi_d", "ddchi_d", "f_d")
 BAD_VALUES = (np.nan, np.inf, -np.inf)
 
 
-def _driver(name: str, ins: list[tuple[str, int]], outs: list[tuple[str, int]]) -> str:
-    """replay inputs.bin [STEPS x inputs], cases.bin [n x (field, entry, value)] -> results.bin."""
+def _driver(name: str, ins: list[tuple[str, int]], outs: list[tuple[str, int]],
+            diagnostics: list[tuple[str, int]]) -> str:
+    """replay inputs.bin [STEPS x inputs], cases.bin [n x (field, entry, value)] -> results.bin: per
+    step the code, whether every output and the state are finite, u, state_next, and whether
+    every <name>_diagnostics output is finite and whether all are 0."""
     n_in = sum(n for f, n in ins if f != "state")
     cases = "\n".join(f"    case {i}: return in->{f};" for i, (f, _) in enumerate(ins))
     fill, off = [], 0
@@ -45,6 +48,8 @@ def _driver(name: str, ins: list[tuple[str, int]], outs: list[tuple[str, int]]) 
             fill.append(f"      memcpy(in.{f}, seq + j * {n_in} + {off}, sizeof(double) * {n});")
             off += n
     finite = " && ".join(f"all_finite(out.{f}, {n})" for f, n in outs)
+    d_finite = " && ".join(f"all_finite(dout.{f}, {n})" for f, n in diagnostics)
+    d_zero = " && ".join(f"all_zero(dout.{f}, {n})" for f, n in diagnostics)
     nu = dict(outs)["u"]
     ns = dict(ins)["state"]
     return f"""#include <math.h>
@@ -61,6 +66,11 @@ static casadi_real* field({name}_controller_step_in* in, int id) {{
 static int all_finite(const double* v, int n) {{
   int i;
   for (i = 0; i < n; ++i) if (!isfinite(v[i])) return 0;
+  return 1;
+}}
+static int all_zero(const double* v, int n) {{
+  int i;
+  for (i = 0; i < n; ++i) if (v[i] != 0.0) return 0;
   return 1;
 }}
 static double* slurp(const char* path, long* n) {{
@@ -80,6 +90,7 @@ int main(int argc, char** argv) {{
   {name}_workspace ws;
   {name}_controller_step_in in;
   {name}_controller_step_out out;
+  {name}_diagnostics_out dout;
   if (argc != 4) return 2;
   seq = slurp(argv[1], &n_seq);
   cs = slurp(argv[2], &n_cases);
@@ -88,7 +99,7 @@ int main(int argc, char** argv) {{
     int j, k = (int)cs[4 * c], fid = (int)cs[4 * c + 1], entry = (int)cs[4 * c + 2];
     {name}_init(in.state);
     for (j = 0; j < {STEPS}; ++j) {{
-      double rec[3 + {nu} + {ns}];
+      double rec[5 + {nu} + {ns}];
 {chr(10).join(fill)}
       if (j == k) field(&in, fid)[entry] = cs[4 * c + 3];
       rec[0] = (double){name}_step(&in, &out, &ws);
@@ -96,7 +107,10 @@ int main(int argc, char** argv) {{
       rec[2] = (double)all_finite(out.state_next, {ns});
       memcpy(rec + 3, out.u, sizeof(double) * {nu});
       memcpy(rec + 3 + {nu}, out.state_next, sizeof(double) * {ns});
-      fwrite(rec, sizeof(double), 3 + {nu} + {ns}, res);
+      if ({name}_diagnostics_eval(&in, &dout, &ws) != 0) exit(5);
+      rec[3 + {nu} + {ns}] = (double)({d_finite});
+      rec[4 + {nu} + {ns}] = (double)({d_zero});
+      fwrite(rec, sizeof(double), 5 + {nu} + {ns}, res);
       memcpy(in.state, out.state_next, sizeof(double) * {ns});
     }}
   }}
@@ -231,8 +245,9 @@ def replay(request, tmp_path_factory, sanitized_object):
     step = Controller(model).step_function()
     ins = [(step.name_in(i), step.nnz_in(i)) for i in range(step.n_in())]
     outs = [(step.name_out(i), step.nnz_out(i)) for i in range(step.n_out())]
+    diag = Controller(model).diagnostics_function()
     drv = d / "driver.c"
-    drv.write_text(_driver(model.name, ins, outs))
+    drv.write_text(_driver(model.name, ins, outs, [(diag.name_out(i), diag.nnz_out(i)) for i in range(diag.n_out())]))
     exe = d / "driver"
     r = subprocess.run([_cc(), *SANITIZE, *PEDANTIC, f"-I{d / 'gen'}", str(drv),
                         *map(str, sanitized_object(d / "gen", model.name)), "-lm", "-o", str(exe)], capture_output=True, text=True)
@@ -248,7 +263,7 @@ def replay(request, tmp_path_factory, sanitized_object):
     assert run.returncode == 0 and "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, \
         run.stderr[-3000:]
     nu, ns = dict(outs)["u"], dict(ins)["state"]
-    res = np.fromfile(d / "results.bin").reshape(len(table), STEPS, 3 + nu + ns)
+    res = np.fromfile(d / "results.bin").reshape(len(table), STEPS, 5 + nu + ns)
     return model, cases, res, nu
 
 
@@ -258,6 +273,7 @@ def test_valid_replay_has_no_fault(replay):
     assert np.all(base[:, 0] == 0), base[:, 0]
     assert np.all(base[:, 1] == 1) and np.all(base[:, 2] == 1)
     assert np.max(np.abs(base[:, 3:3 + nu])) > 0, "the replay never commands anything: the test is vacuous"
+    assert np.all(base[:, -2] == 1) and not np.all(base[:, -1] == 1), "the diagnostics: non-finite, or all 0"
 
 
 def test_every_fault_case(replay):
@@ -268,10 +284,10 @@ def test_every_fault_case(replay):
     seq = _sequence(model)
     for (label, f, e, _, bit), run in zip(cases, res[1:]):
         code = int(run[FAULT_AT, 0])
-        u, x_next = run[:, 3:3 + nu], run[:, 3 + nu:]
+        u, x_next = run[:, 3:3 + nu], run[:, 3 + nu:-2]
         reset = f == "state" or bit == fault.BIT["INTERNAL_NONFINITE"]
         sample = {s: seq[s][FAULT_AT] for s in SENSOR_FIELDS if s in seq}
-        kept = reset_state(model) if reset else kept_state(model, base[FAULT_AT - 1, 3 + nu:], sample,
+        kept = reset_state(model) if reset else kept_state(model, base[FAULT_AT - 1, 3 + nu:-2], sample,
                                                           (f, e) if f in SENSOR_FIELDS else None)
         problems = []
         if not code & bit:
@@ -287,6 +303,8 @@ def test_every_fault_case(replay):
             problems.append("state_next is not the kept state")
         if not (np.all(run[:, 1] == 1) and np.all(run[:, 2] == 1)):
             problems.append("a non-finite output or state")
+        if not (np.all(run[:, -2] == 1) and run[FAULT_AT, -1] == 1):
+            problems.append("the diagnostics are non-finite, or not 0 on the fault")
         if np.any(run[:FAULT_AT, 0] != 0) or np.any(run[FAULT_AT + 1:, 0] != 0):
             problems.append(f"codes around the fault {run[:, 0]}")
         # carries on: the last command is near the unfaulted run's (one skipped or restarted step)

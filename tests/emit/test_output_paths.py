@@ -145,7 +145,7 @@ def test_manifest_records_every_file_and_its_sha256(tmp_path, capsys):
     for f, h in man["sha256"].items():
         assert hashlib.sha256((out / f).read_bytes()).hexdigest() == h
     assert man["build_products"] == ["example", "hydraulic_2dof.o", "hydraulic_2dof_controller_step.o",
-                                     "libhydraulic_2dof.a"]
+                                     "hydraulic_2dof_diagnostics.o", "libhydraulic_2dof.a"]
     clean = next(ln for ln in (out / "Makefile").read_text().splitlines() if ln.startswith("\trm -f "))
     assert sorted(clean.split()[2:]) == man["build_products"]          # what `make clean` removes
     assert op.is_complete(out, "manifest.json")
@@ -322,3 +322,13 @@ def test_the_c_sources_of_a_directory_written_before_the_steps_own_unit(tmp_path
     from vdcgen.emit.manifest import c_sources
     (tmp_path / "manifest.json").write_text(json.dumps({"spec": {"name": "rig", "sha256": ""}, "files": []}))
     assert c_sources(tmp_path) == [tmp_path / "rig.c"]
+
+
+def test_a_loop_that_records_no_power_flows_links_without_the_diagnostics_unit(tmp_path):
+    """The simulator's build leaves out <name>_diagnostics.c: the unit that holds the function and
+    its typed API (the other units do not refer to it; tests/sim link such a library)."""
+    from vdcgen.emit.manifest import c_sources
+    units = ["rig.c", "rig_controller_step.c", "rig_diagnostics.c"]
+    (tmp_path / "manifest.json").write_text(json.dumps({"spec": {"name": "rig"}, "c_sources": units}))
+    assert c_sources(tmp_path) == [tmp_path / u for u in units]
+    assert c_sources(tmp_path, diagnostics=False) == [tmp_path / u for u in units[:2]]

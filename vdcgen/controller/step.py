@@ -21,6 +21,11 @@
 A machine without hydraulic actuators (cylinders, motors) has a step without their ports: no pa,
 pb inputs and no f_cr, f_pr, actuator_vpf outputs (`HYDRAULIC_PORTS`); those are over the joints
 whose kind reads pressures, in joint order.
+
+The virtual power flows and the VCP signals (`DIAGNOSTICS`: p_G, V_r − V and F_r at every B_j, each
+actuator's VPF) are not outputs of the step: `Controller.diagnostics_function` gives them from the
+same inputs and the same graph (one definition), emitted as <name>_diagnostics for a loop that
+records them. The step still checks them finite (E-29), so its fault code is the same either way.
 """
 from __future__ import annotations
 
@@ -48,15 +53,17 @@ from .params import (check_code, default_params, filter_factor, gain_indices, im
 from .redundancy import damped_inverse, required_joint_velocity, task_solve_function
 
 INPUTS = ("state", "chi_d", "dchi_d", "ddchi_d", "f_d", "q", "dq", "pa", "pb", "f_contact", "params")
-OUTPUTS = ("state_next", "u", "tau_r", "dq_r", "dchi_r", "f_contact_used", "f_cr", "f_pr", "p_G",
-           "vcp_velocity_error", "vcp_required_force", "chi", "dchi", "actuator_vpf", "status", "fault")
+OUTPUTS = ("state_next", "u", "tau_r", "dq_r", "dchi_r", "f_contact_used", "f_cr", "f_pr", "chi", "dchi",
+           "status", "fault")
+# what the power-flow analysis reads, not what u and the state need: <name>_diagnostics (issue 24, item 6)
+DIAGNOSTICS = ("p_G", "vcp_velocity_error", "vcp_required_force", "actuator_vpf")
 # the bits of the `status` output: what the supervision did this sample (0 on a fault, like every output)
 STATUS = {"q_held": 1, "dq_held": 2, "pa_held": 4, "pb_held": 8, "f_contact_held": 16, "recovering": 32,
           "slew_limited": 64, "blending": 128}
 HYDRAULIC_PORTS = ("pa", "pb", "f_cr", "f_pr", "actuator_vpf")   # only with a hydraulic actuator
 
-__all__ = ["Controller", "initial_state", "state_layout", "theta_bounds", "INPUTS", "OUTPUTS", "port_units",
-           "ports"]
+__all__ = ["Controller", "initial_state", "state_layout", "theta_bounds", "INPUTS", "OUTPUTS", "DIAGNOSTICS",
+           "port_units", "ports", "diagnostics_ports"]
 
 
 def ports(model) -> tuple[tuple[str, ...], tuple[str, ...]]:
@@ -65,6 +72,12 @@ def ports(model) -> tuple[tuple[str, ...], tuple[str, ...]]:
     hydraulic = bool(kinds.reads_pressures(model))
     keep = (lambda k: True) if hydraulic else (lambda k: k not in HYDRAULIC_PORTS)
     return tuple(filter(keep, INPUTS)), tuple(filter(keep, OUTPUTS))
+
+
+def diagnostics_ports(model) -> tuple[str, ...]:
+    """The outputs of <name>_diagnostics (its inputs are the step's), in order."""
+    hydraulic = bool(kinds.reads_pressures(model))
+    return tuple(k for k in DIAGNOSTICS if hydraulic or k not in HYDRAULIC_PORTS)
 
 
 def command_limit(j) -> float | None:
@@ -79,7 +92,8 @@ def _task_units(axes, linear: str, rotational: str) -> str:
 
 
 def port_units(model, q_u: str, dq_u: str, tau_u: str) -> dict[str, str]:
-    """The unit of every port of the step, by name (q_u, dq_u, tau_u: the joint units)."""
+    """The unit of every port of the step and of its diagnostics, by name (q_u, dq_u, tau_u: the
+    joint units)."""
     angles = model.spec.control.joint_sensors == "angles"
     axes = model.spec.contact.axes
     u_units = ", ".join(kinds.of(j).command_unit(j.actuator, j) for j in model.joints)
@@ -100,7 +114,7 @@ def port_units(model, q_u: str, dq_u: str, tau_u: str) -> dict[str, str]:
              "status": "status code: sum of STATUS_* bits (held sensors, recovering, slew-limited, blending)",
              "params": f"runtime parameters: see {model.name}_params and manifest params_layout"}
     inputs, outputs = ports(model)
-    return {k: units[k] for k in inputs + outputs}
+    return {k: units[k] for k in inputs + outputs + diagnostics_ports(model)}
 
 
 def _require_controllable(model):
@@ -149,6 +163,7 @@ class Controller:
         self.G_obj, self.G_pose = model.frame_in_object(spec.contact.frame)
         r = spec.control.redundancy
         self.weights = np.array(r.weights) if r else np.ones(self.n)
+        self._graph_cache = None            # (inputs, guarded outputs): `_graph`
 
     # ---------------------------------------------------------- pieces
     def task_jacobian(self, q):
@@ -509,8 +524,31 @@ class Controller:
         return ca.Function(f.name(), ins, [out[f.name_out(i)] for i in range(f.n_out())], names, f.name_out())
 
     def step_function(self) -> ca.Function:
+        """<name>_controller_step: (state, references, sensors, params) → what u and the state need."""
+        inputs, guarded = self._graph()
+        outputs = ports(self.model)[1]
+        return ca.Function(f"{self.model.name}_controller_step", list(inputs.values()),
+                           [guarded[k] for k in outputs], list(inputs), list(outputs))
+
+    def diagnostics_function(self) -> ca.Function:
+        """<name>_diagnostics: the step's `DIAGNOSTICS` at the step's inputs, from the same graph
+        (p_G (P-10), V_r − V and F_r at each B_j, the actuators' VPFs); 0 where the step faults."""
+        inputs, guarded = self._graph()
+        outputs = diagnostics_ports(self.model)
+        return ca.Function(f"{self.model.name}_diagnostics", list(inputs.values()),
+                           [guarded[k] for k in outputs], list(inputs), list(outputs))
+
+    def _graph(self) -> tuple[dict, dict]:
+        """The step's graph once per Controller: ({input name: MX symbol}, {output name: guarded
+        value}) over the step's outputs and its diagnostics."""
+        if self._graph_cache is None:
+            self._graph_cache = self._build_graph()
+        return self._graph_cache
+
+    def _build_graph(self) -> tuple[dict, dict]:
         lay, n, m, model = self.layout, self.n, self.m, self.model
         inputs, outputs_order = ports(model)
+        outputs_order += diagnostics_ports(model)
         npr = len(self.pressured)
         sizes = {"state": lay.size, "chi_d": m, "dchi_d": m, "ddchi_d": m, "f_d": m, "q": n, "dq": n,
                  "pa": npr, "pb": npr, "f_contact": m, "params": self.params_layout.size}
@@ -566,5 +604,4 @@ class Controller:
         guarded = self.fault_guard(x, {**p, "params_in": p_in["params"]}, s, chi, cos_e, x_next, x_kept, checked,
                                    signals + act["signals"])
         guarded["u"] = fault.fail_safe(guarded["fault"] > 0, outputs["u"], 0)
-        return ca.Function(f"{model.name}_controller_step", [p_in[k] for k in inputs],
-                           [guarded[k] for k in outputs_order], list(inputs), list(outputs_order))
+        return {k: p_in[k] for k in inputs}, guarded

@@ -51,11 +51,15 @@ def _param_description(params_layout, name: str, k: int) -> str:
     return f"runtime parameter {name}" + (f" ({form})" if form else "") + box
 
 
-def variables(step, units: dict, params_layout=None, params_default=None) -> list[Variable]:
-    """One scalar per entry of every port but the state, inputs first, in port order; the `params`
-    port as tunable parameters named by block ("D_d[0]", "link1.K[0]"), started at the spec's values."""
+def variables(step, units: dict, params_layout=None, params_default=None, diagnostics=None) -> list[Variable]:
+    """One scalar per entry of every port but the state, inputs first, in port order, then the
+    outputs of `diagnostics` (<name>_diagnostics: the power flows); the `params` port as tunable
+    parameters named by block ("D_d[0]", "link1.K[0]"), started at the spec's values."""
     out = []
-    for causality, names, nnz in (("input", step.name_in(), step.nnz_in), ("output", step.name_out(), step.nnz_out)):
+    ports = [("input", step.name_in(), step.nnz_in), ("output", step.name_out(), step.nnz_out)]
+    if diagnostics is not None:
+        ports.append(("output", diagnostics.name_out(), diagnostics.nnz_out))
+    for causality, names, nnz in ports:
         for i, port in enumerate(names):
             if port in STATE_PORTS:
                 continue
@@ -101,8 +105,10 @@ def model_description(name: str, guid: str, Ts: float, variables: list[Variable]
 
 def wrapper_source(name: str, Ts: float, variables: list[Variable]) -> str:
     """fmu_wrapper.c: the FMI 2.0 co-simulation functions around <name>_step (types per FMI 2.0)."""
-    cases = "\n".join(f"    case {vr}: return &c->{'out' if v.causality == 'output' else 'in'}.{v.port}[{v.index}];"
-                      for vr, v in enumerate(variables))
+    from ..controller.step import DIAGNOSTICS
+    struct = {"input": "in", "parameter": "in", "output": "out"}
+    cases = "\n".join(f"    case {vr}: return &c->{'dout' if v.port in DIAGNOSTICS else struct[v.causality]}"
+                      f".{v.port}[{v.index}];" for vr, v in enumerate(variables))
     params = [vr for vr, v in enumerate(variables) if v.causality == "parameter"]
     kinds = ", ".join(f"'{set_rule(v)}'" for v in variables)
     return _WRAPPER.replace("@NAME@", name).replace("@TS@", repr(float(Ts))).replace("@CASES@", cases) \
@@ -128,10 +134,12 @@ def export_fmu(model, out_path: Path, progress=print) -> Path:
     check_file_path(out_path, "the FMU")
     from ..spec.parse.controllable import require_controller
     require_controller(model.spec, "vdcgen export-fmu")
-    e = {e.short: e for e in function_set(model)}["controller_step"]
+    emitted = {e.short: e for e in function_set(model)}
+    e = emitted["controller_step"]
     Ts = model.spec.sample_time
     from ..controller.params import default_params, param_layout
-    vars_ = variables(e.function, e.units, param_layout(model), default_params(model))
+    vars_ = variables(e.function, {**e.units, **emitted["diagnostics"].units}, param_layout(model),
+                      default_params(model), emitted["diagnostics"].function)
     with tempfile.TemporaryDirectory() as tmp:
         gen = Path(tmp) / "gen"
         from .manifest import c_sources
@@ -226,6 +234,7 @@ static const char SET_RULE[N_VARS] = { @SET_RULES@ };
 typedef struct {
   @NAME@_controller_step_in in;
   @NAME@_controller_step_out out;
+  @NAME@_diagnostics_out dout;         /* the power flows of the last period of a DoStep */
   @NAME@_workspace ws;
   double time;
   int params_changed;
@@ -373,6 +382,7 @@ FMI2_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2B
   }
   for (k = 0; k < (long)steps; ++k) {
     (void)@NAME@_step(&i->in, &i->out, &i->ws);      /* a fault code is an output, not an FMI error */
+    if (k + 1 == (long)steps) (void)@NAME@_diagnostics_eval(&i->in, &i->dout, &i->ws);
     memcpy(i->in.state, i->out.state_next, sizeof i->in.state);
   }
   i->time = t + h;

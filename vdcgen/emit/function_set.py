@@ -72,6 +72,11 @@ def joint_units(model: Model, order: int) -> str:
     return f"{base[0]} | {base[1]} (per joint type)"
 
 
+def _units_of(f: ca.Function, units: dict) -> dict:
+    """The units of f's ports, out of a table that has them and more."""
+    return {k: units[k] for k in (*f.name_in(), *f.name_out())}
+
+
 def function_set(model: Model, config="auto") -> list[EmittedFunction]:
     """The emitted functions; `config`: an EmitConfig or an inline policy name."""
     p = model.name + "_"
@@ -115,12 +120,20 @@ def function_set(model: Model, config="auto") -> list[EmittedFunction]:
         hydraulic = bool(ctl.pressured)
         actuators = ("f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21)" if hydraulic else
                      "tau_r saturated at each ideal actuator's effort limit")
+        step, units = ctl.step_function(), port_units(model, q_u, dq_u, tau_u)
         out.append(EmittedFunction(
-            "controller_step", _renamed(ctl.step_function(), p + "controller_step", flat),
+            "controller_step", _renamed(step, p + "controller_step", flat),
             "One controller step at Ts: (P-31) required Cartesian velocity, damped inverse of J (E-23), forward "
             "recursion of V_r (E-7), local control (P-22)-(P-25) with projection (E-5), backward recursion (P-26), "
             f"{actuators}; fails safe on bad input "
-            "(E-29: fault code, zero commands, state kept)", port_units(model, q_u, dq_u, tau_u)))
+            "(E-29: fault code, zero commands, state kept)", _units_of(step, units)))
+        diagnostics = ctl.diagnostics_function()
+        out.append(EmittedFunction(
+            "diagnostics", _renamed(diagnostics, p + "diagnostics", flat),
+            "The step's virtual power flows and VCP signals at the same inputs, for a loop that records them: "
+            "p_G (P-10), V_r - V and F_r at every driven cutting point B_j (P-18), (P-26)"
+            + (", each hydraulic actuator's (dx_r - dx)(f_pr - f_p)" if hydraulic else "")
+            + "; all 0 where the step faults (E-29)", _units_of(diagnostics, units)))
         from ..controller.params import check_function
         out.append(EmittedFunction(
             "params_conditions", _renamed(check_function(model), p + "params_conditions", flat),

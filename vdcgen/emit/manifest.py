@@ -92,9 +92,12 @@ def manifest(model, functions: list[EmittedFunction], files: list[str], composit
     return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
 
 
-def c_sources(out_dir) -> list:
+def c_sources(out_dir, diagnostics: bool = True) -> list:
     """The C files of an emitted directory, in link order, as its manifest lists them (a
-    directory written before the step had a translation unit of its own: its one <name>.c)."""
+    directory written before the step had a translation unit of its own: its one <name>.c).
+    `diagnostics=False`: without <name>_diagnostics.c, for a loop that does not call it."""
+    from .c_backend import optional_unit
     out = Path(out_dir)
     doc = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
-    return [out / f for f in doc.get("c_sources") or [f"{doc['spec']['name']}.c"]]
+    files = doc.get("c_sources") or [f"{doc['spec']['name']}.c"]
+    return [out / f for f in files if diagnostics or f != optional_unit(doc["spec"]["name"])]

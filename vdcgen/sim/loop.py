@@ -61,7 +61,7 @@ def build_controller(spec, gen_dir: Path, progress=print):
     model = Model(spec)
     out = Path(gen_dir) / spec.name
     write_directory(model, out, progress=lambda *_: None, cache_dir=generated_cache.default_dir())
-    units = c_sources(out)
+    units = c_sources(out, diagnostics=False)       # the loop records no power flows (issue 24, item 6)
     h = Harness.from_sources(units)                 # its translation units compiled at once
     progress(f"  controller: {', '.join(map(str, units))} → {h.path.name}")
     return model, h[f"{spec.name}_controller_step"]
