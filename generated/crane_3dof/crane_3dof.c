@@ -2601,7 +2601,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a186=casadi_sq(a185);
   a002=(a002+a186);
   a002=casadi_fabs(a002);
-  a186=1.0000000000000001e+300;
+  a186=1.3393857589828340e+300;
   a002=(a002<a186);
   a002=(!a002);
   a002=(a000<a002);
@@ -3026,7 +3026,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a148=64.;
   a001=(a001?a148:0);
   a002=(a002+a001);
-  a001=9.9999999999999998e+149;
+  a001=1.1573183481578584e+150;
   a148=(2.*a176);
   a156=3.0000000000000001e-03;
   a148=(a148/a156);
@@ -3279,7 +3279,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a08=(a08-a02);
   a02=sin(a08);
   a20=(a20*a02);
-  a02=1.0000000000000000e-300;
+  a02=1.1754943508222875e-38;
   a03=1.1554249999999997e+00;
   a21=7.5726399999999994e-01;
   a08=cos(a08);

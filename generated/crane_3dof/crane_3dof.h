@@ -360,7 +360,7 @@ const casadi_int* crane_3dof_diagnostics_sparsity_out(casadi_int i);
 int crane_3dof_diagnostics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int crane_3dof_diagnostics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define crane_3dof_diagnostics_SZ_ARG 11
-#define crane_3dof_diagnostics_SZ_RES 4
+#define crane_3dof_diagnostics_SZ_RES 5
 #define crane_3dof_diagnostics_SZ_IW 0
 #define crane_3dof_diagnostics_SZ_W 0
 void crane_3dof_diagnostics_casadi_version(int* major, int* minor, int* patch);
@@ -537,6 +537,7 @@ typedef struct {
   casadi_real vcp_velocity_error[18];  /* 6x3, m/s | rad/s (6 x n: at B_j) */
   casadi_real vcp_required_force[18];  /* 6x3, N | N m (6 x n: at B_j) */
   casadi_real actuator_vpf[3];  /* 3, W: (dx_r - dx)(f_pr - f_p) per hydraulic actuator */
+  casadi_real fault[1];  /* 1, fault code: sum of FAULT_* bits, 0 = valid */
 } crane_3dof_diagnostics_out;
 int crane_3dof_diagnostics_eval(const crane_3dof_diagnostics_in* in, crane_3dof_diagnostics_out* out, crane_3dof_workspace* ws);
 
@@ -571,12 +572,15 @@ int crane_3dof_contact_force_estimate_eval(const crane_3dof_contact_force_estima
  * A bad sensor sample is held at its last good value for up to hold_samples samples
  * before it is a fault (out->status says so).
  * -1 means the CasADi-level call itself failed (it does not, for this code). */
-#define CRANE_3DOF_FAULT_SENSOR_NONFINITE 1  /* a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e150 for more than hold_samples samples in a row (a shorter run is held at the last good value) */
+/* casadi_real is double: an input, state or computed entry beyond FINITE_MAX in magnitude
+ * counts as non-finite (the bounds of the type, vdcgen.scalar; also in manifest.json real) */
+#define CRANE_3DOF_FINITE_MAX 1.1573183481578584e+150
+#define CRANE_3DOF_FAULT_SENSOR_NONFINITE 1  /* a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond FINITE_MAX (the header's; 1.2e150 in double, 1.6e15 in float) for more than hold_samples samples in a row (a shorter run is held at the last good value) */
 #define CRANE_3DOF_FAULT_PRESSURE_RANGE 2  /* a chamber pressure outside [plausible.p_lo, plausible.p_hi] (the relief's pressure and a transmitter offset) for more than hold_samples samples in a row (a shorter run is held at the last good value) */
 #define CRANE_3DOF_FAULT_PISTON_RANGE 4  /* a piston position more than 0.02 stroke outside [0, stroke], or where the cylinder triangle cannot close */
 #define CRANE_3DOF_FAULT_LEVER_SINGULAR 8  /* a cylinder lever |J_x| below its bound, where f_cr = tau_r / J_x is undefined */
-#define CRANE_3DOF_FAULT_REFERENCE_NONFINITE 16  /* chi_d, dchi_d, ddchi_d or f_d is NaN, +-Inf or beyond 1e150 */
-#define CRANE_3DOF_FAULT_STATE_NONFINITE 32  /* an entry of the input state is NaN, +-Inf or beyond 1e150 */
+#define CRANE_3DOF_FAULT_REFERENCE_NONFINITE 16  /* chi_d, dchi_d, ddchi_d or f_d is NaN, +-Inf or beyond FINITE_MAX (the header's; 1.2e150 in double, 1.6e15 in float) */
+#define CRANE_3DOF_FAULT_STATE_NONFINITE 32  /* an entry of the input state is NaN, +-Inf or beyond FINITE_MAX (the header's; 1.2e150 in double, 1.6e15 in float) */
 #define CRANE_3DOF_FAULT_INTERNAL_NONFINITE 64  /* a computed quantity is not finite although the inputs are valid (an overflow from the state) */
 #define CRANE_3DOF_FAULT_SENSOR_RANGE 128  /* a joint position outside [plausible.q_lo, plausible.q_hi], a joint or piston rate above its bound (the valve's flow capacity, or limits.velocity), or |f_contact| above plausible.f_max for more than hold_samples samples in a row (a shorter run is held at the last good value) */
 #define CRANE_3DOF_FAULT_REFERENCE_RANGE 256  /* |chi_d - chi| above 1 m (or rad), an orientation error above 1 rad, |dchi_d| above 10 m/s (or rad/s), |ddchi_d| above 1000 m/s^2 or |f_d| above plausible.f_max */

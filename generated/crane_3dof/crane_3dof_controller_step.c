@@ -166,7 +166,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a011=(a011+a013);
   a008=(a008+a011);
   a003=(a003+a008);
-  a008=1.0000000000000001e+300;
+  a008=1.3393857589828340e+300;
   a003=(a003<=a008);
   a003=(a001-a003);
   a003=(a000<a003);
@@ -1460,7 +1460,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a134=64.;
   a323=(a323?a134:0);
   a222=(a222+a323);
-  a323=9.9999999999999998e+149;
+  a323=1.1573183481578584e+150;
   a137=(2.*a311);
   a291=3.0000000000000001e-03;
   a137=(a137/a291);
@@ -1544,7 +1544,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a242=(a247-a100);
   a204=sin(a242);
   a204=(a249*a204);
-  a248=1.0000000000000000e-300;
+  a248=1.1754943508222875e-38;
   a206=1.1554249999999997e+00;
   a237=7.5726399999999994e-01;
   a242=cos(a242);
@@ -1576,7 +1576,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a199=(!a196);
   a203=(a242-a106);
   a203=casadi_fabs(a203);
-  a201=3.0000000000000003e+297;
+  a201=3.4719550444735752e+147;
   a108=(a001+a108);
   a200=(a201*a108);
   a203=(a203<=a200);

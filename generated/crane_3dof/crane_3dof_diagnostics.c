@@ -106,7 +106,7 @@ static const casadi_int casadi_s3[3] = {184, 1, 1};
 static const casadi_int casadi_s4[3] = {1, 1, 1};
 static const casadi_int casadi_s5[3] = {6, 3, 1};
 
-/* crane_3dof_diagnostics:(state[116],chi_d[2],dchi_d[2],ddchi_d[2],f_d[2],q[3],dq[3],pa[3],pb[3],f_contact[2],params[184])->(p_G,vcp_velocity_error[6x3],vcp_required_force[6x3],actuator_vpf[3]) */
+/* crane_3dof_diagnostics:(state[116],chi_d[2],dchi_d[2],ddchi_d[2],f_d[2],q[3],dq[3],pa[3],pb[3],f_contact[2],params[184])->(p_G,vcp_velocity_error[6x3],vcp_required_force[6x3],actuator_vpf[3],fault) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
@@ -161,7 +161,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a011=(a011+a013);
   a008=(a008+a011);
   a003=(a003+a008);
-  a008=1.0000000000000001e+300;
+  a008=1.3393857589828340e+300;
   a003=(a003<=a008);
   a003=(a001-a003);
   a003=(a000<a003);
@@ -1455,7 +1455,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a120=64.;
   a162=(a162?a120:0);
   a209=(a209+a162);
-  a162=9.9999999999999998e+149;
+  a162=1.1573183481578584e+150;
   a124=(2.*a298);
   a278=3.0000000000000001e-03;
   a124=(a124/a278);
@@ -1539,7 +1539,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a240=(a237-a088);
   a238=sin(a240);
   a238=(a236*a238);
-  a234=1.0000000000000000e-300;
+  a234=1.1754943508222875e-38;
   a229=1.1554249999999997e+00;
   a233=7.5726399999999994e-01;
   a240=cos(a240);
@@ -1571,7 +1571,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a228=(!a228);
   a230=(a240-a094);
   a230=casadi_fabs(a230);
-  a227=3.0000000000000003e+297;
+  a227=3.4719550444735752e+147;
   a096=(a001+a096);
   a191=(a227*a096);
   a230=(a230<=a191);
@@ -3273,73 +3273,74 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a267=(a267?a120:0);
   a228=(a228?a267:0);
   a003=(a003+a228);
-  a003=(a000<a003);
-  a003=(!a003);
-  a005=(a003?a005:0);
+  a228=(a000<a003);
+  a228=(!a228);
+  a005=(a228?a005:0);
   if (res[0]!=0) res[0][0]=a005;
   if (res[1]!=0) res[1][0]=a000;
   if (res[1]!=0) res[1][1]=a000;
   if (res[1]!=0) res[1][2]=a000;
   if (res[1]!=0) res[1][3]=a000;
   if (res[1]!=0) res[1][4]=a000;
-  a023=(a003?a023:0);
+  a023=(a228?a023:0);
   if (res[1]!=0) res[1][5]=a023;
-  a109=(a003?a109:0);
+  a109=(a228?a109:0);
   if (res[1]!=0) res[1][6]=a109;
-  a084=(a003?a084:0);
+  a084=(a228?a084:0);
   if (res[1]!=0) res[1][7]=a084;
   if (res[1]!=0) res[1][8]=a000;
   if (res[1]!=0) res[1][9]=a000;
   if (res[1]!=0) res[1][10]=a000;
-  a004=(a003?a004:0);
+  a004=(a228?a004:0);
   if (res[1]!=0) res[1][11]=a004;
-  a259=(a003?a259:0);
+  a259=(a228?a259:0);
   if (res[1]!=0) res[1][12]=a259;
-  a215=(a003?a215:0);
+  a215=(a228?a215:0);
   if (res[1]!=0) res[1][13]=a215;
   if (res[1]!=0) res[1][14]=a000;
   if (res[1]!=0) res[1][15]=a000;
   if (res[1]!=0) res[1][16]=a000;
   if (res[1]!=0) res[1][17]=a004;
-  a181=(a003?a181:0);
+  a181=(a228?a181:0);
   if (res[2]!=0) res[2][0]=a181;
-  a015=(a003?a015:0);
+  a015=(a228?a015:0);
   if (res[2]!=0) res[2][1]=a015;
   if (res[2]!=0) res[2][2]=a000;
-  a024=(a003?a024:0);
+  a024=(a228?a024:0);
   if (res[2]!=0) res[2][3]=a024;
-  a180=(a003?a180:0);
+  a180=(a228?a180:0);
   if (res[2]!=0) res[2][4]=a180;
-  a037=(a003?a037:0);
+  a037=(a228?a037:0);
   if (res[2]!=0) res[2][5]=a037;
-  a279=(a003?a279:0);
+  a279=(a228?a279:0);
   if (res[2]!=0) res[2][6]=a279;
-  a025=(a003?a025:0);
+  a025=(a228?a025:0);
   if (res[2]!=0) res[2][7]=a025;
   if (res[2]!=0) res[2][8]=a000;
-  a105=(a003?a105:0);
+  a105=(a228?a105:0);
   if (res[2]!=0) res[2][9]=a105;
-  a021=(a003?a021:0);
+  a021=(a228?a021:0);
   if (res[2]!=0) res[2][10]=a021;
-  a026=(a003?a026:0);
+  a026=(a228?a026:0);
   if (res[2]!=0) res[2][11]=a026;
-  a211=(a003?a211:0);
+  a211=(a228?a211:0);
   if (res[2]!=0) res[2][12]=a211;
-  a034=(a003?a034:0);
+  a034=(a228?a034:0);
   if (res[2]!=0) res[2][13]=a034;
   if (res[2]!=0) res[2][14]=a000;
-  a264=(a003?a264:0);
+  a264=(a228?a264:0);
   if (res[2]!=0) res[2][15]=a264;
-  a038=(a003?a038:0);
+  a038=(a228?a038:0);
   if (res[2]!=0) res[2][16]=a038;
-  a036=(a003?a036:0);
+  a036=(a228?a036:0);
   if (res[2]!=0) res[2][17]=a036;
-  a102=(a003?a102:0);
+  a102=(a228?a102:0);
   if (res[3]!=0) res[3][0]=a102;
-  a081=(a003?a081:0);
+  a081=(a228?a081:0);
   if (res[3]!=0) res[3][1]=a081;
-  a003=(a003?a098:0);
-  if (res[3]!=0) res[3][2]=a003;
+  a228=(a228?a098:0);
+  if (res[3]!=0) res[3][2]=a228;
+  if (res[4]!=0) res[4][0]=a003;
   return 0;
 }
 
@@ -3364,7 +3365,7 @@ CASADI_SYMBOL_EXPORT void crane_3dof_diagnostics_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int crane_3dof_diagnostics_n_in(void) { return 11;}
 
-CASADI_SYMBOL_EXPORT casadi_int crane_3dof_diagnostics_n_out(void) { return 4;}
+CASADI_SYMBOL_EXPORT casadi_int crane_3dof_diagnostics_n_out(void) { return 5;}
 
 CASADI_SYMBOL_EXPORT casadi_real crane_3dof_diagnostics_default_in(casadi_int i) {
   (void)i;
@@ -3398,6 +3399,7 @@ CASADI_SYMBOL_EXPORT const char* crane_3dof_diagnostics_name_out(casadi_int i) {
     case 1: return "vcp_velocity_error";
     case 2: return "vcp_required_force";
     case 3: return "actuator_vpf";
+    case 4: return "fault";
     default: return 0;
   }
 }
@@ -3427,6 +3429,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* crane_3dof_diagnostics_sparsity_out(casad
     case 1: return casadi_s5;
     case 2: return casadi_s5;
     case 3: return casadi_s2;
+    case 4: return casadi_s4;
     default: return 0;
   }
 }
@@ -3434,7 +3437,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* crane_3dof_diagnostics_sparsity_out(casad
 CASADI_SYMBOL_EXPORT int crane_3dof_diagnostics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
   if (sz_arg) *sz_arg = 11;
-  if (sz_res) *sz_res = 4;
+  if (sz_res) *sz_res = 5;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -3443,7 +3446,7 @@ CASADI_SYMBOL_EXPORT int crane_3dof_diagnostics_work(casadi_int *sz_arg, casadi_
 CASADI_SYMBOL_EXPORT int crane_3dof_diagnostics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
   if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
@@ -3473,5 +3476,7 @@ int crane_3dof_diagnostics_eval(const crane_3dof_diagnostics_in* in, crane_3dof_
   ws->res[1] = out->vcp_velocity_error;
   ws->res[2] = out->vcp_required_force;
   ws->res[3] = out->actuator_vpf;
-  return crane_3dof_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0);
+  ws->res[4] = out->fault;
+  if (crane_3dof_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
+  return (int)out->fault[0];
 }

@@ -39,13 +39,13 @@ int main(void) {
   crane_3dof_inverse_dynamics_out id_out;
   int k, status = 0;
   for (k = 0; k < 3; ++k) {       /* the inverse dynamics at a test state: tau = M ddq + C dq + g */
-    id_in.q[k] = 0.1 * (k + 1);
+    id_in.q[k] = (casadi_real)(0.1 * (k + 1));
     id_in.dq[k] = 0.0;
     id_in.ddq[k] = 0.0;
   }
-  id_in.dq[0] = 1e-6 * (100000 - 1);
+  id_in.dq[0] = (casadi_real)(1e-6 * (100000 - 1));
   if (crane_3dof_inverse_dynamics_eval(&id_in, &id_out, &ws) != 0) return 1;
-  for (k = 0; k < 3; ++k) printf("tau[%d] = %.6f\n", k, id_out.tau[k]);
+  for (k = 0; k < 3; ++k) printf("tau[%d] = %.6f\n", k, (double)id_out.tau[k]);
 
   {                                    /* the control loop */
     crane_3dof_forward_kinematics_in fk_in;
@@ -64,7 +64,7 @@ int main(void) {
       crane_3dof_params par;
       int check;
       crane_3dof_params_default(&par);
-      par.D_d[0] *= 1.0;      /* retune here: any gain of crane_3dof_params */
+      par.D_d[0] *= 1;        /* retune here: any gain of crane_3dof_params */
       check = crane_3dof_params_check(&par);
       if (check != 0) {               /* outside what vdcgen check proves: do not run */
         fprintf(stderr, "params_check code %d (see crane_3dof.h)\n", check);
@@ -86,7 +86,7 @@ int main(void) {
       /* wait here for the next period (a timer, the RTOS tick) */
     }
     printf("control loop: %d steps, %ld faults, %.0f ns per step, u[0] = %.6f\n", N_STEPS, faults,
-           1e9 * (double)(clock() - t0) / CLOCKS_PER_SEC / N_STEPS, out.u[0]);
+           1e9 * (double)(clock() - t0) / CLOCKS_PER_SEC / N_STEPS, (double)out.u[0]);
     status = faults != 0;
   }
   return status;

@@ -1984,7 +1984,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a131=casadi_sq(a130);
   a002=(a002+a131);
   a002=casadi_fabs(a002);
-  a131=1.0000000000000001e+300;
+  a131=1.3393857589828340e+300;
   a002=(a002<a131);
   a002=(!a002);
   a002=(a000<a002);
@@ -2325,7 +2325,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a066=64.;
   a001=(a001?a066:0);
   a002=(a002+a001);
-  a001=9.9999999999999998e+149;
+  a001=1.1573183481578584e+150;
   a066=(2.*a122);
   a108=3.0000000000000001e-03;
   a066=(a066/a108);
@@ -2535,7 +2535,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a02=(a02-a01);
   a01=sin(a02);
   a17=(a17*a01);
-  a01=1.0000000000000000e-300;
+  a01=1.1754943508222875e-38;
   a07=1.1554249999999997e+00;
   a05=7.5726399999999994e-01;
   a02=cos(a02);

@@ -104,7 +104,7 @@ static const casadi_int casadi_s2[3] = {129, 1, 1};
 static const casadi_int casadi_s3[3] = {1, 1, 1};
 static const casadi_int casadi_s4[3] = {6, 2, 1};
 
-/* hydraulic_2dof_diagnostics:(state[92],chi_d[2],dchi_d[2],ddchi_d[2],f_d[2],q[2],dq[2],pa[2],pb[2],f_contact[2],params[129])->(p_G,vcp_velocity_error[6x2],vcp_required_force[6x2],actuator_vpf[2]) */
+/* hydraulic_2dof_diagnostics:(state[92],chi_d[2],dchi_d[2],ddchi_d[2],f_d[2],q[2],dq[2],pa[2],pb[2],f_contact[2],params[129])->(p_G,vcp_velocity_error[6x2],vcp_required_force[6x2],actuator_vpf[2],fault) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
@@ -153,7 +153,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a011=(a011+a013);
   a008=(a008+a011);
   a003=(a003+a008);
-  a008=1.0000000000000001e+300;
+  a008=1.3393857589828340e+300;
   a003=(a003<=a008);
   a003=(a001-a003);
   a003=(a000<a003);
@@ -1126,7 +1126,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a124=64.;
   a142=(a142?a124:0);
   a189=(a189+a142);
-  a142=9.9999999999999998e+149;
+  a142=1.1573183481578584e+150;
   a171=(2.*a220);
   a163=3.0000000000000001e-03;
   a171=(a171/a163);
@@ -1202,7 +1202,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a165=(a161-a061);
   a167=sin(a165);
   a167=(a236*a167);
-  a164=1.0000000000000000e-300;
+  a164=1.1754943508222875e-38;
   a160=1.1554249999999997e+00;
   a100=7.5726399999999994e-01;
   a165=cos(a165);
@@ -1234,7 +1234,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a129=(!a129);
   a121=(a165-a068);
   a121=casadi_fabs(a121);
-  a126=3.0000000000000003e+297;
+  a126=3.4719550444735752e+147;
   a072=(a001+a072);
   a125=(a126*a072);
   a121=(a121<=a125);
@@ -1584,19 +1584,19 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a110=cos(a120);
   a114=(a114*a110);
   a117=(a117+a114);
-  a117=casadi_fmax(a164,a117);
-  a117=sqrt(a117);
-  a114=8.4999999999999998e-01;
-  a114=(a117-a114);
-  a110=-1.1800000000000000e-02;
-  a110=(a114<a110);
-  a072=6.0180000000000000e-01;
-  a072=(a072<a114);
-  a110=(a110||a072);
-  a189=(a189+a110);
+  a164=casadi_fmax(a164,a117);
+  a164=sqrt(a164);
+  a117=8.4999999999999998e-01;
+  a117=(a164-a117);
+  a114=-1.1800000000000000e-02;
+  a114=(a117<a114);
+  a110=6.0180000000000000e-01;
+  a110=(a110<a117);
+  a114=(a114||a110);
+  a189=(a189+a114);
   a189=(a000<a189);
-  a110=4.;
-  a189=(a189?a110:0);
+  a114=4.;
+  a189=(a189?a114:0);
   a003=(a003+a189);
   a161=sin(a161);
   a236=(a236*a161);
@@ -1606,14 +1606,14 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a160=(a160<a161);
   a120=sin(a120);
   a122=(a122*a120);
-  a122=(a122/a117);
-  a117=casadi_fabs(a122);
+  a122=(a122/a164);
+  a164=casadi_fabs(a122);
   a120=2.4273976405274119e-03;
-  a117=(a117<a120);
-  a160=(a160+a117);
+  a164=(a164<a120);
+  a160=(a160+a164);
   a160=(a000<a160);
-  a117=8.;
-  a160=(a160?a117:0);
+  a164=8.;
+  a160=(a160?a164:0);
   a003=(a003+a160);
   a160=(!a127);
   a160=(a159&&a160);
@@ -1728,8 +1728,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a155=(a101?a001:0);
   a078=(!a101);
   a218=6.0000000000000001e-03;
-  a164=casadi_fmax(a164,a146);
-  a218=(a218/a164);
+  a221=2.2250738585072014e-308;
+  a221=casadi_fmax(a221,a146);
+  a218=(a218/a221);
   a218=casadi_fmin(a001,a218);
   a218=(a078?a218:0);
   a155=(a155+a218);
@@ -2149,11 +2150,11 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a167=(a167+a125);
   a111=casadi_fmax(a111,a193);
   a111=(a000<a111);
-  a111=(a111?a110:0);
+  a111=(a111?a114:0);
   a167=(a167+a111);
   a180=casadi_fmax(a180,a149);
   a180=(a000<a180);
-  a180=(a180?a117:0);
+  a180=(a180?a164:0);
   a167=(a167+a180);
   a226=casadi_fmax(a226,a228);
   a226=(a000<a226);
@@ -2263,14 +2264,14 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a086=casadi_fmin(a001,a086);
   a044=(a054*a044);
   a045=4.0000000000000001e-03;
-  a038=(a173*a114);
+  a038=(a173*a117);
   a038=(a045+a038);
   a038=(a038/a173);
   a173=(a122/a038);
   a049=(a173*a049);
   a044=(a044-a049);
   a049=5.8999999999999997e-01;
-  a049=(a049-a114);
+  a049=(a049-a117);
   a049=(a067*a049);
   a045=(a045+a049);
   a045=(a045/a067);
@@ -2528,52 +2529,53 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a203=(a203?a124:0);
   a129=(a129?a203:0);
   a003=(a003+a129);
-  a003=(a000<a003);
-  a003=(!a003);
-  a005=(a003?a005:0);
+  a129=(a000<a003);
+  a129=(!a129);
+  a005=(a129?a005:0);
   if (res[0]!=0) res[0][0]=a005;
   if (res[1]!=0) res[1][0]=a000;
   if (res[1]!=0) res[1][1]=a000;
   if (res[1]!=0) res[1][2]=a000;
   if (res[1]!=0) res[1][3]=a000;
   if (res[1]!=0) res[1][4]=a000;
-  a023=(a003?a023:0);
+  a023=(a129?a023:0);
   if (res[1]!=0) res[1][5]=a023;
-  a078=(a003?a078:0);
+  a078=(a129?a078:0);
   if (res[1]!=0) res[1][6]=a078;
-  a063=(a003?a063:0);
+  a063=(a129?a063:0);
   if (res[1]!=0) res[1][7]=a063;
   if (res[1]!=0) res[1][8]=a000;
   if (res[1]!=0) res[1][9]=a000;
   if (res[1]!=0) res[1][10]=a000;
-  a186=(a003?a186:0);
+  a186=(a129?a186:0);
   if (res[1]!=0) res[1][11]=a186;
-  a048=(a003?a048:0);
+  a048=(a129?a048:0);
   if (res[2]!=0) res[2][0]=a048;
-  a015=(a003?a015:0);
+  a015=(a129?a015:0);
   if (res[2]!=0) res[2][1]=a015;
   if (res[2]!=0) res[2][2]=a000;
-  a156=(a003?a156:0);
+  a156=(a129?a156:0);
   if (res[2]!=0) res[2][3]=a156;
-  a195=(a003?a195:0);
+  a195=(a129?a195:0);
   if (res[2]!=0) res[2][4]=a195;
-  a036=(a003?a036:0);
+  a036=(a129?a036:0);
   if (res[2]!=0) res[2][5]=a036;
-  a002=(a003?a002:0);
+  a002=(a129?a002:0);
   if (res[2]!=0) res[2][6]=a002;
-  a025=(a003?a025:0);
+  a025=(a129?a025:0);
   if (res[2]!=0) res[2][7]=a025;
   if (res[2]!=0) res[2][8]=a000;
-  a168=(a003?a168:0);
+  a168=(a129?a168:0);
   if (res[2]!=0) res[2][9]=a168;
-  a021=(a003?a021:0);
+  a021=(a129?a021:0);
   if (res[2]!=0) res[2][10]=a021;
-  a026=(a003?a026:0);
+  a026=(a129?a026:0);
   if (res[2]!=0) res[2][11]=a026;
-  a030=(a003?a030:0);
+  a030=(a129?a030:0);
   if (res[3]!=0) res[3][0]=a030;
-  a003=(a003?a064:0);
-  if (res[3]!=0) res[3][1]=a003;
+  a129=(a129?a064:0);
+  if (res[3]!=0) res[3][1]=a129;
+  if (res[4]!=0) res[4][0]=a003;
   return 0;
 }
 
@@ -2598,7 +2600,7 @@ CASADI_SYMBOL_EXPORT void hydraulic_2dof_diagnostics_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int hydraulic_2dof_diagnostics_n_in(void) { return 11;}
 
-CASADI_SYMBOL_EXPORT casadi_int hydraulic_2dof_diagnostics_n_out(void) { return 4;}
+CASADI_SYMBOL_EXPORT casadi_int hydraulic_2dof_diagnostics_n_out(void) { return 5;}
 
 CASADI_SYMBOL_EXPORT casadi_real hydraulic_2dof_diagnostics_default_in(casadi_int i) {
   (void)i;
@@ -2632,6 +2634,7 @@ CASADI_SYMBOL_EXPORT const char* hydraulic_2dof_diagnostics_name_out(casadi_int 
     case 1: return "vcp_velocity_error";
     case 2: return "vcp_required_force";
     case 3: return "actuator_vpf";
+    case 4: return "fault";
     default: return 0;
   }
 }
@@ -2661,6 +2664,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_diagnostics_sparsity_out(c
     case 1: return casadi_s4;
     case 2: return casadi_s4;
     case 3: return casadi_s1;
+    case 4: return casadi_s3;
     default: return 0;
   }
 }
@@ -2668,7 +2672,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* hydraulic_2dof_diagnostics_sparsity_out(c
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_diagnostics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
   if (sz_arg) *sz_arg = 11;
-  if (sz_res) *sz_res = 4;
+  if (sz_res) *sz_res = 5;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -2677,7 +2681,7 @@ CASADI_SYMBOL_EXPORT int hydraulic_2dof_diagnostics_work(casadi_int *sz_arg, cas
 CASADI_SYMBOL_EXPORT int hydraulic_2dof_diagnostics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
   if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
@@ -2707,5 +2711,7 @@ int hydraulic_2dof_diagnostics_eval(const hydraulic_2dof_diagnostics_in* in, hyd
   ws->res[1] = out->vcp_velocity_error;
   ws->res[2] = out->vcp_required_force;
   ws->res[3] = out->actuator_vpf;
-  return hydraulic_2dof_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0);
+  ws->res[4] = out->fault;
+  if (hydraulic_2dof_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
+  return (int)out->fault[0];
 }

@@ -24,22 +24,23 @@ static void read_sensors(panda_controller_step_in* in) {
 /* The rotation vector phi = theta n of R (column-major), log R = [phi]x (E-35): a rotational task
  * axis holds a component of it. Near theta = pi the axis comes from the symmetric part of R. */
 static void rotation_vector(const casadi_real R[9], casadi_real phi[3]) {
-  double c = 0.5 * (R[0] + R[4] + R[8] - 1.0), th, f, s[3], v[3], norm, dot;
+  double c = 0.5 * ((double)R[0] + (double)R[4] + (double)R[8] - 1.0), th, f, s[3], v[3], norm, dot;
   int i, k = 0;
   if (c > 1.0) c = 1.0;
   if (c < -1.0) c = -1.0;
   th = acos(c);
-  s[0] = R[5] - R[7]; s[1] = R[6] - R[2]; s[2] = R[1] - R[3];        /* 2 sin(theta) n */
+  s[0] = (double)R[5] - (double)R[7]; s[1] = (double)R[6] - (double)R[2];
+  s[2] = (double)R[1] - (double)R[3];                                   /* 2 sin(theta) n */
   if (c > 0.0) {
     f = th < 1e-6 ? 0.5 : 0.5 * th / sin(th);
-    for (i = 0; i < 3; ++i) phi[i] = f * s[i];
+    for (i = 0; i < 3; ++i) phi[i] = (casadi_real)(f * s[i]);
     return;
   }
   for (i = 1; i < 3; ++i) if (R[4 * i] > R[4 * k]) k = i;            /* the largest n_k^2 */
-  for (i = 0; i < 3; ++i) v[i] = i == k ? R[4 * k] - c : 0.5 * (R[i + 3 * k] + R[k + 3 * i]);
+  for (i = 0; i < 3; ++i) v[i] = i == k ? (double)R[4 * k] - c : 0.5 * ((double)R[i + 3 * k] + (double)R[k + 3 * i]);
   norm = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);               /* v = (1 - c) n_k n */
   dot = v[0] * s[0] + v[1] * s[1] + v[2] * s[2];
-  for (i = 0; i < 3; ++i) phi[i] = (dot < 0.0 ? -th : th) * v[i] / norm;
+  for (i = 0; i < 3; ++i) phi[i] = (casadi_real)((dot < 0.0 ? -th : th) * v[i] / norm);
 }
 
 /* The desired Cartesian path: here the tool point at q0, held; f_d = 0 (free space). */
@@ -58,13 +59,13 @@ int main(void) {
   panda_inverse_dynamics_out id_out;
   int k, status = 0;
   for (k = 0; k < 7; ++k) {       /* the inverse dynamics at a test state: tau = M ddq + C dq + g */
-    id_in.q[k] = 0.1 * (k + 1);
+    id_in.q[k] = (casadi_real)(0.1 * (k + 1));
     id_in.dq[k] = 0.0;
     id_in.ddq[k] = 0.0;
   }
-  id_in.dq[0] = 1e-6 * (100000 - 1);
+  id_in.dq[0] = (casadi_real)(1e-6 * (100000 - 1));
   if (panda_inverse_dynamics_eval(&id_in, &id_out, &ws) != 0) return 1;
-  for (k = 0; k < 7; ++k) printf("tau[%d] = %.6f\n", k, id_out.tau[k]);
+  for (k = 0; k < 7; ++k) printf("tau[%d] = %.6f\n", k, (double)id_out.tau[k]);
 
   {                                    /* the control loop */
     panda_forward_kinematics_in fk_in;
@@ -87,7 +88,7 @@ int main(void) {
       panda_params par;
       int check;
       panda_params_default(&par);
-      par.D_d[0] *= 1.0;      /* retune here: any gain of panda_params */
+      par.D_d[0] *= 1;        /* retune here: any gain of panda_params */
       check = panda_params_check(&par);
       if (check != 0) {               /* outside what vdcgen check proves: do not run */
         fprintf(stderr, "params_check code %d (see panda.h)\n", check);
@@ -109,7 +110,7 @@ int main(void) {
       /* wait here for the next period (a timer, the RTOS tick) */
     }
     printf("control loop: %d steps, %ld faults, %.0f ns per step, u[0] = %.6f\n", N_STEPS, faults,
-           1e9 * (double)(clock() - t0) / CLOCKS_PER_SEC / N_STEPS, out.u[0]);
+           1e9 * (double)(clock() - t0) / CLOCKS_PER_SEC / N_STEPS, (double)out.u[0]);
     status = faults != 0;
   }
   return status;

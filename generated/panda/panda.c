@@ -7768,7 +7768,7 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a597=casadi_sq(a596);
   a002=(a002+a597);
   a002=casadi_fabs(a002);
-  a597=1.0000000000000001e+300;
+  a597=1.3393857589828340e+300;
   a002=(a002<a597);
   a002=(!a002);
   a002=(a000<a002);
@@ -8078,7 +8078,7 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a611=casadi_fmax(a611,a612);
   a612=casadi_fabs(a062);
   a611=casadi_fmax(a611,a612);
-  a612=1.0000000000000000e-300;
+  a612=2.2250738585072014e-308;
   a611=casadi_fmax(a611,a612);
   a611=(a025*a611);
   a613=(a028-a033);
@@ -11324,7 +11324,7 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a374=64.;
   a001=(a001?a374:0);
   a002=(a002+a001);
-  a001=9.9999999999999998e+149;
+  a001=1.1573183481578584e+150;
   a374=(2.*a575);
   a374=(a374/a054);
   a603=(a603*a374);

@@ -260,7 +260,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a028=(a028+a031);
   a020=(a020+a028);
   a003=(a003+a020);
-  a020=1.0000000000000001e+300;
+  a020=1.3393857589828340e+300;
   a003=(a003<=a020);
   a003=(a001-a003);
   a003=(a000<a003);
@@ -3732,7 +3732,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a328=64.;
   a123=(a123?a328:0);
   a521=(a521+a123);
-  a123=9.9999999999999998e+149;
+  a123=1.1573183481578584e+150;
   a308=(2.*a753);
   a308=(a308/a188);
   a308=(a774*a308);
@@ -3882,7 +3882,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a246=(!a283);
   a365=(a772-a141);
   a365=casadi_fabs(a365);
-  a369=1.0000000000000000e+297;
+  a369=1.1573183481578585e+147;
   a139=(a001+a139);
   a371=(a369*a139);
   a365=(a365<=a371);

@@ -7052,7 +7052,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a519=casadi_sq(a518);
   a002=(a002+a519);
   a002=casadi_fabs(a002);
-  a519=1.0000000000000001e+300;
+  a519=1.3393857589828340e+300;
   a002=(a002<a519);
   a002=(!a002);
   a002=(a000<a002);
@@ -7343,7 +7343,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a533=casadi_fmax(a533,a534);
   a534=casadi_fabs(a062);
   a533=casadi_fmax(a533,a534);
-  a534=1.0000000000000000e-300;
+  a534=2.2250738585072014e-308;
   a533=casadi_fmax(a533,a534);
   a533=(a025*a533);
   a535=(a028-a033);
@@ -10138,7 +10138,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a374=64.;
   a001=(a001?a374:0);
   a002=(a002+a001);
-  a001=9.9999999999999998e+149;
+  a001=1.1573183481578584e+150;
   a374=(2.*a498);
   a374=(a374/a054);
   a525=(a525*a374);

@@ -254,7 +254,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a028=(a028+a031);
   a020=(a020+a028);
   a003=(a003+a020);
-  a020=1.0000000000000001e+300;
+  a020=1.3393857589828340e+300;
   a003=(a003<=a020);
   a003=(a001-a003);
   a003=(a000<a003);
@@ -3293,7 +3293,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a194=64.;
   a080=(a080?a194:0);
   a510=(a510+a080);
-  a080=9.9999999999999998e+149;
+  a080=1.1573183481578584e+150;
   a229=(2.*a656);
   a229=(a229/a220);
   a229=(a685*a229);
@@ -3439,7 +3439,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a203=(!a228);
   a216=(a232-a112);
   a216=casadi_fabs(a216);
-  a195=1.0000000000000000e+297;
+  a195=1.1573183481578585e+147;
   a138=(a001+a138);
   a219=(a195*a138);
   a216=(a216<=a219);

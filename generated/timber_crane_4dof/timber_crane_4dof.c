@@ -3767,7 +3767,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a367=casadi_sq(a366);
   a002=(a002+a367);
   a002=casadi_fabs(a002);
-  a367=1.0000000000000001e+300;
+  a367=1.3393857589828340e+300;
   a002=(a002<a367);
   a002=(!a002);
   a002=(a000<a002);
@@ -3984,7 +3984,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a377=casadi_fmax(a377,a378);
   a378=casadi_fabs(a050);
   a377=casadi_fmax(a377,a378);
-  a378=1.0000000000000000e-300;
+  a378=2.2250738585072014e-308;
   a377=casadi_fmax(a377,a378);
   a377=(a013*a377);
   a379=(a016-a021);
@@ -5812,7 +5812,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a188=64.;
   a001=(a001?a188:0);
   a002=(a002+a001);
-  a001=9.9999999999999998e+149;
+  a001=1.1573183481578584e+150;
   a188=(2.*a354);
   a188=(a188/a317);
   a373=(a373*a188);
@@ -6166,7 +6166,7 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a05=(a05-a04);
   a04=sin(a05);
   a35=(a35*a04);
-  a04=1.0000000000000000e-300;
+  a04=1.1754943508222875e-38;
   a32=4.7257500000000006e+00;
   a10=3.0978599871524213e+00;
   a05=cos(a05);

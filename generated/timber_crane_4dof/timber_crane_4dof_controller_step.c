@@ -199,7 +199,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a015=(a015+a017);
   a011=(a011+a015);
   a003=(a003+a011);
-  a011=1.0000000000000001e+300;
+  a011=1.3393857589828340e+300;
   a003=(a003<=a011);
   a003=(a001-a003);
   a003=(a000<a003);
@@ -2528,7 +2528,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a254=64.;
   a108=(a108?a254:0);
   a351=(a351+a108);
-  a108=9.9999999999999998e+149;
+  a108=1.1573183481578584e+150;
   a236=(2.*a512);
   a236=(a236/a184);
   a236=(a545*a236);
@@ -2643,7 +2643,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a279=(!a280);
   a274=(a271-a142);
   a274=casadi_fabs(a274);
-  a277=2.0000000000000000e+297;
+  a277=2.3146366963157169e+147;
   a146=(a001+a146);
   a215=(a277*a146);
   a274=(a274<=a215);
@@ -2676,7 +2676,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a267=(a270-a124);
   a237=sin(a267);
   a237=(a268*a237);
-  a238=1.0000000000000000e-300;
+  a238=1.1754943508222875e-38;
   a230=4.7257500000000006e+00;
   a235=3.0978599871524213e+00;
   a267=cos(a267);

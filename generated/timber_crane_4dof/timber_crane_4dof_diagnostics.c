@@ -106,7 +106,7 @@ static const casadi_int casadi_s3[3] = {365, 1, 1};
 static const casadi_int casadi_s4[3] = {1, 1, 1};
 static const casadi_int casadi_s5[3] = {6, 4, 1};
 
-/* timber_crane_4dof_diagnostics:(state[155],chi_d[3],dchi_d[3],ddchi_d[3],f_d[3],q[4],dq[4],pa[4],pb[4],f_contact[3],params[365])->(p_G,vcp_velocity_error[6x4],vcp_required_force[6x4],actuator_vpf[4]) */
+/* timber_crane_4dof_diagnostics:(state[155],chi_d[3],dchi_d[3],ddchi_d[3],f_d[3],q[4],dq[4],pa[4],pb[4],f_contact[3],params[365])->(p_G,vcp_velocity_error[6x4],vcp_required_force[6x4],actuator_vpf[4],fault) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
@@ -192,7 +192,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a015=(a015+a017);
   a011=(a011+a015);
   a003=(a003+a011);
-  a011=1.0000000000000001e+300;
+  a011=1.3393857589828340e+300;
   a003=(a003<=a011);
   a003=(a001-a003);
   a003=(a000<a003);
@@ -2521,7 +2521,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a248=64.;
   a018=(a018?a248:0);
   a345=(a345+a018);
-  a018=9.9999999999999998e+149;
+  a018=1.1573183481578584e+150;
   a446=(2.*a506);
   a446=(a446/a458);
   a446=(a539*a446);
@@ -2636,7 +2636,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a454=(!a454);
   a456=(a537-a137);
   a456=casadi_fabs(a456);
-  a453=2.0000000000000000e+297;
+  a453=2.3146366963157169e+147;
   a141=(a001+a141);
   a450=(a453*a141);
   a456=(a456<=a450);
@@ -2669,7 +2669,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a247=(a382-a119);
   a445=sin(a247);
   a445=(a384*a445);
-  a447=1.0000000000000000e-300;
+  a447=1.1754943508222875e-38;
   a379=4.7257500000000006e+00;
   a371=3.0978599871524213e+00;
   a247=cos(a247);
@@ -5809,103 +5809,104 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a489=(a489?a248:0);
   a454=(a454?a489:0);
   a003=(a003+a454);
-  a003=(a000<a003);
-  a003=(!a003);
-  a007=(a003?a007:0);
+  a454=(a000<a003);
+  a454=(!a454);
+  a007=(a454?a007:0);
   if (res[0]!=0) res[0][0]=a007;
   if (res[1]!=0) res[1][0]=a000;
   if (res[1]!=0) res[1][1]=a000;
   if (res[1]!=0) res[1][2]=a000;
   if (res[1]!=0) res[1][3]=a000;
   if (res[1]!=0) res[1][4]=a000;
-  a026=(a003?a026:0);
+  a026=(a454?a026:0);
   if (res[1]!=0) res[1][5]=a026;
   if (res[1]!=0) res[1][6]=a000;
   if (res[1]!=0) res[1][7]=a000;
   if (res[1]!=0) res[1][8]=a000;
-  a200=(a003?a200:0);
+  a200=(a454?a200:0);
   if (res[1]!=0) res[1][9]=a200;
-  a195=(a003?a195:0);
+  a195=(a454?a195:0);
   if (res[1]!=0) res[1][10]=a195;
-  a288=(a003?a288:0);
+  a288=(a454?a288:0);
   if (res[1]!=0) res[1][11]=a288;
-  a496=(a003?a496:0);
+  a496=(a454?a496:0);
   if (res[1]!=0) res[1][12]=a496;
-  a267=(a003?a267:0);
+  a267=(a454?a267:0);
   if (res[1]!=0) res[1][13]=a267;
-  a343=(a003?a343:0);
+  a343=(a454?a343:0);
   if (res[1]!=0) res[1][14]=a343;
-  a350=(a003?a350:0);
+  a350=(a454?a350:0);
   if (res[1]!=0) res[1][15]=a350;
-  a353=(a003?a353:0);
+  a353=(a454?a353:0);
   if (res[1]!=0) res[1][16]=a353;
-  a364=(a003?a364:0);
+  a364=(a454?a364:0);
   if (res[1]!=0) res[1][17]=a364;
-  a514=(a003?a514:0);
+  a514=(a454?a514:0);
   if (res[1]!=0) res[1][18]=a514;
-  a448=(a003?a448:0);
+  a448=(a454?a448:0);
   if (res[1]!=0) res[1][19]=a448;
-  a449=(a003?a449:0);
+  a449=(a454?a449:0);
   if (res[1]!=0) res[1][20]=a449;
   if (res[1]!=0) res[1][21]=a350;
   if (res[1]!=0) res[1][22]=a353;
   if (res[1]!=0) res[1][23]=a364;
-  a215=(a003?a215:0);
+  a215=(a454?a215:0);
   if (res[2]!=0) res[2][0]=a215;
-  a213=(a003?a213:0);
+  a213=(a454?a213:0);
   if (res[2]!=0) res[2][1]=a213;
-  a017=(a003?a017:0);
+  a017=(a454?a017:0);
   if (res[2]!=0) res[2][2]=a017;
-  a293=(a003?a293:0);
+  a293=(a454?a293:0);
   if (res[2]!=0) res[2][3]=a293;
-  a132=(a003?a132:0);
+  a132=(a454?a132:0);
   if (res[2]!=0) res[2][4]=a132;
-  a021=(a003?a021:0);
+  a021=(a454?a021:0);
   if (res[2]!=0) res[2][5]=a021;
-  a203=(a003?a203:0);
+  a203=(a454?a203:0);
   if (res[2]!=0) res[2][6]=a203;
-  a029=(a003?a029:0);
+  a029=(a454?a029:0);
   if (res[2]!=0) res[2][7]=a029;
-  a230=(a003?a230:0);
+  a230=(a454?a230:0);
   if (res[2]!=0) res[2][8]=a230;
-  a023=(a003?a023:0);
+  a023=(a454?a023:0);
   if (res[2]!=0) res[2][9]=a023;
-  a170=(a003?a170:0);
+  a170=(a454?a170:0);
   if (res[2]!=0) res[2][10]=a170;
-  a264=(a003?a264:0);
+  a264=(a454?a264:0);
   if (res[2]!=0) res[2][11]=a264;
-  a130=(a003?a130:0);
+  a130=(a454?a130:0);
   if (res[2]!=0) res[2][12]=a130;
-  a285=(a003?a285:0);
+  a285=(a454?a285:0);
   if (res[2]!=0) res[2][13]=a285;
-  a041=(a003?a041:0);
+  a041=(a454?a041:0);
   if (res[2]!=0) res[2][14]=a041;
-  a172=(a003?a172:0);
+  a172=(a454?a172:0);
   if (res[2]!=0) res[2][15]=a172;
-  a004=(a003?a004:0);
+  a004=(a454?a004:0);
   if (res[2]!=0) res[2][16]=a004;
-  a157=(a003?a157:0);
+  a157=(a454?a157:0);
   if (res[2]!=0) res[2][17]=a157;
-  a055=(a003?a055:0);
+  a055=(a454?a055:0);
   if (res[2]!=0) res[2][18]=a055;
-  a158=(a003?a158:0);
+  a158=(a454?a158:0);
   if (res[2]!=0) res[2][19]=a158;
-  a266=(a003?a266:0);
+  a266=(a454?a266:0);
   if (res[2]!=0) res[2][20]=a266;
-  a520=(a003?a520:0);
+  a520=(a454?a520:0);
   if (res[2]!=0) res[2][21]=a520;
-  a523=(a003?a523:0);
+  a523=(a454?a523:0);
   if (res[2]!=0) res[2][22]=a523;
-  a414=(a003?a414:0);
+  a414=(a454?a414:0);
   if (res[2]!=0) res[2][23]=a414;
-  a146=(a003?a146:0);
+  a146=(a454?a146:0);
   if (res[3]!=0) res[3][0]=a146;
-  a060=(a003?a060:0);
+  a060=(a454?a060:0);
   if (res[3]!=0) res[3][1]=a060;
-  a125=(a003?a125:0);
+  a125=(a454?a125:0);
   if (res[3]!=0) res[3][2]=a125;
-  a003=(a003?a136:0);
-  if (res[3]!=0) res[3][3]=a003;
+  a454=(a454?a136:0);
+  if (res[3]!=0) res[3][3]=a454;
+  if (res[4]!=0) res[4][0]=a003;
   return 0;
 }
 
@@ -5930,7 +5931,7 @@ CASADI_SYMBOL_EXPORT void timber_crane_4dof_diagnostics_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int timber_crane_4dof_diagnostics_n_in(void) { return 11;}
 
-CASADI_SYMBOL_EXPORT casadi_int timber_crane_4dof_diagnostics_n_out(void) { return 4;}
+CASADI_SYMBOL_EXPORT casadi_int timber_crane_4dof_diagnostics_n_out(void) { return 5;}
 
 CASADI_SYMBOL_EXPORT casadi_real timber_crane_4dof_diagnostics_default_in(casadi_int i) {
   (void)i;
@@ -5964,6 +5965,7 @@ CASADI_SYMBOL_EXPORT const char* timber_crane_4dof_diagnostics_name_out(casadi_i
     case 1: return "vcp_velocity_error";
     case 2: return "vcp_required_force";
     case 3: return "actuator_vpf";
+    case 4: return "fault";
     default: return 0;
   }
 }
@@ -5993,6 +5995,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* timber_crane_4dof_diagnostics_sparsity_ou
     case 1: return casadi_s5;
     case 2: return casadi_s5;
     case 3: return casadi_s2;
+    case 4: return casadi_s4;
     default: return 0;
   }
 }
@@ -6000,7 +6003,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* timber_crane_4dof_diagnostics_sparsity_ou
 CASADI_SYMBOL_EXPORT int timber_crane_4dof_diagnostics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
   if (sz_arg) *sz_arg = 11;
-  if (sz_res) *sz_res = 4;
+  if (sz_res) *sz_res = 5;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -6009,7 +6012,7 @@ CASADI_SYMBOL_EXPORT int timber_crane_4dof_diagnostics_work(casadi_int *sz_arg, 
 CASADI_SYMBOL_EXPORT int timber_crane_4dof_diagnostics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
   if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
@@ -6039,5 +6042,7 @@ int timber_crane_4dof_diagnostics_eval(const timber_crane_4dof_diagnostics_in* i
   ws->res[1] = out->vcp_velocity_error;
   ws->res[2] = out->vcp_required_force;
   ws->res[3] = out->actuator_vpf;
-  return timber_crane_4dof_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0);
+  ws->res[4] = out->fault;
+  if (timber_crane_4dof_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
+  return (int)out->fault[0];
 }

@@ -65,7 +65,8 @@ def test_impedance_law_and_damped_inverse(ideal_rig):
     expected = dchi_d + Lx @ (chi_d - p[:2]) + Lf @ (np.zeros(2) - f)
     assert np.allclose(dchi_r, expected, rtol=1e-12, atol=1e-14)
     assert np.allclose(J @ np.array(out[3]).ravel(), dchi_r, rtol=1e-10, atol=1e-14)
-    p_G = float(out[8])
+    p_G = float(Controller(model).diagnostics_function_at()(initial_state(model), chi_d, dchi_d, np.zeros(2),
+                                                             np.zeros(2), q, dq, np.full(2, 5e6), np.full(2, 5e6), f)[0])
     assert np.isclose(p_G, (dchi_r - J @ dq) @ (np.zeros(2) - f), rtol=1e-10)   # Definition 5 at {G}
 
 

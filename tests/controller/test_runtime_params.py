@@ -32,7 +32,7 @@ BOX = CHECK["RETUNE_BOX"][0]      # a gain outside the spec's retune box: tests/
 
 def _compiled(model, d):
     write_directory(model, d / model.name, progress=lambda *a: None)
-    return Harness.from_sources(c_sources(d / model.name))      # the default build cache: shared
+    return Harness.from_sources(c_sources(d / model.name, diagnostics=False))      # the default build cache: shared
 
 
 def test_retuned_at_run_time_equals_compiled_with_those_values(tmp_path):

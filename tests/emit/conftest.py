@@ -3,6 +3,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from vdcgen.emit.writer import write_directory
@@ -59,3 +60,30 @@ def sanitized_object(tmp_path_factory):
     def get(d: Path, name: str) -> list[Path]:
         return [one(src, d / f"{name}.h") for src in c_sources(d)]
     return get
+
+
+def operating_inputs(model, f, rng, ctl):
+    """Random inputs of the CasADi function f (the step or its diagnostics) about a valid operating point (the spec's params, the state near
+    the initial one, q about mid-range, the desired pose on the measured one, plausible pressures):
+    the step runs its laws there instead of failing safe, so its outputs are not the zeros of a
+    fault."""
+    from vdcgen.controller.params import default_params, param_layout
+    from .test_fault_contract import task_pose
+    lo, hi = (np.array([getattr(j, k) for j in model.joints]) for k in ("lower", "upper"))
+    q = 0.5 * (lo + hi) + rng.uniform(-0.05, 0.05, lo.shape) * (hi - lo)
+    dq = 0.01 * rng.normal(size=lo.shape) * (hi - lo)
+    m = ctl.m
+    P = default_params(model)
+    f_max = P[param_layout(model)["plausible.f_max"]]         # per task axis (E-43)
+    from vdcgen.controller.layout import initial_state
+    x0 = initial_state(model)
+    v = {"state": x0 * (1 + 1e-3 * rng.normal(size=x0.shape)), "chi_d": task_pose(ctl, q) + 1e-3 * rng.normal(size=m),
+         "dchi_d": 1e-2 * rng.normal(size=m), "ddchi_d": 1e-1 * rng.normal(size=m), "f_d": 0.1 * f_max * rng.normal(size=m),
+         "q": q, "dq": dq, "pa": rng.uniform(4e6, 8e6, len(ctl.pressured)), "pb": rng.uniform(2e6, 6e6, len(ctl.pressured)),
+         "f_contact": 0.1 * f_max * rng.normal(size=m), "params": P}
+    if model.spec.control.joint_sensors == "pistons":
+        from vdcgen.dynamics.cylinder import Linkage, lever, piston_position
+        for j in model.joints:
+            k = Linkage.from_geometry(j.actuator.geometry)
+            v["q"][j.index], v["dq"][j.index] = piston_position(k, q[j.index]), lever(k, q[j.index]) * dq[j.index]
+    return [np.asarray(v[f.name_in(i)], float).reshape(f.size_in(i)) for i in range(f.n_in())]

@@ -16,7 +16,7 @@ from vdcgen.dynamics import rigid_body as rb
 from vdcgen.controller.step import initial_state
 
 from ..conftest import ROOT
-from .conftest import SANITIZE, cc as _cc
+from .conftest import SANITIZE, cc as _cc, operating_inputs
 
 N_RANDOM = 1000
 
@@ -49,6 +49,9 @@ def random_inputs(model, f: ca.Function, rng):
             v = rng.normal(size=shape)
         args.append(np.asarray(v, float).reshape(shape))
     return args
+
+
+STEP_SHAPED = ("controller_step", "diagnostics")     # the step's inputs; a code to tell a fault
 
 
 @pytest.fixture(scope="module")
@@ -84,18 +87,28 @@ def test_c_equals_casadi_at_random_inputs(emitted, libraries):
     for name, (model, d) in emitted.items():
         rng = np.random.default_rng(7)
         lib = libraries[name]
+        ctl = None
         for e in function_set(model):
             f = ca.Function.load(str(d / f"{e.function.name()}.casadi"))
             cf = lib[e.function.name()]
-            err = 0.0
-            for _ in range(N_RANDOM):
-                args = random_inputs(model, f, rng)
+            err, valid = 0.0, 0
+            if e.short in STEP_SHAPED and ctl is None:
+                from vdcgen.controller.step import Controller
+                ctl = Controller(model)
+            for k in range(N_RANDOM):
+                # the step and its diagnostics: every other draw at a valid operating point
+                args = (operating_inputs(model, f, rng, ctl) if e.short in STEP_SHAPED and k % 2 else
+                        random_inputs(model, f, rng))
                 ref = f.call([ca.DM(a) for a in args])
                 got = cf(*args)
                 for r, g in zip(ref, got):
                     r = np.array(r)
                     err = max(err, _rel(np.asarray(g).reshape(r.shape), r))
+                if e.short in STEP_SHAPED:
+                    valid += float(ref[f.name_out().index("fault")]) == 0
             worst[e.function.name()] = err
+            if e.short in STEP_SHAPED:      # else the comparison would be of a fault's zeros
+                assert valid >= 0.4 * N_RANDOM, f"{e.function.name()}: {valid} of {N_RANDOM} draws ran unfaulted"
     assert max(worst.values()) <= 1e-12, {k: v for k, v in worst.items() if v > 1e-12}
 
 

@@ -39,7 +39,7 @@ def _driver(name: str, ins: list[tuple[str, int]], outs: list[tuple[str, int]],
             diagnostics: list[tuple[str, int]]) -> str:
     """replay inputs.bin [STEPS x inputs], cases.bin [n x (field, entry, value)] -> results.bin: per
     step the code, whether every output and the state are finite, u, state_next, and whether
-    every <name>_diagnostics output is finite and whether all are 0."""
+    every <name>_diagnostics output is finite, whether all are 0, and the diagnostics' code."""
     n_in = sum(n for f, n in ins if f != "state")
     cases = "\n".join(f"    case {i}: return in->{f};" for i, (f, _) in enumerate(ins))
     fill, off = [], 0
@@ -99,7 +99,7 @@ int main(int argc, char** argv) {{
     int j, k = (int)cs[4 * c], fid = (int)cs[4 * c + 1], entry = (int)cs[4 * c + 2];
     {name}_init(in.state);
     for (j = 0; j < {STEPS}; ++j) {{
-      double rec[5 + {nu} + {ns}];
+      double rec[6 + {nu} + {ns}];
 {chr(10).join(fill)}
       if (j == k) field(&in, fid)[entry] = cs[4 * c + 3];
       rec[0] = (double){name}_step(&in, &out, &ws);
@@ -107,10 +107,10 @@ int main(int argc, char** argv) {{
       rec[2] = (double)all_finite(out.state_next, {ns});
       memcpy(rec + 3, out.u, sizeof(double) * {nu});
       memcpy(rec + 3 + {nu}, out.state_next, sizeof(double) * {ns});
-      if ({name}_diagnostics_eval(&in, &dout, &ws) != 0) exit(5);
+      rec[5 + {nu} + {ns}] = (double){name}_diagnostics_eval(&in, &dout, &ws);
       rec[3 + {nu} + {ns}] = (double)({d_finite});
       rec[4 + {nu} + {ns}] = (double)({d_zero});
-      fwrite(rec, sizeof(double), 5 + {nu} + {ns}, res);
+      fwrite(rec, sizeof(double), 6 + {nu} + {ns}, res);
       memcpy(in.state, out.state_next, sizeof(double) * {ns});
     }}
   }}
@@ -247,7 +247,8 @@ def replay(request, tmp_path_factory, sanitized_object):
     outs = [(step.name_out(i), step.nnz_out(i)) for i in range(step.n_out())]
     diag = Controller(model).diagnostics_function()
     drv = d / "driver.c"
-    drv.write_text(_driver(model.name, ins, outs, [(diag.name_out(i), diag.nnz_out(i)) for i in range(diag.n_out())]))
+    drv.write_text(_driver(model.name, ins, outs, [(diag.name_out(i), diag.nnz_out(i)) for i in range(diag.n_out())
+                                                   if diag.name_out(i) != "fault"]))
     exe = d / "driver"
     r = subprocess.run([_cc(), *SANITIZE, *PEDANTIC, f"-I{d / 'gen'}", str(drv),
                         *map(str, sanitized_object(d / "gen", model.name)), "-lm", "-o", str(exe)], capture_output=True, text=True)
@@ -263,7 +264,7 @@ def replay(request, tmp_path_factory, sanitized_object):
     assert run.returncode == 0 and "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, \
         run.stderr[-3000:]
     nu, ns = dict(outs)["u"], dict(ins)["state"]
-    res = np.fromfile(d / "results.bin").reshape(len(table), STEPS, 5 + nu + ns)
+    res = np.fromfile(d / "results.bin").reshape(len(table), STEPS, 6 + nu + ns)
     return model, cases, res, nu
 
 
@@ -273,7 +274,8 @@ def test_valid_replay_has_no_fault(replay):
     assert np.all(base[:, 0] == 0), base[:, 0]
     assert np.all(base[:, 1] == 1) and np.all(base[:, 2] == 1)
     assert np.max(np.abs(base[:, 3:3 + nu])) > 0, "the replay never commands anything: the test is vacuous"
-    assert np.all(base[:, -2] == 1) and not np.all(base[:, -1] == 1), "the diagnostics: non-finite, or all 0"
+    assert np.all(base[:, -3] == 1) and not np.all(base[:, -2] == 1), "the diagnostics: non-finite, or all 0"
+    assert np.all(base[:, -1] == 0), "the diagnostics' code on a valid replay"
 
 
 def test_every_fault_case(replay):
@@ -284,10 +286,10 @@ def test_every_fault_case(replay):
     seq = _sequence(model)
     for (label, f, e, _, bit), run in zip(cases, res[1:]):
         code = int(run[FAULT_AT, 0])
-        u, x_next = run[:, 3:3 + nu], run[:, 3 + nu:-2]
+        u, x_next = run[:, 3:3 + nu], run[:, 3 + nu:-3]
         reset = f == "state" or bit == fault.BIT["INTERNAL_NONFINITE"]
         sample = {s: seq[s][FAULT_AT] for s in SENSOR_FIELDS if s in seq}
-        kept = reset_state(model) if reset else kept_state(model, base[FAULT_AT - 1, 3 + nu:-2], sample,
+        kept = reset_state(model) if reset else kept_state(model, base[FAULT_AT - 1, 3 + nu:-3], sample,
                                                           (f, e) if f in SENSOR_FIELDS else None)
         problems = []
         if not code & bit:
@@ -303,8 +305,10 @@ def test_every_fault_case(replay):
             problems.append("state_next is not the kept state")
         if not (np.all(run[:, 1] == 1) and np.all(run[:, 2] == 1)):
             problems.append("a non-finite output or state")
-        if not (np.all(run[:, -2] == 1) and run[FAULT_AT, -1] == 1):
+        if not (np.all(run[:, -3] == 1) and run[FAULT_AT, -2] == 1):
             problems.append("the diagnostics are non-finite, or not 0 on the fault")
+        if not np.array_equal(run[:, -1], run[:, 0]):
+            problems.append(f"the diagnostics' codes {run[:, -1]} are not the step's")
         if np.any(run[:FAULT_AT, 0] != 0) or np.any(run[FAULT_AT + 1:, 0] != 0):
             problems.append(f"codes around the fault {run[:, 0]}")
         # carries on: the last command is near the unfaulted run's (one skipped or restarted step)

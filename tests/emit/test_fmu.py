@@ -80,7 +80,7 @@ def test_fmu_validates_and_reproduces_the_simulated_commands(tmp_path, monkeypat
                              start_values={"K_d[1]": P[lay["K_d"].start + 1], "D_d[1]": P[lay["D_d"].start + 1]})
     from vdcgen.emit.manifest import c_sources
     src = next((tmp_path / "gen").rglob(f"{model.name}.c"))
-    step = Harness.from_sources(c_sources(src.parent))[f"{model.name}_controller_step"]
+    step = Harness.from_sources(c_sources(src.parent, diagnostics=False))[f"{model.name}_controller_step"]
     x, u_ref = initial_state(model), []
     for ins, _ in calls:
         out = dict(zip(step.output_names, step(x, *ins[:-1], P)))

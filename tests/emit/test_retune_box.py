@@ -30,7 +30,7 @@ BOX = CHECK["RETUNE_BOX"][0]
 def rig(emitted):
     need_cc()
     model, d = emitted["hydraulic_2dof"]
-    lib = Harness.from_sources(c_sources(d))
+    lib = Harness.from_sources(c_sources(d))      # the library of test_emitted_c: one build
     return model, d, lib["hydraulic_2dof_params_conditions"], lib["hydraulic_2dof_controller_step"]
 
 

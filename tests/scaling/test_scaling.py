@@ -90,7 +90,7 @@ def test_compiled_c_matches_rnea(n, tmp_path):
     model = chains.chain_model(n, 0)
     write_directory(model, tmp_path / model.name, progress=lambda *a: None)
     from vdcgen.emit.manifest import c_sources
-    objs, _ = timing.compile_objects(c_sources(tmp_path / model.name))
+    objs, _ = timing.compile_objects(c_sources(tmp_path / model.name, diagnostics=False))
     h = Harness.from_sources(objs, cache_dir=tmp_path / "cache")
     f_id = h[f"{model.name}_inverse_dynamics"]
     assert f"{model.name}_controller_step" in h.library.names() or h.library.has_symbol(

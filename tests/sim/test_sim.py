@@ -182,7 +182,7 @@ def test_contact_force_estimate_in_quasi_static_contact(gen):
     from vdcgen.harness import Harness
     sc = dataclasses.replace(load_scenario("collision-5s"), noise=False)
     rec, _ = run(SPEC, sc, gen, _quiet)
-    est = Harness.from_sources(c_sources(gen / "hydraulic_2dof"))["hydraulic_2dof_contact_force_estimate"]
+    est = Harness.from_sources(c_sources(gen / "hydraulic_2dof", diagnostics=False))["hydraulic_2dof_contact_force_estimate"]
     t = rec["t"]
     idx = np.flatnonzero(t > t[-1] - 1.0)
     assert np.max(np.abs(rec["v"][idx, 1])) < 1e-3                   # quasi-static

@@ -79,7 +79,7 @@ def test_shipped_urdf_compiles_to_c_that_matches_rnea(tmp_path):
     res = import_urdf_file(urdf, tmp_path / "ur5.yaml")
     model = Model(load_spec(tmp_path / "ur5.yaml"))
     write_directory(model, tmp_path / "gen", progress=lambda *a: None)
-    h = Harness.from_sources(c_sources(tmp_path / "gen"), cache_dir=tmp_path / "cache")
+    h = Harness.from_sources(c_sources(tmp_path / "gen", diagnostics=False), cache_dir=tmp_path / "cache")
     f = h[f"{model.name}_inverse_dynamics"]
     pm = pin.buildModelFromUrdf(str(urdf))
     data = pm.createData()

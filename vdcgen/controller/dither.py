@@ -50,11 +50,11 @@ def dither_command(k, amplitude, N: int):
     return amplitude * ca.sin(2.0 * math.pi * k / N)
 
 
-def dither_direction(piston_rates):
+def dither_direction(piston_rates, tiny: float):
     """d = J_x w / max |J_x w|: the valves' share of the dither, from the pistons' rates J_x w for
-    a unit tool speed along n (0 when no piston moves)   (E-63)"""
+    a unit tool speed along n (0 when no piston moves; `tiny`: the type's smallest normal)   (E-63)"""
     top = ca.mmax(ca.fabs(piston_rates))
-    return ca.if_else(top > 0, piston_rates / ca.fmax(top, 1e-300), 0 * piston_rates)
+    return ca.if_else(top > 0, piston_rates / ca.fmax(top, tiny), 0 * piston_rates)
 
 
 def phase_index(phase, N: int):

@@ -9,8 +9,8 @@ On a fault the step fails safe:
 - `state_next` is the input state, or the initial state when the input state itself is not finite.
 
 The guards are part of the CasADi expression graph, so the same code is emitted as CasADi and as C,
-and nothing non-finite can reach an output or `state_next`: `fabs(x) <= FINITE_BOUND` is false for
-NaN and ±Inf, and the selection `if_else` is a branch, not a product (0·NaN never occurs).
+and nothing non-finite can reach an output or `state_next`: a sum of squares at most the type's
+`finite_bound` (vdcgen.scalar) is false for NaN and ±Inf, and the selection `if_else` is a branch, not a product (0·NaN never occurs).
 """
 from __future__ import annotations
 
@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-FINITE_BOUND = 1e300          # a sum of squares above this: some |x| beyond 1e150, or NaN / Inf
+from ..scalar import DOUBLE, Scalar
+
 STROKE_MARGIN = 0.02          # × stroke: piston readings allowed beyond either end
 LEVER_SIN_MIN = 0.01          # |J_x| >= L1 L11 LEVER_SIN_MIN / (L1 + L11): the lever bound
 TASK_ERROR_MAX = 1.0          # m (rad): |χ_d − χ|; beyond it (P-31) asks for Λ_χ·1 m, a jump, not a path
@@ -35,17 +36,18 @@ class Fault:
     resets_state: bool = False    # state_next is the initial state (else the input state is kept)
 
 
+BEYOND = "beyond FINITE_MAX (the header's; 1.2e150 in double, 1.6e15 in float)"
 PERSISTENT = "for more than hold_samples samples in a row (a shorter run is held at the last good value)"
 FAULTS = (
-    Fault("SENSOR_NONFINITE", 1, "a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or beyond 1e150 "
-                                 + PERSISTENT),
+    Fault("SENSOR_NONFINITE", 1, "a sensor input (q, dq, pa, pb or f_contact) is NaN, +-Inf or " + BEYOND
+                                 + " " + PERSISTENT),
     Fault("PRESSURE_RANGE", 2, "a chamber pressure outside [plausible.p_lo, plausible.p_hi] (the relief's "
                                "pressure and a transmitter offset) " + PERSISTENT),
     Fault("PISTON_RANGE", 4, f"a piston position more than {STROKE_MARGIN:g} stroke outside [0, stroke], or "
                              "where the cylinder triangle cannot close"),
     Fault("LEVER_SINGULAR", 8, "a cylinder lever |J_x| below its bound, where f_cr = tau_r / J_x is undefined"),
-    Fault("REFERENCE_NONFINITE", 16, "chi_d, dchi_d, ddchi_d or f_d is NaN, +-Inf or beyond 1e150"),
-    Fault("STATE_NONFINITE", 32, "an entry of the input state is NaN, +-Inf or beyond 1e150", resets_state=True),
+    Fault("REFERENCE_NONFINITE", 16, "chi_d, dchi_d, ddchi_d or f_d is NaN, +-Inf or " + BEYOND),
+    Fault("STATE_NONFINITE", 32, "an entry of the input state is NaN, +-Inf or " + BEYOND, resets_state=True),
     Fault("INTERNAL_NONFINITE", 64, "a computed quantity is not finite although the inputs are valid (an "
                                     "overflow from the state)", resets_state=True),
     Fault("SENSOR_RANGE", 128, "a joint position outside [plausible.q_lo, plausible.q_hi], a joint or piston rate "
@@ -67,16 +69,17 @@ FAULTS = (
 BIT = {f.name: f.bit for f in FAULTS}
 
 
-def finite(*xs):
-    """1 when every entry of every x is finite and below about 1e150 in magnitude, else 0.
+def finite(*xs, scalar: Scalar = DOUBLE):
+    """1 when every entry of every x is finite and at most the type's `finite_max` in magnitude
+    (double: 1.2e150, float: 1.6e15), else 0.
 
     The sum of squares is NaN or +Inf as soon as one term is NaN or ±Inf, it cannot cancel, and it
-    exceeds FINITE_BOUND when an entry is beyond 1e150. It is summed as a balanced tree, a short
-    dependency chain."""
+    exceeds `finite_bound` when an entry is beyond `finite_max`. It is summed as a balanced tree, a
+    short dependency chain."""
     terms = [e * e for x in xs for e in ca.vertsplit(ca.vec(x))]
     while len(terms) > 1:
         terms = [terms[i] + terms[i + 1] if i + 1 < len(terms) else terms[i] for i in range(0, len(terms), 2)]
-    return terms[0] <= FINITE_BOUND if terms else 1
+    return terms[0] <= scalar.finite_bound if terms else 1
 
 
 def beyond(x, bound):

@@ -38,7 +38,6 @@ double's range) and the retune box: `retune_box(model)`, the range of every runt
 from __future__ import annotations
 
 import math
-import sys
 
 import casadi as ca
 import numpy as np
@@ -50,6 +49,7 @@ from .filters import lowpass_factor
 from .impedance import A1 as A1_of, ROTATIONAL, condition_1_diagonal, gains
 from .layout import Block, theta_bounds
 from .plausibility import sensor_bounds, slew_bounds, slew_floors
+from ..scalar import DOUBLE, Scalar
 
 # the codes of <name>_params_check (bits; 0 = every condition holds)
 CHECK = {
@@ -77,14 +77,9 @@ GAIN_BLOCKS = ("D_d", "K_d", "Lambda_f", "Lambda_chi", ".K", "filter_cutoff", "f
 
 def is_gain(block: str) -> bool:
     return any(block == g or (g.startswith(".") and block.endswith(g)) for g in GAIN_BLOCKS)
-RTOL = 1e-9          # relative tolerance of (P-35), (P-36) and the A1 comparison, as vdcgen check's
 
-# The arithmetic the step needs, from double's range and epsilon (docs/equations.md, the step's arithmetic):
-FINITE_MAX = math.sqrt(fault.FINITE_BOUND)   # |x| the step's finiteness test (a sum of squares) accepts
-ALPHA_ONE = sys.float_info.epsilon / 4       # x = 2π f_c Ts at or below this: α = exp(−x) rounds to 1 (1 − x,
-                                             # half an ulp below 1 or less)
-ALPHA_ZERO = 1075 * math.log(2.0)            # x at or above this: α = exp(−x) <= 2^−1075, half the smallest
-                                             # subnormal: it rounds to 0
+# The arithmetic the step needs comes from its type's range and epsilon (vdcgen.scalar: alpha_one,
+# alpha_zero, finite_max, rtol, tiny; docs/equations.md, the step's arithmetic)
 
 # The box (`retune:`, vdcgen.spec.parse.retune.gain_names) covers the gains (GAIN_BLOCKS and ρ) and
 # condition_1 (a switch, held at the spec's); not the projection bounds (BOUNDS checks their order)
@@ -325,22 +320,23 @@ def filter_factor(P, block: slice, Ts: float):
     return lowpass_factor(P[block], Ts)
 
 
-def _leading_pivots(K):
-    """The pivots of the Cholesky factorisation of a symmetric 6×6 K: all > 0 iff K ≻ 0."""
+def _leading_pivots(K, tiny: float):
+    """The pivots of the Cholesky factorisation of a symmetric 6×6 K: all > 0 iff K ≻ 0 (`tiny`:
+    the floor of a square root's argument, the type's smallest normal)."""
     n = K.shape[0]
     L = [[None] * n for _ in range(n)]
     pivots = []
     for j in range(n):
         d = K[j, j] - sum(L[j][k] * L[j][k] for k in range(j))
         pivots.append(d)
-        r = ca.sqrt(ca.fmax(d, 1e-300))
+        r = ca.sqrt(ca.fmax(d, tiny))
         L[j][j] = r
         for i in range(j + 1, n):
             L[i][j] = (K[i, j] - sum(L[i][k] * L[j][k] for k in range(j))) / r
     return pivots
 
 
-def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str, list]:
+def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None, scalar: Scalar = DOUBLE) -> dict[str, list]:
     """Each code of CHECK → its conditions (1 = violated) on the parameter vector P (CasADi).
 
     cheap: only the elementwise domain conditions (positive impedance gains and K_A diagonals; ρ,
@@ -363,11 +359,11 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
     cut += [P[lay[g]] for g in lay.actuator_gains if g.endswith(".force_rate_cutoff")]
     # 0 < α < 1 of (E-25) as double computes it: x = 2π f_c Ts above ε/4 and below 1075 ln 2   (E-50)
     x = [2.0 * math.pi * c * lay.Ts for c in cut]               # the product of lowpass_factor
-    out["FILTER"] += [v <= ALPHA_ONE for v in x] + [v >= ALPHA_ZERO for v in x]
+    out["FILTER"] += [v <= scalar.alpha_one for v in x] + [v >= scalar.alpha_zero for v in x]
     # (P-31) at the largest force and task errors the step accepts, and their difference over Ts (E-24),
-    # inside the finiteness bound: Λ_f · 2 F_max / Ts and Λ_χ · e_max / Ts at most FINITE_MAX   (E-50)
-    out["OVERFLOW"] += [Lf * (2.0 * P[lay["plausible.f_max"]] / lay.Ts) > FINITE_MAX,
-                        Lx * (fault.TASK_ERROR_MAX / lay.Ts) > FINITE_MAX]
+    # inside the finiteness bound: Λ_f · 2 F_max / Ts and Λ_χ · e_max / Ts at most the type's finite_max   (E-50)
+    out["OVERFLOW"] += [Lf * (2.0 * P[lay["plausible.f_max"]] / lay.Ts) > scalar.finite_max,
+                        Lx * (fault.TASK_ERROR_MAX / lay.Ts) > scalar.finite_max]
     out["SUPERVISION"] += supervision_conditions(lay, P)
     box = lay.box
     if box is not None and len(box.index):
@@ -379,26 +375,26 @@ def conditions(lay: ParamLayout, P, cheap: bool = False, gains=None) -> dict[str
             out["RETUNE_BOX"] += [P[free] < ca.DM(box.lo[~fixed]), P[free] > ca.DM(box.hi[~fixed])]
     if cheap:
         return out
-    out["NONFINITE"].append(ca.logic_not(ca.fabs(ca.dot(P, P)) < 1e300))
+    out["NONFINITE"].append(ca.logic_not(ca.fabs(ca.dot(P, P)) < scalar.finite_bound))
     for o in lay.objects:
         if lay.size_of(f"{o}.K") == 6:          # diagonal: its entries > 0 (above) is K_A ≻ 0
             continue
         KA = object_gain(lay, P, o)
-        scale = ca.fmax(ca.mmax(ca.fabs(KA)), 1e-300)
-        out["POSITIVITY"] += [ca.mmax(ca.fabs(KA - KA.T)) > RTOL * scale]
-        out["POSITIVITY"] += [p <= 0 for p in _leading_pivots(0.5 * (KA + KA.T))]
+        scale = ca.fmax(ca.mmax(ca.fabs(KA)), scalar.tiny)
+        out["POSITIVITY"] += [ca.mmax(ca.fabs(KA - KA.T)) > scalar.rtol * scale]
+        out["POSITIVITY"] += [p <= 0 for p in _leading_pivots(0.5 * (KA + KA.T), scalar.tiny)]
     # (P-35) Λ_f ⪰ D_d⁻¹ and (P-36) Λ_χ ⪯ K_d Λ_f, diagonal; Condition 1 meets both with equality
     m35 = Lf - 1.0 / D
     m36 = K * Lf - Lx
-    out["LEMMA_6"] += [m35 < -RTOL * ca.fmax(ca.fabs(Lf), ca.fabs(1.0 / D)),
-                       m36 < -RTOL * ca.fmax(ca.fabs(K * Lf), ca.fabs(Lx))]
+    out["LEMMA_6"] += [m35 < -scalar.rtol * ca.fmax(ca.fabs(Lf), ca.fabs(1.0 / D)),
+                       m36 < -scalar.rtol * ca.fmax(ca.fabs(K * Lf), ca.fabs(Lx))]
     if len(lay.rotational) > 1:
         # (P-47) on the rotational axes needs A1 there a multiple of I, as vdcgen check's orientation
-        # item decides it (|a_i − mean| ≤ 1e-9 max(|a|, 1)); under Condition 1 A1 is exactly 0
+        # item decides it (|a_i − mean| ≤ rtol max(|a|, 1), 1e-9 in double); under Condition 1 A1 is exactly 0
         A1 = ca.diag(A1_of(ca.diag(D), ca.diag(K), ca.diag(Lf), ca.diag(Lx)))        # (P-46)
         a = [A1[i] for i in lay.rotational]
         mean = sum(a) / len(a)
-        tol = 1e-9 * ca.fmax(ca.mmax(ca.fabs(ca.vertcat(*a))), 1.0)
+        tol = scalar.rtol * ca.fmax(ca.mmax(ca.fabs(ca.vertcat(*a))), 1.0)
         c1 = P[lay["condition_1"]] > 0.5
         out["ORIENTATION"] += [ca.logic_and(ca.logic_not(c1), ca.fabs(v - mean) > tol) for v in a]
     return out
@@ -423,10 +419,11 @@ def supervision_conditions(lay: ParamLayout, P) -> list:
     return out
 
 
-def check_code(lay: ParamLayout, P, cheap: bool = False, gains=None):
-    """The code of <name>_params_check: the sum of the CHECK bits whose conditions are violated."""
+def check_code(lay: ParamLayout, P, cheap: bool = False, gains=None, scalar: Scalar = DOUBLE):
+    """The code of <name>_params_check: the sum of the CHECK bits whose conditions are violated,
+    with the bounds of the type it runs in (vdcgen.scalar)."""
     code = 0
-    for name, conds in conditions(lay, P, cheap, gains).items():
+    for name, conds in conditions(lay, P, cheap, gains, scalar).items():
         if conds:
             code = code + ca.if_else(_count(conds) > 0, CHECK[name][0], 0)
     return code
@@ -441,7 +438,7 @@ def _count(conds):
     return terms[0]
 
 
-def check_function(model) -> ca.Function:
+def check_function(model, scalar: Scalar = DOUBLE) -> ca.Function:
     lay = param_layout(model)
     P = ca.SX.sym("params", lay.size)
-    return ca.Function(f"{model.name}_params_check", [P], [check_code(lay, P)], ["params"], ["code"])
+    return ca.Function(f"{model.name}_params_check", [P], [check_code(lay, P, scalar=scalar)], ["params"], ["code"])

@@ -25,7 +25,8 @@ whose kind reads pressures, in joint order.
 The virtual power flows and the VCP signals (`DIAGNOSTICS`: p_G, V_r − V and F_r at every B_j, each
 actuator's VPF) are not outputs of the step: `Controller.diagnostics_function` gives them from the
 same inputs and the same graph (one definition), emitted as <name>_diagnostics for a loop that
-records them. The step still checks them finite (E-29), so its fault code is the same either way.
+records them, with the step's fault code. The step still checks them finite (E-29): their
+overflow is how a state corrupted beyond reason shows, so its fault code is the same as before.
 """
 from __future__ import annotations
 
@@ -36,6 +37,7 @@ import numpy as np
 
 from ..dynamics.kinematics import frame_velocity_rate
 from ..errors import SpecError
+from ..scalar import DOUBLE, Scalar
 from . import actuators as kinds
 from . import fault
 from . import supervision as sup
@@ -146,9 +148,10 @@ class Measured:
 class Controller:
     """Builds the step and its pieces as CasADi Functions for one model."""
 
-    def __init__(self, model):
+    def __init__(self, model, scalar: Scalar = DOUBLE):
         _require_controllable(model)
         self.model = model
+        self.scalar = scalar                # the emitted C's type: every bound of the graph (vdcgen.scalar)
         spec = model.spec
         self.n = model.n_dof
         self.axes = [AXES.index(a) for a in spec.contact.axes]
@@ -241,14 +244,15 @@ class Controller:
         """(E-44) for the sensor input `name` against its hold and age in the state x."""
         lay = self.layout
         n_hold = P[self.params_layout["hold_samples"]]
-        return sup.screen(s, x[lay[f"held.{name}"]], x[lay[f"age.{name}"]], lo, hi, rate, self.Ts, n_hold, drift)
+        return sup.screen(s, x[lay[f"held.{name}"]], x[lay[f"age.{name}"]], lo, hi, rate, self.Ts, n_hold, drift,
+                          self.scalar)
 
     def screened_sensors(self, x, p):
         """Step 0 (E-44): q and q̇ first, then at their pose the pressures and the contact force.
         Returns the screened inputs, the joint q, q̇, the task Jacobian and the screenings."""
         P, pl = p["params"], self.params_layout
         r = self.joint_rate_bound(x[self.layout["held.q"]], P, inputs=True)   # at the last good pose
-        sc = {"dq": self.screen(x, "dq", p["dq"], -r, r, 1e300, P)}
+        sc = {"dq": self.screen(x, "dq", p["dq"], -r, r, self.scalar.finite_max, P)}
         sc["q"] = self.screen(x, "q", p["q"], P[pl["plausible.q_lo"]], P[pl["plausible.q_hi"]], r, P,
                               drift=sc["dq"].used)          # a held angle moves on with the measured rate
         q, dq = self.joint_readings(sc["q"].used, sc["dq"].used)
@@ -405,9 +409,10 @@ class Controller:
         re-initialised: `kept_state`); a non-finite state, or an overflow inside the step, resets
         to the initial state instead, ramping in like any recovery (E-45)."""
         P, P_in = p["params"], p["params_in"]         # the blended gains; the params input as given
-        violations = {"REFERENCE_NONFINITE": [1 - fault.finite(p["chi_d"], p["dchi_d"], p["ddchi_d"], p["f_d"])],
-                      "STATE_NONFINITE": [1 - fault.finite(x)],
-                      "PARAMS_INVALID": [1 - fault.finite(P_in), check_code(self.params_layout, P_in, cheap=True) > 0],
+        violations = {"REFERENCE_NONFINITE": [1 - fault.finite(p["chi_d"], p["dchi_d"], p["ddchi_d"], p["f_d"], scalar=self.scalar)],
+                      "STATE_NONFINITE": [1 - fault.finite(x, scalar=self.scalar)],
+                      "PARAMS_INVALID": [1 - fault.finite(P_in, scalar=self.scalar),
+                                         check_code(self.params_layout, P_in, cheap=True, scalar=self.scalar) > 0],
                       "REFERENCE_RANGE": [fault.beyond(p["chi_d"] - chi, fault.TASK_ERROR_MAX),
                                           fault.beyond(p["dchi_d"], fault.TASK_SPEED_MAX),
                                           fault.beyond(p["ddchi_d"], fault.TASK_ACCELERATION_MAX),
@@ -421,7 +426,7 @@ class Controller:
         clamped = set(self.layout.clamped()) | set(self.layout.supervision())
         free = [x_next[i] for i in range(self.layout.size) if i not in clamped]
         internal = ca.if_else(code_in > 0, 0, ca.if_else(
-            fault.finite(*free, *outputs.values(), *signals), 0, fault.BIT["INTERNAL_NONFINITE"]))
+            fault.finite(*free, *outputs.values(), *signals, scalar=self.scalar), 0, fault.BIT["INTERNAL_NONFINITE"]))
         code = code_in + internal
         faulted = code > 0
         reset = ca.logic_or(violations["STATE_NONFINITE"][0], internal > 0)
@@ -468,7 +473,7 @@ class Controller:
             for k, a, b in zip(boxed, ca.vertsplit(lo), ca.vertsplit(hi)):
                 lag[k], prev[k] = sup.clamp(lag[k], a, b), sup.clamp(prev[k], a, b)
             lag, prev = ca.vertcat(*lag), ca.vertcat(*prev)
-        beta = ca.if_else(first, 1.0, sup.blend_factor(self.Ts, P_in[pl["blend_time"]]))
+        beta = ca.if_else(first, 1.0, sup.blend_factor(self.Ts, P_in[pl["blend_time"]], self.scalar.tiny))
         lag = sup.blend(lag, new, beta)
         used = sup.blend(prev, lag, beta)
         entries = [P_in[i] for i in range(pl.size)]
@@ -491,7 +496,7 @@ class Controller:
         rates = ca.vertcat(*[s.linkage[j.name][1] * w[j.index] if j.name in self.pressured else 0
                              for j in self.model.joints])
         g = s.dither_gate
-        d = dither_direction(rates) * dither_command(k, g * contact.dither.amplitude, N)
+        d = dither_direction(rates, self.scalar.tiny) * dither_command(k, g * contact.dither.amplitude, N)
         return u_law + d, {"dither_phase": next_phase(k, N)}
 
     def shaped_command(self, x, u_law, P):
@@ -516,7 +521,13 @@ class Controller:
     def step_function_at(self, params=None) -> ca.Function:
         """The step with its `params` input bound (default: the spec's): the same graph, one input
         fewer. For analysis and tests that hold the gains; the emitted step keeps the input."""
-        f = self.step_function()
+        return self._bound(self.step_function(), params)
+
+    def diagnostics_function_at(self, params=None) -> ca.Function:
+        """<name>_diagnostics with its `params` input bound, as `step_function_at`."""
+        return self._bound(self.diagnostics_function(), params)
+
+    def _bound(self, f: ca.Function, params) -> ca.Function:
         names = [f.name_in(i) for i in range(f.n_in()) if f.name_in(i) != "params"]
         ins = [ca.MX.sym(nm, f.sparsity_in(nm)) for nm in names]
         P = ca.DM(self.default_params() if params is None else np.asarray(params, float))
@@ -524,7 +535,8 @@ class Controller:
         return ca.Function(f.name(), ins, [out[f.name_out(i)] for i in range(f.n_out())], names, f.name_out())
 
     def step_function(self) -> ca.Function:
-        """<name>_controller_step: (state, references, sensors, params) → what u and the state need."""
+        """<name>_controller_step: (state, references, sensors, params) → what u and the state need
+        (its fault code still checks the diagnostics finite: `_build_graph`)."""
         inputs, guarded = self._graph()
         outputs = ports(self.model)[1]
         return ca.Function(f"{self.model.name}_controller_step", list(inputs.values()),
@@ -532,11 +544,13 @@ class Controller:
 
     def diagnostics_function(self) -> ca.Function:
         """<name>_diagnostics: the step's `DIAGNOSTICS` at the step's inputs, from the same graph
-        (p_G (P-10), V_r − V and F_r at each B_j, the actuators' VPFs); 0 where the step faults."""
+        (p_G (P-10), V_r − V and F_r at each B_j, the actuators' VPFs), and the step's fault code
+        (so that a fault's zeros are told from zero power); all 0 where it is not 0."""
         inputs, guarded = self._graph()
         outputs = diagnostics_ports(self.model)
         return ca.Function(f"{self.model.name}_diagnostics", list(inputs.values()),
-                           [guarded[k] for k in outputs], list(inputs), list(outputs))
+                           [guarded[k] for k in outputs] + [guarded["fault"]], list(inputs),
+                           list(outputs) + ["fault"])
 
     def _graph(self) -> tuple[dict, dict]:
         """The step's graph once per Controller: ({input name: MX symbol}, {output name: guarded
@@ -575,7 +589,7 @@ class Controller:
         held = {k: sup.any_of(v.held) for k, v in s.screened.items()}
         if params_used is not None:
             gains_in = p_in["params"][gain_indices(self.params_layout)]
-            blending = ca.mmax(ca.fabs(params_used - gains_in) - 1e-9 * ca.fabs(gains_in)) > 0
+            blending = ca.mmax(ca.fabs(params_used - gains_in) - self.scalar.rtol * ca.fabs(gains_in)) > 0
         else:
             blending = ca.MX(0)
         flags = {**{f"{k}_held": v for k, v in held.items()}, "recovering": recovering, "slew_limited": slewed,
@@ -600,6 +614,8 @@ class Controller:
                                   else {}), **dithered, "started": ca.MX.ones(1)})
         x_kept = self.kept_state(x, screened_next)
         # the command is saturated: its unsaturated value is among the signals checked, not itself
+        # the diagnostics are checked too: u does not need them, but their overflow is how a state
+        # corrupted beyond reason shows (a mass estimate of 1e149: F_r overflows while τ_r does not)
         checked = {k: v for k, v in outputs.items() if k != "u"}
         guarded = self.fault_guard(x, {**p, "params_in": p_in["params"]}, s, chi, cos_e, x_next, x_kept, checked,
                                    signals + act["signals"])

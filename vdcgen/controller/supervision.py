@@ -20,8 +20,9 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from ..scalar import DOUBLE, Scalar
+
 AGE_CAP = 1.0e6        # samples: a held value's age stops counting here (the rate tolerance with it)
-SQUARE_BOUND = 1e300   # s² above this: |s| beyond 1e150, NaN or Inf (fault.finite's bound, per entry)
 
 
 @dataclass
@@ -37,12 +38,12 @@ class Screened:
     too_fast: ca.MX        # 1: a persistent entry in range whose change exceeds the rate bound
 
 
-def screen(s, held, age, lo, hi, rate, Ts: float, n_hold, drift=None) -> Screened:
+def screen(s, held, age, lo, hi, rate, Ts: float, n_hold, drift=None, scalar: Scalar = DOUBLE) -> Screened:
     """(E-44) for one sensor vector s. age < 0: no good sample yet (after the initial state or a
     reset): nothing to compare the rate with, nor to hold. `drift`: the entries' measured rate, with
     which a held value is carried forward (a joint that moves on while its angle is held), else a
-    zero-order hold."""
-    finite = s * s <= SQUARE_BOUND
+    zero-order hold. Finite: s² at most the type's finite_bound (fault.finite's, per entry)."""
+    finite = s * s <= scalar.finite_bound
     in_range = ca.logic_and(s >= lo, s <= hi)
     valid = age >= 0
     slow = ca.fabs(s - held) <= rate * Ts * (age + 1)
@@ -87,7 +88,7 @@ def blend(P_prev, P_new, beta):
     return P_prev + beta * (P_new - P_prev)
 
 
-def blend_factor(Ts: float, T):
+def blend_factor(Ts: float, T, tiny: float):
     """β = min(1, 2 Ts / T_b), each of the two lags' (T_b / 2 apiece): T_b ≤ 2 Ts takes the new
-    gains at once."""
-    return ca.fmin(1.0, 2.0 * Ts / ca.fmax(T, 1e-300))
+    gains at once (`tiny`: the type's smallest normal, the divisor's floor)."""
+    return ca.fmin(1.0, 2.0 * Ts / ca.fmax(T, tiny))

@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..mathops import ops
+from ..scalar import TINY
 
 
 @dataclass(frozen=True)
@@ -76,10 +77,11 @@ def cylinder_angle(k: Linkage, theta):
 
 
 def triangle_length(k: Linkage, q):
-    """x + x0 of (E-10); guarded so that a prismatic entry (L1 = L11 = 0) never gives 0/0."""
+    """x + x0 of (E-10); guarded so that a prismatic entry (L1 = L11 = 0) never gives 0/0 (the
+    floor TINY: the smallest normal of every type the C is emitted in, vdcgen.scalar)."""
     m = ops(q)
     s = k.L1 ** 2 + k.L11 ** 2 + k.dz ** 2 + 2.0 * k.L1 * k.L11 * m.cos(q)
-    return m.sqrt(m.where(k.revolute, m.fmax(s, 1e-300), 1.0))
+    return m.sqrt(m.where(k.revolute, m.fmax(s, TINY), 1.0))
 
 
 def piston_position(k: Linkage, theta):

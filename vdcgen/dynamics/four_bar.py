@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mathops import ops
+from ..scalar import TINY
 
 Vec3 = tuple[float, float, float]
 
@@ -81,7 +82,7 @@ def closure(fb: FourBar, theta):
     dd = _dot(v, vdot) / d
     k = r * r - c * c
     s = (k + d * d) / (2 * d)
-    h = m.sqrt(m.fmax(r * r - s * s, 1e-300))
+    h = m.sqrt(m.fmax(r * r - s * s, TINY))   # vdcgen.scalar: a normal number in every type
     alpha, beta = s / d, fb.branch * h / d
     ds = 0.5 - k / (2 * d * d)
     dh = -s * ds / h

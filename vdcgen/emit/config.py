@@ -4,6 +4,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..scalar import SCALARS, Scalar
+
 INLINE_POLICIES = ("auto", "always", "never")
 
 
@@ -17,16 +19,24 @@ class EmitConfig:
     16 and 32 joints), and at 32 joints the whole output takes about 50 s of codegen and
     `cc -O2` on a loaded 2-core machine, inside the 60 s budget of issue 15; beyond that, calls.
     `extra_cflags` and `cache_dir` go to the harness that compiles the emitted C
-    (vdcgen.harness.compile_library)."""
+    (vdcgen.harness.compile_library). `real`: the C type the code computes in (`casadi_real`,
+    vdcgen.scalar); the controller's bounds are derived from it when the graph is built."""
     inline: str = "auto"
     inline_max_dof: int = 32
     inline_dynamics_max_dof: int = 64
     extra_cflags: tuple[str, ...] = ()
     cache_dir: Path | None = None
+    real: str = "double"
 
     def __post_init__(self):
         if self.inline not in INLINE_POLICIES:
             raise ValueError(f"inline must be one of {', '.join(INLINE_POLICIES)}, not {self.inline!r}")
+        if self.real not in SCALARS:
+            raise ValueError(f"real must be one of {', '.join(SCALARS)}, not {self.real!r}")
+
+    @property
+    def scalar(self) -> Scalar:
+        return SCALARS[self.real]
 
     def inlined(self, n_dof: int) -> bool:
         """Whether a machine of n_dof joints gets straight-line code."""

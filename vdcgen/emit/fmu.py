@@ -4,7 +4,9 @@ The FMU holds modelDescription.xml, its sources (the generated C and a wrapper, 
 that implements the FMI 2.0 co-simulation functions around `<name>_step`) and a linux64 binary.
 Its variables are the step's ports by name, one scalar per entry ("q[0]", ...): the inputs
 (sensors and the desired trajectory) and the outputs (the commands and the monitored signals,
-`fault` among them). The controller state lives inside the instance. The step size is the spec's
+`fault` among them), then <name>_diagnostics' outputs (p_G, the VCP signals, the actuators'
+VPFs) of the last period of a DoStep, evaluated when one of them is first read: a DoStep costs one
+step per period, not two. The controller state lives inside the instance. The step size is the spec's
 Ts; fmi2DoStep accepts any whole number of Ts up to MAX_STEPS (a NaN, infinite, non-positive or
 larger h is fmi2Error) and runs the step once per Ts, with the inputs set before the call.
 fmi2SetReal refuses outputs, and non-finite values for an input the step does not guard itself. An output read after fmi2DoStep(t, h) is the step computed from the inputs at
@@ -56,12 +58,12 @@ def variables(step, units: dict, params_layout=None, params_default=None, diagno
     outputs of `diagnostics` (<name>_diagnostics: the power flows); the `params` port as tunable
     parameters named by block ("D_d[0]", "link1.K[0]"), started at the spec's values."""
     out = []
-    ports = [("input", step.name_in(), step.nnz_in), ("output", step.name_out(), step.nnz_out)]
-    if diagnostics is not None:
-        ports.append(("output", diagnostics.name_out(), diagnostics.nnz_out))
-    for causality, names, nnz in ports:
+    ports = [("input", step.name_in(), step.nnz_in, ()), ("output", step.name_out(), step.nnz_out, ())]
+    if diagnostics is not None:          # their fault code is the step's, or the step's output reads 0
+        ports.append(("output", diagnostics.name_out(), diagnostics.nnz_out, ("fault",)))
+    for causality, names, nnz, skip in ports:
         for i, port in enumerate(names):
-            if port in STATE_PORTS:
+            if port in STATE_PORTS or port in skip:
                 continue
             if port == "params":
                 out += [Variable(f"{b.name}[{k}]", port, b.start + k, "parameter", _param_description(params_layout, b.name, k),
@@ -110,10 +112,12 @@ def wrapper_source(name: str, Ts: float, variables: list[Variable]) -> str:
     cases = "\n".join(f"    case {vr}: return &c->{'dout' if v.port in DIAGNOSTICS else struct[v.causality]}"
                       f".{v.port}[{v.index}];" for vr, v in enumerate(variables))
     params = [vr for vr, v in enumerate(variables) if v.causality == "parameter"]
+    diagnostics = [vr for vr, v in enumerate(variables) if v.port in DIAGNOSTICS]
     kinds = ", ".join(f"'{set_rule(v)}'" for v in variables)
     return _WRAPPER.replace("@NAME@", name).replace("@TS@", repr(float(Ts))).replace("@CASES@", cases) \
         .replace("@N_VARS@", str(len(variables))).replace("@FIRST_PARAM@", str(params[0] if params else 0)) \
-        .replace("@N_PARAMS@", str(len(params))).replace("@SET_RULES@", kinds).replace("@MAX_STEPS@", str(MAX_STEPS))
+        .replace("@N_PARAMS@", str(len(params))) \
+        .replace("@FIRST_DIAGNOSTIC@", str(diagnostics[0] if diagnostics else len(variables))).replace("@SET_RULES@", kinds).replace("@MAX_STEPS@", str(MAX_STEPS))
 
 
 def set_rule(v: Variable) -> str:
@@ -224,6 +228,7 @@ typedef struct {
 #define N_VARS @N_VARS@
 #define FIRST_PARAM @FIRST_PARAM@u   /* the tunable parameters: value references FIRST_PARAM ... + N_PARAMS - 1 */
 #define N_PARAMS @N_PARAMS@u
+#define FIRST_DIAGNOSTIC @FIRST_DIAGNOSTIC@u  /* the diagnostics' outputs: value references from here on */
 #define MAX_STEPS @MAX_STEPS@.0  /* controller periods one fmi2DoStep may run */
 
 /* What fmi2SetReal accepts, per value reference: 'a' any value (an input the step's fault
@@ -234,7 +239,9 @@ static const char SET_RULE[N_VARS] = { @SET_RULES@ };
 typedef struct {
   @NAME@_controller_step_in in;
   @NAME@_controller_step_out out;
-  @NAME@_diagnostics_out dout;         /* the power flows of the last period of a DoStep */
+  @NAME@_controller_step_in last;      /* the inputs of the last period of a DoStep */
+  @NAME@_diagnostics_out dout;         /* the power flows of that period, evaluated when first read */
+  int diagnostics_stale;
   @NAME@_workspace ws;
   double time;
   int params_changed;
@@ -298,7 +305,14 @@ FMI2_EXPORT fmi2Status fmi2Reset(fmi2Component c) {
 }
 
 FMI2_EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
+  instance* i = (instance*)c;
   size_t k;
+  for (k = 0; k < n; ++k) {            /* the diagnostics cost a step: only when one is read */
+    if (vr[k] >= FIRST_DIAGNOSTIC && vr[k] < N_VARS && i->diagnostics_stale) {
+      (void)@NAME@_diagnostics_eval(&i->last, &i->dout, &i->ws);
+      i->diagnostics_stale = 0;
+    }
+  }
   for (k = 0; k < n; ++k) {
     fmi2Real* p = ref((instance*)c, vr[k]);
     if (!p) return fmi2Error;
@@ -382,7 +396,10 @@ FMI2_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2B
   }
   for (k = 0; k < (long)steps; ++k) {
     (void)@NAME@_step(&i->in, &i->out, &i->ws);      /* a fault code is an output, not an FMI error */
-    if (k + 1 == (long)steps) (void)@NAME@_diagnostics_eval(&i->in, &i->dout, &i->ws);
+    if (k + 1 == (long)steps) {
+      memcpy(&i->last, &i->in, sizeof i->last);
+      i->diagnostics_stale = 1;
+    }
     memcpy(i->in.state, i->out.state_next, sizeof i->in.state);
   }
   i->time = t + h;

@@ -80,6 +80,7 @@ def _units_of(f: ca.Function, units: dict) -> dict:
 def function_set(model: Model, config="auto") -> list[EmittedFunction]:
     """The emitted functions; `config`: an EmitConfig or an inline policy name."""
     p = model.name + "_"
+    scalar = as_config(config).scalar
     flat = inline_for(model, config)
     flat_dynamics = as_config(config).dynamics_inlined(model.n_dof)
     out: list[EmittedFunction] = []
@@ -116,7 +117,7 @@ def function_set(model: Model, config="auto") -> list[EmittedFunction]:
             {"q": q_u, "J": "m/rad | 1"}))
     if model.spec.contact is not None and model.spec.impedance is not None:   # else the dynamics only (compile refuses)
         from ..controller.step import Controller, port_units
-        ctl = Controller(model)
+        ctl = Controller(model, scalar)
         hydraulic = bool(ctl.pressured)
         actuators = ("f_cr = tau_r/J_x (E-11) and the hydraulic actuator control (E-19)-(E-21)" if hydraulic else
                      "tau_r saturated at each ideal actuator's effort limit")
@@ -136,7 +137,7 @@ def function_set(model: Model, config="auto") -> list[EmittedFunction]:
             + "; all 0 where the step faults (E-29)", _units_of(diagnostics, units)))
         from ..controller.params import check_function
         out.append(EmittedFunction(
-            "params_conditions", _renamed(check_function(model), p + "params_conditions", flat),
+            "params_conditions", _renamed(check_function(model, scalar), p + "params_conditions", flat),
             "The conditions vdcgen check proves for diagonal gains, on the runtime parameters: the code of "
             f"{model.name}_params_check (0: they hold)", {"params": f"see {model.name}_params", "code": f"sum of {model.name.upper()}_PARAMS_* bits"}))
         if hydraulic:       # from chamber pressures: a machine without cylinders has none

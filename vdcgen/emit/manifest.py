@@ -58,12 +58,15 @@ def _faults_doc(model) -> dict:
 
 def manifest(model, functions: list[EmittedFunction], files: list[str], composition: str,
              sha256: dict[str, str] | None = None, build_products: list[str] | None = None,
-             user_edited: list[str] | None = None, c_sources: list[str] | None = None) -> str:
+             user_edited: list[str] | None = None, c_sources: list[str] | None = None, scalar=None) -> str:
     """The manifest text. `files`: everything vdcgen wrote (the ownership record of the directory);
     `sha256`: each of those files' hash but the manifest's (to tell a user's edit);
     `build_products`: what the Makefile builds there (also vdcgen's to replace); `c_sources`: the
-    C files to compile, in link order (vdcgen.emit.c_backend.c_units)."""
+    C files to compile, in link order (vdcgen.emit.c_backend.c_units); `scalar`: the C type
+    (vdcgen.scalar; default double) and the bounds derived from it."""
+    from ..scalar import DOUBLE
     spec = model.spec
+    scalar = scalar or DOUBLE
     doc = {
         "generator": f"vdcgen {__version__}",
         "casadi": ca.__version__,
@@ -71,6 +74,8 @@ def manifest(model, functions: list[EmittedFunction], files: list[str], composit
         "spec": {"name": spec.name, "sha256": spec.source_sha256},
         "sample_time_s": spec.sample_time,
         "composition": composition,
+        "real": {"type": scalar.name, "bytes": scalar.size, "finite_max": scalar.finite_max, "tiny": scalar.tiny,
+                 "epsilon": scalar.eps, "rtol": scalar.rtol},
         "functions": [{
             "name": e.function.name(),
             "short": e.short,

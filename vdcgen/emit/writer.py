@@ -59,10 +59,10 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
             from ..controller.layout import initial_state, state_layout
             from ..controller.params import default_params, param_layout
             state = (state_layout(model), initial_state(model), param_layout(model), default_params(model))
-        c_srcs, h_src = generate_c(model.name, functions, state)
+        c_srcs, h_src = generate_c(model.name, functions, state, as_config(config).scalar)
         units = list(c_srcs)
         files = {**c_srcs, f"{model.name}.h": h_src,
-                 "example_main.c": example_main(model.name, functions, model.n_dof, model),
+                 "example_main.c": example_main(model.name, functions, model.n_dof, model, as_config(config).scalar),
                  "Makefile": makefile(model.name, units),
                  "CMakeLists.txt": cmake_lists(model.name, __version__, units),
                  f"{model.name}.pc.in": pkg_config(model.name, __version__)}
@@ -74,7 +74,8 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
             timings["kept"] = kept                  # not the spec's pure output: not cached
         hashes = {f: _sha256(tmp / f) for f in sorted(written)}      # what is really in the directory
         (tmp / MANIFEST).write_text(manifest(model, functions, written + [MANIFEST], timings["composition"],
-                                             hashes, build_products(model.name, units), kept, units))
+                                             hashes, build_products(model.name, units), kept, units,
+                                             as_config(config).scalar))
         timings["codegen_s"] = time.perf_counter() - t0
         timings["c_lines"] = sum(c.count("\n") for c in c_srcs.values())
 

@@ -1,8 +1,9 @@
 """Dense numpy arrays in and out of a CasADi function's nonzero buffers (scatter and gather).
 
-Each input and output owns one float64 buffer of its nonzeros; the loaders and writers are
-closures specialised for the pattern (dense vector, dense matrix, sparse), with a fast path for
-float64 ndarrays of the canonical shape.
+Each input and output owns one buffer of its nonzeros in the library's `casadi_real` (float64,
+or float32 for a float build: an input is rounded to it, an output returned as float64, exactly);
+the loaders and writers are closures specialised for the pattern (dense vector, dense matrix,
+sparse), with a fast path for float64 ndarrays of the canonical shape.
 """
 from __future__ import annotations
 
@@ -22,9 +23,9 @@ class InputBuffer:
     __slots__ = ("name", "sp", "buf", "nz", "accepted", "view", "rows", "cols", "default",
                  "load")
 
-    def __init__(self, name: str, sp: Sparsity, default: float):
+    def __init__(self, name: str, sp: Sparsity, default: float, dtype=np.float64):
         self.name, self.sp, self.default = name, sp, default
-        self.buf = np.zeros(max(sp.nnz, 1), dtype=np.float64)
+        self.buf = np.zeros(max(sp.nnz, 1), dtype=dtype)
         self.nz = nz = self.buf[: sp.nnz]
         n, m = sp.shape
         acc = {(n, m)}
@@ -98,16 +99,17 @@ class OutputBuffer:
 
     __slots__ = ("name", "sp", "buf", "nz", "shape", "view", "rows", "cols", "new", "write")
 
-    def __init__(self, name: str, sp: Sparsity):
+    def __init__(self, name: str, sp: Sparsity, dtype=np.float64):
         self.name, self.sp = name, sp
-        self.buf = np.zeros(max(sp.nnz, 1), dtype=np.float64)
+        self.buf = np.zeros(max(sp.nnz, 1), dtype=dtype)
         self.nz = nz = self.buf[: sp.nnz]
         self.shape = shape = sp.dense_shape
         n, m = sp.shape
         if sp.is_dense:
             self.view = nz if m == 1 else nz.reshape(m, n).T
             self.rows = self.cols = None
-            self.new = self.view.copy          # ndarray.copy() is C-ordered
+            # ndarray.copy() is C-ordered; a float32 buffer's values are float64 exactly
+            self.new = self.view.copy if dtype == np.float64 else (lambda v=self.view: v.astype(np.float64))
             view, general = self.view, self.write_general
 
             def write(out):

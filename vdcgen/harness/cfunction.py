@@ -65,7 +65,7 @@ def _symbols(lib: Library, name: str) -> SimpleNamespace:
         sparsity_in=sym("_sparsity_in", P(I), [I]), sparsity_out=sym("_sparsity_out", P(I), [I]),
         work=sym("_work", ctypes.c_int, [P(I)] * 4),
         name_in=sym("_name_in", ctypes.c_char_p, [I]), name_out=sym("_name_out", ctypes.c_char_p, [I]),
-        default_in=sym("_default_in", ctypes.c_double, [I]),
+        default_in=sym("_default_in", {8: ctypes.c_double, 4: ctypes.c_float}[lib.real_size], [I]),
         incref=sym("_incref", None, []), decref=sym("_decref", None, []),
         checkout=sym("_checkout", ctypes.c_int, []), release=sym("_release", None, [ctypes.c_int]),
         alloc_mem=sym("_alloc_mem", ctypes.c_int, []), init_mem=sym("_init_mem", ctypes.c_int, [ctypes.c_int]),
@@ -139,16 +139,17 @@ class CFunction:
     def _allocate(self, sym: SimpleNamespace) -> None:
         """The nonzero buffers, work vectors and the arg/res pointer arrays, once."""
         ws = self.work_sizes
-        self._ins = [InputBuffer(n, sp, d) for n, sp, d in
+        real = self.library.real_dtype
+        self._ins = [InputBuffer(n, sp, d, real) for n, sp, d in
                      zip(self.input_names, self.input_sparsity, self._defaults)]
-        self._outs = [OutputBuffer(n, sp) for n, sp in zip(self.output_names, self.output_sparsity)]
+        self._outs = [OutputBuffer(n, sp, real) for n, sp in zip(self.output_names, self.output_sparsity)]
         self.nz_in = tuple(x.nz for x in self._ins)
         self.nz_out = tuple(x.nz for x in self._outs)
         self._loaders = tuple(x.load for x in self._ins)
         self._getters = tuple(x.new for x in self._outs)
         self._writers = tuple(x.write for x in self._outs)
         self._iw = np.zeros(max(ws["sz_iw"], 1), dtype=np.int64 if self.library.int_size == 8 else np.int32)
-        self._w = np.zeros(max(ws["sz_w"], 1), dtype=np.float64)
+        self._w = np.zeros(max(ws["sz_w"], 1), dtype=real)
         # arg/res carry extra slots beyond n_in/n_out that the generated code uses as scratch.
         self._arg = (ctypes.c_void_p * max(ws["sz_arg"], self.n_in, 1))()
         self._res = (ctypes.c_void_p * max(ws["sz_res"], self.n_out, 1))()

@@ -13,6 +13,8 @@ import subprocess
 from pathlib import Path
 from typing import TYPE_CHECKING, Sequence
 
+import numpy as np
+
 from .build import compile_library
 from .errors import HarnessError
 
@@ -36,7 +38,8 @@ class Library:
         self.sources = tuple(Path(s) for s in sources) if sources else ()
         self._functions: dict[str, CFunction] = {}
         self._names: list[str] | None = None
-        self.int_size = self._detect_int_size()
+        self.int_size, self.real_size = self._detect_sizes()
+        self.real_dtype = {8: np.float64, 4: np.float32}[self.real_size]
         self.c_int_t = {8: ctypes.c_longlong, 4: ctypes.c_int}.get(self.int_size)
         if self.c_int_t is None:
             raise HarnessError(f"{self.path.name}: unsupported casadi_int size {self.int_size}")
@@ -85,7 +88,9 @@ class Library:
         return [s[: -len("_n_in")] for s in syms if s.endswith("_n_in")] + \
                [s for s in syms if s.endswith("_casadi_int_size")]
 
-    def _detect_int_size(self) -> int:
+    def _detect_sizes(self) -> tuple[int, int]:
+        """(sizeof casadi_int, sizeof casadi_real): double or float (a float build, vdcgen compile
+        --real float); anything else is refused."""
         cands = self._candidates() or []
         for sym in cands:
             if sym.endswith("_casadi_int_size") and self.has_symbol(sym):
@@ -93,14 +98,16 @@ class Library:
                 fn.restype, fn.argtypes = ctypes.c_int, []
                 size = int(fn())
                 real_sym = sym[: -len("_int_size")] + "_real_size"
+                real = 8
                 if self.has_symbol(real_sym):
                     rf = self.symbol(real_sym)
                     rf.restype, rf.argtypes = ctypes.c_int, []
-                    if int(rf()) != 8:
-                        raise HarnessError(f"{self.path.name}: casadi_real is not double "
-                                           f"(size {int(rf())}); only double is supported")
-                return size
-        return 8    # CasADi's default: long long int
+                    real = int(rf())
+                    if real not in (4, 8):
+                        raise HarnessError(f"{self.path.name}: casadi_real of {real} bytes; only double "
+                                           f"and float are supported")
+                return size, real
+        return 8, 8    # CasADi's defaults: long long int, double
 
     def names(self) -> list[str]:
         """Names of the CasADi functions the library exports (from the sources it was built
