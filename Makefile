@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BENCH_STAMP := $(VENV)/.bench-installed
 
-.PHONY: setup test demo docs-tables sweep bench bench-sweep bench-agreement generated clean
+.PHONY: setup setup-targets test demo docs-tables sweep bench bench-sweep bench-agreement generated clean
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "error: $(PYTHON) not found; set PYTHON=/path/to/python3.11" >&2; exit 2; }
@@ -15,6 +15,10 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 setup: $(STAMP)
+
+# the ARM targets' cross compilers and emulators from Debian's packages (apt-get, as root or with sudo)
+setup-targets:
+	tools/install-targets
 
 # two pytest-xdist workers, each test file on one of them (its module fixtures built once); the
 # compiled objects, libraries and generated code the files share are built once per session

@@ -129,10 +129,12 @@ def cmd_compile(args) -> int:
     from .emit import compile_spec
     t0 = time.perf_counter()
     from .emit.config import EmitConfig
+    from .emit.targets import target
     if not _retune_verified(args.spec, lambda spec: _check_compile_output(spec, args)):
         return 1
     quiet = (lambda *a: None) if args.json else print
-    out, timings = compile_spec(args.spec, args.output, progress=quiet, config=EmitConfig(inline=args.inline, real=args.real), force=args.force)
+    out, timings = compile_spec(args.spec, args.output, progress=quiet, config=EmitConfig(inline=args.inline, real=args.real or target(args.target).real,
+                                                  target=args.target), force=args.force)
     if args.json:
         import json
         manifest = json.loads((Path(out) / "manifest.json").read_text(encoding="utf-8"))
@@ -374,9 +376,12 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("-o", "--output", help="output directory (default generated/<spec name>/)")
     c.add_argument("--inline", choices=["auto", "always", "never"], default="auto",
                    help="expand whole-machine functions into straight-line code (auto: up to 32 joints, the inverse dynamics up to 64)")
-    c.add_argument("--real", choices=["double", "float"], default="double",
-                   help="the C type the code computes in (casadi_real); every bound of the step follows it "
-                        "(docs/c-api.md, On a microcontroller)")
+    c.add_argument("--real", choices=["double", "float"], default=None,
+                   help="the C type the code computes in (casadi_real; default: the target's); every bound of "
+                        "the step follows it (docs/c-api.md, On a microcontroller)")
+    c.add_argument("--target", choices=["host", "armhf", "cortex-m4f"], default="host",
+                   help="the board: also writes its CMake toolchain file, toolchain-TARGET.cmake (cortex-m4f: "
+                        "float by default)")
     c.add_argument("--force", action="store_true",
                    help="replace the output directory even if it holds files vdcgen did not write")
     c.add_argument("--json", action="store_true", help="print the output directory and its files as JSON")

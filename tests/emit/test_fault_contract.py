@@ -39,13 +39,14 @@ def _driver(name: str, ins: list[tuple[str, int]], outs: list[tuple[str, int]],
             diagnostics: list[tuple[str, int]]) -> str:
     """replay inputs.bin [STEPS x inputs], cases.bin [n x (field, entry, value)] -> results.bin: per
     step the code, whether every output and the state are finite, u, state_next, and whether
-    every <name>_diagnostics output is finite, whether all are 0, and the diagnostics' code."""
+    every <name>_diagnostics output is finite, whether all are 0, and the diagnostics' code. The
+    files hold doubles; the step's casadi_real (double or float) is converted entry by entry."""
     n_in = sum(n for f, n in ins if f != "state")
     cases = "\n".join(f"    case {i}: return in->{f};" for i, (f, _) in enumerate(ins))
     fill, off = [], 0
     for f, n in ins:
         if f != "state":
-            fill.append(f"      memcpy(in.{f}, seq + j * {n_in} + {off}, sizeof(double) * {n});")
+            fill.append(f"      load(in.{f}, seq + j * {n_in} + {off}, {n});")
             off += n
     finite = " && ".join(f"all_finite(out.{f}, {n})" for f, n in outs)
     d_finite = " && ".join(f"all_finite(dout.{f}, {n})" for f, n in diagnostics)
@@ -63,14 +64,22 @@ static casadi_real* field({name}_controller_step_in* in, int id) {{
   }}
   return 0;
 }}
-static int all_finite(const double* v, int n) {{
+static void load(casadi_real* to, const double* from, int n) {{
+  int i;
+  for (i = 0; i < n; ++i) to[i] = (casadi_real)from[i];
+}}
+static void store(double* to, const casadi_real* from, int n) {{
+  int i;
+  for (i = 0; i < n; ++i) to[i] = (double)from[i];
+}}
+static int all_finite(const casadi_real* v, int n) {{
   int i;
   for (i = 0; i < n; ++i) if (!isfinite(v[i])) return 0;
   return 1;
 }}
-static int all_zero(const double* v, int n) {{
+static int all_zero(const casadi_real* v, int n) {{
   int i;
-  for (i = 0; i < n; ++i) if (v[i] != 0.0) return 0;
+  for (i = 0; i < n; ++i) if (v[i] != 0) return 0;
   return 1;
 }}
 static double* slurp(const char* path, long* n) {{
@@ -101,17 +110,17 @@ int main(int argc, char** argv) {{
     for (j = 0; j < {STEPS}; ++j) {{
       double rec[6 + {nu} + {ns}];
 {chr(10).join(fill)}
-      if (j == k) field(&in, fid)[entry] = cs[4 * c + 3];
+      if (j == k) field(&in, fid)[entry] = (casadi_real)cs[4 * c + 3];
       rec[0] = (double){name}_step(&in, &out, &ws);
       rec[1] = (double)({finite});
       rec[2] = (double)all_finite(out.state_next, {ns});
-      memcpy(rec + 3, out.u, sizeof(double) * {nu});
-      memcpy(rec + 3 + {nu}, out.state_next, sizeof(double) * {ns});
+      store(rec + 3, out.u, {nu});
+      store(rec + 3 + {nu}, out.state_next, {ns});
       rec[5 + {nu} + {ns}] = (double){name}_diagnostics_eval(&in, &dout, &ws);
       rec[3 + {nu} + {ns}] = (double)({d_finite});
       rec[4 + {nu} + {ns}] = (double)({d_zero});
       fwrite(rec, sizeof(double), 6 + {nu} + {ns}, res);
-      memcpy(in.state, out.state_next, sizeof(double) * {ns});
+      memcpy(in.state, out.state_next, sizeof in.state);
     }}
   }}
   fclose(res);

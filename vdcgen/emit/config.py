@@ -27,12 +27,16 @@ class EmitConfig:
     extra_cflags: tuple[str, ...] = ()
     cache_dir: Path | None = None
     real: str = "double"
+    target: str = "host"            # vdcgen.emit.targets: its CMake toolchain file is written too
 
     def __post_init__(self):
         if self.inline not in INLINE_POLICIES:
             raise ValueError(f"inline must be one of {', '.join(INLINE_POLICIES)}, not {self.inline!r}")
         if self.real not in SCALARS:
             raise ValueError(f"real must be one of {', '.join(SCALARS)}, not {self.real!r}")
+        from .targets import TARGETS
+        if self.target not in TARGETS:
+            raise ValueError(f"target must be one of {', '.join(TARGETS)}, not {self.target!r}")
 
     @property
     def scalar(self) -> Scalar:

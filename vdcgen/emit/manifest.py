@@ -58,7 +58,8 @@ def _faults_doc(model) -> dict:
 
 def manifest(model, functions: list[EmittedFunction], files: list[str], composition: str,
              sha256: dict[str, str] | None = None, build_products: list[str] | None = None,
-             user_edited: list[str] | None = None, c_sources: list[str] | None = None, scalar=None) -> str:
+             user_edited: list[str] | None = None, c_sources: list[str] | None = None, scalar=None,
+             target: str = "host") -> str:
     """The manifest text. `files`: everything vdcgen wrote (the ownership record of the directory);
     `sha256`: each of those files' hash but the manifest's (to tell a user's edit);
     `build_products`: what the Makefile builds there (also vdcgen's to replace); `c_sources`: the
@@ -74,6 +75,7 @@ def manifest(model, functions: list[EmittedFunction], files: list[str], composit
         "spec": {"name": spec.name, "sha256": spec.source_sha256},
         "sample_time_s": spec.sample_time,
         "composition": composition,
+        "target": target,
         "real": {"type": scalar.name, "bytes": scalar.size, "finite_max": scalar.finite_max, "tiny": scalar.tiny,
                  "epsilon": scalar.eps, "rtol": scalar.rtol},
         "functions": [{

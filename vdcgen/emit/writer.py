@@ -66,6 +66,10 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
                  "Makefile": makefile(model.name, units),
                  "CMakeLists.txt": cmake_lists(model.name, __version__, units),
                  f"{model.name}.pc.in": pkg_config(model.name, __version__)}
+        cfg = as_config(config)
+        if cfg.target != "host":           # the board's compiler and flags for CMake (vdcgen.emit.targets)
+            from .targets import target, toolchain_file
+            files[f"toolchain-{cfg.target}.cmake"] = toolchain_file(target(cfg.target))
         for fname, text in files.items():
             (tmp / fname).write_text(text)
         written = list(files) + write_casadi(tmp, functions)
@@ -75,7 +79,7 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
         hashes = {f: _sha256(tmp / f) for f in sorted(written)}      # what is really in the directory
         (tmp / MANIFEST).write_text(manifest(model, functions, written + [MANIFEST], timings["composition"],
                                              hashes, build_products(model.name, units), kept, units,
-                                             as_config(config).scalar))
+                                             as_config(config).scalar, as_config(config).target))
         timings["codegen_s"] = time.perf_counter() - t0
         timings["c_lines"] = sum(c.count("\n") for c in c_srcs.values())
 

@@ -1,0 +1,139 @@
+"""The emitted C on the ARM targets (issue 25, vdcgen/emit/targets.py), under emulation: the fault
+contract's replay (tests/emit/test_fault_contract.py: a valid sequence, then every fault case) run
+on 32-bit ARM Linux under qemu-user gives the x86-64 build's codes, commands and states to 1e-12;
+the float build compiles for the Cortex-M4F warning-free. Each skips, with the command that
+installs the tools, where they are missing (tools/install-targets; .ci/run runs it)."""
+import subprocess
+
+import numpy as np
+import pytest
+
+from vdcgen.controller.layout import state_layout
+from vdcgen.controller.step import Controller, command_limit
+from vdcgen.emit.config import EmitConfig
+from vdcgen.emit.manifest import c_sources
+from vdcgen.emit.targets import MPS2_AN386, TARGETS, toolchain_file
+from vdcgen.emit.writer import write_directory
+
+from ..controller.variants import variant
+from .conftest import PEDANTIC
+from .test_fault_contract import FAULT_AT, STEPS, _cases, _driver, _sequence
+
+SPECS = ("hydraulic_2dof", "panda")       # cylinders and pressures; torque actuators and rotations
+
+
+def _build(t, d, name, out, sources, extra=()):
+    """A program for target t (-O1: the replay compares arithmetic, not speed)."""
+    cmd = [t.cc, "-std=c99", "-O1", *t.flags, *PEDANTIC, f"-I{d}", *extra, *map(str, sources), "-lm", "-o", str(out)]
+    if t.static:
+        cmd.insert(1, "-static")
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0, f"{t.name}: {r.stderr[-3000:]}"
+    return out
+
+
+def _run(t, exe, d):
+    r = subprocess.run([*t.runner, str(exe), str(d / "inputs.bin"), str(d / "cases.bin"), str(d / "results.bin")],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, f"{t.name}: exit {r.returncode}: {r.stderr[-2000:]}"
+    return np.fromfile(d / "results.bin")
+
+
+def _replay(model, tmp_path, config=None):
+    """The fault contract's replay of `model` in tmp_path: (the generated directory, the driver and
+    the C files, the number of runs: the valid one and every fault case)."""
+    gen = tmp_path / "gen"
+    write_directory(model, gen, progress=lambda *a: None, **({"config": config} if config else {}))
+    ctl = Controller(model)
+    step, diag = ctl.step_function(), ctl.diagnostics_function()
+    ins = [(step.name_in(i), step.nnz_in(i)) for i in range(step.n_in())]
+    outs = [(step.name_out(i), step.nnz_out(i)) for i in range(step.n_out())]
+    (tmp_path / "driver.c").write_text(_driver(model.name, ins, outs, [
+        (diag.name_out(i), diag.nnz_out(i)) for i in range(diag.n_out()) if diag.name_out(i) != "fault"]))
+    seq = _sequence(model)
+    np.concatenate([seq[f] for f, _ in ins if f != "state"], axis=1).astype(float).tofile(tmp_path / "inputs.bin")
+    cases = _cases(model, ins)
+    fid = {f: i for i, (f, _) in enumerate(ins)}
+    np.array([(-1, 0, 0, 0.0)] + [(FAULT_AT, fid[f], e, v) for _, f, e, v, _ in cases], float).tofile(
+        tmp_path / "cases.bin")
+    return gen, [tmp_path / "driver.c", *c_sources(gen)], len(cases) + 1
+
+
+@pytest.mark.parametrize("name", SPECS)
+def test_the_replay_on_32_bit_arm_linux_equals_x86_64(name, tmp_path):
+    arm = TARGETS["armhf"]
+    why = arm.missing()
+    if why:
+        pytest.skip(why)
+    model = variant(name, {})
+    gen, sources, runs = _replay(model, tmp_path)
+    results = {}
+    for t in (TARGETS["host"], arm):
+        exe = _build(t, gen, model.name, tmp_path / f"replay-{t.name}", sources)
+        results[t.name] = _run(t, exe, tmp_path).reshape(runs, STEPS, -1)
+    host, got = results["host"], results["armhf"]
+    assert np.array_equal(host[..., 0], got[..., 0]), "the fault codes differ"
+    scale = np.maximum(np.abs(host), 1.0)
+    err = float(np.max(np.abs(got - host) / scale))
+    print(f"{name}: 32-bit ARM against x86-64, largest relative difference {err:.2e} over {runs} runs")
+    assert err <= 1e-12, f"{name}: the 32-bit ARM replay differs from x86-64 by {err:.2e}"
+    assert np.any(host[0, :, 0] == 0) and np.any(host[1:, FAULT_AT, 0] != 0)      # valid steps and faults
+
+
+# the float step on the Cortex-M4F against the same float C on x86-64: glibc's and newlib's float
+# libm (sinf, sqrtf, ...) round differently by an ulp here and there, and the replay carries it on.
+# Measured: commands within 2.9e-4 of full scale (the rig), the estimates θ̂ within 4e-4; the
+# difference quotients (df_pr, q̈_r: an ulp of a force over Ts) differ by up to 10 %
+M4F_COMMAND_BOUND = 1e-3          # |Δu| over full scale (a valve's 1, an effort limit)
+M4F_ESTIMATE_BOUND = 1e-3         # |Δθ̂| over max(|θ̂|, 1)
+
+
+@pytest.mark.parametrize("name", SPECS)
+def test_the_float_replay_on_a_cortex_m4f_under_qemu_equals_the_host_float_build(name, tmp_path):
+    """The fault contract's replay of the float build on QEMU's mps2-an386 (semihosting): the same
+    fault codes as the float C on x86-64 at every step of every case (NaN, ±Inf, ranges), every
+    output finite, commands within M4F_COMMAND_BOUND of full scale, θ̂ within M4F_ESTIMATE_BOUND."""
+    m4 = TARGETS["cortex-m4f"]
+    why = m4.missing()
+    if why:
+        pytest.skip(why)
+    model = variant(name, {})
+    gen, sources, runs = _replay(model, tmp_path, EmitConfig(real="float", target="cortex-m4f"))
+    host = _run(TARGETS["host"], _build(TARGETS["host"], gen, model.name, tmp_path / "replay-host", sources),
+                tmp_path).reshape(runs, STEPS, -1)
+    exe = _build(m4, gen, model.name, tmp_path / "replay.elf",
+                 [MPS2_AN386["startup"], *sources],
+                 ("-DVDCGEN_ARGV={\"replay\",\"inputs.bin\",\"cases.bin\",\"results.bin\"}",
+                  *MPS2_AN386["link"], "-T", str(MPS2_AN386["linker_script"])))
+    (tmp_path / "results.bin").unlink()
+    r = subprocess.run([*MPS2_AN386["machine"], str(exe)], capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert r.returncode == 0, f"exit {r.returncode}: {(r.stdout + r.stderr)[-2000:]}"
+    got = np.fromfile(tmp_path / "results.bin").reshape(runs, STEPS, -1)
+    assert np.array_equal(host[..., 0], got[..., 0]), "the fault codes differ"
+    assert np.all(got[..., 1] == 1) and np.all(got[..., 2] == 1), "a non-finite output or state on the M4F"
+    nu = model.n_dof
+    full = np.array([command_limit(j) for j in model.joints], float)
+    du = float(np.max(np.abs(got[..., 3:3 + nu] - host[..., 3:3 + nu]) / full))
+    theta = [i for b in state_layout(model).blocks if "theta" in b.name.split(".")[-1]
+             for i in range(3 + nu + b.start, 3 + nu + b.start + b.size)]
+    dtheta = float(np.max(np.abs(got[..., theta] - host[..., theta]) / np.maximum(np.abs(host[..., theta]), 1.0)))
+    print(f"{name}: Cortex-M4F against x86-64 (float) over {runs} runs: |du| {du:.2e} of full scale, "
+          f"|dtheta| {dtheta:.2e}")
+    assert du <= M4F_COMMAND_BOUND and dtheta <= M4F_ESTIMATE_BOUND, (du, dtheta)
+
+
+@pytest.mark.parametrize("name", SPECS)
+def test_the_float_build_compiles_for_the_cortex_m4f_warning_free(name, tmp_path):
+    """Every unit of the float build, with the M4F's flags and the conversion warnings (a double
+    operation would be software floating point there)."""
+    m4 = TARGETS["cortex-m4f"]
+    if m4.missing():
+        pytest.skip(m4.missing())
+    model = variant(name, {})
+    gen = tmp_path / "gen"
+    write_directory(model, gen, progress=lambda *a: None, config=EmitConfig(real="float", target="cortex-m4f"))
+    assert (gen / "toolchain-cortex-m4f.cmake").read_text() == toolchain_file(m4)
+    for src in c_sources(gen):
+        r = subprocess.run([m4.cc, "-std=c99", *m4.flags, *PEDANTIC, "-Wdouble-promotion", "-Wfloat-conversion",
+                            "-c", str(src), "-o", str(tmp_path / f"{src.stem}.o")], capture_output=True, text=True)
+        assert r.returncode == 0, f"{src.name}: {r.stderr[-3000:]}"

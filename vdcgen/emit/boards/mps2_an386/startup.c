@@ -1,0 +1,44 @@
+/* startup.c: a Cortex-M4F start-up for QEMU's mps2-an386 board with semihosting (newlib's rdimon:
+ * stdio and files through the debugger, here QEMU). Shipped by vdcgen (vdcgen/emit/targets.py) for
+ * running the generated controller under emulation; on a real board use its vendor's start-up.
+ *
+ * The vector table holds the initial stack pointer and the reset handler; the reset handler
+ * enables the FPU (CP10 and CP11 in CPACR), copies .data, clears .bss, opens the semihosting
+ * handles and calls main(argc, argv) with VDCGEN_ARGV, then exits through semihosting. */
+#include <stdlib.h>
+
+extern unsigned long __etext, __data_start__, __data_end__, __bss_start__, __bss_end__;
+extern void __stack_top(void);     /* the linker script's address, declared as a function so that
+                                      the vector table holds it without an object-to-function cast */
+extern int main(int argc, char** argv);
+extern void initialise_monitor_handles(void);
+void reset_handler(void);
+void fault_handler(void);
+void _init(void);
+void _fini(void);
+
+#ifndef VDCGEN_ARGV
+#define VDCGEN_ARGV { "main" }
+#endif
+static char* argv[] = VDCGEN_ARGV;
+
+void fault_handler(void) { exit(99); }     /* a hard fault, bus fault, ...: exit code 99 */
+void _init(void) {}                        /* no constructors in C99 code */
+void _fini(void) {}
+
+__attribute__((section(".isr_vector"), used))
+void (*const vectors[16])(void) = {
+  __stack_top, reset_handler, fault_handler, fault_handler, fault_handler, fault_handler,
+  fault_handler, 0, 0, 0, 0, fault_handler, fault_handler, 0, fault_handler, fault_handler };
+
+void reset_handler(void) {
+  volatile unsigned long* cpacr = (volatile unsigned long*)0xE000ED88;
+  unsigned long* src = &__etext;
+  unsigned long* dst = &__data_start__;
+  *cpacr |= (0xFUL << 20);
+  __asm volatile ("dsb\n isb");
+  while (dst < &__data_end__) *dst++ = *src++;
+  for (dst = &__bss_start__; dst < &__bss_end__;) *dst++ = 0;
+  initialise_monitor_handles();
+  exit(main((int)(sizeof argv / sizeof argv[0]), argv));
+}
