@@ -21,13 +21,16 @@ scaling study; writes bench/results.json and prints each part's table.
    checked against pinocchio.rnea and crba, in MuJoCo's Python loop (a PD; vdcgen's controller
    step; Euler and RK4) next to vdcgen's compiled loop of the same scenario. `mujoco`; skipped with
    its reason when mujoco cannot be imported.
-8. Agreement (bench/agreement.py, only with --only agreement: every case takes two fresh
+8. Embedded (bench/embedded.py): every shipped spec's float step for the Cortex-M4F: the stack of its
+   call tree, its code bytes, and its instructions per step on QEMU's mps2-an386 (-icount), with
+   the implied time at 168 MHz against Ts. `embedded`; skipped with its reason without the ARM tools.
+9. Agreement (bench/agreement.py, only with --only agreement: every case takes two fresh
    processes): `check --scenario`'s closed-loop verdict against `simulate`'s oscillation over the
    shipped specs' scenarios in five variants each; bench/agreement.json and bench/agreement.md.
    `agreement` in results.json.
 
-Options: --only PART ... and --skip PART ... (parts: side-by-side, end-to-end, simulate, loop, mujoco, specs, scaling,
-faults, agreement; the stored results of the parts not run are kept), --no-scaling, --scaling-only, --ns N ...,
+Options: --only PART ... and --skip PART ... (parts: side-by-side, end-to-end, simulate, loop, mujoco, embedded, specs,
+scaling, faults, agreement; the stored results of the parts not run are kept), --no-scaling, --scaling-only, --ns N ...,
 --lagrangian-budget SECONDS, --rounds R. Run from the repository: `python -m bench` or
 `python bench/run.py`.
 """
@@ -42,14 +45,15 @@ from pathlib import Path
 if __package__ in (None, ""):                       # `python bench/run.py`: the repository on the path
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench import agreement, endtoend, faults, loop, mujoco_baseline, scaling, side_by_side, specs   # noqa: E402
+from bench import agreement, embedded, endtoend, faults, loop, mujoco_baseline, scaling, side_by_side, specs   # noqa: E402
 from bench.cpp import MissingDependency             # noqa: E402
 from bench.plot import plot                          # noqa: E402
 from bench.report import table                       # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results.json"
 PLOT = RESULTS.with_name("scaling.png")
-PARTS = ("side-by-side", "end-to-end", "simulate", "loop", "mujoco", "specs", "scaling", "faults", "agreement")
+PARTS = ("side-by-side", "end-to-end", "simulate", "loop", "mujoco", "embedded", "specs", "scaling", "faults",
+         "agreement")
 ON_REQUEST = ("simulate", "agreement")               # run only when named (end-to-end holds simulate)
 
 
@@ -123,6 +127,16 @@ def main(argv=None) -> int:
         tables.append(loop.tables(lr))
         say(tables[-1])
         _save(result)
+    if "embedded" in args.parts:
+        why = embedded.missing()
+        if why:
+            say(f"the Cortex-M4F: skipped: {why}")
+        else:
+            say("the step on a Cortex-M4F (float, QEMU mps2-an386): stack, code, instructions per step ...")
+            result["embedded"] = embedded.run(progress=say)
+            tables.append(embedded.table(result["embedded"]))
+            say(tables[-1])
+            _save(result)
     if "mujoco" in args.parts:
         why = mujoco_baseline.missing()
         if why:

@@ -237,7 +237,9 @@ if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")   # the Makefile's CFLAGS; -O2 after
   endif()
 endif()
 
-if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+# the example, built alone and not for bare metal (a board links it with its own start-up:
+# docs/c-api.md, On a microcontroller)
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR AND NOT CMAKE_SYSTEM_NAME STREQUAL "Generic")
   add_executable({name}_example example_main.c)
   target_link_libraries({name}_example PRIVATE {name}::{name})
 endif()
