@@ -700,7 +700,7 @@ typedef char crane_3dof_params_size_check[(sizeof(crane_3dof_params) == CRANE_3D
 #define CRANE_3DOF_PARAMS_POSITIVITY 2  /* D_d, K_d, Lambda_f, Lambda_chi not > 0, a rho, k_x or k_f or the Jacobian damping < 0, or a K_A not symmetric positive definite */
 #define CRANE_3DOF_PARAMS_LEMMA_6 4  /* neither Condition 1 (P-32), (P-33) nor Lemma 6's (P-35) Lambda_f >= D_d^-1 and (P-36) Lambda_chi <= K_d Lambda_f */
 #define CRANE_3DOF_PARAMS_ORIENTATION 8  /* A1 = 2 D_d Lf K_d - Lchi D_d - K_d differs across the rotational axes ((P-47) unproved, E-35) */
-#define CRANE_3DOF_PARAMS_FILTER 16  /* a filter cutoff whose alpha = exp(-2 pi f_c Ts) of the low-pass (E-25) is not strictly between 0 and 1 as double computes it (f_c <= 0, or so small or large that it rounds to 1 or 0) */
+#define CRANE_3DOF_PARAMS_FILTER 16  /* a filter cutoff whose alpha = exp(-2 pi f_c Ts) of the low-pass (E-25) is not strictly between 0 and 1 as the emitted type computes it (f_c <= 0, or so small or large that it rounds to 1 or 0) */
 #define CRANE_3DOF_PARAMS_BOUNDS 32  /* a projection bound theta_lo above theta_hi (P-3) */
 #define CRANE_3DOF_PARAMS_RETUNE_BOX 64  /* a gain outside the box vdcgen compile verified (the spec's retune:, default its own values; condition_1 as the spec's) */
 #define CRANE_3DOF_PARAMS_OVERFLOW 128  /* Lambda_f (P-32) or Lambda_chi (P-33) so large that (P-31) at the largest errors the step accepts leaves the step's finite range (e.g. a D_d near 0) */

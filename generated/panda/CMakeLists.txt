@@ -12,10 +12,13 @@ endif()
 add_library(panda STATIC panda.c panda_controller_step.c panda_diagnostics.c)
 add_library(panda::panda ALIAS panda)
 set_target_properties(panda PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
-                      POSITION_INDEPENDENT_CODE ON PUBLIC_HEADER panda.h)
+                      PUBLIC_HEADER panda.h)
+if(NOT CMAKE_SYSTEM_NAME STREQUAL "Generic")   # bare metal (a board): no PIC, 9 % less code on a Cortex-M4F
+  set_target_properties(panda PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
 target_include_directories(panda PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-if(UNIX)
+if(UNIX OR CMAKE_SYSTEM_NAME STREQUAL "Generic")   # libm: glibc's, or newlib's on a board
   target_link_libraries(panda PUBLIC m)
 endif()
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")   # the Makefile's CFLAGS; -O2 after Release's -O3

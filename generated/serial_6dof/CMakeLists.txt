@@ -12,10 +12,13 @@ endif()
 add_library(serial_6dof STATIC serial_6dof.c serial_6dof_controller_step.c serial_6dof_diagnostics.c)
 add_library(serial_6dof::serial_6dof ALIAS serial_6dof)
 set_target_properties(serial_6dof PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
-                      POSITION_INDEPENDENT_CODE ON PUBLIC_HEADER serial_6dof.h)
+                      PUBLIC_HEADER serial_6dof.h)
+if(NOT CMAKE_SYSTEM_NAME STREQUAL "Generic")   # bare metal (a board): no PIC, 9 % less code on a Cortex-M4F
+  set_target_properties(serial_6dof PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
 target_include_directories(serial_6dof PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-if(UNIX)
+if(UNIX OR CMAKE_SYSTEM_NAME STREQUAL "Generic")   # libm: glibc's, or newlib's on a board
   target_link_libraries(serial_6dof PUBLIC m)
 endif()
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")   # the Makefile's CFLAGS; -O2 after Release's -O3

@@ -104,6 +104,7 @@ int main(int argc, char** argv) {{
   seq = slurp(argv[1], &n_seq);
   cs = slurp(argv[2], &n_cases);
   res = fopen(argv[3], "wb");
+  if (!res || setvbuf(res, 0, _IOFBF, 1 << 16) != 0) return 6;    /* one write a 64 KB: semihosting traps are slow */
   for (c = 0; c < n_cases / 4; ++c) {{
     int j, k = (int)cs[4 * c], fid = (int)cs[4 * c + 1], entry = (int)cs[4 * c + 2];
     {name}_init(in.state);

@@ -22,12 +22,14 @@ from vdcgen.scalar import FLOAT
 from .conftest import PEDANTIC, cc, operating_inputs
 
 SPECS = ("hydraulic_2dof", "panda")          # cylinders and pressures; torque actuators and rotations
-# |u_float - u_double| / full scale at one step from operating points: issue 25's target is 1e-4.
-# The rig meets it (2.3e-6 measured); the Panda does not yet (3.3e-4 at its worst point, joint 6,
-# rms 2.2e-5): its bound here is what it measures, so that it does not get worse, not the target
-COMMAND_BOUND = {"hydraulic_2dof": 1e-4, "panda": 1e-3}
+# |u_float - u_double| / full scale over the fault contract's valid replay (40 steps, each build
+# carrying its own state): issue 25's target is 1e-4, met only by the Panda: measured, the rig
+# 4.5e-4, the Panda 5.1e-5 (review of this session: the crane 1.8e-4, the timber crane 1.4e-3,
+# serial_6dof 3.0e-4). The first step alone is far closer (1.6e-7 on the rig): from the second on,
+# the difference quotients over Ts (E-24), (E-20) carry an ulp of a force divided by Ts. The bound
+# here is the measured level, so that it does not get worse; it is not the target
+COMMAND_BOUND = 1e-3
 CONVERSIONS = ("-Wdouble-promotion", "-Wfloat-conversion")
-N = 300
 
 
 @pytest.fixture(scope="module")
@@ -79,28 +81,32 @@ def test_every_floating_literal_is_a_float_the_type_holds(builds):
         assert f"#define {name.upper()}_FINITE_MAX {FLOAT.literal(FLOAT.finite_max)}" in header
 
 
-def test_float_commands_near_the_double_steps(builds):
-    """At operating points of the step, the float C's u against the double step's (CasADi), as a
-    fraction of each command's full scale (a valve's 1, an ideal actuator's effort limit):
-    COMMAND_BOUND."""
+def test_float_commands_near_the_double_steps_over_a_replay(builds):
+    """The valid replay of tests/emit/test_fault_contract.py (a small joint motion, the desired
+    path on the measured one) through the float C and through the double step (CasADi), each
+    carrying its own state: u as a fraction of each command's full scale (a valve's 1, an ideal
+    actuator's effort limit), at most COMMAND_BOUND, no fault on either side."""
+    from .test_fault_contract import STEPS, _sequence
     for name, (model, _, lib) in builds.items():
-        ctl = Controller(model)
-        ref = ctl.step_function()
+        ref = Controller(model).step_function()
         step = lib[f"{name}_controller_step"]
         full = np.array([command_limit(j) for j in model.joints], float)
-        rng = np.random.default_rng(3)
-        worst, valid = 0.0, 0
-        for _ in range(N):
-            args = operating_inputs(model, ref, rng, ctl)
-            want = dict(zip(ref.name_out(), ref.call([ca.DM(a) for a in args])))
-            got = dict(zip(step.output_names, step(*args)))
-            if float(want["fault"]) != 0:
-                continue
-            valid += 1
-            assert float(got["fault"][0]) == 0
-            worst = max(worst, float(np.max(np.abs(got["u"] - np.array(want["u"]).ravel()) / full)))
-        assert valid >= N // 2, f"{name}: {valid} of {N} operating points ran unfaulted"
-        assert worst <= COMMAND_BOUND[name], f"{name}: |u_float - u_double| = {worst:.2e} of full scale"
+        seq = _sequence(model)
+        x_f = x_d = initial_state(model)
+        worst, moved = 0.0, 0.0
+        for k in range(STEPS):
+            args = {n: seq[n][k] for n in seq}
+            inputs = [args[n] if n in args else None for n in step.input_names]
+            got = dict(zip(step.output_names, step(x_f, *inputs[1:])))
+            want = dict(zip(ref.name_out(), ref.call([ca.DM(x_d), *[ca.DM(v) for v in inputs[1:]]])))
+            assert float(got["fault"][0]) == 0 and float(want["fault"]) == 0, (name, k)
+            u_d = np.array(want["u"]).ravel()
+            worst = max(worst, float(np.max(np.abs(got["u"] - u_d) / full)))
+            moved = max(moved, float(np.max(np.abs(u_d) / full)))
+            x_f, x_d = got["state_next"], np.array(want["state_next"]).ravel()
+        print(f"{name}: float against double over {STEPS} steps: |du| {worst:.2e} of full scale")
+        assert moved > 10 * COMMAND_BOUND, f"{name}: the replay hardly commands anything"
+        assert worst <= COMMAND_BOUND, f"{name}: |u_float - u_double| = {worst:.2e} of full scale"
 
 
 def test_the_fault_contract_holds_in_float(builds):

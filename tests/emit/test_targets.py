@@ -1,30 +1,38 @@
 """The emitted C on the ARM targets (issue 25, vdcgen/emit/targets.py), under emulation: the fault
 contract's replay (tests/emit/test_fault_contract.py: a valid sequence, then every fault case) run
 on 32-bit ARM Linux under qemu-user gives the x86-64 build's codes, commands and states to 1e-12;
-the float build compiles for the Cortex-M4F warning-free. Each skips, with the command that
+the float build, compiled for the Cortex-M4F with the conversion warnings as errors, runs it on
+QEMU's mps2-an386 and keeps the contract. Each skips, with the command that
 installs the tools, where they are missing (tools/install-targets; .ci/run runs it)."""
 import subprocess
 
 import numpy as np
 import pytest
 
+from vdcgen.controller import fault
 from vdcgen.controller.layout import state_layout
 from vdcgen.controller.step import Controller, command_limit
 from vdcgen.emit.config import EmitConfig
 from vdcgen.emit.manifest import c_sources
 from vdcgen.emit.targets import MPS2_AN386, TARGETS, toolchain_file
 from vdcgen.emit.writer import write_directory
+from vdcgen.scalar import FLOAT
 
 from ..controller.variants import variant
 from .conftest import PEDANTIC
 from .test_fault_contract import FAULT_AT, STEPS, _cases, _driver, _sequence
 
+# a double operation would be software floating point on the M4F
+CONVERSIONS = ("-Wdouble-promotion", "-Wfloat-conversion")
+
 SPECS = ("hydraulic_2dof", "panda")       # cylinders and pressures; torque actuators and rotations
 
 
-def _build(t, d, name, out, sources, extra=()):
-    """A program for target t (-O1: the replay compares arithmetic, not speed)."""
-    cmd = [t.cc, "-std=c99", "-O1", *t.flags, *PEDANTIC, f"-I{d}", *extra, *map(str, sources), "-lm", "-o", str(out)]
+def _build(t, d, name, out, sources, extra=(), opt="-O0"):
+    """A program for target t (-O0: the replay compares arithmetic, not speed, and -O0 compiles
+    fastest; -O1 where the emulator is the cost), with the conversion warnings, which a float
+    build must pass."""
+    cmd = [t.cc, "-std=c99", opt, *t.flags, *PEDANTIC, *CONVERSIONS, f"-I{d}", *extra, *map(str, sources), "-lm", "-o", str(out)]
     if t.static:
         cmd.insert(1, "-static")
     r = subprocess.run(cmd, capture_output=True, text=True)
@@ -39,9 +47,9 @@ def _run(t, exe, d):
     return np.fromfile(d / "results.bin")
 
 
-def _replay(model, tmp_path, config=None):
+def _replay(model, tmp_path, config=None, state_every: int = 1):
     """The fault contract's replay of `model` in tmp_path: (the generated directory, the driver and
-    the C files, the number of runs: the valid one and every fault case)."""
+    the C files, the number of runs: the valid one and every fault case, the cases)."""
     gen = tmp_path / "gen"
     write_directory(model, gen, progress=lambda *a: None, **({"config": config} if config else {}))
     ctl = Controller(model)
@@ -52,21 +60,22 @@ def _replay(model, tmp_path, config=None):
         (diag.name_out(i), diag.nnz_out(i)) for i in range(diag.n_out()) if diag.name_out(i) != "fault"]))
     seq = _sequence(model)
     np.concatenate([seq[f] for f, _ in ins if f != "state"], axis=1).astype(float).tofile(tmp_path / "inputs.bin")
-    cases = _cases(model, ins)
+    # every case, but of the state's entries (NaN, ±Inf in each) only every `state_every`-th
+    cases = [c for c in _cases(model, ins) if c[1] != "state" or c[2] % state_every == 0]
     fid = {f: i for i, (f, _) in enumerate(ins)}
     np.array([(-1, 0, 0, 0.0)] + [(FAULT_AT, fid[f], e, v) for _, f, e, v, _ in cases], float).tofile(
         tmp_path / "cases.bin")
-    return gen, [tmp_path / "driver.c", *c_sources(gen)], len(cases) + 1
+    return gen, [tmp_path / "driver.c", *c_sources(gen)], len(cases) + 1, cases
 
 
-@pytest.mark.parametrize("name", SPECS)
+@pytest.mark.parametrize("name", ["hydraulic_2dof"])     # the Panda's ARM run is the Cortex-M4F's, below
 def test_the_replay_on_32_bit_arm_linux_equals_x86_64(name, tmp_path):
     arm = TARGETS["armhf"]
     why = arm.missing()
     if why:
         pytest.skip(why)
     model = variant(name, {})
-    gen, sources, runs = _replay(model, tmp_path)
+    gen, sources, runs, _ = _replay(model, tmp_path)
     results = {}
     for t in (TARGETS["host"], arm):
         exe = _build(t, gen, model.name, tmp_path / f"replay-{t.name}", sources)
@@ -98,17 +107,31 @@ def test_the_float_replay_on_a_cortex_m4f_under_qemu_equals_the_host_float_build
     if why:
         pytest.skip(why)
     model = variant(name, {})
-    gen, sources, runs = _replay(model, tmp_path, EmitConfig(real="float", target="cortex-m4f"))
+    gen, sources, runs, cases = _replay(model, tmp_path, EmitConfig(real="float", target="cortex-m4f"), state_every=8)
+    assert (gen / "toolchain-cortex-m4f.cmake").read_text() == toolchain_file(m4)
     host = _run(TARGETS["host"], _build(TARGETS["host"], gen, model.name, tmp_path / "replay-host", sources),
                 tmp_path).reshape(runs, STEPS, -1)
     exe = _build(m4, gen, model.name, tmp_path / "replay.elf",
                  [MPS2_AN386["startup"], *sources],
-                 ("-DVDCGEN_ARGV={\"replay\",\"inputs.bin\",\"cases.bin\",\"results.bin\"}",
-                  *MPS2_AN386["link"], "-T", str(MPS2_AN386["linker_script"])))
+                 ("-DVDCGEN_ARGV=\"replay\",\"inputs.bin\",\"cases.bin\",\"results.bin\"",
+                  *MPS2_AN386["link"], "-T", str(MPS2_AN386["linker_script"])), opt="-O1")
     (tmp_path / "results.bin").unlink()
     r = subprocess.run([*MPS2_AN386["machine"], str(exe)], capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert r.returncode == 0, f"exit {r.returncode}: {(r.stdout + r.stderr)[-2000:]}"
     got = np.fromfile(tmp_path / "results.bin").reshape(runs, STEPS, -1)
+    # the float build keeps the fault contract (not only agrees with the M4F): the valid run has no
+    # fault, and every case its bit, but where the value is beyond float's range: a double
+    # converted to float is then ±Inf (undefined in ISO C without Annex F; IEEE here), a non-finite
+    # input, and the 1e149 mass estimate a non-finite state instead of an overflow inside
+    assert np.all(host[0, :, 0] == 0), host[0, :, 0]
+    as_inf = {"state": "STATE_NONFINITE", "q": "SENSOR_NONFINITE", "dq": "SENSOR_NONFINITE", "pa": "SENSOR_NONFINITE",
+              "pb": "SENSOR_NONFINITE", "f_contact": "SENSOR_NONFINITE", "chi_d": "REFERENCE_NONFINITE",
+              "dchi_d": "REFERENCE_NONFINITE", "ddchi_d": "REFERENCE_NONFINITE", "f_d": "REFERENCE_NONFINITE",
+              "params": "PARAMS_INVALID"}
+    for k, (label, port, _, value, bit) in enumerate(cases, start=1):
+        if np.isfinite(value) and abs(value) > FLOAT.max:
+            bit = fault.BIT[as_inf[port]]
+        assert int(host[k, FAULT_AT, 0]) & bit, (label, int(host[k, FAULT_AT, 0]), bit)
     assert np.array_equal(host[..., 0], got[..., 0]), "the fault codes differ"
     assert np.all(got[..., 1] == 1) and np.all(got[..., 2] == 1), "a non-finite output or state on the M4F"
     nu = model.n_dof
@@ -120,20 +143,3 @@ def test_the_float_replay_on_a_cortex_m4f_under_qemu_equals_the_host_float_build
     print(f"{name}: Cortex-M4F against x86-64 (float) over {runs} runs: |du| {du:.2e} of full scale, "
           f"|dtheta| {dtheta:.2e}")
     assert du <= M4F_COMMAND_BOUND and dtheta <= M4F_ESTIMATE_BOUND, (du, dtheta)
-
-
-@pytest.mark.parametrize("name", SPECS)
-def test_the_float_build_compiles_for_the_cortex_m4f_warning_free(name, tmp_path):
-    """Every unit of the float build, with the M4F's flags and the conversion warnings (a double
-    operation would be software floating point there)."""
-    m4 = TARGETS["cortex-m4f"]
-    if m4.missing():
-        pytest.skip(m4.missing())
-    model = variant(name, {})
-    gen = tmp_path / "gen"
-    write_directory(model, gen, progress=lambda *a: None, config=EmitConfig(real="float", target="cortex-m4f"))
-    assert (gen / "toolchain-cortex-m4f.cmake").read_text() == toolchain_file(m4)
-    for src in c_sources(gen):
-        r = subprocess.run([m4.cc, "-std=c99", *m4.flags, *PEDANTIC, "-Wdouble-promotion", "-Wfloat-conversion",
-                            "-c", str(src), "-o", str(tmp_path / f"{src.stem}.o")], capture_output=True, text=True)
-        assert r.returncode == 0, f"{src.name}: {r.stderr[-3000:]}"

@@ -60,7 +60,7 @@ CHECK = {
                    "(P-36) Lambda_chi <= K_d Lambda_f"),
     "ORIENTATION": (8, "A1 = 2 D_d Lf K_d - Lchi D_d - K_d differs across the rotational axes ((P-47) unproved, E-35)"),
     "FILTER": (16, "a filter cutoff whose alpha = exp(-2 pi f_c Ts) of the low-pass (E-25) is not strictly "
-                   "between 0 and 1 as double computes it (f_c <= 0, or so small or large that it rounds to 1 or 0)"),
+                   "between 0 and 1 as the emitted type computes it (f_c <= 0, or so small or large that it rounds to 1 or 0)"),
     "BOUNDS": (32, "a projection bound theta_lo above theta_hi (P-3)"),
     "RETUNE_BOX": (64, "a gain outside the box vdcgen compile verified (the spec's retune:, default its own "
                        "values; condition_1 as the spec's)"),

@@ -182,6 +182,9 @@ def run_c_loop(c_files: Sequence[Path | str], function_name: str, inputs: Sequen
     # symbols present and casadi_int's size decide the driver.
     lib_path = compile_library(c_files, **kw)
     lib = load_library(lib_path, sources=c_files)
+    if lib.real_size != 8:       # the driver's buffers are double (a float build: bench/embedded.py times it)
+        raise HarnessError(f"{function_name}: casadi_real is {lib.real_size} bytes; the C timing loop "
+                           f"times double builds only")
     f = CFunction(lib, function_name)
     try:
         f.load_inputs(list(inputs))

@@ -4,7 +4,8 @@
  *
  * The vector table holds the initial stack pointer and the reset handler; the reset handler
  * enables the FPU (CP10 and CP11 in CPACR), copies .data, clears .bss, opens the semihosting
- * handles and calls main(argc, argv) with VDCGEN_ARGV, then exits through semihosting. */
+ * handles and calls main(argc, argv) with VDCGEN_ARGV (a comma-separated list of string literals),
+ * then exits through semihosting. */
 #include <stdlib.h>
 
 extern unsigned long __etext, __data_start__, __data_end__, __bss_start__, __bss_end__;
@@ -18,9 +19,9 @@ void _init(void);
 void _fini(void);
 
 #ifndef VDCGEN_ARGV
-#define VDCGEN_ARGV { "main" }
+#define VDCGEN_ARGV "main"
 #endif
-static char* argv[] = VDCGEN_ARGV;
+static char* argv[] = { VDCGEN_ARGV, 0 };     /* argv[argc] is a null pointer (C99 5.1.2.2.1) */
 
 void fault_handler(void) { exit(99); }     /* a hard fault, bus fault, ...: exit code 99 */
 void _init(void) {}                        /* no constructors in C99 code */
@@ -40,5 +41,5 @@ void reset_handler(void) {
   while (dst < &__data_end__) *dst++ = *src++;
   for (dst = &__bss_start__; dst < &__bss_end__;) *dst++ = 0;
   initialise_monitor_handles();
-  exit(main((int)(sizeof argv / sizeof argv[0]), argv));
+  exit(main((int)(sizeof argv / sizeof argv[0]) - 1, argv));
 }
