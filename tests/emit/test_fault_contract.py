@@ -17,6 +17,7 @@ import subprocess
 import numpy as np
 import pytest
 
+from vdcgen.emit.manifest import c_sources
 from vdcgen.emit.writer import write_directory
 from vdcgen.controller import fault
 from vdcgen.controller.step import Controller, initial_state, state_layout
@@ -245,36 +246,44 @@ def _cases(model, ins):
     return out
 
 
+def write_replay(model, d, config=None, state_every: int = 1):
+    """The replay of `model` in directory d: the generated C in d/gen (with `config`, an EmitConfig),
+    d/driver.c, d/inputs.bin (the valid sequence) and d/cases.bin (the valid run, then every fault
+    case at FAULT_AT; of the state's entries only every `state_every`-th). → (the generated
+    directory, [the driver, the C files], the number of runs, the cases)."""
+    gen = d / "gen"
+    write_directory(model, gen, progress=lambda *a: None, **({"config": config} if config else {}))
+    ctl = Controller(model)
+    step, diag = ctl.step_function(), ctl.diagnostics_function()
+    ins = [(step.name_in(i), step.nnz_in(i)) for i in range(step.n_in())]
+    outs = [(step.name_out(i), step.nnz_out(i)) for i in range(step.n_out())]
+    (d / "driver.c").write_text(_driver(model.name, ins, outs, [
+        (diag.name_out(i), diag.nnz_out(i)) for i in range(diag.n_out()) if diag.name_out(i) != "fault"]))
+    seq = _sequence(model)
+    np.concatenate([seq[f] for f, _ in ins if f != "state"], axis=1).astype(float).tofile(d / "inputs.bin")
+    cases = [c for c in _cases(model, ins) if c[1] != "state" or c[2] % state_every == 0]
+    fid = {f: i for i, (f, _) in enumerate(ins)}
+    np.array([(-1, 0, 0, 0.0)] + [(FAULT_AT, fid[f], e, v) for _, f, e, v, _ in cases], float).tofile(d / "cases.bin")
+    return gen, [d / "driver.c", *c_sources(gen)], len(cases) + 1, cases
+
+
 @pytest.fixture(scope="module", params=["hydraulic_2dof", "hydraulic_2dof_pistons", "crane_3dof", "serial_6dof", "panda"])
 def replay(request, tmp_path_factory, sanitized_object):
     name = request.param
     model = (variant("hydraulic_2dof", {"control.joint_sensors": "pistons"}) if name.endswith("_pistons")
              else variant(name, {}))
     d = tmp_path_factory.mktemp(name)
-    write_directory(model, d / "gen", progress=lambda *a: None)
-    step = Controller(model).step_function()
-    ins = [(step.name_in(i), step.nnz_in(i)) for i in range(step.n_in())]
-    outs = [(step.name_out(i), step.nnz_out(i)) for i in range(step.n_out())]
-    diag = Controller(model).diagnostics_function()
-    drv = d / "driver.c"
-    drv.write_text(_driver(model.name, ins, outs, [(diag.name_out(i), diag.nnz_out(i)) for i in range(diag.n_out())
-                                                   if diag.name_out(i) != "fault"]))
+    gen, sources, runs, cases = write_replay(model, d)
     exe = d / "driver"
-    r = subprocess.run([_cc(), *SANITIZE, *PEDANTIC, f"-I{d / 'gen'}", str(drv),
-                        *map(str, sanitized_object(d / "gen", model.name)), "-lm", "-o", str(exe)], capture_output=True, text=True)
+    r = subprocess.run([_cc(), *SANITIZE, *PEDANTIC, f"-I{gen}", str(sources[0]),
+                        *map(str, sanitized_object(gen, model.name)), "-lm", "-o", str(exe)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    seq = _sequence(model)
-    np.concatenate([seq[f] for f, _ in ins if f != "state"], axis=1).astype(float).tofile(d / "inputs.bin")
-    cases = _cases(model, ins)
-    fid = {f: i for i, (f, _) in enumerate(ins)}
-    table = [(-1, 0, 0, 0.0)] + [(FAULT_AT, fid[f], e, v) for _, f, e, v, _ in cases]
-    np.array(table, float).tofile(d / "cases.bin")
     run = subprocess.run([str(exe), str(d / "inputs.bin"), str(d / "cases.bin"), str(d / "results.bin")],
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == 0 and "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, \
         run.stderr[-3000:]
-    nu, ns = dict(outs)["u"], dict(ins)["state"]
-    res = np.fromfile(d / "results.bin").reshape(len(table), STEPS, 6 + nu + ns)
+    nu = model.n_dof
+    res = np.fromfile(d / "results.bin").reshape(runs, STEPS, -1)
     return model, cases, res, nu
 
 

@@ -11,16 +11,14 @@ import pytest
 
 from vdcgen.controller import fault
 from vdcgen.controller.layout import state_layout
-from vdcgen.controller.step import Controller, command_limit
+from vdcgen.controller.step import command_limit
 from vdcgen.emit.config import EmitConfig
-from vdcgen.emit.manifest import c_sources
 from vdcgen.emit.targets import MPS2_AN386, TARGETS, toolchain_file
-from vdcgen.emit.writer import write_directory
 from vdcgen.scalar import FLOAT
 
 from ..controller.variants import variant
 from .conftest import PEDANTIC
-from .test_fault_contract import FAULT_AT, STEPS, _cases, _driver, _sequence
+from .test_fault_contract import FAULT_AT, STEPS, write_replay
 
 # a double operation would be software floating point on the M4F
 CONVERSIONS = ("-Wdouble-promotion", "-Wfloat-conversion")
@@ -47,27 +45,6 @@ def _run(t, exe, d):
     return np.fromfile(d / "results.bin")
 
 
-def _replay(model, tmp_path, config=None, state_every: int = 1):
-    """The fault contract's replay of `model` in tmp_path: (the generated directory, the driver and
-    the C files, the number of runs: the valid one and every fault case, the cases)."""
-    gen = tmp_path / "gen"
-    write_directory(model, gen, progress=lambda *a: None, **({"config": config} if config else {}))
-    ctl = Controller(model)
-    step, diag = ctl.step_function(), ctl.diagnostics_function()
-    ins = [(step.name_in(i), step.nnz_in(i)) for i in range(step.n_in())]
-    outs = [(step.name_out(i), step.nnz_out(i)) for i in range(step.n_out())]
-    (tmp_path / "driver.c").write_text(_driver(model.name, ins, outs, [
-        (diag.name_out(i), diag.nnz_out(i)) for i in range(diag.n_out()) if diag.name_out(i) != "fault"]))
-    seq = _sequence(model)
-    np.concatenate([seq[f] for f, _ in ins if f != "state"], axis=1).astype(float).tofile(tmp_path / "inputs.bin")
-    # every case, but of the state's entries (NaN, ±Inf in each) only every `state_every`-th
-    cases = [c for c in _cases(model, ins) if c[1] != "state" or c[2] % state_every == 0]
-    fid = {f: i for i, (f, _) in enumerate(ins)}
-    np.array([(-1, 0, 0, 0.0)] + [(FAULT_AT, fid[f], e, v) for _, f, e, v, _ in cases], float).tofile(
-        tmp_path / "cases.bin")
-    return gen, [tmp_path / "driver.c", *c_sources(gen)], len(cases) + 1, cases
-
-
 @pytest.mark.parametrize("name", ["hydraulic_2dof"])     # the Panda's ARM run is the Cortex-M4F's, below
 def test_the_replay_on_32_bit_arm_linux_equals_x86_64(name, tmp_path):
     arm = TARGETS["armhf"]
@@ -75,7 +52,7 @@ def test_the_replay_on_32_bit_arm_linux_equals_x86_64(name, tmp_path):
     if why:
         pytest.skip(why)
     model = variant(name, {})
-    gen, sources, runs, _ = _replay(model, tmp_path)
+    gen, sources, runs, _ = write_replay(model, tmp_path)
     results = {}
     for t in (TARGETS["host"], arm):
         exe = _build(t, gen, model.name, tmp_path / f"replay-{t.name}", sources)
@@ -107,7 +84,7 @@ def test_the_float_replay_on_a_cortex_m4f_under_qemu_equals_the_host_float_build
     if why:
         pytest.skip(why)
     model = variant(name, {})
-    gen, sources, runs, cases = _replay(model, tmp_path, EmitConfig(real="float", target="cortex-m4f"), state_every=8)
+    gen, sources, runs, cases = write_replay(model, tmp_path, EmitConfig(real="float", target="cortex-m4f"), state_every=8)
     assert (gen / "toolchain-cortex-m4f.cmake").read_text() == toolchain_file(m4)
     host = _run(TARGETS["host"], _build(TARGETS["host"], gen, model.name, tmp_path / "replay-host", sources),
                 tmp_path).reshape(runs, STEPS, -1)

@@ -84,8 +84,8 @@ def _c_array(n: int) -> int:
 
 
 STEP = "controller_step"          # the functions with a translation unit of their own
-DIAGNOSTICS = "diagnostics"
-OWN_UNITS = (STEP, DIAGNOSTICS)
+DIAGNOSTICS_FN = "diagnostics"     # (not the step's DIAGNOSTICS ports: the emitted function)
+OWN_UNITS = (STEP, DIAGNOSTICS_FN)
 
 
 def c_units(name: str, shorts) -> list[str]:
@@ -99,7 +99,7 @@ def c_units(name: str, shorts) -> list[str]:
 
 def optional_unit(name: str) -> str:
     """The file a library links only when it calls NAME_diagnostics."""
-    return f"{name}_{DIAGNOSTICS}.c"
+    return f"{name}_{DIAGNOSTICS_FN}.c"
 
 
 def _casadi_c(unit: str, functions: list[EmittedFunction], scalar: Scalar = DOUBLE) -> tuple[str, str]:
@@ -160,7 +160,7 @@ def generate_c(name: str, functions: list[EmittedFunction], state=None,
     for e in functions:
         h, c = _typed_api(name, e)
         hdr = hdr + h
-        if e.short == DIAGNOSTICS:
+        if e.short == DIAGNOSTICS_FN:
             impl_own += c
         else:
             impl += c
@@ -182,7 +182,7 @@ def _typed_api(name: str, e: EmittedFunction) -> tuple[list[str], list[str]]:
     f = e.function
     sym = f.name()
     hdr = [f"/* {e.short}: {e.doc} */"]
-    if e.short == DIAGNOSTICS:           # the step's inputs, as they are: one struct for both calls
+    if e.short == DIAGNOSTICS_FN:        # the step's inputs, as they are: one struct for both calls
         hdr.append(f"typedef {name}_{STEP}_in {sym}_in;")
     elif f.n_in():
         hdr.append("typedef struct {")
