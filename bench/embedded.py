@@ -1,11 +1,10 @@
 """The controller step on its own hardware (issue 25): per shipped spec, the float build for the
 Cortex-M4F (vdcgen.emit.targets), compiled with the target's flags at -O2:
 
-1. Stack: gcc's `-fstack-usage -fcallgraph-info=su` of every translation unit; the largest sum of
-   frames along any path of the call tree from `<name>_step` (a cycle, recursion, raises). The
-   libm functions it calls are listed; their own frames are newlib's and not in that sum.
-2. Code: the bytes of every function of that tree (`arm-none-eabi-nm -S`), and `.text` + `.data`
-   + `.bss` of the three objects (`arm-none-eabi-size`).
+1. Stack and code: the footprint `vdcgen compile --target cortex-m4f` measures and states in the
+   manifest (vdcgen.emit.footprint): gcc's frames along the deepest path of the call tree from
+   `<name>_step`, and with newlib's libm frames, the bound; the bytes of that tree's functions,
+   and `.text` + `.data` + `.bss` of the two units the step links.
 3. Instructions per step: the step run N_STEPS times on QEMU's mps2-an386 with `-icount shift=0`
    (one instruction per virtual nanosecond), timed with SysTick, whose ticks per instruction are
    calibrated on a loop of known length in the same run; the machine at rest at its mid-range
@@ -17,6 +16,7 @@ Cortex-M4F (vdcgen.emit.targets), compiled with the target's flags at -O2:
 """
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import tempfile
@@ -34,34 +34,6 @@ CLOCK_HZ = 168e6
 def missing() -> str | None:
     from vdcgen.emit.targets import TARGETS
     return TARGETS["cortex-m4f"].missing()
-
-
-def _call_tree(ci_files: list[Path], root: str) -> tuple[int, list[str], list[str]]:
-    """(stack bytes along the deepest path from `root`, the functions of the tree, the functions
-    it calls that have no frame in these files: libm's)."""
-    frame, edges = {}, {}
-    for f in ci_files:
-        text = f.read_text()
-        for title, label in re.findall(r'node: \{ title: "([^"]+)" label: "([^"]*)"', text):
-            m = re.search(r"\\n(\d+) bytes", label)
-            frame[title] = int(m.group(1)) if m else None
-        for a, b in re.findall(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', text):
-            edges.setdefault(a, []).append(b)
-    by_name = {t.split(":")[-1]: t for t in frame if frame[t] is not None}   # a static function's title is file:name
-    tree, external, deepest = [], set(), {}
-
-    def depth(node: str, path: tuple) -> int:
-        node = node if frame.get(node) is not None else by_name.get(node, node)
-        if node in path:
-            raise ValueError(f"recursion through {node}")
-        if frame.get(node) is None:
-            external.add(node)
-            return 0
-        if node not in deepest:
-            tree.append(node)
-            deepest[node] = frame[node] + max([depth(c, path + (node,)) for c in edges.get(node, [])] or [0])
-        return deepest[node]
-    return depth(root, ()), tree, sorted(external)
 
 
 def _inputs(model):
@@ -131,6 +103,7 @@ int main(int argc, char** argv) {{
 
 def measure(spec: str, work: Path) -> dict:
     import vdcgen
+    from vdcgen.emit import footprint
     from vdcgen.emit.config import EmitConfig
     from vdcgen.emit.manifest import c_sources
     from vdcgen.emit.targets import MPS2_AN386, TARGETS
@@ -140,27 +113,10 @@ def measure(spec: str, work: Path) -> dict:
     gen = work / spec
     write_directory(model, gen, progress=lambda *a: None, config=EmitConfig(real="float", target="cortex-m4f"))
     units = c_sources(gen, diagnostics=False)
-    flags = [m4.cc, "-std=c99", "-O2", *m4.flags, f"-I{gen}"]
-    objects = []
-    for u in units:
-        o = gen / f"{u.stem}.o"
-        subprocess.run([*flags, "-fstack-usage", "-fcallgraph-info=su", "-c", str(u), "-o", str(o)], check=True,
-                       cwd=gen, capture_output=True)
-        objects.append(o)
-    stack, tree, libm = _call_tree(sorted(gen.glob("*.ci")), f"{model.name}_step")
-    binutil = m4.cc.replace("gcc", "")
-    nm = subprocess.run([binutil + "nm", "-S", *map(str, objects)], capture_output=True, text=True, check=True).stdout
-    sizes = {}
-    for line in nm.splitlines():
-        parts = line.split()
-        if len(parts) == 4 and parts[2].lower() == "t":
-            sizes[parts[3]] = int(parts[1], 16)
-    code = sum(sizes.get(t.split(":")[-1], 0) for t in tree)
-    size = subprocess.run([binutil + "size", *map(str, objects)], capture_output=True, text=True, check=True).stdout
-    text = data = bss = 0
-    for line in size.splitlines()[1:]:
-        t, d, b = (int(x) for x in line.split()[:3])
-        text, data, bss = text + t, data + d, bss + b
+    flags = [m4.cc, "-std=c99", footprint.OPT, *m4.flags, f"-I{gen}"]
+    fp = json.loads((gen / "manifest.json").read_text())["footprint"]     # vdcgen.emit.footprint
+    step = fp["entry_points"][f"{model.name}_step"]
+    text, data, bss = (sum(fp["units"][u.name][k] for u in units) for k in ("text", "data", "bss"))
     (gen / "bench_main.c").write_text(_main(model.name, *_inputs(model)))
     exe = gen / "bench.elf"
     subprocess.run([*flags, *MPS2_AN386["link"], "-T", str(MPS2_AN386["linker_script"]), str(MPS2_AN386["startup"]),
@@ -175,8 +131,9 @@ def measure(spec: str, work: Path) -> dict:
     per_tick = 2 * CALIBRATION / calib                         # instructions per SysTick tick
     instr = total / N_STEPS * per_tick
     Ts = model.spec.sample_time
-    return {"spec": spec, "target": "cortex-m4f", "real": "float", "stack_bytes": stack, "stack_functions": len(tree),
-            "libm_calls": libm, "step_code_bytes": code, "text_bytes": text, "data_bytes": data, "bss_bytes": bss,
+    return {"spec": spec, "target": "cortex-m4f", "real": "float", "stack_bytes": step["stack_bytes"],
+            "stack_bound_bytes": step["stack_bound_bytes"], "stack_functions": step["functions"],
+            "libm_calls": step["calls"], "step_code_bytes": step["code_bytes"], "text_bytes": text, "data_bytes": data, "bss_bytes": bss,
             "instructions_per_step": round(instr), "worst_instructions": round(worst * per_tick),
             "instructions_per_tick": per_tick, "faults": faults, "Ts_s": Ts,
             "implied_us_at_168MHz": instr / CLOCK_HZ * 1e6, "share_of_Ts": instr / CLOCK_HZ / Ts}
@@ -192,9 +149,9 @@ def run(progress=print) -> dict:
 
 
 def table(res: dict) -> str:
-    head = ("| spec | stack B (step's tree) | libm calls | step code B | .text B | .data + .bss B | instructions / step "
-            "| at 168 MHz | of Ts |\n|---|---|---|---|---|---|---|---|---|")
-    rows = [f"| {r['spec']} | {r['stack_bytes']:,} | {', '.join(r['libm_calls'])} | {r['step_code_bytes']:,} | "
+    head = ("| spec | stack B (step's tree) | with libm's (the bound) | libm calls | step code B | .text B | .data + .bss B "
+            "| instructions / step | at 168 MHz | of Ts |\n|---|---|---|---|---|---|---|---|---|---|")
+    rows = [f"| {r['spec']} | {r['stack_bytes']:,} | {r['stack_bound_bytes']:,} | {', '.join(r['libm_calls'])} | {r['step_code_bytes']:,} | "
             f"{r['text_bytes']:,} | {r['data_bytes'] + r['bss_bytes']:,} | {r['instructions_per_step']:,} | "
             f"{r['implied_us_at_168MHz']:.0f} µs | {100 * r['share_of_Ts']:.1f} % |" for r in res["rows"]]
     return "\n".join([head, *rows])

@@ -134,7 +134,7 @@ def cmd_compile(args) -> int:
         return 1
     quiet = (lambda *a: None) if args.json else print
     out, timings = compile_spec(args.spec, args.output, progress=quiet, config=EmitConfig(inline=args.inline, real=args.real or target(args.target).real,
-                                                  target=args.target), force=args.force)
+                                                  target=args.target, footprint=args.footprint), force=args.force)
     if args.json:
         import json
         manifest = json.loads((Path(out) / "manifest.json").read_text(encoding="utf-8"))
@@ -382,6 +382,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--target", choices=["host", "armhf", "cortex-m4f"], default="host",
                    help="the board: also writes its CMake toolchain file, toolchain-TARGET.cmake (cortex-m4f: "
                         "float by default)")
+    c.add_argument("--footprint", action=argparse.BooleanOptionalAction, default=None,
+                   help="measure the step's stack, code and data on the target with its compiler, into "
+                        "manifest.json and the header (default: on a board, not on the host; docs/c-api.md)")
     c.add_argument("--force", action="store_true",
                    help="replace the output directory even if it holds files vdcgen did not write")
     c.add_argument("--json", action="store_true", help="print the output directory and its files as JSON")

@@ -93,6 +93,9 @@ static double* slurp(const char* path, long* n) {{
   fclose(f);
   return d;
 }}
+#ifdef VDCGEN_STACK_PAINT
+static unsigned long high_water;      /* bytes below the caller's sp the step wrote */
+#endif
 int main(int argc, char** argv) {{
   long n_seq, n_cases, c;
   double* seq; double* cs;
@@ -113,7 +116,19 @@ int main(int argc, char** argv) {{
       double rec[6 + {nu} + {ns}];
 {chr(10).join(fill)}
       if (j == k) field(&in, fid)[entry] = (casadi_real)cs[4 * c + 3];
+#ifdef VDCGEN_STACK_PAINT           /* the step's stack high-water mark, painted below sp (Cortex-M) */
+      {{
+        volatile unsigned* sp;
+        volatile unsigned* p;
+        __asm__ volatile ("mov %0, sp" : "=r"(sp));
+        for (p = sp - VDCGEN_STACK_PAINT; p < sp; ++p) *p = 0xA5A5A5A5u;
+        rec[0] = (double){name}_step(&in, &out, &ws);
+        for (p = sp - VDCGEN_STACK_PAINT; p < sp && *p == 0xA5A5A5A5u; ++p) {{}}
+        if ((unsigned long)(sp - p) * 4u > high_water) high_water = (unsigned long)(sp - p) * 4u;
+      }}
+#else
       rec[0] = (double){name}_step(&in, &out, &ws);
+#endif
       rec[1] = (double)({finite});
       rec[2] = (double)all_finite(out.state_next, {ns});
       store(rec + 3, out.u, {nu});
@@ -127,6 +142,9 @@ int main(int argc, char** argv) {{
   }}
   fclose(res);
   free(seq); free(cs);
+#ifdef VDCGEN_STACK_PAINT
+  printf("stack high water %lu\\n", high_water);
+#endif
   return 0;
 }}
 """

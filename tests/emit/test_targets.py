@@ -2,8 +2,11 @@
 contract's replay (tests/emit/test_fault_contract.py: a valid sequence, then every fault case) run
 on 32-bit ARM Linux under qemu-user gives the x86-64 build's codes, commands and states to 1e-12;
 the float build, compiled for the Cortex-M4F with the conversion warnings as errors, runs it on
-QEMU's mps2-an386 and keeps the contract. Each skips, with the command that
+QEMU's mps2-an386 and keeps the contract, its stack (painted) within the bound the manifest and
+the header state (vdcgen/emit/footprint.py). Each skips, with the command that
 installs the tools, where they are missing (tools/install-targets; .ci/run runs it)."""
+import json
+import re
 import subprocess
 
 import numpy as np
@@ -12,6 +15,7 @@ import pytest
 from vdcgen.controller import fault
 from vdcgen.controller.layout import state_layout
 from vdcgen.controller.step import command_limit
+from vdcgen.emit import footprint
 from vdcgen.emit.config import EmitConfig
 from vdcgen.emit.targets import MPS2_AN386, TARGETS, toolchain_file
 from vdcgen.scalar import FLOAT
@@ -78,7 +82,8 @@ M4F_ESTIMATE_BOUND = 1e-3         # |Δθ̂| over max(|θ̂|, 1)
 def test_the_float_replay_on_a_cortex_m4f_under_qemu_equals_the_host_float_build(name, tmp_path):
     """The fault contract's replay of the float build on QEMU's mps2-an386 (semihosting): the same
     fault codes as the float C on x86-64 at every step of every case (NaN, ±Inf, ranges), every
-    output finite, commands within M4F_COMMAND_BOUND of full scale, θ̂ within M4F_ESTIMATE_BOUND."""
+    output finite, commands within M4F_COMMAND_BOUND of full scale, θ̂ within M4F_ESTIMATE_BOUND;
+    built at the footprint's -O2, the stack the step used within the stated bound."""
     m4 = TARGETS["cortex-m4f"]
     why = m4.missing()
     if why:
@@ -88,13 +93,24 @@ def test_the_float_replay_on_a_cortex_m4f_under_qemu_equals_the_host_float_build
     assert (gen / "toolchain-cortex-m4f.cmake").read_text() == toolchain_file(m4)
     host = _run(TARGETS["host"], _build(TARGETS["host"], gen, model.name, tmp_path / "replay-host", sources),
                 tmp_path).reshape(runs, STEPS, -1)
+    step = json.loads((gen / "manifest.json").read_text())["footprint"]["entry_points"][f"{model.name}_step"]
+    bound = step["stack_bound_bytes"]
+    header = (gen / f"{model.name}.h").read_text()
+    assert f"#define {model.name.upper()}_STEP_STACK_BOUND {bound}\n" in header, "the header's bound is not the manifest's"
+    paint = 2 * bound // 4                     # words painted below sp before each step: twice the bound
     exe = _build(m4, gen, model.name, tmp_path / "replay.elf",
                  [MPS2_AN386["startup"], *sources],
-                 ("-DVDCGEN_ARGV=\"replay\",\"inputs.bin\",\"cases.bin\",\"results.bin\"",
-                  *MPS2_AN386["link"], "-T", str(MPS2_AN386["linker_script"])), opt="-O1")
+                 ("-DVDCGEN_ARGV=\"replay\",\"inputs.bin\",\"cases.bin\",\"results.bin\"", f"-DVDCGEN_STACK_PAINT={paint}",
+                  *MPS2_AN386["link"], "-T", str(MPS2_AN386["linker_script"])), opt=footprint.OPT)
     (tmp_path / "results.bin").unlink()
     r = subprocess.run([*MPS2_AN386["machine"], str(exe)], capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert r.returncode == 0, f"exit {r.returncode}: {(r.stdout + r.stderr)[-2000:]}"
+    # the stack the step really used, on every sample of every case, within the stated bound; the
+    # generated code's own frames are most of it (a painting that saw nothing would be no check)
+    used = int(re.search(r"stack high water (\d+)", r.stdout).group(1))
+    print(f"{name}: the step's stack on the M4F: {used} B used, {step['stack_bytes']} B gcc's frames, "
+          f"{bound} B the bound (manifest and header)")
+    assert step["stack_bytes"] // 2 <= used <= bound, (used, step["stack_bytes"], bound)
     got = np.fromfile(tmp_path / "results.bin").reshape(runs, STEPS, -1)
     # the float build keeps the fault contract (not only agrees with the M4F): the valid run has no
     # fault, and every case its bit, but where the value is beyond float's range: a double

@@ -4,7 +4,8 @@ deriving it again (symbolic model and CasADi codegen, about 2 s for the rig).
 The key covers everything the output is a function of: the spec (every parsed field, its text's
 sha256 and its name; not the path it was read from, which the output does not contain), the emit
 configuration, vdcgen's version and the hash of its sources (vdcgen.source_hash), and the
-versions of Python, numpy, CasADi and sympy. An entry is a directory `<key>/` holding the output
+versions of Python, numpy, CasADi and sympy (and the target's compiler, when the output states
+its footprint). An entry is a directory `<key>/` holding the output
 exactly as `write_directory` derived it (manifest.json included); it is written to a temporary
 sibling, its content hash recorded (vdcgen.caches), and renamed into place, so a reader never sees
 half of one. `lookup` uses an entry only when it matches its recorded hash: an edited, truncated or
@@ -44,6 +45,10 @@ def key(spec, config) -> str | None:
     from ..source_hash import sources_sha256
     parts = [SCHEME, __version__, sources_sha256(), sys.version, numpy.__version__, casadi.__version__,
              sympy_version(), repr(config), repr(dataclasses.replace(spec, file=None))]
+    if getattr(config, "measures_footprint", False):     # the footprint is its compiler's
+        from .footprint import compiler_id
+        from .targets import target
+        parts.append(compiler_id(target(config.target)))
     return hashlib.sha256("\0".join(parts).encode()).hexdigest()[:32]
 
 

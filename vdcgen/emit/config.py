@@ -28,6 +28,8 @@ class EmitConfig:
     cache_dir: Path | None = None
     real: str = "double"
     target: str = "host"            # vdcgen.emit.targets: its CMake toolchain file is written too
+    footprint: bool | None = None   # measure the stack and sizes on the target (vdcgen.emit.footprint);
+                                    # None: on a board (every target but the host)
 
     def __post_init__(self):
         if self.inline not in INLINE_POLICIES:
@@ -37,6 +39,10 @@ class EmitConfig:
         from .targets import TARGETS
         if self.target not in TARGETS:
             raise ValueError(f"target must be one of {', '.join(TARGETS)}, not {self.target!r}")
+
+    @property
+    def measures_footprint(self) -> bool:
+        return self.footprint if self.footprint is not None else self.target != "host"
 
     @property
     def scalar(self) -> Scalar:

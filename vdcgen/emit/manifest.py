@@ -59,12 +59,13 @@ def _faults_doc(model) -> dict:
 def manifest(model, functions: list[EmittedFunction], files: list[str], composition: str,
              sha256: dict[str, str] | None = None, build_products: list[str] | None = None,
              user_edited: list[str] | None = None, c_sources: list[str] | None = None, scalar=None,
-             target: str = "host") -> str:
+             target: str = "host", footprint: dict | None = None) -> str:
     """The manifest text. `files`: everything vdcgen wrote (the ownership record of the directory);
     `sha256`: each of those files' hash but the manifest's (to tell a user's edit);
     `build_products`: what the Makefile builds there (also vdcgen's to replace); `c_sources`: the
     C files to compile, in link order (vdcgen.emit.c_backend.c_units); `scalar`: the C type
-    (vdcgen.scalar; default double) and the bounds derived from it."""
+    (vdcgen.scalar; default double) and the bounds derived from it; `footprint`: the stack and sizes
+    on the target (vdcgen.emit.footprint)."""
     from ..scalar import DOUBLE
     spec = model.spec
     scalar = scalar or DOUBLE
@@ -78,6 +79,7 @@ def manifest(model, functions: list[EmittedFunction], files: list[str], composit
         "target": target,
         "real": {"type": scalar.name, "bytes": scalar.size, "finite_max": scalar.finite_max, "tiny": scalar.tiny,
                  "epsilon": scalar.eps, "rtol": scalar.rtol},
+        "footprint": footprint or {"measured": False, "why": "not asked for"},
         "functions": [{
             "name": e.function.name(),
             "short": e.short,

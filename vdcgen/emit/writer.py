@@ -72,6 +72,11 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
             files[f"toolchain-{cfg.target}.cmake"] = toolchain_file(target(cfg.target))
         for fname, text in files.items():
             (tmp / fname).write_text(text)
+        footprint = _footprint(model.name, tmp, units, cfg, warn)
+        if footprint.get("measured"):       # its #defines into the header
+            from .footprint import with_header_lines
+            files[f"{model.name}.h"] = with_header_lines(files[f"{model.name}.h"], model.name, footprint, cfg.target)
+            (tmp / f"{model.name}.h").write_text(files[f"{model.name}.h"])
         written = list(files) + write_casadi(tmp, functions)
         kept = _keep_user_edits(out_dir, tmp, {f: _sha256(tmp / f) for f in written}, warn)
         if kept:
@@ -79,7 +84,7 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
         hashes = {f: _sha256(tmp / f) for f in sorted(written)}      # what is really in the directory
         (tmp / MANIFEST).write_text(manifest(model, functions, written + [MANIFEST], timings["composition"],
                                              hashes, build_products(model.name, units), kept, units,
-                                             as_config(config).scalar, as_config(config).target))
+                                             as_config(config).scalar, as_config(config).target, footprint))
         timings["codegen_s"] = time.perf_counter() - t0
         timings["c_lines"] = sum(c.count("\n") for c in c_srcs.values())
 
@@ -92,6 +97,18 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
     if cache_dir is not None and entry is None and "kept" not in timings:
         cache.store(cache_dir, entry_name, out_dir)
     return timings
+
+
+def _footprint(name: str, tmp: Path, units: list[str], cfg, warn) -> dict:
+    """The manifest's `footprint` (vdcgen.emit.footprint): measured on a board by default."""
+    if not cfg.measures_footprint:
+        return {"measured": False, "why": "not asked for on the host (vdcgen compile --footprint)"}
+    from .footprint import measure
+    from .targets import target
+    doc = measure(tmp, name, units, target(cfg.target), cfg.real)
+    if not doc["measured"]:
+        warn(f"the footprint on {cfg.target} was not measured: {doc['why']}")
+    return doc
 
 
 def _copy_cached(entry: Path, out_dir: Path, tmp: Path, warn) -> bool:
