@@ -100,9 +100,14 @@ def cmd_graph(args) -> int:
 
 
 def _check_compile_output(spec, args) -> None:
-    """compile's output directory, checked (exit 2) before the retune box is verified."""
+    """compile's emit configuration and output directory, checked (exit 2) before the retune box
+    is verified."""
+    from .emit.config import check_representable, resolve
     from .emit.writer import MANIFEST
     from .output_paths import check_owned, probe_writable
+    cfg = resolve(spec, args.inline, args.real, args.target, args.footprint)    # the spec's emit: section
+    if cfg.real != "double":
+        check_representable(spec, cfg.scalar)
     out = Path(args.output) if args.output else Path("generated") / spec.name
     check_owned(out, MANIFEST, args.force)
     probe_writable(out)
@@ -128,13 +133,12 @@ def _retune_verified(spec_path, check_output=lambda spec: None) -> bool:
 def cmd_compile(args) -> int:
     from .emit import compile_spec
     t0 = time.perf_counter()
-    from .emit.config import EmitConfig
-    from .emit.targets import target
     if not _retune_verified(args.spec, lambda spec: _check_compile_output(spec, args)):
         return 1
     quiet = (lambda *a: None) if args.json else print
-    out, timings = compile_spec(args.spec, args.output, progress=quiet, config=EmitConfig(inline=args.inline, real=args.real or target(args.target).real,
-                                                  target=args.target, footprint=args.footprint), force=args.force)
+    out, timings = compile_spec(args.spec, args.output, progress=quiet, force=args.force,
+                                options={"inline": args.inline, "real": args.real, "target": args.target,
+                                         "footprint": args.footprint})
     if args.json:
         import json
         manifest = json.loads((Path(out) / "manifest.json").read_text(encoding="utf-8"))
@@ -377,11 +381,12 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--inline", choices=["auto", "always", "never"], default="auto",
                    help="expand whole-machine functions into straight-line code (auto: up to 32 joints, the inverse dynamics up to 64)")
     c.add_argument("--real", choices=["double", "float"], default=None,
-                   help="the C type the code computes in (casadi_real; default: the target's); every bound of "
+                   help="the C type the code computes in (casadi_real; default: the spec's emit.real, else the "
+                        "target's); every bound of "
                         "the step follows it (docs/c-api.md, On a microcontroller)")
-    c.add_argument("--target", choices=["host", "armhf", "cortex-m4f"], default="host",
+    c.add_argument("--target", choices=["host", "armhf", "cortex-m4f"], default=None,
                    help="the board: also writes its CMake toolchain file, toolchain-TARGET.cmake (cortex-m4f: "
-                        "float by default)")
+                        "float by default; default: the spec's emit.target, else host)")
     c.add_argument("--footprint", action=argparse.BooleanOptionalAction, default=None,
                    help="measure the step's stack, code and data on the target with its compiler, into "
                         "manifest.json and the header (default: on a board, not on the host; docs/c-api.md)")

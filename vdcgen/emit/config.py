@@ -69,6 +69,41 @@ class EmitConfig:
         return {"extra_flags": self.extra_cflags, "cache_dir": self.cache_dir}
 
 
+def resolve(spec, inline: str = "auto", real: str | None = None, target: str | None = None,
+            footprint: bool | None = None) -> EmitConfig:
+    """The emit configuration of `vdcgen compile`: each option as the command gives it, else as the
+    spec's `emit:` section does, else the default (the host; the target's type). A board the spec
+    names that vdcgen does not know is the spec's error, at its line."""
+    from .targets import TARGETS
+    if target is None and spec.emit.target is not None:
+        target = spec.emit.target
+        if target not in TARGETS:
+            raise spec.error("emit.target", f"{target!r} is not a board vdcgen knows", "one of " + ", ".join(TARGETS))
+    target = target or "host"
+    return EmitConfig(inline=inline, real=real or spec.emit.real or TARGETS[target].real, target=target,
+                      footprint=footprint if footprint is not None else spec.emit.footprint)
+
+
+def check_representable(spec, scalar: Scalar) -> None:
+    """Refuse a spec value the type cannot hold as it is: every number of the spec (parsed, so
+    already within ±MAX_MAGNITUDE, vdcgen.guards) that is not 0 must be at least the type's
+    smallest normal value, or its literal would be a subnormal with fewer digits, or 0."""
+    import dataclasses
+
+    def walk(v, path: str) -> None:
+        if dataclasses.is_dataclass(v):
+            for f in dataclasses.fields(v):
+                if f.name not in ("lines", "file", "source_sha256"):
+                    walk(getattr(v, f.name), f"{path}.{f.name}" if path else f.name)
+        elif isinstance(v, (tuple, list)):
+            for i, x in enumerate(v):
+                walk(x, f"{path}[{i}]")
+        elif isinstance(v, float) and v != 0.0 and abs(v) < scalar.tiny:
+            raise spec.error(path, f"{v:g} is below {scalar.name}'s smallest normal value {scalar.tiny:g}",
+                             f"0 or a magnitude of at least {scalar.tiny:g} for a {scalar.name} build")
+    walk(spec, "")
+
+
 def as_config(inline_or_config) -> EmitConfig:
     """An EmitConfig from itself or from an inline policy name."""
     if isinstance(inline_or_config, EmitConfig):

@@ -15,7 +15,7 @@ from ..output_paths import replace_dir
 from . import cache
 from .c_backend import generate_c
 from .casadi_backend import write_casadi
-from .config import as_config
+from .config import as_config, check_representable, resolve
 from .function_set import function_set
 from .manifest import manifest
 from .templates import build_products, cmake_lists, example_main, makefile, pkg_config
@@ -38,6 +38,8 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
     code is copied from there, and a derived one is kept there; `timings` then says `cached`."""
     out_dir = Path(out_dir)
     timings = {}
+    if as_config(config).real != "double":       # before anything is written: the spec's line
+        check_representable(model.spec, as_config(config).scalar)
     entry_name = cache.key(model.spec, as_config(config)) if cache_dir is not None else None
     entry = cache.lookup(cache_dir, entry_name) if cache_dir is not None else None
 
@@ -175,11 +177,15 @@ def _keep_user_edits(out_dir: Path, tmp: Path, hashes: dict, warn) -> list[str]:
 
 
 def compile_spec(spec_path, out_dir=None, progress=print, config="auto",
-                 force: bool = False) -> tuple[Path, dict]:
+                 force: bool = False, options: dict | None = None) -> tuple[Path, dict]:
+    """`vdcgen compile`: `options` (inline, real, target, footprint; None: not given) resolved with
+    the spec's `emit:` section (vdcgen.emit.config.resolve), else `config`."""
     from ..spec import load_spec
     from ..spec.parse.controllable import require_controller
     spec = load_spec(spec_path)
     require_controller(spec)         # a spec that gives no controller step: exit 2, nothing written
+    if options is not None:
+        config = resolve(spec, **options)
     model = Model(spec)
     out = Path(out_dir) if out_dir else Path("generated") / spec.name
     progress(f"compiling {spec_path} → {out}/")

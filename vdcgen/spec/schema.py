@@ -368,6 +368,15 @@ class Retune:
 
 
 @dataclass(frozen=True)
+class Emit:
+    """The `emit:` section: how `vdcgen compile` writes this machine's code, unless its options
+    say otherwise (--real, --target, --footprint). None: the command's default."""
+    real: str | None = None          # "double" | "float" (vdcgen.scalar)
+    target: str | None = None        # a board of vdcgen.emit.targets (checked there, at emission)
+    footprint: bool | None = None    # measure the step's stack and sizes (vdcgen.emit.footprint)
+
+
+@dataclass(frozen=True)
 class Spec:
     name: str
     file: str | None
@@ -382,6 +391,7 @@ class Spec:
     impedance: Impedance | None
     control: Control
     retune: Retune = field(default_factory=Retune, kw_only=True)
+    emit: Emit = field(default_factory=Emit, kw_only=True)
     source_sha256: str = ""
     lines: dict = field(default_factory=dict, compare=False, repr=False)   # key path -> line
 

@@ -16,6 +16,7 @@ from ..schema import default
 from ..yaml_loader import load_yaml
 from . import actuators as _actuators
 from . import control as _control
+from . import emit as _emit
 from . import retune as _retune
 from . import tree as _tree
 from .common import BASE, c_name, parts, unique
@@ -28,7 +29,7 @@ __all__ = ["BASE", "TOP_KEYS", "load_spec", "parse_spec", "parse_spec_data"]
 # band, vdcgen.sim.oscillation); at least 1 µs (the simulator's smallest plant step)
 MIN_SAMPLE_TIME, MAX_SAMPLE_TIME = 1e-6, 0.1
 TOP_KEYS = ["name", "gravity", "sample_time", "bodies", "joints", "actuators", "frames",
-            "subsystems", "contact", "impedance", "control", "retune"]
+            "subsystems", "contact", "impedance", "control", "retune", "emit"]
 
 
 def load_spec(path: str | Path, load=None) -> S.Spec:
@@ -85,5 +86,6 @@ def parse_spec_data(data, file: str | None = None, default_name: str = "robot", 
               if root.has("retune") else default(S.Spec, "retune"))
     return S.Spec(name=name, file=file, gravity=gravity, sample_time=ts, bodies=bodies,
                   joints=joints, actuators=actuators, frames=frames, subsystems=subsystems,
-                  contact=contact, impedance=impedance, control=control, retune=retune, source_sha256=sha256,
+                  contact=contact, impedance=impedance, control=control, retune=retune,
+                  emit=_emit.emit(root.get("emit")) if root.has("emit") else default(S.Spec, "emit"), source_sha256=sha256,
                   lines=key_lines(data))
