@@ -18,7 +18,7 @@ from .casadi_backend import write_casadi
 from .config import as_config
 from .function_set import function_set
 from .manifest import manifest
-from .templates import build_products, cmake_lists, example_main, makefile, pkg_config
+from .scaffold import build_products, cmake_lists, example_main, makefile, pkg_config
 
 MANIFEST = "manifest.json"
 EDITABLE = ("example_main.c",)      # templates the user may edit: kept, never overwritten
