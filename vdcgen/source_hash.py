@@ -14,9 +14,10 @@ PACKAGE = Path(__file__).resolve().parent
 
 @functools.cache
 def sources_sha256() -> str:
-    """sha256 over the package's .py files: their paths (relative) and their bytes."""
+    """sha256 over the package's .py files and the emitted code's templates (vdcgen/emit/templates/,
+    the text vdcgen.emit.render fills in): their paths (relative) and their bytes."""
     h = hashlib.sha256()
-    for p in sorted(PACKAGE.rglob("*.py")):
+    for p in sorted([*PACKAGE.rglob("*.py"), *(PACKAGE / "emit" / "templates").glob("*.in")]):
         rel = p.relative_to(PACKAGE).as_posix().encode()
         data = p.read_bytes()
         h.update(b"%d:%s%d:" % (len(rel), rel, len(data)) + data)

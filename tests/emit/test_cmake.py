@@ -90,7 +90,7 @@ def test_without_a_build_type_it_builds_release_with_the_makefiles_flags(emitted
     library, compiled as the Makefile compiles it, read from compile_commands.json."""
     import json
     import re
-    from vdcgen.emit.templates import makefile
+    from vdcgen.emit.scaffold import makefile
     cmake = _cmake()
     name, (model, gen) = "hydraulic_2dof", emitted["hydraulic_2dof"]
     build = tmp_path / "build"
@@ -113,7 +113,7 @@ def test_without_a_build_type_it_builds_release_with_the_makefiles_flags(emitted
 
 
 def test_the_cmake_lists_default_to_release():
-    from vdcgen.emit.templates import cmake_lists
+    from vdcgen.emit.scaffold import cmake_lists
     text = cmake_lists("m", "1.0.0")
     assert "if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)" in text
     assert 'set(CMAKE_BUILD_TYPE Release CACHE STRING' in text and "FORCE)" in text

@@ -75,7 +75,7 @@ def test_the_flag_is_in_the_cache_key(tmp_path, monkeypatch):
 
 
 def test_the_optimisation_level_is_the_makefiles():
-    from vdcgen.emit.templates import makefile
+    from vdcgen.emit.scaffold import makefile
     cflags = next(ln for ln in makefile("m").splitlines() if ln.startswith("CFLAGS"))
     opt = [f for f in build.BASE_FLAGS if f.startswith("-O")]
     assert opt == [f for f in cflags.split() if f.startswith("-O")]

@@ -2,7 +2,7 @@
 in a temporary directory, `vdcgen simulate <spec> --scenario impedance-2` runs from elsewhere with
 the scenarios it ships as package data (the fault set faults/ too), `vdcgen sweep`'s shipped
 studies are found by name, `vdcgen list` shows every file of specs/ and a shipped spec's name is
-a SPEC (`vdcgen validate hydraulic_2dof`)."""
+a SPEC (`vdcgen validate hydraulic_2dof`); the emitter's templates are in it (simulate renders them)."""
 import json
 import os
 import subprocess
@@ -32,6 +32,8 @@ def test_wheel_installs_and_simulates_outside_the_checkout(tmp_path):
     assert {"vdcgen/_specs/sweeps/stiffness-filter.yaml", "vdcgen/_specs/sweeps/robustness.yaml"} <= set(names)
     faults = {f"vdcgen/_specs/scenarios/faults/{p.name}" for p in (ROOT / "specs" / "scenarios" / "faults").glob("*.yaml")}
     assert len(faults) >= 16 and faults <= set(names), sorted(faults - set(names))   # issue 20's fault set
+    templates = {f"vdcgen/emit/templates/{p.name}" for p in (ROOT / "vdcgen" / "emit" / "templates").glob("*.in")}
+    assert len(templates) >= 19 and templates <= set(names), sorted(templates - set(names))   # vdcgen.emit.render's
     assert not [n for n in names if n.startswith("bench/") or n.startswith("tests/")]
     print(f"wheel {wheel.name}: {wheel.stat().st_size / 1024:.0f} KiB")
     venv = tmp_path / "venv"

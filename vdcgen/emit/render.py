@@ -43,7 +43,8 @@ def render(file: str, /, **values) -> str:
     rest = _TAG.sub("", text)
     if "@{" in rest:
         raise fail(f"malformed tag near {rest.split('@{', 1)[1][:40]!r}")
-    out, stack, named = [], [], set()       # stack: [taking this section, taking the enclosing one, else seen]
+    out, named = [], set()
+    stack = []          # per open section: [taking its text, taking the enclosing text, past its @{else}@]
     pos = 0
     for m in _TAG.finditer(text):
         taking = not stack or stack[-1][0]
@@ -56,7 +57,7 @@ def render(file: str, /, **values) -> str:
         elif tag == "else" and stack and not stack[-1][2]:
             stack[-1] = [stack[-1][1] and not stack[-1][0], stack[-1][1], True]
         elif tag in ("end", "else"):
-            raise fail(f"@{{{tag}}}@ without its @{{if ...}}@" + (", or a second @{else}@" if stack else ""))
+            raise fail("a second @{else}@ in one section" if stack else f"@{{{tag}}}@ without its @{{if ...}}@")
         else:
             form = _FORM.match(tag)
             if form is None:
@@ -70,7 +71,8 @@ def render(file: str, /, **values) -> str:
                 if taking and (isinstance(v, bool) or not isinstance(v, (str, int))):
                     raise fail(f"@{{{tag}}}@ must be a str or an int, got {type(v).__name__}")
                 if taking and m.group(1) and not str(v).endswith("\n") and v != "":
-                    raise fail(f"@{{{tag}}}@ alone on its line takes lines, each ending in a newline: got {str(v)[-40:]!r}")
+                    raise fail(f"@{{{tag}}}@ alone on its line takes lines, each ending in a newline: "
+                               f"got {str(v)[-40:]!r}")
                 out.append(str(v) if taking else "")
             else:
                 if taking and not isinstance(v, bool):

@@ -58,8 +58,8 @@ def makefile(name: str, units=None) -> str:
     """The Makefile of lib NAME.a from its C files `units` (default NAME.c alone): one object
     each, so that `make -j` compiles them at once."""
     units = units or [f"{name}.c"]
-    rules = render_each("make_rule.in", [{"name": name, "object": o, "source": u} for u, o in zip(units, _objects(units))],
-                        sep="\n")
+    rows = [{"name": name, "object": o, "source": u} for u, o in zip(units, _objects(units))]
+    rules = render_each("make_rule.in", rows, sep="\n")
     return render("Makefile.in", name=name, n_units=len(units), plural=len(units) > 1,
                   objects=" ".join(_objects(units)), rules=rules, products=" ".join(build_products(name, units)))
 

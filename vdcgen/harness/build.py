@@ -27,7 +27,7 @@ from typing import Iterable, Sequence
 from .. import caches
 from ..errors import VdcgenError
 
-BASE_FLAGS = ("-O2", "-std=c99")          # -O2: the generated Makefile's CFLAGS (emit/templates.py)
+BASE_FLAGS = ("-O2", "-std=c99")          # -O2: the generated Makefile's CFLAGS (emit/templates/Makefile.in)
 SHARED_FLAGS = ("-fPIC", "-shared")
 # Without it, -fPIC code may not inline or specialise calls between the library's own global
 # functions (ELF lets another library interpose them): the Panda step 6.7 us against 3.2 us.
