@@ -10,7 +10,9 @@ step per period, not two. The controller state lives inside the instance. The st
 Ts; fmi2DoStep accepts any whole number of Ts up to MAX_STEPS (a NaN, infinite, non-positive or
 larger h is fmi2Error) and runs the step once per Ts, with the inputs set before the call.
 fmi2SetReal refuses outputs, and non-finite values for an input the step does not guard itself. An output read after fmi2DoStep(t, h) is the step computed from the inputs at
-t: the one-sample computation delay of the real controller.
+t: the one-sample computation delay of the real controller. The wrapper's and the model
+description's text is in vdcgen/emit/templates/ (fmu_wrapper.c.in, modelDescription.xml.in, and
+their per-variable pieces), rendered by vdcgen.emit.render.
 """
 from __future__ import annotations
 
