@@ -90,7 +90,7 @@ def test_the_float_replay_on_a_cortex_m4f_under_qemu_equals_the_host_float_build
         pytest.skip(why)
     model = variant(name, {})
     gen, sources, runs, cases = write_replay(model, tmp_path, EmitConfig(real="float", target="cortex-m4f"), state_every=8)
-    assert (gen / "toolchain-cortex-m4f.cmake").read_text() == toolchain_file(m4)
+    assert (gen / "toolchain-cortex-m4f.cmake").read_text() == toolchain_file(m4, "float")
     host = _run(TARGETS["host"], _build(TARGETS["host"], gen, model.name, tmp_path / "replay-host", sources),
                 tmp_path).reshape(runs, STEPS, -1)
     step = json.loads((gen / "manifest.json").read_text())["footprint"]["entry_points"][f"{model.name}_step"]

@@ -231,23 +231,17 @@ def libm_stack(t: Target, objdump: str, calls: list[str]) -> dict[str, int] | No
     return {c: depth(c, ()) for c in calls}
 
 
-def header_lines(name: str, doc: dict, target: str) -> list[str]:
-    """The footprint as #defines of `<name>.h` (nothing when it was not measured)."""
-    if not doc.get("measured"):
-        return []
-    up = name.upper()
-    step = doc["entry_points"].get(f"{name}_step")
-    lines = [f"/* The step's resources on {target}, measured by vdcgen compile (manifest.json \"footprint\"):",
-             f" * {doc['compiler']},", f" * {' '.join(doc['flags'])}.",
-             f" * The stack of the deepest call path from {name}_step: gcc's frames (STACK_BYTES), with",
-             " * libm's (STACK_BOUND, where the target's libm is bounded); CODE_BYTES: the functions of",
-             " * that call tree. */"]
-    if step is not None:
-        lines.append(f"#define {up}_STEP_STACK_BYTES {step['stack_bytes']}")
-        if step["stack_bound_bytes"] is not None:
-            lines.append(f"#define {up}_STEP_STACK_BOUND {step['stack_bound_bytes']}")
-        lines.append(f"#define {up}_STEP_CODE_BYTES {step['code_bytes']}")
-    return lines + [""]
+def header_text(name: str, doc: dict, target: str) -> str:
+    """The footprint as #defines of `<name>.h` (templates/footprint.h.in; empty when it was not
+    measured or there is no step)."""
+    step = doc["entry_points"].get(f"{name}_step") if doc.get("measured") else None
+    if step is None:
+        return ""
+    from .render import render
+    bound = step["stack_bound_bytes"]
+    return render("footprint.h.in", target=target, compiler=doc["compiler"], flags=" ".join(doc["flags"]), name=name,
+                  NAME=name.upper(), stack=step["stack_bytes"], bounded=bound is not None,
+                  bound=bound if bound is not None else 0, code=step["code_bytes"])
 
 
 def with_header_lines(header: str, name: str, doc: dict, target: str) -> str:
@@ -255,4 +249,4 @@ def with_header_lines(header: str, name: str, doc: dict, target: str) -> str:
     end = f"#endif /* {name.upper()}_H */"
     if end not in header:
         raise InternalError(f"{name}.h has no '{end}' to put the footprint before")
-    return header.replace(end, "\n".join(header_lines(name, doc, target)) + end)
+    return header.replace(end, header_text(name, doc, target) + end)

@@ -68,9 +68,10 @@ def target(name: str) -> Target:
     return TARGETS[name]
 
 
-def toolchain_file(t: Target) -> str:
-    """The CMake toolchain file of target t (vdcgen/emit/templates/toolchain.cmake.in)."""
-    return render("toolchain.cmake.in", target=t.name, real=t.real, cross=t.system is not None,
+def toolchain_file(t: Target, real: str | None = None) -> str:
+    """The CMake toolchain file of target t (vdcgen/emit/templates/toolchain.cmake.in) for code in
+    the type `real` (default: the target's)."""
+    return render("toolchain.cmake.in", target=t.name, real=real or t.real, cross=t.system is not None,
                   system=t.system, processor=t.processor, cc=t.cc,
                   bare_metal=t.system == "Generic",   # no program links without a board's start-up
                   flags=" ".join(("-std=c99", *t.flags)))

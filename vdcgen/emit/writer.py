@@ -71,7 +71,7 @@ def write_directory(model: Model, out_dir: Path, progress=print, config="auto",
         cfg = as_config(config)
         if cfg.target != "host":           # the board's compiler and flags for CMake (vdcgen.emit.targets)
             from .targets import target, toolchain_file
-            files[f"toolchain-{cfg.target}.cmake"] = toolchain_file(target(cfg.target))
+            files[f"toolchain-{cfg.target}.cmake"] = toolchain_file(target(cfg.target), cfg.real)
         for fname, text in files.items():
             (tmp / fname).write_text(text)
         footprint = _footprint(model.name, tmp, units, cfg, warn)
