@@ -77,6 +77,13 @@ typedef struct {
     vdc_int stopped_at, failed_call, failed_at;
 } vdc_loop;
 
+/* the entry points, called from Python through ctypes (vdcgen.sim.compiled_loop) */
+vdc_int vdc_loop_size(void);
+vdc_int vdc_loop_fields(void);
+const char *vdc_loop_field(vdc_int i, vdc_int *offset);
+int vdc_loop_sense(vdc_loop *L, vdc_int k);
+int vdc_loop_run(vdc_loop *L, vdc_int k0, vdc_int k1, vdc_int sensed);
+
 /* every field's name and offset, for the ctypes mirror's check (vdcgen.sim.compiled_loop) */
 #define VDC_FIELD(name) {#name, offsetof(vdc_loop, name)}
 static const struct { const char *name; size_t offset; } vdc_fields[] = {
@@ -98,7 +105,11 @@ static const struct { const char *name; size_t offset; } vdc_fields[] = {
 
 vdc_int vdc_loop_size(void) { return (vdc_int) sizeof(vdc_loop); }
 
-vdc_int vdc_loop_fields(void) { return (vdc_int) (sizeof vdc_fields / sizeof vdc_fields[0]); }
+vdc_int vdc_loop_fields(void)
+{
+    const size_t count = sizeof vdc_fields / sizeof vdc_fields[0];
+    return (vdc_int) count;
+}
 
 /* the name of field i, its offset in *offset */
 const char *vdc_loop_field(vdc_int i, vdc_int *offset)
@@ -109,7 +120,9 @@ const char *vdc_loop_field(vdc_int i, vdc_int *offset)
 
 static void copy(double *dst, const double *src, vdc_int count)
 {
-    if (count > 0) memcpy(dst, src, (size_t) count * sizeof(double));
+    if (count > 0) {
+        (void) memcpy(dst, src, (size_t) count * sizeof(double));
+    }
 }
 
 /* one generated function on its buffers; a nonzero flag is kept with the call and the sample */
@@ -142,7 +155,7 @@ static void lag(vdc_loop *L, const double *p)
 {
     vdc_int i, size = 2 * L->nh;
     double k_prev = 1.0 - L->lag_a - L->lag_c;
-    if (!L->lag_started) {
+    if (L->lag_started == 0) {
         copy(L->lag_y, p, size);
         copy(L->lag_p, p, size);
         L->lag_started = 1;
@@ -161,11 +174,17 @@ int vdc_loop_sense(vdc_loop *L, vdc_int k)
     vdc_int i, n = L->n, nc = L->nc, nh = L->nh, m = L->m;
     const double *q = L->y, *dq = L->y + n;
     int flag;
-    if (L->delay > 0)
+    if (L->delay > 0) {
         copy(L->u_out, L->queue + L->head * n, n);
-    else
-        for (i = 0; i < n; ++i) L->u_out[i] = 0.0;
-    if ((flag = outputs(L, k)) != 0) return flag;
+    } else {
+        for (i = 0; i < n; ++i) {
+            L->u_out[i] = 0.0;
+        }
+    }
+    flag = outputs(L, k);
+    if (flag != 0) {
+        return flag;
+    }
     for (i = 0; i < nc; ++i) {                                         /* the encoders */
         double s = L->enc_step[i], v = q[L->ctrl[i]];
         L->a_q[i] = s > 0.0 ? s * rint(v / s) : v;
@@ -178,8 +197,10 @@ int vdc_loop_sense(vdc_loop *L, vdc_int k)
             L->lag_in[i] = L->y[L->i_a[i]];
             L->lag_in[nh + i] = L->y[L->i_b[i]];
         }
-        if (L->lag_on) lag(L, L->lag_in);
-        read = L->lag_on ? L->lag_y : L->lag_in;
+        if (L->lag_on != 0) {
+            lag(L, L->lag_in);
+        }
+        read = (L->lag_on != 0) ? L->lag_y : L->lag_in;
         for (i = 0; i < nh; ++i) {
             L->a_pa[i] = pressure(read[i], noise[2 * i], L->p_full_scale);
             L->a_pb[i] = pressure(read[nh + i], noise[2 * i + 1], L->p_full_scale);
@@ -189,8 +210,9 @@ int vdc_loop_sense(vdc_loop *L, vdc_int k)
     copy(L->a_dchi_d, L->s_dchi_d + k * m, m);
     copy(L->a_ddchi_d, L->s_ddchi_d + k * m, m);
     copy(L->a_f_d, L->s_f_d + k * m, m);
-    for (i = 0; i < L->n_force; ++i)
+    for (i = 0; i < L->n_force; ++i) {
         L->a_f[L->force_i[i]] = -L->o_F[L->force_j[i]];
+    }
     return 0;
 }
 
@@ -200,15 +222,28 @@ int vdc_loop_sense(vdc_loop *L, vdc_int k)
 int vdc_loop_run(vdc_loop *L, vdc_int k0, vdc_int k1, vdc_int sensed)
 {
     vdc_int k, i, n = L->n, nc = L->nc, nh = L->nh, m = L->m;
-    int flag;
-    L->stopped_at = L->failed_call = L->failed_at = -1;
+    L->stopped_at = -1;
+    L->failed_call = -1;
+    L->failed_at = -1;
     for (k = k0; k < k1; ++k) {
         double *ua;
-        int finite = 1;
-        if (!(sensed && k == k0) && (flag = vdc_loop_sense(L, k)) != 0) return flag;
-        if ((flag = call(L, &L->step, 2, k)) != 0) return flag;
-        for (i = 0; i < n; ++i) L->u[i] = 0.0;
-        for (i = 0; i < nc; ++i) L->u[L->ctrl[i]] = L->r_u[i];
+        int finite = 1, flag;
+        if (sensed == 0 || k != k0) {
+            flag = vdc_loop_sense(L, k);
+            if (flag != 0) {
+                return flag;
+            }
+        }
+        flag = call(L, &L->step, 2, k);
+        if (flag != 0) {
+            return flag;
+        }
+        for (i = 0; i < n; ++i) {
+            L->u[i] = 0.0;
+        }
+        for (i = 0; i < nc; ++i) {
+            L->u[L->ctrl[i]] = L->r_u[i];
+        }
         ua = L->u_sample;                          /* u_act, the command applied over this period */
         if (L->delay > 0) {                        /* u_act = the queue's head; u takes its place */
             copy(ua, L->queue + L->head * n, n);
@@ -217,7 +252,10 @@ int vdc_loop_run(vdc_loop *L, vdc_int k0, vdc_int k1, vdc_int sensed)
         } else {
             copy(ua, L->u, n);
             copy(L->u_out, ua, n);
-            if ((flag = outputs(L, k)) != 0) return flag;
+            flag = outputs(L, k);
+            if (flag != 0) {
+                return flag;
+            }
         }
         copy(L->rec_y + k * L->ny, L->y, L->ny);
         copy(L->rec_p + k * 3, L->o_p, 3);
@@ -228,7 +266,9 @@ int vdc_loop_run(vdc_loop *L, vdc_int k0, vdc_int k1, vdc_int sensed)
         copy(L->rec_u + k * n, L->u, n);
         copy(L->rec_ua + k * n, ua, n);
         copy(L->rec_gf + k * m, L->r_gf, m);
-        for (i = 0; i < L->n_mass; ++i) L->rec_mass[k * L->n_mass + i] = L->r_state_next[L->i_mass[i]];
+        for (i = 0; i < L->n_mass; ++i) {
+            L->rec_mass[k * L->n_mass + i] = L->r_state_next[L->i_mass[i]];
+        }
         L->rec_fault[k] = L->r_fault[0];
         L->rec_status[k] = L->r_status[0];
         copy(L->rec_q + k * nc, L->a_q, nc);
@@ -240,14 +280,27 @@ int vdc_loop_run(vdc_loop *L, vdc_int k0, vdc_int k1, vdc_int sensed)
         }
         copy(L->rec_f + k * m, L->a_f, m);
         copy(L->a_state, L->r_state_next, L->n_state);
-        for (i = 0; i < L->ny; ++i) finite &= isfinite(L->y[i]) != 0;
-        for (i = 0; i < n; ++i) finite &= isfinite(L->u[i]) != 0;
-        if (!finite) {
+        for (i = 0; i < L->ny; ++i) {
+            if (isfinite(L->y[i]) == 0) {
+                finite = 0;
+            }
+        }
+        for (i = 0; i < n; ++i) {
+            if (isfinite(L->u[i]) == 0) {
+                finite = 0;
+            }
+        }
+        if (finite == 0) {
             L->stopped_at = k;
             return 0;
         }
-        if (k == L->N) return 0;
-        if ((flag = call(L, &L->sample, 3, k)) != 0) return flag;
+        if (k == L->N) {
+            return 0;
+        }
+        flag = call(L, &L->sample, 3, k);
+        if (flag != 0) {
+            return flag;
+        }
         copy(L->y, L->y_next, L->ny);
     }
     return 0;

@@ -8,11 +8,16 @@
  * then exits through semihosting. */
 #include <stdlib.h>
 
-extern unsigned long __etext, __data_start__, __data_end__, __bss_start__, __bss_end__;
+extern unsigned long __etext;           /* the linker script's symbols (an386.ld): .data's image, */
+extern unsigned long __data_start__;    /* .data and .bss */
+extern unsigned long __data_end__;
+extern unsigned long __bss_start__;
+extern unsigned long __bss_end__;
 extern void __stack_top(void);     /* the linker script's address, declared as a function so that
                                       the vector table holds it without an object-to-function cast */
 extern int main(int argc, char** argv);
 extern void initialise_monitor_handles(void);
+extern void (*const vectors[16])(void);
 void reset_handler(void);
 void fault_handler(void);
 void _init(void);
@@ -21,7 +26,6 @@ void _fini(void);
 #ifndef VDCGEN_ARGV
 #define VDCGEN_ARGV "main"
 #endif
-static char* argv[] = { VDCGEN_ARGV, 0 };     /* argv[argc] is a null pointer (C99 5.1.2.2.1) */
 
 void fault_handler(void) { exit(99); }     /* a hard fault, bus fault, ...: exit code 99 */
 void _init(void) {}                        /* no constructors in C99 code */
@@ -30,16 +34,29 @@ void _fini(void) {}
 __attribute__((section(".isr_vector"), used))
 void (*const vectors[16])(void) = {
   __stack_top, reset_handler, fault_handler, fault_handler, fault_handler, fault_handler,
-  fault_handler, 0, 0, 0, 0, fault_handler, fault_handler, 0, fault_handler, fault_handler };
+  fault_handler, NULL, NULL, NULL, NULL, fault_handler, fault_handler, NULL, fault_handler, fault_handler };
 
 void reset_handler(void) {
-  volatile unsigned long* cpacr = (volatile unsigned long*)0xE000ED88;
-  unsigned long* src = &__etext;
+  static char* argv[] = { VDCGEN_ARGV, NULL };   /* argv[argc] is a null pointer (C99 5.1.2.2.1) */
+  volatile unsigned long* cpacr = (volatile unsigned long*)0xE000ED88UL;   /* the CPACR */
+  const unsigned long* src = &__etext;
   unsigned long* dst = &__data_start__;
+  int argc = 0;
   *cpacr |= (0xFUL << 20);
   __asm volatile ("dsb\n isb");
-  while (dst < &__data_end__) *dst++ = *src++;
-  for (dst = &__bss_start__; dst < &__bss_end__;) *dst++ = 0;
+  while (dst < &__data_end__) {
+    *dst = *src;
+    ++dst;
+    ++src;
+  }
+  dst = &__bss_start__;
+  while (dst < &__bss_end__) {
+    *dst = 0UL;
+    ++dst;
+  }
+  while (argv[argc] != NULL) {         /* argv is in .data: counted once it is copied */
+    ++argc;
+  }
   initialise_monitor_handles();
-  exit(main((int)(sizeof argv / sizeof argv[0]) - 1, argv));
+  exit(main(argc, argv));
 }
