@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BENCH_STAMP := $(VENV)/.bench-installed
 
-.PHONY: setup setup-targets test demo docs-tables sweep bench bench-sweep bench-agreement generated clean
+.PHONY: setup setup-targets test analyse demo docs-tables sweep bench bench-sweep bench-agreement generated clean
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "error: $(PYTHON) not found; set PYTHON=/path/to/python3.11" >&2; exit 2; }
@@ -27,6 +27,12 @@ TEST_WORKERS ?= 2
 
 test: $(STAMP)
 	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
+
+# cppcheck (MISRA C 2012 addon) and gcc -fanalyzer over the C vdcgen writes by hand, every shipped
+# spec in double and float with its FMU's wrapper, the M4F start-up and the closed loop
+# (vdcgen/emit/lint.py; the deviations with their reasons: vdcgen/emit/deviations.toml; docs/c-api.md)
+analyse: $(STAMP)
+	$(PY) -m vdcgen.emit.lint --out build/analyse
 
 generated: $(STAMP)
 	$(VENV)/bin/vdcgen compile specs/hydraulic_2dof.yaml

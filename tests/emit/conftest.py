@@ -30,6 +30,23 @@ def emitted(tmp_path_factory, models):
     return out
 
 
+FLOAT_SPECS = ("hydraulic_2dof", "panda")    # cylinders and pressures; torque actuators and rotations
+
+
+@pytest.fixture(scope="session")
+def float_emitted(tmp_path_factory, models):
+    """The float builds (`vdcgen compile --real float`) of FLOAT_SPECS: {name: (model, directory)},
+    written once per session (made_once: every worker takes the same directories)."""
+    from vdcgen.emit.config import EmitConfig
+    root = session_dir(tmp_path_factory, "float")
+    out = {}
+    for name in FLOAT_SPECS:
+        def make(tmp: Path, model=models[name]) -> None:
+            write_directory(model, tmp, progress=lambda *a: None, config=EmitConfig(real="float"))
+        out[name] = (models[name], made_once(root / name, make))
+    return out
+
+
 def cc() -> str:
     return shutil.which("cc") or shutil.which("gcc")
 

@@ -13,15 +13,12 @@ from vdcgen.controller import fault
 from vdcgen.controller.layout import initial_state
 from vdcgen.controller.params import CHECK, default_params
 from vdcgen.controller.step import Controller, command_limit
-from vdcgen.emit.config import EmitConfig
 from vdcgen.emit.manifest import c_sources
-from vdcgen.emit.writer import write_directory
 from vdcgen.harness import Harness
 from vdcgen.scalar import FLOAT
 
 from .conftest import PEDANTIC, cc, operating_inputs
 
-SPECS = ("hydraulic_2dof", "panda")          # cylinders and pressures; torque actuators and rotations
 # |u_float - u_double| / full scale over the fault contract's valid replay (40 steps, each build
 # carrying its own state): issue 25's target is 1e-4, met only by the Panda: measured, the rig
 # 4.5e-4, the Panda 5.1e-5 (review of this session: the crane 1.8e-4, the timber crane 1.4e-3,
@@ -33,16 +30,9 @@ CONVERSIONS = ("-Wdouble-promotion", "-Wfloat-conversion")
 
 
 @pytest.fixture(scope="module")
-def builds(tmp_path_factory, models):
+def builds(float_emitted):
     """{name: (model, directory, library)} of the float builds."""
-    root = tmp_path_factory.mktemp("float")
-    out = {}
-    for name in SPECS:
-        model = models[name]
-        d = root / name
-        write_directory(model, d, progress=lambda *a: None, config=EmitConfig(real="float"))
-        out[name] = (model, d, Harness.from_sources(c_sources(d)))
-    return out
+    return {name: (model, d, Harness.from_sources(c_sources(d))) for name, (model, d) in float_emitted.items()}
 
 
 def test_a_float_build_compiles_clean_under_the_conversion_warnings(builds, tmp_path):
