@@ -369,6 +369,17 @@ def analyse_shipped() -> Report:
 # ---- the command ----
 
 def main(argv: list[str] | None = None) -> int:
+    """`make analyse`: 0 when every finding is a deviation, 1 on a new one or a file not checked,
+    2 on bad input (one line)."""
+    from ..errors import VdcgenError
+    try:
+        return _main(argv)
+    except VdcgenError as e:
+        print(f"analyse: {e}", file=sys.stderr)
+        return e.exit_code
+
+
+def _main(argv: list[str] | None) -> int:
     import argparse
     ap = argparse.ArgumentParser(prog="python -m vdcgen.emit.lint", description=__doc__.split("\n\n")[0])
     ap.add_argument("specs", nargs="*", help="specs to emit and analyse (default: every shipped spec)")
@@ -380,9 +391,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"analyse: {why}", file=sys.stderr)
         return 2
     from .. import load
+    from ..errors import SpecError
     from ..resources import SPECS_DIR, shipped_names, spec_file
     from .config import EmitConfig
     from .writer import write_directory
+    for d in a.dir:
+        if not (d / "manifest.json").is_file():
+            raise SpecError(str(d), "--dir", "no manifest.json here", "a directory `vdcgen compile` wrote")
+    specs = [spec_file(s) for s in a.specs] if a.specs or a.dir else [SPECS_DIR / f"{n}.yaml" for n in shipped_names()]
     devs = deviations()
     print("; ".join(versions().values()))
     total, new = Report(), []
@@ -400,7 +416,6 @@ def main(argv: list[str] | None = None) -> int:
     one("startup.c, closed_loop.c", analyse_shipped())
     for d in a.dir:
         one(str(d), analyse_directory(d))
-    specs = [spec_file(s) for s in a.specs] if a.specs or a.dir else [SPECS_DIR / f"{n}.yaml" for n in shipped_names()]
     for spec in specs:
         model = load(spec)
         for real in ("double", "float"):
