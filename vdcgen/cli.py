@@ -297,9 +297,18 @@ def cmd_demo(args) -> int:
 def cmd_export_fmu(args) -> int:
     from .emit.fmu import export_fmu
     from .output_paths import check_file_path
-    if not _retune_verified(args.spec, lambda spec: check_file_path(args.output, "the FMU")):
+    from .emit.config import check_representable
+    from .scalar import SCALARS
+    real = {}
+
+    def check(spec) -> None:
+        real["type"] = args.real or spec.emit.real or "double"      # the board's type, on the host
+        if real["type"] != "double":
+            check_representable(spec, SCALARS[real["type"]])
+        check_file_path(args.output, "the FMU")
+    if not _retune_verified(args.spec, check):
         return 1
-    export_fmu(_load(args.spec), Path(args.output))
+    export_fmu(_load(args.spec), Path(args.output), real=real["type"])
     return 0
 
 
@@ -468,6 +477,9 @@ def build_parser() -> argparse.ArgumentParser:
     f = _command(sub, "export-fmu", help="the controller step as an FMI 2.0 co-simulation FMU")
     f.add_argument("spec", **SPEC)
     f.add_argument("-o", "--output", required=True, help="the .fmu file to write (replaced if it exists)")
+    f.add_argument("--real", choices=["double", "float"], default=None,
+                   help="the type the step computes in (default: the spec's emit.real, else double); the "
+                        "FMU's interface is double either way")
     f.set_defaults(func=cmd_export_fmu)
     u = _command(sub, "import-urdf", help="write a spec skeleton from a URDF (Pinocchio's URDF parser)")
     u.add_argument("urdf")

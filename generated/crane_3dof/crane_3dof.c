@@ -3537,7 +3537,7 @@ int crane_3dof_controller_step_eval(const crane_3dof_controller_step_in* in, cra
   ws->res[9] = out->dchi;
   ws->res[10] = out->status;
   ws->res[11] = out->fault;
-  if (crane_3dof_controller_step(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
+  if (crane_3dof_controller_step(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) { return -1; }
   return (int)out->fault[0];
 }
 
@@ -3589,7 +3589,7 @@ static const casadi_real crane_3dof_initial_state[CRANE_3DOF_STATE_SIZE] = {
 
 void crane_3dof_init(casadi_real state[CRANE_3DOF_STATE_SIZE]) {
   int i;
-  for (i = 0; i < CRANE_3DOF_STATE_SIZE; ++i) state[i] = crane_3dof_initial_state[i];
+  for (i = 0; i < CRANE_3DOF_STATE_SIZE; ++i) { state[i] = crane_3dof_initial_state[i]; }
 }
 
 int crane_3dof_step(const crane_3dof_controller_step_in* in, crane_3dof_controller_step_out* out, crane_3dof_workspace* ws) {
@@ -3743,7 +3743,7 @@ const casadi_real crane_3dof_params_hi[CRANE_3DOF_PARAMS_SIZE] = {
 
 void crane_3dof_params_default(crane_3dof_params* p) {
   int i;
-  for (i = 0; i < CRANE_3DOF_PARAMS_SIZE; ++i) ((casadi_real*)p)[i] = crane_3dof_params_defaults[i];
+  for (i = 0; i < CRANE_3DOF_PARAMS_SIZE; ++i) { ((casadi_real*)p)[i] = crane_3dof_params_defaults[i]; }
 }
 
 int crane_3dof_params_check(const crane_3dof_params* p) {
@@ -3754,6 +3754,6 @@ int crane_3dof_params_check(const crane_3dof_params* p) {
   casadi_real code = -1.0;
   arg[0] = (const casadi_real*)p;
   res[0] = &code;
-  if (crane_3dof_params_conditions(arg, res, iw, w, 0) != 0) return -1;
+  if (crane_3dof_params_conditions(arg, res, iw, w, 0) != 0) { return -1; }
   return (int)code;
 }

@@ -3477,6 +3477,6 @@ int crane_3dof_diagnostics_eval(const crane_3dof_diagnostics_in* in, crane_3dof_
   ws->res[2] = out->vcp_required_force;
   ws->res[3] = out->actuator_vpf;
   ws->res[4] = out->fault;
-  if (crane_3dof_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
+  if (crane_3dof_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) { return -1; }
   return (int)out->fault[0];
 }

@@ -20,7 +20,7 @@ static void read_sensors(hydraulic_2dof_controller_step_in* in) {
   size_t i;
   for (i = 0; i < sizeof in->q / sizeof in->q[0]; ++i) { in->q[i] = q0[i]; in->dq[i] = 0.0; }
   for (i = 0; i < sizeof in->pa / sizeof in->pa[0]; ++i) { in->pa[i] = p_hold[i]; in->pb[i] = p_hold[i]; }
-  for (i = 0; i < sizeof in->f_contact / sizeof in->f_contact[0]; ++i) in->f_contact[i] = 0.0;
+  for (i = 0; i < sizeof in->f_contact / sizeof in->f_contact[0]; ++i) { in->f_contact[i] = 0.0; }
 }
 
 /* The desired Cartesian path: here the tool point at q0, held; f_d = 0 (free space). */
@@ -44,8 +44,8 @@ int main(void) {
     id_in.ddq[k] = 0.0;
   }
   id_in.dq[0] = (casadi_real)(1e-6 * (100000 - 1));
-  if (hydraulic_2dof_inverse_dynamics_eval(&id_in, &id_out, &ws) != 0) return 1;
-  for (k = 0; k < 2; ++k) printf("tau[%d] = %.6f\n", k, (double)id_out.tau[k]);
+  if (hydraulic_2dof_inverse_dynamics_eval(&id_in, &id_out, &ws) != 0) { return 1; }
+  for (k = 0; k < 2; ++k) { (void)printf("tau[%d] = %.6f\n", k, (double)id_out.tau[k]); }
 
   {                                    /* the control loop */
     hydraulic_2dof_forward_kinematics_in fk_in;
@@ -56,9 +56,9 @@ int main(void) {
     casadi_real chi0[2];
     long step, faults = 0;
     clock_t t0;
-    memcpy(fk_in.q, q0, sizeof fk_in.q);
-    if (hydraulic_2dof_forward_kinematics_eval(&fk_in, &fk_out, &ws) != 0) return 1;
-    for (k = 0; k < 2; ++k) chi0[k] = fk_out.p[axes[k]];
+    (void)memcpy(fk_in.q, q0, sizeof fk_in.q);
+    if (hydraulic_2dof_forward_kinematics_eval(&fk_in, &fk_out, &ws) != 0) { return 1; }
+    for (k = 0; k < 2; ++k) { chi0[k] = fk_out.p[axes[k]]; }
     hydraulic_2dof_init(in.state);            /* theta_hat nominal, filters at rest: a bumpless first step */
     {                                  /* the runtime parameters: the spec's, retuned, then checked */
       hydraulic_2dof_params par;
@@ -67,10 +67,10 @@ int main(void) {
       par.D_d[0] *= 1;        /* retune here: any gain of hydraulic_2dof_params */
       check = hydraulic_2dof_params_check(&par);
       if (check != 0) {               /* outside what vdcgen check proves: do not run */
-        fprintf(stderr, "params_check code %d (see hydraulic_2dof.h)\n", check);
+        (void)fprintf(stderr, "params_check code %d (see hydraulic_2dof.h)\n", check);
         return 1;
       }
-      memcpy(in.params, &par, sizeof in.params);   /* in.params keeps them for every step */
+      (void)memcpy(in.params, &par, sizeof in.params);   /* in.params keeps them for every step */
     }
     t0 = clock();
     for (step = 0; step < N_STEPS; ++step) {   /* one iteration per sample time Ts */
@@ -79,15 +79,15 @@ int main(void) {
       desired(&in, chi0);
       code = hydraulic_2dof_step(&in, &out, &ws);
       if (code != 0) {                /* a fault: every command is 0 (valves centred), the state kept */
-        if (faults++ == 0) fprintf(stderr, "fault code %d at step %ld (see hydraulic_2dof.h)\n", code, step);
+        if (faults++ == 0) { (void)fprintf(stderr, "fault code %d at step %ld (see hydraulic_2dof.h)\n", code, step); }
       }
       write_commands(out.u, sizeof out.u / sizeof out.u[0]);
-      memcpy(in.state, out.state_next, sizeof in.state);   /* the state for the next period */
+      (void)memcpy(in.state, out.state_next, sizeof in.state);   /* the state for the next period */
       /* wait here for the next period (a timer, the RTOS tick) */
     }
-    printf("control loop: %d steps, %ld faults, %.0f ns per step, u[0] = %.6f\n", N_STEPS, faults,
+    (void)printf("control loop: %d steps, %ld faults, %.0f ns per step, u[0] = %.6f\n", N_STEPS, faults,
            1e9 * (double)(clock() - t0) / CLOCKS_PER_SEC / N_STEPS, (double)out.u[0]);
-    status = faults != 0;
+    if (faults != 0) { status = 1; }
   }
   return status;
 }

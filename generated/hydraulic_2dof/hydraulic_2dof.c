@@ -2773,7 +2773,7 @@ int hydraulic_2dof_controller_step_eval(const hydraulic_2dof_controller_step_in*
   ws->res[9] = out->dchi;
   ws->res[10] = out->status;
   ws->res[11] = out->fault;
-  if (hydraulic_2dof_controller_step(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
+  if (hydraulic_2dof_controller_step(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) { return -1; }
   return (int)out->fault[0];
 }
 
@@ -2819,7 +2819,7 @@ static const casadi_real hydraulic_2dof_initial_state[HYDRAULIC_2DOF_STATE_SIZE]
 
 void hydraulic_2dof_init(casadi_real state[HYDRAULIC_2DOF_STATE_SIZE]) {
   int i;
-  for (i = 0; i < HYDRAULIC_2DOF_STATE_SIZE; ++i) state[i] = hydraulic_2dof_initial_state[i];
+  for (i = 0; i < HYDRAULIC_2DOF_STATE_SIZE; ++i) { state[i] = hydraulic_2dof_initial_state[i]; }
 }
 
 int hydraulic_2dof_step(const hydraulic_2dof_controller_step_in* in, hydraulic_2dof_controller_step_out* out, hydraulic_2dof_workspace* ws) {
@@ -2934,7 +2934,7 @@ const casadi_real hydraulic_2dof_params_hi[HYDRAULIC_2DOF_PARAMS_SIZE] = {
 
 void hydraulic_2dof_params_default(hydraulic_2dof_params* p) {
   int i;
-  for (i = 0; i < HYDRAULIC_2DOF_PARAMS_SIZE; ++i) ((casadi_real*)p)[i] = hydraulic_2dof_params_defaults[i];
+  for (i = 0; i < HYDRAULIC_2DOF_PARAMS_SIZE; ++i) { ((casadi_real*)p)[i] = hydraulic_2dof_params_defaults[i]; }
 }
 
 int hydraulic_2dof_params_check(const hydraulic_2dof_params* p) {
@@ -2945,6 +2945,6 @@ int hydraulic_2dof_params_check(const hydraulic_2dof_params* p) {
   casadi_real code = -1.0;
   arg[0] = (const casadi_real*)p;
   res[0] = &code;
-  if (hydraulic_2dof_params_conditions(arg, res, iw, w, 0) != 0) return -1;
+  if (hydraulic_2dof_params_conditions(arg, res, iw, w, 0) != 0) { return -1; }
   return (int)code;
 }

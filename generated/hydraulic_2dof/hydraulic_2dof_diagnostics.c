@@ -2712,6 +2712,6 @@ int hydraulic_2dof_diagnostics_eval(const hydraulic_2dof_diagnostics_in* in, hyd
   ws->res[2] = out->vcp_required_force;
   ws->res[3] = out->actuator_vpf;
   ws->res[4] = out->fault;
-  if (hydraulic_2dof_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
+  if (hydraulic_2dof_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) { return -1; }
   return (int)out->fault[0];
 }

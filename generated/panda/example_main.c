@@ -18,29 +18,29 @@ static const casadi_real q0[7] = {0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785};
 static void read_sensors(panda_controller_step_in* in) {
   size_t i;
   for (i = 0; i < sizeof in->q / sizeof in->q[0]; ++i) { in->q[i] = q0[i]; in->dq[i] = 0.0; }
-  for (i = 0; i < sizeof in->f_contact / sizeof in->f_contact[0]; ++i) in->f_contact[i] = 0.0;
+  for (i = 0; i < sizeof in->f_contact / sizeof in->f_contact[0]; ++i) { in->f_contact[i] = 0.0; }
 }
 
 /* The rotation vector phi = theta n of R (column-major), log R = [phi]x (E-35): a rotational task
  * axis holds a component of it. Near theta = pi the axis comes from the symmetric part of R. */
 static void rotation_vector(const casadi_real R[9], casadi_real phi[3]) {
-  double c = 0.5 * ((double)R[0] + (double)R[4] + (double)R[8] - 1.0), th, f, s[3], v[3], norm, dot;
+  double c = 0.5 * ((double)R[0] + (double)R[4] + (double)R[8] - 1.0), th, s[3], v[3], norm, dot;
   int i, k = 0;
-  if (c > 1.0) c = 1.0;
-  if (c < -1.0) c = -1.0;
+  if (c > 1.0) { c = 1.0; }
+  if (c < -1.0) { c = -1.0; }
   th = acos(c);
   s[0] = (double)R[5] - (double)R[7]; s[1] = (double)R[6] - (double)R[2];
   s[2] = (double)R[1] - (double)R[3];                                   /* 2 sin(theta) n */
   if (c > 0.0) {
-    f = th < 1e-6 ? 0.5 : 0.5 * th / sin(th);
-    for (i = 0; i < 3; ++i) phi[i] = (casadi_real)(f * s[i]);
+    const double f = th < 1e-6 ? 0.5 : 0.5 * th / sin(th);
+    for (i = 0; i < 3; ++i) { phi[i] = (casadi_real)(f * s[i]); }
     return;
   }
-  for (i = 1; i < 3; ++i) if (R[4 * i] > R[4 * k]) k = i;            /* the largest n_k^2 */
-  for (i = 0; i < 3; ++i) v[i] = i == k ? (double)R[4 * k] - c : 0.5 * ((double)R[i + 3 * k] + (double)R[k + 3 * i]);
+  for (i = 1; i < 3; ++i) { if (R[4 * i] > R[4 * k]) { k = i; } }    /* the largest n_k^2 */
+  for (i = 0; i < 3; ++i) { v[i] = i == k ? (double)R[4 * k] - c : 0.5 * ((double)R[i + 3 * k] + (double)R[k + 3 * i]); }
   norm = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);               /* v = (1 - c) n_k n */
   dot = v[0] * s[0] + v[1] * s[1] + v[2] * s[2];
-  for (i = 0; i < 3; ++i) phi[i] = (casadi_real)((dot < 0.0 ? -th : th) * v[i] / norm);
+  for (i = 0; i < 3; ++i) { phi[i] = (casadi_real)((dot < 0.0 ? -th : th) * v[i] / norm); }
 }
 
 /* The desired Cartesian path: here the tool point at q0, held; f_d = 0 (free space). */
@@ -64,8 +64,8 @@ int main(void) {
     id_in.ddq[k] = 0.0;
   }
   id_in.dq[0] = (casadi_real)(1e-6 * (100000 - 1));
-  if (panda_inverse_dynamics_eval(&id_in, &id_out, &ws) != 0) return 1;
-  for (k = 0; k < 7; ++k) printf("tau[%d] = %.6f\n", k, (double)id_out.tau[k]);
+  if (panda_inverse_dynamics_eval(&id_in, &id_out, &ws) != 0) { return 1; }
+  for (k = 0; k < 7; ++k) { (void)printf("tau[%d] = %.6f\n", k, (double)id_out.tau[k]); }
 
   {                                    /* the control loop */
     panda_forward_kinematics_in fk_in;
@@ -76,12 +76,12 @@ int main(void) {
     casadi_real chi0[6];
     long step, faults = 0;
     clock_t t0;
-    memcpy(fk_in.q, q0, sizeof fk_in.q);
-    if (panda_forward_kinematics_eval(&fk_in, &fk_out, &ws) != 0) return 1;
+    (void)memcpy(fk_in.q, q0, sizeof fk_in.q);
+    if (panda_forward_kinematics_eval(&fk_in, &fk_out, &ws) != 0) { return 1; }
     {
       casadi_real phi[3];
       rotation_vector(fk_out.R, phi);
-      for (k = 0; k < 6; ++k) chi0[k] = axes[k] < 3 ? fk_out.p[axes[k]] : phi[axes[k] - 3];
+      for (k = 0; k < 6; ++k) { chi0[k] = axes[k] < 3 ? fk_out.p[axes[k]] : phi[axes[k] - 3]; }
     }
     panda_init(in.state);            /* theta_hat nominal, filters at rest: a bumpless first step */
     {                                  /* the runtime parameters: the spec's, retuned, then checked */
@@ -91,10 +91,10 @@ int main(void) {
       par.D_d[0] *= 1;        /* retune here: any gain of panda_params */
       check = panda_params_check(&par);
       if (check != 0) {               /* outside what vdcgen check proves: do not run */
-        fprintf(stderr, "params_check code %d (see panda.h)\n", check);
+        (void)fprintf(stderr, "params_check code %d (see panda.h)\n", check);
         return 1;
       }
-      memcpy(in.params, &par, sizeof in.params);   /* in.params keeps them for every step */
+      (void)memcpy(in.params, &par, sizeof in.params);   /* in.params keeps them for every step */
     }
     t0 = clock();
     for (step = 0; step < N_STEPS; ++step) {   /* one iteration per sample time Ts */
@@ -103,15 +103,15 @@ int main(void) {
       desired(&in, chi0);
       code = panda_step(&in, &out, &ws);
       if (code != 0) {                /* a fault: every command is 0 (valves centred), the state kept */
-        if (faults++ == 0) fprintf(stderr, "fault code %d at step %ld (see panda.h)\n", code, step);
+        if (faults++ == 0) { (void)fprintf(stderr, "fault code %d at step %ld (see panda.h)\n", code, step); }
       }
       write_commands(out.u, sizeof out.u / sizeof out.u[0]);
-      memcpy(in.state, out.state_next, sizeof in.state);   /* the state for the next period */
+      (void)memcpy(in.state, out.state_next, sizeof in.state);   /* the state for the next period */
       /* wait here for the next period (a timer, the RTOS tick) */
     }
-    printf("control loop: %d steps, %ld faults, %.0f ns per step, u[0] = %.6f\n", N_STEPS, faults,
+    (void)printf("control loop: %d steps, %ld faults, %.0f ns per step, u[0] = %.6f\n", N_STEPS, faults,
            1e9 * (double)(clock() - t0) / CLOCKS_PER_SEC / N_STEPS, (double)out.u[0]);
-    status = faults != 0;
+    if (faults != 0) { status = 1; }
   }
   return status;
 }

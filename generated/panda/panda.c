@@ -11711,7 +11711,7 @@ int panda_controller_step_eval(const panda_controller_step_in* in, panda_control
   ws->res[7] = out->dchi;
   ws->res[8] = out->status;
   ws->res[9] = out->fault;
-  if (panda_controller_step(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
+  if (panda_controller_step(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) { return -1; }
   return (int)out->fault[0];
 }
 
@@ -11761,7 +11761,7 @@ static const casadi_real panda_initial_state[PANDA_STATE_SIZE] = {
 
 void panda_init(casadi_real state[PANDA_STATE_SIZE]) {
   int i;
-  for (i = 0; i < PANDA_STATE_SIZE; ++i) state[i] = panda_initial_state[i];
+  for (i = 0; i < PANDA_STATE_SIZE; ++i) { state[i] = panda_initial_state[i]; }
 }
 
 int panda_step(const panda_controller_step_in* in, panda_controller_step_out* out, panda_workspace* ws) {
@@ -12224,7 +12224,7 @@ const casadi_real panda_params_hi[PANDA_PARAMS_SIZE] = {
 
 void panda_params_default(panda_params* p) {
   int i;
-  for (i = 0; i < PANDA_PARAMS_SIZE; ++i) ((casadi_real*)p)[i] = panda_params_defaults[i];
+  for (i = 0; i < PANDA_PARAMS_SIZE; ++i) { ((casadi_real*)p)[i] = panda_params_defaults[i]; }
 }
 
 int panda_params_check(const panda_params* p) {
@@ -12235,6 +12235,6 @@ int panda_params_check(const panda_params* p) {
   casadi_real code = -1.0;
   arg[0] = (const casadi_real*)p;
   res[0] = &code;
-  if (panda_params_conditions(arg, res, iw, w, 0) != 0) return -1;
+  if (panda_params_conditions(arg, res, iw, w, 0) != 0) { return -1; }
   return (int)code;
 }

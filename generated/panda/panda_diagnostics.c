@@ -9890,6 +9890,6 @@ int panda_diagnostics_eval(const panda_diagnostics_in* in, panda_diagnostics_out
   ws->res[1] = out->vcp_velocity_error;
   ws->res[2] = out->vcp_required_force;
   ws->res[3] = out->fault;
-  if (panda_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
+  if (panda_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) { return -1; }
   return (int)out->fault[0];
 }

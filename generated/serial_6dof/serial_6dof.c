@@ -10491,7 +10491,7 @@ int serial_6dof_controller_step_eval(const serial_6dof_controller_step_in* in, s
   ws->res[7] = out->dchi;
   ws->res[8] = out->status;
   ws->res[9] = out->fault;
-  if (serial_6dof_controller_step(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
+  if (serial_6dof_controller_step(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) { return -1; }
   return (int)out->fault[0];
 }
 
@@ -10538,7 +10538,7 @@ static const casadi_real serial_6dof_initial_state[SERIAL_6DOF_STATE_SIZE] = {
 
 void serial_6dof_init(casadi_real state[SERIAL_6DOF_STATE_SIZE]) {
   int i;
-  for (i = 0; i < SERIAL_6DOF_STATE_SIZE; ++i) state[i] = serial_6dof_initial_state[i];
+  for (i = 0; i < SERIAL_6DOF_STATE_SIZE; ++i) { state[i] = serial_6dof_initial_state[i]; }
 }
 
 int serial_6dof_step(const serial_6dof_controller_step_in* in, serial_6dof_controller_step_out* out, serial_6dof_workspace* ws) {
@@ -10944,7 +10944,7 @@ const casadi_real serial_6dof_params_hi[SERIAL_6DOF_PARAMS_SIZE] = {
 
 void serial_6dof_params_default(serial_6dof_params* p) {
   int i;
-  for (i = 0; i < SERIAL_6DOF_PARAMS_SIZE; ++i) ((casadi_real*)p)[i] = serial_6dof_params_defaults[i];
+  for (i = 0; i < SERIAL_6DOF_PARAMS_SIZE; ++i) { ((casadi_real*)p)[i] = serial_6dof_params_defaults[i]; }
 }
 
 int serial_6dof_params_check(const serial_6dof_params* p) {
@@ -10955,6 +10955,6 @@ int serial_6dof_params_check(const serial_6dof_params* p) {
   casadi_real code = -1.0;
   arg[0] = (const casadi_real*)p;
   res[0] = &code;
-  if (serial_6dof_params_conditions(arg, res, iw, w, 0) != 0) return -1;
+  if (serial_6dof_params_conditions(arg, res, iw, w, 0) != 0) { return -1; }
   return (int)code;
 }

@@ -9414,6 +9414,6 @@ int serial_6dof_diagnostics_eval(const serial_6dof_diagnostics_in* in, serial_6d
   ws->res[1] = out->vcp_velocity_error;
   ws->res[2] = out->vcp_required_force;
   ws->res[3] = out->fault;
-  if (serial_6dof_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
+  if (serial_6dof_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) { return -1; }
   return (int)out->fault[0];
 }

@@ -6551,7 +6551,7 @@ int timber_crane_4dof_controller_step_eval(const timber_crane_4dof_controller_st
   ws->res[9] = out->dchi;
   ws->res[10] = out->status;
   ws->res[11] = out->fault;
-  if (timber_crane_4dof_controller_step(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
+  if (timber_crane_4dof_controller_step(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) { return -1; }
   return (int)out->fault[0];
 }
 
@@ -6613,7 +6613,7 @@ static const casadi_real timber_crane_4dof_initial_state[TIMBER_CRANE_4DOF_STATE
 
 void timber_crane_4dof_init(casadi_real state[TIMBER_CRANE_4DOF_STATE_SIZE]) {
   int i;
-  for (i = 0; i < TIMBER_CRANE_4DOF_STATE_SIZE; ++i) state[i] = timber_crane_4dof_initial_state[i];
+  for (i = 0; i < TIMBER_CRANE_4DOF_STATE_SIZE; ++i) { state[i] = timber_crane_4dof_initial_state[i]; }
 }
 
 int timber_crane_4dof_step(const timber_crane_4dof_controller_step_in* in, timber_crane_4dof_controller_step_out* out, timber_crane_4dof_workspace* ws) {
@@ -6905,7 +6905,7 @@ const casadi_real timber_crane_4dof_params_hi[TIMBER_CRANE_4DOF_PARAMS_SIZE] = {
 
 void timber_crane_4dof_params_default(timber_crane_4dof_params* p) {
   int i;
-  for (i = 0; i < TIMBER_CRANE_4DOF_PARAMS_SIZE; ++i) ((casadi_real*)p)[i] = timber_crane_4dof_params_defaults[i];
+  for (i = 0; i < TIMBER_CRANE_4DOF_PARAMS_SIZE; ++i) { ((casadi_real*)p)[i] = timber_crane_4dof_params_defaults[i]; }
 }
 
 int timber_crane_4dof_params_check(const timber_crane_4dof_params* p) {
@@ -6916,6 +6916,6 @@ int timber_crane_4dof_params_check(const timber_crane_4dof_params* p) {
   casadi_real code = -1.0;
   arg[0] = (const casadi_real*)p;
   res[0] = &code;
-  if (timber_crane_4dof_params_conditions(arg, res, iw, w, 0) != 0) return -1;
+  if (timber_crane_4dof_params_conditions(arg, res, iw, w, 0) != 0) { return -1; }
   return (int)code;
 }

@@ -6043,6 +6043,6 @@ int timber_crane_4dof_diagnostics_eval(const timber_crane_4dof_diagnostics_in* i
   ws->res[2] = out->vcp_required_force;
   ws->res[3] = out->actuator_vpf;
   ws->res[4] = out->fault;
-  if (timber_crane_4dof_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) return -1;
+  if (timber_crane_4dof_diagnostics(ws->arg, ws->res, ws->iw, ws->w, 0) != 0) { return -1; }
   return (int)out->fault[0];
 }

@@ -234,3 +234,53 @@ def test_the_fmu_binary_keeps_calls_between_its_functions_direct(tmp_path, monke
     monkeypatch.setattr(fmu.subprocess, "run", lambda cmd, *a, **k: calls.append(list(cmd)) or real(cmd, *a, **k))
     fmu.export_fmu(vdcgen.load(SPECS / "hydraulic_2dof.yaml"), tmp_path / "rig2.fmu", progress=lambda *_: None)
     assert len(calls) == 1 and fmu.NO_INTERPOSITION in calls[0]          # this machine's cc takes it
+
+
+def test_a_float_fmu_runs_the_float_step_behind_its_double_interface(tmp_path, float_emitted):
+    """`export-fmu --real float`: fmpy validates it; over 30 periods at operating inputs its
+    commands and fault codes are the float C's (the harness's float library, given the same
+    inputs as doubles) to the bit; a sensor value beyond float's range is +Inf to the step (a
+    SENSOR_NONFINITE fault, commands 0), and a parameter beyond it is refused before a step."""
+    from fmpy.fmi1 import FMICallException
+    from fmpy.validation import validate_fmu
+    from vdcgen.controller.fault import BIT
+    from vdcgen.controller.layout import initial_state
+    from vdcgen.controller.step import Controller
+    from vdcgen.emit.manifest import c_sources
+    from vdcgen.harness import Harness
+    from .conftest import operating_inputs
+    model, d = float_emitted["hydraulic_2dof"]
+    out = tmp_path / "rig-float.fmu"
+    assert main(["export-fmu", str(SPECS / "hydraulic_2dof.yaml"), "-o", str(out), "--real", "float"]) == 0
+    assert validate_fmu(str(out)) == []
+    step = Harness.from_sources(c_sources(d, diagnostics=False))[f"{model.name}_controller_step"]
+    assert step.library.real_size == 4
+    ctl = Controller(model)
+    f = ctl.step_function()
+    rng = np.random.default_rng(7)
+    s, vr, Ts = _instance(out)
+    try:
+        x = initial_state(model)                         # the FMU's own start (NAME_init)
+        acting = 0
+        for k in range(30):
+            ins = dict(zip([f.name_in(i) for i in range(f.n_in())], operating_inputs(model, f, rng, ctl)))
+            ins["params"] = np.asarray(ins["params"], float)
+            names = [(f"{p}[{i}]", v) for p in INPUTS for i, v in enumerate(np.ravel(ins[p]))]
+            s.setReal([vr[n] for n, _ in names], [float(v) for _, v in names])
+            s.doStep(k * Ts, Ts)
+            res = dict(zip(step.output_names, step(x, *[ins[p] for p in step.input_names[1:]])))
+            x = np.asarray(res["state_next"], float).ravel()
+            got = s.getReal([vr[f"u[{i}]"] for i in range(model.n_dof)] + [vr["fault[0]"]])
+            assert got == [*np.asarray(res["u"], float).ravel().tolist(), float(np.ravel(res["fault"])[0])], k
+            acting += got[-1] == 0 and any(v != 0 for v in got[:-1])
+        assert acting >= 5, acting                       # the random inputs' jumps fault the others
+        s.setReal([vr["pa[0]"]], [1e39])                 # finite as a double, +Inf as a float
+        s.doStep(30 * Ts, Ts)
+        fault, u0 = s.getReal([vr["fault[0]"], vr["u[0]"]])
+        assert int(fault) & BIT["SENSOR_NONFINITE"] and u0 == 0.0
+        s.setReal([vr["K_d[0]"]], [1e39])
+        with pytest.raises(FMICallException, match="fmi2DoStep failed with status 3"):
+            s.doStep(31 * Ts, Ts)
+    finally:
+        s.terminate()
+        s.freeInstance()

@@ -117,4 +117,4 @@ def test_the_example_without_a_controller_has_no_loop():
     text = example_main("m", [], 3)
     assert "int main(void)" in text and "k < 3" in text
     assert "N_STEPS" not in text and "rotation_vector" not in text and "@{" not in text
-    assert '#include "m.h"\n\nint main(void)' in text and "id_out.tau[k]);\n  return status;\n}\n" in text
+    assert '#include "m.h"\n\nint main(void)' in text and "id_out.tau[k]); }\n  return status;\n}\n" in text

@@ -22,25 +22,6 @@ pytestmark = pytest.mark.skipif(WHY is not None, reason=f"static analysis: {WHY}
 
 FMU_SPEC = FLOAT_SPEC = FLOAT_SPECS[0]          # the rig
 
-# TEMPORARY (issue 25, item 5): findings in the emitted C whose fixes wait until its text has moved
-# from vdcgen/emit/c_backend.py, templates.py and fmu.py into template files (another change); the
-# exact changes are listed in the report of the lint branch. Delete an entry when its fix is
-# applied: the test fails on an entry that no longer matches a finding.
-PENDING_FIXES = {
-    ("NAME.c", "misra-c2012-15.6"): "braces: the step's `return -1`, NAME_init's and NAME_params_default's "
-                                    "loop bodies, NAME_params_check's `return -1` (c_backend.py)",
-    ("NAME_diagnostics.c", "misra-c2012-15.6"): "braces: NAME_diagnostics_eval's `return -1` (c_backend.py)",
-    ("example_main.c", "misra-c2012-15.6"): "braces around every one-statement body (templates.py)",
-    ("example_main.c", "misra-c2012-17.7"): "(void) before printf, fprintf and memcpy (templates.py)",
-    ("example_main.c", "misra-c2012-10.3"): "`if (faults != 0) { status = 1; }`, not `status = faults != 0` (templates.py)",
-    ("example_main.c", "variableScope"): "rotation_vector's f declared in the block that uses it (templates.py)",
-    ("fmu_wrapper.c", "misra-c2012-10.4"): "N_VARS unsigned, as the value references it bounds (fmu.py)",
-    ("fmu_wrapper.c", "misra-c2012-11.8"): "fmi2Instantiate: the memory through a void*, no cast of a conditional (fmu.py)",
-    ("fmu_wrapper.c", "misra-c2012-14.4"): "`params_changed != 0` (fmu.py)",
-    ("fmu_wrapper.c", "misra-c2012-15.6"): "braces around every one-statement body (fmu.py)",
-    ("fmu_wrapper.c", "misra-c2012-17.7"): "(void) before memset and memcpy (fmu.py)",
-}
-
 
 @pytest.fixture(scope="module")
 def reports(emitted, float_emitted):
@@ -55,8 +36,7 @@ def reports(emitted, float_emitted):
 
 def test_no_finding_beyond_the_deviations(reports):
     devs = lint.deviations()
-    new = [f"{build}: {f}" for build, r in reports.items() for f in r.split(devs)[1]
-           if (f.part, f.rule) not in PENDING_FIXES]
+    new = [f"{build}: {f}" for build, r in reports.items() for f in r.split(devs)[1]]
     assert not new, "new findings (fix them, or deviate in vdcgen/emit/deviations.toml with a reason):\n" + \
         "\n".join(new)
 
@@ -67,8 +47,6 @@ def test_every_deviation_and_pending_fix_matches_a_finding(reports):
     findings = [f for r in reports.values() for f in r.findings]
     unused = [f"deviation {d.rule} in {p}" for d in lint.deviations() for p in d.parts
               if not any(f.rule == d.rule and f.part == p for f in findings)]
-    unused += [f"PENDING_FIXES {part} {rule} (fixed? delete it)" for part, rule in PENDING_FIXES
-               if not any((f.part, f.rule) == (part, rule) for f in findings)]
     assert not unused, "\n".join(unused)
 
 

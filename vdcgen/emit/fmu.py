@@ -88,15 +88,16 @@ def model_description(name: str, guid: str, Ts: float, variables: list[Variable]
                   variables=render_each("fmu_variable.xml.in", rows), outputs=render_each("fmu_output.xml.in", outputs))
 
 
-def wrapper_source(name: str, Ts: float, variables: list[Variable]) -> str:
-    """fmu_wrapper.c: the FMI 2.0 co-simulation functions around <name>_step (types per FMI 2.0)."""
+def wrapper_source(name: str, Ts: float, variables: list[Variable], real: str = "double") -> str:
+    """fmu_wrapper.c: the FMI 2.0 co-simulation functions around <name>_step (types per FMI 2.0),
+    for a step computing in `real`: the interface stays double (fmi2Real)."""
     from ..controller.step import DIAGNOSTICS
     struct = {"input": "in", "parameter": "in", "output": "out"}
     cases = [{"vr": vr, "struct": "dout" if v.port in DIAGNOSTICS else struct[v.causality], "port": v.port,
               "index": v.index} for vr, v in enumerate(variables)]
     params = [vr for vr, v in enumerate(variables) if v.causality == "parameter"]
     diagnostics = [vr for vr, v in enumerate(variables) if v.port in DIAGNOSTICS]
-    return render("fmu_wrapper.c.in", name=name, Ts=repr(float(Ts)), cases=render_each("fmu_ref_case.c.in", cases),
+    return render("fmu_wrapper.c.in", name=name, real=real, Ts=repr(float(Ts)), cases=render_each("fmu_ref_case.c.in", cases),
                   n_vars=len(variables), first_param=params[0] if params else 0, n_params=len(params),
                   first_diagnostic=diagnostics[0] if diagnostics else len(variables),
                   set_rules=", ".join(f"'{set_rule(v)}'" for v in variables), max_steps=MAX_STEPS)
@@ -113,32 +114,39 @@ def set_rule(v: Variable) -> str:
     return "a"
 
 
-def export_fmu(model, out_path: Path, progress=print) -> Path:
-    """Write the FMU (a zip) at out_path, atomically; returns out_path."""
-    from ..output_paths import atomic_write, check_file_path
+def fmu_wrapper(model, real: str = "double") -> tuple[list[Variable], str]:
+    """(the FMU's variables, its fmu_wrapper.c) for `model`'s step computing in `real`."""
+    from ..controller.params import default_params, param_layout
     from .function_set import function_set
+    emitted = {e.short: e for e in function_set(model)}
+    e = emitted["controller_step"]
+    vars_ = variables(e.function, {**e.units, **emitted["diagnostics"].units}, param_layout(model),
+                      default_params(model), emitted["diagnostics"].function)
+    return vars_, wrapper_source(model.name, model.spec.sample_time, vars_, real)
+
+
+def export_fmu(model, out_path: Path, progress=print, real: str = "double") -> Path:
+    """Write the FMU (a zip) at out_path, atomically; returns out_path. `real`: the type the step
+    computes in (vdcgen.scalar); the FMU's interface is double either way."""
+    from ..output_paths import atomic_write, check_file_path
     check_file_path(out_path, "the FMU")
     from ..spec.parse.controllable import require_controller
     require_controller(model.spec, "vdcgen export-fmu")
-    emitted = {e.short: e for e in function_set(model)}
-    e = emitted["controller_step"]
     Ts = model.spec.sample_time
-    from ..controller.params import default_params, param_layout
-    vars_ = variables(e.function, {**e.units, **emitted["diagnostics"].units}, param_layout(model),
-                      default_params(model), emitted["diagnostics"].function)
+    vars_, wrapper = fmu_wrapper(model, real)
     with tempfile.TemporaryDirectory() as tmp:
         gen = Path(tmp) / "gen"
+        from .config import EmitConfig
         from .manifest import c_sources
         from .writer import write_directory
-        write_directory(model, gen, progress=lambda *a: None)
+        write_directory(model, gen, progress=lambda *a: None, config=EmitConfig(real=real))
         units = c_sources(gen)
         c_srcs, h_src = {u.name: u.read_text() for u in units}, (gen / f"{model.name}.h").read_text()
-        wrapper = wrapper_source(model.name, Ts, vars_)
         guid = "{" + _uuid_like(hashlib.sha256(("".join(c_srcs.values()) + wrapper).encode()).hexdigest()) + "}"
         md = model_description(model.name, guid, Ts, vars_)
         so = Path(tmp) / f"{model.name}.so"
         (Path(tmp) / "fmu_wrapper.c").write_text(wrapper)
-        cmd = ["cc", "-O2", "-std=c99", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror", f"-I{gen}",
+        cmd = ["cc", "-O2", "-std=c99", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror", *CONVERSIONS, f"-I{gen}",
                *map(str, units), str(Path(tmp) / "fmu_wrapper.c"), "-lm", "-o", str(so)]
         # as the harness builds its libraries: without -fno-semantic-interposition a -fPIC library keeps
         # calls between its own functions indirect (the step ≈ 2× slower); a compiler that refuses
@@ -158,10 +166,14 @@ def export_fmu(model, out_path: Path, progress=print) -> Path:
                 info.compress_type = zipfile.ZIP_DEFLATED
                 z.writestr(info, data)
         atomic_write(out_path, zpath.read_bytes(), "the FMU")
-    progress(f"wrote {out_path}: FMI 2.0 co-simulation, {sum(v.causality == 'input' for v in vars_)} inputs, "
+    progress(f"wrote {out_path}: FMI 2.0 co-simulation (the step in {real}), {sum(v.causality == 'input' for v in vars_)} inputs, "
              f"{sum(v.causality == 'output' for v in vars_)} outputs, "
              f"{sum(v.causality == 'parameter' for v in vars_)} tunable parameters, step {Ts:g} s")
     return Path(out_path)
+
+
+# every conversion between fmi2Real and a float casadi_real explicit (a float FMU's wrapper)
+CONVERSIONS = ("-Wdouble-promotion", "-Wfloat-conversion")
 
 
 def _uuid_like(h: str) -> str:

@@ -250,14 +250,8 @@ def shipped_parts(tmp: Path) -> list[Part]:
 def fmu_wrapper_source(model) -> str:
     """fmu_wrapper.c of `vdcgen export-fmu` for `model`, as export_fmu writes it, without building
     the FMU."""
-    from ..controller.params import default_params, param_layout
-    from .fmu import variables, wrapper_source
-    from .function_set import function_set
-    emitted = {e.short: e for e in function_set(model)}
-    e = emitted["controller_step"]
-    vars_ = variables(e.function, {**e.units, **emitted["diagnostics"].units}, param_layout(model),
-                      default_params(model), emitted["diagnostics"].function)
-    return wrapper_source(model.name, model.spec.sample_time, vars_)
+    from .fmu import fmu_wrapper
+    return fmu_wrapper(model)[1]
 
 
 # ---- the tools ----
