@@ -170,7 +170,7 @@ def cmd_simulate(args) -> int:
     from .sim import simulate
     from .sim.summary import json_text
     out = args.out or str(Path("build") / "sim" / Path(args.scenario).stem)
-    summary = simulate(args.spec, scenario, out, force=args.force)
+    summary = simulate(args.spec, scenario, out, force=args.force, real=args.real)
     print(json_text(summary))
     print(f"wrote {out}/")
     if summary.get("oscillating"):   # reported, not a failure: the run itself is valid
@@ -418,6 +418,9 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--out", help="output directory (default build/sim/<scenario>)")
     m.add_argument("--force", action="store_true",
                    help="write into --out even if it holds files vdcgen did not write")
+    m.add_argument("--real", choices=["double", "float"], default="double",
+                   help="the C type the controller step computes in (vdcgen compile --real; the plant stays double; "
+                        "summary.json controller_real)")
     m.set_defaults(func=cmd_simulate)
     z = _command(sub, "zwidth", help="the sampled loop linearised: stability against contact stiffness (Z-width map)")
     z.add_argument("spec", **SPEC)

@@ -92,14 +92,16 @@ DEMO_OUTPUTS = ("README.md", "fig5_collisions.png", "study.json")
 # and one directory <spec>/ per other shipped spec (vdcgen.sim.demo), each with a scenario directory per run
 
 
-def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False):
+def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False, real="double"):
     """One run into a temporary sibling of `out_dir`, swapped in when it is complete (as compile
     does: output_paths.replace_dir), so a failure (a full disk, a kill) leaves the previous output
-    whole. With `force`, entries vdcgen did not write are carried into the new directory."""
+    whole. With `force`, entries vdcgen did not write are carried into the new directory. `real`:
+    the type the controller step computes in (vdcgen.sim.loop.run), the plant double."""
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, spec_path)
     out = Path(out_dir)
     check_owned(out, MARKER, force, hint="use --force to write into it anyway")    # before the run
-    progress(f"simulating {sc.name} ({sc.duration:g} s) with {spec_path}")
+    progress(f"simulating {sc.name} ({sc.duration:g} s) with {spec_path}" + (f", the controller in {real}"
+                                                                            if real != "double" else ""))
     plotter = Plotter() if plots else None     # forked now: it imports matplotlib during the build
     done = {}
 
@@ -110,7 +112,7 @@ def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False):
         def final(path: str) -> str:               # a path in `tmp` as it is named after the swap
             return path.replace(str(tmp), str(out))
         rec, info = run(spec_path, sc, tmp / "generated", lambda msg: progress(final(msg)),
-                        before_loop=plotter and plotter.ready)
+                        before_loop=plotter and plotter.ready, real=real)
         run_sc = info.pop("scenario")              # bound to the spec's task axes and gravity
         if plots:
             plotter.start(rec, tmp, info)          # joints.png, hydraulics.png drawn during the analysis
@@ -133,11 +135,13 @@ def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False):
     return done["rec"], s, done["sc"]
 
 
-def simulate(spec_path, scenario_name_or_path, out_dir, progress=print, force=False) -> dict:
+def simulate(spec_path, scenario_name_or_path, out_dir, progress=print, force=False, real="double") -> dict:
     """Simulate one scenario; writes summary.json, timeseries.npz, tracking.png, hydraulics.png
     into out_dir and returns the summary dict. out_dir must be absent, empty or a previous
-    simulate output (its outputs.json lists every entry), unless `force`."""
-    return _simulate(spec_path, scenario_name_or_path, out_dir, progress, force=force)[1]
+    simulate output (its outputs.json lists every entry), unless `force`. `real` ("double",
+    "float"): the C type of the controller step (vdcgen compile --real); the plant stays double;
+    summary.json's `controller_real` says which ran."""
+    return _simulate(spec_path, scenario_name_or_path, out_dir, progress, force=force, real=real)[1]
 
 
 def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, force=False,

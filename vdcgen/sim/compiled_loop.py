@@ -10,7 +10,9 @@ A chunk ends where Python has something to do: a sample with a fault injection o
 (vdcgen.sim.injection acts between the sensors and the step: `sense`, the injection, then the run
 from the step on), a progress line, the run's end. Piston sensors (control.joint_sensors:
 pistons: each reading is its mechanism's x(θ), a Python function) and a plant or a step that is not
-a harness CFunction (backend="python", a sweep's or a test's wrapper) keep the Python loop.
+a harness CFunction (backend="python", a sweep's or a test's wrapper) keep the Python loop, and so
+does a float step (vdcgen compile --real float: `simulate --real float`): closed_loop.c's buffers
+are double, and `ClosedLoop` refuses a function of another casadi_real or casadi_int.
 """
 from __future__ import annotations
 
@@ -84,10 +86,19 @@ def _library():
 
 
 def applies(port, step, sensors) -> bool:
-    """The compiled loop runs this run: the compiled plant, a harness step, no piston readers."""
+    """The compiled loop runs this run: the compiled plant, a harness step, no piston readers, and
+    every function in closed_loop.c's types (casadi_int long long, casadi_real double): a float
+    step (vdcgen compile --real float) keeps the Python loop, whose assignments into its float32
+    buffers convert."""
     if not (hasattr(port, "sample_function") and hasattr(step, "c_call")) or sensors.readers:
         return False
-    return all(f.library.int_size == 8 for f in (step, port.sample_function, port.outputs_function))
+    return not _foreign_types(step, port.sample_function, port.outputs_function)
+
+
+def _foreign_types(*functions) -> list[str]:
+    """The functions whose library is not in closed_loop.c's types (vdc_int, double), with theirs."""
+    return [f"{f.name} (casadi_int {f.library.int_size} bytes, casadi_real {f.library.real_size} bytes)"
+            for f in functions if (f.library.int_size, f.library.real_size) != (8, 8)]
 
 
 INDICES = {"ctrl", "i_a", "i_b", "force_i", "force_j", "i_mass"}          # vdc_int arrays; the rest double
@@ -116,6 +127,10 @@ class ClosedLoop:
     """The `vdc_loop` of one run, bound to its buffers (kept alive here as long as the loop)."""
 
     def __init__(self, port, step, arg, res, sensors, series, rec, r_y, r_v, i_mass, delay, N, n_state):
+        foreign = _foreign_types(step, port.sample_function, port.outputs_function)
+        if foreign:            # closed_loop.c would hand them double buffers: refused, never converted silently
+            raise TypeError("the compiled closed loop calls its functions with long long and double buffers; "
+                            + ", ".join(foreign) + " would read them as another type (run the Python loop)")
         lib, self._sense, self._run = _library()
         plant = port.plant
         n, nc, nh = plant.n, len(plant.controlled), len(plant.layout.hydraulic)

@@ -25,6 +25,7 @@ controller spec and the start pose (a bad combination is one SpecError, exit 2).
 """
 from __future__ import annotations
 
+import functools
 import math
 import time
 from pathlib import Path
@@ -33,6 +34,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..emit import cache as generated_cache
+from ..emit.config import EmitConfig
 from ..emit.manifest import c_sources
 from ..emit.writer import write_directory
 from ..harness import Harness
@@ -54,13 +56,16 @@ INTEGRATOR_TEXT = {"rk4": "RK4 fixed step + projection",
                    "ros2": "ROS2 (linearly implicit, L-stable) fixed step + projection"}
 
 
-def build_controller(spec, gen_dir: Path, progress=print):
+def build_controller(spec, gen_dir: Path, progress=print, real: str = "double"):
     """Emit the spec's C (vdcgen compile; copied from vdcgen.emit.cache when derived before),
-    compile and load it. → (model, CFunction). `spec` is a Spec or the path of a spec file."""
+    compile and load it. → (model, CFunction). `spec` is a Spec or the path of a spec file;
+    `real` the C type the step computes in (vdcgen compile --real: "double" or "float"; the
+    harness's buffers are then float32, converted at every assignment and read)."""
     spec = spec if isinstance(spec, Spec) else load_spec(spec)
     model = Model(spec)
     out = Path(gen_dir) / spec.name
-    write_directory(model, out, progress=lambda *_: None, cache_dir=generated_cache.default_dir())
+    write_directory(model, out, progress=lambda *_: None, config=EmitConfig(real=real),
+                    cache_dir=generated_cache.default_dir())
     units = c_sources(out, diagnostics=False)       # the loop records no power flows (issue 24, item 6)
     h = Harness.from_sources(units)                 # its translation units compiled at once
     progress(f"  controller: {', '.join(map(str, units))} → {h.path.name}")
@@ -203,6 +208,13 @@ def _step_buffers(step, n_state: int, m: int, n: int, nh: int, n_params: int):
     return arg, res, call
 
 
+def controller_real(step, requested: str = "double") -> str:
+    """The C type a step computes in: its library's casadi_real for a harness step (vdcgen.harness:
+    real_size 8 or 4), else the type it was asked for (a wrapper's)."""
+    lib = getattr(step, "library", None)
+    return {8: "double", 4: "float"}[lib.real_size] if lib is not None else requested
+
+
 def task_force(axes, F) -> np.ndarray:
     """The ideal force sensor: Gf = −F_env on the task axes (a point contact at {G}: no moment)."""
     out = np.zeros(len(axes))
@@ -231,7 +243,8 @@ def _record(N: int, n: int, m: int, nh: int, n_objects: int, nc: int) -> dict:
     """The series of a run; pa, pb, spool, f_pr and f_p over the hydraulic actuators (nh); q, dq, u
     and effort over the plant's joints (n: a passive joint's u and effort 0), what the step read
     over the controller's (nc)."""
-    shapes = {"t": (), "q": (n,), "dq": (n,), "p": (3,), "v": (6,), "R": (9,), "chi_d": (m,), "dchi_d": (m,), "f_d": (m,),
+    shapes = {"t": (), "q": (n,), "dq": (n,), "p": (3,), "v": (6,), "R": (9,), "chi_d": (m,), "dchi_d": (m,),
+              "ddchi_d": (m,), "f_d": (m,),
               "pa": (nh,), "pb": (nh,), "spool": (nh,), "u": (n,), "u_applied": (n,), "effort": (n,),
               "F_env": (3,), "Gf_used": (m,), "f_pr": (nh,), "f_p": (nh,), "theta_mass": (n_objects,),
               "fault": (), "status": (), **{f"sensed_{k}": s for k, s in zip(SENSED, [(nc,), (nc,), (nh,), (nh,), (m,)])}}
@@ -264,7 +277,7 @@ def _info(setup, model, params, scenario, Ts, sub, backend) -> dict:
 
 
 def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_every: float = 5.0,
-        backend: str = "c", builder=None, before_loop=None, loop: str = "c"):
+        backend: str = "c", builder=None, before_loop=None, loop: str = "c", real: str = "double"):
     """Simulate `scenario`; returns (time-series dict, info dict).
 
     backend "c": the plant compiled to C (vdcgen.plant.compiled, the same equations, one foreign call
@@ -275,11 +288,14 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     before the loop's clock starts (vdcgen.sim.api: the plotting process's imports done).
     `loop` "c": the samples run in vdcgen.sim.compiled_loop (one C call per chunk) wherever it
     applies, else (and with "python") in the Python loop below, the reference it equals to the
-    last bit; info["loop"] says which ran."""
+    last bit; info["loop"] says which ran. `real` ("double", "float"): the type the default
+    builder's step computes in (the plant stays double); a float step runs in the Python loop
+    (compiled_loop.applies: closed_loop.c's buffers are double), and info["controller_real"] is
+    the type of the step that ran (its library's casadi_real)."""
     t_build = time.perf_counter()
     setup = prepare(spec_path, scenario, Path(gen_dir) / "specs")       # exit 2 before compiling
     scenario = setup.scenario                                            # bound to the task axes
-    model, step = (builder or build_controller)(setup.controller_spec, gen_dir, progress)
+    model, step = (builder or functools.partial(build_controller, real=real))(setup.controller_spec, gen_dir, progress)
     # the plant is the nominal machine of the ORIGINAL spec plus the scenario's plant overrides
     params, plant = setup.params, setup.plant
     Ts, sub = model.spec.sample_time, setup.substeps
@@ -300,6 +316,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     xs = arg["state"]
     info = _info(setup, model, params, scenario, Ts, sub, backend)
     info["injections"] = list(setup.injections)
+    info["controller_real"] = controller_real(step, real)
     info.update(stiffness)
     t_build = time.perf_counter() - t_build
     if before_loop is not None:
@@ -310,6 +327,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     xs[:] = initial_state(model)   # the step's bumpless first start: f_pr's derivative, every filter at rest
     if lay.has("q_prev"):          # the joint-rate estimate's last reading (E-25)
         xs[lay["q_prev"]] = positions(setup.q0)
+    info["state0"] = np.array(xs, float)       # the step's first state input (vdcgen.sim.replay)
     a_chi, a_dchi, a_ddchi, a_fd, f_contact = (arg[nm] for nm in ("chi_d", "dchi_d", "ddchi_d", "f_d", "f_contact"))
     write_force = task_force_into(axes, f_contact)
     o_p, o_v, o_F, o_R, o_effort = port.out
@@ -322,7 +340,7 @@ def run(spec_path, scenario: Scenario, gen_dir: Path, progress=print, progress_e
     # the record: the plant state y and V's nonzeros per sample, split into their series after the loop
     r_y, r_v = np.zeros((N + 1, plant.size)), np.zeros((N + 1, len(port.v_rows)))
     r_p, r_R, r_F, r_effort, r_u, r_ua = (rec[nm] for nm in ("p", "R", "F_env", "effort", "u", "u_applied"))
-    rec["chi_d"][:], rec["dchi_d"][:], rec["f_d"][:] = s_chi, s_dchi, s_fd
+    rec["chi_d"][:], rec["dchi_d"][:], rec["ddchi_d"][:], rec["f_d"][:] = s_chi, s_dchi, s_ddchi, s_fd
     r_gf, r_fpr, r_mass, r_fault, r_status = (
         rec[nm] for nm in ("Gf_used", "f_pr", "theta_mass", "fault", "status"))
     isfinite, finite, total = np.isfinite, math.isfinite, sum

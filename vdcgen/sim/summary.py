@@ -74,8 +74,8 @@ METRICS = ("simulated_s", "finite", "controller_faults", "surface_y_m", "force_f
            "settle_error_frac", "overshoot_frac", "realtime_factor", "wall_s", "unexplained_fault_samples",
            "max_injection_du", "stiffest_rate_per_s", "stiff_h_lambda")
 # the text of summary.json, and its lists and mappings (null where they do not apply)
-TEXT = ("scenario", "description", "controller_force", "force_filter_type", "integrator", "backend", "loop",
-        "stiffest_state")
+TEXT = ("scenario", "description", "controller_real", "controller_force", "force_filter_type", "integrator", "backend",
+        "loop", "stiffest_state")
 NESTED = ("axes", "plane", "pressure_range_Pa", "limit_violations", "valve_hf_rms_each", "oscillation_band_hz",
           "force_window_s", "injections", "unexplained_faults", "rendered_impedance")
 
@@ -260,7 +260,8 @@ def analyse(rec: dict, info: dict, scenario) -> dict:
          "simulated_s": float(t[-1]), "finite": bool(info["finite"] and all(
              np.all(np.isfinite(v)) for k, v in rec.items() if not k.startswith("sensed_"))),
          "controller_faults": int(np.count_nonzero(rec["fault"])), "axes": info["axes"],
-         "surface_y_m": scenario.surface, "plane": plane, "controller_force": info["controller_force"],
+         "surface_y_m": scenario.surface, "plane": plane, "controller_real": info.get("controller_real", "double"),
+         "controller_force": info["controller_force"],
          "force_filter_hz": info.get("force_filter_hz"), "force_filter_type": info.get("force_filter_type"),
          "dither_hz": 1.0 / (info["dither_period_samples"] * Ts) if info.get("dither_period_samples") else None,
          "noise": scenario.noise, "payload_mass_kg": info["payload_mass"],
