@@ -12,12 +12,14 @@ Per case:
    fed back). |u_float − u_double| / full scale (a valve's 1, an ideal actuator's effort limit:
    vdcgen.sim.replay.full_scale) over every sample and command: max and rms; the samples whose
    fault codes differ. Issue 25's target: max ≤ 1e-4.
-3. **Where it comes from** (`open` only): the double step on the recorded inputs with one input
+3. **Where it comes from.** Open loop: the double step on the recorded inputs with one input
    port, or one state block, rounded to float32, everything else exact: the largest |Δu| / full
    scale each causes alone (the params are left out: rounded, they fail the double step's 1e-9
-   tolerance of (P-35), (P-36) and it faults). For the specs whose q̈_r is a filtered difference of
-   q̇_r over Ts ((E-24), `control.derivative: filtered`), the first scenario again with
-   `derivative: analytic` (a scenario spec_override): the float error without that difference.
+   tolerance of (P-35), (P-36) and it faults). Own state: the float step given the recorded states
+   but the blocks of one law (GROUPS), which it carries itself: how much their float history adds. For the
+   specs whose q̈_r is a filtered difference of q̇_r over Ts ((E-24), `control.derivative:
+   filtered`), the first scenario again with `derivative: analytic` (a scenario spec_override):
+   the float error without that difference.
 4. **The float loop.** The same scenario with `--real float` (the Python loop: closed_loop.c is
    double), analysed as simulate analyses it, and every target of vdcgen.sim.api.targets against
    the double run's verdict; the largest distance between the two runs' tool positions.
@@ -99,6 +101,31 @@ def attribution(step, inputs, ref, full, layout) -> list[tuple[str, float]]:
     return sorted(out, key=lambda e: -e[1])
 
 
+# the state blocks that make one law's memory, carried together (one of a filter's two states alone,
+# the other recorded, is a state the filter never has): a block's name after its owner's "."
+GROUPS = {"dq_r_prev": "q̈_r (E-24)", "ddq_r_filt": "q̈_r (E-24)",
+          "f_pr_prev": "ḟ_pr (E-20)", "df_pr_filtered": "ḟ_pr (E-20)",
+          "f_filt": "force filter (E-25, E-30)", "f_filt_rate": "force filter (E-25, E-30)",
+          "theta_hat": "θ̂ (E-5)", "theta_f": "θ̂ (E-5)", "theta_d": "θ̂ (E-5)", "theta_v": "θ̂ (E-5)",
+          "q_prev": "q̇ estimate (E-25)", "dq_filt": "q̇ estimate (E-25)",
+          "dq_prev": "q̈ estimate (E-31)", "ddq_filt": "q̈ estimate (E-31)", "f_window": "dither (E-63)",
+          "rate_window": "dither (E-63)", "dither_phase": "dither (E-63)"}
+
+
+def carried(float_step, inputs, ref, full, layout) -> list[tuple[str, float]]:
+    """[(the blocks of one law (GROUPS), max |Δu| / full scale)] of the float step given the
+    recorded states but those blocks, which it carries itself, largest first (module docstring, 3)."""
+    groups = {}
+    for b in layout.blocks:
+        groups.setdefault(GROUPS.get(b.name.split(".")[-1], "the rest (holds, u_prev, ...)"), []).extend(
+            range(b.start, b.start + b.size))
+    out = []
+    for name, idx in groups.items():
+        got = replay.replay(float_step, inputs, ref.state, carried=np.array(idx))
+        out.append((name, replay.command_difference(got.u, ref.u, full)["max"]))
+    return sorted(out, key=lambda e: -e[1])
+
+
 def accuracy(rec, info, model, step, float_step) -> dict:
     """Steps 1 and 2 (module docstring) on one double run's record."""
     inputs = replay.recorded(rec, info)
@@ -139,6 +166,7 @@ def one_case(spec: str, name: str, work: Path, progress, analytic: bool) -> dict
     n = min(len(rec["t"]), len(rec_f["t"]))
     row = {"spec": spec, "scenario": name, "Ts_s": info["Ts"], **acc,
            "contributors": attribution(step, inputs, ref, full, state_layout(model))[:TOP],
+           "carried": carried(float_step, inputs, ref, full, state_layout(model))[:TOP],
            "derivative": model.spec.control.derivative,
            "targets": verdicts(name, s_d, s_f), "loops": [info["loop"], info_f["loop"]],
            "position_gap_m": float(np.max(np.linalg.norm(rec["p"][:n] - rec_f["p"][:n], axis=1))),
@@ -177,13 +205,18 @@ def _fmt(v) -> str:
 
 def table(res: dict) -> str:
     lines = ["| spec | scenario | samples | max \\|u\\| / FS | open loop: max | rms | own state: max | rms "
-             "| fault codes differ (open, own) | largest alone (open loop) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| fault codes differ (open, own) |", "|---|---|---|---|---|---|---|---|---|"]
     for r in res["cases"]:
-        top = ", ".join(f"{k} {_e(v)}" for k, v in r["contributors"])
         lines.append(f"| {r['spec']} | {r['scenario']} | {r['samples']} | {r['max_command']:.2f} | {_e(r['open']['max'])} "
                      f"| {_e(r['open']['rms'])} | {_e(r['own']['max'])} | {_e(r['own']['rms'])} "
-                     f"| {r['open']['faults']['differ']}, {r['own']['faults']['differ']} | {top} |")
+                     f"| {r['open']['faults']['differ']}, {r['own']['faults']['differ']} |")
+    lines += ["", "Where it comes from: max \\|Δu\\| / FS of the double step with one input or state block rounded "
+              "to float (open loop), and of the float step carrying the state of one law itself (the rest recorded):", "",
+              "| spec | scenario | rounded alone (double step) | carried alone (float step) |",
+              "|---|---|---|---|"]
+    for r in res["cases"]:
+        lines.append(f"| {r['spec']} | {r['scenario']} | " + ", ".join(f"{k} {_e(v)}" for k, v in r["contributors"])
+                     + " | " + ", ".join(f"{k} {_e(v)}" for k, v in r["carried"]) + " |")
     lines += ["", f"{res['within_target']} of {len(res['cases'])} cases within issue 25's {res['target']:g} of full "
               "scale in both replays.", "",
               "With `control.derivative: analytic` instead of the filtered difference of q̇_r over Ts (E-24), the "
@@ -209,7 +242,8 @@ def table(res: dict) -> str:
                          f"| {_fmt(t['double'])}{mark} | {_fmt(t['float'])}{'' if t['met_float'] is None else (' ✓' if t['met_float'] else ' ✗')} "
                          f"| {same} | {gaps} |")
     lines += ["", f"{res['targets_kept']} of {len(res['cases'])} cases: the float loop meets every target the double "
-              f"loop meets. {res['wall_s']:.0f} s."]
+              f"loop meets. A target's value is vdcgen.sim.api.targets' (met below its limit; RT ≥ 10: 10 / the "
+              f"real-time factor, of different loops here). {res['wall_s']:.0f} s."]
     return "\n".join(lines)
 
 

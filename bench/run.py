@@ -24,13 +24,17 @@ scaling study; writes bench/results.json and prints each part's table.
 8. Embedded (bench/embedded.py): every shipped spec's float step for the Cortex-M4F: the stack of its
    call tree, its code bytes, and its instructions per step on QEMU's mps2-an386 (-icount), with
    the implied time at 168 MHz against Ts. `embedded`; skipped with its reason without the ARM tools.
-9. Agreement (bench/agreement.py, only with --only agreement: every case takes two fresh
+9. Float (bench/float_accuracy.py): the float step's commands against the double step's over every
+   shipped spec's main scenarios, recorded in closed loop and replayed (open loop per sample, and
+   each carrying its own state), where the difference comes from, and `simulate --real float`'s
+   targets against double's; bench/float_accuracy.json and bench/float_accuracy.md. `float`.
+10. Agreement (bench/agreement.py, only with --only agreement: every case takes two fresh
    processes): `check --scenario`'s closed-loop verdict against `simulate`'s oscillation over the
    shipped specs' scenarios in five variants each; bench/agreement.json and bench/agreement.md.
    `agreement` in results.json.
 
 Options: --only PART ... and --skip PART ... (parts: side-by-side, end-to-end, simulate, loop, mujoco, embedded, specs,
-scaling, faults, agreement; the stored results of the parts not run are kept), --no-scaling, --scaling-only, --ns N ...,
+scaling, faults, float, agreement; the stored results of the parts not run are kept), --no-scaling, --scaling-only, --ns N ...,
 --lagrangian-budget SECONDS, --rounds R. Run from the repository: `python -m bench` or
 `python bench/run.py`.
 """
@@ -45,7 +49,8 @@ from pathlib import Path
 if __package__ in (None, ""):                       # `python bench/run.py`: the repository on the path
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench import agreement, embedded, endtoend, faults, loop, mujoco_baseline, scaling, side_by_side, specs   # noqa: E402
+from bench import (agreement, embedded, endtoend, faults, float_accuracy, loop, mujoco_baseline, scaling,  # noqa: E402
+                   side_by_side, specs)
 from bench.cpp import MissingDependency             # noqa: E402
 from bench.plot import plot                          # noqa: E402
 from bench.report import table                       # noqa: E402
@@ -53,7 +58,7 @@ from bench.report import table                       # noqa: E402
 RESULTS = Path(__file__).resolve().parent / "results.json"
 PLOT = RESULTS.with_name("scaling.png")
 PARTS = ("side-by-side", "end-to-end", "simulate", "loop", "mujoco", "embedded", "specs", "scaling", "faults",
-         "agreement")
+         "float", "agreement")
 ON_REQUEST = ("simulate", "agreement")               # run only when named (end-to-end holds simulate)
 
 
@@ -174,6 +179,14 @@ def main(argv=None) -> int:
         faults.save(fr)
         result["faults"] = {k: v for k, v in fr.items() if k != "cases"} | {"table": "bench/faults.md"}
         tables.append(faults.table(fr))
+        say(tables[-1])
+        _save(result)
+    if "float" in args.parts:
+        say("the float step against the double step over recorded closed-loop runs; the float loop's targets ...")
+        fl = float_accuracy.run(progress=say)
+        float_accuracy.save(fl)
+        result["float"] = {k: v for k, v in fl.items() if k != "cases"} | {"table": "bench/float_accuracy.md"}
+        tables.append(float_accuracy.table(fl))
         say(tables[-1])
         _save(result)
     if "agreement" in args.parts:

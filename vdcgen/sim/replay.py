@@ -70,10 +70,11 @@ def recorded(rec: dict, info: dict) -> StepInputs:
     return StepInputs(series, np.asarray(info["state0"], float))
 
 
-def replay(step, inputs: StepInputs, states: np.ndarray | None = None) -> Replay:
+def replay(step, inputs: StepInputs, states: np.ndarray | None = None, carried=None) -> Replay:
     """`step` (a harness CFunction, any casadi_real: its inputs are rounded to it, its outputs
     returned as float64) at every sample of `inputs`: given `states[k]` as sample k's state (open
-    loop), or, with states None, its own state_next fed back from inputs.state0."""
+    loop), or, with states None, its own state_next fed back from inputs.state0. With `states` and
+    `carried` (indices into the state), those entries are its own instead (fed back)."""
     names, N = step.input_names, inputs.samples
     missing = [nm for nm in names[1:] if nm not in inputs.series]
     if names[0] != "state" or missing:
@@ -84,6 +85,8 @@ def replay(step, inputs: StepInputs, states: np.ndarray | None = None) -> Replay
     x = inputs.state0
     for k in range(N):
         x_in[k] = x if states is None else states[k]
+        if states is not None and carried is not None:
+            x_in[k, carried] = x[carried]
         got = step(x_in[k], *[c[k] for c in columns])
         for nm, v in zip(step.output_names, got):
             outs[nm][k] = v.reshape(outs[nm][k].shape)
