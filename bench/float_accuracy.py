@@ -32,6 +32,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import sys
 import tempfile
 import time
@@ -45,7 +46,7 @@ import numpy as np                                             # noqa: E402
 from vdcgen.controller.layout import state_layout              # noqa: E402
 from vdcgen.resources import SPECS_DIR                         # noqa: E402
 from vdcgen.sim import replay                                  # noqa: E402
-from vdcgen.sim.api import targets                             # noqa: E402
+from vdcgen.sim.api import WALL_CLOCK, targets                 # noqa: E402
 from vdcgen.sim.loop import build_controller, run as run_loop  # noqa: E402
 from vdcgen.sim.scenario import list_scenarios, load_scenario  # noqa: E402
 from vdcgen.sim.summary import analyse                         # noqa: E402
@@ -63,20 +64,9 @@ def cases() -> list[tuple[str, str]]:
     return [(s, n) for s in SPECS for n in MAIN.get(s) or list_scenarios(SPECS_DIR / f"{s}.yaml")]
 
 
-class _Kept:
-    """A builder (vdcgen.sim.loop.run's `builder`) that keeps the (model, step) it built."""
-
-    def __init__(self, real: str):
-        self.real, self.built = real, None
-
-    def __call__(self, spec, gen_dir, progress):
-        self.built = build_controller(spec, gen_dir, progress, real=self.real)
-        return self.built
-
-
 def simulated(spec_path: Path, sc, work: Path, real: str):
     """(rec, info, summary, model, step) of one run with the controller in `real`."""
-    kept = _Kept(real)
+    kept = replay.KeptBuilder(real)
     rec, info = run_loop(spec_path, sc, work / f"gen-{real}", lambda *a: None, builder=kept)
     s = analyse(rec, info, info.pop("scenario"))
     return rec, info, s, *kept.built
@@ -150,7 +140,7 @@ def verdicts(name: str, s_double: dict, s_float: dict) -> list[dict]:
     for label, v, lim in targets(name, s_float):
         vd, _ = double.get(label, (None, lim))
         out.append({"target": label, "limit": lim, "double": finite(vd), "float": finite(v),
-                    "met_double": vd is not None and vd < lim, "met_float": v < lim})
+                    "met_double": vd is not None and vd < lim, "met_float": v < lim, "wall_clock": label in WALL_CLOCK})
     return out
 
 
@@ -189,10 +179,13 @@ def run(chosen=None, progress=print) -> dict:
         for spec, name in chosen or cases():
             rows.append(one_case(spec, name, Path(tmp), progress, analytic=spec not in seen))
             seen.add(spec)
-    kept = [r for r in rows if all(t["met_float"] for t in r["targets"] if t["met_double"])]
+    def kept(wall_clock: bool) -> int:
+        return sum(all(t["met_float"] for t in r["targets"] if t["met_double"] and t["wall_clock"] == wall_clock)
+                   for r in rows)
     return {"target": TARGET, "cases": rows, "within_target": sum(r["own"]["max"] <= TARGET and r["open"]["max"] <= TARGET
                                                                    for r in rows),
-            "targets_kept": len(kept), "wall_s": time.perf_counter() - t0}
+            "targets_kept": kept(False), "wall_clock_kept": kept(True), "wall_s": time.perf_counter() - t0,
+            "load_average_1min": os.getloadavg()[0]}
 
 
 def _e(v) -> str:
@@ -238,12 +231,16 @@ def table(res: dict) -> str:
                                                        f"float {'✓' if t['met_float'] else '✗'}**")
             mark = "" if t["met_double"] is None else (" ✓" if t["met_double"] else " ✗")
             gaps = (f"{_e(r['max_du_loops'])} | {_e(r['position_gap_m'])}") if i == 0 else " | "
-            lines.append(f"| {r['spec'] if i == 0 else ''} | {r['scenario'] if i == 0 else ''} | {t['target']} "
+            label = t["target"] + (" (wall clock)" if t.get("wall_clock") else "")
+            lines.append(f"| {r['spec'] if i == 0 else ''} | {r['scenario'] if i == 0 else ''} | {label} "
                          f"| {_fmt(t['double'])}{mark} | {_fmt(t['float'])}{'' if t['met_float'] is None else (' ✓' if t['met_float'] else ' ✗')} "
                          f"| {same} | {gaps} |")
     lines += ["", f"{res['targets_kept']} of {len(res['cases'])} cases: the float loop meets every target the double "
-              f"loop meets. A target's value is vdcgen.sim.api.targets' (met below its limit; RT ≥ 10: 10 / the "
-              f"real-time factor, of different loops here). {res['wall_s']:.0f} s."]
+              f"loop meets, the wall-clock ones aside ({', '.join(WALL_CLOCK)}: the machine's load and the loop decide "
+              f"them, the Python loop for float, the compiled one for double); {res['wall_clock_kept']} of "
+              f"{len(res['cases'])} with them. A target's value is vdcgen.sim.api.targets' (met below its limit; "
+              f"RT ≥ 10: 10 / the real-time factor). Load average {res.get('load_average_1min', float('nan')):.1f} "
+              f"at the end; {res['wall_s']:.0f} s."]
     return "\n".join(lines)
 
 

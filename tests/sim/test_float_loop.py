@@ -21,8 +21,8 @@ from vdcgen.emit.writer import write_directory
 from vdcgen.harness import Harness
 from vdcgen.model import Model
 from vdcgen.sim import compiled_loop, replay
-from vdcgen.sim.api import _simulate, target_checks
-from vdcgen.sim.loop import build_controller, run
+from vdcgen.sim.api import WALL_CLOCK, _simulate, target_checks
+from vdcgen.sim.loop import run
 from vdcgen.sim.scenario import load_scenario
 from vdcgen.spec import load_spec
 
@@ -36,18 +36,6 @@ RIG = SPECS / "hydraulic_2dof.yaml"
 # the timber crane 1.3e-3 / 1.8e-3 (over whole scenarios: bench/float_accuracy.md)
 BOUND = {"hydraulic_2dof": (1e-3, 2e-3), "crane_3dof": (5e-4, 1e-3), "timber_crane_4dof": (3e-3, 4e-3),
          "serial_6dof": (1e-4, 1e-4), "panda": (1e-4, 1e-4)}
-WALL_CLOCK = ("RT ≥ 10",)                       # decided by the machine's load, not by the arithmetic
-
-
-class _Kept:
-    """A loop.run builder that keeps the (model, step) it built."""
-
-    def __init__(self, real="double"):
-        self.real, self.built = real, None
-
-    def __call__(self, spec, gen_dir, progress):
-        self.built = build_controller(spec, gen_dir, progress, real=self.real)
-        return self.built
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +45,7 @@ def rig_runs(tmp_path_factory):
     sc = dataclasses.replace(load_scenario("impedance-2", RIG), duration=4.0)
     out = {}
     for real in ("double", "float"):
-        kept = _Kept(real)
+        kept = replay.KeptBuilder(real)
         rec, info = run(RIG, sc, tmp_path_factory.mktemp(real), lambda *a: None, builder=kept)
         out[real] = (rec, info, *kept.built)
     return out
@@ -83,7 +71,7 @@ def test_float_commands_near_the_double_steps_over_a_recorded_run(spec, tmp_path
         (rec, info, model, step), float_step = rig_runs["double"], rig_runs["float"][3]
     else:
         scen, duration = CASES[spec.stem]
-        kept = _Kept()
+        kept = replay.KeptBuilder()
         rec, info = run(spec, dataclasses.replace(load_scenario(scen, spec), duration=duration), tmp_path,
                         lambda *a: None, builder=kept)
         model, step = kept.built

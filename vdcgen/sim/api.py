@@ -81,6 +81,9 @@ def targets(name: str, s: dict) -> list[tuple[str, float, float]]:
     return out
 
 
+WALL_CLOCK = ("RT ≥ 10",)     # the targets the run's wall time decides (the machine's load, the loop), not its numbers
+
+
 def target_checks(name: str, s: dict) -> list[tuple[str, bool]]:
     """(label, met) of the targets that apply to scenario `name` (`targets`)."""
     return [(label, value < limit) for label, value, limit in targets(name, s)]

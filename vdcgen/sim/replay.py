@@ -57,6 +57,19 @@ class Replay:
         return self.outputs["fault"][:, 0].astype(np.int64)
 
 
+class KeptBuilder:
+    """A `loop.run` builder (vdcgen.sim.loop.build_controller with `real`) that keeps the (model,
+    step) it built in `built`: the step a replay of the run's record calls."""
+
+    def __init__(self, real: str = "double"):
+        self.real, self.built = real, None
+
+    def __call__(self, spec, gen_dir, progress):
+        from .loop import build_controller
+        self.built = build_controller(spec, gen_dir, progress, real=self.real)
+        return self.built
+
+
 def recorded(rec: dict, info: dict) -> StepInputs:
     """The step inputs of a run of vdcgen.sim.loop.run. A run with a retune is refused: its params
     change at samples the record does not keep."""
