@@ -173,32 +173,25 @@ def main(argv=None) -> int:
         say(table(sc))
         say("wrote bench/scaling.png")
         _save(result)
+    def with_own_files(key: str, module, res: dict) -> None:
+        """A part that writes its own bench/<name>.json and .md: results.json keeps its summary."""
+        module.save(res)
+        result[key] = {k: v for k, v in res.items() if k != "cases"} | {"table": f"bench/{module.TABLE.name}"}
+        tables.append(module.table(res))
+        say(tables[-1])
+        _save(result)
     if "faults" in args.parts:
         say("fault cases on the rig (specs/scenarios/faults/) against their fault-free twins ...")
-        fr = faults.run(progress=say)
-        faults.save(fr)
-        result["faults"] = {k: v for k, v in fr.items() if k != "cases"} | {"table": "bench/faults.md"}
-        tables.append(faults.table(fr))
-        say(tables[-1])
-        _save(result)
+        with_own_files("faults", faults, faults.run(progress=say))
     if "float" in args.parts:
         say("the float step against the double step over recorded closed-loop runs; the float loop's targets ...")
-        fl = float_accuracy.run(progress=say)
-        float_accuracy.save(fl)
-        result["float"] = {k: v for k, v in fl.items() if k != "cases"} | {"table": "bench/float_accuracy.md"}
-        tables.append(float_accuracy.table(fl))
-        say(tables[-1])
-        _save(result)
+        with_own_files("float", float_accuracy, float_accuracy.run(progress=say))
     if "agreement" in args.parts:
         todo = agreement.cases()
         say(f"check --scenario against simulate: {len(todo)} cases on 2 processes ...")
         ar = agreement.run(todo, jobs=2, progress=say)
         ar["full_cases"] = agreement.full_count()
-        agreement.save(ar)
-        result["agreement"] = {k: v for k, v in ar.items() if k != "cases"} | {"table": "bench/agreement.md"}
-        tables.append(agreement.table(ar))
-        say(tables[-1])
-        _save(result)
+        with_own_files("agreement", agreement, ar)
     if len(args.parts) > 1 and tables:
         say("\n" + "\n\n".join(tables))             # the side-by-side table again, at the end
     _save(result)
