@@ -106,3 +106,78 @@ def test_compile_states_the_hosts_footprint_when_asked_and_not_otherwise(tmp_pat
     plain = GENERATED / "hydraulic_2dof"
     assert json.loads((plain / "manifest.json").read_text())["footprint"]["measured"] is False
     assert "STACK_BYTES" not in (plain / "hydraulic_2dof.h").read_text()
+
+
+# objdump -dr's text of one archive member: with_errnof is static, so the branches to it from
+# __math_oflowf are resolved by the assembler and carry no relocation (newlib's math_errf.o)
+_DISASSEMBLY = """
+00000000 <with_errnof>:
+   0:\tb510      \tpush\t{r4, lr}
+   2:\ted2d 8b02 \tvpush\t{d8}
+   c:\tf7ff fffe \tbl\t0 <__errno>
+\t\t\tc: R_ARM_THM_CALL\t__errno
+  1a:\tbd10      \tpop\t{r4, pc}
+
+0000001c <__math_oflowf>:
+  1c:\t2022      \tmovs\tr0, #34\t@ 0x22
+  32:\te7e5      \tb.n\t0 <with_errnof>
+
+00000040 <strlen_like>:
+   4:\te96d 4502 \tstrd\tr4, r5, [sp, #-8]!
+   8:\tf84d 4d04 \tstr.w\tr6, [sp, #-4]!
+   c:\td1f8      \tbne.n\t4 <strlen_like+0x4>
+
+00000060 <longjmp_like>:
+  10:\t46e5      \tmov\tsp, ip
+
+00000080 <qsort_like>:
+  5e:\t47b8      \tblx\tr7
+"""
+
+
+def test_an_archives_frames_take_the_assemblers_own_branches_pair_stores_and_named_registers():
+    frames, edges = {}, {}
+    footprint.archive_frames(_DISASSEMBLY, frames, edges)
+    assert frames["with_errnof"] == 16 and edges["with_errnof"] == {"__errno"}
+    assert edges["__math_oflowf"] == {"with_errnof"}            # a branch with no relocation
+    assert frames["strlen_like"] == 12 and edges["strlen_like"] == set()   # strd and str.w below sp; a loop
+    assert frames["longjmp_like"] is None                        # sp from ip: unbounded
+    assert frames["qsort_like"] is None                          # a call through r7: no call tree
+
+
+def test_newlibs_error_paths_use_no_more_stack_than_their_bound_on_the_m4f(tmp_path):
+    """The oracle is the board: each function called where it overflows or divides by zero (its
+    errno path, through static helpers of its member), the stack painted below sp before the call
+    and the deepest word written found after it, on QEMU's mps2-an386: every one within
+    libm_stack's bound."""
+    from vdcgen.emit.targets import MPS2_AN386
+    m4 = TARGETS["cortex-m4f"]
+    why = m4.missing() or (None if footprint.tools(m4) else "arm-none-eabi binutils not found")
+    if why:
+        pytest.skip(why)
+    calls = {"expm1f": ("200.0f",), "sinhf": ("200.0f",), "coshf": ("200.0f",), "tanhf": ("0.5f",),
+             "log1pf": ("-1.0f",), "expf": ("200.0f",), "logf": ("0.0f",), "powf": ("0.0f", "-1.0f")}
+    bound = footprint.libm_stack(m4, footprint.tools(m4)[2], sorted(calls))
+    each = "\n".join(f"  {{ volatile float x = {a[0]}; volatile float y = {a[-1]}; volatile float r;"
+                     f" sp = paint(); r = {f}({'x' if len(a) == 1 else 'x, y'}); (void)r; (void)y;"
+                     f' printf("{f} %lu\\n", used(sp)); }}' for f, a in calls.items())
+    prog = tmp_path / "paint.c"
+    prog.write_text("#include <math.h>\n#include <stdio.h>\n#define WORDS 1024\n"
+                    "static volatile unsigned* paint(void) {\n  volatile unsigned* sp; volatile unsigned* p;\n"
+                    '  __asm__ volatile ("mov %0, sp" : "=r"(sp));\n'
+                    "  for (p = sp - WORDS; p < sp; ++p) { *p = 0xA5A5A5A5u; }\n  return sp;\n}\n"
+                    "static unsigned long used(volatile unsigned* sp) {\n  volatile unsigned* p = sp - WORDS;\n"
+                    "  while (p < sp && *p == 0xA5A5A5A5u) { ++p; }\n  return (unsigned long)(sp - p) * 4u;\n}\n"
+                    f"int main(void) {{\n  volatile unsigned* sp;\n{each}\n  return 0;\n}}\n")
+    exe = tmp_path / "paint.elf"
+    r = subprocess.run([m4.cc, "-std=c99", "-O2", *m4.flags, "-fno-builtin", *MPS2_AN386["link"], "-T",
+                        str(MPS2_AN386["linker_script"]), str(MPS2_AN386["startup"]), str(prog), "-lm", "-o", str(exe)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
+    r = subprocess.run([*MPS2_AN386["machine"], str(exe)], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-2000:]
+    used = {w[0]: int(w[1]) for w in map(str.split, r.stdout.splitlines()) if len(w) == 2 and w[0] in calls}
+    assert set(used) == set(calls), r.stdout
+    print({f: (used[f], bound[f]) for f in calls})
+    for f in calls:
+        assert used[f] <= bound[f], f"{f}: {used[f]} B used on the board, {bound[f]} B the bound"

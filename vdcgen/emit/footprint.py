@@ -13,7 +13,8 @@ The emitted C units are compiled with the target's compiler and flags at -O2, wi
 
 libm's own frames are bounded from its archive on a bare-metal target (newlib's, on the
 Cortex-M4F): `arm-none-eabi-objdump -dr` of libm.a and libc.a, every function's pushes, vpushes and
-`sub sp, #n` summed, along its calls (`libm_stack`). The bound is the generated code's path plus the
+`sub sp, #n` summed, along its calls: relocated, or resolved by the assembler within a member
+(`libm_stack`, `archive_frames`). The bound is the generated code's path plus the
 deepest libm path, i.e. the sum; a hosted target's (glibc's, whose error paths use alloca) is
 not bounded, and the manifest says so.
 """
@@ -158,9 +159,15 @@ def _sections(size: str, objects: list[Path]) -> dict[str, dict]:
 
 _PUSH = re.compile(r"\b(?:push(?:\.w)?|stmdb(?:\.w)?\s+sp!,|vpush)\s*\{([^}]*)\}")
 _SUB_SP = re.compile(r"\bsub(?:\.w|w)?\s+sp,\s*(?:sp,\s*)?#(\d+)")
-_DYNAMIC_SP = re.compile(r"\b(?:sub|add|mov)(?:\.w|s)?\s+sp,\s*(?:sp,\s*)?r\d+")
-_STORE_PRE = re.compile(r"\bstr(?:\.w)?\s+\w+,\s*\[sp,\s*#-(\d+)\]!")
+# objdump names r10-r12 and r14 sl, fp, ip, lr
+_DYNAMIC_SP = re.compile(r"\b(?:sub|add|mov)(?:\.w|s)?\s+sp,\s*(?:sp,\s*)?(?:r\d+|sl|fp|ip|lr)\b")
+_STORE_PRE = re.compile(r"\bstrd?(?:\.w)?\s+(?:\w+,\s*)+\[sp,\s*#-(\d+)\]!")      # str and strd
 _CALL = re.compile(r"R_ARM_(?:THM_CALL|THM_JUMP24|CALL|JUMP24|PC24)\s+(\S+)")
+# a branch the assembler resolved within its object (no relocation: a static function of the same
+# section, such as newlib's with_errnof behind __math_oflowf): its target is a function's start
+_BRANCH = re.compile(r"\t(?:bl|blx|b)(?:eq|ne|cs|cc|hs|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le)?(?:\.n|\.w)?\t"
+                     r"[0-9a-f]+ <([^>+]+)>\s*$")
+_INDIRECT = re.compile(r"\t(?:blx|bx)\w*\t(?:r\d+|sl|fp|ip)\b")     # through a register: no call tree
 
 
 def _register_bytes(regs: str) -> int:
@@ -178,7 +185,7 @@ def libm_stack(t: Target, objdump: str, calls: list[str]) -> dict[str, int] | No
     static archives (a bare-metal target's newlib), None on a hosted target (glibc, whose error
     paths move the stack pointer by a register). Each function's frame is
     every push, vpush and `sub sp, #n` of its body, summed (an upper bound over its paths); a call
-    that leaves the archives or a stack pointer moved by a register is an error."""
+    that leaves the archives, a call through a register or a stack pointer moved by one is an error."""
     if t.system != "Generic":
         return None
     if not calls:
@@ -196,26 +203,7 @@ def libm_stack(t: Target, objdump: str, calls: list[str]) -> dict[str, int] | No
         for names in at.values():
             for n in names:
                 alias.setdefault(n, names)
-        current = None
-        for line in out.splitlines():
-            m = re.match(r"^[0-9a-f]+ <([^>]+)>:$", line)
-            if m:
-                current = m.group(1)
-                frames.setdefault(current, 0)
-                edges.setdefault(current, set())
-                continue
-            if current is None:
-                continue
-            if _DYNAMIC_SP.search(line):
-                frames[current] = None                     # alloca-like: unbounded
-            elif frames[current] is not None:
-                for regs in _PUSH.findall(line):
-                    frames[current] += _register_bytes(regs)
-                for n in _SUB_SP.findall(line) + _STORE_PRE.findall(line):
-                    frames[current] += int(n)
-            c = _CALL.search(line)
-            if c and c.group(1) != current:
-                edges[current].add(c.group(1).split("+")[0])
+        archive_frames(out, frames, edges)
     deepest = {}
 
     def depth(f: str, path: tuple) -> int:
@@ -223,12 +211,41 @@ def libm_stack(t: Target, objdump: str, calls: list[str]) -> dict[str, int] | No
         if f in path:
             raise InternalError(f"{t.name}'s libm: recursion through {f}: no stack bound holds")
         if frames.get(f, 0) is None or f not in frames:
-            raise InternalError(f"{t.name}'s libm: {f} " + ("moves the stack pointer by a register" if f in frames
+            raise InternalError(f"{t.name}'s libm: {f} " + ("moves the stack pointer by a register, or calls"
+                                                           " through one" if f in frames
                                                            else "is not in libm.a or libc.a"))
         if f not in deepest:
             deepest[f] = frames[f] + max([depth(c, path + (f,)) for c in edges[f]] or [0])
         return deepest[f]
     return {c: depth(c, ()) for c in calls}
+
+
+def archive_frames(disassembly: str, frames: dict, edges: dict) -> None:
+    """Add each function of `disassembly` (`objdump -dr` of an archive) to `frames` {name: the
+    bytes its pushes, vpushes, `sub sp, #n` and pre-indexed stores below sp take, summed; None
+    where it moves sp by a register or calls through one} and `edges` {name: the functions it
+    calls or branches to, by relocation or resolved by the assembler}. A name met twice (a static
+    function of two members, a member of both archives) sums its frames: still a bound."""
+    current = None
+    for line in disassembly.splitlines():
+        m = re.match(r"^[0-9a-f]+ <([^>]+)>:$", line)
+        if m:
+            current = m.group(1)
+            frames.setdefault(current, 0)
+            edges.setdefault(current, set())
+            continue
+        if current is None:
+            continue
+        if _DYNAMIC_SP.search(line) or _INDIRECT.search(line):
+            frames[current] = None                     # alloca-like, or a callee not known: unbounded
+        elif frames[current] is not None:
+            for regs in _PUSH.findall(line):
+                frames[current] += _register_bytes(regs)
+            for n in _SUB_SP.findall(line) + _STORE_PRE.findall(line):
+                frames[current] += int(n)
+        c = _CALL.search(line) or _BRANCH.search(line)
+        if c and c.group(1) != current:
+            edges[current].add(c.group(1).split("+")[0])
 
 
 def header_text(name: str, doc: dict, target: str) -> str:
