@@ -83,6 +83,7 @@ def test_a_target_without_its_compiler_is_not_measured_and_says_why(tmp_path):
     fp = footprint.measure(tmp_path, "m", ["m.c"], t, "double")
     assert fp["measured"] is False and "no-such-vdcgen-gcc not found" in fp["why"]
     assert footprint.header_text("m", fp, "nowhere") == ""
+    assert footprint.compiler_id(t) == "no-such-vdcgen-gcc"      # the cache key's part, without a traceback
 
 
 def test_compile_states_the_hosts_footprint_when_asked_and_not_otherwise(tmp_path):

@@ -49,8 +49,12 @@ def tools(t: Target) -> tuple[str, str, str] | None:
 
 
 def compiler_id(t: Target) -> str:
-    """The first line of `cc --version` (the footprint is this compiler's)."""
-    r = subprocess.run([t.cc, "--version"], capture_output=True, text=True)
+    """The first line of `cc --version` (the footprint is this compiler's); the command's name
+    where it is not installed (the footprint is then not measured)."""
+    try:
+        r = subprocess.run([t.cc, "--version"], capture_output=True, text=True)
+    except OSError:
+        return t.cc
     return r.stdout.splitlines()[0].strip() if r.returncode == 0 and r.stdout else t.cc
 
 
