@@ -297,18 +297,21 @@ def cmd_demo(args) -> int:
 def cmd_export_fmu(args) -> int:
     from .emit.fmu import export_fmu
     from .output_paths import check_file_path
-    from .emit.config import check_representable
-    from .scalar import SCALARS
-    real = {}
+    from .emit.config import check_representable, resolve
+
+    def real(spec) -> str:                    # the board's type (the spec's emit:), on the host
+        cfg = resolve(spec, real=args.real, footprint=False)
+        if cfg.real != "double":
+            check_representable(spec, cfg.scalar)
+        return cfg.real
 
     def check(spec) -> None:
-        real["type"] = args.real or spec.emit.real or "double"      # the board's type, on the host
-        if real["type"] != "double":
-            check_representable(spec, SCALARS[real["type"]])
+        real(spec)
         check_file_path(args.output, "the FMU")
     if not _retune_verified(args.spec, check):
         return 1
-    export_fmu(_load(args.spec), Path(args.output), real=real["type"])
+    model = _load(args.spec)
+    export_fmu(model, Path(args.output), real=real(model.spec))
     return 0
 
 
@@ -481,7 +484,8 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("spec", **SPEC)
     f.add_argument("-o", "--output", required=True, help="the .fmu file to write (replaced if it exists)")
     f.add_argument("--real", choices=["double", "float"], default=None,
-                   help="the type the step computes in (default: the spec's emit.real, else double); the "
+                   help="the type the step computes in (default: the spec's emit.real, else its emit.target's, "
+                        "else double); the "
                         "FMU's interface is double either way")
     f.set_defaults(func=cmd_export_fmu)
     u = _command(sub, "import-urdf", help="write a spec skeleton from a URDF (Pinocchio's URDF parser)")

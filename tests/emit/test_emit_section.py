@@ -53,6 +53,25 @@ def test_a_bad_emit_section_is_one_line_with_its_line_and_exit_2(tmp_path, extra
     assert r.stderr.count("\n") == 1 and f"rig.yaml:{line}: {message}" in r.stderr, r.stderr
 
 
+def test_double_on_a_single_precision_fpu_with_a_footprint_is_refused_before_any_work(tmp_path):
+    """libgcc's software doubles are not bounded by the footprint: the option or the key, named."""
+    r, out = _compile(tmp_path, RIG, "--target", "cortex-m4f", "--real", "double")
+    assert r.returncode == 2 and not out.exists() and r.stderr.count("\n") == 1, r.stderr
+    assert "vdcgen compile: --real: double on cortex-m4f" in r.stderr and "--no-footprint" in r.stderr
+    r, out = _compile(tmp_path, RIG + "\nemit: {target: cortex-m4f, real: double}\n")
+    assert r.returncode == 2 and f"rig.yaml:{RIG.count(chr(10)) + 2}: emit.real: double on cortex-m4f" in r.stderr, r.stderr
+    cfg = resolve(_spec("emit: {target: cortex-m4f, real: double, footprint: false}"))
+    assert (cfg.real, cfg.measures_footprint) == ("double", False)
+
+
+def test_export_fmu_reads_the_section_and_refuses_an_unknown_board(tmp_path):
+    spec = tmp_path / "rig.yaml"
+    spec.write_text(RIG + "\nemit: {target: bogus}\n")
+    r = subprocess.run([sys.executable, "-m", "vdcgen.cli", "export-fmu", str(spec), "-o", str(tmp_path / "x.fmu")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "emit.target: 'bogus' is not a board" in r.stderr and not (tmp_path / "x.fmu").exists()
+
+
 def test_a_float_build_refuses_a_value_below_floats_smallest_normal_at_its_line(tmp_path):
     text = RIG.replace("friction_smoothing: 1.0e-2}", "friction_smoothing: 1.0e-40}", 1)
     line = text[:text.index("1.0e-40")].count("\n") + 1

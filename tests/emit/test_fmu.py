@@ -21,10 +21,10 @@ def _record_a_run(tmp_path, monkeypatch):
     """Run 1.5 s of impedance-2 (contact, noise on) and record what the compiled step got and gave."""
     import vdcgen.sim.loop as loop
     calls, built = [], {}
-    real = loop.build_controller
+    build = loop.build_controller
 
-    def recording(spec, gen_dir, progress=print):
-        model, step = real(spec, gen_dir, progress)
+    def recording(spec, gen_dir, progress=print, real="double"):
+        model, step = build(spec, gen_dir, progress, real)
         built["model"] = model
         iu = step.output_names.index("u")
 

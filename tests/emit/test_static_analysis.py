@@ -26,11 +26,12 @@ FMU_SPEC = FLOAT_SPEC = FLOAT_SPECS[0]          # the rig
 @pytest.fixture(scope="module")
 def reports(emitted, float_emitted):
     """{build: lint.Report}: every shipped spec's double build (the rig's with its FMU's wrapper),
-    the rig's float build, and vdcgen's own start-up and closed loop."""
+    the rig's float build with its float FMU's wrapper, and vdcgen's own start-up and closed loop."""
     out = {"startup.c, closed_loop.c": lint.analyse_shipped()}
     for name, (model, d) in emitted.items():
         out[name] = lint.analyse_directory(d, lint.fmu_wrapper_source(model) if name == FMU_SPEC else None)
-    out[f"{FLOAT_SPEC} (float)"] = lint.analyse_directory(float_emitted[FLOAT_SPEC][1])
+    model, d = float_emitted[FLOAT_SPEC]
+    out[f"{FLOAT_SPEC} (float)"] = lint.analyse_directory(d, lint.fmu_wrapper_source(model, "float"))
     return out
 
 

@@ -80,8 +80,15 @@ def resolve(spec, inline: str = "auto", real: str | None = None, target: str | N
         if target not in TARGETS:
             raise spec.error("emit.target", f"{target!r} is not a board vdcgen knows", "one of " + ", ".join(TARGETS))
     target = target or "host"
-    return EmitConfig(inline=inline, real=real or spec.emit.real or TARGETS[target].real, target=target,
-                      footprint=footprint if footprint is not None else spec.emit.footprint)
+    cfg = EmitConfig(inline=inline, real=real or spec.emit.real or TARGETS[target].real, target=target,
+                     footprint=footprint if footprint is not None else spec.emit.footprint)
+    if cfg.measures_footprint and cfg.real == "double" and TARGETS[target].real == "float":
+        from ..errors import SpecError
+        where = (spec.file, "emit.real", spec.line("emit.real")) if real is None else ("vdcgen compile", "--real", None)
+        raise SpecError(where[0], where[1], f"double on {target}, whose FPU is single precision: its arithmetic "
+                        "would be libgcc's software routines, whose stack the footprint does not bound",
+                        "float, or no footprint (--no-footprint, emit.footprint: false)", where[2])
+    return cfg
 
 
 def check_representable(spec, scalar: Scalar) -> None:

@@ -247,11 +247,11 @@ def shipped_parts(tmp: Path) -> list[Part]:
             _c_copy("closed_loop.c", CLOSED_LOOP.read_text(), tmp, "closed_loop.c")]
 
 
-def fmu_wrapper_source(model) -> str:
-    """fmu_wrapper.c of `vdcgen export-fmu` for `model`, as export_fmu writes it, without building
-    the FMU."""
+def fmu_wrapper_source(model, real: str = "double") -> str:
+    """fmu_wrapper.c of `vdcgen export-fmu` for `model` (its step in `real`), as export_fmu writes
+    it, without building the FMU."""
     from .fmu import fmu_wrapper
-    return fmu_wrapper(model)[1]
+    return fmu_wrapper(model, real)[1]
 
 
 # ---- the tools ----
@@ -415,7 +415,7 @@ def _main(argv: list[str] | None) -> int:
         for real in ("double", "float"):
             d = a.out / f"{model.name}-{real}"
             write_directory(model, d, progress=lambda *_: None, config=EmitConfig(real=real), force=True)
-            one(str(d), analyse_directory(d, fmu_wrapper_source(model) if real == "double" else None))
+            one(str(d), analyse_directory(d, fmu_wrapper_source(model, real)))
     used = [d for d in devs if any(d.covers(f) for f in total.findings)]
     print(f"in all: {len(total.findings)} findings, {len(new)} new; the deviations used: "
           + ", ".join(f"{d.rule} ({', '.join(d.parts)})" for d in used))
