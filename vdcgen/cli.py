@@ -170,7 +170,7 @@ def cmd_simulate(args) -> int:
     from .sim import simulate
     from .sim.summary import json_text
     out = args.out or str(Path("build") / "sim" / Path(args.scenario).stem)
-    summary = simulate(args.spec, scenario, out, force=args.force, real=args.real)
+    summary = simulate(args.spec, scenario, out, force=args.force, real=args.real, log_out=args.log_out)
     print(json_text(summary))
     print(f"wrote {out}/")
     if summary.get("oscillating"):   # reported, not a failure: the run itself is valid
@@ -424,6 +424,8 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--real", choices=["double", "float"], default="double",
                    help="the C type the controller step computes in (vdcgen compile --real; the plant stays double; "
                         "summary.json controller_real)")
+    m.add_argument("--log-out", metavar="FILE.csv|FILE.npz", help="also write the run's log: t, the sensors and "
+                   "references as the step read them, its commands (docs/identify.md; what vdcgen replay reads)")
     m.set_defaults(func=cmd_simulate)
     z = _command(sub, "zwidth", help="the sampled loop linearised: stability against contact stiffness (Z-width map)")
     z.add_argument("spec", **SPEC)

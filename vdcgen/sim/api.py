@@ -4,10 +4,14 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import numpy as np
+
 from ..output_paths import atomic_write, carry_foreign, check_owned, claim_dir, replace_dir, write_marker
 from ..resources import SPECS_DIR
 from ..spec import load_spec
+from ..logs import check_log_path, write_log
 from .loop import run
+from .replay import KeptBuilder, recorded
 from .plot_process import Plotter        # vdcgen.sim.plots (matplotlib) is imported where it draws
 from .scenario import Scenario, list_scenarios, load_scenario
 from . import tables
@@ -95,14 +99,22 @@ DEMO_OUTPUTS = ("README.md", "fig5_collisions.png", "study.json")
 # and one directory <spec>/ per other shipped spec (vdcgen.sim.demo), each with a scenario directory per run
 
 
-def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False, real="double"):
+def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False, real="double", log_out=None):
     """One run into a temporary sibling of `out_dir`, swapped in when it is complete (as compile
     does: output_paths.replace_dir), so a failure (a full disk, a kill) leaves the previous output
     whole. With `force`, entries vdcgen did not write are carried into the new directory. `real`:
-    the type the controller step computes in (vdcgen.sim.loop.run), the plant double."""
+    the type the controller step computes in (vdcgen.sim.loop.run), the plant double. `log_out`:
+    also the run's log (vdcgen.logs), written after the swap."""
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, spec_path)
     out = Path(out_dir)
     check_owned(out, MARKER, force, hint="use --force to write into it anyway")    # before the run
+    builder = None
+    if log_out is not None:
+        check_log_path(log_out)
+        if sc.retunes:
+            raise sc.error("retune", "changes the step's params during the run, which a log does not carry",
+                           "a scenario without retune for --log-out (vdcgen replay runs the spec's params)")
+        builder = KeptBuilder(real)
     progress(f"simulating {sc.name} ({sc.duration:g} s) with {spec_path}" + (f", the controller in {real}"
                                                                             if real != "double" else ""))
     plotter = Plotter() if plots else None     # forked now: it imports matplotlib during the build
@@ -115,7 +127,7 @@ def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False, r
         def final(path: str) -> str:               # a path in `tmp` as it is named after the swap
             return path.replace(str(tmp), str(out))
         rec, info = run(spec_path, sc, tmp / "generated", lambda msg: progress(final(msg)),
-                        before_loop=plotter and plotter.ready, real=real)
+                        before_loop=plotter and plotter.ready, real=real, builder=builder)
         run_sc = info.pop("scenario")              # bound to the spec's task axes and gravity
         if plots:
             plotter.start(rec, tmp, info)          # joints.png, hydraulics.png drawn during the analysis
@@ -125,7 +137,7 @@ def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False, r
         save_timeseries(rec, tmp / "timeseries.npz")
         if plots:
             plotter.plot_run(rec, s, run_sc, tmp, info)
-        done.update(rec=rec, s=s, sc=run_sc)
+        done.update(rec=rec, s=s, sc=run_sc, info=info)
 
     try:
         replace_dir(out, build, MARKER, force)
@@ -133,18 +145,36 @@ def _simulate(spec_path, scenario, out_dir, progress, plots=True, force=False, r
         if plotter is not None:
             plotter.close()
     s = done["s"]
+    if log_out is not None:
+        model = builder.built[0]
+        write_log(log_out, model, log_series(done["rec"], done["info"], model),
+                  {"generator": f"vdcgen simulate {sc.name}", "spec": model.name,
+                   "controller_spec_sha256": model.spec.source_sha256, "sample_time": model.spec.sample_time,
+                   "u": "the command the step output at t, before the scenario's delay"})
+        progress(f"  log: {log_out}")
     progress(f"  done: {s['simulated_s']:.2f} s simulated in {s['wall_s']:.1f} s "
              f"(×{s['realtime_factor'] or 0:.2f} real time) → {out}/summary.json")
     return done["rec"], s, done["sc"]
 
 
-def simulate(spec_path, scenario_name_or_path, out_dir, progress=print, force=False, real="double") -> dict:
+def simulate(spec_path, scenario_name_or_path, out_dir, progress=print, force=False, real="double",
+             log_out=None) -> dict:
     """Simulate one scenario; writes summary.json, timeseries.npz, tracking.png, hydraulics.png
     into out_dir and returns the summary dict. out_dir must be absent, empty or a previous
     simulate output (its outputs.json lists every entry), unless `force`. `real` ("double",
     "float"): the C type of the controller step (vdcgen compile --real); the plant stays double;
-    summary.json's `controller_real` says which ran."""
-    return _simulate(spec_path, scenario_name_or_path, out_dir, progress, force=force, real=real)[1]
+    summary.json's `controller_real` says which ran. `log_out` (FILE.csv or FILE.npz): also the
+    run's log, vdcgen.logs's format (what `vdcgen replay` reads)."""
+    return _simulate(spec_path, scenario_name_or_path, out_dir, progress, force=force, real=real, log_out=log_out)[1]
+
+
+def log_series(rec: dict, info: dict, model) -> dict:
+    """A run's log (vdcgen.logs): the step's inputs as it read them (vdcgen.sim.replay.recorded),
+    t, and the command u it output (the controller's joints, before the delay) and its fault code."""
+    series = dict(recorded(rec, info).series)
+    series.pop("params")
+    series.update(t=rec["t"], u=np.asarray(rec["u"])[:, info["controlled"]], fault=rec["fault"])
+    return series
 
 
 def run_demo(out_dir="report", spec_path=None, scenarios=None, progress=print, force=False,
