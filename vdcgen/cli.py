@@ -187,6 +187,20 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def cmd_replay(args) -> int:
+    from .sim import load_scenario
+    scenario = load_scenario(args.scenario, args.spec) if args.scenario else None
+    from .replay import replay_log
+    out = args.output or str(Path("build") / "replay" / Path(args.log).stem)
+    r = replay_log(args.spec, args.log, out, scenario, force=args.force)
+    if "commands" in r:
+        worst = max(r["commands"], key=lambda c: c["max_du_full_scale"])
+        print(f"max abs(du)/full scale {worst['max_du_full_scale']:.3g} (u[{worst['joint']}] at t = "
+              f"{worst['at_s']:.4g} s); bit for bit: {'yes' if r['bit_for_bit'] else 'no'}")
+    print(f"replayed faults at {int((r['fault'] != 0).sum())} of {r['samples']} samples; wrote {out}/report.md")
+    return 0
+
+
 def _stiffness(text: str, option: str) -> float:
     try:
         v = float(text)
@@ -348,6 +362,8 @@ EXAMPLES = {
              "  vdcgen check hydraulic_2dof --scenario impedance-2 --json",
     "simulate": "vdcgen simulate specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/i2\n"
                 "  vdcgen simulate specs/crane_3dof.yaml --scenario my-scenario.yaml --out build/mine --force",
+    "replay": "vdcgen simulate hydraulic_2dof --scenario impedance-2 --out build/i2 --log-out build/i2.csv\n"
+              "  vdcgen replay hydraulic_2dof build/i2.csv --scenario impedance-2 -o build/i2-replay",
     "tune": "vdcgen tune specs/hydraulic_2dof.yaml --scenario impedance-2-estimated -o tuned.yaml\n"
             "  vdcgen tune serial_6dof --scenario press-table --k 1e3:1e7 --points 5 -o arm.yaml",
     "zwidth": "vdcgen zwidth specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/zw --json zw.json\n"
@@ -427,6 +443,14 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--log-out", metavar="FILE.csv|FILE.npz", help="also write the run's log: t, the sensors and "
                    "references as the step read them, its commands (docs/identify.md; what vdcgen replay reads)")
     m.set_defaults(func=cmd_simulate)
+    r = _command(sub, "replay", help="the generated step on a log's sensors and references: its commands and "
+                 "faults beside the logged ones (docs/identify.md)")
+    r.add_argument("spec", **SPEC)
+    r.add_argument("log", help="the log: FILE.csv or FILE.npz (docs/identify.md, The log format)")
+    r.add_argument("-o", "--output", help="output directory (default build/replay/<log name>)")
+    r.add_argument("--scenario", help="compile the step with this scenario's spec_overrides, as simulate did")
+    r.add_argument("--force", action="store_true", help="write into -o even if it holds files vdcgen did not write")
+    r.set_defaults(func=cmd_replay)
     z = _command(sub, "zwidth", help="the sampled loop linearised: stability against contact stiffness (Z-width map)")
     z.add_argument("spec", **SPEC)
     z.add_argument("--scenario", help="a name in specs/scenarios/ or a scenario file (default: the spec's posture "

@@ -95,6 +95,10 @@ class Log:
     def samples(self) -> int:
         return len(self.series["t"])
 
+    def has(self, port: str) -> bool:
+        """Whether the log had a column of `port` (u, fault, f_contact, ...)."""
+        return any(c == port or c.startswith(port + "[") for c in self.present)
+
 
 def _error(file, row, column, problem, expected=None, hint=None) -> SpecError:
     return SpecError(file, column, problem, expected, line=row, hint=hint)

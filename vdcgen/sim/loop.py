@@ -61,15 +61,22 @@ def build_controller(spec, gen_dir: Path, progress=print, real: str = "double"):
     compile and load it. → (model, CFunction). `spec` is a Spec or the path of a spec file;
     `real` the C type the step computes in (vdcgen compile --real: "double" or "float"; the
     harness's buffers are then float32, converted at every assignment and read)."""
+    model, h = load_controller(spec, gen_dir, progress, real)
+    return model, h[f"{model.name}_controller_step"]
+
+
+def load_controller(spec, gen_dir: Path, progress=print, real: str = "double", diagnostics: bool = False):
+    """(model, Harness) of build_controller; with `diagnostics` the library also holds
+    `<name>_diagnostics` (vdcgen replay's power flows)."""
     spec = spec if isinstance(spec, Spec) else load_spec(spec)
     model = Model(spec)
     out = Path(gen_dir) / spec.name
     write_directory(model, out, progress=lambda *_: None, config=EmitConfig(real=real),
                     cache_dir=generated_cache.default_dir())
-    units = c_sources(out, diagnostics=False)       # the loop records no power flows (issue 24, item 6)
+    units = c_sources(out, diagnostics=diagnostics)  # the loop records no power flows (issue 24, item 6)
     h = Harness.from_sources(units)                 # its translation units compiled at once
     progress(f"  controller: {', '.join(map(str, units))} → {h.path.name}")
-    return model, h[f"{spec.name}_controller_step"]
+    return model, h
 
 
 class _PlantPort:

@@ -87,7 +87,8 @@ def replay(step, inputs: StepInputs, states: np.ndarray | None = None, carried=N
     """`step` (a harness CFunction, any casadi_real: its inputs are rounded to it, its outputs
     returned as float64) at every sample of `inputs`: given `states[k]` as sample k's state (open
     loop), or, with states None, its own state_next fed back from inputs.state0. With `states` and
-    `carried` (indices into the state), those entries are its own instead (fed back)."""
+    `carried` (indices into the state), those entries are its own instead (fed back). A function
+    with the step's inputs but no state_next (`<name>_diagnostics`) takes `states`."""
     names, N = step.input_names, inputs.samples
     missing = [nm for nm in names[1:] if nm not in inputs.series]
     if names[0] != "state" or missing:
@@ -103,7 +104,8 @@ def replay(step, inputs: StepInputs, states: np.ndarray | None = None, carried=N
         got = step(x_in[k], *[c[k] for c in columns])
         for nm, v in zip(step.output_names, got):
             outs[nm][k] = v.reshape(outs[nm][k].shape)
-        x = outs["state_next"][k]
+        if states is None or carried is not None:
+            x = outs["state_next"][k]
     return Replay(x_in, outs)
 
 
