@@ -118,7 +118,8 @@ def _read_csv(path: Path):
         if not cells or (len(cells) == 1 and not cells[0].strip()):
             continue
         if len(cells) != len(names):
-            raise SpecError(file, names[min(len(cells), len(names)) - 1], f"the row has {len(cells)} cells",
+            short = len(cells) < len(names)       # the first column it lacks, or the last it overruns
+            raise SpecError(file, names[len(cells)] if short else names[-1], f"the row has {len(cells)} cells",
                             f"{len(names)}, one per column of the header", line=i)
         try:
             rows.append([float(c) if c.strip() else float("nan") for c in cells])
