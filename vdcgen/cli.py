@@ -198,6 +198,10 @@ def cmd_replay(args) -> int:
         print(f"max abs(du)/full scale {worst['max_du_full_scale']:.3g} (u[{worst['joint']}] at t = "
               f"{worst['at_s']:.4g} s); bit for bit: {'yes' if r['bit_for_bit'] else 'no'}")
     print(f"replayed faults at {int((r['fault'] != 0).sum())} of {r['samples']} samples; wrote {out}/report.md")
+    logged = r["log_meta"].get("controller_spec_sha256")
+    if logged and logged != r["spec_sha256"]:
+        print(f"warning: {args.log} was written by another controller spec (sha256 {str(logged)[:12]}, this one "
+              f"{r['spec_sha256'][:12]}; a simulate log replays with its --scenario)", file=sys.stderr)
     return 0
 
 
