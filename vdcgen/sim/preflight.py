@@ -82,6 +82,7 @@ def prepare(spec_path, scenario: Scenario, work_dir: Path | None = None) -> Setu
     pmodel = Model(pspec, whole=True)                  # every joint: the passive ones too
     plant = Plant(pmodel, params)
     q0 = start_pose(plant, pmodel, scenario)
+    scenario = joint_path_reference(scenario, plant, q0)
     y0 = rest_state(plant, q0, scenario)
     return Setup(cspec, cspec_path, pspec, pmodel, params, plant, q0, y0, samples, substeps, scenario, events)
 
@@ -340,6 +341,26 @@ def start_pose(plant: Plant, model: Model, scenario: Scenario) -> np.ndarray:
                                  f"(IK residual {residual:.2g} m), outside its limits [{j.lower:g}, {j.upper:g}]",
                                  "a tool point the arm reaches within its joint limits")
     return q0
+
+
+def joint_path_reference(scenario: Scenario, plant: Plant, q0) -> Scenario:
+    """A joint path (vdcgen.sim.joint_path) bound to the plant's kinematics: one entry of q0 per
+    controlled joint, and the `start` it leaves from (χ(q(0)), within START_TOLERANCE)."""
+    jp = scenario.joint_path
+    if jp is None:
+        return scenario
+    names = [plant.model.joints[i].name for i in plant.controlled]
+    if len(jp.q0) != len(names):
+        raise scenario.error("path.joints.q0", f"has {len(jp.q0)} entries, but the machine has "
+                             f"{len(names)} controlled joints {names}", f"{len(names)} numbers, one per joint")
+    bound = scenario.bind_plant(plant, q0)
+    chi0 = bound.desired(0.0)[0]
+    gap = float(np.max(np.abs(chi0 - np.asarray(scenario.start, float))))
+    if not gap <= START_TOLERANCE:
+        raise scenario.error("start", f"{shown([float(v) for v in scenario.start])} is {gap:.3g} m (or rad) from "
+                             f"where the joint path begins, {shown([round(float(v), 9) for v in chi0])}",
+                             "the task coordinates of the joint path's q(0)")
+    return bound
 
 
 def rest_state(plant: Plant, q0, scenario: Scenario) -> np.ndarray:

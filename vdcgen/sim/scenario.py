@@ -13,6 +13,8 @@ Format (SI units; every key but `name` and `path` optional):
       - {duration: 3.0, delta: [0.5, 0.0]}    # a displacement (a rotation about the base axes), or
       - {duration: 1.0}                       # a hold
       - {duration: 1.0, f_d: [0.0, -500.0]}   # any segment: Gf_d at its end (P-21), along the quintic
+    # or a joint-space path, a Fourier series per controlled joint (vdcgen.sim.joint_path, vdcgen excite):
+    # path: {joints: {period: 10.0, cycles: 1, q0: [...], a: [[...], ...], b: [[...], ...]}}
     repeat: 1                   # the path is driven this many times in a row (soak)
     surface: -0.75              # a horizontal plane at this height along −gravity [m]; null: free space
     plane: {point: [0, 0, 0.1], normal: [0, 0, 1]}   # or a plane of any orientation (not both)
@@ -61,7 +63,7 @@ from ..resources import SCENARIOS_DIR
 from ..spec.reader import Node, did_you_mean, key_lines, line_at
 from ..spec.schema import Contact
 from ..spec.yaml_loader import load_yaml
-from . import injection, path as task_path
+from . import injection, joint_path, path as task_path
 from .path import Segment
 
 MAX_REPEAT = 1000            # times the path is driven
@@ -112,6 +114,8 @@ class Scenario:
     sensor_faults: tuple = ()          # vdcgen.sim.injection.SensorFault, as written
     retunes: tuple = ()                # vdcgen.sim.injection.Retune, as written
     integrator: str = "rk4"            # the plant's substep scheme (vdcgen.plant.integrator)
+    joint_path: joint_path.FourierPath | None = None   # `path: {joints: ...}` instead of segments
+    reference: joint_path.TaskReference | None = field(default=None, compare=False, repr=False)  # bound to a plant
 
     def bind(self, axes, gravity, f_d=None) -> "Scenario":
         """This scenario on a spec's task axes and gravity: the path with rotations on SO(3)
@@ -151,8 +155,23 @@ class Scenario:
     def _ends(self) -> list[float]:
         return [s.t0 + s.duration for s in self.segments]
 
+    def bind_plant(self, plant, q_rest) -> "Scenario":
+        """A joint path's task reference through `plant`'s kinematics (vdcgen.sim.joint_path), the
+        passive joints at q_rest; a scenario of segments as it is."""
+        if self.joint_path is None:
+            return self
+        import dataclasses
+        return dataclasses.replace(self, reference=joint_path.TaskReference(self.joint_path, plant, q_rest, self.axes))
+
+    def _joint_reference(self, t):
+        if self.reference is None:
+            raise RuntimeError("a joint-space path is sampled once bound to a plant (Scenario.bind_plant)")
+        return self.reference.series(t)
+
     def desired(self, t: float):
         """χ_d, χ̇_d, χ̈_d at time t (quintic rest-to-rest segments, held after the last)."""
+        if self.joint_path is not None:
+            return tuple(v[0] for v in self._joint_reference([t]))
         i = bisect.bisect_right(self._ends, t)       # the first segment that ends after t
         if i < len(self.segments):
             s = self.segments[i]
@@ -173,6 +192,8 @@ class Scenario:
     def desired_series(self, t: np.ndarray):
         """`desired` at every time of `t` → χ_d, χ̇_d, χ̈_d of shape (len(t), m), equal to it to
         the last bit (vdcgen.sim.path.sample_series); the loop samples the run's path once."""
+        if self.joint_path is not None:
+            return self._joint_reference(t)
         m = len(self.segments[-1].end if self.segments else self.start)
         out = tuple(np.zeros((len(t), m)) for _ in range(3))
         for s, on, tau in self._segment_taus(t):
@@ -195,6 +216,8 @@ class Scenario:
 
     @property
     def path_length(self) -> float:
+        if self.joint_path is not None:
+            return self.joint_path.duration
         return sum(s.duration for s in self.segments)
 
     def plant_overrides(self) -> dict:
@@ -262,11 +285,13 @@ def _text(n: Node, limit: int) -> str:
 def parse_scenario(text: str, file: str | None = None) -> Scenario:
     data = load_yaml(text, file)
     root = Node(data, "", file, 1).mapping(KEYS)
-    name = _text(root.get("name"), MAX_NAME_CHARS)
-    desc = _text(root.get("description"), MAX_DESCRIPTION) if root.has("description") else ""
+    head = (_text(root.get("name"), MAX_NAME_CHARS),
+            _text(root.get("description"), MAX_DESCRIPTION) if root.has("description") else "")
     start = _task_vector(root.get("start", [2.0, -0.5]))
     repeat = _whole(root.get("repeat", 1), 1, MAX_REPEAT)
     path_node = root.get("path")
+    if isinstance(path_node.value, dict):
+        return _with_joint_path(root, head, path_node, start, repeat, data, file)
     items = path_node.items()
     if not items:
         raise path_node.error("is empty", "at least one segment")
@@ -289,7 +314,20 @@ def parse_scenario(text: str, file: str | None = None) -> Scenario:
             if t > MAX_DURATION:
                 raise dn.error(f"the path (× repeat {repeat}) lasts more than {MAX_DURATION:g} s",
                                f"a path of at most {MAX_DURATION:g} s")
-    segs = build_segments(start, steps)
+    return _scenario(root, head, start, build_segments(start, steps), t, data, file, steps=tuple(steps))
+
+
+def _with_joint_path(root: Node, head, path_node: Node, start, repeat: int, data, file) -> Scenario:
+    """A scenario whose path is `{joints: ...}` (vdcgen.sim.joint_path)."""
+    path_node.mapping(["joints"])
+    if repeat != 1:
+        raise root.get("repeat").error(f"is {repeat} with a joint path", "1 (the joint path's own 'cycles' repeats it)")
+    jp = joint_path.parse(path_node.get("joints"), MAX_DURATION)
+    return _scenario(root, head, start, (), jp.duration, data, file, joint_path=jp)
+
+
+def _scenario(root: Node, head, start, segs, t: float, data, file, **path) -> Scenario:
+    """The keys besides `path`: the run's length `t` by default 1 s past the path's."""
     duration = root.get("duration", t + 1.0).number(positive=True, unit="s", hi=MAX_DURATION)
     s = root.get("surface", None)
     surface = None if s.value is None else s.number(unit="m")
@@ -319,10 +357,10 @@ def parse_scenario(text: str, file: str | None = None) -> Scenario:
     delay = _whole(root.get("delay", 1), 0, 10, "samples")
     faults = injection.parse_sensor_faults(root.get("sensor_faults"), duration) if root.has("sensor_faults") else ()
     retunes = injection.parse_retunes(root.get("retune"), duration) if root.has("retune") else ()
-    return Scenario(name, desc, tuple(start), duration, segs, surface, contact, force,
+    return Scenario(*head, tuple(start), duration, segs, surface, contact, force,
                     noise, seed, _plain(plant), _plain(spec_ov), substep, window, delay, file,
-                    lines=key_lines(data), steps=tuple(steps), plane_spec=plane,
-                    sensor_faults=faults, retunes=retunes, integrator=integrator)
+                    lines=key_lines(data), plane_spec=plane,
+                    sensor_faults=faults, retunes=retunes, integrator=integrator, **path)
 
 
 def _plain(v):
