@@ -237,6 +237,30 @@ def _positive(text: str, option: str, lo: float = 0.0, hi: float = float("inf"))
     return v
 
 
+def cmd_excite(args) -> int:
+    from .identify.trajectory import MAX_DURATION
+    duration = _positive(args.duration, "--duration", 0.0, MAX_DURATION - 1.0)
+    harmonics = _count(args.harmonics, "--harmonics", 1, 50)
+    seed = _count(args.seed, "--seed", 0, 2 ** 32 - 1)
+    floor = _positive(args.floor, "--floor", float("-inf")) if args.floor is not None else None
+    from .output_paths import check_file_path
+    check_file_path(args.output, "the trajectory")           # before the optimisation
+    from .spec import load_spec
+    spec = load_spec(args.spec)
+    from .sim.preflight import check_simulable
+    check_simulable(spec)                                    # the scenario drives its contact frame
+    from .model import Model
+    from .identify.excite import excite
+    from .identify.trajectory import write
+    model = Model(spec)
+    ex = excite(model, duration, harmonics, seed, floor)
+    out = write(args.output, model, ex, Path(args.spec).stem)
+    print(f"{ex.base.rank} base parameters; condition number {ex.cond_initial:.4g} -> {ex.cond:.4g} "
+          f"({ex.iterations} iterations, {ex.seconds:.1f} s)")
+    print(f"wrote {out}")
+    return 0
+
+
 def cmd_tune(args) -> int:
     k_range = _k_range(args.k) if args.k is not None else None
     points = _count(args.points, "--points", 1, 25)
@@ -348,6 +372,8 @@ EXAMPLES = {
              "  vdcgen check hydraulic_2dof --scenario impedance-2 --json",
     "simulate": "vdcgen simulate specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/i2\n"
                 "  vdcgen simulate specs/crane_3dof.yaml --scenario my-scenario.yaml --out build/mine --force",
+    "excite": "vdcgen excite hydraulic_2dof -o build/excite.yaml --duration 10 --floor -1.5\n"
+              "  vdcgen simulate hydraulic_2dof --scenario build/excite.yaml --out build/excite",
     "tune": "vdcgen tune specs/hydraulic_2dof.yaml --scenario impedance-2-estimated -o tuned.yaml\n"
             "  vdcgen tune serial_6dof --scenario press-table --k 1e3:1e7 --points 5 -o arm.yaml",
     "zwidth": "vdcgen zwidth specs/hydraulic_2dof.yaml --scenario impedance-2 --out build/zw --json zw.json\n"
@@ -439,6 +465,15 @@ def build_parser() -> argparse.ArgumentParser:
     z.add_argument("--out", help="output directory (default build/zwidth/<scenario>)")
     z.add_argument("--force", action="store_true", help="write into --out even if it holds files vdcgen did not write")
     z.set_defaults(func=cmd_zwidth)
+    x = _command(sub, "excite", help="an excitation trajectory for identifying the base parameters (docs/identify.md)")
+    x.add_argument("spec", **SPEC)
+    x.add_argument("-o", "--output", required=True, help="the trajectory: a scenario TRAJ.yaml that simulate runs")
+    x.add_argument("--duration", default="10", help="the period in s (default 10): the fundamental 2 pi / S")
+    x.add_argument("--harmonics", default="5", help="harmonics per joint (default 5)")
+    x.add_argument("--seed", default="0", help="the initial guess's seed (default 0): one seed, one trajectory")
+    x.add_argument("--floor", metavar="H", help="the least height of {G} along -gravity in base coordinates, m "
+                   "(default: none, the joint limits bound the workspace)")
+    x.set_defaults(func=cmd_excite)
     t = _command(sub, "tune", help="choose the controller's tunables for the sampled loop's stability margin (docs/tune.md)")
     t.add_argument("spec", **SPEC)
     t.add_argument("--scenario", action="append", help="a scenario to tune for (repeatable; default: the spec's "

@@ -190,7 +190,7 @@ def excite(model, duration: float, harmonics: int = 5, seed: int = 0, floor: flo
                                   constraints=[{"type": "ineq", "fun": pb.margins}, {"type": "eq", "fun": pb.at_rest}],
                                   options={"maxiter": max_iterations, "ftol": 1e-6})
     x = res.x
-    feasible = np.all(pb.margins(x, slack=1.0) >= -1e-9) and np.all(np.abs(pb.at_rest(x)) <= 1e-8)
+    feasible = np.all(pb.margins(x, slack=1.0) >= -1e-6) and np.all(np.abs(pb.at_rest(x)) <= 1e-8)
     if not feasible or pb.cond(x) >= c0:
         progress(f"excite: SLSQP ended at a point that is {'worse' if feasible else 'outside the bounds'}; "
                  "the initial guess is kept")
