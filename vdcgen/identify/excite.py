@@ -6,6 +6,8 @@ condition number of the stacked base regressor (E-66) over one period, within th
                |q̇(t_g)| ≤ RATE_SHARE q̇_max(q(t_g))   q̇_max: (E-41) without its SAFETY, the valve's
                                                       full flow at the relief's drop (the joint's limits.velocity
                                                       for an ideal actuator)
+               |τ(t_g)| ≤ EFFORT_SHARE τ_max(q(t_g))  τ = W θ (E-65) of the spec's bodies; τ_max the
+                                                      relief's force through the lever (E-43)
                h(q(t_g)) ≥ floor      h: {G}'s height along −gravity (only with a floor)
                q̇(0) = 0, q̈(0) = 0     Σ_k a_ik = 0, Σ_k k b_ik = 0: the series starts (and, periodic, ends) at rest
 
@@ -24,12 +26,13 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from ..controller.plausibility import SAFETY, joint_rate_bounds
+from ..controller.plausibility import SAFETY, effort_bounds, joint_rate_bounds
 from ..sim.joint_path import FourierPath, basis
-from .base import BaseParameters, base_parameters, stacked_regressor
+from .base import BaseParameters, base_parameters, stacked_regressor, theta_vector
 
 LIMIT_MARGIN = 0.05        # × the joint's range, inside either limit
-RATE_SHARE = 0.5           # of the valve's full flow: half the no-load speed leaves 3/4 of the pressure drop for force
+RATE_SHARE = 0.3           # of the valve's full flow: 0.3 of the no-load speed leaves 0.91 of the pressure drop for force
+EFFORT_SHARE = 0.6         # of the relief's effort: the rest is the force loop's (and the contact's) margin
 GRID_SLACK = 0.98          # the sampled bounds' share of the bound
 FLOOR_SLACK = 0.01         # m above the floor at the samples
 REGRESSOR_SAMPLES = 100    # states of the period in W_1
@@ -101,6 +104,7 @@ class Problem:
         self.reg_basis = basis(t_reg, self.omega, harmonics)
         self.con_basis = basis(t_con, self.omega, harmonics)
         self.rest = basis([0.0], self.omega, harmonics)
+        self.theta = theta_vector(model)
 
     # x: n × (2N + 1) rows [q0_i, a_i, b_i], flattened
     def path(self, x) -> FourierPath:
@@ -121,10 +125,13 @@ class Problem:
 
     def margins(self, x, B=None, slack: float = GRID_SLACK) -> np.ndarray:
         """Every sampled bound as a value ≥ 0 where it holds (the module docstring)."""
-        q, dq, _ = self.motion(x, B or self.con_basis)
+        q, dq, ddq = self.motion(x, B or self.con_basis)
         b = self.bounds
         r = rate_limits(self.model, q, b.rate_share) * slack
-        parts = [(b.upper - q).ravel(), (q - b.lower).ravel(), (r - dq).ravel(), (r + dq).ravel()]
+        tau = (stacked_regressor(self.model, q, dq, ddq) @ self.theta).reshape(q.shape)
+        e = EFFORT_SHARE * effort_bounds(self.model, q) * slack
+        parts = [(b.upper - q).ravel(), (q - b.lower).ravel(), (r - dq).ravel(), (r + dq).ravel(),
+                 (e - tau).ravel(), (e + tau).ravel()]
         if b.floor is not None:
             parts.append(heights(self.model, q) - b.floor - (FLOOR_SLACK if slack < 1 else 0.0))
         return np.concatenate(parts)
@@ -140,28 +147,46 @@ class Problem:
         rng = np.random.default_rng(seed)
         k = np.arange(1, self.N + 1)
         a, b = rng.standard_normal((self.n, self.N)) / k, rng.standard_normal((self.n, self.N)) / k
-        a -= a.mean(axis=1, keepdims=True)                         # Σ a_k = 0
-        b -= (b @ k)[:, None] * k / (k @ k)                        # Σ k b_k = 0
         q0 = 0.5 * (self.bounds.lower + self.bounds.upper)
+        return self.scaled(self.at_rest_projection(np.hstack([q0[:, None], a, b]).ravel()), 0.5)
+
+    def at_rest_projection(self, x) -> np.ndarray:
+        """x with Σ_k a_ik = 0 and Σ_k k b_ik = 0 (the nearest such a, b): q̇(0) = q̈(0) = 0."""
+        X = np.asarray(x, float).reshape(self.n, 2 * self.N + 1).copy()
+        k = np.arange(1, self.N + 1)
+        a, b = X[:, 1:self.N + 1], X[:, self.N + 1:]
+        a -= a.mean(axis=1, keepdims=True)
+        b -= (b @ k)[:, None] * k / (k @ k)
+        return X.ravel()
+
+    def scaled(self, x, share: float = 1.0, slack: float = GRID_SLACK) -> np.ndarray:
+        """x with its harmonics (a, b; q0 kept, so still at rest at 0) scaled to `share` of the largest
+        amplitude within the bounds (bisection on the factor)."""
+        X = np.asarray(x, float).reshape(self.n, 2 * self.N + 1)
 
         def x_of(s):
-            return np.hstack([q0[:, None], s * a, s * b]).ravel()
+            return np.hstack([X[:, :1], s * X[:, 1:]]).ravel()
+
+        def ok(s):
+            return np.all(self.margins(x_of(s), slack=slack) >= 0)
         lo, hi = 0.0, 1.0
-        while np.all(self.margins(x_of(hi)) >= 0) and hi < 1e6:
+        while ok(hi) and hi < 1e6:
             lo, hi = hi, 2 * hi
         for _ in range(40):
             mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if np.all(self.margins(x_of(mid)) >= 0) else (lo, mid)
-        return x_of(0.5 * lo)
+            lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+        return x_of(share * lo)
 
     def verify(self, x) -> dict:
         """The largest share of each bound on a grid FINE times finer than the constraints' (≤ 1: held)."""
         t = np.arange(CONSTRAINT_SAMPLES * FINE) * self.period / (CONSTRAINT_SAMPLES * FINE)
-        q, dq, _ = self.motion(x, basis(t, self.omega, self.N))
+        q, dq, ddq = self.motion(x, basis(t, self.omega, self.N))
         b = self.bounds
         lo, hi = b.limits
         out = {"limits": float(np.max(np.abs(q - 0.5 * (lo + hi)) / (0.5 * (hi - lo)))),
-               "rates": float(np.max(np.abs(dq) / rate_limits(self.model, q, b.rate_share)))}
+               "rates": float(np.max(np.abs(dq) / rate_limits(self.model, q, b.rate_share))),
+               "efforts": float(np.max(np.abs((stacked_regressor(self.model, q, dq, ddq) @ self.theta).reshape(q.shape))
+                                       / (EFFORT_SHARE * effort_bounds(self.model, q))))}
         if b.floor is not None:
             out["floor_clearance_m"] = float(np.min(heights(self.model, q) - b.floor))
         return out
@@ -188,12 +213,13 @@ def excite(model, duration: float, harmonics: int = 5, seed: int = 0, floor: flo
         progress(f"excite: iteration {it[0]}: cond {pb.cond(xk):.4g} ({time.perf_counter() - t0:.1f} s)")
     res = scipy.optimize.minimize(pb.objective, x0, method="SLSQP", callback=report,
                                   constraints=[{"type": "ineq", "fun": pb.margins}, {"type": "eq", "fun": pb.at_rest}],
-                                  options={"maxiter": max_iterations, "ftol": 1e-6})
-    x = res.x
-    feasible = np.all(pb.margins(x, slack=1.0) >= -1e-6) and np.all(np.abs(pb.at_rest(x)) <= 1e-8)
-    if not feasible or pb.cond(x) >= c0:
-        progress(f"excite: SLSQP ended at a point that is {'worse' if feasible else 'outside the bounds'}; "
-                 "the initial guess is kept")
+                                  options={"maxiter": max_iterations, "ftol": 1e-6, "eps": 1e-6})
+    x = pb.at_rest_projection(res.x)          # SLSQP's equalities to its tolerance, then exactly
+    if not np.all(pb.margins(x, slack=1.0) >= -1e-6):      # outside the bounds: its amplitude scaled back
+        progress(f"excite: SLSQP ({res.message}) ended outside the bounds; its harmonics scaled back within them")
+        x = pb.scaled(x, 1.0, slack=1.0)
+    if pb.cond(x) >= c0:
+        progress("excite: no better than the initial guess, which is kept")
         x = x0
     return Excitation(pb.path(x), pb.path(x0), pb.cond(x), c0, base, bounds, it[0], time.perf_counter() - t0,
                       str(res.message), pb.verify(x))

@@ -9,7 +9,7 @@ from ..output_paths import atomic_write
 from ..sim.joint_path import FourierPath
 from ..sim.path import task_coordinates
 from ..sim.scenario import MAX_DURATION
-from .excite import Excitation
+from .excite import EFFORT_SHARE, Excitation
 
 SETTLE = 1.0          # s held at rest after the last cycle
 
@@ -41,6 +41,8 @@ def scenario_text(model, ex: Excitation, spec_name: str) -> str:
         f"# bounds: joints {joints}",
         f"# rates: |dq| <= {b.rate_share:g} x the valve's full flow (E-41) at each pose "
         f"(largest share on a fine grid: {ex.worst['rates']:.3f})",
+        f"# efforts: |tau| <= {EFFORT_SHARE:g} x the relief's effort through the lever (E-43) at each pose "
+        f"(largest share: {ex.worst['efforts']:.3f})",
         f"# workspace: {floor}",
         "# q_i(t) = q0_i + sum_k a_ik/(omega_f k) sin(omega_f k t) - b_ik/(omega_f k) cos(omega_f k t)   (E-67)",
         f"name: excite-{spec_name}",
