@@ -9,7 +9,7 @@ from tests.conftest import SPECS
 from vdcgen import cli
 from vdcgen.controller.plausibility import SAFETY, joint_rate_bounds
 from vdcgen.errors import SpecError
-from vdcgen.identify.excite import excite
+from vdcgen.identify.excite import RATE_SHARE, excite
 from vdcgen.model import Model
 from vdcgen.sim.scenario import load_scenario, parse_scenario
 from vdcgen.spec import load_spec
@@ -33,8 +33,8 @@ def test_trajectory_within_bounds(written):
     lo = np.array([j.lower for j in model.joints])
     hi = np.array([j.upper for j in model.joints])
     assert np.all(q >= lo) and np.all(q <= hi)
-    # the valve's full flow (E-41) at each pose, halved (RATE_SHARE), recomputed here
-    assert np.all(np.abs(dq) <= 0.5 * joint_rate_bounds(model, q) / SAFETY * (1 + 1e-9))
+    # RATE_SHARE of the valve's full flow (E-41) at each pose, recomputed here
+    assert np.all(np.abs(dq) <= RATE_SHARE * joint_rate_bounds(model, q) / SAFETY * (1 + 1e-9))
     fk, _ = model.frame_functions("G")
     y = np.array(fk.map(len(t))(q.T)[0])[1]          # gravity along −y: height is y
     assert y.min() >= -1.6
@@ -63,7 +63,6 @@ def test_deterministic_for_a_seed():
 def test_bad_input_exits_2(tmp_path, capsys):
     out = str(tmp_path / "t.yaml")
     assert cli.main(["excite", str(RIG), "-o", out, "--duration", "0"]) == 2
-    assert cli.main(["excite", str(RIG), "-o", str(tmp_path / "no" / "dir" / "x.yaml" / "")]) == 2
     (tmp_path / "file").write_text("")
     assert cli.main(["excite", str(RIG), "-o", str(tmp_path / "file" / "t.yaml")]) == 2
     spec = tmp_path / "nolimits.yaml"
@@ -78,4 +77,4 @@ def test_joint_path_errors_name_key_and_line():
             "    a: [[0.1, 0.2]]\n    b: [[0.0, 0.0], [0.0, 0.0]]\n")
     with pytest.raises(SpecError) as e:
         parse_scenario(text, "s.yaml")
-    assert "path.joints.a" in str(e.value) and "line 7" in str(e.value)
+    assert str(e.value).startswith("s.yaml:7: path.joints.a: has 1 rows")

@@ -217,7 +217,7 @@ def excite(model, duration: float, harmonics: int = 5, seed: int = 0, floor: flo
     x = pb.at_rest_projection(res.x)          # SLSQP's equalities to its tolerance, then exactly
     if not np.all(pb.margins(x, slack=1.0) >= -1e-6):      # outside the bounds: its amplitude scaled back
         progress(f"excite: SLSQP ({res.message}) ended outside the bounds; its harmonics scaled back within them")
-        x = pb.scaled(x, 1.0, slack=1.0)
+        x = pb.scaled(x, 1.0)
     if pb.cond(x) >= c0:
         progress("excite: no better than the initial guess, which is kept")
         x = x0
