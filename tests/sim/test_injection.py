@@ -273,7 +273,7 @@ def test_summary_fields_match_the_time_series(runs):
 
 def test_faults_nothing_injected_explains_exit_1_with_one_line(tmp_path, capsys, monkeypatch):
     import vdcgen.sim                  # `vdcgen simulate` as it is, without drawing its figures (seconds)
-    monkeypatch.setattr(vdcgen.sim, "simulate", lambda spec, sc, out, force=False, real="double": _simulate(
+    monkeypatch.setattr(vdcgen.sim, "simulate", lambda spec, sc, out, force=False, **_: _simulate(
         spec, sc, out, print, plots=False, force=force)[1])
     # a 0.5 m step of the path in 50 ms: |dchi_d| peaks at 18.75 m/s, beyond the step's 10 m/s bound
     text = BASE.replace("{duration: 0.3, delta: [0.0, -0.02]}", "{duration: 0.05, delta: [0.0, -0.5]}")
