@@ -192,7 +192,7 @@ def cmd_replay(args) -> int:
     scenario = load_scenario(args.scenario, args.spec) if args.scenario else None
     from .replay import replay_log
     out = args.output or str(Path("build") / "replay" / Path(args.log).stem)
-    r = replay_log(args.spec, args.log, out, scenario, force=args.force)
+    r = replay_log(args.spec, args.log, out, scenario, force=args.force, real=args.real)
     if "commands" in r:
         worst = max(r["commands"], key=lambda c: c["max_du_full_scale"])
         print(f"max abs(du)/full scale {worst['max_du_full_scale']:.3g} (u[{worst['joint']}] at t = "
@@ -479,6 +479,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("log", help="the log: FILE.csv or FILE.npz (docs/identify.md, The log format)")
     r.add_argument("-o", "--output", help="output directory (default build/replay/<log name>)")
     r.add_argument("--scenario", help="compile the step with this scenario's spec_overrides, as simulate did")
+    r.add_argument("--real", choices=["double", "float"], default="double",
+                   help="the type the step computes in (a simulate --real float log: float; default double)")
     r.add_argument("--force", action="store_true", help="write into -o even if it holds files vdcgen did not write")
     r.set_defaults(func=cmd_replay)
     z = _command(sub, "zwidth", help="the sampled loop linearised: stability against contact stiffness (Z-width map)")

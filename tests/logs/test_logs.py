@@ -141,14 +141,24 @@ def test_npz_ragged_names_column(rig, tmp_path, capsys):
     assert err.startswith(f"error: {path}:47: dq[tilt]: has shape (47,)"), err
 
 
-def _simulate_and_replay(tmp_path, spec, scenario, duration, suffix):
+def _simulate_and_replay(tmp_path, spec, scenario, duration, suffix, real="double"):
     from vdcgen.sim.api import _simulate
     from vdcgen.replay import replay_log
     sc = dataclasses.replace(load_scenario(scenario, spec), duration=duration)
     log = tmp_path / f"run{suffix}"
-    rec, s, _ = _simulate(spec, sc, tmp_path / "sim", lambda *a: None, plots=False, log_out=log)
-    r = replay_log(spec, log, tmp_path / "replay", sc, progress=lambda *a: None, plots=False)
+    rec, s, _ = _simulate(spec, sc, tmp_path / "sim", lambda *a: None, plots=False, log_out=log, real=real)
+    r = replay_log(spec, log, tmp_path / "replay", sc, progress=lambda *a: None, plots=False, real=real)
     return rec, r, log
+
+
+def test_a_float_run_replays_bit_for_bit_with_the_float_step(tmp_path):
+    """`simulate --real float` then `replay --real float`: the float step's commands again, to the
+    last bit (the double step would differ by the float step's rounding)."""
+    from vdcgen.replay import replay_log
+    rec, r, log = _simulate_and_replay(tmp_path, RIG, "impedance-2", 0.5, ".csv", real="float")
+    assert r["bit_for_bit"] and r["fault_differ"] == 0 and np.abs(rec["u"]).max() > 1e-3
+    sc = dataclasses.replace(load_scenario("impedance-2", RIG), duration=0.5)
+    assert not replay_log(RIG, log, tmp_path / "double", sc, progress=lambda *a: None, plots=False)["bit_for_bit"]
 
 
 def test_rig_simulate_log_replays_bit_for_bit(tmp_path):

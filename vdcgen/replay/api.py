@@ -36,9 +36,10 @@ def controller_spec(spec_path, scenario, work_dir: Path):
 
 
 def replay_log(spec_path, log_path, out_dir, scenario=None, progress=print, force: bool = False,
-               plots: bool = True) -> dict:
+               plots: bool = True, real: str = "double") -> dict:
     """Replay `log_path` with the step of `spec_path` (and `scenario`'s overrides) into `out_dir`;
-    returns the report's numbers. A bad log is a SpecError before anything is compiled."""
+    returns the report's numbers. A bad log is a SpecError before anything is compiled. `real`:
+    the type the step computes in (a `simulate --real float` log replays with the float step)."""
     out = Path(out_dir)
     done: dict = {}
 
@@ -48,7 +49,7 @@ def replay_log(spec_path, log_path, out_dir, scenario=None, progress=print, forc
         log = read_log(log_path, Model(spec))                  # exit 2 before compiling
         progress(f"replaying {log.samples} samples of {log_path} with {spec.name}'s step")
         model, h = load_controller(spec, tmp / "generated", lambda msg: progress(msg.replace(str(tmp), str(out))),
-                                   diagnostics=True)
+                                   real=real, diagnostics=True)
         step, diag = h[f"{model.name}_controller_step"], h[f"{model.name}_diagnostics"]
         state0 = initial_state(model)
         lay = state_layout(model)
