@@ -20,7 +20,6 @@ Writes bench/faults.json and bench/faults.md (the table). Run: `python -m bench.
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import sys
@@ -150,14 +149,8 @@ def save(res: dict) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m bench.faults", description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", nargs="+", choices=cases(), help="run only these cases")
-    a = ap.parse_args(argv)
-    res = run(a.cases)
-    save(res)
-    print(table(res))
-    print(f"wrote {RESULTS.relative_to(HERE.parent)}, {TABLE.relative_to(HERE.parent)}")
-    return 0
+    from bench import part
+    return part.main(sys.modules[__name__], argv, choices=cases(), help="run only these cases")
 
 
 if __name__ == "__main__":

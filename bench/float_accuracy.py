@@ -258,14 +258,8 @@ def _case(text: str) -> tuple[str, str]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m bench.float_accuracy", description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", nargs="+", type=_case, help="SPEC:SCENARIO ... (default: every case)")
-    a = ap.parse_args(argv)
-    res = run(a.cases)
-    save(res)
-    print(table(res))
-    print(f"wrote {RESULTS.relative_to(HERE.parent)}, {TABLE.relative_to(HERE.parent)}")
-    return 0
+    from bench import part
+    return part.main(sys.modules[__name__], argv, type=_case, help="SPEC:SCENARIO ... (default: every case)")
 
 
 if __name__ == "__main__":

@@ -208,20 +208,20 @@ def libm_stack(t: Target, objdump: str, calls: list[str]) -> dict[str, int] | No
             for n in names:
                 alias.setdefault(n, names)
         archive_frames(out, frames, edges)
-    deepest = {}
 
-    def depth(f: str, path: tuple) -> int:
-        f = f if f in frames else next((a for a in alias.get(f, ()) if a in frames), f)
-        if f in path:
-            raise InternalError(f"{t.name}'s libm: recursion through {f}: no stack bound holds")
-        if frames.get(f, 0) is None or f not in frames:
+    def named(f: str) -> str:                         # an alias (exp) by the name with the frame (__exp)
+        return f if f in frames else next((a for a in alias.get(f, ()) if a in frames), f)
+    graph = {f: [named(c) for c in cs] for f, cs in edges.items()}
+    out = {}
+    for c in calls:
+        stack, _, outside = call_tree(frames, graph, named(c))    # outside: unbounded or not in the archives
+        if outside:
+            f = outside[0]
             raise InternalError(f"{t.name}'s libm: {f} " + ("moves the stack pointer by a register, or calls"
                                                            " through one" if f in frames
                                                            else "is not in libm.a or libc.a"))
-        if f not in deepest:
-            deepest[f] = frames[f] + max([depth(c, path + (f,)) for c in edges[f]] or [0])
-        return deepest[f]
-    return {c: depth(c, ()) for c in calls}
+        out[c] = stack
+    return out
 
 
 def archive_frames(disassembly: str, frames: dict, edges: dict) -> None:
